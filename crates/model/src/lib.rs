@@ -1,0 +1,207 @@
+//! Model description layer of armdyn.
+//!
+//! A [`Model`] describes a planar serial arm moving in a vertical plane, with
+//! gravity `g` acting along −y. Link `i` (1-based, counted from the base) has
+//!
+//! * mass `m_i` in kg (> 0),
+//! * length `l_i` in m (> 0), from its proximal joint to its distal joint,
+//! * centre-of-mass distance `r_i` in m from its proximal joint
+//!   (0 ≤ r_i ≤ l_i),
+//! * moment of inertia `I_i` in kg·m² about its centre of mass (≥ 0),
+//! * viscous joint damping `b_i` in N·m·s/rad at its proximal joint (≥ 0).
+//!
+//! Joint angles follow the model's [`AngleConvention`].
+//!
+//! Models are usually written as TOML files (see [`Model::from_file`]):
+//!
+//! ```toml
+//! name = "two_link_arm"   # optional, defaults to the file stem
+//! gravity = 9.81          # m/s², optional, defaults to 9.81
+//! angles = "relative"     # or "absolute"; optional, defaults to "relative"
+//!
+//! [[links]]
+//! name = "upper_arm"      # optional, defaults to link1, link2, ...
+//! mass = 2.1              # kg
+//! length = 0.3384         # m
+//! com = 0.1692            # m from the proximal joint
+//! inertia = 0.025         # kg·m² about the centre of mass
+//! damping = 0.0           # N·m·s/rad, optional
+//!
+//! [[links]]
+//! mass = 1.0
+//! length = 0.5
+//! shape = "rod"           # instead of inertia: "rod", "point",
+//!                         # or { cylinder = { radius = 0.04 } }
+//! ```
+//!
+//! All checks live in [`validate`], which works on a front-end independent
+//! [`RawModel`] and reports every problem at once, each at the location of
+//! the offending value.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod error;
+mod raw;
+mod toml_front;
+mod write;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use error::{FieldError, ModelError, Problem};
+pub use raw::{Issue, Located, RawLink, RawModel, RawShape, validate};
+
+/// Gravitational acceleration used when a model does not give one, in m/s².
+pub const DEFAULT_GRAVITY: f64 = 9.81;
+
+/// How the joint angles θᵢ are measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AngleConvention {
+    /// θ₁ is measured from the negative y-axis (hanging straight down is 0),
+    /// and every further θᵢ is measured relative to link i−1. The default;
+    /// written `"relative"`.
+    #[default]
+    Relative,
+    /// Every θᵢ is measured from the negative y-axis. Written `"absolute"`.
+    Absolute,
+}
+
+impl AngleConvention {
+    /// The spelling used in model files: `"relative"` or `"absolute"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AngleConvention::Relative => "relative",
+            AngleConvention::Absolute => "absolute",
+        }
+    }
+}
+
+/// One rigid link of the arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Link {
+    /// Identifier-like name (`[A-Za-z_][A-Za-z0-9_]*`, not a Rust keyword),
+    /// unique within the model.
+    pub name: String,
+    /// Mass in kg, > 0.
+    pub mass: f64,
+    /// Length in m from the proximal to the distal joint, > 0.
+    pub length: f64,
+    /// Distance of the centre of mass from the proximal joint along the link,
+    /// in m, with 0 ≤ com ≤ length.
+    pub com: f64,
+    /// Moment of inertia about the centre of mass (axis normal to the plane
+    /// of motion), in kg·m², ≥ 0.
+    pub inertia: f64,
+    /// Viscous damping of the proximal joint, in N·m·s/rad, ≥ 0.
+    pub damping: f64,
+}
+
+/// A planar arm: its links from the base outwards, gravity and angle
+/// convention.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Model {
+    /// Identifier-like model name (`[A-Za-z_][A-Za-z0-9_]*`, not a Rust keyword).
+    pub name: String,
+    /// Magnitude of the gravitational acceleration in m/s², acting along −y;
+    /// finite and ≥ 0.
+    pub gravity: f64,
+    /// How joint angles are measured.
+    pub angles: AngleConvention,
+    /// The links, base first; at least one.
+    pub links: Vec<Link>,
+}
+
+impl Model {
+    /// Reads a model from TOML source.
+    ///
+    /// `origin` names the source in messages (usually a file path); when the
+    /// model has no `name`, the file stem of `origin` is used. Every problem
+    /// found is reported, each with its 1-based line and column.
+    ///
+    /// ```
+    /// use armdyn_model::Model;
+    ///
+    /// let src = "[[links]]\nmass = 1.0\nlength = 0.5\nshape = \"rod\"\n";
+    /// let model = Model::from_toml_str(src, "models/pendulum.toml").unwrap();
+    /// assert_eq!(model.name, "pendulum");
+    /// assert_eq!(model.links[0].com, 0.25);
+    ///
+    /// let bad = "[[links]]\nmass = -1\nlength = 0.5\nshape = \"rod\"\n";
+    /// let err = Model::from_toml_str(bad, "bad.toml").unwrap_err();
+    /// assert_eq!(err.to_string(), "bad.toml:2:8: links[1].mass must be > 0 kg, got -1");
+    /// ```
+    pub fn from_toml_str(source: &str, origin: &str) -> Result<Model, ModelError> {
+        toml_front::parse(source, origin, &file_stem(Path::new(origin)))
+    }
+
+    /// Reads a model from a TOML file. A failure to read the file is reported
+    /// as a [`ModelError`] naming the path, with line and column 0.
+    pub fn from_file(path: &Path) -> Result<Model, ModelError> {
+        let origin = path.display().to_string();
+        match std::fs::read_to_string(path) {
+            Ok(source) => toml_front::parse(&source, &origin, &file_stem(path)),
+            Err(e) => Err(ModelError::without_position(
+                &origin,
+                format!("cannot read {origin}: {e}"),
+            )),
+        }
+    }
+
+    /// Number of degrees of freedom: one joint angle per link.
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Writes the model as TOML that [`Model::from_toml_str`] reads back to an
+    /// equal model (every value is written explicitly; shapes are written as
+    /// their resolved `inertia` and `com`).
+    pub fn to_toml_string(&self) -> String {
+        write::to_toml_string(self)
+    }
+
+    /// Runs the same checks as the file loaders on a model built in Rust
+    /// code, returning every problem found.
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        let located = |v: f64| Some(Located::new(v, ()));
+        let raw = RawModel {
+            name: Some(Located::new(self.name.clone(), ())),
+            gravity: located(self.gravity),
+            angles: Some(Located::new(self.angles.as_str().to_string(), ())),
+            links: self
+                .links
+                .iter()
+                .map(|l| RawLink {
+                    at: (),
+                    name: Some(Located::new(l.name.clone(), ())),
+                    mass: located(l.mass),
+                    length: located(l.length),
+                    com: located(l.com),
+                    inertia: located(l.inertia),
+                    damping: located(l.damping),
+                    shape: None,
+                })
+                .collect(),
+            links_at: (),
+        };
+        match validate(raw, &self.name) {
+            Ok(_) => Ok(()),
+            Err(issues) => Err(issues
+                .into_iter()
+                .map(|i| FieldError {
+                    field: i.field,
+                    message: i.message,
+                })
+                .collect()),
+        }
+    }
+}
+
+/// File stem of `path` (the default model name), or empty when there is none.
+fn file_stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}

@@ -1,0 +1,330 @@
+//! The Euler–Lagrange step, computed with Symbolica.
+//!
+//! Everything in this module runs on the Symbolica worker thread (see [`crate::engine`]):
+//! canonical polynomials are turned into Symbolica atoms, differentiated there the way the
+//! lectures' SymPy script does it, and turned back into canonical form. No Symbolica value
+//! leaves this module.
+
+use std::collections::HashMap;
+
+use num_traits::One;
+use symbolica::atom::{Atom, AtomCore, AtomView, Symbol};
+use symbolica::coefficient::CoefficientView;
+use symbolica::{function, try_symbol};
+
+use crate::symbols::{Quantity, Symbols};
+use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var};
+
+/// The mapping between armdyn's variables and Symbolica symbols.
+struct Bridge {
+    n: usize,
+    vars: Vec<Symbol>,
+    angles: Vec<Symbol>,
+    var_of: HashMap<Symbol, Var>,
+    angle_of: HashMap<Symbol, usize>,
+}
+
+impl Bridge {
+    fn new(symbols: &Symbols) -> Result<Bridge, String> {
+        let n = symbols.n();
+        let mut vars = Vec::with_capacity(symbols.len());
+        let mut var_of = HashMap::new();
+        for (v, _) in symbols.vars() {
+            let s =
+                try_symbol!(format!("armdyn::{}", symbols.name(v))).map_err(|e| e.to_string())?;
+            var_of.insert(s, v);
+            vars.push(s);
+        }
+        let mut angles = Vec::with_capacity(n);
+        let mut angle_of = HashMap::new();
+        for j in 0..n {
+            let s = try_symbol!(format!("armdyn::{}", Symbols::angle_name(j)))
+                .map_err(|e| e.to_string())?;
+            angle_of.insert(s, j);
+            angles.push(s);
+        }
+        Ok(Bridge {
+            n,
+            vars,
+            angles,
+            var_of,
+            angle_of,
+        })
+    }
+
+    fn var(&self, v: Var) -> Atom {
+        Atom::var(self.vars[v as usize])
+    }
+
+    fn angle(&self, a: &Angle) -> Atom {
+        let mut sum = Atom::num(0);
+        for (k, &c) in a.0.iter().enumerate() {
+            if c != 0 {
+                sum = sum + Atom::num(i64::from(c)) * Atom::var(self.angles[k]);
+            }
+        }
+        sum
+    }
+
+    /// The Symbolica expression of a canonical polynomial.
+    fn to_atom(&self, p: &TrigPoly) -> Atom {
+        let mut sum = Atom::num(0);
+        for (t, m, c) in p.terms() {
+            let mut term = Atom::num((*c.numer(), *c.denom()));
+            for &(v, e) in &m.0 {
+                term = term * self.var(v).pow(Atom::num(i64::from(e)));
+            }
+            term = match t {
+                Trig::One => term,
+                Trig::Cos(a) => term * function!(Symbol::COS, self.angle(a)),
+                Trig::Sin(a) => term * function!(Symbol::SIN, self.angle(a)),
+            };
+            sum = sum + term;
+        }
+        sum
+    }
+
+    fn rational(view: AtomView<'_>) -> Result<Rational, String> {
+        match view {
+            AtomView::Num(num) => match num.get_coeff_view() {
+                CoefficientView::Natural(n, d, 0, _) => {
+                    Ok(Rational::new(i128::from(n), i128::from(d)))
+                }
+                _ => Err(format!("unsupported number `{view}` in a derivation")),
+            },
+            _ => Err(format!("expected a number, found `{view}`")),
+        }
+    }
+
+    /// The integer angle `Σ aₖ qₖ` of a trigonometric argument.
+    fn linear_angle(&self, view: AtomView<'_>) -> Result<Angle, String> {
+        let mut a = vec![0i32; self.n];
+        let mut add_term = |t: AtomView<'_>| -> Result<(), String> {
+            let (coeff, var) = match t {
+                AtomView::Var(v) => (1, v.get_symbol()),
+                AtomView::Num(_) if t.is_zero() => return Ok(()),
+                AtomView::Mul(m) => {
+                    let mut coeff = None;
+                    let mut var = None;
+                    for f in m.iter() {
+                        match f {
+                            AtomView::Num(_) => coeff = Some(Self::rational(f)?),
+                            AtomView::Var(v) if var.is_none() => var = Some(v.get_symbol()),
+                            _ => return Err(format!("non-linear angle `{view}`")),
+                        }
+                    }
+                    let coeff = coeff.unwrap_or_else(Rational::one);
+                    let var = var.ok_or_else(|| format!("constant term in angle `{view}`"))?;
+                    if !coeff.is_integer() {
+                        return Err(format!("non-integer angle coefficient in `{view}`"));
+                    }
+                    let c = i32::try_from(*coeff.numer())
+                        .map_err(|_| format!("angle coefficient too large in `{view}`"))?;
+                    (c, var)
+                }
+                _ => return Err(format!("unsupported angle `{view}`")),
+            };
+            let k = *self
+                .angle_of
+                .get(&var)
+                .ok_or_else(|| format!("`{view}` is not an angle over the joint coordinates"))?;
+            a[k] += coeff;
+            Ok(())
+        };
+        match view {
+            AtomView::Add(sum) => {
+                for t in sum.iter() {
+                    add_term(t)?;
+                }
+            }
+            other => add_term(other)?,
+        }
+        Ok(Angle(a))
+    }
+
+    /// The canonical form of a Symbolica expression built from armdyn's symbols, `sin`, `cos`,
+    /// sums, products and non-negative integer powers.
+    fn from_atom(&self, view: AtomView<'_>) -> Result<TrigPoly, String> {
+        let n = self.n;
+        match view {
+            AtomView::Num(_) => Ok(TrigPoly::constant(n, Self::rational(view)?)),
+            AtomView::Var(v) => {
+                let s = v.get_symbol();
+                match self.var_of.get(&s) {
+                    Some(&var) => Ok(TrigPoly::term(
+                        n,
+                        Rational::one(),
+                        Trig::One,
+                        Monomial::var(var, 1),
+                    )),
+                    None => Err(format!("unexpected symbol `{view}` outside sin/cos")),
+                }
+            }
+            AtomView::Fun(f) => {
+                let s = f.get_symbol();
+                if f.get_nargs() != 1 || (s != Symbol::SIN && s != Symbol::COS) {
+                    return Err(format!("unexpected function `{view}`"));
+                }
+                let a = self.linear_angle(f.get(0))?;
+                let (sign, t) = if s == Symbol::COS {
+                    Trig::cos(a)
+                } else {
+                    match Trig::sin(a) {
+                        Some(st) => st,
+                        None => return Ok(TrigPoly::zero(n)),
+                    }
+                };
+                Ok(TrigPoly::term(
+                    n,
+                    Rational::from(i128::from(sign)),
+                    t,
+                    Monomial::default(),
+                ))
+            }
+            AtomView::Pow(p) => {
+                let (base, exp) = p.get_base_exp();
+                let e = Self::rational(exp)?;
+                if !e.is_integer() || *e.numer() < 0 || *e.numer() > 64 {
+                    return Err(format!("unsupported power `{view}`"));
+                }
+                let b = self.from_atom(base)?;
+                let mut out = TrigPoly::constant(n, Rational::one());
+                for _ in 0..*e.numer() {
+                    out = out.mul(&b);
+                }
+                Ok(out)
+            }
+            AtomView::Mul(m) => {
+                let mut out = TrigPoly::constant(n, Rational::one());
+                for f in m.iter() {
+                    out = out.mul(&self.from_atom(f)?);
+                }
+                Ok(out)
+            }
+            AtomView::Add(a) => {
+                let mut out = TrigPoly::zero(n);
+                for t in a.iter() {
+                    out = out.add(&self.from_atom(t)?);
+                }
+                Ok(out)
+            }
+        }
+    }
+
+    /// The total time derivative `dF/dt = Σₖ (∂F/∂qₖ) q̇ₖ + (∂F/∂q̇ₖ) q̈ₖ`, treating `q`, `q̇`
+    /// and `q̈` as independent symbols.
+    fn time_derivative(&self, f: &Atom, symbols: &Symbols) -> Atom {
+        let mut out = Atom::num(0);
+        for k in 0..self.n {
+            let qd = self.var(symbols.velocity(k));
+            let qdd = self.var(symbols.acceleration(k));
+            out = out
+                + f.derivative(self.angles[k]) * qd
+                + f.derivative(self.vars[symbols.velocity(k) as usize]) * qdd;
+        }
+        out
+    }
+}
+
+/// What the Euler–Lagrange step needs: the kinematics in canonical form.
+pub(crate) struct LagrangeInput {
+    pub symbols: Symbols,
+    pub com_x: Vec<TrigPoly>,
+    pub com_y: Vec<TrigPoly>,
+    pub link_angles: Vec<Angle>,
+    pub hang_depths: Vec<TrigPoly>,
+    /// For each joint, the link whose absolute rate is subtracted to get the joint's relative
+    /// rate (`None` for the first joint or relative coordinates).
+    pub joint_rates: Vec<Angle>,
+}
+
+/// The Euler–Lagrange step's results, in canonical form.
+pub(crate) struct LagrangeOutput {
+    /// `Qⱼ = d/dt ∂L/∂q̇ⱼ − ∂L/∂qⱼ + ∂R/∂q̇ⱼ`.
+    pub forces: Vec<TrigPoly>,
+    /// Kinetic energy `T`.
+    pub kinetic: TrigPoly,
+    /// Potential energy `U`, zero when hanging at `q = 0`.
+    pub potential: TrigPoly,
+    /// Rayleigh dissipation `R = ½ Σ bⱼ ωⱼ²`.
+    pub dissipation: TrigPoly,
+}
+
+/// Forms `T`, `U`, `R` and the generalized forces with Symbolica.
+pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, String> {
+    let symbols = &input.symbols;
+    let b = Bridge::new(symbols)?;
+    let n = b.n;
+    let half = Atom::num((1, 2));
+
+    // Kinetic energy T = Σ ½ mᵢ (ẋᵢ² + ẏᵢ²) + ½ Iᵢ φ̇ᵢ², with ẋ = Σₖ ∂x/∂qₖ q̇ₖ.
+    let mut kinetic = Atom::num(0);
+    for i in 0..n {
+        let x = b.to_atom(&input.com_x[i]);
+        let y = b.to_atom(&input.com_y[i]);
+        let xd = b.time_derivative(&x, symbols);
+        let yd = b.time_derivative(&y, symbols);
+        let rate = b.to_atom(&rate_poly(symbols, &input.link_angles[i]));
+        let m = b.var(symbols.param(Quantity::Mass, i));
+        let inertia = b.var(symbols.param(Quantity::Inertia, i));
+        kinetic = kinetic + &half * m * (&xd * &xd + &yd * &yd) + &half * inertia * (&rate * &rate);
+    }
+    // Canonical T: sin² + cos² collapses here, as `simplify(T)` does in the lecture.
+    let kinetic_c = b.from_atom(kinetic.as_view())?;
+    let kinetic = b.to_atom(&kinetic_c);
+
+    // Potential energy U = Σ mᵢ g (hᵢ + yᵢ), zero in the hanging configuration.
+    let g = b.var(symbols.gravity());
+    let mut potential = Atom::num(0);
+    for i in 0..n {
+        let m = b.var(symbols.param(Quantity::Mass, i));
+        let h = b.to_atom(&input.hang_depths[i]);
+        let y = b.to_atom(&input.com_y[i]);
+        potential = potential + m * &g * (h + y);
+    }
+    let potential_c = b.from_atom(potential.as_view())?;
+    let potential = b.to_atom(&potential_c);
+
+    // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the joints' relative rates ωⱼ.
+    let mut dissipation = Atom::num(0);
+    for (j, rate) in input.joint_rates.iter().enumerate() {
+        let bj = b.var(symbols.param(Quantity::Damping, j));
+        let w = b.to_atom(&rate_poly(symbols, rate));
+        dissipation = dissipation + &half * bj * (&w * &w);
+    }
+    let dissipation_c = b.from_atom(dissipation.as_view())?;
+
+    // Qⱼ = d/dt ∂L/∂q̇ⱼ − ∂L/∂qⱼ + ∂R/∂q̇ⱼ.
+    let lagrangian = &kinetic - &potential;
+    let mut forces = Vec::with_capacity(n);
+    for j in 0..n {
+        let qd = b.vars[symbols.velocity(j) as usize];
+        let momentum = lagrangian.derivative(qd);
+        let q = momentum_rate(&b, &momentum, symbols) - lagrangian.derivative(b.angles[j])
+            + dissipation.derivative(qd);
+        forces.push(b.from_atom(q.as_view())?);
+    }
+    Ok(LagrangeOutput {
+        forces,
+        kinetic: kinetic_c,
+        potential: potential_c,
+        dissipation: dissipation_c,
+    })
+}
+
+fn momentum_rate(b: &Bridge, momentum: &Atom, symbols: &Symbols) -> Atom {
+    b.time_derivative(momentum, symbols)
+}
+
+/// The rate `Σₖ aₖ q̇ₖ` of an angle `Σₖ aₖ qₖ`, as a polynomial in the velocities.
+pub(crate) fn rate_poly(symbols: &Symbols, a: &Angle) -> TrigPoly {
+    let mut p = TrigPoly::zero(symbols.n());
+    for (k, &c) in a.0.iter().enumerate() {
+        p.add_term(
+            Rational::from(i128::from(c)),
+            Trig::One,
+            Monomial::var(symbols.velocity(k), 1),
+        );
+    }
+    p
+}

@@ -1,0 +1,234 @@
+//! From a model to its equations of motion `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`.
+
+use armdyn_model::{AngleConvention, Model};
+use num_traits::One;
+
+use crate::bridge::{self, LagrangeInput};
+use crate::engine::{self, EngineError};
+use crate::kinematics::{Kinematics, Point};
+use crate::symbols::{Quantity, Symbols};
+use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly};
+
+/// A derivation failure.
+#[derive(Debug, Clone, thiserror::Error, PartialEq, Eq)]
+pub enum DeriveError {
+    /// Symbolica could not be used.
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    /// The model has no links.
+    #[error("model `{0}` has no links")]
+    NoLinks(String),
+    /// Symbolica returned an expression outside the canonical trigonometric form (a bug).
+    #[error("internal error in the derivation of `{model}`: {message}")]
+    Internal {
+        /// The model's name.
+        model: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// The equations of motion of an arm, with every parameter kept symbolic.
+///
+/// `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, where `D = ∂R/∂q̇` is the damping torque of the
+/// Rayleigh dissipation `R = ½ Σ bⱼ ωⱼ²` (`ωⱼ` the relative rate of joint `j`).
+#[derive(Clone, Debug)]
+pub struct Dynamics {
+    /// The model this was derived from; its values are the default parameter values.
+    pub model: Model,
+    /// The symbol table.
+    pub symbols: Symbols,
+    /// Generalized forces `Qⱼ = d/dt ∂L/∂q̇ⱼ − ∂L/∂qⱼ + ∂R/∂q̇ⱼ`.
+    pub forces: Vec<TrigPoly>,
+    /// Mass matrix `Mⱼₖ = ∂Qⱼ/∂q̈ₖ`, symmetric and positive definite.
+    pub mass_matrix: Vec<Vec<TrigPoly>>,
+    /// Coriolis and centrifugal vector `Cⱼ`, quadratic in `q̇`.
+    pub coriolis: Vec<TrigPoly>,
+    /// Christoffel-form matrix with `Cⱼₖ = Σᵢ cᵢⱼₖ q̇ᵢ`, `cᵢⱼₖ = ½(∂Mⱼₖ/∂qᵢ + ∂Mⱼᵢ/∂qₖ − ∂Mᵢₖ/∂qⱼ)`,
+    /// so that `C q̇ = c` and `Ṁ − 2C` is skew-symmetric.
+    pub coriolis_matrix: Vec<Vec<TrigPoly>>,
+    /// Gravity vector `Gⱼ = ∂U/∂qⱼ`.
+    pub gravity: Vec<TrigPoly>,
+    /// Damping torque `Dⱼ = ∂R/∂q̇ⱼ`.
+    pub damping: Vec<TrigPoly>,
+    /// Kinetic energy `T`.
+    pub kinetic: TrigPoly,
+    /// Potential energy `U` (zero when hanging straight down).
+    pub potential: TrigPoly,
+    /// Rayleigh dissipation function `R`.
+    pub dissipation: TrigPoly,
+    /// Joint positions: the base, each following joint, and last the hand.
+    pub joints: Vec<Point>,
+    /// Centre-of-mass position of each link.
+    pub coms: Vec<Point>,
+    /// Hand position `H(q)` (the end of the last link).
+    pub hand: Point,
+    /// Hand Jacobian `J = ∂H/∂q` as rows `[∂Hx/∂q, ∂Hy/∂q]`, so that `Ḣ = J q̇`.
+    pub jacobian: [Vec<TrigPoly>; 2],
+    /// Its time derivative `J̇ = Σᵢ ∂J/∂qᵢ q̇ᵢ`, so that `Ḧ = J̇ q̇ + J q̈`.
+    pub jacobian_dot: [Vec<TrigPoly>; 2],
+}
+
+/// Derives the equations of motion of `model` (Euler–Lagrange, with Symbolica).
+///
+/// Safe to call from any thread: Symbolica work is serialized through one worker thread and a
+/// cross-process lock (see [`crate::engine`]).
+pub fn derive(model: &Model) -> Result<Dynamics, DeriveError> {
+    let n = model.links.len();
+    if n == 0 {
+        return Err(DeriveError::NoLinks(model.name.clone()));
+    }
+    let symbols = Symbols::new(model);
+    let kin = Kinematics::new(&symbols, model.angles);
+    let joint_rates: Vec<Angle> = (0..n)
+        .map(|j| match model.angles {
+            AngleConvention::Relative => Angle::joint(n, j),
+            AngleConvention::Absolute => {
+                let mut a = Angle::joint(n, j);
+                if j > 0 {
+                    a.0[j - 1] = -1;
+                }
+                a
+            }
+        })
+        .collect();
+    let input = LagrangeInput {
+        symbols: symbols.clone(),
+        com_x: kin.coms.iter().map(|p| p.x.clone()).collect(),
+        com_y: kin.coms.iter().map(|p| p.y.clone()).collect(),
+        link_angles: kin.link_angles.clone(),
+        hang_depths: kin.hang_depths.clone(),
+        joint_rates,
+    };
+    let internal = |message: String| DeriveError::Internal {
+        model: model.name.clone(),
+        message,
+    };
+    let out = engine::run(move || bridge::euler_lagrange(&input))?.map_err(internal)?;
+
+    let split = split_forces(&symbols, &out.forces);
+    let coriolis_matrix = christoffel(&symbols, &split.mass_matrix);
+    let hand = kin.hand().clone();
+    let jacobian = [
+        (0..n)
+            .map(|k| hand.x.derivative_angle(k))
+            .collect::<Vec<_>>(),
+        (0..n)
+            .map(|k| hand.y.derivative_angle(k))
+            .collect::<Vec<_>>(),
+    ];
+    let jacobian_dot = [
+        jacobian[0]
+            .iter()
+            .map(|e| angle_rate(&symbols, e))
+            .collect(),
+        jacobian[1]
+            .iter()
+            .map(|e| angle_rate(&symbols, e))
+            .collect(),
+    ];
+    Ok(Dynamics {
+        model: model.clone(),
+        symbols,
+        forces: out.forces,
+        mass_matrix: split.mass_matrix,
+        coriolis: split.coriolis,
+        coriolis_matrix,
+        gravity: split.gravity,
+        damping: split.damping,
+        kinetic: out.kinetic,
+        potential: out.potential,
+        dissipation: out.dissipation,
+        joints: kin.joints.clone(),
+        coms: kin.coms.clone(),
+        hand,
+        jacobian,
+        jacobian_dot,
+    })
+}
+
+struct Split {
+    mass_matrix: Vec<Vec<TrigPoly>>,
+    coriolis: Vec<TrigPoly>,
+    gravity: Vec<TrigPoly>,
+    damping: Vec<TrigPoly>,
+}
+
+/// Splits `Qⱼ` into `Mⱼₖ = ∂Qⱼ/∂q̈ₖ`, `Dⱼ` (terms with a damping coefficient), `Gⱼ` (terms
+/// free of `q̇` and `q̈`) and `Cⱼ` (the rest).
+fn split_forces(symbols: &Symbols, forces: &[TrigPoly]) -> Split {
+    let n = symbols.n();
+    let mut split = Split {
+        mass_matrix: Vec::with_capacity(n),
+        coriolis: Vec::with_capacity(n),
+        gravity: Vec::with_capacity(n),
+        damping: Vec::with_capacity(n),
+    };
+    for q in forces {
+        split.mass_matrix.push(
+            (0..n)
+                .map(|k| q.derivative_var(symbols.acceleration(k)))
+                .collect(),
+        );
+        let has_acc = |m: &Monomial| m.contains_any(|v| symbols.is_acceleration(v));
+        let has_vel = |m: &Monomial| m.contains_any(|v| symbols.is_velocity(v));
+        let has_damping =
+            |m: &Monomial| m.contains_any(|v| symbols.is_quantity(v, Quantity::Damping));
+        split
+            .damping
+            .push(q.filter(|_, m| !has_acc(m) && has_damping(m)));
+        split
+            .gravity
+            .push(q.filter(|_, m| !has_acc(m) && !has_vel(m)));
+        split
+            .coriolis
+            .push(q.filter(|_, m| !has_acc(m) && has_vel(m) && !has_damping(m)));
+    }
+    split
+}
+
+/// `Σᵢ (∂e/∂qᵢ) q̇ᵢ`, the time derivative of an expression in `q` alone.
+pub(crate) fn angle_rate(symbols: &Symbols, e: &TrigPoly) -> TrigPoly {
+    let n = symbols.n();
+    let mut out = TrigPoly::zero(n);
+    for i in 0..n {
+        let qd = TrigPoly::term(
+            n,
+            Rational::one(),
+            Trig::One,
+            Monomial::var(symbols.velocity(i), 1),
+        );
+        out = out.add(&e.derivative_angle(i).mul(&qd));
+    }
+    out
+}
+
+/// Christoffel-form Coriolis matrix `Cⱼₖ = Σᵢ ½(∂Mⱼₖ/∂qᵢ + ∂Mⱼᵢ/∂qₖ − ∂Mᵢₖ/∂qⱼ) q̇ᵢ`.
+fn christoffel(symbols: &Symbols, m: &[Vec<TrigPoly>]) -> Vec<Vec<TrigPoly>> {
+    let n = symbols.n();
+    let half = Rational::new(1, 2);
+    (0..n)
+        .map(|j| {
+            (0..n)
+                .map(|k| {
+                    let mut c = TrigPoly::zero(n);
+                    for i in 0..n {
+                        let cijk = m[j][k]
+                            .derivative_angle(i)
+                            .add(&m[j][i].derivative_angle(k))
+                            .sub(&m[i][k].derivative_angle(j))
+                            .scale(half);
+                        let qd = TrigPoly::term(
+                            n,
+                            Rational::one(),
+                            Trig::One,
+                            Monomial::var(symbols.velocity(i), 1),
+                        );
+                        c = c.add(&cijk.mul(&qd));
+                    }
+                    c
+                })
+                .collect()
+        })
+        .collect()
+}

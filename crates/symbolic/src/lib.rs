@@ -1,0 +1,22 @@
+//! Symbolic Euler–Lagrange derivation of planar arm dynamics.
+//!
+//! [`derive`] takes a validated [`armdyn_model::Model`], forms the kinetic energy `T`, the
+//! potential energy `U` and the Rayleigh dissipation `R`, differentiates the Lagrangian
+//! `L = T − U` with Symbolica and returns the equations of motion
+//! `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in a canonical trigonometric form ([`trig`]), with
+//! every parameter symbolic. [`print`] writes them as the lectures do.
+//!
+//! This is the only crate of armdyn that uses Symbolica; all its use goes through
+//! [`engine`], which keeps to Symbolica's unlicensed terms (one thread per user).
+
+mod bridge;
+pub mod derive;
+pub mod engine;
+pub mod kinematics;
+pub mod print;
+pub mod symbols;
+pub mod trig;
+
+pub use derive::{DeriveError, Dynamics, derive};
+pub use symbols::{Kind, Quantity, Symbols};
+pub use trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var};

@@ -1,0 +1,204 @@
+//! The symbols of a derivation: parameters, joint velocities and joint accelerations.
+//!
+//! Joint angles `q₁ … qₙ` appear only inside trigonometric factors (see [`crate::trig`]); every
+//! other symbol is a polynomial variable with an index [`Var`]. The order is fixed: `g`, then
+//! for each link `m, l, r, I, b`, then `q̇₁ … q̇ₙ`, then `q̈₁ … q̈ₙ`.
+
+use armdyn_model::Model;
+use serde::Serialize;
+
+use crate::trig::Var;
+
+/// The physical quantity a parameter stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Quantity {
+    /// Link mass `mᵢ` (kg).
+    Mass,
+    /// Link length `lᵢ` (m).
+    Length,
+    /// Distance `rᵢ` of the link's centre of mass from its proximal joint (m).
+    Com,
+    /// Moment of inertia `Iᵢ` about the link's centre of mass (kg·m²).
+    Inertia,
+    /// Viscous damping `bᵢ` at the link's joint (N·m·s/rad).
+    Damping,
+    /// Gravitational acceleration `g` along −y (m/s²).
+    Gravity,
+}
+
+impl Quantity {
+    /// The letter used for the quantity in printed equations.
+    pub fn letter(self) -> &'static str {
+        match self {
+            Quantity::Mass => "m",
+            Quantity::Length => "l",
+            Quantity::Com => "r",
+            Quantity::Inertia => "I",
+            Quantity::Damping => "b",
+            Quantity::Gravity => "g",
+        }
+    }
+}
+
+/// What a polynomial variable stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A model parameter; `link` is 0-based, `None` for gravity.
+    Param {
+        /// The quantity.
+        quantity: Quantity,
+        /// 0-based link index, `None` for gravity.
+        link: Option<usize>,
+    },
+    /// The joint velocity `q̇ⱼ` (0-based `j`).
+    Velocity(usize),
+    /// The joint acceleration `q̈ⱼ` (0-based `j`).
+    Acceleration(usize),
+}
+
+/// The symbol table of a derivation for an `n`-link model.
+#[derive(Clone, Debug)]
+pub struct Symbols {
+    n: usize,
+    kinds: Vec<Kind>,
+    values: Vec<f64>,
+}
+
+const PER_LINK: [Quantity; 5] = [
+    Quantity::Mass,
+    Quantity::Length,
+    Quantity::Com,
+    Quantity::Inertia,
+    Quantity::Damping,
+];
+
+impl Symbols {
+    /// The symbols of `model`, with the model's parameter values kept alongside.
+    pub fn new(model: &Model) -> Symbols {
+        let n = model.links.len();
+        let mut kinds = vec![Kind::Param {
+            quantity: Quantity::Gravity,
+            link: None,
+        }];
+        let mut values = vec![model.gravity];
+        for (i, link) in model.links.iter().enumerate() {
+            for quantity in PER_LINK {
+                kinds.push(Kind::Param {
+                    quantity,
+                    link: Some(i),
+                });
+                values.push(match quantity {
+                    Quantity::Mass => link.mass,
+                    Quantity::Length => link.length,
+                    Quantity::Com => link.com,
+                    Quantity::Inertia => link.inertia,
+                    Quantity::Damping => link.damping,
+                    Quantity::Gravity => model.gravity,
+                });
+            }
+        }
+        kinds.extend((0..n).map(Kind::Velocity));
+        kinds.extend((0..n).map(Kind::Acceleration));
+        values.extend(std::iter::repeat_n(0.0, 2 * n));
+        Symbols { n, kinds, values }
+    }
+
+    /// Number of links (degrees of freedom).
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of polynomial variables.
+    pub fn len(&self) -> usize {
+        self.kinds.len()
+    }
+
+    /// Whether there are no variables (never: gravity is always present).
+    pub fn is_empty(&self) -> bool {
+        self.kinds.is_empty()
+    }
+
+    /// The kind of variable `v`.
+    pub fn kind(&self, v: Var) -> Kind {
+        self.kinds[v as usize]
+    }
+
+    /// All variables in order.
+    pub fn vars(&self) -> impl Iterator<Item = (Var, Kind)> + '_ {
+        self.kinds.iter().enumerate().map(|(i, k)| (i as Var, *k))
+    }
+
+    /// The gravity variable `g`.
+    pub fn gravity(&self) -> Var {
+        0
+    }
+
+    /// The parameter `quantity` of 0-based link `i`.
+    pub fn param(&self, quantity: Quantity, i: usize) -> Var {
+        let offset = PER_LINK.iter().position(|q| *q == quantity).unwrap_or(0);
+        (1 + 5 * i + offset) as Var
+    }
+
+    /// The joint velocity `q̇ⱼ` (0-based).
+    pub fn velocity(&self, j: usize) -> Var {
+        (1 + 5 * self.n + j) as Var
+    }
+
+    /// The joint acceleration `q̈ⱼ` (0-based).
+    pub fn acceleration(&self, j: usize) -> Var {
+        (1 + 6 * self.n + j) as Var
+    }
+
+    /// Whether `v` is a joint velocity.
+    pub fn is_velocity(&self, v: Var) -> bool {
+        matches!(self.kind(v), Kind::Velocity(_))
+    }
+
+    /// Whether `v` is a joint acceleration.
+    pub fn is_acceleration(&self, v: Var) -> bool {
+        matches!(self.kind(v), Kind::Acceleration(_))
+    }
+
+    /// Whether `v` is a parameter of the given quantity.
+    pub fn is_quantity(&self, v: Var, quantity: Quantity) -> bool {
+        matches!(self.kind(v), Kind::Param { quantity: q, .. } if q == quantity)
+    }
+
+    /// Whether `v` is a model parameter.
+    pub fn is_param(&self, v: Var) -> bool {
+        matches!(self.kind(v), Kind::Param { .. })
+    }
+
+    /// The plain ASCII name of `v`: `g`, `m1`, `l1`, `r1`, `I1`, `b1`, `qd1`, `qdd1`.
+    pub fn name(&self, v: Var) -> String {
+        match self.kind(v) {
+            Kind::Param { quantity, link } => match link {
+                Some(i) => format!("{}{}", quantity.letter(), i + 1),
+                None => quantity.letter().to_string(),
+            },
+            Kind::Velocity(j) => format!("qd{}", j + 1),
+            Kind::Acceleration(j) => format!("qdd{}", j + 1),
+        }
+    }
+
+    /// The ASCII name of the joint angle `qⱼ` (0-based): `q1`, `q2`, ….
+    pub fn angle_name(j: usize) -> String {
+        format!("q{}", j + 1)
+    }
+
+    /// The model's value of every variable (velocities and accelerations are 0).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// A full variable vector: the model's parameters with the given velocities and
+    /// accelerations.
+    pub fn state_values(&self, qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        let mut v = self.values.clone();
+        let base = 1 + 5 * self.n;
+        v[base..base + self.n].copy_from_slice(&qd[..self.n]);
+        v[base + self.n..base + 2 * self.n].copy_from_slice(&qdd[..self.n]);
+        v
+    }
+}
