@@ -20,6 +20,6 @@ fn main() {
     for (j, e) in d.damping.iter().enumerate() {
         println!("D{} = {}", j + 1, p.expr(e, Grouping::ByTrig));
     }
-    println!("T = {}", p.expr(&d.kinetic, Grouping::ByTrig));
+    println!("T = {}", p.expr(&d.kinetic, Grouping::ByMotion));
     println!("U = {}", p.expr(&d.potential, Grouping::ByTrig));
 }

@@ -232,3 +232,83 @@ fn christoffel(symbols: &Symbols, m: &[Vec<TrigPoly>]) -> Vec<Vec<TrigPoly>> {
         })
         .collect()
 }
+
+/// The equations of motion evaluated at one state, with the model's parameter values.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Evaluation {
+    /// `M(q)`.
+    #[serde(rename = "M")]
+    pub mass_matrix: Vec<Vec<f64>>,
+    /// `C(q, q̇)`.
+    #[serde(rename = "C")]
+    pub coriolis: Vec<f64>,
+    /// `G(q)`.
+    #[serde(rename = "G")]
+    pub gravity: Vec<f64>,
+    /// `D(q̇) = ∂R/∂q̇`.
+    pub damping: Vec<f64>,
+    /// `τ = M q̈ + C + G + D`.
+    pub tau: Vec<f64>,
+}
+
+/// A state whose vectors do not have one entry per joint.
+#[derive(Debug, Clone, thiserror::Error, PartialEq, Eq)]
+#[error("`{name}` has {got} entries, but the model has {expected} joints")]
+pub struct StateLengthError {
+    /// Which vector (`q`, `qd` or `qdd`).
+    pub name: &'static str,
+    /// Its length.
+    pub got: usize,
+    /// The number of joints.
+    pub expected: usize,
+}
+
+impl Dynamics {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.symbols.n()
+    }
+
+    /// Evaluates `M`, `C`, `G`, `D` and `τ = M q̈ + C + G + D` at `(q, q̇, q̈)` (radians,
+    /// rad/s, rad/s²) with the model's parameter values.
+    pub fn evaluate(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<Evaluation, StateLengthError> {
+        let n = self.dof();
+        for (name, v) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+            if v.len() != n {
+                return Err(StateLengthError {
+                    name,
+                    got: v.len(),
+                    expected: n,
+                });
+            }
+        }
+        let vars = self.symbols.state_values(qd, qdd);
+        let ev = |p: &TrigPoly| p.eval(&vars, q);
+        let mass_matrix: Vec<Vec<f64>> = self
+            .mass_matrix
+            .iter()
+            .map(|r| r.iter().map(ev).collect())
+            .collect();
+        let coriolis: Vec<f64> = self.coriolis.iter().map(ev).collect();
+        let gravity: Vec<f64> = self.gravity.iter().map(ev).collect();
+        let damping: Vec<f64> = self.damping.iter().map(ev).collect();
+        let tau = (0..n)
+            .map(|j| {
+                let inertial: f64 = (0..n).map(|k| mass_matrix[j][k] * qdd[k]).sum();
+                inertial + coriolis[j] + gravity[j] + damping[j]
+            })
+            .collect();
+        Ok(Evaluation {
+            mass_matrix,
+            coriolis,
+            gravity,
+            damping,
+            tau,
+        })
+    }
+}

@@ -12,6 +12,7 @@
 mod bridge;
 pub mod derive;
 pub mod engine;
+pub mod equations;
 pub mod kinematics;
 pub mod print;
 pub mod symbols;

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use num_traits::{One, Signed};
 
 use crate::symbols::{Kind, Quantity, Symbols};
-use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var};
+use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var, rational_to_f64};
 
 /// Output syntax.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,14 +28,47 @@ pub enum Grouping {
     /// Collect terms by link mass (used for mass-matrix entries).
     ByMass,
     /// Collect terms by trigonometric factor and velocity monomial, factoring out the common
-    /// parameters (used for C, G and energies).
+    /// parameters (used for C and G).
     ByTrig,
+    /// Collect terms by velocity monomial, each coefficient grouped by mass (used for the
+    /// kinetic energy `T = ½ q̇ᵀ M q̇`).
+    ByMotion,
+}
+
+/// A printed coefficient: exact, or a model value substituted in.
+#[derive(Clone, Copy, Debug)]
+enum Coeff {
+    Exact(Rational),
+    Float(f64),
+}
+
+impl Coeff {
+    fn is_negative(&self) -> bool {
+        match self {
+            Coeff::Exact(c) => c.is_negative(),
+            Coeff::Float(x) => *x < 0.0,
+        }
+    }
+
+    fn abs(&self) -> Coeff {
+        match self {
+            Coeff::Exact(c) => Coeff::Exact(c.abs()),
+            Coeff::Float(x) => Coeff::Float(x.abs()),
+        }
+    }
+
+    fn neg(&self) -> Coeff {
+        match self {
+            Coeff::Exact(c) => Coeff::Exact(-c),
+            Coeff::Float(x) => Coeff::Float(-x),
+        }
+    }
 }
 
 /// A product `coeff · Π factors` in a printed sum.
 #[derive(Clone, Debug)]
 struct Term {
-    coeff: Rational,
+    coeff: Coeff,
     factors: Vec<Factor>,
 }
 
@@ -200,6 +233,7 @@ impl<'a> Printer<'a> {
         let terms = match grouping {
             Grouping::ByMass => self.group_by_mass(poly),
             Grouping::ByTrig => self.group_by_trig(poly),
+            Grouping::ByMotion => self.group_by_motion(poly),
         };
         self.sum(&terms)
     }
@@ -218,10 +252,7 @@ impl<'a> Printer<'a> {
                 t.factors.push(acc);
                 terms.push(t);
             } else {
-                terms.push(Term {
-                    coeff: Rational::one(),
-                    factors: vec![Factor::Group(inner), acc],
-                });
+                terms.push(grouped(vec![], inner, vec![acc]));
             }
         }
         for part in rest {
@@ -241,7 +272,10 @@ impl<'a> Printer<'a> {
         if *t != Trig::One {
             factors.push(Factor::Trig(t.clone()));
         }
-        Term { coeff: c, factors }
+        Term {
+            coeff: Coeff::Exact(c),
+            factors,
+        }
     }
 
     fn mass_of(&self, m: &Monomial) -> Option<Var> {
@@ -279,13 +313,48 @@ impl<'a> Printer<'a> {
                     t.factors.push(Factor::Var(mass, 1));
                     terms.push(t);
                 }
-                _ => terms.push(Term {
-                    coeff: Rational::one(),
-                    factors: vec![Factor::Var(mass, 1), Factor::Group(inner_terms)],
-                }),
+                _ => terms.push(grouped(vec![Factor::Var(mass, 1)], inner_terms, vec![])),
             }
         }
         terms
+    }
+
+    fn group_by_motion(&self, poly: &TrigPoly) -> Vec<Term> {
+        let mut groups: BTreeMap<Monomial, TrigPoly> = BTreeMap::new();
+        for (t, m, c) in poly.terms() {
+            let (params, motion): (Vec<_>, Vec<_>) =
+                m.0.iter().partition(|(v, _)| self.symbols.is_param(*v));
+            groups
+                .entry(Monomial(motion))
+                .or_insert_with(|| TrigPoly::zero(poly.n()))
+                .add_term(*c, t.clone(), Monomial(params));
+        }
+        let mut groups: Vec<_> = groups.into_iter().collect();
+        groups.sort_by_key(|(m, _)| std::cmp::Reverse(self.motion_key(m)));
+        let mut terms = Vec::new();
+        for (motion, inner) in groups {
+            let motion: Vec<Factor> = motion.0.iter().map(|&(v, e)| Factor::Var(v, e)).collect();
+            let inner = self.group_by_mass(&inner);
+            match inner.as_slice() {
+                [single] => {
+                    let mut t = single.clone();
+                    t.factors.extend(motion);
+                    terms.push(t);
+                }
+                _ => terms.push(grouped(vec![], inner, motion)),
+            }
+        }
+        terms
+    }
+
+    /// Dense exponent vector of a velocity/acceleration monomial, for ordering `θ̇₁²`,
+    /// `θ̇₁·θ̇₂`, `θ̇₂²`.
+    fn motion_key(&self, m: &Monomial) -> Vec<u32> {
+        let n = self.symbols.n();
+        (0..n)
+            .flat_map(|j| [self.symbols.acceleration(j), self.symbols.velocity(j)])
+            .map(|v| m.degree_in(v))
+            .collect()
     }
 
     fn group_by_trig(&self, poly: &TrigPoly) -> Vec<Term> {
@@ -309,7 +378,10 @@ impl<'a> Printer<'a> {
                     factors.push(Factor::Trig(trig));
                 }
                 factors.extend(motion_factors);
-                terms.push(Term { coeff: *c, factors });
+                terms.push(Term {
+                    coeff: Coeff::Exact(*c),
+                    factors,
+                });
                 continue;
             }
             // Common parameter factor: the minimum exponent of every shared variable.
@@ -338,12 +410,7 @@ impl<'a> Printer<'a> {
             if trig != Trig::One {
                 factors.push(Factor::Trig(trig));
             }
-            factors.push(Factor::Group(inner));
-            factors.extend(motion_factors);
-            terms.push(Term {
-                coeff: Rational::one(),
-                factors,
-            });
+            terms.push(grouped(factors, inner, motion_factors.collect()));
         }
         terms
     }
@@ -385,7 +452,7 @@ impl<'a> Printer<'a> {
         out
     }
 
-    fn product(&self, coeff: &Rational, factors: &[Factor]) -> String {
+    fn product(&self, coeff: &Coeff, factors: &[Factor]) -> String {
         let mut sorted: Vec<&Factor> = factors.iter().collect();
         sorted.sort_by_key(|f| self.factor_rank(f));
         let mut parts: Vec<String> = sorted
@@ -402,8 +469,16 @@ impl<'a> Printer<'a> {
                 }
             })
             .collect();
-        let numer = *coeff.numer();
-        let denom = *coeff.denom();
+        let (numer, denom) = match coeff {
+            Coeff::Float(x) => {
+                let shown = format_float(*x);
+                if shown != "1" || parts.is_empty() {
+                    parts.insert(0, shown);
+                }
+                return parts.join(self.times());
+            }
+            Coeff::Exact(c) => (*c.numer(), *c.denom()),
+        };
         if self.syntax == Syntax::Sympy {
             // `x*y/2` keeps SymPy exact; a bare `1/2` would be a Python float.
             if parts.is_empty() {
@@ -437,5 +512,110 @@ impl<'a> Printer<'a> {
             parts.insert(0, n);
         }
         parts.join(self.times())
+    }
+
+    /// Prints `poly` with the model's parameter values substituted (`--numeric`): terms are
+    /// collected by trigonometric factor and velocity monomial, coefficients printed as the
+    /// shortest decimal that reads back as the same `f64`.
+    pub fn numeric(&self, poly: &TrigPoly) -> String {
+        self.sum(&self.numeric_terms(poly))
+    }
+
+    fn numeric_terms(&self, poly: &TrigPoly) -> Vec<Term> {
+        let values = self.symbols.values();
+        let mut groups: BTreeMap<(Trig, Monomial), f64> = BTreeMap::new();
+        for (t, m, c) in poly.terms() {
+            let (params, motion): (Vec<_>, Vec<_>) =
+                m.0.iter().partition(|(v, _)| self.symbols.is_param(*v));
+            let value = rational_to_f64(c) * Monomial(params).eval(values);
+            *groups.entry((t.clone(), Monomial(motion))).or_insert(0.0) += value;
+        }
+        groups
+            .into_iter()
+            .filter(|(_, c)| *c != 0.0)
+            .map(|((t, m), c)| {
+                let mut factors: Vec<Factor> =
+                    m.0.iter().map(|&(v, e)| Factor::Var(v, e)).collect();
+                if t != Trig::One {
+                    factors.push(Factor::Trig(t));
+                }
+                Term {
+                    coeff: Coeff::Float(c),
+                    factors,
+                }
+            })
+            .collect()
+    }
+
+    /// Prints a generalized force with the model's values substituted.
+    pub fn numeric_force(&self, m_row: &[TrigPoly], rest: &[&TrigPoly]) -> String {
+        let mut terms = Vec::new();
+        for (k, mjk) in m_row.iter().enumerate() {
+            let inner = self.numeric_terms(mjk);
+            let acc = Factor::Var(self.symbols.acceleration(k), 1);
+            match inner.as_slice() {
+                [] => {}
+                [single] => {
+                    let mut t = single.clone();
+                    t.factors.push(acc);
+                    terms.push(t);
+                }
+                _ => terms.push(grouped(vec![], inner, vec![acc])),
+            }
+        }
+        for part in rest {
+            terms.extend(self.numeric_terms(part));
+        }
+        self.sum(&terms)
+    }
+}
+
+/// The shortest decimal that reads back as the same `f64`.
+pub fn format_float(x: f64) -> String {
+    format!("{x}")
+}
+
+/// Wraps `inner` as a parenthesised factor next to `outer`, pulling out a common rational
+/// factor and an overall minus sign: `-a·x - b·x` prints as `−x·(a + b)`.
+fn grouped(mut outer: Vec<Factor>, mut inner: Vec<Term>, outer_last: Vec<Factor>) -> Term {
+    let exact: Option<Vec<Rational>> = inner
+        .iter()
+        .map(|t| match t.coeff {
+            Coeff::Exact(c) => Some(c),
+            Coeff::Float(_) => None,
+        })
+        .collect();
+    let mut common = Rational::one();
+    if let Some(cs) = exact {
+        let gcd = |mut a: i128, mut b: i128| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a.abs()
+        };
+        let num = cs.iter().fold(0, |g, c| gcd(g, *c.numer()));
+        let den = cs.iter().fold(1, |l, c| l / gcd(l, *c.denom()) * c.denom());
+        if num != 0 {
+            common = Rational::new(num, den);
+        }
+        if cs.iter().all(|c| c.is_negative()) {
+            common = -common;
+        }
+        for t in &mut inner {
+            if let Coeff::Exact(c) = t.coeff {
+                t.coeff = Coeff::Exact(c / common);
+            }
+        }
+    } else if inner.iter().all(|t| t.coeff.is_negative()) {
+        common = -common;
+        for t in &mut inner {
+            t.coeff = t.coeff.neg();
+        }
+    }
+    outer.push(Factor::Group(inner));
+    outer.extend(outer_last);
+    Term {
+        coeff: Coeff::Exact(common),
+        factors: outer,
     }
 }

@@ -1,0 +1,308 @@
+//! Whole-derivation reports: the equations of motion as the lectures print them (Unicode,
+//! LaTeX), as a SymPy script, and as JSON.
+
+use serde_json::{Value, json};
+
+use crate::derive::Dynamics;
+use crate::print::{Grouping, Printer, Syntax};
+use crate::symbols::{Kind, Quantity};
+use crate::trig::TrigPoly;
+
+/// Output format of [`render`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Unicode, as the lectures print the equations.
+    Unicode,
+    /// A LaTeX `aligned` block.
+    Latex,
+    /// A Python script defining the SymPy symbols and `M`, `C`, `G`, `D`, `T`, `U`.
+    Sympy,
+    /// One JSON object (see [`to_json`]).
+    Json,
+}
+
+fn has_damping(d: &Dynamics) -> bool {
+    d.model.links.iter().any(|l| l.damping != 0.0)
+}
+
+/// Renders the equations of motion. With `numeric`, the model's parameter values are
+/// substituted (JSON always stays symbolic and lists the values).
+pub fn render(d: &Dynamics, format: Format, numeric: bool) -> String {
+    match format {
+        Format::Unicode => text(d, Syntax::Unicode, numeric),
+        Format::Latex => text(d, Syntax::Latex, numeric),
+        Format::Sympy => sympy(d, numeric),
+        Format::Json => serde_json::to_string_pretty(&to_json(d)).unwrap_or_default() + "\n",
+    }
+}
+
+fn show(p: &Printer<'_>, e: &TrigPoly, g: Grouping, numeric: bool) -> String {
+    if numeric { p.numeric(e) } else { p.expr(e, g) }
+}
+
+fn text(d: &Dynamics, syntax: Syntax, numeric: bool) -> String {
+    let p = Printer::new(&d.symbols, syntax);
+    let n = d.symbols.n();
+    let damped = has_damping(d);
+    let latex = syntax == Syntax::Latex;
+    let (eq, sep, open, close) = if latex {
+        (" &= ", " \\\\\n", "\\begin{aligned}\n", "\\end{aligned}\n")
+    } else {
+        (" = ", "\n", "", "")
+    };
+    let mut lines: Vec<String> = Vec::new();
+    let mut blocks: Vec<Vec<String>> = Vec::new();
+    for j in 0..n {
+        let mut rest = vec![&d.coriolis[j], &d.gravity[j]];
+        if damped {
+            rest.push(&d.damping[j]);
+        }
+        let rhs = if numeric {
+            p.numeric_force(&d.mass_matrix[j], &rest)
+        } else {
+            p.generalized_force(&d.mass_matrix[j], &rest)
+        };
+        lines.push(format!("{}{eq}{rhs}", p.indexed("Q", &[j + 1])));
+    }
+    blocks.push(std::mem::take(&mut lines));
+    for j in 0..n {
+        for k in j..n {
+            let name = if j == k {
+                p.indexed("M", &[j + 1, k + 1])
+            } else {
+                let joiner = if latex { " = " } else { " = " };
+                format!(
+                    "{}{joiner}{}",
+                    p.indexed("M", &[j + 1, k + 1]),
+                    p.indexed("M", &[k + 1, j + 1])
+                )
+            };
+            lines.push(format!(
+                "{name}{eq}{}",
+                show(&p, &d.mass_matrix[j][k], Grouping::ByMass, numeric)
+            ));
+        }
+    }
+    blocks.push(std::mem::take(&mut lines));
+    let vectors: [(&str, &Vec<TrigPoly>, bool); 3] = [
+        ("C", &d.coriolis, true),
+        ("G", &d.gravity, true),
+        ("D", &d.damping, damped),
+    ];
+    for (name, v, shown) in vectors {
+        if !shown {
+            continue;
+        }
+        for (j, e) in v.iter().enumerate() {
+            lines.push(format!(
+                "{}{eq}{}",
+                p.indexed(name, &[j + 1]),
+                show(&p, e, Grouping::ByTrig, numeric)
+            ));
+        }
+        blocks.push(std::mem::take(&mut lines));
+    }
+    lines.push(format!(
+        "T{eq}{}",
+        show(&p, &d.kinetic, Grouping::ByMotion, numeric)
+    ));
+    lines.push(format!(
+        "U{eq}{}",
+        show(&p, &d.potential, Grouping::ByTrig, numeric)
+    ));
+    blocks.push(lines);
+
+    let model = &d.model;
+    let mut out = String::new();
+    if latex {
+        out.push_str(&format!("% {}: equations of motion (armdyn)\n", model.name));
+        out.push_str(open);
+        let all: Vec<String> = blocks.into_iter().flatten().collect();
+        out.push_str(&all.join(sep));
+        out.push('\n');
+        out.push_str(close);
+        return out;
+    }
+    let theta = if model.angles == armdyn_model::AngleConvention::Relative {
+        "relative joint angles, θ₁ from the −y axis"
+    } else {
+        "absolute link angles, each from the −y axis"
+    };
+    out.push_str(&format!(
+        "{}: {} link{}, {theta}, gravity along −y\n",
+        model.name,
+        n,
+        if n == 1 { "" } else { "s" }
+    ));
+    out.push_str(&format!(
+        "Q = M(θ)·θ̈ + C(θ, θ̇) + G(θ){}\n",
+        if damped { " + D(θ̇)" } else { "" }
+    ));
+    if numeric {
+        out.push_str(&format!("with {}\n", parameter_line(d)));
+    }
+    for b in blocks {
+        out.push('\n');
+        out.push_str(&b.join(sep));
+        out.push('\n');
+    }
+    out
+}
+
+fn unit(q: Quantity) -> &'static str {
+    match q {
+        Quantity::Mass => "kg",
+        Quantity::Length | Quantity::Com => "m",
+        Quantity::Inertia => "kg·m²",
+        Quantity::Damping => "N·m·s/rad",
+        Quantity::Gravity => "m/s²",
+    }
+}
+
+fn parameter_line(d: &Dynamics) -> String {
+    let p = Printer::new(&d.symbols, Syntax::Unicode);
+    d.symbols
+        .vars()
+        .filter_map(|(v, k)| match k {
+            Kind::Param { quantity, .. } => Some(format!(
+                "{} = {} {}",
+                p.var(v),
+                d.symbols.values()[v as usize],
+                unit(quantity)
+            )),
+            _ => None,
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn sympy(d: &Dynamics, numeric: bool) -> String {
+    let p = Printer::new(&d.symbols, Syntax::Sympy);
+    let n = d.symbols.n();
+    let names = |f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<Vec<_>>();
+    let q = names(&|j| format!("q{}", j + 1));
+    let qd = names(&|j| format!("qd{}", j + 1));
+    let qdd = names(&|j| format!("qdd{}", j + 1));
+    let params: Vec<String> = d
+        .symbols
+        .vars()
+        .filter(|(v, _)| d.symbols.is_param(*v))
+        .map(|(v, _)| d.symbols.name(v))
+        .collect();
+    let sym_line = |names: &[String]| {
+        format!(
+            "{}{} = symbols('{}')",
+            names.join(", "),
+            if names.len() == 1 { "," } else { "" },
+            names.join(" ")
+        )
+    };
+    let mut out = String::new();
+    out.push_str(&format!(
+        "# {}: equations of motion Q = M*qdd + C + G + D, derived by armdyn.\n",
+        d.model.name
+    ));
+    out.push_str("from sympy import Matrix, Rational, cos, sin, symbols\n\n");
+    out.push_str(&sym_line(&q));
+    out.push('\n');
+    out.push_str(&sym_line(&qd));
+    out.push('\n');
+    out.push_str(&sym_line(&qdd));
+    out.push('\n');
+    if !numeric {
+        out.push_str(&sym_line(&params));
+        out.push('\n');
+        out.push_str("# model values:\nvalues = {");
+        let vals: Vec<String> = d
+            .symbols
+            .vars()
+            .filter(|(v, _)| d.symbols.is_param(*v))
+            .map(|(v, _)| {
+                format!(
+                    "{}: {:?}",
+                    d.symbols.name(v),
+                    d.symbols.values()[v as usize]
+                )
+            })
+            .collect();
+        out.push_str(&vals.join(", "));
+        out.push_str("}\n");
+    }
+    out.push('\n');
+    let e = |x: &TrigPoly, g: Grouping| show(&p, x, g, numeric);
+    let rows: Vec<String> = d
+        .mass_matrix
+        .iter()
+        .map(|row| {
+            format!(
+                "    [{}]",
+                row.iter()
+                    .map(|x| e(x, Grouping::ByMass))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect();
+    out.push_str(&format!("M = Matrix([\n{},\n])\n", rows.join(",\n")));
+    for (name, v) in [("C", &d.coriolis), ("G", &d.gravity), ("D", &d.damping)] {
+        let items: Vec<String> = v
+            .iter()
+            .map(|x| format!("    {}", e(x, Grouping::ByTrig)))
+            .collect();
+        out.push_str(&format!("{name} = Matrix([\n{},\n])\n", items.join(",\n")));
+    }
+    out.push_str(&format!("T = {}\n", e(&d.kinetic, Grouping::ByMotion)));
+    out.push_str(&format!("U = {}\n", e(&d.potential, Grouping::ByTrig)));
+    out.push_str(&format!("qdd = Matrix([{}])\n", qdd.join(", ")));
+    out.push_str("Q = M * qdd + C + G + D\n");
+    out
+}
+
+/// The derivation as one JSON object:
+///
+/// ```text
+/// { "model": name, "angles": "relative" | "absolute",
+///   "q": ["q1", …], "qd": ["qd1", …], "qdd": ["qdd1", …],
+///   "parameters": [{"symbol": "m1", "quantity": "mass", "link": 1, "value": 2.1}, …],
+///   "M": [[…]], "C": […], "G": […], "D": […], "T": "…", "U": "…" }
+/// ```
+///
+/// Expressions are strings in SymPy syntax (`sin`, `cos`, `**`); `link` is 1-based and absent
+/// for gravity.
+pub fn to_json(d: &Dynamics) -> Value {
+    let p = Printer::new(&d.symbols, Syntax::Sympy);
+    let n = d.symbols.n();
+    let s = |x: &TrigPoly, g: Grouping| Value::String(p.expr(x, g));
+    let params: Vec<Value> = d
+        .symbols
+        .vars()
+        .filter_map(|(v, k)| match k {
+            Kind::Param { quantity, link } => {
+                let mut o = json!({
+                    "symbol": d.symbols.name(v),
+                    "quantity": quantity,
+                    "value": d.symbols.values()[v as usize],
+                });
+                if let (Some(i), Some(map)) = (link, o.as_object_mut()) {
+                    map.insert("link".into(), json!(i + 1));
+                }
+                Some(o)
+            }
+            _ => None,
+        })
+        .collect();
+    json!({
+        "model": d.model.name,
+        "angles": d.model.angles.as_str(),
+        "q": (0..n).map(|j| format!("q{}", j + 1)).collect::<Vec<_>>(),
+        "qd": (0..n).map(|j| format!("qd{}", j + 1)).collect::<Vec<_>>(),
+        "qdd": (0..n).map(|j| format!("qdd{}", j + 1)).collect::<Vec<_>>(),
+        "parameters": params,
+        "M": d.mass_matrix.iter().map(|row| row.iter().map(|x| s(x, Grouping::ByMass)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "C": d.coriolis.iter().map(|x| s(x, Grouping::ByTrig)).collect::<Vec<_>>(),
+        "G": d.gravity.iter().map(|x| s(x, Grouping::ByTrig)).collect::<Vec<_>>(),
+        "D": d.damping.iter().map(|x| s(x, Grouping::ByTrig)).collect::<Vec<_>>(),
+        "T": s(&d.kinetic, Grouping::ByMotion),
+        "U": s(&d.potential, Grouping::ByTrig),
+    })
+}
