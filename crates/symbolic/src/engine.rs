@@ -26,16 +26,17 @@ use std::time::{Duration, Instant};
 pub enum EngineError {
     /// Another process held the lock for longer than the wait bound.
     #[error(
-        "gave up after {waited_secs} s waiting for Symbolica, which allows one process per user without a licence: \
-         the lock {path} is held by {holder}. Wait for it to finish, or raise ARMDYN_LOCK_TIMEOUT."
+        "gave up after {:.1} s waiting for Symbolica, which allows one process per user without a licence: \
+         the lock {path} is held by {holder}. Wait for it to finish, or raise ARMDYN_LOCK_TIMEOUT.",
+        *waited_ms as f64 / 1000.0
     )]
     Timeout {
         /// The lock file.
         path: String,
         /// Who holds the lock, as it wrote itself into the file.
         holder: String,
-        /// How long this process waited.
-        waited_secs: u64,
+        /// How long this process waited, in milliseconds.
+        waited_ms: u64,
     },
     /// The lock file could not be opened or locked.
     #[error("cannot use the Symbolica lock file {path}: {message}")]
@@ -64,14 +65,26 @@ pub fn lock_path() -> PathBuf {
     let dir = std::env::var_os("ARMDYN_LOCK_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir);
-    let user = std::env::var("USER")
-        .or_else(|_| std::env::var("USERNAME"))
-        .unwrap_or_else(|_| "user".to_string());
+    let user = user_id();
     let user: String = user
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect();
     dir.join(format!("armdyn-symbolica-{user}.lock"))
+}
+
+/// The user the lock is per: the numeric uid on Unix, else the user name.
+fn user_id() -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let Ok(meta) = std::fs::metadata("/proc/self") {
+            return format!("uid{}", meta.uid());
+        }
+    }
+    std::env::var("USER")
+        .or_else(|_| std::env::var("USERNAME"))
+        .unwrap_or_else(|_| "user".to_string())
 }
 
 fn timeout() -> Duration {
@@ -131,7 +144,7 @@ fn acquire_process_lock() -> Result<(), EngineError> {
                     return Err(EngineError::Timeout {
                         path: shown,
                         holder,
-                        waited_secs: start.elapsed().as_secs(),
+                        waited_ms: start.elapsed().as_millis() as u64,
                     });
                 }
                 if !announced {

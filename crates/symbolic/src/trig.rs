@@ -396,6 +396,21 @@ impl TrigPoly {
         }
     }
 
+    /// `self` with the variable `v` replaced by `value`.
+    pub fn substitute(&self, v: Var, value: &TrigPoly) -> TrigPoly {
+        let mut out = TrigPoly::zero(self.n);
+        for ((t, m), c) in &self.terms {
+            let e = m.degree_in(v);
+            let rest = Monomial(m.0.iter().copied().filter(|(w, _)| *w != v).collect());
+            let mut term = TrigPoly::term(self.n, *c, t.clone(), rest);
+            for _ in 0..e {
+                term = term.mul(value);
+            }
+            out = out.add(&term);
+        }
+        out
+    }
+
     /// Whether any term has a trigonometric factor.
     pub fn depends_on_angles(&self) -> bool {
         self.terms.keys().any(|(t, _)| *t != Trig::One)
