@@ -172,3 +172,54 @@ fn double_pendulum_with_absolute_angles_gives_the_me328_equations() {
     assert_eq!(E(q1), lecture1);
     assert_eq!(E(q2), lecture2);
 }
+
+#[test]
+fn two_link_hand_position_jacobian_and_its_rate() {
+    let d = derive(&shipped("two_link")).unwrap();
+    let x = Ex { s: &d.symbols };
+    // H = (l₁ sin θ₁ + l₂ sin(θ₁+θ₂), −l₁ cos θ₁ − l₂ cos(θ₁+θ₂)) in the lecture's convention.
+    let hx = x.l(1) * x.sin(&[1, 0]) + x.l(2) * x.sin(&[1, 1]);
+    let hy = -(x.l(1) * x.cos(&[1, 0])) - x.l(2) * x.cos(&[1, 1]);
+    assert_eq!(E(d.hand.x.clone()), hx);
+    assert_eq!(E(d.hand.y.clone()), hy);
+    // J = ∂H/∂θ.
+    let j = [
+        [
+            x.l(1) * x.cos(&[1, 0]) + x.l(2) * x.cos(&[1, 1]),
+            x.l(2) * x.cos(&[1, 1]),
+        ],
+        [
+            x.l(1) * x.sin(&[1, 0]) + x.l(2) * x.sin(&[1, 1]),
+            x.l(2) * x.sin(&[1, 1]),
+        ],
+    ];
+    for r in 0..2 {
+        for c in 0..2 {
+            assert_eq!(E(d.jacobian[r][c].clone()), j[r][c].clone(), "J[{r}][{c}]");
+        }
+    }
+    // Ḣ = J θ̇ and Ḧ = J̇ θ̇ + J θ̈, against central differences along a smooth path.
+    let vars = d.symbols.values().to_vec();
+    let path = |t: f64| [0.3 + 0.7 * t + 0.2 * t * t, -1.1 + 0.4 * t - 0.5 * t * t];
+    let hand = |q: [f64; 2]| [d.hand.x.eval(&vars, &q), d.hand.y.eval(&vars, &q)];
+    let (t, h) = (0.4, 1e-4);
+    let q = path(t);
+    let qd = [0.7 + 0.4 * t, 0.4 - 1.0 * t];
+    let qdd = [0.4, -1.0];
+    let all = d.symbols.state_values(&qd, &qdd);
+    for r in 0..2 {
+        let fd_vel = (hand(path(t + h))[r] - hand(path(t - h))[r]) / (2.0 * h);
+        let fd_acc = (hand(path(t + h))[r] - 2.0 * hand(q)[r] + hand(path(t - h))[r]) / (h * h);
+        let jv: f64 = (0..2)
+            .map(|c| d.jacobian[r][c].eval(&all, &q) * qd[c])
+            .sum();
+        let ja: f64 = (0..2)
+            .map(|c| {
+                d.jacobian_dot[r][c].eval(&all, &q) * qd[c]
+                    + d.jacobian[r][c].eval(&all, &q) * qdd[c]
+            })
+            .sum();
+        assert!(close(jv, fd_vel, 1e-7), "Ḣ: {jv} vs {fd_vel}");
+        assert!(close(ja, fd_acc, 1e-5), "Ḧ: {ja} vs {fd_acc}");
+    }
+}
