@@ -2,6 +2,8 @@
 //! the 2-link arm (symbolically, term for term, and at 1000 random states), and the ME 328
 //! double pendulum with absolute angles and point masses.
 
+#![allow(clippy::needless_range_loop)] // index loops read like the matrix formulas
+
 mod common;
 
 use armdyn_symbolic::derive;

@@ -60,7 +60,7 @@ impl Bridge {
         let mut sum = Atom::num(0);
         for (k, &c) in a.0.iter().enumerate() {
             if c != 0 {
-                sum = sum + Atom::num(i64::from(c)) * Atom::var(self.angles[k]);
+                sum += Atom::num(i64::from(c)) * Atom::var(self.angles[k]);
             }
         }
         sum
@@ -72,14 +72,14 @@ impl Bridge {
         for (t, m, c) in p.terms() {
             let mut term = Atom::num((*c.numer(), *c.denom()));
             for &(v, e) in &m.0 {
-                term = term * self.var(v).pow(Atom::num(i64::from(e)));
+                term *= self.var(v).pow(Atom::num(i64::from(e)));
             }
             term = match t {
                 Trig::One => term,
                 Trig::Cos(a) => term * function!(Symbol::COS, self.angle(a)),
                 Trig::Sin(a) => term * function!(Symbol::SIN, self.angle(a)),
             };
-            sum = sum + term;
+            sum += term;
         }
         sum
     }
@@ -144,7 +144,7 @@ impl Bridge {
 
     /// The canonical form of a Symbolica expression built from armdyn's symbols, `sin`, `cos`,
     /// sums, products and non-negative integer powers.
-    fn from_atom(&self, view: AtomView<'_>) -> Result<TrigPoly, String> {
+    fn canonical(&self, view: AtomView<'_>) -> Result<TrigPoly, String> {
         let n = self.n;
         match view {
             AtomView::Num(_) => Ok(TrigPoly::constant(n, Self::rational(view)?)),
@@ -187,7 +187,7 @@ impl Bridge {
                 if !e.is_integer() || *e.numer() < 0 || *e.numer() > 64 {
                     return Err(format!("unsupported power `{view}`"));
                 }
-                let b = self.from_atom(base)?;
+                let b = self.canonical(base)?;
                 let mut out = TrigPoly::constant(n, Rational::one());
                 for _ in 0..*e.numer() {
                     out = out.mul(&b);
@@ -197,14 +197,14 @@ impl Bridge {
             AtomView::Mul(m) => {
                 let mut out = TrigPoly::constant(n, Rational::one());
                 for f in m.iter() {
-                    out = out.mul(&self.from_atom(f)?);
+                    out = out.mul(&self.canonical(f)?);
                 }
                 Ok(out)
             }
             AtomView::Add(a) => {
                 let mut out = TrigPoly::zero(n);
                 for t in a.iter() {
-                    out = out.add(&self.from_atom(t)?);
+                    out = out.add(&self.canonical(t)?);
                 }
                 Ok(out)
             }
@@ -270,7 +270,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         kinetic = kinetic + &half * m * (&xd * &xd + &yd * &yd) + &half * inertia * (&rate * &rate);
     }
     // Canonical T: sin² + cos² collapses here, as `simplify(T)` does in the lecture.
-    let kinetic_c = b.from_atom(kinetic.as_view())?;
+    let kinetic_c = b.canonical(kinetic.as_view())?;
     let kinetic = b.to_atom(&kinetic_c);
 
     // Potential energy U = Σ mᵢ g (hᵢ + yᵢ), zero in the hanging configuration.
@@ -280,9 +280,9 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         let m = b.var(symbols.param(Quantity::Mass, i));
         let h = b.to_atom(&input.hang_depths[i]);
         let y = b.to_atom(&input.com_y[i]);
-        potential = potential + m * &g * (h + y);
+        potential += m * &g * (h + y);
     }
-    let potential_c = b.from_atom(potential.as_view())?;
+    let potential_c = b.canonical(potential.as_view())?;
     let potential = b.to_atom(&potential_c);
 
     // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the joints' relative rates ωⱼ.
@@ -290,9 +290,9 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
     for (j, rate) in input.joint_rates.iter().enumerate() {
         let bj = b.var(symbols.param(Quantity::Damping, j));
         let w = b.to_atom(&rate_poly(symbols, rate));
-        dissipation = dissipation + &half * bj * (&w * &w);
+        dissipation += &half * bj * (&w * &w);
     }
-    let dissipation_c = b.from_atom(dissipation.as_view())?;
+    let dissipation_c = b.canonical(dissipation.as_view())?;
 
     // Qⱼ = d/dt ∂L/∂q̇ⱼ − ∂L/∂qⱼ + ∂R/∂q̇ⱼ.
     let lagrangian = &kinetic - &potential;
@@ -302,7 +302,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         let momentum = lagrangian.derivative(qd);
         let q = momentum_rate(&b, &momentum, symbols) - lagrangian.derivative(b.angles[j])
             + dissipation.derivative(qd);
-        forces.push(b.from_atom(q.as_view())?);
+        forces.push(b.canonical(q.as_view())?);
     }
     Ok(LagrangeOutput {
         forces,

@@ -70,9 +70,8 @@ fn text(d: &Dynamics, syntax: Syntax, numeric: bool) -> String {
             let name = if j == k {
                 p.indexed("M", &[j + 1, k + 1])
             } else {
-                let joiner = if latex { " = " } else { " = " };
                 format!(
-                    "{}{joiner}{}",
+                    "{} = {}",
                     p.indexed("M", &[j + 1, k + 1]),
                     p.indexed("M", &[k + 1, j + 1])
                 )

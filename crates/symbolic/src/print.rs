@@ -166,7 +166,7 @@ impl<'a> Printer<'a> {
             }
             if out.is_empty() {
                 if c < 0 {
-                    out.push('-');
+                    out.push_str(self.leading_minus());
                 }
             } else {
                 out.push_str(if c < 0 { self.minus() } else { " + " });
@@ -185,6 +185,13 @@ impl<'a> Printer<'a> {
         match self.syntax {
             Syntax::Unicode => " − ",
             _ => " - ",
+        }
+    }
+
+    fn leading_minus(&self) -> &'static str {
+        match self.syntax {
+            Syntax::Unicode => "−",
+            _ => "-",
         }
     }
 
@@ -442,7 +449,7 @@ impl<'a> Printer<'a> {
             let negative = t.coeff.is_negative();
             if i == 0 {
                 if negative {
-                    out.push('-');
+                    out.push_str(self.leading_minus());
                 }
             } else {
                 out.push_str(if negative { self.minus() } else { " + " });

@@ -320,6 +320,11 @@ impl TrigPoly {
         self.terms.is_empty()
     }
 
+    /// Whether there are no terms (the zero polynomial).
+    pub fn is_empty(&self) -> bool {
+        self.is_zero()
+    }
+
     /// `self + other`.
     pub fn add(&self, other: &TrigPoly) -> TrigPoly {
         let mut out = self.clone();

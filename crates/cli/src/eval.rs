@@ -1,0 +1,117 @@
+//! `armdyn eval`: evaluates derived dynamics at states read as JSON lines.
+
+use std::io::{BufRead, BufReader, Read, Write};
+
+use armdyn_symbolic::Dynamics;
+use armdyn_symbolic::derive::Evaluation;
+use serde::Deserialize;
+
+use crate::failure::{self, EXIT_FAILED, Failure};
+
+/// The shape of an input line, for messages.
+const SHAPE: &str = r#"{"q": [...], "qd": [...], "qdd": [...]}"#;
+
+/// One input line: a state in radians, rad/s and rad/s².
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct State {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+/// Reads states from `input`, one JSON object per line, and writes one JSON [`Evaluation`]
+/// per state to `output`. Blank lines are skipped. A bad line is reported on stderr with its
+/// 1-based line number and the other lines are still answered; then the result is a
+/// [`Failure`] with exit status 1.
+pub fn run(dynamics: &Dynamics, input: impl Read, output: impl Write) -> Result<(), Failure> {
+    let mut input = BufReader::new(input);
+    let mut out = std::io::BufWriter::new(output);
+    let mut failed = 0usize;
+    let mut buf = Vec::new();
+    let mut number = 0usize;
+    loop {
+        // Pass on every answer so far before waiting for more input, so that a caller
+        // feeding one line at a time gets each answer at once.
+        if !input.buffer().contains(&b'\n') {
+            out.flush().map_err(Failure::output)?;
+        }
+        buf.clear();
+        let read = input
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| Failure::failed(format!("cannot read standard input: {e}")))?;
+        if read == 0 {
+            break;
+        }
+        number += 1;
+        match answer(dynamics, &buf) {
+            Ok(None) => {}
+            Ok(Some(json)) => {
+                out.write_all(json.as_bytes())
+                    .and_then(|()| out.write_all(b"\n"))
+                    .map_err(Failure::output)?;
+            }
+            Err(message) => {
+                failed += 1;
+                failure::error(&format!("line {number}: {message}"));
+            }
+        }
+    }
+    out.flush().map_err(Failure::output)?;
+    if failed > 0 {
+        let lines = if failed == 1 { "line" } else { "lines" };
+        failure::error(&format!("{failed} input {lines} could not be evaluated"));
+        return Err(Failure::Reported(EXIT_FAILED));
+    }
+    Ok(())
+}
+
+/// The JSON answer to one input line, `None` for a blank line, or what is wrong with it.
+fn answer(dynamics: &Dynamics, line: &[u8]) -> Result<Option<String>, String> {
+    let line = std::str::from_utf8(line).map_err(|e| format!("not UTF-8 text: {e}"))?;
+    let line = line.trim_end_matches(['\n', '\r']);
+    if line.trim().is_empty() {
+        return Ok(None);
+    }
+    // serde would also read a struct from an array; only an object is a state.
+    if !line.trim_start().starts_with('{') {
+        return Err(format!("expected a JSON object {SHAPE}"));
+    }
+    let state: State = serde_json::from_str(line).map_err(|e| describe(&e))?;
+    let evaluation = dynamics
+        .evaluate(&state.q, &state.qd, &state.qdd)
+        .map_err(|e| e.to_string())?;
+    if !is_finite(&evaluation) {
+        return Err("the result is not finite (an input value is too large)".to_string());
+    }
+    serde_json::to_string(&evaluation)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
+/// A JSON error with its column (the line number is the input's, given by the caller).
+fn describe(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let message = text.strip_suffix(&suffix).unwrap_or(&text);
+    let what = match e.classify() {
+        serde_json::error::Category::Syntax | serde_json::error::Category::Eof => "invalid JSON: ",
+        _ => "",
+    };
+    if e.column() > 0 {
+        format!("{what}{message} (column {})", e.column())
+    } else {
+        format!("{what}{message}")
+    }
+}
+
+fn is_finite(e: &Evaluation) -> bool {
+    e.mass_matrix
+        .iter()
+        .flatten()
+        .chain(&e.coriolis)
+        .chain(&e.gravity)
+        .chain(&e.damping)
+        .chain(&e.tau)
+        .all(|x| x.is_finite())
+}

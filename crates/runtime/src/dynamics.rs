@@ -1,0 +1,300 @@
+//! The [`ArmDynamics`] trait: the equations of motion of a planar `N`-link arm.
+//!
+//! See the [crate documentation](crate) for the conventions (gravity along −y, `q = 0` hanging
+//! down, relative joint angles) and the allocation guarantee.
+
+use core::fmt;
+
+use nalgebra::{RealField, SMatrix, SVector, Vector2};
+
+use crate::linalg;
+
+/// The equations of motion `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` of a planar `N`-link arm,
+/// with its energies and hand kinematics, over the scalar `T`.
+///
+/// Generated code implements the required methods; the provided ones (inverse and forward
+/// dynamics, total energy) are built from them and may be overridden by fused versions that
+/// compute the same values.
+///
+/// # Allocation
+///
+/// The provided methods allocate nothing: they combine fixed-size nalgebra values, and
+/// [`forward_dynamics`](Self::forward_dynamics) factors `M` with a fixed-size Cholesky
+/// decomposition ([`linalg::cholesky`]) on the stack. Implementations of the required methods
+/// must not allocate either, so that every method of the trait is allocation-free and can run
+/// in a real-time loop.
+///
+/// # Scalars
+///
+/// `T` is any `nalgebra::RealField + Copy`: `f64`, `f32`, or dual numbers, which give exact
+/// derivatives of every quantity here (for linearization or gradient-based optimal control).
+pub trait ArmDynamics<T: RealField + Copy, const N: usize> {
+    /// The mass matrix `M(q)`, symmetric positive definite.
+    ///
+    /// `Mⱼₖ = ∂²T/∂q̇ⱼ∂q̇ₖ`, so that the kinetic energy is `T = ½ q̇ᵀ M(q) q̇`; equivalently
+    /// `M = Σᵢ (mᵢ Jᵢᵀ Jᵢ + Iᵢ wᵢᵀ wᵢ)` with the Jacobian `Jᵢ = ∂pᵢ/∂q` (2 × N) of link `i`'s
+    /// centre of mass `pᵢ` and the row `wᵢ = ∂φ̇ᵢ/∂q̇` (for relative angles `wᵢₖ = 1` for
+    /// `k ≤ i`, else 0).
+    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N>;
+
+    /// The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`:
+    /// `Cⱼ = Σₖ Σᵢ Γᵢₖⱼ q̇ᵢ q̇ₖ` with the Christoffel symbols of the first kind
+    /// `Γᵢₖⱼ = ½ (∂Mⱼₖ/∂qᵢ + ∂Mⱼᵢ/∂qₖ − ∂Mᵢₖ/∂qⱼ)`.
+    ///
+    /// It equals `d/dt(∂T/∂q̇) − ∂T/∂q − M q̈`, the velocity-dependent part of the
+    /// Euler–Lagrange equations.
+    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N>;
+
+    /// The Coriolis matrix in Christoffel form, `C(q, q̇)ⱼₖ = Σᵢ Γᵢₖⱼ q̇ᵢ` (see
+    /// [`coriolis`](Self::coriolis) for `Γ`).
+    ///
+    /// It satisfies `C(q, q̇) q̇ = coriolis(q, q̇)`, and `Ṁ − 2 C` is skew-symmetric, the
+    /// passivity property used by adaptive and passivity-based controllers.
+    fn coriolis_matrix(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SMatrix<T, N, N>;
+
+    /// The gravity vector `G(q) = ∂U/∂q`.
+    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N>;
+
+    /// The damping torques `D(q̇) = ∂R/∂q̇` of the Rayleigh dissipation function
+    /// `R = ½ Σᵢ bᵢ (φ̇ᵢ − φ̇ᵢ₋₁)²`; for relative angles `Dⱼ = bⱼ q̇ⱼ`.
+    fn damping(&self, qd: &SVector<T, N>) -> SVector<T, N>;
+
+    /// The kinetic energy `T = Σᵢ (½ mᵢ |ṗᵢ|² + ½ Iᵢ φ̇ᵢ²) = ½ q̇ᵀ M(q) q̇`, with `pᵢ` link `i`'s
+    /// centre of mass.
+    fn kinetic_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T;
+
+    /// The potential energy `U = g Σᵢ mᵢ (yᵢ(q) − yᵢ(0))`, with `yᵢ` the height of link `i`'s
+    /// centre of mass; zero when the arm hangs straight down (`q = 0`) and never negative.
+    fn potential_energy(&self, q: &SVector<T, N>) -> T;
+
+    /// The position of the hand (the end of the last link): `H(q) = Σᵢ lᵢ (sin φᵢ, −cos φᵢ)`.
+    fn hand_position(&self, q: &SVector<T, N>) -> Vector2<T>;
+
+    /// The hand Jacobian `J(q) = ∂H/∂q` (2 × N), so that the hand velocity is `Ḣ = J q̇`.
+    fn hand_jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 2, N>;
+
+    /// The distal end of every link: element `i` is `Σₖ₍ₖ≤ᵢ₎ lₖ (sin φₖ, −cos φₖ)`, i.e. joint
+    /// `i + 2` in 1-based numbering, and the last element is the hand. The base (joint 1) is the
+    /// origin and is not included.
+    fn joint_positions(&self, q: &SVector<T, N>) -> [Vector2<T>; N];
+
+    /// Inverse dynamics: the joint torques `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` that produce
+    /// the accelerations `qdd`.
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        self.mass_matrix(q) * qdd + self.bias_forces(q, qd)
+    }
+
+    /// The bias forces `C(q, q̇) + G(q) + D(q̇)`: the torques needed for zero acceleration, i.e.
+    /// `inverse_dynamics(q, q̇, 0)`.
+    fn bias_forces(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        self.coriolis(q, qd) + self.gravity(q) + self.damping(qd)
+    }
+
+    /// Forward dynamics: the accelerations `q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q) − D(q̇))`.
+    ///
+    /// `M` is factored with a fixed-size Cholesky decomposition and the system solved by
+    /// substitution; no inverse is formed and nothing is allocated.
+    ///
+    /// This never panics. If `M(q)` is not positive definite, which happens for a state with a
+    /// NaN or for nonsensical parameters, every component of the result is NaN; use
+    /// [`try_forward_dynamics`](Self::try_forward_dynamics) to get an error instead.
+    fn forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        let rhs = tau - self.bias_forces(q, qd);
+        match linalg::solve_spd(&self.mass_matrix(q), &rhs) {
+            Ok(qdd) => qdd,
+            Err(_) => SVector::repeat(T::zero() / T::zero()),
+        }
+    }
+
+    /// Forward dynamics like [`forward_dynamics`](Self::forward_dynamics), with checks.
+    ///
+    /// # Errors
+    ///
+    /// * [`DynamicsError::NonFiniteInput`] if an entry of `q`, `qd` or `tau` is NaN or infinite;
+    /// * [`DynamicsError::NonFiniteModel`] if `M`, `C`, `G` or `D` has a non-finite entry at a
+    ///   finite state (non-finite parameters, or overflow);
+    /// * [`DynamicsError::NotPositiveDefinite`] if `M(q)` is not positive definite;
+    /// * [`DynamicsError::NonFiniteResult`] if the accelerations overflow (`M` nearly singular).
+    ///
+    /// Never panics.
+    fn try_forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, DynamicsError> {
+        check_finite(q, InputArgument::Position)?;
+        check_finite(qd, InputArgument::Velocity)?;
+        check_finite(tau, InputArgument::Torque)?;
+        let m = self.mass_matrix(q);
+        let bias = self.bias_forces(q, qd);
+        if !(all_finite(m.as_slice()) && all_finite(bias.as_slice())) {
+            return Err(DynamicsError::NonFiniteModel);
+        }
+        let qdd = linalg::solve_spd(&m, &(tau - bias))
+            .map_err(|e| DynamicsError::NotPositiveDefinite { pivot: e.pivot })?;
+        if all_finite(qdd.as_slice()) {
+            Ok(qdd)
+        } else {
+            Err(DynamicsError::NonFiniteResult)
+        }
+    }
+
+    /// The total mechanical energy `T + U`. With `τ` applied, `d(T + U)/dt = q̇ᵀ (τ − D(q̇))`.
+    fn total_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
+        self.kinetic_energy(q, qd) + self.potential_energy(q)
+    }
+}
+
+fn all_finite<T: RealField + Copy>(values: &[T]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+fn check_finite<T: RealField + Copy, const N: usize>(
+    v: &SVector<T, N>,
+    argument: InputArgument,
+) -> Result<(), DynamicsError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFiniteInput { argument, index }),
+    }
+}
+
+/// References to an arm are arms too, so generic code can take `A: ArmDynamics` by value or by
+/// reference. Every method forwards, overridden provided methods included.
+impl<T: RealField + Copy, const N: usize, A: ArmDynamics<T, N> + ?Sized> ArmDynamics<T, N> for &A {
+    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        (**self).mass_matrix(q)
+    }
+    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        (**self).coriolis(q, qd)
+    }
+    fn coriolis_matrix(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SMatrix<T, N, N> {
+        (**self).coriolis_matrix(q, qd)
+    }
+    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
+        (**self).gravity(q)
+    }
+    fn damping(&self, qd: &SVector<T, N>) -> SVector<T, N> {
+        (**self).damping(qd)
+    }
+    fn kinetic_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
+        (**self).kinetic_energy(q, qd)
+    }
+    fn potential_energy(&self, q: &SVector<T, N>) -> T {
+        (**self).potential_energy(q)
+    }
+    fn hand_position(&self, q: &SVector<T, N>) -> Vector2<T> {
+        (**self).hand_position(q)
+    }
+    fn hand_jacobian(&self, q: &SVector<T, N>) -> SMatrix<T, 2, N> {
+        (**self).hand_jacobian(q)
+    }
+    fn joint_positions(&self, q: &SVector<T, N>) -> [Vector2<T>; N] {
+        (**self).joint_positions(q)
+    }
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qdd: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        (**self).inverse_dynamics(q, qd, qdd)
+    }
+    fn bias_forces(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
+        (**self).bias_forces(q, qd)
+    }
+    fn forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> SVector<T, N> {
+        (**self).forward_dynamics(q, qd, tau)
+    }
+    fn try_forward_dynamics(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        tau: &SVector<T, N>,
+    ) -> Result<SVector<T, N>, DynamicsError> {
+        (**self).try_forward_dynamics(q, qd, tau)
+    }
+    fn total_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
+        (**self).total_energy(q, qd)
+    }
+}
+
+/// Which argument of [`ArmDynamics::try_forward_dynamics`] was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InputArgument {
+    /// The joint angles `q`.
+    Position,
+    /// The joint velocities `q̇`.
+    Velocity,
+    /// The joint torques `τ`.
+    Torque,
+}
+
+impl fmt::Display for InputArgument {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            InputArgument::Position => "q",
+            InputArgument::Velocity => "q̇",
+            InputArgument::Torque => "τ",
+        })
+    }
+}
+
+/// Why [`ArmDynamics::try_forward_dynamics`] could not compute accelerations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum DynamicsError {
+    /// An entry of the state or of the torques is NaN or infinite.
+    NonFiniteInput {
+        /// The argument holding the entry.
+        argument: InputArgument,
+        /// The entry's 0-based index.
+        index: usize,
+    },
+    /// `M`, `C`, `G` or `D` has a non-finite entry although the state is finite.
+    NonFiniteModel,
+    /// The mass matrix is not positive definite; its Cholesky factorization broke down at the
+    /// 0-based column `pivot`.
+    NotPositiveDefinite {
+        /// The column at which the factorization broke down.
+        pivot: usize,
+    },
+    /// The accelerations are not finite (the mass matrix is nearly singular).
+    NonFiniteResult,
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DynamicsError::NonFiniteInput { argument, index } => {
+                write!(f, "{argument}[{index}] is not finite")
+            }
+            DynamicsError::NonFiniteModel => {
+                f.write_str("the dynamics terms M, C, G or D are not finite at a finite state")
+            }
+            DynamicsError::NotPositiveDefinite { pivot } => write!(
+                f,
+                "the mass matrix is not positive definite (Cholesky pivot {pivot} is not positive)"
+            ),
+            DynamicsError::NonFiniteResult => f.write_str("the accelerations are not finite"),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}

@@ -1,0 +1,66 @@
+//! Runtime of armdyn: the [`ArmDynamics`] trait that generated equations of motion implement,
+//! and what simulators and controllers need around it.
+//!
+//! armdyn derives the equations of motion of planar n-link arms symbolically and emits Rust code
+//! that implements [`ArmDynamics`]. Simulators, controllers and benchmarks are written generically
+//! over that trait, so they run unchanged on generated code and on the hand-written
+//! [`reference`](mod@reference) implementations.
+//!
+//! This crate depends on [`nalgebra`] only; it is re-exported so that generated code and its
+//! users name the same version.
+//!
+//! # Conventions
+//!
+//! * The arm moves in a vertical plane; gravity `g` points along −y; `q = 0` hangs straight down
+//!   from the base at the origin.
+//! * Link `i` (1-based in the formulas, 0-based in code) has mass `mᵢ`, length `lᵢ`, centre of
+//!   mass at distance `rᵢ` from its proximal joint, moment of inertia `Iᵢ` about its centre of
+//!   mass and viscous joint damping `bᵢ`.
+//! * Joint angles are relative: link `i`'s absolute angle is `φᵢ = q₁ + … + qᵢ`, and the link
+//!   points along `(sin φᵢ, −cos φᵢ)`.
+//! * The equations of motion are
+//!   `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`
+//!   with the mass matrix `M`, the Coriolis/centrifugal vector `C`, gravity `G` and damping
+//!   `D` (for relative angles `Dⱼ = bⱼ q̇ⱼ`). Forward dynamics is `q̈ = M⁻¹ (τ − C − G − D)`.
+//!
+//! # Scalars
+//!
+//! Everything is generic over `T: nalgebra::RealField + Copy`: `f64`, `f32`, and dual numbers
+//! (for example `num_dual::Dual64`) for exact derivatives of the dynamics.
+//!
+//! # Allocation
+//!
+//! No function in this crate allocates on the heap. Vectors and matrices are nalgebra's
+//! fixed-size types ([`SVector`](nalgebra::SVector), [`SMatrix`](nalgebra::SMatrix)), stored
+//! inline; the provided methods of [`ArmDynamics`] (inverse and forward dynamics, the Cholesky
+//! factorization of the mass matrix, energies) and both reference implementations work on such
+//! values and on fixed-size arrays only. Implementations of the required methods, generated or
+//! hand-written, are expected to keep that guarantee, so a simulation or control loop allocates
+//! nothing per step. The test suite checks this with a counting global allocator.
+//!
+//! # Example
+//!
+//! ```
+//! use armdyn_runtime::ArmDynamics;
+//! use armdyn_runtime::nalgebra::Vector2;
+//! use armdyn_runtime::reference::TwoLinkClosedForm;
+//!
+//! let arm = TwoLinkClosedForm::<f64>::default();
+//! let q = Vector2::new(0.3, -0.2);
+//! let qd = Vector2::new(0.5, 1.0);
+//! let qdd = Vector2::new(-1.0, 2.0);
+//!
+//! let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+//! let back = arm.forward_dynamics(&q, &qd, &tau);
+//! assert!((back - qdd).norm() < 1e-12);
+//! ```
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod dynamics;
+pub mod linalg;
+pub mod reference;
+
+pub use dynamics::{ArmDynamics, DynamicsError, InputArgument};
+pub use nalgebra;

@@ -1,0 +1,150 @@
+//! Fixed-size dense linear algebra for symmetric positive definite systems.
+//!
+//! Forward dynamics solves `M q̈ = τ − C − G − D` with the mass matrix `M`, which is symmetric
+//! positive definite for every physical arm. The Cholesky factorization `M = L Lᵀ` is the
+//! cheapest stable way to do that (`N³/6` multiply–adds) and needs no pivoting; a general
+//! inverse is never formed.
+//!
+//! The functions here work on a copy of the matrix held inline (on the stack) and never
+//! allocate. They read only the lower triangle of the matrix, so a mass matrix whose upper
+//! triangle differs by rounding is handled consistently.
+
+use core::cmp::Ordering;
+use core::fmt;
+
+use nalgebra::{RealField, SMatrix};
+
+/// The matrix handed to [`cholesky`] or [`solve_spd`] is not (numerically) positive definite.
+///
+/// `pivot` is the 0-based column at which the factorization broke down: the remaining diagonal
+/// entry `aⱼⱼ − Σₖ₍ₖ<ⱼ₎ lⱼₖ²` there was zero, negative or NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NotPositiveDefinite {
+    /// The column at which the factorization broke down.
+    pub pivot: usize,
+}
+
+impl fmt::Display for NotPositiveDefinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "matrix is not positive definite (Cholesky pivot {} is not positive)",
+            self.pivot
+        )
+    }
+}
+
+impl std::error::Error for NotPositiveDefinite {}
+
+/// Cholesky factor `L` (lower triangular, positive diagonal) with `a = L Lᵀ`.
+///
+/// Only the lower triangle of `a` is read; the strict upper triangle of the result is zero.
+/// A pivot that is not strictly positive, including NaN, is an error, so a matrix with a NaN
+/// entry in its lower triangle is always rejected.
+pub fn cholesky<T: RealField + Copy, const N: usize>(
+    a: &SMatrix<T, N, N>,
+) -> Result<SMatrix<T, N, N>, NotPositiveDefinite> {
+    let mut l = SMatrix::<T, N, N>::zeros();
+    for j in 0..N {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        // Not `d <= 0`: a NaN pivot compares as neither and must be rejected too.
+        if d.partial_cmp(&T::zero()) != Some(Ordering::Greater) {
+            return Err(NotPositiveDefinite { pivot: j });
+        }
+        let ljj = d.sqrt();
+        l[(j, j)] = ljj;
+        for i in (j + 1)..N {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / ljj;
+        }
+    }
+    Ok(l)
+}
+
+/// Solves `L Lᵀ x = b` for a Cholesky factor `l` from [`cholesky`], column by column of `b`.
+pub fn cholesky_solve<T: RealField + Copy, const N: usize, const K: usize>(
+    l: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, K>,
+) -> SMatrix<T, N, K> {
+    let mut x = *b;
+    for c in 0..K {
+        // Forward substitution: L y = b.
+        for i in 0..N {
+            let mut s = x[(i, c)];
+            for k in 0..i {
+                s -= l[(i, k)] * x[(k, c)];
+            }
+            x[(i, c)] = s / l[(i, i)];
+        }
+        // Back substitution: Lᵀ x = y.
+        for i in (0..N).rev() {
+            let mut s = x[(i, c)];
+            for k in (i + 1)..N {
+                s -= l[(k, i)] * x[(k, c)];
+            }
+            x[(i, c)] = s / l[(i, i)];
+        }
+    }
+    x
+}
+
+/// Solves `a x = b` for a symmetric positive definite `a` by Cholesky factorization.
+///
+/// `b` may be a vector (`K = 1`, e.g. `SVector<T, N>`) or a matrix of right-hand sides
+/// (e.g. `M⁻¹ Jᵀ` for operational-space control). Only the lower triangle of `a` is read.
+pub fn solve_spd<T: RealField + Copy, const N: usize, const K: usize>(
+    a: &SMatrix<T, N, N>,
+    b: &SMatrix<T, N, K>,
+) -> Result<SMatrix<T, N, K>, NotPositiveDefinite> {
+    let l = cholesky(a)?;
+    Ok(cholesky_solve(&l, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, SMatrix, Vector3};
+
+    #[test]
+    fn factor_and_solve_match_nalgebra() {
+        let b = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 1.7);
+        let a = b * b.transpose() + SMatrix::<f64, 4, 4>::identity() * 0.5;
+        let l = cholesky(&a).unwrap();
+        let reference = a.cholesky().unwrap();
+        assert!((l - reference.l()).norm() < 1e-12);
+        assert!((l * l.transpose() - a).norm() < 1e-12);
+
+        let rhs = SMatrix::<f64, 4, 2>::from_fn(|i, j| (i as f64) - 2.0 * (j as f64) + 0.25);
+        let x = solve_spd(&a, &rhs).unwrap();
+        assert!((a * x - rhs).norm() < 1e-10);
+    }
+
+    #[test]
+    fn reads_only_the_lower_triangle() {
+        let a = Matrix3::new(4.0, 99.0, -99.0, 2.0, 3.0, 1e9, 0.5, 1.0, 2.0);
+        let sym = Matrix3::new(4.0, 2.0, 0.5, 2.0, 3.0, 1.0, 0.5, 1.0, 2.0);
+        let b = Vector3::new(1.0, -2.0, 0.5);
+        let x = solve_spd(&a, &b).unwrap();
+        assert!((sym * x - b).norm() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_indefinite_singular_and_nan() {
+        let indefinite = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(cholesky(&indefinite), Err(NotPositiveDefinite { pivot: 1 }));
+        let singular = Matrix3::new(1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(cholesky(&singular), Err(NotPositiveDefinite { pivot: 1 }));
+        let mut nan = Matrix3::<f64>::identity();
+        nan[(2, 0)] = f64::NAN;
+        assert_eq!(cholesky(&nan), Err(NotPositiveDefinite { pivot: 2 }));
+        nan = Matrix3::identity();
+        nan[(0, 0)] = f64::NAN;
+        assert_eq!(cholesky(&nan), Err(NotPositiveDefinite { pivot: 0 }));
+    }
+}

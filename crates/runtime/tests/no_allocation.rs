@@ -1,0 +1,132 @@
+//! Every method of `ArmDynamics`, on both reference arms, runs without a heap allocation.
+//!
+//! A counting global allocator counts the allocations of the calling thread only, so the test
+//! harness's own threads do not disturb the count.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use armdyn_runtime::ArmDynamics;
+use armdyn_runtime::linalg::solve_spd;
+use armdyn_runtime::nalgebra::{SMatrix, SVector};
+use armdyn_runtime::reference::{Rnea, TwoLinkClosedForm};
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+// SAFETY: every method forwards to the system allocator with the caller's arguments, so the
+// `GlobalAlloc` contract holds exactly as it does for `System`; counting touches only a
+// thread-local `Cell` without a destructor, which never allocates.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged (see above).
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+/// Calls every method once, good and bad inputs, and keeps the results alive.
+fn exercise<A: ArmDynamics<f64, N>, const N: usize>(arm: &A) {
+    let q = SVector::<f64, N>::from_fn(|i, _| 0.3 + 0.1 * i as f64);
+    let qd = SVector::<f64, N>::from_fn(|i, _| 1.0 - 0.2 * i as f64);
+    let qdd = SVector::<f64, N>::from_fn(|i, _| -0.5 + 0.3 * i as f64);
+    let (q, qd, qdd) = (black_box(q), black_box(qd), black_box(qdd));
+    black_box(arm.mass_matrix(&q));
+    black_box(arm.coriolis(&q, &qd));
+    black_box(arm.coriolis_matrix(&q, &qd));
+    black_box(arm.gravity(&q));
+    black_box(arm.damping(&qd));
+    black_box(arm.kinetic_energy(&q, &qd));
+    black_box(arm.potential_energy(&q));
+    black_box(arm.total_energy(&q, &qd));
+    black_box(arm.hand_position(&q));
+    black_box(arm.hand_jacobian(&q));
+    black_box(arm.joint_positions(&q));
+    black_box(arm.bias_forces(&q, &qd));
+    let tau = black_box(arm.inverse_dynamics(&q, &qd, &qdd));
+    black_box(arm.forward_dynamics(&q, &qd, &tau));
+    black_box(arm.try_forward_dynamics(&q, &qd, &tau)).unwrap();
+    let mut nan = q;
+    nan[0] = f64::NAN;
+    black_box(arm.forward_dynamics(&nan, &qd, &tau));
+    assert!(black_box(arm.try_forward_dynamics(&nan, &qd, &tau)).is_err());
+    // A simulation loop: 100 semi-implicit Euler steps.
+    let (mut q, mut qd) = (q, qd);
+    for _ in 0..100 {
+        qd += arm.forward_dynamics(&q, &qd, &tau) * 1e-3;
+        q += qd * 1e-3;
+    }
+    black_box((q, qd));
+}
+
+#[test]
+fn no_method_allocates() {
+    // The counter itself works.
+    assert!(allocations_during(|| drop(black_box(vec![1u8; 16]))) >= 1);
+
+    let two = TwoLinkClosedForm::<f64>::default();
+    assert_eq!(
+        allocations_during(|| exercise(&two)),
+        0,
+        "TwoLinkClosedForm allocated"
+    );
+    let rnea2 = Rnea::<f64, 2>::from(two.params);
+    assert_eq!(
+        allocations_during(|| exercise(&rnea2)),
+        0,
+        "Rnea<2> allocated"
+    );
+    let rnea6 = Rnea::<f64, 6>::new([1.0; 6], [0.4; 6], [0.2; 6], [0.01; 6], [0.1; 6], 9.81);
+    assert_eq!(
+        allocations_during(|| exercise(&rnea6)),
+        0,
+        "Rnea<6> allocated"
+    );
+    let rnea10 = Rnea::<f32, 10>::new([1.0; 10], [0.4; 10], [0.2; 10], [0.01; 10], [0.1; 10], 9.81);
+    let allocated = allocations_during(|| {
+        let q = SVector::<f32, 10>::repeat(0.2);
+        black_box(rnea10.forward_dynamics(&q, &q, &q));
+        black_box(rnea10.coriolis_matrix(&q, &q));
+    });
+    assert_eq!(allocated, 0, "Rnea<f32, 10> allocated");
+
+    let m = SMatrix::<f64, 3, 3>::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0);
+    let b = SMatrix::<f64, 3, 2>::new(1.0, 0.0, 0.0, 1.0, 2.0, -1.0);
+    assert_eq!(
+        allocations_during(|| {
+            black_box(solve_spd(&m, &b)).unwrap();
+        }),
+        0
+    );
+}
