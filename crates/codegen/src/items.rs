@@ -1,0 +1,353 @@
+//! The generated items: parameters struct, arm type, `ArmDynamics` implementation.
+
+use armdyn_symbolic::{Dynamics, Kind, Quantity, TrigPoly};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::emit::{Emitter, OpCount};
+use crate::{OpReport, Options, ParamsMode};
+
+fn quantity_doc(q: Quantity) -> (&'static str, &'static str) {
+    match q {
+        Quantity::Mass => ("Mass", "kg"),
+        Quantity::Length => ("Length", "m"),
+        Quantity::Com => (
+            "Distance of the centre of mass from the proximal joint",
+            "m",
+        ),
+        Quantity::Inertia => ("Moment of inertia about the centre of mass", "kg·m²"),
+        Quantity::Damping => ("Viscous damping at the joint", "N·m·s/rad"),
+        Quantity::Gravity => ("Gravitational acceleration along −y", "m/s²"),
+    }
+}
+
+/// How an output of a function is assembled from its expressions.
+enum Shape {
+    Scalar,
+    Vector,
+    Matrix(usize, usize),
+    Point,
+    Points,
+}
+
+struct Function {
+    name: &'static str,
+    doc: &'static str,
+    args: TokenStream,
+    ret: TokenStream,
+    outputs: Vec<TrigPoly>,
+    shape: Shape,
+}
+
+pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
+    let n = d.dof();
+    let rt = &o.runtime;
+    let vis = &o.vis;
+    let attrs = &o.attrs;
+    let name = Ident::new(&o.type_name, Span::call_site());
+    let params_name = format_ident!("{}Params", o.type_name);
+    let nn = Literal::usize_unsuffixed(n);
+    let v = quote!(#rt::nalgebra::SVector<T, #nn>);
+    let mat = quote!(#rt::nalgebra::SMatrix<T, #nn, #nn>);
+    let vec2 = quote!(#rt::nalgebra::Vector2<T>);
+
+    let sum = |a: &TrigPoly, b: &TrigPoly| a.add(b);
+    let functions = vec![
+        Function {
+            name: "mass_matrix",
+            doc: "The mass matrix `M(q)`, `Mⱼₖ = ∂Qⱼ/∂q̈ₖ` (symmetric, positive definite).",
+            args: quote!(q: &#v),
+            ret: mat.clone(),
+            outputs: d.mass_matrix.iter().flatten().cloned().collect(),
+            shape: Shape::Matrix(n, n),
+        },
+        Function {
+            name: "coriolis",
+            doc: "The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`.",
+            args: quote!(q: &#v, qd: &#v),
+            ret: v.clone(),
+            outputs: d.coriolis.clone(),
+            shape: Shape::Vector,
+        },
+        Function {
+            name: "coriolis_matrix",
+            doc: "The Christoffel-form matrix `C(q, q̇)` with `Cⱼₖ = Σᵢ ½(∂Mⱼₖ/∂qᵢ + ∂Mⱼᵢ/∂qₖ − ∂Mᵢₖ/∂qⱼ) q̇ᵢ`: `C q̇` is the Coriolis vector and `Ṁ − 2C` is skew-symmetric.",
+            args: quote!(q: &#v, qd: &#v),
+            ret: mat.clone(),
+            outputs: d.coriolis_matrix.iter().flatten().cloned().collect(),
+            shape: Shape::Matrix(n, n),
+        },
+        Function {
+            name: "gravity",
+            doc: "The gravity vector `G(q) = ∂U/∂q`.",
+            args: quote!(q: &#v),
+            ret: v.clone(),
+            outputs: d.gravity.clone(),
+            shape: Shape::Vector,
+        },
+        Function {
+            name: "damping",
+            doc: "The damping torque `D(q̇) = ∂R/∂q̇` of the Rayleigh dissipation `R = ½ Σ bⱼ ωⱼ²`.",
+            args: quote!(qd: &#v),
+            ret: v.clone(),
+            outputs: d.damping.clone(),
+            shape: Shape::Vector,
+        },
+        Function {
+            name: "kinetic_energy",
+            doc: "The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.",
+            args: quote!(q: &#v, qd: &#v),
+            ret: quote!(T),
+            outputs: vec![d.kinetic.clone()],
+            shape: Shape::Scalar,
+        },
+        Function {
+            name: "potential_energy",
+            doc: "The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.",
+            args: quote!(q: &#v),
+            ret: quote!(T),
+            outputs: vec![d.potential.clone()],
+            shape: Shape::Scalar,
+        },
+        Function {
+            name: "hand_position",
+            doc: "The hand position `H(q)`, the end of the last link.",
+            args: quote!(q: &#v),
+            ret: vec2.clone(),
+            outputs: vec![d.hand.x.clone(), d.hand.y.clone()],
+            shape: Shape::Point,
+        },
+        Function {
+            name: "hand_jacobian",
+            doc: "The hand Jacobian `J(q) = ∂H/∂q`, so that `Ḣ = J q̇`.",
+            args: quote!(q: &#v),
+            ret: quote!(#rt::nalgebra::SMatrix<T, 2, #nn>),
+            outputs: d.jacobian.iter().flatten().cloned().collect(),
+            shape: Shape::Matrix(2, n),
+        },
+        Function {
+            name: "joint_positions",
+            doc: "The end of every link (joint 2, …, joint n, then the hand); the base is the origin.",
+            args: quote!(q: &#v),
+            ret: quote!([#vec2; #nn]),
+            outputs: d.joints[1..]
+                .iter()
+                .flat_map(|p| [p.x.clone(), p.y.clone()])
+                .collect(),
+            shape: Shape::Points,
+        },
+        Function {
+            name: "inverse_dynamics",
+            doc: "Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass.",
+            args: quote!(q: &#v, qd: &#v, qdd: &#v),
+            ret: v.clone(),
+            outputs: d.forces.clone(),
+            shape: Shape::Vector,
+        },
+        Function {
+            name: "bias_forces",
+            doc: "The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.",
+            args: quote!(q: &#v, qd: &#v),
+            ret: v.clone(),
+            outputs: (0..n)
+                .map(|j| sum(&sum(&d.coriolis[j], &d.gravity[j]), &d.damping[j]))
+                .collect(),
+            shape: Shape::Vector,
+        },
+    ];
+
+    let mut report: OpReport = Vec::new();
+    let mut methods = Vec::new();
+    for f in &functions {
+        let mut e = Emitter::new(&d.symbols, o.params, rt.clone());
+        // Equal outputs (the symmetric halves of M, say) are computed once.
+        let mut exprs: Vec<TokenStream> = Vec::with_capacity(f.outputs.len());
+        for (i, p) in f.outputs.iter().enumerate() {
+            match f.outputs[..i].iter().position(|earlier| earlier == p) {
+                Some(first) => exprs.push(exprs[first].clone()),
+                None if f.outputs[i + 1..].contains(p) => {
+                    let value = e.expr(p);
+                    exprs.push(e.bind_output(i, value));
+                }
+                None => exprs.push(e.expr(p)),
+            }
+        }
+        let (stmts, ops): (TokenStream, OpCount) = e.finish();
+        report.push((f.name, ops));
+        let value = match f.shape {
+            Shape::Scalar => quote!(#(#exprs)*),
+            Shape::Vector => {
+                quote!(#rt::nalgebra::SVector::<T, #nn>::from([#(#exprs),*]))
+            }
+            Shape::Matrix(r, c) => {
+                let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
+                quote!(#rt::nalgebra::SMatrix::<T, #r, #c>::from_row_slice(&[#(#exprs),*]))
+            }
+            Shape::Point => {
+                quote!(#rt::nalgebra::Vector2::new(#(#exprs),*))
+            }
+            Shape::Points => {
+                let points = exprs.chunks(2).map(|xy| {
+                    let (x, y) = (&xy[0], &xy[1]);
+                    quote!(#rt::nalgebra::Vector2::new(#x, #y))
+                });
+                quote!([#(#points),*])
+            }
+        };
+        let fname = Ident::new(f.name, Span::call_site());
+        let doc = f.doc;
+        let args = &f.args;
+        let ret = &f.ret;
+        let bind = (o.params == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
+        methods.push(quote! {
+            #[doc = #doc]
+            #[inline]
+            fn #fname(&self, #args) -> #ret {
+                #bind
+                #stmts
+                #value
+            }
+        });
+    }
+
+    let model = &d.model;
+    let summary = format!(
+        " Equations of motion of `{}` ({} link{}, {} angles), derived by armdyn from {}.",
+        model.name,
+        n,
+        if n == 1 { "" } else { "s" },
+        model.angles.as_str(),
+        o.source
+    );
+    let arm_doc = quote! {
+        #[doc = ""]
+        #[doc = #summary]
+        #[doc = ""]
+        #[doc = " Implements `ArmDynamics`: `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in straight-line code"]
+        #[doc = " (each sine and cosine computed once, no branches, no allocation)."]
+    };
+    let dof_doc = format!(" Number of joints ({n}).");
+
+    let (params_items, arm_struct, ctor) = match o.params {
+        ParamsMode::Fields => {
+            let mut fields = Vec::new();
+            let mut inits = Vec::new();
+            for (var, kind) in d.symbols.vars() {
+                let Kind::Param { quantity, link } = kind else {
+                    continue;
+                };
+                let field = Ident::new(&d.symbols.name(var).to_lowercase(), Span::call_site());
+                let (what, unit) = quantity_doc(quantity);
+                let doc = match link {
+                    Some(i) => format!(
+                        " {what} of link {} (`{}`), {unit}.",
+                        i + 1,
+                        model.links[i].name
+                    ),
+                    None => format!(" {what}, {unit}."),
+                };
+                let value = Literal::f64_suffixed(d.symbols.values()[var as usize]);
+                fields.push(quote!(#[doc = #doc] pub #field: T,));
+                inits.push(quote!(#field: #rt::nalgebra::convert::<f64, T>(#value),));
+            }
+            let pdoc = format!(
+                " Parameters of [`{}`] (SI units); `Default` gives the model's values.",
+                o.type_name
+            );
+            let items = quote! {
+                #[doc = #pdoc]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #params_name<T = f64> {
+                    #(#fields)*
+                }
+
+                impl<T: #rt::nalgebra::RealField + Copy> #params_name<T> {
+                    /// The model's parameter values, converted to `T`.
+                    pub fn model() -> Self {
+                        Self { #(#inits)* }
+                    }
+                }
+
+                impl Default for #params_name<f64> {
+                    fn default() -> Self {
+                        Self::model()
+                    }
+                }
+            };
+            let arm = quote! {
+                #attrs
+                #arm_doc
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #name<T = f64> {
+                    /// The parameters; change them to fit a subject or a robot.
+                    pub params: #params_name<T>,
+                }
+            };
+            let ctor = quote! {
+                impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+                    #[doc = #dof_doc]
+                    pub const DOF: usize = #nn;
+
+                    /// An arm with the given parameters.
+                    pub fn new(params: #params_name<T>) -> Self {
+                        Self { params }
+                    }
+
+                    /// An arm with the model's parameter values, converted to `T`.
+                    pub fn with_model_values() -> Self {
+                        Self::new(#params_name::model())
+                    }
+                }
+
+                impl Default for #name<f64> {
+                    fn default() -> Self {
+                        Self::with_model_values()
+                    }
+                }
+            };
+            (items, arm, ctor)
+        }
+        ParamsMode::Constants => {
+            let arm = quote! {
+                #attrs
+                #arm_doc
+                #[doc = ""]
+                #[doc = " The model's parameter values are folded into the code as constants."]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #name<T = f64> {
+                    scalar: ::core::marker::PhantomData<T>,
+                }
+            };
+            let ctor = quote! {
+                impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+                    #[doc = #dof_doc]
+                    pub const DOF: usize = #nn;
+
+                    /// The arm (its parameters are constants).
+                    pub fn new() -> Self {
+                        Self { scalar: ::core::marker::PhantomData }
+                    }
+                }
+
+                impl<T: #rt::nalgebra::RealField + Copy> Default for #name<T> {
+                    fn default() -> Self {
+                        Self::new()
+                    }
+                }
+            };
+            (TokenStream::new(), arm, ctor)
+        }
+    };
+
+    let tokens = quote! {
+        #params_items
+        #arm_struct
+        #ctor
+
+        #[allow(unused_variables, clippy::all)]
+        impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
+            #(#methods)*
+        }
+    };
+    (tokens, report)
+}

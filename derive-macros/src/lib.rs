@@ -1,0 +1,97 @@
+//! The `arm_dynamics!` macro of armdyn (use it as `armdyn::arm_dynamics`).
+//!
+//! It reads a planar arm's model, written inline or in a model file, validates it with the
+//! same rules as the model files (`armdyn_model`), derives the equations of motion with
+//! `armdyn_symbolic` at compile time and emits straight-line nalgebra code with
+//! `armdyn_codegen`. The derivation, and with it Symbolica, runs only inside the compiler: the
+//! generated code depends on `armdyn::runtime` (nalgebra) alone.
+//!
+//! Layout: `input` reads the outer syntax, `inline` an inline model into a
+//! `RawModel` located at the macro's tokens, `valid` runs `armdyn_model::validate` on it,
+//! `expand` ties it together with the file form and the derivation `cache`, and `diag`
+//! collects every error so that all of them are reported at once.
+
+#![forbid(unsafe_code)]
+
+extern crate proc_macro;
+
+mod cache;
+mod diag;
+mod expand;
+mod inline;
+mod input;
+mod valid;
+
+use std::path::PathBuf;
+
+use armdyn_codegen::Options;
+use armdyn_model::Model;
+use proc_macro2::TokenStream;
+
+/// Defines a planar arm type whose equations of motion are derived at compile time.
+///
+/// ```ignore
+/// use armdyn::prelude::*;
+///
+/// arm_dynamics! {
+///     /// The lecture's two-link arm.
+///     pub struct TwoLinkArm {
+///         gravity: 9.81,             // m/s² along −y; optional, default 9.81
+///         angles: relative,          // or `absolute`; optional, default `relative`
+///         links: [
+///             { name: upper_arm, mass: 2.1, length: 0.3384, com: 0.1692, inertia: 0.025 },
+///             { name: forearm, mass: 1.65, length: 0.4554, com: 0.2277, inertia: 0.075,
+///               damping: 0.1 },
+///         ],
+///     }
+/// }
+///
+/// // The same from a model file, relative to the crate's directory (CARGO_MANIFEST_DIR).
+/// arm_dynamics!(pub struct ThreeLinkArm = "models/three_link.toml");
+///
+/// let arm = TwoLinkArm::default();
+/// let m = arm.mass_matrix(&SVector::<f64, 2>::new(0.3, -0.7));
+/// ```
+///
+/// # The model
+///
+/// The keys and rules are those of the model files (see the `armdyn_model` crate and the
+/// README): `name` (an identifier; default: the type's name in snake case), `gravity`,
+/// `angles` and `links`, and per link `name`, `mass`, `length`, `com`, `inertia`, `damping` and
+/// `shape` (`rod`, `point` or `cylinder { radius: 0.04 }`, instead of `inertia`). Numbers are
+/// integer or float literals with an optional leading `-`; names and `angles` are
+/// identifiers. `#[armdyn(constants)]` on the struct folds the model's values into the code
+/// instead of generating a parameter struct with public fields.
+///
+/// Every mistake is a compile error at the offending token, and all of them are reported at
+/// once; a model file's problems are reported with their `file:line:column` at the path.
+///
+/// # Build
+///
+/// The expansion contains `include_str!` of a model file, so cargo rebuilds when the file
+/// changes. Generated code is cached (see `ARMDYN_CACHE_DIR`; default `~/.cache/armdyn`), so
+/// re-expanding an unchanged model does not start Symbolica. When it does run, Symbolica allows
+/// one process per user without a licence: the compiler that derives holds a lock until it
+/// exits, and other compilers that need to derive wait (up to `ARMDYN_LOCK_TIMEOUT` seconds,
+/// default 900) and then fail with a compile error naming the holder.
+#[proc_macro]
+pub fn arm_dynamics(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    let call_site = proc_macro::Span::call_site();
+    let manifest_dir = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .or_else(|| std::env::current_dir().ok())
+        .unwrap_or_default();
+    let cx = expand::Context {
+        manifest_dir,
+        call_site: format!("{}:{}", call_site.file(), call_site.line()),
+        cache: Some(cache::Cache::from_env()),
+    };
+    expand::expand(input.into(), &cx, &mut derive_and_generate).into()
+}
+
+/// The derivation proper: Symbolica (through `armdyn_symbolic`'s serialized engine), then code
+/// generation.
+fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, String> {
+    let dynamics = armdyn_symbolic::derive(model).map_err(|e| e.to_string())?;
+    Ok(armdyn_codegen::generate(&dynamics, options))
+}

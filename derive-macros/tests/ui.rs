@@ -1,0 +1,44 @@
+//! Compile-fail tests: every mistake in an `arm_dynamics!` invocation is a compile error at the
+//! offending token, and all of them are reported together. The expected compiler output is in
+//! `tests/ui/*.stderr` (regenerate with `TRYBUILD=overwrite cargo test -p armdyn-macros --test
+//! ui`, then read the diff).
+//!
+//! None of these reaches the derivation, so they do not use Symbolica. trybuild builds its
+//! project in `<target>/tests/trybuild`, which compiles the workspace crates once more there
+//! the first time.
+
+use std::path::PathBuf;
+
+#[test]
+fn ui() {
+    stage_model_files();
+    let t = trybuild::TestCases::new();
+    t.compile_fail("tests/ui/*.rs");
+}
+
+/// Copies the model files of the tests to where trybuild compiles them.
+///
+/// The file form resolves a relative path against `CARGO_MANIFEST_DIR` of the crate being
+/// compiled, and for trybuild's cases that is trybuild's generated project,
+/// `<target>/tests/trybuild/armdyn-macros`, not this directory.
+fn stage_model_files() {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map(|t| {
+            if t.is_relative() {
+                here.join("..").join(t)
+            } else {
+                t
+            }
+        })
+        .unwrap_or_else(|| here.join("../target"));
+    let project = target.join("tests/trybuild/armdyn-macros/tests/ui");
+    std::fs::create_dir_all(&project).unwrap();
+    for entry in std::fs::read_dir(here.join("tests/ui")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            std::fs::copy(&path, project.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+}

@@ -1,0 +1,5 @@
+use armdyn::arm_dynamics;
+
+arm_dynamics!(pub struct Arm = "models/no_such_arm.toml");
+
+fn main() {}

@@ -1,0 +1,11 @@
+use armdyn::arm_dynamics;
+
+arm_dynamics! {
+    pub struct Arm {
+        links: [
+            { mass: 2.1, length: 0.3384, com: 0.1692, inertia: 0.025, colour: red },
+        ],
+    }
+}
+
+fn main() {}

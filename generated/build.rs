@@ -1,0 +1,55 @@
+//! Derives every model in `models/` (and the test chains in `generated/chains/`) and writes
+//! its generated module, formatted, to `OUT_DIR`.
+
+use std::path::{Path, PathBuf};
+
+use armdyn_codegen::{Options, ParamsMode, module_source, type_name_for};
+use quote::quote;
+
+fn main() {
+    let manifest = PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"),
+    );
+    let models = manifest.join("../models");
+    let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    for (dir, source_dir) in [
+        (models.clone(), "models"),
+        (manifest.join("chains"), "generated/chains"),
+    ] {
+        generate_dir(&dir, source_dir, &out);
+    }
+}
+
+/// Generates `OUT_DIR/<stem>.rs` for every `<stem>.toml` in `dir`.
+fn generate_dir(models: &Path, source_dir: &str, out: &Path) {
+    println!("cargo:rerun-if-changed={}", models.display());
+    let mut stems: Vec<String> = std::fs::read_dir(models)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", models.display()))
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .collect();
+    stems.sort();
+    for stem in &stems {
+        let path = models.join(format!("{stem}.toml"));
+        println!("cargo:rerun-if-changed={}", path.display());
+        let source = generate(&path, stem, source_dir).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(out.join(format!("{stem}.rs")), source)
+            .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
+    }
+}
+
+fn generate(path: &Path, stem: &str, source_dir: &str) -> Result<String, String> {
+    let model = armdyn_model::Model::from_file(path).map_err(|e| e.to_string())?;
+    let dynamics = armdyn_symbolic::derive(&model).map_err(|e| e.to_string())?;
+    let options = Options {
+        type_name: type_name_for(stem),
+        vis: quote!(pub),
+        attrs: quote!(),
+        runtime: quote!(::armdyn_runtime),
+        params: ParamsMode::Fields,
+        source: format!("{source_dir}/{stem}.toml"),
+    };
+    module_source(&dynamics, &options)
+}
