@@ -3,7 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use armdyn_codegen::{Options, ParamsMode, module_source, type_name_for};
+use std::fmt::Write as _;
+
+use armdyn_codegen::{
+    FUNCTIONS, Options, ParamsMode, generate_with_report, module_source, type_name_for,
+};
 use quote::quote;
 
 fn main() {
@@ -12,16 +16,25 @@ fn main() {
     );
     let models = manifest.join("../models");
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let mut report = String::from("| model | n |");
+    for f in FUNCTIONS {
+        let _ = write!(report, " {f} |");
+    }
+    report.push_str("\n|---|---:|");
+    report.push_str(&"---:|".repeat(FUNCTIONS.len()));
+    report.push('\n');
     for (dir, source_dir) in [
         (models.clone(), "models"),
         (manifest.join("chains"), "generated/chains"),
     ] {
-        generate_dir(&dir, source_dir, &out);
+        generate_dir(&dir, source_dir, &out, &mut report);
     }
+    std::fs::write(out.join("op_counts.md"), report)
+        .unwrap_or_else(|e| panic!("cannot write op_counts.md: {e}"));
 }
 
 /// Generates `OUT_DIR/<stem>.rs` for every `<stem>.toml` in `dir`.
-fn generate_dir(models: &Path, source_dir: &str, out: &Path) {
+fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String) {
     println!("cargo:rerun-if-changed={}", models.display());
     let mut stems: Vec<String> = std::fs::read_dir(models)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", models.display()))
@@ -34,13 +47,18 @@ fn generate_dir(models: &Path, source_dir: &str, out: &Path) {
     for stem in &stems {
         let path = models.join(format!("{stem}.toml"));
         println!("cargo:rerun-if-changed={}", path.display());
-        let source = generate(&path, stem, source_dir).unwrap_or_else(|e| panic!("{e}"));
+        let source = generate(&path, stem, source_dir, report).unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(out.join(format!("{stem}.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
     }
 }
 
-fn generate(path: &Path, stem: &str, source_dir: &str) -> Result<String, String> {
+fn generate(
+    path: &Path,
+    stem: &str,
+    source_dir: &str,
+    report: &mut String,
+) -> Result<String, String> {
     let model = armdyn_model::Model::from_file(path).map_err(|e| e.to_string())?;
     let dynamics = armdyn_symbolic::derive(&model).map_err(|e| e.to_string())?;
     let options = Options {
@@ -51,5 +69,12 @@ fn generate(path: &Path, stem: &str, source_dir: &str) -> Result<String, String>
         params: ParamsMode::Fields,
         source: format!("{source_dir}/{stem}.toml"),
     };
+    // Operation counts (adds / multiplies / sin-cos) of every generated function.
+    let (_, ops) = generate_with_report(&dynamics, &options);
+    let _ = write!(report, "| {stem} | {} |", dynamics.dof());
+    for (_, c) in ops {
+        let _ = write!(report, " {}/{}/{} |", c.adds, c.muls, c.trig);
+    }
+    report.push('\n');
     module_source(&dynamics, &options)
 }

@@ -30,25 +30,59 @@ pub use one_link::{OneLinkArm, OneLinkArmParams};
 pub use three_link::{ThreeLinkArm, ThreeLinkArmParams};
 pub use two_link::{TwoLinkArm, TwoLinkArmParams};
 
-/// Random 4-, 5- and 6-link chains (`generated/chains/`), generated like the shipped models, for
+/// Random chains of 2 to 10 links (`generated/chains/`), generated like the shipped models, for
 /// tests and benchmarks.
 pub mod chains {
+    /// A 2-link chain.
+    pub mod chain2 {
+        include!(concat!(env!("OUT_DIR"), "/chain2.rs"));
+    }
+    pub use chain2::Chain2;
+    /// A 3-link chain.
+    pub mod chain3 {
+        include!(concat!(env!("OUT_DIR"), "/chain3.rs"));
+    }
+    pub use chain3::Chain3;
     /// A 4-link chain.
     pub mod chain4 {
         include!(concat!(env!("OUT_DIR"), "/chain4.rs"));
     }
+    pub use chain4::Chain4;
     /// A 5-link chain.
     pub mod chain5 {
         include!(concat!(env!("OUT_DIR"), "/chain5.rs"));
     }
+    pub use chain5::Chain5;
     /// A 6-link chain.
     pub mod chain6 {
         include!(concat!(env!("OUT_DIR"), "/chain6.rs"));
     }
-    pub use chain4::Chain4;
-    pub use chain5::Chain5;
     pub use chain6::Chain6;
+    /// A 7-link chain.
+    pub mod chain7 {
+        include!(concat!(env!("OUT_DIR"), "/chain7.rs"));
+    }
+    pub use chain7::Chain7;
+    /// A 8-link chain.
+    pub mod chain8 {
+        include!(concat!(env!("OUT_DIR"), "/chain8.rs"));
+    }
+    pub use chain8::Chain8;
+    /// A 9-link chain.
+    pub mod chain9 {
+        include!(concat!(env!("OUT_DIR"), "/chain9.rs"));
+    }
+    pub use chain9::Chain9;
+    /// A 10-link chain.
+    pub mod chain10 {
+        include!(concat!(env!("OUT_DIR"), "/chain10.rs"));
+    }
+    pub use chain10::Chain10;
 }
+
+/// Operation counts of every generated function of every model, as a Markdown table whose
+/// cells read `adds/multiplies/sin-cos`.
+pub const OP_COUNTS: &str = include_str!(concat!(env!("OUT_DIR"), "/op_counts.md"));
 
 /// The generated source of every shipped model, as `(file stem, source)`, for the freshness
 /// test and for review.

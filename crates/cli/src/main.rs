@@ -1,6 +1,7 @@
 //! `armdyn`: derives the equations of motion of planar n-link arms symbolically and prints or
 //! evaluates them.
 
+mod codegen;
 mod derive;
 mod eval;
 mod failure;
@@ -85,6 +86,35 @@ enum Command {
         #[arg(value_name = "MODEL")]
         model: String,
     },
+    /// Write the generated Rust module of a model (what `arm_dynamics!` and the `generated`
+    /// crate emit), for users who prefer checking code in.
+    #[command(
+        long_about = "Derives the model and writes formatted Rust source: a parameters struct \
+                      (public fields, defaulting to the model's values), the arm type and its \
+                      implementation of armdyn's ArmDynamics trait on nalgebra's fixed-size types \
+                      — straight-line code with each sine and cosine computed once. The code \
+                      depends on the runtime only (not on Symbolica). The same model gives \
+                      byte-identical code on every run.",
+        after_long_help = CONVENTIONS
+    )]
+    Codegen {
+        /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+        #[arg(value_name = "MODEL")]
+        model: String,
+        /// Write to this file instead of standard output.
+        #[arg(long, short, value_name = "FILE")]
+        output: Option<std::path::PathBuf>,
+        /// The arm type's name (default: from the model file's name, e.g. two_link →
+        /// TwoLinkArm).
+        #[arg(long, value_name = "NAME")]
+        type_name: Option<String>,
+        /// Fold the model's parameter values into the code as constants instead of fields.
+        #[arg(long)]
+        constants: bool,
+        /// Path of armdyn's runtime crate in the crate that uses the code.
+        #[arg(long, value_name = "PATH", default_value = "::armdyn::runtime")]
+        runtime_path: String,
+    },
     /// List the shipped models: name, number of links, angle convention, description.
     Models,
 }
@@ -142,6 +172,19 @@ fn main() -> ExitCode {
         } => derive::run(model.as_deref(), format.into(), numeric),
         Command::Eval { model } => derive::dynamics(&model)
             .and_then(|d| eval::run(&d, std::io::stdin(), std::io::stdout())),
+        Command::Codegen {
+            model,
+            output,
+            type_name,
+            constants,
+            runtime_path,
+        } => codegen::run(&codegen::Request {
+            model: &model,
+            output: output.as_deref(),
+            type_name: type_name.as_deref(),
+            constants,
+            runtime_path: &runtime_path,
+        }),
         Command::Models => models::run(),
     };
     match result {

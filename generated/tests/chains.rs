@@ -1,0 +1,109 @@
+//! Generated code of random 4-, 5- and 6-link chains (and the shipped arms) against the
+//! recursive Newton–Euler reference, and the identities every arm obeys:
+//! forward_dynamics(inverse_dynamics(q̈)) = q̈, M symmetric positive definite,
+//! C(q, q̇) q̇ = C, and T = ½ q̇ᵀ M q̇.
+
+use armdyn_generated::chains::{Chain4, Chain5, Chain6};
+use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm};
+use armdyn_runtime::ArmDynamics;
+use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::Rnea;
+use proptest::prelude::*;
+
+/// The RNEA reference with the parameters of a model file (relative angles).
+fn rnea<const N: usize>(file: &str) -> Rnea<f64, N> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let model = armdyn_model::Model::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.links.len(), N);
+    let pick = |f: fn(&armdyn_model::Link) -> f64| std::array::from_fn(|i| f(&model.links[i]));
+    Rnea::new(
+        pick(|l| l.mass),
+        pick(|l| l.length),
+        pick(|l| l.com),
+        pick(|l| l.inertia),
+        pick(|l| l.damping),
+        model.gravity,
+    )
+}
+
+fn close<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>, tol: f64) -> bool {
+    (a - b).amax() <= tol * a.amax().max(b.amax()).max(1.0)
+}
+
+fn check_laws<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+) {
+    let m = arm.mass_matrix(q);
+    assert!(
+        (m - m.transpose()).amax() <= 1e-14 * m.amax(),
+        "M not symmetric"
+    );
+    assert!(m.cholesky().is_some(), "M not positive definite");
+    let tau = arm.inverse_dynamics(q, qd, qdd);
+    let back = arm.forward_dynamics(q, qd, &tau);
+    assert!(close(&back, qdd, 1e-8), "FD(ID(q̈)) = {back} ≠ {qdd}");
+    assert!(
+        close(
+            &(arm.coriolis_matrix(q, qd) * qd),
+            &arm.coriolis(q, qd),
+            1e-12
+        ),
+        "C q̇ ≠ C"
+    );
+    let t = arm.kinetic_energy(q, qd);
+    let t_m = 0.5 * (qd.transpose() * m * qd)[0];
+    assert!(
+        (t - t_m).abs() <= 1e-12 * t.abs().max(1.0),
+        "T = {t} but ½q̇ᵀMq̇ = {t_m}"
+    );
+}
+
+fn vec_strategy<const N: usize>(r: f64) -> impl Strategy<Value = SVector<f64, N>> {
+    proptest::array::uniform::<_, N>(-r..r).prop_map(SVector::from)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn chain4_matches_rnea(q in vec_strategy::<4>(3.2), qd in vec_strategy::<4>(4.0), qdd in vec_strategy::<4>(20.0)) {
+        let arm = Chain4::default();
+        let rnea = rnea::<4>("chains/chain4.toml");
+        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
+        prop_assert!(close(&arm.hand_position(&q), &rnea.hand_position(&q), 1e-12));
+        check_laws(&arm, &q, &qd, &qdd);
+    }
+
+    #[test]
+    fn chain5_matches_rnea(q in vec_strategy::<5>(3.2), qd in vec_strategy::<5>(4.0), qdd in vec_strategy::<5>(20.0)) {
+        let arm = Chain5::default();
+        let rnea = rnea::<5>("chains/chain5.toml");
+        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
+        check_laws(&arm, &q, &qd, &qdd);
+    }
+
+    #[test]
+    fn chain6_matches_rnea(q in vec_strategy::<6>(3.2), qd in vec_strategy::<6>(4.0), qdd in vec_strategy::<6>(20.0)) {
+        let arm = Chain6::default();
+        let rnea = rnea::<6>("chains/chain6.toml");
+        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
+        prop_assert!(close(&arm.gravity(&q), &rnea.gravity(&q), 1e-12));
+        check_laws(&arm, &q, &qd, &qdd);
+    }
+
+    #[test]
+    fn shipped_arms_obey_the_laws(q in vec_strategy::<3>(3.2), qd in vec_strategy::<3>(4.0), qdd in vec_strategy::<3>(20.0)) {
+        check_laws(&ThreeLinkArm::default(), &q, &qd, &qdd);
+        let (q2, qd2, qdd2) = (q.fixed_rows::<2>(0).into(), qd.fixed_rows::<2>(0).into(), qdd.fixed_rows::<2>(0).into());
+        check_laws(&TwoLinkArm::default(), &q2, &qd2, &qdd2);
+        check_laws(&DoublePendulum::default(), &q2, &qd2, &qdd2);
+        let three = ThreeLinkArm::default();
+        let rnea = rnea::<3>("../models/three_link.toml");
+        prop_assert!(close(&three.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
+        let (q1, qd1, qdd1) = (q.fixed_rows::<1>(0).into(), qd.fixed_rows::<1>(0).into(), qdd.fixed_rows::<1>(0).into());
+        check_laws(&OneLinkArm::default(), &q1, &qd1, &qdd1);
+    }
+}
