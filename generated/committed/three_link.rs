@@ -385,7 +385,7 @@ for ThreeLinkArm<T> {
             ),
         ]
     }
-    ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
+    ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass. Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.
     #[inline]
     fn inverse_dynamics(
         &self,
@@ -394,70 +394,62 @@ for ThreeLinkArm<T> {
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
-        let (s_0, c_0) = q[2].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = (q[1] + q[2]).sin_cos();
-        let s_3 = q[0].sin();
-        let s_4 = (q[0] + q[1]).sin();
-        let s_5 = (q[0] + q[1] + q[2]).sin();
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let w_1 = p.l1 * p.l1 * p.m2;
-        let w_2 = p.l1 * p.l1 * p.m3;
-        let w_3 = p.m2 * p.r2 * p.r2;
-        let w_4 = p.l2 * p.l2 * p.m3;
-        let w_5 = p.m3 * p.r3 * p.r3;
-        let k_0 = w_0 + w_1 + w_2 + p.i1 + w_3 + w_4 + p.i2 + w_5 + p.i3;
-        let k_1 = w_3 + w_4 + p.i2 + w_5 + p.i3;
-        let k_2 = w_5 + p.i3;
-        let w_6 = p.l2 * p.m3 * p.r3;
-        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_6;
-        let w_7 = p.l1 * p.m2 * p.r2;
-        let w_8 = p.l1 * p.l2 * p.m3;
-        let k_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_7
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_8;
-        let k_5 = w_7 + w_8;
-        let w_9 = p.l1 * p.m3 * p.r3;
-        let k_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_9;
-        let v_0 = qd[0] * qd[2];
-        let v_1 = qd[1] * qd[2];
-        let v_2 = qd[2] * qd[2];
-        let k_7 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_7
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_8;
-        let v_3 = qd[0] * qd[1];
-        let k_8 = -w_7 - w_8;
-        let v_4 = qd[1] * qd[1];
-        let w_10 = p.g * p.m1 * p.r1;
-        let w_11 = p.g * p.l1 * p.m2;
-        let w_12 = p.g * p.l1 * p.m3;
-        let k_9 = w_10 + w_11 + w_12;
-        let w_13 = p.g * p.m2 * p.r2;
-        let w_14 = p.g * p.l2 * p.m3;
-        let k_10 = w_13 + w_14;
-        let w_15 = p.g * p.m3 * p.r3;
-        let v_5 = qd[0] * qd[0];
+        let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
+        let ay_0 = p.g;
+        let phi_0 = q[0];
+        let om_0 = qd[0];
+        let (s_0, c_0) = phi_0.sin_cos();
+        let om2_0 = om_0 * om_0;
+        let al_0 = qdd[0];
+        let tx_0 = al_0 * c_0 - om2_0 * s_0;
+        let ty_0 = al_0 * s_0 + om2_0 * c_0;
+        let acx_0 = ax_0 + p.r1 * tx_0;
+        let acy_0 = ay_0 + p.r1 * ty_0;
+        let mx_0 = p.m1 * acx_0;
+        let my_0 = p.m1 * acy_0;
+        let ax_1 = ax_0 + p.l1 * tx_0;
+        let ay_1 = ay_0 + p.l1 * ty_0;
+        let phi_1 = phi_0 + q[1];
+        let om_1 = om_0 + qd[1];
+        let (s_1, c_1) = phi_1.sin_cos();
+        let om2_1 = om_1 * om_1;
+        let al_1 = al_0 + qdd[1];
+        let tx_1 = al_1 * c_1 - om2_1 * s_1;
+        let ty_1 = al_1 * s_1 + om2_1 * c_1;
+        let acx_1 = ax_1 + p.r2 * tx_1;
+        let acy_1 = ay_1 + p.r2 * ty_1;
+        let mx_1 = p.m2 * acx_1;
+        let my_1 = p.m2 * acy_1;
+        let ax_2 = ax_1 + p.l2 * tx_1;
+        let ay_2 = ay_1 + p.l2 * ty_1;
+        let phi_2 = phi_1 + q[2];
+        let om_2 = om_1 + qd[2];
+        let (s_2, c_2) = phi_2.sin_cos();
+        let om2_2 = om_2 * om_2;
+        let al_2 = al_1 + qdd[2];
+        let tx_2 = al_2 * c_2 - om2_2 * s_2;
+        let ty_2 = al_2 * s_2 + om2_2 * c_2;
+        let acx_2 = ax_2 + p.r3 * tx_2;
+        let acy_2 = ay_2 + p.r3 * ty_2;
+        let mx_2 = p.m3 * acx_2;
+        let my_2 = p.m3 * acy_2;
+        let fx_2 = mx_2;
+        let fy_2 = my_2;
+        let n_2 = p.i3 * al_2 + p.r3 * (s_2 * my_2 + c_2 * mx_2);
+        let fx_1 = mx_1 + fx_2;
+        let fy_1 = my_1 + fy_2;
+        let n_1 = p.i2 * al_1 + p.r2 * (s_1 * my_1 + c_1 * mx_1)
+            + p.l2 * (s_1 * fy_2 + c_1 * fx_2) + n_2;
+        let fx_0 = mx_0 + fx_1;
+        let fy_0 = my_0 + fy_1;
+        let n_0 = p.i1 * al_0 + p.r1 * (s_0 * my_0 + c_0 * mx_0)
+            + p.l1 * (s_0 * fy_1 + c_0 * fx_1) + n_1;
         ::armdyn_runtime::nalgebra::SVector::<
             T,
             3,
-        >::from([
-            (p.b1 * qd[0] + k_0 * qdd[0] + k_1 * qdd[1] + k_2 * qdd[2])
-                + c_0 * (k_3 * qdd[0] + k_3 * qdd[1] + w_6 * qdd[2])
-                + c_1 * (k_4 * qdd[0] + k_5 * qdd[1])
-                + c_2 * (k_6 * qdd[0] + w_9 * qdd[1] + w_9 * qdd[2])
-                + s_0 * (-k_3 * v_0 - k_3 * v_1 - w_6 * v_2)
-                + s_1 * (k_7 * v_3 + k_8 * v_4)
-                + s_2 * (-k_6 * v_3 - k_6 * v_0 - k_6 * v_1 - w_9 * v_4 - w_9 * v_2)
-                + s_3 * k_9 + s_4 * k_10 + s_5 * w_15,
-            (p.b2 * qd[1] + k_1 * qdd[0] + k_1 * qdd[1] + k_2 * qdd[2])
-                + c_0 * (k_3 * qdd[0] + k_3 * qdd[1] + w_6 * qdd[2]) + c_1 * k_5 * qdd[0]
-                + c_2 * w_9 * qdd[0] + s_0 * (-k_3 * v_0 - k_3 * v_1 - w_6 * v_2)
-                + s_1 * k_5 * v_5 + s_2 * w_9 * v_5 + s_4 * k_10 + s_5 * w_15,
-            (p.b3 * qd[2] + k_2 * qdd[0] + k_2 * qdd[1] + k_2 * qdd[2])
-                + c_0 * (w_6 * qdd[0] + w_6 * qdd[1]) + c_2 * w_9 * qdd[0]
-                + s_0 * (k_3 * v_3 + w_6 * v_5 + w_6 * v_4) + s_2 * w_9 * v_5
-                + s_5 * w_15,
-        ])
+        >::from([n_0 + p.b1 * qd[0], n_1 + p.b2 * qd[1], n_2 + p.b3 * qd[2]])
     }
-    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass. Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.
     #[inline]
     fn bias_forces(
         &self,
@@ -465,48 +457,56 @@ for ThreeLinkArm<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
-        let s_0 = q[2].sin();
-        let s_1 = q[1].sin();
-        let s_2 = (q[1] + q[2]).sin();
-        let s_3 = q[0].sin();
-        let s_4 = (q[0] + q[1]).sin();
-        let s_5 = (q[0] + q[1] + q[2]).sin();
-        let w_0 = p.l2 * p.m3 * p.r3;
-        let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
-        let v_0 = qd[0] * qd[2];
-        let v_1 = qd[1] * qd[2];
-        let v_2 = qd[2] * qd[2];
-        let w_1 = p.l1 * p.m2 * p.r2;
-        let w_2 = p.l1 * p.l2 * p.m3;
-        let k_1 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_1
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_2;
-        let v_3 = qd[0] * qd[1];
-        let k_2 = -w_1 - w_2;
-        let v_4 = qd[1] * qd[1];
-        let w_3 = p.l1 * p.m3 * p.r3;
-        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_3;
-        let w_4 = p.g * p.m1 * p.r1;
-        let w_5 = p.g * p.l1 * p.m2;
-        let w_6 = p.g * p.l1 * p.m3;
-        let k_4 = w_4 + w_5 + w_6;
-        let w_7 = p.g * p.m2 * p.r2;
-        let w_8 = p.g * p.l2 * p.m3;
-        let k_5 = w_7 + w_8;
-        let w_9 = p.g * p.m3 * p.r3;
-        let k_6 = w_1 + w_2;
-        let v_5 = qd[0] * qd[0];
+        let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
+        let ay_0 = p.g;
+        let phi_0 = q[0];
+        let om_0 = qd[0];
+        let (s_0, c_0) = phi_0.sin_cos();
+        let om2_0 = om_0 * om_0;
+        let tx_0 = -(om2_0 * s_0);
+        let ty_0 = om2_0 * c_0;
+        let acx_0 = ax_0 + p.r1 * tx_0;
+        let acy_0 = ay_0 + p.r1 * ty_0;
+        let mx_0 = p.m1 * acx_0;
+        let my_0 = p.m1 * acy_0;
+        let ax_1 = ax_0 + p.l1 * tx_0;
+        let ay_1 = ay_0 + p.l1 * ty_0;
+        let phi_1 = phi_0 + q[1];
+        let om_1 = om_0 + qd[1];
+        let (s_1, c_1) = phi_1.sin_cos();
+        let om2_1 = om_1 * om_1;
+        let tx_1 = -(om2_1 * s_1);
+        let ty_1 = om2_1 * c_1;
+        let acx_1 = ax_1 + p.r2 * tx_1;
+        let acy_1 = ay_1 + p.r2 * ty_1;
+        let mx_1 = p.m2 * acx_1;
+        let my_1 = p.m2 * acy_1;
+        let ax_2 = ax_1 + p.l2 * tx_1;
+        let ay_2 = ay_1 + p.l2 * ty_1;
+        let phi_2 = phi_1 + q[2];
+        let om_2 = om_1 + qd[2];
+        let (s_2, c_2) = phi_2.sin_cos();
+        let om2_2 = om_2 * om_2;
+        let tx_2 = -(om2_2 * s_2);
+        let ty_2 = om2_2 * c_2;
+        let acx_2 = ax_2 + p.r3 * tx_2;
+        let acy_2 = ay_2 + p.r3 * ty_2;
+        let mx_2 = p.m3 * acx_2;
+        let my_2 = p.m3 * acy_2;
+        let fx_2 = mx_2;
+        let fy_2 = my_2;
+        let n_2 = p.r3 * (s_2 * my_2 + c_2 * mx_2);
+        let fx_1 = mx_1 + fx_2;
+        let fy_1 = my_1 + fy_2;
+        let n_1 = p.r2 * (s_1 * my_1 + c_1 * mx_1) + p.l2 * (s_1 * fy_2 + c_1 * fx_2)
+            + n_2;
+        let fx_0 = mx_0 + fx_1;
+        let fy_0 = my_0 + fy_1;
+        let n_0 = p.r1 * (s_0 * my_0 + c_0 * mx_0) + p.l1 * (s_0 * fy_1 + c_0 * fx_1)
+            + n_1;
         ::armdyn_runtime::nalgebra::SVector::<
             T,
             3,
-        >::from([
-            p.b1 * qd[0] + s_0 * (-k_0 * v_0 - k_0 * v_1 - w_0 * v_2)
-                + s_1 * (k_1 * v_3 + k_2 * v_4)
-                + s_2 * (-k_3 * v_3 - k_3 * v_0 - k_3 * v_1 - w_3 * v_4 - w_3 * v_2)
-                + s_3 * k_4 + s_4 * k_5 + s_5 * w_9,
-            p.b2 * qd[1] + s_0 * (-k_0 * v_0 - k_0 * v_1 - w_0 * v_2) + s_1 * k_6 * v_5
-                + s_2 * w_3 * v_5 + s_4 * k_5 + s_5 * w_9,
-            p.b3 * qd[2] + s_0 * (k_0 * v_3 + w_0 * v_5 + w_0 * v_4) + s_2 * w_3 * v_5
-                + s_5 * w_9,
-        ])
+        >::from([n_0 + p.b1 * qd[0], n_1 + p.b2 * qd[1], n_2 + p.b3 * qd[2]])
     }
 }

@@ -43,6 +43,14 @@ fn check_laws<A: ArmDynamics<f64, N>, const N: usize>(
     );
     assert!(m.cholesky().is_some(), "M not positive definite");
     let tau = arm.inverse_dynamics(q, qd, qdd);
+    // The fused (for n ≥ 3 recursive) inverse dynamics equals the Lagrangian form term by term.
+    let lagrangian = m * qdd + arm.coriolis(q, qd) + arm.gravity(q) + arm.damping(qd);
+    assert!(
+        close(&tau, &lagrangian, 1e-12),
+        "τ = {tau} but M q̈ + C + G + D = {lagrangian}"
+    );
+    let bias = arm.coriolis(q, qd) + arm.gravity(q) + arm.damping(qd);
+    assert!(close(&arm.bias_forces(q, qd), &bias, 1e-12), "bias forces");
     let back = arm.forward_dynamics(q, qd, &tau);
     assert!(close(&back, qdd, 1e-8), "FD(ID(q̈)) = {back} ≠ {qdd}");
     assert!(

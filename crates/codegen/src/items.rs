@@ -5,6 +5,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::emit::{Emitter, OpCount};
+use crate::recursive;
 use crate::{OpReport, Options, ParamsMode};
 
 fn quantity_doc(q: Quantity) -> (&'static str, &'static str) {
@@ -159,6 +160,24 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
     let mut report: OpReport = Vec::new();
     let mut methods = Vec::new();
     for f in &functions {
+        let fname = Ident::new(f.name, Span::call_site());
+        let (args, ret) = (&f.args, &f.ret);
+        if recursive::applies(d) && matches!(f.name, "inverse_dynamics" | "bias_forces") {
+            let (body, ops) = recursive::body(d, o.params, rt, f.name == "inverse_dynamics");
+            report.push((f.name, ops));
+            let doc = format!(
+                "{} Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.",
+                f.doc
+            );
+            methods.push(quote! {
+                #[doc = #doc]
+                #[inline]
+                fn #fname(&self, #args) -> #ret {
+                    #body
+                }
+            });
+            continue;
+        }
         let mut e = Emitter::new(&d.symbols, o.params, rt.clone());
         // Equal outputs (the symmetric halves of M, say) are computed once.
         let mut exprs: Vec<TokenStream> = Vec::with_capacity(f.outputs.len());
@@ -194,10 +213,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 quote!([#(#points),*])
             }
         };
-        let fname = Ident::new(f.name, Span::call_site());
         let doc = f.doc;
-        let args = &f.args;
-        let ret = &f.ret;
         let bind = (o.params == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
         methods.push(quote! {
             #[doc = #doc]

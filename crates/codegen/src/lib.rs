@@ -6,6 +6,7 @@
 
 mod emit;
 mod items;
+mod recursive;
 
 use armdyn_symbolic::Dynamics;
 use proc_macro2::TokenStream;
