@@ -5,8 +5,9 @@
 //! * chains of n = 2…10 links against a recursive Newton–Euler implementation (O(n),
 //!   `armdyn_runtime::reference::Rnea`).
 //!
-//! Each figure is the median over 15 batches of the time per call, cycling through 256
-//! pre-drawn random states so that nothing is constant-folded. Run with
+//! Generated code and its baseline run in alternating batches of about 20 ms, cycling through
+//! 256 pre-drawn random states so that nothing is constant-folded; each time is the median of
+//! 15 batches and each ratio the median of the 15 per-pair ratios. Run with
 //! `cargo bench -p armdyn-generated --bench dynamics`; add `RUSTFLAGS="-C target-cpu=native"`
 //! to measure with FMA.
 
@@ -43,9 +44,8 @@ fn states<const N: usize>(seed: u64) -> States<N> {
     }
 }
 
-/// Median nanoseconds per call of `f(i)` over 15 batches.
-fn ns_per_call(mut f: impl FnMut(usize) -> f64) -> f64 {
-    // Calibrate a batch to about 20 ms.
+/// Iterations for a batch of about 20 ms of `f`.
+fn calibrate(f: &mut impl FnMut(usize) -> f64) -> usize {
     let mut iters = 1_000usize;
     loop {
         let t = Instant::now();
@@ -55,38 +55,64 @@ fn ns_per_call(mut f: impl FnMut(usize) -> f64) -> f64 {
         }
         black_box(acc);
         if t.elapsed().as_secs_f64() > 0.02 || iters > 1 << 26 {
-            break;
+            return iters;
         }
         iters *= 2;
     }
-    let mut samples: Vec<f64> = (0..15)
-        .map(|_| {
-            let t = Instant::now();
-            let mut acc = 0.0;
-            for i in 0..iters {
-                acc += f(i % STATES);
-            }
-            black_box(acc);
-            t.elapsed().as_secs_f64() * 1e9 / iters as f64
-        })
-        .collect();
-    samples.sort_by(f64::total_cmp);
-    samples[samples.len() / 2]
 }
 
-struct Timing {
-    inverse: f64,
-    mass: f64,
-    forward: f64,
-}
-
-fn time_arm<A: ArmDynamics<f64, N>, const N: usize>(arm: &A, s: &States<N>) -> Timing {
-    let arm = black_box(arm);
-    Timing {
-        inverse: ns_per_call(|i| arm.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0]),
-        mass: ns_per_call(|i| arm.mass_matrix(&s.q[i])[(0, 0)]),
-        forward: ns_per_call(|i| arm.forward_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0]),
+fn batch(f: &mut impl FnMut(usize) -> f64, iters: usize) -> f64 {
+    let t = Instant::now();
+    let mut acc = 0.0;
+    for i in 0..iters {
+        acc += f(i % STATES);
     }
+    black_box(acc);
+    t.elapsed().as_secs_f64() * 1e9 / iters as f64
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Nanoseconds per call of `f` and of `g`, measured in alternating batches so that both see
+/// the same machine conditions: the medians of 15 batches each and the median of the 15
+/// per-pair ratios.
+fn compare(mut f: impl FnMut(usize) -> f64, mut g: impl FnMut(usize) -> f64) -> (f64, f64, f64) {
+    let (nf, ng) = (calibrate(&mut f), calibrate(&mut g));
+    let (mut tf, mut tg, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..15 {
+        let a = batch(&mut f, nf);
+        let b = batch(&mut g, ng);
+        tf.push(a);
+        tg.push(b);
+        ratios.push(a / b);
+    }
+    (median(tf), median(tg), median(ratios))
+}
+
+/// (generated ns, baseline ns, ratio) for inverse dynamics, mass matrix, forward dynamics.
+fn compare_arms<A: ArmDynamics<f64, N>, B: ArmDynamics<f64, N>, const N: usize>(
+    a: &A,
+    b: &B,
+    s: &States<N>,
+) -> [(f64, f64, f64); 3] {
+    let (a, b) = (black_box(a), black_box(b));
+    [
+        compare(
+            |i| a.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+            |i| b.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+        ),
+        compare(
+            |i| a.mass_matrix(&s.q[i])[(0, 0)],
+            |i| b.mass_matrix(&s.q[i])[(0, 0)],
+        ),
+        compare(
+            |i| a.forward_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+            |i| b.forward_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+        ),
+    ]
 }
 
 fn rnea_like<A: ArmDynamics<f64, N>, const N: usize>(arm: &A, file: &str) -> Rnea<f64, N> {
@@ -117,37 +143,28 @@ fn chain_row<A: ArmDynamics<f64, N> + Default, const N: usize>(rows: &mut Vec<St
         (a - b).amax() <= 1e-9 * a.amax().max(1.0),
         "chain{N}: generated and RNEA disagree"
     );
-    let g = time_arm(&arm, &s);
-    let r = time_arm(&rnea, &s);
+    let [id, m, fd] = compare_arms(&arm, &rnea, &s);
     rows.push(format!(
         "| {N} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} |",
-        g.inverse,
-        r.inverse,
-        g.inverse / r.inverse,
-        g.mass,
-        r.mass,
-        g.mass / r.mass,
-        g.forward,
-        r.forward,
-        g.forward / r.forward
+        id.0, id.1, id.2, m.0, m.1, m.2, fd.0, fd.1, fd.2
     ));
 }
 
 fn main() {
-    println!("armdyn generated code benchmark (ns per call, median of 15 batches)\n");
+    println!(
+        "armdyn generated code benchmark (ns per call; ratio = generated / baseline, median of 15 alternating pairs)\n"
+    );
 
     let s = states::<2>(1);
-    let generated = time_arm(&TwoLinkArm::default(), &s);
-    let hand = time_arm(&TwoLinkClosedForm::default(), &s);
+    let rows = compare_arms(&TwoLinkArm::default(), &TwoLinkClosedForm::default(), &s);
     println!("## 2-link arm: generated vs the lecture's closed form written by hand\n");
     println!("| function | generated (ns) | hand-written (ns) | ratio |");
     println!("|---|---:|---:|---:|");
-    for (name, g, h) in [
-        ("inverse_dynamics", generated.inverse, hand.inverse),
-        ("mass_matrix", generated.mass, hand.mass),
-        ("forward_dynamics", generated.forward, hand.forward),
-    ] {
-        println!("| {name} | {g:.1} | {h:.1} | {:.2} |", g / h);
+    for (name, (g, h, r)) in ["inverse_dynamics", "mass_matrix", "forward_dynamics"]
+        .into_iter()
+        .zip(rows)
+    {
+        println!("| {name} | {g:.1} | {h:.1} | {r:.2} |");
     }
 
     println!("\n## n-link chains: generated vs recursive Newton–Euler (RNEA)\n");
