@@ -194,10 +194,17 @@ fn split_attributes<'a>(
                 params = ParamsMode::Fields;
                 Ok(())
             } else {
-                Err(meta.error(
-                    "unknown armdyn option; expected `constants` (the model's values folded \
-                     into the code) or `fields` (the default: parameters as fields)",
-                ))
+                let path = &meta.path;
+                let option = quote!(#path).to_string().replace(' ', "");
+                let hint = if option.starts_with("const") {
+                    " (did you mean `constants`?)"
+                } else {
+                    ""
+                };
+                Err(meta.error(format!(
+                    "unknown armdyn option `{option}`{hint}; expected `constants` (the model's \
+                     values folded into the code) or `fields` (the default: parameters as fields)"
+                )))
             }
         });
         if let Err(error) = result {

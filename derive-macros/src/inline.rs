@@ -291,8 +291,8 @@ impl Reader<'_> {
         };
         let parsed = match first {
             TokenTree::Literal(literal) => match Lit::new(literal.clone()) {
-                Lit::Int(i) => numeric(i.base10_digits(), i.suffix()),
-                Lit::Float(f) => numeric(f.base10_digits(), f.suffix()),
+                Lit::Int(i) => numeric(field, i.base10_digits(), i.suffix()),
+                Lit::Float(f) => numeric(field, f.base10_digits(), f.suffix()),
                 Lit::Str(s) => {
                     let text = s.value();
                     let mut message = format!("{field} must be a number, not a string");
@@ -312,7 +312,6 @@ impl Reader<'_> {
         let value = match parsed {
             Ok(v) => v,
             Err(message) => {
-                let message = message.replace("{field}", field);
                 self.fail(field, entry.value_loc, message);
                 return None;
             }
@@ -576,16 +575,16 @@ fn empty_link(at: Loc) -> RawLink<Loc> {
     }
 }
 
-/// The value of a number literal from its digits and suffix.
-fn numeric(digits: &str, suffix: &str) -> Result<f64, String> {
+/// The value of the number literal for `field` from its digits and suffix.
+fn numeric(field: &str, digits: &str, suffix: &str) -> Result<f64, String> {
     if !matches!(suffix, "" | "f64") {
         return Err(format!(
-            "{{field}} must be a plain number, found the suffix `{suffix}`"
+            "{field} must be a plain number, found the suffix `{suffix}`"
         ));
     }
     digits
         .parse::<f64>()
-        .map_err(|_| format!("{{field}} must be a number, found `{digits}{suffix}`"))
+        .map_err(|_| format!("{field} must be a number, found `{digits}{suffix}`"))
 }
 
 /// An identifier's name without the `r#` of a raw identifier.

@@ -23,9 +23,11 @@ mod input;
 mod valid;
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use armdyn_codegen::Options;
 use armdyn_model::Model;
+use armdyn_symbolic::DeriveError;
 use proc_macro2::TokenStream;
 
 /// Defines a planar arm type whose equations of motion are derived at compile time.
@@ -73,7 +75,9 @@ use proc_macro2::TokenStream;
 /// re-expanding an unchanged model does not start Symbolica. When it does run, Symbolica allows
 /// one process per user without a licence: the compiler that derives holds a lock until it
 /// exits, and other compilers that need to derive wait (up to `ARMDYN_LOCK_TIMEOUT` seconds,
-/// default 900) and then fail with a compile error naming the holder.
+/// default 900) and then fail with a compile error naming the holder. Inside rust-analyzer,
+/// whose macro server lives as long as the IDE, the macro does not start Symbolica at all and
+/// uses only what the cache holds from a cargo build.
 #[proc_macro]
 pub fn arm_dynamics(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
     let call_site = proc_macro::Span::call_site();
@@ -92,6 +96,37 @@ pub fn arm_dynamics(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 /// The derivation proper: Symbolica (through `armdyn_symbolic`'s serialized engine), then code
 /// generation.
 fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, String> {
-    let dynamics = armdyn_symbolic::derive(model).map_err(|e| e.to_string())?;
-    Ok(armdyn_codegen::generate(&dynamics, options))
+    /// The first failure to get Symbolica in this compiler process. The compilation fails with
+    /// it anyway, so the other invocations report it at once instead of waiting again.
+    static ENGINE_FAILURE: OnceLock<String> = OnceLock::new();
+
+    if let Some(message) = ENGINE_FAILURE.get() {
+        return Err(format!("{message} (not tried again in this compilation)"));
+    }
+    if in_ide_macro_server() {
+        return Err(
+            "not derived inside rust-analyzer: Symbolica allows one process per user, \
+                    and the IDE's macro server would hold it for as long as it runs. Build the \
+                    crate with cargo once; the IDE then reads the result from the derivation \
+                    cache"
+                .into(),
+        );
+    }
+    match armdyn_symbolic::derive(model) {
+        Ok(dynamics) => Ok(armdyn_codegen::generate(&dynamics, options)),
+        Err(error @ DeriveError::Engine(_)) => {
+            let message = error.to_string();
+            let _ = ENGINE_FAILURE.set(message.clone());
+            Err(message)
+        }
+        Err(error) => Err(error.to_string()),
+    }
+}
+
+/// Whether this process is rust-analyzer's long-lived proc-macro server rather than `rustc`.
+fn in_ide_macro_server() -> bool {
+    std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .is_some_and(|name| name.contains("rust-analyzer") || name.contains("proc-macro-srv"))
 }

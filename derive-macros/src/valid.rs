@@ -9,13 +9,25 @@ use crate::inline::{Parsed, is_failed};
 /// Validates a parsed inline model, recording every problem in `diags`. Returns the model only
 /// when neither reading nor validation found a problem.
 pub(crate) fn check(parsed: Parsed, default_name: &str, diags: &mut Diagnostics) -> Option<Model> {
+    let parsed_angles = parsed.raw.angles.as_ref().map(|a| a.value.clone());
     match validate(parsed.raw, default_name) {
         Ok(model) => diags.is_empty().then_some(model),
         Err(issues) => {
             for issue in issues {
                 // A value that could not be read was reported already; validation only sees
                 // it as missing.
-                if !is_failed(&issue.field, &parsed.failed) {
+                if is_failed(&issue.field, &parsed.failed) {
+                    continue;
+                }
+                if issue.field == "angles" {
+                    // The model crate's message quotes the values as TOML strings; here they
+                    // are identifiers.
+                    let got = parsed_angles.as_deref().unwrap_or_default();
+                    diags.at(
+                        issue.at,
+                        format!("angles must be `relative` or `absolute`, got `{got}`"),
+                    );
+                } else {
                     diags.at(issue.at, issue.message);
                 }
             }

@@ -75,7 +75,7 @@ pub fn generate_with_report(dynamics: &Dynamics, options: &Options) -> (TokenStr
 /// `double_pendulum` → `DoublePendulum` (`Arm` is added when the name ends in `link`).
 pub fn type_name_for(stem: &str) -> String {
     let mut out: String = stem
-        .split(|c: char| c == '_' || c == '-')
+        .split(['_', '-'])
         .filter(|w| !w.is_empty())
         .map(|w| {
             let mut cs = w.chars();
