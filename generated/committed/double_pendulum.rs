@@ -26,6 +26,7 @@ pub struct DoublePendulumParams<T = f64> {
     /// Viscous damping at the joint of link 2 (`link2`), N·m·s/rad.
     pub b2: T,
 }
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> DoublePendulumParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {

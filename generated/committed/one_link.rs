@@ -16,6 +16,7 @@ pub struct OneLinkArmParams<T = f64> {
     /// Viscous damping at the joint of link 1 (`link1`), N·m·s/rad.
     pub b1: T,
 }
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> OneLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {

@@ -36,6 +36,7 @@ pub struct ThreeLinkArmParams<T = f64> {
     /// Viscous damping at the joint of link 3 (`hand`), N·m·s/rad.
     pub b3: T,
 }
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ThreeLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {

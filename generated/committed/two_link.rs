@@ -26,6 +26,7 @@ pub struct TwoLinkArmParams<T = f64> {
     /// Viscous damping at the joint of link 2 (`forearm`), N·m·s/rad.
     pub b2: T,
 }
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> TwoLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {

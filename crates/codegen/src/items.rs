@@ -277,6 +277,8 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     #(#fields)*
                 }
 
+                // The values are the model's, as written; they may look like constants.
+                #[allow(clippy::approx_constant, clippy::excessive_precision)]
                 impl<T: #rt::nalgebra::RealField + Copy> #params_name<T> {
                     /// The model's parameter values, converted to `T`.
                     pub fn model() -> Self {
