@@ -300,7 +300,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
     for j in 0..n {
         let qd = b.vars[symbols.velocity(j) as usize];
         let momentum = lagrangian.derivative(qd);
-        let q = momentum_rate(&b, &momentum, symbols) - lagrangian.derivative(b.angles[j])
+        let q = b.time_derivative(&momentum, symbols) - lagrangian.derivative(b.angles[j])
             + dissipation.derivative(qd);
         forces.push(b.canonical(q.as_view())?);
     }
@@ -310,10 +310,6 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         potential: potential_c,
         dissipation: dissipation_c,
     })
-}
-
-fn momentum_rate(b: &Bridge, momentum: &Atom, symbols: &Symbols) -> Atom {
-    b.time_derivative(momentum, symbols)
 }
 
 /// The rate `Σₖ aₖ q̇ₖ` of an angle `Σₖ aₖ qₖ`, as a polynomial in the velocities.
