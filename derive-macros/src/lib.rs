@@ -23,11 +23,9 @@ mod input;
 mod valid;
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
 
 use armdyn_codegen::Options;
 use armdyn_model::Model;
-use armdyn_symbolic::DeriveError;
 use proc_macro2::TokenStream;
 
 /// Defines a planar arm type whose equations of motion are derived at compile time.
@@ -95,7 +93,11 @@ pub fn arm_dynamics(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 
 /// The derivation proper: Symbolica (through `armdyn_symbolic`'s serialized engine), then code
 /// generation.
+#[cfg(feature = "derive")]
 fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, String> {
+    use armdyn_symbolic::DeriveError;
+    use std::sync::OnceLock;
+
     /// The first failure to get Symbolica in this compiler process. The compilation fails with
     /// it anyway, so the other invocations report it at once instead of waiting again.
     static ENGINE_FAILURE: OnceLock<String> = OnceLock::new();
@@ -123,7 +125,16 @@ fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, 
     }
 }
 
+/// Without the `derive` feature nothing is derived: only cached expansions are available.
+#[cfg(not(feature = "derive"))]
+fn derive_and_generate(_: &Model, _: &Options) -> Result<TokenStream, String> {
+    Err("not derived: this build of armdyn-macros has no `derive` feature, so it expands only \
+         what the derivation cache holds; enable the feature (it is on by default) to derive"
+        .into())
+}
+
 /// Whether this process is rust-analyzer's long-lived proc-macro server rather than `rustc`.
+#[cfg(feature = "derive")]
 fn in_ide_macro_server() -> bool {
     std::env::current_exe()
         .ok()
@@ -131,7 +142,7 @@ fn in_ide_macro_server() -> bool {
         .is_some_and(|name| name.contains("rust-analyzer") || name.contains("proc-macro-srv"))
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "derive"))]
 mod tests {
     use super::*;
 

@@ -2,11 +2,12 @@
 //! and uses both forms of `arm_dynamics!` is built and run with cargo, and what it prints is
 //! checked against the closed forms.
 //!
-//! Cost: this is a separate cargo build with its own target directory
-//! (`<target>/fixture`), so the first run compiles armdyn's crates and their dependencies,
-//! Symbolica included, once more (several minutes on two cores); later runs only check that it
-//! is up to date. It runs in `cargo test --workspace` on purpose: it is the one test that sees
-//! the macro as a user does, from another workspace, through the `armdyn` facade alone.
+//! Cost: this is a separate cargo build, in the workspace's target directory and with the
+//! workspace's profile for dependencies, so cargo reuses what the workspace built — Symbolica
+//! above all, whose build takes minutes — and compiles only armdyn's own crates once more (as
+//! dependencies of another workspace they are built with the dependency profile). It runs in
+//! `cargo test --workspace` on purpose: it is the one test that sees the macro as a user does,
+//! from another workspace, through the `armdyn` facade alone.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -68,7 +69,7 @@ fn a_user_crate_builds_and_runs_with_both_forms() {
     let output = Command::new(cargo)
         .args(["run", "--quiet", "--manifest-path"])
         .arg(fixture.join("Cargo.toml"))
-        .env("CARGO_TARGET_DIR", target_dir(&workspace).join("fixture"))
+        .env("CARGO_TARGET_DIR", target_dir(&workspace))
         .env("ARMDYN_CACHE_DIR", cache.path())
         .env_remove("RUSTFLAGS")
         .output()
@@ -117,4 +118,43 @@ fn a_user_crate_builds_and_runs_with_both_forms() {
         "qdd",
     );
     assert_close(&numbers(&stdout, "pendulum links = "), &[2.0], "links");
+}
+
+/// The `[profile…]` sections of a manifest, as (header, non-comment lines).
+fn profile_sections(manifest: &str) -> Vec<(String, Vec<String>)> {
+    let mut sections: Vec<(String, Vec<String>)> = Vec::new();
+    let mut current: Option<usize> = None;
+    for line in manifest.lines().map(str::trim) {
+        if line.starts_with('[') {
+            current = line.starts_with("[profile.").then(|| {
+                sections.push((line.to_string(), Vec::new()));
+                sections.len() - 1
+            });
+        } else if let Some(i) = current
+            && !line.is_empty()
+            && !line.starts_with('#')
+        {
+            sections[i].1.push(line.to_string());
+        }
+    }
+    sections
+}
+
+/// The fixture builds in the workspace's target directory; cargo reuses the workspace's
+/// dependency builds only while both profiles for dependencies agree.
+#[test]
+fn the_fixture_uses_the_workspace_profile_for_dependencies() {
+    let workspace = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{p:?}: {e}"));
+    let ours = profile_sections(&read(&workspace.join("Cargo.toml")));
+    let fixture = profile_sections(&read(&workspace.join("tests/fixtures/user_crate/Cargo.toml")));
+    for header in ["[profile.dev.package.\"*\"]", "[profile.dev.build-override]"] {
+        let find = |s: &[(String, Vec<String>)]| s.iter().find(|(h, _)| h == header).cloned();
+        let workspace_section = find(&ours).unwrap_or_else(|| panic!("no {header} in Cargo.toml"));
+        assert_eq!(
+            find(&fixture),
+            Some(workspace_section),
+            "{header} differs between Cargo.toml and tests/fixtures/user_crate/Cargo.toml"
+        );
+    }
 }

@@ -3,14 +3,24 @@
 //!
 //! Only token streams are produced here; writing files and formatting belong to the callers
 //! (the `arm_dynamics!` macro, the `generated` crate's build script, `armdyn codegen`).
+//!
+//! Feature `generate` (default) holds the generator itself, which needs the derived
+//! [`Dynamics`] of `armdyn-symbolic` (and so Symbolica). Without it only the [`Options`] and
+//! the naming rules are left: what `arm_dynamics!` needs to look an expansion up in its cache,
+//! in a build that cannot derive (see the macro crate's `derive` feature).
 
+#[cfg(feature = "generate")]
 mod emit;
+#[cfg(feature = "generate")]
 mod items;
+#[cfg(feature = "generate")]
 mod recursive;
 
+#[cfg(feature = "generate")]
 use armdyn_symbolic::Dynamics;
 use proc_macro2::TokenStream;
 
+#[cfg(feature = "generate")]
 pub use emit::OpCount;
 
 /// How model parameters appear in the generated code.
@@ -42,6 +52,7 @@ pub struct Options {
 }
 
 /// Operation counts of each generated function, in the order of [`FUNCTIONS`].
+#[cfg(feature = "generate")]
 pub type OpReport = Vec<(&'static str, OpCount)>;
 
 /// The largest number of joints for which `ArmDerivatives` (`∂τ/∂q`, `∂τ/∂q̇`) is generated:
@@ -70,11 +81,13 @@ pub const FUNCTIONS: [&str; 15] = [
 
 /// The items of the generated arm: the parameter struct, the arm type and its
 /// `ArmDynamics` implementation.
+#[cfg(feature = "generate")]
 pub fn generate(dynamics: &Dynamics, options: &Options) -> TokenStream {
     items::generate(dynamics, options).0
 }
 
 /// As [`generate`], also returning the operation count of every generated function.
+#[cfg(feature = "generate")]
 pub fn generate_with_report(dynamics: &Dynamics, options: &Options) -> (TokenStream, OpReport) {
     items::generate(dynamics, options)
 }
@@ -103,6 +116,7 @@ pub fn type_name_for(stem: &str) -> String {
 
 /// A whole generated module as formatted Rust source (prettyplease), with an `@generated`
 /// header naming where the model came from.
+#[cfg(feature = "generate")]
 pub fn module_source(dynamics: &Dynamics, options: &Options) -> Result<String, String> {
     let tokens = generate(dynamics, options);
     let file: syn::File =

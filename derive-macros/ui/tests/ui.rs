@@ -1,11 +1,12 @@
 //! Compile-fail tests: every mistake in an `arm_dynamics!` invocation is a compile error at the
 //! offending token, and all of them are reported together. The expected compiler output is in
-//! `tests/ui/*.stderr` (regenerate with `TRYBUILD=overwrite cargo test -p armdyn-macros --test
-//! ui`, then read the diff).
+//! `tests/ui/*.stderr` (regenerate with `TRYBUILD=overwrite cargo test -p armdyn-macros-ui
+//! --test ui`, then read the diff).
 //!
-//! None of these reaches the derivation, so they do not use Symbolica. trybuild builds its
-//! project in `<target>/tests/trybuild`, which compiles the workspace crates once more there
-//! the first time.
+//! None of these reaches the derivation. trybuild builds its project in its own target
+//! directory, `<target>/tests/trybuild`, from this package's dependencies: `armdyn` without
+//! its `derive` feature, so the macro is built there without `armdyn-symbolic` and Symbolica
+//! (a case that did reach the derivation would fail with "not derived").
 
 use std::path::PathBuf;
 
@@ -20,20 +21,20 @@ fn ui() {
 ///
 /// The file form resolves a relative path against `CARGO_MANIFEST_DIR` of the crate being
 /// compiled, and for trybuild's cases that is trybuild's generated project,
-/// `<target>/tests/trybuild/armdyn-macros`, not this directory.
+/// `<target>/tests/trybuild/armdyn-macros-ui`, not this directory.
 fn stage_model_files() {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .map(|t| {
             if t.is_relative() {
-                here.join("..").join(t)
+                here.join("../..").join(t)
             } else {
                 t
             }
         })
-        .unwrap_or_else(|| here.join("../target"));
-    let project = target.join("tests/trybuild/armdyn-macros/tests/ui");
+        .unwrap_or_else(|| here.join("../../target"));
+    let project = target.join("tests/trybuild/armdyn-macros-ui/tests/ui");
     std::fs::create_dir_all(&project).unwrap();
     for entry in std::fs::read_dir(here.join("tests/ui")).unwrap() {
         let path = entry.unwrap().path();

@@ -1,0 +1,1 @@
+//! Compile-fail tests of `arm_dynamics!`: see `tests/ui.rs`. This library is empty.
