@@ -74,9 +74,13 @@
 #![warn(missing_docs)]
 
 pub mod anthropometric;
+pub mod dh;
 mod error;
 mod raw;
+pub mod spatial;
+mod spatial_toml;
 mod toml_front;
+pub mod urdf;
 mod write;
 
 use std::path::Path;
@@ -85,6 +89,8 @@ use serde::{Deserialize, Serialize};
 
 pub use error::{FieldError, ModelError, Problem};
 pub use raw::{Issue, Located, RawLink, RawModel, RawShape, validate};
+pub use spatial::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
+pub use spatial_toml::{AnyModel, Loaded};
 
 /// Gravitational acceleration used when a model does not give one, in m/s².
 pub const DEFAULT_GRAVITY: f64 = 9.81;

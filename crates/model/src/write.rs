@@ -28,7 +28,7 @@ pub(crate) fn to_toml_string(model: &Model) -> String {
 }
 
 /// A TOML float literal that parses back to exactly `v`.
-fn float(v: f64) -> String {
+pub(crate) fn float(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
@@ -42,7 +42,7 @@ fn float(v: f64) -> String {
 }
 
 /// A TOML basic string literal.
-fn string(s: &str) -> String {
+pub(crate) fn string(s: &str) -> String {
     let mut out = String::with_capacity(s.len() + 2);
     out.push('"');
     for c in s.chars() {

@@ -1,0 +1,861 @@
+//! URDF import: the serial chain from a root link to a tip link of a URDF
+//! robot, as a [`SpatialModel`].
+//!
+//! Read: `<robot name>`, `<link name>` with `<inertial>` (`<origin xyz rpy>`,
+//! `<mass value>`, `<inertia ixx iyy izz ixy ixz iyz>`), and `<joint name
+//! type>` with `<parent link>`, `<child link>`, `<origin xyz rpy>`, `<axis
+//! xyz>` (default `1 0 0`), `<limit lower upper velocity effort>` and
+//! `<dynamics damping>`. Everything else (visual, collision, meshes,
+//! materials, gazebo, transmission) is ignored.
+//!
+//! * The inertial frame is rotated into the link frame: with `R` the
+//!   inertial origin's rotation, `c = xyz` and `I_link = R · I · Rᵀ`.
+//! * A link without `<inertial>` is a massless frame (with a note).
+//! * `fixed` joints are merged into their parent link
+//!   ([`SpatialModel::merge_fixed`]); a fixed tool frame at the end becomes
+//!   the model's `tip`.
+//! * `revolute`, `continuous` and `prismatic` joints are kept; `floating`
+//!   and `planar` joints, `<mimic>`, links with two parents and loops are
+//!   refused with the element's line.
+//! * The chain runs from the root (by default the unique link that is no
+//!   joint's child) to the tip (by default the unique leaf below the root;
+//!   required when the tree branches). Joints outside the chain are not
+//!   checked beyond their `parent` and `child`.
+//! * URDF has no gravity: the model gets (0, 0, −9.81) m/s² in the root
+//!   frame ([`crate::spatial::DEFAULT_SPATIAL_GRAVITY`]).
+//! * Names that are not identifiers are turned into identifiers (every
+//!   other character becomes `_`), with a note.
+
+use std::collections::{HashMap, HashSet};
+use std::ops::Range;
+
+use nalgebra::Vector3;
+use roxmltree::{Document, Node};
+
+use crate::error::{ModelError, Problem};
+use crate::raw::check_identifier;
+use crate::spatial::{
+    DEFAULT_SPATIAL_GRAVITY, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
+    check_axis, norm,
+};
+use crate::spatial_toml::{Loaded, stem};
+use crate::toml_front::line_col;
+
+/// Which chain of the tree to import.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Selection {
+    /// The fixed base link; default: the unique link that is no joint's
+    /// child.
+    pub root: Option<String>,
+    /// The last link of the chain; default: the unique leaf below the root.
+    pub tip: Option<String>,
+}
+
+struct Ctx<'s> {
+    source: &'s str,
+    problems: Vec<Problem>,
+    notes: Vec<Problem>,
+}
+
+impl Ctx<'_> {
+    fn at(&self, range: Range<usize>, field: String, message: String) -> Problem {
+        let (line, column) = line_col(self.source, range.start);
+        Problem {
+            line,
+            column,
+            field,
+            message,
+        }
+    }
+
+    fn err(&mut self, node: Node<'_, '_>, field: String, message: String) {
+        let p = self.at(node.range(), field, message);
+        self.problems.push(p);
+    }
+
+    fn err_attr(&mut self, node: Node<'_, '_>, attr: &str, field: String, message: String) {
+        let range = node
+            .attribute_node(attr)
+            .map_or_else(|| node.range(), |a| a.range());
+        let p = self.at(range, field, message);
+        self.problems.push(p);
+    }
+
+    fn note(&mut self, node: Node<'_, '_>, field: String, message: String) {
+        let p = self.at(node.range(), field, message);
+        self.notes.push(p);
+    }
+}
+
+fn child<'a, 'i>(node: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
+    node.children()
+        .find(|c| c.is_element() && c.has_tag_name(tag))
+}
+
+/// Parses a number attribute; `what` names the element for messages.
+fn number(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<f64> {
+    let text = node.attribute(attr)?;
+    match text.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Some(x),
+        _ => {
+            ctx.err_attr(
+                node,
+                attr,
+                format!("{what}.{attr}"),
+                format!("{what}: {attr}=\"{text}\" is not a finite number"),
+            );
+            None
+        }
+    }
+}
+
+/// Parses a required number attribute.
+fn required(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<f64> {
+    if node.attribute(attr).is_none() {
+        ctx.err(
+            node,
+            format!("{what}.{attr}"),
+            format!(
+                "{what}: <{}> has no `{attr}` attribute",
+                node.tag_name().name()
+            ),
+        );
+        return None;
+    }
+    number(ctx, node, attr, what)
+}
+
+/// Parses a three-number attribute such as `xyz="0 0 0.1"`.
+fn triple(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<[f64; 3]> {
+    let text = node.attribute(attr)?;
+    let parts: Vec<Option<f64>> = text
+        .split_whitespace()
+        .map(|s| s.parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect();
+    match parts.as_slice() {
+        [Some(a), Some(b), Some(c)] => Some([*a, *b, *c]),
+        _ => {
+            ctx.err_attr(
+                node,
+                attr,
+                format!("{what}.{attr}"),
+                format!("{what}: {attr}=\"{text}\" must be three finite numbers"),
+            );
+            None
+        }
+    }
+}
+
+/// `<origin xyz rpy>` under `node`, identity when absent.
+fn origin(ctx: &mut Ctx<'_>, node: Node<'_, '_>, what: &str) -> Option<Origin> {
+    let Some(o) = child(node, "origin") else {
+        return Some(Origin::IDENTITY);
+    };
+    let what = format!("{what}.origin");
+    let xyz = match o.attribute("xyz") {
+        Some(_) => triple(ctx, o, "xyz", &what),
+        None => Some([0.0; 3]),
+    };
+    let rpy = match o.attribute("rpy") {
+        Some(_) => triple(ctx, o, "rpy", &what),
+        None => Some([0.0; 3]),
+    };
+    Some(Origin {
+        xyz: xyz?,
+        rpy: rpy?,
+    })
+}
+
+/// The inertials of a link in its own frame; `None` after an error.
+fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str) -> Option<SpatialLink> {
+    let what = format!("link `{}`", link.attribute("name").unwrap_or(""));
+    let Some(inertial) = child(link, "inertial") else {
+        ctx.note(
+            link,
+            what.clone(),
+            format!("{what} has no <inertial>; treated as a massless frame"),
+        );
+        return Some(SpatialLink::massless(name));
+    };
+    let frame = origin(ctx, inertial, &format!("{what}.inertial"));
+    let mass = match child(inertial, "mass") {
+        None => {
+            ctx.err(
+                inertial,
+                format!("{what}.inertial.mass"),
+                format!("{what}: <inertial> has no <mass>"),
+            );
+            None
+        }
+        Some(m) => match required(ctx, m, "value", &format!("{what}.mass")) {
+            Some(v) if v > 0.0 => Some(v),
+            Some(v) => {
+                ctx.err_attr(
+                    m,
+                    "value",
+                    format!("{what}.mass"),
+                    format!(
+                        "{what}: mass must be > 0 kg, got {v} (remove the <inertial> of a massless frame)"
+                    ),
+                );
+                None
+            }
+            None => None,
+        },
+    };
+    let tensor = match child(inertial, "inertia") {
+        None => {
+            ctx.err(
+                inertial,
+                format!("{what}.inertial.inertia"),
+                format!("{what}: <inertial> has no <inertia>"),
+            );
+            None
+        }
+        Some(i) => {
+            let w = format!("{what}.inertia");
+            let mut v: Vec<Option<f64>> = Vec::with_capacity(6);
+            for a in ["ixx", "iyy", "izz"] {
+                v.push(required(ctx, i, a, &w));
+            }
+            for a in ["ixy", "ixz", "iyz"] {
+                v.push(match i.attribute(a) {
+                    Some(_) => number(ctx, i, a, &w),
+                    None => Some(0.0),
+                });
+            }
+            match v.as_slice() {
+                [
+                    Some(ixx),
+                    Some(iyy),
+                    Some(izz),
+                    Some(ixy),
+                    Some(ixz),
+                    Some(iyz),
+                ] => {
+                    let tensor = Inertia {
+                        ixx: *ixx,
+                        iyy: *iyy,
+                        izz: *izz,
+                        ixy: *ixy,
+                        ixz: *ixz,
+                        iyz: *iyz,
+                    };
+                    match tensor.check() {
+                        Ok(()) => Some(tensor),
+                        Err(why) => {
+                            ctx.err(i, w.clone(), format!("{what}: the inertia {why}"));
+                            None
+                        }
+                    }
+                }
+                _ => None,
+            }
+        }
+    };
+    let (frame, mass, tensor) = (frame?, mass?, tensor?);
+    Some(SpatialLink {
+        name: name.to_string(),
+        mass,
+        com: frame.xyz,
+        inertia: tensor.rotated(&frame.rotation()),
+    })
+}
+
+/// Turns a URDF name into an identifier that is not in `taken`.
+fn identifier(name: &str, taken: &mut HashSet<String>) -> String {
+    let mut id: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if id.is_empty() || id.starts_with(|c: char| c.is_ascii_digit()) {
+        id.insert(0, '_');
+    }
+    if check_identifier(&id).is_err() {
+        id.push('_');
+    }
+    let mut unique = id.clone();
+    let mut k = 2;
+    while taken.contains(&unique) {
+        unique = format!("{id}_{k}");
+        k += 1;
+    }
+    taken.insert(unique.clone());
+    unique
+}
+
+struct JointInfo<'a, 'i> {
+    node: Node<'a, 'i>,
+    name: &'a str,
+    parent: &'a str,
+    child: &'a str,
+}
+
+/// Imports the chain `selection` picks from URDF source. `origin` names the
+/// source in messages; the model is named after the robot.
+///
+/// ```
+/// use armdyn_model::urdf::{Selection, import};
+///
+/// let urdf = r#"<robot name="pendulum">
+///   <link name="base"/>
+///   <link name="bob">
+///     <inertial><origin xyz="0 0 -0.5"/><mass value="1"/>
+///       <inertia ixx="0" iyy="0" izz="0"/></inertial>
+///   </link>
+///   <joint name="pivot" type="continuous">
+///     <parent link="base"/><child link="bob"/><axis xyz="0 1 0"/>
+///   </joint>
+/// </robot>"#;
+/// let model = import(urdf, "pendulum.urdf", &Selection::default()).unwrap().model;
+/// assert_eq!(model.dof(), 1);
+/// assert_eq!(model.gravity, [0.0, 0.0, -9.81]);
+/// assert_eq!(model.joints[0].link.com, [0.0, 0.0, -0.5]);
+///
+/// let err = import(&urdf.replace("continuous", "floating"), "p.urdf", &Selection::default());
+/// assert_eq!(
+///     err.unwrap_err().to_string(),
+///     "p.urdf:7:23: joint `pivot`: floating joints are not supported (a serial chain has one coordinate per joint)"
+/// );
+/// ```
+pub fn import(
+    source: &str,
+    origin_name: &str,
+    selection: &Selection,
+) -> Result<Loaded<SpatialModel>, ModelError> {
+    let fail = |problems: Vec<Problem>| ModelError {
+        origin: origin_name.to_string(),
+        problems,
+    };
+    let doc = match Document::parse(source) {
+        Ok(doc) => doc,
+        Err(e) => {
+            let pos = e.pos();
+            return Err(fail(vec![Problem {
+                line: pos.row as usize,
+                column: pos.col as usize,
+                field: String::new(),
+                message: format!("XML syntax error: {e}"),
+            }]));
+        }
+    };
+    let mut ctx = Ctx {
+        source,
+        problems: Vec::new(),
+        notes: Vec::new(),
+    };
+    let robot = doc.root_element();
+    if !robot.has_tag_name("robot") {
+        ctx.err(
+            robot,
+            String::new(),
+            format!(
+                "the root element is <{}>, not <robot>: not a URDF file",
+                robot.tag_name().name()
+            ),
+        );
+        return Err(fail(ctx.problems));
+    }
+
+    // Links and joints by name.
+    let mut links: HashMap<&str, Node<'_, '_>> = HashMap::new();
+    let mut link_order: Vec<&str> = Vec::new();
+    let mut joints: Vec<JointInfo<'_, '_>> = Vec::new();
+    for node in robot.children().filter(|n| n.is_element()) {
+        match node.tag_name().name() {
+            "link" => match node.attribute("name") {
+                None => ctx.err(node, "link".into(), "<link> has no `name`".into()),
+                Some(n) => {
+                    if links.insert(n, node).is_some() {
+                        ctx.err(
+                            node,
+                            format!("link `{n}`"),
+                            format!("link `{n}` is defined twice"),
+                        );
+                    } else {
+                        link_order.push(n);
+                    }
+                }
+            },
+            "joint" => {
+                let Some(name) = node.attribute("name") else {
+                    ctx.err(node, "joint".into(), "<joint> has no `name`".into());
+                    continue;
+                };
+                let parent = child(node, "parent").and_then(|c| c.attribute("link"));
+                let ch = child(node, "child").and_then(|c| c.attribute("link"));
+                for (tag, found) in [("parent", parent), ("child", ch)] {
+                    if found.is_none() {
+                        ctx.err(
+                            node,
+                            format!("joint `{name}`.{tag}"),
+                            format!("joint `{name}` has no <{tag} link=\"…\"/>"),
+                        );
+                    }
+                }
+                if let (Some(parent), Some(child)) = (parent, ch) {
+                    if joints.iter().any(|j| j.name == name) {
+                        ctx.err(
+                            node,
+                            format!("joint `{name}`"),
+                            format!("joint `{name}` is defined twice"),
+                        );
+                    }
+                    joints.push(JointInfo {
+                        node,
+                        name,
+                        parent,
+                        child,
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+    for j in &joints {
+        for (tag, l) in [("parent", j.parent), ("child", j.child)] {
+            if !links.contains_key(l) {
+                let node = child(j.node, tag).unwrap_or(j.node);
+                ctx.err(
+                    node,
+                    format!("joint `{}`.{tag}", j.name),
+                    format!("joint `{}`: {tag} link `{l}` does not exist", j.name),
+                );
+            }
+        }
+    }
+    // Each link has at most one parent joint.
+    let mut parent_joint: HashMap<&str, usize> = HashMap::new();
+    for (k, j) in joints.iter().enumerate() {
+        if let Some(&first) = parent_joint.get(j.child) {
+            let first = &joints[first];
+            let line = line_col(source, first.node.range().start).0;
+            ctx.err(
+                j.node,
+                format!("joint `{}`", j.name),
+                format!(
+                    "link `{}` has two parents: joint `{}` (line {line}) and joint `{}`; closed loops are not supported",
+                    j.child, first.name, j.name
+                ),
+            );
+        } else {
+            parent_joint.insert(j.child, k);
+        }
+    }
+    if !ctx.problems.is_empty() {
+        return Err(fail(ctx.problems));
+    }
+    if links.is_empty() {
+        ctx.err(robot, "robot".into(), "the robot has no <link>".into());
+        return Err(fail(ctx.problems));
+    }
+
+    // Every link hangs below a link that is no joint's child, unless the
+    // joints close a loop.
+    let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (k, j) in joints.iter().enumerate() {
+        children.entry(j.parent).or_default().push(k);
+    }
+    let mut reached: HashSet<&str> = link_order
+        .iter()
+        .copied()
+        .filter(|l| !parent_joint.contains_key(l))
+        .collect();
+    let mut stack: Vec<&str> = reached.iter().copied().collect();
+    while let Some(l) = stack.pop() {
+        for &k in children.get(l).map(Vec::as_slice).unwrap_or(&[]) {
+            if reached.insert(joints[k].child) {
+                stack.push(joints[k].child);
+            }
+        }
+    }
+    if let Some(j) = joints.iter().find(|j| !reached.contains(j.child)) {
+        let mut in_loop: Vec<&str> = joints
+            .iter()
+            .filter(|j| !reached.contains(j.child))
+            .map(|j| j.name)
+            .collect();
+        in_loop.sort_unstable();
+        ctx.err(
+            j.node,
+            format!("joint `{}`", j.name),
+            format!(
+                "joints {} form a closed loop, which a serial chain cannot have",
+                names(&in_loop)
+            ),
+        );
+        return Err(fail(ctx.problems));
+    }
+
+    // Root.
+    let root: &str = match &selection.root {
+        Some(r) => match links.get_key_value(r.as_str()) {
+            Some((k, _)) => k,
+            None => {
+                ctx.err(
+                    robot,
+                    "root".into(),
+                    format!(
+                        "root link `{r}` does not exist (links: {})",
+                        names(&link_order)
+                    ),
+                );
+                return Err(fail(ctx.problems));
+            }
+        },
+        None => {
+            let roots: Vec<&str> = link_order
+                .iter()
+                .copied()
+                .filter(|l| !parent_joint.contains_key(l))
+                .collect();
+            match roots.as_slice() {
+                [r] => r,
+                [] => {
+                    ctx.err(
+                        robot,
+                        "root".into(),
+                        "every link is some joint's child: the joints form a loop".into(),
+                    );
+                    return Err(fail(ctx.problems));
+                }
+                many => {
+                    ctx.err(
+                        robot,
+                        "root".into(),
+                        format!(
+                            "several links are no joint's child ({}); choose the base with the root selection",
+                            names(many)
+                        ),
+                    );
+                    return Err(fail(ctx.problems));
+                }
+            }
+        }
+    };
+    // The links below the root.
+    let mut below = vec![root];
+    let mut seen: HashSet<&str> = HashSet::from([root]);
+    let mut i = 0;
+    while i < below.len() {
+        for &k in children.get(below[i]).map(Vec::as_slice).unwrap_or(&[]) {
+            let c = joints[k].child;
+            if seen.insert(c) {
+                below.push(c);
+            } else {
+                ctx.err(
+                    joints[k].node,
+                    format!("joint `{}`", joints[k].name),
+                    format!(
+                        "joint `{}` leads back to link `{c}`: closed loops are not supported",
+                        joints[k].name
+                    ),
+                );
+                return Err(fail(ctx.problems));
+            }
+        }
+        i += 1;
+    }
+    let tip: &str = match &selection.tip {
+        Some(t) => {
+            let Some((k, _)) = links.get_key_value(t.as_str()) else {
+                ctx.err(
+                    robot,
+                    "tip".into(),
+                    format!(
+                        "tip link `{t}` does not exist (links: {})",
+                        names(&link_order)
+                    ),
+                );
+                return Err(fail(ctx.problems));
+            };
+            if !seen.contains(k) {
+                ctx.err(
+                    links[k],
+                    "tip".into(),
+                    format!("tip link `{t}` does not lie below the root link `{root}`"),
+                );
+                return Err(fail(ctx.problems));
+            }
+            k
+        }
+        None => {
+            let leaves: Vec<&str> = below
+                .iter()
+                .copied()
+                .filter(|l| !children.contains_key(l))
+                .collect();
+            match leaves.as_slice() {
+                [t] => t,
+                many => {
+                    let branch = below
+                        .iter()
+                        .find(|l| children.get(*l).is_some_and(|c| c.len() > 1))
+                        .copied()
+                        .unwrap_or(root);
+                    ctx.err(
+                        links[branch],
+                        "tip".into(),
+                        format!(
+                            "the tree branches at link `{branch}`; choose the chain's end with the tip selection (leaves: {})",
+                            names(many)
+                        ),
+                    );
+                    return Err(fail(ctx.problems));
+                }
+            }
+        }
+    };
+
+    // The joints from the root to the tip.
+    let mut chain: Vec<usize> = Vec::new();
+    let mut at = tip;
+    while at != root {
+        let k = parent_joint[at];
+        chain.push(k);
+        at = joints[k].parent;
+    }
+    chain.reverse();
+
+    // Names as identifiers.
+    let mut taken = HashSet::new();
+    let mut rename = |ctx: &mut Ctx<'_>, node: Node<'_, '_>, kind: &str, name: &str| {
+        let id = identifier(name, &mut taken);
+        if id != name {
+            ctx.note(
+                node,
+                format!("{kind} `{name}`"),
+                format!("{kind} `{name}` is called `{id}` in the model (names are identifiers)"),
+            );
+        }
+        id
+    };
+    let base = rename(&mut ctx, links[root], "link", root);
+    let mut model_joints = Vec::new();
+    for &k in &chain {
+        let j = &joints[k];
+        let what = format!("joint `{}`", j.name);
+        let node = j.node;
+        let kind = match node.attribute("type") {
+            None => {
+                ctx.err(node, what.clone(), format!("{what} has no `type`"));
+                None
+            }
+            Some(t) => match JointType::parse(t) {
+                Some(k) => Some(k),
+                None => {
+                    let why = match t {
+                        "floating" | "planar" => format!(
+                            "{what}: {t} joints are not supported (a serial chain has one coordinate per joint)"
+                        ),
+                        _ => format!(
+                            "{what}: unknown joint type \"{t}\" (expected revolute, continuous, prismatic or fixed)"
+                        ),
+                    };
+                    ctx.err_attr(node, "type", format!("{what}.type"), why);
+                    None
+                }
+            },
+        };
+        if let Some(m) = child(node, "mimic") {
+            ctx.err(
+                m,
+                format!("{what}.mimic"),
+                format!("{what}: mimic joints are not supported (every joint of the chain has its own coordinate)"),
+            );
+        }
+        let joint_origin = origin(&mut ctx, node, &what);
+        let axis = match (kind, child(node, "axis")) {
+            (Some(k), Some(a)) if k.is_movable() => match triple(&mut ctx, a, "xyz", &what) {
+                Some(v) => match check_axis(v) {
+                    Ok(()) => {
+                        let n = norm(v);
+                        if (n - 1.0).abs() > 1e-12 {
+                            ctx.note(
+                                a,
+                                format!("{what}.axis"),
+                                format!("{what}: axis {v:?} has length {n}; normalised"),
+                            );
+                        }
+                        Some((Vector3::from(v) / n).into())
+                    }
+                    Err(why) => {
+                        ctx.err_attr(
+                            a,
+                            "xyz",
+                            format!("{what}.axis"),
+                            format!("{what}: the axis {why}"),
+                        );
+                        None
+                    }
+                },
+                None if a.attribute("xyz").is_none() => Some([1.0, 0.0, 0.0]),
+                None => None,
+            },
+            _ => Some([1.0, 0.0, 0.0]),
+        };
+        let mut limits = Limits::default();
+        if let (Some(k), Some(l)) = (kind, child(node, "limit"))
+            && k.is_movable()
+        {
+            let w = format!("{what}.limit");
+            if k != JointType::Continuous {
+                limits.lower = Some(number(&mut ctx, l, "lower", &w).unwrap_or(0.0));
+                limits.upper = Some(number(&mut ctx, l, "upper", &w).unwrap_or(0.0));
+                if let (Some(lo), Some(hi)) = (limits.lower, limits.upper)
+                    && lo > hi
+                {
+                    ctx.err(
+                        l,
+                        w.clone(),
+                        format!("{what}: the upper limit {hi} lies below the lower limit {lo}"),
+                    );
+                }
+            }
+            for (attr, slot) in [
+                ("velocity", &mut limits.velocity),
+                ("effort", &mut limits.effort),
+            ] {
+                *slot = number(&mut ctx, l, attr, &w);
+                if let Some(v) = *slot
+                    && v < 0.0
+                {
+                    ctx.err_attr(
+                        l,
+                        attr,
+                        format!("{w}.{attr}"),
+                        format!("{what}: the {attr} limit must be >= 0, got {v}"),
+                    );
+                }
+            }
+        }
+        let mut damping = 0.0;
+        if let (Some(k), Some(d)) = (kind, child(node, "dynamics"))
+            && k.is_movable()
+        {
+            let w = format!("{what}.dynamics");
+            damping = number(&mut ctx, d, "damping", &w).unwrap_or(0.0);
+            if damping < 0.0 {
+                ctx.err_attr(
+                    d,
+                    "damping",
+                    format!("{w}.damping"),
+                    format!("{what}: damping must be >= 0, got {damping}"),
+                );
+            }
+            if number(&mut ctx, d, "friction", &w).is_some_and(|f| f != 0.0) {
+                ctx.note(
+                    d,
+                    format!("{w}.friction"),
+                    format!("{what}: Coulomb friction is not modelled and is ignored"),
+                );
+            }
+        }
+        let joint_name = rename(&mut ctx, node, "joint", j.name);
+        let link_name = rename(&mut ctx, links[j.child], "link", j.child);
+        let link = inertial(&mut ctx, links[j.child], &link_name);
+        if let (Some(kind), Some(origin), Some(axis), Some(link)) = (kind, joint_origin, axis, link)
+        {
+            model_joints.push(Joint {
+                name: joint_name,
+                kind,
+                origin,
+                axis,
+                damping,
+                limits,
+                link,
+            });
+        }
+    }
+    if !ctx.problems.is_empty() {
+        return Err(fail(ctx.problems));
+    }
+    let name = robot
+        .attribute("name")
+        .map(str::to_string)
+        .unwrap_or_else(|| stem(origin_name));
+    let model_name = identifier(&name, &mut HashSet::new());
+    if model_name != name {
+        ctx.note(
+            robot,
+            "robot".into(),
+            format!("robot `{name}` is called `{model_name}` in the model (names are identifiers)"),
+        );
+    }
+    let full = SpatialModel {
+        name: model_name,
+        gravity: DEFAULT_SPATIAL_GRAVITY,
+        base,
+        joints: model_joints,
+        tip: Origin::IDENTITY,
+    };
+    let model = full.merge_fixed();
+    if model.dof() == 0 {
+        ctx.err(
+            links[tip],
+            "tip".into(),
+            format!("the chain from link `{root}` to link `{tip}` has no movable joint"),
+        );
+        return Err(fail(ctx.problems));
+    }
+    if let Some(k) = crate::spatial::first_idle_joint(&model) {
+        // Movable joints keep their order through the merge.
+        let node = chain
+            .iter()
+            .map(|&c| joints[c].node)
+            .filter(|n| n.attribute("type") != Some("fixed"))
+            .nth(k)
+            .unwrap_or(robot);
+        let name = node.attribute("name").unwrap_or("");
+        ctx.err(
+            node,
+            format!("joint `{name}`"),
+            format!(
+                "joint `{name}` moves no mass: every link from it to the tip is massless, so the mass matrix is singular"
+            ),
+        );
+        return Err(fail(ctx.problems));
+    }
+    Ok(Loaded {
+        model,
+        notes: ctx.notes,
+    })
+}
+
+fn names(list: &[&str]) -> String {
+    list.iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Reads a URDF file (see [`import`]).
+pub fn import_file(
+    path: &std::path::Path,
+    selection: &Selection,
+) -> Result<Loaded<SpatialModel>, ModelError> {
+    let origin = path.display().to_string();
+    let source = std::fs::read_to_string(path)
+        .map_err(|e| ModelError::without_position(&origin, format!("cannot read {origin}: {e}")))?;
+    import(&source, &origin, selection)
+}
+
+/// The model file `armdyn import` writes: a header naming the source, the
+/// chain and the assumed gravity, the notes as comments, then
+/// [`SpatialModel::to_toml_string`].
+pub fn to_toml(loaded: &Loaded<SpatialModel>, source_name: &str) -> String {
+    let m = &loaded.model;
+    let tip = m
+        .joints
+        .last()
+        .map_or(m.base.as_str(), |j| j.link.name.as_str());
+    let mut out = format!(
+        "# Imported from {source_name}: the chain from `{}` to `{tip}`, fixed joints merged.\n# URDF has no gravity: (0, 0, -9.81) m/s² along -z of the base is assumed.\n",
+        m.base
+    );
+    for n in &loaded.notes {
+        out.push_str(&format!("# note: {n}\n"));
+    }
+    out.push_str(&m.to_toml_string());
+    out
+}

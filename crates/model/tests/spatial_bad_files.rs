@@ -1,0 +1,369 @@
+//! Bad spatial model files: every problem is reported at once, at its line
+//! and column, with the field and a message naming it.
+
+use armdyn_model::{AnyModel, SpatialModel};
+
+struct Case {
+    what: &'static str,
+    src: &'static str,
+    /// (line, column, field, substring of the message), in report order.
+    expect: &'static [(usize, usize, &'static str, &'static str)],
+}
+
+const CASES: &[Case] = &[
+    Case {
+        what: "unknown keys with suggestions, all at once",
+        src: "\
+nmae = \"x\"
+[[joints]]
+type = \"revolute\"
+axes = [0, 0, 1]
+[joints.link]
+mas = 1
+shape = \"point\"
+",
+        expect: &[
+            (1, 1, "nmae", "unknown key `nmae`; did you mean `name`?"),
+            (2, 1, "joints[1].axis", "joints[1].axis is missing"),
+            (
+                4,
+                1,
+                "joints[1].axes",
+                "unknown key `joints[1].axes`; did you mean `axis`?",
+            ),
+            (
+                5,
+                1,
+                "joints[1].link.mass",
+                "joints[1].link.mass is missing",
+            ),
+            (
+                6,
+                1,
+                "joints[1].link.mas",
+                "unknown key `joints[1].link.mas`; did you mean `mass`?",
+            ),
+        ],
+    },
+    Case {
+        what: "bad values",
+        src: "\
+gravity = 9.81
+[[joints]]
+type = \"screw\"
+axis = [0, 0, 0]
+damping = -1
+origin = { xyz = [0, 0], rpy = [0, \"pi/0\", 0] }
+[joints.link]
+mass = -2
+com = [0, 0, \"x\"]
+inertia = { ixx = 1, iyy = 1, izz = 3 }
+",
+        expect: &[
+            (1, 11, "gravity", "gravity of a spatial model is a vector"),
+            (
+                3,
+                8,
+                "joints[1].type",
+                "joints[1].type must be \"revolute\", \"continuous\", \"prismatic\" or \"fixed\", got \"screw\"",
+            ),
+            (
+                4,
+                8,
+                "joints[1].axis",
+                "joints[1].axis must be a nonzero direction",
+            ),
+            (
+                5,
+                11,
+                "joints[1].damping",
+                "joints[1].damping must be >= 0 N·m·s/rad, got -1",
+            ),
+            (
+                6,
+                18,
+                "joints[1].origin.xyz",
+                "joints[1].origin.xyz must be an array of 3 numbers, got 2 entries",
+            ),
+            (
+                6,
+                36,
+                "joints[1].origin.rpy[2]",
+                "must be a number (rad) or an expression like \"pi/2\"",
+            ),
+            (
+                8,
+                8,
+                "joints[1].link.mass",
+                "joints[1].link.mass must be > 0 kg, got -2",
+            ),
+            (
+                9,
+                14,
+                "joints[1].link.com[3]",
+                "joints[1].link.com[3] must be a number, got a string",
+            ),
+            (
+                10,
+                11,
+                "joints[1].link.inertia",
+                "joints[1].link.inertia violates the triangle inequality",
+            ),
+        ],
+    },
+    Case {
+        what: "limits and joint types",
+        src: "\
+[[joints]]
+type = \"continuous\"
+axis = [1, 0, 0]
+limits = { lower = -1, velocity = -3 }
+[[joints]]
+type = \"revolute\"
+axis = [1, 0, 0]
+limits = { lower = 1, upper = 0, effrot = 3 }
+[[joints]]
+type = \"fixed\"
+axis = [1, 0, 0]
+[[joints]]
+type = \"floating\"
+",
+        expect: &[
+            (
+                4,
+                20,
+                "joints[1].limits.lower",
+                "joints[1].limits.lower is not allowed: a continuous joint has no position limits",
+            ),
+            (
+                4,
+                35,
+                "joints[1].limits.velocity",
+                "joints[1].limits.velocity must be >= 0",
+            ),
+            (
+                8,
+                31,
+                "joints[2].limits.upper",
+                "joints[2].limits.upper = 0 lies below the lower limit 1",
+            ),
+            (
+                8,
+                34,
+                "joints[2].limits.effrot",
+                "unknown key `joints[2].limits.effrot`; did you mean `effort`?",
+            ),
+            (
+                11,
+                8,
+                "joints[3].axis",
+                "joints[3].axis is not allowed: a fixed joint does not move",
+            ),
+            (
+                13,
+                8,
+                "joints[4].type",
+                "joints[4].type \"floating\" is not supported",
+            ),
+        ],
+    },
+    Case {
+        what: "duplicate names and no movable joint",
+        src: "\
+base = \"arm\"
+[[joints]]
+name = \"j\"
+type = \"fixed\"
+[joints.link]
+name = \"arm\"
+[[joints]]
+name = \"j\"
+type = \"fixed\"
+",
+        expect: &[
+            (
+                2,
+                1,
+                "joints",
+                "a spatial model needs at least one movable joint",
+            ),
+            (
+                2,
+                1,
+                "joints[1].link.name",
+                "duplicate link name `arm` (also the base)",
+            ),
+            (
+                7,
+                1,
+                "joints[2].name",
+                "duplicate joint name `j` (also joints[1])",
+            ),
+        ],
+    },
+    Case {
+        what: "a joint that moves nothing",
+        src: "\
+[[joints]]
+type = \"revolute\"
+axis = [0, 0, 1]
+[joints.link]
+mass = 1
+shape = \"point\"
+com = [1, 0, 0]
+[[joints]]
+type = \"revolute\"
+axis = [0, 0, 1]
+",
+        expect: &[(
+            8,
+            1,
+            "joints[2]",
+            "joints[2] (joint `joint2`) moves no mass",
+        )],
+    },
+    Case {
+        what: "DH table problems",
+        src: "\
+convention = \"denavit\"
+[[dh]]
+joint = \"fixed\"
+a = 0
+alpha = 0
+d = 0
+[dh.link]
+mass = 1
+shape = { cone = { radius = 1 } }
+",
+        expect: &[
+            (
+                1,
+                14,
+                "convention",
+                "convention must be \"standard\" or \"modified\" (Craig), got \"denavit\"",
+            ),
+            (
+                2,
+                1,
+                "dh[1].theta",
+                "dh[1].theta is missing (write 0 for a zero entry)",
+            ),
+            (
+                3,
+                9,
+                "dh[1].joint",
+                "dh[1].joint must be \"revolute\", \"continuous\" or \"prismatic\", got \"fixed\"",
+            ),
+            (
+                9,
+                11,
+                "dh[1].link.shape.cone",
+                "unknown key `dh[1].link.shape.cone`",
+            ),
+        ],
+    },
+    Case {
+        what: "DH without a convention, joints beside it",
+        src: "\
+[[joints]]
+type = \"revolute\"
+[[dh]]
+joint = \"revolute\"
+a = 0
+alpha = 0
+d = 0
+theta = 0
+",
+        expect: &[
+            (
+                1,
+                1,
+                "joints",
+                "a model is either `[[joints]]` or a DH table",
+            ),
+            (1, 3, "joints", "unknown key `joints`"),
+            (3, 1, "convention", "convention is missing"),
+        ],
+    },
+    Case {
+        what: "shape problems",
+        src: "\
+[[joints]]
+type = \"prismatic\"
+axis = [0, 0, 1]
+[joints.link]
+mass = 1
+inertia = { ixx = 1, iyy = 1 }
+shape = { box = { size = [1, 0, 1] } }
+[[joints]]
+type = \"prismatic\"
+axis = [0, 0, 1]
+[joints.link]
+mass = 1
+shape = { cylinder = { radius = 0.1, axis = [0, 0, 0] } }
+",
+        expect: &[
+            (
+                7,
+                9,
+                "joints[1].link",
+                "joints[1].link: give either `inertia` or `shape`, not both",
+            ),
+            (
+                13,
+                22,
+                "joints[2].link.shape.cylinder.length",
+                "joints[2].link.shape.cylinder.length is missing",
+            ),
+            (
+                13,
+                45,
+                "joints[2].link.shape.cylinder.axis",
+                "must be a nonzero direction",
+            ),
+        ],
+    },
+];
+
+#[test]
+fn bad_spatial_files_are_reported_in_full() {
+    for case in CASES {
+        let err = SpatialModel::from_toml_str(case.src, "bad.toml").unwrap_err();
+        let got: Vec<(usize, usize, &str, &str)> = err
+            .problems
+            .iter()
+            .map(|p| (p.line, p.column, p.field.as_str(), p.message.as_str()))
+            .collect();
+        assert_eq!(got.len(), case.expect.len(), "{}: got\n{err}", case.what);
+        for (g, e) in got.iter().zip(case.expect) {
+            assert_eq!(
+                (g.0, g.1, g.2),
+                (e.0, e.1, e.2),
+                "{}: {g:?}\n{err}",
+                case.what
+            );
+            assert!(
+                g.3.contains(e.3),
+                "{}: {:?} lacks {:?}",
+                case.what,
+                g.3,
+                e.3
+            );
+        }
+        // The same through the dispatching loader.
+        assert_eq!(
+            AnyModel::from_toml_str(case.src, "bad.toml").unwrap_err(),
+            err,
+            "{}",
+            case.what
+        );
+    }
+}
+
+#[test]
+fn syntax_errors_have_a_position() {
+    let err = SpatialModel::from_toml_str("[[joints]]\ntype = \n", "s.toml").unwrap_err();
+    assert_eq!(err.problems.len(), 1);
+    assert_eq!(err.problems[0].line, 2);
+    assert!(err.problems[0].message.starts_with("TOML syntax error"));
+}

@@ -1,0 +1,610 @@
+//! URDF import: real arms (UR5, SCARA) against their closed-form and DH
+//! kinematics, fixed-joint merging against a hand computation, the TOML
+//! round trip, and one bad file per refusal with its message and line.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::PathBuf;
+
+use armdyn_model::dh::{DhConvention, DhRow, DhTable};
+use armdyn_model::urdf::{Selection, import, import_file, to_toml};
+use armdyn_model::{AnyModel, JointType, Limits, SpatialLink, SpatialModel};
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn data(file: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(file)
+}
+
+fn select(tip: &str) -> Selection {
+    Selection {
+        root: None,
+        tip: Some(tip.into()),
+    }
+}
+
+fn close(a: f64, b: f64, tol: f64, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
+}
+
+/// The UR5's DH table (standard convention) as Universal Robots publish it.
+fn ur5_dh() -> DhTable {
+    let a = [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0];
+    let d = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823];
+    let alpha = [FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, -FRAC_PI_2, 0.0];
+    DhTable {
+        convention: DhConvention::Standard,
+        rows: (0..6)
+            .map(|i| DhRow {
+                name: format!("j{i}"),
+                joint: JointType::Revolute,
+                a: a[i],
+                alpha: alpha[i],
+                d: d[i],
+                theta: 0.0,
+                damping: 0.0,
+                limits: Limits::default(),
+                link: SpatialLink::massless(format!("l{i}")),
+            })
+            .collect(),
+    }
+}
+
+#[test]
+#[allow(clippy::approx_constant)]
+fn ur5_matches_its_dh_table() {
+    let loaded = import_file(&data("ur5.urdf"), &select("tool0")).unwrap();
+    let m = &loaded.model;
+    assert_eq!(m.name, "ur5");
+    assert_eq!(m.base, "base_link");
+    assert_eq!(m.dof(), 6);
+    assert_eq!(m.gravity, [0.0, 0.0, -9.81]);
+    let names: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint"
+        ]
+    );
+    let masses: Vec<f64> = m.joints.iter().map(|j| j.link.mass).collect();
+    assert_eq!(masses, [3.7, 8.393, 2.275, 1.219, 1.219, 0.1879]);
+    // The file's π is 3.14159265: its quarter turns are exact all the same.
+    for j in &m.joints {
+        assert!(
+            j.origin.is_exact_quarter_turn(),
+            "{}: {:?}",
+            j.name,
+            j.origin
+        );
+    }
+    assert!(m.tip.is_exact_quarter_turn());
+    assert_eq!(
+        m.joints[0].limits,
+        Limits {
+            // 2π with the file's π = 3.14159265.
+            lower: Some(-2.0 * 3.14159265),
+            upper: Some(2.0 * 3.14159265),
+            velocity: Some(3.15),
+            effort: Some(150.0)
+        }
+    );
+    // The massless tool frame is noted, nothing else on the chain.
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.message == "link `tool0` has no <inertial>; treated as a massless frame"),
+        "{:?}",
+        loaded.notes
+    );
+
+    // The URDF's `base` frame is base_link turned by −π about z, and tool0
+    // is the controller's tool frame: base → tool0 is the DH product.
+    let to_base = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI),
+    );
+    let dh = ur5_dh();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..100 {
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-PI..PI)).collect();
+        let urdf = to_base * m.tip_pose(&q);
+        let table = dh.frames(&q)[5];
+        let d = (urdf.to_homogeneous() - table.to_homogeneous()).abs().max();
+        assert!(d < 1e-9, "q = {q:?}: differ by {d:e}\n{urdf}\n{table}");
+    }
+}
+
+#[test]
+fn ur5_tree_needs_a_tip() {
+    let err = import_file(&data("ur5.urdf"), &Selection::default()).unwrap_err();
+    assert_eq!(err.problems.len(), 1);
+    let p = &err.problems[0];
+    assert!(
+        p.message
+            .starts_with("the tree branches at link `base_link`; choose the chain's end"),
+        "{}",
+        p.message
+    );
+    assert!(p.message.contains("`tool0`") && p.message.contains("`ee_link`"));
+    assert_eq!(p.line, 14, "{p}");
+    // With ee_link as the tip, the tip frame is turned by π/2 about z.
+    let ee = import_file(&data("ur5.urdf"), &select("ee_link"))
+        .unwrap()
+        .model;
+    let tool0 = import_file(&data("ur5.urdf"), &select("tool0"))
+        .unwrap()
+        .model;
+    assert_eq!(ee.joints, tool0.joints);
+    assert_eq!(ee.tip.xyz, [0.0, 0.0823, 0.0]);
+    assert_eq!(ee.tip.quarter_turns(), [Some(0), Some(0), Some(1)]);
+    // A root below the arm gives the rest of the chain.
+    let lower = import_file(
+        &data("ur5.urdf"),
+        &Selection {
+            root: Some("forearm_link".into()),
+            tip: Some("tool0".into()),
+        },
+    )
+    .unwrap()
+    .model;
+    assert_eq!(lower.base, "forearm_link");
+    assert_eq!(lower.dof(), 3);
+    assert_eq!(lower.joints[..], tool0.joints[3..]);
+}
+
+#[test]
+fn scara_matches_its_closed_form() {
+    let loaded = import_file(&data("scara.urdf"), &Selection::default()).unwrap();
+    let m = &loaded.model;
+    assert_eq!(m.dof(), 4);
+    let kinds: Vec<JointType> = m.joints.iter().map(|j| j.kind).collect();
+    use JointType::{Prismatic, Revolute};
+    assert_eq!(kinds, [Revolute, Revolute, Prismatic, Revolute]);
+    assert_eq!(m.joints[2].damping, 5.0);
+    assert_eq!(m.joints[2].limits.upper, Some(0.15));
+    // arm2's cylinder, given along its inertial z, lies along the link's x.
+    let i = m.joints[1].link.inertia;
+    close(i.ixx, 0.0024, 1e-18, "arm2 ixx");
+    close(i.iyy, 0.0237, 1e-18, "arm2 iyy");
+    close(i.izz, 0.0237, 1e-18, "arm2 izz");
+    assert_eq!(m.joints[1].link.com, [0.14, 0.0, 0.0]);
+    // Flange (0.3 kg at z = −0.01) and gripper (0.5 kg at z = −0.07 in the
+    // flange frame, turned by π about x) merge into one body.
+    let f = &m.joints[3].link;
+    assert_eq!(f.name, "flange");
+    close(f.mass, 0.8, 1e-15, "flange mass");
+    let zc = (0.3 * -0.01 + 0.5 * -0.07) / 0.8;
+    close(f.com[2], zc, 1e-15, "flange com");
+    let izz = 0.0003 + 0.0002;
+    let ixx = 0.0002 + 0.3 * (zc + 0.01).powi(2) + 0.0004 + 0.5 * (zc + 0.07).powi(2);
+    close(f.inertia.izz, izz, 1e-17, "flange izz");
+    close(f.inertia.ixx, ixx, 1e-17, "flange ixx");
+    close(f.inertia.iyy, ixx, 1e-17, "flange iyy");
+    // The tcp is 0.1 m below the flange, z pointing down.
+    assert_eq!(m.tip.xyz, [0.0, 0.0, -0.1]);
+    assert_eq!(m.tip.quarter_turns(), [Some(2), Some(0), Some(0)]);
+
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for _ in 0..100 {
+        let q = [
+            rng.random_range(-2.6..2.6),
+            rng.random_range(-2.6..2.6),
+            rng.random_range(0.0..0.15),
+            rng.random_range(-PI..PI),
+        ];
+        let tip = m.tip_pose(&q);
+        let (a1, a2) = (0.325, 0.275);
+        let p = tip.translation.vector;
+        close(p.x, a1 * q[0].cos() + a2 * (q[0] + q[1]).cos(), 1e-14, "x");
+        close(p.y, a1 * q[0].sin() + a2 * (q[0] + q[1]).sin(), 1e-14, "y");
+        close(p.z, 0.4 - q[2] - 0.05 - 0.1, 1e-14, "z");
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), q[0] + q[1] - q[3])
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), PI);
+        let got = tip.rotation.to_rotation_matrix();
+        assert!((got.matrix() - r.matrix()).abs().max() < 1e-14);
+        // The quill's centre of mass rides 0.1 m above its joint frame.
+        let quill = m.forward_kinematics(&q)[2] * Point3::from(m.joints[2].link.com);
+        close(quill.z, 0.4 - q[2] + 0.1, 1e-14, "quill com");
+    }
+}
+
+#[test]
+fn fixed_joint_merge_by_hand() {
+    // Parent: 2 kg at its origin, diag(0.01, 0.02, 0.03). Child, fixed at
+    // (0, 0, 0.5) turned by π/2 about z: 1 kg at (0.1, 0, 0) of its own
+    // frame, diag(0.004, 0.005, 0.006) with ixy = 0.001.
+    let urdf = r#"<robot name="merge">
+  <link name="base"/>
+  <joint name="j" type="revolute">
+    <parent link="base"/><child link="parent"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="parent">
+    <inertial><mass value="2"/><inertia ixx="0.01" iyy="0.02" izz="0.03"/></inertial>
+  </link>
+  <joint name="mount" type="fixed">
+    <parent link="parent"/><child link="child"/>
+    <origin xyz="0 0 0.5" rpy="0 0 1.5707963267948966"/>
+  </joint>
+  <link name="child">
+    <inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+      <inertia ixx="0.004" iyy="0.005" izz="0.006" ixy="0.001" ixz="0" iyz="0"/></inertial>
+  </link>
+</robot>"#;
+    let m = import(urdf, "merge.urdf", &Selection::default())
+        .unwrap()
+        .model;
+    assert_eq!(m.joints.len(), 1);
+    let l = &m.joints[0].link;
+    // By hand: the child's centre of mass in the parent frame is
+    // (0, 0, 0.5) + Rz(π/2)(0.1, 0, 0) = (0, 0.1, 0.5); the sum is 3 kg at
+    // (0, 1/30, 1/6). Offsets from it: parent d₁ = (0, −1/30, −1/6),
+    // child d₂ = (0, 1/15, 1/3); |d₁|² = 26/900, |d₂|² = 26/225.
+    // Rz(π/2) swaps the child's ixx and iyy and negates ixy.
+    assert_eq!(l.mass, 3.0);
+    close(l.com[0], 0.0, 1e-17, "com x");
+    close(l.com[1], 1.0 / 30.0, 1e-16, "com y");
+    close(l.com[2], 1.0 / 6.0, 1e-16, "com z");
+    let i = l.inertia;
+    // Ixx = 0.01 + 2·26/900 + 0.005 + 26/225
+    close(i.ixx, 0.015 + 156.0 / 900.0, 1e-15, "ixx");
+    // Iyy = 0.02 + 2·(26 − 1)/900 + 0.004 + (26 − 1)/225
+    close(i.iyy, 0.024 + 50.0 / 900.0 + 25.0 / 225.0, 1e-15, "iyy");
+    // Izz = 0.03 + 2·(26 − 25)/900 + 0.006 + (26 − 25)/225
+    close(i.izz, 0.036 + 2.0 / 900.0 + 1.0 / 225.0, 1e-15, "izz");
+    close(i.ixy, -0.001, 1e-17, "ixy");
+    close(i.ixz, 0.0, 1e-17, "ixz");
+    // Iyz = −2·(1/30)(1/6) − (1/15)(1/3) = −1/30
+    close(i.iyz, -1.0 / 30.0, 1e-15, "iyz");
+    assert_eq!(m.tip.xyz, [0.0, 0.0, 0.5]);
+    assert_eq!(m.tip.quarter_turns(), [Some(0), Some(0), Some(1)]);
+}
+
+#[test]
+fn imports_round_trip_through_toml() {
+    for (file, tip) in [("ur5.urdf", Some("tool0")), ("scara.urdf", None)] {
+        let selection = Selection {
+            root: None,
+            tip: tip.map(String::from),
+        };
+        let loaded = import_file(&data(file), &selection).unwrap();
+        assert_eq!(loaded.model.validate(), Ok(()));
+        let text = to_toml(&loaded, file);
+        assert!(
+            text.starts_with(&format!("# Imported from {file}")),
+            "{text}"
+        );
+        let back = SpatialModel::from_toml_str(&text, "imported.toml")
+            .unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back, loaded.model);
+        assert_eq!(
+            AnyModel::from_toml_str(&text, "imported.toml"),
+            Ok(AnyModel::Spatial(back))
+        );
+    }
+    // AnyModel reads .urdf files directly.
+    let any = AnyModel::from_file(&data("scara.urdf")).unwrap();
+    assert_eq!(any.to_spatial().dof(), 4);
+}
+
+#[test]
+fn names_become_identifiers() {
+    let urdf = r#"<robot name="my-robot">
+  <link name="base link"/>
+  <joint name="1st" type="continuous"><parent link="base link"/><child link="arm"/></joint>
+  <link name="arm"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial></link>
+</robot>"#;
+    let loaded = import(urdf, "r.urdf", &Selection::default()).unwrap();
+    let m = &loaded.model;
+    assert_eq!(m.name, "my_robot");
+    assert_eq!(m.base, "base_link");
+    assert_eq!(m.joints[0].name, "_1st");
+    // The default axis is x.
+    assert_eq!(m.joints[0].axis, [1.0, 0.0, 0.0]);
+    assert_eq!(m.validate(), Ok(()));
+    let notes: Vec<String> = loaded.notes.iter().map(|n| n.to_string()).collect();
+    assert!(
+        notes.contains(
+            &"3:3: joint `1st` is called `_1st` in the model (names are identifiers)".to_string()
+        ),
+        "{notes:?}"
+    );
+}
+
+const TEMPLATE: &str = r#"<robot name="t">
+  <link name="base"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/>
+    <child link="a"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/>
+  </joint>
+  <link name="a">
+    <inertial>
+      <origin xyz="0.1 0 0"/>
+      <mass value="1.5"/>
+      <inertia ixx="0.01" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+  </link>
+  <joint name="j2" type="prismatic">
+    <parent link="a"/>
+    <child link="b"/>
+    <axis xyz="1 0 0"/>
+  </joint>
+  <link name="b">
+    <inertial>
+      <mass value="0.5"/>
+      <inertia ixx="0.001" iyy="0.001" izz="0.001"/>
+    </inertial>
+  </link>
+</robot>
+"#;
+
+#[test]
+fn the_template_imports() {
+    let m = import(TEMPLATE, "t.urdf", &Selection::default())
+        .unwrap()
+        .model;
+    assert_eq!(m.dof(), 2);
+}
+
+/// (what, replace this, with this, tip, expected line, message substring)
+type BadCase = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    usize,
+    &'static str,
+);
+
+const BAD: &[BadCase] = &[
+    (
+        "XML syntax error",
+        "</joint>\n  <link name=\"a\">",
+        "\n  <link name=\"a\">",
+        None,
+        28,
+        "XML syntax error",
+    ),
+    (
+        "not a robot",
+        "robot",
+        "model",
+        None,
+        1,
+        "the root element is <model>, not <robot>: not a URDF file",
+    ),
+    (
+        "mimic joint",
+        "<axis xyz=\"1 0 0\"/>",
+        "<axis xyz=\"1 0 0\"/>\n    <mimic joint=\"j1\"/>",
+        None,
+        21,
+        "joint `j2`: mimic joints are not supported",
+    ),
+    (
+        "floating joint",
+        "type=\"prismatic\"",
+        "type=\"floating\"",
+        None,
+        17,
+        "joint `j2`: floating joints are not supported",
+    ),
+    (
+        "planar joint",
+        "type=\"revolute\"",
+        "type=\"planar\"",
+        None,
+        3,
+        "joint `j1`: planar joints are not supported",
+    ),
+    (
+        "unknown joint type",
+        "type=\"revolute\"",
+        "type=\"spherical\"",
+        None,
+        3,
+        "joint `j1`: unknown joint type \"spherical\"",
+    ),
+    (
+        "a link with two parents",
+        "<parent link=\"a\"/>",
+        "<parent link=\"base\"/>\n    <child link=\"a\"/>\n  </joint>\n  <joint name=\"j3\" type=\"fixed\">\n    <parent link=\"a\"/>",
+        None,
+        17,
+        "link `a` has two parents: joint `j1` (line 3) and joint `j2`; closed loops are not supported",
+    ),
+    (
+        "a loop",
+        "<parent link=\"base\"/>",
+        "<parent link=\"b\"/>",
+        None,
+        3,
+        "joints `j1`, `j2` form a closed loop",
+    ),
+    (
+        "zero mass",
+        "<mass value=\"1.5\"/>",
+        "<mass value=\"0\"/>",
+        None,
+        13,
+        "link `a`: mass must be > 0 kg, got 0",
+    ),
+    (
+        "negative mass",
+        "<mass value=\"0.5\"/>",
+        "<mass value=\"-0.5\"/>",
+        None,
+        24,
+        "link `b`: mass must be > 0 kg, got -0.5",
+    ),
+    (
+        "inertial without mass",
+        "<mass value=\"0.5\"/>",
+        "",
+        None,
+        23,
+        "link `b`: <inertial> has no <mass>",
+    ),
+    (
+        "non-PSD inertia",
+        "ixy=\"0\" ixz",
+        "ixy=\"0.05\" ixz",
+        None,
+        14,
+        "link `a`: the inertia is not positive semi-definite",
+    ),
+    (
+        "triangle inequality",
+        "ixx=\"0.01\" iyy=\"0.02\" izz=\"0.02\"",
+        "ixx=\"0.01\" iyy=\"0.01\" izz=\"0.05\"",
+        None,
+        14,
+        "link `a`: the inertia violates the triangle inequality",
+    ),
+    (
+        "missing moment",
+        "<inertia ixx=\"0.001\" ",
+        "<inertia ",
+        None,
+        25,
+        "link `b`.inertia: <inertia> has no `ixx` attribute",
+    ),
+    (
+        "zero axis",
+        "<axis xyz=\"0 0 1\"/>",
+        "<axis xyz=\"0 0 0\"/>",
+        None,
+        7,
+        "joint `j1`: the axis must be a nonzero direction",
+    ),
+    (
+        "bad number",
+        "xyz=\"0 0 0.1\"",
+        "xyz=\"0 0 zero\"",
+        None,
+        6,
+        "joint `j1`.origin: xyz=\"0 0 zero\" must be three finite numbers",
+    ),
+    (
+        "tip that does not exist",
+        "",
+        "",
+        Some("hand"),
+        1,
+        "tip link `hand` does not exist (links: `base`, `a`, `b`)",
+    ),
+    (
+        "no movable joint",
+        "type=\"revolute\"",
+        "type=\"fixed\"",
+        Some("a"),
+        10,
+        "the chain from link `base` to link `a` has no movable joint",
+    ),
+    (
+        "nothing moves mass",
+        "<inertial>\n      <mass value=\"0.5\"/>\n      <inertia ixx=\"0.001\" iyy=\"0.001\" izz=\"0.001\"/>\n    </inertial>",
+        "",
+        None,
+        17,
+        "joint `j2` moves no mass",
+    ),
+    (
+        "unknown child link",
+        "<child link=\"b\"/>",
+        "<child link=\"c\"/>",
+        None,
+        19,
+        "joint `j2`: child link `c` does not exist",
+    ),
+    (
+        "missing child",
+        "<child link=\"b\"/>",
+        "",
+        None,
+        17,
+        "joint `j2` has no <child link=\"…\"/>",
+    ),
+    (
+        "two roots",
+        "<link name=\"base\"/>",
+        "<link name=\"base\"/>\n  <link name=\"stray\"/>",
+        None,
+        1,
+        "several links are no joint's child (`base`, `stray`)",
+    ),
+    (
+        "upper below lower",
+        "lower=\"-1\" upper=\"1\"",
+        "lower=\"1\" upper=\"-1\"",
+        None,
+        8,
+        "joint `j1`: the upper limit -1 lies below the lower limit 1",
+    ),
+    (
+        "negative damping",
+        "<axis xyz=\"1 0 0\"/>",
+        "<axis xyz=\"1 0 0\"/><dynamics damping=\"-2\"/>",
+        None,
+        20,
+        "joint `j2`: damping must be >= 0, got -2",
+    ),
+];
+
+#[test]
+fn bad_urdfs_are_refused_at_their_line() {
+    for (what, from, to, tip, line, message) in BAD {
+        let src = if from.is_empty() {
+            TEMPLATE.to_string()
+        } else {
+            assert!(TEMPLATE.contains(from), "{what}: template lacks {from:?}");
+            TEMPLATE.replace(from, to)
+        };
+        let selection = Selection {
+            root: None,
+            tip: tip.map(String::from),
+        };
+        let err = match import(&src, "bad.urdf", &selection) {
+            Ok(m) => panic!("{what}: imported\n{src}\n{:?}", m.model),
+            Err(e) => e,
+        };
+        let p = err
+            .problems
+            .iter()
+            .find(|p| p.message.contains(message))
+            .unwrap_or_else(|| panic!("{what}: no problem says {message:?}:\n{err}"));
+        if *line != 0 {
+            assert_eq!(p.line, *line, "{what}: {p}");
+        }
+        assert!(p.line >= 1, "{what}: every problem has a line: {p}");
+        assert!(err.to_string().starts_with("bad.urdf:"), "{what}: {err}");
+    }
+}
+
+#[test]
+fn a_massless_link_is_noted() {
+    // Link a without inertial: b still carries mass, so the chain is fine.
+    let src = TEMPLATE.replacen(
+        "<inertial>\n      <origin xyz=\"0.1 0 0\"/>\n      <mass value=\"1.5\"/>\n      <inertia ixx=\"0.01\" iyy=\"0.02\" izz=\"0.02\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/>\n    </inertial>",
+        "",
+        1,
+    );
+    let loaded = import(&src, "t.urdf", &Selection::default()).unwrap();
+    assert!(loaded.model.joints[0].link.is_massless());
+    assert_eq!(loaded.notes.len(), 1);
+    assert_eq!(
+        loaded.notes[0].to_string(),
+        "10:3: link `a` has no <inertial>; treated as a massless frame"
+    );
+}
