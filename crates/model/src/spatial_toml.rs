@@ -1217,8 +1217,8 @@ impl SpatialModel {
     /// or strings `"pi/2"`, `"-pi"`, `"3*pi/4"`. A `shape` replaces `inertia`:
     /// `"point"`, `{ rod = { length, axis } }`, `{ cylinder = { radius,
     /// length, axis } }`, `{ box = { size = [x, y, z] } }`,
-    /// `{ sphere = { radius } }`, centred on the COM (the formulas are those
-    /// of [`Inertia`] below: rod `m L²/12 (E − uuᵀ)`; cylinder
+    /// `{ sphere = { radius } }`, centred on the COM, with the inertia about
+    /// it: rod `m L²/12 (E − uuᵀ)`; cylinder
     /// `m(3r²+h²)/12 (E − uuᵀ) + m r²/2 uuᵀ`; box
     /// `diag(m(y²+z²), m(x²+z²), m(x²+y²))/12`; sphere `2/5 m r² E`; `u`
     /// defaults to z). An inertia tensor must be positive semi-definite and
