@@ -631,6 +631,13 @@ pub fn import(
         id
     };
     let base = rename(&mut ctx, links[root], "link", root);
+    if child(links[root], "inertial").is_some() {
+        ctx.note(
+            links[root],
+            format!("link `{root}`"),
+            format!("link `{root}` is the fixed base: its <inertial> does not enter the dynamics"),
+        );
+    }
     let mut model_joints = Vec::new();
     for &k in &chain {
         let j = &joints[k];

@@ -556,3 +556,73 @@ fn principal_moments(rng: &mut ChaCha8Rng) -> Inertia {
     let c = rng.random_range(f64::abs(a - b)..a + b);
     Inertia::diagonal(a, b, c)
 }
+
+#[test]
+fn validate_reports_every_problem_of_a_built_model() {
+    let good = SpatialModel::from_planar(&Model {
+        name: "arm".into(),
+        gravity: 9.81,
+        angles: AngleConvention::Relative,
+        links: vec![
+            Link {
+                name: "upper".into(),
+                mass: 1.0,
+                length: 0.5,
+                com: 0.25,
+                inertia: 0.02,
+                damping: 0.0,
+            };
+            2
+        ],
+    });
+    // Two links called `upper`: from_planar keeps names, validate finds it.
+    let errors = good.validate().unwrap_err();
+    assert_eq!(errors.len(), 1);
+    assert_eq!(errors[0].field, "joints[2].link.name");
+    assert_eq!(errors[0].message, "duplicate link name `upper`");
+
+    let mut m = good.clone();
+    m.joints[1].link.name = "fore".into();
+    assert_eq!(m.validate(), Ok(()));
+    m.name = "fn".into();
+    m.gravity[2] = f64::NAN;
+    m.joints[0].axis = [0.0, 0.0, 2.0];
+    m.joints[0].damping = -0.5;
+    m.joints[0].limits.lower = Some(1.0);
+    m.joints[1].kind = JointType::Revolute;
+    m.joints[1].limits = Limits {
+        lower: Some(1.0),
+        upper: Some(0.5),
+        velocity: Some(-1.0),
+        effort: None,
+    };
+    m.joints[1].link.mass = 0.0;
+    let fields: Vec<String> = m
+        .validate()
+        .unwrap_err()
+        .into_iter()
+        .map(|e| e.field)
+        .collect();
+    assert_eq!(
+        fields,
+        [
+            "name",
+            "gravity",
+            "joints[1].axis",
+            "joints[1].damping",
+            "joints[1].limits.lower",
+            "joints[2].limits.upper",
+            "joints[2].limits.velocity",
+            "joints[2].link",
+        ]
+    );
+    // A massless last link leaves its joint nothing to move.
+    let mut idle = good.clone();
+    idle.joints[1].link = SpatialLink::massless("fore");
+    let errors = idle.validate().unwrap_err();
+    assert_eq!(errors.len(), 1);
+    assert_eq!(
+        errors[0].message,
+        "joint `joint2` moves no mass: every link from it to the tip is massless"
+    );
+}
