@@ -7,7 +7,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use armdyn_model::spatial::{QUARTER_TURN_TOLERANCE, cos_sin, quarter_turn, rpy_of};
 use armdyn_model::{
-    AngleConvention, AnyModel, Inertia, Joint, JointType, Limits, Link, Model, Origin, SpatialLink,
+    AngleConvention, AnyModel, Inertia, Joint, JointType, Limits, Model, Origin, SpatialLink,
     SpatialModel,
 };
 use common::{SHIPPED, models_dir};
@@ -152,25 +152,21 @@ fn inertia_checks() {
     assert_eq!(rotated.check(), Ok(()));
 }
 
+/// A random planar arm, written as a model file (so that it reads with
+/// every default the planar loader applies).
 fn planar(angles: AngleConvention, n: usize, rng: &mut ChaCha8Rng) -> Model {
-    Model {
-        name: "arm".into(),
-        gravity: 9.81,
-        angles,
-        links: (0..n)
-            .map(|i| {
-                let length = rng.random_range(0.2..1.0);
-                Link {
-                    name: format!("l{i}"),
-                    mass: rng.random_range(0.5..3.0),
-                    length,
-                    com: rng.random_range(0.0..length),
-                    inertia: rng.random_range(0.0..0.1),
-                    damping: rng.random_range(0.0..0.5),
-                }
-            })
-            .collect(),
+    let mut src = format!("name = \"arm\"\nangles = \"{}\"\n", angles.as_str());
+    for i in 0..n {
+        let length: f64 = rng.random_range(0.2..1.0);
+        src += &format!(
+            "[[links]]\nname = \"l{i}\"\nmass = {:?}\nlength = {length:?}\ncom = {:?}\ninertia = {:?}\ndamping = {:?}\n",
+            rng.random_range(0.5..3.0),
+            rng.random_range(0.0..length),
+            rng.random_range(0.0..0.1),
+            rng.random_range(0.0..0.5),
+        );
     }
+    Model::from_toml_str(&src, "arm.toml").unwrap()
 }
 
 /// The planar kinematics of the lectures: link i along (sin φᵢ, −cos φᵢ).
@@ -559,22 +555,18 @@ fn principal_moments(rng: &mut ChaCha8Rng) -> Inertia {
 
 #[test]
 fn validate_reports_every_problem_of_a_built_model() {
-    let good = SpatialModel::from_planar(&Model {
-        name: "arm".into(),
-        gravity: 9.81,
-        angles: AngleConvention::Relative,
-        links: vec![
-            Link {
-                name: "upper".into(),
-                mass: 1.0,
-                length: 0.5,
-                com: 0.25,
-                inertia: 0.02,
-                damping: 0.0,
-            };
-            2
-        ],
-    });
+    let link = "[[links]]\nname = \"upper\"\nmass = 1\nlength = 0.5\ncom = 0.25\ninertia = 0.02\n";
+    let planar = Model::from_toml_str(&format!("name = \"arm\"\n{link}{link}"), "arm.toml");
+    // The planar loader refuses the duplicate name; build the same arm in
+    // code by renaming after loading a valid one.
+    assert!(planar.is_err());
+    let mut arm = Model::from_toml_str(
+        &format!("name = \"arm\"\n{link}{}", link.replace("upper", "fore")),
+        "arm.toml",
+    )
+    .unwrap();
+    arm.links[1].name = "upper".into();
+    let good = SpatialModel::from_planar(&arm);
     // Two links called `upper`: from_planar keeps names, validate finds it.
     let errors = good.validate().unwrap_err();
     assert_eq!(errors.len(), 1);
