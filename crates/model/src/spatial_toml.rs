@@ -780,6 +780,7 @@ fn joint(ctx: &mut Ctx<'_>, t: &Table<'_, '_>, index: usize) -> Option<Joint> {
             );
             None
         }
+        (Some(_), Some(JointType::Prismatic)) => non_negative(ctx, t, "damping", "N·s/m"),
         (Some(_), _) => non_negative(ctx, t, "damping", "N·m·s/rad"),
         (None, _) => Some(0.0),
     };
@@ -851,8 +852,13 @@ fn dh_row(ctx: &mut Ctx<'_>, t: &Table<'_, '_>, index: usize) -> Option<DhRow> {
             }
         }
     }
+    let unit = if joint == Some(JointType::Prismatic) {
+        "N·s/m"
+    } else {
+        "N·m·s/rad"
+    };
     let damping = match t.get("damping") {
-        Some(_) => non_negative(ctx, t, "damping", "N·m·s/rad"),
+        Some(_) => non_negative(ctx, t, "damping", unit),
         None => Some(0.0),
     };
     let limits = limits(ctx, t);
