@@ -155,6 +155,34 @@ fn ur5_tree_needs_a_tip() {
     )
     .unwrap()
     .model;
+    // A root that does not exist, and a tip that is not below the root.
+    let err = import_file(
+        &data("ur5.urdf"),
+        &Selection {
+            root: Some("pedestal".into()),
+            tip: Some("tool0".into()),
+        },
+    )
+    .unwrap_err();
+    assert!(
+        err.problems[0].message.starts_with(
+            "root link `pedestal` does not exist (links: `base_link`, `shoulder_link`"
+        ),
+        "{err}"
+    );
+    let err = import_file(
+        &data("ur5.urdf"),
+        &Selection {
+            root: Some("forearm_link".into()),
+            tip: Some("shoulder_link".into()),
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.problems[0].message,
+        "tip link `shoulder_link` does not lie below the root link `forearm_link`"
+    );
+    assert_eq!(err.problems[0].line, 42);
     assert_eq!(lower.base, "forearm_link");
     assert_eq!(lower.dof(), 3);
     assert_eq!(lower.joints[..], tool0.joints[3..]);
