@@ -44,6 +44,33 @@ pub struct Loaded<T> {
     pub notes: Vec<Problem>,
 }
 
+impl<T> Loaded<T> {
+    /// The notes as lines `origin:line:column: note: message`, one per note
+    /// (empty when there are none), for a command to print.
+    ///
+    /// ```
+    /// use armdyn_model::SpatialModel;
+    ///
+    /// let src = "[[joints]]\ntype = \"revolute\"\naxis = [0, 0, 2]\n[joints.link]\nmass = 1\nshape = \"point\"\ncom = [1, 0, 0]\n";
+    /// let loaded = SpatialModel::from_toml_str_with_notes(src, "arm.toml").unwrap();
+    /// assert_eq!(
+    ///     loaded.notes_text("arm.toml"),
+    ///     "arm.toml:3:8: note: joints[1].axis [0.0, 0.0, 2.0] has length 2; normalised to a unit vector\n"
+    /// );
+    /// ```
+    pub fn notes_text(&self, origin: &str) -> String {
+        let mut out = String::new();
+        for n in &self.notes {
+            if n.line == 0 {
+                let _ = writeln!(out, "{origin}: note: {}", n.message);
+            } else {
+                let _ = writeln!(out, "{origin}:{}:{}: note: {}", n.line, n.column, n.message);
+            }
+        }
+        out
+    }
+}
+
 /// Collected problems and notes, with byte spans.
 struct Ctx<'s> {
     source: &'s str,
