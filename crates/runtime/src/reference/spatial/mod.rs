@@ -38,6 +38,37 @@
 //! motion subspace is `Sᵢ = (âᵢ; oᵢ × âᵢ)` (revolute) or `(0; âᵢ)` (prismatic), `âᵢ` the axis in
 //! the base frame. Since the base frame is inertial, the Newton–Euler equation of a body is
 //! `f = I a + v ×* I v` in these coordinates, with no frame transforms between links.
+//!
+//! # Example
+//!
+//! ```
+//! use armdyn_runtime::nalgebra::{IsometryMatrix3, Matrix3, SVector, Vector3};
+//! use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+//!
+//! // A pendulum about x hanging along −z, URDF's gravity: τ = (I + m r²) q̈ + m g r sin q.
+//! let joint = SpatialJoint {
+//!     kind: JointKind::Revolute,
+//!     origin: IsometryMatrix3::identity(),
+//!     axis: Vector3::x(),
+//!     damping: 0.0,
+//! };
+//! let link = SpatialLink {
+//!     mass: 2.0,
+//!     com: Vector3::new(0.0, 0.0, -0.5),
+//!     inertia: Matrix3::identity() * 0.01,
+//! };
+//! let gravity = Vector3::new(0.0, 0.0, -9.81);
+//! let tip = IsometryMatrix3::translation(0.0, 0.0, -1.0);
+//! let chain = SpatialChain::new([joint], [link], gravity, tip)?;
+//!
+//! let q = SVector::from([0.3_f64]);
+//! let tau = chain.inverse_dynamics(&q, &SVector::zeros(), &SVector::from([1.0]));
+//! let expected = 0.01 + 2.0 * 0.25 + 2.0 * 9.81 * 0.5 * q[0].sin();
+//! assert!((tau[0] - expected).abs() < 1e-12);
+//! let p = chain.tip_pose(&q).translation.vector;
+//! assert!((p - Vector3::new(0.0, q[0].sin(), -q[0].cos())).norm() < 1e-12);
+//! # Ok::<(), armdyn_runtime::reference::spatial::ChainError>(())
+//! ```
 
 mod algebra;
 mod dynamics;
