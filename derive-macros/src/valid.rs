@@ -1,7 +1,7 @@
 //! Validation of the inline model: `armdyn_model::validate`, with its problems turned into
 //! compile errors at the offending tokens.
 
-use armdyn_model::{Model, validate};
+use armdyn_model::{IssueKind, Model, check_identifier, validate};
 
 use crate::diag::Diagnostics;
 use crate::inline::{Parsed, is_failed};
@@ -9,7 +9,6 @@ use crate::inline::{Parsed, is_failed};
 /// Validates a parsed inline model, recording every problem in `diags`. Returns the model only
 /// when neither reading nor validation found a problem.
 pub(crate) fn check(parsed: Parsed, default_name: &str, diags: &mut Diagnostics) -> Option<Model> {
-    let parsed_angles = parsed.raw.angles.as_ref().map(|a| a.value.clone());
     match validate(parsed.raw, default_name) {
         Ok(model) => diags.is_empty().then_some(model),
         Err(issues) => {
@@ -19,17 +18,15 @@ pub(crate) fn check(parsed: Parsed, default_name: &str, diags: &mut Diagnostics)
                 if is_failed(&issue.field, &parsed.failed) {
                     continue;
                 }
-                if issue.field == "angles" {
-                    // The model crate's message quotes the values as TOML strings; here they
-                    // are identifiers.
-                    let got = parsed_angles.as_deref().unwrap_or_default();
-                    diags.at(
-                        issue.at,
-                        format!("angles must be `relative` or `absolute`, got `{got}`"),
-                    );
-                } else {
-                    diags.at(issue.at, issue.message);
-                }
+                let message = match &issue.kind {
+                    // The model files quote the values as TOML strings; here they are
+                    // identifiers.
+                    IssueKind::Angles { got } => {
+                        format!("angles must be `relative` or `absolute`, got `{got}`")
+                    }
+                    kind => kind.to_string(),
+                };
+                diags.at(issue.at, message);
             }
             None
         }
@@ -56,14 +53,11 @@ pub(crate) fn default_name(type_name: &str) -> String {
             out.push(c);
         }
     }
-    let ascii = out
-        .chars()
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && out.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-    // `syn` refuses keywords as identifiers; `gen` is reserved since the 2024 edition.
-    let keyword = syn::parse_str::<syn::Ident>(&out).is_err() || out == "gen";
-    if ascii && !keyword { out } else { "arm".into() }
+    if check_identifier(&out).is_ok() {
+        out
+    } else {
+        "arm".into()
+    }
 }
 
 #[cfg(test)]
@@ -79,5 +73,21 @@ mod tests {
         assert_eq!(default_name("Type"), "arm");
         assert_eq!(default_name("Gen"), "arm");
         assert_eq!(default_name("Ärm"), "arm");
+    }
+
+    /// The model crate's keyword list agrees with the Rust parser: `syn` refuses every listed
+    /// word as an identifier (`gen`, reserved since the 2024 edition, is the one `syn` still
+    /// takes), and takes words that merely look like keywords.
+    #[test]
+    fn the_keyword_list_agrees_with_syn() {
+        for k in armdyn_model::RUST_KEYWORDS {
+            if *k != "gen" {
+                assert!(syn::parse_str::<syn::Ident>(k).is_err(), "{k}");
+            }
+        }
+        for ok in ["union", "raw", "safe", "fn_", "Type", "selfish"] {
+            assert!(syn::parse_str::<syn::Ident>(ok).is_ok(), "{ok}");
+            assert_eq!(armdyn_model::check_identifier(ok), Ok(()), "{ok}");
+        }
     }
 }

@@ -20,13 +20,8 @@ pub struct Request<'a> {
     pub constants: bool,
     /// Path of the runtime crate, e.g. `::armdyn::runtime`.
     pub runtime_path: &'a str,
-}
-
-fn is_identifier(s: &str) -> bool {
-    let mut cs = s.chars();
-    cs.next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && cs.all(|c| c.is_ascii_alphanumeric() || c == '_')
+    /// The bound on the derivation.
+    pub limit: derive::Limit,
 }
 
 /// Derives the model and writes its module.
@@ -38,10 +33,14 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
     let type_name = r
         .type_name
         .map_or_else(|| type_name_for(&stem), str::to_string);
-    if !is_identifier(&type_name) {
-        return Err(Failure::input(format!(
-            "--type-name `{type_name}` is not a Rust identifier"
-        )));
+    if let Err(why) = armdyn_model::check_identifier(&type_name) {
+        return Err(Failure::input(match r.type_name {
+            Some(_) => format!("--type-name `{type_name}` {why}"),
+            None => format!(
+                "the type name `{type_name}` made from the file name `{stem}` {why}; \
+                 give one with --type-name"
+            ),
+        }));
     }
     let runtime: proc_macro2::TokenStream = r.runtime_path.parse().map_err(|_| {
         Failure::input(format!(
@@ -49,7 +48,7 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
             r.runtime_path
         ))
     })?;
-    let dynamics = derive::dynamics(r.model)?;
+    let dynamics = derive::dynamics_within(r.model, r.limit)?;
     let source = if Path::new(r.model).is_file() {
         r.model.to_string()
     } else {

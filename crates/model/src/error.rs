@@ -1,14 +1,24 @@
 //! Error types reported by the front ends.
 
+use std::collections::HashMap;
 use std::fmt;
+
+use crate::raw::IssueKind;
+
+/// How many problems of one kind a report shows before it summarises the rest
+/// as "… and N more like it".
+pub const SHOWN_ALIKE: usize = 10;
 
 /// Everything that is wrong with one model source (a file or an inline
 /// string), collected in one go.
 ///
 /// `Display` prints one line per problem in the form
 /// `origin:line:column: message`, e.g.
-/// `models/x.toml:7:8: links[1].mass must be > 0 kg, got -1`.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+/// `models/x.toml:7:8: links[1].mass must be > 0 kg, got -1`. Of many alike
+/// problems (the same kind about the same field of different links) it shows
+/// the first [`SHOWN_ALIKE`] and then one line
+/// `origin: … and 99990 more like it`; `problems` always holds them all.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}", render(.origin, .problems))]
 pub struct ModelError {
     /// Where the model came from: the path or origin name given to the loader.
@@ -18,7 +28,7 @@ pub struct ModelError {
 }
 
 /// One problem in a model source.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
     /// 1-based line of the offending text; 0 when unknown (e.g. an IO error).
     pub line: usize,
@@ -30,16 +40,23 @@ pub struct Problem {
     pub field: String,
     /// Human-readable description that names the problem and the value.
     pub message: String,
+    /// The validation problem, when it is one (`None` for TOML syntax, type
+    /// and IO errors).
+    pub kind: Option<IssueKind>,
 }
 
 /// A problem found by [`crate::Model::validate`] in a model built in Rust
 /// code, where there is no source text to point at.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FieldError {
     /// Path of the offending field, e.g. `links[2].mass` (1-based) or `gravity`.
     pub field: String,
-    /// Human-readable description that names the problem and the value.
+    /// Human-readable description that names the problem and the value
+    /// (`kind`'s `Display`).
     pub message: String,
+    /// What is wrong, for the problems of [`crate::validate`] (`None` for those of
+    /// spatial models).
+    pub kind: Option<IssueKind>,
 }
 
 impl fmt::Display for FieldError {
@@ -59,19 +76,44 @@ impl fmt::Display for Problem {
 }
 
 fn render(origin: &str, problems: &[Problem]) -> String {
-    let mut out = String::new();
-    for (i, p) in problems.iter().enumerate() {
-        if i > 0 {
-            out.push('\n');
+    // Problems without a kind (syntax errors) are each their own.
+    let key = |p: &Problem| p.kind.as_ref().map(IssueKind::like_key);
+    let mut total: HashMap<_, usize> = HashMap::new();
+    for p in problems {
+        if let Some(k) = key(p) {
+            *total.entry(k).or_default() += 1;
         }
-        out.push_str(origin);
-        if p.line != 0 {
-            out.push_str(&format!(":{}:{}", p.line, p.column));
-        }
-        out.push_str(": ");
-        out.push_str(&p.message);
     }
-    out
+    let mut shown: HashMap<_, usize> = HashMap::new();
+    let mut lines = Vec::new();
+    for p in problems {
+        let Some(k) = key(p) else {
+            lines.push(located(origin, p));
+            continue;
+        };
+        let count = shown.entry(k.clone()).or_default();
+        *count += 1;
+        if *count <= SHOWN_ALIKE {
+            lines.push(located(origin, p));
+        }
+        let all = total[&k];
+        if *count == SHOWN_ALIKE && all > SHOWN_ALIKE {
+            lines.push(format!(
+                "{origin}: … and {} more like it",
+                all - SHOWN_ALIKE
+            ));
+        }
+    }
+    lines.join("\n")
+}
+
+/// `origin:line:column: message`.
+fn located(origin: &str, p: &Problem) -> String {
+    if p.line == 0 {
+        format!("{origin}: {}", p.message)
+    } else {
+        format!("{origin}:{}:{}: {}", p.line, p.column, p.message)
+    }
 }
 
 impl ModelError {
@@ -84,6 +126,7 @@ impl ModelError {
                 column: 0,
                 field: String::new(),
                 message,
+                kind: None,
             }],
         }
     }

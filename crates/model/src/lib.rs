@@ -76,6 +76,8 @@
 pub mod anthropometric;
 pub mod dh;
 mod error;
+mod ident;
+mod lines;
 mod raw;
 pub mod spatial;
 mod spatial_toml;
@@ -87,8 +89,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-pub use error::{FieldError, ModelError, Problem};
-pub use raw::{Issue, Located, RawLink, RawModel, RawShape, validate};
+pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
+pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
+pub use raw::{
+    Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, validate,
+};
 pub use spatial::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
 pub use spatial_toml::{AnyModel, Loaded};
 
@@ -230,8 +235,9 @@ impl Model {
             Err(issues) => Err(issues
                 .into_iter()
                 .map(|i| FieldError {
+                    message: i.message(),
                     field: i.field,
-                    message: i.message,
+                    kind: Some(i.kind),
                 })
                 .collect()),
         }

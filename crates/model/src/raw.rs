@@ -9,6 +9,7 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use crate::ident::{IdentifierError, check_identifier};
 use crate::{AngleConvention, DEFAULT_GRAVITY, Link, Model};
 
 /// A value together with the place in the input it came from.
@@ -87,16 +88,250 @@ pub enum RawShape {
 }
 
 /// One validation problem, located where the offending value was written.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Issue<L> {
     /// Location of the offending value (or of its enclosing table when the
     /// value is missing).
     pub at: L,
     /// Path of the field, e.g. `links[2].mass` (1-based) or `gravity`.
     pub field: String,
-    /// Description naming the problem and the value, e.g.
-    /// `links[2].mass must be > 0 kg, got -1`.
-    pub message: String,
+    /// What is wrong; its `Display` is the model files' wording, e.g.
+    /// `links[2].mass must be > 0 kg, got -1`. Front ends with their own
+    /// syntax (the `arm_dynamics!` macro) render some kinds their own way.
+    pub kind: IssueKind,
+}
+
+impl<L> Issue<L> {
+    /// The problem in the model files' wording (the kind's `Display`).
+    pub fn message(&self) -> String {
+        self.kind.to_string()
+    }
+}
+
+/// The largest magnitude of a model value (mass, length, com, inertia,
+/// damping, gravity, cylinder radius): `1e50`.
+///
+/// The equations multiply model values: mass-matrix entries are products of
+/// up to three (`mᵢ lⱼ lₖ`, `mᵢ rᵢ²`, `Iᵢ`, and `m l²/12` for a rod), gravity
+/// terms too (`mᵢ g lⱼ`), and the numerical methods multiply those again
+/// (energies, Cholesky factors of `M`, products `M⁻¹ ∂τ/∂q`). With every
+/// value in `[MIN_VALUE, MAX_VALUE]`, any product of up to six of them lies in
+/// `[1e-300, 1e300]`, inside the normal range of `f64` (`2.2e-308 … 1.8e308`):
+/// nothing overflows to infinity or underflows into subnormals. The bounds are
+/// far beyond any physical arm (the sun's mass is 2e30 kg).
+pub const MAX_VALUE: f64 = 1e50;
+
+/// The smallest magnitude of a non-zero model value: `1e-50` (see
+/// [`MAX_VALUE`]). Zero stays allowed where the quantity may be zero (com,
+/// inertia, damping, gravity); subnormal values such as `1e-320` are refused.
+pub const MIN_VALUE: f64 = 1e-50;
+
+/// What is wrong with a model value; [`Issue::kind`].
+///
+/// `Display` gives the model files' wording. Numbers are shown as written
+/// where they are ordinary, in scientific notation where they are huge or tiny.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IssueKind {
+    /// The model's `name` is not an identifier.
+    #[error("name {} {reason}", show(name))]
+    ModelName {
+        /// The name as written.
+        name: String,
+        /// Why it cannot be used.
+        reason: IdentifierError,
+    },
+    /// There is no `name`, and the default taken from the file name is not an
+    /// identifier.
+    #[error(
+        "the model has no `name` and the default {} (taken from the file name) {reason}; set `name`",
+        show(name)
+    )]
+    DefaultName {
+        /// The default name.
+        name: String,
+        /// Why it cannot be used.
+        reason: IdentifierError,
+    },
+    /// A link's `name` is not an identifier.
+    #[error("{field} {} {reason}", show(name))]
+    LinkName {
+        /// The field, `links[i].name`.
+        field: String,
+        /// The name as written.
+        name: String,
+        /// Why it cannot be used.
+        reason: IdentifierError,
+    },
+    /// Two links have the same name.
+    #[error("duplicate link name {} (also links[{first}])", show(name))]
+    DuplicateLinkName {
+        /// The name.
+        name: String,
+        /// The 1-based index of the link that has it first.
+        first: usize,
+    },
+    /// `angles` is neither `relative` nor `absolute`.
+    #[error("angles must be \"relative\" or \"absolute\", got {got:?}")]
+    Angles {
+        /// The value as written.
+        got: String,
+    },
+    /// The model has no links.
+    #[error("a model needs at least one link")]
+    NoLinks,
+    /// A required value is missing.
+    #[error(
+        "{field} is missing{}",
+        if *without_shape { " (it is required when no `shape` is given)" } else { "" }
+    )]
+    Missing {
+        /// The field.
+        field: String,
+        /// Whether it is required only because no `shape` is given (`com`).
+        without_shape: bool,
+    },
+    /// A value is infinite or NaN.
+    #[error("{field} must be finite, got {value}")]
+    NotFinite {
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+    },
+    /// A value that must be positive is not.
+    #[error("{field} must be > 0 {unit}, got {}", number(*value))]
+    NotPositive {
+        /// The field.
+        field: String,
+        /// Its unit.
+        unit: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A value that must not be negative is.
+    #[error("{field} must be >= 0 {unit}, got {}", number(*value))]
+    Negative {
+        /// The field.
+        field: String,
+        /// Its unit.
+        unit: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A value's magnitude exceeds [`MAX_VALUE`].
+    #[error(
+        "{field} = {} {unit} is too large: model values must be at most {} \
+         (products of larger ones overflow)",
+        number(*value),
+        number(MAX_VALUE)
+    )]
+    TooLarge {
+        /// The field.
+        field: String,
+        /// Its unit.
+        unit: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A non-zero value's magnitude is below [`MIN_VALUE`].
+    #[error(
+        "{field} = {} {unit} is too small: non-zero model values must be at least {} \
+         (write 0 for none)",
+        number(*value),
+        number(MIN_VALUE)
+    )]
+    TooSmall {
+        /// The field.
+        field: String,
+        /// Its unit.
+        unit: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The centre of mass lies beyond the link's end.
+    #[error(
+        "{field} = {} m lies beyond the link's length {} m",
+        number(*com),
+        number(*length)
+    )]
+    ComBeyondLength {
+        /// The field, `links[i].com`.
+        field: String,
+        /// The centre-of-mass distance.
+        com: f64,
+        /// The link's length.
+        length: f64,
+    },
+    /// A link has both `inertia` and `shape`.
+    #[error("{link}: give either `inertia` or `shape`, not both")]
+    InertiaAndShape {
+        /// The link, `links[i]`.
+        link: String,
+    },
+    /// A link has neither `inertia` nor `shape`.
+    #[error("{link}: missing `inertia` (or `shape`)")]
+    NoInertia {
+        /// The link, `links[i]`.
+        link: String,
+    },
+}
+
+impl IssueKind {
+    /// Whether two problems are alike for the purpose of shortening a long
+    /// report: the same kind, about the same field of possibly different links
+    /// (`links[3].mass is missing` is like `links[7].mass is missing`).
+    pub fn is_like(&self, other: &IssueKind) -> bool {
+        self.like_key() == other.like_key()
+    }
+
+    /// The kind and its field with link indices removed.
+    pub(crate) fn like_key(&self) -> (std::mem::Discriminant<IssueKind>, String) {
+        let field = match self {
+            IssueKind::LinkName { field, .. }
+            | IssueKind::Missing { field, .. }
+            | IssueKind::NotFinite { field, .. }
+            | IssueKind::NotPositive { field, .. }
+            | IssueKind::Negative { field, .. }
+            | IssueKind::TooLarge { field, .. }
+            | IssueKind::TooSmall { field, .. }
+            | IssueKind::ComBeyondLength { field, .. } => without_indices(field),
+            _ => String::new(),
+        };
+        (std::mem::discriminant(self), field)
+    }
+}
+
+/// `links[12].mass` → `links[].mass`.
+pub(crate) fn without_indices(field: &str) -> String {
+    let mut out = String::with_capacity(field.len());
+    let mut in_index = false;
+    for c in field.chars() {
+        match c {
+            '[' => {
+                in_index = true;
+                out.push(c);
+            }
+            ']' => {
+                in_index = false;
+                out.push(c);
+            }
+            _ if in_index => {}
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number for a message: as Rust writes it where it is ordinary, in
+/// scientific notation (`1e308`, `1e-320`) where it is huge or tiny.
+fn number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Applies defaults and checks every constraint on a raw model.
@@ -110,24 +345,27 @@ pub fn validate<L: Clone>(raw: RawModel<L>, default_name: &str) -> Result<Model,
 
     let name = match raw.name {
         Some(name) => {
-            if let Err(why) = check_identifier(&name.value) {
+            if let Err(reason) = check_identifier(&name.value) {
                 issues.push(Issue {
                     at: name.at,
                     field: "name".into(),
-                    message: format!("name {} {why}", show(&name.value)),
+                    kind: IssueKind::ModelName {
+                        name: name.value.clone(),
+                        reason,
+                    },
                 });
             }
             name.value
         }
         None => {
-            if let Err(why) = check_identifier(default_name) {
+            if let Err(reason) = check_identifier(default_name) {
                 issues.push(Issue {
                     at: raw.links_at.clone(),
                     field: "name".into(),
-                    message: format!(
-                        "the model has no `name` and the default {} (taken from the file name) {why}; set `name`",
-                        show(default_name)
-                    ),
+                    kind: IssueKind::DefaultName {
+                        name: default_name.to_string(),
+                        reason,
+                    },
                 });
             }
             default_name.to_string()
@@ -150,7 +388,9 @@ pub fn validate<L: Clone>(raw: RawModel<L>, default_name: &str) -> Result<Model,
                 issues.push(Issue {
                     at: a.at,
                     field: "angles".into(),
-                    message: format!("angles must be \"relative\" or \"absolute\", got {other:?}"),
+                    kind: IssueKind::Angles {
+                        got: other.to_string(),
+                    },
                 });
                 AngleConvention::Relative
             }
@@ -162,7 +402,7 @@ pub fn validate<L: Clone>(raw: RawModel<L>, default_name: &str) -> Result<Model,
         issues.push(Issue {
             at: raw.links_at.clone(),
             field: "links".into(),
-            message: "a model needs at least one link".into(),
+            kind: IssueKind::NoLinks,
         });
     }
 
@@ -194,31 +434,72 @@ enum Bound {
     NonNegative,
 }
 
-/// Checks that a located number is finite and within `bound`; records an
-/// issue and returns `false` otherwise.
+/// Checks that a located number is finite, within `bound` and within the
+/// magnitudes [`MIN_VALUE`] … [`MAX_VALUE`] (or zero); records an issue and
+/// returns `false` otherwise.
 fn check_number<L: Clone>(
     issues: &mut Vec<Issue<L>>,
     value: &Located<f64, L>,
     field: &str,
-    unit: &str,
+    unit: &'static str,
     bound: Bound,
 ) -> bool {
     let v = value.value;
-    let message = if !v.is_finite() {
-        format!("{field} must be finite, got {v}")
+    let field = field.to_string();
+    let kind = if !v.is_finite() {
+        IssueKind::NotFinite { field, value: v }
     } else {
         match bound {
-            Bound::Positive if v <= 0.0 => format!("{field} must be > 0 {unit}, got {v}"),
-            Bound::NonNegative if v < 0.0 => format!("{field} must be >= 0 {unit}, got {v}"),
+            Bound::Positive if v <= 0.0 => IssueKind::NotPositive {
+                field,
+                unit,
+                value: v,
+            },
+            Bound::NonNegative if v < 0.0 => IssueKind::Negative {
+                field,
+                unit,
+                value: v,
+            },
+            _ if v.abs() > MAX_VALUE => IssueKind::TooLarge {
+                field,
+                unit,
+                value: v,
+            },
+            _ if v != 0.0 && v.abs() < MIN_VALUE => IssueKind::TooSmall {
+                field,
+                unit,
+                value: v,
+            },
             _ => return true,
         }
     };
     issues.push(Issue {
         at: value.at.clone(),
-        field: field.to_string(),
-        message,
+        field: kind_field(&kind),
+        kind,
     });
     false
+}
+
+/// The field a number's issue is about.
+fn kind_field(kind: &IssueKind) -> String {
+    match kind {
+        IssueKind::NotFinite { field, .. }
+        | IssueKind::NotPositive { field, .. }
+        | IssueKind::Negative { field, .. }
+        | IssueKind::TooLarge { field, .. }
+        | IssueKind::TooSmall { field, .. } => field.clone(),
+        _ => String::new(),
+    }
+}
+
+/// Whether a missing value is a problem.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Required {
+    Yes,
+    /// Only because the link has no `shape`.
+    WithoutShape,
+    No,
 }
 
 /// Checks an optional number; a missing one is reported as missing when
@@ -228,18 +509,21 @@ fn check_optional<L: Clone>(
     value: &Option<Located<f64, L>>,
     link_at: &L,
     field: &str,
-    unit: &str,
+    unit: &'static str,
     bound: Bound,
-    required: Option<&str>,
+    required: Required,
 ) -> Option<f64> {
     match value {
         Some(v) => check_number(issues, v, field, unit, bound).then_some(v.value),
         None => {
-            if let Some(hint) = required {
+            if required != Required::No {
                 issues.push(Issue {
                     at: link_at.clone(),
                     field: field.to_string(),
-                    message: format!("{field} is missing{hint}"),
+                    kind: IssueKind::Missing {
+                        field: field.to_string(),
+                        without_shape: required == Required::WithoutShape,
+                    },
                 });
             }
             None
@@ -260,11 +544,15 @@ fn validate_link<L: Clone>(
     // Name: default, identifier check, uniqueness.
     let (name, name_at) = match raw.name {
         Some(n) => {
-            if let Err(why) = check_identifier(&n.value) {
+            if let Err(reason) = check_identifier(&n.value) {
                 issues.push(Issue {
                     at: n.at.clone(),
                     field: f("name"),
-                    message: format!("{} {} {why}", f("name"), show(&n.value)),
+                    kind: IssueKind::LinkName {
+                        field: f("name"),
+                        name: n.value.clone(),
+                        reason,
+                    },
                 });
             }
             (n.value, n.at)
@@ -275,7 +563,10 @@ fn validate_link<L: Clone>(
         Some(first) => issues.push(Issue {
             at: name_at,
             field: f("name"),
-            message: format!("duplicate link name {} (also links[{first}])", show(&name)),
+            kind: IssueKind::DuplicateLinkName {
+                name: name.clone(),
+                first: *first,
+            },
         }),
         None => {
             seen.insert(name.clone(), index);
@@ -289,7 +580,7 @@ fn validate_link<L: Clone>(
         &f("mass"),
         "kg",
         Bound::Positive,
-        Some(""),
+        Required::Yes,
     );
     let length = check_optional(
         issues,
@@ -298,7 +589,7 @@ fn validate_link<L: Clone>(
         &f("length"),
         "m",
         Bound::Positive,
-        Some(""),
+        Required::Yes,
     );
     let com_required = raw.shape.is_none();
     let com = check_optional(
@@ -308,7 +599,11 @@ fn validate_link<L: Clone>(
         &f("com"),
         "m",
         Bound::NonNegative,
-        com_required.then_some(" (it is required when no `shape` is given)"),
+        if com_required {
+            Required::WithoutShape
+        } else {
+            Required::No
+        },
     );
     if let (Some(c), Some(l), Some(raw_com)) = (com, length, &raw.com)
         && c > l
@@ -316,7 +611,11 @@ fn validate_link<L: Clone>(
         issues.push(Issue {
             at: raw_com.at.clone(),
             field: f("com"),
-            message: format!("{} = {c} m lies beyond the link's length {l} m", f("com")),
+            kind: IssueKind::ComBeyondLength {
+                field: f("com"),
+                com: c,
+                length: l,
+            },
         });
     }
     let damping = check_optional(
@@ -326,7 +625,7 @@ fn validate_link<L: Clone>(
         &f("damping"),
         "N·m·s/rad",
         Bound::NonNegative,
-        None,
+        Required::No,
     );
     let given_inertia = check_optional(
         issues,
@@ -335,7 +634,7 @@ fn validate_link<L: Clone>(
         &f("inertia"),
         "kg·m²",
         Bound::NonNegative,
-        None,
+        Required::No,
     );
 
     let (inertia, com) = match (&raw.inertia, &raw.shape) {
@@ -343,7 +642,7 @@ fn validate_link<L: Clone>(
             issues.push(Issue {
                 at: shape.at.clone(),
                 field: p.clone(),
-                message: format!("{p}: give either `inertia` or `shape`, not both"),
+                kind: IssueKind::InertiaAndShape { link: p.clone() },
             });
             (given_inertia, com)
         }
@@ -351,7 +650,7 @@ fn validate_link<L: Clone>(
             issues.push(Issue {
                 at: at.clone(),
                 field: f("inertia"),
-                message: format!("{p}: missing `inertia` (or `shape`)"),
+                kind: IssueKind::NoInertia { link: p.clone() },
             });
             (None, com)
         }
@@ -385,37 +684,6 @@ fn validate_link<L: Clone>(
         inertia: inertia.unwrap_or(0.0),
         damping: damping.unwrap_or(0.0),
     }
-}
-
-/// Words that cannot be used as Rust identifiers (strict and reserved
-/// keywords of the 2015–2024 editions, plus the lone underscore).
-const RUST_KEYWORDS: &[&str] = &[
-    "_", "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
-    "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
-    "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait",
-    "true", "try", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do",
-    "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield",
-];
-
-/// Checks that `s` matches `[A-Za-z_][A-Za-z0-9_]*` and is not a Rust
-/// keyword; the error completes a sentence starting with the name.
-pub(crate) fn check_identifier(s: &str) -> Result<(), String> {
-    let mut chars = s.chars();
-    let Some(first) = chars.next() else {
-        return Err("is empty; a name must be an identifier such as `upper_arm`".into());
-    };
-    let valid = (first.is_ascii_alphabetic() || first == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if !valid {
-        return Err(
-            "is not a valid identifier (use ASCII letters, digits and `_`, not starting with a digit)"
-                .into(),
-        );
-    }
-    if RUST_KEYWORDS.contains(&s) {
-        return Err("is a Rust keyword and cannot be used as a name".into());
-    }
-    Ok(())
 }
 
 /// Quotes a user-supplied string for a one-line message.

@@ -33,7 +33,7 @@
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::FieldError;
-use crate::raw::check_identifier;
+use crate::ident::check_identifier;
 use crate::{AngleConvention, Model};
 
 /// Largest distance, in rad, of an angle from a multiple of π/2 for it to be
@@ -547,7 +547,11 @@ impl SpatialModel {
     /// `joints[2].link.mass`, 1-based).
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut errors = Vec::new();
-        let mut push = |field: String, message: String| errors.push(FieldError { field, message });
+        let mut push = |field: String, message: String| errors.push(FieldError {
+            field,
+            message,
+            kind: None,
+        });
         if let Err(why) = check_identifier(&self.name) {
             push("name".into(), format!("name `{}` {why}", self.name));
         }

@@ -16,7 +16,7 @@ use toml::de::{DeTable, DeValue};
 use crate::Model;
 use crate::dh::{DhConvention, DhRow, DhTable};
 use crate::error::{ModelError, Problem};
-use crate::raw::check_identifier;
+use crate::ident::check_identifier;
 use crate::spatial::{
     DEFAULT_SPATIAL_GRAVITY, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
     check_axis, check_limits, check_non_negative, norm,
@@ -97,6 +97,7 @@ impl Ctx<'_> {
                     column,
                     field: field.clone(),
                     message: message.clone(),
+                    kind: None,
                 }
             })
             .collect();
@@ -1340,6 +1341,7 @@ fn parse_document<'s>(source: &'s str, origin: &str) -> Result<Spanned<DeTable<'
                 column,
                 field: String::new(),
                 message: format!("TOML syntax error: {}", e.message().trim_end()),
+                kind: None,
             }],
         }
     })

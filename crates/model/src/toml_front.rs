@@ -9,6 +9,7 @@ use toml::de::{DeTable, DeValue};
 
 use crate::Model;
 use crate::error::{ModelError, Problem};
+use crate::lines::LineIndex;
 use crate::raw::{Located, RawLink, RawModel, RawShape, validate};
 
 #[derive(Deserialize)]
@@ -103,6 +104,7 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
                 column,
                 field: String::new(),
                 message: format!("TOML syntax error: {}", e.message().trim_end()),
+                kind: None,
             }]));
         }
     };
@@ -130,20 +132,24 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
                 column,
                 field,
                 message,
+                kind: None,
             }]));
         }
     };
 
     validate(to_raw(doc), default_name).map_err(|issues| {
+        // One index for all problems: locating each from the start would be quadratic.
+        let lines = LineIndex::new(source);
         let mut problems: Vec<Problem> = issues
             .into_iter()
             .map(|issue| {
-                let (line, column) = line_col(source, issue.at.start);
+                let (line, column) = lines.line_col(issue.at.start);
                 Problem {
                     line,
                     column,
+                    message: issue.message(),
                     field: issue.field,
-                    message: issue.message,
+                    kind: Some(issue.kind),
                 }
             })
             .collect();

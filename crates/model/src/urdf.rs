@@ -33,7 +33,7 @@ use nalgebra::Vector3;
 use roxmltree::{Document, Node};
 
 use crate::error::{ModelError, Problem};
-use crate::raw::check_identifier;
+use crate::ident::check_identifier;
 use crate::spatial::{
     DEFAULT_SPATIAL_GRAVITY, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
     check_axis, norm,
@@ -65,6 +65,7 @@ impl Ctx<'_> {
             column,
             field,
             message,
+            kind: None,
         }
     }
 
@@ -336,6 +337,7 @@ pub fn import(
                 column: pos.col as usize,
                 field: String::new(),
                 message: format!("XML syntax error: {e}"),
+                kind: None,
             }]));
         }
     };

@@ -326,7 +326,10 @@ fn extreme_subject_is_an_error_not_a_panic() {
     let AnthropometricError::OutOfRange { problems, .. } = &err else {
         panic!("expected OutOfRange, got {err:?}");
     };
-    assert_eq!(problems[0].field, "links[1].inertia");
+    // The length 0.186·H is beyond the bound on model values, and the inertia overflows.
+    let fields: Vec<&str> = problems.iter().map(|p| p.field.as_str()).collect();
+    assert!(fields.contains(&"links[1].length"), "{fields:?}");
+    assert!(fields.contains(&"links[1].inertia"), "{fields:?}");
     let text = err.to_string();
     assert!(
         text.starts_with("body height 1e200 m and mass 10000000000 kg give an invalid model: ")

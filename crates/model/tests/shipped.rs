@@ -161,7 +161,8 @@ fn to_toml_string_round_trips_awkward_numbers() {
                 length: 2.0,
                 com: 2.0,
                 inertia: 0.0,
-                damping: f64::MIN_POSITIVE,
+                // Near the smallest non-zero model value, `MIN_VALUE` = 1e-50.
+                damping: 3.0000000000000004e-50,
             },
         ],
     };

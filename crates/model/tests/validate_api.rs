@@ -2,7 +2,8 @@
 //! front end's own location type.
 
 use armdyn_model::{
-    AngleConvention, FieldError, Issue, Link, Located, Model, RawLink, RawModel, RawShape, validate,
+    AngleConvention, FieldError, IdentifierError, Issue, IssueKind, Link, Located, Model, RawLink,
+    RawModel, RawShape, validate,
 };
 
 fn link(name: &str, mass: f64, length: f64, com: f64, inertia: f64, damping: f64) -> Link {
@@ -118,13 +119,48 @@ damping = -2.0
         .map(|p| FieldError {
             field: p.field,
             message: p.message,
+            kind: p.kind,
         })
         .collect();
     let mut from_rust = errors;
     let key = |e: &FieldError| (e.field.clone(), e.message.clone());
     from_toml.sort_by_key(key);
     from_rust.sort_by_key(key);
-    assert_eq!(from_toml, from_rust);
+    // NaN ≠ NaN: compare the gravity kind by its rendering, the rest in full.
+    assert_eq!(from_toml.len(), from_rust.len());
+    for (t, r) in from_toml.iter().zip(&from_rust) {
+        assert_eq!((&t.field, &t.message), (&r.field, &r.message));
+        if t.field != "gravity" {
+            assert_eq!(t.kind, r.kind);
+        }
+    }
+    // The kinds say what is wrong without parsing the messages.
+    let kind_of = |field: &str| {
+        from_rust
+            .iter()
+            .find(|e| e.field == field)
+            .and_then(|e| e.kind.as_ref())
+            .unwrap()
+    };
+    assert_eq!(
+        kind_of("links[3].name"),
+        &IssueKind::LinkName {
+            field: "links[3].name".into(),
+            name: "fn".into(),
+            reason: IdentifierError::Keyword
+        }
+    );
+    assert_eq!(
+        kind_of("links[2].name"),
+        &IssueKind::DuplicateLinkName {
+            name: "forearm".into(),
+            first: 1
+        }
+    );
+    assert!(matches!(
+        kind_of("gravity"),
+        IssueKind::NotFinite { value, .. } if value.is_nan()
+    ));
 }
 
 #[test]
@@ -141,6 +177,7 @@ fn validate_rejects_an_empty_model_and_bad_angles_cannot_be_built() {
         vec![FieldError {
             field: "links".into(),
             message: "a model needs at least one link".into(),
+            kind: Some(IssueKind::NoLinks),
         }]
     );
     assert_eq!(errors[0].to_string(), "a model needs at least one link");
@@ -236,9 +273,11 @@ fn generic_validate_reports_each_issue_at_its_token() {
         links_at: Token("links"),
     };
     let issues = validate(raw, "unused").expect_err("invalid");
+    let messages: Vec<String> = issues.iter().map(Issue::message).collect();
     let got: Vec<(&str, &str, &str)> = issues
         .iter()
-        .map(|i: &Issue<Token>| (i.at.0, i.field.as_str(), i.message.as_str()))
+        .zip(&messages)
+        .map(|(i, m): (&Issue<Token>, _)| (i.at.0, i.field.as_str(), m.as_str()))
         .collect();
     assert_eq!(
         got,
@@ -280,7 +319,7 @@ fn generic_validate_reports_no_links_at_links_at() {
         vec![Issue {
             at: Token("links"),
             field: "links".into(),
-            message: "a model needs at least one link".into(),
+            kind: IssueKind::NoLinks,
         }]
     );
 }
