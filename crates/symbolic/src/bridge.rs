@@ -12,6 +12,7 @@ use symbolica::atom::{Atom, AtomCore, AtomView, Symbol};
 use symbolica::coefficient::CoefficientView;
 use symbolica::{function, try_symbol};
 
+use crate::limits::Reporter;
 use crate::symbols::{Quantity, Symbols};
 use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var};
 
@@ -68,7 +69,7 @@ impl Bridge {
 
     /// The Symbolica expression of a canonical polynomial.
     fn to_atom(&self, p: &TrigPoly) -> Atom {
-        let mut sum = Atom::num(0);
+        let mut terms = Vec::with_capacity(p.len());
         for (t, m, c) in p.terms() {
             let mut term = Atom::num((*c.numer(), *c.denom()));
             for &(v, e) in &m.0 {
@@ -79,9 +80,9 @@ impl Bridge {
                 Trig::Cos(a) => term * function!(Symbol::COS, self.angle(a)),
                 Trig::Sin(a) => term * function!(Symbol::SIN, self.angle(a)),
             };
-            sum += term;
+            terms.push(term);
         }
-        sum
+        balanced_sum(terms)
     }
 
     fn rational(view: AtomView<'_>) -> Result<Rational, String> {
@@ -202,9 +203,11 @@ impl Bridge {
                 Ok(out)
             }
             AtomView::Add(a) => {
+                // Accumulated in place: adding each summand costs its own size, so a sum of
+                // N terms takes O(N log N), not the O(N²) of copying the partial sum each time.
                 let mut out = TrigPoly::zero(n);
                 for t in a.iter() {
-                    out = out.add(&self.canonical(t)?);
+                    out.add_assign(&self.canonical(t)?);
                 }
                 Ok(out)
             }
@@ -224,6 +227,26 @@ impl Bridge {
         }
         out
     }
+}
+
+/// `Σ terms`, added in a balanced tree: each level merges sums of equal size, so `N` terms take
+/// `O(N log N)` where adding them one by one to a growing sum takes `O(N²)`.
+fn balanced_sum(mut terms: Vec<Atom>) -> Atom {
+    if terms.is_empty() {
+        return Atom::num(0);
+    }
+    while terms.len() > 1 {
+        let mut next = Vec::with_capacity(terms.len().div_ceil(2));
+        let mut it = terms.into_iter();
+        while let Some(a) = it.next() {
+            next.push(match it.next() {
+                Some(b) => a + b,
+                None => a,
+            });
+        }
+        terms = next;
+    }
+    terms.pop().unwrap_or_else(|| Atom::num(0))
 }
 
 /// What the Euler–Lagrange step needs: the kinematics in canonical form.
@@ -251,7 +274,10 @@ pub(crate) struct LagrangeOutput {
 }
 
 /// Forms `T`, `U`, `R` and the generalized forces with Symbolica.
-pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, String> {
+pub(crate) fn euler_lagrange(
+    input: &LagrangeInput,
+    reporter: &Reporter,
+) -> Result<LagrangeOutput, String> {
     let symbols = &input.symbols;
     let b = Bridge::new(symbols)?;
     let n = b.n;
@@ -272,6 +298,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
     // Canonical T: sin² + cos² collapses here, as `simplify(T)` does in the lecture.
     let kinetic_c = b.canonical(kinetic.as_view())?;
     let kinetic = b.to_atom(&kinetic_c);
+    reporter.report(1, "kinetic energy");
 
     // Potential energy U = Σ mᵢ g (hᵢ + yᵢ), zero in the hanging configuration.
     let g = b.var(symbols.gravity());
@@ -284,6 +311,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
     }
     let potential_c = b.canonical(potential.as_view())?;
     let potential = b.to_atom(&potential_c);
+    reporter.report(2, "potential energy");
 
     // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the joints' relative rates ωⱼ.
     let mut dissipation = Atom::num(0);
@@ -293,6 +321,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         dissipation += &half * bj * (&w * &w);
     }
     let dissipation_c = b.canonical(dissipation.as_view())?;
+    reporter.report(3, "dissipation");
 
     // Qⱼ = d/dt ∂L/∂q̇ⱼ − ∂L/∂qⱼ + ∂R/∂q̇ⱼ.
     let lagrangian = &kinetic - &potential;
@@ -303,6 +332,7 @@ pub(crate) fn euler_lagrange(input: &LagrangeInput) -> Result<LagrangeOutput, St
         let q = b.time_derivative(&momentum, symbols) - lagrangian.derivative(b.angles[j])
             + dissipation.derivative(qd);
         forces.push(b.canonical(q.as_view())?);
+        reporter.report(4 + j, "generalized forces");
     }
     Ok(LagrangeOutput {
         forces,

@@ -328,19 +328,39 @@ impl TrigPoly {
     /// `self + other`.
     pub fn add(&self, other: &TrigPoly) -> TrigPoly {
         let mut out = self.clone();
-        for ((t, m), c) in &other.terms {
-            out.add_term(*c, t.clone(), m.clone());
-        }
+        out.add_assign(other);
         out
     }
 
     /// `self − other`.
     pub fn sub(&self, other: &TrigPoly) -> TrigPoly {
         let mut out = self.clone();
-        for ((t, m), c) in &other.terms {
-            out.add_term(-*c, t.clone(), m.clone());
-        }
+        out.add_scaled(other, -Rational::one());
         out
+    }
+
+    /// `self += other`, in place: the cost is that of `other`'s terms, not of `self`'s.
+    pub fn add_assign(&mut self, other: &TrigPoly) {
+        self.add_scaled(other, Rational::one());
+    }
+
+    /// `self += c · other`, in place.
+    pub fn add_scaled(&mut self, other: &TrigPoly, c: Rational) {
+        for ((t, m), d) in &other.terms {
+            self.add_term(c * d, t.clone(), m.clone());
+        }
+    }
+
+    /// `self += c · a · b`, in place, without forming the product first.
+    pub fn add_product(&mut self, a: &TrigPoly, b: &TrigPoly, c: Rational) {
+        for ((t1, m1), c1) in &a.terms {
+            for ((t2, m2), c2) in &b.terms {
+                let m = m1.mul(m2);
+                for (f, t) in t1.mul(t2) {
+                    self.add_term(c * f * c1 * c2, t, m.clone());
+                }
+            }
+        }
     }
 
     /// `c · self`.
@@ -355,14 +375,7 @@ impl TrigPoly {
     /// `self · other`, with products of trigonometric factors rewritten into sums.
     pub fn mul(&self, other: &TrigPoly) -> TrigPoly {
         let mut out = TrigPoly::zero(self.n);
-        for ((t1, m1), c1) in &self.terms {
-            for ((t2, m2), c2) in &other.terms {
-                let m = m1.mul(m2);
-                for (c, t) in t1.mul(t2) {
-                    out.add_term(c * c1 * c2, t, m.clone());
-                }
-            }
-        }
+        out.add_product(self, other, Rational::one());
         out
     }
 
@@ -411,7 +424,7 @@ impl TrigPoly {
             for _ in 0..e {
                 term = term.mul(value);
             }
-            out = out.add(&term);
+            out.add_assign(&term);
         }
         out
     }
