@@ -1,18 +1,89 @@
 //! `armdyn derive`: loads a model, derives its dynamics and prints them.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
+use std::sync::Arc;
+use std::time::Duration;
 
-use armdyn_symbolic::Dynamics;
 use armdyn_symbolic::equations::{self, Format};
+use armdyn_symbolic::{DEFAULT_MAX_LINKS, DeriveError, DeriveOptions, Dynamics, Progress};
+use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::failure::Failure;
 use crate::shipped;
 
-/// Loads the model named by `arg` and derives its equations of motion (once).
+/// The bound on the size of a derivation (flattened into the commands that derive).
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct Limit {
+    /// Derive models of up to N links (default 20). The cost grows as a power of the number
+    /// of links (about n^5.6 in time); a larger model is refused before any work, with the
+    /// estimated time and memory.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_links: Option<u64>,
+    /// Derive the model whatever its size.
+    #[arg(long, conflicts_with = "max_links")]
+    pub force: bool,
+}
+
+impl Limit {
+    fn max_links(self) -> Option<usize> {
+        if self.force {
+            None
+        } else {
+            Some(self.max_links.map_or(DEFAULT_MAX_LINKS, |k| {
+                usize::try_from(k).unwrap_or(usize::MAX)
+            }))
+        }
+    }
+}
+
+/// Derivations estimated to take longer than this show a progress bar (on a terminal).
+const PROGRESS_AFTER_S: f64 = 2.0;
+
+/// Loads the model named by `arg` and derives its equations of motion (once), within the
+/// default bound.
 pub fn dynamics(arg: &str) -> Result<Dynamics, Failure> {
+    dynamics_within(arg, Limit::default())
+}
+
+/// Loads the model named by `arg` and derives its equations of motion within `limit`, with a
+/// progress bar on a terminal when the derivation is estimated to take a while.
+pub fn dynamics_within(arg: &str, limit: Limit) -> Result<Dynamics, Failure> {
     let model = shipped::load(arg)?;
-    banner_to_stderr(|| armdyn_symbolic::derive(&model))
-        .map_err(|e| Failure::failed(format!("cannot derive `{}`: {e}", model.name)))
+    let n = model.dof();
+    let bar = (std::io::stderr().is_terminal()
+        && armdyn_symbolic::estimate(n).seconds > PROGRESS_AFTER_S)
+        .then(|| progress_bar(2 * n + 3));
+    let options = DeriveOptions {
+        max_links: limit.max_links(),
+        progress: bar.clone().map(|bar| {
+            Arc::new(move |p: Progress| {
+                bar.set_position(p.done as u64);
+                bar.set_message(p.stage);
+            }) as armdyn_symbolic::limits::ProgressFn
+        }),
+    };
+    let result = banner_to_stderr(|| armdyn_symbolic::derive_with(&model, &options));
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    result.map_err(|e| match e {
+        DeriveError::TooManyLinks { links, .. } => Failure::input(format!(
+            "cannot derive `{}`: {e}; give --max-links {links} or --force to derive it anyway",
+            model.name
+        )),
+        e => Failure::failed(format!("cannot derive `{}`: {e}", model.name)),
+    })
+}
+
+fn progress_bar(steps: usize) -> ProgressBar {
+    let bar = ProgressBar::new(steps as u64);
+    if let Ok(style) =
+        ProgressStyle::with_template("deriving {bar:30} {pos}/{len} steps, {elapsed} ({msg})")
+    {
+        bar.set_style(style);
+    }
+    bar.enable_steady_tick(Duration::from_millis(250));
+    bar
 }
 
 /// Runs `f` with standard output pointed at standard error.
@@ -45,8 +116,13 @@ fn banner_to_stderr<T>(f: impl FnOnce() -> T) -> T {
 }
 
 /// Prints the equations of `model` (default: the shipped two-link arm) in `format`.
-pub fn run(model: Option<&str>, format: Format, numeric: bool) -> Result<(), Failure> {
-    let dynamics = dynamics(model.unwrap_or(shipped::DEFAULT))?;
+pub fn run(
+    model: Option<&str>,
+    format: Format,
+    numeric: bool,
+    limit: Limit,
+) -> Result<(), Failure> {
+    let dynamics = dynamics_within(model.unwrap_or(shipped::DEFAULT), limit)?;
     let text = equations::render(&dynamics, format, numeric);
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())

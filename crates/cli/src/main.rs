@@ -94,6 +94,8 @@ enum Command {
         /// stays symbolic and lists the values).
         #[arg(long, short)]
         numeric: bool,
+        #[command(flatten)]
+        limit: derive::Limit,
     },
     /// Evaluate M, C, G, D and τ at states read as JSON lines from stdin.
     #[command(
@@ -115,6 +117,8 @@ enum Command {
         /// existing file wins over a name.
         #[arg(value_name = "MODEL")]
         model: String,
+        #[command(flatten)]
+        limit: derive::Limit,
     },
     /// Write the generated Rust module of a model (what `arm_dynamics!` and the `generated`
     /// crate emit), for users who prefer checking code in.
@@ -144,6 +148,8 @@ enum Command {
         /// Path of armdyn's runtime crate in the crate that uses the code.
         #[arg(long, value_name = "PATH", default_value = "::armdyn::runtime")]
         runtime_path: String,
+        #[command(flatten)]
+        limit: derive::Limit,
     },
     /// List the shipped models: name, number of links, angle convention, description.
     Models,
@@ -312,8 +318,9 @@ fn main() -> ExitCode {
             model,
             format,
             numeric,
-        } => derive::run(model.as_deref(), format.into(), numeric),
-        Command::Eval { model } => derive::dynamics(&model)
+            limit,
+        } => derive::run(model.as_deref(), format.into(), numeric, limit),
+        Command::Eval { model, limit } => derive::dynamics_within(&model, limit)
             .and_then(|d| eval::run(&d, std::io::stdin(), std::io::stdout())),
         Command::Codegen {
             model,
@@ -321,12 +328,14 @@ fn main() -> ExitCode {
             type_name,
             constants,
             runtime_path,
+            limit,
         } => codegen::run(&codegen::Request {
             model: &model,
             output: output.as_deref(),
             type_name: type_name.as_deref(),
             constants,
             runtime_path: &runtime_path,
+            limit,
         }),
         Command::Models => models::run(),
         Command::Simulate(args) => simulate::run(args),

@@ -462,6 +462,65 @@ fn bad_model_file_names_file_line_column_and_field() {
     }
 }
 
+/// A chain of `n` rod links as a model file.
+fn chain_toml(n: usize) -> String {
+    "[[links]]\nmass = 1\nlength = 0.5\nshape = \"rod\"\n".repeat(n)
+}
+
+/// A derivation above the bound is refused at once, before any work (and before waiting for
+/// Symbolica), with the estimate and the flags that raise the bound.
+#[test]
+fn large_derivations_are_refused_with_an_estimate_unless_the_bound_is_raised() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("long_chain.toml");
+    std::fs::write(&path, chain_toml(21)).expect("write model");
+    let shown = path.display().to_string();
+    for command in ["derive", "eval", "codegen"] {
+        armdyn()
+            .args([command, &shown])
+            .env("ARMDYN_LOCK_TIMEOUT", "0")
+            .assert()
+            .code(2)
+            .stdout(predicate::str::is_empty())
+            .stderr(predicate::str::contains(
+                "armdyn: error: cannot derive `long_chain`: model `long_chain` has 21 links, \
+                 more than the bound of 20: its derivation would take about",
+            ))
+            .stderr(predicate::str::contains(
+                "give --max-links 21 or --force to derive it anyway",
+            ))
+            .stderr(predicate::str::contains("waiting for Symbolica").not());
+    }
+    // A lower bound refuses a small model too; the bound must be at least 1.
+    std::fs::write(&path, chain_toml(3)).expect("write model");
+    armdyn()
+        .args(["derive", &shown, "--max-links", "2"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "has 3 links, more than the bound of 2",
+        ));
+    armdyn()
+        .args(["derive", &shown, "--max-links", "0"])
+        .assert()
+        .code(2);
+    armdyn()
+        .args(["derive", &shown, "--max-links", "3", "--force"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("cannot be used with"));
+    // Within the bound: derived, and without a progress bar when stderr is not a terminal.
+    for flags in [&["--max-links", "3"][..], &["--force"][..]] {
+        armdyn()
+            .args(["derive", &shown])
+            .args(flags)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("M₃₃ = "))
+            .stderr(predicate::str::contains("deriving").not());
+    }
+}
+
 #[test]
 fn unknown_model_name_lists_the_shipped_names() {
     armdyn()
@@ -651,5 +710,18 @@ fn codegen_to_a_file_with_constants_and_a_bad_type_name() {
         .args(["codegen", "one_link", "--type-name", "not an ident"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("not a Rust identifier"));
+        .stderr(predicate::str::contains(
+            "--type-name `not an ident` is not a valid identifier",
+        ));
+    // A keyword is refused before the derivation, not after it as code that does not parse.
+    for keyword in ["Self", "type", "gen"] {
+        armdyn()
+            .args(["codegen", "one_link", "--type-name", keyword])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(format!(
+                "--type-name `{keyword}` is a Rust keyword and cannot be used as a name"
+            )))
+            .stderr(predicate::str::contains("does not parse").not());
+    }
 }

@@ -6,11 +6,12 @@ use num_traits::One;
 use crate::bridge::{self, LagrangeInput};
 use crate::engine::{self, EngineError};
 use crate::kinematics::{Kinematics, Point};
+use crate::limits::{self, DeriveOptions, Estimate, Reporter};
 use crate::symbols::{Quantity, Symbols};
 use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly};
 
 /// A derivation failure.
-#[derive(Debug, Clone, thiserror::Error, PartialEq, Eq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum DeriveError {
     /// Symbolica could not be used.
     #[error(transparent)]
@@ -18,6 +19,28 @@ pub enum DeriveError {
     /// The model has no links.
     #[error("model `{0}` has no links")]
     NoLinks(String),
+    /// The model has more links than the bound allows; nothing was derived.
+    #[error(
+        "model `{model}` has {links} links, more than the bound of {max}: its derivation would take \
+         about {} and {} (estimated){hint}",
+        limits::show_seconds(estimate.seconds),
+        limits::show_bytes(estimate.bytes)
+    )]
+    TooManyLinks {
+        /// The model's name.
+        model: String,
+        /// Its number of links.
+        links: usize,
+        /// The bound.
+        max: usize,
+        /// The estimated cost.
+        estimate: Estimate,
+        /// How to raise the bound, starting with `; ` (empty when the caller says it).
+        hint: String,
+    },
+    /// The bound's environment variable is not a number of links.
+    #[error("{0}")]
+    BadBound(String),
     /// Symbolica returned an expression outside the canonical trigonometric form (a bug).
     #[error("internal error in the derivation of `{model}`: {message}")]
     Internal {
@@ -71,13 +94,61 @@ pub struct Dynamics {
 
 /// Derives the equations of motion of `model` (Euler–Lagrange, with Symbolica).
 ///
+/// Models with more than [`limits::DEFAULT_MAX_LINKS`] links are refused before any work (see
+/// [`limits::estimate`]), unless the environment variable `ARMDYN_MAX_LINKS` raises the bound
+/// (a number, or `none`); this is the bound of the `arm_dynamics!` macro and build scripts.
+/// [`derive_with`] takes the bound and a progress callback as options instead.
+///
 /// Safe to call from any thread: Symbolica work is serialized through one worker thread and a
 /// cross-process lock (see [`crate::engine`]).
 pub fn derive(model: &Model) -> Result<Dynamics, DeriveError> {
+    let max_links = limits::max_links_from_env().map_err(DeriveError::BadBound)?;
+    let options = DeriveOptions {
+        max_links,
+        progress: None,
+    };
+    derive_with(model, &options).map_err(|e| match e {
+        DeriveError::TooManyLinks {
+            model,
+            links,
+            max,
+            estimate,
+            ..
+        } => DeriveError::TooManyLinks {
+            hint: format!(
+                "; set {}={links} (or `none`) in the environment to derive it anyway",
+                limits::MAX_LINKS_ENV
+            ),
+            model,
+            links,
+            max,
+            estimate,
+        },
+        e => e,
+    })
+}
+
+/// [`derive`] with explicit options: the bound on the number of links (checked before any
+/// work) and a progress callback, called after each of the `2n + 3` steps (the energies, each
+/// generalized force, each row of the Christoffel matrix).
+pub fn derive_with(model: &Model, options: &DeriveOptions) -> Result<Dynamics, DeriveError> {
     let n = model.links.len();
     if n == 0 {
         return Err(DeriveError::NoLinks(model.name.clone()));
     }
+    if let Some(max) = options.max_links
+        && n > max
+    {
+        return Err(DeriveError::TooManyLinks {
+            model: model.name.clone(),
+            links: n,
+            max,
+            estimate: limits::estimate(n),
+            hint: String::new(),
+        });
+    }
+    let reporter = Reporter::new(options.progress.clone(), 2 * n + 3);
+    let engine_reporter = reporter.clone();
     let symbols = Symbols::new(model);
     let kin = Kinematics::new(&symbols, model.angles);
     let joint_rates: Vec<Angle> = (0..n)
@@ -104,10 +175,11 @@ pub fn derive(model: &Model) -> Result<Dynamics, DeriveError> {
         model: model.name.clone(),
         message,
     };
-    let out = engine::run(move || bridge::euler_lagrange(&input))?.map_err(internal)?;
+    let out =
+        engine::run(move || bridge::euler_lagrange(&input, &engine_reporter))?.map_err(internal)?;
 
     let split = split_forces(&symbols, &out.forces);
-    let coriolis_matrix = christoffel(&symbols, &split.mass_matrix);
+    let coriolis_matrix = christoffel(&symbols, &split.mass_matrix, &reporter, n + 3);
     let hand = kin.hand().clone();
     let jacobian = [
         (0..n)
@@ -198,37 +270,42 @@ pub(crate) fn angle_rate(symbols: &Symbols, e: &TrigPoly) -> TrigPoly {
             Trig::One,
             Monomial::var(symbols.velocity(i), 1),
         );
-        out = out.add(&e.derivative_angle(i).mul(&qd));
+        out.add_product(&e.derivative_angle(i), &qd, Rational::one());
     }
     out
 }
 
 /// Christoffel-form Coriolis matrix `Cⱼₖ = Σᵢ ½(∂Mⱼₖ/∂qᵢ + ∂Mⱼᵢ/∂qₖ − ∂Mᵢₖ/∂qⱼ) q̇ᵢ`.
-fn christoffel(symbols: &Symbols, m: &[Vec<TrigPoly>]) -> Vec<Vec<TrigPoly>> {
+fn christoffel(
+    symbols: &Symbols,
+    m: &[Vec<TrigPoly>],
+    reporter: &Reporter,
+    done_before: usize,
+) -> Vec<Vec<TrigPoly>> {
     let n = symbols.n();
     let half = Rational::new(1, 2);
     (0..n)
         .map(|j| {
-            (0..n)
+            let row: Vec<TrigPoly> = (0..n)
                 .map(|k| {
                     let mut c = TrigPoly::zero(n);
                     for i in 0..n {
-                        let cijk = m[j][k]
-                            .derivative_angle(i)
-                            .add(&m[j][i].derivative_angle(k))
-                            .sub(&m[i][k].derivative_angle(j))
-                            .scale(half);
+                        let mut cijk = m[j][k].derivative_angle(i);
+                        cijk.add_assign(&m[j][i].derivative_angle(k));
+                        cijk.add_scaled(&m[i][k].derivative_angle(j), -Rational::one());
                         let qd = TrigPoly::term(
                             n,
                             Rational::one(),
                             Trig::One,
                             Monomial::var(symbols.velocity(i), 1),
                         );
-                        c = c.add(&cijk.mul(&qd));
+                        c.add_product(&cijk, &qd, half);
                     }
                     c
                 })
-                .collect()
+                .collect();
+            reporter.report(done_before + j + 1, "Christoffel matrix");
+            row
         })
         .collect()
 }

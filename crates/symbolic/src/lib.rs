@@ -14,10 +14,12 @@ pub mod derive;
 pub mod engine;
 pub mod equations;
 pub mod kinematics;
+pub mod limits;
 pub mod print;
 pub mod symbols;
 pub mod trig;
 
-pub use derive::{DeriveError, Dynamics, derive};
+pub use derive::{DeriveError, Dynamics, derive, derive_with};
+pub use limits::{DEFAULT_MAX_LINKS, DeriveOptions, Estimate, Progress, estimate};
 pub use symbols::{Kind, Quantity, Symbols};
 pub use trig::{Angle, Monomial, Rational, Trig, TrigPoly, Var};
