@@ -26,14 +26,16 @@ pub enum IdentifierError {
 /// earlier edition), and the lone underscore: none can be an identifier. Weak keywords
 /// (`union`, `raw`, `safe`, `macro_rules`) are identifiers outside their contexts and are not
 /// listed.
+#[rustfmt::skip]
 pub const RUST_KEYWORDS: &[&str] = &[
     // Strict.
     "_", "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
     "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move",
     "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true",
-    "type", "unsafe", "use", "where", "while", // Reserved.
-    "abstract", "become", "box", "do", "final", "gen", "macro", "override", "priv", "try", "typeof",
-    "unsized", "virtual", "yield",
+    "type", "unsafe", "use", "where", "while",
+    // Reserved.
+    "abstract", "become", "box", "do", "final", "gen", "macro", "override", "priv", "try",
+    "typeof", "unsized", "virtual", "yield",
 ];
 
 /// Checks that `s` is an ASCII identifier (`[A-Za-z_][A-Za-z0-9_]*`) and not a Rust keyword.

@@ -547,11 +547,13 @@ impl SpatialModel {
     /// `joints[2].link.mass`, 1-based).
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut errors = Vec::new();
-        let mut push = |field: String, message: String| errors.push(FieldError {
-            field,
-            message,
-            kind: None,
-        });
+        let mut push = |field: String, message: String| {
+            errors.push(FieldError {
+                field,
+                message,
+                kind: None,
+            })
+        };
         if let Err(why) = check_identifier(&self.name) {
             push("name".into(), format!("name `{}` {why}", self.name));
         }
