@@ -35,7 +35,7 @@ impl<'a> LineIndex<'a> {
         let mut chars = Vec::with_capacity(bytes.len() / BLOCK + 1);
         let mut count = 0;
         for (i, &b) in bytes.iter().enumerate() {
-            if i % BLOCK == 0 {
+            if i.is_multiple_of(BLOCK) {
                 chars.push(count);
             }
             count += usize::from(starts_char(b));
@@ -43,7 +43,7 @@ impl<'a> LineIndex<'a> {
                 starts.push(i + 1);
             }
         }
-        if bytes.len() % BLOCK == 0 {
+        if bytes.len().is_multiple_of(BLOCK) {
             chars.push(count);
         }
         LineIndex {
