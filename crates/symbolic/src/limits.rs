@@ -183,3 +183,64 @@ mod tests {
         assert_eq!(show_bytes(38e6), "38 MB");
     }
 }
+
+#[cfg(test)]
+mod bound_tests {
+    use armdyn_model::{AngleConvention, Link, Model};
+
+    use crate::DeriveError;
+
+    fn chain(n: usize) -> Model {
+        Model {
+            name: format!("chain{n}"),
+            gravity: 9.81,
+            angles: AngleConvention::Relative,
+            links: (1..=n)
+                .map(|i| Link {
+                    name: format!("link{i}"),
+                    mass: 1.0,
+                    length: 0.5,
+                    com: 0.25,
+                    inertia: 0.02,
+                    damping: 0.0,
+                })
+                .collect(),
+        }
+    }
+
+    /// The bound of the macro and build-script path (`derive`) refuses a model before any work
+    /// (without touching Symbolica), naming the model and the variable that raises the bound.
+    #[test]
+    fn derive_refuses_a_chain_above_the_bound_before_any_work() {
+        if std::env::var_os(super::MAX_LINKS_ENV).is_some() {
+            return; // The environment chose its own bound.
+        }
+        let n = super::DEFAULT_MAX_LINKS + 1;
+        let err = crate::derive(&chain(n)).unwrap_err();
+        assert!(
+            matches!(err, DeriveError::TooManyLinks { links, max, .. } if links == n && max == n - 1),
+            "{err:?}"
+        );
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!(
+                "model `chain{n}` has {n} links, more than the bound of {}: its derivation would take about",
+                n - 1
+            )),
+            "{text}"
+        );
+        assert!(
+            text.ends_with(&format!(
+                "(estimated); set ARMDYN_MAX_LINKS={n} (or `none`) in the environment to derive it anyway"
+            )),
+            "{text}"
+        );
+        // With explicit options the caller words the hint itself.
+        let options = super::DeriveOptions {
+            max_links: Some(2),
+            progress: None,
+        };
+        let err = crate::derive_with(&chain(3), &options).unwrap_err();
+        assert!(err.to_string().ends_with("(estimated)"), "{err}");
+    }
+}
