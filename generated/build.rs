@@ -29,6 +29,15 @@ fn main() {
     ] {
         generate_dir(&dir, source_dir, &out, &mut report);
     }
+    // A second derivation of every shipped model in this process, written beside the first
+    // (`<stem>.second.rs`), for the test that compares the two byte for byte.
+    for stem in ["double_pendulum", "one_link", "three_link", "two_link"] {
+        let path = models.join(format!("{stem}.toml"));
+        let (source, _) =
+            generate(&path, stem, "models", &mut String::new()).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(out.join(format!("{stem}.second.rs")), source)
+            .unwrap_or_else(|e| panic!("cannot write {stem}.second.rs: {e}"));
+    }
     std::fs::write(out.join("op_counts.md"), report)
         .unwrap_or_else(|e| panic!("cannot write op_counts.md: {e}"));
 }
@@ -47,18 +56,25 @@ fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String
     for stem in &stems {
         let path = models.join(format!("{stem}.toml"));
         println!("cargo:rerun-if-changed={}", path.display());
-        let source = generate(&path, stem, source_dir, report).unwrap_or_else(|e| panic!("{e}"));
+        let (source, constants) =
+            generate(&path, stem, source_dir, report).unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(out.join(format!("{stem}.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
+        std::fs::write(out.join(format!("{stem}_constants.rs")), constants)
+            .unwrap_or_else(|e| panic!("cannot write {stem}_constants.rs: {e}"));
     }
 }
 
+/// The module with parameter fields (the crate's), and the same model with its values folded
+/// in as constants (`ParamsMode::Constants`, `OUT_DIR/<stem>_constants.rs`), which the
+/// `dynamics` bench compares with it: the most that computing the parameter products once,
+/// instead of on every call, could gain.
 fn generate(
     path: &Path,
     stem: &str,
     source_dir: &str,
     report: &mut String,
-) -> Result<String, String> {
+) -> Result<(String, String), String> {
     let model = armdyn_model::Model::from_file(path).map_err(|e| e.to_string())?;
     let dynamics = armdyn_symbolic::derive(&model).map_err(|e| e.to_string())?;
     let options = Options {
@@ -81,5 +97,12 @@ fn generate(
         }
     }
     report.push('\n');
-    module_source(&dynamics, &options)
+    let constants = Options {
+        params: ParamsMode::Constants,
+        ..options.clone()
+    };
+    Ok((
+        module_source(&dynamics, &options)?,
+        module_source(&dynamics, &constants)?,
+    ))
 }

@@ -5,11 +5,13 @@
 //! * chains of n = 2…10 links against a recursive Newton–Euler implementation (O(n),
 //!   `armdyn_runtime::reference::Rnea`).
 //!
-//! Generated code and its baseline run in alternating batches of about 20 ms, cycling through
-//! 256 pre-drawn random states so that nothing is constant-folded; each time is the median of
-//! 15 batches and each ratio the median of the 15 per-pair ratios. Run with
+//! Every implementation is called through the same `#[inline(never)]` wrapper, its whole result
+//! (vector or matrix) passed to `black_box`, cycling through 256 pre-drawn random states so
+//! that nothing is constant-folded or hoisted out of the loop. Generated code and its baseline
+//! run in alternating batches of about 20 ms; each time is the median of 15 batches and each
+//! ratio the median of the 15 per-pair ratios. Run with
 //! `cargo bench -p armdyn-generated --bench dynamics`; add `RUSTFLAGS="-C target-cpu=native"`
-//! to measure with FMA.
+//! (best with its own `CARGO_TARGET_DIR`) to measure with FMA.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -17,7 +19,7 @@ use std::time::Instant;
 use armdyn_generated::TwoLinkArm;
 use armdyn_generated::chains::*;
 use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::nalgebra::{SMatrix, SVector};
 use armdyn_runtime::reference::{Rnea, TwoLinkClosedForm};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -28,6 +30,8 @@ struct States<const N: usize> {
     q: Vec<SVector<f64, N>>,
     qd: Vec<SVector<f64, N>>,
     qdd: Vec<SVector<f64, N>>,
+    /// Torques for forward dynamics, drawn like `qdd` (forward dynamics of random torques).
+    tau: Vec<SVector<f64, N>>,
 }
 
 fn states<const N: usize>(seed: u64) -> States<N> {
@@ -41,19 +45,51 @@ fn states<const N: usize>(seed: u64) -> States<N> {
         q: draw(3.0),
         qd: draw(3.0),
         qdd: draw(10.0),
+        tau: draw(10.0),
     }
 }
 
+// Every implementation is called through these `#[inline(never)]` wrappers (one copy per
+// arm type), so the compiler sees neither which outputs are read nor that the parameters are
+// the same on every call: it cannot drop unread outputs or hoist parameter products out of
+// the timing loop. The whole result is passed to `black_box`.
+
+#[inline(never)]
+fn inverse_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    arm.inverse_dynamics(q, qd, qdd)
+}
+
+#[inline(never)]
+fn mass_matrix<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+) -> SMatrix<f64, N, N> {
+    arm.mass_matrix(q)
+}
+
+#[inline(never)]
+fn forward_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    tau: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    arm.forward_dynamics(q, qd, tau)
+}
+
 /// Iterations for a batch of about 20 ms of `f`.
-fn calibrate(f: &mut impl FnMut(usize) -> f64) -> usize {
+fn calibrate<R>(f: &mut impl FnMut(usize) -> R) -> usize {
     let mut iters = 1_000usize;
     loop {
         let t = Instant::now();
-        let mut acc = 0.0;
         for i in 0..iters {
-            acc += f(i % STATES);
+            black_box(f(i % STATES));
         }
-        black_box(acc);
         if t.elapsed().as_secs_f64() > 0.02 || iters > 1 << 26 {
             return iters;
         }
@@ -61,13 +97,13 @@ fn calibrate(f: &mut impl FnMut(usize) -> f64) -> usize {
     }
 }
 
-fn batch(f: &mut impl FnMut(usize) -> f64, iters: usize) -> f64 {
+/// Nanoseconds per call of `f` over `iters` calls cycling through the states, every result
+/// consumed whole.
+fn batch<R>(f: &mut impl FnMut(usize) -> R, iters: usize) -> f64 {
     let t = Instant::now();
-    let mut acc = 0.0;
     for i in 0..iters {
-        acc += f(i % STATES);
+        black_box(f(i % STATES));
     }
-    black_box(acc);
     t.elapsed().as_secs_f64() * 1e9 / iters as f64
 }
 
@@ -79,7 +115,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Nanoseconds per call of `f` and of `g`, measured in alternating batches so that both see
 /// the same machine conditions: the medians of 15 batches each and the median of the 15
 /// per-pair ratios.
-fn compare(mut f: impl FnMut(usize) -> f64, mut g: impl FnMut(usize) -> f64) -> (f64, f64, f64) {
+fn compare<R, S>(mut f: impl FnMut(usize) -> R, mut g: impl FnMut(usize) -> S) -> (f64, f64, f64) {
     let (nf, ng) = (calibrate(&mut f), calibrate(&mut g));
     let (mut tf, mut tg, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..15 {
@@ -101,18 +137,65 @@ fn compare_arms<A: ArmDynamics<f64, N>, B: ArmDynamics<f64, N>, const N: usize>(
     let (a, b) = (black_box(a), black_box(b));
     [
         compare(
-            |i| a.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
-            |i| b.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+            |i| inverse_dynamics(a, &s.q[i], &s.qd[i], &s.qdd[i]),
+            |i| inverse_dynamics(b, &s.q[i], &s.qd[i], &s.qdd[i]),
         ),
+        compare(|i| mass_matrix(a, &s.q[i]), |i| mass_matrix(b, &s.q[i])),
         compare(
-            |i| a.mass_matrix(&s.q[i])[(0, 0)],
-            |i| b.mass_matrix(&s.q[i])[(0, 0)],
-        ),
-        compare(
-            |i| a.forward_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
-            |i| b.forward_dynamics(&s.q[i], &s.qd[i], &s.qdd[i])[0],
+            |i| forward_dynamics(a, &s.q[i], &s.qd[i], &s.tau[i]),
+            |i| forward_dynamics(b, &s.q[i], &s.qd[i], &s.tau[i]),
         ),
     ]
+}
+
+/// The same models generated with their parameter values folded in as constants
+/// (`ParamsMode::Constants`, written by the build script for this bench): every parameter
+/// product is then a literal, the most that computing them once when the parameters are set
+/// could gain over computing them on every call.
+#[allow(dead_code, unused_imports)]
+mod folded {
+    macro_rules! folded {
+        ($($module:ident: $file:literal),*) => {
+            $(pub mod $module {
+                include!(concat!(env!("OUT_DIR"), "/", $file));
+            })*
+        };
+    }
+    folded!(
+        two_link: "two_link_constants.rs",
+        chain2: "chain2_constants.rs",
+        chain3: "chain3_constants.rs",
+        chain4: "chain4_constants.rs",
+        chain5: "chain5_constants.rs",
+        chain6: "chain6_constants.rs",
+        chain7: "chain7_constants.rs",
+        chain8: "chain8_constants.rs",
+        chain9: "chain9_constants.rs",
+        chain10: "chain10_constants.rs"
+    );
+}
+
+/// A row of the fields-vs-constants table: the generated arm with parameter fields against the
+/// same model with its parameters folded in, after checking that both give the same answers.
+fn folded_row<A, B, const N: usize>(name: &str, fields: &A, constants: &B, rows: &mut Vec<String>)
+where
+    A: ArmDynamics<f64, N>,
+    B: ArmDynamics<f64, N>,
+{
+    let s = states::<N>(100 + N as u64);
+    let (a, b) = (
+        fields.inverse_dynamics(&s.q[0], &s.qd[0], &s.qdd[0]),
+        constants.inverse_dynamics(&s.q[0], &s.qd[0], &s.qdd[0]),
+    );
+    assert!(
+        (a - b).amax() <= 1e-9 * a.amax().max(1.0),
+        "{name}: fields and constants disagree"
+    );
+    let [id, m, fd] = compare_arms(fields, constants, &s);
+    rows.push(format!(
+        "| {name} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} |",
+        id.0, id.1, id.2, m.0, m.1, m.2, fd.0, fd.1, fd.2
+    ));
 }
 
 fn rnea_like<A: ArmDynamics<f64, N>, const N: usize>(arm: &A, file: &str) -> Rnea<f64, N> {
@@ -186,6 +269,39 @@ fn main() {
         println!("{r}");
     }
     println!("\n(ratio < 1: generated is faster.)\n");
+
+    println!("## Parameter products per call (fields) vs folded into constants\n");
+    println!(
+        "| model | ID fields | ID constants | ratio | M fields | M constants | ratio | FD fields | FD constants | ratio |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut rows = Vec::new();
+    macro_rules! folded_rows {
+        ($($name:literal: $fields:ty, $module:ident :: $constants:ident, $n:literal;)*) => {
+            $(folded_row::<_, _, $n>(
+                $name,
+                &<$fields>::default(),
+                &<folded::$module::$constants>::default(),
+                &mut rows,
+            );)*
+        };
+    }
+    folded_rows! {
+        "two_link": TwoLinkArm, two_link::TwoLinkArm, 2;
+        "chain2": Chain2, chain2::Chain2, 2;
+        "chain3": Chain3, chain3::Chain3, 3;
+        "chain4": Chain4, chain4::Chain4, 4;
+        "chain5": Chain5, chain5::Chain5, 5;
+        "chain6": Chain6, chain6::Chain6, 6;
+        "chain7": Chain7, chain7::Chain7, 7;
+        "chain8": Chain8, chain8::Chain8, 8;
+        "chain9": Chain9, chain9::Chain9, 9;
+        "chain10": Chain10, chain10::Chain10, 10;
+    }
+    for r in rows {
+        println!("{r}");
+    }
+    println!("\n(ratio > 1: folding the parameter products in would be faster.)\n");
     println!("## Operation counts of the generated functions (adds/multiplies/sin-cos)\n");
     println!("{}", armdyn_generated::OP_COUNTS);
 }
