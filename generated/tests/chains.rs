@@ -1,9 +1,9 @@
-//! Generated code of random 4-, 5- and 6-link chains (and the shipped arms) against the
-//! recursive Newton–Euler reference, and the identities every arm obeys:
+//! Generated code of every random chain (2 to 10 links, `generated/chains/`) and of the shipped
+//! arms against the recursive Newton–Euler reference, and the identities every arm obeys:
 //! forward_dynamics(inverse_dynamics(q̈)) = q̈, M symmetric positive definite,
 //! C(q, q̇) q̇ = C, and T = ½ q̇ᵀ M q̇.
 
-use armdyn_generated::chains::{Chain4, Chain5, Chain6};
+use armdyn_generated::chains::*;
 use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm};
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::nalgebra::SVector;
@@ -109,40 +109,70 @@ fn kinematics_match<A: ArmDynamics<f64, N>, const N: usize>(
     }
 }
 
+/// Generated chain against RNEA at one state: inverse dynamics, gravity, hand position,
+/// kinematics, and the laws of [`check_laws`].
+fn chain_matches_rnea<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+) {
+    let rnea = rnea::<N>(&format!("chains/chain{N}.toml"));
+    let (tau, tau_r) = (
+        arm.inverse_dynamics(q, qd, qdd),
+        rnea.inverse_dynamics(q, qd, qdd),
+    );
+    assert!(close(&tau, &tau_r, 1e-12), "τ = {tau} but RNEA τ = {tau_r}");
+    let (g, g_r) = (arm.gravity(q), rnea.gravity(q));
+    assert!(close(&g, &g_r, 1e-12), "G = {g} but RNEA G = {g_r}");
+    let (m, m_r) = (arm.mass_matrix(q), rnea.mass_matrix(q));
+    assert!(
+        (m - m_r).amax() <= 1e-12 * m_r.amax().max(1.0),
+        "M = {m} but RNEA M = {m_r}"
+    );
+    let (h, h_r) = (arm.hand_position(q), rnea.hand_position(q));
+    assert!(close(&h, &h_r, 1e-12), "H = {h} but RNEA H = {h_r}");
+    kinematics_match(arm, &rnea, q, qd);
+    check_laws(arm, q, qd, qdd);
+}
+
+/// One property test per generated chain, each against its own model file.
+macro_rules! chains_match_rnea {
+    ($($test:ident: $chain:ident, $n:literal;)*) => {
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(200))]
+            $(
+                #[test]
+                fn $test(
+                    q in vec_strategy::<$n>(3.2),
+                    qd in vec_strategy::<$n>(4.0),
+                    qdd in vec_strategy::<$n>(20.0),
+                ) {
+                    chain_matches_rnea(&$chain::default(), &q, &qd, &qdd);
+                }
+            )*
+        }
+    };
+}
+
+chains_match_rnea! {
+    chain2_matches_rnea: Chain2, 2;
+    chain3_matches_rnea: Chain3, 3;
+    chain4_matches_rnea: Chain4, 4;
+    chain5_matches_rnea: Chain5, 5;
+    chain6_matches_rnea: Chain6, 6;
+    chain7_matches_rnea: Chain7, 7;
+    chain8_matches_rnea: Chain8, 8;
+    chain9_matches_rnea: Chain9, 9;
+    chain10_matches_rnea: Chain10, 10;
+}
+
 fn vec_strategy<const N: usize>(r: f64) -> impl Strategy<Value = SVector<f64, N>> {
     proptest::array::uniform::<_, N>(-r..r).prop_map(SVector::from)
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
-
-    #[test]
-    fn chain4_matches_rnea(q in vec_strategy::<4>(3.2), qd in vec_strategy::<4>(4.0), qdd in vec_strategy::<4>(20.0)) {
-        let arm = Chain4::default();
-        let rnea = rnea::<4>("chains/chain4.toml");
-        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
-        prop_assert!(close(&arm.hand_position(&q), &rnea.hand_position(&q), 1e-12));
-        kinematics_match(&arm, &rnea, &q, &qd);
-        check_laws(&arm, &q, &qd, &qdd);
-    }
-
-    #[test]
-    fn chain5_matches_rnea(q in vec_strategy::<5>(3.2), qd in vec_strategy::<5>(4.0), qdd in vec_strategy::<5>(20.0)) {
-        let arm = Chain5::default();
-        let rnea = rnea::<5>("chains/chain5.toml");
-        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
-        kinematics_match(&arm, &rnea, &q, &qd);
-        check_laws(&arm, &q, &qd, &qdd);
-    }
-
-    #[test]
-    fn chain6_matches_rnea(q in vec_strategy::<6>(3.2), qd in vec_strategy::<6>(4.0), qdd in vec_strategy::<6>(20.0)) {
-        let arm = Chain6::default();
-        let rnea = rnea::<6>("chains/chain6.toml");
-        prop_assert!(close(&arm.inverse_dynamics(&q, &qd, &qdd), &rnea.inverse_dynamics(&q, &qd, &qdd), 1e-12));
-        prop_assert!(close(&arm.gravity(&q), &rnea.gravity(&q), 1e-12));
-        check_laws(&arm, &q, &qd, &qdd);
-    }
 
     #[test]
     fn shipped_arms_obey_the_laws(q in vec_strategy::<3>(3.2), qd in vec_strategy::<3>(4.0), qdd in vec_strategy::<3>(20.0)) {

@@ -41,7 +41,8 @@ pub struct ForwardDerivatives<T: RealField + Copy, const N: usize> {
 impl<T: RealField + Copy, const N: usize> ForwardDerivatives<T, N> {
     /// The state-space matrices of `x = (q, q̇)`, `ẋ = f(x, τ) = (q̇, FD(q, q̇, τ))`:
     /// `A = ∂f/∂x = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]` (2N × 2N) and `B = ∂f/∂τ = [[0], [M⁻¹]]`
-    /// (2N × N). Dynamically sized, because `2N` is not a type-level constant.
+    /// (2N × N). Dynamically sized, because `2N` is not a type-level constant: this allocates
+    /// (the blocks themselves are this struct's fixed-size fields).
     pub fn state_space(&self) -> (DMatrix<T>, DMatrix<T>) {
         state_space(
             &DMatrix::from_fn(N, N, |i, k| self.dqdd_dq[(i, k)]),
@@ -53,6 +54,7 @@ impl<T: RealField + Copy, const N: usize> ForwardDerivatives<T, N> {
 
 /// The state-space matrices of `x = (q, q̇)` from the n × n blocks of the accelerations'
 /// derivatives: `A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]` (2n × 2n) and `B = [[0], [∂q̈/∂τ]]` (2n × n).
+/// Allocates both results (dynamically sized).
 pub fn state_space<T: RealField + Copy>(
     dqdd_dq: &DMatrix<T>,
     dqdd_dqd: &DMatrix<T>,

@@ -30,13 +30,20 @@
 //!
 //! # Allocation
 //!
-//! No function in this crate allocates on the heap. Vectors and matrices are nalgebra's
-//! fixed-size types ([`SVector`](nalgebra::SVector), [`SMatrix`](nalgebra::SMatrix)), stored
-//! inline; the provided methods of [`ArmDynamics`] (inverse and forward dynamics, the Cholesky
-//! factorization of the mass matrix, energies) and both reference implementations work on such
-//! values and on fixed-size arrays only. Implementations of the required methods, generated or
-//! hand-written, are expected to keep that guarantee, so a simulation or control loop allocates
-//! nothing per step. The test suite checks this with a counting global allocator.
+//! Vectors and matrices are nalgebra's fixed-size types ([`SVector`](nalgebra::SVector),
+//! [`SMatrix`](nalgebra::SMatrix)), stored inline. No method of [`ArmDynamics`] or
+//! [`ArmDerivatives`] allocates on the heap: the provided ones (inverse and forward dynamics,
+//! the Cholesky factorization of the mass matrix, energies, the forward-dynamics derivatives),
+//! both reference implementations and [`linalg`] work on such values and fixed-size arrays
+//! only, and implementations of the required methods, generated or hand-written, are expected
+//! to keep that guarantee, so a simulation or control loop allocates nothing per step. The test
+//! suites check this with a counting global allocator, here for the reference arms and in
+//! `armdyn-generated` for every generated arm.
+//!
+//! The exceptions are the assembled state-space matrices, [`derivatives::state_space`] and
+//! [`ForwardDerivatives::state_space`]: `A` is 2N × 2N and `B` 2N × N, sizes that stable Rust
+//! cannot write as fixed-size types, so they are [`DMatrix`](nalgebra::DMatrix)es (two
+//! allocations per call). Their blocks, the fields of [`ForwardDerivatives`], are fixed-size.
 //!
 //! # Example
 //!

@@ -1,0 +1,163 @@
+//! Every method of `ArmDynamics` (and of `ArmDerivatives` where generated: up to six joints) on
+//! every generated arm — the shipped models and the chains of 2 to 10 links — runs without a
+//! heap allocation, and so does a simulation loop on each.
+//!
+//! A counting global allocator counts the allocations of the calling thread only, so the test
+//! harness's own threads do not disturb the count.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+
+use armdyn_generated::chains::*;
+use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm};
+use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::{ArmDerivatives, ArmDynamics};
+
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+// SAFETY: every method forwards to the system allocator with the caller's arguments, so the
+// `GlobalAlloc` contract holds exactly as it does for `System`; counting touches only a
+// thread-local `Cell` without a destructor, which never allocates.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged (see above).
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+/// A state away from every symmetry (distinct angles and rates).
+fn state<const N: usize>() -> [SVector<f64, N>; 3] {
+    [
+        SVector::from_fn(|i, _| 0.3 + 0.1 * i as f64),
+        SVector::from_fn(|i, _| 1.0 - 0.2 * i as f64),
+        SVector::from_fn(|i, _| -0.5 + 0.3 * i as f64),
+    ]
+}
+
+/// Calls every method of `ArmDynamics` once, on good and bad (NaN) input, then runs 100
+/// semi-implicit Euler steps, keeping every result alive.
+fn exercise<A: ArmDynamics<f64, N>, const N: usize>(arm: &A) {
+    let [q, qd, qdd] = state::<N>().map(black_box);
+    black_box(arm.mass_matrix(&q));
+    black_box(arm.coriolis(&q, &qd));
+    black_box(arm.coriolis_matrix(&q, &qd));
+    black_box(arm.gravity(&q));
+    black_box(arm.damping(&qd));
+    black_box(arm.kinetic_energy(&q, &qd));
+    black_box(arm.potential_energy(&q));
+    black_box(arm.total_energy(&q, &qd));
+    black_box(arm.hand_position(&q));
+    black_box(arm.hand_jacobian(&q));
+    black_box(arm.hand_jacobian_dot(&q, &qd));
+    black_box(arm.com_positions(&q));
+    black_box(arm.joint_positions(&q));
+    black_box(arm.bias_forces(&q, &qd));
+    let tau = black_box(arm.inverse_dynamics(&q, &qd, &qdd));
+    black_box(arm.forward_dynamics(&q, &qd, &tau));
+    black_box(arm.try_forward_dynamics(&q, &qd, &tau)).expect("a regular state");
+    let mut nan = q;
+    nan[0] = f64::NAN;
+    black_box(arm.forward_dynamics(&nan, &qd, &tau));
+    assert!(black_box(arm.try_forward_dynamics(&nan, &qd, &tau)).is_err());
+    let (mut q, mut qd) = (q, qd);
+    for _ in 0..100 {
+        qd += arm.forward_dynamics(&q, &qd, &tau) * 1e-3;
+        q += qd * 1e-3;
+    }
+    black_box((q, qd));
+}
+
+/// Both methods of `ArmDerivatives`, on good and bad (NaN) input.
+fn exercise_derivatives<A: ArmDerivatives<f64, N>, const N: usize>(arm: &A) {
+    let [q, qd, qdd] = state::<N>().map(black_box);
+    let d = black_box(arm.inverse_dynamics_derivatives(&q, &qd, &qdd));
+    black_box(arm.forward_dynamics_derivatives(&q, &qd, &d.tau)).expect("a regular state");
+    let mut nan = q;
+    nan[0] = f64::NAN;
+    assert!(black_box(arm.forward_dynamics_derivatives(&nan, &qd, &d.tau)).is_err());
+}
+
+fn assert_no_allocation(name: &str, f: impl FnOnce()) {
+    assert_eq!(allocations_during(f), 0, "{name} allocated");
+}
+
+#[test]
+fn no_generated_method_allocates() {
+    // The counter itself works.
+    assert!(allocations_during(|| drop(black_box(vec![1u8; 16]))) >= 1);
+
+    macro_rules! dynamics {
+        ($($arm:ident),*) => {
+            $(assert_no_allocation(stringify!($arm), || exercise(&$arm::default()));)*
+        };
+    }
+    macro_rules! derivatives {
+        ($($arm:ident),*) => {
+            $(assert_no_allocation(
+                concat!(stringify!($arm), " derivatives"),
+                || exercise_derivatives(&$arm::default()),
+            );)*
+        };
+    }
+    dynamics!(OneLinkArm, TwoLinkArm, ThreeLinkArm, DoublePendulum);
+    dynamics!(
+        Chain2, Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10
+    );
+    // Derivatives are generated up to six joints: every such model is exercised.
+    derivatives!(OneLinkArm, TwoLinkArm, ThreeLinkArm, DoublePendulum);
+    derivatives!(Chain2, Chain3, Chain4, Chain5, Chain6);
+    let with = models_with_derivatives();
+    assert_eq!(with.len(), 9, "models with generated derivatives: {with:?}");
+}
+
+/// The models (shipped and chains) whose generated code has `inverse_dynamics_derivatives`,
+/// read from the operation counts (a model without them shows `—` in that column).
+fn models_with_derivatives() -> Vec<String> {
+    let table = armdyn_generated::OP_COUNTS;
+    let header: Vec<&str> = table.lines().next().expect("a header").split('|').collect();
+    let column = header
+        .iter()
+        .position(|c| c.trim() == "inverse_dynamics_derivatives")
+        .expect("a derivatives column");
+    table
+        .lines()
+        .skip(2)
+        .filter_map(|row| {
+            let cells: Vec<&str> = row.split('|').collect();
+            (cells.get(column)?.trim() != "—").then(|| cells[1].trim().to_string())
+        })
+        .collect()
+}
