@@ -11,8 +11,10 @@
 //! * Location: `$ARMDYN_CACHE_DIR` if set, else `$XDG_CACHE_HOME/armdyn`, else
 //!   `$HOME/.cache/armdyn`, else `armdyn` in the temporary directory.
 //! * One file per key, named by the key's FNV-1a 64-bit hash (stable across builds and
-//!   platforms, unlike `std`'s `DefaultHasher`). The file starts with a header holding the key's
-//!   hash and the payload's hash and length, so a truncated, corrupt or colliding entry is
+//!   platforms, unlike `std`'s `DefaultHasher`). The entry stores the full key verbatim, then
+//!   the payload's hash and length, then the payload. A read compares the stored key with the
+//!   requested one byte for byte and checks the payload's hash and length, so an entry of
+//!   another key whose hash collides with this one's, and a truncated or corrupt entry, are
 //!   detected and ignored (the caller then regenerates and overwrites it).
 //! * Writes go to a temporary file in the same directory that is then renamed over the entry, so
 //!   a reader never sees half an entry, even with several `rustc` processes at once.
@@ -26,18 +28,33 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// First line of every entry; bump the number when the format changes.
-const MAGIC: &str = "armdyn-macros derivation cache v1";
+const MAGIC: &str = "armdyn-macros derivation cache v2";
 
 /// A directory of cached expansions.
 #[derive(Debug, Clone)]
 pub(crate) struct Cache {
     dir: PathBuf,
+    /// The hash that names a key's file: [`fnv1a64`]; tests replace it to force collisions.
+    file_hash: fn(&[u8]) -> u64,
 }
 
 impl Cache {
     /// A cache in `dir` (created on the first write).
     pub(crate) fn new(dir: impl Into<PathBuf>) -> Cache {
-        Cache { dir: dir.into() }
+        Cache {
+            dir: dir.into(),
+            file_hash: fnv1a64,
+        }
+    }
+
+    /// A cache whose file names come from `file_hash` instead of [`fnv1a64`], so that tests
+    /// can give different keys the same file.
+    #[cfg(test)]
+    fn with_file_hash(dir: impl Into<PathBuf>, file_hash: fn(&[u8]) -> u64) -> Cache {
+        Cache {
+            dir: dir.into(),
+            file_hash,
+        }
     }
 
     /// The cache at its default location (see the module documentation).
@@ -58,7 +75,7 @@ impl Cache {
     /// The file that holds the entry for `key`.
     pub(crate) fn entry_path(&self, key: &str) -> PathBuf {
         self.dir
-            .join(format!("{:016x}.tokens", fnv1a64(key.as_bytes())))
+            .join(format!("{:016x}.tokens", (self.file_hash)(key.as_bytes())))
     }
 
     /// The value stored for `key`, or `None` when there is none or it is unreadable, truncated
@@ -78,7 +95,7 @@ impl Cache {
         static COUNTER: AtomicU64 = AtomicU64::new(0);
         let temp = self.dir.join(format!(
             ".{:016x}.{}.{}.tmp",
-            fnv1a64(key.as_bytes()),
+            (self.file_hash)(key.as_bytes()),
             std::process::id(),
             COUNTER.fetch_add(1, Ordering::Relaxed)
         ));
@@ -101,24 +118,29 @@ fn write_new(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     file.sync_all()
 }
 
-/// An entry: the header lines, then the payload verbatim.
+/// An entry: the magic line, `key <length in bytes>`, the key verbatim and a newline,
+/// `payload <FNV-1a hash> <length in bytes>`, then the payload verbatim.
 fn encode(key: &str, value: &str) -> String {
     format!(
-        "{MAGIC}\nkey {:016x}\npayload {:016x} {}\n{value}",
-        fnv1a64(key.as_bytes()),
+        "{MAGIC}\nkey {}\n{key}\npayload {:016x} {}\n{value}",
+        key.len(),
         fnv1a64(value.as_bytes()),
         value.len()
     )
 }
 
-/// The payload of an entry, if the header matches `key` and the payload its hash and length.
+/// The payload of an entry, if the stored key equals `key` and the payload matches its hash
+/// and length.
 fn decode<'a>(text: &'a str, key: &str) -> Option<&'a str> {
     let rest = text.strip_prefix(MAGIC)?.strip_prefix('\n')?;
     let (key_line, rest) = rest.split_once('\n')?;
-    let (payload_line, payload) = rest.split_once('\n')?;
-    if key_line != format!("key {:016x}", fnv1a64(key.as_bytes())) {
+    let key_len: usize = key_line.strip_prefix("key ")?.parse().ok()?;
+    let stored_key = rest.get(..key_len)?;
+    if stored_key != key {
         return None;
     }
+    let rest = rest[key_len..].strip_prefix('\n')?;
+    let (payload_line, payload) = rest.split_once('\n')?;
     let expected = format!(
         "payload {:016x} {}",
         fnv1a64(payload.as_bytes()),
@@ -196,13 +218,34 @@ mod tests {
         assert_eq!(cache.get(key), None);
         fs::write(&path, [0xff, 0xfe, 0x00]).unwrap();
         assert_eq!(cache.get(key), None);
-        // A valid entry of another key under this key's file name (a hash collision).
-        fs::write(&path, encode("another key", "fn other() {}")).unwrap();
+        // The key's length right but its text changed.
+        fs::write(&path, good.replace("the key", "the kez")).unwrap();
         assert_eq!(cache.get(key), None);
 
         // Regenerating overwrites the bad entry.
         assert!(cache.put(key, "fn generated() {}"));
         assert_eq!(cache.get(key).as_deref(), Some("fn generated() {}"));
+    }
+
+    #[test]
+    fn keys_whose_file_names_collide_never_read_each_other() {
+        let dir = tempfile::tempdir().unwrap();
+        // Every key hashes to the same file name.
+        let cache = Cache::with_file_hash(dir.path(), |_| 0x0123_4567_89ab_cdef);
+        // Keys that differ only after a shared prefix, and in length.
+        let (a, b) = ("model = \"a\"\nlinks = 2", "model = \"a\"\nlinks = 3\n");
+        assert_eq!(cache.entry_path(a), cache.entry_path(b));
+        assert!(cache.put(a, "pub struct A;"));
+        assert_eq!(cache.get(a).as_deref(), Some("pub struct A;"));
+        assert_eq!(cache.get(b), None, "key b read key a's entry");
+        // b overwrites the shared file: now a misses and b hits.
+        assert!(cache.put(b, "pub struct B;"));
+        assert_eq!(cache.get(a), None, "key a read key b's entry");
+        assert_eq!(cache.get(b).as_deref(), Some("pub struct B;"));
+        // A prefix of the stored key is not a match either.
+        assert_eq!(cache.get("model = \"a\"\nlinks = 3"), None);
+        let names = fs::read_dir(dir.path()).unwrap().count();
+        assert_eq!(names, 1, "both keys share one file");
     }
 
     #[test]
