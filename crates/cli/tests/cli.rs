@@ -185,6 +185,13 @@ fn python_has_sympy() -> bool {
 #[test]
 fn derive_sympy_script_runs_and_matches_the_closed_form() {
     if !python_has_sympy() {
+        // In CI the check must run: a missing SymPy is a broken CI setup, not a skip.
+        let ci = std::env::var("CI").unwrap_or_default();
+        assert!(
+            ci.is_empty() || ci == "false" || ci == "0",
+            "CI={ci} but python3 cannot import sympy: install it (python3 -m pip install sympy) so \
+             that the SymPy-script check runs"
+        );
         println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
         return;
     }
