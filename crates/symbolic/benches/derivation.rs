@@ -13,6 +13,7 @@
 //! * `PYTHON` — the interpreter (default `python3`).
 
 use std::fmt::Write as _;
+use std::hint::black_box;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -95,7 +96,7 @@ struct ArmdynRow {
 fn time_armdyn(n: usize) -> ArmdynRow {
     let model = arm(n);
     let start = Instant::now();
-    let first = derive(&model);
+    let first = black_box(derive(&model));
     let first_secs = start.elapsed().as_secs_f64();
     let m: usize = first.mass_matrix.iter().flatten().map(TrigPoly::len).sum();
     let c: usize = first.coriolis.iter().map(TrigPoly::len).sum();
@@ -111,7 +112,7 @@ fn time_armdyn(n: usize) -> ArmdynRow {
     let mut samples = vec![first_secs];
     for _ in 1..runs {
         let start = Instant::now();
-        let d = derive(&model);
+        let d = black_box(derive(&model));
         samples.push(start.elapsed().as_secs_f64());
         drop(d);
     }
