@@ -1,7 +1,8 @@
 //! The documented large movement of the lecture's two-link arm in a horizontal plane.
 //!
 //! Uno, Kawato & Suzuki (1989) model the arm moving in a horizontal plane, so gravity does no
-//! work on it: here that is the lecture's arm ([`TwoLinkParams::default`]) with `g = 0`.
+//! work on it: here that is the lecture's arm (`models/two_link.toml`, generated as
+//! [`TwoLinkArm`]) with `g = 0`.
 //! Read the plane from above with the shoulder at the origin, `−y` straight ahead
 //! (`q = 0` is the arm stretched forward) and `+x` to the right: a right arm, its elbow
 //! pointing outward and back ([`Elbow::Negative`]).
@@ -13,9 +14,9 @@
 //! Uno et al.'s T7 → T8 (a target to the side with the arm nearly stretched to one in front of
 //! the body). The coordinates are this crate's choice for the lecture arm, not the paper's.
 
+use armdyn_generated::{TwoLinkArm, TwoLinkArmParams};
 use armdyn_plan::{Elbow, TwoLinkIk};
 use armdyn_runtime::nalgebra::Vector2;
-use armdyn_runtime::reference::{TwoLinkClosedForm, TwoLinkParams};
 
 use crate::{ReachError, ReachProblem};
 
@@ -26,11 +27,12 @@ pub const FRONT: [f64; 2] = [-0.1, -0.45];
 /// Duration of the documented movement, seconds.
 pub const DURATION: f64 = 0.6;
 
-/// The lecture's arm in a horizontal plane: [`TwoLinkParams::default`] with `g = 0`.
-pub fn horizontal_arm() -> TwoLinkClosedForm<f64> {
-    TwoLinkClosedForm::new(TwoLinkParams {
+/// The lecture's arm in a horizontal plane: the generated [`TwoLinkArm`] with the model's
+/// values and `g = 0`.
+pub fn horizontal_arm() -> TwoLinkArm<f64> {
+    TwoLinkArm::new(TwoLinkArmParams {
         g: 0.0,
-        ..TwoLinkParams::default()
+        ..TwoLinkArmParams::default()
     })
 }
 
@@ -40,7 +42,7 @@ pub fn horizontal_arm() -> TwoLinkClosedForm<f64> {
 /// # Errors
 /// None in practice (the targets are reachable); the signature is that of
 /// [`ReachProblem::two_link`].
-pub fn side_to_front() -> Result<ReachProblem<TwoLinkClosedForm<f64>, TwoLinkIk, 2>, ReachError> {
+pub fn side_to_front() -> Result<ReachProblem<TwoLinkArm<f64>, TwoLinkIk, 2>, ReachError> {
     ReachProblem::two_link(
         horizontal_arm(),
         Vector2::from(SIDE),

@@ -3,7 +3,6 @@
 use armdyn_plan::{Elbow, HandPlan, InverseKinematics, TwoLinkIk};
 use armdyn_runtime::ArmDerivatives;
 use armdyn_runtime::nalgebra::{SVector, Vector2};
-use armdyn_runtime::reference::TwoLinkClosedForm;
 
 use crate::{Criterion, MinimumJerkPath, OptimalMotion, OptimizeOptions, ReachError, optimize};
 
@@ -147,14 +146,16 @@ where
     }
 }
 
-impl ReachProblem<TwoLinkClosedForm<f64>, TwoLinkIk, 2> {
-    /// A straight reach of a two-link closed-form arm with closed-form inverse kinematics on
-    /// the given elbow branch at the start.
+impl<A: ArmDerivatives<f64, 2> + Clone> ReachProblem<A, TwoLinkIk, 2> {
+    /// A straight reach of a two-link relative-angle arm (generated, such as
+    /// `armdyn_generated::TwoLinkArm`, or hand-written) with closed-form inverse kinematics on
+    /// the given elbow branch at the start; the link lengths come from the arm
+    /// ([`TwoLinkIk::from_arm`]).
     ///
     /// # Errors
     /// As [`new`](Self::new).
     pub fn two_link(
-        arm: TwoLinkClosedForm<f64>,
+        arm: A,
         start: Vector2<f64>,
         end: Vector2<f64>,
         duration: f64,

@@ -1,5 +1,10 @@
 //! Minimum jerk, minimum torque change and minimum torque on the lecture's two-link arm.
+//!
+//! Every test runs on the generated arm (`armdyn_generated::TwoLinkArm`, as `lecture` does);
+//! `generated_and_closed_form_arms_reach_alike` checks it against the lecture's closed form
+//! written by hand.
 
+use armdyn_generated::{TwoLinkArm, TwoLinkArmParams};
 use armdyn_plan::{Elbow, IkError, PlanError, Trajectory, TwoLinkIk};
 use armdyn_reach::lecture::{self, DURATION, FRONT, SIDE};
 use armdyn_reach::{
@@ -37,7 +42,7 @@ fn ik_ends() -> (Vector2<f64>, Vector2<f64>) {
 
 /// Applies the motion's torques `τ(t)` to the arm by classical Runge–Kutta from its initial
 /// state and returns the largest joint-angle difference from the motion.
-fn replay_error(arm: &TwoLinkClosedForm<f64>, motion: &impl Trajectory<2>, steps: usize) -> f64 {
+fn replay_error(arm: &impl ArmDynamics<f64, 2>, motion: &impl Trajectory<2>, steps: usize) -> f64 {
     let duration = motion.duration();
     let h = duration / steps as f64;
     let tau = |t: f64| sample_at(arm, motion, t).tau;
@@ -255,10 +260,10 @@ fn grid_refinement_changes_little() {
 /// the grid is refined.
 #[test]
 fn constant_inertia_arm_gives_the_joint_polynomials() {
-    let arm = TwoLinkClosedForm::new(TwoLinkParams {
+    let arm = TwoLinkArm::new(TwoLinkArmParams {
         r2: 0.0,
         g: 0.0,
-        ..TwoLinkParams::default()
+        ..TwoLinkArmParams::default()
     });
     let problem = ReachProblem::two_link(arm, side(), front(), DURATION, Elbow::Negative).unwrap();
     let (q0, qt) = ik_ends();
@@ -302,7 +307,7 @@ fn constant_inertia_arm_gives_the_joint_polynomials() {
 /// against gravity, and minimum torque change still beats minimum jerk.
 #[test]
 fn with_gravity() {
-    let arm = TwoLinkClosedForm::<f64>::default();
+    let arm = TwoLinkArm::default();
     let problem = ReachProblem::two_link(arm, side(), front(), DURATION, Elbow::Negative).unwrap();
     let options = OptimizeOptions::default();
     let tmc = problem.minimum_torque_change(&options).unwrap();
@@ -464,4 +469,44 @@ fn invalid_settings_are_errors() {
         assert!(e.to_string().starts_with("output step"), "{e}");
     }
     assert!(discrete_cost(&arm, &mj, Criterion::Torque, 0).is_err());
+}
+
+/// The oracle: the lecture's closed form written by hand (`TwoLinkClosedForm`, with its own
+/// hand-written derivatives) gives the same optima as the generated arm, horizontal and
+/// vertical, for both criteria: costs to 1e-9 and motions to 1e-9 rad.
+#[test]
+fn generated_and_closed_form_arms_reach_alike() {
+    for g in [0.0, 9.81] {
+        let generated = TwoLinkArm::new(TwoLinkArmParams {
+            g,
+            ..TwoLinkArmParams::default()
+        });
+        let closed = TwoLinkClosedForm::new(TwoLinkParams {
+            g,
+            ..TwoLinkParams::default()
+        });
+        let a = ReachProblem::two_link(generated, side(), front(), DURATION, Elbow::Negative);
+        let b = ReachProblem::two_link(closed, side(), front(), DURATION, Elbow::Negative);
+        let (a, b) = (a.unwrap(), b.unwrap());
+        let options = OptimizeOptions::default();
+        for criterion in [Criterion::TorqueChange, Criterion::Torque] {
+            let x = a.optimize(criterion, &options).unwrap();
+            let y = b.optimize(criterion, &options).unwrap();
+            let (rx, ry) = (x.report(), y.report());
+            assert!(
+                (rx.cost - ry.cost).abs() <= 1e-9 * ry.cost,
+                "g = {g}, {criterion:?}: cost {} vs {}",
+                rx.cost,
+                ry.cost
+            );
+            for k in 0..=60 {
+                let t = DURATION * k as f64 / 60.0;
+                let (p, q) = (x.sample(t).position, y.sample(t).position);
+                assert!(
+                    (p - q).amax() <= 1e-9,
+                    "g = {g}, {criterion:?}, t = {t}: {p} vs {q}"
+                );
+            }
+        }
+    }
 }
