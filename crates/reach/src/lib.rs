@@ -36,7 +36,7 @@
 //! body, 0.875 m in 0.6 s; frame and coordinates in [`lecture`]). There the minimum-jerk hand
 //! path is straight to round-off while the minimum torque-change path bows out by 6.4 cm,
 //! 7.3 % of the distance, at a torque-change cost of 1761 against 4753 (N·m)²/s for minimum
-//! jerk (M = 100 collocation intervals; the solve takes about 2 ms, see the `solve` bench).
+//! jerk (M = 100 collocation intervals; the solve takes about 1 ms, see the `solve` bench).
 //!
 //! ```
 //! use armdyn_reach::{lecture, path_deviation, sample_motion, OptimizeOptions};
