@@ -128,9 +128,11 @@ fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, 
 /// Without the `derive` feature nothing is derived: only cached expansions are available.
 #[cfg(not(feature = "derive"))]
 fn derive_and_generate(_: &Model, _: &Options) -> Result<TokenStream, String> {
-    Err("not derived: this build of armdyn-macros has no `derive` feature, so it expands only \
+    Err(
+        "not derived: this build of armdyn-macros has no `derive` feature, so it expands only \
          what the derivation cache holds; enable the feature (it is on by default) to derive"
-        .into())
+            .into(),
+    )
 }
 
 /// Whether this process is rust-analyzer's long-lived proc-macro server rather than `rustc`.

@@ -147,8 +147,13 @@ fn the_fixture_uses_the_workspace_profile_for_dependencies() {
     let workspace = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let read = |p: &Path| std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{p:?}: {e}"));
     let ours = profile_sections(&read(&workspace.join("Cargo.toml")));
-    let fixture = profile_sections(&read(&workspace.join("tests/fixtures/user_crate/Cargo.toml")));
-    for header in ["[profile.dev.package.\"*\"]", "[profile.dev.build-override]"] {
+    let fixture = profile_sections(&read(
+        &workspace.join("tests/fixtures/user_crate/Cargo.toml"),
+    ));
+    for header in [
+        "[profile.dev.package.\"*\"]",
+        "[profile.dev.build-override]",
+    ] {
         let find = |s: &[(String, Vec<String>)]| s.iter().find(|(h, _)| h == header).cloned();
         let workspace_section = find(&ours).unwrap_or_else(|| panic!("no {header} in Cargo.toml"));
         assert_eq!(
