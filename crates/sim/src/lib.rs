@@ -20,10 +20,13 @@
 //! The integrators live in [`ode`], a small core for any fixed-size ODE that knows nothing
 //! about arms. [`simulate`] records a [`Sample`] (state, acceleration, torque, energies, hand
 //! position) at each output time, and on a blow-up returns a [`Failure`] that names the time,
-//! the state and the reason and keeps the rows recorded so far. [`Trajectory::write_csv`] and
-//! [`Table`] write and read CSV; [`TorqueTable`] replays recorded torques.
+//! the state and the reason and keeps the rows recorded so far. [`simulate_into`] gives each
+//! row to a [`SampleSink`] as it is computed instead (a [`CsvRows`] writer streams them to a
+//! file), so that a long run needs no more memory than a short one. [`Trajectory::write_csv`]
+//! and [`Table`] write and read CSV; [`TorqueTable`] replays recorded torques.
 //!
-//! Nothing is allocated per integration step except the recorded rows.
+//! Nothing is allocated per integration step except the recorded rows, and nothing at all
+//! when they are streamed.
 //!
 //! # Example
 //!
@@ -67,7 +70,10 @@ mod table;
 mod torque_table;
 
 pub use ode::Stats;
-pub use options::{Controller, Method, OptionsError, Output, SimOptions};
-pub use simulate::{ArmSystem, Failure, FailureReason, Sample, SimError, Trajectory, simulate};
-pub use table::{ReadError, Table, WriteError, header, write_samples};
+pub use options::{Controller, MAX_COLLECTED_ROWS, Method, OptionsError, Output, SimOptions};
+pub use simulate::{
+    ArmSystem, Failure, FailureReason, Run, Sample, SampleSink, SimError, StreamError, Trajectory,
+    simulate, simulate_into,
+};
+pub use table::{CsvRows, ReadError, Table, WriteError, header, write_samples};
 pub use torque_table::{TorqueTable, TorqueTableError};

@@ -45,6 +45,38 @@ pub struct Stats {
     pub rhs_evaluations: u64,
 }
 
+/// Sorted output times, by index: a list, or a grid computed on demand (so that a run with
+/// many outputs does not hold them all).
+pub(crate) trait OutputTimes {
+    /// The `i`-th output time, `None` past the last.
+    fn time(&self, i: usize) -> Option<f64>;
+
+    /// Checks that the times are sorted and within `[t0, t_end]`.
+    fn check(&self, t0: f64, t_end: f64) -> Result<(), OptionsError> {
+        let mut previous = t0;
+        let mut index = 0;
+        while let Some(t) = self.time(index) {
+            if !(t >= previous && t <= t_end) {
+                return Err(OptionsError::OutputTime {
+                    index,
+                    t,
+                    t0,
+                    t_end,
+                });
+            }
+            previous = t;
+            index += 1;
+        }
+        Ok(())
+    }
+}
+
+impl OutputTimes for [f64] {
+    fn time(&self, i: usize) -> Option<f64> {
+        self.get(i).copied()
+    }
+}
+
 /// Receives the solution at the requested output times, and the progress of the integration.
 pub trait Observer<const R: usize, const C: usize, E> {
     /// The solution `x(t)` at an output time `t`. An error stops the integration.
@@ -398,11 +430,11 @@ impl Dopri5Params {
 }
 
 /// Checks the interval, the initial state and the output times.
-fn validate_interval<const R: usize, const C: usize>(
+fn validate_interval<T: OutputTimes + ?Sized, const R: usize, const C: usize>(
     t0: f64,
     x0: &SMatrix<f64, R, C>,
     t_end: f64,
-    output_times: &[f64],
+    output_times: &T,
 ) -> Result<(), OptionsError> {
     if !t0.is_finite() {
         return Err(OptionsError::InvalidValue {
@@ -419,34 +451,23 @@ fn validate_interval<const R: usize, const C: usize>(
             value: x0[index],
         });
     }
-    let mut previous = t0;
-    for (index, &t) in output_times.iter().enumerate() {
-        if !(t >= previous && t <= t_end) {
-            return Err(OptionsError::OutputTime {
-                index,
-                t,
-                t0,
-                t_end,
-            });
-        }
-        previous = t;
-    }
-    Ok(())
+    output_times.check(t0, t_end)
 }
 
 /// Emits the output times in `times[*next..]` that are `≤ t_hi` (all of them when `last`),
 /// evaluating the state with `at`.
-fn emit<O, E, const R: usize, const C: usize>(
-    times: &[f64],
+fn emit<T, O, E, const R: usize, const C: usize>(
+    times: &T,
     next: &mut usize,
     t_hi: f64,
     observer: &mut O,
     mut at: impl FnMut(f64) -> SMatrix<f64, R, C>,
 ) -> Result<(), OdeError<E, R, C>>
 where
+    T: OutputTimes + ?Sized,
     O: Observer<R, C, E> + ?Sized,
 {
-    while let Some(&t) = times.get(*next) {
+    while let Some(t) = times.time(*next) {
         if t > t_hi {
             break;
         }
@@ -487,6 +508,39 @@ where
     S: OdeSystem<R, C>,
     O: Observer<R, C, S::Error> + ?Sized,
 {
+    integrate_fixed_at(
+        sys,
+        scheme,
+        t0,
+        x0,
+        t_end,
+        dt,
+        output_times,
+        max_steps,
+        observer,
+        stats,
+    )
+}
+
+/// [`integrate_fixed`] with any [`OutputTimes`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn integrate_fixed_at<S, T, O, const R: usize, const C: usize>(
+    sys: &S,
+    scheme: FixedScheme,
+    t0: f64,
+    x0: &SMatrix<f64, R, C>,
+    t_end: f64,
+    dt: f64,
+    output_times: &T,
+    max_steps: u64,
+    observer: &mut O,
+    stats: &mut Stats,
+) -> Result<SMatrix<f64, R, C>, OdeError<S::Error, R, C>>
+where
+    S: OdeSystem<R, C>,
+    T: OutputTimes + ?Sized,
+    O: Observer<R, C, S::Error> + ?Sized,
+{
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(OdeError::Options(OptionsError::InvalidValue {
             name: "dt",
@@ -514,9 +568,9 @@ where
         if grid >= t_end - snap {
             grid = t_end;
         }
-        let target = match output_times.get(next) {
-            Some(&out) if out < grid - snap => out,
-            Some(&out) if out <= grid + snap => {
+        let target = match output_times.time(next) {
+            Some(out) if out < grid - snap => out,
+            Some(out) if out <= grid + snap => {
                 k += 1;
                 out
             }
@@ -630,6 +684,26 @@ pub fn integrate_dopri5<S, O, const R: usize, const C: usize>(
 ) -> Result<SMatrix<f64, R, C>, OdeError<S::Error, R, C>>
 where
     S: OdeSystem<R, C>,
+    O: Observer<R, C, S::Error> + ?Sized,
+{
+    integrate_dopri5_at(sys, params, t0, x0, t_end, output_times, observer, stats)
+}
+
+/// [`integrate_dopri5`] with any [`OutputTimes`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn integrate_dopri5_at<S, T, O, const R: usize, const C: usize>(
+    sys: &S,
+    params: &Dopri5Params,
+    t0: f64,
+    x0: &SMatrix<f64, R, C>,
+    t_end: f64,
+    output_times: &T,
+    observer: &mut O,
+    stats: &mut Stats,
+) -> Result<SMatrix<f64, R, C>, OdeError<S::Error, R, C>>
+where
+    S: OdeSystem<R, C>,
+    T: OutputTimes + ?Sized,
     O: Observer<R, C, S::Error> + ?Sized,
 {
     params.validate().map_err(OdeError::Options)?;

@@ -4,6 +4,17 @@ use core::fmt;
 
 use thiserror::Error;
 
+use crate::ode::OutputTimes;
+
+/// The most rows a list of output times ([`SimOptions::output_times`]) or a collected
+/// trajectory ([`simulate`](crate::simulate)) may have: 10⁸ (11 GB of two-link samples).
+/// Streamed runs ([`simulate_into`](crate::simulate_into)) are not bounded by it.
+pub const MAX_COLLECTED_ROWS: u64 = 100_000_000;
+
+/// The most grid rows of a streamed run: 2⁵³, beyond which the grid index `k` of
+/// `t0 + k · dt` is not exact in `f64`.
+const MAX_GRID_ROWS: f64 = 9_007_199_254_740_992.0;
+
 /// An invalid option or argument, named.
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
@@ -45,7 +56,8 @@ pub enum OptionsError {
         /// The end time.
         t_end: f64,
     },
-    /// Output every `output_dt` would give 10⁸ rows or more.
+    /// Output every `output_dt` would give too many rows: [`MAX_COLLECTED_ROWS`] or more for
+    /// a list of times or a collected trajectory, 2⁵³ or more for a streamed run.
     #[error("output every {output_dt} s over [{t0}, {t_end}] gives too many rows")]
     TooManyOutputs {
         /// The output interval.
@@ -186,13 +198,54 @@ impl<'a> SimOptions<'a> {
         self
     }
 
-    /// The output times these options ask for.
+    /// The output times these options ask for, as a list.
     ///
     /// # Errors
     ///
-    /// [`OptionsError`] for an invalid interval or output interval, or unsorted or
-    /// out-of-range times.
+    /// [`OptionsError`] for an invalid interval or output interval, unsorted or
+    /// out-of-range times, or [`MAX_COLLECTED_ROWS`] or more grid rows.
     pub fn output_times(&self) -> Result<Vec<f64>, OptionsError> {
+        let times = self.times()?;
+        self.check_collected(&times)?;
+        Ok((0..).map_while(|i| times.time(i)).collect())
+    }
+
+    /// The output times one by one, computed on demand (a grid may have up to 2⁵³ of them).
+    ///
+    /// # Errors
+    ///
+    /// As [`SimOptions::output_count`].
+    pub fn output_time_iter(&self) -> Result<impl Iterator<Item = f64> + '_, OptionsError> {
+        let times = self.times()?;
+        Ok((0..).map_while(move |i| times.time(i)))
+    }
+
+    /// The number of rows these options ask for, without listing their times.
+    ///
+    /// # Errors
+    ///
+    /// As [`SimOptions::output_times`], but a grid may have up to 2⁵³ rows.
+    pub fn output_count(&self) -> Result<u64, OptionsError> {
+        Ok(self.times()?.len())
+    }
+
+    /// [`OptionsError::TooManyOutputs`] when `times` has [`MAX_COLLECTED_ROWS`] or more grid
+    /// rows.
+    pub(crate) fn check_collected(&self, times: &Times<'_>) -> Result<(), OptionsError> {
+        match (times, &self.output) {
+            (Times::Grid { count, .. }, Output::Every(dt)) if *count >= MAX_COLLECTED_ROWS => {
+                Err(OptionsError::TooManyOutputs {
+                    output_dt: *dt,
+                    t0: self.t0,
+                    t_end: self.t_end,
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The output times, computed on demand.
+    pub(crate) fn times(&self) -> Result<Times<'_>, OptionsError> {
         let (t0, t_end) = (self.t0, self.t_end);
         if !t0.is_finite() {
             return Err(OptionsError::InvalidValue {
@@ -213,38 +266,87 @@ impl<'a> SimOptions<'a> {
                     });
                 }
                 let count = ((t_end - t0) / dt + 1e-9).floor();
-                if count.is_nan() || count >= 1e8 {
+                if count.is_nan() || count >= MAX_GRID_ROWS {
                     return Err(OptionsError::TooManyOutputs {
                         output_dt: dt,
                         t0,
                         t_end,
                     });
                 }
-                let count = count as usize;
-                let mut times: Vec<f64> = (0..=count)
-                    .map(|k| (t0 + k as f64 * dt).min(t_end))
-                    .collect();
-                match times.last_mut() {
-                    Some(last) if t_end - *last <= 1e-9 * dt => *last = t_end,
-                    _ => times.push(t_end),
-                }
-                Ok(times)
+                let count = count as u64;
+                let last = (t0 + count as f64 * dt).min(t_end);
+                Ok(Times::Grid {
+                    t0,
+                    dt,
+                    t_end,
+                    count,
+                    end_on_grid: t_end - last <= 1e-9 * dt,
+                })
             }
             Output::At(times) => {
-                let mut previous = t0;
-                for (index, &t) in times.iter().enumerate() {
-                    if !(t >= previous && t <= t_end) {
-                        return Err(OptionsError::OutputTime {
-                            index,
-                            t,
-                            t0,
-                            t_end,
-                        });
-                    }
-                    previous = t;
-                }
-                Ok(times.clone())
+                times.check(t0, t_end)?;
+                Ok(Times::At(times))
             }
+        }
+    }
+}
+
+/// The output times of [`SimOptions`]: a list, or the grid `t0 + k · dt` computed on demand.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Times<'a> {
+    /// `min(t0 + k · dt, t_end)` for `k = 0..=count`, the last replaced by `t_end` when
+    /// `end_on_grid`, else followed by `t_end`.
+    Grid {
+        t0: f64,
+        dt: f64,
+        t_end: f64,
+        count: u64,
+        end_on_grid: bool,
+    },
+    /// Checked, sorted times.
+    At(&'a [f64]),
+}
+
+impl Times<'_> {
+    /// The number of times.
+    pub(crate) fn len(&self) -> u64 {
+        match self {
+            Times::Grid {
+                count, end_on_grid, ..
+            } => count + if *end_on_grid { 1 } else { 2 },
+            Times::At(times) => times.len() as u64,
+        }
+    }
+}
+
+impl OutputTimes for Times<'_> {
+    fn time(&self, i: usize) -> Option<f64> {
+        match *self {
+            Times::Grid {
+                t0,
+                dt,
+                t_end,
+                count,
+                end_on_grid,
+            } => {
+                let k = i as u64;
+                if k < count || (k == count && !end_on_grid) {
+                    Some((t0 + k as f64 * dt).min(t_end))
+                } else if k == count || k == count + 1 && !end_on_grid {
+                    Some(t_end)
+                } else {
+                    None
+                }
+            }
+            Times::At(times) => times.get(i).copied(),
+        }
+    }
+
+    fn check(&self, t0: f64, t_end: f64) -> Result<(), OptionsError> {
+        match self {
+            // Sorted and within [t0, t_end] by construction.
+            Times::Grid { .. } => Ok(()),
+            Times::At(times) => times.check(t0, t_end),
         }
     }
 }

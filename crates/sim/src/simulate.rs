@@ -1,6 +1,7 @@
 //! Simulation of an arm: the ODE `ẋ = (q̇, FD(q, q̇, τ(t, q, q̇)))`, its integration and the
 //! recorded rows.
 
+use core::convert::Infallible;
 use core::fmt;
 
 use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
@@ -93,8 +94,12 @@ pub struct Failure<const N: usize> {
     pub qd: SVector<f64, N>,
     /// Why.
     pub reason: FailureReason,
-    /// The rows recorded before the failure (all with times `≤ t`), and the work done.
+    /// The rows recorded before the failure (all with times `≤ t`), and the work done. A
+    /// streamed run ([`simulate_into`]) gave its rows to the sink and keeps none here.
     pub partial: Trajectory<N>,
+    /// The number of rows recorded before the failure (kept in `partial` or given to the
+    /// sink).
+    pub rows: u64,
 }
 
 impl<const N: usize> fmt::Display for Failure<N> {
@@ -106,7 +111,7 @@ impl<const N: usize> fmt::Display for Failure<N> {
             self.q.as_slice(),
             self.qd.as_slice(),
             self.reason,
-            self.partial.samples.len()
+            self.rows
         )
     }
 }
@@ -158,11 +163,92 @@ where
     }
 }
 
-/// Records a [`Sample`] at every output time and reports progress.
-struct Recorder<'a, 'p, A, I, const N: usize> {
+/// Where [`simulate_into`] puts the rows: each [`Sample`] as it is computed, in time order.
+///
+/// `Vec<Sample<N>>` collects them (what [`simulate`] does); a CSV writer streams them to a
+/// file, so that memory does not grow with the length of the run.
+pub trait SampleSink<const N: usize> {
+    /// Why the sink refused a row; it stops the simulation.
+    type Error;
+    /// Takes the next row.
+    ///
+    /// # Errors
+    ///
+    /// Any `Self::Error`: the simulation stops at this row's time and returns it.
+    fn push(&mut self, sample: &Sample<N>) -> Result<(), Self::Error>;
+}
+
+impl<const N: usize> SampleSink<N> for Vec<Sample<N>> {
+    type Error = Infallible;
+    fn push(&mut self, sample: &Sample<N>) -> Result<(), Infallible> {
+        Vec::push(self, *sample);
+        Ok(())
+    }
+}
+
+impl<S: SampleSink<N> + ?Sized, const N: usize> SampleSink<N> for &mut S {
+    type Error = S::Error;
+    fn push(&mut self, sample: &Sample<N>) -> Result<(), S::Error> {
+        (**self).push(sample)
+    }
+}
+
+/// The work of a streamed simulation ([`simulate_into`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Run {
+    /// Steps and right-hand-side evaluations of the integrator.
+    pub stats: Stats,
+    /// Forward-dynamics evaluations made for the rows themselves (`q̈` at each output time).
+    pub output_evaluations: u64,
+    /// Rows given to the sink.
+    pub rows: u64,
+}
+
+/// Why [`simulate_into`] failed: the simulation, or the sink.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum StreamError<const N: usize, E> {
+    /// Invalid options, or a blow-up ([`SimError`]); the rows before it went to the sink
+    /// ([`Failure::rows`] of them).
+    #[error("{0}")]
+    Sim(SimError<N>),
+    /// The sink refused the row at time `t`, after taking `rows` rows; the run stopped there.
+    #[error("at t = {t} s, after {rows} rows: {error}")]
+    Sink {
+        /// The refused row's time.
+        t: f64,
+        /// The rows the sink took before.
+        rows: u64,
+        /// The sink's error.
+        error: E,
+    },
+}
+
+/// Why recording stopped the integration.
+enum Stop<E> {
+    Dynamics(DynamicsError),
+    Sink(E),
+}
+
+/// [`ArmSystem`] with the recorder's error type.
+struct Recording<'a, A, I, E>(ArmSystem<'a, A, I>, core::marker::PhantomData<fn() -> E>);
+
+impl<A, I, E, const N: usize> OdeSystem<N, 2> for Recording<'_, A, I, E>
+where
+    A: ArmDynamics<f64, N>,
+    I: TorqueInput<f64, N>,
+{
+    type Error = Stop<E>;
+    fn rhs(&self, t: f64, x: &SMatrix<f64, N, 2>) -> Result<SMatrix<f64, N, 2>, Stop<E>> {
+        self.0.rhs(t, x).map_err(Stop::Dynamics)
+    }
+}
+
+/// Records a [`Sample`] at every output time into the sink and reports progress.
+struct Recorder<'a, 'p, A, I, S> {
     arm: &'a A,
     input: &'a I,
-    samples: Vec<Sample<N>>,
+    sink: S,
+    rows: u64,
     evaluations: u64,
     t0: f64,
     span: f64,
@@ -170,30 +256,37 @@ struct Recorder<'a, 'p, A, I, const N: usize> {
     reported: f64,
 }
 
-impl<A, I, const N: usize> Observer<N, 2, DynamicsError> for Recorder<'_, '_, A, I, N>
+impl<A, I, S, const N: usize> Observer<N, 2, Stop<S::Error>> for Recorder<'_, '_, A, I, S>
 where
     A: ArmDynamics<f64, N>,
     I: TorqueInput<f64, N>,
+    S: SampleSink<N>,
 {
-    fn output(&mut self, t: f64, x: &SMatrix<f64, N, 2>) -> Result<(), DynamicsError> {
+    fn output(&mut self, t: f64, x: &SMatrix<f64, N, 2>) -> Result<(), Stop<S::Error>> {
         let q: SVector<f64, N> = x.column(0).into_owned();
         let qd: SVector<f64, N> = x.column(1).into_owned();
         let tau = self.input.torque(t, &q, &qd);
         self.evaluations += 1;
-        let qdd = self.arm.try_forward_dynamics(&q, &qd, &tau)?;
+        let qdd = self
+            .arm
+            .try_forward_dynamics(&q, &qd, &tau)
+            .map_err(Stop::Dynamics)?;
         let kinetic = self.arm.kinetic_energy(&q, &qd);
         let potential = self.arm.potential_energy(&q);
-        self.samples.push(Sample {
-            t,
-            q,
-            qd,
-            qdd,
-            tau,
-            kinetic,
-            potential,
-            total: kinetic + potential,
-            hand: self.arm.hand_position(&q),
-        });
+        self.sink
+            .push(&Sample {
+                t,
+                q,
+                qd,
+                qdd,
+                tau,
+                kinetic,
+                potential,
+                total: kinetic + potential,
+                hand: self.arm.hand_position(&q),
+            })
+            .map_err(Stop::Sink)?;
+        self.rows += 1;
         Ok(())
     }
 
@@ -217,11 +310,13 @@ where
 ///
 /// The state `x = (q, q̇)` follows `ẋ = (q̇, M(q)⁻¹ (τ(t, q, q̇) − C − G − D))`, integrated with
 /// [`Method::Rk4`], [`Method::Dopri5`] (outputs from its dense output) or
-/// [`Method::Dopri5Fixed`]. Nothing is allocated per step except the recorded rows.
+/// [`Method::Dopri5Fixed`]. Nothing is allocated per step except the recorded rows. The rows
+/// are collected in memory; [`simulate_into`] streams them instead.
 ///
 /// # Errors
 ///
-/// * [`SimError::Options`] for invalid options or a non-finite initial state;
+/// * [`SimError::Options`] for invalid options, a non-finite initial state, or
+///   [`MAX_COLLECTED_ROWS`](crate::MAX_COLLECTED_ROWS) or more output rows;
 /// * [`SimError::Failed`] when the simulation blows up: forward dynamics fails (a NaN or
 ///   infinite state or torque, a mass matrix that is not positive definite), a state is not
 ///   finite, the adaptive step underflows, or [`SimOptions::max_steps`] is exceeded. The
@@ -237,13 +332,55 @@ where
     A: ArmDynamics<f64, N>,
     I: TorqueInput<f64, N>,
 {
-    let times = options.output_times()?;
+    let times = options.times()?;
+    options.check_collected(&times)?;
+    let mut samples = Vec::with_capacity(times.len() as usize);
+    match simulate_into(arm, input, q0, qd0, options, &mut samples) {
+        Ok(run) => Ok(Trajectory {
+            samples,
+            stats: run.stats,
+            output_evaluations: run.output_evaluations,
+        }),
+        Err(StreamError::Sim(SimError::Failed(mut failure))) => {
+            failure.partial.samples = samples;
+            Err(SimError::Failed(failure))
+        }
+        Err(StreamError::Sim(e)) => Err(e),
+        Err(StreamError::Sink { error, .. }) => match error {},
+    }
+}
+
+/// [`simulate`] with every row given to `sink` as soon as it is computed, in time order,
+/// instead of collected: memory does not depend on the number of rows, and the output grid
+/// `t0 + k · dt` is computed on demand (up to 2⁵³ rows).
+///
+/// # Errors
+///
+/// * [`StreamError::Sim`] as [`simulate`] fails (but without a bound on the number of rows);
+///   the [`Failure`] counts the rows given to the sink and keeps none;
+/// * [`StreamError::Sink`] when the sink refuses a row: the run stops there.
+pub fn simulate_into<A, I, S, const N: usize>(
+    arm: &A,
+    input: &I,
+    q0: &SVector<f64, N>,
+    qd0: &SVector<f64, N>,
+    options: &SimOptions<'_>,
+    sink: S,
+) -> Result<Run, StreamError<N, S::Error>>
+where
+    A: ArmDynamics<f64, N>,
+    I: TorqueInput<f64, N>,
+    S: SampleSink<N>,
+{
+    let options_error = |e: OptionsError| StreamError::Sim(SimError::Options(e));
+    let times = options.times().map_err(options_error)?;
     let x0 = SMatrix::<f64, N, 2>::from_columns(&[*q0, *qd0]);
-    let system = ArmSystem { arm, input };
+    let system = Recording(ArmSystem { arm, input }, core::marker::PhantomData);
     let mut recorder = Recorder {
         arm,
         input,
-        samples: Vec::with_capacity(times.len()),
+        sink,
+        rows: 0,
         evaluations: 0,
         t0: options.t0,
         span: options.t_end - options.t0,
@@ -253,7 +390,7 @@ where
     let mut stats = Stats::default();
     let (t0, t_end) = (options.t0, options.t_end);
     let result = match options.method {
-        Method::Rk4 { dt } => ode::integrate_fixed(
+        Method::Rk4 { dt } => ode::integrate_fixed_at(
             &system,
             FixedScheme::Rk4,
             t0,
@@ -265,7 +402,7 @@ where
             &mut recorder,
             &mut stats,
         ),
-        Method::Dopri5Fixed { dt } => ode::integrate_fixed(
+        Method::Dopri5Fixed { dt } => ode::integrate_fixed_at(
             &system,
             FixedScheme::Dopri5,
             t0,
@@ -295,7 +432,7 @@ where
                 beta: c.beta,
                 max_steps: options.max_steps,
             };
-            ode::integrate_dopri5(
+            ode::integrate_dopri5_at(
                 &system,
                 &params,
                 t0,
@@ -307,8 +444,9 @@ where
             )
         }
     };
+    let rows = recorder.rows;
     let partial = Trajectory {
-        samples: recorder.samples,
+        samples: Vec::new(),
         stats,
         output_evaluations: recorder.evaluations,
     };
@@ -317,21 +455,35 @@ where
             if let Some(progress) = options.progress {
                 progress(1.0);
             }
-            return Ok(partial);
+            return Ok(Run {
+                stats,
+                output_evaluations: recorder.evaluations,
+                rows,
+            });
         }
-        Err(OdeError::Options(e)) => return Err(SimError::Options(e)),
-        Err(OdeError::Rhs { t, x, source }) => (t, x, FailureReason::Dynamics(source)),
+        Err(OdeError::Options(e)) => return Err(options_error(e)),
+        Err(OdeError::Rhs {
+            t,
+            source: Stop::Sink(error),
+            ..
+        }) => return Err(StreamError::Sink { t, rows, error }),
+        Err(OdeError::Rhs {
+            t,
+            x,
+            source: Stop::Dynamics(source),
+        }) => (t, x, FailureReason::Dynamics(source)),
         Err(OdeError::NonFiniteState { t, x }) => (t, x, FailureReason::NonFiniteState),
         Err(OdeError::StepSizeUnderflow { t, x, h }) => {
             (t, x, FailureReason::StepSizeUnderflow { h })
         }
         Err(OdeError::TooManySteps { t, x, max }) => (t, x, FailureReason::TooManySteps { max }),
     };
-    Err(SimError::Failed(Box::new(Failure {
+    Err(StreamError::Sim(SimError::Failed(Box::new(Failure {
         t,
         q: x.column(0).into_owned(),
         qd: x.column(1).into_owned(),
         reason,
         partial,
-    })))
+        rows,
+    }))))
 }

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use thiserror::Error;
 
-use crate::simulate::{Sample, Trajectory};
+use crate::simulate::{Sample, SampleSink, Trajectory};
 
 /// Why writing a CSV failed.
 #[derive(Debug, Error)]
@@ -170,14 +170,91 @@ pub fn header(n: usize) -> Vec<String> {
     names
 }
 
-/// The cells of one trajectory row, in [`header`] order.
-fn row_values<const N: usize>(s: &Sample<N>) -> impl Iterator<Item = f64> + '_ {
-    core::iter::once(s.t)
-        .chain(s.q.iter().copied())
-        .chain(s.qd.iter().copied())
-        .chain(s.qdd.iter().copied())
-        .chain(s.tau.iter().copied())
-        .chain([s.kinetic, s.potential, s.total, s.hand.x, s.hand.y])
+impl<const N: usize> Sample<N> {
+    /// The row's values in [`header`] order: `t, q, q̇, q̈, τ, kinetic, potential, total,
+    /// hand_x, hand_y`.
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        core::iter::once(self.t)
+            .chain(self.q.iter().copied())
+            .chain(self.qd.iter().copied())
+            .chain(self.qdd.iter().copied())
+            .chain(self.tau.iter().copied())
+            .chain([
+                self.kinetic,
+                self.potential,
+                self.total,
+                self.hand.x,
+                self.hand.y,
+            ])
+    }
+}
+
+/// Writes trajectory rows as CSV one at a time, as a [`SampleSink`]: the [`header`] when
+/// created, then one line per pushed sample. Allocates nothing per row.
+pub struct CsvRows<W: Write, const N: usize> {
+    writer: csv::Writer<W>,
+    buffer: ryu::Buffer,
+    file: String,
+    rows: u64,
+}
+
+impl<W: Write, const N: usize> CsvRows<W, N> {
+    /// Starts the CSV on `writer` (the header line); `file` names the destination in errors.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError`] if writing the header fails.
+    pub fn new(writer: W, file: &str) -> Result<Self, WriteError> {
+        let mut writer = csv::Writer::from_writer(writer);
+        writer
+            .write_record(header(N))
+            .map_err(|source| WriteError::Csv {
+                file: file.to_string(),
+                source,
+            })?;
+        Ok(CsvRows {
+            writer,
+            buffer: ryu::Buffer::new(),
+            file: file.to_string(),
+            rows: 0,
+        })
+    }
+
+    /// The rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flushes the rows and returns the writer.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError`] if flushing fails.
+    pub fn finish(self) -> Result<W, WriteError> {
+        let file = self.file;
+        self.writer.into_inner().map_err(|e| WriteError::Io {
+            file,
+            source: e.into_error(),
+        })
+    }
+}
+
+impl<W: Write, const N: usize> SampleSink<N> for CsvRows<W, N> {
+    type Error = WriteError;
+    fn push(&mut self, sample: &Sample<N>) -> Result<(), WriteError> {
+        let csv_err = |source| WriteError::Csv {
+            file: self.file.clone(),
+            source,
+        };
+        for v in sample.values() {
+            self.writer
+                .write_field(format_f64(&mut self.buffer, v))
+                .map_err(csv_err)?;
+        }
+        self.writer.write_record(None::<&[u8]>).map_err(csv_err)?;
+        self.rows += 1;
+        Ok(())
+    }
 }
 
 /// Writes the samples as CSV with the trajectory [`header`]; `file` names the destination in
@@ -191,26 +268,11 @@ pub fn write_samples<W: Write, const N: usize>(
     writer: W,
     file: &str,
 ) -> Result<(), WriteError> {
-    let csv_err = |source| WriteError::Csv {
-        file: file.to_string(),
-        source,
-    };
-    let mut w = csv::Writer::from_writer(writer);
-    w.write_record(header(N)).map_err(csv_err)?;
-    let mut buffers: Vec<ryu::Buffer> = Vec::new();
-    buffers.resize_with(1 + 4 * N + 5, ryu::Buffer::new);
+    let mut rows = CsvRows::<W, N>::new(writer, file)?;
     for s in samples {
-        let cells: Vec<&str> = buffers
-            .iter_mut()
-            .zip(row_values(s))
-            .map(|(b, v)| format_f64(b, v))
-            .collect();
-        w.write_record(&cells).map_err(csv_err)?;
+        rows.push(s)?;
     }
-    w.flush().map_err(|source| WriteError::Io {
-        file: file.to_string(),
-        source,
-    })
+    rows.finish().map(|_| ())
 }
 
 /// The shortest decimal that reads back to `v` (`NaN`, `inf`, `-inf` for non-finite values).
