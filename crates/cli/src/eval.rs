@@ -7,6 +7,7 @@ use armdyn_symbolic::derive::Evaluation;
 use serde::Deserialize;
 
 use crate::failure::{self, EXIT_FAILED, Failure};
+use crate::units::{self, Quantity};
 
 /// The shape of an input line, for messages.
 const SHAPE: &str = r#"{"q": [...], "qd": [...], "qdd": [...]}"#;
@@ -53,7 +54,7 @@ pub fn run(dynamics: &Dynamics, input: impl Read, output: impl Write) -> Result<
             }
             Err(message) => {
                 failed += 1;
-                failure::error(&format!("line {number}: {message}"));
+                failure::error(&format!("line {number}, {message}"));
             }
         }
     }
@@ -66,27 +67,60 @@ pub fn run(dynamics: &Dynamics, input: impl Read, output: impl Write) -> Result<
     Ok(())
 }
 
-/// The JSON answer to one input line, `None` for a blank line, or what is wrong with it.
+/// The JSON answer to one input line, `None` for a blank line, or what is wrong with it and
+/// at which 1-based column (in characters) of the line.
 fn answer(dynamics: &Dynamics, line: &[u8]) -> Result<Option<String>, String> {
-    let line = std::str::from_utf8(line).map_err(|e| format!("not UTF-8 text: {e}"))?;
+    let line = match std::str::from_utf8(line) {
+        Ok(line) => line,
+        Err(e) => {
+            let valid = std::str::from_utf8(&line[..e.valid_up_to()]).unwrap_or_default();
+            return Err(format!(
+                "column {}: not UTF-8 text: {e}",
+                valid.chars().count() + 1
+            ));
+        }
+    };
     let line = line.trim_end_matches(['\n', '\r']);
     if line.trim().is_empty() {
         return Ok(None);
     }
     // serde would also read a struct from an array; only an object is a state.
-    if !line.trim_start().starts_with('{') {
-        return Err(format!("expected a JSON object {SHAPE}"));
+    let first = line.len() - line.trim_start().len();
+    if !line[first..].starts_with('{') {
+        return Err(format!(
+            "column {}: expected a JSON object {SHAPE}",
+            column_of(line, first)
+        ));
     }
     let state: State = serde_json::from_str(line).map_err(|e| describe(&e))?;
+    // The key of a vector, for its column; keys spelled with escapes fall back to column 1.
+    let at = |name: &str| column_of(line, line.find(&format!("\"{name}\"")).unwrap_or(0));
+    // An angle beyond the bound has lost its fraction of a turn to rounding. (Rates and
+    // accelerations may be as large as the result stays finite.)
+    if let Some((bound, unit)) = Quantity::Angle.bound()
+        && let Some(i) = state.q.iter().position(|v| !(v.abs() <= bound))
+    {
+        return Err(format!(
+            "column {}: `q`[{i}] = {} is beyond ±{} {unit}, the largest angle accepted",
+            at("q"),
+            units::sig(state.q[i]),
+            units::sig(bound)
+        ));
+    }
     let evaluation = dynamics
         .evaluate(&state.q, &state.qd, &state.qdd)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| format!("column {}: {e}", at(e.name)))?;
     if !is_finite(&evaluation) {
-        return Err("the result is not finite (an input value is too large)".to_string());
+        return Err("column 1: the result is not finite (an input value is too large)".to_string());
     }
     serde_json::to_string(&evaluation)
         .map(Some)
         .map_err(|e| e.to_string())
+}
+
+/// The 1-based column, in characters, of byte offset `at` of `line`.
+fn column_of(line: &str, at: usize) -> usize {
+    line[..at.min(line.len())].chars().count() + 1
 }
 
 /// A JSON error with its column (the line number is the input's, given by the caller).
@@ -98,11 +132,7 @@ fn describe(e: &serde_json::Error) -> String {
         serde_json::error::Category::Syntax | serde_json::error::Category::Eof => "invalid JSON: ",
         _ => "",
     };
-    if e.column() > 0 {
-        format!("{what}{message} (column {})", e.column())
-    } else {
-        format!("{what}{message}")
-    }
+    format!("column {}: {what}{message}", e.column().max(1))
 }
 
 fn is_finite(e: &Evaluation) -> bool {

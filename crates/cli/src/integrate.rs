@@ -6,12 +6,12 @@ use std::time::{Duration, Instant};
 
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDynamics, TorqueInput};
-use armdyn_sim::{Method, SimError, SimOptions, Trajectory, simulate};
+use armdyn_sim::{Method, Run, SampleSink, SimError, SimOptions, StreamError, simulate_into};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::failure::Failure;
-use crate::rows;
+use crate::rows::{self, RowError, RowLimit, RowStats, RowWriter};
 use crate::units::{self, Quantity};
 
 /// The integration methods.
@@ -130,9 +130,24 @@ pub fn describe(method: &Method) -> String {
 /// How long a run must take before the progress bar appears.
 const QUIET_FOR: Duration = Duration::from_millis(400);
 
+/// The number of rows of a run over `[0, t_end]` every `output_dt`, checked against
+/// `--max-rows` before any work.
+pub fn check_rows(
+    limit: &RowLimit,
+    method: Method,
+    t_end: f64,
+    output_dt: f64,
+) -> Result<(), Failure> {
+    let rows = SimOptions::new(method, t_end, output_dt)
+        .output_count()
+        .map_err(|e| Failure::input(format!("--t-end/--dt: {e}")))?;
+    limit.check(rows, t_end, output_dt)
+}
+
 /// Simulates with a progress bar on standard error when it is a terminal and the run takes
-/// longer than a moment; quiet otherwise.
-pub fn run<A, I, const N: usize>(
+/// longer than a moment; quiet otherwise. Each row goes to `sink` as it is computed.
+#[allow(clippy::too_many_arguments)]
+pub fn run<A, I, S, const N: usize>(
     arm: &A,
     input: &I,
     q0: &SVector<f64, N>,
@@ -140,10 +155,12 @@ pub fn run<A, I, const N: usize>(
     method: Method,
     t_end: f64,
     output_dt: f64,
-) -> Result<Trajectory<N>, SimError<N>>
+    sink: S,
+) -> Result<Run, StreamError<N, S::Error>>
 where
     A: ArmDynamics<f64, N>,
     I: TorqueInput<f64, N>,
+    S: SampleSink<N>,
 {
     let start = Instant::now();
     let terminal = std::io::stderr().is_terminal();
@@ -164,23 +181,29 @@ where
         bar.set_position((fraction * 1000.0).round() as u64);
     };
     let options = SimOptions::new(method, t_end, output_dt).with_progress(&progress);
-    let result = simulate(arm, input, q0, qd0, &options);
+    let result = simulate_into(arm, input, q0, qd0, &options, sink);
     if let Some(bar) = bar.get() {
         bar.finish_and_clear();
     }
     result
 }
 
+/// In a free run (no torque, no damping), an energy drift `max |E(t) − E(0)|` beyond this
+/// fraction of the energy scale `max(|E(0)|, T(0) + |U(0)|)` is reported as a warning: the
+/// integration is not accurate.
+pub const DRIFT_WARNING: f64 = 1e-3;
+
 /// The one-line summary of a finished simulation: work done and energy behaviour.
 /// `conservative`: no torque and no damping act, so the energy should stay constant.
 pub fn summary<const N: usize>(
     what: &str,
-    trajectory: &Trajectory<N>,
+    run: &Run,
+    rows: &RowStats<N>,
     method: &Method,
     conservative: bool,
 ) -> String {
-    let s = &trajectory.stats;
-    let (Some(first), Some(last)) = (trajectory.samples.first(), trajectory.last()) else {
+    let s = &run.stats;
+    let (Some(first), Some(last)) = (rows.first, rows.last) else {
         return format!("{what}: no rows");
     };
     let rejected = if s.rejected > 0 {
@@ -190,11 +213,7 @@ pub fn summary<const N: usize>(
     };
     let e0 = first.total;
     let energy = if conservative {
-        let drift = trajectory
-            .samples
-            .iter()
-            .map(|r| (r.total - e0).abs())
-            .fold(0.0, f64::max);
+        let drift = rows.drift;
         let relative = if e0.abs() > 0.0 {
             format!(
                 " ({} of the initial {} J)",
@@ -219,34 +238,57 @@ pub fn summary<const N: usize>(
         units::time(last.t),
         describe(method),
         s.accepted,
-        s.rhs_evaluations + trajectory.output_evaluations,
-        trajectory.samples.len()
+        s.rhs_evaluations + run.output_evaluations,
+        rows.rows
     )
 }
 
-/// Writes the rows of a simulation and reports it: the summary line on success; on a blow-up
-/// the rows recorded before it, and an error naming the time and state.
+/// The warning for a free run whose energy drifted by more than [`DRIFT_WARNING`] of its
+/// scale, if it did.
+pub fn drift_warning<const N: usize>(rows: &RowStats<N>) -> Option<String> {
+    let first = rows.first?;
+    let scale = first.total.abs().max(first.kinetic + first.potential.abs());
+    (rows.drift > DRIFT_WARNING * scale).then(|| {
+        format!(
+            "the energy of this free run (no torque, no damping) drifted by {} J, more than {:e} \
+             of its scale {} J: the integration is not accurate; tighten --rtol/--atol (dopri5) \
+             or shorten --step",
+            units::sig(rows.drift),
+            DRIFT_WARNING,
+            units::sig(scale)
+        )
+    })
+}
+
+/// Ends a simulation whose rows went to `writer`: on success, flushes them and reports the
+/// summary line (and a warning when a free run's energy drifted); on a blow-up or a
+/// non-finite value, keeps the rows before and fails naming the time and state, or the row
+/// and column.
 pub fn finish<const N: usize>(
     what: &str,
-    result: Result<Trajectory<N>, SimError<N>>,
-    output: Option<&std::path::Path>,
+    result: Result<Run, StreamError<N, RowError>>,
+    writer: RowWriter<N>,
     method: &Method,
     conservative: bool,
-) -> Result<Trajectory<N>, Failure> {
+) -> Result<RowStats<N>, Failure> {
     match result {
-        Ok(trajectory) => {
-            rows::write(&trajectory.samples, output)?;
-            rows::note(&summary(what, &trajectory, method, conservative));
-            Ok(trajectory)
+        Ok(run) => {
+            let rows = writer.finish()?;
+            rows::note(&summary(what, &run, &rows, method, conservative));
+            if conservative && let Some(warning) = drift_warning(&rows) {
+                rows::warning(&warning);
+            }
+            Ok(rows)
         }
-        Err(SimError::Options(e)) => Err(Failure::input(e.to_string())),
-        Err(SimError::Failed(failure)) => {
-            let rows_written = failure.partial.samples.len();
-            rows::write(&failure.partial.samples, output)?;
+        Err(StreamError::Sim(SimError::Options(e))) => Err(Failure::input(e.to_string())),
+        Err(StreamError::Sim(SimError::Failed(failure))) => {
+            let destination = writer.destination().to_string();
+            writer.finish()?;
             Err(Failure::failed(format!(
-                "{what}: {failure}\nthe {rows_written} rows before the failure were written to {}",
-                rows::destination(output)
+                "{what}: {failure}\nthe {} rows before the failure were written to {destination}",
+                failure.rows
             )))
         }
+        Err(StreamError::Sink { error, .. }) => Err(writer.stop(error, what)),
     }
 }

@@ -13,6 +13,7 @@ use crate::failure::Failure;
 use crate::plan::{self, PlanArgs, PlanOutputArgs};
 use crate::rows;
 use crate::shipped;
+use crate::units::{self, Quantity};
 
 /// Where q̇ and q̈ of a recorded motion come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -95,6 +96,20 @@ fn recorded<A: ArmDynamics<f64, N>, const N: usize>(
     })?;
     let t = table.t();
     let q = columns::<N>(&table, "q")?;
+    if let Some((bound, unit)) = Quantity::Angle.bound() {
+        for (i, column) in q.iter().enumerate() {
+            if let Some(r) = column.iter().position(|v| !(v.abs() <= bound)) {
+                let line = table.lines().get(r).copied().unwrap_or(0);
+                return Err(Failure::input(format!(
+                    "{}:{line}: q{} = {} is beyond ±{} {unit}, the largest angle accepted",
+                    table.file(),
+                    i + 1,
+                    units::sig(column[r]),
+                    units::sig(bound)
+                )));
+            }
+        }
+    }
     let at = |cols: &[&[f64]], r: usize| SVector::<f64, N>::from_fn(|i, _| cols[i][r]);
     match derivatives {
         DerivativesArg::Numeric => {
@@ -136,10 +151,10 @@ impl Task for InverseCommand {
                     ));
                 }
                 let rows = recorded::<A, N>(&arm, path, self.derivatives, info)?;
-                rows::write(&rows, self.out.output.as_deref())?;
+                let what = format!("inverse dynamics of {}", info.name);
+                rows::write(&rows, self.out.output.as_deref(), &what)?;
                 rows::note(&format!(
-                    "inverse dynamics of {}: {} rows of {}",
-                    info.name,
+                    "{what}: {} rows of {}",
                     rows.len(),
                     path.display()
                 ));

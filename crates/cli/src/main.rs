@@ -106,7 +106,8 @@ enum Command {
                       \"G\": [...], \"damping\": [...], \"tau\": [...]}, with \
                       τ = M·q̈ + C + G + D in N·m and the model's parameter values. Numbers are \
                       written with full double precision (shortest round-trip form). Blank lines \
-                      are skipped. A bad line is reported on stderr as `line N: ...` and the \
+                      are skipped. A bad line is reported on stderr as `line N, column C: ...` \
+                      (angles beyond ±10⁶ rad are refused) and the \
                       other lines are still answered; the exit status is then 1. Without a \
                       Symbolica licence, Symbolica shows its licence banner on standard error; \
                       standard output holds only the answers.",
@@ -161,10 +162,14 @@ enum Command {
                       and `armdyn simulate two_link --q0 180deg,1deg --t-end 10 --dt 0.01`. A \
                       one-line summary (steps, evaluations, energy drift) goes to standard \
                       error, and a progress bar when standard error is a terminal and the run \
-                      takes a while. If the simulation blows up (a state or acceleration that \
-                      is not finite, a step size that underflows), the rows computed before \
-                      are still written and the command fails with exit status 1, naming the \
-                      time and state.",
+                      takes a while. Rows are written as they are computed, so memory does not \
+                      grow with the run; --max-rows (default 10⁷) bounds the output and is \
+                      checked before the run starts. If the simulation blows up (a state or \
+                      acceleration that is not finite, a step size that underflows), the rows \
+                      computed before are still written and the command fails with exit status \
+                      1, naming the time and state; so does any value that is not finite, \
+                      naming its row and column. In a free run (no torque, no damping) an \
+                      energy drift beyond 10⁻³ of the initial energy is reported as a warning.",
         after_long_help = MOTION
     )]
     Simulate(simulate::SimulateArgs),

@@ -221,7 +221,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         .iter()
         .map(|s| rows::sample(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
         .collect();
-    rows::write(&out, args.output.as_deref())?;
+    rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
 
     if let Some(path) = &args.compare {
         let mut all = Vec::new();

@@ -14,7 +14,7 @@ use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
-use crate::rows;
+use crate::rows::{self, RowLimit};
 use crate::shipped;
 use crate::simulate::joint_vector;
 use crate::units::{self, Quantity};
@@ -388,40 +388,31 @@ where
     Ok(Reference::Joint(path(args, from, to, &space)?))
 }
 
-/// The output times `0, dt, 2·dt, …, t_end` (as the simulator records them).
-pub fn times(t_end: f64, dt: f64) -> Result<Vec<f64>, Failure> {
-    SimOptions::new(Method::Rk4 { dt }, t_end, dt)
-        .output_times()
-        .map_err(|e| Failure::input(format!("--t-end/--dt: {e}")))
-}
-
-/// The rows of a reference with the torques it takes (inverse dynamics with the reference's
-/// exact derivatives).
-pub fn reference_rows<A, const N: usize>(
+/// The row of a reference at `t` with the torques it takes (inverse dynamics with the
+/// reference's exact derivatives).
+pub fn reference_row<A, const N: usize>(
     arm: &A,
     reference: &Reference<A, N>,
-    times: &[f64],
-) -> Result<Vec<armdyn_sim::Sample<N>>, Failure>
+    t: f64,
+) -> Result<armdyn_sim::Sample<N>, Failure>
 where
     A: ArmDynamics<f64, N>,
 {
-    times
-        .iter()
-        .map(|&t| {
-            let s = reference
-                .try_sample(t)
-                .map_err(|e| Failure::input(format!("the hand path cannot be followed: {e}")))?;
-            let tau = arm.inverse_dynamics(&s.position, &s.velocity, &s.acceleration);
-            Ok(rows::sample(
-                arm,
-                t,
-                s.position,
-                s.velocity,
-                s.acceleration,
-                tau,
-            ))
-        })
-        .collect()
+    let s = reference.try_sample(t).map_err(|e| {
+        Failure::input(format!(
+            "the hand path cannot be followed at t = {} s: {e}",
+            units::time(t)
+        ))
+    })?;
+    let tau = arm.inverse_dynamics(&s.position, &s.velocity, &s.acceleration);
+    Ok(rows::sample(
+        arm,
+        t,
+        s.position,
+        s.velocity,
+        s.acceleration,
+        tau,
+    ))
 }
 
 /// `--dt`, `--t-end` and `-o` of `plan`.
@@ -436,6 +427,8 @@ pub struct PlanOutputArgs {
     /// Write the CSV to this file instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub limit: RowLimit,
 }
 
 impl PlanOutputArgs {
@@ -487,18 +480,26 @@ where
 {
     let duration = reference.duration();
     let (t_end, dt) = out.parse(duration)?;
-    let rows = reference_rows(arm, reference, &times(t_end, dt)?)?;
-    rows::write(&rows, out.output.as_deref())?;
-    let peak = rows
-        .iter()
-        .flat_map(|r| r.tau.iter().map(|v| v.abs()))
-        .fold(0.0, f64::max);
+    let grid = SimOptions::new(Method::Rk4 { dt }, t_end, dt);
+    let count = grid
+        .output_count()
+        .map_err(|e| Failure::input(format!("--t-end/--dt: {e}")))?;
+    out.limit.check(count, t_end, dt)?;
+    let times = grid
+        .output_time_iter()
+        .map_err(|e| Failure::input(format!("--t-end/--dt: {e}")))?;
+    let what = format!("planned {}", info.name);
+    let rows = rows::write_each(
+        times,
+        |t| reference_row(arm, reference, t),
+        out.output.as_deref(),
+        &what,
+    )?;
     rows::note(&format!(
-        "planned {}: {} s, {} rows, largest torque {} N·m",
-        info.name,
+        "{what}: {} s, {} rows, largest torque {} N·m",
         units::sig(duration),
-        rows.len(),
-        units::sig(peak)
+        rows.rows,
+        units::sig(rows.peak_torque)
     ));
     Ok(())
 }

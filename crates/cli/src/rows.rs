@@ -5,9 +5,11 @@ use std::path::Path;
 
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_sim::{Sample, WriteError, write_samples};
+use armdyn_sim::{CsvRows, Sample, SampleSink, WriteError, header};
+use clap::Args;
 
 use crate::failure::Failure;
+use crate::units;
 
 /// The row of a motion `(t, q, q̇, q̈)` under the torques `τ`, with the arm's energies and hand
 /// position.
@@ -34,22 +36,230 @@ pub fn sample<A: ArmDynamics<f64, N>, const N: usize>(
     }
 }
 
-/// Writes `samples` as CSV to `output`, or to standard output when it is `None`.
-pub fn write<const N: usize>(samples: &[Sample<N>], output: Option<&Path>) -> Result<(), Failure> {
-    match output {
-        Some(path) => {
-            let name = path.display().to_string();
-            let file = std::fs::File::create(path)
-                .map_err(|e| Failure::failed(format!("cannot create {name}: {e}")))?;
-            write_samples(samples, io::BufWriter::new(file), &name).map_err(write_failure)
+/// The default of `--max-rows`: 10⁷ rows, about 2.5 GB of CSV for a two-link arm.
+pub const DEFAULT_MAX_ROWS: u64 = 10_000_000;
+
+/// `--max-rows`: the bound on a motion's rows, checked before any work.
+#[derive(Args, Debug, Clone)]
+pub struct RowLimit {
+    /// The most CSV rows the command may write (the default, 10⁷ rows, is about 2.5 GB of CSV
+    /// for a two-link arm). Rows are written as they are computed, so memory does not grow
+    /// with the length of the run; this bounds the output's size.
+    #[arg(long, value_name = "ROWS", default_value_t = DEFAULT_MAX_ROWS)]
+    pub max_rows: u64,
+}
+
+impl RowLimit {
+    /// An error naming `--max-rows` when the `rows` of a run over `[0, t_end]` every `dt`
+    /// exceed the limit.
+    pub fn check(&self, rows: u64, t_end: f64, dt: f64) -> Result<(), Failure> {
+        if rows <= self.max_rows {
+            return Ok(());
         }
-        None => {
-            let stdout = io::stdout();
-            let mut out = io::BufWriter::new(stdout.lock());
-            write_samples(samples, &mut out, "standard output").map_err(write_failure)?;
-            out.flush().map_err(Failure::output)
+        let short = |v: f64| {
+            if (1e-3..1e9).contains(&v.abs()) {
+                format!("{v}")
+            } else {
+                format!("{v:e}")
+            }
+        };
+        Err(Failure::input(format!(
+            "{rows} rows (over {} s every {} s) are more than --max-rows {}; raise --max-rows \
+             or --dt",
+            short(t_end),
+            short(dt),
+            self.max_rows
+        )))
+    }
+}
+
+/// Why a row was not written.
+#[derive(Debug)]
+pub enum RowError {
+    /// A value is NaN or infinite: the row and everything after it are left out.
+    NonFinite {
+        /// The row's 1-based number (the CSV line is one more, after the header).
+        row: u64,
+        /// The row's time.
+        t: f64,
+        /// The column's name.
+        column: String,
+        /// The value.
+        value: f64,
+    },
+    /// Writing failed.
+    Write(Failure),
+}
+
+impl RowError {
+    /// The failure for a run `what` whose rows went to `destination`: a non-finite value says
+    /// where it first appeared and how many rows before it were kept.
+    pub fn failure(self, what: &str, destination: &str) -> Failure {
+        match self {
+            RowError::Write(f) => f,
+            RowError::NonFinite {
+                row,
+                t,
+                column,
+                value,
+            } => Failure::failed(format!(
+                "{what}: {column} = {value} is not finite at t = {} s (row {row}, line {} of the \
+                 CSV); the {} rows before it were written to {destination}",
+                units::time(t),
+                row + 1,
+                row - 1
+            )),
         }
     }
+}
+
+/// What a motion's rows come to, kept while they are written: first and last rows, the
+/// largest energy drift and the largest torque.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RowStats<const N: usize> {
+    /// Rows written.
+    pub rows: u64,
+    /// The first row.
+    pub first: Option<Sample<N>>,
+    /// The last row.
+    pub last: Option<Sample<N>>,
+    /// `max |E(t) − E(0)|` over the rows.
+    pub drift: f64,
+    /// The largest `|τᵢ|`.
+    pub peak_torque: f64,
+}
+
+impl<const N: usize> RowStats<N> {
+    fn add(&mut self, s: &Sample<N>) {
+        self.rows += 1;
+        let e0 = self.first.get_or_insert(*s).total;
+        self.drift = self.drift.max((s.total - e0).abs());
+        self.peak_torque = s.tau.iter().fold(self.peak_torque, |m, v| m.max(v.abs()));
+        self.last = Some(*s);
+    }
+}
+
+/// Writes a motion's rows as CSV to a file or standard output as they come (buffered), after
+/// checking that every value is finite; keeps [`RowStats`].
+pub struct RowWriter<const N: usize> {
+    csv: CsvRows<Box<dyn Write>, N>,
+    names: Vec<String>,
+    destination: String,
+    stats: RowStats<N>,
+}
+
+impl<const N: usize> RowWriter<N> {
+    /// Starts the CSV (header line) in `output`, or on standard output when it is `None`.
+    pub fn create(output: Option<&Path>) -> Result<Self, Failure> {
+        let destination = destination(output);
+        let writer: Box<dyn Write> = match output {
+            Some(path) => {
+                let file = std::fs::File::create(path)
+                    .map_err(|e| Failure::failed(format!("cannot create {destination}: {e}")))?;
+                Box::new(io::BufWriter::new(file))
+            }
+            None => Box::new(io::BufWriter::new(io::stdout().lock())),
+        };
+        let csv = CsvRows::new(writer, &destination).map_err(write_failure)?;
+        Ok(RowWriter {
+            csv,
+            names: header(N),
+            destination,
+            stats: RowStats::default(),
+        })
+    }
+
+    /// Where the rows go, for messages.
+    pub fn destination(&self) -> &str {
+        &self.destination
+    }
+
+    /// Flushes the rows; returns their statistics.
+    pub fn finish(self) -> Result<RowStats<N>, Failure> {
+        let mut writer = self.csv.finish().map_err(write_failure)?;
+        writer.flush().map_err(|e| {
+            if e.kind() == io::ErrorKind::BrokenPipe {
+                Failure::BrokenPipe
+            } else {
+                Failure::failed(format!("cannot write {}: {e}", self.destination))
+            }
+        })?;
+        Ok(self.stats)
+    }
+}
+
+impl<const N: usize> SampleSink<N> for RowWriter<N> {
+    type Error = RowError;
+    fn push(&mut self, sample: &Sample<N>) -> Result<(), RowError> {
+        if let Some((i, value)) = sample.values().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(RowError::NonFinite {
+                row: self.stats.rows + 1,
+                t: sample.t,
+                column: self.names[i].clone(),
+                value,
+            });
+        }
+        self.csv
+            .push(sample)
+            .map_err(|e| RowError::Write(write_failure(e)))?;
+        self.stats.add(sample);
+        Ok(())
+    }
+}
+
+impl<const N: usize> RowWriter<N> {
+    /// Ends the rows after `error` in a run `what`: a write error as it is; otherwise the rows
+    /// so far are flushed and the error says where it happened.
+    pub fn stop(self, error: RowError, what: &str) -> Failure {
+        if let RowError::Write(f) = error {
+            return f;
+        }
+        let destination = self.destination.clone();
+        match self.finish() {
+            Ok(_) => error.failure(what, &destination),
+            Err(f) => f,
+        }
+    }
+}
+
+/// Writes `samples` as CSV to `output`, or to standard output when it is `None`; a value that
+/// is not finite ends the rows there with an error naming `what`, the row and the column.
+pub fn write<const N: usize>(
+    samples: &[Sample<N>],
+    output: Option<&Path>,
+    what: &str,
+) -> Result<RowStats<N>, Failure> {
+    let mut writer = RowWriter::create(output)?;
+    for s in samples {
+        if let Err(e) = writer.push(s) {
+            return Err(writer.stop(e, what));
+        }
+    }
+    writer.finish()
+}
+
+/// Writes the rows `row(t)` for each of `times` as they are computed (see [`write`]). When
+/// `row` fails, the rows before are kept and its failure is returned.
+pub fn write_each<const N: usize>(
+    times: impl Iterator<Item = f64>,
+    mut row: impl FnMut(f64) -> Result<Sample<N>, Failure>,
+    output: Option<&Path>,
+    what: &str,
+) -> Result<RowStats<N>, Failure> {
+    let mut writer = RowWriter::create(output)?;
+    for t in times {
+        let sample = match row(t) {
+            Ok(s) => s,
+            Err(failure) => {
+                writer.finish()?;
+                return Err(failure);
+            }
+        };
+        if let Err(e) = writer.push(&sample) {
+            return Err(writer.stop(e, what));
+        }
+    }
+    writer.finish()
 }
 
 fn write_failure(e: WriteError) -> Failure {
@@ -73,4 +283,9 @@ pub fn destination(output: Option<&Path>) -> String {
 /// Writes one line to standard error, prefixed with `armdyn: ` (ignoring a closed stderr).
 pub fn note(message: &str) {
     let _ = writeln!(io::stderr().lock(), "armdyn: {message}");
+}
+
+/// Writes a warning to standard error, `armdyn: warning: MESSAGE`.
+pub fn warning(message: &str) {
+    let _ = writeln!(io::stderr().lock(), "armdyn: warning: {message}");
 }

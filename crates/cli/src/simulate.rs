@@ -11,6 +11,7 @@ use clap::Args;
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
+use crate::rows::{RowLimit, RowWriter};
 use crate::shipped;
 use crate::units::{self, Quantity};
 
@@ -49,6 +50,8 @@ pub struct SimulateArgs {
     /// Write the CSV to this file instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub limit: RowLimit,
 }
 
 /// `--t-end` and `--dt`.
@@ -143,13 +146,15 @@ impl Task for SimulateArgs {
             ),
             (None, None) => Input::Constant(SVector::zeros()),
         };
+        integrate::check_rows(&self.limit, method, t_end, dt)?;
         let undamped = arm.damping(&SVector::repeat(1.0)).iter().all(|d| *d == 0.0);
         let unforced = matches!(&input, Input::Constant(tau) if tau.iter().all(|v| *v == 0.0));
-        let result = integrate::run(&arm, &input, &q0, &qd0, method, t_end, dt);
+        let mut writer = RowWriter::create(self.output.as_deref())?;
+        let result = integrate::run(&arm, &input, &q0, &qd0, method, t_end, dt, &mut writer);
         integrate::finish(
             &format!("simulated {}", info.name),
             result,
-            self.output.as_deref(),
+            writer,
             &method,
             undamped && unforced,
         )

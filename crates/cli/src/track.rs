@@ -6,14 +6,14 @@ use armdyn_control::{ComputedTorque, Gains, HandPd, JointPd};
 use armdyn_plan::Trajectory;
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDynamics, TorqueInput};
-use armdyn_sim::Trajectory as Recorded;
+use armdyn_sim::{Sample as Row, SampleSink};
 use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
 use crate::plan::{self, HandOf, PlanArgs, Reference};
-use crate::rows;
+use crate::rows::{self, RowError, RowLimit, RowWriter};
 use crate::shipped;
 use crate::simulate::joint_vector;
 use crate::units::{self, Quantity};
@@ -74,6 +74,8 @@ pub struct TrackCommand {
     /// Write the CSV of the actual motion to this file instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub limit: RowLimit,
 }
 
 fn gains<const D: usize>(
@@ -105,32 +107,36 @@ struct Errors {
     hand_at: f64,
 }
 
-fn errors<A, R, const N: usize>(arm: &A, reference: &R, run: &Recorded<N>) -> Errors
+/// Writes the rows and keeps the largest errors against the reference as they pass.
+struct Tracking<'a, A, R, const N: usize> {
+    writer: &'a mut RowWriter<N>,
+    arm: &'a A,
+    reference: &'a R,
+    errors: Errors,
+}
+
+impl<A, R, const N: usize> SampleSink<N> for Tracking<'_, A, R, N>
 where
     A: ArmDynamics<f64, N>,
     R: Trajectory<N>,
 {
-    let mut e = Errors {
-        joint: 0.0,
-        joint_at: 0.0,
-        joint_index: 0,
-        hand: 0.0,
-        hand_at: 0.0,
-    };
-    for s in &run.samples {
-        let d = reference.sample(s.t).position;
+    type Error = RowError;
+    fn push(&mut self, s: &Row<N>) -> Result<(), RowError> {
+        self.writer.push(s)?;
+        let e = &mut self.errors;
+        let d = self.reference.sample(s.t).position;
         for (j, (want, got)) in d.iter().zip(s.q.iter()).enumerate() {
             let err = (want - got).abs();
             if err > e.joint {
                 (e.joint, e.joint_at, e.joint_index) = (err, s.t, j);
             }
         }
-        let hand = (arm.hand_position(&d) - s.hand).norm();
+        let hand = (self.arm.hand_position(&d) - s.hand).norm();
         if hand > e.hand {
             (e.hand, e.hand_at) = (hand, s.t);
         }
+        Ok(())
     }
-    e
 }
 
 impl TrackCommand {
@@ -152,15 +158,38 @@ impl TrackCommand {
         let qd0 = joint_vector::<N>("--qd0", self.qd0.as_deref(), Quantity::Rate, info, false)?
             .unwrap_or(start.velocity);
         let method = self.integrator.method()?;
-        let result = integrate::run(&arm, controller, &q0, &qd0, method, t_end, dt);
+        integrate::check_rows(&self.limit, method, t_end, dt)?;
+        let mut writer = RowWriter::create(self.output.as_deref())?;
+        let mut tracking = Tracking {
+            writer: &mut writer,
+            arm: &arm,
+            reference,
+            errors: Errors {
+                joint: 0.0,
+                joint_at: 0.0,
+                joint_index: 0,
+                hand: 0.0,
+                hand_at: 0.0,
+            },
+        };
+        let result = integrate::run(
+            &arm,
+            controller,
+            &q0,
+            &qd0,
+            method,
+            t_end,
+            dt,
+            &mut tracking,
+        );
+        let e = tracking.errors;
         let name = self
             .controller
             .to_possible_value()
             .map(|v| v.get_name().to_owned())
             .unwrap_or_default();
         let what = format!("tracked with {name}");
-        let run = integrate::finish(&what, result, self.output.as_deref(), &method, false)?;
-        let e = errors(&arm, reference, &run);
+        integrate::finish(&what, result, writer, &method, false)?;
         rows::note(&format!(
             "max tracking error {} rad ({}°) at t = {} s (joint {}); max hand error {} m at \
              t = {} s",

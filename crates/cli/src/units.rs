@@ -54,6 +54,39 @@ impl Quantity {
         }
     }
 
+    /// The largest magnitude accepted, in SI units, with the unit's name: beyond it a value is
+    /// absurd (an angle of 10⁷ rad has lost its fraction of a turn to rounding; the products
+    /// of huge rates, torques or lengths overflow), and refusing it here says so before any
+    /// work. `None` for plain numbers (gains, tolerances), which have their own checks.
+    pub fn bound(self) -> Option<(f64, &'static str)> {
+        match self {
+            Quantity::Angle => Some((1e6, "rad")),
+            Quantity::Rate => Some((1e6, "rad/s")),
+            Quantity::Acceleration => Some((1e9, "rad/s²")),
+            Quantity::Length => Some((1e6, "m")),
+            Quantity::Speed => Some((1e6, "m/s")),
+            Quantity::LinearAcceleration => Some((1e9, "m/s²")),
+            Quantity::Torque => Some((1e9, "N·m")),
+            Quantity::Time => Some((1e9, "s")),
+            Quantity::Number => None,
+        }
+    }
+
+    /// The quantity's name, for messages.
+    fn name(self) -> &'static str {
+        match self {
+            Quantity::Angle => "angle",
+            Quantity::Rate => "rate",
+            Quantity::Acceleration => "angular acceleration",
+            Quantity::Length => "length",
+            Quantity::Speed => "speed",
+            Quantity::LinearAcceleration => "acceleration",
+            Quantity::Torque => "torque",
+            Quantity::Time => "time",
+            Quantity::Number => "number",
+        }
+    }
+
     /// What the quantity is, with examples, for messages.
     fn expected(self) -> &'static str {
         match self {
@@ -116,7 +149,17 @@ pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
     let (unit, factor) = best.unwrap_or(("", 1.0));
     let number = t[..t.len() - unit.len()].trim_end();
     match number.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v * factor),
+        Ok(v) if v.is_finite() => {
+            let si = v * factor;
+            match quantity.bound() {
+                Some((bound, unit)) if !(si.abs() <= bound) => Err(format!(
+                    "`{t}` is beyond ±{} {unit}, the largest {} accepted",
+                    sig(bound),
+                    quantity.name()
+                )),
+                _ => Ok(si),
+            }
+        }
         Ok(v) => Err(format!("`{t}` is {v}; expected a finite number")),
         Err(_) => {
             // Say which unit was not understood when the text starts like a number.
@@ -296,6 +339,21 @@ mod tests {
         );
         let e = list("--q0", "1,x", Quantity::Angle).unwrap_err();
         assert!(e.to_string().starts_with("--q0: entry 2 of `1,x`: "), "{e}");
+        assert_eq!(
+            parse_value("1e308", Quantity::Angle).unwrap_err(),
+            "`1e308` is beyond ±1.000e6 rad, the largest angle accepted"
+        );
+        assert!(
+            parse_value("-2e6rad/s", Quantity::Rate)
+                .unwrap_err()
+                .contains("beyond ±1.000e6 rad/s")
+        );
+        // The bound is in SI units: 10⁶ rad is about 5.7·10⁷ degrees.
+        assert_eq!(parse_value("1e6", Quantity::Angle), Ok(1e6));
+        assert!(parse_value("5.8e7deg", Quantity::Angle).is_err());
+        assert!(parse_value("5.7e7deg", Quantity::Angle).is_ok());
+        assert!(parse_value("2e9", Quantity::Time).is_err());
+        assert_eq!(parse_value("1e300", Quantity::Number), Ok(1e300));
         assert_eq!(size("--size", "320x240"), Ok((320, 240)));
         assert_eq!(sig(0.06631), "0.06631");
         assert_eq!(sig(3.7994), "3.799");

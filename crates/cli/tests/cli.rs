@@ -314,7 +314,7 @@ fn eval_reports_bad_lines_and_answers_the_others() {
         .assert()
         .code(1)
         .stderr(predicate::str::contains(
-            "armdyn: error: line 2: `q` has 1 entries, but the model has 2 joints",
+            "armdyn: error: line 2, column 2: `q` has 1 entries, but the model has 2 joints",
         ))
         .get_output()
         .clone();
@@ -363,9 +363,9 @@ fn eval_rejects_each_kind_of_bad_line() {
         (7, "invalid JSON"),
     ] {
         assert!(
-            stderr
-                .lines()
-                .any(|l| l.starts_with(&format!("armdyn: error: line {n}: ")) && l.contains(what)),
+            stderr.lines().any(
+                |l| l.starts_with(&format!("armdyn: error: line {n}, column ")) && l.contains(what)
+            ),
             "line {n} ({what}) not reported in:\n{stderr}"
         );
     }

@@ -1099,3 +1099,221 @@ fn a_blow_up_writes_the_rows_before_it_and_names_time_and_state() {
         assert!(csv.rows.iter().flatten().all(|v| v.is_finite()));
     }
 }
+
+#[test]
+fn the_number_of_rows_is_bounded_before_the_run_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never.csv");
+    // The issue's run: 10⁸ rows, 12 GB in memory and a 22 GB CSV before rows were streamed.
+    let e = fails(
+        &[
+            "simulate",
+            "two_link",
+            "--t-end",
+            "999999",
+            "--dt",
+            "0.01",
+            "-o",
+            path_str(&out),
+        ],
+        2,
+    );
+    contains(
+        &e,
+        " rows (over 999999 s every 0.01 s) are more than --max-rows 10000000; ",
+    );
+    contains(&e, "raise --max-rows or --dt");
+    assert!(!out.exists(), "nothing is written before the check");
+    // The flag raises (or lowers) the bound; the rows are then all written.
+    let args = ["simulate", "two_link", "--t-end", "1", "--dt", "0.001"];
+    contains(
+        &fails(&[&args[..], &["--max-rows", "1000"]].concat(), 2),
+        "1001 rows (over 1 s every 0.001 s) are more than --max-rows 1000",
+    );
+    let r = ok(&[&args[..], &["--max-rows", "1001"]].concat());
+    assert_eq!(Csv::parse(&r.stdout).rows.len(), 1001);
+    // plan and track (and inverse of a plan) are bounded the same way.
+    let plan = [
+        "--from",
+        "0,0",
+        "--to",
+        "1,1",
+        "--duration",
+        "1",
+        "--dt",
+        "0.01",
+    ];
+    for command in ["plan", "track", "inverse"] {
+        let e = fails(
+            &[&[command, "two_link"], &plan[..], &["--max-rows", "100"]].concat(),
+            2,
+        );
+        contains(
+            &e,
+            "101 rows (over 1 s every 0.01 s) are more than --max-rows 100",
+        );
+    }
+}
+
+#[test]
+fn absurd_arguments_are_refused_before_work() {
+    for (args, message) in [
+        (
+            &["simulate", "two_link", "--q0", "1e308,0"][..],
+            "--q0: entry 1 of `1e308,0`: `1e308` is beyond ±1.000e6 rad, the largest angle \
+             accepted",
+        ),
+        (
+            &["simulate", "two_link", "--qd0", "0,-1e200"][..],
+            "--qd0: entry 2 of `0,-1e200`: `-1e200` is beyond ±1.000e6 rad/s",
+        ),
+        (
+            &["simulate", "two_link", "--torque", "1e300"][..],
+            "--torque: `1e300` is beyond ±1.000e9 N·m",
+        ),
+        (
+            &[
+                "plan",
+                "two_link",
+                "--from",
+                "0,0",
+                "--to",
+                "1e308,1",
+                "--duration",
+                "1",
+            ][..],
+            "--to: entry 1 of `1e308,1`: `1e308` is beyond ±1.000e6 rad",
+        ),
+        (
+            &["simulate", "two_link", "--t-end", "1e300"][..],
+            "--t-end: `1e300` is beyond ±1.000e9 s",
+        ),
+    ] {
+        contains(&fails(args, 2), message);
+    }
+    // Huge angles in a recorded motion are named with their line.
+    let dir = tempfile::tempdir().unwrap();
+    let motion = dir.path().join("huge.csv");
+    std::fs::write(&motion, "t,q1,q2\n0,0,0\n0.1,0,0\n0.2,1e300,0\n0.3,0,0\n").unwrap();
+    contains(
+        &fails(&["inverse", "two_link", "--motion", path_str(&motion)], 2),
+        &format!(
+            "{}:4: q1 = 1.000e300 is beyond ±1.000e6 rad",
+            motion.display()
+        ),
+    );
+}
+
+#[test]
+fn a_value_that_is_not_finite_ends_the_rows_naming_its_row_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    // A plan of 10⁻¹⁶⁰ s: its accelerations (∝ 1/T²) overflow after the first row, at rest.
+    let out = dir.path().join("plan.csv");
+    let e = fails(
+        &[
+            "plan",
+            "two_link",
+            "--from",
+            "0,0",
+            "--to",
+            "1,1",
+            "--duration",
+            "1e-160",
+            "--dt",
+            "1e-161",
+            "-o",
+            path_str(&out),
+        ],
+        1,
+    );
+    contains(&e, "planned two_link_arm: ");
+    contains(&e, " is not finite at t = ");
+    contains(
+        &e,
+        "(row 2, line 3 of the CSV); the 1 rows before it were written to",
+    );
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 1);
+    assert_eq!(csv.get(0, "t"), 0.0);
+
+    // Inverse dynamics of a motion sampled 10⁻²⁰⁰ s apart: q̈ ∝ 1/h² overflows.
+    let motion = dir.path().join("tiny.csv");
+    std::fs::write(
+        &motion,
+        "t,q1,q2\n0,0,0\n1e-200,0.5,0\n2e-200,0,0\n3e-200,0.5,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("inverse.csv");
+    let e = fails(
+        &[
+            "inverse",
+            "two_link",
+            "--motion",
+            path_str(&motion),
+            "-o",
+            path_str(&out),
+        ],
+        1,
+    );
+    contains(&e, "inverse dynamics of two_link_arm: ");
+    contains(
+        &e,
+        "is not finite at t = 0 s (row 1, line 2 of the CSV); the 0 rows before",
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 1, "only the header: {text}");
+}
+
+#[test]
+fn a_free_run_whose_energy_drifts_is_warned_about() {
+    // rk4 with 0.1 s steps (and rows) on the nearly upright arm: the energy is far from
+    // conserved.
+    let r = ok(&[
+        "simulate",
+        "two_link",
+        "--q0",
+        "170deg,5deg",
+        "--method",
+        "rk4",
+        "--step",
+        "0.1",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "10",
+    ]);
+    contains(
+        &r.stderr,
+        "armdyn: warning: the energy of this free run (no torque, no damping) drifted by ",
+    );
+    contains(&r.stderr, "more than 1e-3 of its scale");
+    let csv = Csv::parse(&r.stdout);
+    let total = csv.col("total");
+    let drift = total
+        .iter()
+        .map(|e| (e - total[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(drift > 1e-3 * total[0], "drift {drift}");
+    // The default tolerances conserve it: no warning; nor when a torque acts.
+    for extra in [&[][..], &["--torque", "0.1"][..]] {
+        let r = ok(&[
+            &[
+                "simulate",
+                "two_link",
+                "--q0",
+                "170deg,5deg",
+                "--method",
+                "rk4",
+                "--step",
+                if extra.is_empty() { "0.001" } else { "0.1" },
+                "--dt",
+                "0.1",
+                "--t-end",
+                "10",
+            ][..],
+            extra,
+        ]
+        .concat());
+        assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+    }
+}

@@ -3,7 +3,7 @@
 //! simulation allocates nothing at all, however many rows it gives its sink.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::Cell;
 
 use armdyn_runtime::ZeroTorque;
 use armdyn_runtime::nalgebra::Vector2;
@@ -14,23 +14,35 @@ use armdyn_sim::{Method, Sample, SampleSink, SimOptions, simulate, simulate_into
 
 struct CountingAllocator;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    // Per thread: the test harness's own threads (output, timing) allocate too.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
 
 // SAFETY: every call is forwarded unchanged to `System`, so the `GlobalAlloc` contract holds
-// exactly as it does for `System`; counting touches only an atomic.
+// exactly as it does for `System`; counting touches only a constant-initialized thread-local
+// cell, which never allocates.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: forwarded with the caller's guarantees.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -48,9 +60,9 @@ fn allocations_of(method: Method, t_end: f64) -> (u64, u64) {
     let q0 = Vector2::new(3.0, 0.1);
     // Two rows (t0 and t_end) whatever t_end is.
     let options = SimOptions::new(method, t_end, t_end);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let traj = simulate(&arm, &ZeroTorque, &q0, &Vector2::zeros(), &options).unwrap();
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(traj.samples.len(), 2);
     (after - before, traj.stats.accepted)
 }
@@ -86,7 +98,7 @@ fn streamed_allocations(method: Method, t_end: f64) -> (u64, u64, f64) {
         drift: 0.0,
         last: None,
     };
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let run = simulate_into(
         &arm,
         &ZeroTorque,
@@ -96,7 +108,7 @@ fn streamed_allocations(method: Method, t_end: f64) -> (u64, u64, f64) {
         &mut sink,
     )
     .unwrap();
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert_eq!(run.rows, sink.rows);
     // Free motion: the energy is conserved to the integrator's accuracy.
     assert!(
@@ -107,7 +119,7 @@ fn streamed_allocations(method: Method, t_end: f64) -> (u64, u64, f64) {
     (after - before, sink.rows, sink.last.unwrap().t)
 }
 
-// One test function only: the counter is global and tests run in parallel threads.
+// One test function: the counts are per thread, and the warm-up below runs once.
 #[test]
 fn allocations_do_not_grow_with_the_number_of_steps() {
     // Warm up: the first call may meet one-time allocations of the test harness.
