@@ -98,7 +98,7 @@ fn answer(dynamics: &Dynamics, line: &[u8]) -> Result<Option<String>, String> {
     // An angle beyond the bound has lost its fraction of a turn to rounding. (Rates and
     // accelerations may be as large as the result stays finite.)
     if let Some((bound, unit)) = Quantity::Angle.bound()
-        && let Some(i) = state.q.iter().position(|v| !(v.abs() <= bound))
+        && let Some(i) = state.q.iter().position(|v| v.abs() > bound)
     {
         return Err(format!(
             "column {}: `q`[{i}] = {} is beyond ±{} {unit}, the largest angle accepted",

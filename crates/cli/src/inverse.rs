@@ -98,7 +98,7 @@ fn recorded<A: ArmDynamics<f64, N>, const N: usize>(
     let q = columns::<N>(&table, "q")?;
     if let Some((bound, unit)) = Quantity::Angle.bound() {
         for (i, column) in q.iter().enumerate() {
-            if let Some(r) = column.iter().position(|v| !(v.abs() <= bound)) {
+            if let Some(r) = column.iter().position(|v| v.is_nan() || v.abs() > bound) {
                 let line = table.lines().get(r).copied().unwrap_or(0);
                 return Err(Failure::input(format!(
                     "{}:{line}: q{} = {} is beyond ±{} {unit}, the largest angle accepted",

@@ -152,7 +152,7 @@ pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
         Ok(v) if v.is_finite() => {
             let si = v * factor;
             match quantity.bound() {
-                Some((bound, unit)) if !(si.abs() <= bound) => Err(format!(
+                Some((bound, unit)) if si.abs() > bound => Err(format!(
                     "`{t}` is beyond ±{} {unit}, the largest {} accepted",
                     sig(bound),
                     quantity.name()
