@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
-const SEED: u64 = 0x00E7_A1_2026;
+const SEED: u64 = 0x0000_E7A1_2026;
 const CASES: usize = 400;
 /// The most one line may take to be answered.
 const CASE_BOUND: Duration = Duration::from_secs(10);
