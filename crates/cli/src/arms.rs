@@ -22,7 +22,8 @@ use armdyn_generated::{
     TwoLinkArmParams,
 };
 use armdyn_model::{AngleConvention, Model};
-use armdyn_runtime::ArmDynamics;
+use armdyn_runtime::{ArmDynamics, ParamsError};
+use armdyn_symbolic::Symbols;
 
 use crate::failure::Failure;
 
@@ -46,56 +47,28 @@ pub trait Task {
         A: ArmDynamics<f64, N> + Copy + 'static;
 }
 
-/// The value of the parameter `name` (`g`, or `m`, `l`, `r`, `i`, `b` and a 1-based link
-/// number) in `model`.
-pub fn parameter(model: &Model, name: &str) -> Option<f64> {
-    if name == "g" {
-        return Some(model.gravity);
-    }
-    let (quantity, index) = name.split_at_checked(1)?;
-    if index.starts_with('0') {
-        return None;
-    }
-    let k: usize = index.parse().ok()?;
-    let link = model.links.get(k.checked_sub(1)?)?;
-    Some(match quantity {
-        "m" => link.mass,
-        "l" => link.length,
-        "r" => link.com,
-        "i" => link.inertia,
-        "b" => link.damping,
-        _ => return None,
+/// The parameters of a generated arm with `model`'s values, by the names the symbol table
+/// gives them (`build` is the arm's `…Params::from_values`).
+///
+/// # Errors
+/// An internal error if the generated arm's parameter names and the symbol table's differ.
+pub fn params<P>(
+    model: &Model,
+    build: impl for<'a> FnOnce(&[(&'a str, f64)]) -> Result<P, ParamsError<'a>>,
+) -> Result<P, Failure> {
+    let named = Symbols::new(model).named_values();
+    let pairs: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    build(&pairs).map_err(|e| {
+        Failure::failed(format!(
+            "internal error: the generated arm does not take the values of model `{}`: {e}",
+            model.name
+        ))
     })
-}
-
-/// The values of `names` taken from `model`, checking that every name is mapped and that
-/// every value of the model is used (one gravity and five values per link).
-pub fn values<const K: usize>(model: &Model, names: &[&str; K]) -> Result<[f64; K], Failure> {
-    let mut out = [0.0; K];
-    for (slot, name) in out.iter_mut().zip(names) {
-        *slot = parameter(model, name).ok_or_else(|| {
-            Failure::failed(format!(
-                "internal error: the generated arm's parameter `{name}` has no value in model `{}`",
-                model.name
-            ))
-        })?;
-    }
-    if K != 1 + 5 * model.dof() {
-        return Err(Failure::failed(format!(
-            "internal error: the generated arm has {K} parameters, model `{}` has {}",
-            model.name,
-            1 + 5 * model.dof()
-        )));
-    }
-    Ok(out)
 }
 
 macro_rules! arm {
     ($model:expr, $arm:ident, $params:ident) => {
-        $arm::new($params::<f64>::from_array(values(
-            $model,
-            &$params::<f64>::NAMES,
-        )?))
+        $arm::new(params($model, $params::<f64>::from_values)?)
     };
 }
 
@@ -200,16 +173,33 @@ mod tests {
     }
 
     #[test]
-    fn parameter_names() {
+    fn every_generated_arm_takes_the_symbol_table_names() {
+        // The Symbols table and each generated `NAMES` must agree, or a model would not run.
+        let link = "[[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\n";
+        for n in 1..=MAX_LINKS {
+            let model = Model::from_toml_str(&link.repeat(n), "chain.toml").unwrap();
+            let (_, dof) = with_arm(&model, "chain.toml", Energy(vec![0.0; n], vec![0.0; n]))
+                .unwrap_or_else(|e| panic!("{n} links: {e:?}"));
+            assert_eq!(dof, n);
+        }
+        let pendulum = crate::shipped::load("double_pendulum").unwrap();
+        let (e, dof) = with_arm(&pendulum, "dp", Energy(vec![0.0; 2], vec![1.0, 0.0])).unwrap();
+        assert_eq!(dof, 2);
+        assert!(e.is_finite() && e > 0.0);
+    }
+
+    #[test]
+    fn a_parameter_list_that_does_not_match_is_an_internal_error() {
         let model = Model::from_toml_str(
-            "[[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\ndamping = 0.2\n",
+            "[[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\n",
             "a.toml",
         )
         .unwrap();
-        assert_eq!(parameter(&model, "g"), Some(9.81));
-        assert_eq!(parameter(&model, "b1"), Some(0.2));
-        assert_eq!(parameter(&model, "m2"), None);
-        assert_eq!(parameter(&model, "x1"), None);
-        assert_eq!(parameter(&model, "m01"), None);
+        // A one-link model's values do not fill the two-link arm's parameters.
+        let e = params(&model, TwoLinkArmParams::<f64>::from_values).unwrap_err();
+        let text = format!("{e:?}");
+        assert!(text.contains("parameter `m2` has no value"), "{text}");
+        let one = params(&model, OneLinkArmParams::<f64>::from_values).unwrap();
+        assert_eq!(one.to_array(), [9.81, 2.0, 1.5, 0.5, 0.1, 0.0]);
     }
 }

@@ -67,7 +67,7 @@ impl<'a> Emitter<'a> {
     }
 
     fn param_field(&self, v: armdyn_symbolic::Var) -> Ident {
-        Ident::new(&self.symbols.name(v).to_lowercase(), Span::call_site())
+        Ident::new(&self.symbols.field_name(v), Span::call_site())
     }
 
     /// A polynomial variable: a parameter (`p.m1` or its value), `qd[j]` or `qdd[j]`.

@@ -262,7 +262,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 let Kind::Param { quantity, link } = kind else {
                     continue;
                 };
-                let field = Ident::new(&d.symbols.name(var).to_lowercase(), Span::call_site());
+                let field = Ident::new(&d.symbols.field_name(var), Span::call_site());
                 let (what, unit) = quantity_doc(quantity);
                 let doc = match link {
                     Some(i) => format!(
@@ -305,6 +305,16 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     pub fn from_array(values: [T; #count]) -> Self {
                         let [#(#idents),*] = values;
                         Self { #(#idents),* }
+                    }
+
+                    /// The parameters from `(name, value)` pairs in any order, every name of
+                    /// [`NAMES`](Self::NAMES) exactly once (the symbol table's names:
+                    /// `g`, then per link `m l r i b` with the 1-based link number).
+                    ///
+                    /// # Errors
+                    /// The first name that is not a parameter, is given twice, or is missing.
+                    pub fn from_values<'a>(values: &[(&'a str, T)]) -> Result<Self, #rt::ParamsError<'a>> {
+                        #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
                     }
 
                     /// The values in the order of [`NAMES`](Self::NAMES).

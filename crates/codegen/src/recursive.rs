@@ -49,7 +49,7 @@ impl Ctx<'_> {
         };
         match self.mode {
             ParamsMode::Fields => {
-                let f = Ident::new(&self.d.symbols.name(v).to_lowercase(), Span::call_site());
+                let f = Ident::new(&self.d.symbols.field_name(v), Span::call_site());
                 quote!(p.#f)
             }
             ParamsMode::Constants => self.literal(self.d.symbols.values()[v as usize]),

@@ -69,9 +69,11 @@ pub mod derivatives;
 pub mod dynamics;
 pub mod input;
 pub mod linalg;
+pub mod params;
 pub mod reference;
 
 pub use derivatives::{ArmDerivatives, ForwardDerivatives, InverseDerivatives};
 pub use dynamics::{ArmDynamics, DynamicsError, InputArgument};
 pub use input::{ConstantTorque, TorqueInput, ZeroTorque};
+pub use params::ParamsError;
 pub use nalgebra;

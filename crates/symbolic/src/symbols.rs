@@ -182,6 +182,21 @@ impl Symbols {
         }
     }
 
+    /// The name of parameter `v` as a field of the generated `…Params` struct (and in its
+    /// `NAMES`): [`name`](Self::name) in lower case, `g`, `m1`, `l1`, `r1`, `i1`, `b1`.
+    pub fn field_name(&self, v: Var) -> String {
+        self.name(v).to_lowercase()
+    }
+
+    /// The model's parameters as `(field name, value)` pairs in the table's order: `g`, then
+    /// per link `m l r i b`. What the generated `…Params::from_values` takes.
+    pub fn named_values(&self) -> Vec<(String, f64)> {
+        self.vars()
+            .filter(|(_, kind)| matches!(kind, Kind::Param { .. }))
+            .map(|(v, _)| (self.field_name(v), self.values[v as usize]))
+            .collect()
+    }
+
     /// The ASCII name of the joint angle `qⱼ` (0-based): `q1`, `q2`, ….
     pub fn angle_name(j: usize) -> String {
         format!("q{}", j + 1)
@@ -200,5 +215,37 @@ impl Symbols {
         v[base..base + self.n].copy_from_slice(&qd[..self.n]);
         v[base + self.n..base + 2 * self.n].copy_from_slice(&qdd[..self.n]);
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn named_values_are_gravity_then_five_per_link_in_field_names() {
+        let model = Model::from_toml_str(
+            "gravity = 3.5\n\
+             [[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\ndamping = 0.2\n\
+             [[links]]\nmass = 1.0\nlength = 0.8\ncom = 0.4\ninertia = 0.05\n",
+            "two.toml",
+        )
+        .unwrap();
+        let named = Symbols::new(&model).named_values();
+        let want = [
+            ("g", 3.5),
+            ("m1", 2.0),
+            ("l1", 1.5),
+            ("r1", 0.5),
+            ("i1", 0.1),
+            ("b1", 0.2),
+            ("m2", 1.0),
+            ("l2", 0.8),
+            ("r2", 0.4),
+            ("i2", 0.05),
+            ("b2", 0.0),
+        ];
+        let got: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        assert_eq!(got, want);
     }
 }
