@@ -118,7 +118,7 @@ fn recorded<A: ArmDynamics<f64, N>, const N: usize>(
             let motion = recorded_torques(arm, &samples).map_err(|e| file_error(&table, e))?;
             Ok(motion
                 .into_iter()
-                .map(|m| rows::sample(arm, m.t, m.q, m.qd, m.qdd, m.tau))
+                .map(|m| Sample::of(arm, m.t, m.q, m.qd, m.qdd, m.tau))
                 .collect())
         }
         DerivativesArg::Recorded => {
@@ -128,7 +128,7 @@ fn recorded<A: ArmDynamics<f64, N>, const N: usize>(
                 .map(|r| {
                     let (angles, rates, accelerations) = (at(&q, r), at(&qd, r), at(&qdd, r));
                     let tau = arm.inverse_dynamics(&angles, &rates, &accelerations);
-                    rows::sample(arm, t[r], angles, rates, accelerations, tau)
+                    Sample::of(arm, t[r], angles, rates, accelerations, tau)
                 })
                 .collect())
         }

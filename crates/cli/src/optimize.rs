@@ -14,8 +14,9 @@ use armdyn_reach::{
     path_deviation, peak_speed, sample_motion,
 };
 use armdyn_runtime::nalgebra::Vector2;
+use armdyn_sim::Sample;
 
-use crate::arms::{self, values};
+use crate::arms;
 use crate::failure::Failure;
 use crate::rows;
 use crate::shipped;
@@ -193,10 +194,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
             args.intervals
         )));
     }
-    let arm = TwoLinkArm::new(TwoLinkArmParams::from_array(values(
-        &model,
-        &TwoLinkArmParams::<f64>::NAMES,
-    )?));
+    let arm = TwoLinkArm::new(arms::params(&model, TwoLinkArmParams::<f64>::from_values)?);
     let ik = TwoLinkIk::from_arm(&arm).map_err(|e| Failure::input(format!("{origin}: {e}")))?;
     let elbow = match args.elbow {
         ElbowArg::Positive => Elbow::Positive,
@@ -219,7 +217,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     rows::note(&summary(name, &samples));
     let out: Vec<_> = samples
         .iter()
-        .map(|s| rows::sample(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
+        .map(|s| Sample::of(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
         .collect();
     rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
 

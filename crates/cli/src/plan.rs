@@ -5,11 +5,12 @@
 use std::path::PathBuf;
 
 use armdyn_plan::{
-    DlsIk, HandPlan, Limits, PlanError, PointToPoint, Profile, Sample, Trajectory, ViaPoints,
+    DlsIk, HandPlan, Limits, Path, PlanError, PointToPoint, Profile, Reference, Trajectory,
+    ViaPoints,
 };
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_sim::{Method, SimOptions};
+use armdyn_sim::{Method, Sample, SimOptions};
 use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
@@ -100,94 +101,6 @@ impl PlanArgs {
             || self.max_velocity.is_some()
             || self.max_acceleration.is_some()
             || self.seed.is_some()
-    }
-}
-
-/// A point-to-point or via-point path in `D` coordinates.
-#[derive(Debug, Clone)]
-pub enum Path<const D: usize> {
-    /// Point to point.
-    PointToPoint(PointToPoint<D>),
-    /// Through via points.
-    Via(ViaPoints<D>),
-}
-
-impl<const D: usize> Trajectory<D> for Path<D> {
-    fn duration(&self) -> f64 {
-        match self {
-            Path::PointToPoint(p) => p.duration(),
-            Path::Via(p) => p.duration(),
-        }
-    }
-    fn sample(&self, t: f64) -> Sample<D> {
-        match self {
-            Path::PointToPoint(p) => p.sample(t),
-            Path::Via(p) => p.sample(t),
-        }
-    }
-}
-
-/// A joint-space reference: a joint path, or a hand path through inverse kinematics.
-pub enum Reference<A, const N: usize> {
-    /// Planned in joint space.
-    Joint(Path<N>),
-    /// Planned in hand space.
-    Hand {
-        /// The joint-space reference.
-        plan: Box<HandPlan<A, DlsIk<A, N>, Path<2>, N>>,
-        /// The hand path itself.
-        path: Path<2>,
-    },
-}
-
-impl<A: ArmDynamics<f64, N>, const N: usize> Reference<A, N> {
-    /// The sample at `t`, or where inverse kinematics fails.
-    pub fn try_sample(&self, t: f64) -> Result<Sample<N>, PlanError> {
-        match self {
-            Reference::Joint(p) => Ok(p.sample(t)),
-            Reference::Hand { plan, .. } => plan.try_sample(t),
-        }
-    }
-}
-
-impl<A: ArmDynamics<f64, N>, const N: usize> Trajectory<N> for Reference<A, N> {
-    fn duration(&self) -> f64 {
-        match self {
-            Reference::Joint(p) => p.duration(),
-            Reference::Hand { path, .. } => path.duration(),
-        }
-    }
-    fn sample(&self, t: f64) -> Sample<N> {
-        match self {
-            Reference::Joint(p) => p.sample(t),
-            Reference::Hand { plan, .. } => plan.sample(t),
-        }
-    }
-}
-
-/// The hand motion of a joint-space reference: `x = H(q)`, `ẋ = J q̇`, `ẍ = J q̈ + J̇ q̇`.
-pub struct HandOf<'a, A, R, const N: usize> {
-    /// The arm.
-    pub arm: A,
-    /// The joint reference.
-    pub reference: &'a R,
-}
-
-impl<A: ArmDynamics<f64, N>, R: Trajectory<N>, const N: usize> Trajectory<2>
-    for HandOf<'_, A, R, N>
-{
-    fn duration(&self) -> f64 {
-        self.reference.duration()
-    }
-    fn sample(&self, t: f64) -> Sample<2> {
-        let s = self.reference.sample(t);
-        let j = self.arm.hand_jacobian(&s.position);
-        let jd = self.arm.hand_jacobian_dot(&s.position, &s.velocity);
-        Sample {
-            position: self.arm.hand_position(&s.position),
-            velocity: j * s.velocity,
-            acceleration: j * s.acceleration + jd * s.velocity,
-        }
     }
 }
 
@@ -352,15 +265,12 @@ where
             .unwrap_or_else(|| SVector::repeat(30f64.to_radians()));
         let solver =
             DlsIk::new(arm).map_err(|e| Failure::input(format!("inverse kinematics: {e}")))?;
-        let plan = HandPlan::new(arm, solver, path.clone(), seed).map_err(|e| {
+        let plan = HandPlan::new(arm, solver, path, seed).map_err(|e| {
             Failure::input(format!(
                 "--hand-from/--hand-to: the hand path cannot be followed: {e}"
             ))
         })?;
-        return Ok(Reference::Hand {
-            plan: Box::new(plan),
-            path,
-        });
+        return Ok(Reference::Hand(Box::new(plan)));
     }
     if args.seed.is_some() {
         return Err(Failure::input(
@@ -389,12 +299,12 @@ where
 }
 
 /// The row of a reference at `t` with the torques it takes (inverse dynamics with the
-/// reference's exact derivatives).
+/// reference's exact derivatives), its energies and hand position.
 pub fn reference_row<A, const N: usize>(
     arm: &A,
     reference: &Reference<A, N>,
     t: f64,
-) -> Result<armdyn_sim::Sample<N>, Failure>
+) -> Result<Sample<N>, Failure>
 where
     A: ArmDynamics<f64, N>,
 {
@@ -405,7 +315,7 @@ where
         ))
     })?;
     let tau = arm.inverse_dynamics(&s.position, &s.velocity, &s.acceleration);
-    Ok(rows::sample(
+    Ok(Sample::of(
         arm,
         t,
         s.position,

@@ -3,38 +3,11 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::SVector;
 use armdyn_sim::{CsvRows, Sample, SampleSink, WriteError, header};
 use clap::Args;
 
 use crate::failure::Failure;
 use crate::units;
-
-/// The row of a motion `(t, q, q̇, q̈)` under the torques `τ`, with the arm's energies and hand
-/// position.
-pub fn sample<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    t: f64,
-    q: SVector<f64, N>,
-    qd: SVector<f64, N>,
-    qdd: SVector<f64, N>,
-    tau: SVector<f64, N>,
-) -> Sample<N> {
-    let kinetic = arm.kinetic_energy(&q, &qd);
-    let potential = arm.potential_energy(&q);
-    Sample {
-        t,
-        q,
-        qd,
-        qdd,
-        tau,
-        kinetic,
-        potential,
-        total: kinetic + potential,
-        hand: arm.hand_position(&q),
-    }
-}
 
 /// The default of `--max-rows`: 10⁷ rows, about 2.5 GB of CSV for a two-link arm.
 pub const DEFAULT_MAX_ROWS: u64 = 10_000_000;

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use armdyn_control::{ComputedTorque, Gains, HandPd, JointPd};
-use armdyn_plan::Trajectory;
+use armdyn_control::{ComputedTorque, Gains, HandPd, JointPd, TrackingErrors};
+use armdyn_plan::{HandOf, Reference, Trajectory};
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDynamics, TorqueInput};
 use armdyn_sim::{Sample as Row, SampleSink};
@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
-use crate::plan::{self, HandOf, PlanArgs, Reference};
+use crate::plan::{self, PlanArgs};
 use crate::rows::{self, RowError, RowLimit, RowWriter};
 use crate::shipped;
 use crate::simulate::joint_vector;
@@ -98,21 +98,12 @@ fn gains<const D: usize>(
     Gains::new(kp, kd).map_err(|e| Failure::input(format!("--kp/--kd: {e}")))
 }
 
-/// The largest joint and hand errors of a run against its reference.
-struct Errors {
-    joint: f64,
-    joint_at: f64,
-    joint_index: usize,
-    hand: f64,
-    hand_at: f64,
-}
-
 /// Writes the rows and keeps the largest errors against the reference as they pass.
 struct Tracking<'a, A, R, const N: usize> {
     writer: &'a mut RowWriter<N>,
     arm: &'a A,
     reference: &'a R,
-    errors: Errors,
+    errors: TrackingErrors,
 }
 
 impl<A, R, const N: usize> SampleSink<N> for Tracking<'_, A, R, N>
@@ -123,18 +114,7 @@ where
     type Error = RowError;
     fn push(&mut self, s: &Row<N>) -> Result<(), RowError> {
         self.writer.push(s)?;
-        let e = &mut self.errors;
-        let d = self.reference.sample(s.t).position;
-        for (j, (want, got)) in d.iter().zip(s.q.iter()).enumerate() {
-            let err = (want - got).abs();
-            if err > e.joint {
-                (e.joint, e.joint_at, e.joint_index) = (err, s.t, j);
-            }
-        }
-        let hand = (self.arm.hand_position(&d) - s.hand).norm();
-        if hand > e.hand {
-            (e.hand, e.hand_at) = (hand, s.t);
-        }
+        self.errors.add(self.arm, self.reference, s.t, &s.q);
         Ok(())
     }
 }
@@ -164,13 +144,7 @@ impl TrackCommand {
             writer: &mut writer,
             arm: &arm,
             reference,
-            errors: Errors {
-                joint: 0.0,
-                joint_at: 0.0,
-                joint_index: 0,
-                hand: 0.0,
-                hand_at: 0.0,
-            },
+            errors: TrackingErrors::default(),
         };
         let result = integrate::run(
             &arm,
@@ -195,10 +169,10 @@ impl TrackCommand {
              t = {} s",
             units::sig(e.joint),
             units::sig(e.joint.to_degrees()),
-            units::time(e.joint_at),
+            units::time(e.joint_time),
             e.joint_index + 1,
             units::sig(e.hand),
-            units::time(e.hand_at)
+            units::time(e.hand_time)
         ));
         Ok(())
     }
@@ -244,16 +218,13 @@ impl Task for TrackCommand {
             }
             ControllerArg::HandPd => {
                 let g = gains::<2>(&self, (1000.0, 100.0), "hand-pd (x and y)")?;
-                match &reference {
-                    Reference::Hand { path, .. } => {
+                match reference.hand_path() {
+                    Some(path) => {
                         let c = HandPd::new(arm, path, g).with_gravity_compensation();
                         self.go(arm, info, &reference, &c, span)
                     }
-                    Reference::Joint(_) => {
-                        let hand = HandOf::<_, _, N> {
-                            arm,
-                            reference: &reference,
-                        };
+                    None => {
+                        let hand = HandOf::<_, _, N>::new(arm, &reference);
                         let c = HandPd::new(arm, hand, g).with_gravity_compensation();
                         self.go(arm, info, &reference, &c, span)
                     }

@@ -42,4 +42,8 @@ pub enum ControlError {
         /// Its value.
         value: f64,
     },
+    /// The reference has no exact sample at a time (a hand path that inverse kinematics
+    /// cannot follow there).
+    #[error("the reference cannot be followed: {0}")]
+    Reference(#[from] armdyn_plan::PlanError),
 }

@@ -11,7 +11,8 @@
 //!
 //! [`reference_torques`] and [`recorded_torques`] give the torques that produce a motion:
 //! from a reference with exact derivatives, or from sampled angles differentiated
-//! numerically ([`differentiate`]).
+//! numerically ([`differentiate`]). [`TrackingErrors`] measures how closely a motion followed
+//! its reference.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -19,7 +20,9 @@
 mod controllers;
 mod error;
 mod motion;
+mod tracking;
 
 pub use controllers::{ComputedTorque, Gains, HandPd, JointPd};
 pub use error::ControlError;
 pub use motion::{Derivatives, MotionRow, differentiate, recorded_torques, reference_torques};
+pub use tracking::TrackingErrors;

@@ -26,7 +26,9 @@ pub struct MotionRow<const N: usize> {
 /// `τ(t) = M(q_d) q̈_d + C(q_d, q̇_d) + G(q_d) + D(q̇_d)`.
 ///
 /// # Errors
-/// [`ControlError::NonFinite`] (column "t") for a non-finite time.
+/// [`ControlError::NonFinite`] (column "t") for a non-finite time;
+/// [`ControlError::Reference`] where the reference has no exact sample
+/// ([`Trajectory::try_sample`]: a hand path that inverse kinematics cannot follow).
 pub fn reference_torques<A, R, const N: usize>(
     arm: &A,
     reference: &R,
@@ -47,7 +49,7 @@ where
                     value: t,
                 });
             }
-            let s = reference.sample(t);
+            let s = reference.try_sample(t)?;
             Ok(MotionRow {
                 t,
                 q: s.position,

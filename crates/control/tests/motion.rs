@@ -1,7 +1,7 @@
 //! Inverse dynamics of a motion: from a reference, and from recorded samples.
 
 use armdyn_control::{ControlError, differentiate, recorded_torques, reference_torques};
-use armdyn_plan::{PointToPoint, Profile, Trajectory};
+use armdyn_plan::{IkError, PlanError, PointToPoint, Profile, Trajectory};
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::nalgebra::{SVector, Vector2, Vector3};
 use armdyn_runtime::reference::{Rnea, TwoLinkClosedForm};
@@ -110,6 +110,55 @@ fn reference_torques_are_inverse_dynamics_of_the_exact_derivatives() {
     assert!(worst < 0.05, "{worst}");
     let e = reference_torques(&arm, &plan, &[0.0, f64::NAN]).unwrap_err();
     assert_eq!(e.to_string(), "row 1: t = NaN is not finite");
+}
+
+/// A hand reference that inverse kinematics cannot follow after `t = 0.5 s`.
+struct LeavesTheWorkspace(PointToPoint<2>);
+
+impl Trajectory<2> for LeavesTheWorkspace {
+    fn duration(&self) -> f64 {
+        self.0.duration()
+    }
+    fn sample(&self, t: f64) -> armdyn_plan::Sample<2> {
+        self.0.sample(t)
+    }
+    fn try_sample(&self, t: f64) -> Result<armdyn_plan::Sample<2>, PlanError> {
+        if t > 0.5 {
+            let source = IkError::OutOfReach {
+                x: 1.0,
+                y: 0.0,
+                distance: 0.2,
+                max_reach: 0.8,
+            };
+            Err(PlanError::Ik { time: t, source })
+        } else {
+            Ok(self.0.sample(t))
+        }
+    }
+}
+
+#[test]
+fn reference_torques_stop_where_the_reference_cannot_be_followed() {
+    let arm = TwoLinkClosedForm::<f64>::default();
+    let plan = LeavesTheWorkspace(
+        PointToPoint::new(Profile::Cubic, Vector2::zeros(), Vector2::repeat(1.0), 1.0).unwrap(),
+    );
+    assert_eq!(
+        reference_torques(&arm, &plan, &[0.0, 0.25, 0.5])
+            .unwrap()
+            .len(),
+        3
+    );
+    let e = reference_torques(&arm, &plan, &[0.0, 0.5, 0.75]).unwrap_err();
+    assert!(
+        matches!(&e, ControlError::Reference(PlanError::Ik { time, .. }) if *time == 0.75),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("the reference cannot be followed: "),
+        "{e}"
+    );
 }
 
 #[test]

@@ -152,24 +152,6 @@ where
         (self.seeds[0], self.seeds[self.seeds.len() - 1])
     }
 
-    /// The joint-space sample at `t`, or the IK error there.
-    ///
-    /// # Errors
-    /// [`PlanError::Ik`] if the solver fails at `t` (the path leaves the workspace between two
-    /// seeds), or if `J Jᵀ` is singular with zero damping.
-    pub fn try_sample(&self, t: f64) -> Result<Sample<N>, PlanError> {
-        let duration = self.path.duration();
-        let time = if t.is_nan() {
-            0.0
-        } else {
-            t.clamp(0.0, duration)
-        };
-        let hand = self.path.sample(time);
-        let k = ((time / self.step).floor() as usize).min(self.seeds.len() - 1);
-        let q = self.advance(k as f64 * self.step, &self.seeds[k], time)?;
-        Ok(self.joint_sample(q, &hand))
-    }
-
     /// The resolved-rate velocity `J⁺(q) ẋ_d(t)`.
     fn rate(&self, t: f64, q: &SVector<f64, N>) -> SVector<f64, N> {
         let j = self.arm.hand_jacobian(q);
@@ -230,11 +212,29 @@ where
     S: InverseKinematics<N>,
     P: Trajectory<2>,
 {
+    /// The joint-space sample at `t`, or the IK error there.
+    ///
+    /// # Errors
+    /// [`PlanError::Ik`] if the solver fails at `t` (the path leaves the workspace between two
+    /// seeds), or if `J Jᵀ` is singular with zero damping.
+    fn try_sample(&self, t: f64) -> Result<Sample<N>, PlanError> {
+        let duration = self.path.duration();
+        let time = if t.is_nan() {
+            0.0
+        } else {
+            t.clamp(0.0, duration)
+        };
+        let hand = self.path.sample(time);
+        let k = ((time / self.step).floor() as usize).min(self.seeds.len() - 1);
+        let q = self.advance(k as f64 * self.step, &self.seeds[k], time)?;
+        Ok(self.joint_sample(q, &hand))
+    }
+
     fn duration(&self) -> f64 {
         self.path.duration()
     }
 
-    /// As [`try_sample`](HandPlan::try_sample); where that fails, the table entry at or before
+    /// As [`try_sample`](Self::try_sample); where that fails, the table entry at or before
     /// `t` with the hand's velocity and acceleration mapped there.
     fn sample(&self, t: f64) -> Sample<N> {
         match self.try_sample(t) {

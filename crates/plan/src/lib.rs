@@ -10,6 +10,10 @@
 //!   `PointToPoint<2>` or `ViaPoints<2>`) turned into a joint-space reference by inverse
 //!   kinematics at each time, with `q̇ = J⁺Ḣ` and `q̈ = J⁺(Ḧ − J̇q̇)` (plus, for redundant arms, the
 //!   null-space term that makes `q̈` the derivative of `q̇`).
+//! * [`Path`] (point to point or via points, in joint or hand space) and [`Reference`], the
+//!   joint-space reference of either: a joint path, or a hand path through [`HandPlan`] with
+//!   damped-least-squares IK. [`HandOf`] is the hand motion `H(q_d)`, `J q̇_d`,
+//!   `J q̈_d + J̇ q̇_d` of any joint reference.
 //! * Inverse kinematics: [`TwoLinkIk`] in closed form (both elbow branches) and [`DlsIk`],
 //!   damped least squares for any [`ArmDynamics`](armdyn_runtime::ArmDynamics).
 //!
@@ -33,6 +37,7 @@ mod error;
 mod hand;
 mod ik;
 mod point_to_point;
+mod reference;
 mod trajectory;
 mod via;
 
@@ -40,6 +45,7 @@ pub use error::{IkError, PlanError};
 pub use hand::{HandPlan, HandPlanOptions, damped_pseudo_inverse};
 pub use ik::{DlsIk, DlsOptions, Elbow, InverseKinematics, TwoLinkIk, link_lengths};
 pub use point_to_point::{Limits, PointToPoint, Profile};
+pub use reference::{HandOf, Path, Reference};
 pub use trajectory::{Sample, Trajectory};
 pub use via::ViaPoints;
 

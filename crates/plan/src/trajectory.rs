@@ -2,6 +2,8 @@
 
 use armdyn_runtime::nalgebra::SVector;
 
+use crate::PlanError;
+
 /// Desired position, velocity and acceleration at one time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample<const D: usize> {
@@ -35,6 +37,15 @@ pub trait Trajectory<const D: usize> {
 
     /// Position, velocity and acceleration at time `t`.
     fn sample(&self, t: f64) -> Sample<D>;
+
+    /// As [`sample`](Self::sample), or why the reference has no exact sample at `t` (a hand
+    /// path that inverse kinematics cannot follow there). The default never fails.
+    ///
+    /// # Errors
+    /// Only for references that are computed, such as [`HandPlan`](crate::HandPlan).
+    fn try_sample(&self, t: f64) -> Result<Sample<D>, PlanError> {
+        Ok(self.sample(t))
+    }
 }
 
 impl<const D: usize, P: Trajectory<D> + ?Sized> Trajectory<D> for &P {
@@ -44,6 +55,9 @@ impl<const D: usize, P: Trajectory<D> + ?Sized> Trajectory<D> for &P {
     fn sample(&self, t: f64) -> Sample<D> {
         (**self).sample(t)
     }
+    fn try_sample(&self, t: f64) -> Result<Sample<D>, PlanError> {
+        (**self).try_sample(t)
+    }
 }
 
 impl<const D: usize, P: Trajectory<D> + ?Sized> Trajectory<D> for Box<P> {
@@ -52,5 +66,8 @@ impl<const D: usize, P: Trajectory<D> + ?Sized> Trajectory<D> for Box<P> {
     }
     fn sample(&self, t: f64) -> Sample<D> {
         (**self).sample(t)
+    }
+    fn try_sample(&self, t: f64) -> Result<Sample<D>, PlanError> {
+        (**self).try_sample(t)
     }
 }

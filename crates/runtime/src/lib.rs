@@ -75,5 +75,5 @@ pub mod reference;
 pub use derivatives::{ArmDerivatives, ForwardDerivatives, InverseDerivatives};
 pub use dynamics::{ArmDynamics, DynamicsError, InputArgument};
 pub use input::{ConstantTorque, TorqueInput, ZeroTorque};
-pub use params::ParamsError;
 pub use nalgebra;
+pub use params::ParamsError;

@@ -34,6 +34,34 @@ pub struct Sample<const N: usize> {
     pub hand: Vector2<f64>,
 }
 
+impl<const N: usize> Sample<N> {
+    /// The row of the motion `(t, q, q̇, q̈)` under the torques `τ` on `arm`: with the energies
+    /// `T = ½ q̇ᵀ M(q) q̇`, `U(q)`, `T + U` and the hand position `H(q)`. The simulator records
+    /// these; planned and recorded motions (with `τ` from inverse dynamics) use the same rows.
+    pub fn of<A: ArmDynamics<f64, N> + ?Sized>(
+        arm: &A,
+        t: f64,
+        q: SVector<f64, N>,
+        qd: SVector<f64, N>,
+        qdd: SVector<f64, N>,
+        tau: SVector<f64, N>,
+    ) -> Sample<N> {
+        let kinetic = arm.kinetic_energy(&q, &qd);
+        let potential = arm.potential_energy(&q);
+        Sample {
+            t,
+            q,
+            qd,
+            qdd,
+            tau,
+            kinetic,
+            potential,
+            total: kinetic + potential,
+            hand: arm.hand_position(&q),
+        }
+    }
+}
+
 /// The recorded rows of a simulation and the work it took.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory<const N: usize> {
@@ -54,6 +82,19 @@ impl<const N: usize> Trajectory<N> {
     /// The last row, if any.
     pub fn last(&self) -> Option<&Sample<N>> {
         self.samples.last()
+    }
+
+    /// The energy drift `max_t |E(t) − E(0)|` of the total energy `E = T + U` over the rows
+    /// (0 without rows; NaN if an energy is NaN). Without torques or damping `E` is conserved
+    /// and this is the integration error.
+    pub fn energy_drift(&self) -> f64 {
+        let Some(first) = self.samples.first() else {
+            return 0.0;
+        };
+        self.samples
+            .iter()
+            .map(|r| (r.total - first.total).abs())
+            .fold(0.0, |a, b| if b > a || b.is_nan() { b } else { a })
     }
 }
 
@@ -271,20 +312,8 @@ where
             .arm
             .try_forward_dynamics(&q, &qd, &tau)
             .map_err(Stop::Dynamics)?;
-        let kinetic = self.arm.kinetic_energy(&q, &qd);
-        let potential = self.arm.potential_energy(&q);
         self.sink
-            .push(&Sample {
-                t,
-                q,
-                qd,
-                qdd,
-                tau,
-                kinetic,
-                potential,
-                total: kinetic + potential,
-                hand: self.arm.hand_position(&q),
-            })
+            .push(&Sample::of(self.arm, t, q, qd, qdd, tau))
             .map_err(Stop::Sink)?;
         self.rows += 1;
         Ok(())

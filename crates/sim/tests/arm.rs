@@ -136,6 +136,18 @@ fn damped_arm_energy_never_increases_between_rows() {
         .map(|w| 0.5 * (w[1].t - w[0].t) * 0.2 * (w[0].qd.norm_squared() + w[1].qd.norm_squared()))
         .sum();
     assert!(((e0 - last) - dissipated).abs() < 1e-3 * (e0 - last));
+    // The energy only falls, so the drift is what it lost by the end.
+    let drift = traj.energy_drift();
+    assert!(
+        (drift - (e0 - last)).abs() <= 1e-12 * e0,
+        "{drift} vs {}",
+        e0 - last
+    );
+    let empty = Trajectory::<2> {
+        samples: Vec::new(),
+        ..traj
+    };
+    assert_eq!(empty.energy_drift(), 0.0);
 }
 
 #[test]
@@ -505,4 +517,28 @@ fn torque_table_input_drives_the_arm_like_the_function_it_samples() {
     }
     // The torque moved the arm.
     assert!(a.last().unwrap().q.norm() > 0.01);
+}
+
+/// A row's energies and hand position against the pendulum's closed forms:
+/// `T = ½ (I + m r²) q̇²`, `U = m g r (1 − cos q)`, `H = l (sin q, −cos q)`.
+#[test]
+fn a_row_holds_the_closed_form_energies_and_hand() {
+    let (m, l, r, i, g) = (2.0, 1.5, 0.6, 0.1, 9.81);
+    let arm = Rnea::<f64, 1>::new([m], [l], [r], [i], [0.0], g);
+    let (q, qd) = (0.7f64, -1.3f64);
+    let s = armdyn_sim::Sample::of(
+        &arm,
+        0.25,
+        Vector1::new(q),
+        Vector1::new(qd),
+        Vector1::new(4.0),
+        Vector1::new(5.0),
+    );
+    assert_eq!((s.t, s.qdd[0], s.tau[0]), (0.25, 4.0, 5.0));
+    let kinetic = 0.5 * (i + m * r * r) * qd * qd;
+    let potential = m * g * r * (1.0 - q.cos());
+    assert!((s.kinetic - kinetic).abs() < 1e-14);
+    assert!((s.potential - potential).abs() < 1e-14);
+    assert_eq!(s.total, s.kinetic + s.potential);
+    assert!((s.hand - Vector2::new(l * q.sin(), -l * q.cos())).norm() < 1e-15);
 }
