@@ -2,35 +2,83 @@
 //! symbolically with the Euler–Lagrange method.
 //!
 //! [`arm_dynamics!`] derives an arm's equations at compile time and generates a type that
-//! implements [`ArmDynamics`](runtime::ArmDynamics) with nalgebra's fixed-size types:
+//! implements [`ArmDynamics`](runtime::ArmDynamics) (and, up to six joints,
+//! [`ArmDerivatives`](runtime::ArmDerivatives)) with nalgebra's fixed-size types. The model is
+//! written inline or read from a model file (relative to the crate's `CARGO_MANIFEST_DIR`);
+//! the generated arms work with the simulator, planners and controllers re-exported here:
 //!
-//! ```ignore
+//! ```
+//! use armdyn::control::{ComputedTorque, Gains};
+//! use armdyn::plan::{PointToPoint, Profile, Trajectory};
 //! use armdyn::prelude::*;
+//! use armdyn::runtime::reference::TwoLinkClosedForm;
+//! use armdyn::sim::{Method, SimOptions, simulate};
 //!
 //! arm_dynamics! {
-//!     /// The lecture's two-link arm.
-//!     pub struct TwoLinkArm {
-//!         links: [
-//!             { name: upper_arm, mass: 2.1, length: 0.3384, com: 0.1692, inertia: 0.025 },
-//!             { name: forearm, mass: 1.65, length: 0.4554, com: 0.2277, inertia: 0.075 },
-//!         ],
+//!     /// A pendulum: one link of 1 kg, its centre of mass 0.5 m from the pivot.
+//!     pub struct Pendulum {
+//!         links: [{ name: rod, mass: 1.0, length: 1.0, com: 0.5, inertia: 0.02 }],
 //!     }
 //! }
-//! arm_dynamics!(pub struct ThreeLinkArm = "models/three_link.toml");
+//! arm_dynamics!(pub struct TwoLinkArm = "models/two_link.toml");
 //!
+//! // G(q) = m g r sin q, and (I + m r²) q̈ = τ − G at rest.
+//! let pendulum = Pendulum::default();
+//! let q = SVector::<f64, 1>::new(0.4);
+//! assert!((pendulum.gravity(&q)[0] - 9.81 * 0.5 * 0.4f64.sin()).abs() < 1e-12);
+//!
+//! // The generated two-link arm is the lecture's closed form.
 //! let arm = TwoLinkArm::default();
-//! let tau = arm.inverse_dynamics(&Vector2::new(0.3, -0.7), &Vector2::zeros(), &Vector2::zeros());
+//! let (q, qd, qdd) = (Vector2::new(0.3, -0.7), Vector2::new(1.0, 0.5), Vector2::new(-2.0, 3.0));
+//! let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+//! let closed = TwoLinkClosedForm::<f64>::default();
+//! assert!((tau - closed.inverse_dynamics(&q, &qd, &qdd)).norm() < 1e-12);
+//!
+//! // Computed torque follows a minimum-jerk reach from rest: the tracking error obeys
+//! // ë + 20 ė + 100 e = 0 from e = 0, so it stays at the integrator's error.
+//! let plan = PointToPoint::new(Profile::Quintic, Vector2::new(0.2, 0.3), Vector2::new(0.9, 1.4), 1.0)?;
+//! let controller = ComputedTorque::new(arm, &plan, Gains::critically_damped(10.0)?);
+//! let options = SimOptions::new(Method::dopri5(1e-10, 1e-10), 1.0, 0.01);
+//! let run = simulate(&arm, &controller, &plan.start(), &Vector2::zeros(), &options)?;
+//! for s in &run.samples {
+//!     assert!((s.q - plan.sample(s.t).position).norm() < 1e-6, "t = {}", s.t);
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! The derivation (`armdyn-symbolic`, and Symbolica behind it) runs inside the compiler, in the
 //! macro, or in the `armdyn` command-line tool; a crate that uses the generated code links
-//! [`runtime`] (nalgebra) and the model types only.
+//! [`runtime`] (nalgebra) and the crates below, never Symbolica.
+//!
+//! # Which crate for what
+//!
+//! | here | crate | what it holds |
+//! |------|-------|---------------|
+//! | [`model`] | `armdyn-model` | [`Model`], [`Link`], [`AngleConvention`]: an arm's parameters, the TOML model files, validation |
+//! | [`arm_dynamics!`] | `armdyn-macros` | the compile-time derivation of a model into a type |
+//! | [`runtime`] | `armdyn-runtime` | the [`ArmDynamics`](runtime::ArmDynamics) trait (M, C, G, D, energies, hand kinematics; inverse and forward dynamics), [`ArmDerivatives`](runtime::ArmDerivatives) (∂τ/∂q, ∂τ/∂q̇, state-space A, B), torque inputs, the hand-written reference arms, nalgebra |
+//! | [`sim`] | `armdyn-sim` | integration in time (RK4, Dormand–Prince 5(4)), recorded samples, the trajectory CSV |
+//! | [`plan`] | `armdyn-plan` | reference motions: cubic and quintic profiles, via-point splines, hand paths through inverse kinematics, [`Reference`](plan::Reference) |
+//! | [`control`] | `armdyn-control` | joint PD, hand PD, computed torque; the torques that produce a planned or recorded motion |
+//! | [`reach`] | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque |
+//! | `draw` (feature `draw`, off by default: it pulls in plotters) | `armdyn-draw` | time-series and XY plots (PNG, SVG), arm animations (GIF, SVG) |
+//!
+//! Not re-exported: `armdyn-symbolic` (the derivation with Symbolica, and its printers) and
+//! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time;
+//! `armdyn-generated` (the shipped models as generated code) and the `armdyn` command-line
+//! tool (`armdyn-cli`).
 
+pub use armdyn_control as control;
+#[cfg(feature = "draw")]
+pub use armdyn_draw as draw;
 pub use armdyn_macros::arm_dynamics;
 pub use armdyn_model as model;
 pub use armdyn_model::{AngleConvention, Link, Model, ModelError};
+pub use armdyn_plan as plan;
+pub use armdyn_reach as reach;
 pub use armdyn_runtime as runtime;
 pub use armdyn_runtime::nalgebra;
+pub use armdyn_sim as sim;
 
 /// What code that uses generated arms needs: the macro, the [`ArmDynamics`] trait and the
 /// nalgebra types of its signatures.
