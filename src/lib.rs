@@ -63,6 +63,9 @@
 //! | [`reach`] | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque |
 //! | `draw` (feature `draw`, off by default: it pulls in plotters) | `armdyn-draw` | time-series and XY plots (PNG, SVG), arm animations (GIF, SVG) |
 //!
+//! Features: `derive` (on by default) lets [`arm_dynamics!`] run the derivation for models the
+//! derivation cache does not hold; `draw` (off by default) re-exports `armdyn-draw` as `draw`.
+//!
 //! Not re-exported: `armdyn-symbolic` (the derivation with Symbolica, and its printers) and
 //! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time;
 //! `armdyn-generated` (the shipped models as generated code) and the `armdyn` command-line
