@@ -75,6 +75,17 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> TwoLinkArmParams<T> {
             b2,
         }
     }
+    /// The parameters from `(name, value)` pairs in any order, every name of
+    /// [`NAMES`](Self::NAMES) exactly once (the symbol table's names:
+    /// `g`, then per link `m l r i b` with the 1-based link number).
+    ///
+    /// # Errors
+    /// The first name that is not a parameter, is given twice, or is missing.
+    pub fn from_values<'a>(
+        values: &[(&'a str, T)],
+    ) -> Result<Self, ::armdyn_runtime::ParamsError<'a>> {
+        ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
+    }
     /// The values in the order of [`NAMES`](Self::NAMES).
     pub fn to_array(&self) -> [T; 11] {
         [
