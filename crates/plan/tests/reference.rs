@@ -26,7 +26,7 @@ fn a_path_is_the_profile_or_spline_it_holds() {
         (1.0, Vector2::new(1.0, 0.0)),
     ])
     .unwrap();
-    let (a, b) = (Path::from(p2p.clone()), Path::from(via.clone()));
+    let (a, b) = (Path::from(p2p), Path::from(via.clone()));
     assert_eq!(a.duration(), 1.5);
     assert_eq!(b.duration(), 1.0);
     for t in [-0.1, 0.0, 0.3, 0.75, 1.0, 2.0] {
