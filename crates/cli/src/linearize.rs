@@ -2,13 +2,14 @@
 //! of motion about a state, from the symbolic derivatives of its generalized forces.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 
-use armdyn_runtime::nalgebra::DMatrix;
-use armdyn_symbolic::print::{Grouping, Printer, Syntax};
+use armdyn_runtime::linearization::{self, LinearizationError, ModeKind, OperatingPoint};
+use armdyn_runtime::nalgebra::{DMatrix, DVector};
+use armdyn_symbolic::print::{Grouping, Printer, Syntax, subscript};
 
 use crate::derive;
 use crate::failure::Failure;
+use crate::output;
 use crate::units::{self, Quantity};
 
 /// Arguments of `armdyn linearize`.
@@ -32,21 +33,15 @@ pub struct LinearizeArgs {
     symbolic: bool,
 }
 
-/// Solves `m x = b` for a symmetric positive definite `m`, column by column of `b`.
-fn solve(m: &DMatrix<f64>, b: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>, Failure> {
-    m.clone()
-        .cholesky()
-        .map(|c| c.solve(b))
-        .ok_or_else(|| Failure::failed(format!("the mass matrix is not positive definite {what}")))
+/// `x` with `digits` decimals (scientific notation for very large or small magnitudes),
+/// `-0` printed as `0`.
+fn human(x: f64, digits: usize) -> String {
+    format!("{:.digits$}", armdyn_model::human(x + 0.0))
 }
 
 fn matrix(out: &mut String, name: &str, m: &DMatrix<f64>) {
     let cells: Vec<Vec<String>> = (0..m.nrows())
-        .map(|i| {
-            (0..m.ncols())
-                .map(|j| format!("{:.6}", m[(i, j)] + 0.0))
-                .collect()
-        })
+        .map(|i| (0..m.ncols()).map(|j| human(m[(i, j)], 6)).collect())
         .collect();
     let width = cells.iter().flatten().map(String::len).max().unwrap_or(1);
     let _ = writeln!(out, "{name} =");
@@ -56,47 +51,66 @@ fn matrix(out: &mut String, name: &str, m: &DMatrix<f64>) {
     }
 }
 
-/// Runs `armdyn linearize`.
+/// Runs `armdyn linearize`: parses the arguments, derives the model (the only step that uses
+/// Symbolica), and prints the linearization the runtime computes.
 pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
     let arg = args.model.as_deref().unwrap_or(crate::shipped::DEFAULT);
     let input = |e: units::ArgError| Failure::input(e.to_string());
-    let dynamics = derive::dynamics(arg)?;
-    let n = dynamics.dof();
+    // Everything the user typed is checked before the derivation waits for the lock.
+    output::check_stdout()?;
+    let model = crate::shipped::load(arg)?;
+    let n = model.dof();
     let q =
         units::vector("--at", &args.at, Quantity::Angle, n, "the model", true).map_err(input)?;
     let qd =
         units::vector("--qd", &args.qd, Quantity::Rate, n, "the model", true).map_err(input)?;
+    let tau = match &args.tau {
+        Some(text) => Some(
+            units::vector("--tau", text, Quantity::Torque, n, "the model", true).map_err(input)?,
+        ),
+        None => None,
+    };
+    let dynamics = derive::of_model(&model)?;
+    let cannot = |e: LinearizationError| {
+        Failure::failed(format!(
+            "cannot linearize `{}` at this state: {e}{}",
+            model.name,
+            if matches!(e, LinearizationError::NonFinite { .. }) {
+                " (the state, the torques or the model's values are too large for \
+                 double precision)"
+            } else {
+                ""
+            }
+        ))
+    };
     let zero = vec![0.0; n];
     let at_rest = dynamics
         .evaluate(&q, &qd, &zero)
         .map_err(|e| Failure::failed(e.to_string()))?;
     let bias = at_rest.tau.clone();
-    let tau = match &args.tau {
-        Some(text) => {
-            units::vector("--tau", text, Quantity::Torque, n, "the model", true).map_err(input)?
-        }
-        None => bias.clone(),
-    };
+    let tau = tau.unwrap_or_else(|| bias.clone());
     let m = DMatrix::from_fn(n, n, |i, j| at_rest.mass_matrix[i][j]);
-    let rhs = DMatrix::from_fn(n, 1, |i, _| tau[i] - bias[i]);
-    let qdd = solve(&m, &rhs, "at this state")?;
-    let qdd: Vec<f64> = qdd.iter().copied().collect();
+    let point = OperatingPoint::new(
+        &m,
+        &DVector::from_column_slice(&bias),
+        &DVector::from_column_slice(&tau),
+    )
+    .map_err(cannot)?;
+    let qdd: Vec<f64> = point.qdd().iter().copied().collect();
 
-    // ∂τ/∂q and ∂τ/∂q̇ at (q, q̇, q̈), then ∂q̈/∂x = −M⁻¹ ∂τ/∂x and ∂q̈/∂τ = M⁻¹.
+    // ∂τ/∂q and ∂τ/∂q̇ at (q, q̇, q̈); the runtime forms A and B with the factor of M.
     let (by_q, by_qd) = dynamics.force_derivatives();
     let vars = dynamics.symbols.state_values(&qd, &qdd);
     let eval = |e: &[Vec<armdyn_symbolic::TrigPoly>]| {
         DMatrix::from_fn(n, n, |i, j| e[i][j].eval(&vars, &q))
     };
     let (dtau_dq, dtau_dqd) = (eval(&by_q), eval(&by_qd));
-    let a_q = -solve(&m, &dtau_dq, "")?;
-    let a_qd = -solve(&m, &dtau_dqd, "")?;
-    let m_inv = solve(&m, &DMatrix::identity(n, n), "")?;
-    let (a, b) = armdyn_runtime::derivatives::state_space(&a_q, &a_qd, &m_inv);
+    let (a, b) = point.state_space(&dtau_dq, &dtau_dqd).map_err(cannot)?;
+    let modes = linearization::modes(&a).map_err(cannot)?;
 
     let list = |v: &[f64], unit: &str| {
         v.iter()
-            .map(|x| format!("{:.6}{unit}", x + 0.0))
+            .map(|x| format!("{}{unit}", human(*x, 6)))
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -132,50 +146,41 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
     matrix(&mut out, "A", &a);
     matrix(&mut out, "B", &b);
 
-    let mut eig: Vec<(f64, f64)> = a
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| (l.re, l.im))
-        .collect();
-    eig.sort_by(|x, y| y.0.total_cmp(&x.0).then(y.1.total_cmp(&x.1)));
-    let scale = eig.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
-    let tol = 1e-9 * scale;
     let _ = writeln!(out, "\nEigenvalues of A:");
-    for &(re, im) in &eig {
-        // Round-off zeros print as 0.
-        let (re, im) = (
-            if re.abs() <= tol { 0.0 } else { re },
-            if im.abs() <= tol { 0.0 } else { im },
-        );
-        let kind = if re > tol {
-            format!(
-                "unstable: grows as e^({re:.4}·t), doubling in {:.4} s",
-                2f64.ln() / re
-            )
-        } else if im != 0.0 && re == 0.0 {
-            format!(
-                "oscillation: ω = {:.6} rad/s, period {:.6} s",
-                im.abs(),
-                std::f64::consts::TAU / im.abs()
-            )
-        } else if re < -tol {
-            format!("decaying, time constant {:.4} s", -1.0 / re)
-        } else {
-            "zero: neutral".to_string()
+    for mode in &modes {
+        let (re, im) = (mode.re, mode.im);
+        let kind = match mode.kind {
+            ModeKind::Unstable { rate } => format!(
+                "unstable: grows as e^({}·t), doubling in {} s",
+                human(rate, 4),
+                human(mode.kind.doubling_time().unwrap_or(f64::NAN), 4)
+            ),
+            ModeKind::Oscillation { omega } => format!(
+                "oscillation: ω = {} rad/s, period {} s",
+                human(omega, 6),
+                human(mode.kind.period().unwrap_or(f64::NAN), 6)
+            ),
+            ModeKind::Decaying { time_constant } => {
+                format!("decaying, time constant {} s", human(time_constant, 4))
+            }
+            ModeKind::Neutral => "zero: neutral".to_string(),
         };
         let value = if im != 0.0 {
             format!(
-                "{:.6} {} {:.6}i",
-                re + 0.0,
+                "{} {} {}i",
+                human(re, 6),
                 if im < 0.0 { "−" } else { "+" },
-                im.abs()
+                human(im.abs(), 6)
             )
         } else {
-            format!("{:.6}", re + 0.0)
+            human(re, 6)
         };
         let _ = writeln!(out, "  λ = {value}  ({kind})");
     }
-    let unstable = eig.iter().filter(|(re, _)| *re > tol).count();
+    let unstable = modes
+        .iter()
+        .filter(|m| matches!(m.kind, ModeKind::Unstable { .. }))
+        .count();
     let _ = writeln!(
         out,
         "{}",
@@ -203,16 +208,5 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
             }
         }
     }
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(out.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(Failure::output)
-}
-
-fn subscript(k: usize) -> String {
-    k.to_string()
-        .chars()
-        .map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c))
-        .collect()
+    output::print(&out)
 }

@@ -7,7 +7,7 @@ use armdyn_plan::{IkError, PlanError};
 #[non_exhaustive]
 pub enum ReachError {
     /// The movement duration is not a positive finite number.
-    #[error("duration {0} s is not a positive finite number")]
+    #[error("duration {} s is not a positive finite number", ::armdyn_model::human(*.0))]
     InvalidDuration(f64),
     /// Inverse kinematics failed for the start or end of the movement.
     #[error("{end} of the movement: {source}")]
@@ -21,7 +21,7 @@ pub enum ReachError {
     #[error("{0}")]
     Plan(#[from] PlanError),
     /// A setting is out of range.
-    #[error("{setting} = {value} is invalid: {requirement}")]
+    #[error("{setting} = {} is invalid: {requirement}", ::armdyn_model::human(*value))]
     InvalidSetting {
         /// The setting's name.
         setting: &'static str,

@@ -572,6 +572,13 @@ where
             for i in 0..damped.nrows() {
                 damped[(i, i)] += mu;
             }
+            // Checked before the factorization: a non-finite entry would give a garbage factor.
+            if !(damped.iter().all(|v| v.is_finite()) && gradient.iter().all(|v| v.is_finite())) {
+                return Err(ReachError::NonFinite {
+                    what: "normal matrix JᵀJ or gradient Jᵀr",
+                    iteration: iterations,
+                });
+            }
             let step = damped
                 .cholesky()
                 .map(|c| -c.solve(&gradient))

@@ -263,6 +263,13 @@ pub(crate) fn interpolate_at_rest<const D: usize>(
                 b[(row, d)] = rhs[d];
             }
         }
+        // Checked before the factorization: non-finite knots would give a garbage solution.
+        if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
+            return Err(ReachError::NonFinite {
+                what: "via-point interpolation system",
+                iteration: 0,
+            });
+        }
         let solution = a.lu().solve(&b).ok_or(ReachError::SingularInterpolation)?;
         for i in 0..unknowns {
             control[i + 3] = SVector::<f64, D>::from_iterator(solution.row(i).iter().copied());
@@ -271,10 +278,20 @@ pub(crate) fn interpolate_at_rest<const D: usize>(
     QuinticSpline::new(breaks, control)
 }
 
+/// The bound on the SVD's iterations in [`least_squares`] (nalgebra's default is none).
+const MAX_SVD_ITERATIONS: usize = 10_000;
+
 /// Least-squares fit: the rows of `basis` (one per sample) times the unknowns should match
-/// `targets`; solved by SVD.
+/// `targets`; solved by SVD. `None` if an entry is not finite (checked first: the SVD's
+/// iteration would not end on NaN) or the SVD does not converge within
+/// [`MAX_SVD_ITERATIONS`].
 pub(crate) fn least_squares(basis: &DMatrix<f64>, targets: &DVector<f64>) -> Option<DVector<f64>> {
-    let svd = basis.clone().svd(true, true);
+    if !basis.iter().chain(targets.iter()).all(|v| v.is_finite()) {
+        return None;
+    }
+    let svd = basis
+        .clone()
+        .try_svd(true, true, f64::EPSILON, MAX_SVD_ITERATIONS)?;
     svd.solve(targets, 1e-13 * svd.singular_values.max()).ok()
 }
 
@@ -340,5 +357,23 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A least-squares fit returns the exact solution of a consistent system, and refuses
+    /// non-finite input before the SVD (whose unbounded iteration never ended on NaN).
+    #[test]
+    fn least_squares_solves_and_refuses_non_finite_input() {
+        let basis = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let targets = DVector::from_vec(vec![2.0, -1.0, 1.0]);
+        let x = least_squares(&basis, &targets).unwrap();
+        assert!(
+            (x[0] - 2.0).abs() < 1e-12 && (x[1] + 1.0).abs() < 1e-12,
+            "{x}"
+        );
+        let mut nan = basis.clone();
+        nan[(2, 1)] = f64::NAN;
+        assert_eq!(least_squares(&nan, &targets), None);
+        let inf = DVector::from_vec(vec![2.0, f64::INFINITY, 1.0]);
+        assert_eq!(least_squares(&basis, &inf), None);
     }
 }

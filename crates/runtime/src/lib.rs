@@ -44,6 +44,7 @@
 //! [`ForwardDerivatives::state_space`]: `A` is 2N × 2N and `B` 2N × N, sizes that stable Rust
 //! cannot write as fixed-size types, so they are [`DMatrix`](nalgebra::DMatrix)es (two
 //! allocations per call). Their blocks, the fields of [`ForwardDerivatives`], are fixed-size.
+//! The [`linearization`] of arms whose size is known only at run time allocates too.
 //!
 //! # Example
 //!
@@ -69,6 +70,7 @@ pub mod derivatives;
 pub mod dynamics;
 pub mod input;
 pub mod linalg;
+pub mod linearization;
 pub mod params;
 pub mod reference;
 

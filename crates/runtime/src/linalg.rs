@@ -1,23 +1,26 @@
-//! Fixed-size dense linear algebra for symmetric positive definite systems.
+//! Dense linear algebra for symmetric positive definite systems.
 //!
 //! Forward dynamics solves `M q̈ = τ − C − G − D` with the mass matrix `M`, which is symmetric
 //! positive definite for every physical arm. The Cholesky factorization `M = L Lᵀ` is the
 //! cheapest stable way to do that (`N³/6` multiply–adds) and needs no pivoting; a general
 //! inverse is never formed.
 //!
-//! The functions here work on a copy of the matrix held inline (on the stack) and never
-//! allocate. They read only the lower triangle of the matrix, so a mass matrix whose upper
-//! triangle differs by rounding is handled consistently.
+//! The functions are generic over nalgebra's dimensions: on fixed-size matrices (`SMatrix`)
+//! they work on a copy held inline (on the stack) and never allocate; the same code factors
+//! dynamically sized matrices (`DMatrix`, for arms whose size is known only at run time). They
+//! read only the lower triangle of the matrix, so a mass matrix whose upper triangle differs by
+//! rounding is handled consistently.
 
 use core::cmp::Ordering;
 use core::fmt;
 
-use nalgebra::{RealField, SMatrix};
+use nalgebra::allocator::Allocator;
+use nalgebra::{DefaultAllocator, Dim, OMatrix, RealField};
 
 /// The matrix handed to [`cholesky`] or [`solve_spd`] is not (numerically) positive definite.
 ///
 /// `pivot` is the 0-based column at which the factorization broke down: the remaining diagonal
-/// entry `aⱼⱼ − Σₖ₍ₖ<ⱼ₎ lⱼₖ²` there was zero, negative or NaN.
+/// entry `aⱼⱼ − Σₖ₍ₖ<ⱼ₎ lⱼₖ²` there was zero, negative, infinite or NaN.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct NotPositiveDefinite {
     /// The column at which the factorization broke down.
@@ -28,7 +31,7 @@ impl fmt::Display for NotPositiveDefinite {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "matrix is not positive definite (Cholesky pivot {} is not positive)",
+            "matrix is not positive definite (Cholesky pivot {} is not positive and finite)",
             self.pivot
         )
     }
@@ -39,24 +42,30 @@ impl std::error::Error for NotPositiveDefinite {}
 /// Cholesky factor `L` (lower triangular, positive diagonal) with `a = L Lᵀ`.
 ///
 /// Only the lower triangle of `a` is read; the strict upper triangle of the result is zero.
-/// A pivot that is not strictly positive, including NaN, is an error, so a matrix with a NaN
-/// entry in its lower triangle is always rejected.
-pub fn cholesky<T: RealField + Copy, const N: usize>(
-    a: &SMatrix<T, N, N>,
-) -> Result<SMatrix<T, N, N>, NotPositiveDefinite> {
-    let mut l = SMatrix::<T, N, N>::zeros();
-    for j in 0..N {
+/// A pivot that is not strictly positive and finite is an error. Every entry of `L` below the
+/// diagonal enters a later pivot squared, so an accepted factor is finite throughout, and a
+/// matrix with a NaN or infinite entry in its lower triangle is always rejected.
+pub fn cholesky<T: RealField + Copy, D: Dim>(
+    a: &OMatrix<T, D, D>,
+) -> Result<OMatrix<T, D, D>, NotPositiveDefinite>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let (rows, cols) = a.shape_generic();
+    let n = rows.value();
+    let mut l = OMatrix::<T, D, D>::zeros_generic(rows, cols);
+    for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
             d -= l[(j, k)] * l[(j, k)];
         }
         // Not `d <= 0`: a NaN pivot compares as neither and must be rejected too.
-        if d.partial_cmp(&T::zero()) != Some(Ordering::Greater) {
+        if !d.is_finite() || d.partial_cmp(&T::zero()) != Some(Ordering::Greater) {
             return Err(NotPositiveDefinite { pivot: j });
         }
         let ljj = d.sqrt();
         l[(j, j)] = ljj;
-        for i in (j + 1)..N {
+        for i in (j + 1)..n {
             let mut s = a[(i, j)];
             for k in 0..j {
                 s -= l[(i, k)] * l[(j, k)];
@@ -68,14 +77,18 @@ pub fn cholesky<T: RealField + Copy, const N: usize>(
 }
 
 /// Solves `L Lᵀ x = b` for a Cholesky factor `l` from [`cholesky`], column by column of `b`.
-pub fn cholesky_solve<T: RealField + Copy, const N: usize, const K: usize>(
-    l: &SMatrix<T, N, N>,
-    b: &SMatrix<T, N, K>,
-) -> SMatrix<T, N, K> {
-    let mut x = *b;
-    for c in 0..K {
+pub fn cholesky_solve<T: RealField + Copy, D: Dim, K: Dim>(
+    l: &OMatrix<T, D, D>,
+    b: &OMatrix<T, D, K>,
+) -> OMatrix<T, D, K>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D, K>,
+{
+    let mut x = b.clone();
+    let n = l.nrows();
+    for c in 0..x.ncols() {
         // Forward substitution: L y = b.
-        for i in 0..N {
+        for i in 0..n {
             let mut s = x[(i, c)];
             for k in 0..i {
                 s -= l[(i, k)] * x[(k, c)];
@@ -83,9 +96,9 @@ pub fn cholesky_solve<T: RealField + Copy, const N: usize, const K: usize>(
             x[(i, c)] = s / l[(i, i)];
         }
         // Back substitution: Lᵀ x = y.
-        for i in (0..N).rev() {
+        for i in (0..n).rev() {
             let mut s = x[(i, c)];
-            for k in (i + 1)..N {
+            for k in (i + 1)..n {
                 s -= l[(k, i)] * x[(k, c)];
             }
             x[(i, c)] = s / l[(i, i)];
@@ -98,10 +111,13 @@ pub fn cholesky_solve<T: RealField + Copy, const N: usize, const K: usize>(
 ///
 /// `b` may be a vector (`K = 1`, e.g. `SVector<T, N>`) or a matrix of right-hand sides
 /// (e.g. `M⁻¹ Jᵀ` for operational-space control). Only the lower triangle of `a` is read.
-pub fn solve_spd<T: RealField + Copy, const N: usize, const K: usize>(
-    a: &SMatrix<T, N, N>,
-    b: &SMatrix<T, N, K>,
-) -> Result<SMatrix<T, N, K>, NotPositiveDefinite> {
+pub fn solve_spd<T: RealField + Copy, D: Dim, K: Dim>(
+    a: &OMatrix<T, D, D>,
+    b: &OMatrix<T, D, K>,
+) -> Result<OMatrix<T, D, K>, NotPositiveDefinite>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D, K>,
+{
     let l = cholesky(a)?;
     Ok(cholesky_solve(&l, b))
 }
@@ -109,7 +125,7 @@ pub fn solve_spd<T: RealField + Copy, const N: usize, const K: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix3, SMatrix, Vector3};
+    use nalgebra::{DMatrix, Matrix2, Matrix3, SMatrix, Vector3};
 
     #[test]
     fn factor_and_solve_match_nalgebra() {
@@ -146,5 +162,35 @@ mod tests {
         nan = Matrix3::identity();
         nan[(0, 0)] = f64::NAN;
         assert_eq!(cholesky(&nan), Err(NotPositiveDefinite { pivot: 0 }));
+    }
+
+    #[test]
+    fn rejects_infinite_entries_anywhere_in_the_lower_triangle() {
+        // An infinite diagonal entry would give an infinite factor and a silent zero solution.
+        let mut inf = Matrix3::<f64>::identity();
+        inf[(1, 1)] = f64::INFINITY;
+        assert_eq!(cholesky(&inf), Err(NotPositiveDefinite { pivot: 1 }));
+        // An infinite entry below the diagonal shows up, squared, in a later pivot.
+        inf = Matrix3::identity();
+        inf[(2, 0)] = f64::NEG_INFINITY;
+        assert_eq!(cholesky(&inf), Err(NotPositiveDefinite { pivot: 2 }));
+        // Finite entries whose squares overflow are refused too.
+        let huge = Matrix2::new(1e300, 1e300, 1e300, 2e300);
+        assert!(cholesky(&huge).is_ok());
+        let overflow = Matrix2::new(1.0, 0.0, 1e200, 1.0);
+        assert_eq!(cholesky(&overflow), Err(NotPositiveDefinite { pivot: 1 }));
+    }
+
+    #[test]
+    fn dynamic_and_fixed_sizes_factor_alike() {
+        let b = SMatrix::<f64, 3, 3>::from_fn(|i, j| ((i * 5 + j * 2) % 4) as f64 - 1.2);
+        let a = b * b.transpose() + SMatrix::<f64, 3, 3>::identity();
+        let fixed = cholesky(&a).unwrap();
+        let dynamic = cholesky(&DMatrix::from_fn(3, 3, |i, j| a[(i, j)])).unwrap();
+        assert_eq!(dynamic.as_slice(), fixed.as_slice());
+        let rhs = DMatrix::from_fn(3, 2, |i, j| i as f64 + 0.5 * j as f64);
+        let x = cholesky_solve(&dynamic, &rhs);
+        let back = DMatrix::from_fn(3, 3, |i, j| a[(i, j)]) * &x;
+        assert!((back - rhs).norm() < 1e-12);
     }
 }

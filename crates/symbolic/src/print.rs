@@ -85,7 +85,8 @@ pub struct Printer<'a> {
     syntax: Syntax,
 }
 
-fn subscript(n: usize) -> String {
+/// `n` in Unicode subscript digits: `12` → `₁₂`.
+pub fn subscript(n: usize) -> String {
     const DIGITS: [char; 10] = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
     n.to_string()
         .chars()
