@@ -3,8 +3,11 @@
 //! check that every derivation succeeds with the same result, and that a process that cannot
 //! get the lock in time fails with an error naming the holder instead of aborting.
 //!
-//! The parent test never touches Symbolica itself (it would hold the lock until it exits);
-//! it re-runs this test binary as child processes.
+//! A process holds the lock only while it derives: a process doing numeric work after its
+//! derivation does not keep another from deriving.
+//!
+//! The parent test never touches Symbolica itself (all use of Symbolica stays in the
+//! children); it re-runs this test binary as child processes.
 
 mod common;
 
@@ -25,11 +28,29 @@ fn child_derivation() {
     if mode == "hold" {
         let d = derive(&common::shipped("one_link")).unwrap();
         assert_eq!(d.dof(), 1);
-        println!("holding");
-        std::thread::sleep(Duration::from_secs(4));
+        // A job that keeps the Symbolica thread (and so the lock) busy for 4 s.
+        armdyn_symbolic::engine::run(|| {
+            println!("holding");
+            std::thread::sleep(Duration::from_secs(4));
+        })
+        .unwrap();
         return;
     }
-    if mode == "impatient" {
+    if mode == "numeric" {
+        // Derive, then evaluate the equations (no Symbolica) until killed or 120 s pass.
+        let d = derive(&common::shipped("two_link")).unwrap();
+        println!("derived");
+        let start = Instant::now();
+        let mut k = 0u64;
+        while start.elapsed() < Duration::from_secs(120) {
+            let x = (k % 1000) as f64 * 1e-3;
+            let e = d.evaluate(&[x, -x], &[1.0, 0.5], &[0.0, 0.0]).unwrap();
+            assert!(e.tau.iter().all(|t| t.is_finite()));
+            k += 1;
+        }
+        return;
+    }
+    if mode == "impatient" || mode == "next" {
         match derive(&common::shipped("one_link")) {
             Err(DeriveError::Engine(e)) => println!("ENGINE-ERROR: {e}"),
             Ok(_) => println!("DERIVED"),
@@ -58,6 +79,18 @@ fn child_derivation() {
             (h ^ u64::from(b)).wrapping_mul(1099511628211)
         });
     println!("DIGEST {digest:x}");
+}
+
+/// The child's reply line that starts with one of the modes' markers.
+fn outcome(stdout: &str) -> &str {
+    stdout
+        .lines()
+        .find_map(|l| {
+            ["ENGINE-ERROR", "DERIVED", "OTHER-ERROR"]
+                .iter()
+                .find_map(|m| l.find(m).map(|i| &l[i..]))
+        })
+        .unwrap_or("")
 }
 
 fn child(mode: &str) -> Command {
@@ -116,10 +149,8 @@ fn a_process_that_cannot_get_the_lock_in_time_names_the_holder() {
         out.status.success(),
         "impatient child crashed: {stdout}\n{stderr}"
     );
-    let line = stdout
-        .lines()
-        .find_map(|l| l.find("ENGINE-ERROR").map(|i| &l[i..]))
-        .unwrap_or_else(|| panic!("{stdout}"));
+    let line = outcome(&stdout);
+    assert!(line.starts_with("ENGINE-ERROR"), "{stdout}");
     assert!(
         line.contains(&format!("process {}", holder.id())),
         "holder not named: {line}"
@@ -129,4 +160,66 @@ fn a_process_that_cannot_get_the_lock_in_time_names_the_holder() {
         "no waiting message: {stderr}"
     );
     assert!(holder.wait().unwrap().success());
+}
+
+#[test]
+fn a_process_doing_numeric_work_after_its_derivation_does_not_block_others() {
+    use std::io::{BufRead, BufReader};
+
+    let mut numeric = child("numeric").spawn().unwrap();
+    let pid = numeric.id();
+    let mut lines = BufReader::new(numeric.stdout.take().unwrap()).lines();
+    // Wait (however long other processes hold the lock) until it has derived.
+    assert!(
+        lines.any(|l| l.is_ok_and(|l| l.contains("derived"))),
+        "the numeric child never derived"
+    );
+    // It now evaluates for up to 120 s. Another derivation must get the lock long before
+    // that: it waits at most 30 s, which leaves room for other users' short derivations.
+    let out = child("next")
+        .env("ARMDYN_LOCK_TIMEOUT", "30")
+        .output()
+        .unwrap();
+    let still_running = numeric.try_wait().unwrap().is_none();
+    let _ = numeric.kill();
+    let _ = numeric.wait();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "second child crashed: {stdout}\n{stderr}"
+    );
+    assert!(
+        !stdout.contains(&format!("process {pid}")) && !stderr.contains(&format!("process {pid} ")),
+        "the numeric child {pid} still held the lock: {stdout}\n{stderr}"
+    );
+    assert_eq!(outcome(&stdout), "DERIVED", "{stdout}\n{stderr}");
+    assert!(
+        still_running,
+        "the numeric child ended before the second derivation"
+    );
+}
+
+#[test]
+fn an_invalid_lock_timeout_is_an_error_naming_the_variable() {
+    for value in ["1e20", "-1", "abc", "nan", "inf"] {
+        let out = child("impatient")
+            .env("ARMDYN_LOCK_TIMEOUT", value)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            out.status.success(),
+            "child crashed on {value:?}: {stdout}\n{stderr}"
+        );
+        let line = outcome(&stdout);
+        assert!(
+            line.starts_with("ENGINE-ERROR")
+                && line.contains(&format!("ARMDYN_LOCK_TIMEOUT={value:?}"))
+                && line.contains("is not a valid wait bound"),
+            "{value:?}: {stdout}"
+        );
+        assert!(!line.contains("panicked"), "{line}");
+    }
 }

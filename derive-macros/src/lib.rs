@@ -71,8 +71,8 @@ use proc_macro2::TokenStream;
 /// The expansion contains `include_str!` of a model file, so cargo rebuilds when the file
 /// changes. Generated code is cached (see `ARMDYN_CACHE_DIR`; default `~/.cache/armdyn`), so
 /// re-expanding an unchanged model does not start Symbolica. When it does run, Symbolica allows
-/// one process per user without a licence: the compiler that derives holds a lock until it
-/// exits, and other compilers that need to derive wait (up to `ARMDYN_LOCK_TIMEOUT` seconds,
+/// one process per user without a licence: the compiler that derives holds a lock while it
+/// derives, and other compilers that need to derive wait (up to `ARMDYN_LOCK_TIMEOUT` seconds,
 /// default 900) and then fail with a compile error naming the holder. Inside rust-analyzer,
 /// whose macro server lives as long as the IDE, the macro does not start Symbolica at all and
 /// uses only what the cache holds from a cargo build.

@@ -1,12 +1,12 @@
 //! `armdyn anthropometric`: a model file of a subject's arm from Winter's segment table.
 
-use std::io::Write;
 use std::path::PathBuf;
 
-use armdyn_model::anthropometric::{Segment, Subject, arm, arm_toml};
+use armdyn_model::anthropometric::{AnthropometricError, Segment, Subject, arm, arm_toml};
 use clap::Args;
 
 use crate::failure::Failure;
+use crate::output;
 use crate::rows;
 use crate::units::{self, Quantity};
 
@@ -34,6 +34,7 @@ pub struct AnthropometricCommand {
 
 /// Runs `armdyn anthropometric`.
 pub fn run(args: AnthropometricCommand) -> Result<(), Failure> {
+    output::check("-o", args.output.as_deref(), &[])?;
     let height = units::positive("--height", &args.height, Quantity::Length)
         .map_err(|e| Failure::input(e.to_string()))?;
     let mass = units::positive("--mass", &args.mass, Quantity::Number)
@@ -48,26 +49,44 @@ pub fn run(args: AnthropometricCommand) -> Result<(), Failure> {
                 .map_err(|e| Failure::input(format!("--segments: {e}")))
         })
         .collect::<Result<_, _>>()?;
-    let model = arm(subject, &segments).map_err(|e| Failure::input(format!("--segments: {e}")))?;
+    let model = arm(subject, &segments).map_err(|e| {
+        // Blame the argument the problem comes from.
+        let option = match e {
+            AnthropometricError::InvalidHeight(_) => "--height",
+            AnthropometricError::InvalidMass(_) => "--mass",
+            // Valid on their own but too extreme together with the table: blame the one that
+            // fails with an ordinary value of the other (1.75 m, 70 kg).
+            AnthropometricError::OutOfRange { .. } => {
+                let fine = |h, m| Subject::new(h, m).is_ok_and(|s| arm(s, &segments).is_ok());
+                match (fine(1.75, mass), fine(height, 70.0)) {
+                    (true, false) => "--height",
+                    (false, true) => "--mass",
+                    _ => "--height and --mass",
+                }
+            }
+            _ => "--segments",
+        };
+        Failure::input(format!("{option}: {e}"))
+    })?;
     let text = arm_toml(subject, &segments).map_err(|e| Failure::input(e.to_string()))?;
-    match &args.output {
-        Some(path) => std::fs::write(path, &text)
-            .map_err(|e| Failure::failed(format!("cannot write {}: {e}", path.display())))?,
-        None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(text.as_bytes())
-                .and_then(|()| out.flush())
-                .map_err(Failure::output)?;
-        }
-    }
+    output::emit(args.output.as_deref(), &text)?;
     let links: Vec<String> = model
         .links
         .iter()
-        .map(|l| format!("{} {:.3} kg, {:.3} m", l.name, l.mass, l.length))
+        .map(|l| {
+            format!(
+                "{} {:.3} kg, {:.3} m",
+                l.name,
+                armdyn_model::human(l.mass),
+                armdyn_model::human(l.length)
+            )
+        })
         .collect();
     rows::note(&format!(
-        "{} links for H = {height} m, M = {mass} kg: {}{}",
+        "{} links for H = {} m, M = {} kg: {}{}",
         model.dof(),
+        armdyn_model::human(height),
+        armdyn_model::human(mass),
         links.join("; "),
         args.output
             .as_ref()

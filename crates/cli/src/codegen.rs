@@ -1,12 +1,12 @@
 //! `armdyn codegen`: the generated Rust module of a model, formatted.
 
-use std::io::Write;
 use std::path::Path;
 
 use armdyn_codegen::{Options, ParamsMode, module_source, type_name_for};
 
 use crate::derive;
 use crate::failure::Failure;
+use crate::output;
 
 /// What to generate.
 pub struct Request<'a> {
@@ -48,6 +48,7 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
             r.runtime_path
         ))
     })?;
+    output::check("-o", r.output, &[])?;
     let dynamics = derive::dynamics_within(r.model, r.limit)?;
     let source = if Path::new(r.model).is_file() {
         r.model.to_string()
@@ -67,14 +68,5 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
         source,
     };
     let text = module_source(&dynamics, &options).map_err(Failure::failed)?;
-    match r.output {
-        Some(path) => std::fs::write(path, text)
-            .map_err(|e| Failure::failed(format!("cannot write {}: {e}", path.display()))),
-        None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(text.as_bytes())
-                .and_then(|()| out.flush())
-                .map_err(Failure::output)
-        }
-    }
+    output::emit(r.output, &text)
 }

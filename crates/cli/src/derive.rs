@@ -9,6 +9,7 @@ use armdyn_symbolic::{DEFAULT_MAX_LINKS, DeriveError, DeriveOptions, Dynamics, P
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::failure::Failure;
+use crate::output;
 use crate::shipped;
 
 /// The bound on the size of a derivation (flattened into the commands that derive).
@@ -48,7 +49,12 @@ pub fn dynamics(arg: &str) -> Result<Dynamics, Failure> {
 /// Loads the model named by `arg` and derives its equations of motion within `limit`, with a
 /// progress bar on a terminal when the derivation is estimated to take a while.
 pub fn dynamics_within(arg: &str, limit: Limit) -> Result<Dynamics, Failure> {
-    let model = shipped::load(arg)?;
+    of_model(&shipped::load(arg)?, limit)
+}
+
+/// Derives the equations of motion of a loaded model within `limit`. Commands check their
+/// other arguments before calling this: the derivation waits for the per-user Symbolica lock.
+pub fn of_model(model: &armdyn_model::Model, limit: Limit) -> Result<Dynamics, Failure> {
     let n = model.dof();
     let bar = (std::io::stderr().is_terminal()
         && armdyn_symbolic::estimate(n).seconds > PROGRESS_AFTER_S)
@@ -62,7 +68,7 @@ pub fn dynamics_within(arg: &str, limit: Limit) -> Result<Dynamics, Failure> {
             }) as armdyn_symbolic::limits::ProgressFn
         }),
     };
-    let result = banner_to_stderr(|| armdyn_symbolic::derive_with(&model, &options));
+    let result = banner_to_stderr(|| armdyn_symbolic::derive_with(model, &options));
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -122,10 +128,7 @@ pub fn run(
     numeric: bool,
     limit: Limit,
 ) -> Result<(), Failure> {
+    output::check_stdout()?;
     let dynamics = dynamics_within(model.unwrap_or(shipped::DEFAULT), limit)?;
-    let text = equations::render(&dynamics, format, numeric);
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .map_err(Failure::output)
+    output::print(&equations::render(&dynamics, format, numeric))
 }

@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
+use crate::output;
 use crate::plan::{self, PlanArgs, PlanOutputArgs};
 use crate::rows;
 use crate::shipped;
@@ -170,6 +171,7 @@ impl Task for InverseCommand {
 
 /// Runs `armdyn inverse`.
 pub fn run(args: InverseCommand) -> Result<(), Failure> {
+    output::check("-o", args.out.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
     arms::with_arm(&model, &origin, args)

@@ -70,7 +70,7 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
         ),
         None => None,
     };
-    let dynamics = derive::of_model(&model)?;
+    let dynamics = derive::of_model(&model, derive::Limit::default())?;
     let cannot = |e: LinearizationError| {
         Failure::failed(format!(
             "cannot linearize `{}` at this state: {e}{}",

@@ -12,6 +12,7 @@ mod inverse;
 mod linearize;
 mod models;
 mod optimize;
+mod output;
 mod picture;
 mod plan;
 mod rows;
@@ -317,6 +318,7 @@ fn default_sigpipe() {}
 
 fn main() -> ExitCode {
     default_sigpipe();
+    output::guard_closed_stdout();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Derive {
@@ -325,7 +327,8 @@ fn main() -> ExitCode {
             numeric,
             limit,
         } => derive::run(model.as_deref(), format.into(), numeric, limit),
-        Command::Eval { model, limit } => derive::dynamics_within(&model, limit)
+        Command::Eval { model, limit } => output::check_stdout()
+            .and_then(|()| derive::dynamics_within(&model, limit))
             .and_then(|d| eval::run(&d, std::io::stdin(), std::io::stdout())),
         Command::Codegen {
             model,

@@ -1,8 +1,7 @@
 //! `armdyn models`: lists the shipped models.
 
-use std::io::Write;
-
 use crate::failure::Failure;
+use crate::output;
 use crate::shipped::SHIPPED;
 
 /// Prints one line per shipped model: name, number of links, angle convention and
@@ -21,8 +20,5 @@ pub fn run() -> Result<(), Failure> {
             shipped.description()
         ));
     }
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .map_err(Failure::output)
+    output::print(&text)
 }

@@ -18,6 +18,7 @@ use armdyn_sim::Sample;
 
 use crate::arms;
 use crate::failure::Failure;
+use crate::output;
 use crate::rows;
 use crate::shipped;
 use crate::units::{self, Quantity};
@@ -169,6 +170,16 @@ fn summary(name: &str, samples: &[MotionSample<2>]) -> String {
 
 /// Runs `armdyn optimize`.
 pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
+    // Every destination is checked before the solve, and before anything is overwritten.
+    output::check("-o", args.output.as_deref(), &[])?;
+    if let Some(path) = &args.compare {
+        output::check_file("--compare", path, &["png", "svg"])?;
+        output::check_file(
+            "--compare",
+            &output::with_suffix(path, "-speed"),
+            &["png", "svg"],
+        )?;
+    }
     let arg = args.model.as_deref().unwrap_or(shipped::DEFAULT);
     let origin = arms::origin(arg);
     let mut model = shipped::load(arg)?;
@@ -254,18 +265,15 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
                 ),
             );
         }
-        plot.save(path)
-            .map_err(|e| Failure::failed(format!("{}: {e}", path.display())))?;
+        output::write_via_path(path, |p| plot.save(p))?;
         let times: Vec<f64> = all[0].1.iter().map(|m| m.t).collect();
         let mut panel = Panel::new("hand speed [m/s]");
         for (label, s) in &all {
             panel = panel.series(*label, s.iter().map(|m| m.hand_speed).collect::<Vec<_>>());
         }
-        let speed_path = with_suffix(path, "-speed");
-        TimeSeriesPlot::new("Hand speed profiles", times)
-            .panel(panel)
-            .save(&speed_path)
-            .map_err(|e| Failure::failed(format!("{}: {e}", speed_path.display())))?;
+        let speed_path = output::with_suffix(path, "-speed");
+        let speeds = TimeSeriesPlot::new("Hand speed profiles", times).panel(panel);
+        output::write_via_path(&speed_path, |p| speeds.save(p))?;
         let mut note = String::new();
         let _ = write!(
             note,
@@ -276,17 +284,4 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         rows::note(&note);
     }
     Ok(())
-}
-
-/// `fig.png` → `fig-speed.png`.
-fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let name = match path.extension() {
-        Some(ext) => format!("{stem}{suffix}.{}", ext.to_string_lossy()),
-        None => format!("{stem}{suffix}"),
-    };
-    path.with_file_name(name)
 }

@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
+use crate::output;
 use crate::rows;
 use crate::shipped;
 use crate::units::{self, Quantity};
@@ -70,18 +71,9 @@ fn family(table: &Table, prefix: &str, label: &str, scale: f64, skip_zero: bool)
     (!(skip_zero && all_zero)).then_some(panel)
 }
 
-fn draw_error(path: &Path, e: armdyn_draw::DrawError) -> Failure {
-    let text = e.to_string();
-    if text.contains(&path.display().to_string()) {
-        Failure::failed(text)
-    } else {
-        Failure::failed(format!("{}: {text}", path.display()))
-    }
-}
-
 /// Runs `armdyn plot`.
 pub fn plot(args: PlotCommand) -> Result<(), Failure> {
-    check_extension("-o", &args.output, &["png", "svg"])?;
+    output::check_file("-o", &args.output, &["png", "svg"])?;
     let table = read("", &args.input)?;
     let size = match &args.size {
         Some(s) => Some(units::size("--size", s).map_err(|e| Failure::input(e.to_string()))?),
@@ -124,9 +116,7 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
             if let Some((w, h)) = size {
                 figure = figure.size(w, h);
             }
-            figure
-                .save(&args.output)
-                .map_err(|e| draw_error(&args.output, e))?;
+            output::write_via_path(&args.output, |p| figure.save(p))?;
         }
         KindArg::Hand => {
             let x = table.require("hand_x");
@@ -144,30 +134,11 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
             if let Some((w, h)) = size {
                 figure = figure.size(w, h);
             }
-            figure
-                .save(&args.output)
-                .map_err(|e| draw_error(&args.output, e))?;
+            output::write_via_path(&args.output, |p| figure.save(p))?;
         }
     }
     rows::note(&format!("wrote {}", args.output.display()));
     Ok(())
-}
-
-/// Checks that `path` ends in one of `extensions` before any work is done.
-fn check_extension(option: &str, path: &Path, extensions: &[&str]) -> Result<(), Failure> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if ext.as_deref().is_some_and(|e| extensions.contains(&e)) {
-        Ok(())
-    } else {
-        let list: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
-        Err(Failure::input(format!(
-            "{option} {}: unsupported extension; expected {}",
-            path.display(),
-            list.join(" or ")
-        )))
-    }
 }
 
 /// Options of `armdyn animate`.
@@ -232,16 +203,14 @@ impl Task for Frames {
             .collect();
         let animation = Animation::new(&frames, self.options)
             .map_err(|e| Failure::input(format!("{}: {e}", self.output.display())))?;
-        animation
-            .save(&self.output)
-            .map_err(|e| draw_error(&self.output, e))?;
+        output::write_via_path(&self.output, |p| animation.save(p))?;
         Ok(animation.frame_count())
     }
 }
 
 /// Runs `armdyn animate`.
 pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
-    check_extension("-o", &args.output, &["gif", "svg"])?;
+    output::check_file("-o", &args.output, &["gif", "svg"])?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
     let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
     let (width, height) = units::size("--size", &args.size).map_err(input)?;

@@ -15,6 +15,7 @@ use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
+use crate::output;
 use crate::rows::{self, RowLimit};
 use crate::shipped;
 use crate::simulate::joint_vector;
@@ -416,6 +417,7 @@ where
 
 /// Runs `armdyn plan`.
 pub fn run(args: PlanCommand) -> Result<(), Failure> {
+    output::check("-o", args.out.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
     arms::with_arm(&model, &origin, args)

@@ -7,6 +7,7 @@ use armdyn_sim::{CsvRows, Sample, SampleSink, WriteError, header};
 use clap::Args;
 
 use crate::failure::Failure;
+use crate::output;
 use crate::units;
 
 /// The default of `--max-rows`: 10⁷ rows, about 2.5 GB of CSV for a two-link arm.
@@ -113,11 +114,16 @@ impl<const N: usize> RowStats<N> {
 }
 
 /// Writes a motion's rows as CSV to a file or standard output as they come (buffered), after
-/// checking that every value is finite; keeps [`RowStats`].
+/// checking that every value is finite; keeps [`RowStats`]. A file's rows go to a temporary
+/// file beside it, renamed onto it by [`RowWriter::finish`], so a failed or interrupted run
+/// leaves the file as it was.
 pub struct RowWriter<const N: usize> {
     csv: CsvRows<Box<dyn Write>, N>,
     names: Vec<String>,
     destination: String,
+    /// For a file: the temporary file beside it that the rows go to, and the file's path; it
+    /// is renamed onto the path by [`RowWriter::finish`].
+    file: Option<(tempfile::NamedTempFile, std::path::PathBuf)>,
     stats: RowStats<N>,
 }
 
@@ -125,19 +131,28 @@ impl<const N: usize> RowWriter<N> {
     /// Starts the CSV (header line) in `output`, or on standard output when it is `None`.
     pub fn create(output: Option<&Path>) -> Result<Self, Failure> {
         let destination = destination(output);
+        let mut file = None;
         let writer: Box<dyn Write> = match output {
             Some(path) => {
-                let file = std::fs::File::create(path)
+                let temp = output::temporary_beside(path)?;
+                let handle = temp
+                    .as_file()
+                    .try_clone()
                     .map_err(|e| Failure::failed(format!("cannot create {destination}: {e}")))?;
-                Box::new(io::BufWriter::new(file))
+                file = Some((temp, path.to_path_buf()));
+                Box::new(io::BufWriter::new(handle))
             }
-            None => Box::new(io::BufWriter::new(io::stdout().lock())),
+            None => {
+                output::check_stdout()?;
+                Box::new(io::BufWriter::new(io::stdout().lock()))
+            }
         };
         let csv = CsvRows::new(writer, &destination).map_err(write_failure)?;
         Ok(RowWriter {
             csv,
             names: header(N),
             destination,
+            file,
             stats: RowStats::default(),
         })
     }
@@ -147,7 +162,8 @@ impl<const N: usize> RowWriter<N> {
         &self.destination
     }
 
-    /// Flushes the rows; returns their statistics.
+    /// Flushes the rows (for a file: syncs the temporary file and renames it onto the file);
+    /// returns their statistics.
     pub fn finish(self) -> Result<RowStats<N>, Failure> {
         let mut writer = self.csv.finish().map_err(write_failure)?;
         writer.flush().map_err(|e| {
@@ -157,6 +173,13 @@ impl<const N: usize> RowWriter<N> {
                 Failure::failed(format!("cannot write {}: {e}", self.destination))
             }
         })?;
+        drop(writer);
+        if let Some((temp, path)) = self.file {
+            temp.as_file()
+                .sync_all()
+                .map_err(|e| Failure::failed(format!("cannot write {}: {e}", self.destination)))?;
+            output::persist(temp, &path)?;
+        }
         Ok(self.stats)
     }
 }

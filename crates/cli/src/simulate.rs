@@ -11,6 +11,7 @@ use clap::Args;
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
+use crate::output;
 use crate::rows::{RowLimit, RowWriter};
 use crate::shipped;
 use crate::units::{self, Quantity};
@@ -164,6 +165,7 @@ impl Task for SimulateArgs {
 
 /// Runs `armdyn simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
+    output::check("-o", args.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
     arms::with_arm(&model, &origin, args)

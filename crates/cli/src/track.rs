@@ -12,6 +12,7 @@ use clap::{Args, ValueEnum};
 use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
+use crate::output;
 use crate::plan::{self, PlanArgs};
 use crate::rows::{self, RowError, RowLimit, RowWriter};
 use crate::shipped;
@@ -236,6 +237,7 @@ impl Task for TrackCommand {
 
 /// Runs `armdyn track`.
 pub fn run(args: TrackCommand) -> Result<(), Failure> {
+    output::check("-o", args.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
     arms::with_arm(&model, &origin, args)

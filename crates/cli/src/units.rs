@@ -286,6 +286,11 @@ pub fn sig(v: f64) -> String {
 /// A time on an output grid, without the rounding noise of `k · dt` (`0.47`, not
 /// `0.47000000000000003`).
 pub fn time(t: f64) -> String {
+    if t != 0.0
+        && !(armdyn_model::SCIENTIFIC_BELOW..armdyn_model::SCIENTIFIC_ABOVE).contains(&t.abs())
+    {
+        return armdyn_model::human(t).to_string();
+    }
     let text = format!("{t:.9}");
     let text = text.trim_end_matches('0');
     text.strip_suffix('.').unwrap_or(text).to_string()

@@ -422,15 +422,9 @@ fn not_a_chain(previous: Segment, next: Segment, position: usize) -> String {
     }
 }
 
-/// `v` as `Display` writes it (`1.8`, `75`), or in exponent form (`1e200`)
-/// when that would be long.
+/// `v` for a message ([`crate::human`]: `1.8`, `75`, `1e200`).
 fn num(v: f64) -> String {
-    let plain = v.to_string();
-    if plain.len() > 20 {
-        format!("{v:?}")
-    } else {
-        plain
-    }
+    crate::human(v).to_string()
 }
 
 fn join(problems: &[FieldError]) -> String {

@@ -76,6 +76,7 @@
 pub mod anthropometric;
 pub mod dh;
 mod error;
+mod human;
 mod ident;
 mod lines;
 mod raw;
@@ -90,6 +91,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
+pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human};
 pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
 pub use raw::{
     Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, validate,
@@ -182,11 +184,12 @@ impl Model {
     }
 
     /// Reads a model from a TOML file. A failure to read the file is reported
-    /// as a [`ModelError`] naming the path, with line and column 0.
+    /// as a [`ModelError`] naming the path, with line and column 0; a file
+    /// that is not UTF-8 at the line and column of its first bad byte.
     pub fn from_file(path: &Path) -> Result<Model, ModelError> {
         let origin = path.display().to_string();
-        match std::fs::read_to_string(path) {
-            Ok(source) => toml_front::parse(&source, &origin, &file_stem(path)),
+        match std::fs::read(path) {
+            Ok(bytes) => toml_front::parse_bytes(&bytes, &origin, &file_stem(path)),
             Err(e) => Err(ModelError::without_position(
                 &origin,
                 format!("cannot read {origin}: {e}"),

@@ -326,12 +326,7 @@ pub(crate) fn without_indices(field: &str) -> String {
 /// A number for a message: as Rust writes it where it is ordinary, in
 /// scientific notation (`1e308`, `1e-320`) where it is huge or tiny.
 fn number(v: f64) -> String {
-    let a = v.abs();
-    if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    crate::human(v).to_string()
 }
 
 /// Applies defaults and checks every constraint on a raw model.

@@ -115,13 +115,23 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
             let span = e.span();
             let (line, column) = span.as_ref().map_or((0, 0), |s| line_col(source, s.start));
             let field = span
+                .as_ref()
                 .map(|s| field_at(tree.get_ref(), s.start))
                 .unwrap_or_default();
             // serde names the Rust type; users write numbers.
-            let text = e
+            let mut text = e
                 .message()
                 .trim_end()
                 .replace("expected f64", "expected a number");
+            // A TOML date or time reaches serde as a map; say what it is.
+            if let Some(kind) = span.as_ref().and_then(|s| datetime_kind(source, s)) {
+                let expected = text
+                    .split_once("expected ")
+                    .map_or("a number", |(_, e)| e)
+                    .to_string();
+                let raw = source.get(span.clone().unwrap_or_default()).unwrap_or("");
+                text = format!("expected {expected}, found {kind} `{}`", raw.trim());
+            }
             let message = if field.is_empty() {
                 text
             } else {
@@ -158,6 +168,52 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
         problems.sort_by_key(|p| (p.line, p.column));
         fail(problems)
     })
+}
+
+/// `"a date"`, `"a time"` or `"a date-time"` if the text at `span` is a TOML date or time.
+fn datetime_kind(source: &str, span: &Span) -> Option<&'static str> {
+    let dt: toml::value::Datetime = source.get(span.clone())?.trim().parse().ok()?;
+    Some(match (dt.date, dt.time) {
+        (Some(_), None) => "a date",
+        (None, Some(_)) => "a time",
+        _ => "a date-time",
+    })
+}
+
+/// Parses model source given as bytes (a file's contents): text that is not UTF-8 is
+/// reported at the line and column of its first bad byte.
+pub(crate) fn parse_bytes(
+    bytes: &[u8],
+    origin: &str,
+    default_name: &str,
+) -> Result<Model, ModelError> {
+    match std::str::from_utf8(bytes) {
+        Ok(source) => parse(source, origin, default_name),
+        Err(e) => {
+            let good = e.valid_up_to();
+            // The prefix is valid UTF-8, so the location counts its characters.
+            let prefix = std::str::from_utf8(&bytes[..good]).unwrap_or("");
+            let (line, column) = line_col(prefix, good);
+            let bad: Vec<String> = bytes[good..good + e.error_len().unwrap_or(bytes.len() - good)]
+                .iter()
+                .map(|b| format!("0x{b:02X}"))
+                .collect();
+            Err(ModelError {
+                origin: origin.to_string(),
+                problems: vec![Problem {
+                    line,
+                    column,
+                    field: String::new(),
+                    message: format!(
+                        "not UTF-8 text: invalid byte{} {} at byte offset {good} (model files \
+                         must be UTF-8)",
+                        if bad.len() == 1 { "" } else { "s" },
+                        bad.join(" ")
+                    ),
+                }],
+            })
+        }
+    }
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `source`.

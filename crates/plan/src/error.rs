@@ -54,7 +54,7 @@ pub enum IkError {
         tolerance: f64,
     },
     /// The target has a NaN or infinite coordinate.
-    #[error("target ({x}, {y}) is not finite")]
+    #[error("target ({}, {}) is not finite", ::armdyn_model::human(*x), ::armdyn_model::human(*y))]
     NonFiniteTarget {
         /// Target x.
         x: f64,
@@ -62,7 +62,7 @@ pub enum IkError {
         y: f64,
     },
     /// The seed has a NaN or infinite entry.
-    #[error("seed q[{index}] = {value} is not finite")]
+    #[error("seed q[{index}] = {} is not finite", ::armdyn_model::human(*value))]
     NonFiniteSeed {
         /// The entry's 0-based index.
         index: usize,
@@ -70,7 +70,7 @@ pub enum IkError {
         value: f64,
     },
     /// A link length is not positive and finite.
-    #[error("link length l[{index}] = {value} is not a positive finite number")]
+    #[error("link length l[{index}] = {} is not a positive finite number", ::armdyn_model::human(*value))]
     InvalidLength {
         /// The link's 0-based index.
         index: usize,
@@ -78,7 +78,7 @@ pub enum IkError {
         value: f64,
     },
     /// A solver setting is out of range.
-    #[error("{setting} = {value} is invalid: {requirement}")]
+    #[error("{setting} = {} is invalid: {requirement}", ::armdyn_model::human(*value))]
     InvalidSetting {
         /// The setting's name.
         setting: &'static str,
@@ -94,10 +94,10 @@ pub enum IkError {
 #[non_exhaustive]
 pub enum PlanError {
     /// The duration is not a positive finite number.
-    #[error("duration {0} s is not a positive finite number")]
+    #[error("duration {} s is not a positive finite number", ::armdyn_model::human(*.0))]
     InvalidDuration(f64),
     /// A position entry is NaN or infinite.
-    #[error("{what}[{index}] = {value} is not finite")]
+    #[error("{what}[{index}] = {} is not finite", ::armdyn_model::human(*value))]
     NonFinite {
         /// Which argument (e.g. "start", "end", "knot 3").
         what: String,
@@ -107,7 +107,7 @@ pub enum PlanError {
         value: f64,
     },
     /// A velocity or acceleration limit is not positive (or is NaN).
-    #[error("{kind} limit [{index}] = {value} is not positive")]
+    #[error("{kind} limit [{index}] = {} is not positive", ::armdyn_model::human(*value))]
     InvalidLimit {
         /// "velocity" or "acceleration".
         kind: &'static str,
@@ -123,10 +123,10 @@ pub enum PlanError {
     #[error("a via-point plan needs at least 2 knots, got {0}")]
     TooFewKnots(usize),
     /// The first knot is not at `t = 0`.
-    #[error("the first knot is at t = {0} s; a via-point plan starts at t = 0")]
+    #[error("the first knot is at t = {} s; a via-point plan starts at t = 0", ::armdyn_model::human(*.0))]
     StartNotAtZero(f64),
     /// Knot times must increase strictly.
-    #[error("knot {index} is at t = {time} s, not after knot {} at t = {previous} s", .index - 1)]
+    #[error("knot {index} is at t = {} s, not after knot {} at t = {} s", ::armdyn_model::human(*time), .index - 1, ::armdyn_model::human(*previous))]
     NonIncreasingTime {
         /// The knot's 0-based index.
         index: usize,
@@ -136,7 +136,7 @@ pub enum PlanError {
         previous: f64,
     },
     /// A hand-plan option is out of range.
-    #[error("{setting} = {value} is invalid: {requirement}")]
+    #[error("{setting} = {} is invalid: {requirement}", ::armdyn_model::human(*value))]
     InvalidSetting {
         /// The setting's name.
         setting: &'static str,
@@ -146,7 +146,7 @@ pub enum PlanError {
         requirement: &'static str,
     },
     /// Inverse kinematics failed at a time of the hand path.
-    #[error("at t = {time} s of the hand path: {source}")]
+    #[error("at t = {} s of the hand path: {source}", ::armdyn_model::human(*time))]
     Ik {
         /// The time on the path.
         time: f64,

@@ -20,7 +20,7 @@ const MAX_GRID_ROWS: f64 = 9_007_199_254_740_992.0;
 #[non_exhaustive]
 pub enum OptionsError {
     /// A numeric option is out of its range (non-positive step or tolerance, NaN, …).
-    #[error("invalid option `{name}` = {value}")]
+    #[error("invalid option `{name}` = {}", ::armdyn_model::human(*value))]
     InvalidValue {
         /// The option's name.
         name: &'static str,
@@ -28,7 +28,7 @@ pub enum OptionsError {
         value: f64,
     },
     /// The end time is before the start time (or not finite).
-    #[error("t_end = {t_end} is not a finite time at or after t0 = {t0}")]
+    #[error("t_end = {} is not a finite time at or after t0 = {}", ::armdyn_model::human(*t_end), ::armdyn_model::human(*t0))]
     EndBeforeStart {
         /// The start time.
         t0: f64,
@@ -37,7 +37,7 @@ pub enum OptionsError {
     },
     /// An entry of the initial state is NaN or infinite (0-based index into the state; for
     /// an arm, indices `0..N` are `q` and `N..2N` are `q̇`).
-    #[error("initial state entry {index} = {value} is not finite")]
+    #[error("initial state entry {index} = {} is not finite", ::armdyn_model::human(*value))]
     NonFiniteInitialState {
         /// The entry's 0-based index.
         index: usize,
@@ -45,7 +45,7 @@ pub enum OptionsError {
         value: f64,
     },
     /// An output time is out of order or outside `[t0, t_end]`.
-    #[error("output time #{index} = {t} is not sorted or not within [t0, t_end] = [{t0}, {t_end}]")]
+    #[error("output time #{index} = {} is not sorted or not within [t0, t_end] = [{}, {}]", ::armdyn_model::human(*t), ::armdyn_model::human(*t0), ::armdyn_model::human(*t_end))]
     OutputTime {
         /// Its 0-based index in the list.
         index: usize,
@@ -58,7 +58,7 @@ pub enum OptionsError {
     },
     /// Output every `output_dt` would give too many rows: [`MAX_COLLECTED_ROWS`] or more for
     /// a list of times or a collected trajectory, 2⁵³ or more for a streamed run.
-    #[error("output every {output_dt} s over [{t0}, {t_end}] gives too many rows")]
+    #[error("output every {} s over [{}, {}] gives too many rows", ::armdyn_model::human(*output_dt), ::armdyn_model::human(*t0), ::armdyn_model::human(*t_end))]
     TooManyOutputs {
         /// The output interval.
         output_dt: f64,

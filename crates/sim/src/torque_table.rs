@@ -14,7 +14,7 @@ pub enum TorqueTableError {
     #[error("a torque table needs at least one row")]
     Empty,
     /// A time is not finite or not larger than the previous one (0-based row index).
-    #[error("row {row}: t = {t} is not finite and larger than the previous time")]
+    #[error("row {row}: t = {} is not finite and larger than the previous time", ::armdyn_model::human(*t))]
     Time {
         /// The row.
         row: usize,
@@ -22,7 +22,7 @@ pub enum TorqueTableError {
         t: f64,
     },
     /// A torque is not finite (0-based row and joint indices).
-    #[error("row {row}: tau{} = {value} is not finite", joint + 1)]
+    #[error("row {row}: tau{} = {} is not finite", joint + 1, ::armdyn_model::human(*value))]
     Torque {
         /// The row.
         row: usize,

@@ -1,0 +1,85 @@
+//! Numbers in messages for people: plain decimals for ordinary magnitudes, scientific
+//! notation for very large and very small ones (so that `1e308` is not printed as 309 digits).
+
+use std::fmt;
+
+/// Magnitudes from this value up are written in scientific notation.
+pub const SCIENTIFIC_ABOVE: f64 = 1e15;
+/// Non-zero magnitudes below this value are written in scientific notation.
+pub const SCIENTIFIC_BELOW: f64 = 1e-5;
+
+/// A number formatted for messages; see [`human`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Human(pub f64);
+
+/// `x` for a message: without a precision the shortest decimal that reads back exactly
+/// (`0.1`, `2.5`, `1e308`, `3e-7`); with one (`{:.3}`) that many decimals (`2.500`,
+/// `1.000e308`). Decimal notation is used for `0` and for magnitudes in
+/// [`SCIENTIFIC_BELOW`]`..`[`SCIENTIFIC_ABOVE`], scientific notation otherwise; `inf`, `-inf`
+/// and `NaN` are written as such.
+///
+/// ```
+/// use armdyn_model::human;
+///
+/// assert_eq!(human(1e308).to_string(), "1e308");
+/// assert_eq!(human(-2.5e-9).to_string(), "-2.5e-9");
+/// assert_eq!(human(9.81).to_string(), "9.81");
+/// assert_eq!(format!("{:.3}", human(0.5)), "0.500");
+/// assert_eq!(format!("{:.3}", human(1.5e20)), "1.500e20");
+/// ```
+pub fn human(x: f64) -> Human {
+    Human(x)
+}
+
+impl fmt::Display for Human {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        let magnitude = x.abs();
+        let scientific =
+            x.is_finite() && x != 0.0 && !(SCIENTIFIC_BELOW..SCIENTIFIC_ABOVE).contains(&magnitude);
+        match (scientific, f.precision()) {
+            (true, Some(p)) => write!(f, "{x:.p$e}"),
+            (true, None) => write!(f, "{x:e}"),
+            (false, Some(p)) => write!(f, "{x:.p$}"),
+            (false, None) => write!(f, "{x}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::human;
+
+    #[test]
+    fn large_and_small_magnitudes_are_scientific() {
+        assert_eq!(human(1e308).to_string(), "1e308");
+        assert_eq!(human(f64::MAX).to_string(), "1.7976931348623157e308");
+        assert_eq!(human(-1e15).to_string(), "-1e15");
+        assert_eq!(human(999_999_999_999_999.0).to_string(), "999999999999999");
+        assert_eq!(human(1e-5).to_string(), "0.00001");
+        assert_eq!(human(9e-6).to_string(), "9e-6");
+        assert_eq!(human(5e-324).to_string(), "5e-324");
+        assert_eq!(human(0.0).to_string(), "0");
+        assert_eq!(human(-0.0).to_string(), "-0");
+        assert_eq!(human(f64::INFINITY).to_string(), "inf");
+        assert_eq!(human(f64::NEG_INFINITY).to_string(), "-inf");
+        assert_eq!(human(f64::NAN).to_string(), "NaN");
+    }
+
+    #[test]
+    fn precision_is_kept_in_both_notations() {
+        assert_eq!(format!("{:.6}", human(0.43461719649999997)), "0.434617");
+        assert_eq!(format!("{:.2}", human(-1e200)), "-1.00e200");
+        assert_eq!(format!("{:.1}", human(1.24e-7)), "1.2e-7");
+        assert_eq!(format!("{:.3}", human(0.0)), "0.000");
+    }
+
+    #[test]
+    fn every_output_reads_back() {
+        for x in [1e308, 3.3e-300, 0.1, 123.456, 1e14, 2e15, 1e-5, 7e-6] {
+            let text = human(x).to_string();
+            assert_eq!(text.parse::<f64>().unwrap(), x, "{text}");
+            assert!(text.len() <= 24, "{text}");
+        }
+    }
+}
