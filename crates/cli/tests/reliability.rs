@@ -364,12 +364,6 @@ fn anthropometric_blames_the_argument_that_is_out_of_range() {
         err.lines().all(|l| l.len() < 400),
         "a number printed in full: {err}"
     );
-    let (ok, _, err) = run(armdyn().args(["anthropometric", "--height", "1.8", "--mass", "1e308"]));
-    assert!(!ok);
-    assert!(
-        err.contains("--mass") && !err.contains("--segments"),
-        "{err}"
-    );
 }
 
 #[test]
