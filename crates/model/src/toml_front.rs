@@ -210,6 +210,7 @@ pub(crate) fn parse_bytes(
                         if bad.len() == 1 { "" } else { "s" },
                         bad.join(" ")
                     ),
+                    kind: None,
                 }],
             })
         }
