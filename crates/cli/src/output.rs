@@ -18,9 +18,27 @@ use crate::failure::Failure;
 
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
-/// Called first thing in `main`: if the process was started with standard output closed,
-/// points descriptor 1 at `/dev/null` (so that no file opened later takes its number and
-/// receives what is meant for standard output) and remembers that output there is lost.
+/// Records whether standard output is closed before Rust's runtime starts: the runtime
+/// points a closed descriptor 0, 1 or 2 at `/dev/null` before `main` runs, so
+/// [`guard_closed_stdout`] alone would find descriptor 1 open. Functions in the ELF
+/// `.init_array` section run before the runtime's initialization.
+#[cfg(target_os = "linux")]
+#[used]
+#[unsafe(link_section = ".init_array")]
+static RECORD_CLOSED_STDOUT: extern "C" fn() = {
+    extern "C" fn record() {
+        // SAFETY: `fcntl(F_GETFD)` only queries descriptor 1.
+        if unsafe { libc::fcntl(1, libc::F_GETFD) } == -1 {
+            STDOUT_CLOSED.store(true, Ordering::SeqCst);
+        }
+    }
+    record
+};
+
+/// Called first thing in `main`: if standard output is still closed (where the runtime did
+/// not reopen it), points descriptor 1 at `/dev/null` (so that no file opened later takes its
+/// number and receives what is meant for standard output) and remembers that output there is
+/// lost.
 #[cfg(unix)]
 pub fn guard_closed_stdout() {
     // SAFETY: `fcntl(F_GETFD)` only queries descriptor 1; `open` and `dup2` act on the
