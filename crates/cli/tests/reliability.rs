@@ -71,20 +71,28 @@ fn assert_no_wait(stderr: &str) {
     );
 }
 
+/// States whose linearization would overflow are refused at the argument, which is named
+/// with the bound it exceeds (the bounds keep every shipped arm's linearization finite).
 #[test]
 fn linearizing_at_overflowing_states_fails_with_a_named_quantity() {
-    let cases: &[&[&str]] = &[
-        &["linearize", "two_link", "--tau", "1e308,1e308"],
-        &["linearize", "two_link", "--qd", "1e200,1e200"],
-        &["linearize", "three_link", "--tau", "1e308,0,0"],
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["linearize", "two_link", "--tau", "1e308,1e308"],
+            "--tau: entry 1 of `1e308,1e308`: `1e308` is beyond ±1.000e9 N·m",
+        ),
+        (
+            &["linearize", "two_link", "--qd", "1e200,1e200"],
+            "--qd: entry 1 of `1e200,1e200`: `1e200` is beyond ±1.000e6 rad/s",
+        ),
+        (
+            &["linearize", "three_link", "--tau", "1e308,0,0"],
+            "--tau: entry 1 of `1e308,0,0`: `1e308` is beyond ±1.000e9 N·m",
+        ),
     ];
-    for args in cases {
+    for (args, expected) in cases {
         let (ok, out, err) = run(armdyn().args(*args));
         assert!(!ok, "{args:?} succeeded: {out}");
-        assert!(
-            err.contains("cannot linearize") && err.contains("is not finite"),
-            "{args:?}: {err}"
-        );
+        assert!(err.contains(expected), "{args:?}: {err}");
         assert!(out.is_empty(), "{args:?} printed a partial result: {out}");
     }
 }
