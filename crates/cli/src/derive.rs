@@ -40,20 +40,14 @@ impl Limit {
 /// Derivations estimated to take longer than this show a progress bar (on a terminal).
 const PROGRESS_AFTER_S: f64 = 2.0;
 
-/// Loads the model named by `arg` and derives its equations of motion (once), within the
-/// default bound.
-pub fn dynamics(arg: &str) -> Result<Dynamics, Failure> {
-    dynamics_within(arg, Limit::default())
-}
-
-/// Loads the model named by `arg` and derives its equations of motion within `limit`, with a
-/// progress bar on a terminal when the derivation is estimated to take a while.
+/// Loads the model named by `arg` and derives its equations of motion (once) within `limit`.
 pub fn dynamics_within(arg: &str, limit: Limit) -> Result<Dynamics, Failure> {
     of_model(&shipped::load(arg)?, limit)
 }
 
-/// Derives the equations of motion of a loaded model within `limit`. Commands check their
-/// other arguments before calling this: the derivation waits for the per-user Symbolica lock.
+/// Derives the equations of motion of a loaded model within `limit`, with a progress bar on a
+/// terminal when the derivation is estimated to take a while. Commands check their other
+/// arguments before calling this: the derivation waits for the per-user Symbolica lock.
 pub fn of_model(model: &armdyn_model::Model, limit: Limit) -> Result<Dynamics, Failure> {
     let n = model.dof();
     let bar = (std::io::stderr().is_terminal()
