@@ -216,18 +216,27 @@ impl<const D: usize> Trajectory<D> for PointToPoint<D> {
         self.duration
     }
 
+    /// At `t = 0` and `t = T` the one-sided values from inside `[0, T]`: the cubic's
+    /// acceleration is `6D/T²` at `t = 0` and `−6D/T²` at `t = T`, not the zero of the rest
+    /// outside.
     fn sample(&self, t: f64) -> Sample<D> {
-        if t.is_nan() || t <= 0.0 {
+        if t.is_nan() || t < 0.0 || self.duration == 0.0 {
             return Sample::at_rest(self.start);
         }
-        if t >= self.duration {
+        if t > self.duration {
             return Sample::at_rest(self.end);
         }
         let big_t = self.duration;
         let (s, ds, dds) = self.profile.eval(t / big_t);
         let delta = self.end - self.start;
+        // The end exactly, not `start + (end − start)` with its rounding.
+        let position = if t == big_t {
+            self.end
+        } else {
+            self.start + delta * s
+        };
         Sample {
-            position: self.start + delta * s,
+            position,
             velocity: delta * (ds / big_t),
             acceleration: delta * (dds / (big_t * big_t)),
         }

@@ -28,9 +28,12 @@ impl<const D: usize> Sample<D> {
 
 /// A reference motion `t ↦ (x(t), ẋ(t), ẍ(t))` on `[0, T]`, with `T = duration()`.
 ///
-/// Outside `[0, T]` it is clamped and at rest: `sample(t)` for `t ≤ 0` (or NaN) is the start
-/// position with zero velocity and acceleration, for `t ≥ T` the end position likewise. Every
-/// joint-space plan implements `Trajectory<N>` and can be handed to a controller.
+/// Outside `[0, T]` it is clamped and at rest: `sample(t)` for `t < 0` (or NaN) is the start
+/// position with zero velocity and acceleration, for `t > T` the end position likewise. At
+/// `t = 0` and `t = T` themselves it gives the one-sided limits from inside `[0, T]`, so a
+/// profile whose acceleration jumps at the ends (the cubic: `q̈(0) = 2a₂`) shows that jump in
+/// the rows at `t = 0` and `t = T`. Every joint-space plan implements `Trajectory<N>` and can
+/// be handed to a controller.
 pub trait Trajectory<const D: usize> {
     /// The duration `T` in seconds (`T ≥ 0`).
     fn duration(&self) -> f64;

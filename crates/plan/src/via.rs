@@ -122,16 +122,18 @@ impl<const D: usize> Trajectory<D> for ViaPoints<D> {
         self.times[self.times.len() - 1]
     }
 
+    /// At `t = 0` and `t = T` the one-sided values of the first and last segments (the end
+    /// accelerations are not zero).
     fn sample(&self, t: f64) -> Sample<D> {
         let last = self.times.len() - 1;
-        if t.is_nan() || t <= 0.0 {
+        if t.is_nan() || t < 0.0 {
             return Sample::at_rest(self.points[0]);
         }
-        if t >= self.times[last] {
+        if t > self.times[last] {
             return Sample::at_rest(self.points[last]);
         }
-        // Segment i with tᵢ ≤ t < tᵢ₊₁.
-        let i = self.times.partition_point(|&ti| ti <= t) - 1;
+        // Segment i with tᵢ ≤ t < tᵢ₊₁ (the last segment for t = T).
+        let i = (self.times.partition_point(|&ti| ti <= t) - 1).min(last - 1);
         let h = self.times[i + 1] - self.times[i];
         let u = (t - self.times[i]) / h;
         let (x0, x1) = (self.points[i], self.points[i + 1]);

@@ -56,6 +56,61 @@ fn cubic_boundary_conditions_midpoint_and_peaks() {
     assert_eq!(plan.sample(f64::NAN).position, a);
 }
 
+/// The lecture's cubic `q(t) = a₀ + a₁t + a₂t² + a₃t³` with `q(0) = q₀`, `q(T) = q_f`,
+/// `q̇(0) = q̇(T) = 0`: `a₀ = q₀`, `a₁ = 0`, `a₂ = 3D/T²`, `a₃ = −2D/T³`. Its acceleration
+/// `2a₂ + 6a₃t` is not zero at the ends; the samples at `t = 0` and `t = T` carry these
+/// one-sided values, and outside `[0, T]` the plan is at rest.
+#[test]
+fn cubic_end_rows_carry_the_one_sided_acceleration() {
+    let (q0, qf) = (Vector2::new(10f64.to_radians(), 20f64.to_radians()), Vector2::new(60f64.to_radians(), 90f64.to_radians()));
+    let t = 2.0;
+    let plan = PointToPoint::new(Profile::Cubic, q0, qf, t).unwrap();
+    let d = qf - q0;
+    let a2 = d * (3.0 / (t * t));
+    let a3 = d * (-2.0 / (t * t * t));
+    let s0 = plan.sample(0.0);
+    assert!((s0.acceleration - a2 * 2.0).norm() < 1e-15, "{}", s0.acceleration);
+    assert_eq!(s0.position, q0);
+    assert_eq!(s0.velocity, Vector2::zeros());
+    let s1 = plan.sample(t);
+    assert!((s1.acceleration - (a2 * 2.0 + a3 * (6.0 * t))).norm() < 1e-15, "{}", s1.acceleration);
+    assert_eq!(s1.position, qf);
+    assert_eq!(s1.velocity, Vector2::zeros());
+    // Continuous from inside: the end values are the limits of the interior ones.
+    assert!((plan.sample(1e-9).acceleration - s0.acceleration).norm() < 1e-8);
+    assert!((plan.sample(t - 1e-9).acceleration - s1.acceleration).norm() < 1e-8);
+    // At rest just outside.
+    assert_eq!(plan.sample(-1e-12).acceleration, Vector2::zeros());
+    assert_eq!(plan.sample(t + 1e-12).acceleration, Vector2::zeros());
+    assert_eq!(plan.sample(t + 1e-12).position, qf);
+}
+
+/// A via-point spline's end rows carry its end segments' accelerations: for two knots it is
+/// the cubic, `q̈(0) = 6D/T²`, `q̈(T) = −6D/T²`; with more knots the limits from inside.
+#[test]
+fn via_point_end_rows_carry_the_one_sided_acceleration() {
+    let (a, b) = (Vector2::new(0.3, -0.2), Vector2::new(1.1, 0.9));
+    let two = ViaPoints::new(&[(0.0, a), (1.5, b)]).unwrap();
+    let d = b - a;
+    assert!((two.sample(0.0).acceleration - d * (6.0 / 2.25)).norm() < 1e-14);
+    assert!((two.sample(1.5).acceleration + d * (6.0 / 2.25)).norm() < 1e-14);
+    let knots = [
+        (0.0, Vector2::new(0.0, 0.0)),
+        (0.7, Vector2::new(1.0, -0.5)),
+        (2.0, Vector2::new(-0.5, 0.4)),
+    ];
+    let plan = ViaPoints::new(&knots).unwrap();
+    for (t, inside) in [(0.0, 1e-9), (2.0, 2.0 - 1e-9)] {
+        let s = plan.sample(t);
+        assert!(s.acceleration.norm() > 1.0, "at t = {t}: {}", s.acceleration);
+        assert!((plan.sample(inside).acceleration - s.acceleration).norm() < 1e-6);
+        assert_eq!(s.velocity, Vector2::zeros());
+        assert!((s.position - plan.points()[if t == 0.0 { 0 } else { 2 }]).norm() == 0.0);
+    }
+    assert_eq!(plan.sample(-0.1).acceleration, Vector2::zeros());
+    assert_eq!(plan.sample(2.1).acceleration, Vector2::zeros());
+}
+
 #[test]
 fn quintic_boundary_conditions_midpoint_and_peaks() {
     let (a, b) = (Vector3::new(-0.3, 0.0, 2.0), Vector3::new(0.9, -2.0, 1.0));
