@@ -76,7 +76,7 @@ pub use armdyn_control as control;
 pub use armdyn_draw as draw;
 pub use armdyn_macros::arm_dynamics;
 pub use armdyn_model as model;
-pub use armdyn_model::{AngleConvention, Link, Model, ModelError};
+pub use armdyn_model::{AngleConvention, DampingConvention, Link, Model, ModelError};
 pub use armdyn_plan as plan;
 pub use armdyn_reach as reach;
 pub use armdyn_runtime as runtime;

@@ -175,6 +175,58 @@ fn double_pendulum_with_absolute_angles_gives_the_me328_equations() {
     assert_eq!(E(q2), lecture2);
 }
 
+/// ME 328's damping, `R = ½ Σ bⱼ θ̇ⱼ²` in the double pendulum's own (absolute) angles, is the
+/// default: `Dⱼ = bⱼ θ̇ⱼ`. With `damping = "relative"` the dampers sit in the joints,
+/// `R = ½ b₁ θ̇₁² + ½ b₂ (θ̇₂ − θ̇₁)²`: `D₁ = (b₁ + b₂) θ̇₁ − b₂ θ̇₂`, `D₂ = b₂ (θ̇₂ − θ̇₁)`.
+/// The conservative part (M, C, G) does not depend on the choice.
+#[test]
+fn double_pendulum_damping_is_the_lectures_rayleigh_function_by_default() {
+    let model = shipped("double_pendulum");
+    assert_eq!(model.damping, armdyn::DampingConvention::Absolute);
+    let d = derive(&model).unwrap();
+    let x = Ex { s: &d.symbols };
+    assert_eq!(E(d.damping[0].clone()), x.b(1) * x.qd(1));
+    assert_eq!(E(d.damping[1].clone()), x.b(2) * x.qd(2));
+    let half = |e: E| E(e.0.scale(armdyn_symbolic::Rational::new(1, 2)));
+    assert_eq!(
+        E(d.dissipation.clone()),
+        half(x.b(1) * x.qd(1) * x.qd(1) + x.b(2) * x.qd(2) * x.qd(2))
+    );
+
+    let mut joint = model.clone();
+    joint.damping = armdyn::DampingConvention::Relative;
+    let dj = derive(&joint).unwrap();
+    let x = Ex { s: &dj.symbols };
+    assert_eq!(
+        E(dj.damping[0].clone()),
+        (x.b(1) + x.b(2)) * x.qd(1) - x.b(2) * x.qd(2)
+    );
+    assert_eq!(E(dj.damping[1].clone()), x.b(2) * x.qd(2) - x.b(2) * x.qd(1));
+    for j in 0..2 {
+        assert_eq!(dj.gravity[j], d.gravity[j]);
+        assert_eq!(dj.coriolis[j], d.coriolis[j]);
+        for k in 0..2 {
+            assert_eq!(dj.mass_matrix[j][k], d.mass_matrix[j][k]);
+        }
+    }
+}
+
+/// For relative angles `damping = "absolute"` damps the links' own rates φ̇ⱼ = θ̇₁ + … + θ̇ⱼ:
+/// `R = ½ b₁ θ̇₁² + ½ b₂ (θ̇₁ + θ̇₂)²`, so `D₁ = (b₁ + b₂) θ̇₁ + b₂ θ̇₂`, `D₂ = b₂ (θ̇₁ + θ̇₂)`.
+#[test]
+fn relative_angles_with_link_rate_damping() {
+    let mut model = shipped("two_link");
+    assert_eq!(model.damping, armdyn::DampingConvention::Relative);
+    model.damping = armdyn::DampingConvention::Absolute;
+    let d = derive(&model).unwrap();
+    let x = Ex { s: &d.symbols };
+    assert_eq!(
+        E(d.damping[0].clone()),
+        (x.b(1) + x.b(2)) * x.qd(1) + x.b(2) * x.qd(2)
+    );
+    assert_eq!(E(d.damping[1].clone()), x.b(2) * x.qd(1) + x.b(2) * x.qd(2));
+}
+
 #[test]
 fn two_link_hand_position_jacobian_and_its_rate() {
     let d = derive(&shipped("two_link")).unwrap();

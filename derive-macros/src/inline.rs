@@ -20,7 +20,7 @@ use syn::Lit;
 use crate::diag::{Diagnostics, Loc, Locator};
 
 /// The model-level keys.
-const MODEL_KEYS: &[&str] = &["name", "gravity", "angles", "links"];
+const MODEL_KEYS: &[&str] = &["name", "gravity", "angles", "damping", "links"];
 /// The keys of a link.
 const LINK_KEYS: &[&str] = &[
     "name", "mass", "length", "com", "inertia", "damping", "shape",
@@ -56,6 +56,7 @@ pub(crate) fn parse_body(
         name: None,
         gravity: None,
         angles: None,
+        damping: None,
         links: Vec::new(),
         links_at: name_loc,
     };
@@ -72,6 +73,9 @@ pub(crate) fn parse_body(
             "gravity" => raw.gravity = reader.number(&entry, "gravity"),
             "angles" => {
                 raw.angles = reader.identifier(&entry, "angles", "`relative` or `absolute`");
+            }
+            "damping" => {
+                raw.damping = reader.identifier(&entry, "damping", "`relative` or `absolute`");
             }
             "links" => {
                 has_links = true;
@@ -733,7 +737,7 @@ mod tests {
             messages,
             [
                 "unknown key `gravty` in the arm (did you mean `gravity`?); the allowed keys are \
-                 `name`, `gravity`, `angles` and `links`",
+                 `name`, `gravity`, `angles`, `damping` and `links`",
                 "angles must be an identifier such as `relative` or `absolute`, found the number `3`",
                 "links[1].mass must be a number, not a string; write `2.1` without quotes",
                 "duplicate key `inertia` in links[1]: each key may be given once",
@@ -780,7 +784,7 @@ mod tests {
                 "`gravity` has no value: expected `gravity: …`",
                 "`angles` has no value: expected a value after `:`",
                 "expected `key: value` in the arm, with one of the keys `name`, `gravity`, \
-                 `angles` and `links`",
+                 `angles`, `damping` and `links`",
                 "expected a single `:` after `links`",
                 "a cylinder needs its radius: `shape: cylinder { radius: 0.04 }` (in m)",
                 "links[2].shape.cylinder has no radius: expected `cylinder { radius: … }` (the radius in m)",

@@ -57,9 +57,10 @@ use proc_macro2::TokenStream;
 ///
 /// The keys and rules are those of the model files (see the `armdyn_model` crate and the
 /// README): `name` (an identifier; default: the type's name in snake case), `gravity`,
-/// `angles` and `links`, and per link `name`, `mass`, `length`, `com`, `inertia`, `damping` and
+/// `angles`, `damping` (`relative` or `absolute`: the rates the links' damping acts on) and
+/// `links`, and per link `name`, `mass`, `length`, `com`, `inertia`, `damping` and
 /// `shape` (`rod`, `point` or `cylinder { radius: 0.04 }`, instead of `inertia`). Numbers are
-/// integer or float literals with an optional leading `-`; names and `angles` are
+/// integer or float literals with an optional leading `-`; names, `angles` and `damping` are
 /// identifiers. `#[armdyn(constants)]` on the struct folds the model's values into the code
 /// instead of generating a parameter struct with public fields.
 ///

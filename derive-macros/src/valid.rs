@@ -24,6 +24,9 @@ pub(crate) fn check(parsed: Parsed, default_name: &str, diags: &mut Diagnostics)
                     IssueKind::Angles { got } => {
                         format!("angles must be `relative` or `absolute`, got `{got}`")
                     }
+                    IssueKind::Damping { got } => {
+                        format!("damping must be `relative` or `absolute`, got `{got}`")
+                    }
                     kind => kind.to_string(),
                 };
                 diags.at(issue.at, message);

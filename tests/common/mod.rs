@@ -40,6 +40,7 @@ pub fn random_chain(rng: &mut ChaCha8Rng, n: usize, angles: AngleConvention) -> 
         name: format!("chain{n}"),
         gravity: 9.81,
         angles,
+        damping: armdyn_model::DampingConvention::of_coordinates(angles),
         links,
     }
 }

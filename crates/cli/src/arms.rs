@@ -10,7 +10,9 @@
 //! | absolute | 2       | `DoublePendulum`                   |
 //!
 //! The generated code keeps every parameter symbolic (a field), so an arm of the same
-//! structure with other values is the same code with other fields.
+//! structure with other values is the same code with other fields. Every generated arm damps
+//! the rates of its own coordinates (the default `damping` of its angle convention); a model
+//! whose damping acts on other rates runs only when all its damping coefficients are zero.
 
 use armdyn_generated::chains::{Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10};
 use armdyn_generated::chains::{
@@ -21,7 +23,7 @@ use armdyn_generated::{
     DoublePendulum, DoublePendulumParams, OneLinkArm, OneLinkArmParams, TwoLinkArm,
     TwoLinkArmParams,
 };
-use armdyn_model::{AngleConvention, Model};
+use armdyn_model::{AngleConvention, DampingConvention, Model};
 use armdyn_runtime::{ArmDynamics, ParamsError};
 use armdyn_symbolic::Symbols;
 
@@ -82,6 +84,22 @@ pub fn with_arm<T: Task>(model: &Model, origin: &str, task: T) -> Result<T::Outp
         name: model.name.clone(),
     };
     let n = model.dof();
+    let default_damping = DampingConvention::of_coordinates(model.angles);
+    if model.damping != default_damping && model.links.iter().any(|l| l.damping != 0.0) {
+        return Err(Failure::input(format!(
+            "{origin}: model `{}` has damping = \"{}\" with angles = \"{}\"; the arms that run \
+             without compiling code damp the {} rates (damping = \"{}\"). Use that, set every \
+             link's damping to 0, or use `armdyn codegen` to generate code for this model",
+            model.name,
+            model.damping.as_str(),
+            model.angles.as_str(),
+            match default_damping {
+                DampingConvention::Relative => "joint",
+                DampingConvention::Absolute => "link",
+            },
+            default_damping.as_str()
+        )));
+    }
     match (model.angles, n) {
         (AngleConvention::Relative, 1) => {
             task.run::<_, 1>(arm!(model, OneLinkArm, OneLinkArmParams), &info)

@@ -72,7 +72,7 @@ use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
 
-use crate::{AngleConvention, DEFAULT_GRAVITY, FieldError, Link, Model};
+use crate::{AngleConvention, DEFAULT_GRAVITY, DampingConvention, FieldError, Link, Model};
 
 /// Name given to the models built by [`arm`].
 pub const MODEL_NAME: &str = "anthropometric_arm";
@@ -516,6 +516,7 @@ pub fn arm(subject: Subject, segments: &[Segment]) -> Result<Model, Anthropometr
         name: MODEL_NAME.to_string(),
         gravity: DEFAULT_GRAVITY,
         angles: AngleConvention::Relative,
+        damping: DampingConvention::Relative,
         links,
     };
     model

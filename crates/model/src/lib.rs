@@ -18,6 +18,9 @@
 //! name = "two_link_arm"   # optional, defaults to the file stem
 //! gravity = 9.81          # m/s², optional, defaults to 9.81
 //! angles = "relative"     # or "absolute"; optional, defaults to "relative"
+//! damping = "relative"    # rates the links' `damping` acts on: "relative" (joint rates)
+//!                         # or "absolute" (link rates); optional, defaults to the
+//!                         # `angles` convention (R = ½ Σ bⱼ q̇ⱼ²)
 //!
 //! [[links]]
 //! name = "upper_arm"      # optional, defaults to link1, link2, ...
@@ -125,6 +128,49 @@ impl AngleConvention {
     }
 }
 
+/// Which angular rates the damping coefficients `bⱼ` act on, in the Rayleigh dissipation
+/// function `R = ½ Σⱼ bⱼ ωⱼ²` (damping torque `Dⱼ = ∂R/∂q̇ⱼ`).
+///
+/// With `φⱼ` the absolute angle of link `j` (from the negative y-axis):
+///
+/// * [`Relative`](DampingConvention::Relative): `ωⱼ = φ̇ⱼ − φ̇ⱼ₋₁`, the rate of joint `j`
+///   between link `j−1` and link `j` (`φ̇₀ = 0`) — a damper in each joint. With absolute
+///   angles this couples the joints: `D₁ = (b₁ + b₂) θ̇₁ − b₂ θ̇₂`, `D₂ = b₂ (θ̇₂ − θ̇₁)`.
+/// * [`Absolute`](DampingConvention::Absolute): `ωⱼ = φ̇ⱼ`, the rate of link `j` itself — a
+///   damper between each link and the ground.
+///
+/// With relative angles the joint rates are the coordinates' rates, so `relative` is
+/// `R = ½ Σ bⱼ θ̇ⱼ²`; with absolute angles the link rates are, so `absolute` is. The default
+/// follows the angle convention, [`DampingConvention::of_coordinates`]: `R = ½ Σ bⱼ q̇ⱼ²`
+/// in the model's own coordinates, as the ME 328 lecture writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DampingConvention {
+    /// `bⱼ` acts on the relative rate of joint `j`. Written `"relative"`.
+    Relative,
+    /// `bⱼ` acts on the absolute rate of link `j`. Written `"absolute"`.
+    Absolute,
+}
+
+impl DampingConvention {
+    /// The spelling used in model files: `"relative"` or `"absolute"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DampingConvention::Relative => "relative",
+            DampingConvention::Absolute => "absolute",
+        }
+    }
+
+    /// The default for a model with `angles`: the rates of the coordinates themselves, so
+    /// that `R = ½ Σ bⱼ q̇ⱼ²`.
+    pub fn of_coordinates(angles: AngleConvention) -> DampingConvention {
+        match angles {
+            AngleConvention::Relative => DampingConvention::Relative,
+            AngleConvention::Absolute => DampingConvention::Absolute,
+        }
+    }
+}
+
 /// One rigid link of the arm.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Link {
@@ -156,6 +202,9 @@ pub struct Model {
     pub gravity: f64,
     /// How joint angles are measured.
     pub angles: AngleConvention,
+    /// Which rates the damping coefficients act on (default: the coordinates' rates,
+    /// [`DampingConvention::of_coordinates`]).
+    pub damping: DampingConvention,
     /// The links, base first; at least one.
     pub links: Vec<Link>,
 }
@@ -217,6 +266,7 @@ impl Model {
             name: Some(Located::new(self.name.clone(), ())),
             gravity: located(self.gravity),
             angles: Some(Located::new(self.angles.as_str().to_string(), ())),
+            damping: Some(Located::new(self.damping.as_str().to_string(), ())),
             links: self
                 .links
                 .iter()

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use std::fmt;
 
 use crate::ident::{IdentifierError, check_identifier};
-use crate::{AngleConvention, DEFAULT_GRAVITY, Link, Model};
+use crate::{AngleConvention, DEFAULT_GRAVITY, DampingConvention, Link, Model};
 
 /// A value together with the place in the input it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +40,9 @@ pub struct RawModel<L> {
     pub gravity: Option<Located<f64, L>>,
     /// Angle convention, `"relative"` (the default) or `"absolute"`.
     pub angles: Option<Located<String, L>>,
+    /// The rates the links' damping acts on, `"relative"` (joint rates) or `"absolute"`
+    /// (link rates); defaults to the angle convention's.
+    pub damping: Option<Located<String, L>>,
     /// The links from the base outwards.
     pub links: Vec<RawLink<L>>,
     /// Location of the links list (or of the whole model when there is no
@@ -174,6 +177,12 @@ pub enum IssueKind {
     /// `angles` is neither `relative` nor `absolute`.
     #[error("angles must be \"relative\" or \"absolute\", got {got:?}")]
     Angles {
+        /// The value as written.
+        got: String,
+    },
+    /// `damping` is neither `relative` nor `absolute`.
+    #[error("damping must be \"relative\" (joint rates) or \"absolute\" (link rates), got {got:?}")]
+    Damping {
         /// The value as written.
         got: String,
     },
@@ -393,6 +402,24 @@ pub fn validate<L: Clone>(raw: RawModel<L>, default_name: &str) -> Result<Model,
         None => AngleConvention::Relative,
     };
 
+    let damping = match raw.damping {
+        Some(d) => match d.value.as_str() {
+            "relative" => DampingConvention::Relative,
+            "absolute" => DampingConvention::Absolute,
+            other => {
+                issues.push(Issue {
+                    at: d.at,
+                    field: "damping".into(),
+                    kind: IssueKind::Damping {
+                        got: other.to_string(),
+                    },
+                });
+                DampingConvention::of_coordinates(angles)
+            }
+        },
+        None => DampingConvention::of_coordinates(angles),
+    };
+
     if raw.links.is_empty() {
         issues.push(Issue {
             at: raw.links_at.clone(),
@@ -415,6 +442,7 @@ pub fn validate<L: Clone>(raw: RawModel<L>, default_name: &str) -> Result<Model,
             name,
             gravity,
             angles,
+            damping,
             links,
         })
     } else {

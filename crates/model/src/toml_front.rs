@@ -18,6 +18,7 @@ struct TomlModel {
     name: Option<Spanned<String>>,
     gravity: Option<Spanned<f64>>,
     angles: Option<Spanned<String>>,
+    damping: Option<Spanned<String>>,
     links: Option<Spanned<Vec<Spanned<TomlLink>>>>,
 }
 
@@ -60,6 +61,7 @@ fn to_raw(doc: TomlModel) -> RawModel<Span> {
         name: doc.name.map(located),
         gravity: doc.gravity.map(located),
         angles: doc.angles.map(located),
+        damping: doc.damping.map(located),
         links: links
             .into_iter()
             .map(|link| {

@@ -14,6 +14,7 @@ pub(crate) fn to_toml_string(model: &Model) -> String {
     let _ = writeln!(out, "name = {}", string(&model.name));
     let _ = writeln!(out, "gravity = {}", float(model.gravity));
     let _ = writeln!(out, "angles = {}", string(model.angles.as_str()));
+    let _ = writeln!(out, "damping = {}", string(model.damping.as_str()));
     for link in &model.links {
         let _ = writeln!(out);
         let _ = writeln!(out, "[[links]]");

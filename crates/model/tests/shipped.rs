@@ -3,7 +3,7 @@
 
 mod common;
 
-use armdyn_model::{AngleConvention, Link, Model};
+use armdyn_model::{AngleConvention, DampingConvention, Link, Model};
 use common::{SHIPPED, assert_close, load, models_dir, source};
 
 fn link(name: &str, mass: f64, length: f64, com: f64, inertia: f64) -> Link {
@@ -26,6 +26,7 @@ fn one_link() {
             name: "one_link_arm".into(),
             gravity: 9.81,
             angles: AngleConvention::Relative,
+            damping: DampingConvention::Relative,
             links: vec![link("link1", 1.65, 1.0, 0.5, 0.025)],
         }
     );
@@ -41,6 +42,7 @@ fn two_link() {
             name: "two_link_arm".into(),
             gravity: 9.81,
             angles: AngleConvention::Relative,
+            damping: DampingConvention::Relative,
             links: vec![
                 link("upper_arm", 2.1, 0.3384, 0.1692, 0.025),
                 link("forearm", 1.65, 0.4554, 0.2277, 0.075),
@@ -59,6 +61,7 @@ fn three_link() {
             name: "three_link_arm".into(),
             gravity: 9.81,
             angles: AngleConvention::Relative,
+            damping: DampingConvention::Relative,
             links: vec![
                 link("upper_arm", 2.1, 0.3384, 0.1692, 0.025),
                 link("forearm", 1.65, 0.4554, 0.2277, 0.075),
@@ -91,6 +94,7 @@ fn double_pendulum() {
             name: "double_pendulum".into(),
             gravity: 9.81,
             angles: AngleConvention::Absolute,
+            damping: DampingConvention::Absolute,
             links: vec![
                 link("link1", 1.0, 1.0, 1.0, 0.0),
                 link("link2", 1.0, 1.0, 1.0, 0.0),
@@ -98,6 +102,38 @@ fn double_pendulum() {
         }
     );
     assert_eq!(model.dof(), 2);
+}
+
+/// The Uno, Kawato & Suzuki (1989) example arm: horizontal plane, the values stated in the
+/// file (whose provenance the file spells out; none is verified against the paper's Table 1,
+/// and the file says so).
+#[test]
+fn uno_1989() {
+    let model = load("uno_1989.toml");
+    assert_eq!(
+        model,
+        Model {
+            name: "uno_1989_arm".into(),
+            gravity: 0.0,
+            angles: AngleConvention::Relative,
+            damping: DampingConvention::Relative,
+            links: vec![
+                link("upper_arm", 1.59, 0.3, 0.18, 0.0477),
+                link("forearm", 1.44, 0.3, 0.21, 0.0588),
+            ],
+        }
+    );
+    let text = source("uno_1989.toml");
+    assert!(text.contains("Biological Cybernetics 61 (1989) 89–101"));
+    assert!(text.contains("NONE\n# of the values below is verified"));
+    // Every value line carries its provenance.
+    for line in text.lines().filter(|l| {
+        ["mass", "length", "com", "inertia"]
+            .iter()
+            .any(|k| l.starts_with(&format!("{k} =")))
+    }) {
+        assert!(line.contains("unverified"), "{line}");
+    }
 }
 
 #[test]
@@ -146,6 +182,7 @@ fn to_toml_string_round_trips_awkward_numbers() {
         name: "awkward".into(),
         gravity: 0.0,
         angles: AngleConvention::Absolute,
+        damping: DampingConvention::Absolute,
         links: vec![
             Link {
                 name: "tiny".into(),

@@ -2,8 +2,8 @@
 //! front end's own location type.
 
 use armdyn_model::{
-    AngleConvention, FieldError, IdentifierError, Issue, IssueKind, Link, Located, Model, RawLink,
-    RawModel, RawShape, validate,
+    AngleConvention, DampingConvention, FieldError, IdentifierError, Issue, IssueKind, Link,
+    Located, Model, RawLink, RawModel, RawShape, validate,
 };
 
 fn link(name: &str, mass: f64, length: f64, com: f64, inertia: f64, damping: f64) -> Link {
@@ -23,6 +23,7 @@ fn a_good_hand_built_model_validates() {
         name: "arm".into(),
         gravity: 9.81,
         angles: AngleConvention::Relative,
+        damping: DampingConvention::Relative,
         links: vec![link("upper", 2.0, 0.3, 0.15, 0.02, 0.1)],
     };
     assert_eq!(model.validate(), Ok(()));
@@ -34,6 +35,7 @@ fn validate_reports_the_same_problems_as_the_toml_loader() {
         name: "my arm".into(),
         gravity: f64::NAN,
         angles: AngleConvention::Absolute,
+        damping: DampingConvention::Absolute,
         links: vec![
             link("forearm", -1.0, 0.3, 0.5, -0.1, 0.0),
             link("forearm", 1.0, 0.0, -0.2, 0.0, f64::INFINITY),
@@ -169,6 +171,7 @@ fn validate_rejects_an_empty_model_and_bad_angles_cannot_be_built() {
         name: "empty".into(),
         gravity: 9.81,
         angles: AngleConvention::Relative,
+        damping: DampingConvention::Relative,
         links: vec![],
     };
     let errors = model.validate().expect_err("no links");

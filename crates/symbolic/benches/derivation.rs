@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use armdyn_model::{AngleConvention, Link, Model};
+use armdyn_model::{AngleConvention, DampingConvention, Link, Model};
 use armdyn_symbolic::{Dynamics, Quantity, TrigPoly};
 
 /// Time spent on the repeated armdyn runs of one n (the first run decides how many fit).
@@ -62,6 +62,7 @@ fn arm(n: usize) -> Model {
         name: format!("arm{n}"),
         gravity: 9.81,
         angles: AngleConvention::Relative,
+        damping: DampingConvention::Relative,
         links,
     }
 }

@@ -313,7 +313,7 @@ pub(crate) fn euler_lagrange(
     let potential = b.to_atom(&potential_c);
     reporter.report(2, "potential energy");
 
-    // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the joints' relative rates ωⱼ.
+    // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the damped rates ωⱼ (joint or link rates).
     let mut dissipation = Atom::num(0);
     for (j, rate) in input.joint_rates.iter().enumerate() {
         let bj = b.var(symbols.param(Quantity::Damping, j));

@@ -1,6 +1,6 @@
 //! From a model to its equations of motion `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`.
 
-use armdyn_model::{AngleConvention, Model};
+use armdyn_model::{DampingConvention, Model};
 use num_traits::One;
 
 use crate::bridge::{self, LagrangeInput};
@@ -54,7 +54,8 @@ pub enum DeriveError {
 /// The equations of motion of an arm, with every parameter kept symbolic.
 ///
 /// `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, where `D = ∂R/∂q̇` is the damping torque of the
-/// Rayleigh dissipation `R = ½ Σ bⱼ ωⱼ²` (`ωⱼ` the relative rate of joint `j`).
+/// Rayleigh dissipation `R = ½ Σ bⱼ ωⱼ²`, with `ωⱼ` the relative rate of joint `j` or the
+/// absolute rate of link `j` as the model's [`DampingConvention`] says.
 #[derive(Clone, Debug)]
 pub struct Dynamics {
     /// The model this was derived from; its values are the default parameter values.
@@ -151,15 +152,20 @@ pub fn derive_with(model: &Model, options: &DeriveOptions) -> Result<Dynamics, D
     let engine_reporter = reporter.clone();
     let symbols = Symbols::new(model);
     let kin = Kinematics::new(&symbols, model.angles);
+    // The damped rate ωⱼ of each joint as an angle over q: the link's absolute angle φⱼ, or
+    // the joint's relative angle φⱼ − φⱼ₋₁.
     let joint_rates: Vec<Angle> = (0..n)
-        .map(|j| match model.angles {
-            AngleConvention::Relative => Angle::joint(n, j),
-            AngleConvention::Absolute => {
-                let mut a = Angle::joint(n, j);
-                if j > 0 {
-                    a.0[j - 1] = -1;
-                }
-                a
+        .map(|j| {
+            let phi = &kin.link_angles[j];
+            match (model.damping, j) {
+                (DampingConvention::Absolute, _) | (DampingConvention::Relative, 0) => phi.clone(),
+                (DampingConvention::Relative, _) => Angle(
+                    phi.0
+                        .iter()
+                        .zip(&kin.link_angles[j - 1].0)
+                        .map(|(a, b)| a - b)
+                        .collect(),
+                ),
             }
         })
         .collect();

@@ -12,6 +12,7 @@ pub const SHIPPED: &[&str] = &[
     "two_link.toml",
     "three_link.toml",
     "double_pendulum.toml",
+    "uno_1989.toml",
 ];
 
 /// Path of the workspace's `models/` folder.
