@@ -107,9 +107,21 @@ fn answer(dynamics: &Dynamics, line: &[u8]) -> Result<Option<String>, String> {
             units::sig(bound)
         ));
     }
-    let evaluation = dynamics
+    let mut evaluation = dynamics
         .evaluate(&state.q, &state.qd, &state.qdd)
         .map_err(|e| format!("column {}: {e}", at(e.name)))?;
+    // `-0.0` (the sign of a zero product, e.g. `b·q̇` with b = 0 and q̇ < 0) is written as 0.
+    for x in evaluation
+        .mass_matrix
+        .iter_mut()
+        .flatten()
+        .chain(&mut evaluation.coriolis)
+        .chain(&mut evaluation.gravity)
+        .chain(&mut evaluation.damping)
+        .chain(&mut evaluation.tau)
+    {
+        *x += 0.0;
+    }
     if !is_finite(&evaluation) {
         return Err("column 1: the result is not finite (an input value is too large)".to_string());
     }

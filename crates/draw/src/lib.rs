@@ -27,6 +27,6 @@ mod xy;
 pub use anim::{Animation, AnimationOptions, ArmFrame, ArmStyle, MAX_FRAMES, ViewTransform};
 pub use error::DrawError;
 pub use image::{Rgb, RgbImage};
-pub use plot::SERIES_COLOURS;
+pub use plot::{SERIES_COLOURS, tick_label};
 pub use timeseries::{Panel, Series, TimeSeriesPlot};
 pub use xy::{XyPanel, XyPath, XyPlot};

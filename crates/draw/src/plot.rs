@@ -23,6 +23,26 @@ pub const SERIES_COLOURS: [Rgb; 8] = [
     Rgb(240, 228, 66),
 ];
 
+/// An axis tick label for `v` on an axis spanning `span`: ten significant digits, so that the
+/// rounding noise of the tick grid (`0.30000000000000004`) does not show, and `0` for a tick
+/// within `10⁻⁹·span` of zero (never `-0` or `1e-17`).
+pub fn tick_label(v: f64, span: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 || v.abs() <= 1e-9 * span.abs() {
+        return "0".into();
+    }
+    // Rounded to ten significant digits, then printed in the shortest form that reads back.
+    let rounded: f64 = format!("{v:.9e}").parse().unwrap_or(v);
+    let a = rounded.abs();
+    if (1e-4..1e15).contains(&a) {
+        format!("{rounded}")
+    } else {
+        format!("{rounded:e}")
+    }
+}
+
 /// The colour of series `k`.
 pub(crate) fn series_colour(k: usize) -> RGBColor {
     SERIES_COLOURS[k % SERIES_COLOURS.len()].plotters()

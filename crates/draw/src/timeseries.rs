@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use crate::error::backend;
 use crate::font::FAMILY;
 use crate::output::check_finite;
-use crate::plot::{self, Figure, min_max, padded_range, series_colour};
+use crate::plot::{self, Figure, min_max, padded_range, series_colour, tick_label};
 use crate::{DrawError, RgbImage};
 
 /// One labelled curve: a value per time sample.
@@ -185,8 +185,13 @@ impl Figure for TimeSeriesPlot {
                 .y_label_area_size(80)
                 .build_cartesian_2d(t0..t1, lo..hi)
                 .map_err(backend)?;
+            let (t_span, y_span) = (t1 - t0, hi - lo);
+            let x_tick = move |v: &f64| tick_label(*v, t_span);
+            let y_tick = move |v: &f64| tick_label(*v, y_span);
             let mut mesh = chart.configure_mesh();
-            mesh.y_desc(panel.y_label.as_str())
+            mesh.x_label_formatter(&x_tick)
+                .y_label_formatter(&y_tick)
+                .y_desc(panel.y_label.as_str())
                 .label_style((FAMILY, 14))
                 .axis_desc_style((FAMILY, 16))
                 .light_line_style(RGBColor(235, 235, 235));

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use crate::error::backend;
 use crate::font::FAMILY;
 use crate::output::check_finite_points;
-use crate::plot::{self, Figure, min_max, series_colour};
+use crate::plot::{self, Figure, min_max, series_colour, tick_label};
 use crate::{DrawError, RgbImage};
 
 /// Radius of the start and end markers in pixels.
@@ -232,8 +232,13 @@ impl Figure for XyPlot {
             let mut chart = chart_builder(a)
                 .build_cartesian_2d(cx - hw..cx + hw, cy - hh..cy + hh)
                 .map_err(backend)?;
+            let (x_span, y_span) = (2.0 * hw, 2.0 * hh);
+            let x_tick = move |v: &f64| tick_label(*v, x_span);
+            let y_tick = move |v: &f64| tick_label(*v, y_span);
             chart
                 .configure_mesh()
+                .x_label_formatter(&x_tick)
+                .y_label_formatter(&y_tick)
                 .x_desc(self.x_label.as_str())
                 .y_desc(self.y_label.as_str())
                 .label_style((FAMILY, 14))

@@ -2,7 +2,9 @@
 
 mod common;
 
-use armdyn_draw::{Panel, Rgb, RgbImage, SERIES_COLOURS, TimeSeriesPlot, XyPanel, XyPath, XyPlot};
+use armdyn_draw::{
+    Panel, Rgb, RgbImage, SERIES_COLOURS, TimeSeriesPlot, XyPanel, XyPath, XyPlot, tick_label,
+};
 use common::out_dir;
 
 fn decode_png(path: &std::path::Path) -> RgbImage {
@@ -227,4 +229,27 @@ fn constant_and_single_sample_data_still_draw() {
         .render_rgb()
         .unwrap();
     assert!(count(&image, SERIES_COLOURS[0]) > 20);
+}
+
+/// Axis ticks read `0`, not `-0` or `-0.0`, and carry no rounding noise of the tick grid.
+#[test]
+fn axis_ticks_print_zero_as_0_and_no_rounding_noise() {
+    let t: Vec<f64> = (0..=30).map(|k| 0.1 * f64::from(k)).collect();
+    let v: Vec<f64> = t.iter().map(|x| -0.3 * (x * 2.0).sin()).collect();
+    let svg = TimeSeriesPlot::new("ticks", t)
+        .panel(Panel::new("q [rad]").series("q1", v.clone()))
+        .panel(Panel::new("zero").series("z", vec![-0.0; v.len()]))
+        .to_svg()
+        .unwrap();
+    let texts = texts(&svg);
+    assert!(texts.iter().any(|t| t == "0"), "{texts:?}");
+    for t in &texts {
+        assert!(t != "-0" && t != "-0.0" && t != "0.0", "tick {t:?} in {texts:?}");
+        assert!(!t.contains("0000000"), "rounding noise in tick {t:?}");
+    }
+    assert_eq!(tick_label(-0.0, 1.0), "0");
+    assert_eq!(tick_label(-1e-17, 0.6), "0");
+    assert_eq!(tick_label(0.30000000000000004, 1.0), "0.3");
+    assert_eq!(tick_label(-0.25, 1.0), "-0.25");
+    assert_eq!(tick_label(2.5e-6, 1e-5), "2.5e-6");
 }

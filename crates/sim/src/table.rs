@@ -275,9 +275,12 @@ pub fn write_samples<W: Write, const N: usize>(
     rows.finish().map(|_| ())
 }
 
-/// The shortest decimal that reads back to `v` (`NaN`, `inf`, `-inf` for non-finite values).
+/// The shortest decimal that reads back to `v` (`NaN`, `inf`, `-inf` for non-finite values;
+/// `0.0` for either zero).
 fn format_f64(buffer: &mut ryu::Buffer, v: f64) -> &str {
-    if v.is_nan() {
+    if v == 0.0 {
+        "0.0"
+    } else if v.is_nan() {
         "NaN"
     } else if v.is_infinite() {
         if v > 0.0 { "inf" } else { "-inf" }

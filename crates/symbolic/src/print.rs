@@ -523,8 +523,8 @@ impl<'a> Printer<'a> {
     }
 
     /// Prints `poly` with the model's parameter values substituted (`--numeric`): terms are
-    /// collected by trigonometric factor and velocity monomial, coefficients printed as the
-    /// shortest decimal that reads back as the same `f64`.
+    /// collected by trigonometric factor and velocity monomial, coefficients printed to 12
+    /// significant digits ([`format_float`]).
     pub fn numeric(&self, poly: &TrigPoly) -> String {
         self.sum(&self.numeric_terms(poly))
     }
@@ -578,9 +578,22 @@ impl<'a> Printer<'a> {
     }
 }
 
-/// The shortest decimal that reads back as the same `f64`.
+/// `x` for reading: rounded to 12 significant digits, then the shortest decimal of that
+/// (`0.4346171965`, not `0.43461719649999997`), `0` for either zero, and scientific notation
+/// (`2.5e-7`) outside `[10⁻⁴, 10¹⁵)`. The JSON output keeps full round-trip precision instead.
 pub fn format_float(x: f64) -> String {
-    format!("{x}")
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    if (1e-4..1e15).contains(&rounded.abs()) {
+        format!("{rounded}")
+    } else {
+        format!("{rounded:e}")
+    }
 }
 
 /// Wraps `inner` as a parenthesised factor next to `outer`, pulling out a common rational
@@ -625,5 +638,22 @@ fn grouped(mut outer: Vec<Factor>, mut inner: Vec<Term>, outer_last: Vec<Factor>
     Term {
         coeff: Coeff::Exact(common),
         factors: outer,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_float;
+
+    #[test]
+    fn floats_print_to_twelve_significant_digits() {
+        assert_eq!(format_float(0.43461719649999997), "0.4346171965");
+        assert_eq!(format_float(0.1605480285), "0.1605480285");
+        assert_eq!(format_float(-0.0), "0");
+        assert_eq!(format_float(9.81), "9.81");
+        assert_eq!(format_float(-2.0), "-2");
+        assert_eq!(format_float(1.0 / 3.0), "0.333333333333");
+        assert_eq!(format_float(2.5e-7), "2.5e-7");
+        assert_eq!(format_float(123456.78901234567), "123456.789012");
     }
 }
