@@ -9,6 +9,7 @@ mod eval;
 mod failure;
 mod integrate;
 mod inverse;
+mod kinematics;
 mod linearize;
 mod models;
 mod optimize;
@@ -17,6 +18,7 @@ mod picture;
 mod plan;
 mod rows;
 mod shipped;
+mod sidecar;
 mod simulate;
 mod track;
 mod units;
@@ -215,9 +217,10 @@ enum Command {
     /// Plot a trajectory CSV against time, or the hand's path (PNG or SVG).
     #[command(
         long_about = "Draws a trajectory CSV (from simulate, plan, track or inverse). \
-                      --kind time: stacked panels of joint angles and rates (in degrees unless \
-                      --radians), torques (N·m) and energies (J) against time, for the columns \
-                      present (the torque panel is left out when every torque is zero). \
+                      --kind time: stacked panels of joint angles, rates and accelerations (in \
+                      degrees unless --radians), torques (N·m) and energies (J) against time, \
+                      for the columns present (the torque panel is left out when every torque \
+                      is zero). \
                       --kind hand: the hand's path (hand_x, hand_y in m) at equal aspect \
                       ratio, start and end marked. The format follows the extension of -o: \
                       .png or .svg."
@@ -243,6 +246,24 @@ enum Command {
                       its header; relative angles, gravity 9.81 m/s², no damping."
     )]
     Anthropometric(anthropometric::AnthropometricCommand),
+    /// Kinematics at a state: joint and hand positions, J, J̇ and inverse kinematics of a hand
+    /// point.
+    #[command(
+        long_about = "Prints the forward kinematics of a model at the joint angles --at: the \
+                      positions of the base, every joint and the hand (m), the hand Jacobian \
+                      J = ∂H/∂q (so that Ḣ = J q̇) and, with --qd, its rate J̇ (Ḧ = J q̈ + J̇ q̇) \
+                      and the hand velocity J q̇. With --hand x,y it also solves the inverse \
+                      kinematics of that hand point: both elbow branches in closed form for a \
+                      two-link arm (cos q₂ = (r² − l₁² − l₂²)/(2 l₁ l₂)), damped least squares \
+                      started at --at for other arms. Angles are printed in armdyn's convention \
+                      (θ₁ from the negative y-axis) and in the neuromechanics lecture's forward \
+                      kinematics (θ₁ from the positive x-axis, Hx = l₁ cos θ₁ + l₂ cos(θ₁ + θ₂)), \
+                      which differ by 90° in every absolute angle; --convention lecture reads \
+                      --at in the lecture's. --format json prints one object with full-precision \
+                      numbers.",
+        after_long_help = MOTION
+    )]
+    Kinematics(kinematics::KinematicsCommand),
     /// Linearize the equations of motion about a state: A, B and their eigenvalues.
     #[command(
         long_about = "Linearizes ẋ = f(x, τ) with x = (q, q̇) about a state (--at angles, --qd \
@@ -353,6 +374,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => picture::plot(args),
         Command::Animate(args) => picture::animate(args),
         Command::Anthropometric(args) => anthropometric::run(args),
+        Command::Kinematics(args) => kinematics::run(args),
         Command::Linearize(args) => linearize::run(args),
         Command::Optimize(args) => optimize::run(args),
     };

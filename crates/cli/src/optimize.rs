@@ -231,6 +231,9 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         .map(|s| Sample::of(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
         .collect();
     rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
+    if let Some(path) = &args.output {
+        crate::sidecar::write(path, &model, "optimize")?;
+    }
 
     if let Some(path) = &args.compare {
         let mut all = Vec::new();

@@ -13,6 +13,7 @@ use crate::failure::Failure;
 use crate::output;
 use crate::rows;
 use crate::shipped;
+use crate::sidecar;
 use crate::units::{self, Quantity};
 
 /// What `plot` draws.
@@ -29,7 +30,7 @@ pub enum KindArg {
 #[derive(Args, Debug, Clone)]
 pub struct PlotCommand {
     /// A trajectory CSV (from simulate, plan, track or inverse): a `t` column and q1…qn,
-    /// qd1…qdn, tau1…taun, kinetic, potential, total, hand_x, hand_y as present.
+    /// qd1…qdn, qdd1…qddn, tau1…taun, kinetic, potential, total, hand_x, hand_y as present.
     #[arg(value_name = "CSV")]
     pub input: PathBuf,
     /// The picture: .png or .svg, by the extension.
@@ -48,6 +49,39 @@ pub struct PlotCommand {
     /// Plot angles in rad and rates in rad/s (default: degrees).
     #[arg(long)]
     pub radians: bool,
+    /// The model of the CSV (a file or a shipped name), named in the title and used by --kind
+    /// hand when the CSV has no hand_x, hand_y columns (the hand is then H(q)). Default: the
+    /// model file beside the CSV (`run.csv.model.toml`), if there is one.
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<String>,
+}
+
+/// The hand positions `H(q)` of every row of a table, on the model's arm.
+struct HandOfRows<'a> {
+    table: &'a Table,
+}
+
+impl Task for HandOfRows<'_> {
+    type Output = Vec<(f64, f64)>;
+
+    fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<Self::Output, Failure>
+    where
+        A: ArmDynamics<f64, N> + Copy + 'static,
+    {
+        self.table.expect_joints(N).map_err(|e| {
+            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
+        })?;
+        let q: Vec<&[f64]> = (1..=N)
+            .map(|i| self.table.require(&format!("q{i}")))
+            .collect::<Result<_, _>>()
+            .map_err(|e| Failure::input(e.to_string()))?;
+        Ok((0..self.table.t().len())
+            .map(|r| {
+                let h = arm.hand_position(&SVector::<f64, N>::from_fn(|i, _| q[i][r]));
+                (h.x, h.y)
+            })
+            .collect())
+    }
 }
 
 fn read(option: &str, path: &Path) -> Result<Table, Failure> {
@@ -79,22 +113,44 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
         Some(s) => Some(units::size("--size", s).map_err(|e| Failure::input(e.to_string()))?),
         None => None,
     };
+    let model_arg = match (&args.model, sidecar::find(&args.input)) {
+        (Some(m), _) => Some(m.clone()),
+        (None, Some(path)) => Some(path.display().to_string()),
+        (None, None) => None,
+    };
+    let model = match &model_arg {
+        Some(arg) => Some(shipped::load(arg)?),
+        None => None,
+    };
     let title = args.title.clone().unwrap_or_else(|| {
-        args.input
+        let file = args
+            .input
             .file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        match &model {
+            Some(m) => format!("{file} ({})", m.name),
+            None => file,
+        }
     });
     match args.kind {
         KindArg::Time => {
-            let (angle, rate, scale) = if args.radians {
-                ("angle [rad]", "rate [rad/s]", 1.0)
+            let (angle, rate, acceleration, scale) = if args.radians {
+                ("angle [rad]", "rate [rad/s]", "acceleration [rad/s²]", 1.0)
             } else {
-                ("angle [deg]", "rate [deg/s]", 1f64.to_degrees())
+                (
+                    "angle [deg]",
+                    "rate [deg/s]",
+                    "acceleration [deg/s²]",
+                    1f64.to_degrees(),
+                )
             };
             let mut figure = TimeSeriesPlot::new(title, table.t().to_vec());
+            // Position, velocity and acceleration as in the lecture's figure of a cubic, then
+            // torques and energies.
             let panels = [
                 family(&table, "q", angle, scale, false),
                 family(&table, "qd", rate, scale, false),
+                family(&table, "qdd", acceleration, scale, false),
                 family(&table, "tau", "torque [N·m]", 1.0, true),
             ];
             for panel in panels.into_iter().flatten() {
@@ -121,14 +177,20 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
         KindArg::Hand => {
             let x = table.require("hand_x");
             let y = table.require("hand_y");
-            let (Ok(x), Ok(y)) = (x, y) else {
-                return Err(Failure::input(format!(
-                    "{}: --kind hand needs the columns hand_x and hand_y (written by simulate, \
-                     plan, track and inverse)",
-                    args.input.display()
-                )));
+            let points: Vec<(f64, f64)> = match (x, y, &model, &model_arg) {
+                (Ok(x), Ok(y), _, _) => x.iter().copied().zip(y.iter().copied()).collect(),
+                (_, _, Some(model), Some(arg)) => {
+                    arms::with_arm(model, &arms::origin(arg), HandOfRows { table: &table })?
+                }
+                _ => {
+                    return Err(Failure::input(format!(
+                        "{}: --kind hand needs the columns hand_x and hand_y (written by \
+                         simulate, plan, track and inverse), or the joint angles and a model \
+                         (--model, or the model file beside the CSV)",
+                        args.input.display()
+                    )));
+                }
             };
-            let points: Vec<(f64, f64)> = x.iter().copied().zip(y.iter().copied()).collect();
             let mut figure =
                 XyPlot::new(title).path(XyPath::new("hand", points).with_end_markers());
             if let Some((w, h)) = size {
@@ -147,9 +209,10 @@ pub struct AnimateCommand {
     /// A trajectory CSV with a `t` column and q1…qn (rad).
     #[arg(value_name = "CSV")]
     pub input: PathBuf,
-    /// The model whose joints the angles move (a file or a shipped name). Needed unless
-    /// exactly one shipped model has the CSV's number of joints (one_link for 1, three_link
-    /// for 3).
+    /// The model whose joints the angles move (a file or a shipped name). Default: the model
+    /// file beside the CSV (`run.csv.model.toml`, written by simulate, plan, track, inverse and
+    /// optimize with -o), else the only shipped model with the CSV's number of joints
+    /// (one_link for 1, three_link for 3).
     #[arg(long, value_name = "MODEL")]
     pub model: Option<String>,
     /// The animation: .gif or .svg (animated with SMIL), by the extension.
@@ -219,9 +282,10 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         .require("q1")
         .map_err(|e| Failure::input(format!("{e} (animate needs the joint angles)")))?;
     let n = table.joints();
-    let model_arg = match &args.model {
-        Some(m) => m.clone(),
-        None => {
+    let model_arg = match (&args.model, sidecar::find(&args.input)) {
+        (Some(m), _) => m.clone(),
+        (None, Some(path)) => path.display().to_string(),
+        (None, None) => {
             let matching: Vec<&str> = shipped::SHIPPED
                 .iter()
                 .filter(|s| s.model().is_ok_and(|m| m.dof() == n))
@@ -237,10 +301,15 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
                 }
                 several => {
                     return Err(Failure::input(format!(
-                        "{}: the CSV has {n} joints, like the shipped models {}; give --model \
-                         MODEL to say which arm moves",
+                        "{}: the CSV has {n} joints, like the shipped models {}, and no model \
+                         file {} beside it (armdyn writes one with -o); give --model MODEL to \
+                         say which arm moves",
                         args.input.display(),
-                        several.join(" and ")
+                        match several.split_last() {
+                            Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+                            None => String::new(),
+                        },
+                        sidecar::path_for(&args.input).display()
                     )));
                 }
             }

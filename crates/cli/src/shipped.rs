@@ -16,7 +16,7 @@ pub struct Shipped {
 }
 
 /// Every shipped model, in the order `armdyn models` lists them.
-pub const SHIPPED: [Shipped; 4] = [
+pub const SHIPPED: [Shipped; 5] = [
     Shipped {
         name: "one_link",
         source: include_str!("../../../models/one_link.toml"),
@@ -32,6 +32,10 @@ pub const SHIPPED: [Shipped; 4] = [
     Shipped {
         name: "double_pendulum",
         source: include_str!("../../../models/double_pendulum.toml"),
+    },
+    Shipped {
+        name: "uno_1989",
+        source: include_str!("../../../models/uno_1989.toml"),
     },
 ];
 

@@ -132,6 +132,31 @@ impl ArgError {
 
 /// Parses one number with an optional unit suffix into SI units (radians for angles).
 pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
+    parse_with_unit(text, quantity).map(|(v, _)| v)
+}
+
+/// The warning for an angle written without a unit whose magnitude exceeds 2π: radians are
+/// the unit, but `--q0 90` is more likely meant as 90°. `None` for angles with a unit, rates
+/// and other quantities, and for bare angles within ±2π.
+pub fn bare_angle_warning(option: &str, text: &str, quantity: Quantity) -> Option<String> {
+    if quantity != Quantity::Angle {
+        return None;
+    }
+    let (v, unit) = parse_with_unit(text, quantity).ok()?;
+    if !unit.is_empty() || v.abs() <= std::f64::consts::TAU {
+        return None;
+    }
+    let t = text.trim();
+    Some(format!(
+        "warning: {option}: `{t}` has no unit and is read as {t} rad (= {}°); angles are in \
+         radians unless marked — write `{t}deg` for degrees",
+        sig(v.to_degrees())
+    ))
+}
+
+/// Parses one number with an optional unit suffix into SI units, with the unit found (`""`
+/// when there is none).
+fn parse_with_unit(text: &str, quantity: Quantity) -> Result<(f64, &'static str), String> {
     let t = text.trim();
     if t.is_empty() {
         return Err(format!("empty value; expected {}", quantity.expected()));
@@ -152,12 +177,12 @@ pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
         Ok(v) if v.is_finite() => {
             let si = v * factor;
             match quantity.bound() {
-                Some((bound, unit)) if si.abs() > bound => Err(format!(
-                    "`{t}` is beyond ±{} {unit}, the largest {} accepted",
+                Some((bound, si_unit)) if si.abs() > bound => Err(format!(
+                    "`{t}` is beyond ±{} {si_unit}, the largest {} accepted",
                     sig(bound),
                     quantity.name()
                 )),
-                _ => Ok(si),
+                _ => Ok((si, unit)),
             }
         }
         Ok(v) => Err(format!("`{t}` is {v}; expected a finite number")),
@@ -181,9 +206,18 @@ pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
     }
 }
 
-/// Parses a single value of `option`.
+/// Parses a single value of `option`; a bare angle beyond ±2π is warned about on stderr
+/// ([`bare_angle_warning`]).
 pub fn scalar(option: &str, text: &str, quantity: Quantity) -> Result<f64, ArgError> {
-    parse_value(text, quantity).map_err(|m| ArgError::new(option, m))
+    let v = parse_value(text, quantity).map_err(|m| ArgError::new(option, m))?;
+    warn_bare_angle(option, text, quantity);
+    Ok(v)
+}
+
+fn warn_bare_angle(option: &str, text: &str, quantity: Quantity) {
+    if let Some(warning) = bare_angle_warning(option, text, quantity) {
+        crate::rows::note(&warning);
+    }
 }
 
 /// Parses a single value of `option` that must be positive.
@@ -196,10 +230,11 @@ pub fn positive(option: &str, text: &str, quantity: Quantity) -> Result<f64, Arg
     }
 }
 
-/// Parses a comma-separated list of values of `option`.
+/// Parses a comma-separated list of values of `option`; bare angles beyond ±2π are warned
+/// about on stderr ([`bare_angle_warning`]).
 pub fn list(option: &str, text: &str, quantity: Quantity) -> Result<Vec<f64>, ArgError> {
     let entries: Vec<&str> = text.split(',').collect();
-    entries
+    let values = entries
         .iter()
         .enumerate()
         .map(|(i, entry)| {
@@ -211,7 +246,11 @@ pub fn list(option: &str, text: &str, quantity: Quantity) -> Result<Vec<f64>, Ar
                 }
             })
         })
-        .collect()
+        .collect::<Result<Vec<f64>, ArgError>>()?;
+    for entry in &entries {
+        warn_bare_angle(option, entry, quantity);
+    }
+    Ok(values)
 }
 
 /// Parses a list of exactly `n` values (the model's joints), or one value used for every
@@ -314,6 +353,24 @@ mod tests {
             parse_value("-45deg/s^2", Quantity::Acceleration),
             Ok(-45.0 * deg)
         );
+    }
+
+    #[test]
+    fn bare_angles_beyond_two_pi_are_warned_about() {
+        let w = bare_angle_warning("--q0", "90", Quantity::Angle).unwrap();
+        assert_eq!(
+            w,
+            "warning: --q0: `90` has no unit and is read as 90 rad (= 5157°); angles are in \
+             radians unless marked — write `90deg` for degrees"
+        );
+        assert!(bare_angle_warning("--q0", "-7", Quantity::Angle).is_some());
+        // Within ±2π, with a unit, or not an angle: no warning.
+        assert_eq!(bare_angle_warning("--q0", "6.28", Quantity::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "-3.14159", Quantity::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "90deg", Quantity::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "90rad", Quantity::Angle), None);
+        assert_eq!(bare_angle_warning("--qd0", "90", Quantity::Rate), None);
+        assert_eq!(bare_angle_warning("--q0", "x", Quantity::Angle), None);
     }
 
     #[test]

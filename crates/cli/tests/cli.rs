@@ -302,6 +302,35 @@ fn eval_two_link_matches_the_closed_form() {
     }
 }
 
+/// A zero that comes out of `b·q̇` with b = 0 and q̇ < 0 is `-0.0` in IEEE arithmetic; the
+/// answer writes it as `0.0`.
+#[test]
+fn eval_writes_no_negative_zeros() {
+    let out = armdyn()
+        .args(["eval", "two_link"])
+        .write_stdin("{\"q\": [0, 0], \"qd\": [-1.5, -0.5], \"qdd\": [0, 0]}\n")
+        .assert()
+        .success()
+        .get_output()
+        .clone();
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    assert!(text.contains("\"damping\":[0.0,0.0]"), "{text}");
+    assert!(!text.contains("-0.0,") && !text.contains("-0.0]"), "{text}");
+}
+
+/// `--numeric` prints coefficients to 12 significant digits, not with the rounding noise of
+/// the products of the model's values.
+#[test]
+fn derive_numeric_prints_readable_coefficients() {
+    let out = stdout_of(&["derive", "two_link", "--numeric"]);
+    // m₂ l₁ r₂ = 1.65 · 0.3384 · 0.2277 = 0.127138212 (exactly, in decimals).
+    assert!(out.contains("0.12713821"), "{out}");
+    for token in out.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
+        let digits = token.trim_start_matches(['0', '.']).replace('.', "");
+        assert!(digits.len() <= 12, "`{token}` has more than 12 significant digits:\n{out}");
+    }
+}
+
 #[test]
 fn eval_reports_bad_lines_and_answers_the_others() {
     let input = "{\"q\": [0.3, -0.7], \"qd\": [1.1, 0.4], \"qdd\": [-0.5, 2.0]}\n\
@@ -426,15 +455,16 @@ fn eval_keeps_full_double_precision() {
 }
 
 #[test]
-fn models_lists_the_four_shipped_models() {
+fn models_lists_the_shipped_models() {
     let out = stdout_of(&["models"]);
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines.len(), 4, "{out}");
+    assert_eq!(lines.len(), 5, "{out}");
     for (line, (name, links, angles, start)) in lines.iter().zip([
         ("one_link", "1 link", "relative", "One-link arm:"),
         ("two_link", "2 links", "relative", "Two-link arm:"),
         ("three_link", "3 links", "relative", "Three-link arm:"),
         ("double_pendulum", "2 links", "absolute", "Double pendulum:"),
+        ("uno_1989", "2 links", "relative", "Two-link arm for the minimum torque-change"),
     ]) {
         let words: Vec<&str> = line.split_whitespace().collect();
         assert_eq!(words[0], name, "{line}");
@@ -536,7 +566,7 @@ fn unknown_model_name_lists_the_shipped_names() {
         .code(2)
         .stderr(predicate::str::starts_with("armdyn: error: "))
         .stderr(predicate::str::contains(
-            "one_link, two_link, three_link, double_pendulum",
+            "one_link, two_link, three_link, double_pendulum, uno_1989",
         ));
 }
 
