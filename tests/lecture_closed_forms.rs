@@ -201,7 +201,10 @@ fn double_pendulum_damping_is_the_lectures_rayleigh_function_by_default() {
         E(dj.damping[0].clone()),
         (x.b(1) + x.b(2)) * x.qd(1) - x.b(2) * x.qd(2)
     );
-    assert_eq!(E(dj.damping[1].clone()), x.b(2) * x.qd(2) - x.b(2) * x.qd(1));
+    assert_eq!(
+        E(dj.damping[1].clone()),
+        x.b(2) * x.qd(2) - x.b(2) * x.qd(1)
+    );
     for j in 0..2 {
         assert_eq!(dj.gravity[j], d.gravity[j]);
         assert_eq!(dj.coriolis[j], d.coriolis[j]);

@@ -215,11 +215,7 @@ for DoublePendulum<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let k_0 = p.b1 + p.b2;
-        ::armdyn_runtime::nalgebra::SVector::<
-            T,
-            2,
-        >::from([(k_0 * qd[0] - p.b2 * qd[1]), (-p.b2 * qd[0] + p.b2 * qd[1])])
+        ::armdyn_runtime::nalgebra::SVector::<T, 2>::from([p.b1 * qd[0], p.b2 * qd[1]])
     }
     ///The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.
     #[inline]
@@ -355,27 +351,26 @@ for DoublePendulum<T> {
         let s_2 = q[1].sin();
         let (s_0, c_0) = (q[0] - q[1]).sin_cos();
         let s_1 = q[0].sin();
-        let k_0 = p.b1 + p.b2;
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
-        let k_1 = w_0 + w_1 + p.i1;
+        let k_0 = w_0 + w_1 + p.i1;
         let w_2 = p.l1 * p.m2 * p.r2;
         let v_0 = qd[1] * qd[1];
         let w_3 = p.g * p.m1 * p.r1;
         let w_4 = p.g * p.l1 * p.m2;
-        let k_2 = w_3 + w_4;
+        let k_1 = w_3 + w_4;
         let w_5 = p.m2 * p.r2 * p.r2;
-        let k_3 = w_5 + p.i2;
+        let k_2 = w_5 + p.i2;
         let w_6 = p.g * p.m2 * p.r2;
         let v_1 = qd[0] * qd[0];
         ::armdyn_runtime::nalgebra::SVector::<
             T,
             2,
         >::from([
-            (k_0 * qd[0] - p.b2 * qd[1] + k_1 * qdd[0]) + c_0 * w_2 * qdd[1]
-                + s_0 * w_2 * v_0 + s_1 * k_2,
-            (-p.b2 * qd[0] + p.b2 * qd[1] + k_3 * qdd[1]) + c_0 * w_2 * qdd[0]
-                + s_2 * w_6 - s_0 * w_2 * v_1,
+            (p.b1 * qd[0] + k_0 * qdd[0]) + c_0 * w_2 * qdd[1] + s_0 * w_2 * v_0
+                + s_1 * k_1,
+            (p.b2 * qd[1] + k_2 * qdd[1]) + c_0 * w_2 * qdd[0] + s_2 * w_6
+                - s_0 * w_2 * v_1,
         ])
     }
     ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
@@ -389,20 +384,19 @@ for DoublePendulum<T> {
         let s_2 = q[1].sin();
         let s_0 = (q[0] - q[1]).sin();
         let s_1 = q[0].sin();
-        let k_0 = p.b1 + p.b2;
         let w_0 = p.l1 * p.m2 * p.r2;
         let v_0 = qd[1] * qd[1];
         let w_1 = p.g * p.m1 * p.r1;
         let w_2 = p.g * p.l1 * p.m2;
-        let k_1 = w_1 + w_2;
+        let k_0 = w_1 + w_2;
         let w_3 = p.g * p.m2 * p.r2;
         let v_1 = qd[0] * qd[0];
         ::armdyn_runtime::nalgebra::SVector::<
             T,
             2,
         >::from([
-            (k_0 * qd[0] - p.b2 * qd[1]) + s_0 * w_0 * v_0 + s_1 * k_1,
-            (-p.b2 * qd[0] + p.b2 * qd[1]) + s_2 * w_3 - s_0 * w_0 * v_1,
+            p.b1 * qd[0] + s_0 * w_0 * v_0 + s_1 * k_0,
+            p.b2 * qd[1] + s_2 * w_3 - s_0 * w_0 * v_1,
         ])
     }
 }
@@ -431,8 +425,7 @@ impl<
             let k_0 = w_1 + w_2;
             let v_1 = qd[0] * qd[0];
             let w_3 = p.g * p.m2 * p.r2;
-            let k_1 = p.b1 + p.b2;
-            let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
+            let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
             (
                 ::armdyn_runtime::nalgebra::SMatrix::<
                     T,
@@ -450,9 +443,7 @@ impl<
                     T,
                     2,
                     2,
-                >::from_row_slice(
-                    &[k_1, -p.b2 + s_0 * k_2 * qd[1], -p.b2 - s_0 * k_2 * qd[0], p.b2],
-                ),
+                >::from_row_slice(&[p.b1, s_0 * k_1 * qd[1], -s_0 * k_1 * qd[0], p.b2]),
             )
         };
         ::armdyn_runtime::InverseDerivatives {

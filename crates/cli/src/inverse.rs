@@ -174,8 +174,8 @@ pub fn run(args: InverseCommand) -> Result<(), Failure> {
     output::check("-o", args.out.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
-    let started = std::time::SystemTime::now();
     let output = args.out.output.clone();
+    let before = crate::sidecar::stamp(output.as_deref());
     let result = arms::with_arm(&model, &origin, args);
-    crate::sidecar::record(output.as_deref(), &model, "inverse", started, result)
+    crate::sidecar::record(output.as_deref(), &model, "inverse", before, result)
 }

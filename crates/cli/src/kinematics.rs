@@ -75,11 +75,13 @@ fn wrap(a: f64) -> f64 {
 
 /// The angles `q` (θ₁ from −y) measured from +x instead: a quarter turn off every absolute
 /// angle, `θ₁` only for relative angles. `sign = −1` converts back.
-fn turn<const N: usize>(q: &SVector<f64, N>, angles: AngleConvention, sign: f64) -> SVector<f64, N> {
+fn turn<const N: usize>(
+    q: &SVector<f64, N>,
+    angles: AngleConvention,
+    sign: f64,
+) -> SVector<f64, N> {
     SVector::from_fn(|i, _| match (angles, i) {
-        (AngleConvention::Relative, 0) | (AngleConvention::Absolute, _) => {
-            q[i] - sign * FRAC_PI_2
-        }
+        (AngleConvention::Relative, 0) | (AngleConvention::Absolute, _) => q[i] - sign * FRAC_PI_2,
         _ => q[i],
     })
 }
@@ -91,11 +93,18 @@ struct Solution<const N: usize> {
     error: f64,
 }
 
+/// `q̇`, `J̇(q, q̇)` and the hand velocity `J q̇`.
+struct Rate<const N: usize> {
+    qd: SVector<f64, N>,
+    jdot: [[f64; N]; 2],
+    velocity: Vector2<f64>,
+}
+
 struct Report<const N: usize> {
     q: SVector<f64, N>,
     points: Vec<Vector2<f64>>,
     jacobian: [[f64; N]; 2],
-    rate: Option<(SVector<f64, N>, [[f64; N]; 2], Vector2<f64>)>,
+    rate: Option<Rate<N>>,
     ik: Option<(Vector2<f64>, &'static str, Vec<Solution<N>>)>,
 }
 
@@ -119,8 +128,9 @@ impl Task for Run {
         A: ArmDynamics<f64, N> + Copy + 'static,
     {
         let args = &self.args;
-        let given = joint_vector::<N>("--at", Some(&args.at), Quantity::Angle, info, false)?
-            .expect("--at is given");
+        let given =
+            joint_vector::<N>("--at", Some(args.at.as_str()), Quantity::Angle, info, false)?
+                .expect("--at is given");
         let q = match args.convention {
             ConventionArg::Armdyn => given,
             ConventionArg::Lecture => turn(&given, self.angles, -1.0),
@@ -128,23 +138,34 @@ impl Task for Run {
         let mut points = vec![Vector2::zeros()];
         points.extend(arm.joint_positions(&q).iter().copied());
         let jacobian = rows(&arm.hand_jacobian(&q));
-        let rate = match joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)? {
+        let rate = match joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?
+        {
             Some(qd) => {
                 let jd = arm.hand_jacobian_dot(&q, &qd);
                 let v = arm.hand_jacobian(&q) * qd;
-                Some((qd, rows(&jd), v))
+                Some(Rate {
+                    qd,
+                    jdot: rows(&jd),
+                    velocity: v,
+                })
             }
             None => None,
         };
         let ik = match &args.hand {
             None => None,
             Some(text) => {
-                let xy = units::vector("--hand", text, Quantity::Length, 2, "a hand point (x,y)", false)
-                    .map_err(|e| Failure::input(e.to_string()))?;
+                let xy = units::vector(
+                    "--hand",
+                    text,
+                    Quantity::Length,
+                    2,
+                    "a hand point (x,y)",
+                    false,
+                )
+                .map_err(|e| Failure::input(e.to_string()))?;
                 let target = Vector2::new(xy[0], xy[1]);
-                let ik_error = |e: armdyn_plan::IkError| {
-                    Failure::input(format!("--hand {text}: {e}"))
-                };
+                let ik_error =
+                    |e: armdyn_plan::IkError| Failure::input(format!("--hand {text}: {e}"));
                 let error = |q: &SVector<f64, N>| (arm.hand_position(q) - target).norm();
                 let (method, solutions) = if N == 2 {
                     let solver = TwoLinkIk::new(
@@ -153,13 +174,19 @@ impl Task for Run {
                     )
                     .map_err(ik_error)?;
                     let mut out = Vec::new();
-                    for (label, elbow) in [("elbow +", Elbow::Positive), ("elbow −", Elbow::Negative)] {
+                    for (label, elbow) in
+                        [("elbow +", Elbow::Positive), ("elbow −", Elbow::Negative)]
+                    {
                         let relative = solver.solve_branch(&target, elbow).map_err(ik_error)?;
                         let q = SVector::<f64, N>::from_fn(|i, _| match (self.angles, i) {
                             (AngleConvention::Absolute, 1) => wrap(relative[0] + relative[1]),
                             _ => relative[i],
                         });
-                        out.push(Solution { label, error: error(&q), q });
+                        out.push(Solution {
+                            label,
+                            error: error(&q),
+                            q,
+                        });
                     }
                     ("closed form, both elbow branches", out)
                 } else {
@@ -198,7 +225,10 @@ impl Task for Run {
 /// A number for reading: six decimals, no `-0`.
 fn num(v: f64) -> String {
     let s = format!("{:.6}", v + 0.0);
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         "0.000000".into()
     } else {
         s
@@ -206,13 +236,19 @@ fn num(v: f64) -> String {
 }
 
 fn angles_text<const N: usize>(q: &SVector<f64, N>) -> String {
-    let deg: Vec<String> = q.iter().map(|a| format!("{}°", units::sig(a.to_degrees() + 0.0))).collect();
+    let deg: Vec<String> = q
+        .iter()
+        .map(|a| format!("{}°", units::sig(a.to_degrees() + 0.0)))
+        .collect();
     let rad: Vec<String> = q.iter().map(|a| num(*a)).collect();
     format!("({}) = ({}) rad", deg.join(", "), rad.join(", "))
 }
 
 fn matrix_text<const N: usize>(out: &mut String, m: &[[f64; N]; 2]) {
-    let cells: Vec<Vec<String>> = m.iter().map(|r| r.iter().map(|v| num(*v)).collect()).collect();
+    let cells: Vec<Vec<String>> = m
+        .iter()
+        .map(|r| r.iter().map(|v| num(*v)).collect())
+        .collect();
     let width = cells.iter().flatten().map(String::len).max().unwrap_or(1);
     for row in cells {
         let row: Vec<String> = row.iter().map(|c| format!("{c:>width$}")).collect();
@@ -228,12 +264,7 @@ fn text<const N: usize>(
 ) -> String {
     let mut out = String::new();
     let from_x = turn(&r.q, angles, 1.0);
-    let _ = writeln!(
-        out,
-        "{} ({N} links, {} angles)",
-        info.name,
-        angles.as_str()
-    );
+    let _ = writeln!(out, "{} ({N} links, {} angles)", info.name, angles.as_str());
     let (first, first_name, second, second_name) = match convention {
         ConventionArg::Armdyn => (r.q, "θ₁ from −y", from_x, "θ₁ from +x"),
         ConventionArg::Lecture => (from_x, "θ₁ from +x", r.q, "θ₁ from −y"),
@@ -249,11 +280,21 @@ fn text<const N: usize>(
         } else {
             format!("joint {}", k + 1)
         };
-        let _ = writeln!(out, "  {name:<8} x = {:>10}  y = {:>10}", num(p.x), num(p.y));
+        let _ = writeln!(
+            out,
+            "  {name:<8} x = {:>10}  y = {:>10}",
+            num(p.x),
+            num(p.y)
+        );
     }
     let _ = writeln!(out, "J = ∂H/∂q (m/rad):");
     matrix_text(&mut out, &r.jacobian);
-    if let Some((qd, jd, v)) = &r.rate {
+    if let Some(Rate {
+        qd,
+        jdot: jd,
+        velocity: v,
+    }) = &r.rate
+    {
         let rates: Vec<String> = qd.iter().map(|v| num(*v)).collect();
         let _ = writeln!(out, "J̇ at q̇ = ({}) rad/s (m/rad):", rates.join(", "));
         matrix_text(&mut out, jd);
@@ -268,7 +309,12 @@ fn text<const N: usize>(
         );
         for s in solutions {
             let lecture = turn(&s.q, angles, 1.0);
-            let _ = writeln!(out, "  {}: q = {}   [θ₁ from −y]", s.label, angles_text(&s.q));
+            let _ = writeln!(
+                out,
+                "  {}: q = {}   [θ₁ from −y]",
+                s.label,
+                angles_text(&s.q)
+            );
             let _ = writeln!(
                 out,
                 "  {:w$}  q = {}   [θ₁ from +x]",
@@ -309,7 +355,12 @@ fn json<const N: usize>(
         "hand": [r.points[r.points.len() - 1].x + 0.0, r.points[r.points.len() - 1].y + 0.0],
         "J": r.jacobian.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
     });
-    if let Some((qd, jd, vel)) = &r.rate {
+    if let Some(Rate {
+        qd,
+        jdot: jd,
+        velocity: vel,
+    }) = &r.rate
+    {
         doc["qd"] = json!(v(qd));
         doc["Jdot"] = json!(jd.iter().map(|row| row.to_vec()).collect::<Vec<_>>());
         doc["hand_velocity"] = json!([vel.x + 0.0, vel.y + 0.0]);

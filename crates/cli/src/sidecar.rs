@@ -52,23 +52,31 @@ pub fn write(csv: &Path, model: &Model, command: &str) -> Result<(), Failure> {
     std::fs::rename(&temporary, &path).map_err(failed)
 }
 
-/// After a run that was started at `started` and asked to write `output`: writes the
+/// What identifies one write of a file: its modification time and length (`None` when there
+/// is no file).
+pub type Stamp = Option<(Option<SystemTime>, u64)>;
+
+/// The [`Stamp`] of `path` now.
+pub fn stamp(path: Option<&Path>) -> Stamp {
+    let m = std::fs::metadata(path?).ok()?;
+    Some((m.modified().ok(), m.len()))
+}
+
+/// After a run that asked to write `output`, whose [`Stamp`] was `before` the run: writes the
 /// sidecar when this run wrote the CSV (also a failed run that wrote the rows before its
 /// failure), and passes the run's result on.
 pub fn record<T>(
     output: Option<&Path>,
     model: &Model,
     command: &str,
-    started: SystemTime,
+    before: Stamp,
     result: Result<T, Failure>,
 ) -> Result<T, Failure> {
     let Some(csv) = output else {
         return result;
     };
-    let written = std::fs::metadata(csv)
-        .and_then(|m| m.modified())
-        .is_ok_and(|modified| modified >= started);
-    if !written {
+    let after = stamp(Some(csv));
+    if after.is_none() || after == before {
         return result;
     }
     match (write(csv, model, command), result) {

@@ -168,8 +168,8 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     output::check("-o", args.output.as_deref(), &[])?;
     let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
-    let started = std::time::SystemTime::now();
     let output = args.output.clone();
+    let before = crate::sidecar::stamp(output.as_deref());
     let result = arms::with_arm(&model, &origin, args);
-    crate::sidecar::record(output.as_deref(), &model, "simulate", started, result)
+    crate::sidecar::record(output.as_deref(), &model, "simulate", before, result)
 }

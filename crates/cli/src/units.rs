@@ -366,7 +366,10 @@ mod tests {
         assert!(bare_angle_warning("--q0", "-7", Quantity::Angle).is_some());
         // Within ±2π, with a unit, or not an angle: no warning.
         assert_eq!(bare_angle_warning("--q0", "6.28", Quantity::Angle), None);
-        assert_eq!(bare_angle_warning("--q0", "-3.14159", Quantity::Angle), None);
+        assert_eq!(
+            bare_angle_warning("--q0", "-3.14159", Quantity::Angle),
+            None
+        );
         assert_eq!(bare_angle_warning("--q0", "90deg", Quantity::Angle), None);
         assert_eq!(bare_angle_warning("--q0", "90rad", Quantity::Angle), None);
         assert_eq!(bare_angle_warning("--qd0", "90", Quantity::Rate), None);

@@ -323,11 +323,20 @@ fn eval_writes_no_negative_zeros() {
 #[test]
 fn derive_numeric_prints_readable_coefficients() {
     let out = stdout_of(&["derive", "two_link", "--numeric"]);
-    // m₂ l₁ r₂ = 1.65 · 0.3384 · 0.2277 = 0.127138212 (exactly, in decimals).
-    assert!(out.contains("0.12713821"), "{out}");
+    // m₂ l₁ r₂ = 1.65 · 0.3384 · 0.2277 = 0.127138572, and
+    // I₁ + I₂ + m₁r₁² + m₂(l₁² + r₂²) = 0.4346171965 (exactly, in decimals; in binary
+    // floating point the sum is 0.43461719649999997).
+    assert!(
+        out.contains("M₁₁ = 0.4346171965 + 0.254277144·cos(θ₂)"),
+        "{out}"
+    );
+    assert!(out.contains("0.127138572·sin(θ₂)"), "{out}");
     for token in out.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
         let digits = token.trim_start_matches(['0', '.']).replace('.', "");
-        assert!(digits.len() <= 12, "`{token}` has more than 12 significant digits:\n{out}");
+        assert!(
+            digits.len() <= 12,
+            "`{token}` has more than 12 significant digits:\n{out}"
+        );
     }
 }
 
@@ -464,7 +473,12 @@ fn models_lists_the_shipped_models() {
         ("two_link", "2 links", "relative", "Two-link arm:"),
         ("three_link", "3 links", "relative", "Three-link arm:"),
         ("double_pendulum", "2 links", "absolute", "Double pendulum:"),
-        ("uno_1989", "2 links", "relative", "Two-link arm for the minimum torque-change"),
+        (
+            "uno_1989",
+            "2 links",
+            "relative",
+            "Two-link arm for the minimum torque-change",
+        ),
     ]) {
         let words: Vec<&str> = line.split_whitespace().collect();
         assert_eq!(words[0], name, "{line}");

@@ -416,8 +416,18 @@ fn a_cubic_plan_shows_its_acceleration_jump_in_the_end_rows() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("c.csv");
     ok(&[
-        "plan", "two_link", "--from", "10deg,20deg", "--to", "60deg,90deg", "--duration", "2",
-        "--profile", "cubic", "-o", path_str(&out),
+        "plan",
+        "two_link",
+        "--from",
+        "10deg,20deg",
+        "--to",
+        "60deg,90deg",
+        "--duration",
+        "2",
+        "--profile",
+        "cubic",
+        "-o",
+        path_str(&out),
     ]);
     let csv = Csv::read(&out);
     assert_eq!(csv.rows.len(), 201);
@@ -428,7 +438,10 @@ fn a_cubic_plan_shows_its_acceleration_jump_in_the_end_rows() {
         let (a2, a3) = (3.0 * dj / (t * t), -2.0 * dj / (t * t * t));
         let qdd = format!("qdd{}", j + 1);
         assert!((csv.get(0, &qdd) - 2.0 * a2).abs() < 1e-14, "{qdd}(0)");
-        assert!((csv.get(last, &qdd) - (2.0 * a2 + 6.0 * a3 * t)).abs() < 1e-14, "{qdd}(T)");
+        assert!(
+            (csv.get(last, &qdd) - (2.0 * a2 + 6.0 * a3 * t)).abs() < 1e-14,
+            "{qdd}(T)"
+        );
         // The second row continues the first: no spike.
         assert!((csv.get(1, &qdd) - (2.0 * a2 + 6.0 * a3 * 0.01)).abs() < 1e-12);
     }
@@ -438,9 +451,15 @@ fn a_cubic_plan_shows_its_acceleration_jump_in_the_end_rows() {
         let tau = arm.inverse_dynamics(&q, &v("qd1", "qd2"), &v("qdd1", "qdd2"));
         let gravity = arm.gravity(&q);
         for (j, name) in ["tau1", "tau2"].iter().enumerate() {
-            assert!((csv.get(row, name) - tau[j]).abs() < 1e-12, "row {row} {name}");
+            assert!(
+                (csv.get(row, name) - tau[j]).abs() < 1e-12,
+                "row {row} {name}"
+            );
             // Not gravity alone: the acceleration's torque is there.
-            assert!((csv.get(row, name) - gravity[j]).abs() > 0.05, "row {row} {name}");
+            assert!(
+                (csv.get(row, name) - gravity[j]).abs() > 0.05,
+                "row {row} {name}"
+            );
         }
     }
     // Torque changes smoothly from row to row: the step from row 0 to row 1 is of the same size
@@ -453,11 +472,23 @@ fn a_cubic_plan_shows_its_acceleration_jump_in_the_end_rows() {
 #[test]
 fn bare_angles_beyond_two_pi_get_a_degrees_hint() {
     let r = ok(&["simulate", "one_link", "--q0", "90", "--t-end", "0.02"]);
-    contains(&r.stderr, "warning: --q0: `90` has no unit and is read as 90 rad");
+    contains(
+        &r.stderr,
+        "warning: --q0: `90` has no unit and is read as 90 rad",
+    );
     contains(&r.stderr, "write `90deg` for degrees");
     let r = ok(&["simulate", "two_link", "--q0", "3,1.5", "--t-end", "0.02"]);
     assert!(!r.stderr.contains("warning"), "{}", r.stderr);
-    let r = ok(&["plan", "two_link", "--from", "0,0", "--to", "45,90deg", "--duration", "1"]);
+    let r = ok(&[
+        "plan",
+        "two_link",
+        "--from",
+        "0,0",
+        "--to",
+        "45,90deg",
+        "--duration",
+        "1",
+    ]);
     contains(&r.stderr, "warning: --to: `45` has no unit");
     assert!(!r.stderr.contains("`90deg` has no unit"), "{}", r.stderr);
 }
@@ -800,13 +831,28 @@ fn plot_of_a_plan_has_an_acceleration_panel() {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("c.csv");
     ok(&[
-        "plan", "one_link", "--from", "0", "--to", "90deg", "--duration", "2", "--profile",
-        "cubic", "-o", path_str(&plan),
+        "plan",
+        "one_link",
+        "--from",
+        "0",
+        "--to",
+        "90deg",
+        "--duration",
+        "2",
+        "--profile",
+        "cubic",
+        "-o",
+        path_str(&plan),
     ]);
     let svg = dir.path().join("c.svg");
     ok(&["plot", path_str(&plan), "-o", path_str(&svg)]);
     let text = std::fs::read_to_string(&svg).unwrap();
-    for label in ["angle [deg]", "rate [deg/s]", "acceleration [deg/s²]", "torque [N·m]"] {
+    for label in [
+        "angle [deg]",
+        "rate [deg/s]",
+        "acceleration [deg/s²]",
+        "torque [N·m]",
+    ] {
         contains(&text, label);
     }
     // The model is found beside the CSV and named in the title.
@@ -817,8 +863,17 @@ fn plot_of_a_plan_has_an_acceleration_panel() {
         assert!(t.trim() != "-0" && t.trim() != "-0.0", "tick {t:?}");
     }
     let ok_rad = dir.path().join("r.svg");
-    ok(&["plot", path_str(&plan), "-o", path_str(&ok_rad), "--radians"]);
-    contains(&std::fs::read_to_string(&ok_rad).unwrap(), "acceleration [rad/s²]");
+    ok(&[
+        "plot",
+        path_str(&plan),
+        "-o",
+        path_str(&ok_rad),
+        "--radians",
+    ]);
+    contains(
+        &std::fs::read_to_string(&ok_rad).unwrap(),
+        "acceleration [rad/s²]",
+    );
 }
 
 /// `-o run.csv` writes `run.csv.model.toml` beside it; `animate` and `plot --kind hand` use
@@ -828,7 +883,13 @@ fn animate_and_plot_find_the_model_beside_the_csv() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("pend.csv");
     ok(&[
-        "simulate", "double_pendulum", "--q0", "60deg,30deg", "--t-end", "0.5", "-o",
+        "simulate",
+        "double_pendulum",
+        "--q0",
+        "60deg,30deg",
+        "--t-end",
+        "0.5",
+        "-o",
         path_str(&csv),
     ]);
     let sidecar = dir.path().join("pend.csv.model.toml");
@@ -837,9 +898,20 @@ fn animate_and_plot_find_the_model_beside_the_csv() {
     contains(&model, "angles = \"absolute\"");
     // The CSV: a header line and numbers only.
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.lines().skip(1).all(|l| l.split(',').all(|c| c.parse::<f64>().is_ok())));
+    assert!(
+        text.lines()
+            .skip(1)
+            .all(|l| l.split(',').all(|c| c.parse::<f64>().is_ok()))
+    );
     let gif = dir.path().join("pend.gif");
-    let r = ok(&["animate", path_str(&csv), "-o", path_str(&gif), "--fps", "10"]);
+    let r = ok(&[
+        "animate",
+        path_str(&csv),
+        "-o",
+        path_str(&gif),
+        "--fps",
+        "10",
+    ]);
     contains(&r.stderr, "wrote");
     // Without the model file the two-joint CSV is ambiguous again, and the message says so.
     let bare = dir.path().join("bare.csv");
@@ -847,21 +919,50 @@ fn animate_and_plot_find_the_model_beside_the_csv() {
     let e = fails(&["animate", path_str(&bare), "-o", path_str(&gif)], 2);
     contains(&e, "bare.csv.model.toml");
     // --model still overrides: the two-link arm has other link lengths.
-    ok(&["animate", path_str(&csv), "-o", path_str(&gif), "--model", "two_link"]);
+    ok(&[
+        "animate",
+        path_str(&csv),
+        "-o",
+        path_str(&gif),
+        "--model",
+        "two_link",
+    ]);
 
     // plot --kind hand of a CSV with only t and q: the hand H(q) from the model file.
     let angles = dir.path().join("angles.csv");
     let c = Csv::read(&csv);
     let mut t = String::from("t,q1,q2\n");
     for row in 0..c.rows.len() {
-        t.push_str(&format!("{},{},{}\n", c.get(row, "t"), c.get(row, "q1"), c.get(row, "q2")));
+        t.push_str(&format!(
+            "{},{},{}\n",
+            c.get(row, "t"),
+            c.get(row, "q1"),
+            c.get(row, "q2")
+        ));
     }
     std::fs::write(&angles, t).unwrap();
     let png = dir.path().join("hand.png");
-    let e = fails(&["plot", path_str(&angles), "-o", path_str(&png), "--kind", "hand"], 2);
+    let e = fails(
+        &[
+            "plot",
+            path_str(&angles),
+            "-o",
+            path_str(&png),
+            "--kind",
+            "hand",
+        ],
+        2,
+    );
     contains(&e, "--kind hand needs the columns hand_x and hand_y");
     std::fs::copy(&sidecar, dir.path().join("angles.csv.model.toml")).unwrap();
-    ok(&["plot", path_str(&angles), "-o", path_str(&png), "--kind", "hand"]);
+    ok(&[
+        "plot",
+        path_str(&angles),
+        "-o",
+        path_str(&png),
+        "--kind",
+        "hand",
+    ]);
     assert!(png_size(&png).0 > 100);
 }
 
@@ -877,8 +978,16 @@ fn kinematics_at_a_state_against_the_closed_forms() {
     let hy = -l1 * a.cos() - l2 * (a + b).cos();
     let hand = format!("{hx},{hy}");
     let r = ok(&[
-        "kinematics", "two_link", "--at", "30deg,45deg", "--qd", "0.7,-1.2", "--hand", &hand,
-        "--format", "json",
+        "kinematics",
+        "two_link",
+        "--at",
+        "30deg,45deg",
+        "--qd",
+        "0.7,-1.2",
+        "--hand",
+        &hand,
+        "--format",
+        "json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).expect("JSON");
     let f = |x: &serde_json::Value| x.as_f64().expect("a number");
@@ -896,17 +1005,31 @@ fn kinematics_at_a_state_against_the_closed_forms() {
     // J̇ = d/dt J: ∂/∂θ of each entry times the rates.
     let w = qd1 + qd2;
     let jd = [
-        [-l1 * a.sin() * qd1 - l2 * (a + b).sin() * w, -l2 * (a + b).sin() * w],
-        [l1 * a.cos() * qd1 + l2 * (a + b).cos() * w, l2 * (a + b).cos() * w],
+        [
+            -l1 * a.sin() * qd1 - l2 * (a + b).sin() * w,
+            -l2 * (a + b).sin() * w,
+        ],
+        [
+            l1 * a.cos() * qd1 + l2 * (a + b).cos() * w,
+            l2 * (a + b).cos() * w,
+        ],
     ];
     for r in 0..2 {
         for c in 0..2 {
             close(f(&v["J"][r][c]), j[r][c], "J");
             close(f(&v["Jdot"][r][c]), jd[r][c], "J̇");
         }
-        close(f(&v["hand_velocity"][r]), j[r][0] * qd1 + j[r][1] * qd2, "J q̇");
+        close(
+            f(&v["hand_velocity"][r]),
+            j[r][0] * qd1 + j[r][1] * qd2,
+            "J q̇",
+        );
     }
-    close(f(&v["q_from_x"][0]), a - std::f64::consts::FRAC_PI_2, "θ₁ from +x");
+    close(
+        f(&v["q_from_x"][0]),
+        a - std::f64::consts::FRAC_PI_2,
+        "θ₁ from +x",
+    );
     close(f(&v["q_from_x"][1]), b, "θ₂");
     let s = &v["ik"]["solutions"];
     assert_eq!(s.as_array().unwrap().len(), 2);
@@ -917,21 +1040,41 @@ fn kinematics_at_a_state_against_the_closed_forms() {
     close(f(&s[1]["q"][1]), -b, "IK elbow − θ₂");
     let alpha = (l2 * b.sin()).atan2(l1 + l2 * b.cos());
     close(f(&s[1]["q"][0]), a + 2.0 * alpha, "IK elbow − θ₁");
-    close(f(&s[1]["q_from_x"][0]), a + 2.0 * alpha - std::f64::consts::FRAC_PI_2, "from +x");
+    close(
+        f(&s[1]["q_from_x"][0]),
+        a + 2.0 * alpha - std::f64::consts::FRAC_PI_2,
+        "from +x",
+    );
     assert!(f(&s[1]["hand_error"]) < 1e-12);
 
     // The same state given in the lecture's convention, as text.
-    let r = ok(&["kinematics", "two_link", "--at", "-60deg,45deg", "--convention", "lecture"]);
+    let r = ok(&[
+        "kinematics",
+        "two_link",
+        "--at",
+        "-60deg,45deg",
+        "--convention",
+        "lecture",
+    ]);
     contains(&r.stdout, "q  = (-60.00°, 45.00°)");
     contains(&r.stdout, "[θ₁ from +x]");
     contains(&r.stdout, &format!("{:.6}", hx));
     // Out of reach: the error names --hand.
-    let e = fails(&["kinematics", "two_link", "--at", "0,0", "--hand", "1,0"], 2);
+    let e = fails(
+        &["kinematics", "two_link", "--at", "0,0", "--hand", "1,0"],
+        2,
+    );
     contains(&e, "--hand 1,0");
     // A three-link arm: damped least squares from --at reaches the point.
     let r = ok(&[
-        "kinematics", "three_link", "--at", "20deg,30deg,10deg", "--hand", "0.4,-0.5",
-        "--format", "json",
+        "kinematics",
+        "three_link",
+        "--at",
+        "20deg,30deg,10deg",
+        "--hand",
+        "0.4,-0.5",
+        "--format",
+        "json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["ik"]["solutions"][0]["branch"], "dls");

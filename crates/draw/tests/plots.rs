@@ -244,7 +244,10 @@ fn axis_ticks_print_zero_as_0_and_no_rounding_noise() {
     let texts = texts(&svg);
     assert!(texts.iter().any(|t| t == "0"), "{texts:?}");
     for t in &texts {
-        assert!(t != "-0" && t != "-0.0" && t != "0.0", "tick {t:?} in {texts:?}");
+        assert!(
+            t != "-0" && t != "-0.0" && t != "0.0",
+            "tick {t:?} in {texts:?}"
+        );
         assert!(!t.contains("0000000"), "rounding noise in tick {t:?}");
     }
     assert_eq!(tick_label(-0.0, 1.0), "0");

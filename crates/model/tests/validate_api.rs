@@ -213,6 +213,7 @@ fn generic_validate_applies_defaults_and_resolves_shapes() {
         name: None,
         gravity: None,
         angles: None,
+        damping: None,
         links: vec![
             RawLink {
                 mass: at(2.0, "m1"),
@@ -259,6 +260,7 @@ fn generic_validate_reports_each_issue_at_its_token() {
         name: at("ok_name".to_string(), "name"),
         gravity: at(-1.0, "g"),
         angles: at("sideways".to_string(), "angles"),
+        damping: at("viscous".to_string(), "damping"),
         links: vec![
             RawLink {
                 mass: at(0.0, "m1"),
@@ -291,6 +293,12 @@ fn generic_validate_reports_each_issue_at_its_token() {
                 "angles",
                 "angles must be \"relative\" or \"absolute\", got \"sideways\""
             ),
+            (
+                "damping",
+                "damping",
+                "damping must be \"relative\" (joint rates) or \"absolute\" (link rates), got \
+                 \"viscous\""
+            ),
             ("m1", "links[1].mass", "links[1].mass must be > 0 kg, got 0"),
             (
                 "s1",
@@ -313,6 +321,7 @@ fn generic_validate_reports_no_links_at_links_at() {
         name: None,
         gravity: None,
         angles: None,
+        damping: None,
         links: vec![],
         links_at: Token("links"),
     };

@@ -62,18 +62,29 @@ fn cubic_boundary_conditions_midpoint_and_peaks() {
 /// one-sided values, and outside `[0, T]` the plan is at rest.
 #[test]
 fn cubic_end_rows_carry_the_one_sided_acceleration() {
-    let (q0, qf) = (Vector2::new(10f64.to_radians(), 20f64.to_radians()), Vector2::new(60f64.to_radians(), 90f64.to_radians()));
+    let (q0, qf) = (
+        Vector2::new(10f64.to_radians(), 20f64.to_radians()),
+        Vector2::new(60f64.to_radians(), 90f64.to_radians()),
+    );
     let t = 2.0;
     let plan = PointToPoint::new(Profile::Cubic, q0, qf, t).unwrap();
     let d = qf - q0;
     let a2 = d * (3.0 / (t * t));
     let a3 = d * (-2.0 / (t * t * t));
     let s0 = plan.sample(0.0);
-    assert!((s0.acceleration - a2 * 2.0).norm() < 1e-15, "{}", s0.acceleration);
+    assert!(
+        (s0.acceleration - a2 * 2.0).norm() < 1e-15,
+        "{}",
+        s0.acceleration
+    );
     assert_eq!(s0.position, q0);
     assert_eq!(s0.velocity, Vector2::zeros());
     let s1 = plan.sample(t);
-    assert!((s1.acceleration - (a2 * 2.0 + a3 * (6.0 * t))).norm() < 1e-15, "{}", s1.acceleration);
+    assert!(
+        (s1.acceleration - (a2 * 2.0 + a3 * (6.0 * t))).norm() < 1e-15,
+        "{}",
+        s1.acceleration
+    );
     assert_eq!(s1.position, qf);
     assert_eq!(s1.velocity, Vector2::zeros());
     // Continuous from inside: the end values are the limits of the interior ones.
@@ -102,7 +113,11 @@ fn via_point_end_rows_carry_the_one_sided_acceleration() {
     let plan = ViaPoints::new(&knots).unwrap();
     for (t, inside) in [(0.0, 1e-9), (2.0, 2.0 - 1e-9)] {
         let s = plan.sample(t);
-        assert!(s.acceleration.norm() > 1.0, "at t = {t}: {}", s.acceleration);
+        assert!(
+            s.acceleration.norm() > 1.0,
+            "at t = {t}: {}",
+            s.acceleration
+        );
         assert!((plan.sample(inside).acceleration - s.acceleration).norm() < 1e-6);
         assert_eq!(s.velocity, Vector2::zeros());
         assert!((s.position - plan.points()[if t == 0.0 { 0 } else { 2 }]).norm() == 0.0);
