@@ -671,8 +671,11 @@ impl SpatialModel {
     /// the last link, and the planar moment about the centre of mass as `izz`
     /// (with `ixx = Iᵢ`, `iyy = 0`, a thin body along y, which the planar
     /// motion never feels). Joint coordinates are the relative angles: for an
-    /// absolute model, `qᵢ = θᵢ − θᵢ₋₁`. Damping acts on the relative rates in
-    /// both descriptions. Joints are named `joint1`, `joint2`, …, links keep
+    /// absolute model, `qᵢ = θᵢ − θᵢ₋₁`. A spatial joint's damping acts on its
+    /// relative rate, so the damping matches a planar model with
+    /// `damping = "relative"` (the default for relative angles); the planar
+    /// `damping = "absolute"` (link rates, the default for absolute angles) has no
+    /// per-joint equivalent and is carried over as joint damping. Joints are named `joint1`, `joint2`, …, links keep
     /// their names, and the base is named `base` (or `base_link` when a link
     /// is called `base`).
     pub fn from_planar(model: &Model) -> SpatialModel {
