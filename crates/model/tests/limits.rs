@@ -194,6 +194,7 @@ fn hand_built_models_are_bounded_too() {
         name: "huge".into(),
         gravity: 9.81,
         angles: AngleConvention::Relative,
+        damping: armdyn_model::DampingConvention::Relative,
         links: vec![Link {
             name: "l".into(),
             mass: 1e308,

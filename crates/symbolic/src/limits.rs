@@ -195,6 +195,7 @@ mod bound_tests {
             name: format!("chain{n}"),
             gravity: 9.81,
             angles: AngleConvention::Relative,
+            damping: armdyn_model::DampingConvention::Relative,
             links: (1..=n)
                 .map(|i| Link {
                     name: format!("link{i}"),
