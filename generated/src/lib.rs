@@ -25,10 +25,16 @@ pub mod double_pendulum {
     include!(concat!(env!("OUT_DIR"), "/double_pendulum.rs"));
 }
 
+/// The two-link arm of Uno, Kawato and Suzuki (1989), horizontal plane (`models/uno_1989.toml`).
+pub mod uno_1989 {
+    include!(concat!(env!("OUT_DIR"), "/uno_1989.rs"));
+}
+
 pub use double_pendulum::{DoublePendulum, DoublePendulumParams};
 pub use one_link::{OneLinkArm, OneLinkArmParams};
 pub use three_link::{ThreeLinkArm, ThreeLinkArmParams};
 pub use two_link::{TwoLinkArm, TwoLinkArmParams};
+pub use uno_1989::{Uno1989, Uno1989Params};
 
 /// Random chains of 2 to 10 links (`generated/chains/`), generated like the shipped models, for
 /// tests and benchmarks.

@@ -10,7 +10,7 @@ use std::cell::Cell;
 use std::hint::black_box;
 
 use armdyn_generated::chains::*;
-use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm};
+use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm, Uno1989};
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDerivatives, ArmDynamics};
 
@@ -132,15 +132,31 @@ fn no_generated_method_allocates() {
             );)*
         };
     }
-    dynamics!(OneLinkArm, TwoLinkArm, ThreeLinkArm, DoublePendulum);
+    dynamics!(
+        OneLinkArm,
+        TwoLinkArm,
+        ThreeLinkArm,
+        DoublePendulum,
+        Uno1989
+    );
     dynamics!(
         Chain2, Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10
     );
     // Derivatives are generated up to six joints: every such model is exercised.
-    derivatives!(OneLinkArm, TwoLinkArm, ThreeLinkArm, DoublePendulum);
+    derivatives!(
+        OneLinkArm,
+        TwoLinkArm,
+        ThreeLinkArm,
+        DoublePendulum,
+        Uno1989
+    );
     derivatives!(Chain2, Chain3, Chain4, Chain5, Chain6);
     let with = models_with_derivatives();
-    assert_eq!(with.len(), 9, "models with generated derivatives: {with:?}");
+    assert_eq!(
+        with.len(),
+        10,
+        "models with generated derivatives: {with:?}"
+    );
 }
 
 /// The models (shipped and chains) whose generated code has `inverse_dynamics_derivatives`,
