@@ -224,7 +224,8 @@ where
         } else {
             t.clamp(0.0, duration)
         };
-        let hand = self.path.sample(time);
+        // The path at `t` itself: at rest outside [0, T], one-sided at 0 and T.
+        let hand = self.path.sample(t);
         let k = ((time / self.step).floor() as usize).min(self.seeds.len() - 1);
         let q = self.advance(k as f64 * self.step, &self.seeds[k], time)?;
         Ok(self.joint_sample(q, &hand))
@@ -247,7 +248,7 @@ where
                     t.clamp(0.0, duration)
                 };
                 let k = ((time / self.step).floor() as usize).min(self.seeds.len() - 1);
-                self.joint_sample(self.seeds[k], &self.path.sample(time))
+                self.joint_sample(self.seeds[k], &self.path.sample(t))
             }
         }
     }
