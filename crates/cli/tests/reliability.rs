@@ -325,10 +325,12 @@ fn outputs_replace_their_target_whole_and_leave_no_temporary_files() {
     let bytes = std::fs::read(&gif).unwrap();
     assert!(bytes.starts_with(b"GIF89a"), "not a GIF");
     assert_eq!(bytes.last(), Some(&0x3B), "GIF without its trailer");
+    // The CSV's model file beside it is the run's output too (`run.csv.model.toml`).
+    let model = std::path::PathBuf::from(format!("{}.model.toml", csv.display()));
     assert!(
-        others(dir.path(), &[&csv, &gif]).is_empty(),
+        others(dir.path(), &[&csv, &gif, &model]).is_empty(),
         "{:?}",
-        others(dir.path(), &[&csv, &gif])
+        others(dir.path(), &[&csv, &gif, &model])
     );
 }
 
