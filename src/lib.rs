@@ -60,11 +60,12 @@
 //! | [`sim`] | `armdyn-sim` | integration in time (RK4, Dormand–Prince 5(4)), recorded samples, the trajectory CSV |
 //! | [`plan`] | `armdyn-plan` | reference motions: cubic and quintic profiles, via-point splines, hand paths through inverse kinematics, [`Reference`](plan::Reference) |
 //! | [`control`] | `armdyn-control` | joint PD, hand PD, computed torque; the torques that produce a planned or recorded motion |
-//! | [`reach`] | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque |
+//! | `reach` (feature `reach`, on by default) | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque (it links the generated shipped arms, whose build script derives them with Symbolica) |
 //! | `draw` (feature `draw`, off by default: it pulls in plotters) | `armdyn-draw` | time-series and XY plots (PNG, SVG), arm animations (GIF, SVG) |
 //!
 //! Features: `derive` (on by default) lets [`arm_dynamics!`] run the derivation for models the
-//! derivation cache does not hold; `draw` (off by default) re-exports `armdyn-draw` as `draw`.
+//! derivation cache does not hold; `reach` (on by default) re-exports `armdyn-reach` as `reach`;
+//! `draw` (off by default) re-exports `armdyn-draw` as `draw`.
 //!
 //! Not re-exported: `armdyn-symbolic` (the derivation with Symbolica, and its printers) and
 //! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time;
@@ -78,6 +79,7 @@ pub use armdyn_macros::arm_dynamics;
 pub use armdyn_model as model;
 pub use armdyn_model::{AngleConvention, DampingConvention, Link, Model, ModelError};
 pub use armdyn_plan as plan;
+#[cfg(feature = "reach")]
 pub use armdyn_reach as reach;
 pub use armdyn_runtime as runtime;
 pub use armdyn_runtime::nalgebra;
