@@ -4,9 +4,11 @@
 //! --test ui`, then read the diff).
 //!
 //! None of these reaches the derivation. trybuild builds its project in its own target
-//! directory, `<target>/tests/trybuild`, from this package's dependencies: `armdyn` without
-//! its `derive` feature, so the macro is built there without `armdyn-symbolic` and Symbolica
-//! (a case that did reach the derivation would fail with "not derived").
+//! directory, `<target>/tests/trybuild`, from this package's dependencies: `armdyn-macros`
+//! alone (the cases import the macro from it rather than through the `armdyn` facade, whose
+//! runtime crates none of them needs) and without its `derive` feature, so the macro is built
+//! there without `armdyn-symbolic` and Symbolica (a case that did reach the derivation would
+//! fail with "not derived").
 
 use std::path::PathBuf;
 

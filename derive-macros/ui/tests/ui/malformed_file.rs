@@ -1,4 +1,4 @@
-use armdyn::arm_dynamics;
+use armdyn_macros::arm_dynamics;
 
 // The test copies malformed.toml next to trybuild's project (see tests/ui.rs), since relative
 // paths start at the compiled crate's CARGO_MANIFEST_DIR.

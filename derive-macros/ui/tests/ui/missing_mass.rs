@@ -1,4 +1,4 @@
-use armdyn::arm_dynamics;
+use armdyn_macros::arm_dynamics;
 
 arm_dynamics! {
     pub struct Arm {
