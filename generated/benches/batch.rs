@@ -4,9 +4,9 @@
 //! 2. MuJoCo's `rollout` on the same arm at the same step, single-threaded
 //!    (`bench/mujoco_rollout.py`, which clears `mjcb_time`), measured in the same run after
 //!    checking that one trajectory agrees;
-//! 3. four arms advanced at once on `wide::f64x4` lanes against the scalar generated code, as
-//!    states per second per core (a prototype: the lane right-hand side is the generated
-//!    code's expressions written for lanes, see the README's "Batch runs" speed section).
+//! 3. the runs advanced four at a time on `WideF64x4` lanes (`armdyn_sim::lanes`, the generated
+//!    `SimdDynamics`) against the scalar generated code, as states per second per core, on one
+//!    and two threads.
 //!
 //! Run with `cargo bench -p armdyn-generated --bench batch` (MuJoCo: `python3 -m pip install
 //! mujoco`; `ARMDYN_BENCH_NO_PYTHON=1` leaves it out, `PYTHON` picks the interpreter,
@@ -20,13 +20,13 @@ use std::time::Instant;
 use armdyn_generated::TwoLinkArm;
 use armdyn_runtime::ZeroTorque;
 use armdyn_runtime::nalgebra::{SMatrix, Vector2};
+use armdyn_sim::lanes::{LaneOptions, LaneRun, simulate_lanes};
 use armdyn_sim::ode::{Stats, rk4_step};
 use armdyn_sim::{
     ArmSystem, BatchOptions, BatchRun, Method, SimOptions, SummaryOnly, simulate, simulate_batch,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wide::f64x4;
 
 const T_END: f64 = 10.0;
 const DT: f64 = 1e-3;
@@ -159,98 +159,6 @@ fn mujoco(python: &str, runs: usize) -> Result<MuJoCo, String> {
     })
 }
 
-/// Four two-link arms (the generated `TwoLinkArm`'s parameters, one arm per lane).
-#[derive(Clone, Copy)]
-struct Lanes {
-    g: f64x4,
-    m1: f64x4,
-    l1: f64x4,
-    r1: f64x4,
-    i1: f64x4,
-    b1: f64x4,
-    m2: f64x4,
-    r2: f64x4,
-    i2: f64x4,
-    b2: f64x4,
-}
-
-type State4 = [f64x4; 4]; // q1, q2, qd1, qd2
-
-impl Lanes {
-    fn of(arm: &TwoLinkArm) -> Lanes {
-        let p = arm.params;
-        let s = f64x4::splat;
-        Lanes {
-            g: s(p.g),
-            m1: s(p.m1),
-            l1: s(p.l1),
-            r1: s(p.r1),
-            i1: s(p.i1),
-            b1: s(p.b1),
-            m2: s(p.m2),
-            r2: s(p.r2),
-            i2: s(p.i2),
-            b2: s(p.b2),
-        }
-    }
-
-    /// `ẋ = (q̇, M⁻¹(−C − G − D))` on four arms: the generated `mass_matrix` and
-    /// `bias_forces` expressions, then the 2 × 2 Cholesky solve of `try_forward_dynamics`.
-    #[inline(always)]
-    fn rhs(&self, x: &State4) -> State4 {
-        let [q1, q2, qd1, qd2] = *x;
-        let two = f64x4::splat(2.0);
-        let (s_0, c_0) = q2.sin_cos();
-        let s_1 = q1.sin();
-        let s_2 = (q1 + q2).sin();
-        // M(q)
-        let w_0 = self.m1 * self.r1 * self.r1;
-        let w_1 = self.l1 * self.l1 * self.m2;
-        let w_2 = self.m2 * self.r2 * self.r2;
-        let k_0 = w_0 + w_1 + self.i1 + w_2 + self.i2;
-        let w_3 = self.l1 * self.m2 * self.r2;
-        let k_1 = two * w_3;
-        let k_2 = w_2 + self.i2;
-        let m11 = k_0 + c_0 * k_1;
-        let m21 = k_2 + c_0 * w_3;
-        let m22 = k_2;
-        // C + G + D
-        let v_0 = qd1 * qd2;
-        let v_1 = qd2 * qd2;
-        let v_2 = qd1 * qd1;
-        let g1 = self.g * self.m1 * self.r1 + self.g * self.l1 * self.m2;
-        let g2 = self.g * self.m2 * self.r2;
-        let b1 = self.b1 * qd1 + s_0 * (-k_1 * v_0 - w_3 * v_1) + s_1 * g1 + s_2 * g2;
-        let b2 = self.b2 * qd2 + s_0 * w_3 * v_2 + s_2 * g2;
-        // M q̈ = −b by Cholesky: M = L Lᵀ.
-        let l11 = m11.sqrt();
-        let l21 = m21 / l11;
-        let l22 = (m22 - l21 * l21).sqrt();
-        let y1 = -b1 / l11;
-        let y2 = (-b2 - l21 * y1) / l22;
-        let qdd2 = y2 / l22;
-        let qdd1 = (y1 - l21 * qdd2) / l11;
-        [qd1, qd2, qdd1, qdd2]
-    }
-
-    /// One classical RK4 step of size `h` on four arms.
-    #[inline(always)]
-    fn rk4(&self, x: &State4, h: f64) -> State4 {
-        let add = |a: &State4, k: &State4, s: f64x4| core::array::from_fn(|i| a[i] + k[i] * s);
-        let (half, hh, sixth) = (
-            f64x4::splat(0.5 * h),
-            f64x4::splat(h),
-            f64x4::splat(h / 6.0),
-        );
-        let k1 = self.rhs(x);
-        let k2 = self.rhs(&add(x, &k1, half));
-        let k3 = self.rhs(&add(x, &k2, half));
-        let k4 = self.rhs(&add(x, &k3, hh));
-        let two = f64x4::splat(2.0);
-        core::array::from_fn(|i| x[i] + (k1[i] + (k2[i] + k3[i]) * two + k4[i]) * sixth)
-    }
-}
-
 fn main() {
     let runs: usize = std::env::var("ARMDYN_BENCH_RUNS")
         .ok()
@@ -336,69 +244,93 @@ fn main() {
         }
     }
 
-    // 3. Four arms on f64x4 lanes against the scalar generated code, one thread.
+    // 3. The same runs four at a time on WideF64x4 lanes (`simulate_lanes`, the generated
+    //    `SimdDynamics`) against the scalar generated code stepped by `rk4_step`, on one thread
+    //    and on two: states (RK4 steps of one arm) per second per core.
     let arm = TwoLinkArm::default();
-    let lanes = Lanes::of(&arm);
-    let steps = 200_000usize;
-    let four: Vec<SMatrix<f64, 2, 2>> = states[..4]
+    let steps = 200_000usize / 4;
+    let starts: Vec<SMatrix<f64, 2, 2>> = states
         .iter()
         .map(|(q, qd)| SMatrix::<f64, 2, 2>::from_columns(&[*q, *qd]))
         .collect();
-    let scalar_run = |starts: &[SMatrix<f64, 2, 2>], steps: usize| -> Vec<SMatrix<f64, 2, 2>> {
+    let scalar_run = |starts: &[SMatrix<f64, 2, 2>], steps: usize, threads: usize| {
         let system = ArmSystem {
             arm: &arm,
             input: &ZeroTorque,
         };
-        let mut stats = Stats::default();
-        starts
-            .iter()
-            .map(|x0| {
-                let mut x = *x0;
-                for k in 0..steps {
-                    x = rk4_step(&system, k as f64 * DT, &x, DT, &mut stats).expect("step");
-                }
-                x
-            })
-            .collect()
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            use rayon::prelude::*;
+            starts
+                .par_iter()
+                .map(|x0| {
+                    let mut stats = Stats::default();
+                    let mut x = *x0;
+                    for k in 0..steps {
+                        x = rk4_step(&system, k as f64 * DT, &x, DT, &mut stats).expect("step");
+                    }
+                    x
+                })
+                .collect::<Vec<_>>()
+        })
     };
-    let lane_run = |starts: &[SMatrix<f64, 2, 2>], steps: usize| -> State4 {
-        let lane = |i: usize| f64x4::new(core::array::from_fn(|a| starts[a][i]));
-        // Column-major [q1, q2, qd1, qd2].
-        let mut x: State4 = [lane(0), lane(1), lane(2), lane(3)];
-        for _ in 0..steps {
-            x = lanes.rk4(&x, DT);
-        }
-        x
+    let lane_runs: Vec<LaneRun<TwoLinkArm, 2>> = states
+        .iter()
+        .map(|(q, qd)| LaneRun {
+            arm,
+            q0: *q,
+            qd0: *qd,
+            tau: Vector2::zeros(),
+        })
+        .collect();
+    let lane_run = |runs: &[LaneRun<TwoLinkArm, 2>], steps: usize, threads: usize| {
+        let options = LaneOptions {
+            dt: DT,
+            steps,
+            energy_every: steps,
+            threads: Some(threads),
+        };
+        simulate_lanes(runs, &options).expect("lanes")
     };
     // Agreement over 2 s (the motion is chaotic: rounding differences grow beyond that).
     let check = 2000;
-    let scalar = scalar_run(&four, check);
-    let lane = lane_run(&four, check);
+    let scalar = scalar_run(&starts, check, 1);
+    let lane = lane_run(&lane_runs, check, 1);
     let mut gap = 0.0f64;
-    for (a, s) in scalar.iter().enumerate() {
-        for i in 0..4 {
-            gap = gap.max((s[i] - lane[i].to_array()[a]).abs());
-        }
+    for (s, l) in scalar.iter().zip(&lane) {
+        assert_eq!(l.failed_at, None);
+        gap = gap
+            .max((s.column(0) - l.q).amax())
+            .max((s.column(1) - l.qd).amax());
     }
-    let t_scalar = best_of_3(|| {
-        black_box(scalar_run(black_box(&four), steps));
-    });
-    let t_lanes = best_of_3(|| {
-        black_box(lane_run(black_box(&four), steps));
-    });
-    let states_per_s = |t: f64| 4.0 * steps as f64 / t;
-    println!(
-        "4 arms × {steps} RK4 steps, one thread: scalar generated code {:.3e} states/s, \
-         f64x4 lanes {:.3e} states/s: {:.2}× (lanes agree with scalar to {gap:.1e} after \
-         {} s; SIMD width compiled: {})",
-        states_per_s(t_scalar),
-        states_per_s(t_lanes),
-        t_scalar / t_lanes,
-        check as f64 * DT,
-        if cfg!(target_feature = "avx") {
-            "AVX (4 lanes)"
-        } else {
-            "SSE2 (2 × 2 lanes; build with RUSTFLAGS=-Ctarget-cpu=native for AVX)"
-        }
-    );
+    assert!(gap < 1e-9, "lanes and scalar runs differ by {gap:e}");
+    let states_per_s = |t: f64| runs as f64 * steps as f64 / t;
+    for threads in [1, 2] {
+        let t_scalar = best_of_3(|| {
+            black_box(scalar_run(black_box(&starts), steps, threads));
+        });
+        let t_lanes = best_of_3(|| {
+            black_box(lane_run(black_box(&lane_runs), steps, threads));
+        });
+        println!(
+            "{runs} arms × {steps} RK4 steps, {threads} thread(s): scalar generated code \
+             {:.3e} states/s ({:.3e} per thread), WideF64x4 lanes {:.3e} states/s ({:.3e} per \
+             thread): {:.2}× (lanes agree with scalar to {gap:.1e} after {} s; SIMD width \
+             compiled: {})",
+            states_per_s(t_scalar),
+            states_per_s(t_scalar) / threads as f64,
+            states_per_s(t_lanes),
+            states_per_s(t_lanes) / threads as f64,
+            t_scalar / t_lanes,
+            check as f64 * DT,
+            if cfg!(target_feature = "avx") {
+                "AVX (4 lanes)"
+            } else {
+                "SSE2 (2 × 2 lanes; build with RUSTFLAGS=-Ctarget-cpu=native for AVX)"
+            }
+        );
+    }
 }

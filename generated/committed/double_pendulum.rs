@@ -27,7 +27,7 @@ pub struct DoublePendulumParams<T = f64> {
     pub b2: T,
 }
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> DoublePendulumParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> DoublePendulumParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -118,7 +118,7 @@ pub struct DoublePendulum<T = f64> {
     /// The parameters; change them to fit a subject or a robot.
     pub params: DoublePendulumParams<T>,
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> DoublePendulum<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> DoublePendulum<T> {
     /// Number of joints (2).
     pub const DOF: usize = 2;
     /// An arm with the given parameters.
@@ -135,6 +135,25 @@ impl Default for DoublePendulum<f64> {
         Self::with_model_values()
     }
 }
+impl ::armdyn_runtime::IntoLanes for DoublePendulum<f64> {
+    type Lanes = DoublePendulum<::armdyn_runtime::lanes::WideF64x4>;
+    /// Four arms as one on lanes: lane `i` holds `arms[i]`'s parameters.
+    fn into_lanes(arms: [&Self; 4]) -> Self::Lanes {
+        let values = arms.map(|a| a.params.to_array());
+        DoublePendulum::new(
+            DoublePendulumParams::from_array(
+                ::core::array::from_fn(|k| {
+                    ::armdyn_runtime::lanes::lanes4([
+                        values[0][k],
+                        values[1][k],
+                        values[2][k],
+                        values[3][k],
+                    ])
+                }),
+            ),
+        )
+    }
+}
 #[allow(unused_variables, clippy::all)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 2>
 for DoublePendulum<T> {
@@ -144,20 +163,7 @@ for DoublePendulum<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
-        let p = &self.params;
-        let c_0 = (q[0] - q[1]).cos();
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let w_1 = p.l1 * p.l1 * p.m2;
-        let k_0 = w_0 + w_1 + p.i1;
-        let w_2 = p.l1 * p.m2 * p.r2;
-        let e_1 = c_0 * w_2;
-        let w_3 = p.m2 * p.r2 * p.r2;
-        let k_1 = w_3 + p.i2;
-        ::armdyn_runtime::nalgebra::SMatrix::<
-            T,
-            2,
-            2,
-        >::from_row_slice(&[k_0, e_1, e_1, k_1])
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_mass_matrix(self, q)
     }
     ///The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`.
     #[inline]
@@ -224,34 +230,12 @@ for DoublePendulum<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> T {
-        let p = &self.params;
-        let c_0 = (q[0] - q[1]).cos();
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let w_1 = p.l1 * p.l1 * p.m2;
-        let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1;
-        let v_0 = qd[0] * qd[0];
-        let w_2 = p.m2 * p.r2 * p.r2;
-        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
-        let v_1 = qd[1] * qd[1];
-        let w_3 = p.l1 * p.m2 * p.r2;
-        let v_2 = qd[0] * qd[1];
-        (k_0 * v_0 + k_1 * v_1) + c_0 * w_3 * v_2
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_kinetic_energy(self, q, qd)
     }
     ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
     #[inline]
     fn potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
-        let p = &self.params;
-        let c_0 = q[1].cos();
-        let c_1 = q[0].cos();
-        let w_0 = p.g * p.m1 * p.r1;
-        let w_1 = p.g * p.l1 * p.m2;
-        let w_2 = p.g * p.m2 * p.r2;
-        let k_0 = w_0 + w_1 + w_2;
-        let k_1 = -w_0 - w_1;
-        k_0 - c_0 * w_2 + c_1 * k_1
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_potential_energy(self, q)
     }
     ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
     #[inline]
@@ -294,10 +278,81 @@ for DoublePendulum<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_bias_forces(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::SimdRealField + Copy,
+> ::armdyn_runtime::SimdDynamics<T, 2> for DoublePendulum<T> {
+    ///The mass matrix `M(q)`, `Mⱼₖ = ∂Qⱼ/∂q̈ₖ` (symmetric, positive definite).
+    #[inline]
+    fn simd_mass_matrix(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let s_2 = q[1].sin();
-        let s_0 = (q[0] - q[1]).sin();
-        let s_1 = q[0].sin();
+        let c_0 = (q[0] - q[1]).simd_cos();
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let w_1 = p.l1 * p.l1 * p.m2;
+        let k_0 = w_0 + w_1 + p.i1;
+        let w_2 = p.l1 * p.m2 * p.r2;
+        let e_1 = c_0 * w_2;
+        let w_3 = p.m2 * p.r2 * p.r2;
+        let k_1 = w_3 + p.i2;
+        ::armdyn_runtime::nalgebra::SMatrix::<
+            T,
+            2,
+            2,
+        >::from_row_slice(&[k_0, e_1, e_1, k_1])
+    }
+    ///The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.
+    #[inline]
+    fn simd_kinetic_energy(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> T {
+        let p = &self.params;
+        let c_0 = (q[0] - q[1]).simd_cos();
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let w_1 = p.l1 * p.l1 * p.m2;
+        let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1;
+        let v_0 = qd[0] * qd[0];
+        let w_2 = p.m2 * p.r2 * p.r2;
+        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
+        let v_1 = qd[1] * qd[1];
+        let w_3 = p.l1 * p.m2 * p.r2;
+        let v_2 = qd[0] * qd[1];
+        (k_0 * v_0 + k_1 * v_1) + c_0 * w_3 * v_2
+    }
+    ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
+    #[inline]
+    fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
+        let p = &self.params;
+        let c_0 = q[1].simd_cos();
+        let c_1 = q[0].simd_cos();
+        let w_0 = p.g * p.m1 * p.r1;
+        let w_1 = p.g * p.l1 * p.m2;
+        let w_2 = p.g * p.m2 * p.r2;
+        let k_0 = w_0 + w_1 + w_2;
+        let k_1 = -w_0 - w_1;
+        k_0 - c_0 * w_2 + c_1 * k_1
+    }
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
+    #[inline]
+    fn simd_bias_forces(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
+        let p = &self.params;
+        let s_2 = q[1].simd_sin();
+        let s_0 = (q[0] - q[1]).simd_sin();
+        let s_1 = q[0].simd_sin();
         let w_0 = p.l1 * p.m2 * p.r2;
         let v_0 = qd[1] * qd[1];
         let w_1 = p.g * p.m1 * p.r1;

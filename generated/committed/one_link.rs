@@ -17,7 +17,7 @@ pub struct OneLinkArmParams<T = f64> {
     pub b1: T,
 }
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> OneLinkArmParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> OneLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -67,7 +67,7 @@ pub struct OneLinkArm<T = f64> {
     /// The parameters; change them to fit a subject or a robot.
     pub params: OneLinkArmParams<T>,
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> OneLinkArm<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> OneLinkArm<T> {
     /// Number of joints (1).
     pub const DOF: usize = 1;
     /// An arm with the given parameters.
@@ -84,6 +84,25 @@ impl Default for OneLinkArm<f64> {
         Self::with_model_values()
     }
 }
+impl ::armdyn_runtime::IntoLanes for OneLinkArm<f64> {
+    type Lanes = OneLinkArm<::armdyn_runtime::lanes::WideF64x4>;
+    /// Four arms as one on lanes: lane `i` holds `arms[i]`'s parameters.
+    fn into_lanes(arms: [&Self; 4]) -> Self::Lanes {
+        let values = arms.map(|a| a.params.to_array());
+        OneLinkArm::new(
+            OneLinkArmParams::from_array(
+                ::core::array::from_fn(|k| {
+                    ::armdyn_runtime::lanes::lanes4([
+                        values[0][k],
+                        values[1][k],
+                        values[2][k],
+                        values[3][k],
+                    ])
+                }),
+            ),
+        )
+    }
+}
 #[allow(unused_variables, clippy::all)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 1>
 for OneLinkArm<T> {
@@ -93,10 +112,7 @@ for OneLinkArm<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 1, 1> {
-        let p = &self.params;
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let k_0 = w_0 + p.i1;
-        ::armdyn_runtime::nalgebra::SMatrix::<T, 1, 1>::from_row_slice(&[k_0])
+        <Self as ::armdyn_runtime::SimdDynamics<T, 1>>::simd_mass_matrix(self, q)
     }
     ///The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`.
     #[inline]
@@ -152,20 +168,12 @@ for OneLinkArm<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> T {
-        let p = &self.params;
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1;
-        let v_0 = qd[0] * qd[0];
-        k_0 * v_0
+        <Self as ::armdyn_runtime::SimdDynamics<T, 1>>::simd_kinetic_energy(self, q, qd)
     }
     ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
     #[inline]
     fn potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 1>) -> T {
-        let p = &self.params;
-        let c_0 = q[0].cos();
-        let w_0 = p.g * p.m1 * p.r1;
-        w_0 - c_0 * w_0
+        <Self as ::armdyn_runtime::SimdDynamics<T, 1>>::simd_potential_energy(self, q)
     }
     ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
     #[inline]
@@ -192,8 +200,55 @@ for OneLinkArm<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 1> {
+        <Self as ::armdyn_runtime::SimdDynamics<T, 1>>::simd_bias_forces(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::SimdRealField + Copy,
+> ::armdyn_runtime::SimdDynamics<T, 1> for OneLinkArm<T> {
+    ///The mass matrix `M(q)`, `Mⱼₖ = ∂Qⱼ/∂q̈ₖ` (symmetric, positive definite).
+    #[inline]
+    fn simd_mass_matrix(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
+    ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 1, 1> {
         let p = &self.params;
-        let s_0 = q[0].sin();
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let k_0 = w_0 + p.i1;
+        ::armdyn_runtime::nalgebra::SMatrix::<T, 1, 1>::from_row_slice(&[k_0])
+    }
+    ///The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.
+    #[inline]
+    fn simd_kinetic_energy(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
+    ) -> T {
+        let p = &self.params;
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1;
+        let v_0 = qd[0] * qd[0];
+        k_0 * v_0
+    }
+    ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
+    #[inline]
+    fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 1>) -> T {
+        let p = &self.params;
+        let c_0 = q[0].simd_cos();
+        let w_0 = p.g * p.m1 * p.r1;
+        w_0 - c_0 * w_0
+    }
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
+    #[inline]
+    fn simd_bias_forces(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
+    ) -> ::armdyn_runtime::nalgebra::SVector<T, 1> {
+        let p = &self.params;
+        let s_0 = q[0].simd_sin();
         let w_0 = p.g * p.m1 * p.r1;
         ::armdyn_runtime::nalgebra::SVector::<T, 1>::from([p.b1 * qd[0] + s_0 * w_0])
     }

@@ -37,7 +37,7 @@ pub struct ThreeLinkArmParams<T = f64> {
     pub b3: T,
 }
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ThreeLinkArmParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> ThreeLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -148,7 +148,7 @@ pub struct ThreeLinkArm<T = f64> {
     /// The parameters; change them to fit a subject or a robot.
     pub params: ThreeLinkArmParams<T>,
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ThreeLinkArm<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> ThreeLinkArm<T> {
     /// Number of joints (3).
     pub const DOF: usize = 3;
     /// An arm with the given parameters.
@@ -165,6 +165,25 @@ impl Default for ThreeLinkArm<f64> {
         Self::with_model_values()
     }
 }
+impl ::armdyn_runtime::IntoLanes for ThreeLinkArm<f64> {
+    type Lanes = ThreeLinkArm<::armdyn_runtime::lanes::WideF64x4>;
+    /// Four arms as one on lanes: lane `i` holds `arms[i]`'s parameters.
+    fn into_lanes(arms: [&Self; 4]) -> Self::Lanes {
+        let values = arms.map(|a| a.params.to_array());
+        ThreeLinkArm::new(
+            ThreeLinkArmParams::from_array(
+                ::core::array::from_fn(|k| {
+                    ::armdyn_runtime::lanes::lanes4([
+                        values[0][k],
+                        values[1][k],
+                        values[2][k],
+                        values[3][k],
+                    ])
+                }),
+            ),
+        )
+    }
+}
 #[allow(unused_variables, clippy::all)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 3>
 for ThreeLinkArm<T> {
@@ -174,48 +193,7 @@ for ThreeLinkArm<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 3> {
-        let p = &self.params;
-        let c_0 = q[2].cos();
-        let c_1 = q[1].cos();
-        let c_2 = (q[1] + q[2]).cos();
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let w_1 = p.l1 * p.l1 * p.m2;
-        let w_2 = p.l1 * p.l1 * p.m3;
-        let w_3 = p.m2 * p.r2 * p.r2;
-        let w_4 = p.l2 * p.l2 * p.m3;
-        let w_5 = p.m3 * p.r3 * p.r3;
-        let k_0 = w_0 + w_1 + w_2 + p.i1 + w_3 + w_4 + p.i2 + w_5 + p.i3;
-        let w_6 = p.l2 * p.m3 * p.r3;
-        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_6;
-        let w_7 = p.l1 * p.m2 * p.r2;
-        let w_8 = p.l1 * p.l2 * p.m3;
-        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_7
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_8;
-        let w_9 = p.l1 * p.m3 * p.r3;
-        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_9;
-        let k_4 = w_3 + w_4 + p.i2 + w_5 + p.i3;
-        let k_5 = w_7 + w_8;
-        let e_1 = k_4 + c_0 * k_1 + c_1 * k_5 + c_2 * w_9;
-        let k_6 = w_5 + p.i3;
-        let e_2 = k_6 + c_0 * w_6 + c_2 * w_9;
-        let e_5 = k_6 + c_0 * w_6;
-        ::armdyn_runtime::nalgebra::SMatrix::<
-            T,
-            3,
-            3,
-        >::from_row_slice(
-            &[
-                k_0 + c_0 * k_1 + c_1 * k_2 + c_2 * k_3,
-                e_1,
-                e_2,
-                e_1,
-                k_4 + c_0 * k_1,
-                e_5,
-                e_2,
-                e_5,
-                k_6,
-            ],
-        )
+        <Self as ::armdyn_runtime::SimdDynamics<T, 3>>::simd_mass_matrix(self, q)
     }
     ///The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`.
     #[inline]
@@ -335,67 +313,12 @@ for ThreeLinkArm<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> T {
-        let p = &self.params;
-        let c_0 = q[2].cos();
-        let c_1 = q[1].cos();
-        let c_2 = (q[1] + q[2]).cos();
-        let w_0 = p.m2 * p.r2 * p.r2;
-        let w_1 = p.l2 * p.l2 * p.m3;
-        let w_2 = p.m3 * p.r3 * p.r3;
-        let k_0 = w_0 + w_1 + p.i2 + w_2 + p.i3;
-        let v_0 = qd[0] * qd[1];
-        let k_1 = w_2 + p.i3;
-        let v_1 = qd[0] * qd[2];
-        let w_3 = p.m1 * p.r1 * p.r1;
-        let w_4 = p.l1 * p.l1 * p.m2;
-        let w_5 = p.l1 * p.l1 * p.m3;
-        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_3
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_4
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_5
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
-        let v_2 = qd[0] * qd[0];
-        let v_3 = qd[1] * qd[2];
-        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
-        let v_4 = qd[1] * qd[1];
-        let k_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
-        let v_5 = qd[2] * qd[2];
-        let w_6 = p.l2 * p.m3 * p.r3;
-        let k_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_6;
-        let w_7 = p.l1 * p.m2 * p.r2;
-        let w_8 = p.l1 * p.l2 * p.m3;
-        let k_6 = w_7 + w_8;
-        let w_9 = p.l1 * p.m3 * p.r3;
-        (k_0 * v_0 + k_1 * v_1 + k_2 * v_2 + k_1 * v_3 + k_3 * v_4 + k_4 * v_5)
-            + c_0 * (k_5 * v_0 + w_6 * v_1 + w_6 * v_2 + w_6 * v_3 + w_6 * v_4)
-            + c_1 * (k_6 * v_0 + k_6 * v_2) + c_2 * (w_9 * v_0 + w_9 * v_1 + w_9 * v_2)
+        <Self as ::armdyn_runtime::SimdDynamics<T, 3>>::simd_kinetic_energy(self, q, qd)
     }
     ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
     #[inline]
     fn potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 3>) -> T {
-        let p = &self.params;
-        let c_0 = q[0].cos();
-        let c_1 = (q[0] + q[1]).cos();
-        let c_2 = (q[0] + q[1] + q[2]).cos();
-        let w_0 = p.g * p.m1 * p.r1;
-        let w_1 = p.g * p.l1 * p.m2;
-        let w_2 = p.g * p.l1 * p.m3;
-        let w_3 = p.g * p.m2 * p.r2;
-        let w_4 = p.g * p.l2 * p.m3;
-        let w_5 = p.g * p.m3 * p.r3;
-        let k_0 = w_0 + w_1 + w_2 + w_3 + w_4 + w_5;
-        let k_1 = -w_0 - w_1 - w_2;
-        let k_2 = -w_3 - w_4;
-        k_0 + c_0 * k_1 + c_1 * k_2 - c_2 * w_5
+        <Self as ::armdyn_runtime::SimdDynamics<T, 3>>::simd_potential_energy(self, q)
     }
     ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass. Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.
     #[inline]
@@ -461,9 +384,141 @@ for ThreeLinkArm<T> {
             3,
         >::from([n_0 + p.b1 * qd[0], n_1 + p.b2 * qd[1], n_2 + p.b3 * qd[2]])
     }
-    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass. Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
     #[inline]
     fn bias_forces(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+    ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
+        <Self as ::armdyn_runtime::SimdDynamics<T, 3>>::simd_bias_forces(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::SimdRealField + Copy,
+> ::armdyn_runtime::SimdDynamics<T, 3> for ThreeLinkArm<T> {
+    ///The mass matrix `M(q)`, `Mⱼₖ = ∂Qⱼ/∂q̈ₖ` (symmetric, positive definite).
+    #[inline]
+    fn simd_mass_matrix(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+    ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 3> {
+        let p = &self.params;
+        let c_0 = q[2].simd_cos();
+        let c_1 = q[1].simd_cos();
+        let c_2 = (q[1] + q[2]).simd_cos();
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let w_1 = p.l1 * p.l1 * p.m2;
+        let w_2 = p.l1 * p.l1 * p.m3;
+        let w_3 = p.m2 * p.r2 * p.r2;
+        let w_4 = p.l2 * p.l2 * p.m3;
+        let w_5 = p.m3 * p.r3 * p.r3;
+        let k_0 = w_0 + w_1 + w_2 + p.i1 + w_3 + w_4 + p.i2 + w_5 + p.i3;
+        let w_6 = p.l2 * p.m3 * p.r3;
+        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_6;
+        let w_7 = p.l1 * p.m2 * p.r2;
+        let w_8 = p.l1 * p.l2 * p.m3;
+        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_7
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_8;
+        let w_9 = p.l1 * p.m3 * p.r3;
+        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_9;
+        let k_4 = w_3 + w_4 + p.i2 + w_5 + p.i3;
+        let k_5 = w_7 + w_8;
+        let e_1 = k_4 + c_0 * k_1 + c_1 * k_5 + c_2 * w_9;
+        let k_6 = w_5 + p.i3;
+        let e_2 = k_6 + c_0 * w_6 + c_2 * w_9;
+        let e_5 = k_6 + c_0 * w_6;
+        ::armdyn_runtime::nalgebra::SMatrix::<
+            T,
+            3,
+            3,
+        >::from_row_slice(
+            &[
+                k_0 + c_0 * k_1 + c_1 * k_2 + c_2 * k_3,
+                e_1,
+                e_2,
+                e_1,
+                k_4 + c_0 * k_1,
+                e_5,
+                e_2,
+                e_5,
+                k_6,
+            ],
+        )
+    }
+    ///The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.
+    #[inline]
+    fn simd_kinetic_energy(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+    ) -> T {
+        let p = &self.params;
+        let c_0 = q[2].simd_cos();
+        let c_1 = q[1].simd_cos();
+        let c_2 = (q[1] + q[2]).simd_cos();
+        let w_0 = p.m2 * p.r2 * p.r2;
+        let w_1 = p.l2 * p.l2 * p.m3;
+        let w_2 = p.m3 * p.r3 * p.r3;
+        let k_0 = w_0 + w_1 + p.i2 + w_2 + p.i3;
+        let v_0 = qd[0] * qd[1];
+        let k_1 = w_2 + p.i3;
+        let v_1 = qd[0] * qd[2];
+        let w_3 = p.m1 * p.r1 * p.r1;
+        let w_4 = p.l1 * p.l1 * p.m2;
+        let w_5 = p.l1 * p.l1 * p.m3;
+        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_3
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_4
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_5
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
+        let v_2 = qd[0] * qd[0];
+        let v_3 = qd[1] * qd[2];
+        let k_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
+        let v_4 = qd[1] * qd[1];
+        let k_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i3;
+        let v_5 = qd[2] * qd[2];
+        let w_6 = p.l2 * p.m3 * p.r3;
+        let k_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_6;
+        let w_7 = p.l1 * p.m2 * p.r2;
+        let w_8 = p.l1 * p.l2 * p.m3;
+        let k_6 = w_7 + w_8;
+        let w_9 = p.l1 * p.m3 * p.r3;
+        (k_0 * v_0 + k_1 * v_1 + k_2 * v_2 + k_1 * v_3 + k_3 * v_4 + k_4 * v_5)
+            + c_0 * (k_5 * v_0 + w_6 * v_1 + w_6 * v_2 + w_6 * v_3 + w_6 * v_4)
+            + c_1 * (k_6 * v_0 + k_6 * v_2) + c_2 * (w_9 * v_0 + w_9 * v_1 + w_9 * v_2)
+    }
+    ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
+    #[inline]
+    fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 3>) -> T {
+        let p = &self.params;
+        let c_0 = q[0].simd_cos();
+        let c_1 = (q[0] + q[1]).simd_cos();
+        let c_2 = (q[0] + q[1] + q[2]).simd_cos();
+        let w_0 = p.g * p.m1 * p.r1;
+        let w_1 = p.g * p.l1 * p.m2;
+        let w_2 = p.g * p.l1 * p.m3;
+        let w_3 = p.g * p.m2 * p.r2;
+        let w_4 = p.g * p.l2 * p.m3;
+        let w_5 = p.g * p.m3 * p.r3;
+        let k_0 = w_0 + w_1 + w_2 + w_3 + w_4 + w_5;
+        let k_1 = -w_0 - w_1 - w_2;
+        let k_2 = -w_3 - w_4;
+        k_0 + c_0 * k_1 + c_1 * k_2 - c_2 * w_5
+    }
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass. Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.
+    #[inline]
+    fn simd_bias_forces(
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
@@ -473,7 +528,7 @@ for ThreeLinkArm<T> {
         let ay_0 = p.g;
         let phi_0 = q[0];
         let om_0 = qd[0];
-        let (s_0, c_0) = phi_0.sin_cos();
+        let (s_0, c_0) = phi_0.simd_sin_cos();
         let om2_0 = om_0 * om_0;
         let tx_0 = -(om2_0 * s_0);
         let ty_0 = om2_0 * c_0;
@@ -485,7 +540,7 @@ for ThreeLinkArm<T> {
         let ay_1 = ay_0 + p.l1 * ty_0;
         let phi_1 = phi_0 + q[1];
         let om_1 = om_0 + qd[1];
-        let (s_1, c_1) = phi_1.sin_cos();
+        let (s_1, c_1) = phi_1.simd_sin_cos();
         let om2_1 = om_1 * om_1;
         let tx_1 = -(om2_1 * s_1);
         let ty_1 = om2_1 * c_1;
@@ -497,7 +552,7 @@ for ThreeLinkArm<T> {
         let ay_2 = ay_1 + p.l2 * ty_1;
         let phi_2 = phi_1 + q[2];
         let om_2 = om_1 + qd[2];
-        let (s_2, c_2) = phi_2.sin_cos();
+        let (s_2, c_2) = phi_2.simd_sin_cos();
         let om2_2 = om_2 * om_2;
         let tx_2 = -(om2_2 * s_2);
         let ty_2 = om2_2 * c_2;

@@ -27,7 +27,7 @@ pub struct TwoLinkArmParams<T = f64> {
     pub b2: T,
 }
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> TwoLinkArmParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> TwoLinkArmParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -118,7 +118,7 @@ pub struct TwoLinkArm<T = f64> {
     /// The parameters; change them to fit a subject or a robot.
     pub params: TwoLinkArmParams<T>,
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> TwoLinkArm<T> {
+impl<T: ::armdyn_runtime::nalgebra::SimdRealField + Copy> TwoLinkArm<T> {
     /// Number of joints (2).
     pub const DOF: usize = 2;
     /// An arm with the given parameters.
@@ -135,6 +135,25 @@ impl Default for TwoLinkArm<f64> {
         Self::with_model_values()
     }
 }
+impl ::armdyn_runtime::IntoLanes for TwoLinkArm<f64> {
+    type Lanes = TwoLinkArm<::armdyn_runtime::lanes::WideF64x4>;
+    /// Four arms as one on lanes: lane `i` holds `arms[i]`'s parameters.
+    fn into_lanes(arms: [&Self; 4]) -> Self::Lanes {
+        let values = arms.map(|a| a.params.to_array());
+        TwoLinkArm::new(
+            TwoLinkArmParams::from_array(
+                ::core::array::from_fn(|k| {
+                    ::armdyn_runtime::lanes::lanes4([
+                        values[0][k],
+                        values[1][k],
+                        values[2][k],
+                        values[3][k],
+                    ])
+                }),
+            ),
+        )
+    }
+}
 #[allow(unused_variables, clippy::all)]
 impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 2>
 for TwoLinkArm<T> {
@@ -144,21 +163,7 @@ for TwoLinkArm<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
-        let p = &self.params;
-        let c_0 = q[1].cos();
-        let w_0 = p.m1 * p.r1 * p.r1;
-        let w_1 = p.l1 * p.l1 * p.m2;
-        let w_2 = p.m2 * p.r2 * p.r2;
-        let k_0 = w_0 + w_1 + p.i1 + w_2 + p.i2;
-        let w_3 = p.l1 * p.m2 * p.r2;
-        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_3;
-        let k_2 = w_2 + p.i2;
-        let e_1 = k_2 + c_0 * w_3;
-        ::armdyn_runtime::nalgebra::SMatrix::<
-            T,
-            2,
-            2,
-        >::from_row_slice(&[k_0 + c_0 * k_1, e_1, e_1, k_2])
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_mass_matrix(self, q)
     }
     ///The Coriolis and centrifugal vector `C(q, q̇)`, quadratic in `q̇`.
     #[inline]
@@ -236,37 +241,12 @@ for TwoLinkArm<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> T {
-        let p = &self.params;
-        let c_0 = q[1].cos();
-        let w_0 = p.m2 * p.r2 * p.r2;
-        let k_0 = w_0 + p.i2;
-        let v_0 = qd[0] * qd[1];
-        let w_1 = p.m1 * p.r1 * p.r1;
-        let w_2 = p.l1 * p.l1 * p.m2;
-        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
-        let v_1 = qd[0] * qd[0];
-        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
-        let v_2 = qd[1] * qd[1];
-        let w_3 = p.l1 * p.m2 * p.r2;
-        (k_0 * v_0 + k_1 * v_1 + k_2 * v_2) + c_0 * (w_3 * v_0 + w_3 * v_1)
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_kinetic_energy(self, q, qd)
     }
     ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
     #[inline]
     fn potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
-        let p = &self.params;
-        let c_0 = q[0].cos();
-        let c_1 = (q[0] + q[1]).cos();
-        let w_0 = p.g * p.m1 * p.r1;
-        let w_1 = p.g * p.l1 * p.m2;
-        let w_2 = p.g * p.m2 * p.r2;
-        let k_0 = w_0 + w_1 + w_2;
-        let k_1 = -w_0 - w_1;
-        k_0 + c_0 * k_1 - c_1 * w_2
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_potential_energy(self, q)
     }
     ///Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
     #[inline]
@@ -312,10 +292,85 @@ for TwoLinkArm<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
+        <Self as ::armdyn_runtime::SimdDynamics<T, 2>>::simd_bias_forces(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::SimdRealField + Copy,
+> ::armdyn_runtime::SimdDynamics<T, 2> for TwoLinkArm<T> {
+    ///The mass matrix `M(q)`, `Mⱼₖ = ∂Qⱼ/∂q̈ₖ` (symmetric, positive definite).
+    #[inline]
+    fn simd_mass_matrix(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let s_0 = q[1].sin();
-        let s_1 = q[0].sin();
-        let s_2 = (q[0] + q[1]).sin();
+        let c_0 = q[1].simd_cos();
+        let w_0 = p.m1 * p.r1 * p.r1;
+        let w_1 = p.l1 * p.l1 * p.m2;
+        let w_2 = p.m2 * p.r2 * p.r2;
+        let k_0 = w_0 + w_1 + p.i1 + w_2 + p.i2;
+        let w_3 = p.l1 * p.m2 * p.r2;
+        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_3;
+        let k_2 = w_2 + p.i2;
+        let e_1 = k_2 + c_0 * w_3;
+        ::armdyn_runtime::nalgebra::SMatrix::<
+            T,
+            2,
+            2,
+        >::from_row_slice(&[k_0 + c_0 * k_1, e_1, e_1, k_2])
+    }
+    ///The kinetic energy `T = Σ ½ mᵢ |vᵢ|² + ½ Iᵢ φ̇ᵢ² = ½ q̇ᵀ M q̇`.
+    #[inline]
+    fn simd_kinetic_energy(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> T {
+        let p = &self.params;
+        let c_0 = q[1].simd_cos();
+        let w_0 = p.m2 * p.r2 * p.r2;
+        let k_0 = w_0 + p.i2;
+        let v_0 = qd[0] * qd[1];
+        let w_1 = p.m1 * p.r1 * p.r1;
+        let w_2 = p.l1 * p.l1 * p.m2;
+        let k_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_2
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
+        let v_1 = qd[0] * qd[0];
+        let k_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * p.i2;
+        let v_2 = qd[1] * qd[1];
+        let w_3 = p.l1 * p.m2 * p.r2;
+        (k_0 * v_0 + k_1 * v_1 + k_2 * v_2) + c_0 * (w_3 * v_0 + w_3 * v_1)
+    }
+    ///The potential energy `U = Σ mᵢ g (hᵢ + yᵢ)`, zero when hanging straight down.
+    #[inline]
+    fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
+        let p = &self.params;
+        let c_0 = q[0].simd_cos();
+        let c_1 = (q[0] + q[1]).simd_cos();
+        let w_0 = p.g * p.m1 * p.r1;
+        let w_1 = p.g * p.l1 * p.m2;
+        let w_2 = p.g * p.m2 * p.r2;
+        let k_0 = w_0 + w_1 + w_2;
+        let k_1 = -w_0 - w_1;
+        k_0 + c_0 * k_1 - c_1 * w_2
+    }
+    ///The bias forces `C(q, q̇) + G(q) + D(q̇)`, fused into one pass.
+    #[inline]
+    fn simd_bias_forces(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
+    ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
+        let p = &self.params;
+        let s_0 = q[1].simd_sin();
+        let s_1 = q[0].simd_sin();
+        let s_2 = (q[0] + q[1]).simd_sin();
         let w_0 = p.l1 * p.m2 * p.r2;
         let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
         let v_0 = qd[0] * qd[1];

@@ -43,47 +43,47 @@ pub mod chains {
     pub mod chain2 {
         include!(concat!(env!("OUT_DIR"), "/chain2.rs"));
     }
-    pub use chain2::Chain2;
+    pub use chain2::{Chain2, Chain2Params};
     /// A 3-link chain.
     pub mod chain3 {
         include!(concat!(env!("OUT_DIR"), "/chain3.rs"));
     }
-    pub use chain3::Chain3;
+    pub use chain3::{Chain3, Chain3Params};
     /// A 4-link chain.
     pub mod chain4 {
         include!(concat!(env!("OUT_DIR"), "/chain4.rs"));
     }
-    pub use chain4::Chain4;
+    pub use chain4::{Chain4, Chain4Params};
     /// A 5-link chain.
     pub mod chain5 {
         include!(concat!(env!("OUT_DIR"), "/chain5.rs"));
     }
-    pub use chain5::Chain5;
+    pub use chain5::{Chain5, Chain5Params};
     /// A 6-link chain.
     pub mod chain6 {
         include!(concat!(env!("OUT_DIR"), "/chain6.rs"));
     }
-    pub use chain6::Chain6;
+    pub use chain6::{Chain6, Chain6Params};
     /// A 7-link chain.
     pub mod chain7 {
         include!(concat!(env!("OUT_DIR"), "/chain7.rs"));
     }
-    pub use chain7::Chain7;
+    pub use chain7::{Chain7, Chain7Params};
     /// A 8-link chain.
     pub mod chain8 {
         include!(concat!(env!("OUT_DIR"), "/chain8.rs"));
     }
-    pub use chain8::Chain8;
+    pub use chain8::{Chain8, Chain8Params};
     /// A 9-link chain.
     pub mod chain9 {
         include!(concat!(env!("OUT_DIR"), "/chain9.rs"));
     }
-    pub use chain9::Chain9;
+    pub use chain9::{Chain9, Chain9Params};
     /// A 10-link chain.
     pub mod chain10 {
         include!(concat!(env!("OUT_DIR"), "/chain10.rs"));
     }
-    pub use chain10::Chain10;
+    pub use chain10::{Chain10, Chain10Params};
 }
 
 /// Operation counts of every generated function of every model, as a Markdown table whose

@@ -37,6 +37,7 @@ pub struct Emitter<'a> {
     param_monomials: BTreeMap<Monomial, Ident>,
     coefficients: BTreeMap<Vec<(Monomial, Rational)>, Ident>,
     motions: BTreeMap<Monomial, Ident>,
+    simd: bool,
     /// Operation counts so far.
     pub ops: OpCount,
 }
@@ -55,8 +56,16 @@ impl<'a> Emitter<'a> {
             param_monomials: BTreeMap::new(),
             coefficients: BTreeMap::new(),
             motions: BTreeMap::new(),
+            simd: false,
             ops: OpCount::default(),
         }
+    }
+
+    /// A body for a `T: SimdRealField` scalar: the trigonometric functions are called by
+    /// their lane-wise names (`simd_sin_cos`, …), the same functions for every `RealField`.
+    pub fn simd(mut self) -> Self {
+        self.simd = true;
+        self
     }
 
     /// The literal `x` converted to the scalar type `T`.
@@ -316,10 +325,13 @@ impl<'a> Emitter<'a> {
             self.ops.adds += parts.saturating_sub(1);
             let angle = if parts > 1 { quote!((#angle)) } else { angle };
             self.ops.trig += 1;
-            head.push(match (need_s, need_c) {
-                (true, true) => quote!(let (#s, #c) = #angle.sin_cos();),
-                (true, false) => quote!(let #s = #angle.sin();),
-                _ => quote!(let #c = #angle.cos();),
+            head.push(match (need_s, need_c, self.simd) {
+                (true, true, false) => quote!(let (#s, #c) = #angle.sin_cos();),
+                (true, false, false) => quote!(let #s = #angle.sin();),
+                (false, _, false) => quote!(let #c = #angle.cos();),
+                (true, true, true) => quote!(let (#s, #c) = #angle.simd_sin_cos();),
+                (true, false, true) => quote!(let #s = #angle.simd_sin();),
+                (false, _, true) => quote!(let #c = #angle.simd_cos();),
             });
         }
         let stmts = self.stmts;

@@ -1,4 +1,4 @@
-//! The generated items: parameters struct, arm type, `ArmDynamics` and `HandKinematics`
+//! The generated items: parameters struct, arm type, `ArmDynamics`, `SimdDynamics` and `HandKinematics`
 //! implementations.
 
 use armdyn_symbolic::{Dynamics, Kind, Quantity, TrigPoly};
@@ -190,16 +190,36 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
     let mut report: OpReport = Vec::new();
     let mut methods = Vec::new();
     let mut kinematics = Vec::new();
+    let mut simd_methods = Vec::new();
     for f in &functions {
-        let methods = if KINEMATICS.contains(&f.name) {
-            &mut kinematics
-        } else {
-            &mut methods
-        };
+        let simd = simd_arguments(f.name);
         let fname = Ident::new(f.name, Span::call_site());
         let (args, ret) = (&f.args, &f.ret);
+        // A method of `SimdDynamics` holds the body; the `ArmDynamics` method forwards to it.
+        let (methods, fname) = match &simd {
+            Some(call) => {
+                let doc = f.doc;
+                let simd_name = format_ident!("simd_{}", f.name);
+                methods.push(quote! {
+                    #[doc = #doc]
+                    #[inline]
+                    fn #fname(&self, #args) -> #ret {
+                        <Self as #rt::SimdDynamics<T, #nn>>::#simd_name(self, #call)
+                    }
+                });
+                (&mut simd_methods, simd_name)
+            }
+            None if KINEMATICS.contains(&f.name) => (&mut kinematics, fname),
+            None => (&mut methods, fname),
+        };
         if recursive::applies(d) && matches!(f.name, "inverse_dynamics" | "bias_forces") {
-            let (body, ops) = recursive::body(d, o.params, rt, f.name == "inverse_dynamics");
+            let (body, ops) = recursive::body(
+                d,
+                o.params,
+                rt,
+                f.name == "inverse_dynamics",
+                simd.is_some(),
+            );
             report.push((f.name, ops));
             let doc = format!(
                 "{} Unrolled recursive Newton–Euler: O(n) for the same torques as the Lagrangian form.",
@@ -215,6 +235,9 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
             continue;
         }
         let mut e = Emitter::new(&d.symbols, o.params, rt.clone());
+        if simd.is_some() {
+            e = e.simd();
+        }
         let exprs = emit_outputs(&mut e, &f.outputs);
         let (stmts, ops): (TokenStream, OpCount) = e.finish();
         report.push((f.name, ops));
@@ -308,7 +331,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
 
                 // The values are the model's, as written; they may look like constants.
                 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-                impl<T: #rt::nalgebra::RealField + Copy> #params_name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + Copy> #params_name<T> {
                     /// The model's parameter values, converted to `T`.
                     pub fn model() -> Self {
                         Self { #(#inits)* }
@@ -355,7 +378,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 }
             };
             let ctor = quote! {
-                impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + Copy> #name<T> {
                     #[doc = #dof_doc]
                     pub const DOF: usize = #nn;
 
@@ -375,6 +398,18 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                         Self::with_model_values()
                     }
                 }
+
+                impl #rt::IntoLanes for #name<f64> {
+                    type Lanes = #name<#rt::lanes::WideF64x4>;
+
+                    /// Four arms as one on lanes: lane `i` holds `arms[i]`'s parameters.
+                    fn into_lanes(arms: [&Self; 4]) -> Self::Lanes {
+                        let values = arms.map(|a| a.params.to_array());
+                        #name::new(#params_name::from_array(::core::array::from_fn(|k| {
+                            #rt::lanes::lanes4([values[0][k], values[1][k], values[2][k], values[3][k]])
+                        })))
+                    }
+                }
             };
             (items, arm, ctor)
         }
@@ -390,7 +425,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 }
             };
             let ctor = quote! {
-                impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + Copy> #name<T> {
                     #[doc = #dof_doc]
                     pub const DOF: usize = #nn;
 
@@ -400,9 +435,18 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     }
                 }
 
-                impl<T: #rt::nalgebra::RealField + Copy> Default for #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + Copy> Default for #name<T> {
                     fn default() -> Self {
                         Self::new()
+                    }
+                }
+
+                impl #rt::IntoLanes for #name<f64> {
+                    type Lanes = #name<#rt::lanes::WideF64x4>;
+
+                    /// Four arms as one on lanes (the parameters are constants).
+                    fn into_lanes(_arms: [&Self; 4]) -> Self::Lanes {
+                        #name::new()
                     }
                 }
             };
@@ -463,6 +507,11 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
         }
 
         #[allow(unused_variables, clippy::all)]
+        impl<T: #rt::nalgebra::SimdRealField + Copy> #rt::SimdDynamics<T, #nn> for #name<T> {
+            #(#simd_methods)*
+        }
+
+        #[allow(unused_variables, clippy::all)]
         impl<T: #rt::nalgebra::RealField + Copy> #rt::HandKinematics<T, #nn, 2> for #name<T> {
             #(#kinematics)*
         }
@@ -470,6 +519,16 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
         #derivatives
     };
     (tokens, report)
+}
+
+/// The arguments with which an `ArmDynamics` method calls its `SimdDynamics` twin, for the
+/// methods that have one.
+fn simd_arguments(name: &str) -> Option<TokenStream> {
+    match name {
+        "mass_matrix" | "potential_energy" => Some(quote!(q)),
+        "kinetic_energy" | "bias_forces" => Some(quote!(q, qd)),
+        _ => None,
+    }
 }
 
 /// The expressions of `outputs`; equal outputs (the symmetric halves of M, say) are computed

@@ -63,6 +63,7 @@ pub(crate) fn body(
     mode: ParamsMode,
     rt: &TokenStream,
     with_acceleration: bool,
+    simd: bool,
 ) -> (TokenStream, OpCount) {
     let cx = Ctx { d, mode, rt };
     let n = d.dof();
@@ -87,7 +88,11 @@ pub(crate) fn body(
             s.push(quote!(let #phi = #pp + q[#j]; let #om = #po + qd[#j];));
             ops.adds += 2;
         }
-        s.push(quote!(let (#si, #ci) = #phi.sin_cos();));
+        s.push(if simd {
+            quote!(let (#si, #ci) = #phi.simd_sin_cos();)
+        } else {
+            quote!(let (#si, #ci) = #phi.sin_cos();)
+        });
         ops.trig += 1;
         let om2 = id("om2", i);
         s.push(quote!(let #om2 = #om * #om;));

@@ -254,6 +254,9 @@ pub enum BatchError {
     /// `threads` was 0.
     #[error("the number of threads must be at least 1")]
     NoThreads,
+    /// The fixed step of a lane batch is not positive and finite.
+    #[error("the step dt must be positive and finite, got {0} s")]
+    InvalidStep(f64),
     /// The thread pool could not be created.
     #[error("cannot start {threads} threads: {message}")]
     ThreadPool {
@@ -329,8 +332,16 @@ where
             .collect_into_vec(&mut reports);
         reports
     };
-    match options.threads {
-        None => Ok(all()),
+    on_threads(options.threads, all)
+}
+
+/// Runs `work` on a pool of `threads` threads, or on the current rayon pool for `None`.
+pub(crate) fn on_threads<R: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> R + Send,
+) -> Result<R, BatchError> {
+    match threads {
+        None => Ok(work()),
         Some(0) => Err(BatchError::NoThreads),
         Some(threads) => {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -340,7 +351,7 @@ where
                     threads,
                     message: e.to_string(),
                 })?;
-            Ok(pool.install(all))
+            Ok(pool.install(work))
         }
     }
 }

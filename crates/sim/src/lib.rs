@@ -80,6 +80,7 @@
 
 mod batch;
 pub mod dop853;
+pub mod lanes;
 pub mod ode;
 mod options;
 pub mod radau;
