@@ -406,11 +406,15 @@ for ThreeLinkArm<T> {
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
+        let phi_0 = q[0];
+        let (s_0, c_0) = phi_0.sin_cos();
+        let phi_1 = phi_0 + q[1];
+        let (s_1, c_1) = phi_1.sin_cos();
+        let phi_2 = phi_1 + q[2];
+        let (s_2, c_2) = phi_2.sin_cos();
         let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
         let ay_0 = p.g;
-        let phi_0 = q[0];
         let om_0 = qd[0];
-        let (s_0, c_0) = phi_0.sin_cos();
         let om2_0 = om_0 * om_0;
         let al_0 = qdd[0];
         let tx_0 = al_0 * c_0 - om2_0 * s_0;
@@ -421,9 +425,7 @@ for ThreeLinkArm<T> {
         let my_0 = p.m1 * acy_0;
         let ax_1 = ax_0 + p.l1 * tx_0;
         let ay_1 = ay_0 + p.l1 * ty_0;
-        let phi_1 = phi_0 + q[1];
         let om_1 = om_0 + qd[1];
-        let (s_1, c_1) = phi_1.sin_cos();
         let om2_1 = om_1 * om_1;
         let al_1 = al_0 + qdd[1];
         let tx_1 = al_1 * c_1 - om2_1 * s_1;
@@ -434,9 +436,7 @@ for ThreeLinkArm<T> {
         let my_1 = p.m2 * acy_1;
         let ax_2 = ax_1 + p.l2 * tx_1;
         let ay_2 = ay_1 + p.l2 * ty_1;
-        let phi_2 = phi_1 + q[2];
         let om_2 = om_1 + qd[2];
-        let (s_2, c_2) = phi_2.sin_cos();
         let om2_2 = om_2 * om_2;
         let al_2 = al_1 + qdd[2];
         let tx_2 = al_2 * c_2 - om2_2 * s_2;
@@ -469,11 +469,15 @@ for ThreeLinkArm<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
+        let phi_0 = q[0];
+        let (s_0, c_0) = phi_0.sin_cos();
+        let phi_1 = phi_0 + q[1];
+        let (s_1, c_1) = phi_1.sin_cos();
+        let phi_2 = phi_1 + q[2];
+        let (s_2, c_2) = phi_2.sin_cos();
         let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
         let ay_0 = p.g;
-        let phi_0 = q[0];
         let om_0 = qd[0];
-        let (s_0, c_0) = phi_0.sin_cos();
         let om2_0 = om_0 * om_0;
         let tx_0 = -(om2_0 * s_0);
         let ty_0 = om2_0 * c_0;
@@ -483,9 +487,7 @@ for ThreeLinkArm<T> {
         let my_0 = p.m1 * acy_0;
         let ax_1 = ax_0 + p.l1 * tx_0;
         let ay_1 = ay_0 + p.l1 * ty_0;
-        let phi_1 = phi_0 + q[1];
         let om_1 = om_0 + qd[1];
-        let (s_1, c_1) = phi_1.sin_cos();
         let om2_1 = om_1 * om_1;
         let tx_1 = -(om2_1 * s_1);
         let ty_1 = om2_1 * c_1;
@@ -495,9 +497,7 @@ for ThreeLinkArm<T> {
         let my_1 = p.m2 * acy_1;
         let ax_2 = ax_1 + p.l2 * tx_1;
         let ay_2 = ay_1 + p.l2 * ty_1;
-        let phi_2 = phi_1 + q[2];
         let om_2 = om_1 + qd[2];
-        let (s_2, c_2) = phi_2.sin_cos();
         let om2_2 = om_2 * om_2;
         let tx_2 = -(om2_2 * s_2);
         let ty_2 = om2_2 * c_2;
@@ -520,6 +520,123 @@ for ThreeLinkArm<T> {
             T,
             3,
         >::from([n_0 + p.b1 * qd[0], n_1 + p.b2 * qd[1], n_2 + p.b3 * qd[2]])
+    }
+    ///Forward dynamics `q̈ = M(q)⁻¹ (τ − C − G − D)`: the link angles' sines and cosines once, `M` by the
+    /// unrolled composite rigid body algorithm, the bias forces by recursive Newton–Euler, then a fixed-size
+    /// Cholesky solve (every component NaN if `M` is not positive definite).
+    #[inline]
+    fn forward_dynamics(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+        tau: &::armdyn_runtime::nalgebra::SVector<T, 3>,
+    ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
+        let p = &self.params;
+        let phi_0 = q[0];
+        let (s_0, c_0) = phi_0.sin_cos();
+        let phi_1 = phi_0 + q[1];
+        let (s_1, c_1) = phi_1.sin_cos();
+        let phi_2 = phi_1 + q[2];
+        let (s_2, c_2) = phi_2.sin_cos();
+        let mass = {
+            let mr_2 = p.m3 * p.r3;
+            let mu_2 = p.m3;
+            let hx_2 = mr_2 * s_2;
+            let hy_2 = -(mr_2 * c_2);
+            let kk_2 = p.i3 + mr_2 * p.r3;
+            let mr_1 = p.m2 * p.r2;
+            let mu_1 = p.m2 + mu_2;
+            let w_1 = mr_1 + p.l2 * mu_2;
+            let hx_1 = w_1 * s_1 + hx_2;
+            let hy_1 = hy_2 - w_1 * c_1;
+            let kk_1 = p.i2 + mr_1 * p.r2
+                + p.l2
+                    * (p.l2 * mu_2
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                            * (s_1 * hx_2 - c_1 * hy_2)) + kk_2;
+            let mr_0 = p.m1 * p.r1;
+            let mu_0 = p.m1 + mu_1;
+            let w_0 = mr_0 + p.l1 * mu_1;
+            let hx_0 = w_0 * s_0 + hx_1;
+            let hy_0 = hy_1 - w_0 * c_0;
+            let kk_0 = p.i1 + mr_0 * p.r1
+                + p.l1
+                    * (p.l1 * mu_1
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                            * (s_0 * hx_1 - c_0 * hy_1)) + kk_1;
+            let ex_0 = p.l1 * s_0;
+            let ey_0 = p.l1 * c_0;
+            let ex_1 = p.l2 * s_1;
+            let ey_1 = p.l2 * c_1;
+            let m_0_0 = kk_0;
+            let m_1_1 = kk_1;
+            let m_0_1 = m_1_1 + (ex_0 * hx_1 - ey_0 * hy_1);
+            let m_2_2 = kk_2;
+            let m_1_2 = m_2_2 + (ex_1 * hx_2 - ey_1 * hy_2);
+            let m_0_2 = m_1_2 + (ex_0 * hx_2 - ey_0 * hy_2);
+            ::armdyn_runtime::nalgebra::SMatrix::<
+                T,
+                3,
+                3,
+            >::from_row_slice(
+                &[m_0_0, m_0_1, m_0_2, m_0_1, m_1_1, m_1_2, m_0_2, m_1_2, m_2_2],
+            )
+        };
+        let bias = {
+            let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
+            let ay_0 = p.g;
+            let om_0 = qd[0];
+            let om2_0 = om_0 * om_0;
+            let tx_0 = -(om2_0 * s_0);
+            let ty_0 = om2_0 * c_0;
+            let acx_0 = ax_0 + p.r1 * tx_0;
+            let acy_0 = ay_0 + p.r1 * ty_0;
+            let mx_0 = p.m1 * acx_0;
+            let my_0 = p.m1 * acy_0;
+            let ax_1 = ax_0 + p.l1 * tx_0;
+            let ay_1 = ay_0 + p.l1 * ty_0;
+            let om_1 = om_0 + qd[1];
+            let om2_1 = om_1 * om_1;
+            let tx_1 = -(om2_1 * s_1);
+            let ty_1 = om2_1 * c_1;
+            let acx_1 = ax_1 + p.r2 * tx_1;
+            let acy_1 = ay_1 + p.r2 * ty_1;
+            let mx_1 = p.m2 * acx_1;
+            let my_1 = p.m2 * acy_1;
+            let ax_2 = ax_1 + p.l2 * tx_1;
+            let ay_2 = ay_1 + p.l2 * ty_1;
+            let om_2 = om_1 + qd[2];
+            let om2_2 = om_2 * om_2;
+            let tx_2 = -(om2_2 * s_2);
+            let ty_2 = om2_2 * c_2;
+            let acx_2 = ax_2 + p.r3 * tx_2;
+            let acy_2 = ay_2 + p.r3 * ty_2;
+            let mx_2 = p.m3 * acx_2;
+            let my_2 = p.m3 * acy_2;
+            let fx_2 = mx_2;
+            let fy_2 = my_2;
+            let n_2 = p.r3 * (s_2 * my_2 + c_2 * mx_2);
+            let fx_1 = mx_1 + fx_2;
+            let fy_1 = my_1 + fy_2;
+            let n_1 = p.r2 * (s_1 * my_1 + c_1 * mx_1) + p.l2 * (s_1 * fy_2 + c_1 * fx_2)
+                + n_2;
+            let fx_0 = mx_0 + fx_1;
+            let fy_0 = my_0 + fy_1;
+            let n_0 = p.r1 * (s_0 * my_0 + c_0 * mx_0) + p.l1 * (s_0 * fy_1 + c_0 * fx_1)
+                + n_1;
+            ::armdyn_runtime::nalgebra::SVector::<
+                T,
+                3,
+            >::from([n_0 + p.b1 * qd[0], n_1 + p.b2 * qd[1], n_2 + p.b3 * qd[2]])
+        };
+        match ::armdyn_runtime::linalg::solve_spd(&mass, &(tau - bias)) {
+            Ok(qdd) => qdd,
+            Err(_) => {
+                ::armdyn_runtime::nalgebra::SVector::repeat(
+                    ::armdyn_runtime::nalgebra::convert::<f64, T>(f64::NAN),
+                )
+            }
+        }
     }
 }
 #[allow(unused_variables, clippy::all)]

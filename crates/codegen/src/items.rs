@@ -214,6 +214,22 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
             });
             continue;
         }
+        if recursive::composite_applies(d) && f.name == "mass_matrix" {
+            let (body, ops) = recursive::mass_matrix_body(d, o.params, rt);
+            report.push((f.name, ops));
+            let doc = format!(
+                "{} Unrolled composite rigid body algorithm: O(n²) for the same matrix as the Lagrangian form.",
+                f.doc
+            );
+            methods.push(quote! {
+                #[doc = #doc]
+                #[inline]
+                fn #fname(&self, #args) -> #ret {
+                    #body
+                }
+            });
+            continue;
+        }
         let mut e = Emitter::new(&d.symbols, o.params, rt.clone());
         let exprs = emit_outputs(&mut e, &f.outputs);
         let (stmts, ops): (TokenStream, OpCount) = e.finish();
@@ -247,6 +263,20 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 #bind
                 #stmts
                 #value
+            }
+        });
+    }
+
+    if recursive::applies(d) {
+        let (body, ops) = recursive::forward_dynamics_body(d, o.params, rt);
+        report.push(("forward_dynamics", ops));
+        methods.push(quote! {
+            #[doc = "Forward dynamics `q̈ = M(q)⁻¹ (τ − C − G − D)`: the link angles' sines and cosines once, `M` by the"]
+            #[doc = " unrolled composite rigid body algorithm, the bias forces by recursive Newton–Euler, then a fixed-size"]
+            #[doc = " Cholesky solve (every component NaN if `M` is not positive definite)."]
+            #[inline]
+            fn forward_dynamics(&self, q: &#v, qd: &#v, tau: &#v) -> #v {
+                #body
             }
         });
     }

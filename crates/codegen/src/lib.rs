@@ -61,7 +61,7 @@ pub type OpReport = Vec<(&'static str, OpCount)>;
 pub const MAX_DERIVATIVE_DOF: usize = 6;
 
 /// The generated functions, in order.
-pub const FUNCTIONS: [&str; 15] = [
+pub const FUNCTIONS: [&str; 16] = [
     "mass_matrix",
     "coriolis",
     "coriolis_matrix",
@@ -76,6 +76,7 @@ pub const FUNCTIONS: [&str; 15] = [
     "joint_positions",
     "inverse_dynamics",
     "bias_forces",
+    "forward_dynamics",
     "inverse_dynamics_derivatives",
 ];
 

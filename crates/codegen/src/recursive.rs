@@ -1,4 +1,5 @@
-//! Inverse dynamics as unrolled, straight-line recursive Newton–Euler code.
+//! Inverse dynamics as unrolled, straight-line recursive Newton–Euler code, and the mass matrix
+//! and forward dynamics by the recursive algorithms.
 //!
 //! The canonical Lagrangian form of `M q̈ + C + G` grows like n³–n⁴ terms; evaluating it is
 //! the fastest scheme for one or two links, but beyond that the recursive formulation, which
@@ -15,7 +16,12 @@
 //! τᵢ = Nᵢ + bᵢ q̇ᵢ
 //! ```
 //!
-//! Tests check it against the Lagrangian form it replaces.
+//! The mass matrix of four or more links is an unrolled composite rigid body algorithm
+//! (O(n²), see [`composite`]) instead of the Lagrangian form's O(n³) terms and n(n − 1)/2
+//! cosines of angle sums, and `forward_dynamics` of three or more links computes the link
+//! angles' sines and cosines once for both M and the bias forces before its Cholesky solve.
+//!
+//! Tests check them against the Lagrangian form they replace and the reference RNEA.
 
 use armdyn_symbolic::{Dynamics, Quantity};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -64,31 +70,70 @@ pub(crate) fn body(
     rt: &TokenStream,
     with_acceleration: bool,
 ) -> (TokenStream, OpCount) {
+    let (trig, mut ops) = angles(d.dof());
+    let (rest, more) = newton_euler(d, mode, rt, with_acceleration);
+    plus(&mut ops, &more);
+    let bind = (mode == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
+    (quote!(#bind #trig #rest), ops)
+}
+
+fn plus(ops: &mut OpCount, more: &OpCount) {
+    ops.adds += more.adds;
+    ops.muls += more.muls;
+    ops.trig += more.trig;
+}
+
+fn id(name: &str, i: usize) -> Ident {
+    format_ident!("{}_{}", name, i)
+}
+
+/// The absolute link angles `φᵢ = q₁ + … + qᵢ` (`phi_i`) and their sines and cosines (`s_i`,
+/// `c_i`), shared by the recursive bodies.
+fn angles(n: usize) -> (TokenStream, OpCount) {
+    let mut ops = OpCount::default();
+    let mut s = Vec::new();
+    for i in 0..n {
+        let j = Literal::usize_unsuffixed(i);
+        let (phi, si, ci) = (id("phi", i), id("s", i), id("c", i));
+        if i == 0 {
+            s.push(quote!(let #phi = q[0];));
+        } else {
+            let pp = id("phi", i - 1);
+            s.push(quote!(let #phi = #pp + q[#j];));
+            ops.adds += 1;
+        }
+        s.push(quote!(let (#si, #ci) = #phi.sin_cos();));
+        ops.trig += 1;
+    }
+    (quote!(#(#s)*), ops)
+}
+
+/// Recursive Newton–Euler after [`angles`]: the torques as an `SVector` expression.
+fn newton_euler(
+    d: &Dynamics,
+    mode: ParamsMode,
+    rt: &TokenStream,
+    with_acceleration: bool,
+) -> (TokenStream, OpCount) {
     let cx = Ctx { d, mode, rt };
     let n = d.dof();
     let mut ops = OpCount::default();
     let mut s = Vec::new();
-    if mode == ParamsMode::Fields {
-        s.push(quote!(let p = &self.params;));
-    }
-    let id = |name: &str, i: usize| format_ident!("{}_{}", name, i);
     let g = cx.param(Quantity::Gravity, None);
     let zero = cx.literal(0.0);
     s.push(quote!(let ax_0 = #zero; let ay_0 = #g;));
-    // Forward pass: angles, rates, accelerations of each joint and centre of mass.
+    // Forward pass: rates, accelerations of each joint and centre of mass.
     for i in 0..n {
         let j = Literal::usize_unsuffixed(i);
-        let (phi, om, al) = (id("phi", i), id("om", i), id("al", i));
+        let (om, al) = (id("om", i), id("al", i));
         let (si, ci) = (id("s", i), id("c", i));
         if i == 0 {
-            s.push(quote!(let #phi = q[0]; let #om = qd[0];));
+            s.push(quote!(let #om = qd[0];));
         } else {
-            let (pp, po) = (id("phi", i - 1), id("om", i - 1));
-            s.push(quote!(let #phi = #pp + q[#j]; let #om = #po + qd[#j];));
-            ops.adds += 2;
+            let po = id("om", i - 1);
+            s.push(quote!(let #om = #po + qd[#j];));
+            ops.adds += 1;
         }
-        s.push(quote!(let (#si, #ci) = #phi.sin_cos();));
-        ops.trig += 1;
         let om2 = id("om2", i);
         s.push(quote!(let #om2 = #om * #om;));
         ops.muls += 1;
@@ -186,6 +231,152 @@ pub(crate) fn body(
     let body = quote! {
         #(#s)*
         #rt::nalgebra::SVector::<T, #nlit>::from([#(#taus),*])
+    };
+    (body, ops)
+}
+
+/// Whether `mass_matrix` is the composite rigid body algorithm: relative angles and four or
+/// more links. With three links the Lagrangian form (three cosines and parameter sums) is
+/// still the faster one.
+pub(crate) fn composite_applies(d: &Dynamics) -> bool {
+    applies(d) && d.dof() >= 4
+}
+
+/// The body of `mass_matrix`: an unrolled composite rigid body algorithm (O(n²)).
+pub(crate) fn mass_matrix_body(
+    d: &Dynamics,
+    mode: ParamsMode,
+    rt: &TokenStream,
+) -> (TokenStream, OpCount) {
+    let (trig, mut ops) = angles(d.dof());
+    let (rest, more) = composite(d, mode, rt);
+    plus(&mut ops, &more);
+    let bind = (mode == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
+    (quote!(#bind #trig #rest), ops)
+}
+
+/// The body of `forward_dynamics`: the angles once, the mass matrix by [`composite`], the bias
+/// forces by [`newton_euler`] with `q̈ = 0`, then the runtime's fixed-size Cholesky solve
+/// (every component NaN if `M` is not positive definite, as the trait's default).
+pub(crate) fn forward_dynamics_body(
+    d: &Dynamics,
+    mode: ParamsMode,
+    rt: &TokenStream,
+) -> (TokenStream, OpCount) {
+    let n = d.dof();
+    let (trig, mut ops) = angles(n);
+    let (mass, more) = composite(d, mode, rt);
+    plus(&mut ops, &more);
+    let (bias, more) = newton_euler(d, mode, rt, false);
+    plus(&mut ops, &more);
+    // τ − bias; the factorization and the two substitutions.
+    ops.adds += n + n * (n - 1) * (n + 4) / 6 + n * (n - 1);
+    ops.muls += n * (n - 1) * (n + 4) / 6 + n * (n - 1) + 2 * n;
+    let bind = (mode == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
+    let nan = quote!(#rt::nalgebra::convert::<f64, T>(f64::NAN));
+    let body = quote! {
+        #bind
+        #trig
+        let mass = { #mass };
+        let bias = { #bias };
+        match #rt::linalg::solve_spd(&mass, &(tau - bias)) {
+            Ok(qdd) => qdd,
+            Err(_) => #rt::nalgebra::SVector::repeat(#nan),
+        }
+    };
+    (body, ops)
+}
+
+/// The mass matrix after [`angles`] as an `SMatrix` expression, by the composite rigid body
+/// algorithm written out for a planar chain with relative angles. With the link direction
+/// `uᵢ = (sin φᵢ, −cos φᵢ)`, `pᵢ` the position of joint i and `cₖ = pₖ + rₖ uₖ`, the links
+/// `k ≥ b` moved by joint b form one rigid body with mass `μ_b = Σₖ₍ₖ≥b₎ mₖ`, first moment
+/// `h_b = Σ mₖ (cₖ − p_b)` and moment of inertia `K_b = Σ (Iₖ + mₖ |cₖ − p_b|²)` about joint b:
+///
+/// ```text
+/// h_b = (m_b r_b + l_b μ_{b+1}) u_b + h_{b+1}
+/// K_b = I_b + m_b r_b² + l_b² μ_{b+1} + K_{b+1} + 2 l_b u_b · h_{b+1}
+/// M_bb = K_b,    M_ab = M_{a+1,b} + l_a u_a · h_b   (a < b; joint a turns the same body
+///                                                     about a point l_a u_a further back)
+/// ```
+///
+/// since a unit rate of joint a moves a point x with velocity `ẑ × (x − p_a)` and
+/// `M_ab = Σₖ₍ₖ≥b₎ Iₖ + mₖ (cₖ − p_a) · (cₖ − p_b)`.
+fn composite(d: &Dynamics, mode: ParamsMode, rt: &TokenStream) -> (TokenStream, OpCount) {
+    let cx = Ctx { d, mode, rt };
+    let n = d.dof();
+    let mut ops = OpCount::default();
+    let mut s = Vec::new();
+    let two = cx.literal(2.0);
+    // Backward over the bodies: μ, h, K.
+    for b in (0..n).rev() {
+        let m = cx.param(Quantity::Mass, Some(b));
+        let r = cx.param(Quantity::Com, Some(b));
+        let inertia = cx.param(Quantity::Inertia, Some(b));
+        let (si, ci) = (id("s", b), id("c", b));
+        let (mu, hx, hy, kk, w) = (
+            id("mu", b),
+            id("hx", b),
+            id("hy", b),
+            id("kk", b),
+            id("w", b),
+        );
+        let mr = id("mr", b);
+        s.push(quote!(let #mr = #m * #r;));
+        ops.muls += 1;
+        if b + 1 == n {
+            s.push(quote! {
+                let #mu = #m;
+                let #hx = #mr * #si;
+                let #hy = -(#mr * #ci);
+                let #kk = #inertia + #mr * #r;
+            });
+            ops.muls += 3;
+            ops.adds += 1;
+        } else {
+            let l = cx.param(Quantity::Length, Some(b));
+            let (mu1, hx1, hy1, kk1) = (
+                id("mu", b + 1),
+                id("hx", b + 1),
+                id("hy", b + 1),
+                id("kk", b + 1),
+            );
+            s.push(quote! {
+                let #mu = #m + #mu1;
+                let #w = #mr + #l * #mu1;
+                let #hx = #w * #si + #hx1;
+                let #hy = #hy1 - #w * #ci;
+                let #kk = #inertia + #mr * #r + #l * (#l * #mu1 + #two * (#si * #hx1 - #ci * #hy1)) + #kk1;
+            });
+            ops.muls += 9;
+            ops.adds += 9;
+        }
+    }
+    // The link vectors l_a u_a and the columns upwards from the diagonal.
+    let entry = |a: usize, b: usize| format_ident!("m_{}_{}", a.min(b), a.max(b));
+    for a in 0..n.saturating_sub(1) {
+        let l = cx.param(Quantity::Length, Some(a));
+        let (si, ci, ex, ey) = (id("s", a), id("c", a), id("ex", a), id("ey", a));
+        s.push(quote!(let #ex = #l * #si; let #ey = #l * #ci;));
+        ops.muls += 2;
+    }
+    for b in 0..n {
+        let (kk, hx, hy) = (id("kk", b), id("hx", b), id("hy", b));
+        let diag = entry(b, b);
+        s.push(quote!(let #diag = #kk;));
+        for a in (0..b).rev() {
+            let (this, below) = (entry(a, b), entry(a + 1, b));
+            let (ex, ey) = (id("ex", a), id("ey", a));
+            s.push(quote!(let #this = #below + (#ex * #hx - #ey * #hy);));
+            ops.muls += 2;
+            ops.adds += 2;
+        }
+    }
+    let entries = (0..n * n).map(|k| entry(k / n, k % n));
+    let nlit = Literal::usize_unsuffixed(n);
+    let body = quote! {
+        #(#s)*
+        #rt::nalgebra::SMatrix::<T, #nlit, #nlit>::from_row_slice(&[#(#entries),*])
     };
     (body, ops)
 }
