@@ -12,7 +12,9 @@
 //!
 //! Timing, the same on both sides: 256 states drawn at random (q, q̇ in [−3, 3], q̈ and τ in
 //! [−10, 10]), cycled through; one warm-up batch, then 31 batches of 10 000 calls; the median
-//! batch's ns per call. armdyn's functions are called through `#[inline(never)]` wrappers with
+//! batch's ns per call. Per arm, Pinocchio's programs and armdyn's functions run in turn three
+//! times (rounds) and each cell is the fastest round's median, which damps other load on the
+//! machine. armdyn's functions are called through `#[inline(never)]` wrappers with
 //! the whole result passed to `black_box`; the C++ side passes each result's memory to an empty
 //! asm statement with a memory clobber (what `black_box` does).
 //!
@@ -24,8 +26,8 @@
 //! Without the C++ programs the bench prints how to build them and times armdyn alone; under
 //! `cargo test` (no `--bench` argument) it runs the checks with a few calls only. Settings:
 //! `ARMDYN_PINOCCHIO_DIR` (where the programs are; default `$CARGO_TARGET_DIR/pinocchio`),
-//! `ARMDYN_BENCH_CALLS`, `ARMDYN_BENCH_BATCHES`. The table is also written to
-//! `$CARGO_TARGET_DIR/pinocchio-bench.md`.
+//! `ARMDYN_BENCH_CALLS`, `ARMDYN_BENCH_BATCHES`, `ARMDYN_BENCH_ROUNDS`. The table is also
+//! written to `$CARGO_TARGET_DIR/pinocchio-bench.md`.
 
 use std::fmt::Write as _;
 use std::hint::black_box;
@@ -373,6 +375,16 @@ struct PinocchioRun {
     aba: f64,
 }
 
+impl PinocchioRun {
+    /// Keeps the faster time of every algorithm.
+    fn fastest(&mut self, other: &PinocchioRun) {
+        self.rnea = self.rnea.min(other.rnea);
+        self.crba = self.crba.min(other.crba);
+        self.crba_sym = self.crba_sym.min(other.crba_sym);
+        self.aba = self.aba.min(other.aba);
+    }
+}
+
 fn numbers(v: &serde_json::Value, key: &str) -> Vec<f64> {
     v[key]
         .as_array()
@@ -479,6 +491,8 @@ struct Row {
 
 struct Bench {
     settings: Settings,
+    /// Rounds per arm; each cell is the fastest round's median.
+    rounds: usize,
     pinocchio: Option<Pinocchio>,
     ci: bool,
     rows: Vec<Row>,
@@ -522,6 +536,7 @@ impl Bench {
                 );
             }
         }
+        let mut rerun = None;
         // Pinocchio: the same chain as a URDF file, its values at the check state first.
         if let Some(p) = &self.pinocchio {
             let dir = target_dir().join("pinocchio").join("urdf");
@@ -591,16 +606,51 @@ impl Bench {
                     }
                     row.pinocchio = Some(h);
                     row.pinocchio_lib = lib;
+                    rerun = Some((file, gravity, check));
                 }
             }
         }
-        row.subjects.push((
-            "SpatialChain".to_string(),
-            time_subject(&chain, &s, self.settings),
-        ));
-        if let Some((label, code)) = code {
-            row.subjects
-                .push((label.to_string(), time_subject(code, &s, self.settings)));
+        // Rounds: Pinocchio's programs (the first round is the run above) and armdyn's functions
+        // in turn, each cell the fastest round's median.
+        let mut chain_ns = [f64::INFINITY; 3];
+        let mut code_ns = [f64::INFINITY; 3];
+        for round in 0..self.rounds {
+            if let (Some(p), Some((file, gravity, check)), true) =
+                (&self.pinocchio, &rerun, round > 0)
+            {
+                let again = |exe: &Path, into: &mut Option<PinocchioRun>| match Pinocchio::run(
+                    exe,
+                    file,
+                    gravity,
+                    check,
+                    self.settings,
+                ) {
+                    Ok(r) => {
+                        if let Some(into) = into {
+                            into.fastest(&r);
+                        }
+                        Ok(())
+                    }
+                    Err(e) => Err(e),
+                };
+                let mut result = again(&p.header, &mut row.pinocchio);
+                if let Some(lib) = &p.lib {
+                    result = result.and(again(lib, &mut row.pinocchio_lib));
+                }
+                if let Err(e) = result {
+                    self.failures.push(format!("{name}: {e}"));
+                }
+            }
+            let t = time_subject(&chain, &s, self.settings);
+            chain_ns = std::array::from_fn(|k| chain_ns[k].min(t[k]));
+            if let Some((_, code)) = code {
+                let t = time_subject(code, &s, self.settings);
+                code_ns = std::array::from_fn(|k| code_ns[k].min(t[k]));
+            }
+        }
+        row.subjects.push(("SpatialChain".to_string(), chain_ns));
+        if let Some((label, _)) = code {
+            row.subjects.push((label.to_string(), code_ns));
         }
         eprintln!("measured {name}");
         self.rows.push(row);
@@ -779,6 +829,11 @@ fn main() {
     let load_before = load();
     let mut bench = Bench {
         settings,
+        rounds: if bench_mode {
+            setting("ARMDYN_BENCH_ROUNDS", 3)
+        } else {
+            1
+        },
         pinocchio,
         ci,
         rows: Vec::new(),
@@ -796,7 +851,8 @@ fn main() {
     bench.planar::<Chain8, 8>("chain8", "generated/chains/chain8.toml");
     bench.planar::<Chain9, 9>("chain9", "generated/chains/chain9.toml");
     bench.planar::<Chain10, 10>("chain10", "generated/chains/chain10.toml");
-    // Spatial arms. Generated spatial code goes in as `Some(("generated", &Generated(arm)))`.
+    // Spatial arms. Generated spatial code (any `ArmDynamics`) goes in instead of `None` as
+    // `Some(("generated", &Generated(Ur5::default())))`, with `Bench::arm::<Generated<Ur5>, 6>`.
     let none = None::<(&str, &Spatial<6>)>;
     bench.arm::<Spatial<6>, 6>(
         "ur5 (models/ur5.toml)",
@@ -823,7 +879,8 @@ fn main() {
     );
 
     let mut report = format!(
-        "armdyn vs Pinocchio, ns per call (median of {} batches of {} calls; load average {} before, {} after)\n",
+        "armdyn vs Pinocchio, ns per call (the fastest of {} rounds of the median of {} batches of {} calls; load average {} before, {} after)\n",
+        bench.rounds,
         settings.batches,
         settings.calls,
         load_before,
