@@ -9,7 +9,7 @@ use crate::error::backend;
 use crate::font::FAMILY;
 use crate::output::check_finite_points;
 use crate::plot::{self, Figure, min_max, series_colour, tick_label};
-use crate::{DrawError, RgbImage};
+use crate::{DrawError, RgbImage, View};
 
 /// Radius of the start and end markers in pixels.
 const MARKER: i32 = 5;
@@ -23,6 +23,8 @@ pub struct XyPath {
     pub points: Vec<(f64, f64)>,
     /// Mark the first point with a dot and the last with a square.
     pub mark_ends: bool,
+    /// Mark every point with a dot (the joints of a posture).
+    pub mark_points: bool,
 }
 
 impl XyPath {
@@ -32,12 +34,19 @@ impl XyPath {
             label: label.into(),
             points: points.into(),
             mark_ends: false,
+            mark_points: false,
         }
     }
 
     /// Marks the start (dot) and end (square).
     pub fn with_end_markers(mut self) -> Self {
         self.mark_ends = true;
+        self
+    }
+
+    /// Marks every point with a dot.
+    pub fn with_point_markers(mut self) -> Self {
+        self.mark_points = true;
         self
     }
 }
@@ -49,6 +58,10 @@ pub struct XyPanel {
     pub caption: String,
     /// The paths.
     pub paths: Vec<XyPath>,
+    /// Axis labels of this panel (default: the plot's).
+    pub axis_labels: Option<(String, String)>,
+    /// A base to mark with a grey triangle.
+    pub base: Option<(f64, f64)>,
 }
 
 impl XyPanel {
@@ -57,6 +70,8 @@ impl XyPanel {
         XyPanel {
             caption: caption.into(),
             paths: Vec::new(),
+            axis_labels: None,
+            base: None,
         }
     }
 
@@ -92,6 +107,11 @@ pub struct XyPlot {
     pub panels: Vec<XyPanel>,
     /// Size in pixels; default `None`: 600 px high, 560 px wide per panel.
     pub size: Option<(u32, u32)>,
+    /// Panels per row (0: all in one row).
+    pub columns: usize,
+    /// Whether every panel shows the same region (paths to compare); otherwise each panel is
+    /// centred on its own paths, still at one common scale (views of one arm).
+    pub same_region: bool,
 }
 
 impl XyPlot {
@@ -103,6 +123,8 @@ impl XyPlot {
             y_label: "y [m]".to_string(),
             panels: Vec::new(),
             size: None,
+            columns: 0,
+            same_region: true,
         }
     }
 
@@ -143,11 +165,43 @@ impl XyPlot {
     }
 
     fn all_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.panels
-            .iter()
-            .flat_map(|p| &p.paths)
-            .flat_map(|p| p.points.iter().copied())
+        self.panels.iter().flat_map(panel_points)
     }
+
+    /// `(rows, columns)` of the layout.
+    fn grid(&self) -> (usize, usize) {
+        let n = self.panels.len().clamp(1, 1000);
+        let columns = if self.columns == 0 {
+            n
+        } else {
+            self.columns.min(n)
+        };
+        (n.div_ceil(columns), columns)
+    }
+}
+
+fn panel_points(panel: &XyPanel) -> impl Iterator<Item = (f64, f64)> + '_ {
+    panel
+        .paths
+        .iter()
+        .flat_map(|p| p.points.iter().copied())
+        .chain(panel.base)
+}
+
+/// The centre and extent `(cx, cy, dx, dy)` of a region that shows `points` with 8 % room.
+fn region(points: impl Iterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
+    let points: Vec<(f64, f64)> = points.collect();
+    let (x0, x1) = min_max(points.iter().map(|p| p.0)).unwrap_or((0.0, 1.0));
+    let (y0, y1) = min_max(points.iter().map(|p| p.1)).unwrap_or((0.0, 1.0));
+    let span = (x1 - x0).max(y1 - y0);
+    let span = if span > 0.0 { span } else { 1.0 };
+    let pad = 0.08 * span;
+    (
+        0.5 * (x0 + x1),
+        0.5 * (y0 + y1),
+        (x1 - x0) + 2.0 * pad,
+        (y1 - y0) + 2.0 * pad,
+    )
 }
 
 fn chart_builder<'a, 'b, DB: DrawingBackend>(
@@ -163,8 +217,9 @@ fn chart_builder<'a, 'b, DB: DrawingBackend>(
 
 impl Figure for XyPlot {
     fn size(&self) -> (u32, u32) {
-        let n = self.panels.len().clamp(1, 1000) as u32;
-        self.size.unwrap_or((560 * n, 600))
+        let (rows, columns) = self.grid();
+        self.size
+            .unwrap_or((560 * columns as u32, 600 * rows as u32))
     }
 
     fn validate(&self) -> Result<(), DrawError> {
@@ -182,6 +237,9 @@ impl Figure for XyPlot {
                 }
                 check_finite_points(&name, &path.points)?;
             }
+            if let Some(base) = panel.base {
+                check_finite_points(&format!("panel {i} base"), &[base])?;
+            }
         }
         Ok(())
     }
@@ -195,7 +253,11 @@ impl Figure for XyPlot {
         };
         let captions = self.panels.iter().any(|p| !p.caption.is_empty());
         let mut areas = Vec::new();
-        for a in area.split_evenly((1, self.panels.len())) {
+        for a in area
+            .split_evenly(self.grid())
+            .into_iter()
+            .take(self.panels.len())
+        {
             areas.push(if captions {
                 // A blank caption keeps every panel's plotting area the same height.
                 let caption = self.panels[areas.len()].caption.as_str();
@@ -207,13 +269,16 @@ impl Figure for XyPlot {
         }
 
         // One scale (pixels per metre) for all panels: the largest that fits the data into
-        // every plotting area, so that all panels show the same view at equal aspect.
-        let (x0, x1) = min_max(self.all_points().map(|p| p.0)).unwrap_or((0.0, 1.0));
-        let (y0, y1) = min_max(self.all_points().map(|p| p.1)).unwrap_or((0.0, 1.0));
-        let span = (x1 - x0).max(y1 - y0);
-        let span = if span > 0.0 { span } else { 1.0 };
-        let pad = 0.08 * span;
-        let (dx, dy) = ((x1 - x0) + 2.0 * pad, (y1 - y0) + 2.0 * pad);
+        // every plotting area, so that all panels show the same view at equal aspect (or,
+        // without `same_region`, each its own region at the same scale).
+        let regions: Vec<(f64, f64, f64, f64)> = if self.same_region {
+            vec![region(self.all_points()); self.panels.len()]
+        } else {
+            self.panels
+                .iter()
+                .map(|p| region(panel_points(p)))
+                .collect()
+        };
         let mut dims = Vec::new();
         for a in &areas {
             let probe = chart_builder(a)
@@ -223,11 +288,15 @@ impl Figure for XyPlot {
         }
         let scale = dims
             .iter()
-            .map(|&(w, h)| (f64::from(w.max(1)) / dx).min(f64::from(h.max(1)) / dy))
+            .zip(&regions)
+            .map(|(&(w, h), &(_, _, dx, dy))| {
+                (f64::from(w.max(1)) / dx).min(f64::from(h.max(1)) / dy)
+            })
             .fold(f64::INFINITY, f64::min);
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
 
-        for ((panel, a), (w, h)) in self.panels.iter().zip(&areas).zip(dims) {
+        for (((panel, a), (w, h)), &(cx, cy, _, _)) in
+            self.panels.iter().zip(&areas).zip(dims).zip(&regions)
+        {
             let (hw, hh) = (0.5 * f64::from(w) / scale, 0.5 * f64::from(h) / scale);
             let mut chart = chart_builder(a)
                 .build_cartesian_2d(cx - hw..cx + hw, cy - hh..cy + hh)
@@ -235,12 +304,16 @@ impl Figure for XyPlot {
             let (x_span, y_span) = (2.0 * hw, 2.0 * hh);
             let x_tick = move |v: &f64| tick_label(*v, x_span);
             let y_tick = move |v: &f64| tick_label(*v, y_span);
+            let (x_label, y_label) = match &panel.axis_labels {
+                Some((x, y)) => (x.as_str(), y.as_str()),
+                None => (self.x_label.as_str(), self.y_label.as_str()),
+            };
             chart
                 .configure_mesh()
                 .x_label_formatter(&x_tick)
                 .y_label_formatter(&y_tick)
-                .x_desc(self.x_label.as_str())
-                .y_desc(self.y_label.as_str())
+                .x_desc(x_label)
+                .y_desc(y_label)
                 .label_style((FAMILY, 14))
                 .axis_desc_style((FAMILY, 16))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -258,6 +331,15 @@ impl Figure for XyPlot {
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                     });
+                if path.mark_points {
+                    chart
+                        .draw_series(
+                            path.points
+                                .iter()
+                                .map(|&p| Circle::new(p, MARKER - 1, colour.filled())),
+                        )
+                        .map_err(backend)?;
+                }
                 if path.mark_ends {
                     let (first, last) = (path.points[0], path.points[path.points.len() - 1]);
                     chart
@@ -289,6 +371,14 @@ impl Figure for XyPlot {
                         )
                     });
             }
+            if let Some(base) = panel.base {
+                let grey = RGBColor(120, 120, 120);
+                chart
+                    .draw_series([TriangleMarker::new(base, 2 * MARKER, grey.filled())])
+                    .map_err(backend)?
+                    .label("base")
+                    .legend(move |c| TriangleMarker::new(c, MARKER + 1, grey.filled()));
+            }
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
@@ -299,5 +389,78 @@ impl Figure for XyPlot {
                 .map_err(backend)?;
         }
         Ok(())
+    }
+}
+
+/// A labelled path in 3-D (`[x, y, z]` in metres), drawn in every view of [`XyPlot::views`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialPath {
+    /// Legend label.
+    pub label: String,
+    /// The points, in order.
+    pub points: Vec<[f64; 3]>,
+    /// Mark the first point with a dot and the last with a square.
+    pub mark_ends: bool,
+    /// Mark every point with a dot (the joints of a posture).
+    pub mark_points: bool,
+}
+
+impl SpatialPath {
+    /// A path without markers.
+    pub fn new(label: impl Into<String>, points: impl Into<Vec<[f64; 3]>>) -> Self {
+        SpatialPath {
+            label: label.into(),
+            points: points.into(),
+            mark_ends: false,
+            mark_points: false,
+        }
+    }
+
+    /// Marks the start (dot) and end (square).
+    pub fn with_end_markers(mut self) -> Self {
+        self.mark_ends = true;
+        self
+    }
+
+    /// Marks every point with a dot.
+    pub fn with_point_markers(mut self) -> Self {
+        self.mark_points = true;
+        self
+    }
+
+    /// The path seen in `view`.
+    pub fn project(&self, view: View) -> XyPath {
+        XyPath {
+            label: self.label.clone(),
+            points: self.points.iter().map(|&p| view.project(p)).collect(),
+            mark_ends: self.mark_ends,
+            mark_points: self.mark_points,
+        }
+    }
+}
+
+impl XyPlot {
+    /// Spatial paths (a hand's path, postures of the arm) seen in `views`: one panel per view,
+    /// captioned, with the view's axis labels in metres (see [`View::axis_labels`]) and the
+    /// base marked, each centred on its own paths, all at one scale; two panels per row when
+    /// there are several ([`View::ALL`] gives the 2 × 2 layout).
+    pub fn views(
+        title: impl Into<String>,
+        views: &[View],
+        paths: &[SpatialPath],
+        base: Option<[f64; 3]>,
+    ) -> XyPlot {
+        let mut plot = XyPlot::new(title);
+        plot.same_region = false;
+        plot.columns = if views.len() > 1 { 2 } else { 1 };
+        for &view in views {
+            let (x, y) = view.axis_labels();
+            let mut panel = XyPanel::new(view.caption());
+            panel.axis_labels = Some((x.to_string(), y.to_string()));
+            panel.base = base.map(|b| view.project(b));
+            panel.paths = paths.iter().map(|p| p.project(view)).collect();
+            plot.panels.push(panel);
+        }
+        plot
     }
 }

@@ -168,7 +168,7 @@ pub(super) fn write<W: Write>(anim: &Animation, out: W, target: &str) -> Result<
     encoder.set_repeat(::gif::Repeat::Infinite).map_err(fail)?;
     let width = w as usize;
     let mut previous: Option<Vec<u8>> = None;
-    for k in 0..anim.frames.len() {
+    for k in 0..anim.frame_count() {
         let image = super::raster::render(anim, k)?;
         let indices = quantizer.indices(image.as_raw(), width);
         let (left, top, fw, fh) = match &previous {

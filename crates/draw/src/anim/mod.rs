@@ -1,5 +1,7 @@
-//! Animations of a planar arm: frames, resampling, the view, and output by extension.
+//! Animations of an arm: frames, resampling, the views (one pane for a planar arm, one per
+//! projection of a spatial arm), and output by extension.
 
+mod axes;
 mod gif;
 mod raster;
 mod svg;
@@ -9,7 +11,7 @@ use std::path::Path;
 
 use crate::image::{create, write_text};
 use crate::output::{MovingFormat, check_finite, check_finite_points, check_size, moving_format};
-use crate::{DrawError, Rgb, RgbImage};
+use crate::{DrawError, Rgb, RgbImage, View};
 
 /// Most frames an animation may have (100 000 frames are almost an hour at 30 fps).
 pub const MAX_FRAMES: usize = 100_000;
@@ -35,6 +37,37 @@ impl ArmFrame {
     /// The last point of the chain.
     fn hand(&self) -> (f64, f64) {
         self.points[self.points.len() - 1]
+    }
+}
+
+/// A spatial arm at one instant: the chain of points base → joints → hand, `[x, y, z]` in
+/// metres in the base frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialFrame {
+    /// Time in seconds.
+    pub time: f64,
+    /// Base first, hand last.
+    pub points: Vec<[f64; 3]>,
+}
+
+impl SpatialFrame {
+    /// A frame at `time` with the chain `points`.
+    pub fn new(time: f64, points: impl Into<Vec<[f64; 3]>>) -> Self {
+        SpatialFrame {
+            time,
+            points: points.into(),
+        }
+    }
+
+    /// The frame seen in `view`: every point projected (see [`View`]).
+    pub fn project(&self, view: View) -> ArmFrame {
+        ArmFrame::new(
+            self.time,
+            self.points
+                .iter()
+                .map(|&p| view.project(p))
+                .collect::<Vec<_>>(),
+        )
     }
 }
 
@@ -125,6 +158,42 @@ pub struct ViewTransform {
     height: u32,
 }
 
+/// A rectangle in pixels: left, top, width, height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rect {
+    pub(crate) left: f64,
+    pub(crate) top: f64,
+    pub(crate) width: f64,
+    pub(crate) height: f64,
+}
+
+impl Rect {
+    pub(crate) fn right(&self) -> f64 {
+        self.left + self.width
+    }
+    pub(crate) fn bottom(&self) -> f64 {
+        self.top + self.height
+    }
+}
+
+/// The region `(x0, x1, y0, y1)` in metres that shows `points` with `margin` × (larger extent)
+/// around them.
+fn padded_bounds(points: impl Iterator<Item = (f64, f64)>, margin: f64) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in points {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let extent = (x1 - x0).max(y1 - y0);
+    // A chain that never leaves one point gets a 1 m view.
+    let extent = if extent > 0.0 { extent } else { 1.0 };
+    let pad = margin * extent;
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    // A region of no width (a vertical line) still gets a scale.
+    let (ex, ey) = ((x1 - x0).max(1e-9 * extent), (y1 - y0).max(1e-9 * extent));
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    (cx - 0.5 * ex, cx + 0.5 * ex, cy - 0.5 * ey, cy + 0.5 * ey)
+}
+
 impl ViewTransform {
     /// Fits `points` into a `width × height` image, leaving `margin` × (larger extent) around
     /// them and `pad_px` pixels (`top_px` at the top) for the drawn marks.
@@ -135,19 +204,24 @@ impl ViewTransform {
         pad_px: f64,
         top_px: f64,
     ) -> Result<Self, DrawError> {
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for (x, y) in points {
-            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-        }
-        let extent = (x1 - x0).max(y1 - y0);
-        // A chain that never leaves one point gets a 1 m view.
-        let extent = if extent > 0.0 { extent } else { 1.0 };
-        let pad = margin * extent;
-        let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-        let (dx, dy) = ((x1 - x0).max(1e-9 * extent), (y1 - y0).max(1e-9 * extent));
-        let inner_w = f64::from(width) - 2.0 * pad_px;
-        let inner_h = f64::from(height) - pad_px - top_px;
-        if inner_w < 8.0 || inner_h < 8.0 {
+        let rect = Rect {
+            left: pad_px,
+            top: top_px,
+            width: f64::from(width) - 2.0 * pad_px,
+            height: f64::from(height) - pad_px - top_px,
+        };
+        let bounds = padded_bounds(points, margin);
+        let scale = Self::largest_scale(bounds, rect, (width, height))?;
+        Ok(Self::place(bounds, rect, scale, (width, height)))
+    }
+
+    /// The most pixels per metre at which `bounds` fits into `rect`.
+    fn largest_scale(
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        rect: Rect,
+        (width, height): (u32, u32),
+    ) -> Result<f64, DrawError> {
+        if rect.width < 8.0 || rect.height < 8.0 {
             return Err(DrawError::InvalidOption {
                 name: "size",
                 reason: format!(
@@ -155,16 +229,34 @@ impl ViewTransform {
                 ),
             });
         }
-        let scale = (inner_w / dx).min(inner_h / dy);
+        Ok((rect.width / (x1 - x0)).min(rect.height / (y1 - y0)))
+    }
+
+    /// The view at `scale` pixels per metre that puts the centre of `bounds` at the centre of
+    /// `rect`.
+    fn place(
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        rect: Rect,
+        scale: f64,
+        (width, height): (u32, u32),
+    ) -> Self {
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let (px, py) = (0.5 * f64::from(width), top_px + 0.5 * inner_h);
-        Ok(ViewTransform {
+        let (px, py) = (rect.left + 0.5 * rect.width, rect.top + 0.5 * rect.height);
+        ViewTransform {
             scale,
             x_left: cx - px / scale,
             y_top: cy + py / scale,
             width,
             height,
-        })
+        }
+    }
+
+    /// The point in metres at pixel coordinates `(column, row from the top)`.
+    pub fn to_metres(&self, (column, row): (f64, f64)) -> (f64, f64) {
+        (
+            self.x_left + column / self.scale,
+            self.y_top - row / self.scale,
+        )
     }
 
     /// Pixel coordinates `(column, row from the top)` of a point in metres.
@@ -206,10 +298,37 @@ impl ViewTransform {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Animation {
-    frames: Vec<ArmFrame>,
+    panes: Vec<Pane>,
     options: AnimationOptions,
-    view: ViewTransform,
 }
+
+/// One picture of the arm inside an animation: the whole image for a planar arm, one
+/// projection of a spatial arm.
+#[derive(Debug, Clone)]
+pub(crate) struct Pane {
+    /// The frames as this pane shows them (projected points, in metres).
+    pub(crate) frames: Vec<ArmFrame>,
+    /// Metres to pixels of the whole image.
+    pub(crate) view: ViewTransform,
+    /// The projection, its plotting area and axes, for a spatial arm.
+    pub(crate) axes: Option<PaneAxes>,
+}
+
+/// What a pane of a spatial arm draws around the arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PaneAxes {
+    /// The projection.
+    pub(crate) view: View,
+    /// The plotting area (framed; ticks below and to the left of it).
+    pub(crate) rect: Rect,
+}
+
+/// Room around a spatial pane's plotting area, in pixels: caption above, tick labels to the
+/// left, tick labels and axis name below.
+const PANE_TOP: f64 = 22.0;
+const PANE_LEFT: f64 = 52.0;
+const PANE_BOTTOM: f64 = 40.0;
+const PANE_RIGHT: f64 = 12.0;
 
 impl Animation {
     /// Checks the input and options, resamples to `options.fps` and fits the view.
@@ -219,26 +338,9 @@ impl Animation {
     pub fn new(input: &[ArmFrame], options: AnimationOptions) -> Result<Self, DrawError> {
         check_options(&options)?;
         check_frames(input)?;
-        let (t0, t1) = (input[0].time, input[input.len() - 1].time);
-        let count = ((t1 - t0) * options.fps + 1e-9).floor() + 1.0;
-        if count > MAX_FRAMES as f64 {
-            return Err(DrawError::InvalidOption {
-                name: "fps",
-                reason: format!(
-                    "{} s at {} fps is {count} frames, more than {MAX_FRAMES}",
-                    t1 - t0,
-                    options.fps
-                ),
-            });
-        }
-        let frames = resample(input, options.fps, count as usize);
-        let s = &options.style;
-        let pad = 4.0 * f64::from(s.joint_radius) + f64::from(s.link_width) + 2.0;
-        let top = if options.time_stamp {
-            pad.max(f64::from(s.font_size) + 14.0)
-        } else {
-            pad
-        };
+        let count = frame_count(input, options.fps)?;
+        let frames = resample(input, options.fps, count);
+        let (pad, top) = marks(&options);
         let view = ViewTransform::fit(
             input.iter().flat_map(|f| f.points.iter().copied()),
             (options.width, options.height),
@@ -247,25 +349,128 @@ impl Animation {
             top,
         )?;
         Ok(Animation {
-            frames,
+            panes: vec![Pane {
+                frames,
+                view,
+                axes: None,
+            }],
             options,
-            view,
         })
     }
 
-    /// The resampled frames.
+    /// An animation of a spatial arm seen in `views`: one pane per view, each an orthographic
+    /// projection (see [`View`]) with its caption, its axes in metres (the isometric pane: an
+    /// axis triad and its length) and the hand's path, all panes at one scale. One view fills
+    /// the image; more are laid out two per row (`View::ALL` gives the 2 × 2 layout of a
+    /// third-angle drawing). The frames are resampled as in [`Animation::new`].
+    pub fn spatial(
+        input: &[SpatialFrame],
+        views: &[View],
+        options: AnimationOptions,
+    ) -> Result<Self, DrawError> {
+        check_options(&options)?;
+        if views.is_empty() {
+            return Err(DrawError::Empty("the list of views".into()));
+        }
+        if let Some(first) = input.first()
+            && first.points.is_empty()
+        {
+            return Err(DrawError::Empty("frame 0".into()));
+        }
+        let projected: Vec<Vec<ArmFrame>> = views
+            .iter()
+            .map(|&v| input.iter().map(|f| f.project(v)).collect())
+            .collect();
+        check_frames(&projected[0])?;
+        for frames in &projected[1..] {
+            check_frames(frames)?;
+        }
+        let count = frame_count(&projected[0], options.fps)?;
+        let (w, h) = (options.width, options.height);
+        let (pad, _) = marks(&options);
+        let strip = if options.time_stamp {
+            f64::from(options.style.font_size) + 14.0
+        } else {
+            4.0
+        };
+        let columns = if views.len() == 1 { 1 } else { 2 };
+        let rows = views.len().div_ceil(columns);
+        let (cell_w, cell_h) = (
+            f64::from(w) / columns as f64,
+            (f64::from(h) - strip) / rows as f64,
+        );
+        let rects: Vec<Rect> = (0..views.len())
+            .map(|i| Rect {
+                left: (i % columns) as f64 * cell_w + PANE_LEFT,
+                top: strip + (i / columns) as f64 * cell_h + PANE_TOP,
+                width: cell_w - PANE_LEFT - PANE_RIGHT,
+                height: cell_h - PANE_TOP - PANE_BOTTOM,
+            })
+            .collect();
+        let inner = |r: &Rect| Rect {
+            left: r.left + pad,
+            top: r.top + pad,
+            width: r.width - 2.0 * pad,
+            height: r.height - 2.0 * pad,
+        };
+        let bounds: Vec<_> = projected
+            .iter()
+            .map(|frames| {
+                padded_bounds(
+                    frames.iter().flat_map(|f| f.points.iter().copied()),
+                    options.margin,
+                )
+            })
+            .collect();
+        // One scale for every pane: the largest at which each fits.
+        let mut scale = f64::INFINITY;
+        for (b, r) in bounds.iter().zip(&rects) {
+            scale = scale.min(ViewTransform::largest_scale(*b, inner(r), (w, h))?);
+        }
+        let panes = views
+            .iter()
+            .zip(projected)
+            .zip(bounds.iter().zip(&rects))
+            .map(|((&view, frames), (b, r))| Pane {
+                frames: resample(&frames, options.fps, count),
+                view: ViewTransform::place(*b, inner(r), scale, (w, h)),
+                axes: Some(PaneAxes { view, rect: *r }),
+            })
+            .collect();
+        Ok(Animation { panes, options })
+    }
+
+    /// Number of panes (1 for a planar arm, one per view for a spatial one).
+    pub fn pane_count(&self) -> usize {
+        self.panes.len()
+    }
+
+    /// The resampled frames of pane `index` (projected for a spatial arm) and its map from
+    /// metres to pixels.
+    pub fn pane(&self, index: usize) -> Option<(&[ArmFrame], &ViewTransform)> {
+        self.panes
+            .get(index)
+            .map(|p| (p.frames.as_slice(), &p.view))
+    }
+
+    /// The view pane `index` shows, for a spatial arm.
+    pub fn pane_projection(&self, index: usize) -> Option<View> {
+        self.panes.get(index)?.axes.map(|a| a.view)
+    }
+
+    /// The resampled frames (of the first pane).
     pub fn frames(&self) -> &[ArmFrame] {
-        &self.frames
+        &self.panes[0].frames
     }
 
     /// Number of output frames.
     pub fn frame_count(&self) -> usize {
-        self.frames.len()
+        self.frames().len()
     }
 
     /// Playing time in seconds: each frame shows for `1 / fps`.
     pub fn duration(&self) -> f64 {
-        self.frames.len() as f64 / self.options.fps
+        self.frame_count() as f64 / self.options.fps
     }
 
     /// The options.
@@ -273,17 +478,17 @@ impl Animation {
         &self.options
     }
 
-    /// The map from metres to pixels.
+    /// The map from metres to pixels (of the first pane).
     pub fn view(&self) -> &ViewTransform {
-        &self.view
+        &self.panes[0].view
     }
 
     /// Renders output frame `index` (with the hand trace up to it) to an RGB image.
     pub fn render_frame(&self, index: usize) -> Result<RgbImage, DrawError> {
-        if index >= self.frames.len() {
+        if index >= self.frame_count() {
             return Err(DrawError::FrameOutOfRange {
                 index,
-                count: self.frames.len(),
+                count: self.frame_count(),
             });
         }
         raster::render(self, index)
@@ -322,11 +527,41 @@ impl Animation {
             }
         }
     }
+}
 
+impl Pane {
     /// Hand positions of frames `0..=index`.
     fn hand_path(&self, index: usize) -> impl Iterator<Item = (f64, f64)> + '_ {
         self.frames[..=index].iter().map(ArmFrame::hand)
     }
+}
+
+/// Pixels kept free around the arm for its marks, and at the top (for the time stamp).
+fn marks(options: &AnimationOptions) -> (f64, f64) {
+    let s = &options.style;
+    let pad = 4.0 * f64::from(s.joint_radius) + f64::from(s.link_width) + 2.0;
+    let top = if options.time_stamp {
+        pad.max(f64::from(s.font_size) + 14.0)
+    } else {
+        pad
+    };
+    (pad, top)
+}
+
+/// Number of output frames from the first to the last input time at `fps`.
+fn frame_count(input: &[ArmFrame], fps: f64) -> Result<usize, DrawError> {
+    let (t0, t1) = (input[0].time, input[input.len() - 1].time);
+    let count = ((t1 - t0) * fps + 1e-9).floor() + 1.0;
+    if count > MAX_FRAMES as f64 {
+        return Err(DrawError::InvalidOption {
+            name: "fps",
+            reason: format!(
+                "{} s at {fps} fps is {count} frames, more than {MAX_FRAMES}",
+                t1 - t0
+            ),
+        });
+    }
+    Ok(count as usize)
 }
 
 /// The time stamp text of a frame.

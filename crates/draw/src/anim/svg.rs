@@ -5,7 +5,9 @@
 
 use std::fmt::Write;
 
-use super::{Animation, time_stamp};
+use super::axes::{self, Across, Down, Mark};
+use super::{Animation, Pane, time_stamp};
+use crate::View;
 
 /// `x,y x,y …` of pixel points.
 fn points_attr(points: impl Iterator<Item = (f64, f64)>) -> String {
@@ -27,8 +29,7 @@ fn timing(duration: f64) -> String {
 pub(super) fn document(anim: &Animation) -> String {
     let o = &anim.options;
     let s = &o.style;
-    let view = &anim.view;
-    let frames = &anim.frames;
+    let frames = anim.frames();
     let n = frames.len();
     let timing = timing(anim.duration());
     let (w, h) = (o.width, o.height);
@@ -53,88 +54,14 @@ pub(super) fn document(anim: &Animation) -> String {
         s.background.hex()
     ));
 
-    // Hand trace: the whole path, dashed so that only its first `length so far` shows.
-    let hand: Vec<(f64, f64)> = anim.hand_path(n - 1).map(|p| view.to_pixel(p)).collect();
-    let mut so_far = vec![0.0];
-    for pair in hand.windows(2) {
-        let step = (pair[1].0 - pair[0].0).hypot(pair[1].1 - pair[0].1);
-        so_far.push(so_far[so_far.len() - 1] + step);
+    let several = anim.panes.len() > 1;
+    for pane in &anim.panes {
+        let suffix = match (several, pane.axes) {
+            (true, Some(a)) => format!("-{}", a.view.name()),
+            _ => String::new(),
+        };
+        put(pane_document(anim, pane, &suffix, &timing));
     }
-    let total = so_far[n - 1];
-    if o.trace && total > 0.0 {
-        let offsets: Vec<String> = so_far.iter().map(|c| format!("{:.2}", total - c)).collect();
-        put(format!(
-            "<polyline id=\"trace\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
-             stroke-linejoin=\"round\" stroke-dasharray=\"{total:.2} {total:.2}\" \
-             stroke-dashoffset=\"{total:.2}\">\
-             <animate attributeName=\"stroke-dashoffset\" values=\"{}\" {timing}/></polyline>\n",
-            points_attr(hand.iter().copied()),
-            s.trace.hex(),
-            s.trace_width,
-            offsets.join(";"),
-        ));
-    }
-
-    // Base: a triangle standing on hatched ground, moved with the first point if it moves.
-    let bases: Vec<(f64, f64)> = frames.iter().map(|f| view.to_pixel(f.points[0])).collect();
-    let r = f64::from(r.max(3));
-    let ground = 3.0 * r;
-    put(format!(
-        "<g id=\"base\" transform=\"translate({:.1},{:.1})\" fill=\"{c}\" stroke=\"{c}\">\
-         <polygon points=\"0,0 {:.1},{ground:.1} {:.1},{ground:.1}\" stroke=\"none\"/>\
-         <line x1=\"{:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{ground:.1}\" stroke-width=\"2\"/>",
-        bases[0].0,
-        bases[0].1,
-        -2.0 * r,
-        2.0 * r,
-        -3.0 * r,
-        3.0 * r,
-        c = s.base.hex(),
-    ));
-    for k in 0..4 {
-        let x = -3.0 * r + f64::from(2 * k + 1) * 0.75 * r;
-        put(format!(
-            "<line x1=\"{x:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke-width=\"1\"/>",
-            x - r + 1.0,
-            ground + r - 1.0
-        ));
-    }
-    if bases.iter().any(|&b| b != bases[0]) {
-        let values: Vec<String> = bases
-            .iter()
-            .map(|b| format!("{:.1},{:.1}", b.0, b.1))
-            .collect();
-        put(format!(
-            "<animateTransform attributeName=\"transform\" type=\"translate\" values=\"{}\" {timing}/>",
-            values.join(";")
-        ));
-    }
-    put("</g>\n".to_string());
-
-    // The arm: one polyline whose points step through the frames; joints are its markers.
-    let chain = |k: usize| {
-        let points = &frames[k].points;
-        // A lone base is drawn as a two-point line so that its marker shows.
-        let extra = (points.len() == 1).then_some(points[0]);
-        points_attr(
-            points
-                .iter()
-                .copied()
-                .chain(extra)
-                .map(|p| view.to_pixel(p)),
-        )
-    };
-    let values: Vec<String> = (0..n).map(chain).collect();
-    put(format!(
-        "<polyline id=\"arm\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
-         stroke-linejoin=\"round\" stroke-linecap=\"round\" marker-start=\"url(#joint)\" \
-         marker-mid=\"url(#joint)\" marker-end=\"url(#joint)\">\
-         <animate attributeName=\"points\" values=\"{}\" {timing}/></polyline>\n",
-        values[0],
-        s.link.hex(),
-        s.link_width,
-        values.join(";"),
-    ));
 
     // Time stamps: one text per frame, visible during its frame only.
     if o.time_stamp {
@@ -172,4 +99,179 @@ pub(super) fn document(anim: &Animation) -> String {
     }
     put("</svg>\n".to_string());
     out
+}
+
+/// The marks, trace, base and arm of one pane; ids end in `suffix`.
+fn pane_document(anim: &Animation, pane: &Pane, suffix: &str, timing: &str) -> String {
+    let o = &anim.options;
+    let s = &o.style;
+    let n = pane.frames.len();
+    let r = s.joint_radius;
+    let mut out = String::new();
+    let mut put = |text: String| out.push_str(&text);
+    put(marks_svg(&axes::marks(pane, s.text, s.base)));
+    // Hand trace: the whole path, dashed so that only its first `length so far` shows.
+    let hand: Vec<(f64, f64)> = pane
+        .hand_path(n - 1)
+        .map(|p| pane.view.to_pixel(p))
+        .collect();
+    let mut so_far = vec![0.0];
+    for pair in hand.windows(2) {
+        let step = (pair[1].0 - pair[0].0).hypot(pair[1].1 - pair[0].1);
+        so_far.push(so_far[so_far.len() - 1] + step);
+    }
+    let total = so_far[n - 1];
+    if o.trace && total > 0.0 {
+        let offsets: Vec<String> = so_far.iter().map(|c| format!("{:.2}", total - c)).collect();
+        put(format!(
+            "<polyline id=\"trace{suffix}\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
+             stroke-linejoin=\"round\" stroke-dasharray=\"{total:.2} {total:.2}\" \
+             stroke-dashoffset=\"{total:.2}\">\
+             <animate attributeName=\"stroke-dashoffset\" values=\"{}\" {timing}/></polyline>\n",
+            points_attr(hand.iter().copied()),
+            s.trace.hex(),
+            s.trace_width,
+            offsets.join(";"),
+        ));
+    }
+
+    // Base: a triangle standing on hatched ground, moved with the first point if it moves.
+    let bases: Vec<(f64, f64)> = pane
+        .frames
+        .iter()
+        .map(|f| pane.view.to_pixel(f.points[0]))
+        .collect();
+    let r = f64::from(r.max(3));
+    let ground = 3.0 * r;
+    put(format!(
+        "<g id=\"base{suffix}\" transform=\"translate({:.1},{:.1})\" fill=\"{c}\" stroke=\"{c}\">",
+        bases[0].0,
+        bases[0].1,
+        c = s.base.hex(),
+    ));
+    if pane.axes.is_some_and(|a| a.view == View::Top) {
+        // Seen from above, the base is a circle with a cross.
+        put(format!(
+            "<circle r=\"{:.1}\" fill=\"none\" stroke-width=\"2\"/>\
+             <line x1=\"{:.1}\" y1=\"0\" x2=\"{:.1}\" y2=\"0\" stroke-width=\"1\"/>\
+             <line x1=\"0\" y1=\"{:.1}\" x2=\"0\" y2=\"{:.1}\" stroke-width=\"1\"/>",
+            2.0 * r,
+            -ground,
+            ground,
+            -ground,
+            ground
+        ));
+    } else {
+        put(format!(
+            "<polygon points=\"0,0 {:.1},{ground:.1} {:.1},{ground:.1}\" stroke=\"none\"/>\
+             <line x1=\"{:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{ground:.1}\" stroke-width=\"2\"/>",
+            -2.0 * r,
+            2.0 * r,
+            -3.0 * r,
+            3.0 * r,
+        ));
+        for k in 0..4 {
+            let x = -3.0 * r + f64::from(2 * k + 1) * 0.75 * r;
+            put(format!(
+                "<line x1=\"{x:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke-width=\"1\"/>",
+                x - r + 1.0,
+                ground + r - 1.0
+            ));
+        }
+    }
+    if bases.iter().any(|&b| b != bases[0]) {
+        let values: Vec<String> = bases
+            .iter()
+            .map(|b| format!("{:.1},{:.1}", b.0, b.1))
+            .collect();
+        put(format!(
+            "<animateTransform attributeName=\"transform\" type=\"translate\" values=\"{}\" {timing}/>",
+            values.join(";")
+        ));
+    }
+    put("</g>\n".to_string());
+
+    // The arm: one polyline whose points step through the frames; joints are its markers.
+    let chain = |k: usize| {
+        let points = &pane.frames[k].points;
+        // A lone base is drawn as a two-point line so that its marker shows.
+        let extra = (points.len() == 1).then_some(points[0]);
+        points_attr(
+            points
+                .iter()
+                .copied()
+                .chain(extra)
+                .map(|p| pane.view.to_pixel(p)),
+        )
+    };
+    let values: Vec<String> = (0..n).map(chain).collect();
+    put(format!(
+        "<polyline id=\"arm{suffix}\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
+         stroke-linejoin=\"round\" stroke-linecap=\"round\" marker-start=\"url(#joint)\" \
+         marker-mid=\"url(#joint)\" marker-end=\"url(#joint)\">\
+         <animate attributeName=\"points\" values=\"{}\" {timing}/></polyline>\n",
+        values[0],
+        s.link.hex(),
+        s.link_width,
+        values.join(";"),
+    ));
+
+    out
+}
+
+/// SVG elements of static marks.
+fn marks_svg(marks: &[Mark]) -> String {
+    let mut out = String::new();
+    for mark in marks {
+        match mark {
+            Mark::Line {
+                points,
+                colour,
+                width,
+            } => {
+                let _ = writeln!(
+                    out,
+                    "<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{width}\"/>",
+                    points_attr(points.iter().copied()),
+                    colour.hex()
+                );
+            }
+            Mark::Text {
+                at,
+                text,
+                size,
+                anchor,
+                colour,
+            } => {
+                let across = match anchor.0 {
+                    Across::Left => "start",
+                    Across::Centre => "middle",
+                    Across::Right => "end",
+                };
+                let down = match anchor.1 {
+                    Down::Top => "hanging",
+                    Down::Middle => "central",
+                    Down::Bottom => "alphabetic",
+                };
+                let _ = writeln!(
+                    out,
+                    "<text x=\"{:.1}\" y=\"{:.1}\" font-family=\"{}\" font-size=\"{size}\" \
+                     fill=\"{}\" text-anchor=\"{across}\" dominant-baseline=\"{down}\">{}</text>",
+                    at.0,
+                    at.1,
+                    crate::font::FAMILY,
+                    colour.hex(),
+                    escape(text)
+                );
+            }
+        }
+    }
+    out
+}
+
+/// Text with `&`, `<` and `>` escaped for XML.
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
