@@ -2,7 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use armdyn_draw::{Animation, AnimationOptions, ArmFrame, Panel, TimeSeriesPlot, XyPath, XyPlot};
+use armdyn_draw::{
+    Animation, AnimationOptions, ArmFrame, Panel, SpatialFrame, SpatialPath, TimeSeriesPlot, View,
+    XyPath, XyPlot,
+};
+use armdyn_model::{AnyModel, SpatialModel};
 use armdyn_runtime::PlanarArm;
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_sim::Table;
@@ -22,8 +26,91 @@ pub enum KindArg {
     /// Angles, velocities, torques and energies against time (the panels whose columns the
     /// file has).
     Time,
-    /// The hand's path in the plane (hand_x, hand_y), at equal aspect ratio.
+    /// The hand's path in the plane (hand_x, hand_y), at equal aspect ratio; for a spatial arm
+    /// (a hand_z column or a spatial model) in the views of --view.
     Hand,
+}
+
+/// Which projection of a spatial arm a picture shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ViewArg {
+    /// The x–z plane, seen from −y (x right, z up).
+    Front,
+    /// The y–z plane, seen from +x (y right, z up).
+    Side,
+    /// The x–y plane, seen from +z (x right, y up).
+    Top,
+    /// Isometric, seen from (1, 1, 1): u = (y − x)/√2 right, v = (2z − x − y)/√6 up.
+    Iso,
+    /// All four in a 2 × 2 layout: top and iso above, front and side below.
+    All,
+}
+
+impl ViewArg {
+    fn views(self) -> Vec<View> {
+        match self {
+            ViewArg::Front => vec![View::Front],
+            ViewArg::Side => vec![View::Side],
+            ViewArg::Top => vec![View::Top],
+            ViewArg::Iso => vec![View::Isometric],
+            ViewArg::All => View::ALL.to_vec(),
+        }
+    }
+}
+
+/// The error for a 3-D option on a planar run.
+fn planar_refuses(option: &str, csv: &Path, model: Option<&str>) -> Failure {
+    Failure::input(format!(
+        "{option}: {} is a run of a planar arm ({}); its picture is the arm's own plane (x \
+         right, y up), so {option} applies to spatial arms only (runs with a hand_z column or a \
+         spatial model)",
+        csv.display(),
+        match model {
+            Some(name) => format!("model `{name}`"),
+            None => "no hand_z column".to_string(),
+        }
+    ))
+}
+
+/// The chain base → every joint's child frame → tip of `model` at each row of `table`, by the
+/// model's forward kinematics (`SpatialModel::forward_kinematics`, fixed frames included), as
+/// frames in time.
+fn spatial_frames(
+    table: &Table,
+    model: &SpatialModel,
+    csv: &Path,
+) -> Result<Vec<SpatialFrame>, Failure> {
+    let n = model.dof();
+    table.expect_joints(n).map_err(|e| {
+        Failure::input(format!(
+            "{}: {e}: the spatial model `{}` has {n} joints",
+            csv.display(),
+            model.name
+        ))
+    })?;
+    let q: Vec<&[f64]> = (1..=n)
+        .map(|i| table.require(&format!("q{i}")))
+        .collect::<Result<_, _>>()
+        .map_err(|e| Failure::input(format!("{}: {e}", csv.display())))?;
+    let mut frames = Vec::with_capacity(table.t().len());
+    for (r, &t) in table.t().iter().enumerate() {
+        let angles: Vec<f64> = q.iter().map(|c| c[r]).collect();
+        if let Some(i) = angles.iter().position(|v| !v.is_finite()) {
+            return Err(Failure::input(format!(
+                "{}: row {}: q{} = {} is not finite",
+                csv.display(),
+                r + 1,
+                i + 1,
+                angles[i]
+            )));
+        }
+        let poses = model.forward_kinematics(&angles);
+        let mut points = vec![[0.0; 3]];
+        points.extend(poses.iter().map(|p| <[f64; 3]>::from(p.translation.vector)));
+        points.push(<[f64; 3]>::from(model.tip_pose(&angles).translation.vector));
+        frames.push(SpatialFrame::new(t, points));
+    }
+    Ok(frames)
 }
 
 /// Options of `armdyn plot`.
@@ -49,6 +136,14 @@ pub struct PlotCommand {
     /// Plot angles in rad and rates in rad/s (default: degrees).
     #[arg(long)]
     pub radians: bool,
+    /// --kind hand of a spatial arm: the projection (default: all, the four views in a 2 × 2
+    /// layout). A planar run is drawn in its own plane; --view on it is an error.
+    #[arg(long, value_enum, value_name = "VIEW")]
+    pub view: Option<ViewArg>,
+    /// --kind hand of a spatial arm: also draw the arm's posture (base, joints, hand) at these
+    /// times in s, comma-separated (each at the CSV row nearest in time); needs the model.
+    #[arg(long, value_name = "TIMES")]
+    pub posture: Option<String>,
     /// The model of the CSV (a file or a shipped name), named in the title and used by --kind
     /// hand when the CSV has no hand_x, hand_y columns (the hand is then H(q)). Default: the
     /// model file beside the CSV (`run.csv.model.toml`), if there is one.
@@ -118,20 +213,51 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
         (None, Some(path)) => Some(path.display().to_string()),
         (None, None) => None,
     };
-    let model = match &model_arg {
-        Some(arg) => Some(shipped::load(arg)?),
+    let any = match &model_arg {
+        Some(arg) => Some(shipped::load_any(arg)?),
         None => None,
+    };
+    let spatial = spatial_run(&table, any.as_ref(), &args.input)?;
+    let model = match &any {
+        Some(AnyModel::Planar(m)) => Some(m.clone()),
+        _ => None,
     };
     let title = args.title.clone().unwrap_or_else(|| {
         let file = args
             .input
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-        match &model {
-            Some(m) => format!("{file} ({})", m.name),
+        match &any {
+            Some(AnyModel::Planar(m)) => format!("{file} ({})", m.name),
+            Some(AnyModel::Spatial(m)) => format!("{file} ({})", m.name),
             None => file,
         }
     });
+    let name = model.as_ref().map(|m| m.name.as_str());
+    for (option, given) in [
+        ("--view", args.view.is_some()),
+        ("--posture", args.posture.is_some()),
+    ] {
+        if given && args.kind == KindArg::Time {
+            return Err(Failure::input(format!(
+                "{option} applies to --kind hand (and to animate); --kind time draws columns \
+                 against time"
+            )));
+        }
+        if given && !spatial {
+            return Err(planar_refuses(option, &args.input, name));
+        }
+    }
+    if spatial && args.kind == KindArg::Hand {
+        let model = match &any {
+            Some(AnyModel::Spatial(m)) => Some(m),
+            _ => None,
+        };
+        let figure = spatial_hand_figure(&args, &table, model, title, size)?;
+        output::write_via_path(&args.output, |p| figure.save(p))?;
+        rows::note(&format!("wrote {}", args.output.display()));
+        return Ok(());
+    }
     match args.kind {
         KindArg::Time => {
             let (angle, rate, acceleration, scale) = if args.radians {
@@ -203,6 +329,106 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Whether `table` is a run of a spatial arm: the model is spatial, or there is no model and
+/// the CSV has a `hand_z` column. A planar model with a `hand_z` column is an error.
+fn spatial_run(table: &Table, model: Option<&AnyModel>, csv: &Path) -> Result<bool, Failure> {
+    let has_z = table.column("hand_z").is_some();
+    match model {
+        Some(AnyModel::Spatial(_)) => Ok(true),
+        Some(AnyModel::Planar(m)) if has_z => Err(Failure::input(format!(
+            "{}: the CSV has a hand_z column (a run of a spatial arm), but the model `{}` is \
+             planar; give the spatial model with --model",
+            csv.display(),
+            m.name
+        ))),
+        Some(AnyModel::Planar(_)) => Ok(false),
+        None => Ok(has_z),
+    }
+}
+
+/// The hand path (hand_x, hand_y, hand_z, else the model's tip) and the postures of
+/// `--posture`, in the views of `--view` (default: all four).
+fn spatial_hand_figure(
+    args: &PlotCommand,
+    table: &Table,
+    model: Option<&SpatialModel>,
+    title: String,
+    size: Option<(u32, u32)>,
+) -> Result<XyPlot, Failure> {
+    let csv = args.input.display();
+    let frames = match model {
+        Some(m) => Some(spatial_frames(table, m, &args.input)?),
+        None => None,
+    };
+    let columns = ["hand_x", "hand_y", "hand_z"].map(|c| table.column(c));
+    let hand: Vec<[f64; 3]> = match (columns, &frames) {
+        ([Some(x), Some(y), Some(z)], _) => (0..x.len()).map(|r| [x[r], y[r], z[r]]).collect(),
+        (_, Some(frames)) => frames
+            .iter()
+            .map(|f| f.points[f.points.len() - 1])
+            .collect(),
+        _ => {
+            return Err(Failure::input(format!(
+                "{csv}: --kind hand needs the columns hand_x, hand_y and hand_z (written by \
+                 simulate), or the joint angles and a model (--model, or the model file beside \
+                 the CSV)"
+            )));
+        }
+    };
+    let mut paths = vec![SpatialPath::new("hand", hand).with_end_markers()];
+    if let Some(text) = &args.posture {
+        let Some(frames) = &frames else {
+            return Err(Failure::input(format!(
+                "--posture: {csv} has no model to place the joints (give --model, or keep the \
+                 model file {} beside the CSV)",
+                sidecar::path_for(&args.input).display()
+            )));
+        };
+        let times = units::list("--posture", text, Quantity::Time)
+            .map_err(|e| Failure::input(e.to_string()))?;
+        let t = table.t();
+        let (t0, t1) = (t[0], t[t.len() - 1]);
+        for time in times {
+            if !(t0 - 1e-9..=t1 + 1e-9).contains(&time) {
+                return Err(Failure::input(format!(
+                    "--posture: {} s is outside the run ({} … {} s)",
+                    units::time(time),
+                    units::time(t0),
+                    units::time(t1)
+                )));
+            }
+            let row = nearest_row(t, time);
+            paths.push(
+                SpatialPath::new(
+                    format!("t = {} s", units::time(t[row])),
+                    frames[row].points.clone(),
+                )
+                .with_point_markers(),
+            );
+        }
+    }
+    let views = args.view.unwrap_or(ViewArg::All).views();
+    let mut figure = XyPlot::views(title, &views, &paths, Some([0.0; 3]));
+    if let Some((w, h)) = size {
+        figure = figure.size(w, h);
+    } else if views.len() > 1 {
+        figure = figure.size(1000, 1000);
+    } else {
+        figure = figure.size(640, 600);
+    }
+    Ok(figure)
+}
+
+/// The row of the sorted times `t` nearest to `time`.
+fn nearest_row(t: &[f64], time: f64) -> usize {
+    let after = t.partition_point(|&x| x < time).min(t.len() - 1);
+    if after > 0 && (time - t[after - 1]) <= (t[after] - time) {
+        after - 1
+    } else {
+        after
+    }
+}
+
 /// Options of `armdyn animate`.
 #[derive(Args, Debug, Clone)]
 pub struct AnimateCommand {
@@ -230,6 +456,11 @@ pub struct AnimateCommand {
     /// Do not write the time in the corner.
     #[arg(long)]
     pub no_time: bool,
+    /// A spatial arm's projection (default: iso); all draws the four views in a 2 × 2 layout
+    /// (give it room, e.g. --size 900x800). A planar arm is drawn in its own plane; --view on
+    /// it is an error.
+    #[arg(long, value_enum, value_name = "VIEW")]
+    pub view: Option<ViewArg>,
 }
 
 struct Frames {
@@ -282,21 +513,32 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         .require("q1")
         .map_err(|e| Failure::input(format!("{e} (animate needs the joint angles)")))?;
     let n = table.joints();
+    let has_z = table.column("hand_z").is_some();
     let model_arg = match (&args.model, sidecar::find(&args.input)) {
         (Some(m), _) => m.clone(),
         (None, Some(path)) => path.display().to_string(),
         (None, None) => {
-            let matching: Vec<&str> = shipped::SHIPPED
-                .iter()
-                .filter(|s| s.model().is_ok_and(|m| m.dof() == n))
-                .map(|s| s.name)
-                .collect();
+            // A run with hand_z is of a spatial arm: look among the spatial shipped models.
+            let matching: Vec<&str> = if has_z {
+                shipped::SPATIAL
+                    .iter()
+                    .filter(|s| s.spatial_model().is_ok_and(|m| m.dof() == n))
+                    .map(|s| s.name)
+                    .collect()
+            } else {
+                shipped::SHIPPED
+                    .iter()
+                    .filter(|s| s.model().is_ok_and(|m| m.dof() == n))
+                    .map(|s| s.name)
+                    .collect()
+            };
             match matching.as_slice() {
                 [one] => one.to_string(),
                 [] => {
                     return Err(Failure::input(format!(
-                        "{}: no shipped model has {n} joints; give --model MODEL (a model file)",
-                        args.input.display()
+                        "{}: no shipped {}model has {n} joints; give --model MODEL (a model file)",
+                        args.input.display(),
+                        if has_z { "spatial " } else { "" }
                     )));
                 }
                 several => {
@@ -315,7 +557,6 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
             }
         }
     };
-    let model = shipped::load(&model_arg)?;
     let options = AnimationOptions {
         fps,
         width,
@@ -323,6 +564,36 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         trace: !args.no_trace,
         time_stamp: !args.no_time,
         ..AnimationOptions::default()
+    };
+    let any = shipped::load_any(&model_arg)?;
+    if !spatial_run(&table, Some(&any), &args.input)? && args.view.is_some() {
+        let name = match &any {
+            AnyModel::Planar(m) => Some(m.name.as_str()),
+            AnyModel::Spatial(_) => None,
+        };
+        return Err(planar_refuses("--view", &args.input, name));
+    }
+    let model = match any {
+        AnyModel::Planar(model) => model,
+        AnyModel::Spatial(model) => {
+            let frames = spatial_frames(&table, &model, &args.input)?;
+            let views = args.view.unwrap_or(ViewArg::Iso).views();
+            let animation = Animation::spatial(&frames, &views, options)
+                .map_err(|e| Failure::input(format!("{}: {e}", args.output.display())))?;
+            output::write_via_path(&args.output, |p| animation.save(p))?;
+            rows::note(&format!(
+                "wrote {} ({} frames at {fps} fps, {width}x{height}, {} of spatial model `{}`)",
+                args.output.display(),
+                animation.frame_count(),
+                views
+                    .iter()
+                    .map(|v| v.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                model.name
+            ));
+            return Ok(());
+        }
     };
     let origin = arms::origin(&model_arg);
     let frames = arms::with_arm(

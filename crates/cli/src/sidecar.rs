@@ -2,7 +2,9 @@
 //!
 //! `simulate`, `plan`, `track`, `inverse` and `optimize -o run.csv` also write
 //! `run.csv.model.toml`: the model file (every value written out) of the arm that moved, so
-//! that `plot` and `animate` know the arm without `--model`. The CSV itself stays plain (a
+//! that `plot` and `animate` know the arm without `--model`. A spatial chain is written as a
+//! `[[joints]]` file (also when it came from a DH table or a URDF file), checked to read back to
+//! the same model before it is written. The CSV itself stays plain (a
 //! header and numbers), readable by pandas' `read_csv` and NumPy's `genfromtxt` with their
 //! default options. The sidecar is written to a temporary file in the same directory and
 //! renamed, so a reader never sees half of it.
@@ -10,7 +12,7 @@
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
-use armdyn_model::Model;
+use armdyn_model::{Model, SpatialModel};
 
 use crate::failure::Failure;
 
@@ -27,19 +29,55 @@ pub fn find(csv: &Path) -> Option<PathBuf> {
     path.is_file().then_some(path)
 }
 
+/// A model that can be written as a sidecar: planar (`[[links]]`) or spatial (`[[joints]]`).
+pub trait SidecarModel {
+    /// The model file's text.
+    ///
+    /// # Errors
+    /// An internal error if the text would not read back to the same model.
+    fn model_file(&self) -> Result<String, Failure>;
+}
+
+impl SidecarModel for Model {
+    fn model_file(&self) -> Result<String, Failure> {
+        Ok(self.to_toml_string())
+    }
+}
+
+impl SidecarModel for SpatialModel {
+    fn model_file(&self) -> Result<String, Failure> {
+        let text = self.to_toml_string();
+        match SpatialModel::from_toml_str(&text, "sidecar.toml") {
+            Ok(back) if back == *self => Ok(text),
+            Ok(_) => Err(Failure::failed(format!(
+                "internal error: the model file of `{}` reads back to another model",
+                self.name
+            ))),
+            Err(e) => Err(Failure::failed(format!(
+                "internal error: the model file of `{}` does not read back: {e}",
+                self.name
+            ))),
+        }
+    }
+}
+
 /// Writes the sidecar of `csv` holding `model`, atomically (temporary file, then rename).
 ///
 /// # Errors
 /// A failure naming the sidecar when it cannot be written.
-pub fn write(csv: &Path, model: &Model, command: &str) -> Result<(), Failure> {
+pub fn write<M: SidecarModel + ?Sized>(
+    csv: &Path,
+    model: &M,
+    command: &str,
+) -> Result<(), Failure> {
+    let body = model.model_file()?;
     let path = path_for(csv);
     let file_name = csv
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let text = format!(
         "# The model of {file_name}, written by `armdyn {command}`: `armdyn plot` and \
-         `armdyn animate` read it\n# when they are given {file_name} without --model.\n{}",
-        model.to_toml_string()
+         `armdyn animate` read it\n# when they are given {file_name} without --model.\n{body}"
     );
     let mut temporary = path.as_os_str().to_owned();
     temporary.push(format!(".{}.tmp", std::process::id()));
@@ -65,9 +103,9 @@ pub fn stamp(path: Option<&Path>) -> Stamp {
 /// After a run that asked to write `output`, whose [`Stamp`] was `before` the run: writes the
 /// sidecar when this run wrote the CSV (also a failed run that wrote the rows before its
 /// failure), and passes the run's result on.
-pub fn record<T>(
+pub fn record<T, M: SidecarModel + ?Sized>(
     output: Option<&Path>,
-    model: &Model,
+    model: &M,
     command: &str,
     before: Stamp,
     result: Result<T, Failure>,
@@ -107,5 +145,41 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 2, "{names:?}");
+    }
+
+    #[test]
+    fn spatial_sidecars_read_back_equal_for_every_source() {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("run.csv");
+        std::fs::write(&csv, "t,q1\n0,0\n").unwrap();
+        // Shipped [[joints]] and DH models, and URDF imports (fixed frames, a tool tip).
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../model/tests/data");
+        let urdf = |file: &str, tip: Option<&str>| {
+            let selection = armdyn_model::urdf::Selection {
+                root: None,
+                tip: tip.map(str::to_string),
+            };
+            armdyn_model::urdf::import_file(Path::new(&format!("{data}/{file}")), &selection)
+                .unwrap()
+                .model
+        };
+        let mut models: Vec<SpatialModel> = ["human_arm", "scara", "puma560", "ur5"]
+            .iter()
+            .map(|name| crate::shipped::find(name).unwrap().spatial_model().unwrap())
+            .collect();
+        models.push(urdf("ur5.urdf", Some("tool0")));
+        models.push(urdf("scara.urdf", None));
+        models.push(urdf("panda.urdf", Some("panda_hand_tcp")));
+        for model in models {
+            let arg = model.name.clone();
+            write(&csv, &model, "simulate").unwrap();
+            let text = std::fs::read_to_string(path_for(&csv)).unwrap();
+            assert!(text.contains("[[joints]]"), "{arg}");
+            let back = match armdyn_model::AnyModel::from_file(&path_for(&csv)).unwrap() {
+                armdyn_model::AnyModel::Spatial(m) => m,
+                other => panic!("{arg}: read back as {other:?}"),
+            };
+            assert_eq!(back, model, "{arg}");
+        }
     }
 }

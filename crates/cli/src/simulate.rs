@@ -233,12 +233,15 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     }
     output::check("-o", args.output.as_deref(), &[])?;
     let origin = arms::origin(&args.model);
-    let model = match shipped::load_any(&args.model)? {
-        AnyModel::Planar(model) => model,
-        AnyModel::Spatial(model) => return arms::with_spatial_arm(&model, &origin, args),
-    };
     let output = args.output.clone();
     let before = crate::sidecar::stamp(output.as_deref());
+    let model = match shipped::load_any(&args.model)? {
+        AnyModel::Planar(model) => model,
+        AnyModel::Spatial(model) => {
+            let result = arms::with_spatial_arm(&model, &origin, args);
+            return crate::sidecar::record(output.as_deref(), &model, "simulate", before, result);
+        }
+    };
     let result = arms::with_arm(&model, &origin, args);
     crate::sidecar::record(output.as_deref(), &model, "simulate", before, result)
 }

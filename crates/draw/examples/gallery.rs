@@ -6,7 +6,8 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use armdyn_draw::{
-    Animation, AnimationOptions, ArmFrame, Panel, TimeSeriesPlot, XyPanel, XyPath, XyPlot,
+    Animation, AnimationOptions, ArmFrame, Panel, SpatialFrame, SpatialPath, TimeSeriesPlot, View,
+    XyPanel, XyPath, XyPlot,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -87,5 +88,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     animation
         .render_frame(animation.frame_count() / 2)?
         .save_png(out.join("frame.png"))?;
+
+    // The same swing in 3-D: the arm's plane turns about z while it swings.
+    let spatial: Vec<SpatialFrame> = frames
+        .iter()
+        .map(|f| {
+            let (c, s) = ((0.5 * f.time).cos(), (0.5 * f.time).sin());
+            let points: Vec<[f64; 3]> = f.points.iter().map(|&(x, y)| [c * x, s * x, y]).collect();
+            SpatialFrame::new(f.time, points)
+        })
+        .collect();
+    let options = AnimationOptions {
+        width: 900,
+        height: 800,
+        ..AnimationOptions::default()
+    };
+    let views = Animation::spatial(&spatial, &View::ALL, options)?;
+    views.save(out.join("arm3d.gif"))?;
+    views.save(out.join("arm3d.svg"))?;
+    views
+        .render_frame(views.frame_count() - 1)?
+        .save_png(out.join("frame3d.png"))?;
+    let hand: Vec<[f64; 3]> = spatial.iter().map(|f| f.points[2]).collect();
+    let posture = spatial[spatial.len() / 2].points.clone();
+    XyPlot::views(
+        "hand path in 3-D",
+        &View::ALL,
+        &[
+            SpatialPath::new("hand", hand).with_end_markers(),
+            SpatialPath::new("posture", posture).with_point_markers(),
+        ],
+        Some([0.0; 3]),
+    )
+    .size(1000, 1000)
+    .save(out.join("views.png"))?;
     Ok(())
 }
