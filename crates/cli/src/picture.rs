@@ -438,7 +438,7 @@ pub struct AnimateCommand {
     /// The model whose joints the angles move (a file or a shipped name). Default: the model
     /// file beside the CSV (`run.csv.model.toml`, written by simulate, plan, track, inverse and
     /// optimize with -o), else the only shipped model with the CSV's number of joints
-    /// (one_link for 1, three_link for 3).
+    /// (one_link for 1, three_link for 3; for a CSV with hand_z, the only spatial one).
     #[arg(long, value_name = "MODEL")]
     pub model: Option<String>,
     /// The animation: .gif or .svg (animated with SMIL), by the extension.
