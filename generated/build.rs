@@ -1,12 +1,15 @@
-//! Derives every planar model in `models/` (and the test chains in `generated/chains/`) and
-//! writes its generated module, formatted, to `OUT_DIR`; spatial models are skipped.
+//! Derives every model in `models/` (and the test chains in `generated/chains/`) and writes its
+//! generated module, formatted, to `OUT_DIR`: planar arms through the canonical Lagrangian
+//! derivation (Symbolica), spatial chains (`[[joints]]` and DH files, and the Panda's URDF)
+//! through the structured Newton–Euler engine of `armdyn-spatial`.
 
 use std::path::{Path, PathBuf};
 
 use std::fmt::Write as _;
 
 use armdyn_codegen::{
-    FUNCTIONS, Options, ParamsMode, generate_with_report, module_source, type_name_for,
+    FUNCTIONS, Options, ParamsMode, generate_with_report, module_source, spatial_module_source,
+    type_name_for,
 };
 use quote::quote;
 
@@ -38,6 +41,41 @@ fn main() {
         std::fs::write(out.join(format!("{stem}.second.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.second.rs: {e}"));
     }
+    // The Panda from its URDF, base to the tool centre point (the hand merged into link 7).
+    let urdf = manifest.join("../crates/model/tests/data/panda.urdf");
+    println!("cargo:rerun-if-changed={}", urdf.display());
+    let selection = armdyn_model::urdf::Selection {
+        root: None,
+        tip: Some("panda_hand_tcp".into()),
+    };
+    let panda = armdyn_model::urdf::import_file(&urdf, &selection)
+        .unwrap_or_else(|e| panic!("{}: {e}", urdf.display()))
+        .model;
+    let source = generate_spatial(
+        &panda,
+        "panda",
+        "crates/model/tests/data/panda.urdf (tip `panda_hand_tcp`)",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out.join("panda.rs"), source)
+        .unwrap_or_else(|e| panic!("cannot write panda.rs: {e}"));
+    // Second derivations of the spatial chains too, for the same test.
+    for stem in ["human_arm", "scara", "puma560", "ur5"] {
+        let path = models.join(format!("{stem}.toml"));
+        let model = armdyn_model::SpatialModel::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let source = generate_spatial(&model, stem, &format!("models/{stem}.toml"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(out.join(format!("{stem}.second.rs")), source)
+            .unwrap_or_else(|e| panic!("cannot write {stem}.second.rs: {e}"));
+    }
+    let source = generate_spatial(
+        &panda,
+        "panda",
+        "crates/model/tests/data/panda.urdf (tip `panda_hand_tcp`)",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out.join("panda.second.rs"), source)
+        .unwrap_or_else(|e| panic!("cannot write panda.second.rs: {e}"));
     std::fs::write(out.join("op_counts.md"), report)
         .unwrap_or_else(|e| panic!("cannot write op_counts.md: {e}"));
 }
@@ -56,11 +94,13 @@ fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String
     for stem in &stems {
         let path = models.join(format!("{stem}.toml"));
         println!("cargo:rerun-if-changed={}", path.display());
-        // Spatial chains (`[[joints]]`, DH tables) are not generated here.
-        if matches!(
-            armdyn_model::AnyModel::from_file(&path),
-            Ok(armdyn_model::AnyModel::Spatial(_))
-        ) {
+        // Spatial chains (`[[joints]]`, DH tables): the structured engine.
+        if let Ok(armdyn_model::AnyModel::Spatial(model)) = armdyn_model::AnyModel::from_file(&path)
+        {
+            let source = generate_spatial(&model, stem, &format!("{source_dir}/{stem}.toml"))
+                .unwrap_or_else(|e| panic!("{e}"));
+            std::fs::write(out.join(format!("{stem}.rs")), source)
+                .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
             continue;
         }
         let (source, constants) =
@@ -112,4 +152,24 @@ fn generate(
         module_source(&dynamics, &options)?,
         module_source(&dynamics, &constants)?,
     ))
+}
+
+/// The module of a spatial chain: `armdyn_spatial::derive` with the default options (every
+/// nonzero inertial value a parameter field), then the spatial generator.
+fn generate_spatial(
+    model: &armdyn_model::SpatialModel,
+    stem: &str,
+    source: &str,
+) -> Result<String, String> {
+    let dynamics = armdyn_spatial::derive(model, &armdyn_spatial::Options::default())
+        .map_err(|e| format!("{source}: {e}"))?;
+    let options = Options {
+        type_name: type_name_for(stem),
+        vis: quote!(pub),
+        attrs: quote!(),
+        runtime: quote!(::armdyn_runtime),
+        params: ParamsMode::Fields,
+        source: source.to_string(),
+    };
+    spatial_module_source(&dynamics, &options)
 }

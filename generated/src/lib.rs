@@ -86,13 +86,56 @@ pub mod chains {
     pub use chain10::Chain10;
 }
 
+/// The shipped spatial chains (`models/`), the Panda (its URDF, base to the tool centre point)
+/// and test chains with prismatic joints and general axes (`generated/chains/spatial*.toml`),
+/// generated from `armdyn-spatial`'s structured Newton–Euler equations. Each arm implements
+/// `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose`, and has every quantity as an
+/// inherent method too.
+pub mod spatial {
+    /// A human arm: three-axis shoulder and elbow (`models/human_arm.toml`).
+    pub mod human_arm {
+        include!(concat!(env!("OUT_DIR"), "/human_arm.rs"));
+    }
+    /// A SCARA (RRPR) from the Cobra 600 DH table (`models/scara.toml`).
+    pub mod scara {
+        include!(concat!(env!("OUT_DIR"), "/scara.rs"));
+    }
+    /// The PUMA 560 (`models/puma560.toml`).
+    pub mod puma560 {
+        include!(concat!(env!("OUT_DIR"), "/puma560.rs"));
+    }
+    /// The UR5 (`models/ur5.toml`).
+    pub mod ur5 {
+        include!(concat!(env!("OUT_DIR"), "/ur5.rs"));
+    }
+    /// The Franka Emika Panda (`crates/model/tests/data/panda.urdf`, to `panda_hand_tcp`).
+    pub mod panda {
+        include!(concat!(env!("OUT_DIR"), "/panda.rs"));
+    }
+    /// A test chain RPR with general axes (`generated/chains/spatial3.toml`).
+    pub mod spatial3 {
+        include!(concat!(env!("OUT_DIR"), "/spatial3.rs"));
+    }
+    /// A test chain RPRRP with a merged fixed joint (`generated/chains/spatial5.toml`).
+    pub mod spatial5 {
+        include!(concat!(env!("OUT_DIR"), "/spatial5.rs"));
+    }
+    pub use human_arm::{HumanArm, HumanArmParams};
+    pub use panda::{Panda, PandaParams};
+    pub use puma560::{Puma560, Puma560Params};
+    pub use scara::{Scara, ScaraParams};
+    pub use spatial3::{Spatial3, Spatial3Params};
+    pub use spatial5::{Spatial5, Spatial5Params};
+    pub use ur5::{Ur5, Ur5Params};
+}
+
 /// Operation counts of every generated function of every model, as a Markdown table whose
 /// cells read `adds/multiplies/sin-cos`.
 pub const OP_COUNTS: &str = include_str!(concat!(env!("OUT_DIR"), "/op_counts.md"));
 
-/// The generated source of every shipped model, as `(file stem, source)`, for the freshness
-/// test and for review.
-pub const SOURCES: [(&str, &str); 4] = [
+/// The generated source of every shipped model (planar, spatial, and the Panda), as
+/// `(file stem, source)`, for the freshness test and for review.
+pub const SOURCES: [(&str, &str); 9] = [
     (
         "double_pendulum",
         include_str!(concat!(env!("OUT_DIR"), "/double_pendulum.rs")),
@@ -109,4 +152,15 @@ pub const SOURCES: [(&str, &str); 4] = [
         "two_link",
         include_str!(concat!(env!("OUT_DIR"), "/two_link.rs")),
     ),
+    (
+        "human_arm",
+        include_str!(concat!(env!("OUT_DIR"), "/human_arm.rs")),
+    ),
+    ("scara", include_str!(concat!(env!("OUT_DIR"), "/scara.rs"))),
+    (
+        "puma560",
+        include_str!(concat!(env!("OUT_DIR"), "/puma560.rs")),
+    ),
+    ("ur5", include_str!(concat!(env!("OUT_DIR"), "/ur5.rs"))),
+    ("panda", include_str!(concat!(env!("OUT_DIR"), "/panda.rs"))),
 ];

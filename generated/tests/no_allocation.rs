@@ -1,6 +1,7 @@
 //! Every method of `ArmDynamics` (and of `ArmDerivatives` where generated: up to six joints) on
-//! every generated arm — the shipped models and the chains of 2 to 10 links — runs without a
-//! heap allocation, and so does a simulation loop on each.
+//! every generated arm — the shipped models and the chains of 2 to 10 links, and the spatial
+//! arms with their `HandKinematics<…, 3>` and `TipPose` — runs without a heap allocation, and so
+//! does a simulation loop on each.
 //!
 //! A counting global allocator counts the allocations of the calling thread only, so the test
 //! harness's own threads do not disturb the count.
@@ -10,9 +11,10 @@ use std::cell::Cell;
 use std::hint::black_box;
 
 use armdyn_generated::chains::*;
+use armdyn_generated::spatial::{HumanArm, Panda, Puma560, Scara, Spatial3, Spatial5, Ur5};
 use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm, Uno1989};
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ArmDerivatives, PlanarArm};
+use armdyn_runtime::{ArmDerivatives, PlanarArm, SpatialArm};
 
 struct CountingAllocator;
 
@@ -100,6 +102,42 @@ fn exercise<A: PlanarArm<f64, N>, const N: usize>(arm: &A) {
     black_box((q, qd));
 }
 
+/// Every method of a spatial arm (dynamics, 3-D kinematics, tip pose) once, on good and bad
+/// (NaN) input, then 100 semi-implicit Euler steps.
+fn exercise_spatial<A: SpatialArm<f64, N>, const N: usize>(arm: &A) {
+    let [q, qd, qdd] = state::<N>().map(black_box);
+    black_box(arm.mass_matrix(&q));
+    black_box(arm.coriolis(&q, &qd));
+    black_box(arm.coriolis_matrix(&q, &qd));
+    black_box(arm.gravity(&q));
+    black_box(arm.damping(&qd));
+    black_box(arm.kinetic_energy(&q, &qd));
+    black_box(arm.potential_energy(&q));
+    black_box(arm.total_energy(&q, &qd));
+    black_box(arm.hand_position(&q));
+    black_box(arm.hand_jacobian(&q));
+    black_box(arm.hand_jacobian_dot(&q, &qd));
+    black_box(arm.com_positions(&q));
+    black_box(arm.joint_positions(&q));
+    black_box(arm.tip_pose(&q));
+    black_box(arm.tip_jacobian(&q));
+    black_box(arm.tip_jacobian_dot(&q, &qd));
+    black_box(arm.bias_forces(&q, &qd));
+    let tau = black_box(arm.inverse_dynamics(&q, &qd, &qdd));
+    black_box(arm.forward_dynamics(&q, &qd, &tau));
+    black_box(arm.try_forward_dynamics(&q, &qd, &tau)).expect("a regular state");
+    let mut nan = q;
+    nan[0] = f64::NAN;
+    black_box(arm.forward_dynamics(&nan, &qd, &tau));
+    assert!(black_box(arm.try_forward_dynamics(&nan, &qd, &tau)).is_err());
+    let (mut q, mut qd) = (q, qd);
+    for _ in 0..100 {
+        qd += arm.forward_dynamics(&q, &qd, &tau) * 1e-3;
+        q += qd * 1e-3;
+    }
+    black_box((q, qd));
+}
+
 /// Both methods of `ArmDerivatives`, on good and bad (NaN) input.
 fn exercise_derivatives<A: ArmDerivatives<f64, N>, const N: usize>(arm: &A) {
     let [q, qd, qdd] = state::<N>().map(black_box);
@@ -151,6 +189,12 @@ fn no_generated_method_allocates() {
         Uno1989
     );
     derivatives!(Chain2, Chain3, Chain4, Chain5, Chain6);
+    macro_rules! spatial {
+        ($($arm:ident),*) => {
+            $(assert_no_allocation(stringify!($arm), || exercise_spatial(&$arm::default()));)*
+        };
+    }
+    spatial!(HumanArm, Scara, Puma560, Ur5, Panda, Spatial3, Spatial5);
     let with = models_with_derivatives();
     assert_eq!(
         with.len(),

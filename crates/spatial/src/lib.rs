@@ -197,10 +197,19 @@ pub enum Quantity {
     Jacobian,
     /// Its time derivative `J̇(q, q̇)`.
     JacobianDot,
+    /// The bias forces `C + G + D = τ(q, q̇, 0)` (one RNEA pass without accelerations).
+    Bias,
+    /// The centre of mass of every link in the base frame, n×3 row-major (a row per link).
+    ComPositions,
+    /// The origins of joint frames 2…n in the base frame, then the tip position, n×3
+    /// row-major (where each link's distal end is).
+    JointPositions,
 }
 
 impl Quantity {
-    /// Every quantity, in the order of the printers.
+    /// Every printed quantity, in the order of the printers ([`Quantity::Bias`],
+    /// [`Quantity::ComPositions`] and [`Quantity::JointPositions`], which only generated code
+    /// uses, are left out).
     pub const ALL: [Quantity; 12] = [
         Quantity::M,
         Quantity::C,
@@ -231,6 +240,9 @@ impl Quantity {
             Quantity::TipRotation => "tip_rotation",
             Quantity::Jacobian => "J",
             Quantity::JacobianDot => "Jdot",
+            Quantity::Bias => "bias",
+            Quantity::ComPositions => "com_positions",
+            Quantity::JointPositions => "joint_positions",
         }
     }
 
@@ -238,7 +250,8 @@ impl Quantity {
     pub fn shape(self, n: usize) -> (usize, usize) {
         match self {
             Quantity::M | Quantity::Christoffel => (n, n),
-            Quantity::C | Quantity::G | Quantity::D | Quantity::Tau => (n, 1),
+            Quantity::C | Quantity::G | Quantity::D | Quantity::Tau | Quantity::Bias => (n, 1),
+            Quantity::ComPositions | Quantity::JointPositions => (n, 3),
             Quantity::T | Quantity::U => (1, 1),
             Quantity::TipPosition => (3, 1),
             Quantity::TipRotation => (3, 3),
@@ -536,6 +549,8 @@ struct Body {
     h: V3,
     /// Inertia about the link origin `J = I + m(|c|² E − c cᵀ)`, symmetric.
     j: M3,
+    /// The centre of mass `c` in the link frame.
+    c: V3,
     damping: Id,
 }
 
@@ -870,6 +885,7 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
             mass,
             h,
             j,
+            c: [c[0], c[1], c[2]],
             damping,
         });
     }
@@ -999,9 +1015,38 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
     let seeds: HashMap<Id, Id> = b.q.iter().copied().zip(qd.iter().copied()).collect();
     let jac_dot = b.g.derivatives(&jac, &seeds);
 
+    // What only generated code uses, built last so that the printed outputs' nodes keep
+    // their numbers: the bias forces, the COM positions `oᵢ + Rᵢ cᵢ` and the joint positions
+    // `oᵢ + Rᵢ tᵢ₊₁` (joint frame i + 1 at any qᵢ₊₁), then the tip.
+    let bias: Vec<Id> = b
+        .rnea(&locals, &qd, &zeros, true)
+        .into_iter()
+        .zip(&d)
+        .map(|(t, d)| b.g.add(t, *d))
+        .collect();
+    let mut coms = Vec::with_capacity(3 * n);
+    let mut joint_positions = Vec::with_capacity(3 * n);
+    for (i, (r, o)) in poses.iter().enumerate() {
+        let c = b.bodies[i].c;
+        let rc = b.la().mv(r, c);
+        coms.extend(b.la().add(*o, rc));
+        let next = match b.bodies.get(i + 1) {
+            Some(next) => {
+                let t = next.t;
+                let rt = b.la().mv(r, t);
+                b.la().add(*o, rt)
+            }
+            None => pt,
+        };
+        joint_positions.extend(next);
+    }
+
     if b.g.has_non_finite() {
         return Err(Error::Overflow);
     }
+    outputs.insert(Quantity::Bias, bias);
+    outputs.insert(Quantity::ComPositions, coms);
+    outputs.insert(Quantity::JointPositions, joint_positions);
     outputs.insert(Quantity::M, m);
     outputs.insert(Quantity::C, c);
     outputs.insert(Quantity::G, gvec);

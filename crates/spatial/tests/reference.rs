@@ -258,6 +258,32 @@ fn against_reference<const N: usize>(
         &dm(&chain.tip_jacobian_dot(&sq, &sqd)),
         REL,
     );
+    // The outputs only generated code uses: bias forces, COM and joint positions.
+    let values = d.symbol_values(params, q, qd, qdd).unwrap();
+    let of = |quantity: Quantity| {
+        let v = d.graph().eval(d.nodes(quantity), &values).unwrap();
+        let (r, c) = quantity.shape(N);
+        DMatrix::from_row_slice(r, c, &v)
+    };
+    close(
+        "bias",
+        &of(Quantity::Bias),
+        &dm(&chain.bias_forces(&sq, &sqd)),
+        REL,
+    );
+    let points = |p: [Vector3<f64>; N]| DMatrix::from_fn(N, 3, |i, k| p[i][k]);
+    close(
+        "COM positions",
+        &of(Quantity::ComPositions),
+        &points(HandKinematics::com_positions(chain, &sq)),
+        REL,
+    );
+    close(
+        "joint positions",
+        &of(Quantity::JointPositions),
+        &points(chain.joint_positions(&sq)),
+        REL,
+    );
     // τ = M q̈ + C + G + D, the one-pass RNEA against the split terms.
     let split = &e.m * DVector::from_column_slice(qdd) + &e.c + &e.g + &e.d;
     close("τ = M q̈ + C + G + D", &dv(&e.tau), &dv(&split), REL);

@@ -1,0 +1,802 @@
+//! Generated code for spatial chains: from the structured equations of `armdyn-spatial` (a
+//! hash-consed straight-line graph, see `armdyn_expr`) to generic Rust implementing
+//! `ArmDynamics<T, N>`, `HandKinematics<T, N, 3>` and `TipPose<T, N>`.
+//!
+//! Each function is the program of its outputs in the graph's topological order: a node that
+//! the function uses twice or more (a shared intermediate of the recursion, an entry of `M`
+//! and its mirror) is one `let x_k = …;`, a node used once is written where it is used, with
+//! parentheses wherever the graph's order of operations needs them, so the code performs
+//! exactly the graph's operations in the graph's order. Every sine and cosine of a joint angle
+//! is computed once per function (`let (s_j, c_j) = q[j].sin_cos();`), constants are exact
+//! `f64` literals (the shortest text that reads back to the same number), and the structural
+//! zeros the graph already dropped cost nothing. Locals are `s_j`, `c_j`, `x_k`; model names
+//! never become identifiers but as the parameter struct's field names, which are the
+//! derivation's ASCII names (`g`, `m1`, `c1x`, `I1xx`, `b1`, …).
+
+use std::collections::{BTreeMap, HashMap};
+
+use armdyn_model::JointType;
+use armdyn_spatial::armdyn_expr::{Graph, Id, Node};
+use armdyn_spatial::{ParameterKind, Quantity, SpatialDynamics};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::{Options, ParamsMode};
+
+/// How tightly an emitted expression binds, for parentheses.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Sum,
+    Product,
+    Unary,
+    Atom,
+}
+
+#[derive(Clone)]
+struct Expr {
+    tokens: TokenStream,
+    prec: Prec,
+    /// For an inlined negation `−a`: `a`, so that `x + (−a)` is written `x − a`.
+    negated: Option<Box<Expr>>,
+}
+
+impl Expr {
+    fn atom(tokens: TokenStream) -> Expr {
+        Expr {
+            tokens,
+            prec: Prec::Atom,
+            negated: None,
+        }
+    }
+
+    /// The tokens, parenthesized unless the expression binds at least as tightly as `min`.
+    fn at(&self, min: Prec) -> TokenStream {
+        let t = &self.tokens;
+        if self.prec >= min {
+            quote!(#t)
+        } else {
+            quote!((#t))
+        }
+    }
+}
+
+/// The body of one function: its statements and the expressions of its outputs.
+struct Body {
+    stmts: TokenStream,
+    outputs: Vec<TokenStream>,
+}
+
+struct Emitter<'a> {
+    d: &'a SpatialDynamics,
+    mode: ParamsMode,
+    runtime: &'a TokenStream,
+}
+
+impl Emitter<'_> {
+    /// The number `x` in `T` (a negative one as the negation of its magnitude, which is exact).
+    fn literal(&self, x: f64) -> Expr {
+        let rt = self.runtime;
+        let lit = Literal::f64_suffixed(x.abs());
+        let magnitude = Expr::atom(quote!(#rt::nalgebra::convert::<f64, T>(#lit)));
+        if x.is_sign_negative() && x != 0.0 {
+            let t = &magnitude.tokens;
+            Expr {
+                tokens: quote!(-#t),
+                prec: Prec::Unary,
+                negated: Some(Box::new(magnitude)),
+            }
+        } else {
+            magnitude
+        }
+    }
+
+    /// A symbol: a parameter (`p.m1`, or its value with constants), `q[j]`, `qd[j]`, `qdd[j]`.
+    fn symbol(&self, k: usize) -> Expr {
+        let params = self.d.parameters();
+        if let Some(p) = params.get(k) {
+            return match self.mode {
+                ParamsMode::Fields => {
+                    let f = Ident::new(&p.name, Span::call_site());
+                    Expr::atom(quote!(p.#f))
+                }
+                ParamsMode::Constants => self.literal(p.value),
+            };
+        }
+        let n = self.d.dof();
+        let k = k - params.len();
+        let j = Literal::usize_unsuffixed(k % n);
+        Expr::atom(match k / n {
+            0 => quote!(q[#j]),
+            1 => quote!(qd[#j]),
+            _ => quote!(qdd[#j]),
+        })
+    }
+
+    /// The joint index `j` if `id` is the symbol `q[j]`.
+    fn joint_angle(&self, id: Id) -> Option<usize> {
+        let k = self.d.graph().as_symbol(id)?;
+        let first = self.d.parameters().len();
+        (first..first + self.d.dof())
+            .contains(&k)
+            .then(|| k - first)
+    }
+
+    /// The straight-line program computing `outputs`.
+    fn body(&self, outputs: &[Id]) -> Body {
+        let g: &Graph = self.d.graph();
+        let program = g.program(outputs);
+        let uses = g.uses(outputs);
+        // Sines and cosines of joint angles: computed once, up front, in joint order.
+        let mut trig: BTreeMap<usize, (bool, bool)> = BTreeMap::new();
+        for &id in &program {
+            match g.node(id) {
+                Node::Sin(a) if self.joint_angle(a).is_some() => {
+                    trig.entry(self.joint_angle(a).expect("checked"))
+                        .or_default()
+                        .0 = true;
+                }
+                Node::Cos(a) if self.joint_angle(a).is_some() => {
+                    trig.entry(self.joint_angle(a).expect("checked"))
+                        .or_default()
+                        .1 = true;
+                }
+                _ => {}
+            }
+        }
+        let mut stmts = TokenStream::new();
+        for (&j, &(sin, cos)) in &trig {
+            let (s, c) = (format_ident!("s_{}", j), format_ident!("c_{}", j));
+            let jl = Literal::usize_unsuffixed(j);
+            stmts.extend(match (sin, cos) {
+                (true, true) => quote!(let (#s, #c) = q[#jl].sin_cos();),
+                (true, false) => quote!(let #s = q[#jl].sin();),
+                _ => quote!(let #c = q[#jl].cos();),
+            });
+        }
+        let mut exprs: HashMap<Id, Expr> = HashMap::new();
+        let mut bound = 0usize;
+        for &id in &program {
+            let e = |x: Id| exprs[&x].clone();
+            let expr = match g.node(id) {
+                Node::Num(bits) => self.literal(f64::from_bits(bits)),
+                Node::Sym(k) => self.symbol(k as usize),
+                Node::Sin(a) | Node::Cos(a) if self.joint_angle(a).is_some() => {
+                    let j = self.joint_angle(a).expect("checked");
+                    let sine = matches!(g.node(id), Node::Sin(_));
+                    Expr::atom(if sine {
+                        let s = format_ident!("s_{}", j);
+                        quote!(#s)
+                    } else {
+                        let c = format_ident!("c_{}", j);
+                        quote!(#c)
+                    })
+                }
+                Node::Sin(a) => {
+                    let a = e(a).at(Prec::Atom);
+                    Expr::atom(quote!(#a.sin()))
+                }
+                Node::Cos(a) => {
+                    let a = e(a).at(Prec::Atom);
+                    Expr::atom(quote!(#a.cos()))
+                }
+                Node::Neg(a) => {
+                    let a = e(a);
+                    let inner = a.at(Prec::Unary);
+                    Expr {
+                        tokens: quote!(-#inner),
+                        prec: Prec::Unary,
+                        negated: Some(Box::new(a)),
+                    }
+                }
+                Node::Add(a, b) => {
+                    let (a, b) = (e(a), e(b));
+                    // a + (−b) = a − b and (−a) + b = b − a exactly in floating point.
+                    let tokens = match (&a.negated, &b.negated) {
+                        (_, Some(nb)) => {
+                            let (l, r) = (a.at(Prec::Sum), nb.at(Prec::Product));
+                            quote!(#l - #r)
+                        }
+                        (Some(na), None) => {
+                            let (l, r) = (b.at(Prec::Sum), na.at(Prec::Product));
+                            quote!(#l - #r)
+                        }
+                        (None, None) => {
+                            let (l, r) = (a.at(Prec::Sum), b.at(Prec::Product));
+                            quote!(#l + #r)
+                        }
+                    };
+                    Expr {
+                        tokens,
+                        prec: Prec::Sum,
+                        negated: None,
+                    }
+                }
+                Node::Mul(a, b) => {
+                    // Left-associative: only a right-hand product needs parentheses.
+                    let (l, r) = (e(a).at(Prec::Product), e(b).at(Prec::Unary));
+                    Expr {
+                        tokens: quote!(#l * #r),
+                        prec: Prec::Product,
+                        negated: None,
+                    }
+                }
+            };
+            let operation = match g.node(id) {
+                Node::Add(..) | Node::Mul(..) | Node::Neg(_) => true,
+                Node::Sin(a) | Node::Cos(a) => self.joint_angle(a).is_none(),
+                Node::Num(_) | Node::Sym(_) => false,
+            };
+            let expr = if operation && uses.get(&id).copied().unwrap_or(0) >= 2 {
+                let x = format_ident!("x_{}", bound);
+                bound += 1;
+                let t = &expr.tokens;
+                stmts.extend(quote!(let #x = #t;));
+                Expr::atom(quote!(#x))
+            } else {
+                expr
+            };
+            exprs.insert(id, expr);
+        }
+        Body {
+            stmts,
+            outputs: outputs.iter().map(|o| exprs[o].tokens.clone()).collect(),
+        }
+    }
+}
+
+/// One generated method: its name, doc, arguments, return type, outputs and how the outputs
+/// make the value.
+struct Function {
+    name: &'static str,
+    doc: String,
+    args: TokenStream,
+    ret: TokenStream,
+    outputs: Vec<Id>,
+    shape: Shape,
+}
+
+enum Shape {
+    Scalar,
+    Vector,
+    /// Rows × columns, the outputs row-major.
+    Matrix(usize, usize),
+    Point,
+    /// `N` points, three outputs each.
+    Points,
+    /// Position (3) then rotation (3×3 row-major).
+    Pose,
+}
+
+/// Which trait a generated method belongs to.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Trait {
+    Dynamics,
+    Kinematics,
+    Tip,
+}
+
+/// The generated functions with the trait they implement, in order.
+pub const SPATIAL_FUNCTIONS: [&str; 17] = [
+    "mass_matrix",
+    "coriolis",
+    "coriolis_matrix",
+    "gravity",
+    "damping",
+    "kinetic_energy",
+    "potential_energy",
+    "inverse_dynamics",
+    "bias_forces",
+    "hand_position",
+    "hand_jacobian",
+    "hand_jacobian_dot",
+    "com_positions",
+    "joint_positions",
+    "tip_pose",
+    "tip_jacobian",
+    "tip_jacobian_dot",
+];
+
+fn trait_of(name: &str) -> Trait {
+    match name {
+        "hand_position" | "hand_jacobian" | "hand_jacobian_dot" | "com_positions"
+        | "joint_positions" => Trait::Kinematics,
+        "tip_pose" | "tip_jacobian" | "tip_jacobian_dot" => Trait::Tip,
+        _ => Trait::Dynamics,
+    }
+}
+
+fn parameter_doc(d: &SpatialDynamics, name: &str, kind: ParameterKind) -> String {
+    let joints = d.joints();
+    // The 1-based joint number and the component suffix of `m2`, `c3x`, `I1xy`, `p4z`.
+    let digits: String = name
+        .chars()
+        .skip(1)
+        .take_while(char::is_ascii_digit)
+        .collect();
+    let rest = &name[1 + digits.len()..];
+    let joint = digits
+        .parse::<usize>()
+        .ok()
+        .filter(|k| (1..=joints.len()).contains(k));
+    let link = |k: usize| format!("link {k} (moved by joint `{}`)", joints[k - 1].0);
+    match (kind, joint) {
+        (ParameterKind::Gravity, _) => {
+            " Gravitational acceleration along the model's gravity direction, m/s².".into()
+        }
+        (ParameterKind::Mass, Some(k)) => format!(" Mass of {}, kg.", link(k)),
+        (ParameterKind::Com, Some(k)) => format!(
+            " {rest} component of the centre of mass of {}, in its frame, m.",
+            link(k)
+        ),
+        (ParameterKind::Inertia, Some(k)) => format!(
+            " I{rest} of the inertia tensor of {} about its centre of mass, in its frame, kg·m².",
+            link(k)
+        ),
+        (ParameterKind::Damping, Some(k)) => {
+            let unit = if joints[k - 1].1 == JointType::Prismatic {
+                "N·s/m"
+            } else {
+                "N·m·s/rad"
+            };
+            format!(
+                " Viscous damping of joint {k} (`{}`), {unit}.",
+                joints[k - 1].0
+            )
+        }
+        (ParameterKind::Length, Some(k)) => format!(
+            " {rest} component of joint {k}'s (`{}`) origin, in its parent's frame, m.",
+            joints[k - 1].0
+        ),
+        (ParameterKind::Length, None) => format!(
+            " {} component of the tip frame's origin, in the last link's frame, m.",
+            name.trim_start_matches("pt")
+        ),
+        (_, None) => format!(" The parameter `{name}`."),
+    }
+}
+
+/// The items of a spatial arm: the parameter struct, the arm type with an inherent method per
+/// quantity, and its `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose` implementations
+/// (forwarding to the inherent methods).
+pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
+    let n = d.dof();
+    let rt = &o.runtime;
+    let vis = &o.vis;
+    let attrs = &o.attrs;
+    let name = Ident::new(&o.type_name, Span::call_site());
+    let params_name = format_ident!("{}Params", o.type_name);
+    let nn = Literal::usize_unsuffixed(n);
+    let v = quote!(#rt::nalgebra::SVector<T, #nn>);
+    let mat = quote!(#rt::nalgebra::SMatrix<T, #nn, #nn>);
+    let vec3 = quote!(#rt::nalgebra::Vector3<T>);
+    let m3n = quote!(#rt::nalgebra::SMatrix<T, 3, #nn>);
+    let m6n = quote!(#rt::nalgebra::SMatrix<T, 6, #nn>);
+    let nodes = |q: Quantity| d.nodes(q).to_vec();
+    let rows3 = |q: Quantity| d.nodes(q)[..3 * n].to_vec();
+    let f = |name, doc: &str, args, ret, outputs, shape| Function {
+        name,
+        doc: doc.to_string(),
+        args,
+        ret,
+        outputs,
+        shape,
+    };
+    let functions = vec![
+        f(
+            "mass_matrix",
+            "The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).",
+            quote!(q: &#v),
+            mat.clone(),
+            nodes(Quantity::M),
+            Shape::Matrix(n, n),
+        ),
+        f(
+            "coriolis",
+            "The Coriolis and centrifugal vector `C(q, q̇)`: the torques at `q̈ = 0` without gravity and damping.",
+            quote!(q: &#v, qd: &#v),
+            v.clone(),
+            nodes(Quantity::C),
+            Shape::Vector,
+        ),
+        f(
+            "coriolis_matrix",
+            "The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.",
+            quote!(q: &#v, qd: &#v),
+            mat.clone(),
+            nodes(Quantity::Christoffel),
+            Shape::Matrix(n, n),
+        ),
+        f(
+            "gravity",
+            "The gravity vector `G(q) = ∂U/∂q`.",
+            quote!(q: &#v),
+            v.clone(),
+            nodes(Quantity::G),
+            Shape::Vector,
+        ),
+        f(
+            "damping",
+            "The viscous damping `D(q̇) = diag(b) q̇`.",
+            quote!(qd: &#v),
+            v.clone(),
+            nodes(Quantity::D),
+            Shape::Vector,
+        ),
+        f(
+            "kinetic_energy",
+            "The kinetic energy `T = Σᵢ ½ mᵢ vᵢ·vᵢ + vᵢ·(ωᵢ × hᵢ) + ½ ωᵢ·Jᵢ ωᵢ = ½ q̇ᵀ M q̇` (link velocities in link frames).",
+            quote!(q: &#v, qd: &#v),
+            quote!(T),
+            nodes(Quantity::T),
+            Shape::Scalar,
+        ),
+        f(
+            "potential_energy",
+            "The potential energy `U(q) = −Σᵢ mᵢ g·pᵢ(q)` relative to `q = 0` (`pᵢ` link `i`'s centre of mass).",
+            quote!(q: &#v),
+            quote!(T),
+            nodes(Quantity::U),
+            Shape::Scalar,
+        ),
+        f(
+            "inverse_dynamics",
+            "Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass (link frames).",
+            quote!(q: &#v, qd: &#v, qdd: &#v),
+            v.clone(),
+            nodes(Quantity::Tau),
+            Shape::Vector,
+        ),
+        f(
+            "bias_forces",
+            "The bias forces `C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass at `q̈ = 0`.",
+            quote!(q: &#v, qd: &#v),
+            v.clone(),
+            nodes(Quantity::Bias),
+            Shape::Vector,
+        ),
+        f(
+            "hand_position",
+            "The hand position: the tip frame's origin in the base frame.",
+            quote!(q: &#v),
+            vec3.clone(),
+            nodes(Quantity::TipPosition),
+            Shape::Point,
+        ),
+        f(
+            "hand_jacobian",
+            "The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.",
+            quote!(q: &#v),
+            m3n.clone(),
+            rows3(Quantity::Jacobian),
+            Shape::Matrix(3, n),
+        ),
+        f(
+            "hand_jacobian_dot",
+            "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the hand Jacobian, so that `p̈ = J q̈ + J̇ q̇`.",
+            quote!(q: &#v, qd: &#v),
+            m3n,
+            rows3(Quantity::JacobianDot),
+            Shape::Matrix(3, n),
+        ),
+        f(
+            "com_positions",
+            "The centre of mass of every link in the base frame, `oᵢ + Rᵢ cᵢ`.",
+            quote!(q: &#v),
+            quote!([#vec3; #nn]),
+            nodes(Quantity::ComPositions),
+            Shape::Points,
+        ),
+        f(
+            "joint_positions",
+            "The distal end of every link in the base frame: the origins of joint frames 2, …, n, then the tip.",
+            quote!(q: &#v),
+            quote!([#vec3; #nn]),
+            nodes(Quantity::JointPositions),
+            Shape::Points,
+        ),
+        f(
+            "tip_pose",
+            "The tip frame in the base frame, `x_base = R(q) x_tip + p(q)`.",
+            quote!(q: &#v),
+            quote!(#rt::nalgebra::IsometryMatrix3<T>),
+            [nodes(Quantity::TipPosition), nodes(Quantity::TipRotation)].concat(),
+            Shape::Pose,
+        ),
+        f(
+            "tip_jacobian",
+            "The geometric Jacobian of the tip frame (6 × N): `[ṗ; ω] = J q̇`.",
+            quote!(q: &#v),
+            m6n.clone(),
+            nodes(Quantity::Jacobian),
+            Shape::Matrix(6, n),
+        ),
+        f(
+            "tip_jacobian_dot",
+            "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the tip Jacobian, so that `[p̈; ω̇] = J q̈ + J̇ q̇`.",
+            quote!(q: &#v, qd: &#v),
+            m6n,
+            nodes(Quantity::JacobianDot),
+            Shape::Matrix(6, n),
+        ),
+    ];
+    debug_assert!(
+        functions
+            .iter()
+            .map(|f| f.name)
+            .eq(SPATIAL_FUNCTIONS.iter().copied())
+    );
+
+    let emitter = Emitter {
+        d,
+        mode: o.params,
+        runtime: rt,
+    };
+    let bind = (o.params == ParamsMode::Fields && !d.parameters().is_empty())
+        .then(|| quote!(let p = &self.params;));
+    let mut inherent = Vec::new();
+    let mut forwards: [Vec<TokenStream>; 3] = Default::default();
+    for f in &functions {
+        let body = emitter.body(&f.outputs);
+        let exprs = &body.outputs;
+        let value = match f.shape {
+            Shape::Scalar => quote!(#(#exprs)*),
+            Shape::Vector => quote!(#rt::nalgebra::SVector::<T, #nn>::from([#(#exprs),*])),
+            Shape::Matrix(r, c) => {
+                let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
+                quote!(#rt::nalgebra::SMatrix::<T, #r, #c>::from_row_slice(&[#(#exprs),*]))
+            }
+            Shape::Point => quote!(#rt::nalgebra::Vector3::new(#(#exprs),*)),
+            Shape::Points => {
+                let points = exprs.chunks(3).map(|p| {
+                    let (x, y, z) = (&p[0], &p[1], &p[2]);
+                    quote!(#rt::nalgebra::Vector3::new(#x, #y, #z))
+                });
+                quote!([#(#points),*])
+            }
+            Shape::Pose => {
+                let (p, r) = exprs.split_at(3);
+                quote! {
+                    #rt::nalgebra::IsometryMatrix3::from_parts(
+                        #rt::nalgebra::Translation3::new(#(#p),*),
+                        #rt::nalgebra::Rotation3::from_matrix_unchecked(
+                            #rt::nalgebra::Matrix3::new(#(#r),*),
+                        ),
+                    )
+                }
+            }
+        };
+        let ops = d.graph().count(&f.outputs);
+        let doc = format!(" {}", f.doc);
+        let cost = format!(" Straight-line code: {ops}.");
+        let fname = Ident::new(f.name, Span::call_site());
+        let (args, ret) = (&f.args, &f.ret);
+        let stmts = &body.stmts;
+        let uses_params = d.graph().program(&f.outputs).iter().any(|id| {
+            d.graph()
+                .as_symbol(*id)
+                .is_some_and(|k| k < d.parameters().len())
+        });
+        let bind = bind.as_ref().filter(|_| uses_params);
+        inherent.push(quote! {
+            #[doc = #doc]
+            #[doc = ""]
+            #[doc = #cost]
+            #[inline]
+            pub fn #fname(&self, #args) -> #ret {
+                #bind
+                #stmts
+                #value
+            }
+        });
+        let call_args: Vec<Ident> = f
+            .args
+            .clone()
+            .into_iter()
+            .filter_map(|t| match t {
+                proc_macro2::TokenTree::Ident(i) if i == "q" || i == "qd" || i == "qdd" => Some(i),
+                _ => None,
+            })
+            .collect();
+        let slot = match trait_of(f.name) {
+            Trait::Dynamics => 0,
+            Trait::Kinematics => 1,
+            Trait::Tip => 2,
+        };
+        forwards[slot].push(quote! {
+            #[inline]
+            fn #fname(&self, #args) -> #ret {
+                #name::#fname(self, #(#call_args),*)
+            }
+        });
+    }
+
+    let kinds: String = d
+        .joints()
+        .iter()
+        .map(|(_, k)| if *k == JointType::Prismatic { 'P' } else { 'R' })
+        .collect();
+    let summary = format!(
+        " Equations of motion of the spatial chain `{}` ({n} joint{}, {kinds}), derived by armdyn's recursive Newton–Euler engine from {}.",
+        d.name(),
+        if n == 1 { "" } else { "s" },
+        o.source
+    );
+    let arm_doc = quote! {
+        #[doc = ""]
+        #[doc = #summary]
+        #[doc = ""]
+        #[doc = " Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no"]
+        #[doc = " branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)"]
+        #[doc = " and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones."]
+    };
+    let dof_doc = format!(" Number of joints ({n}).");
+
+    let (params_items, arm_struct, ctor) = match o.params {
+        ParamsMode::Fields => {
+            let params = d.parameters();
+            let idents: Vec<Ident> = params
+                .iter()
+                .map(|p| Ident::new(&p.name, Span::call_site()))
+                .collect();
+            let fields = params.iter().zip(&idents).map(|(p, id)| {
+                let doc = parameter_doc(d, &p.name, p.kind);
+                quote!(#[doc = #doc] pub #id: T,)
+            });
+            let inits = params.iter().zip(&idents).map(|(p, id)| {
+                let lit = Literal::f64_suffixed(p.value.abs());
+                let value = if p.value < 0.0 {
+                    quote!(-#lit)
+                } else {
+                    quote!(#lit)
+                };
+                quote!(#id: #rt::nalgebra::convert::<f64, T>(#value),)
+            });
+            let pdoc = format!(
+                " Parameters of [`{}`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.",
+                o.type_name
+            );
+            let count = Literal::usize_unsuffixed(idents.len());
+            let names: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
+            let items = quote! {
+                #[doc = #pdoc]
+                #[allow(non_snake_case)]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #params_name<T = f64> {
+                    #(#fields)*
+                }
+
+                // The values are the model's, as written; they may look like constants.
+                #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
+                impl<T: #rt::nalgebra::RealField + Copy> #params_name<T> {
+                    /// The model's parameter values, converted to `T`.
+                    pub fn model() -> Self {
+                        Self { #(#inits)* }
+                    }
+
+                    /// The field names, in the order of [`to_array`](Self::to_array).
+                    pub const NAMES: [&'static str; #count] = [#(#names),*];
+
+                    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
+                    pub fn from_array(values: [T; #count]) -> Self {
+                        let [#(#idents),*] = values;
+                        Self { #(#idents),* }
+                    }
+
+                    /// The parameters from `(name, value)` pairs in any order, every name of
+                    /// [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:
+                    /// `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,
+                    /// those the model has nonzero).
+                    ///
+                    /// # Errors
+                    /// The first name that is not a parameter, is given twice, or is missing.
+                    pub fn from_values<'a>(values: &[(&'a str, T)]) -> Result<Self, #rt::ParamsError<'a>> {
+                        #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
+                    }
+
+                    /// The values in the order of [`NAMES`](Self::NAMES).
+                    pub fn to_array(&self) -> [T; #count] {
+                        [#(self.#idents),*]
+                    }
+                }
+
+                impl Default for #params_name<f64> {
+                    fn default() -> Self {
+                        Self::model()
+                    }
+                }
+            };
+            let arm = quote! {
+                #attrs
+                #arm_doc
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #name<T = f64> {
+                    /// The parameters; change them to fit a robot or a subject.
+                    pub params: #params_name<T>,
+                }
+            };
+            let ctor = quote! {
+                #[doc = #dof_doc]
+                pub const DOF: usize = #nn;
+
+                /// An arm with the given parameters.
+                pub fn new(params: #params_name<T>) -> Self {
+                    Self { params }
+                }
+
+                /// An arm with the model's parameter values, converted to `T`.
+                pub fn with_model_values() -> Self {
+                    Self::new(#params_name::model())
+                }
+            };
+            let default = quote! {
+                impl Default for #name<f64> {
+                    fn default() -> Self {
+                        Self::with_model_values()
+                    }
+                }
+            };
+            (items, arm, (ctor, default))
+        }
+        ParamsMode::Constants => {
+            let arm = quote! {
+                #attrs
+                #arm_doc
+                #[doc = ""]
+                #[doc = " The model's parameter values are folded into the code as constants."]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                #vis struct #name<T = f64> {
+                    scalar: ::core::marker::PhantomData<T>,
+                }
+            };
+            let ctor = quote! {
+                #[doc = #dof_doc]
+                pub const DOF: usize = #nn;
+
+                /// The arm (its parameters are constants).
+                pub fn new() -> Self {
+                    Self { scalar: ::core::marker::PhantomData }
+                }
+            };
+            let default = quote! {
+                impl<T: #rt::nalgebra::RealField + Copy> Default for #name<T> {
+                    fn default() -> Self {
+                        Self::new()
+                    }
+                }
+            };
+            (TokenStream::new(), arm, (ctor, default))
+        }
+    };
+    let (ctor, default) = ctor;
+    let [dynamics, kinematics, tip] = forwards;
+    quote! {
+        #params_items
+        #arm_struct
+
+        #[allow(unused_variables, clippy::all)]
+        impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+            #ctor
+            #(#inherent)*
+        }
+
+        #default
+
+        impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
+            #(#dynamics)*
+        }
+
+        impl<T: #rt::nalgebra::RealField + Copy> #rt::HandKinematics<T, #nn, 3> for #name<T> {
+            #(#kinematics)*
+        }
+
+        impl<T: #rt::nalgebra::RealField + Copy> #rt::TipPose<T, #nn> for #name<T> {
+            #(#tip)*
+        }
+    }
+}
+
+/// A whole generated spatial module as formatted Rust source (prettyplease), with the
+/// `@generated` header naming where the model came from.
+pub fn spatial_module_source(d: &SpatialDynamics, o: &Options) -> Result<String, String> {
+    crate::format_module(generate_spatial(d, o), &o.source)
+}

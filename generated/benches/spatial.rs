@@ -1,0 +1,233 @@
+//! Speed of the generated spatial arms (UR5, Panda) against the runtime's hand-written numeric
+//! spatial chain (`SpatialChain`: RNEA for τ, CRBA for M, the articulated-body algorithm and
+//! the Cholesky forward dynamics), built from the same model and measured in the same run.
+//!
+//! Every implementation is called through an `#[inline(never)]` wrapper, its whole result
+//! passed to `black_box`, cycling through 256 pre-drawn random states; generated code and the
+//! baseline run in alternating batches of about 20 ms, each time the median of 15 batches and
+//! each ratio the median of the 15 per-pair ratios. Run with
+//! `cargo bench -p armdyn-generated --bench spatial`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use armdyn_generated::spatial::{Panda, Ur5};
+use armdyn_model::{JointType, Origin, SpatialModel};
+use armdyn_runtime::ArmDynamics;
+use armdyn_runtime::nalgebra::{
+    IsometryMatrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
+};
+use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const STATES: usize = 256;
+
+struct States<const N: usize> {
+    q: Vec<SVector<f64, N>>,
+    qd: Vec<SVector<f64, N>>,
+    qdd: Vec<SVector<f64, N>>,
+    tau: Vec<SVector<f64, N>>,
+}
+
+fn states<const N: usize>(seed: u64) -> States<N> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut draw = |r: f64| {
+        (0..STATES)
+            .map(|_| SVector::<f64, N>::from_fn(|_, _| rng.random_range(-r..r)))
+            .collect::<Vec<_>>()
+    };
+    States {
+        q: draw(3.0),
+        qd: draw(2.0),
+        qdd: draw(5.0),
+        tau: draw(10.0),
+    }
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The reference chain of a model (fixed joints merged), as the CLI builds it.
+fn chain<const N: usize>(model: &SpatialModel) -> SpatialChain<f64, N> {
+    let m = model.merge_fixed();
+    let isometry = |o: &Origin| {
+        IsometryMatrix3::from_parts(
+            Translation3::from(Vector3::from(o.xyz)),
+            Rotation3::from_matrix_unchecked(o.rotation()),
+        )
+    };
+    let joints = std::array::from_fn(|i| {
+        let j = &m.joints[i];
+        SpatialJoint {
+            kind: match j.kind {
+                JointType::Prismatic => JointKind::Prismatic,
+                _ => JointKind::Revolute,
+            },
+            origin: isometry(&j.origin),
+            axis: Vector3::from(j.axis),
+            damping: j.damping,
+        }
+    });
+    let links = std::array::from_fn(|i| {
+        let l = &m.joints[i].link;
+        SpatialLink {
+            mass: l.mass,
+            com: Vector3::from(l.com),
+            inertia: l.inertia.matrix(),
+        }
+    });
+    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).unwrap()
+}
+
+#[inline(never)]
+fn inverse_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    arm.inverse_dynamics(q, qd, qdd)
+}
+
+#[inline(never)]
+fn mass_matrix<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+) -> SMatrix<f64, N, N> {
+    arm.mass_matrix(q)
+}
+
+#[inline(never)]
+fn forward_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    tau: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    arm.forward_dynamics(q, qd, tau)
+}
+
+#[inline(never)]
+fn forward_dynamics_aba<const N: usize>(
+    chain: &SpatialChain<f64, N>,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+    tau: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    chain.forward_dynamics_aba(q, qd, tau)
+}
+
+fn calibrate<R>(f: &mut impl FnMut(usize) -> R) -> usize {
+    let mut iters = 1_000usize;
+    loop {
+        let t = Instant::now();
+        for i in 0..iters {
+            black_box(f(i % STATES));
+        }
+        if t.elapsed().as_secs_f64() > 0.02 || iters > 1 << 26 {
+            return iters;
+        }
+        iters *= 2;
+    }
+}
+
+fn batch<R>(f: &mut impl FnMut(usize) -> R, iters: usize) -> f64 {
+    let t = Instant::now();
+    for i in 0..iters {
+        black_box(f(i % STATES));
+    }
+    t.elapsed().as_secs_f64() * 1e9 / iters as f64
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// (ns of `f`, ns of `g`, median ratio) over 15 alternating batches.
+fn compare<R, S>(mut f: impl FnMut(usize) -> R, mut g: impl FnMut(usize) -> S) -> (f64, f64, f64) {
+    let (nf, ng) = (calibrate(&mut f), calibrate(&mut g));
+    let (mut tf, mut tg, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..15 {
+        let a = batch(&mut f, nf);
+        let b = batch(&mut g, ng);
+        tf.push(a);
+        tg.push(b);
+        ratios.push(a / b);
+    }
+    (median(tf), median(tg), median(ratios))
+}
+
+fn rows<A: ArmDynamics<f64, N>, const N: usize>(name: &str, arm: &A, model: &SpatialModel) {
+    let reference = chain::<N>(model);
+    let s = states::<N>(N as u64);
+    // Same answers before timing.
+    for i in 0..STATES {
+        let (a, b) = (
+            arm.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i]),
+            reference.inverse_dynamics(&s.q[i], &s.qd[i], &s.qdd[i]),
+        );
+        assert!(
+            (a - b).amax() <= 1e-9 * a.amax().max(1.0),
+            "{name}: generated and reference disagree"
+        );
+    }
+    let (arm, reference) = (black_box(arm), black_box(&reference));
+    let cases = [
+        (
+            "τ (RNEA)",
+            compare(
+                |i| inverse_dynamics(arm, &s.q[i], &s.qd[i], &s.qdd[i]),
+                |i| inverse_dynamics(reference, &s.q[i], &s.qd[i], &s.qdd[i]),
+            ),
+        ),
+        (
+            "M (CRBA)",
+            compare(
+                |i| mass_matrix(arm, &s.q[i]),
+                |i| mass_matrix(reference, &s.q[i]),
+            ),
+        ),
+        (
+            "FD (Cholesky of M)",
+            compare(
+                |i| forward_dynamics(arm, &s.q[i], &s.qd[i], &s.tau[i]),
+                |i| forward_dynamics(reference, &s.q[i], &s.qd[i], &s.tau[i]),
+            ),
+        ),
+        (
+            "FD (against ABA)",
+            compare(
+                |i| forward_dynamics(arm, &s.q[i], &s.qd[i], &s.tau[i]),
+                |i| forward_dynamics_aba(reference, &s.q[i], &s.qd[i], &s.tau[i]),
+            ),
+        ),
+    ];
+    for (what, (g, h, r)) in cases {
+        println!("| {name} | {what} | {g:.1} | {h:.1} | {r:.2} |");
+    }
+}
+
+fn main() {
+    println!(
+        "armdyn generated spatial code against the hand-written SpatialChain (ns per call; ratio = generated / hand-written, median of 15 alternating pairs)\n"
+    );
+    println!("| arm | quantity | generated (ns) | SpatialChain (ns) | ratio |");
+    println!("|---|---|---:|---:|---:|");
+    let ur5 = SpatialModel::from_file(&root().join("models/ur5.toml")).unwrap();
+    rows::<Ur5, 6>("UR5", &Ur5::default(), &ur5);
+    let selection = armdyn_model::urdf::Selection {
+        root: None,
+        tip: Some("panda_hand_tcp".into()),
+    };
+    let panda = armdyn_model::urdf::import_file(
+        &root().join("crates/model/tests/data/panda.urdf"),
+        &selection,
+    )
+    .unwrap()
+    .model;
+    rows::<Panda, 7>("Panda", &Panda::default(), &panda);
+}
