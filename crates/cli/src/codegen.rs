@@ -1,12 +1,13 @@
-//! `armdyn codegen`: the generated Rust module of a model, formatted.
+//! `armdyn codegen`: the generated Rust module of a model, formatted: planar arms from the
+//! canonical Lagrangian derivation, spatial chains (`[[joints]]`/DH files, shipped spatial
+//! names, `.urdf` files with `--root`/`--tip`) from the structured Newton–Euler equations.
 
 use std::path::Path;
 
-use armdyn_codegen::{Options, ParamsMode, module_source, type_name_for};
+use armdyn_codegen::{Options, ParamsMode, module_source, spatial_module_source, type_name_for};
 
-use crate::derive;
 use crate::failure::Failure;
-use crate::output;
+use crate::{derive, output, spatial};
 
 /// What to generate.
 pub struct Request<'a> {
@@ -22,6 +23,8 @@ pub struct Request<'a> {
     pub runtime_path: &'a str,
     /// The bound on the derivation.
     pub limit: derive::Limit,
+    /// The chain of a URDF file.
+    pub chain: &'a spatial::ChainArgs,
 }
 
 /// Derives the model and writes its module.
@@ -49,24 +52,56 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
         ))
     })?;
     output::check("-o", r.output, &[])?;
-    let dynamics = derive::dynamics_within(r.model, r.limit)?;
-    let source = if Path::new(r.model).is_file() {
-        r.model.to_string()
+    let loaded = spatial::load(r.model, r.chain)?;
+    let source = source_name(r, &stem);
+    let params = if r.constants {
+        ParamsMode::Constants
     } else {
-        format!("models/{stem}.toml")
+        ParamsMode::Fields
     };
     let options = Options {
         type_name,
         vis: quote::quote!(pub),
         attrs: proc_macro2::TokenStream::new(),
         runtime,
-        params: if r.constants {
-            ParamsMode::Constants
-        } else {
-            ParamsMode::Fields
-        },
+        params,
         source,
     };
-    let text = module_source(&dynamics, &options).map_err(Failure::failed)?;
+    let text = match loaded {
+        spatial::Loaded::Planar(model) => {
+            let dynamics = derive::of_model(&model, r.limit)?;
+            module_source(&dynamics, &options)
+        }
+        spatial::Loaded::Spatial(model) => {
+            // With constants every model value is folded into the equations themselves.
+            let dynamics = spatial::derive(
+                &model,
+                &armdyn_spatial::Options {
+                    symbolic_lengths: false,
+                    numeric: r.constants,
+                },
+            )?;
+            spatial_module_source(&dynamics, &options)
+        }
+    }
+    .map_err(Failure::failed)?;
     output::emit(r.output, &text)
+}
+
+/// Where the model came from, for the generated docs: the file as given (with the URDF chain
+/// selected, `crates/model/tests/data/panda.urdf (tip `panda_hand_tcp`)`), or
+/// `models/<name>.toml` for a shipped name.
+fn source_name(r: &Request<'_>, stem: &str) -> String {
+    if !Path::new(r.model).is_file() {
+        return format!("models/{stem}.toml");
+    }
+    let selected: Vec<String> = [("root", &r.chain.root), ("tip", &r.chain.tip)]
+        .into_iter()
+        .filter_map(|(what, link)| link.as_ref().map(|l| format!("{what} `{l}`")))
+        .collect();
+    if selected.is_empty() {
+        r.model.to_string()
+    } else {
+        format!("{} ({})", r.model, selected.join(", "))
+    }
 }

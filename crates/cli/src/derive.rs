@@ -39,11 +39,6 @@ impl Limit {
 /// Derivations estimated to take longer than this show a progress bar (on a terminal).
 const PROGRESS_AFTER_S: f64 = 2.0;
 
-/// Loads the model named by `arg` and derives its equations of motion (once) within `limit`.
-pub fn dynamics_within(arg: &str, limit: Limit) -> Result<Dynamics, Failure> {
-    of_model(&shipped::load(arg)?, limit)
-}
-
 /// Derives the equations of motion of a loaded model within `limit`, with a progress bar on a
 /// terminal when the derivation is estimated to take a while. Commands check their other
 /// arguments before calling this: the derivation waits for the per-user Symbolica lock.

@@ -152,13 +152,17 @@ enum Command {
         long_about = "Derives the model and writes formatted Rust source: a parameters struct \
                       (public fields, defaulting to the model's values), the arm type and its \
                       implementation of armdyn's ArmDynamics trait on nalgebra's fixed-size types \
-                      — straight-line code with each sine and cosine computed once. The code \
-                      depends on the runtime only (not on Symbolica). The same model gives \
-                      byte-identical code on every run.",
+                      — straight-line code with each sine and cosine computed once. A spatial \
+                      chain ([[joints]] or DH model file, shipped spatial name, or .urdf file with \
+                      --root/--tip) gets code from the structured Newton–Euler equations that \
+                      also implements HandKinematics in 3-D and TipPose, with every quantity an \
+                      inherent method. The code depends on the runtime only (not on Symbolica). \
+                      The same model gives byte-identical code on every run.",
         after_long_help = CONVENTIONS
     )]
     Codegen {
-        /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+        /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+        /// `armdyn models`).
         #[arg(value_name = "MODEL")]
         model: String,
         /// Write to this file instead of standard output.
@@ -174,6 +178,8 @@ enum Command {
         /// Path of armdyn's runtime crate in the crate that uses the code.
         #[arg(long, value_name = "PATH", default_value = "::armdyn::runtime")]
         runtime_path: String,
+        #[command(flatten)]
+        chain: spatial::ChainArgs,
         #[command(flatten)]
         limit: derive::Limit,
     },
@@ -411,6 +417,7 @@ fn main() -> ExitCode {
             type_name,
             constants,
             runtime_path,
+            chain,
             limit,
         } => codegen::run(&codegen::Request {
             model: &model,
@@ -419,6 +426,7 @@ fn main() -> ExitCode {
             constants,
             runtime_path: &runtime_path,
             limit,
+            chain: &chain,
         }),
         Command::Models => models::run(),
         Command::Import(args) => import::run(args),

@@ -750,6 +750,66 @@ fn codegen_writes_the_same_module_as_the_generated_crate() {
 }
 
 #[test]
+fn codegen_of_spatial_chains_writes_the_generated_crates_modules() {
+    // A shipped name, a [[joints]] file, a DH file and a URDF file's chain, byte for byte the
+    // modules build.rs writes (and commits).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (args, stem) in [
+        (vec!["human_arm"], "human_arm"),
+        (vec!["models/ur5.toml"], "ur5"),
+        (vec!["models/scara.toml"], "scara"),
+        (vec!["puma560"], "puma560"),
+        (
+            vec![
+                "crates/model/tests/data/panda.urdf",
+                "--tip",
+                "panda_hand_tcp",
+            ],
+            "panda",
+        ),
+    ] {
+        let out = armdyn()
+            .current_dir(&root)
+            .arg("codegen")
+            .args(&args)
+            .args(["--runtime-path", "::armdyn_runtime"])
+            .assert()
+            .success()
+            .get_output()
+            .clone();
+        let text = String::from_utf8(out.stdout).unwrap();
+        let committed =
+            std::fs::read_to_string(root.join(format!("generated/committed/{stem}.rs"))).unwrap();
+        assert!(
+            text == committed,
+            "armdyn codegen {args:?} and build.rs disagree"
+        );
+    }
+    // Constants: no parameter struct, the values folded in; a chain selection on a TOML file
+    // is refused.
+    let out = armdyn()
+        .args(["codegen", "ur5", "--constants"])
+        .assert()
+        .success()
+        .get_output()
+        .clone();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("pub struct Ur5<T = f64>"), "{text}");
+    assert!(text.contains("::armdyn::runtime::TipPose<T, 6>"), "{text}");
+    assert!(
+        !text.contains("Ur5Params"),
+        "constants mode has no parameter struct"
+    );
+    armdyn()
+        .args(["codegen", "ur5", "--tip", "wrist_3_link"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "--root and --tip select a chain of a URDF file",
+        ));
+}
+
+#[test]
 fn codegen_to_a_file_with_constants_and_a_bad_type_name() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("arm.rs");
