@@ -17,9 +17,12 @@ fn main() {
         manifest.join("../crates/model/src"),
         manifest.join("../crates/symbolic/src"),
         manifest.join("../crates/codegen/src"),
+        manifest.join("../crates/spatial/src"),
+        manifest.join("../crates/expr/src"),
         manifest.join("../crates/model/Cargo.toml"),
         manifest.join("../crates/symbolic/Cargo.toml"),
         manifest.join("../crates/codegen/Cargo.toml"),
+        manifest.join("../crates/spatial/Cargo.toml"),
         // Pins the Symbolica version.
         manifest.join("../Cargo.toml"),
     ];

@@ -1,10 +1,11 @@
-//! The expansion: input → validated [`Model`] → cached or freshly derived code.
+//! The expansion: input → validated [`Model`] (or, from a file, a [`SpatialModel`]) → cached or
+//! freshly derived code.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use armdyn_codegen::{Options, ParamsMode};
-use armdyn_model::Model;
+use armdyn_model::{AnyModel, Model, ModelError, SpatialModel};
 use proc_macro2::TokenStream;
 use quote::quote;
 use syn::{Attribute, Ident, LitStr};
@@ -24,9 +25,28 @@ pub(crate) struct Context {
     pub(crate) cache: Option<Cache>,
 }
 
+/// A validated model of either kind.
+pub(crate) enum Arm {
+    /// A planar arm (inline, or a planar model file).
+    Planar(Model),
+    /// A spatial chain: a `[[joints]]` or DH model file, or a URDF file's chain.
+    Spatial(SpatialModel),
+}
+
 /// Derives and generates the code for a model: `armdyn_symbolic::derive` and
-/// `armdyn_codegen::generate` in the macro, a stand-in in tests.
-pub(crate) type Generator<'a> = dyn FnMut(&Model, &Options) -> Result<TokenStream, String> + 'a;
+/// `armdyn_codegen::generate` (or `armdyn_spatial::derive` and
+/// `armdyn_codegen::generate_spatial`) in the macro, a stand-in in tests.
+pub(crate) type Generator<'a> = dyn FnMut(&Arm, &Options) -> Result<TokenStream, String> + 'a;
+
+/// What the `#[armdyn(…)]` attributes ask for.
+#[derive(Default)]
+struct Settings {
+    params: ParamsMode,
+    /// `root = "link"`: a URDF file's base link.
+    root: Option<LitStr>,
+    /// `tip = "link"`: a URDF file's last link.
+    tip: Option<LitStr>,
+}
 
 /// Stands for `Options::source` while generating, so that the cached code does not depend on
 /// where the macro is invoked (an inline model moves whenever a line is added above it); it is
@@ -48,16 +68,32 @@ fn try_expand(
 ) -> syn::Result<TokenStream> {
     let input: Input = syn::parse2(input)?;
     let mut diags = Diagnostics::default();
-    let (attrs, params) = split_attributes(&input.attrs, &mut diags);
+    let (attrs, settings) = split_attributes(&input.attrs, &mut diags);
+    let urdf = matches!(&input.body, Body::File(path) if is_urdf(&path.value()));
+    if !urdf {
+        for option in [&settings.root, &settings.tip].into_iter().flatten() {
+            diags.push(
+                0,
+                syn::Error::new(
+                    option.span(),
+                    "`root` and `tip` select the chain of a URDF file: give them with \
+                     `= \"robot.urdf\"`",
+                ),
+            );
+        }
+    }
 
     let (model, file) = match &input.body {
         Body::Inline(group) => {
             let mut locator = Locator::default();
             let parsed = inline::parse_body(group, &input.ident, &mut locator, &mut diags);
             let default = valid::default_name(&input.ident.to_string());
-            (valid::check(parsed, &default, &mut diags), None)
+            (
+                valid::check(parsed, &default, &mut diags).map(Arm::Planar),
+                None,
+            )
         }
-        Body::File(path) => match load_file(path, &cx.manifest_dir, &mut diags) {
+        Body::File(path) => match load_file(path, &cx.manifest_dir, &settings, &mut diags) {
             Some((model, file)) => (Some(model), Some(file)),
             None => (None, None),
         },
@@ -78,12 +114,23 @@ fn try_expand(
         vis: quote!(#vis),
         attrs: quote!(#(#attrs)*),
         runtime: quote!(::armdyn::runtime),
-        params,
+        params: settings.params,
         source: SOURCE_PLACEHOLDER.to_string(),
     };
     let source = match &input.body {
         Body::Inline(_) => format!("inline in {}", cx.call_site),
-        Body::File(path) => path.value(),
+        Body::File(path) => {
+            // As `armdyn codegen` names a URDF file's chain.
+            let selected: Vec<String> = [("root", &settings.root), ("tip", &settings.tip)]
+                .into_iter()
+                .filter_map(|(what, link)| link.as_ref().map(|l| format!("{what} `{}`", l.value())))
+                .collect();
+            if selected.is_empty() {
+                path.value()
+            } else {
+                format!("{} ({})", path.value(), selected.join(", "))
+            }
+        }
     };
 
     let mut tokens = generated(&model, &options, &source, cx, generate, &input.ident)?;
@@ -98,7 +145,7 @@ fn try_expand(
 /// The generated code for `model`: from the cache when it holds a readable entry, else
 /// generated (and cached).
 fn generated(
-    model: &Model,
+    model: &Arm,
     options: &Options,
     source: &str,
     cx: &Context,
@@ -148,14 +195,18 @@ fn generated(
 }
 
 /// Everything the generated code depends on, as one text.
-fn cache_key(model: &Model, options: &Options) -> String {
+fn cache_key(model: &Arm, options: &Options) -> String {
     let params = match options.params {
         ParamsMode::Fields => "fields",
         ParamsMode::Constants => "constants",
     };
+    let (kind, model) = match model {
+        Arm::Planar(m) => ("planar", m.to_toml_string()),
+        Arm::Spatial(m) => ("spatial", m.to_toml_string()),
+    };
     format!(
         "armdyn-macros {version}\nbuild {build}\ntype {type_name}\nvis {vis}\nattrs {attrs}\n\
-         runtime {runtime}\nparams {params}\nsource {source}\nmodel\n{model}",
+         runtime {runtime}\nparams {params}\nsource {source}\n{kind} model\n{model}",
         version = env!("CARGO_PKG_VERSION"),
         build = env!("ARMDYN_MACROS_BUILD_ID"),
         type_name = options.type_name,
@@ -163,7 +214,6 @@ fn cache_key(model: &Model, options: &Options) -> String {
         attrs = options.attrs,
         runtime = options.runtime,
         source = options.source,
-        model = model.to_toml_string(),
     )
 }
 
@@ -178,9 +228,9 @@ fn with_source(text: &str, source: &str) -> String {
 fn split_attributes<'a>(
     attrs: &'a [Attribute],
     diags: &mut Diagnostics,
-) -> (Vec<&'a Attribute>, ParamsMode) {
+) -> (Vec<&'a Attribute>, Settings) {
     let mut passed = Vec::new();
-    let mut params = ParamsMode::Fields;
+    let mut settings = Settings::default();
     for attr in attrs {
         if !attr.path().is_ident("armdyn") {
             passed.push(attr);
@@ -188,10 +238,16 @@ fn split_attributes<'a>(
         }
         let result = attr.parse_nested_meta(|meta| {
             if meta.path.is_ident("constants") {
-                params = ParamsMode::Constants;
+                settings.params = ParamsMode::Constants;
                 Ok(())
             } else if meta.path.is_ident("fields") {
-                params = ParamsMode::Fields;
+                settings.params = ParamsMode::Fields;
+                Ok(())
+            } else if meta.path.is_ident("root") {
+                settings.root = Some(meta.value()?.parse()?);
+                Ok(())
+            } else if meta.path.is_ident("tip") {
+                settings.tip = Some(meta.value()?.parse()?);
                 Ok(())
             } else {
                 let path = &meta.path;
@@ -203,7 +259,8 @@ fn split_attributes<'a>(
                 };
                 Err(meta.error(format!(
                     "unknown armdyn option `{option}`{hint}; expected `constants` (the model's \
-                     values folded into the code) or `fields` (the default: parameters as fields)"
+                     values folded into the code), `fields` (the default: parameters as fields), \
+                     or `root = \"link\"` / `tip = \"link\"` (a URDF file's chain)"
                 )))
             }
         });
@@ -211,16 +268,24 @@ fn split_attributes<'a>(
             diags.push(0, error);
         }
     }
-    (passed, params)
+    (passed, settings)
 }
 
-/// Reads and validates the model file at `path` (relative to `manifest_dir`), recording every
-/// problem at the string literal. Returns the model and the file's full path.
+fn is_urdf(path: &str) -> bool {
+    Path::new(path)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+}
+
+/// Reads and validates the model file at `path` (relative to `manifest_dir`): a planar or
+/// spatial model file, or a URDF file's chain (`settings.root`, `settings.tip`), recording
+/// every problem at the string literal. Returns the model and the file's full path.
 fn load_file(
     path: &LitStr,
     manifest_dir: &Path,
+    settings: &Settings,
     diags: &mut Diagnostics,
-) -> Option<(Model, PathBuf)> {
+) -> Option<(Arm, PathBuf)> {
     let full = manifest_dir.join(path.value());
     let shown = full.display().to_string();
     let source = match std::fs::read_to_string(&full) {
@@ -241,19 +306,36 @@ fn load_file(
             return None;
         }
     };
-    match Model::from_toml_str(&source, &shown) {
+    let loaded = if is_urdf(&path.value()) {
+        let selection = armdyn_model::urdf::Selection {
+            root: settings.root.as_ref().map(LitStr::value),
+            tip: settings.tip.as_ref().map(LitStr::value),
+        };
+        armdyn_model::urdf::import(&source, &shown, &selection).map(|l| Arm::Spatial(l.model))
+    } else {
+        AnyModel::from_toml_str(&source, &shown).map(|m| match m {
+            AnyModel::Planar(m) => Arm::Planar(m),
+            AnyModel::Spatial(m) => Arm::Spatial(m),
+        })
+    };
+    match loaded {
         Ok(model) => Some((model, full)),
         Err(e) => {
-            for p in &e.problems {
-                let message = if p.line == 0 {
-                    format!("{}: {}", e.origin, p.message)
-                } else {
-                    format!("{}:{}:{}: {}", e.origin, p.line, p.column, p.message)
-                };
-                diags.push(0, syn::Error::new(path.span(), message));
-            }
+            report(&e, path, diags);
             None
         }
+    }
+}
+
+/// Every problem of a model file at the path's string literal, `file:line:column: message`.
+fn report(e: &ModelError, path: &LitStr, diags: &mut Diagnostics) {
+    for p in &e.problems {
+        let message = if p.line == 0 {
+            format!("{}: {}", e.origin, p.message)
+        } else {
+            format!("{}:{}:{}: {}", e.origin, p.line, p.column, p.message)
+        };
+        diags.push(0, syn::Error::new(path.span(), message));
     }
 }
 
@@ -272,13 +354,14 @@ mod tests {
     }
 
     /// A stand-in for the derivation that counts its calls and writes the source into a doc.
-    fn counting(
-        calls: &Cell<usize>,
-    ) -> impl FnMut(&Model, &Options) -> Result<TokenStream, String> {
+    fn counting(calls: &Cell<usize>) -> impl FnMut(&Arm, &Options) -> Result<TokenStream, String> {
         move |model, options| {
             calls.set(calls.get() + 1);
             let name = syn::parse_str::<Ident>(&options.type_name).map_err(|e| e.to_string())?;
-            let links = model.links.len();
+            let links = match model {
+                Arm::Planar(m) => m.links.len(),
+                Arm::Spatial(m) => m.dof(),
+            };
             let doc = format!("From {}.", options.source);
             Ok(quote! {
                 #[doc = #doc]
@@ -366,13 +449,49 @@ mod tests {
     }
 
     #[test]
+    fn spatial_files_and_urdf_chains_are_read_with_their_errors_at_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let cx = context(dir.path());
+        let calls = Cell::new(0);
+        let mut generate = counting(&calls);
+        let mut run = |input: &str| expand(input.parse().unwrap(), &cx, &mut generate).to_string();
+        let out = run(r#"pub struct Ur5 = "models/ur5.toml""#);
+        assert!(out.contains("LINKS : usize = 6usize"), "{out}");
+        assert!(out.contains("From models/ur5.toml."), "{out}");
+        let out = run(
+            r#"#[armdyn(tip = "panda_link8")] struct P = "crates/model/tests/data/panda.urdf""#,
+        );
+        assert!(out.contains("LINKS : usize = 7usize"), "{out}");
+        assert!(
+            out.contains("From crates/model/tests/data/panda.urdf (tip `panda_link8`)."),
+            "{out}"
+        );
+        assert_eq!(calls.get(), 2);
+        // A tip that is no link, a tip on a TOML file, a bad option value: errors, no derivation.
+        let out = run(
+            r#"#[armdyn(tip = "no_such_link")] struct P = "crates/model/tests/data/panda.urdf""#,
+        );
+        assert!(out.contains("compile_error"), "{out}");
+        assert!(out.contains("panda.urdf"), "{out}");
+        assert!(out.contains("no_such_link"), "{out}");
+        let out = run(r#"#[armdyn(tip = "x")] struct U = "models/ur5.toml""#);
+        assert!(
+            out.contains("`root` and `tip` select the chain of a URDF file"),
+            "{out}"
+        );
+        let out = run(r#"#[armdyn(tip = 3)] struct U = "models/ur5.toml""#);
+        assert!(out.contains("compile_error"), "{out}");
+        assert_eq!(calls.get(), 2);
+    }
+
+    #[test]
     fn derivation_errors_and_panics_become_compile_errors() {
         let dir = tempfile::tempdir().unwrap();
         let cx = Context {
             cache: None,
             ..context(dir.path())
         };
-        let mut failing = |_: &Model, _: &Options| Err("the lock is held by pid 42".to_string());
+        let mut failing = |_: &Arm, _: &Options| Err("the lock is held by pid 42".to_string());
         let out = expand(INLINE.parse().unwrap(), &cx, &mut failing).to_string();
         assert!(
             out.contains(
@@ -380,7 +499,7 @@ mod tests {
             ),
             "{out}"
         );
-        let mut panicking = |_: &Model, _: &Options| -> Result<TokenStream, String> {
+        let mut panicking = |_: &Arm, _: &Options| -> Result<TokenStream, String> {
             panic!("codegen bug");
         };
         let out = expand(INLINE.parse().unwrap(), &cx, &mut panicking).to_string();

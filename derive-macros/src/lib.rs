@@ -25,8 +25,9 @@ mod valid;
 use std::path::PathBuf;
 
 use armdyn_codegen::Options;
-use armdyn_model::Model;
 use proc_macro2::TokenStream;
+
+use crate::expand::Arm;
 
 /// Defines a planar arm type whose equations of motion are derived at compile time.
 ///
@@ -49,6 +50,10 @@ use proc_macro2::TokenStream;
 /// // The same from a model file, relative to the crate's directory (CARGO_MANIFEST_DIR).
 /// arm_dynamics!(pub struct ThreeLinkArm = "models/three_link.toml");
 ///
+/// // A spatial chain: a `[[joints]]` or DH model file, or a URDF file's chain.
+/// arm_dynamics!(pub struct Ur5 = "models/ur5.toml");
+/// arm_dynamics!(#[armdyn(tip = "panda_hand_tcp")] pub struct Panda = "robots/panda.urdf");
+///
 /// let arm = TwoLinkArm::default();
 /// let m = arm.mass_matrix(&SVector::<f64, 2>::new(0.3, -0.7));
 /// ```
@@ -63,6 +68,12 @@ use proc_macro2::TokenStream;
 /// integer or float literals with an optional leading `-`; names, `angles` and `damping` are
 /// identifiers. `#[armdyn(constants)]` on the struct folds the model's values into the code
 /// instead of generating a parameter struct with public fields.
+///
+/// A spatial model file (`[[joints]]` or a DH table) or a `.urdf` file (`#[armdyn(root = "…",
+/// tip = "…")]` select its chain, as `--root`/`--tip` do for the CLI) gives a spatial arm from
+/// the structured Newton–Euler equations (`armdyn_spatial`; no Symbolica): it implements
+/// `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose`, with every quantity an inherent
+/// method, the same code as `armdyn codegen` writes.
 ///
 /// Every mistake is a compile error at the offending token, and all of them are reported at
 /// once; a model file's problems are reported with their `file:line:column` at the path.
@@ -95,7 +106,7 @@ pub fn arm_dynamics(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 /// The derivation proper: Symbolica (through `armdyn_symbolic`'s serialized engine), then code
 /// generation.
 #[cfg(feature = "derive")]
-fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, String> {
+fn derive_and_generate(model: &Arm, options: &Options) -> Result<TokenStream, String> {
     use armdyn_symbolic::DeriveError;
     use std::sync::OnceLock;
 
@@ -103,6 +114,20 @@ fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, 
     /// it anyway, so the other invocations report it at once instead of waiting again.
     static ENGINE_FAILURE: OnceLock<String> = OnceLock::new();
 
+    let model = match model {
+        Arm::Planar(model) => model,
+        // The structured Newton–Euler engine: no Symbolica. With constants every model value
+        // is folded into the equations.
+        Arm::Spatial(model) => {
+            let spatial = armdyn_spatial::Options {
+                symbolic_lengths: false,
+                numeric: options.params == armdyn_codegen::ParamsMode::Constants,
+            };
+            return armdyn_spatial::derive(model, &spatial)
+                .map(|d| armdyn_codegen::generate_spatial(&d, options))
+                .map_err(|e| e.to_string());
+        }
+    };
     if let Some(message) = ENGINE_FAILURE.get() {
         return Err(format!("{message} (not tried again in this compilation)"));
     }
@@ -128,7 +153,7 @@ fn derive_and_generate(model: &Model, options: &Options) -> Result<TokenStream, 
 
 /// Without the `derive` feature nothing is derived: only cached expansions are available.
 #[cfg(not(feature = "derive"))]
-fn derive_and_generate(_: &Model, _: &Options) -> Result<TokenStream, String> {
+fn derive_and_generate(_: &Arm, _: &Options) -> Result<TokenStream, String> {
     Err(
         "not derived: this build of armdyn-macros has no `derive` feature, so it expands only \
          what the derivation cache holds; enable the feature (it is on by default) to derive"
@@ -153,36 +178,63 @@ mod tests {
     /// commits and `armdyn codegen` writes (a CLI test checks that one), item for item, but for
     /// the runtime path (`::armdyn::runtime` here, `::armdyn_runtime` there) and the
     /// `include_str!` that makes cargo watch the file.
-    #[test]
-    fn file_form_expands_to_the_committed_module() {
+    /// The expansion of `input` against the committed module `generated/committed/<stem>.rs`.
+    fn expands_to_committed(input: &str, stem: &str) {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
         let cx = expand::Context {
             manifest_dir: root.clone(),
             call_site: "src/lib.rs:1".into(),
             cache: None,
         };
-        let input: TokenStream =
-            r#"pub struct TwoLinkArm = "models/two_link.toml""#.parse().unwrap();
-        let expanded = expand::expand(input, &cx, &mut derive_and_generate);
+        let expanded = expand::expand(input.parse().unwrap(), &cx, &mut derive_and_generate);
         let mut from_macro: syn::File = syn::parse2(expanded).unwrap();
         let before = from_macro.items.len();
         from_macro
             .items
             .retain(|item| !matches!(item, syn::Item::Const(c) if c.ident == "_"));
-        assert_eq!(from_macro.items.len(), before - 1, "no include_str! item");
+        assert_eq!(
+            from_macro.items.len(),
+            before - 1,
+            "{stem}: no include_str! item"
+        );
 
-        let committed = std::fs::read_to_string(root.join("generated/committed/two_link.rs"))
-            .unwrap()
-            .replace("::armdyn_runtime::", "::armdyn::runtime::");
+        let committed =
+            std::fs::read_to_string(root.join(format!("generated/committed/{stem}.rs")))
+                .unwrap()
+                .replace("::armdyn_runtime::", "::armdyn::runtime::");
         let committed = syn::parse_file(&committed).unwrap();
         assert!(
             committed.items.len() >= 4,
-            "{} items",
+            "{stem}: {} items",
             committed.items.len()
         );
         assert_eq!(
             prettyplease::unparse(&from_macro),
-            prettyplease::unparse(&committed)
+            prettyplease::unparse(&committed),
+            "{stem}"
+        );
+    }
+
+    /// The macro's expansion of a model file is the module that the `generated/` build script
+    /// commits and `armdyn codegen` writes (a CLI test checks that one), item for item, but for
+    /// the runtime path (`::armdyn::runtime` here, `::armdyn_runtime` there) and the
+    /// `include_str!` that makes cargo watch the file.
+    #[test]
+    fn file_form_expands_to_the_committed_module() {
+        expands_to_committed(
+            r#"pub struct TwoLinkArm = "models/two_link.toml""#,
+            "two_link",
+        );
+    }
+
+    /// The same for spatial chains: a `[[joints]]`/DH model file and a URDF file's chain.
+    #[test]
+    fn spatial_files_expand_to_the_committed_modules() {
+        expands_to_committed(r#"pub struct Ur5 = "models/ur5.toml""#, "ur5");
+        expands_to_committed(r#"pub struct Scara = "models/scara.toml""#, "scara");
+        expands_to_committed(
+            r#"#[armdyn(tip = "panda_hand_tcp")] pub struct Panda = "crates/model/tests/data/panda.urdf""#,
+            "panda",
         );
     }
 }

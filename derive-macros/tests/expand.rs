@@ -216,3 +216,76 @@ fn shapes_give_their_inertia_and_com() {
         "M11 - M22",
     );
 }
+
+// Spatial chains: a DH model file, the same folded into constants, and a URDF file's chain.
+arm_dynamics!(pub struct Ur5 = "../models/ur5.toml");
+arm_dynamics!(#[armdyn(constants)] struct Ur5Constants = "../models/ur5.toml");
+arm_dynamics!(#[armdyn(tip = "panda_hand_tcp")] struct Panda = "../crates/model/tests/data/panda.urdf");
+
+/// The runtime's reference chain of a spatial model (fixed joints merged).
+fn reference<const N: usize>(
+    model: &armdyn::model::SpatialModel,
+) -> armdyn::runtime::reference::spatial::SpatialChain<f64, N> {
+    use armdyn::runtime::nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
+    use armdyn::runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+    let m = model.merge_fixed();
+    let iso = |o: &armdyn::model::Origin| {
+        IsometryMatrix3::from_parts(
+            Translation3::from(Vector3::from(o.xyz)),
+            Rotation3::from_matrix_unchecked(o.rotation()),
+        )
+    };
+    let joints = std::array::from_fn(|i| SpatialJoint {
+        kind: match m.joints[i].kind {
+            armdyn::model::JointType::Prismatic => JointKind::Prismatic,
+            _ => JointKind::Revolute,
+        },
+        origin: iso(&m.joints[i].origin),
+        axis: Vector3::from(m.joints[i].axis),
+        damping: m.joints[i].damping,
+    });
+    let links = std::array::from_fn(|i| SpatialLink {
+        mass: m.joints[i].link.mass,
+        com: Vector3::from(m.joints[i].link.com),
+        inertia: m.joints[i].link.inertia.matrix(),
+    });
+    SpatialChain::new(joints, links, Vector3::from(m.gravity), iso(&m.tip)).unwrap()
+}
+
+#[test]
+fn spatial_files_expand_to_arms_that_match_the_reference_chain() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let ur5 = armdyn::model::SpatialModel::from_file(&root.join("models/ur5.toml")).unwrap();
+    let chain = reference::<6>(&ur5);
+    let panda = armdyn::model::urdf::import_file(
+        &root.join("crates/model/tests/data/panda.urdf"),
+        &armdyn::model::urdf::Selection {
+            root: None,
+            tip: Some("panda_hand_tcp".into()),
+        },
+    )
+    .unwrap()
+    .model;
+    let panda_chain = reference::<7>(&panda);
+    for k in 0..5 {
+        let x = k as f64;
+        let q = SVector::<f64, 7>::from_fn(|i, _| 0.3 * x - 0.2 * i as f64);
+        let qd = SVector::<f64, 7>::from_fn(|i, _| 0.5 - 0.1 * x * i as f64);
+        let qdd = SVector::<f64, 7>::from_fn(|i, _| 1.0 - 0.3 * i as f64);
+        let (q6, qd6, qdd6) = (
+            q.fixed_rows::<6>(0).into_owned(),
+            qd.fixed_rows::<6>(0).into_owned(),
+            qdd.fixed_rows::<6>(0).into_owned(),
+        );
+        let tau = Ur5::default().inverse_dynamics(&q6, &qd6, &qdd6);
+        let expected = chain.inverse_dynamics(&q6, &qd6, &qdd6);
+        assert!((tau - expected).amax() <= 1e-10 * expected.amax().max(1.0));
+        let folded = Ur5Constants::new().inverse_dynamics(&q6, &qd6, &qdd6);
+        assert!((folded - expected).amax() <= 1e-10 * expected.amax().max(1.0));
+        let tau = Panda::default().inverse_dynamics(&q, &qd, &qdd);
+        let expected = panda_chain.inverse_dynamics(&q, &qd, &qdd);
+        assert!((tau - expected).amax() <= 1e-10 * expected.amax().max(1.0));
+        let tip = Panda::default().tip_pose(&q).translation.vector;
+        assert!((tip - panda_chain.tip_pose(&q).translation.vector).amax() <= 1e-12);
+    }
+}

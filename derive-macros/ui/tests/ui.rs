@@ -19,7 +19,7 @@ fn ui() {
     t.compile_fail("tests/ui/*.rs");
 }
 
-/// Copies the model files of the tests to where trybuild compiles them.
+/// Copies the model files (`.toml`, `.urdf`) of the tests to where trybuild compiles them.
 ///
 /// The file form resolves a relative path against `CARGO_MANIFEST_DIR` of the crate being
 /// compiled, and for trybuild's cases that is trybuild's generated project,
@@ -40,7 +40,7 @@ fn stage_model_files() {
     std::fs::create_dir_all(&project).unwrap();
     for entry in std::fs::read_dir(here.join("tests/ui")).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
+        if path.extension().is_some_and(|e| e == "toml" || e == "urdf") {
             std::fs::copy(&path, project.join(path.file_name().unwrap())).unwrap();
         }
     }
