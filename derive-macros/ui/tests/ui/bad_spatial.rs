@@ -1,4 +1,4 @@
-use armdyn::arm_dynamics;
+use armdyn_macros::arm_dynamics;
 
 // A spatial chain ([[joints]]) with mistakes, and a chain selection that only a URDF file
 // takes: every problem is reported. The test copies bad_spatial.toml next to trybuild's

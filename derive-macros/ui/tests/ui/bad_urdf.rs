@@ -1,4 +1,4 @@
-use armdyn::arm_dynamics;
+use armdyn_macros::arm_dynamics;
 
 // A URDF file whose chain has a floating joint. The test copies bad_urdf.urdf next to
 // trybuild's project (see tests/ui.rs).
