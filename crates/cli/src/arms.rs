@@ -41,6 +41,22 @@ pub const MAX_LINKS: usize = 10;
 pub struct ArmInfo {
     /// The model's name.
     pub name: String,
+    /// The movable joints of a spatial model (fixed joints merged), in order; empty for a
+    /// planar model (revolute joints without limits).
+    pub joints: Vec<JointInfo>,
+}
+
+/// What the motion commands know about one joint of a spatial model.
+#[derive(Debug, Clone)]
+pub struct JointInfo {
+    /// The joint's name in the model.
+    pub name: String,
+    /// Whether it slides (coordinate in m) rather than turns (rad).
+    pub prismatic: bool,
+    /// Its position limits, if given.
+    pub lower: Option<f64>,
+    /// Its upper position limit, if given.
+    pub upper: Option<f64>,
 }
 
 /// A command run on an arm of any size: called once, with the arm built from the model.
@@ -142,6 +158,7 @@ from_model! {
 pub fn with_arm<T: Task>(model: &Model, origin: &str, task: T) -> Result<T::Output, Failure> {
     let info = ArmInfo {
         name: model.name.clone(),
+        joints: Vec::new(),
     };
     let n = model.dof();
     let default_damping = DampingConvention::of_coordinates(model.angles);
@@ -303,6 +320,17 @@ pub fn with_spatial_arm<T: SpatialTask>(
 ) -> Result<T::Output, Failure> {
     let info = ArmInfo {
         name: model.name.clone(),
+        joints: model
+            .merge_fixed()
+            .joints
+            .iter()
+            .map(|j| JointInfo {
+                name: j.name.clone(),
+                prismatic: j.kind == JointType::Prismatic,
+                lower: j.limits.lower,
+                upper: j.limits.upper,
+            })
+            .collect(),
     };
     match model.dof() {
         1 => task.run_spatial(spatial_chain::<1>(model, origin)?, &info),
@@ -313,7 +341,8 @@ pub fn with_spatial_arm<T: SpatialTask>(
         6 => task.run_spatial(spatial_chain::<6>(model, origin)?, &info),
         7 => task.run_spatial(spatial_chain::<7>(model, origin)?, &info),
         n => Err(Failure::input(format!(
-            "{origin}: spatial model `{}` has {n} movable joints; spatial chains of 1 to              {MAX_SPATIAL_JOINTS} joints are supported",
+            "{origin}: spatial model `{}` has {n} movable joints; spatial chains of 1 to \
+             {MAX_SPATIAL_JOINTS} joints are supported",
             model.name
         ))),
     }

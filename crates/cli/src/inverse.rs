@@ -5,18 +5,17 @@ use std::path::PathBuf;
 use armdyn_control::{ControlError, recorded_torques};
 use armdyn_draw::{Panel, TimeSeriesPlot};
 use armdyn_plan::Trajectory as _;
-use armdyn_runtime::PlanarArm;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ArmDynamics, TorqueTerms};
+use armdyn_runtime::reference::spatial::SpatialChain;
+use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm, TorqueTerms};
 use armdyn_sim::{Method, Sample, SimOptions, Table};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, Task};
+use crate::arms::{ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
 use crate::output;
-use crate::plan::{self, PlanArgs, PlanOutputArgs};
+use crate::plan::{self, MotionArm, PlanArgs, PlanOutputArgs};
 use crate::rows;
-use crate::shipped;
 use crate::units::{self, Quantity};
 
 /// Where q̇ and q̈ of a recorded motion come from.
@@ -31,9 +30,12 @@ pub enum DerivativesArg {
 /// Options of `armdyn inverse`.
 #[derive(Args, Debug, Clone)]
 pub struct InverseCommand {
-    /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`).
     #[arg(value_name = "MODEL")]
     pub model: String,
+    #[command(flatten)]
+    pub chain: crate::spatial::ChainArgs,
     /// A recorded motion: CSV with a strictly increasing `t` column (s) and q1…qn (rad), at
     /// least 4 rows; other columns are ignored unless --derivatives recorded.
     #[arg(long, value_name = "FILE")]
@@ -93,12 +95,15 @@ fn columns<'a, const N: usize>(table: &'a Table, prefix: &str) -> Result<Vec<&'a
 }
 
 /// The rows of a recorded motion with its torques.
-fn recorded<A: PlanarArm<f64, N>, const N: usize>(
+fn recorded<A, const N: usize, const D: usize>(
     arm: &A,
     path: &std::path::Path,
     derivatives: DerivativesArg,
     info: &ArmInfo,
-) -> Result<Vec<Sample<N>>, Failure> {
+) -> Result<Vec<Sample<N, D>>, Failure>
+where
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
+{
     let table = Table::read_path(path).map_err(|e| Failure::input(format!("--motion: {e}")))?;
     table
         .require("q1")
@@ -157,6 +162,30 @@ impl Task for InverseCommand {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
+        self.inverse::<A, N, 2>(arm, info)
+    }
+}
+
+impl SpatialTask for InverseCommand {
+    type Output = ();
+
+    fn run_spatial<const N: usize>(
+        self,
+        arm: SpatialChain<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        self.inverse::<_, N, 3>(arm, info)
+    }
+}
+
+impl InverseCommand {
+    /// The inverse dynamics of a plan or a recorded motion on `arm`, planar (`D = 2`) or
+    /// spatial (`D = 3`).
+    fn inverse<A: MotionArm<N, D>, const N: usize, const D: usize>(
+        self,
+        arm: A,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
         match &self.motion {
             Some(path) => {
                 if self.plan.given() || self.out.t_end.is_some() || self.out.dt.is_some() {
@@ -165,7 +194,7 @@ impl Task for InverseCommand {
                          plan options, --dt and --t-end apply to planned motions",
                     ));
                 }
-                let rows = recorded::<A, N>(&arm, path, self.derivatives, info)?;
+                let rows = recorded::<A, N, D>(&arm, path, self.derivatives, info)?;
                 let what = format!("inverse dynamics of {}", info.name);
                 if self.decompose {
                     return decomposed(&arm, &rows, &self, &what);
@@ -179,7 +208,7 @@ impl Task for InverseCommand {
                 Ok(())
             }
             None => {
-                let reference = plan::reference::<A, N>(&self.plan, arm, info)?;
+                let reference = plan::reference::<A, N, D>(&self.plan, arm, info)?;
                 if !self.decompose {
                     return plan::write_reference(&arm, &reference, &self.out, info);
                 }
@@ -250,9 +279,9 @@ fn decomposition_header(n: usize) -> Vec<String> {
 
 /// Writes the decomposition of `rows` (CSV to -o or standard output, atomically; the plot to
 /// --plot), refusing a value that is not finite before anything is written.
-fn decomposed<A: ArmDynamics<f64, N>, const N: usize>(
+fn decomposed<A: ArmDynamics<f64, N>, const N: usize, const D: usize>(
     arm: &A,
-    rows: &[Sample<N>],
+    rows: &[Sample<N, D>],
     args: &InverseCommand,
     what: &str,
 ) -> Result<(), Failure> {
@@ -322,10 +351,7 @@ pub fn run(args: InverseCommand) -> Result<(), Failure> {
     if let Some(plot) = &args.plot {
         output::check_file("--plot", plot, &["png", "svg"])?;
     }
-    let model = shipped::load(&args.model)?;
-    let origin = arms::origin(&args.model);
     let output = args.out.output.clone();
-    let before = crate::sidecar::stamp(output.as_deref());
-    let result = arms::with_arm(&model, &origin, args);
-    crate::sidecar::record(output.as_deref(), &model, "inverse", before, result)
+    let (model, chain) = (args.model.clone(), args.chain.clone());
+    plan::on_any_arm(&model, &chain, output.as_deref(), "inverse", args)
 }

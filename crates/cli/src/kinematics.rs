@@ -14,14 +14,16 @@ use std::io::Write as _;
 
 use armdyn_model::AngleConvention;
 use armdyn_plan::{DlsIk, Elbow, InverseKinematics, TwoLinkIk};
-use armdyn_runtime::PlanarArm;
-use armdyn_runtime::nalgebra::{SVector, Vector2};
+use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
+use armdyn_runtime::reference::spatial::SpatialChain;
+use armdyn_runtime::{HandKinematics, PlanarArm};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, Task};
+use crate::arms::{self, ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
-use crate::shipped;
+use crate::plan::MotionArm;
 use crate::simulate::joint_vector;
+use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Quantity};
 
 /// Where θ₁ is measured from.
@@ -45,9 +47,12 @@ pub enum KinematicsFormat {
 /// Options of `armdyn kinematics`.
 #[derive(Args, Debug, Clone)]
 pub struct KinematicsCommand {
-    /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`).
     #[arg(value_name = "MODEL")]
     pub model: String,
+    #[command(flatten)]
+    pub chain: ChainArgs,
     /// The joint angles, one per joint (radians, or degrees with `deg`), in the convention of
     /// --convention.
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
@@ -56,10 +61,11 @@ pub struct KinematicsCommand {
     #[arg(long, value_name = "RATES", allow_hyphen_values = true)]
     pub qd: Option<String>,
     /// A hand point x,y in m (or cm, mm): its inverse kinematics, both elbow branches for a
-    /// two-link arm; damped least squares from --at for other arms.
+    /// two-link arm; damped least squares from --at for other arms. Spatial models: x,y,z,
+    /// damped least squares from --at within the joint limits.
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
     pub hand: Option<String>,
-    /// Where θ₁ is measured from, for --at and the angles printed first.
+    /// Where θ₁ is measured from, for --at and the angles printed first (planar models).
     #[arg(long, value_enum, default_value_t = ConventionArg::Armdyn)]
     pub convention: ConventionArg,
     /// Output format.
@@ -96,16 +102,18 @@ struct Solution<const N: usize> {
 /// `q̇`, `J̇(q, q̇)` and the hand velocity `J q̇`.
 struct Rate<const N: usize> {
     qd: SVector<f64, N>,
-    jdot: [[f64; N]; 2],
-    velocity: Vector2<f64>,
+    jdot: Vec<Vec<f64>>,
+    velocity: Vec<f64>,
 }
 
+/// The kinematics at a state, with the hand in 2-D (planar) or 3-D (spatial).
 struct Report<const N: usize> {
     q: SVector<f64, N>,
-    points: Vec<Vector2<f64>>,
-    jacobian: [[f64; N]; 2],
+    /// `(name, position)`: the base, the joints and the hand.
+    points: Vec<(String, Vec<f64>)>,
+    jacobian: Vec<Vec<f64>>,
     rate: Option<Rate<N>>,
-    ik: Option<(Vector2<f64>, &'static str, Vec<Solution<N>>)>,
+    ik: Option<(Vec<f64>, &'static str, Vec<Solution<N>>)>,
 }
 
 struct Run {
@@ -113,11 +121,27 @@ struct Run {
     angles: AngleConvention,
 }
 
-fn rows<const N: usize>(m: &armdyn_runtime::nalgebra::SMatrix<f64, 2, N>) -> [[f64; N]; 2] {
-    [
-        std::array::from_fn(|j| m[(0, j)] + 0.0),
-        std::array::from_fn(|j| m[(1, j)] + 0.0),
-    ]
+fn rows<const N: usize, const D: usize>(m: &SMatrix<f64, D, N>) -> Vec<Vec<f64>> {
+    (0..D)
+        .map(|i| (0..N).map(|j| m[(i, j)] + 0.0).collect())
+        .collect()
+}
+
+fn coordinates<const D: usize>(p: &SVector<f64, D>) -> Vec<f64> {
+    p.iter().map(|v| v + 0.0).collect()
+}
+
+/// `J` at `q` and, with `--qd`, `J̇`, `J q̇` of any arm.
+fn rate<A: HandKinematics<f64, N, D>, const N: usize, const D: usize>(
+    arm: &A,
+    q: &SVector<f64, N>,
+    qd: Option<SVector<f64, N>>,
+) -> Option<Rate<N>> {
+    qd.map(|qd| Rate {
+        qd,
+        jdot: rows(&arm.hand_jacobian_dot(q, &qd)),
+        velocity: coordinates(&(arm.hand_jacobian(q) * qd)),
+    })
 }
 
 impl Task for Run {
@@ -138,19 +162,8 @@ impl Task for Run {
         let mut points = vec![Vector2::zeros()];
         points.extend(arm.joint_positions(&q).iter().copied());
         let jacobian = rows(&arm.hand_jacobian(&q));
-        let rate = match joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?
-        {
-            Some(qd) => {
-                let jd = arm.hand_jacobian_dot(&q, &qd);
-                let v = arm.hand_jacobian(&q) * qd;
-                Some(Rate {
-                    qd,
-                    jdot: rows(&jd),
-                    velocity: v,
-                })
-            }
-            None => None,
-        };
+        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?;
+        let rate = rate(&arm, &q, qd);
         let ik = match &args.hand {
             None => None,
             Some(text) => {
@@ -201,19 +214,37 @@ impl Task for Run {
                         }],
                     )
                 };
-                Some((target, method, solutions))
+                Some((coordinates(&target), method, solutions))
             }
         };
+        let count = points.len();
         let report = Report {
             q,
-            points,
+            points: points
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    let name = if k == 0 {
+                        "base".to_string()
+                    } else if k == count - 1 {
+                        "hand".to_string()
+                    } else {
+                        format!("joint {}", k + 1)
+                    };
+                    (name, coordinates(p))
+                })
+                .collect(),
             jacobian,
             rate,
             ik,
         };
+        let kind = Kind::Planar {
+            angles: self.angles,
+            convention: args.convention,
+        };
         let text = match args.format {
-            KinematicsFormat::Text => text(&report, info, self.angles, args.convention),
-            KinematicsFormat::Json => json(&report, info, self.angles, args.convention),
+            KinematicsFormat::Text => text(&report, info, kind),
+            KinematicsFormat::Json => json(&report, info, kind),
         };
         let mut out = std::io::stdout().lock();
         out.write_all(text.as_bytes())
@@ -244,7 +275,7 @@ fn angles_text<const N: usize>(q: &SVector<f64, N>) -> String {
     format!("({}) = ({}) rad", deg.join(", "), rad.join(", "))
 }
 
-fn matrix_text<const N: usize>(out: &mut String, m: &[[f64; N]; 2]) {
+fn matrix_text(out: &mut String, m: &[Vec<f64>]) {
     let cells: Vec<Vec<String>> = m
         .iter()
         .map(|r| r.iter().map(|v| num(*v)).collect())
@@ -256,38 +287,80 @@ fn matrix_text<const N: usize>(out: &mut String, m: &[[f64; N]; 2]) {
     }
 }
 
-fn text<const N: usize>(
-    r: &Report<N>,
-    info: &ArmInfo,
-    angles: AngleConvention,
-    convention: ConventionArg,
-) -> String {
+/// What kind of arm a report is of.
+#[derive(Clone, Copy)]
+enum Kind<'a> {
+    /// A planar arm: its angles are printed in both conventions.
+    Planar {
+        angles: AngleConvention,
+        convention: ConventionArg,
+    },
+    /// A spatial chain: its joints (prismatic coordinates in m).
+    Spatial { joints: &'a [arms::JointInfo] },
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Joint coordinates for reading: degrees and radians, metres for prismatic joints.
+fn coordinates_text<const N: usize>(q: &SVector<f64, N>, joints: &[arms::JointInfo]) -> String {
+    q.iter()
+        .enumerate()
+        .map(|(j, v)| {
+            if joints.get(j).is_some_and(|joint| joint.prismatic) {
+                format!("{} m", num(*v))
+            } else {
+                format!("{}° = {} rad", units::sig(v.to_degrees() + 0.0), num(*v))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn point_text(p: &[f64]) -> String {
+    p.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ")
+}
+
+fn text<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String {
     let mut out = String::new();
-    let from_x = turn(&r.q, angles, 1.0);
-    let _ = writeln!(out, "{} ({N} links, {} angles)", info.name, angles.as_str());
-    let (first, first_name, second, second_name) = match convention {
-        ConventionArg::Armdyn => (r.q, "θ₁ from −y", from_x, "θ₁ from +x"),
-        ConventionArg::Lecture => (from_x, "θ₁ from +x", r.q, "θ₁ from −y"),
-    };
-    let _ = writeln!(out, "q  = {}   [{first_name}]", angles_text(&first));
-    let _ = writeln!(out, "     {}   [{second_name}]", angles_text(&second));
-    let _ = writeln!(out, "positions (m):");
-    for (k, p) in r.points.iter().enumerate() {
-        let name = if k == 0 {
-            "base".to_string()
-        } else if k == r.points.len() - 1 {
-            "hand".to_string()
-        } else {
-            format!("joint {}", k + 1)
-        };
-        let _ = writeln!(
-            out,
-            "  {name:<8} x = {:>10}  y = {:>10}",
-            num(p.x),
-            num(p.y)
-        );
+    match kind {
+        Kind::Planar { angles, convention } => {
+            let from_x = turn(&r.q, angles, 1.0);
+            let _ = writeln!(out, "{} ({N} links, {} angles)", info.name, angles.as_str());
+            let (first, first_name, second, second_name) = match convention {
+                ConventionArg::Armdyn => (r.q, "θ₁ from −y", from_x, "θ₁ from +x"),
+                ConventionArg::Lecture => (from_x, "θ₁ from +x", r.q, "θ₁ from −y"),
+            };
+            let _ = writeln!(out, "q  = {}   [{first_name}]", angles_text(&first));
+            let _ = writeln!(out, "     {}   [{second_name}]", angles_text(&second));
+        }
+        Kind::Spatial { joints } => {
+            let _ = writeln!(out, "{} ({N} joints, spatial)", info.name);
+            let _ = writeln!(out, "q  = ({})", coordinates_text(&r.q, joints));
+        }
     }
-    let _ = writeln!(out, "J = ∂H/∂q (m/rad):");
+    let _ = writeln!(out, "positions (m):");
+    let width = r
+        .points
+        .iter()
+        .map(|(n, _)| n.chars().count())
+        .max()
+        .unwrap_or(8)
+        .max(8);
+    for (name, p) in &r.points {
+        let cells: Vec<String> = p
+            .iter()
+            .zip(AXES)
+            .map(|(v, axis)| format!("{axis} = {:>10}", num(*v)))
+            .collect();
+        let _ = writeln!(out, "  {name:<width$} {}", cells.join("  "));
+    }
+    let unit = match kind {
+        Kind::Spatial { joints } if joints.iter().any(|j| j.prismatic) => {
+            "m/rad; m/m for prismatic joints"
+        }
+        _ => "m/rad",
+    };
+    let _ = writeln!(out, "J = ∂H/∂q ({unit}):");
     matrix_text(&mut out, &r.jacobian);
     if let Some(Rate {
         qd,
@@ -296,65 +369,74 @@ fn text<const N: usize>(
     }) = &r.rate
     {
         let rates: Vec<String> = qd.iter().map(|v| num(*v)).collect();
-        let _ = writeln!(out, "J̇ at q̇ = ({}) rad/s (m/rad):", rates.join(", "));
+        let _ = writeln!(out, "J̇ at q̇ = ({}) rad/s ({unit}):", rates.join(", "));
         matrix_text(&mut out, jd);
-        let _ = writeln!(out, "hand velocity J q̇ = ({}, {}) m/s", num(v.x), num(v.y));
+        let _ = writeln!(out, "hand velocity J q̇ = ({}) m/s", point_text(v));
     }
     if let Some((target, method, solutions)) = &r.ik {
         let _ = writeln!(
             out,
-            "inverse kinematics of the hand at ({}, {}) m ({method}):",
-            num(target.x),
-            num(target.y)
+            "inverse kinematics of the hand at ({}) m ({method}):",
+            point_text(target)
         );
         for s in solutions {
-            let lecture = turn(&s.q, angles, 1.0);
-            let _ = writeln!(
-                out,
-                "  {}: q = {}   [θ₁ from −y]",
-                s.label,
-                angles_text(&s.q)
-            );
-            let _ = writeln!(
-                out,
-                "  {:w$}  q = {}   [θ₁ from +x]",
-                "",
-                angles_text(&lecture),
-                w = s.label.chars().count()
-            );
-            let _ = writeln!(
-                out,
-                "  {:w$}  hand error {} m",
-                "",
-                units::sig(s.error),
-                w = s.label.chars().count()
-            );
+            let w = s.label.chars().count();
+            match kind {
+                Kind::Planar { angles, .. } => {
+                    let lecture = turn(&s.q, angles, 1.0);
+                    let _ = writeln!(
+                        out,
+                        "  {}: q = {}   [θ₁ from −y]",
+                        s.label,
+                        angles_text(&s.q)
+                    );
+                    let _ = writeln!(
+                        out,
+                        "  {:w$}  q = {}   [θ₁ from +x]",
+                        "",
+                        angles_text(&lecture)
+                    );
+                }
+                Kind::Spatial { joints } => {
+                    let _ = writeln!(
+                        out,
+                        "  {}: q = ({})",
+                        s.label,
+                        coordinates_text(&s.q, joints)
+                    );
+                }
+            }
+            let _ = writeln!(out, "  {:w$}  hand error {} m", "", units::sig(s.error));
         }
     }
     out
 }
 
-fn json<const N: usize>(
-    r: &Report<N>,
-    info: &ArmInfo,
-    angles: AngleConvention,
-    convention: ConventionArg,
-) -> String {
+fn json<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String {
     use serde_json::{Value, json};
     let v = |x: &SVector<f64, N>| x.iter().map(|a| a + 0.0).collect::<Vec<f64>>();
     let mut doc = json!({
         "model": info.name,
-        "angles": angles.as_str(),
-        "convention": match convention {
-            ConventionArg::Armdyn => "armdyn",
-            ConventionArg::Lecture => "lecture",
-        },
         "q": v(&r.q),
-        "q_from_x": v(&turn(&r.q, angles, 1.0)),
-        "positions": r.points.iter().map(|p| [p.x + 0.0, p.y + 0.0]).collect::<Vec<_>>(),
-        "hand": [r.points[r.points.len() - 1].x + 0.0, r.points[r.points.len() - 1].y + 0.0],
-        "J": r.jacobian.iter().map(|row| row.to_vec()).collect::<Vec<_>>(),
+        "positions": r.points.iter().map(|(_, p)| p.clone()).collect::<Vec<_>>(),
+        "hand": r.points[r.points.len() - 1].1,
+        "J": r.jacobian,
     });
+    match kind {
+        Kind::Planar { angles, convention } => {
+            doc["angles"] = json!(angles.as_str());
+            doc["convention"] = json!(match convention {
+                ConventionArg::Armdyn => "armdyn",
+                ConventionArg::Lecture => "lecture",
+            });
+            doc["q_from_x"] = json!(v(&turn(&r.q, angles, 1.0)));
+        }
+        Kind::Spatial { joints } => {
+            doc["joints"] = json!(joints.iter().map(|j| j.name.clone()).collect::<Vec<_>>());
+            doc["position_names"] =
+                json!(r.points.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>());
+        }
+    }
     if let Some(Rate {
         qd,
         jdot: jd,
@@ -362,23 +444,28 @@ fn json<const N: usize>(
     }) = &r.rate
     {
         doc["qd"] = json!(v(qd));
-        doc["Jdot"] = json!(jd.iter().map(|row| row.to_vec()).collect::<Vec<_>>());
-        doc["hand_velocity"] = json!([vel.x + 0.0, vel.y + 0.0]);
+        doc["Jdot"] = json!(jd);
+        doc["hand_velocity"] = json!(vel);
     }
     if let Some((target, method, solutions)) = &r.ik {
         doc["ik"] = json!({
-            "target": [target.x, target.y],
+            "target": target,
             "method": method,
-            "solutions": solutions.iter().map(|s| json!({
-                "branch": match s.label {
-                    "elbow +" => "positive",
-                    "elbow −" => "negative",
-                    _ => "dls",
-                },
-                "q": v(&s.q),
-                "q_from_x": v(&turn(&s.q, angles, 1.0)),
-                "hand_error": s.error,
-            })).collect::<Vec<Value>>(),
+            "solutions": solutions.iter().map(|s| {
+                let mut solution = json!({
+                    "branch": match s.label {
+                        "elbow +" => "positive",
+                        "elbow −" => "negative",
+                        _ => "dls",
+                    },
+                    "q": v(&s.q),
+                    "hand_error": s.error,
+                });
+                if let Kind::Planar { angles, .. } = kind {
+                    solution["q_from_x"] = json!(v(&turn(&s.q, angles, 1.0)));
+                }
+                solution
+            }).collect::<Vec<Value>>(),
         });
     }
     let mut text = doc.to_string();
@@ -386,10 +473,87 @@ fn json<const N: usize>(
     text
 }
 
+/// Spatial chains: the joint frames' origins and the tip, the 3 × N position Jacobian (rows
+/// x, y, z of the tip's geometric Jacobian), J̇, and damped-least-squares IK of a 3-D point
+/// within the joint limits.
+impl SpatialTask for KinematicsCommand {
+    type Output = ();
+
+    fn run_spatial<const N: usize>(
+        self,
+        arm: SpatialChain<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        let args = &self;
+        if args.convention == ConventionArg::Lecture {
+            return Err(Failure::input(
+                "--convention lecture measures θ₁ of a planar arm from +x; a spatial chain's \
+                 coordinates are its joints' own (give --at in them)",
+            ));
+        }
+        let q = joint_vector::<N>("--at", Some(args.at.as_str()), Quantity::Angle, info, false)?
+            .expect("--at is given");
+        let frames = arm.frames(&q);
+        let mut points = vec![("base".to_string(), vec![0.0; 3])];
+        for (j, frame) in frames.joints.iter().enumerate() {
+            let name = info
+                .joints
+                .get(j)
+                .map_or_else(|| format!("joint {}", j + 1), |joint| joint.name.clone());
+            points.push((name, coordinates(&frame.translation.vector)));
+        }
+        points.push(("hand".to_string(), coordinates(&arm.hand_position(&q))));
+        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?;
+        let ik = match &args.hand {
+            None => None,
+            Some(text) => {
+                let what = format!("a hand point (x,y,z) of model `{}`", info.name);
+                let xyz = units::vector("--hand", text, Quantity::Length, 3, &what, false)
+                    .map_err(|e| Failure::input(e.to_string()))?;
+                let target = SVector::<f64, 3>::from_iterator(xyz);
+                let ik_error =
+                    |e: armdyn_plan::IkError| Failure::input(format!("--hand {text}: {e}"));
+                let solver = arm.ik(info).map_err(ik_error)?;
+                let solution = solver.solve(&target, &q).map_err(ik_error)?;
+                Some((
+                    coordinates(&target),
+                    "damped least squares from --at, within the joint limits",
+                    vec![Solution {
+                        label: "from --at",
+                        error: (arm.hand_position(&solution) - target).norm(),
+                        q: solution,
+                    }],
+                ))
+            }
+        };
+        let report = Report {
+            q,
+            points,
+            jacobian: rows(&HandKinematics::<f64, N, 3>::hand_jacobian(&arm, &q)),
+            rate: rate(&arm, &q, qd),
+            ik,
+        };
+        let kind = Kind::Spatial {
+            joints: &info.joints,
+        };
+        let text = match args.format {
+            KinematicsFormat::Text => text(&report, info, kind),
+            KinematicsFormat::Json => json(&report, info, kind),
+        };
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes())
+            .and_then(|()| out.flush())
+            .map_err(Failure::output)
+    }
+}
+
 /// Runs `armdyn kinematics`.
 pub fn run(args: KinematicsCommand) -> Result<(), Failure> {
-    let model = shipped::load(&args.model)?;
     let origin = arms::origin(&args.model);
+    let model = match spatial::load(&args.model, &args.chain)? {
+        Loaded::Planar(model) => model,
+        Loaded::Spatial(model) => return arms::with_spatial_arm(&model, &origin, args),
+    };
     let angles = model.angles;
     arms::with_arm(&model, &origin, Run { args, angles })
 }

@@ -51,7 +51,13 @@ CSV output (radians, SI units; the shortest decimals that read back exactly): \
 t,q1…qn,qd1…qdn,qdd1…qddn,tau1…taun,kinetic,potential,total,hand_x,hand_y — time, joint \
 angles, rates, accelerations, joint torques τ = M q̈ + C + G + D, kinetic, potential (zero \
 hanging down) and total energy in J, and the hand (end of the last link) in m. It goes to \
-standard output unless -o FILE is given; messages and the summary go to standard error.";
+standard output unless -o FILE is given; messages and the summary go to standard error.
+
+Spatial models (shipped human_arm, scara, puma560, ur5; [[joints]] or DH model files; .urdf \
+files with --root/--tip; 1 to 7 movable joints) run on the runtime's numeric spatial chain with \
+the same options: one coordinate per movable joint (rad, or m for prismatic joints), hand \
+points x,y,z in m in the base frame, the CSV plus hand_z. Hand plans keep the joints within \
+the model's limits; a joint plan that leaves them is refused.";
 
 #[derive(Parser)]
 #[command(
@@ -227,7 +233,9 @@ enum Command {
                       CSV: q, q̇, q̈ of the plan, the torques of its inverse dynamics \
                       τ = M q̈ + C + G + D (with the plan's exact derivatives), energies and \
                       hand. Hand plans are mapped to the joints by damped-least-squares \
-                      inverse kinematics started at --seed (q̇ = J⁺ẋ, q̈ = J⁺(ẍ − J̇q̇)).",
+                      inverse kinematics started at --seed (q̇ = J⁺ẋ, q̈ = J⁺(ẍ − J̇q̇)); for \
+                      spatial models within the joint limits, an unreachable target named \
+                      with the remaining distance in m.",
         after_long_help = MOTION
     )]
     Plan(plan::PlanCommand),
@@ -303,7 +311,9 @@ enum Command {
                       kinematics (θ₁ from the positive x-axis, Hx = l₁ cos θ₁ + l₂ cos(θ₁ + θ₂)), \
                       which differ by 90° in every absolute angle; --convention lecture reads \
                       --at in the lecture's. --format json prints one object with full-precision \
-                      numbers.",
+                      numbers. Spatial chains print the base, the joint origins and the hand in \
+                      3-D, the 3 × n position Jacobian, and solve --hand x,y,z by damped least \
+                      squares from --at within the joint limits.",
         after_long_help = MOTION
     )]
     Kinematics(kinematics::KinematicsCommand),
@@ -315,7 +325,9 @@ enum Command {
                       A = [[0, I], [−M⁻¹ ∂τ/∂q, −M⁻¹ ∂τ/∂q̇]] and B = [[0], [M⁻¹]], from the \
                       symbolic derivatives of the generalized forces. Prints ∂τ/∂q, ∂τ/∂q̇, M, \
                       A, B and the eigenvalues of A (oscillation frequencies, unstable growth \
-                      rates); --symbolic also prints ∂τ/∂q and ∂τ/∂q̇ as expressions.",
+                      rates); --symbolic also prints ∂τ/∂q and ∂τ/∂q̇ as expressions. Spatial \
+                      chains take their exact derivatives from dual numbers through the \
+                      recursive Newton–Euler algorithm.",
         after_long_help = CONVENTIONS
     )]
     Linearize(linearize::LinearizeArgs),

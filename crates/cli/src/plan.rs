@@ -1,25 +1,146 @@
 //! `armdyn plan`: a reference motion in joint or hand space, with the torques it takes.
 //!
-//! The plan options are shared by `plan`, `track` and `inverse`.
+//! The plan options are shared by `plan`, `track` and `inverse`. Planar arms (`D = 2`, the
+//! generated code) and spatial chains (`D = 3`, the runtime's `SpatialChain`) run the same
+//! generic bodies through [`MotionArm`].
 
 use std::path::PathBuf;
 
 use armdyn_plan::{
-    DlsIk, HandPlan, Limits, Path, PlanError, PointToPoint, Profile, Reference, Trajectory,
-    ViaPoints,
+    DlsIk, DlsOptions, HandPlan, IkError, JointLimits, Limits, Path, PlanError, PointToPoint,
+    Profile, Reference, Trajectory, ViaPoints,
 };
-use armdyn_runtime::PlanarArm;
 use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::spatial::SpatialChain;
+use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm};
 use armdyn_sim::{Method, Sample, SimOptions};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, Task};
+use crate::arms::{self, ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
 use crate::output;
 use crate::rows::{self, RowLimit};
-use crate::shipped;
 use crate::simulate::joint_vector;
 use crate::units::{self, Quantity};
+
+/// An arm the motion commands run on, with its hand in `D` dimensions: every planar arm
+/// (`D = 2`) and the numeric spatial chain (`D = 3`).
+pub trait MotionArm<const N: usize, const D: usize>:
+    ArmDynamics<f64, N> + HandKinematics<f64, N, D> + Copy + 'static
+{
+    /// The hand coordinates, for messages: `x,y` or `x,y,z`.
+    const AXES: &'static str;
+
+    /// Damped-least-squares inverse kinematics of the hand position, within the joint limits.
+    ///
+    /// # Errors
+    /// The solver's refusal of the arm (a planar link of zero length).
+    fn ik(self, info: &ArmInfo) -> Result<DlsIk<Self, N, D>, IkError>;
+}
+
+impl<A: PlanarArm<f64, N> + Copy + 'static, const N: usize> MotionArm<N, 2> for A {
+    const AXES: &'static str = "x,y";
+    fn ik(self, _: &ArmInfo) -> Result<DlsIk<Self, N, 2>, IkError> {
+        DlsIk::new(self)
+    }
+}
+
+impl<const N: usize> MotionArm<N, 3> for SpatialChain<f64, N> {
+    const AXES: &'static str = "x,y,z";
+    fn ik(self, info: &ArmInfo) -> Result<DlsIk<Self, N, 3>, IkError> {
+        let options = DlsOptions {
+            max_iterations: 1000,
+            ..DlsOptions::default()
+        };
+        DlsIk::general(self, options, joint_limits::<N>(info))
+    }
+}
+
+/// The joint limits of a spatial model's joints (none for planar models). The model loaders
+/// have checked them (finite, lower ≤ upper).
+pub fn joint_limits<const N: usize>(info: &ArmInfo) -> JointLimits<N> {
+    if info.joints.len() != N {
+        return JointLimits::none();
+    }
+    let lower = std::array::from_fn(|j| info.joints[j].lower);
+    let upper = std::array::from_fn(|j| info.joints[j].upper);
+    JointLimits::new(lower, upper).unwrap_or_default()
+}
+
+/// How joint `j` (0-based) is named in messages: `q2`, with the model's joint name for
+/// spatial models (`q2 (joint `shoulder_lift`)`).
+pub fn joint_name(info: &ArmInfo, j: usize) -> String {
+    match info.joints.get(j) {
+        Some(joint) => format!("q{} (joint `{}`)", j + 1, joint.name),
+        None => format!("q{}", j + 1),
+    }
+}
+
+/// The unit of joint `j`'s coordinate: m for prismatic joints, rad for the others.
+pub fn joint_unit(info: &ArmInfo, j: usize) -> &'static str {
+    match info.joints.get(j) {
+        Some(joint) if joint.prismatic => "m",
+        _ => "rad",
+    }
+}
+
+/// The default seed of inverse kinematics: 30° at every revolute joint whose limits allow it,
+/// else the middle of the joint's range (for a prismatic joint always; 0 without a range),
+/// moved into the joint's limits.
+fn default_seed<const N: usize>(info: &ArmInfo) -> SVector<f64, N> {
+    let limits = joint_limits::<N>(info);
+    let seed = SVector::from_fn(|j, _| {
+        let Some(joint) = info.joints.get(j) else {
+            return 30f64.to_radians();
+        };
+        let middle = match (joint.lower, joint.upper) {
+            (Some(lo), Some(hi)) => Some(0.5 * (lo + hi)),
+            _ => None,
+        };
+        let thirty = 30f64.to_radians();
+        let allowed =
+            joint.lower.is_none_or(|lo| lo <= thirty) && joint.upper.is_none_or(|hi| thirty <= hi);
+        match (joint.prismatic, allowed, middle) {
+            (false, true, _) => thirty,
+            (_, _, Some(m)) => m,
+            (true, _, None) => 0.0,
+            (false, false, None) => thirty,
+        }
+    });
+    limits.clamp(&seed)
+}
+
+/// A plan that leaves the joint limits, as a failure naming the joint, the time and the value.
+pub fn limit_failure(info: &ArmInfo, e: PlanError) -> Failure {
+    match e {
+        PlanError::JointLimit {
+            joint,
+            time,
+            value,
+            lower,
+            upper,
+        } => {
+            let unit = joint_unit(info, joint);
+            let (side, bound) = if value < lower {
+                ("lower", lower)
+            } else {
+                ("upper", upper)
+            };
+            Failure::input(format!(
+                "the plan leaves the joint limits of model `{}`: {} = {} {unit} at t = {} s is \
+                 beyond its {side} limit {} {unit} (limits [{}, {}] {unit})",
+                info.name,
+                joint_name(info, joint),
+                units::sig(value),
+                units::time(time),
+                units::sig(bound),
+                units::sig(lower),
+                units::sig(upper)
+            ))
+        }
+        e => plan_error(e),
+    }
+}
 
 /// The velocity profile of a point-to-point motion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -40,7 +161,8 @@ pub struct PlanArgs {
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub to: Option<String>,
     /// Start hand position x,y in m (or with cm, mm): a straight hand path, mapped to the
-    /// joints by inverse kinematics. x to the right, y up, the base at (0, 0).
+    /// joints by inverse kinematics. x to the right, y up, the base at (0, 0). Spatial models
+    /// take x,y,z in their base frame; inverse kinematics keeps their joint limits.
     #[arg(
         long,
         value_name = "X,Y",
@@ -48,7 +170,7 @@ pub struct PlanArgs {
         conflicts_with_all = ["from", "to"]
     )]
     pub hand_from: Option<String>,
-    /// End hand position x,y in m.
+    /// End hand position x,y (spatial models: x,y,z) in m.
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true, conflicts_with_all = ["from", "to"])]
     pub hand_to: Option<String>,
     /// A via point (repeatable), in the plan's space (joint angles, or x,y with --hand-from),
@@ -84,7 +206,8 @@ pub struct PlanArgs {
     )]
     pub max_acceleration: Option<String>,
     /// Hand plans: joint angles near the wanted posture; inverse kinematics starts there and
-    /// so picks the elbow branch (default 30deg at every joint).
+    /// so picks the elbow branch (default 30deg at every joint; for spatial models at every
+    /// revolute joint whose limits allow it, else the middle of the joint's range).
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub seed: Option<String>,
 }
@@ -224,7 +347,7 @@ fn path<const D: usize>(
             space.from, space.to
         )));
     }
-    let plan = if D == 2 && space.position == Quantity::Length {
+    let plan = if space.position == Quantity::Length {
         PointToPoint::with_speed_limit(profile, from, to, v, a)
     } else {
         let mut limits = Limits::uniform_velocity(v);
@@ -236,36 +359,41 @@ fn path<const D: usize>(
     plan.map(Path::PointToPoint).map_err(plan_error)
 }
 
-/// Builds the reference the plan options describe for `arm`.
-pub fn reference<A, const N: usize>(
+/// Builds the reference the plan options describe for `arm`, planar or spatial: joint paths
+/// checked against the joint limits, hand paths in `D` coordinates through inverse
+/// kinematics within them.
+pub fn reference<A, const N: usize, const D: usize>(
     args: &PlanArgs,
     arm: A,
     info: &ArmInfo,
-) -> Result<Reference<A, N>, Failure>
+) -> Result<Reference<A, N, D>, Failure>
 where
-    A: PlanarArm<f64, N> + Copy,
+    A: MotionArm<N, D>,
 {
+    let axes = A::AXES.to_uppercase();
     if args.hand_from.is_some() || args.hand_to.is_some() {
         let (Some(hand_from), Some(hand_to)) = (&args.hand_from, &args.hand_to) else {
-            return Err(Failure::input(
-                "a hand plan needs both --hand-from X,Y and --hand-to X,Y (in m)",
-            ));
+            return Err(Failure::input(format!(
+                "a hand plan needs both --hand-from {axes} and --hand-to {axes} (in m)"
+            )));
         };
+        let what = format!("a hand position ({}) of model `{}`", A::AXES, info.name);
         let space = Space {
             position: Quantity::Length,
             velocity: Quantity::Speed,
             acceleration: Quantity::LinearAcceleration,
-            what: "a hand position (x,y)",
+            what: &what,
             from: "--hand-from",
             to: "--hand-to",
         };
-        let from = point::<2>("--hand-from", hand_from, Quantity::Length, space.what)?;
-        let to = point::<2>("--hand-to", hand_to, Quantity::Length, space.what)?;
+        let from = point::<D>("--hand-from", hand_from, Quantity::Length, space.what)?;
+        let to = point::<D>("--hand-to", hand_to, Quantity::Length, space.what)?;
         let path = path(args, from, to, &space)?;
         let seed = joint_vector::<N>("--seed", args.seed.as_deref(), Quantity::Angle, info, true)?
-            .unwrap_or_else(|| SVector::repeat(30f64.to_radians()));
-        let solver =
-            DlsIk::new(arm).map_err(|e| Failure::input(format!("inverse kinematics: {e}")))?;
+            .unwrap_or_else(|| default_seed::<N>(info));
+        let solver = arm
+            .ik(info)
+            .map_err(|e| Failure::input(format!("inverse kinematics: {e}")))?;
         let plan = HandPlan::new(arm, solver, path, seed).map_err(|e| {
             Failure::input(format!(
                 "--hand-from/--hand-to: the hand path cannot be followed: {e}"
@@ -280,10 +408,10 @@ where
         ));
     }
     let (Some(from_text), Some(to_text)) = (&args.from, &args.to) else {
-        return Err(Failure::input(
+        return Err(Failure::input(format!(
             "the plan needs its end points: --from ANGLES --to ANGLES (joint space), or \
-             --hand-from X,Y --hand-to X,Y (hand space)",
-        ));
+             --hand-from {axes} --hand-to {axes} (hand space)"
+        )));
     };
     let what = format!("model `{}` ({N} joints)", info.name);
     let space = Space {
@@ -296,18 +424,24 @@ where
     };
     let from = point::<N>("--from", from_text, Quantity::Angle, &what)?;
     let to = point::<N>("--to", to_text, Quantity::Angle, &what)?;
-    Ok(Reference::Joint(path(args, from, to, &space)?))
+    let path = path(args, from, to, &space)?;
+    // Every millisecond (at most 10⁵ samples), and the end.
+    let step = (path.duration() / 1e5).max(1e-3);
+    joint_limits::<N>(info)
+        .check(&path, step)
+        .map_err(|e| limit_failure(info, e))?;
+    Ok(Reference::Joint(path))
 }
 
 /// The row of a reference at `t` with the torques it takes (inverse dynamics with the
 /// reference's exact derivatives), its energies and hand position.
-pub fn reference_row<A, const N: usize>(
+pub fn reference_row<A, const N: usize, const D: usize>(
     arm: &A,
-    reference: &Reference<A, N>,
+    reference: &Reference<A, N, D>,
     t: f64,
-) -> Result<Sample<N>, Failure>
+) -> Result<Sample<N, D>, Failure>
 where
-    A: PlanarArm<f64, N>,
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
 {
     let s = reference.try_sample(t).map_err(|e| {
         Failure::input(format!(
@@ -358,13 +492,16 @@ impl PlanOutputArgs {
 /// Options of `armdyn plan`.
 #[derive(Args, Debug, Clone)]
 pub struct PlanCommand {
-    /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`).
     #[arg(value_name = "MODEL")]
     pub model: String,
     #[command(flatten)]
     pub plan: PlanArgs,
     #[command(flatten)]
     pub out: PlanOutputArgs,
+    #[command(flatten)]
+    pub chain: crate::spatial::ChainArgs,
 }
 
 impl Task for PlanCommand {
@@ -374,20 +511,42 @@ impl Task for PlanCommand {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        let reference = reference::<A, N>(&self.plan, arm, info)?;
+        self.plan::<A, N, 2>(arm, info)
+    }
+}
+
+impl SpatialTask for PlanCommand {
+    type Output = ();
+
+    fn run_spatial<const N: usize>(
+        self,
+        arm: SpatialChain<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        self.plan::<_, N, 3>(arm, info)
+    }
+}
+
+impl PlanCommand {
+    fn plan<A: MotionArm<N, D>, const N: usize, const D: usize>(
+        self,
+        arm: A,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        let reference = reference::<A, N, D>(&self.plan, arm, info)?;
         write_reference(&arm, &reference, &self.out, info)
     }
 }
 
 /// Writes the rows of a reference and a summary line.
-pub fn write_reference<A, const N: usize>(
+pub fn write_reference<A, const N: usize, const D: usize>(
     arm: &A,
-    reference: &Reference<A, N>,
+    reference: &Reference<A, N, D>,
     out: &PlanOutputArgs,
     info: &ArmInfo,
 ) -> Result<(), Failure>
 where
-    A: PlanarArm<f64, N>,
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
 {
     let duration = reference.duration();
     let (t_end, dt) = out.parse(duration)?;
@@ -415,13 +574,32 @@ where
     Ok(())
 }
 
+/// Runs `task` on the model `arg` names, planar or spatial (a `.urdf` file's chain as `chain`
+/// selects); for planar models, with the sidecar of `output` (`command` names the command).
+pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
+    arg: &str,
+    chain: &crate::spatial::ChainArgs,
+    output: Option<&std::path::Path>,
+    command: &str,
+    task: T,
+) -> Result<(), Failure> {
+    let origin = arms::origin(arg);
+    let model = match crate::spatial::load(arg, chain)? {
+        crate::spatial::Loaded::Planar(model) => model,
+        crate::spatial::Loaded::Spatial(model) => {
+            return arms::with_spatial_arm(&model, &origin, task);
+        }
+    };
+    let before = crate::sidecar::stamp(output);
+    let result = arms::with_arm(&model, &origin, task);
+    crate::sidecar::record(output, &model, command, before, result)
+}
+
 /// Runs `armdyn plan`.
 pub fn run(args: PlanCommand) -> Result<(), Failure> {
     output::check("-o", args.out.output.as_deref(), &[])?;
-    let model = shipped::load(&args.model)?;
-    let origin = arms::origin(&args.model);
     let output = args.out.output.clone();
-    let before = crate::sidecar::stamp(output.as_deref());
-    let result = arms::with_arm(&model, &origin, args);
-    crate::sidecar::record(output.as_deref(), &model, "plan", before, result)
+    let chain = args.chain.clone();
+    let model = args.model.clone();
+    on_any_arm(&model, &chain, output.as_deref(), "plan", args)
 }

@@ -5,17 +5,17 @@ use std::path::PathBuf;
 use armdyn_control::{ComputedTorque, Gains, HandPd, JointPd, TrackingErrors};
 use armdyn_plan::{HandOf, Reference, Trajectory};
 use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDerivatives, HandKinematics, PlanarArm, TorqueInput};
 use armdyn_sim::{Sample as Row, SampleSink};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, Task};
+use crate::arms::{ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, Analytic, Integrate, IntegratorArgs, Numeric};
 use crate::output;
-use crate::plan::{self, PlanArgs};
+use crate::plan::{self, MotionArm, PlanArgs};
 use crate::rows::{self, RowError, RowLimit, RowWriter};
-use crate::shipped;
 use crate::simulate::joint_vector;
 use crate::units::{self, Quantity};
 
@@ -32,25 +32,29 @@ pub enum ControllerArg {
     /// 10 rad/s).
     ComputedTorque,
     /// Hand PD: τ = Jᵀ (Kp (x_d − x) + Kd (ẋ_d − ẋ)) + G(q), gains in N/m and N·s/m along x
-    /// and y (default 1000, 100).
+    /// and y, and z for spatial models (default 1000, 100).
     HandPd,
 }
 
 /// Options of `armdyn track`.
 #[derive(Args, Debug, Clone)]
 pub struct TrackCommand {
-    /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`).
     #[arg(value_name = "MODEL")]
     pub model: String,
     #[command(flatten)]
     pub plan: PlanArgs,
+    #[command(flatten)]
+    pub chain: crate::spatial::ChainArgs,
     /// The controller.
     #[arg(long, value_enum, default_value_t = ControllerArg::ComputedTorque)]
     pub controller: ControllerArg,
-    /// Proportional gains: one per joint (two, x and y, for hand-pd), or one for all.
+    /// Proportional gains: one per joint (for hand-pd one per hand axis: x,y, or x,y,z for
+    /// spatial models), or one for all.
     #[arg(long, value_name = "GAINS", allow_hyphen_values = true)]
     pub kp: Option<String>,
-    /// Derivative gains: one per joint (two for hand-pd), or one for all.
+    /// Derivative gains: one per joint (one per hand axis for hand-pd), or one for all.
     #[arg(long, value_name = "GAINS", allow_hyphen_values = true)]
     pub kd: Option<String>,
     /// Initial joint angles (default: the plan's start, so the error starts at zero).
@@ -100,20 +104,20 @@ fn gains<const D: usize>(
 }
 
 /// Writes the rows and keeps the largest errors against the reference as they pass.
-struct Tracking<'a, A, R, const N: usize> {
-    writer: &'a mut RowWriter<N>,
+struct Tracking<'a, A, R, const N: usize, const D: usize> {
+    writer: &'a mut RowWriter<N, D>,
     arm: &'a A,
     reference: &'a R,
     errors: TrackingErrors,
 }
 
-impl<A, R, const N: usize> SampleSink<N> for Tracking<'_, A, R, N>
+impl<A, R, const N: usize, const D: usize> SampleSink<N, D> for Tracking<'_, A, R, N, D>
 where
-    A: PlanarArm<f64, N>,
+    A: HandKinematics<f64, N, D>,
     R: Trajectory<N>,
 {
     type Error = RowError;
-    fn push(&mut self, s: &Row<N>) -> Result<(), RowError> {
+    fn push(&mut self, s: &Row<N, D>) -> Result<(), RowError> {
         self.writer.push(s)?;
         self.errors.add(self.arm, self.reference, s.t, &s.q);
         Ok(())
@@ -121,17 +125,17 @@ where
 }
 
 impl TrackCommand {
-    fn go<J, A, C, const N: usize>(
+    fn go<J, A, C, const N: usize, const D: usize>(
         &self,
         arm: A,
         info: &ArmInfo,
-        reference: &Reference<A, N>,
+        reference: &Reference<A, N, D>,
         controller: &C,
         (t_end, dt): (f64, f64),
     ) -> Result<(), Failure>
     where
-        J: Integrate<A, N, 2>,
-        A: PlanarArm<f64, N> + Copy,
+        J: Integrate<A, N, D>,
+        A: MotionArm<N, D>,
         C: TorqueInput<f64, N>,
     {
         let start = reference.sample(0.0);
@@ -141,14 +145,14 @@ impl TrackCommand {
             .unwrap_or(start.velocity);
         let method = self.integrator.method()?;
         integrate::check_rows(&self.limit, method, t_end, dt)?;
-        let mut writer = RowWriter::create(self.output.as_deref())?;
+        let mut writer = RowWriter::<N, D>::create(self.output.as_deref())?;
         let mut tracking = Tracking {
             writer: &mut writer,
             arm: &arm,
             reference,
             errors: TrackingErrors::default(),
         };
-        let result = integrate::run::<J, _, _, _, N, 2>(
+        let result = integrate::run::<J, _, _, _, N, D>(
             &arm,
             controller,
             &q0,
@@ -187,24 +191,42 @@ impl Task for TrackCommand {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        self.track::<Numeric, A, N>(arm, info)
+        self.track::<Numeric, A, N, 2>(arm, info)
     }
 
     fn run_with_derivatives<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
         A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy + 'static,
     {
-        self.track::<Analytic, A, N>(arm, info)
+        self.track::<Analytic, A, N, 2>(arm, info)
+    }
+}
+
+/// Spatial chains: the same controllers on the runtime's numeric chain, hand PD with the rows
+/// x, y, z of the tip's Jacobian.
+impl SpatialTask for TrackCommand {
+    type Output = ();
+
+    fn run_spatial<const N: usize>(
+        self,
+        arm: SpatialChain<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        self.track::<Numeric, _, N, 3>(arm, info)
     }
 }
 
 impl TrackCommand {
-    fn track<J, A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
+    fn track<J, A, const N: usize, const D: usize>(
+        self,
+        arm: A,
+        info: &ArmInfo,
+    ) -> Result<(), Failure>
     where
-        J: Integrate<A, N, 2>,
-        A: PlanarArm<f64, N> + Copy + 'static,
+        J: Integrate<A, N, D>,
+        A: MotionArm<N, D>,
     {
-        let reference = plan::reference::<A, N>(&self.plan, arm, info)?;
+        let reference = plan::reference::<A, N, D>(&self.plan, arm, info)?;
         let input = |e: units::ArgError| Failure::input(e.to_string());
         let dt = units::positive("--dt", &self.dt, Quantity::Time).map_err(input)?;
         let t_end = match &self.t_end {
@@ -225,7 +247,7 @@ impl TrackCommand {
                 if self.controller == ControllerArg::PdGravity {
                     c = c.with_gravity_compensation();
                 }
-                self.go::<J, _, _, N>(arm, info, &reference, &c, span)
+                self.go::<J, _, _, N, D>(arm, info, &reference, &c, span)
             }
             ControllerArg::ComputedTorque => {
                 let c = ComputedTorque::new(
@@ -233,19 +255,20 @@ impl TrackCommand {
                     &reference,
                     gains::<N>(&self, (100.0, 20.0), &joints)?,
                 );
-                self.go::<J, _, _, N>(arm, info, &reference, &c, span)
+                self.go::<J, _, _, N, D>(arm, info, &reference, &c, span)
             }
             ControllerArg::HandPd => {
-                let g = gains::<2>(&self, (1000.0, 100.0), "hand-pd (x and y)")?;
+                let what = format!("hand-pd ({} of the hand)", A::AXES);
+                let g = gains::<D>(&self, (1000.0, 100.0), &what)?;
                 match reference.hand_path() {
                     Some(path) => {
                         let c = HandPd::new(arm, path, g).with_gravity_compensation();
-                        self.go::<J, _, _, N>(arm, info, &reference, &c, span)
+                        self.go::<J, _, _, N, D>(arm, info, &reference, &c, span)
                     }
                     None => {
-                        let hand = HandOf::<_, _, N>::new(arm, &reference);
+                        let hand = HandOf::<_, _, N, D>::new(arm, &reference);
                         let c = HandPd::new(arm, hand, g).with_gravity_compensation();
-                        self.go::<J, _, _, N>(arm, info, &reference, &c, span)
+                        self.go::<J, _, _, N, D>(arm, info, &reference, &c, span)
                     }
                 }
             }
@@ -256,10 +279,7 @@ impl TrackCommand {
 /// Runs `armdyn track`.
 pub fn run(args: TrackCommand) -> Result<(), Failure> {
     output::check("-o", args.output.as_deref(), &[])?;
-    let model = shipped::load(&args.model)?;
-    let origin = arms::origin(&args.model);
     let output = args.output.clone();
-    let before = crate::sidecar::stamp(output.as_deref());
-    let result = arms::with_arm(&model, &origin, args);
-    crate::sidecar::record(output.as_deref(), &model, "track", before, result)
+    let (model, chain) = (args.model.clone(), args.chain.clone());
+    plan::on_any_arm(&model, &chain, output.as_deref(), "track", args)
 }

@@ -2,6 +2,49 @@
 
 use crate::Sig;
 
+/// A hand target in 2-D or 3-D, for messages: `(x, y)` or `(x, y, z)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    coordinates: [f64; 3],
+    dimension: usize,
+}
+
+impl Point {
+    /// The point of a `D`-vector (`D` ≤ 3; further coordinates are left out).
+    pub fn of<const D: usize>(v: &armdyn_runtime::nalgebra::SVector<f64, D>) -> Point {
+        let mut coordinates = [0.0; 3];
+        for (c, x) in coordinates.iter_mut().zip(v.iter()) {
+            *c = *x;
+        }
+        Point {
+            coordinates,
+            dimension: D.min(3),
+        }
+    }
+
+    /// The coordinates.
+    pub fn coordinates(&self) -> &[f64] {
+        &self.coordinates[..self.dimension]
+    }
+}
+
+impl core::fmt::Display for Point {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let parts: Vec<String> = self
+            .coordinates()
+            .iter()
+            .map(|c| {
+                if c.is_finite() {
+                    Sig(*c).to_string()
+                } else {
+                    ::armdyn_model::human(*c).to_string()
+                }
+            })
+            .collect();
+        write!(f, "({})", parts.join(", "))
+    }
+}
+
 /// Why inverse kinematics found no joint angles for a hand target.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -36,16 +79,15 @@ pub enum IkError {
         /// The minimum reach `max(0, 2 max lᵢ − Σ lᵢ)`.
         min_reach: f64,
     },
-    /// Damped least squares stopped before the hand reached the target.
+    /// Damped least squares stopped before the hand reached the target (the iteration
+    /// limit).
     #[error(
-        "inverse kinematics for target ({}, {}) did not converge: residual {} m after {iterations} iterations (tolerance {} m)",
-        Sig(*x), Sig(*y), Sig(*residual), Sig(*tolerance)
+        "inverse kinematics for target {target} did not converge: residual {} m after {iterations} iterations (tolerance {} m)",
+        Sig(*residual), Sig(*tolerance)
     )]
     NotConverged {
-        /// Target x.
-        x: f64,
-        /// Target y.
-        y: f64,
+        /// The target.
+        target: Point,
         /// The remaining hand position error `|x − H(q)|`.
         residual: f64,
         /// Iterations done.
@@ -53,13 +95,27 @@ pub enum IkError {
         /// The requested tolerance.
         tolerance: f64,
     },
+    /// Damped least squares came to rest short of the target: no step within the joint
+    /// limits brings the hand closer (the target is beyond the reach of the arm, or of its
+    /// joint limits, from the seed).
+    #[error(
+        "target {target} is out of reach{}: the hand gets no closer than {} m",
+        if *limited { " within the joint limits" } else { "" },
+        Sig(*distance)
+    )]
+    Unreachable {
+        /// The target.
+        target: Point,
+        /// The remaining distance `|x − H(q)|` at the closest joint angles found, in metres.
+        distance: f64,
+        /// Whether the arm has joint limits.
+        limited: bool,
+    },
     /// The target has a NaN or infinite coordinate.
-    #[error("target ({}, {}) is not finite", ::armdyn_model::human(*x), ::armdyn_model::human(*y))]
+    #[error("target {target} is not finite")]
     NonFiniteTarget {
-        /// Target x.
-        x: f64,
-        /// Target y.
-        y: f64,
+        /// The target.
+        target: Point,
     },
     /// The seed has a NaN or infinite entry.
     #[error("seed q[{index}] = {} is not finite", ::armdyn_model::human(*value))]
@@ -144,6 +200,24 @@ pub enum PlanError {
         value: f64,
         /// What it must be.
         requirement: &'static str,
+    },
+    /// A joint leaves its limits.
+    #[error(
+        "q{} = {} at t = {} s is beyond its {} limit {}",
+        .joint + 1, Sig(*value), Sig(*time), if *value < *lower { "lower" } else { "upper" },
+        if *value < *lower { Sig(*lower) } else { Sig(*upper) }
+    )]
+    JointLimit {
+        /// The joint's 0-based index.
+        joint: usize,
+        /// When (the sample where it is farthest beyond).
+        time: f64,
+        /// The joint coordinate there.
+        value: f64,
+        /// The lower limit.
+        lower: f64,
+        /// The upper limit.
+        upper: f64,
     },
     /// Inverse kinematics failed at a time of the hand path.
     #[error("at t = {} s of the hand path: {source}", ::armdyn_model::human(*time))]

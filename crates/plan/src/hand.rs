@@ -1,20 +1,20 @@
 //! Hand-space plans mapped to joint space by inverse kinematics.
 
-use armdyn_runtime::PlanarArm;
-use armdyn_runtime::nalgebra::{Matrix2, SMatrix, SVector};
+use armdyn_runtime::HandKinematics;
+use armdyn_runtime::nalgebra::{SMatrix, SVector};
 
 use crate::{InverseKinematics, PlanError, Sample, Trajectory};
 
-/// The damped pseudo-inverse `J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹` of a 2 × N hand Jacobian.
+/// The damped pseudo-inverse `J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹` of a D × N hand Jacobian.
 ///
 /// For `λ = 0` and full row rank it is the Moore–Penrose pseudo-inverse (the inverse for a
 /// square `J`), giving the minimum-norm `q̇` with `J q̇ = Ḣ`. Returns `None` if `J Jᵀ + λ² I`
 /// is singular (only possible for `λ = 0`).
-pub fn damped_pseudo_inverse<const N: usize>(
-    j: &SMatrix<f64, 2, N>,
+pub fn damped_pseudo_inverse<const N: usize, const D: usize>(
+    j: &SMatrix<f64, D, N>,
     lambda: f64,
-) -> Option<SMatrix<f64, N, 2>> {
-    let a = j * j.transpose() + Matrix2::identity() * (lambda * lambda);
+) -> Option<SMatrix<f64, N, D>> {
+    let a = j * j.transpose() + SMatrix::<f64, D, D>::identity() * (lambda * lambda);
     a.try_inverse().map(|inv| j.transpose() * inv)
 }
 
@@ -40,7 +40,8 @@ impl Default for HandPlanOptions {
     }
 }
 
-/// A hand-space path `x_d(t)` (any `Trajectory<2>`: a straight-line
+/// A hand-space path `x_d(t)` (any `Trajectory<D>`, `D` = 2 for planar arms, 3 for spatial
+/// ones: a straight-line
 /// [`PointToPoint`](crate::PointToPoint), [`ViaPoints`](crate::ViaPoints), …) as a joint-space
 /// reference for an `N`-link arm, through the damped pseudo-inverse `J⁺ = Jᵀ A⁻¹`,
 /// `A = J Jᵀ + λ² I` ([`damped_pseudo_inverse`]) at `J = J(q_d)`:
@@ -61,7 +62,7 @@ impl Default for HandPlanOptions {
 /// two links the closed-form solution on the seed's branch) and has `q̇_d` as its derivative
 /// up to the Runge–Kutta error `O(Δ⁴)`.
 #[derive(Debug, Clone)]
-pub struct HandPlan<A, S, P, const N: usize> {
+pub struct HandPlan<A, S, P, const N: usize, const D: usize = 2> {
     arm: A,
     solver: S,
     path: P,
@@ -70,11 +71,11 @@ pub struct HandPlan<A, S, P, const N: usize> {
     lambda: f64,
 }
 
-impl<A, S, P, const N: usize> HandPlan<A, S, P, N>
+impl<A, S, P, const N: usize, const D: usize> HandPlan<A, S, P, N, D>
 where
-    A: PlanarArm<f64, N>,
-    S: InverseKinematics<N>,
-    P: Trajectory<2>,
+    A: HandKinematics<f64, N, D>,
+    S: InverseKinematics<N, D>,
+    P: Trajectory<D>,
 {
     /// The plan with [`HandPlanOptions::default`]; `q_start` seeds the first solve and so picks
     /// the branch.
@@ -186,9 +187,9 @@ where
     }
 
     /// `(q, J⁺ẋ, d/dt(J⁺ẋ))` at the joint angles `q`.
-    fn joint_sample(&self, q: SVector<f64, N>, hand: &Sample<2>) -> Sample<N> {
+    fn joint_sample(&self, q: SVector<f64, N>, hand: &Sample<D>) -> Sample<N> {
         let j = self.arm.hand_jacobian(&q);
-        let a = j * j.transpose() + Matrix2::identity() * (self.lambda * self.lambda);
+        let a = j * j.transpose() + SMatrix::<f64, D, D>::identity() * (self.lambda * self.lambda);
         let Some(a_inv) = a.try_inverse() else {
             return Sample::at_rest(q);
         };
@@ -206,11 +207,11 @@ where
     }
 }
 
-impl<A, S, P, const N: usize> Trajectory<N> for HandPlan<A, S, P, N>
+impl<A, S, P, const N: usize, const D: usize> Trajectory<N> for HandPlan<A, S, P, N, D>
 where
-    A: PlanarArm<f64, N>,
-    S: InverseKinematics<N>,
-    P: Trajectory<2>,
+    A: HandKinematics<f64, N, D>,
+    S: InverseKinematics<N, D>,
+    P: Trajectory<D>,
 {
     /// The joint-space sample at `t`, or the IK error there.
     ///

@@ -2,29 +2,32 @@
 
 use core::f64::consts::{PI, TAU};
 
-use armdyn_runtime::PlanarArm;
-use armdyn_runtime::nalgebra::{Matrix2, SVector, Vector2};
+use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
+use armdyn_runtime::{HandKinematics, PlanarArm};
 
-use crate::IkError;
+use crate::{IkError, JointLimits, Point};
 
-/// An inverse-kinematics solver: joint angles `q` with `H(q) = target`, chosen near `seed`
-/// (the previous solution along a path, which keeps the branch continuous).
-pub trait InverseKinematics<const N: usize> {
+/// An inverse-kinematics solver: joint angles `q` with `H(q) = target` (a hand position in
+/// `D` = 2 or 3 dimensions), chosen near `seed` (the previous solution along a path, which
+/// keeps the branch continuous).
+pub trait InverseKinematics<const N: usize, const D: usize = 2> {
     /// Joint angles that put the hand at `target`, near `seed`.
     ///
     /// # Errors
     /// An [`IkError`] when the target is out of reach or the solver does not converge.
     fn solve(
         &self,
-        target: &Vector2<f64>,
+        target: &SVector<f64, D>,
         seed: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>, IkError>;
 }
 
-impl<const N: usize, S: InverseKinematics<N> + ?Sized> InverseKinematics<N> for &S {
+impl<const N: usize, const D: usize, S: InverseKinematics<N, D> + ?Sized> InverseKinematics<N, D>
+    for &S
+{
     fn solve(
         &self,
-        target: &Vector2<f64>,
+        target: &SVector<f64, D>,
         seed: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>, IkError> {
         (**self).solve(target, seed)
@@ -54,7 +57,9 @@ fn reach(lengths: &[f64]) -> (f64, f64) {
 fn check_reach(target: &Vector2<f64>, min: f64, max: f64) -> Result<f64, IkError> {
     let (x, y) = (target.x, target.y);
     if !(x.is_finite() && y.is_finite()) {
-        return Err(IkError::NonFiniteTarget { x, y });
+        return Err(IkError::NonFiniteTarget {
+            target: Point::of(target),
+        });
     }
     let r = target.norm();
     // A relative slack of 1e-12 lets targets computed by forward kinematics at full stretch
@@ -239,26 +244,64 @@ impl Default for DlsOptions {
     }
 }
 
-/// Damped-least-squares (Levenberg–Marquardt) inverse kinematics for any arm.
+/// Damped-least-squares (Levenberg–Marquardt) inverse kinematics for any arm whose hand
+/// moves in `D` = 2 or 3 dimensions, within optional joint limits.
 ///
-/// From the seed, iterate `q ← q + Jᵀ (J Jᵀ + λ² I)⁻¹ (x − H(q))` with adaptive damping `λ`:
-/// a step that reduces `|x − H(q)|` is taken and `λ` halved, one that does not is refused and
-/// `λ` multiplied by ten. Near the solution `λ → 0` and the step is the minimum-norm
-/// Gauss–Newton step, so convergence is quadratic; near singularities the damping keeps the
-/// step bounded. For a redundant arm (`N > 2`) the solution is the one the iteration reaches
-/// from the seed.
+/// From the seed (moved into the limits), iterate `q ← clamp(q + Jᵀ (J Jᵀ + λ² I)⁻¹ (x − H(q)))`
+/// with adaptive damping `λ`: a step that reduces `|x − H(q)|` is taken and `λ` halved, one
+/// that does not is refused and `λ` multiplied by ten. Near the solution `λ → 0` and the step
+/// is the minimum-norm Gauss–Newton step, so convergence is quadratic; near singularities the
+/// damping keeps the step bounded. A joint at a limit that the step would push beyond it is
+/// held there (its column of `J` taken out, the step recomputed for the others: a projected
+/// Levenberg–Marquardt step). For a redundant arm (`N > D`) the solution is the one the
+/// iteration reaches from the seed. When no step brings the hand closer the target is
+/// reported as out of reach with the remaining distance ([`IkError::Unreachable`]).
 ///
-/// Targets beyond the chain's reach (from [`link_lengths`]) are refused before iterating.
+/// Planar arms ([`DlsIk::new`]) refuse targets beyond the chain's reach (from
+/// [`link_lengths`]) before iterating.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DlsIk<A, const N: usize> {
+pub struct DlsIk<A, const N: usize, const D: usize = 2> {
     arm: A,
     options: DlsOptions,
     min_reach: f64,
     max_reach: f64,
+    limits: JointLimits<N>,
 }
 
-impl<A: PlanarArm<f64, N>, const N: usize> DlsIk<A, N> {
-    /// The solver for `arm` with [`DlsOptions::default`].
+fn check_options(options: &DlsOptions) -> Result<(), IkError> {
+    if !(options.damping.is_finite() && options.damping >= 0.0) {
+        return Err(IkError::InvalidSetting {
+            setting: "damping",
+            value: options.damping,
+            requirement: "must be finite and non-negative",
+        });
+    }
+    if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
+        return Err(IkError::InvalidSetting {
+            setting: "tolerance",
+            value: options.tolerance,
+            requirement: "must be positive and finite",
+        });
+    }
+    if options.max_step.is_nan() || options.max_step <= 0.0 {
+        return Err(IkError::InvalidSetting {
+            setting: "max_step",
+            value: options.max_step,
+            requirement: "must be positive",
+        });
+    }
+    if options.max_iterations == 0 {
+        return Err(IkError::InvalidSetting {
+            setting: "max_iterations",
+            value: 0.0,
+            requirement: "must be at least 1",
+        });
+    }
+    Ok(())
+}
+
+impl<A: PlanarArm<f64, N>, const N: usize> DlsIk<A, N, 2> {
+    /// The solver for a planar `arm` with [`DlsOptions::default`].
     ///
     /// # Errors
     /// [`IkError::InvalidLength`] for a zero or non-finite link length.
@@ -266,7 +309,7 @@ impl<A: PlanarArm<f64, N>, const N: usize> DlsIk<A, N> {
         DlsIk::with_options(arm, DlsOptions::default())
     }
 
-    /// The solver with the given options.
+    /// The solver for a planar arm with the given options.
     ///
     /// # Errors
     /// [`IkError::InvalidLength`], or [`IkError::InvalidSetting`] for a negative or
@@ -275,41 +318,39 @@ impl<A: PlanarArm<f64, N>, const N: usize> DlsIk<A, N> {
     pub fn with_options(arm: A, options: DlsOptions) -> Result<Self, IkError> {
         let lengths = link_lengths(&arm);
         check_lengths(&lengths)?;
-        if !(options.damping.is_finite() && options.damping >= 0.0) {
-            return Err(IkError::InvalidSetting {
-                setting: "damping",
-                value: options.damping,
-                requirement: "must be finite and non-negative",
-            });
-        }
-        if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
-            return Err(IkError::InvalidSetting {
-                setting: "tolerance",
-                value: options.tolerance,
-                requirement: "must be positive and finite",
-            });
-        }
-        if options.max_step.is_nan() || options.max_step <= 0.0 {
-            return Err(IkError::InvalidSetting {
-                setting: "max_step",
-                value: options.max_step,
-                requirement: "must be positive",
-            });
-        }
-        if options.max_iterations == 0 {
-            return Err(IkError::InvalidSetting {
-                setting: "max_iterations",
-                value: 0.0,
-                requirement: "must be at least 1",
-            });
-        }
+        check_options(&options)?;
         let (min_reach, max_reach) = reach(&lengths);
         Ok(DlsIk {
             arm,
             options,
             min_reach,
             max_reach,
+            limits: JointLimits::none(),
         })
+    }
+}
+
+impl<A: HandKinematics<f64, N, D>, const N: usize, const D: usize> DlsIk<A, N, D> {
+    /// The solver for any arm, its joints kept within `limits`, without a reach check
+    /// before iterating (an unreachable target ends in [`IkError::Unreachable`]).
+    ///
+    /// # Errors
+    /// [`IkError::InvalidSetting`] as for [`DlsIk::with_options`].
+    pub fn general(arm: A, options: DlsOptions, limits: JointLimits<N>) -> Result<Self, IkError> {
+        check_options(&options)?;
+        Ok(DlsIk {
+            arm,
+            options,
+            min_reach: 0.0,
+            max_reach: f64::INFINITY,
+            limits,
+        })
+    }
+
+    /// The same solver with its joints kept within `limits`.
+    pub fn with_limits(mut self, limits: JointLimits<N>) -> Self {
+        self.limits = limits;
+        self
     }
 
     /// The arm.
@@ -322,41 +363,84 @@ impl<A: PlanarArm<f64, N>, const N: usize> DlsIk<A, N> {
         &self.options
     }
 
-    /// `(min, max)` reach of the chain.
+    /// `(min, max)` reach of the chain checked before iterating (`(0, ∞)` when there is no
+    /// check).
     pub fn reach(&self) -> (f64, f64) {
         (self.min_reach, self.max_reach)
     }
+
+    /// The joint limits.
+    pub fn limits(&self) -> &JointLimits<N> {
+        &self.limits
+    }
+
+    /// The projected damped step from `q` towards `error`: joints at a limit that the step
+    /// would push beyond it are held (their columns of `J` removed).
+    fn step(&self, q: &SVector<f64, N>, error: &SVector<f64, D>, lambda: f64) -> SVector<f64, N> {
+        let mut j = self.arm.hand_jacobian(q);
+        let (lower, upper) = (self.limits.lower(), self.limits.upper());
+        let mut step = SVector::zeros();
+        for _ in 0..=N {
+            let a = j * j.transpose() + SMatrix::<f64, D, D>::identity() * (lambda * lambda);
+            step = match a.try_inverse() {
+                Some(inv) => j.transpose() * (inv * error),
+                None => SVector::zeros(),
+            };
+            let mut held = false;
+            for k in 0..N {
+                let outward =
+                    (q[k] <= lower[k] && step[k] < 0.0) || (q[k] >= upper[k] && step[k] > 0.0);
+                if outward && j.column(k).iter().any(|v| *v != 0.0) {
+                    j.column_mut(k).fill(0.0);
+                    held = true;
+                }
+            }
+            if !held {
+                break;
+            }
+        }
+        step
+    }
 }
 
-impl<A: PlanarArm<f64, N>, const N: usize> InverseKinematics<N> for DlsIk<A, N> {
+impl<A: HandKinematics<f64, N, D>, const N: usize, const D: usize> InverseKinematics<N, D>
+    for DlsIk<A, N, D>
+{
     fn solve(
         &self,
-        target: &Vector2<f64>,
+        target: &SVector<f64, D>,
         seed: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>, IkError> {
         check_seed(seed)?;
-        check_reach(target, self.min_reach, self.max_reach)?;
+        if target.iter().any(|v| !v.is_finite()) {
+            return Err(IkError::NonFiniteTarget {
+                target: Point::of(target),
+            });
+        }
+        if D == 2 && (self.min_reach > 0.0 || self.max_reach.is_finite()) {
+            check_reach(
+                &Vector2::new(target[0], target[1]),
+                self.min_reach,
+                self.max_reach,
+            )?;
+        }
         let o = &self.options;
-        let mut q = *seed;
+        let mut q = self.limits.clamp(seed);
         let mut error = target - self.arm.hand_position(&q);
         let mut residual = error.norm();
         let mut lambda = o.damping;
         let mut iterations = 0;
+        let mut stalled = false;
         while residual > o.tolerance && iterations < o.max_iterations {
             iterations += 1;
-            let j = self.arm.hand_jacobian(&q);
-            let a = j * j.transpose() + Matrix2::identity() * (lambda * lambda);
-            let step = match a.try_inverse() {
-                Some(inv) => j.transpose() * (inv * error),
-                None => SVector::zeros(),
-            };
+            let step = self.step(&q, &error, lambda);
             let largest = step.amax();
             let step = if largest > o.max_step {
                 step * (o.max_step / largest)
             } else {
                 step
             };
-            let trial = q + step;
+            let trial = self.limits.clamp(&(q + step));
             let trial_error = target - self.arm.hand_position(&trial);
             let trial_residual = trial_error.norm();
             if trial_residual < residual {
@@ -368,16 +452,22 @@ impl<A: PlanarArm<f64, N>, const N: usize> InverseKinematics<N> for DlsIk<A, N> 
                 // Refused: more damping (from at least 1 µm, so that λ = 0 can grow).
                 lambda = (lambda * 10.0).max(1e-6);
                 if lambda > 1e6 {
+                    stalled = true;
                     break;
                 }
             }
         }
         if residual <= o.tolerance {
             Ok(q)
+        } else if stalled {
+            Err(IkError::Unreachable {
+                target: Point::of(target),
+                distance: residual,
+                limited: self.limits.is_limited(),
+            })
         } else {
             Err(IkError::NotConverged {
-                x: target.x,
-                y: target.y,
+                target: Point::of(target),
                 residual,
                 iterations,
                 tolerance: o.tolerance,

@@ -6,8 +6,9 @@
 //!   velocities and accelerations) motion between two points, with the duration given or the
 //!   shortest one that respects velocity and acceleration limits.
 //! * [`ViaPoints`]: a C² cubic spline through timed knots, at rest at both ends.
-//! * [`HandPlan`]: a hand-space path (any `Trajectory<2>`, e.g. a straight-line
-//!   `PointToPoint<2>` or `ViaPoints<2>`) turned into a joint-space reference by inverse
+//! * [`HandPlan`]: a hand-space path (any `Trajectory<D>`, `D` = 2 for planar arms, 3 for
+//!   spatial ones, e.g. a straight-line `PointToPoint<D>` or `ViaPoints<D>`) turned into a
+//!   joint-space reference by inverse
 //!   kinematics at each time, with `q̇ = J⁺Ḣ` and `q̈ = J⁺(Ḧ − J̇q̇)` (plus, for redundant arms, the
 //!   null-space term that makes `q̈` the derivative of `q̇`).
 //! * [`Path`] (point to point or via points, in joint or hand space) and [`Reference`], the
@@ -15,9 +16,11 @@
 //!   damped-least-squares IK. [`HandOf`] is the hand motion `H(q_d)`, `J q̇_d`,
 //!   `J q̈_d + J̇ q̇_d` of any joint reference.
 //! * Inverse kinematics: [`TwoLinkIk`] in closed form (both elbow branches) and [`DlsIk`],
-//!   damped least squares for any [`PlanarArm`](armdyn_runtime::PlanarArm).
+//!   damped least squares for any arm with
+//!   [`HandKinematics`](armdyn_runtime::HandKinematics) in 2-D or 3-D, within
+//!   [`JointLimits`] (which also check a plan: [`JointLimits::check`]).
 //!
-//! Positions are `SVector<f64, D>`: joint angles (`D = N`) or hand positions (`D = 2`).
+//! Positions are `SVector<f64, D>`: joint angles (`D = N`) or hand positions (`D` = 2 or 3).
 //!
 //! ```
 //! use armdyn_plan::{PointToPoint, Profile, Trajectory};
@@ -36,14 +39,16 @@
 mod error;
 mod hand;
 mod ik;
+mod limits;
 mod point_to_point;
 mod reference;
 mod trajectory;
 mod via;
 
-pub use error::{IkError, PlanError};
+pub use error::{IkError, PlanError, Point};
 pub use hand::{HandPlan, HandPlanOptions, damped_pseudo_inverse};
 pub use ik::{DlsIk, DlsOptions, Elbow, InverseKinematics, TwoLinkIk, link_lengths};
+pub use limits::JointLimits;
 pub use point_to_point::{Limits, PointToPoint, Profile};
 pub use reference::{HandOf, Path, Reference};
 pub use trajectory::{Sample, Trajectory};

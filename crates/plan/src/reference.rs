@@ -1,7 +1,7 @@
 //! References a controller follows: a joint or hand [`Path`] turned into one joint-space
 //! [`Reference`], and the hand motion [`HandOf`] a joint reference makes.
 
-use armdyn_runtime::PlanarArm;
+use armdyn_runtime::HandKinematics;
 
 use crate::{DlsIk, HandPlan, PlanError, PointToPoint, Sample, Trajectory, ViaPoints};
 
@@ -42,19 +42,19 @@ impl<const D: usize> Trajectory<D> for Path<D> {
     }
 }
 
-/// A joint-space reference for an `N`-link arm: a joint [`Path`], or a hand [`Path`] mapped to
-/// the joints by damped-least-squares inverse kinematics ([`HandPlan`]).
+/// A joint-space reference for an `N`-joint arm: a joint [`Path`], or a hand [`Path`] in `D`
+/// dimensions mapped to the joints by damped-least-squares inverse kinematics ([`HandPlan`]).
 #[derive(Debug, Clone)]
-pub enum Reference<A, const N: usize> {
+pub enum Reference<A, const N: usize, const D: usize = 2> {
     /// Planned in joint space.
     Joint(Path<N>),
     /// Planned in hand space.
-    Hand(Box<HandPlan<A, DlsIk<A, N>, Path<2>, N>>),
+    Hand(Box<HandPlan<A, DlsIk<A, N, D>, Path<D>, N, D>>),
 }
 
-impl<A: PlanarArm<f64, N>, const N: usize> Reference<A, N> {
+impl<A: HandKinematics<f64, N, D>, const N: usize, const D: usize> Reference<A, N, D> {
     /// The hand path of a hand-space reference; `None` for a joint-space one.
-    pub fn hand_path(&self) -> Option<&Path<2>> {
+    pub fn hand_path(&self) -> Option<&Path<D>> {
         match self {
             Reference::Joint(_) => None,
             Reference::Hand(plan) => Some(plan.path()),
@@ -62,7 +62,9 @@ impl<A: PlanarArm<f64, N>, const N: usize> Reference<A, N> {
     }
 }
 
-impl<A: PlanarArm<f64, N>, const N: usize> Trajectory<N> for Reference<A, N> {
+impl<A: HandKinematics<f64, N, D>, const N: usize, const D: usize> Trajectory<N>
+    for Reference<A, N, D>
+{
     fn duration(&self) -> f64 {
         match self {
             Reference::Joint(p) => p.duration(),
@@ -87,20 +89,22 @@ impl<A: PlanarArm<f64, N>, const N: usize> Trajectory<N> for Reference<A, N> {
 /// `ẍ = J(q_d) q̈_d + J̇(q_d, q̇_d) q̇_d` — what a hand-space controller follows when the plan
 /// was made in joint space.
 #[derive(Debug, Clone, Copy)]
-pub struct HandOf<A, R, const N: usize> {
+pub struct HandOf<A, R, const N: usize, const D: usize = 2> {
     /// The arm.
     pub arm: A,
     /// The joint reference.
     pub reference: R,
 }
 
-impl<A: PlanarArm<f64, N>, R: Trajectory<N>, const N: usize> HandOf<A, R, N> {
+impl<A: HandKinematics<f64, N, D>, R: Trajectory<N>, const N: usize, const D: usize>
+    HandOf<A, R, N, D>
+{
     /// The hand motion of `reference` on `arm`.
     pub fn new(arm: A, reference: R) -> Self {
         HandOf { arm, reference }
     }
 
-    fn hand(&self, s: Sample<N>) -> Sample<2> {
+    fn hand(&self, s: Sample<N>) -> Sample<D> {
         let j = self.arm.hand_jacobian(&s.position);
         let jd = self.arm.hand_jacobian_dot(&s.position, &s.velocity);
         Sample {
@@ -111,14 +115,16 @@ impl<A: PlanarArm<f64, N>, R: Trajectory<N>, const N: usize> HandOf<A, R, N> {
     }
 }
 
-impl<A: PlanarArm<f64, N>, R: Trajectory<N>, const N: usize> Trajectory<2> for HandOf<A, R, N> {
+impl<A: HandKinematics<f64, N, D>, R: Trajectory<N>, const N: usize, const D: usize> Trajectory<D>
+    for HandOf<A, R, N, D>
+{
     fn duration(&self) -> f64 {
         self.reference.duration()
     }
-    fn sample(&self, t: f64) -> Sample<2> {
+    fn sample(&self, t: f64) -> Sample<D> {
         self.hand(self.reference.sample(t))
     }
-    fn try_sample(&self, t: f64) -> Result<Sample<2>, PlanError> {
+    fn try_sample(&self, t: f64) -> Result<Sample<D>, PlanError> {
         self.reference.try_sample(t).map(|s| self.hand(s))
     }
 }
