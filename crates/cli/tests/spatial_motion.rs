@@ -713,6 +713,10 @@ fn linearize_spatial_models() {
     let r = ok(&["linearize", "ur5", "--at", "0,0.3,0,0,0,0"]);
     contains(&r.stdout, "Eigenvalues of A");
     contains(&r.stdout, "unstable");
+    // The shoulder pan (a vertical axis) feels no gravity: a double zero eigenvalue (a Jordan
+    // block) whose round-off is no mode; so is the second joint without stiffness here.
+    assert_eq!(r.stdout.matches("zero: neutral").count(), 4, "{}", r.stdout);
+    assert!(!r.stdout.contains("e-8"), "{}", r.stdout);
     // A URDF chain.
     let r = ok(&[
         "linearize",

@@ -276,7 +276,10 @@ pub const MAX_EIGEN_ITERATIONS: usize = 10_000;
 /// The eigenvalues of the square matrix `a`, sorted by decreasing real, then imaginary part,
 /// and classified ([`ModeKind`]).
 ///
-/// Parts within `10⁻⁹ · max(1, max |λ|)` of zero count as zero (round-off of the iteration).
+/// Parts within `4√ε · max(1, max |λ|) ≈ 6·10⁻⁸ · max(1, max |λ|)` of zero count as zero:
+/// round-off of the iteration, and of the entries of `A`, which moves a double zero eigenvalue
+/// with a Jordan block (what every joint without stiffness gives, `A = [[0, 1], [0, 0]]` in its
+/// coordinates) by `O(√(ε ‖A‖))`, not `O(ε)`.
 /// `a` is scaled by a power of two near its largest entry before the real Schur decomposition
 /// (exact, and it keeps the iteration's products from overflowing); the eigenvalues are scaled
 /// back.
@@ -311,7 +314,7 @@ pub fn modes(a: &DMatrix<f64>) -> Result<Vec<Mode>, LinearizationError> {
     let eig_matrix = DMatrix::from_fn(n, 2, |i, j| if j == 0 { eig[i].0 } else { eig[i].1 });
     check_finite("an eigenvalue of A", &eig_matrix, true)?;
     let scale = eig.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
-    let tol = 1e-9 * scale;
+    let tol = 4.0 * f64::EPSILON.sqrt() * scale;
     // Round-off zeros first, so that the order does not depend on their signs.
     for (re, im) in &mut eig {
         *re = if re.abs() <= tol { 0.0 } else { *re };

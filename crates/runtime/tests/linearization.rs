@@ -258,3 +258,30 @@ fn eigenvalues_of_non_finite_or_huge_matrices_end_promptly() {
         ),
     }
 }
+
+#[test]
+fn a_perturbed_jordan_block_of_a_free_joint_counts_as_neutral() {
+    // A free joint (no stiffness, no damping) beside a pendulum, with round-off in the free
+    // joint's stiffness: the double zero eigenvalue splits into ±√ε-sized parts, which are
+    // round-off, not a mode.
+    let mut a = DMatrix::zeros(4, 4);
+    a[(0, 2)] = 1.0;
+    a[(1, 3)] = 1.0;
+    a[(2, 0)] = -3e-16;
+    a[(3, 1)] = -25.0;
+    let modes = modes(&a).unwrap();
+    let neutral = modes
+        .iter()
+        .filter(|m| matches!(m.kind, ModeKind::Neutral))
+        .count();
+    assert_eq!(neutral, 2, "{modes:?}");
+    let omega: Vec<f64> = modes
+        .iter()
+        .filter_map(|m| match m.kind {
+            ModeKind::Oscillation { omega } => Some(omega),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(omega.len(), 2);
+    assert!(omega.iter().all(|w| (w - 5.0).abs() < 1e-12), "{omega:?}");
+}
