@@ -36,6 +36,7 @@ use std::process::Command;
 use std::time::Instant;
 
 use armdyn_generated::chains::*;
+use armdyn_generated::spatial::{Panda, Ur5};
 use armdyn_generated::{ThreeLinkArm, TwoLinkArm};
 use armdyn_model::spatial::rpy_of;
 use armdyn_model::urdf::{Selection, import_file};
@@ -851,16 +852,16 @@ fn main() {
     bench.planar::<Chain8, 8>("chain8", "generated/chains/chain8.toml");
     bench.planar::<Chain9, 9>("chain9", "generated/chains/chain9.toml");
     bench.planar::<Chain10, 10>("chain10", "generated/chains/chain10.toml");
-    // Spatial arms. Generated spatial code (any `ArmDynamics`) goes in instead of `None` as
-    // `Some(("generated", &Generated(Ur5::default())))`, with `Bench::arm::<Generated<Ur5>, 6>`.
+    // Spatial arms: the generated code (`armdyn_generated::spatial`) where the same model is
+    // generated, else the runtime's `SpatialChain` alone.
     let none = None::<(&str, &Spatial<6>)>;
-    bench.arm::<Spatial<6>, 6>(
+    bench.arm::<Generated<Ur5>, 6>(
         "ur5 (models/ur5.toml)",
         "ur5_toml",
         &SpatialModel::from_file(&repo().join("models/ur5.toml"))
             .unwrap_or_else(|e| panic!("{e}"))
             .merge_fixed(),
-        none,
+        Some(("generated", &Generated(Ur5::default()))),
         false,
     );
     bench.arm::<Spatial<6>, 6>(
@@ -870,11 +871,11 @@ fn main() {
         none,
         false,
     );
-    bench.arm::<Spatial<7>, 7>(
+    bench.arm::<Generated<Panda>, 7>(
         "panda (panda.urdf)",
         "panda",
         &imported("crates/model/tests/data/panda.urdf", "panda_hand_tcp"),
-        None::<(&str, &Spatial<7>)>,
+        Some(("generated", &Generated(Panda::default()))),
         false,
     );
 

@@ -575,7 +575,8 @@ where
 }
 
 /// Runs `task` on the model `arg` names, planar or spatial (a `.urdf` file's chain as `chain`
-/// selects); for planar models, with the sidecar of `output` (`command` names the command).
+/// selects), with the sidecar of `output` (`command` names the command): the planar model,
+/// or the spatial chain as a `[[joints]]` file.
 pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
     arg: &str,
     chain: &crate::spatial::ChainArgs,
@@ -584,13 +585,14 @@ pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
     task: T,
 ) -> Result<(), Failure> {
     let origin = arms::origin(arg);
+    let before = crate::sidecar::stamp(output);
     let model = match crate::spatial::load(arg, chain)? {
         crate::spatial::Loaded::Planar(model) => model,
         crate::spatial::Loaded::Spatial(model) => {
-            return arms::with_spatial_arm(&model, &origin, task);
+            let result = arms::with_spatial_arm(&model, &origin, task);
+            return crate::sidecar::record(output, &model, command, before, result);
         }
     };
-    let before = crate::sidecar::stamp(output);
     let result = arms::with_arm(&model, &origin, task);
     crate::sidecar::record(output, &model, command, before, result)
 }

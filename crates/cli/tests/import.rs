@@ -254,8 +254,9 @@ fn refusals_name_the_element_and_its_line() {
 
 #[test]
 fn planar_commands_say_a_spatial_model_is_spatial() {
+    // `optimize` (minimum torque change) takes planar arms only.
     let out = armdyn()
-        .args(["plan", "ur5", "--to", "0.1"])
+        .args(["optimize", "ur5", "--from", "0,0", "--to", "0.1,0.1"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));

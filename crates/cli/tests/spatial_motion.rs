@@ -612,8 +612,20 @@ fn every_controller_tracks_spatial_plans_as_on_planar_arms() {
         ]
         .concat();
         let plan = Csv::parse(&ok(&[&["plan"][..], &plan_args].concat()).stdout);
+        // Joint PD on the light wrist links is stiff: dopri5 crawls at its stability limit
+        // (about 40 s for the UR5 in a debug build), the implicit radau5 takes half a second.
         let track = |controller: &str| {
-            let r = ok(&[&["track"][..], &plan_args, &["--controller", controller]].concat());
+            let method = if controller.starts_with("pd") {
+                "radau5"
+            } else {
+                "dopri5"
+            };
+            let r = ok(&[
+                &["track"][..],
+                &plan_args,
+                &["--controller", controller, "--method", method],
+            ]
+            .concat());
             contains(&r.stderr, "max tracking error");
             let csv = Csv::parse(&r.stdout);
             assert_eq!(csv.names.join(","), header(n));
@@ -1028,4 +1040,40 @@ fn spatial_kinematics_jacobians_are_the_derivatives_of_the_hand() {
         2,
     );
     contains(&e, "--convention");
+}
+
+#[test]
+fn spatial_plans_and_tracks_write_the_chain_beside_their_csv_for_plot_and_animate() {
+    let dir = tempfile::tempdir().unwrap();
+    let scara = SpatialModel::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/scara.toml"),
+    )
+    .unwrap();
+    for command in ["plan", "track"] {
+        let csv = dir.path().join(format!("{command}.csv"));
+        let csv = csv.to_str().unwrap();
+        ok(&[
+            command,
+            "scara",
+            "--from",
+            "0.2,-0.5,0.02,0",
+            "--to",
+            "1,0.8,0.18,1.5",
+            "--duration",
+            "0.5",
+            "-o",
+            csv,
+        ]);
+        let sidecar = format!("{csv}.model.toml");
+        let back = SpatialModel::from_file(Path::new(&sidecar))
+            .unwrap_or_else(|e| panic!("{command}: {e}"));
+        assert!(
+            back == scara || back == scara.merge_fixed(),
+            "{command}: the sidecar's chain is not scara's"
+        );
+        // animate reads it without --model.
+        let svg = dir.path().join(format!("{command}.svg"));
+        ok(&["animate", csv, "--view", "top", "-o", svg.to_str().unwrap()]);
+        assert!(std::fs::metadata(&svg).unwrap().len() > 1000);
+    }
 }
