@@ -29,11 +29,14 @@
 //! `ARMDYN_BENCH_CALLS`, `ARMDYN_BENCH_BATCHES`, `ARMDYN_BENCH_ROUNDS`. The table is also
 //! written to `$CARGO_TARGET_DIR/pinocchio-bench.md`.
 
+#[path = "../tests/support/chain.rs"]
+mod support;
 use std::fmt::Write as _;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
+use support::chain;
 
 use armdyn_generated::chains::*;
 use armdyn_generated::spatial::{Panda, Ur5};
@@ -42,10 +45,8 @@ use armdyn_model::spatial::rpy_of;
 use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{JointType, Model, SpatialModel};
 use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::{
-    IsometryMatrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
-};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_runtime::nalgebra::{SMatrix, SVector};
+use armdyn_runtime::reference::spatial::SpatialChain;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -239,40 +240,6 @@ fn relative_error(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
         / scale
-}
-
-fn isometry(o: &armdyn_model::Origin) -> IsometryMatrix3<f64> {
-    IsometryMatrix3::from_parts(
-        Translation3::from(Vector3::from(o.xyz)),
-        Rotation3::from_matrix_unchecked(o.rotation()),
-    )
-}
-
-/// The runtime's spatial chain of a model whose fixed joints are merged.
-fn spatial_chain<const N: usize>(m: &SpatialModel) -> SpatialChain<f64, N> {
-    assert_eq!(m.joints.len(), N, "{}: {} joints", m.name, m.joints.len());
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip))
-        .unwrap_or_else(|e| panic!("{}: {e}", m.name))
 }
 
 /// A URDF file of a model whose fixed joints are merged: a massless base link, then one
@@ -512,7 +479,7 @@ impl Bench {
         planar: bool,
     ) {
         let s = states::<N>(N as u64 + 7);
-        let chain = Spatial(spatial_chain::<N>(model));
+        let chain = Spatial(chain::<N>(model));
         let mut row = Row {
             name: name.to_string(),
             n: N,

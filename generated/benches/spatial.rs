@@ -8,17 +8,18 @@
 //! each ratio the median of the 15 per-pair ratios. Run with
 //! `cargo bench -p armdyn-generated --bench spatial`.
 
+#[path = "../tests/support/chain.rs"]
+mod support;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
+use support::chain;
 
 use armdyn_generated::spatial::{Panda, Ur5};
-use armdyn_model::{JointType, Origin, SpatialModel};
+use armdyn_model::SpatialModel;
 use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::{
-    IsometryMatrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
-};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_runtime::nalgebra::{SMatrix, SVector};
+use armdyn_runtime::reference::spatial::SpatialChain;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -48,38 +49,6 @@ fn states<const N: usize>(seed: u64) -> States<N> {
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The reference chain of a model (fixed joints merged), as the CLI builds it.
-fn chain<const N: usize>(model: &SpatialModel) -> SpatialChain<f64, N> {
-    let m = model.merge_fixed();
-    let isometry = |o: &Origin| {
-        IsometryMatrix3::from_parts(
-            Translation3::from(Vector3::from(o.xyz)),
-            Rotation3::from_matrix_unchecked(o.rotation()),
-        )
-    };
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).unwrap()
 }
 
 #[inline(never)]

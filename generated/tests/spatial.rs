@@ -6,15 +6,16 @@
 //! J̇, the hand, COM and joint positions, FD∘ID; M symmetric positive definite; and free
 //! simulations conserving energy.
 
+#[path = "support/chain.rs"]
+mod support;
 use std::f64::consts::PI;
 use std::path::PathBuf;
+use support::chain;
 
 use armdyn_generated::spatial::{HumanArm, Panda, Puma560, Scara, Spatial3, Spatial5, Ur5};
-use armdyn_model::{JointType, Origin, SpatialModel};
-use armdyn_runtime::nalgebra::{
-    DMatrix, IsometryMatrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
-};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_model::{JointType, SpatialModel};
+use armdyn_runtime::nalgebra::{DMatrix, SMatrix, SVector, Vector3};
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{HandKinematics, SpatialArm, TipPose, ZeroTorque};
 use armdyn_sim::{Method, SimOptions, simulate};
 use rand::{Rng, SeedableRng};
@@ -47,38 +48,6 @@ fn model(name: &str) -> SpatialModel {
         _ => SpatialModel::from_file(&root().join(format!("models/{name}.toml"))).unwrap(),
     };
     m.merge_fixed()
-}
-
-/// The runtime's reference chain of a (merged) model.
-fn chain<const N: usize>(m: &SpatialModel) -> SpatialChain<f64, N> {
-    assert_eq!(m.joints.len(), N);
-    let isometry = |o: &Origin| {
-        IsometryMatrix3::from_parts(
-            Translation3::from(Vector3::from(o.xyz)),
-            Rotation3::from_matrix_unchecked(o.rotation()),
-        )
-    };
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).unwrap()
 }
 
 /// The model with the named parameter values (the derivation's names: `g`, `m1`, `c1x`,
