@@ -8,17 +8,13 @@ use armdyn_generated::{
     DoublePendulum, DoublePendulumParams, OneLinkArm, OneLinkArmParams, ThreeLinkArm,
     ThreeLinkArmParams, TwoLinkArm, TwoLinkArmParams, Uno1989, Uno1989Params,
 };
-use armdyn_runtime::lanes::{WideF64x4, lane_of, lanes4, mask_lanes};
+use armdyn_runtime::lanes::{lane_of, mask_lanes, pack};
 use armdyn_runtime::nalgebra::{SMatrix, SVector, SimdValue};
 use armdyn_runtime::{ArmDynamics, IntoLanes, SimdDynamics, ZeroTorque};
 use armdyn_sim::lanes::{LaneOptions, LaneRun, simulate_lanes};
 use armdyn_sim::{Method, SimOptions, simulate};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn pack<const N: usize>(v: &[SVector<f64, N>; 4]) -> SVector<WideF64x4, N> {
-    SVector::from_fn(|i, _| lanes4(core::array::from_fn(|k| v[k][i])))
-}
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(1.0)
@@ -48,7 +44,7 @@ macro_rules! lanes_equal_scalar {
                 let qd: [SVector<f64, $n>; 4] = core::array::from_fn(|_| state());
                 let tau: [SVector<f64, $n>; 4] = core::array::from_fn(|_| state());
                 let lanes = <$arm as IntoLanes>::into_lanes(arms.each_ref());
-                let (lq, lqd, ltau) = (pack(&q), pack(&qd), pack(&tau));
+                let (lq, lqd, ltau) = (pack(q.each_ref()), pack(qd.each_ref()), pack(tau.each_ref()));
                 let m = lanes.simd_mass_matrix(&lq);
                 let bias = lanes.simd_bias_forces(&lq, &lqd);
                 let kinetic = lanes.simd_kinetic_energy(&lq, &lqd);

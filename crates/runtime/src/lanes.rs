@@ -117,6 +117,11 @@ pub fn lanes4(values: [f64; 4]) -> WideF64x4 {
     WideF64x4::from(values)
 }
 
+/// Four vectors as one lane vector, lane `i` holding `v[i]` (the inverse of [`lane_of`]).
+pub fn pack<const N: usize>(v: [&SVector<f64, N>; 4]) -> SVector<WideF64x4, N> {
+    SVector::from_fn(|i, _| lanes4(core::array::from_fn(|k| v[k][i])))
+}
+
 /// Lane `i` of every entry of a lane vector.
 pub fn lane_of<const N: usize>(x: &SVector<WideF64x4, N>, i: usize) -> SVector<f64, N> {
     x.map(|v| v.extract(i))

@@ -13,7 +13,7 @@
 //! mass matrix that is not positive definite) is stopped at its last finite state and reported
 //! with the time of the failing step, and the other lanes go on unchanged.
 
-use armdyn_runtime::lanes::{WideF64x4, finite, lane_of, lanes4, mask_lanes};
+use armdyn_runtime::lanes::{WideF64x4, finite, lane_of, mask_lanes, pack};
 use armdyn_runtime::nalgebra::{SVector, SimdComplexField, SimdPartialOrd, SimdValue};
 use armdyn_runtime::{IntoLanes, SimdDynamics};
 use rayon::prelude::*;
@@ -104,9 +104,6 @@ where
     A::Lanes: SimdDynamics<WideF64x4, N>,
 {
     let arm = A::into_lanes(runs.map(|r| &r.arm));
-    let pack = |v: [&SVector<f64, N>; 4]| -> Lane<N> {
-        SVector::from_fn(|i, _| lanes4(core::array::from_fn(|k| v[k][i])))
-    };
     let mut q = pack(runs.map(|r| &r.q0));
     let mut qd = pack(runs.map(|r| &r.qd0));
     let tau = pack(runs.map(|r| &r.tau));
