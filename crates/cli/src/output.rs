@@ -137,16 +137,26 @@ pub fn temporary_beside(path: &Path) -> Result<tempfile::NamedTempFile, Failure>
     let suffix = path
         .extension()
         .map_or_else(String::new, |e| format!(".{}", e.to_string_lossy()));
-    tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(&format!(".part{suffix}"))
-        .tempfile_in(parent(path))
-        .map_err(|e| {
-            Failure::failed(format!(
-                "cannot create a temporary file beside {}: {e}",
-                path.display()
-            ))
-        })
+    let (prefix, suffix) = (format!(".{name}."), format!(".part{suffix}"));
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(&suffix);
+    // Temporary files are private (mode 0600) by default; the output gets what `File::create`
+    // would give a new file (0666 less the umask), or the mode of the file it replaces.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let failed = |e: io::Error| {
+        Failure::failed(format!(
+            "cannot create a temporary file beside {}: {e}",
+            path.display()
+        ))
+    };
+    let temp = builder.tempfile_in(parent(path)).map_err(failed)?;
+    if let Ok(existing) = std::fs::metadata(path) {
+        temp.as_file()
+            .set_permissions(existing.permissions())
+            .map_err(failed)?;
+    }
+    Ok(temp)
 }
 
 /// Renames the complete temporary file `temp` onto `path`.
@@ -237,4 +247,36 @@ pub fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
         None => format!("{stem}{suffix}"),
     };
     path.with_file_name(name)
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use std::os::unix::fs::PermissionsExt;
+
+    use super::*;
+
+    fn mode(path: &Path) -> u32 {
+        std::fs::metadata(path).unwrap().permissions().mode() & 0o777
+    }
+
+    /// A written file has the mode a plain `File::create` gives (not the temporary file's
+    /// private 0600), and a replaced file keeps its own.
+    #[test]
+    fn outputs_get_the_modes_of_ordinary_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain.csv");
+        File::create(&plain).unwrap();
+        let written = dir.path().join("run.csv");
+        write_text(&written, "t\n0\n").unwrap();
+        assert_eq!(mode(&written), mode(&plain));
+
+        std::fs::set_permissions(&written, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_text(&written, "t\n1\n").unwrap();
+        assert_eq!(mode(&written), 0o640);
+        assert_eq!(std::fs::read_to_string(&written).unwrap(), "t\n1\n");
+
+        let picture = dir.path().join("fig.svg");
+        write_via_path(&picture, |temp| std::fs::write(temp, "<svg/>")).unwrap();
+        assert_eq!(mode(&picture), mode(&plain));
+    }
 }
