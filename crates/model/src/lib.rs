@@ -84,6 +84,7 @@ mod ident;
 mod lines;
 mod raw;
 pub mod spatial;
+pub mod spatial_raw;
 mod spatial_toml;
 mod toml_front;
 pub mod urdf;
