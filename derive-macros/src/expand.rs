@@ -1,5 +1,5 @@
-//! The expansion: input → validated [`Model`] (or, from a file, a [`SpatialModel`]) → cached or
-//! freshly derived code.
+//! The expansion: input → validated [`Model`] or [`SpatialModel`] (inline or from a file) →
+//! cached or freshly derived code.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -13,7 +13,7 @@ use syn::{Attribute, Ident, LitStr};
 use crate::cache::Cache;
 use crate::diag::{Diagnostics, Locator};
 use crate::input::{Body, Input};
-use crate::{inline, valid};
+use crate::{inline, inline_spatial, valid};
 
 /// What the expansion needs to know about its surroundings.
 pub(crate) struct Context {
@@ -29,7 +29,7 @@ pub(crate) struct Context {
 pub(crate) enum Arm {
     /// A planar arm (inline, or a planar model file).
     Planar(Model),
-    /// A spatial chain: a `[[joints]]` or DH model file, or a URDF file's chain.
+    /// A spatial chain: inline, a `[[joints]]` or DH model file, or a URDF file's chain.
     Spatial(SpatialModel),
 }
 
@@ -86,12 +86,15 @@ fn try_expand(
     let (model, file) = match &input.body {
         Body::Inline(group) => {
             let mut locator = Locator::default();
-            let parsed = inline::parse_body(group, &input.ident, &mut locator, &mut diags);
             let default = valid::default_name(&input.ident.to_string());
-            (
-                valid::check(parsed, &default, &mut diags).map(Arm::Planar),
-                None,
-            )
+            let model = if inline_spatial::is_spatial(group) {
+                inline_spatial::parse_body(group, &input.ident, &default, &mut locator, &mut diags)
+                    .map(Arm::Spatial)
+            } else {
+                let parsed = inline::parse_body(group, &input.ident, &mut locator, &mut diags);
+                valid::check(parsed, &default, &mut diags).map(Arm::Planar)
+            };
+            (model, None)
         }
         Body::File(path) => match load_file(path, &cx.manifest_dir, &settings, &mut diags) {
             Some((model, file)) => (Some(model), Some(file)),

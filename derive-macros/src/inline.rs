@@ -120,7 +120,7 @@ pub(crate) fn is_failed(field: &str, failed: &[String]) -> bool {
 }
 
 /// A part of a comma-separated list.
-enum Segment {
+pub(crate) enum Segment {
     /// The tokens between two commas.
     Tokens(Vec<TokenTree>),
     /// A comma with nothing before it (`{ , mass: 1 }` or `mass: 1,, length: 2`).
@@ -128,7 +128,7 @@ enum Segment {
 }
 
 /// Splits `stream` at its top-level commas; a trailing comma is allowed.
-fn split(stream: TokenStream) -> Vec<Segment> {
+pub(crate) fn split(stream: TokenStream) -> Vec<Segment> {
     let mut segments = Vec::new();
     let mut current = Vec::new();
     for token in stream {
@@ -150,7 +150,7 @@ fn split(stream: TokenStream) -> Vec<Segment> {
 }
 
 /// Tokens with invisible groups (from `macro_rules!` fragments) flattened away.
-fn flatten(tokens: &[TokenTree]) -> Vec<TokenTree> {
+pub(crate) fn flatten(tokens: &[TokenTree]) -> Vec<TokenTree> {
     let mut out = Vec::new();
     for token in tokens {
         match token {
@@ -580,7 +580,7 @@ fn empty_link(at: Loc) -> RawLink<Loc> {
 }
 
 /// The value of the number literal for `field` from its digits and suffix.
-fn numeric(field: &str, digits: &str, suffix: &str) -> Result<f64, String> {
+pub(crate) fn numeric(field: &str, digits: &str, suffix: &str) -> Result<f64, String> {
     if !matches!(suffix, "" | "f64") {
         return Err(format!(
             "{field} must be a plain number, found the suffix `{suffix}`"
@@ -592,7 +592,7 @@ fn numeric(field: &str, digits: &str, suffix: &str) -> Result<f64, String> {
 }
 
 /// An identifier's name without the `r#` of a raw identifier.
-fn unraw(ident: &Ident) -> String {
+pub(crate) fn unraw(ident: &Ident) -> String {
     let s = ident.to_string();
     match s.strip_prefix("r#") {
         Some(rest) => rest.to_string(),
@@ -601,7 +601,7 @@ fn unraw(ident: &Ident) -> String {
 }
 
 /// Whether `s` looks like an identifier (so that "write it without quotes" is good advice).
-fn is_plain_identifier(s: &str) -> bool {
+pub(crate) fn is_plain_identifier(s: &str) -> bool {
     let mut chars = s.chars();
     chars
         .next()
@@ -610,7 +610,7 @@ fn is_plain_identifier(s: &str) -> bool {
 }
 
 /// Tokens as they would be written, shortened for a message.
-fn display(tokens: &[TokenTree]) -> String {
+pub(crate) fn display(tokens: &[TokenTree]) -> String {
     let text = tokens
         .iter()
         .map(ToString::to_string)

@@ -19,6 +19,7 @@ mod cache;
 mod diag;
 mod expand;
 mod inline;
+mod inline_spatial;
 mod input;
 mod valid;
 
@@ -180,6 +181,17 @@ mod tests {
     /// `include_str!` that makes cargo watch the file.
     /// The expansion of `input` against the committed module `generated/committed/<stem>.rs`.
     fn expands_to_committed(input: &str, stem: &str) {
+        expands_to_committed_from(input, stem, None);
+    }
+
+    /// The same for an inline model, whose generated docs name where it was written (here
+    /// `inline in src/lib.rs:1`) instead of the model file `file`: with that one text replaced,
+    /// the expansion is the committed module of the file.
+    fn inline_expands_to_committed(input: &str, stem: &str, file: &str) {
+        expands_to_committed_from(input, stem, Some(file));
+    }
+
+    fn expands_to_committed_from(input: &str, stem: &str, inline_for: Option<&str>) {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
         let cx = expand::Context {
             manifest_dir: root.clone(),
@@ -192,11 +204,18 @@ mod tests {
         from_macro
             .items
             .retain(|item| !matches!(item, syn::Item::Const(c) if c.ident == "_"));
+        // A model file is watched through an `include_str!` item; an inline model has none.
+        let watched = usize::from(inline_for.is_none());
         assert_eq!(
             from_macro.items.len(),
-            before - 1,
-            "{stem}: no include_str! item"
+            before - watched,
+            "{stem}: include_str! items"
         );
+        let mut from_macro = prettyplease::unparse(&from_macro);
+        if let Some(file) = inline_for {
+            assert!(from_macro.contains("inline in src/lib.rs:1"), "{stem}");
+            from_macro = from_macro.replace("inline in src/lib.rs:1", file);
+        }
 
         let committed =
             std::fs::read_to_string(root.join(format!("generated/committed/{stem}.rs")))
@@ -208,11 +227,7 @@ mod tests {
             "{stem}: {} items",
             committed.items.len()
         );
-        assert_eq!(
-            prettyplease::unparse(&from_macro),
-            prettyplease::unparse(&committed),
-            "{stem}"
-        );
+        assert_eq!(from_macro, prettyplease::unparse(&committed), "{stem}");
     }
 
     /// The macro's expansion of a model file is the module that the `generated/` build script
@@ -235,6 +250,64 @@ mod tests {
         expands_to_committed(
             r#"#[armdyn(tip = "panda_hand_tcp")] pub struct Panda = "crates/model/tests/data/panda.urdf""#,
             "panda",
+        );
+    }
+
+    /// Shipped spatial models written inline expand to the committed modules of their files:
+    /// the SCARA's DH table (`models/scara.toml`) and the human arm's `[[joints]]`
+    /// (`models/human_arm.toml`), key for key.
+    #[test]
+    fn inline_spatial_models_expand_to_the_committed_modules_of_their_files() {
+        inline_expands_to_committed(
+            "pub struct Scara {
+                name: scara,
+                convention: standard,
+                gravity: [0.0, 0.0, -9.81],
+                base: base,
+                dh: [
+                    { name: shoulder, joint: revolute, a: 0.325, alpha: 0, d: 0.387, theta: 0,
+                      link: { name: inner_arm, mass: 5.0, com: [-0.1625, 0.0, 0.0],
+                              shape: { cylinder: { radius: 0.05, length: 0.325, axis: [1, 0, 0] } } } },
+                    { name: elbow, joint: revolute, a: 0.275, alpha: pi, d: 0, theta: 0,
+                      link: { name: outer_arm, mass: 3.0, com: [-0.1375, 0.0, 0.0],
+                              shape: { cylinder: { radius: 0.04, length: 0.275, axis: [1, 0, 0] } } } },
+                    { name: quill, joint: prismatic, a: 0, alpha: 0, d: 0, theta: 0,
+                      limits: { lower: 0.0, upper: 0.21 },
+                      link: { name: quill, mass: 1.0, com: [0.0, 0.0, -0.175],
+                              shape: { cylinder: { radius: 0.01, length: 0.35, axis: [0, 0, 1] } } } },
+                    { name: roll, joint: revolute, a: 0, alpha: 0, d: 0, theta: 0,
+                      link: { name: flange, mass: 0.5, com: [0.0, 0.0, 0.015],
+                              shape: { cylinder: { radius: 0.04, length: 0.03, axis: [0, 0, 1] } } } },
+                ],
+            }",
+            "scara",
+            "models/scara.toml",
+        );
+        inline_expands_to_committed(
+            "pub struct HumanArm {
+                name: human_arm,
+                gravity: [0.0, 0.0, -9.81],
+                base: thorax,
+                tip: { xyz: [0.0, 0.0, -0.0862] },
+                joints: [
+                    { name: shoulder_flexion, type: continuous, axis: [0, -1, 0],
+                      link: { name: shoulder_frame_1 } },
+                    { name: shoulder_abduction, type: continuous, axis: [-1, 0, 0],
+                      link: { name: shoulder_frame_2 } },
+                    { name: shoulder_rotation, type: continuous, axis: [0, 0, 1],
+                      link: { name: upper_arm, mass: 1.9783, com: [0.0, 0.0, -0.16259724],
+                              inertia: { ixx: 0.01275133234, iyy: 0.01135979267, izz: 0.003919042912 } } },
+                    { name: elbow_flexion, type: continuous, origin: { xyz: [0.0, 0.0, -0.2817] },
+                      axis: [0, -1, 0],
+                      link: { name: forearm, mass: 1.1826, com: [0.0, 0.0, -0.12299486],
+                              inertia: { ixx: 0.006513848347, iyy: 0.006004975322, izz: 0.001251959326 } } },
+                    { name: wrist, type: fixed, origin: { xyz: [0.0, 0.0, -0.2689] },
+                      link: { name: hand, mass: 0.4453, com: [0.0, 0.0, -0.068098],
+                              inertia: { ixx: 0.001304927893, iyy: 0.0008707669901, izz: 0.0005320543178 } } },
+                ],
+            }",
+            "human_arm",
+            "models/human_arm.toml",
         );
     }
 }

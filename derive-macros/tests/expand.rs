@@ -289,3 +289,129 @@ fn spatial_files_expand_to_arms_that_match_the_reference_chain() {
         assert!((tip - panda_chain.tip_pose(&q).translation.vector).amax() <= 1e-12);
     }
 }
+
+// An inline spatial chain: a revolute joint with a turned origin, a prismatic joint with
+// damping and limits, a fixed tool flange, a tool frame; the same folded into constants.
+arm_dynamics! {
+    /// A yaw joint and a slide.
+    pub struct Slider {
+        gravity: [0.0, -1.5, -9.81],
+        base: stand,
+        tip: { xyz: [0.05, 0, 0], rpy: [0, pi/2, 0] },
+        joints: [
+            { name: yaw, type: revolute, origin: { xyz: [0, 0, 0.1], rpy: [0.1, -pi/4, 0] },
+              axis: [0, 0, 1], damping: 0.2,
+              link: { name: turret, mass: 1.5, com: [0.02, 0, 0.05],
+                      inertia: { ixx: 0.01, iyy: 0.012, izz: 0.008, ixy: 0.001, iyz: -0.0005 } } },
+            { name: slide, type: prismatic, origin: { xyz: [0.1, 0, 0.2] }, axis: [1, 0.5, 0],
+              damping: 3, limits: { lower: 0, upper: 0.3, effort: 80 },
+              link: { name: carriage, mass: 0.8, com: [0.1, 0, -0.02],
+                      shape: { box: { size: [0.2, 0.05, 0.04] } } } },
+            { name: flange, type: fixed, origin: { xyz: [0.2, 0, 0] },
+              link: { name: tool, mass: 0.3, shape: { sphere: { radius: 0.03 } } } },
+        ],
+    }
+}
+
+arm_dynamics! {
+    #[armdyn(constants)]
+    struct SliderConstants {
+        gravity: [0.0, -1.5, -9.81],
+        base: stand,
+        tip: { xyz: [0.05, 0, 0], rpy: [0, pi/2, 0] },
+        joints: [
+            { name: yaw, type: revolute, origin: { xyz: [0, 0, 0.1], rpy: [0.1, -pi/4, 0] },
+              axis: [0, 0, 1], damping: 0.2,
+              link: { name: turret, mass: 1.5, com: [0.02, 0, 0.05],
+                      inertia: { ixx: 0.01, iyy: 0.012, izz: 0.008, ixy: 0.001, iyz: -0.0005 } } },
+            { name: slide, type: prismatic, origin: { xyz: [0.1, 0, 0.2] }, axis: [1, 0.5, 0],
+              damping: 3, limits: { lower: 0, upper: 0.3, effort: 80 },
+              link: { name: carriage, mass: 0.8, com: [0.1, 0, -0.02],
+                      shape: { box: { size: [0.2, 0.05, 0.04] } } } },
+            { name: flange, type: fixed, origin: { xyz: [0.2, 0, 0] },
+              link: { name: tool, mass: 0.3, shape: { sphere: { radius: 0.03 } } } },
+        ],
+    }
+}
+
+/// The same chain as a model file, key for key.
+const SLIDER_TOML: &str = r#"
+name = "slider"
+gravity = [0.0, -1.5, -9.81]
+base = "stand"
+tip = { xyz = [0.05, 0, 0], rpy = [0, "pi/2", 0] }
+
+[[joints]]
+name = "yaw"
+type = "revolute"
+origin = { xyz = [0, 0, 0.1], rpy = [0.1, "-pi/4", 0] }
+axis = [0, 0, 1]
+damping = 0.2
+[joints.link]
+name = "turret"
+mass = 1.5
+com = [0.02, 0, 0.05]
+inertia = { ixx = 0.01, iyy = 0.012, izz = 0.008, ixy = 0.001, iyz = -0.0005 }
+
+[[joints]]
+name = "slide"
+type = "prismatic"
+origin = { xyz = [0.1, 0, 0.2] }
+axis = [1, 0.5, 0]
+damping = 3
+limits = { lower = 0, upper = 0.3, effort = 80 }
+[joints.link]
+name = "carriage"
+mass = 0.8
+com = [0.1, 0, -0.02]
+shape = { box = { size = [0.2, 0.05, 0.04] } }
+
+[[joints]]
+name = "flange"
+type = "fixed"
+origin = { xyz = [0.2, 0, 0] }
+[joints.link]
+name = "tool"
+mass = 0.3
+shape = { sphere = { radius = 0.03 } }
+"#;
+
+/// A uniform number in [-1, 1) from a 64-bit xorshift state.
+fn uniform(state: &mut u64) -> f64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    (*state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+#[test]
+fn an_inline_chain_with_a_prismatic_joint_matches_the_reference_chain() {
+    let model = armdyn::model::SpatialModel::from_toml_str(SLIDER_TOML, "slider.toml").unwrap();
+    let chain = reference::<2>(&model);
+    let (arm, folded) = (Slider::default(), SliderConstants::new());
+    assert_eq!(dof(&arm), 2);
+    let mut state = 0x9e37_79b9_7f4a_7c15;
+    for _ in 0..20 {
+        let mut draw = |scale: f64| {
+            SVector::<f64, 2>::from_fn(|i, _| {
+                // The slide's coordinate within its limits [0, 0.3] m.
+                let x = uniform(&mut state);
+                if i == 1 { 0.15 + 0.15 * x } else { scale * x }
+            })
+        };
+        let (q, qd, qdd) = (draw(3.0), draw(2.0), draw(5.0));
+        let m = arm.mass_matrix(&q);
+        let m_ref = chain.mass_matrix(&q);
+        assert!((m - m_ref).amax() <= 1e-12 * m_ref.amax(), "M at {q:?}");
+        assert!((folded.mass_matrix(&q) - m_ref).amax() <= 1e-12 * m_ref.amax());
+        let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+        let tau_ref = chain.inverse_dynamics(&q, &qd, &qdd);
+        let scale = tau_ref.amax().max(1.0);
+        assert!((tau - tau_ref).amax() <= 1e-11 * scale, "tau at {q:?}");
+        assert!((folded.inverse_dynamics(&q, &qd, &qdd) - tau_ref).amax() <= 1e-11 * scale);
+        let tip = arm.tip_pose(&q);
+        let tip_ref = chain.tip_pose(&q);
+        assert!((tip.translation.vector - tip_ref.translation.vector).amax() <= 1e-12);
+        assert!((tip.rotation.matrix() - tip_ref.rotation.matrix()).amax() <= 1e-12);
+    }
+}

@@ -45,10 +45,18 @@ pub type Node<L> = Located<RawValue<L>, L>;
 
 /// A table: its keys (located) and values, in the order written. Keys are
 /// unique (a front end reports a repeated key itself).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RawTable<L> {
     /// The entries.
     pub entries: Vec<(Located<String, L>, Node<L>)>,
+}
+
+impl<L> Default for RawTable<L> {
+    fn default() -> RawTable<L> {
+        RawTable {
+            entries: Vec::new(),
+        }
+    }
 }
 
 impl<L> RawTable<L> {
