@@ -534,6 +534,16 @@ mod tests {
             "struct A { links: [{ name: r#type, mass: 1, length: 1, shape: point }] }",
             "struct A { links: [[], (), 1] }",
             "struct A { name: \"x\", gravity: -9.81, angles: \"relative\", links: {} }",
+            "struct A { joints: [] }",
+            "struct A { joints: {} }",
+            "struct A { joints: [{}], links: [] }",
+            "struct A { dh: [{ joint: revolute }] }",
+            "struct A { convention: , joints: 3, dh: [[]] }",
+            "struct A { joints: [{ type: revolute, axis: [0, 0, 1], link: { mass: 1, inertia: { ixx: 1e999 } } }] }",
+            "struct A { joints: [{ type: revolute, axis: [-, 0, 1], origin: { rpy: [pi/0, --pi, 2*pi*pi] } }] }",
+            "struct A { joints: [{ type: r#fixed, link: { mass: 1, shape: {} } }, { type: fixed }] }",
+            "struct A { joints: [{ type: revolute, axis: [0, 0, 1], link: { name: base, mass: 1, shape: point } }] }",
+            "#[armdyn(tip = \"x\")] struct A { joints: [{ type: revolute, axis: [0, 0, 1], link: { mass: 1, shape: point, com: [1, 0, 0] } }] }",
         ] {
             let tokens: TokenStream = input.parse().unwrap();
             let out = expand(tokens, &cx, &mut generate).to_string();
