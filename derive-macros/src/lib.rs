@@ -1,13 +1,14 @@
 //! The `arm_dynamics!` macro of armdyn (use it as `armdyn::arm_dynamics`).
 //!
-//! It reads a planar arm's model, written inline or in a model file, validates it with the
-//! same rules as the model files (`armdyn_model`), derives the equations of motion with
-//! `armdyn_symbolic` at compile time and emits straight-line nalgebra code with
-//! `armdyn_codegen`. The derivation, and with it Symbolica, runs only inside the compiler: the
+//! It reads an arm's model, written inline or in a model file, validates it with the same
+//! rules as the model files (`armdyn_model`), derives the equations of motion at compile time
+//! (a planar arm with `armdyn_symbolic`, a spatial chain with `armdyn_spatial`) and emits
+//! straight-line nalgebra code with `armdyn_codegen`. The derivation, and with it Symbolica, runs only inside the compiler: the
 //! generated code depends on `armdyn::runtime` (nalgebra) alone.
 //!
-//! Layout: `input` reads the outer syntax, `inline` an inline model into a
+//! Layout: `input` reads the outer syntax, `inline` an inline planar model into a
 //! `RawModel` located at the macro's tokens, `valid` runs `armdyn_model::validate` on it,
+//! `inline_spatial` reads an inline spatial chain with the model files' spatial reader,
 //! `expand` ties it together with the file form and the derivation `cache`, and `diag`
 //! collects every error so that all of them are reported at once.
 
@@ -30,7 +31,7 @@ use proc_macro2::TokenStream;
 
 use crate::expand::Arm;
 
-/// Defines a planar arm type whose equations of motion are derived at compile time.
+/// Defines an arm type whose equations of motion are derived at compile time.
 ///
 /// ```ignore
 /// use armdyn::prelude::*;
@@ -55,6 +56,21 @@ use crate::expand::Arm;
 /// arm_dynamics!(pub struct Ur5 = "models/ur5.toml");
 /// arm_dynamics!(#[armdyn(tip = "panda_hand_tcp")] pub struct Panda = "robots/panda.urdf");
 ///
+/// // A spatial chain inline: the keys of a `[[joints]]` model file.
+/// arm_dynamics! {
+///     pub struct Slider {
+///         gravity: [0.0, 0.0, -9.81],
+///         joints: [
+///             { name: yaw, type: revolute, origin: { xyz: [0, 0, 0.1], rpy: [0, -pi/4, 0] },
+///               axis: [0, 0, 1],
+///               link: { mass: 1.5, com: [0.02, 0, 0.05],
+///                       inertia: { ixx: 0.01, iyy: 0.012, izz: 0.008 } } },
+///             { name: slide, type: prismatic, axis: [1, 0, 0], limits: { lower: 0, upper: 0.3 },
+///               link: { mass: 0.8, shape: { box: { size: [0.2, 0.05, 0.04] } } } },
+///         ],
+///     }
+/// }
+///
 /// let arm = TwoLinkArm::default();
 /// let m = arm.mass_matrix(&SVector::<f64, 2>::new(0.3, -0.7));
 /// ```
@@ -70,8 +86,17 @@ use crate::expand::Arm;
 /// identifiers. `#[armdyn(constants)]` on the struct folds the model's values into the code
 /// instead of generating a parameter struct with public fields.
 ///
-/// A spatial model file (`[[joints]]` or a DH table) or a `.urdf` file (`#[armdyn(root = "…",
-/// tip = "…")]` select its chain, as `--root`/`--tip` do for the CLI) gives a spatial arm from
+/// An inline model with `joints` (or `convention` and `dh`, a DH table) is a spatial chain,
+/// with the keys of the spatial model files (`name`, `gravity`, `base`, `tip`; per joint
+/// `name`, `type`, `origin`, `axis`, `damping`, `limits`, `link`; per DH row `joint`, `a`,
+/// `alpha`, `d`, `theta`, …) as Rust tokens: tables in braces, lists in brackets, names,
+/// joint types and `point` as identifiers, angles as numbers or `pi/2`, `-pi`, `3*pi/4`. It is
+/// read by the model files' reader, so the rules are theirs; `links` beside `joints` is an
+/// error.
+///
+/// Such a chain, a spatial model file (`[[joints]]` or a DH table) or a `.urdf` file
+/// (`#[armdyn(root = "…", tip = "…")]` select its chain, as `--root`/`--tip` do for the CLI)
+/// gives a spatial arm from
 /// the structured Newton–Euler equations (`armdyn_spatial`; no Symbolica): it implements
 /// `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose`, with every quantity an inherent
 /// method, the same code as `armdyn codegen` writes.
