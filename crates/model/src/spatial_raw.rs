@@ -1223,3 +1223,93 @@ pub fn spatial_from_raw<L: Clone>(
         _ => Err(ctx.problems),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A location: the position in a list of values.
+    type At = usize;
+
+    fn node(value: RawValue<At>, at: At) -> Node<At> {
+        Located::new(value, at)
+    }
+
+    fn table(entries: Vec<(&str, At, Node<At>)>) -> RawTable<At> {
+        RawTable {
+            entries: entries
+                .into_iter()
+                .map(|(k, at, v)| (Located::new(k.to_string(), at), v))
+                .collect(),
+        }
+    }
+
+    fn axis(at: At) -> Node<At> {
+        node(
+            RawValue::Array(vec![
+                node(RawValue::Integer(Some(0.0)), at + 1),
+                node(RawValue::Integer(Some(0.0)), at + 2),
+                node(RawValue::Float(Some(1.0)), at + 3),
+            ]),
+            at,
+        )
+    }
+
+    fn chain(kind: RawValue<At>) -> RawTable<At> {
+        let link = table(vec![
+            ("mass", 11, node(RawValue::Float(Some(2.0)), 12)),
+            ("shape", 13, node(RawValue::Text("point".into()), 14)),
+        ]);
+        let joint = table(vec![
+            ("type", 3, node(kind, 4)),
+            ("axis", 5, axis(6)),
+            ("link", 10, node(RawValue::Table(link), 10)),
+        ]);
+        table(vec![(
+            "joints",
+            1,
+            node(RawValue::Array(vec![node(RawValue::Table(joint), 2)]), 1),
+        )])
+    }
+
+    #[test]
+    fn reads_a_tree_with_its_locations_and_wording() {
+        let ok = spatial_from_raw(
+            &chain(RawValue::Text("prismatic".into())),
+            &0,
+            "a",
+            Dialect::Rust,
+        )
+        .unwrap();
+        assert_eq!(ok.model.name, "a");
+        assert_eq!(ok.model.joints[0].kind, JointType::Prismatic);
+        assert_eq!(ok.model.joints[0].link.mass, 2.0);
+
+        let screw = RawValue::Text("screw".into());
+        for (dialect, got) in [(Dialect::Toml, "\"screw\""), (Dialect::Rust, "`screw`")] {
+            let problems = spatial_from_raw(&chain(screw.clone()), &0, "a", dialect).unwrap_err();
+            assert_eq!(problems.len(), 1, "{problems:?}");
+            assert_eq!(problems[0].at, 4);
+            assert_eq!(problems[0].field, "joints[1].type");
+            assert!(
+                problems[0].message.ends_with(&format!("got {got}")),
+                "{problems:?}"
+            );
+        }
+        let problems = spatial_from_raw(&chain(RawValue::Float(Some(1.0))), &0, "a", Dialect::Rust)
+            .unwrap_err();
+        assert_eq!(
+            problems[0].message,
+            "joints[1].type must be an identifier, got a number"
+        );
+    }
+
+    /// A value its front end reported already is neither reported again nor taken as missing,
+    /// and no model is built from it.
+    #[test]
+    fn an_invalid_value_is_not_reported_again() {
+        let problems =
+            spatial_from_raw(&chain(RawValue::Invalid), &0, "a", Dialect::Rust).unwrap_err();
+        assert!(problems.is_empty(), "{problems:?}");
+    }
+}
