@@ -127,44 +127,40 @@ impl Reader<'_> {
             } else {
                 format!("{path}.{name}")
             };
-            match tokens.get(1) {
-                Some(TokenTree::Punct(p)) if p.as_char() == ':' && tokens.len() > 2 => {
-                    if p.spacing() == proc_macro2::Spacing::Joint
-                        && matches!(tokens.get(2), Some(TokenTree::Punct(q)) if q.as_char() == ':')
-                    {
-                        let loc = self.locator.span(p.span());
-                        self.diags
-                            .at(loc, format!("expected a single `:` after `{name}`"));
-                        continue;
-                    }
-                }
-                Some(TokenTree::Punct(p)) if p.as_char() == ':' => {
-                    let loc = self.locator.span(p.span());
-                    self.diags.at(
-                        loc,
-                        format!("`{name}` has no value: expected a value after `:`"),
-                    );
-                    continue;
-                }
-                None => {
-                    self.diags.at(
-                        key_loc,
-                        format!("`{name}` has no value: expected `{name}: …`"),
-                    );
-                    continue;
-                }
-                Some(other) => {
-                    let loc = self.locator.span(other.span());
-                    self.diags
-                        .at(loc, format!("expected `:` after `{name}`, found `{other}`"));
-                    continue;
-                }
-            }
-            if table.entries.iter().any(|(k, _)| k.value == name) {
+            let duplicate = table.entries.iter().any(|(k, _)| k.value == name);
+            if duplicate {
                 self.diags.at(
                     key_loc,
                     format!("duplicate key `{field}`: each key may be given once"),
                 );
+            }
+            let malformed = match tokens.get(1) {
+                Some(TokenTree::Punct(p)) if p.as_char() == ':' && tokens.len() > 2 => {
+                    (p.spacing() == proc_macro2::Spacing::Joint
+                        && matches!(tokens.get(2), Some(TokenTree::Punct(q)) if q.as_char() == ':'))
+                    .then(|| (p.span(), format!("expected a single `:` after `{name}`")))
+                }
+                Some(TokenTree::Punct(p)) if p.as_char() == ':' => Some((
+                    p.span(),
+                    format!("`{name}` has no value: expected a value after `:`"),
+                )),
+                None => Some((
+                    key.span(),
+                    format!("`{name}` has no value: expected `{name}: …`"),
+                )),
+                Some(other) => Some((
+                    other.span(),
+                    format!("expected `:` after `{name}`, found `{other}`"),
+                )),
+            };
+            if duplicate {
+                continue;
+            }
+            if let Some((span, message)) = malformed {
+                // Kept as a value already reported, so that the key is not also missing.
+                let loc = self.locator.span(span);
+                let value = self.invalid(loc, message);
+                table.entries.push((Located::new(name, key_loc), value));
                 continue;
             }
             let value = self.value(&tokens[2..], &field, key.span());
@@ -189,12 +185,14 @@ impl Reader<'_> {
             }
             [TokenTree::Group(g)] if g.delimiter() == Delimiter::Bracket => {
                 let mut items = Vec::new();
+                let mut stray = false;
                 for segment in split(g.stream()) {
                     match segment {
                         Segment::Stray(span) => {
                             let loc = self.locator.span(span);
                             self.diags
                                 .at(loc, "unexpected `,`: expected a value before it");
+                            stray = true;
                         }
                         Segment::Tokens(item) => {
                             let f = format!("{field}[{}]", items.len() + 1);
@@ -202,7 +200,12 @@ impl Reader<'_> {
                         }
                     }
                 }
-                RawValue::Array(items)
+                if stray {
+                    // Reported; its length is not the user's.
+                    RawValue::Invalid
+                } else {
+                    RawValue::Array(items)
+                }
             }
             [TokenTree::Ident(ident)] => RawValue::Text(unraw(ident)),
             [TokenTree::Literal(literal)] => return self.literal(literal, false, field, at),
@@ -405,6 +408,24 @@ mod tests {
                  -1.000000e0, 1.000000e0, 3.000000e0 kg·m²",
                 "joints[4].name must not be a string; write `d` without quotes",
                 "unexpected `link` after the value of `joints[4].axis`: missing `,` between two entries?",
+            ]
+        );
+    }
+
+    /// A malformed entry or list is reported once: its key is not also missing, nor its list
+    /// of the wrong length.
+    #[test]
+    fn a_malformed_entry_is_reported_once() {
+        let (model, messages) = read(quote! {
+            joints: [{ type revolute, axis: [0, , 1], link: { mass:, shape: point } }],
+        });
+        assert!(model.is_none());
+        assert_eq!(
+            messages,
+            [
+                "expected `:` after `type`, found `revolute`",
+                "unexpected `,`: expected a value before it",
+                "`mass` has no value: expected a value after `:`",
             ]
         );
     }
