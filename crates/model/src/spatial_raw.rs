@@ -334,7 +334,9 @@ fn angle<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<f64> {
                     field,
                     format!(
                         "{field} must be a number (rad) or an expression like {}, got {}",
-                        ctx.dialect.either(&["pi/2", "-pi", "3*pi/4"]),
+                        ["pi/2", "-pi", "3*pi/4"]
+                            .map(|w| ctx.dialect.quote(w))
+                            .join(", "),
                         ctx.dialect.quote(s)
                     ),
                 );
@@ -1301,6 +1303,17 @@ mod tests {
         assert_eq!(
             problems[0].message,
             "joints[1].type must be an identifier, got a number"
+        );
+    }
+
+    /// The TOML wording is the model files' own, quotes and all.
+    #[test]
+    fn toml_messages_keep_their_wording() {
+        let src = "[[joints]]\ntype = \"revolute\"\naxis = [0, 0, 1]\norigin = { rpy = [\"pi/x\", 0, 0] }\n[joints.link]\nmass = 1\nshape = \"point\"\n";
+        let err = SpatialModel::from_toml_str(src, "arm.toml").unwrap_err();
+        assert_eq!(
+            err.problems[0].message,
+            "joints[1].origin.rpy[1] must be a number (rad) or an expression like \"pi/2\", \"-pi\", \"3*pi/4\", got \"pi/x\""
         );
     }
 
