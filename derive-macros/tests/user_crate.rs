@@ -150,10 +150,13 @@ fn the_fixture_uses_the_workspace_profile_for_dependencies() {
     let fixture = profile_sections(&read(
         &workspace.join("tests/fixtures/user_crate/Cargo.toml"),
     ));
-    for header in [
-        "[profile.dev.package.\"*\"]",
-        "[profile.dev.build-override]",
-    ] {
+    // The dependency profile, and the members' own settings for the crates the fixture builds
+    // (as dependencies there): armdyn-draw is not among them.
+    let headers = ours.iter().map(|(h, _)| h.as_str()).filter(|h| {
+        (h.starts_with("[profile.dev.package.") && *h != "[profile.dev.package.armdyn-draw]")
+            || *h == "[profile.dev.build-override]"
+    });
+    for header in headers {
         let find = |s: &[(String, Vec<String>)]| s.iter().find(|(h, _)| h == header).cloned();
         let workspace_section = find(&ours).unwrap_or_else(|| panic!("no {header} in Cargo.toml"));
         assert_eq!(
