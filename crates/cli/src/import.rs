@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use armdyn_model::SpatialModel;
-use armdyn_model::urdf::{Selection, import_file, to_toml};
+use armdyn_model::urdf::{Selection, to_toml};
 use clap::Args;
 
 use crate::failure::Failure;
@@ -38,19 +38,7 @@ pub fn run(args: ImportCommand) -> Result<(), Failure> {
         root: args.root.clone(),
         tip: args.tip.clone(),
     };
-    let loaded = import_file(&args.input, &selection).map_err(|e| {
-        let choose = e
-            .problems
-            .iter()
-            .any(|p| p.field == "tip" || p.field == "root");
-        if choose {
-            Failure::input(format!(
-                "{e}\nchoose the chain with --root LINK and --tip LINK"
-            ))
-        } else {
-            Failure::model(e)
-        }
-    })?;
+    let loaded = crate::spatial::import_urdf(&args.input, &selection)?;
     let source = args.input.display().to_string();
     let name = args
         .input

@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-use armdyn_model::AnyModel;
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{
@@ -17,15 +16,18 @@ use crate::failure::Failure;
 use crate::integrate::{self, Analytic, Integrate, IntegratorArgs, Numeric};
 use crate::output;
 use crate::rows::{RowLimit, RowWriter};
-use crate::shipped;
+use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Quantity};
 
 /// Options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// A model file (.toml) or the name of a shipped model (see `armdyn models`).
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`).
     #[arg(value_name = "MODEL")]
     pub model: String,
+    #[command(flatten)]
+    pub chain: ChainArgs,
     #[command(flatten)]
     pub time: TimeArgs,
     /// Initial joint angles q(0), one per joint, comma-separated: radians (0.5, 1.2rad) or
@@ -235,9 +237,9 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let origin = arms::origin(&args.model);
     let output = args.output.clone();
     let before = crate::sidecar::stamp(output.as_deref());
-    let model = match shipped::load_any(&args.model)? {
-        AnyModel::Planar(model) => model,
-        AnyModel::Spatial(model) => {
+    let model = match spatial::load(&args.model, &args.chain)? {
+        Loaded::Planar(model) => model,
+        Loaded::Spatial(model) => {
             let result = arms::with_spatial_arm(&model, &origin, args);
             return crate::sidecar::record(output.as_deref(), &model, "simulate", before, result);
         }

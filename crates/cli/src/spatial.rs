@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use armdyn_model::urdf::{Selection, import_file};
-use armdyn_model::{AnyModel, Model, SpatialModel};
+use armdyn_model::{AnyModel, Loaded as Imported, Model, SpatialModel};
 use armdyn_spatial::{Options, SpatialDynamics};
 
 use crate::failure::Failure;
@@ -44,14 +44,13 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if path.is_file() && urdf {
-        let loaded = import_file(
+        let loaded = import_urdf(
             path,
             &Selection {
                 root: chain.root.clone(),
                 tip: chain.tip.clone(),
             },
-        )
-        .map_err(Failure::model)?;
+        )?;
         for line in loaded.notes_text(arg).lines() {
             rows::note(line);
         }
@@ -65,6 +64,24 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
     Ok(match shipped::load_any(arg)? {
         AnyModel::Spatial(m) => Loaded::Spatial(m),
         AnyModel::Planar(m) => Loaded::Planar(m),
+    })
+}
+
+/// Imports the chain `selection` picks from the URDF file `path`; when the root or the tip is
+/// what is wrong (a branching tree, an unknown link), the error says how to choose them.
+pub fn import_urdf(path: &Path, selection: &Selection) -> Result<Imported<SpatialModel>, Failure> {
+    import_file(path, selection).map_err(|e| {
+        let choose = e
+            .problems
+            .iter()
+            .any(|p| p.field == "tip" || p.field == "root");
+        if choose {
+            Failure::input(format!(
+                "{e}\nchoose the chain with --root LINK and --tip LINK"
+            ))
+        } else {
+            Failure::model(e)
+        }
     })
 }
 

@@ -208,3 +208,55 @@ fn spatial_runs_refuse_arguments_of_the_wrong_size() {
     contains(&e, "--torque");
     contains(&e, "6 joints");
 }
+
+/// A branching URDF tree (the Panda: hand, two fingers) simulates once `--tip` picks the
+/// chain; without it the error says which option chooses it and lists the leaves.
+#[test]
+fn simulate_takes_the_chain_of_a_branching_urdf_from_root_and_tip() {
+    let panda = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model/tests/data/panda.urdf"
+    );
+    let e = fails(&["simulate", panda, "--t-end", "0.1"], 2);
+    contains(&e, "branches at link `panda_hand`");
+    contains(&e, "--tip LINK");
+    contains(&e, "`panda_hand_tcp`");
+    let r = ok(&[
+        "simulate",
+        panda,
+        "--tip",
+        "panda_hand_tcp",
+        "--q0",
+        "0.3,-0.5,0.2,-2,0.4,1.5,0.6",
+        "--qd0",
+        "0.5,-0.5,0.5,1,-1,1,0.5",
+        "--t-end",
+        "0.5",
+        "--dt",
+        "0.001",
+    ]);
+    let csv = Csv::parse(&r.stdout);
+    assert_eq!(csv.names.join(","), header(7));
+    assert_eq!(csv.rows.len(), 501);
+    // The Panda's joints are damped (b = 0.003 N·m·s on each, `<dynamics damping>`): the energy
+    // falls by the work of the damping, E(t) − E(0) = −∫ Σ b q̇² dt (trapezoidal rule on the
+    // rows).
+    let e = csv.col("total");
+    let t = csv.col("t");
+    let rates: Vec<Vec<f64>> = (1..=7).map(|j| csv.col(&format!("qd{j}"))).collect();
+    let power = |k: usize| rates.iter().map(|r| 0.003 * r[k] * r[k]).sum::<f64>();
+    let mut work = 0.0;
+    for k in 1..t.len() {
+        work += 0.5 * (t[k] - t[k - 1]) * (power(k - 1) + power(k));
+        let balance = e[k] - e[0] + work;
+        assert!(
+            balance.abs() < 1e-3 * work + 1e-9,
+            "t = {}: E − E0 = {:e}, damping work {work:e}",
+            t[k],
+            e[k] - e[0]
+        );
+    }
+    assert!(work > 1e-3, "the damping did work {work:e}");
+    let e = fails(&["simulate", "ur5", "--tip", "tool0"], 2);
+    contains(&e, "--root and --tip select a chain of a URDF file");
+}
