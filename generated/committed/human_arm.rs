@@ -133,9 +133,9 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
     pub fn with_model_values() -> Self {
         Self::new(HumanArmParams::model())
     }
-    /// The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).
+    /// The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).
     ///
-    /// Straight-line code: 160 operations (40 additions, 94 multiplications, 20 negations, 6 cos/sin).
+    /// Straight-line code: 73 operations (24 additions, 32 multiplications, 11 negations, 6 cos/sin).
     #[inline]
     pub fn mass_matrix(
         &self,
@@ -146,86 +146,58 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let x_0 = p.c3z * (p.m3 * p.c3z);
-        let x_1 = p.I3xx + x_0;
-        let x_2 = p.I3yy + x_0;
-        let x_3 = p.m4 * p.c4z;
-        let x_4 = p.c4z * x_3;
-        let x_5 = p.I4xx + x_4;
-        let x_6 = p.I4yy + x_4;
-        let x_7 = c_1 * s_2;
-        let x_8 = c_1 * c_2;
-        let x_9 = c_3 * x_7 + s_1 * s_3;
-        let x_10 = c_3 * x_8;
-        let x_11 = p.I4zz * (s_3 * x_7 - s_1 * c_3);
-        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_3 * x_7)
-            - x_5 * x_9;
-        let x_13 = c_2 * c_3;
-        let x_14 = s_2 * c_3;
-        let x_15 = p.I4zz * (c_2 * s_3);
-        let x_16 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_3 * c_2)
-            - x_5 * x_13;
-        let x_17 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (p.m4 * c_2)
-                + x_3 * x_13) + (c_3 * x_16 - s_3 * x_15 - x_1 * c_2);
-        let x_18 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (c_3
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (p.m4 * x_14) + x_3 * s_2)
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (s_3 * (p.m4 * (s_2 * s_3))))
-            + (x_2 * s_2
-                + (x_6 * s_2
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (x_3 * x_14)));
-        let x_19 = -(c_1 * (s_2 * x_17 + c_2 * x_18) + s_1 * (s_3 * x_16 + c_3 * x_15));
-        let x_20 = x_5 * s_3;
-        let x_21 = p.I4zz * c_3;
-        let x_22 = p.I3zz + (s_3 * x_20 + c_3 * x_21);
-        let x_23 = c_3 * x_20 - s_3 * x_21
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_3 * s_3);
-        let x_24 = -(c_2 * x_23);
-        let x_25 = -(c_1 * (s_2 * x_23) + s_1 * x_22);
-        let x_26 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_3 * c_3)
-            - x_6;
-        let x_27 = s_2 * x_26;
-        let x_28 = -(c_1 * (c_2 * x_26));
+        let x_1 = p.m4 * p.c4z;
+        let x_2 = p.c4z * x_1;
+        let x_3 = p.I4xx + x_2;
+        let x_4 = p.I4yy + x_2;
+        let x_5 = p.I4zz - x_3;
+        let x_6 = s_3 * s_3 * x_5;
+        let x_7 = x_1 * c_3;
+        let x_8 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+            * (x_7
+                + (x_7
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * p.m4));
+        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_1 * s_3)
+            - c_3 * s_3 * x_5;
+        let x_10 = p.I3xx + x_0 + (x_3 + x_6 + x_8);
+        let x_11 = p.I3yy + x_0 + (x_4 + x_8);
+        let x_12 = p.I3zz + (p.I4zz - x_6);
+        let x_13 = x_10 - x_11;
+        let x_14 = s_2 * s_2 * x_13;
+        let x_15 = x_11 + x_14;
+        let x_16 = c_2 * x_9;
+        let x_17 = s_2 * x_9;
+        let x_18 = c_1 * (c_2 * s_2 * x_13) + s_1 * x_16;
+        let x_19 = -x_16;
+        let x_20 = -(c_1 * x_17 + s_1 * x_12);
+        let x_21 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_7 - x_4;
+        let x_22 = s_2 * x_21;
+        let x_23 = -(c_1 * (c_2 * x_21));
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             4,
             4,
         >::from_row_slice(
             &[
-                -(c_1
-                    * (s_2
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (p.m4 * x_7) + x_3 * x_9)
-                            + (c_3 * x_12 - s_3 * x_11 - x_1 * x_7))
-                        + c_2
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (c_3
-                                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                        * (p.m4 * x_10) - x_3 * x_8)
-                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                        * (s_3 * (p.m4 * (s_3 * x_8))))
-                                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                    * (x_3 * x_10) - x_6 * x_8 - x_2 * x_8)))
-                    + s_1 * (s_3 * x_12 + c_3 * x_11 - p.I3zz * s_1)),
+                x_15
+                    - (s_1 * s_1 * (x_15 - x_12)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                            * (x_17 * (c_1 * s_1))),
+                x_18,
+                x_20,
+                x_23,
+                x_18,
+                x_10 - x_14,
                 x_19,
-                x_25,
-                x_28,
+                x_22,
+                x_20,
                 x_19,
-                -(c_2 * x_17 - s_2 * x_18),
-                x_24,
-                x_27,
-                x_25,
-                x_24,
+                x_12,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                x_23,
                 x_22,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_28,
-                x_27,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_6,
+                x_4,
             ],
         )
     }
@@ -302,7 +274,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
     }
     /// The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.
     ///
-    /// Straight-line code: 544 operations (169 additions, 312 multiplications, 57 negations, 6 cos/sin).
+    /// Straight-line code: 252 operations (83 additions, 135 multiplications, 28 negations, 6 cos/sin).
     #[inline]
     pub fn coriolis_matrix(
         &self,
@@ -314,263 +286,140 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let x_0 = p.c3z * (p.m3 * p.c3z);
-        let x_1 = p.I3xx + x_0;
-        let x_2 = p.I3yy + x_0;
-        let x_3 = p.m4 * p.c4z;
-        let x_4 = p.c4z * x_3;
-        let x_5 = p.I4xx + x_4;
-        let x_6 = p.I4yy + x_4;
-        let x_7 = c_1 * s_2;
-        let x_8 = c_1 * c_2;
-        let x_9 = c_3 * x_7;
-        let x_10 = x_9 + s_1 * s_3;
-        let x_11 = s_3 * x_7;
-        let x_12 = s_1 * c_3;
-        let x_13 = c_3 * x_8;
-        let x_14 = s_3 * x_8;
-        let x_15 = p.m4 * x_13;
-        let x_16 = p.m4 * x_14;
-        let x_17 = x_3 * x_8;
-        let x_18 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_15
-            - x_17;
-        let x_19 = p.I4zz * (x_11 - x_12);
-        let x_20 = x_3 * x_7;
-        let x_21 = x_3 * x_13;
-        let x_22 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_20
-            - x_5 * x_10;
-        let x_23 = c_3 * x_16;
-        let x_24 = c_3 * x_22;
-        let x_25 = -(s_3 * x_19);
-        let x_26 = s_3 * x_22;
-        let x_27 = c_3 * x_19;
-        let x_28 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (p.m4 * x_7)
-                + x_3 * x_10) + (x_24 + x_25 - x_1 * x_7);
-        let x_29 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (c_3 * x_18
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (s_3 * x_16))
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_21
-                - x_6 * x_8 - x_2 * x_8);
-        let x_30 = c_2 * c_3;
-        let x_31 = c_2 * s_3;
-        let x_32 = s_2 * c_3;
-        let x_33 = s_2 * s_3;
-        let x_34 = p.m4 * x_32;
-        let x_35 = p.m4 * x_33;
-        let x_36 = x_3 * s_2;
-        let x_37 = x_3 * x_30;
-        let x_38 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_34
-            + x_36;
-        let x_39 = p.I4zz * x_31;
-        let x_40 = x_3 * c_2;
-        let x_41 = x_3 * x_32;
-        let x_42 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_40
-            - x_5 * x_30;
-        let x_43 = c_3 * x_35;
-        let x_44 = c_3 * x_42;
-        let x_45 = -(s_3 * x_39);
-        let x_46 = s_3 * x_42;
-        let x_47 = c_3 * x_39;
-        let x_48 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (p.m4 * c_2)
-                + x_37) + (x_44 + x_45 - x_1 * c_2);
-        let x_49 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (c_3 * x_38
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (s_3 * x_35))
-            + (x_2 * s_2
-                + (x_6 * s_2
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_41));
-        let x_50 = s_2 * x_48;
-        let x_51 = c_2 * x_49;
-        let x_52 = x_3 * s_3;
-        let x_53 = x_5 * s_3;
-        let x_54 = p.I4zz * c_3;
-        let x_55 = c_3 * x_53;
-        let x_56 = s_3 * x_54;
-        let x_57 = s_3 * x_53;
-        let x_58 = c_3 * x_54;
-        let x_59 = x_55 - x_56
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_52;
-        let x_60 = s_2 * x_52;
-        let x_61 = s_2 * x_59;
-        let x_62 = c_1 * (c_2 * x_52);
-        let x_63 = c_1 * (p.I3zz + (x_57 + x_58)) - s_1 * x_61;
-        let x_64 = x_3 * c_3;
-        let x_65 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_64 - x_6;
-        let x_66 = c_2 * x_65;
-        let x_67 = s_1 * x_66;
-        let x_68 = s_1 * s_2;
-        let x_69 = s_1 * c_2;
-        let x_70 = c_1 * s_3 - c_3 * x_68;
-        let x_71 = c_3 * x_69;
-        let x_72 = p.I4zz * (s_3 * x_68 + c_1 * c_3);
-        let x_73 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (x_3 * x_68) - x_5 * x_70;
-        let x_74 = c_1
-            * (s_2
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (p.m4 * x_68) + x_3 * x_70)
-                    + (x_1 * x_68 + (c_3 * x_73 + s_3 * x_72)))
-                + c_2
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (c_3
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (p.m4 * x_71) + x_3 * x_69)
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (s_3 * (p.m4 * (s_3 * x_69))))
-                        + (x_2 * x_69
-                            + (x_6 * x_69
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                    * (x_3 * x_71))))) - s_1 * (s_2 * x_28 + c_2 * x_29)
-            + (c_1 * (x_26 + x_27 - p.I3zz * s_1)
-                + s_1 * (s_3 * x_73 - c_3 * x_72 - p.I3zz * c_1));
-        let x_75 = p.I4zz * x_14;
-        let x_76 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_17
-            - x_5 * x_13;
-        let x_77 = c_1
-            * (c_2 * x_28
-                + s_2
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (x_21
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (p.m4 * x_8)) + (c_3 * x_76 - s_3 * x_75 - x_1 * x_8))
-                + (c_2
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (c_3
-                            * (x_20
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                    * (p.m4 * x_9))
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * (s_3 * (p.m4 * x_11)))
-                        + (x_2 * x_7
-                            + (x_6 * x_7
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                    * (x_3 * x_9)))) - s_2 * x_29))
-            + s_1 * (s_3 * x_76 + c_3 * x_75);
-        let x_78 = p.I4zz * x_33;
-        let x_79 = x_5 * x_32
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_36;
-        let x_80 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (p.m4 * s_2)
-                - x_41) + (x_1 * s_2 + (c_3 * x_79 + s_3 * x_78));
-        let x_81 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (c_3
-                * (x_40
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (p.m4 * x_30))
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (s_3 * (p.m4 * x_31)))
-            + (x_2 * c_2
-                + (x_6 * c_2
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_37));
-        let x_82 = c_2 * x_80 - x_50 - (x_51 + s_2 * x_81);
-        let x_83 = c_1 * (c_2 * x_48 + s_2 * x_80 + (c_2 * x_81 - s_2 * x_49))
-            + s_1 * (s_3 * x_79 - c_3 * x_78);
-        let x_84 = c_1 * (s_2 * x_65);
-        let x_85 = x_12 - x_11;
-        let x_86 = x_5 * x_85;
-        let x_87 = p.I4zz * x_10;
-        let x_88 = c_1
-            * (s_2
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                    * (x_3 * x_85) - (x_26 + c_3 * x_86 + (x_27 + s_3 * x_87)))
-                + c_2
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (x_3 * x_14)
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                * x_23 - s_3 * x_18
-                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                                    * (x_23 + s_3 * x_15))))
-            + s_1 * (x_24 - s_3 * x_86 + (x_25 + c_3 * x_87));
-        let x_89 = x_5 * x_31;
-        let x_90 = p.I4zz * x_30;
-        let x_91 = c_3 * x_89 - x_46 - (x_47 + s_3 * x_90)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * (x_3 * x_31);
-        let x_92 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-            * (x_3 * x_33)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_43
-                    - s_3 * x_38
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
-                        * (x_43 + s_3 * x_34));
-        let x_93 = c_2 * x_91 - s_2 * x_92;
-        let x_94 = c_1 * (s_2 * x_91 + c_2 * x_92)
-            + s_1 * (x_44 + s_3 * x_89 + (x_45 + c_3 * x_90));
-        let x_95 = x_5 * c_3;
-        let x_96 = p.I4zz * s_3;
-        let x_97 = x_55 + s_3 * x_95 - (x_56 + c_3 * x_96);
-        let x_98 = c_3 * x_95 - x_57 - (x_58 - s_3 * x_96)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_64;
-        let x_99 = c_2 * x_98;
-        let x_100 = c_1 * (s_2 * x_98) + s_1 * x_97;
-        let x_101 = qd[0] * x_74;
-        let x_102 = x_63 + x_83;
-        let x_103 = x_67 - x_94;
-        let x_104 = qd[0] * x_77;
-        let x_105 = x_84 - x_100;
-        let x_106 = qd[0] * x_88;
-        let x_107 = x_63 - x_83;
-        let x_108 = x_67 + x_94;
-        let x_109 = qd[1] * x_82;
-        let x_110 = x_66 - x_99;
-        let x_111 = qd[0] * x_108 + qd[1] * x_93;
-        let x_112 = x_83 - x_63;
-        let x_113 = x_84 + x_100;
-        let x_114 = x_66 + x_99;
-        let x_115 = qd[2] * x_97;
-        let x_116 = qd[0] * x_113 + qd[1] * x_114;
-        let x_117 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_62
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_62;
-        let x_118 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_60
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_60;
+        let x_1 = p.m4 * p.c4z;
+        let x_2 = p.c4z * x_1;
+        let x_3 = p.I4xx + x_2;
+        let x_4 = p.I4yy + x_2;
+        let x_5 = s_3 * s_3;
+        let x_6 = p.I4zz - x_3;
+        let x_7 = x_5 * x_6;
+        let x_8 = c_3 * s_3 * x_6;
+        let x_9 = x_1 * s_3;
+        let x_10 = x_1 * c_3;
+        let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+            * (x_10
+                + (x_10
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * p.m4));
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_9 - x_8;
+        let x_13 = p.I3yy + x_0 + (x_4 + x_11);
+        let x_14 = p.I3zz + (p.I4zz - x_7);
+        let x_15 = s_2 * s_2;
+        let x_16 = c_2 * s_2;
+        let x_17 = p.I3xx + x_0 + (x_3 + x_7 + x_11) - x_13;
+        let x_18 = x_16 * x_17;
+        let x_19 = c_2 * x_12;
+        let x_20 = s_2 * x_12;
+        let x_21 = s_2 * x_9;
+        let x_22 = s_1 * s_1;
+        let x_23 = c_1 * s_1;
+        let x_24 = c_1 * x_19;
+        let x_25 = c_1 * (c_2 * x_9);
+        let x_26 = -(s_1 * x_20);
+        let x_27 = x_26 + c_1 * x_14;
+        let x_28 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_10 - x_4;
+        let x_29 = c_2 * x_28;
+        let x_30 = s_1 * x_29;
+        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (x_23 * (x_13 + x_15 * x_17 - x_14))
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * (x_20 * (c_1 * c_1 - x_22));
+        let x_32 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_18
+            - (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_18 * x_22)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_19 * x_23));
+        let x_33 = x_26 + c_1 * (x_17 * (c_2 * c_2 - x_15));
+        let x_34 = c_1 * (s_2 * x_28);
+        let x_35 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_8;
+        let x_36 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64) * x_9;
+        let x_37 = x_35 + x_36;
+        let x_38 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_10
+            - x_6 * (c_3 * c_3 - x_5);
+        let x_39 = x_37
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64) * x_9;
+        let x_40 = x_15 * x_39;
+        let x_41 = x_37 - x_40;
+        let x_42 = x_36 + x_40;
+        let x_43 = c_2 * x_38;
+        let x_44 = s_2 * x_38;
+        let x_45 = x_42
+            - (x_22 * (x_35 + x_42)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_23 * x_44));
+        let x_46 = c_1 * (x_16 * x_39) + s_1 * x_43;
+        let x_47 = c_1 * x_44
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_1 * x_8);
+        let x_48 = qd[0] * x_31;
+        let x_49 = x_33 - x_27;
+        let x_50 = x_30 + x_46;
+        let x_51 = qd[0] * x_32;
+        let x_52 = x_34 - x_47;
+        let x_53 = qd[0] * x_45;
+        let x_54 = x_27 + x_33;
+        let x_55 = x_46 - x_30;
+        let x_56 = qd[0] * x_54;
+        let x_57 = qd[1] * x_18;
+        let x_58 = x_29 - x_43;
+        let x_59 = qd[1] * x_41;
+        let x_60 = x_34 + x_47;
+        let x_61 = x_29 + x_43;
+        let x_62 = qd[2] * x_8;
+        let x_63 = qd[0] * x_60 + qd[1] * x_61;
+        let x_64 = x_30 - x_46;
+        let x_65 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25;
+        let x_66 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_21
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_21;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             4,
             4,
         >::from_row_slice(
             &[
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_88 + (qd[1] * x_74 + qd[2] * x_77)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_103
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[1] * (c_1 * (x_46 + x_47) - s_1 * (x_50 + x_51)))
-                            - x_101 - qd[2] * x_102)),
+                    * (qd[3] * x_45 + (qd[2] * x_32 - qd[1] * x_31)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_105
+                    * (qd[3] * x_50
+                        + (qd[2] * x_49
+                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * (qd[1] * (x_24 - s_1 * x_18)) - x_48))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (qd[3] * x_52
                         + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[2] * (c_1 * (c_2 * x_59))) - (x_104 + qd[1] * x_102))),
+                            * (qd[2] * x_24) + (x_51 + qd[1] * x_49))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
-                        * (qd[3] * x_62) + (qd[2] * x_105 + (qd[1] * x_103 - x_106))),
+                        * (qd[3] * x_25) + (qd[2] * x_52 + (x_53 + qd[1] * x_50))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_101 + qd[2] * x_107 - qd[3] * x_108),
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[2] * x_82 + qd[3] * x_93),
+                    * (qd[3] * x_55 + (x_48 + qd[2] * x_54)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_110
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                        * (qd[2] * x_18) + qd[3] * x_41),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (qd[3] * x_58
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[2] * x_61) + (qd[0] * x_107 - x_109))),
+                            * (qd[2] * x_20)
+                            + (x_56
+                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                    * x_57))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
-                        * (qd[3] * x_60) + (qd[2] * x_110 - x_111)),
+                        * (qd[3] * x_21) + (qd[2] * x_58 + (qd[0] * x_55 + x_59))),
+                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (qd[3] * x_60 + (x_51 + qd[1] * x_54)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_104 + qd[1] * x_112 - qd[3] * x_113),
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_57 - x_56
+                        - qd[3] * x_61),
+                -(qd[3] * x_8),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_109 + qd[0] * x_112 - qd[3] * x_114),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[3] * x_97),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (x_115 - x_116),
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_62
+                        - x_63),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_117 + (qd[2] * x_113 + (x_106 + qd[1] * x_108))),
+                    * (qd[3] * x_65 + (qd[2] * x_60 + (qd[1] * x_64 - x_53))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_118 + (x_111 + qd[2] * x_114)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (x_116 - x_115),
+                    * (qd[3] * x_66 + (qd[2] * x_61 + (qd[0] * x_64 - x_59))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[0] * x_117 + qd[1] * x_118),
+                    * (x_63
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_62),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (qd[0] * x_65 + qd[1] * x_66),
             ],
         )
     }
@@ -907,25 +756,25 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = c_1 * c_2;
-        let x_1 = s_0 * s_1;
-        let x_2 = s_0 * c_1;
-        let x_3 = c_0 * s_1;
-        let x_4 = c_0 * c_1;
-        let x_5 = c_2 * x_1 - c_0 * s_2;
-        let x_6 = s_0 * s_2 + c_2 * x_3;
-        let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_2
+        let x_0 = s_0 * s_1;
+        let x_1 = s_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = c_0 * c_1;
+        let x_4 = c_2 * x_0 - c_0 * s_2;
+        let x_5 = c_1 * c_2;
+        let x_6 = s_0 * s_2 + c_2 * x_2;
+        let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_3 * (c_0 * c_2 + s_2 * x_1) + c_3 * x_2);
+                * (s_3 * (c_0 * c_2 + s_2 * x_0) + c_3 * x_1);
         let x_8 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (s_1 * c_3 - s_3 * (c_1 * s_2));
-        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_4
+        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (c_3 * x_4 - s_3 * (s_0 * c_2 - s_2 * x_3));
-        let x_10 = x_7 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_2;
+                * (c_3 * x_3 - s_3 * (s_0 * c_2 - s_2 * x_2));
+        let x_10 = x_7 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1;
         let x_11 = x_8 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1;
-        let x_12 = x_9 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_4;
+        let x_12 = x_9 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             3,
@@ -934,16 +783,16 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
             &[
                 -x_9,
                 s_0 * x_8,
-                s_1 * x_9 - x_4 * x_8,
-                -(x_0 * x_12 + x_6 * x_11),
+                s_1 * x_9 - x_3 * x_8,
+                -(x_5 * x_12 + x_6 * x_11),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_0 * x_9 - s_0 * x_7,
-                x_4 * x_7 + x_2 * x_9,
-                x_6 * x_10 + x_5 * x_12,
+                x_3 * x_7 + x_1 * x_9,
+                x_6 * x_10 + x_4 * x_12,
                 x_7,
                 -(c_0 * x_8),
-                -(x_2 * x_8 + s_1 * x_7),
-                x_0 * x_10 - x_5 * x_11,
+                -(x_1 * x_8 + s_1 * x_7),
+                x_5 * x_10 - x_4 * x_11,
             ],
         )
     }
@@ -960,29 +809,29 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = c_1 * s_2;
-        let x_1 = c_1 * c_2;
-        let x_2 = s_0 * s_1;
-        let x_3 = s_0 * c_1;
-        let x_4 = c_0 * s_1;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * c_2 + s_2 * x_2;
-        let x_7 = c_2 * x_2 - c_0 * s_2;
-        let x_8 = s_0 * c_2 - s_2 * x_4;
-        let x_9 = s_0 * s_2 + c_2 * x_4;
-        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
+        let x_0 = s_0 * s_1;
+        let x_1 = s_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = c_0 * c_1;
+        let x_4 = c_0 * c_2 + s_2 * x_0;
+        let x_5 = c_2 * x_0 - c_0 * s_2;
+        let x_6 = c_1 * s_2;
+        let x_7 = c_1 * c_2;
+        let x_8 = s_0 * c_2 - s_2 * x_2;
+        let x_9 = s_0 * s_2 + c_2 * x_2;
+        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_3 * x_6 + c_3 * x_3);
+                * (s_3 * x_4 + c_3 * x_1);
         let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_1 * c_3 - s_3 * x_0);
-        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_5
+                * (s_1 * c_3 - s_3 * x_6);
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (c_3 * x_5 - s_3 * x_8);
+                * (c_3 * x_3 - s_3 * x_8);
         let x_13 = x_10
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1;
         let x_14 = x_11 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1;
-        let x_15 = x_12 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_5;
+        let x_15 = x_12 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
         let x_16 = qd[0] * s_0;
         let x_17 = qd[0] * c_0;
         let x_18 = qd[1] * s_1;
@@ -991,33 +840,33 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let x_21 = qd[2] * c_2;
         let x_22 = qd[3] * s_3;
         let x_23 = qd[3] * c_3;
-        let x_24 = c_2 * x_18 + c_1 * x_20;
-        let x_25 = s_1 * x_17 + s_0 * x_19;
-        let x_26 = c_1 * x_17 - s_0 * x_18;
-        let x_27 = c_0 * x_19 - s_1 * x_16;
-        let x_28 = c_1 * x_16 + c_0 * x_18;
-        let x_29 = c_2 * x_25 - x_2 * x_20 - (c_0 * x_21 - s_2 * x_16);
-        let x_30 = s_2 * x_17 + s_0 * x_21 + (c_2 * x_27 - x_4 * x_20);
-        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_26
+        let x_24 = s_1 * x_17 + s_0 * x_19;
+        let x_25 = c_1 * x_17 - s_0 * x_18;
+        let x_26 = c_0 * x_19 - s_1 * x_16;
+        let x_27 = c_1 * x_16 + c_0 * x_18;
+        let x_28 = c_2 * x_24 - x_0 * x_20 - (c_0 * x_21 - s_2 * x_16);
+        let x_29 = c_2 * x_18 + c_1 * x_20;
+        let x_30 = s_2 * x_17 + s_0 * x_21 + (c_2 * x_26 - x_2 * x_20);
+        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (x_6 * x_23
-                    + s_3 * (x_2 * x_21 + s_2 * x_25 - (c_2 * x_16 + c_0 * x_20))
-                    + (c_3 * x_26 - x_3 * x_22));
+                * (x_4 * x_23
+                    + s_3 * (x_0 * x_21 + s_2 * x_24 - (c_2 * x_16 + c_0 * x_20))
+                    + (c_3 * x_25 - x_1 * x_22));
         let x_32 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_19
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (c_3 * x_19 - s_1 * x_22
-                    - (x_0 * x_23 + s_3 * (c_1 * x_21 - s_2 * x_18)));
-        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_28
+                    - (x_6 * x_23 + s_3 * (c_1 * x_21 - s_2 * x_18)));
+        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_27
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (x_8 * x_23
-                    + s_3 * (c_2 * x_17 - s_0 * x_20 - (x_4 * x_21 + s_2 * x_27))
-                    + (x_5 * x_22 + c_3 * x_28));
+                    + s_3 * (c_2 * x_17 - s_0 * x_20 - (x_2 * x_21 + s_2 * x_26))
+                    + (x_3 * x_22 + c_3 * x_27));
         let x_34 = x_31
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_26;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25;
         let x_35 = x_32
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_19;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_28;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_27;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             3,
@@ -1026,16 +875,16 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
             &[
                 -x_33,
                 x_11 * x_17 + s_0 * x_32,
-                x_12 * x_19 + s_1 * x_33 - (x_5 * x_32 - x_11 * x_28),
-                -(x_1 * x_36 - x_15 * x_24 + (x_14 * x_30 + x_9 * x_35)),
+                x_12 * x_19 + s_1 * x_33 - (x_3 * x_32 - x_11 * x_27),
+                -(x_7 * x_36 - x_15 * x_29 + (x_14 * x_30 + x_9 * x_35)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_0 * x_33 - x_12 * x_16 - (x_10 * x_17 + s_0 * x_31),
-                x_5 * x_31 - x_10 * x_28 + (x_12 * x_26 + x_3 * x_33),
-                x_13 * x_30 + x_9 * x_34 + (x_15 * x_29 + x_7 * x_36),
+                x_3 * x_31 - x_10 * x_27 + (x_12 * x_25 + x_1 * x_33),
+                x_13 * x_30 + x_9 * x_34 + (x_15 * x_28 + x_5 * x_36),
                 x_31,
                 -(c_0 * x_32 - x_11 * x_16),
-                -(x_11 * x_26 + x_3 * x_32 + (x_10 * x_19 + s_1 * x_31)),
-                x_1 * x_34 - x_13 * x_24 - (x_14 * x_29 + x_7 * x_35),
+                -(x_11 * x_25 + x_1 * x_32 + (x_10 * x_19 + s_1 * x_31)),
+                x_7 * x_34 - x_13 * x_29 - (x_14 * x_28 + x_5 * x_35),
             ],
         )
     }
@@ -1142,29 +991,29 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = c_1 * s_2;
-        let x_1 = s_1 * c_3 - s_3 * x_0;
-        let x_2 = s_0 * s_1;
-        let x_3 = s_0 * c_1;
-        let x_4 = c_0 * s_1;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * c_2 + s_2 * x_2;
-        let x_7 = s_0 * c_2 - s_2 * x_4;
-        let x_8 = s_3 * x_6 + c_3 * x_3;
-        let x_9 = c_3 * x_5 - s_3 * x_7;
+        let x_0 = s_0 * s_1;
+        let x_1 = s_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = c_0 * c_1;
+        let x_4 = c_0 * c_2 + s_2 * x_0;
+        let x_5 = c_1 * s_2;
+        let x_6 = s_0 * c_2 - s_2 * x_2;
+        let x_7 = s_3 * x_4 + c_3 * x_1;
+        let x_8 = s_1 * c_3 - s_3 * x_5;
+        let x_9 = c_3 * x_3 - s_3 * x_6;
         ::armdyn_runtime::nalgebra::IsometryMatrix3::from_parts(
             ::armdyn_runtime::nalgebra::Translation3::new(
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1
                     + ::armdyn_runtime::nalgebra::convert::<
                         f64,
                         T,
-                    >(0.35509999999999997f64) * x_8,
+                    >(0.35509999999999997f64) * x_7,
                 -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1
                     + -::armdyn_runtime::nalgebra::convert::<
                         f64,
                         T,
-                    >(0.35509999999999997f64) * x_1,
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_5
+                    >(0.35509999999999997f64) * x_8,
+                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
                     + -::armdyn_runtime::nalgebra::convert::<
                         f64,
                         T,
@@ -1172,14 +1021,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
             ),
             ::armdyn_runtime::nalgebra::Rotation3::from_matrix_unchecked(
                 ::armdyn_runtime::nalgebra::Matrix3::new(
-                    c_3 * x_6 - s_3 * x_3,
-                    c_2 * x_2 - c_0 * s_2,
-                    -x_8,
-                    c_3 * x_0 + s_1 * s_3,
+                    c_3 * x_4 - s_3 * x_1,
+                    c_2 * x_0 - c_0 * s_2,
+                    -x_7,
+                    c_3 * x_5 + s_1 * s_3,
                     c_1 * c_2,
-                    x_1,
-                    c_3 * x_7 + s_3 * x_5,
-                    -(s_0 * s_2 + c_2 * x_4),
+                    x_8,
+                    c_3 * x_6 + s_3 * x_3,
+                    -(s_0 * s_2 + c_2 * x_2),
                     x_9,
                 ),
             ),
@@ -1197,25 +1046,25 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = c_1 * c_2;
-        let x_1 = s_0 * s_1;
-        let x_2 = s_0 * c_1;
-        let x_3 = c_0 * s_1;
-        let x_4 = c_0 * c_1;
-        let x_5 = c_2 * x_1 - c_0 * s_2;
-        let x_6 = s_0 * s_2 + c_2 * x_3;
-        let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_2
+        let x_0 = s_0 * s_1;
+        let x_1 = s_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = c_0 * c_1;
+        let x_4 = c_2 * x_0 - c_0 * s_2;
+        let x_5 = c_1 * c_2;
+        let x_6 = s_0 * s_2 + c_2 * x_2;
+        let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_3 * (c_0 * c_2 + s_2 * x_1) + c_3 * x_2);
+                * (s_3 * (c_0 * c_2 + s_2 * x_0) + c_3 * x_1);
         let x_8 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (s_1 * c_3 - s_3 * (c_1 * s_2));
-        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_4
+        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (c_3 * x_4 - s_3 * (s_0 * c_2 - s_2 * x_3));
-        let x_10 = x_7 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_2;
+                * (c_3 * x_3 - s_3 * (s_0 * c_2 - s_2 * x_2));
+        let x_10 = x_7 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1;
         let x_11 = x_8 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1;
-        let x_12 = x_9 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_4;
+        let x_12 = x_9 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
@@ -1224,27 +1073,27 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
             &[
                 -x_9,
                 s_0 * x_8,
-                s_1 * x_9 - x_4 * x_8,
-                -(x_0 * x_12 + x_6 * x_11),
+                s_1 * x_9 - x_3 * x_8,
+                -(x_5 * x_12 + x_6 * x_11),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_0 * x_9 - s_0 * x_7,
-                x_4 * x_7 + x_2 * x_9,
-                x_6 * x_10 + x_5 * x_12,
+                x_3 * x_7 + x_1 * x_9,
+                x_6 * x_10 + x_4 * x_12,
                 x_7,
                 -(c_0 * x_8),
-                -(x_2 * x_8 + s_1 * x_7),
-                x_0 * x_10 - x_5 * x_11,
+                -(x_1 * x_8 + s_1 * x_7),
+                x_5 * x_10 - x_4 * x_11,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -c_0,
-                -x_2,
-                -x_5,
+                -x_1,
+                -x_4,
                 -::armdyn_runtime::nalgebra::convert::<f64, T>(1f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 s_1,
-                -x_0,
+                -x_5,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -s_0,
-                x_4,
+                x_3,
                 x_6,
             ],
         )
@@ -1262,29 +1111,29 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = c_1 * s_2;
-        let x_1 = c_1 * c_2;
-        let x_2 = s_0 * s_1;
-        let x_3 = s_0 * c_1;
-        let x_4 = c_0 * s_1;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * c_2 + s_2 * x_2;
-        let x_7 = c_2 * x_2 - c_0 * s_2;
-        let x_8 = s_0 * c_2 - s_2 * x_4;
-        let x_9 = s_0 * s_2 + c_2 * x_4;
-        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
+        let x_0 = s_0 * s_1;
+        let x_1 = s_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = c_0 * c_1;
+        let x_4 = c_0 * c_2 + s_2 * x_0;
+        let x_5 = c_2 * x_0 - c_0 * s_2;
+        let x_6 = c_1 * s_2;
+        let x_7 = c_1 * c_2;
+        let x_8 = s_0 * c_2 - s_2 * x_2;
+        let x_9 = s_0 * s_2 + c_2 * x_2;
+        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_3 * x_6 + c_3 * x_3);
+                * (s_3 * x_4 + c_3 * x_1);
         let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (s_1 * c_3 - s_3 * x_0);
-        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_5
+                * (s_1 * c_3 - s_3 * x_6);
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (c_3 * x_5 - s_3 * x_8);
+                * (c_3 * x_3 - s_3 * x_8);
         let x_13 = x_10
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_1;
         let x_14 = x_11 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * s_1;
-        let x_15 = x_12 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_5;
+        let x_15 = x_12 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_3;
         let x_16 = qd[0] * s_0;
         let x_17 = qd[0] * c_0;
         let x_18 = qd[1] * s_1;
@@ -1293,33 +1142,33 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
         let x_21 = qd[2] * c_2;
         let x_22 = qd[3] * s_3;
         let x_23 = qd[3] * c_3;
-        let x_24 = c_2 * x_18 + c_1 * x_20;
-        let x_25 = s_1 * x_17 + s_0 * x_19;
-        let x_26 = c_1 * x_17 - s_0 * x_18;
-        let x_27 = c_0 * x_19 - s_1 * x_16;
-        let x_28 = c_1 * x_16 + c_0 * x_18;
-        let x_29 = c_2 * x_25 - x_2 * x_20 - (c_0 * x_21 - s_2 * x_16);
-        let x_30 = s_2 * x_17 + s_0 * x_21 + (c_2 * x_27 - x_4 * x_20);
-        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_26
+        let x_24 = s_1 * x_17 + s_0 * x_19;
+        let x_25 = c_1 * x_17 - s_0 * x_18;
+        let x_26 = c_0 * x_19 - s_1 * x_16;
+        let x_27 = c_1 * x_16 + c_0 * x_18;
+        let x_28 = c_2 * x_24 - x_0 * x_20 - (c_0 * x_21 - s_2 * x_16);
+        let x_29 = c_2 * x_18 + c_1 * x_20;
+        let x_30 = s_2 * x_17 + s_0 * x_21 + (c_2 * x_26 - x_2 * x_20);
+        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
-                * (x_6 * x_23
-                    + s_3 * (x_2 * x_21 + s_2 * x_25 - (c_2 * x_16 + c_0 * x_20))
-                    + (c_3 * x_26 - x_3 * x_22));
+                * (x_4 * x_23
+                    + s_3 * (x_0 * x_21 + s_2 * x_24 - (c_2 * x_16 + c_0 * x_20))
+                    + (c_3 * x_25 - x_1 * x_22));
         let x_32 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_19
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (c_3 * x_19 - s_1 * x_22
-                    - (x_0 * x_23 + s_3 * (c_1 * x_21 - s_2 * x_18)));
-        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_28
+                    - (x_6 * x_23 + s_3 * (c_1 * x_21 - s_2 * x_18)));
+        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_27
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.35509999999999997f64)
                 * (x_8 * x_23
-                    + s_3 * (c_2 * x_17 - s_0 * x_20 - (x_4 * x_21 + s_2 * x_27))
-                    + (x_5 * x_22 + c_3 * x_28));
+                    + s_3 * (c_2 * x_17 - s_0 * x_20 - (x_2 * x_21 + s_2 * x_26))
+                    + (x_3 * x_22 + c_3 * x_27));
         let x_34 = x_31
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_26;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25;
         let x_35 = x_32
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_19;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_28;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_27;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
@@ -1328,27 +1177,27 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> HumanArm<T> {
             &[
                 -x_33,
                 x_11 * x_17 + s_0 * x_32,
-                x_12 * x_19 + s_1 * x_33 - (x_5 * x_32 - x_11 * x_28),
-                -(x_1 * x_36 - x_15 * x_24 + (x_14 * x_30 + x_9 * x_35)),
+                x_12 * x_19 + s_1 * x_33 - (x_3 * x_32 - x_11 * x_27),
+                -(x_7 * x_36 - x_15 * x_29 + (x_14 * x_30 + x_9 * x_35)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_0 * x_33 - x_12 * x_16 - (x_10 * x_17 + s_0 * x_31),
-                x_5 * x_31 - x_10 * x_28 + (x_12 * x_26 + x_3 * x_33),
-                x_13 * x_30 + x_9 * x_34 + (x_15 * x_29 + x_7 * x_36),
+                x_3 * x_31 - x_10 * x_27 + (x_12 * x_25 + x_1 * x_33),
+                x_13 * x_30 + x_9 * x_34 + (x_15 * x_28 + x_5 * x_36),
                 x_31,
                 -(c_0 * x_32 - x_11 * x_16),
-                -(x_11 * x_26 + x_3 * x_32 + (x_10 * x_19 + s_1 * x_31)),
-                x_1 * x_34 - x_13 * x_24 - (x_14 * x_29 + x_7 * x_35),
+                -(x_11 * x_25 + x_1 * x_32 + (x_10 * x_19 + s_1 * x_31)),
+                x_7 * x_34 - x_13 * x_29 - (x_14 * x_28 + x_5 * x_35),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_16,
-                -x_26,
-                -x_29,
+                -x_25,
+                -x_28,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_19,
-                x_24,
+                x_29,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -x_17,
-                -x_28,
+                -x_27,
                 x_30,
             ],
         )

@@ -549,9 +549,9 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
     pub fn with_model_values() -> Self {
         Self::new(PandaParams::model())
     }
-    /// The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).
+    /// The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).
     ///
-    /// Straight-line code: 2016 operations (737 additions, 984 multiplications, 283 negations, 12 cos/sin).
+    /// Straight-line code: 623 operations (253 additions, 275 multiplications, 83 negations, 12 cos/sin).
     #[inline]
     pub fn mass_matrix(
         &self,
@@ -568,549 +568,270 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let x_1 = p.m2 * p.c2y;
         let x_2 = p.c2y * x_1;
         let x_3 = p.c2z * (p.m2 * p.c2z);
-        let x_4 = p.I2xy - p.c2y * x_0;
-        let x_5 = p.c2x * x_0;
-        let x_6 = p.m3 * p.c3x;
-        let x_7 = p.m3 * p.c3y;
-        let x_8 = p.m3 * p.c3z;
-        let x_9 = p.c3y * x_7;
-        let x_10 = p.c3z * x_8;
-        let x_11 = p.I3xx + (x_9 + x_10);
-        let x_12 = p.I3xy - p.c3y * x_6;
-        let x_13 = p.I3xz - p.c3z * x_6;
-        let x_14 = p.c3x * x_6;
-        let x_15 = p.I3yy + (x_10 + x_14);
-        let x_16 = p.I3yz - p.c3z * x_7;
-        let x_17 = p.I3zz + (x_9 + x_14);
-        let x_18 = p.m4 * p.c4x;
-        let x_19 = p.m4 * p.c4y;
-        let x_20 = p.m4 * p.c4z;
-        let x_21 = p.c4y * x_19;
-        let x_22 = p.c4z * x_20;
-        let x_23 = p.I4xx + (x_21 + x_22);
-        let x_24 = p.I4xy - p.c4y * x_18;
-        let x_25 = p.I4xz - p.c4z * x_18;
-        let x_26 = p.c4x * x_18;
-        let x_27 = p.I4yy + (x_22 + x_26);
-        let x_28 = p.I4yz - p.c4z * x_19;
-        let x_29 = p.I4zz + (x_21 + x_26);
-        let x_30 = p.m5 * p.c5x;
-        let x_31 = p.m5 * p.c5y;
-        let x_32 = p.m5 * p.c5z;
-        let x_33 = p.c5y * x_31;
-        let x_34 = p.c5z * x_32;
-        let x_35 = p.I5xx + (x_33 + x_34);
-        let x_36 = p.I5xy - p.c5y * x_30;
-        let x_37 = p.I5xz - p.c5z * x_30;
-        let x_38 = p.c5x * x_30;
-        let x_39 = p.I5yy + (x_34 + x_38);
-        let x_40 = p.I5yz - p.c5z * x_31;
-        let x_41 = p.I5zz + (x_33 + x_38);
-        let x_42 = p.m6 * p.c6x;
-        let x_43 = p.m6 * p.c6y;
-        let x_44 = p.m6 * p.c6z;
-        let x_45 = p.c6y * x_43;
-        let x_46 = p.c6z * x_44;
-        let x_47 = p.I6xx + (x_45 + x_46);
-        let x_48 = p.I6xy - p.c6y * x_42;
-        let x_49 = p.I6xz - p.c6z * x_42;
-        let x_50 = p.c6x * x_42;
-        let x_51 = p.I6yy + (x_46 + x_50);
-        let x_52 = p.I6yz - p.c6z * x_43;
-        let x_53 = p.I6zz + (x_45 + x_50);
-        let x_54 = p.m7 * p.c7x;
-        let x_55 = p.m7 * p.c7y;
-        let x_56 = p.m7 * p.c7z;
-        let x_57 = p.c7y * x_55;
-        let x_58 = p.c7z * x_56;
-        let x_59 = p.I7xx + (x_57 + x_58);
-        let x_60 = p.I7xy - p.c7y * x_54;
-        let x_61 = p.I7xz - p.c7z * x_54;
-        let x_62 = p.c7x * x_54;
-        let x_63 = p.I7yy + (x_58 + x_62);
-        let x_64 = p.I7yz - p.c7z * x_55;
-        let x_65 = p.I7zz + (x_57 + x_62);
-        let x_66 = s_1 * c_2;
-        let x_67 = s_1 * s_2;
-        let x_68 = x_8 * x_67;
-        let x_69 = x_8 * x_66;
-        let x_70 = c_1 * s_3 - c_3 * x_66;
-        let x_71 = s_3 * x_66 + c_1 * c_3;
-        let x_72 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_66
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_1;
-        let x_73 = c_3 * x_67;
-        let x_74 = s_3 * x_67;
-        let x_75 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_74;
-        let x_76 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_74
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_73;
-        let x_77 = c_4 * x_70 + s_4 * x_67;
-        let x_78 = c_4 * x_67 - s_4 * x_70;
-        let x_79 = x_75 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_67;
-        let x_80 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_67
-            + x_76;
-        let x_81 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_70
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_71 - x_72;
-        let x_82 = c_4 * x_79 - s_4 * x_81;
-        let x_83 = s_4 * x_79 + c_4 * x_81;
-        let x_84 = c_5 * x_77 + s_5 * x_71;
-        let x_85 = c_5 * x_71 - s_5 * x_77;
-        let x_86 = c_5 * x_82 + s_5 * x_80;
-        let x_87 = c_5 * x_80 - s_5 * x_82;
-        let x_88 = c_6 * x_84 - s_6 * x_78;
-        let x_89 = s_6 * x_84 + c_6 * x_78;
-        let x_90 = x_87
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_78;
-        let x_91 = x_83
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_85;
-        let x_92 = c_6 * x_86 + s_6 * x_91;
-        let x_93 = c_6 * x_91 - s_6 * x_86;
-        let x_94 = p.m7 * x_92 + (x_55 * x_85 - x_56 * x_89);
-        let x_95 = p.m7 * x_93 - (x_54 * x_85 + x_56 * x_88);
-        let x_96 = x_55 * x_88 + x_54 * x_89 - p.m7 * x_90;
-        let x_97 = x_59 * x_88 - x_60 * x_89 - x_61 * x_85 - (x_55 * x_90 + x_56 * x_93);
-        let x_98 = x_60 * x_88 - x_63 * x_89 - x_64 * x_85 + (x_56 * x_92 + x_54 * x_90);
-        let x_99 = s_6 * x_94 + c_6 * x_95;
-        let x_100 = p.m6 * x_86 + (x_44 * x_85 + x_43 * x_78)
-            + (c_6 * x_94 - s_6 * x_95);
-        let x_101 = p.m6 * x_87 - (x_42 * x_78 + x_44 * x_84) - x_96;
-        let x_102 = x_47 * x_84 + x_48 * x_85 - x_49 * x_78 + (x_43 * x_83 - x_44 * x_87)
-            + (c_6 * x_97 - s_6 * x_98);
-        let x_103 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_99
-            + (x_48 * x_84 + x_51 * x_85 - x_52 * x_78 + (x_44 * x_86 - x_42 * x_83)
-                - (x_61 * x_88 - x_64 * x_89 - x_65 * x_85
-                    + (x_54 * x_93 - x_55 * x_92)));
-        let x_104 = p.m5 * x_82 + (x_32 * x_78 - x_31 * x_71)
-            + (c_5 * x_100 - s_5 * x_101);
-        let x_105 = x_30 * x_71 - x_32 * x_77 - p.m5 * x_83
-            - (p.m6 * x_83 + (x_43 * x_84 - x_42 * x_85) + x_99);
-        let x_106 = p.m5 * x_80 + (x_31 * x_77 - x_30 * x_78)
-            + (s_5 * x_100 + c_5 * x_101);
-        let x_107 = x_37 * x_71 + (x_35 * x_77 + x_36 * x_78)
-            + (x_31 * x_80 + x_32 * x_83) + (c_5 * x_102 - s_5 * x_103);
-        let x_108 = x_40 * x_71 + (x_36 * x_77 + x_39 * x_78)
-            + (x_32 * x_82 - x_30 * x_80)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_96
-                + (x_49 * x_84 + x_52 * x_85 - x_53 * x_78 + (x_42 * x_87 - x_43 * x_86)
-                    + (s_6 * x_97 + c_6 * x_98)));
-        let x_109 = c_4 * x_104 - s_4 * x_105;
-        let x_110 = s_4 * x_104 + c_4 * x_105;
-        let x_111 = p.m4 * x_75 + (x_20 * x_71 + x_19 * x_67) + x_109;
-        let x_112 = p.m4 * x_76 - (x_18 * x_67 + x_20 * x_70) + x_106;
-        let x_113 = x_19 * x_70 - x_18 * x_71 - p.m4 * x_72 - x_110;
-        let x_114 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_110
-            + (x_23 * x_70 + x_24 * x_71 - x_25 * x_67 - (x_19 * x_72 + x_20 * x_76)
-                + (c_4 * x_107 - s_4 * x_108));
-        let x_115 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_110
-            + (x_24 * x_70 + x_27 * x_71 - x_28 * x_67 + (x_20 * x_75 + x_18 * x_72)
-                + (x_41 * x_71 + (x_37 * x_77 + x_40 * x_78)
-                    - (x_30 * x_83 + x_31 * x_82) + (s_5 * x_102 + c_5 * x_103)));
-        let x_116 = x_8 * c_2;
-        let x_117 = x_8 * s_2;
-        let x_118 = s_2 * c_3;
-        let x_119 = s_2 * s_3;
-        let x_120 = c_2 * c_3;
-        let x_121 = c_2 * s_3;
-        let x_122 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_120
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_121;
-        let x_123 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_121
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_120;
-        let x_124 = c_4 * x_118 + c_2 * s_4;
-        let x_125 = c_2 * c_4 - s_4 * x_118;
-        let x_126 = x_122
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * c_2;
-        let x_127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_2
-            + x_123;
-        let x_128 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * s_2
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_118
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_119);
-        let x_129 = c_4 * x_126 - s_4 * x_128;
-        let x_130 = s_4 * x_126 + c_4 * x_128;
-        let x_131 = c_5 * x_124 - s_5 * x_119;
-        let x_132 = s_5 * x_124 + c_5 * x_119;
-        let x_133 = c_5 * x_129 + s_5 * x_127;
-        let x_134 = c_5 * x_127 - s_5 * x_129;
-        let x_135 = c_6 * x_131 - s_6 * x_125;
-        let x_136 = s_6 * x_131 + c_6 * x_125;
-        let x_137 = x_134
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_125;
-        let x_138 = x_130
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_132;
-        let x_139 = c_6 * x_133 + s_6 * x_138;
-        let x_140 = c_6 * x_138 - s_6 * x_133;
-        let x_141 = p.m7 * x_139 - (x_56 * x_136 + x_55 * x_132);
-        let x_142 = p.m7 * x_140 + (x_54 * x_132 - x_56 * x_135);
-        let x_143 = x_55 * x_135 + x_54 * x_136 - p.m7 * x_137;
-        let x_144 = x_61 * x_132 + (x_59 * x_135 - x_60 * x_136)
-            - (x_55 * x_137 + x_56 * x_140);
-        let x_145 = x_64 * x_132 + (x_60 * x_135 - x_63 * x_136)
-            + (x_56 * x_139 + x_54 * x_137);
-        let x_146 = s_6 * x_141 + c_6 * x_142;
-        let x_147 = p.m6 * x_133 + (x_43 * x_125 - x_44 * x_132)
-            + (c_6 * x_141 - s_6 * x_142);
-        let x_148 = p.m6 * x_134 - (x_42 * x_125 + x_44 * x_131) - x_143;
-        let x_149 = x_47 * x_131 - x_48 * x_132 - x_49 * x_125
-            + (x_43 * x_130 - x_44 * x_134) + (c_6 * x_144 - s_6 * x_145);
-        let x_150 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_146
-            + (x_48 * x_131 - x_51 * x_132 - x_52 * x_125 + (x_44 * x_133 - x_42 * x_130)
-                - (x_65 * x_132 + (x_61 * x_135 - x_64 * x_136)
-                    + (x_54 * x_140 - x_55 * x_139)));
-        let x_151 = p.m5 * x_129 + (x_32 * x_125 + x_31 * x_119)
-            + (c_5 * x_147 - s_5 * x_148);
-        let x_152 = p.m5 * x_130 + (x_30 * x_119 + x_32 * x_124)
-            + (p.m6 * x_130 + (x_43 * x_131 + x_42 * x_132) + x_146);
-        let x_153 = p.m5 * x_127 + (x_31 * x_124 - x_30 * x_125)
-            + (s_5 * x_147 + c_5 * x_148);
-        let x_154 = x_35 * x_124 + x_36 * x_125 - x_37 * x_119
-            + (x_31 * x_127 + x_32 * x_130) + (c_5 * x_149 - s_5 * x_150);
-        let x_155 = x_36 * x_124 + x_39 * x_125 - x_40 * x_119
-            + (x_32 * x_129 - x_30 * x_127)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_143
-                + (x_49 * x_131 - x_52 * x_132 - x_53 * x_125
-                    + (x_42 * x_134 - x_43 * x_133) + (s_6 * x_144 + c_6 * x_145)));
-        let x_156 = c_4 * x_151 + s_4 * x_152;
-        let x_157 = c_4 * x_152 - s_4 * x_151;
-        let x_158 = p.m4 * x_122 + (x_19 * c_2 - x_20 * x_119) + x_156;
-        let x_159 = p.m4 * x_123 - (x_18 * c_2 + x_20 * x_118) + x_153;
-        let x_160 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m4 * s_2) + (x_19 * x_118 + x_18 * x_119) + x_157;
-        let x_161 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_157
-            + (x_23 * x_118 - x_24 * x_119 - x_25 * c_2
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (x_19 * s_2)
-                    - x_20 * x_123) + (c_4 * x_154 - s_4 * x_155));
-        let x_162 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_157
-            + (x_24 * x_118 - x_27 * x_119 - x_28 * c_2
-                + (x_20 * x_122
+        let x_4 = p.c2x * x_0;
+        let x_5 = p.m3 * p.c3x;
+        let x_6 = p.m3 * p.c3y;
+        let x_7 = p.m3 * p.c3z;
+        let x_8 = p.c3y * x_6;
+        let x_9 = p.c3z * x_7;
+        let x_10 = p.c3x * x_5;
+        let x_11 = p.m4 * p.c4x;
+        let x_12 = p.m4 * p.c4y;
+        let x_13 = p.m4 * p.c4z;
+        let x_14 = p.c4y * x_12;
+        let x_15 = p.c4z * x_13;
+        let x_16 = p.c4x * x_11;
+        let x_17 = p.m5 * p.c5x;
+        let x_18 = p.m5 * p.c5y;
+        let x_19 = p.m5 * p.c5z;
+        let x_20 = p.c5y * x_18;
+        let x_21 = p.c5z * x_19;
+        let x_22 = p.c5x * x_17;
+        let x_23 = p.m6 * p.c6x;
+        let x_24 = p.m6 * p.c6y;
+        let x_25 = p.m6 * p.c6z;
+        let x_26 = p.c6y * x_24;
+        let x_27 = p.c6z * x_25;
+        let x_28 = p.c6x * x_23;
+        let x_29 = p.m7 * p.c7x;
+        let x_30 = p.m7 * p.c7y;
+        let x_31 = p.m7 * p.c7z;
+        let x_32 = p.c7y * x_30;
+        let x_33 = p.c7z * x_31;
+        let x_34 = p.I7xx + (x_32 + x_33);
+        let x_35 = p.I7xy - p.c7y * x_29;
+        let x_36 = p.I7xz - p.c7z * x_29;
+        let x_37 = p.c7x * x_29;
+        let x_38 = p.I7yy + (x_33 + x_37);
+        let x_39 = p.I7yz - p.c7z * x_30;
+        let x_40 = p.I7zz + (x_32 + x_37);
+        let x_41 = s_6 * s_6;
+        let x_42 = c_6 * s_6;
+        let x_43 = x_34 - x_38;
+        let x_44 = x_41 * x_43
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_35 * x_42);
+        let x_45 = x_36 * c_6 - x_39 * s_6;
+        let x_46 = x_36 * s_6 + x_39 * c_6;
+        let x_47 = x_29 * c_6 - x_30 * s_6;
+        let x_48 = x_29 * s_6 + x_30 * c_6;
+        let x_49 = x_47 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * p.m7;
+        let x_50 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+            * (x_47 + x_49);
+        let x_51 = x_23 + x_49;
+        let x_52 = x_24 - x_31;
+        let x_53 = p.I6xx + (x_26 + x_27) + (x_34 - x_44);
+        let x_54 = p.I6yy + (x_27 + x_28) + (x_40 + x_50);
+        let x_55 = p.I6zz + (x_26 + x_28) + (x_38 + x_44 + x_50);
+        let x_56 = p.I6xy - p.c6y * x_23
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_31 - x_45);
+        let x_57 = p.I6xz - p.c6z * x_23
+            + (x_42 * x_43
+                + x_35
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_41)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_48);
+        let x_58 = p.I6yz - p.c6z * x_24 - x_46;
+        let x_59 = s_5 * s_5;
+        let x_60 = c_5 * s_5;
+        let x_61 = x_53 - x_54;
+        let x_62 = x_59 * x_61
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_56 * x_60);
+        let x_63 = c_5 * x_57 - s_5 * x_58;
+        let x_64 = s_5 * x_57 + c_5 * x_58;
+        let x_65 = c_5 * x_51 - s_5 * x_52;
+        let x_66 = s_5 * x_51 + c_5 * x_52;
+        let x_67 = p.m5 + (p.m6 + p.m7);
+        let x_68 = x_17 + x_65;
+        let x_69 = x_18 - (x_25 + x_48);
+        let x_70 = x_19 + x_66;
+        let x_71 = p.I5xx + (x_20 + x_21) + (x_53 - x_62);
+        let x_72 = p.I5yy + (x_21 + x_22) + x_55;
+        let x_73 = p.I5zz + (x_20 + x_22) + (x_54 + x_62);
+        let x_74 = p.I5xy - p.c5y * x_17 - x_63;
+        let x_75 = p.I5xz - p.c5z * x_17
+            + (x_60 * x_61
+                + x_56
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_59));
+        let x_76 = p.I5yz - p.c5z * x_18 - x_64;
+        let x_77 = s_4 * s_4;
+        let x_78 = c_4 * s_4;
+        let x_79 = x_71 - x_72;
+        let x_80 = x_77 * x_79
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_74 * x_78);
+        let x_81 = c_4 * x_75 - s_4 * x_76;
+        let x_82 = c_4 * x_68;
+        let x_83 = s_4 * x_69;
+        let x_84 = x_82 - x_83;
+        let x_85 = s_4 * x_68 + c_4 * x_69;
+        let x_86 = x_84
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_67;
+        let x_87 = x_70 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_67;
+        let x_88 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (x_84 + x_86);
+        let x_89 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
+            * (x_70 + x_87);
+        let x_90 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_85
+            - (s_4 * x_75 + c_4 * x_76);
+        let x_91 = p.m4 + x_67;
+        let x_92 = x_11 + x_86;
+        let x_93 = x_12 + x_87;
+        let x_94 = x_13 - x_85;
+        let x_95 = p.I4xx + (x_14 + x_15) + (x_71 - x_80 + x_89);
+        let x_96 = p.I4yy + (x_15 + x_16) + (x_73 + x_88);
+        let x_97 = p.I4zz + (x_14 + x_16) + (x_72 + x_80 + (x_88 + x_89));
+        let x_98 = p.I4xy - p.c4y * x_11
+            + (x_81
+                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_87
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_84));
+        let x_99 = p.I4xz - p.c4z * x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_85
+                - (x_78 * x_79
+                    + x_74
+                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * x_77)));
+        let x_100 = p.I4yz - p.c4z * x_12 + x_90;
+        let x_101 = s_3 * s_3;
+        let x_102 = c_3 * s_3;
+        let x_103 = x_95 - x_96;
+        let x_104 = x_101 * x_103
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_98 * x_102);
+        let x_105 = c_3 * x_99 - s_3 * x_100;
+        let x_106 = s_3 * x_99 + c_3 * x_100;
+        let x_107 = c_3 * x_92 - s_3 * x_93;
+        let x_108 = s_3 * x_92 + c_3 * x_93;
+        let x_109 = x_107
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_91;
+        let x_110 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (x_107 + x_109);
+        let x_111 = x_5 + x_109;
+        let x_112 = x_6 - x_94;
+        let x_113 = p.I3xx + (x_8 + x_9) + (x_95 - x_104);
+        let x_114 = p.I3yy + (x_9 + x_10) + (x_97 + x_110);
+        let x_115 = p.I3zz + (x_8 + x_10) + (x_96 + x_104 + x_110);
+        let x_116 = p.I3xy - p.c3y * x_5
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_94 - x_105);
+        let x_117 = p.I3xz - p.c3z * x_5
+            + (x_102 * x_103
+                + x_98
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_101)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_108);
+        let x_118 = p.I3yz - p.c3z * x_6 - x_106;
+        let x_119 = s_2 * s_2;
+        let x_120 = c_2 * s_2;
+        let x_121 = x_113 - x_114;
+        let x_122 = x_119 * x_121
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_116 * x_120);
+        let x_123 = c_2 * x_117 - s_2 * x_118;
+        let x_124 = s_2 * x_117 + c_2 * x_118;
+        let x_125 = c_2 * x_111 - s_2 * x_112;
+        let x_126 = -(x_7 + x_108);
+        let x_127 = s_2 * x_111 + c_2 * x_112;
+        let x_128 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (x_126
+                + (x_126
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (x_18 * s_2))
-                + (x_37 * x_124 + x_40 * x_125 - x_41 * x_119
-                    - (x_30 * x_130 + x_31 * x_129) + (s_5 * x_149 + c_5 * x_150)));
-        let x_163 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m3 * c_2) + x_116 + (c_3 * x_158 - s_3 * x_159);
-        let x_164 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m3 * s_2) - x_117 - x_160;
-        let x_165 = x_11 * s_2 + x_12 * c_2
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_117
-            + (c_3 * x_161 - s_3 * x_162);
-        let x_166 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_158 + c_3 * x_159)
-            + (x_12 * s_2 + x_15 * c_2
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_116
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_153
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_156
-                    + (x_25 * x_118 - x_28 * x_119 - x_29 * c_2
-                        + (x_18 * x_123 - x_19 * x_122) - (s_4 * x_154 + c_4 * x_155))));
-        let x_167 = -(s_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (s_2 * x_163 + c_2 * x_164)
-                + (p.I2xz - p.c2z * x_0 + (c_2 * x_165 - s_2 * x_166)))
+                        * (p.m3 + x_91)));
+        let x_129 = p.I2yy + (x_3 + x_4) + x_115;
+        let x_130 = -(s_1
+            * (p.I2xz - p.c2z * x_0
+                + (x_120 * x_121
+                    + x_116
+                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * x_119)))
             + c_1
                 * (p.I2yz - p.c2z * x_1
-                    - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_160
-                        + (x_13 * s_2 + x_16 * c_2
-                            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (x_6 * s_2)
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * (x_7 * c_2)) + (s_3 * x_161 + c_3 * x_162)))));
-        let x_168 = s_3 * c_4;
-        let x_169 = s_3 * s_4;
-        let x_170 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * s_3
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_3
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64);
-        let x_171 = s_4 * x_170;
-        let x_172 = c_4 * x_170;
-        let x_173 = c_5 * x_168 + c_3 * s_5;
-        let x_174 = c_3 * c_5 - s_5 * x_168;
-        let x_175 = c_5 * x_171;
-        let x_176 = s_5 * x_171;
-        let x_177 = c_6 * x_173 + s_6 * x_169;
-        let x_178 = c_6 * x_169 - s_6 * x_173;
-        let x_179 = x_176
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_169;
-        let x_180 = x_172
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_174;
-        let x_181 = s_6 * x_180 - c_6 * x_175;
-        let x_182 = s_6 * x_175 + c_6 * x_180;
-        let x_183 = p.m7 * x_181 + (x_56 * x_178 + x_55 * x_174);
-        let x_184 = p.m7 * x_182 - (x_54 * x_174 + x_56 * x_177);
-        let x_185 = x_55 * x_177 - x_54 * x_178 - p.m7 * x_179;
-        let x_186 = x_59 * x_177 + x_60 * x_178 - x_61 * x_174
-            - (x_55 * x_179 + x_56 * x_182);
-        let x_187 = x_60 * x_177 + x_63 * x_178 - x_64 * x_174
-            + (x_56 * x_181 + x_54 * x_179);
-        let x_188 = s_6 * x_183 + c_6 * x_184;
-        let x_189 = x_44 * x_174 - x_43 * x_169 - p.m6 * x_175
-            + (c_6 * x_183 - s_6 * x_184);
-        let x_190 = p.m6 * x_176 + (x_42 * x_169 - x_44 * x_173) - x_185;
-        let x_191 = x_49 * x_169 + (x_47 * x_173 + x_48 * x_174)
-            + (x_43 * x_172 - x_44 * x_176) + (c_6 * x_186 - s_6 * x_187);
-        let x_192 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_188
-            + (x_52 * x_169 + (x_48 * x_173 + x_51 * x_174)
-                - (x_44 * x_175 + x_42 * x_172)
-                - (x_61 * x_177 + x_64 * x_178 - x_65 * x_174
-                    + (x_54 * x_182 - x_55 * x_181)));
-        let x_193 = c_5 * x_189 - s_5 * x_190
-            - (p.m5 * x_171 + (x_32 * x_169 + x_31 * c_3));
-        let x_194 = x_30 * c_3 - x_32 * x_168 - p.m5 * x_172
-            - (p.m6 * x_172 + (x_43 * x_173 - x_42 * x_174) + x_188);
-        let x_195 = x_31 * x_168 + x_30 * x_169 + (s_5 * x_189 + c_5 * x_190);
-        let x_196 = x_37 * c_3 + (x_35 * x_168 - x_36 * x_169) + x_32 * x_172
-            + (c_5 * x_191 - s_5 * x_192);
-        let x_197 = x_40 * c_3 + (x_36 * x_168 - x_39 * x_169) - x_32 * x_171
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_185
-                + (x_53 * x_169 + (x_49 * x_173 + x_52 * x_174)
-                    + (x_42 * x_176 + x_43 * x_175) + (s_6 * x_186 + c_6 * x_187)));
-        let x_198 = c_4 * x_193 - s_4 * x_194;
-        let x_199 = s_4 * x_193 + c_4 * x_194;
-        let x_200 = x_20 * c_3 + x_198;
-        let x_201 = x_195 - x_20 * s_3;
-        let x_202 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * p.m4
-            + (x_19 * s_3 - x_18 * c_3) - x_199;
-        let x_203 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_199
-            + (x_23 * s_3 + x_24 * c_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + (c_4 * x_196 - s_4 * x_197));
-        let x_204 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_199
-            + (x_24 * s_3 + x_27 * c_3
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
-                + (x_41 * c_3 + (x_37 * x_168 - x_40 * x_169)
-                    + (x_31 * x_171 - x_30 * x_172) + (s_5 * x_191 + c_5 * x_192)));
-        let x_205 = c_3 * x_200 - s_3 * x_201 - x_7;
-        let x_206 = x_6 - x_202;
-        let x_207 = x_13 + (c_3 * x_203 - s_3 * x_204);
-        let x_208 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_200 + c_3 * x_201)
-            + (x_16
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_195
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_198
-                    + (x_25 * s_3 + x_28 * c_3 - (s_4 * x_196 + c_4 * x_197))));
-        let x_209 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_202
-            + (x_17 + (s_3 * x_203 + c_3 * x_204));
-        let x_210 = s_2 * x_207 + c_2 * x_208
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_205 - s_2 * x_206);
-        let x_211 = c_1 * x_209
+                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_127
+                        - x_124)));
+        let x_131 = x_124
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_127;
+        let x_132 = c_1 * x_115
             - s_1
-                * (c_2 * x_207 - s_2 * x_208
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_205 + c_2 * x_206));
-        let x_212 = x_32 * c_4;
-        let x_213 = x_32 * s_4;
-        let x_214 = s_4 * c_5;
-        let x_215 = s_4 * s_5;
-        let x_216 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (c_4 * c_5)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_5;
-        let x_217 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (c_4 * s_5)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_5;
-        let x_218 = c_4 * s_6 - c_6 * x_214;
-        let x_219 = s_6 * x_214 + c_4 * c_6;
-        let x_220 = x_217
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * c_4;
-        let x_221 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * s_4
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_215;
-        let x_222 = c_6 * x_216 + s_6 * x_221;
-        let x_223 = c_6 * x_221 - s_6 * x_216;
-        let x_224 = p.m7 * x_222 + (x_56 * x_219 + x_55 * x_215);
-        let x_225 = p.m7 * x_223 - (x_54 * x_215 + x_56 * x_218);
-        let x_226 = x_55 * x_218 - x_54 * x_219 - p.m7 * x_220;
-        let x_227 = x_59 * x_218 + x_60 * x_219 - x_61 * x_215
-            - (x_55 * x_220 + x_56 * x_223);
-        let x_228 = x_60 * x_218 + x_63 * x_219 - x_64 * x_215
-            + (x_56 * x_222 + x_54 * x_220);
-        let x_229 = s_6 * x_224 + c_6 * x_225;
-        let x_230 = p.m6 * x_216 + (x_44 * x_215 - x_43 * c_4)
-            + (c_6 * x_224 - s_6 * x_225);
-        let x_231 = p.m6 * x_217 + (x_42 * c_4 + x_44 * x_214) - x_226;
-        let x_232 = x_49 * c_4 + (x_48 * x_215 - x_47 * x_214)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (x_43 * s_4)
-                - x_44 * x_217) + (c_6 * x_227 - s_6 * x_228);
-        let x_233 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_229
-            + (x_52 * c_4 + (x_51 * x_215 - x_48 * x_214)
-                + (x_44 * x_216
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                        * (x_42 * s_4))
-                - (x_61 * x_218 + x_64 * x_219 - x_65 * x_215
-                    + (x_54 * x_223 - x_55 * x_222)));
-        let x_234 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (p.m5 * c_4) - x_212 + (c_5 * x_230 - s_5 * x_231);
-        let x_235 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (p.m5 * s_4) + x_213
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (p.m6 * s_4)
-                - (x_43 * x_214 + x_42 * x_215) + x_229);
-        let x_236 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * p.m5
-            + (x_30 * c_4 - x_31 * s_4) + (s_5 * x_230 + c_5 * x_231);
-        let x_237 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_31
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_213
-            - (x_35 * s_4 + x_36 * c_4) + (c_5 * x_232 - s_5 * x_233);
-        let x_238 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_212
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_30
-            - (x_36 * s_4 + x_39 * c_4)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_226
-                + (x_53 * c_4 + (x_52 * x_215 - x_49 * x_214)
-                    + (x_42 * x_217 - x_43 * x_216) + (s_6 * x_227 + c_6 * x_228)));
-        let x_239 = c_4 * x_234 - s_4 * x_235;
-        let x_240 = s_4 * x_234 + c_4 * x_235;
-        let x_241 = x_239 - x_19;
-        let x_242 = x_18 + x_236;
-        let x_243 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_240
-            + (x_25 + (c_4 * x_237 - s_4 * x_238));
-        let x_244 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_240
-            + (x_28
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (x_30 * s_4)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                        * (x_31 * c_4) - (x_37 * s_4 + x_40 * c_4)
-                    + (s_5 * x_232 + c_5 * x_233)));
-        let x_245 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_236
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_239
-            + (x_29 - (s_4 * x_237 + c_4 * x_238));
-        let x_246 = c_3 * x_241 - s_3 * x_242;
-        let x_247 = c_3 * x_243 - s_3 * x_244;
-        let x_248 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_241 + c_3 * x_242) - x_245;
-        let x_249 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_240
-            + (s_3 * x_243 + c_3 * x_244);
-        let x_250 = s_2 * x_247 + c_2 * x_248
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_246 - s_2 * x_240);
-        let x_251 = c_1 * x_249
+                * (x_123
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_125);
+        let x_133 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_107
+            - x_97;
+        let x_134 = s_2 * x_105 + c_2 * x_133
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_108);
+        let x_135 = c_1 * x_106
             - s_1
-                * (c_2 * x_247 - s_2 * x_248
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_246 + c_2 * x_240));
-        let x_252 = s_5 * c_6;
-        let x_253 = s_5 * s_6;
-        let x_254 = c_5 * s_6;
-        let x_255 = c_5 * c_6;
-        let x_256 = x_55 * x_252 + x_54 * x_253;
-        let x_257 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (p.m7 * x_254) + (x_55 * c_5 - x_56 * x_253);
-        let x_258 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (p.m7 * x_255) - (x_54 * c_5 + x_56 * x_252);
-        let x_259 = x_59 * x_252 - x_60 * x_253 - x_61 * c_5
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * (x_56 * x_255);
-        let x_260 = x_60 * x_252 - x_63 * x_253 - x_64 * c_5
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * (x_56 * x_254);
-        let x_261 = s_6 * x_257 + c_6 * x_258;
-        let x_262 = x_44 * c_5 + (c_6 * x_257 - s_6 * x_258);
-        let x_263 = x_44 * s_5 + x_256;
-        let x_264 = x_47 * s_5 + x_48 * c_5 + (c_6 * x_259 - s_6 * x_260);
-        let x_265 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_261
-            + (x_48 * s_5 + x_51 * c_5
-                - (x_61 * x_252 - x_64 * x_253 - x_65 * c_5
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                        * (x_54 * x_255)
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                            * (x_55 * x_254))));
-        let x_266 = s_5 * x_262 - c_5 * x_263;
-        let x_267 = c_5 * x_262 + s_5 * x_263 - x_31;
-        let x_268 = x_30 - (x_43 * s_5 - x_42 * c_5 + x_261);
-        let x_269 = x_37 + (c_5 * x_264 - s_5 * x_265);
-        let x_270 = x_40
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_256
-                + (x_49 * s_5 + x_52 * c_5 + (s_6 * x_259 + c_6 * x_260)));
-        let x_271 = x_41 + (s_5 * x_264 + c_5 * x_265);
-        let x_272 = c_4 * x_267 - s_4 * x_268;
-        let x_273 = s_4 * x_267 + c_4 * x_268;
-        let x_274 = c_4 * x_269 - s_4 * x_270
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_273;
-        let x_275 = x_271
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_273;
-        let x_276 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_266
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_272
-            - (s_4 * x_269 + c_4 * x_270);
-        let x_277 = c_3 * x_272 - s_3 * x_266;
-        let x_278 = c_3 * x_274 - s_3 * x_275;
-        let x_279 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_272 + c_3 * x_266) - x_276;
-        let x_280 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_273
-            + (s_3 * x_274 + c_3 * x_275);
-        let x_281 = s_2 * x_278 + c_2 * x_279
+                * (c_2 * x_105 - s_2 * x_133
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                        * (s_2 * x_108));
+        let x_136 = x_83 - x_82;
+        let x_137 = x_81
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_136;
+        let x_138 = x_73
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_136;
+        let x_139 = c_3 * x_85;
+        let x_140 = c_3 * x_137 - s_3 * x_138;
+        let x_141 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_85) - x_90;
+        let x_142 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_136
+            + (s_3 * x_137 + c_3 * x_138);
+        let x_143 = s_2 * x_140 + c_2 * x_141
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_277 - s_2 * x_273);
-        let x_282 = c_1 * x_280
+                * (s_2 * x_136 - c_2 * x_139);
+        let x_144 = c_1 * x_142
             - s_1
-                * (c_2 * x_278 - s_2 * x_279
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_277 + c_2 * x_273));
-        let x_283 = x_56 * c_6;
-        let x_284 = x_56 * s_6;
-        let x_285 = x_55 * s_6;
-        let x_286 = x_54 * c_6;
-        let x_287 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * p.m7
-            + (x_285 - x_286);
-        let x_288 = x_61 * s_6 + x_64 * c_6;
-        let x_289 = x_59 * s_6 + x_60 * c_6
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_55;
-        let x_290 = x_60 * s_6 + x_63 * c_6
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_54;
-        let x_291 = s_6 * x_283 - c_6 * x_284;
-        let x_292 = c_6 * x_283 + s_6 * x_284 - x_43;
-        let x_293 = x_42 - x_287;
-        let x_294 = x_49 + (c_6 * x_289 - s_6 * x_290);
-        let x_295 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_291
-            + (x_52 - x_288);
-        let x_296 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_287
-            + (x_53 + (s_6 * x_289 + c_6 * x_290));
-        let x_297 = c_5 * x_292 - s_5 * x_293;
-        let x_298 = s_5 * x_292 + c_5 * x_293;
-        let x_299 = c_5 * x_294 - s_5 * x_295;
-        let x_300 = s_5 * x_294 + c_5 * x_295;
-        let x_301 = c_4 * x_297 + s_4 * x_291;
-        let x_302 = c_4 * x_291 - s_4 * x_297;
-        let x_303 = c_4 * x_299 + s_4 * x_296
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_302;
-        let x_304 = x_300
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_302;
-        let x_305 = c_4 * x_296 - s_4 * x_299
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_298
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_301);
-        let x_306 = c_3 * x_301 - s_3 * x_298;
-        let x_307 = c_3 * x_303 - s_3 * x_304;
-        let x_308 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_301 + c_3 * x_298) - x_305;
-        let x_309 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_302
-            + (s_3 * x_303 + c_3 * x_304);
-        let x_310 = s_2 * x_307 + c_2 * x_308
+                * (c_2 * x_140 - s_2 * x_141
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                        * (s_2 * x_139 + c_2 * x_136));
+        let x_145 = c_4 * x_66;
+        let x_146 = s_4 * x_66;
+        let x_147 = c_4 * x_63 + s_4 * x_55
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_146;
+        let x_148 = x_64
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_146;
+        let x_149 = c_4 * x_55 - s_4 * x_63
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_65
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_145);
+        let x_150 = c_3 * x_145 + s_3 * x_65;
+        let x_151 = c_3 * x_147 - s_3 * x_148;
+        let x_152 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (c_3 * x_65 - s_3 * x_145) - x_149;
+        let x_153 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_146
+            + (s_3 * x_147 + c_3 * x_148);
+        let x_154 = s_2 * x_151 + c_2 * x_152
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_306 + s_2 * x_302);
-        let x_311 = c_1 * x_309
+                * (s_2 * x_146 - c_2 * x_150);
+        let x_155 = c_1 * x_153
             - s_1
-                * (c_2 * x_307 - s_2 * x_308
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_306 - c_2 * x_302));
-        let x_312 = x_55 * c_6 + x_54 * s_6;
-        let x_313 = x_286 - x_285;
-        let x_314 = x_61 * c_6 - x_64 * s_6;
-        let x_315 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_313
-            - x_65;
-        let x_316 = c_5 * x_312;
-        let x_317 = s_5 * x_312;
-        let x_318 = c_5 * x_314 - s_5 * x_315;
-        let x_319 = s_5 * x_314 + c_5 * x_315;
-        let x_320 = s_4 * x_313 - c_4 * x_316;
-        let x_321 = s_4 * x_316 + c_4 * x_313;
-        let x_322 = c_4 * x_318 + s_4 * x_288
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_321;
-        let x_323 = x_319
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_321;
-        let x_324 = c_4 * x_288 - s_4 * x_318
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_317
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_320);
-        let x_325 = c_3 * x_320 + s_3 * x_317;
-        let x_326 = c_3 * x_322 - s_3 * x_323;
-        let x_327 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_320 - c_3 * x_317) - x_324;
-        let x_328 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_321
-            + (s_3 * x_322 + c_3 * x_323);
-        let x_329 = s_2 * x_326 + c_2 * x_327
+                * (c_2 * x_151 - s_2 * x_152
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                        * (s_2 * x_150 + c_2 * x_146));
+        let x_156 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_47
+            - x_40;
+        let x_157 = c_5 * x_48;
+        let x_158 = s_5 * x_48;
+        let x_159 = c_5 * x_45 - s_5 * x_156;
+        let x_160 = s_5 * x_45 + c_5 * x_156;
+        let x_161 = s_4 * x_47 - c_4 * x_157;
+        let x_162 = s_4 * x_157 + c_4 * x_47;
+        let x_163 = c_4 * x_159 + s_4 * x_46
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_162;
+        let x_164 = x_160
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_162;
+        let x_165 = c_4 * x_46 - s_4 * x_159
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_158
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_161);
+        let x_166 = c_3 * x_161 + s_3 * x_158;
+        let x_167 = c_3 * x_163 - s_3 * x_164;
+        let x_168 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_161 - c_3 * x_158) - x_165;
+        let x_169 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_162
+            + (s_3 * x_163 + c_3 * x_164);
+        let x_170 = s_2 * x_167 + c_2 * x_168
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_325 + s_2 * x_321);
-        let x_330 = c_1 * x_328
+                * (c_2 * x_166 + s_2 * x_162);
+        let x_171 = c_1 * x_169
             - s_1
-                * (c_2 * x_326 - s_2 * x_327
+                * (c_2 * x_167 - s_2 * x_168
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_325 - c_2 * x_321));
+                        * (s_2 * x_166 - c_2 * x_162));
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             7,
@@ -1118,92 +839,61 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         >::from_row_slice(
             &[
                 p.I1zz + (p.c1y * (p.m1 * p.c1y) + p.c1x * (p.m1 * p.c1x))
-                    + (c_1
-                        * (x_4 * s_1 + (p.I2yy + (x_3 + x_5)) * c_1
-                            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_113
-                                + (x_17 * c_1 + (x_16 * x_67 - x_13 * x_66)
+                    + (x_129
+                        + (s_1 * s_1
+                            * (p.I2xx + (x_2 + x_3) + (x_113 - x_122 + x_128) - x_129)
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * ((p.I2xy - p.c2y * x_0
                                     + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                        * (x_6 * x_66)
-                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * (x_7 * x_67)) + (s_3 * x_114 + c_3 * x_115))))
-                        - s_1
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (s_2
-                                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                        * (p.m3 * x_67) + (x_68 - x_7 * c_1)
-                                        + (c_3 * x_111 - s_3 * x_112))
-                                    + c_2
-                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * (p.m3 * x_66) + (x_6 * c_1 + x_69) - x_113))
-                                + (c_2
-                                    * (x_13 * c_1 + (x_12 * x_67 - x_11 * x_66)
-                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * x_69 + (c_3 * x_114 - s_3 * x_115))
-                                    - s_2
-                                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                            * (s_3 * x_111 + c_3 * x_112)
-                                            + (x_16 * c_1 + (x_15 * x_67 - x_12 * x_66)
-                                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                    * x_68
-                                                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                                    * x_106
-                                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                                        * x_109
-                                                    + (x_25 * x_70 + x_28 * x_71 - x_29 * x_67
-                                                        + (x_18 * x_76 - x_19 * x_75)
-                                                        - (s_4 * x_107 + c_4 * x_108)))))
-                                    - ((p.I2xx + (x_2 + x_3)) * s_1 + x_4 * c_1)))),
-                x_167,
-                x_211,
-                x_251,
-                x_282,
-                x_311,
-                x_330,
-                x_167,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (c_2 * x_163 - s_2 * x_164)
-                    + (p.I2zz + (x_2 + x_5) + (s_2 * x_165 + c_2 * x_166)),
-                x_210,
-                x_250,
-                x_281,
-                x_310,
-                x_329,
-                x_211,
-                x_210,
-                x_209,
-                x_249,
-                x_280,
-                x_309,
-                x_328,
-                x_251,
-                x_250,
-                x_249,
-                x_245,
-                x_276,
-                x_305,
-                x_324,
-                x_282,
-                x_281,
-                x_280,
-                x_276,
-                x_271,
-                x_300,
-                x_319,
-                x_311,
-                x_310,
-                x_309,
-                x_305,
-                x_300,
-                x_296,
-                x_288,
-                x_330,
-                x_329,
-                x_328,
-                x_324,
-                x_319,
-                x_288,
-                x_65,
+                                        * x_125 - x_123)) * (c_1 * s_1)))),
+                x_130,
+                x_132,
+                x_135,
+                x_144,
+                x_155,
+                x_171,
+                x_130,
+                p.I2zz + (x_2 + x_4) + (x_114 + x_122 + x_128),
+                x_131,
+                x_134,
+                x_143,
+                x_154,
+                x_170,
+                x_132,
+                x_131,
+                x_115,
+                x_106,
+                x_142,
+                x_153,
+                x_169,
+                x_135,
+                x_134,
+                x_106,
+                x_97,
+                x_90,
+                x_149,
+                x_165,
+                x_144,
+                x_143,
+                x_142,
+                x_90,
+                x_73,
+                x_64,
+                x_160,
+                x_155,
+                x_154,
+                x_153,
+                x_149,
+                x_64,
+                x_55,
+                x_46,
+                x_171,
+                x_170,
+                x_169,
+                x_165,
+                x_160,
+                x_46,
+                x_40,
             ],
         )
     }
@@ -1515,7 +1205,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
     }
     /// The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.
     ///
-    /// Straight-line code: 8204 operations (3108 additions, 3839 multiplications, 1245 negations, 12 cos/sin).
+    /// Straight-line code: 2328 operations (932 additions, 1062 multiplications, 322 negations, 12 cos/sin).
     #[inline]
     pub fn coriolis_matrix(
         &self,
@@ -1532,2424 +1222,820 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let x_0 = p.m2 * p.c2x;
         let x_1 = p.m2 * p.c2y;
         let x_2 = p.c2z * (p.m2 * p.c2z);
-        let x_3 = p.I2xx + (p.c2y * x_1 + x_2);
-        let x_4 = p.I2xy - p.c2y * x_0;
-        let x_5 = p.I2yy + (x_2 + p.c2x * x_0);
-        let x_6 = p.m3 * p.c3x;
-        let x_7 = p.m3 * p.c3y;
-        let x_8 = p.m3 * p.c3z;
-        let x_9 = p.c3y * x_7;
-        let x_10 = p.c3z * x_8;
-        let x_11 = p.I3xx + (x_9 + x_10);
-        let x_12 = p.I3xy - p.c3y * x_6;
-        let x_13 = p.I3xz - p.c3z * x_6;
-        let x_14 = p.c3x * x_6;
-        let x_15 = p.I3yy + (x_10 + x_14);
-        let x_16 = p.I3yz - p.c3z * x_7;
-        let x_17 = p.I3zz + (x_9 + x_14);
-        let x_18 = p.m4 * p.c4x;
-        let x_19 = p.m4 * p.c4y;
-        let x_20 = p.m4 * p.c4z;
-        let x_21 = p.c4y * x_19;
-        let x_22 = p.c4z * x_20;
-        let x_23 = p.I4xx + (x_21 + x_22);
-        let x_24 = p.I4xy - p.c4y * x_18;
-        let x_25 = p.I4xz - p.c4z * x_18;
-        let x_26 = p.c4x * x_18;
-        let x_27 = p.I4yy + (x_22 + x_26);
-        let x_28 = p.I4yz - p.c4z * x_19;
-        let x_29 = p.I4zz + (x_21 + x_26);
-        let x_30 = p.m5 * p.c5x;
-        let x_31 = p.m5 * p.c5y;
-        let x_32 = p.m5 * p.c5z;
-        let x_33 = p.c5y * x_31;
-        let x_34 = p.c5z * x_32;
-        let x_35 = p.I5xx + (x_33 + x_34);
-        let x_36 = p.I5xy - p.c5y * x_30;
-        let x_37 = p.I5xz - p.c5z * x_30;
-        let x_38 = p.c5x * x_30;
-        let x_39 = p.I5yy + (x_34 + x_38);
-        let x_40 = p.I5yz - p.c5z * x_31;
-        let x_41 = p.I5zz + (x_33 + x_38);
-        let x_42 = p.m6 * p.c6x;
-        let x_43 = p.m6 * p.c6y;
-        let x_44 = p.m6 * p.c6z;
-        let x_45 = p.c6y * x_43;
-        let x_46 = p.c6z * x_44;
-        let x_47 = p.I6xx + (x_45 + x_46);
-        let x_48 = p.I6xy - p.c6y * x_42;
-        let x_49 = p.I6xz - p.c6z * x_42;
-        let x_50 = p.c6x * x_42;
-        let x_51 = p.I6yy + (x_46 + x_50);
-        let x_52 = p.I6yz - p.c6z * x_43;
-        let x_53 = p.I6zz + (x_45 + x_50);
-        let x_54 = p.m7 * p.c7x;
-        let x_55 = p.m7 * p.c7y;
-        let x_56 = p.m7 * p.c7z;
-        let x_57 = p.c7y * x_55;
-        let x_58 = p.c7z * x_56;
-        let x_59 = p.I7xx + (x_57 + x_58);
-        let x_60 = p.I7xy - p.c7y * x_54;
-        let x_61 = p.I7xz - p.c7z * x_54;
-        let x_62 = p.c7x * x_54;
-        let x_63 = p.I7yy + (x_58 + x_62);
-        let x_64 = p.I7yz - p.c7z * x_55;
-        let x_65 = p.I7zz + (x_57 + x_62);
-        let x_66 = x_4 * c_1;
-        let x_67 = x_4 * s_1;
-        let x_68 = s_1 * c_2;
-        let x_69 = s_1 * s_2;
-        let x_70 = p.m3 * x_69;
-        let x_71 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m3 * x_68);
-        let x_72 = x_8 * x_69;
-        let x_73 = x_8 * x_68;
-        let x_74 = x_12 * x_69;
-        let x_75 = x_12 * x_68;
-        let x_76 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_72;
-        let x_77 = c_3 * x_68;
-        let x_78 = c_1 * s_3;
-        let x_79 = x_78 - x_77;
-        let x_80 = s_3 * x_68;
-        let x_81 = x_80 + c_1 * c_3;
-        let x_82 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_68
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_1;
-        let x_83 = c_3 * x_69;
-        let x_84 = s_3 * x_69;
-        let x_85 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_84;
-        let x_86 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_83 + x_85;
-        let x_87 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_84
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_83;
-        let x_88 = p.m4 * x_87;
-        let x_89 = x_20 * x_81;
-        let x_90 = x_19 * x_69;
-        let x_91 = x_18 * x_69;
-        let x_92 = x_24 * x_81;
-        let x_93 = x_20 * x_87;
-        let x_94 = c_4 * x_79 + s_4 * x_69;
-        let x_95 = c_4 * x_69 - s_4 * x_79;
-        let x_96 = x_86 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_69;
-        let x_97 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_69
-            + x_87;
-        let x_98 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_79
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_81 - x_82;
-        let x_99 = c_4 * x_96 - s_4 * x_98;
-        let x_100 = s_4 * x_96 + c_4 * x_98;
-        let x_101 = p.m5 * x_99;
-        let x_102 = p.m5 * x_100;
-        let x_103 = x_32 * x_95;
-        let x_104 = x_32 * x_94;
-        let x_105 = x_36 * x_95;
-        let x_106 = x_36 * x_94;
-        let x_107 = x_32 * x_100;
-        let x_108 = x_32 * x_99;
-        let x_109 = c_5 * x_94 + s_5 * x_81;
-        let x_110 = c_5 * x_81 - s_5 * x_94;
-        let x_111 = c_5 * x_99 + s_5 * x_97;
-        let x_112 = c_5 * x_97 - s_5 * x_99;
-        let x_113 = p.m6 * x_111;
-        let x_114 = p.m6 * x_112;
-        let x_115 = x_44 * x_110;
-        let x_116 = x_44 * x_109;
-        let x_117 = x_48 * x_110;
-        let x_118 = x_48 * x_109;
-        let x_119 = x_44 * x_112;
-        let x_120 = x_44 * x_111;
-        let x_121 = c_6 * x_109;
-        let x_122 = x_121 - s_6 * x_95;
-        let x_123 = s_6 * x_109;
-        let x_124 = x_123 + c_6 * x_95;
-        let x_125 = x_112
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_95;
-        let x_126 = x_100
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_110;
-        let x_127 = c_6 * x_111 + s_6 * x_126;
-        let x_128 = c_6 * x_126 - s_6 * x_111;
-        let x_129 = p.m7 * x_127;
-        let x_130 = p.m7 * x_128;
-        let x_131 = x_56 * x_124;
-        let x_132 = x_56 * x_122;
-        let x_133 = x_129 + (x_55 * x_110 - x_131);
-        let x_134 = x_130 - (x_54 * x_110 + x_132);
-        let x_135 = x_55 * x_122 + x_54 * x_124 - p.m7 * x_125;
-        let x_136 = x_60 * x_124;
-        let x_137 = x_60 * x_122;
-        let x_138 = x_56 * x_128;
-        let x_139 = x_56 * x_127;
-        let x_140 = x_59 * x_122 - x_136 - x_61 * x_110 - (x_55 * x_125 + x_138);
-        let x_141 = x_137 - x_63 * x_124 - x_64 * x_110 + (x_139 + x_54 * x_125);
-        let x_142 = c_6 * x_133;
-        let x_143 = -(s_6 * x_134);
-        let x_144 = s_6 * x_133;
-        let x_145 = c_6 * x_134;
-        let x_146 = x_144 + x_145;
-        let x_147 = c_6 * x_140;
-        let x_148 = -(s_6 * x_141);
-        let x_149 = s_6 * x_140;
-        let x_150 = c_6 * x_141;
-        let x_151 = x_113 + (x_115 + x_43 * x_95) + (x_142 + x_143);
-        let x_152 = x_114 - (x_42 * x_95 + x_116) - x_135;
-        let x_153 = x_47 * x_109 + x_117 - x_49 * x_95 + (x_43 * x_100 - x_119)
-            + (x_147 + x_148);
-        let x_154 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_146
-            + (x_118 + x_51 * x_110 - x_52 * x_95 + (x_120 - x_42 * x_100)
-                - (x_61 * x_122 - x_64 * x_124 - x_65 * x_110
-                    + (x_54 * x_128 - x_55 * x_127)));
-        let x_155 = c_5 * x_151;
-        let x_156 = s_5 * x_152;
-        let x_157 = s_5 * x_151;
-        let x_158 = c_5 * x_152;
-        let x_159 = c_5 * x_153;
-        let x_160 = -(s_5 * x_154);
-        let x_161 = s_5 * x_153;
-        let x_162 = c_5 * x_154;
-        let x_163 = x_101 + (x_103 - x_31 * x_81) + (x_155 - x_156);
-        let x_164 = x_30 * x_81 - x_104 - x_102
-            - (p.m6 * x_100 + (x_43 * x_109 - x_42 * x_110) + x_146);
-        let x_165 = p.m5 * x_97 + (x_31 * x_94 - x_30 * x_95) + (x_157 + x_158);
-        let x_166 = x_37 * x_81 + (x_35 * x_94 + x_105) + (x_31 * x_97 + x_107)
-            + (x_159 + x_160);
-        let x_167 = x_40 * x_81 + (x_106 + x_39 * x_95) + (x_108 - x_30 * x_97)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_135
-                + (x_49 * x_109 + x_52 * x_110 - x_53 * x_95
-                    + (x_42 * x_112 - x_43 * x_111) + (x_149 + x_150)));
-        let x_168 = c_4 * x_163;
-        let x_169 = s_4 * x_164;
-        let x_170 = x_168 - x_169;
-        let x_171 = s_4 * x_163;
-        let x_172 = c_4 * x_164;
-        let x_173 = x_171 + x_172;
-        let x_174 = c_4 * x_166;
-        let x_175 = -(s_4 * x_167);
-        let x_176 = s_4 * x_166;
-        let x_177 = c_4 * x_167;
-        let x_178 = p.m4 * x_86 + (x_89 + x_90) + x_170;
-        let x_179 = x_88 - (x_91 + x_20 * x_79) + x_165;
-        let x_180 = x_19 * x_79 - x_18 * x_81 - p.m4 * x_82 - x_173;
-        let x_181 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_173
-            + (x_23 * x_79 + x_92 - x_25 * x_69 - (x_19 * x_82 + x_93)
-                + (x_174 + x_175));
-        let x_182 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_173
-            + (x_24 * x_79 + x_27 * x_81 - x_28 * x_69 + (x_20 * x_86 + x_18 * x_82)
-                + (x_41 * x_81 + (x_37 * x_94 + x_40 * x_95)
-                    - (x_30 * x_100 + x_31 * x_99) + (x_161 + x_162)));
-        let x_183 = c_3 * x_178;
-        let x_184 = -(s_3 * x_179);
-        let x_185 = s_3 * x_178;
-        let x_186 = c_3 * x_179;
-        let x_187 = c_3 * x_181;
-        let x_188 = -(s_3 * x_182);
-        let x_189 = s_3 * x_181;
-        let x_190 = c_3 * x_182;
-        let x_191 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_70
-            + (x_72 - x_7 * c_1) + (x_183 + x_184);
-        let x_192 = x_71 + (x_6 * c_1 + x_73) - x_180;
-        let x_193 = x_13 * c_1 + (x_74 - x_11 * x_68)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73
-            + (x_187 + x_188);
-        let x_194 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_185 + x_186)
-            + (x_16 * c_1 + (x_15 * x_69 - x_75) + x_76
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_165
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_170
-                    + (x_25 * x_79 + x_28 * x_81 - x_29 * x_69
-                        + (x_18 * x_87 - x_19 * x_86) - (x_176 + x_177))));
-        let x_195 = p.m3 * c_2;
-        let x_196 = x_8 * c_2;
-        let x_197 = x_8 * s_2;
-        let x_198 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m3 * s_2) - x_197;
-        let x_199 = x_12 * c_2;
-        let x_200 = x_12 * s_2;
-        let x_201 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_196;
-        let x_202 = s_2 * c_3;
-        let x_203 = s_2 * s_3;
-        let x_204 = c_2 * c_3;
-        let x_205 = c_2 * s_3;
-        let x_206 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_205;
-        let x_207 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_204
-            + x_206;
-        let x_208 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_205
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_204;
-        let x_209 = p.m4 * x_208;
-        let x_210 = x_20 * x_203;
-        let x_211 = x_19 * c_2;
-        let x_212 = x_18 * c_2;
-        let x_213 = x_20 * x_202;
-        let x_214 = x_24 * x_203;
-        let x_215 = x_24 * x_202;
-        let x_216 = x_19 * s_2;
-        let x_217 = x_20 * x_208;
-        let x_218 = x_18 * s_2;
-        let x_219 = c_4 * x_202 + c_2 * s_4;
-        let x_220 = c_2 * c_4 - s_4 * x_202;
-        let x_221 = x_207
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * c_2;
-        let x_222 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_2
-            + x_208;
-        let x_223 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * s_2
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_202
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_203);
-        let x_224 = c_4 * x_221 - s_4 * x_223;
-        let x_225 = s_4 * x_221 + c_4 * x_223;
-        let x_226 = p.m5 * x_224;
-        let x_227 = p.m5 * x_225;
-        let x_228 = x_32 * x_220;
-        let x_229 = x_32 * x_219;
-        let x_230 = x_36 * x_220;
-        let x_231 = x_36 * x_219;
-        let x_232 = x_32 * x_225;
-        let x_233 = x_32 * x_224;
-        let x_234 = c_5 * x_219 - s_5 * x_203;
-        let x_235 = s_5 * x_219 + c_5 * x_203;
-        let x_236 = c_5 * x_224 + s_5 * x_222;
-        let x_237 = c_5 * x_222 - s_5 * x_224;
-        let x_238 = p.m6 * x_236;
-        let x_239 = p.m6 * x_237;
-        let x_240 = x_44 * x_235;
-        let x_241 = x_44 * x_234;
-        let x_242 = x_48 * x_235;
-        let x_243 = x_48 * x_234;
-        let x_244 = x_44 * x_237;
-        let x_245 = x_44 * x_236;
-        let x_246 = c_6 * x_234;
-        let x_247 = x_246 - s_6 * x_220;
-        let x_248 = s_6 * x_234;
-        let x_249 = x_248 + c_6 * x_220;
-        let x_250 = x_237
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_220;
-        let x_251 = x_225
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_235;
-        let x_252 = c_6 * x_236 + s_6 * x_251;
-        let x_253 = c_6 * x_251 - s_6 * x_236;
-        let x_254 = p.m7 * x_252;
-        let x_255 = p.m7 * x_253;
-        let x_256 = x_56 * x_249;
-        let x_257 = -(x_56 * x_247);
-        let x_258 = x_254 - (x_256 + x_55 * x_235);
-        let x_259 = x_255 + (x_54 * x_235 + x_257);
-        let x_260 = x_55 * x_247 + x_54 * x_249 - p.m7 * x_250;
-        let x_261 = x_60 * x_249;
-        let x_262 = x_60 * x_247;
-        let x_263 = x_56 * x_253;
-        let x_264 = x_56 * x_252;
-        let x_265 = x_61 * x_235 + (x_59 * x_247 - x_261) - (x_55 * x_250 + x_263);
-        let x_266 = x_64 * x_235 + (x_262 - x_63 * x_249) + (x_264 + x_54 * x_250);
-        let x_267 = c_6 * x_258;
-        let x_268 = -(s_6 * x_259);
-        let x_269 = s_6 * x_258;
-        let x_270 = c_6 * x_259;
-        let x_271 = x_269 + x_270;
-        let x_272 = c_6 * x_265;
-        let x_273 = -(s_6 * x_266);
-        let x_274 = s_6 * x_265;
-        let x_275 = c_6 * x_266;
-        let x_276 = x_238 + (x_43 * x_220 - x_240) + (x_267 + x_268);
-        let x_277 = x_239 - (x_42 * x_220 + x_241) - x_260;
-        let x_278 = x_47 * x_234 - x_242 - x_49 * x_220 + (x_43 * x_225 - x_244)
-            + (x_272 + x_273);
-        let x_279 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_271
-            + (x_243 - x_51 * x_235 - x_52 * x_220 + (x_245 - x_42 * x_225)
-                - (x_65 * x_235 + (x_61 * x_247 - x_64 * x_249)
-                    + (x_54 * x_253 - x_55 * x_252)));
-        let x_280 = c_5 * x_276;
-        let x_281 = -(s_5 * x_277);
-        let x_282 = s_5 * x_276;
-        let x_283 = c_5 * x_277;
-        let x_284 = c_5 * x_278;
-        let x_285 = -(s_5 * x_279);
-        let x_286 = s_5 * x_278;
-        let x_287 = c_5 * x_279;
-        let x_288 = x_226 + (x_228 + x_31 * x_203) + (x_280 + x_281);
-        let x_289 = x_227 + (x_30 * x_203 + x_229)
-            + (p.m6 * x_225 + (x_43 * x_234 + x_42 * x_235) + x_271);
-        let x_290 = p.m5 * x_222 + (x_31 * x_219 - x_30 * x_220) + (x_282 + x_283);
-        let x_291 = x_35 * x_219 + x_230 - x_37 * x_203 + (x_31 * x_222 + x_232)
-            + (x_284 + x_285);
-        let x_292 = x_231 + x_39 * x_220 - x_40 * x_203 + (x_233 - x_30 * x_222)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_260
-                + (x_49 * x_234 - x_52 * x_235 - x_53 * x_220
-                    + (x_42 * x_237 - x_43 * x_236) + (x_274 + x_275)));
-        let x_293 = c_4 * x_288;
-        let x_294 = s_4 * x_289;
-        let x_295 = x_293 + x_294;
-        let x_296 = -(s_4 * x_288);
-        let x_297 = c_4 * x_289;
-        let x_298 = x_296 + x_297;
-        let x_299 = c_4 * x_291;
-        let x_300 = -(s_4 * x_292);
-        let x_301 = s_4 * x_291;
-        let x_302 = c_4 * x_292;
-        let x_303 = p.m4 * x_207 + (x_211 - x_210) + x_295;
-        let x_304 = x_209 - (x_212 + x_213) + x_290;
-        let x_305 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m4 * s_2) + (x_19 * x_202 + x_18 * x_203) + x_298;
-        let x_306 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_298
-            + (x_23 * x_202 - x_214 - x_25 * c_2
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_216
-                    - x_217) + (x_299 + x_300));
-        let x_307 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_298
-            + (x_215 - x_27 * x_203 - x_28 * c_2
-                + (x_20 * x_207
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_218)
-                + (x_37 * x_219 + x_40 * x_220 - x_41 * x_203
-                    - (x_30 * x_225 + x_31 * x_224) + (x_286 + x_287)));
-        let x_308 = c_3 * x_303;
-        let x_309 = -(s_3 * x_304);
-        let x_310 = s_3 * x_303;
-        let x_311 = c_3 * x_304;
-        let x_312 = c_3 * x_306;
-        let x_313 = -(s_3 * x_307);
-        let x_314 = s_3 * x_306;
-        let x_315 = c_3 * x_307;
-        let x_316 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_195
-            + x_196 + (x_308 + x_309);
-        let x_317 = x_198 - x_305;
-        let x_318 = x_11 * s_2 + x_199
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_197
-            + (x_312 + x_313);
-        let x_319 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_310 + x_311)
-            + (x_200 + x_15 * c_2 + x_201
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_290
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_295
-                    + (x_25 * x_202 - x_28 * x_203 - x_29 * c_2
-                        + (x_18 * x_208 - x_19 * x_207) - (x_301 + x_302))));
-        let x_320 = s_2 * x_316;
-        let x_321 = c_2 * x_317;
-        let x_322 = c_2 * x_318;
-        let x_323 = -(s_2 * x_319);
-        let x_324 = x_20 * c_3;
-        let x_325 = -(x_20 * s_3);
-        let x_326 = x_24 * c_3;
-        let x_327 = x_24 * s_3;
-        let x_328 = s_3 * c_4;
-        let x_329 = s_3 * s_4;
-        let x_330 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * s_3
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_3
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64);
-        let x_331 = s_4 * x_330;
-        let x_332 = c_4 * x_330;
-        let x_333 = p.m5 * x_331;
-        let x_334 = p.m5 * x_332;
-        let x_335 = x_32 * x_329;
-        let x_336 = x_32 * x_328;
-        let x_337 = x_36 * x_329;
-        let x_338 = x_36 * x_328;
-        let x_339 = x_32 * x_332;
-        let x_340 = x_32 * x_331;
-        let x_341 = c_5 * x_328 + c_3 * s_5;
-        let x_342 = c_3 * c_5 - s_5 * x_328;
-        let x_343 = c_5 * x_331;
-        let x_344 = s_5 * x_331;
-        let x_345 = p.m6 * x_343;
-        let x_346 = p.m6 * x_344;
-        let x_347 = x_44 * x_342;
-        let x_348 = -(x_44 * x_341);
-        let x_349 = x_48 * x_342;
-        let x_350 = x_48 * x_341;
-        let x_351 = x_44 * x_344;
-        let x_352 = x_44 * x_343;
-        let x_353 = c_6 * x_341;
-        let x_354 = x_353 + s_6 * x_329;
-        let x_355 = s_6 * x_341;
-        let x_356 = c_6 * x_329 - x_355;
-        let x_357 = x_344
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_329;
-        let x_358 = x_332
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_342;
-        let x_359 = c_6 * x_343;
-        let x_360 = s_6 * x_358;
-        let x_361 = x_360 - x_359;
-        let x_362 = s_6 * x_343 + c_6 * x_358;
-        let x_363 = p.m7 * x_362;
-        let x_364 = x_56 * x_356;
-        let x_365 = x_56 * x_354;
-        let x_366 = p.m7 * x_361 + (x_364 + x_55 * x_342);
-        let x_367 = x_363 - (x_54 * x_342 + x_365);
-        let x_368 = x_55 * x_354 - x_54 * x_356 - p.m7 * x_357;
-        let x_369 = x_60 * x_356;
-        let x_370 = x_60 * x_354;
-        let x_371 = x_56 * x_362;
-        let x_372 = x_59 * x_354 + x_369 - x_61 * x_342 - (x_55 * x_357 + x_371);
-        let x_373 = x_370 + x_63 * x_356 - x_64 * x_342 + (x_56 * x_361 + x_54 * x_357);
-        let x_374 = c_6 * x_366;
-        let x_375 = -(s_6 * x_367);
-        let x_376 = s_6 * x_366;
-        let x_377 = c_6 * x_367;
-        let x_378 = x_376 + x_377;
-        let x_379 = c_6 * x_372;
-        let x_380 = -(s_6 * x_373);
-        let x_381 = s_6 * x_372;
-        let x_382 = c_6 * x_373;
-        let x_383 = x_347 - x_43 * x_329 - x_345 + (x_374 + x_375);
-        let x_384 = x_346 + (x_42 * x_329 + x_348) - x_368;
-        let x_385 = x_49 * x_329 + (x_47 * x_341 + x_349) + (x_43 * x_332 - x_351)
-            + (x_379 + x_380);
-        let x_386 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_378
-            + (x_52 * x_329 + (x_350 + x_51 * x_342) - (x_352 + x_42 * x_332)
-                - (x_61 * x_354 + x_64 * x_356 - x_65 * x_342
-                    + (x_54 * x_362 - x_55 * x_361)));
-        let x_387 = c_5 * x_383;
-        let x_388 = -(s_5 * x_384);
-        let x_389 = s_5 * x_383;
-        let x_390 = c_5 * x_384;
-        let x_391 = c_5 * x_385;
-        let x_392 = -(s_5 * x_386);
-        let x_393 = s_5 * x_385;
-        let x_394 = c_5 * x_386;
-        let x_395 = x_387 + x_388 - (x_333 + (x_335 + x_31 * c_3));
-        let x_396 = x_30 * c_3 - x_336 - x_334
-            - (p.m6 * x_332 + (x_43 * x_341 - x_42 * x_342) + x_378);
-        let x_397 = x_31 * x_328 + x_30 * x_329 + (x_389 + x_390);
-        let x_398 = x_37 * c_3 + (x_35 * x_328 - x_337) + x_339 + (x_391 + x_392);
-        let x_399 = x_40 * c_3 + (x_338 - x_39 * x_329) - x_340
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_368
-                + (x_53 * x_329 + (x_49 * x_341 + x_52 * x_342)
-                    + (x_42 * x_344 + x_43 * x_343) + (x_381 + x_382)));
-        let x_400 = c_4 * x_395;
-        let x_401 = -(s_4 * x_396);
-        let x_402 = x_400 + x_401;
-        let x_403 = s_4 * x_395;
-        let x_404 = c_4 * x_396;
-        let x_405 = x_403 + x_404;
-        let x_406 = c_4 * x_398;
-        let x_407 = s_4 * x_399;
-        let x_408 = s_4 * x_398;
-        let x_409 = c_4 * x_399;
-        let x_410 = x_324 + x_402;
-        let x_411 = x_325 + x_397;
-        let x_412 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * p.m4
-            + (x_19 * s_3 - x_18 * c_3) - x_405;
-        let x_413 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_405
-            + (x_23 * s_3 + x_326
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + (x_406 - x_407));
-        let x_414 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_405
-            + (x_327 + x_27 * c_3
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
-                + (x_41 * c_3 + (x_37 * x_328 - x_40 * x_329)
-                    + (x_31 * x_331 - x_30 * x_332) + (x_393 + x_394)));
-        let x_415 = c_3 * x_410;
-        let x_416 = -(s_3 * x_411);
-        let x_417 = s_3 * x_410;
-        let x_418 = c_3 * x_411;
-        let x_419 = c_3 * x_413;
-        let x_420 = -(s_3 * x_414);
-        let x_421 = s_3 * x_413;
-        let x_422 = c_3 * x_414;
-        let x_423 = x_415 + x_416 - x_7;
-        let x_424 = x_6 - x_412;
-        let x_425 = x_13 + (x_419 + x_420);
-        let x_426 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_417 + x_418)
-            + (x_16
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_397
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_402
-                    + (x_25 * s_3 + x_28 * c_3 - (x_408 + x_409))));
-        let x_427 = c_2 * x_425 - s_2 * x_426
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (s_2 * x_423 + c_2 * x_424);
-        let x_428 = c_1 * x_427
+        let x_3 = p.m3 * p.c3x;
+        let x_4 = p.m3 * p.c3y;
+        let x_5 = p.m3 * p.c3z;
+        let x_6 = p.c3y * x_4;
+        let x_7 = p.c3z * x_5;
+        let x_8 = p.c3x * x_3;
+        let x_9 = p.m4 * p.c4x;
+        let x_10 = p.m4 * p.c4y;
+        let x_11 = p.m4 * p.c4z;
+        let x_12 = p.c4y * x_10;
+        let x_13 = p.c4z * x_11;
+        let x_14 = p.c4x * x_9;
+        let x_15 = p.m5 * p.c5x;
+        let x_16 = p.m5 * p.c5y;
+        let x_17 = p.m5 * p.c5z;
+        let x_18 = p.c5y * x_16;
+        let x_19 = p.c5z * x_17;
+        let x_20 = p.c5x * x_15;
+        let x_21 = p.m6 * p.c6x;
+        let x_22 = p.m6 * p.c6y;
+        let x_23 = p.m6 * p.c6z;
+        let x_24 = p.c6y * x_22;
+        let x_25 = p.c6z * x_23;
+        let x_26 = p.c6x * x_21;
+        let x_27 = p.m7 * p.c7x;
+        let x_28 = p.m7 * p.c7y;
+        let x_29 = p.m7 * p.c7z;
+        let x_30 = p.c7y * x_28;
+        let x_31 = p.c7z * x_29;
+        let x_32 = p.I7xx + (x_30 + x_31);
+        let x_33 = p.I7xy - p.c7y * x_27;
+        let x_34 = p.I7xz - p.c7z * x_27;
+        let x_35 = p.c7x * x_27;
+        let x_36 = p.I7yy + (x_31 + x_35);
+        let x_37 = p.I7yz - p.c7z * x_28;
+        let x_38 = p.I7zz + (x_30 + x_35);
+        let x_39 = s_6 * s_6;
+        let x_40 = c_6 * s_6;
+        let x_41 = x_32 - x_36;
+        let x_42 = x_33 * x_40;
+        let x_43 = x_39 * x_41
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_42;
+        let x_44 = x_40 * x_41;
+        let x_45 = x_34 * c_6 - x_37 * s_6;
+        let x_46 = x_34 * s_6 + x_37 * c_6;
+        let x_47 = x_27 * c_6 - x_28 * s_6;
+        let x_48 = x_27 * s_6 + x_28 * c_6;
+        let x_49 = x_47 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * p.m7;
+        let x_50 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+            * (x_47 + x_49);
+        let x_51 = x_21 + x_49;
+        let x_52 = x_22 - x_29;
+        let x_53 = p.I6xx + (x_24 + x_25) + (x_32 - x_43);
+        let x_54 = p.I6yy + (x_25 + x_26) + (x_38 + x_50);
+        let x_55 = p.I6zz + (x_24 + x_26) + (x_36 + x_43 + x_50);
+        let x_56 = p.I6xy - p.c6y * x_21
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_29 - x_45);
+        let x_57 = p.I6xz - p.c6z * x_21
+            + (x_44
+                + x_33
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_39)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_48);
+        let x_58 = p.I6yz - p.c6z * x_22 - x_46;
+        let x_59 = s_5 * s_5;
+        let x_60 = c_5 * s_5;
+        let x_61 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_59;
+        let x_62 = x_53 - x_54;
+        let x_63 = x_56 * x_60;
+        let x_64 = x_59 * x_62
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_63;
+        let x_65 = x_60 * x_62;
+        let x_66 = c_5 * x_57 - s_5 * x_58;
+        let x_67 = s_5 * x_57 + c_5 * x_58;
+        let x_68 = c_5 * x_51 - s_5 * x_52;
+        let x_69 = s_5 * x_51 + c_5 * x_52;
+        let x_70 = p.m5 + (p.m6 + p.m7);
+        let x_71 = x_15 + x_68;
+        let x_72 = x_16 - (x_23 + x_48);
+        let x_73 = x_17 + x_69;
+        let x_74 = p.I5xx + (x_18 + x_19) + (x_53 - x_64);
+        let x_75 = p.I5yy + (x_19 + x_20) + x_55;
+        let x_76 = p.I5zz + (x_18 + x_20) + (x_54 + x_64);
+        let x_77 = p.I5xy - p.c5y * x_15 - x_66;
+        let x_78 = p.I5xz - p.c5z * x_15 + (x_65 + x_56 * x_61);
+        let x_79 = p.I5yz - p.c5z * x_16 - x_67;
+        let x_80 = s_4 * s_4;
+        let x_81 = c_4 * s_4;
+        let x_82 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_80;
+        let x_83 = x_74 - x_75;
+        let x_84 = x_77 * x_81;
+        let x_85 = x_80 * x_83
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_84;
+        let x_86 = x_81 * x_83;
+        let x_87 = c_4 * x_78 - s_4 * x_79;
+        let x_88 = c_4 * x_71;
+        let x_89 = s_4 * x_72;
+        let x_90 = x_88 - x_89;
+        let x_91 = s_4 * x_71 + c_4 * x_72;
+        let x_92 = x_90
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_70;
+        let x_93 = x_73 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_70;
+        let x_94 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (x_90 + x_92);
+        let x_95 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
+            * (x_73 + x_93);
+        let x_96 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_90;
+        let x_97 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_91;
+        let x_98 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_91
+            - (s_4 * x_78 + c_4 * x_79);
+        let x_99 = p.m4 + x_70;
+        let x_100 = x_9 + x_92;
+        let x_101 = x_10 + x_93;
+        let x_102 = x_11 - x_91;
+        let x_103 = p.I4xx + (x_12 + x_13) + (x_74 - x_85 + x_95);
+        let x_104 = p.I4yy + (x_13 + x_14) + (x_76 + x_94);
+        let x_105 = p.I4zz + (x_12 + x_14) + (x_75 + x_85 + (x_94 + x_95));
+        let x_106 = p.I4xy - p.c4y * x_9
+            + (x_87
+                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_93
+                    + x_96));
+        let x_107 = p.I4xz - p.c4z * x_9 + (x_97 - (x_86 + x_77 * x_82));
+        let x_108 = p.I4yz - p.c4z * x_10 + x_98;
+        let x_109 = s_3 * s_3;
+        let x_110 = c_3 * s_3;
+        let x_111 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_109;
+        let x_112 = x_103 - x_104;
+        let x_113 = x_106 * x_110;
+        let x_114 = x_109 * x_112
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_113;
+        let x_115 = x_110 * x_112;
+        let x_116 = c_3 * x_107 - s_3 * x_108;
+        let x_117 = s_3 * x_107 + c_3 * x_108;
+        let x_118 = c_3 * x_100 - s_3 * x_101;
+        let x_119 = s_3 * x_100 + c_3 * x_101;
+        let x_120 = x_118
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_99;
+        let x_121 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (x_118 + x_120);
+        let x_122 = x_3 + x_120;
+        let x_123 = x_4 - x_102;
+        let x_124 = p.I3xx + (x_6 + x_7) + (x_103 - x_114);
+        let x_125 = p.I3zz + (x_6 + x_8) + (x_104 + x_114 + x_121);
+        let x_126 = p.I3xy - p.c3y * x_3
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_102 - x_116);
+        let x_127 = p.I3xz - p.c3z * x_3
+            + (x_115 + x_106 * x_111
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_119);
+        let x_128 = p.I3yz - p.c3z * x_4 - x_117;
+        let x_129 = s_2 * s_2;
+        let x_130 = c_2 * s_2;
+        let x_131 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_129;
+        let x_132 = x_124 - (p.I3yy + (x_7 + x_8) + (x_105 + x_121));
+        let x_133 = x_126 * x_130;
+        let x_134 = x_130 * x_132;
+        let x_135 = c_2 * x_127 - s_2 * x_128;
+        let x_136 = s_2 * x_127 + c_2 * x_128;
+        let x_137 = c_2 * x_122 - s_2 * x_123;
+        let x_138 = -(x_5 + x_119);
+        let x_139 = s_2 * x_122 + c_2 * x_123;
+        let x_140 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_137
+            - x_135;
+        let x_141 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_139
+            - x_136;
+        let x_142 = s_1 * s_1;
+        let x_143 = c_1 * s_1;
+        let x_144 = x_135
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_137;
+        let x_145 = c_1 * x_144 + s_1 * x_125;
+        let x_146 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_118;
+        let x_147 = x_146 - x_105;
+        let x_148 = c_2 * x_119;
+        let x_149 = s_2 * x_119;
+        let x_150 = c_2 * x_116;
+        let x_151 = s_2 * x_116;
+        let x_152 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_149;
+        let x_153 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_148;
+        let x_154 = x_150 - s_2 * x_147 + x_152;
+        let x_155 = c_1 * x_154 + s_1 * x_117;
+        let x_156 = x_89 - x_88;
+        let x_157 = x_87
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_156;
+        let x_158 = x_76
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_156;
+        let x_159 = c_3 * x_91;
+        let x_160 = s_3 * x_91;
+        let x_161 = c_3 * x_157 - s_3 * x_158;
+        let x_162 = s_3 * x_157 + c_3 * x_158;
+        let x_163 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_160;
+        let x_164 = x_163 - x_98;
+        let x_165 = c_2 * x_159;
+        let x_166 = s_2 * x_159;
+        let x_167 = c_2 * x_161 - s_2 * x_164
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                * (x_166 + c_2 * x_156);
+        let x_168 = c_1 * x_167
             + s_1
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_412
-                    + (x_17 + (x_421 + x_422)));
-        let x_429 = p.m5 * c_4;
-        let x_430 = x_32 * c_4;
-        let x_431 = x_32 * s_4;
-        let x_432 = x_31 * s_4;
-        let x_433 = x_30 * c_4;
-        let x_434 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (p.m5 * s_4) + x_431;
-        let x_435 = x_36 * c_4;
-        let x_436 = x_36 * s_4;
-        let x_437 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_430;
-        let x_438 = x_30 * s_4;
-        let x_439 = x_31 * c_4;
-        let x_440 = s_4 * c_5;
-        let x_441 = s_4 * s_5;
-        let x_442 = c_4 * c_5;
-        let x_443 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_442
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_5;
-        let x_444 = c_4 * s_5;
-        let x_445 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_444
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * c_5;
-        let x_446 = p.m6 * x_445;
-        let x_447 = x_44 * x_441;
-        let x_448 = x_43 * c_4;
-        let x_449 = x_42 * c_4;
-        let x_450 = x_44 * x_440;
-        let x_451 = x_43 * x_440;
-        let x_452 = x_42 * x_441;
-        let x_453 = x_48 * x_441;
-        let x_454 = x_48 * x_440;
-        let x_455 = x_43 * s_4;
-        let x_456 = x_44 * x_445;
-        let x_457 = x_42 * s_4;
-        let x_458 = c_6 * x_440;
-        let x_459 = c_4 * s_6;
-        let x_460 = x_459 - x_458;
-        let x_461 = s_6 * x_440;
-        let x_462 = x_461 + c_4 * c_6;
-        let x_463 = x_445
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * c_4;
-        let x_464 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * s_4
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_441;
-        let x_465 = c_6 * x_443 + s_6 * x_464;
-        let x_466 = c_6 * x_464 - s_6 * x_443;
-        let x_467 = p.m7 * x_465;
-        let x_468 = p.m7 * x_466;
-        let x_469 = x_56 * x_462;
-        let x_470 = x_467 + (x_469 + x_55 * x_441);
-        let x_471 = x_468 - (x_54 * x_441 + x_56 * x_460);
-        let x_472 = x_55 * x_460 - x_54 * x_462 - p.m7 * x_463;
-        let x_473 = x_60 * x_462;
-        let x_474 = x_56 * x_466;
-        let x_475 = x_56 * x_465;
-        let x_476 = x_59 * x_460 + x_473 - x_61 * x_441 - (x_55 * x_463 + x_474);
-        let x_477 = x_60 * x_460 + x_63 * x_462 - x_64 * x_441 + (x_475 + x_54 * x_463);
-        let x_478 = c_6 * x_470;
-        let x_479 = s_6 * x_471;
-        let x_480 = s_6 * x_470;
-        let x_481 = c_6 * x_471;
-        let x_482 = x_480 + x_481;
-        let x_483 = c_6 * x_476;
-        let x_484 = -(s_6 * x_477);
-        let x_485 = s_6 * x_476;
-        let x_486 = c_6 * x_477;
-        let x_487 = p.m6 * x_443 + (x_447 - x_448) + (x_478 - x_479);
-        let x_488 = x_446 + (x_449 + x_450) - x_472;
-        let x_489 = x_49 * c_4 + (x_453 - x_47 * x_440)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_455 - x_456)
-            + (x_483 + x_484);
-        let x_490 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_482
-            + (x_52 * c_4 + (x_51 * x_441 - x_454)
-                + (x_44 * x_443
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_457)
-                - (x_61 * x_460 + x_64 * x_462 - x_65 * x_441
-                    + (x_54 * x_466 - x_55 * x_465)));
-        let x_491 = c_5 * x_487;
-        let x_492 = -(s_5 * x_488);
-        let x_493 = s_5 * x_487;
-        let x_494 = c_5 * x_488;
-        let x_495 = c_5 * x_489;
-        let x_496 = -(s_5 * x_490);
-        let x_497 = s_5 * x_489;
-        let x_498 = c_5 * x_490;
-        let x_499 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_429
-            - x_430 + (x_491 + x_492);
-        let x_500 = x_434
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (p.m6 * s_4)
-                - (x_451 + x_452) + x_482);
-        let x_501 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * p.m5
-            + (x_433 - x_432) + (x_493 + x_494);
-        let x_502 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_31
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_431
-            - (x_35 * s_4 + x_435) + (x_495 + x_496);
-        let x_503 = x_437
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_30
-            - (x_436 + x_39 * c_4)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_472
-                + (x_53 * c_4 + (x_52 * x_441 - x_49 * x_440)
-                    + (x_42 * x_445 - x_43 * x_443) + (x_485 + x_486)));
-        let x_504 = c_4 * x_499;
-        let x_505 = -(s_4 * x_500);
-        let x_506 = x_504 + x_505;
-        let x_507 = s_4 * x_499;
-        let x_508 = c_4 * x_500;
-        let x_509 = x_507 + x_508;
-        let x_510 = c_4 * x_502;
-        let x_511 = -(s_4 * x_503);
-        let x_512 = s_4 * x_502;
-        let x_513 = c_4 * x_503;
-        let x_514 = x_506 - x_19;
-        let x_515 = x_18 + x_501;
-        let x_516 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_509
-            + (x_25 + (x_510 + x_511));
-        let x_517 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_509
-            + (x_28
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_438
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_439
-                    - (x_37 * s_4 + x_40 * c_4) + (x_497 + x_498)));
-        let x_518 = c_3 * x_514 - s_3 * x_515;
-        let x_519 = s_3 * x_514 + c_3 * x_515;
-        let x_520 = c_3 * x_516 - s_3 * x_517;
-        let x_521 = s_3 * x_516 + c_3 * x_517;
-        let x_522 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_519
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_501
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_506
-                + (x_29 - (x_512 + x_513)));
-        let x_523 = c_2 * x_518;
-        let x_524 = s_2 * x_518;
-        let x_525 = c_2 * x_520 - s_2 * x_522
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_524 + c_2 * x_509);
-        let x_526 = c_1 * x_525
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_156
+                    + x_162);
+        let x_169 = c_4 * x_69;
+        let x_170 = s_4 * x_69;
+        let x_171 = c_4 * x_66;
+        let x_172 = x_171 + s_4 * x_55;
+        let x_173 = s_4 * x_66;
+        let x_174 = c_4 * x_55 - x_173;
+        let x_175 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_170;
+        let x_176 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_68;
+        let x_177 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_169;
+        let x_178 = x_172
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_170;
+        let x_179 = x_67 + x_175;
+        let x_180 = c_3 * x_169;
+        let x_181 = x_180 + s_3 * x_68;
+        let x_182 = s_3 * x_169;
+        let x_183 = c_3 * x_68 - x_182;
+        let x_184 = c_3 * x_178 - s_3 * x_179;
+        let x_185 = s_3 * x_178 + c_3 * x_179;
+        let x_186 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_183;
+        let x_187 = x_186 - (x_174 + (x_176 + x_177));
+        let x_188 = c_2 * x_181;
+        let x_189 = s_2 * x_170;
+        let x_190 = x_189 - x_188;
+        let x_191 = s_2 * x_181;
+        let x_192 = x_191 + c_2 * x_170;
+        let x_193 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_192;
+        let x_194 = c_2 * x_184 - s_2 * x_187 + x_193;
+        let x_195 = c_1 * x_194
             + s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_509
-                    + x_521);
-        let x_527 = x_44 * c_5;
-        let x_528 = x_44 * s_5;
-        let x_529 = x_48 * c_5;
-        let x_530 = x_48 * s_5;
-        let x_531 = s_5 * c_6;
-        let x_532 = s_5 * s_6;
-        let x_533 = c_5 * s_6;
-        let x_534 = c_5 * c_6;
-        let x_535 = p.m7 * x_533;
-        let x_536 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (p.m7 * x_534);
-        let x_537 = x_56 * x_532;
-        let x_538 = x_56 * x_531;
-        let x_539 = x_55 * x_531 + x_54 * x_532;
-        let x_540 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_535
-            + (x_55 * c_5 - x_537);
-        let x_541 = x_536 - (x_54 * c_5 + x_538);
-        let x_542 = x_60 * x_532;
-        let x_543 = x_60 * x_531;
-        let x_544 = x_56 * x_534;
-        let x_545 = x_56 * x_533;
-        let x_546 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_545;
-        let x_547 = x_59 * x_531 - x_542 - x_61 * c_5
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_544;
-        let x_548 = x_543 - x_63 * x_532 - x_64 * c_5 + x_546;
-        let x_549 = c_6 * x_540;
-        let x_550 = -(s_6 * x_541);
-        let x_551 = s_6 * x_540;
-        let x_552 = c_6 * x_541;
-        let x_553 = x_551 + x_552;
-        let x_554 = c_6 * x_547;
-        let x_555 = -(s_6 * x_548);
-        let x_556 = s_6 * x_547;
-        let x_557 = c_6 * x_548;
-        let x_558 = x_527 + (x_549 + x_550);
-        let x_559 = x_528 + x_539;
-        let x_560 = x_47 * s_5 + x_529 + (x_554 + x_555);
-        let x_561 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_553
-            + (x_530 + x_51 * c_5
-                - (x_61 * x_531 - x_64 * x_532 - x_65 * c_5
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                        * (x_54 * x_534)
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                            * (x_55 * x_533))));
-        let x_562 = c_5 * x_558;
-        let x_563 = s_5 * x_559;
-        let x_564 = s_5 * x_558;
-        let x_565 = c_5 * x_559;
-        let x_566 = x_564 - x_565;
-        let x_567 = c_5 * x_560;
-        let x_568 = -(s_5 * x_561);
-        let x_569 = s_5 * x_560;
-        let x_570 = c_5 * x_561;
-        let x_571 = x_562 + x_563 - x_31;
-        let x_572 = x_30 - (x_43 * s_5 - x_42 * c_5 + x_553);
-        let x_573 = x_37 + (x_567 + x_568);
-        let x_574 = x_40
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_539
-                + (x_49 * s_5 + x_52 * c_5 + (x_556 + x_557)));
-        let x_575 = c_4 * x_571 - s_4 * x_572;
-        let x_576 = s_4 * x_571 + c_4 * x_572;
-        let x_577 = c_4 * x_573 - s_4 * x_574;
-        let x_578 = -(s_4 * x_573 + c_4 * x_574);
-        let x_579 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_575;
-        let x_580 = x_577
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_576;
-        let x_581 = x_41 + (x_569 + x_570)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_576;
-        let x_582 = c_3 * x_575;
-        let x_583 = x_582 - s_3 * x_566;
-        let x_584 = s_3 * x_575;
-        let x_585 = x_584 + c_3 * x_566;
-        let x_586 = c_3 * x_580 - s_3 * x_581;
-        let x_587 = s_3 * x_580 + c_3 * x_581;
-        let x_588 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_585
-            - (x_578
-                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_566
-                    + x_579));
-        let x_589 = c_2 * x_583;
-        let x_590 = s_2 * x_583;
-        let x_591 = c_2 * x_586 - s_2 * x_588
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_590 + c_2 * x_576);
-        let x_592 = c_1 * x_591
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_170
+                    + x_185);
+        let x_196 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_47;
+        let x_197 = x_196 - x_38;
+        let x_198 = c_5 * x_48;
+        let x_199 = s_5 * x_48;
+        let x_200 = c_5 * x_45;
+        let x_201 = x_200 - s_5 * x_197;
+        let x_202 = s_5 * x_45;
+        let x_203 = x_202 + c_5 * x_197;
+        let x_204 = c_4 * x_198;
+        let x_205 = s_4 * x_47;
+        let x_206 = x_205 - x_204;
+        let x_207 = s_4 * x_198 + c_4 * x_47;
+        let x_208 = c_4 * x_201 + s_4 * x_46;
+        let x_209 = c_4 * x_46 - s_4 * x_201;
+        let x_210 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_207;
+        let x_211 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_199;
+        let x_212 = x_208
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_207;
+        let x_213 = x_203 + x_210;
+        let x_214 = c_3 * x_206 + s_3 * x_199;
+        let x_215 = s_3 * x_206;
+        let x_216 = c_3 * x_199;
+        let x_217 = x_215 - x_216;
+        let x_218 = c_3 * x_212 - s_3 * x_213;
+        let x_219 = s_3 * x_212 + c_3 * x_213;
+        let x_220 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_217;
+        let x_221 = x_220
+            - (x_209
+                + (x_211
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_206));
+        let x_222 = c_2 * x_214;
+        let x_223 = x_222 + s_2 * x_207;
+        let x_224 = s_2 * x_214;
+        let x_225 = c_2 * x_207;
+        let x_226 = x_224 - x_225;
+        let x_227 = c_2 * x_218 - s_2 * x_221;
+        let x_228 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_226;
+        let x_229 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_223;
+        let x_230 = c_1 * (x_227 + x_228)
             + s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_576
-                    + x_587);
-        let x_593 = x_56 * c_6;
-        let x_594 = x_56 * s_6;
-        let x_595 = x_55 * s_6;
-        let x_596 = x_54 * c_6;
-        let x_597 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * p.m7
-            + (x_595 - x_596);
-        let x_598 = x_60 * c_6;
-        let x_599 = x_60 * s_6;
-        let x_600 = x_61 * s_6 + x_64 * c_6;
-        let x_601 = x_59 * s_6 + x_598
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_55;
-        let x_602 = x_599 + x_63 * c_6
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_54;
-        let x_603 = s_6 * x_593 - c_6 * x_594;
-        let x_604 = c_6 * x_601;
-        let x_605 = -(s_6 * x_602);
-        let x_606 = s_6 * x_601;
-        let x_607 = c_6 * x_602;
-        let x_608 = c_6 * x_593 + s_6 * x_594 - x_43;
-        let x_609 = x_42 - x_597;
-        let x_610 = x_49 + (x_604 + x_605);
-        let x_611 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_603
-            + (x_52 - x_600);
-        let x_612 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_597
-            + (x_53 + (x_606 + x_607));
-        let x_613 = c_5 * x_608 - s_5 * x_609;
-        let x_614 = s_5 * x_608 + c_5 * x_609;
-        let x_615 = c_5 * x_610 - s_5 * x_611;
-        let x_616 = s_5 * x_610 + c_5 * x_611;
-        let x_617 = c_4 * x_613 + s_4 * x_603;
-        let x_618 = c_4 * x_603 - s_4 * x_613;
-        let x_619 = c_4 * x_615 + s_4 * x_612;
-        let x_620 = c_4 * x_612 - s_4 * x_615;
-        let x_621 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_617;
-        let x_622 = x_619
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_618;
-        let x_623 = x_616
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_618;
-        let x_624 = c_3 * x_617;
-        let x_625 = x_624 - s_3 * x_614;
-        let x_626 = s_3 * x_617;
-        let x_627 = x_626 + c_3 * x_614;
-        let x_628 = c_3 * x_622 - s_3 * x_623;
-        let x_629 = s_3 * x_622 + c_3 * x_623;
-        let x_630 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_627
-            - (x_620
-                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_614
-                    + x_621));
-        let x_631 = c_2 * x_625;
-        let x_632 = s_2 * x_625;
-        let x_633 = c_2 * x_618;
-        let x_634 = c_2 * x_628 - s_2 * x_630;
-        let x_635 = c_1
-            * (x_634
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (x_632 - x_633))
-            + s_1
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_618
-                    + x_629);
-        let x_636 = x_55 * c_6 + x_54 * s_6;
-        let x_637 = x_596 - x_595;
-        let x_638 = x_61 * c_6 - x_64 * s_6;
-        let x_639 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_637
-            - x_65;
-        let x_640 = c_5 * x_636;
-        let x_641 = s_5 * x_636;
-        let x_642 = c_5 * x_638;
-        let x_643 = x_642 - s_5 * x_639;
-        let x_644 = s_5 * x_638;
-        let x_645 = x_644 + c_5 * x_639;
-        let x_646 = c_4 * x_640;
-        let x_647 = s_4 * x_637;
-        let x_648 = x_647 - x_646;
-        let x_649 = s_4 * x_640 + c_4 * x_637;
-        let x_650 = c_4 * x_643 + s_4 * x_600;
-        let x_651 = c_4 * x_600 - s_4 * x_643;
-        let x_652 = x_650
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_649;
-        let x_653 = x_645
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_649;
-        let x_654 = c_3 * x_648 + s_3 * x_641;
-        let x_655 = s_3 * x_648;
-        let x_656 = c_3 * x_641;
-        let x_657 = c_3 * x_652 - s_3 * x_653;
-        let x_658 = s_3 * x_652 + c_3 * x_653;
-        let x_659 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_655 - x_656)
-            - (x_651
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_641
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_648));
-        let x_660 = c_2 * x_654;
-        let x_661 = s_2 * x_654;
-        let x_662 = c_2 * x_649;
-        let x_663 = c_2 * x_657 - s_2 * x_659;
-        let x_664 = c_1
-            * (x_663
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (x_661 - x_662))
-            + s_1
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_649
-                    + x_658);
-        let x_665 = c_1 * c_2;
-        let x_666 = c_1 * s_2;
-        let x_667 = x_8 * x_666;
-        let x_668 = x_8 * x_665;
-        let x_669 = c_3 * x_665 + s_1 * s_3;
-        let x_670 = s_3 * x_665 - s_1 * c_3;
-        let x_671 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_665
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_1;
-        let x_672 = c_3 * x_666;
-        let x_673 = s_3 * x_666;
-        let x_674 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_672
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_673;
-        let x_675 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_673
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_672;
-        let x_676 = s_4 * x_666 - c_4 * x_669;
-        let x_677 = s_4 * x_669 + c_4 * x_666;
-        let x_678 = x_674
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_666;
-        let x_679 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_666
-            + x_675;
-        let x_680 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_669
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_670 - x_671;
-        let x_681 = c_4 * x_678 - s_4 * x_680;
-        let x_682 = s_4 * x_678 + c_4 * x_680;
-        let x_683 = c_5 * x_676 + s_5 * x_670;
-        let x_684 = c_5 * x_670 - s_5 * x_676;
-        let x_685 = c_5 * x_681 + s_5 * x_679;
-        let x_686 = c_5 * x_679 - s_5 * x_681;
-        let x_687 = c_6 * x_683 - s_6 * x_677;
-        let x_688 = s_6 * x_683 + c_6 * x_677;
-        let x_689 = x_686
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_677;
-        let x_690 = x_682
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_684;
-        let x_691 = c_6 * x_685 + s_6 * x_690;
-        let x_692 = c_6 * x_690 - s_6 * x_685;
-        let x_693 = p.m7 * x_691 + (x_55 * x_684 - x_56 * x_688);
-        let x_694 = p.m7 * x_692 - (x_54 * x_684 + x_56 * x_687);
-        let x_695 = x_55 * x_687 + x_54 * x_688 - p.m7 * x_689;
-        let x_696 = x_59 * x_687 - x_60 * x_688 - x_61 * x_684
-            - (x_55 * x_689 + x_56 * x_692);
-        let x_697 = x_60 * x_687 - x_63 * x_688 - x_64 * x_684
-            + (x_56 * x_691 + x_54 * x_689);
-        let x_698 = s_6 * x_693 + c_6 * x_694;
-        let x_699 = p.m6 * x_685 + (x_44 * x_684 + x_43 * x_677)
-            + (c_6 * x_693 - s_6 * x_694);
-        let x_700 = p.m6 * x_686 - (x_42 * x_677 + x_44 * x_683) - x_695;
-        let x_701 = x_47 * x_683 + x_48 * x_684 - x_49 * x_677
-            + (x_43 * x_682 - x_44 * x_686) + (c_6 * x_696 - s_6 * x_697);
-        let x_702 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_698
-            + (x_48 * x_683 + x_51 * x_684 - x_52 * x_677 + (x_44 * x_685 - x_42 * x_682)
-                - (x_61 * x_687 - x_64 * x_688 - x_65 * x_684
-                    + (x_54 * x_692 - x_55 * x_691)));
-        let x_703 = p.m5 * x_681 + (x_32 * x_677 - x_31 * x_670)
-            + (c_5 * x_699 - s_5 * x_700);
-        let x_704 = x_30 * x_670 - x_32 * x_676 - p.m5 * x_682
-            - (p.m6 * x_682 + (x_43 * x_683 - x_42 * x_684) + x_698);
-        let x_705 = p.m5 * x_679 + (x_31 * x_676 - x_30 * x_677)
-            + (s_5 * x_699 + c_5 * x_700);
-        let x_706 = x_37 * x_670 + (x_35 * x_676 + x_36 * x_677)
-            + (x_31 * x_679 + x_32 * x_682) + (c_5 * x_701 - s_5 * x_702);
-        let x_707 = x_40 * x_670 + (x_36 * x_676 + x_39 * x_677)
-            + (x_32 * x_681 - x_30 * x_679)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_695
-                + (x_49 * x_683 + x_52 * x_684 - x_53 * x_677
-                    + (x_42 * x_686 - x_43 * x_685) + (s_6 * x_696 + c_6 * x_697)));
-        let x_708 = c_4 * x_703 - s_4 * x_704;
-        let x_709 = s_4 * x_703 + c_4 * x_704;
-        let x_710 = p.m4 * x_674 + (x_20 * x_670 + x_19 * x_666) + x_708;
-        let x_711 = p.m4 * x_675 - (x_18 * x_666 - x_20 * x_669) + x_705;
-        let x_712 = p.m4 * x_671 + (x_19 * x_669 + x_18 * x_670) + x_709;
-        let x_713 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_709
-            + (x_24 * x_670 - x_23 * x_669 - x_25 * x_666 - (x_19 * x_671 + x_20 * x_675)
-                + (c_4 * x_706 - s_4 * x_707));
-        let x_714 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_709
-            + (x_27 * x_670 - x_24 * x_669 - x_28 * x_666 + (x_20 * x_674 + x_18 * x_671)
-                + (x_41 * x_670 + (x_37 * x_676 + x_40 * x_677)
-                    - (x_30 * x_682 + x_31 * x_681) + (s_5 * x_701 + c_5 * x_702)));
-        let x_715 = c_1
-            * (x_66 - x_5 * s_1
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_712
-                    + (x_16 * x_666 - x_13 * x_665 - x_17 * s_1
-                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                            * (x_6 * x_665)
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (x_7 * x_666)) + (s_3 * x_713 + c_3 * x_714))))
-            - s_1
-                * (x_67 + x_5 * c_1
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_180
-                        + (x_17 * c_1 + (x_16 * x_69 - x_13 * x_68)
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (x_6 * x_68)
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * (x_7 * x_69)) + (x_189 + x_190))))
-            - (c_1
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (s_2 * x_191 + c_2 * x_192)
-                    + (c_2 * x_193 - s_2 * x_194 - (x_3 * s_1 + x_66)))
-                + s_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2
-                            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (p.m3 * x_666) + (x_667 + x_7 * s_1)
-                                + (c_3 * x_710 - s_3 * x_711))
-                            + c_2
-                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * (p.m3 * x_665) + (x_668 - x_6 * s_1) + x_712))
-                        + (c_2
-                            * (x_12 * x_666 - x_11 * x_665 - x_13 * s_1
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * x_668 + (c_3 * x_713 - s_3 * x_714))
-                            - s_2
-                                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                    * (s_3 * x_710 + c_3 * x_711)
-                                    + (x_15 * x_666 - x_12 * x_665 - x_16 * s_1
-                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * x_667
-                                        - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                            * x_705
-                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                                * x_708
-                                            + (x_28 * x_670 - x_25 * x_669 - x_29 * x_666
-                                                + (x_18 * x_675 - x_19 * x_674)
-                                                - (s_4 * x_706 + c_4 * x_707))))) - (x_3 * c_1 - x_67))));
-        let x_716 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_77
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_80;
-        let x_717 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_80
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_77;
-        let x_718 = c_4 * x_83 + s_4 * x_68;
-        let x_719 = c_4 * x_68 - s_4 * x_83;
-        let x_720 = x_716
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_68;
-        let x_721 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_68
-            + x_717;
-        let x_722 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_69
-            + (x_85 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_83);
-        let x_723 = c_4 * x_720 - s_4 * x_722;
-        let x_724 = s_4 * x_720 + c_4 * x_722;
-        let x_725 = c_5 * x_718 - s_5 * x_84;
-        let x_726 = s_5 * x_718 + c_5 * x_84;
-        let x_727 = c_5 * x_723 + s_5 * x_721;
-        let x_728 = c_5 * x_721 - s_5 * x_723;
-        let x_729 = c_6 * x_725 - s_6 * x_719;
-        let x_730 = s_6 * x_725 + c_6 * x_719;
-        let x_731 = x_728
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_719;
-        let x_732 = x_724
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_726;
-        let x_733 = c_6 * x_727 + s_6 * x_732;
-        let x_734 = c_6 * x_732 - s_6 * x_727;
-        let x_735 = p.m7 * x_733 - (x_56 * x_730 + x_55 * x_726);
-        let x_736 = p.m7 * x_734 - (x_56 * x_729 - x_54 * x_726);
-        let x_737 = x_55 * x_729 + x_54 * x_730 - p.m7 * x_731;
-        let x_738 = x_61 * x_726 + (x_59 * x_729 - x_60 * x_730)
-            - (x_55 * x_731 + x_56 * x_734);
-        let x_739 = x_64 * x_726 + (x_60 * x_729 - x_63 * x_730)
-            + (x_56 * x_733 + x_54 * x_731);
-        let x_740 = s_6 * x_735 + c_6 * x_736;
-        let x_741 = p.m6 * x_727 + (x_43 * x_719 - x_44 * x_726)
-            + (c_6 * x_735 - s_6 * x_736);
-        let x_742 = p.m6 * x_728 - (x_42 * x_719 + x_44 * x_725) - x_737;
-        let x_743 = x_47 * x_725 - x_48 * x_726 - x_49 * x_719
-            + (x_43 * x_724 - x_44 * x_728) + (c_6 * x_738 - s_6 * x_739);
-        let x_744 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_740
-            + (x_48 * x_725 - x_51 * x_726 - x_52 * x_719 + (x_44 * x_727 - x_42 * x_724)
-                - (x_65 * x_726 + (x_61 * x_729 - x_64 * x_730)
-                    + (x_54 * x_734 - x_55 * x_733)));
-        let x_745 = p.m5 * x_723 + (x_32 * x_719 + x_31 * x_84)
-            + (c_5 * x_741 - s_5 * x_742);
-        let x_746 = p.m5 * x_724 + (x_30 * x_84 + x_32 * x_718)
-            + (p.m6 * x_724 + (x_43 * x_725 + x_42 * x_726) + x_740);
-        let x_747 = p.m5 * x_721 + (x_31 * x_718 - x_30 * x_719)
-            + (s_5 * x_741 + c_5 * x_742);
-        let x_748 = x_35 * x_718 + x_36 * x_719 - x_37 * x_84
-            + (x_31 * x_721 + x_32 * x_724) + (c_5 * x_743 - s_5 * x_744);
-        let x_749 = x_36 * x_718 + x_39 * x_719 - x_40 * x_84
-            + (x_32 * x_723 - x_30 * x_721)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_737
-                + (x_49 * x_725 - x_52 * x_726 - x_53 * x_719
-                    + (x_42 * x_728 - x_43 * x_727) + (s_6 * x_738 + c_6 * x_739)));
-        let x_750 = c_4 * x_745 + s_4 * x_746;
-        let x_751 = s_4 * x_745 - c_4 * x_746;
-        let x_752 = p.m4 * x_716 + (x_19 * x_68 - x_20 * x_84) + x_750;
-        let x_753 = p.m4 * x_717 - (x_18 * x_68 + x_20 * x_83) + x_747;
-        let x_754 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m4 * x_69) + (x_19 * x_83 + x_18 * x_84) - x_751;
-        let x_755 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_751
-            + (x_23 * x_83 - x_24 * x_84 - x_25 * x_68
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_90
-                    + x_20 * x_717) + (c_4 * x_748 - s_4 * x_749));
-        let x_756 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_751
-            + (x_24 * x_83 - x_27 * x_84 - x_28 * x_68
-                + (x_20 * x_716
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_91)
-                + (x_37 * x_718 + x_40 * x_719 - x_41 * x_84
-                    - (x_30 * x_724 + x_31 * x_723) + (s_5 * x_743 + c_5 * x_744)));
-        let x_757 = c_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_754
-                + (x_13 * x_69 + x_16 * x_68
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (x_6 * x_69)
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_207
+                    + x_219);
+        let x_231 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (x_143
+                * (p.I2xx + (p.c2y * x_1 + x_2)
+                    + (x_124
+                        - (x_129 * x_132
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * x_133)
                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                            * (x_7 * x_68)) + (s_3 * x_755 + c_3 * x_756)))
+                            * (x_138
+                                + (x_138
+                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                                        * (p.m3 + x_99))))
+                    - (p.I2yy + (x_2 + p.c2x * x_0) + x_125)))
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * ((p.I2xy - p.c2y * x_0 + x_140) * (c_1 * c_1 - x_142));
+        let x_232 = c_2 * c_2 - x_129;
+        let x_233 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_134
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_126 * x_232);
+        let x_234 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (x_143
+                * (x_136
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_139))
+            - x_142 * x_233;
+        let x_235 = s_1
+            * (x_132 * x_232
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_133)
+            + c_1 * x_140;
+        let x_236 = s_1 * (x_153 - (x_151 + c_2 * x_147));
+        let x_237 = s_1
+            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                * (x_165 - s_2 * x_156) - (s_2 * x_161 + c_2 * x_164));
+        let x_238 = s_1
+            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (x_188 - x_189)
+                - (s_2 * x_184 + c_2 * x_187));
+        let x_239 = x_227
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (x_225 - x_224);
+        let x_240 = s_1 * (x_229 - (s_2 * x_218 + c_2 * x_221));
+        let x_241 = c_3 * c_3 - x_109;
+        let x_242 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_115
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_106 * x_241);
+        let x_243 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_119;
+        let x_244 = x_242 + x_243;
+        let x_245 = x_146
+            + (x_112 * x_241
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_113);
+        let x_246 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_119
+            - x_242;
+        let x_247 = x_129 * x_246
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_117 * x_130);
+        let x_248 = x_151 + c_2 * x_245;
+        let x_249 = s_2 * x_245 - x_150;
+        let x_250 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.632f64) * x_118;
+        let x_251 = x_243 + x_247 + x_250;
+        let x_252 = x_244
+            + (x_142 * (x_250 - (x_242 + x_247) - x_244)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_143
+                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                            * x_148 - x_248)));
+        let x_253 = s_1 * (x_130 * x_246 + x_117 * x_131)
+            + c_1
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_149
+                    - x_249);
+        let x_254 = x_152 + x_249;
+        let x_255 = c_1 * x_244 - s_1 * (x_153 + x_248);
+        let x_256 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_159;
+        let x_257 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (s_2 * x_160);
+        let x_258 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_160);
+        let x_259 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_165
+            - s_2 * x_162 + x_258;
+        let x_260 = c_1 * x_161
             - s_1
-                * (c_2 * (x_76 + (x_75 + x_11 * x_69) + (c_3 * x_755 - s_3 * x_756))
-                    - s_2 * x_193
-                    - (c_2 * x_194
-                        + s_2
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * (s_3 * x_752 + c_3 * x_753)
-                                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * x_73 + (x_74 + x_15 * x_68)
-                                    - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                        * x_747
-                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                            * x_750
-                                        + (x_25 * x_83 - x_28 * x_84 - x_29 * x_68
-                                            + (x_18 * x_717 - x_19 * x_716)
-                                            - (s_4 * x_748 + c_4 * x_749))))))
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_166
+                    - c_2 * x_162 + x_257);
+        let x_261 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (s_2 * x_183);
+        let x_262 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_183);
+        let x_263 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_188
+            - s_2 * x_185 + x_262;
+        let x_264 = c_1 * x_184
+            - s_1
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_191
+                    - c_2 * x_185 + x_261);
+        let x_265 = x_216 - x_215;
+        let x_266 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_222
+            - s_2 * x_219
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_265);
+        let x_267 = c_1 * x_218
+            - s_1
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_224
+                    - c_2 * x_219
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (c_2 * x_191
-                            + s_2 * (x_71 + x_73 + (c_3 * x_752 - s_3 * x_753))
-                            + (c_2
-                                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * x_70 - x_72 - x_754) - s_2 * x_192)));
-        let x_758 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_203
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_202;
-        let x_759 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_203
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_202;
-        let x_760 = c_4 * x_204 - s_2 * s_4;
-        let x_761 = s_4 * x_204 + s_2 * c_4;
-        let x_762 = x_758
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * s_2;
-        let x_763 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_2
-            + x_759;
-        let x_764 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_2
-            + (x_206 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_204);
-        let x_765 = c_4 * x_762 - s_4 * x_764;
-        let x_766 = s_4 * x_762 + c_4 * x_764;
-        let x_767 = c_5 * x_760 - s_5 * x_205;
-        let x_768 = s_5 * x_760 + c_5 * x_205;
-        let x_769 = c_5 * x_765 + s_5 * x_763;
-        let x_770 = c_5 * x_763 - s_5 * x_765;
-        let x_771 = c_6 * x_767 + s_6 * x_761;
-        let x_772 = s_6 * x_767 - c_6 * x_761;
-        let x_773 = x_770
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_761;
-        let x_774 = x_766
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_768;
-        let x_775 = c_6 * x_769 + s_6 * x_774;
-        let x_776 = c_6 * x_774 - s_6 * x_769;
-        let x_777 = p.m7 * x_775 - (x_56 * x_772 + x_55 * x_768);
-        let x_778 = p.m7 * x_776 + (x_54 * x_768 - x_56 * x_771);
-        let x_779 = x_55 * x_771 + x_54 * x_772 - p.m7 * x_773;
-        let x_780 = x_61 * x_768 + (x_59 * x_771 - x_60 * x_772)
-            - (x_55 * x_773 + x_56 * x_776);
-        let x_781 = x_64 * x_768 + (x_60 * x_771 - x_63 * x_772)
-            + (x_56 * x_775 + x_54 * x_773);
-        let x_782 = s_6 * x_777 + c_6 * x_778;
-        let x_783 = p.m6 * x_769 - (x_44 * x_768 + x_43 * x_761)
-            + (c_6 * x_777 - s_6 * x_778);
-        let x_784 = p.m6 * x_770 - (x_44 * x_767 - x_42 * x_761) - x_779;
-        let x_785 = x_49 * x_761 + (x_47 * x_767 - x_48 * x_768)
-            + (x_43 * x_766 - x_44 * x_770) + (c_6 * x_780 - s_6 * x_781);
-        let x_786 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_782
-            + (x_52 * x_761 + (x_48 * x_767 - x_51 * x_768)
-                + (x_44 * x_769 - x_42 * x_766)
-                - (x_65 * x_768 + (x_61 * x_771 - x_64 * x_772)
-                    + (x_54 * x_776 - x_55 * x_775)));
-        let x_787 = p.m5 * x_765 + (x_31 * x_205 - x_32 * x_761)
-            + (c_5 * x_783 - s_5 * x_784);
-        let x_788 = p.m5 * x_766 + (x_30 * x_205 + x_32 * x_760)
-            + (p.m6 * x_766 + (x_43 * x_767 + x_42 * x_768) + x_782);
-        let x_789 = p.m5 * x_763 + (x_31 * x_760 + x_30 * x_761)
-            + (s_5 * x_783 + c_5 * x_784);
-        let x_790 = x_35 * x_760 - x_36 * x_761 - x_37 * x_205
-            + (x_31 * x_763 + x_32 * x_766) + (c_5 * x_785 - s_5 * x_786);
-        let x_791 = x_36 * x_760 - x_39 * x_761 - x_40 * x_205
-            + (x_32 * x_765 - x_30 * x_763)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_779
-                + (x_53 * x_761 + (x_49 * x_767 - x_52 * x_768)
-                    + (x_42 * x_770 - x_43 * x_769) + (s_6 * x_780 + c_6 * x_781)));
-        let x_792 = c_4 * x_787 + s_4 * x_788;
-        let x_793 = c_4 * x_788 - s_4 * x_787;
-        let x_794 = p.m4 * x_758 - (x_216 + x_20 * x_205) + x_792;
-        let x_795 = p.m4 * x_759 - (x_20 * x_204 - x_218) + x_789;
-        let x_796 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (p.m4 * c_2) + (x_19 * x_204 + x_18 * x_205) + x_793;
-        let x_797 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_793
-            + (x_25 * s_2 + (x_23 * x_204 - x_24 * x_205)
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_211
-                    - x_20 * x_759) + (c_4 * x_790 - s_4 * x_791));
-        let x_798 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_793
-            + (x_28 * s_2 + (x_24 * x_204 - x_27 * x_205)
-                + (x_20 * x_758
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_212)
-                + (x_37 * x_760 - x_40 * x_761 - x_41 * x_205
-                    - (x_30 * x_766 + x_31 * x_765) + (s_5 * x_785 + c_5 * x_786)));
-        let x_799 = x_198 + (c_3 * x_794 - s_3 * x_795);
-        let x_800 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_195
-            - x_196 - x_796;
-        let x_801 = x_201 + (x_11 * c_2 - x_200) + (c_3 * x_797 - s_3 * x_798);
-        let x_802 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_794 + c_3 * x_795)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_197
-                + (x_199 - x_15 * s_2)
-                - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_789
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_792
-                    + (x_29 * s_2 + (x_25 * x_204 - x_28 * x_205)
-                        + (x_18 * x_759 - x_19 * x_758) - (s_4 * x_790 + c_4 * x_791))));
-        let x_803 = x_322 + s_2 * x_801 + (x_323 + c_2 * x_802)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_799 - x_320 - (x_321 + s_2 * x_800));
-        let x_804 = s_1
-            * (c_2 * x_801 - s_2 * x_318 - (c_2 * x_319 + s_2 * x_802)
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (c_2 * x_316 + s_2 * x_799 + (c_2 * x_800 - s_2 * x_317)))
-            - c_1
-                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_796
-                    + (x_13 * c_2 - x_16 * s_2
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                            * (x_6 * c_2)
-                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                * (x_7 * s_2)) + (s_3 * x_797 + c_3 * x_798)));
-        let x_805 = s_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_523 - s_2 * x_509) - (s_2 * x_520 + c_2 * x_522));
-        let x_806 = s_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_589 - s_2 * x_576) - (s_2 * x_586 + c_2 * x_588));
-        let x_807 = x_634
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (x_633 - x_632);
-        let x_808 = s_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_631 + s_2 * x_618) - (s_2 * x_628 + c_2 * x_630));
-        let x_809 = x_663
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (x_662 - x_661);
-        let x_810 = s_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (x_660 + s_2 * x_649) - (s_2 * x_657 + c_2 * x_659));
-        let x_811 = x_77 - x_78;
-        let x_812 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_83
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_84;
-        let x_813 = c_4 * x_81;
-        let x_814 = s_4 * x_81;
-        let x_815 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_81
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_811;
-        let x_816 = c_4 * x_87 - s_4 * x_815;
-        let x_817 = s_4 * x_87 + c_4 * x_815;
-        let x_818 = c_5 * x_813 + s_5 * x_811;
-        let x_819 = c_5 * x_811 - s_5 * x_813;
-        let x_820 = c_5 * x_816 + s_5 * x_812;
-        let x_821 = c_5 * x_812 - s_5 * x_816;
-        let x_822 = c_6 * x_818 + s_6 * x_814;
-        let x_823 = s_6 * x_818 - c_6 * x_814;
-        let x_824 = x_821
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_814;
-        let x_825 = x_817
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_819;
-        let x_826 = c_6 * x_820 + s_6 * x_825;
-        let x_827 = c_6 * x_825 - s_6 * x_820;
-        let x_828 = p.m7 * x_826 + (x_55 * x_819 - x_56 * x_823);
-        let x_829 = p.m7 * x_827 - (x_54 * x_819 + x_56 * x_822);
-        let x_830 = x_55 * x_822 + x_54 * x_823 - p.m7 * x_824;
-        let x_831 = x_59 * x_822 - x_60 * x_823 - x_61 * x_819
-            - (x_55 * x_824 + x_56 * x_827);
-        let x_832 = x_60 * x_822 - x_63 * x_823 - x_64 * x_819
-            + (x_56 * x_826 + x_54 * x_824);
-        let x_833 = s_6 * x_828 + c_6 * x_829;
-        let x_834 = p.m6 * x_820 + (x_44 * x_819 - x_43 * x_814)
-            + (c_6 * x_828 - s_6 * x_829);
-        let x_835 = p.m6 * x_821 - (x_44 * x_818 - x_42 * x_814) - x_830;
-        let x_836 = x_49 * x_814 + (x_47 * x_818 + x_48 * x_819)
-            + (x_43 * x_817 - x_44 * x_821) + (c_6 * x_831 - s_6 * x_832);
-        let x_837 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_833
-            + (x_52 * x_814 + (x_48 * x_818 + x_51 * x_819)
-                + (x_44 * x_820 - x_42 * x_817)
-                - (x_61 * x_822 - x_64 * x_823 - x_65 * x_819
-                    + (x_54 * x_827 - x_55 * x_826)));
-        let x_838 = p.m5 * x_816 - (x_32 * x_814 + x_31 * x_811)
-            + (c_5 * x_834 - s_5 * x_835);
-        let x_839 = x_30 * x_811 - x_32 * x_813 - p.m5 * x_817
-            - (p.m6 * x_817 + (x_43 * x_818 - x_42 * x_819) + x_833);
-        let x_840 = p.m5 * x_812 + (x_31 * x_813 + x_30 * x_814)
-            + (s_5 * x_834 + c_5 * x_835);
-        let x_841 = x_37 * x_811 + (x_35 * x_813 - x_36 * x_814)
-            + (x_31 * x_812 + x_32 * x_817) + (c_5 * x_836 - s_5 * x_837);
-        let x_842 = x_40 * x_811 + (x_36 * x_813 - x_39 * x_814)
-            + (x_32 * x_816 - x_30 * x_812)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_830
-                + (x_53 * x_814 + (x_49 * x_818 + x_52 * x_819)
-                    + (x_42 * x_821 - x_43 * x_820) + (s_6 * x_831 + c_6 * x_832)));
-        let x_843 = c_4 * x_838 - s_4 * x_839;
-        let x_844 = s_4 * x_838 + c_4 * x_839;
-        let x_845 = x_88 + x_20 * x_811 + x_843;
-        let x_846 = p.m4 * x_812 - x_89 + x_840;
-        let x_847 = x_19 * x_81 - x_18 * x_811 - x_844;
-        let x_848 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_844
-            + (x_23 * x_81 + x_24 * x_811 - x_20 * x_812 + (c_4 * x_841 - s_4 * x_842));
-        let x_849 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_844
-            + (x_93 + (x_92 + x_27 * x_811)
-                + (x_41 * x_811 + (x_37 * x_813 - x_40 * x_814)
-                    - (x_30 * x_817 + x_31 * x_816) + (s_5 * x_836 + c_5 * x_837)));
-        let x_850 = c_1
-            * (x_187 + s_3 * x_848 + (x_188 + c_3 * x_849)
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_847)
+                        * (s_2 * x_265));
+        let x_268 = c_4 * c_4 - x_80;
+        let x_269 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_86
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_77 * x_268);
+        let x_270 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_91;
+        let x_271 = x_269 + x_270;
+        let x_272 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_90;
+        let x_273 = x_272
+            - (x_83 * x_268
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_84);
+        let x_274 = x_96 - x_87;
+        let x_275 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_91
+            - x_269;
+        let x_276 = x_109 * x_275
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_98 * x_110);
+        let x_277 = x_269 + x_276;
+        let x_278 = c_3 * x_273 - s_3 * x_274;
+        let x_279 = s_3 * x_273 + c_3 * x_274;
+        let x_280 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_159;
+        let x_281 = x_271 + x_280;
+        let x_282 = x_270 + x_276 + x_280;
+        let x_283 = x_272 - x_278;
+        let x_284 = x_163 + (x_110 * x_275 + x_98 * x_111);
+        let x_285 = x_277 + x_281;
+        let x_286 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_130 * x_283)
+            - x_129 * x_285;
+        let x_287 = c_2 * x_284 + s_2 * x_279;
+        let x_288 = s_2 * x_284 - c_2 * x_279;
+        let x_289 = x_165 + s_2 * x_90;
+        let x_290 = c_2 * x_90 - x_166;
+        let x_291 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.632f64) * x_160;
+        let x_292 = x_281 + x_286 + x_291;
+        let x_293 = x_282
+            + (x_142 * (x_291 - (x_277 + x_286) - x_282)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_143
+                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                            * x_289 - x_287)));
+        let x_294 = s_1 * (x_131 * x_283 - x_130 * x_285)
+            + c_1
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_290
+                    - x_288);
+        let x_295 = x_288
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_290;
+        let x_296 = c_1 * x_282
             - s_1
-                * (c_2 * (c_3 * x_848 - x_189 - (x_190 + s_3 * x_849))
-                    - s_2
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                            * (x_183 + s_3 * x_845 + (x_184 + c_3 * x_846))
-                            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_840
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                    * x_843
-                                + (x_25 * x_81 + x_28 * x_811 + (x_18 * x_812 - x_19 * x_87)
-                                    - (s_4 * x_841 + c_4 * x_842))))
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * (c_3 * x_845 - x_185 - (x_186 + s_3 * x_846))
-                            - c_2 * x_847));
-        let x_851 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_204
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_205;
-        let x_852 = c_4 * x_203;
-        let x_853 = s_4 * x_203;
-        let x_854 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_203
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_202;
-        let x_855 = c_4 * x_208 - s_4 * x_854;
-        let x_856 = s_4 * x_208 + c_4 * x_854;
-        let x_857 = c_5 * x_852 + s_5 * x_202;
-        let x_858 = c_5 * x_202 - s_5 * x_852;
-        let x_859 = c_5 * x_855 + s_5 * x_851;
-        let x_860 = c_5 * x_851 - s_5 * x_855;
-        let x_861 = c_6 * x_857 + s_6 * x_853;
-        let x_862 = c_6 * x_853 - s_6 * x_857;
-        let x_863 = x_860
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_853;
-        let x_864 = x_856
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_858;
-        let x_865 = c_6 * x_859 + s_6 * x_864;
-        let x_866 = c_6 * x_864 - s_6 * x_859;
-        let x_867 = p.m7 * x_865 - (x_56 * x_862 + x_55 * x_858);
-        let x_868 = p.m7 * x_866 + (x_54 * x_858 + x_56 * x_861);
-        let x_869 = x_54 * x_862 - x_55 * x_861 - p.m7 * x_863;
-        let x_870 = x_61 * x_858 - (x_59 * x_861 + x_60 * x_862)
-            - (x_55 * x_863 + x_56 * x_866);
-        let x_871 = x_64 * x_858 - (x_60 * x_861 + x_63 * x_862)
-            + (x_56 * x_865 + x_54 * x_863);
-        let x_872 = s_6 * x_867 + c_6 * x_868;
-        let x_873 = p.m6 * x_859 + (x_43 * x_853 - x_44 * x_858)
-            + (c_6 * x_867 - s_6 * x_868);
-        let x_874 = p.m6 * x_860 - (x_42 * x_853 - x_44 * x_857) - x_869;
-        let x_875 = x_43 * x_856 - x_44 * x_860
-            - (x_49 * x_853 + (x_47 * x_857 + x_48 * x_858))
-            + (c_6 * x_870 - s_6 * x_871);
-        let x_876 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_872
-            + (x_44 * x_859 - x_42 * x_856
-                - (x_52 * x_853 + (x_48 * x_857 + x_51 * x_858))
-                - (x_65 * x_858 - (x_61 * x_861 + x_64 * x_862)
-                    + (x_54 * x_866 - x_55 * x_865)));
-        let x_877 = p.m5 * x_855 + (x_32 * x_853 + x_31 * x_202)
-            + (c_5 * x_873 - s_5 * x_874);
-        let x_878 = p.m5 * x_856 + (x_30 * x_202 - x_32 * x_852)
-            + (p.m6 * x_856 + (x_42 * x_858 - x_43 * x_857) + x_872);
-        let x_879 = p.m5 * x_851 - (x_31 * x_852 + x_30 * x_853)
-            + (s_5 * x_873 + c_5 * x_874);
-        let x_880 = x_36 * x_853 - x_35 * x_852 - x_37 * x_202
-            + (x_31 * x_851 + x_32 * x_856) + (c_5 * x_875 - s_5 * x_876);
-        let x_881 = x_39 * x_853 - x_36 * x_852 - x_40 * x_202
-            + (x_32 * x_855 - x_30 * x_851)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_869
-                + (x_42 * x_860 - x_43 * x_859
-                    - (x_53 * x_853 + (x_49 * x_857 + x_52 * x_858))
-                    + (s_6 * x_870 + c_6 * x_871)));
-        let x_882 = c_4 * x_877 + s_4 * x_878;
-        let x_883 = c_4 * x_878 - s_4 * x_877;
-        let x_884 = x_209 - x_213 + x_882;
-        let x_885 = x_210 + p.m4 * x_851 + x_879;
-        let x_886 = x_18 * x_202 - x_19 * x_203 + x_883;
-        let x_887 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_883
-            + (c_4 * x_880 - s_4 * x_881 - (x_215 + x_23 * x_203 + x_20 * x_851));
-        let x_888 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_883
-            + (x_217 - (x_214 + x_27 * x_202)
-                + (x_40 * x_853 - x_37 * x_852 - x_41 * x_202
-                    - (x_30 * x_856 + x_31 * x_855) + (s_5 * x_875 + c_5 * x_876)));
-        let x_889 = c_3 * x_884 - x_310 - (x_311 + s_3 * x_885);
-        let x_890 = c_3 * x_887 - x_314 - (x_315 + s_3 * x_888);
-        let x_891 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_308 + s_3 * x_884 + (x_309 + c_3 * x_885))
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_879
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_882
-                + (x_18 * x_851 - x_19 * x_208 - (x_25 * x_203 + x_28 * x_202)
-                    - (s_4 * x_880 + c_4 * x_881)));
-        let x_892 = s_2 * x_890 + c_2 * x_891
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_889 + s_2 * x_886);
-        let x_893 = s_1
-            * (c_2 * x_890 - s_2 * x_891
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (s_2 * x_889 - c_2 * x_886))
-            - c_1
-                * (x_312 + s_3 * x_887 + (x_313 + c_3 * x_888)
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_886);
-        let x_894 = c_3 * c_4;
-        let x_895 = c_3 * s_4;
-        let x_896 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * c_3
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_3;
-        let x_897 = s_4 * x_896;
-        let x_898 = c_4 * x_896;
-        let x_899 = c_5 * x_894 - s_3 * s_5;
-        let x_900 = s_5 * x_894 + s_3 * c_5;
-        let x_901 = c_5 * x_897;
-        let x_902 = s_5 * x_897;
-        let x_903 = c_6 * x_899 + s_6 * x_895;
-        let x_904 = c_6 * x_895 - s_6 * x_899;
-        let x_905 = x_902
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_895;
-        let x_906 = x_898
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_900;
-        let x_907 = s_6 * x_906 - c_6 * x_901;
-        let x_908 = s_6 * x_901 + c_6 * x_906;
-        let x_909 = p.m7 * x_907 + (x_56 * x_904 - x_55 * x_900);
-        let x_910 = p.m7 * x_908 - (x_56 * x_903 - x_54 * x_900);
-        let x_911 = x_55 * x_903 - x_54 * x_904 - p.m7 * x_905;
-        let x_912 = x_61 * x_900 + (x_59 * x_903 + x_60 * x_904)
-            - (x_55 * x_905 + x_56 * x_908);
-        let x_913 = x_64 * x_900 + (x_60 * x_903 + x_63 * x_904)
-            + (x_56 * x_907 + x_54 * x_905);
-        let x_914 = s_6 * x_909 + c_6 * x_910;
-        let x_915 = c_6 * x_909 - s_6 * x_910
-            - (p.m6 * x_901 + (x_44 * x_900 + x_43 * x_895));
-        let x_916 = p.m6 * x_902 + (x_42 * x_895 - x_44 * x_899) - x_911;
-        let x_917 = x_49 * x_895 + (x_47 * x_899 - x_48 * x_900)
-            + (x_43 * x_898 - x_44 * x_902) + (c_6 * x_912 - s_6 * x_913);
-        let x_918 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_914
-            + (x_52 * x_895 + (x_48 * x_899 - x_51 * x_900)
-                - (x_44 * x_901 + x_42 * x_898)
-                - (x_65 * x_900 + (x_61 * x_903 + x_64 * x_904)
-                    + (x_54 * x_908 - x_55 * x_907)));
-        let x_919 = c_5 * x_915 - s_5 * x_916
-            - (p.m5 * x_897 + (x_32 * x_895 - x_31 * s_3));
-        let x_920 = p.m5 * x_898 + (x_30 * s_3 + x_32 * x_894)
-            + (p.m6 * x_898 + (x_43 * x_899 + x_42 * x_900) + x_914);
-        let x_921 = x_31 * x_894 + x_30 * x_895 + (s_5 * x_915 + c_5 * x_916);
-        let x_922 = x_35 * x_894 - x_36 * x_895 - x_37 * s_3 + x_32 * x_898
-            + (c_5 * x_917 - s_5 * x_918);
-        let x_923 = x_36 * x_894 - x_39 * x_895 - x_40 * s_3 - x_32 * x_897
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_911
-                + (x_53 * x_895 + (x_49 * x_899 - x_52 * x_900)
-                    + (x_42 * x_902 + x_43 * x_901) + (s_6 * x_912 + c_6 * x_913)));
-        let x_924 = c_4 * x_919 + s_4 * x_920;
-        let x_925 = s_4 * x_919 - c_4 * x_920;
-        let x_926 = x_325 + x_924;
-        let x_927 = x_921 - x_324;
-        let x_928 = x_19 * c_3 + x_18 * s_3 - x_925;
-        let x_929 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_925
-            + (x_23 * c_3 - x_327 + (c_4 * x_922 - s_4 * x_923));
-        let x_930 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_925
-            + (x_326 - x_27 * s_3
-                + (x_37 * x_894 - x_40 * x_895 - x_41 * s_3
-                    + (x_31 * x_897 - x_30 * x_898) + (s_5 * x_917 + c_5 * x_918)));
-        let x_931 = c_3 * x_926 - x_417 - (x_418 + s_3 * x_927);
-        let x_932 = c_3 * x_929 - x_421 - (x_422 + s_3 * x_930);
-        let x_933 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (x_415 + s_3 * x_926 + (x_416 + c_3 * x_927))
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_921
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_924
-                + (x_25 * c_3 - x_28 * s_3 - (s_4 * x_922 + c_4 * x_923)));
-        let x_934 = x_419 + s_3 * x_929 + (x_420 + c_3 * x_930)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_928;
-        let x_935 = s_2 * x_932 + c_2 * x_933
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_931 + s_2 * x_928);
-        let x_936 = c_1 * x_934
-            - s_1
-                * (c_2 * x_932 - s_2 * x_933
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_931 - c_2 * x_928));
-        let x_937 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_589
-            - s_2 * x_587
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_585);
-        let x_938 = c_1 * x_586
-            - s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_590
-                    - c_2 * x_587
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_585));
-        let x_939 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_631
-            - s_2 * x_629
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_627);
-        let x_940 = c_1 * x_628
-            - s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_632
-                    - c_2 * x_629
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_627));
-        let x_941 = x_656 - x_655;
-        let x_942 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_660
-            - s_2 * x_658
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_941);
-        let x_943 = c_1 * x_657
-            - s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_661
-                    - c_2 * x_658
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_941));
-        let x_944 = c_5 * x_95;
-        let x_945 = s_5 * x_95;
-        let x_946 = c_5 * x_100;
-        let x_947 = s_5 * x_100;
-        let x_948 = c_6 * x_944 + s_6 * x_94;
-        let x_949 = s_6 * x_944 - c_6 * x_94;
-        let x_950 = x_947
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_94;
-        let x_951 = x_99
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_945;
-        let x_952 = s_6 * x_951 - c_6 * x_946;
-        let x_953 = s_6 * x_946 + c_6 * x_951;
-        let x_954 = p.m7 * x_952 - (x_56 * x_949 + x_55 * x_945);
-        let x_955 = p.m7 * x_953 - (x_56 * x_948 - x_54 * x_945);
-        let x_956 = x_55 * x_948 + x_54 * x_949 - p.m7 * x_950;
-        let x_957 = x_61 * x_945 + (x_59 * x_948 - x_60 * x_949)
-            - (x_55 * x_950 + x_56 * x_953);
-        let x_958 = x_64 * x_945 + (x_60 * x_948 - x_63 * x_949)
-            + (x_56 * x_952 + x_54 * x_950);
-        let x_959 = s_6 * x_954 + c_6 * x_955;
-        let x_960 = c_6 * x_954 - s_6 * x_955
-            - (p.m6 * x_946 + (x_44 * x_945 + x_43 * x_94));
-        let x_961 = p.m6 * x_947 - (x_44 * x_944 - x_42 * x_94) - x_956;
-        let x_962 = x_49 * x_94 + (x_47 * x_944 - x_48 * x_945)
-            + (x_43 * x_99 - x_44 * x_947) + (c_6 * x_957 - s_6 * x_958);
-        let x_963 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_959
-            + (x_52 * x_94 + (x_48 * x_944 - x_51 * x_945) - (x_44 * x_946 + x_42 * x_99)
-                - (x_65 * x_945 + (x_61 * x_948 - x_64 * x_949)
-                    + (x_54 * x_953 - x_55 * x_952)));
-        let x_964 = c_5 * x_960 - s_5 * x_961 - (x_102 + x_104);
-        let x_965 = x_101 + x_103
-            + (p.m6 * x_99 + (x_43 * x_944 + x_42 * x_945) + x_959);
-        let x_966 = x_31 * x_95 + x_30 * x_94 + (s_5 * x_960 + c_5 * x_961);
-        let x_967 = x_108 + (x_35 * x_95 - x_106) + (c_5 * x_962 - s_5 * x_963);
-        let x_968 = x_105 - x_39 * x_94 - x_107
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_956
-                + (x_53 * x_94 + (x_49 * x_944 - x_52 * x_945)
-                    + (x_42 * x_947 + x_43 * x_946) + (s_6 * x_957 + c_6 * x_958)));
-        let x_969 = c_4 * x_964 - x_171 - (x_172 - s_4 * x_965);
-        let x_970 = x_168 + s_4 * x_964 - (x_169 + c_4 * x_965);
-        let x_971 = c_4 * x_967 - x_176 - (x_177 + s_4 * x_968)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_970;
-        let x_972 = x_37 * x_95 - x_40 * x_94 - (x_30 * x_99 - x_31 * x_100)
-            + (s_5 * x_962 + c_5 * x_963)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_970;
-        let x_973 = c_1
-            * (s_3 * x_971 + c_3 * x_972
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_970)
-            - s_1
-                * (c_2 * (c_3 * x_971 - s_3 * x_972)
-                    - s_2
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                            * (s_3 * x_969 + c_3 * x_966)
-                            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_966
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                    * x_969 - (x_174 + s_4 * x_967 + (x_175 + c_4 * x_968))))
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * (c_3 * x_969 - s_3 * x_966) + c_2 * x_970));
-        let x_974 = c_5 * x_220;
-        let x_975 = s_5 * x_220;
-        let x_976 = c_5 * x_225;
-        let x_977 = s_5 * x_225;
-        let x_978 = c_6 * x_974 + s_6 * x_219;
-        let x_979 = s_6 * x_974 - c_6 * x_219;
-        let x_980 = x_977
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_219;
-        let x_981 = x_224
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_975;
-        let x_982 = s_6 * x_981 - c_6 * x_976;
-        let x_983 = s_6 * x_976 + c_6 * x_981;
-        let x_984 = p.m7 * x_982 - (x_56 * x_979 + x_55 * x_975);
-        let x_985 = p.m7 * x_983 + (x_54 * x_975 - x_56 * x_978);
-        let x_986 = x_55 * x_978 + x_54 * x_979 - p.m7 * x_980;
-        let x_987 = x_61 * x_975 + (x_59 * x_978 - x_60 * x_979)
-            - (x_55 * x_980 + x_56 * x_983);
-        let x_988 = x_64 * x_975 + (x_60 * x_978 - x_63 * x_979)
-            + (x_56 * x_982 + x_54 * x_980);
-        let x_989 = s_6 * x_984 + c_6 * x_985;
-        let x_990 = c_6 * x_984 - s_6 * x_985
-            - (p.m6 * x_976 + (x_44 * x_975 + x_43 * x_219));
-        let x_991 = p.m6 * x_977 - (x_44 * x_974 - x_42 * x_219) - x_986;
-        let x_992 = x_49 * x_219 + (x_47 * x_974 - x_48 * x_975)
-            + (x_43 * x_224 - x_44 * x_977) + (c_6 * x_987 - s_6 * x_988);
-        let x_993 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_989
-            + (x_52 * x_219 + (x_48 * x_974 - x_51 * x_975)
-                - (x_44 * x_976 + x_42 * x_224)
-                - (x_65 * x_975 + (x_61 * x_978 - x_64 * x_979)
-                    + (x_54 * x_983 - x_55 * x_982)));
-        let x_994 = c_5 * x_990 - s_5 * x_991 - (x_227 + x_229);
-        let x_995 = x_226 + x_228
-            + (p.m6 * x_224 + (x_43 * x_974 + x_42 * x_975) + x_989);
-        let x_996 = x_31 * x_220 + x_30 * x_219 + (s_5 * x_990 + c_5 * x_991);
-        let x_997 = x_233 + (x_35 * x_220 - x_231) + (c_5 * x_992 - s_5 * x_993);
-        let x_998 = x_230 - x_39 * x_219 - x_232
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_986
-                + (x_53 * x_219 + (x_49 * x_974 - x_52 * x_975)
-                    + (x_42 * x_977 + x_43 * x_976) + (s_6 * x_987 + c_6 * x_988)));
-        let x_999 = x_296 + c_4 * x_994 + (x_297 + s_4 * x_995);
-        let x_1000 = c_4 * x_995 - x_294 - (x_293 + s_4 * x_994);
-        let x_1001 = c_4 * x_997 - x_301 - (x_302 + s_4 * x_998)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1000;
-        let x_1002 = x_37 * x_220 - x_40 * x_219 - (x_30 * x_224 - x_31 * x_225)
-            + (s_5 * x_992 + c_5 * x_993)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1000;
-        let x_1003 = c_3 * x_999 - s_3 * x_996;
-        let x_1004 = c_3 * x_1001 - s_3 * x_1002;
-        let x_1005 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_999 + c_3 * x_996)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_996
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_999
-                - (x_299 + s_4 * x_997 + (x_300 + c_4 * x_998)));
-        let x_1006 = s_2 * x_1004 + c_2 * x_1005
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1003 + s_2 * x_1000);
-        let x_1007 = s_1
-            * (c_2 * x_1004 - s_2 * x_1005
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (s_2 * x_1003 - c_2 * x_1000))
-            - c_1
-                * (s_3 * x_1001 + c_3 * x_1002
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                        * x_1000);
-        let x_1008 = c_5 * x_329;
-        let x_1009 = s_5 * x_329;
-        let x_1010 = c_5 * x_332;
-        let x_1011 = s_5 * x_332;
-        let x_1012 = s_6 * x_328 - c_6 * x_1008;
-        let x_1013 = s_6 * x_1008 + c_6 * x_328;
-        let x_1014 = x_1011
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_328;
-        let x_1015 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1009
-            - x_331;
-        let x_1016 = s_6 * x_1015 - c_6 * x_1010;
-        let x_1017 = s_6 * x_1010 + c_6 * x_1015;
-        let x_1018 = p.m7 * x_1016 + (x_56 * x_1013 + x_55 * x_1009);
-        let x_1019 = p.m7 * x_1017 - (x_54 * x_1009 + x_56 * x_1012);
-        let x_1020 = x_55 * x_1012 - x_54 * x_1013 - p.m7 * x_1014;
-        let x_1021 = x_59 * x_1012 + x_60 * x_1013 - x_61 * x_1009
-            - (x_55 * x_1014 + x_56 * x_1017);
-        let x_1022 = x_60 * x_1012 + x_63 * x_1013 - x_64 * x_1009
-            + (x_56 * x_1016 + x_54 * x_1014);
-        let x_1023 = s_6 * x_1018 + c_6 * x_1019;
-        let x_1024 = x_44 * x_1009 - x_43 * x_328 - p.m6 * x_1010
-            + (c_6 * x_1018 - s_6 * x_1019);
-        let x_1025 = p.m6 * x_1011 + (x_42 * x_328 + x_44 * x_1008) - x_1020;
-        let x_1026 = x_49 * x_328 + (x_48 * x_1009 - x_47 * x_1008)
-            - (x_43 * x_331 + x_44 * x_1011) + (c_6 * x_1021 - s_6 * x_1022);
-        let x_1027 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1023
-            + (x_52 * x_328 + (x_51 * x_1009 - x_48 * x_1008)
-                - (x_44 * x_1010 - x_42 * x_331)
-                - (x_61 * x_1012 + x_64 * x_1013 - x_65 * x_1009
-                    + (x_54 * x_1017 - x_55 * x_1016)));
-        let x_1028 = c_5 * x_1024 - s_5 * x_1025 - (x_334 + x_336);
-        let x_1029 = x_333 + x_335
-            - (x_1023 - (p.m6 * x_331 + (x_43 * x_1008 + x_42 * x_1009)));
-        let x_1030 = x_30 * x_328 - x_31 * x_329 + (s_5 * x_1024 + c_5 * x_1025);
-        let x_1031 = c_5 * x_1026 - s_5 * x_1027 - (x_340 + (x_338 + x_35 * x_329));
-        let x_1032 = x_339 + (x_337 + x_39 * x_328)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1020
-                + (x_53 * x_328 + (x_52 * x_1009 - x_49 * x_1008)
-                    + (x_42 * x_1011 + x_43 * x_1010) + (s_6 * x_1021 + c_6 * x_1022)));
-        let x_1033 = c_4 * x_1028 - x_403 - (x_404 + s_4 * x_1029);
-        let x_1034 = x_400 + s_4 * x_1028 + (x_401 + c_4 * x_1029);
-        let x_1035 = c_4 * x_1031 - x_408 - (x_409 - s_4 * x_1032)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1034;
-        let x_1036 = x_30 * x_331 + x_31 * x_332 - (x_37 * x_329 + x_40 * x_328)
-            + (s_5 * x_1026 + c_5 * x_1027)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1034;
-        let x_1037 = c_3 * x_1033 - s_3 * x_1030;
-        let x_1038 = c_3 * x_1035 - s_3 * x_1036;
-        let x_1039 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1033 + c_3 * x_1030)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1030
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1033
-                - (x_406 + s_4 * x_1031 - (x_407 + c_4 * x_1032)));
-        let x_1040 = s_3 * x_1035 + c_3 * x_1036
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1034;
-        let x_1041 = s_2 * x_1038 + c_2 * x_1039
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1037 - s_2 * x_1034);
-        let x_1042 = c_1 * x_1040
-            - s_1
-                * (c_2 * x_1038 - s_2 * x_1039
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1037 + c_2 * x_1034));
-        let x_1043 = c_6 * x_442 + s_4 * s_6;
-        let x_1044 = s_6 * x_442 - s_4 * c_6;
-        let x_1045 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_441
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * s_4;
-        let x_1046 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * c_4
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_444;
-        let x_1047 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_458
-            + s_6 * x_1046;
-        let x_1048 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_461
-            + c_6 * x_1046;
-        let x_1049 = p.m7 * x_1047 + (x_56 * x_1044 + x_55 * x_444);
-        let x_1050 = p.m7 * x_1048 - (x_54 * x_444 - x_56 * x_1043);
-        let x_1051 = p.m7 * x_1045 + (x_55 * x_1043 + x_54 * x_1044);
-        let x_1052 = x_60 * x_1044 - x_59 * x_1043 - x_61 * x_444
-            - (x_55 * x_1045 + x_56 * x_1048);
-        let x_1053 = x_63 * x_1044 - x_60 * x_1043 - x_64 * x_444
-            + (x_56 * x_1047 + x_54 * x_1045);
-        let x_1054 = s_6 * x_1049 + c_6 * x_1050;
-        let x_1055 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (p.m6 * x_440) + (x_455 + x_44 * x_444) + (c_6 * x_1049 - s_6 * x_1050);
-        let x_1056 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-            * (p.m6 * x_441) + (x_44 * x_442 - x_457) + x_1051;
-        let x_1057 = x_48 * x_444 - x_47 * x_442 - x_49 * s_4
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_448
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_447)
-            + (c_6 * x_1052 - s_6 * x_1053);
-        let x_1058 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1054
-            + (x_51 * x_444 - x_48 * x_442 - x_52 * s_4
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_450
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_449)
-                - (x_64 * x_1044 - x_61 * x_1043 - x_65 * x_444
-                    + (x_54 * x_1048 - x_55 * x_1047)));
-        let x_1059 = x_434 + (c_5 * x_1055 - s_5 * x_1056);
-        let x_1060 = x_430
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_429
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * (p.m6 * c_4)
-                - (x_43 * x_442 + x_42 * x_444) + x_1054);
-        let x_1061 = s_5 * x_1055 + c_5 * x_1056 - (x_438 + x_439);
-        let x_1062 = x_437 - (x_35 * c_4 - x_436) + (c_5 * x_1057 - s_5 * x_1058);
-        let x_1063 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_431
-            - (x_435 - x_39 * s_4)
-            - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1051
-                + (x_52 * x_444 - x_49 * x_442 - x_53 * s_4
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_452
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                            * x_451) + (s_6 * x_1052 + c_6 * x_1053)));
-        let x_1064 = c_4 * x_1059 - x_507 - (x_508 + s_4 * x_1060);
-        let x_1065 = x_504 + s_4 * x_1059 + (x_505 + c_4 * x_1060);
-        let x_1066 = c_4 * x_1062 - x_512 - (x_513 + s_4 * x_1063)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1065;
-        let x_1067 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_433
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_432
-            - (x_37 * c_4 - x_40 * s_4) + (s_5 * x_1057 + c_5 * x_1058)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1065;
-        let x_1068 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1061
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1064
-            - (x_510 + s_4 * x_1062 + (x_511 + c_4 * x_1063));
-        let x_1069 = c_3 * x_1064 - s_3 * x_1061;
-        let x_1070 = c_3 * x_1066 - s_3 * x_1067;
-        let x_1071 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1064 + c_3 * x_1061) - x_1068;
-        let x_1072 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1065
-            + (s_3 * x_1066 + c_3 * x_1067);
-        let x_1073 = s_2 * x_1070 + c_2 * x_1071
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1069 - s_2 * x_1065);
-        let x_1074 = c_1 * x_1072
-            - s_1
-                * (c_2 * x_1070 - s_2 * x_1071
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1069 + c_2 * x_1065));
-        let x_1075 = x_578 + x_579;
-        let x_1076 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_576
-            - x_577;
-        let x_1077 = c_3 * x_576;
-        let x_1078 = c_3 * x_1075
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_584;
-        let x_1079 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_576) - x_1076;
-        let x_1080 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_575
-            + (s_3 * x_1075
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_582);
-        let x_1081 = x_620 + x_621;
-        let x_1082 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_618
-            - x_619;
-        let x_1083 = c_3 * x_618;
-        let x_1084 = c_3 * x_1081
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_626;
-        let x_1085 = -x_1082;
-        let x_1086 = x_1085
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * (s_3 * x_618);
-        let x_1087 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_617
-            + (s_3 * x_1081
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_624);
-        let x_1088 = s_2 * x_1084 + c_2 * x_1086
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1083 - s_2 * x_617);
-        let x_1089 = c_1 * x_1087
-            - s_1
-                * (c_2 * x_1084 - s_2 * x_1086
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1083 + c_2 * x_617));
-        let x_1090 = x_646 - x_647;
-        let x_1091 = x_651
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1090;
-        let x_1092 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_649
-            - x_650;
-        let x_1093 = c_3 * x_649;
-        let x_1094 = c_3 * x_1091
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * (s_3 * x_1090);
-        let x_1095 = -x_1092;
-        let x_1096 = x_1095
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * (s_3 * x_649);
-        let x_1097 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1090
-            + (s_3 * x_1091
+                * (x_287
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_289);
+        let x_297 = x_256 - x_271;
+        let x_298 = x_258 + (s_2 * x_278 + c_2 * x_297);
+        let x_299 = c_1 * x_279 - s_1 * (x_257 + (c_2 * x_278 - s_2 * x_297));
+        let x_300 = c_3 * x_90;
+        let x_301 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_160
+            + c_3 * x_98;
+        let x_302 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_90) - x_274;
+        let x_303 = x_97 + (x_256 + s_3 * x_98);
+        let x_304 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_169;
+        let x_305 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_170;
+        let x_306 = x_174 + x_177;
+        let x_307 = x_305 - x_172;
+        let x_308 = c_3 * x_170;
+        let x_309 = c_3 * x_306
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_182;
+        let x_310 = -x_307;
+        let x_311 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_170);
+        let x_312 = x_310 + x_311;
+        let x_313 = x_304
+            + (s_3 * x_306
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_180);
+        let x_314 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_169 - s_2 * x_308);
+        let x_315 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_308 + s_2 * x_169);
+        let x_316 = s_2 * x_309 + c_2 * x_312 + x_315;
+        let x_317 = c_1 * x_313 - s_1 * (c_2 * x_309 - s_2 * x_312 + x_314);
+        let x_318 = x_204 - x_205;
+        let x_319 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_318;
+        let x_320 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_318;
+        let x_321 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_207;
+        let x_322 = x_209 + x_319;
+        let x_323 = x_321 - x_208;
+        let x_324 = c_3 * x_207;
+        let x_325 = c_3 * x_322
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * (s_3 * x_318);
+        let x_326 = -x_323;
+        let x_327 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_207);
+        let x_328 = x_326 + x_327;
+        let x_329 = x_320
+            + (s_3 * x_322
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                    * (c_3 * x_1090));
-        let x_1098 = s_2 * x_1094 + c_2 * x_1096
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1093 + s_2 * x_1090);
-        let x_1099 = c_1 * x_1097
+                    * (c_3 * x_318));
+        let x_330 = s_2 * x_324;
+        let x_331 = c_2 * x_318;
+        let x_332 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_324 + s_2 * x_318);
+        let x_333 = s_2 * x_325 + c_2 * x_328 + x_332;
+        let x_334 = c_1 * x_329
             - s_1
-                * (c_2 * x_1094 - s_2 * x_1096
+                * (c_2 * x_325 - s_2 * x_328
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1093 - c_2 * x_1090));
-        let x_1100 = c_6 * x_110;
-        let x_1101 = s_6 * x_110;
-        let x_1102 = c_6 * x_112
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_123;
-        let x_1103 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_121
-            - s_6 * x_112;
-        let x_1104 = p.m7 * x_1102 - (x_56 * x_1101 + x_55 * x_109);
-        let x_1105 = p.m7 * x_1103 - (x_56 * x_1100 - x_54 * x_109);
-        let x_1106 = p.m7 * x_111 + (x_55 * x_1100 + x_54 * x_1101);
-        let x_1107 = x_61 * x_109 + (x_59 * x_1100 - x_60 * x_1101)
-            - (x_56 * x_1103 - x_55 * x_111);
-        let x_1108 = x_64 * x_109 + (x_60 * x_1100 - x_63 * x_1101)
-            + (x_56 * x_1102 - x_54 * x_111);
-        let x_1109 = s_6 * x_1104 + c_6 * x_1105;
-        let x_1110 = x_114 - x_116 + (c_6 * x_1104 - s_6 * x_1105);
-        let x_1111 = x_113 + x_115 + x_1106;
-        let x_1112 = x_43 * x_110 + x_42 * x_109 + x_1109;
-        let x_1113 = x_120 + (x_47 * x_110 - x_118) + (c_6 * x_1107 - s_6 * x_1108);
-        let x_1114 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1109
-            + (x_119 + (x_117 - x_51 * x_109)
-                - (x_65 * x_109 + (x_61 * x_1100 - x_64 * x_1101)
-                    + (x_54 * x_1103 - x_55 * x_1102)));
-        let x_1115 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1106
-            + (x_49 * x_110 - x_52 * x_109 - (x_42 * x_111 + x_43 * x_112)
-                + (s_6 * x_1107 + c_6 * x_1108));
-        let x_1116 = c_5 * x_1110 - x_157 - (x_158 - s_5 * x_1111);
-        let x_1117 = x_155 + s_5 * x_1110 - (x_156 + c_5 * x_1111);
-        let x_1118 = c_5 * x_1113 - x_161 - (x_162 + s_5 * x_1114);
-        let x_1119 = c_4 * x_1116 + s_4 * x_1112;
-        let x_1120 = s_4 * x_1116 - c_4 * x_1112;
-        let x_1121 = c_4 * x_1118 + s_4 * x_1115
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1120;
-        let x_1122 = x_159 + s_5 * x_1113 + (x_160 + c_5 * x_1114)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1120;
-        let x_1123 = c_1
-            * (s_3 * x_1121 + c_3 * x_1122
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1120)
+                        * (x_330 - x_331));
+        let x_335 = c_5 * c_5 - x_59;
+        let x_336 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_65
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_56 * x_335);
+        let x_337 = x_62 * x_335
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_63;
+        let x_338 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_67 * x_81)
+            - x_80 * x_336;
+        let x_339 = x_173 + c_4 * x_337;
+        let x_340 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_169;
+        let x_341 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.768f64) * x_68;
+        let x_342 = x_341 - (x_336 + x_338);
+        let x_343 = x_336 + x_340;
+        let x_344 = x_338 + (x_340 + x_341);
+        let x_345 = x_339
+            - (x_176 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_169);
+        let x_346 = x_175 - (x_67 * x_82 - x_81 * x_336);
+        let x_347 = x_305 - (s_4 * x_337 - x_171);
+        let x_348 = x_342 - x_343;
+        let x_349 = x_109 * x_348
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_110 * x_345);
+        let x_350 = x_342 - x_349;
+        let x_351 = c_3 * x_346 - s_3 * x_347;
+        let x_352 = s_3 * x_346 + c_3 * x_347;
+        let x_353 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_181;
+        let x_354 = x_344 + x_353;
+        let x_355 = x_343 + x_349 + x_353;
+        let x_356 = x_175 - x_351;
+        let x_357 = x_186 + (x_110 * x_348 + x_111 * x_345);
+        let x_358 = x_350 - x_354;
+        let x_359 = x_129 * x_358
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_130 * x_356);
+        let x_360 = c_2 * x_357 + s_2 * x_352;
+        let x_361 = s_2 * x_357 - c_2 * x_352;
+        let x_362 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.632f64) * x_183;
+        let x_363 = x_354 + x_359 + x_362;
+        let x_364 = x_355
+            + (x_142 * (x_350 - x_359 + x_362 - x_355)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_143
+                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                            * x_190 - x_360)));
+        let x_365 = s_1 * (x_130 * x_358 + x_131 * x_356)
+            + c_1
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_192
+                    - x_361);
+        let x_366 = x_193 + x_361;
+        let x_367 = c_1 * x_355
             - s_1
-                * (c_2 * (c_3 * x_1121 - s_3 * x_1122)
-                    - s_2
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                            * (s_3 * x_1119 + c_3 * x_1117)
-                            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_1117
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                    * x_1119 - (s_4 * x_1118 - c_4 * x_1115)))
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * (c_3 * x_1119 - s_3 * x_1117) + c_2 * x_1120));
-        let x_1124 = c_6 * x_235;
-        let x_1125 = s_6 * x_235;
-        let x_1126 = c_6 * x_237
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_248;
-        let x_1127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_246
-            - s_6 * x_237;
-        let x_1128 = p.m7 * x_1126 - (x_55 * x_234 - x_56 * x_1125);
-        let x_1129 = p.m7 * x_1127 + (x_54 * x_234 + x_56 * x_1124);
-        let x_1130 = p.m7 * x_236 - (x_55 * x_1124 + x_54 * x_1125);
-        let x_1131 = x_61 * x_234 + (x_60 * x_1125 - x_59 * x_1124)
-            - (x_56 * x_1127 - x_55 * x_236);
-        let x_1132 = x_64 * x_234 + (x_63 * x_1125 - x_60 * x_1124)
-            + (x_56 * x_1126 - x_54 * x_236);
-        let x_1133 = s_6 * x_1128 + c_6 * x_1129;
-        let x_1134 = x_239 - x_241 + (c_6 * x_1128 - s_6 * x_1129);
-        let x_1135 = x_240 - x_238 - x_1130;
-        let x_1136 = x_42 * x_234 - x_43 * x_235 + x_1133;
-        let x_1137 = x_245 - (x_243 + x_47 * x_235) + (c_6 * x_1131 - s_6 * x_1132);
-        let x_1138 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1133
-            + (x_244 - (x_242 + x_51 * x_234)
-                - (x_65 * x_234 + (x_64 * x_1125 - x_61 * x_1124)
-                    + (x_54 * x_1127 - x_55 * x_1126)));
-        let x_1139 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1130
-            + (s_6 * x_1131 + c_6 * x_1132
-                - (x_49 * x_235 + x_52 * x_234 + (x_42 * x_236 + x_43 * x_237)));
-        let x_1140 = c_5 * x_1134 - x_282 - (x_283 + s_5 * x_1135);
-        let x_1141 = x_280 + s_5 * x_1134 + (x_281 + c_5 * x_1135);
-        let x_1142 = c_5 * x_1137 - x_286 - (x_287 + s_5 * x_1138);
-        let x_1143 = c_4 * x_1140 + s_4 * x_1136;
-        let x_1144 = c_4 * x_1136 - s_4 * x_1140;
-        let x_1145 = c_4 * x_1142 + s_4 * x_1139
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1144;
-        let x_1146 = x_284 + s_5 * x_1137 + (x_285 + c_5 * x_1138)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1144;
-        let x_1147 = c_3 * x_1143 - s_3 * x_1141;
-        let x_1148 = c_3 * x_1145 - s_3 * x_1146;
-        let x_1149 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1143 + c_3 * x_1141)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1141
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1143
-                - (s_4 * x_1142 - c_4 * x_1139));
-        let x_1150 = s_2 * x_1148 + c_2 * x_1149
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1147 + s_2 * x_1144);
-        let x_1151 = s_1
-            * (c_2 * x_1148 - s_2 * x_1149
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (s_2 * x_1147 - c_2 * x_1144))
-            - c_1
-                * (s_3 * x_1145 + c_3 * x_1146
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                        * x_1144);
-        let x_1152 = c_6 * x_342;
-        let x_1153 = s_6 * x_342;
-        let x_1154 = c_6 * x_344
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_355;
-        let x_1155 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_353
-            - s_6 * x_344;
-        let x_1156 = p.m7 * x_1154 - (x_56 * x_1153 + x_55 * x_341);
-        let x_1157 = p.m7 * x_1155 - (x_56 * x_1152 - x_54 * x_341);
-        let x_1158 = x_55 * x_1152 + x_54 * x_1153 - p.m7 * x_343;
-        let x_1159 = x_61 * x_341 + (x_59 * x_1152 - x_60 * x_1153)
-            - (x_55 * x_343 + x_56 * x_1155);
-        let x_1160 = x_64 * x_341 + (x_60 * x_1152 - x_63 * x_1153)
-            + (x_56 * x_1154 + x_54 * x_343);
-        let x_1161 = s_6 * x_1156 + c_6 * x_1157;
-        let x_1162 = x_346 + x_348 + (c_6 * x_1156 - s_6 * x_1157);
-        let x_1163 = x_345 - x_347 - x_1158;
-        let x_1164 = x_43 * x_342 + x_42 * x_341 + x_1161;
-        let x_1165 = x_47 * x_342 - x_350 - x_352 + (c_6 * x_1159 - s_6 * x_1160);
-        let x_1166 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1161
-            + (x_351 + (x_349 - x_51 * x_341)
-                - (x_65 * x_341 + (x_61 * x_1152 - x_64 * x_1153)
-                    + (x_54 * x_1155 - x_55 * x_1154)));
-        let x_1167 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1158
-            + (x_49 * x_342 - x_52 * x_341 + (x_42 * x_343 - x_43 * x_344)
-                + (s_6 * x_1159 + c_6 * x_1160));
-        let x_1168 = c_5 * x_1162 - x_389 - (x_390 + s_5 * x_1163);
-        let x_1169 = x_387 + s_5 * x_1162 + (x_388 + c_5 * x_1163);
-        let x_1170 = c_5 * x_1165 - x_393 - (x_394 + s_5 * x_1166);
-        let x_1171 = c_4 * x_1168 + s_4 * x_1164;
-        let x_1172 = s_4 * x_1168 - c_4 * x_1164;
-        let x_1173 = c_4 * x_1170 + s_4 * x_1167
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1172;
-        let x_1174 = x_391 + s_5 * x_1165 + (x_392 + c_5 * x_1166)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1172;
-        let x_1175 = c_3 * x_1171 - s_3 * x_1169;
-        let x_1176 = c_3 * x_1173 - s_3 * x_1174;
-        let x_1177 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1171 + c_3 * x_1169)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1169
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1171
-                - (s_4 * x_1170 - c_4 * x_1167));
-        let x_1178 = s_3 * x_1173 + c_3 * x_1174
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1172;
-        let x_1179 = s_2 * x_1176 + c_2 * x_1177
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1175 - s_2 * x_1172);
-        let x_1180 = c_1 * x_1178
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_190
+                    + x_360);
+        let x_368 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_181
+            - x_344;
+        let x_369 = x_262 + (s_2 * x_351 + c_2 * x_368);
+        let x_370 = c_1 * x_352 - s_1 * (x_261 + (c_2 * x_351 - s_2 * x_368));
+        let x_371 = x_177 + x_339;
+        let x_372 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_169
+            + x_336;
+        let x_373 = c_3 * x_371 - s_3 * x_372;
+        let x_374 = -x_347;
+        let x_375 = x_311 + x_374;
+        let x_376 = x_304 + (s_3 * x_371 + c_3 * x_372);
+        let x_377 = x_315 + (s_2 * x_373 + c_2 * x_375);
+        let x_378 = c_1 * x_376 - s_1 * (x_314 + (c_2 * x_373 - s_2 * x_375));
+        let x_379 = c_4 * x_68;
+        let x_380 = s_4 * x_68;
+        let x_381 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_380
+            - c_4 * x_67;
+        let x_382 = x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_380;
+        let x_383 = s_4 * x_67
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_69
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_379);
+        let x_384 = c_3 * x_379 - s_3 * x_69;
+        let x_385 = c_3 * x_381 - s_3 * x_382;
+        let x_386 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_379 + c_3 * x_69) - x_383;
+        let x_387 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_380
+            + (s_3 * x_381 + c_3 * x_382);
+        let x_388 = c_4 * x_199;
+        let x_389 = s_4 * x_199;
+        let x_390 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_389;
+        let x_391 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_389;
+        let x_392 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_389;
+        let x_393 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_198
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_388;
+        let x_394 = x_390 - c_4 * x_203;
+        let x_395 = x_201 + x_392;
+        let x_396 = s_4 * x_203 + x_393;
+        let x_397 = c_3 * x_388 + s_3 * x_198;
+        let x_398 = c_3 * x_394 - s_3 * x_395;
+        let x_399 = -x_396;
+        let x_400 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_388 - c_3 * x_198);
+        let x_401 = x_399 + x_400;
+        let x_402 = x_391 + (s_3 * x_394 + c_3 * x_395);
+        let x_403 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (s_2 * x_397 + c_2 * x_389);
+        let x_404 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+            * (c_2 * x_397 - s_2 * x_389);
+        let x_405 = s_2 * x_398 + c_2 * x_401 + x_404;
+        let x_406 = c_1 * x_402 - s_1 * (c_2 * x_398 - s_2 * x_401 + x_403);
+        let x_407 = c_6 * c_6 - x_39;
+        let x_408 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_44
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_33 * x_407);
+        let x_409 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.176f64) * x_48;
+        let x_410 = x_408 + x_409;
+        let x_411 = x_196
+            + (x_41 * x_407
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_42);
+        let x_412 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.176f64) * x_48
+            - x_408;
+        let x_413 = x_59 * x_412
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_46 * x_60);
+        let x_414 = x_408 + x_413;
+        let x_415 = x_409 + x_413;
+        let x_416 = x_60 * x_412 + x_46 * x_61;
+        let x_417 = x_202 + c_5 * x_411;
+        let x_418 = s_5 * x_411 - x_200;
+        let x_419 = x_410 + x_414;
+        let x_420 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_81 * x_417)
+            - x_80 * x_419;
+        let x_421 = c_4 * x_416 + s_4 * x_418;
+        let x_422 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_206;
+        let x_423 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.768f64) * x_199;
+        let x_424 = x_423 - (x_414 + x_420);
+        let x_425 = x_415 + x_422;
+        let x_426 = x_410 + x_420 + (x_422 + x_423);
+        let x_427 = x_421
+            - (x_211 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_206);
+        let x_428 = x_210 + (x_81 * x_419 + x_82 * x_417);
+        let x_429 = x_321 - (s_4 * x_416 - c_4 * x_418);
+        let x_430 = x_424 - x_425;
+        let x_431 = x_109 * x_430
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_110 * x_427);
+        let x_432 = x_424 - x_431;
+        let x_433 = c_3 * x_428 - s_3 * x_429;
+        let x_434 = s_3 * x_428 + c_3 * x_429;
+        let x_435 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.165f64) * x_214;
+        let x_436 = x_426 + x_435;
+        let x_437 = x_425 + x_431 + x_435;
+        let x_438 = x_210 - x_433;
+        let x_439 = x_220 + (x_110 * x_430 + x_111 * x_427);
+        let x_440 = x_432 - x_436;
+        let x_441 = x_129 * x_440
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_130 * x_438);
+        let x_442 = c_2 * x_439 + s_2 * x_434;
+        let x_443 = s_2 * x_439 - c_2 * x_434;
+        let x_444 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.632f64) * x_217;
+        let x_445 = x_436 + x_441 + x_444;
+        let x_446 = x_437
+            + (x_142 * (x_432 - x_441 + x_444 - x_437)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_143
+                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                            * x_223 - x_442)));
+        let x_447 = s_1 * (x_130 * x_440 + x_131 * x_438)
+            + c_1
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_226
+                    - x_443);
+        let x_448 = x_228 + x_443;
+        let x_449 = c_1 * x_437 - s_1 * (x_229 + x_442);
+        let x_450 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_214
+            - x_426;
+        let x_451 = s_2 * x_433 + c_2 * x_450
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * (c_2 * x_217);
+        let x_452 = c_1 * x_434
             - s_1
-                * (c_2 * x_1176 - s_2 * x_1177
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1175 + c_2 * x_1172));
-        let x_1181 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_442
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * s_5;
-        let x_1182 = c_6 * x_441;
-        let x_1183 = s_6 * x_441;
-        let x_1184 = c_6 * x_445
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_461;
-        let x_1185 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_458
-            - s_6 * x_445;
-        let x_1186 = p.m7 * x_1184 + (x_55 * x_440 - x_56 * x_1183);
-        let x_1187 = p.m7 * x_1185 - (x_54 * x_440 + x_56 * x_1182);
-        let x_1188 = x_55 * x_1182 + x_54 * x_1183 - p.m7 * x_1181;
-        let x_1189 = x_59 * x_1182 - x_60 * x_1183 - x_61 * x_440
-            - (x_55 * x_1181 + x_56 * x_1185);
-        let x_1190 = x_60 * x_1182 - x_63 * x_1183 - x_64 * x_440
-            + (x_56 * x_1184 + x_54 * x_1181);
-        let x_1191 = s_6 * x_1186 + c_6 * x_1187;
-        let x_1192 = x_446 + x_450 + (c_6 * x_1186 - s_6 * x_1187);
-        let x_1193 = p.m6 * x_1181 - x_447 - x_1188;
-        let x_1194 = x_1191 - (x_42 * x_440 - x_43 * x_441);
-        let x_1195 = x_454 + x_47 * x_441 - x_44 * x_1181
-            + (c_6 * x_1189 - s_6 * x_1190);
-        let x_1196 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1191
-            + (x_456 + (x_453 + x_51 * x_440)
-                - (x_61 * x_1182 - x_64 * x_1183 - x_65 * x_440
-                    + (x_54 * x_1185 - x_55 * x_1184)));
-        let x_1197 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1188
-            + (x_49 * x_441 + x_52 * x_440 + (x_42 * x_1181 - x_43 * x_445)
-                + (s_6 * x_1189 + c_6 * x_1190));
-        let x_1198 = c_5 * x_1192 - x_493 - (x_494 + s_5 * x_1193);
-        let x_1199 = x_491 + s_5 * x_1192 + (x_492 + c_5 * x_1193);
-        let x_1200 = c_5 * x_1195 - x_497 - (x_498 + s_5 * x_1196);
-        let x_1201 = c_4 * x_1198 + s_4 * x_1194;
-        let x_1202 = s_4 * x_1198 - c_4 * x_1194;
-        let x_1203 = c_4 * x_1200 + s_4 * x_1197
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1202;
-        let x_1204 = x_495 + s_5 * x_1195 + (x_496 + c_5 * x_1196)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1202;
-        let x_1205 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1199
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1201
-            - (s_4 * x_1200 - c_4 * x_1197);
-        let x_1206 = c_3 * x_1201 - s_3 * x_1199;
-        let x_1207 = c_3 * x_1203 - s_3 * x_1204;
-        let x_1208 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1201 + c_3 * x_1199) - x_1205;
-        let x_1209 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1202
-            + (s_3 * x_1203 + c_3 * x_1204);
-        let x_1210 = s_2 * x_1207 + c_2 * x_1208
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1206 - s_2 * x_1202);
-        let x_1211 = c_1 * x_1209
+                * (c_2 * x_433 - s_2 * x_450
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                        * (s_2 * x_217));
+        let x_453 = x_319 + x_421;
+        let x_454 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_318
+            + x_415;
+        let x_455 = c_3 * x_453 - s_3 * x_454;
+        let x_456 = -x_429;
+        let x_457 = x_327 + x_456;
+        let x_458 = x_320 + (s_3 * x_453 + c_3 * x_454);
+        let x_459 = x_332 + (s_2 * x_455 + c_2 * x_457);
+        let x_460 = c_1 * x_458
             - s_1
-                * (c_2 * x_1207 - s_2 * x_1208
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1206 + c_2 * x_1202));
-        let x_1212 = x_55 * x_534;
-        let x_1213 = x_54 * x_533;
-        let x_1214 = x_1212 + x_1213;
-        let x_1215 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (p.m7 * x_532) - (x_545 + x_55 * s_5);
-        let x_1216 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (p.m7 * x_531) - (x_544 - x_54 * s_5);
-        let x_1217 = x_54 * x_531;
-        let x_1218 = x_55 * x_532;
-        let x_1219 = x_61 * s_5 + (x_59 * x_534 - x_60 * x_533)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_538;
-        let x_1220 = x_64 * s_5 + (x_60 * x_534 - x_63 * x_533)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_537;
-        let x_1221 = s_6 * x_1215 + c_6 * x_1216;
-        let x_1222 = c_6 * x_1215 - s_6 * x_1216 - x_528;
-        let x_1223 = x_527 + x_1214;
-        let x_1224 = x_43 * c_5 + x_42 * s_5 + x_1221;
-        let x_1225 = x_47 * c_5 - x_530 + (c_6 * x_1219 - s_6 * x_1220);
-        let x_1226 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1221
-            + (x_529 - x_51 * s_5
-                - (x_65 * s_5 + (x_61 * x_534 - x_64 * x_533)
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1217
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                            * x_1218)));
-        let x_1227 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1214
-            + (x_49 * c_5 - x_52 * s_5 + (s_6 * x_1219 + c_6 * x_1220));
-        let x_1228 = c_5 * x_1222 - x_564 + (x_565 + s_5 * x_1223);
-        let x_1229 = x_562 + s_5 * x_1222 - (c_5 * x_1223 - x_563);
-        let x_1230 = c_5 * x_1225 - x_569 - (x_570 + s_5 * x_1226);
-        let x_1231 = x_567 + s_5 * x_1225 + (x_568 + c_5 * x_1226);
-        let x_1232 = c_4 * x_1228 + s_4 * x_1224;
-        let x_1233 = s_4 * x_1228 - c_4 * x_1224;
-        let x_1234 = c_4 * x_1230 + s_4 * x_1227
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1233;
-        let x_1235 = x_1231
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1233;
-        let x_1236 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1229
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1232
-            - (s_4 * x_1230 - c_4 * x_1227);
-        let x_1237 = c_3 * x_1232 - s_3 * x_1229;
-        let x_1238 = c_3 * x_1234 - s_3 * x_1235;
-        let x_1239 = -x_1236;
-        let x_1240 = x_1239
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                * (s_3 * x_1232 + c_3 * x_1229);
-        let x_1241 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1233
-            + (s_3 * x_1234 + c_3 * x_1235);
-        let x_1242 = s_2 * x_1238 + c_2 * x_1240
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1237 - s_2 * x_1233);
-        let x_1243 = c_1 * x_1241
-            - s_1
-                * (c_2 * x_1238 - s_2 * x_1240
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1237 + c_2 * x_1233));
-        let x_1244 = c_4 * x_614;
-        let x_1245 = s_4 * x_614;
-        let x_1246 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1245
-            - c_4 * x_616;
-        let x_1247 = x_615
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1245;
-        let x_1248 = s_4 * x_616
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_613
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1244);
-        let x_1249 = c_3 * x_1244 + s_3 * x_613;
-        let x_1250 = c_3 * x_1246 - s_3 * x_1247;
-        let x_1251 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (c_3 * x_613 - s_3 * x_1244) - x_1248;
-        let x_1252 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1245
-            + (s_3 * x_1246 + c_3 * x_1247);
-        let x_1253 = c_4 * x_641;
-        let x_1254 = s_4 * x_641;
-        let x_1255 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1254;
-        let x_1256 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1254;
-        let x_1257 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1254;
-        let x_1258 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_640
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1253;
-        let x_1259 = x_1255 - c_4 * x_645;
-        let x_1260 = x_643 + x_1257;
-        let x_1261 = s_4 * x_645 + x_1258;
-        let x_1262 = c_3 * x_1253 + s_3 * x_640;
-        let x_1263 = c_3 * x_1259 - s_3 * x_1260;
-        let x_1264 = -x_1261;
-        let x_1265 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1253 - c_3 * x_640);
-        let x_1266 = x_1264 + x_1265;
-        let x_1267 = x_1256 + (s_3 * x_1259 + c_3 * x_1260);
-        let x_1268 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (s_2 * x_1262 + c_2 * x_1254);
-        let x_1269 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-            * (c_2 * x_1262 - s_2 * x_1254);
-        let x_1270 = s_2 * x_1263 + c_2 * x_1266 + x_1269;
-        let x_1271 = c_1 * x_1267 - s_1 * (c_2 * x_1263 - s_2 * x_1266 + x_1268);
-        let x_1272 = x_54 * x_122 - x_55 * x_124;
-        let x_1273 = x_130 - x_132;
-        let x_1274 = x_131 - x_129;
-        let x_1275 = x_139 - (x_137 + x_59 * x_124);
-        let x_1276 = x_138 - (x_136 + x_63 * x_122);
-        let x_1277 = c_6 * x_1273 - x_144 - (x_145 + s_6 * x_1274);
-        let x_1278 = x_142 + s_6 * x_1273 + (x_143 + c_6 * x_1274);
-        let x_1279 = c_6 * x_1275 - x_149 - (x_150 + s_6 * x_1276);
-        let x_1280 = x_61 * x_124 + x_64 * x_122 + (x_54 * x_127 + x_55 * x_128)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1278;
-        let x_1281 = x_147 + s_6 * x_1275 + (x_148 + c_6 * x_1276)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1272;
-        let x_1282 = c_5 * x_1277 + s_5 * x_1272;
-        let x_1283 = s_5 * x_1277 - c_5 * x_1272;
-        let x_1284 = c_5 * x_1279 - s_5 * x_1280;
-        let x_1285 = c_4 * x_1282 + s_4 * x_1278;
-        let x_1286 = s_4 * x_1282 - c_4 * x_1278;
-        let x_1287 = c_4 * x_1284 + s_4 * x_1281
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1286;
-        let x_1288 = s_5 * x_1279 + c_5 * x_1280
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1286;
-        let x_1289 = c_1
-            * (s_3 * x_1287 + c_3 * x_1288
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1286)
-            - s_1
-                * (c_2 * (c_3 * x_1287 - s_3 * x_1288)
-                    - s_2
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                            * (s_3 * x_1285 + c_3 * x_1283)
-                            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_1283
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64)
-                                    * x_1285 - (s_4 * x_1284 - c_4 * x_1281)))
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * (c_3 * x_1285 - s_3 * x_1283) + c_2 * x_1286));
-        let x_1290 = x_54 * x_247 - x_55 * x_249;
-        let x_1291 = x_255 + x_257;
-        let x_1292 = x_256 - x_254;
-        let x_1293 = x_264 - (x_262 + x_59 * x_249);
-        let x_1294 = x_263 - (x_261 + x_63 * x_247);
-        let x_1295 = c_6 * x_1291 - x_269 - (x_270 + s_6 * x_1292);
-        let x_1296 = x_267 + s_6 * x_1291 + (x_268 + c_6 * x_1292);
-        let x_1297 = c_6 * x_1293 - x_274 - (x_275 + s_6 * x_1294);
-        let x_1298 = x_61 * x_249 + x_64 * x_247 + (x_54 * x_252 + x_55 * x_253)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1296;
-        let x_1299 = x_272 + s_6 * x_1293 + (x_273 + c_6 * x_1294)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1290;
-        let x_1300 = c_5 * x_1295 + s_5 * x_1290;
-        let x_1301 = s_5 * x_1295 - c_5 * x_1290;
-        let x_1302 = c_5 * x_1297 - s_5 * x_1298;
-        let x_1303 = c_4 * x_1300 + s_4 * x_1296;
-        let x_1304 = c_4 * x_1296 - s_4 * x_1300;
-        let x_1305 = c_4 * x_1302 + s_4 * x_1299
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1304;
-        let x_1306 = s_5 * x_1297 + c_5 * x_1298
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1304;
-        let x_1307 = c_3 * x_1303 - s_3 * x_1301;
-        let x_1308 = c_3 * x_1305 - s_3 * x_1306;
-        let x_1309 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1303 + c_3 * x_1301)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1301
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1303
-                - (s_4 * x_1302 - c_4 * x_1299));
-        let x_1310 = s_2 * x_1308 + c_2 * x_1309
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1307 + s_2 * x_1304);
-        let x_1311 = s_1
-            * (c_2 * x_1308 - s_2 * x_1309
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                    * (s_2 * x_1307 - c_2 * x_1304))
-            - c_1
-                * (s_3 * x_1305 + c_3 * x_1306
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                        * x_1304);
-        let x_1312 = x_359 - x_360;
-        let x_1313 = x_55 * x_356 + x_54 * x_354;
-        let x_1314 = x_363 - x_365;
-        let x_1315 = p.m7 * x_1312 - x_364;
-        let x_1316 = x_59 * x_356 - x_370 - x_56 * x_1312;
-        let x_1317 = x_371 + (x_369 - x_63 * x_354);
-        let x_1318 = c_6 * x_1314 - x_376 - (x_377 + s_6 * x_1315);
-        let x_1319 = x_374 + s_6 * x_1314 + (x_375 + c_6 * x_1315);
-        let x_1320 = c_6 * x_1316 - x_381 - (x_382 + s_6 * x_1317);
-        let x_1321 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1319
-            - (x_61 * x_356 - x_64 * x_354 + (x_54 * x_1312 - x_55 * x_362));
-        let x_1322 = x_379 + s_6 * x_1316 + (x_380 + c_6 * x_1317)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1313;
-        let x_1323 = c_5 * x_1318 + s_5 * x_1313;
-        let x_1324 = s_5 * x_1318 - c_5 * x_1313;
-        let x_1325 = c_5 * x_1320 - s_5 * x_1321;
-        let x_1326 = c_4 * x_1323 + s_4 * x_1319;
-        let x_1327 = s_4 * x_1323 - c_4 * x_1319;
-        let x_1328 = c_4 * x_1325 + s_4 * x_1322
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1327;
-        let x_1329 = s_5 * x_1320 + c_5 * x_1321
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1327;
-        let x_1330 = c_3 * x_1326 - s_3 * x_1324;
-        let x_1331 = c_3 * x_1328 - s_3 * x_1329;
-        let x_1332 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1326 + c_3 * x_1324)
-            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1324
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1326
-                - (s_4 * x_1325 - c_4 * x_1322));
-        let x_1333 = s_3 * x_1328 + c_3 * x_1329
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1327;
-        let x_1334 = s_2 * x_1331 + c_2 * x_1332
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1330 - s_2 * x_1327);
-        let x_1335 = c_1 * x_1333
-            - s_1
-                * (c_2 * x_1331 - s_2 * x_1332
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1330 + c_2 * x_1327));
-        let x_1336 = x_458 - x_459;
-        let x_1337 = x_55 * x_462 - x_54 * x_1336;
-        let x_1338 = x_468 + x_56 * x_1336;
-        let x_1339 = x_467 + x_469;
-        let x_1340 = x_475 + (x_59 * x_462 + x_60 * x_1336);
-        let x_1341 = x_474 + (x_473 + x_63 * x_1336);
-        let x_1342 = c_6 * x_1338 - x_480 - (x_481 - s_6 * x_1339);
-        let x_1343 = x_478 + s_6 * x_1338 - (x_479 + c_6 * x_1339);
-        let x_1344 = c_6 * x_1340 - x_485 - (x_486 + s_6 * x_1341);
-        let x_1345 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1343
-            - (x_61 * x_462 + x_64 * x_1336 - (x_54 * x_465 + x_55 * x_466));
-        let x_1346 = x_483 + s_6 * x_1340 + (x_484 + c_6 * x_1341)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1337;
-        let x_1347 = c_5 * x_1342 + s_5 * x_1337;
-        let x_1348 = s_5 * x_1342 - c_5 * x_1337;
-        let x_1349 = c_5 * x_1344 - s_5 * x_1345;
-        let x_1350 = c_4 * x_1347 + s_4 * x_1343;
-        let x_1351 = s_4 * x_1347 - c_4 * x_1343;
-        let x_1352 = c_4 * x_1349 + s_4 * x_1346
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1351;
-        let x_1353 = s_5 * x_1344 + c_5 * x_1345
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1351;
-        let x_1354 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1348
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1350
-            - (s_4 * x_1349 - c_4 * x_1346);
-        let x_1355 = c_3 * x_1350 - s_3 * x_1348;
-        let x_1356 = c_3 * x_1352 - s_3 * x_1353;
-        let x_1357 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1350 + c_3 * x_1348) - x_1354;
-        let x_1358 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1351
-            + (s_3 * x_1352 + c_3 * x_1353);
-        let x_1359 = s_2 * x_1356 + c_2 * x_1357
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1355 - s_2 * x_1351);
-        let x_1360 = c_1 * x_1358
-            - s_1
-                * (c_2 * x_1356 - s_2 * x_1357
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1355 + c_2 * x_1351));
-        let x_1361 = x_1217 - x_1218;
-        let x_1362 = x_536 - x_538;
-        let x_1363 = x_537
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_535;
-        let x_1364 = x_546 - (x_543 + x_59 * x_532);
-        let x_1365 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_544
-            - (x_542 + x_63 * x_531);
-        let x_1366 = c_6 * x_1362 - x_551 - (x_552 + s_6 * x_1363);
-        let x_1367 = x_549 + s_6 * x_1362 + (x_550 + c_6 * x_1363);
-        let x_1368 = c_6 * x_1364 - x_556 - (x_557 + s_6 * x_1365);
-        let x_1369 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1367
-            - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1213
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1212
-                - (x_61 * x_532 + x_64 * x_531));
-        let x_1370 = x_554 + s_6 * x_1364 + (x_555 + c_6 * x_1365)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_1361;
-        let x_1371 = c_5 * x_1366 + s_5 * x_1361;
-        let x_1372 = s_5 * x_1366 - c_5 * x_1361;
-        let x_1373 = c_5 * x_1368 - s_5 * x_1369;
-        let x_1374 = s_5 * x_1368 + c_5 * x_1369;
-        let x_1375 = c_4 * x_1371 + s_4 * x_1367;
-        let x_1376 = s_4 * x_1371 - c_4 * x_1367;
-        let x_1377 = c_4 * x_1373 + s_4 * x_1370
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1376;
-        let x_1378 = x_1374
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1376;
-        let x_1379 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1372
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1375
-            - (s_4 * x_1373 - c_4 * x_1370);
-        let x_1380 = c_3 * x_1375 - s_3 * x_1372;
-        let x_1381 = c_3 * x_1377 - s_3 * x_1378;
-        let x_1382 = -x_1379;
-        let x_1383 = x_1382
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                * (s_3 * x_1375 + c_3 * x_1372);
-        let x_1384 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1376
-            + (s_3 * x_1377 + c_3 * x_1378);
-        let x_1385 = s_2 * x_1381 + c_2 * x_1383
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                * (c_2 * x_1380 - s_2 * x_1376);
-        let x_1386 = c_1 * x_1384
-            - s_1
-                * (c_2 * x_1381 - s_2 * x_1383
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                        * (s_2 * x_1380 + c_2 * x_1376));
-        let x_1387 = x_59 * c_6 - x_599;
-        let x_1388 = x_598 - x_63 * s_6;
-        let x_1389 = c_6 * x_1387 - x_606 - (x_607 + s_6 * x_1388);
-        let x_1390 = x_604 + s_6 * x_1387 + (x_605 + c_6 * x_1388)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_636;
-        let x_1391 = x_644 + c_5 * x_1389;
-        let x_1392 = s_5 * x_1389 - x_642;
-        let x_1393 = x_1255 + (c_4 * x_1391 + s_4 * x_1390);
-        let x_1394 = x_1257 + x_1392;
-        let x_1395 = x_1258 + (c_4 * x_1390 - s_4 * x_1391);
-        let x_1396 = c_3 * x_1393 - s_3 * x_1394;
-        let x_1397 = -x_1395;
-        let x_1398 = x_1265 + x_1397;
-        let x_1399 = x_1256 + (s_3 * x_1393 + c_3 * x_1394);
-        let x_1400 = x_1269 + (s_2 * x_1396 + c_2 * x_1398);
-        let x_1401 = c_1 * x_1399 - s_1 * (x_1268 + (c_2 * x_1396 - s_2 * x_1398));
-        let x_1402 = c_5 * x_637;
-        let x_1403 = s_5 * x_637;
-        let x_1404 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_641
-            - c_5 * x_600;
-        let x_1405 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_640
-            - s_5 * x_600;
-        let x_1406 = c_4 * x_1402 + s_4 * x_636;
-        let x_1407 = s_4 * x_1402 - c_4 * x_636;
-        let x_1408 = c_4 * x_1404 + s_4 * x_638
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1407;
-        let x_1409 = x_1405
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1407;
-        let x_1410 = c_4 * x_638 - s_4 * x_1404
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1403
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_1406);
-        let x_1411 = s_3 * x_1403 - c_3 * x_1406;
-        let x_1412 = c_3 * x_1408 - s_3 * x_1409;
-        let x_1413 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-            * (s_3 * x_1406 + c_3 * x_1403) - x_1410;
-        let x_1414 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1407
-            + (s_3 * x_1408 + c_3 * x_1409);
-        let x_1415 = qd[0] * x_715;
-        let x_1416 = x_428 + x_804;
-        let x_1417 = x_526 + x_893;
-        let x_1418 = x_592 + x_1007;
-        let x_1419 = x_635 + x_1151;
-        let x_1420 = x_664 + x_1311;
-        let x_1421 = qd[0] * x_757;
-        let x_1422 = x_936 - x_805;
-        let x_1423 = x_1042 - x_806;
-        let x_1424 = x_1180 - x_808;
-        let x_1425 = x_1335 - x_810;
-        let x_1426 = qd[0] * x_850;
-        let x_1427 = x_938 + x_1074;
-        let x_1428 = x_940 + x_1211;
-        let x_1429 = x_943 + x_1360;
-        let x_1430 = qd[0] * x_973;
-        let x_1431 = x_1089 + x_1243;
-        let x_1432 = x_1099 + x_1386;
-        let x_1433 = qd[0] * x_1123;
-        let x_1434 = x_1271 + x_1401;
-        let x_1435 = qd[0] * x_1289;
-        let x_1436 = x_428 - x_804;
-        let x_1437 = x_526 - x_893;
-        let x_1438 = x_592 - x_1007;
-        let x_1439 = x_635 - x_1151;
-        let x_1440 = x_664 - x_1311;
-        let x_1441 = qd[1] * x_803;
-        let x_1442 = x_525 + x_935;
-        let x_1443 = x_591 + x_1041;
-        let x_1444 = x_807 + x_1179;
-        let x_1445 = x_809 + x_1334;
-        let x_1446 = qd[1] * x_892;
-        let x_1447 = x_937 + x_1073;
-        let x_1448 = x_939 + x_1210;
-        let x_1449 = x_942 + x_1359;
-        let x_1450 = qd[1] * x_1006;
-        let x_1451 = x_1088 + x_1242;
-        let x_1452 = x_1098 + x_1385;
-        let x_1453 = qd[1] * x_1150;
-        let x_1454 = x_1270 + x_1400;
-        let x_1455 = qd[1] * x_1310;
-        let x_1456 = x_804 - x_428;
-        let x_1457 = x_805 + x_936;
-        let x_1458 = x_806 + x_1042;
-        let x_1459 = x_808 + x_1180;
-        let x_1460 = x_810 + x_1335;
-        let x_1461 = x_935 - x_525;
-        let x_1462 = x_1041 - x_591;
-        let x_1463 = x_1179 - x_807;
-        let x_1464 = x_1334 - x_809;
-        let x_1465 = qd[0] * x_1457;
-        let x_1466 = qd[2] * x_934;
-        let x_1467 = x_586 + x_1072;
-        let x_1468 = x_628 + x_1209;
-        let x_1469 = x_657 + x_1358;
-        let x_1470 = qd[0] * x_1458;
-        let x_1471 = qd[2] * x_1040;
-        let x_1472 = x_1087 + x_1241;
-        let x_1473 = x_1097 + x_1384;
-        let x_1474 = qd[0] * x_1459;
-        let x_1475 = qd[2] * x_1178;
-        let x_1476 = x_1267 + x_1399;
-        let x_1477 = qd[0] * x_1460;
-        let x_1478 = qd[2] * x_1333;
-        let x_1479 = x_893 - x_526;
-        let x_1480 = x_1074 - x_938;
-        let x_1481 = x_1211 - x_940;
-        let x_1482 = x_1360 - x_943;
-        let x_1483 = x_525 - x_935;
-        let x_1484 = x_1073 - x_937;
-        let x_1485 = x_1210 - x_939;
-        let x_1486 = x_1359 - x_942;
-        let x_1487 = x_1072 - x_586;
-        let x_1488 = x_1209 - x_628;
-        let x_1489 = x_1358 - x_657;
-        let x_1490 = qd[3] * x_1068;
-        let x_1491 = x_1082 + x_1236;
-        let x_1492 = x_1092 + x_1379;
-        let x_1493 = qd[3] * x_1205;
-        let x_1494 = x_1261 + x_1395;
-        let x_1495 = qd[3] * x_1354;
-        let x_1496 = x_1007 - x_592;
-        let x_1497 = x_938 - x_1074;
-        let x_1498 = x_1243 - x_1089;
-        let x_1499 = x_1386 - x_1099;
-        let x_1500 = x_591 - x_1041;
-        let x_1501 = x_937 - x_1073;
-        let x_1502 = x_1242 - x_1088;
-        let x_1503 = x_1385 - x_1098;
-        let x_1504 = x_586 - x_1072;
-        let x_1505 = x_1241 - x_1087;
-        let x_1506 = x_1384 - x_1097;
-        let x_1507 = x_1085 + x_1236;
-        let x_1508 = x_1095 + x_1379;
-        let x_1509 = qd[4] * x_1231;
-        let x_1510 = x_643 + x_1392;
-        let x_1511 = qd[4] * x_1374;
-        let x_1512 = x_1151 - x_635;
-        let x_1513 = x_940 - x_1211;
-        let x_1514 = x_1089 - x_1243;
-        let x_1515 = x_1401 - x_1271;
-        let x_1516 = x_807 - x_1179;
-        let x_1517 = x_939 - x_1210;
-        let x_1518 = x_1088 - x_1242;
-        let x_1519 = x_1400 - x_1270;
-        let x_1520 = x_628 - x_1209;
-        let x_1521 = x_1087 - x_1241;
-        let x_1522 = x_1399 - x_1267;
-        let x_1523 = x_1082 + x_1239;
-        let x_1524 = x_1264 + x_1395;
-        let x_1525 = x_1392 - x_643;
-        let x_1526 = qd[5] * x_1390;
-        let x_1527 = x_1311 - x_664;
-        let x_1528 = x_943 - x_1360;
-        let x_1529 = x_1099 - x_1386;
-        let x_1530 = x_1271 - x_1401;
-        let x_1531 = x_809 - x_1334;
-        let x_1532 = x_942 - x_1359;
-        let x_1533 = x_1098 - x_1385;
-        let x_1534 = x_1270 - x_1400;
-        let x_1535 = x_657 - x_1358;
-        let x_1536 = x_1097 - x_1384;
-        let x_1537 = x_1267 - x_1399;
-        let x_1538 = x_1092 + x_1382;
-        let x_1539 = x_1261 + x_1397;
-        let x_1540 = x_643 - x_1392;
+                * (c_2 * x_455 - s_2 * x_457
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                        * (x_331 - x_330));
+        let x_461 = x_390 + (c_4 * x_417 + s_4 * x_410);
+        let x_462 = x_392 + x_418;
+        let x_463 = x_393 + (c_4 * x_410 - s_4 * x_417);
+        let x_464 = c_3 * x_461 - s_3 * x_462;
+        let x_465 = -x_463;
+        let x_466 = x_400 + x_465;
+        let x_467 = x_391 + (s_3 * x_461 + c_3 * x_462);
+        let x_468 = x_404 + (s_2 * x_464 + c_2 * x_466);
+        let x_469 = c_1 * x_467 - s_1 * (x_403 + (c_2 * x_464 - s_2 * x_466));
+        let x_470 = c_5 * x_47;
+        let x_471 = s_5 * x_47;
+        let x_472 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_199
+            - c_5 * x_46;
+        let x_473 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_198
+            - s_5 * x_46;
+        let x_474 = c_4 * x_470 + s_4 * x_48;
+        let x_475 = s_4 * x_470 - c_4 * x_48;
+        let x_476 = c_4 * x_472 + s_4 * x_45
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_475;
+        let x_477 = x_473
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_475;
+        let x_478 = c_4 * x_45 - s_4 * x_472
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_471
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_474);
+        let x_479 = s_3 * x_471 - c_3 * x_474;
+        let x_480 = c_3 * x_476 - s_3 * x_477;
+        let x_481 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+            * (s_3 * x_474 + c_3 * x_471) - x_478;
+        let x_482 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_475
+            + (s_3 * x_476 + c_3 * x_477);
+        let x_483 = qd[0] * x_231;
+        let x_484 = x_145 + x_235;
+        let x_485 = x_155 + x_253;
+        let x_486 = x_168 + x_294;
+        let x_487 = x_195 + x_365;
+        let x_488 = x_230 + x_447;
+        let x_489 = qd[0] * x_234;
+        let x_490 = x_255 - x_236;
+        let x_491 = x_296 - x_237;
+        let x_492 = x_367 - x_238;
+        let x_493 = x_449 - x_240;
+        let x_494 = qd[0] * x_252;
+        let x_495 = x_260 + x_299;
+        let x_496 = x_264 + x_370;
+        let x_497 = x_267 + x_452;
+        let x_498 = qd[0] * x_293;
+        let x_499 = x_317 + x_378;
+        let x_500 = x_334 + x_460;
+        let x_501 = qd[0] * x_364;
+        let x_502 = x_406 + x_469;
+        let x_503 = qd[0] * x_446;
+        let x_504 = x_145 - x_235;
+        let x_505 = x_155 - x_253;
+        let x_506 = x_168 - x_294;
+        let x_507 = x_195 - x_365;
+        let x_508 = x_230 - x_447;
+        let x_509 = qd[1] * x_233;
+        let x_510 = x_154 + x_254;
+        let x_511 = x_167 + x_295;
+        let x_512 = x_194 + x_366;
+        let x_513 = x_239 + x_448;
+        let x_514 = qd[1] * x_251;
+        let x_515 = x_259 + x_298;
+        let x_516 = x_263 + x_369;
+        let x_517 = x_266 + x_451;
+        let x_518 = qd[1] * x_292;
+        let x_519 = x_316 + x_377;
+        let x_520 = x_333 + x_459;
+        let x_521 = qd[1] * x_363;
+        let x_522 = x_405 + x_468;
+        let x_523 = qd[1] * x_445;
+        let x_524 = x_235 - x_145;
+        let x_525 = x_236 + x_255;
+        let x_526 = x_237 + x_296;
+        let x_527 = x_238 + x_367;
+        let x_528 = x_240 + x_449;
+        let x_529 = x_254 - x_154;
+        let x_530 = x_295 - x_167;
+        let x_531 = x_366 - x_194;
+        let x_532 = x_448 - x_239;
+        let x_533 = qd[0] * x_525;
+        let x_534 = qd[2] * x_244;
+        let x_535 = x_161 + x_279;
+        let x_536 = x_184 + x_352;
+        let x_537 = x_218 + x_434;
+        let x_538 = qd[0] * x_526;
+        let x_539 = qd[2] * x_282;
+        let x_540 = x_313 + x_376;
+        let x_541 = x_329 + x_458;
+        let x_542 = qd[0] * x_527;
+        let x_543 = qd[2] * x_355;
+        let x_544 = x_402 + x_467;
+        let x_545 = qd[0] * x_528;
+        let x_546 = qd[2] * x_437;
+        let x_547 = x_253 - x_155;
+        let x_548 = x_299 - x_260;
+        let x_549 = x_370 - x_264;
+        let x_550 = x_452 - x_267;
+        let x_551 = x_154 - x_254;
+        let x_552 = x_298 - x_259;
+        let x_553 = x_369 - x_263;
+        let x_554 = x_451 - x_266;
+        let x_555 = x_279 - x_161;
+        let x_556 = x_352 - x_184;
+        let x_557 = x_434 - x_218;
+        let x_558 = qd[3] * x_271;
+        let x_559 = x_307 + x_347;
+        let x_560 = x_323 + x_429;
+        let x_561 = qd[3] * x_344;
+        let x_562 = x_396 + x_463;
+        let x_563 = qd[3] * x_426;
+        let x_564 = x_294 - x_168;
+        let x_565 = x_260 - x_299;
+        let x_566 = x_378 - x_317;
+        let x_567 = x_460 - x_334;
+        let x_568 = x_167 - x_295;
+        let x_569 = x_259 - x_298;
+        let x_570 = x_377 - x_316;
+        let x_571 = x_459 - x_333;
+        let x_572 = x_161 - x_279;
+        let x_573 = x_376 - x_313;
+        let x_574 = x_458 - x_329;
+        let x_575 = x_310 + x_347;
+        let x_576 = x_326 + x_429;
+        let x_577 = qd[4] * x_336;
+        let x_578 = x_201 + x_418;
+        let x_579 = qd[4] * x_415;
+        let x_580 = x_365 - x_195;
+        let x_581 = x_264 - x_370;
+        let x_582 = x_317 - x_378;
+        let x_583 = x_469 - x_406;
+        let x_584 = x_194 - x_366;
+        let x_585 = x_263 - x_369;
+        let x_586 = x_316 - x_377;
+        let x_587 = x_468 - x_405;
+        let x_588 = x_184 - x_352;
+        let x_589 = x_313 - x_376;
+        let x_590 = x_467 - x_402;
+        let x_591 = x_307 + x_374;
+        let x_592 = x_399 + x_463;
+        let x_593 = x_418 - x_201;
+        let x_594 = qd[5] * x_410;
+        let x_595 = x_447 - x_230;
+        let x_596 = x_267 - x_452;
+        let x_597 = x_334 - x_460;
+        let x_598 = x_406 - x_469;
+        let x_599 = x_239 - x_448;
+        let x_600 = x_266 - x_451;
+        let x_601 = x_333 - x_459;
+        let x_602 = x_405 - x_468;
+        let x_603 = x_218 - x_434;
+        let x_604 = x_329 - x_458;
+        let x_605 = x_402 - x_467;
+        let x_606 = x_323 + x_456;
+        let x_607 = x_396 + x_465;
+        let x_608 = x_201 - x_418;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             7,
@@ -3957,321 +2043,300 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         >::from_row_slice(
             &[
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1289
-                        + (qd[5] * x_1123
-                            + (qd[4] * x_973
-                                + (qd[3] * x_850 + (qd[1] * x_715 + qd[2] * x_757))))),
+                    * (qd[6] * x_446
+                        + (qd[5] * x_364
+                            + (qd[4] * x_293
+                                + (qd[3] * x_252 + (qd[1] * x_231 + qd[2] * x_234))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_1415
+                    * (x_483
                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[1]
-                                * (c_1
-                                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                        * (x_320 + x_321)
-                                        + (p.I2xz - p.c2z * x_0 + (x_322 + x_323)))
-                                    - s_1
-                                        * (p.I2yz - p.c2z * x_1
-                                            - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                                * x_305
-                                                + (x_13 * s_2 + x_16 * c_2
-                                                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                        * (x_6 * s_2)
-                                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                            * (x_7 * c_2)) + (x_314 + x_315)))))) - qd[2] * x_1416
-                        - qd[3] * x_1417 - qd[4] * x_1418 - qd[5] * x_1419
-                        - qd[6] * x_1420),
+                                * (c_1 * (p.I2xz - p.c2z * x_0 + (x_134 + x_126 * x_131))
+                                    - s_1 * (p.I2yz - p.c2z * x_1 + x_141))) - qd[2] * x_484
+                        - qd[3] * x_485 - qd[4] * x_486 - qd[5] * x_487 - qd[6] * x_488),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1425
-                        + (qd[5] * x_1424
-                            + (qd[4] * x_1423
-                                + (qd[3] * x_1422
+                    * (qd[6] * x_493
+                        + (qd[5] * x_492
+                            + (qd[4] * x_491
+                                + (qd[3] * x_490
                                     + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                        * (qd[2]
-                                            * (s_1
-                                                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                    * (c_2 * x_423 - s_2 * x_424)
-                                                    - (s_2 * x_425 + c_2 * x_426))))
-                                        + (x_1421 - qd[1] * x_1416)))))),
+                                        * (qd[2] * (s_1 * x_141)) + (x_489 - qd[1] * x_484)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1429
-                        + (qd[5] * x_1428
-                            + (qd[4] * x_1427
+                    * (qd[6] * x_497
+                        + (qd[5] * x_496
+                            + (qd[4] * x_495
                                 + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                     * (qd[3]
-                                        * (c_1 * x_520
+                                        * (c_1 * x_116
                                             - s_1
-                                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                                    * x_524 - c_2 * x_521
+                                                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+                                                    * x_149 - c_2 * x_117
                                                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                        * (s_2 * x_519))))
-                                    + (qd[2] * x_1422 + (x_1426 - qd[1] * x_1417)))))),
+                                                        * (s_2 * x_118))))
+                                    + (qd[2] * x_490 + (x_494 - qd[1] * x_485)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1432
-                        + (qd[5] * x_1431
+                    * (qd[6] * x_500
+                        + (qd[5] * x_499
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                 * (qd[4]
-                                    * (c_1 * x_1080
+                                    * (c_1 * x_303
                                         - s_1
-                                            * (c_2 * x_1078 - s_2 * x_1079
-                                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                    * (c_2 * x_575 - s_2 * x_1077))))
-                                + (qd[3] * x_1427
-                                    + (qd[2] * x_1423 + (x_1430 - qd[1] * x_1418)))))),
+                                            * (c_2 * x_301 - s_2 * x_302
+                                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                                                    * (s_2 * x_300 + c_2 * x_91))))
+                                + (qd[3] * x_495
+                                    + (qd[2] * x_491 + (x_498 - qd[1] * x_486)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1434
+                    * (qd[6] * x_502
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[5]
-                                * (c_1 * x_1252
+                                * (c_1 * x_387
                                     - s_1
-                                        * (c_2 * x_1250 - s_2 * x_1251
+                                        * (c_2 * x_385 - s_2 * x_386
                                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                * (s_2 * x_1249 + c_2 * x_1245))))
-                            + (qd[4] * x_1431
-                                + (qd[3] * x_1428
-                                    + (qd[2] * x_1424 + (x_1433 - qd[1] * x_1419)))))),
+                                                * (s_2 * x_384 + c_2 * x_380))))
+                            + (qd[4] * x_499
+                                + (qd[3] * x_496
+                                    + (qd[2] * x_492 + (x_501 - qd[1] * x_487)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                         * (qd[6]
-                            * (c_1 * x_1414
+                            * (c_1 * x_482
                                 - s_1
-                                    * (c_2 * x_1412 - s_2 * x_1413
+                                    * (c_2 * x_480 - s_2 * x_481
                                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * (s_2 * x_1411 - c_2 * x_1407))))
-                        + (qd[5] * x_1434
-                            + (qd[4] * x_1432
-                                + (qd[3] * x_1429
-                                    + (qd[2] * x_1425 + (x_1435 - qd[1] * x_1420)))))),
+                                            * (s_2 * x_479 - c_2 * x_475))))
+                        + (qd[5] * x_502
+                            + (qd[4] * x_500
+                                + (qd[3] * x_497
+                                    + (qd[2] * x_493 + (x_503 - qd[1] * x_488)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1440
-                        + (qd[5] * x_1439
-                            + (qd[4] * x_1438
-                                + (qd[3] * x_1437 + (qd[2] * x_1436 - x_1415))))),
+                    * (qd[6] * x_508
+                        + (qd[5] * x_507
+                            + (qd[4] * x_506
+                                + (qd[3] * x_505 + (qd[2] * x_504 - x_483))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1310
-                        + (qd[5] * x_1150
-                            + (qd[4] * x_1006 + (qd[2] * x_803 + qd[3] * x_892)))),
+                    * (qd[6] * x_445
+                        + (qd[5] * x_363
+                            + (qd[4] * x_292 + (qd[2] * x_233 + qd[3] * x_251)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1445
-                        + (qd[5] * x_1444
-                            + (qd[4] * x_1443
-                                + (qd[3] * x_1442
+                    * (qd[6] * x_513
+                        + (qd[5] * x_512
+                            + (qd[4] * x_511
+                                + (qd[3] * x_510
                                     + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                        * (qd[2] * x_427) + (qd[0] * x_1436 + x_1441)))))),
+                                        * (qd[2] * x_144) + (qd[0] * x_504 + x_509)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1449
-                        + (qd[5] * x_1448
-                            + (qd[4] * x_1447
+                    * (qd[6] * x_517
+                        + (qd[5] * x_516
+                            + (qd[4] * x_515
                                 + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                     * (qd[3]
-                                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                            * x_523 - s_2 * x_521
+                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
+                                            * x_148 - s_2 * x_117
                                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                                * (c_2 * x_519)))
-                                    + (qd[2] * x_1442 + (qd[0] * x_1437 + x_1446)))))),
+                                                * (c_2 * x_118)))
+                                    + (qd[2] * x_510 + (qd[0] * x_505 + x_514)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1452
-                        + (qd[5] * x_1451
+                    * (qd[6] * x_520
+                        + (qd[5] * x_519
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                 * (qd[4]
-                                    * (s_2 * x_1078 + c_2 * x_1079
-                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                            * (c_2 * x_1077 + s_2 * x_575)))
-                                + (qd[3] * x_1447
-                                    + (qd[2] * x_1443 + (qd[0] * x_1438 + x_1450)))))),
+                                    * (s_2 * x_301 + c_2 * x_302
+                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
+                                            * (s_2 * x_91 - c_2 * x_300)))
+                                + (qd[3] * x_515
+                                    + (qd[2] * x_511 + (qd[0] * x_506 + x_518)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1454
+                    * (qd[6] * x_522
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[5]
-                                * (s_2 * x_1250 + c_2 * x_1251
+                                * (s_2 * x_385 + c_2 * x_386
                                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                        * (s_2 * x_1245 - c_2 * x_1249)))
-                            + (qd[4] * x_1451
-                                + (qd[3] * x_1448
-                                    + (qd[2] * x_1444 + (qd[0] * x_1439 + x_1453)))))),
+                                        * (s_2 * x_380 - c_2 * x_384)))
+                            + (qd[4] * x_519
+                                + (qd[3] * x_516
+                                    + (qd[2] * x_512 + (qd[0] * x_507 + x_521)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                         * (qd[6]
-                            * (s_2 * x_1412 + c_2 * x_1413
+                            * (s_2 * x_480 + c_2 * x_481
                                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64)
-                                    * (c_2 * x_1411 + s_2 * x_1407)))
-                        + (qd[5] * x_1454
-                            + (qd[4] * x_1452
-                                + (qd[3] * x_1449
-                                    + (qd[2] * x_1445 + (qd[0] * x_1440 + x_1455)))))),
+                                    * (c_2 * x_479 + s_2 * x_475)))
+                        + (qd[5] * x_522
+                            + (qd[4] * x_520
+                                + (qd[3] * x_517
+                                    + (qd[2] * x_513 + (qd[0] * x_508 + x_523)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1460
-                        + (qd[5] * x_1459
-                            + (qd[4] * x_1458
-                                + (qd[3] * x_1457 + (qd[1] * x_1456 - x_1421))))),
+                    * (qd[6] * x_528
+                        + (qd[5] * x_527
+                            + (qd[4] * x_526
+                                + (qd[3] * x_525 + (qd[1] * x_524 - x_489))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1464
-                        + (qd[5] * x_1463
-                            + (qd[4] * x_1462
-                                + (qd[3] * x_1461 + (qd[0] * x_1456 - x_1441))))),
+                    * (qd[6] * x_532
+                        + (qd[5] * x_531
+                            + (qd[4] * x_530
+                                + (qd[3] * x_529 + (qd[0] * x_524 - x_509))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1333
-                        + (qd[5] * x_1178 + (qd[3] * x_934 + qd[4] * x_1040))),
+                    * (qd[6] * x_437
+                        + (qd[5] * x_355 + (qd[3] * x_244 + qd[4] * x_282))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1469
-                        + (qd[5] * x_1468
-                            + (qd[4] * x_1467
+                    * (qd[6] * x_537
+                        + (qd[5] * x_536
+                            + (qd[4] * x_535
                                 + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                    * (qd[3] * x_520)
-                                    + (x_1466 + (x_1465 + qd[1] * x_1461)))))),
+                                    * (qd[3] * x_116) + (x_534 + (x_533 + qd[1] * x_529)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1473
-                        + (qd[5] * x_1472
+                    * (qd[6] * x_541
+                        + (qd[5] * x_540
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                * (qd[4] * x_1080)
-                                + (qd[3] * x_1467
-                                    + (x_1471 + (x_1470 + qd[1] * x_1462)))))),
+                                * (qd[4] * x_303)
+                                + (qd[3] * x_535 + (x_539 + (x_538 + qd[1] * x_530)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1476
+                    * (qd[6] * x_544
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[5] * x_1252)
-                            + (qd[4] * x_1472
-                                + (qd[3] * x_1468
-                                    + (x_1475 + (x_1474 + qd[1] * x_1463)))))),
+                            * (qd[5] * x_387)
+                            + (qd[4] * x_540
+                                + (qd[3] * x_536 + (x_543 + (x_542 + qd[1] * x_531)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                        * (qd[6] * x_1414)
-                        + (qd[5] * x_1476
-                            + (qd[4] * x_1473
-                                + (qd[3] * x_1469
-                                    + (x_1478 + (x_1477 + qd[1] * x_1464)))))),
+                        * (qd[6] * x_482)
+                        + (qd[5] * x_544
+                            + (qd[4] * x_541
+                                + (qd[3] * x_537 + (x_546 + (x_545 + qd[1] * x_532)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1482
-                        + (qd[5] * x_1481
-                            + (qd[4] * x_1480
-                                + (qd[1] * x_1479 - x_1426 - qd[2] * x_1457)))),
+                    * (qd[6] * x_550
+                        + (qd[5] * x_549
+                            + (qd[4] * x_548
+                                + (qd[1] * x_547 - x_494 - qd[2] * x_525)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1486
-                        + (qd[5] * x_1485
-                            + (qd[4] * x_1484
-                                + (qd[2] * x_1483 + (qd[0] * x_1479 - x_1446))))),
+                    * (qd[6] * x_554
+                        + (qd[5] * x_553
+                            + (qd[4] * x_552
+                                + (qd[2] * x_551 + (qd[0] * x_547 - x_514))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1489
-                        + (qd[5] * x_1488
-                            + (qd[4] * x_1487 + (qd[1] * x_1483 - x_1465 - x_1466)))),
+                    * (qd[6] * x_557
+                        + (qd[5] * x_556
+                            + (qd[4] * x_555 + (qd[1] * x_551 - x_533 - x_534)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1354 + (qd[4] * x_1068 + qd[5] * x_1205)),
+                    * (qd[6] * x_426 + (qd[4] * x_271 + qd[5] * x_344)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1492
-                        + (qd[5] * x_1491
+                    * (qd[6] * x_560
+                        + (qd[5] * x_559
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                * (qd[4] * x_1076)
-                                + (x_1490
-                                    + (qd[2] * x_1487 + (qd[0] * x_1480 + qd[1] * x_1484)))))),
+                                * (qd[4] * x_274)
+                                + (x_558
+                                    + (qd[2] * x_555 + (qd[0] * x_548 + qd[1] * x_552)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1494
+                    * (qd[6] * x_562
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[5] * x_1248)
-                            + (qd[4] * x_1491
-                                + (x_1493
-                                    + (qd[2] * x_1488 + (qd[0] * x_1481 + qd[1] * x_1485)))))),
+                            * (qd[5] * x_383)
+                            + (qd[4] * x_559
+                                + (x_561
+                                    + (qd[2] * x_556 + (qd[0] * x_549 + qd[1] * x_553)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                        * (qd[6] * x_1410)
-                        + (qd[5] * x_1494
-                            + (qd[4] * x_1492
-                                + (x_1495
-                                    + (qd[2] * x_1489 + (qd[0] * x_1482 + qd[1] * x_1486)))))),
+                        * (qd[6] * x_478)
+                        + (qd[5] * x_562
+                            + (qd[4] * x_560
+                                + (x_563
+                                    + (qd[2] * x_557 + (qd[0] * x_550 + qd[1] * x_554)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1499
-                        + (qd[5] * x_1498
-                            + (qd[3] * x_1497
-                                + (qd[1] * x_1496 - x_1430 - qd[2] * x_1458)))),
+                    * (qd[6] * x_567
+                        + (qd[5] * x_566
+                            + (qd[3] * x_565
+                                + (qd[1] * x_564 - x_498 - qd[2] * x_526)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1503
-                        + (qd[5] * x_1502
-                            + (qd[3] * x_1501
-                                + (qd[2] * x_1500 + (qd[0] * x_1496 - x_1450))))),
+                    * (qd[6] * x_571
+                        + (qd[5] * x_570
+                            + (qd[3] * x_569
+                                + (qd[2] * x_568 + (qd[0] * x_564 - x_518))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1506
-                        + (qd[5] * x_1505
-                            + (qd[3] * x_1504 + (qd[1] * x_1500 - x_1470 - x_1471)))),
+                    * (qd[6] * x_574
+                        + (qd[5] * x_573
+                            + (qd[3] * x_572 + (qd[1] * x_568 - x_538 - x_539)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1508
-                        + (qd[5] * x_1507
-                            + (qd[2] * x_1504 + (qd[0] * x_1497 + qd[1] * x_1501)
-                                - x_1490))),
+                    * (qd[6] * x_576
+                        + (qd[5] * x_575
+                            + (qd[2] * x_572 + (qd[0] * x_565 + qd[1] * x_569)
+                                - x_558))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1231 + qd[6] * x_1374),
+                    * (qd[5] * x_336 + qd[6] * x_415),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1510
+                    * (qd[6] * x_578
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[5] * x_615)
-                            + (x_1509
-                                + (qd[3] * x_1507
-                                    + (qd[2] * x_1505 + (qd[0] * x_1498 + qd[1] * x_1502)))))),
+                            * (qd[5] * x_66)
+                            + (x_577
+                                + (qd[3] * x_575
+                                    + (qd[2] * x_573 + (qd[0] * x_566 + qd[1] * x_570)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                        * (qd[6] * x_1405)
-                        + (qd[5] * x_1510
-                            + (x_1511
-                                + (qd[3] * x_1508
-                                    + (qd[2] * x_1506 + (qd[0] * x_1499 + qd[1] * x_1503)))))),
+                        * (qd[6] * x_473)
+                        + (qd[5] * x_578
+                            + (x_579
+                                + (qd[3] * x_576
+                                    + (qd[2] * x_574 + (qd[0] * x_567 + qd[1] * x_571)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1515
-                        + (qd[4] * x_1514
-                            + (qd[3] * x_1513
-                                + (qd[1] * x_1512 - x_1433 - qd[2] * x_1459)))),
+                    * (qd[6] * x_583
+                        + (qd[4] * x_582
+                            + (qd[3] * x_581
+                                + (qd[1] * x_580 - x_501 - qd[2] * x_527)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1519
-                        + (qd[4] * x_1518
-                            + (qd[3] * x_1517
-                                + (qd[2] * x_1516 + (qd[0] * x_1512 - x_1453))))),
+                    * (qd[6] * x_587
+                        + (qd[4] * x_586
+                            + (qd[3] * x_585
+                                + (qd[2] * x_584 + (qd[0] * x_580 - x_521))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1522
-                        + (qd[4] * x_1521
-                            + (qd[3] * x_1520 + (qd[1] * x_1516 - x_1474 - x_1475)))),
+                    * (qd[6] * x_590
+                        + (qd[4] * x_589
+                            + (qd[3] * x_588 + (qd[1] * x_584 - x_542 - x_543)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1524
-                        + (qd[4] * x_1523
-                            + (qd[2] * x_1520 + (qd[0] * x_1513 + qd[1] * x_1517)
-                                - x_1493))),
+                    * (qd[6] * x_592
+                        + (qd[4] * x_591
+                            + (qd[2] * x_588 + (qd[0] * x_581 + qd[1] * x_585)
+                                - x_561))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[6] * x_1525
-                        + (qd[3] * x_1523
-                            + (qd[2] * x_1521 + (qd[0] * x_1514 + qd[1] * x_1518))
-                            - x_1509)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[6] * x_1390),
+                    * (qd[6] * x_593
+                        + (qd[3] * x_591
+                            + (qd[2] * x_589 + (qd[0] * x_582 + qd[1] * x_586))
+                            - x_577)),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[6] * x_410),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                        * (qd[6] * x_638)
-                        + (x_1526
-                            + (qd[4] * x_1525
-                                + (qd[3] * x_1524
-                                    + (qd[2] * x_1522 + (qd[0] * x_1515 + qd[1] * x_1519)))))),
+                        * (qd[6] * x_45)
+                        + (x_594
+                            + (qd[4] * x_593
+                                + (qd[3] * x_592
+                                    + (qd[2] * x_590 + (qd[0] * x_583 + qd[1] * x_587)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1530
-                        + (qd[4] * x_1529
-                            + (qd[3] * x_1528
-                                + (qd[1] * x_1527 - x_1435 - qd[2] * x_1460)))),
+                    * (qd[5] * x_598
+                        + (qd[4] * x_597
+                            + (qd[3] * x_596
+                                + (qd[1] * x_595 - x_503 - qd[2] * x_528)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1534
-                        + (qd[4] * x_1533
-                            + (qd[3] * x_1532
-                                + (qd[2] * x_1531 + (qd[0] * x_1527 - x_1455))))),
+                    * (qd[5] * x_602
+                        + (qd[4] * x_601
+                            + (qd[3] * x_600
+                                + (qd[2] * x_599 + (qd[0] * x_595 - x_523))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1537
-                        + (qd[4] * x_1536
-                            + (qd[3] * x_1535 + (qd[1] * x_1531 - x_1477 - x_1478)))),
+                    * (qd[5] * x_605
+                        + (qd[4] * x_604
+                            + (qd[3] * x_603 + (qd[1] * x_599 - x_545 - x_546)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1539
-                        + (qd[4] * x_1538
-                            + (qd[2] * x_1535 + (qd[0] * x_1528 + qd[1] * x_1532)
-                                - x_1495))),
+                    * (qd[5] * x_607
+                        + (qd[4] * x_606
+                            + (qd[2] * x_603 + (qd[0] * x_596 + qd[1] * x_600)
+                                - x_563))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_1540
-                        + (qd[3] * x_1538
-                            + (qd[2] * x_1536 + (qd[0] * x_1529 + qd[1] * x_1533))
-                            - x_1511)),
+                    * (qd[5] * x_608
+                        + (qd[3] * x_606
+                            + (qd[2] * x_604 + (qd[0] * x_597 + qd[1] * x_601))
+                            - x_579)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_1540
-                        + (qd[3] * x_1539
-                            + (qd[2] * x_1537 + (qd[0] * x_1530 + qd[1] * x_1534)))
-                        - x_1526),
+                    * (qd[4] * x_608
+                        + (qd[3] * x_607
+                            + (qd[2] * x_605 + (qd[0] * x_598 + qd[1] * x_602)))
+                        - x_594),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ],
         )
@@ -4617,42 +2682,41 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let x_3 = p.m5 * p.c5z;
         let x_4 = p.m6 * p.c6y;
         let x_5 = p.m7 * p.c7z;
-        let x_6 = s_1 * c_2;
-        let x_7 = s_1 * s_2;
-        let x_8 = c_1 * s_3 - c_3 * x_6;
-        let x_9 = s_3 * x_6 + c_1 * c_3;
-        let x_10 = c_4 * x_8 + s_4 * x_7;
-        let x_11 = c_4 * x_7 - s_4 * x_8;
-        let x_12 = c_5 * x_10 + s_5 * x_9;
-        let x_13 = c_5 * x_9 - s_5 * x_10;
-        let x_14 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_15 = x_14
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_6;
-        let x_16 = x_15
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_9
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_8);
+        let x_7 = s_1 * c_2;
+        let x_8 = s_1 * s_2;
+        let x_9 = x_6 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_10 = c_1 * s_3 - c_3 * x_7;
+        let x_11 = s_3 * x_7 + c_1 * c_3;
+        let x_12 = x_9
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_10
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_11);
+        let x_13 = c_4 * x_10 + s_4 * x_8;
+        let x_14 = c_4 * x_8 - s_4 * x_10;
+        let x_15 = c_5 * x_13 + s_5 * x_11;
+        let x_16 = c_5 * x_11 - s_5 * x_13;
         let x_17 = p.g
             * (p.m1 * p.c1z
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64) * p.m1);
         let x_18 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64) * p.m2;
         p.g
             * (p.m7
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_12 + x_16)
-                + (p.m7 * p.c7x * (c_6 * x_12 - s_6 * x_11)
-                    - p.m7 * p.c7y * (s_6 * x_12 + c_6 * x_11) - x_5 * x_13))
+                * (x_12 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_15)
+                + (p.m7 * p.c7x * (c_6 * x_15 - s_6 * x_14)
+                    - p.m7 * p.c7y * (s_6 * x_15 + c_6 * x_14) - x_5 * x_16))
             + (p.g
-                * (p.m6 * x_16
-                    + (x_4 * x_13 + p.m6 * p.c6x * x_12 - p.m6 * p.c6z * x_11))
+                * (p.m6 * x_12
+                    + (p.m6 * p.c6x * x_15 + x_4 * x_16 - p.m6 * p.c6z * x_14))
                 + (p.g
-                    * (p.m5 * x_16
-                        + (p.m5 * p.c5y * x_11 + p.m5 * p.c5x * x_10 + x_3 * x_9))
+                    * (p.m5 * x_12
+                        + (x_3 * x_11 + (p.m5 * p.c5x * x_13 + p.m5 * p.c5y * x_14)))
                     + (p.g
-                        * (p.m4 * x_15
-                            + (x_2 * x_9 + p.m4 * p.c4x * x_8 - p.m4 * p.c4z * x_7))
+                        * (p.m4 * x_9
+                            + (p.m4 * p.c4x * x_10 + x_2 * x_11 - p.m4 * p.c4z * x_8))
                         + (p.g
-                            * (p.m3 * x_14
-                                + (x_1 * c_1 + (p.m3 * p.c3y * x_7 - p.m3 * p.c3x * x_6)))
+                            * (p.m3 * x_6
+                                + (x_1 * c_1 + (p.m3 * p.c3y * x_8 - p.m3 * p.c3x * x_7)))
                             + (x_17
                                 + p.g * (x_18 - (p.m2 * p.c2x * s_1 + x_0 * c_1)))))))
             - (p.g
@@ -5326,49 +3390,48 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = c_1 * s_3 - c_3 * x_0;
-        let x_2 = s_3 * x_0 + c_1 * c_3;
-        let x_3 = c_4 * x_1 + s_4 * (s_1 * s_2);
-        let x_4 = c_0 * c_1;
-        let x_5 = c_0 * s_1;
-        let x_6 = s_0 * c_1;
-        let x_7 = s_0 * s_1;
-        let x_8 = c_2 * x_4 - s_0 * s_2;
-        let x_9 = c_2 * x_6 + c_0 * s_2;
-        let x_10 = c_3 * x_8 + s_3 * x_5;
-        let x_11 = c_3 * x_5 - s_3 * x_8;
-        let x_12 = c_3 * x_9 + s_3 * x_7;
-        let x_13 = c_3 * x_7 - s_3 * x_9;
-        let x_14 = c_4 * x_10 - s_4 * (s_2 * x_4 + s_0 * c_2);
-        let x_15 = c_4 * x_12 + s_4 * (c_0 * c_2 - s_2 * x_6);
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = c_2 * x_0 - s_0 * s_2;
+        let x_5 = c_2 * x_2 + c_0 * s_2;
+        let x_6 = s_1 * c_2;
+        let x_7 = c_3 * x_4 + s_3 * x_1;
+        let x_8 = c_3 * x_1 - s_3 * x_4;
+        let x_9 = c_3 * x_5 + s_3 * x_3;
+        let x_10 = c_3 * x_3 - s_3 * x_5;
+        let x_11 = c_1 * s_3 - c_3 * x_6;
+        let x_12 = s_3 * x_6 + c_1 * c_3;
+        let x_13 = c_4 * x_7 - s_4 * (s_2 * x_0 + s_0 * c_2);
+        let x_14 = c_4 * x_9 + s_4 * (c_0 * c_2 - s_2 * x_2);
+        let x_15 = c_4 * x_11 + s_4 * (s_1 * s_2);
         ::armdyn_runtime::nalgebra::Vector3::new(
-            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_5
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_8
-                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_10
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_11)
+            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_4
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_8)
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                    * (c_5 * x_14 + s_5 * x_11)
+                    * (c_5 * x_13 + s_5 * x_8)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                    * (c_5 * x_11 - s_5 * x_14),
-            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_7
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9
-                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_13)
+                    * (c_5 * x_8 - s_5 * x_13),
+            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_5
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_10)
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                    * (c_5 * x_15 + s_5 * x_13)
+                    * (c_5 * x_14 + s_5 * x_10)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                    * (c_5 * x_13 - s_5 * x_15),
-            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_3 + s_5 * x_2)
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_2
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                            * x_1))
+                    * (c_5 * x_10 - s_5 * x_14),
+            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_6
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_11
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_12)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                    * (c_5 * x_15 + s_5 * x_12)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                    * (c_5 * x_2 - s_5 * x_3),
+                    * (c_5 * x_12 - s_5 * x_15),
         )
     }
     /// The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.
@@ -5385,73 +3448,72 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_3 - s_5 * x_4;
-        let x_7 = c_0 * c_1;
-        let x_8 = c_0 * s_1;
-        let x_9 = s_0 * c_1;
-        let x_10 = s_0 * s_1;
-        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_12 = c_2 * x_7 - s_0 * s_2;
-        let x_13 = s_2 * x_7 + s_0 * c_2;
-        let x_14 = c_2 * x_9 + c_0 * s_2;
-        let x_15 = c_0 * c_2 - s_2 * x_9;
-        let x_16 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12;
-        let x_17 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14;
-        let x_18 = x_11
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_19 = c_3 * x_12 + s_3 * x_8;
-        let x_20 = c_3 * x_8 - s_3 * x_12;
-        let x_21 = c_3 * x_14 + s_3 * x_10;
-        let x_22 = c_3 * x_10 - s_3 * x_14;
-        let x_23 = x_16
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_20);
-        let x_24 = x_17
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_21
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_22);
-        let x_25 = x_18
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_2);
-        let x_26 = c_4 * x_19 - s_4 * x_13;
-        let x_27 = s_4 * x_19 + c_4 * x_13;
-        let x_28 = c_4 * x_21 + s_4 * x_15;
-        let x_29 = c_4 * x_15 - s_4 * x_21;
-        let x_30 = c_5 * x_20 - s_5 * x_26;
-        let x_31 = c_5 * x_22 - s_5 * x_28;
-        let x_32 = x_23
+        let x_5 = c_2 * x_0 - s_0 * s_2;
+        let x_6 = s_2 * x_0 + s_0 * c_2;
+        let x_7 = c_2 * x_2 + c_0 * s_2;
+        let x_8 = c_0 * c_2 - s_2 * x_2;
+        let x_9 = s_1 * c_2;
+        let x_10 = s_1 * s_2;
+        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_5;
+        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_13 = x_4 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_14 = c_3 * x_5 + s_3 * x_1;
+        let x_15 = c_3 * x_1 - s_3 * x_5;
+        let x_16 = c_3 * x_7 + s_3 * x_3;
+        let x_17 = c_3 * x_3 - s_3 * x_7;
+        let x_18 = c_1 * s_3 - c_3 * x_9;
+        let x_19 = s_3 * x_9 + c_1 * c_3;
+        let x_20 = x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_15);
+        let x_21 = x_12
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
+        let x_22 = x_13
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
+        let x_23 = c_4 * x_14 - s_4 * x_6;
+        let x_24 = s_4 * x_14 + c_4 * x_6;
+        let x_25 = c_4 * x_16 + s_4 * x_8;
+        let x_26 = c_4 * x_8 - s_4 * x_16;
+        let x_27 = c_4 * x_18 + s_4 * x_10;
+        let x_28 = c_4 * x_10 - s_4 * x_18;
+        let x_29 = c_5 * x_15 - s_5 * x_23;
+        let x_30 = c_5 * x_17 - s_5 * x_25;
+        let x_31 = c_5 * x_19 - s_5 * x_27;
+        let x_32 = x_20
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_26 + s_5 * x_20);
-        let x_33 = x_24
+                * (c_5 * x_23 + s_5 * x_15);
+        let x_33 = x_21
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_28 + s_5 * x_22);
-        let x_34 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_4 + s_5 * x_3) + x_25;
+                * (c_5 * x_25 + s_5 * x_17);
+        let x_34 = x_22
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_27 + s_5 * x_19);
         let x_35 = x_32
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_29;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
         let x_37 = x_34
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_6;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
         let x_38 = x_37 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64);
-        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8;
-        let x_40 = x_36
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10;
-        let x_41 = x_37 - x_11;
-        let x_42 = x_35 - x_16;
-        let x_43 = x_36 - x_17;
-        let x_44 = x_37 - x_18;
-        let x_45 = x_35 - x_23;
-        let x_46 = x_36 - x_24;
-        let x_47 = x_37 - x_25;
+        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_40 = x_36 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_41 = x_37 - x_4;
+        let x_42 = x_35 - x_11;
+        let x_43 = x_36 - x_12;
+        let x_44 = x_37 - x_13;
+        let x_45 = x_35 - x_20;
+        let x_46 = x_36 - x_21;
+        let x_47 = x_37 - x_22;
         let x_48 = x_35 - x_32;
         let x_49 = x_36 - x_33;
         let x_50 = x_37 - x_34;
@@ -5463,25 +3525,25 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
             &[
                 -x_36,
                 c_0 * x_38,
-                x_10 * x_41 - c_1 * x_40,
-                x_1 * x_43 - x_15 * x_44,
-                x_22 * x_47 - x_3 * x_46,
-                x_5 * x_46 - x_29 * x_47,
-                x_6 * x_49 - x_31 * x_50,
+                x_3 * x_41 - c_1 * x_40,
+                x_10 * x_43 - x_8 * x_44,
+                x_17 * x_47 - x_19 * x_46,
+                x_28 * x_46 - x_26 * x_47,
+                x_31 * x_49 - x_30 * x_50,
                 x_35,
                 s_0 * x_38,
-                c_1 * x_39 - x_8 * x_41,
-                -(x_1 * x_42 + x_13 * x_44),
-                x_3 * x_45 - x_20 * x_47,
-                -(x_5 * x_45 + x_27 * x_47),
-                x_30 * x_50 - x_6 * x_48,
+                c_1 * x_39 - x_1 * x_41,
+                -(x_10 * x_42 + x_6 * x_44),
+                x_19 * x_45 - x_15 * x_47,
+                -(x_28 * x_45 + x_24 * x_47),
+                x_29 * x_50 - x_31 * x_48,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -(s_0 * x_36 + c_0 * x_35),
-                x_8 * x_40 - x_10 * x_39,
-                x_13 * x_43 + x_15 * x_42,
-                x_20 * x_46 - x_22 * x_45,
-                x_27 * x_46 + x_29 * x_45,
-                x_31 * x_48 - x_30 * x_49,
+                x_1 * x_40 - x_3 * x_39,
+                x_6 * x_43 + x_8 * x_42,
+                x_15 * x_46 - x_17 * x_45,
+                x_24 * x_46 + x_26 * x_45,
+                x_30 * x_48 - x_29 * x_49,
             ],
         )
     }
@@ -5500,73 +3562,72 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_3 - s_5 * x_4;
-        let x_7 = c_0 * c_1;
-        let x_8 = c_0 * s_1;
-        let x_9 = s_0 * c_1;
-        let x_10 = s_0 * s_1;
-        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_12 = c_2 * x_7 - s_0 * s_2;
-        let x_13 = s_2 * x_7 + s_0 * c_2;
-        let x_14 = c_2 * x_9 + c_0 * s_2;
-        let x_15 = c_0 * c_2 - s_2 * x_9;
-        let x_16 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12;
-        let x_17 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14;
-        let x_18 = x_11
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_19 = c_3 * x_12 + s_3 * x_8;
-        let x_20 = c_3 * x_8 - s_3 * x_12;
-        let x_21 = c_3 * x_14 + s_3 * x_10;
-        let x_22 = c_3 * x_10 - s_3 * x_14;
-        let x_23 = x_16
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_20);
-        let x_24 = x_17
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_21
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_22);
-        let x_25 = x_18
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_2);
-        let x_26 = c_4 * x_19 - s_4 * x_13;
-        let x_27 = s_4 * x_19 + c_4 * x_13;
-        let x_28 = c_4 * x_21 + s_4 * x_15;
-        let x_29 = c_4 * x_15 - s_4 * x_21;
-        let x_30 = c_5 * x_20 - s_5 * x_26;
-        let x_31 = c_5 * x_22 - s_5 * x_28;
-        let x_32 = x_23
+        let x_5 = c_2 * x_0 - s_0 * s_2;
+        let x_6 = s_2 * x_0 + s_0 * c_2;
+        let x_7 = c_2 * x_2 + c_0 * s_2;
+        let x_8 = c_0 * c_2 - s_2 * x_2;
+        let x_9 = s_1 * c_2;
+        let x_10 = s_1 * s_2;
+        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_5;
+        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_13 = x_4 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_14 = c_3 * x_5 + s_3 * x_1;
+        let x_15 = c_3 * x_1 - s_3 * x_5;
+        let x_16 = c_3 * x_7 + s_3 * x_3;
+        let x_17 = c_3 * x_3 - s_3 * x_7;
+        let x_18 = c_1 * s_3 - c_3 * x_9;
+        let x_19 = s_3 * x_9 + c_1 * c_3;
+        let x_20 = x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_15);
+        let x_21 = x_12
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
+        let x_22 = x_13
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
+        let x_23 = c_4 * x_14 - s_4 * x_6;
+        let x_24 = s_4 * x_14 + c_4 * x_6;
+        let x_25 = c_4 * x_16 + s_4 * x_8;
+        let x_26 = c_4 * x_8 - s_4 * x_16;
+        let x_27 = c_4 * x_18 + s_4 * x_10;
+        let x_28 = c_4 * x_10 - s_4 * x_18;
+        let x_29 = c_5 * x_15 - s_5 * x_23;
+        let x_30 = c_5 * x_17 - s_5 * x_25;
+        let x_31 = c_5 * x_19 - s_5 * x_27;
+        let x_32 = x_20
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_26 + s_5 * x_20);
-        let x_33 = x_24
+                * (c_5 * x_23 + s_5 * x_15);
+        let x_33 = x_21
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_28 + s_5 * x_22);
-        let x_34 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_4 + s_5 * x_3) + x_25;
+                * (c_5 * x_25 + s_5 * x_17);
+        let x_34 = x_22
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_27 + s_5 * x_19);
         let x_35 = x_32
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_29;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
         let x_37 = x_34
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_6;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
         let x_38 = x_37 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64);
-        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8;
-        let x_40 = x_36
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10;
-        let x_41 = x_37 - x_11;
-        let x_42 = x_35 - x_16;
-        let x_43 = x_36 - x_17;
-        let x_44 = x_37 - x_18;
-        let x_45 = x_35 - x_23;
-        let x_46 = x_36 - x_24;
-        let x_47 = x_37 - x_25;
+        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_40 = x_36 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_41 = x_37 - x_4;
+        let x_42 = x_35 - x_11;
+        let x_43 = x_36 - x_12;
+        let x_44 = x_37 - x_13;
+        let x_45 = x_35 - x_20;
+        let x_46 = x_36 - x_21;
+        let x_47 = x_37 - x_22;
         let x_48 = x_35 - x_32;
         let x_49 = x_36 - x_33;
         let x_50 = x_37 - x_34;
@@ -5582,72 +3643,73 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let x_60 = qd[4] * c_4;
         let x_61 = qd[5] * s_5;
         let x_62 = qd[5] * c_5;
-        let x_63 = c_2 * x_54 - s_1 * x_55;
-        let x_64 = s_2 * x_54 + s_1 * x_56;
-        let x_65 = c_1 * x_58 - s_3 * x_53 - (c_3 * x_63 - x_0 * x_57);
-        let x_66 = x_0 * x_58 + s_3 * x_63 - (c_3 * x_53 + c_1 * x_57);
-        let x_67 = c_4 * x_65 - x_2 * x_59 + (x_1 * x_60 + s_4 * x_64);
-        let x_68 = c_4 * x_64 - x_1 * x_59 - (x_2 * x_60 + s_4 * x_65);
-        let x_69 = c_5 * x_66 - x_3 * x_61 - (x_4 * x_62 + s_5 * x_67);
-        let x_70 = c_1 * x_51 + c_0 * x_53;
-        let x_71 = c_0 * x_54 - s_1 * x_51;
-        let x_72 = c_1 * x_52 - s_0 * x_53;
-        let x_73 = s_1 * x_52 + s_0 * x_54;
-        let x_74 = x_7 * x_55 + c_2 * x_70 + (s_2 * x_52 + s_0 * x_56);
-        let x_75 = x_7 * x_56 - s_2 * x_70 + (c_2 * x_52 - s_0 * x_55);
-        let x_76 = c_2 * x_72 - x_9 * x_55 + (c_0 * x_56 - s_2 * x_51);
-        let x_77 = x_9 * x_56 + s_2 * x_72 + (c_2 * x_51 + c_0 * x_55);
-        let x_78 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_71
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_74;
-        let x_79 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_76;
-        let x_80 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_63;
-        let x_81 = x_8 * x_58 + s_3 * x_71 - (x_12 * x_57 + c_3 * x_74);
-        let x_82 = c_3 * x_71 - x_8 * x_57 - (x_12 * x_58 - s_3 * x_74);
-        let x_83 = c_3 * x_76 - x_14 * x_57 + (x_10 * x_58 + s_3 * x_73);
-        let x_84 = c_3 * x_73 - x_10 * x_57 - (x_14 * x_58 + s_3 * x_76);
-        let x_85 = x_78
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_81
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_82);
-        let x_86 = x_79
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_83
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_84);
-        let x_87 = x_80
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_66
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_65);
-        let x_88 = c_4 * x_81 - x_19 * x_59 - (x_13 * x_60 + s_4 * x_75);
-        let x_89 = x_19 * x_60 + s_4 * x_81 + (c_4 * x_75 - x_13 * x_59);
-        let x_90 = c_4 * x_83 - x_21 * x_59 + (x_15 * x_60 - s_4 * x_77);
-        let x_91 = x_21 * x_60 + s_4 * x_83 + (x_15 * x_59 + c_4 * x_77);
-        let x_92 = c_5 * x_82 - x_20 * x_61 - (x_26 * x_62 + s_5 * x_88);
-        let x_93 = c_5 * x_84 - x_22 * x_61 - (x_28 * x_62 + s_5 * x_90);
-        let x_94 = x_85
+        let x_63 = c_1 * x_51 + c_0 * x_53;
+        let x_64 = c_0 * x_54 - s_1 * x_51;
+        let x_65 = c_1 * x_52 - s_0 * x_53;
+        let x_66 = s_1 * x_52 + s_0 * x_54;
+        let x_67 = x_0 * x_55 + c_2 * x_63 + (s_2 * x_52 + s_0 * x_56);
+        let x_68 = x_0 * x_56 - s_2 * x_63 + (c_2 * x_52 - s_0 * x_55);
+        let x_69 = c_2 * x_65 - x_2 * x_55 + (c_0 * x_56 - s_2 * x_51);
+        let x_70 = x_2 * x_56 + s_2 * x_65 + (c_2 * x_51 + c_0 * x_55);
+        let x_71 = c_2 * x_54 - s_1 * x_55;
+        let x_72 = s_2 * x_54 + s_1 * x_56;
+        let x_73 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_64
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_67;
+        let x_74 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_69;
+        let x_75 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_71;
+        let x_76 = x_1 * x_58 + s_3 * x_64 - (x_5 * x_57 + c_3 * x_67);
+        let x_77 = c_3 * x_64 - x_1 * x_57 - (x_5 * x_58 - s_3 * x_67);
+        let x_78 = c_3 * x_69 - x_7 * x_57 + (x_3 * x_58 + s_3 * x_66);
+        let x_79 = c_3 * x_66 - x_3 * x_57 - (x_7 * x_58 + s_3 * x_69);
+        let x_80 = c_1 * x_58 - s_3 * x_53 - (c_3 * x_71 - x_9 * x_57);
+        let x_81 = x_9 * x_58 + s_3 * x_71 - (c_3 * x_53 + c_1 * x_57);
+        let x_82 = x_73
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_76
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_77);
+        let x_83 = x_74
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_78
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_79);
+        let x_84 = x_75
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_80
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_81);
+        let x_85 = c_4 * x_76 - x_14 * x_59 - (x_6 * x_60 + s_4 * x_68);
+        let x_86 = x_14 * x_60 + s_4 * x_76 + (c_4 * x_68 - x_6 * x_59);
+        let x_87 = c_4 * x_78 - x_16 * x_59 + (x_8 * x_60 - s_4 * x_70);
+        let x_88 = x_16 * x_60 + s_4 * x_78 + (x_8 * x_59 + c_4 * x_70);
+        let x_89 = c_4 * x_80 - x_18 * x_59 + (x_10 * x_60 + s_4 * x_72);
+        let x_90 = c_4 * x_72 - x_10 * x_59 - (x_18 * x_60 + s_4 * x_80);
+        let x_91 = c_5 * x_77 - x_15 * x_61 - (x_23 * x_62 + s_5 * x_85);
+        let x_92 = c_5 * x_79 - x_17 * x_61 - (x_25 * x_62 + s_5 * x_87);
+        let x_93 = c_5 * x_81 - x_19 * x_61 - (x_27 * x_62 + s_5 * x_89);
+        let x_94 = x_82
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_88 - x_26 * x_61 + (x_20 * x_62 + s_5 * x_82));
-        let x_95 = x_86
+                * (c_5 * x_85 - x_23 * x_61 + (x_15 * x_62 + s_5 * x_77));
+        let x_95 = x_83
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_90 - x_28 * x_61 + (x_22 * x_62 + s_5 * x_84));
-        let x_96 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_67 - x_4 * x_61 + (x_3 * x_62 + s_5 * x_66)) + x_87;
+                * (c_5 * x_87 - x_25 * x_61 + (x_17 * x_62 + s_5 * x_79));
+        let x_96 = x_84
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_89 - x_27 * x_61 + (x_19 * x_62 + s_5 * x_81));
         let x_97 = x_94
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_92;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_91;
         let x_98 = x_95
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_93;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_92;
         let x_99 = x_96
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_69;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_93;
         let x_100 = x_97
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_71;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_64;
         let x_101 = x_98
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_66;
         let x_102 = x_99
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53;
-        let x_103 = x_97 - x_78;
-        let x_104 = x_98 - x_79;
-        let x_105 = x_99 - x_80;
-        let x_106 = x_97 - x_85;
-        let x_107 = x_98 - x_86;
-        let x_108 = x_99 - x_87;
+        let x_103 = x_97 - x_73;
+        let x_104 = x_98 - x_74;
+        let x_105 = x_99 - x_75;
+        let x_106 = x_97 - x_82;
+        let x_107 = x_98 - x_83;
+        let x_108 = x_99 - x_84;
         let x_109 = x_97 - x_94;
         let x_110 = x_98 - x_95;
         let x_111 = x_99 - x_96;
@@ -5659,25 +3721,25 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
             &[
                 -x_98,
                 c_0 * x_99 - x_38 * x_51,
-                x_41 * x_73 + x_10 * x_102 - (c_1 * x_101 - x_40 * x_53),
-                x_43 * x_64 + x_1 * x_104 - (x_15 * x_105 - x_44 * x_77),
-                x_47 * x_84 + x_22 * x_108 - (x_46 * x_66 + x_3 * x_107),
-                x_46 * x_68 + x_5 * x_107 - (x_29 * x_108 - x_47 * x_91),
-                x_49 * x_69 + x_6 * x_110 - (x_50 * x_93 + x_31 * x_111),
+                x_41 * x_66 + x_3 * x_102 - (c_1 * x_101 - x_40 * x_53),
+                x_43 * x_72 + x_10 * x_104 - (x_8 * x_105 - x_44 * x_70),
+                x_47 * x_79 + x_17 * x_108 - (x_46 * x_81 + x_19 * x_107),
+                x_46 * x_90 + x_28 * x_107 - (x_26 * x_108 - x_47 * x_88),
+                x_49 * x_93 + x_31 * x_110 - (x_50 * x_92 + x_30 * x_111),
                 x_97,
                 x_38 * x_52 + s_0 * x_99,
-                c_1 * x_100 - x_39 * x_53 - (x_41 * x_71 + x_8 * x_102),
-                -(x_42 * x_64 + x_1 * x_103 + (x_44 * x_75 + x_13 * x_105)),
-                x_45 * x_66 + x_3 * x_106 - (x_47 * x_82 + x_20 * x_108),
-                -(x_45 * x_68 + x_5 * x_106 + (x_47 * x_89 + x_27 * x_108)),
-                x_50 * x_92 + x_30 * x_111 - (x_48 * x_69 + x_6 * x_109),
+                c_1 * x_100 - x_39 * x_53 - (x_41 * x_64 + x_1 * x_102),
+                -(x_42 * x_72 + x_10 * x_103 + (x_44 * x_68 + x_6 * x_105)),
+                x_45 * x_81 + x_19 * x_106 - (x_47 * x_77 + x_15 * x_108),
+                -(x_45 * x_90 + x_28 * x_106 + (x_47 * x_86 + x_24 * x_108)),
+                x_50 * x_91 + x_29 * x_111 - (x_48 * x_93 + x_31 * x_109),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -(x_36 * x_52 + s_0 * x_98 + (c_0 * x_97 - x_35 * x_51)),
-                x_40 * x_71 + x_8 * x_101 - (x_39 * x_73 + x_10 * x_100),
-                x_43 * x_75 + x_13 * x_104 + (x_15 * x_103 - x_42 * x_77),
-                x_46 * x_82 + x_20 * x_107 - (x_45 * x_84 + x_22 * x_106),
-                x_46 * x_89 + x_27 * x_107 + (x_29 * x_106 - x_45 * x_91),
-                x_48 * x_93 + x_31 * x_109 - (x_49 * x_92 + x_30 * x_110),
+                x_40 * x_64 + x_1 * x_101 - (x_39 * x_66 + x_3 * x_100),
+                x_43 * x_68 + x_6 * x_104 + (x_8 * x_103 - x_42 * x_70),
+                x_46 * x_77 + x_15 * x_107 - (x_45 * x_79 + x_17 * x_106),
+                x_46 * x_86 + x_24 * x_107 + (x_26 * x_106 - x_45 * x_88),
+                x_48 * x_92 + x_30 * x_109 - (x_49 * x_91 + x_29 * x_110),
             ],
         )
     }
@@ -5697,53 +3759,51 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
         let (s_6, c_6) = q[6].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_4 + s_5 * x_3;
-        let x_7 = c_5 * x_3 - s_5 * x_4;
-        let x_8 = c_0 * c_1;
-        let x_9 = c_0 * s_1;
-        let x_10 = s_0 * c_1;
-        let x_11 = s_0 * s_1;
-        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_9;
-        let x_13 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_11;
-        let x_14 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_15 = c_2 * x_8 - s_0 * s_2;
-        let x_16 = s_2 * x_8 + s_0 * c_2;
-        let x_17 = c_2 * x_10 + c_0 * s_2;
-        let x_18 = c_0 * c_2 - s_2 * x_10;
-        let x_19 = x_12
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_15;
-        let x_20 = x_13
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_17;
-        let x_21 = x_14
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_22 = c_3 * x_15 + s_3 * x_9;
-        let x_23 = c_3 * x_9 - s_3 * x_15;
-        let x_24 = c_3 * x_17 + s_3 * x_11;
-        let x_25 = c_3 * x_11 - s_3 * x_17;
-        let x_26 = x_19
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_22
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_23);
-        let x_27 = x_20
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_24
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_25);
-        let x_28 = x_21
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_2);
-        let x_29 = c_4 * x_22 - s_4 * x_16;
-        let x_30 = s_4 * x_22 + c_4 * x_16;
-        let x_31 = c_4 * x_24 + s_4 * x_18;
-        let x_32 = c_4 * x_18 - s_4 * x_24;
-        let x_33 = c_5 * x_29 + s_5 * x_23;
-        let x_34 = c_5 * x_23 - s_5 * x_29;
-        let x_35 = c_5 * x_31 + s_5 * x_25;
-        let x_36 = c_5 * x_25 - s_5 * x_31;
+        let x_7 = c_2 * x_0 - s_0 * s_2;
+        let x_8 = s_2 * x_0 + s_0 * c_2;
+        let x_9 = c_2 * x_2 + c_0 * s_2;
+        let x_10 = c_0 * c_2 - s_2 * x_2;
+        let x_11 = s_1 * c_2;
+        let x_12 = s_1 * s_2;
+        let x_13 = x_4 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_14 = x_5 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_15 = x_6
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_11;
+        let x_16 = c_3 * x_7 + s_3 * x_1;
+        let x_17 = c_3 * x_1 - s_3 * x_7;
+        let x_18 = c_3 * x_9 + s_3 * x_3;
+        let x_19 = c_3 * x_3 - s_3 * x_9;
+        let x_20 = c_1 * s_3 - c_3 * x_11;
+        let x_21 = s_3 * x_11 + c_1 * c_3;
+        let x_22 = x_13
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
+        let x_23 = x_14
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
+        let x_24 = x_15
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_20
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_21);
+        let x_25 = c_4 * x_16 - s_4 * x_8;
+        let x_26 = s_4 * x_16 + c_4 * x_8;
+        let x_27 = c_4 * x_18 + s_4 * x_10;
+        let x_28 = c_4 * x_10 - s_4 * x_18;
+        let x_29 = c_4 * x_20 + s_4 * x_12;
+        let x_30 = c_4 * x_12 - s_4 * x_20;
+        let x_31 = c_5 * x_25 + s_5 * x_17;
+        let x_32 = c_5 * x_17 - s_5 * x_25;
+        let x_33 = c_5 * x_27 + s_5 * x_19;
+        let x_34 = c_5 * x_19 - s_5 * x_27;
+        let x_35 = c_5 * x_29 + s_5 * x_21;
+        let x_36 = c_5 * x_21 - s_5 * x_29;
         [
             ::armdyn_runtime::nalgebra::Vector3::new(
                 p.c1x * c_0 - p.c1y * s_0,
@@ -5751,41 +3811,41 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64) + p.c1z,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                p.c2x * x_8 - p.c2y * x_9 - p.c2z * s_0,
-                p.c2z * c_0 + (p.c2x * x_10 - p.c2y * x_11),
+                p.c2x * x_0 - p.c2y * x_1 - p.c2z * s_0,
+                p.c2z * c_0 + (p.c2x * x_2 - p.c2y * x_3),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
                     - (p.c2x * s_1 + p.c2y * c_1),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_12 + (p.c3z * x_9 + (p.c3x * x_15 - p.c3y * x_16)),
-                x_13 + (p.c3z * x_11 + (p.c3x * x_17 + p.c3y * x_18)),
-                x_14 + (p.c3z * c_1 + (p.c3y * x_1 - p.c3x * x_0)),
+                x_4 + (p.c3z * x_1 + (p.c3x * x_7 - p.c3y * x_8)),
+                x_5 + (p.c3z * x_3 + (p.c3x * x_9 + p.c3y * x_10)),
+                x_6 + (p.c3z * c_1 + (p.c3y * x_12 - p.c3x * x_11)),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_19 + (p.c4z * x_16 + (p.c4x * x_22 + p.c4y * x_23)),
-                x_20 + (p.c4x * x_24 + p.c4y * x_25 - p.c4z * x_18),
-                x_21 + (p.c4x * x_2 + p.c4y * x_3 - p.c4z * x_1),
+                x_13 + (p.c4z * x_8 + (p.c4x * x_16 + p.c4y * x_17)),
+                x_14 + (p.c4x * x_18 + p.c4y * x_19 - p.c4z * x_10),
+                x_15 + (p.c4x * x_20 + p.c4y * x_21 - p.c4z * x_12),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_26 + (p.c5z * x_23 + (p.c5x * x_29 - p.c5y * x_30)),
-                x_27 + (p.c5z * x_25 + (p.c5x * x_31 + p.c5y * x_32)),
-                x_28 + (p.c5z * x_3 + (p.c5x * x_4 + p.c5y * x_5)),
+                x_22 + (p.c5z * x_17 + (p.c5x * x_25 - p.c5y * x_26)),
+                x_23 + (p.c5z * x_19 + (p.c5x * x_27 + p.c5y * x_28)),
+                x_24 + (p.c5z * x_21 + (p.c5x * x_29 + p.c5y * x_30)),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_26 + (p.c6z * x_30 + (p.c6x * x_33 + p.c6y * x_34)),
-                x_27 + (p.c6x * x_35 + p.c6y * x_36 - p.c6z * x_32),
-                x_28 + (p.c6x * x_6 + p.c6y * x_7 - p.c6z * x_5),
+                x_22 + (p.c6z * x_26 + (p.c6x * x_31 + p.c6y * x_32)),
+                x_23 + (p.c6x * x_33 + p.c6y * x_34 - p.c6z * x_28),
+                x_24 + (p.c6x * x_35 + p.c6y * x_36 - p.c6z * x_30),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_26 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_33
-                    + (p.c7x * (c_6 * x_33 + s_6 * x_30)
-                        + p.c7y * (c_6 * x_30 - s_6 * x_33) - p.c7z * x_34),
-                x_27 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_35
-                    + (p.c7x * (c_6 * x_35 - s_6 * x_32)
-                        - p.c7y * (s_6 * x_35 + c_6 * x_32) - p.c7z * x_36),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_6 + x_28
-                    + (p.c7x * (c_6 * x_6 - s_6 * x_5) - p.c7y * (s_6 * x_6 + c_6 * x_5)
-                        - p.c7z * x_7),
+                x_22 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_31
+                    + (p.c7x * (c_6 * x_31 + s_6 * x_26)
+                        + p.c7y * (c_6 * x_26 - s_6 * x_31) - p.c7z * x_32),
+                x_23 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_33
+                    + (p.c7x * (c_6 * x_33 - s_6 * x_28)
+                        - p.c7y * (s_6 * x_33 + c_6 * x_28) - p.c7z * x_34),
+                x_24 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_35
+                    + (p.c7x * (c_6 * x_35 - s_6 * x_30)
+                        - p.c7y * (s_6 * x_35 + c_6 * x_30) - p.c7z * x_36),
             ),
         ]
     }
@@ -5803,68 +3863,68 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = c_1 * s_3 - c_3 * x_0;
-        let x_2 = s_3 * x_0 + c_1 * c_3;
-        let x_3 = c_4 * x_1 + s_4 * (s_1 * s_2);
-        let x_4 = c_0 * c_1;
-        let x_5 = c_0 * s_1;
-        let x_6 = s_0 * c_1;
-        let x_7 = s_0 * s_1;
-        let x_8 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_5;
-        let x_9 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_7;
-        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_11 = c_2 * x_4 - s_0 * s_2;
-        let x_12 = c_2 * x_6 + c_0 * s_2;
-        let x_13 = x_8 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_11;
-        let x_14 = x_9 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12;
-        let x_15 = x_10
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_16 = c_3 * x_11 + s_3 * x_5;
-        let x_17 = c_3 * x_5 - s_3 * x_11;
-        let x_18 = c_3 * x_12 + s_3 * x_7;
-        let x_19 = c_3 * x_7 - s_3 * x_12;
-        let x_20 = x_13
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
-        let x_21 = x_14
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
-        let x_22 = x_15
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_2
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_1);
-        let x_23 = c_4 * x_16 - s_4 * (s_2 * x_4 + s_0 * c_2);
-        let x_24 = c_4 * x_18 + s_4 * (c_0 * c_2 - s_2 * x_6);
-        let x_25 = x_20
+        let x_7 = c_2 * x_0 - s_0 * s_2;
+        let x_8 = c_2 * x_2 + c_0 * s_2;
+        let x_9 = s_1 * c_2;
+        let x_10 = x_4 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_11 = x_5 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_8;
+        let x_12 = x_6 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_13 = c_3 * x_7 + s_3 * x_1;
+        let x_14 = c_3 * x_1 - s_3 * x_7;
+        let x_15 = c_3 * x_8 + s_3 * x_3;
+        let x_16 = c_3 * x_3 - s_3 * x_8;
+        let x_17 = c_1 * s_3 - c_3 * x_9;
+        let x_18 = s_3 * x_9 + c_1 * c_3;
+        let x_19 = x_10
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_13
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_14);
+        let x_20 = x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_15
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_16);
+        let x_21 = x_12
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_17
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_18);
+        let x_22 = c_4 * x_13 - s_4 * (s_2 * x_0 + s_0 * c_2);
+        let x_23 = c_4 * x_15 + s_4 * (c_0 * c_2 - s_2 * x_2);
+        let x_24 = c_4 * x_17 + s_4 * (s_1 * s_2);
+        let x_25 = x_19
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_23 + s_5 * x_17);
-        let x_26 = x_21
+                * (c_5 * x_22 + s_5 * x_14);
+        let x_26 = x_20
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_24 + s_5 * x_19);
-        let x_27 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_3 + s_5 * x_2) + x_22;
+                * (c_5 * x_23 + s_5 * x_16);
+        let x_27 = x_21
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_24 + s_5 * x_18);
         [
             ::armdyn_runtime::nalgebra::Vector3::new(
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64),
             ),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_8, x_9, x_10),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_13, x_14, x_15),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_20, x_21, x_22),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_20, x_21, x_22),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_4, x_5, x_6),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_10, x_11, x_12),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_19, x_20, x_21),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_19, x_20, x_21),
             ::armdyn_runtime::nalgebra::Vector3::new(x_25, x_26, x_27),
             ::armdyn_runtime::nalgebra::Vector3::new(
                 x_25
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                        * (c_5 * x_17 - s_5 * x_23),
+                        * (c_5 * x_14 - s_5 * x_22),
                 x_26
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                        * (c_5 * x_19 - s_5 * x_24),
+                        * (c_5 * x_16 - s_5 * x_23),
                 x_27
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64)
-                        * (c_5 * x_2 - s_5 * x_3),
+                        * (c_5 * x_18 - s_5 * x_24),
             ),
         ]
     }
@@ -5883,78 +3943,90 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
         let (s_6, c_6) = q[6].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_4 + s_5 * x_3;
-        let x_7 = c_5 * x_3 - s_5 * x_4;
-        let x_8 = c_6 * x_6 - s_6 * x_5;
-        let x_9 = s_6 * x_6 + c_6 * x_5;
-        let x_10 = c_0 * c_1;
-        let x_11 = c_0 * s_1;
-        let x_12 = s_0 * c_1;
-        let x_13 = s_0 * s_1;
-        let x_14 = c_2 * x_10 - s_0 * s_2;
-        let x_15 = s_2 * x_10 + s_0 * c_2;
-        let x_16 = c_2 * x_12 + c_0 * s_2;
-        let x_17 = c_0 * c_2 - s_2 * x_12;
-        let x_18 = c_3 * x_14 + s_3 * x_11;
-        let x_19 = c_3 * x_11 - s_3 * x_14;
-        let x_20 = c_3 * x_16 + s_3 * x_13;
-        let x_21 = c_3 * x_13 - s_3 * x_16;
-        let x_22 = c_4 * x_18 - s_4 * x_15;
-        let x_23 = s_4 * x_18 + c_4 * x_15;
-        let x_24 = c_4 * x_20 + s_4 * x_17;
-        let x_25 = c_4 * x_17 - s_4 * x_20;
-        let x_26 = c_5 * x_22 + s_5 * x_19;
-        let x_27 = c_5 * x_19 - s_5 * x_22;
-        let x_28 = c_5 * x_24 + s_5 * x_21;
-        let x_29 = c_5 * x_21 - s_5 * x_24;
-        let x_30 = c_6 * x_26 + s_6 * x_23;
-        let x_31 = c_6 * x_23 - s_6 * x_26;
-        let x_32 = c_6 * x_28 - s_6 * x_25;
-        let x_33 = s_6 * x_28 + c_6 * x_25;
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = c_2 * x_0 - s_0 * s_2;
+        let x_5 = s_2 * x_0 + s_0 * c_2;
+        let x_6 = c_2 * x_2 + c_0 * s_2;
+        let x_7 = c_0 * c_2 - s_2 * x_2;
+        let x_8 = s_1 * c_2;
+        let x_9 = s_1 * s_2;
+        let x_10 = c_3 * x_4 + s_3 * x_1;
+        let x_11 = c_3 * x_1 - s_3 * x_4;
+        let x_12 = c_3 * x_6 + s_3 * x_3;
+        let x_13 = c_3 * x_3 - s_3 * x_6;
+        let x_14 = c_1 * s_3 - c_3 * x_8;
+        let x_15 = s_3 * x_8 + c_1 * c_3;
+        let x_16 = c_4 * x_10 - s_4 * x_5;
+        let x_17 = s_4 * x_10 + c_4 * x_5;
+        let x_18 = c_4 * x_12 + s_4 * x_7;
+        let x_19 = c_4 * x_7 - s_4 * x_12;
+        let x_20 = c_4 * x_14 + s_4 * x_9;
+        let x_21 = c_4 * x_9 - s_4 * x_14;
+        let x_22 = c_5 * x_16 + s_5 * x_11;
+        let x_23 = c_5 * x_11 - s_5 * x_16;
+        let x_24 = c_5 * x_18 + s_5 * x_13;
+        let x_25 = c_5 * x_13 - s_5 * x_18;
+        let x_26 = c_5 * x_20 + s_5 * x_15;
+        let x_27 = c_5 * x_15 - s_5 * x_20;
+        let x_28 = c_6 * x_22 + s_6 * x_17;
+        let x_29 = c_6 * x_17 - s_6 * x_22;
+        let x_30 = c_6 * x_24 - s_6 * x_19;
+        let x_31 = s_6 * x_24 + c_6 * x_19;
+        let x_32 = c_6 * x_26 - s_6 * x_21;
+        let x_33 = s_6 * x_26 + c_6 * x_21;
         ::armdyn_runtime::nalgebra::IsometryMatrix3::from_parts(
             ::armdyn_runtime::nalgebra::Translation3::new(
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_11
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19)
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_4
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_10
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_11)
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_22
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_23,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_6
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_13)
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_24
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_25,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_8
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_15)
                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_26
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_27,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_13
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_20
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_21)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_28
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_29,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64) * x_6
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0
-                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64)
-                                * x_2))
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_7,
             ),
             ::armdyn_runtime::nalgebra::Rotation3::from_matrix_unchecked(
                 ::armdyn_runtime::nalgebra::Matrix3::new(
                     ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865476f64)
-                        * x_30
+                        * x_28
                         + -::armdyn_runtime::nalgebra::convert::<
+                            f64,
+                            T,
+                        >(0.7071067811865475f64) * x_29,
+                    ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865475f64)
+                        * x_28
+                        + ::armdyn_runtime::nalgebra::convert::<
+                            f64,
+                            T,
+                        >(0.7071067811865476f64) * x_29,
+                    -x_23,
+                    ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865476f64)
+                        * x_30
+                        + ::armdyn_runtime::nalgebra::convert::<
                             f64,
                             T,
                         >(0.7071067811865475f64) * x_31,
                     ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865475f64)
                         * x_30
-                        + ::armdyn_runtime::nalgebra::convert::<
+                        + -::armdyn_runtime::nalgebra::convert::<
                             f64,
                             T,
                         >(0.7071067811865476f64) * x_31,
-                    -x_27,
+                    -x_25,
                     ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865476f64)
                         * x_32
                         + ::armdyn_runtime::nalgebra::convert::<
@@ -5967,20 +4039,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
                             f64,
                             T,
                         >(0.7071067811865476f64) * x_33,
-                    -x_29,
-                    ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865476f64)
-                        * x_8
-                        + ::armdyn_runtime::nalgebra::convert::<
-                            f64,
-                            T,
-                        >(0.7071067811865475f64) * x_9,
-                    ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7071067811865475f64)
-                        * x_8
-                        + -::armdyn_runtime::nalgebra::convert::<
-                            f64,
-                            T,
-                        >(0.7071067811865476f64) * x_9,
-                    -x_7,
+                    -x_27,
                 ),
             ),
         )
@@ -5999,73 +4058,72 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_3 - s_5 * x_4;
-        let x_7 = c_0 * c_1;
-        let x_8 = c_0 * s_1;
-        let x_9 = s_0 * c_1;
-        let x_10 = s_0 * s_1;
-        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_12 = c_2 * x_7 - s_0 * s_2;
-        let x_13 = s_2 * x_7 + s_0 * c_2;
-        let x_14 = c_2 * x_9 + c_0 * s_2;
-        let x_15 = c_0 * c_2 - s_2 * x_9;
-        let x_16 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12;
-        let x_17 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14;
-        let x_18 = x_11
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_19 = c_3 * x_12 + s_3 * x_8;
-        let x_20 = c_3 * x_8 - s_3 * x_12;
-        let x_21 = c_3 * x_14 + s_3 * x_10;
-        let x_22 = c_3 * x_10 - s_3 * x_14;
-        let x_23 = x_16
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_20);
-        let x_24 = x_17
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_21
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_22);
-        let x_25 = x_18
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_2);
-        let x_26 = c_4 * x_19 - s_4 * x_13;
-        let x_27 = s_4 * x_19 + c_4 * x_13;
-        let x_28 = c_4 * x_21 + s_4 * x_15;
-        let x_29 = c_4 * x_15 - s_4 * x_21;
-        let x_30 = c_5 * x_20 - s_5 * x_26;
-        let x_31 = c_5 * x_22 - s_5 * x_28;
-        let x_32 = x_23
+        let x_5 = c_2 * x_0 - s_0 * s_2;
+        let x_6 = s_2 * x_0 + s_0 * c_2;
+        let x_7 = c_2 * x_2 + c_0 * s_2;
+        let x_8 = c_0 * c_2 - s_2 * x_2;
+        let x_9 = s_1 * c_2;
+        let x_10 = s_1 * s_2;
+        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_5;
+        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_13 = x_4 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_14 = c_3 * x_5 + s_3 * x_1;
+        let x_15 = c_3 * x_1 - s_3 * x_5;
+        let x_16 = c_3 * x_7 + s_3 * x_3;
+        let x_17 = c_3 * x_3 - s_3 * x_7;
+        let x_18 = c_1 * s_3 - c_3 * x_9;
+        let x_19 = s_3 * x_9 + c_1 * c_3;
+        let x_20 = x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_15);
+        let x_21 = x_12
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
+        let x_22 = x_13
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
+        let x_23 = c_4 * x_14 - s_4 * x_6;
+        let x_24 = s_4 * x_14 + c_4 * x_6;
+        let x_25 = c_4 * x_16 + s_4 * x_8;
+        let x_26 = c_4 * x_8 - s_4 * x_16;
+        let x_27 = c_4 * x_18 + s_4 * x_10;
+        let x_28 = c_4 * x_10 - s_4 * x_18;
+        let x_29 = c_5 * x_15 - s_5 * x_23;
+        let x_30 = c_5 * x_17 - s_5 * x_25;
+        let x_31 = c_5 * x_19 - s_5 * x_27;
+        let x_32 = x_20
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_26 + s_5 * x_20);
-        let x_33 = x_24
+                * (c_5 * x_23 + s_5 * x_15);
+        let x_33 = x_21
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_28 + s_5 * x_22);
-        let x_34 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_4 + s_5 * x_3) + x_25;
+                * (c_5 * x_25 + s_5 * x_17);
+        let x_34 = x_22
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_27 + s_5 * x_19);
         let x_35 = x_32
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_29;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
         let x_37 = x_34
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_6;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
         let x_38 = x_37 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64);
-        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8;
-        let x_40 = x_36
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10;
-        let x_41 = x_37 - x_11;
-        let x_42 = x_35 - x_16;
-        let x_43 = x_36 - x_17;
-        let x_44 = x_37 - x_18;
-        let x_45 = x_35 - x_23;
-        let x_46 = x_36 - x_24;
-        let x_47 = x_37 - x_25;
+        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_40 = x_36 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_41 = x_37 - x_4;
+        let x_42 = x_35 - x_11;
+        let x_43 = x_36 - x_12;
+        let x_44 = x_37 - x_13;
+        let x_45 = x_35 - x_20;
+        let x_46 = x_36 - x_21;
+        let x_47 = x_37 - x_22;
         let x_48 = x_35 - x_32;
         let x_49 = x_36 - x_33;
         let x_50 = x_37 - x_34;
@@ -6077,46 +4135,46 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
             &[
                 -x_36,
                 c_0 * x_38,
-                x_10 * x_41 - c_1 * x_40,
-                x_1 * x_43 - x_15 * x_44,
-                x_22 * x_47 - x_3 * x_46,
-                x_5 * x_46 - x_29 * x_47,
-                x_6 * x_49 - x_31 * x_50,
+                x_3 * x_41 - c_1 * x_40,
+                x_10 * x_43 - x_8 * x_44,
+                x_17 * x_47 - x_19 * x_46,
+                x_28 * x_46 - x_26 * x_47,
+                x_31 * x_49 - x_30 * x_50,
                 x_35,
                 s_0 * x_38,
-                c_1 * x_39 - x_8 * x_41,
-                -(x_1 * x_42 + x_13 * x_44),
-                x_3 * x_45 - x_20 * x_47,
-                -(x_5 * x_45 + x_27 * x_47),
-                x_30 * x_50 - x_6 * x_48,
+                c_1 * x_39 - x_1 * x_41,
+                -(x_10 * x_42 + x_6 * x_44),
+                x_19 * x_45 - x_15 * x_47,
+                -(x_28 * x_45 + x_24 * x_47),
+                x_29 * x_50 - x_31 * x_48,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -(s_0 * x_36 + c_0 * x_35),
-                x_8 * x_40 - x_10 * x_39,
-                x_13 * x_43 + x_15 * x_42,
-                x_20 * x_46 - x_22 * x_45,
-                x_27 * x_46 + x_29 * x_45,
-                x_31 * x_48 - x_30 * x_49,
+                x_1 * x_40 - x_3 * x_39,
+                x_6 * x_43 + x_8 * x_42,
+                x_15 * x_46 - x_17 * x_45,
+                x_24 * x_46 + x_26 * x_45,
+                x_30 * x_48 - x_29 * x_49,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -s_0,
-                x_8,
-                x_13,
-                x_20,
-                x_27,
-                -x_30,
+                x_1,
+                x_6,
+                x_15,
+                x_24,
+                -x_29,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_0,
-                x_10,
-                -x_15,
-                x_22,
-                -x_29,
-                -x_31,
+                x_3,
+                -x_8,
+                x_17,
+                -x_26,
+                -x_30,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 c_1,
-                -x_1,
-                x_3,
-                -x_5,
-                -x_6,
+                -x_10,
+                x_19,
+                -x_28,
+                -x_31,
             ],
         )
     }
@@ -6135,73 +4193,72 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2;
-        let x_1 = s_1 * s_2;
-        let x_2 = c_1 * s_3 - c_3 * x_0;
-        let x_3 = s_3 * x_0 + c_1 * c_3;
-        let x_4 = c_4 * x_2 + s_4 * x_1;
-        let x_5 = c_4 * x_1 - s_4 * x_2;
-        let x_6 = c_5 * x_3 - s_5 * x_4;
-        let x_7 = c_0 * c_1;
-        let x_8 = c_0 * s_1;
-        let x_9 = s_0 * c_1;
-        let x_10 = s_0 * s_1;
-        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
-        let x_12 = c_2 * x_7 - s_0 * s_2;
-        let x_13 = s_2 * x_7 + s_0 * c_2;
-        let x_14 = c_2 * x_9 + c_0 * s_2;
-        let x_15 = c_0 * c_2 - s_2 * x_9;
-        let x_16 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_12;
-        let x_17 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14;
-        let x_18 = x_11
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_0;
-        let x_19 = c_3 * x_12 + s_3 * x_8;
-        let x_20 = c_3 * x_8 - s_3 * x_12;
-        let x_21 = c_3 * x_14 + s_3 * x_10;
-        let x_22 = c_3 * x_10 - s_3 * x_14;
-        let x_23 = x_16
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_19
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_20);
-        let x_24 = x_17
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_21
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_22);
-        let x_25 = x_18
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_3
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_2);
-        let x_26 = c_4 * x_19 - s_4 * x_13;
-        let x_27 = s_4 * x_19 + c_4 * x_13;
-        let x_28 = c_4 * x_21 + s_4 * x_15;
-        let x_29 = c_4 * x_15 - s_4 * x_21;
-        let x_30 = c_5 * x_20 - s_5 * x_26;
-        let x_31 = c_5 * x_22 - s_5 * x_28;
-        let x_32 = x_23
+        let x_5 = c_2 * x_0 - s_0 * s_2;
+        let x_6 = s_2 * x_0 + s_0 * c_2;
+        let x_7 = c_2 * x_2 + c_0 * s_2;
+        let x_8 = c_0 * c_2 - s_2 * x_2;
+        let x_9 = s_1 * c_2;
+        let x_10 = s_1 * s_2;
+        let x_11 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_5;
+        let x_12 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_7;
+        let x_13 = x_4 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_9;
+        let x_14 = c_3 * x_5 + s_3 * x_1;
+        let x_15 = c_3 * x_1 - s_3 * x_5;
+        let x_16 = c_3 * x_7 + s_3 * x_3;
+        let x_17 = c_3 * x_3 - s_3 * x_7;
+        let x_18 = c_1 * s_3 - c_3 * x_9;
+        let x_19 = s_3 * x_9 + c_1 * c_3;
+        let x_20 = x_11
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_14
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_15);
+        let x_21 = x_12
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_16
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_17);
+        let x_22 = x_13
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_18
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_19);
+        let x_23 = c_4 * x_14 - s_4 * x_6;
+        let x_24 = s_4 * x_14 + c_4 * x_6;
+        let x_25 = c_4 * x_16 + s_4 * x_8;
+        let x_26 = c_4 * x_8 - s_4 * x_16;
+        let x_27 = c_4 * x_18 + s_4 * x_10;
+        let x_28 = c_4 * x_10 - s_4 * x_18;
+        let x_29 = c_5 * x_15 - s_5 * x_23;
+        let x_30 = c_5 * x_17 - s_5 * x_25;
+        let x_31 = c_5 * x_19 - s_5 * x_27;
+        let x_32 = x_20
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_26 + s_5 * x_20);
-        let x_33 = x_24
+                * (c_5 * x_23 + s_5 * x_15);
+        let x_33 = x_21
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_28 + s_5 * x_22);
-        let x_34 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_4 + s_5 * x_3) + x_25;
+                * (c_5 * x_25 + s_5 * x_17);
+        let x_34 = x_22
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_27 + s_5 * x_19);
         let x_35 = x_32
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_29;
         let x_36 = x_33
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_30;
         let x_37 = x_34
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_6;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_31;
         let x_38 = x_37 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64);
-        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_8;
-        let x_40 = x_36
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_10;
-        let x_41 = x_37 - x_11;
-        let x_42 = x_35 - x_16;
-        let x_43 = x_36 - x_17;
-        let x_44 = x_37 - x_18;
-        let x_45 = x_35 - x_23;
-        let x_46 = x_36 - x_24;
-        let x_47 = x_37 - x_25;
+        let x_39 = x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_1;
+        let x_40 = x_36 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_3;
+        let x_41 = x_37 - x_4;
+        let x_42 = x_35 - x_11;
+        let x_43 = x_36 - x_12;
+        let x_44 = x_37 - x_13;
+        let x_45 = x_35 - x_20;
+        let x_46 = x_36 - x_21;
+        let x_47 = x_37 - x_22;
         let x_48 = x_35 - x_32;
         let x_49 = x_36 - x_33;
         let x_50 = x_37 - x_34;
@@ -6217,72 +4274,73 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         let x_60 = qd[4] * c_4;
         let x_61 = qd[5] * s_5;
         let x_62 = qd[5] * c_5;
-        let x_63 = c_2 * x_54 - s_1 * x_55;
-        let x_64 = s_2 * x_54 + s_1 * x_56;
-        let x_65 = c_1 * x_58 - s_3 * x_53 - (c_3 * x_63 - x_0 * x_57);
-        let x_66 = x_0 * x_58 + s_3 * x_63 - (c_3 * x_53 + c_1 * x_57);
-        let x_67 = c_4 * x_65 - x_2 * x_59 + (x_1 * x_60 + s_4 * x_64);
-        let x_68 = c_4 * x_64 - x_1 * x_59 - (x_2 * x_60 + s_4 * x_65);
-        let x_69 = c_5 * x_66 - x_3 * x_61 - (x_4 * x_62 + s_5 * x_67);
-        let x_70 = c_1 * x_51 + c_0 * x_53;
-        let x_71 = c_0 * x_54 - s_1 * x_51;
-        let x_72 = c_1 * x_52 - s_0 * x_53;
-        let x_73 = s_1 * x_52 + s_0 * x_54;
-        let x_74 = x_7 * x_55 + c_2 * x_70 + (s_2 * x_52 + s_0 * x_56);
-        let x_75 = x_7 * x_56 - s_2 * x_70 + (c_2 * x_52 - s_0 * x_55);
-        let x_76 = c_2 * x_72 - x_9 * x_55 + (c_0 * x_56 - s_2 * x_51);
-        let x_77 = x_9 * x_56 + s_2 * x_72 + (c_2 * x_51 + c_0 * x_55);
-        let x_78 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_71
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_74;
-        let x_79 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_76;
-        let x_80 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_63;
-        let x_81 = x_8 * x_58 + s_3 * x_71 - (x_12 * x_57 + c_3 * x_74);
-        let x_82 = c_3 * x_71 - x_8 * x_57 - (x_12 * x_58 - s_3 * x_74);
-        let x_83 = c_3 * x_76 - x_14 * x_57 + (x_10 * x_58 + s_3 * x_73);
-        let x_84 = c_3 * x_73 - x_10 * x_57 - (x_14 * x_58 + s_3 * x_76);
-        let x_85 = x_78
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_81
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_82);
-        let x_86 = x_79
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_83
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_84);
-        let x_87 = x_80
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_66
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_65);
-        let x_88 = c_4 * x_81 - x_19 * x_59 - (x_13 * x_60 + s_4 * x_75);
-        let x_89 = x_19 * x_60 + s_4 * x_81 + (c_4 * x_75 - x_13 * x_59);
-        let x_90 = c_4 * x_83 - x_21 * x_59 + (x_15 * x_60 - s_4 * x_77);
-        let x_91 = x_21 * x_60 + s_4 * x_83 + (x_15 * x_59 + c_4 * x_77);
-        let x_92 = c_5 * x_82 - x_20 * x_61 - (x_26 * x_62 + s_5 * x_88);
-        let x_93 = c_5 * x_84 - x_22 * x_61 - (x_28 * x_62 + s_5 * x_90);
-        let x_94 = x_85
+        let x_63 = c_1 * x_51 + c_0 * x_53;
+        let x_64 = c_0 * x_54 - s_1 * x_51;
+        let x_65 = c_1 * x_52 - s_0 * x_53;
+        let x_66 = s_1 * x_52 + s_0 * x_54;
+        let x_67 = x_0 * x_55 + c_2 * x_63 + (s_2 * x_52 + s_0 * x_56);
+        let x_68 = x_0 * x_56 - s_2 * x_63 + (c_2 * x_52 - s_0 * x_55);
+        let x_69 = c_2 * x_65 - x_2 * x_55 + (c_0 * x_56 - s_2 * x_51);
+        let x_70 = x_2 * x_56 + s_2 * x_65 + (c_2 * x_51 + c_0 * x_55);
+        let x_71 = c_2 * x_54 - s_1 * x_55;
+        let x_72 = s_2 * x_54 + s_1 * x_56;
+        let x_73 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_64
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_67;
+        let x_74 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_69;
+        let x_75 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_71;
+        let x_76 = x_1 * x_58 + s_3 * x_64 - (x_5 * x_57 + c_3 * x_67);
+        let x_77 = c_3 * x_64 - x_1 * x_57 - (x_5 * x_58 - s_3 * x_67);
+        let x_78 = c_3 * x_69 - x_7 * x_57 + (x_3 * x_58 + s_3 * x_66);
+        let x_79 = c_3 * x_66 - x_3 * x_57 - (x_7 * x_58 + s_3 * x_69);
+        let x_80 = c_1 * x_58 - s_3 * x_53 - (c_3 * x_71 - x_9 * x_57);
+        let x_81 = x_9 * x_58 + s_3 * x_71 - (c_3 * x_53 + c_1 * x_57);
+        let x_82 = x_73
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_76
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_77);
+        let x_83 = x_74
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_78
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_79);
+        let x_84 = x_75
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * x_80
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.384f64) * x_81);
+        let x_85 = c_4 * x_76 - x_14 * x_59 - (x_6 * x_60 + s_4 * x_68);
+        let x_86 = x_14 * x_60 + s_4 * x_76 + (c_4 * x_68 - x_6 * x_59);
+        let x_87 = c_4 * x_78 - x_16 * x_59 + (x_8 * x_60 - s_4 * x_70);
+        let x_88 = x_16 * x_60 + s_4 * x_78 + (x_8 * x_59 + c_4 * x_70);
+        let x_89 = c_4 * x_80 - x_18 * x_59 + (x_10 * x_60 + s_4 * x_72);
+        let x_90 = c_4 * x_72 - x_10 * x_59 - (x_18 * x_60 + s_4 * x_80);
+        let x_91 = c_5 * x_77 - x_15 * x_61 - (x_23 * x_62 + s_5 * x_85);
+        let x_92 = c_5 * x_79 - x_17 * x_61 - (x_25 * x_62 + s_5 * x_87);
+        let x_93 = c_5 * x_81 - x_19 * x_61 - (x_27 * x_62 + s_5 * x_89);
+        let x_94 = x_82
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_88 - x_26 * x_61 + (x_20 * x_62 + s_5 * x_82));
-        let x_95 = x_86
+                * (c_5 * x_85 - x_23 * x_61 + (x_15 * x_62 + s_5 * x_77));
+        let x_95 = x_83
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-                * (c_5 * x_90 - x_28 * x_61 + (x_22 * x_62 + s_5 * x_84));
-        let x_96 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
-            * (c_5 * x_67 - x_4 * x_61 + (x_3 * x_62 + s_5 * x_66)) + x_87;
+                * (c_5 * x_87 - x_25 * x_61 + (x_17 * x_62 + s_5 * x_79));
+        let x_96 = x_84
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.088f64)
+                * (c_5 * x_89 - x_27 * x_61 + (x_19 * x_62 + s_5 * x_81));
         let x_97 = x_94
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_92;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_91;
         let x_98 = x_95
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_93;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_92;
         let x_99 = x_96
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_69;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2104f64) * x_93;
         let x_100 = x_97
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_71;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_64;
         let x_101 = x_98
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_73;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_66;
         let x_102 = x_99
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * x_53;
-        let x_103 = x_97 - x_78;
-        let x_104 = x_98 - x_79;
-        let x_105 = x_99 - x_80;
-        let x_106 = x_97 - x_85;
-        let x_107 = x_98 - x_86;
-        let x_108 = x_99 - x_87;
+        let x_103 = x_97 - x_73;
+        let x_104 = x_98 - x_74;
+        let x_105 = x_99 - x_75;
+        let x_106 = x_97 - x_82;
+        let x_107 = x_98 - x_83;
+        let x_108 = x_99 - x_84;
         let x_109 = x_97 - x_94;
         let x_110 = x_98 - x_95;
         let x_111 = x_99 - x_96;
@@ -6294,46 +4352,46 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
             &[
                 -x_98,
                 c_0 * x_99 - x_38 * x_51,
-                x_41 * x_73 + x_10 * x_102 - (c_1 * x_101 - x_40 * x_53),
-                x_43 * x_64 + x_1 * x_104 - (x_15 * x_105 - x_44 * x_77),
-                x_47 * x_84 + x_22 * x_108 - (x_46 * x_66 + x_3 * x_107),
-                x_46 * x_68 + x_5 * x_107 - (x_29 * x_108 - x_47 * x_91),
-                x_49 * x_69 + x_6 * x_110 - (x_50 * x_93 + x_31 * x_111),
+                x_41 * x_66 + x_3 * x_102 - (c_1 * x_101 - x_40 * x_53),
+                x_43 * x_72 + x_10 * x_104 - (x_8 * x_105 - x_44 * x_70),
+                x_47 * x_79 + x_17 * x_108 - (x_46 * x_81 + x_19 * x_107),
+                x_46 * x_90 + x_28 * x_107 - (x_26 * x_108 - x_47 * x_88),
+                x_49 * x_93 + x_31 * x_110 - (x_50 * x_92 + x_30 * x_111),
                 x_97,
                 x_38 * x_52 + s_0 * x_99,
-                c_1 * x_100 - x_39 * x_53 - (x_41 * x_71 + x_8 * x_102),
-                -(x_42 * x_64 + x_1 * x_103 + (x_44 * x_75 + x_13 * x_105)),
-                x_45 * x_66 + x_3 * x_106 - (x_47 * x_82 + x_20 * x_108),
-                -(x_45 * x_68 + x_5 * x_106 + (x_47 * x_89 + x_27 * x_108)),
-                x_50 * x_92 + x_30 * x_111 - (x_48 * x_69 + x_6 * x_109),
+                c_1 * x_100 - x_39 * x_53 - (x_41 * x_64 + x_1 * x_102),
+                -(x_42 * x_72 + x_10 * x_103 + (x_44 * x_68 + x_6 * x_105)),
+                x_45 * x_81 + x_19 * x_106 - (x_47 * x_77 + x_15 * x_108),
+                -(x_45 * x_90 + x_28 * x_106 + (x_47 * x_86 + x_24 * x_108)),
+                x_50 * x_91 + x_29 * x_111 - (x_48 * x_93 + x_31 * x_109),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -(x_36 * x_52 + s_0 * x_98 + (c_0 * x_97 - x_35 * x_51)),
-                x_40 * x_71 + x_8 * x_101 - (x_39 * x_73 + x_10 * x_100),
-                x_43 * x_75 + x_13 * x_104 + (x_15 * x_103 - x_42 * x_77),
-                x_46 * x_82 + x_20 * x_107 - (x_45 * x_84 + x_22 * x_106),
-                x_46 * x_89 + x_27 * x_107 + (x_29 * x_106 - x_45 * x_91),
-                x_48 * x_93 + x_31 * x_109 - (x_49 * x_92 + x_30 * x_110),
+                x_40 * x_64 + x_1 * x_101 - (x_39 * x_66 + x_3 * x_100),
+                x_43 * x_68 + x_6 * x_104 + (x_8 * x_103 - x_42 * x_70),
+                x_46 * x_77 + x_15 * x_107 - (x_45 * x_79 + x_17 * x_106),
+                x_46 * x_86 + x_24 * x_107 + (x_26 * x_106 - x_45 * x_88),
+                x_48 * x_92 + x_30 * x_109 - (x_49 * x_91 + x_29 * x_110),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -x_52,
-                x_71,
-                x_75,
-                x_82,
-                x_89,
-                -x_92,
+                x_64,
+                x_68,
+                x_77,
+                x_86,
+                -x_91,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -x_51,
-                x_73,
-                x_77,
-                x_84,
-                x_91,
-                -x_93,
+                x_66,
+                x_70,
+                x_79,
+                x_88,
+                -x_92,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 -x_53,
-                -x_64,
-                x_66,
-                -x_68,
-                -x_69,
+                -x_72,
+                x_81,
+                -x_90,
+                -x_93,
             ],
         )
     }

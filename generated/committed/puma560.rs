@@ -261,9 +261,9 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
     pub fn with_model_values() -> Self {
         Self::new(Puma560Params::model())
     }
-    /// The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).
+    /// The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).
     ///
-    /// Straight-line code: 786 operations (271 additions, 421 multiplications, 84 negations, 10 cos/sin).
+    /// Straight-line code: 328 operations (135 additions, 149 multiplications, 34 negations, 10 cos/sin).
     #[inline]
     pub fn mass_matrix(
         &self,
@@ -280,344 +280,209 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let x_2 = p.m2 * p.c2z;
         let x_3 = p.c2y * x_1;
         let x_4 = p.c2z * x_2;
-        let x_5 = p.c2y * x_0;
-        let x_6 = p.c2x * x_0;
-        let x_7 = p.m3 * p.c3y;
-        let x_8 = p.m3 * p.c3z;
-        let x_9 = p.c3y * x_7;
-        let x_10 = p.c3z * x_8;
-        let x_11 = p.c3z * x_7;
-        let x_12 = p.I3zz + x_9;
-        let x_13 = p.m4 * p.c4z;
-        let x_14 = p.c4z * x_13;
-        let x_15 = p.I4xx + x_14;
-        let x_16 = p.I4yy + x_14;
-        let x_17 = p.m6 * p.c6z;
-        let x_18 = p.c6z * x_17;
-        let x_19 = p.I6xx + x_18;
-        let x_20 = p.I6yy + x_18;
-        let x_21 = x_2 * c_1;
-        let x_22 = x_2 * s_1;
-        let x_23 = s_1 * c_2 + c_1 * s_2;
-        let x_24 = s_1 * s_2 - c_1 * c_2;
-        let x_25 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_1;
-        let x_26 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_1
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_1;
-        let x_27 = c_2 * x_25 + s_2 * x_26;
-        let x_28 = c_2 * x_26 - s_2 * x_25;
-        let x_29 = c_3 * x_23;
-        let x_30 = s_3 * x_23;
-        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * c_1
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_23
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_24);
-        let x_32 = c_3 * x_27 + s_3 * x_31;
-        let x_33 = c_3 * x_31 - s_3 * x_27;
-        let x_34 = s_4 * x_24 - c_4 * x_29;
-        let x_35 = s_4 * x_29 + c_4 * x_24;
-        let x_36 = c_4 * x_32 + s_4 * x_28;
-        let x_37 = c_4 * x_28 - s_4 * x_32;
-        let x_38 = c_5 * x_34 + s_5 * x_30;
-        let x_39 = c_5 * x_30 - s_5 * x_34;
-        let x_40 = c_5 * x_36 + s_5 * x_33;
-        let x_41 = c_5 * x_33 - s_5 * x_36;
-        let x_42 = p.m6 * x_40 + x_17 * x_39;
-        let x_43 = p.m6 * x_41 - x_17 * x_38;
-        let x_44 = x_19 * x_38 - x_17 * x_41;
-        let x_45 = x_20 * x_39 + x_17 * x_40;
-        let x_46 = p.m5 * x_36 + (c_5 * x_42 - s_5 * x_43);
-        let x_47 = p.m5 * x_37 + p.m6 * x_37;
-        let x_48 = p.I5xx * x_34 + (c_5 * x_44 - s_5 * x_45);
-        let x_49 = p.I5yy * x_35 + p.I6zz * x_35;
-        let x_50 = p.m4 * x_32 + x_13 * x_30 + (c_4 * x_46 - s_4 * x_47);
-        let x_51 = p.m4 * x_33 + x_13 * x_29 + (p.m5 * x_33 + (s_5 * x_42 + c_5 * x_43));
-        let x_52 = s_3 * x_50 + c_3 * x_51;
-        let x_53 = p.m3 * x_27 + x_8 * x_24 + (c_3 * x_50 - s_3 * x_51);
-        let x_54 = p.m3 * x_28 + x_8 * x_23 + (p.m4 * x_28 + (s_4 * x_46 + c_4 * x_47));
-        let x_55 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_52
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (x_7 * c_1)
-                - x_8 * x_28 - (p.I3xx + (x_9 + x_10)) * x_23
-                + (c_3 * (c_4 * x_48 - s_4 * x_49 - (x_15 * x_29 + x_13 * x_33))
-                    - s_3
-                        * (x_16 * x_30 + x_13 * x_32
-                            + (p.I5zz * x_30 + (s_5 * x_44 + c_5 * x_45)))));
-        let x_56 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_52
-            + ((p.I3yy + x_10) * x_24 + x_8 * x_27
-                + (p.I4zz * x_24 + (s_4 * x_48 + c_4 * x_49)));
-        let x_57 = c_2 * x_53 - s_2 * x_54;
-        let x_58 = s_2 * x_53 + c_2 * x_54;
-        let x_59 = -x_7;
-        let x_60 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_2;
-        let x_61 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * c_2
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64);
-        let x_62 = c_3 * x_60;
-        let x_63 = s_3 * x_60;
-        let x_64 = x_13 * c_3;
-        let x_65 = x_13 * s_3;
-        let x_66 = x_15 * s_3;
-        let x_67 = x_16 * c_3;
-        let x_68 = s_3 * c_4;
-        let x_69 = s_3 * s_4;
-        let x_70 = c_4 * x_62 + s_4 * x_61;
-        let x_71 = c_4 * x_61 - s_4 * x_62;
-        let x_72 = p.I5xx * x_68;
-        let x_73 = p.I5zz * c_3;
-        let x_74 = c_5 * x_68 + c_3 * s_5;
-        let x_75 = c_3 * c_5 - s_5 * x_68;
-        let x_76 = c_5 * x_70 - s_5 * x_63;
-        let x_77 = s_5 * x_70 + c_5 * x_63;
-        let x_78 = x_17 * x_75;
-        let x_79 = x_17 * x_74;
-        let x_80 = p.m6 * x_76 + x_78;
-        let x_81 = p.m6 * x_77 + x_79;
-        let x_82 = x_19 * x_74;
-        let x_83 = x_20 * x_75;
-        let x_84 = x_82 + x_17 * x_77;
-        let x_85 = x_83 + x_17 * x_76;
-        let x_86 = p.m5 * x_70 + (c_5 * x_80 + s_5 * x_81);
-        let x_87 = p.m5 * x_71 + p.m6 * x_71;
-        let x_88 = x_72 + (c_5 * x_84 - s_5 * x_85);
-        let x_89 = p.I5yy * x_69 + p.I6zz * x_69;
-        let x_90 = s_4 * x_89;
-        let x_91 = c_4 * x_89;
-        let x_92 = p.m4 * x_62 + x_64 + (c_4 * x_86 - s_4 * x_87);
-        let x_93 = s_5 * x_80 - c_5 * x_81 - p.m5 * x_63 - (p.m4 * x_63 + x_65);
-        let x_94 = p.m4 * x_61 + (s_4 * x_86 + c_4 * x_87);
-        let x_95 = x_66 + x_13 * x_63 + (c_4 * x_88 + x_90);
-        let x_96 = x_67 + x_13 * x_62 + (x_73 + (s_5 * x_84 + c_5 * x_85));
-        let x_97 = c_3 * x_92 - s_3 * x_93;
-        let x_98 = s_3 * x_92 + c_3 * x_93;
-        let x_99 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m3 * s_2) + x_59 + x_97;
-        let x_100 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m3 * c_2) + x_94;
-        let x_101 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_98
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (x_8 * c_2)
-                + (c_3 * x_95 - s_3 * x_96));
-        let x_102 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_98
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (x_8 * s_2)
-                - x_11 - (x_91 - s_4 * x_88));
-        let x_103 = c_2 * x_99 - s_2 * x_100;
-        let x_104 = s_2 * x_99 + c_2 * x_100;
-        let x_105 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * (x_103 - x_1) - s_1 * (x_0 + x_104))
+        let x_5 = p.c2x * x_0;
+        let x_6 = p.m3 * p.c3y;
+        let x_7 = p.m3 * p.c3z;
+        let x_8 = p.c3y * x_6;
+        let x_9 = p.c3z * x_7;
+        let x_10 = p.m4 * p.c4z;
+        let x_11 = p.c4z * x_10;
+        let x_12 = p.m6 * p.c6z;
+        let x_13 = p.c6z * x_12;
+        let x_14 = p.I6xx + x_13;
+        let x_15 = p.I6yy + x_13;
+        let x_16 = x_14 - x_15;
+        let x_17 = s_5 * s_5 * x_16;
+        let x_18 = c_5 * s_5 * x_16;
+        let x_19 = p.I5xx + (x_14 - x_17);
+        let x_20 = p.I5yy + p.I6zz;
+        let x_21 = p.I5zz + (x_15 + x_17);
+        let x_22 = x_19 - x_20;
+        let x_23 = s_4 * s_4 * x_22;
+        let x_24 = c_4 * s_4 * x_22;
+        let x_25 = c_4 * x_18;
+        let x_26 = s_4 * x_18;
+        let x_27 = -x_26;
+        let x_28 = x_12 * s_4;
+        let x_29 = x_12 * c_4;
+        let x_30 = p.m4 + (p.m5 + p.m6);
+        let x_31 = p.I4xx + x_11 + (x_19 - x_23);
+        let x_32 = p.I4yy + x_11 + x_21;
+        let x_33 = p.I4zz + (x_20 + x_23);
+        let x_34 = s_3 * s_3;
+        let x_35 = c_3 * s_3;
+        let x_36 = x_31 - x_32;
+        let x_37 = x_34 * x_36
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_25 * x_35);
+        let x_38 = s_3 * x_26 - c_3 * x_24;
+        let x_39 = s_3 * x_24 + c_3 * x_26;
+        let x_40 = c_3 * x_28;
+        let x_41 = -(x_10 + x_29);
+        let x_42 = s_3 * x_28;
+        let x_43 = x_40
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_30;
+        let x_44 = x_41
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_30;
+        let x_45 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+            * (x_40 + x_43);
+        let x_46 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
+            * (x_41 + x_44);
+        let x_47 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_40;
+        let x_48 = x_38
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_44 + x_47);
+        let x_49 = x_35 * x_36
+            + x_25
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_34)
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_42;
+        let x_50 = p.m3 + x_30;
+        let x_51 = x_6 + x_44;
+        let x_52 = x_7 + x_42;
+        let x_53 = p.I3xx + (x_8 + x_9) + (x_31 - x_37 + x_46);
+        let x_54 = p.I3yy + x_9 + (x_33 + x_45);
+        let x_55 = p.I3zz + x_8 + (x_32 + x_37 + (x_45 + x_46));
+        let x_56 = x_39 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_42
+            - p.c3z * x_6;
+        let x_57 = s_2 * s_2;
+        let x_58 = c_2 * s_2;
+        let x_59 = x_53 - x_54;
+        let x_60 = x_57 * x_59
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_48 * x_58);
+        let x_61 = c_2 * x_49 - s_2 * x_56;
+        let x_62 = c_2 * x_43 - s_2 * x_51;
+        let x_63 = s_2 * x_43 + c_2 * x_51;
+        let x_64 = x_62
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_50;
+        let x_65 = x_52
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_50;
+        let x_66 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+            * (x_62 + x_64);
+        let x_67 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+            * (x_52 + x_65);
+        let x_68 = s_2 * x_49 + c_2 * x_56
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_63;
+        let x_69 = x_2 + x_65;
+        let x_70 = p.I2yy + (x_4 + x_5) + (x_54 + x_60 + (x_66 + x_67));
+        let x_71 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (s_1 * (x_0 + x_64) + c_1 * (x_1 + x_63))
             - (s_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_104
-                    + (c_2 * x_101 - s_2 * x_102 - p.c2z * x_0))
-                + c_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_103
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                            * x_98 + (s_2 * x_101 + c_2 * x_102 - p.c2z * x_1)));
-        let x_106 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (c_3 * c_4)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * s_4;
-        let x_107 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (c_3 * s_4)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * c_4;
-        let x_108 = c_5 * x_106
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (s_3 * s_5);
-        let x_109 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (s_3 * c_5) - s_5 * x_106;
-        let x_110 = x_78 + p.m6 * x_108;
-        let x_111 = p.m6 * x_109 - x_79;
-        let x_112 = x_82 - x_17 * x_109;
-        let x_113 = x_83 + x_17 * x_108;
-        let x_114 = p.m5 * x_106 + (c_5 * x_110 - s_5 * x_111);
-        let x_115 = p.m5 * x_107 + p.m6 * x_107;
-        let x_116 = x_72 + (c_5 * x_112 - s_5 * x_113);
-        let x_117 = x_64
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (p.m4 * c_3)
-            + (c_4 * x_114 - s_4 * x_115);
-        let x_118 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (p.m4 * s_3) - x_65
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (p.m5 * s_3)
-                + (s_5 * x_110 + c_5 * x_111));
-        let x_119 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * p.m4
-            - (s_4 * x_114 + c_4 * x_115);
-        let x_120 = x_66
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_65
-            + (x_90 + c_4 * x_116);
-        let x_121 = x_67
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_64
-            + (x_73 + (s_5 * x_112 + c_5 * x_113));
-        let x_122 = c_3 * x_117 - s_3 * x_118;
-        let x_123 = s_3 * x_117 + c_3 * x_118;
-        let x_124 = x_59 + x_122;
-        let x_125 = c_3 * x_120 - s_3 * x_121
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_123;
-        let x_126 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_123
-            - (x_11 + (x_91 - s_4 * x_116));
-        let x_127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_119
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_122
-            + (x_12 + (s_3 * x_120 + c_3 * x_121));
-        let x_128 = c_2 * x_124 + s_2 * x_119;
-        let x_129 = s_2 * x_124 - c_2 * x_119;
-        let x_130 = x_127
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_129;
-        let x_131 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_128 - s_1 * x_129)
+                * (x_61
+                    - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_65
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                            * x_62) - p.c2z * x_0) + c_1 * (x_68 - p.c2z * x_1));
+        let x_72 = x_55
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_62;
+        let x_73 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (c_1 * x_63 + s_1 * x_62)
             - (s_1
-                * (c_2 * x_125 - s_2 * x_126
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_129)
+                * (x_61
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_62)
+                + c_1 * x_68);
+        let x_74 = x_38 + x_47;
+        let x_75 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_40
+            - x_33;
+        let x_76 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_42
+            - x_39;
+        let x_77 = c_2 * x_42;
+        let x_78 = s_2 * x_42;
+        let x_79 = x_76
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_78;
+        let x_80 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (s_1 * x_78 - c_1 * x_77)
+            - (s_1
+                * (c_2 * x_74 - s_2 * x_75
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_78)
                 + c_1
-                    * (s_2 * x_125 + c_2 * x_126
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_128
+                    * (s_2 * x_74 + c_2 * x_75
+                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                            * x_77
                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_123)));
-        let x_132 = s_4 * c_5;
-        let x_133 = s_4 * s_5;
-        let x_134 = x_17 * x_133;
-        let x_135 = x_17 * x_132;
-        let x_136 = x_19 * x_132;
-        let x_137 = x_20 * x_133;
-        let x_138 = p.I6zz * c_4;
-        let x_139 = c_5 * x_134 - s_5 * x_135;
-        let x_140 = s_5 * x_134 + c_5 * x_135;
-        let x_141 = c_5 * x_137 - s_5 * x_136;
-        let x_142 = p.I5xx * s_4 + (c_5 * x_136 + s_5 * x_137);
-        let x_143 = p.I5yy * c_4 + x_138;
-        let x_144 = c_4 * x_139;
-        let x_145 = s_4 * x_139;
-        let x_146 = s_4 * x_143 - c_4 * x_142;
-        let x_147 = p.I4zz + (s_4 * x_142 + c_4 * x_143);
-        let x_148 = c_3 * x_144 - s_3 * x_140;
-        let x_149 = s_3 * x_144 + c_3 * x_140;
-        let x_150 = c_3 * x_146 - s_3 * x_141
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_149;
-        let x_151 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_149
-            - x_147;
-        let x_152 = s_3 * x_146 + c_3 * x_141
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_145
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_148);
-        let x_153 = c_2 * x_148 - s_2 * x_145;
-        let x_154 = s_2 * x_148 + c_2 * x_145;
-        let x_155 = x_152
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_154;
-        let x_156 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_153 - s_1 * x_154)
+                                * x_40)));
+        let x_81 = c_3 * x_29;
+        let x_82 = s_3 * x_29;
+        let x_83 = c_3 * x_25 - s_3 * x_21
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_82;
+        let x_84 = x_26
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_82;
+        let x_85 = s_3 * x_25 + c_3 * x_21
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_28
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_81);
+        let x_86 = c_2 * x_81 - s_2 * x_28;
+        let x_87 = s_2 * x_81 + c_2 * x_28;
+        let x_88 = x_85
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_87;
+        let x_89 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (c_1 * x_86 - s_1 * x_87)
             - (s_1
-                * (c_2 * x_150 - s_2 * x_151
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_154)
+                * (c_2 * x_83 - s_2 * x_84
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_87)
                 + c_1
-                    * (s_2 * x_150 + c_2 * x_151
+                    * (s_2 * x_83 + c_2 * x_84
                         + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_153
+                            * x_86
                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_149)));
-        let x_157 = x_17 * c_5;
-        let x_158 = x_17 * s_5;
-        let x_159 = x_19 * s_5;
-        let x_160 = x_20 * c_5;
-        let x_161 = c_5 * x_157 + s_5 * x_158;
-        let x_162 = s_5 * x_157 - c_5 * x_158;
-        let x_163 = c_5 * x_159 - s_5 * x_160;
-        let x_164 = p.I5zz + (s_5 * x_159 + c_5 * x_160);
-        let x_165 = c_4 * x_161;
-        let x_166 = s_4 * x_161;
-        let x_167 = c_4 * x_163;
-        let x_168 = s_4 * x_163;
-        let x_169 = -x_168;
-        let x_170 = c_3 * x_165 - s_3 * x_162;
-        let x_171 = s_3 * x_165 + c_3 * x_162;
-        let x_172 = c_3 * x_167 - s_3 * x_164
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_171;
-        let x_173 = x_168
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_171;
-        let x_174 = s_3 * x_167 + c_3 * x_164
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_166
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_170);
-        let x_175 = c_2 * x_170 - s_2 * x_166;
-        let x_176 = s_2 * x_170 + c_2 * x_166;
-        let x_177 = x_174
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_176;
-        let x_178 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_175 - s_1 * x_176)
-            - (s_1
-                * (c_2 * x_172 - s_2 * x_173
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_176)
-                + c_1
-                    * (s_2 * x_172 + c_2 * x_173
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_175
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_171)));
-        let x_179 = p.I6zz * s_4;
-        let x_180 = c_3 * x_179;
-        let x_181 = s_3 * x_179;
-        let x_182 = -(s_1 * (c_2 * x_180 + s_2 * x_138)
-            + c_1 * (s_2 * x_180 - c_2 * x_138));
+                                * x_82)));
+        let x_90 = p.I6zz * s_4;
+        let x_91 = p.I6zz * c_4;
+        let x_92 = c_3 * x_90;
+        let x_93 = s_3 * x_90;
+        let x_94 = -(s_1 * (c_2 * x_92 + s_2 * x_91) + c_1 * (s_2 * x_92 - c_2 * x_91));
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
             6,
         >::from_row_slice(
             &[
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                    * (c_1
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                            * (p.m2 * c_1) - x_21 + x_57)
-                        - s_1
-                            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                * (p.m2 * s_1) + x_22 + x_58))
-                    + (p.I1zz
-                        - (s_1
-                            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                * x_58
-                                + (x_5 * c_1 - (p.I2xx + (x_3 + x_4)) * s_1
-                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                        * x_22 + (c_2 * x_55 - s_2 * x_56)))
-                            + c_1
-                                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                    * x_57
+                p.I1zz
+                    + (x_70
+                        + (s_1 * s_1
+                            * (p.I2xx + (x_3 + x_4) + (x_53 - x_60 + x_67) - x_70)
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * ((x_58 * x_59
+                                    - x_48
+                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                                * x_57)
                                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                            * (p.m3 * c_1) - x_7 * x_23 + x_52)
-                                    + (x_5 * s_1 - (p.I2yy + (x_4 + x_6)) * c_1
-                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                            * x_21 + (s_2 * x_55 + c_2 * x_56))))),
-                x_105,
-                x_131,
-                x_156,
-                x_178,
-                x_182,
-                x_105,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_104
-                    + (p.I2zz + (x_3 + x_6)
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                            * x_94
-                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                                * x_97
-                            + (x_12
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                    * (x_7 * s_2) + (s_3 * x_95 + c_3 * x_96)))),
-                x_130,
-                x_155,
-                x_177,
-                x_181,
-                x_131,
-                x_130,
-                x_127,
-                x_152,
-                x_174,
-                x_181,
-                x_156,
-                x_155,
-                x_152,
-                x_147,
-                x_169,
-                x_138,
-                x_178,
-                x_177,
-                x_174,
-                x_169,
-                x_164,
+                                        * x_63 - p.c2y * x_0) * (c_1 * s_1)))
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (x_69
+                                + (x_69
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                                        * (p.m2 + x_50)))),
+                x_71,
+                x_73,
+                x_80,
+                x_89,
+                x_94,
+                x_71,
+                p.I2zz + (x_3 + x_5) + (x_55 + x_66),
+                x_72,
+                x_79,
+                x_88,
+                x_93,
+                x_73,
+                x_72,
+                x_55,
+                x_76,
+                x_85,
+                x_93,
+                x_80,
+                x_79,
+                x_76,
+                x_33,
+                x_27,
+                x_91,
+                x_89,
+                x_88,
+                x_85,
+                x_27,
+                x_21,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_182,
-                x_181,
-                x_181,
-                x_138,
+                x_94,
+                x_93,
+                x_93,
+                x_91,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 p.I6zz,
             ],
@@ -825,7 +690,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
     }
     /// The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.
     ///
-    /// Straight-line code: 2938 operations (1082 additions, 1479 multiplications, 367 negations, 10 cos/sin).
+    /// Straight-line code: 1171 operations (471 additions, 550 multiplications, 140 negations, 10 cos/sin).
     #[inline]
     pub fn coriolis_matrix(
         &self,
@@ -840,1095 +705,436 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_5, c_5) = q[5].sin_cos();
         let x_0 = p.m2 * p.c2x;
         let x_1 = p.m2 * p.c2y;
-        let x_2 = p.m2 * p.c2z;
-        let x_3 = p.c2z * x_2;
-        let x_4 = p.I2xx + (p.c2y * x_1 + x_3);
-        let x_5 = p.c2y * x_0;
-        let x_6 = p.I2yy + (x_3 + p.c2x * x_0);
-        let x_7 = p.m3 * p.c3y;
-        let x_8 = p.m3 * p.c3z;
-        let x_9 = p.c3z * x_8;
-        let x_10 = p.I3xx + (p.c3y * x_7 + x_9);
-        let x_11 = p.I3yy + x_9;
-        let x_12 = p.c3z * x_7;
-        let x_13 = p.m4 * p.c4z;
-        let x_14 = p.c4z * x_13;
-        let x_15 = p.I4xx + x_14;
-        let x_16 = p.I4yy + x_14;
-        let x_17 = p.m6 * p.c6z;
-        let x_18 = p.c6z * x_17;
-        let x_19 = p.I6xx + x_18;
-        let x_20 = p.I6yy + x_18;
-        let x_21 = p.m2 * c_1;
-        let x_22 = x_2 * c_1;
-        let x_23 = x_2 * s_1;
-        let x_24 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (p.m2 * s_1) + x_23;
-        let x_25 = x_5 * c_1;
-        let x_26 = x_5 * s_1;
-        let x_27 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_22;
-        let x_28 = s_1 * c_2 + c_1 * s_2;
-        let x_29 = s_1 * s_2;
-        let x_30 = c_1 * c_2;
-        let x_31 = x_29 - x_30;
-        let x_32 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_1;
-        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_1
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_1;
-        let x_34 = s_2 * x_33;
-        let x_35 = c_2 * x_32 + x_34;
-        let x_36 = c_2 * x_33;
-        let x_37 = x_36 - s_2 * x_32;
-        let x_38 = p.m3 * x_35;
-        let x_39 = x_8 * x_28;
-        let x_40 = p.m3 * x_37 + x_39;
-        let x_41 = x_8 * x_37;
-        let x_42 = x_8 * x_35;
-        let x_43 = c_3 * x_28;
-        let x_44 = s_3 * x_28;
-        let x_45 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * c_1
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_28
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_31);
-        let x_46 = c_3 * x_35 + s_3 * x_45;
-        let x_47 = c_3 * x_45 - s_3 * x_35;
-        let x_48 = p.m4 * x_46 + x_13 * x_44;
-        let x_49 = p.m4 * x_47 + x_13 * x_43;
-        let x_50 = x_13 * x_47;
-        let x_51 = x_13 * x_46;
-        let x_52 = c_4 * x_43;
-        let x_53 = s_4 * x_31;
-        let x_54 = x_53 - x_52;
-        let x_55 = s_4 * x_43 + c_4 * x_31;
-        let x_56 = c_4 * x_46 + s_4 * x_37;
-        let x_57 = c_4 * x_37 - s_4 * x_46;
-        let x_58 = p.m5 * x_56;
-        let x_59 = p.m5 * x_57;
-        let x_60 = c_5 * x_54 + s_5 * x_44;
-        let x_61 = c_5 * x_44 - s_5 * x_54;
-        let x_62 = c_5 * x_56 + s_5 * x_47;
-        let x_63 = c_5 * x_47 - s_5 * x_56;
-        let x_64 = p.m6 * x_62 + x_17 * x_61;
-        let x_65 = p.m6 * x_63 - x_17 * x_60;
-        let x_66 = x_17 * x_63;
-        let x_67 = x_17 * x_62;
-        let x_68 = x_19 * x_60 - x_66;
-        let x_69 = x_20 * x_61 + x_67;
-        let x_70 = c_5 * x_68;
-        let x_71 = -(s_5 * x_69);
-        let x_72 = s_5 * x_68;
-        let x_73 = c_5 * x_69;
-        let x_74 = x_58 + (c_5 * x_64 - s_5 * x_65);
-        let x_75 = x_59 + p.m6 * x_57;
-        let x_76 = p.I5xx * x_54 + (x_70 + x_71);
-        let x_77 = p.I5yy * x_55 + p.I6zz * x_55;
-        let x_78 = c_4 * x_74;
-        let x_79 = s_4 * x_75;
-        let x_80 = s_4 * x_74;
-        let x_81 = c_4 * x_75;
-        let x_82 = c_4 * x_76;
-        let x_83 = -(s_4 * x_77);
-        let x_84 = s_4 * x_76;
-        let x_85 = c_4 * x_77;
-        let x_86 = x_48 + (x_78 - x_79);
-        let x_87 = x_49 + (p.m5 * x_47 + (s_5 * x_64 + c_5 * x_65));
-        let x_88 = x_82 + x_83 - (x_15 * x_43 + x_50);
-        let x_89 = x_16 * x_44 + x_51 + (p.I5zz * x_44 + (x_72 + x_73));
-        let x_90 = c_3 * x_86;
-        let x_91 = -(s_3 * x_87);
-        let x_92 = s_3 * x_86;
-        let x_93 = c_3 * x_87;
-        let x_94 = x_92 + x_93;
-        let x_95 = x_38 + x_8 * x_31 + (x_90 + x_91);
-        let x_96 = x_40 + (p.m4 * x_37 + (x_80 + x_81));
-        let x_97 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_94
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (x_7 * c_1)
-                - x_41 - x_10 * x_28 + (c_3 * x_88 - s_3 * x_89));
-        let x_98 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_94
-            + (x_11 * x_31 + x_42 + (p.I4zz * x_31 + (x_84 + x_85)));
-        let x_99 = c_2 * x_95;
-        let x_100 = -(s_2 * x_96);
-        let x_101 = x_99 + x_100;
-        let x_102 = s_2 * x_95;
-        let x_103 = c_2 * x_96;
-        let x_104 = x_102 + x_103;
-        let x_105 = c_2 * x_97;
-        let x_106 = -(s_2 * x_98);
-        let x_107 = s_2 * x_97;
-        let x_108 = c_2 * x_98;
-        let x_109 = p.m3 * s_2;
-        let x_110 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m3 * c_2);
-        let x_111 = -x_7;
-        let x_112 = x_8 * c_2;
-        let x_113 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (x_8 * s_2);
-        let x_114 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_2;
-        let x_115 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * c_2
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64);
-        let x_116 = c_3 * x_114;
-        let x_117 = s_3 * x_114;
-        let x_118 = x_13 * c_3;
-        let x_119 = x_13 * s_3;
-        let x_120 = p.m4 * x_116 + x_118;
-        let x_121 = -(p.m4 * x_117 + x_119);
-        let x_122 = x_15 * s_3;
-        let x_123 = x_16 * c_3;
-        let x_124 = x_13 * x_117;
-        let x_125 = x_13 * x_116;
-        let x_126 = s_3 * c_4;
-        let x_127 = s_3 * s_4;
-        let x_128 = c_4 * x_116 + s_4 * x_115;
-        let x_129 = c_4 * x_115 - s_4 * x_116;
-        let x_130 = p.m5 * x_128;
-        let x_131 = p.m5 * x_129;
-        let x_132 = p.I5xx * x_126;
-        let x_133 = p.I5zz * c_3;
-        let x_134 = c_5 * x_126;
-        let x_135 = c_3 * s_5;
-        let x_136 = x_134 + x_135;
-        let x_137 = s_5 * x_126;
-        let x_138 = c_3 * c_5;
-        let x_139 = x_138 - x_137;
-        let x_140 = c_5 * x_128 - s_5 * x_117;
-        let x_141 = s_5 * x_128 + c_5 * x_117;
-        let x_142 = x_17 * x_139;
-        let x_143 = x_17 * x_136;
-        let x_144 = p.m6 * x_140 + x_142;
-        let x_145 = p.m6 * x_141 + x_143;
-        let x_146 = x_19 * x_136;
-        let x_147 = x_20 * x_139;
-        let x_148 = x_17 * x_141;
-        let x_149 = x_17 * x_140;
-        let x_150 = x_146 + x_148;
-        let x_151 = x_147 + x_149;
-        let x_152 = c_5 * x_150;
-        let x_153 = s_5 * x_151;
-        let x_154 = s_5 * x_150;
-        let x_155 = c_5 * x_151;
-        let x_156 = x_130 + (c_5 * x_144 + s_5 * x_145);
-        let x_157 = x_131 + p.m6 * x_129;
-        let x_158 = x_132 + (x_152 - x_153);
-        let x_159 = p.I5yy * x_127 + p.I6zz * x_127;
-        let x_160 = c_4 * x_156;
-        let x_161 = s_4 * x_157;
-        let x_162 = s_4 * x_156;
-        let x_163 = c_4 * x_157;
-        let x_164 = c_4 * x_158;
-        let x_165 = s_4 * x_159;
-        let x_166 = -(s_4 * x_158);
-        let x_167 = c_4 * x_159;
-        let x_168 = x_120 + (x_160 - x_161);
-        let x_169 = x_121 + (s_5 * x_144 - c_5 * x_145 - p.m5 * x_117);
-        let x_170 = x_122 + x_124 + (x_164 + x_165);
-        let x_171 = x_123 + x_125 + (x_133 + (x_154 + x_155));
-        let x_172 = c_3 * x_168;
-        let x_173 = s_3 * x_169;
-        let x_174 = s_3 * x_168;
-        let x_175 = c_3 * x_169;
-        let x_176 = x_174 + x_175;
-        let x_177 = c_3 * x_170;
-        let x_178 = -(s_3 * x_171);
-        let x_179 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_109
-            + x_111 + (x_172 - x_173);
-        let x_180 = x_110 + (p.m4 * x_115 + (x_162 + x_163));
-        let x_181 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_176
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_112
-                + (x_177 + x_178));
-        let x_182 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_176
-            + (x_113 - x_12 - (x_166 + x_167));
-        let x_183 = c_2 * x_179;
-        let x_184 = -(s_2 * x_180);
-        let x_185 = x_183 + x_184;
-        let x_186 = s_2 * x_179;
-        let x_187 = c_2 * x_180;
-        let x_188 = x_186 + x_187;
-        let x_189 = c_2 * x_181;
-        let x_190 = -(s_2 * x_182);
-        let x_191 = s_2 * x_181;
-        let x_192 = c_2 * x_182;
-        let x_193 = p.m4 * c_3;
-        let x_194 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (p.m4 * s_3) - x_119;
-        let x_195 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_118;
-        let x_196 = c_3 * c_4;
-        let x_197 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_196
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * s_4;
-        let x_198 = c_3 * s_4;
-        let x_199 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_198
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * c_4;
-        let x_200 = p.m5 * x_199;
-        let x_201 = c_5 * x_197;
-        let x_202 = s_3 * s_5;
-        let x_203 = x_201
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_202;
-        let x_204 = s_3 * c_5;
-        let x_205 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_204
-            - s_5 * x_197;
-        let x_206 = x_142 + p.m6 * x_203;
-        let x_207 = p.m6 * x_205 - x_143;
-        let x_208 = x_17 * x_205;
-        let x_209 = x_146 - x_208;
-        let x_210 = x_147 + x_17 * x_203;
-        let x_211 = c_5 * x_206;
-        let x_212 = s_5 * x_207;
-        let x_213 = -x_212;
-        let x_214 = s_5 * x_206;
-        let x_215 = c_5 * x_207;
-        let x_216 = c_5 * x_209;
-        let x_217 = -(s_5 * x_210);
-        let x_218 = s_5 * x_209;
-        let x_219 = c_5 * x_210;
-        let x_220 = p.m5 * x_197 + (x_211 + x_213);
-        let x_221 = x_200 + p.m6 * x_199;
-        let x_222 = x_132 + (x_216 + x_217);
-        let x_223 = c_4 * x_220;
-        let x_224 = -(s_4 * x_221);
-        let x_225 = s_4 * x_220;
-        let x_226 = c_4 * x_221;
-        let x_227 = c_4 * x_222;
-        let x_228 = -(s_4 * x_222);
-        let x_229 = x_118
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_193
-            + (x_223 + x_224);
-        let x_230 = x_194
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (p.m5 * s_3)
-                + (x_214 + x_215));
-        let x_231 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * p.m4
-            - (x_225 + x_226);
-        let x_232 = x_122
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_119
-            + (x_165 + x_227);
-        let x_233 = x_123 + x_195 + (x_133 + (x_218 + x_219));
-        let x_234 = c_3 * x_229;
-        let x_235 = -(s_3 * x_230);
-        let x_236 = s_3 * x_229;
-        let x_237 = c_3 * x_230;
-        let x_238 = x_236 + x_237;
-        let x_239 = c_3 * x_232;
-        let x_240 = -(s_3 * x_233);
-        let x_241 = x_111 + (x_234 + x_235);
-        let x_242 = x_239 + x_240
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_238;
-        let x_243 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_238
-            - (x_12 + (x_167 + x_228));
-        let x_244 = c_2 * x_241 + s_2 * x_231;
-        let x_245 = s_2 * x_241;
-        let x_246 = c_2 * x_231;
-        let x_247 = x_245 - x_246;
-        let x_248 = c_2 * x_242 - s_2 * x_243;
-        let x_249 = s_2 * x_242 + c_2 * x_243;
-        let x_250 = s_1 * x_244;
-        let x_251 = s_4 * c_5;
-        let x_252 = s_4 * s_5;
-        let x_253 = x_17 * x_252;
-        let x_254 = x_17 * x_251;
-        let x_255 = x_19 * x_251;
-        let x_256 = x_20 * x_252;
-        let x_257 = p.I6zz * c_4;
-        let x_258 = c_5 * x_253 - s_5 * x_254;
-        let x_259 = s_5 * x_253 + c_5 * x_254;
-        let x_260 = c_5 * x_255;
-        let x_261 = s_5 * x_256;
-        let x_262 = s_5 * x_255;
-        let x_263 = c_5 * x_256;
-        let x_264 = x_263 - x_262;
-        let x_265 = p.I5xx * s_4 + (x_260 + x_261);
-        let x_266 = p.I5yy * c_4 + x_257;
-        let x_267 = c_4 * x_258;
-        let x_268 = s_4 * x_258;
-        let x_269 = c_4 * x_265;
-        let x_270 = s_4 * x_266;
-        let x_271 = x_270 - x_269;
-        let x_272 = s_4 * x_265;
-        let x_273 = c_4 * x_266;
-        let x_274 = c_3 * x_267 - s_3 * x_259;
-        let x_275 = s_3 * x_267 + c_3 * x_259;
-        let x_276 = c_3 * x_271 - s_3 * x_264
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_275;
-        let x_277 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_275
-            - (p.I4zz + (x_272 + x_273));
-        let x_278 = c_2 * x_274;
-        let x_279 = x_278 - s_2 * x_268;
-        let x_280 = s_2 * x_274;
-        let x_281 = x_280 + c_2 * x_268;
-        let x_282 = s_2 * x_276 + c_2 * x_277;
-        let x_283 = c_1
-            * (c_2 * x_276 - s_2 * x_277
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_281);
-        let x_284 = x_17 * c_5;
-        let x_285 = x_17 * s_5;
-        let x_286 = x_19 * s_5;
-        let x_287 = x_20 * c_5;
-        let x_288 = c_5 * x_284 + s_5 * x_285;
-        let x_289 = s_5 * x_284 - c_5 * x_285;
-        let x_290 = c_5 * x_286;
-        let x_291 = s_5 * x_287;
-        let x_292 = x_290 - x_291;
-        let x_293 = s_5 * x_286;
-        let x_294 = c_5 * x_287;
-        let x_295 = p.I5zz + (x_293 + x_294);
-        let x_296 = c_4 * x_288;
-        let x_297 = s_4 * x_288;
-        let x_298 = c_4 * x_292;
-        let x_299 = s_4 * x_292;
-        let x_300 = c_3 * x_296 - s_3 * x_289;
-        let x_301 = s_3 * x_296 + c_3 * x_289;
-        let x_302 = c_3 * x_298 - s_3 * x_295
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_301;
-        let x_303 = x_299
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_301;
-        let x_304 = c_2 * x_300;
-        let x_305 = x_304 - s_2 * x_297;
-        let x_306 = s_2 * x_300;
-        let x_307 = x_306 + c_2 * x_297;
-        let x_308 = s_2 * x_302 + c_2 * x_303;
-        let x_309 = c_1
-            * (c_2 * x_302 - s_2 * x_303
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_307);
-        let x_310 = p.I6zz * s_4;
-        let x_311 = c_3 * x_310;
-        let x_312 = s_3 * x_310;
-        let x_313 = s_2 * x_311;
-        let x_314 = c_2 * x_257;
-        let x_315 = c_1 * (c_2 * x_311 + s_2 * x_257);
-        let x_316 = x_315 - s_1 * (x_313 - x_314);
-        let x_317 = x_30 - x_29;
-        let x_318 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_1
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_1;
-        let x_319 = x_36 + s_2 * x_318;
-        let x_320 = c_2 * x_318 - x_34;
-        let x_321 = x_8 * x_317;
-        let x_322 = -(x_7 * x_317);
-        let x_323 = -(x_10 * x_317);
-        let x_324 = x_11 * x_28;
-        let x_325 = c_3 * x_317;
-        let x_326 = s_3 * x_317;
-        let x_327 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_317
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_28;
-        let x_328 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1
-            + x_327;
-        let x_329 = c_3 * x_319 + s_3 * x_328;
-        let x_330 = c_3 * x_328 - s_3 * x_319;
-        let x_331 = x_13 * x_326;
-        let x_332 = x_13 * x_325;
-        let x_333 = x_15 * x_325;
-        let x_334 = x_16 * x_326;
-        let x_335 = p.I4zz * x_28;
-        let x_336 = s_4 * x_28 - c_4 * x_325;
-        let x_337 = s_4 * x_325 + c_4 * x_28;
-        let x_338 = c_4 * x_329 + s_4 * x_320;
-        let x_339 = c_4 * x_320 - s_4 * x_329;
-        let x_340 = p.I5xx * x_336;
-        let x_341 = p.I5zz * x_326;
-        let x_342 = c_5 * x_336 + s_5 * x_326;
-        let x_343 = c_5 * x_326 - s_5 * x_336;
-        let x_344 = c_5 * x_338 + s_5 * x_330;
-        let x_345 = c_5 * x_330 - s_5 * x_338;
-        let x_346 = x_17 * x_343;
-        let x_347 = -(x_17 * x_342);
-        let x_348 = p.m6 * x_344 + x_346;
-        let x_349 = p.m6 * x_345 + x_347;
-        let x_350 = x_19 * x_342;
-        let x_351 = x_20 * x_343;
-        let x_352 = x_350 - x_17 * x_345;
-        let x_353 = x_351 + x_17 * x_344;
-        let x_354 = p.m5 * x_338 + (c_5 * x_348 - s_5 * x_349);
-        let x_355 = p.m5 * x_339 + p.m6 * x_339;
-        let x_356 = x_340 + (c_5 * x_352 - s_5 * x_353);
-        let x_357 = p.I5yy * x_337 + p.I6zz * x_337;
-        let x_358 = -(s_4 * x_357);
-        let x_359 = c_4 * x_357;
-        let x_360 = p.m4 * x_329 + x_331 + (c_4 * x_354 - s_4 * x_355);
-        let x_361 = p.m4 * x_330 + x_332 + (p.m5 * x_330 + (s_5 * x_348 + c_5 * x_349));
-        let x_362 = s_3 * x_360 + c_3 * x_361;
-        let x_363 = x_39 + p.m3 * x_319 + (c_3 * x_360 - s_3 * x_361);
-        let x_364 = p.m3 * x_320 + x_321 + (p.m4 * x_320 + (s_4 * x_354 + c_4 * x_355));
-        let x_365 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_362
-            + (x_323
-                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                    * (x_7 * s_1) - x_8 * x_320)
-                + (c_3 * (c_4 * x_356 + x_358 - (x_333 + x_13 * x_330))
-                    - s_3
-                        * (x_334 + x_13 * x_329
-                            + (x_341 + (s_5 * x_352 + c_5 * x_353)))));
-        let x_366 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_362
-            + (x_324 + x_8 * x_319 + (x_335 + (s_4 * x_356 + x_359)));
-        let x_367 = c_2 * x_363 - s_2 * x_364;
-        let x_368 = s_2 * x_363 + c_2 * x_364;
-        let x_369 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * (x_24 + x_367)
+        let x_2 = p.c2z * (p.m2 * p.c2z);
+        let x_3 = p.m3 * p.c3y;
+        let x_4 = p.m3 * p.c3z;
+        let x_5 = p.c3z * x_4;
+        let x_6 = p.m4 * p.c4z;
+        let x_7 = p.c4z * x_6;
+        let x_8 = p.m6 * p.c6z;
+        let x_9 = p.c6z * x_8;
+        let x_10 = p.I6xx + x_9;
+        let x_11 = p.I6yy + x_9;
+        let x_12 = s_5 * s_5;
+        let x_13 = x_10 - x_11;
+        let x_14 = x_12 * x_13;
+        let x_15 = c_5 * s_5 * x_13;
+        let x_16 = p.I5xx + (x_10 - x_14);
+        let x_17 = p.I5yy + p.I6zz;
+        let x_18 = p.I5zz + (x_11 + x_14);
+        let x_19 = s_4 * s_4;
+        let x_20 = c_4 * s_4;
+        let x_21 = x_16 - x_17;
+        let x_22 = x_19 * x_21;
+        let x_23 = x_20 * x_21;
+        let x_24 = c_4 * x_15;
+        let x_25 = s_4 * x_15;
+        let x_26 = x_8 * s_4;
+        let x_27 = x_8 * c_4;
+        let x_28 = p.m4 + (p.m5 + p.m6);
+        let x_29 = p.I4xx + x_7 + (x_16 - x_22);
+        let x_30 = p.I4zz + (x_17 + x_22);
+        let x_31 = s_3 * s_3;
+        let x_32 = c_3 * s_3;
+        let x_33 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_31;
+        let x_34 = x_29 - (p.I4yy + x_7 + x_18);
+        let x_35 = x_24 * x_32;
+        let x_36 = x_32 * x_34;
+        let x_37 = c_3 * x_23;
+        let x_38 = s_3 * x_25;
+        let x_39 = -x_38;
+        let x_40 = x_38 - x_37;
+        let x_41 = c_3 * x_25;
+        let x_42 = c_3 * x_26;
+        let x_43 = -(x_6 + x_27);
+        let x_44 = s_3 * x_26;
+        let x_45 = x_42
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_28;
+        let x_46 = x_43
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_28;
+        let x_47 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_42;
+        let x_48 = x_40
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_46 + x_47);
+        let x_49 = x_36 + x_24 * x_33
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_44;
+        let x_50 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_44;
+        let x_51 = s_3 * x_23 + x_41 + x_50;
+        let x_52 = p.m3 + x_28;
+        let x_53 = x_3 + x_46;
+        let x_54 = x_4 + x_44;
+        let x_55 = p.I3xx + (p.c3y * x_3 + x_5)
+            + (x_29
+                - (x_31 * x_34
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_35)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
+                    * (x_43 + x_46));
+        let x_56 = p.I3yy + x_5
+            + (x_30
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                    * (x_42 + x_45));
+        let x_57 = x_51 - p.c3z * x_3;
+        let x_58 = s_2 * s_2;
+        let x_59 = c_2 * s_2;
+        let x_60 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_58;
+        let x_61 = x_55 - x_56;
+        let x_62 = x_48 * x_59;
+        let x_63 = x_58 * x_61
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_62;
+        let x_64 = x_59 * x_61;
+        let x_65 = c_2 * x_49 - s_2 * x_57;
+        let x_66 = s_2 * x_49 + c_2 * x_57;
+        let x_67 = c_2 * x_45 - s_2 * x_53;
+        let x_68 = s_2 * x_45 + c_2 * x_53;
+        let x_69 = x_67
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_52;
+        let x_70 = x_54
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_52;
+        let x_71 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+            * (x_54 + x_70);
+        let x_72 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_68;
+        let x_73 = x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_68;
+        let x_74 = s_1 * s_1;
+        let x_75 = c_1 * s_1;
+        let x_76 = c_1
+            * (x_65 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_67);
+        let x_77 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_42;
+        let x_78 = x_40 + x_47;
+        let x_79 = x_77 - x_30;
+        let x_80 = c_2 * x_44;
+        let x_81 = s_2 * x_44;
+        let x_82 = s_2 * x_78 + c_2 * x_79;
+        let x_83 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_81;
+        let x_84 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_80;
+        let x_85 = c_1 * (c_2 * x_78 - s_2 * x_79 + x_83);
+        let x_86 = c_3 * x_27;
+        let x_87 = s_3 * x_27;
+        let x_88 = c_3 * x_24;
+        let x_89 = s_3 * x_24;
+        let x_90 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_87;
+        let x_91 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_87;
+        let x_92 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_86;
+        let x_93 = x_88 - s_3 * x_18 + x_90;
+        let x_94 = x_25 + x_91;
+        let x_95 = c_2 * x_86;
+        let x_96 = x_95 - s_2 * x_26;
+        let x_97 = s_2 * x_86;
+        let x_98 = x_97 + c_2 * x_26;
+        let x_99 = s_2 * x_93 + c_2 * x_94;
+        let x_100 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_98;
+        let x_101 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_96;
+        let x_102 = c_1 * (c_2 * x_93 - s_2 * x_94 + x_100);
+        let x_103 = p.I6zz * s_4;
+        let x_104 = p.I6zz * c_4;
+        let x_105 = c_3 * x_103;
+        let x_106 = s_3 * x_103;
+        let x_107 = s_2 * x_105;
+        let x_108 = c_2 * x_104;
+        let x_109 = c_1 * (c_2 * x_105 + s_2 * x_104);
+        let x_110 = x_109 - s_1 * (x_107 - x_108);
+        let x_111 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (x_75
+                * (p.I2xx + (p.c2y * x_1 + x_2) + (x_55 - x_63 + x_71)
+                    - (p.I2yy + (x_2 + p.c2x * x_0)
+                        + (x_56 + x_63
+                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * (x_67 + x_69) + x_71)))))
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * ((x_64 - x_48 * x_60 + x_72 - p.c2y * x_0) * (c_1 * c_1 - x_74));
+        let x_112 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (c_1 * x_67 - s_1 * x_68);
+        let x_113 = x_112 - (x_76 - s_1 * x_73);
+        let x_114 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (s_1 * x_80 + c_1 * x_81);
+        let x_115 = x_114
+            - (x_85
                 - s_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_21
-                        - x_22 + x_101)
-                - (c_1 * (x_24 + x_104)
-                    + s_1
-                        * (x_22
-                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                * x_21 + x_368)))
-            - (c_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_104
-                    + (x_25 - x_4 * s_1
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                            * x_23 + (x_105 + x_106)))
-                + s_1
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_368
-                        + (x_27 - (x_26 + x_4 * c_1) + (c_2 * x_365 - s_2 * x_366)))
-                + (c_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_367
+                    * (x_82
+                        + (x_84
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_42)));
+        let x_116 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (s_1 * x_96 + c_1 * x_98);
+        let x_117 = x_116
+            - (x_102
+                - s_1
+                    * (x_99
+                        + (x_101
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_87)));
+        let x_118 = c_2 * c_2 - x_58;
+        let x_119 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_64
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_48 * x_118);
+        let x_120 = x_119
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_68;
+        let x_121 = x_120
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * (x_75
+                    * (x_61 * x_118
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_62
                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * (p.m3 * s_1) + x_322 + x_362)
-                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                            * x_23 + (x_25 + x_6 * s_1) + (s_2 * x_365 + c_2 * x_366)))
-                    - s_1
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_101
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                    * (p.m3 * c_1) - x_7 * x_28 + x_94)
-                            + (x_26 - x_6 * c_1 + x_27 + (x_107 + x_108)))));
-        let x_370 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (x_250 + c_1 * x_247)
-            - (c_1
-                * (x_248
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_247)
-                - s_1
-                    * (x_249
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_244
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_238)));
-        let x_371 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (s_1 * x_279 + c_1 * x_281);
-        let x_372 = x_371
-            - (x_283
-                - s_1
-                    * (x_282
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_279
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_275)));
-        let x_373 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (s_1 * x_305 + c_1 * x_307);
-        let x_374 = x_373
-            - (x_309
-                - s_1
-                    * (x_308
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_305
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_301)));
-        let x_375 = c_3 * x_37 + s_3 * x_327;
-        let x_376 = c_3 * x_327 - s_3 * x_37;
-        let x_377 = c_4 * x_375 - s_4 * x_35;
-        let x_378 = s_4 * x_375 + c_4 * x_35;
-        let x_379 = c_5 * x_377 + s_5 * x_376;
-        let x_380 = c_5 * x_376 - s_5 * x_377;
-        let x_381 = x_346 + p.m6 * x_379;
-        let x_382 = x_347 + p.m6 * x_380;
-        let x_383 = x_350 - x_17 * x_380;
-        let x_384 = x_351 + x_17 * x_379;
-        let x_385 = p.m5 * x_377 + (c_5 * x_381 - s_5 * x_382);
-        let x_386 = p.m5 * x_378 + p.m6 * x_378;
-        let x_387 = x_340 + (c_5 * x_383 - s_5 * x_384);
-        let x_388 = x_331 + p.m4 * x_375 + (c_4 * x_385 + s_4 * x_386);
-        let x_389 = x_332 + p.m4 * x_376 + (p.m5 * x_376 + (s_5 * x_381 + c_5 * x_382));
-        let x_390 = s_3 * x_388 + c_3 * x_389;
-        let x_391 = x_40 + (c_3 * x_388 - s_3 * x_389);
-        let x_392 = x_321 - x_38 + (s_4 * x_385 - c_4 * x_386 - p.m4 * x_35);
-        let x_393 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_390
-            + (x_42 + x_323
-                + (c_3 * (x_358 + c_4 * x_387 - (x_333 + x_13 * x_376))
-                    - s_3
-                        * (x_334 + x_13 * x_375
-                            + (x_341 + (s_5 * x_383 + c_5 * x_384)))));
-        let x_394 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_390
-            + (x_41 + x_324 + (x_335 + (x_359 + s_4 * x_387)));
-        let x_395 = c_2 * x_391 - x_102 - (x_103 + s_2 * x_392);
-        let x_396 = x_99 + s_2 * x_391 + (x_100 + c_2 * x_392);
-        let x_397 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_395 - s_1 * x_396)
-            - (s_1
-                * (c_2 * x_393 - x_107 - (x_108 + s_2 * x_394)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_396)
-                + c_1
-                    * (x_105 + s_2 * x_393 + (x_106 + c_2 * x_394)
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_395
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * (x_322 + x_390))));
-        let x_398 = c_2 * c_3;
-        let x_399 = c_2 * s_3;
-        let x_400 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (c_4 * x_398)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (s_2 * s_4);
-        let x_401 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (s_4 * x_398)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (s_2 * c_4);
-        let x_402 = c_5 * x_400
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (s_5 * x_399);
-        let x_403 = s_5 * x_400
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (c_5 * x_399);
-        let x_404 = p.m6 * x_402;
-        let x_405 = p.m6 * x_403;
-        let x_406 = x_17 * x_403;
-        let x_407 = x_17 * x_402;
-        let x_408 = c_5 * x_406 - s_5 * x_407;
-        let x_409 = p.m5 * x_400 + (c_5 * x_404 + s_5 * x_405);
-        let x_410 = p.m5 * x_401 + p.m6 * x_401;
-        let x_411 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m4 * x_398) + (c_4 * x_409 - s_4 * x_410);
-        let x_412 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m4 * x_399)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (p.m5 * x_399)
-                + (s_5 * x_404 - c_5 * x_405));
-        let x_413 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (p.m4 * s_2) + (s_4 * x_409 + c_4 * x_410);
-        let x_414 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (x_13 * x_399) + c_4 * x_408;
-        let x_415 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-            * (x_13 * x_398) + (s_5 * x_406 + c_5 * x_407);
-        let x_416 = c_3 * x_411 - s_3 * x_412;
-        let x_417 = s_3 * x_411 + c_3 * x_412;
-        let x_418 = x_110 + x_416;
-        let x_419 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_109
-            + x_413;
-        let x_420 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_417
-            + (x_113 + (c_3 * x_414 - s_3 * x_415));
-        let x_421 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_417
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_112
-                + s_4 * x_408);
-        let x_422 = c_2 * x_418 - x_186 - (x_187 + s_2 * x_419);
-        let x_423 = x_183 + s_2 * x_418 + (x_184 + c_2 * x_419);
-        let x_424 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_413
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_416
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * (x_7 * c_2)
-                + (s_3 * x_414 + c_3 * x_415))
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_423;
-        let x_425 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_422 - s_1 * x_423)
-            - (s_1
-                * (c_2 * x_420 - x_191 - (x_192 + s_2 * x_421)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_423)
-                + c_1
-                    * (x_189 + s_2 * x_420 + (x_190 + c_2 * x_421)
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_422
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_417)));
-        let x_426 = x_246 - x_245;
-        let x_427 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_279;
-        let x_428 = x_371
-            - (x_283
+                            * x_67)) - x_74 * (x_119 + x_120));
+        let x_122 = x_112
+            - (x_76
                 + s_1
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_279
-                        - x_282));
-        let x_429 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_305;
-        let x_430 = x_373
-            - (x_309
-                + s_1
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_305
-                        - x_308));
-        let x_431 = x_315 + s_1 * (x_314 - x_313);
-        let x_432 = c_4 * x_44;
-        let x_433 = s_4 * x_44;
-        let x_434 = c_4 * x_47;
-        let x_435 = s_4 * x_47;
-        let x_436 = c_5 * x_432 + s_5 * x_43;
-        let x_437 = c_5 * x_43 - s_5 * x_432;
-        let x_438 = c_5 * x_434 - s_5 * x_46;
-        let x_439 = s_5 * x_434 + c_5 * x_46;
-        let x_440 = p.m6 * x_438 + x_17 * x_437;
-        let x_441 = p.m6 * x_439 + x_17 * x_436;
-        let x_442 = x_19 * x_436 + x_17 * x_439;
-        let x_443 = x_20 * x_437 + x_17 * x_438;
-        let x_444 = p.m5 * x_434 + (c_5 * x_440 + s_5 * x_441);
-        let x_445 = p.m5 * x_435 + p.m6 * x_435;
-        let x_446 = p.I5xx * x_432 + (c_5 * x_442 - s_5 * x_443);
-        let x_447 = p.I5yy * x_433 + p.I6zz * x_433;
-        let x_448 = s_4 * x_444 - c_4 * x_445;
-        let x_449 = x_49 + (c_4 * x_444 + s_4 * x_445);
-        let x_450 = s_5 * x_440 - c_5 * x_441 - p.m5 * x_46 - x_48;
-        let x_451 = c_3 * x_449 - x_92 - (x_93 + s_3 * x_450);
-        let x_452 = x_90 + s_3 * x_449 + (x_91 + c_3 * x_450);
-        let x_453 = c_3 * (x_51 + x_15 * x_44 + (c_4 * x_446 + s_4 * x_447)) - s_3 * x_88
-            - (c_3 * x_89
-                + s_3
-                    * (x_50 + x_16 * x_43
-                        + (p.I5zz * x_43 + (s_5 * x_442 + c_5 * x_443))))
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_452;
-        let x_454 = s_4 * x_446 - c_4 * x_447
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_452;
-        let x_455 = c_2 * x_451 - s_2 * x_448;
-        let x_456 = s_2 * x_451 + c_2 * x_448;
-        let x_457 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_455 - s_1 * x_456)
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_68
+                        - x_66));
+        let x_123 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_80;
+        let x_124 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_80;
+        let x_125 = x_114 - (x_85 + s_1 * (x_123 - x_82));
+        let x_126 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_96;
+        let x_127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_96;
+        let x_128 = x_116 - (x_102 + s_1 * (x_126 - x_99));
+        let x_129 = x_109 + s_1 * (x_108 - x_107);
+        let x_130 = c_3 * c_3 - x_31;
+        let x_131 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_36
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_24 * x_130);
+        let x_132 = x_37 + x_39;
+        let x_133 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_44;
+        let x_134 = x_131 + x_133;
+        let x_135 = x_77
+            + (x_34 * x_130
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_35);
+        let x_136 = x_132
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_42;
+        let x_137 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_44
+            - x_131;
+        let x_138 = x_58 * x_137
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_51 * x_59);
+        let x_139 = c_2 * x_135 - s_2 * x_136;
+        let x_140 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_80;
+        let x_141 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1868f64) * x_42;
+        let x_142 = x_133 + x_138 + (x_140 + x_141);
+        let x_143 = x_134 + x_140;
+        let x_144 = c_1 * (x_83 + (s_2 * x_135 + c_2 * x_136));
+        let x_145 = x_142
+            + (x_74 * (x_141 - (x_131 + x_138) - x_142)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_75
+                        * (x_59 * x_137 - x_51 * x_60
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_81)))
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.487f64) * x_42;
+        let x_146 = x_114
             - (s_1
-                * (c_2 * x_453 - s_2 * x_454
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_456)
-                + c_1
-                    * (s_2 * x_453 + c_2 * x_454
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_455
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_452)));
-        let x_458 = x_15 * c_3;
-        let x_459 = x_16 * s_3;
-        let x_460 = c_4 * x_117;
-        let x_461 = s_4 * x_117;
-        let x_462 = p.I5xx * x_196;
-        let x_463 = -(p.I5zz * s_3);
-        let x_464 = c_5 * x_196 - x_202;
-        let x_465 = x_204 + s_5 * x_196;
-        let x_466 = c_5 * x_460 + s_5 * x_116;
-        let x_467 = c_5 * x_116 - s_5 * x_460;
-        let x_468 = x_17 * x_465;
-        let x_469 = x_17 * x_464;
-        let x_470 = p.m6 * x_466 + x_468;
-        let x_471 = p.m6 * x_467 + x_469;
-        let x_472 = x_19 * x_464;
-        let x_473 = x_20 * x_465;
-        let x_474 = x_472 + x_17 * x_467;
-        let x_475 = x_473 + x_17 * x_466;
-        let x_476 = s_5 * x_471 - c_5 * x_470 - p.m5 * x_460;
-        let x_477 = p.m5 * x_461 + p.m6 * x_461;
-        let x_478 = x_462 + (c_5 * x_474 + s_5 * x_475);
-        let x_479 = p.I5yy * x_198 + p.I6zz * x_198;
-        let x_480 = s_4 * x_476 + c_4 * x_477;
-        let x_481 = s_4 * x_479;
-        let x_482 = c_4 * x_479;
-        let x_483 = x_121 + (c_4 * x_476 - s_4 * x_477);
-        let x_484 = x_120 + (p.m5 * x_116 + (s_5 * x_470 + c_5 * x_471));
-        let x_485 = x_125 + x_458 + (c_4 * x_478 + x_481);
-        let x_486 = x_463 + (s_5 * x_474 - c_5 * x_475) - (x_124 + x_459);
-        let x_487 = c_3 * x_483 - x_174 - (x_175 - s_3 * x_484);
-        let x_488 = x_172 + s_3 * x_483 - (x_173 + c_3 * x_484);
-        let x_489 = c_3 * x_485 - s_3 * x_170 - (c_3 * x_171 + s_3 * x_486)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_488;
-        let x_490 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_488
-            - (x_482 - s_4 * x_478);
-        let x_491 = c_2 * x_487 - s_2 * x_480;
-        let x_492 = s_2 * x_487 + c_2 * x_480;
-        let x_493 = x_177 + s_3 * x_485 + (x_178 + c_3 * x_486)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_480
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_487)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_492;
-        let x_494 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_491 - s_1 * x_492)
+                * (x_139
+                    - (x_84
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                            * x_42)) + x_144);
+        let x_147 = x_124 + x_134;
+        let x_148 = x_114 - (x_144 + s_1 * (x_123 + x_139));
+        let x_149 = x_47 - x_132;
+        let x_150 = c_2 * x_42;
+        let x_151 = s_2 * x_42;
+        let x_152 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_44;
+        let x_153 = x_92 - (x_89 + c_3 * x_18);
+        let x_154 = c_2 * x_87;
+        let x_155 = s_2 * x_87;
+        let x_156 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_155;
+        let x_157 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_154
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_86;
+        let x_158 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_155;
+        let x_159 = x_93 + x_158;
+        let x_160 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+            * (s_1 * x_155 - c_1 * x_154);
+        let x_161 = x_160
             - (s_1
-                * (c_2 * x_489 - s_2 * x_490
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_492)
+                * (c_2 * x_153
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_97
+                    + x_156)
                 + c_1
-                    * (s_2 * x_489 + c_2 * x_490
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_491
+                    * (s_2 * x_153
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_95
+                        + x_157));
+        let x_162 = s_1 * (c_2 * x_106) + c_1 * (s_2 * x_106);
+        let x_163 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_23;
+        let x_164 = x_21 * (c_4 * c_4 - x_19);
+        let x_165 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_23 * x_31)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_25 * x_32);
+        let x_166 = x_89 - c_3 * x_164;
+        let x_167 = x_88 + s_3 * x_164;
+        let x_168 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_86;
+        let x_169 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8662f64) * x_26;
+        let x_170 = x_163 - x_165 + x_169;
+        let x_171 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_23 + x_168;
+        let x_172 = x_165 + (x_168 + x_169);
+        let x_173 = x_166
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_26 + x_92);
+        let x_174 = x_91
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_23 * x_32)
+                - x_25 * x_33);
+        let x_175 = x_167
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_87;
+        let x_176 = x_170 - x_171;
+        let x_177 = x_58 * x_176
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_59 * x_173);
+        let x_178 = c_2 * x_174 - s_2 * x_175;
+        let x_179 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_96;
+        let x_180 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1868f64) * x_87;
+        let x_181 = x_171 + x_177 + (x_179 + x_180);
+        let x_182 = x_172 + x_179;
+        let x_183 = c_1 * (x_100 + (s_2 * x_174 + c_2 * x_175));
+        let x_184 = x_181
+            + (x_74 * (x_170 - x_177 + x_180 - x_181)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_75
+                        * (x_59 * x_176 - x_60 * x_173
                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_488)));
-        let x_495 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_134
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_135;
-        let x_496 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_137
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_138;
-        let x_497 = p.m6 * x_495 - x_468;
-        let x_498 = p.m6 * x_496 - x_469;
-        let x_499 = x_472 - x_17 * x_496;
-        let x_500 = x_17 * x_495 - x_473;
-        let x_501 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (p.m5 * x_126) + (c_5 * x_497 - s_5 * x_498);
-        let x_502 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-            * (p.m5 * x_127)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (p.m6 * x_127);
-        let x_503 = x_462 + (c_5 * x_499 - s_5 * x_500);
-        let x_504 = s_4 * x_501 + c_4 * x_502;
-        let x_505 = x_194 + (c_4 * x_501 - s_4 * x_502);
-        let x_506 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_193
-            - x_118
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * (p.m5 * c_3)
-                + (s_5 * x_497 + c_5 * x_498));
-        let x_507 = x_195 + x_458 + (x_481 + c_4 * x_503);
-        let x_508 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_119
-            - x_459 + (x_463 + (s_5 * x_499 + c_5 * x_500));
-        let x_509 = c_3 * x_505 - x_236 - (x_237 + s_3 * x_506);
-        let x_510 = x_234 + s_3 * x_505 + (x_235 + c_3 * x_506);
-        let x_511 = c_3 * x_507 - s_3 * x_232 - (c_3 * x_233 + s_3 * x_508)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_510;
-        let x_512 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_510
-            - (x_482 - s_4 * x_503);
-        let x_513 = x_239 + s_3 * x_507 + (x_240 + c_3 * x_508)
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_504
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_509);
-        let x_514 = c_2 * x_509 - s_2 * x_504;
-        let x_515 = s_2 * x_509 + c_2 * x_504;
-        let x_516 = x_513
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_515;
-        let x_517 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_514 - s_1 * x_515)
+                                * x_98)))
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.487f64) * x_87;
+        let x_185 = x_116
             - (s_1
-                * (c_2 * x_511 - s_2 * x_512
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_515)
-                + c_1
-                    * (s_2 * x_511 + c_2 * x_512
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_514
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_510)));
-        let x_518 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_274
-            - (s_3 * x_271 + c_3 * x_264);
-        let x_519 = c_2 * x_275;
-        let x_520 = s_2 * x_275;
-        let x_521 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_300
-            - (s_3 * x_298 + c_3 * x_295);
-        let x_522 = c_2 * x_301;
-        let x_523 = s_2 * x_301;
-        let x_524 = x_302
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_523;
-        let x_525 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (s_1 * x_523 - c_1 * x_522)
-            - (s_1
-                * (c_2 * x_521
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_306
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_523)
-                + c_1
-                    * (s_2 * x_521
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                            * x_304
-                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_522
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_300)));
-        let x_526 = s_1 * (c_2 * x_312) + c_1 * (s_2 * x_312);
-        let x_527 = x_52 - x_53;
-        let x_528 = c_5 * x_55;
-        let x_529 = s_5 * x_55;
-        let x_530 = c_5 * x_57;
-        let x_531 = s_5 * x_57;
-        let x_532 = p.m6 * x_530 - x_17 * x_529;
-        let x_533 = p.m6 * x_531 + x_17 * x_528;
-        let x_534 = x_19 * x_528 + x_17 * x_531;
-        let x_535 = x_17 * x_530 - x_20 * x_529;
-        let x_536 = s_5 * x_532 - c_5 * x_533;
-        let x_537 = x_59 + (c_5 * x_532 + s_5 * x_533);
-        let x_538 = x_58 + p.m6 * x_56;
-        let x_539 = p.I5xx * x_55 + (c_5 * x_534 - s_5 * x_535);
-        let x_540 = p.I5yy * x_527 + p.I6zz * x_527;
-        let x_541 = c_4 * x_537 - x_80 - (x_81 - s_4 * x_538);
-        let x_542 = x_78 + s_4 * x_537 - (x_79 + c_4 * x_538);
-        let x_543 = c_3 * x_541 - s_3 * x_536;
-        let x_544 = s_3 * x_541 + c_3 * x_536;
-        let x_545 = c_3 * (c_4 * x_539 - x_84 - (x_85 + s_4 * x_540))
-            - s_3 * (s_5 * x_534 + c_5 * x_535)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_544;
-        let x_546 = x_82 + s_4 * x_539 + (x_83 + c_4 * x_540)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_544;
-        let x_547 = c_2 * x_543 - s_2 * x_542;
-        let x_548 = s_2 * x_543 + c_2 * x_542;
-        let x_549 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_547 - s_1 * x_548)
-            - (s_1
-                * (c_2 * x_545 - s_2 * x_546
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_548)
-                + c_1
-                    * (s_2 * x_545 + c_2 * x_546
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_547
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_544)));
-        let x_550 = -(p.I5xx * x_127);
-        let x_551 = c_5 * x_127;
-        let x_552 = s_5 * x_127;
-        let x_553 = c_5 * x_129;
-        let x_554 = s_5 * x_129;
-        let x_555 = x_17 * x_552;
-        let x_556 = x_17 * x_551;
-        let x_557 = p.m6 * x_553 + x_555;
-        let x_558 = p.m6 * x_554 - x_556;
-        let x_559 = -(x_19 * x_551);
-        let x_560 = x_20 * x_552;
-        let x_561 = x_559 + x_17 * x_554;
-        let x_562 = x_560 + x_17 * x_553;
-        let x_563 = s_5 * x_557 - c_5 * x_558;
-        let x_564 = s_5 * x_561 + c_5 * x_562;
-        let x_565 = x_131 + (c_5 * x_557 + s_5 * x_558);
-        let x_566 = x_130 + p.m6 * x_128;
-        let x_567 = x_550 + (c_5 * x_561 - s_5 * x_562);
-        let x_568 = p.I5yy * x_126 + p.I6zz * x_126;
-        let x_569 = c_4 * x_565 - x_162 - (x_163 - s_4 * x_566);
-        let x_570 = x_160 + s_4 * x_565 - (x_161 + c_4 * x_566);
-        let x_571 = x_167 + s_4 * x_568;
-        let x_572 = x_166 + c_4 * x_567 + x_571;
-        let x_573 = c_4 * x_568 - x_165;
-        let x_574 = c_3 * x_569 - s_3 * x_563;
-        let x_575 = s_3 * x_569 + c_3 * x_563;
-        let x_576 = c_3 * x_572 - s_3 * x_564
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_575;
-        let x_577 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_575
-            - (x_573 - (x_164 + s_4 * x_567));
-        let x_578 = c_2 * x_574 - s_2 * x_570;
-        let x_579 = s_2 * x_574 + c_2 * x_570;
-        let x_580 = s_3 * x_572 + c_3 * x_564
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_570
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_574)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_579;
-        let x_581 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_578 - s_1 * x_579)
-            - (s_1
-                * (c_2 * x_576 - s_2 * x_577
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_579)
-                + c_1
-                    * (s_2 * x_576 + c_2 * x_577
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_578
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_575)));
-        let x_582 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_196
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * s_4;
-        let x_583 = c_5 * x_199;
-        let x_584 = s_5 * x_199;
-        let x_585 = x_555 + p.m6 * x_583;
-        let x_586 = x_556 - p.m6 * x_584;
-        let x_587 = x_559 + x_17 * x_584;
-        let x_588 = x_560 + x_17 * x_583;
-        let x_589 = s_5 * x_585 + c_5 * x_586;
-        let x_590 = s_5 * x_587 + c_5 * x_588;
-        let x_591 = x_200 + (c_5 * x_585 - s_5 * x_586);
-        let x_592 = p.m5 * x_582 + p.m6 * x_582;
-        let x_593 = x_550 + (c_5 * x_587 - s_5 * x_588);
-        let x_594 = c_4 * x_591 - x_225 - (x_226 + s_4 * x_592);
-        let x_595 = x_223 + s_4 * x_591 + (x_224 + c_4 * x_592);
-        let x_596 = x_571 + (x_228 + c_4 * x_593);
-        let x_597 = c_3 * x_594 - s_3 * x_589;
-        let x_598 = s_3 * x_594 + c_3 * x_589;
-        let x_599 = c_3 * x_596 - s_3 * x_590
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_598;
-        let x_600 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_598
-            - (x_573 - (x_227 + s_4 * x_593));
-        let x_601 = s_3 * x_596 + c_3 * x_590
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_595
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_597);
-        let x_602 = c_2 * x_597 - s_2 * x_595;
-        let x_603 = s_2 * x_597 + c_2 * x_595;
-        let x_604 = x_601
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_603;
-        let x_605 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_602 - s_1 * x_603)
-            - (s_1
-                * (c_2 * x_599 - s_2 * x_600
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_603)
-                + c_1
-                    * (s_2 * x_599 + c_2 * x_600
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_602
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_598)));
-        let x_606 = c_4 * c_5;
-        let x_607 = c_4 * s_5;
-        let x_608 = x_17 * x_607;
-        let x_609 = x_17 * x_606;
-        let x_610 = x_19 * x_606;
-        let x_611 = x_20 * x_607;
-        let x_612 = c_5 * x_608 - s_5 * x_609;
-        let x_613 = s_5 * x_608 + c_5 * x_609;
-        let x_614 = c_5 * x_611 - s_5 * x_610;
-        let x_615 = p.I5xx * c_4 + (c_5 * x_610 + s_5 * x_611);
-        let x_616 = x_310 + p.I5yy * s_4;
-        let x_617 = c_4 * x_612 - x_268;
-        let x_618 = x_267 + s_4 * x_612;
-        let x_619 = x_273 - s_4 * x_616 - (c_4 * x_615 - x_272);
-        let x_620 = x_269 + s_4 * x_615 - (x_270 + c_4 * x_616);
-        let x_621 = c_3 * x_617 - s_3 * x_613;
-        let x_622 = s_3 * x_617 + c_3 * x_613;
-        let x_623 = c_3 * x_619 - s_3 * x_614
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_622;
-        let x_624 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_622
-            - x_620;
-        let x_625 = s_3 * x_619 + c_3 * x_614
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_618
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_621);
-        let x_626 = c_2 * x_621 - s_2 * x_618;
-        let x_627 = s_2 * x_621 + c_2 * x_618;
-        let x_628 = x_625
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_627;
-        let x_629 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_626 - s_1 * x_627)
-            - (s_1
-                * (c_2 * x_623 - s_2 * x_624
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_627)
-                + c_1
-                    * (s_2 * x_623 + c_2 * x_624
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_626
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_622)));
-        let x_630 = c_3 * x_297;
-        let x_631 = s_3 * x_297;
-        let x_632 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_631
-            - c_3 * x_299;
-        let x_633 = x_298
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_631;
-        let x_634 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_296
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_630
-            - s_3 * x_299;
-        let x_635 = c_2 * x_630 + s_2 * x_296;
-        let x_636 = c_2 * x_296 - s_2 * x_630;
-        let x_637 = c_3 * x_257;
-        let x_638 = s_3 * x_257;
-        let x_639 = s_1 * (c_2 * x_637 - s_2 * x_310)
-            + c_1 * (s_2 * x_637 + c_2 * x_310);
-        let x_640 = x_67 + x_19 * x_61;
-        let x_641 = x_66 - x_20 * x_60;
-        let x_642 = c_5 * x_640 - x_72 - (x_73 + s_5 * x_641);
-        let x_643 = s_4 * x_642;
-        let x_644 = c_3 * (c_4 * x_642)
-            - s_3 * (x_70 + s_5 * x_640 + (x_71 + c_5 * x_641));
-        let x_645 = s_1 * (c_2 * x_644 - s_2 * x_643)
-            + c_1 * (s_2 * x_644 + c_2 * x_643);
-        let x_646 = x_19 * x_139;
-        let x_647 = x_20 * x_136;
-        let x_648 = x_149 + x_646;
-        let x_649 = x_148 + x_647;
-        let x_650 = c_5 * x_648 - x_154 - (x_155 - s_5 * x_649);
-        let x_651 = x_152 + s_5 * x_648 - (x_153 + c_5 * x_649);
-        let x_652 = c_4 * x_650;
-        let x_653 = s_4 * x_650;
-        let x_654 = c_3 * x_652 - s_3 * x_651;
-        let x_655 = s_3 * x_652 + c_3 * x_651;
-        let x_656 = s_1 * (c_2 * x_654 - s_2 * x_653)
-            + c_1 * (s_2 * x_654 + c_2 * x_653);
-        let x_657 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_202
-            - x_201;
-        let x_658 = p.m6 * x_657 - x_142;
-        let x_659 = x_646 - x_17 * x_657;
-        let x_660 = x_208 - x_647;
-        let x_661 = x_215 - x_214 - (x_215 + s_5 * x_658);
-        let x_662 = x_211 + x_212 + (x_213 + c_5 * x_658);
-        let x_663 = c_5 * x_659 - x_218 - (x_219 + s_5 * x_660);
-        let x_664 = x_216 + s_5 * x_659 + (x_217 + c_5 * x_660);
-        let x_665 = c_4 * x_661;
-        let x_666 = s_4 * x_661;
-        let x_667 = c_4 * x_663;
-        let x_668 = c_3 * x_665 - s_3 * x_662;
-        let x_669 = s_3 * x_665 + c_3 * x_662;
-        let x_670 = c_3 * x_667 - s_3 * x_664
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_669;
-        let x_671 = s_4 * x_663
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_669;
-        let x_672 = s_3 * x_667 + c_3 * x_664
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_666
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_668);
-        let x_673 = c_2 * x_668 - s_2 * x_666;
-        let x_674 = s_2 * x_668 + c_2 * x_666;
-        let x_675 = x_672
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_674;
-        let x_676 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-            * (c_1 * x_673 - s_1 * x_674)
-            - (s_1
-                * (c_2 * x_670 - s_2 * x_671
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_674)
-                + c_1
-                    * (s_2 * x_670 + c_2 * x_671
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                            * x_673
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                * x_669)));
-        let x_677 = x_19 * x_252;
-        let x_678 = x_20 * x_251;
-        let x_679 = x_263 + s_5 * x_678 - (x_262 + c_5 * x_677);
-        let x_680 = c_5 * x_678 - x_261 - (x_260 - s_5 * x_677);
-        let x_681 = c_4 * x_679;
-        let x_682 = s_4 * x_679;
-        let x_683 = c_3 * x_681 + s_3 * x_680;
-        let x_684 = c_3 * x_680 - s_3 * x_681;
-        let x_685 = s_1 * (s_2 * x_682 - c_2 * x_683)
-            - c_1 * (s_2 * x_683 + c_2 * x_682);
-        let x_686 = x_19 * c_5;
-        let x_687 = x_20 * s_5;
-        let x_688 = c_5 * x_686 - x_293 - (x_294 - s_5 * x_687);
-        let x_689 = x_290 + s_5 * x_686 - (x_291 + c_5 * x_687);
-        let x_690 = c_4 * x_688;
-        let x_691 = s_4 * x_688;
-        let x_692 = c_3 * x_690 - s_3 * x_689;
-        let x_693 = s_3 * x_690 + c_3 * x_689;
-        let x_694 = s_1 * (c_2 * x_692 - s_2 * x_691)
-            + c_1 * (s_2 * x_692 + c_2 * x_691);
-        let x_695 = qd[0] * x_369;
-        let x_696 = x_370 + x_425;
-        let x_697 = x_372 + x_494;
-        let x_698 = x_374 + x_581;
-        let x_699 = x_316 + x_656;
-        let x_700 = qd[0] * x_397;
-        let x_701 = x_428 + x_517;
-        let x_702 = x_430 + x_605;
-        let x_703 = x_676 - x_431;
-        let x_704 = qd[0] * x_457;
-        let x_705 = x_525 + x_629;
-        let x_706 = x_526 - x_685;
-        let x_707 = qd[0] * x_549;
-        let x_708 = x_639 + x_694;
-        let x_709 = qd[0] * x_645;
-        let x_710 = x_425 - x_370;
-        let x_711 = x_494 - x_372;
-        let x_712 = x_581 - x_374;
-        let x_713 = x_316 - x_656;
-        let x_714 = qd[1] * x_424;
-        let x_715 = x_427 + x_516;
-        let x_716 = x_429 + x_604;
-        let x_717 = qd[5] * x_675;
-        let x_718 = qd[1] * x_493;
-        let x_719 = x_524 + x_628;
-        let x_720 = x_311 + x_684;
-        let x_721 = qd[5] * x_720;
-        let x_722 = qd[1] * x_580;
-        let x_723 = x_638 + x_693;
-        let x_724 = qd[5] * x_723;
-        let x_725 = qd[1] * x_655;
-        let x_726 = qd[2] * x_675;
-        let x_727 = qd[3] * x_720;
-        let x_728 = qd[4] * x_723;
-        let x_729 = x_370 - x_425;
-        let x_730 = x_517 - x_428;
-        let x_731 = x_605 - x_430;
-        let x_732 = x_431 + x_676;
-        let x_733 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_244
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_244;
-        let x_734 = x_516
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_279;
-        let x_735 = x_604
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_305;
-        let x_736 = qd[2] * x_513;
-        let x_737 = x_302 + x_625;
-        let x_738 = qd[2] * x_601;
-        let x_739 = qd[2] * x_672 + (qd[0] * x_732 + qd[1] * x_675);
-        let x_740 = x_372 - x_494;
-        let x_741 = x_428 - x_517;
-        let x_742 = x_629 - x_525;
-        let x_743 = x_526 + x_685;
-        let x_744 = x_427 - x_516;
-        let x_745 = x_628 - x_524;
-        let x_746 = x_684 - x_311;
-        let x_747 = qd[5] * x_746;
-        let x_748 = x_625 - x_302;
-        let x_749 = qd[3] * x_620;
-        let x_750 = x_310 + x_691;
-        let x_751 = qd[0] * x_743;
-        let x_752 = qd[3] * x_682;
-        let x_753 = x_374 - x_581;
-        let x_754 = x_430 - x_605;
-        let x_755 = x_525 - x_629;
-        let x_756 = x_639 - x_694;
-        let x_757 = x_429 - x_604;
-        let x_758 = x_524 - x_628;
-        let x_759 = x_693 - x_638;
-        let x_760 = qd[5] * x_759;
-        let x_761 = x_302 - x_625;
-        let x_762 = x_310 - x_691;
-        let x_763 = qd[4] * x_689;
-        let x_764 = x_656 - x_316;
-        let x_765 = x_694 - x_639;
-        let x_766 = x_311 - x_684;
-        let x_767 = qd[3] * x_766;
-        let x_768 = x_638 - x_693;
-        let x_769 = qd[4] * x_768;
-        let x_770 = x_691 - x_310;
+                * (x_178
+                    - (x_101
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                            * x_87)) + x_183);
+        let x_186 = x_127 + x_172;
+        let x_187 = x_116 - (x_183 + s_1 * (x_126 + x_178));
+        let x_188 = x_92 + x_166;
+        let x_189 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_86
+            + x_163;
+        let x_190 = x_90 - x_167;
+        let x_191 = x_158 + x_190;
+        let x_192 = x_160
+            - (s_1 * (x_156 + (c_2 * x_188 - s_2 * x_189))
+                + c_1 * (x_157 + (s_2 * x_188 + c_2 * x_189)));
+        let x_193 = x_50 - x_41;
+        let x_194 = x_24
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_44;
+        let x_195 = x_39
+            + (x_47 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_27);
+        let x_196 = x_150 + s_2 * x_27;
+        let x_197 = c_2 * x_27 - x_151;
+        let x_198 = c_3 * x_104;
+        let x_199 = s_3 * x_104;
+        let x_200 = s_1 * (c_2 * x_198 - s_2 * x_103)
+            + c_1 * (s_2 * x_198 + c_2 * x_103);
+        let x_201 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_15;
+        let x_202 = x_13 * (c_5 * c_5 - x_12);
+        let x_203 = x_15 * x_19;
+        let x_204 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_203;
+        let x_205 = x_201 + x_204;
+        let x_206 = x_15 * x_20;
+        let x_207 = c_4 * x_202;
+        let x_208 = s_4 * x_202;
+        let x_209 = x_201 + x_205;
+        let x_210 = x_31 * x_209
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_32 * x_207);
+        let x_211 = x_205 - x_210;
+        let x_212 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_15 + x_210;
+        let x_213 = x_32 * x_209 + x_33 * x_207;
+        let x_214 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (c_3 * x_206)
+            + s_3 * x_208;
+        let x_215 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_3 * x_206)
+            + c_3 * x_208;
+        let x_216 = x_204 + x_211;
+        let x_217 = x_58 * x_216
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_59 * x_214);
+        let x_218 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_203 + x_217;
+        let x_219 = x_218
+            + (x_74 * (x_211 - x_217 - x_218)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_75 * (x_59 * x_216 - x_60 * x_214)));
+        let x_220 = s_1 * (c_2 * x_213 - s_2 * x_215)
+            + c_1 * (s_2 * x_213 + c_2 * x_215);
+        let x_221 = -x_220;
+        let x_222 = s_1
+            * (c_2 * x_214
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_2 * x_203))
+            + c_1
+                * (s_2 * x_214
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                        * (c_2 * x_203));
+        let x_223 = c_3 * x_207
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_3 * x_15);
+        let x_224 = s_3 * x_207
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (c_3 * x_15);
+        let x_225 = s_1 * (c_2 * x_223 - s_2 * x_208)
+            + c_1 * (s_2 * x_223 + c_2 * x_208);
+        let x_226 = qd[0] * x_111;
+        let x_227 = x_113 + x_122;
+        let x_228 = x_115 + x_146;
+        let x_229 = x_117 + x_185;
+        let x_230 = x_110 + x_220;
+        let x_231 = qd[0] * x_121;
+        let x_232 = x_125 + x_148;
+        let x_233 = x_128 + x_187;
+        let x_234 = x_129 + x_220;
+        let x_235 = qd[0] * x_145;
+        let x_236 = x_161 + x_192;
+        let x_237 = x_162 - x_222;
+        let x_238 = qd[0] * x_184;
+        let x_239 = x_200 + x_225;
+        let x_240 = qd[0] * x_219;
+        let x_241 = x_122 - x_113;
+        let x_242 = x_146 - x_115;
+        let x_243 = x_185 - x_117;
+        let x_244 = x_110 + x_221;
+        let x_245 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
+            * (qd[2] * x_68);
+        let x_246 = qd[5] * x_212;
+        let x_247 = qd[1] * x_68;
+        let x_248 = x_124 + x_147;
+        let x_249 = x_127 + x_186;
+        let x_250 = qd[1] * x_143;
+        let x_251 = x_159 + x_191;
+        let x_252 = x_105 - x_215;
+        let x_253 = qd[5] * x_252;
+        let x_254 = qd[1] * x_182;
+        let x_255 = x_199 + x_224;
+        let x_256 = qd[5] * x_255;
+        let x_257 = qd[1] * x_212;
+        let x_258 = qd[2] * x_212;
+        let x_259 = qd[3] * x_252;
+        let x_260 = qd[4] * x_255;
+        let x_261 = x_113 - x_122;
+        let x_262 = x_148 - x_125;
+        let x_263 = x_187 - x_128;
+        let x_264 = x_129 + x_221;
+        let x_265 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_68
+            + x_72;
+        let x_266 = x_147
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_80;
+        let x_267 = x_186
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_96;
+        let x_268 = qd[2] * x_134;
+        let x_269 = x_93 + x_190;
+        let x_270 = qd[2] * x_172;
+        let x_271 = x_115 - x_146;
+        let x_272 = x_125 - x_148;
+        let x_273 = x_192 - x_161;
+        let x_274 = x_162 + x_222;
+        let x_275 = x_124 - x_147;
+        let x_276 = x_191 - x_159;
+        let x_277 = x_105 + x_215;
+        let x_278 = -(qd[5] * x_277);
+        let x_279 = x_190 - x_93;
+        let x_280 = qd[3] * x_23;
+        let x_281 = x_103 + x_208;
+        let x_282 = qd[3] * x_203;
+        let x_283 = qd[2] * x_277 + (qd[0] * x_274 + qd[1] * x_277);
+        let x_284 = x_117 - x_185;
+        let x_285 = x_128 - x_187;
+        let x_286 = x_161 - x_192;
+        let x_287 = x_200 - x_225;
+        let x_288 = x_127 - x_186;
+        let x_289 = x_159 - x_191;
+        let x_290 = x_224 - x_199;
+        let x_291 = qd[5] * x_290;
+        let x_292 = x_93 - x_190;
+        let x_293 = x_103 - x_208;
+        let x_294 = qd[4] * x_15;
+        let x_295 = x_220 - x_110;
+        let x_296 = x_220 - x_129;
+        let x_297 = x_225 - x_200;
+        let x_298 = -x_257;
+        let x_299 = -x_258;
+        let x_300 = qd[3] * x_277;
+        let x_301 = x_199 - x_224;
+        let x_302 = qd[4] * x_301;
+        let x_303 = x_208 - x_103;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
@@ -1936,187 +1142,186 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         >::from_row_slice(
             &[
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_549 + (qd[3] * x_457 + (qd[1] * x_369 + qd[2] * x_397))
-                        - qd[5] * x_645),
+                    * (qd[5] * x_219
+                        + (qd[4] * x_184
+                            + (qd[3] * x_145 + (qd[1] * x_111 + qd[2] * x_121)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_698
-                        + (qd[3] * x_697
-                            + (qd[2] * x_696
-                                + (x_695
+                    * (qd[4] * x_229
+                        + (qd[3] * x_228
+                            + (qd[2] * x_227
+                                + (x_226
                                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                         * (qd[1]
                                             * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                                * (s_1 * (x_185 - x_1) + c_1 * (x_0 + x_188))
+                                                * (c_1 * (x_0 + x_69) - s_1 * (x_1 + x_68))
                                                 - (c_1
-                                                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                        * x_188 + (x_189 + x_190 - p.c2z * x_0))
-                                                    - s_1
-                                                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                            * x_185
-                                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                                                * x_176 + (x_191 + x_192 - p.c2z * x_1))))))))
-                        - qd[5] * x_699),
+                                                    * (x_65
+                                                        - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                            * x_70
+                                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                                                * x_67) - p.c2z * x_0) - s_1 * (x_73 - p.c2z * x_1)))))))
+                        - qd[5] * x_230),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_703
-                        + (qd[4] * x_702
-                            + (qd[3] * x_701
-                                + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                    * (qd[2]
-                                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                            * (c_1 * x_426 - x_250)
-                                            - (s_1
-                                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                    * x_244 - x_249)
-                                                + c_1
-                                                    * (x_248
-                                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                            * x_426)))) + (x_700 + qd[1] * x_696))))),
+                    * (qd[4] * x_233
+                        + (qd[3] * x_232
+                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * (qd[2] * x_122) + (x_231 + qd[1] * x_227)))
+                        - qd[5] * x_234),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_706
-                        + (qd[4] * x_705
+                    * (qd[5] * x_237
+                        + (qd[4] * x_236
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                 * (qd[3]
                                     * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                        * (s_1 * x_520 - c_1 * x_519)
+                                        * (s_1 * x_151 - c_1 * x_150)
                                         - (s_1
-                                            * (c_2 * x_518
-                                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                                                    * x_280
+                                            * (c_2 * x_51
+                                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                                                    * x_81
                                                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                    * x_520)
+                                                    * x_151)
                                             + c_1
-                                                * (s_2 * x_518
-                                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                                                        * x_278
+                                                * (s_2 * x_51
+                                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                                                        * x_80
                                                     + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                        * x_519
-                                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                                            * x_274))))) + (qd[2] * x_701 + (x_704 + qd[1] * x_697))))),
+                                                        * x_150 + x_152)))))
+                                + (qd[2] * x_232 + (x_235 + qd[1] * x_228))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                         * (qd[4]
                             * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
-                                * (c_1 * x_635 + s_1 * x_636)
+                                * (c_1 * x_196 + s_1 * x_197)
                                 - (s_1
-                                    * (c_2 * x_632 - s_2 * x_633
+                                    * (c_2 * x_193 - s_2 * x_194
                                         + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                            * x_636)
+                                            * x_197)
                                     + c_1
-                                        * (s_2 * x_632 + c_2 * x_633
-                                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
-                                                * x_635
-                                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                                    * x_631)))))
-                        + (qd[3] * x_705 + (qd[2] * x_702 + (x_707 + qd[1] * x_698)))
-                        - qd[5] * x_708),
+                                        * (s_2 * x_193 + c_2 * x_194
+                                            + (x_152
+                                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                                    * x_196)))))
+                        + (qd[3] * x_236 + (qd[2] * x_233 + (x_238 + qd[1] * x_229)))
+                        - qd[5] * x_239),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_706 + (qd[2] * x_703 - (x_709 + qd[1] * x_699))
-                        - qd[4] * x_708),
+                    * (qd[3] * x_237 + (x_240 - qd[1] * x_230 - qd[2] * x_234)
+                        - qd[4] * x_239),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_713
-                        + (qd[4] * x_712 + (qd[3] * x_711 + (qd[2] * x_710 - x_695)))),
+                    * (qd[5] * x_244
+                        + (qd[4] * x_243 + (qd[3] * x_242 + (qd[2] * x_241 - x_226)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_655
-                        + (qd[4] * x_580 + (qd[2] * x_424 + qd[3] * x_493))),
+                    * (x_246 + (qd[4] * x_182 + (x_245 + qd[3] * x_143))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_717
-                        + (qd[4] * x_716
-                            + (qd[3] * x_715
-                                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
-                                    * (qd[2] * x_244) + (qd[0] * x_710 + x_714))))),
+                    * (x_246
+                        + (qd[4] * x_249
+                            + (qd[3] * x_248
+                                + (x_245
+                                    + (qd[0] * x_241
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
+                                            * x_247))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_721
-                        + (qd[4] * x_719
+                    * (x_253
+                        + (qd[4] * x_251
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                 * (qd[3]
-                                    * (x_276
+                                    * (x_149
                                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                            * x_520)) + (qd[2] * x_715 + (qd[0] * x_711 + x_718))))),
+                                            * x_151)) + (qd[2] * x_248 + (qd[0] * x_242 + x_250))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_724
+                    * (x_256
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[4]
-                                * (x_634
+                                * (x_195
                                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
-                                        * x_636))
-                            + (qd[3] * x_719
-                                + (qd[2] * x_716 + (qd[0] * x_712 + x_722))))),
+                                        * x_197))
+                            + (qd[3] * x_251
+                                + (qd[2] * x_249 + (qd[0] * x_243 + x_254))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_728 + (x_727 + (x_726 + (qd[0] * x_713 + x_725)))),
+                    * (x_260 + (x_259 + (x_258 + (qd[0] * x_244 + x_257)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_732
-                        + (qd[4] * x_731 + (qd[3] * x_730 + (qd[1] * x_729 - x_700)))),
+                    * (qd[5] * x_264
+                        + (qd[4] * x_263 + (qd[3] * x_262 + (qd[1] * x_261 - x_231)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_717
-                        + (qd[4] * x_735
-                            + (qd[3] * x_734
-                                + (qd[2] * x_733 + (qd[0] * x_729 - x_714))))),
+                    * (x_246
+                        + (qd[4] * x_267
+                            + (qd[3] * x_266
+                                + (qd[2] * x_265
+                                    + (qd[0] * x_261
+                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
+                                            * x_247))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_672
-                        + (qd[4] * x_601 + (qd[1] * x_733 + qd[3] * x_513))),
+                    * (x_246 + (qd[4] * x_172 + (qd[1] * x_265 + qd[3] * x_134))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_721
-                        + (qd[4] * x_737
+                    * (x_253
+                        + (qd[4] * x_269
                             + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                * (qd[3] * x_276)
-                                + (x_736 + (qd[0] * x_730 + qd[1] * x_734))))),
+                                * (qd[3] * x_149)
+                                + (x_268 + (qd[0] * x_262 + qd[1] * x_266))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_724
+                    * (x_256
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[4] * x_634)
-                            + (qd[3] * x_737
-                                + (x_738 + (qd[0] * x_731 + qd[1] * x_735))))),
+                            * (qd[4] * x_195)
+                            + (qd[3] * x_269
+                                + (x_270 + (qd[0] * x_263 + qd[1] * x_267))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_728 + (x_727 + x_739)),
+                    * (x_260 + (x_259 + (x_258 + (x_257 + qd[0] * x_264)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_742 + (qd[2] * x_741 + (qd[1] * x_740 - x_704))
-                        - qd[5] * x_743),
+                    * (qd[4] * x_273 + (qd[2] * x_272 + (qd[1] * x_271 - x_235))
+                        - qd[5] * x_274),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_747
-                        + (qd[4] * x_745 + (qd[2] * x_744 + (qd[0] * x_740 - x_718)))),
+                    * (x_278
+                        + (qd[4] * x_276 + (qd[2] * x_275 + (qd[0] * x_271 - x_250)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_747
-                        + (qd[4] * x_748 + (qd[0] * x_741 + qd[1] * x_744 - x_736))),
+                    * (x_278
+                        + (qd[4] * x_279 + (qd[0] * x_272 + qd[1] * x_275 - x_268))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_620 + qd[5] * x_682),
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                        * (qd[4] * x_23)
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                            * (qd[5] * x_203)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
                     * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                        * (qd[4] * x_298)
-                        + (x_749 + (qd[2] * x_748 + (qd[0] * x_742 + qd[1] * x_745)))
-                        - qd[5] * x_750),
+                        * (qd[4] * x_24)
+                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_280
+                            + (qd[2] * x_279 + (qd[0] * x_273 + qd[1] * x_276)))
+                        - qd[5] * x_281),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_752 + (qd[2] * x_746 + (qd[1] * x_746 - x_751))
-                        - qd[4] * x_750),
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_282
+                        - x_283 - qd[4] * x_281),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_756
-                        + (qd[3] * x_755 + (qd[2] * x_754 + (qd[1] * x_753 - x_707)))),
+                    * (qd[5] * x_287
+                        + (qd[3] * x_286 + (qd[2] * x_285 + (qd[1] * x_284 - x_238)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_760
-                        + (qd[3] * x_758 + (qd[2] * x_757 + (qd[0] * x_753 - x_722)))),
+                    * (x_291
+                        + (qd[3] * x_289 + (qd[2] * x_288 + (qd[0] * x_284 - x_254)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_760
-                        + (qd[3] * x_761 + (qd[0] * x_754 + qd[1] * x_757 - x_738))),
+                    * (x_291
+                        + (qd[3] * x_292 + (qd[0] * x_285 + qd[1] * x_288 - x_270))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_762
-                        + (qd[2] * x_761 + (qd[0] * x_755 + qd[1] * x_758) - x_749)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[5] * x_689),
+                    * (qd[5] * x_293
+                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_280
+                            + (qd[2] * x_292 + (qd[0] * x_286 + qd[1] * x_289)))),
+                qd[5] * x_15,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_763
-                        + (qd[3] * x_762
-                            + (qd[2] * x_759 + (qd[0] * x_756 + qd[1] * x_759)))),
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_294
+                        + (qd[3] * x_293
+                            + (qd[2] * x_290 + (qd[0] * x_287 + qd[1] * x_290)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_765
-                        + (qd[3] * x_743 + (x_709 + qd[1] * x_764 - qd[2] * x_732))),
+                    * (qd[4] * x_297
+                        + (qd[3] * x_274 + (qd[2] * x_296 + (qd[1] * x_295 - x_240)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_769 + (x_767 + (qd[0] * x_764 - x_725 - x_726))),
+                    * (x_302 + (x_300 + (x_299 + (qd[0] * x_295 + x_298)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_769 + (x_767 - x_739)),
+                    * (x_302 + (x_300 + (x_299 + (x_298 + qd[0] * x_296)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_770
-                        + (qd[2] * x_766 + (x_751 + qd[1] * x_766) - x_752)),
+                    * (qd[4] * x_303
+                        + (x_283
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * x_282)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[3] * x_770 + (qd[2] * x_768 + (qd[0] * x_765 + qd[1] * x_768))
-                        - x_763),
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_294
+                        + (qd[3] * x_303
+                            + (qd[2] * x_301 + (qd[0] * x_297 + qd[1] * x_301)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ],
         )
@@ -3030,34 +2235,34 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = s_1 * s_2 - c_1 * c_2;
-        let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
-        let x_3 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
-        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * s_1;
-        let x_7 = s_0 * c_1;
-        let x_8 = s_0 * s_1;
-        let x_9 = x_3
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_5
+        let x_0 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
+        let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
+        let x_2 = c_0 * c_1;
+        let x_3 = c_0 * s_1;
+        let x_4 = s_0 * c_1;
+        let x_5 = s_0 * s_1;
+        let x_6 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
+        let x_7 = x_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_2
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_0);
-        let x_10 = x_4
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_7
+        let x_8 = x_1
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_4
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_0);
-        let x_11 = c_2 * x_5 - s_2 * x_6;
-        let x_12 = s_2 * x_5 + c_2 * x_6;
-        let x_13 = c_2 * x_7 - s_2 * x_8;
-        let x_14 = s_2 * x_7 + c_2 * x_8;
-        let x_15 = x_9
+        let x_9 = c_2 * x_2 - s_2 * x_3;
+        let x_10 = s_2 * x_2 + c_2 * x_3;
+        let x_11 = c_2 * x_4 - s_2 * x_5;
+        let x_12 = s_2 * x_4 + c_2 * x_5;
+        let x_13 = s_1 * c_2 + c_1 * s_2;
+        let x_14 = s_1 * s_2 - c_1 * c_2;
+        let x_15 = x_7
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_9
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_10);
+        let x_16 = x_8
             + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_11
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_12);
-        let x_16 = x_10
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_13
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_14);
-        let x_17 = x_2
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_0
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_1);
+        let x_17 = x_6
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_13
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_14);
         [
             ::armdyn_runtime::nalgebra::Vector3::new(
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
@@ -3065,25 +2270,25 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_3 + (p.c2x * x_5 - p.c2y * x_6 - p.c2z * s_0),
-                x_4 + (p.c2z * c_0 + (p.c2x * x_7 - p.c2y * x_8)),
+                x_0 + (p.c2x * x_2 - p.c2y * x_3 - p.c2z * s_0),
+                x_1 + (p.c2z * c_0 + (p.c2x * x_4 - p.c2y * x_5)),
                 -(p.c2x * s_1 + p.c2y * c_1),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_9 - (p.c3y * x_12 + p.c3z * s_0),
-                x_10 + (p.c3z * c_0 - p.c3y * x_14),
-                x_2 + p.c3y * x_1,
+                x_7 - (p.c3y * x_10 + p.c3z * s_0),
+                x_8 + (p.c3z * c_0 - p.c3y * x_12),
+                x_6 + p.c3y * x_14,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_15 + p.c4z * x_12,
-                x_16 + p.c4z * x_14,
-                x_17 - p.c4z * x_1,
+                x_15 + p.c4z * x_10,
+                x_16 + p.c4z * x_12,
+                x_17 - p.c4z * x_14,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(x_15, x_16, x_17),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_15 + p.c6z * (s_4 * (c_3 * x_11 - s_0 * s_3) + c_4 * x_12),
-                x_16 + p.c6z * (s_4 * (c_3 * x_13 + c_0 * s_3) + c_4 * x_14),
-                x_17 - p.c6z * (s_4 * (c_3 * x_0) + c_4 * x_1),
+                x_15 + p.c6z * (s_4 * (c_3 * x_9 - s_0 * s_3) + c_4 * x_10),
+                x_16 + p.c6z * (s_4 * (c_3 * x_11 + c_0 * s_3) + c_4 * x_12),
+                x_17 - p.c6z * (s_4 * (c_3 * x_13) + c_4 * x_14),
             ),
         ]
     }
@@ -3098,41 +2303,41 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_0, c_0) = q[0].sin_cos();
         let (s_1, c_1) = q[1].sin_cos();
         let (s_2, c_2) = q[2].sin_cos();
-        let x_0 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
-        let x_1 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
-        let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
-        let x_3 = c_0 * c_1;
-        let x_4 = c_0 * s_1;
-        let x_5 = s_0 * c_1;
-        let x_6 = s_0 * s_1;
-        let x_7 = x_1
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_3
+        let x_0 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
+        let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
+        let x_2 = c_0 * c_1;
+        let x_3 = c_0 * s_1;
+        let x_4 = s_0 * c_1;
+        let x_5 = s_0 * s_1;
+        let x_6 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
+        let x_7 = x_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_2
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_0);
-        let x_8 = x_2
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_5
+        let x_8 = x_1
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_4
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_0);
         let x_9 = x_7
             + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                * (c_2 * x_3 - s_2 * x_4)
+                * (c_2 * x_2 - s_2 * x_3)
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                    * (s_2 * x_3 + c_2 * x_4));
+                    * (s_2 * x_2 + c_2 * x_3));
         let x_10 = x_8
             + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
-                * (c_2 * x_5 - s_2 * x_6)
+                * (c_2 * x_4 - s_2 * x_5)
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                    * (s_2 * x_5 + c_2 * x_6));
-        let x_11 = x_0
+                    * (s_2 * x_4 + c_2 * x_5));
+        let x_11 = x_6
             + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
                 * (s_1 * c_2 + c_1 * s_2)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
                     * (s_1 * s_2 - c_1 * c_2));
         [
             ::armdyn_runtime::nalgebra::Vector3::new(
+                x_0,
                 x_1,
-                x_2,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_7, x_8, x_0),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_7, x_8, x_6),
             ::armdyn_runtime::nalgebra::Vector3::new(x_9, x_10, x_11),
             ::armdyn_runtime::nalgebra::Vector3::new(x_9, x_10, x_11),
             ::armdyn_runtime::nalgebra::Vector3::new(x_9, x_10, x_11),
@@ -3153,56 +2358,56 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = s_1 * s_2 - c_1 * c_2;
-        let x_2 = c_3 * x_0;
-        let x_3 = s_3 * x_0;
-        let x_4 = s_4 * x_1 - c_4 * x_2;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * s_1;
-        let x_7 = s_0 * c_1;
-        let x_8 = s_0 * s_1;
-        let x_9 = c_2 * x_5 - s_2 * x_6;
-        let x_10 = s_2 * x_5 + c_2 * x_6;
-        let x_11 = c_2 * x_7 - s_2 * x_8;
-        let x_12 = s_2 * x_7 + c_2 * x_8;
-        let x_13 = c_3 * x_9 - s_0 * s_3;
-        let x_14 = s_3 * x_9 + s_0 * c_3;
-        let x_15 = c_3 * x_11 + c_0 * s_3;
-        let x_16 = c_0 * c_3 - s_3 * x_11;
-        let x_17 = c_4 * x_13 - s_4 * x_10;
-        let x_18 = c_4 * x_15 - s_4 * x_12;
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = c_2 * x_0 - s_2 * x_1;
+        let x_5 = s_2 * x_0 + c_2 * x_1;
+        let x_6 = c_2 * x_2 - s_2 * x_3;
+        let x_7 = s_2 * x_2 + c_2 * x_3;
+        let x_8 = s_1 * c_2 + c_1 * s_2;
+        let x_9 = s_1 * s_2 - c_1 * c_2;
+        let x_10 = c_3 * x_4 - s_0 * s_3;
+        let x_11 = s_3 * x_4 + s_0 * c_3;
+        let x_12 = c_3 * x_6 + c_0 * s_3;
+        let x_13 = c_0 * c_3 - s_3 * x_6;
+        let x_14 = c_3 * x_8;
+        let x_15 = s_3 * x_8;
+        let x_16 = c_4 * x_10 - s_4 * x_5;
+        let x_17 = c_4 * x_12 - s_4 * x_7;
+        let x_18 = s_4 * x_9 - c_4 * x_14;
         ::armdyn_runtime::nalgebra::IsometryMatrix3::from_parts(
             ::armdyn_runtime::nalgebra::Translation3::new(
                 -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_5
+                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_0
                         + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_0)
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_9
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_4
                         + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                            * x_10),
+                            * x_5),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_7
+                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_2
                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
                             * c_0)
-                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_11
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_6
                         + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                            * x_12),
+                            * x_7),
                 -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_0
+                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_8
                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
-                            * x_1),
+                            * x_9),
             ),
             ::armdyn_runtime::nalgebra::Rotation3::from_matrix_unchecked(
                 ::armdyn_runtime::nalgebra::Matrix3::new(
-                    c_5 * x_17 - s_5 * x_14,
-                    -(s_5 * x_17 + c_5 * x_14),
-                    s_4 * x_13 + c_4 * x_10,
-                    c_5 * x_18 + s_5 * x_16,
-                    c_5 * x_16 - s_5 * x_18,
-                    s_4 * x_15 + c_4 * x_12,
-                    c_5 * x_4 + s_5 * x_3,
-                    c_5 * x_3 - s_5 * x_4,
-                    -(s_4 * x_2 + c_4 * x_1),
+                    c_5 * x_16 - s_5 * x_11,
+                    -(s_5 * x_16 + c_5 * x_11),
+                    s_4 * x_10 + c_4 * x_5,
+                    c_5 * x_17 + s_5 * x_13,
+                    c_5 * x_13 - s_5 * x_17,
+                    s_4 * x_12 + c_4 * x_7,
+                    c_5 * x_18 + s_5 * x_15,
+                    c_5 * x_15 - s_5 * x_18,
+                    -(s_4 * x_14 + c_4 * x_9),
                 ),
             ),
         )
@@ -3221,31 +2426,31 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let x_0 = -s_0;
-        let x_1 = s_1 * c_2 + c_1 * s_2;
-        let x_2 = s_1 * s_2 - c_1 * c_2;
-        let x_3 = c_0 * c_1;
-        let x_4 = c_0 * s_1;
-        let x_5 = s_0 * c_1;
-        let x_6 = s_0 * s_1;
-        let x_7 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_3
+        let x_1 = c_0 * c_1;
+        let x_2 = c_0 * s_1;
+        let x_3 = s_0 * c_1;
+        let x_4 = s_0 * s_1;
+        let x_5 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_1
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_0);
-        let x_8 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_5
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_3
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_0);
+        let x_7 = c_2 * x_1 - s_2 * x_2;
+        let x_8 = s_2 * x_1 + c_2 * x_2;
         let x_9 = c_2 * x_3 - s_2 * x_4;
         let x_10 = s_2 * x_3 + c_2 * x_4;
-        let x_11 = c_2 * x_5 - s_2 * x_6;
-        let x_12 = s_2 * x_5 + c_2 * x_6;
-        let x_13 = x_7
+        let x_11 = s_1 * c_2 + c_1 * s_2;
+        let x_12 = s_1 * s_2 - c_1 * c_2;
+        let x_13 = x_5
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_7
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_8);
+        let x_14 = x_6
             + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_9
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_10);
-        let x_14 = x_8
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_11
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_12);
         let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_1
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_2);
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_11
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_12);
         let x_16 = x_15 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
@@ -3274,28 +2479,28 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
                         * (x_13
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
                                 * s_0)),
-                -(s_0 * (x_14 - x_8) + c_0 * (x_13 - x_7)),
+                -(s_0 * (x_14 - x_6) + c_0 * (x_13 - x_5)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_0,
                 x_0,
+                x_8,
+                -(s_3 * x_7 + s_0 * c_3),
+                s_4 * (c_3 * x_7 - s_0 * s_3) + c_4 * x_8,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                c_0,
+                c_0,
                 x_10,
-                -(s_3 * x_9 + s_0 * c_3),
-                s_4 * (c_3 * x_9 - s_0 * s_3) + c_4 * x_10,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                c_0,
-                c_0,
-                x_12,
-                c_0 * c_3 - s_3 * x_11,
-                s_4 * (c_3 * x_11 + c_0 * s_3) + c_4 * x_12,
+                c_0 * c_3 - s_3 * x_9,
+                s_4 * (c_3 * x_9 + c_0 * s_3) + c_4 * x_10,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                -x_2,
-                s_3 * x_1,
-                -(s_4 * (c_3 * x_1) + c_4 * x_2),
+                -x_12,
+                s_3 * x_11,
+                -(s_4 * (c_3 * x_11) + c_4 * x_12),
             ],
         )
     }
@@ -3313,31 +2518,31 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = s_1 * s_2 - c_1 * c_2;
-        let x_2 = c_0 * c_1;
-        let x_3 = c_0 * s_1;
-        let x_4 = s_0 * c_1;
-        let x_5 = s_0 * s_1;
-        let x_6 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_2
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_0
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * s_0);
-        let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_4
+        let x_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_2
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * c_0);
+        let x_6 = c_2 * x_0 - s_2 * x_1;
+        let x_7 = s_2 * x_0 + c_2 * x_1;
         let x_8 = c_2 * x_2 - s_2 * x_3;
         let x_9 = s_2 * x_2 + c_2 * x_3;
-        let x_10 = c_2 * x_4 - s_2 * x_5;
-        let x_11 = s_2 * x_4 + c_2 * x_5;
-        let x_12 = x_6
+        let x_10 = s_1 * c_2 + c_1 * s_2;
+        let x_11 = s_1 * s_2 - c_1 * c_2;
+        let x_12 = x_4
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_6
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_7);
+        let x_13 = x_5
             + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_8
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_9);
-        let x_13 = x_7
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_10
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_11);
         let x_14 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_0
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_1);
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_10
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_11);
         let x_15 = x_14 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1;
         let x_16 = qd[0] * s_0;
         let x_17 = -x_16;
@@ -3351,31 +2556,31 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         let x_25 = qd[3] * c_3;
         let x_26 = qd[4] * s_4;
         let x_27 = qd[4] * c_4;
-        let x_28 = c_2 * x_21 - s_1 * x_22 + (c_1 * x_23 - s_2 * x_20);
-        let x_29 = s_2 * x_21 + s_1 * x_23 + (c_2 * x_20 + c_1 * x_22);
-        let x_30 = c_1 * x_16 + c_0 * x_20;
-        let x_31 = c_0 * x_21 - s_1 * x_16;
-        let x_32 = c_1 * x_18 - s_0 * x_20;
-        let x_33 = s_1 * x_18 + s_0 * x_21;
-        let x_34 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_18
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_30
+        let x_28 = c_1 * x_16 + c_0 * x_20;
+        let x_29 = c_0 * x_21 - s_1 * x_16;
+        let x_30 = c_1 * x_18 - s_0 * x_20;
+        let x_31 = s_1 * x_18 + s_0 * x_21;
+        let x_32 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_18
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_28
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_18);
-        let x_35 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_16
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_32
+        let x_33 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_16
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_30
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_16);
-        let x_36 = x_2 * x_22 + c_2 * x_30 + (x_3 * x_23 + s_2 * x_31);
-        let x_37 = x_2 * x_23 - s_2 * x_30 + (c_2 * x_31 - x_3 * x_22);
-        let x_38 = c_2 * x_32 - x_4 * x_22 - (x_5 * x_23 + s_2 * x_33);
-        let x_39 = x_4 * x_23 + s_2 * x_32 + (c_2 * x_33 - x_5 * x_22);
-        let x_40 = x_34
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_36
+        let x_34 = x_0 * x_22 + c_2 * x_28 + (x_1 * x_23 + s_2 * x_29);
+        let x_35 = x_0 * x_23 - s_2 * x_28 + (c_2 * x_29 - x_1 * x_22);
+        let x_36 = c_2 * x_30 - x_2 * x_22 - (x_3 * x_23 + s_2 * x_31);
+        let x_37 = x_2 * x_23 + s_2 * x_30 + (c_2 * x_31 - x_3 * x_22);
+        let x_38 = c_2 * x_21 - s_1 * x_22 + (c_1 * x_23 - s_2 * x_20);
+        let x_39 = s_2 * x_21 + s_1 * x_23 + (c_2 * x_20 + c_1 * x_22);
+        let x_40 = x_32
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_34
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_35);
+        let x_41 = x_33
+            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_36
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_37);
-        let x_41 = x_35
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_38
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_39);
         let x_42 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_21
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_28
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_29);
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_38
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_39);
         let x_43 = x_42
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_21;
         ::armdyn_runtime::nalgebra::SMatrix::<
@@ -3411,34 +2616,34 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
                         - (x_12
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
                                 * s_0) * x_16)),
-                -((x_13 - x_7) * x_18 + s_0 * (x_41 - x_35)
-                    + (c_0 * (x_40 - x_34) - (x_12 - x_6) * x_16)),
+                -((x_13 - x_5) * x_18 + s_0 * (x_41 - x_33)
+                    + (c_0 * (x_40 - x_32) - (x_12 - x_4) * x_16)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_19,
                 x_19,
+                x_35,
+                -(x_6 * x_25 - s_3 * x_34 + (c_3 * x_18 - s_0 * x_24)),
+                (c_3 * x_6 - s_0 * s_3) * x_27
+                    - s_4 * (x_6 * x_24 + c_3 * x_34 + (s_3 * x_18 + s_0 * x_25))
+                    + (c_4 * x_35 - x_7 * x_26),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                x_17,
+                x_17,
                 x_37,
-                -(x_8 * x_25 - s_3 * x_36 + (c_3 * x_18 - s_0 * x_24)),
-                (c_3 * x_8 - s_0 * s_3) * x_27
-                    - s_4 * (x_8 * x_24 + c_3 * x_36 + (s_3 * x_18 + s_0 * x_25))
+                -(x_8 * x_25 + s_3 * x_36 + (c_3 * x_16 + c_0 * x_24)),
+                (c_3 * x_8 + c_0 * s_3) * x_27
+                    + s_4 * (c_3 * x_36 - x_8 * x_24 + (c_0 * x_25 - s_3 * x_16))
                     + (c_4 * x_37 - x_9 * x_26),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_17,
-                x_17,
-                x_39,
-                -(x_10 * x_25 + s_3 * x_38 + (c_3 * x_16 + c_0 * x_24)),
-                (c_3 * x_10 + c_0 * s_3) * x_27
-                    + s_4 * (c_3 * x_38 - x_10 * x_24 + (c_0 * x_25 - s_3 * x_16))
-                    + (c_4 * x_39 - x_11 * x_26),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                -x_29,
-                x_0 * x_25 + s_3 * x_28,
-                -(c_3 * x_0 * x_27 + s_4 * (c_3 * x_28 - x_0 * x_24)
-                    + (c_4 * x_29 - x_1 * x_26)),
+                -x_39,
+                x_10 * x_25 + s_3 * x_38,
+                -(c_3 * x_10 * x_27 + s_4 * (c_3 * x_38 - x_10 * x_24)
+                    + (c_4 * x_39 - x_11 * x_26)),
             ],
         )
     }

@@ -206,76 +206,49 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Scara<T> {
     pub fn with_model_values() -> Self {
         Self::new(ScaraParams::model())
     }
-    /// The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).
+    /// The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).
     ///
-    /// Straight-line code: 84 operations (28 additions, 45 multiplications, 7 negations, 4 cos/sin).
+    /// Straight-line code: 25 operations (13 additions, 10 multiplications, 1 negation, 1 cos/sin).
     #[inline]
     pub fn mass_matrix(
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let c_1 = q[1].cos();
         let x_0 = p.m2 * p.c2x;
-        let x_1 = p.I2zz + p.c2x * x_0;
-        let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_1;
-        let x_3 = p.m4
-            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (s_1 * c_3)
-                - s_3 * x_2);
-        let x_4 = p.m4
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (s_1 * s_3)
-                - c_3 * x_2);
+        let x_1 = p.m3 + p.m4;
+        let x_2 = p.I2zz + p.c2x * x_0
+            + (p.I3zz + p.I4zz
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.07562500000000001f64)
+                    * x_1);
+        let x_3 = c_1
+            * (x_0 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_1);
+        let x_4 = x_2 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_3;
         let x_5 = -p.I4zz;
-        let x_6 = s_3 * x_3 + c_3 * x_4 - p.m3 * x_2;
-        let x_7 = p.I3zz + p.I4zz;
-        let x_8 = p.m4 * s_3;
-        let x_9 = p.m4 * c_3;
-        let x_10 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * p.m3
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * (s_3 * x_8)
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                    * (c_3 * x_9));
-        let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_10
-            + (x_1 + x_7);
-        let x_12 = x_11
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                * (s_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                        * (c_3 * x_8)
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                            * (s_3 * x_9)) + c_1 * (x_0 - x_10));
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             4,
             4,
         >::from_row_slice(
             &[
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                    * (s_1
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                            * (p.m2 * s_1)
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                                * (p.m3 * s_1) + (c_3 * x_3 - s_3 * x_4)))
-                        + c_1
-                            * (x_0
-                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                                    * (p.m2 * c_1) - x_6))
-                    + (p.I1zz + p.c1x * (p.m1 * p.c1x)
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_6
-                            + (x_1
-                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                                    * (x_0 * c_1) + x_7))),
-                x_12,
+                p.I1zz + p.c1x * (p.m1 * p.c1x)
+                    + (x_2
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                            * (x_3
+                                + (x_3
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                                        * (p.m2 + x_1)))),
+                x_4,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_5,
-                x_12,
-                x_11,
+                x_4,
+                x_2,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_5,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                p.m3 + p.m4,
+                x_1,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_5,
                 x_5,
@@ -334,7 +307,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Scara<T> {
     }
     /// The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.
     ///
-    /// Straight-line code: 172 operations (53 additions, 98 multiplications, 17 negations, 4 cos/sin).
+    /// Straight-line code: 22 operations (5 additions, 16 multiplications, 0 negations, 1 cos/sin).
     #[inline]
     pub fn coriolis_matrix(
         &self,
@@ -342,121 +315,39 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Scara<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let x_0 = p.m2 * p.c2x;
-        let x_1 = p.m2 * s_1;
-        let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (p.m2 * c_1);
-        let x_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_1;
-        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (p.m3 * s_1);
-        let x_5 = s_1 * c_3;
-        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_5;
-        let x_7 = s_3 * x_3;
-        let x_8 = s_1 * s_3;
-        let x_9 = p.m4 * (x_6 - x_7);
-        let x_10 = p.m4
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_8
-                - c_3 * x_3);
-        let x_11 = c_3 * x_9;
-        let x_12 = s_3 * x_10;
-        let x_13 = -x_12;
-        let x_14 = s_3 * x_9;
-        let x_15 = c_3 * x_10;
-        let x_16 = p.m4 * s_3;
-        let x_17 = p.m4 * c_3;
-        let x_18 = c_3 * x_16;
-        let x_19 = s_3 * x_17;
-        let x_20 = s_3 * x_16;
-        let x_21 = c_3 * x_17;
-        let x_22 = c_1
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_18
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_19)
-            - s_1
-                * (x_0
-                    - (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * p.m3
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                            * x_20
-                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                                * x_21)));
-        let x_23 = p.m4
-            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (c_1 * c_3)
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_8);
-        let x_24 = p.m4
-            * (x_6
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                    * (c_1 * s_3));
-        let x_25 = x_4 + (s_3 * x_23 + c_3 * x_24);
-        let x_26 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (x_0 * s_1)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_25
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                * (c_1
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_1
-                        + (x_4 + (x_11 + x_13)))
-                    + s_1
-                        * (x_2
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                                * (p.m3 * c_1) + (c_3 * x_23 - s_3 * x_24)))
-                    + (c_1
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_1
-                            - x_25) - s_1 * (x_0 + x_2 - (x_14 + x_15 - p.m3 * x_3))));
-        let x_27 = p.m4
-            * (x_7 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_5);
-        let x_28 = x_11 + x_12 + (x_13 + c_3 * x_27);
-        let x_29 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_28
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                * (s_1 * (x_15 - x_14 - (x_15 + s_3 * x_27)) - c_1 * x_28);
-        let x_30 = x_21 - x_20;
-        let x_31 = x_18 + x_19;
-        let x_32 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_31
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_31;
-        let x_33 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_32
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
-                * (s_1
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_30
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_30)
-                    - c_1 * x_32);
-        let x_34 = qd[0] * x_26;
-        let x_35 = qd[3] * x_33;
-        let x_36 = qd[0] * x_29 + qd[1] * x_33;
-        let x_37 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_22
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_22;
-        let x_38 = qd[0] * x_33;
-        let x_39 = qd[1] * x_32;
+        let s_1 = q[1].sin();
+        let x_0 = s_1
+            * (p.m2 * p.c2x
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
+                    * (p.m3 + p.m4));
+        let x_1 = qd[1] * x_0;
+        let x_2 = qd[0] * x_0;
+        let x_3 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             4,
             4,
         >::from_row_slice(
             &[
+                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_1,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[1] * x_26 + qd[3] * x_29),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_35
-                        + (x_34
-                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
-                                * (qd[1] * x_22))),
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64) * x_1
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64) * x_2),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * x_36,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_35 + (qd[1] * x_37 - x_34)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[0] * x_37
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                            * (qd[3] * x_32)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_38
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
-                            * x_39),
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64) * x_2
+                        + qd[1] * x_3),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[0] * x_3),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * x_36,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_39
-                        - x_38),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ],

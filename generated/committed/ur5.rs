@@ -285,9 +285,9 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
     pub fn with_model_values() -> Self {
         Self::new(Ur5Params::model())
     }
-    /// The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).
+    /// The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).
     ///
-    /// Straight-line code: 761 operations (268 additions, 402 multiplications, 81 negations, 10 cos/sin).
+    /// Straight-line code: 290 operations (120 additions, 131 multiplications, 29 negations, 10 cos/sin).
     #[inline]
     pub fn mass_matrix(
         &self,
@@ -305,285 +305,129 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let x_3 = p.m3 * p.c3x;
         let x_4 = p.m3 * p.c3z;
         let x_5 = p.c3z * x_4;
-        let x_6 = -(p.c3z * x_3);
-        let x_7 = p.c3x * x_3;
-        let x_8 = p.I3zz + x_7;
-        let x_9 = p.m4 * p.c4y;
-        let x_10 = p.m4 * p.c4z;
-        let x_11 = p.c4y * x_9;
-        let x_12 = p.c4z * x_10;
-        let x_13 = -(p.c4z * x_9);
-        let x_14 = p.I4zz + x_11;
-        let x_15 = p.m5 * p.c5y;
-        let x_16 = p.m5 * p.c5z;
-        let x_17 = p.c5y * x_15;
-        let x_18 = p.c5z * x_16;
-        let x_19 = p.I5xx + (x_17 + x_18);
-        let x_20 = p.I5yy + x_18;
-        let x_21 = p.c5z * x_15;
-        let x_22 = p.I5zz + x_17;
-        let x_23 = p.m6 * p.c6z;
-        let x_24 = p.c6z * x_23;
-        let x_25 = p.I6xx + x_24;
-        let x_26 = p.I6yy + x_24;
-        let x_27 = s_1 * c_2 + c_1 * s_2;
-        let x_28 = c_1 * c_2 - s_1 * s_2;
-        let x_29 = c_3 * x_27 + s_3 * x_28;
-        let x_30 = c_3 * x_28 - s_3 * x_27;
-        let x_31 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * c_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_28;
-        let x_32 = c_4 * x_29;
-        let x_33 = s_4 * x_29;
-        let x_34 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_30) + s_4 * x_31;
-        let x_35 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (s_4 * x_30) + c_4 * x_31;
-        let x_36 = c_5 * x_32 + s_5 * x_30;
-        let x_37 = c_5 * x_30 - s_5 * x_32;
-        let x_38 = x_34
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_33;
-        let x_39 = c_5 * x_38
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (s_5 * x_29);
-        let x_40 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_5 * x_29) - s_5 * x_38;
-        let x_41 = p.m6
-            * (x_35 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_32);
-        let x_42 = p.m6 * x_39 + x_23 * x_37;
-        let x_43 = p.m6 * x_40 - x_23 * x_36;
-        let x_44 = x_25 * x_36 - x_23 * x_40;
-        let x_45 = x_26 * x_37 + x_23 * x_39;
-        let x_46 = c_5 * x_42 - s_5 * x_43;
-        let x_47 = p.m5 * x_34 + (x_15 * x_30 - x_16 * x_33) + x_46;
-        let x_48 = p.m5 * x_35 - x_16 * x_32 + x_41;
-        let x_49 = p.m4 * x_31 + x_9 * x_29 + (s_4 * x_47 + c_4 * x_48);
-        let x_50 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (p.m5 * x_29)
-                + x_15 * x_32 - (s_5 * x_42 + c_5 * x_43))
-            + ((p.I4xx + (x_11 + x_12)) * x_29 + x_9 * x_31
-                + (c_4
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_41
-                        + (x_19 * x_32
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-                                * (x_15 * x_29) - x_16 * x_35) + (c_5 * x_44 - s_5 * x_45)))
-                    - s_4
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                            * x_46
-                            + (x_21 * x_30 - x_20 * x_33 + x_16 * x_34
-                                - p.I6zz * x_33))));
-        let x_51 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_47 - s_4 * x_48)
-            + ((p.I4yy + x_12) * x_30
-                - (x_21 * x_33 - x_22 * x_30 - x_15 * x_34 - (s_5 * x_44 + c_5 * x_45)));
-        let x_52 = (p.I3xx + x_5) * x_27 + (c_3 * x_50 - s_3 * x_51);
-        let x_53 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_49
-            + ((p.I3yy + (x_5 + x_7)) * x_28
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_3 * c_1)
-                + (s_3 * x_50 + c_3 * x_51));
-        let x_54 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * c_2
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64);
-        let x_55 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (s_2 * c_3)
-            + s_3 * x_54;
-        let x_56 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (s_2 * s_3)
-            + c_3 * x_54;
-        let x_57 = -x_9;
-        let x_58 = c_4 * x_55;
-        let x_59 = s_4 * x_55;
-        let x_60 = x_16 * c_4;
-        let x_61 = x_16 * s_4;
-        let x_62 = -x_61;
-        let x_63 = x_15 * s_4;
-        let x_64 = x_19 * s_4;
-        let x_65 = x_20 * c_4;
-        let x_66 = x_21 * c_4;
-        let x_67 = s_4 * c_5;
-        let x_68 = s_4 * s_5;
-        let x_69 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * c_4;
-        let x_70 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * s_4;
-        let x_71 = x_58 + x_69;
-        let x_72 = c_5 * x_71 + s_5 * x_56;
-        let x_73 = c_5 * x_56 - s_5 * x_71;
-        let x_74 = p.m6 * (x_70 - x_59);
-        let x_75 = -(x_23 * x_68);
-        let x_76 = -(x_23 * x_67);
-        let x_77 = p.m6 * x_72 + x_75;
-        let x_78 = p.m6 * x_73 + x_76;
-        let x_79 = x_25 * x_67;
-        let x_80 = -(x_26 * x_68);
-        let x_81 = p.I6zz * c_4;
-        let x_82 = x_79 - x_23 * x_73;
-        let x_83 = x_80 + x_23 * x_72;
-        let x_84 = c_5 * x_77 - s_5 * x_78;
-        let x_85 = p.m5 * x_58 + x_60 + x_84;
-        let x_86 = x_74 - (p.m5 * x_59 + x_61);
-        let x_87 = x_63 - p.m5 * x_56 - (s_5 * x_77 + c_5 * x_78);
-        let x_88 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_74
-            + (x_64 + (x_16 * x_59 - x_15 * x_56) + (c_5 * x_82 - s_5 * x_83));
-        let x_89 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_84
-            + (x_65 + x_16 * x_58 + x_81);
-        let x_90 = c_4 * x_85 - s_4 * x_86;
-        let x_91 = s_4 * x_85 + c_4 * x_86;
-        let x_92 = p.m4 * x_55 + x_57 + x_90;
-        let x_93 = p.m4 * x_56 - x_87;
-        let x_94 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_87
-            + (c_4 * x_88 - s_4 * x_89 - x_10 * x_56);
-        let x_95 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_90
-            + (x_13 + x_10 * x_55 + (x_66 + x_15 * x_58 + (s_5 * x_82 + c_5 * x_83)));
-        let x_96 = s_3 * x_92 + c_3 * x_93;
-        let x_97 = x_6
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 * c_2)
-            + (c_3 * x_94 - s_3 * x_95);
-        let x_98 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_91
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 * s_2)
-                + (s_3 * x_94 + c_3 * x_95));
-        let x_99 = s_1 * (c_2 * x_97 - s_2 * x_98 - p.c2z * x_0)
-            + c_1
-                * (s_2 * x_97 + c_2 * x_98
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_91);
-        let x_100 = s_3 * c_4;
-        let x_101 = s_3 * s_4;
-        let x_102 = x_69
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_100;
-        let x_103 = c_5 * x_102
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (c_3 * s_5);
-        let x_104 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (c_3 * c_5) - s_5 * x_102;
-        let x_105 = p.m6
-            * (x_70 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_101);
-        let x_106 = x_75 + p.m6 * x_103;
-        let x_107 = x_76 + p.m6 * x_104;
-        let x_108 = x_79 - x_23 * x_104;
-        let x_109 = x_80 + x_23 * x_103;
-        let x_110 = c_5 * x_106 - s_5 * x_107;
-        let x_111 = x_60
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m5 * x_100)
-            + x_110;
-        let x_112 = x_62
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m5 * x_101)
-            + x_105;
-        let x_113 = x_63
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m5 * c_3)
-            - (s_5 * x_106 + c_5 * x_107);
-        let x_114 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_105
-            + (x_64
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_15 * c_3)
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                        * (x_16 * x_101)) + (c_5 * x_108 - s_5 * x_109));
-        let x_115 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_110
-            + (x_81
-                + (x_65
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                        * (x_16 * x_100)));
-        let x_116 = c_4 * x_111 - s_4 * x_112;
-        let x_117 = s_4 * x_111 + c_4 * x_112;
-        let x_118 = x_57
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m4 * s_3)
-            + x_116;
-        let x_119 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (p.m4 * c_3) - x_113;
-        let x_120 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_113
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (x_10 * c_3)
-                + (c_4 * x_114 - s_4 * x_115));
-        let x_121 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_116
-            + (x_13
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_10 * s_3)
-                - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_15 * x_100) - x_66 - (s_5 * x_108 + c_5 * x_109)));
-        let x_122 = s_3 * x_118 + c_3 * x_119;
-        let x_123 = x_6 + (c_3 * x_120 - s_3 * x_121);
-        let x_124 = s_3 * x_120 + c_3 * x_121
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_117;
-        let x_125 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_122
-            + (x_8
-                + (x_14
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                        * (x_9 * s_3) + (s_4 * x_114 + c_4 * x_115)));
-        let x_126 = x_125
+        let x_6 = p.c3x * x_3;
+        let x_7 = p.m4 * p.c4y;
+        let x_8 = p.m4 * p.c4z;
+        let x_9 = p.c4y * x_7;
+        let x_10 = p.c4z * x_8;
+        let x_11 = p.m5 * p.c5y;
+        let x_12 = p.m5 * p.c5z;
+        let x_13 = p.c5y * x_11;
+        let x_14 = p.c5z * x_12;
+        let x_15 = p.m6 * p.c6z;
+        let x_16 = p.c6z * x_15;
+        let x_17 = p.I6xx + x_16;
+        let x_18 = p.I6yy + x_16;
+        let x_19 = x_17 - x_18;
+        let x_20 = s_5 * s_5 * x_19;
+        let x_21 = c_5 * s_5 * x_19;
+        let x_22 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0089586225f64) * p.m6;
+        let x_23 = p.m5 + p.m6;
+        let x_24 = x_11 + x_15;
+        let x_25 = x_12
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * p.m6;
+        let x_26 = p.I5xx + (x_13 + x_14) + (x_17 - x_20 + x_22);
+        let x_27 = p.I5yy + x_14 + (p.I6zz + x_22);
+        let x_28 = p.I5zz + x_13 + (x_18 + x_20);
+        let x_29 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15
+            - p.c5z * x_11;
+        let x_30 = x_26 - x_27;
+        let x_31 = s_4 * s_4 * x_30;
+        let x_32 = c_4 * x_21 + s_4 * x_29;
+        let x_33 = c_4 * x_29 - s_4 * x_21;
+        let x_34 = s_4 * x_24;
+        let x_35 = c_4 * x_24;
+        let x_36 = x_35
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_23;
+        let x_37 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+            * (x_35 + x_36);
+        let x_38 = c_4 * s_4 * x_30
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_34;
+        let x_39 = p.m4 + x_23;
+        let x_40 = x_7 - x_25;
+        let x_41 = x_8 + x_36;
+        let x_42 = p.I4xx + (x_9 + x_10) + (x_26 - x_31 + x_37);
+        let x_43 = p.I4yy + x_10 + (x_28 + x_37);
+        let x_44 = p.I4zz + x_9 + (x_27 + x_31);
+        let x_45 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_25
+            - x_33 - p.c4z * x_7;
+        let x_46 = s_3 * s_3;
+        let x_47 = c_3 * s_3;
+        let x_48 = x_42 - x_43;
+        let x_49 = x_46 * x_48
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_32 * x_47);
+        let x_50 = c_3 * x_38 - s_3 * x_45;
+        let x_51 = s_3 * x_38 + c_3 * x_45;
+        let x_52 = c_3 * x_34 + s_3 * x_40;
+        let x_53 = -x_52;
+        let x_54 = s_3 * x_34;
+        let x_55 = c_3 * x_40;
+        let x_56 = x_55 - x_54;
+        let x_57 = x_53
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_39;
+        let x_58 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+            * (x_53 + x_57);
+        let x_59 = x_47 * x_48
+            + x_32
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_46)
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_56;
+        let x_60 = x_3 + x_57;
+        let x_61 = p.I3xx + x_5 + (x_42 - x_49);
+        let x_62 = p.I3yy + (x_5 + x_6) + (x_43 + x_49 + x_58);
+        let x_63 = p.I3zz + x_6 + (x_44 + x_58);
+        let x_64 = x_50
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_41
+            - p.c3z * x_3;
+        let x_65 = s_2 * s_2;
+        let x_66 = c_2 * s_2;
+        let x_67 = x_61 - x_62;
+        let x_68 = x_65 * x_67
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_59 * x_66);
+        let x_69 = -(s_2 * x_51);
+        let x_70 = c_2 * x_64 + x_69;
+        let x_71 = c_2 * x_51;
+        let x_72 = c_2 * x_60 - s_2 * x_56;
+        let x_73 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+            * (x_72
+                + (x_72
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                        * (p.m3 + x_39)));
+        let x_74 = p.I2yy + (x_1 + x_2) + (x_62 + x_68 + x_73);
+        let x_75 = c_1 * (s_2 * x_64 + x_71);
+        let x_76 = s_1
+            * (x_70
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 + x_41)
+                - p.c2z * x_0) + x_75;
+        let x_77 = x_63
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_72;
+        let x_78 = x_75 + s_1 * x_70;
+        let x_79 = x_44
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_52;
+        let x_80 = x_79
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_118 - s_3 * x_119) + c_2 * (x_3 + x_122));
-        let x_127 = s_1 * (c_2 * x_123 - s_2 * x_124)
-            + c_1
-                * (s_2 * x_123 + c_2 * x_124
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_117);
-        let x_128 = c_4 * c_5;
-        let x_129 = c_4 * s_5;
-        let x_130 = p.m6 * s_4;
-        let x_131 = x_75
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * (p.m6 * x_128);
-        let x_132 = x_76
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (p.m6 * x_129);
-        let x_133 = x_79
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * (x_23 * x_129);
-        let x_134 = x_80
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * (x_23 * x_128);
-        let x_135 = c_5 * x_131 - s_5 * x_132;
-        let x_136 = x_60 + x_135;
-        let x_137 = x_62
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_130;
-        let x_138 = x_63 - (s_5 * x_131 + c_5 * x_132);
-        let x_139 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0089586225f64)
-            * x_130 + (x_64 + (c_5 * x_133 - s_5 * x_134));
-        let x_140 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_135
-            + (x_65 + x_81);
-        let x_141 = c_4 * x_136 - s_4 * x_137;
-        let x_142 = s_4 * x_136 + c_4 * x_137;
-        let x_143 = x_57 + x_141;
-        let x_144 = x_14 + (s_4 * x_139 + c_4 * x_140);
-        let x_145 = c_4 * x_139 - s_4 * x_140
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_138;
-        let x_146 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_141
-            + (x_13 + (x_66 + (s_5 * x_133 + c_5 * x_134)));
-        let x_147 = s_3 * x_143 - c_3 * x_138;
-        let x_148 = c_3 * x_145 - s_3 * x_146;
-        let x_149 = s_3 * x_145 + c_3 * x_146
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_142;
-        let x_150 = x_144
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_147;
-        let x_151 = x_150
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_143 + s_3 * x_138) + c_2 * x_147);
-        let x_152 = s_1 * (c_2 * x_148 - s_2 * x_149)
-            + c_1
-                * (s_2 * x_148 + c_2 * x_149
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_142);
-        let x_153 = x_23 * c_5;
-        let x_154 = x_23 * s_5;
-        let x_155 = x_25 * s_5;
-        let x_156 = x_26 * c_5;
-        let x_157 = c_5 * x_153 + s_5 * x_154;
-        let x_158 = s_5 * x_153 - c_5 * x_154;
-        let x_159 = s_5 * x_156 - c_5 * x_155;
-        let x_160 = x_15 + x_157;
-        let x_161 = x_22 + (s_5 * x_155 + c_5 * x_156);
-        let x_162 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_157
-            - x_21;
-        let x_163 = c_4 * x_160;
-        let x_164 = s_4 * x_160;
-        let x_165 = s_4 * x_159 + c_4 * x_162;
-        let x_166 = c_4 * x_159 - s_4 * x_162
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_158;
-        let x_167 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_163
-            - x_161;
-        let x_168 = s_3 * x_163 + c_3 * x_158;
-        let x_169 = c_3 * x_166 - s_3 * x_167;
-        let x_170 = s_3 * x_166 + c_3 * x_167
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_164;
-        let x_171 = x_165
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_168;
-        let x_172 = x_171
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (s_3 * x_158 - c_3 * x_163) - c_2 * x_168);
-        let x_173 = s_1 * (c_2 * x_169 - s_2 * x_170)
-            + c_1
-                * (s_2 * x_169 + c_2 * x_170
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_164);
-        let x_174 = p.I6zz * s_4;
-        let x_175 = c_3 * x_174;
-        let x_176 = s_3 * x_174;
-        let x_177 = s_1 * (s_2 * x_176 - c_2 * x_175)
-            - c_1 * (s_2 * x_175 + c_2 * x_176);
+                * (s_2 * (x_54 - x_55) - c_2 * x_52);
+        let x_81 = s_1 * (x_69 + c_2 * x_50) + c_1 * (x_71 + s_2 * x_50);
+        let x_82 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_35
+            - x_28;
+        let x_83 = s_3 * x_35;
+        let x_84 = c_3 * x_32 + s_3 * x_82;
+        let x_85 = c_3 * x_82 - s_3 * x_32
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_34;
+        let x_86 = x_33
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_83;
+        let x_87 = x_86
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                * (s_2 * (c_3 * x_35) + c_2 * x_83);
+        let x_88 = c_1
+            * (c_2 * x_85 - s_2 * x_84
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_34)
+            - s_1 * (c_2 * x_84 + s_2 * x_85);
+        let x_89 = p.I6zz * s_4;
+        let x_90 = p.I6zz * c_4;
+        let x_91 = c_3 * x_89;
+        let x_92 = s_3 * x_89;
+        let x_93 = s_1 * (s_2 * x_92 - c_2 * x_91) - c_1 * (s_2 * x_91 + c_2 * x_92);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
@@ -591,60 +435,49 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         >::from_row_slice(
             &[
                 p.I1zz + p.c1y * (p.m1 * p.c1y)
-                    + (s_1 * ((p.I2xx + x_1) * s_1 + (c_2 * x_52 - s_2 * x_53))
-                        + c_1
-                            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                    * (p.m3 * c_1) - x_3 * x_28 + x_49)
-                                + ((p.I2yy + (x_1 + x_2)) * c_1
-                                    + (s_2 * x_52 + c_2 * x_53)))),
-                x_99,
-                x_127,
-                x_152,
-                x_173,
-                x_177,
-                x_99,
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                    * (s_2
-                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                            * (p.m3 * s_2) + (c_3 * x_92 - s_3 * x_93))
-                        + c_2
-                            * (x_3
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                    * (p.m3 * c_2) + x_96))
-                    + (p.I2zz + x_2
-                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                            * x_96
-                            + (x_8
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                    * (x_3 * c_2)
-                                + (x_14 - x_9 * x_55 + (s_4 * x_88 + c_4 * x_89))))),
-                x_126,
-                x_151,
-                x_172,
+                    + (x_74
+                        + (s_1 * s_1 * (p.I2xx + x_1 + (x_61 - x_68) - x_74)
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * ((x_66 * x_67
+                                    + x_59
+                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                                * x_65)
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * (s_2 * x_60 + c_2 * x_56)) * (c_1 * s_1)))),
+                x_76,
+                x_78,
                 x_81,
-                x_127,
-                x_126,
-                x_125,
-                x_150,
-                x_171,
+                x_88,
+                x_93,
+                x_76,
+                p.I2zz + x_2 + (x_63 + x_73),
+                x_77,
+                x_80,
+                x_87,
+                x_90,
+                x_78,
+                x_77,
+                x_63,
+                x_79,
+                x_86,
+                x_90,
                 x_81,
-                x_152,
-                x_151,
-                x_150,
-                x_144,
-                x_165,
-                x_81,
-                x_173,
-                x_172,
-                x_171,
-                x_165,
-                x_161,
+                x_80,
+                x_79,
+                x_44,
+                x_33,
+                x_90,
+                x_88,
+                x_87,
+                x_86,
+                x_33,
+                x_28,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_177,
-                x_81,
-                x_81,
-                x_81,
+                x_93,
+                x_90,
+                x_90,
+                x_90,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 p.I6zz,
             ],
@@ -863,7 +696,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
     }
     /// The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.
     ///
-    /// Straight-line code: 2801 operations (1066 additions, 1379 multiplications, 346 negations, 10 cos/sin).
+    /// Straight-line code: 923 operations (370 additions, 454 multiplications, 89 negations, 10 cos/sin).
     #[inline]
     pub fn coriolis_matrix(
         &self,
@@ -878,1101 +711,355 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_5, c_5) = q[5].sin_cos();
         let x_0 = p.m2 * p.c2x;
         let x_1 = p.c2z * (p.m2 * p.c2z);
-        let x_2 = p.I2xx + x_1;
-        let x_3 = p.I2yy + (x_1 + p.c2x * x_0);
-        let x_4 = p.m3 * p.c3x;
-        let x_5 = p.m3 * p.c3z;
-        let x_6 = p.c3z * x_5;
-        let x_7 = p.I3xx + x_6;
-        let x_8 = -(p.c3z * x_4);
-        let x_9 = p.I3yy + (x_6 + p.c3x * x_4);
-        let x_10 = p.m4 * p.c4y;
-        let x_11 = p.m4 * p.c4z;
-        let x_12 = p.c4z * x_11;
-        let x_13 = p.I4xx + (p.c4y * x_10 + x_12);
-        let x_14 = p.I4yy + x_12;
-        let x_15 = -(p.c4z * x_10);
-        let x_16 = p.m5 * p.c5y;
-        let x_17 = p.m5 * p.c5z;
-        let x_18 = p.c5y * x_16;
-        let x_19 = p.c5z * x_17;
-        let x_20 = p.I5xx + (x_18 + x_19);
-        let x_21 = p.I5yy + x_19;
-        let x_22 = p.c5z * x_16;
-        let x_23 = p.I5zz + x_18;
-        let x_24 = p.m6 * p.c6z;
-        let x_25 = p.c6z * x_24;
-        let x_26 = p.I6xx + x_25;
-        let x_27 = p.I6yy + x_25;
-        let x_28 = s_1 * c_2 + c_1 * s_2;
-        let x_29 = c_1 * c_2 - s_1 * s_2;
-        let x_30 = c_3 * x_28 + s_3 * x_29;
-        let x_31 = c_3 * x_29 - s_3 * x_28;
-        let x_32 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * c_1
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_29;
-        let x_33 = c_4 * x_30;
-        let x_34 = s_4 * x_30;
-        let x_35 = c_4 * x_31;
-        let x_36 = s_4 * x_32;
-        let x_37 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_35
-            + x_36;
-        let x_38 = s_4 * x_31;
-        let x_39 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_38
-            + c_4 * x_32;
-        let x_40 = x_17 * x_34;
-        let x_41 = x_16 * x_31;
-        let x_42 = x_17 * x_33;
-        let x_43 = x_16 * x_33;
-        let x_44 = p.m5 * x_39 - x_42;
-        let x_45 = x_16 * x_30;
-        let x_46 = x_17 * x_39;
-        let x_47 = s_5 * x_31;
-        let x_48 = c_5 * x_33 + x_47;
-        let x_49 = c_5 * x_31;
-        let x_50 = x_49 - s_5 * x_33;
-        let x_51 = x_37
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_34;
-        let x_52 = x_39
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_33;
-        let x_53 = c_5 * x_51;
-        let x_54 = s_5 * x_30;
-        let x_55 = x_53
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_54;
-        let x_56 = c_5 * x_30;
-        let x_57 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_56
-            - s_5 * x_51;
-        let x_58 = p.m6 * x_52;
-        let x_59 = x_24 * x_50;
-        let x_60 = p.m6 * x_55 + x_59;
-        let x_61 = p.m6 * x_57 - x_24 * x_48;
-        let x_62 = x_24 * x_57;
-        let x_63 = x_26 * x_48 - x_62;
-        let x_64 = x_27 * x_50 + x_24 * x_55;
-        let x_65 = c_5 * x_60;
-        let x_66 = s_5 * x_61;
-        let x_67 = -x_66;
-        let x_68 = x_65 + x_67;
-        let x_69 = s_5 * x_60;
-        let x_70 = c_5 * x_61;
-        let x_71 = c_5 * x_63;
-        let x_72 = -(s_5 * x_64);
-        let x_73 = s_5 * x_63;
-        let x_74 = c_5 * x_64;
-        let x_75 = p.m5 * x_37 + (x_41 - x_40) + x_68;
-        let x_76 = x_44 + x_58;
-        let x_77 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_58
-            + (x_20 * x_33
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_45
-                    - x_46) + (x_71 + x_72));
-        let x_78 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_68
-            + (x_22 * x_31 - x_21 * x_34 + x_17 * x_37 - p.I6zz * x_34);
-        let x_79 = c_4 * x_75;
-        let x_80 = -(s_4 * x_76);
-        let x_81 = s_4 * x_75;
-        let x_82 = c_4 * x_76;
-        let x_83 = p.m4 * x_32 + x_10 * x_30 + (x_81 + x_82);
-        let x_84 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (p.m5 * x_30)
-                + x_43 - (x_69 + x_70))
-            + (x_13 * x_30 + x_10 * x_32 + (c_4 * x_77 - s_4 * x_78));
-        let x_85 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (x_79 + x_80)
-            + (x_14 * x_31 - (x_22 * x_34 - x_23 * x_31 - x_16 * x_37 - (x_73 + x_74)));
-        let x_86 = c_3 * x_84;
-        let x_87 = -(s_3 * x_85);
-        let x_88 = s_3 * x_84;
-        let x_89 = c_3 * x_85;
-        let x_90 = x_7 * x_28 + (x_86 + x_87);
-        let x_91 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_83
-            + (x_9 * x_29
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 * c_1)
-                + (x_88 + x_89));
-        let x_92 = c_2 * x_90;
-        let x_93 = -(s_2 * x_91);
-        let x_94 = s_2 * x_90;
-        let x_95 = c_2 * x_91;
-        let x_96 = p.m3 * s_2;
-        let x_97 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-            * (p.m3 * c_2);
-        let x_98 = x_5 * c_2;
-        let x_99 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-            * (x_5 * s_2);
-        let x_100 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * c_2
-            - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64);
-        let x_101 = s_2 * c_3;
-        let x_102 = s_3 * x_100;
-        let x_103 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_101
-            + x_102;
-        let x_104 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-            * (s_2 * s_3);
-        let x_105 = x_104 + c_3 * x_100;
-        let x_106 = p.m4 * x_105;
-        let x_107 = -x_10;
-        let x_108 = x_11 * x_105;
-        let x_109 = c_4 * x_103;
-        let x_110 = s_4 * x_103;
-        let x_111 = x_17 * c_4;
-        let x_112 = x_17 * s_4;
-        let x_113 = -x_112;
-        let x_114 = x_16 * s_4;
-        let x_115 = p.m5 * x_109 + x_111;
-        let x_116 = -(p.m5 * x_110 + x_112);
-        let x_117 = x_20 * s_4;
-        let x_118 = x_21 * c_4;
-        let x_119 = x_22 * c_4;
-        let x_120 = x_17 * x_110;
-        let x_121 = x_17 * x_109;
-        let x_122 = s_4 * c_5;
-        let x_123 = s_4 * s_5;
-        let x_124 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * c_4;
-        let x_125 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * s_4;
-        let x_126 = x_109 + x_124;
-        let x_127 = x_125 - x_110;
-        let x_128 = c_5 * x_126 + s_5 * x_105;
-        let x_129 = c_5 * x_105 - s_5 * x_126;
-        let x_130 = p.m6 * x_128;
-        let x_131 = p.m6 * x_127;
-        let x_132 = x_24 * x_123;
-        let x_133 = -x_132;
-        let x_134 = x_24 * x_122;
-        let x_135 = -x_134;
-        let x_136 = x_130 + x_133;
-        let x_137 = p.m6 * x_129 + x_135;
-        let x_138 = x_26 * x_122;
-        let x_139 = -(x_27 * x_123);
-        let x_140 = p.I6zz * c_4;
-        let x_141 = x_24 * x_129;
-        let x_142 = x_24 * x_128;
-        let x_143 = x_138 - x_141;
-        let x_144 = x_139 + x_142;
-        let x_145 = c_5 * x_136;
-        let x_146 = s_5 * x_137;
-        let x_147 = -x_146;
-        let x_148 = x_145 + x_147;
-        let x_149 = s_5 * x_136;
-        let x_150 = c_5 * x_137;
-        let x_151 = c_5 * x_143;
-        let x_152 = -(s_5 * x_144);
-        let x_153 = s_5 * x_143;
-        let x_154 = c_5 * x_144;
-        let x_155 = x_115 + x_148;
-        let x_156 = x_116 + x_131;
-        let x_157 = x_114 - p.m5 * x_105 - (x_149 + x_150);
-        let x_158 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_131
-            + (x_117 + (x_120 - x_16 * x_105) + (x_151 + x_152));
-        let x_159 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_148
-            + (x_118 + x_121 + x_140);
-        let x_160 = c_4 * x_155;
-        let x_161 = -(s_4 * x_156);
-        let x_162 = x_160 + x_161;
-        let x_163 = s_4 * x_155;
-        let x_164 = c_4 * x_156;
-        let x_165 = x_163 + x_164;
-        let x_166 = c_4 * x_158;
-        let x_167 = -(s_4 * x_159);
-        let x_168 = p.m4 * x_103 + x_107 + x_162;
-        let x_169 = x_106 - x_157;
-        let x_170 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_157
-            + (x_166 + x_167 - x_108);
-        let x_171 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_162
-            + (x_15 + x_11 * x_103 + (x_119 + x_16 * x_109 + (x_153 + x_154)));
-        let x_172 = c_3 * x_168;
-        let x_173 = -(s_3 * x_169);
-        let x_174 = s_3 * x_168;
-        let x_175 = c_3 * x_169;
-        let x_176 = c_3 * x_170;
-        let x_177 = -(s_3 * x_171);
-        let x_178 = s_3 * x_170;
-        let x_179 = c_3 * x_171;
-        let x_180 = x_8 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_98
-            + (x_176 + x_177);
-        let x_181 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_165
-            + (x_99 + (x_178 + x_179));
-        let x_182 = c_2 * x_180;
-        let x_183 = -(s_2 * x_181);
-        let x_184 = s_2 * x_180;
-        let x_185 = c_2 * x_181;
-        let x_186 = p.m4 * s_3;
-        let x_187 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (p.m4 * c_3);
-        let x_188 = x_11 * c_3;
-        let x_189 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (x_11 * s_3);
-        let x_190 = s_3 * c_4;
-        let x_191 = s_3 * s_4;
-        let x_192 = p.m5 * x_190;
-        let x_193 = x_113
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m5 * x_191);
-        let x_194 = x_17 * x_191;
-        let x_195 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (x_17 * x_190);
-        let x_196 = x_124
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_190;
-        let x_197 = x_125
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_191;
-        let x_198 = c_5 * x_196;
-        let x_199 = c_3 * s_5;
-        let x_200 = x_198
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_199;
-        let x_201 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (c_3 * c_5) - s_5 * x_196;
-        let x_202 = p.m6 * x_197;
-        let x_203 = x_133 + p.m6 * x_200;
-        let x_204 = x_135 + p.m6 * x_201;
-        let x_205 = x_24 * x_201;
-        let x_206 = x_138 - x_205;
-        let x_207 = x_139 + x_24 * x_200;
-        let x_208 = c_5 * x_203;
-        let x_209 = s_5 * x_204;
-        let x_210 = -x_209;
-        let x_211 = x_208 + x_210;
-        let x_212 = s_5 * x_203;
-        let x_213 = c_5 * x_204;
-        let x_214 = c_5 * x_206;
-        let x_215 = -(s_5 * x_207);
-        let x_216 = s_5 * x_206;
-        let x_217 = c_5 * x_207;
-        let x_218 = x_111
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_192 + x_211;
-        let x_219 = x_193 + x_202;
-        let x_220 = x_114
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m5 * c_3)
-            - (x_212 + x_213);
-        let x_221 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_202
-            + (x_117
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_16 * c_3)
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_194)
-                + (x_214 + x_215));
-        let x_222 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_211
-            + (x_140 + (x_118 + x_195));
-        let x_223 = c_4 * x_218;
-        let x_224 = -(s_4 * x_219);
-        let x_225 = x_223 + x_224;
-        let x_226 = s_4 * x_218;
-        let x_227 = c_4 * x_219;
-        let x_228 = x_226 + x_227;
-        let x_229 = c_4 * x_221;
-        let x_230 = -(s_4 * x_222);
-        let x_231 = x_107
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_186 + x_225;
-        let x_232 = x_187 - x_220;
-        let x_233 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_220
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_188
-                + (x_229 + x_230));
-        let x_234 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_225
-            + (x_15 + x_189
-                - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_16 * x_190) - x_119 - (x_216 + x_217)));
-        let x_235 = c_3 * x_231;
-        let x_236 = -(s_3 * x_232);
-        let x_237 = s_3 * x_231;
-        let x_238 = c_3 * x_232;
-        let x_239 = c_3 * x_233;
-        let x_240 = -(s_3 * x_234);
-        let x_241 = s_3 * x_233;
-        let x_242 = c_3 * x_234;
-        let x_243 = x_8 + (x_239 + x_240);
-        let x_244 = x_241 + x_242
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_228;
-        let x_245 = c_2 * (x_235 + x_236) - s_2 * (x_4 + (x_237 + x_238));
-        let x_246 = s_2 * x_243 + c_2 * x_244;
-        let x_247 = c_1 * (c_2 * x_243 - s_2 * x_244);
-        let x_248 = x_247
-            - s_1
-                * (x_246
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_228);
-        let x_249 = c_4 * c_5;
-        let x_250 = c_4 * s_5;
-        let x_251 = p.m6 * x_249;
-        let x_252 = p.m6 * s_4;
-        let x_253 = x_133
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_251;
-        let x_254 = x_135
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (p.m6 * x_250);
-        let x_255 = x_24 * x_250;
-        let x_256 = x_24 * x_249;
-        let x_257 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_256;
-        let x_258 = x_138
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_255;
-        let x_259 = x_139 + x_257;
-        let x_260 = c_5 * x_253;
-        let x_261 = s_5 * x_254;
-        let x_262 = -x_261;
-        let x_263 = x_260 + x_262;
-        let x_264 = s_5 * x_253;
-        let x_265 = c_5 * x_254;
-        let x_266 = c_5 * x_258;
-        let x_267 = -(s_5 * x_259);
-        let x_268 = s_5 * x_258;
-        let x_269 = c_5 * x_259;
-        let x_270 = x_111 + x_263;
-        let x_271 = x_113
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_252;
-        let x_272 = x_114 - (x_264 + x_265);
-        let x_273 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0089586225f64)
-            * x_252 + (x_117 + (x_266 + x_267));
-        let x_274 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_263
-            + (x_118 + x_140);
-        let x_275 = c_4 * x_270;
-        let x_276 = -(s_4 * x_271);
-        let x_277 = x_275 + x_276;
-        let x_278 = s_4 * x_270;
-        let x_279 = c_4 * x_271;
-        let x_280 = x_278 + x_279;
-        let x_281 = c_4 * x_273;
-        let x_282 = -(s_4 * x_274);
-        let x_283 = x_107 + x_277;
-        let x_284 = x_281 + x_282
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_272;
-        let x_285 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_277
-            + (x_15 + (x_119 + (x_268 + x_269)));
-        let x_286 = c_3 * x_283 + s_3 * x_272;
-        let x_287 = s_3 * x_283;
-        let x_288 = c_3 * x_272;
-        let x_289 = c_3 * x_284 - s_3 * x_285;
-        let x_290 = s_3 * x_284 + c_3 * x_285;
-        let x_291 = x_290
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_280;
-        let x_292 = c_2 * x_286;
-        let x_293 = x_292 - s_2 * (x_287 - x_288);
-        let x_294 = c_2 * x_289;
-        let x_295 = s_2 * x_289;
-        let x_296 = x_295 + c_2 * x_291;
-        let x_297 = c_1 * (x_294 - s_2 * x_291);
-        let x_298 = x_297
-            - s_1
-                * (x_296
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_280);
-        let x_299 = x_24 * c_5;
-        let x_300 = x_24 * s_5;
-        let x_301 = x_26 * s_5;
-        let x_302 = x_27 * c_5;
-        let x_303 = c_5 * x_299 + s_5 * x_300;
-        let x_304 = s_5 * x_299 - c_5 * x_300;
-        let x_305 = c_5 * x_301;
-        let x_306 = s_5 * x_302;
-        let x_307 = x_306 - x_305;
-        let x_308 = s_5 * x_301;
-        let x_309 = c_5 * x_302;
-        let x_310 = x_16 + x_303;
-        let x_311 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_303
-            - x_22;
-        let x_312 = c_4 * x_310;
-        let x_313 = s_4 * x_310;
-        let x_314 = c_4 * x_307 - s_4 * x_311;
-        let x_315 = s_4 * x_307 + c_4 * x_311;
-        let x_316 = x_314
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_304;
-        let x_317 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_312
-            - (x_23 + (x_308 + x_309));
-        let x_318 = c_3 * x_312;
-        let x_319 = s_3 * x_304;
-        let x_320 = c_3 * x_316 - s_3 * x_317;
-        let x_321 = s_3 * x_316 + c_3 * x_317;
-        let x_322 = x_321
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_313;
-        let x_323 = s_2 * (s_3 * x_312 + c_3 * x_304);
-        let x_324 = c_2 * (x_319 - x_318) + x_323;
-        let x_325 = c_2 * x_320;
-        let x_326 = s_2 * x_320;
-        let x_327 = x_326 + c_2 * x_322;
-        let x_328 = c_1 * (x_325 - s_2 * x_322);
-        let x_329 = x_328
-            - s_1
-                * (x_327
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_313);
-        let x_330 = p.I6zz * s_4;
-        let x_331 = -x_330;
-        let x_332 = c_3 * x_330;
-        let x_333 = s_3 * x_330;
-        let x_334 = c_2 * x_332;
-        let x_335 = s_2 * x_333;
-        let x_336 = s_1 * (s_2 * x_332 + c_2 * x_333);
-        let x_337 = c_1 * (x_335 - x_334) + x_336;
-        let x_338 = x_4 * x_28;
-        let x_339 = x_7 * x_29;
-        let x_340 = -(x_9 * x_28);
-        let x_341 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_28;
-        let x_342 = x_10 * x_31;
-        let x_343 = x_13 * x_31;
-        let x_344 = x_14 * x_30;
-        let x_345 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_33;
-        let x_346 = x_345 + s_4 * x_341;
-        let x_347 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_34;
-        let x_348 = x_347 + c_4 * x_341;
-        let x_349 = -(x_45 + x_17 * x_38);
-        let x_350 = -(x_17 * x_35);
-        let x_351 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (p.m5 * x_31) + x_16 * x_35;
-        let x_352 = x_20 * x_35;
-        let x_353 = -(x_21 * x_38 + x_22 * x_30);
-        let x_354 = x_22 * x_38 + x_23 * x_30;
-        let x_355 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_41;
-        let x_356 = c_5 * x_35 - x_54;
-        let x_357 = x_56 + s_5 * x_35;
-        let x_358 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_38;
-        let x_359 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_35;
-        let x_360 = x_346 + x_358;
-        let x_361 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_47;
-        let x_362 = c_5 * x_360 + x_361;
-        let x_363 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_49;
-        let x_364 = x_363 - s_5 * x_360;
-        let x_365 = p.m6 * (x_348 + x_359);
-        let x_366 = -(x_24 * x_357);
-        let x_367 = -(x_24 * x_356);
-        let x_368 = p.m6 * x_362 + x_366;
-        let x_369 = p.m6 * x_364 + x_367;
-        let x_370 = x_26 * x_356;
-        let x_371 = -(x_27 * x_357);
-        let x_372 = -(p.I6zz * x_38);
-        let x_373 = x_370 - x_24 * x_364;
-        let x_374 = x_371 + x_24 * x_362;
-        let x_375 = c_5 * x_368 - s_5 * x_369;
-        let x_376 = p.m5 * x_346 + x_349 + x_375;
-        let x_377 = p.m5 * x_348 + x_350 + x_365;
-        let x_378 = p.m4 * x_341 + x_342 + (s_4 * x_376 + c_4 * x_377);
-        let x_379 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (x_351 - (s_5 * x_368 + c_5 * x_369))
-            + (x_343 + x_10 * x_341
-                + (c_4
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_365
-                        + (x_352 + (x_355 - x_17 * x_348) + (c_5 * x_373 - s_5 * x_374)))
-                    - s_4
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                            * x_375 + (x_353 + x_17 * x_346 + x_372))));
-        let x_380 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_376 - s_4 * x_377)
-            - (x_344 + (x_354 - x_16 * x_346 - (s_5 * x_373 + c_5 * x_374)));
-        let x_381 = x_339 + (c_3 * x_379 - s_3 * x_380);
-        let x_382 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_378
-            + (x_340
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 * s_1)
-                + (s_3 * x_379 + c_3 * x_380));
-        let x_383 = c_1 * (x_2 * s_1 + (x_92 + x_93))
-            + s_1 * (x_2 * c_1 + (c_2 * x_381 - s_2 * x_382))
-            + (c_1
-                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                        * (p.m3 * s_1) + x_338 + x_378)
-                    + (s_2 * x_381 + c_2 * x_382 - x_3 * s_1))
-                - s_1
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                            * (p.m3 * c_1) - x_4 * x_29 + x_83)
-                        + (x_3 * c_1 + (x_94 + x_95))));
-        let x_384 = x_345
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (s_4 * x_28);
-        let x_385 = x_347
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (c_4 * x_28);
-        let x_386 = x_358 + x_384;
-        let x_387 = x_361 + c_5 * x_386;
-        let x_388 = x_363 - s_5 * x_386;
-        let x_389 = p.m6 * (x_359 + x_385);
-        let x_390 = x_366 + p.m6 * x_387;
-        let x_391 = x_367 + p.m6 * x_388;
-        let x_392 = x_370 - x_24 * x_388;
-        let x_393 = x_371 + x_24 * x_387;
-        let x_394 = c_5 * x_390 - s_5 * x_391;
-        let x_395 = x_349 + p.m5 * x_384 + x_394;
-        let x_396 = x_350 + p.m5 * x_385 + x_389;
-        let x_397 = x_342
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (p.m4 * x_28)
-            + (s_4 * x_395 + c_4 * x_396);
-        let x_398 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (x_351 - (s_5 * x_390 + c_5 * x_391))
-            + (x_343
+        let x_2 = p.m3 * p.c3x;
+        let x_3 = p.m3 * p.c3z;
+        let x_4 = p.c3z * x_3;
+        let x_5 = p.m4 * p.c4y;
+        let x_6 = p.m4 * p.c4z;
+        let x_7 = p.c4z * x_6;
+        let x_8 = p.m5 * p.c5y;
+        let x_9 = p.m5 * p.c5z;
+        let x_10 = p.c5y * x_8;
+        let x_11 = p.c5z * x_9;
+        let x_12 = p.m6 * p.c6z;
+        let x_13 = p.c6z * x_12;
+        let x_14 = p.I6xx + x_13;
+        let x_15 = p.I6yy + x_13;
+        let x_16 = s_5 * s_5;
+        let x_17 = x_14 - x_15;
+        let x_18 = x_16 * x_17;
+        let x_19 = c_5 * s_5 * x_17;
+        let x_20 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0089586225f64) * p.m6;
+        let x_21 = p.m5 + p.m6;
+        let x_22 = x_8 + x_12;
+        let x_23 = x_9
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * p.m6;
+        let x_24 = p.I5xx + (x_10 + x_11) + (x_14 - x_18 + x_20);
+        let x_25 = p.I5zz + x_10 + (x_15 + x_18);
+        let x_26 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_12
+            - p.c5z * x_8;
+        let x_27 = s_4 * s_4;
+        let x_28 = c_4 * s_4;
+        let x_29 = x_24 - (p.I5yy + x_11 + (p.I6zz + x_20));
+        let x_30 = x_28 * x_29;
+        let x_31 = c_4 * x_19 + s_4 * x_26;
+        let x_32 = c_4 * x_26 - s_4 * x_19;
+        let x_33 = s_4 * x_22;
+        let x_34 = c_4 * x_22;
+        let x_35 = x_34
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_21;
+        let x_36 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+            * (x_34 + x_35);
+        let x_37 = x_30
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_33;
+        let x_38 = p.m4 + x_21;
+        let x_39 = x_5 - x_23;
+        let x_40 = x_6 + x_35;
+        let x_41 = p.I4xx + (p.c4y * x_5 + x_7) + (x_24 - x_27 * x_29 + x_36);
+        let x_42 = p.I4yy + x_7 + (x_25 + x_36);
+        let x_43 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_23
+            - x_32 - p.c4z * x_5;
+        let x_44 = s_3 * s_3;
+        let x_45 = c_3 * s_3;
+        let x_46 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_44;
+        let x_47 = x_41 - x_42;
+        let x_48 = x_31 * x_45;
+        let x_49 = x_44 * x_47
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_48;
+        let x_50 = x_45 * x_47;
+        let x_51 = c_3 * x_37 - s_3 * x_43;
+        let x_52 = s_3 * x_37 + c_3 * x_43;
+        let x_53 = c_3 * x_33;
+        let x_54 = x_53 + s_3 * x_39;
+        let x_55 = -x_54;
+        let x_56 = s_3 * x_33;
+        let x_57 = c_3 * x_39;
+        let x_58 = x_57 - x_56;
+        let x_59 = x_55
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_38;
+        let x_60 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_58;
+        let x_61 = x_50 + x_31 * x_46 + x_60;
+        let x_62 = x_2 + x_59;
+        let x_63 = p.I3xx + x_4 + (x_41 - x_49);
+        let x_64 = p.I3yy + (x_4 + p.c3x * x_2)
+            + (x_42 + x_49
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_10 * x_28)
-                + (c_4
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_389
-                        + (x_352 + (x_355 - x_17 * x_385) + (c_5 * x_392 - s_5 * x_393)))
-                    - s_4
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                            * x_394 + (x_372 + (x_353 + x_17 * x_384)))));
-        let x_399 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_395 - s_4 * x_396)
-            - (x_344 + (x_354 - x_16 * x_384 - (s_5 * x_392 + c_5 * x_393)));
-        let x_400 = x_339 + (c_3 * x_398 - s_3 * x_399);
-        let x_401 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_397
-            + (x_340 + (s_3 * x_398 + c_3 * x_399));
-        let x_402 = s_1 * (c_2 * x_400 - x_94 - (x_95 + s_2 * x_401))
-            + c_1
-                * (x_92 + s_2 * x_400 + (x_93 + c_2 * x_401)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                        * (x_338 + x_397));
-        let x_403 = x_104
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (c_2 * c_3);
-        let x_404 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_101;
-        let x_405 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (c_2 * s_3)
-            + x_404;
-        let x_406 = c_4 * x_403;
-        let x_407 = s_4 * x_403;
-        let x_408 = c_5 * x_406 + s_5 * x_405;
-        let x_409 = c_5 * x_405 - s_5 * x_406;
-        let x_410 = p.m6 * x_408;
-        let x_411 = p.m6 * x_409;
-        let x_412 = p.m6 * x_407;
-        let x_413 = x_24 * x_409;
-        let x_414 = x_24 * x_408;
-        let x_415 = c_5 * x_410 - s_5 * x_411;
-        let x_416 = p.m5 * x_406 + x_415;
-        let x_417 = p.m5 * x_407 + x_412;
-        let x_418 = p.m5 * x_405 + (s_5 * x_410 + c_5 * x_411);
-        let x_419 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_412
-            + (x_17 * x_407 - x_16 * x_405 - (c_5 * x_413 + s_5 * x_414));
-        let x_420 = x_17 * x_406
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_415;
-        let x_421 = c_4 * x_416 + s_4 * x_417;
-        let x_422 = s_4 * x_416 - c_4 * x_417;
-        let x_423 = p.m4 * x_403 + x_421;
-        let x_424 = p.m4 * x_405 + x_418;
-        let x_425 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_418
-            + (c_4 * x_419 - s_4 * x_420 - x_11 * x_405);
-        let x_426 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_421
-            + (x_11 * x_403 + (x_16 * x_406 + (c_5 * x_414 - s_5 * x_413)));
-        let x_427 = s_3 * x_423 + c_3 * x_424;
-        let x_428 = x_99 + (c_3 * x_425 - s_3 * x_426);
-        let x_429 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_422
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_98
-                + (s_3 * x_425 + c_3 * x_426));
-        let x_430 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_427
-            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * (x_4 * s_2)
-                + (s_4 * x_419 + c_4 * x_420 - x_10 * x_403))
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (c_2
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_96
-                        + (x_172 + x_173)) + s_2 * (x_97 + (c_3 * x_423 - s_3 * x_424))
-                    + (c_2
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_96
-                            + x_427) - s_2 * (x_4 + x_97 + (x_174 + x_175))));
-        let x_431 = s_1 * (c_2 * x_428 - x_184 - (x_185 + s_2 * x_429))
-            + c_1
-                * (x_182 + s_2 * x_428 + (x_183 + c_2 * x_429)
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_422);
-        let x_432 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_293;
-        let x_433 = x_297 - s_1 * x_296;
-        let x_434 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_324;
-        let x_435 = x_328 - s_1 * x_327;
-        let x_436 = x_336 - c_1 * (x_334 - x_335);
-        let x_437 = x_345 + x_358;
-        let x_438 = x_361 + c_5 * x_437;
-        let x_439 = x_363 - s_5 * x_437;
-        let x_440 = p.m6 * (x_347 + x_359);
-        let x_441 = x_366 + p.m6 * x_438;
-        let x_442 = x_367 + p.m6 * x_439;
-        let x_443 = x_370 - x_24 * x_439;
-        let x_444 = x_371 + x_24 * x_438;
-        let x_445 = c_5 * x_441 - s_5 * x_442;
-        let x_446 = x_349
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (p.m5 * x_33)
-            + x_445;
-        let x_447 = x_350
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (p.m5 * x_34)
-            + x_440;
-        let x_448 = x_342 + (s_4 * x_446 + c_4 * x_447);
-        let x_449 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (x_351 - (s_5 * x_441 + c_5 * x_442))
-            + (x_343
-                + (c_4
-                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_440
-                        + (x_352
-                            + (x_355
-                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-                                    * x_40) + (c_5 * x_443 - s_5 * x_444)))
-                    - s_4
-                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                            * x_445
-                            + (x_372
-                                + (x_353
-                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-                                        * x_42)))));
-        let x_450 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_446 - s_4 * x_447)
-            - (x_344
-                + (x_354
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_43
-                    - (s_5 * x_443 + c_5 * x_444)));
-        let x_451 = c_3 * x_449 - x_88 - (x_89 + s_3 * x_450);
-        let x_452 = x_86 + s_3 * x_449 + (x_87 + c_3 * x_450)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_448;
-        let x_453 = s_1 * (c_2 * x_451 - s_2 * x_452)
-            + c_1
-                * (s_2 * x_451 + c_2 * x_452
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_448);
-        let x_454 = x_404 - x_102;
-        let x_455 = c_4 * x_105;
-        let x_456 = s_4 * x_105;
-        let x_457 = c_5 * x_455 + s_5 * x_454;
-        let x_458 = c_5 * x_454 - s_5 * x_455;
-        let x_459 = p.m6 * x_457;
-        let x_460 = p.m6 * x_458;
-        let x_461 = p.m6 * x_456;
-        let x_462 = x_24 * x_458;
-        let x_463 = x_24 * x_457;
-        let x_464 = c_5 * x_459 - s_5 * x_460;
-        let x_465 = p.m5 * x_455 + x_464;
-        let x_466 = p.m5 * x_456 + x_461;
-        let x_467 = p.m5 * x_454 + (s_5 * x_459 + c_5 * x_460);
-        let x_468 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_461
-            + (x_17 * x_456 - x_16 * x_454 - (c_5 * x_462 + s_5 * x_463));
-        let x_469 = x_17 * x_455
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_464;
-        let x_470 = c_4 * x_465 + s_4 * x_466;
-        let x_471 = s_4 * x_465 - c_4 * x_466;
-        let x_472 = x_106 + x_470;
-        let x_473 = p.m4 * x_454 + x_467;
-        let x_474 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_467
-            + (c_4 * x_468 - s_4 * x_469 - x_11 * x_454);
-        let x_475 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_470
-            + (x_108 + (x_16 * x_455 + (c_5 * x_463 - s_5 * x_462)));
-        let x_476 = x_172 + s_3 * x_472 + (x_173 + c_3 * x_473);
-        let x_477 = c_3 * x_474 - x_178 - (x_179 + s_3 * x_475);
-        let x_478 = x_176 + s_3 * x_474 + (x_177 + c_3 * x_475)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_471;
-        let x_479 = s_4 * x_468 + c_4 * x_469 - x_10 * x_105
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_476
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_472 - x_174 - (x_175 + s_3 * x_473)) + c_2 * x_476);
-        let x_480 = s_1 * (c_2 * x_477 - s_2 * x_478)
-            + c_1
-                * (s_2 * x_477 + c_2 * x_478
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_471);
-        let x_481 = c_3 * c_4;
-        let x_482 = c_3 * s_4;
-        let x_483 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (c_5 * x_481)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (s_3 * s_5);
-        let x_484 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (s_5 * x_481)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (s_3 * c_5);
-        let x_485 = p.m6 * x_483;
-        let x_486 = p.m6 * x_484;
-        let x_487 = p.m6 * x_482;
-        let x_488 = x_24 * x_484;
-        let x_489 = x_24 * x_483;
-        let x_490 = c_5 * x_485 - s_5 * x_486;
-        let x_491 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (p.m5 * x_481) + x_490;
-        let x_492 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (p.m5 * x_482)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_487;
-        let x_493 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (p.m5 * s_3) - (s_5 * x_485 + c_5 * x_486);
-        let x_494 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0371264625f64)
-            * x_487
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * (x_16 * s_3)
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_17 * x_482) - (c_5 * x_488 + s_5 * x_489));
-        let x_495 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (x_17 * x_481)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_490;
-        let x_496 = c_4 * x_491 - s_4 * x_492;
-        let x_497 = s_4 * x_491 + c_4 * x_492;
-        let x_498 = x_187 + x_496;
-        let x_499 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_186
-            - x_493;
-        let x_500 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_493
-            + (x_189 + (c_4 * x_494 - s_4 * x_495));
-        let x_501 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_496
-            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_188
-                - (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_16 * x_481) - (c_5 * x_489 - s_5 * x_488)));
-        let x_502 = x_235 + s_3 * x_498 + (x_236 + c_3 * x_499);
-        let x_503 = c_3 * x_500 - x_241 - (x_242 + s_3 * x_501);
-        let x_504 = x_239 + s_3 * x_500 + (x_240 + c_3 * x_501)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_497;
-        let x_505 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-            * (x_10 * c_3) + (s_4 * x_494 + c_4 * x_495)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_502;
-        let x_506 = x_505
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_498 - x_237 - (x_238 + s_3 * x_499)) + c_2 * x_502);
-        let x_507 = s_1 * (c_2 * x_503 - s_2 * x_504)
-            + c_1
-                * (s_2 * x_503 + c_2 * x_504
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_497);
-        let x_508 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_286;
-        let x_509 = x_318 - x_319;
-        let x_510 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_509;
-        let x_511 = x_510
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (x_323 - c_2 * x_509);
-        let x_512 = c_1 * (x_325 - s_2 * x_321) - s_1 * (x_326 + c_2 * x_321);
-        let x_513 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_35
-            - x_36;
-        let x_514 = c_5 * x_34;
-        let x_515 = s_5 * x_34;
-        let x_516 = c_5 * x_52;
-        let x_517 = s_5 * x_52;
-        let x_518 = p.m6
-            * (x_513 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_34);
-        let x_519 = p.m6 * x_516 + x_24 * x_515;
-        let x_520 = x_24 * x_514 - p.m6 * x_517;
-        let x_521 = x_24 * x_517 - x_26 * x_514;
-        let x_522 = x_27 * x_515 + x_24 * x_516;
-        let x_523 = c_5 * x_519 - s_5 * x_520;
-        let x_524 = x_44 + x_523;
-        let x_525 = x_40 + p.m5 * x_513 + x_518;
-        let x_526 = x_79 + s_4 * x_524 + (x_80 + c_4 * x_525);
-        let x_527 = c_4
-            * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_518
-                + (c_5 * x_521 - s_5 * x_522 - (x_20 * x_34 + x_17 * x_513)))
-            - s_4 * x_77
-            - (c_4 * x_78
-                + s_4
-                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_523
-                        + (x_46 - x_21 * x_33 - p.I6zz * x_33)))
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-                * (x_16 * x_34 + (s_5 * x_519 + c_5 * x_520));
-        let x_528 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-            * (c_4 * x_524 - x_81 - (x_82 + s_4 * x_525))
-            - (x_22 * x_33 - x_16 * x_39 - (s_5 * x_521 + c_5 * x_522));
-        let x_529 = c_3 * x_527 - s_3 * x_528;
-        let x_530 = s_3 * x_527 + c_3 * x_528
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_526;
-        let x_531 = s_1 * (c_2 * x_529 - s_2 * x_530)
-            + c_1
-                * (s_2 * x_529 + c_2 * x_530
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_526);
-        let x_532 = -x_111;
-        let x_533 = x_16 * c_4;
-        let x_534 = x_20 * c_4;
-        let x_535 = x_21 * s_4;
-        let x_536 = x_22 * s_4;
-        let x_537 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * c_4;
-        let x_538 = c_5 * x_127;
-        let x_539 = s_5 * x_127;
-        let x_540 = p.m6 * (x_537 - x_109);
-        let x_541 = -x_255;
-        let x_542 = p.m6 * x_538 + x_541;
-        let x_543 = x_256 + p.m6 * x_539;
-        let x_544 = x_26 * x_249;
-        let x_545 = -(x_27 * x_250);
-        let x_546 = x_544 + x_24 * x_539;
-        let x_547 = x_545 + x_24 * x_538;
-        let x_548 = c_5 * x_542 + s_5 * x_543;
-        let x_549 = x_116 + x_548;
-        let x_550 = x_540 - x_115;
-        let x_551 = x_533 - (s_5 * x_542 - c_5 * x_543);
-        let x_552 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_540
-            + (x_121 + x_534 + (c_5 * x_546 - s_5 * x_547));
-        let x_553 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_548
-            - (x_330 + (x_120 + x_535));
-        let x_554 = c_4 * x_549 - x_163 - (x_164 + s_4 * x_550);
-        let x_555 = x_160 + s_4 * x_549 + (x_161 + c_4 * x_550);
-        let x_556 = c_4 * x_552 - s_4 * x_158 - (c_4 * x_159 + s_4 * x_553)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_551;
-        let x_557 = s_5 * x_546 + c_5 * x_547 - (x_536 + x_16 * x_110)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_554;
-        let x_558 = s_3 * x_554 - c_3 * x_551;
-        let x_559 = c_3 * x_556 - s_3 * x_557;
-        let x_560 = s_3 * x_556 + c_3 * x_557
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_555;
-        let x_561 = x_166 + s_4 * x_552 + (x_167 + c_4 * x_553)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_558
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_554 + s_3 * x_551) + c_2 * x_558);
-        let x_562 = s_1 * (c_2 * x_559 - s_2 * x_560)
-            + c_1
-                * (s_2 * x_559 + c_2 * x_560
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_555);
-        let x_563 = c_5 * x_197;
-        let x_564 = s_5 * x_197;
-        let x_565 = p.m6
-            * (x_537
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_190);
-        let x_566 = x_541 + p.m6 * x_563;
-        let x_567 = x_256 + p.m6 * x_564;
-        let x_568 = x_544 + x_24 * x_564;
-        let x_569 = x_545 + x_24 * x_563;
-        let x_570 = c_5 * x_566 + s_5 * x_567;
-        let x_571 = x_193 + x_570;
-        let x_572 = x_532
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_192 + x_565;
-        let x_573 = x_533 - (s_5 * x_566 - c_5 * x_567);
-        let x_574 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_565
-            + (x_195 + x_534 + (c_5 * x_568 - s_5 * x_569));
-        let x_575 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_570
-            + (x_331
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_194
-                    - x_535));
-        let x_576 = c_4 * x_571 - x_226 - (x_227 + s_4 * x_572);
-        let x_577 = x_223 + s_4 * x_571 + (x_224 + c_4 * x_572);
-        let x_578 = c_4 * x_574 - s_4 * x_221 - (c_4 * x_222 + s_4 * x_575)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_573;
-        let x_579 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_576
-            - (x_536
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
-                    * (x_16 * x_191) - (s_5 * x_568 + c_5 * x_569));
-        let x_580 = s_3 * x_576 - c_3 * x_573;
-        let x_581 = c_3 * x_578 - s_3 * x_579;
-        let x_582 = s_3 * x_578 + c_3 * x_579
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_577;
-        let x_583 = x_229 + s_4 * x_574 + (x_230 + c_4 * x_575)
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_580;
-        let x_584 = x_583
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_576 + s_3 * x_573) + c_2 * x_580);
-        let x_585 = s_1 * (c_2 * x_581 - s_2 * x_582)
-            + c_1
-                * (s_2 * x_581 + c_2 * x_582
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_577);
-        let x_586 = p.m6 * c_4;
-        let x_587 = x_541
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (p.m6 * x_122);
-        let x_588 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-            * (p.m6 * x_123) - x_256;
-        let x_589 = x_544
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_132;
-        let x_590 = x_545
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_134;
-        let x_591 = c_5 * x_587 - s_5 * x_588;
-        let x_592 = x_113 + x_591;
-        let x_593 = x_532
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_586;
-        let x_594 = x_533 - (s_5 * x_587 + c_5 * x_588);
-        let x_595 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0089586225f64)
-            * x_586 + (x_534 + (c_5 * x_589 - s_5 * x_590));
-        let x_596 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_591
-            - (x_330 + x_535);
-        let x_597 = c_4 * x_592 - x_278 - (x_279 + s_4 * x_593);
-        let x_598 = x_275 + s_4 * x_592 + (x_276 + c_4 * x_593);
-        let x_599 = x_281 + s_4 * x_595 + (x_282 + c_4 * x_596);
-        let x_600 = c_4 * x_595 - s_4 * x_273 - (c_4 * x_274 + s_4 * x_596)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_594;
-        let x_601 = s_5 * x_589 + c_5 * x_590 - x_536
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_597;
-        let x_602 = s_3 * x_597 - c_3 * x_594;
-        let x_603 = c_3 * x_600 - s_3 * x_601;
-        let x_604 = s_3 * x_600 + c_3 * x_601
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_598;
-        let x_605 = x_599
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_602;
-        let x_606 = x_605
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_597 + s_3 * x_594) + c_2 * x_602);
-        let x_607 = s_1 * (c_2 * x_603 - s_2 * x_604)
-            + c_1
-                * (s_2 * x_603 + c_2 * x_604
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_598);
-        let x_608 = c_3 * x_313;
-        let x_609 = s_3 * x_313;
-        let x_610 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_609
-            - c_3 * x_315;
-        let x_611 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_608
-            - s_3 * x_315
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_312;
-        let x_612 = x_314
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_609;
-        let x_613 = c_3 * x_140;
-        let x_614 = s_3 * x_140;
-        let x_615 = s_1 * (s_2 * x_614 - c_2 * x_613)
-            - c_1 * (s_2 * x_613 + c_2 * x_614);
-        let x_616 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_54
-            - x_53;
-        let x_617 = p.m6 * x_616 - x_59;
-        let x_618 = x_26 * x_50 - x_24 * x_616;
-        let x_619 = x_62 - x_27 * x_48;
-        let x_620 = x_70 - x_69 - (x_70 + s_5 * x_617);
-        let x_621 = s_4 * x_620;
-        let x_622 = c_4 * (c_5 * x_618 - x_73 - (x_74 + s_5 * x_619))
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_621
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
-                * (x_65 + x_66 + (x_67 + c_5 * x_617));
-        let x_623 = x_71 + s_5 * x_618 + (x_72 + c_5 * x_619)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * (c_4 * x_620);
-        let x_624 = c_3 * x_622 - s_3 * x_623;
-        let x_625 = s_3 * x_622 + c_3 * x_623
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_621;
-        let x_626 = s_1 * (c_2 * x_624 - s_2 * x_625)
-            + c_1
-                * (s_2 * x_624 + c_2 * x_625
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_621);
-        let x_627 = x_132 - x_130;
-        let x_628 = x_26 * x_123;
-        let x_629 = -x_628;
-        let x_630 = -(x_27 * x_122);
-        let x_631 = x_142 + x_629;
-        let x_632 = x_141 + x_630;
-        let x_633 = x_150 - x_149 - (x_150 + s_5 * x_627);
-        let x_634 = x_145 + x_146 + (x_147 + c_5 * x_627);
-        let x_635 = c_5 * x_631 - x_153 - (x_154 + s_5 * x_632);
-        let x_636 = c_4 * x_633;
-        let x_637 = s_4 * x_633;
-        let x_638 = c_4 * x_635
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_637
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_634;
-        let x_639 = x_151 + s_5 * x_631 + (x_152 + c_5 * x_632)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_636;
-        let x_640 = s_3 * x_636 + c_3 * x_634;
-        let x_641 = c_3 * x_638 - s_3 * x_639;
-        let x_642 = s_3 * x_638 + c_3 * x_639
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_637;
-        let x_643 = s_4 * x_635
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_636
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_640
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_636 - s_3 * x_634) + c_2 * x_640);
-        let x_644 = s_1 * (c_2 * x_641 - s_2 * x_642)
-            + c_1
-                * (s_2 * x_641 + c_2 * x_642
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_637);
-        let x_645 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_199
-            - x_198;
-        let x_646 = x_132 + p.m6 * x_645;
-        let x_647 = x_628 + x_24 * x_645;
-        let x_648 = x_205 + x_630;
-        let x_649 = x_213 - x_212 - (x_213 + s_5 * x_646);
-        let x_650 = x_208 + x_209 + (x_210 + c_5 * x_646);
-        let x_651 = x_216 + c_5 * x_647 + (x_217 + s_5 * x_648);
-        let x_652 = c_4 * x_649;
-        let x_653 = s_4 * x_649;
-        let x_654 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_653
-            - c_4 * x_651
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_650;
-        let x_655 = x_214 - s_5 * x_647 + (x_215 + c_5 * x_648)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_652;
-        let x_656 = s_3 * x_652 + c_3 * x_650;
-        let x_657 = c_3 * x_654 - s_3 * x_655;
-        let x_658 = s_3 * x_654 + c_3 * x_655
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_653;
-        let x_659 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_652
-            - s_4 * x_651
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_656;
-        let x_660 = x_659
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_652 - s_3 * x_650) + c_2 * x_656);
-        let x_661 = s_1 * (c_2 * x_657 - s_2 * x_658)
-            + c_1
-                * (s_2 * x_657 + c_2 * x_658
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_653);
-        let x_662 = x_132
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_251;
-        let x_663 = x_257 + x_629;
-        let x_664 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_255
-            + x_630;
-        let x_665 = x_265 - x_264 - (x_265 + s_5 * x_662);
-        let x_666 = x_260 + x_261 + (x_262 + c_5 * x_662);
-        let x_667 = c_5 * x_663 - x_268 - (x_269 + s_5 * x_664);
-        let x_668 = c_4 * x_665;
-        let x_669 = s_4 * x_665;
-        let x_670 = s_4 * x_667
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_668;
-        let x_671 = c_4 * x_667
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_669
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_666;
-        let x_672 = x_266 + s_5 * x_663 + (x_267 + c_5 * x_664)
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_668;
-        let x_673 = s_3 * x_668 + c_3 * x_666;
-        let x_674 = c_3 * x_671 - s_3 * x_672;
-        let x_675 = s_3 * x_671 + c_3 * x_672
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_669;
-        let x_676 = x_670
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_673;
-        let x_677 = x_676
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                * (s_2 * (c_3 * x_668 - s_3 * x_666) + c_2 * x_673);
-        let x_678 = s_1 * (c_2 * x_674 - s_2 * x_675)
-            + c_1
-                * (s_2 * x_674 + c_2 * x_675
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_669);
-        let x_679 = x_26 * c_5;
-        let x_680 = x_27 * s_5;
-        let x_681 = x_309 - s_5 * x_680 - (c_5 * x_679 - x_308);
-        let x_682 = x_305 + s_5 * x_679 - (x_306 + c_5 * x_680);
-        let x_683 = c_4 * x_681;
-        let x_684 = s_4 * x_681;
-        let x_685 = c_3 * x_683 + s_3 * x_682;
-        let x_686 = s_3 * x_683 - c_3 * x_682;
-        let x_687 = s_1 * (c_2 * x_685 - s_2 * x_686)
-            + c_1 * (s_2 * x_685 + c_2 * x_686);
-        let x_688 = qd[0] * x_383;
-        let x_689 = x_248 + x_431;
-        let x_690 = x_298 + x_480;
-        let x_691 = x_329 + x_562;
-        let x_692 = x_337 + x_644;
-        let x_693 = qd[0] * x_402;
-        let x_694 = x_433 + x_507;
-        let x_695 = x_435 + x_585;
-        let x_696 = x_436 + x_661;
-        let x_697 = qd[0] * x_453;
-        let x_698 = x_512 + x_607;
-        let x_699 = x_436 + x_678;
-        let x_700 = qd[0] * x_531;
-        let x_701 = x_615 + x_687;
-        let x_702 = qd[0] * x_626;
-        let x_703 = x_431 - x_248;
-        let x_704 = x_480 - x_298;
-        let x_705 = x_562 - x_329;
-        let x_706 = x_644 - x_337;
-        let x_707 = qd[1] * x_430;
-        let x_708 = x_432 + x_506;
-        let x_709 = x_434 + x_584;
-        let x_710 = qd[5] * x_660;
-        let x_711 = qd[1] * x_479;
-        let x_712 = x_511 + x_606;
-        let x_713 = qd[5] * x_677;
-        let x_714 = qd[1] * x_561;
-        let x_715 = x_331 + x_684;
-        let x_716 = qd[5] * x_715;
-        let x_717 = qd[1] * x_643;
-        let x_718 = qd[2] * x_660;
-        let x_719 = qd[3] * x_677;
-        let x_720 = qd[4] * x_715;
-        let x_721 = x_248 - x_431;
-        let x_722 = x_507 - x_433;
-        let x_723 = x_585 - x_435;
-        let x_724 = -x_436;
-        let x_725 = x_661 + x_724;
-        let x_726 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_245
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_245;
-        let x_727 = x_506
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_293;
-        let x_728 = x_584
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_324;
-        let x_729 = qd[2] * x_505;
-        let x_730 = x_510 + x_605;
-        let x_731 = qd[5] * x_676;
-        let x_732 = qd[2] * x_583;
-        let x_733 = qd[1] * x_660;
-        let x_734 = qd[2] * x_659;
-        let x_735 = qd[3] * x_676;
-        let x_736 = x_298 - x_480;
-        let x_737 = x_433 - x_507;
-        let x_738 = x_607 - x_512;
-        let x_739 = x_678 + x_724;
-        let x_740 = x_432 - x_506;
-        let x_741 = x_606 - x_511;
-        let x_742 = x_508
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_286;
-        let x_743 = x_605
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_509;
-        let x_744 = qd[3] * x_599;
-        let x_745 = qd[1] * x_677;
-        let x_746 = qd[2] * x_676;
-        let x_747 = qd[3] * x_670;
-        let x_748 = x_329 - x_562;
-        let x_749 = x_435 - x_585;
-        let x_750 = x_512 - x_607;
-        let x_751 = x_687 - x_615;
-        let x_752 = x_434 - x_584;
-        let x_753 = x_511 - x_606;
-        let x_754 = x_330 + x_684;
-        let x_755 = qd[5] * x_754;
-        let x_756 = x_510 - x_605;
-        let x_757 = qd[1] * x_754;
-        let x_758 = qd[2] * x_754;
-        let x_759 = qd[3] * x_754;
-        let x_760 = qd[4] * x_682;
-        let x_761 = x_337 - x_644;
-        let x_762 = x_436 - x_661;
-        let x_763 = x_436 - x_678;
-        let x_764 = x_615 - x_687;
-        let x_765 = -(qd[4] * x_754);
+                    * (x_55 + x_59));
+        let x_65 = x_51
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_40
+            - p.c3z * x_2;
+        let x_66 = s_2 * s_2;
+        let x_67 = c_2 * s_2;
+        let x_68 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_66;
+        let x_69 = x_63 - x_64;
+        let x_70 = x_61 * x_67;
+        let x_71 = x_66 * x_69
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_70;
+        let x_72 = x_67 * x_69;
+        let x_73 = -(s_2 * x_52);
+        let x_74 = c_2 * x_65 + x_73;
+        let x_75 = c_2 * x_52;
+        let x_76 = s_2 * x_58;
+        let x_77 = c_2 * x_62 - x_76;
+        let x_78 = c_2 * x_58;
+        let x_79 = s_2 * x_62 + x_78;
+        let x_80 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_79;
+        let x_81 = s_1 * s_1;
+        let x_82 = c_1 * s_1;
+        let x_83 = -(s_1 * (s_2 * x_65 + x_75));
+        let x_84 = x_83 + c_1 * x_74;
+        let x_85 = s_2 * x_54;
+        let x_86 = c_2 * (x_56 - x_57) + x_85;
+        let x_87 = c_1 * (x_73 + c_2 * x_51) - s_1 * (x_75 + s_2 * x_51);
+        let x_88 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_34
+            - x_25;
+        let x_89 = c_3 * x_34;
+        let x_90 = s_3 * x_34;
+        let x_91 = c_3 * x_31;
+        let x_92 = x_91 + s_3 * x_88;
+        let x_93 = -(s_3 * x_31);
+        let x_94 = x_93 + c_3 * x_88;
+        let x_95 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_33;
+        let x_96 = x_94 + x_95;
+        let x_97 = c_2 * x_89;
+        let x_98 = s_2 * x_90;
+        let x_99 = x_98 - x_97;
+        let x_100 = c_2 * x_92;
+        let x_101 = -(s_2 * x_92);
+        let x_102 = x_101 + c_2 * x_96;
+        let x_103 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_33;
+        let x_104 = c_1 * (x_100 + s_2 * x_96);
+        let x_105 = x_104 + s_1 * (x_102 + x_103);
+        let x_106 = p.I6zz * s_4;
+        let x_107 = p.I6zz * c_4;
+        let x_108 = c_3 * x_106;
+        let x_109 = s_3 * x_106;
+        let x_110 = c_2 * x_108;
+        let x_111 = s_2 * x_109;
+        let x_112 = s_1 * (s_2 * x_108 + c_2 * x_109);
+        let x_113 = c_1 * (x_111 - x_110) + x_112;
+        let x_114 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (x_82
+                * (p.I2xx + x_1 + (x_63 - x_71)
+                    - (p.I2yy + (x_1 + p.c2x * x_0)
+                        + (x_64 + x_71
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (x_77
+                                    + (x_77
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                            * (p.m3 + x_38)))))))
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * ((x_72 + x_61 * x_68 + x_80) * (c_1 * c_1 - x_81));
+        let x_115 = c_2 * c_2 - x_66;
+        let x_116 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_72
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_61 * x_115);
+        let x_117 = x_116
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_79;
+        let x_118 = x_117
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * (x_82
+                    * (x_69 * x_115
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_70
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                            * x_77)) - x_81 * (x_116 + x_117));
+        let x_119 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_86;
+        let x_120 = x_97 - x_98;
+        let x_121 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_120;
+        let x_122 = x_104 + s_1 * x_102;
+        let x_123 = x_112 - c_1 * (x_110 - x_111);
+        let x_124 = c_3 * c_3 - x_44;
+        let x_125 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_50
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_31 * x_124);
+        let x_126 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_58;
+        let x_127 = x_125 + x_126;
+        let x_128 = x_47 * x_124
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(4f64) * x_48
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_54;
+        let x_129 = x_125 + x_127;
+        let x_130 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_67 * x_128)
+            - x_66 * x_129;
+        let x_131 = x_85 - x_78;
+        let x_132 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_131;
+        let x_133 = x_127 + x_130 + x_132;
+        let x_134 = x_126 + x_132;
+        let x_135 = x_133
+            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                * (x_82
+                    * (x_68 * x_128 - x_67 * x_129
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                            * (x_76 + c_2 * x_54))) - x_81 * (x_125 + x_130 + x_133));
+        let x_136 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_131;
+        let x_137 = x_126 + x_136;
+        let x_138 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_89;
+        let x_139 = x_121 + x_138;
+        let x_140 = s_1 * (x_101 + c_2 * x_94) + c_1 * (x_100 + s_2 * x_94);
+        let x_141 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_30;
+        let x_142 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64) * x_33;
+        let x_143 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_30 + x_142;
+        let x_144 = x_29 * (c_4 * c_4 - x_27)
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_34;
+        let x_145 = x_143
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64) * x_33;
+        let x_146 = x_44 * x_145
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_32 * x_45);
+        let x_147 = x_143 - x_146;
+        let x_148 = x_93 + c_3 * x_144;
+        let x_149 = x_91 + s_3 * x_144;
+        let x_150 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_89;
+        let x_151 = x_142 + x_146 + x_150;
+        let x_152 = x_141 + x_150;
+        let x_153 = x_45 * x_145 + x_32 * x_46
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_90;
+        let x_154 = x_95 + x_148;
+        let x_155 = x_147 - x_151;
+        let x_156 = x_66 * x_155
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_67 * x_153);
+        let x_157 = -(s_2 * x_149);
+        let x_158 = c_2 * x_154 + x_157;
+        let x_159 = c_2 * x_149;
+        let x_160 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_99;
+        let x_161 = x_151 + x_156 + x_160;
+        let x_162 = x_152 + x_160;
+        let x_163 = x_161
+            + (x_81 * (x_147 - x_156 - x_161)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_82
+                        * (x_67 * x_155 + x_68 * x_153
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * x_89 + c_2 * x_90))));
+        let x_164 = c_1 * (s_2 * x_154 + x_159);
+        let x_165 = s_1 * (x_103 + x_158) + x_164;
+        let x_166 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_99;
+        let x_167 = x_152 + x_166;
+        let x_168 = x_164 + s_1 * x_158;
+        let x_169 = x_138 + x_141;
+        let x_170 = x_166 + x_169;
+        let x_171 = s_1 * (x_157 + c_2 * x_148) + c_1 * (x_159 + s_2 * x_148);
+        let x_172 = c_3 * x_32
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_56;
+        let x_173 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_53
+            - s_3 * x_32
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_34;
+        let x_174 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_56
+            - x_31;
+        let x_175 = c_3 * x_107;
+        let x_176 = s_3 * x_107;
+        let x_177 = s_1 * (s_2 * x_176 - c_2 * x_175)
+            - c_1 * (s_2 * x_175 + c_2 * x_176);
+        let x_178 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_19;
+        let x_179 = x_17 * (c_5 * c_5 - x_16);
+        let x_180 = x_19 * x_27;
+        let x_181 = x_178 + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_180;
+        let x_182 = x_19 * x_28;
+        let x_183 = c_4 * x_179;
+        let x_184 = s_4 * x_179;
+        let x_185 = x_178 + x_181;
+        let x_186 = x_44 * x_185
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_45 * x_183);
+        let x_187 = x_181 - x_186;
+        let x_188 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_19 + x_186;
+        let x_189 = x_45 * x_185 + x_46 * x_183;
+        let x_190 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (c_3 * x_182)
+            - s_3 * x_184;
+        let x_191 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_3 * x_182)
+            + c_3 * x_184;
+        let x_192 = x_187 - x_188;
+        let x_193 = x_66 * x_192
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (x_67 * x_189);
+        let x_194 = x_188 + x_193;
+        let x_195 = x_194
+            + (x_81 * (x_187 - x_193 - x_194)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                    * (x_82 * (x_67 * x_192 + x_68 * x_189)));
+        let x_196 = s_1 * (c_2 * x_190 - s_2 * x_191)
+            + c_1 * (s_2 * x_190 + c_2 * x_191);
+        let x_197 = c_3 * x_183
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_3 * x_19);
+        let x_198 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (c_3 * x_19)
+            - s_3 * x_183;
+        let x_199 = c_1 * (c_2 * x_198 - s_2 * x_197)
+            - s_1 * (c_2 * x_197 + s_2 * x_198);
+        let x_200 = qd[0] * x_114;
+        let x_201 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (qd[2] * x_84);
+        let x_202 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (qd[3] * x_87);
+        let x_203 = x_165 - x_105;
+        let x_204 = x_113 + x_196;
+        let x_205 = qd[0] * x_118;
+        let x_206 = x_168 - x_122;
+        let x_207 = x_123 + x_196;
+        let x_208 = qd[5] * x_207;
+        let x_209 = qd[0] * x_135;
+        let x_210 = x_171 - x_140;
+        let x_211 = qd[0] * x_163;
+        let x_212 = x_177 + x_199;
+        let x_213 = qd[0] * x_195;
+        let x_214 = x_105 + x_165;
+        let x_215 = x_196 - x_113;
+        let x_216 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+            * (qd[2] * x_79);
+        let x_217 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+            * (qd[5] * x_180);
+        let x_218 = qd[1] * x_79;
+        let x_219 = x_119 + x_137;
+        let x_220 = x_121 + x_167;
+        let x_221 = qd[1] * x_134;
+        let x_222 = x_139 + x_170;
+        let x_223 = x_106 + x_184;
+        let x_224 = -(qd[5] * x_223);
+        let x_225 = qd[0] * x_214 + qd[1] * x_162;
+        let x_226 = qd[1] * x_180;
+        let x_227 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_226;
+        let x_228 = qd[2] * x_180;
+        let x_229 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_228;
+        let x_230 = qd[3] * x_180;
+        let x_231 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_230;
+        let x_232 = -(qd[4] * x_223);
+        let x_233 = x_122 + x_168;
+        let x_234 = x_196 - x_123;
+        let x_235 = qd[5] * x_234;
+        let x_236 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_79
+            + x_80;
+        let x_237 = x_137
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_86;
+        let x_238 = x_167
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_120;
+        let x_239 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+            * (qd[3] * x_58);
+        let x_240 = qd[2] * x_58;
+        let x_241 = x_138 + x_169;
+        let x_242 = qd[0] * x_233;
+        let x_243 = qd[2] * x_152;
+        let x_244 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+            * (x_232 + (x_231 + (x_229 + (x_227 + qd[0] * x_234))));
+        let x_245 = x_140 + x_171;
+        let x_246 = x_119 - x_137;
+        let x_247 = x_170 - x_139;
+        let x_248 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_58
+            + x_60;
+        let x_249 = x_169
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_89;
+        let x_250 = qd[0] * x_245;
+        let x_251 = qd[3] * x_30;
+        let x_252 = x_199 - x_177;
+        let x_253 = x_121 - x_167;
+        let x_254 = x_139 - x_170;
+        let x_255 = x_106 - x_184;
+        let x_256 = qd[5] * x_255;
+        let x_257 = x_138 - x_169;
+        let x_258 = qd[4] * x_19;
+        let x_259 = -x_196;
+        let x_260 = x_113 + x_259;
+        let x_261 = x_123 + x_259;
+        let x_262 = x_177 - x_199;
+        let x_263 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_226;
+        let x_264 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_228;
+        let x_265 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_230;
+        let x_266 = x_184 - x_106;
+        let x_267 = qd[4] * x_266;
+        let x_268 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+            * (x_267 + (x_265 + (x_264 + (x_263 + qd[0] * x_261))));
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             6,
@@ -1980,155 +1067,150 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         >::from_row_slice(
             &[
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_626
-                        + (qd[4] * x_531
-                            + (qd[3] * x_453 + (qd[1] * x_383 + qd[2] * x_402)))),
+                    * (qd[5] * x_195
+                        + (qd[4] * x_163
+                            + (qd[3] * x_135 + (qd[1] * x_114 + qd[2] * x_118)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_692
-                        + (qd[4] * x_691
-                            + (qd[3] * x_690
-                                + (qd[2] * x_689
-                                    + (x_688
+                    * (qd[5] * x_204
+                        + (qd[4] * x_203
+                            + (x_202
+                                + (x_201
+                                    + (x_200
                                         + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                                             * (qd[1]
-                                                * (c_1 * (x_182 + x_183 - p.c2z * x_0)
-                                                    - s_1
-                                                        * (x_184 + x_185
-                                                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                                                * x_165)))))))),
+                                                * (c_1
+                                                    * (x_74
+                                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                                            * (x_3 + x_40) - p.c2z * x_0) + x_83))))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_696
-                        + (qd[4] * x_695
-                            + (qd[3] * x_694
+                    * (x_208
+                        + (qd[4] * x_206
+                            + (x_202
+                                + (x_201
+                                    + (x_205
+                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                            * (qd[1] * x_84)))))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (x_208
+                        + (qd[4] * x_210
+                            + (x_202
                                 + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                    * (qd[2] * (x_247 - s_1 * x_246))
-                                    + (x_693 + qd[1] * x_689))))),
+                                    * (qd[2] * x_87)
+                                    + (x_209
+                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                            * (qd[1] * x_87)))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_699
-                        + (qd[4] * x_698
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                * (qd[3]
-                                    * (c_1 * (x_294 - s_2 * x_290)
-                                        - s_1 * (x_295 + c_2 * x_290)))
-                                + (qd[2] * x_694 + (x_697 + qd[1] * x_690))))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_701
+                    * (qd[5] * x_212
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[4]
-                                * (s_1 * (c_2 * x_610 - s_2 * x_611)
-                                    + c_1
-                                        * (s_2 * x_610 + c_2 * x_611
-                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                                * x_312)))
-                            + (qd[3] * x_698
-                                + (qd[2] * x_695 + (x_700 + qd[1] * x_691))))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_701
-                        + (qd[3] * x_699 + (qd[2] * x_696 + (x_702 + qd[1] * x_692)))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_706
-                        + (qd[4] * x_705 + (qd[3] * x_704 + (qd[2] * x_703 - x_688)))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_643
-                        + (qd[4] * x_561 + (qd[2] * x_430 + qd[3] * x_479))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_710
-                        + (qd[4] * x_709
-                            + (qd[3] * x_708
-                                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
-                                    * (qd[2] * x_245) + (qd[0] * x_703 + x_707))))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_713
-                        + (qd[4] * x_712
-                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                                * (qd[3]
-                                    * (x_508
+                                * (c_1
+                                    * (c_2 * x_173 - s_2 * x_172
                                         + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                            * (x_292 + s_2 * (x_288 - x_287))))
-                                + (qd[2] * x_708 + (qd[0] * x_704 + x_711))))),
+                                            * x_34) - s_1 * (c_2 * x_172 + s_2 * x_173)))
+                            + (qd[3] * x_210
+                                + (qd[2] * x_206 + (x_211 + qd[1] * x_203))))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_716
+                    * (qd[4] * x_212
+                        + (qd[3] * x_207 + (qd[2] * x_207 + (x_213 + qd[1] * x_204)))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (qd[5] * x_215 + (qd[4] * x_214 - x_200)),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (x_217 + (qd[4] * x_162 + (x_216 + qd[3] * x_134))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (x_217
+                        + (qd[4] * x_220
+                            + (qd[3] * x_219
+                                + (x_216
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                        * x_218)))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (x_217
+                        + (qd[4] * x_222
+                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * (qd[3] * (x_60 + x_136)) + (x_221 + qd[2] * x_219)))),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
+                    * (x_224
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
                             * (qd[4]
-                                * (x_612
+                                * (x_174
                                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                        * (s_2 * x_608 + c_2 * x_609)))
-                            + (qd[3] * x_712
-                                + (qd[2] * x_709 + (qd[0] * x_705 + x_714))))),
+                                        * (s_2 * x_53 + c_2 * x_56)))
+                            + (qd[3] * x_222 + (qd[2] * x_220 + x_225)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_720 + (x_719 + (x_718 + (qd[0] * x_706 + x_717)))),
+                    * (x_232 + (x_231 + (x_229 + (qd[0] * x_215 + x_227)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_725
-                        + (qd[4] * x_723 + (qd[3] * x_722 + (qd[1] * x_721 - x_693)))),
+                    * (x_235 + (qd[4] * x_233 - x_205)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_710
-                        + (qd[4] * x_728
-                            + (qd[3] * x_727
-                                + (qd[2] * x_726 + (qd[0] * x_721 - x_707))))),
+                    * (x_217
+                        + (qd[4] * x_238
+                            + (qd[3] * x_237
+                                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                    * x_218 + qd[2] * x_236)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_659
-                        + (qd[4] * x_583 + (qd[1] * x_726 + qd[3] * x_505))),
+                    * (x_217 + (qd[4] * x_152 + (qd[1] * x_236 + x_239))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_731
-                        + (qd[4] * x_730
-                            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
-                                * (qd[3] * x_286)
-                                + (x_729 + (qd[0] * x_722 + qd[1] * x_727))))),
+                    * (x_217
+                        + (qd[4] * x_241
+                            + (x_239
+                                + (qd[1] * x_237
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                                        * x_240)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_716
+                    * (x_224
                         + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[4] * x_612)
-                            + (qd[3] * x_730
-                                + (x_732 + (qd[0] * x_723 + qd[1] * x_728))))),
+                            * (qd[4] * x_174)
+                            + (qd[3] * x_241 + (x_243 + (x_242 + qd[1] * x_238))))),
+                x_244,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_720 + (x_735 + (x_734 + (qd[0] * x_725 + x_733)))),
+                    * (x_235 + (qd[4] * x_245 - x_209)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_739
-                        + (qd[4] * x_738 + (qd[2] * x_737 + (qd[1] * x_736 - x_697)))),
+                    * (x_217 + (qd[4] * x_247 + (qd[2] * x_246 - x_221))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_713
-                        + (qd[4] * x_741 + (qd[2] * x_740 + (qd[0] * x_736 - x_711)))),
+                    * (x_217
+                        + (qd[4] * x_249
+                            + (qd[3] * x_248
+                                + (qd[1] * x_246
+                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                                        * x_240)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_731
-                        + (qd[4] * x_743
-                            + (qd[3] * x_742
-                                + (qd[0] * x_737 + qd[1] * x_740 - x_729)))),
+                    * (x_217
+                        + (qd[2] * x_248
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * (qd[4] * x_30))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_670 + (qd[2] * x_742 + qd[4] * x_599)),
+                    * (x_224
+                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                            * (qd[4] * x_31)
+                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                * x_251 + (qd[2] * x_249 + (x_250 + qd[1] * x_247))))),
+                x_244,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_716
-                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
-                            * (qd[4] * x_314)
-                            + (x_744
-                                + (qd[2] * x_743 + (qd[0] * x_738 + qd[1] * x_741))))),
+                    * (qd[5] * x_252
+                        - (qd[3] * x_245 + (qd[2] * x_233 + (x_211 + qd[1] * x_214)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_720 + (x_747 + (x_746 + (qd[0] * x_739 + x_745)))),
+                    * (x_256 + (qd[3] * x_254 + (qd[2] * x_253 - x_225))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[5] * x_751
-                        + (qd[3] * x_750 + (qd[2] * x_749 + (qd[1] * x_748 - x_700)))),
+                    * (x_256 + (qd[3] * x_257 + (qd[1] * x_253 - x_242 - x_243))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_755
-                        + (qd[3] * x_753 + (qd[2] * x_752 + (qd[0] * x_748 - x_714)))),
+                    * (x_256
+                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_251
+                            + (qd[2] * x_257 + (qd[1] * x_254 - x_250)))),
+                qd[5] * x_19,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_755
-                        + (qd[3] * x_756 + (qd[0] * x_749 + qd[1] * x_752 - x_732))),
+                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_258
+                        + (qd[3] * x_255
+                            + (qd[2] * x_255 + (qd[0] * x_252 + qd[1] * x_255)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_755
-                        + (qd[2] * x_756 + (qd[0] * x_750 + qd[1] * x_753) - x_744)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * (qd[5] * x_682),
+                    * (qd[4] * x_262
+                        + (qd[3] * x_261 + (qd[2] * x_261 + (qd[1] * x_260 - x_213)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_760 + (x_759 + (x_758 + (qd[0] * x_751 + x_757)))),
+                    * (x_267 + (x_265 + (x_264 + (qd[0] * x_260 + x_263)))),
+                x_268,
+                x_268,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[4] * x_764
-                        + (qd[3] * x_763 + (qd[2] * x_762 + (qd[1] * x_761 - x_702)))),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_765 + (qd[0] * x_761 - x_717 - x_718 - x_719)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_765 + (qd[0] * x_762 - x_733 - x_734 - x_735)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (x_765 + (qd[0] * x_763 - x_745 - x_746 - x_747)),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64)
-                    * (qd[0] * x_764 - x_757 - x_758 - x_759 - x_760),
+                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_258
+                        + (qd[3] * x_266
+                            + (qd[2] * x_266 + (qd[0] * x_262 + qd[1] * x_266)))),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
             ],
         )
@@ -2363,22 +1445,22 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let s_4 = q[4].sin();
         let x_0 = p.m4 * p.c4y;
         let x_1 = p.m5 * p.c5z;
-        let x_2 = s_1 * c_2 + c_1 * s_2;
-        let x_3 = c_1 * c_2 - s_1 * s_2;
-        let x_4 = c_3 * x_3 - s_3 * x_2;
-        let x_5 = s_4 * (c_3 * x_2 + s_3 * x_3);
-        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_7 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_2 + x_6;
+        let x_3 = s_1 * c_2 + c_1 * s_2;
+        let x_4 = c_1 * c_2 - s_1 * s_2;
+        let x_5 = x_2 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_3;
+        let x_6 = c_3 * x_4 - s_3 * x_3;
+        let x_7 = s_4 * (c_3 * x_3 + s_3 * x_4);
         let x_8 = p.g * (p.m1 * p.c1z);
         p.g
             * (p.m6
-                * (x_7
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_4)
-                - p.m6 * p.c6z * x_5)
-            + (p.g * (p.m5 * x_7 - (p.m5 * p.c5y * x_5 + x_1 * x_4))
-                + (p.g * (x_0 * x_4 + p.m4 * x_7)
-                    + (p.g * (p.m3 * p.c3x * x_2 + p.m3 * x_6)
+                * (x_5
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_6)
+                - p.m6 * p.c6z * x_7)
+            + (p.g * (p.m5 * x_5 - (p.m5 * p.c5y * x_7 + x_1 * x_6))
+                + (p.g * (p.m4 * x_5 + x_0 * x_6)
+                    + (p.g * (p.m3 * x_2 + p.m3 * p.c3x * x_3)
                         + (x_8
                             + p.g
                                 * (::armdyn_runtime::nalgebra::convert::<
@@ -2856,38 +1938,38 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_0 * c_1;
-        let x_3 = c_0 * s_1;
-        let x_4 = s_0 * c_1;
-        let x_5 = s_0 * s_1;
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = c_2 * x_0 - s_2 * x_1;
+        let x_5 = s_2 * x_0 + c_2 * x_1;
         let x_6 = c_2 * x_2 - s_2 * x_3;
         let x_7 = s_2 * x_2 + c_2 * x_3;
-        let x_8 = c_2 * x_4 - s_2 * x_5;
-        let x_9 = s_2 * x_4 + c_2 * x_5;
+        let x_8 = s_1 * c_2 + c_1 * s_2;
+        let x_9 = c_1 * c_2 - s_1 * s_2;
         ::armdyn_runtime::nalgebra::Vector3::new(
-            -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_6
+            -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_4
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                    * (s_3 * x_6 + c_3 * x_7)
+                    * (s_3 * x_4 + c_3 * x_5)
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                    * (s_0 * c_4 - s_4 * (c_3 * x_6 - s_3 * x_7)),
-            -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_4
-                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_8
+                    * (s_0 * c_4 - s_4 * (c_3 * x_4 - s_3 * x_5)),
+            -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_6
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                    * (s_3 * x_8 + c_3 * x_9)
+                    * (s_3 * x_6 + c_3 * x_7)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                    * (s_4 * (c_3 * x_8 - s_3 * x_9) + c_0 * c_4),
-            -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1)
+                    * (s_4 * (c_3 * x_6 - s_3 * x_7) + c_0 * c_4),
+            ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_8
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                    * (c_3 * x_1 - s_3 * x_0)
+                    * (c_3 * x_9 - s_3 * x_8)
                 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                    * (s_4 * (c_3 * x_0 + s_3 * x_1)),
+                    * (s_4 * (c_3 * x_8 + s_3 * x_9)),
         )
     }
     /// The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.
@@ -2903,51 +1985,51 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_1 - s_3 * x_0;
-        let x_3 = s_4 * (c_3 * x_0 + s_3 * x_1);
-        let x_4 = c_0 * c_1;
-        let x_5 = c_0 * s_1;
-        let x_6 = s_0 * c_1;
-        let x_7 = s_0 * s_1;
-        let x_8 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_9 = c_2 * x_4 - s_2 * x_5;
-        let x_10 = s_2 * x_4 + c_2 * x_5;
-        let x_11 = c_2 * x_6 - s_2 * x_7;
-        let x_12 = s_2 * x_6 + c_2 * x_7;
-        let x_13 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_4
+        let x_5 = c_2 * x_0 - s_2 * x_1;
+        let x_6 = s_2 * x_0 + c_2 * x_1;
+        let x_7 = c_2 * x_2 - s_2 * x_3;
+        let x_8 = s_2 * x_2 + c_2 * x_3;
+        let x_9 = s_1 * c_2 + c_1 * s_2;
+        let x_10 = c_1 * c_2 - s_1 * s_2;
+        let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_5;
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_7;
+        let x_13 = x_4
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_9;
-        let x_14 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_11;
-        let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_8;
-        let x_16 = s_3 * x_9 + c_3 * x_10;
-        let x_17 = s_3 * x_11 + c_3 * x_12;
-        let x_18 = x_13
+        let x_14 = s_3 * x_5 + c_3 * x_6;
+        let x_15 = s_3 * x_7 + c_3 * x_8;
+        let x_16 = c_3 * x_10 - s_3 * x_9;
+        let x_17 = x_11
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
-        let x_19 = x_14
+        let x_18 = x_12
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
-        let x_20 = s_0 * c_4 - s_4 * (c_3 * x_9 - s_3 * x_10);
-        let x_21 = s_4 * (c_3 * x_11 - s_3 * x_12) + c_0 * c_4;
-        let x_22 = x_18
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_16;
-        let x_23 = x_19
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17;
-        let x_24 = x_15
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_2;
+        let x_19 = s_0 * c_4 - s_4 * (c_3 * x_5 - s_3 * x_6);
+        let x_20 = s_4 * (c_3 * x_7 - s_3 * x_8) + c_0 * c_4;
+        let x_21 = s_4 * (c_3 * x_9 + s_3 * x_10);
+        let x_22 = x_17
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_14;
+        let x_23 = x_18
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15;
+        let x_24 = x_13
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_16;
         let x_25 = x_22
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_20;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_19;
         let x_26 = x_23
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_21;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_20;
         let x_27 = x_24
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_3;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_21;
         let x_28 = x_27 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64);
-        let x_29 = x_27 - x_8;
-        let x_30 = x_27 - x_15;
-        let x_31 = x_25 - x_18;
-        let x_32 = x_26 - x_19;
+        let x_29 = x_27 - x_4;
+        let x_30 = x_27 - x_13;
+        let x_31 = x_25 - x_17;
+        let x_32 = x_26 - x_18;
         let x_33 = x_25 - x_22;
         let x_34 = x_26 - x_23;
         let x_35 = x_27 - x_24;
@@ -2961,26 +2043,26 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
                 -(c_0 * x_28),
                 -(c_0 * x_29),
                 -(c_0 * x_30),
-                x_17 * x_30 + x_2 * x_32,
-                x_3 * x_34 - x_21 * x_35,
+                x_15 * x_30 + x_16 * x_32,
+                x_21 * x_34 - x_20 * x_35,
                 x_25,
                 -(s_0 * x_28),
                 -(s_0 * x_29),
                 -(s_0 * x_30),
-                -(x_2 * x_31 + x_16 * x_30),
-                -(x_3 * x_33 + x_20 * x_35),
+                -(x_16 * x_31 + x_14 * x_30),
+                -(x_21 * x_33 + x_19 * x_35),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 s_0 * x_26 + c_0 * x_25,
                 s_0
                     * (x_26
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6)
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2)
                     + c_0
                         * (x_25
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_4),
-                s_0 * (x_26 - x_14) + c_0 * (x_25 - x_13),
-                x_16 * x_32 - x_17 * x_31,
-                x_20 * x_34 + x_21 * x_33,
+                                * x_0),
+                s_0 * (x_26 - x_12) + c_0 * (x_25 - x_11),
+                x_14 * x_32 - x_15 * x_31,
+                x_19 * x_34 + x_20 * x_33,
             ],
         )
     }
@@ -2998,54 +2080,54 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_0 + s_3 * x_1;
-        let x_3 = c_3 * x_1 - s_3 * x_0;
-        let x_4 = s_4 * x_2;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * s_1;
-        let x_7 = s_0 * c_1;
-        let x_8 = s_0 * s_1;
-        let x_9 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_10 = c_2 * x_5 - s_2 * x_6;
-        let x_11 = s_2 * x_5 + c_2 * x_6;
-        let x_12 = c_2 * x_7 - s_2 * x_8;
-        let x_13 = s_2 * x_7 + c_2 * x_8;
-        let x_14 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_5
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_10;
-        let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_7
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_12;
-        let x_16 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_9;
-        let x_17 = c_3 * x_10 - s_3 * x_11;
-        let x_18 = s_3 * x_10 + c_3 * x_11;
-        let x_19 = c_3 * x_12 - s_3 * x_13;
-        let x_20 = s_3 * x_12 + c_3 * x_13;
-        let x_21 = x_14
+        let x_5 = c_2 * x_0 - s_2 * x_1;
+        let x_6 = s_2 * x_0 + c_2 * x_1;
+        let x_7 = c_2 * x_2 - s_2 * x_3;
+        let x_8 = s_2 * x_2 + c_2 * x_3;
+        let x_9 = s_1 * c_2 + c_1 * s_2;
+        let x_10 = c_1 * c_2 - s_1 * s_2;
+        let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_5;
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_7;
+        let x_13 = x_4
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_9;
+        let x_14 = c_3 * x_5 - s_3 * x_6;
+        let x_15 = s_3 * x_5 + c_3 * x_6;
+        let x_16 = c_3 * x_7 - s_3 * x_8;
+        let x_17 = s_3 * x_7 + c_3 * x_8;
+        let x_18 = c_3 * x_9 + s_3 * x_10;
+        let x_19 = c_3 * x_10 - s_3 * x_9;
+        let x_20 = x_11
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
-        let x_22 = x_15
+        let x_21 = x_12
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
-        let x_23 = s_0 * c_4 - s_4 * x_17;
-        let x_24 = s_4 * x_19 + c_0 * c_4;
-        let x_25 = x_21
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_18;
-        let x_26 = x_22
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_20;
-        let x_27 = x_16
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_3;
+        let x_22 = s_0 * c_4 - s_4 * x_14;
+        let x_23 = s_4 * x_16 + c_0 * c_4;
+        let x_24 = s_4 * x_18;
+        let x_25 = x_20
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15;
+        let x_26 = x_21
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17;
+        let x_27 = x_13
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_19;
         let x_28 = x_25
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_23;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_22;
         let x_29 = x_26
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_24;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_23;
         let x_30 = x_27
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_4;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_24;
         let x_31 = x_30 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64);
-        let x_32 = x_30 - x_9;
-        let x_33 = x_30 - x_16;
-        let x_34 = x_28 - x_21;
-        let x_35 = x_29 - x_22;
+        let x_32 = x_30 - x_4;
+        let x_33 = x_30 - x_13;
+        let x_34 = x_28 - x_20;
+        let x_35 = x_29 - x_21;
         let x_36 = x_28 - x_25;
         let x_37 = x_29 - x_26;
         let x_38 = x_30 - x_27;
@@ -3059,53 +2141,53 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let x_46 = qd[3] * c_3;
         let x_47 = qd[4] * s_4;
         let x_48 = qd[4] * c_4;
-        let x_49 = c_2 * x_42 - s_1 * x_43 + (c_1 * x_44 - s_2 * x_41);
-        let x_50 = s_2 * x_42 + s_1 * x_44 + (c_2 * x_41 + c_1 * x_43);
-        let x_51 = x_0 * x_46 + s_3 * x_49 + (x_1 * x_45 + c_3 * x_50);
-        let x_52 = x_2 * x_48
-            + s_4 * (c_3 * x_49 - x_0 * x_45 + (x_1 * x_46 - s_3 * x_50));
-        let x_53 = c_1 * x_39 + c_0 * x_41;
-        let x_54 = c_0 * x_42 - s_1 * x_39;
-        let x_55 = c_1 * x_40 - s_0 * x_41;
-        let x_56 = s_1 * x_40 + s_0 * x_42;
-        let x_57 = x_5 * x_43 + c_2 * x_53 + (x_6 * x_44 + s_2 * x_54);
-        let x_58 = x_5 * x_44 - s_2 * x_53 + (c_2 * x_54 - x_6 * x_43);
-        let x_59 = c_2 * x_55 - x_7 * x_43 - (x_8 * x_44 + s_2 * x_56);
-        let x_60 = x_7 * x_44 + s_2 * x_55 + (c_2 * x_56 - x_8 * x_43);
-        let x_61 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_53
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_57;
-        let x_62 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_55
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_59;
-        let x_63 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_49;
-        let x_64 = x_10 * x_46 - s_3 * x_57 + (c_3 * x_58 - x_11 * x_45);
-        let x_65 = x_12 * x_46 + s_3 * x_59 + (c_3 * x_60 - x_13 * x_45);
-        let x_66 = x_61
+        let x_49 = c_1 * x_39 + c_0 * x_41;
+        let x_50 = c_0 * x_42 - s_1 * x_39;
+        let x_51 = c_1 * x_40 - s_0 * x_41;
+        let x_52 = s_1 * x_40 + s_0 * x_42;
+        let x_53 = x_0 * x_43 + c_2 * x_49 + (x_1 * x_44 + s_2 * x_50);
+        let x_54 = x_0 * x_44 - s_2 * x_49 + (c_2 * x_50 - x_1 * x_43);
+        let x_55 = c_2 * x_51 - x_2 * x_43 - (x_3 * x_44 + s_2 * x_52);
+        let x_56 = x_2 * x_44 + s_2 * x_51 + (c_2 * x_52 - x_3 * x_43);
+        let x_57 = c_2 * x_42 - s_1 * x_43 + (c_1 * x_44 - s_2 * x_41);
+        let x_58 = s_2 * x_42 + s_1 * x_44 + (c_2 * x_41 + c_1 * x_43);
+        let x_59 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_49
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_53;
+        let x_60 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_51
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_55;
+        let x_61 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_57;
+        let x_62 = x_5 * x_46 - s_3 * x_53 + (c_3 * x_54 - x_6 * x_45);
+        let x_63 = x_7 * x_46 + s_3 * x_55 + (c_3 * x_56 - x_8 * x_45);
+        let x_64 = x_9 * x_46 + s_3 * x_57 + (x_10 * x_45 + c_3 * x_58);
+        let x_65 = x_59
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_40;
-        let x_67 = x_62
+        let x_66 = x_60
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_39;
-        let x_68 = c_4 * x_40 - s_0 * x_47
-            - (x_17 * x_48
-                - s_4 * (x_10 * x_45 + c_3 * x_57 + (x_11 * x_46 + s_3 * x_58)));
-        let x_69 = x_19 * x_48
-            + s_4 * (c_3 * x_59 - x_12 * x_45 - (x_13 * x_46 + s_3 * x_60))
+        let x_67 = c_4 * x_40 - s_0 * x_47
+            - (x_14 * x_48
+                - s_4 * (x_5 * x_45 + c_3 * x_53 + (x_6 * x_46 + s_3 * x_54)));
+        let x_68 = x_16 * x_48
+            + s_4 * (c_3 * x_55 - x_7 * x_45 - (x_8 * x_46 + s_3 * x_56))
             - (c_4 * x_39 + c_0 * x_47);
-        let x_70 = x_66
+        let x_69 = x_18 * x_48
+            + s_4 * (c_3 * x_57 - x_9 * x_45 + (x_10 * x_46 - s_3 * x_58));
+        let x_70 = x_65
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_62;
+        let x_71 = x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_63;
+        let x_72 = x_61
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_64;
-        let x_71 = x_67
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_65;
-        let x_72 = x_63
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_51;
         let x_73 = x_70
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_68;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_67;
         let x_74 = x_71
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_69;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_68;
         let x_75 = x_72
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_52;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_69;
         let x_76 = x_75 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42;
-        let x_77 = x_75 - x_63;
-        let x_78 = x_73 - x_66;
-        let x_79 = x_74 - x_67;
+        let x_77 = x_75 - x_61;
+        let x_78 = x_73 - x_65;
+        let x_79 = x_74 - x_66;
         let x_80 = x_73 - x_70;
         let x_81 = x_74 - x_71;
         let x_82 = x_75 - x_72;
@@ -3119,33 +2201,33 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
                 -(c_0 * x_75 - x_31 * x_39),
                 -(c_0 * x_76 - x_32 * x_39),
                 -(c_0 * x_77 - x_33 * x_39),
-                x_33 * x_65 + x_20 * x_77 + (x_3 * x_79 - x_35 * x_51),
-                x_37 * x_52 + x_4 * x_81 - (x_38 * x_69 + x_24 * x_82),
+                x_33 * x_63 + x_17 * x_77 + (x_19 * x_79 - x_35 * x_64),
+                x_37 * x_69 + x_24 * x_81 - (x_38 * x_68 + x_23 * x_82),
                 x_73,
                 -(x_31 * x_40 + s_0 * x_75),
                 -(x_32 * x_40 + s_0 * x_76),
                 -(x_33 * x_40 + s_0 * x_77),
-                -(x_3 * x_78 - x_34 * x_51 + (x_33 * x_64 + x_18 * x_77)),
-                -(x_36 * x_52 + x_4 * x_80 + (x_38 * x_68 + x_23 * x_82)),
+                -(x_19 * x_78 - x_34 * x_64 + (x_33 * x_62 + x_15 * x_77)),
+                -(x_36 * x_69 + x_24 * x_80 + (x_38 * x_67 + x_22 * x_82)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_29 * x_40 + s_0 * x_74 + (c_0 * x_73 - x_28 * x_39),
-                (x_29 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_7)
+                (x_29 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2)
                     * x_40
                     + s_0
                         * (x_74
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_55)
+                                * x_51)
                     + (c_0
                         * (x_73
                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_53)
+                                * x_49)
                         - (x_28
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_5) * x_39),
-                (x_29 - x_15) * x_40 + s_0 * (x_74 - x_62)
-                    + (c_0 * (x_73 - x_61) - (x_28 - x_14) * x_39),
-                x_35 * x_64 + x_18 * x_79 - (x_34 * x_65 + x_20 * x_78),
-                x_37 * x_68 + x_23 * x_81 + (x_36 * x_69 + x_24 * x_80),
+                                * x_0) * x_39),
+                (x_29 - x_12) * x_40 + s_0 * (x_74 - x_60)
+                    + (c_0 * (x_73 - x_59) - (x_28 - x_11) * x_39),
+                x_35 * x_62 + x_15 * x_79 - (x_34 * x_63 + x_17 * x_78),
+                x_37 * x_67 + x_22 * x_81 + (x_36 * x_68 + x_23 * x_80),
             ],
         )
     }
@@ -3163,65 +2245,65 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_1 - s_3 * x_0;
-        let x_3 = s_4 * (c_3 * x_0 + s_3 * x_1);
-        let x_4 = c_0 * c_1;
-        let x_5 = c_0 * s_1;
-        let x_6 = s_0 * c_1;
-        let x_7 = s_0 * s_1;
-        let x_8 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_4;
-        let x_9 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6;
-        let x_10 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0;
+        let x_5 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2;
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_11 = c_2 * x_4 - s_2 * x_5;
-        let x_12 = s_2 * x_4 + c_2 * x_5;
-        let x_13 = c_2 * x_6 - s_2 * x_7;
-        let x_14 = s_2 * x_6 + c_2 * x_7;
-        let x_15 = x_8
+        let x_7 = c_2 * x_0 - s_2 * x_1;
+        let x_8 = s_2 * x_0 + c_2 * x_1;
+        let x_9 = c_2 * x_2 - s_2 * x_3;
+        let x_10 = s_2 * x_2 + c_2 * x_3;
+        let x_11 = s_1 * c_2 + c_1 * s_2;
+        let x_12 = c_1 * c_2 - s_1 * s_2;
+        let x_13 = x_4
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_7;
+        let x_14 = x_5
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_9;
+        let x_15 = x_6
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_11;
-        let x_16 = x_9
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_13;
-        let x_17 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_10;
-        let x_18 = s_3 * x_11 + c_3 * x_12;
-        let x_19 = s_3 * x_13 + c_3 * x_14;
-        let x_20 = x_15
+        let x_16 = s_3 * x_7 + c_3 * x_8;
+        let x_17 = s_3 * x_9 + c_3 * x_10;
+        let x_18 = c_3 * x_12 - s_3 * x_11;
+        let x_19 = x_13
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
-        let x_21 = x_16
+        let x_20 = x_14
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
-        let x_22 = s_0 * c_4 - s_4 * (c_3 * x_11 - s_3 * x_12);
-        let x_23 = s_4 * (c_3 * x_13 - s_3 * x_14) + c_0 * c_4;
+        let x_21 = s_0 * c_4 - s_4 * (c_3 * x_7 - s_3 * x_8);
+        let x_22 = s_4 * (c_3 * x_9 - s_3 * x_10) + c_0 * c_4;
+        let x_23 = s_4 * (c_3 * x_11 + s_3 * x_12);
         [
             ::armdyn_runtime::nalgebra::Vector3::new(-(p.c1y * s_0), p.c1y * c_0, p.c1z),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                p.c2x * x_4 + p.c2z * s_0,
-                p.c2x * x_6 - p.c2z * c_0,
+                p.c2x * x_0 + p.c2z * s_0,
+                p.c2x * x_2 - p.c2z * c_0,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64) + p.c2x * s_1,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_8 + (p.c3x * x_11 + p.c3z * s_0),
-                x_9 + (p.c3x * x_13 - p.c3z * c_0),
-                x_10 + p.c3x * x_0,
+                x_4 + (p.c3x * x_7 + p.c3z * s_0),
+                x_5 + (p.c3x * x_9 - p.c3z * c_0),
+                x_6 + p.c3x * x_11,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_15 + (p.c4z * s_0 - p.c4y * x_18),
-                x_16 - (p.c4y * x_19 + p.c4z * c_0),
-                x_17 + p.c4y * x_2,
+                x_13 + (p.c4z * s_0 - p.c4y * x_16),
+                x_14 - (p.c4y * x_17 + p.c4z * c_0),
+                x_15 + p.c4y * x_18,
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_20 + (p.c5y * x_22 + p.c5z * x_18),
-                x_21 + (p.c5z * x_19 - p.c5y * x_23),
-                x_17 - (p.c5y * x_3 + p.c5z * x_2),
+                x_19 + (p.c5y * x_21 + p.c5z * x_16),
+                x_20 + (p.c5z * x_17 - p.c5y * x_22),
+                x_15 - (p.c5y * x_23 + p.c5z * x_18),
             ),
             ::armdyn_runtime::nalgebra::Vector3::new(
-                x_20 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_18
-                    + p.c6z * x_22,
-                x_21 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_19
+                x_19 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_16
+                    + p.c6z * x_21,
+                x_20 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17
+                    - p.c6z * x_22,
+                x_15 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_18
                     - p.c6z * x_23,
-                x_17 + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_2
-                    - p.c6z * x_3,
             ),
         ]
     }
@@ -3238,59 +2320,59 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_0 * c_1;
-        let x_3 = c_0 * s_1;
-        let x_4 = s_0 * c_1;
-        let x_5 = s_0 * s_1;
-        let x_6 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2;
-        let x_7 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_4;
-        let x_8 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0;
+        let x_5 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2;
+        let x_6 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
+        let x_7 = c_2 * x_0 - s_2 * x_1;
+        let x_8 = s_2 * x_0 + c_2 * x_1;
         let x_9 = c_2 * x_2 - s_2 * x_3;
         let x_10 = s_2 * x_2 + c_2 * x_3;
-        let x_11 = c_2 * x_4 - s_2 * x_5;
-        let x_12 = s_2 * x_4 + c_2 * x_5;
-        let x_13 = x_6
+        let x_11 = s_1 * c_2 + c_1 * s_2;
+        let x_12 = c_1 * c_2 - s_1 * s_2;
+        let x_13 = x_4
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_7;
+        let x_14 = x_5
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_9;
-        let x_14 = x_7
+        let x_15 = x_6
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_11;
-        let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_8;
         let x_16 = x_13
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
         let x_17 = x_14
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
         let x_18 = x_16
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (s_3 * x_9 + c_3 * x_10);
+                * (s_3 * x_7 + c_3 * x_8);
         let x_19 = x_17
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (s_3 * x_11 + c_3 * x_12);
+                * (s_3 * x_9 + c_3 * x_10);
         let x_20 = x_15
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
-                * (c_3 * x_1 - s_3 * x_0);
+                * (c_3 * x_12 - s_3 * x_11);
         [
             ::armdyn_runtime::nalgebra::Vector3::new(
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64),
             ),
-            ::armdyn_runtime::nalgebra::Vector3::new(x_6, x_7, x_8),
+            ::armdyn_runtime::nalgebra::Vector3::new(x_4, x_5, x_6),
             ::armdyn_runtime::nalgebra::Vector3::new(x_13, x_14, x_15),
             ::armdyn_runtime::nalgebra::Vector3::new(x_16, x_17, x_15),
             ::armdyn_runtime::nalgebra::Vector3::new(x_18, x_19, x_20),
             ::armdyn_runtime::nalgebra::Vector3::new(
                 x_18
                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                        * (s_0 * c_4 - s_4 * (c_3 * x_9 - s_3 * x_10)),
+                        * (s_0 * c_4 - s_4 * (c_3 * x_7 - s_3 * x_8)),
                 x_19
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                        * (s_4 * (c_3 * x_11 - s_3 * x_12) + c_0 * c_4),
+                        * (s_4 * (c_3 * x_9 - s_3 * x_10) + c_0 * c_4),
                 x_20
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64)
-                        * (s_4 * (c_3 * x_0 + s_3 * x_1)),
+                        * (s_4 * (c_3 * x_11 + s_3 * x_12)),
             ),
         ]
     }
@@ -3308,57 +2390,57 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
         let (s_5, c_5) = q[5].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_0 + s_3 * x_1;
-        let x_3 = c_3 * x_1 - s_3 * x_0;
-        let x_4 = c_4 * x_2;
-        let x_5 = s_4 * x_2;
-        let x_6 = c_0 * c_1;
-        let x_7 = c_0 * s_1;
-        let x_8 = s_0 * c_1;
-        let x_9 = s_0 * s_1;
-        let x_10 = c_2 * x_6 - s_2 * x_7;
-        let x_11 = s_2 * x_6 + c_2 * x_7;
-        let x_12 = c_2 * x_8 - s_2 * x_9;
-        let x_13 = s_2 * x_8 + c_2 * x_9;
-        let x_14 = c_3 * x_10 - s_3 * x_11;
-        let x_15 = s_3 * x_10 + c_3 * x_11;
-        let x_16 = c_3 * x_12 - s_3 * x_13;
-        let x_17 = s_3 * x_12 + c_3 * x_13;
-        let x_18 = c_4 * x_14 + s_0 * s_4;
-        let x_19 = s_0 * c_4 - s_4 * x_14;
-        let x_20 = c_4 * x_16 - c_0 * s_4;
-        let x_21 = s_4 * x_16 + c_0 * c_4;
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = c_2 * x_0 - s_2 * x_1;
+        let x_5 = s_2 * x_0 + c_2 * x_1;
+        let x_6 = c_2 * x_2 - s_2 * x_3;
+        let x_7 = s_2 * x_2 + c_2 * x_3;
+        let x_8 = s_1 * c_2 + c_1 * s_2;
+        let x_9 = c_1 * c_2 - s_1 * s_2;
+        let x_10 = c_3 * x_4 - s_3 * x_5;
+        let x_11 = s_3 * x_4 + c_3 * x_5;
+        let x_12 = c_3 * x_6 - s_3 * x_7;
+        let x_13 = s_3 * x_6 + c_3 * x_7;
+        let x_14 = c_3 * x_8 + s_3 * x_9;
+        let x_15 = c_3 * x_9 - s_3 * x_8;
+        let x_16 = c_4 * x_10 + s_0 * s_4;
+        let x_17 = s_0 * c_4 - s_4 * x_10;
+        let x_18 = c_4 * x_12 - c_0 * s_4;
+        let x_19 = s_4 * x_12 + c_0 * c_4;
+        let x_20 = c_4 * x_14;
+        let x_21 = s_4 * x_14;
         ::armdyn_runtime::nalgebra::IsometryMatrix3::from_parts(
             ::armdyn_runtime::nalgebra::Translation3::new(
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_10
+                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_4
                     + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_19,
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_8
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_12
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_11
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_17,
+                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_6
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0
-                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_13
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_19,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_8
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15
                     + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_21,
-                -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
-                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1)
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_3
-                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_5,
             ),
             ::armdyn_runtime::nalgebra::Rotation3::from_matrix_unchecked(
                 ::armdyn_runtime::nalgebra::Matrix3::new(
-                    c_5 * x_18 - s_5 * x_15,
-                    -(s_5 * x_18 + c_5 * x_15),
-                    x_19,
-                    c_5 * x_20 - s_5 * x_17,
-                    -(s_5 * x_20 + c_5 * x_17),
+                    c_5 * x_16 - s_5 * x_11,
+                    -(s_5 * x_16 + c_5 * x_11),
+                    x_17,
+                    c_5 * x_18 - s_5 * x_13,
+                    -(s_5 * x_18 + c_5 * x_13),
+                    -x_19,
+                    c_5 * x_20 + s_5 * x_15,
+                    c_5 * x_15 - s_5 * x_20,
                     -x_21,
-                    c_5 * x_4 + s_5 * x_3,
-                    c_5 * x_3 - s_5 * x_4,
-                    -x_5,
                 ),
             ),
         )
@@ -3376,52 +2458,52 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_1 - s_3 * x_0;
-        let x_3 = s_4 * (c_3 * x_0 + s_3 * x_1);
-        let x_4 = c_0 * c_1;
-        let x_5 = c_0 * s_1;
-        let x_6 = s_0 * c_1;
-        let x_7 = s_0 * s_1;
-        let x_8 = -c_0;
-        let x_9 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = -c_0;
+        let x_5 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_10 = c_2 * x_4 - s_2 * x_5;
-        let x_11 = s_2 * x_4 + c_2 * x_5;
-        let x_12 = c_2 * x_6 - s_2 * x_7;
-        let x_13 = s_2 * x_6 + c_2 * x_7;
-        let x_14 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_4
+        let x_6 = c_2 * x_0 - s_2 * x_1;
+        let x_7 = s_2 * x_0 + c_2 * x_1;
+        let x_8 = c_2 * x_2 - s_2 * x_3;
+        let x_9 = s_2 * x_2 + c_2 * x_3;
+        let x_10 = s_1 * c_2 + c_1 * s_2;
+        let x_11 = c_1 * c_2 - s_1 * s_2;
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_6;
+        let x_13 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_8;
+        let x_14 = x_5
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_10;
-        let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_12;
-        let x_16 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_9;
-        let x_17 = s_3 * x_10 + c_3 * x_11;
-        let x_18 = s_3 * x_12 + c_3 * x_13;
-        let x_19 = x_14
+        let x_15 = s_3 * x_6 + c_3 * x_7;
+        let x_16 = s_3 * x_8 + c_3 * x_9;
+        let x_17 = c_3 * x_11 - s_3 * x_10;
+        let x_18 = x_12
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
-        let x_20 = x_15
+        let x_19 = x_13
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
-        let x_21 = s_0 * c_4 - s_4 * (c_3 * x_10 - s_3 * x_11);
-        let x_22 = s_4 * (c_3 * x_12 - s_3 * x_13) + c_0 * c_4;
-        let x_23 = x_19
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17;
-        let x_24 = x_20
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_18;
-        let x_25 = x_16
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_2;
+        let x_20 = s_0 * c_4 - s_4 * (c_3 * x_6 - s_3 * x_7);
+        let x_21 = s_4 * (c_3 * x_8 - s_3 * x_9) + c_0 * c_4;
+        let x_22 = s_4 * (c_3 * x_10 + s_3 * x_11);
+        let x_23 = x_18
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15;
+        let x_24 = x_19
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_16;
+        let x_25 = x_14
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17;
         let x_26 = x_23
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_21;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_20;
         let x_27 = x_24
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_22;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_21;
         let x_28 = x_25
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_3;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_22;
         let x_29 = x_28 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64);
-        let x_30 = x_28 - x_9;
-        let x_31 = x_28 - x_16;
-        let x_32 = x_26 - x_19;
-        let x_33 = x_27 - x_20;
+        let x_30 = x_28 - x_5;
+        let x_31 = x_28 - x_14;
+        let x_32 = x_26 - x_18;
+        let x_33 = x_27 - x_19;
         let x_34 = x_26 - x_23;
         let x_35 = x_27 - x_24;
         let x_36 = x_28 - x_25;
@@ -3435,44 +2517,44 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
                 -(c_0 * x_29),
                 -(c_0 * x_30),
                 -(c_0 * x_31),
-                x_18 * x_31 + x_2 * x_33,
-                x_3 * x_35 - x_22 * x_36,
+                x_16 * x_31 + x_17 * x_33,
+                x_22 * x_35 - x_21 * x_36,
                 x_26,
                 -(s_0 * x_29),
                 -(s_0 * x_30),
                 -(s_0 * x_31),
-                -(x_2 * x_32 + x_17 * x_31),
-                -(x_3 * x_34 + x_21 * x_36),
+                -(x_17 * x_32 + x_15 * x_31),
+                -(x_22 * x_34 + x_20 * x_36),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 s_0 * x_27 + c_0 * x_26,
                 s_0
                     * (x_27
-                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_6)
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2)
                     + c_0
                         * (x_26
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_4),
-                s_0 * (x_27 - x_15) + c_0 * (x_26 - x_14),
-                x_17 * x_33 - x_18 * x_32,
-                x_21 * x_35 + x_22 * x_34,
+                                * x_0),
+                s_0 * (x_27 - x_13) + c_0 * (x_26 - x_12),
+                x_15 * x_33 - x_16 * x_32,
+                x_20 * x_35 + x_21 * x_34,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 s_0,
                 s_0,
                 s_0,
-                x_17,
-                x_21,
+                x_15,
+                x_20,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_8,
-                x_8,
-                x_8,
-                x_18,
-                -x_22,
+                x_4,
+                x_4,
+                x_4,
+                x_16,
+                -x_21,
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                -x_2,
-                -x_3,
+                -x_17,
+                -x_22,
             ],
         )
     }
@@ -3490,54 +2572,54 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let (s_2, c_2) = q[2].sin_cos();
         let (s_3, c_3) = q[3].sin_cos();
         let (s_4, c_4) = q[4].sin_cos();
-        let x_0 = s_1 * c_2 + c_1 * s_2;
-        let x_1 = c_1 * c_2 - s_1 * s_2;
-        let x_2 = c_3 * x_0 + s_3 * x_1;
-        let x_3 = c_3 * x_1 - s_3 * x_0;
-        let x_4 = s_4 * x_2;
-        let x_5 = c_0 * c_1;
-        let x_6 = c_0 * s_1;
-        let x_7 = s_0 * c_1;
-        let x_8 = s_0 * s_1;
-        let x_9 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
+        let x_0 = c_0 * c_1;
+        let x_1 = c_0 * s_1;
+        let x_2 = s_0 * c_1;
+        let x_3 = s_0 * s_1;
+        let x_4 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
-        let x_10 = c_2 * x_5 - s_2 * x_6;
-        let x_11 = s_2 * x_5 + c_2 * x_6;
-        let x_12 = c_2 * x_7 - s_2 * x_8;
-        let x_13 = s_2 * x_7 + c_2 * x_8;
-        let x_14 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_5
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_10;
-        let x_15 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_7
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_12;
-        let x_16 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_0
-            + x_9;
-        let x_17 = c_3 * x_10 - s_3 * x_11;
-        let x_18 = s_3 * x_10 + c_3 * x_11;
-        let x_19 = c_3 * x_12 - s_3 * x_13;
-        let x_20 = s_3 * x_12 + c_3 * x_13;
-        let x_21 = x_14
+        let x_5 = c_2 * x_0 - s_2 * x_1;
+        let x_6 = s_2 * x_0 + c_2 * x_1;
+        let x_7 = c_2 * x_2 - s_2 * x_3;
+        let x_8 = s_2 * x_2 + c_2 * x_3;
+        let x_9 = s_1 * c_2 + c_1 * s_2;
+        let x_10 = c_1 * c_2 - s_1 * s_2;
+        let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_0
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_5;
+        let x_12 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_7;
+        let x_13 = x_4
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_9;
+        let x_14 = c_3 * x_5 - s_3 * x_6;
+        let x_15 = s_3 * x_5 + c_3 * x_6;
+        let x_16 = c_3 * x_7 - s_3 * x_8;
+        let x_17 = s_3 * x_7 + c_3 * x_8;
+        let x_18 = c_3 * x_9 + s_3 * x_10;
+        let x_19 = c_3 * x_10 - s_3 * x_9;
+        let x_20 = x_11
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * s_0;
-        let x_22 = x_15
+        let x_21 = x_12
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * c_0;
-        let x_23 = s_0 * c_4 - s_4 * x_17;
-        let x_24 = s_4 * x_19 + c_0 * c_4;
-        let x_25 = x_21
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_18;
-        let x_26 = x_22
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_20;
-        let x_27 = x_16
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_3;
+        let x_22 = s_0 * c_4 - s_4 * x_14;
+        let x_23 = s_4 * x_16 + c_0 * c_4;
+        let x_24 = s_4 * x_18;
+        let x_25 = x_20
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_15;
+        let x_26 = x_21
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_17;
+        let x_27 = x_13
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_19;
         let x_28 = x_25
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_23;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_22;
         let x_29 = x_26
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_24;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_23;
         let x_30 = x_27
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_4;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_24;
         let x_31 = x_30 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64);
-        let x_32 = x_30 - x_9;
-        let x_33 = x_30 - x_16;
-        let x_34 = x_28 - x_21;
-        let x_35 = x_29 - x_22;
+        let x_32 = x_30 - x_4;
+        let x_33 = x_30 - x_13;
+        let x_34 = x_28 - x_20;
+        let x_35 = x_29 - x_21;
         let x_36 = x_28 - x_25;
         let x_37 = x_29 - x_26;
         let x_38 = x_30 - x_27;
@@ -3551,53 +2633,53 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         let x_46 = qd[3] * c_3;
         let x_47 = qd[4] * s_4;
         let x_48 = qd[4] * c_4;
-        let x_49 = c_2 * x_42 - s_1 * x_43 + (c_1 * x_44 - s_2 * x_41);
-        let x_50 = s_2 * x_42 + s_1 * x_44 + (c_2 * x_41 + c_1 * x_43);
-        let x_51 = x_0 * x_46 + s_3 * x_49 + (x_1 * x_45 + c_3 * x_50);
-        let x_52 = x_2 * x_48
-            + s_4 * (c_3 * x_49 - x_0 * x_45 + (x_1 * x_46 - s_3 * x_50));
-        let x_53 = c_1 * x_39 + c_0 * x_41;
-        let x_54 = c_0 * x_42 - s_1 * x_39;
-        let x_55 = c_1 * x_40 - s_0 * x_41;
-        let x_56 = s_1 * x_40 + s_0 * x_42;
-        let x_57 = x_5 * x_43 + c_2 * x_53 + (x_6 * x_44 + s_2 * x_54);
-        let x_58 = x_5 * x_44 - s_2 * x_53 + (c_2 * x_54 - x_6 * x_43);
-        let x_59 = c_2 * x_55 - x_7 * x_43 - (x_8 * x_44 + s_2 * x_56);
-        let x_60 = x_7 * x_44 + s_2 * x_55 + (c_2 * x_56 - x_8 * x_43);
-        let x_61 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_53
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_57;
-        let x_62 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_55
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_59;
-        let x_63 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_49;
-        let x_64 = x_10 * x_46 - s_3 * x_57 + (c_3 * x_58 - x_11 * x_45);
-        let x_65 = x_12 * x_46 + s_3 * x_59 + (c_3 * x_60 - x_13 * x_45);
-        let x_66 = x_61
+        let x_49 = c_1 * x_39 + c_0 * x_41;
+        let x_50 = c_0 * x_42 - s_1 * x_39;
+        let x_51 = c_1 * x_40 - s_0 * x_41;
+        let x_52 = s_1 * x_40 + s_0 * x_42;
+        let x_53 = x_0 * x_43 + c_2 * x_49 + (x_1 * x_44 + s_2 * x_50);
+        let x_54 = x_0 * x_44 - s_2 * x_49 + (c_2 * x_50 - x_1 * x_43);
+        let x_55 = c_2 * x_51 - x_2 * x_43 - (x_3 * x_44 + s_2 * x_52);
+        let x_56 = x_2 * x_44 + s_2 * x_51 + (c_2 * x_52 - x_3 * x_43);
+        let x_57 = c_2 * x_42 - s_1 * x_43 + (c_1 * x_44 - s_2 * x_41);
+        let x_58 = s_2 * x_42 + s_1 * x_44 + (c_2 * x_41 + c_1 * x_43);
+        let x_59 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_49
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_53;
+        let x_60 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_51
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_55;
+        let x_61 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_57;
+        let x_62 = x_5 * x_46 - s_3 * x_53 + (c_3 * x_54 - x_6 * x_45);
+        let x_63 = x_7 * x_46 + s_3 * x_55 + (c_3 * x_56 - x_8 * x_45);
+        let x_64 = x_9 * x_46 + s_3 * x_57 + (x_10 * x_45 + c_3 * x_58);
+        let x_65 = x_59
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_40;
-        let x_67 = x_62
+        let x_66 = x_60
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_39;
-        let x_68 = c_4 * x_40 - s_0 * x_47
-            - (x_17 * x_48
-                - s_4 * (x_10 * x_45 + c_3 * x_57 + (x_11 * x_46 + s_3 * x_58)));
-        let x_69 = x_19 * x_48
-            + s_4 * (c_3 * x_59 - x_12 * x_45 - (x_13 * x_46 + s_3 * x_60))
+        let x_67 = c_4 * x_40 - s_0 * x_47
+            - (x_14 * x_48
+                - s_4 * (x_5 * x_45 + c_3 * x_53 + (x_6 * x_46 + s_3 * x_54)));
+        let x_68 = x_16 * x_48
+            + s_4 * (c_3 * x_55 - x_7 * x_45 - (x_8 * x_46 + s_3 * x_56))
             - (c_4 * x_39 + c_0 * x_47);
-        let x_70 = x_66
+        let x_69 = x_18 * x_48
+            + s_4 * (c_3 * x_57 - x_9 * x_45 + (x_10 * x_46 - s_3 * x_58));
+        let x_70 = x_65
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_62;
+        let x_71 = x_66
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_63;
+        let x_72 = x_61
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_64;
-        let x_71 = x_67
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_65;
-        let x_72 = x_63
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_51;
         let x_73 = x_70
-            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_68;
+            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_67;
         let x_74 = x_71
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_69;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_68;
         let x_75 = x_72
-            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_52;
+            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0823f64) * x_69;
         let x_76 = x_75 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_42;
-        let x_77 = x_75 - x_63;
-        let x_78 = x_73 - x_66;
-        let x_79 = x_74 - x_67;
+        let x_77 = x_75 - x_61;
+        let x_78 = x_73 - x_65;
+        let x_79 = x_74 - x_66;
         let x_80 = x_73 - x_70;
         let x_81 = x_74 - x_71;
         let x_82 = x_75 - x_72;
@@ -3611,51 +2693,51 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
                 -(c_0 * x_75 - x_31 * x_39),
                 -(c_0 * x_76 - x_32 * x_39),
                 -(c_0 * x_77 - x_33 * x_39),
-                x_33 * x_65 + x_20 * x_77 + (x_3 * x_79 - x_35 * x_51),
-                x_37 * x_52 + x_4 * x_81 - (x_38 * x_69 + x_24 * x_82),
+                x_33 * x_63 + x_17 * x_77 + (x_19 * x_79 - x_35 * x_64),
+                x_37 * x_69 + x_24 * x_81 - (x_38 * x_68 + x_23 * x_82),
                 x_73,
                 -(x_31 * x_40 + s_0 * x_75),
                 -(x_32 * x_40 + s_0 * x_76),
                 -(x_33 * x_40 + s_0 * x_77),
-                -(x_3 * x_78 - x_34 * x_51 + (x_33 * x_64 + x_18 * x_77)),
-                -(x_36 * x_52 + x_4 * x_80 + (x_38 * x_68 + x_23 * x_82)),
+                -(x_19 * x_78 - x_34 * x_64 + (x_33 * x_62 + x_15 * x_77)),
+                -(x_36 * x_69 + x_24 * x_80 + (x_38 * x_67 + x_22 * x_82)),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_29 * x_40 + s_0 * x_74 + (c_0 * x_73 - x_28 * x_39),
-                (x_29 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_7)
+                (x_29 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_2)
                     * x_40
                     + s_0
                         * (x_74
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_55)
+                                * x_51)
                     + (c_0
                         * (x_73
                             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_53)
+                                * x_49)
                         - (x_28
                             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
-                                * x_5) * x_39),
-                (x_29 - x_15) * x_40 + s_0 * (x_74 - x_62)
-                    + (c_0 * (x_73 - x_61) - (x_28 - x_14) * x_39),
-                x_35 * x_64 + x_18 * x_79 - (x_34 * x_65 + x_20 * x_78),
-                x_37 * x_68 + x_23 * x_81 + (x_36 * x_69 + x_24 * x_80),
+                                * x_0) * x_39),
+                (x_29 - x_12) * x_40 + s_0 * (x_74 - x_60)
+                    + (c_0 * (x_73 - x_59) - (x_28 - x_11) * x_39),
+                x_35 * x_62 + x_15 * x_79 - (x_34 * x_63 + x_17 * x_78),
+                x_37 * x_67 + x_22 * x_81 + (x_36 * x_68 + x_23 * x_80),
                 ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_40,
                 x_40,
                 x_40,
+                x_62,
+                x_67,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                x_39,
+                x_39,
+                x_39,
+                x_63,
+                -x_68,
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
                 x_64,
-                x_68,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_39,
-                x_39,
-                x_39,
-                x_65,
                 -x_69,
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
-                x_51,
-                -x_52,
             ],
         )
     }

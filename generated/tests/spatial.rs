@@ -159,6 +159,17 @@ fn against<A: SpatialArm<f64, N>, const N: usize>(
     let m = arm.mass_matrix(q);
     close("M", &dm(&m), &dm(&reference.mass_matrix(q)), REL);
     assert_eq!(m, m.transpose(), "M is symmetric");
+    // The composite-rigid-body M against the generated RNEA's columns:
+    // column j = τ(q, 0, eⱼ) − τ(q, 0, 0).
+    let zero = SVector::<f64, N>::zeros();
+    let at_rest = arm.inverse_dynamics(q, &zero, &zero);
+    let mut columns = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        let mut e_j = zero;
+        e_j[j] = 1.0;
+        columns.set_column(j, &(arm.inverse_dynamics(q, &zero, &e_j) - at_rest));
+    }
+    close("M = RNEA columns", &dm(&m), &dm(&columns), REL);
     let eigen = dm(&m).symmetric_eigenvalues();
     assert!(eigen.min() > 0.0, "M is positive definite: {eigen}");
     let c = arm.coriolis(q, qd);

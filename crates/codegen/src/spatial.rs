@@ -384,7 +384,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     let functions = vec![
         f(
             "mass_matrix",
-            "The mass matrix `M(q)`, column `j` the torques of `q̈ = eⱼ` at rest without gravity (symmetric, positive definite).",
+            "The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).",
             quote!(q: &#v),
             mat.clone(),
             nodes(Quantity::M),

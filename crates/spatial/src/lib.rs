@@ -29,10 +29,29 @@
 //! ```
 //!
 //! from `ω₀ = ω̇₀ = 0` and `v̇₀ = −g` (gravity as an upward acceleration of the base). Then
-//! `C = RNEA(q, q̇, 0)` without gravity, `G = RNEA(q, 0, 0)`, column `j` of `M` is
-//! `RNEA(q, 0, eⱼ)` without gravity (its upper triangle, mirrored), `τ = RNEA(q, q̇, q̈) + D` in
-//! one pass, `Cₘ = Σₖ Γᵢⱼₖ q̇ₖ` with `Γᵢⱼₖ = ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ)` by differentiating `M`, and
+//! `C = RNEA(q, q̇, 0)` without gravity, `G = RNEA(q, 0, 0)`, `τ = RNEA(q, q̇, q̈) + D` in one
+//! pass, `Cₘ = Σₖ Γᵢⱼₖ q̇ₖ` with `Γᵢⱼₖ = ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ)` by differentiating `M`, and
 //! `J̇ = Σₖ ∂J/∂qₖ q̇ₖ`.
+//!
+//! # The mass matrix (composite rigid bodies)
+//!
+//! `M` is the composite rigid body algorithm in the same link frames, equal to the columns
+//! `RNEA(q, 0, eⱼ)` without gravity at a fraction of their cost. The composite body of links
+//! `i…n`, `Iᶜᵢ = (mᶜ, hᶜ, Jᶜ)` (mass, first moment, rotational inertia about the link origin,
+//! its six entries), is accumulated from the tip, `Iᶜᵢ = Iᵢ + ⁱXᵢ₊₁ Iᶜᵢ₊₁`, where moving
+//! `(m, h, J)` across a joint `(R, p)` gives, with `hᵣ = R h`, `h' = hᵣ + m p`, `u = hᵣ + h'`,
+//!
+//! ```text
+//! m' = m,   J'ₐₐ = (R J Rᵀ)ₐₐ + Σ_{b≠a} p_b u_b,   J'ₐᵦ = (R J Rᵀ)ₐᵦ − pₐ h'ᵦ − pᵦ hᵣₐ
+//! ```
+//!
+//! and `R J Rᵀ` about a coordinate axis is the rotation in the axis's plane (`e = J_uu − J_vv`,
+//! `t = s² e + 2cs J_uv`: `J_uu − t`, `J_vv + t`, `cs e + (1 − 2s²) J_uv`, and the two
+//! mixed entries rotated like a vector) followed by the fixed `R₀`, which costs nothing when
+//! it is a signed permutation. Then for each joint `j` the force of its unit acceleration,
+//! `fⱼ = aⱼ × hᶜ`, `nⱼ = Jᶜ aⱼ` (revolute) or `fⱼ = mᶜ aⱼ`, `nⱼ = hᶜ × aⱼ` (prismatic), is
+//! carried to the base, `f ← Rᵢ₊₁ f`, `n ← Rᵢ₊₁ n + pᵢ₊₁ × Rᵢ₊₁ f`, and
+//! `Mᵢⱼ = Mⱼᵢ = aᵢ · n` (revolute `i`) or `aᵢ · f` (prismatic `i`) for `i ≤ j`.
 //!
 //! # Example
 //!
@@ -173,7 +192,8 @@ impl std::error::Error for Error {}
 /// An output of a derivation, for [`SpatialDynamics::nodes`] and [`SpatialDynamics::count`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Quantity {
-    /// The mass matrix `M(q)`, n×n row-major.
+    /// The mass matrix `M(q)`, n×n row-major (composite rigid bodies, see the crate
+    /// documentation).
     M,
     /// The Coriolis/centrifugal vector `C(q, q̇)`.
     C,
@@ -561,6 +581,33 @@ struct Local {
     p: V3,
 }
 
+/// The six entries of a symmetric 3×3 matrix in [`SYM`]'s order.
+type Sym6 = [Id; 6];
+
+/// The (row, column) of each stored entry of a symmetric matrix: xx, yy, zz, xy, xz, yz.
+const SYM: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+
+/// The position in [`SYM`] of entry `(a, b)` or `(b, a)`.
+fn sym(a: usize, b: usize) -> usize {
+    match (a.min(b), a.max(b)) {
+        (0, 0) => 0,
+        (1, 1) => 1,
+        (2, 2) => 2,
+        (0, 1) => 3,
+        (0, 2) => 4,
+        _ => 5,
+    }
+}
+
+/// A composite rigid body in a link frame: mass, first moment `h = Σ m c` and rotational
+/// inertia `J` about the frame's origin.
+#[derive(Clone, Copy)]
+struct Composite {
+    m: Id,
+    h: V3,
+    j: Sym6,
+}
+
 struct Builder {
     g: Graph,
     bodies: Vec<Body>,
@@ -721,6 +768,159 @@ impl Builder {
         tau
     }
 
+    /// The mass matrix by the composite rigid body algorithm (see the crate documentation),
+    /// row-major, its upper triangle mirrored.
+    fn crba(&mut self, locals: &[Local]) -> Vec<Id> {
+        let n = self.bodies.len();
+        // Composite bodies from the tip: Iᶜᵢ = Iᵢ + ⁱXᵢ₊₁ Iᶜᵢ₊₁ in link frame i.
+        let mut composites: Vec<Composite> = Vec::with_capacity(n);
+        for i in (0..n).rev() {
+            let b = &self.bodies[i];
+            let own = Composite {
+                m: b.mass,
+                h: b.h,
+                j: SYM.map(|(a, c)| b.j[a][c]),
+            };
+            let c = match composites.last() {
+                None => own,
+                Some(child) => {
+                    let child = *child;
+                    let moved = self.across_joint(i + 1, &locals[i + 1], child);
+                    Composite {
+                        m: self.g.add(own.m, moved.m),
+                        h: self.la().add(own.h, moved.h),
+                        j: std::array::from_fn(|k| self.g.add(own.j[k], moved.j[k])),
+                    }
+                }
+            };
+            composites.push(c);
+        }
+        composites.reverse();
+        // Column j: the force Fⱼ = Iᶜⱼ Sⱼ, carried to the base.
+        let mut m = vec![self.g.zero(); n * n];
+        for j in 0..n {
+            let Composite { m: mass, h, j: s } = composites[j];
+            let a = self.bodies[j].axis;
+            let a = self.la().num_v(a);
+            let (mut f, mut nm) = if self.bodies[j].prismatic {
+                (self.la().scale(mass, a), self.la().cross(h, a))
+            } else {
+                let jm: M3 = std::array::from_fn(|r| std::array::from_fn(|c| s[sym(r, c)]));
+                (self.la().cross(a, h), self.la().mv(&jm, a))
+            };
+            for i in (0..=j).rev() {
+                if i < j {
+                    let l = locals[i + 1];
+                    f = self.la().mv(&l.r, f);
+                    let rn = self.la().mv(&l.r, nm);
+                    let pf = self.la().cross(l.p, f);
+                    nm = self.la().add(rn, pf);
+                }
+                let a = self.bodies[i].axis;
+                let a = self.la().num_v(a);
+                let x = if self.bodies[i].prismatic {
+                    self.la().dot(a, f)
+                } else {
+                    self.la().dot(a, nm)
+                };
+                m[i * n + j] = x;
+                m[j * n + i] = x;
+            }
+        }
+        m
+    }
+
+    /// A composite body of link frame `k` (whose frame is `local` in its parent's) in the
+    /// parent's frame: `m' = m`, `h' = R h + m p`, and with `hᵣ = R h`, `u = hᵣ + h'`,
+    /// `J'ₐₐ = (R J Rᵀ)ₐₐ + Σ_{b≠a} p_b u_b`, `J'ₐᵦ = (R J Rᵀ)ₐᵦ − pₐ h'ᵦ − pᵦ hᵣₐ`.
+    fn across_joint(&mut self, k: usize, local: &Local, c: Composite) -> Composite {
+        let (prismatic, r0, axis) = {
+            let b = &self.bodies[k];
+            (b.prismatic, b.r0, b.axis)
+        };
+        // R J Rᵀ: about a coordinate axis the joint's rotation in its plane first, then the
+        // fixed R₀ (free for a signed permutation); else the whole R.
+        let coordinate = axis.iter().filter(|x| **x == 0.0).count() == 2;
+        let jr = if prismatic || !coordinate {
+            self.rotate_sym(&local.r, c.j)
+        } else {
+            let kk = axis.iter().position(|x| *x != 0.0).expect("a nonzero axis");
+            let q = self.q[k];
+            let (cq, sq) = (self.g.cos(q), self.g.sin(q));
+            let sq = if axis[kk] < 0.0 { self.g.neg(sq) } else { sq };
+            let j = self.rotate_sym_axis(kk, cq, sq, c.j);
+            let r0 = self.la().num_m(&r0);
+            self.rotate_sym(&r0, j)
+        };
+        let p = local.p;
+        let hr = self.la().mv(&local.r, c.h);
+        let mp = self.la().scale(c.m, p);
+        let h = self.la().add(hr, mp);
+        let u = self.la().add(hr, h);
+        let pu: V3 = std::array::from_fn(|b| self.g.mul(p[b], u[b]));
+        let j = std::array::from_fn(|k| {
+            let (a, b) = SYM[k];
+            if a == b {
+                let (x, y) = ((a + 1) % 3, (a + 2) % 3);
+                let s = self.g.add(pu[x], pu[y]);
+                self.g.add(jr[k], s)
+            } else {
+                let x = self.g.mul(p[a], h[b]);
+                let y = self.g.mul(p[b], hr[a]);
+                let s = self.g.add(x, y);
+                self.g.sub(jr[k], s)
+            }
+        });
+        Composite { m: c.m, h, j }
+    }
+
+    /// `R J Rᵀ` of a symmetric `J` (its six entries, [`SYM`]'s order): `A = R J`, then
+    /// `(A Rᵀ)ₐᵦ` for `a ≤ b`.
+    fn rotate_sym(&mut self, r: &M3, j: Sym6) -> Sym6 {
+        let jm: M3 = std::array::from_fn(|a| std::array::from_fn(|b| j[sym(a, b)]));
+        let a = self.la().mm(r, &jm);
+        SYM.map(|(x, y)| {
+            let t: Vec<Id> = (0..3).map(|k| self.g.mul(a[x][k], r[y][k])).collect();
+            self.g.sum(&t)
+        })
+    }
+
+    /// `Rot(e_k, q) J Rot(e_k, q)ᵀ` from `c = cos q`, `s = sin q`, in the plane `(u, v)` of
+    /// the axis (`u = k + 1`, `v = k + 2` cyclically): with `e = J_uu − J_vv` and
+    /// `t = s² e + 2cs J_uv`, `J'_uu = J_uu − t`, `J'_vv = J_vv + t`,
+    /// `J'_uv = cs e + (1 − 2s²) J_uv`, `J'_uk = c J_uk − s J_vk`, `J'_vk = s J_uk + c J_vk`,
+    /// `J'_kk = J_kk`: 8 multiplications after the joint's shared `s²`, `cs`.
+    fn rotate_sym_axis(&mut self, k: usize, c: Id, s: Id, j: Sym6) -> Sym6 {
+        let (u, v) = ((k + 1) % 3, (k + 2) % 3);
+        let g = &mut self.g;
+        let ss = g.mul(s, s);
+        let cs = g.mul(c, s);
+        let two = g.num(2.0);
+        let s2 = g.mul(two, cs);
+        let two_ss = g.mul(two, ss);
+        let one = g.one();
+        let c2 = g.sub(one, two_ss);
+        let (juu, jvv, juv) = (j[sym(u, u)], j[sym(v, v)], j[sym(u, v)]);
+        let (juk, jvk) = (j[sym(u, k)], j[sym(v, k)]);
+        let e = g.sub(juu, jvv);
+        let x = g.mul(ss, e);
+        let y = g.mul(s2, juv);
+        let t = g.add(x, y);
+        let mut out = j;
+        out[sym(u, u)] = g.sub(juu, t);
+        out[sym(v, v)] = g.add(jvv, t);
+        let x = g.mul(cs, e);
+        let y = g.mul(c2, juv);
+        out[sym(u, v)] = g.add(x, y);
+        let x = g.mul(c, juk);
+        let y = g.mul(s, jvk);
+        out[sym(u, k)] = g.sub(x, y);
+        let x = g.mul(s, juk);
+        let y = g.mul(c, jvk);
+        out[sym(v, k)] = g.add(x, y);
+        out
+    }
+
     /// `T = Σ ½ mᵢ vᵢ·vᵢ + vᵢ·(ωᵢ × hᵢ) + ½ ωᵢ·Jᵢ ωᵢ`, link velocities in link frames.
     fn kinetic(&mut self, locals: &[Local]) -> Id {
         let mut w = self.la().zero_v();
@@ -854,14 +1054,6 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
             .collect();
         // h = m c; J = I + m(|c|² E − c cᵀ): Jₓₓ = Iₓₓ + m(c_y² + c_z²), Jₓᵧ = Iₓᵧ − m cₓ c_y, …
         let h = [0, 1, 2].map(|a| g.mul(mass, c[a]));
-        let idx = |a: usize, b: usize| match (a.min(b), a.max(b)) {
-            (0, 0) => 0,
-            (1, 1) => 1,
-            (2, 2) => 2,
-            (0, 1) => 3,
-            (0, 2) => 4,
-            _ => 5,
-        };
         let j: M3 = std::array::from_fn(|a| {
             std::array::from_fn(|b| {
                 if a == b {
@@ -869,11 +1061,11 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
                     let hu = g.mul(h[u], c[u]);
                     let hv = g.mul(h[v], c[v]);
                     let s = g.add(hu, hv);
-                    g.add(inertia[idx(a, a)], s)
+                    g.add(inertia[sym(a, a)], s)
                 } else {
                     let (a, b) = (a.min(b), a.max(b));
                     let hc = g.mul(h[a], c[b]);
-                    g.sub(inertia[idx(a, b)], hc)
+                    g.sub(inertia[sym(a, b)], hc)
                 }
             })
         });
@@ -931,17 +1123,7 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
     let zeros = vec![b.g.zero(); n];
     let mut outputs = HashMap::new();
 
-    // M column by column: RNEA(q, 0, eⱼ) without gravity.
-    let mut m = vec![b.g.zero(); n * n];
-    for col in 0..n {
-        let mut e = zeros.clone();
-        e[col] = b.g.one();
-        let tau = b.rnea(&locals, &zeros, &e, false);
-        for row in 0..=col {
-            m[row * n + col] = tau[row];
-            m[col * n + row] = tau[row];
-        }
-    }
+    let m = b.crba(&locals);
     let (qd, qdd) = (b.qd.clone(), b.qdd.clone());
     let c = b.rnea(&locals, &qd, &zeros, false);
     let gvec = b.rnea(&locals, &zeros, &zeros, true);

@@ -284,6 +284,19 @@ fn against_reference<const N: usize>(
         &points(chain.joint_positions(&sq)),
         REL,
     );
+    // The composite-rigid-body M against the engine's own RNEA columns:
+    // column j = τ(q, 0, eⱼ) − τ(q, 0, 0).
+    let zero = vec![0.0; N];
+    let at_rest = d.evaluate(params, q, &zero, &zero).unwrap().tau;
+    let columns = DMatrix::from_fn(N, N, |_, _| 0.0);
+    let columns = (0..N).fold(columns, |mut m, j| {
+        let mut e_j = zero.clone();
+        e_j[j] = 1.0;
+        let tau = d.evaluate(params, q, &zero, &e_j).unwrap().tau;
+        m.set_column(j, &(tau - &at_rest));
+        m
+    });
+    close("M = RNEA columns", &e.m, &columns, REL);
     // τ = M q̈ + C + G + D, the one-pass RNEA against the split terms.
     let split = &e.m * DVector::from_column_slice(qdd) + &e.c + &e.g + &e.d;
     close("τ = M q̈ + C + G + D", &dv(&e.tau), &dv(&split), REL);
