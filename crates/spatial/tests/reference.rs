@@ -472,6 +472,12 @@ fn imported_ur5_scara_and_panda_match_the_reference() {
     .unwrap()
     .model;
     check_model::<7>(&panda, &mut rng, 3);
+    // The composite-rigid-body M exploits the Panda's quarter-turn origins and z axes: 623
+    // operations (the columns RNEA(q, 0, eⱼ) take 2016), below C's 1038.
+    let d = derive(&panda, &Options::default()).unwrap();
+    let (m, c) = (d.count(&[Quantity::M]), d.count(&[Quantity::C]));
+    assert!(m.total() < 700 && m.total() < c.total(), "M {m}, C {c}");
+    assert_eq!(m.trig, 12, "one sine and cosine of q₂…q₇ each");
     // The SCARA's quill is a plain symbol: no trig of its coordinate.
     let d = derive(&scara, &Options::default()).unwrap();
     let prismatic: Vec<usize> = d
