@@ -6,6 +6,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::emit::{Emitter, OpCount};
+use crate::params::{ParamsStruct, params_struct};
 use crate::recursive;
 use crate::{OpReport, Options, ParamsMode};
 
@@ -350,54 +351,26 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 " Parameters of [`{}`] (SI units); `Default` gives the model's values.",
                 o.type_name
             );
-            let count = Literal::usize_unsuffixed(idents.len());
             let names: Vec<String> = idents.iter().map(|i| i.to_string()).collect();
-            let items = quote! {
-                #[doc = #pdoc]
-                #[derive(Clone, Copy, Debug, PartialEq)]
-                #vis struct #params_name<T = f64> {
-                    #(#fields)*
-                }
-
-                // The values are the model's, as written; they may look like constants.
-                #[allow(clippy::approx_constant, clippy::excessive_precision)]
-                impl<T: #rt::nalgebra::SimdRealField + Copy> #params_name<T> {
-                    /// The model's parameter values, converted to `T`.
-                    pub fn model() -> Self {
-                        Self { #(#inits)* }
-                    }
-
-                    /// The field names, in the order of [`to_array`](Self::to_array).
-                    pub const NAMES: [&'static str; #count] = [#(#names),*];
-
-                    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
-                    pub fn from_array(values: [T; #count]) -> Self {
-                        let [#(#idents),*] = values;
-                        Self { #(#idents),* }
-                    }
-
-                    /// The parameters from `(name, value)` pairs in any order, every name of
-                    /// [`NAMES`](Self::NAMES) exactly once (the symbol table's names:
-                    /// `g`, then per link `m l r i b` with the 1-based link number).
-                    ///
-                    /// # Errors
-                    /// The first name that is not a parameter, is given twice, or is missing.
-                    pub fn from_values<'a>(values: &[(&'a str, T)]) -> Result<Self, #rt::ParamsError<'a>> {
-                        #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
-                    }
-
-                    /// The values in the order of [`NAMES`](Self::NAMES).
-                    pub fn to_array(&self) -> [T; #count] {
-                        [#(self.#idents),*]
-                    }
-                }
-
-                impl Default for #params_name<f64> {
-                    fn default() -> Self {
-                        Self::model()
-                    }
-                }
-            };
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            let items = params_struct(
+                ParamsStruct {
+                    vis,
+                    name: &params_name,
+                    doc: pdoc,
+                    fields,
+                    inits,
+                    idents: &idents,
+                    names: &names,
+                    bound: quote!(#rt::nalgebra::SimdRealField),
+                    names_doc: &[
+                        " [`NAMES`](Self::NAMES) exactly once (the symbol table's names:",
+                        " `g`, then per link `m l r i b` with the 1-based link number).",
+                    ],
+                    non_snake_case: false,
+                },
+                rt,
+            );
             let arm = quote! {
                 #attrs
                 #arm_doc

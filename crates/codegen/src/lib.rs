@@ -17,6 +17,8 @@
 mod emit;
 #[cfg(feature = "generate")]
 mod items;
+#[cfg(feature = "spatial")]
+mod params;
 #[cfg(feature = "generate")]
 mod recursive;
 #[cfg(feature = "spatial")]

@@ -21,6 +21,7 @@ use armdyn_spatial::{ParameterKind, Quantity, SpatialDynamics};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
+use crate::params::{ParamsStruct, params_struct};
 use crate::{Options, ParamsMode};
 
 /// How tightly an emitted expression binds, for parentheses.
@@ -655,56 +656,26 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 " Parameters of [`{}`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.",
                 o.type_name
             );
-            let count = Literal::usize_unsuffixed(idents.len());
             let names: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
-            let items = quote! {
-                #[doc = #pdoc]
-                #[allow(non_snake_case)]
-                #[derive(Clone, Copy, Debug, PartialEq)]
-                #vis struct #params_name<T = f64> {
-                    #(#fields)*
-                }
-
-                // The values are the model's, as written; they may look like constants.
-                #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
-                impl<T: #rt::nalgebra::RealField + Copy> #params_name<T> {
-                    /// The model's parameter values, converted to `T`.
-                    pub fn model() -> Self {
-                        Self { #(#inits)* }
-                    }
-
-                    /// The field names, in the order of [`to_array`](Self::to_array).
-                    pub const NAMES: [&'static str; #count] = [#(#names),*];
-
-                    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
-                    pub fn from_array(values: [T; #count]) -> Self {
-                        let [#(#idents),*] = values;
-                        Self { #(#idents),* }
-                    }
-
-                    /// The parameters from `(name, value)` pairs in any order, every name of
-                    /// [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:
-                    /// `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,
-                    /// those the model has nonzero).
-                    ///
-                    /// # Errors
-                    /// The first name that is not a parameter, is given twice, or is missing.
-                    pub fn from_values<'a>(values: &[(&'a str, T)]) -> Result<Self, #rt::ParamsError<'a>> {
-                        #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
-                    }
-
-                    /// The values in the order of [`NAMES`](Self::NAMES).
-                    pub fn to_array(&self) -> [T; #count] {
-                        [#(self.#idents),*]
-                    }
-                }
-
-                impl Default for #params_name<f64> {
-                    fn default() -> Self {
-                        Self::model()
-                    }
-                }
-            };
+            let items = params_struct(
+                ParamsStruct {
+                    vis,
+                    name: &params_name,
+                    doc: pdoc,
+                    fields: fields.collect(),
+                    inits: inits.collect(),
+                    idents: &idents,
+                    names: &names,
+                    bound: quote!(#rt::nalgebra::RealField),
+                    names_doc: &[
+                        " [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:",
+                        " `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,",
+                        " those the model has nonzero).",
+                    ],
+                    non_snake_case: true,
+                },
+                rt,
+            );
             let arm = quote! {
                 #attrs
                 #arm_doc
