@@ -13,120 +13,16 @@
 //! `cargo bench -p armdyn-generated --bench dynamics`; add `RUSTFLAGS="-C target-cpu=native"`
 //! (best with its own `CARGO_TARGET_DIR`) to measure with FMA.
 
+#[path = "support/timing.rs"]
+mod timing;
 use std::hint::black_box;
-use std::time::Instant;
+
+use timing::{States, compare, forward_dynamics, inverse_dynamics, mass_matrix, states};
 
 use armdyn_generated::TwoLinkArm;
 use armdyn_generated::chains::*;
 use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::{SMatrix, SVector};
 use armdyn_runtime::reference::{Rnea, TwoLinkClosedForm};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-const STATES: usize = 256;
-
-struct States<const N: usize> {
-    q: Vec<SVector<f64, N>>,
-    qd: Vec<SVector<f64, N>>,
-    qdd: Vec<SVector<f64, N>>,
-    /// Torques for forward dynamics, drawn like `qdd` (forward dynamics of random torques).
-    tau: Vec<SVector<f64, N>>,
-}
-
-fn states<const N: usize>(seed: u64) -> States<N> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut draw = |r: f64| {
-        (0..STATES)
-            .map(|_| SVector::<f64, N>::from_fn(|_, _| rng.random_range(-r..r)))
-            .collect::<Vec<_>>()
-    };
-    States {
-        q: draw(3.0),
-        qd: draw(3.0),
-        qdd: draw(10.0),
-        tau: draw(10.0),
-    }
-}
-
-// Every implementation is called through these `#[inline(never)]` wrappers (one copy per
-// arm type), so the compiler sees neither which outputs are read nor that the parameters are
-// the same on every call: it cannot drop unread outputs or hoist parameter products out of
-// the timing loop. The whole result is passed to `black_box`.
-
-#[inline(never)]
-fn inverse_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-    qd: &SVector<f64, N>,
-    qdd: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    arm.inverse_dynamics(q, qd, qdd)
-}
-
-#[inline(never)]
-fn mass_matrix<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-) -> SMatrix<f64, N, N> {
-    arm.mass_matrix(q)
-}
-
-#[inline(never)]
-fn forward_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-    qd: &SVector<f64, N>,
-    tau: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    arm.forward_dynamics(q, qd, tau)
-}
-
-/// Iterations for a batch of about 20 ms of `f`.
-fn calibrate<R>(f: &mut impl FnMut(usize) -> R) -> usize {
-    let mut iters = 1_000usize;
-    loop {
-        let t = Instant::now();
-        for i in 0..iters {
-            black_box(f(i % STATES));
-        }
-        if t.elapsed().as_secs_f64() > 0.02 || iters > 1 << 26 {
-            return iters;
-        }
-        iters *= 2;
-    }
-}
-
-/// Nanoseconds per call of `f` over `iters` calls cycling through the states, every result
-/// consumed whole.
-fn batch<R>(f: &mut impl FnMut(usize) -> R, iters: usize) -> f64 {
-    let t = Instant::now();
-    for i in 0..iters {
-        black_box(f(i % STATES));
-    }
-    t.elapsed().as_secs_f64() * 1e9 / iters as f64
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Nanoseconds per call of `f` and of `g`, measured in alternating batches so that both see
-/// the same machine conditions: the medians of 15 batches each and the median of the 15
-/// per-pair ratios.
-fn compare<R, S>(mut f: impl FnMut(usize) -> R, mut g: impl FnMut(usize) -> S) -> (f64, f64, f64) {
-    let (nf, ng) = (calibrate(&mut f), calibrate(&mut g));
-    let (mut tf, mut tg, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..15 {
-        let a = batch(&mut f, nf);
-        let b = batch(&mut g, ng);
-        tf.push(a);
-        tg.push(b);
-        ratios.push(a / b);
-    }
-    (median(tf), median(tg), median(ratios))
-}
 
 /// (generated ns, baseline ns, ratio) for inverse dynamics, mass matrix, forward dynamics.
 fn compare_arms<A: ArmDynamics<f64, N>, B: ArmDynamics<f64, N>, const N: usize>(
@@ -182,7 +78,7 @@ where
     A: ArmDynamics<f64, N>,
     B: ArmDynamics<f64, N>,
 {
-    let s = states::<N>(100 + N as u64);
+    let s = states::<N>(100 + N as u64, [3.0, 3.0, 10.0, 10.0]);
     let (a, b) = (
         fields.inverse_dynamics(&s.q[0], &s.qd[0], &s.qdd[0]),
         constants.inverse_dynamics(&s.q[0], &s.qd[0], &s.qdd[0]),
@@ -216,7 +112,7 @@ fn rnea_like<A: ArmDynamics<f64, N>, const N: usize>(arm: &A, file: &str) -> Rne
 fn chain_row<A: ArmDynamics<f64, N> + Default, const N: usize>(rows: &mut Vec<String>) {
     let arm = A::default();
     let rnea = rnea_like(&arm, &format!("chains/chain{N}.toml"));
-    let s = states::<N>(N as u64);
+    let s = states::<N>(N as u64, [3.0, 3.0, 10.0, 10.0]);
     // Same answers before timing.
     let (a, b) = (
         arm.inverse_dynamics(&s.q[0], &s.qd[0], &s.qdd[0]),
@@ -238,7 +134,7 @@ fn main() {
         "armdyn generated code benchmark (ns per call; ratio = generated / baseline, median of 15 alternating pairs)\n"
     );
 
-    let s = states::<2>(1);
+    let s = states::<2>(1, [3.0, 3.0, 10.0, 10.0]);
     let rows = compare_arms(&TwoLinkArm::default(), &TwoLinkClosedForm::default(), &s);
     println!("## 2-link arm: generated vs the lecture's closed form written by hand\n");
     println!("| function | generated (ns) | hand-written (ns) | ratio |");

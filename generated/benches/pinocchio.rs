@@ -31,12 +31,15 @@
 
 #[path = "../tests/support/chain.rs"]
 mod support;
+#[path = "support/timing.rs"]
+mod timing;
 use std::fmt::Write as _;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 use support::chain;
+use timing::{STATES, States, median, states};
 
 use armdyn_generated::chains::*;
 use armdyn_generated::spatial::{Panda, Ur5};
@@ -47,10 +50,7 @@ use armdyn_model::{JointType, Model, SpatialModel};
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::nalgebra::{SMatrix, SVector};
 use armdyn_runtime::reference::spatial::SpatialChain;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
-const STATES: usize = 256;
 /// Relative tolerance of the value check against Pinocchio.
 const TOLERANCE: f64 = 1e-10;
 
@@ -154,37 +154,10 @@ fn call_fd<S: Subject<N>, const N: usize>(
     s.fd(q, qd, tau)
 }
 
-struct States<const N: usize> {
-    q: Vec<SVector<f64, N>>,
-    qd: Vec<SVector<f64, N>>,
-    qdd: Vec<SVector<f64, N>>,
-    tau: Vec<SVector<f64, N>>,
-}
-
-fn states<const N: usize>(seed: u64) -> States<N> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut draw = |r: f64| {
-        (0..STATES)
-            .map(|_| SVector::<f64, N>::from_fn(|_, _| rng.random_range(-r..r)))
-            .collect::<Vec<_>>()
-    };
-    States {
-        q: draw(3.0),
-        qd: draw(3.0),
-        qdd: draw(10.0),
-        tau: draw(10.0),
-    }
-}
-
 #[derive(Clone, Copy)]
 struct Settings {
     calls: usize,
     batches: usize,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// ns per call of `f`: one warm-up batch, then the median of `batches` batches of `calls`
@@ -478,7 +451,7 @@ impl Bench {
         code: Option<(&str, &S)>,
         planar: bool,
     ) {
-        let s = states::<N>(N as u64 + 7);
+        let s = states::<N>(N as u64 + 7, [3.0, 3.0, 10.0, 10.0]);
         let chain = Spatial(chain::<N>(model));
         let mut row = Row {
             name: name.to_string(),

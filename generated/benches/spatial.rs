@@ -10,73 +10,21 @@
 
 #[path = "../tests/support/chain.rs"]
 mod support;
+#[path = "support/timing.rs"]
+mod timing;
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::time::Instant;
 use support::chain;
+use timing::{STATES, compare, forward_dynamics, inverse_dynamics, mass_matrix, states};
 
 use armdyn_generated::spatial::{Panda, Ur5};
 use armdyn_model::SpatialModel;
 use armdyn_runtime::ArmDynamics;
-use armdyn_runtime::nalgebra::{SMatrix, SVector};
+use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::reference::spatial::SpatialChain;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-const STATES: usize = 256;
-
-struct States<const N: usize> {
-    q: Vec<SVector<f64, N>>,
-    qd: Vec<SVector<f64, N>>,
-    qdd: Vec<SVector<f64, N>>,
-    tau: Vec<SVector<f64, N>>,
-}
-
-fn states<const N: usize>(seed: u64) -> States<N> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut draw = |r: f64| {
-        (0..STATES)
-            .map(|_| SVector::<f64, N>::from_fn(|_, _| rng.random_range(-r..r)))
-            .collect::<Vec<_>>()
-    };
-    States {
-        q: draw(3.0),
-        qd: draw(2.0),
-        qdd: draw(5.0),
-        tau: draw(10.0),
-    }
-}
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-#[inline(never)]
-fn inverse_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-    qd: &SVector<f64, N>,
-    qdd: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    arm.inverse_dynamics(q, qd, qdd)
-}
-
-#[inline(never)]
-fn mass_matrix<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-) -> SMatrix<f64, N, N> {
-    arm.mass_matrix(q)
-}
-
-#[inline(never)]
-fn forward_dynamics<A: ArmDynamics<f64, N>, const N: usize>(
-    arm: &A,
-    q: &SVector<f64, N>,
-    qd: &SVector<f64, N>,
-    tau: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    arm.forward_dynamics(q, qd, tau)
 }
 
 #[inline(never)]
@@ -89,50 +37,9 @@ fn forward_dynamics_aba<const N: usize>(
     chain.forward_dynamics_aba(q, qd, tau)
 }
 
-fn calibrate<R>(f: &mut impl FnMut(usize) -> R) -> usize {
-    let mut iters = 1_000usize;
-    loop {
-        let t = Instant::now();
-        for i in 0..iters {
-            black_box(f(i % STATES));
-        }
-        if t.elapsed().as_secs_f64() > 0.02 || iters > 1 << 26 {
-            return iters;
-        }
-        iters *= 2;
-    }
-}
-
-fn batch<R>(f: &mut impl FnMut(usize) -> R, iters: usize) -> f64 {
-    let t = Instant::now();
-    for i in 0..iters {
-        black_box(f(i % STATES));
-    }
-    t.elapsed().as_secs_f64() * 1e9 / iters as f64
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// (ns of `f`, ns of `g`, median ratio) over 15 alternating batches.
-fn compare<R, S>(mut f: impl FnMut(usize) -> R, mut g: impl FnMut(usize) -> S) -> (f64, f64, f64) {
-    let (nf, ng) = (calibrate(&mut f), calibrate(&mut g));
-    let (mut tf, mut tg, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..15 {
-        let a = batch(&mut f, nf);
-        let b = batch(&mut g, ng);
-        tf.push(a);
-        tg.push(b);
-        ratios.push(a / b);
-    }
-    (median(tf), median(tg), median(ratios))
-}
-
 fn rows<A: ArmDynamics<f64, N>, const N: usize>(name: &str, arm: &A, model: &SpatialModel) {
     let reference = chain::<N>(model);
-    let s = states::<N>(N as u64);
+    let s = states::<N>(N as u64, [3.0, 2.0, 5.0, 10.0]);
     // Same answers before timing.
     for i in 0..STATES {
         let (a, b) = (
