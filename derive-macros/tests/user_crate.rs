@@ -150,11 +150,12 @@ fn the_fixture_uses_the_workspace_profile_for_dependencies() {
     let fixture = profile_sections(&read(
         &workspace.join("tests/fixtures/user_crate/Cargo.toml"),
     ));
-    // The dependency profile, and the members' own settings for the crates the fixture builds
-    // (as dependencies there): armdyn-draw is not among them.
+    // The dependency profile (`package."*"`, and any named package that is not an armdyn
+    // crate) and the host's `build-override`.
     let headers = ours.iter().map(|(h, _)| h.as_str()).filter(|h| {
-        (h.starts_with("[profile.dev.package.") && *h != "[profile.dev.package.armdyn-draw]")
-            || *h == "[profile.dev.build-override]"
+        *h == "[profile.dev.build-override]"
+            || (h.starts_with("[profile.dev.package.")
+                && !h.starts_with("[profile.dev.package.armdyn"))
     });
     for header in headers {
         let find = |s: &[(String, Vec<String>)]| s.iter().find(|(h, _)| h == header).cloned();

@@ -593,65 +593,81 @@ fn max_error(plan: &Csv, actual: &Csv, n: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
+// One test per arm, so that the test threads share the work.
 #[test]
-fn every_controller_tracks_spatial_plans_as_on_planar_arms() {
-    for (model, n, from, to) in cases() {
-        let model: Vec<&str> = model.iter().map(String::as_str).collect();
-        let plan_args = [
-            &model[..],
-            &[
-                "--from",
-                from,
-                "--to",
-                to,
-                "--duration",
-                "1",
-                "--dt",
-                "0.01",
-            ],
-        ]
-        .concat();
-        let plan = Csv::parse(&ok(&[&["plan"][..], &plan_args].concat()).stdout);
-        // Joint PD on the light wrist links is stiff: dopri5 crawls at its stability limit
-        // (about 40 s for the UR5 in a debug build), the implicit radau5 takes half a second.
-        let track = |controller: &str| {
-            let method = if controller.starts_with("pd") {
-                "radau5"
-            } else {
-                "dopri5"
-            };
-            let r = ok(&[
-                &["track"][..],
-                &plan_args,
-                &["--controller", controller, "--method", method],
-            ]
-            .concat());
-            contains(&r.stderr, "max tracking error");
-            let csv = Csv::parse(&r.stdout);
-            assert_eq!(csv.names.join(","), header(n));
-            csv
+fn every_controller_tracks_a_scara_plan_as_on_planar_arms() {
+    controllers_track(0);
+}
+
+#[test]
+fn every_controller_tracks_a_ur5_plan_as_on_planar_arms() {
+    controllers_track(1);
+}
+
+#[test]
+fn every_controller_tracks_a_panda_plan_as_on_planar_arms() {
+    controllers_track(2);
+}
+
+/// Plans a motion of `cases()[case]` and tracks it with every controller: computed torque
+/// follows it to 1e-6 rad, PD far worse, PD with gravity compensation better than PD.
+fn controllers_track(case: usize) {
+    let (model, n, from, to) = cases().swap_remove(case);
+    let model: Vec<&str> = model.iter().map(String::as_str).collect();
+    let plan_args = [
+        &model[..],
+        &[
+            "--from",
+            from,
+            "--to",
+            to,
+            "--duration",
+            "1",
+            "--dt",
+            "0.01",
+        ],
+    ]
+    .concat();
+    let plan = Csv::parse(&ok(&[&["plan"][..], &plan_args].concat()).stdout);
+    // Joint PD on the light wrist links is stiff: dopri5 crawls at its stability limit
+    // (about 40 s for the UR5 in a debug build), the implicit radau5 takes half a second.
+    let track = |controller: &str| {
+        let method = if controller.starts_with("pd") {
+            "radau5"
+        } else {
+            "dopri5"
         };
-        let ct = max_error(&plan, &track("computed-torque"), n);
-        let pd = max_error(&plan, &track("pd"), n);
-        let pdg = max_error(&plan, &track("pd-gravity"), n);
-        // Hand PD controls the hand's position only (the SCARA's roll and the redundant
-        // joints are free): its error is the hand's.
-        let hand = hand_error(&plan, &track("hand-pd"));
-        // The planar test's bounds (two_link, the same gains).
-        assert!(ct < 1e-6, "{model:?} computed torque: {ct} rad");
-        assert!(
-            pd > 1000.0 * ct,
-            "{model:?}: pd {pd} vs computed torque {ct}"
-        );
-        assert!(
-            pdg < pd,
-            "{model:?}: gravity compensation helps: {pdg} vs {pd}"
-        );
-        assert!(
-            hand.is_finite() && hand < 0.1,
-            "{model:?} hand pd: {hand} m"
-        );
-    }
+        let r = ok(&[
+            &["track"][..],
+            &plan_args,
+            &["--controller", controller, "--method", method],
+        ]
+        .concat());
+        contains(&r.stderr, "max tracking error");
+        let csv = Csv::parse(&r.stdout);
+        assert_eq!(csv.names.join(","), header(n));
+        csv
+    };
+    let ct = max_error(&plan, &track("computed-torque"), n);
+    let pd = max_error(&plan, &track("pd"), n);
+    let pdg = max_error(&plan, &track("pd-gravity"), n);
+    // Hand PD controls the hand's position only (the SCARA's roll and the redundant
+    // joints are free): its error is the hand's.
+    let hand = hand_error(&plan, &track("hand-pd"));
+    // The planar test's bounds (two_link, the same gains).
+    assert!(ct < 1e-6, "{model:?} computed torque: {ct} rad");
+    assert!(
+        pd > 1000.0 * ct,
+        "{model:?}: pd {pd} vs computed torque {ct}"
+    );
+    assert!(
+        pdg < pd,
+        "{model:?}: gravity compensation helps: {pdg} vs {pd}"
+    );
+    assert!(
+        hand.is_finite() && hand < 0.1,
+        "{model:?} hand pd: {hand} m"
+    );
 }
 
 /// The largest distance between the hands of two runs.
