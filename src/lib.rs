@@ -1,5 +1,6 @@
-//! armdyn: equations of motion of planar arms (human limbs, robot manipulators), derived
-//! symbolically with the Euler–Lagrange method.
+//! armdyn: equations of motion of arms (human limbs, robot manipulators), planar or spatial
+//! serial chains with revolute and prismatic joints, derived symbolically with the
+//! Euler–Lagrange method.
 //!
 //! [`arm_dynamics!`] derives an arm's equations at compile time and generates a type that
 //! implements [`ArmDynamics`](runtime::ArmDynamics) (and, up to six joints,

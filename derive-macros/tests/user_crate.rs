@@ -3,11 +3,11 @@
 //! checked against the closed forms.
 //!
 //! Cost: this is a separate cargo build, in the workspace's target directory and with the
-//! workspace's profile for dependencies, so cargo reuses what the workspace built — Symbolica
-//! above all, whose build takes minutes — and compiles only armdyn's own crates once more (as
-//! dependencies of another workspace they are built with the dependency profile). It runs in
-//! `cargo test --workspace` on purpose: it is the one test that sees the macro as a user does,
-//! from another workspace, through the `armdyn` facade alone.
+//! workspace's profile for dependencies, so cargo reuses what the workspace built — Symbolica above
+//! all — and compiles only armdyn's own crates once more (cargo keeps path dependencies of another
+//! workspace apart), which takes seconds. It runs in `cargo test --workspace` on purpose: it is the
+//! one test that sees the macro as a user does, from another workspace, through the `armdyn` facade
+//! alone.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
