@@ -24,10 +24,7 @@ use armdyn_generated::{
     TwoLinkArmParams,
 };
 use armdyn_model::{AngleConvention, DampingConvention, JointType, Model, SpatialModel};
-use armdyn_runtime::nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
-use armdyn_runtime::reference::spatial::{
-    ChainPart, JointKind, SpatialChain, SpatialJoint, SpatialLink,
-};
+use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
 use armdyn_runtime::{ArmDerivatives, HandKinematics, ParamsError, PlanarArm};
 use armdyn_symbolic::Symbols;
 
@@ -242,69 +239,19 @@ pub trait SpatialTask {
     ) -> Result<Self::Output, Failure>;
 }
 
-/// The numeric chain of a spatial model: fixed joints merged into their parents, each movable
-/// joint's origin, axis and damping and its child link's mass, COM and inertia, the model's
-/// gravity and tip frame.
+/// The numeric chain of a spatial model ([`SpatialChain::from_model`]: fixed joints merged,
+/// the movable joints' origins, axes, dampings and links, gravity and the tip frame).
 ///
 /// # Errors
-/// An input error naming the model if it does not have `N` movable joints or the runtime's
-/// checks refuse a value.
+/// An input error naming the model if the runtime's checks refuse a value; an internal error if
+/// it does not have `N` movable joints.
 pub fn spatial_chain<const N: usize>(
     model: &SpatialModel,
     origin: &str,
 ) -> Result<SpatialChain<f64, N>, Failure> {
-    let m = model.merge_fixed();
-    if m.joints.len() != N {
-        return Err(Failure::failed(format!(
-            "internal error: model `{}` has {} movable joints, not {N}",
-            model.name,
-            m.joints.len()
-        )));
-    }
-    let isometry = |o: &armdyn_model::Origin| {
-        IsometryMatrix3::from_parts(
-            Translation3::from(Vector3::from(o.xyz)),
-            Rotation3::from_matrix_unchecked(o.rotation()),
-        )
-    };
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).map_err(|e| {
-        let part = match e.part {
-            ChainPart::Joint(i) | ChainPart::Link(i) => format!(
-                "joint `{}` ({} {})",
-                m.joints[i].name,
-                if matches!(e.part, ChainPart::Joint(_)) {
-                    "joint"
-                } else {
-                    "link"
-                },
-                i + 1
-            ),
-            _ => e.part.to_string(),
-        };
-        Failure::input(format!(
-            "{origin}: model `{}`: {part} {}",
-            model.name, e.problem
-        ))
+    SpatialChain::from_model(model).map_err(|e| match e {
+        ModelChainError::JointCount { .. } => Failure::failed(format!("internal error: {e}")),
+        ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
     })
 }
 

@@ -5,10 +5,10 @@
 
 use std::path::PathBuf;
 
+use armdyn_model::SpatialModel;
 use armdyn_model::urdf::{Selection, import_file};
-use armdyn_model::{JointType, SpatialModel};
-use armdyn_runtime::nalgebra::{IsometryMatrix3, Rotation3, SVector, Translation3, Vector3};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::spatial::SpatialChain;
 use assert_cmd::Command;
 use serde_json::Value;
 
@@ -77,37 +77,9 @@ fn chain_file() -> tempfile::NamedTempFile {
     f
 }
 
-fn isometry(o: &armdyn_model::Origin) -> IsometryMatrix3<f64> {
-    IsometryMatrix3::from_parts(
-        Translation3::from(Vector3::from(o.xyz)),
-        Rotation3::from_matrix_unchecked(o.rotation()),
-    )
-}
-
 /// The runtime's reference chain of a model (fixed joints merged).
 fn reference<const N: usize>(model: &SpatialModel) -> SpatialChain<f64, N> {
-    let m = model.merge_fixed();
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).unwrap()
+    SpatialChain::from_model(model).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn numbers(v: &Value) -> Vec<f64> {

@@ -10,8 +10,8 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{AnyModel, JointType, SpatialModel};
-use armdyn_runtime::nalgebra::{IsometryMatrix3, SVector, Translation3};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::spatial::SpatialChain;
 use common::{SHIPPED_SPATIAL, models_dir, source};
 use nalgebra::{Isometry3, Point3, Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -410,35 +410,7 @@ fn ur5_is_its_published_dh_table() {
 /// The runtime's hand-written reference chain of a model (fixed joints
 /// merged first).
 fn reference<const N: usize>(model: &SpatialModel) -> SpatialChain<f64, N> {
-    let iso = |o: &armdyn_model::Origin| {
-        IsometryMatrix3::from_parts(
-            Translation3::from(Vector3::from(o.xyz)),
-            armdyn_runtime::nalgebra::Rotation3::from_matrix_unchecked(o.rotation()),
-        )
-    };
-    let m = model.merge_fixed();
-    assert_eq!(m.joints.len(), N, "{}", model.name);
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: iso(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), iso(&m.tip)).unwrap()
+    SpatialChain::from_model(model).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// M(q) of the reference chain is symmetric positive definite at random

@@ -9,8 +9,9 @@
 //! [`reference`](mod@reference) implementations and on spatial chains
 //! ([`reference::spatial::SpatialChain`]).
 //!
-//! This crate depends on [`nalgebra`] only; it is re-exported so that generated code and its
-//! users name the same version.
+//! This crate depends on [`nalgebra`] only (re-exported, so that generated code and its users
+//! name the same version); the feature `model` adds `armdyn-model` for
+//! `SpatialChain::from_model`, the chain of a spatial model description.
 //!
 //! # Conventions
 //!

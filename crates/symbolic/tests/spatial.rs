@@ -8,47 +8,16 @@ use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{
     Inertia, Joint, JointType, Limits, Model, Origin, SpatialLink as ModelLink, SpatialModel,
 };
-use armdyn_runtime::nalgebra::{
-    DMatrix, IsometryMatrix3, Rotation3, SVector, Translation3, Vector3,
-};
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+use armdyn_runtime::nalgebra::{DMatrix, SVector, Vector3};
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_symbolic::spatial::{SpatialCanonical, SpatialOptions, derive_spatial};
 use armdyn_symbolic::{DeriveError, TrigPoly};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn isometry(o: &Origin) -> IsometryMatrix3<f64> {
-    IsometryMatrix3::from_parts(
-        Translation3::from(Vector3::from(o.xyz)),
-        Rotation3::from_matrix_unchecked(o.rotation()),
-    )
-}
-
 /// The reference chain of a model (fixed joints merged first).
 fn reference<const N: usize>(model: &SpatialModel) -> SpatialChain<f64, N> {
-    let m = model.merge_fixed();
-    assert_eq!(m.joints.len(), N);
-    let joints = std::array::from_fn(|i| {
-        let j = &m.joints[i];
-        SpatialJoint {
-            kind: match j.kind {
-                JointType::Prismatic => JointKind::Prismatic,
-                _ => JointKind::Revolute,
-            },
-            origin: isometry(&j.origin),
-            axis: Vector3::from(j.axis),
-            damping: j.damping,
-        }
-    });
-    let links = std::array::from_fn(|i| {
-        let l = &m.joints[i].link;
-        SpatialLink {
-            mass: l.mass,
-            com: Vector3::from(l.com),
-            inertia: l.inertia.matrix(),
-        }
-    });
-    SpatialChain::new(joints, links, Vector3::from(m.gravity), isometry(&m.tip)).unwrap()
+    SpatialChain::from_model(model).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// `max |ours − theirs| / max(max |theirs|, 1e-6)`.

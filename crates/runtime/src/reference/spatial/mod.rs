@@ -72,12 +72,16 @@
 
 mod algebra;
 mod dynamics;
+#[cfg(feature = "model")]
+mod from_model;
 mod kinematics;
 
 use core::fmt;
 
 use nalgebra::{IsometryMatrix3, Matrix3, RealField, Vector3, convert};
 
+#[cfg(feature = "model")]
+pub use from_model::{ModelChainError, isometry};
 pub use kinematics::Frames;
 
 /// How a joint moves its child link.
