@@ -4,118 +4,15 @@
 //! commands for planar arms written as spatial chains, straight lines in 3-D for hand plans,
 //! the closed-loop error law of computed torque, and clear errors for bad arguments.
 
+mod common;
+
+use common::*;
+
 use std::io::Write as _;
 use std::path::Path;
 use std::process::Stdio;
 
 use armdyn_model::{Model, SpatialModel};
-use assert_cmd::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN).args(args).output().expect("armdyn runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8(out.stdout).expect("UTF-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("UTF-8 stderr"),
-    }
-}
-
-fn ok(args: &[&str]) -> Run {
-    let r = run(args);
-    assert_eq!(r.code, 0, "armdyn {args:?} failed:\n{}", r.stderr);
-    r
-}
-
-fn fails(args: &[&str], code: i32) -> String {
-    let r = run(args);
-    assert_eq!(
-        r.code, code,
-        "armdyn {args:?}: exit {}:\n{}",
-        r.code, r.stderr
-    );
-    r.stderr
-}
-
-fn contains(haystack: &str, needle: &str) {
-    assert!(
-        haystack.contains(needle),
-        "expected {needle:?} in:\n{haystack}"
-    );
-}
-
-/// A parsed CSV: header and numeric rows.
-struct Csv {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn parse(text: &str) -> Csv {
-        let mut lines = text.lines();
-        let names: Vec<String> = lines
-            .next()
-            .expect("a header line")
-            .split(',')
-            .map(str::to_string)
-            .collect();
-        let rows = lines
-            .map(|l| {
-                let row: Vec<f64> = l.split(',').map(|c| c.parse().expect("a number")).collect();
-                assert_eq!(row.len(), names.len(), "ragged row {l}");
-                row
-            })
-            .collect();
-        Csv { names, rows }
-    }
-
-    fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-
-    fn get(&self, row: usize, name: &str) -> f64 {
-        self.col(name)[row]
-    }
-
-    fn joints(&self, prefix: &str, row: usize, n: usize) -> Vec<f64> {
-        (1..=n)
-            .map(|j| self.get(row, &format!("{prefix}{j}")))
-            .collect()
-    }
-}
-
-/// The spatial trajectory header for `n` joints: the planar one plus `hand_z`.
-fn header(n: usize) -> String {
-    let mut names = vec!["t".to_string()];
-    for prefix in ["q", "qd", "qdd", "tau"] {
-        names.extend((1..=n).map(|i| format!("{prefix}{i}")));
-    }
-    names.extend(
-        [
-            "kinetic",
-            "potential",
-            "total",
-            "hand_x",
-            "hand_y",
-            "hand_z",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    names.join(",")
-}
 
 fn panda() -> String {
     format!(
@@ -229,7 +126,7 @@ fn plans_meet_their_ends_and_their_torques_are_the_structured_engines() {
         .concat();
         let r = ok(&args);
         let csv = Csv::parse(&r.stdout);
-        assert_eq!(csv.names.join(","), header(n), "{model:?}");
+        assert_eq!(csv.names.join(","), spatial_header(n), "{model:?}");
         assert_eq!(csv.rows.len(), 21);
         let parse = |s: &str| -> Vec<f64> { s.split(',').map(|v| v.parse().unwrap()).collect() };
         close(&csv.joints("q", 0, n), &parse(from), 1e-12, "start");
@@ -304,7 +201,7 @@ fn inverse_of_a_recorded_spatial_plan_recovers_its_torques() {
         ]
         .concat());
         let recorded = Csv::parse(&recorded.stdout);
-        assert_eq!(recorded.names.join(","), header(n));
+        assert_eq!(recorded.names.join(","), spatial_header(n));
         for row in (0..planned.rows.len()).step_by(50) {
             close(
                 &recorded.joints("tau", row, n),
@@ -426,7 +323,7 @@ fn hand_plans_move_the_hand_along_a_straight_line_in_3d_within_the_joint_limits(
         ]
         .concat());
         let csv = Csv::parse(&r.stdout);
-        assert_eq!(csv.names.join(","), header(n), "{model:?}");
+        assert_eq!(csv.names.join(","), spatial_header(n), "{model:?}");
         let err = line_error(&csv, a, b);
         assert!(err < 1e-9, "{model:?}: hand {err} m off the line");
         if model[0] == "scara" {
@@ -645,7 +542,7 @@ fn controllers_track(case: usize) {
         .concat());
         contains(&r.stderr, "max tracking error");
         let csv = Csv::parse(&r.stdout);
-        assert_eq!(csv.names.join(","), header(n));
+        assert_eq!(csv.names.join(","), spatial_header(n));
         csv
     };
     let ct = max_error(&plan, &track("computed-torque"), n);

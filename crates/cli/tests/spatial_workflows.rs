@@ -3,106 +3,13 @@
 //! `hand_z`: energy conserved in free runs, the planar generated arms' results for planar arms
 //! written as spatial chains, clear errors for arguments of the wrong size.
 
+mod common;
+
+use common::*;
+
 use std::path::Path;
 
 use armdyn_model::{Model, SpatialModel};
-use assert_cmd::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN).args(args).output().expect("armdyn runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8(out.stdout).expect("UTF-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("UTF-8 stderr"),
-    }
-}
-
-fn ok(args: &[&str]) -> Run {
-    let r = run(args);
-    assert_eq!(r.code, 0, "armdyn {args:?} failed:\n{}", r.stderr);
-    r
-}
-
-fn fails(args: &[&str], code: i32) -> String {
-    let r = run(args);
-    assert_eq!(
-        r.code, code,
-        "armdyn {args:?}: exit {}:\n{}",
-        r.code, r.stderr
-    );
-    r.stderr
-}
-
-fn contains(haystack: &str, needle: &str) {
-    assert!(
-        haystack.contains(needle),
-        "expected {needle:?} in:\n{haystack}"
-    );
-}
-
-/// A parsed CSV: header and numeric rows.
-struct Csv {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn parse(text: &str) -> Csv {
-        let mut lines = text.lines();
-        let names: Vec<String> = lines
-            .next()
-            .expect("a header line")
-            .split(',')
-            .map(str::to_string)
-            .collect();
-        let rows = lines
-            .map(|l| {
-                let row: Vec<f64> = l.split(',').map(|c| c.parse().expect("a number")).collect();
-                assert_eq!(row.len(), names.len(), "ragged row {l}");
-                row
-            })
-            .collect();
-        Csv { names, rows }
-    }
-
-    fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-}
-
-/// The spatial trajectory header for `n` joints: the planar one plus `hand_z`.
-fn header(n: usize) -> String {
-    let mut names = vec!["t".to_string()];
-    for prefix in ["q", "qd", "qdd", "tau"] {
-        names.extend((1..=n).map(|i| format!("{prefix}{i}")));
-    }
-    names.extend(
-        [
-            "kinetic",
-            "potential",
-            "total",
-            "hand_x",
-            "hand_y",
-            "hand_z",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    names.join(",")
-}
 
 /// `max_t |E(t) − E(0)|` relative to the energy scale `max(|E(0)|, T(0) + |U(0)|)` and to the
 /// largest kinetic energy of the run.
@@ -136,7 +43,7 @@ fn free_runs_of_the_shipped_spatial_models_conserve_energy() {
             "simulate", model, "--q0", q0, "--qd0", qd0, "--t-end", "2", "--dt", "0.01",
         ]);
         let csv = Csv::parse(&r.stdout);
-        assert_eq!(csv.names.join(","), header(n), "{model}");
+        assert_eq!(csv.names.join(","), spatial_header(n), "{model}");
         assert_eq!(csv.rows.len(), 201, "{model}");
         // It moves: the kinetic energy changes by a good part of itself.
         let kinetic = csv.col("kinetic");
@@ -236,7 +143,7 @@ fn simulate_takes_the_chain_of_a_branching_urdf_from_root_and_tip() {
         "0.001",
     ]);
     let csv = Csv::parse(&r.stdout);
-    assert_eq!(csv.names.join(","), header(7));
+    assert_eq!(csv.names.join(","), spatial_header(7));
     assert_eq!(csv.rows.len(), 501);
     // The Panda's joints are damped (b = 0.003 N·m·s on each, `<dynamics damping>`): the energy
     // falls by the work of the damping, E(t) − E(0) = −∫ Σ b q̇² dt (trapezoidal rule on the

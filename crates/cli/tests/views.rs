@@ -2,49 +2,13 @@
 //! (front, side, top, iso, all) as GIF, SVG and PNG, the projections of known poses, and the
 //! errors for bad views and inputs.
 
+mod common;
+
+use common::*;
+
 use std::path::Path;
 
 use armdyn_model::{AnyModel, SpatialModel};
-use assert_cmd::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
-
-struct Run {
-    code: i32,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN).args(args).output().expect("armdyn runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stderr: String::from_utf8(out.stderr).expect("UTF-8 stderr"),
-    }
-}
-
-fn ok(args: &[&str]) -> Run {
-    let r = run(args);
-    assert_eq!(r.code, 0, "armdyn {args:?} failed:\n{}", r.stderr);
-    r
-}
-
-fn fails(args: &[&str], code: i32) -> String {
-    let r = run(args);
-    assert_eq!(
-        r.code, code,
-        "armdyn {args:?}: exit {}:\n{}",
-        r.code, r.stderr
-    );
-    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
-    r.stderr
-}
-
-fn contains(haystack: &str, needle: &str) {
-    assert!(
-        haystack.contains(needle),
-        "expected {needle:?} in:\n{haystack}"
-    );
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -4,15 +4,16 @@
 //! None of these commands derives equations at run time (they run the arms generated at build
 //! time), so none of them starts Symbolica.
 
+mod common;
+
+use common::*;
+
 use std::f64::consts::PI;
 use std::path::Path;
 
 use armdyn_runtime::nalgebra::Vector2;
 use armdyn_runtime::reference::TwoLinkClosedForm;
 use armdyn_runtime::{ArmDynamics, HandKinematics};
-use assert_cmd::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
 
 /// The trajectory header for `n` joints, as the issue states it.
 fn header(n: usize) -> String {
@@ -26,98 +27,6 @@ fn header(n: usize) -> String {
             .map(|s| s.to_string()),
     );
     names.join(",")
-}
-
-/// A parsed CSV: header and numeric rows.
-struct Csv {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn parse(text: &str) -> Csv {
-        let mut lines = text.lines();
-        let names: Vec<String> = lines
-            .next()
-            .expect("a header line")
-            .split(',')
-            .map(str::to_string)
-            .collect();
-        let rows: Vec<Vec<f64>> = lines
-            .map(|l| {
-                let row: Vec<f64> = l
-                    .split(',')
-                    .map(|c| {
-                        c.parse()
-                            .unwrap_or_else(|_| panic!("not a number: {c} in {l}"))
-                    })
-                    .collect();
-                assert_eq!(row.len(), names.len(), "ragged row {l}");
-                row
-            })
-            .collect();
-        Csv { names, rows }
-    }
-
-    fn read(path: &Path) -> Csv {
-        Csv::parse(&std::fs::read_to_string(path).expect("the CSV was written"))
-    }
-
-    fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.names));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-
-    fn get(&self, row: usize, name: &str) -> f64 {
-        self.col(name)[row]
-    }
-}
-
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(BIN).args(args).output().expect("armdyn runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8(out.stdout).expect("UTF-8 stdout"),
-        stderr: String::from_utf8(out.stderr).expect("UTF-8 stderr"),
-    }
-}
-
-/// Runs a command that must succeed; returns its stdout and stderr.
-fn ok(args: &[&str]) -> Run {
-    let r = run(args);
-    assert_eq!(r.code, 0, "armdyn {args:?} failed:\n{}", r.stderr);
-    r
-}
-
-/// Runs a command that must fail with `code`; returns its stderr.
-fn fails(args: &[&str], code: i32) -> String {
-    let r = run(args);
-    assert_eq!(
-        r.code,
-        code,
-        "armdyn {args:?}: exit {} (stdout {} bytes):\n{}",
-        r.code,
-        r.stdout.len(),
-        r.stderr
-    );
-    r.stderr
-}
-
-fn contains(haystack: &str, needle: &str) {
-    assert!(
-        haystack.contains(needle),
-        "expected {needle:?} in:\n{haystack}"
-    );
 }
 
 fn path_str(p: &Path) -> &str {
