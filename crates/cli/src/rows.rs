@@ -234,7 +234,7 @@ pub fn write<const N: usize, const D: usize>(
     writer.finish()
 }
 
-/// Writes the rows `row(t)` for each of `times` as they are computed (see [`write`]). When
+/// Writes the rows `row(t)` for each of `times` as they are computed (see [`write`](fn@write)). When
 /// `row` fails, the rows before are kept and its failure is returned.
 pub fn write_each<const N: usize, const D: usize>(
     times: impl Iterator<Item = f64>,

@@ -4,7 +4,7 @@
 //!
 //! Everything that only needs where the hand is and how it moves (hand-space controllers,
 //! inverse kinematics, straight-line planning, drawing) is generic over `D`, so planar and
-//! spatial arms share it; [`ArmDynamics`](crate::ArmDynamics) carries the dimension-free rest.
+//! spatial arms share it; [`ArmDynamics`] carries the dimension-free rest.
 
 use nalgebra::{IsometryMatrix3, RealField, SMatrix, SVector};
 

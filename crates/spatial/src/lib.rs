@@ -2,7 +2,7 @@
 //! Newton–Euler algorithm (Khalil & Dombre, OpenSYMORO) built on the hash-consed expression
 //! graph of [`armdyn_expr`], whose simplifying constructors drop every known zero and one.
 //!
-//! [`derive`] turns a [`SpatialModel`] (URDF semantics, fixed joints merged) into
+//! [`derive()`] turns a [`SpatialModel`] (URDF semantics, fixed joints merged) into
 //! [`SpatialDynamics`]: the mass matrix `M(q)`, the Coriolis/centrifugal vector `C(q, q̇)`, the
 //! gravity vector `G(q)`, the damping `D(q̇)`, the inverse dynamics `τ`, the Christoffel matrix
 //! `Cₘ`, the energies `T` and `U`, the tip pose and the geometric Jacobian `J` with `J̇`, as nodes
@@ -86,7 +86,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, RealField, Vector3};
 pub use armdyn_expr;
 pub use print::{Listing, to_json, to_latex, to_summary, to_sympy, to_unicode};
 
-/// What [`derive`] leaves symbolic.
+/// What [`derive()`] leaves symbolic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Options {
     /// Also every nonzero component of the joint origins' and the tip's translations
@@ -126,7 +126,7 @@ pub struct Parameter {
     pub value: f64,
 }
 
-/// An error of [`derive`] or of [`SpatialDynamics::evaluate`].
+/// An error of [`derive()`] or of [`SpatialDynamics::evaluate`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Error {
     /// The model breaks the rules of [`SpatialModel::validate`]; one line per problem.

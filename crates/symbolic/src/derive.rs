@@ -159,7 +159,7 @@ pub fn derive(model: &Model) -> Result<Dynamics, DeriveError> {
     })
 }
 
-/// [`derive`] with explicit options: the bound on the number of links (checked before any
+/// [`derive()`] with explicit options: the bound on the number of links (checked before any
 /// work) and a progress callback, called after each of the `2n + 3` steps (the energies, each
 /// generalized force, each row of the Christoffel matrix).
 pub fn derive_with(model: &Model, options: &DeriveOptions) -> Result<Dynamics, DeriveError> {

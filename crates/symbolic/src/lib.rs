@@ -1,10 +1,10 @@
 //! Symbolic Euler–Lagrange derivation of planar arm dynamics.
 //!
-//! [`derive`] takes a validated [`armdyn_model::Model`], forms the kinetic energy `T`, the
+//! [`derive()`] takes a validated [`armdyn_model::Model`], forms the kinetic energy `T`, the
 //! potential energy `U` and the Rayleigh dissipation `R`, differentiates the Lagrangian
 //! `L = T − U` with Symbolica and returns the equations of motion
 //! `Q = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in a canonical trigonometric form ([`trig`]), with
-//! every parameter symbolic. [`print`] writes them as the lectures do.
+//! every parameter symbolic. [`print`](mod@print) writes them as the lectures do.
 //!
 //! [`derive_spatial`] does the same, exactly, for small spatial chains (URDF semantics,
 //! revolute and prismatic joints; see [`spatial`]).
