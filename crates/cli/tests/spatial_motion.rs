@@ -105,25 +105,20 @@ fn cases() -> Vec<(Vec<String>, usize, &'static str, &'static str)> {
     ]
 }
 
+/// The arguments of a one-second motion of `model` from `from` to `to`, sampled every `dt`.
+fn motion<'a>(model: &[&'a str], from: &'a str, to: &'a str, dt: &'a str) -> Vec<&'a str> {
+    [
+        model,
+        &["--from", from, "--to", to, "--duration", "1", "--dt", dt],
+    ]
+    .concat()
+}
+
 #[test]
 fn plans_meet_their_ends_and_their_torques_are_the_structured_engines() {
     for (model, n, from, to) in cases() {
         let model: Vec<&str> = model.iter().map(String::as_str).collect();
-        let args = [
-            &["plan"][..],
-            &model,
-            &[
-                "--from",
-                from,
-                "--to",
-                to,
-                "--duration",
-                "1",
-                "--dt",
-                "0.05",
-            ],
-        ]
-        .concat();
+        let args = [&["plan"][..], &motion(&model, from, to, "0.05")].concat();
         let r = ok(&args);
         let csv = Csv::parse(&r.stdout);
         assert_eq!(csv.names.join(","), spatial_header(n), "{model:?}");
@@ -176,19 +171,8 @@ fn inverse_of_a_recorded_spatial_plan_recovers_its_torques() {
         let file = file.to_str().unwrap();
         let plan = [
             &["plan"][..],
-            &model,
-            &[
-                "--from",
-                from,
-                "--to",
-                to,
-                "--duration",
-                "1",
-                "--dt",
-                "0.002",
-                "-o",
-                file,
-            ],
+            &motion(&model, from, to, "0.002"),
+            &["-o", file],
         ]
         .concat();
         ok(&plan);
@@ -227,18 +211,8 @@ fn inverse_of_a_recorded_spatial_plan_recovers_its_torques() {
         // --decompose: the terms sum to the actuator torque.
         let d = ok(&[
             &["inverse"][..],
-            &model,
-            &[
-                "--from",
-                from,
-                "--to",
-                to,
-                "--duration",
-                "1",
-                "--dt",
-                "0.1",
-                "--decompose",
-            ],
+            &motion(&model, from, to, "0.1"),
+            &["--decompose"],
         ]
         .concat());
         let d = Csv::parse(&d.stdout);
@@ -511,20 +485,7 @@ fn every_controller_tracks_a_panda_plan_as_on_planar_arms() {
 fn controllers_track(case: usize) {
     let (model, n, from, to) = cases().swap_remove(case);
     let model: Vec<&str> = model.iter().map(String::as_str).collect();
-    let plan_args = [
-        &model[..],
-        &[
-            "--from",
-            from,
-            "--to",
-            to,
-            "--duration",
-            "1",
-            "--dt",
-            "0.01",
-        ],
-    ]
-    .concat();
+    let plan_args = motion(&model, from, to, "0.01");
     let plan = Csv::parse(&ok(&[&["plan"][..], &plan_args].concat()).stdout);
     // Joint PD on the light wrist links is stiff: dopri5 crawls at its stability limit
     // (about 40 s for the UR5 in a debug build), the implicit radau5 takes half a second.
