@@ -116,6 +116,7 @@ impl Default for HumanArmParams<f64> {
 /// Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
+/// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HumanArm<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
@@ -1340,5 +1341,426 @@ for HumanArm<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
         HumanArm::tip_jacobian_dot(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+> ::armdyn_runtime::ArmDerivatives<T, 4> for HumanArm<T> {
+    /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
+    /// recursive Newton–Euler expression graph (forward mode, through each joint's
+    /// shared sine and cosine), and `∂τ/∂q̈ = M`.
+    ///
+    /// Straight-line code for `∂τ/∂q` and `∂τ/∂q̇`: 1194 operations (395 additions, 604 multiplications, 187 negations, 8 cos/sin).
+    #[inline]
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+        qdd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+    ) -> ::armdyn_runtime::InverseDerivatives<T, 4> {
+        let (dtau_dq, dtau_dqd) = {
+            let p = &self.params;
+            let (s_0, c_0) = q[0].sin_cos();
+            let (s_1, c_1) = q[1].sin_cos();
+            let (s_2, c_2) = q[2].sin_cos();
+            let (s_3, c_3) = q[3].sin_cos();
+            let x_0 = p.m3 * p.c3z;
+            let x_1 = p.c3z * x_0;
+            let x_2 = p.I3xx + x_1;
+            let x_3 = p.I3yy + x_1;
+            let x_4 = p.m4 * p.c4z;
+            let x_5 = p.c4z * x_4;
+            let x_6 = p.I4xx + x_5;
+            let x_7 = p.I4yy + x_5;
+            let x_8 = x_4 * s_3;
+            let x_9 = qd[0] * c_1;
+            let x_10 = qd[0] * s_1;
+            let x_11 = qd[1] * x_10;
+            let x_12 = qd[1] * c_2 + s_2 * x_9;
+            let x_13 = qd[1] * s_2;
+            let x_14 = c_2 * x_9;
+            let x_15 = x_13 - x_14;
+            let x_16 = qd[2] - x_10;
+            let x_17 = x_2 * x_12;
+            let x_18 = x_3 * x_15;
+            let x_19 = p.I3zz * x_16;
+            let x_20 = x_12 * x_19;
+            let x_21 = c_3 * x_12;
+            let x_22 = s_3 * x_16;
+            let x_23 = x_22 - x_21;
+            let x_24 = s_3 * x_12 + c_3 * x_16;
+            let x_25 = x_12 * x_16;
+            let x_26 = x_15 - qd[3];
+            let x_27 = x_4 * x_26;
+            let x_28 = x_4 * x_23;
+            let x_29 = x_24 * x_28;
+            let x_30 = x_6 * x_23;
+            let x_31 = x_7 * x_26;
+            let x_32 = p.I4zz * x_24;
+            let x_33 = x_24 * x_31;
+            let x_34 = p.g * s_0;
+            let x_35 = p.g * c_0;
+            let x_36 = s_1 * x_35;
+            let x_37 = c_1 * x_35;
+            let x_38 = c_2 * x_34 - s_2 * x_36;
+            let x_39 = s_2 * x_34 + c_2 * x_36;
+            let x_40 = -x_39;
+            let x_41 = x_0 * x_39;
+            let x_42 = x_0 * x_38;
+            let x_43 = qdd[0] * c_1;
+            let x_44 = x_11 - x_43;
+            let x_45 = qd[1] * x_9 + qdd[0] * s_1;
+            let x_46 = qdd[1] * c_2;
+            let x_47 = s_2 * x_44;
+            let x_48 = qd[2] * x_15 + (x_47 - x_46);
+            let x_49 = qd[2] * x_12 + (qdd[1] * s_2 + c_2 * x_44);
+            let x_50 = qdd[2] - x_45;
+            let x_51 = c_3 * x_50 - s_3 * x_48;
+            let x_52 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25
+                + (x_38
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_49);
+            let x_53 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_15 * x_16)
+                + (x_40
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_48);
+            let x_54 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_12 * x_12)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                    * (x_15 * x_15) + x_37;
+            let x_55 = c_3 * x_52 + s_3 * x_54;
+            let x_56 = c_3 * x_54 - s_3 * x_52;
+            let x_57 = qd[3] * x_24 + (c_3 * x_48 + s_3 * x_50);
+            let x_58 = x_49 - qdd[3];
+            let x_59 = p.m4 * x_55;
+            let x_60 = p.m4 * x_56;
+            let x_61 = x_29 + (x_59 + x_4 * x_58);
+            let x_62 = x_60 - (x_23 * x_28 + x_26 * x_27);
+            let x_63 = x_23 * x_31 - x_26 * x_30 + p.I4zz * (x_51 - qd[3] * x_23);
+            let x_64 = x_26 * x_32 - x_33 + x_6 * x_57 - x_4 * x_53;
+            let x_65 = c_3 * x_64;
+            let x_66 = -(s_3 * x_63);
+            let x_67 = s_3 * x_64;
+            let x_68 = c_3 * x_63;
+            let x_69 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_24 * x_27 + (p.m4 * x_53 - x_4 * x_57))
+                + (x_41 + (x_15 * x_19 - x_16 * x_18 + x_2 * x_48) + (x_65 + x_66));
+            let x_70 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * x_61 - s_3 * x_62)
+                + (x_42 + (x_20 - x_16 * x_17 + x_3 * x_49)
+                    + (x_4 * x_55 + (x_24 * x_30 - x_23 * x_32 + x_7 * x_58)));
+            let x_71 = s_2 * x_69;
+            let x_72 = c_2 * x_70;
+            let x_73 = c_1 * s_2;
+            let x_74 = c_1 * c_2;
+            let x_75 = c_3 * x_73 + s_1 * s_3;
+            let x_76 = qd[1] * s_1;
+            let x_77 = qd[1] * c_1;
+            let x_78 = s_1 * x_34;
+            let x_79 = c_1 * x_34;
+            let x_80 = c_2 * x_35 + s_2 * x_78;
+            let x_81 = s_2 * x_35 - c_2 * x_78;
+            let x_82 = c_3 * x_80 - s_3 * x_79;
+            let x_83 = x_4 * x_81;
+            let x_84 = x_4 * x_82;
+            let x_85 = s_3 * x_83;
+            let x_86 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (p.m4 * x_81) + (x_0 * x_81 + c_3 * x_83);
+            let x_87 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (p.m4 * x_82) + s_3 * (p.m4 * (s_3 * x_80 + c_3 * x_79)))
+                + (x_0 * x_80 + x_84);
+            let x_88 = x_2 * x_73;
+            let x_89 = x_3 * x_74;
+            let x_90 = p.I3zz * s_1;
+            let x_91 = s_3 * x_73 - s_1 * c_3;
+            let x_92 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                * (x_12 * x_73)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                    * (x_15 * x_74);
+            let x_93 = x_4 * x_74;
+            let x_94 = x_4 * x_75;
+            let x_95 = x_6 * x_75;
+            let x_96 = x_7 * x_74;
+            let x_97 = p.I4zz * x_91;
+            let x_98 = s_2 * x_76 - qd[2] * x_74;
+            let x_99 = c_2 * x_76 + qd[2] * x_73;
+            let x_100 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_16 * x_73 - s_1 * x_12)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_99;
+            let x_101 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_16 * x_74 + s_1 * x_15)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_98;
+            let x_102 = c_3 * x_100 + s_3 * x_92;
+            let x_103 = qd[3] * x_91 + (c_3 * x_98 - s_3 * x_77);
+            let x_104 = x_30 * x_74 + x_26 * x_95 - (x_31 * x_75 + x_23 * x_96)
+                + p.I4zz * (qd[3] * x_75 - (c_3 * x_77 + s_3 * x_98));
+            let x_105 = x_26 * x_97 - x_32 * x_74 - (x_31 * x_91 - x_24 * x_96)
+                + x_6 * x_103 - x_4 * x_101;
+            let x_106 = x_4 * x_102
+                + (x_30 * x_91 - x_24 * x_95 - (x_23 * x_97 - x_32 * x_75) + x_7 * x_99);
+            let x_107 = x_15 * x_88 - x_17 * x_74 - (x_18 * x_73 - x_12 * x_89)
+                - p.I3zz * x_77 + (s_3 * x_105 + c_3 * x_104);
+            let x_108 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_27 * x_91 - x_24 * x_93 + (p.m4 * x_101 - x_4 * x_103))
+                + (s_1 * x_18 + x_16 * x_89 - (x_19 * x_74 + x_15 * x_90) + x_2 * x_98
+                    + (c_3 * x_105 - s_3 * x_104));
+            let x_109 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (x_28 * x_91 - x_24 * x_94 + (p.m4 * x_102 + x_4 * x_99))
+                    - s_3
+                        * (x_28 * x_75 + x_23 * x_94 + (x_27 * x_74 + x_26 * x_93)
+                            + p.m4 * (c_3 * x_92 - s_3 * x_100)))
+                + (x_19 * x_73 - x_12 * x_90 - (x_16 * x_88 - s_1 * x_17) + x_3 * x_99
+                    + x_106);
+            let x_110 = s_2 * x_10;
+            let x_111 = c_2 * x_10;
+            let x_112 = x_2 * x_110;
+            let x_113 = x_3 * x_111;
+            let x_114 = p.I3zz * x_9;
+            let x_115 = -(s_3 * x_9);
+            let x_116 = c_3 * x_110 + x_115;
+            let x_117 = c_3 * x_9;
+            let x_118 = s_3 * x_110 + x_117;
+            let x_119 = x_4 * x_111;
+            let x_120 = x_4 * x_116;
+            let x_121 = x_6 * x_116;
+            let x_122 = x_7 * x_111;
+            let x_123 = p.I4zz * x_118;
+            let x_124 = s_2 * x_37;
+            let x_125 = c_2 * x_37;
+            let x_126 = x_43 - x_11;
+            let x_127 = qd[2] * x_111 + s_2 * x_45;
+            let x_128 = c_2 * x_45 - qd[2] * x_110;
+            let x_129 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_16 * x_110 + x_9 * x_12)
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_128
+                    - x_124);
+            let x_130 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_16 * x_111 - x_9 * x_15)
+                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_127
+                    - x_125);
+            let x_131 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                * (x_12 * x_110)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                    * (x_15 * x_111) - x_36;
+            let x_132 = c_3 * x_129 + s_3 * x_131;
+            let x_133 = c_3 * x_127 - s_3 * x_126 - qd[3] * x_118;
+            let x_134 = x_31 * x_116 + x_23 * x_122 - (x_30 * x_111 + x_26 * x_121)
+                - p.I4zz * (qd[3] * x_116 + (s_3 * x_127 + c_3 * x_126));
+            let x_135 = x_32 * x_111 - x_26 * x_123 - (x_24 * x_122 - x_31 * x_118)
+                + x_6 * x_133 - x_4 * x_130;
+            let x_136 = x_4 * x_132
+                + (x_24 * x_121 - x_30 * x_118 - (x_32 * x_116 - x_23 * x_123)
+                    + x_7 * x_128);
+            let x_137 = x_17 * x_111 - x_15 * x_112 - (x_12 * x_113 - x_18 * x_110)
+                - p.I3zz * x_126 + (s_3 * x_135 + c_3 * x_134);
+            let x_138 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_24 * x_119 - x_27 * x_118 + (p.m4 * x_130 - x_4 * x_133))
+                + (x_0 * x_125
+                    + (x_19 * x_111 - x_15 * x_114 - (x_16 * x_113 - x_9 * x_18)
+                        + x_2 * x_127) + (c_3 * x_135 - s_3 * x_134));
+            let x_139 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (x_24 * x_120 - x_28 * x_118 + (p.m4 * x_132 + x_4 * x_128))
+                    - s_3
+                        * (p.m4 * (c_3 * x_131 - s_3 * x_129)
+                            - (x_28 * x_116 + x_23 * x_120
+                                + (x_27 * x_111 + x_26 * x_119))))
+                + (x_9 * x_17 + x_16 * x_112 - (x_19 * x_110 + x_12 * x_114)
+                    + x_3 * x_128 - x_0 * x_124 + x_136);
+            let x_140 = x_2 * c_2;
+            let x_141 = x_3 * s_2;
+            let x_142 = c_2 * c_3;
+            let x_143 = c_2 * s_3;
+            let x_144 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                * (c_2 * x_12)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                    * (s_2 * x_15);
+            let x_145 = x_4 * s_2;
+            let x_146 = x_4 * x_142;
+            let x_147 = x_6 * x_142;
+            let x_148 = x_7 * s_2;
+            let x_149 = p.I4zz * x_143;
+            let x_150 = qd[2] * s_2 + x_110;
+            let x_151 = qd[2] * c_2 + x_111;
+            let x_152 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_2 * x_16)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_151;
+            let x_153 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (s_2 * x_16)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_150;
+            let x_154 = c_3 * x_152 + s_3 * x_144;
+            let x_155 = qd[3] * x_143 + (x_115 + c_3 * x_150);
+            let x_156 = x_23 * x_148 - x_31 * x_142 - (s_2 * x_30 - x_26 * x_147)
+                + p.I4zz * (qd[3] * x_142 - (x_117 + s_3 * x_150));
+            let x_157 = s_2 * x_32 + x_26 * x_149 - (x_31 * x_143 + x_24 * x_148)
+                + x_6 * x_155 - x_4 * x_153;
+            let x_158 = x_4 * x_154
+                + (x_30 * x_143 - x_24 * x_147 - (x_23 * x_149 - x_32 * x_142)
+                    + x_7 * x_151);
+            let x_159 = s_2 * x_17 + x_15 * x_140 - (c_2 * x_18 + x_12 * x_141) - x_114
+                + (s_3 * x_157 + c_3 * x_156);
+            let x_160 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_27 * x_143 + x_24 * x_145 + (p.m4 * x_153 - x_4 * x_155))
+                + (s_2 * x_19 - x_16 * x_141 + x_2 * x_150
+                    + (c_3 * x_157 - s_3 * x_156));
+            let x_161 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (x_28 * x_143 - x_24 * x_146 + (p.m4 * x_154 + x_4 * x_151))
+                    - s_3
+                        * (p.m4 * (c_3 * x_144 - s_3 * x_152)
+                            - (s_2 * x_27 + x_26 * x_145
+                                - (x_28 * x_142 + x_23 * x_146))))
+                + (c_2 * x_19 - x_16 * x_140 + x_3 * x_151 + x_158);
+            let x_162 = x_14 - x_13;
+            let x_163 = x_2 * x_162;
+            let x_164 = x_3 * x_12;
+            let x_165 = c_3 * x_162;
+            let x_166 = s_3 * x_162;
+            let x_167 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                * (x_12 * x_162)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                    * (x_12 * x_15);
+            let x_168 = x_4 * x_12;
+            let x_169 = x_4 * x_165;
+            let x_170 = x_6 * x_165;
+            let x_171 = x_7 * x_12;
+            let x_172 = p.I4zz * x_166;
+            let x_173 = qd[2] * x_162 + (x_46 - x_47);
+            let x_174 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_16 * x_162)
+                + (x_40
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_173);
+            let x_175 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_25
+                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_49
+                    - x_38);
+            let x_176 = c_3 * x_174 + s_3 * x_167;
+            let x_177 = qd[3] * x_166 + c_3 * x_49;
+            let x_178 = x_23 * x_171 - x_31 * x_165 - (x_12 * x_30 - x_26 * x_170)
+                + p.I4zz * (qd[3] * x_165 - s_3 * x_49);
+            let x_179 = x_12 * x_32 + x_26 * x_172 - (x_31 * x_166 + x_24 * x_171)
+                + x_6 * x_177 - x_4 * x_175;
+            let x_180 = x_4 * x_176
+                + (x_30 * x_166 - x_24 * x_170 - (x_23 * x_172 - x_32 * x_165)
+                    + x_7 * x_173);
+            let x_181 = x_12 * x_17 + x_15 * x_163 - (x_18 * x_162 + x_12 * x_164)
+                + (s_3 * x_179 + c_3 * x_178);
+            let x_182 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (x_27 * x_166 + x_24 * x_168 + (p.m4 * x_175 - x_4 * x_177))
+                + (x_42 + (x_20 - x_16 * x_164 + x_2 * x_49)
+                    + (c_3 * x_179 - s_3 * x_178));
+            let x_183 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (x_28 * x_166 - x_24 * x_169 + (p.m4 * x_176 + x_4 * x_173))
+                    - s_3
+                        * (p.m4 * (c_3 * x_167 - s_3 * x_174)
+                            - (x_12 * x_27 + x_26 * x_168
+                                - (x_28 * x_165 + x_23 * x_169))))
+                + (x_19 * x_162 - x_16 * x_163 + x_3 * x_173 - x_41 + x_180);
+            let x_184 = x_6 * s_3;
+            let x_185 = p.I4zz * c_3;
+            let x_186 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_12
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_12;
+            let x_187 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_15
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_15;
+            let x_188 = c_3 * x_186;
+            let x_189 = c_3 * x_15 + qd[3] * c_3;
+            let x_190 = s_3 * x_31 - x_26 * x_184 - p.I4zz * (s_3 * x_15 + qd[3] * s_3);
+            let x_191 = x_26 * x_185 - c_3 * x_31 + x_6 * x_189 - x_4 * x_187;
+            let x_192 = x_4 * x_188
+                + (x_171 + (c_3 * x_30 + x_24 * x_184 - (s_3 * x_32 + x_23 * x_185)));
+            let x_193 = s_3 * x_191 + c_3 * x_190;
+            let x_194 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * x_27 + (p.m4 * x_187 - x_4 * x_189))
+                + (p.I3zz * x_15 - x_18 + x_2 * x_15 + (c_3 * x_191 - s_3 * x_190));
+            let x_195 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                * (c_3 * (c_3 * x_28 + x_8 * x_24 + (x_168 + p.m4 * x_188))
+                    + s_3 * (s_3 * x_28 + x_8 * x_23 + p.m4 * (s_3 * x_186)))
+                + (x_164 + (p.I3zz * x_12 - x_17) + x_192);
+            let x_196 = x_21 - x_22;
+            let x_197 = x_4 * x_24;
+            let x_198 = x_6 * x_24;
+            let x_199 = p.I4zz * x_196;
+            let x_200 = x_51 + qd[3] * x_196;
+            let x_201 = x_26 * x_199 - x_31 * x_196 + x_6 * x_200;
+            let x_202 = x_33 - x_26 * x_198 - p.I4zz * x_57;
+            let x_203 = x_30 * x_196 + x_24 * x_198 - (x_24 * x_32 + x_23 * x_199)
+                + x_4 * x_56;
+            let x_204 = x_65 + s_3 * x_201 + (x_66 + c_3 * x_202);
+            let x_205 = c_3 * x_201 - x_67 - (x_68 + s_3 * x_202)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                    * (x_27 * x_196 - x_4 * x_200);
+            let x_206 = x_203
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
+                    * (c_3 * (x_60 + (x_28 * x_196 + x_24 * x_197)) - s_3 * x_61
+                        - (c_3 * x_62 - s_3 * (x_59 + (x_29 + x_23 * x_197))));
+            let x_207 = x_198 + (x_7 * x_24 - x_32);
+            let x_208 = x_30 - x_7 * x_23 - p.I4zz * x_23;
+            let x_209 = s_3 * x_27;
+            let x_210 = s_3 * x_207 + c_3 * x_208;
+            let x_211 = c_3 * x_207 - s_3 * x_208
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64) * x_197;
+            (
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    4,
+                    4,
+                >::from_row_slice(
+                    &[
+                        -(c_1 * (s_2 * x_86 + c_2 * x_87) + s_1 * x_85),
+                        -(c_1 * (s_2 * x_138 + c_2 * x_139) - s_1 * (x_71 + x_72)
+                            + (c_1
+                                * (x_15 * x_17 - x_12 * x_18 + p.I3zz * x_50
+                                    + (x_67 + x_68)) + s_1 * x_137)),
+                        -(c_1 * (c_2 * x_69 + s_2 * x_182 + (c_2 * x_183 - s_2 * x_70))
+                            + s_1 * x_181),
+                        -(c_1 * (s_2 * x_205 + c_2 * x_206) + s_1 * x_204),
+                        -(c_2 * x_86 - s_2 * x_87),
+                        -(c_2 * x_138 - s_2 * x_139),
+                        -(c_2 * x_182 - x_71 - (x_72 + s_2 * x_183)),
+                        -(c_2 * x_205 - s_2 * x_206),
+                        x_85,
+                        x_137,
+                        x_181,
+                        x_204,
+                        -x_84,
+                        -x_136,
+                        -x_180,
+                        -x_203,
+                    ],
+                ),
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    4,
+                    4,
+                >::from_row_slice(
+                    &[
+                        -(c_1 * (s_2 * x_108 + c_2 * x_109) + s_1 * x_107),
+                        -(c_1 * (s_2 * x_160 + c_2 * x_161) + s_1 * x_159),
+                        -(c_1 * (s_2 * x_194 + c_2 * x_195) + s_1 * x_193),
+                        -(c_1
+                            * (s_2 * x_211
+                                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                                    * (c_2 * x_209)) + s_1 * x_210),
+                        -(c_2 * x_108 - s_2 * x_109),
+                        -(c_2 * x_160 - s_2 * x_161),
+                        -(c_2 * x_194 - s_2 * x_195),
+                        -(c_2 * x_211
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.5634f64)
+                                * (s_2 * x_209)),
+                        x_107,
+                        x_159,
+                        x_193,
+                        x_210,
+                        -x_106,
+                        -x_158,
+                        -x_192,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                    ],
+                ),
+            )
+        };
+        ::armdyn_runtime::InverseDerivatives {
+            tau: HumanArm::inverse_dynamics(self, q, qd, qdd),
+            dtau_dq,
+            dtau_dqd,
+            mass_matrix: HumanArm::mass_matrix(self, q),
+        }
     }
 }

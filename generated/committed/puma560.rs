@@ -244,6 +244,7 @@ impl Default for Puma560Params<f64> {
 /// Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
+/// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Puma560<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
@@ -2785,5 +2786,1217 @@ for Puma560<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         Puma560::tip_jacobian_dot(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+> ::armdyn_runtime::ArmDerivatives<T, 6> for Puma560<T> {
+    /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
+    /// recursive Newton–Euler expression graph (forward mode, through each joint's
+    /// shared sine and cosine), and `∂τ/∂q̈ = M`.
+    ///
+    /// Straight-line code for `∂τ/∂q` and `∂τ/∂q̇`: 3455 operations (1294 additions, 1670 multiplications, 481 negations, 10 cos/sin).
+    #[inline]
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+        qdd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+    ) -> ::armdyn_runtime::InverseDerivatives<T, 6> {
+        let (dtau_dq, dtau_dqd) = {
+            let p = &self.params;
+            let (s_1, c_1) = q[1].sin_cos();
+            let (s_2, c_2) = q[2].sin_cos();
+            let (s_3, c_3) = q[3].sin_cos();
+            let (s_4, c_4) = q[4].sin_cos();
+            let (s_5, c_5) = q[5].sin_cos();
+            let x_0 = p.m2 * p.c2x;
+            let x_1 = p.m2 * p.c2y;
+            let x_2 = p.m2 * p.c2z;
+            let x_3 = p.c2y * x_1;
+            let x_4 = p.c2z * x_2;
+            let x_5 = p.I2xx + (x_3 + x_4);
+            let x_6 = p.c2y * x_0;
+            let x_7 = p.c2z * x_0;
+            let x_8 = p.c2x * x_0;
+            let x_9 = p.I2yy + (x_4 + x_8);
+            let x_10 = p.c2z * x_1;
+            let x_11 = p.I2zz + (x_3 + x_8);
+            let x_12 = p.m3 * p.c3y;
+            let x_13 = p.m3 * p.c3z;
+            let x_14 = p.c3y * x_12;
+            let x_15 = p.c3z * x_13;
+            let x_16 = p.I3xx + (x_14 + x_15);
+            let x_17 = p.I3yy + x_15;
+            let x_18 = p.c3z * x_12;
+            let x_19 = p.I3zz + x_14;
+            let x_20 = p.m4 * p.c4z;
+            let x_21 = p.c4z * x_20;
+            let x_22 = p.I4xx + x_21;
+            let x_23 = p.I4yy + x_21;
+            let x_24 = p.m6 * p.c6z;
+            let x_25 = p.c6z * x_24;
+            let x_26 = p.I6xx + x_25;
+            let x_27 = p.I6yy + x_25;
+            let x_28 = p.I6zz * c_4;
+            let x_29 = qd[0] * s_1;
+            let x_30 = qd[0] * c_1;
+            let x_31 = qd[0] * qd[0];
+            let x_32 = qd[1] * x_30;
+            let x_33 = qd[1] * x_29;
+            let x_34 = x_2 * x_30;
+            let x_35 = x_1 * qd[1];
+            let x_36 = x_34 + x_35;
+            let x_37 = x_0 * qd[1];
+            let x_38 = x_2 * x_29;
+            let x_39 = x_37 + x_38;
+            let x_40 = x_0 * x_30 - x_1 * x_29;
+            let x_41 = x_30 * x_40;
+            let x_42 = x_29 * x_40;
+            let x_43 = x_6 * x_30;
+            let x_44 = -(x_7 * qd[1]);
+            let x_45 = x_44 + (x_43 - x_5 * x_29);
+            let x_46 = x_6 * x_29;
+            let x_47 = -(x_10 * qd[1]);
+            let x_48 = x_47 + (x_46 - x_9 * x_30);
+            let x_49 = x_11 * qd[1] + (x_7 * x_29 + x_10 * x_30);
+            let x_50 = x_30 * x_49;
+            let x_51 = x_29 * x_49;
+            let x_52 = c_2 * x_29 + s_2 * x_30;
+            let x_53 = s_2 * x_29;
+            let x_54 = c_2 * x_30;
+            let x_55 = x_53 - x_54;
+            let x_56 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_32;
+            let x_57 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * qd[1];
+            let x_58 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_29;
+            let x_59 = x_57 + x_58;
+            let x_60 = x_30 * x_30;
+            let x_61 = x_29 * x_30;
+            let x_62 = qd[2] * x_52;
+            let x_63 = qd[1] + qd[2];
+            let x_64 = x_13 * x_55;
+            let x_65 = -(x_12 * x_63);
+            let x_66 = x_64 + x_65;
+            let x_67 = x_13 * x_52;
+            let x_68 = x_12 * x_52;
+            let x_69 = x_63 * x_67;
+            let x_70 = x_52 * x_68;
+            let x_71 = x_16 * x_52;
+            let x_72 = -(x_18 * x_63);
+            let x_73 = x_17 * x_55 + x_72;
+            let x_74 = x_19 * x_63 - x_18 * x_55;
+            let x_75 = x_52 * x_74;
+            let x_76 = c_3 * x_52;
+            let x_77 = s_3 * x_63;
+            let x_78 = x_77 - x_76;
+            let x_79 = c_3 * x_63;
+            let x_80 = s_3 * x_52 + x_79;
+            let x_81 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_52
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_55;
+            let x_82 = x_63 * x_63;
+            let x_83 = x_52 * x_81;
+            let x_84 = x_52 * x_63;
+            let x_85 = qd[3] - x_55;
+            let x_86 = x_20 * x_80;
+            let x_87 = x_20 * x_78;
+            let x_88 = x_22 * x_78;
+            let x_89 = x_23 * x_80;
+            let x_90 = p.I4zz * x_85;
+            let x_91 = x_80 * x_90;
+            let x_92 = c_4 * x_78 - s_4 * x_85;
+            let x_93 = s_4 * x_78 + c_4 * x_85;
+            let x_94 = qd[4] + x_80;
+            let x_95 = p.I5xx * x_92;
+            let x_96 = p.I5yy * x_93;
+            let x_97 = p.I5zz * x_94;
+            let x_98 = x_93 * x_97;
+            let x_99 = -(x_92 * x_97);
+            let x_100 = c_5 * x_92 + s_5 * x_94;
+            let x_101 = c_5 * x_94 - s_5 * x_92;
+            let x_102 = qd[5] + x_93;
+            let x_103 = x_24 * x_101;
+            let x_104 = x_24 * x_100;
+            let x_105 = x_26 * x_100;
+            let x_106 = x_27 * x_101;
+            let x_107 = p.I6zz * x_102;
+            let x_108 = x_101 * x_107;
+            let x_109 = -(x_100 * x_107);
+            let x_110 = p.g * s_1;
+            let x_111 = qdd[0] * s_1;
+            let x_112 = qdd[0] * c_1;
+            let x_113 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_112
+                - x_110;
+            let x_114 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_111
+                - p.g * c_1;
+            let x_115 = x_32 + x_111;
+            let x_116 = x_33 - x_112;
+            let x_117 = p.m2 * x_114;
+            let x_118 = x_2 * x_115;
+            let x_119 = x_6 * x_115;
+            let x_120 = x_2 * x_114;
+            let x_121 = c_2 * x_115;
+            let x_122 = s_2 * x_116;
+            let x_123 = s_2 * x_115;
+            let x_124 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                * x_115;
+            let x_125 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_60
+                - qd[1] * x_59
+                + (x_113
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_116);
+            let x_126 = x_56
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_61
+                + (x_114
+                    + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * qdd[1]
+                        + x_124));
+            let x_127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_60
+                - x_29 * x_59
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_31
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_116);
+            let x_128 = c_2 * x_125 + s_2 * x_126;
+            let x_129 = c_2 * x_126 - s_2 * x_125;
+            let x_130 = qd[2] * x_55 + (x_122 - x_121);
+            let x_131 = x_62 + (x_123 + c_2 * x_116);
+            let x_132 = qdd[1] + qdd[2];
+            let x_133 = p.m3 * x_128;
+            let x_134 = p.m3 * x_129;
+            let x_135 = x_13 * x_131;
+            let x_136 = x_13 * x_129;
+            let x_137 = x_13 * x_128;
+            let x_138 = c_3 * x_132 - s_3 * x_130;
+            let x_139 = x_55 * x_81
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_82
+                + (x_128
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_132);
+            let x_140 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_82
+                + x_83
+                + (x_129
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_132);
+            let x_141 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_84
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
+                    * (x_55 * x_63)
+                + (x_127
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_130
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                            * x_131));
+            let x_142 = c_3 * x_139 + s_3 * x_141;
+            let x_143 = c_3 * x_141 - s_3 * x_139;
+            let x_144 = qd[3] * x_80 + (c_3 * x_130 + s_3 * x_132);
+            let x_145 = x_138 - qd[3] * x_78;
+            let x_146 = qdd[3] - x_131;
+            let x_147 = p.m4 * x_142;
+            let x_148 = x_85 * x_86 + (p.m4 * x_143 - x_20 * x_144);
+            let x_149 = x_20 * x_143;
+            let x_150 = x_20 * x_142;
+            let x_151 = c_4 * x_142 + s_4 * x_140;
+            let x_152 = c_4 * x_140 - s_4 * x_142;
+            let x_153 = c_4 * x_144 - s_4 * x_146 - qd[4] * x_93;
+            let x_154 = qd[4] * x_92 + (s_4 * x_144 + c_4 * x_146);
+            let x_155 = qdd[4] + x_145;
+            let x_156 = p.m5 * x_151;
+            let x_157 = p.m5 * x_152;
+            let x_158 = c_5 * x_151 + s_5 * x_143;
+            let x_159 = c_5 * x_143 - s_5 * x_151;
+            let x_160 = qd[5] * x_101 + (c_5 * x_153 + s_5 * x_155);
+            let x_161 = c_5 * x_155 - s_5 * x_153 - qd[5] * x_100;
+            let x_162 = x_102 * x_104 + (p.m6 * x_158 + x_24 * x_161);
+            let x_163 = x_102 * x_103 + (p.m6 * x_159 - x_24 * x_160);
+            let x_164 = x_24 * x_159;
+            let x_165 = x_24 * x_158;
+            let x_166 = x_108 - x_102 * x_106 + x_26 * x_160 - x_164;
+            let x_167 = x_165 + (x_102 * x_105 + x_109 + x_27 * x_161);
+            let x_168 = c_5 * x_166;
+            let x_169 = -(s_5 * x_167);
+            let x_170 = s_5 * x_166;
+            let x_171 = c_5 * x_167;
+            let x_172 = x_156 + (c_5 * x_162 - s_5 * x_163);
+            let x_173 = x_157 + (x_100 * x_104 + x_101 * x_103 + p.m6 * x_152);
+            let x_174 = x_94 * x_96 - x_98 + p.I5xx * x_153 + (x_168 + x_169);
+            let x_175 = x_94 * x_95 + x_99 - p.I5yy * x_154
+                - (x_100 * x_106 - x_101 * x_105 + p.I6zz * (qdd[5] + x_154));
+            let x_176 = c_4 * x_172;
+            let x_177 = -(s_4 * x_173);
+            let x_178 = s_4 * x_172;
+            let x_179 = c_4 * x_173;
+            let x_180 = c_4 * x_174;
+            let x_181 = -(s_4 * x_175);
+            let x_182 = s_4 * x_174;
+            let x_183 = c_4 * x_175;
+            let x_184 = x_85 * x_87 + (x_147 + x_20 * x_145) + (x_176 + x_177);
+            let x_185 = x_148 + (p.m5 * x_143 + (s_5 * x_162 + c_5 * x_163));
+            let x_186 = x_91 - x_85 * x_89 + x_22 * x_144 - x_149 + (x_180 + x_181);
+            let x_187 = x_150 + (x_85 * x_88 - x_78 * x_90 + x_23 * x_145)
+                + (x_93 * x_95 - x_92 * x_96 + p.I5zz * x_155 + (x_170 + x_171));
+            let x_188 = c_3 * x_184;
+            let x_189 = -(s_3 * x_185);
+            let x_190 = s_3 * x_184;
+            let x_191 = c_3 * x_185;
+            let x_192 = x_190 + x_191;
+            let x_193 = c_3 * x_186;
+            let x_194 = -(s_3 * x_187);
+            let x_195 = x_133 + (x_135 - x_12 * x_132) - (x_55 * x_68 + x_69)
+                + (x_188 + x_189);
+            let x_196 = x_63 * x_66 - x_70 + (x_134 - x_13 * x_130)
+                + (x_78 * x_87 + x_80 * x_86 + p.m4 * x_140 + (x_178 + x_179));
+            let x_197 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_192
+                + (x_12 * x_127 - x_136 + (x_55 * x_74 - x_63 * x_73 + x_16 * x_130)
+                    + (x_193 + x_194));
+            let x_198 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_192
+                + (x_137 + (x_75 - x_63 * x_71 + (x_17 * x_131 - x_18 * x_132))
+                    - (x_78 * x_89 - x_80 * x_88 + p.I4zz * x_146 - (x_182 + x_183)));
+            let x_199 = c_2 * x_195;
+            let x_200 = -(s_2 * x_196);
+            let x_201 = x_199 + x_200;
+            let x_202 = s_2 * x_195;
+            let x_203 = c_2 * x_196;
+            let x_204 = x_202 + x_203;
+            let x_205 = c_2 * x_197;
+            let x_206 = -(s_2 * x_198);
+            let x_207 = s_2 * x_197;
+            let x_208 = c_2 * x_198;
+            let x_209 = s_1 * c_2 + c_1 * s_2;
+            let x_210 = s_1 * s_2 - c_1 * c_2;
+            let x_211 = c_3 * x_209;
+            let x_212 = s_3 * x_209;
+            let x_213 = s_4 * x_210 - c_4 * x_211;
+            let x_214 = s_4 * x_211 + c_4 * x_210;
+            let x_215 = c_5 * x_213 + s_5 * x_212;
+            let x_216 = c_5 * x_212 - s_5 * x_213;
+            let x_217 = qd[1] * s_1;
+            let x_218 = qd[1] * c_1;
+            let x_219 = x_0 * c_1 - x_1 * s_1;
+            let x_220 = x_6 * c_1 - x_5 * s_1;
+            let x_221 = x_6 * s_1 - x_9 * c_1;
+            let x_222 = x_7 * s_1 + x_10 * c_1;
+            let x_223 = c_1 * x_30;
+            let x_224 = x_13 * x_210;
+            let x_225 = x_13 * x_209;
+            let x_226 = x_12 * x_209;
+            let x_227 = x_16 * x_209;
+            let x_228 = x_17 * x_210;
+            let x_229 = x_18 * x_210;
+            let x_230 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_209
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_210;
+            let x_231 = x_20 * x_212;
+            let x_232 = x_20 * x_211;
+            let x_233 = x_22 * x_211;
+            let x_234 = x_23 * x_212;
+            let x_235 = p.I4zz * x_210;
+            let x_236 = p.I5xx * x_213;
+            let x_237 = p.I5yy * x_214;
+            let x_238 = p.I5zz * x_212;
+            let x_239 = x_24 * x_216;
+            let x_240 = x_24 * x_215;
+            let x_241 = x_26 * x_215;
+            let x_242 = x_27 * x_216;
+            let x_243 = p.I6zz * x_214;
+            let x_244 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_217
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_223
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_217);
+            let x_245 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_218
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                    * (s_1 * x_30 + c_1 * x_29)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_218;
+            let x_246 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1868f64) * x_223
+                - (s_1 * x_59
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                        * (s_1 * x_29))
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.487f64) * qd[0]
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_217);
+            let x_247 = c_2 * x_244 + s_2 * x_245;
+            let x_248 = c_2 * x_245 - s_2 * x_244;
+            let x_249 = qd[2] * x_210 + (s_2 * x_217 - c_2 * x_218);
+            let x_250 = qd[2] * x_209 + (s_2 * x_218 + c_2 * x_217);
+            let x_251 = x_81 * x_210 + x_55 * x_230 + x_247;
+            let x_252 = x_81 * x_209 + x_52 * x_230 + x_248;
+            let x_253 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                * (x_63 * x_209)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64)
+                    * (x_63 * x_210)
+                + (x_246
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_249
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                            * x_250));
+            let x_254 = c_3 * x_251 + s_3 * x_253;
+            let x_255 = c_3 * x_253 - s_3 * x_251;
+            let x_256 = qd[3] * x_212 + c_3 * x_249;
+            let x_257 = qd[3] * x_211 - s_3 * x_249;
+            let x_258 = c_4 * x_254 + s_4 * x_252;
+            let x_259 = c_4 * x_252 - s_4 * x_254;
+            let x_260 = qd[4] * x_214 + (c_4 * x_256 + s_4 * x_250);
+            let x_261 = qd[4] * x_213 + (s_4 * x_256 - c_4 * x_250);
+            let x_262 = c_5 * x_258 + s_5 * x_255;
+            let x_263 = c_5 * x_255 - s_5 * x_258;
+            let x_264 = qd[5] * x_216 + (c_5 * x_260 + s_5 * x_257);
+            let x_265 = c_5 * x_257 - s_5 * x_260 - qd[5] * x_215;
+            let x_266 = x_102 * x_240 - x_104 * x_214 + (p.m6 * x_262 + x_24 * x_265);
+            let x_267 = x_102 * x_239 - x_103 * x_214 + (p.m6 * x_263 - x_24 * x_264);
+            let x_268 = x_106 * x_215 + x_100 * x_242 - (x_105 * x_216 + x_101 * x_241)
+                + p.I6zz * x_261;
+            let x_269 = x_107 * x_216 - x_101 * x_243 - (x_102 * x_242 - x_106 * x_214)
+                + x_26 * x_264 - x_24 * x_263;
+            let x_270 = x_24 * x_262
+                + (x_102 * x_241 - x_105 * x_214 - (x_107 * x_215 - x_100 * x_243)
+                    + x_27 * x_265);
+            let x_271 = p.m5 * x_258 + (c_5 * x_266 - s_5 * x_267);
+            let x_272 = p.m5 * x_259
+                + (x_104 * x_215 + x_100 * x_240 + (x_103 * x_216 + x_101 * x_239)
+                    + p.m6 * x_259);
+            let x_273 = x_96 * x_212 - x_94 * x_237 - (x_93 * x_238 - x_97 * x_214)
+                + p.I5xx * x_260 + (c_5 * x_269 - s_5 * x_270);
+            let x_274 = x_95 * x_212 + x_94 * x_236 - (x_97 * x_213 + x_92 * x_238)
+                - p.I5yy * x_261 - x_268;
+            let x_275 = x_93 * x_236 - x_95 * x_214 - (x_96 * x_213 - x_92 * x_237)
+                + p.I5zz * x_257 + (s_5 * x_269 + c_5 * x_270);
+            let x_276 = p.m4 * x_254 + x_20 * x_257 - (x_87 * x_210 + x_85 * x_232)
+                + (c_4 * x_271 - s_4 * x_272);
+            let x_277 = x_85 * x_231 - x_86 * x_210 + (p.m4 * x_255 - x_20 * x_256)
+                + (p.m5 * x_255 + (s_5 * x_266 + c_5 * x_267));
+            let x_278 = x_86 * x_212 + x_80 * x_231 - (x_87 * x_211 + x_78 * x_232)
+                + p.m4 * x_252 + (s_4 * x_271 + c_4 * x_272);
+            let x_279 = x_90 * x_212 - x_80 * x_235 - (x_85 * x_234 - x_89 * x_210)
+                + x_22 * x_256 - x_20 * x_255 + (c_4 * x_273 - s_4 * x_274);
+            let x_280 = x_20 * x_254
+                + (x_90 * x_211 + x_78 * x_235 - (x_88 * x_210 + x_85 * x_233)
+                    + x_23 * x_257) + x_275;
+            let x_281 = x_78 * x_234 - x_89 * x_211 - (x_88 * x_212 - x_80 * x_233)
+                - p.I4zz * x_250 - (s_4 * x_273 + c_4 * x_274);
+            let x_282 = c_3 * x_276 - s_3 * x_277;
+            let x_283 = s_3 * x_276 + c_3 * x_277;
+            let x_284 = p.m3 * x_247 + x_13 * x_250
+                - (x_68 * x_210 + x_55 * x_226 + x_63 * x_225) + x_282;
+            let x_285 = x_63 * x_224 - (x_68 * x_209 + x_52 * x_226)
+                + (p.m3 * x_248 - x_13 * x_249) + x_278;
+            let x_286 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_283
+                + (x_12 * x_246 - x_13 * x_248
+                    + (x_74 * x_210 - x_55 * x_229 - x_63 * x_228 + x_16 * x_249)
+                    + (c_3 * x_279 - s_3 * x_280));
+            let x_287 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_283
+                + (x_13 * x_247
+                    + (x_74 * x_209 - x_52 * x_229 - x_63 * x_227 + x_17 * x_250)
+                    - x_281);
+            let x_288 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_278
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_282
+                + (x_71 * x_210 + x_55 * x_227 - (x_73 * x_209 + x_52 * x_228)
+                    - x_18 * x_250 - x_12 * x_247 + (s_3 * x_279 + c_3 * x_280));
+            let x_289 = c_2 * x_284 - s_2 * x_285;
+            let x_290 = s_2 * x_284 + c_2 * x_285;
+            let x_291 = x_1 * x_30 + x_0 * x_29;
+            let x_292 = x_46 + x_5 * x_30;
+            let x_293 = x_43 + x_9 * x_29;
+            let x_294 = x_7 * x_30;
+            let x_295 = x_10 * x_29;
+            let x_296 = x_294 - x_295;
+            let x_297 = x_54 - x_53;
+            let x_298 = qd[2] * x_297;
+            let x_299 = x_13 * x_297;
+            let x_300 = x_12 * x_297;
+            let x_301 = -(x_70 + x_55 * x_300 + x_63 * x_299);
+            let x_302 = x_69 - (x_68 * x_297 + x_52 * x_300);
+            let x_303 = -(x_67 * x_297 + x_52 * x_299 + (x_52 * x_66 + x_55 * x_67));
+            let x_304 = x_16 * x_297;
+            let x_305 = x_17 * x_52;
+            let x_306 = x_18 * x_52;
+            let x_307 = x_75 - x_55 * x_306 - x_63 * x_305;
+            let x_308 = x_74 * x_297 - x_52 * x_306 - x_63 * x_304;
+            let x_309 = x_52 * x_71 + x_55 * x_304 - (x_73 * x_297 + x_52 * x_305);
+            let x_310 = c_3 * x_297;
+            let x_311 = s_3 * x_297;
+            let x_312 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_52;
+            let x_313 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_297
+                + x_312;
+            let x_314 = x_83 + x_55 * x_313;
+            let x_315 = x_81 * x_297 + x_52 * x_313;
+            let x_316 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                * (x_63 * x_297)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_84;
+            let x_317 = qd[3] * x_311;
+            let x_318 = qd[3] * x_310;
+            let x_319 = x_20 * x_311;
+            let x_320 = x_20 * x_310;
+            let x_321 = -(x_52 * x_87 + x_85 * x_320);
+            let x_322 = x_85 * x_319 - x_52 * x_86;
+            let x_323 = x_86 * x_311 + x_80 * x_319 - (x_87 * x_310 + x_78 * x_320);
+            let x_324 = x_22 * x_310;
+            let x_325 = x_23 * x_311;
+            let x_326 = p.I4zz * x_52;
+            let x_327 = x_90 * x_311 - x_80 * x_326 - (x_85 * x_325 - x_52 * x_89);
+            let x_328 = x_90 * x_310 + x_78 * x_326 - (x_52 * x_88 + x_85 * x_324);
+            let x_329 = x_78 * x_325 - x_89 * x_310 - (x_88 * x_311 - x_80 * x_324);
+            let x_330 = s_4 * x_52;
+            let x_331 = x_330 - c_4 * x_310;
+            let x_332 = c_4 * x_52;
+            let x_333 = s_4 * x_310 + x_332;
+            let x_334 = qd[4] * x_333;
+            let x_335 = qd[4] * x_331;
+            let x_336 = p.I5xx * x_331;
+            let x_337 = p.I5yy * x_333;
+            let x_338 = p.I5zz * x_311;
+            let x_339 = x_96 * x_311 - x_94 * x_337 - (x_93 * x_338 - x_97 * x_333);
+            let x_340 = x_95 * x_311 + x_94 * x_336 - (x_97 * x_331 + x_92 * x_338);
+            let x_341 = x_93 * x_336 - x_95 * x_333 - (x_96 * x_331 - x_92 * x_337);
+            let x_342 = c_5 * x_331 + s_5 * x_311;
+            let x_343 = c_5 * x_311 - s_5 * x_331;
+            let x_344 = qd[5] * x_343;
+            let x_345 = -(qd[5] * x_342);
+            let x_346 = x_24 * x_343;
+            let x_347 = x_24 * x_342;
+            let x_348 = x_102 * x_347 - x_104 * x_333;
+            let x_349 = x_102 * x_346 - x_103 * x_333;
+            let x_350 = x_104 * x_342 + x_100 * x_347 + (x_103 * x_343 + x_101 * x_346);
+            let x_351 = x_26 * x_342;
+            let x_352 = x_27 * x_343;
+            let x_353 = p.I6zz * x_333;
+            let x_354 = x_107 * x_343 - x_101 * x_353 - (x_102 * x_352 - x_106 * x_333);
+            let x_355 = x_102 * x_351 - x_105 * x_333 - (x_107 * x_342 - x_100 * x_353);
+            let x_356 = x_106 * x_342 + x_100 * x_352 - (x_105 * x_343 + x_101 * x_351);
+            let x_357 = x_110
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * x_112;
+            let x_358 = x_112 - x_33;
+            let x_359 = x_56
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_61
+                + (x_114 + x_124);
+            let x_360 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_33
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                    * (x_60 - x_29 * x_29)
+                + (x_357
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_358);
+            let x_361 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1868f64) * x_61
+                - (x_30 * x_59
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_61)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_115;
+            let x_362 = c_2 * x_359 + s_2 * x_360;
+            let x_363 = c_2 * x_360 - s_2 * x_359;
+            let x_364 = x_62 + (x_123 - c_2 * x_358);
+            let x_365 = x_298 + (x_121 + s_2 * x_358);
+            let x_366 = x_314 + x_362;
+            let x_367 = x_315 + x_363;
+            let x_368 = x_316
+                + (x_361
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_364
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64)
+                            * x_365));
+            let x_369 = c_3 * x_366 + s_3 * x_368;
+            let x_370 = c_3 * x_368 - s_3 * x_366;
+            let x_371 = x_317 + c_3 * x_364;
+            let x_372 = x_318 - s_3 * x_364;
+            let x_373 = c_4 * x_369 + s_4 * x_367;
+            let x_374 = c_4 * x_367 - s_4 * x_369;
+            let x_375 = x_334 + (c_4 * x_371 + s_4 * x_365);
+            let x_376 = x_335 + (s_4 * x_371 - c_4 * x_365);
+            let x_377 = c_5 * x_373 + s_5 * x_370;
+            let x_378 = c_5 * x_370 - s_5 * x_373;
+            let x_379 = x_344 + (c_5 * x_375 + s_5 * x_372);
+            let x_380 = x_345 + (c_5 * x_372 - s_5 * x_375);
+            let x_381 = x_348 + (p.m6 * x_377 + x_24 * x_380);
+            let x_382 = x_349 + (p.m6 * x_378 - x_24 * x_379);
+            let x_383 = x_356 + p.I6zz * x_376;
+            let x_384 = x_354 + x_26 * x_379 - x_24 * x_378;
+            let x_385 = x_24 * x_377 + (x_355 + x_27 * x_380);
+            let x_386 = p.m5 * x_373 + (c_5 * x_381 - s_5 * x_382);
+            let x_387 = p.m5 * x_374 + (x_350 + p.m6 * x_374);
+            let x_388 = x_339 + p.I5xx * x_375 + (c_5 * x_384 - s_5 * x_385);
+            let x_389 = x_340 - p.I5yy * x_376 - x_383;
+            let x_390 = x_341 + p.I5zz * x_372 + (s_5 * x_384 + c_5 * x_385);
+            let x_391 = x_321 + (p.m4 * x_369 + x_20 * x_372)
+                + (c_4 * x_386 - s_4 * x_387);
+            let x_392 = x_322 + (p.m4 * x_370 - x_20 * x_371)
+                + (p.m5 * x_370 + (s_5 * x_381 + c_5 * x_382));
+            let x_393 = x_323 + p.m4 * x_367 + (s_4 * x_386 + c_4 * x_387);
+            let x_394 = x_327 + x_22 * x_371 - x_20 * x_370
+                + (c_4 * x_388 - s_4 * x_389);
+            let x_395 = x_20 * x_369 + (x_328 + x_23 * x_372) + x_390;
+            let x_396 = x_329 - p.I4zz * x_365 - (s_4 * x_388 + c_4 * x_389);
+            let x_397 = c_3 * x_391 - s_3 * x_392;
+            let x_398 = s_3 * x_391 + c_3 * x_392;
+            let x_399 = x_301 + (p.m3 * x_362 + x_13 * x_365) + x_397;
+            let x_400 = x_302 + (p.m3 * x_363 - x_13 * x_364) + x_393;
+            let x_401 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_398
+                + (x_12 * x_361 - x_13 * x_363 + (x_307 + x_16 * x_364)
+                    + (c_3 * x_394 - s_3 * x_395));
+            let x_402 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_398
+                + (x_13 * x_362 + (x_308 + x_17 * x_365) - x_396);
+            let x_403 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_393
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_397
+                + (x_309 - x_18 * x_365 - x_12 * x_362 + (s_3 * x_394 + c_3 * x_395));
+            let x_404 = c_2 * x_399 - s_2 * x_400;
+            let x_405 = s_2 * x_399 + c_2 * x_400;
+            let x_406 = x_65 + x_66;
+            let x_407 = x_12 * x_55;
+            let x_408 = x_312
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_55;
+            let x_409 = x_20 * c_3;
+            let x_410 = x_20 * s_3;
+            let x_411 = x_85 * x_410;
+            let x_412 = x_85 * x_409;
+            let x_413 = s_3 * x_87 + x_78 * x_410 + (c_3 * x_86 + x_80 * x_409);
+            let x_414 = x_22 * s_3;
+            let x_415 = x_23 * c_3;
+            let x_416 = s_3 * c_4;
+            let x_417 = s_3 * s_4;
+            let x_418 = p.I5xx * x_416;
+            let x_419 = p.I5yy * x_417;
+            let x_420 = p.I5zz * c_3;
+            let x_421 = c_5 * x_416 + c_3 * s_5;
+            let x_422 = c_3 * c_5 - s_5 * x_416;
+            let x_423 = x_24 * x_422;
+            let x_424 = x_24 * x_421;
+            let x_425 = x_104 * x_417 + x_102 * x_424;
+            let x_426 = x_103 * x_417 + x_102 * x_423;
+            let x_427 = x_104 * x_421 + x_100 * x_424 + (x_103 * x_422 + x_101 * x_423);
+            let x_428 = x_26 * x_421;
+            let x_429 = x_27 * x_422;
+            let x_430 = p.I6zz * x_417;
+            let x_431 = x_58 - (x_57 + x_59);
+            let x_432 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_30
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64) * x_30;
+            let x_433 = c_2 * x_431 + s_2 * x_432;
+            let x_434 = c_2 * x_432 - s_2 * x_431;
+            let x_435 = -x_64;
+            let x_436 = x_19 * x_55 - (x_72 + x_73) + x_16 * x_55;
+            let x_437 = x_305 + (x_19 * x_52 - x_71);
+            let x_438 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_63
+                + x_433;
+            let x_439 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8662f64) * x_63
+                + x_434;
+            let x_440 = x_408
+                + (x_408
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64) * x_29);
+            let x_441 = c_3 * x_438 + s_3 * x_440;
+            let x_442 = c_3 * x_440 - s_3 * x_438;
+            let x_443 = qd[3] * c_3 + c_3 * x_55;
+            let x_444 = qd[3] * s_3 + s_3 * x_55;
+            let x_445 = -(x_20 * x_444);
+            let x_446 = -(x_20 * x_443);
+            let x_447 = c_3 * x_90 - x_85 * x_415 + x_22 * x_443;
+            let x_448 = x_85 * x_414 - s_3 * x_90 - x_23 * x_444;
+            let x_449 = s_3 * x_89 + x_78 * x_415 - (c_3 * x_88 + x_80 * x_414) - x_326;
+            let x_450 = c_4 * x_441 + s_4 * x_439;
+            let x_451 = c_4 * x_439 - s_4 * x_441;
+            let x_452 = x_330 + c_4 * x_443 - qd[4] * x_417;
+            let x_453 = qd[4] * x_416 + (s_4 * x_443 - x_332);
+            let x_454 = c_3 * x_96 + x_94 * x_419 - (x_97 * x_417 + x_93 * x_420)
+                + p.I5xx * x_452;
+            let x_455 = x_95 * x_417 + x_93 * x_418 - (x_96 * x_416 + x_92 * x_419)
+                - p.I5zz * x_444;
+            let x_456 = c_5 * x_450 + s_5 * x_442;
+            let x_457 = c_5 * x_442 - s_5 * x_450;
+            let x_458 = qd[5] * x_422 + (c_5 * x_452 - s_5 * x_444);
+            let x_459 = qd[5] * x_421 + (s_5 * x_452 + c_5 * x_444);
+            let x_460 = -(x_24 * x_459);
+            let x_461 = -(x_24 * x_458);
+            let x_462 = x_425 + (p.m6 * x_456 + x_460);
+            let x_463 = x_426 + (p.m6 * x_457 + x_461);
+            let x_464 = x_107 * x_422 + x_101 * x_430 - (x_106 * x_417 + x_102 * x_429)
+                + x_26 * x_458;
+            let x_465 = x_105 * x_417 + x_102 * x_428 - (x_107 * x_421 + x_100 * x_430)
+                - x_27 * x_459;
+            let x_466 = x_106 * x_421 + x_100 * x_429 - (x_105 * x_422 + x_101 * x_428)
+                + p.I6zz * x_453;
+            let x_467 = x_464 - x_24 * x_457;
+            let x_468 = x_24 * x_456 + x_465;
+            let x_469 = p.m5 * x_450 + (c_5 * x_462 - s_5 * x_463);
+            let x_470 = p.m5 * x_451 + (x_427 + p.m6 * x_451);
+            let x_471 = x_454 + (c_5 * x_467 - s_5 * x_468);
+            let x_472 = c_3 * x_95 + x_94 * x_418 - (x_97 * x_416 + x_92 * x_420)
+                - p.I5yy * x_453 - x_466;
+            let x_473 = x_455 + (s_5 * x_467 + c_5 * x_468);
+            let x_474 = -(s_4 * x_472);
+            let x_475 = c_4 * x_472;
+            let x_476 = x_411 + (p.m4 * x_441 + x_445) + (c_4 * x_469 - s_4 * x_470);
+            let x_477 = x_412 + (p.m4 * x_442 + x_446)
+                + (p.m5 * x_442 + (s_5 * x_462 + c_5 * x_463));
+            let x_478 = x_413 + p.m4 * x_439 + (s_4 * x_469 + c_4 * x_470);
+            let x_479 = x_447 - x_20 * x_442 + (c_4 * x_471 + x_474);
+            let x_480 = x_20 * x_441 + x_448 + x_473;
+            let x_481 = x_449 - (s_4 * x_471 + x_475);
+            let x_482 = c_3 * x_476 - s_3 * x_477;
+            let x_483 = s_3 * x_476 + c_3 * x_477;
+            let x_484 = x_67 + p.m3 * x_433 - x_67 + x_482;
+            let x_485 = x_406 + (p.m3 * x_434 + x_435) + x_478;
+            let x_486 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_483
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
+                    * (x_12 * x_29) - x_13 * x_434 + x_436
+                    + (c_3 * x_479 - s_3 * x_480));
+            let x_487 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_483
+                + (x_13 * x_433 + x_437 - x_481);
+            let x_488 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_478
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_482
+                + (s_3 * x_479 + c_3 * x_480 - x_12 * x_433);
+            let x_489 = c_2 * x_484 - s_2 * x_485;
+            let x_490 = s_2 * x_484 + c_2 * x_485;
+            let x_491 = x_298 + (x_121 - x_122);
+            let x_492 = x_129 + x_314;
+            let x_493 = x_315 - x_128;
+            let x_494 = x_316
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_131
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_491);
+            let x_495 = c_3 * x_492 + s_3 * x_494;
+            let x_496 = c_3 * x_494 - s_3 * x_492;
+            let x_497 = x_317 + c_3 * x_131;
+            let x_498 = x_318 - s_3 * x_131;
+            let x_499 = c_4 * x_495 + s_4 * x_493;
+            let x_500 = c_4 * x_493 - s_4 * x_495;
+            let x_501 = x_334 + (c_4 * x_497 + s_4 * x_491);
+            let x_502 = x_335 + (s_4 * x_497 - c_4 * x_491);
+            let x_503 = c_5 * x_499 + s_5 * x_496;
+            let x_504 = c_5 * x_496 - s_5 * x_499;
+            let x_505 = x_344 + (c_5 * x_501 + s_5 * x_498);
+            let x_506 = x_345 + (c_5 * x_498 - s_5 * x_501);
+            let x_507 = x_348 + (p.m6 * x_503 + x_24 * x_506);
+            let x_508 = x_349 + (p.m6 * x_504 - x_24 * x_505);
+            let x_509 = x_356 + p.I6zz * x_502;
+            let x_510 = x_354 + x_26 * x_505 - x_24 * x_504;
+            let x_511 = x_24 * x_503 + (x_355 + x_27 * x_506);
+            let x_512 = p.m5 * x_499 + (c_5 * x_507 - s_5 * x_508);
+            let x_513 = p.m5 * x_500 + (x_350 + p.m6 * x_500);
+            let x_514 = x_339 + p.I5xx * x_501 + (c_5 * x_510 - s_5 * x_511);
+            let x_515 = x_340 - p.I5yy * x_502 - x_509;
+            let x_516 = x_341 + p.I5zz * x_498 + (s_5 * x_510 + c_5 * x_511);
+            let x_517 = x_321 + (p.m4 * x_495 + x_20 * x_498)
+                + (c_4 * x_512 - s_4 * x_513);
+            let x_518 = x_322 + (p.m4 * x_496 - x_20 * x_497)
+                + (p.m5 * x_496 + (s_5 * x_507 + c_5 * x_508));
+            let x_519 = x_323 + p.m4 * x_493 + (s_4 * x_512 + c_4 * x_513);
+            let x_520 = x_327 + x_22 * x_497 - x_20 * x_496
+                + (c_4 * x_514 - s_4 * x_515);
+            let x_521 = x_20 * x_495 + (x_328 + x_23 * x_498) + x_516;
+            let x_522 = x_329 - p.I4zz * x_491 - (s_4 * x_514 + c_4 * x_515);
+            let x_523 = c_3 * x_517 - s_3 * x_518;
+            let x_524 = s_3 * x_517 + c_3 * x_518;
+            let x_525 = x_301 + (x_134 + x_13 * x_491) + x_523;
+            let x_526 = x_302 - (x_133 + x_135) + x_519;
+            let x_527 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_524
+                + (x_137 + (x_307 + x_16 * x_131) + (c_3 * x_520 - s_3 * x_521));
+            let x_528 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_524
+                + (x_136 + (x_308 + x_17 * x_491) - x_522);
+            let x_529 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_519
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_523
+                + (x_309 - x_18 * x_491 - x_12 * x_129 + (s_3 * x_520 + c_3 * x_521));
+            let x_530 = c_2 * x_525 - x_202 - (x_203 + s_2 * x_526);
+            let x_531 = x_199 + s_2 * x_525 + (x_200 + c_2 * x_526);
+            let x_532 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_79
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (s_3 * x_408);
+            let x_533 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.0406f64) * x_77
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * (c_3 * x_408);
+            let x_534 = c_4 * x_532
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8662f64)
+                    * (s_4 * x_63);
+            let x_535 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8662f64)
+                * (c_4 * x_63) - s_4 * x_532;
+            let x_536 = c_5 * x_534 + s_5 * x_533;
+            let x_537 = c_5 * x_533 - s_5 * x_534;
+            let x_538 = x_425 + (x_460 + p.m6 * x_536);
+            let x_539 = x_426 + (x_461 + p.m6 * x_537);
+            let x_540 = x_464 - x_24 * x_537;
+            let x_541 = x_465 + x_24 * x_536;
+            let x_542 = p.m5 * x_534 + (c_5 * x_538 - s_5 * x_539);
+            let x_543 = p.m5 * x_535 + (x_427 + p.m6 * x_535);
+            let x_544 = x_454 + (c_5 * x_540 - s_5 * x_541);
+            let x_545 = x_455 + (s_5 * x_540 + c_5 * x_541);
+            let x_546 = x_411 + (x_445 + p.m4 * x_532) + (c_4 * x_542 - s_4 * x_543);
+            let x_547 = x_412 + (x_446 + p.m4 * x_533)
+                + (p.m5 * x_533 + (s_5 * x_538 + c_5 * x_539));
+            let x_548 = x_413
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.8662f64)
+                    * (p.m4 * x_63) + (s_4 * x_542 + c_4 * x_543);
+            let x_549 = x_447 - x_20 * x_533 + (x_474 + c_4 * x_544);
+            let x_550 = x_448 + x_20 * x_532 + x_545;
+            let x_551 = x_449 - (x_475 + s_4 * x_544);
+            let x_552 = c_3 * x_546 - s_3 * x_547;
+            let x_553 = s_3 * x_546 + c_3 * x_547;
+            let x_554 = x_406 + x_435 + x_548;
+            let x_555 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_553
+                + (x_436 + (c_3 * x_549 - s_3 * x_550));
+            let x_556 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_553
+                + (x_437 - x_551);
+            let x_557 = s_3 * x_549 + c_3 * x_550
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_548
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_552);
+            let x_558 = c_2 * x_552 - s_2 * x_554;
+            let x_559 = s_2 * x_552 + c_2 * x_554;
+            let x_560 = x_76 - x_77;
+            let x_561 = x_20 * x_560;
+            let x_562 = x_22 * x_80;
+            let x_563 = x_23 * x_560;
+            let x_564 = c_4 * x_80;
+            let x_565 = s_4 * x_80;
+            let x_566 = p.I5xx * x_564;
+            let x_567 = p.I5yy * x_565;
+            let x_568 = p.I5zz * x_560;
+            let x_569 = c_5 * x_564 + s_5 * x_560;
+            let x_570 = c_5 * x_560 - s_5 * x_564;
+            let x_571 = x_24 * x_570;
+            let x_572 = x_24 * x_569;
+            let x_573 = x_26 * x_569;
+            let x_574 = x_27 * x_570;
+            let x_575 = p.I6zz * x_565;
+            let x_576 = x_138 + qd[3] * x_560;
+            let x_577 = c_4 * x_143;
+            let x_578 = s_4 * x_143;
+            let x_579 = c_4 * x_576 - qd[4] * x_565;
+            let x_580 = qd[4] * x_564 + s_4 * x_576;
+            let x_581 = c_5 * x_577 - s_5 * x_142;
+            let x_582 = s_5 * x_577 + c_5 * x_142;
+            let x_583 = qd[5] * x_570 + (c_5 * x_579 - s_5 * x_144);
+            let x_584 = qd[5] * x_569 + (s_5 * x_579 + c_5 * x_144);
+            let x_585 = x_104 * x_565 + x_102 * x_572 + (p.m6 * x_581 - x_24 * x_584);
+            let x_586 = x_103 * x_565 + x_102 * x_571 - (p.m6 * x_582 + x_24 * x_583);
+            let x_587 = x_106 * x_569 + x_100 * x_574 - (x_105 * x_570 + x_101 * x_573)
+                + p.I6zz * x_580;
+            let x_588 = x_24 * x_582
+                + (x_107 * x_570 + x_101 * x_575 - (x_106 * x_565 + x_102 * x_574)
+                    + x_26 * x_583);
+            let x_589 = x_24 * x_581
+                + (x_105 * x_565 + x_102 * x_573 - (x_107 * x_569 + x_100 * x_575)
+                    - x_27 * x_584);
+            let x_590 = p.m5 * x_577 + (c_5 * x_585 - s_5 * x_586);
+            let x_591 = x_104 * x_569 + x_100 * x_572 + (x_103 * x_570 + x_101 * x_571)
+                - p.m6 * x_578 - p.m5 * x_578;
+            let x_592 = x_96 * x_560 + x_94 * x_567 - (x_97 * x_565 + x_93 * x_568)
+                + p.I5xx * x_579 + (c_5 * x_588 - s_5 * x_589);
+            let x_593 = x_95 * x_560 + x_94 * x_566 - (x_97 * x_564 + x_92 * x_568)
+                - p.I5yy * x_580 - x_587;
+            let x_594 = x_95 * x_565 + x_93 * x_566 - (x_96 * x_564 + x_92 * x_567)
+                - p.I5zz * x_144 + (s_5 * x_588 + c_5 * x_589);
+            let x_595 = x_148 + (c_4 * x_590 - s_4 * x_591);
+            let x_596 = x_85 * x_561 - (x_147 + x_20 * x_576)
+                + (s_5 * x_585 + c_5 * x_586 - p.m5 * x_142);
+            let x_597 = x_80 * x_87 + x_78 * x_86 + (x_86 * x_560 + x_80 * x_561)
+                + (s_4 * x_590 + c_4 * x_591);
+            let x_598 = x_150 + (x_90 * x_560 - x_85 * x_563 + x_22 * x_576)
+                + (c_4 * x_592 - s_4 * x_593);
+            let x_599 = x_149 + (x_85 * x_562 - x_91 - x_23 * x_144) + x_594;
+            let x_600 = x_80 * x_89 + x_78 * x_563 - (x_88 * x_560 + x_80 * x_562)
+                - (s_4 * x_592 + c_4 * x_593);
+            let x_601 = c_3 * x_595 - x_190 - (x_191 + s_3 * x_596);
+            let x_602 = x_188 + s_3 * x_595 + (x_189 + c_3 * x_596);
+            let x_603 = c_3 * x_598 - s_3 * x_186 - (c_3 * x_187 + s_3 * x_599)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_602;
+            let x_604 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_602
+                - x_600;
+            let x_605 = x_193 + s_3 * x_598 + (x_194 + c_3 * x_599)
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_597
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_601);
+            let x_606 = c_2 * x_601 - s_2 * x_597;
+            let x_607 = s_2 * x_601 + c_2 * x_597;
+            let x_608 = p.I5xx * s_4;
+            let x_609 = p.I5yy * c_4;
+            let x_610 = s_4 * c_5;
+            let x_611 = s_4 * s_5;
+            let x_612 = x_24 * x_611;
+            let x_613 = x_24 * x_610;
+            let x_614 = x_103 * x_611 + x_101 * x_612 - (x_104 * x_610 + x_100 * x_613);
+            let x_615 = x_26 * x_610;
+            let x_616 = x_27 * x_611;
+            let x_617 = x_564 - qd[4] * c_4;
+            let x_618 = x_565 - qd[4] * s_4;
+            let x_619 = qd[5] * x_611 + (c_5 * x_617 - s_5 * x_78);
+            let x_620 = qd[5] * x_610 - (s_5 * x_617 + c_5 * x_78);
+            let x_621 = c_4 * x_104 - x_102 * x_613 + x_24 * x_620;
+            let x_622 = c_4 * x_103 + x_102 * x_612 - x_24 * x_619;
+            let x_623 = x_107 * x_611 + x_28 * x_101 - (c_4 * x_106 + x_102 * x_616)
+                + x_26 * x_619;
+            let x_624 = c_4 * x_105 - x_102 * x_615 - (x_28 * x_100 - x_107 * x_610)
+                + x_27 * x_620;
+            let x_625 = x_100 * x_616 - x_106 * x_610 - (x_105 * x_611 - x_101 * x_615)
+                + p.I6zz * x_618;
+            let x_626 = c_5 * x_621 - s_5 * x_622;
+            let x_627 = s_5 * x_621 + c_5 * x_622;
+            let x_628 = x_94 * x_609 - c_4 * x_97 + p.I5xx * x_617
+                + (c_5 * x_623 - s_5 * x_624);
+            let x_629 = s_4 * x_97 - x_94 * x_608 - p.I5yy * x_618 - x_625;
+            let x_630 = c_4 * x_95 - x_93 * x_608 - (x_92 * x_609 - s_4 * x_96)
+                - p.I5zz * x_78 + (s_5 * x_623 + c_5 * x_624);
+            let x_631 = c_4 * x_626 - s_4 * x_614;
+            let x_632 = s_4 * x_626 + c_4 * x_614;
+            let x_633 = s_4 * x_628 + c_4 * x_629;
+            let x_634 = x_562 + (p.I4zz * x_80 - x_89) + (c_4 * x_628 - s_4 * x_629);
+            let x_635 = x_88 - p.I4zz * x_78 - x_23 * x_78 + x_630;
+            let x_636 = c_3 * x_631 - s_3 * x_627;
+            let x_637 = s_3 * x_631 + c_3 * x_627;
+            let x_638 = c_3 * x_634 - s_3 * x_635
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_637;
+            let x_639 = x_633
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_637;
+            let x_640 = s_3 * x_634 + c_3 * x_635
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_632
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_636);
+            let x_641 = c_2 * x_636 - s_2 * x_632;
+            let x_642 = s_2 * x_636 + c_2 * x_632;
+            let x_643 = p.I5xx * x_93;
+            let x_644 = p.I5yy * x_92;
+            let x_645 = c_5 * x_93;
+            let x_646 = s_5 * x_93;
+            let x_647 = x_24 * x_646;
+            let x_648 = x_24 * x_645;
+            let x_649 = x_26 * x_645;
+            let x_650 = x_27 * x_646;
+            let x_651 = p.I6zz * x_92;
+            let x_652 = c_5 * x_152;
+            let x_653 = s_5 * x_152;
+            let x_654 = qd[5] * x_646 - c_5 * x_154;
+            let x_655 = qd[5] * x_645 + s_5 * x_154;
+            let x_656 = x_92 * x_104 - x_102 * x_648 + (p.m6 * x_652 + x_24 * x_655);
+            let x_657 = x_92 * x_103 + x_102 * x_647 - (p.m6 * x_653 + x_24 * x_654);
+            let x_658 = x_100 * x_650 - x_106 * x_645 - (x_105 * x_646 - x_101 * x_649)
+                + p.I6zz * x_153;
+            let x_659 = x_24 * x_653
+                + (x_107 * x_646 + x_101 * x_651 - (x_92 * x_106 + x_102 * x_650)
+                    + x_26 * x_654);
+            let x_660 = x_24 * x_652
+                + (x_92 * x_105 - x_102 * x_649 - (x_100 * x_651 - x_107 * x_645)
+                    + x_27 * x_655);
+            let x_661 = s_5 * x_656 + c_5 * x_657;
+            let x_662 = x_157 + (c_5 * x_656 - s_5 * x_657);
+            let x_663 = x_103 * x_646 + x_101 * x_647 - (x_104 * x_645 + x_100 * x_648)
+                - p.m6 * x_151 - x_156;
+            let x_664 = x_99 + x_94 * x_644 - p.I5xx * x_154
+                + (c_5 * x_659 - s_5 * x_660);
+            let x_665 = x_98 - x_94 * x_643 - p.I5yy * x_153 - x_658;
+            let x_666 = x_92 * x_95 - x_93 * x_643 - (x_92 * x_644 - x_93 * x_96)
+                + (s_5 * x_659 + c_5 * x_660);
+            let x_667 = c_4 * x_662 - x_178 - (x_179 + s_4 * x_663);
+            let x_668 = x_176 + s_4 * x_662 + (x_177 + c_4 * x_663);
+            let x_669 = c_4 * x_664 - x_182 - (x_183 + s_4 * x_665);
+            let x_670 = x_180 + s_4 * x_664 + (x_181 + c_4 * x_665);
+            let x_671 = c_3 * x_667 - s_3 * x_661;
+            let x_672 = s_3 * x_667 + c_3 * x_661;
+            let x_673 = c_3 * x_669 - s_3 * x_666
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_672;
+            let x_674 = x_670
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_672;
+            let x_675 = s_3 * x_669 + c_3 * x_666
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_668
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_671);
+            let x_676 = c_2 * x_671 - s_2 * x_668;
+            let x_677 = s_2 * x_671 + c_2 * x_668;
+            let x_678 = x_24 * c_5;
+            let x_679 = x_24 * s_5;
+            let x_680 = s_5 * x_104 + x_100 * x_679 + (c_5 * x_103 + x_101 * x_678);
+            let x_681 = x_26 * s_5;
+            let x_682 = x_27 * c_5;
+            let x_683 = qd[5] * c_5 - x_645;
+            let x_684 = x_646 - qd[5] * s_5;
+            let x_685 = x_102 * x_679 + x_24 * x_684;
+            let x_686 = x_102 * x_678 - x_24 * x_683;
+            let x_687 = c_5 * x_107 - x_102 * x_682 + x_26 * x_683;
+            let x_688 = x_102 * x_681 - s_5 * x_107 + x_27 * x_684;
+            let x_689 = x_651
+                + (s_5 * x_106 + x_100 * x_682 - (c_5 * x_105 + x_101 * x_681));
+            let x_690 = c_5 * x_685 - s_5 * x_686;
+            let x_691 = s_5 * x_685 + c_5 * x_686;
+            let x_692 = s_5 * x_687 + c_5 * x_688;
+            let x_693 = x_96 - p.I5zz * x_93 - x_643 + (c_5 * x_687 - s_5 * x_688);
+            let x_694 = x_95 - p.I5zz * x_92 - x_644 - x_689;
+            let x_695 = c_4 * x_690 - s_4 * x_680;
+            let x_696 = s_4 * x_690 + c_4 * x_680;
+            let x_697 = c_4 * x_693 - s_4 * x_694;
+            let x_698 = s_4 * x_693 + c_4 * x_694;
+            let x_699 = c_3 * x_695 - s_3 * x_691;
+            let x_700 = s_3 * x_695 + c_3 * x_691;
+            let x_701 = c_3 * x_697 - s_3 * x_692
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_700;
+            let x_702 = x_698
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_700;
+            let x_703 = s_3 * x_697 + c_3 * x_692
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0203f64) * x_696
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4331f64) * x_699);
+            let x_704 = c_2 * x_699 - s_2 * x_696;
+            let x_705 = s_2 * x_699 + c_2 * x_696;
+            let x_706 = x_26 * x_101;
+            let x_707 = x_27 * x_100;
+            let x_708 = x_101 * x_106 - x_100 * x_707 - (x_101 * x_706 - x_100 * x_105);
+            let x_709 = x_165 + (x_109 + x_102 * x_707 + x_26 * x_161);
+            let x_710 = x_164 + (x_102 * x_706 - x_108 - x_27 * x_160);
+            let x_711 = c_5 * x_709 - x_170 - (x_171 + s_5 * x_710);
+            let x_712 = x_168 + s_5 * x_709 + (x_169 + c_5 * x_710);
+            let x_713 = c_4 * x_711 + s_4 * x_708;
+            let x_714 = s_4 * x_711 - c_4 * x_708;
+            let x_715 = c_3 * x_713 - s_3 * x_712;
+            let x_716 = s_3 * x_713 + c_3 * x_712;
+            let x_717 = x_706 + (p.I6zz * x_101 - x_106);
+            let x_718 = x_105 - p.I6zz * x_100 - x_707;
+            let x_719 = c_5 * x_717 - s_5 * x_718;
+            let x_720 = s_5 * x_717 + c_5 * x_718;
+            let x_721 = c_4 * x_719;
+            let x_722 = s_4 * x_719;
+            let x_723 = c_3 * x_721 - s_3 * x_720;
+            let x_724 = s_3 * x_721 + c_3 * x_720;
+            (
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    6,
+                    6,
+                >::from_row_slice(
+                    &[
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1
+                                * (x_117 + x_118 - (qd[1] * x_34 - (x_42 + x_30 * x_291))
+                                    + x_404)
+                                - s_1
+                                    * (p.m2 * x_113 + (x_2 * x_116 - x_1 * qdd[1])
+                                        - (x_41 + qd[1] * x_39) + x_201)
+                                - (c_1
+                                    * (x_42 - qd[1] * x_36 + (x_117 + (x_0 * qdd[1] + x_118))
+                                        + x_204)
+                                    + s_1
+                                        * (qd[1] * x_38 + (x_41 - x_29 * x_291)
+                                            + (p.m2 * x_357 + x_2 * x_358) + x_405)))
+                            - (c_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                    * x_204
+                                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                                        * (x_1 * x_31) - x_120
+                                        - (x_50 + qd[1] * x_48
+                                            + (x_7 * qdd[1] + (x_5 * x_115 + x_6 * x_116)))
+                                        + (x_205 + x_206)))
+                                + s_1
+                                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_405
+                                        + (c_2 * x_401 - s_2 * x_402
+                                            - (x_2 * x_357
+                                                + (x_30 * x_296 - x_51 + qd[1] * x_293
+                                                    + (x_119 + x_5 * x_358)))))
+                                + (c_1
+                                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_404
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                            * (x_303 + (p.m3 * x_361 + x_12 * x_364) + x_398)
+                                        + (x_120
+                                            + (x_50 + x_29 * x_296 - qd[1] * x_292
+                                                + (x_6 * x_358 + x_9 * x_115))
+                                            + (s_2 * x_401 + c_2 * x_402)))
+                                    - s_1
+                                        * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_201
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * (p.m3 * x_127 + x_12 * x_130 - (x_52 * x_67 + x_55 * x_66)
+                                                    + x_192)
+                                            + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                                                * (x_0 * x_31) + x_2 * x_113
+                                                + (qd[1] * x_45 + x_51
+                                                    + (x_119 + x_9 * x_116 - x_10 * qdd[1]))
+                                                + (x_207 + x_208))))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_530 - s_1 * x_531)
+                            - (s_1
+                                * (c_2 * x_527 - x_207 - (x_208 + s_2 * x_528)
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_531)
+                                + c_1
+                                    * (x_205 + s_2 * x_527 + (x_206 + c_2 * x_528)
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_530
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * (x_303 + x_12 * x_131 + x_524)))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_606 - s_1 * x_607)
+                            - (s_1
+                                * (c_2 * x_603 - s_2 * x_604
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_607)
+                                + c_1
+                                    * (s_2 * x_603 + c_2 * x_604
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_606
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * x_602))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_676 - s_1 * x_677)
+                            - (s_1
+                                * (c_2 * x_673 - s_2 * x_674
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_677)
+                                + c_1
+                                    * (s_2 * x_673 + c_2 * x_674
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_676
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * x_672))),
+                        -(s_1 * (c_2 * x_715 - s_2 * x_714)
+                            + c_1 * (s_2 * x_715 + c_2 * x_714)),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_405
+                            + (x_0 * x_357 - x_1 * x_114
+                                + (x_7 * x_358 - x_10 * x_115
+                                    - (x_30 * x_48 + x_29 * x_293
+                                        + (x_29 * x_45 + x_30 * x_292))) + x_403),
+                        x_529
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_531,
+                        x_605
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_607,
+                        x_675
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_677,
+                        x_716,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_403,
+                        x_529,
+                        x_605,
+                        x_675,
+                        x_716,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_396,
+                        x_522,
+                        x_600,
+                        -x_670,
+                        -x_714,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_390,
+                        x_516,
+                        x_594,
+                        x_666,
+                        x_712,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_383,
+                        x_509,
+                        x_587,
+                        x_658,
+                        x_708,
+                    ],
+                ),
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    6,
+                    6,
+                >::from_row_slice(
+                    &[
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1
+                                * (x_2 * x_217
+                                    - (c_1 * x_40 + x_30 * x_219 + qd[1] * (x_2 * s_1)) + x_289)
+                                - s_1
+                                    * (s_1 * x_40 + x_29 * x_219 - qd[1] * (x_2 * c_1)
+                                        + x_2 * x_218 + x_290))
+                            - (s_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                    * x_290
+                                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.487f64)
+                                        * (x_1 * qd[0])
+                                        - (c_1 * x_49 + x_30 * x_222 + qd[1] * x_221
+                                            + (x_5 * x_218 + x_6 * x_217))
+                                        + (c_2 * x_286 - s_2 * x_287)))
+                                + c_1
+                                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_289
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                            * (p.m3 * x_246 + x_12 * x_249
+                                                - (x_67 * x_209 + x_52 * x_225
+                                                    + (x_66 * x_210 + x_55 * x_224)) + x_283)
+                                        + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.487f64)
+                                            * (x_0 * qd[0])
+                                            + (qd[1] * x_220 + (s_1 * x_49 + x_29 * x_222)
+                                                + (x_6 * x_218 + x_9 * x_217))
+                                            + (s_2 * x_286 + c_2 * x_287)))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * (x_38 - (x_37 + x_39) + x_489)
+                                - s_1 * (x_34 - (x_35 + x_36) + x_490))
+                            - (s_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                    * x_490
+                                    + (c_2 * x_486 - s_2 * x_487
+                                        - (x_292 + (x_11 * x_30 + (x_47 + x_48)))))
+                                + c_1
+                                    * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_489
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                            * (x_407
+                                                + (x_407
+                                                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.8636f64)
+                                                        * (p.m3 * x_29)) + x_483)
+                                        + (x_293 + (x_44 + x_45 + x_11 * x_29)
+                                            + (s_2 * x_486 + c_2 * x_487)))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_558 - s_1 * x_559)
+                            - (s_1
+                                * (c_2 * x_555 - s_2 * x_556
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_559)
+                                + c_1
+                                    * (s_2 * x_555 + c_2 * x_556
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_558
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                                    * x_407 + x_553)))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_641 - s_1 * x_642)
+                            - (s_1
+                                * (c_2 * x_638 - s_2 * x_639
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_642)
+                                + c_1
+                                    * (s_2 * x_638 + c_2 * x_639
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_641
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * x_637))),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64)
+                            * (c_1 * x_704 - s_1 * x_705)
+                            - (s_1
+                                * (c_2 * x_701 - s_2 * x_702
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                        * x_705)
+                                + c_1
+                                    * (s_2 * x_701 + c_2 * x_702
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.0934f64)
+                                            * x_704
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                                * x_700))),
+                        -(s_1 * (c_2 * x_723 - s_2 * x_722)
+                            + c_1 * (s_2 * x_723 + c_2 * x_722)),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_290
+                            + (c_1 * x_45 + x_30 * x_220 - (s_1 * x_48 + x_29 * x_221)
+                                + (x_7 * x_218 - x_10 * x_217) + x_288),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * x_490
+                            + (x_296 + (x_295 - x_294) + x_488),
+                        x_557
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_559,
+                        x_640
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_642,
+                        x_703
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64)
+                                * x_705,
+                        x_724,
+                        x_288,
+                        x_488,
+                        x_557,
+                        x_640,
+                        x_703,
+                        x_724,
+                        x_281,
+                        x_481,
+                        x_551,
+                        -x_633,
+                        -x_698,
+                        -x_722,
+                        x_275,
+                        x_473,
+                        x_545,
+                        x_630,
+                        x_692,
+                        x_720,
+                        x_268,
+                        x_466,
+                        x_466,
+                        x_625,
+                        x_689,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                    ],
+                ),
+            )
+        };
+        ::armdyn_runtime::InverseDerivatives {
+            tau: Puma560::inverse_dynamics(self, q, qd, qdd),
+            dtau_dq,
+            dtau_dqd,
+            mass_matrix: Puma560::mass_matrix(self, q),
+        }
     }
 }

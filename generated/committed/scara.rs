@@ -189,6 +189,7 @@ impl Default for ScaraParams<f64> {
 /// Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
+/// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scara<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
@@ -988,5 +989,161 @@ for Scara<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
         Scara::tip_jacobian_dot(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+> ::armdyn_runtime::ArmDerivatives<T, 4> for Scara<T> {
+    /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
+    /// recursive Newton–Euler expression graph (forward mode, through each joint's
+    /// shared sine and cosine), and `∂τ/∂q̈ = M`.
+    ///
+    /// Straight-line code for `∂τ/∂q` and `∂τ/∂q̇`: 166 operations (49 additions, 100 multiplications, 13 negations, 4 cos/sin).
+    #[inline]
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+        qdd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
+    ) -> ::armdyn_runtime::InverseDerivatives<T, 4> {
+        let (dtau_dq, dtau_dqd) = {
+            let p = &self.params;
+            let (s_1, c_1) = q[1].sin_cos();
+            let (s_3, c_3) = q[3].sin_cos();
+            let x_0 = p.m2 * p.c2x;
+            let x_1 = qd[0] * qd[0];
+            let x_2 = c_1 * x_1;
+            let x_3 = qd[0] + qd[1];
+            let x_4 = x_0 * x_3;
+            let x_5 = qdd[0] * s_1;
+            let x_6 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_2
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_5;
+            let x_7 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                * (s_1 * x_1)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                    * (qdd[0] * c_1);
+            let x_8 = qdd[0] + qdd[1];
+            let x_9 = p.m2 * x_7;
+            let x_10 = x_7
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_8;
+            let x_11 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
+                * (x_3 * x_3) + x_6;
+            let x_12 = p.m4 * (c_3 * x_11 - s_3 * x_10);
+            let x_13 = p.m4 * (s_3 * x_11 + c_3 * x_10);
+            let x_14 = qd[0] * s_1;
+            let x_15 = qd[0] * c_1;
+            let x_16 = -::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_4;
+            let x_17 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64) * x_15
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64) * x_3;
+            let x_18 = p.m4
+                * (c_3 * x_17
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                        * (s_3 * x_14));
+            let x_19 = p.m4
+                * (s_3 * x_17
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                        * (c_3 * x_14));
+            let x_20 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                * (p.m3 * x_14) + (s_3 * x_18 - c_3 * x_19);
+            let x_21 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                * (x_0 * x_14)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_20;
+            let x_22 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_2
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_5;
+            let x_23 = p.m4 * (c_3 * x_7 - s_3 * x_22);
+            let x_24 = p.m4 * (s_3 * x_7 + c_3 * x_22);
+            let x_25 = s_3 * x_23 - c_3 * x_24 - p.m3 * x_22;
+            let x_26 = x_0 * x_22
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_25;
+            let x_27 = p.m4 * (c_3 * x_3);
+            let x_28 = p.m4 * (s_3 * x_3);
+            let x_29 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64)
+                * (s_3 * x_27)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64) * (c_3 * x_28);
+            let x_30 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64) * x_29;
+            (
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    4,
+                    4,
+                >::from_row_slice(
+                    &[
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_26
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                                * (c_1
+                                    * (p.m2 * x_6 - x_3 * x_4
+                                        + (p.m3 * x_11 + (c_3 * x_12 + s_3 * x_13)))
+                                    + s_1 * (x_9 + (p.m3 * x_7 + (c_3 * x_23 + s_3 * x_24)))
+                                    + (c_1 * (p.m2 * x_22 - x_25)
+                                        - s_1
+                                            * (x_9 + x_0 * x_8
+                                                - (s_3 * x_12 - c_3 * x_13 - p.m3 * x_10)))),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_26,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                    ],
+                ),
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    4,
+                    4,
+                >::from_row_slice(
+                    &[
+                        x_21
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                                * (s_1
+                                    * (x_16
+                                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                                            * (p.m2 * x_15) + (p.m3 * x_17 + (c_3 * x_18 + s_3 * x_19)))
+                                    + c_1
+                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.65f64)
+                                            * (p.m2 * x_14) - x_20)),
+                        x_30
+                            + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64)
+                                * (s_1
+                                    * (x_16
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64)
+                                            * (p.m3 * x_3)
+                                            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64)
+                                                * (c_3 * x_27)
+                                                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.55f64)
+                                                    * (s_3 * x_28)))) - c_1 * x_29),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_21,
+                        x_30,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                    ],
+                ),
+            )
+        };
+        ::armdyn_runtime::InverseDerivatives {
+            tau: Scara::inverse_dynamics(self, q, qd, qdd),
+            dtau_dq,
+            dtau_dqd,
+            mass_matrix: Scara::mass_matrix(self, q),
+        }
     }
 }

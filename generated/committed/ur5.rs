@@ -268,6 +268,7 @@ impl Default for Ur5Params<f64> {
 /// Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
+/// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ur5<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
@@ -2879,5 +2880,1237 @@ for Ur5<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         Ur5::tip_jacobian_dot(self, q, qd)
+    }
+}
+#[allow(unused_variables, clippy::all)]
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+> ::armdyn_runtime::ArmDerivatives<T, 6> for Ur5<T> {
+    /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
+    /// recursive Newton–Euler expression graph (forward mode, through each joint's
+    /// shared sine and cosine), and `∂τ/∂q̈ = M`.
+    ///
+    /// Straight-line code for `∂τ/∂q` and `∂τ/∂q̇`: 3351 operations (1304 additions, 1565 multiplications, 472 negations, 10 cos/sin).
+    #[inline]
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+        qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+        qdd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
+    ) -> ::armdyn_runtime::InverseDerivatives<T, 6> {
+        let (dtau_dq, dtau_dqd) = {
+            let p = &self.params;
+            let (s_1, c_1) = q[1].sin_cos();
+            let (s_2, c_2) = q[2].sin_cos();
+            let (s_3, c_3) = q[3].sin_cos();
+            let (s_4, c_4) = q[4].sin_cos();
+            let (s_5, c_5) = q[5].sin_cos();
+            let x_0 = p.m2 * p.c2x;
+            let x_1 = p.m2 * p.c2z;
+            let x_2 = p.c2z * x_1;
+            let x_3 = p.I2xx + x_2;
+            let x_4 = p.c2z * x_0;
+            let x_5 = p.c2x * x_0;
+            let x_6 = p.I2yy + (x_2 + x_5);
+            let x_7 = p.I2zz + x_5;
+            let x_8 = p.m3 * p.c3x;
+            let x_9 = p.m3 * p.c3z;
+            let x_10 = p.c3z * x_9;
+            let x_11 = p.I3xx + x_10;
+            let x_12 = p.c3z * x_8;
+            let x_13 = p.c3x * x_8;
+            let x_14 = p.I3yy + (x_10 + x_13);
+            let x_15 = p.I3zz + x_13;
+            let x_16 = p.m4 * p.c4y;
+            let x_17 = p.m4 * p.c4z;
+            let x_18 = p.c4y * x_16;
+            let x_19 = p.c4z * x_17;
+            let x_20 = p.I4xx + (x_18 + x_19);
+            let x_21 = p.I4yy + x_19;
+            let x_22 = p.c4z * x_16;
+            let x_23 = p.I4zz + x_18;
+            let x_24 = p.m5 * p.c5y;
+            let x_25 = p.m5 * p.c5z;
+            let x_26 = p.c5y * x_24;
+            let x_27 = p.c5z * x_25;
+            let x_28 = p.I5xx + (x_26 + x_27);
+            let x_29 = p.I5yy + x_27;
+            let x_30 = p.c5z * x_24;
+            let x_31 = p.I5zz + x_26;
+            let x_32 = p.m6 * p.c6z;
+            let x_33 = p.c6z * x_32;
+            let x_34 = p.I6xx + x_33;
+            let x_35 = p.I6yy + x_33;
+            let x_36 = p.I6zz * c_4;
+            let x_37 = qd[0] * s_1;
+            let x_38 = qd[0] * c_1;
+            let x_39 = qd[1] * x_38;
+            let x_40 = qd[1] * x_37;
+            let x_41 = -(x_4 * qd[1]);
+            let x_42 = x_3 * x_37 + x_41;
+            let x_43 = x_6 * x_38;
+            let x_44 = x_7 * qd[1] - x_4 * x_37;
+            let x_45 = x_38 * x_44;
+            let x_46 = x_37 * x_44;
+            let x_47 = c_2 * x_37 + s_2 * x_38;
+            let x_48 = c_2 * x_38 - s_2 * x_37;
+            let x_49 = x_38 * x_38;
+            let x_50 = x_37 * x_38;
+            let x_51 = qd[1] + qd[2];
+            let x_52 = x_9 * x_48;
+            let x_53 = x_8 * x_51;
+            let x_54 = x_9 * x_47;
+            let x_55 = -x_54;
+            let x_56 = x_53 + x_55;
+            let x_57 = x_8 * x_48;
+            let x_58 = x_48 * x_57;
+            let x_59 = x_51 * x_52;
+            let x_60 = x_47 * x_57;
+            let x_61 = -(x_12 * x_51);
+            let x_62 = x_11 * x_47 + x_61;
+            let x_63 = x_14 * x_48;
+            let x_64 = x_15 * x_51 - x_12 * x_47;
+            let x_65 = x_48 * x_64;
+            let x_66 = x_47 * x_64;
+            let x_67 = c_3 * x_47 + s_3 * x_48;
+            let x_68 = c_3 * x_48 - s_3 * x_47;
+            let x_69 = x_48 * x_48;
+            let x_70 = x_47 * x_48;
+            let x_71 = qd[3] + x_51;
+            let x_72 = x_17 * x_68;
+            let x_73 = -(x_16 * x_71);
+            let x_74 = x_72 + x_73;
+            let x_75 = x_17 * x_67;
+            let x_76 = -x_75;
+            let x_77 = x_16 * x_67;
+            let x_78 = x_68 * x_77;
+            let x_79 = x_71 * x_75;
+            let x_80 = -(x_67 * x_77);
+            let x_81 = x_20 * x_67;
+            let x_82 = -(x_22 * x_71);
+            let x_83 = x_21 * x_68 + x_82;
+            let x_84 = x_23 * x_71 - x_22 * x_68;
+            let x_85 = x_68 * x_84;
+            let x_86 = -(x_67 * x_84);
+            let x_87 = c_4 * x_67 + s_4 * x_71;
+            let x_88 = c_4 * x_71 - s_4 * x_67;
+            let x_89 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_68;
+            let x_90 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_67;
+            let x_91 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_67;
+            let x_92 = x_67 * x_71;
+            let x_93 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_92;
+            let x_94 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * (x_68 * x_71);
+            let x_95 = qd[4] - x_68;
+            let x_96 = x_25 * x_88;
+            let x_97 = -(x_24 * x_95);
+            let x_98 = x_96 + x_97;
+            let x_99 = x_25 * x_87;
+            let x_100 = x_24 * x_87;
+            let x_101 = x_88 * x_100;
+            let x_102 = x_95 * x_99;
+            let x_103 = -(x_87 * x_100);
+            let x_104 = x_28 * x_87;
+            let x_105 = -(x_30 * x_95);
+            let x_106 = x_29 * x_88 + x_105;
+            let x_107 = x_31 * x_95 - x_30 * x_88;
+            let x_108 = x_88 * x_107;
+            let x_109 = -(x_87 * x_107);
+            let x_110 = c_5 * x_87 - s_5 * x_95;
+            let x_111 = s_5 * x_87 + c_5 * x_95;
+            let x_112 = x_87 * x_95;
+            let x_113 = qd[5] + x_88;
+            let x_114 = x_32 * x_111;
+            let x_115 = x_32 * x_110;
+            let x_116 = x_34 * x_110;
+            let x_117 = x_35 * x_111;
+            let x_118 = p.I6zz * x_113;
+            let x_119 = x_111 * x_118;
+            let x_120 = -(x_110 * x_118);
+            let x_121 = p.g * s_1;
+            let x_122 = p.g * c_1;
+            let x_123 = x_1 * x_122;
+            let x_124 = x_1 * x_121;
+            let x_125 = x_39 + qdd[0] * s_1;
+            let x_126 = qdd[0] * c_1 - x_40;
+            let x_127 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_49
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                    * (qd[1] * qd[1]) + x_121;
+            let x_128 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_50
+                + (x_122
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * qdd[1]);
+            let x_129 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_40
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_126;
+            let x_130 = c_2 * x_127 + s_2 * x_128;
+            let x_131 = c_2 * x_128 - s_2 * x_127;
+            let x_132 = qd[2] * x_48 + (c_2 * x_125 + s_2 * x_126);
+            let x_133 = c_2 * x_126 - s_2 * x_125 - qd[2] * x_47;
+            let x_134 = qdd[1] + qdd[2];
+            let x_135 = p.m3 * x_131;
+            let x_136 = x_9 * x_133;
+            let x_137 = -(x_9 * x_132);
+            let x_138 = p.m3 * x_130 + x_136;
+            let x_139 = x_9 * x_131;
+            let x_140 = x_9 * x_130;
+            let x_141 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_69
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                    * (x_51 * x_51) + x_130;
+            let x_142 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_70
+                + (x_131
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                        * x_134);
+            let x_143 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * (x_47 * x_51)
+                + (x_129
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_133);
+            let x_144 = c_3 * x_141 + s_3 * x_142;
+            let x_145 = c_3 * x_142 - s_3 * x_141;
+            let x_146 = qd[3] * x_68 + (c_3 * x_132 + s_3 * x_133);
+            let x_147 = c_3 * x_133 - s_3 * x_132 - qd[3] * x_67;
+            let x_148 = qdd[3] + x_134;
+            let x_149 = p.m4 * x_144;
+            let x_150 = x_17 * x_147;
+            let x_151 = -(x_17 * x_146);
+            let x_152 = p.m4 * x_145 + x_151;
+            let x_153 = x_17 * x_145;
+            let x_154 = x_17 * x_144;
+            let x_155 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * x_146;
+            let x_156 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_92
+                + (x_144
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_147);
+            let x_157 = x_94 + (x_145 + x_155);
+            let x_158 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * (x_67 * x_67)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                    * (x_68 * x_68) + x_143;
+            let x_159 = c_4 * x_156 + s_4 * x_158;
+            let x_160 = c_4 * x_158 - s_4 * x_156;
+            let x_161 = qd[4] * x_88 + (c_4 * x_146 + s_4 * x_148);
+            let x_162 = c_4 * x_148 - s_4 * x_146 - qd[4] * x_87;
+            let x_163 = qdd[4] - x_147;
+            let x_164 = p.m5 * x_159;
+            let x_165 = x_25 * x_162;
+            let x_166 = p.m5 * x_160 - x_25 * x_161;
+            let x_167 = x_25 * x_160;
+            let x_168 = x_25 * x_159;
+            let x_169 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_112
+                + (x_159
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_162);
+            let x_170 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (x_88 * x_95)
+                + (x_160
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                        * x_161);
+            let x_171 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (x_87 * x_87)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                    * (x_88 * x_88) - x_157;
+            let x_172 = c_5 * x_169 - s_5 * x_171;
+            let x_173 = s_5 * x_169 + c_5 * x_171;
+            let x_174 = c_5 * x_161 - s_5 * x_163 - qd[5] * x_111;
+            let x_175 = qd[5] * x_110 + (s_5 * x_161 + c_5 * x_163);
+            let x_176 = x_113 * x_115 + (p.m6 * x_172 - x_32 * x_175);
+            let x_177 = x_113 * x_114 + (p.m6 * x_173 + x_32 * x_174);
+            let x_178 = p.m6 * x_170 - (x_110 * x_115 + x_111 * x_114);
+            let x_179 = x_32 * x_173;
+            let x_180 = x_32 * x_172;
+            let x_181 = x_179 + (x_113 * x_117 - x_119 + x_34 * x_174);
+            let x_182 = x_180 + (x_113 * x_116 + x_120 - x_35 * x_175);
+            let x_183 = c_5 * x_176 + s_5 * x_177;
+            let x_184 = c_5 * x_181;
+            let x_185 = -(s_5 * x_182);
+            let x_186 = s_5 * x_181;
+            let x_187 = c_5 * x_182;
+            let x_188 = x_101 + x_102 + (x_164 + (x_165 - x_24 * x_163)) + x_183;
+            let x_189 = x_95 * x_98 + x_103 + x_166 + x_178;
+            let x_190 = x_24 * x_161 - p.m5 * x_157 - (x_87 * x_99 + x_88 * x_98)
+                + (c_5 * x_177 - s_5 * x_176);
+            let x_191 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_178
+                + (x_108 - x_95 * x_106 + x_28 * x_161 - (x_24 * x_157 + x_167)
+                    + (x_184 + x_185));
+            let x_192 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_183
+                + (x_168 + (x_95 * x_104 + x_109 + (x_29 * x_162 - x_30 * x_163))
+                    + (x_111 * x_116 - x_110 * x_117 + p.I6zz * (qdd[5] + x_162)));
+            let x_193 = c_4 * x_188;
+            let x_194 = -(s_4 * x_189);
+            let x_195 = x_193 + x_194;
+            let x_196 = s_4 * x_188;
+            let x_197 = c_4 * x_189;
+            let x_198 = c_4 * x_191;
+            let x_199 = -(s_4 * x_192);
+            let x_200 = x_78 + x_79 + (x_149 + (x_150 - x_16 * x_148)) + x_195;
+            let x_201 = x_71 * x_74 + x_80 + x_152 - x_190;
+            let x_202 = p.m4 * x_143 + x_16 * x_146 - (x_67 * x_75 + x_68 * x_74)
+                + (x_196 + x_197);
+            let x_203 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_190
+                + (x_16 * x_143 - x_153 + (x_85 - x_71 * x_83 + x_20 * x_146)
+                    + (x_198 + x_199));
+            let x_204 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_195
+                + (x_154 + (x_71 * x_81 + x_86 + (x_21 * x_147 - x_22 * x_148))
+                    - (x_87 * x_106 - x_88 * x_104 + (x_31 * x_163 - x_30 * x_162)
+                        - x_24 * x_159 - (x_186 + x_187)));
+            let x_205 = c_3 * x_200;
+            let x_206 = s_3 * x_201;
+            let x_207 = s_3 * x_200;
+            let x_208 = c_3 * x_201;
+            let x_209 = c_3 * x_203;
+            let x_210 = -(s_3 * x_204);
+            let x_211 = s_3 * x_203;
+            let x_212 = c_3 * x_204;
+            let x_213 = x_65 - x_51 * x_63 + (x_11 * x_132 - x_12 * x_134) - x_139
+                + (x_209 + x_210);
+            let x_214 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_202
+                + (x_140 - x_8 * x_129 + (x_51 * x_62 - x_66 + x_14 * x_133)
+                    + (x_211 + x_212));
+            let x_215 = c_2 * x_213;
+            let x_216 = -(s_2 * x_214);
+            let x_217 = s_2 * x_213;
+            let x_218 = c_2 * x_214;
+            let x_219 = qd[1] * s_2;
+            let x_220 = qd[1] * c_2;
+            let x_221 = s_1 * c_2 + c_1 * s_2;
+            let x_222 = c_1 * c_2 - s_1 * s_2;
+            let x_223 = c_3 * x_221 + s_3 * x_222;
+            let x_224 = c_3 * x_222 - s_3 * x_221;
+            let x_225 = c_4 * x_223;
+            let x_226 = s_4 * x_223;
+            let x_227 = c_5 * x_225 + s_5 * x_224;
+            let x_228 = qd[1] * s_1;
+            let x_229 = qd[1] * c_1;
+            let x_230 = x_3 * s_1;
+            let x_231 = x_6 * c_1;
+            let x_232 = x_4 * s_1;
+            let x_233 = c_1 * x_38;
+            let x_234 = s_1 * x_38 + c_1 * x_37;
+            let x_235 = x_9 * x_222;
+            let x_236 = x_9 * x_221;
+            let x_237 = x_8 * x_222;
+            let x_238 = x_11 * x_221;
+            let x_239 = x_14 * x_222;
+            let x_240 = x_12 * x_221;
+            let x_241 = x_17 * x_224;
+            let x_242 = x_17 * x_223;
+            let x_243 = x_16 * x_223;
+            let x_244 = x_20 * x_223;
+            let x_245 = x_21 * x_224;
+            let x_246 = x_22 * x_224;
+            let x_247 = x_24 * x_224 - x_25 * x_226;
+            let x_248 = x_25 * x_225;
+            let x_249 = x_24 * x_225;
+            let x_250 = x_28 * x_225;
+            let x_251 = x_30 * x_224 - x_29 * x_226;
+            let x_252 = x_30 * x_226 - x_31 * x_224;
+            let x_253 = s_5 * x_225 - c_5 * x_224;
+            let x_254 = x_32 * x_253;
+            let x_255 = x_32 * x_227;
+            let x_256 = x_34 * x_227;
+            let x_257 = x_35 * x_253;
+            let x_258 = p.I6zz * x_226;
+            let x_259 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                * (c_2 * x_233)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                    * (s_2 * x_234);
+            let x_260 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                * (s_2 * x_233)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                    * (c_2 * x_234);
+            let x_261 = qd[2] * x_222 + (c_2 * x_229 - s_2 * x_228);
+            let x_262 = qd[2] * x_221 + (s_2 * x_229 + c_2 * x_228);
+            let x_263 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                * (x_48 * x_222) + x_259;
+            let x_264 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * (x_48 * x_221 + x_47 * x_222) + x_260;
+            let x_265 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * (x_51 * x_221)
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_228
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                        * x_262);
+            let x_266 = c_3 * x_263 + s_3 * x_264;
+            let x_267 = c_3 * x_264 - s_3 * x_263;
+            let x_268 = qd[3] * x_224 + (c_3 * x_261 - s_3 * x_262);
+            let x_269 = qd[3] * x_223 + (s_3 * x_261 + c_3 * x_262);
+            let x_270 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * (x_71 * x_223)
+                + (x_266
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                        * x_269);
+            let x_271 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * (x_71 * x_224)
+                + (x_267
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                        * x_268);
+            let x_272 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64)
+                * (x_67 * x_223)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64)
+                    * (x_68 * x_224) + x_265;
+            let x_273 = c_4 * x_270 + s_4 * x_272;
+            let x_274 = c_4 * x_272 - s_4 * x_270;
+            let x_275 = c_4 * x_268 - qd[4] * x_226;
+            let x_276 = qd[4] * x_225 + s_4 * x_268;
+            let x_277 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (x_95 * x_225 - x_87 * x_224)
+                + (x_273
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                        * x_276);
+            let x_278 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                * (x_87 * x_225)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                    * (x_88 * x_226) - x_271;
+            let x_279 = c_5 * x_277 - s_5 * x_278;
+            let x_280 = s_5 * x_277 + c_5 * x_278;
+            let x_281 = c_5 * x_275 - s_5 * x_269 - qd[5] * x_253;
+            let x_282 = qd[5] * x_227 + (s_5 * x_275 + c_5 * x_269);
+            let x_283 = x_113 * x_255 - x_115 * x_226 + (p.m6 * x_279 - x_32 * x_282);
+            let x_284 = x_113 * x_254 - x_114 * x_226 + (p.m6 * x_280 + x_32 * x_281);
+            let x_285 = p.m6
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                    * (x_95 * x_226 + x_88 * x_224)
+                    + (x_274
+                        + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                            * x_275))
+                - (x_115 * x_227 + x_110 * x_255 + (x_114 * x_253 + x_111 * x_254));
+            let x_286 = x_116 * x_253 + x_111 * x_256 - (x_117 * x_227 + x_110 * x_257)
+                - p.I6zz * x_276;
+            let x_287 = x_32 * x_280
+                + (x_113 * x_257 - x_117 * x_226 - (x_118 * x_253 - x_111 * x_258)
+                    + x_34 * x_281);
+            let x_288 = x_32 * x_279
+                + (x_113 * x_256 - x_116 * x_226 - (x_118 * x_227 - x_110 * x_258)
+                    - x_35 * x_282);
+            let x_289 = c_5 * x_283 + s_5 * x_284;
+            let x_290 = x_88 * x_249 - x_100 * x_226 + (x_95 * x_248 - x_99 * x_224)
+                + (p.m5 * x_273 - (x_25 * x_276 + x_24 * x_269)) + x_289;
+            let x_291 = x_95 * x_247 - x_98 * x_224 - (x_100 * x_225 + x_87 * x_249)
+                + (p.m5 * x_274 - x_25 * x_275) + x_285;
+            let x_292 = x_24 * x_275 - p.m5 * x_271
+                - (x_99 * x_225 + x_87 * x_248 + (x_88 * x_247 - x_98 * x_226))
+                + (c_5 * x_284 - s_5 * x_283);
+            let x_293 = x_106 * x_225 + x_87 * x_251 - (x_88 * x_250 - x_104 * x_226)
+                + (x_30 * x_276 + x_31 * x_269) - x_24 * x_273
+                - (s_5 * x_287 + c_5 * x_288);
+            let x_294 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_285
+                + (x_88 * x_252 - x_107 * x_226 - (x_95 * x_251 - x_106 * x_224)
+                    + x_28 * x_275 - (x_24 * x_271 + x_25 * x_274)
+                    + (c_5 * x_287 - s_5 * x_288));
+            let x_295 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_289
+                + (x_25 * x_273
+                    + (x_95 * x_250 - x_104 * x_224 - (x_107 * x_225 + x_87 * x_252)
+                        - (x_29 * x_276 + x_30 * x_269)) + x_286);
+            let x_296 = c_4 * x_290 - s_4 * x_291;
+            let x_297 = x_77 * x_224 + x_68 * x_243 + x_71 * x_242
+                + (p.m4 * x_266 - x_17 * x_269) + x_296;
+            let x_298 = x_71 * x_241 - (x_77 * x_223 + x_67 * x_243)
+                + (p.m4 * x_267 - x_17 * x_268) - x_292;
+            let x_299 = p.m4 * x_265 + x_16 * x_268
+                - (x_75 * x_223 + x_67 * x_242 + (x_74 * x_224 + x_68 * x_241))
+                + (s_4 * x_290 + c_4 * x_291);
+            let x_300 = x_83 * x_223 + x_67 * x_245 - (x_81 * x_224 + x_68 * x_244)
+                + x_22 * x_269 - x_16 * x_266 + (s_4 * x_294 + c_4 * x_295);
+            let x_301 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_292
+                + (x_16 * x_265 - x_17 * x_267
+                    + (x_84 * x_224 - x_68 * x_246 - x_71 * x_245 + x_20 * x_268)
+                    + (c_4 * x_294 - s_4 * x_295));
+            let x_302 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_296
+                + (x_17 * x_266
+                    + (x_71 * x_244 - (x_84 * x_223 - x_67 * x_246) - x_21 * x_269)
+                    - x_293);
+            let x_303 = s_3 * x_297 + c_3 * x_298;
+            let x_304 = x_64 * x_222 - x_48 * x_240 - x_51 * x_239 + x_11 * x_261
+                - x_9 * x_260 + (c_3 * x_301 - s_3 * x_302);
+            let x_305 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_299
+                + (x_9 * x_259
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                        * (x_8 * x_228)
+                    + (x_51 * x_238 - (x_64 * x_221 - x_47 * x_240) - x_14 * x_262)
+                    + (s_3 * x_301 + c_3 * x_302));
+            let x_306 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_303
+                + (x_8 * x_260
+                    + (x_63 * x_221 + x_47 * x_239 - (x_62 * x_222 + x_48 * x_238)
+                        - x_12 * x_261) + x_300);
+            let x_307 = x_3 * x_38;
+            let x_308 = x_6 * x_37;
+            let x_309 = x_4 * x_38;
+            let x_310 = x_8 * x_47;
+            let x_311 = x_59 + (x_60 + x_48 * x_310);
+            let x_312 = x_58 - x_47 * x_310 - x_51 * x_54;
+            let x_313 = x_47 * x_52;
+            let x_314 = x_48 * x_56 - x_313 + (x_313 + x_48 * x_54);
+            let x_315 = x_11 * x_48;
+            let x_316 = x_14 * x_47;
+            let x_317 = x_12 * x_48;
+            let x_318 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_70;
+            let x_319 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * (x_69 - x_47 * x_47);
+            let x_320 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * (x_48 * x_51);
+            let x_321 = x_16 * x_68;
+            let x_322 = x_80 + x_68 * x_321 + x_71 * x_72;
+            let x_323 = x_79 + (x_78 + x_67 * x_321);
+            let x_324 = -x_323;
+            let x_325 = x_68 * x_75;
+            let x_326 = -(x_325 + x_67 * x_72 - (x_325 + x_67 * x_74));
+            let x_327 = x_20 * x_68;
+            let x_328 = x_21 * x_67;
+            let x_329 = x_22 * x_67;
+            let x_330 = c_4 * x_68;
+            let x_331 = s_4 * x_68;
+            let x_332 = x_67 * x_68;
+            let x_333 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64) * x_332
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2183f64) * x_332;
+            let x_334 = x_24 * x_67;
+            let x_335 = x_25 * x_331 + x_334;
+            let x_336 = x_25 * x_330;
+            let x_337 = x_24 * x_330;
+            let x_338 = x_88 * x_337 - x_100 * x_331 + (x_67 * x_99 + x_95 * x_336);
+            let x_339 = x_67 * x_98 - x_95 * x_335 - (x_100 * x_330 + x_87 * x_337);
+            let x_340 = -(x_99 * x_330 + x_87 * x_336 - (x_98 * x_331 + x_88 * x_335));
+            let x_341 = x_28 * x_330;
+            let x_342 = x_30 * x_67;
+            let x_343 = x_29 * x_331 + x_342;
+            let x_344 = x_31 * x_67;
+            let x_345 = x_30 * x_331 + x_344;
+            let x_346 = -(s_5 * x_67);
+            let x_347 = c_5 * x_330 + x_346;
+            let x_348 = c_5 * x_67;
+            let x_349 = s_5 * x_330 + x_348;
+            let x_350 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (x_95 * x_330 + x_67 * x_87);
+            let x_351 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (x_67 * x_88 - x_95 * x_331);
+            let x_352 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                * (x_87 * x_330)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                    * (x_88 * x_331);
+            let x_353 = x_32 * x_349;
+            let x_354 = x_32 * x_347;
+            let x_355 = x_113 * x_354 - x_115 * x_331;
+            let x_356 = x_113 * x_353 - x_114 * x_331;
+            let x_357 = -(x_115 * x_347 + x_110 * x_354
+                + (x_114 * x_349 + x_111 * x_353));
+            let x_358 = x_34 * x_347;
+            let x_359 = x_35 * x_349;
+            let x_360 = p.I6zz * x_331;
+            let x_361 = x_122
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_50;
+            let x_362 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                * (x_49 - x_37 * x_37) - x_121;
+            let x_363 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_39
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * x_125;
+            let x_364 = c_2 * x_361 + s_2 * x_362;
+            let x_365 = c_2 * x_362 - s_2 * x_361;
+            let x_366 = x_8 * x_132;
+            let x_367 = x_51 * x_316 - (x_66 + x_48 * x_317) + x_11 * x_133;
+            let x_368 = x_51 * x_315 - (x_65 - x_47 * x_317) - x_14 * x_132;
+            let x_369 = x_48 * x_63 - x_47 * x_316 - (x_48 * x_315 - x_47 * x_62)
+                - x_12 * x_133;
+            let x_370 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_132;
+            let x_371 = x_318 + x_364;
+            let x_372 = x_319 + x_365;
+            let x_373 = x_320 + (x_363 + x_370);
+            let x_374 = c_3 * x_371 + s_3 * x_372;
+            let x_375 = c_3 * x_372 - s_3 * x_371;
+            let x_376 = -x_150;
+            let x_377 = x_16 * x_147;
+            let x_378 = x_86 + x_68 * x_329 + x_71 * x_328 + x_20 * x_147;
+            let x_379 = x_71 * x_327 - (x_85 + x_67 * x_329) - x_21 * x_146;
+            let x_380 = x_68 * x_83 - x_67 * x_328 - (x_68 * x_327 - x_67 * x_81)
+                + x_22 * x_146;
+            let x_381 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * x_147;
+            let x_382 = x_94 + (x_155 + x_374);
+            let x_383 = x_93 + (x_375 + x_381);
+            let x_384 = x_333 + x_373;
+            let x_385 = c_4 * x_382 + s_4 * x_384;
+            let x_386 = c_4 * x_384 - s_4 * x_382;
+            let x_387 = c_4 * x_147 - qd[4] * x_331;
+            let x_388 = qd[4] * x_330 + s_4 * x_147;
+            let x_389 = -(x_25 * x_388 + x_24 * x_146);
+            let x_390 = -(x_25 * x_387);
+            let x_391 = x_24 * x_387;
+            let x_392 = x_88 * x_345 - x_107 * x_331 - (x_67 * x_106 - x_95 * x_343)
+                + x_28 * x_387;
+            let x_393 = x_67 * x_104 + x_95 * x_341 - (x_107 * x_330 + x_87 * x_345)
+                - (x_29 * x_388 + x_30 * x_146);
+            let x_394 = x_106 * x_330 - x_87 * x_343 - (x_88 * x_341 - x_104 * x_331)
+                + (x_30 * x_388 + x_31 * x_146);
+            let x_395 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_388;
+            let x_396 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_387;
+            let x_397 = x_350 + (x_385 + x_395);
+            let x_398 = x_352 - x_383;
+            let x_399 = c_5 * x_397 - s_5 * x_398;
+            let x_400 = s_5 * x_397 + c_5 * x_398;
+            let x_401 = c_5 * x_387 - s_5 * x_146 - qd[5] * x_349;
+            let x_402 = qd[5] * x_347 + (s_5 * x_387 + c_5 * x_146);
+            let x_403 = -(x_32 * x_402);
+            let x_404 = x_32 * x_401;
+            let x_405 = x_355 + (p.m6 * x_399 + x_403);
+            let x_406 = x_356 + (p.m6 * x_400 + x_404);
+            let x_407 = x_357 + p.m6 * (x_351 + (x_386 + x_396));
+            let x_408 = x_113 * x_359 - x_117 * x_331 - (x_118 * x_349 - x_111 * x_360)
+                + x_34 * x_401;
+            let x_409 = x_113 * x_358 - x_116 * x_331 - (x_118 * x_347 - x_110 * x_360)
+                - x_35 * x_402;
+            let x_410 = x_116 * x_349 + x_111 * x_358 - (x_117 * x_347 + x_110 * x_359)
+                - p.I6zz * x_388;
+            let x_411 = x_32 * x_400 + x_408;
+            let x_412 = x_32 * x_399 + x_409;
+            let x_413 = c_5 * x_405 + s_5 * x_406;
+            let x_414 = x_338 + (p.m5 * x_385 + x_389) + x_413;
+            let x_415 = x_339 + (p.m5 * x_386 + x_390) + x_407;
+            let x_416 = x_340 + (x_391 - p.m5 * x_383) + (c_5 * x_406 - s_5 * x_405);
+            let x_417 = x_394 - x_24 * x_385 - (s_5 * x_411 + c_5 * x_412);
+            let x_418 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_407
+                + (x_392 - (x_24 * x_383 + x_25 * x_386) + (c_5 * x_411 - s_5 * x_412));
+            let x_419 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_413
+                + (x_25 * x_385 + x_393 + x_410);
+            let x_420 = c_4 * x_414 - s_4 * x_415;
+            let x_421 = x_322 + (x_151 + p.m4 * x_374) + x_420;
+            let x_422 = x_324 + (p.m4 * x_375 + x_376) - x_416;
+            let x_423 = x_326 + (p.m4 * x_373 + x_377) + (s_4 * x_414 + c_4 * x_415);
+            let x_424 = x_380 - x_16 * x_374 + (s_4 * x_418 + c_4 * x_419);
+            let x_425 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_416
+                + (x_16 * x_373 - x_17 * x_375 + x_378 + (c_4 * x_418 - s_4 * x_419));
+            let x_426 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_420
+                + (x_17 * x_374 + x_379 - x_417);
+            let x_427 = s_3 * x_421 + c_3 * x_422;
+            let x_428 = x_367 - x_9 * x_365 + (c_3 * x_425 - s_3 * x_426);
+            let x_429 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_423
+                + (x_9 * x_364 - x_8 * x_363 + x_368 + (s_3 * x_425 + c_3 * x_426));
+            let x_430 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_427 + (x_8 * x_365 + x_369 + x_424);
+            let x_431 = x_53 + x_56;
+            let x_432 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_47;
+            let x_433 = x_73 + x_74;
+            let x_434 = x_25 * c_4;
+            let x_435 = x_25 * s_4;
+            let x_436 = x_24 * s_4;
+            let x_437 = c_4 * x_100 + x_88 * x_436 + x_95 * x_435;
+            let x_438 = x_95 * x_434 - (s_4 * x_100 + x_87 * x_436);
+            let x_439 = -(s_4 * x_99 + x_87 * x_435 + (c_4 * x_98 + x_88 * x_434));
+            let x_440 = x_28 * s_4;
+            let x_441 = x_29 * c_4;
+            let x_442 = x_30 * c_4;
+            let x_443 = s_4 * c_5;
+            let x_444 = s_4 * s_5;
+            let x_445 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (s_4 * x_95);
+            let x_446 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * (c_4 * x_95);
+            let x_447 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                * (s_4 * x_87)
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64)
+                    * (c_4 * x_88);
+            let x_448 = x_32 * x_444;
+            let x_449 = x_32 * x_443;
+            let x_450 = c_4 * x_115 + x_113 * x_449;
+            let x_451 = c_4 * x_114 + x_113 * x_448;
+            let x_452 = -(x_115 * x_443 + x_110 * x_449
+                + (x_114 * x_444 + x_111 * x_448));
+            let x_453 = x_34 * x_443;
+            let x_454 = x_35 * x_444;
+            let x_455 = x_315 + (x_15 * x_48 - x_63);
+            let x_456 = x_61 + x_62 - x_15 * x_47 - x_316;
+            let x_457 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_51
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_220;
+            let x_458 = x_432
+                + (x_432
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * x_37);
+            let x_459 = c_3 * x_457
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                    * (s_3 * x_219);
+            let x_460 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                * (c_3 * x_219) - s_3 * x_457;
+            let x_461 = -x_72;
+            let x_462 = x_327 + (x_23 * x_68 - (x_82 + x_83));
+            let x_463 = x_81 - x_23 * x_67 - x_328;
+            let x_464 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64)
+                * x_68;
+            let x_465 = x_90 + (x_91 + x_459);
+            let x_466 = x_89 + (x_460 + x_464);
+            let x_467 = c_4 * x_465 + s_4 * x_458;
+            let x_468 = c_4 * x_458 - s_4 * x_465;
+            let x_469 = qd[4] * c_4 + x_330;
+            let x_470 = qd[4] * s_4 + x_331;
+            let x_471 = -(x_334 + x_25 * x_470);
+            let x_472 = x_25 * x_469;
+            let x_473 = -x_472;
+            let x_474 = x_24 * x_469;
+            let x_475 = c_4 * x_107 - x_88 * x_442 - x_95 * x_441 + x_28 * x_469;
+            let x_476 = x_95 * x_440 - (s_4 * x_107 - x_87 * x_442)
+                - (x_342 + x_29 * x_470);
+            let x_477 = s_4 * x_106 + x_87 * x_441 - (c_4 * x_104 + x_88 * x_440)
+                + (x_344 + x_30 * x_470);
+            let x_478 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_470;
+            let x_479 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_469;
+            let x_480 = x_445 + (x_467 + x_478);
+            let x_481 = x_447 - x_466;
+            let x_482 = c_5 * x_480 - s_5 * x_481;
+            let x_483 = s_5 * x_480 + c_5 * x_481;
+            let x_484 = x_346 + c_5 * x_469 - qd[5] * x_444;
+            let x_485 = qd[5] * x_443 + (x_348 + s_5 * x_469);
+            let x_486 = -(x_32 * x_485);
+            let x_487 = x_32 * x_484;
+            let x_488 = x_450 + (p.m6 * x_482 + x_486);
+            let x_489 = x_451 + (p.m6 * x_483 + x_487);
+            let x_490 = x_452 + p.m6 * (x_446 + (x_468 + x_479));
+            let x_491 = c_4 * x_117 + x_113 * x_454 - (x_118 * x_444 + x_36 * x_111)
+                + x_34 * x_484;
+            let x_492 = c_4 * x_116 + x_113 * x_453 - (x_118 * x_443 + x_36 * x_110)
+                - x_35 * x_485;
+            let x_493 = x_116 * x_444 + x_111 * x_453 - (x_117 * x_443 + x_110 * x_454)
+                - p.I6zz * x_470;
+            let x_494 = x_32 * x_483 + x_491;
+            let x_495 = x_32 * x_482 + x_492;
+            let x_496 = c_5 * x_488 + s_5 * x_489;
+            let x_497 = x_437 + (p.m5 * x_467 + x_471) + x_496;
+            let x_498 = x_438 + (p.m5 * x_468 + x_473) + x_490;
+            let x_499 = x_439 + (x_474 - p.m5 * x_466) + (c_5 * x_489 - s_5 * x_488);
+            let x_500 = x_477 - x_24 * x_467 - (s_5 * x_494 + c_5 * x_495);
+            let x_501 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_490
+                + (x_475 - (x_24 * x_466 + x_25 * x_468) + (c_5 * x_494 - s_5 * x_495));
+            let x_502 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_496
+                + (x_25 * x_467 + x_476 + x_493);
+            let x_503 = c_4 * x_497 - s_4 * x_498;
+            let x_504 = x_75 + (x_76 + p.m4 * x_459) + x_503;
+            let x_505 = x_433 + (p.m4 * x_460 + x_461) - x_499;
+            let x_506 = x_321 + (x_321 + p.m4 * x_458) + (s_4 * x_497 + c_4 * x_498);
+            let x_507 = s_4 * x_501 + c_4 * x_502 - x_16 * x_459;
+            let x_508 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_499
+                + (x_16 * x_458 - x_17 * x_460 + x_462 + (c_4 * x_501 - s_4 * x_502));
+            let x_509 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_503
+                + (x_17 * x_459 + x_463 - x_500);
+            let x_510 = s_3 * x_504 + c_3 * x_505;
+            let x_511 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                * (x_9 * x_219) + x_455 + (c_3 * x_508 - s_3 * x_509);
+            let x_512 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_506
+                + (::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64) * (x_9 * x_220)
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                        * (x_8 * x_37) + x_456 + (s_3 * x_508 + c_3 * x_509));
+            let x_513 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_510
+                + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                    * (x_8 * x_219) + x_507);
+            let x_514 = x_131 + x_318;
+            let x_515 = x_319 - x_130;
+            let x_516 = x_320 + x_370;
+            let x_517 = c_3 * x_514 + s_3 * x_515;
+            let x_518 = c_3 * x_515 - s_3 * x_514;
+            let x_519 = x_94 + (x_155 + x_517);
+            let x_520 = x_93 + (x_381 + x_518);
+            let x_521 = x_333 + x_516;
+            let x_522 = c_4 * x_519 + s_4 * x_521;
+            let x_523 = c_4 * x_521 - s_4 * x_519;
+            let x_524 = x_350 + (x_395 + x_522);
+            let x_525 = x_352 - x_520;
+            let x_526 = c_5 * x_524 - s_5 * x_525;
+            let x_527 = s_5 * x_524 + c_5 * x_525;
+            let x_528 = x_355 + (x_403 + p.m6 * x_526);
+            let x_529 = x_356 + (x_404 + p.m6 * x_527);
+            let x_530 = x_357 + p.m6 * (x_351 + (x_396 + x_523));
+            let x_531 = x_408 + x_32 * x_527;
+            let x_532 = x_409 + x_32 * x_526;
+            let x_533 = c_5 * x_528 + s_5 * x_529;
+            let x_534 = x_338 + (x_389 + p.m5 * x_522) + x_533;
+            let x_535 = x_339 + (x_390 + p.m5 * x_523) + x_530;
+            let x_536 = x_340 + (x_391 - p.m5 * x_520) + (c_5 * x_529 - s_5 * x_528);
+            let x_537 = x_394 - x_24 * x_522 - (s_5 * x_531 + c_5 * x_532);
+            let x_538 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_530
+                + (x_392 - (x_24 * x_520 + x_25 * x_523) + (c_5 * x_531 - s_5 * x_532));
+            let x_539 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_533
+                + (x_410 + (x_393 + x_25 * x_522));
+            let x_540 = c_4 * x_534 - s_4 * x_535;
+            let x_541 = x_322 + (x_151 + p.m4 * x_517) + x_540;
+            let x_542 = x_324 + (x_376 + p.m4 * x_518) - x_536;
+            let x_543 = x_326 + (x_377 + p.m4 * x_516) + (s_4 * x_534 + c_4 * x_535);
+            let x_544 = x_380 - x_16 * x_517 + (s_4 * x_538 + c_4 * x_539);
+            let x_545 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_536
+                + (x_378 + (x_16 * x_516 - x_17 * x_518) + (c_4 * x_538 - s_4 * x_539));
+            let x_546 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_540
+                + (x_379 + x_17 * x_517 - x_537);
+            let x_547 = s_3 * x_541 + c_3 * x_542;
+            let x_548 = x_140 + x_367 + (c_3 * x_545 - s_3 * x_546);
+            let x_549 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_543
+                + (x_139 + x_368 + (s_3 * x_545 + c_3 * x_546));
+            let x_550 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64)
+                * x_547 + (x_369 - x_8 * x_130 + x_544);
+            let x_551 = c_3 * x_51;
+            let x_552 = s_3 * x_51;
+            let x_553 = x_90
+                + (x_91
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_551);
+            let x_554 = x_89
+                + (x_464
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64) * x_552);
+            let x_555 = c_4 * x_553
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                    * (s_4 * x_47);
+            let x_556 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                * (c_4 * x_47) - s_4 * x_553;
+            let x_557 = x_445 + (x_478 + x_555);
+            let x_558 = x_447 - x_554;
+            let x_559 = c_5 * x_557 - s_5 * x_558;
+            let x_560 = s_5 * x_557 + c_5 * x_558;
+            let x_561 = x_450 + (x_486 + p.m6 * x_559);
+            let x_562 = x_451 + (x_487 + p.m6 * x_560);
+            let x_563 = x_452 + p.m6 * (x_446 + (x_479 + x_556));
+            let x_564 = x_491 + x_32 * x_560;
+            let x_565 = x_492 + x_32 * x_559;
+            let x_566 = c_5 * x_561 + s_5 * x_562;
+            let x_567 = x_437 + (x_471 + p.m5 * x_555) + x_566;
+            let x_568 = x_438 + (x_473 + p.m5 * x_556) + x_563;
+            let x_569 = x_439 + (x_474 - p.m5 * x_554) + (c_5 * x_562 - s_5 * x_561);
+            let x_570 = x_477 - x_24 * x_555 - (s_5 * x_564 + c_5 * x_565);
+            let x_571 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_563
+                + (x_475 - (x_24 * x_554 + x_25 * x_556) + (c_5 * x_564 - s_5 * x_565));
+            let x_572 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_566
+                + (x_493 + (x_476 + x_25 * x_555));
+            let x_573 = c_4 * x_567 - s_4 * x_568;
+            let x_574 = x_75
+                + (x_76
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                        * (p.m4 * x_551)) + x_573;
+            let x_575 = x_433
+                + (x_461
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                        * (p.m4 * x_552)) - x_569;
+            let x_576 = x_321
+                + (x_321
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                        * (p.m4 * x_47)) + (s_4 * x_567 + c_4 * x_568);
+            let x_577 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                * (x_16 * x_551) + (s_4 * x_571 + c_4 * x_572);
+            let x_578 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_569
+                + (x_462
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                        * (x_16 * x_47)
+                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                            * (x_17 * x_552)) + (c_4 * x_571 - s_4 * x_572));
+            let x_579 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_573
+                + (x_463
+                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7845f64)
+                        * (x_17 * x_551) - x_570);
+            let x_580 = s_3 * x_574 + c_3 * x_575;
+            let x_581 = x_455 + (c_3 * x_578 - s_3 * x_579);
+            let x_582 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_576
+                + (x_456 + (s_3 * x_578 + c_3 * x_579));
+            let x_583 = x_577
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_580;
+            let x_584 = x_93 + (x_381 - x_144);
+            let x_585 = c_4 * x_157 + s_4 * x_333;
+            let x_586 = c_4 * x_333 - s_4 * x_157;
+            let x_587 = x_350 + (x_395 + x_585);
+            let x_588 = x_352 - x_584;
+            let x_589 = c_5 * x_587 - s_5 * x_588;
+            let x_590 = s_5 * x_587 + c_5 * x_588;
+            let x_591 = x_355 + (x_403 + p.m6 * x_589);
+            let x_592 = x_356 + (x_404 + p.m6 * x_590);
+            let x_593 = x_357 + p.m6 * (x_351 + (x_396 + x_586));
+            let x_594 = x_408 + x_32 * x_590;
+            let x_595 = x_409 + x_32 * x_589;
+            let x_596 = c_5 * x_591 + s_5 * x_592;
+            let x_597 = x_338 + (x_389 + p.m5 * x_585) + x_596;
+            let x_598 = x_339 + (x_390 + p.m5 * x_586) + x_593;
+            let x_599 = x_340 + (x_391 - p.m5 * x_584) + (c_5 * x_592 - s_5 * x_591);
+            let x_600 = x_394 - x_24 * x_585 - (s_5 * x_594 + c_5 * x_595);
+            let x_601 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_593
+                + (x_392 - (x_24 * x_584 + x_25 * x_586) + (c_5 * x_594 - s_5 * x_595));
+            let x_602 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_596
+                + (x_410 + (x_393 + x_25 * x_585));
+            let x_603 = c_4 * x_597 - s_4 * x_598;
+            let x_604 = x_152 + x_322 + x_603;
+            let x_605 = x_323 + (x_149 + x_150) + x_599;
+            let x_606 = x_326 + x_377 + (s_4 * x_597 + c_4 * x_598);
+            let x_607 = x_380 - x_16 * x_145 + (s_4 * x_601 + c_4 * x_602);
+            let x_608 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_599
+                + (x_154 + x_378 + (c_4 * x_601 - s_4 * x_602));
+            let x_609 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_603
+                + (x_153 + x_379 - x_600);
+            let x_610 = x_205 + s_3 * x_604 - (x_206 + c_3 * x_605);
+            let x_611 = c_3 * x_608 - x_211 - (x_212 + s_3 * x_609);
+            let x_612 = x_209 + s_3 * x_608 + (x_210 + c_3 * x_609)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_606;
+            let x_613 = x_607
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_610;
+            let x_614 = x_90 + x_91;
+            let x_615 = x_89 + x_464;
+            let x_616 = c_4 * x_614;
+            let x_617 = s_4 * x_614;
+            let x_618 = x_445 + (x_478 + x_616);
+            let x_619 = x_447 - x_615;
+            let x_620 = c_5 * x_618 - s_5 * x_619;
+            let x_621 = s_5 * x_618 + c_5 * x_619;
+            let x_622 = x_450 + (x_486 + p.m6 * x_620);
+            let x_623 = x_451 + (x_487 + p.m6 * x_621);
+            let x_624 = x_452 + p.m6 * (x_446 + (x_479 - x_617));
+            let x_625 = x_491 + x_32 * x_621;
+            let x_626 = x_492 + x_32 * x_620;
+            let x_627 = c_5 * x_622 + s_5 * x_623;
+            let x_628 = x_437 + (x_471 + p.m5 * x_616) + x_627;
+            let x_629 = x_438 - (x_472 + p.m5 * x_617) + x_624;
+            let x_630 = x_439 + (x_474 - p.m5 * x_615) + (c_5 * x_623 - s_5 * x_622);
+            let x_631 = x_477 - x_24 * x_616 - (s_5 * x_625 + c_5 * x_626);
+            let x_632 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_624
+                + (x_475 - (x_24 * x_615 - x_25 * x_617) + (c_5 * x_625 - s_5 * x_626));
+            let x_633 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_627
+                + (x_493 + (x_476 + x_25 * x_616));
+            let x_634 = c_4 * x_628 - s_4 * x_629;
+            let x_635 = s_4 * x_632 + c_4 * x_633;
+            let x_636 = x_433 + x_461 - x_630;
+            let x_637 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_321
+                + (s_4 * x_628 + c_4 * x_629);
+            let x_638 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_630
+                + (x_462 + (c_4 * x_632 - s_4 * x_633));
+            let x_639 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_634
+                + (x_463 - x_631);
+            let x_640 = s_3 * x_634 + c_3 * x_636;
+            let x_641 = c_3 * x_638 - s_3 * x_639;
+            let x_642 = s_3 * x_638 + c_3 * x_639
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_637;
+            let x_643 = x_635
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_640;
+            let x_644 = x_24 * x_88;
+            let x_645 = x_88 * x_99;
+            let x_646 = x_28 * x_88;
+            let x_647 = x_29 * x_87;
+            let x_648 = x_30 * x_87;
+            let x_649 = c_5 * x_88;
+            let x_650 = s_5 * x_88;
+            let x_651 = x_87 * x_88;
+            let x_652 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64) * x_651
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1893f64) * x_651;
+            let x_653 = x_32 * x_650;
+            let x_654 = x_32 * x_649;
+            let x_655 = x_34 * x_649;
+            let x_656 = x_35 * x_650;
+            let x_657 = p.I6zz * x_87;
+            let x_658 = c_5 * x_170 - s_5 * x_652;
+            let x_659 = s_5 * x_170 + c_5 * x_652;
+            let x_660 = c_5 * x_162 - qd[5] * x_650;
+            let x_661 = qd[5] * x_649 + s_5 * x_162;
+            let x_662 = x_113 * x_654 - x_87 * x_115 + (p.m6 * x_658 - x_32 * x_661);
+            let x_663 = x_113 * x_653 - x_87 * x_114 + (p.m6 * x_659 + x_32 * x_660);
+            let x_664 = p.m6
+                * (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_112
+                    + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_162
+                        - x_159))
+                - (x_115 * x_649 + x_110 * x_654 + (x_114 * x_650 + x_111 * x_653));
+            let x_665 = x_116 * x_650 + x_111 * x_655 - (x_117 * x_649 + x_110 * x_656)
+                - p.I6zz * x_161;
+            let x_666 = x_32 * x_659
+                + (x_113 * x_656 - x_87 * x_117 - (x_118 * x_650 - x_111 * x_657)
+                    + x_34 * x_660);
+            let x_667 = x_32 * x_658
+                + (x_113 * x_655 - x_87 * x_116 - (x_118 * x_649 - x_110 * x_657)
+                    - x_35 * x_661);
+            let x_668 = c_5 * x_662 + s_5 * x_663;
+            let x_669 = x_166 + (x_103 + x_88 * x_644 + x_95 * x_96) + x_668;
+            let x_670 = x_664 - (x_102 + (x_101 + x_87 * x_644) + (x_164 + x_165));
+            let x_671 = x_24 * x_162 - (x_645 + x_87 * x_96 - (x_645 + x_87 * x_98))
+                + (c_5 * x_663 - s_5 * x_662);
+            let x_672 = x_88 * x_106 - x_87 * x_647 - (x_88 * x_646 - x_87 * x_104)
+                + x_30 * x_161 - x_24 * x_160 - (s_5 * x_666 + c_5 * x_667);
+            let x_673 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_664
+                + (x_168 + (x_109 + x_88 * x_648 + x_95 * x_647 + x_28 * x_162)
+                    + (c_5 * x_666 - s_5 * x_667));
+            let x_674 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_668
+                + (x_167 + (x_95 * x_646 - (x_108 + x_87 * x_648) - x_29 * x_161)
+                    + x_665);
+            let x_675 = c_4 * x_669 - x_196 - (x_197 + s_4 * x_670);
+            let x_676 = x_193 + s_4 * x_669 + (x_194 + c_4 * x_670);
+            let x_677 = x_198 + s_4 * x_673 + (x_199 + c_4 * x_674);
+            let x_678 = c_4 * x_673 - s_4 * x_191 - (c_4 * x_192 + s_4 * x_674)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_671;
+            let x_679 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_675
+                - x_672;
+            let x_680 = s_3 * x_675 - c_3 * x_671;
+            let x_681 = c_3 * x_678 - s_3 * x_679;
+            let x_682 = s_3 * x_678 + c_3 * x_679
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_676;
+            let x_683 = x_677
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_680;
+            let x_684 = x_32 * c_5;
+            let x_685 = x_32 * s_5;
+            let x_686 = x_34 * s_5;
+            let x_687 = x_35 * c_5;
+            let x_688 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_87
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_87;
+            let x_689 = c_5 * x_688;
+            let x_690 = s_5 * x_688;
+            let x_691 = x_649 - qd[5] * c_5;
+            let x_692 = x_650 - qd[5] * s_5;
+            let x_693 = p.m6 * x_689 - x_32 * x_692 - x_113 * x_685;
+            let x_694 = x_113 * x_684 + (p.m6 * x_690 + x_32 * x_691);
+            let x_695 = p.m6
+                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_88
+                    + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_88)
+                - (c_5 * x_114 + x_111 * x_684 - (s_5 * x_115 + x_110 * x_685));
+            let x_696 = c_5 * x_116 - x_111 * x_686 - (x_110 * x_687 - s_5 * x_117)
+                - x_657;
+            let x_697 = x_32 * x_690 + (x_113 * x_687 - c_5 * x_118 + x_34 * x_691);
+            let x_698 = x_32 * x_689 + (s_5 * x_118 - x_113 * x_686 - x_35 * x_692);
+            let x_699 = c_5 * x_693 + s_5 * x_694;
+            let x_700 = s_5 * x_697 + c_5 * x_698;
+            let x_701 = x_97 + x_98 - x_96 + x_695;
+            let x_702 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * x_644
+                + (c_5 * x_694 - s_5 * x_693);
+            let x_703 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64)
+                * x_695
+                + (x_646 + (x_31 * x_88 - (x_105 + x_106))
+                    + (c_5 * x_697 - s_5 * x_698));
+            let x_704 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465f64) * x_699
+                + (x_104 - x_31 * x_87 - x_647 + x_696);
+            let x_705 = c_4 * x_699 - s_4 * x_701;
+            let x_706 = s_4 * x_699 + c_4 * x_701;
+            let x_707 = s_4 * x_703 + c_4 * x_704;
+            let x_708 = c_4 * x_703 - s_4 * x_704
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_702;
+            let x_709 = x_700
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915f64) * x_705;
+            let x_710 = s_3 * x_705 - c_3 * x_702;
+            let x_711 = c_3 * x_708 - s_3 * x_709;
+            let x_712 = s_3 * x_708 + c_3 * x_709
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_706;
+            let x_713 = x_707
+                + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * x_710;
+            let x_714 = x_34 * x_111;
+            let x_715 = x_35 * x_110;
+            let x_716 = x_110 * x_116 - x_111 * x_714 - (x_110 * x_715 - x_111 * x_117);
+            let x_717 = x_180 + (x_120 + x_113 * x_715 - x_34 * x_175);
+            let x_718 = x_119 - x_113 * x_714 - x_35 * x_174 - x_179;
+            let x_719 = c_5 * x_717 - x_186 - (x_187 + s_5 * x_718);
+            let x_720 = x_184 + s_5 * x_717 + (x_185 + c_5 * x_718);
+            let x_721 = c_4 * x_719 - s_4 * x_716;
+            let x_722 = s_4 * x_719 + c_4 * x_716;
+            let x_723 = c_3 * x_721 - s_3 * x_720;
+            let x_724 = s_3 * x_721 + c_3 * x_720;
+            let x_725 = x_117 - p.I6zz * x_111 - x_714;
+            let x_726 = x_116 - p.I6zz * x_110 - x_715;
+            let x_727 = c_5 * x_725 - s_5 * x_726;
+            let x_728 = s_5 * x_725 + c_5 * x_726;
+            let x_729 = c_4 * x_727;
+            let x_730 = s_4 * x_727;
+            let x_731 = c_3 * x_729 - s_3 * x_728;
+            let x_732 = s_3 * x_729 + c_3 * x_728;
+            (
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    6,
+                    6,
+                >::from_row_slice(
+                    &[
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        c_1
+                            * (x_45 - qd[1] * x_43 + (x_3 * x_125 - x_4 * qdd[1]) - x_123
+                                + (x_215 + x_216))
+                            + s_1
+                                * (x_124
+                                    + (qd[1] * x_308 - (x_46 + x_38 * x_309) + x_3 * x_126)
+                                    + (c_2 * x_428 - s_2 * x_429))
+                            + (c_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                    * (x_314 + (p.m3 * x_363 + x_366) + x_423)
+                                    + (x_123
+                                        + (qd[1] * x_307 - (x_45 - x_37 * x_309) - x_6 * x_125)
+                                        + (s_2 * x_428 + c_2 * x_429)))
+                                - s_1
+                                    * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * (x_47 * x_56 - x_48 * x_52 + (p.m3 * x_129 - x_8 * x_133)
+                                            + x_202)
+                                        + (x_124 + (qd[1] * x_42 - x_46 + x_6 * x_126)
+                                            + (x_217 + x_218)))),
+                        s_1 * (c_2 * x_548 - x_217 - (x_218 + s_2 * x_549))
+                            + c_1
+                                * (x_215 + s_2 * x_548 + (x_216 + c_2 * x_549)
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * (x_314 + x_366 + x_543)),
+                        s_1 * (c_2 * x_611 - s_2 * x_612)
+                            + c_1
+                                * (s_2 * x_611 + c_2 * x_612
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * x_606),
+                        s_1 * (c_2 * x_681 - s_2 * x_682)
+                            + c_1
+                                * (s_2 * x_681 + c_2 * x_682
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * x_676),
+                        s_1 * (c_2 * x_723 - s_2 * x_724)
+                            + c_1 * (s_2 * x_723 + c_2 * x_724),
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                            * (s_2
+                                * (x_311 + (x_137 + p.m3 * x_364)
+                                    + (c_3 * x_421 - s_3 * x_422))
+                                + c_2 * (x_312 + (p.m3 * x_365 - x_136) + x_427))
+                            + (x_38 * x_43 - x_37 * x_308 - (x_38 * x_307 - x_37 * x_42)
+                                - x_4 * x_126 - x_0 * x_121 + x_430),
+                        x_550
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (c_2 * (x_138 - (x_58 + x_51 * x_56) + (x_205 - x_206))
+                                    + s_2
+                                        * (x_311 + (x_135 + x_137) + (c_3 * x_541 - s_3 * x_542))
+                                    + (c_2 * (x_312 - x_138 + x_547)
+                                        - s_2
+                                            * (x_59 + x_60 + (x_135 + (x_8 * x_134 + x_137))
+                                                + (x_207 + x_208)))),
+                        x_613
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * (c_3 * x_604 - x_207 - (x_208 - s_3 * x_605))
+                                    + c_2 * x_610),
+                        x_683
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * (c_3 * x_675 + s_3 * x_671) + c_2 * x_680),
+                        x_722,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_430,
+                        x_550,
+                        x_613,
+                        x_683,
+                        x_722,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_424,
+                        x_544,
+                        x_607,
+                        x_677,
+                        x_722,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_417,
+                        x_537,
+                        x_600,
+                        x_672,
+                        -x_720,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                        x_410,
+                        x_410,
+                        x_410,
+                        x_665,
+                        x_716,
+                    ],
+                ),
+                ::armdyn_runtime::nalgebra::SMatrix::<
+                    T,
+                    6,
+                    6,
+                >::from_row_slice(
+                    &[
+                        s_1
+                            * (c_1 * x_44 - x_38 * x_232 - qd[1] * x_231 + x_3 * x_229
+                                + (c_2 * x_304 - s_2 * x_305))
+                            + c_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                    * (x_56 * x_221 - x_47 * x_236
+                                        - (x_52 * x_222 + x_48 * x_235)
+                                        + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                            * (p.m3 * x_228) + x_8 * x_262) + x_299)
+                                    + (qd[1] * x_230 - (s_1 * x_44 - x_37 * x_232) - x_6 * x_228
+                                        + (s_2 * x_304 + c_2 * x_305))),
+                        s_1 * (x_307 + (x_7 * x_38 - x_43) + (c_2 * x_511 - s_2 * x_512))
+                            + c_1
+                                * (::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                    * (x_310
+                                        + (x_310
+                                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                                * (p.m3 * x_37)) + x_506)
+                                    + (x_41 + x_42 - x_7 * x_37 - x_308
+                                        + (s_2 * x_511 + c_2 * x_512))),
+                        s_1 * (c_2 * x_581 - s_2 * x_582)
+                            + c_1
+                                * (s_2 * x_581 + c_2 * x_582
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * (::armdyn_runtime::nalgebra::convert::<f64, T>(2f64)
+                                            * x_310 + x_576)),
+                        s_1 * (c_2 * x_641 - s_2 * x_642)
+                            + c_1
+                                * (s_2 * x_641 + c_2 * x_642
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * x_637),
+                        s_1 * (c_2 * x_711 - s_2 * x_712)
+                            + c_1
+                                * (s_2 * x_711 + c_2 * x_712
+                                    + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                        * x_706),
+                        s_1 * (c_2 * x_731 - s_2 * x_732)
+                            + c_1 * (s_2 * x_731 + c_2 * x_732),
+                        -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                            * (s_2
+                                * (p.m3 * x_259 - x_9 * x_262
+                                    - (x_57 * x_222 + x_48 * x_237 - x_51 * x_236)
+                                    + (c_3 * x_297 - s_3 * x_298))
+                                + c_2
+                                    * (x_51 * x_235 + (x_57 * x_221 + x_47 * x_237)
+                                        + (p.m3 * x_260 - x_9 * x_261) + x_303))
+                            + (s_1 * x_43 + x_37 * x_231 - (c_1 * x_42 + x_38 * x_230)
+                                - x_4 * x_229 + x_306),
+                        x_513
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2
+                                    * (x_55
+                                        + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                            * (p.m3 * x_220) - x_431 + (c_3 * x_504 - s_3 * x_505))
+                                    + c_2
+                                        * (x_52
+                                            + (-::armdyn_runtime::nalgebra::convert::<f64, T>(0.85f64)
+                                                * (p.m3 * x_219) - x_52) + x_510)),
+                        x_583
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * (c_3 * x_574 - s_3 * x_575 - (x_54 + x_431))
+                                    + c_2 * x_580),
+                        x_643
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * (c_3 * x_634 - s_3 * x_636) + c_2 * x_640),
+                        x_713
+                            + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64)
+                                * (s_2 * (c_3 * x_705 + s_3 * x_702) + c_2 * x_710),
+                        x_730,
+                        x_306,
+                        x_513,
+                        x_583,
+                        x_643,
+                        x_713,
+                        x_730,
+                        x_300,
+                        x_507,
+                        x_577,
+                        x_635,
+                        x_707,
+                        x_730,
+                        x_293,
+                        x_500,
+                        x_570,
+                        x_631,
+                        -x_700,
+                        -x_728,
+                        x_286,
+                        x_493,
+                        x_493,
+                        x_493,
+                        x_696,
+                        ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
+                    ],
+                ),
+            )
+        };
+        ::armdyn_runtime::InverseDerivatives {
+            tau: Ur5::inverse_dynamics(self, q, qd, qdd),
+            dtau_dq,
+            dtau_dqd,
+            mass_matrix: Ur5::mass_matrix(self, q),
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! Generated derivatives `∂τ/∂q`, `∂τ/∂q̇` (and from them the forward-dynamics derivatives)
 //! against dual numbers through the generic scalar (1e-12) and central differences (1e-6), for
-//! n = 1 … 6 and both angle conventions.
+//! n = 1 … 6 and both angle conventions, and for the spatial arms of up to six joints (revolute
+//! and prismatic, general axes).
 
 use armdyn_generated::chains::{Chain4, Chain5, Chain6};
 use armdyn_generated::{DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm};
@@ -117,6 +118,33 @@ fn one_to_six_links_and_absolute_angles() {
         &DoublePendulum::default(),
         &DoublePendulum::<Dual64>::with_model_values(),
         7,
+    );
+}
+
+#[test]
+fn spatial_arms_up_to_six_joints() {
+    use armdyn_generated::spatial::{HumanArm, Puma560, Scara, Spatial3, Spatial5, Ur5};
+    check(
+        &HumanArm::default(),
+        &HumanArm::<Dual64>::with_model_values(),
+        11,
+    );
+    check(&Scara::default(), &Scara::<Dual64>::with_model_values(), 12);
+    check(
+        &Puma560::default(),
+        &Puma560::<Dual64>::with_model_values(),
+        13,
+    );
+    check(&Ur5::default(), &Ur5::<Dual64>::with_model_values(), 14);
+    check(
+        &Spatial3::default(),
+        &Spatial3::<Dual64>::with_model_values(),
+        15,
+    );
+    check(
+        &Spatial5::default(),
+        &Spatial5::<Dual64>::with_model_values(),
+        16,
     );
 }
 

@@ -195,6 +195,8 @@ fn no_generated_method_allocates() {
         };
     }
     spatial!(HumanArm, Scara, Puma560, Ur5, Panda, Spatial3, Spatial5);
+    // Spatial arms up to six joints have derivatives too.
+    derivatives!(HumanArm, Scara, Puma560, Ur5, Spatial3, Spatial5);
     let with = models_with_derivatives();
     assert_eq!(
         with.len(),

@@ -358,7 +358,8 @@ fn parameter_doc(d: &SpatialDynamics, name: &str, kind: ParameterKind) -> String
 
 /// The items of a spatial arm: the parameter struct, the arm type with an inherent method per
 /// quantity, and its `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose` implementations
-/// (forwarding to the inherent methods).
+/// (forwarding to the inherent methods), and up to [`MAX_DERIVATIVE_DOF`](crate::MAX_DERIVATIVE_DOF)
+/// joints `ArmDerivatives` (`∂τ/∂q`, `∂τ/∂q̇`).
 pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     let n = d.dof();
     let rt = &o.runtime;
@@ -622,6 +623,9 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         if n == 1 { "" } else { "s" },
         o.source
     );
+    let derivatives_doc = (n <= crate::MAX_DERIVATIVE_DOF).then(|| {
+        quote!(#[doc = " `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well."])
+    });
     let arm_doc = quote! {
         #[doc = ""]
         #[doc = #summary]
@@ -629,6 +633,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         #[doc = " Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no"]
         #[doc = " branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)"]
         #[doc = " and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones."]
+        #derivatives_doc
     };
     let dof_doc = format!(" Number of joints ({n}).");
 
@@ -740,6 +745,46 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     };
     let (ctor, default) = ctor;
     let [dynamics, kinematics, tip] = forwards;
+
+    // ∂τ/∂q and ∂τ/∂q̇ in one straight-line body (forward-mode derivatives of the RNEA's
+    // nodes), τ and M = ∂τ/∂q̈ from their own methods; up to MAX_DERIVATIVE_DOF joints.
+    let derivatives = (n <= crate::MAX_DERIVATIVE_DOF).then(|| {
+        let outputs = [nodes(Quantity::TauDq), nodes(Quantity::TauDqd)].concat();
+        let body = emitter.body(&outputs);
+        let (dq, dqd) = body.outputs.split_at(n * n);
+        let stmts = &body.stmts;
+        let cost = format!(
+            " Straight-line code for `∂τ/∂q` and `∂τ/∂q̇`: {}.",
+            d.graph().count(&outputs)
+        );
+        quote! {
+            #[allow(unused_variables, clippy::all)]
+            impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDerivatives<T, #nn> for #name<T> {
+                /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
+                /// recursive Newton–Euler expression graph (forward mode, through each joint's
+                /// shared sine and cosine), and `∂τ/∂q̈ = M`.
+                #[doc = ""]
+                #[doc = #cost]
+                #[inline]
+                fn inverse_dynamics_derivatives(&self, q: &#v, qd: &#v, qdd: &#v) -> #rt::InverseDerivatives<T, #nn> {
+                    let (dtau_dq, dtau_dqd) = {
+                        #bind
+                        #stmts
+                        (
+                            #rt::nalgebra::SMatrix::<T, #nn, #nn>::from_row_slice(&[#(#dq),*]),
+                            #rt::nalgebra::SMatrix::<T, #nn, #nn>::from_row_slice(&[#(#dqd),*]),
+                        )
+                    };
+                    #rt::InverseDerivatives {
+                        tau: #name::inverse_dynamics(self, q, qd, qdd),
+                        dtau_dq,
+                        dtau_dqd,
+                        mass_matrix: #name::mass_matrix(self, q),
+                    }
+                }
+            }
+        }
+    });
     quote! {
         #params_items
         #arm_struct
@@ -763,6 +808,8 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         impl<T: #rt::nalgebra::RealField + Copy> #rt::TipPose<T, #nn> for #name<T> {
             #(#tip)*
         }
+
+        #derivatives
     }
 }
 

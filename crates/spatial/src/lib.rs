@@ -224,12 +224,17 @@ pub enum Quantity {
     /// The origins of joint frames 2…n in the base frame, then the tip position, n×3
     /// row-major (where each link's distal end is).
     JointPositions,
+    /// `∂τ/∂q`, n×n row-major: entry `(j, k)` is `∂τⱼ/∂qₖ` (forward-mode derivatives of the
+    /// RNEA's nodes, through the shared cosines and sines).
+    TauDq,
+    /// `∂τ/∂q̇`, n×n row-major: entry `(j, k)` is `∂τⱼ/∂q̇ₖ`.
+    TauDqd,
 }
 
 impl Quantity {
     /// Every printed quantity, in the order of the printers ([`Quantity::Bias`],
-    /// [`Quantity::ComPositions`] and [`Quantity::JointPositions`], which only generated code
-    /// uses, are left out).
+    /// [`Quantity::ComPositions`], [`Quantity::JointPositions`], [`Quantity::TauDq`] and
+    /// [`Quantity::TauDqd`], which only generated code uses, are left out).
     pub const ALL: [Quantity; 12] = [
         Quantity::M,
         Quantity::C,
@@ -263,13 +268,15 @@ impl Quantity {
             Quantity::Bias => "bias",
             Quantity::ComPositions => "com_positions",
             Quantity::JointPositions => "joint_positions",
+            Quantity::TauDq => "dtau_dq",
+            Quantity::TauDqd => "dtau_dqd",
         }
     }
 
     /// (rows, columns) of the quantity for `n` coordinates.
     pub fn shape(self, n: usize) -> (usize, usize) {
         match self {
-            Quantity::M | Quantity::Christoffel => (n, n),
+            Quantity::M | Quantity::Christoffel | Quantity::TauDq | Quantity::TauDqd => (n, n),
             Quantity::C | Quantity::G | Quantity::D | Quantity::Tau | Quantity::Bias => (n, 1),
             Quantity::ComPositions | Quantity::JointPositions => (n, 3),
             Quantity::T | Quantity::U => (1, 1),
@@ -1223,9 +1230,24 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
         joint_positions.extend(next);
     }
 
+    // ∂τ/∂q and ∂τ/∂q̇, column k from the seed qₖ ↦ 1 (q̇ₖ ↦ 1), stored row-major.
+    let mut dtau_dq = vec![b.g.zero(); n * n];
+    let mut dtau_dqd = vec![b.g.zero(); n * n];
+    for k in 0..n {
+        let (qk, qdk) = (b.q[k], qd[k]);
+        for (j, d) in b.g.partials(&tau, qk).into_iter().enumerate() {
+            dtau_dq[j * n + k] = d;
+        }
+        for (j, d) in b.g.partials(&tau, qdk).into_iter().enumerate() {
+            dtau_dqd[j * n + k] = d;
+        }
+    }
+
     if b.g.has_non_finite() {
         return Err(Error::Overflow);
     }
+    outputs.insert(Quantity::TauDq, dtau_dq);
+    outputs.insert(Quantity::TauDqd, dtau_dqd);
     outputs.insert(Quantity::Bias, bias);
     outputs.insert(Quantity::ComPositions, coms);
     outputs.insert(Quantity::JointPositions, joint_positions);
