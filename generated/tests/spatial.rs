@@ -17,7 +17,7 @@ use armdyn_model::{JointType, SpatialModel};
 use armdyn_runtime::nalgebra::{DMatrix, SMatrix, SVector, Vector3};
 use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{HandKinematics, SpatialArm, TipPose, ZeroTorque};
-use armdyn_sim::{Method, SimOptions, simulate};
+use armdyn_sim::{JacobianSource, Method, SimOptions, simulate, simulate_with_derivatives};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -388,4 +388,56 @@ fn free_simulations_conserve_energy() {
         &undamped!(Spatial5, Spatial5Params),
         [0.4, 0.05, -0.6, 0.9, 0.02],
     );
+}
+
+/// radau5 with the generated `ArmDerivatives` (closed-form Jacobians) and with forward
+/// differences of `q̈` integrate the same free swing: the states agree to the tolerance, the
+/// closed form is used, and it spends no evaluations of the accelerations on Jacobians.
+fn implicit_runs_agree<A, const N: usize>(name: &str, arm: &A, q0: [f64; N])
+where
+    A: SpatialArm<f64, N> + armdyn_runtime::ArmDerivatives<f64, N>,
+{
+    let q0 = SVector::from(q0);
+    let qd0 = SVector::from_fn(|i, _| if i % 2 == 0 { 0.8 } else { -0.5 });
+    let options = SimOptions::new(Method::radau5(1e-10, 1e-10), 1.0, 0.1);
+    let exact = simulate_with_derivatives(arm, &ZeroTorque, &q0, &qd0, &options)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let differences =
+        simulate(arm, &ZeroTorque, &q0, &qd0, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(
+        exact.implicit.map(|r| r.jacobian),
+        Some(JacobianSource::Analytic),
+        "{name}"
+    );
+    assert_eq!(
+        differences.implicit.map(|r| r.jacobian),
+        Some(JacobianSource::FiniteDifferences),
+        "{name}"
+    );
+    assert_eq!(exact.samples.len(), differences.samples.len());
+    for (a, b) in exact.samples.iter().zip(&differences.samples) {
+        let gap = (a.q - b.q).amax().max((a.qd - b.qd).amax());
+        assert!(gap < 1e-6, "{name} at t = {}: {gap:e}", a.t);
+    }
+    // The same steps, and each difference Jacobian costs 2N evaluations of the accelerations
+    // that the closed form does not spend.
+    let (e, d) = (exact.stats, differences.stats);
+    assert!(e.jacobian_evaluations > 0, "{name}: {e:?}");
+    assert_eq!(
+        (e.accepted, e.rejected, e.jacobian_evaluations),
+        (d.accepted, d.rejected, d.jacobian_evaluations),
+        "{name}"
+    );
+    assert_eq!(
+        d.rhs_evaluations,
+        e.rhs_evaluations + 2 * N as u64 * d.jacobian_evaluations,
+        "{name}: {e:?} vs {d:?}"
+    );
+}
+
+#[test]
+fn radau5_uses_the_generated_derivatives_of_spatial_arms() {
+    implicit_runs_agree("scara", &Scara::default(), [0.5, -0.8, 0.05, 0.3]);
+    implicit_runs_agree("human_arm", &HumanArm::default(), [0.7, -0.5, 0.3, 1.0]);
+    implicit_runs_agree("ur5", &Ur5::default(), [0.3, -1.2, 0.8, -0.4, 0.6, 0.2]);
 }
