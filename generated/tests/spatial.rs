@@ -3,8 +3,9 @@
 //! parameters (masses, centres of mass, inertia tensors, damping and gravity, set through the
 //! generated `…Params::from_values` and into the chain's description alike): τ, M, C, the
 //! Christoffel matrix, G, D, the bias forces, the energies, the tip pose, the 6 × N Jacobian and
-//! J̇, the hand, COM and joint positions, FD∘ID; M symmetric positive definite; and free
-//! simulations conserving energy.
+//! J̇, the hand, COM and joint positions, FD∘ID; M symmetric positive definite; free
+//! simulations conserving energy; and radau5 with the generated derivatives against difference
+//! Jacobians.
 
 #[path = "support/chain.rs"]
 mod support;
