@@ -14,10 +14,10 @@ use std::process::{Command, Stdio};
 
 use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{JointType, SpatialModel};
-use armdyn_runtime::nalgebra::{
-    IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3,
+use armdyn_runtime::nalgebra::{IsometryMatrix3, Matrix3, Rotation3, SMatrix, SVector, Vector3};
+use armdyn_runtime::reference::spatial::{
+    JointKind, SpatialChain, SpatialJoint, SpatialLink, isometry,
 };
-use armdyn_runtime::reference::spatial::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -71,10 +71,7 @@ fn reference<const N: usize>(model: &SpatialModel, p: &[(String, f64)]) -> Spati
                 JointType::Prismatic => JointKind::Prismatic,
                 _ => JointKind::Revolute,
             },
-            origin: IsometryMatrix3::from_parts(
-                Translation3::from(Vector3::from(j.origin.xyz)),
-                Rotation3::from_matrix_unchecked(j.origin.rotation()),
-            ),
+            origin: isometry(&j.origin),
             axis: Vector3::from(j.axis),
             damping: 0.0,
         }

@@ -54,18 +54,18 @@ impl fmt::Display for ModelChainError {
                 joint,
                 error,
             } => match (joint, error.part) {
-                (Some(name), ChainPart::Joint(i)) => write!(
-                    f,
-                    "model `{model}`: joint `{name}` (joint {}) {}",
-                    i + 1,
-                    error.problem
-                ),
-                (Some(name), ChainPart::Link(i)) => write!(
-                    f,
-                    "model `{model}`: joint `{name}` (link {}) {}",
-                    i + 1,
-                    error.problem
-                ),
+                (Some(name), ChainPart::Joint(i) | ChainPart::Link(i)) => {
+                    let what = match error.part {
+                        ChainPart::Joint(_) => "joint",
+                        _ => "link",
+                    };
+                    write!(
+                        f,
+                        "model `{model}`: joint `{name}` ({what} {}) {}",
+                        i + 1,
+                        error.problem
+                    )
+                }
                 _ => write!(f, "model `{model}`: {error}"),
             },
         }
