@@ -1,0 +1,335 @@
+//! A skeleton driven by musculotendons: the state derivative `ẋ = f(x, e)` of a rigid-body arm
+//! (any [`ArmDynamics`]) whose joint torques come from muscles.
+//!
+//! With rigid tendons the state is `x = (q, q̇, a)`: joint coordinates, their rates and one
+//! activation per muscle. With elastic tendons it adds one normalized fibre length `l̃ᴹ` per
+//! muscle. For excitations `e ∈ [0, 1]`:
+//!
+//! * `ȧᵢ = activation(aᵢ, eᵢ)`;
+//! * `lᵢ = lᵢ(q)`, `rᵢ = −∂lᵢ/∂q`, `l̇ᵢ = −rᵢ·q̇`;
+//! * `Fᵢ` the tendon force of musculotendon `i` at `(lᵢ, l̇ᵢ, aᵢ)` (rigid) or `(lᵢ, l̃ᴹᵢ, aᵢ)`
+//!   (elastic, which also gives `dl̃ᴹᵢ/dt`);
+//! * `τ = Σᵢ rᵢ Fᵢ + τ_ext` and `q̈ = M(q)⁻¹ (τ − C(q, q̇) − G(q) − D(q̇))`.
+
+use nalgebra::{RealField, SMatrix, SVector};
+use thiserror::Error;
+
+use armdyn_runtime::{ArmDynamics, DynamicsError};
+
+use crate::activation::{DeGroote2016Activation, Thelen2003Activation};
+use crate::musculotendon::{MuscleError, MusculotendonDeGroote2016};
+use crate::paths::MusclePath;
+
+/// Musculotendon lengths, lengthening rates and moment arms (column `i` for muscle `i`).
+type Geometry<T, const N: usize, const K: usize> = (SVector<T, K>, SVector<T, K>, SMatrix<T, N, K>);
+
+/// An activation law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Activation {
+    /// [`DeGroote2016Activation`].
+    DeGroote2016(DeGroote2016Activation),
+    /// [`Thelen2003Activation`].
+    Thelen2003(Thelen2003Activation),
+}
+
+impl Default for Activation {
+    fn default() -> Self {
+        Activation::DeGroote2016(DeGroote2016Activation::default())
+    }
+}
+
+impl Activation {
+    /// `ȧ(a, e)`, 1/s.
+    pub fn rate<T: RealField + Copy>(&self, a: T, e: T) -> T {
+        match self {
+            Activation::DeGroote2016(law) => law.rate(a, e),
+            Activation::Thelen2003(law) => law.rate(a, e),
+        }
+    }
+}
+
+/// One musculotendon on its path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Muscle<P> {
+    /// Its name, for messages and outputs.
+    pub name: String,
+    /// Its force model.
+    pub model: MusculotendonDeGroote2016,
+    /// Its path over the skeleton.
+    pub path: P,
+}
+
+/// Why the state derivative could not be computed.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum MuscleArmError {
+    /// A muscle's force is undefined at this state.
+    #[error("muscle {index} ({name}): {source}")]
+    Muscle {
+        /// 0-based index of the muscle.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// What went wrong.
+        #[source]
+        source: MuscleError,
+    },
+    /// A muscle's path has no positive length at this state.
+    #[error("muscle {index} ({name}): its path length {length} m is not positive at this posture")]
+    PathLength {
+        /// 0-based index of the muscle.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// The length `l(q)`.
+        length: String,
+    },
+    /// An excitation outside `[0, 1]` (or not a number).
+    #[error("muscle {index} ({name}): the excitation {value} is outside [0, 1]")]
+    Excitation {
+        /// 0-based index of the muscle.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// The excitation.
+        value: String,
+    },
+    /// The skeleton's forward dynamics failed.
+    #[error("the skeleton's forward dynamics: {0}")]
+    Dynamics(#[from] DynamicsError),
+}
+
+/// What the muscles do at one state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MuscleForces<T: RealField + Copy, const N: usize, const K: usize> {
+    /// Musculotendon lengths `lᵢ(q)`, m.
+    pub lengths: SVector<T, K>,
+    /// Musculotendon lengthening rates `l̇ᵢ = −rᵢ·q̇`, m/s.
+    pub velocities: SVector<T, K>,
+    /// Tendon forces `Fᵢ` along the paths, N (positive in tension).
+    pub forces: SVector<T, K>,
+    /// Moment arms, column `i` holding `rᵢ = −∂lᵢ/∂q`, m.
+    pub moment_arms: SMatrix<T, N, K>,
+    /// The muscles' joint torques `Σᵢ rᵢ Fᵢ`, N·m.
+    pub torque: SVector<T, N>,
+}
+
+/// The state derivative of a muscle-driven arm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MuscleArmRate<T: RealField + Copy, const N: usize, const K: usize> {
+    /// `q̈`.
+    pub qdd: SVector<T, N>,
+    /// `ȧ`.
+    pub activation_rate: SVector<T, K>,
+    /// `dl̃ᴹ/dt` (elastic tendons; zero for rigid ones).
+    pub fiber_length_rate: SVector<T, K>,
+    /// What the muscles do at the state.
+    pub muscles: MuscleForces<T, N, K>,
+}
+
+/// An arm `A` with `N` joints driven by `K` musculotendons on paths `P`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MuscleDrivenArm<A, P, const N: usize, const K: usize> {
+    /// The rigid-body skeleton.
+    pub skeleton: A,
+    /// The muscles.
+    pub muscles: [Muscle<P>; K],
+    /// The activation law of every muscle.
+    pub activation: Activation,
+}
+
+impl<A, P, const N: usize, const K: usize> MuscleDrivenArm<A, P, N, K>
+where
+    P: MusclePath<N>,
+{
+    fn geometry<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+    ) -> Result<Geometry<T, N, K>, MuscleArmError> {
+        let mut lengths = SVector::<T, K>::zeros();
+        let mut velocities = SVector::<T, K>::zeros();
+        let mut arms = SMatrix::<T, N, K>::zeros();
+        for (i, m) in self.muscles.iter().enumerate() {
+            let l = m.path.length(q);
+            if l <= T::zero() || !l.is_finite() {
+                return Err(MuscleArmError::PathLength {
+                    index: i,
+                    name: m.name.clone(),
+                    length: format!("{l}"),
+                });
+            }
+            let r = m.path.moment_arms(q);
+            lengths[i] = l;
+            velocities[i] = -r.dot(qd);
+            arms.set_column(i, &r);
+        }
+        Ok((lengths, velocities, arms))
+    }
+
+    fn muscle_error(&self, index: usize, source: MuscleError) -> MuscleArmError {
+        MuscleArmError::Muscle {
+            index,
+            name: self.muscles[index].name.clone(),
+            source,
+        }
+    }
+
+    fn check_excitations<T: RealField + Copy>(
+        &self,
+        e: &SVector<T, K>,
+    ) -> Result<(), MuscleArmError> {
+        for (i, &x) in e.iter().enumerate() {
+            if !x.is_finite() || x < T::zero() || x > T::one() {
+                return Err(MuscleArmError::Excitation {
+                    index: i,
+                    name: self.muscles[i].name.clone(),
+                    value: format!("{x}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Rigid tendons: lengths, velocities, tendon forces, moment arms and joint torque at
+    /// `(q, q̇, a)`.
+    ///
+    /// # Errors
+    ///
+    /// A path without positive length, or a musculotendon not longer than its tendon.
+    pub fn rigid_tendon_forces<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+    ) -> Result<MuscleForces<T, N, K>, MuscleArmError> {
+        let (lengths, velocities, moment_arms) = self.geometry(q, qd)?;
+        let mut forces = SVector::<T, K>::zeros();
+        for (i, m) in self.muscles.iter().enumerate() {
+            let s = m
+                .model
+                .rigid_tendon(lengths[i], velocities[i], a[i])
+                .map_err(|e| self.muscle_error(i, e))?;
+            forces[i] = s.tendon_force;
+        }
+        let torque = moment_arms * forces;
+        Ok(MuscleForces {
+            lengths,
+            velocities,
+            forces,
+            moment_arms,
+            torque,
+        })
+    }
+
+    /// Elastic tendons: as [`rigid_tendon_forces`](Self::rigid_tendon_forces) with the
+    /// normalized fibre lengths `l̃ᴹ` as states, and their rates.
+    ///
+    /// # Errors
+    ///
+    /// A path without positive length, a fibre not longer than its thickness, or a zero
+    /// activation (the explicit formulation divides by it).
+    pub fn elastic_tendon_forces<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+        fiber: &SVector<T, K>,
+    ) -> Result<(MuscleForces<T, N, K>, SVector<T, K>), MuscleArmError> {
+        let (lengths, velocities, moment_arms) = self.geometry(q, qd)?;
+        let mut forces = SVector::<T, K>::zeros();
+        let mut rates = SVector::<T, K>::zeros();
+        for (i, m) in self.muscles.iter().enumerate() {
+            let s = m
+                .model
+                .elastic_tendon(lengths[i], fiber[i], a[i])
+                .map_err(|e| self.muscle_error(i, e))?;
+            forces[i] = s.tendon_force;
+            rates[i] = s.normalized_fiber_length_rate;
+        }
+        let torque = moment_arms * forces;
+        Ok((
+            MuscleForces {
+                lengths,
+                velocities,
+                forces,
+                moment_arms,
+                torque,
+            },
+            rates,
+        ))
+    }
+
+    fn activation_rates<T: RealField + Copy>(
+        &self,
+        a: &SVector<T, K>,
+        e: &SVector<T, K>,
+    ) -> SVector<T, K> {
+        SVector::from_fn(|i, _| self.activation.rate(a[i], e[i]))
+    }
+}
+
+impl<A, P, const N: usize, const K: usize> MuscleDrivenArm<A, P, N, K>
+where
+    P: MusclePath<N>,
+{
+    /// Rigid tendons: `ẋ` for `x = (q, q̇, a)` under excitations `e` and external joint
+    /// torques `τ_ext`.
+    ///
+    /// # Errors
+    ///
+    /// An excitation outside `[0, 1]`, a muscle without force at the state, or a failure of the
+    /// skeleton's forward dynamics.
+    pub fn rigid_tendon_rate<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+        e: &SVector<T, K>,
+        external: &SVector<T, N>,
+    ) -> Result<MuscleArmRate<T, N, K>, MuscleArmError>
+    where
+        A: ArmDynamics<T, N>,
+    {
+        self.check_excitations(e)?;
+        let muscles = self.rigid_tendon_forces(q, qd, a)?;
+        let qdd = self
+            .skeleton
+            .try_forward_dynamics(q, qd, &(muscles.torque + external))?;
+        Ok(MuscleArmRate {
+            qdd,
+            activation_rate: self.activation_rates(a, e),
+            fiber_length_rate: SVector::zeros(),
+            muscles,
+        })
+    }
+
+    /// Elastic tendons: `ẋ` for `x = (q, q̇, a, l̃ᴹ)`.
+    ///
+    /// # Errors
+    ///
+    /// As [`rigid_tendon_rate`](Self::rigid_tendon_rate), and a zero activation.
+    pub fn elastic_tendon_rate<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+        fiber: &SVector<T, K>,
+        e: &SVector<T, K>,
+        external: &SVector<T, N>,
+    ) -> Result<MuscleArmRate<T, N, K>, MuscleArmError>
+    where
+        A: ArmDynamics<T, N>,
+    {
+        self.check_excitations(e)?;
+        let (muscles, fiber_length_rate) = self.elastic_tendon_forces(q, qd, a, fiber)?;
+        let qdd = self
+            .skeleton
+            .try_forward_dynamics(q, qd, &(muscles.torque + external))?;
+        Ok(MuscleArmRate {
+            qdd,
+            activation_rate: self.activation_rates(a, e),
+            fiber_length_rate,
+            muscles,
+        })
+    }
+}

@@ -1,0 +1,50 @@
+//! Hill-type musculotendon models and activation dynamics, as plain functions.
+//!
+//! Everything here is a closed-form function of its arguments, generic over the scalar
+//! (`T: RealField + Copy`: `f64`, `f32`, dual numbers), without allocation, so generated arm
+//! code and the runtime call the same functions:
+//!
+//! * [`curves`] — the characteristic curves of De Groote et al. (2016), "Evaluation of direct
+//!   collocation optimal control problem formulations for solving the muscle redundancy
+//!   problem", Ann. Biomed. Eng. 44:2922–2936, with the constants and inverses that
+//!   `sympy.physics.biomechanics` defines for them (its `*DeGroote2016` classes);
+//! * [`activation`] — first-order activation dynamics: De Groote et al. (2016), smoothed by a
+//!   `tanh` switch, and the Thelen (2003) form whose time constant depends on the activation;
+//! * [`musculotendon`] — the De Groote (2016) musculotendon with a rigid tendon (no state) or an
+//!   elastic tendon (the normalized fibre length is a state, sympy's explicit fibre-length
+//!   formulation), with constant-thickness pennation;
+//! * [`paths`] — musculotendon lengths `l(q)` and moment arms `r = −∂l/∂q` (constant moment
+//!   arms, MotorNet's polynomial paths);
+//! * [`arm`] — a skeleton (any `armdyn_runtime::ArmDynamics`) driven by muscles: the state
+//!   derivative from excitations;
+//! * [`arm26`] — MotorNet's six-muscle, two-joint arm.
+//!
+//! Sign conventions: lengths in metres, velocities positive when the fibre or the
+//! musculotendon **lengthens**, forces in newtons and positive in tension. Normalized fibre
+//! length `l̃ᴹ = lᴹ / lᴹ_opt`, normalized tendon length `l̃ᵀ = lᵀ / lᵀ_slack`, normalized
+//! fibre velocity `ṽᴹ = vᴹ / vᴹ_max` with `vᴹ_max = v_max · lᴹ_opt` (`v_max` in optimal
+//! fibre lengths per second, 10 by default).
+
+pub mod activation;
+pub mod arm;
+pub mod arm26;
+pub mod curves;
+pub mod musculotendon;
+pub mod paths;
+
+pub use activation::{DeGroote2016Activation, Thelen2003Activation};
+pub use arm::{Activation, Muscle, MuscleArmError, MuscleArmRate, MuscleDrivenArm, MuscleForces};
+pub use curves::DeGroote2016Curves;
+pub use musculotendon::{
+    ElasticTendonRate, MuscleError, MusculotendonDeGroote2016, MusculotendonParams, ParamProblem,
+    RigidTendonState,
+};
+pub use paths::{ConstantMomentArms, MusclePath, Path, PolynomialPath};
+
+use nalgebra::RealField;
+
+/// The constant `c` in the scalar type `T`.
+#[inline(always)]
+pub(crate) fn c<T: RealField + Copy>(c: f64) -> T {
+    nalgebra::convert::<f64, T>(c)
+}

@@ -1,0 +1,139 @@
+//! Physical laws of a muscle-driven arm, independent of the implementation's own formulas.
+
+use armdyn_muscle::arm26::arm26;
+use armdyn_muscle::{
+    Activation, ConstantMomentArms, Muscle, MuscleArmError, MuscleDrivenArm, MusclePath,
+    MusculotendonDeGroote2016, MusculotendonParams, Path,
+};
+use armdyn_runtime::nalgebra::{SVector, Vector2};
+use armdyn_runtime::reference::{TwoLinkClosedForm, TwoLinkParams};
+use num_dual::Dual64;
+use proptest::prelude::*;
+
+/// `l̇ = d/dt l(q + t q̇)` at `t = 0`, by a dual number along `q̇`.
+fn lengthening<P: MusclePath<2>>(path: &P, q: &Vector2<f64>, qd: &Vector2<f64>) -> f64 {
+    let qq = Vector2::new(Dual64::new(q[0], qd[0]), Dual64::new(q[1], qd[1]));
+    path.length(&qq).eps
+}
+
+proptest! {
+    /// The muscles' power into the skeleton equals minus the tendon forces times the
+    /// lengthening rates, `τ·q̇ = −Σᵢ Fᵢ l̇ᵢ`, with `l̇ᵢ` differentiated from `lᵢ(q)` alone.
+    #[test]
+    fn muscle_power_equals_joint_power(
+        q0 in 0.6f64..2.8, q1 in 0.2f64..2.4, w0 in -3.0f64..3.0, w1 in -3.0f64..3.0,
+        a in proptest::array::uniform6(0.0f64..1.0),
+    ) {
+        let arm = arm26();
+        let (q, qd) = (Vector2::new(q0, q1), Vector2::new(w0, w1));
+        let m = arm.rigid_tendon_forces(&q, &qd, &SVector::from(a)).unwrap();
+        let muscle_power: f64 = arm.muscles.iter().enumerate().map(|(i, mu)| m.forces[i] * lengthening(&mu.path, &q, &qd)).sum();
+        let joint_power = m.torque.dot(&qd);
+        prop_assert!((joint_power + muscle_power).abs() <= 1e-12 * (1.0 + joint_power.abs()), "τ·q̇ {joint_power}, −ΣF l̇ {}", -muscle_power);
+        for i in 0..6 {
+            prop_assert!((m.velocities[i] - lengthening(&arm.muscles[i].path, &q, &qd)).abs() < 1e-14);
+        }
+    }
+}
+
+/// Two antagonists with constant moment arms whose fibres sit at their optimal length at
+/// `q = (0.5, 1.0)`: no passive force there, so without excitation or activation nothing moves.
+fn antagonists() -> MuscleDrivenArm<TwoLinkClosedForm<f64>, Path<2>, 2, 2> {
+    let params = TwoLinkParams {
+        g: 0.0,
+        ..TwoLinkParams::default()
+    };
+    let q = [0.5, 1.0];
+    let muscle = |name: &str, r: [f64; 2]| {
+        let p = MusculotendonParams::new(800.0, 0.12, 0.2);
+        // l(q) = l₀ − r·q = l_slack + l_opt at q.
+        let length_at_zero =
+            p.tendon_slack_length + p.optimal_fiber_length + r[0] * q[0] + r[1] * q[1];
+        Muscle {
+            name: name.into(),
+            model: MusculotendonDeGroote2016::new(p),
+            path: Path::Constant(ConstantMomentArms {
+                length_at_zero,
+                moment_arms: r,
+            }),
+        }
+    };
+    MuscleDrivenArm {
+        skeleton: TwoLinkClosedForm::new(params),
+        muscles: [
+            muscle("flexor", [0.03, 0.02]),
+            muscle("extensor", [-0.025, -0.03]),
+        ],
+        activation: Activation::default(),
+    }
+}
+
+#[test]
+fn without_excitation_and_passive_force_nothing_moves() {
+    let arm = antagonists();
+    let (q, qd, zero) = (
+        Vector2::new(0.5, 1.0),
+        Vector2::zeros(),
+        SVector::<f64, 2>::zeros(),
+    );
+    let rate = arm
+        .rigid_tendon_rate(&q, &qd, &zero, &zero, &Vector2::zeros())
+        .unwrap();
+    // Zero up to the rounding of l(q) − l_slack − l_opt in the passive curve.
+    assert!(
+        rate.muscles.forces.amax() < 1e-10,
+        "{}",
+        rate.muscles.forces
+    );
+    assert!(rate.qdd.amax() < 1e-10, "{}", rate.qdd);
+    assert_eq!(rate.activation_rate, zero);
+    // Activated, the flexor pulls with a f̃_act(1) F_max and turns both joints positive.
+    let a = SVector::<f64, 2>::new(0.5, 0.0);
+    let active = arm
+        .rigid_tendon_rate(&q, &qd, &a, &a, &Vector2::zeros())
+        .unwrap();
+    let k = armdyn_muscle::DeGroote2016Curves::default();
+    let want = 0.5 * 800.0 * k.active.value(1.0_f64) * k.velocity.value(0.0_f64);
+    assert!((active.muscles.forces[0] - want).abs() < 1e-9 * want);
+    assert!((active.muscles.torque - Vector2::new(0.03, 0.02) * want).norm() < 1e-9);
+}
+
+#[test]
+fn bad_states_are_located_errors() {
+    let arm = arm26();
+    let (q, qd) = (Vector2::new(1.5, 1.0), Vector2::zeros());
+    let mut e = SVector::<f64, 6>::repeat(0.1);
+    e[3] = 1.5;
+    let err = arm
+        .rigid_tendon_rate(&q, &qd, &e, &e, &Vector2::zeros())
+        .unwrap_err();
+    assert!(
+        matches!(&err, MuscleArmError::Excitation { index: 3, name, .. } if name == "triceps_lateral"),
+        "{err}"
+    );
+    e[3] = f64::NAN;
+    assert!(matches!(
+        arm.rigid_tendon_rate(&q, &qd, &e, &e, &Vector2::zeros()),
+        Err(MuscleArmError::Excitation { index: 3, .. })
+    ));
+    // Elastic tendons divide by the activation: zero is an error naming the muscle.
+    let zero = SVector::<f64, 6>::zeros();
+    let fiber = SVector::<f64, 6>::repeat(1.0);
+    let err = arm
+        .elastic_tendon_rate(&q, &qd, &zero, &fiber, &zero, &Vector2::zeros())
+        .unwrap_err();
+    assert!(
+        matches!(err, MuscleArmError::Muscle { index: 0, .. }),
+        "{err}"
+    );
+    assert!(
+        err.to_string().starts_with("muscle 0 (pectoralis): "),
+        "{err}"
+    );
+    // A posture where a musculotendon is shorter than its tendon.
+    let bent = Vector2::new(1.5, 6.0);
+    assert!(matches!(
+        arm.rigid_tendon_forces(&bent, &qd, &e.map(|_| 0.1)),
+        Err(MuscleArmError::Muscle { .. } | MuscleArmError::PathLength { .. })
+    ));
+}
