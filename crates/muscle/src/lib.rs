@@ -17,6 +17,8 @@
 //!   arms, MotorNet's polynomial paths);
 //! * [`arm`] — a skeleton (any `armdyn_runtime::ArmDynamics`) driven by muscles: the state
 //!   derivative from excitations;
+//! * [`static_optimization`] — OpenSim's static optimization: least `Σ a²` activations that
+//!   produce a motion's torques, with reserve actuators;
 //! * [`arm26`] — MotorNet's six-muscle, two-joint arm.
 //!
 //! Sign conventions: lengths in metres, velocities positive when the fibre or the
@@ -24,6 +26,26 @@
 //! length `l̃ᴹ = lᴹ / lᴹ_opt`, normalized tendon length `l̃ᵀ = lᵀ / lᵀ_slack`, normalized
 //! fibre velocity `ṽᴹ = vᴹ / vᴹ_max` with `vᴹ_max = v_max · lᴹ_opt` (`v_max` in optimal
 //! fibre lengths per second, 10 by default).
+//!
+//! # Example
+//!
+//! MotorNet's arm26 at rest, every muscle at 5 % activation and excitation: the accelerations
+//! and the muscles' joint torques.
+//!
+//! ```
+//! use armdyn_muscle::arm26::arm26;
+//! use armdyn_runtime::nalgebra::{SVector, Vector2};
+//!
+//! let arm = arm26();
+//! let (q, qd) = (Vector2::new(2.4, 1.6), Vector2::zeros());
+//! let a = SVector::<f64, 6>::repeat(0.05);
+//! let rate = arm.rigid_tendon_rate(&q, &qd, &a, &a, &Vector2::zeros())?;
+//! // τ·q̇ = −Σ F l̇: at rest the muscles do no work, and the activations stay put (e = a).
+//! assert_eq!(rate.muscles.velocities, SVector::<f64, 6>::zeros());
+//! assert_eq!(rate.activation_rate, SVector::<f64, 6>::zeros());
+//! assert!(rate.muscles.forces.iter().all(|f| *f > 0.0));
+//! # Ok::<(), armdyn_muscle::MuscleArmError>(())
+//! ```
 
 pub mod activation;
 pub mod arm;
@@ -31,6 +53,7 @@ pub mod arm26;
 pub mod curves;
 pub mod musculotendon;
 pub mod paths;
+pub mod static_optimization;
 
 pub use activation::{DeGroote2016Activation, Thelen2003Activation};
 pub use arm::{Activation, Muscle, MuscleArmError, MuscleArmRate, MuscleDrivenArm, MuscleForces};
@@ -40,6 +63,7 @@ pub use musculotendon::{
     RigidTendonState,
 };
 pub use paths::{ConstantMomentArms, MusclePath, Path, PolynomialPath};
+pub use static_optimization::{StaticOptimization, StaticOptimizationError, StaticSolution};
 
 use nalgebra::RealField;
 

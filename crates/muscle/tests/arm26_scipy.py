@@ -95,8 +95,36 @@ def rhs_elastic(e):
     return f
 
 
+def bench(req):
+    """Median seconds of the NumPy right-hand side per state (over the given states) and of a
+    1 s rigid-tendon run with solve_ivp's RK45 at the given tolerance."""
+    import time
+
+    e = np.array(req["excitation"])
+    f = rhs_rigid(e)
+    states = [np.array(x) for x in req["states"]]
+    per_state = []
+    for _ in range(5):
+        t = time.perf_counter()
+        for x in states:
+            f(0.0, x)
+        per_state.append((time.perf_counter() - t) / len(states))
+    theta0 = np.array(req["theta0"])
+    x0 = np.concatenate([theta0, np.zeros(2), e])
+    runs, evaluations = [], 0
+    for _ in range(5):
+        t = time.perf_counter()
+        sol = solve_ivp(f, (0.0, 1.0), x0, method="RK45", rtol=req["rtol"], atol=req["rtol"])
+        runs.append(time.perf_counter() - t)
+        evaluations = int(sol.nfev)
+    return {"rhs_seconds": sorted(per_state)[2], "run_seconds": sorted(runs)[2], "run_evaluations": evaluations, "numpy": np.__version__}
+
+
 def main():
     req = json.load(sys.stdin)
+    if req.get("bench"):
+        json.dump(bench(req), sys.stdout)
+        return
     e = np.array(req["excitation"])
     theta0 = np.array(req["theta0"])
     length0, _, _ = geometry(theta0, np.zeros(2))

@@ -1,0 +1,236 @@
+//! arm26 with De Groote (2016) rigid-tendon muscles: armdyn against a NumPy re-creation of the
+//! same model (`tests/arm26_scipy.py`, the right-hand side MotorNet-style code evaluates per
+//! step) measured in the same run, and static optimization of a 1 s motion at 100 Hz.
+//!
+//! Run with `cargo bench -p armdyn-muscle --bench arm26` (needs `python3` with NumPy and SciPy;
+//! `ARMDYN_BENCH_NO_PYTHON=1` leaves the baseline out). Figures are medians of repeated runs;
+//! every output is consumed through `black_box`, over inputs that vary.
+//!
+//! * the state derivative per state, over 1000 states (postures, velocities, activations);
+//! * a 1 s run from rest at a constant excitation of 0.05 (dopri5, rtol = atol = 1e-5, the
+//!   accuracy of OpenSim's arm26 figure in the muscle issue) against SciPy's RK45 on the
+//!   NumPy right-hand side at the same tolerance;
+//! * static optimization at each of the 101 samples of a 1 s shoulder-and-elbow motion.
+
+use std::convert::Infallible;
+use std::hint::black_box;
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use armdyn_muscle::arm26::{SHOULDER_OFFSET, arm26};
+use armdyn_muscle::{MuscleDrivenArm, PolynomialPath, StaticOptimization};
+use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
+use armdyn_runtime::reference::TwoLinkClosedForm;
+use armdyn_sim::ode::{Dopri5Params, OdeSystem, Stats, integrate_dopri5};
+
+type Arm26 = MuscleDrivenArm<TwoLinkClosedForm<f64>, PolynomialPath<2>, 2, 6>;
+
+struct Rigid<'a> {
+    arm: &'a Arm26,
+    excitation: SVector<f64, 6>,
+}
+
+impl OdeSystem<10, 1> for Rigid<'_> {
+    type Error = Infallible;
+    fn rhs(&self, _t: f64, x: &SMatrix<f64, 10, 1>) -> Result<SMatrix<f64, 10, 1>, Infallible> {
+        let (q, qd) = (
+            x.fixed_rows::<2>(0).into_owned(),
+            x.fixed_rows::<2>(2).into_owned(),
+        );
+        let a: SVector<f64, 6> = x.fixed_rows::<6>(4).into_owned();
+        let rate = self
+            .arm
+            .rigid_tendon_rate(&q, &qd, &a, &self.excitation, &Vector2::zeros())
+            .expect("a valid state");
+        let mut dx = SMatrix::<f64, 10, 1>::zeros();
+        dx.fixed_rows_mut::<2>(0).copy_from(&qd);
+        dx.fixed_rows_mut::<2>(2).copy_from(&rate.qdd);
+        dx.fixed_rows_mut::<6>(4).copy_from(&rate.activation_rate);
+        Ok(dx)
+    }
+}
+
+fn median_seconds(budget: Duration, mut run: impl FnMut()) -> f64 {
+    let mut times = Vec::new();
+    let start = Instant::now();
+    while times.len() < 5 || (start.elapsed() < budget && times.len() < 100_000) {
+        let t = Instant::now();
+        run();
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// 1000 states in MotorNet's angles: (θ, ω, a).
+fn states() -> Vec<[f64; 10]> {
+    (0..1000)
+        .map(|k| {
+            let s = k as f64 / 1000.0;
+            let mut x = [0.0; 10];
+            x[0] = 0.3 + 1.5 * s;
+            x[1] = 0.4 + 1.4 * (1.0 - s);
+            x[2] = (7.0 * s).sin();
+            x[3] = (5.0 * s).cos();
+            for (i, a) in x[4..].iter_mut().enumerate() {
+                *a = 0.05 + 0.9 * ((i as f64 + 1.0) * s).fract();
+            }
+            x
+        })
+        .collect()
+}
+
+fn main() {
+    let arm = arm26();
+    let excitation = SVector::<f64, 6>::repeat(0.05);
+    let states = states();
+    let system = Rigid {
+        arm: &arm,
+        excitation,
+    };
+    let as_armdyn = |x: &[f64; 10]| {
+        let mut y = SMatrix::<f64, 10, 1>::from_column_slice(x);
+        y[0] += SHOULDER_OFFSET;
+        y
+    };
+    let inputs: Vec<SMatrix<f64, 10, 1>> = states.iter().map(as_armdyn).collect();
+    let per_state = median_seconds(Duration::from_secs(2), || {
+        for x in &inputs {
+            black_box(system.rhs(0.0, black_box(x)).unwrap());
+        }
+    }) / inputs.len() as f64;
+
+    let theta0 = [std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_2];
+    let mut x0 = SMatrix::<f64, 10, 1>::zeros();
+    x0[0] = theta0[0] + SHOULDER_OFFSET;
+    x0[1] = theta0[1];
+    x0.fixed_rows_mut::<6>(4).copy_from(&excitation);
+    let params = Dopri5Params::new(1e-5, 1e-5);
+    let mut evaluations = 0;
+    let mut k = 0u32;
+    let run = median_seconds(Duration::from_secs(2), || {
+        // Vary the start by a few µrad per run so that nothing is hoisted out of the loop.
+        k = k.wrapping_add(1);
+        let mut start = x0;
+        start[0] += f64::from(k % 16) * 1e-6;
+        let mut stats = Stats::default();
+        let mut out: Vec<(f64, SMatrix<f64, 10, 1>)> = Vec::new();
+        black_box(
+            integrate_dopri5(
+                &system,
+                &params,
+                0.0,
+                &start,
+                1.0,
+                &[],
+                &mut out,
+                &mut stats,
+            )
+            .unwrap(),
+        );
+        evaluations = stats.rhs_evaluations;
+    });
+
+    // A 1 s motion: shoulder 60° → 100°, elbow 90° → 50° (MotorNet's angles), minimum jerk.
+    let samples: Vec<(Vector2<f64>, Vector2<f64>, Vector2<f64>)> = (0..=100)
+        .map(|i| {
+            let s = i as f64 / 100.0;
+            let (p, v, a) = (
+                10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+                30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
+                60.0 * s - 180.0 * s * s + 120.0 * s.powi(3),
+            );
+            let (from, to) = (
+                Vector2::new(60f64.to_radians() + SHOULDER_OFFSET, 90f64.to_radians()),
+                Vector2::new(100f64.to_radians() + SHOULDER_OFFSET, 50f64.to_radians()),
+            );
+            let d = to - from;
+            (from + d * p, d * v, d * a)
+        })
+        .collect();
+    let options = StaticOptimization::default();
+    let mut reserve: f64 = 0.0;
+    let static_opt = median_seconds(Duration::from_secs(2), || {
+        for (q, qd, qdd) in &samples {
+            let s = arm
+                .static_optimization_of_motion(black_box(q), qd, qdd, &Vector2::zeros(), &options)
+                .unwrap();
+            reserve = reserve.max(s.reserve_torque.amax());
+            black_box(s);
+        }
+    });
+
+    let baseline = if std::env::var_os("ARMDYN_BENCH_NO_PYTHON").is_some() {
+        None
+    } else {
+        numpy(&states, &theta0)
+    };
+    println!("arm26, De Groote 2016 rigid tendons (armdyn-muscle)\n");
+    println!("| what | armdyn | NumPy/SciPy | ratio |");
+    println!("|---|---|---|---|");
+    match &baseline {
+        Some((rhs, run_py, nfev, version)) => {
+            println!(
+                "| state derivative, per state | {:.3} µs | {:.3} µs | {:.0}× |",
+                per_state * 1e6,
+                rhs * 1e6,
+                rhs / per_state
+            );
+            println!(
+                "| 1 s run, rtol 1e-5 ({evaluations} / {nfev} evaluations) | {:.3} ms | {:.3} ms | {:.0}× |",
+                run * 1e3,
+                run_py * 1e3,
+                run_py / run
+            );
+            println!("\n(NumPy {version})");
+        }
+        None => {
+            println!(
+                "| state derivative, per state | {:.3} µs | – | – |",
+                per_state * 1e6
+            );
+            println!(
+                "| 1 s run, rtol 1e-5 ({evaluations} evaluations) | {:.3} ms | – | – |",
+                run * 1e3
+            );
+        }
+    }
+    println!(
+        "\nstatic optimization of a 1 s motion at 100 Hz (101 states): {:.3} ms (goal < 50 ms); largest reserve torque {reserve:.3e} N·m",
+        static_opt * 1e3
+    );
+}
+
+fn numpy(states: &[[f64; 10]], theta0: &[f64; 2]) -> Option<(f64, f64, u64, String)> {
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let request = serde_json::json!({"bench": true, "excitation": vec![0.05; 6], "states": states, "theta0": theta0, "rtol": 1e-5});
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/arm26_scipy.py");
+    let mut child = Command::new(python)
+        .arg(script)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .ok()?;
+    child
+        .stdin
+        .take()?
+        .write_all(request.to_string().as_bytes())
+        .ok()?;
+    let out = child.wait_with_output().ok()?;
+    if !out.status.success() {
+        eprintln!(
+            "the NumPy baseline failed (needs numpy and scipy): {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        return None;
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).ok()?;
+    Some((
+        v["rhs_seconds"].as_f64()?,
+        v["run_seconds"].as_f64()?,
+        v["run_evaluations"].as_u64()?,
+        v["numpy"].as_str()?.to_string(),
+    ))
+}
