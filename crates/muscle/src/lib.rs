@@ -17,6 +17,7 @@
 //!   arms, MotorNet's polynomial paths);
 //! * [`arm`] — a skeleton (any `armdyn_runtime::ArmDynamics`) driven by muscles: the state
 //!   derivative from excitations;
+//! * [`simulate`] — forward simulation from constant or recorded excitations, streamed;
 //! * [`static_optimization`] — OpenSim's static optimization: least `Σ a²` activations that
 //!   produce a motion's torques, with reserve actuators;
 //! * [`arm26`] — MotorNet's six-muscle, two-joint arm.
@@ -53,6 +54,7 @@ pub mod arm26;
 pub mod curves;
 pub mod musculotendon;
 pub mod paths;
+pub mod simulate;
 pub mod static_optimization;
 
 pub use activation::{DeGroote2016Activation, Thelen2003Activation};
@@ -63,6 +65,10 @@ pub use musculotendon::{
     RigidTendonState,
 };
 pub use paths::{ConstantMomentArms, MusclePath, Path, PolynomialPath};
+pub use simulate::{
+    ConstantExcitation, ExcitationError, ExcitationInput, ExcitationTable, Integrator,
+    MuscleRunError, MuscleRunOptions, MuscleSample, Tendon, simulate_muscles,
+};
 pub use static_optimization::{StaticOptimization, StaticOptimizationError, StaticSolution};
 
 use nalgebra::RealField;

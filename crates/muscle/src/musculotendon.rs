@@ -233,6 +233,56 @@ impl MusculotendonDeGroote2016 {
         })
     }
 
+    /// The normalized fibre length `l̃ᴹ` at which an elastic-tendon musculotendon of length
+    /// `lᴹᵀ` is in static equilibrium at activation `a` (fibre at rest, `ṽᴹ = 0`):
+    /// `f̃ᵀ(l̃ᵀ) = cos α (a f̃ᴹ_act(l̃ᴹ) f̃ᴹ_v(0) + f̃ᴹ_pas(l̃ᴹ))`, found by bisection between the
+    /// fibre's thickness (`l̃ᴹ = sin α_opt`, the tendon at its longest) and the whole path
+    /// (`lᵀ = 0`). This is how OpenSim initializes compliant-tendon muscles.
+    ///
+    /// # Errors
+    ///
+    /// [`MuscleError::ShorterThanTendon`] when even the slack tendon cannot be balanced (the
+    /// path is so short that the tendon pushes at every fibre length), and non-finite inputs.
+    pub fn equilibrium_fiber_length(
+        &self,
+        length: f64,
+        activation: f64,
+    ) -> Result<f64, MuscleError> {
+        let p = &self.params;
+        let length = finite("length", length)?;
+        let activation = finite("activation", activation)?;
+        let k = &self.curves;
+        let sin_alpha = p.optimal_pennation_angle.sin();
+        let imbalance = |l: f64| {
+            let along = p.optimal_fiber_length * (l * l - sin_alpha * sin_alpha).sqrt();
+            let cos_alpha = along / (p.optimal_fiber_length * l);
+            let tendon = k.tendon.value((length - along) / p.tendon_slack_length);
+            tendon
+                - cos_alpha
+                    * (activation * k.active.value(l) * k.velocity.value(0.0) + k.passive.value(l))
+        };
+        let mut lo = sin_alpha + 1e-9;
+        let mut hi = ((length / p.optimal_fiber_length).powi(2) + sin_alpha * sin_alpha).sqrt();
+        if !(imbalance(lo) > 0.0 && imbalance(hi) < 0.0) {
+            return Err(MuscleError::ShorterThanTendon {
+                length: format!("{length}"),
+                slack: format!("{}", p.tendon_slack_length),
+            });
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if imbalance(mid) > 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        Ok(0.5 * (lo + hi))
+    }
+
     /// Elastic tendon, SymPy's explicit fibre-length formulation: the state is the normalized
     /// fibre length `l̃ᴹ`. With `lᴹ cos α = √((lᴹ_opt l̃ᴹ)² − h²)`,
     /// `l̃ᵀ = (lᴹᵀ − lᴹ cos α) / lᵀ_slack`, `f̃ᵀ = f̃ᵀ(l̃ᵀ)`, the fibre's force balance

@@ -4,15 +4,15 @@
 //!
 //! Without SciPy the test is skipped, except under `CI=true`, where it fails.
 
-use std::convert::Infallible;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-use armdyn_muscle::MusclePath;
 use armdyn_muscle::arm26::{SHOULDER_OFFSET, arm26};
-use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
-use armdyn_sim::dop853::integrate_dop853;
-use armdyn_sim::ode::{Dopri5Params, OdeSystem, Stats};
+use armdyn_muscle::{
+    ConstantExcitation, Integrator, MusclePath, MuscleRunOptions, MuscleSample, Tendon,
+    simulate_muscles,
+};
+use armdyn_runtime::nalgebra::{SVector, Vector2};
 use serde_json::{Value, json};
 
 fn scipy_or_skip() -> bool {
@@ -39,66 +39,6 @@ const ACTIVATION0: f64 = 0.02;
 /// MotorNet's angles at the start: shoulder 45° from +x, elbow 90°.
 const THETA0: [f64; 2] = [std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_2];
 const TIMES: [f64; 3] = [0.05, 0.2, 1.0];
-
-type Arm26 = armdyn_muscle::MuscleDrivenArm<
-    armdyn_runtime::reference::TwoLinkClosedForm<f64>,
-    armdyn_muscle::PolynomialPath<2>,
-    2,
-    6,
->;
-
-struct Rigid(Arm26);
-struct Elastic(Arm26);
-
-impl OdeSystem<10, 1> for Rigid {
-    type Error = Infallible;
-    fn rhs(&self, _t: f64, x: &SMatrix<f64, 10, 1>) -> Result<SMatrix<f64, 10, 1>, Infallible> {
-        let arm = &self.0;
-        let (q, qd) = (
-            x.fixed_rows::<2>(0).into_owned(),
-            x.fixed_rows::<2>(2).into_owned(),
-        );
-        let a: SVector<f64, 6> = x.fixed_rows::<6>(4).into_owned();
-        let rate = arm
-            .rigid_tendon_rate(&q, &qd, &a, &SVector::from(EXCITATION), &Vector2::zeros())
-            .expect("a valid state");
-        let mut dx = SMatrix::<f64, 10, 1>::zeros();
-        dx.fixed_rows_mut::<2>(0).copy_from(&qd);
-        dx.fixed_rows_mut::<2>(2).copy_from(&rate.qdd);
-        dx.fixed_rows_mut::<6>(4).copy_from(&rate.activation_rate);
-        Ok(dx)
-    }
-}
-
-impl OdeSystem<16, 1> for Elastic {
-    type Error = Infallible;
-    fn rhs(&self, _t: f64, x: &SMatrix<f64, 16, 1>) -> Result<SMatrix<f64, 16, 1>, Infallible> {
-        let arm = &self.0;
-        let (q, qd) = (
-            x.fixed_rows::<2>(0).into_owned(),
-            x.fixed_rows::<2>(2).into_owned(),
-        );
-        let a: SVector<f64, 6> = x.fixed_rows::<6>(4).into_owned();
-        let fiber: SVector<f64, 6> = x.fixed_rows::<6>(10).into_owned();
-        let rate = arm
-            .elastic_tendon_rate(
-                &q,
-                &qd,
-                &a,
-                &fiber,
-                &SVector::from(EXCITATION),
-                &Vector2::zeros(),
-            )
-            .expect("a valid state");
-        let mut dx = SMatrix::<f64, 16, 1>::zeros();
-        dx.fixed_rows_mut::<2>(0).copy_from(&qd);
-        dx.fixed_rows_mut::<2>(2).copy_from(&rate.qdd);
-        dx.fixed_rows_mut::<6>(4).copy_from(&rate.activation_rate);
-        dx.fixed_rows_mut::<6>(10)
-            .copy_from(&rate.fiber_length_rate);
-        Ok(dx)
-    }
-}
 
 fn scipy(elastic: bool) -> Vec<Value> {
     let request = json!({"excitation": EXCITATION, "activation0": [ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0], "theta0": THETA0, "times": TIMES, "elastic": elastic});
@@ -133,22 +73,44 @@ fn floats(v: &Value) -> Vec<f64> {
         .collect()
 }
 
-/// Compares armdyn's state (in armdyn's angles) with SciPy's (MotorNet's angles).
-fn compare<const R: usize>(label: &str, rows: &[(f64, SMatrix<f64, R, 1>)], want: &[Value]) {
-    assert_eq!(rows.len(), want.len());
-    for ((t, x), w) in rows.iter().zip(want) {
+/// Compares armdyn's samples at `TIMES` (in armdyn's angles) with SciPy's (MotorNet's angles).
+fn compare(
+    label: &str,
+    rows: &[MuscleSample<2, 6>],
+    want: &[Value],
+    elastic: bool,
+    tolerance: f64,
+) {
+    let picked: Vec<&MuscleSample<2, 6>> = TIMES
+        .iter()
+        .map(|t| {
+            rows.iter()
+                .find(|r| (r.t - t).abs() < 1e-12)
+                .expect("an output at each compared time")
+        })
+        .collect();
+    assert_eq!(picked.len(), want.len());
+    for (r, w) in picked.iter().zip(want) {
         let theta = floats(&w["theta"]);
         let mut expected = vec![theta[0] + SHOULDER_OFFSET, theta[1]];
         expected.extend(floats(&w["omega"]));
         expected.extend(floats(&w["activation"]));
-        if R == 16 {
+        let mut got: Vec<f64> =
+            r.q.iter()
+                .chain(r.qd.iter())
+                .chain(r.activations.iter())
+                .copied()
+                .collect();
+        if elastic {
             expected.extend(floats(&w["fiber"]));
+            got.extend(r.fiber_lengths.iter());
         }
-        for (k, (got, e)) in x.iter().zip(&expected).enumerate() {
+        for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
             assert!(
-                (got - e).abs() <= 1e-8,
-                "{label} t = {t}: state {k}: armdyn {got}, SciPy {e} (difference {:e})",
-                got - e
+                (g - e).abs() <= tolerance,
+                "{label} t = {}: state {k}: armdyn {g}, SciPy {e} (difference {:e})",
+                r.t,
+                g - e
             );
         }
     }
@@ -159,44 +121,73 @@ fn rigid_and_elastic_arm26_agree_with_scipy() {
     if !scipy_or_skip() {
         return;
     }
+    let arm = arm26();
     let q0 = Vector2::new(THETA0[0] + SHOULDER_OFFSET, THETA0[1]);
-    let mut x0 = SMatrix::<f64, 10, 1>::zeros();
-    x0.fixed_rows_mut::<2>(0).copy_from(&q0);
-    x0.fixed_rows_mut::<6>(4).fill(ACTIVATION0);
-    let params = Dopri5Params::dop853(1e-12, 1e-12);
-    let mut rows: Vec<(f64, SMatrix<f64, 10, 1>)> = Vec::new();
-    integrate_dop853(
-        &Rigid(arm26()),
-        &params,
-        0.0,
-        &x0,
-        1.0,
-        &TIMES,
-        &mut rows,
-        &mut Stats::default(),
+    let a0 = SVector::<f64, 6>::repeat(ACTIVATION0);
+    let e = ConstantExcitation(SVector::from(EXCITATION));
+    let options = |integrator, tol| MuscleRunOptions {
+        integrator,
+        rtol: tol,
+        atol: tol,
+        t_end: 1.0,
+        dt: 0.05,
+    };
+    let mut rows = Vec::new();
+    simulate_muscles::<_, _, _, _, 2, 6, 10>(
+        &arm,
+        &e,
+        Tendon::Rigid,
+        &q0,
+        &Vector2::zeros(),
+        Some(&a0),
+        None,
+        &options(Integrator::Dop853, 1e-12),
+        |s| rows.push(*s),
     )
     .expect("the rigid run");
-    compare("rigid", &rows, &scipy(false));
+    assert_eq!(rows.len(), 21);
+    compare("rigid", &rows, &scipy(false), false, 1e-8);
 
     // Elastic tendons start at the rigid-tendon fibre lengths (each tendon at slack length).
-    let arm = arm26();
-    let mut y0 = SMatrix::<f64, 16, 1>::zeros();
-    y0.fixed_rows_mut::<10>(0).copy_from(&x0);
-    for (i, m) in arm.muscles.iter().enumerate() {
-        let p = &m.model.params;
-        y0[10 + i] = (m.path.length(&q0) - p.tendon_slack_length) / p.optimal_fiber_length;
-    }
-    let mut rows: Vec<(f64, SMatrix<f64, 16, 1>)> = Vec::new();
-    integrate_dop853(
-        &Elastic(arm26()),
-        &params,
-        0.0,
-        &y0,
-        1.0,
-        &TIMES,
-        &mut rows,
-        &mut Stats::default(),
+    let fiber0 = SVector::<f64, 6>::from_fn(|i, _| {
+        let m = &arm.muscles[i];
+        (m.path.length(&q0) - m.model.params.tendon_slack_length)
+            / m.model.params.optimal_fiber_length
+    });
+    let want = scipy(true);
+    let mut rows = Vec::new();
+    let explicit = simulate_muscles::<_, _, _, _, 2, 6, 16>(
+        &arm,
+        &e,
+        Tendon::Elastic,
+        &q0,
+        &Vector2::zeros(),
+        Some(&a0),
+        Some(&fiber0),
+        &options(Integrator::Dop853, 1e-12),
+        |s| rows.push(*s),
     )
     .expect("the elastic run");
-    compare("elastic", &rows, &scipy(true));
+    compare("elastic, dop853", &rows, &want, true, 1e-8);
+    // The stiff tendons with the implicit method: far fewer steps, the same states.
+    let mut rows = Vec::new();
+    let implicit = simulate_muscles::<_, _, _, _, 2, 6, 16>(
+        &arm,
+        &e,
+        Tendon::Elastic,
+        &q0,
+        &Vector2::zeros(),
+        Some(&a0),
+        Some(&fiber0),
+        &options(Integrator::Radau5, 1e-11),
+        |s| rows.push(*s),
+    )
+    .expect("the elastic radau5 run");
+    compare("elastic, radau5", &rows, &want, true, 1e-8);
+    assert!(
+        implicit.accepted * 5 < explicit.accepted,
+        "radau5 {} steps, dop853 {}",
+        implicit.accepted,
+        explicit.accepted
+    );
 }

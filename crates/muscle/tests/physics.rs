@@ -137,3 +137,137 @@ fn bad_states_are_located_errors() {
         Err(MuscleArmError::Muscle { .. } | MuscleArmError::PathLength { .. })
     ));
 }
+
+/// The equilibrium fibre length balances tendon and fibre: the elastic tendon's fibre does not
+/// move there, at several postures and activations.
+#[test]
+fn equilibrium_fibre_lengths_are_at_rest() {
+    let arm = arm26();
+    for (q, act) in [
+        (Vector2::new(2.4, 1.6), 0.05),
+        (Vector2::new(1.2, 0.5), 0.6),
+        (Vector2::new(2.9, 2.2), 1.0),
+    ] {
+        for m in &arm.muscles {
+            let l = m.path.length(&q);
+            let fiber = m.model.equilibrium_fiber_length(l, act).unwrap();
+            let rate = m
+                .model
+                .elastic_tendon(l, fiber, act)
+                .unwrap()
+                .normalized_fiber_length_rate;
+            assert!(
+                rate.abs() < 1e-9,
+                "{} at {q:?}, a {act}: l̃ᴹ {fiber}, rate {rate}",
+                m.name
+            );
+        }
+    }
+}
+
+#[test]
+fn excitation_tables_interpolate_and_locate_their_errors() {
+    use armdyn_muscle::{ExcitationError, ExcitationInput, ExcitationTable};
+    let rows = vec![
+        (0.0, Vector2::new(0.0, 1.0)),
+        (0.5, Vector2::new(1.0, 0.5)),
+        (1.0, Vector2::new(0.2, 0.5)),
+    ];
+    let table = ExcitationTable::from_rows(rows).unwrap();
+    assert_eq!(table.at(0.25), Vector2::new(0.5, 0.75));
+    assert_eq!(table.at(-1.0), Vector2::new(0.0, 1.0));
+    assert_eq!(table.at(7.0), Vector2::new(0.2, 0.5));
+    let bad = ExcitationTable::from_rows(vec![
+        (0.0, Vector2::new(0.0, 0.3)),
+        (1.0, Vector2::new(0.4, 1.2)),
+    ])
+    .unwrap_err();
+    assert_eq!(
+        bad,
+        ExcitationError::OutOfRange {
+            row: 1,
+            muscle: 1,
+            value: 1.2
+        }
+    );
+    assert_eq!(
+        bad.to_string(),
+        "row 1: the excitation of muscle 2 is 1.2, outside [0, 1]"
+    );
+    assert!(ExcitationTable::from_rows(vec![(0.0, Vector2::new(0.0, f64::NAN))]).is_err());
+    assert!(matches!(
+        ExcitationTable::<2>::from_rows(vec![]),
+        Err(ExcitationError::Table(_))
+    ));
+}
+
+/// A run from rest with every muscle off and passive forces balanced stays put; the wrong state
+/// size and a bad option are errors, not panics.
+#[test]
+fn runs_check_their_inputs() {
+    use armdyn_muscle::{
+        ConstantExcitation, Integrator, MuscleRunError, MuscleRunOptions, Tendon, simulate_muscles,
+    };
+    let arm = antagonists();
+    let zero = SVector::<f64, 2>::zeros();
+    let options = MuscleRunOptions {
+        integrator: Integrator::Dopri5,
+        rtol: 1e-10,
+        atol: 1e-10,
+        t_end: 1.0,
+        dt: 0.1,
+    };
+    let mut last = None;
+    simulate_muscles::<_, _, _, _, 2, 2, 6>(
+        &arm,
+        &ConstantExcitation(zero),
+        Tendon::Rigid,
+        &Vector2::new(0.5, 1.0),
+        &Vector2::zeros(),
+        None,
+        None,
+        &options,
+        |s| last = Some(*s),
+    )
+    .unwrap();
+    let last = last.unwrap();
+    assert_eq!(last.t, 1.0);
+    assert!(
+        (last.q - Vector2::new(0.5, 1.0)).amax() < 1e-9,
+        "{}",
+        last.q
+    );
+    let wrong = simulate_muscles::<_, _, _, _, 2, 2, 7>(
+        &arm,
+        &ConstantExcitation(zero),
+        Tendon::Rigid,
+        &Vector2::new(0.5, 1.0),
+        &Vector2::zeros(),
+        None,
+        None,
+        &options,
+        |_| {},
+    );
+    assert!(matches!(
+        wrong,
+        Err(MuscleRunError::StateSize {
+            got: 7,
+            want: 6,
+            ..
+        })
+    ));
+    let bad = MuscleRunOptions { dt: 0.0, ..options };
+    let err = simulate_muscles::<_, _, _, _, 2, 2, 6>(
+        &arm,
+        &ConstantExcitation(zero),
+        Tendon::Rigid,
+        &Vector2::new(0.5, 1.0),
+        &Vector2::zeros(),
+        None,
+        None,
+        &bad,
+        |_| {},
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("output interval"), "{err}");
+}
