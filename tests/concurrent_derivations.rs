@@ -131,7 +131,7 @@ fn a_process_that_cannot_get_the_lock_in_time_names_the_holder() {
     let mut holder = child("hold").spawn().unwrap();
     // Wait until the holder has derived (it then holds the lock for 4 s).
     let start = Instant::now();
-    let lock = armdyn_symbolic::engine::lock_path();
+    let lock = armdyn_symbolic::engine::lock_path().expect("the lock directory");
     while std::fs::read_to_string(&lock).map_or(true, |s| !s.contains(&holder.id().to_string())) {
         assert!(
             start.elapsed() < Duration::from_secs(600),

@@ -47,11 +47,13 @@ use crate::units::{self, Quantity};
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
 pub struct BatchArgs {
-    /// Run many simulations of MODEL in parallel, one per row of this CSV file: its header
+    /// Planar models only (a spatial model is refused). Run many simulations of MODEL in
+    /// parallel, one per row of this CSV file: its header
     /// names any of `run`, the model's parameters (g, m1, l1, r1, i1, b1, …), q1…, qd1…,
     /// tau1…, t_end, dt, step, rtol, atol; an empty cell takes the command line's value.
     /// Writes one CSV per run into --out-dir, or one long CSV with a `run` column (-o), and a
-    /// summary of every run (final state, energy drift, status and reason of failures).
+    /// summary of every run (final state, energy drift, status and reason of failures). The
+    /// other options of simulate give every run's defaults.
     #[arg(long, value_name = "FILE", conflicts_with = "torque_file")]
     pub batch: Option<PathBuf>,
     /// With --batch: write each run's rows to DIR/RUN.csv (DIR is created if missing).
@@ -489,7 +491,10 @@ impl Task for Batch {
             Destination::Long(path) => Some(
                 tempfile::Builder::new()
                     .prefix(".armdyn-batch-")
-                    .tempdir_in(output_parent(path))
+                    .tempdir_in(match output::target("-o", path)? {
+                        output::Target::File(file) => output_parent(&file).to_path_buf(),
+                        _ => std::env::temp_dir(),
+                    })
                     .map_err(|e| {
                         Failure::failed(format!(
                             "cannot create a temporary directory beside {}: {e}",
@@ -497,6 +502,13 @@ impl Task for Batch {
                         ))
                     })?,
             ),
+        };
+        // Removed on an interrupt, with the part files in it.
+        let parts_guard = match (&destination, &parts) {
+            (Destination::Long(path), Some(parts)) => {
+                Some(crate::interrupt::register_dir(parts.path(), path))
+            }
+            _ => None,
         };
         let dir = match (&destination, &parts) {
             (Destination::Dir(dir), _) => dir.clone(),
@@ -565,6 +577,7 @@ impl Task for Batch {
             join_long::<N>(path, rows, &sinks.paths, &reports)?;
         }
         drop(parts);
+        drop(parts_guard);
         write_summary::<N>(&summary_path, rows, &reports)?;
         let failed: Vec<_> = reports
             .iter()
@@ -764,7 +777,40 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     if let Some(path) = &args.batch.summary {
         output::check_file("--summary", path, &[])?;
     }
+    if let (None, None, Some(path)) = (&args.batch.summary, &args.batch.out_dir, &args.output)
+        && !output::is_file(path)
+    {
+        return Err(Failure::input(format!(
+            "-o {} is not a file, so the summary cannot go beside it: give --summary FILE",
+            path.display()
+        )));
+    }
     let plan = read_plan(&batch, &model, &args)?;
+    // No output may be an input: the rows, the summary and every run's file.
+    let summary = match (&args.batch.summary, &args.batch.out_dir, &args.output) {
+        (Some(path), _, _) => Some(path.clone()),
+        (None, Some(dir), _) => Some(dir.join("summary.csv")),
+        (None, None, Some(path)) => Some(output::with_suffix(path, "-summary")),
+        (None, None, None) => None,
+    };
+    let run_files: Vec<PathBuf> = args.batch.out_dir.as_ref().map_or_else(Vec::new, |dir| {
+        plan.rows
+            .iter()
+            .map(|r| dir.join(format!("{}.csv", r.name)))
+            .collect()
+    });
+    let mut outputs = vec![
+        ("-o", args.output.as_deref()),
+        ("--summary", summary.as_deref()),
+    ];
+    outputs.extend(run_files.iter().map(|p| ("--out-dir", Some(p.as_path()))));
+    output::distinct(
+        &outputs,
+        &[
+            ("the model", output::model_file(&args.model)),
+            ("--batch", Some(&batch)),
+        ],
+    )?;
     if let Some(dir) = &args.batch.out_dir {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::failed(format!("cannot create {}: {e}", dir.display())))?;

@@ -52,6 +52,10 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
         ))
     })?;
     output::check("-o", r.output, &[])?;
+    output::distinct(
+        &[("-o", r.output)],
+        &[("the model", output::model_file(r.model))],
+    )?;
     let loaded = spatial::load(r.model, r.chain)?;
     let source = source_name(r, &stem);
     let params = if r.constants {
@@ -80,6 +84,7 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
                     symbolic_lengths: false,
                     numeric: r.constants,
                 },
+                r.limit,
             )?;
             spatial_module_source(&dynamics, &options)
         }

@@ -14,9 +14,10 @@ use crate::{eval, output, shipped, spatial};
 /// The bound on the size of a derivation (flattened into the commands that derive).
 #[derive(clap::Args, Clone, Copy, Debug, Default)]
 pub struct Limit {
-    /// Derive models of up to N links (default 20). The cost grows as a power of the number
-    /// of links (about n^5.6 in time); a larger model is refused before any work, with the
-    /// estimated time and memory.
+    /// Derive planar arms of up to N links (default 20) and spatial chains of up to N joints
+    /// (default 100). The cost grows as a power of the size (planar: about n^5.8 in time;
+    /// spatial: about n^3.2 in time and n³ in memory); a larger model is refused before any
+    /// work, with the estimated time and memory.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub max_links: Option<u64>,
     /// Derive the model whatever its size.
@@ -24,7 +25,23 @@ pub struct Limit {
     pub force: bool,
 }
 
+/// Movable joints above which a spatial chain's derivation is refused unless the bound is
+/// raised (`--max-links`, `--force`): 100 joints take about 5 s and 0.4 GB
+/// ([`spatial::estimate`]), 200 joints ten times as long and eight times as much memory.
+pub const DEFAULT_MAX_JOINTS: usize = 100;
+
 impl Limit {
+    /// The bound on a spatial chain's movable joints (`None`: no bound).
+    pub fn max_joints(self) -> Option<usize> {
+        if self.force {
+            None
+        } else {
+            Some(self.max_links.map_or(DEFAULT_MAX_JOINTS, |k| {
+                usize::try_from(k).unwrap_or(usize::MAX)
+            }))
+        }
+    }
+
     fn max_links(self) -> Option<usize> {
         if self.force {
             None
@@ -143,7 +160,7 @@ pub fn run(
             {
                 return output::print(&text);
             }
-            let dynamics = spatial::derive(&model, &options)?;
+            let dynamics = spatial::derive(&model, &options, limit)?;
             output::print(&spatial::render(&dynamics, format))
         }
     }
@@ -162,7 +179,7 @@ pub fn eval(arg: &str, chain: &spatial::ChainArgs, limit: Limit) -> Result<(), F
             )
         }
         spatial::Loaded::Spatial(model) => {
-            let dynamics = spatial::derive(&model, &armdyn_spatial::Options::default())?;
+            let dynamics = spatial::derive(&model, &armdyn_spatial::Options::default(), limit)?;
             eval::run(
                 &eval::Equations::Spatial(&dynamics),
                 std::io::stdin(),

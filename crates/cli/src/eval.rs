@@ -13,6 +13,11 @@ use crate::units::{self, Quantity};
 /// The shape of an input line, for messages.
 const SHAPE: &str = r#"{"q": [...], "qd": [...], "qdd": [...]}"#;
 
+/// The longest input line read, in bytes, its newline not counted (1 MiB; a state of a
+/// hundred joints takes about 8 kB). A longer line ends the run with an error rather than
+/// being held in memory whole (`eval ur5 < /dev/zero`).
+const MAX_LINE: usize = 1 << 20;
+
 /// One input line: a state in radians, rad/s and rad/s².
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -47,13 +52,21 @@ pub fn run(equations: &Equations<'_>, input: impl Read, output: impl Write) -> R
             out.flush().map_err(Failure::output)?;
         }
         buf.clear();
-        let read = input
+        let read = (&mut input)
+            .take(MAX_LINE as u64 + 1)
             .read_until(b'\n', &mut buf)
             .map_err(|e| Failure::failed(format!("cannot read standard input: {e}")))?;
         if read == 0 {
             break;
         }
         number += 1;
+        if buf.len() > MAX_LINE && buf.last() != Some(&b'\n') {
+            out.flush().map_err(Failure::output)?;
+            return Err(Failure::input(format!(
+                "line {number}: longer than {MAX_LINE} bytes without a newline; a state is \
+                 one short JSON object per line, {SHAPE}; no further lines were read"
+            )));
+        }
         match answer(equations, &buf) {
             Ok(None) => {}
             Ok(Some(json)) => {

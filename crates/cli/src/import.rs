@@ -34,6 +34,10 @@ pub struct ImportCommand {
 /// error.
 pub fn run(args: ImportCommand) -> Result<(), Failure> {
     output::check("-o", args.output.as_deref(), &[])?;
+    output::distinct(
+        &[("-o", args.output.as_deref())],
+        &[("the URDF file", Some(&args.input))],
+    )?;
     let selection = Selection {
         root: args.root.clone(),
         tip: args.tip.clone(),

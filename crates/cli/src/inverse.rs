@@ -36,7 +36,8 @@ pub struct InverseCommand {
     pub model: String,
     #[command(flatten)]
     pub chain: crate::spatial::ChainArgs,
-    /// A recorded motion: CSV with a strictly increasing `t` column (s) and q1…qn (rad), at
+    /// A recorded motion: CSV with a strictly increasing `t` column (s) and q1…qn (rad, or m for
+    /// prismatic joints), at
     /// least 4 rows; other columns are ignored unless --derivatives recorded.
     #[arg(long, value_name = "FILE")]
     pub motion: Option<PathBuf>,
@@ -351,6 +352,16 @@ pub fn run(args: InverseCommand) -> Result<(), Failure> {
     if let Some(plot) = &args.plot {
         output::check_file("--plot", plot, &["png", "svg"])?;
     }
+    output::distinct(
+        &[
+            ("-o", args.out.output.as_deref()),
+            ("--plot", args.plot.as_deref()),
+        ],
+        &[
+            ("the model", output::model_file(&args.model)),
+            ("--motion", args.motion.as_deref()),
+        ],
+    )?;
     let output = args.out.output.clone();
     let (model, chain) = (args.model.clone(), args.chain.clone());
     plan::on_any_arm(&model, &chain, output.as_deref(), "inverse", args)

@@ -29,7 +29,7 @@ use crate::units::{self, Quantity};
 /// Where θ₁ is measured from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ConventionArg {
-    /// armdyn's: from the negative y-axis (hanging straight down is 0).
+    /// armdyn's: from the negative y-axis (a planar arm hanging straight down is 0).
     Armdyn,
     /// The lecture's forward kinematics: from the positive x-axis (Hx = l₁ cos θ₁ + …).
     Lecture,
@@ -53,19 +53,21 @@ pub struct KinematicsCommand {
     pub model: String,
     #[command(flatten)]
     pub chain: ChainArgs,
-    /// The joint angles, one per joint (radians, or degrees with `deg`), in the convention of
-    /// --convention.
+    /// The joint coordinates, one per joint: angles in radians (or degrees with `deg`), in the
+    /// convention of --convention for planar models; prismatic joints in m.
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub at: String,
-    /// The joint rates (rad/s or deg/s): adds J̇ and the hand velocity J q̇.
+    /// The joint rates (rad/s or deg/s; m/s for prismatic joints): adds J̇ and the hand
+    /// velocity J q̇.
     #[arg(long, value_name = "RATES", allow_hyphen_values = true)]
     pub qd: Option<String>,
-    /// A hand point x,y in m (or cm, mm): its inverse kinematics, both elbow branches for a
-    /// two-link arm; damped least squares from --at for other arms. Spatial models: x,y,z,
-    /// damped least squares from --at within the joint limits.
-    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
+    /// A hand point in m (or cm, mm): its inverse kinematics. Planar models: x,y, both elbow
+    /// branches for a two-link arm, damped least squares from --at for other arms. Spatial
+    /// models: x,y,z, damped least squares from --at within the joint limits.
+    #[arg(long, value_name = "X,Y[,Z]", allow_hyphen_values = true)]
     pub hand: Option<String>,
-    /// Where θ₁ is measured from, for --at and the angles printed first (planar models).
+    /// Planar models: where θ₁ is measured from, for --at and the angles printed first (a
+    /// spatial chain has only its model's convention).
     #[arg(long, value_enum, default_value_t = ConventionArg::Armdyn)]
     pub convention: ConventionArg,
     /// Output format.

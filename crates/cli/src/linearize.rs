@@ -21,17 +21,20 @@ use crate::units::{self, Quantity};
 /// Arguments of `armdyn linearize`.
 #[derive(clap::Args)]
 pub struct LinearizeArgs {
-    /// A model file (.toml) or the name of a shipped model. Default: two_link.
+    /// A model file (.toml, planar or spatial; .urdf) or the name of a shipped model (see
+    /// `armdyn models`). Default: two_link.
     #[arg(value_name = "MODEL")]
     model: Option<String>,
-    /// The joint angles of the state, e.g. `180deg,0` (one value: every joint).
+    /// The joint coordinates of the state, e.g. `180deg,0` (one value: every joint): angles in
+    /// rad or deg, prismatic joints in m.
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     at: String,
-    /// The joint rates of the state (rad/s or deg/s).
+    /// The joint rates of the state (rad/s or deg/s; m/s for prismatic joints).
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     qd: String,
-    /// The joint torques (N·m). Default: the torques that hold the state, τ = C + G + D
-    /// (q̈ = 0), so that hanging (q = 0) and fully inverted (q₁ = 180°) are equilibria.
+    /// The joint torques (N·m; forces in N for prismatic joints). Default: the torques that
+    /// hold the state, τ = C + G + D (q̈ = 0), so that a state at rest is an equilibrium (for a
+    /// planar arm: hanging, q = 0, and fully inverted, q₁ = 180°).
     #[arg(long, allow_hyphen_values = true)]
     tau: Option<String>,
     /// Also print ∂τ/∂q and ∂τ/∂q̇ as expressions (planar models).

@@ -1,5 +1,5 @@
-//! `armdyn`: derives the equations of motion of planar n-link arms symbolically and prints or
-//! evaluates them; simulates, plans, controls, plots and animates the arms.
+//! `armdyn`: derives the equations of motion of planar n-link arms and spatial serial chains
+//! and prints or evaluates them; simulates, plans, controls, plots and animates the arms.
 
 mod anthropometric;
 mod arms;
@@ -10,6 +10,7 @@ mod eval;
 mod failure;
 mod import;
 mod integrate;
+mod interrupt;
 mod inverse;
 mod kinematics;
 mod linearize;
@@ -31,42 +32,61 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 
 const CONVENTIONS: &str = "\
-Conventions: the arm is a planar serial chain moving in a vertical plane, with gravity g \
-along −y. Angles are in radians; θ₁ is measured from the negative y-axis (hanging straight \
-down is 0). With relative angles (the default) every further θᵢ is measured from link i−1; \
-with absolute angles every θᵢ is measured from the negative y-axis. The equations are \
-Q = M(q)·q̈ + C(q, q̇) + G(q) + D(q̇): mass matrix M, Coriolis and centrifugal terms C, \
-gravity G and viscous joint damping D.";
+Conventions. Planar arms: a serial chain moving in a vertical plane, with gravity g along −y. \
+Angles are in radians; θ₁ is measured from the negative y-axis (hanging straight down is 0). \
+With relative angles (the default) every further θᵢ is measured from link i−1; with absolute \
+angles every θᵢ is measured from the negative y-axis. Spatial chains ([[joints]] or DH model \
+files, .urdf files, the shipped human_arm, scara, puma560 and ur5): one coordinate per movable \
+joint, an angle in rad about its axis (revolute and continuous joints) or a displacement in m \
+along it (prismatic joints); q = 0 is the pose the model file defines (for the UR5 the arm \
+stretched out horizontally), gravity is the model's (a URDF file's chain gets 9.81 m/s² along \
+−z of its root link). For both, the equations are Q = M(q)·q̈ + C(q, q̇) + G(q) + D(q̇): mass \
+matrix M, Coriolis and centrifugal terms C, gravity G and viscous joint damping D.";
 
 const MOTION: &str = "\
-Conventions: planar arm in a vertical plane, gravity along −y, the base at (0, 0), x to the \
+Conventions. Planar arms: a vertical plane, gravity along −y, the base at (0, 0), x to the \
 right and y up; q = 0 hangs straight down. With relative angles θ₁ is measured from the \
 negative y-axis and every further θᵢ from link i−1; with absolute angles every θᵢ from the \
-negative y-axis. Angles are given in radians (0.5, 1.2rad) or degrees (180deg), rates in \
-rad/s or deg/s (90deg/s), torques in N·m, times in s, lengths in m. A model runs without \
-compiling code: relative chains of 1 to 10 links and the absolute-angle 2-link double \
-pendulum use the arms generated at build time, filled with the model's values.
-
-CSV output (radians, SI units; the shortest decimals that read back exactly): \
-t,q1…qn,qd1…qdn,qdd1…qddn,tau1…taun,kinetic,potential,total,hand_x,hand_y — time, joint \
-angles, rates, accelerations, joint torques τ = M q̈ + C + G + D, kinetic, potential (zero \
-hanging down) and total energy in J, and the hand (end of the last link) in m. It goes to \
-standard output unless -o FILE is given; messages and the summary go to standard error.
+negative y-axis. Hand points are x,y in m. Relative chains of 1 to 10 links and the \
+absolute-angle 2-link double pendulum run without compiling code, on the arms generated at \
+build time, filled with the model's values.
 
 Spatial models (shipped human_arm, scara, puma560, ur5; [[joints]] or DH model files; .urdf \
-files with --root/--tip; 1 to 7 movable joints) run on the runtime's numeric spatial chain with \
-the same options: one coordinate per movable joint (rad, or m for prismatic joints), hand \
-points x,y,z in m in the base frame, the CSV plus hand_z. Hand plans keep the joints within \
-the model's limits; a joint plan that leaves them is refused.";
+files with --root/--tip; 1 to 7 movable joints) run on the runtime's numeric spatial chain: \
+one coordinate per movable joint, an angle about its axis (revolute, continuous) or a \
+displacement in m along it (prismatic); q = 0 is the pose the model file defines (the UR5's \
+is stretched out horizontally, not hanging); hand points are x,y,z in m in the base frame. \
+Hand plans keep the joints within the model's limits; a joint plan that leaves them is \
+refused.
+
+Values: angles in radians (0.5, 1.2rad) or degrees (180deg), rates in rad/s or deg/s \
+(90deg/s), prismatic joints in m (or cm, mm) and m/s, torques in N·m (forces in N for \
+prismatic joints), times in s, lengths in m.
+
+CSV output (radians or metres per joint, SI units; the shortest decimals that read back \
+exactly): t,q1…qn,qd1…qdn,qdd1…qddn,tau1…taun,kinetic,potential,total,hand_x,hand_y (and \
+hand_z for spatial models) — time, joint coordinates, rates, accelerations, joint torques \
+τ = M q̈ + C + G + D, kinetic, potential (zero at q = 0) and total energy in J, and the hand \
+(end of the last link, or the chain's tip) in m. It goes to standard output unless -o FILE is \
+given; messages and the summary go to standard error.";
+
+const KINEMATICS: &str = "\
+Conventions. Planar arms: a vertical plane, the base at (0, 0), x to the right and y up; \
+q = 0 hangs straight down (armdyn's convention; see --convention). Spatial chains: one \
+coordinate per movable joint (rad, or m for prismatic joints), q = 0 the pose the model file \
+defines, positions x,y,z in m in the base frame. Values: angles in radians (0.5) or degrees \
+(30deg), prismatic joints in m (or cm, mm). The report goes to standard output (text, or \
+JSON with --format json); no CSV is written.";
 
 #[derive(Parser)]
 #[command(
     name = "armdyn",
     version,
-    about = "Equations of motion of planar n-link arms, derived symbolically (Euler–Lagrange)",
+    about = "Equations of motion of serial arms, planar and spatial, derived symbolically",
     long_about = "Derives the equations of motion Q = M(q)·q̈ + C(q, q̇) + G(q) + D(q̇) of planar \
                   n-link arms symbolically (Euler–Lagrange, with the Symbolica computer-algebra \
-                  system), prints them as text, LaTeX, a SymPy script or JSON, and evaluates \
+                  system) and of spatial serial chains ([[joints]] or DH model files, URDF \
+                  files) by a structured recursive Newton–Euler engine, prints them as text, LaTeX, a SymPy script or JSON, and evaluates \
                   them numerically. Simulates the arms, plans motions in joint or hand space, \
                   follows them with controllers, computes the torques of planned or recorded \
                   motions, and plots and animates the results — on arms generated at build \
@@ -86,7 +106,7 @@ enum Command {
                       a model and prints them: the generalized forces Q, the entries of the mass \
                       matrix M, the Coriolis and centrifugal vector C, the gravity vector G, the \
                       damping vector D (when a link has damping), the kinetic energy T and the \
-                      potential energy U (zero when hanging straight down). Parameters stay \
+                      potential energy U (zero at q = 0, for a planar arm hanging straight down). Parameters stay \
                       symbolic (mᵢ mass, lᵢ length, rᵢ distance of the centre of mass from the \
                       proximal joint, Iᵢ inertia about the centre of mass, bᵢ damping, g \
                       gravity) unless --numeric is given. Without a Symbolica licence, \
@@ -95,10 +115,15 @@ enum Command {
                       [[joints]] or DH model file, or a .urdf file; see --root and --tip) is \
                       derived by the structured recursive Newton–Euler engine instead (no \
                       Symbolica): the inertial parameters stay symbolic (m{j}, c{j}x…, \
-                      I{j}xx…, b{j}), the geometry numeric unless --symbolic-lengths; chains of \
-                      up to 3 joints are printed in full (shared intermediates x₁ = …, then M, \
-                      C, G, D), larger ones as a summary of their sizes, and --format \
-                      json|latex|sympy holds everything.",
+                      I{j}xx…, b{j}), the geometry numeric unless --symbolic-lengths. Chains of \
+                      up to 3 joints are printed in full in the canonical Euler–Lagrange form \
+                      (Q, M, C, G, D expanded in sines and cosines, derived with Symbolica as \
+                      for planar arms), or, when that form does not fit (a general axis in \
+                      more than one joint, say; noted on standard error), as the structured \
+                      listing (shared intermediates x₁ = …, then M, C, G, D). Larger chains are \
+                      printed as a summary of their sizes; --format json|latex|sympy holds \
+                      everything. Chains above --max-links joints are refused before any \
+                      work, with the estimated time and memory.",
         after_long_help = CONVENTIONS
     )]
     Derive {
@@ -130,7 +155,8 @@ enum Command {
                       angles in rad, rates in rad/s, accelerations in rad/s², one entry per \
                       joint), and writes one JSON line per state: {\"M\": [[...]], \"C\": [...], \
                       \"G\": [...], \"damping\": [...], \"tau\": [...]}, with \
-                      τ = M·q̈ + C + G + D in N·m and the model's parameter values. Numbers are \
+                      τ = M·q̈ + C + G + D in N·m and the model's parameter values. A line is at \
+                      most 1 MiB: a longer one ends the run with an error. Numbers are \
                       written with full double precision (shortest round-trip form). Blank lines \
                       are skipped. A bad line is reported on stderr as `line N, column C: ...` \
                       (angles beyond ±10⁶ rad are refused) and the \
@@ -277,7 +303,7 @@ enum Command {
                       --kind time: stacked panels of joint angles, rates and accelerations (in \
                       degrees unless --radians), torques (N·m) and energies (J) against time, \
                       for the columns present (the torque panel is left out when every torque \
-                      is zero). \
+                      is zero; a spatial run's prismatic joints in m, m/s, m/s²). \
                       --kind hand: the hand's path (hand_x, hand_y in m) at equal aspect \
                       ratio, start and end marked. The format follows the extension of -o: \
                       .png or .svg."
@@ -304,7 +330,7 @@ enum Command {
     )]
     Anthropometric(anthropometric::AnthropometricCommand),
     /// Kinematics at a state: joint and hand positions, J, J̇ and inverse kinematics of a hand
-    /// point.
+    /// point (x,y for planar arms, x,y,z for spatial chains).
     #[command(
         long_about = "Prints the forward kinematics of a model at the joint angles --at: the \
                       positions of the base, every joint and the hand (m), the hand Jacobian \
@@ -312,7 +338,7 @@ enum Command {
                       and the hand velocity J q̇. With --hand x,y it also solves the inverse \
                       kinematics of that hand point: both elbow branches in closed form for a \
                       two-link arm (cos q₂ = (r² − l₁² − l₂²)/(2 l₁ l₂)), damped least squares \
-                      started at --at for other arms. Angles are printed in armdyn's convention \
+                      started at --at for other arms. A planar arm's angles are printed in armdyn's convention \
                       (θ₁ from the negative y-axis) and in the neuromechanics lecture's forward \
                       kinematics (θ₁ from the positive x-axis, Hx = l₁ cos θ₁ + l₂ cos(θ₁ + θ₂)), \
                       which differ by 90° in every absolute angle; --convention lecture reads \
@@ -320,7 +346,7 @@ enum Command {
                       numbers. Spatial chains print the base, the joint origins and the hand in \
                       3-D, the 3 × n position Jacobian, and solve --hand x,y,z by damped least \
                       squares from --at within the joint limits.",
-        after_long_help = MOTION
+        after_long_help = KINEMATICS
     )]
     Kinematics(kinematics::KinematicsCommand),
     /// Linearize the equations of motion about a state: A, B and their eigenvalues.
@@ -398,10 +424,46 @@ fn default_sigpipe() {
 #[cfg(not(unix))]
 fn default_sigpipe() {}
 
+/// Ends a command line that clap did not run: help and version text on standard output, a
+/// usage error on standard error, with clap's exit status. A help or version text that cannot
+/// be written (`armdyn --help > /dev/full`, a closed standard output) is an error (exit
+/// status 1), as for any other output.
+fn clap_exit(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    use std::io::Write;
+    let to_stdout = matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion);
+    if to_stdout && let Err(failure) = output::check_stdout() {
+        return failure.report();
+    }
+    let printed = e.print().and_then(|()| {
+        if to_stdout {
+            std::io::stdout().flush()
+        } else {
+            std::io::stderr().flush()
+        }
+    });
+    match printed {
+        Err(err) if to_stdout => {
+            let what = if e.kind() == ErrorKind::DisplayHelp {
+                "the help text"
+            } else {
+                "the version"
+            };
+            failure::Failure::failed(format!("cannot write {what} to standard output: {err}"))
+                .report()
+        }
+        _ => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(failure::EXIT_INPUT)),
+    }
+}
+
 fn main() -> ExitCode {
     default_sigpipe();
     output::guard_closed_stdout();
-    let cli = Cli::parse();
+    interrupt::install();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(e),
+    };
     let result = match cli.command {
         Command::Derive {
             model,

@@ -181,6 +181,18 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         )?;
     }
     let arg = args.model.as_deref().unwrap_or(shipped::DEFAULT);
+    let speed = args
+        .compare
+        .as_deref()
+        .map(|p| output::with_suffix(p, "-speed"));
+    output::distinct(
+        &[
+            ("-o", args.output.as_deref()),
+            ("--compare", args.compare.as_deref()),
+            ("--compare", speed.as_deref()),
+        ],
+        &[("the model", output::model_file(arg))],
+    )?;
     let origin = arms::origin(arg);
     let mut model = shipped::load(arg)?;
     if model.dof() != 2 || model.angles != AngleConvention::Relative {
@@ -231,7 +243,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         .map(|s| Sample::of(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
         .collect();
     rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
-    if let Some(path) = &args.output {
+    if let Some(path) = args.output.as_deref().filter(|p| output::is_file(p)) {
         crate::sidecar::write(path, &model, "optimize")?;
     }
 

@@ -1,10 +1,18 @@
 //! Where commands write, checked before any work starts and written so that nothing is
 //! half-written or silently lost:
 //!
-//! * an output file is checked first ([`check_file`]: extension, parent directory exists and
-//!   takes new files, not a directory), then written to a temporary file beside it that is
-//!   renamed over it only when complete ([`write_file`], [`write_via_path`]): an interrupted
-//!   or failed run leaves the target as it was;
+//! * an output path is classified first ([`target`]): `-` is standard output; symbolic links
+//!   are followed; a regular file (or a missing one) is written to a temporary file beside it
+//!   that is renamed over it only when complete ([`write_file`], [`write_via_path`],
+//!   [`Pending`]), so an interrupted or failed run leaves the target as it was; a character
+//!   device (`/dev/null`) or a FIFO is opened and written directly, nothing created beside
+//!   it, and a failed write or flush (`/dev/full`) is an error; a directory, a block device
+//!   or a socket is refused;
+//! * an output file is checked before work starts ([`check_file`]: extension, directory
+//!   exists and takes new files, device writable), and so is that no output is one of the
+//!   command's inputs ([`distinct`]: the same file after links, by device and inode);
+//! * temporary files are registered with [`crate::interrupt`], which removes them on SIGINT
+//!   or SIGTERM;
 //! * standard output is checked to be open ([`check_stdout`]): Rust's standard library
 //!   silently drops writes to a closed standard output (`armdyn … >&-`), which would end the
 //!   run successfully with the data lost.
@@ -15,6 +23,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::failure::Failure;
+use crate::interrupt;
 
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
@@ -87,9 +96,172 @@ fn parent(path: &Path) -> &Path {
     }
 }
 
+/// Where an output path leads, and so how it is written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// `-`: standard output.
+    Stdout,
+    /// A regular file, or one that does not exist yet (symbolic links resolved to the path
+    /// they lead to): written to a temporary file beside it, renamed over it when complete.
+    File(PathBuf),
+    /// A character device (`/dev/null`, a terminal) or a FIFO: opened and written directly;
+    /// nothing is created beside it.
+    Stream(PathBuf),
+}
+
+/// Follows the symbolic links of `path` (also a dangling one, to the path it names).
+fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p)?;
+                p = if link.is_absolute() {
+                    link
+                } else {
+                    parent(&p).join(link)
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(io::Error::other("too many levels of symbolic links"))
+}
+
+/// What the output `path` (given with `option`) is: standard output for `-`, else the file,
+/// device or FIFO it leads to after its symbolic links. A directory, a block device and a
+/// socket are refused.
+pub fn target(option: &str, path: &Path) -> Result<Target, Failure> {
+    if path.as_os_str() == "-" {
+        return Ok(Target::Stdout);
+    }
+    let shown = path.display();
+    let resolved =
+        resolve_links(path).map_err(|e| Failure::input(format!("{option} {shown}: {e}")))?;
+    let meta = match std::fs::metadata(&resolved) {
+        Err(_) => return Ok(Target::File(resolved)),
+        Ok(m) if m.is_file() => return Ok(Target::File(resolved)),
+        Ok(m) if m.is_dir() => {
+            return Err(Failure::input(format!(
+                "{option} {shown}: is a directory; give a file name"
+            )));
+        }
+        Ok(m) => m,
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = meta.file_type();
+        if kind.is_char_device() || kind.is_fifo() {
+            return Ok(Target::Stream(resolved));
+        }
+        let what = if kind.is_block_device() {
+            "a block device"
+        } else if kind.is_socket() {
+            "a socket"
+        } else {
+            "not a regular file"
+        };
+        Err(Failure::input(format!(
+            "{option} {shown}: is {what}; give a file, a character device such as /dev/null, \
+             a FIFO, or - for standard output"
+        )))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        Err(Failure::input(format!(
+            "{option} {shown}: is not a regular file"
+        )))
+    }
+}
+
+/// The file a `MODEL` argument names, if it names one (an existing file wins over a shipped
+/// name).
+pub fn model_file(arg: &str) -> Option<&Path> {
+    let path = Path::new(arg);
+    path.is_file().then_some(path)
+}
+
+/// What identifies an existing regular file after its links: device and inode on Unix, the
+/// canonical path elsewhere.
+fn identity(path: &Path) -> Option<(u64, u64, PathBuf)> {
+    let meta = std::fs::metadata(path)
+        .ok()
+        .filter(std::fs::Metadata::is_file)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        Some((meta.dev(), meta.ino(), PathBuf::new()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        Some((0, 0, std::fs::canonicalize(path).ok()?))
+    }
+}
+
+/// Refuses a run whose output is one of its inputs, or two of whose outputs are one file:
+/// writing it would destroy the input (or one output the other). Files are the same when they
+/// are one file after their symbolic and hard links; an output that does not exist yet is
+/// compared by the path it leads to. Each entry is `(option, path)`, e.g. `("-o", ...)` or
+/// `("the model", ...)`; `None` entries (options not given) are skipped. Devices, FIFOs and
+/// `-` are never the same file as anything.
+pub fn distinct(
+    outputs: &[(&str, Option<&Path>)],
+    inputs: &[(&str, Option<&Path>)],
+) -> Result<(), Failure> {
+    let given = |list: &[(&str, Option<&Path>)]| -> Vec<(String, PathBuf)> {
+        list.iter()
+            .filter_map(|(option, path)| Some((option.to_string(), (*path)?.to_path_buf())))
+            .collect()
+    };
+    let (outputs, inputs) = (given(outputs), given(inputs));
+    let clash = |what: &str, (o, out): &(String, PathBuf), (i, input): &(String, PathBuf)| {
+        Failure::input(format!(
+            "{o} {} is the same file as {i} {}: writing it would destroy {what}; give {o} \
+             another file",
+            out.display(),
+            input.display()
+        ))
+    };
+    for output in &outputs {
+        let Some(out_id) = identity(&output.1) else {
+            continue;
+        };
+        for input in &inputs {
+            if identity(&input.1).as_ref() == Some(&out_id) {
+                return Err(clash("the input", output, input));
+            }
+        }
+    }
+    for (k, a) in outputs.iter().enumerate() {
+        for b in &outputs[k + 1..] {
+            let same = match (identity(&a.1), identity(&b.1)) {
+                (Some(x), Some(y)) => x == y,
+                _ => matches!(
+                    (target(&a.0, &a.1), target(&b.0, &b.1)),
+                    (Ok(Target::File(x)), Ok(Target::File(y))) if x == y
+                ),
+            };
+            if same {
+                return Err(clash("the other output", b, a));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether `path` is written as a file (renamed into place), so that companion files such as
+/// the model sidecar belong beside it; not for `-`, devices and FIFOs.
+pub fn is_file(path: &Path) -> bool {
+    matches!(target("-o", path), Ok(Target::File(_)))
+}
+
 /// Checks an output file before work starts: its extension is one of `extensions` (any, if
-/// empty; case-insensitive), it is not a directory, and its directory exists and a file can
-/// be created there (tried with a temporary file, removed at once).
+/// empty; case-insensitive), and what it leads to ([`target`]) can be written: for a file, its
+/// directory exists and a file can be created there (tried with a temporary file, removed at
+/// once); a device or FIFO is writable; for `-`, standard output is open.
 pub fn check_file(option: &str, path: &Path, extensions: &[&str]) -> Result<(), Failure> {
     let shown = path.display();
     if !extensions.is_empty() {
@@ -104,12 +276,12 @@ pub fn check_file(option: &str, path: &Path, extensions: &[&str]) -> Result<(), 
             )));
         }
     }
-    if path.is_dir() {
-        return Err(Failure::input(format!(
-            "{option} {shown}: is a directory; give a file name"
-        )));
-    }
-    let dir = parent(path);
+    let file = match target(option, path)? {
+        Target::Stdout => return check_stdout(),
+        Target::Stream(device) => return check_writable(option, path, &device),
+        Target::File(file) => file,
+    };
+    let dir = parent(&file);
     if !dir.is_dir() {
         return Err(Failure::input(format!(
             "{option} {shown}: the directory {} does not exist",
@@ -128,9 +300,40 @@ pub fn check_file(option: &str, path: &Path, extensions: &[&str]) -> Result<(), 
         })
 }
 
-/// A temporary file beside `path`, with the same extension (some writers choose the format
-/// by it).
-pub fn temporary_beside(path: &Path) -> Result<tempfile::NamedTempFile, Failure> {
+/// Checks that this process may write the device or FIFO `device` (without opening it: a
+/// FIFO's open waits for a reader).
+#[cfg(unix)]
+fn check_writable(option: &str, path: &Path, device: &Path) -> Result<(), Failure> {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(name) = std::ffi::CString::new(device.as_os_str().as_bytes()) else {
+        return Err(Failure::input(format!(
+            "{option} {}: the name holds a NUL byte",
+            path.display()
+        )));
+    };
+    // SAFETY: `access` reads the NUL-terminated name and touches nothing else.
+    if unsafe { libc::access(name.as_ptr(), libc::W_OK) } == 0 {
+        Ok(())
+    } else {
+        Err(Failure::failed(format!(
+            "{option} {}: cannot write it: {}",
+            path.display(),
+            io::Error::last_os_error()
+        )))
+    }
+}
+
+#[cfg(not(unix))]
+fn check_writable(_: &str, _: &Path, _: &Path) -> Result<(), Failure> {
+    Ok(())
+}
+
+/// A temporary file beside `path` (a file [`Target::File`] resolved), with the same extension
+/// (some writers choose the format by it), registered for removal on an interrupt.
+fn temporary_beside(
+    path: &Path,
+    shown: &Path,
+) -> Result<(tempfile::NamedTempFile, interrupt::Guard), Failure> {
     let name = path
         .file_name()
         .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
@@ -147,66 +350,184 @@ pub fn temporary_beside(path: &Path) -> Result<tempfile::NamedTempFile, Failure>
     let failed = |e: io::Error| {
         Failure::failed(format!(
             "cannot create a temporary file beside {}: {e}",
-            path.display()
+            shown.display()
         ))
     };
     let temp = builder.tempfile_in(parent(path)).map_err(failed)?;
+    let guard = interrupt::register_file(temp.path(), shown);
     if let Ok(existing) = std::fs::metadata(path) {
         temp.as_file()
             .set_permissions(existing.permissions())
             .map_err(failed)?;
     }
-    Ok(temp)
+    Ok((temp, guard))
 }
 
-/// Renames the complete temporary file `temp` onto `path`.
-pub fn persist(temp: tempfile::NamedTempFile, path: &Path) -> Result<(), Failure> {
-    temp.persist(path)
-        .map(drop)
-        .map_err(|e| Failure::failed(format!("cannot write {}: {}", path.display(), e.error)))
+/// An output being written: a temporary file to be renamed over a file ([`Target::File`]),
+/// or a device, FIFO or standard output written directly.
+pub struct Pending {
+    /// The output as the user named it, for messages.
+    shown: PathBuf,
+    kind: PendingKind,
 }
 
-/// Writes `path` atomically: `write` fills a buffered temporary file beside it, which is
-/// flushed, synced and renamed onto `path` when `write` succeeds. On an error the temporary
-/// file is removed and `path` is untouched.
+enum PendingKind {
+    Temporary {
+        temp: tempfile::NamedTempFile,
+        guard: interrupt::Guard,
+        path: PathBuf,
+    },
+    Direct(File),
+}
+
+impl Pending {
+    /// Starts writing the output `path` ([`target`]): creates its temporary file, or opens
+    /// the device or FIFO (waiting for a FIFO's reader), or takes standard output.
+    pub fn create(path: &Path) -> Result<Pending, Failure> {
+        let shown = path.to_path_buf();
+        let kind = match target("-o", path)? {
+            Target::File(file) => {
+                let (temp, guard) = temporary_beside(&file, path)?;
+                PendingKind::Temporary {
+                    temp,
+                    guard,
+                    path: file,
+                }
+            }
+            Target::Stream(device) => {
+                let file = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&device)
+                    .map_err(|e| Failure::failed(format!("cannot open {}: {e}", path.display())))?;
+                PendingKind::Direct(file)
+            }
+            Target::Stdout => PendingKind::Direct(stdout_file()?),
+        };
+        Ok(Pending { shown, kind })
+    }
+
+    /// The file to write to.
+    pub fn file(&self) -> &File {
+        match &self.kind {
+            PendingKind::Temporary { temp, .. } => temp.as_file(),
+            PendingKind::Direct(file) => file,
+        }
+    }
+
+    /// Ends the output after everything was written and flushed through [`Pending::file`]: a
+    /// temporary file is synced and renamed over its target.
+    pub fn commit(self) -> Result<(), Failure> {
+        let failed =
+            |e: io::Error| Failure::failed(format!("cannot write {}: {e}", self.shown.display()));
+        match self.kind {
+            PendingKind::Temporary { temp, guard, path } => {
+                temp.as_file().sync_all().map_err(failed)?;
+                guard
+                    .commit(|| temp.persist(&path))
+                    .map(drop)
+                    .map_err(|e| failed(e.error))
+            }
+            PendingKind::Direct(_) => Ok(()),
+        }
+    }
+}
+
+/// Standard output as a file of its own (a duplicate of descriptor 1), after flushing what
+/// Rust's standard output holds.
+#[cfg(unix)]
+fn stdout_file() -> Result<File, Failure> {
+    use std::os::fd::AsFd;
+    check_stdout()?;
+    io::stdout().flush().map_err(Failure::output)?;
+    io::stdout()
+        .as_fd()
+        .try_clone_to_owned()
+        .map(File::from)
+        .map_err(Failure::output)
+}
+
+#[cfg(not(unix))]
+fn stdout_file() -> Result<File, Failure> {
+    Err(Failure::input(
+        "-o -: give a file name (or leave -o out for standard output)",
+    ))
+}
+
+/// Writes `path` ([`target`]) completely or not at all: `write` fills a buffered temporary
+/// file beside it, which is flushed, synced and renamed onto `path` when `write` succeeds (on
+/// an error the temporary file is removed and `path` is untouched); a device, FIFO or `-` is
+/// written directly, and a failed write or flush is an error naming it.
 pub fn write_file<T>(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<&File>) -> Result<T, Failure>,
 ) -> Result<T, Failure> {
-    let temp = temporary_beside(path)?;
+    let pending = Pending::create(path)?;
     let failed = |e: io::Error| Failure::failed(format!("cannot write {}: {e}", path.display()));
     let value = {
-        let mut out = BufWriter::new(temp.as_file());
+        let mut out = BufWriter::new(pending.file());
         let value = write(&mut out)?;
         out.flush().map_err(failed)?;
         value
     };
-    temp.as_file().sync_all().map_err(failed)?;
-    persist(temp, path)?;
+    pending.commit()?;
     Ok(value)
 }
 
-/// Writes `path` atomically with a writer that takes a path (the plotting and animation
-/// library): `write` is given the path of a temporary file beside `path`, with the same
-/// extension, which is renamed onto `path` when `write` succeeds. Its error is reported with
-/// `path` in place of the temporary file's.
+/// Writes `path` ([`target`]) with a writer that takes a path (the plotting and animation
+/// library): `write` is given the path of a temporary file with the same extension — beside a
+/// file, renamed onto it when `write` succeeds; for a device, FIFO or `-`, in the system's
+/// temporary directory, copied there when complete. Its error is reported with `path` in
+/// place of the temporary file's.
 pub fn write_via_path<T, E: std::fmt::Display>(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<T, E>,
 ) -> Result<T, Failure> {
-    let temp = temporary_beside(path)?;
+    let pending = Pending::create(path)?;
+    let scratch = match &pending.kind {
+        PendingKind::Temporary { .. } => None,
+        PendingKind::Direct(_) => {
+            let suffix = path
+                .extension()
+                .map_or_else(String::new, |e| format!(".{}", e.to_string_lossy()));
+            let temp = tempfile::Builder::new()
+                .prefix(".armdyn-")
+                .suffix(&suffix)
+                .tempfile()
+                .map_err(|e| {
+                    Failure::failed(format!(
+                        "cannot create a temporary file for {}: {e}",
+                        path.display()
+                    ))
+                })?;
+            let guard = interrupt::register_file(temp.path(), path);
+            Some((temp, guard))
+        }
+    };
+    let temp_path = match (&pending.kind, &scratch) {
+        (_, Some((temp, _))) => temp.path().to_path_buf(),
+        (PendingKind::Temporary { temp, .. }, None) => temp.path().to_path_buf(),
+        (PendingKind::Direct(_), None) => unreachable!("a direct output has a scratch file"),
+    };
     let target = path.display().to_string();
-    let value = write(temp.path()).map_err(|e| {
+    let value = write(&temp_path).map_err(|e| {
         let text = e
             .to_string()
-            .replace(&temp.path().display().to_string(), &target);
+            .replace(&temp_path.display().to_string(), &target);
         if text.contains(&target) {
             Failure::failed(text)
         } else {
             Failure::failed(format!("{target}: {text}"))
         }
     })?;
-    persist(temp, path)?;
+    if scratch.is_some() {
+        let failed = |e: io::Error| Failure::failed(format!("cannot write {target}: {e}"));
+        let mut from = File::open(&temp_path).map_err(failed)?;
+        let mut out = BufWriter::new(pending.file());
+        io::copy(&mut from, &mut out).map_err(failed)?;
+        out.flush().map_err(failed)?;
+    }
+    drop(scratch);
+    pending.commit()?;
     Ok(value)
 }
 

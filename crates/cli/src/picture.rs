@@ -23,8 +23,8 @@ use crate::units::{self, Quantity};
 /// What `plot` draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum KindArg {
-    /// Angles, velocities, torques and energies against time (the panels whose columns the
-    /// file has).
+    /// Joint coordinates, rates, accelerations, torques and energies against time (the panels
+    /// whose columns the file has).
     Time,
     /// The hand's path in the plane (hand_x, hand_y), at equal aspect ratio; for a spatial arm
     /// (a hand_z column or a spatial model) in the views of --view.
@@ -117,7 +117,8 @@ fn spatial_frames(
 #[derive(Args, Debug, Clone)]
 pub struct PlotCommand {
     /// A trajectory CSV (from simulate, plan, track or inverse): a `t` column and q1…qn,
-    /// qd1…qdn, qdd1…qddn, tau1…taun, kinetic, potential, total, hand_x, hand_y as present.
+    /// qd1…qdn, qdd1…qddn, tau1…taun, kinetic, potential, total, hand_x, hand_y (hand_z) as
+    /// present.
     #[arg(value_name = "CSV")]
     pub input: PathBuf,
     /// The picture: .png or .svg, by the extension.
@@ -203,6 +204,16 @@ fn family(table: &Table, prefix: &str, label: &str, scale: f64, skip_zero: bool)
 /// Runs `armdyn plot`.
 pub fn plot(args: PlotCommand) -> Result<(), Failure> {
     output::check_file("-o", &args.output, &["png", "svg"])?;
+    output::distinct(
+        &[("-o", Some(&args.output))],
+        &[
+            ("the trajectory", Some(&args.input)),
+            (
+                "--model",
+                args.model.as_deref().and_then(output::model_file),
+            ),
+        ],
+    )?;
     let table = read("", &args.input)?;
     let size = match &args.size {
         Some(s) => Some(units::size("--size", s).map_err(|e| Failure::input(e.to_string()))?),
@@ -505,6 +516,16 @@ impl Task for Frames {
 /// Runs `armdyn animate`.
 pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
     output::check_file("-o", &args.output, &["gif", "svg"])?;
+    output::distinct(
+        &[("-o", Some(&args.output))],
+        &[
+            ("the trajectory", Some(&args.input)),
+            (
+                "--model",
+                args.model.as_deref().and_then(output::model_file),
+            ),
+        ],
+    )?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
     let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
     let (width, height) = units::size("--size", &args.size).map_err(input)?;

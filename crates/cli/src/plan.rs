@@ -154,26 +154,27 @@ pub enum ProfileArg {
 /// The plan options.
 #[derive(Args, Debug, Clone, Default)]
 pub struct PlanArgs {
-    /// Start joint angles, one per joint: radians (0.5, 1.2rad) or degrees (30deg).
+    /// Start joint coordinates, one per joint: angles in radians (0.5, 1.2rad) or degrees
+    /// (30deg), prismatic joints in m.
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub from: Option<String>,
-    /// End joint angles, one per joint.
+    /// End joint coordinates, one per joint.
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub to: Option<String>,
-    /// Start hand position x,y in m (or with cm, mm): a straight hand path, mapped to the
-    /// joints by inverse kinematics. x to the right, y up, the base at (0, 0). Spatial models
-    /// take x,y,z in their base frame; inverse kinematics keeps their joint limits.
+    /// Start hand position in m (or with cm, mm): a straight hand path, mapped to the joints
+    /// by inverse kinematics. Planar models: x,y, x to the right, y up, the base at (0, 0).
+    /// Spatial models: x,y,z in their base frame; inverse kinematics keeps their joint limits.
     #[arg(
         long,
-        value_name = "X,Y",
+        value_name = "X,Y[,Z]",
         allow_hyphen_values = true,
         conflicts_with_all = ["from", "to"]
     )]
     pub hand_from: Option<String>,
     /// End hand position x,y (spatial models: x,y,z) in m.
-    #[arg(long, value_name = "X,Y", allow_hyphen_values = true, conflicts_with_all = ["from", "to"])]
+    #[arg(long, value_name = "X,Y[,Z]", allow_hyphen_values = true, conflicts_with_all = ["from", "to"])]
     pub hand_to: Option<String>,
-    /// A via point (repeatable), in the plan's space (joint angles, or x,y with --hand-from),
+    /// A via point (repeatable), in the plan's space (joint coordinates, or the hand's x,y — x,y,z for spatial models — with --hand-from),
     /// optionally at a time: `--via 45deg,30deg@0.8`. Without times the via points are spread
     /// evenly over --duration. The plan becomes a C² cubic spline through start, via points
     /// and end, at rest at both ends.
@@ -192,12 +193,12 @@ pub struct PlanArgs {
     )]
     pub duration: Option<String>,
     /// Instead of --duration: the shortest motion whose speed stays within this limit — for
-    /// joint plans every joint's rate (rad/s, or deg/s), for hand plans the hand's speed
-    /// (m/s).
+    /// joint plans every joint's rate (rad/s, or deg/s; m/s for prismatic joints), for hand
+    /// plans the hand's speed (m/s).
     #[arg(long, value_name = "RATE", allow_hyphen_values = true)]
     pub max_velocity: Option<String>,
     /// With --max-velocity (or alone): also keep every joint's acceleration (rad/s², or
-    /// deg/s^2), or the hand's (m/s²), within this limit.
+    /// deg/s^2; m/s² for prismatic joints), or the hand's (m/s²), within this limit.
     #[arg(
         long,
         value_name = "ACCELERATION",
@@ -600,6 +601,10 @@ pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
 /// Runs `armdyn plan`.
 pub fn run(args: PlanCommand) -> Result<(), Failure> {
     output::check("-o", args.out.output.as_deref(), &[])?;
+    output::distinct(
+        &[("-o", args.out.output.as_deref())],
+        &[("the model", output::model_file(&args.model))],
+    )?;
     let output = args.out.output.clone();
     let chain = args.chain.clone();
     let model = args.model.clone();

@@ -121,9 +121,9 @@ pub struct RowWriter<const N: usize, const D: usize = 2> {
     csv: CsvRows<Box<dyn Write>, N, D>,
     names: Vec<String>,
     destination: String,
-    /// For a file: the temporary file beside it that the rows go to, and the file's path; it
-    /// is renamed onto the path by [`RowWriter::finish`].
-    file: Option<(tempfile::NamedTempFile, std::path::PathBuf)>,
+    /// For `-o`: the output being written (for a file, the temporary file beside it that is
+    /// renamed onto it by [`RowWriter::finish`]).
+    file: Option<output::Pending>,
     stats: RowStats<N, D>,
 }
 
@@ -134,12 +134,12 @@ impl<const N: usize, const D: usize> RowWriter<N, D> {
         let mut file = None;
         let writer: Box<dyn Write> = match output {
             Some(path) => {
-                let temp = output::temporary_beside(path)?;
-                let handle = temp
-                    .as_file()
+                let pending = output::Pending::create(path)?;
+                let handle = pending
+                    .file()
                     .try_clone()
                     .map_err(|e| Failure::failed(format!("cannot create {destination}: {e}")))?;
-                file = Some((temp, path.to_path_buf()));
+                file = Some(pending);
                 Box::new(io::BufWriter::new(handle))
             }
             None => {
@@ -174,11 +174,8 @@ impl<const N: usize, const D: usize> RowWriter<N, D> {
             }
         })?;
         drop(writer);
-        if let Some((temp, path)) = self.file {
-            temp.as_file()
-                .sync_all()
-                .map_err(|e| Failure::failed(format!("cannot write {}: {e}", self.destination)))?;
-            output::persist(temp, &path)?;
+        if let Some(pending) = self.file {
+            pending.commit()?;
         }
         Ok(self.stats)
     }

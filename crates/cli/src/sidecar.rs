@@ -7,7 +7,8 @@
 //! the same model before it is written. The CSV itself stays plain (a
 //! header and numbers), readable by pandas' `read_csv` and NumPy's `genfromtxt` with their
 //! default options. The sidecar is written to a temporary file in the same directory and
-//! renamed, so a reader never sees half of it.
+//! renamed, so a reader never sees half of it. An output that is not a file (`-o -`, a
+//! device such as `/dev/null`, a FIFO) gets no sidecar.
 
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
@@ -79,15 +80,7 @@ pub fn write<M: SidecarModel + ?Sized>(
         "# The model of {file_name}, written by `armdyn {command}`: `armdyn plot` and \
          `armdyn animate` read it\n# when they are given {file_name} without --model.\n{body}"
     );
-    let mut temporary = path.as_os_str().to_owned();
-    temporary.push(format!(".{}.tmp", std::process::id()));
-    let temporary = PathBuf::from(temporary);
-    let failed = |e: std::io::Error| {
-        let _ = std::fs::remove_file(&temporary);
-        Failure::failed(format!("cannot write {}: {e}", path.display()))
-    };
-    std::fs::write(&temporary, text).map_err(failed)?;
-    std::fs::rename(&temporary, &path).map_err(failed)
+    crate::output::write_text(&path, &text)
 }
 
 /// What identifies one write of a file: its modification time and length (`None` when there
@@ -113,6 +106,10 @@ pub fn record<T, M: SidecarModel + ?Sized>(
     let Some(csv) = output else {
         return result;
     };
+    // No sidecar beside standard output (`-`), a device or a FIFO.
+    if !crate::output::is_file(csv) {
+        return result;
+    }
     let after = stamp(Some(csv));
     if after.is_none() || after == before {
         return result;

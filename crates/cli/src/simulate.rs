@@ -30,17 +30,19 @@ pub struct SimulateArgs {
     pub chain: ChainArgs,
     #[command(flatten)]
     pub time: TimeArgs,
-    /// Initial joint angles q(0), one per joint, comma-separated: radians (0.5, 1.2rad) or
-    /// degrees (180deg). Default: all 0 (hanging straight down).
+    /// Initial joint coordinates q(0), one per joint, comma-separated: angles in radians (0.5,
+    /// 1.2rad) or degrees (180deg), prismatic joints in m (or cm, mm). Default: all 0 (a planar
+    /// arm hanging straight down; a spatial chain in the pose its model file defines).
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub q0: Option<String>,
-    /// Initial joint rates q̇(0), one per joint: rad/s (0.5, 0.5rad/s) or deg/s (90deg/s).
-    /// Default: all 0.
+    /// Initial joint rates q̇(0), one per joint: rad/s (0.5, 0.5rad/s) or deg/s (90deg/s), m/s
+    /// for prismatic joints. Default: all 0.
     #[arg(long, value_name = "RATES", allow_hyphen_values = true)]
     pub qd0: Option<String>,
     #[command(flatten)]
     pub integrator: IntegratorArgs,
-    /// Constant joint torques τ in N·m, one per joint (or one value for all joints).
+    /// Constant joint torques τ in N·m (forces in N for prismatic joints), one per joint (or one
+    /// value for all joints).
     /// Default: 0 (the arm moves under gravity and its damping).
     #[arg(
         long,
@@ -234,6 +236,13 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         return crate::batch::run(args);
     }
     output::check("-o", args.output.as_deref(), &[])?;
+    output::distinct(
+        &[("-o", args.output.as_deref())],
+        &[
+            ("the model", output::model_file(&args.model)),
+            ("--torque-file", args.torque_file.as_deref()),
+        ],
+    )?;
     let origin = arms::origin(&args.model);
     let output = args.output.clone();
     let before = crate::sidecar::stamp(output.as_deref());

@@ -85,8 +85,54 @@ pub fn import_urdf(path: &Path, selection: &Selection) -> Result<Imported<Spatia
     })
 }
 
-/// The structured equations of a spatial chain.
-pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics, Failure> {
+/// The estimated cost of the structured derivation of an `n`-joint chain: time
+/// `t ≈ 2.2e-6 s · n^3.2`, peak memory `≈ 20 MB + 370 B · n³`, fitted to `armdyn derive` of
+/// URDF chains of n = 25 … 200 revolute joints (user time, peak resident memory; 50 joints:
+/// 0.6 s, 71 MB; 100: 5.1 s, 0.39 GB; 200: 51 s, 3.0 GB). `armdyn eval` costs the same
+/// before its first answer. The n² entries of the mass matrix each sum O(n) terms of the
+/// recursion, hence the cube.
+pub fn estimate(n: usize) -> armdyn_symbolic::Estimate {
+    let n = n as f64;
+    armdyn_symbolic::Estimate {
+        seconds: TIME_COEFF * n.powf(TIME_EXP),
+        bytes: BASE_BYTES + BYTES_COEFF * n.powi(3),
+    }
+}
+
+const TIME_COEFF: f64 = 2.2e-6;
+const TIME_EXP: f64 = 3.2;
+const BASE_BYTES: f64 = 20.0e6;
+const BYTES_COEFF: f64 = 370.0;
+
+/// Refuses a chain with more movable joints than `limit` allows, before any work, with the
+/// estimated cost.
+pub fn check_size(model: &SpatialModel, limit: crate::derive::Limit) -> Result<(), Failure> {
+    use armdyn_symbolic::limits::{show_bytes, show_seconds};
+    let n = model.dof();
+    match limit.max_joints() {
+        Some(max) if n > max => {
+            let cost = estimate(n);
+            Err(Failure::input(format!(
+                "cannot derive `{}`: it has {n} movable joints, more than the bound of {max} for \
+                 spatial chains: its derivation would take about {} and {} (estimated); give \
+                 --max-links {n} or --force to derive it anyway",
+                model.name,
+                show_seconds(cost.seconds),
+                show_bytes(cost.bytes)
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The structured equations of a spatial chain, refused up front when it has more movable
+/// joints than `limit` allows ([`check_size`]).
+pub fn derive(
+    model: &SpatialModel,
+    options: &Options,
+    limit: crate::derive::Limit,
+) -> Result<SpatialDynamics, Failure> {
+    check_size(model, limit)?;
     armdyn_spatial::derive(model, options).map_err(|e| match e {
         armdyn_spatial::Error::InvalidModel(problems) => Failure::input(
             problems
@@ -148,6 +194,20 @@ pub fn render(d: &SpatialDynamics, format: armdyn_symbolic::equations::Format) -
                 .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
             s.push('\n');
             s
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The estimate is within 25 % of the measured `armdyn derive` of URDF chains of revolute
+    /// joints (user time in s, peak resident memory in bytes).
+    #[test]
+    fn the_estimate_matches_the_measurements() {
+        for (n, seconds, bytes) in [(50, 0.63, 70.6e6), (100, 5.07, 393e6), (200, 50.6, 2.97e9)] {
+            let e = super::estimate(n);
+            assert!((e.seconds / seconds - 1.0).abs() < 0.25, "{n}: {e:?}");
+            assert!((e.bytes / bytes - 1.0).abs() < 0.25, "{n}: {e:?}");
         }
     }
 }

@@ -57,7 +57,8 @@ pub struct TrackCommand {
     /// Derivative gains: one per joint (one per hand axis for hand-pd), or one for all.
     #[arg(long, value_name = "GAINS", allow_hyphen_values = true)]
     pub kd: Option<String>,
-    /// Initial joint angles (default: the plan's start, so the error starts at zero).
+    /// Initial joint coordinates (rad, or m for prismatic joints; default: the plan's start,
+    /// so the error starts at zero).
     #[arg(long, value_name = "ANGLES", allow_hyphen_values = true)]
     pub q0: Option<String>,
     /// Initial joint rates (default: the plan's, zero).
@@ -279,6 +280,10 @@ impl TrackCommand {
 /// Runs `armdyn track`.
 pub fn run(args: TrackCommand) -> Result<(), Failure> {
     output::check("-o", args.output.as_deref(), &[])?;
+    output::distinct(
+        &[("-o", args.output.as_deref())],
+        &[("the model", output::model_file(&args.model))],
+    )?;
     let output = args.output.clone();
     let (model, chain) = (args.model.clone(), args.chain.clone());
     plan::on_any_arm(&model, &chain, output.as_deref(), "track", args)

@@ -12,8 +12,15 @@
 //!   process waits for it, says once on stderr whom it waits for, and gives up after a bound
 //!   with an error that names the holder, instead of aborting.
 //!
-//! The lock file is `$ARMDYN_LOCK_DIR/armdyn-symbolica-<user>.lock` (default directory: the
-//! system temporary directory). The wait bound is `ARMDYN_LOCK_TIMEOUT` seconds (default 900;
+//! The lock file is `$ARMDYN_LOCK_DIR/armdyn-symbolica-<user>.lock`. Without
+//! `ARMDYN_LOCK_DIR` its directory is `armdyn-<user>` in the system temporary directory,
+//! created with mode 0700 and used only while it is a directory (not a link) that this user
+//! owns and nobody else may enter: in a world-writable `/tmp` another user could otherwise
+//! plant a symbolic link or a file of their own under the lock's name. The directory does not
+//! depend on the session (`$XDG_RUNTIME_DIR` is not set in every session of a user), since the
+//! lock must be one per user on the machine. The lock file is opened without following a
+//! symbolic link (`O_NOFOLLOW`) and used only while it is a regular file owned by this user.
+//! The wait bound is `ARMDYN_LOCK_TIMEOUT` seconds (default 900;
 //! any non-negative number of seconds up to a year, fractions allowed); another value is an
 //! error naming the variable and the value.
 
@@ -51,6 +58,27 @@ pub enum EngineError {
         /// The operating system's message.
         message: String,
     },
+    /// The lock's directory is missing, or not private to this user.
+    #[error(
+        "cannot use {path} for the Symbolica lock: {problem}; remove it, or set \
+         ARMDYN_LOCK_DIR to a directory of your own"
+    )]
+    LockDir {
+        /// The directory.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// Symbolica's cache directory, where it keeps its thread permit, cannot be written:
+    /// Symbolica would abort the process.
+    #[error(
+        "Symbolica keeps its thread permit in its cache directory, and {problem}: set \
+         XDG_CACHE_HOME (or HOME) to a directory of your own that you can write"
+    )]
+    Cache {
+        /// What is wrong with the directory.
+        problem: String,
+    },
     /// `ARMDYN_LOCK_TIMEOUT` is not a number of seconds in the accepted range.
     #[error(
         "ARMDYN_LOCK_TIMEOUT={value:?} is not a valid wait bound: expected a number of seconds \
@@ -74,17 +102,129 @@ pub const DEFAULT_TIMEOUT_SECS: u64 = 900;
 /// Serializes the process's use of Symbolica: at most one Symbolica thread exists at a time.
 static SERIAL: Mutex<()> = Mutex::new(());
 
-/// The path of the per-user lock file.
-pub fn lock_path() -> PathBuf {
-    let dir = std::env::var_os("ARMDYN_LOCK_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(std::env::temp_dir);
+/// The path of the per-user lock file, its directory created if it is the default one.
+///
+/// # Errors
+///
+/// [`EngineError::LockDir`] when `ARMDYN_LOCK_DIR` is not a directory, or the default
+/// directory cannot be created or is not private to this user.
+pub fn lock_path() -> Result<PathBuf, EngineError> {
     let user = user_id();
     let user: String = user
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect();
-    dir.join(format!("armdyn-symbolica-{user}.lock"))
+    let name = format!("armdyn-symbolica-{user}.lock");
+    match std::env::var_os("ARMDYN_LOCK_DIR").filter(|d| !d.is_empty()) {
+        Some(dir) => {
+            let dir = PathBuf::from(dir);
+            if !dir.is_dir() {
+                return Err(EngineError::LockDir {
+                    path: format!("ARMDYN_LOCK_DIR={}", dir.display()),
+                    problem: "it is not a directory".to_string(),
+                });
+            }
+            Ok(dir.join(name))
+        }
+        None => {
+            let dir = std::env::temp_dir().join(format!("armdyn-{user}"));
+            private_dir(&dir)?;
+            Ok(dir.join(name))
+        }
+    }
+}
+
+/// Creates `dir` with mode 0700 if it is missing, and checks that it is a directory (not a
+/// symbolic link) owned by this user that no one else may read, write or enter.
+#[cfg(unix)]
+fn private_dir(dir: &std::path::Path) -> Result<(), EngineError> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let refuse = |problem: String| EngineError::LockDir {
+        path: dir.display().to_string(),
+        problem,
+    };
+    match std::fs::DirBuilder::new().mode(0o700).create(dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(refuse(format!("cannot create it: {e}"))),
+    }
+    let meta = std::fs::symlink_metadata(dir).map_err(|e| refuse(e.to_string()))?;
+    // SAFETY: `geteuid` only reads the process's effective user id.
+    let me = unsafe { libc::geteuid() };
+    if meta.file_type().is_symlink() {
+        return Err(refuse("it is a symbolic link".to_string()));
+    }
+    if !meta.is_dir() {
+        return Err(refuse("it is not a directory".to_string()));
+    }
+    if meta.uid() != me {
+        return Err(refuse(format!(
+            "it belongs to uid {}, not to this user (uid {me})",
+            meta.uid()
+        )));
+    }
+    if meta.mode() & 0o077 != 0 {
+        return Err(refuse(format!(
+            "its mode {:04o} lets other users in (it must be 0700)",
+            meta.mode() & 0o7777
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn private_dir(dir: &std::path::Path) -> Result<(), EngineError> {
+    std::fs::create_dir_all(dir).map_err(|e| EngineError::LockDir {
+        path: dir.display().to_string(),
+        problem: format!("cannot create it: {e}"),
+    })
+}
+
+/// Opens (creating with mode 0600) the lock file `path` without following a symbolic link,
+/// and checks that it is a regular file owned by this user.
+#[cfg(unix)]
+fn open_lock(path: &std::path::Path) -> Result<File, String> {
+    use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+    let file = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .mode(0o600)
+        .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC | libc::O_NONBLOCK)
+        .open(path)
+        .map_err(|e| {
+            if e.raw_os_error() == Some(libc::ELOOP) {
+                "it is a symbolic link, which armdyn does not follow; remove it".to_string()
+            } else {
+                e.to_string()
+            }
+        })?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    // SAFETY: `geteuid` only reads the process's effective user id.
+    let me = unsafe { libc::geteuid() };
+    if !meta.is_file() {
+        return Err("it is not a regular file; remove it".to_string());
+    }
+    if meta.uid() != me {
+        return Err(format!(
+            "it belongs to uid {}, not to this user (uid {me}); remove it, or set \
+             ARMDYN_LOCK_DIR to a directory of your own",
+            meta.uid()
+        ));
+    }
+    Ok(file)
+}
+
+#[cfg(not(unix))]
+fn open_lock(path: &std::path::Path) -> Result<File, String> {
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| e.to_string())
 }
 
 /// The user the lock is per: the numeric uid on Unix, else the user name.
@@ -149,22 +289,83 @@ fn read_holder(file: &mut File) -> String {
     }
 }
 
+/// Checks, before Symbolica is started, that its cache directory (`$XDG_CACHE_HOME`, else
+/// `$HOME/.cache`) is a writable directory or can be created in one: Symbolica keeps its
+/// thread permit there and aborts the process when it cannot ("Could not acquire Symbolica
+/// thread permit"). The directory is only looked at, never created here.
+fn check_cache() -> Result<(), EngineError> {
+    let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    let (dir, from) = match (var("XDG_CACHE_HOME"), var("HOME")) {
+        (Some(xdg), _) => (PathBuf::from(xdg), "XDG_CACHE_HOME"),
+        (None, Some(home)) => (PathBuf::from(home).join(".cache"), "HOME"),
+        (None, None) => {
+            return Err(EngineError::Cache {
+                problem: "neither XDG_CACHE_HOME nor HOME is set".to_string(),
+            });
+        }
+    };
+    let problem = |what: String| EngineError::Cache {
+        problem: format!("{} (from {from}) {what}", dir.display()),
+    };
+    for existing in dir.ancestors().filter(|p| !p.as_os_str().is_empty()) {
+        match std::fs::metadata(existing) {
+            Ok(meta) if meta.is_dir() => {
+                return if writable(existing) {
+                    Ok(())
+                } else if existing == dir {
+                    Err(problem("is not writable".to_string()))
+                } else {
+                    Err(problem(format!(
+                        "does not exist and cannot be created: {} is not writable",
+                        existing.display()
+                    )))
+                };
+            }
+            Ok(_) => {
+                return Err(problem(if existing == dir {
+                    "is not a directory".to_string()
+                } else {
+                    format!(
+                        "cannot be created: {} is not a directory",
+                        existing.display()
+                    )
+                }));
+            }
+            Err(_) => {}
+        }
+    }
+    Err(problem("cannot be created".to_string()))
+}
+
+/// Whether this process may create files in the directory `dir`.
+#[cfg(unix)]
+fn writable(dir: &std::path::Path) -> bool {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(name) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+        return false;
+    };
+    // SAFETY: `access` reads the NUL-terminated name.
+    unsafe { libc::access(name.as_ptr(), libc::W_OK | libc::X_OK) == 0 }
+}
+
+#[cfg(not(unix))]
+fn writable(dir: &std::path::Path) -> bool {
+    std::fs::metadata(dir).is_ok_and(|m| !m.permissions().readonly())
+}
+
 /// Takes the cross-process lock into `held`, waiting up to `bound`. Called before a Symbolica
 /// thread is started; released ([`release`]) after it has ended.
 fn acquire_process_lock(held: &mut Option<File>, bound: Duration) -> Result<(), EngineError> {
-    let path = lock_path();
+    let path = lock_path()?;
     let shown = path.display().to_string();
     let lock_err = |e: std::io::Error| EngineError::LockFile {
         path: shown.clone(),
         message: e.to_string(),
     };
-    let mut file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(lock_err)?;
+    let mut file = open_lock(&path).map_err(|message| EngineError::LockFile {
+        path: shown.clone(),
+        message,
+    })?;
     let start = Instant::now();
     let mut announced = false;
     loop {
@@ -226,6 +427,7 @@ fn release(held: &mut Option<File>) {
 /// cannot be used, `ARMDYN_LOCK_TIMEOUT` is invalid, or `job` panicked.
 pub fn run<T: Send + 'static>(job: impl FnOnce() -> T + Send + 'static) -> Result<T, EngineError> {
     let bound = timeout()?;
+    check_cache()?;
     // A job that panicked poisons nothing that matters here: the mutex guards no data.
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut held = None;
@@ -242,4 +444,92 @@ pub fn run<T: Send + 'static>(job: impl FnOnce() -> T + Send + 'static) -> Resul
     // The Symbolica thread has ended (joined, or never started): let other processes in.
     release(&mut held);
     result
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+
+    use super::*;
+
+    /// A fresh directory for one test, removed when dropped.
+    struct Scratch(PathBuf);
+
+    impl Scratch {
+        fn new(name: &str) -> Scratch {
+            let dir = std::env::temp_dir()
+                .join(format!("armdyn-engine-test-{name}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir(&dir).unwrap();
+            Scratch(dir)
+        }
+
+        fn path(&self) -> &std::path::Path {
+            &self.0
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// The default lock directory is made private (0700), and one that is not this user's
+    /// private directory (too open, another owner, a link) is refused.
+    #[test]
+    fn the_lock_directory_must_be_private() {
+        let tmp = Scratch::new("dir");
+        let dir = tmp.path().join("armdyn-uid0");
+        private_dir(&dir).unwrap();
+        assert_eq!(std::fs::metadata(&dir).unwrap().mode() & 0o7777, 0o700);
+        private_dir(&dir).unwrap();
+
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let e = private_dir(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("mode 0755") && e.contains("ARMDYN_LOCK_DIR"),
+            "{e}"
+        );
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
+
+        let link = tmp.path().join("planted");
+        std::os::unix::fs::symlink(&dir, &link).unwrap();
+        let e = private_dir(&link).unwrap_err().to_string();
+        assert!(e.contains("symbolic link"), "{e}");
+
+        // SAFETY: geteuid reads the effective user id.
+        if unsafe { libc::geteuid() } == 0 {
+            std::os::unix::fs::chown(&dir, Some(4242), None).unwrap();
+            let e = private_dir(&dir).unwrap_err().to_string();
+            assert!(e.contains("belongs to uid 4242"), "{e}");
+        }
+    }
+
+    /// The lock file is never reached through a symbolic link (whose target stays as it was),
+    /// and a file of another user under its name is refused.
+    #[test]
+    fn the_lock_file_is_opened_without_following_links() {
+        let tmp = Scratch::new("file");
+        let victim = tmp.path().join("victim");
+        std::fs::write(&victim, "precious\n").unwrap();
+        let lock = tmp.path().join("armdyn-symbolica-uid0.lock");
+        std::os::unix::fs::symlink(&victim, &lock).unwrap();
+        let e = open_lock(&lock).unwrap_err();
+        assert!(e.contains("symbolic link"), "{e}");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
+
+        std::fs::remove_file(&lock).unwrap();
+        let file = open_lock(&lock).unwrap();
+        assert!(file.metadata().unwrap().is_file());
+        assert_eq!(std::fs::metadata(&lock).unwrap().mode() & 0o777, 0o600);
+        drop(file);
+
+        // SAFETY: geteuid reads the effective user id.
+        if unsafe { libc::geteuid() } == 0 {
+            std::os::unix::fs::chown(&lock, Some(4242), None).unwrap();
+            let e = open_lock(&lock).unwrap_err();
+            assert!(e.contains("belongs to uid 4242"), "{e}");
+        }
+    }
 }
