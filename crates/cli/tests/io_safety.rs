@@ -576,3 +576,25 @@ fn help_texts_speak_of_both_kinds_of_arm() {
     assert!(help(&["plot"]).contains("accelerations"));
     assert!(help(&["linearize"]).contains(".urdf"));
 }
+
+#[test]
+fn an_interrupted_animation_removes_its_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = run(&[
+        "simulate",
+        "two_link",
+        "--q0",
+        "2,0",
+        "--t-end",
+        "60",
+        "-o",
+        s(&dir.path().join("long.csv")),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let before = names(dir.path());
+    let args = ["animate", "long.csv", "--size", "800x600", "-o", "long.gif"];
+    let (status, err) = interrupt(&args, dir.path(), hidden, libc::SIGTERM);
+    assert_eq!(status, 143, "{err}");
+    assert!(err.contains("nothing was written to long.gif"), "{err}");
+    assert_eq!(names(dir.path()), before, "left behind");
+}
