@@ -482,13 +482,30 @@ fn an_unwritable_symbolica_cache_is_a_clear_error() {
     let (code, err) = derive_with(&[("HOME", &home), ("ARMDYN_LOCK_DIR", dir.path())]);
     assert_eq!(code, 1, "{err}");
     assert!(
-        err.contains("cannot be created") || err.contains("is not a directory"),
+        err.contains("home/.cache (from HOME) is not a directory"),
         "{err}"
     );
     assert!(err.contains("set XDG_CACHE_HOME (or HOME)"), "{err}");
     assert!(
         !err.contains("thread permit: Not a directory"),
         "Symbolica aborted: {err}"
+    );
+
+    // XDG_CACHE_HOME wins over HOME, and a file where Symbolica's own directory goes is
+    // named.
+    let xdg = dir.path().join("xdg");
+    fs::create_dir(&xdg).unwrap();
+    fs::write(xdg.join("symbolica"), "").unwrap();
+    let (code, err) = derive_with(&[
+        ("HOME", &home),
+        ("XDG_CACHE_HOME", &xdg),
+        ("ARMDYN_LOCK_DIR", dir.path()),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("(from XDG_CACHE_HOME) cannot be used: ")
+            && err.contains("xdg/symbolica is not a directory"),
+        "{err}"
     );
 }
 

@@ -307,32 +307,30 @@ fn check_cache() -> Result<(), EngineError> {
     let problem = |what: String| EngineError::Cache {
         problem: format!("{} (from {from}) {what}", dir.display()),
     };
-    for existing in dir.ancestors().filter(|p| !p.as_os_str().is_empty()) {
-        match std::fs::metadata(existing) {
-            Ok(meta) if meta.is_dir() => {
-                return if writable(existing) {
-                    Ok(())
-                } else if existing == dir {
-                    Err(problem("is not writable".to_string()))
-                } else {
-                    Err(problem(format!(
-                        "does not exist and cannot be created: {} is not writable",
-                        existing.display()
-                    )))
-                };
-            }
-            Ok(_) => {
-                return Err(problem(if existing == dir {
-                    "is not a directory".to_string()
-                } else {
-                    format!(
-                        "cannot be created: {} is not a directory",
-                        existing.display()
-                    )
-                }));
-            }
-            Err(_) => {}
+    // Symbolica's permits are seen to live in `<cache>/symbolica/locks`. A relative
+    // directory is below the working directory, the last ancestor to look at.
+    let permits = dir.join("symbolica").join("locks");
+    let ancestors = permits.ancestors().map(|p| {
+        if p.as_os_str().is_empty() {
+            std::path::Path::new(".")
+        } else {
+            p
         }
+    });
+    for existing in ancestors {
+        let Ok(meta) = std::fs::metadata(existing) else {
+            continue;
+        };
+        let fault = match (meta.is_dir(), writable(existing)) {
+            (true, true) => return Ok(()),
+            (true, false) => "is not writable",
+            (false, _) => "is not a directory",
+        };
+        return Err(problem(if existing == dir {
+            fault.to_string()
+        } else {
+            format!("cannot be used: {} {fault}", existing.display())
+        }));
     }
     Err(problem("cannot be created".to_string()))
 }
