@@ -104,17 +104,36 @@ pub enum Target {
     /// A regular file, or one that does not exist yet (symbolic links resolved to the path
     /// they lead to): written to a temporary file beside it, renamed over it when complete.
     File(PathBuf),
-    /// A character device (`/dev/null`, a terminal) or a FIFO: opened and written directly;
-    /// nothing is created beside it.
+    /// A character device (`/dev/null`, a terminal), a FIFO or an open descriptor
+    /// (`/dev/stdout`): opened and written directly; nothing is created beside it.
     Stream(PathBuf),
 }
 
-/// Follows the symbolic links of `path` (also a dangling one, to the path it names).
-fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+/// Whether the symbolic link `p` is an open file descriptor's (`/proc/self/fd/1`, which
+/// `/dev/stdout` leads to, or `/dev/fd/N`): its content names no path to follow
+/// (`pipe:[1234]`), and what it leads to is opened through it.
+fn is_descriptor(p: &Path) -> bool {
+    (p.starts_with("/proc") || p.starts_with("/dev/fd"))
+        && p.parent().and_then(Path::file_name) == Some(std::ffi::OsStr::new("fd"))
+}
+
+/// Where the symbolic links of an output path lead.
+enum Resolved {
+    /// The path they lead to (also a dangling link's, to the path it names).
+    Path(PathBuf),
+    /// An open file descriptor ([`is_descriptor`]).
+    Descriptor,
+}
+
+/// Follows the symbolic links of `path`.
+fn resolve_links(path: &Path) -> io::Result<Resolved> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         match std::fs::symlink_metadata(&p) {
             Ok(m) if m.file_type().is_symlink() => {
+                if is_descriptor(&p) {
+                    return Ok(Resolved::Descriptor);
+                }
                 let link = std::fs::read_link(&p)?;
                 p = if link.is_absolute() {
                     link
@@ -122,22 +141,34 @@ fn resolve_links(path: &Path) -> io::Result<PathBuf> {
                     parent(&p).join(link)
                 };
             }
-            _ => return Ok(p),
+            _ => return Ok(Resolved::Path(p)),
         }
     }
     Err(io::Error::other("too many levels of symbolic links"))
 }
 
 /// What the output `path` (given with `option`) is: standard output for `-`, else the file,
-/// device or FIFO it leads to after its symbolic links. A directory, a block device and a
+/// device or FIFO it leads to after its symbolic links; an open descriptor (`/dev/stdout`,
+/// `/dev/fd/3`) is written through, whatever it leads to. A directory, a block device and a
 /// socket are refused.
 pub fn target(option: &str, path: &Path) -> Result<Target, Failure> {
     if path.as_os_str() == "-" {
         return Ok(Target::Stdout);
     }
     let shown = path.display();
-    let resolved =
-        resolve_links(path).map_err(|e| Failure::input(format!("{option} {shown}: {e}")))?;
+    let resolved = match resolve_links(path) {
+        Ok(Resolved::Path(p)) => p,
+        Ok(Resolved::Descriptor) => {
+            return match std::fs::metadata(path) {
+                Ok(m) if m.is_dir() => Err(Failure::input(format!(
+                    "{option} {shown}: is a directory; give a file name"
+                ))),
+                Ok(_) => Ok(Target::Stream(path.to_path_buf())),
+                Err(e) => Err(Failure::input(format!("{option} {shown}: {e}"))),
+            };
+        }
+        Err(e) => return Err(Failure::input(format!("{option} {shown}: {e}"))),
+    };
     let meta = match std::fs::metadata(&resolved) {
         Err(_) => return Ok(Target::File(resolved)),
         Ok(m) if m.is_file() => return Ok(Target::File(resolved)),
@@ -395,8 +426,10 @@ impl Pending {
                 }
             }
             Target::Stream(device) => {
+                // Appending, so that a descriptor's regular file (`-o /dev/stdout >> log`)
+                // keeps what it holds; devices and FIFOs do not care.
                 let file = std::fs::OpenOptions::new()
-                    .write(true)
+                    .append(true)
                     .open(&device)
                     .map_err(|e| Failure::failed(format!("cannot open {}: {e}", path.display())))?;
                 PendingKind::Direct(file)

@@ -615,3 +615,31 @@ fn an_interrupted_animation_removes_its_temporary_file() {
     assert!(err.contains("nothing was written to long.gif"), "{err}");
     assert_eq!(names(dir.path()), before, "left behind");
 }
+
+#[test]
+fn dev_stdout_is_written_through_its_descriptor() {
+    // Standard output a pipe: /dev/stdout names no file to follow (`pipe:[…]`).
+    let mut args = SWING.to_vec();
+    args.extend(["-o", "/dev/stdout"]);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out, swing_on_stdout());
+
+    // Standard output a file opened for appending (`>> log.csv`): appended to, not replaced.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    fs::write(&log, "old\n").unwrap();
+    let append = fs::OpenOptions::new().append(true).open(&log).unwrap();
+    let status = Command::new(BIN)
+        .args(&args)
+        .stdout(append)
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(
+        fs::read_to_string(&log).unwrap(),
+        format!("old\n{}", swing_on_stdout())
+    );
+    assert_eq!(names(dir.path()), ["log.csv"]);
+}
