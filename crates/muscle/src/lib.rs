@@ -17,6 +17,8 @@
 //!   arms, MotorNet's polynomial paths);
 //! * [`arm`] — a skeleton (any `armdyn_runtime::ArmDynamics`) driven by muscles: the state
 //!   derivative from excitations;
+//! * [`jacobian`] — the exact Jacobian `∂f/∂x` (dual numbers for the muscles, the
+//!   skeleton's analytic derivatives), for implicit integration;
 //! * [`simulate`] — forward simulation from constant or recorded excitations, streamed;
 //! * [`static_optimization`] — OpenSim's static optimization: least `Σ a²` activations that
 //!   produce a motion's torques, with reserve actuators;
@@ -52,6 +54,7 @@ pub mod activation;
 pub mod arm;
 pub mod arm26;
 pub mod curves;
+pub mod jacobian;
 pub mod musculotendon;
 pub mod paths;
 pub mod simulate;
@@ -60,6 +63,7 @@ pub mod static_optimization;
 pub use activation::{DeGroote2016Activation, Thelen2003Activation};
 pub use arm::{Activation, Muscle, MuscleArmError, MuscleArmRate, MuscleDrivenArm, MuscleForces};
 pub use curves::DeGroote2016Curves;
+pub use jacobian::JacobianError;
 pub use musculotendon::{
     ElasticTendonRate, MuscleError, MusculotendonDeGroote2016, MusculotendonParams, ParamProblem,
     RigidTendonState,

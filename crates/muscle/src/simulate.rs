@@ -9,11 +9,11 @@
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
-use armdyn_runtime::ArmDynamics;
+use armdyn_runtime::{ArmDerivatives, ArmDynamics};
 use armdyn_sim::TorqueTable;
 use armdyn_sim::dop853::integrate_dop853;
 use armdyn_sim::ode::{Dopri5Params, OdeError, OdeSystem, Stats, integrate_dopri5};
-use armdyn_sim::radau::{FiniteDifferences, Radau5Params, integrate_radau5};
+use armdyn_sim::radau::{DenseJacobian, ImplicitSystem, Radau5Params, integrate_radau5};
 
 use crate::arm::{MuscleArmError, MuscleDrivenArm, MuscleForces};
 use crate::paths::MusclePath;
@@ -101,7 +101,8 @@ pub enum Integrator {
     Dopri5,
     /// Dormand–Prince 8(5,3).
     Dop853,
-    /// Radau IIA order 5 (implicit, for elastic tendons), Jacobian by differences.
+    /// Radau IIA order 5 (implicit, for elastic tendons), with the exact Jacobian of
+    /// [`MuscleDrivenArm::state_jacobian`].
     Radau5,
 }
 
@@ -268,6 +269,35 @@ where
     }
 }
 
+impl<A, P, X, const N: usize, const K: usize, const M: usize> ImplicitSystem<M, 1>
+    for System<'_, A, P, X, N, K>
+where
+    A: ArmDerivatives<f64, N>,
+    P: MusclePath<N>,
+    X: ExcitationInput<K>,
+{
+    type Jacobian = DenseJacobian<M>;
+    fn jacobian(
+        &self,
+        t: f64,
+        x: &SMatrix<f64, M, 1>,
+        _fx: &SMatrix<f64, M, 1>,
+        _stats: &mut Stats,
+    ) -> Result<DenseJacobian<M>, MuscleArmError> {
+        match self
+            .arm
+            .state_jacobian(self.tendon, x, &self.excitation.at(t))
+        {
+            Ok((_, jac)) => Ok(DenseJacobian(jac)),
+            Err(crate::jacobian::JacobianError::State(e)) => Err(e),
+            // The run checked the size before it started.
+            Err(crate::jacobian::JacobianError::StateSize { .. }) => {
+                unreachable!("the state size is checked before the run")
+            }
+        }
+    }
+}
+
 struct Sink<'s, 'a, A, P, X, F, const N: usize, const K: usize> {
     system: &'s System<'a, A, P, X, N, K>,
     sink: F,
@@ -315,6 +345,7 @@ where
     P: MusclePath<N>,
     X: ExcitationInput<K>,
     F: FnMut(&MuscleSample<N, K>),
+    A: ArmDerivatives<f64, N>,
 {
     let want = match tendon {
         Tendon::Rigid => 2 * N + K,
@@ -424,23 +455,16 @@ where
             &mut observer,
             &mut stats,
         ),
-        Integrator::Radau5 => {
-            let implicit = FiniteDifferences(System {
-                arm,
-                excitation,
-                tendon,
-            });
-            integrate_radau5(
-                &implicit,
-                &Radau5Params::new(o.rtol, o.atol),
-                0.0,
-                &x0,
-                o.t_end,
-                &times,
-                &mut observer,
-                &mut stats,
-            )
-        }
+        Integrator::Radau5 => integrate_radau5(
+            &system,
+            &Radau5Params::new(o.rtol, o.atol),
+            0.0,
+            &x0,
+            o.t_end,
+            &times,
+            &mut observer,
+            &mut stats,
+        ),
     };
     match result {
         Ok(_) => Ok(stats),

@@ -271,3 +271,90 @@ fn runs_check_their_inputs() {
     .unwrap_err();
     assert!(err.to_string().contains("output interval"), "{err}");
 }
+
+/// The exact Jacobian against central differences of the state derivative, rigid and elastic.
+#[test]
+fn state_jacobians_equal_central_differences() {
+    use armdyn_muscle::Tendon;
+    let arm = arm26();
+    let e = SVector::<f64, 6>::from_column_slice(&[0.1, 0.5, 0.2, 0.7, 0.3, 0.05]);
+    let rate = |tendon: Tendon, x: &[f64]| -> Vec<f64> {
+        let q = Vector2::new(x[0], x[1]);
+        let qd = Vector2::new(x[2], x[3]);
+        let a = SVector::<f64, 6>::from_column_slice(&x[4..10]);
+        let r = match tendon {
+            Tendon::Rigid => arm
+                .rigid_tendon_rate(&q, &qd, &a, &e, &Vector2::zeros())
+                .unwrap(),
+            Tendon::Elastic => arm
+                .elastic_tendon_rate(
+                    &q,
+                    &qd,
+                    &a,
+                    &SVector::from_column_slice(&x[10..16]),
+                    &e,
+                    &Vector2::zeros(),
+                )
+                .unwrap(),
+        };
+        let mut out: Vec<f64> = qd
+            .iter()
+            .chain(r.qdd.iter())
+            .chain(r.activation_rate.iter())
+            .copied()
+            .collect();
+        if tendon == Tendon::Elastic {
+            out.extend(r.fiber_length_rate.iter());
+        }
+        out
+    };
+    let base = [2.2, 1.4, 0.7, -1.1, 0.3, 0.4, 0.2, 0.6, 0.35, 0.1];
+    // Fibres a little off their equilibrium, so that every fibre moves.
+    let fiber: Vec<f64> = arm
+        .muscles
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            m.model
+                .equilibrium_fiber_length(
+                    m.path.length(&Vector2::new(base[0], base[1])),
+                    base[4 + i],
+                )
+                .unwrap()
+                + 0.002 * (i as f64 - 2.5)
+        })
+        .collect();
+    let check = |tendon: Tendon, x: Vec<f64>, jac: &[f64], m: usize| {
+        for c in 0..m {
+            let h = 1e-6 * (1.0 + x[c].abs());
+            let (mut up, mut down) = (x.clone(), x.clone());
+            up[c] += h;
+            down[c] -= h;
+            let (fu, fd) = (rate(tendon, &up), rate(tendon, &down));
+            for r in 0..m {
+                let diff = (fu[r] - fd[r]) / (2.0 * h);
+                let exact = jac[r + c * m];
+                assert!(
+                    (exact - diff).abs() <= 1e-5 * (1.0 + diff.abs()),
+                    "{tendon:?} ∂f{r}/∂x{c}: exact {exact}, differences {diff}"
+                );
+            }
+        }
+    };
+    let x = SVector::<f64, 10>::from_column_slice(&base);
+    let (_, jac) = arm.state_jacobian::<10>(Tendon::Rigid, &x, &e).unwrap();
+    check(Tendon::Rigid, base.to_vec(), jac.as_slice(), 10);
+    let y: Vec<f64> = base.iter().chain(fiber.iter()).copied().collect();
+    let (_, jac) = arm
+        .state_jacobian::<16>(
+            Tendon::Elastic,
+            &SVector::<f64, 16>::from_column_slice(&y),
+            &e,
+        )
+        .unwrap();
+    check(Tendon::Elastic, y, jac.as_slice(), 16);
+    assert!(
+        arm.state_jacobian::<11>(Tendon::Rigid, &SVector::zeros(), &e)
+            .is_err()
+    );
+}

@@ -1,0 +1,147 @@
+//! The Jacobian `∂f/∂x` of a muscle-driven arm's state derivative, exactly: the muscles by
+//! forward-mode dual numbers (one pass with a vector of `M` derivative directions), the
+//! skeleton by its analytic [`ArmDerivatives`] (forward dynamics by implicit differentiation).
+//!
+//! For `x = (q, q̇, a[, l̃ᴹ])` and `q̈ = FD(q, q̇, τ_m(x))`:
+//! `∂q̈/∂x = [∂FD/∂q, ∂FD/∂q̇, 0…] + M⁻¹ ∂τ_m/∂x`; `∂ȧᵢ/∂aᵢ` from the activation law;
+//! `∂(dl̃ᴹᵢ/dt)/∂x` through `lᵢ(q)`, `aᵢ` and `l̃ᴹᵢ`; `∂q/∂q̇ = I`.
+
+use nalgebra::{Const, SMatrix, SVector, U1};
+use num_dual::DualSVec64;
+
+use armdyn_runtime::ArmDerivatives;
+
+use crate::arm::{MuscleArmError, MuscleArmRate, MuscleDrivenArm};
+use crate::paths::MusclePath;
+use crate::simulate::Tendon;
+
+/// Why the Jacobian could not be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum JacobianError {
+    /// `M` is not `2N + K` (rigid) or `2N + 2K` (elastic).
+    #[error(
+        "a state of {got} entries does not fit {n} joints and {k} muscles with {tendon:?} tendons ({want} entries)"
+    )]
+    StateSize {
+        /// `M`.
+        got: usize,
+        /// The size that fits.
+        want: usize,
+        /// `N`.
+        n: usize,
+        /// `K`.
+        k: usize,
+        /// The tendons.
+        tendon: Tendon,
+    },
+    /// The state derivative itself failed.
+    #[error(transparent)]
+    State(#[from] MuscleArmError),
+}
+
+fn seeded<const M: usize>(value: f64, index: usize) -> DualSVec64<M> {
+    DualSVec64::from_re(value).derivative(index)
+}
+
+fn gradient<const M: usize>(x: &DualSVec64<M>) -> SVector<f64, M> {
+    x.eps.unwrap_generic(Const::<M>, U1)
+}
+
+impl<A, P, const N: usize, const K: usize> MuscleDrivenArm<A, P, N, K>
+where
+    P: MusclePath<N>,
+    A: ArmDerivatives<f64, N>,
+{
+    /// The state derivative at `x` (stacked as in [`crate::simulate`]) under excitations `e`
+    /// and its Jacobian `∂f/∂x` (`M × M`).
+    ///
+    /// # Errors
+    ///
+    /// A state size that does not fit, or the errors of the state derivative.
+    pub fn state_jacobian<const M: usize>(
+        &self,
+        tendon: Tendon,
+        x: &SVector<f64, M>,
+        e: &SVector<f64, K>,
+    ) -> Result<(MuscleArmRate<f64, N, K>, SMatrix<f64, M, M>), JacobianError> {
+        let want = match tendon {
+            Tendon::Rigid => 2 * N + K,
+            Tendon::Elastic => 2 * N + 2 * K,
+        };
+        if M != want {
+            return Err(JacobianError::StateSize {
+                got: M,
+                want,
+                n: N,
+                k: K,
+                tendon,
+            });
+        }
+        let q = SVector::<f64, N>::from_fn(|i, _| x[i]);
+        let qd = SVector::<f64, N>::from_fn(|i, _| x[N + i]);
+        let a = SVector::<f64, K>::from_fn(|i, _| x[2 * N + i]);
+        let fiber = SVector::<f64, K>::from_fn(|i, _| {
+            if tendon == Tendon::Elastic {
+                x[2 * N + K + i]
+            } else {
+                0.0
+            }
+        });
+        let zero = SVector::zeros();
+        let rate = match tendon {
+            Tendon::Rigid => self.rigid_tendon_rate(&q, &qd, &a, e, &zero)?,
+            Tendon::Elastic => self.elastic_tendon_rate(&q, &qd, &a, &fiber, e, &zero)?,
+        };
+
+        // The muscles with every state entry as a derivative direction.
+        let qv = SVector::<DualSVec64<M>, N>::from_fn(|i, _| seeded(q[i], i));
+        let qdv = SVector::<DualSVec64<M>, N>::from_fn(|i, _| seeded(qd[i], N + i));
+        let av = SVector::<DualSVec64<M>, K>::from_fn(|i, _| seeded(a[i], 2 * N + i));
+        let (torque, fiber_rates) = match tendon {
+            Tendon::Rigid => (self.rigid_tendon_forces(&qv, &qdv, &av)?.torque, None),
+            Tendon::Elastic => {
+                let fv =
+                    SVector::<DualSVec64<M>, K>::from_fn(|i, _| seeded(fiber[i], 2 * N + K + i));
+                let (m, rates) = self.elastic_tendon_forces(&qv, &qdv, &av, &fv)?;
+                (m.torque, Some(rates))
+            }
+        };
+        let fd = self
+            .skeleton
+            .forward_dynamics_derivatives(&q, &qd, &rate.muscles.torque)
+            .map_err(MuscleArmError::from)?;
+
+        let mut jac = SMatrix::<f64, M, M>::zeros();
+        for j in 0..N {
+            jac[(j, N + j)] = 1.0;
+        }
+        // ∂q̈/∂x = M⁻¹ ∂τ_m/∂x + the skeleton's own ∂FD/∂q, ∂FD/∂q̇.
+        let dtau = SMatrix::<f64, N, M>::from_fn(|j, c| gradient(&torque[j])[c]);
+        let dqdd = fd.dqdd_dtau * dtau;
+        for j in 0..N {
+            for c in 0..M {
+                jac[(N + j, c)] = dqdd[(j, c)];
+            }
+            for c in 0..N {
+                jac[(N + j, c)] += fd.dqdd_dq[(j, c)];
+                jac[(N + j, N + c)] += fd.dqdd_dqd[(j, c)];
+            }
+        }
+        for i in 0..K {
+            let d = self.activation.rate(
+                DualSVec64::<1>::from_re(a[i]).derivative(0),
+                DualSVec64::from_re(e[i]),
+            );
+            jac[(2 * N + i, 2 * N + i)] = gradient(&d)[0];
+        }
+        if let Some(rates) = fiber_rates {
+            for i in 0..K {
+                let g = gradient(&rates[i]);
+                for c in 0..M {
+                    jac[(2 * N + K + i, c)] = g[c];
+                }
+            }
+        }
+        Ok((rate, jac))
+    }
+}
