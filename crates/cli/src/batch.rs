@@ -1,5 +1,5 @@
-//! `armdyn simulate MODEL --batch runs.csv`: many runs of one model in parallel, one row of
-//! the batch file per run.
+//! `armdyn simulate MODEL --batch runs.csv`: many runs of one planar model in parallel, one row
+//! of the batch file per run (spatial chains are refused with an error that says so).
 //!
 //! The batch file is CSV with a header naming its columns, each optional and in any order:
 //!
@@ -24,14 +24,14 @@ use std::io::{BufRead, BufReader, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use armdyn_model::Model;
+use armdyn_model::{AnyModel, Model};
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ConstantTorque, PlanarArm};
 use armdyn_sim::{
     BatchOptions, BatchRun, BatchSinks, Method, RunReport, RunStatus, SimOptions, header,
     simulate_batch,
 };
-use armdyn_symbolic::Symbols;
+use armdyn_symbolic::{Kind, Quantity as SymbolQuantity, Symbols};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -51,7 +51,9 @@ pub struct BatchArgs {
     /// names any of `run`, the model's parameters (g, m1, l1, r1, i1, b1, …), q1…, qd1…,
     /// tau1…, t_end, dt, step, rtol, atol; an empty cell takes the command line's value.
     /// Writes one CSV per run into --out-dir, or one long CSV with a `run` column (-o), and a
-    /// summary of every run (final state, energy drift, status and reason of failures).
+    /// summary of every run (final state, energy drift, work done by the torques, status and
+    /// reason of failures). Planar models only: a spatial chain is simulated one run at a
+    /// time.
     #[arg(long, value_name = "FILE", conflicts_with = "torque_file")]
     pub batch: Option<PathBuf>,
     /// With --batch: write each run's rows to DIR/RUN.csv (DIR is created if missing).
@@ -159,26 +161,36 @@ fn parameters(model: &Model) -> Vec<(String, f64)> {
     Symbols::new(model).named_values()
 }
 
+/// What each of `model`'s parameters is, in [`parameters`] order: its quantity and 0-based
+/// link (`None` for gravity), from the symbol table.
+fn parameter_kinds(model: &Model) -> Vec<(SymbolQuantity, Option<usize>)> {
+    Symbols::new(model)
+        .vars()
+        .filter_map(|(_, kind)| match kind {
+            Kind::Param { quantity, link } => Some((quantity, link)),
+            _ => None,
+        })
+        .collect()
+}
+
 /// `model` with the parameter values of `values` (in [`parameters`] order; `None` keeps the
-/// model's): `g`, then per link mass, length, centre of mass, inertia and damping.
+/// model's), each set on the field its symbol stands for.
 fn apply(model: &Model, values: &[Option<f64>]) -> Model {
-    let mut model = model.clone();
-    for (k, value) in values.iter().enumerate() {
+    let mut varied = model.clone();
+    for ((quantity, link), value) in parameter_kinds(model).into_iter().zip(values) {
         let Some(v) = *value else { continue };
-        if k == 0 {
-            model.gravity = v;
-            continue;
-        }
-        let link = &mut model.links[(k - 1) / 5];
-        match (k - 1) % 5 {
-            0 => link.mass = v,
-            1 => link.length = v,
-            2 => link.com = v,
-            3 => link.inertia = v,
-            _ => link.damping = v,
-        }
+        // The symbol table gives a link for every parameter but gravity.
+        let field = match (quantity, link) {
+            (SymbolQuantity::Gravity, _) | (_, None) => &mut varied.gravity,
+            (SymbolQuantity::Mass, Some(i)) => &mut varied.links[i].mass,
+            (SymbolQuantity::Length, Some(i)) => &mut varied.links[i].length,
+            (SymbolQuantity::Com, Some(i)) => &mut varied.links[i].com,
+            (SymbolQuantity::Inertia, Some(i)) => &mut varied.links[i].inertia,
+            (SymbolQuantity::Damping, Some(i)) => &mut varied.links[i].damping,
+        };
+        *field = v;
     }
-    model
+    varied
 }
 
 /// Whether `name` can name a run's file.
@@ -282,7 +294,15 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
             if cell.is_empty() {
                 continue;
             }
-            let parsed = |q: Quantity| units::parse_value(cell, q);
+            let parsed = |q: Quantity| {
+                let v = units::parse_value(cell, q)?;
+                // A bare `180` in a q cell is radians, as on the command line: say so.
+                let option = format!("{file}:{number}:{at}: column `{col_name}`");
+                if let Some(warning) = units::bare_angle_warning(&option, cell, q) {
+                    rows::note(&warning);
+                }
+                Ok(v)
+            };
             let result: Result<(), String> = match *col {
                 Column::Run => {
                     if valid_name(cell) {
@@ -332,8 +352,14 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
             continue;
         }
         let at = |col: Option<usize>| col.map_or_else(String::new, |c| format!(":{c}"));
-        match integrator.method() {
-            Ok(method) => row.method = method,
+        match integrator.requested() {
+            Ok(method) => {
+                let cell = format!("{file}:{number}{}: rtol", at(integrator_at));
+                if let Some(warning) = integrate::rtol_floor_warning(&method, &cell) {
+                    rows::warning(&warning);
+                }
+                row.method = method.effective();
+            }
             Err(f) => {
                 problems.add(format!(
                     "{file}:{number}{}: {}",
@@ -670,7 +696,8 @@ fn status_name<const N: usize, E>(status: &RunStatus<N, E>) -> &'static str {
     }
 }
 
-/// Writes the summary: one line per run with its status, reason, final row and energy drift.
+/// Writes the summary: one line per run with its status, reason, final row, energy drift and
+/// the work done by its constant torques.
 fn write_summary<const N: usize>(
     path: &Path,
     rows: &[Row],
@@ -690,6 +717,7 @@ fn write_summary<const N: usize>(
                 "energy_initial",
                 "energy_final",
                 "energy_drift",
+                "work",
                 "steps",
                 "evaluations",
             ]
@@ -717,9 +745,11 @@ fn write_summary<const N: usize>(
                     record.extend(last.qd.iter().map(f64::to_string));
                     record.push(first.total.to_string());
                     record.push(last.total.to_string());
-                    record.push(s.energy_drift.to_string());
+                    record.push(s.energy.drift().to_string());
+                    // The constant torques' work ∫ τ·q̇ dt = τ·(q(end) − q(0)).
+                    record.push(last.tau.dot(&(last.q - first.q)).to_string());
                 }
-                _ => record.extend(std::iter::repeat_n(String::new(), 4 + 2 * N)),
+                _ => record.extend(std::iter::repeat_n(String::new(), 5 + 2 * N)),
             }
             record.push(s.stats.accepted.to_string());
             record.push((s.stats.rhs_evaluations + s.output_evaluations).to_string());
@@ -735,7 +765,18 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let Some(batch) = args.batch.batch.clone() else {
         unreachable!("called with --batch");
     };
-    let model = shipped::load(&args.model)?;
+    let model = match shipped::load_any(&args.model)? {
+        AnyModel::Planar(model) => model,
+        AnyModel::Spatial(model) => {
+            return Err(Failure::input(format!(
+                "--batch runs planar arms only; `{}` is a spatial model ({} joints in 3-D): \
+                 simulate its runs one at a time (`armdyn simulate {} --q0 …`)",
+                args.model,
+                model.dof(),
+                args.model
+            )));
+        }
+    };
     let origin = arms::origin(&args.model);
     match (&args.batch.out_dir, &args.output) {
         (Some(dir), _) => {

@@ -70,9 +70,32 @@ pub struct IntegratorArgs {
     pub step: Option<String>,
 }
 
+/// The warning for an `rtol` (given as `option`) below what double precision can meet, which
+/// the integrators raise to [`MIN_RTOL`](armdyn_sim::ode::MIN_RTOL); `None` when `method`'s
+/// tolerance is attainable (or it has none).
+pub fn rtol_floor_warning(method: &Method, option: &str) -> Option<String> {
+    let (asked, used) = (method.rtol()?, method.effective().rtol()?);
+    (used != asked).then(|| {
+        format!(
+            "{option} {asked:e} is below what double precision can meet; the run uses rtol \
+             {used:e} (100 ε, the smallest the integrators work to)"
+        )
+    })
+}
+
 impl IntegratorArgs {
-    /// The method these options describe.
+    /// The method these options describe, as it runs: an `rtol` below what double precision
+    /// can meet is raised to [`MIN_RTOL`](armdyn_sim::ode::MIN_RTOL), with a warning.
     pub fn method(&self) -> Result<Method, Failure> {
+        let method = self.requested()?;
+        if let Some(warning) = rtol_floor_warning(&method, "--rtol") {
+            rows::warning(&warning);
+        }
+        Ok(method.effective())
+    }
+
+    /// The method these options describe, with the tolerances as given.
+    pub fn requested(&self) -> Result<Method, Failure> {
         let input = |e: units::ArgError| Failure::input(e.to_string());
         match self.method {
             MethodArg::Rk4 => {
@@ -322,11 +345,6 @@ where
     result
 }
 
-/// In a free run (no torque, no damping), an energy drift `max |E(t) − E(0)|` beyond this
-/// fraction of the energy scale `max(|E(0)|, T(0) + |U(0)|)` is reported as a warning: the
-/// integration is not accurate.
-pub const DRIFT_WARNING: f64 = 1e-3;
-
 /// The one-line summary of a finished simulation: work done and energy behaviour.
 /// `conservative`: no torque and no damping act, so the energy should stay constant.
 pub fn summary<const N: usize, const D: usize>(
@@ -347,12 +365,13 @@ pub fn summary<const N: usize, const D: usize>(
     };
     let e0 = first.total;
     let energy = if conservative {
-        let drift = rows.drift;
-        let relative = if e0.abs() > 0.0 {
+        let drift = rows.energy.drift();
+        let moving = rows.energy.moving();
+        let relative = if moving > 0.0 {
             format!(
-                " ({} of the initial {} J)",
-                units::sig(drift / e0.abs()),
-                units::sig(e0)
+                " ({} of the {} J that moves)",
+                units::sig(drift / moving),
+                units::sig(moving)
             )
         } else {
             String::new()
@@ -401,21 +420,19 @@ pub fn auto_choice(run: &Run, method: &Method) -> Option<String> {
     })
 }
 
-/// The warning for a free run whose energy drifted by more than [`DRIFT_WARNING`] of its
-/// scale, if it did.
+/// The warning for a free run whose energy drifted beyond what an accurate integration leaves
+/// ([`EnergyBalance::inaccurate`](armdyn_sim::EnergyBalance::inaccurate)), if it did.
 pub fn drift_warning<const N: usize, const D: usize>(rows: &RowStats<N, D>) -> Option<String> {
-    let first = rows.first?;
-    let scale = first.total.abs().max(first.kinetic + first.potential.abs());
-    (rows.drift > DRIFT_WARNING * scale).then(|| {
-        format!(
-            "the energy of this free run (no torque, no damping) drifted by {} J, more than {:e} \
-             of its scale {} J: the integration is not accurate; tighten --rtol/--atol (dopri5) \
-             or shorten --step",
-            units::sig(rows.drift),
-            DRIFT_WARNING,
-            units::sig(scale)
-        )
-    })
+    let drift = rows.energy.inaccurate()?;
+    Some(format!(
+        "the energy of this free run (no torque, no damping) drifted by {} J, more than {:e} \
+         of the energy that moves in it ({} J, the largest kinetic energy or the range of the \
+         potential energy): the integration is not accurate; tighten --rtol/--atol (dopri5) \
+         or shorten --step",
+        units::sig(drift.drift),
+        armdyn_sim::energy::DRIFT_TOLERANCE,
+        units::sig(drift.moving)
+    ))
 }
 
 /// Ends a simulation whose rows went to `writer`: on success, flushes them and reports the

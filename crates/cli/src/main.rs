@@ -227,7 +227,8 @@ enum Command {
                       computed before are still written and the command fails with exit status \
                       1, naming the time and state; so does any value that is not finite, \
                       naming its row and column. In a free run (no torque, no damping) an \
-                      energy drift beyond 10⁻³ of the initial energy is reported as a warning.",
+                      energy drift beyond 10⁻³ of the energy that moves (the largest kinetic \
+                      energy or the range of the potential energy) is reported as a warning.",
         after_long_help = MOTION
     )]
     Simulate(simulate::SimulateArgs),

@@ -3,7 +3,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use armdyn_sim::{CsvRows, Sample, SampleSink, WriteError, header_in};
+use armdyn_sim::{CsvRows, EnergyBalance, Sample, SampleSink, WriteError, header_in};
 use clap::Args;
 
 use crate::failure::Failure;
@@ -88,7 +88,7 @@ impl RowError {
 }
 
 /// What a motion's rows come to, kept while they are written: first and last rows, the
-/// largest energy drift and the largest torque.
+/// energy balance (drift and the energy that moves) and the largest torque.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RowStats<const N: usize, const D: usize = 2> {
     /// Rows written.
@@ -97,8 +97,8 @@ pub struct RowStats<const N: usize, const D: usize = 2> {
     pub first: Option<Sample<N, D>>,
     /// The last row.
     pub last: Option<Sample<N, D>>,
-    /// `max |E(t) − E(0)|` over the rows.
-    pub drift: f64,
+    /// The rows' energies: `max |E(t) − E(0)|` and the energy that moves.
+    pub energy: EnergyBalance,
     /// The largest `|τᵢ|`.
     pub peak_torque: f64,
 }
@@ -106,8 +106,8 @@ pub struct RowStats<const N: usize, const D: usize = 2> {
 impl<const N: usize, const D: usize> RowStats<N, D> {
     fn add(&mut self, s: &Sample<N, D>) {
         self.rows += 1;
-        let e0 = self.first.get_or_insert(*s).total;
-        self.drift = self.drift.max((s.total - e0).abs());
+        self.first.get_or_insert(*s);
+        self.energy.add(s);
         self.peak_torque = s.tau.iter().fold(self.peak_torque, |m, v| m.max(v.abs()));
         self.last = Some(*s);
     }

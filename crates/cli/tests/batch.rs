@@ -369,3 +369,93 @@ fn batch_needs_a_destination_and_a_readable_file() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn the_summary_has_the_torques_work_and_cells_warn_as_the_options_do() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(
+        dir.path().join("runs.csv"),
+        "run,q1,q2,tau1,tau2,rtol\nbare,180,0.5,0.5,-0.2,\npushed,1.0,0.5,0.5,-0.2,1e-100\n",
+    )
+    .unwrap();
+    let out = armdyn(dir.path())
+        .args([
+            "simulate",
+            "two_link",
+            "--batch",
+            "runs.csv",
+            "--out-dir",
+            "out",
+        ])
+        .args(["--t-end", "1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stderr(&out);
+    // A bare 180 in a q cell is radians, with the warning `--q0 180` gives.
+    assert!(
+        text.contains(
+            "warning: runs.csv:2:6: column `q1`: `180` has no unit and is read as 180 rad"
+        ),
+        "{text}"
+    );
+    // A tolerance below double precision is raised, and said so at its cell.
+    assert!(
+        text.contains(
+            "warning: runs.csv:3:25: rtol 1e-100 is below what double precision can meet"
+        ),
+        "{text}"
+    );
+    let summary = fs::read_to_string(dir.path().join("out/summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    let head: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    for (line, name) in lines[1..].iter().zip(["bare", "pushed"]) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let value = |c: &str| cells[col(c)].parse::<f64>().unwrap();
+        // No damping: the torques' work is the energy gained, E(end) − E(0).
+        let work = value("work");
+        let gained = value("energy_final") - value("energy_initial");
+        assert!(work.abs() > 0.01, "{name}: {line}");
+        assert!(
+            (work - gained).abs() < 1e-6,
+            "{name}: W = {work}, ΔE = {gained}"
+        );
+        // τ·(q(end) − q(0)) from the run's own rows.
+        let rows = fs::read_to_string(dir.path().join(format!("out/{name}.csv"))).unwrap();
+        let row = |r: &str| -> Vec<f64> { r.split(',').map(|v| v.parse().unwrap()).collect() };
+        let (first, last) = (
+            row(rows.lines().nth(1).unwrap()),
+            row(rows.lines().last().unwrap()),
+        );
+        let by_rows = 0.5 * (last[1] - first[1]) - 0.2 * (last[2] - first[2]);
+        assert!(
+            (work - by_rows).abs() < 1e-12,
+            "{name}: {work} vs {by_rows}"
+        );
+    }
+}
+
+#[test]
+fn a_spatial_model_is_refused_saying_the_batch_is_planar_only() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("runs.csv"), "run,q1\na,0.5\n").unwrap();
+    let out = armdyn(dir.path())
+        .args(["simulate", "ur5", "--batch", "runs.csv", "-o", "long.csv"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let text = stderr(&out);
+    assert!(
+        text.contains("--batch runs planar arms only; `ur5` is a spatial model (6 joints in 3-D)"),
+        "{text}"
+    );
+    assert!(!dir.path().join("long.csv").exists());
+    // The help says so too.
+    let help = armdyn(dir.path())
+        .args(["simulate", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    assert!(help.contains("Planar models only"), "{help}");
+}

@@ -64,6 +64,32 @@ fn free_runs_of_the_shipped_spatial_models_conserve_energy() {
     }
 }
 
+#[test]
+fn a_free_run_released_at_the_zero_of_the_potential_energy_is_judged_by_the_energy_that_moves() {
+    // The UR5 released from rest at q = 0, where U = 0: E(0) = 0, so a drift judged against
+    // E(0) would always warn. The arm falls; the drift is judged against what moves.
+    let r = ok(&["simulate", "ur5", "--t-end", "2"]);
+    let csv = Csv::parse(&r.stdout);
+    let (e, kinetic) = (csv.col("total"), csv.col("kinetic"));
+    assert_eq!(e[0], 0.0);
+    let moving = kinetic.iter().copied().fold(0.0, f64::max);
+    let drift = e.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    assert!(moving > 1.0, "T up to {moving} J");
+    assert!(drift < 1e-6 * moving, "drift {drift:e} J of {moving} J");
+    assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+    contains(&r.stderr, "J that moves)");
+    // An inaccurate run of the same arm (rk4, 50 ms steps) does warn.
+    let r = ok(&[
+        "simulate", "ur5", "--t-end", "2", "--method", "rk4", "--step", "0.05", "--dt", "0.05",
+    ]);
+    let csv = Csv::parse(&r.stdout);
+    let e = csv.col("total");
+    let drift = e.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let moving = csv.col("kinetic").iter().copied().fold(0.0, f64::max);
+    assert!(drift > 1e-3 * moving, "drift {drift:e} J of {moving} J");
+    contains(&r.stderr, "more than 1e-3 of the energy that moves in it");
+}
+
 fn write_spatial_of_planar(dir: &Path, name: &str) -> String {
     let planar = Model::from_file(Path::new(&format!(
         "{}/../../models/{name}.toml",

@@ -1702,6 +1702,36 @@ fn a_value_that_is_not_finite_ends_the_rows_naming_its_row_and_column() {
     assert_eq!(text.lines().count(), 1, "only the header: {text}");
 }
 
+/// The last row's `q1` of `simulate two_link --torque 0.5` with these extra arguments, and
+/// the standard error.
+fn torqued_end(extra: &[&str]) -> (f64, String) {
+    let r = ok(&[&["simulate", "two_link", "--torque", "0.5"][..], extra].concat());
+    let csv = Csv::parse(&r.stdout);
+    (*csv.col("q1").last().unwrap(), r.stderr)
+}
+
+#[test]
+fn a_tolerance_below_double_precision_is_raised_to_the_floor_with_a_warning() {
+    // The reference: DOP853 at rtol = atol = 1e-13.
+    let (reference, stderr) =
+        torqued_end(&["--method", "dop853", "--rtol", "1e-13", "--atol", "1e-13"]);
+    assert!(!stderr.contains("warning"), "{stderr}");
+    for method in ["dopri5", "dop853", "radau5", "auto"] {
+        let (q1, stderr) = torqued_end(&["--method", method, "--rtol", "1e-100"]);
+        contains(
+            &stderr,
+            "armdyn: warning: --rtol 1e-100 is below what double precision can meet; the run \
+             uses rtol 2.220446049250313e-14",
+        );
+        contains(&stderr, "rtol 2.220446049250313e-14, atol 1e-9");
+        // atol = 1e-9 (the default) bounds the accuracy.
+        assert!(
+            (q1 - reference).abs() < 1e-7,
+            "{method}: q1 = {q1}, reference {reference}"
+        );
+    }
+}
+
 #[test]
 fn a_free_run_whose_energy_drifts_is_warned_about() {
     // rk4 with 0.1 s steps (and rows) on the nearly upright arm: the energy is far from
@@ -1724,7 +1754,7 @@ fn a_free_run_whose_energy_drifts_is_warned_about() {
         &r.stderr,
         "armdyn: warning: the energy of this free run (no torque, no damping) drifted by ",
     );
-    contains(&r.stderr, "more than 1e-3 of its scale");
+    contains(&r.stderr, "more than 1e-3 of the energy that moves in it");
     let csv = Csv::parse(&r.stdout);
     let total = csv.col("total");
     let drift = total

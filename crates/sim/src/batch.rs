@@ -22,6 +22,7 @@ use armdyn_runtime::{PlanarArm, TorqueInput};
 use rayon::prelude::*;
 use thiserror::Error;
 
+use crate::energy::EnergyBalance;
 use crate::ode::Stats;
 use crate::options::{OptionsError, SimOptions};
 use crate::simulate::{FailureReason, Sample, SampleSink, SimError, StreamError, simulate_into};
@@ -190,9 +191,10 @@ pub struct RunSummary<const N: usize> {
     pub first: Option<Sample<N>>,
     /// The last row (the final state of a completed run).
     pub last: Option<Sample<N>>,
-    /// `max |E(t) − E(0)|` of the total energy over the rows (NaN if an energy was NaN), as
-    /// [`Trajectory::energy_drift`](crate::Trajectory::energy_drift).
-    pub energy_drift: f64,
+    /// The energy balance of the rows: `max |E(t) − E(0)|` ([`EnergyBalance::drift`], NaN if
+    /// an energy was NaN, as [`Trajectory::energy_drift`](crate::Trajectory::energy_drift))
+    /// and the energy that moves.
+    pub energy: EnergyBalance,
     /// The integrator's work (zero when the run did not start or its sink refused a row).
     pub stats: Stats,
     /// Forward-dynamics evaluations made for the rows.
@@ -202,11 +204,8 @@ pub struct RunSummary<const N: usize> {
 impl<const N: usize> RunSummary<N> {
     fn add(&mut self, s: &Sample<N>) {
         self.rows += 1;
-        let e0 = self.first.get_or_insert(*s).total;
-        let d = (s.total - e0).abs();
-        if d > self.energy_drift || d.is_nan() {
-            self.energy_drift = d;
-        }
+        self.first.get_or_insert(*s);
+        self.energy.add(s);
         self.last = Some(*s);
     }
 }

@@ -16,9 +16,9 @@
 
 use armdyn_runtime::nalgebra::SMatrix;
 
+use crate::driver::{self, Attempt, Dense, End, PiController, Stepper};
 use crate::ode::{
-    Dopri5Params, Observer, OdeError, OdeSystem, OutputTimes, Stats, all_finite, emit, eval,
-    validate_interval,
+    Dopri5Params, Observer, OdeError, OdeSystem, OutputTimes, Stats, all_finite, eval,
 };
 
 // Nodes cᵢ (c₁ = 0, c₁₂ = c₁₃ = 1) and the 3 extra nodes of the dense output.
@@ -554,112 +554,152 @@ where
     O: Observer<R, C, S::Error> + ?Sized,
 {
     params.validate().map_err(OdeError::Options)?;
-    validate_interval(t0, x0, t_end, output_times).map_err(OdeError::Options)?;
-    let mut t = t0;
-    let mut x = *x0;
-    let mut next = 0;
-    emit(output_times, &mut next, t, observer, |_| x)?;
-    if t_end == t0 {
-        return Ok(x);
-    }
-    let mut k1 = eval(sys, t, &x, stats)?;
-    let mut h = match params.initial_step {
-        Some(h) => h.min(params.max_step),
-        None => initial_step(sys, t, &x, &k1, params, t_end - t0, stats)?,
+    let params = params.effective();
+    let mut stepper = Dop853Stepper {
+        params,
+        control: PiController::new(
+            (
+                params.safety,
+                params.min_factor,
+                params.max_factor,
+                params.beta,
+            ),
+            1.0 / 8.0 - 0.2 * params.beta,
+            params.max_step,
+        ),
+        k1: SMatrix::zeros(),
+        accepted: None,
     };
-    let expo = 1.0 / 8.0 - 0.2 * params.beta;
-    let mut err_old: f64 = 1e-4;
-    let mut rejected_last = false;
-    let mut failed_stage = None;
-    let mut steps: u64 = 0;
-    loop {
-        if steps >= params.max_steps {
-            return Err(OdeError::TooManySteps {
-                t,
-                x,
-                max: params.max_steps,
-            });
+    match driver::drive(
+        sys,
+        &mut stepper,
+        t0,
+        x0,
+        t_end,
+        output_times,
+        None,
+        observer,
+        stats,
+    )? {
+        End::Done(x) | End::Stopped { x, .. } => Ok(x),
+    }
+}
+
+/// DOP853 as a [`Stepper`]: 12 stages with FSAL, Hairer's two-estimator error norm and the PI
+/// controller of [`Dopri5Params`]; the dense output's three extra stages only when asked.
+struct Dop853Stepper<const R: usize, const C: usize> {
+    params: Dopri5Params,
+    control: PiController,
+    /// `f(t, x)` at the current point.
+    k1: SMatrix<f64, R, C>,
+    /// The step just accepted with its error norm and `k₁₃ = f(t + h, x₁)` (the `k1` of the
+    /// next step).
+    accepted: Option<(Dop853Step<R, C>, f64)>,
+}
+
+impl<const R: usize, const C: usize> Dense<R, C> for Dop853Dense<R, C> {
+    fn at(&self, s: f64) -> SMatrix<f64, R, C> {
+        self.eval(s)
+    }
+}
+
+impl<S: OdeSystem<R, C>, const R: usize, const C: usize> Stepper<S, R, C> for Dop853Stepper<R, C> {
+    type Dense = Dop853Dense<R, C>;
+
+    fn max_steps(&self) -> u64 {
+        self.params.max_steps
+    }
+
+    fn start(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        x0: &SMatrix<f64, R, C>,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<f64, OdeError<S::Error, R, C>> {
+        self.k1 = eval(sys, t0, x0, stats)?;
+        match self.params.initial_step {
+            Some(h) => Ok(h.min(self.params.max_step)),
+            None => initial_step(sys, t0, x0, &self.k1, &self.params, t_end - t0, stats),
         }
-        if 0.1 * h.abs() <= t.abs() * f64::EPSILON {
-            return Err(failed_stage
-                .take()
-                .unwrap_or(OdeError::StepSizeUnderflow { t, x, h }));
-        }
-        let last = t + 1.01 * h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        steps += 1;
-        // A failure at a trial stage (or at the new point) rejects the step, as a
-        // non-finite error estimate does: the step shrinks towards the failure.
-        let reject = |error, stats: &mut Stats, h: &mut f64| {
-            stats.rejected += 1;
-            *h *= params.min_factor;
-            error
-        };
-        let step = match dop853_step(sys, t, &x, &k1, h, stats) {
+    }
+
+    fn attempt(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        last: bool,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<Attempt<S::Error, R, C>, OdeError<S::Error, R, C>> {
+        // A failure at a trial stage (or at the new point) rejects the step, as a non-finite
+        // error estimate does: the step shrinks towards the failure.
+        let step = match dop853_step(sys, t, x, &self.k1, *h, stats) {
             Ok(step) => step,
             Err(error) => {
-                failed_stage = Some(reject(error, stats, &mut h));
-                rejected_last = true;
-                continue;
+                stats.rejected += 1;
+                self.control.failed(h);
+                return Ok(Attempt::Rejected(Some(error)));
             }
         };
-        let err = step.error_norm(params.rtol, params.atol);
+        let err = step.error_norm(self.params.rtol, self.params.atol);
         if err <= 1.0 {
             if !all_finite(&step.x_new) {
                 stats.accepted += 1;
                 return Err(OdeError::NonFiniteState {
-                    t: t + h,
+                    t: t + *h,
                     x: step.x_new,
                 });
             }
-            let t_new = if last { t_end } else { t + h };
+            let t_new = if last { t_end } else { t + *h };
             let k13 = match eval(sys, t_new, &step.x_new, stats) {
                 Ok(k) => k,
                 Err(error) => {
-                    failed_stage = Some(reject(error, stats, &mut h));
-                    rejected_last = true;
-                    continue;
+                    stats.rejected += 1;
+                    self.control.failed(h);
+                    return Ok(Attempt::Rejected(Some(error)));
                 }
             };
             stats.accepted += 1;
-            if output_times.time(next).is_some_and(|s| s < t_new) {
-                let dense = step.dense(sys, &k13, stats)?;
-                emit(output_times, &mut next, t_new, observer, |s| {
-                    if s == t_new {
-                        step.x_new
-                    } else {
-                        dense.eval(s)
-                    }
-                })?;
-            } else {
-                emit(output_times, &mut next, t_new, observer, |_| step.x_new)?;
-            }
-            t = t_new;
-            x = step.x_new;
-            k1 = k13;
-            failed_stage = None;
-            observer.step_done(t);
-            if last {
-                return Ok(x);
-            }
-            let fac = (params.safety * err_old.powf(params.beta) / err.powf(expo))
-                .clamp(params.min_factor, params.max_factor);
-            let fac = if rejected_last { fac.min(1.0) } else { fac };
-            h = (h * fac).min(params.max_step);
-            err_old = err.max(1e-4);
-            rejected_last = false;
+            self.accepted = Some((step, err));
+            self.k1 = k13;
+            Ok(Attempt::Accepted {
+                t_new,
+                x_new: step.x_new,
+            })
         } else {
             stats.rejected += 1;
-            let fac = if err.is_finite() {
-                (params.safety / err.powf(expo)).max(params.min_factor)
-            } else {
-                params.min_factor
-            };
-            h *= fac.min(1.0);
-            rejected_last = true;
+            self.control.rejected(h, err);
+            Ok(Attempt::Rejected(None))
         }
+    }
+
+    fn dense(
+        &mut self,
+        sys: &S,
+        stats: &mut Stats,
+    ) -> Result<Dop853Dense<R, C>, OdeError<S::Error, R, C>> {
+        let (step, _) = self
+            .accepted
+            .as_ref()
+            .expect("dense output of an accepted step");
+        step.dense(sys, &self.k1, stats)
+    }
+
+    fn advance(
+        &mut self,
+        _sys: &S,
+        _t: f64,
+        _x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        _stats: &mut Stats,
+    ) -> Result<bool, OdeError<S::Error, R, C>> {
+        let (_, err) = self.accepted.as_ref().expect("an accepted step");
+        *h = self.control.accepted(*h, *err);
+        Ok(false)
     }
 }
 

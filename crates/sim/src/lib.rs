@@ -80,6 +80,8 @@
 
 mod batch;
 pub mod dop853;
+mod driver;
+pub mod energy;
 pub mod lanes;
 pub mod ode;
 mod options;
@@ -92,6 +94,7 @@ pub use batch::{
     BatchError, BatchOptions, BatchReports, BatchRun, BatchSinks, Collect, Discard, RunReport,
     RunStatus, RunSummary, SummaryOnly, simulate_batch,
 };
+pub use energy::EnergyBalance;
 pub use ode::Stats;
 pub use options::{Controller, MAX_COLLECTED_ROWS, Method, OptionsError, Output, SimOptions};
 pub use simulate::{

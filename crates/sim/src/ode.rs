@@ -10,6 +10,7 @@ use core::fmt;
 
 use armdyn_runtime::nalgebra::SMatrix;
 
+use crate::driver::{self, Attempt, Dense, End, PiController, Stepper};
 use crate::options::OptionsError;
 
 /// A right-hand side `ẋ = f(t, x)` with state `x ∈ ℝ^{R×C}`.
@@ -353,6 +354,30 @@ pub enum FixedScheme {
     Dopri5,
 }
 
+/// The smallest relative tolerance the adaptive integrators ([`integrate_dopri5`],
+/// [`integrate_dop853`](crate::dop853::integrate_dop853),
+/// [`integrate_radau5`](crate::radau::integrate_radau5)) work to: `100 ε ≈ 2.2·10⁻¹⁴`, with
+/// `ε = 2⁻⁵²` the spacing of doubles at 1.
+///
+/// Every stage of a step rounds its values by about `ε` relative, so an error estimate below a
+/// few `ε |x|` measures rounding, not truncation: a step control asked for less follows noise
+/// (the steps shrink without end, or, in RADAU5's mapping `atol' = 0.1 rtol^{2/3} · atol/rtol`,
+/// the absolute tolerance grows without bound and the steps grow with it). A smaller `rtol` is
+/// therefore raised to this floor, as SciPy's solvers raise it to `100 ε` (Hairer's RADAU5
+/// refuses `rtol ≤ 10 ε`); [`Dopri5Params::effective`] and
+/// [`Radau5Params::effective`](crate::radau::Radau5Params::effective) give the tolerances used.
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+
+/// `rtol` raised to [`MIN_RTOL`] when it is positive and below it (an invalid value — zero,
+/// negative, NaN — is kept, for validation to name).
+pub(crate) fn rtol_floor(rtol: f64) -> f64 {
+    if rtol > 0.0 && rtol < MIN_RTOL {
+        MIN_RTOL
+    } else {
+        rtol
+    }
+}
+
 /// Settings of the adaptive Dormand–Prince integrator.
 ///
 /// The error of a step is the RMS norm
@@ -364,7 +389,7 @@ pub enum FixedScheme {
 /// NaN or infinite `err`), and the step after a rejection does not grow.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dopri5Params {
-    /// Relative tolerance, `> 0`.
+    /// Relative tolerance, `> 0`; below [`MIN_RTOL`] it is raised to [`MIN_RTOL`].
     pub rtol: f64,
     /// Absolute tolerance, `≥ 0`.
     pub atol: f64,
@@ -401,44 +426,32 @@ impl Dopri5Params {
         }
     }
 
+    /// The settings the integrator runs with: these, with `rtol` raised to [`MIN_RTOL`].
+    pub fn effective(&self) -> Self {
+        Dopri5Params {
+            rtol: rtol_floor(self.rtol),
+            ..*self
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors
     ///
     /// [`OptionsError`] naming the first invalid field.
     pub fn validate(&self) -> Result<(), OptionsError> {
-        let checks: [(&'static str, f64, bool); 8] = [
-            ("rtol", self.rtol, self.rtol > 0.0 && self.rtol.is_finite()),
-            ("atol", self.atol, self.atol >= 0.0 && self.atol.is_finite()),
-            ("max_step", self.max_step, self.max_step > 0.0),
-            (
-                "initial_step",
-                self.initial_step.unwrap_or(1.0),
-                self.initial_step.is_none_or(|h| h > 0.0 && h.is_finite()),
-            ),
-            (
-                "safety",
-                self.safety,
-                self.safety > 0.0 && self.safety < 1.0,
-            ),
-            (
-                "min_factor",
-                self.min_factor,
-                self.min_factor > 0.0 && self.min_factor < 1.0,
-            ),
-            (
-                "max_factor",
-                self.max_factor,
-                self.max_factor > 1.0 && self.max_factor.is_finite(),
-            ),
-            ("beta", self.beta, (0.0..=0.2).contains(&self.beta)),
-        ];
-        for (name, value, ok) in checks {
-            if !ok {
-                return Err(OptionsError::InvalidValue { name, value });
-            }
-        }
-        Ok(())
+        let checks = driver::step_control_checks(
+            self.rtol,
+            self.rtol > 0.0 && self.rtol.is_finite(),
+            self.atol,
+            self.max_step,
+            self.initial_step,
+            self.safety,
+            self.min_factor,
+            self.max_factor,
+        );
+        let beta = ("beta", self.beta, (0.0..=0.2).contains(&self.beta));
+        driver::first_invalid(checks.into_iter().chain([beta]))
     }
 }
 
@@ -777,121 +790,185 @@ where
     O: Observer<R, C, S::Error> + ?Sized,
 {
     params.validate().map_err(OdeError::Options)?;
-    let (mut stiff_count, mut nonstiff_count) = (0u32, 0u32);
-    validate_interval(t0, x0, t_end, output_times).map_err(OdeError::Options)?;
-    let mut t = t0;
-    let mut x = *x0;
-    let mut next = 0;
-    emit(output_times, &mut next, t, observer, |_| x)?;
-    if t_end == t0 {
-        return Ok(Dopri5End::Done(x));
-    }
-    let mut k1 = eval(sys, t, &x, stats)?;
-    let mut h = match params.initial_step {
-        Some(h) => h.min(params.max_step),
-        None => initial_step(
+    let mut stepper = Dopri5Stepper::new(&params.effective(), detect);
+    Ok(
+        match driver::drive(
             sys,
-            t,
-            &x,
-            &k1,
-            (params.rtol, params.atol, params.max_step),
-            t_end - t0,
+            &mut stepper,
+            t0,
+            x0,
+            t_end,
+            output_times,
+            None,
+            observer,
             stats,
-        )?,
-    };
-    let expo = 0.2 - 0.75 * params.beta;
-    let mut err_old: f64 = 1e-4;
-    let mut rejected_last = false;
-    let mut failed_stage = None;
-    let mut steps: u64 = 0;
-    loop {
-        if steps >= params.max_steps {
-            return Err(OdeError::TooManySteps {
-                t,
-                x,
-                max: params.max_steps,
-            });
+        )? {
+            End::Done(x) => Dopri5End::Done(x),
+            End::Stopped { t, x, h, next } => Dopri5End::Stiff { t, x, h, next },
+        },
+    )
+}
+
+/// The Dormand–Prince 5(4) pair as a [`Stepper`]: FSAL, the mixed error norm and the PI
+/// controller of [`Dopri5Params`], with Hairer's stiffness detection when `detect`.
+struct Dopri5Stepper<const R: usize, const C: usize> {
+    params: Dopri5Params,
+    control: PiController,
+    detect: bool,
+    stiff_count: u32,
+    nonstiff_count: u32,
+    /// `f(t, x)` at the current point.
+    k1: SMatrix<f64, R, C>,
+    /// The step last tried, with its error norm.
+    step: Option<(Dopri5Step<R, C>, f64)>,
+}
+
+impl<const R: usize, const C: usize> Dopri5Stepper<R, C> {
+    fn new(params: &Dopri5Params, detect: bool) -> Self {
+        Dopri5Stepper {
+            params: *params,
+            control: PiController::new(
+                (
+                    params.safety,
+                    params.min_factor,
+                    params.max_factor,
+                    params.beta,
+                ),
+                0.2 - 0.75 * params.beta,
+                params.max_step,
+            ),
+            detect,
+            stiff_count: 0,
+            nonstiff_count: 0,
+            k1: SMatrix::zeros(),
+            step: None,
         }
-        if 0.1 * h.abs() <= t.abs() * f64::EPSILON {
-            // A right-hand side that kept failing at trial stages, however short the step, is
-            // the better explanation: it names the time and state where it failed.
-            return Err(failed_stage
-                .take()
-                .unwrap_or(OdeError::StepSizeUnderflow { t, x, h }));
+    }
+}
+
+impl<const R: usize, const C: usize> Dense<R, C> for DenseOutput<R, C> {
+    fn at(&self, s: f64) -> SMatrix<f64, R, C> {
+        self.eval(s)
+    }
+}
+
+impl<S: OdeSystem<R, C>, const R: usize, const C: usize> Stepper<S, R, C> for Dopri5Stepper<R, C> {
+    type Dense = DenseOutput<R, C>;
+
+    fn max_steps(&self) -> u64 {
+        self.params.max_steps
+    }
+
+    fn start(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        x0: &SMatrix<f64, R, C>,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<f64, OdeError<S::Error, R, C>> {
+        let p = &self.params;
+        self.k1 = eval(sys, t0, x0, stats)?;
+        match p.initial_step {
+            Some(h) => Ok(h.min(p.max_step)),
+            None => initial_step(
+                sys,
+                t0,
+                x0,
+                &self.k1,
+                (p.rtol, p.atol, p.max_step),
+                t_end - t0,
+                stats,
+            ),
         }
-        let last = t + 1.01 * h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        steps += 1;
-        let step = match dopri5_step(sys, t, &x, &k1, h, stats) {
+    }
+
+    fn attempt(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        last: bool,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<Attempt<S::Error, R, C>, OdeError<S::Error, R, C>> {
+        let step = match dopri5_step(sys, t, x, &self.k1, *h, stats) {
             Ok(step) => step,
             Err(error) => {
                 // A failure at a trial stage beyond the current state rejects the step, as a
                 // non-finite error estimate does: the step shrinks towards the failure.
                 stats.rejected += 1;
-                h *= params.min_factor;
-                rejected_last = true;
-                failed_stage = Some(error);
-                continue;
+                self.control.failed(h);
+                return Ok(Attempt::Rejected(Some(error)));
             }
         };
-        let err = error_norm(&step.error, &x, &step.x_new, params.rtol, params.atol);
+        let err = error_norm(
+            &step.error,
+            x,
+            &step.x_new,
+            self.params.rtol,
+            self.params.atol,
+        );
         if err <= 1.0 {
-            // Accepted: PI step-size control.
             stats.accepted += 1;
             if !all_finite(&step.x_new) {
                 return Err(OdeError::NonFiniteState {
-                    t: t + h,
+                    t: t + *h,
                     x: step.x_new,
                 });
             }
-            let t_new = if last { t_end } else { t + h };
-            emit(output_times, &mut next, t_new, observer, |s| {
-                if s == t_new {
-                    step.x_new
-                } else {
-                    step.dense.eval(s)
-                }
-            })?;
-            t = t_new;
-            x = step.x_new;
-            k1 = step.k_new;
-            failed_stage = None;
-            observer.step_done(t);
-            if last {
-                return Ok(Dopri5End::Done(x));
-            }
-            let fac = (params.safety * err_old.powf(params.beta) / err.powf(expo))
-                .clamp(params.min_factor, params.max_factor);
-            let fac = if rejected_last { fac.min(1.0) } else { fac };
-            h = (h * fac).min(params.max_step);
-            if detect {
-                if step.stiffness > 3.25 {
-                    nonstiff_count = 0;
-                    stiff_count += 1;
-                    if stiff_count >= STIFF_STEPS {
-                        return Ok(Dopri5End::Stiff { t, x, h, next });
-                    }
-                } else {
-                    nonstiff_count += 1;
-                    if nonstiff_count >= 6 {
-                        stiff_count = 0;
-                    }
-                }
-            }
-            err_old = err.max(1e-4);
-            rejected_last = false;
+            let t_new = if last { t_end } else { t + *h };
+            self.k1 = step.k_new;
+            self.step = Some((step, err));
+            Ok(Attempt::Accepted {
+                t_new,
+                x_new: step.x_new,
+            })
         } else {
             // Rejected (also when the error estimate is NaN or infinite).
             stats.rejected += 1;
-            let fac = if err.is_finite() {
-                (params.safety / err.powf(expo)).max(params.min_factor)
-            } else {
-                params.min_factor
-            };
-            h *= fac.min(1.0);
-            rejected_last = true;
+            self.control.rejected(h, err);
+            Ok(Attempt::Rejected(None))
         }
+    }
+
+    fn dense(
+        &mut self,
+        _sys: &S,
+        _stats: &mut Stats,
+    ) -> Result<DenseOutput<R, C>, OdeError<S::Error, R, C>> {
+        let (step, _) = self
+            .step
+            .as_ref()
+            .expect("dense output of an accepted step");
+        Ok(step.dense)
+    }
+
+    fn advance(
+        &mut self,
+        _sys: &S,
+        _t: f64,
+        _x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        _stats: &mut Stats,
+    ) -> Result<bool, OdeError<S::Error, R, C>> {
+        let (step, err) = self.step.as_ref().expect("an accepted step");
+        *h = self.control.accepted(*h, *err);
+        if self.detect {
+            if step.stiffness > 3.25 {
+                self.nonstiff_count = 0;
+                self.stiff_count += 1;
+                if self.stiff_count >= STIFF_STEPS {
+                    return Ok(true);
+                }
+            } else {
+                self.nonstiff_count += 1;
+                if self.nonstiff_count >= 6 {
+                    self.stiff_count = 0;
+                }
+            }
+        }
+        Ok(false)
     }
 }

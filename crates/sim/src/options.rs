@@ -136,6 +136,70 @@ pub enum Method {
 }
 
 impl Method {
+    /// The relative tolerance of an adaptive method as given (`None` for [`Method::Rk4`] and
+    /// [`Method::Dopri5Fixed`], which take no tolerance).
+    pub fn rtol(&self) -> Option<f64> {
+        match *self {
+            Method::Rk4 { .. } | Method::Dopri5Fixed { .. } => None,
+            Method::Dopri5 { rtol, .. }
+            | Method::Radau5 { rtol, .. }
+            | Method::Auto { rtol, .. }
+            | Method::Dop853 { rtol, .. } => Some(rtol),
+        }
+    }
+
+    /// The method as it runs: an adaptive method's `rtol` raised to
+    /// [`MIN_RTOL`](crate::ode::MIN_RTOL), below which double precision cannot meet it (the
+    /// integrators apply this floor themselves; this tells a caller what they ran with).
+    pub fn effective(self) -> Self {
+        let floor = crate::ode::rtol_floor;
+        match self {
+            Method::Dopri5 {
+                rtol,
+                atol,
+                max_step,
+                initial_step,
+            } => Method::Dopri5 {
+                rtol: floor(rtol),
+                atol,
+                max_step,
+                initial_step,
+            },
+            Method::Radau5 {
+                rtol,
+                atol,
+                max_step,
+                initial_step,
+            } => Method::Radau5 {
+                rtol: floor(rtol),
+                atol,
+                max_step,
+                initial_step,
+            },
+            Method::Dop853 {
+                rtol,
+                atol,
+                max_step,
+                initial_step,
+            } => Method::Dop853 {
+                rtol: floor(rtol),
+                atol,
+                max_step,
+                initial_step,
+            },
+            Method::Auto {
+                rtol,
+                atol,
+                max_step,
+            } => Method::Auto {
+                rtol: floor(rtol),
+                atol,
+                max_step,
+            },
+            fixed @ (Method::Rk4 { .. } | Method::Dopri5Fixed { .. }) => fixed,
+        }
+    }
+
     /// Adaptive Dormand–Prince with the given tolerances, no maximum step and the automatic
     /// first step.
     pub fn dopri5(rtol: f64, atol: f64) -> Self {

@@ -27,7 +27,11 @@
 //! The error estimate is Hairer's: `err = (γ/h I − J)⁻¹ (f(t, x) + (d₁ z₁ + d₂ z₂ + d₃ z₃)/h)`,
 //! with one more evaluation after a rejection, in the RMS norm with `scᵢ = atol' + rtol' |xᵢ|`.
 //! As in RADAU5 the given tolerances are mapped to `rtol' = 0.1 rtol^{2/3}`, `atol' = rtol'
-//! atol/rtol`, so that the global error follows `rtol` for this order-3 estimate. The step size
+//! atol/rtol`, so that the global error follows `rtol` for this order-3 estimate (an `rtol`
+//! below [`MIN_RTOL`](crate::ode::MIN_RTOL) is first raised to it). For `atol > rtol`,
+//! `atol' = 0.1 atol^{2/3}` instead (`rtol' (atol/rtol)^{2/3}`): RADAU5's ratio would grow as
+//! `rtol^{−1/3}`, so that a tighter `rtol` loosened the absolute tolerance and, at `rtol =
+//! 10⁻¹⁰⁰`, made it 10²³. The step size
 //! follows `h_new = h · fac · err^{−1/4}` with `fac = min(0.9, 0.9 (1 + 2·7)/(n_newton + 2·7))`,
 //! combined with Gustafsson's predictive controller `h_new = h · (h / h_old) (err_old /
 //! err²)^{1/4} · 0.9` (the smaller of the two), ratios within `[0.2, 8]`. The Jacobian is
@@ -49,9 +53,9 @@
 
 use armdyn_runtime::nalgebra::{Complex, ComplexField, SMatrix, SVector};
 
+use crate::driver::{self, Attempt, Dense, End, Stepper};
 use crate::ode::{
-    self, Observer, OdeError, OdeSystem, OutputTimes, Stats, all_finite, emit, eval,
-    validate_interval,
+    self, Observer, OdeError, OdeSystem, OutputTimes, Stats, all_finite, eval, validate_interval,
 };
 use crate::options::OptionsError;
 
@@ -347,7 +351,8 @@ impl<S: OdeSystem<R, 1>, const R: usize> ImplicitSystem<R, 1> for FiniteDifferen
 /// Options of [`integrate_radau5`]: tolerances, step limits and RADAU5's controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Radau5Params {
-    /// Relative tolerance, `> 0` (mapped to `0.1 rtol^{2/3}` inside, as RADAU5 does).
+    /// Relative tolerance, in `(0, 1)` (mapped to `0.1 rtol^{2/3}` inside, as RADAU5 does);
+    /// below [`MIN_RTOL`](crate::ode::MIN_RTOL) it is raised to that floor.
     pub rtol: f64,
     /// Absolute tolerance, `≥ 0`.
     pub atol: f64,
@@ -386,52 +391,38 @@ impl Radau5Params {
         }
     }
 
+    /// The settings the integrator runs with: these, with `rtol` raised to
+    /// [`MIN_RTOL`](crate::ode::MIN_RTOL) (and `atol` kept: the mapping to `atol'` uses the
+    /// raised `rtol`).
+    pub fn effective(&self) -> Self {
+        Radau5Params {
+            rtol: ode::rtol_floor(self.rtol),
+            ..*self
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors
     ///
     /// [`OptionsError`] naming the first invalid field.
     pub fn validate(&self) -> Result<(), OptionsError> {
-        let checks: [(&'static str, f64, bool); 8] = [
-            (
-                "rtol",
-                self.rtol,
-                self.rtol > 0.0 && self.rtol.is_finite() && self.rtol < 1.0,
-            ),
-            ("atol", self.atol, self.atol >= 0.0 && self.atol.is_finite()),
-            ("max_step", self.max_step, self.max_step > 0.0),
-            (
-                "initial_step",
-                self.initial_step.unwrap_or(1.0),
-                self.initial_step.is_none_or(|h| h > 0.0 && h.is_finite()),
-            ),
-            (
-                "safety",
-                self.safety,
-                self.safety > 0.0 && self.safety < 1.0,
-            ),
-            (
-                "min_factor",
-                self.min_factor,
-                self.min_factor > 0.0 && self.min_factor < 1.0,
-            ),
-            (
-                "max_factor",
-                self.max_factor,
-                self.max_factor > 1.0 && self.max_factor.is_finite(),
-            ),
-            (
-                "max_newton",
-                f64::from(self.max_newton),
-                self.max_newton >= 2,
-            ),
-        ];
-        for (name, value, ok) in checks {
-            if !ok {
-                return Err(OptionsError::InvalidValue { name, value });
-            }
-        }
-        Ok(())
+        let checks = driver::step_control_checks(
+            self.rtol,
+            self.rtol > 0.0 && self.rtol.is_finite() && self.rtol < 1.0,
+            self.atol,
+            self.max_step,
+            self.initial_step,
+            self.safety,
+            self.min_factor,
+            self.max_factor,
+        );
+        let newton = (
+            "max_newton",
+            f64::from(self.max_newton),
+            self.max_newton >= 2,
+        );
+        driver::first_invalid(checks.into_iter().chain([newton]))
     }
 }
 
@@ -681,158 +672,288 @@ where
     O: Observer<R, C, S::Error> + ?Sized,
 {
     params.validate().map_err(OdeError::Options)?;
-    if resume.is_none() {
-        validate_interval(t0, x0, t_end, output_times).map_err(OdeError::Options)?;
+    let mut stepper = Radau5Stepper::<S::Jacobian, R, C>::new(&params.effective());
+    match driver::drive(
+        sys,
+        &mut stepper,
+        t0,
+        x0,
+        t_end,
+        output_times,
+        resume,
+        observer,
+        stats,
+    )? {
+        End::Done(x) | End::Stopped { x, .. } => Ok(x),
     }
-    let mut next = resume.unwrap_or(0);
-    let mut t = t0;
-    let mut x = *x0;
-    emit(output_times, &mut next, t, observer, |_| x)?;
-    if t_end == t0 {
-        return Ok(x);
-    }
-    let uround = f64::EPSILON;
-    let rtol = 0.1 * params.rtol.powf(2.0 / 3.0);
-    let atol = rtol * (params.atol / params.rtol);
-    let fnewt = (10.0 * uround / rtol).max(0.03f64.min(rtol.sqrt()));
-    let nit = params.max_newton;
-    let (gamma, alpha, beta) = eigenvalues();
-    let facr = 1.0 / params.max_factor;
-    let facl = 1.0 / params.min_factor;
-    let safe = params.safety;
-    let cfac = safe * (1.0 + 2.0 * f64::from(nit));
-    let thet = 0.001;
+}
 
-    let mut f0 = eval(sys, t, &x, stats)?;
-    let mut h = match params.initial_step {
-        Some(h) => h.min(params.max_step),
-        None => ode::initial_step(
-            sys,
-            t,
-            &x,
-            &f0,
-            (rtol, atol, params.max_step),
-            t_end - t0,
-            stats,
-        )?,
+/// `10⁻³`: the Newton contraction below which the Jacobian is kept for the next step.
+const THET: f64 = 0.001;
+
+/// RADAU5 as a [`Stepper`]: its state between steps (the Jacobian and its factors, the
+/// collocation polynomial of the last step, the Newton contraction, the predictive
+/// controller's memory). See the module docs for the method.
+struct Radau5Stepper<J: ShiftedSystems<R, C>, const R: usize, const C: usize> {
+    params: Radau5Params,
+    /// The mapped tolerances `rtol'`, `atol'`.
+    rtol: f64,
+    atol: f64,
+    /// Newton's stopping tolerance κ.
+    fnewt: f64,
+    /// `γ`, `α`, `β` of `A⁻¹`.
+    eig: (f64, f64, f64),
+    /// `1/max_factor`, `1/min_factor`, `safety · (1 + 2 n_newton)`.
+    facr: f64,
+    facl: f64,
+    cfac: f64,
+    /// `f(t, x)` at the current point.
+    f0: SMatrix<f64, R, C>,
+    /// `scᵢ = atol' + rtol' |xᵢ|` at the current point.
+    scal: SMatrix<f64, R, C>,
+    jac: Option<J>,
+    /// The Jacobian was evaluated at the current point.
+    jac_current: bool,
+    factors: Option<J::Factors>,
+    /// The step size `factors` belong to (NaN: none).
+    factored_h: f64,
+    first: bool,
+    reject: bool,
+    /// The collocation polynomial of the last accepted step, of size `hold`, ending at
+    /// `(t_old, x_old)`.
+    cont: [SMatrix<f64, R, C>; 3],
+    hold: f64,
+    t_old: f64,
+    x_old: SMatrix<f64, R, C>,
+    faccon: f64,
+    theta: f64,
+    /// Gustafsson's memory: the last accepted step and its error.
+    hacc: f64,
+    erracc: f64,
+    accepted_any: bool,
+    /// The step size the controller proposes after the step just accepted.
+    hnew: f64,
+}
+
+/// A rejected RADAU5 step retried with `h · factor`; the Jacobian is refreshed for it
+/// (`θ = 1`) unless it is current.
+fn rejected<E, const R: usize, const C: usize>(
+    stats: &mut Stats,
+    h: &mut f64,
+    factor: f64,
+    failure: Option<OdeError<E, R, C>>,
+    reject: &mut bool,
+    theta: &mut f64,
+    jac_current: bool,
+) -> Attempt<E, R, C> {
+    stats.rejected += 1;
+    *h *= factor;
+    *reject = true;
+    if !jac_current {
+        *theta = 1.0;
     }
-    .min(t_end - t0);
-    let mut scal = x.map(|v| atol + rtol * v.abs());
-    let mut jac: Option<S::Jacobian> = None;
-    let mut jac_current = false;
-    let mut factors: Option<<S::Jacobian as ShiftedSystems<R, C>>::Factors> = None;
-    let mut factored_h = f64::NAN;
-    let mut first = true;
-    let mut reject = false;
-    let mut cont = [SMatrix::<f64, R, C>::zeros(); 3];
-    let mut hold = h;
-    let mut faccon: f64 = 1.0;
-    let mut theta = thet;
-    let mut hacc = h;
-    let mut erracc: f64 = 1e-2;
-    let mut accepted_any = false;
-    let mut failed_stage = None;
-    let mut steps: u64 = 0;
-    loop {
-        if steps >= params.max_steps {
-            return Err(OdeError::TooManySteps {
-                t,
-                x,
-                max: params.max_steps,
-            });
+    Attempt::Rejected(failure)
+}
+
+/// The collocation polynomial of an accepted RADAU5 step of size `h` ending at `(t, x)`:
+/// `x(t + s h) = x + s (c₁ + (s − c₂ + 1)(c₂ + (s − c₁ + 1) c₃))`, `s ∈ [−1, 0]`.
+pub(crate) struct Collocation<const R: usize, const C: usize> {
+    t: f64,
+    h: f64,
+    x: SMatrix<f64, R, C>,
+    cont: [SMatrix<f64, R, C>; 3],
+}
+
+impl<const R: usize, const C: usize> Dense<R, C> for Collocation<R, C> {
+    fn at(&self, s_abs: f64) -> SMatrix<f64, R, C> {
+        let s = (s_abs - self.t) / self.h;
+        let cont = &self.cont;
+        self.x + (cont[0] + (cont[1] + cont[2] * (s - C1M1)) * (s - C2M1)) * s
+    }
+}
+
+impl<J: ShiftedSystems<R, C>, const R: usize, const C: usize> Radau5Stepper<J, R, C> {
+    fn new(params: &Radau5Params) -> Self {
+        let rtol = 0.1 * params.rtol.powf(2.0 / 3.0);
+        // RADAU5's `atol' = rtol' · atol/rtol` for `atol ≤ rtol`; beyond, `atol` is mapped as
+        // `rtol` is (`rtol' · (atol/rtol)^{2/3} = 0.1 atol^{2/3}`), so that a tighter `rtol`
+        // never loosens the absolute tolerance (RADAU5's ratio grows as `rtol^{-1/3}`).
+        let ratio = params.atol / params.rtol;
+        let atol = rtol * ratio.min(ratio.powf(2.0 / 3.0));
+        let nit = params.max_newton;
+        Radau5Stepper {
+            params: *params,
+            rtol,
+            atol,
+            fnewt: (10.0 * f64::EPSILON / rtol).max(0.03f64.min(rtol.sqrt())),
+            eig: eigenvalues(),
+            facr: 1.0 / params.max_factor,
+            facl: 1.0 / params.min_factor,
+            cfac: params.safety * (1.0 + 2.0 * f64::from(nit)),
+            f0: SMatrix::zeros(),
+            scal: SMatrix::zeros(),
+            jac: None,
+            jac_current: false,
+            factors: None,
+            factored_h: f64::NAN,
+            first: true,
+            reject: false,
+            cont: [SMatrix::zeros(); 3],
+            hold: f64::NAN,
+            t_old: f64::NAN,
+            x_old: SMatrix::zeros(),
+            faccon: 1.0,
+            theta: THET,
+            hacc: f64::NAN,
+            erracc: 1e-2,
+            accepted_any: false,
+            hnew: f64::NAN,
         }
-        if 0.1 * h.abs() <= t.abs() * uround || h.is_nan() || h <= 0.0 {
-            return Err(failed_stage
-                .take()
-                .unwrap_or(OdeError::StepSizeUnderflow { t, x, h }));
+    }
+}
+
+impl<S, J, const R: usize, const C: usize> Stepper<S, R, C> for Radau5Stepper<J, R, C>
+where
+    S: ImplicitSystem<R, C, Jacobian = J>,
+    J: ShiftedSystems<R, C>,
+{
+    type Dense = Collocation<R, C>;
+
+    fn max_steps(&self) -> u64 {
+        self.params.max_steps
+    }
+
+    fn start(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        x0: &SMatrix<f64, R, C>,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<f64, OdeError<S::Error, R, C>> {
+        self.f0 = eval(sys, t0, x0, stats)?;
+        let h = match self.params.initial_step {
+            Some(h) => h.min(self.params.max_step),
+            None => ode::initial_step(
+                sys,
+                t0,
+                x0,
+                &self.f0,
+                (self.rtol, self.atol, self.params.max_step),
+                t_end - t0,
+                stats,
+            )?,
         }
-        let last = t + 1.01 * h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        if !jac_current && (jac.is_none() || theta > thet) {
-            jac = Some(
-                sys.jacobian(t, &x, &f0, stats)
-                    .map_err(|source| OdeError::Rhs { t, x, source })?,
+        .min(t_end - t0);
+        self.scal = x0.map(|v| self.atol + self.rtol * v.abs());
+        self.hold = h;
+        self.hacc = h;
+        Ok(h)
+    }
+
+    fn attempt(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        last: bool,
+        t_end: f64,
+        stats: &mut Stats,
+    ) -> Result<Attempt<S::Error, R, C>, OdeError<S::Error, R, C>> {
+        let uround = f64::EPSILON;
+        let nit = self.params.max_newton;
+        let safe = self.params.safety;
+        let (gamma, alpha, beta) = self.eig;
+        if !self.jac_current && (self.jac.is_none() || self.theta > THET) {
+            self.jac = Some(
+                sys.jacobian(t, x, &self.f0, stats)
+                    .map_err(|source| OdeError::Rhs { t, x: *x, source })?,
             );
             stats.jacobian_evaluations += 1;
-            jac_current = true;
-            factored_h = f64::NAN;
+            self.jac_current = true;
+            self.factored_h = f64::NAN;
         }
-        let shifts = (gamma / h, alpha / h, beta / h);
-        if h != factored_h {
+        let shifts = (gamma / *h, alpha / *h, beta / *h);
+        if *h != self.factored_h {
             stats.decompositions += 1;
-            factors = jac
+            self.factors = self
+                .jac
                 .as_ref()
                 .and_then(|j| j.factor(shifts.0, shifts.1, shifts.2));
-            factored_h = h;
+            self.factored_h = *h;
         }
-        steps += 1;
-        let Some(lu) = factors.as_ref() else {
+        let Some(lu) = self.factors.as_ref() else {
             // A singular iteration matrix: retry with half the step.
-            stats.rejected += 1;
-            h *= 0.5;
-            reject = true;
-            factored_h = f64::NAN;
-            if !jac_current {
-                theta = 1.0;
-            }
-            continue;
+            self.factored_h = f64::NAN;
+            return Ok(rejected(
+                stats,
+                h,
+                0.5,
+                None,
+                &mut self.reject,
+                &mut self.theta,
+                self.jac_current,
+            ));
         };
         // Starting values: zero, or the previous collocation polynomial extrapolated.
         let mut z = [SMatrix::<f64, R, C>::zeros(); 3];
-        if !first {
-            let c3q = h / hold;
+        if !self.first {
+            let c3q = *h / self.hold;
             let c1q = C1 * c3q;
             let c2q = C2 * c3q;
+            let cont = &self.cont;
             let p = |s: f64| cont[0] * s + (cont[1] + cont[2] * (s - C1M1)) * (s * (s - C2M1));
             z = [p(c1q), p(c2q), p(c3q)];
         }
         let mut w = to_w(&z);
         // Simplified Newton.
-        faccon = faccon.max(uround).powf(0.8);
-        theta = thet;
+        self.faccon = self.faccon.max(uround).powf(0.8);
+        self.theta = THET;
         let mut newt: u32 = 0;
         let mut dynold: f64 = 0.0;
         let mut thqold: f64 = 0.0;
-        let mut retry: Option<f64> = None;
+        let mut retry: Option<(f64, Option<OdeError<S::Error, R, C>>)> = None;
         loop {
             if newt >= nit {
-                retry = Some(0.5);
+                retry = Some((0.5, None));
                 break;
             }
-            let dw = match newton_correction(sys, t, &x, h, &z, &w, lu, shifts, stats) {
+            let dw = match newton_correction(sys, t, x, *h, &z, &w, lu, shifts, stats) {
                 Ok(dw) => dw,
                 Err(e) => {
-                    failed_stage = Some(e);
-                    retry = Some(0.5);
+                    retry = Some((0.5, Some(e)));
                     break;
                 }
             };
             newt += 1;
-            let dyno = rms(&[&dw[0], &dw[1], &dw[2]], &scal);
+            let dyno = rms(&[&dw[0], &dw[1], &dw[2]], &self.scal);
             if !dyno.is_finite() {
-                retry = Some(0.5);
+                retry = Some((0.5, None));
                 break;
             }
             if newt > 1 && newt < nit {
                 let thq = dyno / dynold;
-                theta = if newt == 2 {
+                self.theta = if newt == 2 {
                     thq
                 } else {
                     (thq * thqold).sqrt()
                 };
                 thqold = thq;
-                if theta < 0.99 {
-                    faccon = theta / (1.0 - theta);
-                    let dyth = faccon * dyno * theta.powi((nit - 1 - newt) as i32) / fnewt;
+                if self.theta < 0.99 {
+                    self.faccon = self.theta / (1.0 - self.theta);
+                    let dyth =
+                        self.faccon * dyno * self.theta.powi((nit - 1 - newt) as i32) / self.fnewt;
                     if dyth >= 1.0 {
                         let qnewt = dyth.clamp(1e-4, 20.0);
-                        retry = Some(0.8 * qnewt.powf(-1.0 / (4.0 + f64::from(nit - 1 - newt))));
+                        retry = Some((
+                            0.8 * qnewt.powf(-1.0 / (4.0 + f64::from(nit - 1 - newt))),
+                            None,
+                        ));
                         break;
                     }
                 } else {
-                    retry = Some(0.5);
+                    retry = Some((0.5, None));
                     break;
                 }
             }
@@ -841,107 +962,128 @@ where
                 w[i] += dw[i];
             }
             z = to_z(&w);
-            if faccon * dyno <= fnewt {
+            if self.faccon * dyno <= self.fnewt {
                 break;
             }
         }
-        if let Some(factor) = retry {
-            stats.rejected += 1;
-            h *= factor;
-            reject = true;
-            if !jac_current {
-                theta = 1.0;
-            }
-            continue;
+        if let Some((factor, failure)) = retry {
+            return Ok(rejected(
+                stats,
+                h,
+                factor,
+                failure,
+                &mut self.reject,
+                &mut self.theta,
+                self.jac_current,
+            ));
         }
         // Error estimate.
-        let e_rhs = (z[0] * DD1 + z[1] * DD2 + z[2] * DD3) / h;
-        let mut e = S::Jacobian::solve_real(lu, &(f0 + e_rhs));
-        let mut err = rms(&[&e], &scal).max(1e-10);
-        if err >= 1.0 && (first || reject) {
+        let e_rhs = (z[0] * DD1 + z[1] * DD2 + z[2] * DD3) / *h;
+        let mut e = J::solve_real(lu, &(self.f0 + e_rhs));
+        let mut err = rms(&[&e], &self.scal).max(1e-10);
+        let mut failure = None;
+        if err >= 1.0 && (self.first || self.reject) {
             match eval(sys, t, &(x + e), stats) {
                 Ok(f1) => {
-                    e = S::Jacobian::solve_real(lu, &(f1 + e_rhs));
-                    err = rms(&[&e], &scal).max(1e-10);
+                    e = J::solve_real(lu, &(f1 + e_rhs));
+                    err = rms(&[&e], &self.scal).max(1e-10);
                 }
                 Err(error) => {
-                    failed_stage = Some(error);
+                    failure = Some(error);
                     err = f64::INFINITY;
                 }
             }
         }
         if !err.is_finite() {
-            stats.rejected += 1;
-            h *= params.min_factor;
-            reject = true;
-            if !jac_current {
-                theta = 1.0;
-            }
-            continue;
+            let factor = self.params.min_factor;
+            return Ok(rejected(
+                stats,
+                h,
+                factor,
+                failure,
+                &mut self.reject,
+                &mut self.theta,
+                self.jac_current,
+            ));
         }
-        let fac = safe.min(cfac / f64::from(newt + 2 * nit));
-        let mut quot = facr.max(facl.min(err.powf(0.25) / fac));
-        let mut hnew = h / quot;
+        let fac = safe.min(self.cfac / f64::from(newt + 2 * nit));
+        let mut quot = self.facr.max(self.facl.min(err.powf(0.25) / fac));
+        let mut hnew = *h / quot;
         if err < 1.0 {
             // Accepted.
             stats.accepted += 1;
-            first = false;
-            if params.predictive {
-                if accepted_any {
-                    let facgus = (hacc / h) * (err * err / erracc).powf(0.25) / safe;
-                    let facgus = facr.max(facl.min(facgus));
+            self.first = false;
+            if self.params.predictive {
+                if self.accepted_any {
+                    let facgus = (self.hacc / *h) * (err * err / self.erracc).powf(0.25) / safe;
+                    let facgus = self.facr.max(self.facl.min(facgus));
                     quot = quot.max(facgus);
-                    hnew = h / quot;
+                    hnew = *h / quot;
                 }
-                hacc = h;
-                erracc = err.max(1e-2);
+                self.hacc = *h;
+                self.erracc = err.max(1e-2);
             }
-            accepted_any = true;
+            self.accepted_any = true;
             let x_new = x + z[2];
-            let t_new = if last { t_end } else { t + h };
+            let t_new = if last { t_end } else { t + *h };
             if !all_finite(&x_new) {
                 return Err(OdeError::NonFiniteState { t: t_new, x: x_new });
             }
-            cont[0] = (z[1] - z[2]) / C2M1;
+            self.cont[0] = (z[1] - z[2]) / C2M1;
             let ak = (z[0] - z[1]) / C1MC2;
             let acont3 = (ak - z[0] / C1) / C2;
-            cont[1] = (ak - cont[0]) / C1M1;
-            cont[2] = cont[1] - acont3;
-            hold = h;
-            let dense = |s_abs: f64| {
-                let s = (s_abs - t_new) / h;
-                x_new + (cont[0] + (cont[1] + cont[2] * (s - C1M1)) * (s - C2M1)) * s
-            };
-            emit(output_times, &mut next, t_new, observer, |s| {
-                if s == t_new { x_new } else { dense(s) }
-            })?;
-            t = t_new;
-            x = x_new;
-            failed_stage = None;
-            observer.step_done(t);
-            if last {
-                return Ok(x);
-            }
-            scal = x.map(|v| atol + rtol * v.abs());
-            f0 = eval(sys, t, &x, stats)?;
-            jac_current = false;
-            hnew = hnew.min(params.max_step);
-            if reject {
-                hnew = hnew.min(h);
-            }
-            reject = false;
-            let qt = hnew / h;
-            if !(theta <= thet && (1.0..=1.2).contains(&qt)) {
-                h = hnew;
-            }
+            self.cont[1] = (ak - self.cont[0]) / C1M1;
+            self.cont[2] = self.cont[1] - acont3;
+            self.hold = *h;
+            self.t_old = t_new;
+            self.x_old = x_new;
+            self.hnew = hnew;
+            Ok(Attempt::Accepted { t_new, x_new })
         } else {
             // Rejected.
             stats.rejected += 1;
-            reject = true;
-            h = if first { h * 0.1 } else { hnew };
-            if !jac_current {
-                theta = 1.0;
+            self.reject = true;
+            *h = if self.first { *h * 0.1 } else { hnew };
+            if !self.jac_current {
+                self.theta = 1.0;
             }
+            Ok(Attempt::Rejected(None))
         }
+    }
+
+    fn dense(
+        &mut self,
+        _sys: &S,
+        _stats: &mut Stats,
+    ) -> Result<Collocation<R, C>, OdeError<S::Error, R, C>> {
+        Ok(Collocation {
+            t: self.t_old,
+            h: self.hold,
+            x: self.x_old,
+            cont: self.cont,
+        })
+    }
+
+    fn advance(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &SMatrix<f64, R, C>,
+        h: &mut f64,
+        stats: &mut Stats,
+    ) -> Result<bool, OdeError<S::Error, R, C>> {
+        self.scal = x.map(|v| self.atol + self.rtol * v.abs());
+        self.f0 = eval(sys, t, x, stats)?;
+        self.jac_current = false;
+        let mut hnew = self.hnew.min(self.params.max_step);
+        if self.reject {
+            hnew = hnew.min(*h);
+        }
+        self.reject = false;
+        let qt = hnew / *h;
+        if !(self.theta <= THET && (1.0..=1.2).contains(&qt)) {
+            *h = hnew;
+        }
+        Ok(false)
     }
 }

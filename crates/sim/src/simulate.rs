@@ -13,6 +13,7 @@ use armdyn_runtime::{
 };
 use thiserror::Error;
 
+use crate::energy::EnergyBalance;
 use crate::ode::{
     self, Dopri5End, Dopri5Params, FixedScheme, Observer, OdeError, OdeSystem, Stats,
 };
@@ -139,13 +140,13 @@ impl<const N: usize, const D: usize> Trajectory<N, D> {
     /// (0 without rows; NaN if an energy is NaN). Without torques or damping `E` is conserved
     /// and this is the integration error.
     pub fn energy_drift(&self) -> f64 {
-        let Some(first) = self.samples.first() else {
-            return 0.0;
-        };
-        self.samples
-            .iter()
-            .map(|r| (r.total - first.total).abs())
-            .fold(0.0, |a, b| if b > a || b.is_nan() { b } else { a })
+        self.energy().drift()
+    }
+
+    /// The energy balance of the rows: the drift, and the energy that moves against which
+    /// [`EnergyBalance::inaccurate`] judges it.
+    pub fn energy(&self) -> EnergyBalance {
+        EnergyBalance::of(&self.samples)
     }
 }
 

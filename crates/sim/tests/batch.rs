@@ -63,13 +63,13 @@ fn batch_rows_equal_single_runs_bit_for_bit() {
         assert_eq!(s.first, single.samples.first().copied());
         assert_eq!(s.last, single.samples.last().copied());
         assert_eq!(s.last.unwrap().t, 0.5);
-        assert_eq!(s.energy_drift, single.energy_drift());
+        assert_eq!(s.energy.drift(), single.energy_drift());
         assert_eq!(s.stats, single.stats);
         assert_eq!(s.output_evaluations, single.output_evaluations);
     }
     // A free run (no damping, no torque) conserves its energy: run 2 (rk4, dt = 1 ms).
     let free = &reports[2].summary;
-    assert!(free.energy_drift < 1e-9 * free.first.unwrap().total.abs().max(1.0));
+    assert!(free.energy.drift() < 1e-9 * free.first.unwrap().total.abs().max(1.0));
     // A damped run loses energy: run 0.
     let damped = &reports[0].summary;
     assert!(damped.last.unwrap().total < damped.first.unwrap().total);
