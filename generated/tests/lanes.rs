@@ -10,9 +10,9 @@ use armdyn_generated::{
 };
 use armdyn_runtime::lanes::{lane_of, mask_lanes, pack};
 use armdyn_runtime::nalgebra::{SMatrix, SVector, SimdValue};
-use armdyn_runtime::{ArmDynamics, IntoLanes, SimdDynamics, ZeroTorque};
+use armdyn_runtime::{ArmDynamics, ConstantTorque, IntoLanes, SimdDynamics};
 use armdyn_sim::lanes::{LaneOptions, LaneRun, simulate_lanes};
-use armdyn_sim::{Method, SimOptions, simulate};
+use armdyn_sim::{Method, Sample, SimError, SimOptions, simulate};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -86,64 +86,140 @@ lanes_equal_scalar! {
     chain10: Chain10<10> Chain10Params,
 }
 
+/// The scalar RK4 run of `run` for `steps` steps of `dt`, a row every step: all rows, and
+/// whether it failed (then the rows are those before the failing step; none when the initial
+/// state was refused).
+fn scalar_rows(run: &LaneRun<TwoLinkArm, 2>, dt: f64, steps: usize) -> (Vec<Sample<2>>, bool) {
+    let options = SimOptions::new(Method::Rk4 { dt }, steps as f64 * dt, dt);
+    match simulate(
+        &run.arm,
+        &ConstantTorque(run.tau),
+        &run.q0,
+        &run.qd0,
+        &options,
+    ) {
+        Ok(trajectory) => (trajectory.samples, false),
+        Err(SimError::Failed(failure)) => (failure.partial.samples, true),
+        // A state that is not finite is refused before the first step.
+        Err(SimError::Options(_)) => (Vec::new(), true),
+    }
+}
+
 #[test]
 fn lane_runs_equal_scalar_rk4_runs_and_a_failing_lane_stays_alone() {
     let arm = TwoLinkArm::default();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let dt = 1e-3;
     let steps = 1000;
+    let energy_every = 10;
     let mut runs: Vec<LaneRun<TwoLinkArm, 2>> = (0..7)
         .map(|_| LaneRun {
             arm,
             q0: SVector::from_fn(|_, _| rng.random_range(-1.0..1.0)),
             qd0: SVector::from_fn(|_, _| rng.random_range(-1.0..1.0)),
-            tau: SVector::zeros(),
+            tau: SVector::from_fn(|_, _| rng.random_range(-0.5..0.5)),
         })
         .collect();
     // Run 5 starts from a state that is not finite: it fails at once, alone.
     runs[5].qd0[1] = f64::NAN;
+    // Run 6 fails in mid-run: with I₁ = k²/(2D) − m₁r₁² − m₂l₁² (k = m₂l₁r₂, D = I₂ + m₂r₂²),
+    // det M = k² (1/2 − cos² q₂) is positive at q₂ = π/2 and negative beyond q₂ = 3π/4, which
+    // the elbow reaches turning at 4 rad/s.
+    let p = TwoLinkArmParams::default();
+    let (k, d) = (p.m2 * p.l1 * p.r2, p.i2 + p.m2 * p.r2 * p.r2);
+    runs[6] = LaneRun {
+        arm: TwoLinkArm::new(TwoLinkArmParams {
+            i1: 0.5 * k * k / d - p.m1 * p.r1 * p.r1 - p.m2 * p.l1 * p.l1,
+            ..p
+        }),
+        q0: SVector::from([0.0, std::f64::consts::FRAC_PI_2]),
+        qd0: SVector::from([0.0, 4.0]),
+        tau: SVector::zeros(),
+    };
     let options = LaneOptions {
         dt,
         steps,
-        energy_every: 10,
+        energy_every,
         threads: Some(2),
     };
-    let out = simulate_lanes(&runs, &options).unwrap();
-    assert_eq!(out.len(), 7);
-    for (i, (run, lane)) in runs.iter().zip(&out).enumerate() {
-        if i == 5 {
-            assert_eq!(lane.failed_at, Some(0.0));
-            continue;
-        }
-        assert_eq!(lane.failed_at, None, "run {i}");
-        let scalar = simulate(
-            &arm,
-            &ZeroTorque,
-            &run.q0,
-            &run.qd0,
-            &SimOptions::new(Method::Rk4 { dt }, steps as f64 * dt, 0.5),
+    // The scalar runs, a row every step: the oracle for every lane at every checkpoint.
+    let scalar: Vec<(Vec<Sample<2>>, bool)> =
+        runs.iter().map(|r| scalar_rows(r, dt, steps)).collect();
+    assert!(
+        scalar[5].1 && scalar[5].0.is_empty(),
+        "run 5 fails at t = 0"
+    );
+    let failing = scalar[6].0.len() - 1;
+    assert!(
+        scalar[6].1 && failing > 10 && failing < steps,
+        "run 6 fails in mid-run, after {failing} steps"
+    );
+    for (i, (_, failed)) in scalar.iter().enumerate() {
+        assert_eq!(*failed, i == 5 || i == 6, "run {i}");
+    }
+    // Each checkpoint is its own lane batch of that many steps: the lanes equal the scalar
+    // runs along the whole run, not only at its end.
+    let mut checkpoints: Vec<usize> = (1..=steps).step_by(37).collect();
+    checkpoints.extend([failing, failing + 1, steps]);
+    for &cut in &checkpoints {
+        let out = simulate_lanes(
+            &runs,
+            &LaneOptions {
+                steps: cut,
+                ..options
+            },
         )
         .unwrap();
-        let last = scalar.samples.last().unwrap();
-        assert!((last.t - 1.0).abs() < 1e-12);
-        // The same RK4 steps; only sin/cos (wide's against libm) differ in the last bits.
-        assert!(
-            (last.q - lane.q).amax() < 1e-10,
-            "run {i}: {} vs {}",
-            last.q,
-            lane.q
-        );
-        assert!((last.qd - lane.qd).amax() < 1e-10, "run {i}");
-        // Free motion: RK4 at 1 ms keeps the energy to well below a microjoule over 1 s.
-        assert!(
-            lane.energy_drift < 1e-6,
-            "run {i}: drift {}",
-            lane.energy_drift
-        );
-        assert!(lane.energy_drift > 0.0, "run {i}: drift is measured");
+        assert_eq!(out.len(), 7);
+        for (i, ((rows, _), lane)) in scalar.iter().zip(&out).enumerate() {
+            if i == 5 {
+                assert_eq!(lane.failed_at, Some(0.0), "step {cut}");
+                continue;
+            }
+            // The scalar row after `cut` steps, or its last row before it failed.
+            let reached = cut.min(rows.len() - 1);
+            let row = &rows[reached];
+            if reached < cut {
+                // The lane failed at the step starting from that row, and kept its state.
+                assert_eq!(
+                    lane.failed_at,
+                    Some(reached as f64 * dt),
+                    "run {i}, step {cut}"
+                );
+            } else {
+                assert_eq!(lane.failed_at, None, "run {i}, step {cut}");
+            }
+            assert!((row.t - reached as f64 * dt).abs() < 1e-12);
+            // The same RK4 steps; only sin/cos (wide's against libm) differ in the last bits.
+            let error = (row.q - lane.q).amax().max((row.qd - lane.qd).amax());
+            assert!(
+                error < 1e-10,
+                "run {i}, step {cut}: scalar q = {}, q̇ = {}; lane q = {}, q̇ = {}",
+                row.q,
+                row.qd,
+                lane.q,
+                lane.qd
+            );
+            // The energy is checked every 10 steps and at the end of a lane batch: the lane's
+            // drift is the scalar rows' over those steps.
+            let e0 = rows[0].total;
+            let drift = (1..=reached)
+                .filter(|&j| j % energy_every == 0 || j == cut)
+                .map(|j| (rows[j].total - e0).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                (lane.energy_drift - drift).abs() <= 1e-10 * drift.max(1.0),
+                "run {i}, step {cut}: lane drift {}, scalar {drift}",
+                lane.energy_drift
+            );
+        }
     }
     // The lane results do not depend on the grouping: run 4 alone gives the same end state.
+    let out = simulate_lanes(&runs, &options).unwrap();
     let alone = simulate_lanes(&runs[4..5], &options).unwrap();
     assert_eq!(alone[0], out[4]);
+    // Nor does the failing lane change the others: without runs 5 and 6, the same outcomes.
+    let healthy = simulate_lanes(&runs[..5], &options).unwrap();
+    assert_eq!(healthy[..], out[..5]);
     assert!(simulate_lanes(&runs, &LaneOptions { dt: 0.0, ..options }).is_err());
 }

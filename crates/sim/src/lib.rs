@@ -99,8 +99,8 @@ pub use ode::Stats;
 pub use options::{Controller, MAX_COLLECTED_ROWS, Method, OptionsError, Output, SimOptions};
 pub use simulate::{
     ArmSystem, Failure, FailureReason, ImplicitRun, JacobianSource, Run, Sample, SampleSink,
-    SimError, StreamError, Trajectory, simulate, simulate_into, simulate_into_with_derivatives,
-    simulate_with_derivatives,
+    SimError, StreamError, Trajectory, arm_jacobian, simulate, simulate_into,
+    simulate_into_with_derivatives, simulate_with_derivatives,
 };
 pub use table::{CsvRows, ReadError, Table, WriteError, header, header_in, write_samples};
 pub use torque_table::{TorqueTable, TorqueTableError};

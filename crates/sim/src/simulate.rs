@@ -413,6 +413,60 @@ fn torque_differences<I: TorqueInput<f64, N>, const N: usize>(
     d
 }
 
+/// `∂q̈/∂q = M⁻¹ (∂τ/∂q − ∂ID/∂q)`, `∂q̈/∂q̇ = M⁻¹ (∂τ/∂q̇ − ∂ID/∂q̇)` from the inverse
+/// dynamics' derivatives `d` and the input's (in closed form, else by forward differences),
+/// with where they came from.
+fn structured_jacobian<I: TorqueInput<f64, N>, const N: usize>(
+    d: &InverseDerivatives<f64, N>,
+    input: &I,
+    t: f64,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+) -> Result<(SecondOrderJacobian<N>, JacobianSource), DynamicsError> {
+    let (td, source) = match input.torque_derivatives(t, q, qd) {
+        Some(td) => (td, JacobianSource::Analytic),
+        None => (
+            torque_differences(input, t, q, qd),
+            JacobianSource::AnalyticArm,
+        ),
+    };
+    let l = linalg::cholesky(&d.mass_matrix)
+        .map_err(|e| DynamicsError::NotPositiveDefinite { pivot: e.pivot })?;
+    Ok((
+        SecondOrderJacobian {
+            dqdd_dq: linalg::cholesky_solve(&l, &(td.dtau_dq - d.dtau_dq)),
+            dqdd_dqd: linalg::cholesky_solve(&l, &(td.dtau_dqd - d.dtau_dqd)),
+        },
+        source,
+    ))
+}
+
+/// The Jacobian of `q̈ = FD(q, q̇, τ(t, q, q̇))` that [`Method::Radau5`] uses for an arm with
+/// [`ArmDerivatives`] ([`simulate_with_derivatives`]): by implicit differentiation of
+/// `ID(q, q̇, q̈) = τ(t, q, q̇)`, `∂q̈/∂q = M⁻¹ (∂τ/∂q − ∂ID/∂q)` and `∂q̈/∂q̇ = M⁻¹ (∂τ/∂q̇ −
+/// ∂ID/∂q̇)`, with the input's derivatives in closed form when it has them (else forward
+/// differences of `τ`, as [`JacobianSource`] says).
+///
+/// # Errors
+///
+/// [`DynamicsError`] when forward dynamics fails at the state or `M(q)` is not positive
+/// definite.
+pub fn arm_jacobian<A, I, const N: usize>(
+    arm: &A,
+    input: &I,
+    t: f64,
+    q: &SVector<f64, N>,
+    qd: &SVector<f64, N>,
+) -> Result<(SecondOrderJacobian<N>, JacobianSource), DynamicsError>
+where
+    A: ArmDerivatives<f64, N>,
+    I: TorqueInput<f64, N>,
+{
+    let qdd = arm.try_forward_dynamics(q, qd, &input.torque(t, q, qd))?;
+    let d = arm.inverse_dynamics_derivatives(q, qd, &qdd);
+    structured_jacobian(&d, input, t, q, qd)
+}
+
 impl<A, I, P, E, const N: usize> ImplicitSystem<N, 2> for Recording<'_, A, I, P, E>
 where
     A: ArmDynamics<f64, N>,
@@ -434,22 +488,10 @@ where
         let qd: SVector<f64, N> = x.column(1).into_owned();
         let qdd: SVector<f64, N> = fx.column(1).into_owned();
         if let Some(d) = self.partials.partials(&q, &qd, &qdd) {
-            let input = self.system.input;
-            let (td, source) = match input.torque_derivatives(t, &q, &qd) {
-                Some(td) => (td, JacobianSource::Analytic),
-                None => (
-                    torque_differences(input, t, &q, &qd),
-                    JacobianSource::AnalyticArm,
-                ),
-            };
-            let l = linalg::cholesky(&d.mass_matrix).map_err(|e| {
-                Stop::Dynamics(DynamicsError::NotPositiveDefinite { pivot: e.pivot })
-            })?;
+            let (j, source) =
+                structured_jacobian(&d, self.system.input, t, &q, &qd).map_err(Stop::Dynamics)?;
             self.used(source);
-            return Ok(SecondOrderJacobian {
-                dqdd_dq: linalg::cholesky_solve(&l, &(td.dtau_dq - d.dtau_dq)),
-                dqdd_dqd: linalg::cholesky_solve(&l, &(td.dtau_dqd - d.dtau_dqd)),
-            });
+            return Ok(j);
         }
         self.used(JacobianSource::FiniteDifferences);
         let mut j = SecondOrderJacobian::<N> {
