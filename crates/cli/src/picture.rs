@@ -9,7 +9,8 @@ use armdyn_draw::{
 use armdyn_model::{AnyModel, SpatialModel};
 use armdyn_runtime::PlanarArm;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_sim::Table;
+use armdyn_sim::chains::{ChainError, planar_chains, spatial_chains};
+use armdyn_sim::{ReadError, Table};
 use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
@@ -72,45 +73,26 @@ fn planar_refuses(option: &str, csv: &Path, model: Option<&str>) -> Failure {
     ))
 }
 
-/// The chain base → every joint's child frame → tip of `model` at each row of `table`, by the
-/// model's forward kinematics (`SpatialModel::forward_kinematics`, fixed frames included), as
-/// frames in time.
+/// The chain base → every joint's child frame → tip of `model` at each row of `table`
+/// ([`armdyn_sim::chains::spatial_chains`]), as frames in time.
 fn spatial_frames(
     table: &Table,
     model: &SpatialModel,
     csv: &Path,
 ) -> Result<Vec<SpatialFrame>, Failure> {
-    let n = model.dof();
-    table.expect_joints(n).map_err(|e| {
-        Failure::input(format!(
-            "{}: {e}: the spatial model `{}` has {n} joints",
+    let chains = spatial_chains(table, model).map_err(|e| match e {
+        ChainError::Read(e @ ReadError::WrongJointCount { .. }) => Failure::input(format!(
+            "{}: {e}: the spatial model `{}` has {} joints",
             csv.display(),
-            model.name
-        ))
+            model.name,
+            model.dof()
+        )),
+        e => Failure::input(format!("{}: {e}", csv.display())),
     })?;
-    let q: Vec<&[f64]> = (1..=n)
-        .map(|i| table.require(&format!("q{i}")))
-        .collect::<Result<_, _>>()
-        .map_err(|e| Failure::input(format!("{}: {e}", csv.display())))?;
-    let mut frames = Vec::with_capacity(table.t().len());
-    for (r, &t) in table.t().iter().enumerate() {
-        let angles: Vec<f64> = q.iter().map(|c| c[r]).collect();
-        if let Some(i) = angles.iter().position(|v| !v.is_finite()) {
-            return Err(Failure::input(format!(
-                "{}: row {}: q{} = {} is not finite",
-                csv.display(),
-                r + 1,
-                i + 1,
-                angles[i]
-            )));
-        }
-        let poses = model.forward_kinematics(&angles);
-        let mut points = vec![[0.0; 3]];
-        points.extend(poses.iter().map(|p| <[f64; 3]>::from(p.translation.vector)));
-        points.push(<[f64; 3]>::from(model.tip_pose(&angles).translation.vector));
-        frames.push(SpatialFrame::new(t, points));
-    }
-    Ok(frames)
+    Ok(chains
+        .into_iter()
+        .map(|c| SpatialFrame::new(c.t, c.points))
+        .collect())
 }
 
 /// Options of `armdyn plot`.
@@ -447,17 +429,17 @@ pub struct AnimateCommand {
     /// Frames per second (the CSV's rows are interpolated to this rate); at most 50 for GIF.
     #[arg(long, value_name = "FPS", default_value = "30")]
     pub fps: String,
-    /// Size in pixels, WIDTHxHEIGHT.
-    #[arg(long, value_name = "WxH", default_value = "640x480")]
-    pub size: String,
+    /// Size in pixels, WIDTHxHEIGHT (default: 640x480; 1000x820 for --view all).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
     /// Do not draw the hand's path.
     #[arg(long)]
     pub no_trace: bool,
     /// Do not write the time in the corner.
     #[arg(long)]
     pub no_time: bool,
-    /// A spatial arm's projection (default: iso); all draws the four views in a 2 × 2 layout
-    /// (give it room, e.g. --size 900x800). A planar arm is drawn in its own plane; --view on
+    /// A spatial arm's projection (default: iso); all draws the four views in a 2 × 2 layout.
+    /// A planar arm is drawn in its own plane; --view on
     /// it is an error.
     #[arg(long, value_enum, value_name = "VIEW")]
     pub view: Option<ViewArg>,
@@ -476,24 +458,15 @@ impl Task for Frames {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        let table = &self.table;
-        table.expect_joints(N).map_err(|e| {
-            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
-        })?;
-        let q: Vec<&[f64]> = (1..=N)
-            .map(|i| table.require(&format!("q{i}")))
-            .collect::<Result<_, _>>()
-            .map_err(|e| Failure::input(e.to_string()))?;
-        let frames: Vec<ArmFrame> = table
-            .t()
-            .iter()
-            .enumerate()
-            .map(|(r, &t)| {
-                let angles = SVector::<f64, N>::from_fn(|i, _| q[i][r]);
-                let mut points = vec![(0.0, 0.0)];
-                points.extend(arm.joint_positions(&angles).iter().map(|p| (p.x, p.y)));
-                ArmFrame::new(t, points)
-            })
+        let frames: Vec<ArmFrame> = planar_chains(&self.table, &arm)
+            .map_err(|e| match e {
+                ChainError::Read(e @ ReadError::WrongJointCount { .. }) => {
+                    Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
+                }
+                e => Failure::input(e.to_string()),
+            })?
+            .into_iter()
+            .map(|c| ArmFrame::new(c.t, c.points))
             .collect();
         let animation = Animation::new(&frames, self.options)
             .map_err(|e| Failure::input(format!("{}: {e}", self.output.display())))?;
@@ -507,7 +480,12 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
     output::check_file("-o", &args.output, &["gif", "svg"])?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
     let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
-    let (width, height) = units::size("--size", &args.size).map_err(input)?;
+    let (width, height) = match &args.size {
+        Some(size) => units::size("--size", size).map_err(input)?,
+        // Four panes need about four times the area of one to show the arm as large.
+        None if args.view == Some(ViewArg::All) => (1000, 820),
+        None => (640, 480),
+    };
     let table = read("", &args.input)?;
     table
         .require("q1")

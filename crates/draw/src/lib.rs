@@ -24,6 +24,7 @@ pub mod font;
 mod image;
 mod output;
 mod plot;
+mod stroke;
 mod timeseries;
 mod view;
 mod xy;

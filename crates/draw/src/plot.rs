@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use crate::error::backend;
 use crate::image::write_text;
 use crate::output::{StillFormat, check_size, still_format};
+use crate::stroke::{self, Stroke};
 use crate::{DrawError, Rgb, RgbImage};
 
 /// Colours given to the series (and paths) of a panel in turn: a colour-blind-safe set after
@@ -52,7 +53,12 @@ pub(crate) fn series_colour(k: usize) -> RGBColor {
 pub(crate) trait Figure {
     fn size(&self) -> (u32, u32);
     fn validate(&self) -> Result<(), DrawError>;
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError>;
+    /// Draws axes and text through plotters; returns the curves, drawn over that at
+    /// sub-pixel resolution (see [`Stroke`]).
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<Vec<Stroke>, DrawError>;
 }
 
 fn prepare<F: Figure>(figure: &F) -> Result<(u32, u32), DrawError> {
@@ -66,10 +72,14 @@ fn prepare<F: Figure>(figure: &F) -> Result<(u32, u32), DrawError> {
 pub(crate) fn render_rgb<F: Figure>(figure: &F) -> Result<RgbImage, DrawError> {
     let (w, h) = prepare(figure)?;
     let mut image = RgbImage::filled(w, h, Rgb(255, 255, 255));
-    {
+    let strokes = {
         let root = BitMapBackend::with_buffer(image.data_mut(), (w, h)).into_drawing_area();
-        figure.draw(&root)?;
+        let strokes = figure.draw(&root)?;
         root.present().map_err(backend)?;
+        strokes
+    };
+    for s in &strokes {
+        stroke::rasterize(&mut image, s, None);
     }
     Ok(image)
 }
@@ -77,11 +87,15 @@ pub(crate) fn render_rgb<F: Figure>(figure: &F) -> Result<RgbImage, DrawError> {
 pub(crate) fn render_svg<F: Figure>(figure: &F) -> Result<String, DrawError> {
     let (w, h) = prepare(figure)?;
     let mut svg = String::new();
-    {
+    let strokes = {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        figure.draw(&root)?;
+        let strokes = figure.draw(&root)?;
         root.present().map_err(backend)?;
-    }
+        strokes
+    };
+    let curves: String = strokes.iter().map(|s| stroke::svg_element(s, "")).collect();
+    let end = svg.rfind("</svg>").unwrap_or(svg.len());
+    svg.insert_str(end, &curves);
     Ok(svg)
 }
 

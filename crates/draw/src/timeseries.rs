@@ -8,8 +8,10 @@ use plotters::prelude::*;
 use crate::error::backend;
 use crate::font::FAMILY;
 use crate::output::check_finite;
-use crate::plot::{self, Figure, min_max, padded_range, series_colour, tick_label};
-use crate::{DrawError, RgbImage};
+use crate::plot::{self, Figure, min_max, padded_range, tick_label};
+use crate::stroke::{Clip, Stroke, crosses, dashes, thin};
+use crate::{DrawError, RgbImage, SERIES_COLOURS};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One labelled curve: a value per time sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,14 +20,22 @@ pub struct Series {
     pub label: String,
     /// One value per time sample.
     pub values: Vec<f64>,
+    /// Drawn dashed (a reference, such as the desired angle beside the actual one).
+    pub dashed: bool,
+    /// Index into [`SERIES_COLOURS`](crate::SERIES_COLOURS); default `None`: the series'
+    /// place among the panel's solid series (a dashed series takes the colour of the solid
+    /// series before it).
+    pub colour: Option<usize>,
 }
 
 impl Series {
-    /// A series with a label and values.
+    /// A solid series with a label and values.
     pub fn new(label: impl Into<String>, values: impl Into<Vec<f64>>) -> Self {
         Series {
             label: label.into(),
             values: values.into(),
+            dashed: false,
+            colour: None,
         }
     }
 }
@@ -52,6 +62,33 @@ impl Panel {
     pub fn series(mut self, label: impl Into<String>, values: impl Into<Vec<f64>>) -> Self {
         self.series.push(Series::new(label, values));
         self
+    }
+
+    /// Adds a dashed series in the colour of the solid series before it (a reference, such
+    /// as the desired `q_d1` after `q1`).
+    pub fn dashed_series(mut self, label: impl Into<String>, values: impl Into<Vec<f64>>) -> Self {
+        let mut series = Series::new(label, values);
+        series.dashed = true;
+        self.series.push(series);
+        self
+    }
+
+    /// The colour index of every series: its own, or its place among the solid series (a
+    /// dashed one shares the colour of the solid series before it).
+    fn colours(&self) -> Vec<usize> {
+        let mut solid = 0usize;
+        self.series
+            .iter()
+            .map(|s| {
+                let auto = if s.dashed {
+                    solid.saturating_sub(1)
+                } else {
+                    solid += 1;
+                    solid - 1
+                };
+                s.colour.unwrap_or(auto)
+            })
+            .collect()
     }
 }
 
@@ -160,7 +197,10 @@ impl Figure for TimeSeriesPlot {
         Ok(())
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<Vec<Stroke>, DrawError> {
         root.fill(&WHITE).map_err(backend)?;
         let area = if self.title.is_empty() {
             root.clone()
@@ -175,19 +215,44 @@ impl Figure for TimeSeriesPlot {
         };
         let areas = area.split_evenly((self.panels.len(), 1));
         let last = self.panels.len() - 1;
+        let font = (FAMILY, LEGEND_FONT).into_font();
+        let legend_sizes: Vec<(f64, f64)> = self
+            .panels
+            .iter()
+            .map(|p| legend_size(root, p, &font))
+            .collect::<Result<_, _>>()?;
+        let ranges: Vec<(f64, f64)> = self
+            .panels
+            .iter()
+            .map(|p| {
+                let values = p.series.iter().flat_map(|s| s.values.iter().copied());
+                let (lo, hi) = min_max(values).unwrap_or((-1.0, 1.0));
+                padded_range(lo, hi)
+            })
+            .collect();
+        // First try: every legend inside its panel, in a corner no curve passes through.
+        // Otherwise every panel gives up a strip on the right (the same width for all, so that
+        // the time axes stay aligned) and the legends go there.
+        let mut placed = Vec::with_capacity(self.panels.len());
+        for (i, panel) in self.panels.iter().enumerate() {
+            let frame = PanelFrame::new(&areas[i], i == last, (t0, t1), ranges[i], 0)?;
+            let curves = frame.curves(&self.time, panel);
+            placed.push(free_corner(&frame, &curves, legend_sizes[i]));
+        }
+        let strip = if placed.iter().all(Option::is_some) {
+            0
+        } else {
+            let widest = legend_sizes.iter().map(|s| s.0).fold(0.0, f64::max);
+            (widest + 2.0 * LEGEND_GAP).ceil() as u32
+        };
+        let mut strokes = Vec::new();
         for (i, (panel, a)) in self.panels.iter().zip(&areas).enumerate() {
-            let values = panel.series.iter().flat_map(|s| s.values.iter().copied());
-            let (lo, hi) = min_max(values).unwrap_or((-1.0, 1.0));
-            let (lo, hi) = padded_range(lo, hi);
-            let mut chart = ChartBuilder::on(a)
-                .margin(10)
-                .x_label_area_size(if i == last { 45 } else { 25 })
-                .y_label_area_size(80)
-                .build_cartesian_2d(t0..t1, lo..hi)
-                .map_err(backend)?;
+            let frame = PanelFrame::new(a, i == last, (t0, t1), ranges[i], strip)?;
+            let (lo, hi) = ranges[i];
             let (t_span, y_span) = (t1 - t0, hi - lo);
             let x_tick = move |v: &f64| tick_label(*v, t_span);
             let y_tick = move |v: &f64| tick_label(*v, y_span);
+            let mut chart = frame.chart(a)?;
             let mut mesh = chart.configure_mesh();
             mesh.x_label_formatter(&x_tick)
                 .y_label_formatter(&y_tick)
@@ -199,26 +264,234 @@ impl Figure for TimeSeriesPlot {
                 mesh.x_desc(self.time_label.as_str());
             }
             mesh.draw().map_err(backend)?;
-            for (k, s) in panel.series.iter().enumerate() {
-                let colour = series_colour(k);
-                let points = self.time.iter().copied().zip(s.values.iter().copied());
-                chart
-                    .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                    .map_err(backend)?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
+            let curves = frame.curves(&self.time, panel);
+            let at = if strip == 0 {
+                placed[i].unwrap_or((frame.x0, frame.y0))
+            } else {
+                (frame.x1 + LEGEND_GAP, frame.y0)
+            };
+            draw_legend(root, panel, at, legend_sizes[i], &font)?;
+            let colours = panel.colours();
+            for ((s, points), &c) in panel.series.iter().zip(curves).zip(&colours) {
+                let colour = SERIES_COLOURS[c % SERIES_COLOURS.len()];
+                if s.dashed {
+                    for piece in dashes(&points, 8.0, 5.0) {
+                        strokes.push(Stroke::new(piece, colour, LINE_WIDTH));
+                    }
+                } else {
+                    strokes.push(Stroke::new(points, colour, LINE_WIDTH));
+                }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FAMILY, 14))
-                .draw()
-                .map_err(backend)?;
         }
-        Ok(())
+        Ok(strokes)
     }
+}
+
+/// Width of the curves in pixels.
+const LINE_WIDTH: f64 = 2.0;
+/// Legend text size, line height, sample line length, inner padding and distance from the
+/// plotting area's edges, in pixels.
+const LEGEND_FONT: u32 = 14;
+const LEGEND_ROW: f64 = 20.0;
+const LEGEND_SAMPLE: f64 = 24.0;
+const LEGEND_PAD: f64 = 8.0;
+const LEGEND_GAP: f64 = 8.0;
+/// How far (pixels) a curve must stay from a legend box placed over the plotting area.
+const LEGEND_CLEARANCE: f64 = 4.0;
+
+/// The plotting area of a panel in pixels and the map from `(t, value)` to it (plotters'
+/// own map, kept in fractions of a pixel).
+struct PanelFrame {
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+    t: (f64, f64),
+    v: (f64, f64),
+    last: bool,
+    strip: u32,
+}
+
+impl PanelFrame {
+    fn builder<'a, 'b, DB: DrawingBackend>(
+        area: &'a DrawingArea<DB, Shift>,
+        last: bool,
+        strip: u32,
+    ) -> ChartBuilder<'a, 'b, DB> {
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .margin(10)
+            .margin_right(10 + strip)
+            .x_label_area_size(if last { 45 } else { 25 })
+            .y_label_area_size(80);
+        builder
+    }
+
+    fn new<DB: DrawingBackend>(
+        area: &DrawingArea<DB, Shift>,
+        last: bool,
+        t: (f64, f64),
+        v: (f64, f64),
+        strip: u32,
+    ) -> Result<Self, DrawError> {
+        let chart = Self::builder(area, last, strip)
+            .build_cartesian_2d(t.0..t.1, v.0..v.1)
+            .map_err(backend)?;
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        Ok(PanelFrame {
+            x0: f64::from(xs.start),
+            x1: f64::from(xs.end - 1),
+            y0: f64::from(ys.start),
+            y1: f64::from(ys.end - 1),
+            t,
+            v,
+            last,
+            strip,
+        })
+    }
+
+    fn chart<'a, DB: DrawingBackend>(
+        &self,
+        area: &'a DrawingArea<DB, Shift>,
+    ) -> Result<
+        ChartContext<
+            'a,
+            DB,
+            Cartesian2d<
+                plotters::coord::types::RangedCoordf64,
+                plotters::coord::types::RangedCoordf64,
+            >,
+        >,
+        DrawError,
+    > {
+        Self::builder(area, self.last, self.strip)
+            .build_cartesian_2d(self.t.0..self.t.1, self.v.0..self.v.1)
+            .map_err(backend)
+    }
+
+    /// Pixel coordinates of `(t, value)`.
+    fn pixel(&self, t: f64, v: f64) -> (f64, f64) {
+        (
+            self.x0 + (t - self.t.0) / (self.t.1 - self.t.0) * (self.x1 - self.x0),
+            self.y1 - (v - self.v.0) / (self.v.1 - self.v.0) * (self.y1 - self.y0),
+        )
+    }
+
+    /// Every series as a polyline in pixels, thinned to a tenth of a pixel.
+    fn curves(&self, time: &[f64], panel: &Panel) -> Vec<Vec<(f64, f64)>> {
+        panel
+            .series
+            .iter()
+            .map(|s| {
+                let points: Vec<(f64, f64)> = time
+                    .iter()
+                    .zip(&s.values)
+                    .map(|(&t, &v)| self.pixel(t, v))
+                    .collect();
+                thin(&points, 0.1)
+            })
+            .collect()
+    }
+}
+
+/// Width and height of a panel's legend box.
+fn legend_size<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    font: &FontDesc,
+) -> Result<(f64, f64), DrawError> {
+    let mut widest = 0u32;
+    for s in &panel.series {
+        widest = widest.max(
+            root.estimate_text_size(&s.label, &TextStyle::from(font.clone()))
+                .map_err(backend)?
+                .0,
+        );
+    }
+    Ok((
+        2.0 * LEGEND_PAD + LEGEND_SAMPLE + 6.0 + f64::from(widest),
+        2.0 * LEGEND_PAD + LEGEND_ROW * panel.series.len() as f64,
+    ))
+}
+
+/// The top-left corner of a `size` box in a corner of the plotting area (upper right, upper
+/// left, lower right, lower left, then upper and lower middle) that no curve comes within
+/// [`LEGEND_CLEARANCE`] of; `None` if there is none.
+fn free_corner(
+    frame: &PanelFrame,
+    curves: &[Vec<(f64, f64)>],
+    (w, h): (f64, f64),
+) -> Option<(f64, f64)> {
+    let (left, right) = (frame.x0 + LEGEND_GAP, frame.x1 - LEGEND_GAP - w);
+    let (top, bottom) = (frame.y0 + LEGEND_GAP, frame.y1 - LEGEND_GAP - h);
+    let middle = 0.5 * (left + right);
+    if right < left || bottom < top {
+        return None;
+    }
+    [
+        (right, top),
+        (left, top),
+        (right, bottom),
+        (left, bottom),
+        (middle, top),
+        (middle, bottom),
+    ]
+    .into_iter()
+    .find(|&(x, y)| {
+        let c = LEGEND_CLEARANCE;
+        let grown = Clip {
+            x0: x - c,
+            y0: y - c,
+            x1: x + w + c,
+            y1: y + h + c,
+        };
+        curves.iter().all(|points| !crosses(points, &grown))
+    })
+}
+
+/// Draws the legend box of `panel` with its top-left corner at `at`.
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    at: (f64, f64),
+    (w, h): (f64, f64),
+    font: &FontDesc,
+) -> Result<(), DrawError> {
+    let (x, y) = (at.0.round() as i32, at.1.round() as i32);
+    let (w, h) = (w.round() as i32, h.round() as i32);
+    root.draw(&Rectangle::new([(x, y), (x + w, y + h)], WHITE.filled()))
+        .map_err(backend)?;
+    root.draw(&Rectangle::new([(x, y), (x + w, y + h)], BLACK))
+        .map_err(backend)?;
+    let colours = panel.colours();
+    let pad = LEGEND_PAD as i32;
+    for (k, (s, &c)) in panel.series.iter().zip(&colours).enumerate() {
+        let row = y + pad + (LEGEND_ROW * (k as f64 + 0.5)).round() as i32;
+        let colour = SERIES_COLOURS[c % SERIES_COLOURS.len()].plotters();
+        let x_sample = x + pad;
+        let sample = LEGEND_SAMPLE as i32;
+        let pieces: Vec<(i32, i32)> = if s.dashed {
+            vec![(0, 8), (13, sample)]
+        } else {
+            vec![(0, sample)]
+        };
+        for (a, b) in pieces {
+            root.draw(&PathElement::new(
+                vec![(x_sample + a, row), (x_sample + b, row)],
+                colour.stroke_width(LINE_WIDTH as u32),
+            ))
+            .map_err(backend)?;
+        }
+        let style = font
+            .clone()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        root.draw(&Text::new(
+            s.label.as_str(),
+            (x_sample + sample + 6, row),
+            style,
+        ))
+        .map_err(backend)?;
+    }
+    Ok(())
 }

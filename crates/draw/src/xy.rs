@@ -9,6 +9,7 @@ use crate::error::backend;
 use crate::font::FAMILY;
 use crate::output::check_finite_points;
 use crate::plot::{self, Figure, min_max, series_colour, tick_label};
+use crate::stroke::Stroke;
 use crate::{DrawError, RgbImage, View};
 
 /// Radius of the start and end markers in pixels.
@@ -244,7 +245,10 @@ impl Figure for XyPlot {
         Ok(())
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<Vec<Stroke>, DrawError> {
         root.fill(&WHITE).map_err(backend)?;
         let area = if self.title.is_empty() {
             root.clone()
@@ -388,7 +392,7 @@ impl Figure for XyPlot {
                 .draw()
                 .map_err(backend)?;
         }
-        Ok(())
+        Ok(Vec::new())
     }
 }
 

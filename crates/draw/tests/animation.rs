@@ -29,10 +29,21 @@ fn far_pixels(anim: &Animation, index: usize) -> Vec<(u32, u32)> {
         .collect();
     let base = chain[0];
     let reach = 6.0 * f64::from(o.style.joint_radius);
+    // The ground: under the lowest point reached, a line with hatching below it.
+    let lowest = anim
+        .frames()
+        .iter()
+        .flat_map(|f| f.points.iter())
+        .map(|&p| view.to_pixel(p).1)
+        .fold(f64::MIN, f64::max);
+    let ground = lowest.max(base.1) + 3.0 * f64::from(o.style.joint_radius);
     let mut out = Vec::new();
     for y in (45..o.height).step_by(7) {
         for x in (0..o.width).step_by(7) {
             let p = (f64::from(x), f64::from(y));
+            if (ground - 4.0..ground + 12.0).contains(&p.1) {
+                continue;
+            }
             let near_link = chain
                 .windows(2)
                 .any(|s| segment_distance(p, s[0], s[1]) < 20.0);
@@ -119,7 +130,12 @@ fn time_stamp_and_trace_can_be_switched_off() {
     let style = ArmStyle::default();
     let hand = *on.frames()[last / 2].points.last().unwrap();
     let p = pixel_of(on.view(), hand);
-    assert_pixel(&a, p, style.trace, "trace");
+    // Anti-aliased: the pixel nearest the path is at least ¾ trace colour.
+    let c = a.pixel(p.0, p.1).unwrap();
+    assert!(
+        c.2 <= 30 + (255 - 30) / 4 && c.0 >= 230,
+        "trace at pixel {p:?}: {c:?}"
+    );
     let p = pixel_of(off.view(), hand);
     assert_pixel(&b, p, style.background, "no trace");
 }

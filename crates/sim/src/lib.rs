@@ -79,6 +79,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+pub mod chains;
 pub mod dop853;
 pub mod lanes;
 pub mod ode;

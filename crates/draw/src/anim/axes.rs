@@ -74,11 +74,88 @@ fn ticks(lo: f64, hi: f64, px: f64, per_px: f64) -> (Vec<f64>, f64) {
     ((first..=last).map(|k| k as f64 * step).collect(), step)
 }
 
-/// The marks of `pane` (none for a planar pane). `text` and `line` are the style's text and
-/// base colours.
+/// A scale bar in the top right corner of a planar picture: a round length (1, 2 or 5 ×
+/// 10ᵏ m) of about a fifth of the width, with end ticks, and its length in metres to its left.
+fn scale_bar(pane: &Pane, text: Rgb, line: Rgb) -> Vec<Mark> {
+    let t = &pane.view;
+    let width = f64::from(t.width);
+    let length = nice_below(0.2 * width / t.scale());
+    let (right, y) = (width - 14.0, 18.0);
+    let left = right - length * t.scale();
+    let mut out = vec![Mark::Line {
+        points: vec![(left, y), (right, y)],
+        colour: line,
+        width: 2,
+    }];
+    for x in [left, right] {
+        out.push(Mark::Line {
+            points: vec![(x, y - 5.0), (x, y + 5.0)],
+            colour: line,
+            width: 2,
+        });
+    }
+    out.push(Mark::Text {
+        at: (left - 8.0, y),
+        text: format!("{} m", tick_label(length, length)),
+        size: LABEL + 2,
+        anchor: (Across::Right, Down::Middle),
+        colour: text,
+    });
+    out
+}
+
+/// The ground under the arm (not in a view from above): a line at [`Pane::ground_row`]
+/// (never above the bottom `base_bottom` of the base mark) from the leftmost to the
+/// rightmost reach, widened by `overhang` pixels, hatched below.
+pub(super) fn ground(
+    pane: &Pane,
+    below: f64,
+    base_bottom: f64,
+    overhang: f64,
+    line: Rgb,
+) -> Vec<Mark> {
+    if pane.axes.is_some_and(|a| a.view == crate::View::Top) {
+        return Vec::new();
+    }
+    let t = &pane.view;
+    let row = pane.ground_row(below).max(base_bottom);
+    let (mut x0, mut x1) = (
+        t.to_pixel((pane.reach.1, 0.0)).0 - overhang,
+        t.to_pixel((pane.reach.2, 0.0)).0 + overhang,
+    );
+    let (mut bottom, mut limit_left) = (f64::from(t.height), 0.0);
+    let mut limit_right = f64::from(t.width);
+    if let Some(a) = pane.axes {
+        (limit_left, limit_right, bottom) = (a.rect.left, a.rect.right(), a.rect.bottom());
+    }
+    x0 = x0.max(limit_left + 1.0);
+    x1 = x1.min(limit_right - 1.0);
+    if row > bottom || x1 <= x0 {
+        return Vec::new();
+    }
+    let mut out = vec![Mark::Line {
+        points: vec![(x0, row), (x1, row)],
+        colour: line,
+        width: 2,
+    }];
+    let hatch = 7.0f64.min(bottom - row);
+    let mut x = x0 + hatch;
+    while hatch >= 2.0 && x <= x1 {
+        out.push(Mark::Line {
+            points: vec![(x, row), (x - hatch, row + hatch)],
+            colour: line,
+            width: 1,
+        });
+        x += 10.0;
+    }
+    out
+}
+
+/// The marks of `pane`: for a planar pane a scale bar, for a spatial one its frame, caption
+/// and axes. `text` and `line` are the style's text and base colours.
 pub(super) fn marks(pane: &Pane, text: Rgb, line: Rgb) -> Vec<Mark> {
     let Some(PaneAxes { view, rect }) = pane.axes else {
-        return Vec::new();
+        return scale_bar(pane, text, line);
     };
     let t = &pane.view;
     let (l, r, top, b) = (rect.left, rect.right(), rect.top, rect.bottom());

@@ -308,6 +308,12 @@ pub struct Animation {
 pub(crate) struct Pane {
     /// The frames as this pane shows them (projected points, in metres).
     pub(crate) frames: Vec<ArmFrame>,
+    /// The hand at every input sample `(time, point)` (the dense rows, not the frames): the
+    /// trace follows these.
+    pub(crate) hand: Vec<(f64, (f64, f64))>,
+    /// The lowest and the leftmost and rightmost points any input sample reaches, in metres
+    /// (`y_min, x_min, x_max`): where the ground is drawn.
+    pub(crate) reach: (f64, f64, f64),
     /// Metres to pixels of the whole image.
     pub(crate) view: ViewTransform,
     /// The projection, its plotting area and axes, for a spatial arm.
@@ -348,9 +354,17 @@ impl Animation {
             pad,
             top,
         )?;
+        let mut options = options;
+        let shortest = shortest_link(input[0].points.windows(2).map(|s| {
+            let (a, b) = (s[0], s[1]);
+            (b.0 - a.0).hypot(b.1 - a.1)
+        }));
+        shrink_marks(&mut options.style, shortest * view.scale());
         Ok(Animation {
             panes: vec![Pane {
                 frames,
+                hand: dense_hand(input),
+                reach: reach(input),
                 view,
                 axes: None,
             }],
@@ -387,7 +401,10 @@ impl Animation {
         }
         let count = frame_count(&projected[0], options.fps)?;
         let (w, h) = (options.width, options.height);
-        let (pad, _) = marks(&options);
+        // Room for a joint dot and the link around the outermost points (the margin adds
+        // more).
+        let pad =
+            f64::from(options.style.joint_radius) + 0.5 * f64::from(options.style.link_width) + 4.0;
         let strip = if options.time_stamp {
             f64::from(options.style.font_size) + 14.0
         } else {
@@ -427,12 +444,20 @@ impl Animation {
         for (b, r) in bounds.iter().zip(&rects) {
             scale = scale.min(ViewTransform::largest_scale(*b, inner(r), (w, h))?);
         }
+        let mut options = options;
+        let shortest = shortest_link(input[0].points.windows(2).map(|s| {
+            let d = [s[1][0] - s[0][0], s[1][1] - s[0][1], s[1][2] - s[0][2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        }));
+        shrink_marks(&mut options.style, shortest * scale);
         let panes = views
             .iter()
             .zip(projected)
             .zip(bounds.iter().zip(&rects))
             .map(|((&view, frames), (b, r))| Pane {
                 frames: resample(&frames, options.fps, count),
+                hand: dense_hand(&frames),
+                reach: reach(&frames),
                 view: ViewTransform::place(*b, inner(r), scale, (w, h)),
                 axes: Some(PaneAxes { view, rect: *r }),
             })
@@ -530,9 +555,59 @@ impl Animation {
 }
 
 impl Pane {
-    /// Hand positions of frames `0..=index`.
-    fn hand_path(&self, index: usize) -> impl Iterator<Item = (f64, f64)> + '_ {
-        self.frames[..=index].iter().map(ArmFrame::hand)
+    /// The hand's path up to output frame `index`: the hand at every input sample before the
+    /// frame's time, then the frame's own (interpolated) hand.
+    pub(crate) fn hand_path(&self, index: usize) -> Vec<(f64, f64)> {
+        let frame = &self.frames[index];
+        let before = self.hand.partition_point(|h| h.0 < frame.time);
+        let mut path: Vec<(f64, f64)> = self.hand[..before].iter().map(|h| h.1).collect();
+        path.push(frame.hand());
+        path
+    }
+
+    /// The pixel row of the ground: the lowest reach, lowered by the drawn half-thickness of
+    /// the arm (`below` pixels), so that the arm touches the ground where it reaches lowest.
+    pub(crate) fn ground_row(&self, below: f64) -> f64 {
+        self.view.to_pixel((0.0, self.reach.0)).1 + below
+    }
+}
+
+/// The hand at every input sample.
+fn dense_hand(input: &[ArmFrame]) -> Vec<(f64, (f64, f64))> {
+    input.iter().map(|f| (f.time, f.hand())).collect()
+}
+
+/// `(y_min, x_min, x_max)` over every point of every input sample.
+fn reach(input: &[ArmFrame]) -> (f64, f64, f64) {
+    let mut out = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for p in input.iter().flat_map(|f| &f.points) {
+        out = (out.0.min(p.1), out.1.min(p.0), out.2.max(p.0));
+    }
+    out
+}
+
+/// The shortest of some link lengths that is not zero (coinciding frames have no link).
+fn shortest_link(lengths: impl Iterator<Item = f64>) -> f64 {
+    let lengths: Vec<f64> = lengths.collect();
+    let longest = lengths.iter().copied().fold(0.0, f64::max);
+    lengths
+        .into_iter()
+        .filter(|&l| l > 1e-6 * longest)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Shrinks the joint dots to at most 0.3 × the shortest link as drawn (`shortest` pixels), so
+/// that neighbouring joints do not merge, and the links to at most 1.2 × the dots' radius
+/// (never below 2 px either).
+fn shrink_marks(style: &mut ArmStyle, shortest: f64) {
+    if !shortest.is_finite() {
+        return;
+    }
+    let r = ((0.3 * shortest).floor() as u32).max(2);
+    if r < style.joint_radius {
+        style.joint_radius = r;
+        let link = ((1.2 * f64::from(r)).round() as u32).max(2);
+        style.link_width = style.link_width.min(link);
     }
 }
 

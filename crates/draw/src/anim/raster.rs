@@ -8,6 +8,7 @@ use super::axes::{self, Across, Down, Mark};
 use super::{Animation, Pane, time_stamp};
 use crate::error::backend;
 use crate::font::FAMILY;
+use crate::stroke::{Clip, Stroke, rasterize, thin};
 use crate::{DrawError, RgbImage, View};
 
 fn px(p: (f64, f64)) -> (i32, i32) {
@@ -21,11 +22,22 @@ pub(super) fn render(anim: &Animation, index: usize) -> Result<RgbImage, DrawErr
     let o = &anim.options;
     let s = &o.style;
     let mut image = RgbImage::filled(o.width, o.height, s.background);
+    let mut strokes = Vec::new();
     {
         let root =
             BitMapBackend::with_buffer(image.data_mut(), (o.width, o.height)).into_drawing_area();
         for pane in &anim.panes {
-            draw_pane(&root, anim, pane, index)?;
+            let clip = pane.axes.map(|a| Clip {
+                x0: a.rect.left,
+                y0: a.rect.top,
+                x1: a.rect.right(),
+                y1: a.rect.bottom(),
+            });
+            strokes.extend(
+                draw_pane(&root, anim, pane, index)?
+                    .into_iter()
+                    .map(|s| (s, clip)),
+            );
         }
         if o.time_stamp {
             let font = (FAMILY, s.font_size).into_font().color(&s.text.plotters());
@@ -37,6 +49,9 @@ pub(super) fn render(anim: &Animation, index: usize) -> Result<RgbImage, DrawErr
             .map_err(backend)?;
         }
         root.present().map_err(backend)?;
+    }
+    for (stroke, clip) in &strokes {
+        rasterize(&mut image, stroke, *clip);
     }
     Ok(image)
 }
@@ -88,36 +103,29 @@ fn draw_marks<DB: DrawingBackend>(
     Ok(())
 }
 
+/// How far below a point (pixels) the drawn arm reaches: the larger of a joint dot's radius
+/// and half a link's width.
+pub(super) fn arm_half_width(anim: &Animation) -> f64 {
+    let s = &anim.options.style;
+    f64::from(s.joint_radius).max(0.5 * f64::from(s.link_width))
+}
+
+/// Draws the axes, base and ground of a pane through plotters, and returns its trace, links
+/// and joints as strokes (drawn over that, in this order, at sub-pixel resolution).
 fn draw_pane<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     anim: &Animation,
     pane: &Pane,
     index: usize,
-) -> Result<(), DrawError> {
+) -> Result<Vec<Stroke>, DrawError> {
     let o = &anim.options;
     let s = &o.style;
     let view = &pane.view;
     let frame = &pane.frames[index];
     draw_marks(root, &axes::marks(pane, s.text, s.base))?;
-    if o.trace && index > 0 {
-        // A square brush of 1-pixel paths: plotters' wide strokes break up on paths of
-        // many short segments.
-        let trace: Vec<_> = pane
-            .hand_path(index)
-            .map(|p| px(view.to_pixel(p)))
-            .collect();
-        let w = s.trace_width as i32;
-        for (dx, dy) in (0..w).flat_map(|i| (0..w).map(move |j| (i - w / 2, j - w / 2))) {
-            let shifted = trace
-                .iter()
-                .map(|&(x, y)| (x + dx, y + dy))
-                .collect::<Vec<_>>();
-            root.draw(&PathElement::new(shifted, s.trace.plotters()))
-                .map_err(backend)?;
-        }
-    }
 
-    let (bx, by) = px(view.to_pixel(frame.points[0]));
+    let base_px = view.to_pixel(frame.points[0]);
+    let (bx, by) = px(base_px);
     let r = s.joint_radius.max(3) as i32;
     let base = s.base.plotters();
     if pane.axes.is_some_and(|a| a.view == View::Top) {
@@ -137,35 +145,44 @@ fn draw_pane<DB: DrawingBackend>(
             base.filled(),
         ))
         .map_err(backend)?;
-        let ground = by + 3 * r;
-        root.draw(&PathElement::new(
-            vec![(bx - 3 * r, ground), (bx + 3 * r, ground)],
-            base.stroke_width(2),
-        ))
-        .map_err(backend)?;
-        for k in 0..4 {
-            let x = bx - 3 * r + (2 * k + 1) * 3 * r / 4;
-            root.draw(&PathElement::new(
-                vec![(x, ground), (x - r + 1, ground + r - 1)],
-                base.stroke_width(1),
-            ))
-            .map_err(backend)?;
-        }
+        let bottom = base_px.1 + 3.0 * f64::from(r);
+        draw_marks(
+            root,
+            &axes::ground(
+                pane,
+                arm_half_width(anim),
+                bottom,
+                3.0 * f64::from(r),
+                s.base,
+            ),
+        )?;
     }
 
-    let chain: Vec<_> = frame.points.iter().map(|&p| px(view.to_pixel(p))).collect();
+    let mut strokes = Vec::new();
+    if o.trace && index > 0 {
+        let trace: Vec<(f64, f64)> = pane
+            .hand_path(index)
+            .into_iter()
+            .map(|p| view.to_pixel(p))
+            .collect();
+        strokes.push(Stroke::new(
+            thin(&trace, 0.25),
+            s.trace,
+            f64::from(s.trace_width),
+        ));
+    }
+    let chain: Vec<(f64, f64)> = frame.points.iter().map(|&p| view.to_pixel(p)).collect();
     if chain.len() > 1 {
-        root.draw(&PathElement::new(
-            chain.clone(),
-            s.link.plotters().stroke_width(s.link_width),
-        ))
-        .map_err(backend)?;
+        strokes.push(Stroke::new(chain.clone(), s.link, f64::from(s.link_width)));
     }
     if s.joint_radius > 0 {
         for &c in &chain {
-            root.draw(&Circle::new(c, s.joint_radius, s.joint.plotters().filled()))
-                .map_err(backend)?;
+            strokes.push(Stroke::new(
+                vec![c],
+                s.joint,
+                2.0 * f64::from(s.joint_radius),
+            ));
         }
     }
-    Ok(())
+    Ok(strokes)
 }

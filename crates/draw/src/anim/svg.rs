@@ -6,8 +6,10 @@
 use std::fmt::Write;
 
 use super::axes::{self, Across, Down, Mark};
+use super::raster::arm_half_width;
 use super::{Animation, Pane, time_stamp};
 use crate::View;
+use crate::stroke::thin_indices;
 
 /// `x,y x,y …` of pixel points.
 fn points_attr(points: impl Iterator<Item = (f64, f64)>) -> String {
@@ -110,19 +112,34 @@ fn pane_document(anim: &Animation, pane: &Pane, suffix: &str, timing: &str) -> S
     let mut out = String::new();
     let mut put = |text: String| out.push_str(&text);
     put(marks_svg(&axes::marks(pane, s.text, s.base)));
-    // Hand trace: the whole path, dashed so that only its first `length so far` shows.
-    let hand: Vec<(f64, f64)> = pane
-        .hand_path(n - 1)
-        .map(|p| pane.view.to_pixel(p))
-        .collect();
-    let mut so_far = vec![0.0];
+    // Hand trace: the hand at every input sample (thinned to a quarter pixel), dashed so
+    // that only its length up to the frame's hand shows.
+    let full: Vec<(f64, f64)> = pane.hand.iter().map(|h| pane.view.to_pixel(h.1)).collect();
+    let kept = thin_indices(&full, 0.25);
+    let hand: Vec<(f64, f64)> = kept.iter().map(|&i| full[i]).collect();
+    let mut along = vec![0.0];
     for pair in hand.windows(2) {
         let step = (pair[1].0 - pair[0].0).hypot(pair[1].1 - pair[0].1);
-        so_far.push(so_far[so_far.len() - 1] + step);
+        along.push(along[along.len() - 1] + step);
     }
-    let total = so_far[n - 1];
+    let total = along[along.len() - 1];
     if o.trace && total > 0.0 {
-        let offsets: Vec<String> = so_far.iter().map(|c| format!("{:.2}", total - c)).collect();
+        // Frame k's trace ends at its hand, past the last kept sample before its time.
+        let offsets: Vec<String> = pane
+            .frames
+            .iter()
+            .map(|f| {
+                let before = kept.partition_point(|&i| pane.hand[i].0 < f.time);
+                let so_far = match before {
+                    0 => 0.0,
+                    j => {
+                        let (p, q) = (hand[j - 1], pane.view.to_pixel(f.hand()));
+                        (along[j - 1] + (q.0 - p.0).hypot(q.1 - p.1)).min(total)
+                    }
+                };
+                format!("{:.2}", total - so_far)
+            })
+            .collect();
         put(format!(
             "<polyline id=\"trace{suffix}\" points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
              stroke-linejoin=\"round\" stroke-dasharray=\"{total:.2} {total:.2}\" \
@@ -163,21 +180,10 @@ fn pane_document(anim: &Animation, pane: &Pane, suffix: &str, timing: &str) -> S
         ));
     } else {
         put(format!(
-            "<polygon points=\"0,0 {:.1},{ground:.1} {:.1},{ground:.1}\" stroke=\"none\"/>\
-             <line x1=\"{:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{ground:.1}\" stroke-width=\"2\"/>",
+            "<polygon points=\"0,0 {:.1},{ground:.1} {:.1},{ground:.1}\" stroke=\"none\"/>",
             -2.0 * r,
             2.0 * r,
-            -3.0 * r,
-            3.0 * r,
         ));
-        for k in 0..4 {
-            let x = -3.0 * r + f64::from(2 * k + 1) * 0.75 * r;
-            put(format!(
-                "<line x1=\"{x:.1}\" y1=\"{ground:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke-width=\"1\"/>",
-                x - r + 1.0,
-                ground + r - 1.0
-            ));
-        }
     }
     if bases.iter().any(|&b| b != bases[0]) {
         let values: Vec<String> = bases
@@ -190,6 +196,15 @@ fn pane_document(anim: &Animation, pane: &Pane, suffix: &str, timing: &str) -> S
         ));
     }
     put("</g>\n".to_string());
+    if pane.axes.is_none_or(|a| a.view != View::Top) {
+        put(marks_svg(&axes::ground(
+            pane,
+            arm_half_width(anim),
+            bases[0].1 + ground,
+            ground,
+            s.base,
+        )));
+    }
 
     // The arm: one polyline whose points step through the frames; joints are its markers.
     let chain = |k: usize| {
