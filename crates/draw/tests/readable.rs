@@ -6,8 +6,11 @@ mod common;
 use armdyn_draw::{Animation, AnimationOptions, ArmFrame, ArmStyle, Panel, Rgb, TimeSeriesPlot};
 use common::*;
 
-/// A rectangle `(x, y, width, height)` of an SVG `<rect>`.
-fn rect_of(node: roxmltree::Node) -> (f64, f64, f64, f64) {
+/// A rectangle `(x, y, width, height)` in pixels.
+type Box = (f64, f64, f64, f64);
+
+/// The rectangle of an SVG `<rect>`.
+fn rect_of(node: roxmltree::Node) -> Box {
     let get = |name| node.attribute(name).unwrap().parse::<f64>().unwrap();
     (get("x"), get("y"), get("width"), get("height"))
 }
@@ -24,7 +27,7 @@ fn polyline_points(node: roxmltree::Node) -> Vec<(f64, f64)> {
 }
 
 /// The legend boxes (black frames) and the curves (round-joined polylines) of a time plot.
-fn legends_and_curves(svg: &str) -> (Vec<(f64, f64, f64, f64)>, Vec<Vec<(f64, f64)>>) {
+fn legends_and_curves(svg: &str) -> (Vec<Box>, Vec<Vec<(f64, f64)>>) {
     let doc = roxmltree::Document::parse(svg).unwrap();
     let boxes = doc
         .descendants()
@@ -43,7 +46,7 @@ fn legends_and_curves(svg: &str) -> (Vec<(f64, f64, f64, f64)>, Vec<Vec<(f64, f6
     (boxes, curves)
 }
 
-fn inside((x, y, w, h): (f64, f64, f64, f64), p: (f64, f64)) -> bool {
+fn inside((x, y, w, h): Box, p: (f64, f64)) -> bool {
     (x..=x + w).contains(&p.0) && (y..=y + h).contains(&p.1)
 }
 
