@@ -126,6 +126,11 @@ pub struct PlotCommand {
     /// times in s, comma-separated (each at the CSV row nearest in time); needs the model.
     #[arg(long, value_name = "TIMES")]
     pub posture: Option<String>,
+    /// --kind time: the desired motion to draw dashed beside the angles q (e.g. the plan a
+    /// `track` run followed): a CSV with t and q1…qn, interpolated linearly at the CSV's times
+    /// (held at its ends). Columns q_d1…q_dn in the CSV itself are drawn so without it.
+    #[arg(long, value_name = "CSV")]
+    pub desired: Option<PathBuf>,
     /// The model of the CSV (a file or a shipped name), named in the title and used by --kind
     /// hand when the CSV has no hand_x, hand_y columns (the hand is then H(q)). Default: the
     /// model file beside the CSV (`run.csv.model.toml`), if there is one.
@@ -182,6 +187,81 @@ fn family(table: &Table, prefix: &str, label: &str, scale: f64, skip_zero: bool)
     (!(skip_zero && all_zero)).then_some(panel)
 }
 
+/// `values` (sampled at the increasing times `t`) at `time` by linear interpolation, held at
+/// the ends.
+fn interpolate(t: &[f64], values: &[f64], time: f64) -> f64 {
+    let after = t.partition_point(|&x| x < time);
+    if after == 0 {
+        return values[0];
+    }
+    if after == t.len() {
+        return values[values.len() - 1];
+    }
+    let (a, b) = (after - 1, after);
+    let s = (time - t[a]) / (t[b] - t[a]);
+    values[a] + s * (values[b] - values[a])
+}
+
+/// The angle panel: each q_i, followed (dashed, in its colour) by the desired q_d,i from the
+/// CSV's own q_d columns or from the `--desired` table.
+fn angle_panel(
+    table: &Table,
+    desired: Option<(&Table, &Path)>,
+    label: &str,
+    scale: f64,
+) -> Result<Option<Panel>, Failure> {
+    let Some(mut panel) = family(table, "q", label, scale, false) else {
+        return Ok(None);
+    };
+    let n = table.joints();
+    if let Some((d, path)) = desired {
+        d.expect_joints(n).map_err(|e| {
+            Failure::input(format!(
+                "--desired {}: {e}: the plotted CSV has {n} joints",
+                path.display()
+            ))
+        })?;
+    }
+    let mut series = Vec::with_capacity(2 * n);
+    for (i, q) in panel.series.drain(..).enumerate() {
+        series.push(q);
+        let name = format!("q_d{}", i + 1);
+        let values: Option<Vec<f64>> = match (table.column(&name), desired) {
+            (Some(c), _) => Some(c.iter().map(|v| v * scale).collect()),
+            (None, Some((d, path))) => {
+                let column = d
+                    .require(&format!("q{}", i + 1))
+                    .map_err(|e| Failure::input(format!("--desired {}: {e}", path.display())))?;
+                if let Some(r) = column.iter().position(|v| !v.is_finite()) {
+                    return Err(Failure::input(format!(
+                        "--desired {}: row {}: q{} = {} is not finite",
+                        path.display(),
+                        r + 1,
+                        i + 1,
+                        column[r]
+                    )));
+                }
+                Some(
+                    table
+                        .t()
+                        .iter()
+                        .map(|&t| scale * interpolate(d.t(), column, t))
+                        .collect(),
+                )
+            }
+            (None, None) => None,
+        };
+        if let Some(values) = values {
+            let mut reference = armdyn_draw::Series::new(name, values);
+            reference.dashed = true;
+            reference.colour = Some(i);
+            series.push(reference);
+        }
+    }
+    panel.series = series;
+    Ok(Some(panel))
+}
+
 /// Runs `armdyn plot`.
 pub fn plot(args: PlotCommand) -> Result<(), Failure> {
     output::check_file("-o", &args.output, &["png", "svg"])?;
@@ -216,6 +296,11 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
         }
     });
     let name = model.as_ref().map(|m| m.name.as_str());
+    if args.desired.is_some() && args.kind != KindArg::Time {
+        return Err(Failure::input(
+            "--desired applies to --kind time: the desired angles are drawn beside q",
+        ));
+    }
     for (option, given) in [
         ("--view", args.view.is_some()),
         ("--posture", args.posture.is_some()),
@@ -252,11 +337,16 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
                     1f64.to_degrees(),
                 )
             };
+            let desired = match &args.desired {
+                Some(path) => Some((read("--desired: ", path)?, path.as_path())),
+                None => None,
+            };
+            let desired = desired.as_ref().map(|(t, p)| (t, *p));
             let mut figure = TimeSeriesPlot::new(title, table.t().to_vec());
             // Position, velocity and acceleration as in the lecture's figure of a cubic, then
             // torques and energies.
             let panels = [
-                family(&table, "q", angle, scale, false),
+                angle_panel(&table, desired, angle, scale)?,
                 family(&table, "qd", rate, scale, false),
                 family(&table, "qdd", acceleration, scale, false),
                 family(&table, "tau", "torque [N·m]", 1.0, true),

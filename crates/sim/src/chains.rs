@@ -105,3 +105,68 @@ pub fn spatial_chains(
         })
         .collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armdyn_runtime::reference::TwoLinkClosedForm;
+
+    fn table(text: &str) -> Table {
+        Table::read(text.as_bytes(), "run.csv").unwrap()
+    }
+
+    #[test]
+    fn planar_chains_are_base_elbow_hand_of_every_row() {
+        // The lecture's arm hangs at q = 0: elbow (l₁ sin q₁, −l₁ cos q₁), hand that plus
+        // (l₂ sin(q₁+q₂), −l₂ cos(q₁+q₂)), l₁ = 0.3384 m, l₂ = 0.4554 m.
+        let rows = table("t,q1,q2\n0,0,0\n0.5,1.5707963267948966,0\n1,0.5,-1\n");
+        let chains = planar_chains(&rows, &TwoLinkClosedForm::<f64>::default()).unwrap();
+        assert_eq!(chains.len(), 3);
+        let (l1, l2) = (0.3384, 0.4554);
+        for (chain, (t, q1, q2)) in chains.iter().zip([
+            (0.0, 0.0, 0.0),
+            (0.5, std::f64::consts::FRAC_PI_2, 0.0),
+            (1.0, 0.5, -1.0),
+        ]) {
+            let f64_close = |a: (f64, f64), b: (f64, f64)| {
+                assert!(
+                    (a.0 - b.0).abs() < 1e-15 && (a.1 - b.1).abs() < 1e-15,
+                    "{a:?} {b:?}"
+                )
+            };
+            assert_eq!(chain.t, t);
+            assert_eq!(chain.points.len(), 3);
+            f64_close(chain.points[0], (0.0, 0.0));
+            let elbow = (l1 * f64::sin(q1), -l1 * f64::cos(q1));
+            f64_close(chain.points[1], elbow);
+            f64_close(
+                chain.points[2],
+                (
+                    elbow.0 + l2 * f64::sin(q1 + q2),
+                    elbow.1 - l2 * f64::cos(q1 + q2),
+                ),
+            );
+        }
+    }
+
+    #[test]
+    fn bad_rows_are_named() {
+        let arm = TwoLinkClosedForm::<f64>::default();
+        let nan = table("t,q1,q2\n0,0,0\n1,NaN,0\n");
+        let e = planar_chains(&nan, &arm).unwrap_err();
+        assert_eq!(e.to_string(), "run.csv:3: q1 = NaN is not finite");
+        let three = table("t,q1,q2,q3\n0,0,0,0\n");
+        let e = planar_chains(&three, &arm).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ChainError::Read(ReadError::WrongJointCount {
+                    expected: 2,
+                    found: 3,
+                    ..
+                })
+            ),
+            "{e}"
+        );
+    }
+}
