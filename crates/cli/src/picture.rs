@@ -8,7 +8,6 @@ use armdyn_draw::{
 };
 use armdyn_model::{AnyModel, SpatialModel};
 use armdyn_runtime::PlanarArm;
-use armdyn_runtime::nalgebra::SVector;
 use armdyn_sim::chains::{ChainError, planar_chains, spatial_chains};
 use armdyn_sim::{ReadError, Table};
 use clap::{Args, ValueEnum};
@@ -138,7 +137,8 @@ pub struct PlotCommand {
     pub model: Option<String>,
 }
 
-/// The hand positions `H(q)` of every row of a table, on the model's arm.
+/// The hand positions `H(q)` of every row of a table, on the model's arm: the last point of
+/// its chains ([`armdyn_sim::chains::planar_chains`]).
 struct HandOfRows<'a> {
     table: &'a Table,
 }
@@ -150,20 +150,25 @@ impl Task for HandOfRows<'_> {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        self.table.expect_joints(N).map_err(|e| {
-            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
-        })?;
-        let q: Vec<&[f64]> = (1..=N)
-            .map(|i| self.table.require(&format!("q{i}")))
-            .collect::<Result<_, _>>()
-            .map_err(|e| Failure::input(e.to_string()))?;
-        Ok((0..self.table.t().len())
-            .map(|r| {
-                let h = arm.hand_position(&SVector::<f64, N>::from_fn(|i, _| q[i][r]));
-                (h.x, h.y)
-            })
+        Ok(chains_of(self.table, &arm, info)?
+            .into_iter()
+            .map(|c| c.points[c.points.len() - 1])
             .collect())
     }
+}
+
+/// The chains of every row of `table` on a planar arm, errors naming the model.
+fn chains_of<A: PlanarArm<f64, N>, const N: usize>(
+    table: &Table,
+    arm: &A,
+    info: &ArmInfo,
+) -> Result<Vec<armdyn_sim::chains::Chain<(f64, f64)>>, Failure> {
+    planar_chains(table, arm).map_err(|e| match e {
+        ChainError::Read(e @ ReadError::WrongJointCount { .. }) => {
+            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
+        }
+        e => Failure::input(e.to_string()),
+    })
 }
 
 fn read(option: &str, path: &Path) -> Result<Table, Failure> {
@@ -548,13 +553,7 @@ impl Task for Frames {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        let frames: Vec<ArmFrame> = planar_chains(&self.table, &arm)
-            .map_err(|e| match e {
-                ChainError::Read(e @ ReadError::WrongJointCount { .. }) => {
-                    Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
-                }
-                e => Failure::input(e.to_string()),
-            })?
+        let frames: Vec<ArmFrame> = chains_of(&self.table, &arm, info)?
             .into_iter()
             .map(|c| ArmFrame::new(c.t, c.points))
             .collect();
