@@ -8,8 +8,8 @@ use armdyn_draw::{
 };
 use armdyn_model::{AnyModel, SpatialModel};
 use armdyn_runtime::PlanarArm;
-use armdyn_runtime::nalgebra::SVector;
-use armdyn_sim::Table;
+use armdyn_sim::chains::{ChainError, planar_chains, spatial_chains};
+use armdyn_sim::{ReadError, Table};
 use clap::{Args, ValueEnum};
 
 use crate::arms::{self, ArmInfo, Task};
@@ -72,45 +72,26 @@ fn planar_refuses(option: &str, csv: &Path, model: Option<&str>) -> Failure {
     ))
 }
 
-/// The chain base → every joint's child frame → tip of `model` at each row of `table`, by the
-/// model's forward kinematics (`SpatialModel::forward_kinematics`, fixed frames included), as
-/// frames in time.
+/// The chain base → every joint's child frame → tip of `model` at each row of `table`
+/// ([`armdyn_sim::chains::spatial_chains`]), as frames in time.
 fn spatial_frames(
     table: &Table,
     model: &SpatialModel,
     csv: &Path,
 ) -> Result<Vec<SpatialFrame>, Failure> {
-    let n = model.dof();
-    table.expect_joints(n).map_err(|e| {
-        Failure::input(format!(
-            "{}: {e}: the spatial model `{}` has {n} joints",
+    let chains = spatial_chains(table, model).map_err(|e| match e {
+        ChainError::Read(e @ ReadError::WrongJointCount { .. }) => Failure::input(format!(
+            "{}: {e}: the spatial model `{}` has {} joints",
             csv.display(),
-            model.name
-        ))
+            model.name,
+            model.dof()
+        )),
+        e => Failure::input(format!("{}: {e}", csv.display())),
     })?;
-    let q: Vec<&[f64]> = (1..=n)
-        .map(|i| table.require(&format!("q{i}")))
-        .collect::<Result<_, _>>()
-        .map_err(|e| Failure::input(format!("{}: {e}", csv.display())))?;
-    let mut frames = Vec::with_capacity(table.t().len());
-    for (r, &t) in table.t().iter().enumerate() {
-        let angles: Vec<f64> = q.iter().map(|c| c[r]).collect();
-        if let Some(i) = angles.iter().position(|v| !v.is_finite()) {
-            return Err(Failure::input(format!(
-                "{}: row {}: q{} = {} is not finite",
-                csv.display(),
-                r + 1,
-                i + 1,
-                angles[i]
-            )));
-        }
-        let poses = model.forward_kinematics(&angles);
-        let mut points = vec![[0.0; 3]];
-        points.extend(poses.iter().map(|p| <[f64; 3]>::from(p.translation.vector)));
-        points.push(<[f64; 3]>::from(model.tip_pose(&angles).translation.vector));
-        frames.push(SpatialFrame::new(t, points));
-    }
-    Ok(frames)
+    Ok(chains
+        .into_iter()
+        .map(|c| SpatialFrame::new(c.t, c.points))
+        .collect())
 }
 
 /// Options of `armdyn plot`.
@@ -145,6 +126,11 @@ pub struct PlotCommand {
     /// times in s, comma-separated (each at the CSV row nearest in time); needs the model.
     #[arg(long, value_name = "TIMES")]
     pub posture: Option<String>,
+    /// --kind time: the desired motion to draw dashed beside the angles q (e.g. the plan a
+    /// `track` run followed): a CSV with t and q1…qn, interpolated linearly at the CSV's times
+    /// (held at its ends). Columns q_d1…q_dn in the CSV itself are drawn so without it.
+    #[arg(long, value_name = "CSV")]
+    pub desired: Option<PathBuf>,
     /// The model of the CSV (a file or a shipped name), named in the title and used by --kind
     /// hand when the CSV has no hand_x, hand_y columns (the hand is then H(q)). Default: the
     /// model file beside the CSV (`run.csv.model.toml`), if there is one.
@@ -152,7 +138,8 @@ pub struct PlotCommand {
     pub model: Option<String>,
 }
 
-/// The hand positions `H(q)` of every row of a table, on the model's arm.
+/// The hand positions `H(q)` of every row of a table, on the model's arm: the last point of
+/// its chains ([`armdyn_sim::chains::planar_chains`]).
 struct HandOfRows<'a> {
     table: &'a Table,
 }
@@ -164,20 +151,25 @@ impl Task for HandOfRows<'_> {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        self.table.expect_joints(N).map_err(|e| {
-            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
-        })?;
-        let q: Vec<&[f64]> = (1..=N)
-            .map(|i| self.table.require(&format!("q{i}")))
-            .collect::<Result<_, _>>()
-            .map_err(|e| Failure::input(e.to_string()))?;
-        Ok((0..self.table.t().len())
-            .map(|r| {
-                let h = arm.hand_position(&SVector::<f64, N>::from_fn(|i, _| q[i][r]));
-                (h.x, h.y)
-            })
+        Ok(chains_of(self.table, &arm, info)?
+            .into_iter()
+            .map(|c| c.points[c.points.len() - 1])
             .collect())
     }
+}
+
+/// The chains of every row of `table` on a planar arm, errors naming the model.
+fn chains_of<A: PlanarArm<f64, N>, const N: usize>(
+    table: &Table,
+    arm: &A,
+    info: &ArmInfo,
+) -> Result<Vec<armdyn_sim::chains::Chain<(f64, f64)>>, Failure> {
+    planar_chains(table, arm).map_err(|e| match e {
+        ChainError::Read(e @ ReadError::WrongJointCount { .. }) => {
+            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
+        }
+        e => Failure::input(e.to_string()),
+    })
 }
 
 fn read(option: &str, path: &Path) -> Result<Table, Failure> {
@@ -199,6 +191,81 @@ fn family(table: &Table, prefix: &str, label: &str, scale: f64, skip_zero: bool)
         .iter()
         .all(|s| s.values.iter().all(|v| *v == 0.0));
     (!(skip_zero && all_zero)).then_some(panel)
+}
+
+/// `values` (sampled at the increasing times `t`) at `time` by linear interpolation, held at
+/// the ends.
+fn interpolate(t: &[f64], values: &[f64], time: f64) -> f64 {
+    let after = t.partition_point(|&x| x < time);
+    if after == 0 {
+        return values[0];
+    }
+    if after == t.len() {
+        return values[values.len() - 1];
+    }
+    let (a, b) = (after - 1, after);
+    let s = (time - t[a]) / (t[b] - t[a]);
+    values[a] + s * (values[b] - values[a])
+}
+
+/// The angle panel: each q_i, followed (dashed, in its colour) by the desired q_d,i from the
+/// CSV's own q_d columns or from the `--desired` table.
+fn angle_panel(
+    table: &Table,
+    desired: Option<(&Table, &Path)>,
+    label: &str,
+    scale: f64,
+) -> Result<Option<Panel>, Failure> {
+    let Some(mut panel) = family(table, "q", label, scale, false) else {
+        return Ok(None);
+    };
+    let n = table.joints();
+    if let Some((d, path)) = desired {
+        d.expect_joints(n).map_err(|e| {
+            Failure::input(format!(
+                "--desired {}: {e}: the plotted CSV has {n} joints",
+                path.display()
+            ))
+        })?;
+    }
+    let mut series = Vec::with_capacity(2 * n);
+    for (i, q) in panel.series.drain(..).enumerate() {
+        series.push(q);
+        let name = format!("q_d{}", i + 1);
+        let values: Option<Vec<f64>> = match (table.column(&name), desired) {
+            (Some(c), _) => Some(c.iter().map(|v| v * scale).collect()),
+            (None, Some((d, path))) => {
+                let column = d
+                    .require(&format!("q{}", i + 1))
+                    .map_err(|e| Failure::input(format!("--desired {}: {e}", path.display())))?;
+                if let Some(r) = column.iter().position(|v| !v.is_finite()) {
+                    return Err(Failure::input(format!(
+                        "--desired {}: row {}: q{} = {} is not finite",
+                        path.display(),
+                        r + 1,
+                        i + 1,
+                        column[r]
+                    )));
+                }
+                Some(
+                    table
+                        .t()
+                        .iter()
+                        .map(|&t| scale * interpolate(d.t(), column, t))
+                        .collect(),
+                )
+            }
+            (None, None) => None,
+        };
+        if let Some(values) = values {
+            let mut reference = armdyn_draw::Series::new(name, values);
+            reference.dashed = true;
+            reference.colour = Some(i);
+            series.push(reference);
+        }
+    }
+    panel.series = series;
+    Ok(Some(panel))
 }
 
 /// Runs `armdyn plot`.
@@ -245,6 +312,11 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
         }
     });
     let name = model.as_ref().map(|m| m.name.as_str());
+    if args.desired.is_some() && args.kind != KindArg::Time {
+        return Err(Failure::input(
+            "--desired applies to --kind time: the desired angles are drawn beside q",
+        ));
+    }
     for (option, given) in [
         ("--view", args.view.is_some()),
         ("--posture", args.posture.is_some()),
@@ -281,11 +353,16 @@ pub fn plot(args: PlotCommand) -> Result<(), Failure> {
                     1f64.to_degrees(),
                 )
             };
+            let desired = match &args.desired {
+                Some(path) => Some((read("--desired: ", path)?, path.as_path())),
+                None => None,
+            };
+            let desired = desired.as_ref().map(|(t, p)| (t, *p));
             let mut figure = TimeSeriesPlot::new(title, table.t().to_vec());
             // Position, velocity and acceleration as in the lecture's figure of a cubic, then
             // torques and energies.
             let panels = [
-                family(&table, "q", angle, scale, false),
+                angle_panel(&table, desired, angle, scale)?,
                 family(&table, "qd", rate, scale, false),
                 family(&table, "qdd", acceleration, scale, false),
                 family(&table, "tau", "torque [N·m]", 1.0, true),
@@ -458,17 +535,17 @@ pub struct AnimateCommand {
     /// Frames per second (the CSV's rows are interpolated to this rate); at most 50 for GIF.
     #[arg(long, value_name = "FPS", default_value = "30")]
     pub fps: String,
-    /// Size in pixels, WIDTHxHEIGHT.
-    #[arg(long, value_name = "WxH", default_value = "640x480")]
-    pub size: String,
+    /// Size in pixels, WIDTHxHEIGHT (default: 640x480; 1000x820 for --view all).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
     /// Do not draw the hand's path.
     #[arg(long)]
     pub no_trace: bool,
     /// Do not write the time in the corner.
     #[arg(long)]
     pub no_time: bool,
-    /// A spatial arm's projection (default: iso); all draws the four views in a 2 × 2 layout
-    /// (give it room, e.g. --size 900x800). A planar arm is drawn in its own plane; --view on
+    /// A spatial arm's projection (default: iso); all draws the four views in a 2 × 2 layout.
+    /// A planar arm is drawn in its own plane; --view on
     /// it is an error.
     #[arg(long, value_enum, value_name = "VIEW")]
     pub view: Option<ViewArg>,
@@ -487,24 +564,9 @@ impl Task for Frames {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        let table = &self.table;
-        table.expect_joints(N).map_err(|e| {
-            Failure::input(format!("{e}: the model `{}` has {N} joints", info.name))
-        })?;
-        let q: Vec<&[f64]> = (1..=N)
-            .map(|i| table.require(&format!("q{i}")))
-            .collect::<Result<_, _>>()
-            .map_err(|e| Failure::input(e.to_string()))?;
-        let frames: Vec<ArmFrame> = table
-            .t()
-            .iter()
-            .enumerate()
-            .map(|(r, &t)| {
-                let angles = SVector::<f64, N>::from_fn(|i, _| q[i][r]);
-                let mut points = vec![(0.0, 0.0)];
-                points.extend(arm.joint_positions(&angles).iter().map(|p| (p.x, p.y)));
-                ArmFrame::new(t, points)
-            })
+        let frames: Vec<ArmFrame> = chains_of(&self.table, &arm, info)?
+            .into_iter()
+            .map(|c| ArmFrame::new(c.t, c.points))
             .collect();
         let animation = Animation::new(&frames, self.options)
             .map_err(|e| Failure::input(format!("{}: {e}", self.output.display())))?;
@@ -528,7 +590,12 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
     )?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
     let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
-    let (width, height) = units::size("--size", &args.size).map_err(input)?;
+    let (width, height) = match &args.size {
+        Some(size) => units::size("--size", size).map_err(input)?,
+        // Four panes need about four times the area of one to show the arm as large.
+        None if args.view == Some(ViewArg::All) => (1000, 820),
+        None => (640, 480),
+    };
     let table = read("", &args.input)?;
     table
         .require("q1")
