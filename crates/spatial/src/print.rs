@@ -600,12 +600,8 @@ pub fn to_sympy(d: &SpatialDynamics) -> String {
     let _ = writeln!(out, "# tau = M*qdd + C + G + D");
     let _ = writeln!(out, "from sympy import Matrix, cos, sin, symbols\n");
     let names = d.symbol_names();
-    let _ = writeln!(
-        out,
-        "{}, = symbols('{}')",
-        names.join(", "),
-        names.join(" ")
-    );
+    // `symbols('a')` is one symbol and `symbols('a b')` a tuple of them.
+    let _ = writeln!(out, "{} = symbols('{}')", names.join(", "), names.join(" "));
     let params: Vec<String> = d
         .parameters()
         .iter()

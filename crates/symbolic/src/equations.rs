@@ -267,14 +267,9 @@ pub(crate) fn sympy_script(
     let qd = names(&|j| format!("qd{}", j + 1));
     let qdd = names(&|j| format!("qdd{}", j + 1));
     let param_names: Vec<String> = params.iter().map(|(name, _)| name.clone()).collect();
-    let sym_line = |names: &[String]| {
-        format!(
-            "{}{} = symbols('{}')",
-            names.join(", "),
-            if names.len() == 1 { "," } else { "" },
-            names.join(" ")
-        )
-    };
+    // `symbols('a')` is one symbol and `symbols('a b')` a tuple of them.
+    let sym_line =
+        |names: &[String]| format!("{} = symbols('{}')", names.join(", "), names.join(" "));
     let mut out = String::new();
     out.push_str(&format!(
         "# {title}: equations of motion {force} = M*qdd + C + G + D, derived by armdyn.\n",

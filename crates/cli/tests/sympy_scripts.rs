@@ -1,0 +1,142 @@
+//! Every SymPy script `armdyn derive --format sympy` prints — for every shipped model, planar
+//! and spatial, and the Panda's URDF (1 to 7 joints) — runs in Python with SymPy, and its `M`,
+//! `C`, `G`, `D` and `Q = M q̈ + C + G + D`, at the model's values and a state, agree with
+//! `armdyn eval` at that state. The script and `eval` are two routes from the derivation: the
+//! script's expressions are evaluated by SymPy, `eval`'s by armdyn's own evaluator.
+//!
+//! Needs `python3` with `sympy`; skipped without it, except under `CI=true`, where a missing
+//! SymPy fails the test.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use common::ok;
+
+/// The model arguments: every file in `models/` and the Panda's URDF with its tip.
+fn models() -> Vec<(String, Vec<String>)> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut out: Vec<(String, Vec<String>)> = std::fs::read_dir(root.join("models"))
+        .expect("models/")
+        .filter_map(|e| {
+            let path = e.ok()?.path();
+            (path.extension()? == "toml").then(|| path.file_stem()?.to_str().map(str::to_string))?
+        })
+        .map(|stem| (stem.clone(), vec![stem]))
+        .collect();
+    out.sort();
+    let panda = root.join("crates/model/tests/data/panda.urdf");
+    out.push((
+        "panda".into(),
+        vec![
+            panda.display().to_string(),
+            "--tip".into(),
+            "panda_hand_tcp".into(),
+        ],
+    ));
+    out
+}
+
+fn python_has_sympy() -> bool {
+    Command::new("python3")
+        .args(["-c", "import sympy"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Appended to a script after `_state = "<JSON state>"`: evaluates its matrices at the model's
+/// values and that state, and prints them as one JSON line.
+const EVALUATE: &str = r#"
+import json as _json
+_state = _json.loads(_state)
+_subs = dict(values) if "values" in globals() else {}
+for _k in range(M.shape[0]):
+    for _name in ("q", "qd", "qdd"):
+        _subs[symbols(f"{_name}{_k + 1}")] = _state[_name][_k]
+def _num(m):
+    return [float(x) for x in m.xreplace(_subs).evalf(30)]
+_n = M.shape[0]
+_m = _num(M)
+print(_json.dumps({"M": [_m[i * _n:(i + 1) * _n] for i in range(_n)], "C": _num(C),
+                   "G": _num(G), "D": _num(D), "tau": _num(Q)}))
+"#;
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    match v {
+        serde_json::Value::Array(items) => items.iter().flat_map(floats).collect(),
+        v => vec![v.as_f64().expect("a number")],
+    }
+}
+
+#[test]
+fn every_sympy_script_runs_and_agrees_with_eval() {
+    if !python_has_sympy() {
+        let ci = std::env::var("CI").unwrap_or_default();
+        assert!(
+            ci.is_empty() || ci == "false" || ci == "0",
+            "CI={ci} but python3 cannot import sympy: install it (python3 -m pip install sympy) \
+             so that the SymPy scripts are checked"
+        );
+        println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
+        return;
+    }
+    let mut joints = Vec::new();
+    for (name, args) in models() {
+        let mut derive: Vec<&str> = vec!["derive"];
+        derive.extend(args.iter().map(String::as_str));
+        derive.extend(["--format", "sympy"]);
+        let script = ok(&derive).stdout;
+
+        // A state away from every symmetry: distinct angles, rates and accelerations.
+        let n = script
+            .lines()
+            .find_map(|l| l.strip_prefix("qdd = Matrix(["))
+            .map(|l| l.split(',').count())
+            .unwrap_or_else(|| panic!("{name}: no qdd in the script:\n{script}"));
+        joints.push(n);
+        let q: Vec<f64> = (0..n).map(|k| 0.3 - 0.17 * k as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|k| 0.9 - 0.41 * k as f64).collect();
+        let qdd: Vec<f64> = (0..n).map(|k| -0.6 + 0.29 * k as f64).collect();
+        let state = serde_json::json!({"q": q, "qd": qd, "qdd": qdd}).to_string();
+
+        let program = format!("{script}\n_state = {state:?}{EVALUATE}");
+        let out = Command::new("python3")
+            .args(["-c", &program])
+            .output()
+            .expect("run python3");
+        assert!(
+            out.status.success(),
+            "{name}: the SymPy script fails:\n{}\nscript:\n{script}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let sympy: serde_json::Value =
+            serde_json::from_slice(&out.stdout).expect("the evaluation prints JSON");
+
+        let mut eval: Vec<&str> = vec!["eval"];
+        eval.extend(args.iter().map(String::as_str));
+        let answer = assert_cmd::Command::new(common::BIN)
+            .args(&eval)
+            .write_stdin(format!("{state}\n"))
+            .output()
+            .expect("armdyn eval runs");
+        assert!(answer.status.success(), "{name}: eval fails");
+        let armdyn: serde_json::Value =
+            serde_json::from_slice(&answer.stdout).expect("eval prints JSON");
+        for key in ["M", "C", "G", "D", "tau"] {
+            let (got, want) = (floats(&sympy[key]), floats(&armdyn[key]));
+            assert_eq!(got.len(), want.len(), "{name} {key}: {got:?} vs {want:?}");
+            let scale = want.iter().fold(1.0f64, |a, w| a.max(w.abs()));
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (g - w).abs() <= 1e-10 * scale,
+                    "{name} {key}: SymPy {got:?}, armdyn eval {want:?}"
+                );
+            }
+        }
+    }
+    assert_eq!(joints.iter().min(), Some(&1), "{joints:?}");
+    assert_eq!(joints.iter().max(), Some(&7), "{joints:?}");
+}
