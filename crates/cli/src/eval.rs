@@ -116,8 +116,8 @@ fn answer(equations: &Equations<'_>, line: &[u8]) -> Result<Option<String>, Stri
         return Err(format!(
             "column {}: `q`[{i}] = {} is beyond ±{} {unit}, the largest angle accepted",
             at("q"),
-            units::sig(state.q[i]),
-            units::sig(bound)
+            armdyn_model::human(state.q[i]),
+            units::bound(bound)
         ));
     }
     let mut evaluation = dynamics
@@ -171,7 +171,7 @@ fn is_finite(e: &Evaluation) -> bool {
         .all(|x| x.is_finite())
 }
 
-/// The answer for a spatial chain: `{"M", "C", "G", "damping", "tau", "tip"}`, one coordinate
+/// The answer for a spatial chain: `{"M", "C", "G", "D", "tau", "tip"}`, one coordinate
 /// per joint (rad for revolute joints, m for prismatic ones).
 fn spatial_answer(
     d: &SpatialDynamics,
@@ -195,8 +195,8 @@ fn spatial_answer(
         return Err(format!(
             "column {}: `q`[{i}] = {} is beyond ±{} {unit}, the largest angle accepted",
             at("q"),
-            units::sig(state.q[i]),
-            units::sig(bound)
+            armdyn_model::human(state.q[i]),
+            units::bound(bound)
         ));
     }
     let e = d
@@ -232,6 +232,7 @@ struct SpatialAnswer {
     c: Vec<f64>,
     #[serde(rename = "G")]
     g: Vec<f64>,
+    #[serde(rename = "D")]
     damping: Vec<f64>,
     tau: Vec<f64>,
     tip: Vec<f64>,

@@ -129,7 +129,7 @@ enum Command {
                       standard input as JSON, {\"q\": [...], \"qd\": [...], \"qdd\": [...]} (joint \
                       angles in rad, rates in rad/s, accelerations in rad/s², one entry per \
                       joint), and writes one JSON line per state: {\"M\": [[...]], \"C\": [...], \
-                      \"G\": [...], \"damping\": [...], \"tau\": [...]}, with \
+                      \"G\": [...], \"D\": [...], \"tau\": [...]}, with \
                       τ = M·q̈ + C + G + D in N·m and the model's parameter values. Numbers are \
                       written with full double precision (shortest round-trip form). Blank lines \
                       are skipped. A bad line is reported on stderr as `line N, column C: ...` \

@@ -277,7 +277,7 @@ fn eval_two_link_matches_the_closed_form() {
     let a = &answers[0];
     let mut keys: Vec<&String> = a.as_object().expect("object").keys().collect();
     keys.sort();
-    assert_eq!(keys, ["C", "G", "M", "damping", "tau"]);
+    assert_eq!(keys, ["C", "D", "G", "M", "tau"]);
 
     let (m, c, g) = two_link_closed_form(q, qd);
     for j in 0..2 {
@@ -290,7 +290,7 @@ fn eval_two_link_matches_the_closed_form() {
     let (got_c, got_g, got_d, got_tau) = (
         floats(&a["C"]),
         floats(&a["G"]),
-        floats(&a["damping"]),
+        floats(&a["D"]),
         floats(&a["tau"]),
     );
     for j in 0..2 {
@@ -314,7 +314,7 @@ fn eval_writes_no_negative_zeros() {
         .get_output()
         .clone();
     let text = String::from_utf8(out.stdout).expect("UTF-8");
-    assert!(text.contains("\"damping\":[0.0,0.0]"), "{text}");
+    assert!(text.contains("\"D\":[0.0,0.0]"), "{text}");
     assert!(!text.contains("-0.0,") && !text.contains("-0.0]"), "{text}");
 }
 
@@ -457,7 +457,7 @@ fn eval_keeps_full_double_precision() {
     let answers = json_lines(&stdout);
     assert_eq!(answers.len(), rates.len());
     for (a, r) in answers.iter().zip(rates) {
-        let d = floats(&a["damping"])[0];
+        let d = floats(&a["D"])[0];
         assert_eq!(d.to_bits(), r.to_bits(), "damping {d} for q̇ = {r}");
     }
     assert!(stdout.contains("0.30000000000000004"), "{stdout}");

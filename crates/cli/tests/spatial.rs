@@ -130,16 +130,9 @@ fn eval_of_a_urdf_answers_the_reference_dynamics_and_the_tip() {
     assert_eq!(lines.len(), 2);
     for (line, (q, qd, qdd)) in lines.iter().zip(&states) {
         // The keys in the planar answer's order, the tip last.
-        let keys: Vec<&str> = [
-            "\"M\"",
-            "\"C\"",
-            "\"G\"",
-            "\"damping\"",
-            "\"tau\"",
-            "\"tip\"",
-        ]
-        .into_iter()
-        .collect();
+        let keys: Vec<&str> = ["\"M\"", "\"C\"", "\"G\"", "\"D\"", "\"tau\"", "\"tip\""]
+            .into_iter()
+            .collect();
         let at: Vec<usize> = keys.iter().map(|k| line.find(k).unwrap()).collect();
         assert!(at.windows(2).all(|w| w[0] < w[1]), "{line}");
         let v: Value = serde_json::from_str(line).unwrap();
@@ -152,7 +145,7 @@ fn eval_of_a_urdf_answers_the_reference_dynamics_and_the_tip() {
         close("M", &numbers(&v["M"]), chain.mass_matrix(&q).as_slice());
         close("C", &numbers(&v["C"]), chain.coriolis(&q, &qd).as_slice());
         close("G", &numbers(&v["G"]), chain.gravity(&q).as_slice());
-        close("D", &numbers(&v["damping"]), chain.damping(&qd).as_slice());
+        close("D", &numbers(&v["D"]), chain.damping(&qd).as_slice());
         close(
             "tau",
             &numbers(&v["tau"]),

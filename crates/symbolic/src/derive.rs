@@ -369,6 +369,7 @@ pub struct Evaluation {
     #[serde(rename = "G")]
     pub gravity: Vec<f64>,
     /// `D(q̇) = ∂R/∂q̇`.
+    #[serde(rename = "D")]
     pub damping: Vec<f64>,
     /// `τ = M q̈ + C + G + D`.
     pub tau: Vec<f64>,
