@@ -3,91 +3,319 @@
 
 use std::ops::Range;
 
-use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use crate::Model;
 use crate::error::{ModelError, Problem};
 use crate::lines::LineIndex;
-use crate::raw::{Located, RawLink, RawModel, RawShape, validate};
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TomlModel {
-    name: Option<Spanned<String>>,
-    gravity: Option<Spanned<f64>>,
-    angles: Option<Spanned<String>>,
-    damping: Option<Spanned<String>>,
-    links: Option<Spanned<Vec<Spanned<TomlLink>>>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TomlLink {
-    name: Option<Spanned<String>>,
-    mass: Option<Spanned<f64>>,
-    length: Option<Spanned<f64>>,
-    com: Option<Spanned<f64>>,
-    inertia: Option<Spanned<f64>>,
-    damping: Option<Spanned<f64>>,
-    shape: Option<Spanned<TomlShape>>,
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
-enum TomlShape {
-    Rod,
-    Point,
-    Cylinder { radius: f64 },
-}
+use crate::raw::{IssueKind, Located, RawLink, RawModel, RawShape, validate};
 
 type Span = Range<usize>;
+type Value<'i> = Spanned<DeValue<'i>>;
 
-fn located<T>(s: Spanned<T>) -> Located<T, Span> {
-    let at = s.span();
-    Located::new(s.into_inner(), at)
+/// The keys of a planar model, of a link and of a shape table.
+const MODEL_KEYS: &[&str] = &["name", "gravity", "angles", "damping", "links"];
+const LINK_KEYS: &[&str] = &[
+    "name", "mass", "length", "com", "inertia", "damping", "shape",
+];
+const SHAPE_KEYS: &[&str] = &["cylinder"];
+const CYLINDER_KEYS: &[&str] = &["radius"];
+
+/// A problem found while reading the document, before validation: an unknown key or a value
+/// of the wrong kind, at a byte span.
+struct Found {
+    at: Span,
+    field: String,
+    message: String,
 }
 
-fn to_raw(doc: TomlModel) -> RawModel<Span> {
-    let (links, links_at) = match doc.links {
-        Some(links) => {
-            let at = links.span();
-            (links.into_inner(), at)
-        }
-        None => (Vec::new(), 0..0),
-    };
-    RawModel {
-        name: doc.name.map(located),
-        gravity: doc.gravity.map(located),
-        angles: doc.angles.map(located),
-        damping: doc.damping.map(located),
-        links: links
-            .into_iter()
-            .map(|link| {
-                let at = link.span();
-                let link = link.into_inner();
-                RawLink {
-                    at,
-                    name: link.name.map(located),
-                    mass: link.mass.map(located),
-                    length: link.length.map(located),
-                    com: link.com.map(located),
-                    inertia: link.inertia.map(located),
-                    damping: link.damping.map(located),
-                    shape: link.shape.map(|s| {
-                        let at = s.span();
-                        let shape = match s.into_inner() {
-                            TomlShape::Rod => RawShape::Rod,
-                            TomlShape::Point => RawShape::Point,
-                            TomlShape::Cylinder { radius } => RawShape::Cylinder { radius },
-                        };
-                        Located::new(shape, at)
-                    }),
+/// Reads the document into a [`RawModel`], collecting every problem of keys and kinds rather
+/// than stopping at the first: each unknown key (with a near-miss suggestion) and each value of
+/// the wrong kind is reported, and the value is left out of the model, so that validation
+/// still checks everything else.
+struct Reader<'s> {
+    source: &'s str,
+    found: Vec<Found>,
+    /// Fields already reported (`links[2].mass`): validation must not add that they are missing.
+    reported: Vec<String>,
+}
+
+impl Reader<'_> {
+    fn problem(&mut self, at: Span, field: &str, message: String) {
+        self.found.push(Found {
+            at,
+            field: field.to_string(),
+            message,
+        });
+        self.reported.push(field.to_string());
+    }
+
+    /// Reports every key of `table` not in `keys`, with a suggestion when one is close.
+    fn check_keys(&mut self, table: &DeTable<'_>, path: &str, keys: &[&str]) {
+        for (k, _) in table.iter() {
+            let key = k.get_ref().as_ref();
+            if keys.contains(&key) {
+                continue;
+            }
+            let field = join(path, key);
+            let best = keys
+                .iter()
+                .map(|c| (strsim::damerau_levenshtein(key, c), *c))
+                .min();
+            let suggestion = match best {
+                Some((d, c)) if d <= 2.max(key.len() / 3) => {
+                    // The misspelt key stands for `c`: that `c` is missing is not news.
+                    self.reported.push(join(path, c));
+                    format!("; did you mean `{c}`?")
                 }
+                _ => format!(
+                    "; expected one of {}",
+                    keys.iter()
+                        .map(|k| format!("`{k}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            };
+            self.found.push(Found {
+                at: k.span(),
+                field: field.clone(),
+                message: format!("unknown key `{field}`{suggestion}"),
+            });
+        }
+    }
+
+    /// Reports `v` as not being `expected` (`"a number"`).
+    fn mismatch(&mut self, v: &Value<'_>, field: &str, expected: &str) {
+        let span = v.span();
+        let message = match datetime_kind(self.source, &span) {
+            Some(kind) => format!(
+                "{field}: expected {expected}, found {kind} `{}`",
+                self.source.get(span.clone()).unwrap_or("").trim()
+            ),
+            None => format!("{field}: invalid type: {}, expected {expected}", kind(v)),
+        };
+        self.problem(span, field, message);
+    }
+
+    fn number(&mut self, table: &DeTable<'_>, path: &str, key: &str) -> Option<Located<f64, Span>> {
+        let v = table.get(key)?;
+        let field = join(path, key);
+        let value = match v.get_ref() {
+            DeValue::Integer(i) => match i64::from_str_radix(i.as_str(), i.radix()) {
+                Ok(i) => i as f64,
+                Err(_) => {
+                    self.problem(
+                        v.span(),
+                        &field,
+                        format!("{field}: the integer {i} does not fit in 64 bits"),
+                    );
+                    return None;
+                }
+            },
+            DeValue::Float(f) => match f.as_str().parse::<f64>() {
+                Ok(x) if x.is_infinite() && !f.as_str().contains("inf") => {
+                    self.problem(
+                        v.span(),
+                        &field,
+                        format!("{field}: {f} is beyond the range of a double (±1.8e308)"),
+                    );
+                    return None;
+                }
+                Ok(x) => x,
+                Err(_) => {
+                    self.problem(v.span(), &field, format!("{field}: {f} is not a number"));
+                    return None;
+                }
+            },
+            _ => {
+                self.mismatch(v, &field, "a number");
+                return None;
+            }
+        };
+        Some(Located::new(value, v.span()))
+    }
+
+    fn string(
+        &mut self,
+        table: &DeTable<'_>,
+        path: &str,
+        key: &str,
+    ) -> Option<Located<String, Span>> {
+        let v = table.get(key)?;
+        match v.get_ref() {
+            DeValue::String(s) => Some(Located::new(s.to_string(), v.span())),
+            _ => {
+                self.mismatch(v, &join(path, key), "a string");
+                None
+            }
+        }
+    }
+
+    /// `shape = "rod" | "point" | { cylinder = { radius = r } }`.
+    fn shape(&mut self, table: &DeTable<'_>, path: &str) -> Option<Located<RawShape, Span>> {
+        let v = table.get("shape")?;
+        let field = join(path, "shape");
+        let expected = "`rod`, `point` or `cylinder`";
+        let shape = match v.get_ref() {
+            DeValue::String(s) => match s.as_ref() {
+                "rod" => RawShape::Rod,
+                "point" => RawShape::Point,
+                other => {
+                    self.problem(
+                        v.span(),
+                        &field,
+                        format!("{field}: unknown variant `{other}`, expected one of {expected}"),
+                    );
+                    return None;
+                }
+            },
+            DeValue::Table(t) => {
+                self.check_keys(t, &field, SHAPE_KEYS);
+                let Some(c) = t.get("cylinder") else {
+                    self.problem(
+                        v.span(),
+                        &field,
+                        format!("{field}: expected {expected}, e.g. {{ cylinder = {{ radius = 0.04 }} }}"),
+                    );
+                    return None;
+                };
+                let cyl = join(&field, "cylinder");
+                let DeValue::Table(c_table) = c.get_ref() else {
+                    self.mismatch(c, &cyl, "a table `{ radius = … }`");
+                    return None;
+                };
+                self.check_keys(c_table, &cyl, CYLINDER_KEYS);
+                if c_table.get("radius").is_none() {
+                    self.problem(c.span(), &cyl, format!("{cyl}: missing field `radius`"));
+                    return None;
+                }
+                let radius = self.number(c_table, &cyl, "radius")?;
+                RawShape::Cylinder {
+                    radius: radius.value,
+                }
+            }
+            _ => {
+                self.mismatch(v, &field, expected);
+                return None;
+            }
+        };
+        Some(Located::new(shape, v.span()))
+    }
+
+    fn link(&mut self, v: &Value<'_>, index: usize) -> Option<RawLink<Span>> {
+        let path = format!("links[{index}]");
+        let DeValue::Table(t) = v.get_ref() else {
+            self.mismatch(v, &path, "a table `[[links]]`");
+            return None;
+        };
+        self.check_keys(t, &path, LINK_KEYS);
+        let shape = self.shape(t, &path);
+        if t.get("shape").is_some() && shape.is_none() {
+            // A shape was given but could not be read: the com it would supply is not missing.
+            self.reported.push(join(&path, "com"));
+            self.reported.push(join(&path, "shape"));
+        }
+        Some(RawLink {
+            at: v.span(),
+            name: self.string(t, &path, "name"),
+            mass: self.number(t, &path, "mass"),
+            length: self.number(t, &path, "length"),
+            com: self.number(t, &path, "com"),
+            inertia: self.number(t, &path, "inertia"),
+            damping: self.number(t, &path, "damping"),
+            shape,
+        })
+    }
+
+    fn model(&mut self, root: &DeTable<'_>) -> RawModel<Span> {
+        self.check_keys(root, "", MODEL_KEYS);
+        let name = self.string(root, "", "name");
+        let gravity = self.number(root, "", "gravity");
+        let angles = self.string(root, "", "angles");
+        let damping = self.string(root, "", "damping");
+        let (links, links_at) = match root.get("links") {
+            Some(v) => match v.get_ref() {
+                DeValue::Array(items) => {
+                    let mut links = Vec::new();
+                    for (i, item) in items.iter().enumerate() {
+                        match self.link(item, i + 1) {
+                            Some(link) => links.push(link),
+                            // Keep the numbering: a stand-in whose every field is left out and
+                            // whose missing fields are not reported again.
+                            None => {
+                                self.reported.push(format!("links[{}]", i + 1));
+                                links.push(RawLink {
+                                    at: item.span(),
+                                    name: None,
+                                    mass: None,
+                                    length: None,
+                                    com: None,
+                                    inertia: None,
+                                    damping: None,
+                                    shape: None,
+                                });
+                            }
+                        }
+                    }
+                    (links, v.span())
+                }
+                _ => {
+                    self.mismatch(v, "links", "an array of tables `[[links]]`");
+                    (Vec::new(), v.span())
+                }
+            },
+            None => (Vec::new(), 0..0),
+        };
+        RawModel {
+            name,
+            gravity,
+            angles,
+            damping,
+            links,
+            links_at,
+        }
+    }
+
+    /// Whether a problem of validation only repeats one already reported: a missing value that
+    /// was given but could not be read.
+    fn repeats(&self, kind: &IssueKind) -> bool {
+        let reported = |f: &str| {
+            self.reported.iter().any(|r| {
+                r == f
+                    || f.strip_prefix(r.as_str())
+                        .is_some_and(|rest| rest.starts_with('.'))
             })
-            .collect(),
-        links_at,
+        };
+        match kind {
+            IssueKind::Missing { field, .. } => reported(field),
+            IssueKind::NoInertia { link } => reported(link) || reported(&join(link, "shape")),
+            IssueKind::NoLinks => reported("links"),
+            IssueKind::DefaultName { .. } => reported("name"),
+            _ => false,
+        }
+    }
+}
+
+/// `path.key`, or `key` at the top level.
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+/// The kind of a value, with the value when it is short: `string "heavy"`, ``integer `42` ``.
+fn kind(v: &Value<'_>) -> String {
+    match v.get_ref() {
+        DeValue::String(s) => format!("string {s:?}"),
+        DeValue::Integer(i) => format!("integer `{i}`"),
+        DeValue::Float(f) => format!("floating point `{f}`"),
+        DeValue::Boolean(b) => format!("boolean `{b}`"),
+        DeValue::Datetime(d) => format!("date-time `{d}`"),
+        DeValue::Array(_) => "array".into(),
+        DeValue::Table(_) => "table".into(),
     }
 }
 
@@ -111,49 +339,39 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
         }
     };
 
-    let doc = match TomlModel::deserialize(toml::de::Deserializer::from(tree.clone())) {
-        Ok(doc) => doc,
-        Err(e) => {
-            let span = e.span();
-            let (line, column) = span.as_ref().map_or((0, 0), |s| line_col(source, s.start));
-            let field = span
-                .as_ref()
-                .map(|s| field_at(tree.get_ref(), s.start))
-                .unwrap_or_default();
-            // serde names the Rust type; users write numbers.
-            let mut text = e
-                .message()
-                .trim_end()
-                .replace("expected f64", "expected a number");
-            // A TOML date or time reaches serde as a map; say what it is.
-            if let Some(kind) = span.as_ref().and_then(|s| datetime_kind(source, s)) {
-                let expected = text
-                    .split_once("expected ")
-                    .map_or("a number", |(_, e)| e)
-                    .to_string();
-                let raw = source.get(span.clone().unwrap_or_default()).unwrap_or("");
-                text = format!("expected {expected}, found {kind} `{}`", raw.trim());
-            }
-            let message = if field.is_empty() {
-                text
-            } else {
-                format!("{field}: {text}")
-            };
-            return Err(fail(vec![Problem {
+    let mut reader = Reader {
+        source,
+        found: Vec::new(),
+        reported: Vec::new(),
+    };
+    let raw = reader.model(tree.get_ref());
+    let validated = validate(raw, default_name);
+    if reader.found.is_empty()
+        && let Ok(model) = validated
+    {
+        return Ok(model);
+    }
+    let issues = validated.err().unwrap_or_default();
+    // One index for all problems: locating each from the start would be quadratic.
+    let lines = LineIndex::new(source);
+    let mut problems: Vec<Problem> = reader
+        .found
+        .drain(..)
+        .map(|f| {
+            let (line, column) = lines.line_col(f.at.start);
+            Problem {
                 line,
                 column,
-                field,
-                message,
+                field: f.field,
+                message: f.message,
                 kind: None,
-            }]));
-        }
-    };
-
-    validate(to_raw(doc), default_name).map_err(|issues| {
-        // One index for all problems: locating each from the start would be quadratic.
-        let lines = LineIndex::new(source);
-        let mut problems: Vec<Problem> = issues
+            }
+        })
+        .collect();
+    problems.extend(
+        issues
             .into_iter()
+            .filter(|issue| !reader.repeats(&issue.kind))
             .map(|issue| {
                 let (line, column) = lines.line_col(issue.at.start);
                 Problem {
@@ -163,13 +381,12 @@ pub(crate) fn parse(source: &str, origin: &str, default_name: &str) -> Result<Mo
                     field: issue.field,
                     kind: Some(issue.kind),
                 }
-            })
-            .collect();
-        // Report in reading order; the sort is stable, so problems at the same
-        // place keep the order in which they were found.
-        problems.sort_by_key(|p| (p.line, p.column));
-        fail(problems)
-    })
+            }),
+    );
+    // Report in reading order; the sort is stable, so problems at the same
+    // place keep the order in which they were found.
+    problems.sort_by_key(|p| (p.line, p.column));
+    Err(fail(problems))
 }
 
 /// `"a date"`, `"a time"` or `"a date-time"` if the text at `span` is a TOML date or time.
@@ -234,71 +451,4 @@ pub(crate) fn line_col(source: &str, offset: usize) -> (usize, usize) {
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
     let column = before.get(line_start..).map_or(0, |s| s.chars().count()) + 1;
     (line, column)
-}
-
-/// Path (`links[2].mass`, 1-based indices) of the deepest key or value whose
-/// span contains byte `offset`; empty when none does.
-fn field_at(root: &DeTable<'_>, offset: usize) -> String {
-    let mut path = Vec::new();
-    if search_table(root, offset, &mut path) {
-        render_path(&path)
-    } else {
-        String::new()
-    }
-}
-
-enum Segment {
-    Key(String),
-    Index(usize),
-}
-
-fn render_path(path: &[Segment]) -> String {
-    let mut out = String::new();
-    for seg in path {
-        match seg {
-            Segment::Key(k) => {
-                if !out.is_empty() {
-                    out.push('.');
-                }
-                out.push_str(k);
-            }
-            Segment::Index(i) => out.push_str(&format!("[{i}]")),
-        }
-    }
-    out
-}
-
-fn contains(span: &Span, offset: usize) -> bool {
-    span.start <= offset && (offset < span.end || span.start == span.end)
-}
-
-fn search_table(table: &DeTable<'_>, offset: usize, path: &mut Vec<Segment>) -> bool {
-    for (key, value) in table.iter() {
-        path.push(Segment::Key(key.get_ref().to_string()));
-        if contains(&key.span(), offset) || search_value(value, offset, path) {
-            return true;
-        }
-        path.pop();
-    }
-    false
-}
-
-/// Searches inside `value` first (for the deepest match), then `value` itself.
-/// Tables are searched even when their own span does not contain `offset`,
-/// because a `[[links]]` table's entries may lie outside its header's span.
-fn search_value(value: &Spanned<DeValue<'_>>, offset: usize, path: &mut Vec<Segment>) -> bool {
-    match value.get_ref() {
-        DeValue::Table(table) if search_table(table, offset, path) => return true,
-        DeValue::Array(items) => {
-            for (i, item) in items.iter().enumerate() {
-                path.push(Segment::Index(i + 1));
-                if search_value(item, offset, path) {
-                    return true;
-                }
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-    contains(&value.span(), offset)
 }

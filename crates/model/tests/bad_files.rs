@@ -47,7 +47,12 @@ length = 1.0
 com = 0.5
 inertia = 0.1
 ",
-        expect: &[(2, 1, "links[1].masss", "unknown field `masss`")],
+        expect: &[(
+            2,
+            1,
+            "links[1].masss",
+            "unknown key `links[1].masss`; did you mean `mass`?",
+        )],
     },
     Case {
         what: "unknown top-level key",
@@ -55,7 +60,15 @@ inertia = 0.1
 name = \"arm\"
 gravitation = 9.81
 ",
-        expect: &[(2, 1, "gravitation", "unknown field `gravitation`")],
+        expect: &[
+            (1, 1, "links", "a model needs at least one link"),
+            (
+                2,
+                1,
+                "gravitation",
+                "unknown key `gravitation`; expected one of `name`, `gravity`",
+            ),
+        ],
     },
     Case {
         what: "string where a number belongs",
@@ -78,12 +91,15 @@ inertia = 0.1
         src: "\
 name = 42
 ",
-        expect: &[(
-            1,
-            8,
-            "name",
-            "invalid type: integer `42`, expected a string",
-        )],
+        expect: &[
+            (1, 1, "links", "a model needs at least one link"),
+            (
+                1,
+                8,
+                "name",
+                "invalid type: integer `42`, expected a string",
+            ),
+        ],
     },
     Case {
         what: "mass 0",
@@ -596,6 +612,58 @@ shape = { cylinder = { radius = 0 } }
                 "links[3].shape.cylinder.radius",
                 "links[3].shape.cylinder.radius must be > 0 m, got 0",
             ),
+        ],
+    },
+    Case {
+        what: "unknown keys and values of the wrong kind are reported with everything else",
+        src: "\
+nmae = \"arm\"
+gravity = \"down\"
+
+[[links]]
+mass = -1
+lenght = 1
+shape = \"rod\"
+colour = \"red\"
+
+[[links]]
+mass = true
+length = 1
+shape = \"sphere\"
+",
+        expect: &[
+            (1, 1, "nmae", "unknown key `nmae`; did you mean `name`?"),
+            (
+                2,
+                11,
+                "gravity",
+                "gravity: invalid type: string \"down\", expected a number",
+            ),
+            (
+                5,
+                8,
+                "links[1].mass",
+                "links[1].mass must be > 0 kg, got -1",
+            ),
+            (
+                6,
+                1,
+                "links[1].lenght",
+                "unknown key `links[1].lenght`; did you mean `length`?",
+            ),
+            (
+                8,
+                1,
+                "links[1].colour",
+                "unknown key `links[1].colour`; expected one of `name`, `mass`",
+            ),
+            (
+                11,
+                8,
+                "links[2].mass",
+                "links[2].mass: invalid type: boolean `true`, expected a number",
+            ),
+            (13, 9, "links[2].shape", "unknown variant `sphere`"),
         ],
     },
 ];
