@@ -120,12 +120,24 @@ where
         for (i, column) in q.iter().enumerate() {
             if let Some(r) = column.iter().position(|v| v.is_nan() || v.abs() > bound) {
                 let line = table.lines().get(r).copied().unwrap_or(0);
+                if column[r].is_nan() {
+                    let name = format!("q{}", i + 1);
+                    let c = table
+                        .names()
+                        .iter()
+                        .position(|n| *n == name)
+                        .map_or(0, |c| c + 1);
+                    return Err(Failure::input(format!(
+                        "{}:{line}, column {c} (`{name}`): the angle is NaN, not a number",
+                        table.file(),
+                    )));
+                }
                 return Err(Failure::input(format!(
                     "{}:{line}: q{} = {} is beyond ±{} {unit}, the largest angle accepted",
                     table.file(),
                     i + 1,
-                    units::sig(column[r]),
-                    units::sig(bound)
+                    armdyn_model::human(column[r]),
+                    units::bound(bound)
                 )));
             }
         }

@@ -76,7 +76,7 @@ pub struct OptimizeArgs {
     /// Output step of the CSV rows in s.
     #[arg(long, default_value = "0.005")]
     dt: String,
-    /// The CSV file (standard output if not given).
+    /// The CSV file (standard output if neither -o nor --compare is given).
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Also draw the three criteria's hand paths side by side (like Uno et al.'s Fig. 4), to
@@ -140,14 +140,14 @@ fn solve(
             Ok((
                 samples,
                 format!(
-                    "{name}: {} iterations, cost {:.6} → {:.6} {unit}, first-order optimality ‖Jᵀr‖ = {:.3e} ({:.3e} of the start), boundary residual {:.1e}, dynamics residual {:.1e}, {:.1} ms",
+                    "{name}: {} iterations, cost {:.6} → {:.6} {unit}, first-order optimality ‖Jᵀr‖ = {} ({} of the start), boundary residual {}, dynamics residual {}, {:.1} ms",
                     r.iterations,
                     r.initial_cost,
                     r.cost,
-                    r.gradient_norm,
-                    r.relative_gradient,
-                    r.boundary_residual,
-                    r.dynamics_residual,
+                    units::sig(r.gradient_norm),
+                    units::sig(r.relative_gradient),
+                    units::sig(r.boundary_residual),
+                    units::sig(r.dynamics_residual),
                     r.wall_time.as_secs_f64() * 1e3
                 ),
             ))
@@ -159,9 +159,9 @@ fn summary(name: &str, samples: &[MotionSample<2>]) -> String {
     let dev = path_deviation(samples);
     let peak = peak_speed(samples);
     format!(
-        "{name}: hand path deviates from the straight line by at most {:.3e} m ({:.3e} % of {:.4} m); peak speed {:.4} m/s at t = {:.4} s",
-        dev.max_distance,
-        100.0 * dev.relative,
+        "{name}: hand path deviates from the straight line by at most {} m ({} % of {:.4} m); peak speed {:.4} m/s at t = {:.4} s",
+        units::sig(dev.max_distance),
+        units::sig(100.0 * dev.relative),
         dev.distance,
         peak.speed,
         peak.time
@@ -230,7 +230,11 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         .iter()
         .map(|s| Sample::of(&arm, s.t, s.q, s.qd, s.qdd, s.tau))
         .collect();
-    rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
+    // With --compare the figures are the answer: the rows go to standard output only when
+    // neither -o nor --compare is given.
+    if args.output.is_some() || args.compare.is_none() {
+        rows::write(&out, args.output.as_deref(), &format!("{name} reach"))?;
+    }
     if let Some(path) = &args.output {
         crate::sidecar::write(path, &model, "optimize")?;
     }

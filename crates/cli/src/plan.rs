@@ -133,9 +133,9 @@ pub fn limit_failure(info: &ArmInfo, e: PlanError) -> Failure {
                 joint_name(info, joint),
                 units::sig(value),
                 units::time(time),
-                units::sig(bound),
-                units::sig(lower),
-                units::sig(upper)
+                armdyn_model::human(bound),
+                armdyn_model::human(lower),
+                armdyn_model::human(upper)
             ))
         }
         e => plan_error(e),

@@ -179,7 +179,7 @@ fn parse_with_unit(text: &str, quantity: Quantity) -> Result<(f64, &'static str)
             match quantity.bound() {
                 Some((bound, si_unit)) if si.abs() > bound => Err(format!(
                     "`{t}` is beyond ±{} {si_unit}, the largest {} accepted",
-                    sig(bound),
+                    crate::units::bound(bound),
                     quantity.name()
                 )),
                 _ => Ok((si, unit)),
@@ -322,6 +322,15 @@ pub fn sig(v: f64) -> String {
     }
 }
 
+/// A bound of accepted values, such as 10⁶, in the shortest form that reads back (`1e6`).
+pub fn bound(b: f64) -> String {
+    if (1e-3..1e5).contains(&b.abs()) {
+        armdyn_model::human(b).to_string()
+    } else {
+        format!("{b:e}")
+    }
+}
+
 /// A time on an output grid, without the rounding noise of `k · dt` (`0.47`, not
 /// `0.47000000000000003`).
 pub fn time(t: f64) -> String {
@@ -406,12 +415,12 @@ mod tests {
         assert!(e.to_string().starts_with("--q0: entry 2 of `1,x`: "), "{e}");
         assert_eq!(
             parse_value("1e308", Quantity::Angle).unwrap_err(),
-            "`1e308` is beyond ±1.000e6 rad, the largest angle accepted"
+            "`1e308` is beyond ±1e6 rad, the largest angle accepted"
         );
         assert!(
             parse_value("-2e6rad/s", Quantity::Rate)
                 .unwrap_err()
-                .contains("beyond ±1.000e6 rad/s")
+                .contains("beyond ±1e6 rad/s")
         );
         // The bound is in SI units: 10⁶ rad is about 5.7·10⁷ degrees.
         assert_eq!(parse_value("1e6", Quantity::Angle), Ok(1e6));

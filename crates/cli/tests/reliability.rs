@@ -78,15 +78,15 @@ fn linearizing_at_overflowing_states_fails_with_a_named_quantity() {
     let cases: &[(&[&str], &str)] = &[
         (
             &["linearize", "two_link", "--tau", "1e308,1e308"],
-            "--tau: entry 1 of `1e308,1e308`: `1e308` is beyond ±1.000e9 N·m",
+            "--tau: entry 1 of `1e308,1e308`: `1e308` is beyond ±1e9 N·m",
         ),
         (
             &["linearize", "two_link", "--qd", "1e200,1e200"],
-            "--qd: entry 1 of `1e200,1e200`: `1e200` is beyond ±1.000e6 rad/s",
+            "--qd: entry 1 of `1e200,1e200`: `1e200` is beyond ±1e6 rad/s",
         ),
         (
             &["linearize", "three_link", "--tau", "1e308,0,0"],
-            "--tau: entry 1 of `1e308,0,0`: `1e308` is beyond ±1.000e9 N·m",
+            "--tau: entry 1 of `1e308,0,0`: `1e308` is beyond ±1e9 N·m",
         ),
     ];
     for (args, expected) in cases {

@@ -695,7 +695,7 @@ fn bad_spatial_arguments_are_named() {
         2,
     );
     contains(&e, "q3 (joint `quill`) = 0.3000 m at t = 2 s");
-    contains(&e, "beyond its upper limit 0.2100 m");
+    contains(&e, "beyond its upper limit 0.21 m");
     // Hand PD gains: one per axis of the 3-D hand.
     let e = fails(
         &[

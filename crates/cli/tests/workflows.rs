@@ -1598,16 +1598,16 @@ fn absurd_arguments_are_refused_before_work() {
     for (args, message) in [
         (
             &["simulate", "two_link", "--q0", "1e308,0"][..],
-            "--q0: entry 1 of `1e308,0`: `1e308` is beyond ±1.000e6 rad, the largest angle \
+            "--q0: entry 1 of `1e308,0`: `1e308` is beyond ±1e6 rad, the largest angle \
              accepted",
         ),
         (
             &["simulate", "two_link", "--qd0", "0,-1e200"][..],
-            "--qd0: entry 2 of `0,-1e200`: `-1e200` is beyond ±1.000e6 rad/s",
+            "--qd0: entry 2 of `0,-1e200`: `-1e200` is beyond ±1e6 rad/s",
         ),
         (
             &["simulate", "two_link", "--torque", "1e300"][..],
-            "--torque: `1e300` is beyond ±1.000e9 N·m",
+            "--torque: `1e300` is beyond ±1e9 N·m",
         ),
         (
             &[
@@ -1620,11 +1620,11 @@ fn absurd_arguments_are_refused_before_work() {
                 "--duration",
                 "1",
             ][..],
-            "--to: entry 1 of `1e308,1`: `1e308` is beyond ±1.000e6 rad",
+            "--to: entry 1 of `1e308,1`: `1e308` is beyond ±1e6 rad",
         ),
         (
             &["simulate", "two_link", "--t-end", "1e300"][..],
-            "--t-end: `1e300` is beyond ±1.000e9 s",
+            "--t-end: `1e300` is beyond ±1e9 s",
         ),
     ] {
         contains(&fails(args, 2), message);
@@ -1635,10 +1635,7 @@ fn absurd_arguments_are_refused_before_work() {
     std::fs::write(&motion, "t,q1,q2\n0,0,0\n0.1,0,0\n0.2,1e300,0\n0.3,0,0\n").unwrap();
     contains(
         &fails(&["inverse", "two_link", "--motion", path_str(&motion)], 2),
-        &format!(
-            "{}:4: q1 = 1.000e300 is beyond ±1.000e6 rad",
-            motion.display()
-        ),
+        &format!("{}:4: q1 = 1e300 is beyond ±1e6 rad", motion.display()),
     );
 }
 
