@@ -2,7 +2,12 @@
 
 /// Parameters of [`Panda`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.
 #[allow(non_snake_case)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct PandaParams<T = f64> {
     /// Gravitational acceleration along the model's gravity direction, m/s².
     pub g: T,
@@ -162,7 +167,7 @@ pub struct PandaParams<T = f64> {
     pub b7: T,
 }
 #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> PandaParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> PandaParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -434,7 +439,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> PandaParams<T> {
     /// The first name that is not a parameter, is given twice, or is missing.
     pub fn from_values<'a>(
         values: &[(&'a str, T)],
-    ) -> Result<Self, ::armdyn_runtime::ParamsError<'a>> {
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
         ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
     }
     /// The values in the order of [`NAMES`](Self::NAMES).
@@ -521,7 +526,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> PandaParams<T> {
         ]
     }
 }
-impl Default for PandaParams<f64> {
+impl ::core::default::Default for PandaParams<f64> {
     fn default() -> Self {
         Self::model()
     }
@@ -532,13 +537,18 @@ impl Default for PandaParams<f64> {
 /// Every quantity is an inherent method (straight-line code: each joint's sine and cosine computed once, no
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Panda<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
     pub params: PandaParams<T>,
 }
 #[allow(unused_variables, clippy::all)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     /// Number of joints (7).
     pub const DOF: usize = 7;
     /// An arm with the given parameters.
@@ -4396,13 +4406,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Panda<T> {
         )
     }
 }
-impl Default for Panda<f64> {
+impl ::core::default::Default for Panda<f64> {
     fn default() -> Self {
         Self::with_model_values()
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 7>
-for Panda<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::ArmDynamics<T, 7> for Panda<T> {
     #[inline]
     fn mass_matrix(
         &self,
@@ -4471,7 +4482,7 @@ for Panda<T> {
     }
 }
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::HandKinematics<T, 7, 3> for Panda<T> {
     #[inline]
     fn hand_position(
@@ -4510,8 +4521,9 @@ impl<
         Panda::joint_positions(self, q)
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::TipPose<T, 7>
-for Panda<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::TipPose<T, 7> for Panda<T> {
     #[inline]
     fn tip_pose(
         &self,

@@ -2,7 +2,12 @@
 
 /// Parameters of [`Puma560`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.
 #[allow(non_snake_case)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Puma560Params<T = f64> {
     /// Gravitational acceleration along the model's gravity direction, m/s².
     pub g: T,
@@ -70,7 +75,7 @@ pub struct Puma560Params<T = f64> {
     pub I6zz: T,
 }
 #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560Params<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560Params<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -192,7 +197,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560Params<T> {
     /// The first name that is not a parameter, is given twice, or is missing.
     pub fn from_values<'a>(
         values: &[(&'a str, T)],
-    ) -> Result<Self, ::armdyn_runtime::ParamsError<'a>> {
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
         ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
     }
     /// The values in the order of [`NAMES`](Self::NAMES).
@@ -233,7 +238,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560Params<T> {
         ]
     }
 }
-impl Default for Puma560Params<f64> {
+impl ::core::default::Default for Puma560Params<f64> {
     fn default() -> Self {
         Self::model()
     }
@@ -245,13 +250,18 @@ impl Default for Puma560Params<f64> {
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
 /// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Puma560<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
     pub params: Puma560Params<T>,
 }
 #[allow(unused_variables, clippy::all)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T> {
     /// Number of joints (6).
     pub const DOF: usize = 6;
     /// An arm with the given parameters.
@@ -2649,13 +2659,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Puma560<T> {
         )
     }
 }
-impl Default for Puma560<f64> {
+impl ::core::default::Default for Puma560<f64> {
     fn default() -> Self {
         Self::with_model_values()
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 6>
-for Puma560<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::ArmDynamics<T, 6> for Puma560<T> {
     #[inline]
     fn mass_matrix(
         &self,
@@ -2724,7 +2735,7 @@ for Puma560<T> {
     }
 }
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::HandKinematics<T, 6, 3> for Puma560<T> {
     #[inline]
     fn hand_position(
@@ -2763,8 +2774,9 @@ impl<
         Puma560::joint_positions(self, q)
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::TipPose<T, 6>
-for Puma560<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::TipPose<T, 6> for Puma560<T> {
     #[inline]
     fn tip_pose(
         &self,
@@ -2790,7 +2802,7 @@ for Puma560<T> {
 }
 #[allow(unused_variables, clippy::all)]
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::ArmDerivatives<T, 6> for Puma560<T> {
     /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
     /// recursive Newton–Euler expression graph (forward mode, through each joint's

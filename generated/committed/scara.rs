@@ -2,7 +2,12 @@
 
 /// Parameters of [`Scara`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.
 #[allow(non_snake_case)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct ScaraParams<T = f64> {
     /// Gravitational acceleration along the model's gravity direction, m/s².
     pub g: T,
@@ -50,7 +55,7 @@ pub struct ScaraParams<T = f64> {
     pub I4zz: T,
 }
 #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ScaraParams<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> ScaraParams<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -147,7 +152,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ScaraParams<T> {
     /// The first name that is not a parameter, is given twice, or is missing.
     pub fn from_values<'a>(
         values: &[(&'a str, T)],
-    ) -> Result<Self, ::armdyn_runtime::ParamsError<'a>> {
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
         ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
     }
     /// The values in the order of [`NAMES`](Self::NAMES).
@@ -178,7 +183,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ScaraParams<T> {
         ]
     }
 }
-impl Default for ScaraParams<f64> {
+impl ::core::default::Default for ScaraParams<f64> {
     fn default() -> Self {
         Self::model()
     }
@@ -190,13 +195,18 @@ impl Default for ScaraParams<f64> {
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
 /// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Scara<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
     pub params: ScaraParams<T>,
 }
 #[allow(unused_variables, clippy::all)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Scara<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     /// Number of joints (4).
     pub const DOF: usize = 4;
     /// An arm with the given parameters.
@@ -852,13 +862,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Scara<T> {
         )
     }
 }
-impl Default for Scara<f64> {
+impl ::core::default::Default for Scara<f64> {
     fn default() -> Self {
         Self::with_model_values()
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 4>
-for Scara<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::ArmDynamics<T, 4> for Scara<T> {
     #[inline]
     fn mass_matrix(
         &self,
@@ -927,7 +938,7 @@ for Scara<T> {
     }
 }
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::HandKinematics<T, 4, 3> for Scara<T> {
     #[inline]
     fn hand_position(
@@ -966,8 +977,9 @@ impl<
         Scara::joint_positions(self, q)
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::TipPose<T, 4>
-for Scara<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::TipPose<T, 4> for Scara<T> {
     #[inline]
     fn tip_pose(
         &self,
@@ -993,7 +1005,7 @@ for Scara<T> {
 }
 #[allow(unused_variables, clippy::all)]
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::ArmDerivatives<T, 4> for Scara<T> {
     /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
     /// recursive Newton–Euler expression graph (forward mode, through each joint's

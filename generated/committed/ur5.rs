@@ -2,7 +2,12 @@
 
 /// Parameters of [`Ur5`] (SI units, link frames); `Default` gives the model's values. A value that is exactly 0 in the model is no parameter: it is folded into the code.
 #[allow(non_snake_case)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Ur5Params<T = f64> {
     /// Gravitational acceleration along the model's gravity direction, m/s².
     pub g: T,
@@ -78,7 +83,7 @@ pub struct Ur5Params<T = f64> {
     pub I6zz: T,
 }
 #[allow(non_snake_case, clippy::approx_constant, clippy::excessive_precision)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5Params<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5Params<T> {
     /// The model's parameter values, converted to `T`.
     pub fn model() -> Self {
         Self {
@@ -212,7 +217,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5Params<T> {
     /// The first name that is not a parameter, is given twice, or is missing.
     pub fn from_values<'a>(
         values: &[(&'a str, T)],
-    ) -> Result<Self, ::armdyn_runtime::ParamsError<'a>> {
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
         ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
     }
     /// The values in the order of [`NAMES`](Self::NAMES).
@@ -257,7 +262,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5Params<T> {
         ]
     }
 }
-impl Default for Ur5Params<f64> {
+impl ::core::default::Default for Ur5Params<f64> {
     fn default() -> Self {
         Self::model()
     }
@@ -269,13 +274,18 @@ impl Default for Ur5Params<f64> {
 /// branches, no allocation); `ArmDynamics`, `HandKinematics<T, N, 3>` (the hand is the tip frame's origin)
 /// and `TipPose` forward to them. Coordinates are radians for revolute joints and metres for prismatic ones.
 /// `ArmDerivatives` gives `∂τ/∂q` and `∂τ/∂q̇` in straight-line code as well.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::fmt::Debug,
+    ::core::cmp::PartialEq
+)]
 pub struct Ur5<T = f64> {
     /// The parameters; change them to fit a robot or a subject.
     pub params: Ur5Params<T>,
 }
 #[allow(unused_variables, clippy::all)]
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
+impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     /// Number of joints (6).
     pub const DOF: usize = 6;
     /// An arm with the given parameters.
@@ -2743,13 +2753,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> Ur5<T> {
         )
     }
 }
-impl Default for Ur5<f64> {
+impl ::core::default::Default for Ur5<f64> {
     fn default() -> Self {
         Self::with_model_values()
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::ArmDynamics<T, 6>
-for Ur5<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::ArmDynamics<T, 6> for Ur5<T> {
     #[inline]
     fn mass_matrix(
         &self,
@@ -2818,7 +2829,7 @@ for Ur5<T> {
     }
 }
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::HandKinematics<T, 6, 3> for Ur5<T> {
     #[inline]
     fn hand_position(
@@ -2857,8 +2868,9 @@ impl<
         Ur5::joint_positions(self, q)
     }
 }
-impl<T: ::armdyn_runtime::nalgebra::RealField + Copy> ::armdyn_runtime::TipPose<T, 6>
-for Ur5<T> {
+impl<
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
+> ::armdyn_runtime::TipPose<T, 6> for Ur5<T> {
     #[inline]
     fn tip_pose(
         &self,
@@ -2884,7 +2896,7 @@ for Ur5<T> {
 }
 #[allow(unused_variables, clippy::all)]
 impl<
-    T: ::armdyn_runtime::nalgebra::RealField + Copy,
+    T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy,
 > ::armdyn_runtime::ArmDerivatives<T, 6> for Ur5<T> {
     /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
     /// recursive Newton–Euler expression graph (forward mode, through each joint's

@@ -374,14 +374,14 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
             let arm = quote! {
                 #attrs
                 #arm_doc
-                #[derive(Clone, Copy, Debug, PartialEq)]
+                #[derive(::core::clone::Clone, ::core::marker::Copy, ::core::fmt::Debug, ::core::cmp::PartialEq)]
                 #vis struct #name<T = f64> {
                     /// The parameters; change them to fit a subject or a robot.
                     pub params: #params_name<T>,
                 }
             };
             let ctor = quote! {
-                impl<T: #rt::nalgebra::SimdRealField + Copy> #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + ::core::marker::Copy> #name<T> {
                     #[doc = #dof_doc]
                     pub const DOF: usize = #nn;
 
@@ -396,7 +396,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     }
                 }
 
-                impl Default for #name<f64> {
+                impl ::core::default::Default for #name<f64> {
                     fn default() -> Self {
                         Self::with_model_values()
                     }
@@ -422,13 +422,13 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 #arm_doc
                 #[doc = ""]
                 #[doc = " The model's parameter values are folded into the code as constants."]
-                #[derive(Clone, Copy, Debug, PartialEq)]
+                #[derive(::core::clone::Clone, ::core::marker::Copy, ::core::fmt::Debug, ::core::cmp::PartialEq)]
                 #vis struct #name<T = f64> {
                     scalar: ::core::marker::PhantomData<T>,
                 }
             };
             let ctor = quote! {
-                impl<T: #rt::nalgebra::SimdRealField + Copy> #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + ::core::marker::Copy> #name<T> {
                     #[doc = #dof_doc]
                     pub const DOF: usize = #nn;
 
@@ -438,7 +438,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     }
                 }
 
-                impl<T: #rt::nalgebra::SimdRealField + Copy> Default for #name<T> {
+                impl<T: #rt::nalgebra::SimdRealField + ::core::marker::Copy> ::core::default::Default for #name<T> {
                     fn default() -> Self {
                         Self::new()
                     }
@@ -471,7 +471,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
         let bind = (o.params == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
         let tokens = quote! {
             #[allow(unused_variables, clippy::all)]
-            impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDerivatives<T, #nn> for #name<T> {
+            impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::ArmDerivatives<T, #nn> for #name<T> {
                 /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated symbolically
                 /// from the derived equations, and `∂τ/∂q̈ = M`.
                 #[inline]
@@ -505,17 +505,17 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
         #ctor
 
         #[allow(unused_variables, clippy::all)]
-        impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
             #(#methods)*
         }
 
         #[allow(unused_variables, clippy::all)]
-        impl<T: #rt::nalgebra::SimdRealField + Copy> #rt::SimdDynamics<T, #nn> for #name<T> {
+        impl<T: #rt::nalgebra::SimdRealField + ::core::marker::Copy> #rt::SimdDynamics<T, #nn> for #name<T> {
             #(#simd_methods)*
         }
 
         #[allow(unused_variables, clippy::all)]
-        impl<T: #rt::nalgebra::RealField + Copy> #rt::HandKinematics<T, #nn, 2> for #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::HandKinematics<T, #nn, 2> for #name<T> {
             #(#kinematics)*
         }
 

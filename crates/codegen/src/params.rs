@@ -54,14 +54,14 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
     quote! {
         #[doc = #doc]
         #struct_allow
-        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[derive(::core::clone::Clone, ::core::marker::Copy, ::core::fmt::Debug, ::core::cmp::PartialEq)]
         #vis struct #name<T = f64> {
             #(#fields)*
         }
 
         // The values are the model's, as written; they may look like constants.
         #impl_allow
-        impl<T: #bound + Copy> #name<T> {
+        impl<T: #bound + ::core::marker::Copy> #name<T> {
             /// The model's parameter values, converted to `T`.
             pub fn model() -> Self {
                 Self { #(#inits)* }
@@ -81,7 +81,7 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
             ///
             /// # Errors
             /// The first name that is not a parameter, is given twice, or is missing.
-            pub fn from_values<'a>(values: &[(&'a str, T)]) -> Result<Self, #rt::ParamsError<'a>> {
+            pub fn from_values<'a>(values: &[(&'a str, T)]) -> ::core::result::Result<Self, #rt::ParamsError<'a>> {
                 #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
             }
 
@@ -91,7 +91,7 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
             }
         }
 
-        impl Default for #name<f64> {
+        impl ::core::default::Default for #name<f64> {
             fn default() -> Self {
                 Self::model()
             }

@@ -288,8 +288,8 @@ pub(crate) fn forward_dynamics_body(
         let mass = { #mass };
         let bias = { #bias };
         match #rt::linalg::solve_spd(&mass, &(tau - bias)) {
-            Ok(qdd) => qdd,
-            Err(_) => #rt::nalgebra::SVector::repeat(#nan),
+            ::core::result::Result::Ok(qdd) => qdd,
+            ::core::result::Result::Err(_) => #rt::nalgebra::SVector::repeat(#nan),
         }
     };
     (body, ops)

@@ -684,7 +684,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
             let arm = quote! {
                 #attrs
                 #arm_doc
-                #[derive(Clone, Copy, Debug, PartialEq)]
+                #[derive(::core::clone::Clone, ::core::marker::Copy, ::core::fmt::Debug, ::core::cmp::PartialEq)]
                 #vis struct #name<T = f64> {
                     /// The parameters; change them to fit a robot or a subject.
                     pub params: #params_name<T>,
@@ -705,7 +705,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 }
             };
             let default = quote! {
-                impl Default for #name<f64> {
+                impl ::core::default::Default for #name<f64> {
                     fn default() -> Self {
                         Self::with_model_values()
                     }
@@ -719,7 +719,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 #arm_doc
                 #[doc = ""]
                 #[doc = " The model's parameter values are folded into the code as constants."]
-                #[derive(Clone, Copy, Debug, PartialEq)]
+                #[derive(::core::clone::Clone, ::core::marker::Copy, ::core::fmt::Debug, ::core::cmp::PartialEq)]
                 #vis struct #name<T = f64> {
                     scalar: ::core::marker::PhantomData<T>,
                 }
@@ -734,7 +734,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 }
             };
             let default = quote! {
-                impl<T: #rt::nalgebra::RealField + Copy> Default for #name<T> {
+                impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> ::core::default::Default for #name<T> {
                     fn default() -> Self {
                         Self::new()
                     }
@@ -759,7 +759,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         );
         quote! {
             #[allow(unused_variables, clippy::all)]
-            impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDerivatives<T, #nn> for #name<T> {
+            impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::ArmDerivatives<T, #nn> for #name<T> {
                 /// `τ = M q̈ + C + G + D` with `∂τ/∂q` and `∂τ/∂q̇` differentiated on the
                 /// recursive Newton–Euler expression graph (forward mode, through each joint's
                 /// shared sine and cosine), and `∂τ/∂q̈ = M`.
@@ -790,22 +790,22 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         #arm_struct
 
         #[allow(unused_variables, clippy::all)]
-        impl<T: #rt::nalgebra::RealField + Copy> #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #name<T> {
             #ctor
             #(#inherent)*
         }
 
         #default
 
-        impl<T: #rt::nalgebra::RealField + Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::ArmDynamics<T, #nn> for #name<T> {
             #(#dynamics)*
         }
 
-        impl<T: #rt::nalgebra::RealField + Copy> #rt::HandKinematics<T, #nn, 3> for #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::HandKinematics<T, #nn, 3> for #name<T> {
             #(#kinematics)*
         }
 
-        impl<T: #rt::nalgebra::RealField + Copy> #rt::TipPose<T, #nn> for #name<T> {
+        impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #rt::TipPose<T, #nn> for #name<T> {
             #(#tip)*
         }
 
