@@ -263,6 +263,18 @@ fn bad_options() {
         ArmFrame::new(1e6, [(1.0, 0.0)]),
     ];
     assert_eq!(invalid(anim_err(&long, d())), "fps");
+    // 10³⁰⁰ s reads as such, not as 301 digits: 1e300 s × 30 fps = 3e301 frames.
+    let endless = [
+        ArmFrame::new(0.0, [(0.0, 0.0)]),
+        ArmFrame::new(1e300, [(1.0, 0.0)]),
+    ];
+    let message = anim_err(&endless, d()).to_string();
+    assert!(
+        message.starts_with("invalid fps: 1e300 s at 30 fps is 3")
+            && message.contains("e301 frames, more than 100000")
+            && message.len() < 90,
+        "{message}"
+    );
     assert_eq!(
         invalid(series().size(0, 100).render_rgb().unwrap_err()),
         "width"

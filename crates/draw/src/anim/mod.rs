@@ -556,12 +556,24 @@ fn frame_count(input: &[ArmFrame], fps: f64) -> Result<usize, DrawError> {
         return Err(DrawError::InvalidOption {
             name: "fps",
             reason: format!(
-                "{} s at {fps} fps is {count} frames, more than {MAX_FRAMES}",
-                t1 - t0
+                "{} s at {} fps is {} frames, more than {MAX_FRAMES}",
+                readable(t1 - t0),
+                readable(fps),
+                readable(count)
             ),
         });
     }
     Ok(count as usize)
+}
+
+/// `x` in its shortest form that reads back, in scientific notation from 10¹⁵ and below 10⁻⁵
+/// (`1e300`, not 301 digits).
+fn readable(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-5..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// The time stamp text of a frame.
