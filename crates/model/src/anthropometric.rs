@@ -486,28 +486,35 @@ pub fn check_chain(segments: &[Segment]) -> Result<(), AnthropometricError> {
 ///
 /// Link `i` is named after its segment and has mass `μ·M`, length `λ·H`,
 /// centre of mass `c·length`, inertia about the centre of mass
-/// `mass·(ρ·length)²` and damping 0 ([`WINTER_TABLE_4_1`]); angles are
+/// `mass·(ρ·length)²` (each to 15 significant digits) and damping 0
+/// ([`WINTER_TABLE_4_1`]); angles are
 /// relative and gravity is [`DEFAULT_GRAVITY`]. The model is named
 /// [`MODEL_NAME`].
 ///
 /// Fails on an invalid subject ([`Subject::check`]), a segment list that is
 /// not one arm ([`check_chain`]), or values the model's validation rejects.
 pub fn arm(subject: Subject, segments: &[Segment]) -> Result<Model, AnthropometricError> {
+    /// Significant digits of the link values: the roundoff of a product lies in the 17th.
+    const DIGITS: usize = 15;
     subject.check()?;
     check_chain(segments)?;
     let links = segments
         .iter()
         .map(|&segment| {
             let row = segment.data();
+            // Each product is rounded to DIGITS significant digits: the table's fractions
+            // have four, and the model file then reads `com = 0.1459728`, not the product's
+            // `0.14597279999999999`.
+            let round = |x: f64| crate::rounded(x, DIGITS).0;
             let mass = row.mass_fraction * subject.mass;
             let length = row.length_fraction * subject.height;
             let gyration = row.gyration_fraction * length;
             Link {
                 name: segment.name().to_string(),
-                mass,
-                length,
-                com: row.com_fraction * length,
-                inertia: mass * gyration * gyration,
+                mass: round(mass),
+                length: round(length),
+                com: round(row.com_fraction * length),
+                inertia: round(mass * gyration * gyration),
                 damping: 0.0,
             }
         })

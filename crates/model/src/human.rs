@@ -31,6 +31,25 @@ pub fn human(x: f64) -> Human {
     Human(x)
 }
 
+/// `x` rounded to `digits` significant digits (at least 1), shown as [`human`] shows it: the
+/// computed `m l²/12 = 0.013333333333333336` of a rod reads `0.0133333` with 6 digits, a value
+/// as written (`0.1692`) is unchanged. Non-finite values and `0` pass through.
+///
+/// ```
+/// use armdyn_model::rounded;
+///
+/// assert_eq!(rounded(0.4 * 0.4 / 12.0, 6).to_string(), "0.0133333");
+/// assert_eq!(rounded(0.1692, 6).to_string(), "0.1692");
+/// assert_eq!(rounded(1.0e-7 / 3.0, 3).to_string(), "3.33e-8");
+/// ```
+pub fn rounded(x: f64, digits: usize) -> Human {
+    if !x.is_finite() || x == 0.0 {
+        return Human(x);
+    }
+    let p = digits.max(1) - 1;
+    Human(format!("{x:.p$e}").parse().unwrap_or(x))
+}
+
 impl fmt::Display for Human {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let x = self.0;

@@ -95,7 +95,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
-pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human};
+pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human, rounded};
 pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
 pub use raw::{
     Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, validate,

@@ -377,6 +377,18 @@ fn written_file_round_trips() {
 
     let model = arm(LECTURE, &segments).unwrap();
     assert_eq!(Model::from_toml_str(&text, "arm.toml").unwrap(), model);
+    // Products of the table's four-digit fractions are written without roundoff tails:
+    // c·λ·H = 0.436 · 0.186 · 1.8 m, not 0.14597279999999999.
+    assert!(text.contains("\ncom = 0.1459728\n"), "{text}");
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        if let Some((_, v)) = line.split_once(" = ")
+            && v.parse::<f64>().is_ok()
+        {
+            let mantissa = v.split(['e', 'E']).next().unwrap_or(v);
+            let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+            assert!(digits.trim_start_matches('0').len() <= 15, "{line}");
+        }
+    }
 
     let dir = std::env::temp_dir().join(format!("armdyn-anthropometric-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
