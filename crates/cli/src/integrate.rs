@@ -151,7 +151,7 @@ impl IntegratorArgs {
 /// `, largest step … s` when there is one.
 fn limit(max_step: f64) -> String {
     if max_step.is_finite() {
-        format!(", largest step {max_step} s")
+        format!(", largest step {} s", armdyn_model::human(max_step))
     } else {
         String::new()
     }
@@ -160,7 +160,11 @@ fn limit(max_step: f64) -> String {
 /// The method with its settings, for the summary line.
 pub fn describe(method: &Method) -> String {
     match method {
-        Method::Rk4 { dt } => format!("{} (step {dt} s)", MethodArg::Rk4.name()),
+        Method::Rk4 { dt } => format!(
+            "{} (step {} s)",
+            MethodArg::Rk4.name(),
+            armdyn_model::human(*dt)
+        ),
         Method::Dopri5 {
             rtol,
             atol,
@@ -168,7 +172,7 @@ pub fn describe(method: &Method) -> String {
             ..
         } => {
             let limit = if max_step.is_finite() {
-                format!(", largest step {max_step} s")
+                format!(", largest step {} s", armdyn_model::human(*max_step))
             } else {
                 String::new()
             };
@@ -177,7 +181,10 @@ pub fn describe(method: &Method) -> String {
                 MethodArg::Dopri5.name()
             )
         }
-        Method::Dopri5Fixed { dt } => format!("fixed-step Dormand–Prince (step {dt} s)"),
+        Method::Dopri5Fixed { dt } => format!(
+            "fixed-step Dormand–Prince (step {} s)",
+            armdyn_model::human(*dt)
+        ),
         Method::Radau5 {
             rtol,
             atol,

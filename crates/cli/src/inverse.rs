@@ -72,8 +72,10 @@ fn file_error(table: &Table, e: ControlError) -> Failure {
             time,
             previous,
         } => format!(
-            "{file}:{}: t = {time} s is not after the previous row's t = {previous} s",
-            line(row)
+            "{file}:{}: t = {} s is not after the previous row's t = {} s",
+            line(row),
+            armdyn_model::human(time),
+            armdyn_model::human(previous)
         ),
         ControlError::TooFewSamples { got, need } => {
             format!("{file}: {got} rows are too few: the second-order q̇ and q̈ need at least {need}")

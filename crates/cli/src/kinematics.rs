@@ -266,11 +266,26 @@ fn num(v: f64) -> String {
     }
 }
 
+/// Angles wrapped into (−π, π].
+fn wrapped<const N: usize>(q: &SVector<f64, N>) -> SVector<f64, N> {
+    q.map(|a| {
+        let w = a.rem_euclid(TAU);
+        if w > PI { w - TAU } else { w }
+    })
+}
+
+/// An angle in degrees for reading, four significant digits; below the resolution of
+/// [`num`]'s radians (5·10⁻⁷ rad) it is `0`, so that roundoff such as 1.8e-14° reads `0°`.
+fn degrees(a: f64) -> String {
+    if a.abs() < 5e-7 {
+        "0".into()
+    } else {
+        units::sig(a.to_degrees())
+    }
+}
+
 fn angles_text<const N: usize>(q: &SVector<f64, N>) -> String {
-    let deg: Vec<String> = q
-        .iter()
-        .map(|a| format!("{}°", units::sig(a.to_degrees() + 0.0)))
-        .collect();
+    let deg: Vec<String> = q.iter().map(|a| format!("{}°", degrees(*a))).collect();
     let rad: Vec<String> = q.iter().map(|a| num(*a)).collect();
     format!("({}) = ({}) rad", deg.join(", "), rad.join(", "))
 }
@@ -309,7 +324,7 @@ fn coordinates_text<const N: usize>(q: &SVector<f64, N>, joints: &[arms::JointIn
             if joints.get(j).is_some_and(|joint| joint.prismatic) {
                 format!("{} m", num(*v))
             } else {
-                format!("{}° = {} rad", units::sig(v.to_degrees() + 0.0), num(*v))
+                format!("{}° = {} rad", degrees(*v), num(*v))
             }
         })
         .collect::<Vec<_>>()
@@ -331,7 +346,12 @@ fn text<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String
                 ConventionArg::Lecture => (from_x, "θ₁ from +x", r.q, "θ₁ from −y"),
             };
             let _ = writeln!(out, "q  = {}   [{first_name}]", angles_text(&first));
-            let _ = writeln!(out, "     {}   [{second_name}]", angles_text(&second));
+            // The other convention's angles, as turned, in (−180°, 180°].
+            let _ = writeln!(
+                out,
+                "     {}   [{second_name}]",
+                angles_text(&wrapped(&second))
+            );
         }
         Kind::Spatial { joints } => {
             let _ = writeln!(out, "{} ({N} joints, spatial)", info.name);
@@ -369,7 +389,14 @@ fn text<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String
     }) = &r.rate
     {
         let rates: Vec<String> = qd.iter().map(|v| num(*v)).collect();
-        let _ = writeln!(out, "J̇ at q̇ = ({}) rad/s ({unit}):", rates.join(", "));
+        // J̇ = dJ/dt: J's unit per second.
+        let rate_unit = match kind {
+            Kind::Spatial { joints } if joints.iter().any(|j| j.prismatic) => {
+                "m/(rad·s); 1/s for prismatic joints"
+            }
+            _ => "m/(rad·s)",
+        };
+        let _ = writeln!(out, "J̇ at q̇ = ({}) rad/s ({rate_unit}):", rates.join(", "));
         matrix_text(&mut out, jd);
         let _ = writeln!(out, "hand velocity J q̇ = ({}) m/s", point_text(v));
     }
@@ -383,7 +410,7 @@ fn text<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String
             let w = s.label.chars().count();
             match kind {
                 Kind::Planar { angles, .. } => {
-                    let lecture = turn(&s.q, angles, 1.0);
+                    let lecture = wrapped(&turn(&s.q, angles, 1.0));
                     let _ = writeln!(
                         out,
                         "  {}: q = {}   [θ₁ from −y]",

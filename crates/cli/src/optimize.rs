@@ -258,8 +258,13 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
             all.push((label, s));
         }
         let mut plot = XyPlot::new(format!(
-            "Hand paths of `{}` from ({:.3}, {:.3}) to ({:.3}, {:.3}) m in {duration} s",
-            model.name, start.x, start.y, end.x, end.y
+            "Hand paths of `{}` from ({:.3}, {:.3}) to ({:.3}, {:.3}) m in {} s",
+            model.name,
+            start.x,
+            start.y,
+            end.x,
+            end.y,
+            units::sig(duration)
         ));
         for (label, s) in &all {
             plot = plot.panel(

@@ -305,7 +305,9 @@ fn path<const D: usize>(
             let t = time.unwrap_or(total * (i + 1) as f64 / (count + 1) as f64);
             if t >= total {
                 return Err(Failure::input(format!(
-                    "--via `{text}`: at t = {t} s, not before the end of the plan (--duration {total} s)"
+                    "--via `{text}`: at t = {} s, not before the end of the plan (--duration {} s)",
+                    armdyn_model::human(t),
+                    armdyn_model::human(total)
                 )));
             }
             let p = point::<D>("--via", point_text, space.position, space.what)?;

@@ -109,6 +109,8 @@ struct Tracking<'a, A, R, const N: usize, const D: usize> {
     arm: &'a A,
     reference: &'a R,
     errors: TrackingErrors,
+    /// Per joint, the largest |q − q_ref| (rad or m) and when it occurs (s).
+    per_joint: [(f64, f64); N],
 }
 
 impl<A, R, const N: usize, const D: usize> SampleSink<N, D> for Tracking<'_, A, R, N, D>
@@ -120,6 +122,13 @@ where
     fn push(&mut self, s: &Row<N, D>) -> Result<(), RowError> {
         self.writer.push(s)?;
         self.errors.add(self.arm, self.reference, s.t, &s.q);
+        let error = s.q - self.reference.sample(s.t).position;
+        for (worst, e) in self.per_joint.iter_mut().zip(error.iter()) {
+            // A NaN error counts as the largest.
+            if e.abs() > worst.0 || (e.is_nan() && !worst.0.is_nan()) {
+                *worst = (e.abs(), s.t);
+            }
+        }
         Ok(())
     }
 }
@@ -151,6 +160,7 @@ impl TrackCommand {
             arm: &arm,
             reference,
             errors: TrackingErrors::default(),
+            per_joint: [(0.0, 0.0); N],
         };
         let result = integrate::run::<J, _, _, _, N, D>(
             &arm,
@@ -163,6 +173,7 @@ impl TrackCommand {
             &mut tracking,
         );
         let e = tracking.errors;
+        let per_joint = tracking.per_joint;
         let name = self
             .controller
             .to_possible_value()
@@ -170,15 +181,34 @@ impl TrackCommand {
             .unwrap_or_default();
         let what = format!("tracked with {name}");
         integrate::finish(&what, result, writer, &method, false)?;
+        // Each joint in its own unit: a prismatic joint's error is a length, a revolute
+        // one's an angle (also in degrees).
+        let joints: Vec<String> = per_joint
+            .iter()
+            .enumerate()
+            .map(|(j, (err, t))| {
+                let value = if plan::joint_unit(info, j) == "m" {
+                    format!("{} m", units::sig(*err))
+                } else {
+                    format!(
+                        "{} rad ({}°)",
+                        units::sig(*err),
+                        units::sig(err.to_degrees())
+                    )
+                };
+                format!("q{} {value} at t = {} s", j + 1, units::time(*t))
+            })
+            .collect();
+        let free = if matches!(self.controller, ControllerArg::HandPd) {
+            " (hand-pd tracks the hand: a redundant joint may drift from the reference's)"
+        } else {
+            ""
+        };
         rows::note(&format!(
-            "max tracking error {} rad ({}°) at t = {} s (joint {}); max hand error {} m at \
-             t = {} s",
-            units::sig(e.joint),
-            units::sig(e.joint.to_degrees()),
-            units::time(e.joint_time),
-            e.joint_index + 1,
+            "max hand error {} m at t = {} s; max joint errors{free}: {}",
             units::sig(e.hand),
-            units::time(e.hand_time)
+            units::time(e.hand_time),
+            joints.join(", ")
         ));
         Ok(())
     }

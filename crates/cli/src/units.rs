@@ -311,6 +311,8 @@ pub fn size(option: &str, text: &str) -> Result<(u32, u32), ArgError> {
 /// `v` with four significant digits, in fixed notation for magnitudes from 10⁻³ to 10⁵ and
 /// in scientific notation otherwise (for messages).
 pub fn sig(v: f64) -> String {
+    // −0 (an empty sum, a product with zero) is written as 0.
+    let v = v + 0.0;
     let a = v.abs();
     if v == 0.0 || !v.is_finite() {
         format!("{v}")

@@ -220,3 +220,27 @@ fn optimize_errors_name_the_problem() {
     assert!(!ok);
     assert!(err.contains("--from") && err.contains("x,y"), "{err}");
 }
+
+#[test]
+fn optimize_compare_draws_the_figures_without_rows_on_standard_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure = dir.path().join("reach.svg");
+    let (ok, out, err) = armdyn(&[
+        "optimize",
+        "two_link",
+        "--horizontal",
+        "--from",
+        "0.65,0",
+        "--to",
+        "-0.1,-0.45",
+        "--intervals",
+        "40",
+        "--compare",
+        figure.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.is_empty(), "standard output holds {} bytes", out.len());
+    assert!(figure.exists() && dir.path().join("reach-speed.svg").exists());
+    // Percentages and residuals in four significant digits, not `7.320e0 %`.
+    assert!(!err.contains("e0 %"), "{err}");
+}

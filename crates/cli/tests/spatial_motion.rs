@@ -501,7 +501,22 @@ fn controllers_track(case: usize) {
             &["--controller", controller, "--method", method],
         ]
         .concat());
-        contains(&r.stderr, "max tracking error");
+        contains(&r.stderr, "max joint errors");
+        // Every joint's error in its own unit: the SCARA's quill (q3) slides, in m.
+        let joint = |k: usize| {
+            r.stderr
+                .split(&format!("q{k} "))
+                .nth(1)
+                .and_then(|s| s.split(" at t").next())
+                .unwrap_or_else(|| panic!("no error of q{k} in:\n{}", r.stderr))
+                .to_string()
+        };
+        for k in 1..=n {
+            let prismatic = model[0] == "scara" && k == 3;
+            let e = joint(k);
+            assert_eq!(e.ends_with(" m"), prismatic, "q{k}: {e}");
+            assert_eq!(e.contains(" rad ("), !prismatic, "q{k}: {e}");
+        }
         let csv = Csv::parse(&r.stdout);
         assert_eq!(csv.names.join(","), spatial_header(n));
         csv

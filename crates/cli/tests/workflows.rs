@@ -536,7 +536,7 @@ fn computed_torque_tracks_much_better_than_pd() {
             &["--controller", controller],
         ]
         .concat());
-        contains(&r.stderr, "max tracking error");
+        contains(&r.stderr, "max joint errors");
         Csv::parse(&r.stdout)
     };
     let ct = max_error(&plan, &track("computed-torque"));
@@ -1152,6 +1152,21 @@ fn kinematics_at_a_state_against_the_closed_forms() {
     contains(&r.stdout, "q  = (-60.00°, 45.00°)");
     contains(&r.stdout, "[θ₁ from +x]");
     contains(&r.stdout, &format!("{:.6}", hx));
+    // The other convention's θ₁ is wrapped: −173.5° from −y is −263.5° from +x, read as
+    // 96.5°; a roundoff angle reads 0°; J̇ = dJ/dt is in m/(rad·s).
+    let r = ok(&[
+        "kinematics",
+        "two_link",
+        "--at",
+        "-173.5deg,1e-16",
+        "--qd",
+        "1,0.5",
+    ]);
+    contains(&r.stdout, "q  = (-173.5°, 0°)");
+    contains(&r.stdout, "(96.50°, 0°)");
+    assert!(!r.stdout.contains("-263.5"), "{}", r.stdout);
+    contains(&r.stdout, "(m/(rad·s)):");
+    contains(&r.stdout, "J = ∂H/∂q (m/rad):");
     // Out of reach: the error names --hand.
     let e = fails(
         &["kinematics", "two_link", "--at", "0,0", "--hand", "1,0"],
@@ -1637,6 +1652,18 @@ fn absurd_arguments_are_refused_before_work() {
         &fails(&["inverse", "two_link", "--motion", path_str(&motion)], 2),
         &format!("{}:4: q1 = 1e300 is beyond ±1e6 rad", motion.display()),
     );
+    // NaN is not a number, not a large angle: named with its file, line and column.
+    let nan = dir.path().join("nan.csv");
+    std::fs::write(&nan, "t,q1,q2\n0,0,0\n0.1,0,NaN\n0.2,0,0\n0.3,0,0\n").unwrap();
+    let e = fails(&["inverse", "two_link", "--motion", path_str(&nan)], 2);
+    contains(
+        &e,
+        &format!(
+            "{}:3, column 3 (`q2`): the angle is NaN, not a number",
+            nan.display()
+        ),
+    );
+    assert!(!e.contains("beyond"), "{e}");
 }
 
 #[test]

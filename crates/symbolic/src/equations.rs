@@ -224,6 +224,20 @@ fn unit(q: Quantity) -> &'static str {
     }
 }
 
+/// Significant digits of the parameter values in the header of `--numeric` equations (the
+/// equations themselves carry every digit).
+pub(crate) const PARAMETER_DIGITS: usize = 6;
+
+/// `x` to [`PARAMETER_DIGITS`] significant digits, in its shortest form (`0.0133333` for a
+/// rod's `m l²/12 = 0.013333333333333336`; `0.1692` as written).
+pub(crate) fn rounded(x: f64) -> armdyn_model::Human {
+    if !x.is_finite() || x == 0.0 {
+        return armdyn_model::human(x);
+    }
+    let p = PARAMETER_DIGITS - 1;
+    armdyn_model::human(format!("{x:.p$e}").parse().unwrap_or(x))
+}
+
 fn parameter_line(d: &Dynamics) -> String {
     let p = Printer::new(&d.symbols, Syntax::Unicode);
     d.symbols
@@ -232,7 +246,7 @@ fn parameter_line(d: &Dynamics) -> String {
             Kind::Param { quantity, .. } => Some(format!(
                 "{} = {} {}",
                 p.var(v),
-                d.symbols.values()[v as usize],
+                rounded(d.symbols.values()[v as usize]),
                 unit(quantity)
             )),
             _ => None,

@@ -97,7 +97,7 @@ fn parameter_line(d: &SpatialCanonical) -> String {
                 Some(format!(
                     "{} = {} {unit}",
                     p.var(v),
-                    d.symbols.values()[v as usize]
+                    crate::equations::rounded(d.symbols.values()[v as usize])
                 ))
             }
             _ => None,
@@ -127,8 +127,9 @@ pub fn render_spatial(d: &SpatialCanonical, format: Format, numeric: bool) -> St
                 "τ = M(q)·q̈ + C(q, q̇) + G(q){}, p = tip position in the base frame\n",
                 if sheet.damped { " + D(q̇)" } else { "" }
             ));
-            if numeric {
-                out.push_str(&format!("with {}\n", parameter_line(d)));
+            let parameters = parameter_line(d);
+            if numeric && !parameters.is_empty() {
+                out.push_str(&format!("with {parameters}\n"));
             }
             for b in blocks(&sheet, Syntax::Unicode, numeric) {
                 out.push('\n');

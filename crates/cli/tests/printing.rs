@@ -1,0 +1,40 @@
+//! Numbers for people: the parameter header of `derive --numeric` shows values to six
+//! significant digits (a rod's `m l²/12` is not printed with its roundoff tail), and no
+//! listing ends a line with a dangling word.
+
+mod common;
+
+use common::{contains, ok};
+
+#[test]
+fn numeric_parameter_header_has_no_roundoff_tails() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rod.toml");
+    // I = m l²/12 = 0.16/12 = 0.01333… kg·m², whose double prints as 0.013333333333333336.
+    std::fs::write(
+        &path,
+        "name = \"rod\"\n[[links]]\nmass = 1\nlength = 0.4\nshape = \"rod\"\n",
+    )
+    .unwrap();
+    let out = ok(&["derive", path.to_str().unwrap(), "--numeric"]).stdout;
+    let header = out
+        .lines()
+        .find(|l| l.starts_with("with "))
+        .unwrap_or_else(|| panic!("no parameter line in:\n{out}"));
+    contains(header, "= 0.0133333 kg·m²");
+    contains(header, "= 0.4 m");
+    assert!(!header.contains("0.01333333333"), "{header}");
+}
+
+#[test]
+fn spatial_numeric_listings_end_no_line_with_a_dangling_with() {
+    for model in ["scara", "human_arm", "ur5"] {
+        let out = ok(&["derive", model, "--numeric"]).stdout;
+        for line in out.lines() {
+            assert!(
+                !(line.trim_end() == "with" || line.ends_with(" with") || line.ends_with("with ")),
+                "{model}: {line:?} in:\n{out}"
+            );
+        }
+    }
+}
