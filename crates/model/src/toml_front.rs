@@ -64,11 +64,7 @@ impl Reader<'_> {
                 .map(|c| (strsim::damerau_levenshtein(key, c), *c))
                 .min();
             let suggestion = match best {
-                Some((d, c)) if d <= 2.max(key.len() / 3) => {
-                    // The misspelt key stands for `c`: that `c` is missing is not news.
-                    self.reported.push(join(path, c));
-                    format!("; did you mean `{c}`?")
-                }
+                Some((d, c)) if d <= 2.max(key.len() / 3) => format!("; did you mean `{c}`?"),
                 _ => format!(
                     "; expected one of {}",
                     keys.iter()

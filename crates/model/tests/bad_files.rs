@@ -47,12 +47,16 @@ length = 1.0
 com = 0.5
 inertia = 0.1
 ",
-        expect: &[(
-            2,
-            1,
-            "links[1].masss",
-            "unknown key `links[1].masss`; did you mean `mass`?",
-        )],
+        // As in spatial files: the misspelt key, and the value it was meant to give.
+        expect: &[
+            (1, 1, "links[1].mass", "links[1].mass is missing"),
+            (
+                2,
+                1,
+                "links[1].masss",
+                "unknown key `links[1].masss`; did you mean `mass`?",
+            ),
+        ],
     },
     Case {
         what: "unknown top-level key",
@@ -639,6 +643,7 @@ shape = \"sphere\"
                 "gravity",
                 "gravity: invalid type: string \"down\", expected a number",
             ),
+            (4, 1, "links[1].length", "links[1].length is missing"),
             (
                 5,
                 8,
