@@ -174,7 +174,7 @@ impl IntegratorArgs {
 /// `, largest step … s` when there is one.
 fn limit(max_step: f64) -> String {
     if max_step.is_finite() {
-        format!(", largest step {max_step} s")
+        format!(", largest step {} s", armdyn_model::human(max_step))
     } else {
         String::new()
     }
@@ -183,7 +183,11 @@ fn limit(max_step: f64) -> String {
 /// The method with its settings, for the summary line.
 pub fn describe(method: &Method) -> String {
     match method {
-        Method::Rk4 { dt } => format!("{} (step {dt} s)", MethodArg::Rk4.name()),
+        Method::Rk4 { dt } => format!(
+            "{} (step {} s)",
+            MethodArg::Rk4.name(),
+            armdyn_model::human(*dt)
+        ),
         Method::Dopri5 {
             rtol,
             atol,
@@ -191,7 +195,7 @@ pub fn describe(method: &Method) -> String {
             ..
         } => {
             let limit = if max_step.is_finite() {
-                format!(", largest step {max_step} s")
+                format!(", largest step {} s", armdyn_model::human(*max_step))
             } else {
                 String::new()
             };
@@ -200,7 +204,10 @@ pub fn describe(method: &Method) -> String {
                 MethodArg::Dopri5.name()
             )
         }
-        Method::Dopri5Fixed { dt } => format!("fixed-step Dormand–Prince (step {dt} s)"),
+        Method::Dopri5Fixed { dt } => format!(
+            "fixed-step Dormand–Prince (step {} s)",
+            armdyn_model::human(*dt)
+        ),
         Method::Radau5 {
             rtol,
             atol,

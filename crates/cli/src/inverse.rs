@@ -73,8 +73,10 @@ fn file_error(table: &Table, e: ControlError) -> Failure {
             time,
             previous,
         } => format!(
-            "{file}:{}: t = {time} s is not after the previous row's t = {previous} s",
-            line(row)
+            "{file}:{}: t = {} s is not after the previous row's t = {} s",
+            line(row),
+            armdyn_model::human(time),
+            armdyn_model::human(previous)
         ),
         ControlError::TooFewSamples { got, need } => {
             format!("{file}: {got} rows are too few: the second-order q̇ and q̈ need at least {need}")
@@ -121,12 +123,24 @@ where
         for (i, column) in q.iter().enumerate() {
             if let Some(r) = column.iter().position(|v| v.is_nan() || v.abs() > bound) {
                 let line = table.lines().get(r).copied().unwrap_or(0);
+                if column[r].is_nan() {
+                    let name = format!("q{}", i + 1);
+                    let c = table
+                        .names()
+                        .iter()
+                        .position(|n| *n == name)
+                        .map_or(0, |c| c + 1);
+                    return Err(Failure::input(format!(
+                        "{}:{line}, column {c} (`{name}`): the angle is NaN, not a number",
+                        table.file(),
+                    )));
+                }
                 return Err(Failure::input(format!(
                     "{}:{line}: q{} = {} is beyond ±{} {unit}, the largest angle accepted",
                     table.file(),
                     i + 1,
-                    units::sig(column[r]),
-                    units::sig(bound)
+                    armdyn_model::human(column[r]),
+                    units::bound(bound)
                 )));
             }
         }

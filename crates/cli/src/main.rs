@@ -154,7 +154,7 @@ enum Command {
                       standard input as JSON, {\"q\": [...], \"qd\": [...], \"qdd\": [...]} (joint \
                       angles in rad, rates in rad/s, accelerations in rad/s², one entry per \
                       joint), and writes one JSON line per state: {\"M\": [[...]], \"C\": [...], \
-                      \"G\": [...], \"damping\": [...], \"tau\": [...]}, with \
+                      \"G\": [...], \"D\": [...], \"tau\": [...]}, with \
                       τ = M·q̈ + C + G + D in N·m and the model's parameter values. A line is at \
                       most 1 MiB: a longer one ends the run with an error. Numbers are \
                       written with full double precision (shortest round-trip form). Blank lines \
