@@ -709,8 +709,21 @@ fn options_keep_lengths_symbolic_or_every_parameter_numeric() {
     }
 }
 
+/// Skips a check whose Python peer is missing, saying so; under `CI` (set and neither empty,
+/// `false` nor `0`) a missing peer is a broken setup and fails the test instead.
+fn skip_outside_ci(why: &str) {
+    let ci = std::env::var("CI").unwrap_or_default();
+    assert!(
+        ci.is_empty() || ci == "false" || ci == "0",
+        "CI={ci} but {why}: install it (python3 -m pip install sympy) so that the SymPy script \
+         is checked"
+    );
+    println!("note: {why}: the SymPy check is skipped");
+}
+
 /// The SymPy script and the JSON expressions, run in Python when SymPy is installed, give the
-/// derivation's own τ and G at a state (skipped, saying so, without Python or SymPy).
+/// derivation's own τ and G at a state (skipped, saying so, without Python or SymPy, except
+/// under `CI`, where that fails).
 #[test]
 fn the_sympy_script_and_json_evaluate_to_the_same_torques() {
     use armdyn_symbolic::equations::Format;
@@ -756,13 +769,13 @@ fn the_sympy_script_and_json_evaluate_to_the_same_torques() {
         .stderr(Stdio::piped())
         .spawn();
     let Ok(child) = child else {
-        println!("python3 not found: the SymPy check is skipped");
+        skip_outside_ci("python3 not found");
         return;
     };
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     if stderr.contains("No module named 'sympy'") {
-        println!("SymPy not installed: the SymPy check is skipped");
+        skip_outside_ci("python3 cannot import sympy");
         return;
     }
     assert!(out.status.success(), "{stderr}");
