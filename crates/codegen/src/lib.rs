@@ -25,7 +25,7 @@ mod recursive;
 mod spatial;
 
 #[cfg(feature = "spatial")]
-pub use spatial::{SPATIAL_FUNCTIONS, generate_spatial, spatial_module_source};
+pub use spatial::{SpatialFunction, SpatialTrait, generate_spatial, spatial_module_source};
 
 #[cfg(feature = "generate")]
 use armdyn_symbolic::Dynamics;

@@ -17,7 +17,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use armdyn_model::JointType;
 use armdyn_spatial::armdyn_expr::{Graph, Id, Node};
-use armdyn_spatial::{ParameterKind, Quantity, SpatialDynamics};
+use armdyn_spatial::{Parameter, ParameterKind, Quantity, SpatialDynamics};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -248,7 +248,7 @@ impl Emitter<'_> {
 /// One generated method: its name, doc, arguments, return type, outputs and how the outputs
 /// make the value.
 struct Function {
-    name: &'static str,
+    function: SpatialFunction,
     doc: String,
     args: TokenStream,
     ret: TokenStream,
@@ -268,91 +268,154 @@ enum Shape {
     Pose,
 }
 
-/// Which trait a generated method belongs to.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Trait {
+/// The trait a generated spatial method implements (besides being an inherent method).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpatialTrait {
+    /// `ArmDynamics<T, N>`.
     Dynamics,
+    /// `HandKinematics<T, N, 3>`.
     Kinematics,
+    /// `TipPose<T, N>`.
     Tip,
 }
 
-/// The generated functions with the trait they implement, in order.
-pub const SPATIAL_FUNCTIONS: [&str; 17] = [
-    "mass_matrix",
-    "coriolis",
-    "coriolis_matrix",
-    "gravity",
-    "damping",
-    "kinetic_energy",
-    "potential_energy",
-    "inverse_dynamics",
-    "bias_forces",
-    "hand_position",
-    "hand_jacobian",
-    "hand_jacobian_dot",
-    "com_positions",
-    "joint_positions",
-    "tip_pose",
-    "tip_jacobian",
-    "tip_jacobian_dot",
-];
+/// A method the spatial generator emits on the arm type, in the order of [`SpatialFunction::ALL`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpatialFunction {
+    /// `mass_matrix`.
+    MassMatrix,
+    /// `coriolis`.
+    Coriolis,
+    /// `coriolis_matrix`.
+    CoriolisMatrix,
+    /// `gravity`.
+    Gravity,
+    /// `damping`.
+    Damping,
+    /// `kinetic_energy`.
+    KineticEnergy,
+    /// `potential_energy`.
+    PotentialEnergy,
+    /// `inverse_dynamics`.
+    InverseDynamics,
+    /// `bias_forces`.
+    BiasForces,
+    /// `hand_position`.
+    HandPosition,
+    /// `hand_jacobian`.
+    HandJacobian,
+    /// `hand_jacobian_dot`.
+    HandJacobianDot,
+    /// `com_positions`.
+    ComPositions,
+    /// `joint_positions`.
+    JointPositions,
+    /// `tip_pose`.
+    TipPose,
+    /// `tip_jacobian`.
+    TipJacobian,
+    /// `tip_jacobian_dot`.
+    TipJacobianDot,
+}
 
-fn trait_of(name: &str) -> Trait {
-    match name {
-        "hand_position" | "hand_jacobian" | "hand_jacobian_dot" | "com_positions"
-        | "joint_positions" => Trait::Kinematics,
-        "tip_pose" | "tip_jacobian" | "tip_jacobian_dot" => Trait::Tip,
-        _ => Trait::Dynamics,
+impl SpatialFunction {
+    /// Every generated method, in the order of the generated code.
+    pub const ALL: [SpatialFunction; 17] = [
+        Self::MassMatrix,
+        Self::Coriolis,
+        Self::CoriolisMatrix,
+        Self::Gravity,
+        Self::Damping,
+        Self::KineticEnergy,
+        Self::PotentialEnergy,
+        Self::InverseDynamics,
+        Self::BiasForces,
+        Self::HandPosition,
+        Self::HandJacobian,
+        Self::HandJacobianDot,
+        Self::ComPositions,
+        Self::JointPositions,
+        Self::TipPose,
+        Self::TipJacobian,
+        Self::TipJacobianDot,
+    ];
+
+    /// The method's name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::MassMatrix => "mass_matrix",
+            Self::Coriolis => "coriolis",
+            Self::CoriolisMatrix => "coriolis_matrix",
+            Self::Gravity => "gravity",
+            Self::Damping => "damping",
+            Self::KineticEnergy => "kinetic_energy",
+            Self::PotentialEnergy => "potential_energy",
+            Self::InverseDynamics => "inverse_dynamics",
+            Self::BiasForces => "bias_forces",
+            Self::HandPosition => "hand_position",
+            Self::HandJacobian => "hand_jacobian",
+            Self::HandJacobianDot => "hand_jacobian_dot",
+            Self::ComPositions => "com_positions",
+            Self::JointPositions => "joint_positions",
+            Self::TipPose => "tip_pose",
+            Self::TipJacobian => "tip_jacobian",
+            Self::TipJacobianDot => "tip_jacobian_dot",
+        }
+    }
+
+    /// The trait whose method of the same name forwards to it.
+    pub const fn implements(self) -> SpatialTrait {
+        use SpatialFunction::*;
+        match self {
+            HandPosition | HandJacobian | HandJacobianDot | ComPositions | JointPositions => {
+                SpatialTrait::Kinematics
+            }
+            TipPose | TipJacobian | TipJacobianDot => SpatialTrait::Tip,
+            MassMatrix | Coriolis | CoriolisMatrix | Gravity | Damping | KineticEnergy
+            | PotentialEnergy | InverseDynamics | BiasForces => SpatialTrait::Dynamics,
+        }
     }
 }
 
-fn parameter_doc(d: &SpatialDynamics, name: &str, kind: ParameterKind) -> String {
+/// The doc line of a parameter field, from its kind, joint and component.
+fn parameter_doc(d: &SpatialDynamics, p: &Parameter) -> String {
     let joints = d.joints();
-    // The 1-based joint number and the component suffix of `m2`, `c3x`, `I1xy`, `p4z`.
-    let digits: String = name
-        .chars()
-        .skip(1)
-        .take_while(char::is_ascii_digit)
-        .collect();
-    let rest = &name[1 + digits.len()..];
-    let joint = digits
-        .parse::<usize>()
-        .ok()
-        .filter(|k| (1..=joints.len()).contains(k));
-    let link = |k: usize| format!("link {k} (moved by joint `{}`)", joints[k - 1].0);
-    match (kind, joint) {
+    let rest = p.component;
+    let link = |j: usize| format!("link {} (moved by joint `{}`)", j + 1, joints[j].0);
+    match (p.kind, p.joint) {
         (ParameterKind::Gravity, _) => {
             " Gravitational acceleration along the model's gravity direction, m/s².".into()
         }
-        (ParameterKind::Mass, Some(k)) => format!(" Mass of {}, kg.", link(k)),
-        (ParameterKind::Com, Some(k)) => format!(
+        (ParameterKind::Mass, Some(j)) => format!(" Mass of {}, kg.", link(j)),
+        (ParameterKind::Com, Some(j)) => format!(
             " {rest} component of the centre of mass of {}, in its frame, m.",
-            link(k)
+            link(j)
         ),
-        (ParameterKind::Inertia, Some(k)) => format!(
+        (ParameterKind::Inertia, Some(j)) => format!(
             " I{rest} of the inertia tensor of {} about its centre of mass, in its frame, kg·m².",
-            link(k)
+            link(j)
         ),
-        (ParameterKind::Damping, Some(k)) => {
-            let unit = if joints[k - 1].1 == JointType::Prismatic {
+        (ParameterKind::Damping, Some(j)) => {
+            let unit = if joints[j].1 == JointType::Prismatic {
                 "N·s/m"
             } else {
                 "N·m·s/rad"
             };
             format!(
-                " Viscous damping of joint {k} (`{}`), {unit}.",
-                joints[k - 1].0
+                " Viscous damping of joint {} (`{}`), {unit}.",
+                j + 1,
+                joints[j].0
             )
         }
-        (ParameterKind::Length, Some(k)) => format!(
-            " {rest} component of joint {k}'s (`{}`) origin, in its parent's frame, m.",
-            joints[k - 1].0
+        (ParameterKind::Length, Some(j)) => format!(
+            " {rest} component of joint {}'s (`{}`) origin, in its parent's frame, m.",
+            j + 1,
+            joints[j].0
         ),
-        (ParameterKind::Length, None) => format!(
-            " {} component of the tip frame's origin, in the last link's frame, m.",
-            name.trim_start_matches("pt")
-        ),
-        (_, None) => format!(" The parameter `{name}`."),
+        (ParameterKind::Length, None) => {
+            format!(" {rest} component of the tip frame's origin, in the last link's frame, m.")
+        }
+        (_, None) => format!(" The parameter `{}`.", p.name),
     }
 }
 
@@ -375,158 +438,155 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     let m6n = quote!(#rt::nalgebra::SMatrix<T, 6, #nn>);
     let nodes = |q: Quantity| d.nodes(q).to_vec();
     let rows3 = |q: Quantity| d.nodes(q)[..3 * n].to_vec();
-    let f = |name, doc: &str, args, ret, outputs, shape| Function {
-        name,
+    let f = |function, doc: &str, args, ret, outputs, shape| Function {
+        function,
         doc: doc.to_string(),
         args,
         ret,
         outputs,
         shape,
     };
-    let functions = vec![
-        f(
-            "mass_matrix",
-            "The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).",
-            quote!(q: &#v),
-            mat.clone(),
-            nodes(Quantity::M),
-            Shape::Matrix(n, n),
-        ),
-        f(
-            "coriolis",
-            "The Coriolis and centrifugal vector `C(q, q̇)`: the torques at `q̈ = 0` without gravity and damping.",
-            quote!(q: &#v, qd: &#v),
-            v.clone(),
-            nodes(Quantity::C),
-            Shape::Vector,
-        ),
-        f(
-            "coriolis_matrix",
-            "The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.",
-            quote!(q: &#v, qd: &#v),
-            mat.clone(),
-            nodes(Quantity::Christoffel),
-            Shape::Matrix(n, n),
-        ),
-        f(
-            "gravity",
-            "The gravity vector `G(q) = ∂U/∂q`.",
-            quote!(q: &#v),
-            v.clone(),
-            nodes(Quantity::G),
-            Shape::Vector,
-        ),
-        f(
-            "damping",
-            "The viscous damping `D(q̇) = diag(b) q̇`.",
-            quote!(qd: &#v),
-            v.clone(),
-            nodes(Quantity::D),
-            Shape::Vector,
-        ),
-        f(
-            "kinetic_energy",
-            "The kinetic energy `T = Σᵢ ½ mᵢ vᵢ·vᵢ + vᵢ·(ωᵢ × hᵢ) + ½ ωᵢ·Jᵢ ωᵢ = ½ q̇ᵀ M q̇` (link velocities in link frames).",
-            quote!(q: &#v, qd: &#v),
-            quote!(T),
-            nodes(Quantity::T),
-            Shape::Scalar,
-        ),
-        f(
-            "potential_energy",
-            "The potential energy `U(q) = −Σᵢ mᵢ g·pᵢ(q)` relative to `q = 0` (`pᵢ` link `i`'s centre of mass).",
-            quote!(q: &#v),
-            quote!(T),
-            nodes(Quantity::U),
-            Shape::Scalar,
-        ),
-        f(
-            "inverse_dynamics",
-            "Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass (link frames).",
-            quote!(q: &#v, qd: &#v, qdd: &#v),
-            v.clone(),
-            nodes(Quantity::Tau),
-            Shape::Vector,
-        ),
-        f(
-            "bias_forces",
-            "The bias forces `C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass at `q̈ = 0`.",
-            quote!(q: &#v, qd: &#v),
-            v.clone(),
-            nodes(Quantity::Bias),
-            Shape::Vector,
-        ),
-        f(
-            "hand_position",
-            "The hand position: the tip frame's origin in the base frame.",
-            quote!(q: &#v),
-            vec3.clone(),
-            nodes(Quantity::TipPosition),
-            Shape::Point,
-        ),
-        f(
-            "hand_jacobian",
-            "The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.",
-            quote!(q: &#v),
-            m3n.clone(),
-            rows3(Quantity::Jacobian),
-            Shape::Matrix(3, n),
-        ),
-        f(
-            "hand_jacobian_dot",
-            "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the hand Jacobian, so that `p̈ = J q̈ + J̇ q̇`.",
-            quote!(q: &#v, qd: &#v),
-            m3n,
-            rows3(Quantity::JacobianDot),
-            Shape::Matrix(3, n),
-        ),
-        f(
-            "com_positions",
-            "The centre of mass of every link in the base frame, `oᵢ + Rᵢ cᵢ`.",
-            quote!(q: &#v),
-            quote!([#vec3; #nn]),
-            nodes(Quantity::ComPositions),
-            Shape::Points,
-        ),
-        f(
-            "joint_positions",
-            "The distal end of every link in the base frame: the origins of joint frames 2, …, n, then the tip.",
-            quote!(q: &#v),
-            quote!([#vec3; #nn]),
-            nodes(Quantity::JointPositions),
-            Shape::Points,
-        ),
-        f(
-            "tip_pose",
-            "The tip frame in the base frame, `x_base = R(q) x_tip + p(q)`.",
-            quote!(q: &#v),
-            quote!(#rt::nalgebra::IsometryMatrix3<T>),
-            [nodes(Quantity::TipPosition), nodes(Quantity::TipRotation)].concat(),
-            Shape::Pose,
-        ),
-        f(
-            "tip_jacobian",
-            "The geometric Jacobian of the tip frame (6 × N): `[ṗ; ω] = J q̇`.",
-            quote!(q: &#v),
-            m6n.clone(),
-            nodes(Quantity::Jacobian),
-            Shape::Matrix(6, n),
-        ),
-        f(
-            "tip_jacobian_dot",
-            "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the tip Jacobian, so that `[p̈; ω̇] = J q̈ + J̇ q̇`.",
-            quote!(q: &#v, qd: &#v),
-            m6n,
-            nodes(Quantity::JacobianDot),
-            Shape::Matrix(6, n),
-        ),
-    ];
-    debug_assert!(
-        functions
-            .iter()
-            .map(|f| f.name)
-            .eq(SPATIAL_FUNCTIONS.iter().copied())
-    );
+    let functions: Vec<Function> = SpatialFunction::ALL
+        .iter()
+        .map(|&sf| match sf {
+            SpatialFunction::MassMatrix => f(
+                sf,
+                "The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).",
+                quote!(q: &#v),
+                mat.clone(),
+                nodes(Quantity::M),
+                Shape::Matrix(n, n),
+            ),
+            SpatialFunction::Coriolis => f(
+                sf,
+                "The Coriolis and centrifugal vector `C(q, q̇)`: the torques at `q̈ = 0` without gravity and damping.",
+                quote!(q: &#v, qd: &#v),
+                v.clone(),
+                nodes(Quantity::C),
+                Shape::Vector,
+            ),
+            SpatialFunction::CoriolisMatrix => f(
+                sf,
+                "The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.",
+                quote!(q: &#v, qd: &#v),
+                mat.clone(),
+                nodes(Quantity::Christoffel),
+                Shape::Matrix(n, n),
+            ),
+            SpatialFunction::Gravity => f(
+                sf,
+                "The gravity vector `G(q) = ∂U/∂q`.",
+                quote!(q: &#v),
+                v.clone(),
+                nodes(Quantity::G),
+                Shape::Vector,
+            ),
+            SpatialFunction::Damping => f(
+                sf,
+                "The viscous damping `D(q̇) = diag(b) q̇`.",
+                quote!(qd: &#v),
+                v.clone(),
+                nodes(Quantity::D),
+                Shape::Vector,
+            ),
+            SpatialFunction::KineticEnergy => f(
+                sf,
+                "The kinetic energy `T = Σᵢ ½ mᵢ vᵢ·vᵢ + vᵢ·(ωᵢ × hᵢ) + ½ ωᵢ·Jᵢ ωᵢ = ½ q̇ᵀ M q̇` (link velocities in link frames).",
+                quote!(q: &#v, qd: &#v),
+                quote!(T),
+                nodes(Quantity::T),
+                Shape::Scalar,
+            ),
+            SpatialFunction::PotentialEnergy => f(
+                sf,
+                "The potential energy `U(q) = −Σᵢ mᵢ g·pᵢ(q)` relative to `q = 0` (`pᵢ` link `i`'s centre of mass).",
+                quote!(q: &#v),
+                quote!(T),
+                nodes(Quantity::U),
+                Shape::Scalar,
+            ),
+            SpatialFunction::InverseDynamics => f(
+                sf,
+                "Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass (link frames).",
+                quote!(q: &#v, qd: &#v, qdd: &#v),
+                v.clone(),
+                nodes(Quantity::Tau),
+                Shape::Vector,
+            ),
+            SpatialFunction::BiasForces => f(
+                sf,
+                "The bias forces `C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass at `q̈ = 0`.",
+                quote!(q: &#v, qd: &#v),
+                v.clone(),
+                nodes(Quantity::Bias),
+                Shape::Vector,
+            ),
+            SpatialFunction::HandPosition => f(
+                sf,
+                "The hand position: the tip frame's origin in the base frame.",
+                quote!(q: &#v),
+                vec3.clone(),
+                nodes(Quantity::TipPosition),
+                Shape::Point,
+            ),
+            SpatialFunction::HandJacobian => f(
+                sf,
+                "The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.",
+                quote!(q: &#v),
+                m3n.clone(),
+                rows3(Quantity::Jacobian),
+                Shape::Matrix(3, n),
+            ),
+            SpatialFunction::HandJacobianDot => f(
+                sf,
+                "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the hand Jacobian, so that `p̈ = J q̈ + J̇ q̇`.",
+                quote!(q: &#v, qd: &#v),
+                m3n.clone(),
+                rows3(Quantity::JacobianDot),
+                Shape::Matrix(3, n),
+            ),
+            SpatialFunction::ComPositions => f(
+                sf,
+                "The centre of mass of every link in the base frame, `oᵢ + Rᵢ cᵢ`.",
+                quote!(q: &#v),
+                quote!([#vec3; #nn]),
+                nodes(Quantity::ComPositions),
+                Shape::Points,
+            ),
+            SpatialFunction::JointPositions => f(
+                sf,
+                "The distal end of every link in the base frame: the origins of joint frames 2, …, n, then the tip.",
+                quote!(q: &#v),
+                quote!([#vec3; #nn]),
+                nodes(Quantity::JointPositions),
+                Shape::Points,
+            ),
+            SpatialFunction::TipPose => f(
+                sf,
+                "The tip frame in the base frame, `x_base = R(q) x_tip + p(q)`.",
+                quote!(q: &#v),
+                quote!(#rt::nalgebra::IsometryMatrix3<T>),
+                [nodes(Quantity::TipPosition), nodes(Quantity::TipRotation)].concat(),
+                Shape::Pose,
+            ),
+            SpatialFunction::TipJacobian => f(
+                sf,
+                "The geometric Jacobian of the tip frame (6 × N): `[ṗ; ω] = J q̇`.",
+                quote!(q: &#v),
+                m6n.clone(),
+                nodes(Quantity::Jacobian),
+                Shape::Matrix(6, n),
+            ),
+            SpatialFunction::TipJacobianDot => f(
+                sf,
+                "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the tip Jacobian, so that `[p̈; ω̇] = J q̈ + J̇ q̇`.",
+                quote!(q: &#v, qd: &#v),
+                m6n.clone(),
+                nodes(Quantity::JacobianDot),
+                Shape::Matrix(6, n),
+            ),
+        })
+        .collect();
 
     let emitter = Emitter {
         d,
@@ -570,7 +630,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
         let ops = d.graph().count(&f.outputs);
         let doc = format!(" {}", f.doc);
         let cost = format!(" Straight-line code: {ops}.");
-        let fname = Ident::new(f.name, Span::call_site());
+        let fname = Ident::new(f.function.name(), Span::call_site());
         let (args, ret) = (&f.args, &f.ret);
         let stmts = &body.stmts;
         let uses_params = d.graph().program(&f.outputs).iter().any(|id| {
@@ -599,10 +659,10 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 _ => None,
             })
             .collect();
-        let slot = match trait_of(f.name) {
-            Trait::Dynamics => 0,
-            Trait::Kinematics => 1,
-            Trait::Tip => 2,
+        let slot = match f.function.implements() {
+            SpatialTrait::Dynamics => 0,
+            SpatialTrait::Kinematics => 1,
+            SpatialTrait::Tip => 2,
         };
         forwards[slot].push(quote! {
             #[inline]
@@ -645,7 +705,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 .map(|p| Ident::new(&p.name, Span::call_site()))
                 .collect();
             let fields = params.iter().zip(&idents).map(|(p, id)| {
-                let doc = parameter_doc(d, &p.name, p.kind);
+                let doc = parameter_doc(d, p);
                 quote!(#[doc = #doc] pub #id: T,)
             });
             let inits = params.iter().zip(&idents).map(|(p, id)| {

@@ -80,7 +80,7 @@ use std::collections::HashMap;
 use std::fmt;
 
 use armdyn_expr::{Graph, Id, OpCount};
-use armdyn_model::{JointType, SpatialModel};
+use armdyn_model::{FieldError, JointType, SpatialModel};
 use nalgebra::{DMatrix, DVector, Matrix3, RealField, Vector3};
 
 pub use armdyn_expr;
@@ -114,14 +114,20 @@ pub enum ParameterKind {
     Length,
 }
 
-/// A symbolic parameter: its ASCII name (`m1`, `c2x`, `I3xy`, `b1`, `p2z`, `ptx`), what it is
-/// and its default (the model's value).
+/// A symbolic parameter: its ASCII name (`m1`, `c2x`, `I3xy`, `b1`, `p2z`, `ptx`), what it is,
+/// which joint it belongs to, and its default (the model's value).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameter {
     /// The ASCII name, also the symbol's name in the graph.
     pub name: String,
     /// What the parameter is.
     pub kind: ParameterKind,
+    /// The 0-based index of the (merged) joint it belongs to: the joint's damping or origin, or
+    /// the inertial values of the link the joint moves. `None` for `g` and the tip's origin.
+    pub joint: Option<usize>,
+    /// The component: `x`, `y`, `z` of a centre of mass or a translation, `xx` … `yz` of an
+    /// inertia tensor; empty for `g`, masses and dampings.
+    pub component: &'static str,
     /// The model's value.
     pub value: f64,
 }
@@ -129,8 +135,9 @@ pub struct Parameter {
 /// An error of [`derive()`] or of [`SpatialDynamics::evaluate`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Error {
-    /// The model breaks the rules of [`SpatialModel::validate`]; one line per problem.
-    InvalidModel(Vec<String>),
+    /// The model breaks the rules of [`SpatialModel::validate`]: every problem, each with the
+    /// field it is about (`joints[2].axis`).
+    InvalidModel(Vec<FieldError>),
     /// A product of the model's numbers overflowed while the equations were built (with
     /// [`Options::numeric`], or in the fixed geometry).
     Overflow,
@@ -163,7 +170,8 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::InvalidModel(problems) => {
-                write!(f, "the model is invalid: {}", problems.join("; "))
+                let lines: Vec<&str> = problems.iter().map(|p| p.message.as_str()).collect();
+                write!(f, "the model is invalid: {}", lines.join("; "))
             }
             Error::Overflow => write!(
                 f,
@@ -981,20 +989,37 @@ impl Builder {
 
 /// Where a parameter symbol would go: a symbol (default value = the model value) unless the
 /// value is a structural zero or the option makes it a number.
+/// Its name is the kind's letter (`g`, `m`, `c`, `I`, `b`, `p`), the 1-based joint number or
+/// `t` for the tip, and the component.
 fn parameter(
     g: &mut Graph,
     params: &mut Vec<Parameter>,
-    name: String,
-    kind: ParameterKind,
+    (kind, joint, component): (ParameterKind, Option<usize>, &'static str),
     value: f64,
     symbolic: bool,
 ) -> Id {
     if !symbolic || value == 0.0 {
         return g.num(value);
     }
+    let letter = match kind {
+        ParameterKind::Gravity => "g",
+        ParameterKind::Mass => "m",
+        ParameterKind::Com => "c",
+        ParameterKind::Inertia => "I",
+        ParameterKind::Damping => "b",
+        ParameterKind::Length => "p",
+    };
+    let number = match (kind, joint) {
+        (ParameterKind::Gravity, _) => String::new(),
+        (_, Some(j)) => (j + 1).to_string(),
+        (_, None) => "t".into(),
+    };
+    let name = format!("{letter}{number}{component}");
     params.push(Parameter {
         name: name.clone(),
         kind,
+        joint,
+        component,
         value,
     });
     g.symbol(&name)
@@ -1002,9 +1027,7 @@ fn parameter(
 
 /// Derives the structured equations of motion of `model` (fixed joints merged first).
 pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics, Error> {
-    model.validate().map_err(|problems| {
-        Error::InvalidModel(problems.iter().map(|p| p.to_string()).collect())
-    })?;
+    model.validate().map_err(Error::InvalidModel)?;
     let merged = model.merge_fixed();
     let inertial = !options.numeric;
     let lengths = options.symbolic_lengths && !options.numeric;
@@ -1015,36 +1038,29 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
         parameter(
             &mut g,
             &mut params,
-            "g".into(),
-            ParameterKind::Gravity,
+            (ParameterKind::Gravity, None, ""),
             magnitude,
             inertial,
         )
     });
     let mut bodies = Vec::new();
     for (i, joint) in merged.joints.iter().enumerate() {
-        let k = i + 1;
         let l = &joint.link;
-        let mut p = |g: &mut Graph, name: String, kind, value| {
-            parameter(g, &mut params, name, kind, value, inertial)
+        let mut p = |g: &mut Graph, kind, component, value| {
+            parameter(g, &mut params, (kind, Some(i), component), value, inertial)
         };
-        let mass = p(&mut g, format!("m{k}"), ParameterKind::Mass, l.mass);
+        let mass = p(&mut g, ParameterKind::Mass, "", l.mass);
         let c: Vec<Id> = ["x", "y", "z"]
             .iter()
             .zip(l.com)
-            .map(|(x, v)| p(&mut g, format!("c{k}{x}"), ParameterKind::Com, v))
+            .map(|(x, v)| p(&mut g, ParameterKind::Com, *x, v))
             .collect();
         let inertia: Vec<Id> = ["xx", "yy", "zz", "xy", "xz", "yz"]
             .iter()
             .zip(l.inertia.values())
-            .map(|(x, v)| p(&mut g, format!("I{k}{x}"), ParameterKind::Inertia, v))
+            .map(|(x, v)| p(&mut g, ParameterKind::Inertia, *x, v))
             .collect();
-        let damping = p(
-            &mut g,
-            format!("b{k}"),
-            ParameterKind::Damping,
-            joint.damping,
-        );
+        let damping = p(&mut g, ParameterKind::Damping, "", joint.damping);
         let t: Vec<Id> = ["x", "y", "z"]
             .iter()
             .zip(joint.origin.xyz)
@@ -1052,8 +1068,7 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
                 parameter(
                     &mut g,
                     &mut params,
-                    format!("p{k}{x}"),
-                    ParameterKind::Length,
+                    (ParameterKind::Length, Some(i), *x),
                     v,
                     lengths,
                 )
@@ -1095,8 +1110,7 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
             parameter(
                 &mut g,
                 &mut params,
-                format!("pt{x}"),
-                ParameterKind::Length,
+                (ParameterKind::Length, None, *x),
                 v,
                 lengths,
             )

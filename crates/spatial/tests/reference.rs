@@ -721,8 +721,8 @@ fn bad_inputs_are_errors() {
     match derive(&bad, &Options::default()) {
         Err(Error::InvalidModel(problems)) => {
             assert_eq!(problems.len(), 2, "{problems:?}");
-            assert!(problems[0].contains("joints[1].link.mass"), "{problems:?}");
-            assert!(problems[1].contains("joints[2].axis"), "{problems:?}");
+            assert_eq!(problems[0].field, "joints[1].link.mass", "{problems:?}");
+            assert_eq!(problems[1].field, "joints[2].axis", "{problems:?}");
         }
         other => panic!("{other:?}"),
     }
