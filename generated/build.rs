@@ -32,6 +32,16 @@ fn main() {
     ] {
         generate_dir(&dir, source_dir, &out, &mut report);
     }
+    // What only this crate's tests and benches read (feature `checks`, which its
+    // dev-dependency on itself turns on): a second derivation of every shipped model, and the
+    // `_constants` variants written by `generate_dir`. The crates that link the arms build
+    // without it.
+    if !checks() {
+        write_panda(&manifest, &out);
+        std::fs::write(out.join("op_counts.md"), report)
+            .unwrap_or_else(|e| panic!("cannot write op_counts.md: {e}"));
+        return;
+    }
     // A second derivation of every shipped model in this process, written beside the first
     // (`<stem>.second.rs`), for the test that compares the two byte for byte.
     for stem in ["double_pendulum", "one_link", "three_link", "two_link"] {
@@ -41,24 +51,7 @@ fn main() {
         std::fs::write(out.join(format!("{stem}.second.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.second.rs: {e}"));
     }
-    // The Panda from its URDF, base to the tool centre point (the hand merged into link 7).
-    let urdf = manifest.join("../crates/model/tests/data/panda.urdf");
-    println!("cargo:rerun-if-changed={}", urdf.display());
-    let selection = armdyn_model::urdf::Selection {
-        root: None,
-        tip: Some("panda_hand_tcp".into()),
-    };
-    let panda = armdyn_model::urdf::import_file(&urdf, &selection)
-        .unwrap_or_else(|e| panic!("{}: {e}", urdf.display()))
-        .model;
-    let source = generate_spatial(
-        &panda,
-        "panda",
-        "crates/model/tests/data/panda.urdf (tip `panda_hand_tcp`)",
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    std::fs::write(out.join("panda.rs"), source)
-        .unwrap_or_else(|e| panic!("cannot write panda.rs: {e}"));
+    let panda = write_panda(&manifest, &out);
     // Second derivations of the spatial chains too, for the same test.
     for stem in ["human_arm", "scara", "puma560", "ur5"] {
         let path = models.join(format!("{stem}.toml"));
@@ -80,7 +73,36 @@ fn main() {
         .unwrap_or_else(|e| panic!("cannot write op_counts.md: {e}"));
 }
 
-/// Generates `OUT_DIR/<stem>.rs` for every `<stem>.toml` in `dir`.
+/// Whether the build has feature `checks` (the second derivations and `_constants` variants).
+fn checks() -> bool {
+    std::env::var_os("CARGO_FEATURE_CHECKS").is_some()
+}
+
+/// The Panda from its URDF, base to the tool centre point (the hand merged into link 7), into
+/// `OUT_DIR/panda.rs`; returns the imported model.
+fn write_panda(manifest: &Path, out: &Path) -> armdyn_model::SpatialModel {
+    let urdf = manifest.join("../crates/model/tests/data/panda.urdf");
+    println!("cargo:rerun-if-changed={}", urdf.display());
+    let selection = armdyn_model::urdf::Selection {
+        root: None,
+        tip: Some("panda_hand_tcp".into()),
+    };
+    let panda = armdyn_model::urdf::import_file(&urdf, &selection)
+        .unwrap_or_else(|e| panic!("{}: {e}", urdf.display()))
+        .model;
+    let source = generate_spatial(
+        &panda,
+        "panda",
+        "crates/model/tests/data/panda.urdf (tip `panda_hand_tcp`)",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out.join("panda.rs"), source)
+        .unwrap_or_else(|e| panic!("cannot write panda.rs: {e}"));
+    panda
+}
+
+/// Generates `OUT_DIR/<stem>.rs` for every `<stem>.toml` in `dir` (and, with feature
+/// `checks`, `<stem>_constants.rs` for the planar ones).
 fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String) {
     println!("cargo:rerun-if-changed={}", models.display());
     let mut stems: Vec<String> = std::fs::read_dir(models)
@@ -107,21 +129,23 @@ fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String
             generate(&path, stem, source_dir, report).unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(out.join(format!("{stem}.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
-        std::fs::write(out.join(format!("{stem}_constants.rs")), constants)
-            .unwrap_or_else(|e| panic!("cannot write {stem}_constants.rs: {e}"));
+        if let Some(constants) = constants {
+            std::fs::write(out.join(format!("{stem}_constants.rs")), constants)
+                .unwrap_or_else(|e| panic!("cannot write {stem}_constants.rs: {e}"));
+        }
     }
 }
 
-/// The module with parameter fields (the crate's), and the same model with its values folded
-/// in as constants (`ParamsMode::Constants`, `OUT_DIR/<stem>_constants.rs`), which the
-/// `dynamics` bench compares with it: the most that computing the parameter products once,
+/// The module with parameter fields (the crate's), and, with feature `checks`, the same model
+/// with its values folded in as constants (`ParamsMode::Constants`,
+/// `OUT_DIR/<stem>_constants.rs`), which the `dynamics` bench compares with it: the most that computing the parameter products once,
 /// instead of on every call, could gain.
 fn generate(
     path: &Path,
     stem: &str,
     source_dir: &str,
     report: &mut String,
-) -> Result<(String, String), String> {
+) -> Result<(String, Option<String>), String> {
     let model = armdyn_model::Model::from_file(path).map_err(|e| e.to_string())?;
     let dynamics = armdyn_symbolic::derive(&model).map_err(|e| e.to_string())?;
     let options = Options {
@@ -148,10 +172,12 @@ fn generate(
         params: ParamsMode::Constants,
         ..options.clone()
     };
-    Ok((
-        module_source(&dynamics, &options)?,
-        module_source(&dynamics, &constants)?,
-    ))
+    let constants = if checks() {
+        Some(module_source(&dynamics, &constants)?)
+    } else {
+        None
+    };
+    Ok((module_source(&dynamics, &options)?, constants))
 }
 
 /// The module of a spatial chain: `armdyn_spatial::derive` with the default options (every

@@ -1,5 +1,5 @@
 //! Wall time of the minimum torque-change solve for the lecture's two-link arm, generated
-//! (`armdyn_generated::TwoLinkArm`, as `armdyn_reach::lecture` uses it), and the share of it
+//! (`armdyn_reach::lecture::TwoLinkArm`), and the share of it
 //! spent in the generated `inverse_dynamics_derivatives`; one row repeats the first case on
 //! the hand-written closed form (`TwoLinkClosedForm`) for comparison.
 //!
@@ -19,8 +19,8 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use armdyn_generated::TwoLinkArm;
 use armdyn_plan::{Elbow, Trajectory};
+use armdyn_reach::lecture::TwoLinkArm;
 use armdyn_reach::lecture::{self, DURATION, FRONT, SIDE};
 use armdyn_reach::{Criterion, OptimizeOptions, ReachProblem, SolveReport};
 use armdyn_runtime::nalgebra::{Vector2, Vector3};

@@ -3,6 +3,11 @@
 //! Uno, Kawato & Suzuki (1989) model the arm moving in a horizontal plane, so gravity does no
 //! work on it: here that is the lecture's arm (`models/two_link.toml`, generated as
 //! [`TwoLinkArm`]) with `g = 0`.
+//!
+//! [`TwoLinkArm`] is the generated module of `models/two_link.toml` that `armdyn-generated`
+//! commits for review (`generated/committed/two_link.rs`, which that crate's `fresh` test keeps
+//! byte for byte equal to a fresh derivation), included here so that this crate links the arm
+//! without running a derivation in its build.
 //! Read the plane from above with the shoulder at the origin, `−y` straight ahead
 //! (`q = 0` is the arm stretched forward) and `+x` to the right: a right arm, its elbow
 //! pointing outward and back ([`Elbow::Negative`]).
@@ -14,11 +19,18 @@
 //! Uno et al.'s T7 → T8 (a target to the side with the arm nearly stretched to one in front of
 //! the body). The coordinates are this crate's choice for the lecture arm, not the paper's.
 
-use armdyn_generated::{TwoLinkArm, TwoLinkArmParams};
 use armdyn_plan::{Elbow, TwoLinkIk};
 use armdyn_runtime::nalgebra::Vector2;
 
 use crate::{ReachError, ReachProblem};
+
+/// The generated code of `models/two_link.toml` (`generated/committed/two_link.rs`).
+#[allow(missing_docs, clippy::all)]
+mod two_link {
+    include!("../../../generated/committed/two_link.rs");
+}
+
+pub use two_link::{TwoLinkArm, TwoLinkArmParams};
 
 /// Start of the documented movement: hand to the side, `(0.65, 0)` m.
 pub const SIDE: [f64; 2] = [0.65, 0.0];

@@ -148,7 +148,7 @@ where
 
 impl<A: ArmDerivatives<f64, 2> + HandKinematics<f64, 2, 2> + Clone> ReachProblem<A, TwoLinkIk, 2> {
     /// A straight reach of a two-link relative-angle arm (generated, such as
-    /// `armdyn_generated::TwoLinkArm`, or hand-written) with closed-form inverse kinematics on
+    /// [`lecture::TwoLinkArm`](crate::lecture::TwoLinkArm), or hand-written) with closed-form inverse kinematics on
     /// the given elbow branch at the start; the link lengths come from the arm
     /// ([`TwoLinkIk::from_arm`]).
     ///

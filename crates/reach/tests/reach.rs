@@ -1,12 +1,12 @@
 //! Minimum jerk, minimum torque change and minimum torque on the lecture's two-link arm.
 //!
-//! Every test runs on the generated arm (`armdyn_generated::TwoLinkArm`, as `lecture` does);
+//! Every test runs on the generated arm (`lecture::TwoLinkArm`, the committed generated code);
 //! `generated_and_closed_form_arms_reach_alike` checks it against the lecture's closed form
 //! written by hand.
 
-use armdyn_generated::{TwoLinkArm, TwoLinkArmParams};
 use armdyn_plan::{Elbow, IkError, PlanError, Trajectory, TwoLinkIk};
 use armdyn_reach::lecture::{self, DURATION, FRONT, SIDE};
+use armdyn_reach::lecture::{TwoLinkArm, TwoLinkArmParams};
 use armdyn_reach::{
     Criterion, OptimalMotion, OptimizeOptions, QuinticSpline, ReachError, ReachProblem,
     discrete_cost, path_deviation, peak_speed, sample_at, sample_motion,
