@@ -1,6 +1,7 @@
 //! armdyn: equations of motion of arms (human limbs, robot manipulators), planar or spatial
-//! serial chains with revolute and prismatic joints, derived symbolically with the
-//! Euler–Lagrange method.
+//! serial chains with revolute and prismatic joints, derived symbolically: planar arms with the
+//! Euler–Lagrange method (exact trigonometric polynomials, Symbolica), spatial chains by a
+//! recursive Newton–Euler algorithm on an expression graph ([`spatial`]).
 //!
 //! [`arm_dynamics!`] derives an arm's equations at compile time and generates a type that
 //! implements [`ArmDynamics`](runtime::ArmDynamics) (and, up to six joints,
@@ -47,9 +48,65 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! The derivation (`armdyn-symbolic`, and Symbolica behind it) runs inside the compiler, in the
-//! macro, or in the `armdyn` command-line tool; a crate that uses the generated code links
-//! [`runtime`] (nalgebra) and the crates below, never Symbolica.
+//! A spatial chain can also be loaded at run time, from a URDF file or a model file, without
+//! compiling code: [`SpatialChain::from_model`](runtime::reference::SpatialChain::from_model)
+//! builds the runtime's recursive Newton–Euler arm of a [`SpatialModel`](model::SpatialModel),
+//! and [`spatial::derive`] its equations as an expression graph. A double pendulum swinging
+//! about y, each link a 1 m rod with its centre of mass halfway, and a massless hand frame fixed
+//! to the end (the tip of the chain):
+//!
+//! ```
+//! use armdyn::model::urdf::{Selection, import};
+//! use armdyn::prelude::*;
+//! use armdyn::runtime::reference::SpatialChain;
+//! use armdyn::sim::{Method, SimOptions, simulate};
+//!
+//! let link = |name: &str| format!(
+//!     r#"<link name="{name}"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/>
+//!        <inertia ixx="0.08" iyy="0.08" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>"#
+//! );
+//! let urdf = format!(
+//!     r#"<robot name="double_pendulum"><link name="base"/>{}{}
+//!        <joint name="shoulder" type="continuous"><parent link="base"/><child link="upper"/>
+//!          <axis xyz="0 1 0"/></joint>
+//!        <joint name="elbow" type="continuous"><parent link="upper"/><child link="lower"/>
+//!          <origin xyz="0 0 -1"/><axis xyz="0 1 0"/></joint>
+//!        <link name="hand"/>
+//!        <joint name="wrist" type="fixed"><parent link="lower"/><child link="hand"/>
+//!          <origin xyz="0 0 -1"/></joint></robot>"#,
+//!     link("upper"),
+//!     link("lower"),
+//! );
+//! let model = import(&urdf, "double_pendulum.urdf", &Selection::default())?.model;
+//! let arm = SpatialChain::<f64, 2>::from_model(&model)?;
+//!
+//! // Gravity torques, G = ∂U/∂q with U = −g Σ mᵢ zᵢ: joint 2 carries ½ m g sin(q₁ + q₂),
+//! // joint 1 that and (½ m + m) g sin q₁ (the lower link hangs from the end of the upper one).
+//! let q = Vector2::new(0.4, -0.9);
+//! let g = arm.gravity(&q);
+//! let s12 = (q[0] + q[1]).sin();
+//! assert!((g[1] - 0.5 * 9.81 * s12).abs() < 1e-12);
+//! assert!((g[0] - (1.5 * 9.81 * q[0].sin() + 0.5 * 9.81 * s12)).abs() < 1e-12);
+//! // The tip (the hand, its fixed joint merged) hangs 2 m below the base at q = 0.
+//! let tip: IsometryMatrix3<f64> = arm.tip_pose(&Vector2::zeros());
+//! assert!((tip.translation.vector - Vector3::new(0.0, 0.0, -2.0)).norm() < 1e-12);
+//!
+//! // The structured equations of the same model agree with the arm at this state.
+//! let equations = armdyn::spatial::derive(&model, &Default::default())?;
+//! let at = equations.evaluate(&equations.default_parameters(), q.as_slice(), &[0.0; 2], &[0.0; 2])?;
+//! assert!((at.m.fixed_view::<2, 2>(0, 0) - arm.mass_matrix(&q)).norm() < 1e-12);
+//!
+//! // Without damping or torque the swing conserves T + U.
+//! let options = SimOptions::new(Method::dopri5(1e-10, 1e-10), 2.0, 0.01);
+//! let run = simulate(&arm, &ZeroTorque, &Vector2::new(1.0, 0.5), &Vector2::zeros(), &options)?;
+//! assert!(run.energy_drift() < 1e-7, "{}", run.energy_drift());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! The planar derivation (`armdyn-symbolic`, and Symbolica behind it) runs inside the compiler,
+//! in the macro, or in the `armdyn` command-line tool; a crate that uses the generated code
+//! links [`runtime`] (nalgebra) and the crates below, never Symbolica. The spatial engine
+//! ([`spatial`]) needs no Symbolica and also runs in the user's program.
 //!
 //! # Which crate for what
 //!
@@ -58,24 +115,28 @@
 //! | [`model`] | `armdyn-model` | [`Model`], [`Link`], [`AngleConvention`]: an arm's parameters, the TOML model files, validation |
 //! | [`arm_dynamics!`] | `armdyn-macros` | the compile-time derivation of a model into a type |
 //! | [`runtime`] | `armdyn-runtime` | the [`ArmDynamics`](runtime::ArmDynamics) trait (M, C, G, D, energies; inverse and forward dynamics), [`HandKinematics`](runtime::HandKinematics) (hand and links in 2-D or 3-D) and [`TipPose`](runtime::TipPose), [`ArmDerivatives`](runtime::ArmDerivatives) (∂τ/∂q, ∂τ/∂q̇, state-space A, B), torque inputs, the hand-written reference arms, nalgebra |
-//! | [`sim`] | `armdyn-sim` | integration in time (RK4, Dormand–Prince 5(4)), recorded samples, the trajectory CSV |
+//! | [`spatial`] | `armdyn-spatial` | the equations of a spatial chain (URDF, DH or `[[joints]]` model) by a customized recursive Newton–Euler algorithm on an expression graph: evaluation, printers |
+//! | [`sim`] | `armdyn-sim` | integration in time (RK4, Dormand–Prince 5(4) and DOP853, the implicit Radau IIA of order 5 for stiff arms, automatic switching), batches of runs, recorded samples, the trajectory CSV |
 //! | [`plan`] | `armdyn-plan` | reference motions: cubic and quintic profiles, via-point splines, hand paths through inverse kinematics, [`Reference`](plan::Reference) |
 //! | [`control`] | `armdyn-control` | joint PD, hand PD, computed torque; the torques that produce a planned or recorded motion |
-//! | `reach` (feature `reach`, on by default) | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque (it links the generated shipped arms, whose build script derives them with Symbolica) |
+//! | `reach` (feature `reach`, on by default) | `armdyn-reach` | optimal reaching: minimum jerk, minimum torque change, minimum torque (on the lecture's two-link arm as committed generated code) |
+//! | `arms` (feature `arms`, off by default: its build script derives every shipped model with Symbolica) | `armdyn-generated` | the shipped models as generated types: the lectures' planar arms, `arms::spatial::{HumanArm, Scara, Puma560, Ur5, Panda}` |
 //! | `draw` (feature `draw`, off by default: it pulls in plotters) | `armdyn-draw` | time-series and XY plots (PNG, SVG), arm animations (GIF, SVG) |
 //!
 //! Features: `derive` (on by default) lets [`arm_dynamics!`] run the derivation for models the
 //! derivation cache does not hold; `reach` (on by default) re-exports `armdyn-reach` as `reach`;
-//! `draw` (off by default) re-exports `armdyn-draw` as `draw`.
+//! `arms` (off by default) re-exports `armdyn-generated` as `arms`; `draw` (off by default)
+//! re-exports `armdyn-draw` as `draw`.
 //!
 //! Not re-exported: `armdyn-symbolic` (the derivation with Symbolica, and its printers) and
-//! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time;
-//! `armdyn-generated` (the shipped models as generated code) and the `armdyn` command-line
-//! tool (`armdyn-cli`).
+//! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time, and
+//! the `armdyn` command-line tool (`armdyn-cli`).
 
 pub use armdyn_control as control;
 #[cfg(feature = "draw")]
 pub use armdyn_draw as draw;
+#[cfg(feature = "arms")]
+pub use armdyn_generated as arms;
 pub use armdyn_macros::arm_dynamics;
 pub use armdyn_model as model;
 pub use armdyn_model::{AngleConvention, DampingConvention, Link, Model, ModelError};
@@ -85,19 +146,25 @@ pub use armdyn_reach as reach;
 pub use armdyn_runtime as runtime;
 pub use armdyn_runtime::nalgebra;
 pub use armdyn_sim as sim;
+pub use armdyn_spatial as spatial;
 
 /// What code that uses generated arms needs: the macro, the [`ArmDynamics`] and
 /// [`HandKinematics`] traits (with their combinations [`PlanarArm`] and [`SpatialArm`], and
-/// [`TipPose`]) and the nalgebra types of their signatures.
+/// [`TipPose`]) and the nalgebra types of their signatures ([`IsometryMatrix3`] is what
+/// [`TipPose::tip_pose`] returns).
 ///
 /// [`ArmDynamics`]: crate::runtime::ArmDynamics
 /// [`HandKinematics`]: crate::runtime::HandKinematics
 /// [`PlanarArm`]: crate::runtime::PlanarArm
 /// [`SpatialArm`]: crate::runtime::SpatialArm
 /// [`TipPose`]: crate::runtime::TipPose
+/// [`TipPose::tip_pose`]: crate::runtime::TipPose::tip_pose
+/// [`IsometryMatrix3`]: crate::nalgebra::IsometryMatrix3
 pub mod prelude {
     pub use crate::arm_dynamics;
-    pub use crate::nalgebra::{Matrix2, Matrix3, RealField, SMatrix, SVector, Vector2, Vector3};
+    pub use crate::nalgebra::{
+        IsometryMatrix3, Matrix2, Matrix3, RealField, SMatrix, SVector, Vector2, Vector3,
+    };
     pub use crate::runtime::{
         ArmDerivatives, ArmDynamics, ConstantTorque, DynamicsError, HandKinematics, PlanarArm,
         SpatialArm, TipPose, TorqueInput, ZeroTorque,
