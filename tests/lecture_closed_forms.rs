@@ -149,9 +149,9 @@ fn double_pendulum_with_absolute_angles_gives_the_me328_equations() {
     let mut q1 = d.forces[0].clone();
     let mut q2 = d.forces[1].clone();
     for i in 0..2 {
-        let r = d.symbols.param(armdyn_symbolic::Quantity::Com, i);
-        let inertia = d.symbols.param(armdyn_symbolic::Quantity::Inertia, i);
-        let b = d.symbols.param(armdyn_symbolic::Quantity::Damping, i);
+        let r = d.symbols.param(armdyn_symbolic::ParameterKind::Com, i);
+        let inertia = d.symbols.param(armdyn_symbolic::ParameterKind::Inertia, i);
+        let b = d.symbols.param(armdyn_symbolic::ParameterKind::Damping, i);
         let zero = armdyn_symbolic::TrigPoly::zero(2);
         for p in [&mut q1, &mut q2] {
             *p = p

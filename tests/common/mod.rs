@@ -6,7 +6,7 @@ use std::ops::{Add, Mul, Neg, Sub};
 use std::path::PathBuf;
 
 use armdyn::{AngleConvention, Link, Model};
-use armdyn_symbolic::{Angle, Monomial, Quantity, Rational, Symbols, Trig, TrigPoly};
+use armdyn_symbolic::{Angle, Monomial, ParameterKind, Rational, Symbols, Trig, TrigPoly};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -105,19 +105,19 @@ impl Ex<'_> {
         ))
     }
     pub fn m(&self, i: usize) -> E {
-        self.var(self.s.param(Quantity::Mass, i - 1))
+        self.var(self.s.param(ParameterKind::Mass, i - 1))
     }
     pub fn l(&self, i: usize) -> E {
-        self.var(self.s.param(Quantity::Length, i - 1))
+        self.var(self.s.param(ParameterKind::Length, i - 1))
     }
     pub fn r(&self, i: usize) -> E {
-        self.var(self.s.param(Quantity::Com, i - 1))
+        self.var(self.s.param(ParameterKind::Com, i - 1))
     }
     pub fn inertia(&self, i: usize) -> E {
-        self.var(self.s.param(Quantity::Inertia, i - 1))
+        self.var(self.s.param(ParameterKind::Inertia, i - 1))
     }
     pub fn b(&self, i: usize) -> E {
-        self.var(self.s.param(Quantity::Damping, i - 1))
+        self.var(self.s.param(ParameterKind::Damping, i - 1))
     }
     pub fn g(&self) -> E {
         self.var(self.s.gravity())

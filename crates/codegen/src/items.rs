@@ -1,7 +1,7 @@
 //! The generated items: parameters struct, arm type, `ArmDynamics`, `SimdDynamics` and `HandKinematics`
 //! implementations.
 
-use armdyn_symbolic::{Dynamics, Kind, Quantity, TrigPoly};
+use armdyn_symbolic::{Dynamics, Kind, ParameterKind, TrigPoly};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -19,17 +19,17 @@ const KINEMATICS: [&str; 5] = [
     "joint_positions",
 ];
 
-fn quantity_doc(q: Quantity) -> (&'static str, &'static str) {
+fn quantity_doc(q: ParameterKind) -> (&'static str, &'static str) {
     match q {
-        Quantity::Mass => ("Mass", "kg"),
-        Quantity::Length => ("Length", "m"),
-        Quantity::Com => (
+        ParameterKind::Mass => ("Mass", "kg"),
+        ParameterKind::Length => ("Length", "m"),
+        ParameterKind::Com => (
             "Distance of the centre of mass from the proximal joint",
             "m",
         ),
-        Quantity::Inertia => ("Moment of inertia about the centre of mass", "kg·m²"),
-        Quantity::Damping => ("Viscous damping at the joint", "N·m·s/rad"),
-        Quantity::Gravity => ("Gravitational acceleration along −y", "m/s²"),
+        ParameterKind::Inertia => ("Moment of inertia about the centre of mass", "kg·m²"),
+        ParameterKind::Damping => ("Viscous damping at the joint", "N·m·s/rad"),
+        ParameterKind::Gravity => ("Gravitational acceleration along −y", "m/s²"),
     }
 }
 

@@ -23,7 +23,7 @@
 //!
 //! Tests check them against the Lagrangian form they replace and the reference RNEA.
 
-use armdyn_symbolic::{Dynamics, Quantity};
+use armdyn_symbolic::{Dynamics, ParameterKind};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -48,7 +48,7 @@ impl Ctx<'_> {
         quote!(#rt::nalgebra::convert::<f64, T>(#lit))
     }
 
-    fn param(&self, q: Quantity, link: Option<usize>) -> TokenStream {
+    fn param(&self, q: ParameterKind, link: Option<usize>) -> TokenStream {
         let v = match link {
             Some(i) => self.d.symbols.param(q, i),
             None => self.d.symbols.gravity(),
@@ -125,7 +125,7 @@ fn newton_euler(
     let n = d.dof();
     let mut ops = OpCount::default();
     let mut s = Vec::new();
-    let g = cx.param(Quantity::Gravity, None);
+    let g = cx.param(ParameterKind::Gravity, None);
     let zero = cx.literal(0.0);
     s.push(quote!(let ax_0 = #zero; let ay_0 = #g;));
     // Forward pass: rates, accelerations of each joint and centre of mass.
@@ -168,8 +168,8 @@ fn newton_euler(
         }
         let (ax, ay) = (id("ax", i), id("ay", i));
         let (cxn, cyn) = (id("acx", i), id("acy", i));
-        let r = cx.param(Quantity::Com, Some(i));
-        let m = cx.param(Quantity::Mass, Some(i));
+        let r = cx.param(ParameterKind::Com, Some(i));
+        let m = cx.param(ParameterKind::Mass, Some(i));
         let (mx, my) = (id("mx", i), id("my", i));
         s.push(quote! {
             let #cxn = #ax + #r * #tx;
@@ -180,7 +180,7 @@ fn newton_euler(
         ops.muls += 4;
         ops.adds += 2;
         if i + 1 < n {
-            let l = cx.param(Quantity::Length, Some(i));
+            let l = cx.param(ParameterKind::Length, Some(i));
             let (nx, ny) = (id("ax", i + 1), id("ay", i + 1));
             s.push(quote! {
                 let #nx = #ax + #l * #tx;
@@ -196,8 +196,8 @@ fn newton_euler(
         let (si, ci) = (id("s", i), id("c", i));
         let (mx, my) = (id("mx", i), id("my", i));
         let (fx, fy, nn) = (id("fx", i), id("fy", i), id("n", i));
-        let r = cx.param(Quantity::Com, Some(i));
-        let inertia = cx.param(Quantity::Inertia, Some(i));
+        let r = cx.param(ParameterKind::Com, Some(i));
+        let inertia = cx.param(ParameterKind::Inertia, Some(i));
         // u × v = s·v_y + c·v_x for u = (s, −c).
         let own = if with_acceleration {
             let al = id("al", i);
@@ -216,7 +216,7 @@ fn newton_euler(
                 let #nn = #own;
             });
         } else {
-            let l = cx.param(Quantity::Length, Some(i));
+            let l = cx.param(ParameterKind::Length, Some(i));
             let (px, py, pn) = (id("fx", i + 1), id("fy", i + 1), id("n", i + 1));
             s.push(quote! {
                 let #fx = #mx + #px;
@@ -226,7 +226,7 @@ fn newton_euler(
             ops.muls += 3;
             ops.adds += 5;
         }
-        let b = cx.param(Quantity::Damping, Some(i));
+        let b = cx.param(ParameterKind::Damping, Some(i));
         let j = Literal::usize_unsuffixed(i);
         taus.push(quote!(#nn + #b * qd[#j]));
         ops.muls += 1;
@@ -318,9 +318,9 @@ fn composite(d: &Dynamics, mode: ParamsMode, rt: &TokenStream) -> (TokenStream, 
     let two = cx.literal(2.0);
     // Backward over the bodies: μ, h, K.
     for b in (0..n).rev() {
-        let m = cx.param(Quantity::Mass, Some(b));
-        let r = cx.param(Quantity::Com, Some(b));
-        let inertia = cx.param(Quantity::Inertia, Some(b));
+        let m = cx.param(ParameterKind::Mass, Some(b));
+        let r = cx.param(ParameterKind::Com, Some(b));
+        let inertia = cx.param(ParameterKind::Inertia, Some(b));
         let (si, ci) = (id("s", b), id("c", b));
         let (mu, hx, hy, kk, w) = (
             id("mu", b),
@@ -342,7 +342,7 @@ fn composite(d: &Dynamics, mode: ParamsMode, rt: &TokenStream) -> (TokenStream, 
             ops.muls += 3;
             ops.adds += 1;
         } else {
-            let l = cx.param(Quantity::Length, Some(b));
+            let l = cx.param(ParameterKind::Length, Some(b));
             let (mu1, hx1, hy1, kk1) = (
                 id("mu", b + 1),
                 id("hx", b + 1),
@@ -363,7 +363,7 @@ fn composite(d: &Dynamics, mode: ParamsMode, rt: &TokenStream) -> (TokenStream, 
     // The link vectors l_a u_a and the columns upwards from the diagonal.
     let entry = |a: usize, b: usize| format_ident!("m_{}_{}", a.min(b), a.max(b));
     for a in 0..n.saturating_sub(1) {
-        let l = cx.param(Quantity::Length, Some(a));
+        let l = cx.param(ParameterKind::Length, Some(a));
         let (si, ci, ex, ey) = (id("s", a), id("c", a), id("ex", a), id("ey", a));
         s.push(quote!(let #ex = #l * #si; let #ey = #l * #ci;));
         ops.muls += 2;

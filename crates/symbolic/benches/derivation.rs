@@ -20,7 +20,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use armdyn_model::{AngleConvention, DampingConvention, Link, Model};
-use armdyn_symbolic::{Dynamics, Quantity, TrigPoly};
+use armdyn_symbolic::{Dynamics, ParameterKind, TrigPoly};
 
 /// Time spent on the repeated armdyn runs of one n (the first run decides how many fit).
 const ARMDYN_BUDGET: Duration = Duration::from_secs(3);
@@ -131,11 +131,11 @@ fn check_armdyn_two_link() -> Result<f64, String> {
     let model = arm(2);
     let d = derive(&model);
     let s = &d.symbols;
-    let p = |q: Quantity, i: usize| s.values()[s.param(q, i) as usize];
-    let (m1, m2) = (p(Quantity::Mass, 0), p(Quantity::Mass, 1));
-    let l1 = p(Quantity::Length, 0);
-    let (r1, r2) = (p(Quantity::Com, 0), p(Quantity::Com, 1));
-    let (i1, i2) = (p(Quantity::Inertia, 0), p(Quantity::Inertia, 1));
+    let p = |q: ParameterKind, i: usize| s.values()[s.param(q, i) as usize];
+    let (m1, m2) = (p(ParameterKind::Mass, 0), p(ParameterKind::Mass, 1));
+    let l1 = p(ParameterKind::Length, 0);
+    let (r1, r2) = (p(ParameterKind::Com, 0), p(ParameterKind::Com, 1));
+    let (i1, i2) = (p(ParameterKind::Inertia, 0), p(ParameterKind::Inertia, 1));
     let g = s.values()[s.gravity() as usize];
     let mut worst: f64 = 0.0;
     for (t1, t2, d1, d2) in [

@@ -13,7 +13,7 @@ use symbolica::coefficient::CoefficientView;
 use symbolica::{function, try_symbol};
 
 use crate::limits::Reporter;
-use crate::symbols::{Coordinate, Quantity, SymbolTable, Symbols};
+use crate::symbols::{Coordinate, ParameterKind, SymbolTable, Symbols};
 use crate::trig::{Angle, Monomial, Rational, TooLarge, Trig, TrigPoly, Var};
 
 /// A failure of the Euler–Lagrange step.
@@ -379,8 +379,8 @@ pub(crate) fn euler_lagrange(
         let xd = b.time_derivative(&x);
         let yd = b.time_derivative(&y);
         let rate = b.to_atom(&rate_poly(symbols, &input.link_angles[i]));
-        let m = b.var(symbols.param(Quantity::Mass, i));
-        let inertia = b.var(symbols.param(Quantity::Inertia, i));
+        let m = b.var(symbols.param(ParameterKind::Mass, i));
+        let inertia = b.var(symbols.param(ParameterKind::Inertia, i));
         kinetic = kinetic + &half * m * (&xd * &xd + &yd * &yd) + &half * inertia * (&rate * &rate);
     }
     // Canonical T: sin² + cos² collapses here, as `simplify(T)` does in the lecture.
@@ -392,7 +392,7 @@ pub(crate) fn euler_lagrange(
     let g = b.var(symbols.gravity());
     let mut potential = Atom::num(0);
     for i in 0..n {
-        let m = b.var(symbols.param(Quantity::Mass, i));
+        let m = b.var(symbols.param(ParameterKind::Mass, i));
         let h = b.to_atom(&input.hang_depths[i]);
         let y = b.to_atom(&input.com_y[i]);
         potential += m * &g * (h + y);
@@ -404,7 +404,7 @@ pub(crate) fn euler_lagrange(
     // Rayleigh dissipation R = ½ Σ bⱼ ωⱼ² over the damped rates ωⱼ (joint or link rates).
     let mut dissipation = Atom::num(0);
     for (j, rate) in input.joint_rates.iter().enumerate() {
-        let bj = b.var(symbols.param(Quantity::Damping, j));
+        let bj = b.var(symbols.param(ParameterKind::Damping, j));
         let w = b.to_atom(&rate_poly(symbols, rate));
         dissipation += &half * bj * (&w * &w);
     }

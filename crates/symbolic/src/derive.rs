@@ -7,7 +7,7 @@ use crate::bridge::{self, LagrangeInput};
 use crate::engine::{self, EngineError};
 use crate::kinematics::{Kinematics, Point};
 use crate::limits::{self, DeriveOptions, Estimate, Reporter};
-use crate::symbols::{Quantity, Symbols};
+use crate::symbols::{ParameterKind, Symbols};
 use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly};
 
 /// A derivation failure.
@@ -291,7 +291,7 @@ fn split_forces(symbols: &Symbols, forces: &[TrigPoly]) -> Split {
         let has_acc = |m: &Monomial| m.contains_any(|v| symbols.is_acceleration(v));
         let has_vel = |m: &Monomial| m.contains_any(|v| symbols.is_velocity(v));
         let has_damping =
-            |m: &Monomial| m.contains_any(|v| symbols.is_quantity(v, Quantity::Damping));
+            |m: &Monomial| m.contains_any(|v| symbols.is_quantity(v, ParameterKind::Damping));
         split
             .damping
             .push(q.filter(|_, m| !has_acc(m) && has_damping(m)));

@@ -5,7 +5,7 @@ use serde_json::{Value, json};
 
 use crate::derive::Dynamics;
 use crate::print::{Grouping, Printer, Syntax};
-use crate::symbols::{Kind, Quantity, SymbolTable};
+use crate::symbols::{Kind, ParameterKind, SymbolTable};
 use crate::trig::TrigPoly;
 
 /// Output format of [`render`].
@@ -214,13 +214,13 @@ fn text(d: &Dynamics, syntax: Syntax, numeric: bool) -> String {
     out
 }
 
-fn unit(q: Quantity) -> &'static str {
+fn unit(q: ParameterKind) -> &'static str {
     match q {
-        Quantity::Mass => "kg",
-        Quantity::Length | Quantity::Com => "m",
-        Quantity::Inertia => "kg·m²",
-        Quantity::Damping => "N·m·s/rad",
-        Quantity::Gravity => "m/s²",
+        ParameterKind::Mass => "kg",
+        ParameterKind::Length | ParameterKind::Com => "m",
+        ParameterKind::Inertia => "kg·m²",
+        ParameterKind::Damping => "N·m·s/rad",
+        ParameterKind::Gravity => "m/s²",
     }
 }
 

@@ -7,7 +7,7 @@
 use armdyn_model::AngleConvention;
 use num_traits::One;
 
-use crate::symbols::{Quantity, Symbols};
+use crate::symbols::{ParameterKind, Symbols};
 use crate::trig::{Angle, Monomial, Rational, Trig, TrigPoly};
 
 /// A point in the plane with canonical coordinates.
@@ -44,7 +44,7 @@ impl Kinematics {
                 AngleConvention::Absolute => Angle::joint(n, i),
             })
             .collect();
-        let param = |q: Quantity, i: usize| {
+        let param = |q: ParameterKind, i: usize| {
             TrigPoly::term(
                 n,
                 Rational::one(),
@@ -76,18 +76,18 @@ impl Kinematics {
         let mut depth = TrigPoly::zero(n);
         for i in 0..n {
             let base = joints[i].clone();
-            let r = along(&param(Quantity::Com, i), i);
+            let r = along(&param(ParameterKind::Com, i), i);
             coms.push(Point {
                 x: base.x.add(&r.x),
                 y: base.y.add(&r.y),
             });
-            hang_depths.push(depth.add(&param(Quantity::Com, i)));
-            let l = along(&param(Quantity::Length, i), i);
+            hang_depths.push(depth.add(&param(ParameterKind::Com, i)));
+            let l = along(&param(ParameterKind::Length, i), i);
             joints.push(Point {
                 x: base.x.add(&l.x),
                 y: base.y.add(&l.y),
             });
-            depth = depth.add(&param(Quantity::Length, i));
+            depth = depth.add(&param(ParameterKind::Length, i));
         }
         Kinematics {
             link_angles,

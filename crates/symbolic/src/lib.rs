@@ -26,5 +26,5 @@ pub mod trig;
 pub use derive::{DeriveError, Dynamics, derive, derive_with};
 pub use limits::{DEFAULT_MAX_LINKS, DeriveOptions, Estimate, Progress, estimate};
 pub use spatial::{SpatialCanonical, SpatialOptions, derive_spatial};
-pub use symbols::{Coordinate, Kind, Quantity, Role, SymbolTable, Symbols};
+pub use symbols::{Coordinate, Kind, ParameterKind, Role, SymbolTable, Symbols};
 pub use trig::{Angle, Monomial, Rational, TooLarge, Trig, TrigPoly, Var};

@@ -13,7 +13,7 @@ use crate::trig::Var;
 /// The physical quantity a parameter stands for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Quantity {
+pub enum ParameterKind {
     /// Link mass `mᵢ` (kg).
     Mass,
     /// Link length `lᵢ` (m).
@@ -28,16 +28,16 @@ pub enum Quantity {
     Gravity,
 }
 
-impl Quantity {
+impl ParameterKind {
     /// The letter used for the quantity in printed equations.
     pub fn letter(self) -> &'static str {
         match self {
-            Quantity::Mass => "m",
-            Quantity::Length => "l",
-            Quantity::Com => "r",
-            Quantity::Inertia => "I",
-            Quantity::Damping => "b",
-            Quantity::Gravity => "g",
+            ParameterKind::Mass => "m",
+            ParameterKind::Length => "l",
+            ParameterKind::Com => "r",
+            ParameterKind::Inertia => "I",
+            ParameterKind::Damping => "b",
+            ParameterKind::Gravity => "g",
         }
     }
 }
@@ -48,7 +48,7 @@ pub enum Kind {
     /// A model parameter; `link` is 0-based, `None` for gravity.
     Param {
         /// The quantity.
-        quantity: Quantity,
+        quantity: ParameterKind,
         /// 0-based link index, `None` for gravity.
         link: Option<usize>,
     },
@@ -66,12 +66,12 @@ pub struct Symbols {
     values: Vec<f64>,
 }
 
-const PER_LINK: [Quantity; 5] = [
-    Quantity::Mass,
-    Quantity::Length,
-    Quantity::Com,
-    Quantity::Inertia,
-    Quantity::Damping,
+const PER_LINK: [ParameterKind; 5] = [
+    ParameterKind::Mass,
+    ParameterKind::Length,
+    ParameterKind::Com,
+    ParameterKind::Inertia,
+    ParameterKind::Damping,
 ];
 
 impl Symbols {
@@ -79,7 +79,7 @@ impl Symbols {
     pub fn new(model: &Model) -> Symbols {
         let n = model.links.len();
         let mut kinds = vec![Kind::Param {
-            quantity: Quantity::Gravity,
+            quantity: ParameterKind::Gravity,
             link: None,
         }];
         let mut values = vec![model.gravity];
@@ -90,12 +90,12 @@ impl Symbols {
                     link: Some(i),
                 });
                 values.push(match quantity {
-                    Quantity::Mass => link.mass,
-                    Quantity::Length => link.length,
-                    Quantity::Com => link.com,
-                    Quantity::Inertia => link.inertia,
-                    Quantity::Damping => link.damping,
-                    Quantity::Gravity => model.gravity,
+                    ParameterKind::Mass => link.mass,
+                    ParameterKind::Length => link.length,
+                    ParameterKind::Com => link.com,
+                    ParameterKind::Inertia => link.inertia,
+                    ParameterKind::Damping => link.damping,
+                    ParameterKind::Gravity => model.gravity,
                 });
             }
         }
@@ -136,7 +136,7 @@ impl Symbols {
     }
 
     /// The parameter `quantity` of 0-based link `i`.
-    pub fn param(&self, quantity: Quantity, i: usize) -> Var {
+    pub fn param(&self, quantity: ParameterKind, i: usize) -> Var {
         let offset = PER_LINK.iter().position(|q| *q == quantity).unwrap_or(0);
         (1 + 5 * i + offset) as Var
     }
@@ -162,7 +162,7 @@ impl Symbols {
     }
 
     /// Whether `v` is a parameter of the given quantity.
-    pub fn is_quantity(&self, v: Var, quantity: Quantity) -> bool {
+    pub fn is_quantity(&self, v: Var, quantity: ParameterKind) -> bool {
         matches!(self.kind(v), Kind::Param { quantity: q, .. } if q == quantity)
     }
 
@@ -322,7 +322,7 @@ impl SymbolTable for Symbols {
             Syntax::Latex => match self.kind(v) {
                 Kind::Param { quantity, link } => {
                     let letter = match quantity {
-                        Quantity::Inertia => "\\mathcal{I}",
+                        ParameterKind::Inertia => "\\mathcal{I}",
                         q => q.letter(),
                     };
                     match link {
@@ -349,7 +349,7 @@ impl SymbolTable for Symbols {
     }
 
     fn is_mass(&self, v: Var) -> bool {
-        self.is_quantity(v, Quantity::Mass)
+        self.is_quantity(v, ParameterKind::Mass)
     }
 
     fn sort_key(&self, v: Var) -> (String, usize) {

@@ -376,7 +376,7 @@ fn planar_model(file: &str) -> Model {
 /// A spatial expression of `from_planar` in the planar symbols: `c{j}y ↦ −r_j`,
 /// `I{j}zz ↦ I_j`, `p{j}y ↦ −l_{j−1}`, `pty ↦ −l_n`, `m`, `b`, `g`, `q̇`, `q̈` alike.
 fn to_planar(p: &TrigPoly, d: &SpatialCanonical, planar: &armdyn_symbolic::Dynamics) -> TrigPoly {
-    use armdyn_symbolic::Quantity as PQ;
+    use armdyn_symbolic::ParameterKind as PQ;
     use armdyn_symbolic::spatial::{SpatialKind as K, SpatialQuantity as SQ};
     let ps = &planar.symbols;
     let n = ps.n();
