@@ -250,9 +250,9 @@ fn derive_prints_small_chains_in_full_and_large_ones_as_a_summary() {
     .model;
     let d = armdyn_spatial::derive(&ur5, &armdyn_spatial::Options::default()).unwrap();
     let mcg = d.count(&[
-        armdyn_spatial::Quantity::M,
-        armdyn_spatial::Quantity::C,
-        armdyn_spatial::Quantity::G,
+        armdyn_spatial::Output::M,
+        armdyn_spatial::Output::C,
+        armdyn_spatial::Output::G,
     ]);
     assert!(out.contains("\n  M, C, G "), "{out}");
     assert!(out.contains(&mcg.to_string()), "{out}");

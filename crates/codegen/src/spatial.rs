@@ -17,7 +17,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use armdyn_model::JointType;
 use armdyn_spatial::armdyn_expr::{Graph, Id, Node};
-use armdyn_spatial::{Parameter, ParameterKind, Quantity, SpatialDynamics};
+use armdyn_spatial::{Output, Parameter, ParameterKind, SpatialDynamics};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -436,8 +436,8 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     let vec3 = quote!(#rt::nalgebra::Vector3<T>);
     let m3n = quote!(#rt::nalgebra::SMatrix<T, 3, #nn>);
     let m6n = quote!(#rt::nalgebra::SMatrix<T, 6, #nn>);
-    let nodes = |q: Quantity| d.nodes(q).to_vec();
-    let rows3 = |q: Quantity| d.nodes(q)[..3 * n].to_vec();
+    let nodes = |q: Output| d.nodes(q).to_vec();
+    let rows3 = |q: Output| d.nodes(q)[..3 * n].to_vec();
     let f = |function, doc: &str, args, ret, outputs, shape| Function {
         function,
         doc: doc.to_string(),
@@ -454,7 +454,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The mass matrix `M(q)` by the composite rigid body algorithm, unrolled: composite inertias from the tip in link frames, then each joint's unit-acceleration force carried to the base (symmetric, positive definite).",
                 quote!(q: &#v),
                 mat.clone(),
-                nodes(Quantity::M),
+                nodes(Output::M),
                 Shape::Matrix(n, n),
             ),
             SpatialFunction::Coriolis => f(
@@ -462,7 +462,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The Coriolis and centrifugal vector `C(q, q̇)`: the torques at `q̈ = 0` without gravity and damping.",
                 quote!(q: &#v, qd: &#v),
                 v.clone(),
-                nodes(Quantity::C),
+                nodes(Output::C),
                 Shape::Vector,
             ),
             SpatialFunction::CoriolisMatrix => f(
@@ -470,7 +470,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The Christoffel-form matrix `Cₘ(q, q̇)`, `Cₘᵢⱼ = Σₖ ½(∂Mᵢⱼ/∂qₖ + ∂Mᵢₖ/∂qⱼ − ∂Mⱼₖ/∂qᵢ) q̇ₖ`: `Cₘ q̇ = C` and `Ṁ − 2Cₘ` is skew-symmetric.",
                 quote!(q: &#v, qd: &#v),
                 mat.clone(),
-                nodes(Quantity::Christoffel),
+                nodes(Output::Christoffel),
                 Shape::Matrix(n, n),
             ),
             SpatialFunction::Gravity => f(
@@ -478,7 +478,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The gravity vector `G(q) = ∂U/∂q`.",
                 quote!(q: &#v),
                 v.clone(),
-                nodes(Quantity::G),
+                nodes(Output::G),
                 Shape::Vector,
             ),
             SpatialFunction::Damping => f(
@@ -486,7 +486,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The viscous damping `D(q̇) = diag(b) q̇`.",
                 quote!(qd: &#v),
                 v.clone(),
-                nodes(Quantity::D),
+                nodes(Output::D),
                 Shape::Vector,
             ),
             SpatialFunction::KineticEnergy => f(
@@ -494,7 +494,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The kinetic energy `T = Σᵢ ½ mᵢ vᵢ·vᵢ + vᵢ·(ωᵢ × hᵢ) + ½ ωᵢ·Jᵢ ωᵢ = ½ q̇ᵀ M q̇` (link velocities in link frames).",
                 quote!(q: &#v, qd: &#v),
                 quote!(T),
-                nodes(Quantity::T),
+                nodes(Output::T),
                 Shape::Scalar,
             ),
             SpatialFunction::PotentialEnergy => f(
@@ -502,7 +502,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The potential energy `U(q) = −Σᵢ mᵢ g·pᵢ(q)` relative to `q = 0` (`pᵢ` link `i`'s centre of mass).",
                 quote!(q: &#v),
                 quote!(T),
-                nodes(Quantity::U),
+                nodes(Output::U),
                 Shape::Scalar,
             ),
             SpatialFunction::InverseDynamics => f(
@@ -510,7 +510,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "Inverse dynamics `τ = M(q) q̈ + C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass (link frames).",
                 quote!(q: &#v, qd: &#v, qdd: &#v),
                 v.clone(),
-                nodes(Quantity::Tau),
+                nodes(Output::Tau),
                 Shape::Vector,
             ),
             SpatialFunction::BiasForces => f(
@@ -518,7 +518,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The bias forces `C(q, q̇) + G(q) + D(q̇)` in one unrolled recursive Newton–Euler pass at `q̈ = 0`.",
                 quote!(q: &#v, qd: &#v),
                 v.clone(),
-                nodes(Quantity::Bias),
+                nodes(Output::Bias),
                 Shape::Vector,
             ),
             SpatialFunction::HandPosition => f(
@@ -526,7 +526,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The hand position: the tip frame's origin in the base frame.",
                 quote!(q: &#v),
                 vec3.clone(),
-                nodes(Quantity::TipPosition),
+                nodes(Output::TipPosition),
                 Shape::Point,
             ),
             SpatialFunction::HandJacobian => f(
@@ -534,7 +534,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The hand Jacobian (3 × N), rows 0–2 of the tip's geometric Jacobian: `ṗ = J q̇`.",
                 quote!(q: &#v),
                 m3n.clone(),
-                rows3(Quantity::Jacobian),
+                rows3(Output::Jacobian),
                 Shape::Matrix(3, n),
             ),
             SpatialFunction::HandJacobianDot => f(
@@ -542,7 +542,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the hand Jacobian, so that `p̈ = J q̈ + J̇ q̇`.",
                 quote!(q: &#v, qd: &#v),
                 m3n.clone(),
-                rows3(Quantity::JacobianDot),
+                rows3(Output::JacobianDot),
                 Shape::Matrix(3, n),
             ),
             SpatialFunction::ComPositions => f(
@@ -550,7 +550,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The centre of mass of every link in the base frame, `oᵢ + Rᵢ cᵢ`.",
                 quote!(q: &#v),
                 quote!([#vec3; #nn]),
-                nodes(Quantity::ComPositions),
+                nodes(Output::ComPositions),
                 Shape::Points,
             ),
             SpatialFunction::JointPositions => f(
@@ -558,7 +558,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The distal end of every link in the base frame: the origins of joint frames 2, …, n, then the tip.",
                 quote!(q: &#v),
                 quote!([#vec3; #nn]),
-                nodes(Quantity::JointPositions),
+                nodes(Output::JointPositions),
                 Shape::Points,
             ),
             SpatialFunction::TipPose => f(
@@ -566,7 +566,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The tip frame in the base frame, `x_base = R(q) x_tip + p(q)`.",
                 quote!(q: &#v),
                 quote!(#rt::nalgebra::IsometryMatrix3<T>),
-                [nodes(Quantity::TipPosition), nodes(Quantity::TipRotation)].concat(),
+                [nodes(Output::TipPosition), nodes(Output::TipRotation)].concat(),
                 Shape::Pose,
             ),
             SpatialFunction::TipJacobian => f(
@@ -574,7 +574,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "The geometric Jacobian of the tip frame (6 × N): `[ṗ; ω] = J q̇`.",
                 quote!(q: &#v),
                 m6n.clone(),
-                nodes(Quantity::Jacobian),
+                nodes(Output::Jacobian),
                 Shape::Matrix(6, n),
             ),
             SpatialFunction::TipJacobianDot => f(
@@ -582,7 +582,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 "`J̇ = Σₖ (∂J/∂qₖ) q̇ₖ` of the tip Jacobian, so that `[p̈; ω̇] = J q̈ + J̇ q̇`.",
                 quote!(q: &#v, qd: &#v),
                 m6n.clone(),
-                nodes(Quantity::JacobianDot),
+                nodes(Output::JacobianDot),
                 Shape::Matrix(6, n),
             ),
         })
@@ -809,7 +809,7 @@ pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
     // ∂τ/∂q and ∂τ/∂q̇ in one straight-line body (forward-mode derivatives of the RNEA's
     // nodes), τ and M = ∂τ/∂q̈ from their own methods; up to MAX_DERIVATIVE_DOF joints.
     let derivatives = (n <= crate::MAX_DERIVATIVE_DOF).then(|| {
-        let outputs = [nodes(Quantity::TauDq), nodes(Quantity::TauDqd)].concat();
+        let outputs = [nodes(Output::TauDq), nodes(Output::TauDqd)].concat();
         let body = emitter.body(&outputs);
         let (dq, dqd) = body.outputs.split_at(n * n);
         let stmts = &body.stmts;

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use armdyn_model::SpatialModel;
 use armdyn_model::urdf::{Selection, import_file};
-use armdyn_spatial::{Options, Quantity, SpatialDynamics, derive};
+use armdyn_spatial::{Options, Output, SpatialDynamics, derive};
 
 const BUDGET: Duration = Duration::from_secs(2);
 const MAX_RUNS: usize = 200;
@@ -82,21 +82,21 @@ fn main() {
     ] {
         let model = urdf(file, tip);
         let (median, runs, d) = time(&model);
-        let count = |q: &[Quantity]| d.count(q).total();
+        let count = |q: &[Output]| d.count(q).total();
         println!(
             "{name:<6} {:>3} {:>7} {:>12.3} {runs:>5} {:>8} {:>8} {:>8} {:>10} {:>8}",
             d.dof(),
             d.parameters().len(),
             median.as_secs_f64() * 1e3,
-            count(&[Quantity::M]),
-            count(&[Quantity::C]),
-            count(&[Quantity::G]),
-            count(&[Quantity::M, Quantity::C, Quantity::G]),
+            count(&[Output::M]),
+            count(&[Output::C]),
+            count(&[Output::G]),
+            count(&[Output::M, Output::C, Output::G]),
             d.graph().len(),
         );
         println!(
             "       M, C, G: {}; target {target} s: {}",
-            d.count(&[Quantity::M, Quantity::C, Quantity::G]),
+            d.count(&[Output::M, Output::C, Output::G]),
             if median.as_secs_f64() < target {
                 "met"
             } else {

@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use armdyn_model::SpatialModel;
 use armdyn_model::urdf::{Selection, import_file};
-use armdyn_spatial::{Options, ParameterKind, Quantity, SpatialDynamics, derive};
+use armdyn_spatial::{Options, Output, ParameterKind, SpatialDynamics, derive};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -139,12 +139,10 @@ fn time_armdyn(model: &SpatialModel) -> ArmdynRow {
     }
     let dynamics = derive_or_exit(model);
     let ops = [
-        dynamics.count(&[Quantity::M]).total(),
-        dynamics.count(&[Quantity::C]).total(),
-        dynamics.count(&[Quantity::G]).total(),
-        dynamics
-            .count(&[Quantity::M, Quantity::C, Quantity::G])
-            .total(),
+        dynamics.count(&[Output::M]).total(),
+        dynamics.count(&[Output::C]).total(),
+        dynamics.count(&[Output::G]).total(),
+        dynamics.count(&[Output::M, Output::C, Output::G]).total(),
     ];
     ArmdynRow {
         runs: samples.len(),

@@ -57,7 +57,7 @@
 //!
 //! ```
 //! use armdyn_model::SpatialModel;
-//! use armdyn_spatial::{Options, Quantity, derive};
+//! use armdyn_spatial::{Options, Output, derive};
 //!
 //! // A pendulum about x, its centre of mass 0.5 m below the axis, URDF's gravity.
 //! let src = "[[joints]]\ntype = \"revolute\"\naxis = [1, 0, 0]\n[joints.link]\nmass = 2\n\
@@ -70,7 +70,7 @@
 //! let e = d.evaluate(&d.default_parameters(), &[0.3], &[0.0], &[0.0])?;
 //! assert!((e.m[(0, 0)] - (0.04 + 2.0 * 0.25)).abs() < 1e-15);
 //! assert!((e.g[0] - 2.0 * 0.5 * 9.81 * 0.3f64.sin()).abs() < 1e-14);
-//! assert_eq!(d.count(&[Quantity::M]).total(), 3); // m·c, c·(m·c), + Iₓₓ
+//! assert_eq!(d.count(&[Output::M]).total(), 3); // m·c, c·(m·c), + Iₓₓ
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
@@ -199,7 +199,7 @@ impl std::error::Error for Error {}
 
 /// An output of a derivation, for [`SpatialDynamics::nodes`] and [`SpatialDynamics::count`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Quantity {
+pub enum Output {
     /// The mass matrix `M(q)`, n×n row-major (composite rigid bodies, see the crate
     /// documentation).
     M,
@@ -239,58 +239,58 @@ pub enum Quantity {
     TauDqd,
 }
 
-impl Quantity {
-    /// Every printed quantity, in the order of the printers ([`Quantity::Bias`],
-    /// [`Quantity::ComPositions`], [`Quantity::JointPositions`], [`Quantity::TauDq`] and
-    /// [`Quantity::TauDqd`], which only generated code uses, are left out).
-    pub const ALL: [Quantity; 12] = [
-        Quantity::M,
-        Quantity::C,
-        Quantity::G,
-        Quantity::D,
-        Quantity::Tau,
-        Quantity::Christoffel,
-        Quantity::T,
-        Quantity::U,
-        Quantity::TipPosition,
-        Quantity::TipRotation,
-        Quantity::Jacobian,
-        Quantity::JacobianDot,
+impl Output {
+    /// Every printed quantity, in the order of the printers ([`Output::Bias`],
+    /// [`Output::ComPositions`], [`Output::JointPositions`], [`Output::TauDq`] and
+    /// [`Output::TauDqd`], which only generated code uses, are left out).
+    pub const ALL: [Output; 12] = [
+        Output::M,
+        Output::C,
+        Output::G,
+        Output::D,
+        Output::Tau,
+        Output::Christoffel,
+        Output::T,
+        Output::U,
+        Output::TipPosition,
+        Output::TipRotation,
+        Output::Jacobian,
+        Output::JacobianDot,
     ];
 
     /// The key of the quantity in JSON output.
     pub fn key(self) -> &'static str {
         match self {
-            Quantity::M => "M",
-            Quantity::C => "C",
-            Quantity::G => "G",
-            Quantity::D => "D",
-            Quantity::Tau => "tau",
-            Quantity::Christoffel => "christoffel",
-            Quantity::T => "T",
-            Quantity::U => "U",
-            Quantity::TipPosition => "tip_position",
-            Quantity::TipRotation => "tip_rotation",
-            Quantity::Jacobian => "J",
-            Quantity::JacobianDot => "Jdot",
-            Quantity::Bias => "bias",
-            Quantity::ComPositions => "com_positions",
-            Quantity::JointPositions => "joint_positions",
-            Quantity::TauDq => "dtau_dq",
-            Quantity::TauDqd => "dtau_dqd",
+            Output::M => "M",
+            Output::C => "C",
+            Output::G => "G",
+            Output::D => "D",
+            Output::Tau => "tau",
+            Output::Christoffel => "christoffel",
+            Output::T => "T",
+            Output::U => "U",
+            Output::TipPosition => "tip_position",
+            Output::TipRotation => "tip_rotation",
+            Output::Jacobian => "J",
+            Output::JacobianDot => "Jdot",
+            Output::Bias => "bias",
+            Output::ComPositions => "com_positions",
+            Output::JointPositions => "joint_positions",
+            Output::TauDq => "dtau_dq",
+            Output::TauDqd => "dtau_dqd",
         }
     }
 
     /// (rows, columns) of the quantity for `n` coordinates.
     pub fn shape(self, n: usize) -> (usize, usize) {
         match self {
-            Quantity::M | Quantity::Christoffel | Quantity::TauDq | Quantity::TauDqd => (n, n),
-            Quantity::C | Quantity::G | Quantity::D | Quantity::Tau | Quantity::Bias => (n, 1),
-            Quantity::ComPositions | Quantity::JointPositions => (n, 3),
-            Quantity::T | Quantity::U => (1, 1),
-            Quantity::TipPosition => (3, 1),
-            Quantity::TipRotation => (3, 3),
-            Quantity::Jacobian | Quantity::JacobianDot => (6, n),
+            Output::M | Output::Christoffel | Output::TauDq | Output::TauDqd => (n, n),
+            Output::C | Output::G | Output::D | Output::Tau | Output::Bias => (n, 1),
+            Output::ComPositions | Output::JointPositions => (n, 3),
+            Output::T | Output::U => (1, 1),
+            Output::TipPosition => (3, 1),
+            Output::TipRotation => (3, 3),
+            Output::Jacobian | Output::JacobianDot => (6, n),
         }
     }
 }
@@ -305,7 +305,7 @@ pub struct SpatialDynamics {
     graph: Graph,
     parameters: Vec<Parameter>,
     joints: Vec<(String, JointType)>,
-    outputs: HashMap<Quantity, Vec<Id>>,
+    outputs: HashMap<Output, Vec<Id>>,
 }
 
 /// Numeric values of every output at one state.
@@ -370,7 +370,7 @@ impl SpatialDynamics {
     }
 
     /// The nodes of one output (row-major for matrices).
-    pub fn nodes(&self, quantity: Quantity) -> &[Id] {
+    pub fn nodes(&self, quantity: Output) -> &[Id] {
         &self.outputs[&quantity]
     }
 
@@ -382,9 +382,9 @@ impl SpatialDynamics {
     }
 
     /// The operations of the program computing `quantities` together, every shared
-    /// intermediate once (see [`OpCount`]): `count(&[Quantity::M, Quantity::C, Quantity::G])`
+    /// intermediate once (see [`OpCount`]): `count(&[Output::M, Output::C, Output::G])`
     /// is the figure to compare with another system's `M`, `C`, `G`.
-    pub fn count(&self, quantities: &[Quantity]) -> OpCount {
+    pub fn count(&self, quantities: &[Output]) -> OpCount {
         let nodes: Vec<Id> = quantities
             .iter()
             .flat_map(|q| self.nodes(*q).iter().copied())
@@ -469,7 +469,7 @@ impl SpatialDynamics {
         let n = self.dof();
         let mut all = Vec::new();
         let mut ranges = HashMap::new();
-        for quantity in Quantity::ALL {
+        for quantity in Output::ALL {
             let nodes = self.nodes(quantity);
             ranges.insert(quantity, all.len()..all.len() + nodes.len());
             all.extend_from_slice(nodes);
@@ -478,25 +478,25 @@ impl SpatialDynamics {
             .graph
             .eval(&all, &values)
             .expect("the symbol count is checked above");
-        let get = |q: Quantity| &v[ranges[&q].clone()];
-        let matrix = |q: Quantity| {
+        let get = |q: Output| &v[ranges[&q].clone()];
+        let matrix = |q: Output| {
             let (r, c) = q.shape(n);
             DMatrix::from_row_slice(r, c, get(q))
         };
-        let vector = |q: Quantity| DVector::from_column_slice(get(q));
+        let vector = |q: Output| DVector::from_column_slice(get(q));
         Ok(Evaluation {
-            m: matrix(Quantity::M),
-            c: vector(Quantity::C),
-            g: vector(Quantity::G),
-            d: vector(Quantity::D),
-            tau: vector(Quantity::Tau),
-            christoffel: matrix(Quantity::Christoffel),
-            kinetic: get(Quantity::T)[0],
-            potential: get(Quantity::U)[0],
-            tip_position: Vector3::from_column_slice(get(Quantity::TipPosition)),
-            tip_rotation: Matrix3::from_row_slice(get(Quantity::TipRotation)),
-            jacobian: matrix(Quantity::Jacobian),
-            jacobian_dot: matrix(Quantity::JacobianDot),
+            m: matrix(Output::M),
+            c: vector(Output::C),
+            g: vector(Output::G),
+            d: vector(Output::D),
+            tau: vector(Output::Tau),
+            christoffel: matrix(Output::Christoffel),
+            kinetic: get(Output::T)[0],
+            potential: get(Output::U)[0],
+            tip_position: Vector3::from_column_slice(get(Output::TipPosition)),
+            tip_rotation: Matrix3::from_row_slice(get(Output::TipRotation)),
+            jacobian: matrix(Output::Jacobian),
+            jacobian_dot: matrix(Output::JacobianDot),
         })
     }
 }
@@ -1260,26 +1260,23 @@ pub fn derive(model: &SpatialModel, options: &Options) -> Result<SpatialDynamics
     if b.g.has_non_finite() {
         return Err(Error::Overflow);
     }
-    outputs.insert(Quantity::TauDq, dtau_dq);
-    outputs.insert(Quantity::TauDqd, dtau_dqd);
-    outputs.insert(Quantity::Bias, bias);
-    outputs.insert(Quantity::ComPositions, coms);
-    outputs.insert(Quantity::JointPositions, joint_positions);
-    outputs.insert(Quantity::M, m);
-    outputs.insert(Quantity::C, c);
-    outputs.insert(Quantity::G, gvec);
-    outputs.insert(Quantity::D, d);
-    outputs.insert(Quantity::Tau, tau);
-    outputs.insert(Quantity::Christoffel, christoffel);
-    outputs.insert(Quantity::T, vec![kinetic]);
-    outputs.insert(Quantity::U, vec![potential]);
-    outputs.insert(Quantity::TipPosition, pt.to_vec());
-    outputs.insert(
-        Quantity::TipRotation,
-        rt.iter().flatten().copied().collect(),
-    );
-    outputs.insert(Quantity::Jacobian, jac);
-    outputs.insert(Quantity::JacobianDot, jac_dot);
+    outputs.insert(Output::TauDq, dtau_dq);
+    outputs.insert(Output::TauDqd, dtau_dqd);
+    outputs.insert(Output::Bias, bias);
+    outputs.insert(Output::ComPositions, coms);
+    outputs.insert(Output::JointPositions, joint_positions);
+    outputs.insert(Output::M, m);
+    outputs.insert(Output::C, c);
+    outputs.insert(Output::G, gvec);
+    outputs.insert(Output::D, d);
+    outputs.insert(Output::Tau, tau);
+    outputs.insert(Output::Christoffel, christoffel);
+    outputs.insert(Output::T, vec![kinetic]);
+    outputs.insert(Output::U, vec![potential]);
+    outputs.insert(Output::TipPosition, pt.to_vec());
+    outputs.insert(Output::TipRotation, rt.iter().flatten().copied().collect());
+    outputs.insert(Output::Jacobian, jac);
+    outputs.insert(Output::JacobianDot, jac_dot);
     Ok(SpatialDynamics {
         name: merged.name.clone(),
         graph: b.g,

@@ -12,7 +12,7 @@ use std::fmt::Write;
 use armdyn_expr::{Graph, Id, Node};
 use serde_json::{Value, json};
 
-use crate::{ParameterKind, Quantity, SpatialDynamics};
+use crate::{Output, ParameterKind, SpatialDynamics};
 
 /// The largest number of operations printed inline in one expression before a part of it is
 /// named.
@@ -370,19 +370,19 @@ fn indexed(name: &str, idx: &[usize], syntax: Syntax) -> String {
 fn printed(d: &SpatialDynamics) -> Vec<(String, Vec<usize>, Id)> {
     let n = d.dof();
     let mut out = Vec::new();
-    let m = d.nodes(Quantity::M);
+    let m = d.nodes(Output::M);
     for i in 0..n {
         for j in i..n {
             out.push(("M".to_string(), vec![i + 1, j + 1], m[i * n + j]));
         }
     }
     let damped = d
-        .nodes(Quantity::D)
+        .nodes(Output::D)
         .iter()
         .any(|x| !d.graph().is_num(*x, 0.0));
-    let mut vectors = vec![("C", Quantity::C), ("G", Quantity::G)];
+    let mut vectors = vec![("C", Output::C), ("G", Output::G)];
     if damped {
-        vectors.push(("D", Quantity::D));
+        vectors.push(("D", Output::D));
     }
     for (name, q) in vectors {
         for (i, x) in d.nodes(q).iter().enumerate() {
@@ -463,7 +463,7 @@ pub fn to_unicode(d: &SpatialDynamics) -> String {
     if !d.parameters().is_empty() {
         let _ = writeln!(out, "{}", parameter_line(d));
     }
-    let counts = d.count(&[Quantity::M, Quantity::C, Quantity::G]);
+    let counts = d.count(&[Output::M, Output::C, Output::G]);
     let _ = writeln!(out, "M, C, G: {counts}");
     if !listing.intermediates.is_empty() {
         out.push('\n');
@@ -495,7 +495,7 @@ pub fn to_summary(d: &SpatialDynamics) -> String {
         out,
         "\nsize (operations with every shared intermediate counted once):"
     );
-    let row = |out: &mut String, name: &str, qs: &[Quantity]| {
+    let row = |out: &mut String, name: &str, qs: &[Output]| {
         let nodes: Vec<Id> = qs
             .iter()
             .flat_map(|q| d.nodes(*q).iter().copied())
@@ -509,33 +509,25 @@ pub fn to_summary(d: &SpatialDynamics) -> String {
         );
     };
     for (name, q) in [
-        ("M", Quantity::M),
-        ("C", Quantity::C),
-        ("G", Quantity::G),
-        ("D", Quantity::D),
-        ("τ", Quantity::Tau),
-        ("Cₘ", Quantity::Christoffel),
-        ("T", Quantity::T),
-        ("U", Quantity::U),
-        ("tip p, R", Quantity::TipPosition),
-        ("J", Quantity::Jacobian),
-        ("J̇", Quantity::JacobianDot),
+        ("M", Output::M),
+        ("C", Output::C),
+        ("G", Output::G),
+        ("D", Output::D),
+        ("τ", Output::Tau),
+        ("Cₘ", Output::Christoffel),
+        ("T", Output::T),
+        ("U", Output::U),
+        ("tip p, R", Output::TipPosition),
+        ("J", Output::Jacobian),
+        ("J̇", Output::JacobianDot),
     ] {
-        if q == Quantity::TipPosition {
-            row(
-                &mut out,
-                name,
-                &[Quantity::TipPosition, Quantity::TipRotation],
-            );
+        if q == Output::TipPosition {
+            row(&mut out, name, &[Output::TipPosition, Output::TipRotation]);
         } else {
             row(&mut out, name, &[q]);
         }
     }
-    row(
-        &mut out,
-        "M, C, G",
-        &[Quantity::M, Quantity::C, Quantity::G],
-    );
+    row(&mut out, "M, C, G", &[Output::M, Output::C, Output::G]);
     let outputs = printed(d);
     let nodes: Vec<Id> = outputs.iter().map(|o| o.2).collect();
     let listing = Listing::new(d.graph(), &nodes);
@@ -582,7 +574,7 @@ pub fn to_latex(d: &SpatialDynamics) -> String {
 pub fn to_sympy(d: &SpatialDynamics) -> String {
     let n = d.dof();
     let mut nodes: Vec<Id> = Vec::new();
-    for q in [Quantity::M, Quantity::C, Quantity::G, Quantity::D] {
+    for q in [Output::M, Output::C, Output::G, Output::D] {
         nodes.extend_from_slice(d.nodes(q));
     }
     let listing = Listing::new(d.graph(), &nodes);
@@ -625,7 +617,7 @@ pub fn to_sympy(d: &SpatialDynamics) -> String {
         let _ = writeln!(out, "{} = {}", p.name(k + 1), p.definition(*id));
     }
     out.push('\n');
-    let m = d.nodes(Quantity::M);
+    let m = d.nodes(Output::M);
     let rows: Vec<String> = (0..n)
         .map(|i| {
             let row: Vec<String> = (0..n).map(|j| p.expr(m[i * n + j], false).0).collect();
@@ -633,7 +625,7 @@ pub fn to_sympy(d: &SpatialDynamics) -> String {
         })
         .collect();
     let _ = writeln!(out, "M = Matrix([{}])", rows.join(", "));
-    for (name, q) in [("C", Quantity::C), ("G", Quantity::G), ("D", Quantity::D)] {
+    for (name, q) in [("C", Output::C), ("G", Output::G), ("D", Output::D)] {
         let v: Vec<String> = d.nodes(q).iter().map(|x| p.expr(*x, false).0).collect();
         let _ = writeln!(out, "{name} = Matrix([{}])", v.join(", "));
     }
@@ -656,7 +648,7 @@ pub fn to_sympy(d: &SpatialDynamics) -> String {
 pub fn to_json(d: &SpatialDynamics) -> Value {
     let n = d.dof();
     let mut all: Vec<Id> = Vec::new();
-    for q in Quantity::ALL {
+    for q in Output::ALL {
         all.extend_from_slice(d.nodes(q));
     }
     let listing = Listing::new(d.graph(), &all);
@@ -667,20 +659,20 @@ pub fn to_json(d: &SpatialDynamics) -> Value {
     };
     let mut outputs = serde_json::Map::new();
     let mut counts = serde_json::Map::new();
-    let count = |qs: &[Quantity]| {
+    let count = |qs: &[Output]| {
         let c = d.count(qs);
         json!({"adds": c.adds, "muls": c.muls, "negs": c.negs, "trig": c.trig, "total": c.total()})
     };
-    for q in Quantity::ALL {
+    for q in Output::ALL {
         let (r, c) = q.shape(n);
         let e: Vec<String> = d.nodes(q).iter().map(|x| p.expr(*x, false).0).collect();
         let value = match q {
-            Quantity::T | Quantity::U => json!(e[0]),
-            Quantity::M
-            | Quantity::Christoffel
-            | Quantity::TipRotation
-            | Quantity::Jacobian
-            | Quantity::JacobianDot => {
+            Output::T | Output::U => json!(e[0]),
+            Output::M
+            | Output::Christoffel
+            | Output::TipRotation
+            | Output::Jacobian
+            | Output::JacobianDot => {
                 json!(
                     e.chunks(c.max(1))
                         .take(r)
@@ -693,10 +685,7 @@ pub fn to_json(d: &SpatialDynamics) -> Value {
         outputs.insert(q.key().into(), value);
         counts.insert(q.key().into(), count(&[q]));
     }
-    counts.insert(
-        "MCG".into(),
-        count(&[Quantity::M, Quantity::C, Quantity::G]),
-    );
+    counts.insert("MCG".into(), count(&[Output::M, Output::C, Output::G]));
     json!({
         "model": d.name(),
         "form": "structured recursive Newton–Euler",

@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 use armdyn_model::{
     AnyModel, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
 };
-use armdyn_spatial::{Listing, Options, Quantity, derive, to_json, to_latex, to_sympy, to_unicode};
+use armdyn_spatial::{Listing, Options, Output, derive, to_json, to_latex, to_sympy, to_unicode};
 use serde_json::Value;
 
 const PENDULUM: &str = r#"
@@ -272,17 +272,17 @@ fn json_holds_every_output_and_python_evaluates_them() {
         assert_eq!(j["name"], p.name.as_str());
         assert_eq!(j["value"].as_f64(), Some(p.value));
     }
-    let mcg = d.count(&[Quantity::M, Quantity::C, Quantity::G]);
+    let mcg = d.count(&[Output::M, Output::C, Output::G]);
     assert_eq!(
         json["operation_counts"]["MCG"]["total"].as_u64(),
         Some(mcg.total() as u64)
     );
     assert_eq!(
         json["operation_counts"]["M"]["muls"].as_u64(),
-        Some(d.count(&[Quantity::M]).muls as u64)
+        Some(d.count(&[Output::M]).muls as u64)
     );
     let mut all = Vec::new();
-    for q in Quantity::ALL {
+    for q in Output::ALL {
         all.extend_from_slice(d.nodes(q));
     }
     assert_eq!(
@@ -418,13 +418,10 @@ fn summary_counts_the_entries_and_operations() {
     };
     let m = line("M");
     assert!(m.contains("9 of    9 entries nonzero"), "{m}");
-    assert!(m.ends_with(&d.count(&[Quantity::M]).to_string()), "{m}");
+    assert!(m.ends_with(&d.count(&[Output::M]).to_string()), "{m}");
     let mcg = line("M, C, G");
     assert!(
-        mcg.ends_with(
-            &d.count(&[Quantity::M, Quantity::C, Quantity::G])
-                .to_string()
-        ),
+        mcg.ends_with(&d.count(&[Output::M, Output::C, Output::G]).to_string()),
         "{mcg}"
     );
     // J: the vertical first axis gives ω = (0, 0, q̇₁) and no vertical velocity from q̇₁, the

@@ -13,7 +13,7 @@ use armdyn_runtime::nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SVector, Ve
 use armdyn_runtime::reference::Rnea;
 use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDynamics, HandKinematics};
-use armdyn_spatial::{Error, Options, ParameterKind, Quantity, SpatialDynamics, derive};
+use armdyn_spatial::{Error, Options, Output, ParameterKind, SpatialDynamics, derive};
 use num_dual::Dual64;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -229,27 +229,27 @@ fn against_reference<const N: usize>(
     );
     // The outputs only generated code uses: bias forces, COM and joint positions.
     let values = d.symbol_values(params, q, qd, qdd).unwrap();
-    let of = |quantity: Quantity| {
+    let of = |quantity: Output| {
         let v = d.graph().eval(d.nodes(quantity), &values).unwrap();
         let (r, c) = quantity.shape(N);
         DMatrix::from_row_slice(r, c, &v)
     };
     close(
         "bias",
-        &of(Quantity::Bias),
+        &of(Output::Bias),
         &dm(&chain.bias_forces(&sq, &sqd)),
         REL,
     );
     let points = |p: [Vector3<f64>; N]| DMatrix::from_fn(N, 3, |i, k| p[i][k]);
     close(
         "COM positions",
-        &of(Quantity::ComPositions),
+        &of(Output::ComPositions),
         &points(HandKinematics::com_positions(chain, &sq)),
         REL,
     );
     close(
         "joint positions",
-        &of(Quantity::JointPositions),
+        &of(Output::JointPositions),
         &points(chain.joint_positions(&sq)),
         REL,
     );
@@ -444,7 +444,7 @@ fn imported_ur5_scara_and_panda_match_the_reference() {
     // The composite-rigid-body M exploits the Panda's quarter-turn origins and z axes: 623
     // operations (the columns RNEA(q, 0, eⱼ) take 2016), below C's 1038.
     let d = derive(&panda, &Options::default()).unwrap();
-    let (m, c) = (d.count(&[Quantity::M]), d.count(&[Quantity::C]));
+    let (m, c) = (d.count(&[Output::M]), d.count(&[Output::C]));
     assert!(m.total() < 700 && m.total() < c.total(), "M {m}, C {c}");
     assert_eq!(m.trig, 12, "one sine and cosine of q₂…q₇ each");
     // The SCARA's quill is a plain symbol: no trig of its coordinate.
@@ -459,9 +459,9 @@ fn imported_ur5_scara_and_panda_match_the_reference() {
     assert_eq!(prismatic.len(), 1);
     let g = d.graph();
     let q = g.program(
-        &d.nodes(Quantity::M)
+        &d.nodes(Output::M)
             .iter()
-            .chain(d.nodes(Quantity::Tau))
+            .chain(d.nodes(Output::Tau))
             .copied()
             .collect::<Vec<_>>(),
     );
@@ -665,12 +665,12 @@ inertia = { ixx = 0.01, iyy = 0.02, izz = 0.025 }
         other => panic!("not spatial: {other:?}"),
     };
     let d = derive(&model, &Options::default()).unwrap();
-    let m = d.count(&[Quantity::M]);
+    let m = d.count(&[Output::M]);
     assert_eq!(m.trig, 0, "M₁₁ of a vertical axis is constant");
     // Izz + (m·cx·cx + m·cy·cy): h = m·c (2 products), h·c (2), 2 additions.
     assert_eq!((m.muls, m.adds), (4, 2));
     // The gravity torque about a vertical axis is exactly zero.
-    assert!(d.graph().is_num(d.nodes(Quantity::G)[0], 0.0));
+    assert!(d.graph().is_num(d.nodes(Output::G)[0], 0.0));
     let e = d
         .evaluate(&d.default_parameters(), &[0.4], &[0.0], &[1.0])
         .unwrap();
