@@ -8,7 +8,7 @@ use clap::Args;
 use crate::failure::Failure;
 use crate::output;
 use crate::rows;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// Options of `armdyn anthropometric`.
 #[derive(Args, Debug, Clone)]
@@ -35,9 +35,9 @@ pub struct AnthropometricCommand {
 /// Runs `armdyn anthropometric`.
 pub fn run(args: AnthropometricCommand) -> Result<(), Failure> {
     output::check("-o", args.output.as_deref(), &[])?;
-    let height = units::positive("--height", &args.height, Quantity::Length)
+    let height = units::positive("--height", &args.height, Measure::Length)
         .map_err(|e| Failure::input(e.to_string()))?;
-    let mass = units::positive("--mass", &args.mass, Quantity::Number)
+    let mass = units::positive("--mass", &args.mass, Measure::Number)
         .map_err(|e| Failure::input(e.to_string()))?;
     let subject = Subject::new(height, mass).map_err(|e| Failure::input(e.to_string()))?;
     let segments: Vec<Segment> = args

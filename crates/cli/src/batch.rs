@@ -42,7 +42,7 @@ use crate::output;
 use crate::rows::{self, RowError, RowStats, RowWriter};
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
@@ -282,7 +282,7 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
             if cell.is_empty() {
                 continue;
             }
-            let parsed = |q: Quantity| units::parse_value(cell, q);
+            let parsed = |q: Measure| units::parse_value(cell, q);
             let result: Result<(), String> = match *col {
                 Column::Run => {
                     if valid_name(cell) {
@@ -295,11 +295,11 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
                         ))
                     }
                 }
-                Column::Param(k) => parsed(Quantity::Number).map(|v| row.params[k] = Some(v)),
-                Column::Q(j) => parsed(Quantity::Angle).map(|v| row.q0[j] = Some(v)),
-                Column::Qd(j) => parsed(Quantity::Rate).map(|v| row.qd0[j] = Some(v)),
-                Column::Tau(j) => parsed(Quantity::Torque).map(|v| row.tau[j] = Some(v)),
-                Column::TEnd | Column::Dt => parsed(Quantity::Time).and_then(|v| {
+                Column::Param(k) => parsed(Measure::Number).map(|v| row.params[k] = Some(v)),
+                Column::Q(j) => parsed(Measure::Angle).map(|v| row.q0[j] = Some(v)),
+                Column::Qd(j) => parsed(Measure::Rate).map(|v| row.qd0[j] = Some(v)),
+                Column::Tau(j) => parsed(Measure::Torque).map(|v| row.tau[j] = Some(v)),
+                Column::TEnd | Column::Dt => parsed(Measure::Time).and_then(|v| {
                     if v > 0.0 {
                         time_at.get_or_insert(at);
                         if *col == Column::TEnd {
@@ -464,14 +464,14 @@ impl Task for Batch {
         A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
     {
         let Batch { args, model, plan } = self;
-        let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Quantity::Angle, info, false)?
+        let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Measure::Angle, info, false)?
             .unwrap_or_else(SVector::zeros);
-        let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Quantity::Rate, info, false)?
+        let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Measure::Rate, info, false)?
             .unwrap_or_else(SVector::zeros);
         let tau = joint_vector::<N>(
             "--torque",
             args.torque.as_deref(),
-            Quantity::Torque,
+            Measure::Torque,
             info,
             true,
         )?

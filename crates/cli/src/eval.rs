@@ -8,7 +8,7 @@ use armdyn_symbolic::derive::Evaluation;
 use serde::{Deserialize, Serialize};
 
 use crate::failure::{self, EXIT_FAILED, Failure};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The shape of an input line, for messages.
 const SHAPE: &str = r#"{"q": [...], "qd": [...], "qdd": [...]}"#;
@@ -110,7 +110,7 @@ fn answer(equations: &Equations<'_>, line: &[u8]) -> Result<Option<String>, Stri
     };
     // An angle beyond the bound has lost its fraction of a turn to rounding. (Rates and
     // accelerations may be as large as the result stays finite.)
-    if let Some((bound, unit)) = Quantity::Angle.bound()
+    if let Some((bound, unit)) = Measure::Angle.bound()
         && let Some(i) = state.q.iter().position(|v| v.abs() > bound)
     {
         return Err(format!(
@@ -188,7 +188,7 @@ fn spatial_answer(
             ));
         }
     }
-    if let Some((bound, unit)) = Quantity::Angle.bound()
+    if let Some((bound, unit)) = Measure::Angle.bound()
         && let Some(i) =
             (0..n).find(|i| d.joints()[*i].1.is_rotational() && state.q[*i].abs() > bound)
     {

@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::failure::Failure;
 use crate::rows::{self, RowError, RowLimit, RowStats, RowWriter};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The integration methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -85,7 +85,7 @@ impl IntegratorArgs {
                     }
                 }
                 let dt = match &self.step {
-                    Some(s) => units::positive("--step", s, Quantity::Time).map_err(input)?,
+                    Some(s) => units::positive("--step", s, Measure::Time).map_err(input)?,
                     None => 1e-3,
                 };
                 Ok(Method::Rk4 { dt })
@@ -93,14 +93,14 @@ impl IntegratorArgs {
             MethodArg::Dopri5 | MethodArg::Dop853 | MethodArg::Radau5 | MethodArg::Auto => {
                 let tol = |name: &str, v: &Option<String>| -> Result<f64, Failure> {
                     match v {
-                        Some(s) => units::positive(name, s, Quantity::Number).map_err(input),
+                        Some(s) => units::positive(name, s, Measure::Number).map_err(input),
                         None => Ok(1e-9),
                     }
                 };
                 let rtol = tol("--rtol", &self.rtol)?;
                 let atol = match &self.atol {
                     Some(s) => {
-                        let v = units::scalar("--atol", s, Quantity::Number).map_err(input)?;
+                        let v = units::scalar("--atol", s, Measure::Number).map_err(input)?;
                         if v < 0.0 {
                             return Err(Failure::input(format!("--atol: must be ≥ 0, got `{s}`")));
                         }
@@ -109,7 +109,7 @@ impl IntegratorArgs {
                     None => 1e-9,
                 };
                 let max_step = match &self.step {
-                    Some(s) => units::positive("--step", s, Quantity::Time).map_err(input)?,
+                    Some(s) => units::positive("--step", s, Measure::Time).map_err(input)?,
                     None => f64::INFINITY,
                 };
                 if matches!(self.method, MethodArg::Radau5 | MethodArg::Auto) && rtol >= 1.0 {

@@ -16,7 +16,7 @@ use crate::failure::Failure;
 use crate::output;
 use crate::plan::{self, MotionArm, PlanArgs, PlanOutputArgs};
 use crate::rows;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// Where q̇ and q̈ of a recorded motion come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -116,7 +116,7 @@ where
     })?;
     let t = table.t();
     let q = columns::<N>(&table, "q")?;
-    if let Some((bound, unit)) = Quantity::Angle.bound() {
+    if let Some((bound, unit)) = Measure::Angle.bound() {
         for (i, column) in q.iter().enumerate() {
             if let Some(r) = column.iter().position(|v| v.is_nan() || v.abs() > bound) {
                 let line = table.lines().get(r).copied().unwrap_or(0);

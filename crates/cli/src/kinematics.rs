@@ -24,7 +24,7 @@ use crate::failure::Failure;
 use crate::plan::MotionArm;
 use crate::simulate::joint_vector;
 use crate::spatial::{self, ChainArgs, Loaded};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// Where θ₁ is measured from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -152,9 +152,8 @@ impl Task for Run {
         A: PlanarArm<f64, N> + Copy + 'static,
     {
         let args = &self.args;
-        let given =
-            joint_vector::<N>("--at", Some(args.at.as_str()), Quantity::Angle, info, false)?
-                .expect("--at is given");
+        let given = joint_vector::<N>("--at", Some(args.at.as_str()), Measure::Angle, info, false)?
+            .expect("--at is given");
         let q = match args.convention {
             ConventionArg::Armdyn => given,
             ConventionArg::Lecture => turn(&given, self.angles, -1.0),
@@ -162,7 +161,7 @@ impl Task for Run {
         let mut points = vec![Vector2::zeros()];
         points.extend(arm.joint_positions(&q).iter().copied());
         let jacobian = rows(&arm.hand_jacobian(&q));
-        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?;
+        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Measure::Rate, info, false)?;
         let rate = rate(&arm, &q, qd);
         let ik = match &args.hand {
             None => None,
@@ -170,7 +169,7 @@ impl Task for Run {
                 let xy = units::vector(
                     "--hand",
                     text,
-                    Quantity::Length,
+                    Measure::Length,
                     2,
                     "a hand point (x,y)",
                     false,
@@ -491,7 +490,7 @@ impl SpatialTask for KinematicsCommand {
                  coordinates are its joints' own (give --at in them)",
             ));
         }
-        let q = joint_vector::<N>("--at", Some(args.at.as_str()), Quantity::Angle, info, false)?
+        let q = joint_vector::<N>("--at", Some(args.at.as_str()), Measure::Angle, info, false)?
             .expect("--at is given");
         let frames = arm.frames(&q);
         let mut points = vec![("base".to_string(), vec![0.0; 3])];
@@ -503,12 +502,12 @@ impl SpatialTask for KinematicsCommand {
             points.push((name, coordinates(&frame.translation.vector)));
         }
         points.push(("hand".to_string(), coordinates(&arm.hand_position(&q))));
-        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Quantity::Rate, info, false)?;
+        let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Measure::Rate, info, false)?;
         let ik = match &args.hand {
             None => None,
             Some(text) => {
                 let what = format!("a hand point (x,y,z) of model `{}`", info.name);
-                let xyz = units::vector("--hand", text, Quantity::Length, 3, &what, false)
+                let xyz = units::vector("--hand", text, Measure::Length, 3, &what, false)
                     .map_err(|e| Failure::input(e.to_string()))?;
                 let target = SVector::<f64, 3>::from_iterator(xyz);
                 let ik_error =

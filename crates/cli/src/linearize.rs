@@ -16,7 +16,7 @@ use crate::derive;
 use crate::failure::Failure;
 use crate::output;
 use crate::spatial::{self, ChainArgs, Loaded};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// Arguments of `armdyn linearize`.
 #[derive(clap::Args)]
@@ -79,13 +79,11 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
         }
     };
     let n = model.dof();
-    let q =
-        units::vector("--at", &args.at, Quantity::Angle, n, "the model", true).map_err(input)?;
-    let qd =
-        units::vector("--qd", &args.qd, Quantity::Rate, n, "the model", true).map_err(input)?;
+    let q = units::vector("--at", &args.at, Measure::Angle, n, "the model", true).map_err(input)?;
+    let qd = units::vector("--qd", &args.qd, Measure::Rate, n, "the model", true).map_err(input)?;
     let tau = match &args.tau {
         Some(text) => Some(
-            units::vector("--tau", text, Quantity::Torque, n, "the model", true).map_err(input)?,
+            units::vector("--tau", text, Measure::Torque, n, "the model", true).map_err(input)?,
         ),
         None => None,
     };
@@ -333,11 +331,11 @@ impl SpatialTask for Spatial {
                 .map(SVector::<f64, N>::from_iterator)
                 .map_err(input)
         };
-        let q = vector("--at", &args.at, Quantity::Angle)?;
-        let qd = vector("--qd", &args.qd, Quantity::Rate)?;
+        let q = vector("--at", &args.at, Measure::Angle)?;
+        let qd = vector("--qd", &args.qd, Measure::Rate)?;
         let bias = arm.bias_forces(&q, &qd);
         let tau = match &args.tau {
-            Some(text) => vector("--tau", text, Quantity::Torque)?,
+            Some(text) => vector("--tau", text, Measure::Torque)?,
             None => bias,
         };
         let cannot = |e: LinearizationError| {

@@ -21,7 +21,7 @@ use crate::failure::Failure;
 use crate::output;
 use crate::rows;
 use crate::shipped;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The optimality criterion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -87,7 +87,7 @@ pub struct OptimizeArgs {
 
 fn point(option: &str, text: &str) -> Result<Vector2<f64>, Failure> {
     let v =
-        units::list(option, text, Quantity::Length).map_err(|e| Failure::input(e.to_string()))?;
+        units::list(option, text, Measure::Length).map_err(|e| Failure::input(e.to_string()))?;
     match v.as_slice() {
         [x, y] => Ok(Vector2::new(*x, *y)),
         _ => Err(Failure::input(format!(
@@ -197,8 +197,8 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let start = point("--from", &args.from)?;
     let end = point("--to", &args.to)?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
-    let duration = units::positive("--duration", &args.duration, Quantity::Time).map_err(input)?;
-    let step = units::positive("--dt", &args.dt, Quantity::Time).map_err(input)?;
+    let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;
+    let step = units::positive("--dt", &args.dt, Measure::Time).map_err(input)?;
     if args.intervals < 8 {
         return Err(Failure::input(format!(
             "--intervals: {} must be at least 8 (the joint spline has intervals/4 pieces)",

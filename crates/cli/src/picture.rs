@@ -18,7 +18,7 @@ use crate::output;
 use crate::rows;
 use crate::shipped;
 use crate::sidecar;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// What `plot` draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -384,7 +384,7 @@ fn spatial_hand_figure(
                 sidecar::path_for(&args.input).display()
             )));
         };
-        let times = units::list("--posture", text, Quantity::Time)
+        let times = units::list("--posture", text, Measure::Time)
             .map_err(|e| Failure::input(e.to_string()))?;
         let t = table.t();
         let (t0, t1) = (t[0], t[t.len() - 1]);
@@ -506,7 +506,7 @@ impl Task for Frames {
 pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
     output::check_file("-o", &args.output, &["gif", "svg"])?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
-    let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
+    let fps = units::positive("--fps", &args.fps, Measure::Number).map_err(input)?;
     let (width, height) = units::size("--size", &args.size).map_err(input)?;
     let table = read("", &args.input)?;
     table

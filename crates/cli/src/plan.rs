@@ -21,7 +21,7 @@ use crate::failure::Failure;
 use crate::output;
 use crate::rows::{self, RowLimit};
 use crate::simulate::joint_vector;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// An arm the motion commands run on, with its hand in `D` dimensions: every planar arm
 /// (`D = 2`) and the numeric spatial chain (`D = 3`).
@@ -236,7 +236,7 @@ fn input(e: units::ArgError) -> Failure {
 fn point<const D: usize>(
     option: &str,
     text: &str,
-    quantity: Quantity,
+    quantity: Measure,
     what: &str,
 ) -> Result<SVector<f64, D>, Failure> {
     let values = units::vector(option, text, quantity, D, what, false).map_err(input)?;
@@ -245,9 +245,9 @@ fn point<const D: usize>(
 
 /// The quantities of a plan's positions, velocities and accelerations.
 struct Space<'a> {
-    position: Quantity,
-    velocity: Quantity,
-    acceleration: Quantity,
+    position: Measure,
+    velocity: Measure,
+    acceleration: Measure,
     /// What a point must match, for messages ("model `x` (2 joints)", "a hand position").
     what: &'a str,
     from: &'static str,
@@ -266,7 +266,7 @@ fn path<const D: usize>(
     space: &Space<'_>,
 ) -> Result<Path<D>, Failure> {
     let duration = match &args.duration {
-        Some(text) => Some(units::positive("--duration", text, Quantity::Time).map_err(input)?),
+        Some(text) => Some(units::positive("--duration", text, Measure::Time).map_err(input)?),
         None => None,
     };
     if !args.via.is_empty() {
@@ -291,7 +291,7 @@ fn path<const D: usize>(
         for (i, text) in args.via.iter().enumerate() {
             let (point_text, time) = match text.split_once('@') {
                 Some((p, t)) => {
-                    let t = units::positive("--via", t, Quantity::Time).map_err(input)?;
+                    let t = units::positive("--via", t, Measure::Time).map_err(input)?;
                     (p, Some(t))
                 }
                 None => (text.as_str(), None),
@@ -347,7 +347,7 @@ fn path<const D: usize>(
             space.from, space.to
         )));
     }
-    let plan = if space.position == Quantity::Length {
+    let plan = if space.position == Measure::Length {
         PointToPoint::with_speed_limit(profile, from, to, v, a)
     } else {
         let mut limits = Limits::uniform_velocity(v);
@@ -379,17 +379,17 @@ where
         };
         let what = format!("a hand position ({}) of model `{}`", A::AXES, info.name);
         let space = Space {
-            position: Quantity::Length,
-            velocity: Quantity::Speed,
-            acceleration: Quantity::LinearAcceleration,
+            position: Measure::Length,
+            velocity: Measure::Speed,
+            acceleration: Measure::LinearAcceleration,
             what: &what,
             from: "--hand-from",
             to: "--hand-to",
         };
-        let from = point::<D>("--hand-from", hand_from, Quantity::Length, space.what)?;
-        let to = point::<D>("--hand-to", hand_to, Quantity::Length, space.what)?;
+        let from = point::<D>("--hand-from", hand_from, Measure::Length, space.what)?;
+        let to = point::<D>("--hand-to", hand_to, Measure::Length, space.what)?;
         let path = path(args, from, to, &space)?;
-        let seed = joint_vector::<N>("--seed", args.seed.as_deref(), Quantity::Angle, info, true)?
+        let seed = joint_vector::<N>("--seed", args.seed.as_deref(), Measure::Angle, info, true)?
             .unwrap_or_else(|| default_seed::<N>(info));
         let solver = arm
             .ik(info)
@@ -415,15 +415,15 @@ where
     };
     let what = format!("model `{}` ({N} joints)", info.name);
     let space = Space {
-        position: Quantity::Angle,
-        velocity: Quantity::Rate,
-        acceleration: Quantity::Acceleration,
+        position: Measure::Angle,
+        velocity: Measure::Rate,
+        acceleration: Measure::Acceleration,
         what: &what,
         from: "--from",
         to: "--to",
     };
-    let from = point::<N>("--from", from_text, Quantity::Angle, &what)?;
-    let to = point::<N>("--to", to_text, Quantity::Angle, &what)?;
+    let from = point::<N>("--from", from_text, Measure::Angle, &what)?;
+    let to = point::<N>("--to", to_text, Measure::Angle, &what)?;
     let path = path(args, from, to, &space)?;
     // Every millisecond (at most 10⁵ samples), and the end.
     let step = (path.duration() / 1e5).max(1e-3);
@@ -479,10 +479,10 @@ pub struct PlanOutputArgs {
 impl PlanOutputArgs {
     /// `(t_end, dt)` for a plan of `duration` s.
     pub fn parse(&self, duration: f64) -> Result<(f64, f64), Failure> {
-        let dt = units::positive("--dt", self.dt.as_deref().unwrap_or("0.01"), Quantity::Time)
+        let dt = units::positive("--dt", self.dt.as_deref().unwrap_or("0.01"), Measure::Time)
             .map_err(input)?;
         let t_end = match &self.t_end {
-            Some(t) => units::positive("--t-end", t, Quantity::Time).map_err(input)?,
+            Some(t) => units::positive("--t-end", t, Measure::Time).map_err(input)?,
             None => duration,
         };
         Ok((t_end, dt))

@@ -17,7 +17,7 @@ use crate::integrate::{self, Analytic, Integrate, IntegratorArgs, Numeric};
 use crate::output;
 use crate::rows::{RowLimit, RowWriter};
 use crate::spatial::{self, ChainArgs, Loaded};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// Options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
@@ -89,8 +89,8 @@ impl TimeArgs {
     /// `(t_end, dt)`.
     pub fn parse(&self) -> Result<(f64, f64), Failure> {
         let input = |e: units::ArgError| Failure::input(e.to_string());
-        let t_end = units::positive("--t-end", &self.t_end, Quantity::Time).map_err(input)?;
-        let dt = units::positive("--dt", &self.dt, Quantity::Time).map_err(input)?;
+        let t_end = units::positive("--t-end", &self.t_end, Measure::Time).map_err(input)?;
+        let dt = units::positive("--dt", &self.dt, Measure::Time).map_err(input)?;
         Ok((t_end, dt))
     }
 }
@@ -99,7 +99,7 @@ impl TimeArgs {
 pub fn joint_vector<const N: usize>(
     option: &str,
     text: Option<&str>,
-    quantity: Quantity,
+    quantity: Measure,
     info: &ArmInfo,
     broadcast: bool,
 ) -> Result<Option<SVector<f64, N>>, Failure> {
@@ -190,15 +190,15 @@ impl SimulateArgs {
         A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
     {
         let (t_end, dt) = self.time.parse()?;
-        let q0 = joint_vector::<N>("--q0", self.q0.as_deref(), Quantity::Angle, info, false)?
+        let q0 = joint_vector::<N>("--q0", self.q0.as_deref(), Measure::Angle, info, false)?
             .unwrap_or_else(SVector::zeros);
-        let qd0 = joint_vector::<N>("--qd0", self.qd0.as_deref(), Quantity::Rate, info, false)?
+        let qd0 = joint_vector::<N>("--qd0", self.qd0.as_deref(), Measure::Rate, info, false)?
             .unwrap_or_else(SVector::zeros);
         let method = self.integrator.method()?;
         let input = match (&self.torque, &self.torque_file) {
             (_, Some(path)) => Input::Recorded(torque_file::<N>(path)?),
             (Some(text), None) => Input::Constant(
-                joint_vector::<N>("--torque", Some(text), Quantity::Torque, info, true)?
+                joint_vector::<N>("--torque", Some(text), Measure::Torque, info, true)?
                     .unwrap_or_else(SVector::zeros),
             ),
             (None, None) => Input::Constant(SVector::zeros()),

@@ -17,7 +17,7 @@ use crate::output;
 use crate::plan::{self, MotionArm, PlanArgs};
 use crate::rows::{self, RowError, RowLimit, RowWriter};
 use crate::simulate::joint_vector;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The controllers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -92,7 +92,7 @@ fn gains<const D: usize>(
         match text {
             None => Ok(SVector::<f64, D>::repeat(default)),
             Some(t) => {
-                let v = units::vector(option, t, Quantity::Number, D, what, true)
+                let v = units::vector(option, t, Measure::Number, D, what, true)
                     .map_err(|e| Failure::input(e.to_string()))?;
                 Ok(SVector::from_iterator(v))
             }
@@ -139,9 +139,9 @@ impl TrackCommand {
         C: TorqueInput<f64, N>,
     {
         let start = reference.sample(0.0);
-        let q0 = joint_vector::<N>("--q0", self.q0.as_deref(), Quantity::Angle, info, false)?
+        let q0 = joint_vector::<N>("--q0", self.q0.as_deref(), Measure::Angle, info, false)?
             .unwrap_or(start.position);
-        let qd0 = joint_vector::<N>("--qd0", self.qd0.as_deref(), Quantity::Rate, info, false)?
+        let qd0 = joint_vector::<N>("--qd0", self.qd0.as_deref(), Measure::Rate, info, false)?
             .unwrap_or(start.velocity);
         let method = self.integrator.method()?;
         integrate::check_rows(&self.limit, method, t_end, dt)?;
@@ -228,9 +228,9 @@ impl TrackCommand {
     {
         let reference = plan::reference::<A, N, D>(&self.plan, arm, info)?;
         let input = |e: units::ArgError| Failure::input(e.to_string());
-        let dt = units::positive("--dt", &self.dt, Quantity::Time).map_err(input)?;
+        let dt = units::positive("--dt", &self.dt, Measure::Time).map_err(input)?;
         let t_end = match &self.t_end {
-            Some(t) => units::positive("--t-end", t, Quantity::Time).map_err(input)?,
+            Some(t) => units::positive("--t-end", t, Measure::Time).map_err(input)?,
             None => reference.duration(),
         };
         if t_end <= 0.0 {

@@ -8,7 +8,7 @@ use std::fmt;
 
 /// What a number on the command line measures, with the units it may carry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
+pub enum Measure {
     /// An angle: radians (plain, `rad`) or degrees (`deg`, `°`).
     Angle,
     /// An angular rate: rad/s (plain, `rad/s`) or `deg/s`.
@@ -29,14 +29,14 @@ pub enum Quantity {
     Number,
 }
 
-impl Quantity {
+impl Measure {
     /// The accepted unit suffixes with their factors to SI (radians for angles).
     fn units(self) -> &'static [(&'static str, f64)] {
         const DEG: f64 = std::f64::consts::PI / 180.0;
         match self {
-            Quantity::Angle => &[("", 1.0), ("rad", 1.0), ("deg", DEG), ("°", DEG)],
-            Quantity::Rate => &[("", 1.0), ("rad/s", 1.0), ("deg/s", DEG), ("°/s", DEG)],
-            Quantity::Acceleration => &[
+            Measure::Angle => &[("", 1.0), ("rad", 1.0), ("deg", DEG), ("°", DEG)],
+            Measure::Rate => &[("", 1.0), ("rad/s", 1.0), ("deg/s", DEG), ("°/s", DEG)],
+            Measure::Acceleration => &[
                 ("", 1.0),
                 ("rad/s^2", 1.0),
                 ("rad/s²", 1.0),
@@ -45,12 +45,12 @@ impl Quantity {
                 ("°/s^2", DEG),
                 ("°/s²", DEG),
             ],
-            Quantity::Length => &[("", 1.0), ("m", 1.0), ("cm", 0.01), ("mm", 0.001)],
-            Quantity::Speed => &[("", 1.0), ("m/s", 1.0)],
-            Quantity::LinearAcceleration => &[("", 1.0), ("m/s^2", 1.0), ("m/s²", 1.0)],
-            Quantity::Torque => &[("", 1.0), ("Nm", 1.0), ("N·m", 1.0), ("N*m", 1.0)],
-            Quantity::Time => &[("", 1.0), ("s", 1.0), ("ms", 0.001)],
-            Quantity::Number => &[("", 1.0)],
+            Measure::Length => &[("", 1.0), ("m", 1.0), ("cm", 0.01), ("mm", 0.001)],
+            Measure::Speed => &[("", 1.0), ("m/s", 1.0)],
+            Measure::LinearAcceleration => &[("", 1.0), ("m/s^2", 1.0), ("m/s²", 1.0)],
+            Measure::Torque => &[("", 1.0), ("Nm", 1.0), ("N·m", 1.0), ("N*m", 1.0)],
+            Measure::Time => &[("", 1.0), ("s", 1.0), ("ms", 0.001)],
+            Measure::Number => &[("", 1.0)],
         }
     }
 
@@ -60,47 +60,47 @@ impl Quantity {
     /// work. `None` for plain numbers (gains, tolerances), which have their own checks.
     pub fn bound(self) -> Option<(f64, &'static str)> {
         match self {
-            Quantity::Angle => Some((1e6, "rad")),
-            Quantity::Rate => Some((1e6, "rad/s")),
-            Quantity::Acceleration => Some((1e9, "rad/s²")),
-            Quantity::Length => Some((1e6, "m")),
-            Quantity::Speed => Some((1e6, "m/s")),
-            Quantity::LinearAcceleration => Some((1e9, "m/s²")),
-            Quantity::Torque => Some((1e9, "N·m")),
-            Quantity::Time => Some((1e9, "s")),
-            Quantity::Number => None,
+            Measure::Angle => Some((1e6, "rad")),
+            Measure::Rate => Some((1e6, "rad/s")),
+            Measure::Acceleration => Some((1e9, "rad/s²")),
+            Measure::Length => Some((1e6, "m")),
+            Measure::Speed => Some((1e6, "m/s")),
+            Measure::LinearAcceleration => Some((1e9, "m/s²")),
+            Measure::Torque => Some((1e9, "N·m")),
+            Measure::Time => Some((1e9, "s")),
+            Measure::Number => None,
         }
     }
 
     /// The quantity's name, for messages.
     fn name(self) -> &'static str {
         match self {
-            Quantity::Angle => "angle",
-            Quantity::Rate => "rate",
-            Quantity::Acceleration => "angular acceleration",
-            Quantity::Length => "length",
-            Quantity::Speed => "speed",
-            Quantity::LinearAcceleration => "acceleration",
-            Quantity::Torque => "torque",
-            Quantity::Time => "time",
-            Quantity::Number => "number",
+            Measure::Angle => "angle",
+            Measure::Rate => "rate",
+            Measure::Acceleration => "angular acceleration",
+            Measure::Length => "length",
+            Measure::Speed => "speed",
+            Measure::LinearAcceleration => "acceleration",
+            Measure::Torque => "torque",
+            Measure::Time => "time",
+            Measure::Number => "number",
         }
     }
 
     /// What the quantity is, with examples, for messages.
     fn expected(self) -> &'static str {
         match self {
-            Quantity::Angle => "an angle: radians (0.5, 1.2rad) or degrees (180deg)",
-            Quantity::Rate => "a rate: rad/s (0.5, 0.5rad/s) or deg/s (90deg/s)",
-            Quantity::Acceleration => {
+            Measure::Angle => "an angle: radians (0.5, 1.2rad) or degrees (180deg)",
+            Measure::Rate => "a rate: rad/s (0.5, 0.5rad/s) or deg/s (90deg/s)",
+            Measure::Acceleration => {
                 "an angular acceleration: rad/s² (2, 2rad/s^2) or deg/s² (90deg/s^2)"
             }
-            Quantity::Length => "a length: metres (0.3, 0.3m) or 30cm, 300mm",
-            Quantity::Speed => "a speed in m/s (0.5, 0.5m/s)",
-            Quantity::LinearAcceleration => "an acceleration in m/s² (2, 2m/s^2)",
-            Quantity::Torque => "a torque in N·m (1.5, 1.5Nm)",
-            Quantity::Time => "a time in seconds (2, 2s, 500ms)",
-            Quantity::Number => "a number (100, 1e-9)",
+            Measure::Length => "a length: metres (0.3, 0.3m) or 30cm, 300mm",
+            Measure::Speed => "a speed in m/s (0.5, 0.5m/s)",
+            Measure::LinearAcceleration => "an acceleration in m/s² (2, 2m/s^2)",
+            Measure::Torque => "a torque in N·m (1.5, 1.5Nm)",
+            Measure::Time => "a time in seconds (2, 2s, 500ms)",
+            Measure::Number => "a number (100, 1e-9)",
         }
     }
 }
@@ -131,15 +131,15 @@ impl ArgError {
 }
 
 /// Parses one number with an optional unit suffix into SI units (radians for angles).
-pub fn parse_value(text: &str, quantity: Quantity) -> Result<f64, String> {
+pub fn parse_value(text: &str, quantity: Measure) -> Result<f64, String> {
     parse_with_unit(text, quantity).map(|(v, _)| v)
 }
 
 /// The warning for an angle written without a unit whose magnitude exceeds 2π: radians are
 /// the unit, but `--q0 90` is more likely meant as 90°. `None` for angles with a unit, rates
 /// and other quantities, and for bare angles within ±2π.
-pub fn bare_angle_warning(option: &str, text: &str, quantity: Quantity) -> Option<String> {
-    if quantity != Quantity::Angle {
+pub fn bare_angle_warning(option: &str, text: &str, quantity: Measure) -> Option<String> {
+    if quantity != Measure::Angle {
         return None;
     }
     let (v, unit) = parse_with_unit(text, quantity).ok()?;
@@ -156,7 +156,7 @@ pub fn bare_angle_warning(option: &str, text: &str, quantity: Quantity) -> Optio
 
 /// Parses one number with an optional unit suffix into SI units, with the unit found (`""`
 /// when there is none).
-fn parse_with_unit(text: &str, quantity: Quantity) -> Result<(f64, &'static str), String> {
+fn parse_with_unit(text: &str, quantity: Measure) -> Result<(f64, &'static str), String> {
     let t = text.trim();
     if t.is_empty() {
         return Err(format!("empty value; expected {}", quantity.expected()));
@@ -208,20 +208,20 @@ fn parse_with_unit(text: &str, quantity: Quantity) -> Result<(f64, &'static str)
 
 /// Parses a single value of `option`; a bare angle beyond ±2π is warned about on stderr
 /// ([`bare_angle_warning`]).
-pub fn scalar(option: &str, text: &str, quantity: Quantity) -> Result<f64, ArgError> {
+pub fn scalar(option: &str, text: &str, quantity: Measure) -> Result<f64, ArgError> {
     let v = parse_value(text, quantity).map_err(|m| ArgError::new(option, m))?;
     warn_bare_angle(option, text, quantity);
     Ok(v)
 }
 
-fn warn_bare_angle(option: &str, text: &str, quantity: Quantity) {
+fn warn_bare_angle(option: &str, text: &str, quantity: Measure) {
     if let Some(warning) = bare_angle_warning(option, text, quantity) {
         crate::rows::note(&warning);
     }
 }
 
 /// Parses a single value of `option` that must be positive.
-pub fn positive(option: &str, text: &str, quantity: Quantity) -> Result<f64, ArgError> {
+pub fn positive(option: &str, text: &str, quantity: Measure) -> Result<f64, ArgError> {
     let v = scalar(option, text, quantity)?;
     if v > 0.0 {
         Ok(v)
@@ -232,7 +232,7 @@ pub fn positive(option: &str, text: &str, quantity: Quantity) -> Result<f64, Arg
 
 /// Parses a comma-separated list of values of `option`; bare angles beyond ±2π are warned
 /// about on stderr ([`bare_angle_warning`]).
-pub fn list(option: &str, text: &str, quantity: Quantity) -> Result<Vec<f64>, ArgError> {
+pub fn list(option: &str, text: &str, quantity: Measure) -> Result<Vec<f64>, ArgError> {
     let entries: Vec<&str> = text.split(',').collect();
     let values = entries
         .iter()
@@ -258,7 +258,7 @@ pub fn list(option: &str, text: &str, quantity: Quantity) -> Result<Vec<f64>, Ar
 pub fn vector(
     option: &str,
     text: &str,
-    quantity: Quantity,
+    quantity: Measure,
     n: usize,
     what: &str,
     broadcast: bool,
@@ -342,83 +342,80 @@ mod tests {
     #[test]
     fn angles_in_degrees_and_radians() {
         let deg = std::f64::consts::PI / 180.0;
-        assert_eq!(parse_value("180deg", Quantity::Angle), Ok(180.0 * deg));
-        assert_eq!(parse_value("1.2rad", Quantity::Angle), Ok(1.2));
-        assert_eq!(parse_value(" -0.5 ", Quantity::Angle), Ok(-0.5));
-        assert_eq!(parse_value("90°", Quantity::Angle), Ok(90.0 * deg));
-        assert_eq!(parse_value("90deg/s", Quantity::Rate), Ok(90.0 * deg));
-        assert_eq!(parse_value("30cm", Quantity::Length), Ok(0.3));
-        assert_eq!(parse_value("500ms", Quantity::Time), Ok(0.5));
+        assert_eq!(parse_value("180deg", Measure::Angle), Ok(180.0 * deg));
+        assert_eq!(parse_value("1.2rad", Measure::Angle), Ok(1.2));
+        assert_eq!(parse_value(" -0.5 ", Measure::Angle), Ok(-0.5));
+        assert_eq!(parse_value("90°", Measure::Angle), Ok(90.0 * deg));
+        assert_eq!(parse_value("90deg/s", Measure::Rate), Ok(90.0 * deg));
+        assert_eq!(parse_value("30cm", Measure::Length), Ok(0.3));
+        assert_eq!(parse_value("500ms", Measure::Time), Ok(0.5));
         assert_eq!(
-            parse_value("-45deg/s^2", Quantity::Acceleration),
+            parse_value("-45deg/s^2", Measure::Acceleration),
             Ok(-45.0 * deg)
         );
     }
 
     #[test]
     fn bare_angles_beyond_two_pi_are_warned_about() {
-        let w = bare_angle_warning("--q0", "90", Quantity::Angle).unwrap();
+        let w = bare_angle_warning("--q0", "90", Measure::Angle).unwrap();
         assert_eq!(
             w,
             "warning: --q0: `90` has no unit and is read as 90 rad (= 5157°); angles are in \
              radians unless marked — write `90deg` for degrees"
         );
-        assert!(bare_angle_warning("--q0", "-7", Quantity::Angle).is_some());
+        assert!(bare_angle_warning("--q0", "-7", Measure::Angle).is_some());
         // Within ±2π, with a unit, or not an angle: no warning.
-        assert_eq!(bare_angle_warning("--q0", "6.28", Quantity::Angle), None);
-        assert_eq!(
-            bare_angle_warning("--q0", "-3.14159", Quantity::Angle),
-            None
-        );
-        assert_eq!(bare_angle_warning("--q0", "90deg", Quantity::Angle), None);
-        assert_eq!(bare_angle_warning("--q0", "90rad", Quantity::Angle), None);
-        assert_eq!(bare_angle_warning("--qd0", "90", Quantity::Rate), None);
-        assert_eq!(bare_angle_warning("--q0", "x", Quantity::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "6.28", Measure::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "-3.14159", Measure::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "90deg", Measure::Angle), None);
+        assert_eq!(bare_angle_warning("--q0", "90rad", Measure::Angle), None);
+        assert_eq!(bare_angle_warning("--qd0", "90", Measure::Rate), None);
+        assert_eq!(bare_angle_warning("--q0", "x", Measure::Angle), None);
     }
 
     #[test]
     fn bad_values_name_the_problem() {
         assert_eq!(
-            parse_value("18dg", Quantity::Angle).unwrap_err(),
+            parse_value("18dg", Measure::Angle).unwrap_err(),
             "`18dg`: unknown unit `dg`; expected an angle: radians (0.5, 1.2rad) or degrees (180deg)"
         );
         assert!(
-            parse_value("90deg", Quantity::Rate)
+            parse_value("90deg", Measure::Rate)
                 .unwrap_err()
                 .contains("unknown unit `deg`")
         );
         assert!(
-            parse_value("abc", Quantity::Angle)
+            parse_value("abc", Measure::Angle)
                 .unwrap_err()
                 .contains("not a number")
         );
         assert!(
-            parse_value("inf", Quantity::Angle)
+            parse_value("inf", Measure::Angle)
                 .unwrap_err()
                 .contains("finite")
         );
-        let e = vector("--q0", "1,2,3", Quantity::Angle, 2, "the model", false).unwrap_err();
+        let e = vector("--q0", "1,2,3", Measure::Angle, 2, "the model", false).unwrap_err();
         assert_eq!(
             e.to_string(),
             "--q0: `1,2,3` has 3 values, but the model needs 2"
         );
-        let e = list("--q0", "1,x", Quantity::Angle).unwrap_err();
+        let e = list("--q0", "1,x", Measure::Angle).unwrap_err();
         assert!(e.to_string().starts_with("--q0: entry 2 of `1,x`: "), "{e}");
         assert_eq!(
-            parse_value("1e308", Quantity::Angle).unwrap_err(),
+            parse_value("1e308", Measure::Angle).unwrap_err(),
             "`1e308` is beyond ±1.000e6 rad, the largest angle accepted"
         );
         assert!(
-            parse_value("-2e6rad/s", Quantity::Rate)
+            parse_value("-2e6rad/s", Measure::Rate)
                 .unwrap_err()
                 .contains("beyond ±1.000e6 rad/s")
         );
         // The bound is in SI units: 10⁶ rad is about 5.7·10⁷ degrees.
-        assert_eq!(parse_value("1e6", Quantity::Angle), Ok(1e6));
-        assert!(parse_value("5.8e7deg", Quantity::Angle).is_err());
-        assert!(parse_value("5.7e7deg", Quantity::Angle).is_ok());
-        assert!(parse_value("2e9", Quantity::Time).is_err());
-        assert_eq!(parse_value("1e300", Quantity::Number), Ok(1e300));
+        assert_eq!(parse_value("1e6", Measure::Angle), Ok(1e6));
+        assert!(parse_value("5.8e7deg", Measure::Angle).is_err());
+        assert!(parse_value("5.7e7deg", Measure::Angle).is_ok());
+        assert!(parse_value("2e9", Measure::Time).is_err());
+        assert_eq!(parse_value("1e300", Measure::Number), Ok(1e300));
         assert_eq!(size("--size", "320x240"), Ok((320, 240)));
         assert_eq!(sig(0.06631), "0.06631");
         assert_eq!(sig(3.7994), "3.799");
