@@ -6,7 +6,7 @@ use armdyn_runtime::nalgebra::{Vector1, Vector2};
 use armdyn_runtime::reference::TwoLinkClosedForm;
 use armdyn_sim::dop853::{dop853_step, integrate_dop853};
 use armdyn_sim::ode::{Dopri5Params, FnSystem, OdeError, Stats, integrate_dopri5};
-use armdyn_sim::{Method, SimOptions, simulate};
+use armdyn_sim::{Method, OptionsError, SimOptions, simulate};
 
 type V1 = Vector1<f64>;
 
@@ -245,7 +245,13 @@ fn blow_ups_and_failures_stop_with_a_located_error() {
         &mut Stats::default(),
     )
     .unwrap_err();
-    assert!(err.to_string().contains("rtol"), "{err}");
+    assert!(
+        matches!(
+            err,
+            OdeError::Options(OptionsError::InvalidValue { name: "rtol", value }) if value == -1.0
+        ),
+        "{err}"
+    );
 }
 
 struct Failing;
