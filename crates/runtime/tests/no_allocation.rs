@@ -3,9 +3,9 @@
 //! A counting global allocator counts the allocations of the calling thread only, so the test
 //! harness's own threads do not disturb the count.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
+
+use armdyn_test_support::{ThreadCounting, allocations_during};
 
 use armdyn_runtime::linalg::solve_spd;
 use armdyn_runtime::nalgebra::{IsometryMatrix3, Matrix3, Vector3};
@@ -16,49 +16,8 @@ use armdyn_runtime::reference::{
 };
 use armdyn_runtime::{ArmDynamics, PlanarArm};
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-// SAFETY: every method forwards to the system allocator with the caller's arguments, so the
-// `GlobalAlloc` contract holds exactly as it does for `System`; counting touches only a
-// thread-local `Cell` without a destructor, which never allocates.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged (see above).
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations_during(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
+static GLOBAL: ThreadCounting = ThreadCounting;
 
 /// Calls every method once, good and bad inputs, and keeps the results alive.
 fn exercise<A: PlanarArm<f64, N>, const N: usize>(arm: &A) {

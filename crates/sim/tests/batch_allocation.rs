@@ -5,46 +5,16 @@
 //! A global counter counts every thread's allocations (the runs are on the pool's threads),
 //! so this file holds one test only: no other test runs beside it.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use armdyn_runtime::ZeroTorque;
 use armdyn_runtime::nalgebra::Vector2;
 use armdyn_runtime::reference::{TwoLinkClosedForm, TwoLinkParams};
 use armdyn_sim::{
     BatchOptions, BatchRun, Collect, Method, SimOptions, SummaryOnly, simulate_batch,
 };
-
-struct CountingAllocator;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-// SAFETY: every call is forwarded unchanged to `System`, so the `GlobalAlloc` contract holds
-// exactly as it does for `System`; counting is one atomic addition, which never allocates.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use armdyn_test_support::{GlobalCounting, global_allocations};
 
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static GLOBAL: GlobalCounting = GlobalCounting;
 
 fn run(i: usize) -> BatchRun<TwoLinkClosedForm<f64>, ZeroTorque, 2> {
     let params = TwoLinkParams::<f64> {
@@ -69,9 +39,9 @@ where
         threads: Some(2),
         progress: None,
     };
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = global_allocations();
     let reports = simulate_batch(count, |i| Ok(run(i)), sinks, &options).unwrap();
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = global_allocations();
     assert!(reports.iter().all(|r| r.status.is_completed()));
     drop(reports);
     after - before

@@ -2,58 +2,16 @@
 //! not depend on the number of steps, only on the number of output rows; and a streamed
 //! simulation allocates nothing at all, however many rows it gives its sink.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use armdyn_runtime::ZeroTorque;
 use armdyn_runtime::nalgebra::Vector2;
 use armdyn_runtime::reference::TwoLinkClosedForm;
 use std::convert::Infallible;
 
 use armdyn_sim::{Method, Sample, SampleSink, SimOptions, simulate, simulate_into};
-
-struct CountingAllocator;
-
-thread_local! {
-    // Per thread: the test harness's own threads (output, timing) allocate too.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: every call is forwarded unchanged to `System`, so the `GlobalAlloc` contract holds
-// exactly as it does for `System`; counting touches only a constant-initialized thread-local
-// cell, which never allocates.
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use armdyn_test_support::{ThreadCounting, thread_allocations as allocations};
 
 #[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+static GLOBAL: ThreadCounting = ThreadCounting;
 
 fn allocations_of(method: Method, t_end: f64) -> (u64, u64) {
     let arm = TwoLinkClosedForm::<f64>::default();

@@ -1,0 +1,101 @@
+//! What armdyn's tests share: counting global allocators.
+//!
+//! A test file that checks that code allocates nothing installs one of them,
+//!
+//! ```ignore
+//! #[global_allocator]
+//! static GLOBAL: armdyn_test_support::ThreadCounting = armdyn_test_support::ThreadCounting;
+//! ```
+//!
+//! and reads the count around the code: [`ThreadCounting`] counts the allocations of the
+//! calling thread only ([`thread_allocations`], [`allocations_during`]), so the test harness's
+//! own threads (output, timing) do not disturb the count; [`GlobalCounting`] counts every
+//! thread's ([`global_allocations`]), for code that runs on a thread pool (a file with it
+//! should hold one test only, so that no other test runs beside it). Both forward every call
+//! unchanged to the system allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Counts the allocations (`alloc`, `alloc_zeroed`, `realloc`) of each thread.
+pub struct ThreadCounting;
+
+thread_local! {
+    static THREAD_ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count_thread() {
+    let _ = THREAD_ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+/// The allocations of the calling thread so far (under [`ThreadCounting`]; 0 otherwise).
+pub fn thread_allocations() -> u64 {
+    THREAD_ALLOCATIONS.with(Cell::get)
+}
+
+/// The allocations of the calling thread while `f` runs (under [`ThreadCounting`]).
+pub fn allocations_during(f: impl FnOnce()) -> u64 {
+    let before = thread_allocations();
+    f();
+    thread_allocations() - before
+}
+
+// SAFETY: every method forwards to the system allocator with the caller's arguments, so the
+// `GlobalAlloc` contract holds exactly as it does for `System`; counting touches only a
+// constant-initialized thread-local `Cell` without a destructor, which never allocates.
+unsafe impl GlobalAlloc for ThreadCounting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_thread();
+        // SAFETY: forwarded unchanged (see above).
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count_thread();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_thread();
+        // SAFETY: forwarded unchanged.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+/// Counts the allocations (`alloc`, `alloc_zeroed`, `realloc`) of every thread together.
+pub struct GlobalCounting;
+
+static GLOBAL_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// The allocations of every thread so far (under [`GlobalCounting`]; 0 otherwise).
+pub fn global_allocations() -> u64 {
+    GLOBAL_ALLOCATIONS.load(Ordering::SeqCst)
+}
+
+// SAFETY: every call is forwarded unchanged to `System`, so the `GlobalAlloc` contract holds
+// exactly as it does for `System`; counting is one atomic addition, which never allocates.
+unsafe impl GlobalAlloc for GlobalCounting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        GLOBAL_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        GLOBAL_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        GLOBAL_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
