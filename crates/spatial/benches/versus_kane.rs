@@ -29,14 +29,13 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::io::Read as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use armdyn_model::SpatialModel;
 use armdyn_model::urdf::{Selection, import_file};
 use armdyn_spatial::{Options, Output, ParameterKind, SpatialDynamics, derive};
+use armdyn_test_support::sympy::{RunError, Sympy};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -152,89 +151,11 @@ fn time_armdyn(model: &SpatialModel) -> ArmdynRow {
     }
 }
 
-struct Sympy {
-    python: String,
-    script: PathBuf,
-    limit: Duration,
-}
-
-enum RunError {
-    OverLimit,
-    Failed(String),
-}
-
-impl Sympy {
-    /// `Ok(version line)` when the interpreter and SymPy are there, `Err(note)` otherwise.
-    fn probe(&self) -> Result<String, String> {
-        if !self.script.is_file() {
-            return Err(format!("{} not found", self.script.display()));
-        }
-        let out = Command::new(&self.python)
-            .args([
-                "-c",
-                "import sys, sympy; print('Python', sys.version.split()[0], '/ SymPy', sympy.__version__)",
-            ])
-            .output()
-            .map_err(|e| format!("cannot run {}: {e}", self.python))?;
-        if !out.status.success() {
-            return Err(format!(
-                "{} cannot import sympy ({}); install it with `python3 -m pip install sympy`",
-                self.python,
-                String::from_utf8_lossy(&out.stderr)
-                    .trim()
-                    .lines()
-                    .last()
-                    .unwrap_or("")
-            ));
-        }
-        Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
-    }
-
-    /// Runs the script with `args`, killing it after the limit; returns its JSON.
-    fn run(&self, args: &[String]) -> Result<serde_json::Value, RunError> {
-        let mut child = Command::new(&self.python)
-            .arg(&self.script)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| RunError::Failed(format!("cannot run {}: {e}", self.python)))?;
-        // Drain both pipes while waiting, so that a large output cannot block the child.
-        let mut stdout_pipe = child.stdout.take().expect("piped");
-        let mut stderr_pipe = child.stderr.take().expect("piped");
-        let out_reader = std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = stdout_pipe.read_to_string(&mut s);
-            s
-        });
-        let err_reader = std::thread::spawn(move || {
-            let mut s = String::new();
-            let _ = stderr_pipe.read_to_string(&mut s);
-            s
-        });
-        let start = Instant::now();
-        let status = loop {
-            match child.try_wait() {
-                Ok(Some(status)) => break status,
-                Ok(None) if start.elapsed() > self.limit => {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    return Err(RunError::OverLimit);
-                }
-                Ok(None) => std::thread::sleep(Duration::from_millis(20)),
-                Err(e) => return Err(RunError::Failed(e.to_string())),
-            }
-        };
-        let stdout = out_reader.join().unwrap_or_default();
-        let stderr = err_reader.join().unwrap_or_default();
-        if !status.success() {
-            let msg = stderr.trim().lines().last().unwrap_or("").to_string();
-            return Err(RunError::Failed(format!("exit {status}: {msg}")));
-        }
-        serde_json::from_str(stdout.trim())
-            .map_err(|e| RunError::Failed(format!("cannot read the script's JSON: {e}")))
-    }
+/// Runs the script with `args` and reads its JSON.
+fn run_json(sympy: &Sympy, args: &[String]) -> Result<serde_json::Value, RunError> {
+    let stdout = sympy.run(args)?;
+    serde_json::from_str(stdout.trim())
+        .map_err(|e| RunError::Failed(format!("cannot read the script's JSON: {e}")))
 }
 
 struct SympyRow {
@@ -295,7 +216,7 @@ fn time_sympy(
         format!("--q={}", list(&q)),
         format!("--qd={}", list(&qd)),
     ]);
-    let r = sympy.run(&first)?;
+    let r = run_json(sympy, &first)?;
     let seconds_of = |r: &serde_json::Value| {
         r["seconds"]
             .as_f64()
@@ -306,7 +227,7 @@ fn time_sympy(
         let mut again = base.clone();
         again.push("--no-ops".into());
         for _ in 0..2 {
-            samples.push(seconds_of(&sympy.run(&again)?)?);
+            samples.push(seconds_of(&run_json(sympy, &again)?)?);
         }
     }
 
@@ -365,7 +286,7 @@ fn lagrange_seconds(sympy: &Sympy, arm: &Arm) -> Result<f64, RunError> {
         "--lagrange".to_string(),
         "--no-ops".to_string(),
     ];
-    sympy.run(&args)?["seconds"]
+    run_json(sympy, &args)?["seconds"]
         .as_f64()
         .ok_or_else(|| RunError::Failed("no `seconds` in the script's JSON".into()))
 }

@@ -14,13 +14,12 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::io::Read as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use armdyn_model::{AngleConvention, DampingConvention, Link, Model};
 use armdyn_symbolic::{Dynamics, ParameterKind, TrigPoly};
+use armdyn_test_support::sympy::{RunError, Sympy};
 
 /// Time spent on the repeated armdyn runs of one n (the first run decides how many fit).
 const ARMDYN_BUDGET: Duration = Duration::from_secs(3);
@@ -184,92 +183,15 @@ enum SympyCell {
     NotRun,
 }
 
-struct Sympy {
-    python: String,
-    script: PathBuf,
-    limit: Duration,
-}
-
-enum RunError {
-    OverLimit,
-    Failed(String),
-}
-
-impl Sympy {
-    /// `Ok(version line)` when the interpreter and SymPy are there, `Err(note)` otherwise.
-    fn probe(&self) -> Result<String, String> {
-        if !self.script.is_file() {
-            return Err(format!("{} not found", self.script.display()));
-        }
-        let out = Command::new(&self.python)
-            .args([
-                "-c",
-                "import sys, sympy; print('Python', sys.version.split()[0], '/ SymPy', sympy.__version__)",
-            ])
-            .output()
-            .map_err(|e| format!("cannot run {}: {e}", self.python))?;
-        if !out.status.success() {
-            return Err(format!(
-                "{} cannot import sympy ({}); install it with `python3 -m pip install sympy`",
-                self.python,
-                String::from_utf8_lossy(&out.stderr)
-                    .trim()
-                    .lines()
-                    .last()
-                    .unwrap_or("")
-            ));
-        }
-        Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
-    }
-
-    /// Runs the script with `args`, killing it after the limit; returns its stdout.
-    fn run(&self, args: &[&str]) -> Result<String, RunError> {
-        let mut child = Command::new(&self.python)
-            .arg(&self.script)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| RunError::Failed(format!("cannot run {}: {e}", self.python)))?;
-        let start = Instant::now();
-        let status = loop {
-            match child.try_wait() {
-                Ok(Some(status)) => break status,
-                Ok(None) if start.elapsed() > self.limit => {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    return Err(RunError::OverLimit);
-                }
-                Ok(None) => std::thread::sleep(Duration::from_millis(20)),
-                Err(e) => return Err(RunError::Failed(e.to_string())),
-            }
-        };
-        let mut stdout = String::new();
-        let mut stderr = String::new();
-        if let Some(mut o) = child.stdout.take() {
-            let _ = o.read_to_string(&mut stdout);
-        }
-        if let Some(mut e) = child.stderr.take() {
-            let _ = e.read_to_string(&mut stderr);
-        }
-        if status.success() {
-            Ok(stdout)
-        } else {
-            let msg = stderr.trim().lines().last().unwrap_or("").to_string();
-            Err(RunError::Failed(format!("exit {status}: {msg}")))
-        }
-    }
-
-    fn seconds(&self, n: usize) -> Result<f64, RunError> {
-        let out = self.run(&["--n", &n.to_string()])?;
-        let line = out
-            .lines()
-            .rev()
-            .find(|l| l.trim_start().starts_with('{'))
-            .ok_or_else(|| RunError::Failed(format!("no JSON in output {out:?}")))?;
-        parse_seconds(line).ok_or_else(|| RunError::Failed(format!("cannot read {line:?}")))
-    }
+/// The seconds of the script's derivation of the `n`-link chain (its last JSON line).
+fn sympy_seconds(sympy: &Sympy, n: usize) -> Result<f64, RunError> {
+    let out = sympy.run(&["--n", &n.to_string()])?;
+    let line = out
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('{'))
+        .ok_or_else(|| RunError::Failed(format!("no JSON in output {out:?}")))?;
+    parse_seconds(line).ok_or_else(|| RunError::Failed(format!("cannot read {line:?}")))
 }
 
 /// The number after `"seconds":` in the script's one-line JSON.
@@ -365,12 +287,12 @@ fn main() {
                         sympy_cells[n - 1] = SympyCell::OverLimit;
                         continue;
                     }
-                    let cell = match sympy.seconds(n) {
+                    let cell = match sympy_seconds(&sympy, n) {
                         Ok(s) if s < SYMPY_REPEAT_BELOW => {
                             let mut samples = vec![s];
                             let mut failed = None;
                             for _ in 0..2 {
-                                match sympy.seconds(n) {
+                                match sympy_seconds(&sympy, n) {
                                     Ok(s) => samples.push(s),
                                     Err(RunError::OverLimit) => failed = Some("over limit".into()),
                                     Err(RunError::Failed(e)) => failed = Some(e),

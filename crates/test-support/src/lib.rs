@@ -1,4 +1,5 @@
-//! What armdyn's tests share: counting global allocators.
+//! What armdyn's tests and benches share: counting global allocators, and ([`sympy`]) the
+//! subprocess runner of the SymPy baselines.
 //!
 //! A test file that checks that code allocates nothing installs one of them,
 //!
@@ -13,6 +14,8 @@
 //! thread's ([`global_allocations`]), for code that runs on a thread pool (a file with it
 //! should hold one test only, so that no other test runs beside it). Both forward every call
 //! unchanged to the system allocator.
+
+pub mod sympy;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
