@@ -31,7 +31,7 @@ use armdyn_sim::{
     BatchOptions, BatchRun, BatchSinks, Method, RunReport, RunStatus, SimOptions, header,
     simulate_batch,
 };
-use armdyn_symbolic::{Kind, Quantity as SymbolQuantity, Symbols};
+use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -42,7 +42,7 @@ use crate::output;
 use crate::rows::{self, RowError, RowStats, RowWriter};
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
@@ -164,7 +164,7 @@ fn parameters(model: &Model) -> Vec<(String, f64)> {
 
 /// What each of `model`'s parameters is, in [`parameters`] order: its quantity and 0-based
 /// link (`None` for gravity), from the symbol table.
-fn parameter_kinds(model: &Model) -> Vec<(SymbolQuantity, Option<usize>)> {
+fn parameter_kinds(model: &Model) -> Vec<(ParameterKind, Option<usize>)> {
     Symbols::new(model)
         .vars()
         .filter_map(|(_, kind)| match kind {
@@ -182,12 +182,12 @@ fn apply(model: &Model, values: &[Option<f64>]) -> Model {
         let Some(v) = *value else { continue };
         // The symbol table gives a link for every parameter but gravity.
         let field = match (quantity, link) {
-            (SymbolQuantity::Gravity, _) | (_, None) => &mut varied.gravity,
-            (SymbolQuantity::Mass, Some(i)) => &mut varied.links[i].mass,
-            (SymbolQuantity::Length, Some(i)) => &mut varied.links[i].length,
-            (SymbolQuantity::Com, Some(i)) => &mut varied.links[i].com,
-            (SymbolQuantity::Inertia, Some(i)) => &mut varied.links[i].inertia,
-            (SymbolQuantity::Damping, Some(i)) => &mut varied.links[i].damping,
+            (ParameterKind::Gravity, _) | (_, None) => &mut varied.gravity,
+            (ParameterKind::Mass, Some(i)) => &mut varied.links[i].mass,
+            (ParameterKind::Length, Some(i)) => &mut varied.links[i].length,
+            (ParameterKind::Com, Some(i)) => &mut varied.links[i].com,
+            (ParameterKind::Inertia, Some(i)) => &mut varied.links[i].inertia,
+            (ParameterKind::Damping, Some(i)) => &mut varied.links[i].damping,
         };
         *field = v;
     }
@@ -295,7 +295,7 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
             if cell.is_empty() {
                 continue;
             }
-            let parsed = |q: Quantity| {
+            let parsed = |q: Measure| {
                 let v = units::parse_value(cell, q)?;
                 // A bare `180` in a q cell is radians, as on the command line: say so.
                 let option = format!("{file}:{number}:{at}: column `{col_name}`");
@@ -316,11 +316,11 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
                         ))
                     }
                 }
-                Column::Param(k) => parsed(Quantity::Number).map(|v| row.params[k] = Some(v)),
-                Column::Q(j) => parsed(Quantity::Angle).map(|v| row.q0[j] = Some(v)),
-                Column::Qd(j) => parsed(Quantity::Rate).map(|v| row.qd0[j] = Some(v)),
-                Column::Tau(j) => parsed(Quantity::Torque).map(|v| row.tau[j] = Some(v)),
-                Column::TEnd | Column::Dt => parsed(Quantity::Time).and_then(|v| {
+                Column::Param(k) => parsed(Measure::Number).map(|v| row.params[k] = Some(v)),
+                Column::Q(j) => parsed(Measure::Angle).map(|v| row.q0[j] = Some(v)),
+                Column::Qd(j) => parsed(Measure::Rate).map(|v| row.qd0[j] = Some(v)),
+                Column::Tau(j) => parsed(Measure::Torque).map(|v| row.tau[j] = Some(v)),
+                Column::TEnd | Column::Dt => parsed(Measure::Time).and_then(|v| {
                     if v > 0.0 {
                         time_at.get_or_insert(at);
                         if *col == Column::TEnd {
@@ -491,14 +491,14 @@ impl Task for Batch {
         A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
     {
         let Batch { args, model, plan } = self;
-        let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Quantity::Angle, info, false)?
+        let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Measure::Angle, info, false)?
             .unwrap_or_else(SVector::zeros);
-        let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Quantity::Rate, info, false)?
+        let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Measure::Rate, info, false)?
             .unwrap_or_else(SVector::zeros);
         let tau = joint_vector::<N>(
             "--torque",
             args.torque.as_deref(),
-            Quantity::Torque,
+            Measure::Torque,
             info,
             true,
         )?

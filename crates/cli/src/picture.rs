@@ -18,7 +18,7 @@ use crate::output;
 use crate::rows;
 use crate::shipped;
 use crate::sidecar;
-use crate::units::{self, Quantity};
+use crate::units::{self, Measure};
 
 /// What `plot` draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -472,7 +472,7 @@ fn spatial_hand_figure(
                 sidecar::path_for(&args.input).display()
             )));
         };
-        let times = units::list("--posture", text, Quantity::Time)
+        let times = units::list("--posture", text, Measure::Time)
             .map_err(|e| Failure::input(e.to_string()))?;
         let t = table.t();
         let (t0, t1) = (t[0], t[t.len() - 1]);
@@ -589,7 +589,7 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         ],
     )?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
-    let fps = units::positive("--fps", &args.fps, Quantity::Number).map_err(input)?;
+    let fps = units::positive("--fps", &args.fps, Measure::Number).map_err(input)?;
     let (width, height) = match &args.size {
         Some(size) => units::size("--size", size).map_err(input)?,
         // Four panes need about four times the area of one to show the arm as large.
