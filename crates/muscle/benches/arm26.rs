@@ -10,7 +10,11 @@
 //! * a 1 s run from rest at a constant excitation of 0.05 (dopri5, rtol = atol = 1e-5, the
 //!   accuracy of OpenSim's arm26 figure in the muscle issue) against SciPy's RK45 on the
 //!   NumPy right-hand side at the same tolerance;
-//! * static optimization at each of the 101 samples of a 1 s shoulder-and-elbow motion.
+//! * static optimization at each of the 101 samples of a 1 s shoulder-and-elbow motion;
+//! * with `ARMDYN_ARM26_OSIM` naming opensim-models' `Models/Arm26/arm26.osim` (and the pip
+//!   package `opensim`), OpenSim's own arm26 for 1 s at the same excitation
+//!   (`benches/opensim_arm26.py`): a different model (Thelen 2003 muscles, compliant tendons,
+//!   wrapping paths), the run a user makes instead.
 
 use std::convert::Infallible;
 use std::hint::black_box;
@@ -196,10 +200,43 @@ fn main() {
             );
         }
     }
+    if let Some(path) = std::env::var_os("ARMDYN_ARM26_OSIM") {
+        match opensim(&path) {
+            Some((fast, tight, version)) => println!(
+                "\nOpenSim {version} arm26, 1 s at e = 0.05, RK-Merson: {:.1} ms at accuracy 1e-5 ({:.0}× armdyn's 1 s run), {:.1} ms at 1e-8",
+                fast * 1e3,
+                fast / run,
+                tight * 1e3
+            ),
+            None => println!("\nOpenSim's arm26 could not be run (pip install opensim)"),
+        }
+    } else {
+        println!(
+            "\n(set ARMDYN_ARM26_OSIM to opensim-models' Models/Arm26/arm26.osim to time OpenSim's arm26 too)"
+        );
+    }
     println!(
         "\nstatic optimization of a 1 s motion at 100 Hz (101 states): {:.3} ms (goal < 50 ms); largest reserve torque {reserve:.3e} N·m",
         static_opt * 1e3
     );
+}
+
+fn opensim(model: &std::ffi::OsStr) -> Option<(f64, f64, String)> {
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/opensim_arm26.py");
+    let out = Command::new(python).arg(script).arg(model).output().ok()?;
+    if !out.status.success() {
+        eprintln!("OpenSim failed: {}", String::from_utf8_lossy(&out.stderr));
+        return None;
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().rev().find_map(|l| l.strip_prefix("result "))?;
+    let v: serde_json::Value = serde_json::from_str(line).ok()?;
+    Some((
+        v["seconds_1e-05"].as_f64()?,
+        v["seconds_1e-08"].as_f64()?,
+        v["version"].as_str()?.to_string(),
+    ))
 }
 
 fn numpy(states: &[[f64; 10]], theta0: &[f64; 2]) -> Option<(f64, f64, u64, String)> {
