@@ -47,6 +47,7 @@ fn main() {
     let selection = armdyn_model::urdf::Selection {
         root: None,
         tip: Some("panda_hand_tcp".into()),
+        ..Default::default()
     };
     let panda = armdyn_model::urdf::import_file(&urdf, &selection)
         .unwrap_or_else(|e| panic!("{}: {e}", urdf.display()))

@@ -313,6 +313,7 @@ fn load_file(
         let selection = armdyn_model::urdf::Selection {
             root: settings.root.as_ref().map(LitStr::value),
             tip: settings.tip.as_ref().map(LitStr::value),
+            ..Default::default()
         };
         armdyn_model::urdf::import(&source, &shown, &selection).map(|l| Arm::Spatial(l.model))
     } else {

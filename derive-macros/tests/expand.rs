@@ -262,6 +262,7 @@ fn spatial_files_expand_to_arms_that_match_the_reference_chain() {
         &armdyn::model::urdf::Selection {
             root: None,
             tip: Some("panda_hand_tcp".into()),
+            ..Default::default()
         },
     )
     .unwrap()

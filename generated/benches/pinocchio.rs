@@ -285,6 +285,7 @@ fn imported(file: &str, tip: &str) -> SpatialModel {
     let selection = Selection {
         root: None,
         tip: Some(tip.to_string()),
+        ..Default::default()
     };
     import_file(&repo().join(file), &selection)
         .unwrap_or_else(|e| panic!("{e}"))

@@ -98,6 +98,7 @@ fn main() {
     let selection = armdyn_model::urdf::Selection {
         root: None,
         tip: Some("panda_hand_tcp".into()),
+        ..Default::default()
     };
     let panda = armdyn_model::urdf::import_file(
         &root().join("crates/model/tests/data/panda.urdf"),

@@ -35,6 +35,7 @@ fn model(name: &str) -> SpatialModel {
             let selection = armdyn_model::urdf::Selection {
                 root: None,
                 tip: Some("panda_hand_tcp".into()),
+                ..Default::default()
             };
             armdyn_model::urdf::import_file(
                 &root().join("crates/model/tests/data/panda.urdf"),

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use armdyn_model::SpatialModel;
-use armdyn_model::urdf::{Selection, to_toml};
+use armdyn_model::urdf::{Selection, SideBranches, to_toml};
 use clap::Args;
 
 use crate::failure::Failure;
@@ -24,6 +24,11 @@ pub struct ImportCommand {
     /// tree branches).
     #[arg(long, value_name = "LINK")]
     pub tip: Option<String>,
+    /// Subtrees behind a movable joint off the chain (finger joints): `lock` their joints at 0
+    /// and merge them into the chain as rigid payload, or `drop` them (their mass is left out).
+    /// Subtrees on fixed joints are always merged.
+    #[arg(long, value_name = "lock|drop", default_value_t = SideBranches::Lock)]
+    pub side_branches: SideBranches,
     /// Write the model to this file instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -37,6 +42,7 @@ pub fn run(args: ImportCommand) -> Result<(), Failure> {
     let selection = Selection {
         root: args.root.clone(),
         tip: args.tip.clone(),
+        side_branches: args.side_branches,
     };
     let loaded = crate::spatial::import_urdf(&args.input, &selection)?;
     let source = args.input.display().to_string();

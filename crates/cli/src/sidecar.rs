@@ -158,6 +158,7 @@ mod tests {
             let selection = armdyn_model::urdf::Selection {
                 root: None,
                 tip: tip.map(str::to_string),
+                ..Default::default()
             };
             armdyn_model::urdf::import_file(Path::new(&format!("{data}/{file}")), &selection)
                 .unwrap()

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use armdyn_model::urdf::{Selection, import_file};
+use armdyn_model::urdf::{Selection, SideBranches, import_file};
 use armdyn_model::{AnyModel, Loaded as Imported, Model, SpatialModel};
 use armdyn_spatial::{Options, SpatialDynamics};
 
@@ -26,6 +26,11 @@ pub struct ChainArgs {
     /// lists the leaves).
     #[arg(long, value_name = "LINK")]
     pub tip: Option<String>,
+    /// URDF files only: subtrees behind a movable joint off the chain (finger joints): `lock`
+    /// their joints at 0 and merge them into the chain as rigid payload (default), or `drop`
+    /// them. Subtrees on fixed joints are always merged.
+    #[arg(long, value_name = "lock|drop")]
+    pub side_branches: Option<SideBranches>,
 }
 
 /// A model of either kind.
@@ -49,12 +54,18 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
             &Selection {
                 root: chain.root.clone(),
                 tip: chain.tip.clone(),
+                side_branches: chain.side_branches.unwrap_or_default(),
             },
         )?;
         for line in loaded.notes_text(arg).lines() {
             rows::note(line);
         }
         return Ok(Loaded::Spatial(loaded.model));
+    }
+    if chain.side_branches.is_some() && chain.root.is_none() && chain.tip.is_none() {
+        return Err(Failure::input(format!(
+            "--side-branches applies to a URDF file's chain; `{arg}` is not a .urdf file"
+        )));
     }
     if chain.root.is_some() || chain.tip.is_some() {
         return Err(Failure::input(format!(

@@ -74,6 +74,7 @@ fn imported_files_read_back_to_the_same_model() {
             &Selection {
                 root: None,
                 tip: tip.map(String::from),
+                ..Default::default()
             },
         )
         .unwrap()

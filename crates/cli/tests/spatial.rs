@@ -244,6 +244,7 @@ fn derive_prints_small_chains_in_full_and_large_ones_as_a_summary() {
         &Selection {
             root: None,
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap()

@@ -98,7 +98,8 @@ pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
 pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human};
 pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
 pub use raw::{
-    Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, validate,
+    Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, check_magnitude,
+    validate,
 };
 pub use spatial::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
 pub use spatial_toml::{AnyModel, Loaded};

@@ -230,9 +230,9 @@ pub enum IssueKind {
     },
     /// A value's magnitude exceeds [`MAX_VALUE`].
     #[error(
-        "{field} = {} {unit} is too large: model values must be at most {} \
+        "{field} = {} is too large: model values must be at most {} \
          (products of larger ones overflow)",
-        number(*value),
+        with_unit(*value, unit),
         number(MAX_VALUE)
     )]
     TooLarge {
@@ -245,9 +245,9 @@ pub enum IssueKind {
     },
     /// A non-zero value's magnitude is below [`MIN_VALUE`].
     #[error(
-        "{field} = {} {unit} is too small: non-zero model values must be at least {} \
+        "{field} = {} is too small: non-zero model values must be at least {} \
          (write 0 for none)",
-        number(*value),
+        with_unit(*value, unit),
         number(MIN_VALUE)
     )]
     TooSmall {
@@ -336,6 +336,42 @@ pub(crate) fn without_indices(field: &str) -> String {
 /// scientific notation (`1e308`, `1e-320`) where it is huge or tiny.
 fn number(v: f64) -> String {
     crate::human(v).to_string()
+}
+
+/// A value and its unit (`1e308 kg`), or the bare value when the unit is empty.
+fn with_unit(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        number(v)
+    } else {
+        format!("{} {unit}", number(v))
+    }
+}
+
+/// The magnitude bounds of every model value, planar or spatial, from every
+/// front end: a finite `value` must be zero or have a magnitude in
+/// [`MIN_VALUE`] … [`MAX_VALUE`]. The error is [`IssueKind::TooLarge`] or
+/// [`IssueKind::TooSmall`], naming `field` (and `unit`, when not empty).
+///
+/// ```
+/// use armdyn_model::{check_magnitude, MAX_VALUE};
+///
+/// assert!(check_magnitude("mass", "kg", MAX_VALUE).is_ok());
+/// assert!(check_magnitude("mass", "kg", 0.0).is_ok());
+/// assert_eq!(
+///     check_magnitude("mass", "kg", 1e308).unwrap_err().to_string(),
+///     "mass = 1e308 kg is too large: model values must be at most 1e50 (products of larger ones overflow)"
+/// );
+/// assert!(check_magnitude("com[1]", "", -1e-320).is_err());
+/// ```
+pub fn check_magnitude(field: &str, unit: &'static str, value: f64) -> Result<(), IssueKind> {
+    let field = field.to_string();
+    if value.abs() > MAX_VALUE {
+        Err(IssueKind::TooLarge { field, unit, value })
+    } else if value != 0.0 && value.abs() < MIN_VALUE {
+        Err(IssueKind::TooSmall { field, unit, value })
+    } else {
+        Ok(())
+    }
 }
 
 /// Applies defaults and checks every constraint on a raw model.
@@ -483,17 +519,10 @@ fn check_number<L: Clone>(
                 unit,
                 value: v,
             },
-            _ if v.abs() > MAX_VALUE => IssueKind::TooLarge {
-                field,
-                unit,
-                value: v,
+            _ => match check_magnitude(&field, unit, v) {
+                Ok(()) => return true,
+                Err(kind) => kind,
             },
-            _ if v != 0.0 && v.abs() < MIN_VALUE => IssueKind::TooSmall {
-                field,
-                unit,
-                value: v,
-            },
-            _ => return true,
         }
     };
     issues.push(Issue {

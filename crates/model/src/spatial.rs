@@ -569,6 +569,52 @@ impl SpatialModel {
         if !self.tip.is_finite() {
             push("tip".into(), "tip must be finite".into());
         }
+        // The magnitude bounds of every front end (`check_magnitude`).
+        let mut bounded = |field: String, unit: &'static str, values: &[f64]| {
+            if let Some(kind) = values
+                .iter()
+                .filter(|v| v.is_finite())
+                .find_map(|&v| crate::raw::check_magnitude(&field, unit, v).err())
+            {
+                errors.push(FieldError {
+                    field,
+                    message: kind.to_string(),
+                    kind: None,
+                });
+            }
+        };
+        bounded("gravity".into(), "m/s²", &self.gravity);
+        bounded("tip.xyz".into(), "m", &self.tip.xyz);
+        bounded("tip.rpy".into(), "rad", &self.tip.rpy);
+        for (i0, j) in self.joints.iter().enumerate() {
+            let p = format!("joints[{}]", i0 + 1);
+            bounded(format!("{p}.origin.xyz"), "m", &j.origin.xyz);
+            bounded(format!("{p}.origin.rpy"), "rad", &j.origin.rpy);
+            let l = &j.limits;
+            for (what, v) in [
+                ("lower", l.lower),
+                ("upper", l.upper),
+                ("velocity", l.velocity),
+                ("effort", l.effort),
+            ] {
+                bounded(format!("{p}.limits.{what}"), "", v.as_slice());
+            }
+            bounded(format!("{p}.damping"), "", &[j.damping]);
+            bounded(format!("{p}.link.mass"), "kg", &[j.link.mass]);
+            bounded(format!("{p}.link.com"), "m", &j.link.com);
+            bounded(
+                format!("{p}.link.inertia"),
+                "kg·m²",
+                &j.link.inertia.values(),
+            );
+        }
+        let mut push = |field: String, message: String| {
+            errors.push(FieldError {
+                field,
+                message,
+                kind: None,
+            })
+        };
         if self.dof() == 0 {
             push(
                 "joints".into(),
@@ -812,9 +858,26 @@ pub fn first_idle_joint(model: &SpatialModel) -> Option<usize> {
 /// `parent` with `child` (whose frame is `to_child` in the parent's frame)
 /// rigidly attached.
 fn merge_links(parent: &SpatialLink, child: &SpatialLink, to_child: &Origin) -> SpatialLink {
-    let r = to_child.rotation();
-    let child_com: [f64; 3] = (Vector3::from(to_child.xyz) + r * Vector3::from(child.com)).into();
-    let child_inertia = child.inertia.rotated(&r);
+    merge_body(
+        parent,
+        child,
+        &to_child.rotation(),
+        &Vector3::from(to_child.xyz),
+    )
+}
+
+/// `parent` with `child` rigidly attached, the child's frame at rotation `r`
+/// and position `p` in the parent's frame: masses add, the centre of mass is
+/// the mass-weighted mean, and the inertia about it is the sum of the rotated
+/// tensors `R I Rᵀ` and their Steiner terms.
+pub(crate) fn merge_body(
+    parent: &SpatialLink,
+    child: &SpatialLink,
+    r: &Matrix3<f64>,
+    p: &Vector3<f64>,
+) -> SpatialLink {
+    let child_com: [f64; 3] = (p + r * Vector3::from(child.com)).into();
+    let child_inertia = child.inertia.rotated(r);
     let mass = parent.mass + child.mass;
     if mass == 0.0 {
         // Two massless frames (a massless body can still carry a tensor only

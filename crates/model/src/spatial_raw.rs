@@ -291,7 +291,13 @@ fn number<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<f64> {
         }
     };
     match parsed {
-        Some(x) if x.is_finite() => Some(x),
+        Some(x) if x.is_finite() => match crate::raw::check_magnitude(field, unit_of(field), x) {
+            Ok(()) => Some(x),
+            Err(kind) => {
+                ctx.err(&v.at, field, kind.to_string());
+                None
+            }
+        },
         Some(x) => {
             ctx.err(&v.at, field, format!("{field} must be finite, got {x}"));
             None
@@ -300,6 +306,20 @@ fn number<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<f64> {
             ctx.err(&v.at, field, format!("{field}: the number is out of range"));
             None
         }
+    }
+}
+
+/// The unit of a spatial model value, from its field's last key
+/// (`joints[2].link.mass` → kg); empty where it depends on the joint.
+pub(crate) fn unit_of(field: &str) -> &'static str {
+    let key = field.trim_end_matches(|c: char| c == ']' || c.is_ascii_digit() || c == '[');
+    match key.rsplit('.').next().unwrap_or(key) {
+        "mass" => "kg",
+        "com" | "xyz" | "a" | "d" | "length" | "radius" | "size" => "m",
+        "ixx" | "iyy" | "izz" | "ixy" | "ixz" | "iyz" => "kg·m²",
+        "rpy" | "alpha" | "theta" => "rad",
+        "gravity" => "m/s²",
+        _ => "",
     }
 }
 

@@ -20,14 +20,30 @@
 //!   refused with the element's line.
 //! * The chain runs from the root (by default the unique link that is no
 //!   joint's child) to the tip (by default the unique leaf below the root;
-//!   required when the tree branches). Joints outside the chain are not
-//!   checked beyond their `parent` and `child`; bodies with mass below the
-//!   root but off the chain are left out, with a note.
+//!   required when the tree branches).
+//! * Side branches (subtrees hanging off a link of the chain) are rigid
+//!   payload of that link, merged into it like a fixed joint (masses add,
+//!   the centre of mass is the weighted mean, inertias are rotated, `R I Rᵀ`,
+//!   and moved by Steiner's theorem), as every URDF consumer merges
+//!   fixed-joint subtrees. A movable joint in a side branch (a finger joint)
+//!   is locked at q = 0, its frame its `<origin>`, as Pinocchio's
+//!   `buildReducedModel` does at the neutral configuration
+//!   ([`SideBranches::Lock`], with a note), or the subtree behind it is left
+//!   out ([`SideBranches::Drop`], the note says how much mass). Subtrees of
+//!   the root belong to the fixed base and do not enter the dynamics.
+//! * Every number is bounded as in the model files (magnitude at most
+//!   [`crate::MAX_VALUE`], non-zero ones at least [`crate::MIN_VALUE`]),
+//!   with the same message naming the element; files nesting elements
+//!   deeper than [`MAX_XML_DEPTH`] are refused at the first such element.
+//! * UR convention: when the root has a child `base` turned by π about z (as
+//!   in ur_description), a note says that the shipped `ur5` model is written
+//!   in `base`'s frame, so the same q gives postures turned by 180° about z.
 //! * URDF has no gravity: the model gets (0, 0, −9.81) m/s² in the root
 //!   frame ([`crate::spatial::DEFAULT_SPATIAL_GRAVITY`]).
 //! * Names that are not identifiers are turned into identifiers (every
 //!   other character becomes `_`), with a note.
 
+use std::cell::OnceCell;
 use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 
@@ -35,10 +51,14 @@ use roxmltree::{Document, Node};
 
 use crate::error::{ModelError, Problem};
 use crate::ident::check_identifier;
+use crate::lines::LineIndex;
+use nalgebra::{Matrix3, Vector3};
+
 use crate::spatial::{
     DEFAULT_SPATIAL_GRAVITY, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
-    check_axis, norm, unit_axis,
+    check_axis, merge_body, norm, unit_axis,
 };
+use crate::spatial_raw::unit_of;
 use crate::spatial_toml::{Loaded, stem};
 use crate::toml_front::line_col;
 
@@ -50,17 +70,343 @@ pub struct Selection {
     pub root: Option<String>,
     /// The last link of the chain; default: the unique leaf below the root.
     pub tip: Option<String>,
+    /// What becomes of the subtrees behind a movable joint off the chain.
+    pub side_branches: SideBranches,
+}
+
+/// What the importer does with a side branch behind a movable joint (a
+/// finger joint): a subtree hanging off a link of the chain (the tip's
+/// included) whose path from that link passes through a joint that is not
+/// `fixed`. Subtrees attached through fixed joints only are always merged
+/// into their chain link as rigid payload.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SideBranches {
+    /// Lock every such joint at its zero position (the joint frame is its
+    /// `<origin>`) and merge the links behind it into the chain link as
+    /// rigid payload, as Pinocchio's `buildReducedModel` does with the
+    /// neutral configuration; the import notes which joints were locked.
+    #[default]
+    Lock,
+    /// Leave the links behind such joints out of the model (their mass is
+    /// lost; the import notes how much).
+    Drop,
+}
+
+impl SideBranches {
+    /// The spelling in options: `"lock"` or `"drop"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SideBranches::Lock => "lock",
+            SideBranches::Drop => "drop",
+        }
+    }
+}
+
+impl std::str::FromStr for SideBranches {
+    type Err = String;
+
+    /// `lock` or `drop`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "lock" => Ok(SideBranches::Lock),
+            "drop" => Ok(SideBranches::Drop),
+            _ => Err(format!(
+                "side branches are `lock` (lock their joints at 0 and merge them) or `drop` (leave them out), not `{s}`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for SideBranches {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The deepest element nesting a URDF file may have (real files nest a
+/// handful of levels); deeper files are refused before parsing, as the XML
+/// parser recurses once per level.
+pub const MAX_XML_DEPTH: usize = 256;
+
+/// The byte offset of the first start tag nested deeper than
+/// [`MAX_XML_DEPTH`], if any. A lexical scan: comments, CDATA sections,
+/// processing instructions and quoted attribute values are skipped; it stops
+/// at a `<!DOCTYPE`, which the parser refuses anyway.
+fn too_deep(source: &str) -> Option<usize> {
+    let b = source.as_bytes();
+    let find = |from: usize, pat: &[u8]| -> Option<usize> {
+        b.get(from..)?
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map(|i| from + i + pat.len())
+    };
+    let mut depth = 0usize;
+    let mut i = 0;
+    while let Some(at) = b.get(i..)?.iter().position(|&c| c == b'<').map(|k| i + k) {
+        let rest = &b[at..];
+        if rest.starts_with(b"<!--") {
+            i = find(at + 4, b"-->")?;
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = find(at + 9, b"]]>")?;
+        } else if rest.starts_with(b"<?") {
+            i = find(at + 2, b"?>")?;
+        } else if rest.starts_with(b"<!") {
+            return None;
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = at + 2;
+        } else {
+            let mut j = at + 1;
+            let mut quote = None;
+            while j < b.len() {
+                let c = b[j];
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'>' => break,
+                    None => {}
+                }
+                j += 1;
+            }
+            if j >= b.len() {
+                return None;
+            }
+            if b[j - 1] != b'/' {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Some(at);
+                }
+            }
+            i = j + 1;
+        }
+    }
+    None
+}
+
+/// At most [`SHOWN_NAMES`] names of a list, then how many more there are:
+/// `` `a`, `b`, `c`, `d`, `e` and 7 more ``.
+fn summary(list: &[&str]) -> String {
+    let shown = names(&list[..list.len().min(SHOWN_NAMES)]);
+    match list.len().saturating_sub(SHOWN_NAMES) {
+        0 => shown,
+        more => format!("{shown} and {more} more"),
+    }
+}
+
+/// How many names a message lists before it counts the rest.
+const SHOWN_NAMES: usize = 5;
+
+/// What the side branches of the chain add to it, and what the notes say.
+struct Sides<'a> {
+    /// Per chain link (by URDF name), the rigid payload in its frame.
+    payload: HashMap<&'a str, SpatialLink>,
+}
+
+/// Walks the subtrees hanging off the chain's links (`chain`: the chain's
+/// joints), merging their bodies into rigid payload per chain link: fixed
+/// joints as they are, movable ones locked at zero or dropped (`mode`). The
+/// walk is iterative and visits every link once. Notes name the merged,
+/// locked and dropped parts (summarised).
+fn side_branches<'a>(
+    ctx: &mut Ctx<'_>,
+    joints: &[JointInfo<'a, '_>],
+    children: &HashMap<&'a str, Vec<usize>>,
+    links: &HashMap<&'a str, Node<'_, '_>>,
+    chain: &[usize],
+    mode: SideBranches,
+) -> Sides<'a> {
+    let on_chain: HashSet<usize> = chain.iter().copied().collect();
+    let none: &[usize] = &[];
+    let mut payload = HashMap::new();
+    // (names, mass, first joint) of what the notes report.
+    let mut fixed: (Vec<&str>, f64, Option<usize>) = (Vec::new(), 0.0, None);
+    let mut locked_joints: Vec<&str> = Vec::new();
+    let mut locked_first: Option<usize> = None;
+    let mut locked: (Vec<&str>, f64, Option<usize>) = (Vec::new(), 0.0, None);
+    let mut dropped_joints: Vec<&str> = Vec::new();
+    let mut dropped: (Vec<&str>, f64, Option<usize>) = (Vec::new(), 0.0, None);
+    for &c in chain {
+        let at = joints[c].child;
+        let mut acc = SpatialLink::massless(at);
+        // (joint, rotation and position of its parent link in `at`'s frame,
+        // whether a movable joint lies between `at` and it).
+        let mut stack: Vec<(usize, Matrix3<f64>, Vector3<f64>, bool)> = children
+            .get(at)
+            .map_or(none, Vec::as_slice)
+            .iter()
+            .rev()
+            .filter(|k| !on_chain.contains(k))
+            .map(|&k| (k, Matrix3::identity(), Vector3::zeros(), false))
+            .collect();
+        while let Some((k, r, p, behind)) = stack.pop() {
+            let j = &joints[k];
+            let what = format!("joint `{}`", j.name);
+            let movable = match j.node.attribute("type") {
+                None => {
+                    ctx.err(j.node, what.clone(), format!("{what} has no `type`"));
+                    continue;
+                }
+                Some("fixed") => false,
+                Some("revolute" | "continuous" | "prismatic" | "floating" | "planar") => true,
+                Some(t) => {
+                    ctx.err_attr(
+                        j.node,
+                        "type",
+                        format!("{what}.type"),
+                        format!(
+                            "{what}: unknown joint type \"{t}\" (expected revolute, continuous, prismatic, fixed, floating or planar)"
+                        ),
+                    );
+                    continue;
+                }
+            };
+            if movable && mode == SideBranches::Drop {
+                dropped_joints.push(j.name);
+                dropped.2.get_or_insert(k);
+                // Everything behind it is left out.
+                let mut below = vec![j.child];
+                while let Some(l) = below.pop() {
+                    if let Some(m) = stated_mass(links[l]) {
+                        dropped.0.push(l);
+                        dropped.1 += m;
+                    }
+                    below.extend(
+                        children
+                            .get(l)
+                            .map_or(none, Vec::as_slice)
+                            .iter()
+                            .rev()
+                            .map(|&k| joints[k].child),
+                    );
+                }
+                continue;
+            }
+            let Some(o) = origin(ctx, j.node, &what) else {
+                continue;
+            };
+            let (r, p) = (r * o.rotation(), p + r * Vector3::from(o.xyz));
+            let behind = behind || movable;
+            if movable {
+                locked_joints.push(j.name);
+                locked_first.get_or_insert(k);
+            }
+            if let Some(body) = inertial(ctx, links[j.child], j.child, true)
+                && !body.is_massless()
+            {
+                acc = merge_body(&acc, &body, &r, &p);
+                let list = if behind { &mut locked } else { &mut fixed };
+                list.0.push(j.child);
+                list.1 += body.mass;
+                list.2.get_or_insert(k);
+            }
+            for &k in children
+                .get(j.child)
+                .map_or(none, Vec::as_slice)
+                .iter()
+                .rev()
+            {
+                stack.push((k, r, p, behind));
+            }
+        }
+        if !acc.is_massless() {
+            payload.insert(at, acc);
+        }
+    }
+    // Sums of masses, to 9 significant digits (no summation noise).
+    let kg = |m: f64| {
+        let rounded = format!("{m:.8e}").parse::<f64>().unwrap_or(m);
+        format!("{} kg", crate::human(rounded))
+    };
+    if let (Some(k), n) = (fixed.2, fixed.0.len()) {
+        ctx.note(
+            joints[k].node,
+            "side branches".into(),
+            format!(
+                "link{} {} ({}) hang{} off the chain through fixed joints: merged into the chain as rigid payload",
+                if n == 1 { "" } else { "s" },
+                summary(&fixed.0),
+                kg(fixed.1),
+                if n == 1 { "s" } else { "" },
+            ),
+        );
+    }
+    if let Some(k) = locked_first {
+        let behind = if locked.0.is_empty() {
+            "no mass behind them".to_string()
+        } else {
+            format!(
+                "links {} ({}) merged into the chain as rigid payload",
+                summary(&locked.0),
+                kg(locked.1)
+            )
+        };
+        ctx.note(
+            joints[k].node,
+            "side branches".into(),
+            format!(
+                "joint{} {} off the chain {} locked at q = 0, {behind} (side branches `drop` leaves them out)",
+                if locked_joints.len() == 1 { "" } else { "s" },
+                summary(&locked_joints),
+                if locked_joints.len() == 1 { "is" } else { "are" },
+            ),
+        );
+    }
+    if let Some(k) = dropped.2 {
+        let mass = if dropped.0.is_empty() {
+            "no mass is lost".to_string()
+        } else {
+            format!(
+                "the mass of links {} ({}) is left out",
+                summary(&dropped.0),
+                kg(dropped.1)
+            )
+        };
+        ctx.note(
+            joints[k].node,
+            "side branches".into(),
+            format!(
+                "joint{} {} off the chain and what hangs behind {} {} not imported (side branches `drop`): {mass}",
+                if dropped_joints.len() == 1 { "" } else { "s" },
+                summary(&dropped_joints),
+                if dropped_joints.len() == 1 { "it" } else { "them" },
+                if dropped_joints.len() == 1 { "is" } else { "are" },
+            ),
+        );
+    }
+    Sides { payload }
+}
+
+/// The positive mass a link's `<inertial>` states, read leniently (for
+/// links left out, whose values are not checked).
+fn stated_mass(link: Node<'_, '_>) -> Option<f64> {
+    child(link, "inertial")
+        .and_then(|i| child(i, "mass"))
+        .and_then(|m| m.attribute("value"))
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|m| *m > 0.0 && m.is_finite())
 }
 
 struct Ctx<'s> {
     source: &'s str,
+    /// Line starts, indexed on the first problem or note: each costs a
+    /// binary search, not a scan from the start (linear in the file for
+    /// any number of messages).
+    lines: OnceCell<LineIndex<'s>>,
     problems: Vec<Problem>,
     notes: Vec<Problem>,
 }
 
 impl Ctx<'_> {
+    /// 1-based line and column of a byte offset.
+    fn line_col(&self, offset: usize) -> (usize, usize) {
+        self.lines
+            .get_or_init(|| LineIndex::new(self.source))
+            .line_col(offset)
+    }
+
     fn at(&self, range: Range<usize>, field: String, message: String) -> Problem {
-        let (line, column) = line_col(self.source, range.start);
+        let (line, column) = self.line_col(range.start);
         Problem {
             line,
             column,
@@ -98,7 +444,21 @@ fn child<'a, 'i>(node: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
 fn number(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<f64> {
     let text = node.attribute(attr)?;
     match text.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() => Some(x),
+        Ok(x) if x.is_finite() => {
+            // `<mass value>` is the link's mass.
+            let (field, key) = if attr == "value" {
+                (what.to_string(), what)
+            } else {
+                (format!("{what}.{attr}"), attr)
+            };
+            match crate::raw::check_magnitude(&field, unit_of(key), x) {
+                Ok(()) => Some(x),
+                Err(kind) => {
+                    ctx.err_attr(node, attr, field, kind.to_string());
+                    None
+                }
+            }
+        }
         _ => {
             ctx.err_attr(
                 node,
@@ -127,15 +487,33 @@ fn required(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Op
     number(ctx, node, attr, what)
 }
 
-/// Parses a three-number attribute such as `xyz="0 0 0.1"`.
-fn triple(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<[f64; 3]> {
+/// Parses a three-number attribute such as `xyz="0 0 0.1"`, in `unit`.
+fn triple(
+    ctx: &mut Ctx<'_>,
+    node: Node<'_, '_>,
+    attr: &str,
+    what: &str,
+    unit: &'static str,
+) -> Option<[f64; 3]> {
     let text = node.attribute(attr)?;
     let parts: Vec<Option<f64>> = text
         .split_whitespace()
         .map(|s| s.parse::<f64>().ok().filter(|x| x.is_finite()))
         .collect();
     match parts.as_slice() {
-        [Some(a), Some(b), Some(c)] => Some([*a, *b, *c]),
+        [Some(a), Some(b), Some(c)] => {
+            let field = format!("{what}.{attr}");
+            let bad = [*a, *b, *c]
+                .iter()
+                .find_map(|&x| crate::raw::check_magnitude(&field, unit, x).err());
+            match bad {
+                None => Some([*a, *b, *c]),
+                Some(kind) => {
+                    ctx.err_attr(node, attr, field, kind.to_string());
+                    None
+                }
+            }
+        }
         _ => {
             ctx.err_attr(
                 node,
@@ -155,11 +533,11 @@ fn origin(ctx: &mut Ctx<'_>, node: Node<'_, '_>, what: &str) -> Option<Origin> {
     };
     let what = format!("{what}.origin");
     let xyz = match o.attribute("xyz") {
-        Some(_) => triple(ctx, o, "xyz", &what),
+        Some(_) => triple(ctx, o, "xyz", &what, "m"),
         None => Some([0.0; 3]),
     };
     let rpy = match o.attribute("rpy") {
-        Some(_) => triple(ctx, o, "rpy", &what),
+        Some(_) => triple(ctx, o, "rpy", &what, "rad"),
         None => Some([0.0; 3]),
     };
     Some(Origin {
@@ -169,14 +547,18 @@ fn origin(ctx: &mut Ctx<'_>, node: Node<'_, '_>, what: &str) -> Option<Origin> {
 }
 
 /// The inertials of a link in its own frame; `None` after an error.
-fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str) -> Option<SpatialLink> {
+/// `quiet` leaves out the notes on massless frames (for side branches, which
+/// are summarised instead).
+fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> Option<SpatialLink> {
     let what = format!("link `{}`", link.attribute("name").unwrap_or(""));
     let Some(inertial) = child(link, "inertial") else {
-        ctx.note(
-            link,
-            what.clone(),
-            format!("{what} has no <inertial>; treated as a massless frame"),
-        );
+        if !quiet {
+            ctx.note(
+                link,
+                what.clone(),
+                format!("{what} has no <inertial>; treated as a massless frame"),
+            );
+        }
         return Some(SpatialLink::massless(name));
     };
     let frame = origin(ctx, inertial, &format!("{what}.inertial"));
@@ -262,11 +644,13 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str) -> Option<Spatial
         // still has a tensor is a mistake.
         let m = child(inertial, "mass").unwrap_or(inertial);
         if tensor == Inertia::ZERO {
-            ctx.note(
-                m,
-                what.clone(),
-                format!("{what} has mass 0 and a zero inertia; treated as a massless frame"),
-            );
+            if !quiet {
+                ctx.note(
+                    m,
+                    what.clone(),
+                    format!("{what} has mass 0 and a zero inertia; treated as a massless frame"),
+                );
+            }
             return Some(SpatialLink::massless(name));
         }
         ctx.err_attr(
@@ -352,6 +736,18 @@ pub fn import(
         origin: origin_name.to_string(),
         problems,
     };
+    if let Some(at) = too_deep(source) {
+        let (line, column) = line_col(source, at);
+        return Err(fail(vec![Problem {
+            line,
+            column,
+            field: String::new(),
+            message: format!(
+                "XML elements nest deeper than {MAX_XML_DEPTH} levels here (a URDF file needs a few); refused"
+            ),
+            kind: None,
+        }]));
+    }
     let doc = match Document::parse(source) {
         Ok(doc) => doc,
         Err(e) => {
@@ -367,6 +763,7 @@ pub fn import(
     };
     let mut ctx = Ctx {
         source,
+        lines: OnceCell::new(),
         problems: Vec::new(),
         notes: Vec::new(),
     };
@@ -387,6 +784,7 @@ pub fn import(
     let mut links: HashMap<&str, Node<'_, '_>> = HashMap::new();
     let mut link_order: Vec<&str> = Vec::new();
     let mut joints: Vec<JointInfo<'_, '_>> = Vec::new();
+    let mut joint_names: HashSet<&str> = HashSet::new();
     for node in robot.children().filter(|n| n.is_element()) {
         match node.tag_name().name() {
             "link" => match node.attribute("name") {
@@ -420,7 +818,7 @@ pub fn import(
                     }
                 }
                 if let (Some(parent), Some(child)) = (parent, ch) {
-                    if joints.iter().any(|j| j.name == name) {
+                    if !joint_names.insert(name) {
                         ctx.err(
                             node,
                             format!("joint `{name}`"),
@@ -455,7 +853,7 @@ pub fn import(
     for (k, j) in joints.iter().enumerate() {
         if let Some(&first) = parent_joint.get(j.child) {
             let first = &joints[first];
-            let line = line_col(source, first.node.range().start).0;
+            let line = ctx.line_col(first.node.range().start).0;
             ctx.err(
                 j.node,
                 format!("joint `{}`", j.name),
@@ -507,7 +905,7 @@ pub fn import(
             format!("joint `{}`", j.name),
             format!(
                 "joints {} form a closed loop, which a serial chain cannot have",
-                names(&in_loop)
+                summary(&in_loop)
             ),
         );
         return Err(fail(ctx.problems));
@@ -523,7 +921,7 @@ pub fn import(
                     "root".into(),
                     format!(
                         "root link `{r}` does not exist (links: {})",
-                        names(&link_order)
+                        summary(&link_order)
                     ),
                 );
                 return Err(fail(ctx.problems));
@@ -551,7 +949,7 @@ pub fn import(
                         "root".into(),
                         format!(
                             "several links are no joint's child ({}); choose the base with the root selection",
-                            names(many)
+                            summary(many)
                         ),
                     );
                     return Err(fail(ctx.problems));
@@ -590,7 +988,7 @@ pub fn import(
                     "tip".into(),
                     format!(
                         "tip link `{t}` does not exist (links: {})",
-                        names(&link_order)
+                        summary(&link_order)
                     ),
                 );
                 return Err(fail(ctx.problems));
@@ -624,7 +1022,7 @@ pub fn import(
                         "tip".into(),
                         format!(
                             "the tree branches at link `{branch}`; choose the chain's end with the tip selection (leaves: {})",
-                            names(many)
+                            summary(many)
                         ),
                     );
                     return Err(fail(ctx.problems));
@@ -643,34 +1041,44 @@ pub fn import(
     }
     chain.reverse();
 
-    // Bodies below the root but off the chain do not enter the model.
-    let on_chain: HashSet<&str> = chain.iter().map(|&k| joints[k].child).collect();
-    let off: Vec<&str> = below
+    // The UR convention: ur_description's `base` frame is `base_link` turned
+    // by π about z, and the shipped `ur5` model is written in `base`.
+    if let Some(j) = children
+        .get(root)
+        .map_or(&[][..], Vec::as_slice)
         .iter()
-        .copied()
-        .filter(|l| *l != root && !on_chain.contains(l))
-        .filter(|l| {
-            child(links[l], "inertial")
-                .and_then(|i| child(i, "mass"))
-                .and_then(|m| m.attribute("value"))
-                .and_then(|v| v.trim().parse::<f64>().ok())
-                .is_some_and(|m| m > 0.0)
-        })
-        .collect();
-    if let Some(first) = off.first() {
-        let node = joints[parent_joint[first]].node;
-        ctx.note(
-            node,
-            "tip".into(),
-            format!(
-                "link{} {} lie{} off the chain from `{root}` to `{tip}`: {} mass is left out",
-                if off.len() == 1 { "" } else { "s" },
-                names(&off),
-                if off.len() == 1 { "s" } else { "" },
-                if off.len() == 1 { "its" } else { "their" },
-            ),
-        );
+        .map(|&k| &joints[k])
+        .find(|j| j.child == "base" && j.node.attribute("type") == Some("fixed"))
+    {
+        let rpy: Vec<Option<u8>> = child(j.node, "origin")
+            .and_then(|o| o.attribute("rpy"))
+            .unwrap_or("0 0 0")
+            .split_whitespace()
+            .map(|a| a.parse::<f64>().ok().and_then(crate::spatial::quarter_turn))
+            .collect();
+        if rpy == [Some(0), Some(0), Some(2)] {
+            ctx.note(
+                j.node,
+                "root".into(),
+                format!(
+                    "link `base` is the root `{root}` turned by 180° about z (the Universal Robots convention); \
+                     the shipped `ur5` model is written in `base`'s frame, so the same q gives it postures \
+                     turned by 180° about z against this chain's"
+                ),
+            );
+        }
     }
+
+    // Side branches: rigid payload of the chain's links.
+    let payload = side_branches(
+        &mut ctx,
+        &joints,
+        &children,
+        &links,
+        &chain,
+        selection.side_branches,
+    )
+    .payload;
 
     // Names as identifiers.
     let mut taken = HashSet::new();
@@ -728,32 +1136,34 @@ pub fn import(
         }
         let joint_origin = origin(&mut ctx, node, &what);
         let axis = match (kind, child(node, "axis")) {
-            (Some(k), Some(a)) if k.is_movable() => match triple(&mut ctx, a, "xyz", &what) {
-                Some(v) => match check_axis(v) {
-                    Ok(()) => {
-                        let n = norm(v);
-                        if (n - 1.0).abs() > 1e-12 {
-                            ctx.note(
-                                a,
-                                format!("{what}.axis"),
-                                format!("{what}: axis {v:?} has length {n}; normalised"),
-                            );
+            (Some(k), Some(a)) if k.is_movable() => {
+                match triple(&mut ctx, a, "xyz", &format!("{what}.axis"), "") {
+                    Some(v) => match check_axis(v) {
+                        Ok(()) => {
+                            let n = norm(v);
+                            if (n - 1.0).abs() > 1e-12 {
+                                ctx.note(
+                                    a,
+                                    format!("{what}.axis"),
+                                    format!("{what}: axis {v:?} has length {n}; normalised"),
+                                );
+                            }
+                            Some(unit_axis(v))
                         }
-                        Some(unit_axis(v))
-                    }
-                    Err(why) => {
-                        ctx.err_attr(
-                            a,
-                            "xyz",
-                            format!("{what}.axis"),
-                            format!("{what}: the axis {why}"),
-                        );
-                        None
-                    }
-                },
-                None if a.attribute("xyz").is_none() => Some([1.0, 0.0, 0.0]),
-                None => None,
-            },
+                        Err(why) => {
+                            ctx.err_attr(
+                                a,
+                                "xyz",
+                                format!("{what}.axis"),
+                                format!("{what}: the axis {why}"),
+                            );
+                            None
+                        }
+                    },
+                    None if a.attribute("xyz").is_none() => Some([1.0, 0.0, 0.0]),
+                    None => None,
+                }
+            }
             _ => Some([1.0, 0.0, 0.0]),
         };
         let mut limits = Limits::default();
@@ -815,7 +1225,13 @@ pub fn import(
         }
         let joint_name = rename(&mut ctx, node, "joint", j.name);
         let link_name = rename(&mut ctx, links[j.child], "link", j.child);
-        let link = inertial(&mut ctx, links[j.child], &link_name);
+        let link = inertial(&mut ctx, links[j.child], &link_name, false).map(|own| {
+            // The rigid payload of its side branches, in its frame.
+            match payload.get(j.child) {
+                Some(extra) => merge_body(&own, extra, &Matrix3::identity(), &Vector3::zeros()),
+                None => own,
+            }
+        });
         if let (Some(kind), Some(origin), Some(axis), Some(link)) = (kind, joint_origin, axis, link)
         {
             model_joints.push(Joint {

@@ -52,6 +52,7 @@ fn imported_arms_have_the_reference_frames() {
         &Selection {
             root: None,
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap()

@@ -359,6 +359,7 @@ fn ur5_is_its_published_dh_table() {
         &Selection {
             root: None,
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap()

@@ -361,7 +361,7 @@ com = [0.1, 0, 0]
         ],
     },
     Case {
-        what: "origins that overflow when composed",
+        what: "values beyond the bounds of every model file (planar files' message)",
         src: "\
 [[joints]]
 type = \"revolute\"
@@ -369,18 +369,57 @@ origin = { xyz = [1.7e308, 0, 0] }
 axis = [0, 0, 1]
 [[joints]]
 type = \"revolute\"
-origin = { xyz = [1.7e308, 0, 0] }
+origin = { xyz = [0, 0, 1e200] }
 axis = [0, 0, 1]
 [joints.link]
-mass = 1
-shape = \"point\"
+mass = 1e308
+com = [1e-320, 0, 0]
+inertia = { ixx = 1e308, iyy = 1e308, izz = 1e308 }
 ",
-        expect: &[(
-            5,
-            1,
-            "joints[2]",
-            "joints[2]: joint `joint2`: the origins up to this joint add up to more than a floating-point number holds",
-        )],
+        expect: &[
+            (
+                3,
+                19,
+                "joints[1].origin.xyz[1]",
+                "joints[1].origin.xyz[1] = 1.7e308 m is too large: model values must be at most 1e50 (products of larger ones overflow)",
+            ),
+            (
+                7,
+                25,
+                "joints[2].origin.xyz[3]",
+                "joints[2].origin.xyz[3] = 1e200 m is too large",
+            ),
+            (
+                10,
+                8,
+                "joints[2].link.mass",
+                "joints[2].link.mass = 1e308 kg is too large: model values must be at most 1e50",
+            ),
+            (
+                11,
+                8,
+                "joints[2].link.com[1]",
+                "joints[2].link.com[1] = 1e-320 m is too small: non-zero model values must be at least 1e-50 (write 0 for none)",
+            ),
+            (
+                12,
+                19,
+                "joints[2].link.inertia.ixx",
+                "joints[2].link.inertia.ixx = 1e308 kg·m² is too large",
+            ),
+            (
+                12,
+                32,
+                "joints[2].link.inertia.iyy",
+                "joints[2].link.inertia.iyy = 1e308 kg·m² is too large",
+            ),
+            (
+                12,
+                45,
+                "joints[2].link.inertia.izz",
+                "joints[2].link.inertia.izz = 1e308 kg·m² is too large",
+            ),
+        ],
     },
 ];
 

@@ -146,6 +146,7 @@ fn check<const N: usize>(urdf: &Path, tip: Option<&str>, seed: u64, lagrange: bo
     let selection = Selection {
         root: None,
         tip: tip.map(str::to_string),
+        ..Default::default()
     };
     let model = import_file(urdf, &selection).unwrap().model.merge_fixed();
     assert_eq!(model.joints.len(), N);

@@ -6,7 +6,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use std::path::PathBuf;
 
 use armdyn_model::dh::{DhConvention, DhRow, DhTable};
-use armdyn_model::urdf::{Selection, import, import_file, to_toml};
+use armdyn_model::urdf::{Selection, SideBranches, import, import_file, to_toml};
 use armdyn_model::{AnyModel, JointType, Limits, SpatialLink, SpatialModel};
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -22,6 +22,7 @@ fn select(tip: &str) -> Selection {
     Selection {
         root: None,
         tip: Some(tip.into()),
+        ..Default::default()
     }
 }
 
@@ -151,6 +152,7 @@ fn ur5_tree_needs_a_tip() {
         &Selection {
             root: Some("forearm_link".into()),
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap()
@@ -161,6 +163,7 @@ fn ur5_tree_needs_a_tip() {
         &Selection {
             root: Some("pedestal".into()),
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap_err();
@@ -175,6 +178,7 @@ fn ur5_tree_needs_a_tip() {
         &Selection {
             root: Some("forearm_link".into()),
             tip: Some("shoulder_link".into()),
+            ..Default::default()
         },
     )
     .unwrap_err();
@@ -326,8 +330,10 @@ fn panda_matches_its_dh_table() {
         4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522,
     ];
     let hand = 0.73;
+    let finger = 0.015;
 
-    // To the flange: the hand is off the chain.
+    // To the flange: the hand hangs off it on a fixed joint (rigid payload),
+    // the fingers behind prismatic joints (locked at 0 by default).
     let flange = import_file(&data("panda.urdf"), &select("panda_link8")).unwrap();
     let m = &flange.model;
     assert_eq!(m.name, "panda");
@@ -336,36 +342,54 @@ fn panda_matches_its_dh_table() {
     assert!(m.joints.iter().all(|j| j.kind == JointType::Revolute));
     assert!(m.joints.iter().all(|j| j.axis == [0.0, 0.0, 1.0]));
     let masses: Vec<f64> = m.joints.iter().map(|j| j.link.mass).collect();
-    assert_eq!(masses, link_masses);
+    assert_eq!(masses[..6], link_masses[..6]);
+    close(
+        masses[6],
+        link_masses[6] + hand + 2.0 * finger,
+        1e-15,
+        "link 7 + hand + fingers",
+    );
     assert_eq!(m.joints[0].link.com, [0.003875, 0.002081, -0.04762]);
     assert_eq!(m.joints[3].link.inertia.ixy, 0.007796);
     assert_eq!(m.joints[0].damping, 0.003);
     assert_eq!(m.joints[3].limits.upper, Some(-0.0698));
     assert_eq!(m.validate(), Ok(()));
     let notes: Vec<String> = flange.notes.iter().map(|n| n.message.clone()).collect();
-    assert!(
-        notes.contains(
-            &"link `panda_link0` is the fixed base: its <inertial> does not enter the dynamics"
-                .to_string()
-        ),
-        "{notes:?}"
-    );
-    assert!(
-        notes.contains(
-            &"link `panda_link8` has mass 0 and a zero inertia; treated as a massless frame"
-                .to_string()
-        ),
-        "{notes:?}"
-    );
-    assert!(
-        notes.contains(&"links `panda_hand`, `panda_leftfinger`, `panda_rightfinger` lie off the chain from `panda_link0` to `panda_link8`: their mass is left out".to_string()),
-        "{notes:?}"
-    );
-
-    // To the tool centre point: the hand is merged into link 7, the fingers
-    // (a branch with a mimic joint) are left out.
+    for note in [
+        "link `panda_link0` is the fixed base: its <inertial> does not enter the dynamics",
+        "link `panda_link8` has mass 0 and a zero inertia; treated as a massless frame",
+        "link `panda_hand` (0.73 kg) hangs off the chain through fixed joints: merged into the chain as rigid payload",
+        "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain are locked at q = 0, links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) merged into the chain as rigid payload (side branches `drop` leaves them out)",
+    ] {
+        assert!(notes.contains(&note.to_string()), "{note}\n{notes:?}");
+    }
+    // The same chain to the tool centre point: the same links (link 7's
+    // payload summed in another order).
     let tcp = import_file(&data("panda.urdf"), &select("panda_hand_tcp")).unwrap();
-    let t = &tcp.model;
+    assert_eq!(tcp.model.joints[..6], m.joints[..6]);
+    let (a, b) = (&tcp.model.joints[6].link, &m.joints[6].link);
+    close(a.mass, b.mass, 1e-15, "link 7 mass");
+    for k in 0..3 {
+        close(a.com[k], b.com[k], 1e-15, "link 7 com");
+    }
+    for (x, y) in a.inertia.values().iter().zip(b.inertia.values()) {
+        close(*x, y, 1e-15, "link 7 inertia");
+    }
+
+    // With the finger joints' branches dropped: the hand alone is merged
+    // into link 7.
+    let dropped = import_file(
+        &data("panda.urdf"),
+        &Selection {
+            side_branches: SideBranches::Drop,
+            ..select("panda_hand_tcp")
+        },
+    )
+    .unwrap();
+    let notes: Vec<String> = dropped.notes.iter().map(|n| n.message.clone()).collect();
+    let note = "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain and what hangs behind them are not imported (side branches `drop`): the mass of links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) is left out";
+    assert!(notes.contains(&note.to_string()), "{notes:?}");
+    let t = &dropped.model;
     assert_eq!(t.dof(), 7);
     assert_eq!(t.joints[..6], m.joints[..6]);
     let l7 = &t.joints[6].link;
@@ -452,6 +476,7 @@ fn imports_round_trip_through_toml() {
         let selection = Selection {
             root: None,
             tip: tip.map(String::from),
+            ..Default::default()
         };
         let loaded = import_file(&data(file), &selection).unwrap();
         assert_eq!(loaded.model.validate(), Ok(()));
@@ -671,8 +696,8 @@ const BAD: &[BadCase] = &[
         "<axis xyz=\"1 0 0\"/>",
         "<origin xyz=\"1.7e308 1.7e308 0\"/><axis xyz=\"1 0 0\"/>",
         None,
-        17,
-        "joint `j2`: the origins up to this joint add up to more than a floating-point number holds",
+        20,
+        "joint `j2`.origin.xyz = 1.7e308 m is too large: model values must be at most 1e50 (products of larger ones overflow)",
     ),
     (
         "an axis too long",
@@ -680,7 +705,48 @@ const BAD: &[BadCase] = &[
         "<axis xyz=\"1.7e308 1.7e308 0\"/>",
         None,
         7,
-        "joint `j1`: the axis must have a length a floating-point number holds",
+        "joint `j1`.axis.xyz = 1.7e308 is too large: model values must be at most 1e50",
+    ),
+    // The magnitude bounds of planar and spatial TOML files, with their message.
+    (
+        "a mass beyond the bound",
+        "<mass value=\"0.5\"/>",
+        "<mass value=\"1e308\"/>",
+        None,
+        24,
+        "link `b`.mass = 1e308 kg is too large: model values must be at most 1e50 (products of larger ones overflow)",
+    ),
+    (
+        "an inertia beyond the bound",
+        "ixx=\"0.001\" iyy=\"0.001\" izz=\"0.001\"",
+        "ixx=\"1e308\" iyy=\"1e308\" izz=\"1e308\"",
+        None,
+        25,
+        "link `b`.inertia.ixx = 1e308 kg·m² is too large",
+    ),
+    (
+        "an origin beyond the bound",
+        "<origin xyz=\"0 0 0.1\" rpy=\"0 0 0\"/>",
+        "<origin xyz=\"0 0 1e200\" rpy=\"0 0 0\"/>",
+        None,
+        6,
+        "joint `j1`.origin.xyz = 1e200 m is too large",
+    ),
+    (
+        "a centre of mass below the bound",
+        "<origin xyz=\"0.1 0 0\"/>",
+        "<origin xyz=\"1e-320 0 0\"/>",
+        None,
+        12,
+        "link `a`.inertial.origin.xyz = 1e-320 m is too small: non-zero model values must be at least 1e-50 (write 0 for none)",
+    ),
+    (
+        "a limit beyond the bound",
+        "effort=\"10\"",
+        "effort=\"1e60\"",
+        None,
+        8,
+        "joint `j1`.limit.effort = 1e60 is too large",
     ),
     (
         "missing moment",
@@ -784,6 +850,7 @@ fn bad_urdfs_are_refused_at_their_line() {
         let selection = Selection {
             root: None,
             tip: tip.map(String::from),
+            ..Default::default()
         };
         let err = match import(&src, "bad.urdf", &selection) {
             Ok(m) => panic!("{what}: imported\n{src}\n{:?}", m.model),
@@ -876,4 +943,195 @@ fn normalised_axes_read_back_exactly() {
             a.norm()
         );
     }
+}
+
+/// Masses of `side_branches.urdf` (kg): the chain's links, the rigid payload
+/// on fixed joints, and the subtrees behind movable joints off the chain.
+const CHAIN_MASS: f64 = 2.1 + 1.6 + 0.9 + 0.6;
+const FIXED_PAYLOAD: f64 = 0.35 + 0.05 + 0.3 + 0.45;
+const BEHIND_MOVABLE: f64 = 0.12 + 0.08 + 0.04 + 0.05 + 0.015;
+
+fn moving_mass(m: &SpatialModel) -> f64 {
+    m.joints.iter().map(|j| j.link.mass).sum()
+}
+
+#[test]
+fn side_branches_are_merged_as_rigid_payload() {
+    let locked = import_file(&data("side_branches.urdf"), &select("tcp")).unwrap();
+    let m = &locked.model;
+    assert_eq!(m.dof(), 4);
+    // The base's sensor belongs to the fixed base.
+    close(
+        moving_mass(m),
+        CHAIN_MASS + FIXED_PAYLOAD + BEHIND_MOVABLE,
+        1e-14,
+        "locked",
+    );
+    let notes: Vec<String> = locked.notes.iter().map(|n| n.to_string()).collect();
+    for note in [
+        "48:3: links `camera_link`, `camera_optical_frame`, `tool_plate`, `gripper_base` (1.15 kg) hang off the chain through fixed joints: merged into the chain as rigid payload",
+        "88:3: joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain are locked at q = 0, links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) merged into the chain as rigid payload (side branches `drop` leaves them out)",
+    ] {
+        assert!(
+            notes.iter().any(|n| n.ends_with(note)),
+            "{note}\n{notes:#?}"
+        );
+    }
+    assert!(!notes.iter().any(|n| n.contains("left out")), "{notes:#?}");
+
+    let dropped = import_file(
+        &data("side_branches.urdf"),
+        &Selection {
+            side_branches: SideBranches::Drop,
+            ..select("tcp")
+        },
+    )
+    .unwrap();
+    let d = &dropped.model;
+    close(moving_mass(d), CHAIN_MASS + FIXED_PAYLOAD, 1e-14, "dropped");
+    let notes: Vec<String> = dropped.notes.iter().map(|n| n.message.clone()).collect();
+    let note = "joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain and what hangs behind them are not imported (side branches `drop`): the mass of links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) is left out";
+    assert!(notes.contains(&note.to_string()), "{notes:#?}");
+    // Links 1 and 3 carry nothing behind a movable joint: the same in both.
+    assert_eq!(d.joints[0].link, m.joints[0].link);
+    assert_eq!(d.joints[2].link, m.joints[2].link);
+
+    // Link 4 with the tool plate and the gripper body, by hand: the plate's
+    // frame is link 4's moved 0.06 along z and turned π/4 about z, the
+    // gripper's 0.02 further along z; the gripper's inertial frame is
+    // turned 0.1 about z.
+    let l4 = &d.joints[3].link;
+    let rz = |a: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), a);
+    let plate = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.06), rz(FRAC_PI_4).into());
+    let gripper = plate * Translation3::new(0.0, 0.0, 0.02);
+    // (mass, centre of mass in link 4, inertia about it in link 4's axes)
+    let diag = |a: f64, b: f64, c: f64| nalgebra::Matrix3::from_diagonal(&Vector3::new(a, b, c));
+    let i4 = diag(0.0006, 0.0007, 0.0004)
+        + nalgebra::Matrix3::new(0.0, 0.00003, 0.0, 0.00003, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let ig = diag(0.0004, 0.0006, 0.0003)
+        + nalgebra::Matrix3::new(0.0, 0.00001, 0.0, 0.00001, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let rg =
+        (gripper.rotation * UnitQuaternion::from_rotation_matrix(&rz(0.1))).to_rotation_matrix();
+    let rp = plate.rotation.to_rotation_matrix();
+    let bodies = [
+        (0.6, Point3::new(0.0, 0.0, 0.03), i4),
+        (
+            0.3,
+            plate * Point3::new(0.005, 0.0, 0.01),
+            rp.matrix() * diag(0.0003, 0.0003, 0.0005) * rp.matrix().transpose(),
+        ),
+        (
+            0.45,
+            gripper * Point3::new(0.0, 0.0, 0.03),
+            rg.matrix() * ig * rg.matrix().transpose(),
+        ),
+    ];
+    let mass: f64 = bodies.iter().map(|b| b.0).sum();
+    let com = bodies
+        .iter()
+        .fold(Vector3::zeros(), |s, b| s + b.1.coords * b.0)
+        / mass;
+    let inertia = bodies.iter().fold(nalgebra::Matrix3::zeros(), |s, b| {
+        let r = b.1.coords - com;
+        s + b.2 + (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose()) * b.0
+    });
+    close(l4.mass, mass, 1e-15, "link 4 mass");
+    for k in 0..3 {
+        close(l4.com[k], com[k], 1e-15, "link 4 com");
+    }
+    let got = l4.inertia.matrix();
+    for (a, b) in got.iter().zip(inertia.iter()) {
+        close(*a, *b, 1e-15, "link 4 inertia");
+    }
+}
+
+#[test]
+fn deeply_nested_xml_is_refused_at_its_line() {
+    let depth = 20_000;
+    let mut src = String::from("<robot name=\"deep\">\n");
+    for _ in 0..depth {
+        src.push_str("<x>\n");
+    }
+    for _ in 0..depth {
+        src.push_str("</x>");
+    }
+    src.push_str("</robot>\n");
+    let err = import(&src, "deep.urdf", &Selection::default()).unwrap_err();
+    // The robot is level 1: the 256th <x> is the first element below level 256.
+    assert_eq!(
+        err.to_string(),
+        "deep.urdf:257:1: XML elements nest deeper than 256 levels here (a URDF file needs a few); refused"
+    );
+    // Comments, CDATA and quoted `>` do not count; 255 levels below the robot import.
+    let mut ok = TEMPLATE.replace(
+        "<link name=\"base\"/>",
+        "<link name=\"base\"/>\n  <!-- <x><x><x> --><![CDATA[<x><x>]]><g a=\"x>\" b='/>'/>",
+    );
+    let nest = "<x>".repeat(255) + &"</x>".repeat(255);
+    ok = ok.replace("</robot>", &format!("{nest}</robot>"));
+    assert!(import(&ok, "ok.urdf", &Selection::default()).is_ok());
+    let deeper = ok.replace(&nest, &("<x>".repeat(256) + &"</x>".repeat(256)));
+    assert!(import(&deeper, "d.urdf", &Selection::default()).is_err());
+}
+
+/// A chain of two links with `n` fixed leaves of 1 g on link `a`.
+fn with_leaves(n: usize) -> String {
+    let mut leaves = String::with_capacity(n * 200);
+    for k in 0..n {
+        leaves.push_str(&format!(
+            "  <link name=\"leaf{k}\"><inertial><mass value=\"0.001\"/><inertia ixx=\"1e-6\" iyy=\"1e-6\" izz=\"1e-6\"/></inertial></link>\n  <joint name=\"fix{k}\" type=\"fixed\"><parent link=\"a\"/><child link=\"leaf{k}\"/><origin xyz=\"0 0.1 0\"/></joint>\n"
+        ));
+    }
+    TEMPLATE.replace("</robot>", &format!("{leaves}</robot>"))
+}
+
+#[test]
+fn many_side_branches_import_in_linear_time_with_a_short_note() {
+    let n = 20_000;
+    let src = with_leaves(n);
+    let started = std::time::Instant::now();
+    let loaded = import(&src, "many.urdf", &select("b")).unwrap();
+    let took = started.elapsed();
+    close(
+        loaded.model.joints[0].link.mass,
+        1.5 + 0.001 * n as f64,
+        1e-10,
+        "link a with its leaves",
+    );
+    let note = loaded
+        .notes
+        .iter()
+        .find(|n| n.message.contains("fixed joints"))
+        .expect("a note on the leaves");
+    assert_eq!(
+        note.message,
+        "links `leaf0`, `leaf1`, `leaf2`, `leaf3`, `leaf4` and 19995 more (20 kg) hang off the chain through fixed joints: merged into the chain as rigid payload"
+    );
+    // Quadratic work (2·10⁸ steps for 20 000 leaves) took over a minute at
+    // 120 000; linear work takes well under a second in a debug build.
+    assert!(took.as_secs_f64() < 10.0, "{took:?}");
+}
+
+#[test]
+fn the_ur_base_convention_is_noted() {
+    let loaded = import_file(&data("ur5.urdf"), &select("tool0")).unwrap();
+    let notes: Vec<String> = loaded.notes.iter().map(|n| n.to_string()).collect();
+    let note = "229:3: link `base` is the root `base_link` turned by 180° about z (the Universal Robots convention); the shipped `ur5` model is written in `base`'s frame, so the same q gives it postures turned by 180° about z against this chain's";
+    assert!(notes.contains(&note.to_string()), "{notes:#?}");
+    // And it is so: the shipped model's flange is this chain's turned by π about z.
+    let shipped = SpatialModel::from_file(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/ur5.toml"),
+    )
+    .unwrap();
+    let q = [0.3, -1.1, 1.4, -0.6, 1.2, 0.4];
+    let (a, b) = (
+        loaded.model.tip_pose(&q).translation.vector,
+        shipped.tip_pose(&q).translation.vector,
+    );
+    for (x, y) in [(a.x, -b.x), (a.y, -b.y), (a.z, b.z)] {
+        close(x, y, 1e-8, "flange turned by π");
+    }
+    // No such note for a chain without that frame.
+    let scara = import_file(&data("scara.urdf"), &Selection::default()).unwrap();
+    assert!(!scara.notes.iter().any(|n| n.message.contains("180°")));
 }

@@ -201,6 +201,7 @@ fn mutated_urdfs_never_panic() {
         let selection = Selection {
             root: None,
             tip: files[k].1.map(String::from),
+            ..Default::default()
         };
         let lines = src.lines().count() + 1;
         let started = Instant::now();

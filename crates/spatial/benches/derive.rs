@@ -29,6 +29,7 @@ fn urdf(file: &str, tip: &str) -> SpatialModel {
         &Selection {
             root: None,
             tip: Some(tip.into()),
+            ..Default::default()
         },
     )
     .unwrap_or_else(|e| panic!("{}: {e}", path.display()))

@@ -81,6 +81,7 @@ fn load(arm: &Arm) -> SpatialModel {
         &Selection {
             root: None,
             tip: Some(arm.tip.into()),
+            ..Default::default()
         },
     )
     .unwrap_or_else(|e| panic!("{}: {e}", path.display()))

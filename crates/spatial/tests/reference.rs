@@ -422,6 +422,7 @@ fn imported_ur5_scara_and_panda_match_the_reference() {
         &Selection {
             root: None,
             tip: Some("tool0".into()),
+            ..Default::default()
         },
     )
     .unwrap()
@@ -436,6 +437,7 @@ fn imported_ur5_scara_and_panda_match_the_reference() {
         &Selection {
             root: None,
             tip: Some("panda_hand_tcp".into()),
+            ..Default::default()
         },
     )
     .unwrap()
