@@ -274,3 +274,87 @@ fn planar_commands_say_a_spatial_model_is_spatial() {
         "{err}"
     );
 }
+
+/// Side branches: merged by default (the fingers locked at 0), left out with
+/// `--side-branches drop`, and the option refused for a file that is no URDF.
+#[test]
+fn side_branches_are_merged_or_dropped() {
+    let file = data("side_branches.urdf");
+    let file = file.to_str().unwrap();
+    let (ok, _, err) = import(&[file, "--tip", "tcp"]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("side_branches: 4 joints (RRPR) from `base_link` to `tcp`, 6.6550 kg moving"),
+        "{err}"
+    );
+    assert!(err.contains("are locked at q = 0"), "{err}");
+    let (ok, _, err) = import(&[file, "--tip", "tcp", "--side-branches", "drop"]);
+    assert!(ok, "{err}");
+    // Without the antenna and the fingers (0.305 kg).
+    assert!(err.contains("6.3500 kg moving"), "{err}");
+    assert!(err.contains("(0.305 kg) is left out"), "{err}");
+    let (ok, _, err) = import(&[file, "--tip", "tcp", "--side-branches", "keep"]);
+    assert!(!ok);
+    assert!(
+        err.contains("side branches are `lock` (lock their joints at 0 and merge them) or `drop` (leave them out), not `keep`"),
+        "{err}"
+    );
+    let out = armdyn()
+        .args(["derive", "ur5", "--side-branches", "drop"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(!out.status.success());
+    assert!(
+        err.contains("--side-branches applies to a URDF file's chain; `ur5` is not a .urdf file"),
+        "{err}"
+    );
+}
+
+/// The model files' bounds hold for URDF and spatial TOML files on every command, with the
+/// message that names the field (not an evaluation error later).
+#[test]
+fn values_beyond_the_bounds_are_refused_when_loaded() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("big.urdf");
+    let text = std::fs::read_to_string(data("scara.urdf"))
+        .unwrap()
+        .replacen("<mass value=\"4.0\"/>", "<mass value=\"1e308\"/>", 1);
+    std::fs::write(&urdf, text).unwrap();
+    let (line, column) = position(&urdf, "value=\"1e308\"");
+    let toml = dir.path().join("big.toml");
+    std::fs::write(
+        &toml,
+        "name = \"big\"\n[[joints]]\ntype = \"revolute\"\naxis = [0, 0, 1]\n[joints.link]\nmass = 1\ninertia = { ixx = 1e308, iyy = 1e308, izz = 1e308 }\n",
+    )
+    .unwrap();
+    for command in ["derive", "eval", "simulate", "import"] {
+        let out = armdyn()
+            .args([command, urdf.to_str().unwrap()])
+            .write_stdin("")
+            .output()
+            .unwrap();
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(!out.status.success(), "{command}: {err}");
+        assert!(
+            err.contains(&format!(
+                "big.urdf:{line}:{column}: link `arm1`.mass = 1e308 kg is too large: model values must be at most 1e50 (products of larger ones overflow)"
+            )),
+            "{command}: {err}"
+        );
+        if command == "import" {
+            continue;
+        }
+        let out = armdyn()
+            .args([command, toml.to_str().unwrap()])
+            .write_stdin("")
+            .output()
+            .unwrap();
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(!out.status.success(), "{command}: {err}");
+        assert!(
+            err.contains("big.toml:7:19: joints[1].link.inertia.ixx = 1e308 kg·m² is too large"),
+            "{command}: {err}"
+        );
+    }
+}

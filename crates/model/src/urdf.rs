@@ -333,10 +333,11 @@ fn side_branches<'a>(
     }
     if let Some(k) = locked_first {
         let behind = if locked.0.is_empty() {
-            "no mass behind them".to_string()
+            "with no mass behind".to_string()
         } else {
             format!(
-                "links {} ({}) merged into the chain as rigid payload",
+                "link{} {} ({}) merged into the chain as rigid payload",
+                if locked.0.len() == 1 { "" } else { "s" },
                 summary(&locked.0),
                 kg(locked.1)
             )
@@ -345,7 +346,7 @@ fn side_branches<'a>(
             joints[k].node,
             "side branches".into(),
             format!(
-                "joint{} {} off the chain {} locked at q = 0, {behind} (side branches `drop` leaves them out)",
+                "joint{} {} off the chain {} locked at q = 0, {behind} (`--side-branches drop` leaves them out)",
                 if locked_joints.len() == 1 { "" } else { "s" },
                 summary(&locked_joints),
                 if locked_joints.len() == 1 { "is" } else { "are" },
@@ -357,7 +358,8 @@ fn side_branches<'a>(
             "no mass is lost".to_string()
         } else {
             format!(
-                "the mass of links {} ({}) is left out",
+                "the mass of link{} {} ({}) is left out",
+                if dropped.0.len() == 1 { "" } else { "s" },
                 summary(&dropped.0),
                 kg(dropped.1)
             )
@@ -366,7 +368,7 @@ fn side_branches<'a>(
             joints[k].node,
             "side branches".into(),
             format!(
-                "joint{} {} off the chain and what hangs behind {} {} not imported (side branches `drop`): {mass}",
+                "joint{} {} off the chain and what hangs behind {} {} not imported (`--side-branches drop`): {mass}",
                 if dropped_joints.len() == 1 { "" } else { "s" },
                 summary(&dropped_joints),
                 if dropped_joints.len() == 1 { "it" } else { "them" },

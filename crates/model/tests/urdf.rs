@@ -359,7 +359,7 @@ fn panda_matches_its_dh_table() {
         "link `panda_link0` is the fixed base: its <inertial> does not enter the dynamics",
         "link `panda_link8` has mass 0 and a zero inertia; treated as a massless frame",
         "link `panda_hand` (0.73 kg) hangs off the chain through fixed joints: merged into the chain as rigid payload",
-        "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain are locked at q = 0, links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) merged into the chain as rigid payload (side branches `drop` leaves them out)",
+        "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain are locked at q = 0, links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) merged into the chain as rigid payload (`--side-branches drop` leaves them out)",
     ] {
         assert!(notes.contains(&note.to_string()), "{note}\n{notes:?}");
     }
@@ -387,7 +387,7 @@ fn panda_matches_its_dh_table() {
     )
     .unwrap();
     let notes: Vec<String> = dropped.notes.iter().map(|n| n.message.clone()).collect();
-    let note = "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain and what hangs behind them are not imported (side branches `drop`): the mass of links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) is left out";
+    let note = "joints `panda_finger_joint1`, `panda_finger_joint2` off the chain and what hangs behind them are not imported (`--side-branches drop`): the mass of links `panda_leftfinger`, `panda_rightfinger` (0.03 kg) is left out";
     assert!(notes.contains(&note.to_string()), "{notes:?}");
     let t = &dropped.model;
     assert_eq!(t.dof(), 7);
@@ -970,7 +970,7 @@ fn side_branches_are_merged_as_rigid_payload() {
     let notes: Vec<String> = locked.notes.iter().map(|n| n.to_string()).collect();
     for note in [
         "48:3: links `camera_link`, `camera_optical_frame`, `tool_plate`, `gripper_base` (1.15 kg) hang off the chain through fixed joints: merged into the chain as rigid payload",
-        "88:3: joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain are locked at q = 0, links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) merged into the chain as rigid payload (side branches `drop` leaves them out)",
+        "88:3: joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain are locked at q = 0, links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) merged into the chain as rigid payload (`--side-branches drop` leaves them out)",
     ] {
         assert!(
             notes.iter().any(|n| n.ends_with(note)),
@@ -990,7 +990,7 @@ fn side_branches_are_merged_as_rigid_payload() {
     let d = &dropped.model;
     close(moving_mass(d), CHAIN_MASS + FIXED_PAYLOAD, 1e-14, "dropped");
     let notes: Vec<String> = dropped.notes.iter().map(|n| n.message.clone()).collect();
-    let note = "joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain and what hangs behind them are not imported (side branches `drop`): the mass of links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) is left out";
+    let note = "joints `antenna_joint`, `finger_left_joint`, `finger_right_joint` off the chain and what hangs behind them are not imported (`--side-branches drop`): the mass of links `antenna`, `antenna_weight`, `finger_left`, `finger_right`, `fingertip` (0.305 kg) is left out";
     assert!(notes.contains(&note.to_string()), "{notes:#?}");
     // Links 1 and 3 carry nothing behind a movable joint: the same in both.
     assert_eq!(d.joints[0].link, m.joints[0].link);
