@@ -733,19 +733,33 @@ fn bad_inputs_are_errors() {
 #[test]
 fn overflowing_numbers_are_an_error_not_a_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(10);
-    let mut model = random_model(&mut rng, 2);
-    model.joints[0].link.mass = 1e308;
-    model.joints[0].link.com = [1e10, 0.0, 0.0];
-    model.validate().unwrap();
-    let numeric = Options {
-        symbolic_lengths: false,
-        numeric: true,
-    };
-    assert_eq!(derive(&model, &numeric).unwrap_err(), Error::Overflow);
-    // Symbolic, the same model derives; evaluating it at its values reports the overflow.
+    let model = random_model(&mut rng, 2);
+    // A model value beyond the bounds of every model file is refused before deriving.
+    let mut big = model.clone();
+    big.joints[0].link.mass = 1e308;
+    let message = "joints[1].link.mass = 1e308 kg is too large: model values must be at most 1e50 (products of larger ones overflow)";
+    let problems = big.validate().unwrap_err();
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].message, message);
+    match derive(&big, &Options::default()) {
+        Err(Error::InvalidModel(problems)) => {
+            assert!(problems.iter().any(|p| p.contains(message)), "{problems:?}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // Parameter values are inputs: evaluating the symbolic equations at a mass of 1e308 and
+    // a centre of mass at 1e10 m reports the overflow.
     let d = derive(&model, &Options::default()).unwrap();
+    let mut params = d.default_parameters();
+    for (p, value) in d.parameters().iter().zip(params.iter_mut()) {
+        match p.name.as_str() {
+            "m1" => *value = 1e308,
+            "c1x" => *value = 1e10,
+            _ => {}
+        }
+    }
     let err = d
-        .evaluate(&d.default_parameters(), &[0.1, 0.2], &[0.0; 2], &[0.0; 2])
+        .evaluate(&params, &[0.1, 0.2], &[0.0; 2], &[0.0; 2])
         .unwrap_err();
     assert!(matches!(err, Error::NonFiniteResult { .. }), "{err}");
 }
