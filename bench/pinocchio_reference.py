@@ -7,7 +7,8 @@ needing Pinocchio at test time.
 Each arm is Pinocchio's URDF model (`buildModelFromUrdf`: fixed joints merged into their parent
 body, as every URDF consumer does), reduced to the chain from the root to the tip with
 `buildReducedModel`: every joint off that chain (finger joints, an antenna) is locked at the
-neutral configuration (q = 0) and its subtree merged into the body it hangs from. Gravity is
+neutral configuration (q = 0), or at the position given, and its subtree merged into the body
+it hangs from. Gravity is
 Pinocchio's default, (0, 0, -9.81) m/s^2, which is also the gravity armdyn gives a URDF.
 
 Per arm and configuration: q (one coordinate per joint; a continuous joint's angle, which
@@ -29,7 +30,8 @@ import pinocchio as pin
 
 DATA = Path(__file__).resolve().parent.parent / "crates" / "model" / "tests" / "data"
 
-# (file, tip frame, configurations: one angle or length per chain joint).
+# (file, tip frame, configurations: one angle or length per chain joint[, positions of joints
+# off the chain other than 0]).
 ARMS = [
     (
         "side_branches.urdf",
@@ -39,6 +41,17 @@ ARMS = [
             [0.7, -0.4, 0.12, 2.5],
             [-2.1, 1.3, -0.05, -0.9],
         ],
+    ),
+    # The same arm with its side-branch joints locked at given positions (rad, m).
+    (
+        "side_branches.urdf",
+        "tcp",
+        [
+            [0.0, 0.0, 0.0, 0.0],
+            [0.7, -0.4, 0.12, 2.5],
+            [-2.1, 1.3, -0.05, -0.9],
+        ],
+        {"antenna_joint": 0.8, "finger_left_joint": 0.03, "finger_right_joint": -0.4},
     ),
     (
         "ur5.urdf",
@@ -109,14 +122,19 @@ def urdf_text(file):
     return re.sub(r"<inertia\b[^>]*>", complete, (DATA / file).read_text())
 
 
-def arm(file, tip, configurations):
+def arm(file, tip, configurations, locked_at=None):
     full = pin.buildModelFromXML(urdf_text(file))
     if tip is None:
         # The URDF's only leaf: the last frame of the last joint.
         tip = full.frames[len(full.frames) - 1].name
     keep = chain_joints(full, full.getFrameId(tip))
     lock = [j for j in range(1, full.njoints) if j not in keep]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full))
+    reference = pin.neutral(full)
+    for name, x in (locked_at or {}).items():
+        joint = full.joints[full.getJointId(name)]
+        assert joint.nq == 1, name
+        reference[joint.idx_q] = x
+    model = pin.buildReducedModel(full, lock, reference)
     data = model.createData()
     frame = model.getFrameId(tip)
     states = []
@@ -142,6 +160,7 @@ def arm(file, tip, configurations):
         "tip": tip,
         "joints": [model.names[j] for j in range(1, model.njoints)],
         "locked": [full.names[j] for j in lock],
+        "locked_at": locked_at or {},
         "moving_mass": float(sum(model.inertias[j].mass for j in range(1, model.njoints))),
         "states": states,
     }

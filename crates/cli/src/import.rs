@@ -29,6 +29,9 @@ pub struct ImportCommand {
     /// Subtrees on fixed joints are always merged.
     #[arg(long, value_name = "lock|drop", default_value_t = SideBranches::Lock)]
     pub side_branches: SideBranches,
+    /// Lock this joint off the chain at Q (rad or m) instead of 0; repeat for several joints.
+    #[arg(long = "lock", value_name = "JOINT=Q", value_parser = crate::spatial::parse_lock)]
+    pub locked_at: Vec<(String, f64)>,
     /// Write the model to this file instead of standard output.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -43,6 +46,7 @@ pub fn run(args: ImportCommand) -> Result<(), Failure> {
         root: args.root.clone(),
         tip: args.tip.clone(),
         side_branches: args.side_branches,
+        locked_at: args.locked_at.clone(),
     };
     let loaded = crate::spatial::import_urdf(&args.input, &selection)?;
     let source = args.input.display().to_string();

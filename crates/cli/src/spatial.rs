@@ -31,6 +31,22 @@ pub struct ChainArgs {
     /// them. Subtrees on fixed joints are always merged.
     #[arg(long, value_name = "lock|drop")]
     pub side_branches: Option<SideBranches>,
+    /// URDF files only: lock this joint off the chain at Q (rad or m) instead of 0; repeat for
+    /// several joints.
+    #[arg(long = "lock", value_name = "JOINT=Q", value_parser = parse_lock)]
+    pub locked_at: Vec<(String, f64)>,
+}
+
+/// `JOINT=Q` of `--lock`.
+pub fn parse_lock(s: &str) -> Result<(String, f64), String> {
+    let (name, q) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not JOINT=Q"))?;
+    let q: f64 = q
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{q}` in `{s}` is not a number"))?;
+    Ok((name.trim().to_string(), q))
 }
 
 /// A model of either kind.
@@ -55,6 +71,7 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
                 root: chain.root.clone(),
                 tip: chain.tip.clone(),
                 side_branches: chain.side_branches.unwrap_or_default(),
+                locked_at: chain.locked_at.clone(),
             },
         )?;
         for line in loaded.notes_text(arg).lines() {
@@ -62,9 +79,12 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
         }
         return Ok(Loaded::Spatial(loaded.model));
     }
-    if chain.side_branches.is_some() && chain.root.is_none() && chain.tip.is_none() {
+    if (chain.side_branches.is_some() || !chain.locked_at.is_empty())
+        && chain.root.is_none()
+        && chain.tip.is_none()
+    {
         return Err(Failure::input(format!(
-            "--side-branches applies to a URDF file's chain; `{arg}` is not a .urdf file"
+            "--side-branches and --lock apply to a URDF file's chain; `{arg}` is not a .urdf file"
         )));
     }
     if chain.root.is_some() || chain.tip.is_some() {

@@ -293,6 +293,23 @@ fn side_branches_are_merged_or_dropped() {
     // Without the antenna and the fingers (0.305 kg).
     assert!(err.contains("6.3500 kg moving"), "{err}");
     assert!(err.contains("(0.305 kg) is left out"), "{err}");
+    // A finger locked open: the same mass, the note says so; a joint on the chain is refused.
+    let (ok, _, err) = import(&[file, "--tip", "tcp", "--lock", "finger_left_joint=0.03"]);
+    assert!(ok, "{err}");
+    assert!(err.contains("6.6550 kg moving"), "{err}");
+    assert!(
+        err.contains("are locked at q = 0 or the position given"),
+        "{err}"
+    );
+    let (ok, _, err) = import(&[file, "--tip", "tcp", "--lock", "j2=0.1"]);
+    assert!(!ok);
+    assert!(
+        err.contains("side_branches.urdf:14:1: joint `j2` cannot be locked at a given position: it is no movable joint in a side branch of the chain"),
+        "{err}"
+    );
+    let (ok, _, err) = import(&[file, "--tip", "tcp", "--lock", "j2"]);
+    assert!(!ok);
+    assert!(err.contains("`j2` is not JOINT=Q"), "{err}");
     let (ok, _, err) = import(&[file, "--tip", "tcp", "--side-branches", "keep"]);
     assert!(!ok);
     assert!(
@@ -306,7 +323,9 @@ fn side_branches_are_merged_or_dropped() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(!out.status.success());
     assert!(
-        err.contains("--side-branches applies to a URDF file's chain; `ur5` is not a .urdf file"),
+        err.contains(
+            "--side-branches and --lock apply to a URDF file's chain; `ur5` is not a .urdf file"
+        ),
         "{err}"
     );
 }

@@ -26,8 +26,9 @@
 //!   the centre of mass is the weighted mean, inertias are rotated, `R I Rᵀ`,
 //!   and moved by Steiner's theorem), as every URDF consumer merges
 //!   fixed-joint subtrees. A movable joint in a side branch (a finger joint)
-//!   is locked at q = 0, its frame its `<origin>`, as Pinocchio's
-//!   `buildReducedModel` does at the neutral configuration
+//!   is locked at q = 0, its frame its `<origin>` (or at the position
+//!   [`Selection::locked_at`] gives), as Pinocchio's `buildReducedModel`
+//!   does at a reference configuration
 //!   ([`SideBranches::Lock`], with a note), or the subtree behind it is left
 //!   out ([`SideBranches::Drop`], the note says how much mass). Subtrees of
 //!   the root belong to the fixed base and do not enter the dynamics.
@@ -63,7 +64,7 @@ use crate::spatial_toml::{Loaded, stem};
 use crate::toml_front::line_col;
 
 /// Which chain of the tree to import.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Selection {
     /// The fixed base link; default: the unique link that is no joint's
     /// child.
@@ -72,6 +73,10 @@ pub struct Selection {
     pub tip: Option<String>,
     /// What becomes of the subtrees behind a movable joint off the chain.
     pub side_branches: SideBranches,
+    /// Positions (rad or m) at which named joints off the chain are locked
+    /// by [`SideBranches::Lock`] instead of 0; each must name a revolute,
+    /// continuous or prismatic joint off the chain.
+    pub locked_at: Vec<(String, f64)>,
 }
 
 /// What the importer does with a side branch behind a movable joint (a
@@ -215,8 +220,11 @@ fn side_branches<'a>(
     links: &HashMap<&'a str, Node<'_, '_>>,
     chain: &[usize],
     mode: SideBranches,
+    locked_at: &[(String, f64)],
 ) -> Sides<'a> {
     let on_chain: HashSet<usize> = chain.iter().copied().collect();
+    let given: HashMap<&str, f64> = locked_at.iter().map(|(n, q)| (n.as_str(), *q)).collect();
+    let mut used: HashSet<&str> = HashSet::new();
     let none: &[usize] = &[];
     let mut payload = HashMap::new();
     // (names, mass, first joint) of what the notes report.
@@ -285,7 +293,48 @@ fn side_branches<'a>(
             let Some(o) = origin(ctx, j.node, &what) else {
                 continue;
             };
-            let (r, p) = (r * o.rotation(), p + r * Vector3::from(o.xyz));
+            let (mut r, mut p) = (r * o.rotation(), p + r * Vector3::from(o.xyz));
+            // A given position: the joint's motion about or along its axis.
+            if let Some(&q) = given.get(j.name).filter(|_| movable) {
+                used.insert(j.name);
+                let axis = match child(j.node, "axis") {
+                    Some(a) => match triple(ctx, a, "xyz", &format!("{what}.axis"), "") {
+                        Some(v) if check_axis(v).is_ok() => Some(Vector3::from(unit_axis(v))),
+                        Some(_) => {
+                            ctx.err_attr(
+                                a,
+                                "xyz",
+                                format!("{what}.axis"),
+                                format!("{what}: the axis must be a nonzero direction"),
+                            );
+                            None
+                        }
+                        None => None,
+                    },
+                    None => Some(Vector3::x()),
+                };
+                let Some(axis) = axis else { continue };
+                match j.node.attribute("type") {
+                    Some("revolute" | "continuous") => {
+                        r *= nalgebra::Rotation3::from_axis_angle(
+                            &nalgebra::Unit::new_unchecked(axis),
+                            q,
+                        )
+                        .matrix();
+                    }
+                    Some("prismatic") => p += r * axis * q,
+                    _ => {
+                        ctx.err(
+                            j.node,
+                            what.clone(),
+                            format!(
+                                "{what}: only revolute, continuous and prismatic joints can be locked at a given position"
+                            ),
+                        );
+                        continue;
+                    }
+                }
+            }
             let behind = behind || movable;
             if movable {
                 locked_joints.push(j.name);
@@ -311,6 +360,39 @@ fn side_branches<'a>(
         }
         if !acc.is_massless() {
             payload.insert(at, acc);
+        }
+    }
+    for (name, q) in locked_at {
+        let bad = if !q.is_finite() {
+            Some(format!(
+                "joint `{name}`: the lock position must be finite, got {q}"
+            ))
+        } else {
+            crate::raw::check_magnitude(&format!("joint `{name}` locked at"), "", *q)
+                .err()
+                .map(|kind| kind.to_string())
+        };
+        if let (Some(message), Some(j)) = (bad, joints.first()) {
+            ctx.err(
+                j.node.document().root_element(),
+                "locked_at".into(),
+                message,
+            );
+        }
+        if !used.contains(name.as_str()) {
+            let why = if mode == SideBranches::Drop {
+                "side branches are dropped, not locked".to_string()
+            } else {
+                "it is no movable joint in a side branch of the chain".to_string()
+            };
+            if let Some(j) = joints.first() {
+                let root = j.node.document().root_element();
+                ctx.err(
+                    root,
+                    "locked_at".into(),
+                    format!("joint `{name}` cannot be locked at a given position: {why}"),
+                );
+            }
         }
     }
     // Sums of masses, to 9 significant digits (no summation noise).
@@ -346,10 +428,11 @@ fn side_branches<'a>(
             joints[k].node,
             "side branches".into(),
             format!(
-                "joint{} {} off the chain {} locked at q = 0, {behind} (`--side-branches drop` leaves them out)",
+                "joint{} {} off the chain {} locked at q = 0{}, {behind} (`--side-branches drop` leaves them out)",
                 if locked_joints.len() == 1 { "" } else { "s" },
                 summary(&locked_joints),
                 if locked_joints.len() == 1 { "is" } else { "are" },
+                if used.is_empty() { "" } else { " or the position given" },
             ),
         );
     }
@@ -1079,6 +1162,7 @@ pub fn import(
         &links,
         &chain,
         selection.side_branches,
+        &selection.locked_at,
     )
     .payload;
 

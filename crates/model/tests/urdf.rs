@@ -1135,3 +1135,72 @@ fn the_ur_base_convention_is_noted() {
     let scara = import_file(&data("scara.urdf"), &Selection::default()).unwrap();
     assert!(!scara.notes.iter().any(|n| n.message.contains("180°")));
 }
+
+#[test]
+fn side_branch_joints_lock_at_given_positions() {
+    let with = |locked_at: Vec<(String, f64)>, mode| {
+        import_file(
+            &data("side_branches.urdf"),
+            &Selection {
+                side_branches: mode,
+                locked_at,
+                ..select("tcp")
+            },
+        )
+    };
+    // The prismatic finger moved 0.03 m along y of the gripper body: link 4's
+    // first moment moves by 0.04 kg · 0.03 m along that direction, turned by
+    // the tool plate's π/4 about z into link 4's axes.
+    let zero = with(vec![], SideBranches::Lock).unwrap().model;
+    let moved = with(vec![("finger_left_joint".into(), 0.03)], SideBranches::Lock).unwrap();
+    let (a, b) = (&zero.joints[3].link, &moved.model.joints[3].link);
+    close(a.mass, b.mass, 1e-15, "mass");
+    let shift = 0.04 * 0.03;
+    let want = [-shift * FRAC_PI_4.sin(), shift * FRAC_PI_4.cos(), 0.0];
+    for k in 0..3 {
+        close(
+            b.com[k] * b.mass - a.com[k] * a.mass,
+            want[k],
+            1e-15,
+            "first moment",
+        );
+    }
+    assert!(
+        moved.notes.iter().any(|n| n
+            .message
+            .contains("are locked at q = 0 or the position given")),
+        "{:?}",
+        moved.notes
+    );
+    // Names that are no movable joint off the chain, and bad values, are refused.
+    for (locked_at, mode, message) in [
+        (
+            vec![("j2".to_string(), 0.1)],
+            SideBranches::Lock,
+            "joint `j2` cannot be locked at a given position: it is no movable joint in a side branch of the chain",
+        ),
+        (
+            vec![("camera_mount_joint".to_string(), 0.1)],
+            SideBranches::Lock,
+            "joint `camera_mount_joint` cannot be locked at a given position: it is no movable joint in a side branch of the chain",
+        ),
+        (
+            vec![("antenna_joint".to_string(), 0.1)],
+            SideBranches::Drop,
+            "joint `antenna_joint` cannot be locked at a given position: side branches are dropped, not locked",
+        ),
+        (
+            vec![("antenna_joint".to_string(), f64::NAN)],
+            SideBranches::Lock,
+            "joint `antenna_joint`: the lock position must be finite, got NaN",
+        ),
+    ] {
+        let err = with(locked_at, mode).unwrap_err();
+        assert!(
+            err.problems
+                .iter()
+                .any(|p| p.message == message && p.line == 14),
+            "{message}\n{err}"
+        );
+    }
+}

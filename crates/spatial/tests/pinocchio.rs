@@ -1,7 +1,7 @@
 //! The imported URDF arms against Pinocchio, an independent reader and dynamics library: M(q),
 //! G(q) and the tip pose at a few configurations, from Pinocchio's URDF model reduced to the
-//! chain (`buildReducedModel`: side branches on movable joints locked at 0, fixed-joint
-//! subtrees merged into their body, as the importer does by default). The values are committed
+//! chain (`buildReducedModel`: side branches on movable joints locked at 0 or at given
+//! positions, fixed-joint subtrees merged into their body, as the importer does). The values are committed
 //! test data (`crates/model/tests/data/pinocchio_reference.json`, written once by
 //! `bench/pinocchio_reference.py`), so Pinocchio is not needed here.
 //!
@@ -107,13 +107,27 @@ fn imported_arms_match_pinocchio() {
     let files: Vec<&str> = arms.iter().map(|a| a["file"].as_str().unwrap()).collect();
     assert_eq!(
         files,
-        ["side_branches.urdf", "ur5.urdf", "scara.urdf", "panda.urdf"]
+        [
+            "side_branches.urdf",
+            "side_branches.urdf",
+            "ur5.urdf",
+            "scara.urdf",
+            "panda.urdf"
+        ]
     );
     for arm in arms {
         let file = arm["file"].as_str().unwrap();
         let tip = arm["tip"].as_str().unwrap();
+        // Side-branch joints locked at positions other than 0, where given.
+        let locked_at: Vec<(String, f64)> = arm["locked_at"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(name, q)| (name.clone(), q.as_f64().unwrap()))
+            .collect();
         let selection = Selection {
             tip: Some(tip.into()),
+            locked_at,
             ..Default::default()
         };
         let model = import_file(&data(file), &selection)
