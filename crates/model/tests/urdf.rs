@@ -1157,13 +1157,8 @@ fn side_branch_joints_lock_at_given_positions() {
     close(a.mass, b.mass, 1e-15, "mass");
     let shift = 0.04 * 0.03;
     let want = [-shift * FRAC_PI_4.sin(), shift * FRAC_PI_4.cos(), 0.0];
-    for k in 0..3 {
-        close(
-            b.com[k] * b.mass - a.com[k] * a.mass,
-            want[k],
-            1e-15,
-            "first moment",
-        );
+    for ((cb, ca), w) in b.com.iter().zip(&a.com).zip(want) {
+        close(cb * b.mass - ca * a.mass, w, 1e-15, "first moment");
     }
     assert!(
         moved.notes.iter().any(|n| n
