@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use armdyn_model::urdf::{Selection, import_file};
+use armdyn_model::urdf::{Selection, SideBranches, import_file};
 use armdyn_model::{AnyModel, Loaded as Imported, Model, SpatialModel};
 use armdyn_spatial::{Options, SpatialDynamics};
 
@@ -26,6 +26,27 @@ pub struct ChainArgs {
     /// lists the leaves).
     #[arg(long, value_name = "LINK")]
     pub tip: Option<String>,
+    /// URDF files only: subtrees behind a movable joint off the chain (finger joints): `lock`
+    /// their joints at 0 and merge them into the chain as rigid payload (default), or `drop`
+    /// them. Subtrees on fixed joints are always merged.
+    #[arg(long, value_name = "lock|drop")]
+    pub side_branches: Option<SideBranches>,
+    /// URDF files only: lock this joint off the chain at Q (rad or m) instead of 0; repeat for
+    /// several joints.
+    #[arg(long = "lock", value_name = "JOINT=Q", value_parser = parse_lock)]
+    pub locked_at: Vec<(String, f64)>,
+}
+
+/// `JOINT=Q` of `--lock`.
+pub fn parse_lock(s: &str) -> Result<(String, f64), String> {
+    let (name, q) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not JOINT=Q"))?;
+    let q: f64 = q
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{q}` in `{s}` is not a number"))?;
+    Ok((name.trim().to_string(), q))
 }
 
 /// A model of either kind.
@@ -49,12 +70,22 @@ pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
             &Selection {
                 root: chain.root.clone(),
                 tip: chain.tip.clone(),
+                side_branches: chain.side_branches.unwrap_or_default(),
+                locked_at: chain.locked_at.clone(),
             },
         )?;
         for line in loaded.notes_text(arg).lines() {
             rows::note(line);
         }
         return Ok(Loaded::Spatial(loaded.model));
+    }
+    if (chain.side_branches.is_some() || !chain.locked_at.is_empty())
+        && chain.root.is_none()
+        && chain.tip.is_none()
+    {
+        return Err(Failure::input(format!(
+            "--side-branches and --lock apply to a URDF file's chain; `{arg}` is not a .urdf file"
+        )));
     }
     if chain.root.is_some() || chain.tip.is_some() {
         return Err(Failure::input(format!(
