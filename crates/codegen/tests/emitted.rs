@@ -122,7 +122,19 @@ fn the_same_model_gives_the_same_bytes() {
         },
     )
     .unwrap();
-    assert_eq!(renamed.replace("Other", "TwoLinkSpatial"), first);
+    // (prettyplease may wrap lines differently for names of another length, adding trailing
+    // commas where it breaks a list: compare without whitespace and those commas.)
+    let squeeze = |s: &str| {
+        let mut t = s.split_whitespace().collect::<String>();
+        for close in [">", ")", "]", "}"] {
+            t = t.replace(&format!(",{close}"), close);
+        }
+        t
+    };
+    assert_eq!(
+        squeeze(&renamed.replace("Other", "TwoLinkSpatial")),
+        squeeze(&first)
+    );
 }
 
 #[test]

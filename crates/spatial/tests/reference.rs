@@ -743,7 +743,10 @@ fn overflowing_numbers_are_an_error_not_a_panic() {
     assert_eq!(problems[0].message, message);
     match derive(&big, &Options::default()) {
         Err(Error::InvalidModel(problems)) => {
-            assert!(problems.iter().any(|p| p.message == message), "{problems:?}")
+            assert!(
+                problems.iter().any(|p| p.message == message),
+                "{problems:?}"
+            )
         }
         other => panic!("{other:?}"),
     }
