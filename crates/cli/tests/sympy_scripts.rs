@@ -83,7 +83,10 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
         println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
         return;
     }
+    // Scripts and eval answers first (each derivation takes the Symbolica lock in turn), then
+    // every script in Python at once: the Python runs need no lock.
     let mut joints = Vec::new();
+    let mut cases = Vec::new();
     for (name, args) in models() {
         let mut derive: Vec<&str> = vec!["derive"];
         derive.extend(args.iter().map(String::as_str));
@@ -102,19 +105,6 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
         let qdd: Vec<f64> = (0..n).map(|k| -0.6 + 0.29 * k as f64).collect();
         let state = serde_json::json!({"q": q, "qd": qd, "qdd": qdd}).to_string();
 
-        let program = format!("{script}\n_state = {state:?}{EVALUATE}");
-        let out = Command::new("python3")
-            .args(["-c", &program])
-            .output()
-            .expect("run python3");
-        assert!(
-            out.status.success(),
-            "{name}: the SymPy script fails:\n{}\nscript:\n{script}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let sympy: serde_json::Value =
-            serde_json::from_slice(&out.stdout).expect("the evaluation prints JSON");
-
         let mut eval: Vec<&str> = vec!["eval"];
         eval.extend(args.iter().map(String::as_str));
         let answer = assert_cmd::Command::new(common::BIN)
@@ -125,6 +115,29 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
         assert!(answer.status.success(), "{name}: eval fails");
         let armdyn: serde_json::Value =
             serde_json::from_slice(&answer.stdout).expect("eval prints JSON");
+        cases.push((name, script, state, armdyn));
+    }
+    let children: Vec<_> = cases
+        .iter()
+        .map(|(_, script, state, _)| {
+            let program = format!("{script}\n_state = {state:?}{EVALUATE}");
+            Command::new("python3")
+                .args(["-c", &program])
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("run python3")
+        })
+        .collect();
+    for ((name, script, _, armdyn), child) in cases.iter().zip(children) {
+        let out = child.wait_with_output().expect("python3 finishes");
+        assert!(
+            out.status.success(),
+            "{name}: the SymPy script fails:\n{}\nscript:\n{script}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let sympy: serde_json::Value =
+            serde_json::from_slice(&out.stdout).expect("the evaluation prints JSON");
         for key in ["M", "C", "G", "D", "tau"] {
             let (got, want) = (floats(&sympy[key]), floats(&armdyn[key]));
             assert_eq!(got.len(), want.len(), "{name} {key}: {got:?} vs {want:?}");

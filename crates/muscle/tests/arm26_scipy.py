@@ -138,8 +138,10 @@ def main():
     sol = solve_ivp(f, (0.0, times[-1]), x0, method="DOP853", t_eval=times, rtol=1e-11, atol=1e-11)
     assert sol.success, sol.message
     out = []
+    # DOP853 takes 12 evaluations per step.
+    steps = int(sol.nfev) // 12
     for x in sol.y.T:
-        row = {"theta": list(x[0:2]), "omega": list(x[2:4]), "activation": list(x[4:10])}
+        row = {"theta": list(x[0:2]), "omega": list(x[2:4]), "activation": list(x[4:10]), "steps": steps}
         if req["elastic"]:
             row["fiber"] = list(x[10:16])
         out.append(row)
