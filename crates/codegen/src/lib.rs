@@ -106,7 +106,8 @@ pub fn generate_with_report(dynamics: &Dynamics, options: &Options) -> (TokenStr
 }
 
 /// The type name armdyn gives a model file's arm: `two_link` → `TwoLinkArm`,
-/// `double_pendulum` → `DoublePendulum` (`Arm` is added when the name ends in `link`).
+/// `double_pendulum` → `DoublePendulum` (`Arm` is added when the name ends in `link`, and to
+/// `t` and `self`, which would collide with the scalar parameter `T` and the keyword `Self`).
 pub fn type_name_for(stem: &str) -> String {
     let mut out: String = stem
         .split(['_', '-'])
@@ -118,7 +119,9 @@ pub fn type_name_for(stem: &str) -> String {
                 .unwrap_or_default()
         })
         .collect();
-    if out.ends_with("Link") {
+    // `T` is the generated items' scalar parameter and `Self` a keyword: neither can name the
+    // arm.
+    if out.ends_with("Link") || out == "T" || out == "Self" {
         out.push_str("Arm");
     }
     if out.is_empty() || out.starts_with(|c: char| c.is_ascii_digit()) {
