@@ -9,6 +9,7 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::process::{Command as StdCommand, Stdio};
 
+use armdyn_test_support::python_peer_or_skip;
 use assert_cmd::Command;
 use predicates::prelude::*;
 use serde_json::Value;
@@ -172,27 +173,9 @@ fn derive_json_has_the_documented_keys_and_values() {
     assert!(find("g").get("link").is_none(), "gravity has no link");
 }
 
-fn python_has_sympy() -> bool {
-    StdCommand::new("python3")
-        .args(["-c", "import sympy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
-}
-
 #[test]
 fn derive_sympy_script_runs_and_matches_the_closed_form() {
-    if !python_has_sympy() {
-        // In CI the check must run: a missing SymPy is a broken CI setup, not a skip.
-        let ci = std::env::var("CI").unwrap_or_default();
-        assert!(
-            ci.is_empty() || ci == "false" || ci == "0",
-            "CI={ci} but python3 cannot import sympy: install it (python3 -m pip install sympy) so \
-             that the SymPy-script check runs"
-        );
-        println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
+    if !python_peer_or_skip("sympy", "sympy", "the SymPy-script check runs") {
         return;
     }
     let out = stdout_of(&["derive", "--format", "sympy"]);

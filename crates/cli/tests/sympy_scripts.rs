@@ -12,6 +12,7 @@ mod common;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
+use armdyn_test_support::python_peer_or_skip;
 use common::ok;
 
 /// The model arguments: every file in `models/` and the Panda's URDF with its tip.
@@ -36,15 +37,6 @@ fn models() -> Vec<(String, Vec<String>)> {
         ],
     ));
     out
-}
-
-fn python_has_sympy() -> bool {
-    Command::new("python3")
-        .args(["-c", "import sympy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
 }
 
 /// Appended to a script after `_state = "<JSON state>"`: evaluates its matrices at the model's
@@ -73,14 +65,7 @@ fn floats(v: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn every_sympy_script_runs_and_agrees_with_eval() {
-    if !python_has_sympy() {
-        let ci = std::env::var("CI").unwrap_or_default();
-        assert!(
-            ci.is_empty() || ci == "false" || ci == "0",
-            "CI={ci} but python3 cannot import sympy: install it (python3 -m pip install sympy) \
-             so that the SymPy scripts are checked"
-        );
-        println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
+    if !python_peer_or_skip("sympy", "sympy", "the SymPy scripts are checked") {
         return;
     }
     // Scripts and eval answers first (each derivation takes the Symbolica lock in turn), then

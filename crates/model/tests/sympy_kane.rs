@@ -8,6 +8,7 @@
 //! Needs `python3` with SymPy; without it the test is skipped, except under
 //! `CI=true`, where a missing SymPy fails it.
 
+use armdyn_test_support::python_peer_or_skip;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -23,15 +24,6 @@ use rand_chacha::ChaCha8Rng;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn python_has_sympy() -> bool {
-    Command::new("python3")
-        .args(["-c", "import sympy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
 }
 
 /// A model's parameters as armdyn's spatial engines name them (g, then per
@@ -121,21 +113,6 @@ fn relative(got: &[f64], want: &[f64]) -> f64 {
         .zip(want)
         .fold(0.0f64, |a, (g, w)| a.max((g - w).abs()))
         / scale
-}
-
-/// Whether SymPy is there; without it the test is skipped, but not under CI.
-fn sympy_or_skip() -> bool {
-    if python_has_sympy() {
-        return true;
-    }
-    let ci = std::env::var("CI").unwrap_or_default();
-    assert!(
-        ci.is_empty() || ci == "false" || ci == "0",
-        "CI={ci} but python3 cannot import sympy: install it (python3 -m pip install sympy) \
-         so that the KanesMethod baseline is checked"
-    );
-    println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
-    false
 }
 
 /// Runs the script on `urdf` (chain to `tip`) at random parameter values and
@@ -290,7 +267,7 @@ fn check<const N: usize>(urdf: &Path, tip: Option<&str>, seed: u64, lagrange: bo
 
 #[test]
 fn kane_script_matches_the_reference_on_the_ur5() {
-    if sympy_or_skip() {
+    if python_peer_or_skip("sympy", "sympy", "the KanesMethod baseline is checked") {
         let urdf = root().join("crates/model/tests/data/ur5.urdf");
         check::<6>(&urdf, Some("tool0"), 11, false);
     }
@@ -322,7 +299,7 @@ fn random_inertia(rng: &mut ChaCha8Rng) -> String {
 
 #[test]
 fn kane_script_matches_the_reference_on_a_random_chain() {
-    if !sympy_or_skip() {
+    if !python_peer_or_skip("sympy", "sympy", "the KanesMethod baseline is checked") {
         return;
     }
     // Revolute, prismatic and continuous joints about unnormalised oblique
@@ -382,7 +359,7 @@ fn kane_script_matches_the_reference_on_a_random_chain() {
 #[test]
 #[ignore = "SymPy's KanesMethod takes about 20 s on the Panda"]
 fn kane_script_matches_the_reference_on_the_panda() {
-    if sympy_or_skip() {
+    if python_peer_or_skip("sympy", "sympy", "the KanesMethod baseline is checked") {
         let urdf = root().join("crates/model/tests/data/panda.urdf");
         check::<7>(&urdf, Some("panda_hand_tcp"), 15, false);
     }
@@ -395,7 +372,7 @@ fn kane_script_matches_the_reference_on_the_panda() {
 /// KanesMethod is checked on them above.)
 #[test]
 fn lagrange_script_matches_the_reference_on_a_small_chain() {
-    if !sympy_or_skip() {
+    if !python_peer_or_skip("sympy", "sympy", "the KanesMethod baseline is checked") {
         return;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(16);

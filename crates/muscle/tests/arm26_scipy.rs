@@ -13,26 +13,8 @@ use armdyn_muscle::{
     simulate_muscles,
 };
 use armdyn_runtime::nalgebra::{SVector, Vector2};
+use armdyn_test_support::python_peer_or_skip;
 use serde_json::{Value, json};
-
-fn scipy_or_skip() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import scipy.integrate, numpy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if ok {
-        return true;
-    }
-    let ci = std::env::var("CI").unwrap_or_default();
-    assert!(
-        ci.is_empty() || ci == "false" || ci == "0",
-        "CI={ci} but python3 cannot import scipy: install it (python3 -m pip install scipy)"
-    );
-    println!("note: skipped, python3 with scipy is not installed (pip install scipy)");
-    false
-}
 
 const EXCITATION: [f64; 6] = [0.05, 0.3, 0.1, 0.2, 0.15, 0.05];
 const ACTIVATION0: f64 = 0.02;
@@ -123,7 +105,11 @@ fn compare(
 
 #[test]
 fn rigid_and_elastic_arm26_agree_with_scipy() {
-    if !scipy_or_skip() {
+    if !python_peer_or_skip(
+        "scipy.integrate, numpy",
+        "numpy scipy",
+        "arm26 is checked against SciPy",
+    ) {
         return;
     }
     // Both SciPy runs go on while armdyn integrates.

@@ -10,28 +10,10 @@ use std::process::{Command, Stdio};
 use armdyn_muscle::{
     DeGroote2016Activation, DeGroote2016Curves, MusculotendonDeGroote2016, MusculotendonParams,
 };
+use armdyn_test_support::python_peer_or_skip;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
-
-fn sympy_or_skip() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import sympy.physics.biomechanics"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if ok {
-        return true;
-    }
-    let ci = std::env::var("CI").unwrap_or_default();
-    assert!(
-        ci.is_empty() || ci == "false" || ci == "0",
-        "CI={ci} but python3 cannot import sympy.physics.biomechanics: install SymPy (python3 -m pip install sympy)"
-    );
-    println!("note: skipped, python3 with sympy is not installed (pip install sympy)");
-    false
-}
 
 fn close(what: &str, got: f64, want: f64) {
     let err = (got - want).abs() / want.abs().max(1e-3);
@@ -76,7 +58,11 @@ fn params_json(p: &MusculotendonParams) -> Value {
 
 #[test]
 fn degroote_2016_matches_sympy_biomechanics() {
-    if !sympy_or_skip() {
+    if !python_peer_or_skip(
+        "sympy.physics.biomechanics",
+        "sympy",
+        "the muscle curves are checked against SymPy",
+    ) {
         return;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(2016);

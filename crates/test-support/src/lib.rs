@@ -1,5 +1,6 @@
-//! What armdyn's tests and benches share: counting global allocators, and ([`sympy`]) the
-//! subprocess runner of the SymPy baselines.
+//! What armdyn's tests and benches share: counting global allocators, ([`sympy`]) the
+//! subprocess runner of the SymPy baselines, and ([`python_peer_or_skip`]) the check that a
+//! test's Python peer is there.
 //!
 //! A test file that checks that code allocates nothing installs one of them,
 //!
@@ -19,7 +20,33 @@ pub mod sympy;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Whether `python3` can run `import {modules}` (e.g. `"sympy"`, `"scipy.integrate, numpy"`),
+/// for a test that checks against a Python peer. Without the peer the test is to be skipped
+/// (this prints a note and returns `false`), except under CI (`CI` set to anything but empty,
+/// `false` or `0`): there a missing peer is a broken setup, and this panics, naming the pip
+/// package to install and `purpose`, what the test checks.
+pub fn python_peer_or_skip(modules: &str, pip: &str, purpose: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        return true;
+    }
+    let ci = std::env::var("CI").unwrap_or_default();
+    assert!(
+        ci.is_empty() || ci == "false" || ci == "0",
+        "CI={ci} but python3 cannot import {modules}: install it (python3 -m pip install {pip}) \
+         so that {purpose}"
+    );
+    println!("note: skipped, python3 cannot import {modules} (pip install {pip})");
+    false
+}
 
 /// Counts the allocations (`alloc`, `alloc_zeroed`, `realloc`) of each thread.
 pub struct ThreadCounting;
