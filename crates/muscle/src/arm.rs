@@ -20,6 +20,50 @@ use crate::activation::{DeGroote2016Activation, Thelen2003Activation};
 use crate::musculotendon::{MuscleError, MusculotendonDeGroote2016};
 use crate::paths::MusclePath;
 
+/// Rigid or elastic tendons.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tendon {
+    /// No tendon state; fibre damping on.
+    Rigid,
+    /// The normalized fibre lengths are states (stiff: use
+    /// [`Integrator::Radau5`](crate::simulate::Integrator::Radau5)).
+    Elastic,
+}
+
+impl Tendon {
+    /// The size of the stacked state `x = (q, q̇, a)` (rigid) or `(q, q̇, a, l̃ᴹ)` (elastic) of
+    /// `n` joints and `k` muscles.
+    pub fn state_size(self, n: usize, k: usize) -> usize {
+        match self {
+            Tendon::Rigid => 2 * n + k,
+            Tendon::Elastic => 2 * n + 2 * k,
+        }
+    }
+}
+
+/// The parts `(q, q̇, a, l̃ᴹ)` of a stacked state (`l̃ᴹ` zero for rigid tendons).
+pub(crate) type StateParts<const N: usize, const K: usize> = (
+    SVector<f64, N>,
+    SVector<f64, N>,
+    SVector<f64, K>,
+    SVector<f64, K>,
+);
+
+/// Splits a stacked state of the size [`Tendon::state_size`] gives into its parts.
+pub(crate) fn split_state<const N: usize, const K: usize, const M: usize>(
+    tendon: Tendon,
+    x: &SVector<f64, M>,
+) -> StateParts<N, K> {
+    let q = SVector::from_fn(|i, _| x[i]);
+    let qd = SVector::from_fn(|i, _| x[N + i]);
+    let a = SVector::from_fn(|i, _| x[2 * N + i]);
+    let fiber = match tendon {
+        Tendon::Rigid => SVector::zeros(),
+        Tendon::Elastic => SVector::from_fn(|i, _| x[2 * N + K + i]),
+    };
+    (q, qd, a, fiber)
+}
+
 /// Musculotendon lengths, lengthening rates and moment arms (column `i` for muscle `i`).
 type Geometry<T, const N: usize, const K: usize> = (SVector<T, K>, SVector<T, K>, SMatrix<T, N, K>);
 
@@ -190,6 +234,32 @@ where
         Ok(())
     }
 
+    /// The muscles at `(q, q̇)` with each muscle's tendon force and fibre-length rate given by
+    /// `per_muscle(i, muscle, lᵢ, l̇ᵢ)`.
+    fn forces_by<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        per_muscle: impl Fn(usize, &Muscle<P>, T, T) -> Result<(T, T), MuscleError>,
+    ) -> Result<(MuscleForces<T, N, K>, SVector<T, K>), MuscleArmError> {
+        let (lengths, velocities, moment_arms) = self.geometry(q, qd)?;
+        let mut forces = SVector::<T, K>::zeros();
+        let mut rates = SVector::<T, K>::zeros();
+        for (i, m) in self.muscles.iter().enumerate() {
+            (forces[i], rates[i]) =
+                per_muscle(i, m, lengths[i], velocities[i]).map_err(|e| self.muscle_error(i, e))?;
+        }
+        let torque = moment_arms * forces;
+        let muscles = MuscleForces {
+            lengths,
+            velocities,
+            forces,
+            moment_arms,
+            torque,
+        };
+        Ok((muscles, rates))
+    }
+
     /// Rigid tendons: lengths, velocities, tendon forces, moment arms and joint torque at
     /// `(q, q̇, a)`.
     ///
@@ -202,23 +272,10 @@ where
         qd: &SVector<T, N>,
         a: &SVector<T, K>,
     ) -> Result<MuscleForces<T, N, K>, MuscleArmError> {
-        let (lengths, velocities, moment_arms) = self.geometry(q, qd)?;
-        let mut forces = SVector::<T, K>::zeros();
-        for (i, m) in self.muscles.iter().enumerate() {
-            let s = m
-                .model
-                .rigid_tendon(lengths[i], velocities[i], a[i])
-                .map_err(|e| self.muscle_error(i, e))?;
-            forces[i] = s.tendon_force;
-        }
-        let torque = moment_arms * forces;
-        Ok(MuscleForces {
-            lengths,
-            velocities,
-            forces,
-            moment_arms,
-            torque,
-        })
+        let (muscles, _) = self.forces_by(q, qd, |i, m, l, v| {
+            Ok((m.model.rigid_tendon(l, v, a[i])?.tendon_force, T::zero()))
+        })?;
+        Ok(muscles)
     }
 
     /// Elastic tendons: as [`rigid_tendon_forces`](Self::rigid_tendon_forces) with the
@@ -235,28 +292,31 @@ where
         a: &SVector<T, K>,
         fiber: &SVector<T, K>,
     ) -> Result<(MuscleForces<T, N, K>, SVector<T, K>), MuscleArmError> {
-        let (lengths, velocities, moment_arms) = self.geometry(q, qd)?;
-        let mut forces = SVector::<T, K>::zeros();
-        let mut rates = SVector::<T, K>::zeros();
-        for (i, m) in self.muscles.iter().enumerate() {
-            let s = m
-                .model
-                .elastic_tendon(lengths[i], fiber[i], a[i])
-                .map_err(|e| self.muscle_error(i, e))?;
-            forces[i] = s.tendon_force;
-            rates[i] = s.normalized_fiber_length_rate;
+        self.forces_by(q, qd, |i, m, l, _| {
+            let s = m.model.elastic_tendon(l, fiber[i], a[i])?;
+            Ok((s.tendon_force, s.normalized_fiber_length_rate))
+        })
+    }
+
+    /// [`rigid_tendon_forces`](Self::rigid_tendon_forces) or
+    /// [`elastic_tendon_forces`](Self::elastic_tendon_forces) by `tendon` (`fiber` is not
+    /// read for rigid tendons, whose fibre-length rates are zero).
+    ///
+    /// # Errors
+    ///
+    /// As the one called.
+    pub fn tendon_forces<T: RealField + Copy>(
+        &self,
+        tendon: Tendon,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+        fiber: &SVector<T, K>,
+    ) -> Result<(MuscleForces<T, N, K>, SVector<T, K>), MuscleArmError> {
+        match tendon {
+            Tendon::Rigid => Ok((self.rigid_tendon_forces(q, qd, a)?, SVector::zeros())),
+            Tendon::Elastic => self.elastic_tendon_forces(q, qd, a, fiber),
         }
-        let torque = moment_arms * forces;
-        Ok((
-            MuscleForces {
-                lengths,
-                velocities,
-                forces,
-                moment_arms,
-                torque,
-            },
-            rates,
-        ))
     }
 
     fn activation_rates<T: RealField + Copy>(
@@ -272,6 +332,40 @@ impl<A, P, const N: usize, const K: usize> MuscleDrivenArm<A, P, N, K>
 where
     P: MusclePath<N>,
 {
+    /// `ẋ` for `x = (q, q̇, a)` (rigid tendons) or `x = (q, q̇, a, l̃ᴹ)` (elastic; `fiber`
+    /// is not read for rigid ones) under excitations `e` and external joint torques `τ_ext`.
+    ///
+    /// # Errors
+    ///
+    /// An excitation outside `[0, 1]`, a muscle without force at the state (with elastic
+    /// tendons also a zero activation), or a failure of the skeleton's forward dynamics.
+    #[allow(clippy::too_many_arguments)]
+    pub fn tendon_rate<T: RealField + Copy>(
+        &self,
+        tendon: Tendon,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        a: &SVector<T, K>,
+        fiber: &SVector<T, K>,
+        e: &SVector<T, K>,
+        external: &SVector<T, N>,
+    ) -> Result<MuscleArmRate<T, N, K>, MuscleArmError>
+    where
+        A: ArmDynamics<T, N>,
+    {
+        self.check_excitations(e)?;
+        let (muscles, fiber_length_rate) = self.tendon_forces(tendon, q, qd, a, fiber)?;
+        let qdd = self
+            .skeleton
+            .try_forward_dynamics(q, qd, &(muscles.torque + external))?;
+        Ok(MuscleArmRate {
+            qdd,
+            activation_rate: self.activation_rates(a, e),
+            fiber_length_rate,
+            muscles,
+        })
+    }
+
     /// Rigid tendons: `ẋ` for `x = (q, q̇, a)` under excitations `e` and external joint
     /// torques `τ_ext`.
     ///
@@ -290,17 +384,7 @@ where
     where
         A: ArmDynamics<T, N>,
     {
-        self.check_excitations(e)?;
-        let muscles = self.rigid_tendon_forces(q, qd, a)?;
-        let qdd = self
-            .skeleton
-            .try_forward_dynamics(q, qd, &(muscles.torque + external))?;
-        Ok(MuscleArmRate {
-            qdd,
-            activation_rate: self.activation_rates(a, e),
-            fiber_length_rate: SVector::zeros(),
-            muscles,
-        })
+        self.tendon_rate(Tendon::Rigid, q, qd, a, &SVector::zeros(), e, external)
     }
 
     /// Elastic tendons: `ẋ` for `x = (q, q̇, a, l̃ᴹ)`.
@@ -320,16 +404,6 @@ where
     where
         A: ArmDynamics<T, N>,
     {
-        self.check_excitations(e)?;
-        let (muscles, fiber_length_rate) = self.elastic_tendon_forces(q, qd, a, fiber)?;
-        let qdd = self
-            .skeleton
-            .try_forward_dynamics(q, qd, &(muscles.torque + external))?;
-        Ok(MuscleArmRate {
-            qdd,
-            activation_rate: self.activation_rates(a, e),
-            fiber_length_rate,
-            muscles,
-        })
+        self.tendon_rate(Tendon::Elastic, q, qd, a, fiber, e, external)
     }
 }

@@ -11,9 +11,8 @@ use num_dual::DualSVec64;
 
 use armdyn_runtime::ArmDerivatives;
 
-use crate::arm::{MuscleArmError, MuscleArmRate, MuscleDrivenArm};
+use crate::arm::{MuscleArmError, MuscleArmRate, MuscleDrivenArm, Tendon, split_state};
 use crate::paths::MusclePath;
-use crate::simulate::Tendon;
 
 /// Why the Jacobian could not be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -64,10 +63,7 @@ where
         x: &SVector<f64, M>,
         e: &SVector<f64, K>,
     ) -> Result<(MuscleArmRate<f64, N, K>, SMatrix<f64, M, M>), JacobianError> {
-        let want = match tendon {
-            Tendon::Rigid => 2 * N + K,
-            Tendon::Elastic => 2 * N + 2 * K,
-        };
+        let want = tendon.state_size(N, K);
         if M != want {
             return Err(JacobianError::StateSize {
                 got: M,
@@ -77,35 +73,20 @@ where
                 tendon,
             });
         }
-        let q = SVector::<f64, N>::from_fn(|i, _| x[i]);
-        let qd = SVector::<f64, N>::from_fn(|i, _| x[N + i]);
-        let a = SVector::<f64, K>::from_fn(|i, _| x[2 * N + i]);
-        let fiber = SVector::<f64, K>::from_fn(|i, _| {
-            if tendon == Tendon::Elastic {
-                x[2 * N + K + i]
-            } else {
-                0.0
-            }
-        });
-        let zero = SVector::zeros();
-        let rate = match tendon {
-            Tendon::Rigid => self.rigid_tendon_rate(&q, &qd, &a, e, &zero)?,
-            Tendon::Elastic => self.elastic_tendon_rate(&q, &qd, &a, &fiber, e, &zero)?,
-        };
+        let (q, qd, a, fiber) = split_state::<N, K, M>(tendon, x);
+        let rate = self.tendon_rate(tendon, &q, &qd, &a, &fiber, e, &SVector::zeros())?;
 
         // The muscles with every state entry as a derivative direction.
         let qv = SVector::<DualSVec64<M>, N>::from_fn(|i, _| seeded(q[i], i));
         let qdv = SVector::<DualSVec64<M>, N>::from_fn(|i, _| seeded(qd[i], N + i));
         let av = SVector::<DualSVec64<M>, K>::from_fn(|i, _| seeded(a[i], 2 * N + i));
-        let (torque, fiber_rates) = match tendon {
-            Tendon::Rigid => (self.rigid_tendon_forces(&qv, &qdv, &av)?.torque, None),
-            Tendon::Elastic => {
-                let fv =
-                    SVector::<DualSVec64<M>, K>::from_fn(|i, _| seeded(fiber[i], 2 * N + K + i));
-                let (m, rates) = self.elastic_tendon_forces(&qv, &qdv, &av, &fv)?;
-                (m.torque, Some(rates))
-            }
-        };
+        // (Fibre lengths are states, and derivative directions, with elastic tendons only.)
+        let fv = SVector::<DualSVec64<M>, K>::from_fn(|i, _| match tendon {
+            Tendon::Rigid => DualSVec64::from_re(0.0),
+            Tendon::Elastic => seeded(fiber[i], 2 * N + K + i),
+        });
+        let (muscles, fiber_rates) = self.tendon_forces(tendon, &qv, &qdv, &av, &fv)?;
+        let torque = muscles.torque;
         let fd = self
             .skeleton
             .forward_dynamics_derivatives(&q, &qd, &rate.muscles.torque)
@@ -134,9 +115,9 @@ where
             );
             jac[(2 * N + i, 2 * N + i)] = gradient(&d)[0];
         }
-        if let Some(rates) = fiber_rates {
+        if tendon == Tendon::Elastic {
             for i in 0..K {
-                let g = gradient(&rates[i]);
+                let g = gradient(&fiber_rates[i]);
                 for c in 0..M {
                     jac[(2 * N + K + i, c)] = g[c];
                 }

@@ -15,7 +15,8 @@ use armdyn_sim::dop853::integrate_dop853;
 use armdyn_sim::ode::{Dopri5Params, OdeError, OdeSystem, Stats, integrate_dopri5};
 use armdyn_sim::radau::{DenseJacobian, ImplicitSystem, Radau5Params, integrate_radau5};
 
-use crate::arm::{MuscleArmError, MuscleDrivenArm, MuscleForces};
+pub use crate::arm::Tendon;
+use crate::arm::{MuscleArmError, MuscleDrivenArm, MuscleForces, split_state};
 use crate::paths::MusclePath;
 
 /// Excitations `e(t) ∈ [0, 1]ᴷ`.
@@ -83,15 +84,6 @@ impl<const K: usize> ExcitationInput<K> for ExcitationTable<K> {
     fn at(&self, t: f64) -> SVector<f64, K> {
         self.0.at(t)
     }
-}
-
-/// Rigid or elastic tendons.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Tendon {
-    /// No tendon state; fibre damping on.
-    Rigid,
-    /// The normalized fibre lengths are states (stiff: use [`Integrator::Radau5`]).
-    Elastic,
 }
 
 /// The integrator of a muscle run.
@@ -191,39 +183,15 @@ where
     P: MusclePath<N>,
     X: ExcitationInput<K>,
 {
-    fn split<const M: usize>(
-        x: &SMatrix<f64, M, 1>,
-    ) -> (
-        SVector<f64, N>,
-        SVector<f64, N>,
-        SVector<f64, K>,
-        SVector<f64, K>,
-    ) {
-        let q = SVector::from_fn(|i, _| x[i]);
-        let qd = SVector::from_fn(|i, _| x[N + i]);
-        let a = SVector::from_fn(|i, _| x[2 * N + i]);
-        let fiber = if M == 2 * N + 2 * K {
-            SVector::from_fn(|i, _| x[2 * N + K + i])
-        } else {
-            SVector::zeros()
-        };
-        (q, qd, a, fiber)
-    }
-
     fn sample<const M: usize>(
         &self,
         t: f64,
         x: &SMatrix<f64, M, 1>,
     ) -> Result<MuscleSample<N, K>, MuscleArmError> {
-        let (q, qd, activations, fiber_lengths) = Self::split(x);
-        let muscles = match self.tendon {
-            Tendon::Rigid => self.arm.rigid_tendon_forces(&q, &qd, &activations)?,
-            Tendon::Elastic => {
-                self.arm
-                    .elastic_tendon_forces(&q, &qd, &activations, &fiber_lengths)?
-                    .0
-            }
-        };
+        let (q, qd, activations, fiber_lengths) = split_state(self.tendon, x);
+        let (muscles, _) =
+            self.arm
+                .tendon_forces(self.tendon, &q, &qd, &activations, &fiber_lengths)?;
         Ok(MuscleSample {
             t,
             q,
@@ -245,15 +213,11 @@ where
 {
     type Error = MuscleArmError;
     fn rhs(&self, t: f64, x: &SMatrix<f64, M, 1>) -> Result<SMatrix<f64, M, 1>, MuscleArmError> {
-        let (q, qd, a, fiber) = Self::split(x);
+        let (q, qd, a, fiber) = split_state(self.tendon, x);
         let e = self.excitation.at(t);
-        let zero = SVector::zeros();
-        let rate = match self.tendon {
-            Tendon::Rigid => self.arm.rigid_tendon_rate(&q, &qd, &a, &e, &zero)?,
-            Tendon::Elastic => self
-                .arm
-                .elastic_tendon_rate(&q, &qd, &a, &fiber, &e, &zero)?,
-        };
+        let rate = self
+            .arm
+            .tendon_rate(self.tendon, &q, &qd, &a, &fiber, &e, &SVector::zeros())?;
         let mut dx = SMatrix::<f64, M, 1>::zeros();
         for i in 0..N {
             dx[i] = qd[i];
@@ -347,10 +311,7 @@ where
     F: FnMut(&MuscleSample<N, K>),
     A: ArmDerivatives<f64, N>,
 {
-    let want = match tendon {
-        Tendon::Rigid => 2 * N + K,
-        Tendon::Elastic => 2 * N + 2 * K,
-    };
+    let want = tendon.state_size(N, K);
     if M != want {
         return Err(MuscleRunError::StateSize {
             got: M,
