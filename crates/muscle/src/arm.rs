@@ -39,6 +39,44 @@ impl Tendon {
             Tendon::Elastic => 2 * n + 2 * k,
         }
     }
+
+    /// `Ok` when a stacked state of `m` entries fits `n` joints and `k` muscles.
+    ///
+    /// # Errors
+    ///
+    /// [`StateSizeError`] otherwise.
+    pub fn check_state_size(self, n: usize, k: usize, m: usize) -> Result<(), StateSizeError> {
+        let want = self.state_size(n, k);
+        if m == want {
+            Ok(())
+        } else {
+            Err(StateSizeError {
+                got: m,
+                want,
+                n,
+                k,
+                tendon: self,
+            })
+        }
+    }
+}
+
+/// A stacked state whose size is not `2N + K` (rigid tendons) or `2N + 2K` (elastic).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Error)]
+#[error(
+    "a state of {got} entries does not fit {n} joints and {k} muscles with {tendon:?} tendons ({want} entries)"
+)]
+pub struct StateSizeError {
+    /// The state's size `M`.
+    pub got: usize,
+    /// The size that fits.
+    pub want: usize,
+    /// `N`.
+    pub n: usize,
+    /// `K`.
+    pub k: usize,
+    /// The tendons.
+    pub tendon: Tendon,
 }
 
 /// The parts `(q, q̇, a, l̃ᴹ)` of a stacked state (`l̃ᴹ` zero for rigid tendons).

@@ -11,28 +11,17 @@ use num_dual::DualSVec64;
 
 use armdyn_runtime::ArmDerivatives;
 
-use crate::arm::{MuscleArmError, MuscleArmRate, MuscleDrivenArm, Tendon, split_state};
+use crate::arm::{
+    MuscleArmError, MuscleArmRate, MuscleDrivenArm, StateSizeError, Tendon, split_state,
+};
 use crate::paths::MusclePath;
 
 /// Why the Jacobian could not be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum JacobianError {
     /// `M` is not `2N + K` (rigid) or `2N + 2K` (elastic).
-    #[error(
-        "a state of {got} entries does not fit {n} joints and {k} muscles with {tendon:?} tendons ({want} entries)"
-    )]
-    StateSize {
-        /// `M`.
-        got: usize,
-        /// The size that fits.
-        want: usize,
-        /// `N`.
-        n: usize,
-        /// `K`.
-        k: usize,
-        /// The tendons.
-        tendon: Tendon,
-    },
+    #[error(transparent)]
+    StateSize(#[from] StateSizeError),
     /// The state derivative itself failed.
     #[error(transparent)]
     State(#[from] MuscleArmError),
@@ -63,16 +52,17 @@ where
         x: &SVector<f64, M>,
         e: &SVector<f64, K>,
     ) -> Result<(MuscleArmRate<f64, N, K>, SMatrix<f64, M, M>), JacobianError> {
-        let want = tendon.state_size(N, K);
-        if M != want {
-            return Err(JacobianError::StateSize {
-                got: M,
-                want,
-                n: N,
-                k: K,
-                tendon,
-            });
-        }
+        tendon.check_state_size(N, K, M)?;
+        Ok(self.checked_state_jacobian(tendon, x, e)?)
+    }
+
+    /// [`state_jacobian`](Self::state_jacobian) for a state whose size has been checked.
+    pub(crate) fn checked_state_jacobian<const M: usize>(
+        &self,
+        tendon: Tendon,
+        x: &SVector<f64, M>,
+        e: &SVector<f64, K>,
+    ) -> Result<(MuscleArmRate<f64, N, K>, SMatrix<f64, M, M>), MuscleArmError> {
         let (q, qd, a, fiber) = split_state::<N, K, M>(tendon, x);
         let rate = self.tendon_rate(tendon, &q, &qd, &a, &fiber, e, &SVector::zeros())?;
 
@@ -89,8 +79,7 @@ where
         let torque = muscles.torque;
         let fd = self
             .skeleton
-            .forward_dynamics_derivatives(&q, &qd, &rate.muscles.torque)
-            .map_err(MuscleArmError::from)?;
+            .forward_dynamics_derivatives(&q, &qd, &rate.muscles.torque)?;
 
         let mut jac = SMatrix::<f64, M, M>::zeros();
         for j in 0..N {

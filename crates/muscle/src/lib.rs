@@ -61,7 +61,10 @@ pub mod simulate;
 pub mod static_optimization;
 
 pub use activation::{DeGroote2016Activation, Thelen2003Activation};
-pub use arm::{Activation, Muscle, MuscleArmError, MuscleArmRate, MuscleDrivenArm, MuscleForces};
+pub use arm::{
+    Activation, Muscle, MuscleArmError, MuscleArmRate, MuscleDrivenArm, MuscleForces,
+    StateSizeError,
+};
 pub use curves::DeGroote2016Curves;
 pub use jacobian::JacobianError;
 pub use musculotendon::{

@@ -16,7 +16,7 @@ use armdyn_sim::ode::{Dopri5Params, OdeError, OdeSystem, Stats, integrate_dopri5
 use armdyn_sim::radau::{DenseJacobian, ImplicitSystem, Radau5Params, integrate_radau5};
 
 pub use crate::arm::Tendon;
-use crate::arm::{MuscleArmError, MuscleDrivenArm, MuscleForces, split_state};
+use crate::arm::{MuscleArmError, MuscleDrivenArm, MuscleForces, StateSizeError, split_state};
 use crate::paths::MusclePath;
 
 /// Excitations `e(t) ∈ [0, 1]ᴷ`.
@@ -136,21 +136,8 @@ pub struct MuscleSample<const N: usize, const K: usize> {
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum MuscleRunError {
     /// The state size `M` does not match the arm and the tendon model.
-    #[error(
-        "the state has {got} entries; {tendon:?} tendons with {n} joints and {k} muscles need {want}"
-    )]
-    StateSize {
-        /// `M`.
-        got: usize,
-        /// `2N + K` or `2N + 2K`.
-        want: usize,
-        /// `N`.
-        n: usize,
-        /// `K`.
-        k: usize,
-        /// The tendon model.
-        tendon: Tendon,
-    },
+    #[error(transparent)]
+    StateSize(#[from] StateSizeError),
     /// An invalid option.
     #[error("invalid option: {0}")]
     Options(String),
@@ -248,17 +235,11 @@ where
         _fx: &SMatrix<f64, M, 1>,
         _stats: &mut Stats,
     ) -> Result<DenseJacobian<M>, MuscleArmError> {
-        match self
+        // The run checked the state size before it started.
+        let (_, jac) = self
             .arm
-            .state_jacobian(self.tendon, x, &self.excitation.at(t))
-        {
-            Ok((_, jac)) => Ok(DenseJacobian(jac)),
-            Err(crate::jacobian::JacobianError::State(e)) => Err(e),
-            // The run checked the size before it started.
-            Err(crate::jacobian::JacobianError::StateSize { .. }) => {
-                unreachable!("the state size is checked before the run")
-            }
-        }
+            .checked_state_jacobian(self.tendon, x, &self.excitation.at(t))?;
+        Ok(DenseJacobian(jac))
     }
 }
 
@@ -311,16 +292,7 @@ where
     F: FnMut(&MuscleSample<N, K>),
     A: ArmDerivatives<f64, N>,
 {
-    let want = tendon.state_size(N, K);
-    if M != want {
-        return Err(MuscleRunError::StateSize {
-            got: M,
-            want,
-            n: N,
-            k: K,
-            tendon,
-        });
-    }
+    tendon.check_state_size(N, K, M)?;
     let o = options;
     if !(o.t_end.is_finite() && o.t_end > 0.0) {
         return Err(MuscleRunError::Options(format!(

@@ -206,7 +206,8 @@ fn excitation_tables_interpolate_and_locate_their_errors() {
 #[test]
 fn runs_check_their_inputs() {
     use armdyn_muscle::{
-        ConstantExcitation, Integrator, MuscleRunError, MuscleRunOptions, Tendon, simulate_muscles,
+        ConstantExcitation, Integrator, MuscleRunError, MuscleRunOptions, StateSizeError, Tendon,
+        simulate_muscles,
     };
     let arm = antagonists();
     let zero = SVector::<f64, 2>::zeros();
@@ -250,11 +251,11 @@ fn runs_check_their_inputs() {
     );
     assert!(matches!(
         wrong,
-        Err(MuscleRunError::StateSize {
+        Err(MuscleRunError::StateSize(StateSizeError {
             got: 7,
             want: 6,
             ..
-        })
+        }))
     ));
     let bad = MuscleRunOptions { dt: 0.0, ..options };
     let err = simulate_muscles::<_, _, _, _, 2, 2, 6>(
