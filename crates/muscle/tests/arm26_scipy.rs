@@ -4,16 +4,13 @@
 //!
 //! Without SciPy the test is skipped, except under `CI=true`, where it fails.
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
 use armdyn_muscle::arm26::{SHOULDER_OFFSET, arm26};
 use armdyn_muscle::{
     ConstantExcitation, Integrator, MusclePath, MuscleRunOptions, MuscleSample, Tendon,
     simulate_muscles,
 };
 use armdyn_runtime::nalgebra::{SVector, Vector2};
-use armdyn_test_support::python_peer_or_skip;
+use armdyn_test_support::{python_output, python_peer_or_skip, spawn_python};
 use serde_json::{Value, json};
 
 const EXCITATION: [f64; 6] = [0.05, 0.3, 0.1, 0.2, 0.15, 0.05];
@@ -25,31 +22,15 @@ const TIMES: [f64; 3] = [0.05, 0.2, 1.0];
 /// Starts the SciPy re-creation (rigid or elastic tendons); [`scipy_states`] collects it.
 fn spawn_scipy(elastic: bool) -> std::process::Child {
     let request = json!({"excitation": EXCITATION, "activation0": [ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0, ACTIVATION0], "theta0": THETA0, "times": TIMES, "elastic": elastic});
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/arm26_scipy.py");
-    let mut child = Command::new("python3")
-        .arg(script)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run python3");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(request.to_string().as_bytes())
-        .unwrap();
-    child
+    spawn_python(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/arm26_scipy.py"),
+        &request.to_string(),
+    )
 }
 
 fn scipy_states(child: std::process::Child) -> Vec<Value> {
-    let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "the SciPy script failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice::<Vec<Value>>(&out.stdout).expect("JSON from the SciPy script")
+    let out = python_output(child, "the SciPy script");
+    serde_json::from_slice::<Vec<Value>>(&out).expect("JSON from the SciPy script")
 }
 
 fn floats(v: &Value) -> Vec<f64> {

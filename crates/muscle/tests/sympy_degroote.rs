@@ -4,13 +4,10 @@
 //! Runs `tests/sympy_degroote.py` with `python3`; without SymPy the test is skipped, except
 //! under `CI=true`, where a missing SymPy fails it.
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
 use armdyn_muscle::{
     DeGroote2016Activation, DeGroote2016Curves, MusculotendonDeGroote2016, MusculotendonParams,
 };
-use armdyn_test_support::python_peer_or_skip;
+use armdyn_test_support::{python_output, python_peer_or_skip, spawn_python};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
@@ -107,27 +104,12 @@ fn degroote_2016_matches_sympy_biomechanics() {
         "rigid": rigid.iter().map(|(p, l, v, a)| json!({"params": params_json(p), "length": l, "velocity": v, "activation": a})).collect::<Vec<_>>(),
         "elastic": elastic.iter().map(|(p, l, f, a)| json!({"params": params_json(p), "length": l, "velocity": 0.0, "fiber": f, "activation": a})).collect::<Vec<_>>(),
     });
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/sympy_degroote.py");
-    let mut child = Command::new("python3")
-        .arg(script)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run python3");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(request.to_string().as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "the SymPy script failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    let child = spawn_python(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/sympy_degroote.py"),
+        &request.to_string(),
     );
-    let reply: Value = serde_json::from_slice(&out.stdout).expect("JSON from the SymPy script");
+    let out = python_output(child, "the SymPy script");
+    let reply: Value = serde_json::from_slice(&out).expect("JSON from the SymPy script");
 
     let k = DeGroote2016Curves::default();
     let eval: [(&str, &dyn Fn(f64) -> f64); 7] = [

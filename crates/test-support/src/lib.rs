@@ -1,6 +1,7 @@
 //! What armdyn's tests and benches share: counting global allocators, ([`sympy`]) the
-//! subprocess runner of the SymPy baselines, and ([`python_peer_or_skip`]) the check that a
-//! test's Python peer is there.
+//! subprocess runner of the SymPy baselines, ([`python_peer_or_skip`]) the check that a
+//! test's Python peer is there, and ([`spawn_python`], [`python_output`]) a reference script
+//! run with its request on standard input.
 //!
 //! A test file that checks that code allocates nothing installs one of them,
 //!
@@ -20,7 +21,8 @@ pub mod sympy;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::process::{Command, Stdio};
+use std::io::Write as _;
+use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Whether `python3` can run `import {modules}` (e.g. `"sympy"`, `"scipy.integrate, numpy"`),
@@ -46,6 +48,37 @@ pub fn python_peer_or_skip(modules: &str, pip: &str, purpose: &str) -> bool {
     );
     println!("note: skipped, python3 cannot import {modules} (pip install {pip})");
     false
+}
+
+/// Starts `python3 script` with `input` written to its standard input (then closed) and both
+/// outputs piped; [`python_output`] collects it, so that a test can work while it runs.
+pub fn spawn_python(script: &str, input: &str) -> Child {
+    let mut child = Command::new("python3")
+        .arg(script)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run python3 {script}: {e}"));
+    child
+        .stdin
+        .take()
+        .expect("a piped standard input")
+        .write_all(input.as_bytes())
+        .unwrap_or_else(|e| panic!("cannot write to python3 {script}: {e}"));
+    child
+}
+
+/// The standard output of a [`spawn_python`] child; panics with its standard error, naming
+/// `what` it is, when it fails.
+pub fn python_output(child: Child, what: &str) -> Vec<u8> {
+    let out = child.wait_with_output().expect("python3 finishes");
+    assert!(
+        out.status.success(),
+        "{what} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
 }
 
 /// Counts the allocations (`alloc`, `alloc_zeroed`, `realloc`) of each thread.
