@@ -16,44 +16,16 @@
 //!   (`benches/opensim_arm26.py`): a different model (Thelen 2003 muscles, compliant tendons,
 //!   wrapping paths), the run a user makes instead.
 
-use std::convert::Infallible;
 use std::hint::black_box;
 use std::io::Write;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use armdyn_muscle::arm26::{SHOULDER_OFFSET, arm26};
-use armdyn_muscle::{MuscleDrivenArm, PolynomialPath, StaticOptimization};
-use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
-use armdyn_runtime::reference::TwoLinkClosedForm;
-use armdyn_sim::ode::{Dopri5Params, OdeSystem, Stats, integrate_dopri5};
-
-type Arm26 = MuscleDrivenArm<TwoLinkClosedForm<f64>, PolynomialPath<2>, 2, 6>;
-
-struct Rigid<'a> {
-    arm: &'a Arm26,
-    excitation: SVector<f64, 6>,
-}
-
-impl OdeSystem<10, 1> for Rigid<'_> {
-    type Error = Infallible;
-    fn rhs(&self, _t: f64, x: &SMatrix<f64, 10, 1>) -> Result<SMatrix<f64, 10, 1>, Infallible> {
-        let (q, qd) = (
-            x.fixed_rows::<2>(0).into_owned(),
-            x.fixed_rows::<2>(2).into_owned(),
-        );
-        let a: SVector<f64, 6> = x.fixed_rows::<6>(4).into_owned();
-        let rate = self
-            .arm
-            .rigid_tendon_rate(&q, &qd, &a, &self.excitation, &Vector2::zeros())
-            .expect("a valid state");
-        let mut dx = SMatrix::<f64, 10, 1>::zeros();
-        dx.fixed_rows_mut::<2>(0).copy_from(&qd);
-        dx.fixed_rows_mut::<2>(2).copy_from(&rate.qdd);
-        dx.fixed_rows_mut::<6>(4).copy_from(&rate.activation_rate);
-        Ok(dx)
-    }
-}
+use armdyn_muscle::{
+    ConstantExcitation, Integrator, MuscleRunOptions, StaticOptimization, Tendon, simulate_muscles,
+};
+use armdyn_runtime::nalgebra::{SVector, Vector2};
 
 fn median_seconds(budget: Duration, mut run: impl FnMut()) -> f64 {
     let mut times = Vec::new();
@@ -89,50 +61,57 @@ fn main() {
     let arm = arm26();
     let excitation = SVector::<f64, 6>::repeat(0.05);
     let states = states();
-    let system = Rigid {
-        arm: &arm,
-        excitation,
-    };
-    let as_armdyn = |x: &[f64; 10]| {
-        let mut y = SMatrix::<f64, 10, 1>::from_column_slice(x);
-        y[0] += SHOULDER_OFFSET;
-        y
-    };
-    let inputs: Vec<SMatrix<f64, 10, 1>> = states.iter().map(as_armdyn).collect();
+    // armdyn's angles: MotorNet's shoulder angle plus the offset.
+    let inputs: Vec<(Vector2<f64>, Vector2<f64>, SVector<f64, 6>)> = states
+        .iter()
+        .map(|x| {
+            (
+                Vector2::new(x[0] + SHOULDER_OFFSET, x[1]),
+                Vector2::new(x[2], x[3]),
+                SVector::from_column_slice(&x[4..]),
+            )
+        })
+        .collect();
     let per_state = median_seconds(Duration::from_secs(2), || {
-        for x in &inputs {
-            black_box(system.rhs(0.0, black_box(x)).unwrap());
+        for (q, qd, a) in &inputs {
+            let rate = arm.rigid_tendon_rate(black_box(q), qd, a, &excitation, &Vector2::zeros());
+            black_box(rate.unwrap());
         }
     }) / inputs.len() as f64;
 
+    // The 1 s run as a user makes it: `simulate_muscles`, outputs at t = 0 and 1 s.
     let theta0 = [std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_2];
-    let mut x0 = SMatrix::<f64, 10, 1>::zeros();
-    x0[0] = theta0[0] + SHOULDER_OFFSET;
-    x0[1] = theta0[1];
-    x0.fixed_rows_mut::<6>(4).copy_from(&excitation);
-    let params = Dopri5Params::new(1e-5, 1e-5);
+    let options = MuscleRunOptions {
+        integrator: Integrator::Dopri5,
+        rtol: 1e-5,
+        atol: 1e-5,
+        t_end: 1.0,
+        dt: 1.0,
+    };
+    let drive = ConstantExcitation(excitation);
     let mut evaluations = 0;
     let mut k = 0u32;
     let run = median_seconds(Duration::from_secs(2), || {
         // Vary the start by a few µrad per run so that nothing is hoisted out of the loop.
         k = k.wrapping_add(1);
-        let mut start = x0;
-        start[0] += f64::from(k % 16) * 1e-6;
-        let mut stats = Stats::default();
-        let mut out: Vec<(f64, SMatrix<f64, 10, 1>)> = Vec::new();
-        black_box(
-            integrate_dopri5(
-                &system,
-                &params,
-                0.0,
-                &start,
-                1.0,
-                &[],
-                &mut out,
-                &mut stats,
-            )
-            .unwrap(),
+        let q0 = Vector2::new(
+            theta0[0] + SHOULDER_OFFSET + f64::from(k % 16) * 1e-6,
+            theta0[1],
         );
+        let stats = simulate_muscles::<_, _, _, _, 2, 6, 10>(
+            &arm,
+            &drive,
+            Tendon::Rigid,
+            &q0,
+            &Vector2::zeros(),
+            None,
+            None,
+            &options,
+            |sample| {
+                black_box(sample);
+            },
+        )
+        .unwrap();
         evaluations = stats.rhs_evaluations;
     });
 
