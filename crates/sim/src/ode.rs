@@ -745,24 +745,8 @@ where
         stats,
         false,
     )? {
-        Dopri5End::Done(x) => Ok(x),
-        Dopri5End::Stiff { x, .. } => Ok(x),
+        End::Done(x) | End::Stopped { x, .. } => Ok(x),
     }
-}
-
-/// How [`dopri5_until_stiff`] ended.
-pub(crate) enum Dopri5End<const R: usize, const C: usize> {
-    /// At `t_end` with this state.
-    Done(SMatrix<f64, R, C>),
-    /// Stiffness detected at the accepted point `(t, x)`; the outputs up to `t` were emitted
-    /// and `next` is the index of the first one not yet emitted; `h` the step the explicit
-    /// method would try next.
-    Stiff {
-        t: f64,
-        x: SMatrix<f64, R, C>,
-        h: f64,
-        next: usize,
-    },
 }
 
 /// The number of accepted steps with `h |λ| > 3.25` (without 6 in a row below it in between)
@@ -771,7 +755,8 @@ pub const STIFF_STEPS: u32 = 15;
 
 /// [`integrate_dopri5_at`]; with `detect`, it stops where Hairer's stiffness test fires: the
 /// estimate `h |λ|` ([`Dopri5Step::stiffness`]) above 3.25 on [`STIFF_STEPS`] accepted steps,
-/// the count reset by 6 consecutive steps below it.
+/// the count reset by 6 consecutive steps below it ([`End::Stopped`] there: the outputs up to
+/// that point were emitted, and `h` is the step the explicit method would try next).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dopri5_until_stiff<S, T, O, const R: usize, const C: usize>(
     sys: &S,
@@ -783,7 +768,7 @@ pub(crate) fn dopri5_until_stiff<S, T, O, const R: usize, const C: usize>(
     observer: &mut O,
     stats: &mut Stats,
     detect: bool,
-) -> Result<Dopri5End<R, C>, OdeError<S::Error, R, C>>
+) -> Result<End<R, C>, OdeError<S::Error, R, C>>
 where
     S: OdeSystem<R, C>,
     T: OutputTimes + ?Sized,
@@ -791,21 +776,16 @@ where
 {
     params.validate().map_err(OdeError::Options)?;
     let mut stepper = Dopri5Stepper::new(&params.effective(), detect);
-    Ok(
-        match driver::drive(
-            sys,
-            &mut stepper,
-            t0,
-            x0,
-            t_end,
-            output_times,
-            None,
-            observer,
-            stats,
-        )? {
-            End::Done(x) => Dopri5End::Done(x),
-            End::Stopped { t, x, h, next } => Dopri5End::Stiff { t, x, h, next },
-        },
+    driver::drive(
+        sys,
+        &mut stepper,
+        t0,
+        x0,
+        t_end,
+        output_times,
+        None,
+        observer,
+        stats,
     )
 }
 

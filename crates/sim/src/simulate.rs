@@ -13,10 +13,9 @@ use armdyn_runtime::{
 };
 use thiserror::Error;
 
+use crate::driver::End;
 use crate::energy::EnergyBalance;
-use crate::ode::{
-    self, Dopri5End, Dopri5Params, FixedScheme, Observer, OdeError, OdeSystem, Stats,
-};
+use crate::ode::{self, Dopri5Params, FixedScheme, Observer, OdeError, OdeSystem, Stats};
 use crate::options::{Method, OptionsError, SimOptions};
 use crate::radau::{self, ImplicitSystem, Radau5Params, SecondOrderJacobian};
 
@@ -861,8 +860,8 @@ where
                     &mut stats,
                     true,
                 ) {
-                    Ok(Dopri5End::Done(x)) => Ok(x),
-                    Ok(Dopri5End::Stiff { t, x, h, next }) => {
+                    Ok(End::Done(x)) => Ok(x),
+                    Ok(End::Stopped { t, x, h, next }) => {
                         implicit_from = Some(t);
                         radau::integrate_radau5_at(
                             &system,
