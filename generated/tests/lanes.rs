@@ -12,7 +12,7 @@ use armdyn_runtime::lanes::{lane_of, mask_lanes, pack};
 use armdyn_runtime::nalgebra::{SMatrix, SVector, SimdValue};
 use armdyn_runtime::{ArmDynamics, ConstantTorque, IntoLanes, SimdDynamics};
 use armdyn_sim::lanes::{LaneOptions, LaneRun, simulate_lanes};
-use armdyn_sim::{Method, Sample, SimError, SimOptions, simulate};
+use armdyn_sim::{EnergyBalance, Method, Sample, SimError, SimOptions, simulate};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -271,9 +271,9 @@ fn lane_runs_equal_scalar_rk4_runs_and_a_failing_lane_stays_alone() {
                 .map(|j| (rows[j].total - e0).abs())
                 .fold(0.0, f64::max);
             assert!(
-                (lane.energy_drift - drift).abs() <= 1e-10 * drift.max(1.0),
+                (lane.energy.drift() - drift).abs() <= 1e-10 * drift.max(1.0),
                 "run {i}, step {cut}: lane drift {}, scalar {drift}",
-                lane.energy_drift
+                lane.energy.drift()
             );
         }
     }
@@ -285,4 +285,49 @@ fn lane_runs_equal_scalar_rk4_runs_and_a_failing_lane_stays_alone() {
     let healthy = simulate_lanes(&runs[..5], &options).unwrap();
     assert_eq!(healthy[..], out[..5]);
     assert!(simulate_lanes(&runs, &LaneOptions { dt: 0.0, ..options }).is_err());
+}
+
+/// The lanes judge a free run's drift as scalar runs do ([`EnergyBalance`]: against the energy
+/// that moves): RK4 at 1 ms conserves the lecture arm's energy to well within 10⁻³ of it, RK4 at
+/// 0.2 s does not; released from rest at `U = 0` (`E(0) = 0`), the accurate run still does not
+/// flag.
+#[test]
+fn lanes_flag_an_inaccurate_free_run_and_not_an_accurate_one() {
+    let arm = TwoLinkArm::default();
+    let free = |q0: [f64; 2], qd0: [f64; 2]| LaneRun {
+        arm,
+        q0: SVector::from(q0),
+        qd0: SVector::from(qd0),
+        tau: SVector::zeros(),
+    };
+    // From rest, hanging at 1 rad and 0.5 rad; from the bottom (E(0) = T(0)) with a push.
+    let runs = [free([1.0, 0.5], [0.0, 0.0]), free([0.0, 0.0], [3.0, -2.0])];
+    let run = |dt: f64, t_end: f64| {
+        simulate_lanes(
+            &runs,
+            &LaneOptions {
+                dt,
+                steps: (t_end / dt).round() as usize,
+                energy_every: 1,
+                threads: Some(1),
+            },
+        )
+        .unwrap()
+    };
+    for (i, lane) in run(1e-3, 2.0).iter().enumerate() {
+        assert_eq!(lane.failed_at, None);
+        assert!(lane.energy.moving() > 1.0, "run {i}: {:?}", lane.energy);
+        assert_eq!(lane.energy.inaccurate(), None, "run {i}: {:?}", lane.energy);
+        // The scalar run's balance over the same rows.
+        let (rows, _) = scalar_rows(&runs[i], 1e-3, 2000);
+        let scalar = EnergyBalance::of(&rows);
+        assert!((lane.energy.drift() - scalar.drift()).abs() < 1e-10);
+        assert!((lane.energy.moving() - scalar.moving()).abs() < 1e-10);
+    }
+    for (i, lane) in run(0.2, 2.0).iter().enumerate() {
+        let drift = lane.energy.inaccurate();
+        assert!(drift.is_some(), "run {i}: {:?}", lane.energy);
+        let (rows, _) = scalar_rows(&runs[i], 0.2, 10);
+        assert!((lane.energy.drift() - EnergyBalance::of(&rows).drift()).abs() < 1e-9);
+    }
 }

@@ -44,21 +44,27 @@ pub struct Drift {
 impl EnergyBalance {
     /// Takes one row's energies.
     pub fn add<const N: usize, const D: usize>(&mut self, s: &Sample<N, D>) {
+        self.add_energies(s.kinetic, s.potential, s.total);
+    }
+
+    /// Takes one state's kinetic energy `T`, potential energy `U` and total `T + U` (as a
+    /// row gives them; runs that keep no rows, such as lane batches, give them directly).
+    pub fn add_energies(&mut self, kinetic: f64, potential: f64, total: f64) {
         if self.rows == 0 {
-            self.initial = s.total;
-            self.min_potential = s.potential;
-            self.max_potential = s.potential;
+            self.initial = total;
+            self.min_potential = potential;
+            self.max_potential = potential;
         }
         self.rows += 1;
-        let d = (s.total - self.initial).abs();
+        let d = (total - self.initial).abs();
         // NaN propagates: a NaN energy makes the drift NaN.
         if d > self.drift || d.is_nan() {
             self.drift = d;
         }
-        self.max_kinetic = self.max_kinetic.max(s.kinetic);
-        self.min_potential = self.min_potential.min(s.potential);
-        self.max_potential = self.max_potential.max(s.potential);
-        self.magnitude = self.magnitude.max(s.kinetic.abs() + s.potential.abs());
+        self.max_kinetic = self.max_kinetic.max(kinetic);
+        self.min_potential = self.min_potential.min(potential);
+        self.max_potential = self.max_potential.max(potential);
+        self.magnitude = self.magnitude.max(kinetic.abs() + potential.abs());
     }
 
     /// The balance of these rows.

@@ -13,12 +13,13 @@
 //! mass matrix that is not positive definite) is stopped at its last finite state and reported
 //! with the time of the failing step, and the other lanes go on unchanged.
 
-use armdyn_runtime::lanes::{WideF64x4, finite, lane_of, mask_lanes, pack};
-use armdyn_runtime::nalgebra::{SVector, SimdComplexField, SimdPartialOrd, SimdValue};
+use armdyn_runtime::lanes::{WideBoolF64x4, WideF64x4, finite, lane_of, mask_lanes, pack};
+use armdyn_runtime::nalgebra::{SVector, SimdValue};
 use armdyn_runtime::{IntoLanes, SimdDynamics};
 use rayon::prelude::*;
 
 use crate::batch::{BatchError, on_threads};
+use crate::energy::EnergyBalance;
 
 /// One run of a lane batch: initial state and a constant joint torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,9 +54,12 @@ pub struct LaneOutcome<const N: usize> {
     pub q: SVector<f64, N>,
     /// The joint rates there.
     pub qd: SVector<f64, N>,
-    /// `max |E(t) − E(0)|` over the checked steps, `E = T + U` (with a constant torque the
-    /// energy is not conserved and this is the work done, bounded by nothing).
-    pub energy_drift: f64,
+    /// The energy balance over the initial state and the checked steps, `E = T + U`:
+    /// [`EnergyBalance::drift`] is `max |E(t) − E(0)|`, and for a free run (no torque, no
+    /// damping) [`EnergyBalance::inaccurate`] judges it against the energy that moves, as
+    /// for scalar runs (with a constant torque the energy is not conserved and the drift is
+    /// the work done, bounded by nothing).
+    pub energy: EnergyBalance,
     /// The time at the start of the step that failed, if the run failed.
     pub failed_at: Option<f64>,
 }
@@ -107,17 +111,28 @@ where
     let mut q = pack(runs.map(|r| &r.q0));
     let mut qd = pack(runs.map(|r| &r.qd0));
     let tau = pack(runs.map(|r| &r.tau));
-    let energy =
-        |q: &Lane<N>, qd: &Lane<N>| arm.simd_kinetic_energy(q, qd) + arm.simd_potential_energy(q);
-    let e0 = energy(&q, &qd);
-    let mut drift = WideF64x4::splat(0.0);
+    let energies = |q: &Lane<N>, qd: &Lane<N>| {
+        let (t, u) = (arm.simd_kinetic_energy(q, qd), arm.simd_potential_energy(q));
+        (t, u, t + u)
+    };
+    let mut balances = [EnergyBalance::default(); 4];
+    // Each lane's balance takes the energies of the steps it completed.
+    let mut take = |(t, u, e): (WideF64x4, WideF64x4, WideF64x4), ok: WideBoolF64x4| {
+        for (k, lane_ok) in mask_lanes(ok).into_iter().enumerate() {
+            if lane_ok {
+                balances[k].add_energies(t.extract(k), u.extract(k), e.extract(k));
+            }
+        }
+    };
+    let first = energies(&q, &qd);
     // Lanes still running; a failed lane keeps its last finite state. A lane whose initial
     // state or energy is not finite fails at t = 0.
-    let mut alive = finite(e0);
+    let mut alive = finite(first.2);
     for i in 0..N {
         alive = alive & finite(q[i]) & finite(qd[i]) & finite(tau[i]);
     }
     let mut failed_at: [Option<f64>; 4] = mask_lanes(alive).map(|ok| (!ok).then_some(0.0));
+    take(first, alive);
     let h = WideF64x4::splat(options.dt);
     let half = WideF64x4::splat(0.5 * options.dt);
     let sixth = WideF64x4::splat(options.dt / 6.0);
@@ -139,9 +154,9 @@ where
         }
         let check = (step + 1) % options.energy_every.max(1) == 0 || step + 1 == options.steps;
         if check {
-            let e = energy(&q_new, &qd_new);
-            ok = ok & finite(e);
-            drift = ((e - e0).simd_abs().simd_max(drift)).select(ok, drift);
+            let e = energies(&q_new, &qd_new);
+            ok = ok & finite(e.2);
+            take(e, ok);
         }
         let newly_failed = mask_lanes(alive & !ok);
         for (lane, failed) in newly_failed.into_iter().enumerate() {
@@ -159,7 +174,7 @@ where
     core::array::from_fn(|k| LaneOutcome {
         q: lane_of(&q, k),
         qd: lane_of(&qd, k),
-        energy_drift: drift.extract(k),
+        energy: balances[k],
         failed_at: failed_at[k],
     })
 }
