@@ -28,8 +28,8 @@ use armdyn_model::{AnyModel, Model};
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ConstantTorque, PlanarArm};
 use armdyn_sim::{
-    BatchOptions, BatchRun, BatchSinks, Method, RunReport, RunStatus, SimOptions, header,
-    simulate_batch,
+    BatchOptions, BatchRun, BatchSinks, Method, Rejection, RunReport, RunStatus, SimOptions,
+    header, simulate_batch,
 };
 use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
@@ -553,15 +553,21 @@ impl Task for Batch {
         }
         let sinks = Files { paths };
         let rows = &plan.rows;
-        let file = &plan.file;
-        let runs = |i: usize| -> Result<BatchRun<A, ConstantTorque<f64, N>, N>, String> {
+        // Each run's arm, or the problems of its parameters (an arm that does not take a valid
+        // model's values is an internal error, which stops the batch before it starts).
+        let arms: Vec<Result<A, Rejection>> = rows
+            .iter()
+            .map(|row| {
+                let varied = apply(&model, &row.params);
+                match varied.validate() {
+                    Err(problems) => Ok(Err(Rejection::InvalidModel(problems))),
+                    Ok(()) => A::from_model(&varied).map(Ok),
+                }
+            })
+            .collect::<Result<_, Failure>>()?;
+        let runs = |i: usize| -> Result<BatchRun<A, ConstantTorque<f64, N>, N>, Rejection> {
             let row = &rows[i];
-            let varied = apply(&model, &row.params);
-            if let Err(problems) = varied.validate() {
-                let list: Vec<String> = problems.into_iter().map(|p| p.message).collect();
-                return Err(format!("{file}:{}: {}", row.line, list.join("; ")));
-            }
-            let arm = A::from_model(&varied).map_err(message)?;
+            let arm = arms[i].clone()?;
             let pick = |given: &[Option<f64>], default: &SVector<f64, N>| {
                 SVector::<f64, N>::from_fn(|j, _| given[j].unwrap_or(default[j]))
             };

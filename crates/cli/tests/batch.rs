@@ -217,7 +217,7 @@ fn a_failing_row_is_reported_and_the_others_complete() {
         "{text}"
     );
     assert!(
-        text.contains("run run02 (runs.csv:3): not run: runs.csv:3: links[1].mass must be > 0 kg"),
+        text.contains("run run02 (runs.csv:3): not run: links[1].mass must be > 0 kg"),
         "{text}"
     );
     let summary = fs::read_to_string(dir.path().join("out/summary.csv")).unwrap();

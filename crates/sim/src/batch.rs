@@ -17,8 +17,9 @@ use core::fmt;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use armdyn_model::FieldError;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{PlanarArm, TorqueInput};
+use armdyn_runtime::{ParamsError, PlanarArm, TorqueInput};
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -127,7 +128,7 @@ pub enum RunStatus<const N: usize, E> {
     Completed,
     /// The run's description could not be made (`runs(i)` failed: bad parameters, say); nothing
     /// was simulated.
-    Rejected(String),
+    Rejected(Rejection),
     /// Invalid options or initial state; nothing was simulated.
     Options(OptionsError),
     /// The simulation stopped at `t` with state `(q, q̇)`: forward dynamics failed, the
@@ -152,6 +153,55 @@ pub enum RunStatus<const N: usize, E> {
     },
     /// The run panicked (a bug in the arm, input or sink); the message, if it had one.
     Panicked(String),
+}
+
+/// Why a run's description could not be made ([`RunStatus::Rejected`]).
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum Rejection {
+    /// The run's parameter values make an invalid model: every problem found, each naming its
+    /// field (as [`Model::validate`](armdyn_model::Model::validate) or
+    /// [`SpatialModel::validate`](armdyn_model::SpatialModel::validate) give them).
+    #[error("{}", join_problems(.0))]
+    InvalidModel(Vec<FieldError>),
+    /// The arm does not take the run's parameters by name (built from a model of another
+    /// structure).
+    #[error("the arm does not take the parameters of model `{model}`: {mismatch}")]
+    Parameters {
+        /// The model's name.
+        model: String,
+        /// The parameter that does not fit.
+        mismatch: ParameterMismatch,
+    },
+}
+
+/// A parameter that does not fit an arm: [`ParamsError`], owning its name.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum ParameterMismatch {
+    /// A name that is not a parameter of the arm.
+    #[error("`{0}` is not a parameter of the arm")]
+    Unknown(String),
+    /// A name given more than once.
+    #[error("parameter `{0}` is given twice")]
+    Duplicate(String),
+    /// A parameter of the arm without a value.
+    #[error("parameter `{0}` has no value")]
+    Missing(&'static str),
+}
+
+impl From<ParamsError<'_>> for ParameterMismatch {
+    fn from(e: ParamsError<'_>) -> Self {
+        match e {
+            ParamsError::Unknown { name } => ParameterMismatch::Unknown(name.to_string()),
+            ParamsError::Duplicate { name } => ParameterMismatch::Duplicate(name.to_string()),
+            ParamsError::Missing { name } => ParameterMismatch::Missing(name),
+        }
+    }
+}
+
+fn join_problems(problems: &[FieldError]) -> String {
+    let list: Vec<&str> = problems.iter().map(|p| p.message.as_str()).collect();
+    list.join("; ")
 }
 
 impl<const N: usize, E> RunStatus<N, E> {
@@ -302,7 +352,7 @@ pub fn simulate_batch<A, I, F, K, const N: usize>(
 where
     A: PlanarArm<f64, N>,
     I: TorqueInput<f64, N>,
-    F: Fn(usize) -> Result<BatchRun<A, I, N>, String> + Sync,
+    F: Fn(usize) -> Result<BatchRun<A, I, N>, Rejection> + Sync,
     K: BatchSinks<N>,
     K::Error: Send,
 {
@@ -363,7 +413,7 @@ fn run_one<A, I, F, K, const N: usize>(
 where
     A: PlanarArm<f64, N>,
     I: TorqueInput<f64, N>,
-    F: Fn(usize) -> Result<BatchRun<A, I, N>, String>,
+    F: Fn(usize) -> Result<BatchRun<A, I, N>, Rejection>,
     K: BatchSinks<N>,
 {
     let report = |status, summary, output| RunReport {

@@ -8,8 +8,8 @@ use armdyn_runtime::ConstantTorque;
 use armdyn_runtime::nalgebra::{SVector, Vector2};
 use armdyn_runtime::reference::{TwoLinkClosedForm, TwoLinkParams};
 use armdyn_sim::{
-    BatchOptions, BatchRun, BatchSinks, Collect, FailureReason, Method, RunStatus, Sample,
-    SampleSink, SimOptions, SummaryOnly, simulate, simulate_batch,
+    BatchOptions, BatchRun, BatchSinks, Collect, FailureReason, Method, Rejection, RunStatus,
+    Sample, SampleSink, SimOptions, SummaryOnly, simulate, simulate_batch,
 };
 
 type Arm = TwoLinkClosedForm<f64>;
@@ -35,6 +35,19 @@ fn study(i: usize) -> BatchRun<Arm, Input, 2> {
         qd0: Vector2::new(0.1 * i as f64, 0.0),
         options: SimOptions::new(method, 0.5, 0.05),
     }
+}
+
+/// The problems of the lecture's arm with m2 = -1 and I2 = -0.5, from the model's own
+/// validation.
+fn rejection() -> Rejection {
+    let mut model = armdyn_model::Model::from_toml_str(
+        include_str!("../../../models/two_link.toml"),
+        "two_link.toml",
+    )
+    .unwrap();
+    model.links[1].mass = -1.0;
+    model.links[1].inertia = -0.5;
+    Rejection::InvalidModel(model.validate().unwrap_err())
 }
 
 fn options(threads: usize) -> BatchOptions<'static> {
@@ -95,7 +108,7 @@ fn a_failing_run_is_reported_and_the_others_complete() {
         count,
         |i| match i {
             // Bad parameters: the description itself fails.
-            1 => Err("m2 = -1 must be > 0 kg".to_string()),
+            1 => Err(rejection()),
             // A negative inertia and mass: M(q) is not positive definite.
             3 => {
                 let mut run = study(i);
@@ -126,10 +139,13 @@ fn a_failing_run_is_reported_and_the_others_complete() {
     .unwrap();
     for (i, r) in reports.iter().enumerate() {
         match i {
-            1 => assert_eq!(
-                r.status,
-                RunStatus::Rejected("m2 = -1 must be > 0 kg".into())
-            ),
+            1 => {
+                assert_eq!(r.status, RunStatus::Rejected(rejection()));
+                // Every problem, each naming its field, in one line.
+                let text = r.status.to_string();
+                assert!(text.starts_with("not run: links[2].mass "), "{text}");
+                assert!(text.contains("; links[2].inertia "), "{text}");
+            }
             3 => assert!(
                 matches!(
                     r.status,
