@@ -359,6 +359,10 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
                 if let Some(warning) = integrate::rtol_floor_warning(&method, &cell) {
                     rows::warning(&warning);
                 }
+                let cell = format!("{file}:{number}{}: atol", at(integrator_at));
+                if let Some(warning) = integrate::atol_floor_warning(&method, &cell) {
+                    rows::warning(&warning);
+                }
                 row.method = method.effective();
             }
             Err(f) => {

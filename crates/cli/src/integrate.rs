@@ -83,12 +83,30 @@ pub fn rtol_floor_warning(method: &Method, option: &str) -> Option<String> {
     })
 }
 
+/// The warning for an `atol` (given as `option`) below what double precision can meet —
+/// zero included — which the integrators raise to [`MIN_ATOL`](armdyn_sim::ode::MIN_ATOL);
+/// `None` when `method`'s absolute tolerance is attainable (or it has none).
+pub fn atol_floor_warning(method: &Method, option: &str) -> Option<String> {
+    let (asked, used) = (method.atol()?, method.effective().atol()?);
+    (used != asked).then(|| {
+        format!(
+            "{option} {asked:e} is below what double precision can meet near a zero of the \
+             state; the run uses atol {used:e} (100 ε in the state's units, the smallest the \
+             integrators work to)"
+        )
+    })
+}
+
 impl IntegratorArgs {
-    /// The method these options describe, as it runs: an `rtol` below what double precision
-    /// can meet is raised to [`MIN_RTOL`](armdyn_sim::ode::MIN_RTOL), with a warning.
+    /// The method these options describe, as it runs: an `rtol` or `atol` below what double
+    /// precision can meet is raised to [`MIN_RTOL`](armdyn_sim::ode::MIN_RTOL) or
+    /// [`MIN_ATOL`](armdyn_sim::ode::MIN_ATOL), with a warning.
     pub fn method(&self) -> Result<Method, Failure> {
         let method = self.requested()?;
         if let Some(warning) = rtol_floor_warning(&method, "--rtol") {
+            rows::warning(&warning);
+        }
+        if let Some(warning) = atol_floor_warning(&method, "--atol") {
             rows::warning(&warning);
         }
         Ok(method.effective())

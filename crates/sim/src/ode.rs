@@ -378,6 +378,29 @@ pub(crate) fn rtol_floor(rtol: f64) -> f64 {
     }
 }
 
+/// The smallest absolute tolerance the adaptive integrators work to: [`MIN_RTOL`] in the
+/// state's own units (rad, m, rad/s, m/s), so that every component's scale
+/// `scᵢ = atol + rtol·|xᵢ|` is at least `100 ε · (1 + |xᵢ|)`.
+///
+/// With `atol = 0` (or a tiny `atol`), a component passing through zero asks for an error
+/// below the rounding of its own increments: the step control follows that noise and the step
+/// size shrinks towards underflow (or a step limit) at every zero crossing. A smaller `atol`
+/// is therefore raised to this floor ([`Dopri5Params::effective`],
+/// [`Radau5Params::effective`](crate::radau::Radau5Params::effective),
+/// [`Method::effective`](crate::Method::effective)); a negative, infinite or NaN `atol` is
+/// refused by validation.
+pub const MIN_ATOL: f64 = MIN_RTOL;
+
+/// `atol` raised to [`MIN_ATOL`] when it is `≥ 0` and below it (an invalid value — negative,
+/// NaN — is kept, for validation to name).
+pub(crate) fn atol_floor(atol: f64) -> f64 {
+    if (0.0..MIN_ATOL).contains(&atol) {
+        MIN_ATOL
+    } else {
+        atol
+    }
+}
+
 /// Settings of the adaptive Dormand–Prince integrator.
 ///
 /// The error of a step is the RMS norm
@@ -391,7 +414,7 @@ pub(crate) fn rtol_floor(rtol: f64) -> f64 {
 pub struct Dopri5Params {
     /// Relative tolerance, `> 0`; below [`MIN_RTOL`] it is raised to [`MIN_RTOL`].
     pub rtol: f64,
-    /// Absolute tolerance, `≥ 0`.
+    /// Absolute tolerance, `≥ 0`; below [`MIN_ATOL`] it is raised to [`MIN_ATOL`].
     pub atol: f64,
     /// Largest step, `> 0` (may be `f64::INFINITY`).
     pub max_step: f64,
@@ -426,10 +449,12 @@ impl Dopri5Params {
         }
     }
 
-    /// The settings the integrator runs with: these, with `rtol` raised to [`MIN_RTOL`].
+    /// The settings the integrator runs with: these, with `rtol` raised to [`MIN_RTOL`] and
+    /// `atol` to [`MIN_ATOL`].
     pub fn effective(&self) -> Self {
         Dopri5Params {
             rtol: rtol_floor(self.rtol),
+            atol: atol_floor(self.atol),
             ..*self
         }
     }

@@ -148,11 +148,25 @@ impl Method {
         }
     }
 
+    /// The absolute tolerance of an adaptive method as given (`None` for [`Method::Rk4`] and
+    /// [`Method::Dopri5Fixed`]).
+    pub fn atol(&self) -> Option<f64> {
+        match *self {
+            Method::Rk4 { .. } | Method::Dopri5Fixed { .. } => None,
+            Method::Dopri5 { atol, .. }
+            | Method::Radau5 { atol, .. }
+            | Method::Auto { atol, .. }
+            | Method::Dop853 { atol, .. } => Some(atol),
+        }
+    }
+
     /// The method as it runs: an adaptive method's `rtol` raised to
-    /// [`MIN_RTOL`](crate::ode::MIN_RTOL), below which double precision cannot meet it (the
-    /// integrators apply this floor themselves; this tells a caller what they ran with).
+    /// [`MIN_RTOL`](crate::ode::MIN_RTOL) and its `atol` to
+    /// [`MIN_ATOL`](crate::ode::MIN_ATOL), below which double precision cannot meet them (the
+    /// integrators apply these floors themselves; this tells a caller what they ran with).
     pub fn effective(self) -> Self {
         let floor = crate::ode::rtol_floor;
+        let afloor = crate::ode::atol_floor;
         match self {
             Method::Dopri5 {
                 rtol,
@@ -161,7 +175,7 @@ impl Method {
                 initial_step,
             } => Method::Dopri5 {
                 rtol: floor(rtol),
-                atol,
+                atol: afloor(atol),
                 max_step,
                 initial_step,
             },
@@ -172,7 +186,7 @@ impl Method {
                 initial_step,
             } => Method::Radau5 {
                 rtol: floor(rtol),
-                atol,
+                atol: afloor(atol),
                 max_step,
                 initial_step,
             },
@@ -183,7 +197,7 @@ impl Method {
                 initial_step,
             } => Method::Dop853 {
                 rtol: floor(rtol),
-                atol,
+                atol: afloor(atol),
                 max_step,
                 initial_step,
             },
@@ -193,7 +207,7 @@ impl Method {
                 max_step,
             } => Method::Auto {
                 rtol: floor(rtol),
-                atol,
+                atol: afloor(atol),
                 max_step,
             },
             fixed @ (Method::Rk4 { .. } | Method::Dopri5Fixed { .. }) => fixed,

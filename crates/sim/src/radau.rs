@@ -354,7 +354,8 @@ pub struct Radau5Params {
     /// Relative tolerance, in `(0, 1)` (mapped to `0.1 rtol^{2/3}` inside, as RADAU5 does);
     /// below [`MIN_RTOL`](crate::ode::MIN_RTOL) it is raised to that floor.
     pub rtol: f64,
-    /// Absolute tolerance, `≥ 0`.
+    /// Absolute tolerance, `≥ 0`; below [`MIN_ATOL`](crate::ode::MIN_ATOL) it is raised to
+    /// that floor.
     pub atol: f64,
     /// Largest step, `> 0` (may be `f64::INFINITY`).
     pub max_step: f64,
@@ -392,11 +393,12 @@ impl Radau5Params {
     }
 
     /// The settings the integrator runs with: these, with `rtol` raised to
-    /// [`MIN_RTOL`](crate::ode::MIN_RTOL) (and `atol` kept: the mapping to `atol'` uses the
-    /// raised `rtol`).
+    /// [`MIN_RTOL`](crate::ode::MIN_RTOL) and `atol` to [`MIN_ATOL`](crate::ode::MIN_ATOL)
+    /// (the mapping to `atol'` uses the raised values).
     pub fn effective(&self) -> Self {
         Radau5Params {
             rtol: ode::rtol_floor(self.rtol),
+            atol: ode::atol_floor(self.atol),
             ..*self
         }
     }

@@ -1,5 +1,6 @@
 //! Tolerances below what double precision can meet: every adaptive integrator raises `rtol`
-//! to `MIN_RTOL`, so tightening the tolerance never makes a result worse.
+//! to `MIN_RTOL` and `atol` (zero included) to `MIN_ATOL`, so tightening either tolerance never
+//! makes a result worse.
 //!
 //! Oracles: the harmonic oscillator's closed form `x = cos t`, and for the lecture's two-link
 //! arm under a constant torque a reference run that two different methods (DOP853 and
@@ -9,7 +10,7 @@ use armdyn_runtime::ConstantTorque;
 use armdyn_runtime::nalgebra::{SMatrix, Vector2};
 use armdyn_runtime::reference::TwoLinkClosedForm;
 use armdyn_sim::dop853::integrate_dop853;
-use armdyn_sim::ode::{Dopri5Params, FnSystem, MIN_RTOL, integrate_dopri5};
+use armdyn_sim::ode::{Dopri5Params, FnSystem, MIN_ATOL, MIN_RTOL, integrate_dopri5};
 use armdyn_sim::radau::{FnJacobianSystem, Radau5Params, integrate_radau5};
 use armdyn_sim::{Method, SimOptions, Stats, simulate_with_derivatives};
 
@@ -85,6 +86,52 @@ fn the_floor_is_a_hundred_roundoffs() {
             .unwrap()
             .is_nan()
     );
+}
+
+#[test]
+fn the_absolute_floor_is_a_hundred_roundoffs_in_the_states_units() {
+    assert_eq!(MIN_ATOL, 100.0 * f64::EPSILON);
+    for atol in [0.0, 1e-300, 1e-20, MIN_ATOL / 2.0] {
+        assert_eq!(
+            Method::dopri5(1e-6, atol).effective().atol(),
+            Some(MIN_ATOL)
+        );
+        assert_eq!(Dopri5Params::new(1e-6, atol).effective().atol, MIN_ATOL);
+        assert_eq!(Radau5Params::new(1e-6, atol).effective().atol, MIN_ATOL);
+    }
+    assert_eq!(Method::radau5(1e-6, 1e-9).effective().atol(), Some(1e-9));
+    assert_eq!(Method::Rk4 { dt: 0.01 }.effective().atol(), None);
+    // Invalid values are not hidden by the floor: validation still names them.
+    for bad in [-1e-9, f64::NAN, f64::INFINITY] {
+        let m = Method::dop853(1e-6, bad).effective();
+        assert!(m.atol().unwrap().is_nan() || m.atol() == Some(bad));
+        let p = Dopri5Params::new(1e-6, bad).effective();
+        assert!(p.validate().is_err(), "atol {bad} passes validation");
+    }
+}
+
+#[test]
+fn tightening_the_absolute_tolerance_never_worsens_the_oscillator() {
+    // rtol at its floor, atol from loose to zero: x and ẋ pass through zero, where only atol
+    // bounds the step.
+    for method in ["dopri5", "dop853", "radau5"] {
+        let mut previous = f64::INFINITY;
+        let mut last = f64::NAN;
+        for atol in [1e-3, 1e-6, 1e-9, 1e-12, 1e-16, 1e-30, 1e-300, 0.0] {
+            let (error, _) = oscillator_error(method, MIN_RTOL, atol);
+            assert!(
+                error <= previous + NOISE,
+                "{method}: atol {atol:e} gives error {error:e}, worse than {previous:e} at the \
+                 looser tolerance before it"
+            );
+            previous = previous.min(error);
+            last = error;
+        }
+        // atol = 0 runs as MIN_ATOL, and meets the tolerance.
+        let (at_floor, _) = oscillator_error(method, MIN_RTOL, MIN_ATOL);
+        assert_eq!(last, at_floor, "{method}: atol 0 runs as MIN_ATOL");
+        assert!(last < 1e-10, "{method}: {last:e}");
+    }
 }
 
 #[test]
