@@ -214,10 +214,17 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
     let mut columns: Option<Vec<Column>> = None;
     let mut header_names: Vec<String> = Vec::new();
     let mut rows = Vec::new();
-    for (index, line) in BufReader::new(handle).lines().enumerate() {
+    let lines = BufReader::new(armdyn_sim::lines::LineLimited::new(handle)).lines();
+    for (index, line) in lines.enumerate() {
         let number = index + 1;
         let line = match line {
             Ok(l) => l,
+            Err(e) if armdyn_sim::lines::LineTooLong::of(&e).is_some() => {
+                return Err(Failure::input(format!(
+                    "--batch {}",
+                    armdyn_sim::ReadError::io(&file, e)
+                )));
+            }
             Err(e) => {
                 return Err(Failure::input(format!("{file}:{number}: cannot read: {e}")));
             }

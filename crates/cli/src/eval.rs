@@ -13,10 +13,10 @@ use crate::units::{self, Measure};
 /// The shape of an input line, for messages.
 const SHAPE: &str = r#"{"q": [...], "qd": [...], "qdd": [...]}"#;
 
-/// The longest input line read, in bytes, its newline not counted (1 MiB; a state of a
-/// hundred joints takes about 8 kB). A longer line ends the run with an error rather than
-/// being held in memory whole (`eval ur5 < /dev/zero`).
-const MAX_LINE: usize = 1 << 20;
+// The longest input line read, in bytes, its newline not counted (1 MiB; a state of a hundred
+// joints takes about 8 kB): the limit of every line-oriented input. A longer line ends the run
+// with an error rather than being held in memory whole (`eval ur5 < /dev/zero`).
+use armdyn_sim::lines::{LineLimited, LineTooLong, MAX_LINE};
 
 /// One input line: a state in radians, rad/s and rad/s².
 #[derive(Deserialize)]
@@ -40,7 +40,7 @@ pub enum Equations<'a> {
 /// 1-based line number and the other lines are still answered; then the result is a
 /// [`Failure`] with exit status 1.
 pub fn run(equations: &Equations<'_>, input: impl Read, output: impl Write) -> Result<(), Failure> {
-    let mut input = BufReader::new(input);
+    let mut input = BufReader::new(LineLimited::new(input));
     let mut out = std::io::BufWriter::new(output);
     let mut failed = 0usize;
     let mut buf = Vec::new();
@@ -52,21 +52,24 @@ pub fn run(equations: &Equations<'_>, input: impl Read, output: impl Write) -> R
             out.flush().map_err(Failure::output)?;
         }
         buf.clear();
-        let read = (&mut input)
-            .take(MAX_LINE as u64 + 1)
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| Failure::failed(format!("cannot read standard input: {e}")))?;
+        let read = match input.read_until(b'\n', &mut buf) {
+            Ok(read) => read,
+            Err(e) => {
+                let Some(long) = LineTooLong::of(&e) else {
+                    return Err(Failure::failed(format!("cannot read standard input: {e}")));
+                };
+                out.flush().map_err(Failure::output)?;
+                return Err(Failure::input(format!(
+                    "line {}: longer than {MAX_LINE} bytes without a newline; a state is \
+                     one short JSON object per line, {SHAPE}; no further lines were read",
+                    long.line
+                )));
+            }
+        };
         if read == 0 {
             break;
         }
         number += 1;
-        if buf.len() > MAX_LINE && buf.last() != Some(&b'\n') {
-            out.flush().map_err(Failure::output)?;
-            return Err(Failure::input(format!(
-                "line {number}: longer than {MAX_LINE} bytes without a newline; a state is \
-                 one short JSON object per line, {SHAPE}; no further lines were read"
-            )));
-        }
         match answer(equations, &buf) {
             Ok(None) => {}
             Ok(Some(json)) => {

@@ -272,8 +272,8 @@ fn excitation_file<const K: usize>(
     names: &[&str],
 ) -> Result<ExcitationTable<K>, Failure> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::input(format!("--excitation: cannot read {origin}: {e}")))?;
+    let text = armdyn_sim::lines::read_text(path)
+        .map_err(|e| Failure::input(format!("--excitation: {e}")))?;
     let mut problems: Vec<String> = Vec::new();
     let mut rows: Vec<(f64, SVector<f64, K>)> = Vec::new();
     let mut header_seen = false;

@@ -643,3 +643,59 @@ fn dev_stdout_is_written_through_its_descriptor() {
     );
     assert_eq!(names(dir.path()), ["log.csv"]);
 }
+
+/// Every line-oriented input file — batch plans, motion and torque recordings, excitation
+/// recordings, plans to plot — is read with eval's limit: a line over 1 MiB is an input error
+/// naming the file and the line, found without holding the file whole.
+#[test]
+fn line_oriented_files_refuse_a_line_over_a_mebibyte() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = |name: &str, header: &str| {
+        let path = dir.path().join(name);
+        let mut text = format!("{header}\n").into_bytes();
+        text.extend(std::iter::repeat_n(b'1', (1 << 20) + 1));
+        text.push(b'\n');
+        fs::write(&path, text).unwrap();
+        path.display().to_string()
+    };
+    let batch = long("runs.csv", "run,q1");
+    let motion = long("motion.csv", "t,q1,q2");
+    let torque = long("tau.csv", "t,tau1,tau2");
+    let excitation = long("e.csv", "t,e1,e2,e3,e4,e5,e6");
+    let out = dir.path().join("out");
+    let out = out.display().to_string();
+    let png = format!("{out}.png");
+    let cases: [(&str, Vec<&str>); 5] = [
+        (
+            &batch,
+            vec!["simulate", "two_link", "--batch", &batch, "--out-dir", &out],
+        ),
+        (
+            &motion,
+            vec!["inverse", "two_link", "--motion", &motion, "-o", &out],
+        ),
+        (
+            &torque,
+            vec!["simulate", "two_link", "--torque-file", &torque, "-o", &out],
+        ),
+        (
+            &excitation,
+            vec!["simulate", "arm26", "--excitation", &excitation, "-o", &out],
+        ),
+        (&motion, vec!["plot", &motion, "--kind", "time", "-o", &png]),
+    ];
+    for (file, args) in cases {
+        let start = Instant::now();
+        let r = Command::new(BIN).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!(
+                "{file}:2: longer than 1048576 bytes without a newline"
+            )),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(start.elapsed() < Duration::from_secs(30));
+    }
+}

@@ -84,6 +84,7 @@ pub mod dop853;
 mod driver;
 pub mod energy;
 pub mod lanes;
+pub mod lines;
 pub mod ode;
 mod options;
 pub mod radau;

@@ -60,6 +60,16 @@ pub enum ReadError {
         /// The parser's message.
         message: String,
     },
+    /// A line is longer than [`MAX_LINE`](crate::lines::MAX_LINE) bytes.
+    #[error("{file}:{line}: longer than {limit} bytes without a newline (1 MiB); not read further")]
+    LineTooLong {
+        /// The file.
+        file: String,
+        /// The line.
+        line: u64,
+        /// The limit, bytes.
+        limit: usize,
+    },
     /// The file has no header line.
     #[error("{file}: empty file (no header line)")]
     Empty {
@@ -359,6 +369,25 @@ impl<const N: usize, const D: usize> Trajectory<N, D> {
     }
 }
 
+impl ReadError {
+    /// The error of reading `file` that failed with `source`: [`ReadError::LineTooLong`] for
+    /// the error of a [`LineLimited`](crate::lines::LineLimited) reader, else
+    /// [`ReadError::Io`].
+    pub fn io(file: &str, source: io::Error) -> ReadError {
+        match crate::lines::LineTooLong::of(&source) {
+            Some(long) => ReadError::LineTooLong {
+                file: file.to_string(),
+                line: long.line,
+                limit: long.limit,
+            },
+            None => ReadError::Io {
+                file: file.to_string(),
+                source,
+            },
+        }
+    }
+}
+
 /// A CSV file read as named columns of `f64`, with a strictly increasing `t` column.
 ///
 /// The number of joints `n` is that of the `q1…qn` columns (or, for a torque recording,
@@ -390,7 +419,9 @@ impl Table {
     }
 
     /// Reads CSV from `reader`; `file` names it in errors. Cells may have surrounding spaces;
-    /// numbers are anything [`f64::from_str`](core::str::FromStr) accepts.
+    /// numbers are anything [`f64::from_str`](core::str::FromStr) accepts. Lines are read
+    /// through [`LineLimited`](crate::lines::LineLimited): one longer than
+    /// [`MAX_LINE`](crate::lines::MAX_LINE) is an error.
     ///
     /// # Errors
     ///
@@ -401,11 +432,11 @@ impl Table {
             .has_headers(false)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(reader);
+            .from_reader(crate::lines::LineLimited::new(reader));
         let malformed = |e: csv::Error| {
             let line = e.position().map_or(0, |p| p.line());
             match e.into_kind() {
-                csv::ErrorKind::Io(source) => ReadError::Io { file: f(), source },
+                csv::ErrorKind::Io(source) => ReadError::io(file, source),
                 csv::ErrorKind::Utf8 { err, .. } => ReadError::Malformed {
                     file: f(),
                     line,
