@@ -54,9 +54,9 @@ pub struct FieldError {
     /// Human-readable description that names the problem and the value
     /// (`kind`'s `Display`).
     pub message: String,
-    /// What is wrong, for the problems of [`crate::validate`] (`None` for those of
-    /// spatial models).
-    pub kind: Option<IssueKind>,
+    /// What is wrong, with the values it is about ([`IssueKind::Spatial`] for the problems
+    /// of spatial models).
+    pub kind: IssueKind,
 }
 
 impl fmt::Display for FieldError {

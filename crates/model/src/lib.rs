@@ -85,6 +85,7 @@ mod lines;
 pub mod muscles;
 mod raw;
 pub mod spatial;
+pub mod spatial_issue;
 pub mod spatial_raw;
 mod spatial_toml;
 mod toml_front;
@@ -106,6 +107,7 @@ pub use raw::{
     validate,
 };
 pub use spatial::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
+pub use spatial_issue::SpatialIssue;
 pub use spatial_toml::{AnyModel, Loaded};
 
 /// Gravitational acceleration used when a model does not give one, in m/s².
@@ -297,7 +299,7 @@ impl Model {
                 .map(|i| FieldError {
                     message: i.message(),
                     field: i.field,
-                    kind: Some(i.kind),
+                    kind: i.kind,
                 })
                 .collect()),
         }

@@ -390,6 +390,9 @@ pub enum IssueKind {
         /// The link, `links[i]`.
         link: String,
     },
+    /// A problem of a spatial model ([`SpatialModel::validate`](crate::SpatialModel::validate)).
+    #[error(transparent)]
+    Spatial(crate::spatial_issue::SpatialIssue),
 }
 
 impl IssueKind {
@@ -421,6 +424,10 @@ impl IssueKind {
             | IssueKind::TooFewPathPoints { field, .. }
             | IssueKind::PointCoordinates { field, .. }
             | IssueKind::CoincidentPathPoints { field, .. } => without_indices(field),
+            // One spatial kind of problem is like another of the same kind.
+            IssueKind::Spatial(issue) => {
+                format!("{:?}", std::mem::discriminant(issue))
+            }
             _ => String::new(),
         };
         (std::mem::discriminant(self), field)

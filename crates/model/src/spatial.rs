@@ -34,6 +34,10 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion
 
 use crate::error::FieldError;
 use crate::ident::check_identifier;
+use crate::raw::IssueKind;
+use crate::spatial_issue::{
+    AssemblyProblem, AxisProblem, InertiaProblem, LimitProblem, NameOf, SpatialIssue,
+};
 use crate::{AngleConvention, Model};
 
 /// Largest distance, in rad, of an angle from a multiple of π/2 for it to be
@@ -335,22 +339,18 @@ impl Inertia {
     /// semi-definite, and its principal moments satisfy the triangle
     /// inequality `A + B ≥ C` (each within [`INERTIA_TOLERANCE`]·trace). The
     /// error completes "the inertia …".
-    pub fn check(&self) -> Result<(), String> {
-        if let Some(v) = self.values().iter().find(|v| !v.is_finite()) {
-            return Err(format!("must be finite, got {v}"));
+    pub fn check(&self) -> Result<(), InertiaProblem> {
+        if let Some(&v) = self.values().iter().find(|v| !v.is_finite()) {
+            return Err(InertiaProblem::NotFinite(v));
         }
         let [a, b, c] = self.principal_moments();
         let trace = self.ixx + self.iyy + self.izz;
         let tol = INERTIA_TOLERANCE * trace.abs();
         if a < -tol {
-            return Err(format!(
-                "is not positive semi-definite: its principal moments are {a:.6e}, {b:.6e}, {c:.6e} kg·m²"
-            ));
+            return Err(InertiaProblem::NotPositiveSemiDefinite([a, b, c]));
         }
         if a + b < c - tol {
-            return Err(format!(
-                "violates the triangle inequality: its principal moments {a:.6e} + {b:.6e} < {c:.6e} kg·m², which no rigid body has"
-            ));
+            return Err(InertiaProblem::Triangle([a, b, c]));
         }
         Ok(())
     }
@@ -547,27 +547,51 @@ impl SpatialModel {
     /// `joints[2].link.mass`, 1-based).
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         let mut errors = Vec::new();
-        let mut push = |field: String, message: String| {
+        // Every problem has its kind; its message is the kind's `Display`.
+        let mut push = |field: String, kind: IssueKind| {
             errors.push(FieldError {
                 field,
-                message,
-                kind: None,
+                message: kind.to_string(),
+                kind,
             })
         };
-        if let Err(why) = check_identifier(&self.name) {
-            push("name".into(), format!("name `{}` {why}", self.name));
+        let spatial = |issue: SpatialIssue| IssueKind::Spatial(issue);
+        let name = |field: &str, name: &str| {
+            check_identifier(name).err().map(|reason| {
+                spatial(SpatialIssue::Name {
+                    field: field.to_string(),
+                    name: name.to_string(),
+                    reason,
+                })
+            })
+        };
+        // A value that must be finite and non-negative.
+        let non_negative = |field: &str, unit: &'static str, value: f64| {
+            let field = field.to_string();
+            if !value.is_finite() {
+                Some(IssueKind::NotFinite { field, value })
+            } else if value < 0.0 {
+                Some(IssueKind::Negative { field, unit, value })
+            } else {
+                None
+            }
+        };
+        if let Some(kind) = name("name", &self.name) {
+            push("name".into(), kind);
         }
-        if let Err(why) = check_identifier(&self.base) {
-            push("base".into(), format!("base `{}` {why}", self.base));
+        if let Some(kind) = name("base", &self.base) {
+            push("base".into(), kind);
         }
         if self.gravity.iter().any(|g| !g.is_finite()) {
+            let gravity = self.gravity;
             push(
                 "gravity".into(),
-                format!("gravity must be finite, got {:?}", self.gravity),
+                spatial(SpatialIssue::GravityNotFinite { gravity }),
             );
         }
         if !self.tip.is_finite() {
-            push("tip".into(), "tip must be finite".into());
+            let field = "tip".to_string();
+            push(field.clone(), spatial(SpatialIssue::NotFinite { field }));
         }
         // The magnitude bounds of every front end (`check_magnitude`).
         let mut bounded = |field: String, unit: &'static str, values: &[f64]| {
@@ -576,11 +600,7 @@ impl SpatialModel {
                 .filter(|v| v.is_finite())
                 .find_map(|&v| crate::raw::check_magnitude(&field, unit, v).err())
             {
-                errors.push(FieldError {
-                    field,
-                    message: kind.to_string(),
-                    kind: None,
-                });
+                push(field, kind);
             }
         };
         bounded("gravity".into(), "m/s²", &self.gravity);
@@ -608,109 +628,109 @@ impl SpatialModel {
                 &j.link.inertia.values(),
             );
         }
-        let mut push = |field: String, message: String| {
-            errors.push(FieldError {
-                field,
-                message,
-                kind: None,
-            })
-        };
         if self.dof() == 0 {
-            push(
-                "joints".into(),
-                "a spatial model needs at least one movable joint (revolute, continuous or prismatic)"
-                    .into(),
-            );
+            push("joints".into(), spatial(SpatialIssue::NoMovableJoint));
         }
         let mut joint_names = std::collections::HashSet::new();
         let mut link_names = std::collections::HashSet::from([self.base.as_str()]);
         for (i0, j) in self.joints.iter().enumerate() {
             let p = format!("joints[{}]", i0 + 1);
-            if let Err(why) = check_identifier(&j.name) {
-                push(format!("{p}.name"), format!("{p}.name `{}` {why}", j.name));
+            let joint_field = format!("{p}.name");
+            if let Some(kind) = name(&joint_field, &j.name) {
+                push(joint_field.clone(), kind);
             }
             if !joint_names.insert(j.name.as_str()) {
+                let name = j.name.clone();
+                let of = NameOf::Joint;
                 push(
-                    format!("{p}.name"),
-                    format!("duplicate joint name `{}`", j.name),
+                    joint_field,
+                    spatial(SpatialIssue::DuplicateName { of, name }),
                 );
             }
-            if let Err(why) = check_identifier(&j.link.name) {
-                push(
-                    format!("{p}.link.name"),
-                    format!("{p}.link.name `{}` {why}", j.link.name),
-                );
+            let link_field = format!("{p}.link.name");
+            if let Some(kind) = name(&link_field, &j.link.name) {
+                push(link_field.clone(), kind);
             }
             if !link_names.insert(j.link.name.as_str()) {
+                let name = j.link.name.clone();
+                let of = NameOf::Link;
                 push(
-                    format!("{p}.link.name"),
-                    format!("duplicate link name `{}`", j.link.name),
+                    link_field,
+                    spatial(SpatialIssue::DuplicateName { of, name }),
                 );
             }
             if !j.origin.is_finite() {
-                push(format!("{p}.origin"), format!("{p}.origin must be finite"));
+                let field = format!("{p}.origin");
+                push(field.clone(), spatial(SpatialIssue::NotFinite { field }));
             }
             if j.kind.is_movable() {
-                let why = match check_axis(j.axis) {
-                    Err(why) => Some(why),
+                let problem = match check_axis(j.axis) {
+                    Err(problem) => Some(problem),
                     Ok(()) if (norm(j.axis) - 1.0).abs() > 1e-12 => {
-                        Some(format!("must be a unit vector, got {:?}", j.axis))
+                        Some(AxisProblem::NotUnit(j.axis))
                     }
                     Ok(()) => None,
                 };
-                if let Some(why) = why {
-                    push(format!("{p}.axis"), format!("{p}.axis {why}"));
+                if let Some(problem) = problem {
+                    let field = format!("{p}.axis");
+                    push(
+                        field.clone(),
+                        spatial(SpatialIssue::Axis { field, problem }),
+                    );
                 }
             }
-            if let Err(why) = check_non_negative(j.damping, "N·m·s/rad") {
-                push(format!("{p}.damping"), format!("{p}.damping {why}"));
+            let damping = format!("{p}.damping");
+            if let Some(kind) = non_negative(&damping, "N·m·s/rad", j.damping) {
+                push(damping, kind);
             }
-            for (why, field) in check_limits(&j.limits, j.kind) {
+            for (problem, limit) in check_limits(&j.limits, j.kind) {
+                let field = format!("{p}.limits.{limit}");
                 push(
-                    format!("{p}.limits.{field}"),
-                    format!("{p}.limits.{field} {why}"),
+                    field.clone(),
+                    spatial(SpatialIssue::Limit { field, problem }),
                 );
             }
             let l = &j.link;
-            if let Err(why) = check_non_negative(l.mass, "kg") {
-                push(format!("{p}.link.mass"), format!("{p}.link.mass {why}"));
+            let mass = format!("{p}.link.mass");
+            if let Some(kind) = non_negative(&mass, "kg", l.mass) {
+                push(mass, kind);
             }
             if l.com.iter().any(|c| !c.is_finite()) {
-                push(
-                    format!("{p}.link.com"),
-                    format!("{p}.link.com must be finite"),
-                );
+                let field = format!("{p}.link.com");
+                push(field.clone(), spatial(SpatialIssue::NotFinite { field }));
             }
             if l.mass == 0.0 && (!l.is_massless() || l.com != [0.0; 3]) {
+                let field = format!("{p}.link");
                 push(
-                    format!("{p}.link"),
-                    format!("{p}.link is massless but has a centre of mass or inertia"),
+                    field.clone(),
+                    spatial(SpatialIssue::MasslessWithInertia { field }),
                 );
             }
-            if let Err(why) = l.inertia.check() {
+            if let Err(problem) = l.inertia.check() {
+                let field = format!("{p}.link.inertia");
                 push(
-                    format!("{p}.link.inertia"),
-                    format!("{p}.link.inertia {why}"),
+                    field.clone(),
+                    spatial(SpatialIssue::Inertia { field, problem }),
                 );
             }
         }
         if errors.is_empty() {
-            for (i, message) in assembly_problems(self) {
+            for (i, problem) in assembly_problems(self) {
                 errors.push(FieldError {
                     field: format!("joints[{}]", i + 1),
-                    message,
-                    kind: None,
+                    message: problem.to_string(),
+                    kind: spatial(SpatialIssue::Assembly(problem)),
                 });
             }
         }
         if let Some(k) = first_idle_joint(self) {
+            let kind = spatial(SpatialIssue::IdleJoint {
+                joint: self.joints[k].name.clone(),
+            });
             errors.push(FieldError {
                 field: format!("joints[{}]", k + 1),
-                message: format!(
-                    "joint `{}` moves no mass: every link from it to the tip is massless",
-                    self.joints[k].name
-                ),
-                kind: None,
+                message: kind.to_string(),
+                kind,
             });
         }
         if errors.is_empty() {
@@ -792,7 +812,7 @@ impl SpatialModel {
 /// up to more than an `f64` holds (so that a pose overflows), and a body that,
 /// with the links fixed to it merged ([`SpatialModel::merge_fixed`]), has a
 /// mass, centre of mass or inertia that is not finite or not a rigid body's.
-pub fn assembly_problems(model: &SpatialModel) -> Vec<(usize, String)> {
+pub fn assembly_problems(model: &SpatialModel) -> Vec<(usize, AssemblyProblem)> {
     let mut out = Vec::new();
     let mut reach = 0.0_f64;
     for (i, j) in model.joints.iter().enumerate() {
@@ -800,22 +820,15 @@ pub fn assembly_problems(model: &SpatialModel) -> Vec<(usize, String)> {
         if !reach.is_finite() {
             out.push((
                 i,
-                format!(
-                    "joint `{}`: the origins up to this joint add up to more than a \
-                     floating-point number holds, so its pose overflows",
-                    j.name
-                ),
+                AssemblyProblem::PoseOverflow {
+                    joint: j.name.clone(),
+                },
             ));
             return out;
         }
     }
     if !(reach + norm(model.tip.xyz)).is_finite() && !model.joints.is_empty() {
-        out.push((
-            model.joints.len() - 1,
-            "the origins and the tip add up to more than a floating-point number holds, \
-             so the tip's pose overflows"
-                .into(),
-        ));
+        out.push((model.joints.len() - 1, AssemblyProblem::TipOverflow));
         return out;
     }
     let merged = model.merge_fixed();
@@ -827,18 +840,19 @@ pub fn assembly_problems(model: &SpatialModel) -> Vec<(usize, String)> {
         let finite = l.mass.is_finite()
             && l.com.iter().all(|c| c.is_finite())
             && l.inertia.values().iter().all(|v| v.is_finite());
+        let link = l.name.clone();
         let why = if !finite {
-            Some("its mass, centre of mass or inertia is not finite (the values are too large to combine)".to_string())
+            Some(AssemblyProblem::MergedNotFinite { link })
         } else if l.is_massless() {
             None
         } else {
-            l.inertia.check().err().map(|e| format!("the inertia {e}"))
+            l.inertia
+                .check()
+                .err()
+                .map(|problem| AssemblyProblem::MergedInertia { link, problem })
         };
         if let Some(why) = why {
-            out.push((
-                movable.get(k).copied().unwrap_or(0),
-                format!("link `{}` with the links fixed to it: {why}", l.name),
-            ));
+            out.push((movable.get(k).copied().unwrap_or(0), why));
         }
     }
     out
@@ -913,18 +927,16 @@ pub(crate) fn norm(v: [f64; 3]) -> f64 {
 
 /// Checks that an axis is finite and nonzero (not that it is unit length).
 /// The error completes "the axis …".
-pub(crate) fn check_axis(v: [f64; 3]) -> Result<(), String> {
+pub(crate) fn check_axis(v: [f64; 3]) -> Result<(), AxisProblem> {
     if v.iter().any(|c| !c.is_finite()) {
-        return Err(format!("must be finite, got {v:?}"));
+        return Err(AxisProblem::NotFinite(v));
     }
     let n = norm(v);
     if n < 1e-9 {
-        return Err(format!("must be a nonzero direction, got {v:?}"));
+        return Err(AxisProblem::Zero(v));
     }
     if !n.is_finite() {
-        return Err(format!(
-            "must have a length a floating-point number holds, got {v:?}"
-        ));
+        return Err(AxisProblem::Overflow(v));
     }
     Ok(())
 }
@@ -953,20 +965,14 @@ pub(crate) fn check_non_negative(v: f64, unit: &str) -> Result<(), String> {
 
 /// Problems with a joint's limits: (message completing "the limit …", the
 /// limit's name).
-pub(crate) fn check_limits(l: &Limits, kind: JointType) -> Vec<(String, &'static str)> {
+pub(crate) fn check_limits(l: &Limits, kind: JointType) -> Vec<(LimitProblem, &'static str)> {
     let mut out = Vec::new();
     for (v, name) in [(l.lower, "lower"), (l.upper, "upper")] {
         if let Some(v) = v {
             if !v.is_finite() {
-                out.push((format!("must be finite, got {v}"), name));
+                out.push((LimitProblem::NotFinite(v), name));
             } else if !matches!(kind, JointType::Revolute | JointType::Prismatic) {
-                out.push((
-                    format!(
-                        "is not allowed: a {} joint has no position limits",
-                        kind.as_str()
-                    ),
-                    name,
-                ));
+                out.push((LimitProblem::NoPositionLimits(kind), name));
             }
         }
     }
@@ -975,23 +981,26 @@ pub(crate) fn check_limits(l: &Limits, kind: JointType) -> Vec<(String, &'static
         && hi.is_finite()
         && lo > hi
     {
-        out.push((format!("= {hi} lies below the lower limit {lo}"), "upper"));
+        out.push((
+            LimitProblem::BelowLower {
+                upper: hi,
+                lower: lo,
+            },
+            "upper",
+        ));
     }
     for (v, name, unit) in [
         (l.velocity, "velocity", "m/s or rad/s"),
         (l.effort, "effort", "N or N·m"),
     ] {
-        if let Some(v) = v
-            && let Err(why) = check_non_negative(v, unit)
-        {
-            out.push((why, name));
+        match v {
+            Some(v) if !v.is_finite() => out.push((LimitProblem::NotFinite(v), name)),
+            Some(v) if v < 0.0 => out.push((LimitProblem::Negative { value: v, unit }, name)),
+            _ => {}
         }
     }
     if kind == JointType::Fixed && (l.velocity.is_some() || l.effort.is_some()) {
-        out.push((
-            "is not allowed: a fixed joint does not move".into(),
-            "velocity",
-        ));
+        out.push((LimitProblem::Fixed, "velocity"));
     }
     out
 }

@@ -1357,12 +1357,12 @@ pub fn import(
     if !problems.is_empty() {
         for (i, message) in problems {
             let j = &joints[chain[i]];
-            let node = if message.starts_with("link") {
+            let node = if message.is_link() {
                 links[j.child]
             } else {
                 j.node
             };
-            ctx.err(node, format!("joint `{}`", j.name), message);
+            ctx.err(node, format!("joint `{}`", j.name), message.to_string());
         }
         return Err(fail(ctx.problems));
     }

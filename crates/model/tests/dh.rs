@@ -236,7 +236,10 @@ fn puma_560_both_conventions() {
 fn published_puma_link_3_is_refused() {
     // Corke's list of Armstrong, Khatib & Burdick's link 3: principal
     // moments 0.066, 0.086, 0.0125 kg·m², and 0.066 + 0.0125 < 0.086.
-    let err = Inertia::diagonal(0.066, 0.086, 0.0125).check().unwrap_err();
+    let err = Inertia::diagonal(0.066, 0.086, 0.0125)
+        .check()
+        .unwrap_err()
+        .to_string();
     assert_eq!(
         err,
         "violates the triangle inequality: its principal moments 1.250000e-2 + 6.600000e-2 < 8.600000e-2 kg·m², which no rigid body has"

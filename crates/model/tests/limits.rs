@@ -207,6 +207,6 @@ fn hand_built_models_are_bounded_too() {
     let errors = model.validate().unwrap_err();
     let fields: Vec<&str> = errors.iter().map(|e| e.field.as_str()).collect();
     assert_eq!(fields, ["links[1].mass", "links[1].inertia"]);
-    assert!(matches!(errors[0].kind, Some(IssueKind::TooLarge { value, .. }) if value == 1e308));
-    assert!(matches!(errors[1].kind, Some(IssueKind::TooSmall { value, .. }) if value == 1e-320));
+    assert!(matches!(errors[0].kind, IssueKind::TooLarge { value, .. } if value == 1e308));
+    assert!(matches!(errors[1].kind, IssueKind::TooSmall { value, .. } if value == 1e-320));
 }

@@ -6,9 +6,10 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use armdyn_model::spatial::{QUARTER_TURN_TOLERANCE, cos_sin, quarter_turn, rpy_of};
+use armdyn_model::spatial_issue::{AxisProblem, LimitProblem, NameOf, SpatialIssue};
 use armdyn_model::{
-    AngleConvention, AnyModel, Inertia, Joint, JointType, Limits, Model, Origin, SpatialLink,
-    SpatialModel,
+    AngleConvention, AnyModel, IdentifierError, Inertia, IssueKind, Joint, JointType, Limits,
+    Model, Origin, SpatialLink, SpatialModel,
 };
 use common::{SHIPPED, models_dir};
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
@@ -127,21 +128,35 @@ fn inertia_checks() {
     assert_eq!(Inertia::ZERO.check(), Ok(()));
     // A thin rod: one principal moment 0, the others equal.
     assert_eq!(Inertia::diagonal(0.0, 1.0, 1.0).check(), Ok(()));
-    let err = Inertia::diagonal(1.0, 1.0, 3.0).check().unwrap_err();
+    let err = Inertia::diagonal(1.0, 1.0, 3.0)
+        .check()
+        .unwrap_err()
+        .to_string();
     assert!(err.starts_with("violates the triangle inequality"), "{err}");
-    let err = Inertia::diagonal(-1.0, 2.0, 2.0).check().unwrap_err();
+    let err = Inertia::diagonal(-1.0, 2.0, 2.0)
+        .check()
+        .unwrap_err()
+        .to_string();
     assert!(err.starts_with("is not positive semi-definite"), "{err}");
     // Positive diagonal, but not positive semi-definite.
     let off = Inertia {
         ixy: 2.0,
         ..Inertia::diagonal(1.0, 1.0, 1.5)
     };
-    assert!(off.check().unwrap_err().contains("positive semi-definite"));
+    assert!(
+        off.check()
+            .unwrap_err()
+            .to_string()
+            .contains("positive semi-definite")
+    );
     let nan = Inertia {
         ixz: f64::NAN,
         ..Inertia::ZERO
     };
-    assert_eq!(nan.check(), Err("must be finite, got NaN".into()));
+    assert_eq!(
+        nan.check().map_err(|e| e.to_string()),
+        Err("must be finite, got NaN".into())
+    );
     // Principal moments of a rotated tensor are those of the diagonal one.
     let r = Rotation3::from_euler_angles(0.3, -0.2, 1.1);
     let rotated = Inertia::diagonal(1.0, 2.0, 2.5).rotated(r.matrix());
@@ -589,12 +604,8 @@ fn validate_reports_every_problem_of_a_built_model() {
         effort: None,
     };
     m.joints[1].link.mass = 0.0;
-    let fields: Vec<String> = m
-        .validate()
-        .unwrap_err()
-        .into_iter()
-        .map(|e| e.field)
-        .collect();
+    let errors = m.validate().unwrap_err();
+    let fields: Vec<String> = errors.iter().map(|e| e.field.clone()).collect();
     assert_eq!(
         fields,
         [
@@ -608,6 +619,67 @@ fn validate_reports_every_problem_of_a_built_model() {
             "joints[2].link",
         ]
     );
+    // Every problem has a kind that carries its values; the message is the kind's.
+    let kinds: Vec<SpatialIssue> = errors
+        .iter()
+        .map(|e| {
+            assert_eq!(e.message, e.kind.to_string());
+            match &e.kind {
+                IssueKind::Spatial(issue) => issue.clone(),
+                IssueKind::Negative { field, value, .. } => {
+                    assert_eq!((field.as_str(), *value), ("joints[1].damping", -0.5));
+                    SpatialIssue::NoMovableJoint
+                }
+                other => panic!("{}: {other:?}", e.field),
+            }
+        })
+        .collect();
+    assert!(matches!(
+        &kinds[0],
+        SpatialIssue::Name { field, name, reason: IdentifierError::Keyword }
+            if field == "name" && name == "fn"
+    ));
+    assert!(matches!(kinds[1], SpatialIssue::GravityNotFinite { gravity } if gravity[2].is_nan()));
+    assert!(matches!(
+        kinds[2],
+        SpatialIssue::Axis {
+            problem: AxisProblem::NotUnit([0.0, 0.0, 2.0]),
+            ..
+        }
+    ));
+    assert!(matches!(
+        kinds[4],
+        SpatialIssue::Limit {
+            problem: LimitProblem::NoPositionLimits(JointType::Continuous),
+            ..
+        }
+    ));
+    assert!(matches!(
+        kinds[5],
+        SpatialIssue::Limit {
+            problem: LimitProblem::BelowLower {
+                upper: 0.5,
+                lower: 1.0
+            },
+            ..
+        }
+    ));
+    assert!(matches!(
+        kinds[6],
+        SpatialIssue::Limit {
+            problem: LimitProblem::Negative { value: -1.0, .. },
+            ..
+        }
+    ));
+    assert!(matches!(kinds[7], SpatialIssue::MasslessWithInertia { .. }));
+    let duplicate = good.validate().unwrap_err();
+    assert_eq!(
+        duplicate[0].kind,
+        IssueKind::Spatial(SpatialIssue::DuplicateName {
+            of: NameOf::Link,
+            name: "upper".into()
+        })
+    );
     // A massless last link leaves its joint nothing to move.
     let mut idle = good.clone();
     idle.joints[1].link = SpatialLink::massless("fore");
@@ -616,5 +688,11 @@ fn validate_reports_every_problem_of_a_built_model() {
     assert_eq!(
         errors[0].message,
         "joint `joint2` moves no mass: every link from it to the tip is massless"
+    );
+    assert_eq!(
+        errors[0].kind,
+        IssueKind::Spatial(SpatialIssue::IdleJoint {
+            joint: "joint2".into()
+        })
     );
 }

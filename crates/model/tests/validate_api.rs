@@ -121,7 +121,7 @@ damping = -2.0
         .map(|p| FieldError {
             field: p.field,
             message: p.message,
-            kind: p.kind,
+            kind: p.kind.expect("a validation problem has a kind"),
         })
         .collect();
     let mut from_rust = errors;
@@ -141,7 +141,7 @@ damping = -2.0
         from_rust
             .iter()
             .find(|e| e.field == field)
-            .and_then(|e| e.kind.as_ref())
+            .map(|e| &e.kind)
             .unwrap()
     };
     assert_eq!(
@@ -180,7 +180,7 @@ fn validate_rejects_an_empty_model_and_bad_angles_cannot_be_built() {
         vec![FieldError {
             field: "links".into(),
             message: "a model needs at least one link".into(),
-            kind: Some(IssueKind::NoLinks),
+            kind: IssueKind::NoLinks,
         }]
     );
     assert_eq!(errors[0].to_string(), "a model needs at least one link");
