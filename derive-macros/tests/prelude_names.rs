@@ -69,6 +69,61 @@ mod spatial_constants {
     }
 }
 
+// Arms named like the names the generated items themselves use unqualified — the scalar
+// parameter `T` and the primitive `f64` — and like other one-letter generic names (`S`, `N`):
+// `armdyn-codegen` renames what such an arm would shadow, so they compile as any other.
+mod scalar_named {
+    armdyn::arm_dynamics! {
+        pub struct T {
+            gravity: 9.81,
+            links: [{ mass: 2.0, length: 0.6, com: 0.25, inertia: 0.03 }],
+        }
+    }
+}
+
+mod spatial_scalar_named {
+    armdyn::arm_dynamics! {
+        #[armdyn(constants)]
+        pub struct T {
+            gravity: [0.0, 0.0, -9.81],
+            joints: [
+                { name: pitch, type: revolute, axis: [0, 1, 0],
+                  link: { mass: 2.0, com: [0.25, 0, 0],
+                          inertia: { ixx: 0.01, iyy: 0.03, izz: 0.03 } } },
+            ],
+        }
+    }
+}
+
+mod one_letter {
+    armdyn::arm_dynamics! {
+        pub struct S {
+            gravity: 9.81,
+            links: [{ mass: 2.0, length: 0.6, com: 0.25, inertia: 0.03 }],
+        }
+    }
+    armdyn::arm_dynamics! {
+        pub struct N {
+            gravity: [0.0, 0.0, -9.81],
+            joints: [
+                { name: pitch, type: revolute, axis: [0, 1, 0],
+                  link: { mass: 2.0, com: [0.25, 0, 0],
+                          inertia: { ixx: 0.01, iyy: 0.03, izz: 0.03 } } },
+            ],
+        }
+    }
+}
+
+#[allow(non_camel_case_types)]
+mod primitive_named {
+    armdyn::arm_dynamics! {
+        pub struct f64 {
+            gravity: 9.81,
+            links: [{ mass: 2.0, length: 0.6, com: 0.25, inertia: 0.03 }],
+        }
+    }
+}
+
 use armdyn::prelude::*;
 
 fn close(a: f64, b: f64, what: &str) {
@@ -113,6 +168,23 @@ fn arms_named_like_prelude_items_compile_and_answer_the_closed_form() {
         "Some",
     );
     spatial_pendulum(&spatial_constants::Copy::new(), "Copy");
+    planar_pendulum(
+        &<scalar_named::T as ::core::default::Default>::default(),
+        "T",
+    );
+    spatial_pendulum(&spatial_scalar_named::T::new(), "T (spatial)");
+    planar_pendulum(&<one_letter::S as ::core::default::Default>::default(), "S");
+    spatial_pendulum(&<one_letter::N as ::core::default::Default>::default(), "N");
+    planar_pendulum(
+        &<primitive_named::f64 as ::core::default::Default>::default(),
+        "f64",
+    );
+    // The arm `T`'s parameters are generic over the renamed scalar.
+    let t = scalar_named::TParams::<f32>::model();
+    assert_eq!(
+        t.to_array().len(),
+        scalar_named::TParams::<f64>::NAMES.len()
+    );
     // The parameter struct's constructor from named values returns the prelude's `Result`.
     let model = planar::ResultParams::<f64>::model();
     let pairs: Vec<(&str, f64)> = planar::ResultParams::<f64>::NAMES

@@ -18,12 +18,16 @@ mod emit;
 #[cfg(feature = "generate")]
 mod items;
 #[cfg(feature = "spatial")]
+mod names;
+#[cfg(feature = "spatial")]
 mod params;
 #[cfg(feature = "generate")]
 mod recursive;
 #[cfg(feature = "spatial")]
 mod spatial;
 
+#[cfg(feature = "spatial")]
+pub use names::collides as type_name_collides;
 #[cfg(feature = "spatial")]
 pub use spatial::{SpatialFunction, SpatialTrait, generate_spatial, spatial_module_source};
 
@@ -97,13 +101,19 @@ pub const FUNCTIONS: [&str; 16] = [
 /// `ArmDynamics` and `HandKinematics` implementations.
 #[cfg(feature = "generate")]
 pub fn generate(dynamics: &Dynamics, options: &Options) -> TokenStream {
-    items::generate(dynamics, options).0
+    generate_with_report(dynamics, options).0
 }
 
 /// As [`generate`], also returning the operation count of every generated function.
 #[cfg(feature = "generate")]
 pub fn generate_with_report(dynamics: &Dynamics, options: &Options) -> (TokenStream, OpReport) {
-    items::generate(dynamics, options)
+    match names::placeholder(options) {
+        None => items::generate(dynamics, options),
+        Some(placeholder) => {
+            let (items, report) = items::generate(dynamics, &placeholder);
+            (names::restore(items, &options.type_name), report)
+        }
+    }
 }
 
 /// The type name armdyn gives a model file's arm: `two_link` → `TwoLinkArm`,

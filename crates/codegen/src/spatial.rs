@@ -496,6 +496,13 @@ fn parameter_doc(d: &SpatialDynamics, p: &Parameter) -> String {
 /// (forwarding to the inherent methods), and `ArmDerivatives` (`∂τ/∂q`, `∂τ/∂q̇`, and the
 /// forward-dynamics derivatives with one factorization of `M`) for chains of any length.
 pub fn generate_spatial(d: &SpatialDynamics, o: &Options) -> TokenStream {
+    match crate::names::placeholder(o) {
+        None => spatial_items(d, o),
+        Some(placeholder) => crate::names::restore(spatial_items(d, &placeholder), &o.type_name),
+    }
+}
+
+fn spatial_items(d: &SpatialDynamics, o: &Options) -> TokenStream {
     let n = d.dof();
     let rt = &o.runtime;
     let vis = &o.vis;
