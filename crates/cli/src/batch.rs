@@ -639,7 +639,7 @@ impl Task for Batch {
             reports.len(),
             info.name,
             if threads == 1 { "" } else { "s" },
-            units::sig(elapsed),
+            units::wall(elapsed),
             units::sig(simulated / elapsed.max(1e-9)),
             reports.len() - failed.len(),
             failed.len(),

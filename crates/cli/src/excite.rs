@@ -154,7 +154,7 @@ pub fn run(args: ExciteArgs) -> Result<(), Failure> {
         e.condition,
         e.initial_condition,
         e.evaluations,
-        args.period,
+        crate::units::time(args.period),
         args.harmonics
     ));
     let mut csv = String::from("t");

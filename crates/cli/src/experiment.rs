@@ -210,7 +210,7 @@ impl Task for ForceFieldArgs {
              K = {STIFFNESS:?} N·m/rad, V = {VISCOSITY:?} N·m·s/rad",
             info.name,
             units::sig(distance),
-            units::sig(duration),
+            units::time(duration),
             units::sig(centre.x),
             units::sig(centre.y)
         ));

@@ -156,11 +156,12 @@ pub fn run(args: IdentifyArgs) -> Result<(), Failure> {
             .position(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt)
         {
             return Err(Failure::input(format!(
-                "{file}:{}: the samples must be uniform in time to be filtered: t = {} follows \
-                 t = {} (the first interval is {dt} s)",
+                "{file}:{}: the samples must be uniform in time to be filtered: t = {} s follows \
+                 t = {} s (the first interval is {} s)",
                 table.lines()[k + 1],
-                t[k + 1],
-                t[k]
+                crate::units::time(t[k + 1]),
+                crate::units::time(t[k]),
+                crate::units::time(dt)
             )));
         }
     }

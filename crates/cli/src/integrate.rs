@@ -192,7 +192,7 @@ impl IntegratorArgs {
 /// `, largest step … s` when there is one.
 fn limit(max_step: f64) -> String {
     if max_step.is_finite() {
-        format!(", largest step {} s", armdyn_model::human(max_step))
+        format!(", largest step {} s", units::time(max_step))
     } else {
         String::new()
     }
@@ -201,11 +201,7 @@ fn limit(max_step: f64) -> String {
 /// The method with its settings, for the summary line.
 pub fn describe(method: &Method) -> String {
     match method {
-        Method::Rk4 { dt } => format!(
-            "{} (step {} s)",
-            MethodArg::Rk4.name(),
-            armdyn_model::human(*dt)
-        ),
+        Method::Rk4 { dt } => format!("{} (step {} s)", MethodArg::Rk4.name(), units::time(*dt)),
         Method::Dopri5 {
             rtol,
             atol,
@@ -213,7 +209,7 @@ pub fn describe(method: &Method) -> String {
             ..
         } => {
             let limit = if max_step.is_finite() {
-                format!(", largest step {} s", armdyn_model::human(*max_step))
+                format!(", largest step {} s", units::time(*max_step))
             } else {
                 String::new()
             };
@@ -222,10 +218,9 @@ pub fn describe(method: &Method) -> String {
                 MethodArg::Dopri5.name()
             )
         }
-        Method::Dopri5Fixed { dt } => format!(
-            "fixed-step Dormand–Prince (step {} s)",
-            armdyn_model::human(*dt)
-        ),
+        Method::Dopri5Fixed { dt } => {
+            format!("fixed-step Dormand–Prince (step {} s)", units::time(*dt))
+        }
         Method::Radau5 {
             rtol,
             atol,

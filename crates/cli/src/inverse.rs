@@ -93,8 +93,8 @@ fn file_error(table: &Table, e: ControlError) -> Failure {
         } => format!(
             "{file}:{}: t = {} s is not after the previous row's t = {} s",
             line(row),
-            armdyn_model::human(time),
-            armdyn_model::human(previous)
+            units::time(time),
+            units::time(previous)
         ),
         ControlError::TooFewSamples { got, need } => {
             format!("{file}: {got} rows are too few: the second-order q̇ and q̈ need at least {need}")
@@ -340,7 +340,7 @@ fn decomposed<A: ArmDynamics<f64, N>, const N: usize, const D: usize>(
             return Err(Failure::failed(format!(
                 "{what}: row {} (t = {} s): {} = {} is not finite; nothing was written",
                 r + 1,
-                units::sig(s.t),
+                units::time(s.t),
                 names[c],
                 values[c]
             )));

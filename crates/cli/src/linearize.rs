@@ -245,15 +245,18 @@ fn report(r: &Linearized<'_>) -> String {
             ModeKind::Unstable { rate } => format!(
                 "unstable: grows as e^({}·t), doubling in {} s",
                 human(rate, 4),
-                human(mode.kind.doubling_time().unwrap_or(f64::NAN), 4)
+                units::seconds(mode.kind.doubling_time().unwrap_or(f64::NAN), 4)
             ),
             ModeKind::Oscillation { omega } => format!(
                 "oscillation: ω = {} rad/s, period {} s",
                 human(omega, 6),
-                human(mode.kind.period().unwrap_or(f64::NAN), 6)
+                units::seconds(mode.kind.period().unwrap_or(f64::NAN), 6)
             ),
             ModeKind::Decaying { time_constant } => {
-                format!("decaying, time constant {} s", human(time_constant, 4))
+                format!(
+                    "decaying, time constant {} s",
+                    units::seconds(time_constant, 4)
+                )
             }
             ModeKind::Neutral => "zero: neutral".to_string(),
         };

@@ -334,8 +334,10 @@ fn excitation_file<const K: usize>(
                     && t <= before
                 {
                     problems.push(format!(
-                        "{at}: t = {t} s is not after t = {before} s of line {line_before}; \
-                         times must increase"
+                        "{at}: t = {} s is not after t = {} s of line {line_before}; \
+                         times must increase",
+                        units::time(t),
+                        units::time(before)
                     ));
                     ok = false;
                 }
@@ -652,7 +654,7 @@ impl MuscleTask for SimulateMuscles {
         let count = written?;
         crate::rows::note(&format!(
             "{what} with {K} muscles ({} tendons, {}, rtol {rtol:e}, atol {atol:e}): {count} \
-             rows, {} steps ({} rejected), {} evaluations{}, {:.3} s",
+             rows, {} steps ({} rejected), {} evaluations{}, {} s",
             match tendon {
                 Tendon::Rigid => "rigid",
                 Tendon::Elastic => "elastic",
@@ -670,7 +672,7 @@ impl MuscleTask for SimulateMuscles {
             } else {
                 String::new()
             },
-            elapsed.as_secs_f64()
+            units::wall(elapsed.as_secs_f64())
         ));
         Ok(())
     }
@@ -1174,10 +1176,10 @@ impl MuscleTask for InverseMuscles {
         let elapsed = start.elapsed();
         output::emit(args.out.output.as_deref(), &text)?;
         let mut report = format!(
-            "{what}: {} rows of {} in {:.1} ms (least Σa² + Σu², reserves ρ = {} N·m)",
+            "{what}: {} rows of {} in {} s (least Σa² + Σu², reserves ρ = {} N·m)",
             rows.len(),
             path.display(),
-            elapsed.as_secs_f64() * 1e3,
+            units::wall(elapsed.as_secs_f64()),
             armdyn_model::human(reserve)
         );
         for j in 0..N {

@@ -599,7 +599,7 @@ impl Job {
                         name: name.clone(),
                         samples,
                         report: format!(
-                            "{name}: {} iterations, cost {} → {}{unit}{terms}, first-order optimality ‖∇f‖ = {} ({} of the start), boundary residual {}{bounds}, dynamics residual {}, {:.1} ms",
+                            "{name}: {} iterations, cost {} → {}{unit}{terms}, first-order optimality ‖∇f‖ = {} ({} of the start), boundary residual {}{bounds}, dynamics residual {}, {} s",
                             r.iterations,
                             units::sig(r.initial_cost),
                             units::sig(r.cost),
@@ -607,7 +607,7 @@ impl Job {
                             units::sig(r.relative_gradient),
                             units::sig(r.boundary_residual),
                             units::sig(r.dynamics_residual),
-                            r.wall_time.as_secs_f64() * 1e3
+                            units::wall(r.wall_time.as_secs_f64())
                         ),
                     })
                 }
@@ -670,7 +670,7 @@ impl Job {
             info.name,
             coords(first),
             coords(last),
-            units::sig(self.duration)
+            units::time(self.duration)
         );
         let plot = if D == 2 {
             let mut plot = XyPlot::new(title);
@@ -751,6 +751,6 @@ fn summary<const N: usize, const D: usize>(name: &str, samples: &[MotionSample<N
         units::sig(100.0 * dev.relative),
         units::sig(dev.distance),
         units::sig(peak.speed),
-        units::sig(peak.time)
+        units::time(peak.time)
     )
 }

@@ -670,9 +670,10 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
                 .map_err(|e| Failure::input(format!("{}: {e}", args.output.display())))?;
             output::write_via_path(&args.output, |p| animation.save(p))?;
             rows::note(&format!(
-                "wrote {} ({} frames at {fps} fps, {width}x{height}, {} of spatial model `{}`)",
+                "wrote {} ({} frames at {} fps, {width}x{height}, {} of spatial model `{}`)",
                 args.output.display(),
                 animation.frame_count(),
+                units::sig(fps),
                 views
                     .iter()
                     .map(|v| v.name())
@@ -694,8 +695,9 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         },
     )?;
     rows::note(&format!(
-        "wrote {} ({frames} frames at {fps} fps, {width}x{height})",
-        args.output.display()
+        "wrote {} ({frames} frames at {} fps, {width}x{height})",
+        args.output.display(),
+        units::sig(fps)
     ));
     Ok(())
 }

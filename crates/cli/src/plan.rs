@@ -259,8 +259,8 @@ fn path<const D: usize>(
             if t >= total {
                 return Err(Failure::input(format!(
                     "--via `{text}`: at t = {} s, not before the end of the plan (--duration {} s)",
-                    armdyn_model::human(t),
-                    armdyn_model::human(total)
+                    units::time(t),
+                    units::time(total)
                 )));
             }
             let p = point::<D>("--via", point_text, space.position, space.what)?;
@@ -523,7 +523,7 @@ where
     )?;
     rows::note(&format!(
         "{what}: {} s, {} rows, largest torque {} N·m",
-        units::sig(duration),
+        units::time(duration),
         rows.rows,
         units::sig(rows.peak_torque)
     ));

@@ -30,18 +30,11 @@ impl RowLimit {
         if rows <= self.max_rows {
             return Ok(());
         }
-        let short = |v: f64| {
-            if (1e-3..1e9).contains(&v.abs()) {
-                format!("{v}")
-            } else {
-                format!("{v:e}")
-            }
-        };
         Err(Failure::input(format!(
             "{rows} rows (over {} s every {} s) are more than --max-rows {}; raise --max-rows \
              or --dt",
-            short(t_end),
-            short(dt),
+            units::time(t_end),
+            units::time(dt),
             self.max_rows
         )))
     }

@@ -333,22 +333,88 @@ pub fn bound(b: f64) -> String {
     }
 }
 
-/// A time on an output grid, without the rounding noise of `k · dt` (`0.47`, not
-/// `0.47000000000000003`).
-pub fn time(t: f64) -> String {
-    if t != 0.0
-        && !(armdyn_model::SCIENTIFIC_BELOW..armdyn_model::SCIENTIFIC_ABOVE).contains(&t.abs())
-    {
-        return armdyn_model::human(t).to_string();
+/// Significant digits of a simulated time (a row's `t`, a span, a step, a period): 9, so that
+/// times on an output grid read as written (`0.47`, not the `0.47000000000000003` of `k · dt`).
+pub const TIME_DIGITS: usize = 9;
+
+/// Significant digits of a wall-clock duration (how long a command took): 4.
+pub const WALL_DIGITS: usize = 4;
+
+/// A time or duration in seconds, the one format of every printed time: `digits` significant
+/// digits (at least 1), in fixed notation from 1 ms up to 10⁹ s and in scientific notation
+/// outside (`4.46e-301`, `1e300`, never `e0`), trailing zeros dropped; `−0` prints as `0`, and
+/// NaN and infinities as `NaN`, `inf`, `-inf`.
+pub fn seconds(t: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    // −0 (an empty sum, a product with zero) is written as 0.
+    let t = t + 0.0;
+    if t == 0.0 || !t.is_finite() {
+        return format!("{t}");
     }
-    let text = format!("{t:.9}");
-    let text = text.trim_end_matches('0');
-    text.strip_suffix('.').unwrap_or(text).to_string()
+    let trim = |text: &str| {
+        if text.contains('.') {
+            let text = text.trim_end_matches('0');
+            text.strip_suffix('.').unwrap_or(text).to_string()
+        } else {
+            text.to_string()
+        }
+    };
+    let a = t.abs();
+    if (1e-3..1e9).contains(&a) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        trim(&format!("{t:.decimals$}"))
+    } else {
+        let text = format!("{t:.p$e}", p = digits - 1);
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        format!("{}e{exponent}", trim(mantissa))
+    }
+}
+
+/// A simulated time in seconds: [`seconds`] to [`TIME_DIGITS`].
+pub fn time(t: f64) -> String {
+    seconds(t, TIME_DIGITS)
+}
+
+/// A wall-clock duration in seconds: [`seconds`] to [`WALL_DIGITS`].
+pub fn wall(d: f64) -> String {
+    seconds(d, WALL_DIGITS)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn times_print_with_their_stated_precision() {
+        // Grid times without the rounding noise of k · dt.
+        assert_eq!(time(47.0 * 0.01), "0.47");
+        assert_eq!(time(0.1 + 0.2), "0.3");
+        assert_eq!(time(2.0), "2");
+        assert_eq!(time(123.456789012), "123.456789");
+        assert_eq!(time(0.001), "0.001");
+        // Tiny and huge: scientific, no run of zeros, no `e0`.
+        assert_eq!(time(4.46e-301), "4.46e-301");
+        assert_eq!(time(1e300), "1e300");
+        assert_eq!(time(-2.5e-7), "-2.5e-7");
+        assert_eq!(time(1e9), "1e9");
+        assert_eq!(time(5e-324), "4.94065646e-324");
+        // Signs: −0 is 0; non-finite values as such.
+        assert_eq!(time(-0.0), "0");
+        assert_eq!(time(-0.0 * 3.0), "0");
+        assert_eq!(time(-1.5), "-1.5");
+        assert_eq!(time(f64::NAN), "NaN");
+        assert_eq!(time(f64::INFINITY), "inf");
+        assert_eq!(time(f64::NEG_INFINITY), "-inf");
+        // Wall-clock durations to four digits.
+        assert_eq!(wall(0.012345678), "0.01235");
+        assert_eq!(wall(12.3456), "12.35");
+        assert_eq!(wall(2e-5), "2e-5");
+        assert_eq!(wall(-0.0), "0");
+        for text in [time(3.0e-5), wall(1.0), time(7.0), wall(999_999.9)] {
+            assert!(!text.contains("e0") && !text.starts_with('-'), "{text}");
+        }
+        assert_eq!(seconds(0.999_999_999_9, 4), "1");
+    }
 
     #[test]
     fn angles_in_degrees_and_radians() {
