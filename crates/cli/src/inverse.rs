@@ -56,7 +56,7 @@ pub struct InverseCommand {
     pub plot: Option<PathBuf>,
     /// Models with [[muscles]] (the shipped arm26): instead of the torques, the muscle
     /// activations that produce them at each row of --motion, by static optimization (as
-    /// OpenSim's): least Σ aᵢ² + Σ uⱼ² with 0 ≤ a ≤ 1, rigid tendons at each row's lengths
+    /// OpenSim's): least Σ aᵢᵖ + Σ |uⱼ|ᵖ (p = 2, see --exponent) with 0 ≤ a ≤ 1, rigid tendons at each row's lengths
     /// and velocities, and one reserve actuator per joint (torque ρ·uⱼ, see --reserve) for
     /// what the muscles cannot produce. Rows: t, q, q̇, q̈, tau1…taun (the motion's torques),
     /// then a_NAME (activation) and F_NAME (tendon force, N) per muscle, muscle_tau1…n (Σ rF)
@@ -73,6 +73,15 @@ pub struct InverseCommand {
         allow_hyphen_values = true
     )]
     pub reserve: Option<String>,
+    /// With --muscles: the exponent p of the cost Σ aᵢᵖ + Σ |uⱼ|ᵖ (OpenSim's
+    /// activation_exponent), a number in (1, 100]; default 2.
+    #[arg(
+        long,
+        value_name = "P",
+        requires = "muscles",
+        allow_hyphen_values = true
+    )]
+    pub exponent: Option<String>,
     #[command(flatten)]
     pub plan: PlanArgs,
     #[command(flatten)]

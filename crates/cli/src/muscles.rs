@@ -773,7 +773,7 @@ fn at_posture<const N: usize>(
         Tendon::Rigid => m.rigid_tendon(length, 0.0, 1.0).ok().map(|s| {
             (
                 s.tendon_force,
-                s.fiber_length / m.params.optimal_fiber_length,
+                s.fiber_length / m.params().optimal_fiber_length,
             )
         }),
         Tendon::Elastic => m
@@ -861,7 +861,7 @@ fn text_table<A, const N: usize, const K: usize>(
     let mut undefined = Vec::new();
     for m in &arm.muscles {
         let p = at_posture(m, tendon, q);
-        let f_max = m.model.params.max_isometric_force;
+        let f_max = m.model.params().max_isometric_force;
         let _ = write!(out, "{:<width$}  {:>9.5}", m.name, p.length);
         match p.isometric {
             Some((_, l)) => {
@@ -998,7 +998,7 @@ fn sweep<A, const N: usize, const K: usize>(
                 let _ = write!(
                     out,
                     ",{}",
-                    m.model.params.max_isometric_force * p.moment_arms[j] + 0.0
+                    m.model.params().max_isometric_force * p.moment_arms[j] + 0.0
                 );
             }
             for p in &postures {
@@ -1052,6 +1052,17 @@ struct InverseMuscles {
     args: crate::inverse::InverseCommand,
 }
 
+/// The `--exponent` of static optimization: a number in `(1, 100]`.
+fn exponent(text: &str) -> Result<f64, Failure> {
+    match text.trim().parse::<f64>() {
+        Ok(p) if p.is_finite() && p > 1.0 && p <= 100.0 => Ok(p),
+        _ => Err(Failure::input(format!(
+            "--exponent {text:?}: the exponent p of Σ aᵖ must be a number in (1, 100] (p = 1 \
+             has no unique solution; OpenSim's default is 2)"
+        ))),
+    }
+}
+
 /// A reserve torque that counts as needed: above 1 % of the joint's required torque and
 /// 10⁻³ N·m.
 fn reserve_needed(reserve: f64, required: f64) -> bool {
@@ -1088,6 +1099,17 @@ impl MuscleTask for InverseMuscles {
                 .map_err(|e| Failure::input(e.to_string()))?,
             None => 1.0,
         };
+        let exponent = match &args.exponent {
+            Some(text) => exponent(text)?,
+            None => 2.0,
+        };
+        if let Some(m) = arm.muscles.iter().find(|m| !m.model.affine_in_activation()) {
+            return Err(Failure::input(format!(
+                "--muscles: static optimization needs muscles whose force is affine in the \
+                 activation (family \"degroote2016\"); muscle {} of {} is \"thelen2003\"",
+                m.name, info.name
+            )));
+        }
         if tendon == Tendon::Elastic {
             crate::rows::note(
                 "static optimization takes the tendons as rigid (as OpenSim's does); the \
@@ -1099,6 +1121,7 @@ impl MuscleTask for InverseMuscles {
         let what = format!("static optimization of {}", info.name);
         let options = StaticOptimization {
             reserve_optimal_torque: reserve,
+            exponent,
             ..StaticOptimization::default()
         };
         let names: Vec<&str> = arm.muscles.iter().map(|m| m.name.as_str()).collect();
@@ -1174,10 +1197,12 @@ impl MuscleTask for InverseMuscles {
         let elapsed = start.elapsed();
         output::emit(args.out.output.as_deref(), &text)?;
         let mut report = format!(
-            "{what}: {} rows of {} in {:.1} ms (least Σa² + Σu², reserves ρ = {} N·m)",
+            "{what}: {} rows of {} in {:.1} ms (least Σaᵖ + Σ|u|ᵖ with p = {}, reserves ρ = {} \
+             N·m)",
             rows.len(),
             path.display(),
             elapsed.as_secs_f64() * 1e3,
+            armdyn_model::human(exponent),
             armdyn_model::human(reserve)
         );
         for j in 0..N {

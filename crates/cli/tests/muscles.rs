@@ -475,7 +475,7 @@ fn muscles_table_and_sweep() {
         let r = m.path.moment_arms(&q);
         assert!((cells[0] - m.path.length(&q)).abs() < 1e-5, "{line}");
         assert!((cells[2] - r[0]).abs() < 1e-5 && (cells[3] - r[1]).abs() < 1e-5);
-        let f_max = m.model.params.max_isometric_force;
+        let f_max = m.model.params().max_isometric_force;
         assert!((cells[4] - f_max * r[0]).abs() < 1e-3 && (cells[5] - f_max * r[1]).abs() < 1e-3);
         // τ_iso = F_iso·r, and F_iso at most F_max with the passive force of a long fibre.
         assert!((cells[7] - cells[6] * r[0]).abs() < 0.01, "{line}");
@@ -532,7 +532,7 @@ fn muscles_table_and_sweep() {
                     m.name
                 );
                 let t = num(sweep[k], tc);
-                assert!((t - m.model.params.max_isometric_force * r).abs() < 1e-9);
+                assert!((t - m.model.params().max_isometric_force * r).abs() < 1e-9);
                 checked += 1;
             }
         }

@@ -1,8 +1,8 @@
 //! Muscles of a planar model (`[[muscles]]` in a model file): plain typed data, validated with
 //! the links.
 //!
-//! A muscle is a Hill-type musculotendon of a `family` (De Groote et al. 2016 is the only one
-//! so far), with a rigid or elastic tendon, its parameters in SI units and a path that gives
+//! A muscle is a Hill-type musculotendon of a `family` (De Groote et al. 2016, or Thelen 2003
+//! as OpenSim's `Thelen2003Muscle`), with a rigid or elastic tendon, its parameters in SI units and a path that gives
 //! its length `l(q)` over the joint angles:
 //!
 //! * `constant`: `l(q) = length − Σⱼ rⱼ qⱼ`, moment arms `rⱼ` per joint (m per rad);
@@ -20,7 +20,7 @@
 //! ```toml
 //! [[muscles]]
 //! name = "biceps"
-//! family = "degroote2016"          # optional, the default
+//! family = "degroote2016"          # or "thelen2003"; optional, the default
 //! tendon = "rigid"                 # or "elastic"; optional, default "rigid"
 //! max_isometric_force = 414.0      # N, > 0
 //! optimal_fiber_length = 0.137     # m, > 0
@@ -55,6 +55,9 @@ pub enum MuscleFamily {
     /// De Groote et al. (2016), as `sympy.physics.biomechanics` defines it. Written
     /// `"degroote2016"`.
     DeGroote2016,
+    /// Thelen (2003), as OpenSim 4.6's `Thelen2003Muscle` computes it, with its default
+    /// constants (`fiber_damping` is not used: the model has none). Written `"thelen2003"`.
+    Thelen2003,
 }
 
 impl MuscleFamily {
@@ -62,6 +65,7 @@ impl MuscleFamily {
     pub fn as_str(self) -> &'static str {
         match self {
             MuscleFamily::DeGroote2016 => "degroote2016",
+            MuscleFamily::Thelen2003 => "thelen2003",
         }
     }
 }
@@ -556,6 +560,7 @@ fn validate_muscle<L: Clone>(
         None => MuscleFamily::DeGroote2016,
         Some(v) => match v.value.as_str() {
             "degroote2016" => MuscleFamily::DeGroote2016,
+            "thelen2003" => MuscleFamily::Thelen2003,
             other => {
                 issues.push(Issue {
                     at: v.at.clone(),

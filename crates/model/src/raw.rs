@@ -287,7 +287,9 @@ pub enum IssueKind {
         first: usize,
     },
     /// A muscle's `family` is not one armdyn knows.
-    #[error("{field} must be \"degroote2016\" (De Groote et al. 2016), got {got:?}")]
+    #[error(
+        "{field} must be \"degroote2016\" (De Groote et al. 2016) or \"thelen2003\" (Thelen 2003, OpenSim's Thelen2003Muscle), got {got:?}"
+    )]
     MuscleFamily {
         /// The field, `muscles[i].family`.
         field: String,

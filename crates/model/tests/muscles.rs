@@ -189,7 +189,7 @@ path = {{ constant = {{ moment_arms = [0.01, \"x\"] }} }}
             14,
             10,
             "muscles[1].family",
-            "muscles[1].family must be \"degroote2016\" (De Groote et al. 2016), got \"thelen2003x\"",
+            "muscles[1].family must be \"degroote2016\" (De Groote et al. 2016) or \"thelen2003\" (Thelen 2003, OpenSim's Thelen2003Muscle), got \"thelen2003x\"",
         ),
         (
             15,

@@ -18,8 +18,9 @@ use armdyn_runtime::{ArmDynamics, DynamicsError};
 
 use crate::activation::{DeGroote2016Activation, Thelen2003Activation};
 use crate::geometric::PathError;
-use crate::musculotendon::{MuscleError, MusculotendonDeGroote2016};
+use crate::musculotendon::MuscleError;
 use crate::paths::MusclePath;
+use crate::thelen::Musculotendon;
 
 /// Rigid or elastic tendons.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -136,8 +137,8 @@ impl Activation {
 pub struct Muscle<P> {
     /// Its name, for messages and outputs.
     pub name: String,
-    /// Its force model.
-    pub model: MusculotendonDeGroote2016,
+    /// Its force model (De Groote 2016 or Thelen 2003).
+    pub model: Musculotendon,
     /// Its path over the skeleton.
     pub path: P,
 }

@@ -77,7 +77,8 @@ pub fn arm26() -> MuscleDrivenArm<TwoLinkClosedForm<f64>, PolynomialPath<2>, 2, 
             max_isometric_force[i],
             optimal_fiber_length[i],
             tendon_slack_length[i],
-        )),
+        ))
+        .into(),
         path: PolynomialPath {
             a0: a0[i],
             a1: [a1[0][i], a1[1][i]],

@@ -7,13 +7,14 @@
 
 use thiserror::Error;
 
-use armdyn_model::{ActivationLaw, Model, MusclePathSpec, MuscleSpec, TendonKind};
+use armdyn_model::{ActivationLaw, Model, MuscleFamily, MusclePathSpec, MuscleSpec, TendonKind};
 
 use crate::activation::{DeGroote2016Activation, Thelen2003Activation};
 use crate::arm::{Activation, Muscle, MuscleDrivenArm, Tendon};
 use crate::geometric::GeometricPath;
 use crate::musculotendon::{MusculotendonDeGroote2016, MusculotendonParams};
 use crate::paths::{ConstantMomentArms, Path, PolynomialPath};
+use crate::thelen::{Musculotendon, MusculotendonThelen2003};
 
 /// The muscles of a model for an arm of `N` joints and `K` muscles.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,12 +103,13 @@ pub fn path<const N: usize>(
     })
 }
 
-/// One muscle's force model.
+/// One muscle's force model, of its family (De Groote 2016 or Thelen 2003, whose model
+/// ignores `fiber_damping`).
 ///
 /// # Errors
 ///
 /// A parameter out of its range (see [`MusculotendonParams::problems`]).
-pub fn musculotendon(spec: &MuscleSpec) -> Result<MusculotendonDeGroote2016, FromModelError> {
+pub fn musculotendon(spec: &MuscleSpec) -> Result<Musculotendon, FromModelError> {
     let params = MusculotendonParams {
         max_isometric_force: spec.max_isometric_force,
         optimal_fiber_length: spec.optimal_fiber_length,
@@ -122,7 +124,10 @@ pub fn musculotendon(spec: &MuscleSpec) -> Result<MusculotendonDeGroote2016, Fro
             message: format!("{} must be {}, got {}", p.name, p.range, p.value),
         });
     }
-    Ok(MusculotendonDeGroote2016::new(params))
+    Ok(match spec.family {
+        MuscleFamily::DeGroote2016 => MusculotendonDeGroote2016::new(params).into(),
+        MuscleFamily::Thelen2003 => MusculotendonThelen2003::new(params).into(),
+    })
 }
 
 /// The `K` muscles of `specs` on the `N` joints of `skeleton`, with their shared activation law (De Groote 2016

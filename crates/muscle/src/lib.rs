@@ -13,6 +13,9 @@
 //! * [`musculotendon`] — the De Groote (2016) musculotendon with a rigid tendon (no state) or an
 //!   elastic tendon (the normalized fibre length is a state, sympy's explicit fibre-length
 //!   formulation), with constant-thickness pennation;
+//! * [`thelen`] — the Thelen (2003) musculotendon as OpenSim 4.6's `Thelen2003Muscle` computes
+//!   it (elastic tendon, and a rigid tendon from the same curves), and [`Musculotendon`],
+//!   either family;
 //! * [`paths`] — musculotendon lengths `l(q)` and moment arms `r = −∂l/∂q` (constant moment
 //!   arms, MotorNet's polynomial paths) and [`geometric`] paths (straight segments between
 //!   points fixed in the links, OpenSim's `GeometryPath` without wrapping);
@@ -63,6 +66,7 @@ pub mod musculotendon;
 pub mod paths;
 pub mod simulate;
 pub mod static_optimization;
+pub mod thelen;
 
 pub use activation::{DeGroote2016Activation, Thelen2003Activation};
 pub use arm::{
@@ -83,6 +87,7 @@ pub use simulate::{
     MuscleRunError, MuscleRunOptions, MuscleSample, Tendon, simulate_muscles,
 };
 pub use static_optimization::{StaticOptimization, StaticOptimizationError, StaticSolution};
+pub use thelen::{Musculotendon, MusculotendonThelen2003, Thelen2003Curves};
 
 use nalgebra::RealField;
 

@@ -1,20 +1,31 @@
 //! Static optimization (as OpenSim's `StaticOptimization` tool): at one state of a motion, the
-//! activations that produce the joint torques the motion needs while minimizing `Σᵢ aᵢ²`.
+//! activations that produce the joint torques the motion needs while minimizing `Σᵢ aᵢᵖ`
+//! (`p = 2` by default; OpenSim's `activation_exponent`).
 //!
-//! With rigid tendons the tendon force is affine in the activation at a given `(q, q̇)`:
-//! `Fᵢ(aᵢ) = Pᵢ + Aᵢ aᵢ` with the passive and damping part `Pᵢ = Fᵢ(0)` and the active part
-//! `Aᵢ = Fᵢ(1) − Fᵢ(0) = Fᴹ_max f̃ᴹ_act f̃ᴹ_v cos α_opt`. One reserve actuator per joint adds
-//! `ρ uⱼ` (`ρ` its optimal torque, N·m) where the muscles fall short. The problem is the
-//! quadratic programme
+//! With rigid tendons of the De Groote family the tendon force is affine in the activation at a
+//! given `(q, q̇)`: `Fᵢ(aᵢ) = Pᵢ + Aᵢ aᵢ` with the passive and damping part `Pᵢ = Fᵢ(0)` and the
+//! active part `Aᵢ = Fᵢ(1) − Fᵢ(0) = Fᴹ_max f̃ᴹ_act f̃ᴹ_v cos α_opt`. One reserve actuator per
+//! joint adds `ρ uⱼ` (`ρ` its optimal torque, N·m) where the muscles fall short, and costs as
+//! OpenSim's reserves do, `|uⱼ|ᵖ`. The problem is the convex programme
 //!
-//! `min ½ (Σᵢ aᵢ² + Σⱼ uⱼ²)` subject to `Σᵢ rᵢ (Pᵢ + Aᵢ aᵢ) + ρ u = τ`, `0 ≤ aᵢ ≤ 1`,
+//! `min (1/p) (Σᵢ aᵢᵖ + Σⱼ |uⱼ|ᵖ)` subject to `Σᵢ rᵢ (Pᵢ + Aᵢ aᵢ) + ρ u = τ`, `0 ≤ aᵢ ≤ 1`,
 //!
-//! that is `min ½ |z|²` subject to `B z = b` with `z = (a, u)`, `B = [R diag(A) | ρ I]` and
-//! `b = τ − R P`. It is solved exactly through its dual: for multipliers `λ ∈ ℝᴺ` the minimizer
-//! is `z = clamp(Bᵀλ)` (reserves unclamped), and `λ` maximizes the concave, piecewise
-//! quadratic `D(λ) = bᵀλ − Σₖ (sₖ zₖ − ½ zₖ²)`, `s = Bᵀλ`, whose gradient is `b − B z`. A
-//! Newton step on the free variables' `B_F B_Fᵀ` (positive definite: the reserves are always
-//! free) with backtracking on `D` converges in a finite number of active-set changes.
+//! that is `min Σₖ φₖ(zₖ)` subject to `B z = b` with `z = (a, u)`, `B = [R diag(A) | ρ I]` and
+//! `b = τ − R P`. It is solved through its dual: for multipliers `λ ∈ ℝᴺ` and `s = Bᵀλ` the
+//! minimizer is `zₖ = (φₖ′)⁻¹(sₖ)`: `aᵢ = clamp(sᵢ^{1/(p−1)}, 0, 1)` (0 for `sᵢ ≤ 0`) and
+//! `uⱼ = sign(sⱼ) |sⱼ|^{1/(p−1)}`, and `λ` maximizes the concave dual
+//! `D(λ) = bᵀλ − Σₖ (sₖ zₖ − φₖ(zₖ))`, whose gradient is `b − B z` and whose negative Hessian
+//! is `B diag(dz/ds) Bᵀ`. Newton steps on it with backtracking on `D`; where the line search
+//! has to cut a step below a quarter, a sweep of exact coordinate ascent (each residual `rⱼ`
+//! set to zero in `λⱼ` by bisection) follows. For `p = 2`, `z` is piecewise linear in `s` and a
+//! finite number of active-set changes suffice. For `p > 2` a muscle that is just switching on
+//! has `a = s^{1/(p−1)}` so steep that adjacent floats of `λ` can straddle the optimum: the
+//! solver then stops at `λ`'s resolution and gives the torque left over (at most 10⁻⁶ of the
+//! problem's scale, typically 10⁻¹⁰ N·m) to the reserves, so the torque is always met.
+//!
+//! The optimality (KKT) conditions, which the tests check: with `λ` recovered from the
+//! reserves, `ρ λⱼ = sign(uⱼ) |uⱼ|^{p−1}`, every muscle strictly between its bounds has
+//! `aᵢ^{p−1} = (Bᵀλ)ᵢ`, one at 0 has `(Bᵀλ)ᵢ ≤ 0` and one at 1 has `(Bᵀλ)ᵢ ≥ 1`.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -31,6 +42,8 @@ pub struct StaticOptimization {
     pub reserve_optimal_torque: f64,
     /// The largest number of Newton iterations (100 by default; a few are typical).
     pub max_iterations: usize,
+    /// The exponent `p` of the cost `Σ aᵢᵖ` (> 1 and at most 100; 2 by default).
+    pub exponent: f64,
 }
 
 impl Default for StaticOptimization {
@@ -38,6 +51,7 @@ impl Default for StaticOptimization {
         StaticOptimization {
             reserve_optimal_torque: 1.0,
             max_iterations: 100,
+            exponent: 2.0,
         }
     }
 }
@@ -53,7 +67,7 @@ pub struct StaticSolution<const N: usize, const K: usize> {
     pub muscle_torque: SVector<f64, N>,
     /// The reserve torques `ρ uⱼ`, N·m: what the muscles could not produce.
     pub reserve_torque: SVector<f64, N>,
-    /// The objective `Σᵢ aᵢ² + Σⱼ uⱼ²`.
+    /// The objective `Σᵢ aᵢᵖ + Σⱼ |uⱼ|ᵖ`.
     pub cost: f64,
     /// Newton iterations taken.
     pub iterations: usize,
@@ -68,6 +82,21 @@ pub enum StaticOptimizationError {
     /// An invalid option.
     #[error("the reserve optimal torque {0} N·m is not positive and finite")]
     Reserve(f64),
+    /// An exponent outside `(1, 100]`.
+    #[error(
+        "the activation exponent {0} is not in (1, 100] (p = 1 has no unique solution; 2 is OpenSim's default)"
+    )]
+    Exponent(f64),
+    /// A muscle whose force is not affine in its activation (Thelen 2003).
+    #[error(
+        "muscle {index} ({name}): static optimization needs forces affine in the activation (De Groote 2016); its family is Thelen 2003"
+    )]
+    NotAffine {
+        /// 0-based index of the muscle.
+        index: usize,
+        /// Its name.
+        name: String,
+    },
     /// A required torque that is not a finite number.
     #[error("the required torque of joint {joint} is not finite ({value})")]
     Torque {
@@ -87,16 +116,61 @@ pub enum StaticOptimizationError {
     NoConvergence(usize),
 }
 
+/// The root of a function `r` that decreases in `x`, from `x0`: a bracket found by doubling
+/// steps, then bisection to adjacent floats (`x0` when `r(x0) = 0` or no bracket is found).
+fn coordinate_root(x0: f64, r: impl Fn(f64) -> f64) -> f64 {
+    let r0 = r(x0);
+    if r0 == 0.0 || !r0.is_finite() {
+        return x0;
+    }
+    // r decreases: a positive residual needs a larger x.
+    let dir = r0.signum();
+    let mut step = 1e-12 * (1.0 + x0.abs());
+    let (mut lo, mut hi) = (x0, x0);
+    let mut found = false;
+    for _ in 0..200 {
+        let x = x0 + dir * step;
+        if r(x).signum() != dir {
+            if dir > 0.0 {
+                hi = x
+            } else {
+                lo = x
+            }
+            found = true;
+            break;
+        }
+        if dir > 0.0 {
+            lo = x
+        } else {
+            hi = x
+        }
+        step *= 2.0;
+    }
+    if !found {
+        return x0;
+    }
+    // Invariant: r(lo) > 0 ≥ r(hi) (lo < hi).
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if r(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    if r(lo).abs() < r(hi).abs() { lo } else { hi }
+}
+
 impl<A, P, const N: usize, const K: usize> MuscleDrivenArm<A, P, N, K>
 where
     P: MusclePath<N>,
 {
-    /// The activations that produce `τ` at `(q, q̇)` with the least `Σ a²` (see the module
+    /// The activations that produce `τ` at `(q, q̇)` with the least `Σ aᵖ` (see the module
     /// docs), rigid tendons.
     ///
     /// # Errors
     ///
-    /// Muscles without force at the state, a non-finite `τ`, a bad option, or no convergence.
+    /// Muscles without force at the state, a non-finite `τ`, a bad option, a Thelen 2003
+    /// muscle, or no convergence.
     pub fn static_optimization(
         &self,
         q: &SVector<f64, N>,
@@ -114,6 +188,20 @@ where
                 value: tau[joint],
             });
         }
+        let p = options.exponent;
+        if !(p.is_finite() && p > 1.0 && p <= 100.0) {
+            return Err(StaticOptimizationError::Exponent(p));
+        }
+        if let Some(index) = self
+            .muscles
+            .iter()
+            .position(|m| !m.model.affine_in_activation())
+        {
+            return Err(StaticOptimizationError::NotAffine {
+                index,
+                name: self.muscles[index].name.clone(),
+            });
+        }
         let passive = self.rigid_tendon_forces(q, qd, &SVector::zeros())?;
         let full = self.rigid_tendon_forces(q, qd, &SVector::repeat(1.0))?;
         let gain = full.forces - passive.forces;
@@ -122,23 +210,64 @@ where
             SMatrix::from_fn(|j, i| passive.moment_arms[(j, i)] * gain[i]);
         let b = tau - passive.torque;
         let scale = 1.0 + b.amax() + muscles_b.amax() + rho;
-
-        let solve = |lambda: &SVector<f64, N>| -> (SVector<f64, K>, SVector<f64, N>) {
-            let a = (muscles_b.transpose() * lambda).map(|s| s.clamp(0.0, 1.0));
-            (a, lambda * rho)
+        let e = 1.0 / (p - 1.0);
+        // z(s) = (φ′)⁻¹(s) and dz/ds, for a muscle (bounded) and a reserve (free).
+        let muscle = |s: f64| -> (f64, f64) {
+            if s <= 0.0 {
+                (0.0, 0.0)
+            } else if s >= 1.0 {
+                (1.0, 0.0)
+            } else {
+                let a = s.powf(e);
+                (a, e * a / s)
+            }
         };
-        // D(λ) = bᵀλ − Σ (s z − ½ z²).
+        let reserve = |s: f64| -> (f64, f64) {
+            let m = s.abs();
+            if m == 0.0 {
+                // dz/ds at 0: 0 for p < 2, 1 for p = 2, unbounded for p > 2 (capped).
+                (
+                    0.0,
+                    if p == 2.0 {
+                        1.0
+                    } else if p < 2.0 {
+                        0.0
+                    } else {
+                        1e12
+                    },
+                )
+            } else {
+                let u = m.powf(e);
+                (s.signum() * u, (e * u / m).min(1e12))
+            }
+        };
+        let solve = |lambda: &SVector<f64, N>| -> (SVector<f64, K>, SVector<f64, N>) {
+            let s = muscles_b.transpose() * lambda;
+            (s.map(|s| muscle(s).0), lambda.map(|l| reserve(rho * l).0))
+        };
+        let phi = |z: f64| z.abs().powf(p) / p;
+        // D(λ) = bᵀλ − Σ (s z − φ(z)).
         let dual = |lambda: &SVector<f64, N>| -> f64 {
             let s = muscles_b.transpose() * lambda;
             let (a, u) = solve(lambda);
-            let muscles: f64 = s
+            let muscles: f64 = s.iter().zip(a.iter()).map(|(s, z)| s * z - phi(*z)).sum();
+            let reserves: f64 = lambda
                 .iter()
-                .zip(a.iter())
-                .map(|(s, z)| s * z - 0.5 * z * z)
+                .zip(u.iter())
+                .map(|(l, z)| rho * l * z - phi(*z))
                 .sum();
-            b.dot(lambda) - muscles - 0.5 * u.norm_squared()
+            b.dot(lambda) - muscles - reserves
         };
-        let mut lambda = SVector::<f64, N>::zeros();
+        let cost = |a: &SVector<f64, K>, u: &SVector<f64, N>| -> f64 {
+            a.iter().chain(u.iter()).map(|z| z.abs().powf(p)).sum()
+        };
+        // Start from the multipliers of p = 2 without bounds, (ρ² I + B Bᵀ)⁻¹ b.
+        let start =
+            SMatrix::<f64, N, N>::identity() * (rho * rho) + muscles_b * muscles_b.transpose();
+        let mut lambda = match start.cholesky() {
+            Some(f) => f.solve(&b),
+            None => SVector::zeros(),
+        };
         for iteration in 0..options.max_iterations {
             let (a, u) = solve(&lambda);
             let residual = b - muscles_b * a - u * rho;
@@ -150,29 +279,89 @@ where
                     forces,
                     muscle_torque,
                     reserve_torque: u * rho,
-                    cost: a.norm_squared() + u.norm_squared(),
+                    cost: cost(&a, &u),
                     iterations: iteration,
                 });
             }
-            // J = Σ_free Bₖ Bₖᵀ over the muscles strictly inside (0, 1), plus ρ² I.
+            // J = Σᵢ (daᵢ/dsᵢ) Bᵢ Bᵢᵀ + ρ² diag(duⱼ/dsⱼ), with a ridge where it is singular.
             let s = muscles_b.transpose() * lambda;
-            let mut jac = SMatrix::<f64, N, N>::identity() * (rho * rho);
+            let mut jac = SMatrix::<f64, N, N>::zeros();
+            for j in 0..N {
+                jac[(j, j)] = rho * rho * reserve(rho * lambda[j]).1;
+            }
             for i in 0..K {
-                if s[i] > 0.0 && s[i] < 1.0 {
+                let d = muscle(s[i]).1;
+                if d > 0.0 {
                     let col = muscles_b.column(i);
-                    jac += col * col.transpose();
+                    jac += col * col.transpose() * d;
                 }
+            }
+            let ridge = 1e-14 * (1.0 + jac.trace());
+            for j in 0..N {
+                jac[(j, j)] += ridge;
             }
             let Some(factor) = jac.cholesky() else {
                 return Err(StaticOptimizationError::IllConditioned);
             };
             let step = factor.solve(&residual);
+            // Backtracking: accept a step that raises D (Armijo) or, where D no longer
+            // changes above its rounding near the optimum, one that shrinks the residual.
             let (d0, slope) = (dual(&lambda), residual.dot(&step));
+            let residual_at = |l: &SVector<f64, N>| {
+                let (a, u) = solve(l);
+                (b - muscles_b * a - u * rho).amax()
+            };
+            let r0 = residual.amax();
             let mut t = 1.0;
-            while t > 1e-12 && dual(&(lambda + step * t)) < d0 + 1e-4 * t * slope {
+            while t > 1e-12 {
+                let next = lambda + step * t;
+                if dual(&next) >= d0 + 1e-4 * t * slope
+                    || (r0 <= 1e-8 * scale && residual_at(&next) < 0.9 * r0)
+                {
+                    break;
+                }
                 t *= 0.5;
             }
-            lambda += step * t;
+            let mut next = lambda + step * t;
+            if t < 0.25 {
+                // Newton's model is poor here (for p > 2 a muscle's a = s^{1/(p−1)} has an
+                // unbounded slope where it switches on, and muscles that switch between their
+                // bounds make the dual nearly piecewise linear): after the damped step, one
+                // sweep of exact coordinate ascent, each rⱼ(λ) = 0 solved in λⱼ by bracketing
+                // and bisection (rⱼ decreases in λⱼ).
+                for j in 0..N {
+                    next[j] = coordinate_root(next[j], |x| {
+                        let mut l = next;
+                        l[j] = x;
+                        let (a, u) = solve(&l);
+                        (b - muscles_b * a - u * rho)[j]
+                    });
+                }
+            }
+            let ulps = (next - lambda)
+                .iter()
+                .zip(lambda.iter())
+                .all(|(d, l)| d.abs() <= 8.0 * f64::EPSILON * l.abs());
+            if next == lambda || ulps {
+                // No representable progress. For p > 2 a muscle at its switching point has
+                // a = s^{1/(p−1)} so steep that adjacent floats of λ straddle the optimum; the
+                // torque left over (at most 10⁻⁶ of the problem's scale) goes to the reserves,
+                // so that the torque is met exactly.
+                if r0 <= 1e-6 * scale {
+                    let forces = passive.forces + gain.component_mul(&a);
+                    let u = u + residual / rho;
+                    return Ok(StaticSolution {
+                        activations: a,
+                        forces,
+                        muscle_torque: passive.moment_arms * forces,
+                        reserve_torque: u * rho,
+                        cost: cost(&a, &u),
+                        iterations: iteration,
+                    });
+                }
+                return Err(StaticOptimizationError::NoConvergence(iteration));
+            }
+            lambda = next;
         }
         Err(StaticOptimizationError::NoConvergence(
             options.max_iterations,

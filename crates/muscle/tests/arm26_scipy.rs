@@ -125,8 +125,8 @@ fn rigid_and_elastic_arm26_agree_with_scipy() {
     // Elastic tendons start at the rigid-tendon fibre lengths (each tendon at slack length).
     let fiber0 = SVector::<f64, 6>::from_fn(|i, _| {
         let m = &arm.muscles[i];
-        (m.path.length(&q0) - m.model.params.tendon_slack_length)
-            / m.model.params.optimal_fiber_length
+        (m.path.length(&q0) - m.model.params().tendon_slack_length)
+            / m.model.params().optimal_fiber_length
     });
     let want = scipy_states(elastic);
     // The stiff tendons with the implicit method: far fewer steps than SciPy's explicit

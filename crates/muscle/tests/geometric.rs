@@ -173,8 +173,8 @@ fn a_segment_of_length_zero_is_an_error_at_that_posture() {
     );
 }
 
-fn muscle() -> MusculotendonDeGroote2016 {
-    MusculotendonDeGroote2016::new(MusculotendonParams::new(500.0, 0.08, 0.05))
+fn muscle() -> armdyn_muscle::Musculotendon {
+    MusculotendonDeGroote2016::new(MusculotendonParams::new(500.0, 0.08, 0.05)).into()
 }
 
 /// The muscles' joint power `τ·q̇` is minus their power along the paths `Σ Fᵢ l̇ᵢ`, with `l̇`

@@ -51,7 +51,7 @@ fn antagonists() -> MuscleDrivenArm<TwoLinkClosedForm<f64>, Path<2>, 2, 2> {
             p.tendon_slack_length + p.optimal_fiber_length + r[0] * q[0] + r[1] * q[1];
         Muscle {
             name: name.into(),
-            model: MusculotendonDeGroote2016::new(p),
+            model: MusculotendonDeGroote2016::new(p).into(),
             path: Path::Constant(ConstantMomentArms {
                 length_at_zero,
                 moment_arms: r,

@@ -20,7 +20,7 @@ fn pair(r: f64) -> MuscleDrivenArm<TwoLinkClosedForm<f64>, Path<2>, 2, 2> {
         let length_at_zero = p.tendon_slack_length + p.optimal_fiber_length + r * 0.5;
         Muscle {
             name: name.into(),
-            model: MusculotendonDeGroote2016::new(p),
+            model: MusculotendonDeGroote2016::new(p).into(),
             path: Path::Constant(ConstantMomentArms {
                 length_at_zero,
                 moment_arms: [r, 0.0],
