@@ -261,10 +261,73 @@ fn activations<const K: usize>(text: &str, names: &[&str]) -> Result<SVector<f64
     Ok(a)
 }
 
+/// The muscle of each excitation column of a header: the columns name the muscles (`NAME` or
+/// `e_NAME`, as a run's output names them) in any order, each once; or they are `e1 … eK`, in
+/// the model's order.
+///
+/// # Errors
+///
+/// Per column (0-based among the excitation columns): an unknown or repeated name, and a
+/// missing muscle (at the last column).
+fn header_order(columns: &[&str], names: &[&str]) -> Result<Vec<usize>, Vec<(usize, String)>> {
+    let positional: Vec<String> = (1..=names.len()).map(|i| format!("e{i}")).collect();
+    if columns.iter().zip(&positional).all(|(c, p)| c == p) {
+        return Ok((0..names.len()).collect());
+    }
+    let mut order = Vec::with_capacity(columns.len());
+    let mut seen: Vec<Option<usize>> = vec![None; names.len()];
+    let mut problems = Vec::new();
+    for (c, column) in columns.iter().enumerate() {
+        let name = column.strip_prefix("e_").unwrap_or(column);
+        match names.iter().position(|n| *n == name) {
+            Some(m) => match seen[m] {
+                Some(first) => problems.push((
+                    c,
+                    format!(
+                        "column `{column}` repeats muscle {name} (column {} of the header)",
+                        first + 2
+                    ),
+                )),
+                None => {
+                    seen[m] = Some(c);
+                    order.push(m);
+                }
+            },
+            None => problems.push((
+                c,
+                format!(
+                    "column `{column}` is not a muscle of the model; the columns after t name \
+                     the muscles ({}), in any order, or are e1…e{}",
+                    names.join(", "),
+                    names.len()
+                ),
+            )),
+        }
+    }
+    if problems.is_empty() {
+        Ok(order)
+    } else {
+        let missing: Vec<&str> = names
+            .iter()
+            .zip(&seen)
+            .filter(|(_, s)| s.is_none())
+            .map(|(n, _)| *n)
+            .collect();
+        if !missing.is_empty() && problems.len() < columns.len() {
+            problems.push((
+                columns.len() - 1,
+                format!("no column for {}", missing.join(", ")),
+            ));
+        }
+        Err(problems)
+    }
+}
+
 /// Most problems of an excitation file reported before the rest are counted.
 const SHOWN_PROBLEMS: usize = 20;
 
-/// Reads a CSV of excitations: a header `t,…` with one column per muscle, then rows of a
+/// Reads a CSV of excitations: a header `t,…` with one column per muscle (named after it, in
+/// any order, or `e1 … eK`; see [`header_order`]), then rows of a
 /// strictly increasing time (s) and excitations in `[0, 1]`. Blank lines and lines starting
 /// with `#` are skipped. Every problem is reported at its line (and column), all at once.
 fn excitation_file<const K: usize>(
@@ -277,6 +340,8 @@ fn excitation_file<const K: usize>(
     let mut problems: Vec<String> = Vec::new();
     let mut rows: Vec<(f64, SVector<f64, K>)> = Vec::new();
     let mut header_seen = false;
+    // The muscle of each excitation column, from the header.
+    let mut order: Vec<usize> = (0..K).collect();
     let mut last: Option<(f64, usize)> = None;
     for (i, raw) in text.lines().enumerate() {
         let number = i + 1;
@@ -303,6 +368,15 @@ fn excitation_file<const K: usize>(
                     names.join(",")
                 ));
                 break;
+            }
+            match header_order(&fields[1..], names) {
+                Ok(o) => order.copy_from_slice(&o),
+                Err(bad) => {
+                    for (c, message) in bad {
+                        problems.push(format!("{origin}:{number}:{}: {message}", starts[c + 1]));
+                    }
+                    break;
+                }
             }
             continue;
         }
@@ -343,11 +417,11 @@ fn excitation_file<const K: usize>(
             } else if !(0.0..=1.0).contains(&v) {
                 problems.push(format!(
                     "{at}: the excitation of {} is {v}, outside [0, 1]",
-                    names[c - 1]
+                    names[order[c - 1]]
                 ));
                 ok = false;
             } else {
-                values[c - 1] = v;
+                values[order[c - 1]] = v;
             }
         }
         if !ok {

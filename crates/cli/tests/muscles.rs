@@ -376,7 +376,7 @@ fn bad_excitations_are_located() {
     let file = dir.path().join("e.csv");
     std::fs::write(
         &file,
-        "# excitations\nt,a,b,c,d,e,f\n0,0,0,0,0,0,0\n0.5,1,1,1,1,1,1.5\n0.4,1,1,1,1,1,1\n1,x,1\n0.7,0,0,0,0,0,nan\n",
+        "# excitations\nt,e1,e2,e3,e4,e5,e6\n0,0,0,0,0,0,0\n0.5,1,1,1,1,1,1.5\n0.4,1,1,1,1,1,1\n1,x,1\n0.7,0,0,0,0,0,nan\n",
     )
     .unwrap();
     let f = path_str(&file);
@@ -402,7 +402,7 @@ fn bad_excitations_are_located() {
     );
 
     // Columns count characters of the line as written, spaces included.
-    std::fs::write(&file, "t, a, b, c, d, e, f\n 0, 0, 0, 0, 0, 0, −1\n").unwrap();
+    std::fs::write(&file, "t, e1, e2, e3, e4, e5, e6\n 0, 0, 0, 0, 0, 0, −1\n").unwrap();
     let e = fails(&["simulate", "arm26", "--excitation", f], 2);
     contains(&e, &format!("{f}:2:20: `−1` is not a number"));
 

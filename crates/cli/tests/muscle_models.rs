@@ -1,0 +1,317 @@
+//! Thelen 2003 muscles in a model file and static optimization with `--exponent p` on the
+//! command line: the rows against the muscle crate's own formulas and the optimality
+//! conditions of the programme.
+
+mod common;
+
+use std::path::Path;
+
+use armdyn_muscle::arm26::arm26;
+use armdyn_muscle::{MusculotendonParams, MusculotendonThelen2003};
+use armdyn_runtime::nalgebra::{SVector, Vector2};
+use common::{Csv, contains, fails, ok};
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const MUSCLES: [&str; 6] = [
+    "pectoralis",
+    "deltoid",
+    "brachioradialis",
+    "triceps_lateral",
+    "biceps",
+    "triceps_long",
+];
+
+/// The shipped arm26 with every muscle of the Thelen 2003 family.
+fn thelen_arm26(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/arm26.toml"
+    ))
+    .unwrap()
+    .replace("family = \"degroote2016\"", "family = \"thelen2003\"");
+    assert_eq!(text.matches("thelen2003").count(), 6);
+    let path = dir.join("arm26_thelen.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `armdyn simulate` of a Thelen arm: every row's tendon force is the Thelen rigid-tendon force
+/// at the row's length, lengthening velocity and activation (MotorNet's arm26 parameters), and
+/// the muscles' torque does the work the tendons do, τ·q̇ = −Σ F l̇.
+#[test]
+fn simulate_a_thelen_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = thelen_arm26(dir.path());
+    let out = dir.path().join("run.csv");
+    ok(&[
+        "simulate",
+        path_str(&model),
+        "--excitation",
+        "0.3,0.1,0.2,0.05,0.4,0.1",
+        "--q0",
+        "2.4,1.6",
+        "--t-end",
+        "0.3",
+        "--dt",
+        "0.03",
+        "-o",
+        path_str(&out),
+    ]);
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 11);
+    let arm = arm26();
+    for r in 0..csv.rows.len() {
+        let mut power = 0.0;
+        for (i, name) in MUSCLES.iter().enumerate() {
+            let p = arm.muscles[i].model.params();
+            let thelen = MusculotendonThelen2003::new(MusculotendonParams::new(
+                p.max_isometric_force,
+                p.optimal_fiber_length,
+                p.tendon_slack_length,
+            ));
+            let (l, v, a) = (
+                csv.get(r, &format!("l_{name}")),
+                csv.get(r, &format!("v_{name}")),
+                csv.get(r, &format!("a_{name}")),
+            );
+            let f = csv.get(r, &format!("F_{name}"));
+            let want = thelen.rigid_tendon(l, v, a).unwrap().tendon_force;
+            assert!(
+                (f - want).abs() < 1e-9 * (1.0 + want.abs()),
+                "row {r} {name}: {f} vs {want}"
+            );
+            power += f * v;
+        }
+        let tau_qd: f64 = (1..=2)
+            .map(|j| csv.get(r, &format!("tau{j}")) * csv.get(r, &format!("qd{j}")))
+            .sum();
+        assert!(
+            (tau_qd + power).abs() < 1e-8 * (1.0 + power.abs()),
+            "row {r}"
+        );
+    }
+    assert!((csv.get(10, "q1") - 2.4).abs() > 1e-3, "it moved");
+
+    // Static optimization needs De Groote's activation-affine forces: a clear refusal.
+    let plan = dir.path().join("plan.csv");
+    ok(&[
+        "plan",
+        "arm26",
+        "--from",
+        "2.4,1.6",
+        "--to",
+        "1.6,2.3",
+        "--duration",
+        "0.2",
+        "--dt",
+        "0.05",
+        "-o",
+        path_str(&plan),
+    ]);
+    let e = fails(
+        &[
+            "inverse",
+            path_str(&model),
+            "--motion",
+            path_str(&plan),
+            "--muscles",
+        ],
+        2,
+    );
+    contains(&e, "muscle pectoralis");
+    contains(&e, "\"thelen2003\"");
+}
+
+/// `armdyn inverse arm26 --muscles --exponent 3`: at every row the activations meet the KKT
+/// conditions of least Σaᵖ + Σ|u|ᵖ: with `ρλⱼ = sign(uⱼ)|uⱼ|^{p−1}` from the reserves
+/// `uⱼ = reserveⱼ/ρ` and `sᵢ = Σⱼ λⱼ rⱼᵢ Aᵢ`, free muscles have `aᵢ^{p−1} = sᵢ`, idle ones
+/// `sᵢ ≤ 0`, saturated ones `sᵢ ≥ 1`.
+#[test]
+fn static_optimization_with_an_exponent() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("plan.csv");
+    ok(&[
+        "plan",
+        "arm26",
+        "--from",
+        "2.4,1.6",
+        "--to",
+        "1.6,2.3",
+        "--duration",
+        "0.4",
+        "--dt",
+        "0.02",
+        "-o",
+        path_str(&plan),
+    ]);
+    let out = dir.path().join("so.csv");
+    let (p, rho) = (3.0, 0.5);
+    let run = ok(&[
+        "inverse",
+        "arm26",
+        "--motion",
+        path_str(&plan),
+        "--derivatives",
+        "recorded",
+        "--muscles",
+        "--reserve",
+        &rho.to_string(),
+        "--exponent",
+        "3",
+        "-o",
+        path_str(&out),
+    ]);
+    contains(&run.stderr, "with p = 3");
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 21);
+    let arm = arm26();
+    let mut free_total = 0;
+    for r in 0..csv.rows.len() {
+        let v = |n: &str| Vector2::new(csv.get(r, &format!("{n}1")), csv.get(r, &format!("{n}2")));
+        let (q, qd, tau) = (v("q"), v("qd"), v("tau"));
+        let a = SVector::<f64, 6>::from_fn(|i, _| csv.get(r, &format!("a_{}", MUSCLES[i])));
+        let reserve = v("reserve");
+        let passive = arm.rigid_tendon_forces(&q, &qd, &SVector::zeros()).unwrap();
+        let full = arm
+            .rigid_tendon_forces(&q, &qd, &SVector::repeat(1.0))
+            .unwrap();
+        let gain = full.forces - passive.forces;
+        let arms = passive.moment_arms;
+        let forces = passive.forces + gain.component_mul(&a);
+        assert!((arms * forces + reserve - tau).amax() < 1e-8, "row {r}");
+        let u = reserve / rho;
+        let lambda = u.map(|u| u.signum() * u.abs().powf(p - 1.0) / rho);
+        let cost: f64 = a.iter().chain(u.iter()).map(|z| z.abs().powf(p)).sum();
+        assert!(
+            (csv.get(r, "cost") - cost).abs() < 1e-9 * (1.0 + cost),
+            "row {r}"
+        );
+        for i in 0..6 {
+            let s = arms.column(i).dot(&lambda) * gain[i];
+            let tol = 1e-6 * (1.0 + s.abs());
+            match a[i] {
+                0.0 => assert!(s <= tol, "row {r} muscle {i}: s {s}"),
+                1.0 => assert!(s >= 1.0 - tol, "row {r} muscle {i}: s {s}"),
+                x => {
+                    free_total += 1;
+                    assert!(
+                        (x.powf(p - 1.0) - s).abs() < tol,
+                        "row {r} muscle {i}: {x} vs {s}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(free_total > 40, "{free_total}");
+    for bad in ["1", "0.5", "abc", "inf", "200"] {
+        let e = fails(
+            &[
+                "inverse",
+                "arm26",
+                "--motion",
+                path_str(&plan),
+                "--muscles",
+                "--exponent",
+                bad,
+                "-o",
+                path_str(&out),
+            ],
+            2,
+        );
+        contains(&e, "--exponent");
+        contains(&e, "(1, 100]");
+    }
+}
+
+/// An excitation CSV whose header names the muscles, in any order, drives each muscle with its
+/// own column: the run equals the one whose header is `e1…e6` in the model's order. A header
+/// that names an unknown or repeated muscle is reported at its column.
+#[test]
+fn excitation_headers_name_the_muscles() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = [0.05, 0.3, 0.1, 0.02, 0.4, 0.05];
+    // Columns reversed and named (two with the output's e_ prefix).
+    let named = dir.path().join("named.csv");
+    let mut header = vec!["t".to_string()];
+    let mut row0 = vec!["0".to_string()];
+    for i in (0..6).rev() {
+        header.push(if i % 3 == 0 {
+            format!("e_{}", MUSCLES[i])
+        } else {
+            MUSCLES[i].to_string()
+        });
+        row0.push(e[i].to_string());
+    }
+    let row1: Vec<String> = std::iter::once("1".to_string())
+        .chain(row0[1..].iter().cloned())
+        .collect();
+    std::fs::write(
+        &named,
+        format!(
+            "{}\n{}\n{}\n",
+            header.join(","),
+            row0.join(","),
+            row1.join(",")
+        ),
+    )
+    .unwrap();
+    let positional = dir.path().join("positional.csv");
+    let values: Vec<String> = e.iter().map(|v| v.to_string()).collect();
+    std::fs::write(
+        &positional,
+        format!("t,e1,e2,e3,e4,e5,e6\n0,{0}\n1,{0}\n", values.join(",")),
+    )
+    .unwrap();
+    let run = |input: &Path, out: &Path| {
+        ok(&[
+            "simulate",
+            "arm26",
+            "--excitation",
+            path_str(input),
+            "--q0",
+            "2.4,1.6",
+            "--t-end",
+            "0.2",
+            "--dt",
+            "0.1",
+            "-o",
+            path_str(out),
+        ]);
+        Csv::read(out)
+    };
+    let a = run(&named, &dir.path().join("a.csv"));
+    let b = run(&positional, &dir.path().join("b.csv"));
+    assert_eq!(a.rows, b.rows);
+    for (i, name) in MUSCLES.iter().enumerate() {
+        assert_eq!(a.get(2, &format!("e_{name}")), e[i]);
+    }
+
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad,
+        "t,pectoralis,deltoid,biceps,biceps,triceps,triceps_long\n0,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let f = path_str(&bad);
+    let err = fails(
+        &["simulate", "arm26", "--excitation", f, "--q0", "2.4,1.6"],
+        2,
+    );
+    contains(
+        &err,
+        &format!("{f}:1:29: column `biceps` repeats muscle biceps (column 4 of the header)"),
+    );
+    contains(
+        &err,
+        &format!(
+            "{f}:1:36: column `triceps` is not a muscle of the model; the columns after t name the muscles (pectoralis, deltoid, brachioradialis, triceps_lateral, biceps, triceps_long), in any order, or are e1…e6"
+        ),
+    );
+    contains(
+        &err,
+        &format!("{f}:1:44: no column for brachioradialis, triceps_lateral"),
+    );
+}
