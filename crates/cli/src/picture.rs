@@ -555,6 +555,58 @@ struct Frames {
     table: Table,
     options: AnimationOptions,
     output: PathBuf,
+    /// The skeleton and its muscles, whose geometric paths are drawn.
+    muscles: Option<(armdyn_model::Model, Vec<armdyn_model::MuscleSpec>)>,
+}
+
+/// Every row's muscle lines: each muscle with a geometric path and an `a_NAME` column, its
+/// points at the row's `q` and its activation; and a note on the muscles left out.
+fn muscle_lines<const N: usize>(
+    table: &Table,
+    skeleton: &armdyn_model::Model,
+    specs: &[armdyn_model::MuscleSpec],
+) -> Result<(Vec<Vec<armdyn_draw::MuscleLine>>, Option<String>), Failure> {
+    use armdyn_model::MusclePathSpec;
+    use armdyn_muscle::GeometricPath;
+    let rows = table.column("t").map_or(0, |t| t.len());
+    let mut q: Vec<Vec<f64>> = Vec::with_capacity(N);
+    for j in 1..=N {
+        match table.column(&format!("q{j}")) {
+            Some(c) => q.push(c.to_vec()),
+            None => return Ok((vec![Vec::new(); rows], None)),
+        }
+    }
+    let mut drawn = Vec::new();
+    let mut left = Vec::new();
+    for spec in specs {
+        let MusclePathSpec::Points(points) = &spec.path else {
+            left.push(format!("{} (no geometric path)", spec.name));
+            continue;
+        };
+        let Some(a) = table.column(&format!("a_{}", spec.name)) else {
+            left.push(format!("{} (no a_{} column)", spec.name, spec.name));
+            continue;
+        };
+        let path = GeometricPath::<N>::on_model(skeleton, points.clone())
+            .map_err(|e| Failure::input(format!("muscle {}: {e}", spec.name)))?;
+        drawn.push((path, a.to_vec()));
+    }
+    let lines = (0..rows)
+        .map(|r| {
+            let qr = armdyn_runtime::nalgebra::SVector::<f64, N>::from_fn(|j, _| q[j][r]);
+            drawn
+                .iter()
+                .map(|(path, a)| armdyn_draw::MuscleLine {
+                    points: path.positions(&qr).iter().map(|p| (p.x, p.y)).collect(),
+                    activation: a[r],
+                })
+                .collect()
+        })
+        .collect();
+    let activations = table.names().iter().any(|c| c.starts_with("a_"));
+    let note = (!left.is_empty() && activations)
+        .then(|| format!("muscles not drawn: {}", left.join(", ")));
+    Ok((lines, note))
 }
 
 impl Task for Frames {
@@ -564,9 +616,29 @@ impl Task for Frames {
     where
         A: PlanarArm<f64, N> + Copy + 'static,
     {
-        let frames: Vec<ArmFrame> = chains_of(&self.table, &arm, info)?
+        let chains = chains_of(&self.table, &arm, info)?;
+        let lines = match &self.muscles {
+            Some((skeleton, specs)) => {
+                let (lines, note) = muscle_lines::<N>(&self.table, skeleton, specs)?;
+                if let Some(note) = note {
+                    rows::note(&note);
+                }
+                lines
+            }
+            None => Vec::new(),
+        };
+        let frames: Vec<ArmFrame> = chains
             .into_iter()
-            .map(|c| ArmFrame::new(c.t, c.points))
+            .enumerate()
+            .map(|(r, c)| {
+                let frame = ArmFrame::new(c.t, c.points);
+                match lines.get(r) {
+                    Some(l) if lines.len() == self.table.column("t").map_or(0, |t| t.len()) => {
+                        frame.with_muscles(l.clone())
+                    }
+                    _ => frame,
+                }
+            })
             .collect();
         let animation = Animation::new(&frames, self.options)
             .map_err(|e| Failure::input(format!("{}: {e}", self.output.display())))?;
@@ -684,6 +756,16 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
         }
     };
     let origin = arms::origin(&model_arg);
+    // A muscle run (a_ columns) draws the muscles of the model file that has them.
+    let specs = crate::muscles::specs_of(&model_arg);
+    let has_activations = table.names().iter().any(|c| c.starts_with("a_"));
+    if has_activations && specs.is_empty() {
+        rows::note(&format!(
+            "the run has activations, but `{model_arg}` has no [[muscles]] (a run's model file \
+             beside the CSV is its skeleton): give --model with the muscles' model to draw them"
+        ));
+    }
+    let muscles = (!specs.is_empty()).then(|| (model.clone(), specs));
     let frames = arms::with_arm(
         &model,
         &origin,
@@ -691,6 +773,7 @@ pub fn animate(args: AnimateCommand) -> Result<(), Failure> {
             table,
             options,
             output: args.output.clone(),
+            muscles,
         },
     )?;
     rows::note(&format!(

@@ -315,3 +315,139 @@ fn excitation_headers_name_the_muscles() {
         &format!("{f}:1:44: no column for brachioradialis, triceps_lateral"),
     );
 }
+
+/// The numbers of an SVG attribute list `"x,y x,y;x,y x,y;…"`: per frame, its points.
+fn frames_of(values: &str) -> Vec<Vec<(f64, f64)>> {
+    values
+        .split(';')
+        .map(|frame| {
+            frame
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The `values` of the `<animate attributeName="{attribute}">` after `from` in `svg`.
+fn animated<'a>(svg: &'a str, from: usize, attribute: &str) -> &'a str {
+    let key = format!("attributeName=\"{attribute}\" values=\"");
+    let start = from + svg[from..].find(&key).unwrap() + key.len();
+    &svg[start..start + svg[start..].find('"').unwrap()]
+}
+
+/// `armdyn animate` of a run of arm26_paths (OpenSim's six geometric paths) draws each muscle
+/// as a polyline through its path points at the frame's posture, coloured by its activation:
+/// in every frame, every point equals the one built by hand from the drawn arm (the joints of
+/// the arm's own polyline, a point `(x, y)` of a link at `joint + x·u + y·n`, `u` along the
+/// link and `n` its perpendicular; ground points from the base), to the SVG's 0.1 px
+/// rounding; and the stroke is `activation_colour(a)` of the row's activation.
+#[test]
+fn animate_draws_the_muscles_coloured_by_activation() {
+    use armdyn_model::{MuscleModel, MusclePathSpec, PointFrame};
+    let dir = tempfile::tempdir().unwrap();
+    let excitation = dir.path().join("e.csv");
+    std::fs::write(
+        &excitation,
+        "t,e1,e2,e3,e4,e5,e6\n0,0.05,0.2,0.9,0.1,0.6,0.3\n0.3,0.9,0.1,0.05,0.8,0.2,0.4\n",
+    )
+    .unwrap();
+    let run = dir.path().join("run.csv");
+    ok(&[
+        "simulate",
+        "arm26_paths",
+        "--excitation",
+        path_str(&excitation),
+        "--t-end",
+        "0.3",
+        "--dt",
+        "0.1",
+        "-o",
+        path_str(&run),
+    ]);
+    let csv = Csv::read(&run);
+    assert_eq!(csv.rows.len(), 4);
+    let svg_path = dir.path().join("anim.svg");
+    // The skeleton beside the run has no muscles: animate says how to draw them.
+    let plain = ok(&[
+        "animate",
+        path_str(&run),
+        "-o",
+        path_str(&svg_path),
+        "--fps",
+        "10",
+    ]);
+    contains(
+        &plain.stderr,
+        "give --model with the muscles' model to draw them",
+    );
+    ok(&[
+        "animate",
+        path_str(&run),
+        "--model",
+        "arm26_paths",
+        "-o",
+        path_str(&svg_path),
+        "--fps",
+        "10",
+    ]);
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    let model = MuscleModel::from_file(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/arm26_paths.toml"
+    )))
+    .unwrap();
+    let arm_at = svg.find("id=\"arm").unwrap();
+    let chain = frames_of(animated(&svg, arm_at, "points"));
+    assert_eq!(chain.len(), 4);
+    let lengths: Vec<f64> = model.model.links.iter().map(|l| l.length).collect();
+    let starts: Vec<usize> = svg
+        .match_indices("class=\"muscle\"")
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(starts.len(), 6);
+    let mut checked = 0;
+    for (m, spec) in model.muscles.iter().enumerate() {
+        let MusclePathSpec::Points(points) = &spec.path else {
+            panic!()
+        };
+        let lines = frames_of(animated(&svg, starts[m], "points"));
+        let colours: Vec<&str> = animated(&svg, starts[m], "stroke").split(';').collect();
+        for (k, drawn) in lines.iter().enumerate() {
+            let c = &chain[k];
+            // Metres to pixels: the upper arm's drawn length over its length.
+            let s = ((c[1].0 - c[0].0).hypot(c[1].1 - c[0].1)) / lengths[0];
+            assert_eq!(drawn.len(), points.len());
+            for (p, d) in points.iter().zip(drawn) {
+                let (x, y) = (p.at[0] * s, p.at[1] * s);
+                let want = match p.frame {
+                    PointFrame::Ground => (c[0].0 + x, c[0].1 - y),
+                    PointFrame::Link(i) => {
+                        let len = (c[i + 1].0 - c[i].0).hypot(c[i + 1].1 - c[i].1);
+                        let u = ((c[i + 1].0 - c[i].0) / len, (c[i + 1].1 - c[i].1) / len);
+                        // y up in metres is y down in pixels: n = (u_y, −u_x).
+                        (c[i].0 + x * u.0 + y * u.1, c[i].1 + x * u.1 - y * u.0)
+                    }
+                };
+                assert!(
+                    (d.0 - want.0).abs() < 0.3 && (d.1 - want.1).abs() < 0.3,
+                    "muscle {m} frame {k}: {d:?} vs {want:?}"
+                );
+                checked += 1;
+            }
+            let a = csv.get(k, &format!("a_{}", spec.name));
+            let want = armdyn_draw::activation_colour(a);
+            assert_eq!(
+                colours[k],
+                format!("#{:02x}{:02x}{:02x}", want.0, want.1, want.2),
+                "muscle {m} frame {k}"
+            );
+        }
+        // The colour follows the activation: it changed over the run.
+        assert!(colours.first() != colours.last(), "muscle {m}");
+    }
+    assert!(checked > 60, "{checked}");
+}

@@ -30,7 +30,8 @@ mod view;
 mod xy;
 
 pub use anim::{
-    Animation, AnimationOptions, ArmFrame, ArmStyle, MAX_FRAMES, SpatialFrame, ViewTransform,
+    Animation, AnimationOptions, ArmFrame, ArmStyle, MAX_FRAMES, MuscleLine, SpatialFrame,
+    ViewTransform, activation_colour,
 };
 pub use error::DrawError;
 pub use image::{Rgb, RgbImage};

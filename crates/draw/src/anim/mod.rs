@@ -16,22 +16,51 @@ use crate::{DrawError, Rgb, RgbImage, View};
 /// Most frames an animation may have (100 000 frames are almost an hour at 30 fps).
 pub const MAX_FRAMES: usize = 100_000;
 
-/// The arm at one instant: the chain of points base → joint 2 → … → hand, in metres.
+/// The arm at one instant: the chain of points base → joint 2 → … → hand, in metres, and the
+/// muscles' paths.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmFrame {
     /// Time in seconds.
     pub time: f64,
     /// Base first, hand last.
     pub points: Vec<(f64, f64)>,
+    /// Muscle paths, drawn over the links, each coloured by its activation
+    /// ([`activation_colour`]).
+    pub muscles: Vec<MuscleLine>,
+}
+
+/// One muscle's path at one instant: origin, via points, insertion (m), and its activation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuscleLine {
+    /// The path's points, origin first.
+    pub points: Vec<(f64, f64)>,
+    /// The activation in `[0, 1]` (clamped when drawn).
+    pub activation: f64,
+}
+
+/// The colour of a muscle at activation `a`: a straight blend from light grey-blue
+/// `(170, 180, 200)` at `a = 0` to red `(220, 20, 20)` at `a = 1` (`a` clamped to `[0, 1]`;
+/// NaN as 0), each channel rounded.
+pub fn activation_colour(a: f64) -> Rgb {
+    let a = if a.is_nan() { 0.0 } else { a.clamp(0.0, 1.0) };
+    let mix = |lo: u8, hi: u8| (f64::from(lo) + a * (f64::from(hi) - f64::from(lo))).round() as u8;
+    Rgb(mix(170, 220), mix(180, 20), mix(200, 20))
 }
 
 impl ArmFrame {
-    /// A frame at `time` with the chain `points`.
+    /// A frame at `time` with the chain `points` and no muscles.
     pub fn new(time: f64, points: impl Into<Vec<(f64, f64)>>) -> Self {
         ArmFrame {
             time,
             points: points.into(),
+            muscles: Vec::new(),
         }
+    }
+
+    /// The frame with these muscle paths.
+    pub fn with_muscles(mut self, muscles: Vec<MuscleLine>) -> Self {
+        self.muscles = muscles;
+        self
     }
 
     /// The last point of the chain.
@@ -348,7 +377,12 @@ impl Animation {
         let frames = resample(input, options.fps, count);
         let (pad, top) = marks(&options);
         let view = ViewTransform::fit(
-            input.iter().flat_map(|f| f.points.iter().copied()),
+            input.iter().flat_map(|f| {
+                f.points
+                    .iter()
+                    .chain(f.muscles.iter().flat_map(|m| m.points.iter()))
+                    .copied()
+            }),
             (options.width, options.height),
             options.margin,
             pad,
@@ -719,6 +753,9 @@ fn check_frames(input: &[ArmFrame]) -> Result<(), DrawError> {
             });
         }
         check_finite_points(&format!("frame {index}"), &frame.points)?;
+        for (m, muscle) in frame.muscles.iter().enumerate() {
+            check_finite_points(&format!("frame {index}, muscle {m}"), &muscle.points)?;
+        }
         if index > 0 && frame.time <= input[index - 1].time {
             return Err(DrawError::TimeNotIncreasing {
                 index,
@@ -743,16 +780,35 @@ fn resample(input: &[ArmFrame], fps: f64, count: usize) -> Vec<ArmFrame> {
             }
             let a = &input[j];
             let Some(b) = input.get(j + 1) else {
-                return ArmFrame::new(t, a.points.clone());
+                return ArmFrame::new(t, a.points.clone()).with_muscles(a.muscles.clone());
             };
             let s = ((t - a.time) / (b.time - a.time)).clamp(0.0, 1.0);
-            let points: Vec<(f64, f64)> = a
-                .points
-                .iter()
-                .zip(&b.points)
-                .map(|(p, q)| (p.0 + s * (q.0 - p.0), p.1 + s * (q.1 - p.1)))
-                .collect();
-            ArmFrame::new(t, points)
+            let lerp = |p: &[(f64, f64)], q: &[(f64, f64)]| -> Vec<(f64, f64)> {
+                p.iter()
+                    .zip(q)
+                    .map(|(p, q)| (p.0 + s * (q.0 - p.0), p.1 + s * (q.1 - p.1)))
+                    .collect()
+            };
+            // Muscles interpolate like the links (the same muscles, with as many points, in
+            // both samples; otherwise the earlier sample's).
+            let muscles = if a.muscles.len() == b.muscles.len()
+                && a.muscles
+                    .iter()
+                    .zip(&b.muscles)
+                    .all(|(m, n)| m.points.len() == n.points.len())
+            {
+                a.muscles
+                    .iter()
+                    .zip(&b.muscles)
+                    .map(|(m, n)| MuscleLine {
+                        points: lerp(&m.points, &n.points),
+                        activation: m.activation + s * (n.activation - m.activation),
+                    })
+                    .collect()
+            } else {
+                a.muscles.clone()
+            };
+            ArmFrame::new(t, lerp(&a.points, &b.points)).with_muscles(muscles)
         })
         .collect()
 }

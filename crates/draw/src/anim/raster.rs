@@ -103,6 +103,11 @@ fn draw_marks<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The width of a muscle line, pixels: a third of a link's, at least 2.
+pub(super) fn muscle_width(s: &super::ArmStyle) -> f64 {
+    (f64::from(s.link_width) / 3.0).max(2.0)
+}
+
 /// How far below a point (pixels) the drawn arm reaches: the larger of a joint dot's radius
 /// and half a link's width.
 pub(super) fn arm_half_width(anim: &Animation) -> f64 {
@@ -174,6 +179,16 @@ fn draw_pane<DB: DrawingBackend>(
     let chain: Vec<(f64, f64)> = frame.points.iter().map(|&p| view.to_pixel(p)).collect();
     if chain.len() > 1 {
         strokes.push(Stroke::new(chain.clone(), s.link, f64::from(s.link_width)));
+    }
+    for m in &frame.muscles {
+        let line: Vec<(f64, f64)> = m.points.iter().map(|&p| view.to_pixel(p)).collect();
+        if line.len() > 1 {
+            strokes.push(Stroke::new(
+                line,
+                super::activation_colour(m.activation),
+                muscle_width(s),
+            ));
+        }
     }
     if s.joint_radius > 0 {
         for &c in &chain {

@@ -231,6 +231,47 @@ fn pane_document(anim: &Animation, pane: &Pane, suffix: &str, timing: &str) -> S
         values.join(";"),
     ));
 
+    // Muscles: one polyline each, its points and colour stepping through the frames (drawn
+    // while every frame has the same muscles).
+    let muscles = pane.frames[0].muscles.len();
+    let same = pane.frames.iter().all(|f| {
+        f.muscles.len() == muscles
+            && f.muscles
+                .iter()
+                .zip(&pane.frames[0].muscles)
+                .all(|(m, first)| m.points.len() == first.points.len())
+    });
+    if same {
+        for i in 0..muscles {
+            if pane.frames[0].muscles[i].points.len() < 2 {
+                continue;
+            }
+            let line = |k: usize| {
+                points_attr(
+                    pane.frames[k].muscles[i]
+                        .points
+                        .iter()
+                        .map(|&p| pane.view.to_pixel(p)),
+                )
+            };
+            let colour =
+                |k: usize| super::activation_colour(pane.frames[k].muscles[i].activation).hex();
+            let lines: Vec<String> = (0..n).map(line).collect();
+            let colours: Vec<String> = (0..n).map(colour).collect();
+            put(format!(
+                "<polyline class=\"muscle\" points=\"{}\" fill=\"none\" stroke=\"{}\" \
+                 stroke-width=\"{}\" stroke-linecap=\"round\">\
+                 <animate attributeName=\"points\" values=\"{}\" {timing}/>\
+                 <animate attributeName=\"stroke\" values=\"{}\" {timing}/></polyline>\n",
+                lines[0],
+                colours[0],
+                super::raster::muscle_width(s),
+                lines.join(";"),
+                colours.join(";"),
+            ));
+        }
+    }
+
     out
 }
 
