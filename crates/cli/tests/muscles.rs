@@ -376,7 +376,7 @@ fn bad_excitations_are_located() {
     let file = dir.path().join("e.csv");
     std::fs::write(
         &file,
-        "# excitations\nt,a,b,c,d,e,f\n0,0,0,0,0,0,0\n0.5,1,1,1,1,1,1.5\n0.4,1,1,1,1,1,1\n1,x,1\n0.7,0,0,0,0,0,nan\n",
+        "# excitations\nt,e1,e2,e3,e4,e5,e6\n0,0,0,0,0,0,0\n0.5,1,1,1,1,1,1.5\n0.4,1,1,1,1,1,1\n1,x,1\n0.7,0,0,0,0,0,nan\n",
     )
     .unwrap();
     let f = path_str(&file);
@@ -402,7 +402,7 @@ fn bad_excitations_are_located() {
     );
 
     // Columns count characters of the line as written, spaces included.
-    std::fs::write(&file, "t, a, b, c, d, e, f\n 0, 0, 0, 0, 0, 0, −1\n").unwrap();
+    std::fs::write(&file, "t, e1, e2, e3, e4, e5, e6\n 0, 0, 0, 0, 0, 0, −1\n").unwrap();
     let e = fails(&["simulate", "arm26", "--excitation", f], 2);
     contains(&e, &format!("{f}:2:20: `−1` is not a number"));
 
@@ -475,7 +475,7 @@ fn muscles_table_and_sweep() {
         let r = m.path.moment_arms(&q);
         assert!((cells[0] - m.path.length(&q)).abs() < 1e-5, "{line}");
         assert!((cells[2] - r[0]).abs() < 1e-5 && (cells[3] - r[1]).abs() < 1e-5);
-        let f_max = m.model.params.max_isometric_force;
+        let f_max = m.model.params().max_isometric_force;
         assert!((cells[4] - f_max * r[0]).abs() < 1e-3 && (cells[5] - f_max * r[1]).abs() < 1e-3);
         // τ_iso = F_iso·r, and F_iso at most F_max with the passive force of a long fibre.
         assert!((cells[7] - cells[6] * r[0]).abs() < 0.01, "{line}");
@@ -532,7 +532,7 @@ fn muscles_table_and_sweep() {
                     m.name
                 );
                 let t = num(sweep[k], tc);
-                assert!((t - m.model.params.max_isometric_force * r).abs() < 1e-9);
+                assert!((t - m.model.params().max_isometric_force * r).abs() < 1e-9);
                 checked += 1;
             }
         }
