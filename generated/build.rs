@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::fmt::Write as _;
 
 use armdyn_codegen::{
-    FUNCTIONS, Options, ParamsMode, generate_with_report, module_source, spatial_module_source,
-    type_name_for,
+    FUNCTIONS, Options, ParamsMode, generate_with_report, module_source_with_muscles,
+    spatial_module_source, type_name_for,
 };
 use quote::quote;
 
@@ -44,7 +44,14 @@ fn main() {
     }
     // A second derivation of every shipped model in this process, written beside the first
     // (`<stem>.second.rs`), for the test that compares the two byte for byte.
-    for stem in ["double_pendulum", "one_link", "three_link", "two_link"] {
+    for stem in [
+        "arm26",
+        "arm26_paths",
+        "double_pendulum",
+        "one_link",
+        "three_link",
+        "two_link",
+    ] {
         let path = models.join(format!("{stem}.toml"));
         let (source, _) =
             generate(&path, stem, "models", &mut String::new()).unwrap_or_else(|e| panic!("{e}"));
@@ -147,7 +154,9 @@ fn generate(
     source_dir: &str,
     report: &mut String,
 ) -> Result<(String, Option<String>), String> {
-    let model = armdyn_model::Model::from_file(path).map_err(|e| e.to_string())?;
+    // The skeleton and its `[[muscles]]` (none for most models).
+    let armdyn_model::MuscleModel { model, muscles } =
+        armdyn_model::MuscleModel::from_file(path).map_err(|e| e.to_string())?;
     let dynamics = armdyn_symbolic::derive(&model).map_err(|e| e.to_string())?;
     let options = Options {
         type_name: type_name_for(stem),
@@ -174,11 +183,14 @@ fn generate(
         ..options.clone()
     };
     let constants = if checks() {
-        Some(module_source(&dynamics, &constants)?)
+        Some(module_source_with_muscles(&dynamics, &muscles, &constants)?)
     } else {
         None
     };
-    Ok((module_source(&dynamics, &options)?, constants))
+    Ok((
+        module_source_with_muscles(&dynamics, &muscles, &options)?,
+        constants,
+    ))
 }
 
 /// The module of a spatial chain: `armdyn_spatial::derive` with the default options (every

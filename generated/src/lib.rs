@@ -30,13 +30,22 @@ pub mod uno_1989 {
     include!(concat!(env!("OUT_DIR"), "/uno_1989.rs"));
 }
 
-/// The skeleton of MotorNet's arm26, horizontal plane (`models/arm26.toml`; its muscles are
-/// `armdyn-muscle`'s).
+/// MotorNet's arm26, horizontal plane (`models/arm26.toml`): the skeleton and its six
+/// rigid-tendon De Groote (2016) muscles on polynomial paths, as one generated
+/// [`armdyn_runtime::Musculoskeletal`] arm (`x = (q, q̇, a)`, 10 entries).
 pub mod arm26 {
     include!(concat!(env!("OUT_DIR"), "/arm26.rs"));
 }
 
+/// OpenSim's Arm26 skeleton with six muscles on geometric paths (`models/arm26_paths.toml`):
+/// `l(q)` and its derivatives derived in closed form, as a generated
+/// [`armdyn_runtime::Musculoskeletal`] arm.
+pub mod arm26_paths {
+    include!(concat!(env!("OUT_DIR"), "/arm26_paths.rs"));
+}
+
 pub use arm26::{Arm26, Arm26Params};
+pub use arm26_paths::{Arm26Paths, Arm26PathsParams};
 pub use double_pendulum::{DoublePendulum, DoublePendulumParams};
 pub use one_link::{OneLinkArm, OneLinkArmParams};
 pub use three_link::{ThreeLinkArm, ThreeLinkArmParams};
@@ -91,6 +100,17 @@ pub mod chains {
         include!(concat!(env!("OUT_DIR"), "/chain10.rs"));
     }
     pub use chain10::{Chain10, Chain10Params};
+    /// arm26 with elastic tendons (`generated/chains/arm26_elastic.toml`).
+    pub mod arm26_elastic {
+        include!(concat!(env!("OUT_DIR"), "/arm26_elastic.rs"));
+    }
+    pub use arm26_elastic::{Arm26Elastic, Arm26ElasticParams};
+    /// One link and one muscle at its optimal fibre length at `q = 0`
+    /// (`generated/chains/muscle1.toml`).
+    pub mod muscle1 {
+        include!(concat!(env!("OUT_DIR"), "/muscle1.rs"));
+    }
+    pub use muscle1::{Muscle1, Muscle1Params};
 }
 
 /// The shipped spatial chains (`models/`), the Panda (its URDF, base to the tool centre point)
@@ -142,7 +162,12 @@ pub const OP_COUNTS: &str = include_str!(concat!(env!("OUT_DIR"), "/op_counts.md
 
 /// The generated source of every shipped model (planar, spatial, and the Panda), as
 /// `(file stem, source)`, for the freshness test and for review.
-pub const SOURCES: [(&str, &str); 9] = [
+pub const SOURCES: [(&str, &str); 11] = [
+    ("arm26", include_str!(concat!(env!("OUT_DIR"), "/arm26.rs"))),
+    (
+        "arm26_paths",
+        include_str!(concat!(env!("OUT_DIR"), "/arm26_paths.rs")),
+    ),
     (
         "double_pendulum",
         include_str!(concat!(env!("OUT_DIR"), "/double_pendulum.rs")),

@@ -29,6 +29,8 @@ fn committed_code_is_fresh() {
 /// after the first (so with Symbolica's state left by every earlier derivation).
 fn second_derivation(stem: &str) -> &'static str {
     match stem {
+        "arm26" => include_str!(concat!(env!("OUT_DIR"), "/arm26.second.rs")),
+        "arm26_paths" => include_str!(concat!(env!("OUT_DIR"), "/arm26_paths.second.rs")),
         "double_pendulum" => include_str!(concat!(env!("OUT_DIR"), "/double_pendulum.second.rs")),
         "one_link" => include_str!(concat!(env!("OUT_DIR"), "/one_link.second.rs")),
         "three_link" => include_str!(concat!(env!("OUT_DIR"), "/three_link.second.rs")),

@@ -536,7 +536,7 @@ fn simd_arguments(name: &str) -> Option<TokenStream> {
 
 /// The expressions of `outputs`; equal outputs (the symmetric halves of M, say) are computed
 /// once and shared.
-fn emit_outputs(e: &mut Emitter, outputs: &[TrigPoly]) -> Vec<TokenStream> {
+pub(crate) fn emit_outputs(e: &mut Emitter, outputs: &[TrigPoly]) -> Vec<TokenStream> {
     let mut exprs: Vec<TokenStream> = Vec::with_capacity(outputs.len());
     for (i, p) in outputs.iter().enumerate() {
         match outputs[..i].iter().position(|earlier| earlier == p) {

@@ -17,6 +17,8 @@
 mod emit;
 #[cfg(feature = "generate")]
 mod items;
+#[cfg(feature = "generate")]
+mod muscles;
 #[cfg(feature = "spatial")]
 mod params;
 #[cfg(feature = "generate")]
@@ -33,6 +35,8 @@ use proc_macro2::TokenStream;
 
 #[cfg(feature = "generate")]
 pub use emit::OpCount;
+#[cfg(feature = "generate")]
+pub use muscles::generate_muscles;
 
 /// How model parameters appear in the generated code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -136,6 +140,23 @@ pub fn type_name_for(stem: &str) -> String {
 #[cfg(feature = "generate")]
 pub fn module_source(dynamics: &Dynamics, options: &Options) -> Result<String, String> {
     format_module(generate(dynamics, options), &options.source)
+}
+
+/// As [`module_source`], with the arm's `Musculoskeletal` implementation when `muscles` is
+/// not empty ([`generate_muscles`]).
+///
+/// # Errors
+///
+/// As [`generate_muscles`], and generated code that does not parse.
+#[cfg(feature = "generate")]
+pub fn module_source_with_muscles(
+    dynamics: &Dynamics,
+    muscles: &[armdyn_model::MuscleSpec],
+    options: &Options,
+) -> Result<String, String> {
+    let mut tokens = generate(dynamics, options);
+    tokens.extend(generate_muscles(dynamics, muscles, options)?);
+    format_module(tokens, &options.source)
 }
 
 /// Formats generated items as a module (prettyplease) under the `@generated` header.

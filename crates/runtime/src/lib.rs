@@ -79,6 +79,7 @@ pub mod kinematics;
 pub mod lanes;
 pub mod linalg;
 pub mod linearization;
+pub mod muscles;
 pub mod params;
 pub mod reference;
 
@@ -89,5 +90,9 @@ pub use input::{ConstantTorque, TorqueDerivatives, TorqueInput, ZeroTorque};
 pub use interaction::TorqueTerms;
 pub use kinematics::{HandKinematics, PlanarArm, SpatialArm, TipPose};
 pub use lanes::{IntoLanes, SimdDynamics};
+pub use muscles::{
+    ActivationPartials, MuscleJacobian, MusclePaths, Musculoskeletal, MusculoskeletalError,
+    MusculotendonPartials, TendonCompliance,
+};
 pub use nalgebra;
 pub use params::ParamsError;
