@@ -5,7 +5,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use armdyn_codegen::{Options, ParamsMode};
-use armdyn_model::{AnyModel, Model, ModelError, SpatialModel};
+use armdyn_model::{AnyModel, Model, ModelError, MuscleModel, MuscleSpec, SpatialModel};
 use proc_macro2::TokenStream;
 use quote::quote;
 use syn::{Attribute, Ident, LitStr};
@@ -27,8 +27,8 @@ pub(crate) struct Context {
 
 /// A validated model of either kind.
 pub(crate) enum Arm {
-    /// A planar arm (inline, or a planar model file).
-    Planar(Model),
+    /// A planar arm (inline, or a planar model file) and its muscles (possibly none).
+    Planar(Model, Vec<MuscleSpec>),
     /// A spatial chain: inline, a `[[joints]]` or DH model file, or a URDF file's chain.
     Spatial(SpatialModel),
 }
@@ -92,7 +92,8 @@ fn try_expand(
                     .map(Arm::Spatial)
             } else {
                 let parsed = inline::parse_body(group, &input.ident, &mut locator, &mut diags);
-                valid::check(parsed, &default, &mut diags).map(Arm::Planar)
+                valid::check(parsed, &default, &mut diags)
+                    .map(|(m, muscles)| Arm::Planar(m, muscles))
             };
             (model, None)
         }
@@ -204,7 +205,11 @@ fn cache_key(model: &Arm, options: &Options) -> String {
         ParamsMode::Constants => "constants",
     };
     let (kind, model) = match model {
-        Arm::Planar(m) => ("planar", m.to_toml_string()),
+        Arm::Planar(m, muscles) if muscles.is_empty() => ("planar", m.to_toml_string()),
+        Arm::Planar(m, muscles) => (
+            "planar",
+            format!("{}\nmuscles {muscles:?}", m.to_toml_string()),
+        ),
         Arm::Spatial(m) => ("spatial", m.to_toml_string()),
     };
     format!(
@@ -317,9 +322,12 @@ fn load_file(
         };
         armdyn_model::urdf::import(&source, &shown, &selection).map(|l| Arm::Spatial(l.model))
     } else {
-        AnyModel::from_toml_str(&source, &shown).map(|m| match m {
-            AnyModel::Planar(m) => Arm::Planar(m),
-            AnyModel::Spatial(m) => Arm::Spatial(m),
+        AnyModel::from_toml_str(&source, &shown).and_then(|m| match m {
+            // With its `[[muscles]]`, which generate the `Musculoskeletal` implementation.
+            AnyModel::Planar(_) => {
+                MuscleModel::from_toml_str(&source, &shown).map(|m| Arm::Planar(m.model, m.muscles))
+            }
+            AnyModel::Spatial(m) => Ok(Arm::Spatial(m)),
         })
     };
     match loaded {
@@ -363,7 +371,7 @@ mod tests {
             calls.set(calls.get() + 1);
             let name = syn::parse_str::<Ident>(&options.type_name).map_err(|e| e.to_string())?;
             let links = match model {
-                Arm::Planar(m) => m.links.len(),
+                Arm::Planar(m, _) => m.links.len(),
                 Arm::Spatial(m) => m.dof(),
             };
             let doc = format!("From {}.", options.source);

@@ -13,6 +13,9 @@
 
 use std::fmt::Write as _;
 
+mod muscles;
+
+use armdyn_model::muscles::RawMuscle;
 use armdyn_model::{Located, RawLink, RawModel, RawShape};
 use proc_macro2::{Delimiter, Group, Ident, Span, TokenStream, TokenTree};
 use syn::Lit;
@@ -20,7 +23,7 @@ use syn::Lit;
 use crate::diag::{Diagnostics, Loc, Locator};
 
 /// The model-level keys.
-const MODEL_KEYS: &[&str] = &["name", "gravity", "angles", "damping", "links"];
+const MODEL_KEYS: &[&str] = &["name", "gravity", "angles", "damping", "links", "muscles"];
 /// The keys of a link.
 const LINK_KEYS: &[&str] = &[
     "name", "mass", "length", "com", "inertia", "damping", "shape",
@@ -36,6 +39,8 @@ pub(crate) struct Parsed {
     /// errors are already recorded, so validation problems about them (such as "missing") are
     /// not reported again.
     pub(crate) failed: Vec<String>,
+    /// The `muscles` as read (none when absent), checked with the links by validation.
+    pub(crate) muscles: Vec<RawMuscle<Loc>>,
 }
 
 /// Reads the inline model in `body` (the braces after the struct name `name`), recording every
@@ -61,6 +66,7 @@ pub(crate) fn parse_body(
         links_at: name_loc,
     };
     let mut has_links = false;
+    let mut muscles = Vec::new();
     let mut seen = Vec::new();
     for segment in split(body.stream()) {
         let Some(entry) = reader.entry(segment, "the arm", MODEL_KEYS, &mut seen) else {
@@ -77,6 +83,7 @@ pub(crate) fn parse_body(
             "damping" => {
                 raw.damping = reader.identifier(&entry, "damping", "`relative` or `absolute`");
             }
+            "muscles" => muscles = reader.muscles(&entry),
             "links" => {
                 has_links = true;
                 if let Some((links, at)) = reader.links(&entry) {
@@ -106,6 +113,7 @@ pub(crate) fn parse_body(
     Parsed {
         raw,
         failed: reader.failed,
+        muscles,
     }
 }
 
@@ -737,7 +745,7 @@ mod tests {
             messages,
             [
                 "unknown key `gravty` in the arm (did you mean `gravity`?); the allowed keys are \
-                 `name`, `gravity`, `angles`, `damping` and `links`",
+                 `name`, `gravity`, `angles`, `damping`, `links` and `muscles`",
                 "angles must be an identifier such as `relative` or `absolute`, found the number `3`",
                 "links[1].mass must be a number, not a string; write `2.1` without quotes",
                 "duplicate key `inertia` in links[1]: each key may be given once",
@@ -784,7 +792,7 @@ mod tests {
                 "`gravity` has no value: expected `gravity: …`",
                 "`angles` has no value: expected a value after `:`",
                 "expected `key: value` in the arm, with one of the keys `name`, `gravity`, \
-                 `angles`, `damping` and `links`",
+                 `angles`, `damping`, `links` and `muscles`",
                 "expected a single `:` after `links`",
                 "a cylinder needs its radius: `shape: cylinder { radius: 0.04 }` (in m)",
                 "links[2].shape.cylinder has no radius: expected `cylinder { radius: … }` (the radius in m)",

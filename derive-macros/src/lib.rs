@@ -140,8 +140,8 @@ fn derive_and_generate(model: &Arm, options: &Options) -> Result<TokenStream, St
     /// it anyway, so the other invocations report it at once instead of waiting again.
     static ENGINE_FAILURE: OnceLock<String> = OnceLock::new();
 
-    let model = match model {
-        Arm::Planar(model) => model,
+    let (model, muscles) = match model {
+        Arm::Planar(model, muscles) => (model, muscles),
         // The structured Newton–Euler engine: no Symbolica. With constants every model value
         // is folded into the equations.
         Arm::Spatial(model) => {
@@ -167,7 +167,14 @@ fn derive_and_generate(model: &Arm, options: &Options) -> Result<TokenStream, St
         );
     }
     match armdyn_symbolic::derive(model) {
-        Ok(dynamics) => Ok(armdyn_codegen::generate(&dynamics, options)),
+        Ok(dynamics) => {
+            let mut tokens = armdyn_codegen::generate(&dynamics, options);
+            // A model with `[[muscles]]` also implements `Musculoskeletal`.
+            tokens.extend(armdyn_codegen::generate_muscles(
+                &dynamics, muscles, options,
+            )?);
+            Ok(tokens)
+        }
         Err(error @ DeriveError::Engine(_)) => {
             let message = error.to_string();
             let _ = ENGINE_FAILURE.set(message.clone());

@@ -1,16 +1,39 @@
 //! Validation of the inline model: `armdyn_model::validate`, with its problems turned into
 //! compile errors at the offending tokens.
 
-use armdyn_model::{IssueKind, Model, check_identifier, validate};
+use armdyn_model::muscles::validate_muscles;
+use armdyn_model::{IssueKind, Model, MuscleSpec, check_identifier, validate};
 
 use crate::diag::Diagnostics;
 use crate::inline::{Parsed, is_failed};
 
-/// Validates a parsed inline model, recording every problem in `diags`. Returns the model only
-/// when neither reading nor validation found a problem.
-pub(crate) fn check(parsed: Parsed, default_name: &str, diags: &mut Diagnostics) -> Option<Model> {
+/// Validates a parsed inline model and its muscles, recording every problem in `diags`.
+/// Returns the model only when neither reading nor validation found a problem.
+pub(crate) fn check(
+    parsed: Parsed,
+    default_name: &str,
+    diags: &mut Diagnostics,
+) -> Option<(Model, Vec<MuscleSpec>)> {
+    // The muscles against the links as written (their names; a link without one is `link<i>`).
+    let links: Vec<String> = parsed
+        .raw
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            l.name
+                .as_ref()
+                .map_or_else(|| format!("link{}", i + 1), |n| n.value.clone())
+        })
+        .collect();
+    let (muscles, issues) = validate_muscles(parsed.muscles, &links);
+    for issue in issues {
+        if !is_failed(&issue.field, &parsed.failed) {
+            diags.at(issue.at, issue.kind.to_string());
+        }
+    }
     match validate(parsed.raw, default_name) {
-        Ok(model) => diags.is_empty().then_some(model),
+        Ok(model) => diags.is_empty().then_some((model, muscles)),
         Err(issues) => {
             for issue in issues {
                 // A value that could not be read was reported already; validation only sees

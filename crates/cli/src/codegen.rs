@@ -1,10 +1,13 @@
 //! `armdyn codegen`: the generated Rust module of a model, formatted: planar arms from the
-//! canonical Lagrangian derivation, spatial chains (`[[joints]]`/DH files, shipped spatial
+//! canonical Lagrangian derivation (with the `Musculoskeletal` implementation of a model with
+//! `[[muscles]]`), spatial chains (`[[joints]]`/DH files, shipped spatial
 //! names, `.urdf` files with `--root`/`--tip`) from the structured Newton–Euler equations.
 
 use std::path::Path;
 
-use armdyn_codegen::{Options, ParamsMode, module_source, spatial_module_source, type_name_for};
+use armdyn_codegen::{
+    Options, ParamsMode, module_source_with_muscles, spatial_module_source, type_name_for,
+};
 
 use crate::failure::Failure;
 use crate::{derive, output, spatial};
@@ -74,7 +77,9 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
     let text = match loaded {
         spatial::Loaded::Planar(model) => {
             let dynamics = derive::of_model(&model, r.limit)?;
-            module_source(&dynamics, &options)
+            // With `[[muscles]]`, the arm's `Musculoskeletal` implementation too.
+            let muscles = crate::muscles::specs_of(r.model);
+            module_source_with_muscles(&dynamics, &muscles, &options)
         }
         spatial::Loaded::Spatial(model) => {
             // With constants every model value is folded into the equations themselves.
