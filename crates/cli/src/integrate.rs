@@ -91,7 +91,7 @@ pub fn atol_floor_warning(method: &Method, option: &str) -> Option<String> {
     (used != asked).then(|| {
         format!(
             "{option} {asked:e} is below what double precision can meet near a zero of the \
-             state; the run uses atol {used:e} (100 ε in the state's units, the smallest the \
+             state; the run uses atol {used:e} (ε in the state's units, the smallest the \
              integrators work to)"
         )
     })

@@ -378,18 +378,19 @@ pub(crate) fn rtol_floor(rtol: f64) -> f64 {
     }
 }
 
-/// The smallest absolute tolerance the adaptive integrators work to: [`MIN_RTOL`] in the
-/// state's own units (rad, m, rad/s, m/s), so that every component's scale
-/// `scᵢ = atol + rtol·|xᵢ|` is at least `100 ε · (1 + |xᵢ|)`.
+/// The smallest absolute tolerance the adaptive integrators work to: `ε = 2⁻⁵² ≈ 2.2·10⁻¹⁶`
+/// in the state's own units (rad, m, rad/s, m/s), one rounding unit of a component of
+/// magnitude 1, so that every component's scale `scᵢ = atol + rtol·|xᵢ|` is at least
+/// `ε + 100 ε |xᵢ|`.
 ///
-/// With `atol = 0` (or a tiny `atol`), a component passing through zero asks for an error
-/// below the rounding of its own increments: the step control follows that noise and the step
-/// size shrinks towards underflow (or a step limit) at every zero crossing. A smaller `atol`
-/// is therefore raised to this floor ([`Dopri5Params::effective`],
+/// With `atol = 0` (or an `atol` far below a rounding unit of the state), a component passing
+/// through zero asks for an error below the rounding of its own increments: the step control
+/// follows that noise and the step size shrinks towards underflow (or a step limit) at every
+/// zero crossing. A smaller `atol` is therefore raised to this floor ([`Dopri5Params::effective`],
 /// [`Radau5Params::effective`](crate::radau::Radau5Params::effective),
 /// [`Method::effective`](crate::Method::effective)); a negative, infinite or NaN `atol` is
 /// refused by validation.
-pub const MIN_ATOL: f64 = MIN_RTOL;
+pub const MIN_ATOL: f64 = f64::EPSILON;
 
 /// `atol` raised to [`MIN_ATOL`] when it is `≥ 0` and below it (an invalid value — negative,
 /// NaN — is kept, for validation to name).

@@ -89,8 +89,8 @@ fn the_floor_is_a_hundred_roundoffs() {
 }
 
 #[test]
-fn the_absolute_floor_is_a_hundred_roundoffs_in_the_states_units() {
-    assert_eq!(MIN_ATOL, 100.0 * f64::EPSILON);
+fn the_absolute_floor_is_one_roundoff_in_the_states_units() {
+    assert_eq!(MIN_ATOL, f64::EPSILON);
     for atol in [0.0, 1e-300, 1e-20, MIN_ATOL / 2.0] {
         assert_eq!(
             Method::dopri5(1e-6, atol).effective().atol(),
