@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use armdyn_jit::{ArmError, ArmOptions, CompileOptions, CompiledArm, CompiledSpatial};
+use armdyn_jit::{ArmError, ArmOptions, CompileOptions, CompiledArm, CompiledSpatial, Functions};
 use armdyn_model::urdf::{Selection, SideBranches};
 use armdyn_model::{AnyModel, ModelError, SpatialModel};
 use armdyn_spatial::{Parameter, SpatialDynamics};
@@ -38,6 +38,10 @@ pub struct LoadOptions {
     pub derivatives: bool,
     /// The compiler's node limit and optimization level.
     pub compile: CompileOptions,
+    /// The functions compiled before [`load`] returns; every other one is compiled on its
+    /// first call (default: none, so a run compiles only what it calls; `Functions::ALL`
+    /// compiles everything up front). See [`jit::Functions`](crate::jit::Functions).
+    pub eager: Functions,
 }
 
 /// Why [`load`] failed.
@@ -110,6 +114,15 @@ impl Arm {
     /// LaTeX, SymPy, JSON) and operation counts.
     pub fn equations(&self) -> &SpatialDynamics {
         self.code.dynamics()
+    }
+
+    /// Compiles `functions` now (those not compiled yet), instead of at their first call.
+    ///
+    /// # Errors
+    /// [`LoadError::Compile`] if the code generator fails (the functions then run on the
+    /// interpreter of their equations).
+    pub fn compile(&self, functions: Functions) -> Result<(), LoadError> {
+        Ok(self.code.compile(functions)?)
     }
 
     /// The compiled functions.
@@ -199,6 +212,7 @@ pub fn load(name_or_path: &str, options: &LoadOptions) -> Result<Arm, LoadError>
         &ArmOptions {
             derivatives: options.derivatives,
             compile: options.compile,
+            eager: options.eager,
         },
     )?;
     Ok(Arm { model, code })

@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use armdyn_generated::spatial::{Panda, Ur5};
-use armdyn_jit::{ArmOptions, CompiledSpatial};
+use armdyn_jit::{ArmOptions, CompileOptions, CompiledSpatial, Function, Functions};
 use armdyn_model::SpatialModel;
 use armdyn_runtime::ArmDynamics;
 use armdyn_runtime::reference::spatial::SpatialChain;
@@ -28,7 +28,11 @@ fn root() -> PathBuf {
 }
 
 fn rows<G: ArmDynamics<f64, N>, const N: usize>(name: &str, generated: &G, model: &SpatialModel) {
-    let code = CompiledSpatial::new(model, &ArmOptions::default()).unwrap();
+    let options = ArmOptions {
+        eager: Functions::ALL,
+        ..ArmOptions::default()
+    };
+    let code = CompiledSpatial::new(model, &options).unwrap();
     let compiled = code.arm::<N>().unwrap();
     let chain = SpatialChain::<f64, N>::from_model(model).unwrap();
     let s = states::<N>(N as u64, [3.0, 2.0, 5.0, 10.0]);
@@ -96,14 +100,20 @@ fn rows<G: ArmDynamics<f64, N>, const N: usize>(name: &str, generated: &G, model
     }
 }
 
-/// Median compile times (derivation excluded) of 7 compilations: every function, then every
-/// function with `∂τ/∂q`, `∂τ/∂q̇`.
+/// Median compile times (derivation excluded) of 7 compilations: every function, every
+/// function with `∂τ/∂q`, `∂τ/∂q̇`, and what a simulation calls (forward dynamics and the
+/// energies: what compilation on first use compiles for `armdyn simulate`); then each function
+/// alone, on one thread, to show where the time goes.
 fn compile_times(name: &str, model: &SpatialModel) {
     let dynamics = armdyn_spatial::derive(model, &armdyn_spatial::Options::default()).unwrap();
-    for derivatives in [false, true] {
+    let time = |eager: Functions, derivatives: bool, threads: usize| {
         let options = ArmOptions {
             derivatives,
-            ..ArmOptions::default()
+            eager,
+            compile: CompileOptions {
+                threads,
+                ..CompileOptions::default()
+            },
         };
         let mut wall = Vec::new();
         let mut nodes = 0;
@@ -111,23 +121,26 @@ fn compile_times(name: &str, model: &SpatialModel) {
             let t = Instant::now();
             let code = CompiledSpatial::from_dynamics(dynamics.clone(), &options).unwrap();
             wall.push(t.elapsed().as_secs_f64() * 1e3);
-            nodes = code.program().nodes();
+            assert_eq!(code.compiled(), eager);
+            nodes = eager.iter().map(|f| code.nodes(f)).sum::<usize>();
             black_box(code);
         }
-        let t = Instant::now();
-        black_box(armdyn_spatial::derive(model, &armdyn_spatial::Options::default()).unwrap());
-        let derive = t.elapsed().as_secs_f64() * 1e3;
-        println!(
-            "| {name} | {} | {} | {:.1} ms | {:.1} ms |",
-            if derivatives {
-                "all + ∂τ/∂q, ∂τ/∂q̇"
-            } else {
-                "all"
-            },
-            nodes,
-            median(wall),
-            derive
-        );
+        (nodes, median(wall))
+    };
+    let t = Instant::now();
+    black_box(armdyn_spatial::derive(model, &armdyn_spatial::Options::default()).unwrap());
+    let derive = t.elapsed().as_secs_f64() * 1e3;
+    for (what, eager, derivatives) in [
+        ("all", Functions::ALL.without(Function::Derivatives), false),
+        ("all + ∂τ/∂q, ∂τ/∂q̇", Functions::ALL, true),
+        ("simulation (FD, T, U)", Functions::SIMULATION, false),
+    ] {
+        let (nodes, ms) = time(eager, derivatives, 0);
+        println!("| {name} | {what} | {nodes} | {ms:.1} ms | {derive:.1} ms |");
+    }
+    for f in Function::ALL {
+        let (nodes, ms) = time(Functions::NONE.with(f), true, 1);
+        println!("| {name} | {f:?} alone, one thread | {nodes} | {ms:.2} ms | |");
     }
 }
 

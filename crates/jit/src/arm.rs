@@ -15,6 +15,8 @@
 //! nalgebra stores them): no allocation, no copy, one call.
 
 use std::mem::{MaybeUninit, size_of};
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
 
 use armdyn_expr::Id;
 use armdyn_model::{JointType, SpatialModel};
@@ -28,7 +30,9 @@ use armdyn_runtime::{
 };
 use armdyn_spatial::{Options, Output, Parameter, SpatialDynamics};
 
-use crate::program::{CompileError, CompileOptions, FunctionSpec, MAX_INPUTS, Program, compile};
+use crate::program::{
+    CompileError, CompileOptions, FunctionSpec, MAX_INPUTS, Program, compile, estimate,
+};
 
 /// Most movable joints of a compiled arm that [`with_compiled_arm`] dispatches to.
 pub const MAX_JOINTS: usize = 7;
@@ -42,15 +46,154 @@ pub struct ArmOptions {
     pub derivatives: bool,
     /// The compiler's limits and optimization level.
     pub compile: CompileOptions,
+    /// The functions [`CompiledSpatial::new`] compiles before it returns (together, on
+    /// [`CompileOptions::threads`] threads). Every other function is compiled on its first
+    /// call, so a run pays only for what it uses; [`CompiledSpatial::compile`] compiles more
+    /// ahead of time (for a controller whose first call must not wait).
+    pub eager: Functions,
 }
 
 impl Default for ArmOptions {
-    /// Derivatives on, the default [`CompileOptions`].
+    /// Derivatives on, the default [`CompileOptions`], every function compiled on its first
+    /// call ([`Functions::NONE`] eager).
     fn default() -> Self {
         ArmOptions {
             derivatives: true,
             compile: CompileOptions::default(),
+            eager: Functions::NONE,
         }
+    }
+}
+
+/// One compiled function of an arm, named after the trait method that calls it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum Function {
+    /// [`ArmDynamics::mass_matrix`]: `M(q)`.
+    MassMatrix,
+    /// [`ArmDynamics::coriolis`]: `C(q, q̇)`.
+    Coriolis,
+    /// [`ArmDynamics::coriolis_matrix`]: the Christoffel matrix.
+    CoriolisMatrix,
+    /// [`ArmDynamics::gravity`]: `G(q)`.
+    Gravity,
+    /// [`ArmDynamics::damping`]: `D(q̇)`.
+    Damping,
+    /// [`ArmDynamics::kinetic_energy`]: `T(q, q̇)`.
+    KineticEnergy,
+    /// [`ArmDynamics::potential_energy`]: `U(q)`.
+    PotentialEnergy,
+    /// [`ArmDynamics::inverse_dynamics`]: `τ(q, q̇, q̈)`.
+    InverseDynamics,
+    /// [`ArmDynamics::bias_forces`]: `C + G + D`.
+    BiasForces,
+    /// [`ArmDynamics::forward_dynamics`] and `try_forward_dynamics`: `M` and the bias forces
+    /// in one pass.
+    ForwardDynamics,
+    /// [`HandKinematics::hand_position`].
+    HandPosition,
+    /// [`TipPose::tip_pose`].
+    TipPose,
+    /// [`TipPose::tip_jacobian`] and [`HandKinematics::hand_jacobian`].
+    TipJacobian,
+    /// [`TipPose::tip_jacobian_dot`] and [`HandKinematics::hand_jacobian_dot`].
+    TipJacobianDot,
+    /// [`HandKinematics::com_positions`].
+    ComPositions,
+    /// [`HandKinematics::joint_positions`].
+    JointPositions,
+    /// [`ArmDerivatives::inverse_dynamics_derivatives`] (and the forward derivatives built on
+    /// it): `τ`, `∂τ/∂q`, `∂τ/∂q̇`, `M`; only with [`ArmOptions::derivatives`].
+    Derivatives,
+}
+
+impl Function {
+    /// Every function, in program order.
+    pub const ALL: [Function; 17] = [
+        Function::MassMatrix,
+        Function::Coriolis,
+        Function::CoriolisMatrix,
+        Function::Gravity,
+        Function::Damping,
+        Function::KineticEnergy,
+        Function::PotentialEnergy,
+        Function::InverseDynamics,
+        Function::BiasForces,
+        Function::ForwardDynamics,
+        Function::HandPosition,
+        Function::TipPose,
+        Function::TipJacobian,
+        Function::TipJacobianDot,
+        Function::ComPositions,
+        Function::JointPositions,
+        Function::Derivatives,
+    ];
+}
+
+/// A set of [`Function`]s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Functions(u32);
+
+impl Functions {
+    /// No function.
+    pub const NONE: Functions = Functions(0);
+    /// Every function.
+    pub const ALL: Functions = Functions((1 << Function::ALL.len()) - 1);
+    /// What a simulation's output rows need: forward dynamics and the two energies.
+    pub const SIMULATION: Functions = Functions::of(&[
+        Function::ForwardDynamics,
+        Function::KineticEnergy,
+        Function::PotentialEnergy,
+    ]);
+
+    /// The set of `functions`.
+    pub const fn of(functions: &[Function]) -> Functions {
+        let mut bits = 0;
+        let mut k = 0;
+        while k < functions.len() {
+            bits |= 1 << functions[k] as u32;
+            k += 1;
+        }
+        Functions(bits)
+    }
+
+    /// This set and `f`.
+    #[must_use]
+    pub const fn with(self, f: Function) -> Functions {
+        Functions(self.0 | 1 << f as u32)
+    }
+
+    /// This set without `f`.
+    #[must_use]
+    pub const fn without(self, f: Function) -> Functions {
+        Functions(self.0 & !(1 << f as u32))
+    }
+
+    /// Both sets together.
+    #[must_use]
+    pub const fn union(self, other: Functions) -> Functions {
+        Functions(self.0 | other.0)
+    }
+
+    /// Whether `f` is in the set.
+    pub const fn contains(self, f: Function) -> bool {
+        self.0 & 1 << f as u32 != 0
+    }
+
+    /// Whether the set is empty.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The functions of the set, in program order.
+    pub fn iter(self) -> impl Iterator<Item = Function> {
+        Function::ALL.into_iter().filter(move |f| self.contains(*f))
+    }
+}
+
+impl FromIterator<Function> for Functions {
+    fn from_iter<I: IntoIterator<Item = Function>>(iter: I) -> Functions {
+        iter.into_iter().fold(Functions::NONE, Functions::with)
     }
 }
 
@@ -92,50 +235,26 @@ pub enum ArmError {
     },
 }
 
-/// The compiled functions, in program order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(usize)]
-enum F {
-    M,
-    C,
-    Christoffel,
-    G,
-    D,
-    T,
-    U,
-    Tau,
-    Bias,
-    /// `M` then the bias forces: forward dynamics' two inputs in one pass.
-    MassBias,
-    Hand,
-    /// The tip rotation (column-major), then its position.
-    Pose,
-    Jacobian,
-    JacobianDot,
-    Coms,
-    Joints,
-    /// `τ`, `∂τ/∂q`, `∂τ/∂q̇`, `M`.
-    Derivatives,
-}
+use Function as F;
 
 /// Which input slices (parameters, `q`, `q̇`, `q̈`) each function is called with.
 const READS: [(F, [bool; MAX_INPUTS]); 17] = [
-    (F::M, [true, true, false, false]),
-    (F::C, [true, true, true, false]),
-    (F::Christoffel, [true, true, true, false]),
-    (F::G, [true, true, false, false]),
-    (F::D, [true, false, true, false]),
-    (F::T, [true, true, true, false]),
-    (F::U, [true, true, false, false]),
-    (F::Tau, [true, true, true, true]),
-    (F::Bias, [true, true, true, false]),
-    (F::MassBias, [true, true, true, false]),
-    (F::Hand, [true, true, false, false]),
-    (F::Pose, [true, true, false, false]),
-    (F::Jacobian, [true, true, false, false]),
-    (F::JacobianDot, [true, true, true, false]),
-    (F::Coms, [true, true, false, false]),
-    (F::Joints, [true, true, false, false]),
+    (F::MassMatrix, [true, true, false, false]),
+    (F::Coriolis, [true, true, true, false]),
+    (F::CoriolisMatrix, [true, true, true, false]),
+    (F::Gravity, [true, true, false, false]),
+    (F::Damping, [true, false, true, false]),
+    (F::KineticEnergy, [true, true, true, false]),
+    (F::PotentialEnergy, [true, true, false, false]),
+    (F::InverseDynamics, [true, true, true, true]),
+    (F::BiasForces, [true, true, true, false]),
+    (F::ForwardDynamics, [true, true, true, false]),
+    (F::HandPosition, [true, true, false, false]),
+    (F::TipPose, [true, true, false, false]),
+    (F::TipJacobian, [true, true, false, false]),
+    (F::TipJacobianDot, [true, true, true, false]),
+    (F::ComPositions, [true, true, false, false]),
+    (F::JointPositions, [true, true, false, false]),
     (F::Derivatives, [true, true, true, true]),
 ];
 
@@ -146,10 +265,29 @@ fn column_major(nodes: &[Id], rows: usize, cols: usize) -> Vec<Id> {
         .collect()
 }
 
+/// How one function runs: its native code, or (if the code generator failed on it, which it
+/// is not known to do) the interpreter of its graph.
+enum Code {
+    /// Function `index` of `program`.
+    Native { program: Arc<Program>, index: usize },
+    /// [`Graph::eval`](armdyn_expr::Graph::eval), after the compiler's error.
+    Interpreted(CompileError),
+}
+
 /// A spatial model's equations compiled to native code, with its parameter values.
+///
+/// Each [`Function`] is compiled when it is first called, unless [`ArmOptions::eager`] or
+/// [`CompiledSpatial::compile`] compiled it before; from then on its calls are native calls
+/// that allocate nothing. Compilation on first use is thread-safe: a thread that calls a
+/// function being compiled by another waits for that compilation.
 pub struct CompiledSpatial {
     dynamics: SpatialDynamics,
-    program: Program,
+    /// Each function's outputs, in [`Function`] order (empty for the derivatives when they are
+    /// not compiled).
+    specs: Vec<FunctionSpec>,
+    code: [OnceLock<Code>; Function::ALL.len()],
+    available: Functions,
+    compile: CompileOptions,
     params: Vec<f64>,
     derivatives: bool,
 }
@@ -159,25 +297,27 @@ impl std::fmt::Debug for CompiledSpatial {
         f.debug_struct("CompiledSpatial")
             .field("model", &self.dynamics.name())
             .field("joints", &self.dynamics.dof())
-            .field("program", &self.program)
+            .field("compiled", &self.compiled())
             .finish()
     }
 }
 
 impl CompiledSpatial {
     /// Derives `model` ([`armdyn_spatial::derive`] with the default [`Options`]: inertial
-    /// parameters symbolic, geometry numeric) and compiles its functions.
+    /// parameters symbolic, geometry numeric) and compiles the functions of
+    /// [`ArmOptions::eager`] (the others at their first call).
     ///
     /// # Errors
     /// [`ArmError::Derive`] for a model the derivation refuses, [`ArmError::Compile`] when the
-    /// functions are over the node limit (with the estimate) or the code generator fails.
+    /// functions together are over the node limit (with the estimate; checked for every
+    /// function, compiled now or later) or the code generator fails on an eager one.
     pub fn new(model: &SpatialModel, options: &ArmOptions) -> Result<CompiledSpatial, ArmError> {
         let dynamics = armdyn_spatial::derive(model, &Options::default())?;
         CompiledSpatial::from_dynamics(dynamics, options)
     }
 
-    /// Compiles the functions of derived equations (parameters as [`SpatialDynamics`] orders
-    /// them, with their model values).
+    /// Prepares the functions of derived equations (parameters as [`SpatialDynamics`] orders
+    /// them, with their model values) and compiles those of [`ArmOptions::eager`].
     ///
     /// # Errors
     /// As [`CompiledSpatial::new`], without the derivation.
@@ -192,79 +332,274 @@ impl CompiledSpatial {
             column_major(d.nodes(o), r, c)
         };
         let plain = |o: Output| d.nodes(o).to_vec();
-        let mut specs: Vec<(F, Vec<Id>)> = vec![
-            (F::M, cm(Output::M)),
-            (F::C, plain(Output::C)),
-            (F::Christoffel, cm(Output::Christoffel)),
-            (F::G, plain(Output::G)),
-            (F::D, plain(Output::D)),
-            (F::T, plain(Output::T)),
-            (F::U, plain(Output::U)),
-            (F::Tau, plain(Output::Tau)),
-            (F::Bias, plain(Output::Bias)),
-            (F::MassBias, [cm(Output::M), plain(Output::Bias)].concat()),
-            (F::Hand, plain(Output::TipPosition)),
+        let outputs: [(F, Vec<Id>); 17] = [
+            (F::MassMatrix, cm(Output::M)),
+            (F::Coriolis, plain(Output::C)),
+            (F::CoriolisMatrix, cm(Output::Christoffel)),
+            (F::Gravity, plain(Output::G)),
+            (F::Damping, plain(Output::D)),
+            (F::KineticEnergy, plain(Output::T)),
+            (F::PotentialEnergy, plain(Output::U)),
+            (F::InverseDynamics, plain(Output::Tau)),
+            (F::BiasForces, plain(Output::Bias)),
             (
-                F::Pose,
+                F::ForwardDynamics,
+                [cm(Output::M), plain(Output::Bias)].concat(),
+            ),
+            (F::HandPosition, plain(Output::TipPosition)),
+            (
+                F::TipPose,
                 [cm(Output::TipRotation), plain(Output::TipPosition)].concat(),
             ),
-            (F::Jacobian, cm(Output::Jacobian)),
-            (F::JacobianDot, cm(Output::JacobianDot)),
-            (F::Coms, plain(Output::ComPositions)),
-            (F::Joints, plain(Output::JointPositions)),
-        ];
-        if options.derivatives {
-            specs.push((
+            (F::TipJacobian, cm(Output::Jacobian)),
+            (F::TipJacobianDot, cm(Output::JacobianDot)),
+            (F::ComPositions, plain(Output::ComPositions)),
+            (F::JointPositions, plain(Output::JointPositions)),
+            (
                 F::Derivatives,
-                [
-                    plain(Output::Tau),
-                    cm(Output::TauDq),
-                    cm(Output::TauDqd),
-                    cm(Output::M),
-                ]
-                .concat(),
-            ));
-        }
-        let functions: Vec<FunctionSpec> = specs
-            .iter()
-            .map(|(f, outputs)| FunctionSpec {
-                name: format!("{f:?}"),
-                outputs: outputs.clone(),
+                if options.derivatives {
+                    [
+                        plain(Output::Tau),
+                        cm(Output::TauDq),
+                        cm(Output::TauDqd),
+                        cm(Output::M),
+                    ]
+                    .concat()
+                } else {
+                    Vec::new()
+                },
+            ),
+        ];
+        let available = if options.derivatives {
+            Functions::ALL
+        } else {
+            Functions::ALL.without(F::Derivatives)
+        };
+        let specs: Vec<FunctionSpec> = outputs
+            .into_iter()
+            .enumerate()
+            .map(|(k, (f, outputs))| {
+                debug_assert_eq!(f as usize, k);
+                FunctionSpec {
+                    name: format!("{f:?}"),
+                    outputs,
+                }
             })
             .collect();
+        // The size of everything that may be compiled, refused before any work; and what the
+        // calls below rely on: function `f` reads only the slices it is given (the others are
+        // passed as null).
+        let g = d.graph();
         let p = d.parameters().len();
         let inputs = [0..p, p..p + n, p + n..p + 2 * n, p + 2 * n..p + 3 * n];
-        let program = compile(d.graph(), &inputs, &functions, &options.compile)?;
-        // What the calls below rely on: function `f` is at index `f as usize` and reads only
-        // the slices it is given (the others are passed as null).
-        for (k, (f, _)) in specs.iter().enumerate() {
-            debug_assert_eq!(*f as usize, k);
-            let allowed = READS[k].1;
-            let reads = program.reads(k).unwrap_or([true; MAX_INPUTS]);
-            if reads.iter().zip(allowed).any(|(r, a)| *r && !a) {
-                return Err(ArmError::Compile(CompileError::Inputs(format!(
-                    "internal error: `{f:?}` of model `{}` reads an argument it is not given",
-                    d.name()
-                ))));
+        let mut nodes = 0;
+        for f in available.iter() {
+            let program = g.program(&specs[f as usize].outputs);
+            nodes += program.len();
+            let allowed = READS[f as usize].1;
+            for id in program {
+                if let Some(k) = g.as_symbol(id) {
+                    let slice = inputs.iter().position(|r| r.contains(&k));
+                    if slice.is_none_or(|s| !allowed[s]) {
+                        return Err(ArmError::Compile(CompileError::Inputs(format!(
+                            "internal error: `{f:?}` of model `{}` reads an argument it is not \
+                             given",
+                            d.name()
+                        ))));
+                    }
+                }
             }
         }
+        if nodes > options.compile.max_nodes {
+            return Err(ArmError::Compile(CompileError::TooLarge {
+                nodes,
+                limit: options.compile.max_nodes,
+                estimated: estimate(nodes),
+            }));
+        }
         let params = dynamics.default_parameters();
-        Ok(CompiledSpatial {
+        let code = CompiledSpatial {
             dynamics,
-            program,
+            specs,
+            code: std::array::from_fn(|_| OnceLock::new()),
+            available,
+            compile: options.compile,
             params,
             derivatives: options.derivatives,
+        };
+        code.compile(options.eager)?;
+        Ok(code)
+    }
+
+    /// The slices of the inputs: parameters, `q`, `q̇`, `q̈`.
+    fn inputs(&self) -> [std::ops::Range<usize>; MAX_INPUTS] {
+        let (p, n) = (self.params.len(), self.dof());
+        [0..p, p..p + n, p + n..p + 2 * n, p + 2 * n..p + 3 * n]
+    }
+
+    /// Compiles the functions of `functions` that are not compiled yet, together (on
+    /// [`CompileOptions::threads`] threads), so that none of them compiles at its first call.
+    /// The derivatives are left out when the arm has none ([`ArmOptions::derivatives`]).
+    ///
+    /// # Errors
+    /// [`ArmError::Compile`] if the code generator fails; the functions then run on the
+    /// interpreter of their graph.
+    pub fn compile(&self, functions: Functions) -> Result<(), ArmError> {
+        let todo: Vec<F> = functions
+            .iter()
+            .filter(|f| self.available.contains(*f) && self.code[*f as usize].get().is_none())
+            .collect();
+        if todo.is_empty() {
+            return Ok(());
+        }
+        let specs: Vec<FunctionSpec> = todo
+            .iter()
+            .map(|f| self.specs[*f as usize].clone())
+            .collect();
+        let options = CompileOptions {
+            // Checked for every function together at construction.
+            max_nodes: usize::MAX,
+            ..self.compile
+        };
+        match compile(self.dynamics.graph(), &self.inputs(), &specs, &options) {
+            Ok(program) => {
+                let program = Arc::new(program);
+                for (index, f) in todo.into_iter().enumerate() {
+                    // Another thread may have compiled it meanwhile: the same code.
+                    let _ = self.code[f as usize].set(Code::Native {
+                        program: Arc::clone(&program),
+                        index,
+                    });
+                }
+                Ok(())
+            }
+            Err(e) => {
+                let message = e.to_string();
+                for f in todo {
+                    let _ = self.code[f as usize].set(Code::Interpreted(CompileError::Backend {
+                        stage: format!("compiling `{f:?}`"),
+                        message: message.clone(),
+                    }));
+                }
+                Err(ArmError::Compile(e))
+            }
+        }
+    }
+
+    /// Function `f`'s code, compiled now if this is its first use.
+    #[cold]
+    #[inline(never)]
+    fn compile_one(&self, f: F) -> &Code {
+        // An error leaves the interpreter in the slot, which is what the call falls back to.
+        let _ = self.compile(Functions::NONE.with(f));
+        self.code[f as usize].get_or_init(|| {
+            Code::Interpreted(CompileError::Backend {
+                stage: format!("compiling `{f:?}`"),
+                message: "not compiled".into(),
+            })
         })
+    }
+
+    /// The functions compiled so far (native code, ready to call).
+    pub fn compiled(&self) -> Functions {
+        Function::ALL
+            .into_iter()
+            .filter(|f| matches!(self.code[*f as usize].get(), Some(Code::Native { .. })))
+            .collect()
+    }
+
+    /// The compiler's errors, for functions that run on the interpreter because the code
+    /// generator failed on them (expected to be empty).
+    pub fn compile_errors(&self) -> Vec<(Function, &CompileError)> {
+        Function::ALL
+            .into_iter()
+            .filter_map(|f| match self.code[f as usize].get() {
+                Some(Code::Interpreted(e)) => Some((f, e)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Program nodes of function `f` (what the code generator translates; 0 for the
+    /// derivatives of an arm without them).
+    pub fn nodes(&self, f: Function) -> usize {
+        if self.available.contains(f) {
+            self.dynamics
+                .graph()
+                .program(&self.specs[f as usize].outputs)
+                .len()
+        } else {
+            0
+        }
+    }
+
+    /// The wall time spent compiling so far: each distinct program once (the functions compiled
+    /// together share one).
+    pub fn compile_time(&self) -> Duration {
+        let mut seen: Vec<*const Program> = Vec::new();
+        let mut total = Duration::ZERO;
+        for slot in &self.code {
+            if let Some(Code::Native { program, .. }) = slot.get() {
+                let ptr = Arc::as_ptr(program);
+                if !seen.contains(&ptr) {
+                    seen.push(ptr);
+                    total += program.compile_time();
+                }
+            }
+        }
+        total
+    }
+
+    /// Runs function `f` on the raw inputs, compiling it first if needed.
+    ///
+    /// # Safety
+    /// As [`Program::call_unchecked`] for `f`'s function: the slices `f` reads (`READS`) point
+    /// to the arm's lengths and `out` to `f`'s outputs; `f` is available.
+    #[inline(always)]
+    unsafe fn run(&self, f: F, inputs: [*const f64; MAX_INPUTS], out: *mut f64) {
+        let code = match self.code[f as usize].get() {
+            Some(code) => code,
+            None => self.compile_one(f),
+        };
+        match code {
+            // SAFETY: the caller's guarantee; `index` is the function compiled from `f`'s spec.
+            Code::Native { program, index } => unsafe {
+                program.call_unchecked(*index, inputs, out)
+            },
+            // SAFETY: as above.
+            Code::Interpreted(_) => unsafe { self.interpret(f, inputs, out) },
+        }
+    }
+
+    /// [`CompiledSpatial::run`] on the interpreter.
+    ///
+    /// # Safety
+    /// As [`CompiledSpatial::run`].
+    #[cold]
+    #[inline(never)]
+    unsafe fn interpret(&self, f: F, inputs: [*const f64; MAX_INPUTS], out: *mut f64) {
+        let ranges = self.inputs();
+        let mut values = vec![0.0; ranges[MAX_INPUTS - 1].end];
+        for (s, range) in ranges.iter().enumerate() {
+            if READS[f as usize].1[s] && !range.is_empty() {
+                // SAFETY: slice `s` is read by `f`, so the caller gave `range.len()` values.
+                let given = unsafe { std::slice::from_raw_parts(inputs[s], range.len()) };
+                values[range.clone()].copy_from_slice(given);
+            }
+        }
+        let outputs = &self.specs[f as usize].outputs;
+        let result = self
+            .dynamics
+            .graph()
+            .eval(outputs, &values)
+            .unwrap_or_else(|_| vec![f64::NAN; outputs.len()]);
+        // SAFETY: `out` holds `outputs.len()` values (the caller's guarantee).
+        unsafe { std::ptr::copy_nonoverlapping(result.as_ptr(), out, result.len()) };
     }
 
     /// The derived equations (for printing, operation counts, the interpreter).
     pub fn dynamics(&self) -> &SpatialDynamics {
         &self.dynamics
-    }
-
-    /// The compiled functions.
-    pub fn program(&self) -> &Program {
-        &self.program
     }
 
     /// Number of movable joints.
@@ -355,20 +690,19 @@ impl<'a, const N: usize> CompiledArm<'a, N> {
     /// every slice `f` reads (`READS`) is given.
     #[inline(always)]
     unsafe fn call<O>(&self, f: F, q: *const f64, qd: *const f64, qdd: *const f64) -> O {
-        let k = f as usize;
         debug_assert_eq!(
-            Some(size_of::<O>()),
-            self.code.program.outputs(k).map(|n| 8 * n)
+            size_of::<O>(),
+            8 * self.code.specs[f as usize].outputs.len()
         );
         let mut out = MaybeUninit::<O>::uninit();
-        // SAFETY: `k` is a compiled function (the derivatives only when compiled: see
-        // `inverse_dynamics_derivatives`); the parameter slice has the program's length, `q`,
+        // SAFETY: `f` is available (the derivatives only when compiled: see
+        // `inverse_dynamics_derivatives`); the parameter slice has the arm's length, `q`,
         // `q̇`, `q̈` point to `N` values each (`N` = the model's joints, checked when the view
-        // was made), the slices `f` reads are given (checked at compilation against `READS`),
-        // and `out` holds exactly the function's outputs (the caller's guarantee).
+        // was made), the slices `f` reads are given (checked at construction against
+        // `READS`), and `out` holds exactly the function's outputs (the caller's guarantee).
         unsafe {
-            self.code.program.call_unchecked(
-                k,
+            self.code.run(
+                f,
                 [self.code.params.as_ptr(), q, qd, qdd],
                 out.as_mut_ptr().cast::<f64>(),
             );
@@ -408,44 +742,44 @@ const NONE: *const f64 = std::ptr::null();
 impl<const N: usize> CompiledArm<'_, N> {
     fn mass_bias(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> MassBias<N> {
         // SAFETY: `MassBias<N>` is N² + N contiguous f64s, what `MassBias` writes.
-        unsafe { self.call(F::MassBias, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::ForwardDynamics, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 }
 
 impl<const N: usize> ArmDynamics<f64, N> for CompiledArm<'_, N> {
     fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         // SAFETY: N×N f64s, column-major, as compiled.
-        unsafe { self.call(F::M, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::MassMatrix, q.as_ptr(), NONE, NONE) }
     }
 
     fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
         // SAFETY: N f64s.
-        unsafe { self.call(F::C, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::Coriolis, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 
     fn coriolis_matrix(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         // SAFETY: N×N f64s, column-major.
-        unsafe { self.call(F::Christoffel, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::CoriolisMatrix, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 
     fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
         // SAFETY: N f64s.
-        unsafe { self.call(F::G, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::Gravity, q.as_ptr(), NONE, NONE) }
     }
 
     fn damping(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
         // SAFETY: N f64s.
-        unsafe { self.call(F::D, NONE, qd.as_ptr(), NONE) }
+        unsafe { self.call(F::Damping, NONE, qd.as_ptr(), NONE) }
     }
 
     fn kinetic_energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
         // SAFETY: one f64.
-        unsafe { self.call(F::T, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::KineticEnergy, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 
     fn potential_energy(&self, q: &SVector<f64, N>) -> f64 {
         // SAFETY: one f64.
-        unsafe { self.call(F::U, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::PotentialEnergy, q.as_ptr(), NONE, NONE) }
     }
 
     fn inverse_dynamics(
@@ -455,12 +789,12 @@ impl<const N: usize> ArmDynamics<f64, N> for CompiledArm<'_, N> {
         qdd: &SVector<f64, N>,
     ) -> SVector<f64, N> {
         // SAFETY: N f64s.
-        unsafe { self.call(F::Tau, q.as_ptr(), qd.as_ptr(), qdd.as_ptr()) }
+        unsafe { self.call(F::InverseDynamics, q.as_ptr(), qd.as_ptr(), qdd.as_ptr()) }
     }
 
     fn bias_forces(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
         // SAFETY: N f64s.
-        unsafe { self.call(F::Bias, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::BiasForces, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 
     /// `q̈ = M⁻¹ (τ − bias)` from one compiled pass for `M` and the bias forces (the sines and
@@ -510,7 +844,7 @@ impl<const N: usize> ArmDynamics<f64, N> for CompiledArm<'_, N> {
 impl<const N: usize> HandKinematics<f64, N, 3> for CompiledArm<'_, N> {
     fn hand_position(&self, q: &SVector<f64, N>) -> SVector<f64, 3> {
         // SAFETY: 3 f64s.
-        unsafe { self.call(F::Hand, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::HandPosition, q.as_ptr(), NONE, NONE) }
     }
 
     /// The linear rows of [`TipPose::tip_jacobian`] (one compiled function serves both).
@@ -525,19 +859,19 @@ impl<const N: usize> HandKinematics<f64, N, 3> for CompiledArm<'_, N> {
 
     fn com_positions(&self, q: &SVector<f64, N>) -> [SVector<f64, 3>; N] {
         // SAFETY: N rows of 3 f64s.
-        unsafe { self.call(F::Coms, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::ComPositions, q.as_ptr(), NONE, NONE) }
     }
 
     fn joint_positions(&self, q: &SVector<f64, N>) -> [SVector<f64, 3>; N] {
         // SAFETY: N rows of 3 f64s.
-        unsafe { self.call(F::Joints, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::JointPositions, q.as_ptr(), NONE, NONE) }
     }
 }
 
 impl<const N: usize> TipPose<f64, N> for CompiledArm<'_, N> {
     fn tip_pose(&self, q: &SVector<f64, N>) -> IsometryMatrix3<f64> {
         // SAFETY: 9 + 3 f64s: the rotation column-major, then the position.
-        let pose: Pose = unsafe { self.call(F::Pose, q.as_ptr(), NONE, NONE) };
+        let pose: Pose = unsafe { self.call(F::TipPose, q.as_ptr(), NONE, NONE) };
         IsometryMatrix3::from_parts(
             Translation3::from(pose.p),
             Rotation3::from_matrix_unchecked(pose.r),
@@ -546,12 +880,12 @@ impl<const N: usize> TipPose<f64, N> for CompiledArm<'_, N> {
 
     fn tip_jacobian(&self, q: &SVector<f64, N>) -> SMatrix<f64, 6, N> {
         // SAFETY: 6×N f64s, column-major.
-        unsafe { self.call(F::Jacobian, q.as_ptr(), NONE, NONE) }
+        unsafe { self.call(F::TipJacobian, q.as_ptr(), NONE, NONE) }
     }
 
     fn tip_jacobian_dot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, 6, N> {
         // SAFETY: 6×N f64s, column-major.
-        unsafe { self.call(F::JacobianDot, q.as_ptr(), qd.as_ptr(), NONE) }
+        unsafe { self.call(F::TipJacobianDot, q.as_ptr(), qd.as_ptr(), NONE) }
     }
 }
 

@@ -14,6 +14,17 @@
 //!   the runtime's `ArmDynamics`, `HandKinematics<f64, N, 3>`, `TipPose` and `ArmDerivatives`,
 //!   so every simulator, planner and controller runs on it unchanged.
 //!
+//! # Compilation on first use
+//!
+//! A [`CompiledSpatial`] compiles each [`Function`] (one per trait method) when it is first
+//! called, unless [`ArmOptions::eager`] named it or [`CompiledSpatial::compile`] compiled it
+//! before: a run pays only for what it calls (a simulation: forward dynamics and the energies,
+//! 3 of 17 functions). The size of every function is checked at construction, so the node
+//! limit refuses a model before any work as before. A first call waits for its function's
+//! compilation (milliseconds; other threads calling it meanwhile wait too); every later call
+//! is one atomic load more than a plain native call and allocates nothing. A program that
+//! cannot afford the first call's wait (a real-time loop) compiles what it needs up front.
+//!
 //! # Memory and threads
 //!
 //! A [`Program`] owns the executable memory of its functions and frees it when dropped; its
@@ -61,7 +72,8 @@ pub mod arm;
 pub mod program;
 
 pub use arm::{
-    ArmError, ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, MAX_JOINTS, with_compiled_arm,
+    ArmError, ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, Function, Functions,
+    MAX_JOINTS, with_compiled_arm,
 };
 pub use program::{
     CallError, CompileError, CompileOptions, FunctionSpec, MAX_INPUTS, OptLevel, Program, compile,

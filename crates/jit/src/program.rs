@@ -4,7 +4,8 @@
 //! node into Cranelift IR, in an order that mirrors generated code: every sine and cosine the
 //! function needs (with the few nodes their arguments need) first, then the rest of the
 //! program in the graph's topological order. Each distinct `sin a` or `cos a` is one call,
-//! since the graph holds it once; constants are materialized where they are used, symbols are
+//! since the graph holds it once, and an argument whose sine and cosine are both needed is one
+//! `sin_cos` call (as generated code's `sin_cos()` is); constants are materialized where they are used, symbols are
 //! loaded from their input slice at their first use, a negation that only feeds additions
 //! becomes a subtraction (`a + (−b) = a − b`, exact in floating point), and every output is
 //! stored as soon as its node is computed. The operations are the graph's, in the graph's
@@ -12,6 +13,7 @@
 //! [`Graph::eval`] returns, to the bit where the host's `sin` and `cos` are the ones `f64`'s
 //! methods call (they are: the functions registered on the JIT are those methods).
 
+use std::collections::HashMap;
 use std::fmt;
 use std::ops::Range;
 use std::time::{Duration, Instant};
@@ -20,7 +22,8 @@ use armdyn_expr::{Graph, Id, Node};
 use cranelift_codegen::Context;
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::{
-    AbiParam, FuncRef, Function, InstBuilder, MemFlagsData, Signature, UserFuncName, Value, types,
+    AbiParam, FuncRef, Function, InstBuilder, MemFlagsData, Signature, StackSlot, StackSlotData,
+    StackSlotKind, UserFuncName, Value, types,
 };
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
@@ -192,6 +195,22 @@ extern "C" fn jit_sin(x: f64) -> f64 {
 /// The `cos` the compiled code calls: `f64::cos` (the platform's libm).
 extern "C" fn jit_cos(x: f64) -> f64 {
     x.cos()
+}
+
+/// `sin x` and `cos x` at once, written to `out[0]`, `out[1]`: `f64::sin_cos` (one `sincos`
+/// call of the platform's libm where the optimizer merges them, as it does in the code
+/// generated at build time; glibc's `sincos` returns what `sin` and `cos` return, which the
+/// tests check against the interpreter bit for bit).
+///
+/// # Safety
+/// `out` points to two writable `f64`s (the compiled code's own stack slot).
+unsafe extern "C" fn jit_sin_cos(x: f64, out: *mut f64) {
+    let (s, c) = x.sin_cos();
+    // SAFETY: the caller's guarantee.
+    unsafe {
+        out.write(s);
+        out.add(1).write(c);
+    }
 }
 
 /// The executable memory of a finished [`JITModule`], freed when dropped.
@@ -498,6 +517,7 @@ pub fn compile(
     let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
     builder.symbol("armdyn_jit_sin", jit_sin as *const u8);
     builder.symbol("armdyn_jit_cos", jit_cos as *const u8);
+    builder.symbol("armdyn_jit_sin_cos", jit_sin_cos as *const u8);
     let mut module = JITModule::new(builder);
 
     let ptr = module.target_config().pointer_type();
@@ -511,6 +531,12 @@ pub fn compile(
     let cos_id = module
         .declare_function("armdyn_jit_cos", Linkage::Import, &unary)
         .map_err(|e| backend("declaring cos", e))?;
+    let mut pair = Signature::new(call_conv);
+    pair.params.push(AbiParam::new(types::F64));
+    pair.params.push(AbiParam::new(ptr));
+    let sin_cos_id = module
+        .declare_function("armdyn_jit_sin_cos", Linkage::Import, &pair)
+        .map_err(|e| backend("declaring sin_cos", e))?;
     let mut sig = Signature::new(call_conv);
     for _ in 0..=MAX_INPUTS {
         sig.params.push(AbiParam::new(ptr));
@@ -530,6 +556,9 @@ pub fn compile(
             let mut b = FunctionBuilder::new(&mut func, &mut fctx);
             let sin = module.declare_func_in_func(sin_id, b.func);
             let cos = module.declare_func_in_func(cos_id, b.func);
+            let sin_cos = module.declare_func_in_func(sin_cos_id, b.func);
+            let pair =
+                b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
             let block = b.create_block();
             b.append_block_params_for_function_params(block);
             b.switch_to_block(block);
@@ -542,6 +571,10 @@ pub fn compile(
                 values: vec![None; graph.len()],
                 sin,
                 cos,
+                sin_cos,
+                pair,
+                ptr,
+                partner: HashMap::new(),
             };
             e.function(&mut b, &f.outputs);
             b.ins().return_(&[]);
@@ -690,6 +723,14 @@ struct Emitter<'a> {
     values: Vec<Option<Value>>,
     sin: FuncRef,
     cos: FuncRef,
+    /// `sin_cos(x, &mut [f64; 2])`, for an argument whose sine and cosine are both needed.
+    sin_cos: FuncRef,
+    /// The stack slot `sin_cos` writes to.
+    pair: StackSlot,
+    /// The pointer type.
+    ptr: types::Type,
+    /// `sin a ↔ cos a` for the arguments of which the function needs both.
+    partner: HashMap<Id, Id>,
 }
 
 impl Emitter<'_> {
@@ -725,8 +766,28 @@ impl Emitter<'_> {
 
     /// Emits the computed node `id`.
     fn node(&mut self, b: &mut FunctionBuilder, id: Id) {
+        if self.values[id.index()].is_some() {
+            // The partner of a `sin_cos` pair, computed with it.
+            return;
+        }
         let v = match self.graph.node(id) {
             Node::Num(_) | Node::Sym(_) | Node::Neg(_) => return,
+            Node::Cos(a) | Node::Sin(a) if self.partner.contains_key(&id) => {
+                // Both at once; the partner is set here and skipped when its turn comes.
+                let x = self.value(b, a);
+                let addr = b.ins().stack_addr(self.ptr, self.pair, 0);
+                b.ins().call(self.sin_cos, &[x, addr]);
+                let s = b.ins().stack_load(self.ptr, types::F64, self.pair, 0);
+                let c = b.ins().stack_load(self.ptr, types::F64, self.pair, 8);
+                let other = self.partner[&id];
+                let (v, w) = if matches!(self.graph.node(id), Node::Sin(_)) {
+                    (s, c)
+                } else {
+                    (c, s)
+                };
+                self.values[other.index()] = Some(w);
+                v
+            }
             Node::Cos(a) | Node::Sin(a) => {
                 let f = if matches!(self.graph.node(id), Node::Sin(_)) {
                     self.sin
@@ -779,6 +840,21 @@ impl Emitter<'_> {
             .copied()
             .filter(|id| matches!(g.node(*id), Node::Sin(_) | Node::Cos(_)))
             .collect();
+        // Arguments with both a sine and a cosine: one `sin_cos` call each.
+        let mut by_argument: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
+        for &id in &trig {
+            match g.node(id) {
+                Node::Sin(a) => by_argument.entry(a).or_default().0 = Some(id),
+                Node::Cos(a) => by_argument.entry(a).or_default().1 = Some(id),
+                _ => {}
+            }
+        }
+        for (s, c) in by_argument.into_values() {
+            if let (Some(s), Some(c)) = (s, c) {
+                self.partner.insert(s, c);
+                self.partner.insert(c, s);
+            }
+        }
         let mut order = g.program(&trig);
         let early = g.needed(&trig);
         order.extend(

@@ -234,48 +234,70 @@ fn calls_do_not_allocate_and_the_program_is_shared_between_threads() {
     });
 }
 
-#[test]
-fn compiled_arm_methods_do_not_allocate() {
-    use armdyn_jit::{ArmOptions, CompiledSpatial};
+/// Every method of the arm once; the sum of its results.
+fn every_method(arm: &armdyn_jit::CompiledArm<'_, 6>) -> f64 {
     use armdyn_runtime::nalgebra::SVector;
     use armdyn_runtime::{ArmDerivatives, ArmDynamics, HandKinematics, TipPose};
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let model = armdyn_model::SpatialModel::from_file(&root.join("models/ur5.toml")).unwrap();
-    let code = CompiledSpatial::new(&model, &ArmOptions::default()).unwrap();
-    fn shared<T: Send + Sync>(_: &T) {}
-    shared(&code);
-    let arm = code.arm::<6>().unwrap();
     let (q, qd, qdd) = (
         SVector::<f64, 6>::from_fn(|i, _| 0.1 * i as f64),
         SVector::<f64, 6>::repeat(0.3),
         SVector::<f64, 6>::repeat(-0.2),
     );
+    let mut sink = arm.mass_matrix(&q).sum();
+    sink += arm.coriolis(&q, &qd).sum() + arm.coriolis_matrix(&q, &qd).sum();
+    sink += arm.gravity(&q).sum() + arm.damping(&qd).sum();
+    sink += arm.kinetic_energy(&q, &qd) + arm.potential_energy(&q);
+    sink += arm.inverse_dynamics(&q, &qd, &qdd).sum() + arm.bias_forces(&q, &qd).sum();
+    sink += arm.forward_dynamics(&q, &qd, &qdd).sum();
+    sink += arm.try_forward_dynamics(&q, &qd, &qdd).unwrap().sum();
+    sink += arm.hand_position(&q).sum() + arm.hand_jacobian(&q).sum();
+    sink += arm.hand_jacobian_dot(&q, &qd).sum();
+    sink += arm.com_positions(&q)[5].sum() + arm.joint_positions(&q)[5].sum();
+    sink += arm.tip_pose(&q).translation.vector.sum();
+    sink += arm.tip_jacobian(&q).sum() + arm.tip_jacobian_dot(&q, &qd).sum();
+    sink += arm
+        .inverse_dynamics_derivatives(&q, &qd, &qdd)
+        .dtau_dq
+        .sum();
+    sink += arm
+        .forward_dynamics_derivatives(&q, &qd, &qdd)
+        .unwrap()
+        .dqdd_dq
+        .sum();
+    sink
+}
+
+#[test]
+fn compiled_arm_methods_do_not_allocate() {
+    use armdyn_jit::{ArmOptions, CompiledSpatial, Functions};
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let model = armdyn_model::SpatialModel::from_file(&root.join("models/ur5.toml")).unwrap();
+    // Everything compiled up front: no call allocates, the first included.
+    let eager = ArmOptions {
+        eager: Functions::ALL,
+        ..ArmOptions::default()
+    };
+    let code = CompiledSpatial::new(&model, &eager).unwrap();
+    fn shared<T: Send + Sync>(_: &T) {}
+    shared(&code);
+    assert_eq!(code.compiled(), Functions::ALL);
+    let arm = code.arm::<6>().unwrap();
     let mut sink = 0.0;
-    let n = allocations_during(|| {
-        sink += arm.mass_matrix(&q).sum();
-        sink += arm.coriolis(&q, &qd).sum() + arm.coriolis_matrix(&q, &qd).sum();
-        sink += arm.gravity(&q).sum() + arm.damping(&qd).sum();
-        sink += arm.kinetic_energy(&q, &qd) + arm.potential_energy(&q);
-        sink += arm.inverse_dynamics(&q, &qd, &qdd).sum() + arm.bias_forces(&q, &qd).sum();
-        sink += arm.forward_dynamics(&q, &qd, &qdd).sum();
-        sink += arm.try_forward_dynamics(&q, &qd, &qdd).unwrap().sum();
-        sink += arm.hand_position(&q).sum() + arm.hand_jacobian(&q).sum();
-        sink += arm.hand_jacobian_dot(&q, &qd).sum();
-        sink += arm.com_positions(&q)[5].sum() + arm.joint_positions(&q)[5].sum();
-        sink += arm.tip_pose(&q).translation.vector.sum();
-        sink += arm.tip_jacobian(&q).sum() + arm.tip_jacobian_dot(&q, &qd).sum();
-        sink += arm
-            .inverse_dynamics_derivatives(&q, &qd, &qdd)
-            .dtau_dq
-            .sum();
-        sink += arm
-            .forward_dynamics_derivatives(&q, &qd, &qdd)
-            .unwrap()
-            .dqdd_dq
-            .sum();
-    });
-    assert_eq!(n, 0);
+    assert_eq!(allocations_during(|| sink += every_method(&arm)), 0);
+    // Compiled on first use: the first calls compile, the later ones do not allocate.
+    let lazy = CompiledSpatial::new(&model, &ArmOptions::default()).unwrap();
+    assert_eq!(lazy.compiled(), Functions::NONE);
+    let arm = lazy.arm::<6>().unwrap();
+    let first = every_method(&arm);
+    assert_eq!(lazy.compiled(), Functions::ALL);
+    assert!(lazy.compile_errors().is_empty());
+    assert_eq!(allocations_during(|| sink += every_method(&arm)), 0);
     assert!(sink.is_finite());
+    // The same code either way, to the bit.
+    assert_eq!(
+        first.to_bits(),
+        every_method(&code.arm::<6>().unwrap()).to_bits()
+    );
 }
 
 #[test]

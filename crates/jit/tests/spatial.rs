@@ -7,7 +7,10 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use armdyn_expr::Id;
-use armdyn_jit::{ArmOptions, CompiledArm, CompiledSpatial};
+use armdyn_jit::{
+    ArmError, ArmOptions, CompileError, CompileOptions, CompiledArm, CompiledSpatial, Function,
+    Functions,
+};
 use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
 use armdyn_runtime::nalgebra::{DMatrix, Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -474,5 +477,128 @@ proptest! {
             6 => check::<6>(&model, &mut rng, 2),
             _ => check::<7>(&model, &mut rng, 2),
         }
+    }
+}
+
+/// The UR5's τ, M and forward dynamics at a few states, as bits.
+fn some_values(arm: &CompiledArm<'_, 6>) -> Vec<u64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut bits = Vec::new();
+    for _ in 0..4 {
+        let [q, qd, qdd, tau] = state::<6>(&mut rng, &[false; 6]);
+        bits.extend(
+            arm.inverse_dynamics(&q, &qd, &qdd)
+                .iter()
+                .map(|x| x.to_bits()),
+        );
+        bits.extend(arm.mass_matrix(&q).iter().map(|x| x.to_bits()));
+        bits.extend(
+            arm.forward_dynamics(&q, &qd, &tau)
+                .iter()
+                .map(|x| x.to_bits()),
+        );
+    }
+    bits
+}
+
+#[test]
+fn functions_are_compiled_on_first_use_only_and_equal_eager_ones() {
+    let model = shipped("ur5");
+    let lazy = CompiledSpatial::new(&model, &ArmOptions::default()).unwrap();
+    assert_eq!(lazy.compiled(), Functions::NONE);
+    assert_eq!(lazy.compile_time(), std::time::Duration::ZERO);
+    let arm = lazy.arm::<6>().unwrap();
+    let q = SVector::<f64, 6>::repeat(0.3);
+    let g = arm.gravity(&q);
+    assert_eq!(lazy.compiled(), Functions::of(&[Function::Gravity]));
+    let chain = SpatialChain::<f64, 6>::from_model(&model).unwrap();
+    close("G", g.as_slice(), chain.gravity(&q).as_slice(), REL);
+    let lazy_bits = some_values(&arm);
+    assert_eq!(
+        lazy.compiled(),
+        Functions::of(&[
+            Function::Gravity,
+            Function::InverseDynamics,
+            Function::MassMatrix,
+            Function::ForwardDynamics
+        ])
+    );
+    assert!(lazy.compile_time() > std::time::Duration::ZERO);
+    // Compiled ahead of time together, the same code to the bit.
+    let eager = CompiledSpatial::new(
+        &model,
+        &ArmOptions {
+            eager: Functions::ALL,
+            ..ArmOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(eager.compiled(), Functions::ALL);
+    assert_eq!(some_values(&eager.arm::<6>().unwrap()), lazy_bits);
+    // `compile` adds what is missing; without derivatives there are none to compile.
+    let plain = CompiledSpatial::new(
+        &model,
+        &ArmOptions {
+            derivatives: false,
+            ..ArmOptions::default()
+        },
+    )
+    .unwrap();
+    plain.compile(Functions::SIMULATION).unwrap();
+    assert_eq!(plain.compiled(), Functions::SIMULATION);
+    plain.compile(Functions::ALL).unwrap();
+    assert_eq!(
+        plain.compiled(),
+        Functions::ALL.without(Function::Derivatives)
+    );
+    assert_eq!(plain.nodes(Function::Derivatives), 0);
+    assert!(plain.nodes(Function::MassMatrix) > 100);
+}
+
+#[test]
+fn first_calls_from_several_threads_wait_for_one_compilation() {
+    let model = shipped("ur5");
+    let lazy = CompiledSpatial::new(&model, &ArmOptions::default()).unwrap();
+    let arm = lazy.arm::<6>().unwrap();
+    let q = SVector::<f64, 6>::from_fn(|i, _| 0.2 * i as f64 - 0.4);
+    let results: Vec<SMatrix<f64, 6, 6>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4).map(|_| s.spawn(|| arm.mass_matrix(&q))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let chain = SpatialChain::<f64, 6>::from_model(&model).unwrap();
+    for m in &results {
+        assert_eq!(m, &results[0]);
+    }
+    close(
+        "M",
+        results[0].as_slice(),
+        chain.mass_matrix(&q).as_slice(),
+        REL,
+    );
+    assert_eq!(lazy.compiled(), Functions::of(&[Function::MassMatrix]));
+}
+
+#[test]
+fn the_node_limit_covers_functions_compiled_later() {
+    let model = shipped("ur5");
+    let all = CompiledSpatial::new(&model, &ArmOptions::default()).unwrap();
+    let total: usize = Function::ALL.iter().map(|f| all.nodes(*f)).sum();
+    let options = ArmOptions {
+        compile: CompileOptions {
+            max_nodes: total - 1,
+            ..CompileOptions::default()
+        },
+        ..ArmOptions::default()
+    };
+    match CompiledSpatial::new(&model, &options) {
+        Err(ArmError::Compile(CompileError::TooLarge {
+            nodes,
+            limit,
+            estimated,
+        })) => {
+            assert_eq!((nodes, limit), (total, total - 1));
+            assert!(estimated > std::time::Duration::ZERO);
+        }
+        other => panic!("expected TooLarge, got {other:?}"),
     }
 }
