@@ -22,6 +22,7 @@ mod anim;
 mod error;
 pub mod font;
 mod image;
+mod legend;
 mod output;
 mod plot;
 mod stroke;

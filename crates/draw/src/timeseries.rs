@@ -7,11 +7,11 @@ use plotters::prelude::*;
 
 use crate::error::backend;
 use crate::font::FAMILY;
+use crate::legend::{self, Entry, LEGEND_FONT, LEGEND_GAP, LINE_WIDTH, Mark};
 use crate::output::check_finite;
 use crate::plot::{self, Figure, min_max, padded_range, tick_label};
-use crate::stroke::{Clip, Stroke, crosses, dashes, thin};
+use crate::stroke::{Stroke, dashes, thin};
 use crate::{DrawError, RgbImage, SERIES_COLOURS};
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One labelled curve: a value per time sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,7 +219,7 @@ impl Figure for TimeSeriesPlot {
         let legend_sizes: Vec<(f64, f64)> = self
             .panels
             .iter()
-            .map(|p| legend_size(root, p, &font))
+            .map(|p| legend::size(root, &entries(p), &font))
             .collect::<Result<_, _>>()?;
         let ranges: Vec<(f64, f64)> = self
             .panels
@@ -237,7 +237,7 @@ impl Figure for TimeSeriesPlot {
         for (i, panel) in self.panels.iter().enumerate() {
             let frame = PanelFrame::new(&areas[i], i == last, (t0, t1), ranges[i], 0)?;
             let curves = frame.curves(&self.time, panel);
-            placed.push(free_corner(&frame, &curves, legend_sizes[i]));
+            placed.push(legend::free_corner(&frame.area(), &curves, legend_sizes[i]));
         }
         let strip = if placed.iter().all(Option::is_some) {
             0
@@ -270,7 +270,7 @@ impl Figure for TimeSeriesPlot {
             } else {
                 (frame.x1 + LEGEND_GAP, frame.y0)
             };
-            draw_legend(root, panel, at, legend_sizes[i], &font)?;
+            legend::draw(root, &entries(panel), at, legend_sizes[i], &font)?;
             let colours = panel.colours();
             for ((s, points), &c) in panel.series.iter().zip(curves).zip(&colours) {
                 let colour = SERIES_COLOURS[c % SERIES_COLOURS.len()];
@@ -286,18 +286,6 @@ impl Figure for TimeSeriesPlot {
         Ok(strokes)
     }
 }
-
-/// Width of the curves in pixels.
-const LINE_WIDTH: f64 = 2.0;
-/// Legend text size, line height, sample line length, inner padding and distance from the
-/// plotting area's edges, in pixels.
-const LEGEND_FONT: u32 = 14;
-const LEGEND_ROW: f64 = 20.0;
-const LEGEND_SAMPLE: f64 = 24.0;
-const LEGEND_PAD: f64 = 8.0;
-const LEGEND_GAP: f64 = 8.0;
-/// How far (pixels) a curve must stay from a legend box placed over the plotting area.
-const LEGEND_CLEARANCE: f64 = 4.0;
 
 /// The plotting area of a panel in pixels and the map from `(t, value)` to it (plotters'
 /// own map, kept in fractions of a pixel).
@@ -369,6 +357,16 @@ impl PanelFrame {
             .map_err(backend)
     }
 
+    /// The plotting area in pixels.
+    fn area(&self) -> legend::Area {
+        legend::Area {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x1,
+            y1: self.y1,
+        }
+    }
+
     /// Pixel coordinates of `(t, value)`.
     fn pixel(&self, t: f64, v: f64) -> (f64, f64) {
         (
@@ -394,104 +392,16 @@ impl PanelFrame {
     }
 }
 
-/// Width and height of a panel's legend box.
-fn legend_size<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-    font: &FontDesc,
-) -> Result<(f64, f64), DrawError> {
-    let mut widest = 0u32;
-    for s in &panel.series {
-        widest = widest.max(
-            root.estimate_text_size(&s.label, &TextStyle::from(font.clone()))
-                .map_err(backend)?
-                .0,
-        );
-    }
-    Ok((
-        2.0 * LEGEND_PAD + LEGEND_SAMPLE + 6.0 + f64::from(widest),
-        2.0 * LEGEND_PAD + LEGEND_ROW * panel.series.len() as f64,
-    ))
-}
-
-/// The top-left corner of a `size` box in a corner of the plotting area (upper right, upper
-/// left, lower right, lower left, then upper and lower middle) that no curve comes within
-/// [`LEGEND_CLEARANCE`] of; `None` if there is none.
-fn free_corner(
-    frame: &PanelFrame,
-    curves: &[Vec<(f64, f64)>],
-    (w, h): (f64, f64),
-) -> Option<(f64, f64)> {
-    let (left, right) = (frame.x0 + LEGEND_GAP, frame.x1 - LEGEND_GAP - w);
-    let (top, bottom) = (frame.y0 + LEGEND_GAP, frame.y1 - LEGEND_GAP - h);
-    let middle = 0.5 * (left + right);
-    if right < left || bottom < top {
-        return None;
-    }
-    [
-        (right, top),
-        (left, top),
-        (right, bottom),
-        (left, bottom),
-        (middle, top),
-        (middle, bottom),
-    ]
-    .into_iter()
-    .find(|&(x, y)| {
-        let c = LEGEND_CLEARANCE;
-        let grown = Clip {
-            x0: x - c,
-            y0: y - c,
-            x1: x + w + c,
-            y1: y + h + c,
-        };
-        curves.iter().all(|points| !crosses(points, &grown))
-    })
-}
-
-/// Draws the legend box of `panel` with its top-left corner at `at`.
-fn draw_legend<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-    at: (f64, f64),
-    (w, h): (f64, f64),
-    font: &FontDesc,
-) -> Result<(), DrawError> {
-    let (x, y) = (at.0.round() as i32, at.1.round() as i32);
-    let (w, h) = (w.round() as i32, h.round() as i32);
-    root.draw(&Rectangle::new([(x, y), (x + w, y + h)], WHITE.filled()))
-        .map_err(backend)?;
-    root.draw(&Rectangle::new([(x, y), (x + w, y + h)], BLACK))
-        .map_err(backend)?;
-    let colours = panel.colours();
-    let pad = LEGEND_PAD as i32;
-    for (k, (s, &c)) in panel.series.iter().zip(&colours).enumerate() {
-        let row = y + pad + (LEGEND_ROW * (k as f64 + 0.5)).round() as i32;
-        let colour = SERIES_COLOURS[c % SERIES_COLOURS.len()].plotters();
-        let x_sample = x + pad;
-        let sample = LEGEND_SAMPLE as i32;
-        let pieces: Vec<(i32, i32)> = if s.dashed {
-            vec![(0, 8), (13, sample)]
-        } else {
-            vec![(0, sample)]
-        };
-        for (a, b) in pieces {
-            root.draw(&PathElement::new(
-                vec![(x_sample + a, row), (x_sample + b, row)],
-                colour.stroke_width(LINE_WIDTH as u32),
-            ))
-            .map_err(backend)?;
-        }
-        let style = font
-            .clone()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Left, VPos::Center));
-        root.draw(&Text::new(
-            s.label.as_str(),
-            (x_sample + sample + 6, row),
-            style,
-        ))
-        .map_err(backend)?;
-    }
-    Ok(())
+/// The legend rows of `panel`: a line sample per series, dashed for a reference.
+fn entries(panel: &Panel) -> Vec<Entry> {
+    panel
+        .series
+        .iter()
+        .zip(panel.colours())
+        .map(|(s, c)| Entry {
+            label: s.label.clone(),
+            colour: SERIES_COLOURS[c % SERIES_COLOURS.len()],
+            mark: Mark::Line { dashed: s.dashed },
+        })
+        .collect()
 }

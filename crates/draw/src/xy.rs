@@ -7,10 +7,11 @@ use plotters::prelude::*;
 
 use crate::error::backend;
 use crate::font::FAMILY;
+use crate::legend::{self, Entry, LEGEND_FONT, LINE_WIDTH, Mark};
 use crate::output::check_finite_points;
 use crate::plot::{self, Figure, min_max, series_colour, tick_label};
-use crate::stroke::Stroke;
-use crate::{DrawError, RgbImage, View};
+use crate::stroke::{Stroke, thin};
+use crate::{DrawError, Rgb, RgbImage, SERIES_COLOURS, View};
 
 /// Radius of the start and end markers in pixels.
 const MARKER: i32 = 5;
@@ -250,6 +251,7 @@ impl Figure for XyPlot {
         root: &DrawingArea<DB, Shift>,
     ) -> Result<Vec<Stroke>, DrawError> {
         root.fill(&WHITE).map_err(backend)?;
+        let mut strokes = Vec::new();
         let area = if self.title.is_empty() {
             root.clone()
         } else {
@@ -323,18 +325,36 @@ impl Figure for XyPlot {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(backend)?;
+            // The paths as sub-pixel strokes over plotters' axes, through plotters' own map
+            // from metres to pixels (kept in fractions of a pixel).
+            let (xs, ys) = chart.plotting_area().get_pixel_range();
+            let frame = legend::Area {
+                x0: f64::from(xs.start),
+                x1: f64::from(xs.end - 1),
+                y0: f64::from(ys.start),
+                y1: f64::from(ys.end - 1),
+            };
+            let (x_lo, y_lo) = (cx - hw, cy - hh);
+            let pixel = |(x, y): (f64, f64)| {
+                (
+                    frame.x0 + (x - x_lo) / x_span * (frame.x1 - frame.x0),
+                    frame.y1 - (y - y_lo) / y_span * (frame.y1 - frame.y0),
+                )
+            };
+            let mut entries = Vec::new();
+            let mut curves = Vec::new();
             for (k, path) in panel.paths.iter().enumerate() {
                 let colour = series_colour(k);
-                chart
-                    .draw_series(LineSeries::new(
-                        path.points.iter().copied(),
-                        colour.stroke_width(2),
-                    ))
-                    .map_err(backend)?
-                    .label(path.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
+                let rgb = SERIES_COLOURS[k % SERIES_COLOURS.len()];
+                let points: Vec<(f64, f64)> = path.points.iter().map(|&p| pixel(p)).collect();
+                let points = thin(&points, 0.1);
+                strokes.push(Stroke::new(points.clone(), rgb, LINE_WIDTH));
+                curves.push(points);
+                entries.push(Entry {
+                    label: path.label.clone(),
+                    colour: rgb,
+                    mark: Mark::Line { dashed: false },
+                });
                 if path.mark_points {
                     chart
                         .draw_series(
@@ -359,40 +379,41 @@ impl Figure for XyPlot {
                 }
             }
             if panel.paths.iter().any(|p| p.mark_ends) {
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(backend)?
-                    .label("start")
-                    .legend(|c| Circle::new(c, MARKER, BLACK.filled()));
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(backend)?
-                    .label("end")
-                    .legend(|(x, y)| {
-                        Rectangle::new(
-                            [(x - MARKER, y - MARKER), (x + MARKER, y + MARKER)],
-                            BLACK.filled(),
-                        )
-                    });
+                let black = Rgb(0, 0, 0);
+                entries.push(Entry {
+                    label: "start".into(),
+                    colour: black,
+                    mark: Mark::Disc(MARKER),
+                });
+                entries.push(Entry {
+                    label: "end".into(),
+                    colour: black,
+                    mark: Mark::Square(MARKER),
+                });
             }
             if let Some(base) = panel.base {
-                let grey = RGBColor(120, 120, 120);
+                let grey = Rgb(120, 120, 120);
                 chart
-                    .draw_series([TriangleMarker::new(base, 2 * MARKER, grey.filled())])
-                    .map_err(backend)?
-                    .label("base")
-                    .legend(move |c| TriangleMarker::new(c, MARKER + 1, grey.filled()));
+                    .draw_series([TriangleMarker::new(
+                        base,
+                        2 * MARKER,
+                        grey.plotters().filled(),
+                    )])
+                    .map_err(backend)?;
+                curves.push(vec![pixel(base)]);
+                entries.push(Entry {
+                    label: "base".into(),
+                    colour: grey,
+                    mark: Mark::Triangle(MARKER + 1),
+                });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FAMILY, 14))
-                .draw()
-                .map_err(backend)?;
+            // The legend in a corner no path passes through (else the least covered one).
+            let font = (FAMILY, LEGEND_FONT).into_font();
+            let box_size = legend::size(root, &entries, &font)?;
+            let at = legend::least_covered_corner(&frame, &curves, box_size);
+            legend::draw(root, &entries, at, box_size, &font)?;
         }
-        Ok(Vec::new())
+        Ok(strokes)
     }
 }
 

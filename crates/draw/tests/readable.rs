@@ -3,7 +3,9 @@
 
 mod common;
 
-use armdyn_draw::{Animation, AnimationOptions, ArmFrame, ArmStyle, Panel, Rgb, TimeSeriesPlot};
+use armdyn_draw::{
+    Animation, AnimationOptions, ArmFrame, ArmStyle, Panel, Rgb, TimeSeriesPlot, XyPath, XyPlot,
+};
 use common::*;
 
 /// A rectangle `(x, y, width, height)` in pixels.
@@ -182,6 +184,65 @@ fn curves_keep_fractions_of_a_pixel() {
         worst < 0.2,
         "a column's centre is {worst} px off the line: stair steps"
     );
+}
+
+/// A hand path that passes through the upper-right corner (where plotters put the legend):
+/// the legend goes to a free corner, and the path is one polyline at fractions of a pixel.
+#[test]
+fn a_hand_plot_keeps_its_legend_off_the_path_and_its_path_smooth() {
+    // A quarter circle from the upper right down to the lower left, bulging to the lower
+    // right: the upper-left corner stays empty.
+    let points: Vec<(f64, f64)> = (0..=400)
+        .map(|i| {
+            let a = std::f64::consts::FRAC_PI_2 * f64::from(i) / 400.0;
+            (0.5 * a.cos(), 0.5 - 0.5 * a.sin())
+        })
+        .map(|(x, y)| (x + 0.1, y - 0.2))
+        .collect();
+    let plot = XyPlot::new("hand").path(XyPath::new("hand", points.clone()).with_end_markers());
+    let svg = plot.to_svg().unwrap();
+    let (boxes, curves) = legends_and_curves(&svg);
+    assert_eq!(boxes.len(), 1, "one legend");
+    assert_eq!(curves.len(), 1, "the path is one stroke");
+    let curve = &curves[0];
+    assert!(curve.len() > 100, "{} points", curve.len());
+    for &p in curve {
+        assert!(!inside(boxes[0], p), "legend {:?} covers {p:?}", boxes[0]);
+    }
+    // The legend sits in the upper left, the corner the arc leaves empty.
+    let (x_min, y_min) = curve
+        .iter()
+        .fold((f64::MAX, f64::MAX), |a, p| (a.0.min(p.0), a.1.min(p.1)));
+    let (x, y, w, _) = boxes[0];
+    assert!(
+        x < x_min + 100.0 && y < y_min + 100.0,
+        "legend at ({x}, {y}, {w})"
+    );
+    // Fractional pixels: most points are not on whole pixels.
+    let fractional = curve
+        .iter()
+        .filter(|p| (p.0 - p.0.round()).abs() > 1e-6 || (p.1 - p.1.round()).abs() > 1e-6)
+        .count();
+    assert!(
+        fractional > curve.len() / 2,
+        "{fractional} of {}",
+        curve.len()
+    );
+    // And the points lie on the circle the data describe: equal distance from its centre
+    // (the pixel of (0.1, 0.3)), to 0.1 px: the SVG's two decimals and plotters' map, whose
+    // pixels per metre differ by a factor (w − 1)/w against (h − 1)/h in x and y (whole
+    // pixels would stray by up to 0.7 px).
+    let (a, b) = (curve[0], curve[curve.len() - 1]);
+    // First point (0.6, 0.3), last (0.1, -0.2): the centre (0.1, 0.3) is a's y and b's x.
+    let centre = (b.0, a.1);
+    let r = (a.0 - centre.0).hypot(a.1 - centre.1);
+    for &p in curve {
+        let d = (p.0 - centre.0).hypot(p.1 - centre.1);
+        assert!(
+            (d - r).abs() < 0.1,
+            "{p:?}: {d} px from the centre, radius {r}"
+        );
+    }
 }
 
 const SERIES_BLUE: Rgb = armdyn_draw::SERIES_COLOURS[0];
