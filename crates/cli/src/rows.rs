@@ -130,6 +130,12 @@ pub struct RowWriter<const N: usize, const D: usize = 2> {
 impl<const N: usize, const D: usize> RowWriter<N, D> {
     /// Starts the CSV (header line) in `output`, or on standard output when it is `None`.
     pub fn create(output: Option<&Path>) -> Result<Self, Failure> {
+        Self::with_columns(output, Vec::new())
+    }
+
+    /// [`RowWriter::create`] with the columns `extra` after the trajectory's; their values
+    /// come with each row through [`RowWriter::push_with`].
+    pub fn with_columns(output: Option<&Path>, extra: Vec<String>) -> Result<Self, Failure> {
         let destination = destination(output);
         let mut file = None;
         let writer: Box<dyn Write> = match output {
@@ -147,10 +153,12 @@ impl<const N: usize, const D: usize> RowWriter<N, D> {
                 Box::new(io::BufWriter::new(io::stdout().lock()))
             }
         };
-        let csv = CsvRows::new(writer, &destination).map_err(write_failure)?;
+        let csv = CsvRows::with_columns(writer, &destination, &extra).map_err(write_failure)?;
+        let mut names = header_in(N, D);
+        names.extend(extra);
         Ok(RowWriter {
             csv,
-            names: header_in(N, D),
+            names,
             destination,
             file,
             stats: RowStats::default(),
@@ -184,7 +192,16 @@ impl<const N: usize, const D: usize> RowWriter<N, D> {
 impl<const N: usize, const D: usize> SampleSink<N, D> for RowWriter<N, D> {
     type Error = RowError;
     fn push(&mut self, sample: &Sample<N, D>) -> Result<(), RowError> {
-        if let Some((i, value)) = sample.values().enumerate().find(|(_, v)| !v.is_finite()) {
+        self.push_with(sample, &[])
+    }
+}
+
+impl<const N: usize, const D: usize> RowWriter<N, D> {
+    /// Writes one row: `sample`, then `extra` for the extra columns of
+    /// [`RowWriter::with_columns`]. Every value must be finite.
+    pub fn push_with(&mut self, sample: &Sample<N, D>, extra: &[f64]) -> Result<(), RowError> {
+        let values = sample.values().chain(extra.iter().copied());
+        if let Some((i, value)) = values.enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(RowError::NonFinite {
                 row: self.stats.rows + 1,
                 t: sample.t,
@@ -193,7 +210,7 @@ impl<const N: usize, const D: usize> SampleSink<N, D> for RowWriter<N, D> {
             });
         }
         self.csv
-            .push(sample)
+            .push_with(sample, extra)
             .map_err(|e| RowError::Write(write_failure(e)))?;
         self.stats.add(sample);
         Ok(())

@@ -76,7 +76,8 @@ pub struct TrackCommand {
     /// End time in s (default: the end of the plan; later the controller holds the end).
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub t_end: Option<String>,
-    /// Write the CSV of the actual motion to this file instead of standard output.
+    /// Write the CSV of the actual motion to this file instead of standard output. After the
+    /// trajectory columns come the plan's `q_d1…` and `qd_d1…` at each row's time.
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
     #[command(flatten)]
@@ -113,6 +114,15 @@ struct Tracking<'a, A, R, const N: usize, const D: usize> {
     errors: TrackingErrors,
     /// Per joint, the largest |q − q_ref| (rad or m) and when it occurs (s).
     per_joint: [(f64, f64); N],
+    /// The row's desired coordinates and rates, `q_d1…q_dN, qd_d1…qd_dN` (reused).
+    desired: Vec<f64>,
+}
+
+/// The columns a tracking run writes after the trajectory's: the plan's coordinates
+/// `q_d1…q_dn` and rates `qd_d1…qd_dn` at each row's time.
+fn desired_columns(n: usize) -> Vec<String> {
+    let q = (1..=n).map(|i| format!("q_d{i}"));
+    q.chain((1..=n).map(|i| format!("qd_d{i}"))).collect()
 }
 
 impl<A, R, const N: usize, const D: usize> SampleSink<N, D> for Tracking<'_, A, R, N, D>
@@ -122,9 +132,13 @@ where
 {
     type Error = RowError;
     fn push(&mut self, s: &Row<N, D>) -> Result<(), RowError> {
-        self.writer.push(s)?;
+        let desired = self.reference.sample(s.t);
+        self.desired.clear();
+        self.desired.extend(desired.position.iter());
+        self.desired.extend(desired.velocity.iter());
+        self.writer.push_with(s, &self.desired)?;
         self.errors.add(self.arm, self.reference, s.t, &s.q);
-        let error = s.q - self.reference.sample(s.t).position;
+        let error = s.q - desired.position;
         for (worst, e) in self.per_joint.iter_mut().zip(error.iter()) {
             // A NaN error counts as the largest.
             if e.abs() > worst.0 || (e.is_nan() && !worst.0.is_nan()) {
@@ -159,13 +173,15 @@ impl TrackCommand {
         // A hand force field adds its Jᵀ F to the controller's torques (the τ columns hold the
         // sum).
         let controller = crate::field::Fielded::new(&arm, controller, self.field.parse::<D>(info)?);
-        let mut writer = RowWriter::<N, D>::create(self.output.as_deref())?;
+        let mut writer =
+            RowWriter::<N, D>::with_columns(self.output.as_deref(), desired_columns(N))?;
         let mut tracking = Tracking {
             writer: &mut writer,
             arm: &arm,
             reference,
             errors: TrackingErrors::default(),
             per_joint: [(0.0, 0.0); N],
+            desired: Vec::with_capacity(2 * N),
         };
         let result = integrate::run::<J, _, _, _, N, D>(
             &arm,

@@ -518,7 +518,30 @@ fn controllers_track(case: usize) {
             assert_eq!(e.contains(" rad ("), !prismatic, "q{k}: {e}");
         }
         let csv = Csv::parse(&r.stdout);
-        assert_eq!(csv.names.join(","), spatial_header(n));
+        let desired: Vec<String> = (1..=n)
+            .map(|i| format!("q_d{i}"))
+            .chain((1..=n).map(|i| format!("qd_d{i}")))
+            .collect();
+        assert_eq!(
+            csv.names.join(","),
+            format!("{},{}", spatial_header(n), desired.join(","))
+        );
+        // The desired columns are the plan's coordinates and rates on the same grid.
+        assert_eq!(csv.rows.len(), plan.rows.len());
+        for i in 1..=n {
+            for (d, p) in [("q_d", "q"), ("qd_d", "qd")] {
+                let (got, want) = (csv.col(&format!("{d}{i}")), plan.col(&format!("{p}{i}")));
+                let off = got
+                    .iter()
+                    .zip(&want)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    off < 1e-12,
+                    "{model:?} {controller}: {d}{i} {off} off the plan"
+                );
+            }
+        }
         csv
     };
     let ct = max_error(&plan, &track("computed-torque"), n);

@@ -551,6 +551,62 @@ fn computed_torque_tracks_much_better_than_pd() {
 }
 
 #[test]
+fn a_track_csv_carries_the_plan_it_follows() {
+    // A PD run lags the plan; its q_d, qd_d columns are the plan's q, qd at the same times,
+    // and after the plan's end (1 s) they hold its end at rest.
+    let plan_args = [
+        "two_link",
+        "--from",
+        "0,0",
+        "--to",
+        "60deg,90deg",
+        "--duration",
+        "1",
+        "--dt",
+        "0.05",
+    ];
+    let plan = Csv::parse(&ok(&[&["plan"][..], &plan_args[..]].concat()).stdout);
+    let r = ok(&[
+        &["track"][..],
+        &plan_args[..],
+        &["--controller", "pd", "--t-end", "1.5"],
+    ]
+    .concat());
+    let track = Csv::parse(&r.stdout);
+    let mut want = header(2);
+    want.push_str(",q_d1,q_d2,qd_d1,qd_d2");
+    assert_eq!(track.names.join(","), want);
+    assert_eq!(track.rows.len(), 31);
+    let rows = plan.rows.len();
+    assert_eq!(rows, 21);
+    for i in 1..=2 {
+        for (k, t) in track.col("t").iter().enumerate() {
+            let (q_d, qd_d) = (
+                track.get(k, &format!("q_d{i}")),
+                track.get(k, &format!("qd_d{i}")),
+            );
+            let p = k.min(rows - 1);
+            assert!((t - (k as f64) * 0.05).abs() < 1e-12);
+            let (q, qd) = (
+                plan.get(p, &format!("q{i}")),
+                plan.get(p, &format!("qd{i}")),
+            );
+            assert!((q_d - q).abs() < 1e-12, "row {k}: q_d{i} {q_d} vs plan {q}");
+            let qd = if k < rows { qd } else { 0.0 };
+            assert!(
+                (qd_d - qd).abs() < 1e-12,
+                "row {k}: qd_d{i} {qd_d} vs plan {qd}"
+            );
+        }
+    }
+    // The plan ends at (60°, 90°); PD lags behind it.
+    let end = track.rows.len() - 1;
+    assert!((track.get(end, "q_d1") - PI / 3.0).abs() < 1e-12);
+    assert!((track.get(end, "q_d2") - PI / 2.0).abs() < 1e-12);
+    assert!((track.get(20, "q1") - track.get(20, "q_d1")).abs() > 1e-3);
+}
+
+#[test]
 fn computed_torque_error_decays_as_the_closed_loop_predicts() {
     // Start 0.1 rad off a hold at 0: e(t) = e₀ (1 + ωt) e^{−ωt} with ω = 10 (kp 100, kd 20).
     let r = ok(&[

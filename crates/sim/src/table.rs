@@ -35,6 +35,16 @@ pub enum WriteError {
         /// The CSV error.
         source: csv::Error,
     },
+    /// A row's extra values do not match the extra columns of the header.
+    #[error("cannot write {file}: a row has {found} extra values for {expected} extra columns")]
+    Columns {
+        /// The file.
+        file: String,
+        /// The extra columns of the header.
+        expected: usize,
+        /// The extra values given.
+        found: usize,
+    },
 }
 
 /// Why reading a CSV into a [`Table`] (or a table into a trajectory or torque table) failed.
@@ -199,6 +209,8 @@ pub struct CsvRows<W: Write, const N: usize, const D: usize = 2> {
     buffer: ryu::Buffer,
     file: String,
     rows: u64,
+    /// The number of columns after the trajectory's ([`CsvRows::with_columns`]).
+    extra: usize,
 }
 
 impl<W: Write, const N: usize, const D: usize> CsvRows<W, N, D> {
@@ -208,9 +220,22 @@ impl<W: Write, const N: usize, const D: usize> CsvRows<W, N, D> {
     ///
     /// [`WriteError`] if writing the header fails.
     pub fn new(writer: W, file: &str) -> Result<Self, WriteError> {
+        Self::with_columns(writer, file, &[])
+    }
+
+    /// Starts the CSV on `writer` with the [`header_in`] columns followed by `extra` (such as
+    /// a tracking run's desired coordinates); each row's values for them are given to
+    /// [`CsvRows::push_with`].
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError`] if writing the header fails.
+    pub fn with_columns(writer: W, file: &str, extra: &[String]) -> Result<Self, WriteError> {
         let mut writer = csv::Writer::from_writer(writer);
+        let mut names = header_in(N, D);
+        names.extend(extra.iter().cloned());
         writer
-            .write_record(header_in(N, D))
+            .write_record(names)
             .map_err(|source| WriteError::Csv {
                 file: file.to_string(),
                 source,
@@ -220,7 +245,36 @@ impl<W: Write, const N: usize, const D: usize> CsvRows<W, N, D> {
             buffer: ryu::Buffer::new(),
             file: file.to_string(),
             rows: 0,
+            extra: extra.len(),
         })
+    }
+
+    /// Writes one row: the sample's values, then `extra`, one value per extra column.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::Columns`] if `extra` does not have one value per extra column, else
+    /// [`WriteError`] if writing fails.
+    pub fn push_with(&mut self, sample: &Sample<N, D>, extra: &[f64]) -> Result<(), WriteError> {
+        if extra.len() != self.extra {
+            return Err(WriteError::Columns {
+                file: self.file.clone(),
+                expected: self.extra,
+                found: extra.len(),
+            });
+        }
+        let csv_err = |source| WriteError::Csv {
+            file: self.file.clone(),
+            source,
+        };
+        for v in sample.values().chain(extra.iter().copied()) {
+            self.writer
+                .write_field(format_f64(&mut self.buffer, v))
+                .map_err(csv_err)?;
+        }
+        self.writer.write_record(None::<&[u8]>).map_err(csv_err)?;
+        self.rows += 1;
+        Ok(())
     }
 
     /// The rows written so far.
@@ -245,18 +299,7 @@ impl<W: Write, const N: usize, const D: usize> CsvRows<W, N, D> {
 impl<W: Write, const N: usize, const D: usize> SampleSink<N, D> for CsvRows<W, N, D> {
     type Error = WriteError;
     fn push(&mut self, sample: &Sample<N, D>) -> Result<(), WriteError> {
-        let csv_err = |source| WriteError::Csv {
-            file: self.file.clone(),
-            source,
-        };
-        for v in sample.values() {
-            self.writer
-                .write_field(format_f64(&mut self.buffer, v))
-                .map_err(csv_err)?;
-        }
-        self.writer.write_record(None::<&[u8]>).map_err(csv_err)?;
-        self.rows += 1;
-        Ok(())
+        self.push_with(sample, &[])
     }
 }
 

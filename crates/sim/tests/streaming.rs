@@ -7,7 +7,7 @@ use armdyn_runtime::nalgebra::Vector2;
 use armdyn_runtime::reference::TwoLinkClosedForm;
 use armdyn_sim::{
     CsvRows, Method, OptionsError, Output, Sample, SampleSink, SimError, SimOptions, StreamError,
-    Table, simulate, simulate_into, write_samples,
+    Table, WriteError, simulate, simulate_into, write_samples,
 };
 
 fn start() -> Vector2<f64> {
@@ -210,5 +210,53 @@ fn csv_rows_write_what_write_samples_writes() {
     let q1 = table.column("q1").expect("q1");
     for (s, q) in trajectory.samples.iter().zip(q1) {
         assert_eq!(s.q[0], *q);
+    }
+}
+
+#[test]
+fn csv_rows_with_extra_columns_append_them_to_every_row_and_read_back() {
+    let arm = TwoLinkClosedForm::<f64>::default();
+    let options = SimOptions::new(Method::dopri5(1e-9, 1e-9), 0.2, 0.05);
+    let trajectory =
+        simulate(&arm, &ZeroTorque, &start(), &Vector2::zeros(), &options).expect("simulates");
+    let extra = ["a".to_string(), "b".to_string()];
+    let mut rows = CsvRows::<Vec<u8>, 2>::with_columns(Vec::new(), "extra", &extra).unwrap();
+    for (k, s) in trajectory.samples.iter().enumerate() {
+        rows.push_with(s, &[k as f64, -0.5 * s.t]).expect("writes");
+    }
+    // A row without its extra values is refused, naming both counts.
+    let e = rows.push_with(&trajectory.samples[0], &[1.0]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            WriteError::Columns {
+                expected: 2,
+                found: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = rows.push(&trajectory.samples[0]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            WriteError::Columns {
+                expected: 2,
+                found: 0,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let text = rows.finish().expect("flushes");
+    let table = Table::read(text.as_slice(), "extra.csv").expect("reads back");
+    assert_eq!(table.joints(), 2);
+    assert_eq!(table.len(), trajectory.samples.len());
+    let (a, b) = (table.column("a").unwrap(), table.column("b").unwrap());
+    for (k, s) in trajectory.samples.iter().enumerate() {
+        assert_eq!(a[k], k as f64);
+        assert_eq!(b[k], -0.5 * s.t);
+        assert_eq!(table.column("q2").unwrap()[k], s.q[1]);
     }
 }
