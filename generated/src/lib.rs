@@ -3,7 +3,10 @@
 //! [`armdyn_runtime::ArmDynamics`]. The same code is committed under `generated/committed/`
 //! for review; a test fails when a fresh derivation differs from it.
 //!
-//! This crate depends on the runtime (nalgebra) only; Symbolica runs in the build script.
+//! This crate depends on the runtime (nalgebra) and the model types only; Symbolica runs in
+//! the build script. [`select`] picks the generated arm of a planar model's structure.
+
+pub mod select;
 
 /// The neuromechanics lecture's 1-link arm (`models/one_link.toml`).
 pub mod one_link {

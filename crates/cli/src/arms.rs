@@ -1,38 +1,16 @@
-//! Running a model without compiling code: the model's structure picks one of the arms
-//! generated at build time (`armdyn-generated`), and its values fill that arm's parameters by
-//! name.
+//! A model's arm for a command: the libraries pick it, the commands run on it.
 //!
-//! | angles   | links   | generated type                     |
-//! |----------|---------|------------------------------------|
-//! | relative | 1       | `OneLinkArm`                       |
-//! | relative | 2       | `TwoLinkArm`                       |
-//! | relative | 3 … 10  | `chains::Chain3` … `chains::Chain10` |
-//! | absolute | 2       | `DoublePendulum`                   |
-//!
-//! The generated code keeps every parameter symbolic (a field), so an arm of the same
-//! structure with other values is the same code with other fields. Every generated arm damps
-//! the rates of its own coordinates (the default `damping` of its angle convention); a model
-//! whose damping acts on other rates runs only when all its damping coefficients are zero.
+//! A planar model runs on the arm generated at build time for its structure
+//! ([`armdyn_generated::select`]: its table of structures and types, its parameters typed by
+//! link); a spatial model on its equations compiled at run time, with the runtime's reference
+//! chain beside them.
 
-use armdyn_generated::chains::{Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10};
-use armdyn_generated::chains::{
-    chain3::Chain3Params, chain4::Chain4Params, chain5::Chain5Params, chain6::Chain6Params,
-    chain7::Chain7Params, chain8::Chain8Params, chain9::Chain9Params, chain10::Chain10Params,
-};
-use armdyn_generated::{
-    DoublePendulum, DoublePendulumParams, OneLinkArm, OneLinkArmParams, TwoLinkArm,
-    TwoLinkArmParams,
-};
-use armdyn_model::{AngleConvention, DampingConvention, JointType, Model, SpatialModel};
-use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
-use armdyn_runtime::{ArmDerivatives, HandKinematics, ParamsError, PlanarArm};
-use armdyn_symbolic::Symbols;
+use armdyn_generated::select::{self, PlanarVisitor, SelectError};
+use armdyn_model::{JointType, Model, SpatialModel};
+use armdyn_runtime::{ArmDerivatives, HandKinematics, PlanarArm};
 
 use crate::compiled::SpatialArms;
 use crate::failure::Failure;
-
-/// Most links of a relative chain that can be run.
-pub const MAX_LINKS: usize = 10;
 
 /// What a command knows about the model besides the arm.
 #[derive(Debug, Clone)]
@@ -89,143 +67,72 @@ pub trait Task {
 }
 
 /// A generated arm built from a model of its structure with the model's values (for runs
-/// that vary the values, such as batch runs).
+/// that vary the values, such as batch runs): [`select::FromModel`] with the command's errors.
 pub trait FromModel: Sized {
     /// The arm with `model`'s values.
     ///
     /// # Errors
-    /// An internal error if the arm's parameter names and the symbol table's differ (a model
-    /// of another structure).
+    /// An internal error if the arm's parameter names and the model's differ (a model of
+    /// another structure).
     fn from_model(model: &Model) -> Result<Self, Failure>;
 }
 
-macro_rules! from_model {
-    ($($arm:ident, $params:ident;)*) => {
-        $(impl FromModel for $arm<f64> {
-            fn from_model(model: &Model) -> Result<Self, Failure> {
-                Ok(arm!(model, $arm, $params))
-            }
-        })*
-    };
+impl<A: select::FromModel> FromModel for A {
+    fn from_model(model: &Model) -> Result<Self, Failure> {
+        <A as select::FromModel>::from_model(model).map_err(|e| Failure::failed(e.to_string()))
+    }
 }
 
-/// The parameters of a generated arm with `model`'s values, by the names the symbol table
-/// gives them (`build` is the arm's `…Params::from_values`).
-///
-/// # Errors
-/// An internal error if the generated arm's parameter names and the symbol table's differ.
-pub fn params<P>(
-    model: &Model,
-    build: impl for<'a> FnOnce(&[(&'a str, f64)]) -> Result<P, ParamsError<'a>>,
-) -> Result<P, Failure> {
-    let named = Symbols::new(model).named_values();
-    let pairs: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    build(&pairs).map_err(|e| {
-        Failure::failed(format!(
-            "internal error: the generated arm does not take the values of model `{}`: {e}",
-            model.name
-        ))
-    })
+/// A [`Task`] with what it needs besides the arm, as the library's visitor.
+struct Visit<'a, T> {
+    task: T,
+    info: &'a ArmInfo,
 }
 
-macro_rules! arm {
-    ($model:expr, $arm:ident, $params:ident) => {
-        $arm::new(params($model, $params::<f64>::from_values)?)
-    };
+impl<T: Task> PlanarVisitor for Visit<'_, T> {
+    type Output = Result<T::Output, Failure>;
+
+    fn visit<A, const N: usize>(self, arm: A) -> Self::Output
+    where
+        A: PlanarArm<f64, N> + select::FromModel + Copy + Send + Sync + 'static,
+    {
+        self.task.run::<A, N>(arm, self.info)
+    }
+
+    fn visit_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
+    where
+        A: ArmDerivatives<f64, N>
+            + HandKinematics<f64, N, 2>
+            + select::FromModel
+            + Copy
+            + Send
+            + Sync
+            + 'static,
+    {
+        self.task.run_with_derivatives::<A, N>(arm, self.info)
+    }
 }
 
-from_model! {
-    OneLinkArm, OneLinkArmParams;
-    TwoLinkArm, TwoLinkArmParams;
-    Chain3, Chain3Params;
-    Chain4, Chain4Params;
-    Chain5, Chain5Params;
-    Chain6, Chain6Params;
-    Chain7, Chain7Params;
-    Chain8, Chain8Params;
-    Chain9, Chain9Params;
-    Chain10, Chain10Params;
-    DoublePendulum, DoublePendulumParams;
-}
-
-/// Runs `task` on the generated arm with the structure of `model`.
+/// Runs `task` on the generated arm with the structure of `model`
+/// ([`select::with_planar_arm`]).
 ///
 /// # Errors
 /// An input error for a structure no generated arm has (absolute angles with other than 2
-/// links, or more than [`MAX_LINKS`] links), else the task's error.
+/// links, more than [`select::MAX_LINKS`] links, damping on other rates), else the task's
+/// error.
 pub fn with_arm<T: Task>(model: &Model, origin: &str, task: T) -> Result<T::Output, Failure> {
     let info = ArmInfo {
         name: model.name.clone(),
         joints: Vec::new(),
     };
-    let n = model.dof();
-    let default_damping = DampingConvention::of_coordinates(model.angles);
-    if model.damping != default_damping && model.links.iter().any(|l| l.damping != 0.0) {
-        return Err(Failure::input(format!(
-            "{origin}: model `{}` has damping = \"{}\" with angles = \"{}\"; the arms that run \
-             without compiling code damp the {} rates (damping = \"{}\"). Use that, set every \
-             link's damping to 0, or use `armdyn codegen` to generate code for this model",
-            model.name,
-            model.damping.as_str(),
-            model.angles.as_str(),
-            match default_damping {
-                DampingConvention::Relative => "joint",
-                DampingConvention::Absolute => "link",
-            },
-            default_damping.as_str()
-        )));
-    }
-    match (model.angles, n) {
-        (AngleConvention::Relative, 1) => {
-            task.run_with_derivatives::<_, 1>(arm!(model, OneLinkArm, OneLinkArmParams), &info)
+    select::with_planar_arm(model, Visit { task, info: &info }).unwrap_or_else(|e: SelectError| {
+        if e.is_internal() {
+            Err(Failure::failed(e.to_string()))
+        } else {
+            Err(Failure::input(format!("{origin}: {e}")))
         }
-        (AngleConvention::Relative, 2) => {
-            task.run_with_derivatives::<_, 2>(arm!(model, TwoLinkArm, TwoLinkArmParams), &info)
-        }
-        (AngleConvention::Relative, 3) => {
-            task.run_with_derivatives::<_, 3>(arm!(model, Chain3, Chain3Params), &info)
-        }
-        (AngleConvention::Relative, 4) => {
-            task.run_with_derivatives::<_, 4>(arm!(model, Chain4, Chain4Params), &info)
-        }
-        (AngleConvention::Relative, 5) => {
-            task.run_with_derivatives::<_, 5>(arm!(model, Chain5, Chain5Params), &info)
-        }
-        (AngleConvention::Relative, 6) => {
-            task.run_with_derivatives::<_, 6>(arm!(model, Chain6, Chain6Params), &info)
-        }
-        (AngleConvention::Relative, 7) => {
-            task.run::<_, 7>(arm!(model, Chain7, Chain7Params), &info)
-        }
-        (AngleConvention::Relative, 8) => {
-            task.run::<_, 8>(arm!(model, Chain8, Chain8Params), &info)
-        }
-        (AngleConvention::Relative, 9) => {
-            task.run::<_, 9>(arm!(model, Chain9, Chain9Params), &info)
-        }
-        (AngleConvention::Relative, 10) => {
-            task.run::<_, 10>(arm!(model, Chain10, Chain10Params), &info)
-        }
-        (AngleConvention::Absolute, 2) => task
-            .run_with_derivatives::<_, 2>(arm!(model, DoublePendulum, DoublePendulumParams), &info),
-        (AngleConvention::Absolute, _) => Err(Failure::input(format!(
-            "{origin}: model `{}` has {n} link{} with absolute angles; absolute angles are \
-             supported for 2 links (the double pendulum); relative angles for 1 to \
-             {MAX_LINKS} links. Use angles = \"relative\", or `armdyn codegen` to generate \
-             code for this model",
-            model.name,
-            if n == 1 { "" } else { "s" }
-        ))),
-        (AngleConvention::Relative, _) => Err(Failure::input(format!(
-            "{origin}: model `{}` has {n} links; relative chains of 1 to {MAX_LINKS} links \
-             are supported. Use `armdyn codegen` to generate code for this model",
-            model.name
-        ))),
-    }
+    })
 }
-
-/// Most joints of a spatial chain that can be run.
-pub const MAX_SPATIAL_JOINTS: usize = 7;
 
 /// A command run on a spatial chain of any size: called once, with the model's equations
 /// compiled to native code and the numeric reference chain beside them.
@@ -244,32 +151,57 @@ pub trait SpatialTask {
     ) -> Result<Self::Output, Failure>;
 }
 
-/// The numeric chain of a spatial model ([`SpatialChain::from_model`]: fixed joints merged,
+/// The numeric chain of a spatial model (`SpatialChain::from_model`: fixed joints merged,
 /// the movable joints' origins, axes, dampings and links, gravity and the tip frame).
 ///
 /// # Errors
 /// An input error naming the model if the runtime's checks refuse a value; an internal error if
 /// it does not have `N` movable joints.
+#[cfg(test)]
 pub fn spatial_chain<const N: usize>(
     model: &SpatialModel,
     origin: &str,
-) -> Result<SpatialChain<f64, N>, Failure> {
+) -> Result<armdyn_runtime::reference::spatial::SpatialChain<f64, N>, Failure> {
+    use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
     SpatialChain::from_model(model).map_err(|e| match e {
         ModelChainError::JointCount { .. } => Failure::failed(format!("internal error: {e}")),
         ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
     })
 }
 
+/// A [`SpatialTask`] with what it needs besides the arms, as the library's visitor.
+struct SpatialVisit<'a, T> {
+    task: T,
+    info: &'a ArmInfo,
+}
+
+impl<T: SpatialTask> armdyn_jit::select::SpatialVisitor<'static> for SpatialVisit<'_, T> {
+    type Output = Result<T::Output, Failure>;
+    fn visit<const N: usize>(
+        self,
+        arms: armdyn_jit::select::SpatialArms<'static, N>,
+    ) -> Self::Output {
+        let arms = SpatialArms {
+            compiled: arms.compiled,
+            chain: arms.chain,
+        };
+        self.task.run_spatial(arms, self.info)
+    }
+}
+
 /// Runs `task` on the compiled equations and the numeric chain of `model`, dispatched on its
-/// number of movable joints (1 to [`MAX_SPATIAL_JOINTS`]).
+/// number of movable joints (1 to [`armdyn_jit::MAX_JOINTS`]) by
+/// [`armdyn_jit::select::with_spatial_arms`].
 ///
 /// # Errors
-/// An input error for a chain with more joints, else the task's error.
+/// An input error for a chain with more joints (before anything is compiled) or a value the
+/// chain refuses, else the task's error.
 pub fn with_spatial_arm<T: SpatialTask>(
     model: &SpatialModel,
     origin: &str,
     task: T,
 ) -> Result<T::Output, Failure> {
+    use armdyn_jit::select::{self as spatial, SelectError};
     let info = ArmInfo {
         name: model.name.clone(),
         joints: model
@@ -284,40 +216,20 @@ pub fn with_spatial_arm<T: SpatialTask>(
             })
             .collect(),
     };
-    if !(1..=MAX_SPATIAL_JOINTS).contains(&model.dof()) {
-        return Err(Failure::input(format!(
-            "{origin}: spatial model `{}` has {} movable joints; spatial chains of 1 to \
-             {MAX_SPATIAL_JOINTS} joints are supported",
-            model.name,
-            model.dof()
-        )));
-    }
+    let refused = |e: SelectError| {
+        if e.is_internal() {
+            Failure::failed(format!("internal error: {e}"))
+        } else {
+            Failure::input(format!("{origin}: {e}"))
+        }
+    };
+    spatial::check_joints(model).map_err(refused)?;
     let code = match task.engine() {
         crate::compiled::Engine::Compiled => Some(crate::compiled::compile(model, origin)?),
         crate::compiled::Engine::Reference => None,
     };
-    macro_rules! arms {
-        ($n:literal) => {
-            SpatialArms::<$n> {
-                compiled: crate::compiled::view::<$n>(code)?,
-                chain: spatial_chain::<$n>(model, origin)?,
-            }
-        };
-    }
-    match model.dof() {
-        1 => task.run_spatial(arms!(1), &info),
-        2 => task.run_spatial(arms!(2), &info),
-        3 => task.run_spatial(arms!(3), &info),
-        4 => task.run_spatial(arms!(4), &info),
-        5 => task.run_spatial(arms!(5), &info),
-        6 => task.run_spatial(arms!(6), &info),
-        7 => task.run_spatial(arms!(7), &info),
-        n => Err(Failure::input(format!(
-            "{origin}: spatial model `{}` has {n} movable joints; spatial chains of 1 to \
-             {MAX_SPATIAL_JOINTS} joints are supported",
-            model.name
-        ))),
-    }
+    spatial::with_spatial_arms(model, code, SpatialVisit { task, info: &info })
+        .unwrap_or_else(|e| Err(refused(e)))
 }
 
 /// Where a `MODEL` argument's model comes from, for messages: the file, or the shipped model.
@@ -332,7 +244,10 @@ pub fn origin(arg: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use armdyn_generated::select::{MAX_LINKS, params};
+    use armdyn_generated::{OneLinkArmParams, TwoLinkArmParams};
     use armdyn_runtime::nalgebra::SVector;
+    use armdyn_symbolic::Symbols;
 
     struct Energy(Vec<f64>, Vec<f64>);
 
@@ -374,6 +289,21 @@ mod tests {
         let (e, dof) = with_arm(&pendulum, "dp", Energy(vec![0.0; 2], vec![1.0, 0.0])).unwrap();
         assert_eq!(dof, 2);
         assert!(e.is_finite() && e > 0.0);
+    }
+
+    #[test]
+    fn the_library_names_the_parameters_as_the_symbol_table_does() {
+        // The generated arms take the symbol table's names; the library builds them from
+        // typed parameters.
+        let link = "[[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\n";
+        for n in 1..=MAX_LINKS {
+            let model = Model::from_toml_str(&link.repeat(n), "chain.toml").unwrap();
+            let typed: Vec<(String, f64)> = select::parameters(&model)
+                .into_iter()
+                .map(|(p, v)| (p.name(), v))
+                .collect();
+            assert_eq!(typed, Symbols::new(&model).named_values(), "{n} links");
+        }
     }
 
     #[test]

@@ -66,15 +66,3 @@ pub fn compile(model: &SpatialModel, origin: &str) -> Result<&'static CompiledSp
         ))),
     }
 }
-
-/// The `N`-joint view of `code`, if compiled.
-///
-/// # Errors
-/// An internal error if the model does not have `N` joints.
-pub fn view<const N: usize>(
-    code: Option<&'static CompiledSpatial>,
-) -> Result<Option<CompiledArm<'static, N>>, Failure> {
-    code.map(|c| c.arm::<N>())
-        .transpose()
-        .map_err(|e| Failure::failed(format!("internal error: {e}")))
-}

@@ -59,6 +59,7 @@
 
 pub mod arm;
 pub mod program;
+pub mod select;
 
 pub use arm::{
     ArmError, ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, MAX_JOINTS, with_compiled_arm,

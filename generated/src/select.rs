@@ -1,0 +1,444 @@
+//! Running a planar model without compiling code: the model's structure picks one of the arms
+//! generated at build time, and its values fill that arm's parameters.
+//!
+//! | angles   | links   | generated type                     |
+//! |----------|---------|------------------------------------|
+//! | relative | 1       | `OneLinkArm`                       |
+//! | relative | 2       | `TwoLinkArm`                       |
+//! | relative | 3 … 10  | `chains::Chain3` … `chains::Chain10` |
+//! | absolute | 2       | `DoublePendulum`                   |
+//!
+//! The generated code keeps every parameter symbolic (a field), so an arm of the same
+//! structure with other values is the same code with other fields. Every generated arm damps
+//! the rates of its own coordinates (the default `damping` of its angle convention); a model
+//! whose damping acts on other rates runs only when all its damping coefficients are zero.
+//!
+//! A generated arm's type depends on the model, so the arm is handed to a [`PlanarVisitor`]
+//! ([`with_planar_arm`]), which is generic over the arm and its number of links.
+
+use core::fmt;
+
+use armdyn_model::{AngleConvention, DampingConvention, Model};
+use armdyn_runtime::{ArmDerivatives, HandKinematics, ParamsError, PlanarArm};
+
+use crate::chains::{
+    Chain3, Chain3Params, Chain4, Chain4Params, Chain5, Chain5Params, Chain6, Chain6Params, Chain7,
+    Chain7Params, Chain8, Chain8Params, Chain9, Chain9Params, Chain10, Chain10Params,
+};
+use crate::{
+    DoublePendulum, DoublePendulumParams, OneLinkArm, OneLinkArmParams, TwoLinkArm,
+    TwoLinkArmParams,
+};
+
+/// Most links of a relative chain that can be run.
+pub const MAX_LINKS: usize = 10;
+
+/// What a parameter of a planar model is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PlanarParameterKind {
+    /// The gravitational acceleration `g` (m/s²).
+    Gravity,
+    /// A link's mass `mᵢ` (kg).
+    Mass,
+    /// A link's length `lᵢ` (m).
+    Length,
+    /// A link's centre-of-mass distance from its joint `rᵢ` (m).
+    Com,
+    /// A link's moment of inertia about its centre of mass `Iᵢ` (kg·m²).
+    Inertia,
+    /// A joint's (or, with absolute angles, a link's) viscous damping `bᵢ` (N·m·s/rad).
+    Damping,
+}
+
+/// A parameter of a planar model: what it is and the (0-based) link it belongs to (`None`
+/// for gravity).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PlanarParameter {
+    /// What the parameter is.
+    pub kind: PlanarParameterKind,
+    /// The 0-based link, `None` for gravity.
+    pub link: Option<usize>,
+}
+
+impl PlanarParameter {
+    /// The field name of the generated arms' parameters: `g`, then `m`, `l`, `r`, `i`, `b`
+    /// with the 1-based link number (`m1`, `i2`, …).
+    pub fn name(&self) -> String {
+        let letter = match self.kind {
+            PlanarParameterKind::Gravity => return "g".to_string(),
+            PlanarParameterKind::Mass => 'm',
+            PlanarParameterKind::Length => 'l',
+            PlanarParameterKind::Com => 'r',
+            PlanarParameterKind::Inertia => 'i',
+            PlanarParameterKind::Damping => 'b',
+        };
+        format!("{letter}{}", self.link.map_or(0, |k| k + 1))
+    }
+}
+
+/// The parameters of `model` with its values, in the order of the generated arms'
+/// parameters: `g`, then per link mass, length, centre of mass, inertia and damping.
+pub fn parameters(model: &Model) -> Vec<(PlanarParameter, f64)> {
+    let mut out = vec![(
+        PlanarParameter {
+            kind: PlanarParameterKind::Gravity,
+            link: None,
+        },
+        model.gravity,
+    )];
+    for (k, l) in model.links.iter().enumerate() {
+        for (kind, value) in [
+            (PlanarParameterKind::Mass, l.mass),
+            (PlanarParameterKind::Length, l.length),
+            (PlanarParameterKind::Com, l.com),
+            (PlanarParameterKind::Inertia, l.inertia),
+            (PlanarParameterKind::Damping, l.damping),
+        ] {
+            out.push((
+                PlanarParameter {
+                    kind,
+                    link: Some(k),
+                },
+                value,
+            ));
+        }
+    }
+    out
+}
+
+/// Why a planar model has no generated arm (or its values do not fill one).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum SelectError {
+    /// The model damps other rates than its coordinates' and has a nonzero damping.
+    Damping {
+        /// The model's name.
+        model: String,
+        /// The model's damping convention.
+        damping: DampingConvention,
+        /// The model's angle convention.
+        angles: AngleConvention,
+    },
+    /// Absolute angles with other than 2 links.
+    AbsoluteLinks {
+        /// The model's name.
+        model: String,
+        /// Its number of links.
+        links: usize,
+    },
+    /// A relative chain of more than [`MAX_LINKS`] links (or none).
+    Links {
+        /// The model's name.
+        model: String,
+        /// Its number of links.
+        links: usize,
+    },
+    /// The generated arm's parameters and the model's differ (an internal error: a model of
+    /// another structure).
+    Parameters {
+        /// The model's name.
+        model: String,
+        /// What the generated arm reported.
+        message: String,
+    },
+}
+
+impl SelectError {
+    /// Whether this is an internal error ([`SelectError::Parameters`]) rather than a model
+    /// no generated arm runs.
+    pub fn is_internal(&self) -> bool {
+        matches!(self, SelectError::Parameters { .. })
+    }
+}
+
+impl fmt::Display for SelectError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SelectError::Damping {
+                model,
+                damping,
+                angles,
+            } => {
+                let default = DampingConvention::of_coordinates(*angles);
+                write!(
+                    f,
+                    "model `{model}` has damping = \"{}\" with angles = \"{}\"; the arms that \
+                     run without compiling code damp the {} rates (damping = \"{}\"). Use that, \
+                     set every link's damping to 0, or use `armdyn codegen` to generate code \
+                     for this model",
+                    damping.as_str(),
+                    angles.as_str(),
+                    match default {
+                        DampingConvention::Relative => "joint",
+                        DampingConvention::Absolute => "link",
+                    },
+                    default.as_str()
+                )
+            }
+            SelectError::AbsoluteLinks { model, links } => write!(
+                f,
+                "model `{model}` has {links} link{} with absolute angles; absolute angles are \
+                 supported for 2 links (the double pendulum); relative angles for 1 to \
+                 {MAX_LINKS} links. Use angles = \"relative\", or `armdyn codegen` to generate \
+                 code for this model",
+                if *links == 1 { "" } else { "s" }
+            ),
+            SelectError::Links { model, links } => write!(
+                f,
+                "model `{model}` has {links} links; relative chains of 1 to {MAX_LINKS} links \
+                 are supported. Use `armdyn codegen` to generate code for this model"
+            ),
+            SelectError::Parameters { model, message } => write!(
+                f,
+                "internal error: the generated arm does not take the values of model \
+                 `{model}`: {message}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SelectError {}
+
+/// The parameters of a generated arm with `model`'s values ([`parameters`] by name; `build`
+/// is the arm's `…Params::from_values`).
+///
+/// # Errors
+/// [`SelectError::Parameters`] if the generated arm's parameter names and the model's differ.
+pub fn params<P>(
+    model: &Model,
+    build: impl for<'a> FnOnce(&[(&'a str, f64)]) -> Result<P, ParamsError<'a>>,
+) -> Result<P, SelectError> {
+    let named: Vec<(String, f64)> = parameters(model)
+        .into_iter()
+        .map(|(p, v)| (p.name(), v))
+        .collect();
+    let pairs: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    build(&pairs).map_err(|e| SelectError::Parameters {
+        model: model.name.clone(),
+        message: e.to_string(),
+    })
+}
+
+/// A generated arm built from a model of its structure with the model's values (for runs
+/// that vary the values, such as batch runs).
+pub trait FromModel: Sized {
+    /// The arm with `model`'s values.
+    ///
+    /// # Errors
+    /// [`SelectError::Parameters`] if `model` has another structure than the arm.
+    fn from_model(model: &Model) -> Result<Self, SelectError>;
+}
+
+macro_rules! from_model {
+    ($($arm:ident, $params:ident;)*) => {
+        $(impl FromModel for $arm<f64> {
+            fn from_model(model: &Model) -> Result<Self, SelectError> {
+                Ok($arm::new(params(model, $params::<f64>::from_values)?))
+            }
+        })*
+    };
+}
+
+from_model! {
+    OneLinkArm, OneLinkArmParams;
+    TwoLinkArm, TwoLinkArmParams;
+    Chain3, Chain3Params;
+    Chain4, Chain4Params;
+    Chain5, Chain5Params;
+    Chain6, Chain6Params;
+    Chain7, Chain7Params;
+    Chain8, Chain8Params;
+    Chain9, Chain9Params;
+    Chain10, Chain10Params;
+    DoublePendulum, DoublePendulumParams;
+}
+
+/// What is done with the generated arm of a planar model ([`with_planar_arm`]): generic over
+/// the arm and its number of links `N`.
+pub trait PlanarVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Runs on `arm`, an `N`-link arm with the model's values.
+    fn visit<A, const N: usize>(self, arm: A) -> Self::Output
+    where
+        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static;
+
+    /// [`PlanarVisitor::visit`] for an arm that also has the generated derivatives
+    /// (`ArmDerivatives`: up to 6 links). By default it is `visit`.
+    fn visit_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
+    where
+        Self: Sized,
+        A: ArmDerivatives<f64, N>
+            + HandKinematics<f64, N, 2>
+            + FromModel
+            + Copy
+            + Send
+            + Sync
+            + 'static,
+    {
+        self.visit(arm)
+    }
+}
+
+/// Hands the generated arm with the structure of `model`, filled with its values, to
+/// `visitor`.
+///
+/// # Errors
+/// [`SelectError`] for a structure no generated arm has (absolute angles with other than 2
+/// links, more than [`MAX_LINKS`] links, a damping on other rates than the coordinates'),
+/// or values that do not fill the arm.
+pub fn with_planar_arm<V: PlanarVisitor>(
+    model: &Model,
+    visitor: V,
+) -> Result<V::Output, SelectError> {
+    let n = model.dof();
+    let default_damping = DampingConvention::of_coordinates(model.angles);
+    if model.damping != default_damping && model.links.iter().any(|l| l.damping != 0.0) {
+        return Err(SelectError::Damping {
+            model: model.name.clone(),
+            damping: model.damping,
+            angles: model.angles,
+        });
+    }
+    macro_rules! arm {
+        ($arm:ident) => {
+            $arm::from_model(model)?
+        };
+    }
+    Ok(match (model.angles, n) {
+        (AngleConvention::Relative, 1) => visitor.visit_with_derivatives::<_, 1>(arm!(OneLinkArm)),
+        (AngleConvention::Relative, 2) => visitor.visit_with_derivatives::<_, 2>(arm!(TwoLinkArm)),
+        (AngleConvention::Relative, 3) => visitor.visit_with_derivatives::<_, 3>(arm!(Chain3)),
+        (AngleConvention::Relative, 4) => visitor.visit_with_derivatives::<_, 4>(arm!(Chain4)),
+        (AngleConvention::Relative, 5) => visitor.visit_with_derivatives::<_, 5>(arm!(Chain5)),
+        (AngleConvention::Relative, 6) => visitor.visit_with_derivatives::<_, 6>(arm!(Chain6)),
+        (AngleConvention::Relative, 7) => visitor.visit::<_, 7>(arm!(Chain7)),
+        (AngleConvention::Relative, 8) => visitor.visit::<_, 8>(arm!(Chain8)),
+        (AngleConvention::Relative, 9) => visitor.visit::<_, 9>(arm!(Chain9)),
+        (AngleConvention::Relative, 10) => visitor.visit::<_, 10>(arm!(Chain10)),
+        (AngleConvention::Absolute, 2) => {
+            visitor.visit_with_derivatives::<_, 2>(arm!(DoublePendulum))
+        }
+        (AngleConvention::Absolute, _) => {
+            return Err(SelectError::AbsoluteLinks {
+                model: model.name.clone(),
+                links: n,
+            });
+        }
+        (AngleConvention::Relative, _) => {
+            return Err(SelectError::Links {
+                model: model.name.clone(),
+                links: n,
+            });
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armdyn_runtime::nalgebra::SVector;
+
+    /// The energy at a state and the number of links.
+    struct Energy(Vec<f64>, Vec<f64>);
+
+    impl PlanarVisitor for Energy {
+        type Output = (f64, usize);
+        fn visit<A, const N: usize>(self, arm: A) -> (f64, usize)
+        where
+            A: PlanarArm<f64, N> + Copy + 'static,
+        {
+            let q = SVector::<f64, N>::from_iterator(self.0);
+            let qd = SVector::<f64, N>::from_iterator(self.1);
+            (arm.total_energy(&q, &qd), N)
+        }
+    }
+
+    fn chain(n: usize) -> Model {
+        let link = "[[links]]\nmass = 2.0\nlength = 1.5\ncom = 0.5\ninertia = 0.1\n";
+        Model::from_toml_str(&link.repeat(n), "chain.toml").unwrap()
+    }
+
+    #[test]
+    fn a_model_runs_on_the_arm_of_its_structure_with_its_values() {
+        let src = "angles = \"relative\"\ngravity = 3.0\n[[links]]\nmass = 2.0\nlength = 1.5\n\
+                   com = 0.5\ninertia = 0.1\n";
+        let model = Model::from_toml_str(src, "pendulum.toml").unwrap();
+        let (e, n) = with_planar_arm(&model, Energy(vec![0.3], vec![2.0])).unwrap();
+        assert_eq!(n, 1);
+        // U = m g r (1 − cos q), T = ½ (I + m r²) q̇².
+        let want = 2.0 * 3.0 * 0.5 * (1.0 - 0.3f64.cos()) + 0.5 * (0.1 + 2.0 * 0.25) * 4.0;
+        assert!((e - want).abs() < 1e-12, "{e} vs {want}");
+    }
+
+    #[test]
+    fn every_chain_length_up_to_the_limit_runs_and_longer_ones_are_refused() {
+        for n in 1..=MAX_LINKS {
+            // The energy hanging at rest against lying horizontal at rest: the difference is
+            // the potential m g Σ hₖ of raising each centre by its distance from the shoulder.
+            let model = chain(n);
+            let (hanging, dof) =
+                with_planar_arm(&model, Energy(vec![0.0; n], vec![0.0; n])).unwrap();
+            assert_eq!(dof, n);
+            // Raised by π/2 at the shoulder, the chain lies horizontal: link k's centre (from 0)
+            // rises by k·l + r, so U grows by m g Σ (k·1.5 + 0.5).
+            let mut q = vec![0.0; n];
+            q[0] = std::f64::consts::FRAC_PI_2;
+            let (raised, _) = with_planar_arm(&model, Energy(q, vec![0.0; n])).unwrap();
+            let rise: f64 = (0..n).map(|k| k as f64 * 1.5 + 0.5).sum();
+            let want = 2.0 * model.gravity * rise;
+            assert!(
+                ((raised - hanging) - want).abs() < 1e-9 * want,
+                "{n} links: {} vs {want}",
+                raised - hanging
+            );
+        }
+        let e = with_planar_arm(&chain(MAX_LINKS + 1), Energy(vec![], vec![])).unwrap_err();
+        assert_eq!(
+            e,
+            SelectError::Links {
+                model: chain(MAX_LINKS + 1).name,
+                links: MAX_LINKS + 1
+            }
+        );
+        assert!(!e.is_internal());
+    }
+
+    #[test]
+    fn parameters_are_typed_and_named_as_the_generated_fields() {
+        let model = chain(2);
+        let params = parameters(&model);
+        assert_eq!(params.len(), 11);
+        let names: Vec<String> = params.iter().map(|(p, _)| p.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "g", "m1", "l1", "r1", "i1", "b1", "m2", "l2", "r2", "i2", "b2"
+            ]
+        );
+        assert_eq!(
+            params[8],
+            (
+                PlanarParameter {
+                    kind: PlanarParameterKind::Com,
+                    link: Some(1)
+                },
+                0.5
+            )
+        );
+        assert_eq!(TwoLinkArmParams::<f64>::NAMES.len(), names.len());
+        for (name, want) in TwoLinkArmParams::<f64>::NAMES.iter().zip(&names) {
+            assert_eq!(name, want);
+        }
+    }
+
+    #[test]
+    fn values_of_another_structure_are_an_internal_error() {
+        // A one-link model's values do not fill the two-link arm's parameters.
+        let e = TwoLinkArm::<f64>::from_model(&chain(1)).unwrap_err();
+        assert!(e.is_internal());
+        assert!(e.to_string().contains("parameter `m2` has no value"), "{e}");
+        let one = params(&chain(1), OneLinkArmParams::<f64>::from_values).unwrap();
+        assert_eq!(one.to_array(), [9.81, 2.0, 1.5, 0.5, 0.1, 0.0]);
+    }
+}
