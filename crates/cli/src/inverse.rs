@@ -6,12 +6,13 @@ use armdyn_control::{ControlError, recorded_torques};
 use armdyn_draw::{Panel, TimeSeriesPlot};
 use armdyn_plan::Trajectory as _;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm, TorqueTerms};
+use armdyn_runtime::{ArmDynamics, HandKinematics, TorqueTerms};
 use armdyn_sim::{Method, Sample, SimOptions, Table};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{ArmInfo, SpatialTask, Task};
+use crate::arms::ArmInfo;
 use crate::failure::Failure;
+use crate::motion::MotionTask;
 use crate::output;
 use crate::plan::{self, MotionArm, PlanArgs, PlanOutputArgs};
 use crate::rows;
@@ -188,27 +189,16 @@ where
     }
 }
 
-impl Task for InverseCommand {
-    type Output = ();
-
-    fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: PlanarArm<f64, N> + Copy + 'static,
-    {
-        self.inverse::<A, N, 2>(arm, info)
-    }
-}
-
-impl SpatialTask for InverseCommand {
-    type Output = ();
-
-    fn run_spatial<const N: usize>(
+impl MotionTask for InverseCommand {
+    fn run<J, A, const N: usize, const D: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: A,
         info: &ArmInfo,
-    ) -> Result<(), Failure> {
-        let arm = arms.compiled()?;
-        self.inverse::<_, N, 3>(arm, info)
+    ) -> Result<(), Failure>
+    where
+        A: MotionArm<N, D>,
+    {
+        self.inverse::<A, N, D>(arm, info)
     }
 }
 

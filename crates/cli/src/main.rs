@@ -20,6 +20,7 @@ mod inverse;
 mod kinematics;
 mod linearize;
 mod models;
+mod motion;
 mod muscles;
 mod optimize;
 mod output;

@@ -11,12 +11,13 @@ use armdyn_plan::{
     Trajectory, ViaPoints,
 };
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm};
+use armdyn_runtime::{ArmDynamics, HandKinematics};
 use armdyn_sim::{Method, Sample, SimOptions};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, SpatialTask, Task};
+use crate::arms::{self, ArmInfo};
 use crate::failure::Failure;
+use crate::motion::{Motion, MotionTask};
 use crate::output;
 use crate::rows::{self, RowLimit};
 use crate::simulate::joint_vector;
@@ -459,27 +460,16 @@ pub struct PlanCommand {
     pub chain: crate::spatial::ChainArgs,
 }
 
-impl Task for PlanCommand {
-    type Output = ();
-
-    fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: PlanarArm<f64, N> + Copy + 'static,
-    {
-        self.plan::<A, N, 2>(arm, info)
-    }
-}
-
-impl SpatialTask for PlanCommand {
-    type Output = ();
-
-    fn run_spatial<const N: usize>(
+impl MotionTask for PlanCommand {
+    fn run<J, A, const N: usize, const D: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: A,
         info: &ArmInfo,
-    ) -> Result<(), Failure> {
-        let arm = arms.compiled()?;
-        self.plan::<_, N, 3>(arm, info)
+    ) -> Result<(), Failure>
+    where
+        A: MotionArm<N, D>,
+    {
+        self.plan::<A, N, D>(arm, info)
     }
 }
 
@@ -533,7 +523,7 @@ where
 /// Runs `task` on the model `arg` names, planar or spatial (a `.urdf` file's chain as `chain`
 /// selects), with the sidecar of `output` (`command` names the command): the planar model,
 /// or the spatial chain as a `[[joints]]` file.
-pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
+pub fn on_any_arm<T: MotionTask>(
     arg: &str,
     chain: &crate::spatial::ChainArgs,
     output: Option<&std::path::Path>,
@@ -545,11 +535,11 @@ pub fn on_any_arm<T: Task<Output = ()> + SpatialTask<Output = ()>>(
     let model = match crate::spatial::load(arg, chain)? {
         crate::spatial::Loaded::Planar(model) => model,
         crate::spatial::Loaded::Spatial(model) => {
-            let result = arms::with_spatial_arm(&model, &origin, task);
+            let result = arms::with_spatial_arm(&model, &origin, Motion(task));
             return crate::sidecar::record(output, &model, command, before, result);
         }
     };
-    let result = arms::with_arm(&model, &origin, task);
+    let result = arms::with_arm(&model, &origin, Motion(task));
     crate::sidecar::record(output, &model, command, before, result)
 }
 

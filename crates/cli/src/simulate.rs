@@ -4,16 +4,16 @@
 use std::path::PathBuf;
 
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{
-    ArmDerivatives, ArmDynamics, HandKinematics, PlanarArm, TorqueDerivatives, TorqueInput,
-};
+use armdyn_runtime::{ArmDynamics, HandKinematics, TorqueDerivatives, TorqueInput};
 use armdyn_sim::{Table, TorqueTable};
 use clap::Args;
 
-use crate::arms::{self, ArmInfo, SpatialTask, Task};
+use crate::arms::{self, ArmInfo};
 use crate::failure::Failure;
-use crate::integrate::{self, Analytic, Integrate, IntegratorArgs, Numeric};
+use crate::integrate::{self, Integrate, IntegratorArgs};
+use crate::motion::{Motion, MotionTask};
 use crate::output;
+use crate::plan::MotionArm;
 use crate::rows::{RowLimit, RowWriter};
 use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Measure};
@@ -176,48 +176,24 @@ fn torque_file<const N: usize>(path: &std::path::Path) -> Result<TorqueTable<N>,
     TorqueTable::from_table(&table).map_err(|e| Failure::input(format!("--torque-file: {e}")))
 }
 
-impl Task for SimulateArgs {
-    type Output = ();
-
-    fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: PlanarArm<f64, N> + Copy + 'static,
-    {
-        self.simulate::<Numeric, A, N, 2>(arm, info)
-    }
-
-    fn run_with_derivatives<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy + 'static,
-    {
-        self.simulate::<Analytic, A, N, 2>(arm, info)
-    }
-}
-
-/// Spatial chains run on their compiled equations (or, with `--engine reference`, the runtime's
-/// numeric chain), with the CSV's hand columns
-/// `hand_x, hand_y, hand_z`.
-impl SpatialTask for SimulateArgs {
-    type Output = ();
-
+/// Planar models run on their generated arms (with the generated derivatives where they
+/// exist), spatial chains on their compiled equations (or, with `--engine reference`, the
+/// runtime's numeric chain), with the CSV's hand columns `hand_x, hand_y, hand_z`.
+impl MotionTask for SimulateArgs {
     fn engine(&self) -> crate::compiled::Engine {
         self.engine
     }
 
-    fn run_spatial<const N: usize>(
+    fn run<J, A, const N: usize, const D: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: A,
         info: &ArmInfo,
-    ) -> Result<(), Failure> {
-        match self.engine {
-            crate::compiled::Engine::Compiled => {
-                let arm = arms.compiled()?;
-                self.simulate::<Numeric, _, N, 3>(arm, info)
-            }
-            crate::compiled::Engine::Reference => {
-                self.simulate::<Numeric, _, N, 3>(arms.chain, info)
-            }
-        }
+    ) -> Result<(), Failure>
+    where
+        J: Integrate<A, N, D>,
+        A: MotionArm<N, D>,
+    {
+        self.simulate::<J, A, N, D>(arm, info)
     }
 }
 
@@ -308,10 +284,10 @@ pub fn run(mut args: SimulateArgs) -> Result<(), Failure> {
     let model = match spatial::load(&args.model, &args.chain)? {
         Loaded::Planar(model) => model,
         Loaded::Spatial(model) => {
-            let result = arms::with_spatial_arm(&model, &origin, args);
+            let result = arms::with_spatial_arm(&model, &origin, Motion(args));
             return crate::sidecar::record(output.as_deref(), &model, "simulate", before, result);
         }
     };
-    let result = arms::with_arm(&model, &origin, args);
+    let result = arms::with_arm(&model, &origin, Motion(args));
     crate::sidecar::record(output.as_deref(), &model, "simulate", before, result)
 }

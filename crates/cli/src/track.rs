@@ -5,13 +5,14 @@ use std::path::PathBuf;
 use armdyn_control::{ComputedTorque, Gains, HandPd, JointPd, TrackingErrors};
 use armdyn_plan::{HandOf, Reference, Trajectory};
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ArmDerivatives, HandKinematics, PlanarArm, TorqueInput};
+use armdyn_runtime::{HandKinematics, TorqueInput};
 use armdyn_sim::{Sample as Row, SampleSink};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{ArmInfo, SpatialTask, Task};
+use crate::arms::ArmInfo;
 use crate::failure::Failure;
-use crate::integrate::{self, Analytic, Integrate, IntegratorArgs, Numeric};
+use crate::integrate::{self, Integrate, IntegratorArgs};
+use crate::motion::MotionTask;
 use crate::output;
 use crate::plan::{self, MotionArm, PlanArgs};
 use crate::rows::{self, RowError, RowLimit, RowWriter};
@@ -235,36 +236,19 @@ impl TrackCommand {
     }
 }
 
-impl Task for TrackCommand {
-    type Output = ();
-
-    fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: PlanarArm<f64, N> + Copy + 'static,
-    {
-        self.track::<Numeric, A, N, 2>(arm, info)
-    }
-
-    fn run_with_derivatives<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
-    where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy + 'static,
-    {
-        self.track::<Analytic, A, N, 2>(arm, info)
-    }
-}
-
-/// Spatial chains: the same controllers on the runtime's numeric chain, hand PD with the rows
-/// x, y, z of the tip's Jacobian.
-impl SpatialTask for TrackCommand {
-    type Output = ();
-
-    fn run_spatial<const N: usize>(
+/// Planar and spatial arms alike; spatial chains run on their compiled equations, hand PD
+/// with the rows x, y, z of the tip's Jacobian.
+impl MotionTask for TrackCommand {
+    fn run<J, A, const N: usize, const D: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: A,
         info: &ArmInfo,
-    ) -> Result<(), Failure> {
-        let arm = arms.compiled()?;
-        self.track::<Numeric, _, N, 3>(arm, info)
+    ) -> Result<(), Failure>
+    where
+        J: Integrate<A, N, D>,
+        A: MotionArm<N, D>,
+    {
+        self.track::<J, A, N, D>(arm, info)
     }
 }
 
