@@ -169,6 +169,38 @@ pub fn spatial_chain<const N: usize>(
     })
 }
 
+/// A command that runs on a spatial model's reference chain alone (nothing compiled): what
+/// only the chain has, its joint frames and its dual-number derivatives.
+pub trait ChainTask {
+    /// What the command returns.
+    type Output;
+    /// Runs the command on the `N`-joint reference chain with the model's values.
+    fn run_chain<const N: usize>(
+        self,
+        chain: armdyn_runtime::reference::spatial::SpatialChain<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<Self::Output, Failure>;
+}
+
+/// A [`ChainTask`] as a [`SpatialTask`] on the reference engine.
+pub struct OnChain<T>(pub T);
+
+impl<T: ChainTask> SpatialTask for OnChain<T> {
+    type Output = T::Output;
+
+    fn engine(&self) -> crate::compiled::Engine {
+        crate::compiled::Engine::Reference
+    }
+
+    fn run_spatial<const N: usize>(
+        self,
+        arms: SpatialArms<N>,
+        info: &ArmInfo,
+    ) -> Result<Self::Output, Failure> {
+        self.0.run_chain(arms.chain, info)
+    }
+}
+
 /// A [`SpatialTask`] with what it needs besides the arms, as the library's visitor.
 struct SpatialVisit<'a, T> {
     task: T,

@@ -15,10 +15,11 @@ use std::io::Write as _;
 use armdyn_model::AngleConvention;
 use armdyn_plan::{DlsIk, Elbow, InverseKinematics, TwoLinkIk};
 use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{HandKinematics, PlanarArm};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, SpatialTask, Task};
+use crate::arms::{self, ArmInfo, ChainTask, Task};
 use crate::failure::Failure;
 use crate::plan::MotionArm;
 use crate::simulate::joint_vector;
@@ -502,21 +503,16 @@ fn json<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String
 
 /// Spatial chains: the joint frames' origins and the tip, the 3 × N position Jacobian (rows
 /// x, y, z of the tip's geometric Jacobian), J̇, and damped-least-squares IK of a 3-D point
-/// within the joint limits.
-impl SpatialTask for KinematicsCommand {
+/// within the joint limits, on the reference chain (which has the joint frames; nothing is
+/// compiled).
+impl ChainTask for KinematicsCommand {
     type Output = ();
 
-    /// The reference chain: this command needs no compiled code.
-    fn engine(&self) -> crate::compiled::Engine {
-        crate::compiled::Engine::Reference
-    }
-
-    fn run_spatial<const N: usize>(
+    fn run_chain<const N: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: SpatialChain<f64, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
-        let arm = arms.chain;
         let args = &self;
         if args.convention == ConventionArg::Lecture {
             return Err(Failure::input(
@@ -585,7 +581,9 @@ pub fn run(args: KinematicsCommand) -> Result<(), Failure> {
     let origin = arms::origin(&args.model);
     let model = match spatial::load(&args.model, &args.chain)? {
         Loaded::Planar(model) => model,
-        Loaded::Spatial(model) => return arms::with_spatial_arm(&model, &origin, args),
+        Loaded::Spatial(model) => {
+            return arms::with_spatial_arm(&model, &origin, arms::OnChain(args));
+        }
     };
     let angles = model.angles;
     arms::with_arm(&model, &origin, Run { args, angles })

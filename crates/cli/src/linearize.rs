@@ -11,7 +11,7 @@ use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDerivatives, DualDerivatives};
 use armdyn_symbolic::print::{Grouping, Printer, Syntax, subscript};
 
-use crate::arms::{self, ArmInfo, SpatialTask};
+use crate::arms::{self, ArmInfo, ChainTask};
 use crate::derive;
 use crate::failure::Failure;
 use crate::output;
@@ -78,7 +78,11 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
                      spatial chain, `armdyn derive` prints its equations",
                 ));
             }
-            return arms::with_spatial_arm(&model, &arms::origin(arg), Spatial(args));
+            return arms::with_spatial_arm(
+                &model,
+                &arms::origin(arg),
+                arms::OnChain(Spatial(args)),
+            );
         }
     };
     let n = model.dof();
@@ -302,20 +306,15 @@ pub fn spatial_derivatives<const N: usize>(
     (dynamic(&d.dtau_dq), dynamic(&d.dtau_dqd))
 }
 
-impl SpatialTask for Spatial {
+/// The reference chain: this command needs no compiled code.
+impl ChainTask for Spatial {
     type Output = ();
 
-    /// The reference chain: this command needs no compiled code.
-    fn engine(&self) -> crate::compiled::Engine {
-        crate::compiled::Engine::Reference
-    }
-
-    fn run_spatial<const N: usize>(
+    fn run_chain<const N: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: SpatialChain<f64, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
-        let arm = arms.chain;
         let args = self.0;
         let input = |e: units::ArgError| Failure::input(e.to_string());
         let what = format!("model `{}` ({N} joints)", info.name);

@@ -17,10 +17,11 @@ use armdyn_reach::{
 };
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::reference::Rnea;
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDerivatives, DualDerivatives, HandKinematics, PlanarArm, dual::Dual64};
 use armdyn_sim::Sample;
 
-use crate::arms::{self, ArmInfo, FromModel, SpatialTask, Task};
+use crate::arms::{self, ArmInfo, ChainTask, FromModel, Task};
 use crate::failure::Failure;
 use crate::output;
 use crate::rows;
@@ -263,7 +264,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
                 step,
                 planar: None,
             };
-            let result = arms::with_spatial_arm(&model, &origin, job);
+            let result = arms::with_spatial_arm(&model, &origin, arms::OnChain(job));
             crate::sidecar::record(output_path.as_deref(), &model, "optimize", before, result)
         }
     }
@@ -325,20 +326,15 @@ impl Task for Job {
     }
 }
 
-impl SpatialTask for Job {
+/// The reference chain: this command needs no compiled code.
+impl ChainTask for Job {
     type Output = ();
 
-    /// The reference chain: this command needs no compiled code.
-    fn engine(&self) -> crate::compiled::Engine {
-        crate::compiled::Engine::Reference
-    }
-
-    fn run_spatial<const N: usize>(
+    fn run_chain<const N: usize>(
         self,
-        arms: crate::compiled::SpatialArms<N>,
+        arm: SpatialChain<f64, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
-        let arm = arms.chain;
         let joints = crate::plan::joint_specs(info);
         self.solve::<_, _, N, 3>(DualDerivatives::spatial(arm), arm, &joints, info)
     }
