@@ -70,6 +70,7 @@
 
 pub mod arm;
 pub mod program;
+pub mod select;
 
 pub use arm::{
     ArmError, ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, Function, Functions,
