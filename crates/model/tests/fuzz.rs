@@ -103,7 +103,20 @@ fn check_error(src: &str, err: &ModelError) -> Result<(), TestCaseError> {
             width
         );
     }
-    prop_assert_eq!(err.to_string().lines().count(), err.problems.len());
+    // One line per problem, except that a run of alike problems may end in one
+    // "… and N more like it" line standing for N of them: every problem is accounted for.
+    let text = err.to_string();
+    let mut accounted = 0;
+    for line in text.lines() {
+        accounted += match line
+            .split_once("… and ")
+            .and_then(|(_, rest)| rest.strip_suffix(" more like it"))
+        {
+            Some(n) => n.parse::<usize>().expect("a count"),
+            None => 1,
+        };
+    }
+    prop_assert_eq!(accounted, err.problems.len(), "{}", text);
     Ok(())
 }
 
