@@ -108,6 +108,9 @@ fn myoelbow() -> Option<f64> {
         );
         return None;
     }
+    if let Some(line) = String::from_utf8_lossy(&out.stderr).lines().last() {
+        println!("  MyoSuite myoElbow: {line}");
+    }
     String::from_utf8_lossy(&out.stdout).trim().parse().ok()
 }
 
@@ -135,7 +138,7 @@ fn main() {
     );
     match myoelbow() {
         Some(myo) => println!(
-            "  MyoSuite myoElbow, 1 thread: {myo:.0} steps/s; armdyn per core / myoElbow = {:.1}×",
+            "  MyoSuite myoElbow, MuJoCo on 1 thread: {myo:.0} steps/s; armdyn per core / myoElbow = {:.1}×",
             all / cores as f64 / myo
         ),
         None => println!("  MyoSuite myoElbow: not measured in this run"),
