@@ -138,7 +138,9 @@ fn main() {
     );
     match myoelbow() {
         Some(myo) => println!(
-            "  MyoSuite myoElbow, MuJoCo on 1 thread: {myo:.0} steps/s; armdyn per core / myoElbow = {:.1}×",
+            "  MyoSuite myoElbow, MuJoCo on 1 thread: {myo:.0} steps/s; armdyn on 1 thread / \
+             myoElbow = {:.1}×, per core on {cores} = {:.1}×",
+            one / myo,
             all / cores as f64 / myo
         ),
         None => println!("  MyoSuite myoElbow: not measured in this run"),

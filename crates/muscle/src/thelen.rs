@@ -118,14 +118,13 @@ impl Thelen2003Curves {
         }
     }
 
-    /// `(0.25 + 0.75a, b(F), ∂b/∂F)` of Thelen's eq. 7 at the active force `F`.
-    fn b<T: RealField + Copy>(&self, a: T, afl: T, f: T) -> (T, T) {
+    /// `(b(F), ∂b/∂F)` of Thelen's eq. 7 at the active force `F`, for `a f̃_act = afl`.
+    fn b<T: RealField + Copy>(&self, afl: T, f: T) -> (T, T) {
         let af = self.af;
         if f <= afl {
             (afl + f / c(af), c(1.0 / af))
         } else {
             let k = (2.0 + 2.0 / af) / (self.flen - 1.0);
-            let _ = a;
             (c::<T>(k) * (afl * c(self.flen) - f), c(-k))
         }
     }
@@ -140,11 +139,11 @@ impl Thelen2003Curves {
         let k = c::<T>(0.25) + c::<T>(0.75) * a;
         let upper = afl * c(self.flen * self.fv_linear_extrap_threshold);
         if force > T::zero() && force < upper {
-            let (b, _) = self.b(a, afl, force);
+            let (b, _) = self.b(afl, force);
             k * (force - afl) / b
         } else {
             let f0 = if force <= T::zero() { T::zero() } else { upper };
-            let (b, db) = self.b(a, afl, f0);
+            let (b, db) = self.b(afl, f0);
             let v0 = k * (f0 - afl) / b;
             let slope = k / b - k * (f0 - afl) / (b * b) * db;
             v0 + slope * (force - f0)
@@ -175,7 +174,7 @@ impl Thelen2003Curves {
             // v kₑ (a f̃_act F_len − F) = k (F − a f̃_act).
             afl * (k + v * ke * flen) / (k + v * ke)
         } else {
-            let (b, db) = self.b(a, afl, upper);
+            let (b, db) = self.b(afl, upper);
             let slope = k / b - k * (upper - afl) / (b * b) * db;
             upper + (v - v_hi) / slope
         };
