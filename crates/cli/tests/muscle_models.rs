@@ -451,3 +451,72 @@ fn animate_draws_the_muscles_coloured_by_activation() {
     }
     assert!(checked > 60, "{checked}");
 }
+
+/// Elastic Thelen tendons through radau5: every row's tendon force is OpenSim's elastic
+/// formulation at the row's length, normalized fibre length and activation, and the run
+/// agrees with DOP853 at t = 0.3 s.
+#[test]
+fn elastic_thelen_tendons_run_through_radau5() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/arm26.toml"
+    ))
+    .unwrap()
+    .replace("family = \"degroote2016\"", "family = \"thelen2003\"")
+    .replace("tendon = \"rigid\"", "tendon = \"elastic\"");
+    let model = dir.path().join("thelen_elastic.toml");
+    std::fs::write(&model, text).unwrap();
+    let run = |method: &str| {
+        let out = dir.path().join(format!("{method}.csv"));
+        ok(&[
+            "simulate",
+            path_str(&model),
+            "--excitation",
+            "0.2,0.3,0.1,0.2,0.4,0.1",
+            "--q0",
+            "2.4,1.6",
+            "--t-end",
+            "0.3",
+            "--dt",
+            "0.1",
+            "--method",
+            method,
+            "--rtol",
+            "1e-10",
+            "--atol",
+            "1e-10",
+            "-o",
+            path_str(&out),
+        ]);
+        Csv::read(&out)
+    };
+    let radau = run("radau5");
+    let dop = run("dop853");
+    let arm = arm26();
+    for r in 0..radau.rows.len() {
+        for (i, name) in MUSCLES.iter().enumerate() {
+            let p = arm.muscles[i].model.params();
+            let thelen = MusculotendonThelen2003::new(MusculotendonParams::new(
+                p.max_isometric_force,
+                p.optimal_fiber_length,
+                p.tendon_slack_length,
+            ));
+            let s = thelen
+                .elastic_tendon(
+                    radau.get(r, &format!("l_{name}")),
+                    radau.get(r, &format!("lm_{name}")),
+                    radau.get(r, &format!("a_{name}")),
+                )
+                .unwrap();
+            let f = radau.get(r, &format!("F_{name}"));
+            assert!(
+                (f - s.tendon_force).abs() < 1e-9 * (1.0 + f.abs()),
+                "row {r} {name}"
+            );
+        }
+    }
+    for c in ["q1", "q2", "qd1", "qd2"] {
+        assert!((radau.get(3, c) - dop.get(3, c)).abs() < 1e-6, "{c}");
+    }
+}
