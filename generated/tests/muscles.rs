@@ -252,7 +252,7 @@ fn elastic_tendons_equal_the_numeric_model_with_their_jacobians() {
         let lengths = arm.muscle_lengths(&q);
         let near = checked % 2 == 0;
         let fiber = SVector::<f64, 6>::from_fn(|i, _| {
-            let p = &numeric.muscles[i].model.params;
+            let p = &numeric.muscles[i].model.params();
             if near {
                 // The tendon within a few per mille of its slack length.
                 (lengths[i] - p.tendon_slack_length * (1.0 + rng.random_range(0.0..0.004)))
