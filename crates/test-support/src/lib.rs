@@ -1,7 +1,8 @@
 //! What armdyn's tests and benches share: counting global allocators, ([`sympy`]) the
 //! subprocess runner of the SymPy baselines, ([`python_peer_or_skip`]) the check that a
-//! test's Python peer is there, and ([`spawn_python`], [`python_output`]) a reference script
-//! run with its request on standard input.
+//! test's Python peer is there, ([`spawn_python`], [`python_output`]) a reference script
+//! run with its request on standard input, and ([`PythonSession`]) one interpreter that runs
+//! several programs in turn, so that their imports (SymPy, SciPy) are paid once.
 //!
 //! A test file that checks that code allocates nothing installs one of them,
 //!
@@ -19,24 +20,43 @@
 
 pub mod sympy;
 
+mod session;
+pub use session::{PythonRun, PythonSession};
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::io::Write as _;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, OnceLock};
 
 /// Whether `python3` can run `import {modules}` (e.g. `"sympy"`, `"scipy.integrate, numpy"`),
 /// for a test that checks against a Python peer. Without the peer the test is to be skipped
 /// (this prints a note and returns `false`), except under CI (`CI` set to anything but empty,
 /// `false` or `0`): there a missing peer is a broken setup, and this panics, naming the pip
 /// package to install and `purpose`, what the test checks.
+///
+/// The answer for each `modules` is asked of `python3` once per process (the tests of one
+/// binary share it): importing SymPy alone takes most of a second.
 pub fn python_peer_or_skip(modules: &str, pip: &str, purpose: &str) -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", &format!("import {modules}")])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
+    static ANSWERS: OnceLock<Mutex<Vec<(String, bool)>>> = OnceLock::new();
+    let answers = ANSWERS.get_or_init(|| Mutex::new(Vec::new()));
+    // Held while python3 answers, so that tests asking at once start one interpreter.
+    let mut answers = answers.lock().unwrap_or_else(|e| e.into_inner());
+    let ok = match answers.iter().find(|(m, _)| m == modules) {
+        Some(&(_, ok)) => ok,
+        None => {
+            let ok = Command::new("python3")
+                .args(["-c", &format!("import {modules}")])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success());
+            answers.push((modules.to_string(), ok));
+            ok
+        }
+    };
+    drop(answers);
     if ok {
         return true;
     }
