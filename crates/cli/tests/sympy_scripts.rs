@@ -2,7 +2,9 @@
 //! and spatial, and the Panda's URDF (1 to 7 joints) — runs in Python with SymPy, and its `M`,
 //! `C`, `G`, `D` and `Q = M q̈ + C + G + D`, at the model's values and a state, agree with
 //! `armdyn eval` at that state. The script and `eval` are two routes from the derivation: the
-//! script's expressions are evaluated by SymPy, `eval`'s by armdyn's own evaluator.
+//! script's expressions are evaluated by SymPy, `eval`'s by armdyn's own evaluator. Each
+//! script runs as `python3 -c script` would, in a fresh namespace of one of two interpreters
+//! that import SymPy once for all of them.
 //!
 //! Needs `python3` with `sympy`; skipped without it, except under `CI=true`, where a missing
 //! SymPy fails the test.
@@ -10,9 +12,8 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
 
-use armdyn_test_support::python_peer_or_skip;
+use armdyn_test_support::{PythonRun, PythonSession, python_peer_or_skip};
 use common::ok;
 
 /// The model arguments: every file in `models/` and the Panda's URDF with its tip.
@@ -68,11 +69,18 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
     if !python_peer_or_skip("sympy", "sympy", "the SymPy scripts are checked") {
         return;
     }
-    // Scripts and eval answers first (each derivation takes the Symbolica lock in turn), then
-    // every script in Python at once: the Python runs need no lock.
+    // Two interpreters, each importing SymPy once and then running the scripts given to it
+    // as soon as they are printed, while the derivations of the next models (one at a time:
+    // each takes the Symbolica lock) go on beside them. The Panda first (its script takes
+    // SymPy longest), and each script to the interpreter with less work queued (about n³).
+    let mut sessions = [
+        PythonSession::start("import sympy"),
+        PythonSession::start("import sympy"),
+    ];
+    let mut queued = [0usize; 2];
     let mut joints = Vec::new();
     let mut cases = Vec::new();
-    for (name, args) in models() {
+    for (name, args) in models().into_iter().rev() {
         let mut derive: Vec<&str> = vec!["derive"];
         derive.extend(args.iter().map(String::as_str));
         derive.extend(["--format", "sympy"]);
@@ -89,6 +97,10 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
         let qd: Vec<f64> = (0..n).map(|k| 0.9 - 0.41 * k as f64).collect();
         let qdd: Vec<f64> = (0..n).map(|k| -0.6 + 0.29 * k as f64).collect();
         let state = serde_json::json!({"q": q, "qd": qd, "qdd": qdd}).to_string();
+        let program = format!("{script}\n_state = {state:?}{EVALUATE}");
+        let session = if queued[0] <= queued[1] { 0 } else { 1 };
+        queued[session] += n * n * n;
+        let index = sessions[session].run_source(&program, &[], "");
 
         let mut eval: Vec<&str> = vec!["eval"];
         eval.extend(args.iter().map(String::as_str));
@@ -100,29 +112,16 @@ fn every_sympy_script_runs_and_agrees_with_eval() {
         assert!(answer.status.success(), "{name}: eval fails");
         let armdyn: serde_json::Value =
             serde_json::from_slice(&answer.stdout).expect("eval prints JSON");
-        cases.push((name, script, state, armdyn));
+        cases.push((name, script, armdyn, session, index));
     }
-    let children: Vec<_> = cases
-        .iter()
-        .map(|(_, script, state, _)| {
-            let program = format!("{script}\n_state = {state:?}{EVALUATE}");
-            Command::new("python3")
-                .args(["-c", &program])
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .expect("run python3")
-        })
-        .collect();
-    for ((name, script, _, armdyn), child) in cases.iter().zip(children) {
-        let out = child.wait_with_output().expect("python3 finishes");
-        assert!(
-            out.status.success(),
-            "{name}: the SymPy script fails:\n{}\nscript:\n{script}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+    let runs: Vec<Vec<PythonRun>> = sessions.into_iter().map(PythonSession::finish).collect();
+    for (name, script, armdyn, session, index) in &cases {
+        let run = &runs[*session][*index];
+        if let Some(error) = &run.error {
+            panic!("{name}: the SymPy script fails:\n{error}\nscript:\n{script}");
+        }
         let sympy: serde_json::Value =
-            serde_json::from_slice(&out.stdout).expect("the evaluation prints JSON");
+            serde_json::from_str(&run.stdout).expect("the evaluation prints JSON");
         for key in ["M", "C", "G", "D", "tau"] {
             let (got, want) = (floats(&sympy[key]), floats(&armdyn[key]));
             assert_eq!(got.len(), want.len(), "{name} {key}: {got:?} vs {want:?}");
