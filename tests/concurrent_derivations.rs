@@ -28,10 +28,12 @@ fn child_derivation() {
     if mode == "hold" {
         let d = derive(&common::shipped("one_link")).unwrap();
         assert_eq!(d.dof(), 1);
-        // A job that keeps the Symbolica thread (and so the lock) busy for 4 s.
+        // A job that keeps the Symbolica thread (and so the lock) busy until the parent
+        // closes this process's standard input, which it does once its impatient child has
+        // given up: the lock is held for exactly as long as the test needs.
         armdyn_symbolic::engine::run(|| {
             println!("holding");
-            std::thread::sleep(Duration::from_secs(4));
+            let _ = std::io::Read::read_to_end(&mut std::io::stdin(), &mut Vec::new());
         })
         .unwrap();
         return;
@@ -128,8 +130,8 @@ fn many_threads_in_several_processes_all_succeed() {
 
 #[test]
 fn a_process_that_cannot_get_the_lock_in_time_names_the_holder() {
-    let mut holder = child("hold").spawn().unwrap();
-    // Wait until the holder has derived (it then holds the lock for 4 s).
+    let mut holder = child("hold").stdin(Stdio::piped()).spawn().unwrap();
+    // Wait until the holder has derived (it then holds the lock until its input is closed).
     let start = Instant::now();
     let lock = armdyn_symbolic::engine::lock_path().expect("the lock directory");
     while std::fs::read_to_string(&lock).map_or(true, |s| !s.contains(&holder.id().to_string())) {
@@ -159,6 +161,12 @@ fn a_process_that_cannot_get_the_lock_in_time_names_the_holder() {
         stderr.contains("waiting for Symbolica"),
         "no waiting message: {stderr}"
     );
+    // Release the holder: it was still holding the lock when the impatient child gave up.
+    assert!(
+        holder.try_wait().unwrap().is_none(),
+        "the holder ended early"
+    );
+    drop(holder.stdin.take());
     assert!(holder.wait().unwrap().success());
 }
 
