@@ -4,6 +4,8 @@
 
 mod common;
 
+use std::sync::OnceLock;
+
 use armdyn::AngleConvention;
 use armdyn_symbolic::print::{Grouping, Printer, Syntax};
 use armdyn_symbolic::{Dynamics, Monomial, Rational, Trig, TrigPoly, derive};
@@ -46,16 +48,20 @@ fn is_positive_definite(a: &[Vec<f64>]) -> bool {
     true
 }
 
-fn chains() -> Vec<Dynamics> {
-    let mut rng = rng(3);
-    let mut out = Vec::new();
-    for n in 3..=8 {
-        out.push(derive(&random_chain(&mut rng, n, AngleConvention::Relative)).unwrap());
-    }
-    for n in [3, 5] {
-        out.push(derive(&random_chain(&mut rng, n, AngleConvention::Absolute)).unwrap());
-    }
-    out
+/// The random chains (the same seed every time), derived once for the tests of this file.
+fn chains() -> &'static [Dynamics] {
+    static CHAINS: OnceLock<Vec<Dynamics>> = OnceLock::new();
+    CHAINS.get_or_init(|| {
+        let mut rng = rng(3);
+        let mut out = Vec::new();
+        for n in 3..=8 {
+            out.push(derive(&random_chain(&mut rng, n, AngleConvention::Relative)).unwrap());
+        }
+        for n in [3, 5] {
+            out.push(derive(&random_chain(&mut rng, n, AngleConvention::Absolute)).unwrap());
+        }
+        out
+    })
 }
 
 #[test]
@@ -71,8 +77,8 @@ fn laws_hold_symbolically() {
                 );
                 // Ṁ − 2C skew-symmetric: (Ṁ − 2C) + (Ṁ − 2C)ᵀ = 0.
                 let two = Rational::from(2);
-                let s_jk = rate(&d, &d.mass_matrix[j][k]).sub(&d.coriolis_matrix[j][k].scale(two));
-                let s_kj = rate(&d, &d.mass_matrix[k][j]).sub(&d.coriolis_matrix[k][j].scale(two));
+                let s_jk = rate(d, &d.mass_matrix[j][k]).sub(&d.coriolis_matrix[j][k].scale(two));
+                let s_kj = rate(d, &d.mass_matrix[k][j]).sub(&d.coriolis_matrix[k][j].scale(two));
                 assert!(
                     s_jk.add(&s_kj).is_zero(),
                     "n={n}: Ṁ − 2C not skew at ({j},{k})"
@@ -80,7 +86,7 @@ fn laws_hold_symbolically() {
             }
             // C(q, q̇) q̇ equals the Coriolis vector.
             let cq = (0..n).fold(TrigPoly::zero(n), |acc, k| {
-                acc.add(&d.coriolis_matrix[j][k].mul(&velocity(&d, k)))
+                acc.add(&d.coriolis_matrix[j][k].mul(&velocity(d, k)))
             });
             assert_eq!(cq, d.coriolis[j], "n={n}: C q̇ ≠ c at row {j}");
             // G = ∂U/∂q.
@@ -98,7 +104,7 @@ fn laws_hold_symbolically() {
         }
         // Power balance, exactly: dE/dt = q̇ᵀ(Q − D) with E = T + U.
         let energy = d.kinetic.add(&d.potential);
-        let mut de_dt = rate(&d, &energy);
+        let mut de_dt = rate(d, &energy);
         for i in 0..n {
             let acc = TrigPoly::term(
                 n,
@@ -109,7 +115,7 @@ fn laws_hold_symbolically() {
             de_dt = de_dt.add(&energy.derivative_var(d.symbols.velocity(i)).mul(&acc));
         }
         let power = (0..n).fold(TrigPoly::zero(n), |acc, j| {
-            acc.add(&d.forces[j].sub(&d.damping[j]).mul(&velocity(&d, j)))
+            acc.add(&d.forces[j].sub(&d.damping[j]).mul(&velocity(d, j)))
         });
         assert!(de_dt.sub(&power).is_zero(), "n={n}: power balance fails");
     }
