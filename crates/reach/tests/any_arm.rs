@@ -4,12 +4,13 @@
 //! spatial chain through dual-number derivatives.
 
 use std::f64::consts::PI;
+use std::sync::OnceLock;
 
 use armdyn_plan::{DlsIk, DlsOptions, JointLimits, PointToPoint, Profile, Trajectory};
 use armdyn_reach::lecture::{self, DURATION};
 use armdyn_reach::{
-    Cost, Criterion, OptimizeOptions, QuinticSpline, ReachError, ReachProblem, discrete_cost,
-    discrete_costs, optimize, path_deviation, peak_speed, sample_motion,
+    Cost, Criterion, OptimalMotion, OptimizeOptions, QuinticSpline, ReachError, ReachProblem,
+    discrete_cost, discrete_costs, optimize, path_deviation, peak_speed, sample_motion,
 };
 use armdyn_runtime::dual::Dual64;
 use armdyn_runtime::nalgebra::{
@@ -31,6 +32,25 @@ impl Lcg {
     }
 }
 
+/// The lecture's side-to-front optimum of `criterion` (torque change or torque) with the
+/// default options. The solve is deterministic, so the tests of this file that start from it
+/// share one solve.
+fn lecture_optimum(criterion: Criterion) -> &'static OptimalMotion<2> {
+    static TORQUE_CHANGE: OnceLock<OptimalMotion<2>> = OnceLock::new();
+    static TORQUE: OnceLock<OptimalMotion<2>> = OnceLock::new();
+    let cell = match criterion {
+        Criterion::TorqueChange => &TORQUE_CHANGE,
+        Criterion::Torque => &TORQUE,
+        other => panic!("no shared {other:?} optimum"),
+    };
+    cell.get_or_init(|| {
+        lecture::side_to_front()
+            .unwrap()
+            .optimize(criterion, &OptimizeOptions::default())
+            .unwrap()
+    })
+}
+
 /// The optima of the documented movement before the solver took any arm and weighted sums
 /// (`tests/data/side_to_front_optima.txt`: the cost and q at 61 times, written by the
 /// two-link-only solver): the generalized solver runs the same discretization, so it must
@@ -38,7 +58,6 @@ impl Lcg {
 #[test]
 fn reproduces_the_two_link_optima_of_the_two_link_solver() {
     let data = include_str!("data/side_to_front_optima.txt");
-    let problem = lecture::side_to_front().unwrap();
     for (name, criterion) in [
         ("torque-change", Criterion::TorqueChange),
         ("torque", Criterion::Torque),
@@ -49,9 +68,7 @@ fn reproduces_the_two_link_optima_of_the_two_link_solver() {
             .unwrap()
             .parse()
             .unwrap();
-        let motion = problem
-            .optimize(criterion, &OptimizeOptions::default())
-            .unwrap();
+        let motion = lecture_optimum(criterion);
         let cost = motion.report().cost;
         assert!(
             (cost - want_cost).abs() <= 1e-6 * want_cost,
@@ -87,7 +104,7 @@ fn minimum_torque_is_a_local_minimum_in_every_direction_of_a_random_basis() {
     let problem = lecture::side_to_front().unwrap();
     let arm = *problem.arm();
     let options = OptimizeOptions::default();
-    let motion = problem.optimize(Criterion::Torque, &options).unwrap();
+    let motion = lecture_optimum(Criterion::Torque);
     let report = motion.report();
     let m = options.collocation_intervals;
     let cost = |s: &QuinticSpline<2>| discrete_cost(&arm, s, Criterion::Torque, m).unwrap();
@@ -132,7 +149,7 @@ fn weighted_sums_trade_the_criteria() {
     let arm = *problem.arm();
     let options = OptimizeOptions::default();
     let m = options.collocation_intervals;
-    let tc = problem.optimize(Criterion::TorqueChange, &options).unwrap();
+    let tc = lecture_optimum(Criterion::TorqueChange);
     let cost = Cost::parse("torque-change=1,energy=20").unwrap();
     let mixed = problem.optimize(cost.clone(), &options).unwrap();
     let r = mixed.report();
@@ -184,11 +201,9 @@ fn energy_is_the_absolute_work_of_the_torques() {
 #[test]
 fn torque_bounds_are_met() {
     let problem = lecture::side_to_front().unwrap();
-    let free = problem
-        .optimize(Criterion::TorqueChange, &OptimizeOptions::default())
-        .unwrap();
+    let free = lecture_optimum(Criterion::TorqueChange);
     let arm = *problem.arm();
-    let samples = sample_motion(&arm, &free, DURATION / 100.0).unwrap();
+    let samples = sample_motion(&arm, free, DURATION / 100.0).unwrap();
     let peak = |s: &[armdyn_reach::MotionSample<2>], j: usize| {
         s.iter().map(|x| x.tau[j].abs()).fold(0.0, f64::max)
     };
@@ -322,9 +337,39 @@ fn spatial_problem() -> (SpatialReach, SVector<f64, 3>, Vector3<f64>, Vector3<f6
     (problem, seed, start, end)
 }
 
+/// The spatial arm's torque-change optimum with the default options, solved once for the two
+/// spatial tests (the solve is deterministic).
+fn spatial_torque_change() -> &'static OptimalMotion<3> {
+    static OPTIMUM: OnceLock<OptimalMotion<3>> = OnceLock::new();
+    OPTIMUM.get_or_init(|| {
+        spatial_problem()
+            .0
+            .optimize(Criterion::TorqueChange, &OptimizeOptions::default())
+            .unwrap()
+    })
+}
+
+/// The spatial arm's optimum of `cost` (through the dual-number derivatives of its RNEA)
+/// converges: first-order optimal, at its boundary conditions, and below its starting cost.
+fn check_spatial_optimum(cost: Cost) {
+    let solved;
+    let motion = if cost == Cost::from(Criterion::TorqueChange) {
+        spatial_torque_change()
+    } else {
+        solved = spatial_problem()
+            .0
+            .optimize(cost.clone(), &OptimizeOptions::default())
+            .unwrap();
+        &solved
+    };
+    let r = motion.report();
+    assert!(r.relative_gradient <= 1e-6, "{cost}: {r:?}");
+    assert!(r.boundary_residual <= 1e-9, "{cost}: {r:?}");
+    assert!(r.cost < r.initial_cost, "{cost}: {r:?}");
+}
+
 /// Minimum jerk on the spatial arm: straight in 3-D with the quintic peak speed; the dynamic
-/// criteria and a weighted sum with hand jerk converge on it through the dual-number
-/// derivatives of its RNEA.
+/// criteria converge on it (this test and the two after it, which run beside it).
 #[test]
 fn spatial_arm_reaches() {
     let (problem, _, start, end) = spatial_problem();
@@ -336,18 +381,20 @@ fn spatial_arm_reaches() {
     let d = (end - start).norm();
     let peak = peak_speed(&samples);
     assert!((peak.speed - 1.875 * d / 0.6).abs() < 1e-6, "{peak:?}");
-    let options = OptimizeOptions::default();
-    for cost in [
-        Cost::from(Criterion::TorqueChange),
-        Cost::from(Criterion::Torque),
-        Cost::parse("torque-change=1,hand-jerk=1e-3").unwrap(),
-    ] {
-        let motion = problem.optimize(cost.clone(), &options).unwrap();
-        let r = motion.report();
-        assert!(r.relative_gradient <= 1e-6, "{cost}: {r:?}");
-        assert!(r.boundary_residual <= 1e-9, "{cost}: {r:?}");
-        assert!(r.cost < r.initial_cost, "{cost}: {r:?}");
-    }
+    check_spatial_optimum(Cost::from(Criterion::TorqueChange));
+}
+
+/// Minimum torque on the spatial arm converges (see [`spatial_arm_reaches`]).
+#[test]
+fn spatial_arm_reaches_at_minimum_torque() {
+    check_spatial_optimum(Cost::from(Criterion::Torque));
+}
+
+/// A weighted sum of torque change and a little hand jerk on the spatial arm converges (see
+/// [`spatial_arm_reaches`]).
+#[test]
+fn spatial_arm_reaches_with_torque_change_and_a_little_hand_jerk() {
+    check_spatial_optimum(Cost::parse("torque-change=1,hand-jerk=1e-3").unwrap());
 }
 
 /// On the spatial arm, hand jerk added to torque change pulls the path towards the straight
@@ -358,7 +405,7 @@ fn spatial_arm_reaches_between_postures_and_with_hand_jerk() {
     let arm = *problem.arm();
     let options = OptimizeOptions::default();
     // Hand jerk added to torque change pulls the path towards the straight line.
-    let tc = problem.optimize(Criterion::TorqueChange, &options).unwrap();
+    let tc = spatial_torque_change();
     let mixed = problem
         .optimize(
             Cost::parse("torque-change=1,hand-jerk=1").unwrap(),
@@ -369,10 +416,10 @@ fn spatial_arm_reaches_between_postures_and_with_hand_jerk() {
         path_deviation(&sample_motion(&arm, m, 1e-3).unwrap()).max_distance
     };
     assert!(
-        dev_of(&mixed) < dev_of(&tc),
+        dev_of(&mixed) < dev_of(tc),
         "{} vs {}",
         dev_of(&mixed),
-        dev_of(&tc)
+        dev_of(tc)
     );
     // Joint postures as the ends: a quintic in joint space as the starting guess.
     let (q0, q1) = (seed, SVector::<f64, 3>::from([0.9, 0.4, 0.9]));
