@@ -5,6 +5,8 @@
 //! whatever imports is valid, finite and round-trips through TOML.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use armdyn_model::SpatialModel;
@@ -181,6 +183,53 @@ fn mutate(src: &str, rng: &mut ChaCha8Rng) -> String {
     text
 }
 
+/// One mutated file: imported, and checked whatever the outcome. Returns whether it loaded.
+fn check_case(case: usize, src: &str, tip: Option<&str>) -> bool {
+    let selection = Selection {
+        root: None,
+        tip: tip.map(String::from),
+        ..Default::default()
+    };
+    let lines = src.lines().count() + 1;
+    let started = Instant::now();
+    let result = import(src, "fuzz.urdf", &selection);
+    // A case is a few milliseconds; a second means a hang.
+    assert!(
+        started.elapsed() < Duration::from_secs(1),
+        "case {case} took {:?}:\n{src}",
+        started.elapsed()
+    );
+    match result {
+        Ok(l) => {
+            let m = &l.model;
+            assert_eq!(m.validate(), Ok(()), "case {case}:\n{src}");
+            // Nothing that imports holds a value that is not finite.
+            let zero = vec![0.0; m.dof()];
+            let tip = m.tip_pose(&zero).to_homogeneous();
+            assert!(tip.iter().all(|v| v.is_finite()), "case {case}:\n{src}");
+            let text = to_toml(&l, "fuzz.urdf");
+            let back = SpatialModel::from_toml_str(&text, "fuzz.toml");
+            assert_eq!(back.as_ref(), Ok(m), "case {case}:\n{src}\n{text}");
+            for n in &l.notes {
+                assert!(n.line >= 1 && n.line <= lines, "case {case}: note {n}");
+            }
+            true
+        }
+        Err(e) => {
+            assert!(!e.problems.is_empty());
+            for p in &e.problems {
+                assert!(
+                    p.line >= 1 && p.line <= lines,
+                    "case {case}: problem without a line in the file: {p}\n{src}"
+                );
+                assert!(!p.message.is_empty());
+                assert!(e.to_string().starts_with("fuzz.urdf:"));
+            }
+            false
+        }
+    }
+}
+
 #[test]
 fn mutated_urdfs_never_panic() {
     let files = [
@@ -191,57 +240,45 @@ fn mutated_urdfs_never_panic() {
     let sources: Vec<String> = files.iter().map(|(f, _)| source(f)).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(20_261_215);
     let deadline = Instant::now() + Duration::from_secs(4);
-    let (mut loaded, mut refused) = (0usize, 0usize);
-    for case in 0..3000 {
-        if Instant::now() > deadline {
-            break;
+    let (loaded, refused) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    // The cases are made in order from one generator (the same files every run) and checked
+    // on two threads, so that both cores work through them before the deadline.
+    let (send, receive) = mpsc::sync_channel::<(usize, String)>(16);
+    // The checkers own the receiver: should both panic, the next send fails instead of
+    // blocking.
+    let receive = Arc::new(Mutex::new(receive));
+    let (loaded_ref, refused_ref, files_ref) = (&loaded, &refused, &files);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            let receive = Arc::clone(&receive);
+            scope.spawn(move || {
+                loop {
+                    let next = receive.lock().unwrap_or_else(|e| e.into_inner()).recv();
+                    let Ok((case, src)) = next else { break };
+                    let tip = files_ref[case % files_ref.len()].1;
+                    let counter = if check_case(case, &src, tip) {
+                        loaded_ref
+                    } else {
+                        refused_ref
+                    };
+                    counter.fetch_add(1, Ordering::Relaxed);
+                }
+            });
         }
-        let k = case % files.len();
-        let src = mutate(&sources[k], &mut rng);
-        let selection = Selection {
-            root: None,
-            tip: files[k].1.map(String::from),
-            ..Default::default()
-        };
-        let lines = src.lines().count() + 1;
-        let started = Instant::now();
-        let result = import(&src, "fuzz.urdf", &selection);
-        // A case is a few milliseconds; a second means a hang.
-        assert!(
-            started.elapsed() < Duration::from_secs(1),
-            "case {case} took {:?}:\n{src}",
-            started.elapsed()
-        );
-        match result {
-            Ok(l) => {
-                loaded += 1;
-                let m = &l.model;
-                assert_eq!(m.validate(), Ok(()), "case {case}:\n{src}");
-                // Nothing that imports holds a value that is not finite.
-                let zero = vec![0.0; m.dof()];
-                let tip = m.tip_pose(&zero).to_homogeneous();
-                assert!(tip.iter().all(|v| v.is_finite()), "case {case}:\n{src}");
-                let text = to_toml(&l, "fuzz.urdf");
-                let back = SpatialModel::from_toml_str(&text, "fuzz.toml");
-                assert_eq!(back.as_ref(), Ok(m), "case {case}:\n{src}\n{text}");
-                for n in &l.notes {
-                    assert!(n.line >= 1 && n.line <= lines, "case {case}: note {n}");
-                }
+        drop(receive);
+        for case in 0..3000 {
+            if Instant::now() > deadline {
+                break;
             }
-            Err(e) => {
-                refused += 1;
-                assert!(!e.problems.is_empty());
-                for p in &e.problems {
-                    assert!(
-                        p.line >= 1 && p.line <= lines,
-                        "case {case}: problem without a line in the file: {p}\n{src}"
-                    );
-                    assert!(!p.message.is_empty());
-                    assert!(e.to_string().starts_with("fuzz.urdf:"));
-                }
+            let k = case % files.len();
+            let src = mutate(&sources[k], &mut rng);
+            if send.send((case, src)).is_err() {
+                break; // a checker panicked: the scope reports it
             }
         }
-    }
+        drop(send);
+    });
+    let (loaded, refused) = (loaded.into_inner(), refused.into_inner());
     // Both outcomes are exercised, on enough cases.
     assert!(
         loaded > 50 && refused > 50,
