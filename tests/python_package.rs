@@ -3,7 +3,8 @@
 //! `<target>/python` (its own cargo target directory beside the workspace's, so that its
 //! artifacts, compiled with the package's profile, never replace the workspace's), and
 //! installed into a virtual environment there that sees the interpreter's packages (NumPy,
-//! SymPy, Pinocchio); the interpreter's own site-packages are left alone.
+//! SymPy, Pinocchio) unless that environment holds the same wheel already; the interpreter's
+//! own site-packages are left alone.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -77,19 +78,28 @@ fn the_python_package_builds_and_passes_its_tests() {
             "python3 -m venv",
         );
     }
-    run(
-        Command::new(&python)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--disable-pip-version-check",
-            ])
-            .args(["--no-deps", "--no-index", "--force-reinstall"])
-            .arg(&wheel),
-        "pip install of the wheel",
-    );
+    // The wheel last installed into the virtual environment, kept beside it: a wheel with the
+    // same bytes (nothing changed since) is installed already, and pip would spend seconds
+    // unpacking it again.
+    let installed = venv.join("armdyn-installed.whl");
+    let bytes = std::fs::read(&wheel).expect("the wheel reads");
+    if std::fs::read(&installed).ok().as_ref() != Some(&bytes) {
+        let _ = std::fs::remove_file(&installed);
+        run(
+            Command::new(&python)
+                .args([
+                    "-m",
+                    "pip",
+                    "install",
+                    "--quiet",
+                    "--disable-pip-version-check",
+                ])
+                .args(["--no-deps", "--no-index", "--force-reinstall"])
+                .arg(&wheel),
+            "pip install of the wheel",
+        );
+        std::fs::write(&installed, &bytes).expect("the installed wheel's copy is written");
+    }
     run(
         Command::new(&python)
             .args([
