@@ -157,7 +157,7 @@ pub use armdyn_runtime as runtime;
 pub use armdyn_runtime::nalgebra;
 pub use armdyn_sim as sim;
 pub use armdyn_spatial as spatial;
-pub use load::{Arm, LoadError, LoadOptions, SHIPPED, load};
+pub use load::{Arm, LoadError, LoadOptions, SHIPPED, load, load_model};
 
 /// What code that uses generated arms needs: the macro, the [`ArmDynamics`] and
 /// [`HandKinematics`] traits (with their combinations [`PlanarArm`] and [`SpatialArm`], and

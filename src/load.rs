@@ -203,3 +203,21 @@ pub fn load(name_or_path: &str, options: &LoadOptions) -> Result<Arm, LoadError>
     )?;
     Ok(Arm { model, code })
 }
+
+/// Compiles the equations of a model already read (a URDF import, a model file, a chain built
+/// in code; a planar model as [`SpatialModel::from_planar`] gives it): [`load`] without the
+/// reading. [`LoadOptions::root`], [`LoadOptions::tip`] and [`LoadOptions::side_branches`]
+/// select a URDF file's chain and do not apply here.
+///
+/// # Errors
+/// [`LoadError::Compile`]: a model the derivation refuses or the compiler's limits.
+pub fn load_model(model: SpatialModel, options: &LoadOptions) -> Result<Arm, LoadError> {
+    let code = CompiledSpatial::new(
+        &model,
+        &ArmOptions {
+            derivatives: options.derivatives,
+            compile: options.compile,
+        },
+    )?;
+    Ok(Arm { model, code })
+}
