@@ -1,7 +1,7 @@
 """Type stubs of the extension module armdyn._armdyn."""
 
 import os
-from typing import Dict, List, Literal, Optional, Tuple, Union
+from typing import Callable, Dict, List, Literal, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -62,6 +62,18 @@ class Arm:
         """The hand (tip) position in m: (dim,) or (N, dim)."""
     def jacobian(self, q: ArrayLike) -> Float64Array:
         """∂hand/∂q: (dim, n) or (N, dim, n)."""
+    def tip_pose(self, q: ArrayLike) -> Float64Array:
+        """The tip frame in the base frame, 4 × 4 homogeneous [[R, p], [0, 1]] (p in m):
+        (4, 4) or (N, 4, 4)."""
+    def tip_jacobian(self, q: ArrayLike) -> Float64Array:
+        """The tip's geometric Jacobian in the base frame, rows (ṗ; ω): (6, n) or (N, 6, n)."""
+    def inverse_dynamics_derivatives(
+        self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+    ) -> Tuple[Float64Array, Float64Array, Float64Array]:
+        """(∂τ/∂q, ∂τ/∂q̇, M), each (n, n) or (N, n, n), as Pinocchio's
+        computeRNEADerivatives; compiled on the first call."""
+    def equations(self) -> "Equations":
+        """M, C, G, D, Q, T as SymPy matrices with the parameters' symbols and values."""
     def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> Union[float, Float64Array]:
         """T = ½ q̇ᵀ M q̇ in J: a float or (N,)."""
     def potential_energy(self, q: ArrayLike) -> Union[float, Float64Array]:
@@ -78,8 +90,13 @@ class Arm:
         atol: float = 1e-9,
         dt: float = 0.01,
         step: Optional[float] = None,
+        torque: Union[None, ArrayLike, Callable[[float, Float64Array, Float64Array], ArrayLike]] = None,
+        torque_times: Optional[ArrayLike] = None,
     ) -> Dict[str, Float64Array]:
-        """The unforced motion from (q0, qd0) to t_end s, rows every dt s.
+        """The motion from (q0, qd0) to t_end s under `torque`, rows every dt s.
+
+        torque: None, constant (n,), rows (M, n) at torque_times (default 0, dt, …; linear in
+        between, held outside), or a callable torque(t, q, qd) -> (n,).
 
         Keys: t (M,), q, qd, qdd, tau (M, n), kinetic, potential, total (M,), hand (M, dim).
         """
@@ -96,3 +113,19 @@ def load_str(source: str, origin: str = "model.toml") -> Arm:
 
 def shipped_models() -> List[str]:
     """The names of the shipped models."""
+
+class Equations:
+    """τ = M q̈ + C + G + D as SymPy matrices (armdyn._equations)."""
+
+    M: "object"
+    C: "object"
+    G: "object"
+    D: "object"
+    Q: "object"
+    T: "object"
+    q: "object"
+    qd: "object"
+    qdd: "object"
+    values: Dict["object", float]
+    def latex(self) -> str: ...
+    def numeric(self) -> "Equations": ...

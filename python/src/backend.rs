@@ -1,35 +1,32 @@
 //! The arm backend: what the package runs a model on, behind one object-safe trait.
 //!
-//! [`load`] turns a shipped model's name, a model file or a URDF file into a [`DynArm`]: a
-//! spatial model (`[[joints]]`, DH or URDF) runs on the runtime's numeric
-//! [`SpatialChain`] (recursive Newton–Euler, composite-rigid-body mass matrix), a planar model
-//! on the arm generated at build time for its structure (`armdyn-generated`, as `armdyn
-//! simulate` picks it) with the model's values. Nothing is compiled at run time. Swapping this
-//! module for another engine (run-time compiled code) changes nothing else in the package:
-//! the bindings see only [`DynArm`] and [`LoadError`].
+//! [`load`] turns a shipped model's name, a model file or a URDF file into a [`DynArm`]: every
+//! model runs on its equations compiled to native code at load time (`armdyn::load`, the
+//! run-time compiler: the recursive Newton–Euler graph of the spatial chain, Cranelift). A
+//! planar model is compiled as the spatial chain it is (`SpatialModel::from_planar`: axes z,
+//! gravity −y, relative joint angles) and viewed in its own coordinates: for absolute angles
+//! θ (q = A θ, qᵢ = θᵢ − θᵢ₋₁) every generalized force is transformed by Aᵀ and every matrix
+//! by Aᵀ · A; damping of the links' absolute rates (the planar `damping = "absolute"`) is
+//! added as R = ½ Σ bᵢ φ̇ᵢ², which no joint damping of the chain expresses. The bindings see
+//! only [`DynArm`] and [`LoadError`].
 
 use std::path::Path;
+use std::sync::OnceLock;
 
-use armdyn_generated::chains::{Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10};
-use armdyn_generated::chains::{
-    chain3::Chain3Params, chain4::Chain4Params, chain5::Chain5Params, chain6::Chain6Params,
-    chain7::Chain7Params, chain8::Chain8Params, chain9::Chain9Params, chain10::Chain10Params,
+use armdyn::jit::CompiledArm;
+use armdyn::model::{
+    AngleConvention, AnyModel, DampingConvention, Model, ModelError, SpatialModel,
 };
-use armdyn_generated::{
-    DoublePendulum, DoublePendulumParams, OneLinkArm, OneLinkArmParams, TwoLinkArm,
-    TwoLinkArmParams,
+use armdyn::nalgebra::{SMatrix, SVector};
+use armdyn::runtime::{
+    ArmDerivatives, ArmDynamics, DynamicsError, HandKinematics, TipPose, TorqueDerivatives,
+    TorqueInput, ZeroTorque,
 };
-use armdyn_model::urdf::{Selection, import_file};
-use armdyn_model::{AngleConvention, AnyModel, DampingConvention, Model, ModelError, SpatialModel};
-use armdyn_runtime::nalgebra::{SMatrix, SVector};
-use armdyn_runtime::reference::spatial::SpatialChain;
-use armdyn_runtime::{ArmDynamics, HandKinematics, ParamsError, ZeroTorque};
-use armdyn_sim::{Method, SimError, SimOptions, simulate};
+use armdyn::sim::{Method, SimError, SimOptions, TorqueTable, simulate};
+use armdyn::{LoadOptions, load_model};
 
-/// Most links of a planar relative chain.
-pub const MAX_LINKS: usize = 10;
-/// Most movable joints of a spatial chain.
-pub const MAX_SPATIAL_JOINTS: usize = 7;
+/// Most links of a planar relative chain, and most movable joints of a spatial chain.
+pub const MAX_JOINTS: usize = 10;
 
 /// Why a model could not be loaded.
 #[derive(Debug)]
@@ -38,7 +35,7 @@ pub enum LoadError {
     /// what to give when the URDF chain's root or tip is what is wrong.
     Model(ModelError, Option<String>),
     /// The request is wrong (an unknown name, an option that does not apply, a structure no
-    /// arm runs).
+    /// arm runs, a model the compiler refuses).
     Input(String),
 }
 
@@ -51,6 +48,27 @@ pub struct SimRequest {
     pub t_end: f64,
     /// The output interval, s.
     pub dt: f64,
+}
+
+/// A function `τ(t, q, q̇)` writing the torques into its last argument; `false` when it
+/// failed (the caller keeps why), which stops the simulation.
+pub type TorqueFn<'a> = &'a (dyn Fn(f64, &[f64], &[f64], &mut [f64]) -> bool + Sync);
+
+/// The applied torques of a simulation.
+#[derive(Clone, Copy)]
+pub enum Torque<'a> {
+    /// None.
+    Zero,
+    /// Rows `(tₖ, τₖ)`, interpolated linearly in time and held outside: `times` (M,),
+    /// `values` (M × n, row-major).
+    Table {
+        /// Strictly increasing times, s.
+        times: &'a [f64],
+        /// The torques, N·m.
+        values: &'a [f64],
+    },
+    /// A function of time and state.
+    Function(TorqueFn<'a>),
 }
 
 /// A simulation's rows, one per output time, each array row-major.
@@ -83,7 +101,8 @@ pub struct SimRows {
 pub struct SimFailure {
     /// The located message (time, state, reason).
     pub message: String,
-    /// Whether the options or the initial state were invalid (nothing was simulated).
+    /// Whether the options, the torque table or the initial state were invalid (nothing was
+    /// simulated).
     pub invalid_options: bool,
     /// The rows before the failure.
     pub partial: Box<SimRows>,
@@ -126,22 +145,249 @@ pub trait DynArm: Send + Sync {
     fn hand_position(&self, q: &[f64], out: &mut [f64]);
     /// `∂hand/∂q`.
     fn jacobian(&self, q: &[f64], out: &mut [f64]);
+    /// The tip frame in the base frame as a 4 × 4 homogeneous matrix (row-major).
+    fn tip_pose(&self, q: &[f64], out: &mut [f64]);
+    /// The tip's geometric Jacobian (6 × n, row-major): rows 0–2 the linear velocity of the
+    /// tip frame's origin, 3–5 the angular velocity, in the base frame.
+    fn tip_jacobian(&self, q: &[f64], out: &mut [f64]);
+    /// `∂τ/∂q` then `∂τ/∂q̇` (2 n², each row-major), compiling them on first use.
+    fn derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String>;
+    /// Compiles `∂τ/∂q`, `∂τ/∂q̇` now if they are not yet.
+    fn prepare_derivatives(&self) -> Result<(), String>;
+    /// The compiled chain's equations as a SymPy script (`armdyn::spatial::to_sympy`: `M`, `C`,
+    /// `G`, `D` in the chain's relative joint angles, `values`), whether the model's
+    /// coordinates are absolute angles (`q = A θ`), and the links' damping `bᵢ` of their
+    /// absolute rates when the model damps those (the chain was compiled without damping).
+    fn sympy(&self) -> (String, bool, Option<Vec<f64>>);
     /// `T(q, q̇)`.
     fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64;
     /// `U(q)`.
     fn potential_energy(&self, q: &[f64]) -> f64;
-    /// The motion from `(q0, qd0)` without input.
+    /// The motion from `(q0, qd0)` under `torque`.
     fn simulate(
         &self,
         q0: &[f64],
         qd0: &[f64],
+        torque: Torque<'_>,
         request: &SimRequest,
     ) -> Result<SimRows, SimFailure>;
 }
 
-/// An arm of `N` joints whose hand moves in `D` dimensions.
-struct Fixed<A, const N: usize, const D: usize> {
-    arm: A,
+/// How a model's coordinates relate to the compiled chain's relative joint angles `q`.
+#[derive(Debug, Clone, Copy)]
+struct Coords<const N: usize> {
+    /// The model's coordinates are absolute link angles θ, with `q = A θ`.
+    absolute: bool,
+    /// Damping added in `q`: `B = Sᵀ diag(b) S` with `S` the lower triangle of ones, the
+    /// links' absolute rates `φ̇ = S q̇` (the chain was compiled without damping).
+    damping: Option<SMatrix<f64, N, N>>,
+}
+
+/// `A x`: `(A x)ᵢ = xᵢ − xᵢ₋₁`.
+fn a_mul<const N: usize>(x: &SVector<f64, N>) -> SVector<f64, N> {
+    SVector::from_fn(|i, _| if i == 0 { x[0] } else { x[i] - x[i - 1] })
+}
+
+/// `Aᵀ y`: `(Aᵀ y)ᵢ = yᵢ − yᵢ₊₁`.
+fn at_mul<const N: usize>(y: &SVector<f64, N>) -> SVector<f64, N> {
+    SVector::from_fn(|i, _| if i + 1 < N { y[i] - y[i + 1] } else { y[i] })
+}
+
+/// `A⁻¹ x`: the running sums.
+fn a_inv<const N: usize>(x: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut out = *x;
+    for i in 1..N {
+        out[i] += out[i - 1];
+    }
+    out
+}
+
+/// `A⁻ᵀ y`: the sums from the end.
+fn at_inv<const N: usize>(y: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut out = *y;
+    for i in (0..N.saturating_sub(1)).rev() {
+        out[i] += out[i + 1];
+    }
+    out
+}
+
+/// The matrix `A` of `q = A θ`: ones on the diagonal, −1 below it.
+fn a_matrix<const N: usize>() -> SMatrix<f64, N, N> {
+    SMatrix::from_fn(|i, j| {
+        if i == j {
+            1.0
+        } else if j + 1 == i {
+            -1.0
+        } else {
+            0.0
+        }
+    })
+}
+
+/// `Aᵀ M A`.
+fn congruent<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let a = a_matrix::<N>();
+    a.transpose() * m * a
+}
+
+/// `J A` for a `R × N` matrix.
+fn right_a<const R: usize, const N: usize>(j: &SMatrix<f64, R, N>) -> SMatrix<f64, R, N> {
+    j * a_matrix::<N>()
+}
+
+/// An arm in its model's coordinates, over the compiled chain: what the simulator takes.
+#[derive(Clone, Copy)]
+struct View<'a, const N: usize, const D: usize> {
+    arm: CompiledArm<'a, N>,
+    coords: &'a Coords<N>,
+}
+
+impl<const N: usize, const D: usize> View<'_, N, D> {
+    fn q(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
+        if self.coords.absolute { a_mul(x) } else { *x }
+    }
+    /// A generalized force in `q` as one in the model's coordinates.
+    fn force(&self, f: SVector<f64, N>) -> SVector<f64, N> {
+        if self.coords.absolute { at_mul(&f) } else { f }
+    }
+    fn matrix(&self, m: SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+        if self.coords.absolute {
+            congruent(&m)
+        } else {
+            m
+        }
+    }
+    fn extra_damping(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        match &self.coords.damping {
+            Some(b) => b * qd,
+            None => SVector::zeros(),
+        }
+    }
+    fn rows<const C: usize>(&self, j: &SMatrix<f64, 3, C>) -> SMatrix<f64, D, C> {
+        SMatrix::from_fn(|r, c| j[(r, c)])
+    }
+}
+
+impl<const N: usize, const D: usize> ArmDynamics<f64, N> for View<'_, N, D> {
+    fn mass_matrix(&self, x: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        self.matrix(self.arm.mass_matrix(&self.q(x)))
+    }
+    fn coriolis(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> SVector<f64, N> {
+        self.force(self.arm.coriolis(&self.q(x), &self.q(xd)))
+    }
+    fn coriolis_matrix(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        self.matrix(self.arm.coriolis_matrix(&self.q(x), &self.q(xd)))
+    }
+    fn gravity(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
+        self.force(self.arm.gravity(&self.q(x)))
+    }
+    fn damping(&self, xd: &SVector<f64, N>) -> SVector<f64, N> {
+        let qd = self.q(xd);
+        self.force(self.arm.damping(&qd) + self.extra_damping(&qd))
+    }
+    fn kinetic_energy(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> f64 {
+        self.arm.kinetic_energy(&self.q(x), &self.q(xd))
+    }
+    fn potential_energy(&self, x: &SVector<f64, N>) -> f64 {
+        self.arm.potential_energy(&self.q(x))
+    }
+    fn inverse_dynamics(
+        &self,
+        x: &SVector<f64, N>,
+        xd: &SVector<f64, N>,
+        xdd: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let qd = self.q(xd);
+        self.force(
+            self.arm.inverse_dynamics(&self.q(x), &qd, &self.q(xdd)) + self.extra_damping(&qd),
+        )
+    }
+    fn bias_forces(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> SVector<f64, N> {
+        let qd = self.q(xd);
+        self.force(self.arm.bias_forces(&self.q(x), &qd) + self.extra_damping(&qd))
+    }
+    fn forward_dynamics(
+        &self,
+        x: &SVector<f64, N>,
+        xd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let qd = self.q(xd);
+        let tau_q = if self.coords.absolute {
+            at_inv(tau)
+        } else {
+            *tau
+        };
+        let qdd = self
+            .arm
+            .forward_dynamics(&self.q(x), &qd, &(tau_q - self.extra_damping(&qd)));
+        if self.coords.absolute {
+            a_inv(&qdd)
+        } else {
+            qdd
+        }
+    }
+    fn try_forward_dynamics(
+        &self,
+        x: &SVector<f64, N>,
+        xd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, DynamicsError> {
+        let qd = self.q(xd);
+        let tau_q = if self.coords.absolute {
+            at_inv(tau)
+        } else {
+            *tau
+        };
+        let qdd =
+            self.arm
+                .try_forward_dynamics(&self.q(x), &qd, &(tau_q - self.extra_damping(&qd)))?;
+        Ok(if self.coords.absolute {
+            a_inv(&qdd)
+        } else {
+            qdd
+        })
+    }
+}
+
+impl<const N: usize, const D: usize> HandKinematics<f64, N, D> for View<'_, N, D> {
+    fn hand_position(&self, x: &SVector<f64, N>) -> SVector<f64, D> {
+        self.rows(&self.arm.hand_position(&self.q(x)))
+    }
+    fn hand_jacobian(&self, x: &SVector<f64, N>) -> SMatrix<f64, D, N> {
+        let j = self.rows(&self.arm.hand_jacobian(&self.q(x)));
+        if self.coords.absolute { right_a(&j) } else { j }
+    }
+    fn hand_jacobian_dot(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> SMatrix<f64, D, N> {
+        let j = self.rows(&self.arm.hand_jacobian_dot(&self.q(x), &self.q(xd)));
+        if self.coords.absolute { right_a(&j) } else { j }
+    }
+    fn com_positions(&self, x: &SVector<f64, N>) -> [SVector<f64, D>; N] {
+        self.arm
+            .com_positions(&self.q(x))
+            .map(|p| SVector::from_fn(|r, _| p[r]))
+    }
+    fn joint_positions(&self, x: &SVector<f64, N>) -> [SVector<f64, D>; N] {
+        self.arm
+            .joint_positions(&self.q(x))
+            .map(|p| SVector::from_fn(|r, _| p[r]))
+    }
+}
+
+/// A compiled arm of `N` joints whose hand moves in `D` dimensions.
+struct Compiled<const N: usize, const D: usize> {
+    arm: armdyn::Arm,
+    /// The same model compiled with `∂τ/∂q`, `∂τ/∂q̇`, on first use.
+    with_derivatives: OnceLock<Result<armdyn::Arm, String>>,
+    coords: Coords<N>,
+    /// The links' damping of their absolute rates, when the model damps those.
+    link_damping: Option<Vec<f64>>,
     name: String,
     kind: &'static str,
     joints: Vec<String>,
@@ -159,10 +405,104 @@ fn put_matrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>, out: &mut 
     }
 }
 
-impl<A, const N: usize, const D: usize> DynArm for Fixed<A, N, D>
-where
-    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D> + Send + Sync,
-{
+impl<const N: usize, const D: usize> Compiled<N, D> {
+    fn new(
+        arm: armdyn::Arm,
+        coords: Coords<N>,
+        name: String,
+        kind: &'static str,
+        joints: Vec<String>,
+    ) -> Result<Self, LoadError> {
+        // The view's joint count, checked once: `view` relies on it.
+        arm.view::<N>()
+            .map_err(|e| LoadError::Input(format!("internal error: {e}")))?;
+        Ok(Compiled {
+            arm,
+            with_derivatives: OnceLock::new(),
+            coords,
+            link_damping: None,
+            name,
+            kind,
+            joints,
+        })
+    }
+
+    fn on<'a>(&'a self, arm: &'a armdyn::Arm) -> View<'a, N, D> {
+        // `arm` is this model compiled with N joints (checked in `new`, and the derivatives'
+        // arm is compiled from the same model).
+        let arm = arm
+            .view::<N>()
+            .unwrap_or_else(|e| unreachable!("a compiled arm of another size: {e}"));
+        View {
+            arm,
+            coords: &self.coords,
+        }
+    }
+
+    fn view(&self) -> View<'_, N, D> {
+        self.on(&self.arm)
+    }
+
+    fn derivative_arm(&self) -> Result<&armdyn::Arm, String> {
+        self.with_derivatives
+            .get_or_init(|| {
+                load_model(
+                    self.arm.model().clone(),
+                    &LoadOptions {
+                        derivatives: true,
+                        ..LoadOptions::default()
+                    },
+                )
+                .map_err(|e| format!("cannot compile the derivatives of `{}`: {e}", self.name))
+            })
+            .as_ref()
+            .map_err(Clone::clone)
+    }
+
+    fn run<I: TorqueInput<f64, N>>(
+        &self,
+        input: &I,
+        q0: &[f64],
+        qd0: &[f64],
+        request: &SimRequest,
+    ) -> Result<SimRows, SimFailure> {
+        let options = SimOptions::new(request.method, request.t_end, request.dt);
+        match simulate::<_, I, N, D>(&self.view(), input, &vector(q0), &vector(qd0), &options) {
+            Ok(run) => Ok(rows(&run.samples)),
+            Err(e) => Err(SimFailure {
+                message: e.to_string(),
+                invalid_options: matches!(e, SimError::Options(_)),
+                partial: Box::new(match &e {
+                    SimError::Failed(f) => rows(&f.partial.samples),
+                    _ => SimRows::default(),
+                }),
+            }),
+        }
+    }
+}
+
+/// A Python (or any) function of time and state as a torque input.
+struct FnTorque<'a>(TorqueFn<'a>);
+
+impl<const N: usize> TorqueInput<f64, N> for FnTorque<'_> {
+    fn torque(&self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        if !(self.0)(t, q.as_slice(), qd.as_slice(), out.as_mut_slice()) {
+            out.fill(f64::NAN);
+        }
+        out
+    }
+    fn torque_derivatives(
+        &self,
+        _t: f64,
+        _q: &SVector<f64, N>,
+        _qd: &SVector<f64, N>,
+    ) -> Option<TorqueDerivatives<f64, N>> {
+        None
+    }
+}
+
+impl<const N: usize, const D: usize> DynArm for Compiled<N, D> {
     fn name(&self) -> &str {
         &self.name
     }
@@ -180,24 +520,24 @@ where
     }
     fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
         let tau = self
-            .arm
+            .view()
             .inverse_dynamics(&vector(q), &vector(qd), &vector(qdd));
         out.copy_from_slice(tau.as_slice());
     }
     fn mass_matrix(&self, q: &[f64], out: &mut [f64]) {
-        put_matrix(&self.arm.mass_matrix(&vector(q)), out);
+        put_matrix(&self.view().mass_matrix(&vector(q)), out);
     }
     fn coriolis(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(self.arm.coriolis(&vector(q), &vector(qd)).as_slice());
+        out.copy_from_slice(self.view().coriolis(&vector(q), &vector(qd)).as_slice());
     }
     fn coriolis_matrix(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        put_matrix(&self.arm.coriolis_matrix(&vector(q), &vector(qd)), out);
+        put_matrix(&self.view().coriolis_matrix(&vector(q), &vector(qd)), out);
     }
     fn gravity(&self, q: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(self.arm.gravity(&vector(q)).as_slice());
+        out.copy_from_slice(self.view().gravity(&vector(q)).as_slice());
     }
     fn damping(&self, qd: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(self.arm.damping(&vector(qd)).as_slice());
+        out.copy_from_slice(self.view().damping(&vector(qd)).as_slice());
     }
     fn forward_dynamics(
         &self,
@@ -207,52 +547,93 @@ where
         out: &mut [f64],
     ) -> Result<(), String> {
         let qdd = self
-            .arm
+            .view()
             .try_forward_dynamics(&vector(q), &vector(qd), &vector(tau))
             .map_err(|e| e.to_string())?;
         out.copy_from_slice(qdd.as_slice());
         Ok(())
     }
     fn hand_position(&self, q: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(self.arm.hand_position(&vector(q)).as_slice());
+        out.copy_from_slice(self.view().hand_position(&vector(q)).as_slice());
     }
     fn jacobian(&self, q: &[f64], out: &mut [f64]) {
-        put_matrix(&self.arm.hand_jacobian(&vector(q)), out);
+        put_matrix(&self.view().hand_jacobian(&vector(q)), out);
+    }
+    fn tip_pose(&self, q: &[f64], out: &mut [f64]) {
+        let v = self.view();
+        put_matrix(&v.arm.tip_pose(&v.q(&vector(q))).to_homogeneous(), out);
+    }
+    fn tip_jacobian(&self, q: &[f64], out: &mut [f64]) {
+        let v = self.view();
+        let j = v.arm.tip_jacobian(&v.q(&vector(q)));
+        put_matrix(&if v.coords.absolute { right_a(&j) } else { j }, out);
+    }
+    fn derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let v = self.on(self.derivative_arm()?);
+        let d = v.arm.inverse_dynamics_derivatives(
+            &v.q(&vector(q)),
+            &v.q(&vector(qd)),
+            &v.q(&vector(qdd)),
+        );
+        let dqd = match &v.coords.damping {
+            Some(b) => d.dtau_dqd + b,
+            None => d.dtau_dqd,
+        };
+        let (first, second) = out.split_at_mut(N * N);
+        put_matrix(&v.matrix(d.dtau_dq), first);
+        put_matrix(&v.matrix(dqd), second);
+        Ok(())
+    }
+    fn prepare_derivatives(&self) -> Result<(), String> {
+        self.derivative_arm().map(|_| ())
+    }
+    fn sympy(&self) -> (String, bool, Option<Vec<f64>>) {
+        (
+            armdyn::spatial::to_sympy(self.arm.equations()),
+            self.coords.absolute,
+            self.link_damping.clone(),
+        )
     }
     fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
-        self.arm.kinetic_energy(&vector(q), &vector(qd))
+        self.view().kinetic_energy(&vector(q), &vector(qd))
     }
     fn potential_energy(&self, q: &[f64]) -> f64 {
-        self.arm.potential_energy(&vector(q))
+        self.view().potential_energy(&vector(q))
     }
     fn simulate(
         &self,
         q0: &[f64],
         qd0: &[f64],
+        torque: Torque<'_>,
         request: &SimRequest,
     ) -> Result<SimRows, SimFailure> {
-        let options = SimOptions::new(request.method, request.t_end, request.dt);
-        match simulate::<A, ZeroTorque, N, D>(
-            &self.arm,
-            &ZeroTorque,
-            &vector(q0),
-            &vector(qd0),
-            &options,
-        ) {
-            Ok(run) => Ok(rows(&run.samples)),
-            Err(e) => Err(SimFailure {
-                message: e.to_string(),
-                invalid_options: matches!(e, SimError::Options(_)),
-                partial: Box::new(match &e {
-                    SimError::Failed(f) => rows(&f.partial.samples),
-                    _ => SimRows::default(),
-                }),
-            }),
+        match torque {
+            Torque::Zero => self.run(&ZeroTorque, q0, qd0, request),
+            Torque::Function(f) => self.run(&FnTorque(f), q0, qd0, request),
+            Torque::Table { times, values } => {
+                let rows = times
+                    .iter()
+                    .enumerate()
+                    .map(|(k, t)| (*t, vector::<N>(&values[k * N..(k + 1) * N])))
+                    .collect();
+                let table = TorqueTable::<N>::from_rows(rows).map_err(|e| SimFailure {
+                    message: format!("torque: {e}"),
+                    invalid_options: true,
+                    partial: Box::default(),
+                })?;
+                self.run(&table, q0, qd0, request)
+            }
         }
     }
 }
 
-fn rows<const N: usize, const D: usize>(samples: &[armdyn_sim::Sample<N, D>]) -> SimRows {
+fn rows<const N: usize, const D: usize>(samples: &[armdyn::sim::Sample<N, D>]) -> SimRows {
     let mut r = SimRows {
         rows: samples.len(),
         ..SimRows::default()
@@ -309,22 +690,25 @@ pub fn load(
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     if urdf && path.is_file() {
-        let selection = Selection {
+        let options = LoadOptions {
             root: root.map(str::to_string),
             tip: tip.map(str::to_string),
-            ..Selection::default()
+            ..LoadOptions::default()
         };
-        let loaded = import_file(path, &selection).map_err(|e| {
-            let choose = e
-                .problems
-                .iter()
-                .any(|p| p.field == "tip" || p.field == "root");
-            let hint = choose.then(|| {
-                "choose the chain with armdyn.load(path, root=LINK, tip=LINK)".to_string()
-            });
-            LoadError::Model(e, hint)
+        let arm = armdyn::load(name_or_path, &options).map_err(|e| match e {
+            armdyn::LoadError::Model(e) => {
+                let choose = e
+                    .problems
+                    .iter()
+                    .any(|p| p.field == "tip" || p.field == "root");
+                let hint = choose.then(|| {
+                    "choose the chain with armdyn.load(path, root=LINK, tip=LINK)".to_string()
+                });
+                LoadError::Model(e, hint)
+            }
+            other => LoadError::Input(format!("{name_or_path}: {other}")),
         })?;
-        return spatial_arm(&loaded.model, name_or_path);
+        return spatial_arm(arm, name_or_path);
     }
     if root.is_some() || tip.is_some() {
         return Err(LoadError::Input(format!(
@@ -365,138 +749,106 @@ pub fn load_str(source: &str, origin: &str) -> Result<Box<dyn DynArm>, LoadError
 fn from_any(model: AnyModel, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
     match model {
         AnyModel::Planar(m) => planar_arm(&m, origin),
-        AnyModel::Spatial(m) => spatial_arm(&m, origin),
+        AnyModel::Spatial(m) => spatial_arm(compile(m, origin)?, origin),
     }
 }
 
-fn spatial_arm(model: &SpatialModel, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
-    fn make<const N: usize>(
-        model: &SpatialModel,
-        origin: &str,
-    ) -> Result<Box<dyn DynArm>, LoadError> {
-        let arm = SpatialChain::<f64, N>::from_model(model)
-            .map_err(|e| LoadError::Input(format!("{origin}: {e}")))?;
-        Ok(Box::new(Fixed::<_, N, 3> {
-            arm,
-            name: model.name.clone(),
-            kind: "spatial",
-            joints: model
-                .merge_fixed()
-                .joints
-                .iter()
-                .map(|j| j.name.clone())
-                .collect(),
-        }))
-    }
-    match model.dof() {
-        1 => make::<1>(model, origin),
-        2 => make::<2>(model, origin),
-        3 => make::<3>(model, origin),
-        4 => make::<4>(model, origin),
-        5 => make::<5>(model, origin),
-        6 => make::<6>(model, origin),
-        7 => make::<7>(model, origin),
-        n => Err(LoadError::Input(format!(
-            "{origin}: spatial model `{}` has {n} movable joints; spatial chains of 1 to \
-             {MAX_SPATIAL_JOINTS} joints are supported",
-            model.name
-        ))),
-    }
+/// The model's equations compiled (without derivatives: those on first use).
+fn compile(model: SpatialModel, origin: &str) -> Result<armdyn::Arm, LoadError> {
+    load_model(model, &LoadOptions::default())
+        .map_err(|e| LoadError::Input(format!("{origin}: {e}")))
 }
 
-/// The model's parameters by the generated arms' field names: `g`, then per link
-/// `m l r i b` with the link's number.
-fn named_values(model: &Model) -> Vec<(String, f64)> {
-    let mut v = vec![("g".to_string(), model.gravity)];
-    for (k, l) in model.links.iter().enumerate() {
-        let k = k + 1;
-        v.push((format!("m{k}"), l.mass));
-        v.push((format!("l{k}"), l.length));
-        v.push((format!("r{k}"), l.com));
-        v.push((format!("i{k}"), l.inertia));
-        v.push((format!("b{k}"), l.damping));
-    }
-    v
-}
-
-fn params<P>(
-    model: &Model,
-    build: impl for<'a> FnOnce(&[(&'a str, f64)]) -> Result<P, ParamsError<'a>>,
-) -> Result<P, LoadError> {
-    let named = named_values(model);
-    let pairs: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    build(&pairs).map_err(|e| {
-        LoadError::Input(format!(
-            "internal error: the generated arm does not take the values of model `{}`: {e}",
-            model.name
-        ))
-    })
-}
-
-fn planar<A, const N: usize>(model: &Model, arm: A) -> Box<dyn DynArm>
-where
-    A: ArmDynamics<f64, N> + HandKinematics<f64, N, 2> + Send + Sync + 'static,
-{
-    Box::new(Fixed::<A, N, 2> {
-        arm,
-        name: model.name.clone(),
-        kind: "planar",
-        joints: model.links.iter().map(|l| l.name.clone()).collect(),
-    })
-}
-
-macro_rules! planar_arm {
-    ($model:expr, $n:literal, $arm:ident, $params:ident) => {
-        planar::<_, $n>(
-            $model,
-            $arm::new(params($model, $params::<f64>::from_values)?),
-        )
+/// Calls `$make::<N>` with the model's number of joints `$n` (1 to [`MAX_JOINTS`]), or
+/// evaluates `$else`.
+macro_rules! by_size {
+    ($n:expr, $make:ident, ($($arg:expr),*), $else:expr) => {
+        match $n {
+            1 => $make::<1>($($arg),*),
+            2 => $make::<2>($($arg),*),
+            3 => $make::<3>($($arg),*),
+            4 => $make::<4>($($arg),*),
+            5 => $make::<5>($($arg),*),
+            6 => $make::<6>($($arg),*),
+            7 => $make::<7>($($arg),*),
+            8 => $make::<8>($($arg),*),
+            9 => $make::<9>($($arg),*),
+            10 => $make::<10>($($arg),*),
+            _ => $else,
+        }
     };
 }
 
-fn planar_arm(model: &Model, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
-    let n = model.dof();
-    let default_damping = DampingConvention::of_coordinates(model.angles);
-    if model.damping != default_damping && model.links.iter().any(|l| l.damping != 0.0) {
-        return Err(LoadError::Input(format!(
-            "{origin}: model `{}` has damping = \"{}\" with angles = \"{}\"; the arms that run \
-             without compiling code damp the rates of the model's coordinates (damping = \
-             \"{}\"). Use that, or set every link's damping to 0",
-            model.name,
-            model.damping.as_str(),
-            model.angles.as_str(),
-            default_damping.as_str()
-        )));
+fn spatial_arm(arm: armdyn::Arm, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
+    fn make<const N: usize>(arm: armdyn::Arm) -> Result<Box<dyn DynArm>, LoadError> {
+        let model = arm.model();
+        let name = model.name.clone();
+        let joints = model
+            .merge_fixed()
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect();
+        let coords = Coords {
+            absolute: false,
+            damping: None,
+        };
+        Ok(Box::new(Compiled::<N, 3>::new(
+            arm, coords, name, "spatial", joints,
+        )?))
     }
-    Ok(match (model.angles, n) {
-        (AngleConvention::Relative, 1) => planar_arm!(model, 1, OneLinkArm, OneLinkArmParams),
-        (AngleConvention::Relative, 2) => planar_arm!(model, 2, TwoLinkArm, TwoLinkArmParams),
-        (AngleConvention::Relative, 3) => planar_arm!(model, 3, Chain3, Chain3Params),
-        (AngleConvention::Relative, 4) => planar_arm!(model, 4, Chain4, Chain4Params),
-        (AngleConvention::Relative, 5) => planar_arm!(model, 5, Chain5, Chain5Params),
-        (AngleConvention::Relative, 6) => planar_arm!(model, 6, Chain6, Chain6Params),
-        (AngleConvention::Relative, 7) => planar_arm!(model, 7, Chain7, Chain7Params),
-        (AngleConvention::Relative, 8) => planar_arm!(model, 8, Chain8, Chain8Params),
-        (AngleConvention::Relative, 9) => planar_arm!(model, 9, Chain9, Chain9Params),
-        (AngleConvention::Relative, 10) => planar_arm!(model, 10, Chain10, Chain10Params),
-        (AngleConvention::Absolute, 2) => {
-            planar_arm!(model, 2, DoublePendulum, DoublePendulumParams)
+    let n = arm.dof();
+    let name = arm.model().name.clone();
+    by_size!(
+        n,
+        make,
+        (arm),
+        Err(LoadError::Input(format!(
+            "{origin}: spatial model `{name}` has {n} movable joints; spatial chains of 1 to \
+             {MAX_JOINTS} joints are supported"
+        )))
+    )
+}
+
+fn planar_arm(model: &Model, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
+    fn make<const N: usize>(model: &Model, origin: &str) -> Result<Box<dyn DynArm>, LoadError> {
+        let mut chain = SpatialModel::from_planar(model);
+        let absolute_damping = model.damping == DampingConvention::Absolute;
+        let damping = absolute_damping.then(|| {
+            // R = ½ Σ bᵢ φ̇ᵢ² with φ̇ = S q̇: B = Sᵀ diag(b) S, (Sᵀ diag(b) S)ⱼₖ = Σ_{i ≥ max(j, k)} bᵢ.
+            let b: Vec<f64> = model.links.iter().map(|l| l.damping).collect();
+            SMatrix::<f64, N, N>::from_fn(|j, k| b[j.max(k)..].iter().sum())
+        });
+        if absolute_damping {
+            for j in &mut chain.joints {
+                j.damping = 0.0;
+            }
         }
-        (AngleConvention::Absolute, _) => {
-            return Err(LoadError::Input(format!(
-                "{origin}: model `{}` has {n} link{} with absolute angles; absolute angles are \
-                 supported for 2 links (the double pendulum), relative angles for 1 to \
-                 {MAX_LINKS} links",
-                model.name,
-                if n == 1 { "" } else { "s" }
-            )));
-        }
-        (AngleConvention::Relative, _) => {
-            return Err(LoadError::Input(format!(
-                "{origin}: model `{}` has {n} links; relative chains of 1 to {MAX_LINKS} links \
-                 are supported",
-                model.name
-            )));
-        }
-    })
+        let coords = Coords {
+            absolute: model.angles == AngleConvention::Absolute,
+            damping,
+        };
+        let joints = model.links.iter().map(|l| l.name.clone()).collect();
+        let mut arm = Compiled::<N, 2>::new(
+            compile(chain, origin)?,
+            coords,
+            model.name.clone(),
+            "planar",
+            joints,
+        )?;
+        arm.link_damping =
+            absolute_damping.then(|| model.links.iter().map(|l| l.damping).collect());
+        Ok(Box::new(arm))
+    }
+    let n = model.dof();
+    by_size!(
+        n,
+        make,
+        (model, origin),
+        Err(LoadError::Input(format!(
+            "{origin}: model `{}` has {n} links; planar chains of 1 to {MAX_JOINTS} links are \
+             supported",
+            model.name
+        )))
+    )
 }

@@ -8,7 +8,7 @@
 
 mod backend;
 
-use backend::{DynArm, LoadError, SimRequest, SimRows};
+use backend::{DynArm, LoadError, SimRequest, SimRows, Torque};
 use numpy::{
     PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods,
@@ -16,7 +16,7 @@ use numpy::{
 use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 create_exception!(
     armdyn,
@@ -438,6 +438,94 @@ impl Arm {
         })
     }
 
+    /// The tip frame's pose in the base frame: a 4 × 4 homogeneous matrix [[R, p], [0, 1]]
+    /// with x_base = R x_tip + p (p in m), shape (4, 4) or (N, 4, 4). A planar arm's plane is
+    /// the base frame's x–y plane (rotations about z).
+    fn tip_pose<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.inner.dof();
+        let a = args(py, n, &[(q, "q")])?;
+        let arm = &*self.inner;
+        each(py, &a, &[4, 4], |s, k, out| {
+            arm.tip_pose(row(s[0], k, n), out);
+            Ok(())
+        })
+    }
+
+    /// The tip frame's geometric Jacobian, shape (6, n) or (N, 6, n), in the base frame: rows
+    /// 0–2 the linear velocity of the tip frame's origin (m/s per unit rate; the rows of
+    /// `jacobian` for a spatial arm), rows 3–5 the angular velocity (rad/s per unit rate), so
+    /// that [ṗ; ω] = J q̇ (Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian).
+    fn tip_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.inner.dof();
+        let a = args(py, n, &[(q, "q")])?;
+        let arm = &*self.inner;
+        each(py, &a, &[6, n], |s, k, out| {
+            arm.tip_jacobian(row(s[0], k, n), out);
+            Ok(())
+        })
+    }
+
+    /// The partial derivatives of the inverse dynamics τ(q, q̇, q̈): returns
+    /// (∂τ/∂q, ∂τ/∂q̇, M) with entry (j, k) ∂τⱼ/∂qₖ, each (n, n) or (N, n, n), as Pinocchio's
+    /// computeRNEADerivatives (∂τ/∂q̈ = M). Compiled on the first call (forward-mode
+    /// derivatives of the Newton–Euler graph), exact to rounding.
+    fn inverse_dynamics_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.inner.dof();
+        let a = args(py, n, &[(q, "q"), (qd, "qd"), (qdd, "qdd")])?;
+        let arm = &*self.inner;
+        py.detach(|| arm.prepare_derivatives())
+            .map_err(PyRuntimeError::new_err)?;
+        let both = each(py, &a, &[2, n, n], |s, k, out| {
+            arm.derivatives(row(s[0], k, n), row(s[1], k, n), row(s[2], k, n), out)
+        })?;
+        let mass = self.mass_matrix(py, q)?;
+        let index = |i: usize| -> PyResult<Bound<'py, PyAny>> {
+            let ellipsis = py.Ellipsis().into_bound(py);
+            // both[..., i, :, :]
+            let key = PyTuple::new(
+                py,
+                [
+                    ellipsis.into_any(),
+                    i.into_pyobject(py)?.into_any(),
+                    pyo3::types::PySlice::full(py).into_any(),
+                    pyo3::types::PySlice::full(py).into_any(),
+                ],
+            )?;
+            py.import("numpy")?
+                .call_method1("ascontiguousarray", (both.get_item(key)?,))
+        };
+        PyTuple::new(py, [index(0)?, index(1)?, mass])
+    }
+
+    /// The equations of motion as SymPy objects (SymPy needed): an `armdyn.Equations` with
+    /// the matrices M, C, G, D, the generalized force Q = M q̈ + C + G + D, the kinetic energy
+    /// T = ½ q̇ᵀ M q̇, the coordinate symbols q, qd, qdd (n × 1), the parameters as symbols
+    /// with their model values (`values`), and `latex()`. They are the expression graph the
+    /// compiled code is made from (the recursive Newton–Euler form: inertial parameters
+    /// symbolic, geometry numeric), in the model's coordinates.
+    fn equations<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("armdyn._equations")?
+            .call_method1("build", (slf,))
+    }
+
+    /// The compiled chain's equations as a SymPy script, whether the model's coordinates are
+    /// absolute angles, and the links' damping of their absolute rates (None: in the chain);
+    /// `armdyn.Arm.equations()` builds SymPy matrices from them.
+    fn _sympy(&self) -> (String, bool, Option<Vec<f64>>) {
+        self.inner.sympy()
+    }
+
     /// The kinetic energy T(q, q̇) = ½ q̇ᵀ M(q) q̇, J: a float, or (N,) for a batch.
     fn kinetic_energy<'py>(
         &self,
@@ -487,7 +575,14 @@ impl Arm {
         })
     }
 
-    /// Simulates the arm without input from (q0, qd0) for t_end seconds.
+    /// Simulates the arm from (q0, qd0) for t_end seconds under the joint torques `torque`.
+    ///
+    /// torque: None (no input: the arm moves under gravity and its damping); an array of
+    /// shape (n,) (constant torques, N·m); an array of shape (M, n) (rows at the times
+    /// `torque_times` (M,), strictly increasing, default 0, dt, 2 dt, …, interpolated linearly
+    /// and held outside them); or a callable torque(t, q, qd) returning n torques (called by
+    /// the integrator at trial states too, so a function of its arguments only; an exception
+    /// it raises stops the simulation and is raised again).
     ///
     /// method: "dopri5" (adaptive Dormand–Prince 5(4), ode45's pair), "dop853", "radau5"
     /// (implicit, for stiff arms), "auto" (dopri5 switching to radau5 where stiff) with the
@@ -496,8 +591,8 @@ impl Arm {
     ///
     /// Returns a dict of NumPy arrays: t (M,), q, qd, qdd, tau (M, n), kinetic, potential,
     /// total (M,) in J, hand (M, dim) in m. Raises SimulationError (with `partial`, the rows
-    /// before) when the motion blows up, ValueError for invalid options.
-    #[pyo3(signature = (q0, t_end, qd0=None, method="dopri5", rtol=1e-9, atol=1e-9, dt=0.01, step=None))]
+    /// before) when the motion blows up, ValueError for invalid options or torques.
+    #[pyo3(signature = (q0, t_end, qd0=None, method="dopri5", rtol=1e-9, atol=1e-9, dt=0.01, step=None, torque=None, torque_times=None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -510,8 +605,10 @@ impl Arm {
         atol: f64,
         dt: f64,
         step: Option<f64>,
+        torque: Option<&Bound<'py, PyAny>>,
+        torque_times: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use armdyn_sim::Method;
+        use armdyn::sim::Method;
         let n = self.inner.dof();
         let zeros = PyArray1::from_vec(py, vec![0.0; n]).into_any();
         let qd0 = qd0.unwrap_or(&zeros);
@@ -541,7 +638,110 @@ impl Arm {
         let request = SimRequest { method, t_end, dt };
         let s = a.slices();
         let arm = &*self.inner;
-        match py.detach(|| arm.simulate(s[0], s[1], &request)) {
+        // The callable's first failure, raised after the simulation stopped.
+        let failure: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+        let function: Option<Py<PyAny>> = match torque {
+            Some(t) if t.is_callable() => Some(t.clone().unbind()),
+            _ => None,
+        };
+        let call = |t: f64, q: &[f64], qd: &[f64], out: &mut [f64]| -> bool {
+            let Some(f) = &function else { return false };
+            Python::attach(|py| {
+                let result = (|| -> PyResult<()> {
+                    let q = PyArray1::from_slice(py, q);
+                    let qd = PyArray1::from_slice(py, qd);
+                    let value = f.bind(py).call1((t, q, qd))?;
+                    let tau = as_f64(py, &value, "torque(t, q, qd)")?;
+                    let values = tau.as_slice().map_err(|_| {
+                        PyValueError::new_err("torque(t, q, qd): the array is not contiguous")
+                    })?;
+                    if tau.shape() != [n] {
+                        return Err(PyValueError::new_err(format!(
+                            "torque(t, q, qd) at t = {t} returned shape {}; expected ({n},)",
+                            shape_text(tau.shape())
+                        )));
+                    }
+                    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                        return Err(PyValueError::new_err(format!(
+                            "torque(t, q, qd) at t = {t} returned {} at [{i}]; expected finite \
+                             values",
+                            values[i]
+                        )));
+                    }
+                    out.copy_from_slice(values);
+                    Ok(())
+                })();
+                match result {
+                    Ok(()) => true,
+                    Err(e) => {
+                        let mut first = failure.lock().unwrap_or_else(|p| p.into_inner());
+                        first.get_or_insert(e);
+                        false
+                    }
+                }
+            })
+        };
+        // A table's arrays (kept alive for the simulation).
+        let table: Option<(Vec<f64>, PyReadonlyArrayDyn<'py, f64>)> = match torque {
+            Some(t) if !t.is_callable() => {
+                let values = as_f64(py, t, "torque")?;
+                let shape = values.shape().to_vec();
+                let rows = match shape.as_slice() {
+                    [m] if *m == n => None,
+                    [rows, m] if *m == n && *rows > 0 => Some(*rows),
+                    _ => {
+                        return Err(PyValueError::new_err(format!(
+                            "torque: shape {}; expected ({n},) for constant torques or (M, {n}) \
+                             for M rows in time, or a callable torque(t, q, qd)",
+                            shape_text(&shape)
+                        )));
+                    }
+                };
+                let times = match (rows, torque_times) {
+                    (None, None) => vec![0.0],
+                    (None, Some(_)) => {
+                        return Err(PyValueError::new_err(
+                            "torque_times: given for constant torques (shape ({n},)); give \
+                             torque rows of shape (M, n) with it",
+                        ));
+                    }
+                    (Some(m), None) => (0..m).map(|k| k as f64 * dt).collect(),
+                    (Some(m), Some(times)) => {
+                        let times = as_f64(py, times, "torque_times")?;
+                        if times.shape() != [m] {
+                            return Err(PyValueError::new_err(format!(
+                                "torque_times: shape {}; expected ({m},), one time per torque row",
+                                shape_text(times.shape())
+                            )));
+                        }
+                        times.as_slice()?.to_vec()
+                    }
+                };
+                Some((times, values))
+            }
+            _ => {
+                if torque_times.is_some() {
+                    return Err(PyValueError::new_err(
+                        "torque_times: given without a torque table; give torque rows of shape \
+                         (M, n) with it",
+                    ));
+                }
+                None
+            }
+        };
+        let input = match (&table, &function) {
+            (Some((times, values)), _) => Torque::Table {
+                times,
+                values: values.as_slice()?,
+            },
+            (None, Some(_)) => Torque::Function(&call),
+            (None, None) => Torque::Zero,
+        };
+        let result = py.detach(|| arm.simulate(s[0], s[1], input, &request));
+        if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(e);
+        }
+        match result {
             Ok(rows) => run_dict(py, &rows, n, self.inner.dim()),
             Err(f) if f.invalid_options => Err(PyValueError::new_err(f.message)),
             Err(f) => {

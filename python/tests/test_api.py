@@ -23,6 +23,8 @@ ONE_STATE = {
     "forward_dynamics": (3, lambda n, d: (n,)),
     "hand_position": (1, lambda n, d: (d,)),
     "jacobian": (1, lambda n, d: (d, n)),
+    "tip_pose": (1, lambda n, d: (4, 4)),
+    "tip_jacobian": (1, lambda n, d: (6, n)),
     "kinetic_energy": (2, lambda n, d: ()),
     "potential_energy": (1, lambda n, d: ()),
     "total_energy": (2, lambda n, d: ()),
@@ -155,8 +157,8 @@ def test_loading_refuses_unknown_names_and_misplaced_options():
         armdyn.load("two_link", tip="tool0")
     with pytest.raises(ValueError, match="name_or_path: expected a str"):
         armdyn.load(3)
-    with pytest.raises(ValueError, match="absolute angles are supported for 2 links"):
-        armdyn.load_str('angles = "absolute"\n' + "[[links]]\nmass = 1\nlength = 1\nshape = \"rod\"\n" * 3)
+    with pytest.raises(ValueError, match="planar chains of 1 to 10 links are supported"):
+        armdyn.load_str("[[links]]\nmass = 1\nlength = 1\nshape = \"rod\"\n" * 11)
 
 
 def test_every_shipped_model_loads():
