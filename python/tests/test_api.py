@@ -105,17 +105,22 @@ def test_other_dtypes_and_non_finite_values_are_refused():
         arm.forward_dynamics(q, q, tau)
 
 
-def test_a_singular_mass_matrix_is_a_dynamics_error_naming_the_state():
-    # A point mass on the joint axis: M = 0.
-    arm = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
-    np.testing.assert_array_equal(arm.mass_matrix([0.3]), [[0.0]])
-    with pytest.raises(armdyn.DynamicsError, match="positive definite"):
-        arm.forward_dynamics([0.3], [0.0], [1.0])
-    with pytest.raises(armdyn.DynamicsError, match=r"^state 0: "):
-        arm.forward_dynamics([[0.3], [0.1]], [[0.0], [0.0]], [[1.0], [1.0]])
-    with pytest.raises(armdyn.SimulationError, match="positive definite") as e:
-        arm.simulate([0.3], 1.0)
-    assert e.value.partial["q"].shape[1] == 1
+def test_overflowing_accelerations_are_a_dynamics_error_naming_the_state():
+    arm = armdyn.load("two_link")
+    huge = [1e308, -1e308]
+    with pytest.raises(armdyn.DynamicsError, match="accelerations are not finite"):
+        arm.forward_dynamics([0.3, 0.1], [0.0, 0.0], huge)
+    with pytest.raises(armdyn.DynamicsError, match=r"^state 1: "):
+        arm.forward_dynamics(np.zeros((3, 2)), np.zeros((3, 2)), [[0.0, 0.0], huge, huge])
+    with pytest.raises(armdyn.SimulationError, match=r"stopped at t = 0\.5.*not finite") as e:
+        arm.simulate([0.3, 0.1], 1.0, torque=lambda t, q, qd: np.array(huge) * (t > 0.5))
+    assert e.value.partial["q"].shape == (50, 2)
+
+
+def test_a_mass_on_the_axis_of_its_only_joint_is_refused_at_load():
+    # M = 0 at every posture: the compiled forward dynamics would divide by zero.
+    with pytest.raises(ValueError, match="model.toml: "):
+        armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
 
 
 def test_model_errors_are_located():
@@ -226,9 +231,10 @@ def test_a_large_batch_on_every_core_equals_the_loop_and_names_the_first_bad_sta
     tau = arm.inverse_dynamics(q, qd, qdd)
     for k in [0, 4095, 4096, 8999]:
         np.testing.assert_array_equal(tau[k], arm.inverse_dynamics(q[k], qd[k], qdd[k]))
-    point = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
-    with pytest.raises(armdyn.DynamicsError, match=r"^state 0: "):
-        point.forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), np.ones((9000, 1)))
+    huge = np.ones((9000, 1))
+    huge[5000] = 1e308
+    with pytest.raises(armdyn.DynamicsError, match=r"^state 5000: "):
+        armdyn.load("one_link").forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), huge)
     good = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.5\ninertia = 0.0\n")
     np.testing.assert_allclose(
         good.forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), np.ones((9000, 1))),

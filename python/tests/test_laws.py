@@ -181,7 +181,7 @@ def test_bad_torques_are_refused_or_raised_again():
         arm.simulate([0.1, 0.2], 1.0, torque=[[0.0, np.nan]])
     with pytest.raises(ValueError, match=r"^torque\(t, q, qd\) at t = 0 returned shape \(3,\)"):
         arm.simulate([0.1, 0.2], 1.0, torque=lambda t, q, qd: np.zeros(3))
-    with pytest.raises(ValueError, match=r"returned nan at \[1\]; expected finite"):
+    with pytest.raises(ValueError, match=r"returned NaN at \[1\]; expected finite"):
         arm.simulate([0.1, 0.2], 1.0, torque=lambda t, q, qd: [0.0, float("nan")])
 
     def failing(t, q, qd):

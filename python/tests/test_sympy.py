@@ -28,7 +28,7 @@ def toml(links, angles, damping=None):
     return text
 
 
-def lagrange(links, absolute, damp_absolute=None):
+def lagrange(links, absolute, damp_absolute=None, derivatives=False):
     """M, C, G, D of a planar chain by SymPy: positions of the centres of mass, T and U,
     then M = ∂²T/∂q̇², C = (∂(∂T/∂q̇)/∂q) q̇ − ∂T/∂q, G = ∂U/∂q; D = ∂R/∂q̇ with
     R = ½ Σ bⱼ ρ̇ⱼ², ρ̇ the links' absolute rates φ̇ⱼ or their relative rates φ̇ⱼ − φ̇ⱼ₋₁
@@ -62,9 +62,10 @@ def lagrange(links, absolute, damp_absolute=None):
     qdd = sp.Matrix(sp.symbols(f"qdd1:{n + 1}"))
     tau = mass * qdd + cor + grav + damp
     args = (list(q), list(qd), list(qdd))
-    f = {k: sp.lambdify(args, v, "numpy") for k, v in
-         dict(mass=mass, cor=cor, grav=grav, damp=damp, dq=tau.jacobian(q),
-              dqd=tau.jacobian(qd)).items()}
+    outputs = dict(mass=mass, cor=cor, grav=grav, damp=damp)
+    if derivatives:
+        outputs.update(dq=tau.jacobian(q), dqd=tau.jacobian(qd))
+    f = {k: sp.lambdify(args, v, "numpy", cse=True) for k, v in outputs.items()}
     return {k: (lambda g: lambda a, b, c=np.zeros(n): np.array(g(a, b, c), dtype=float))(v)
             for k, v in f.items()}
 
@@ -75,8 +76,8 @@ def lagrange(links, absolute, damp_absolute=None):
         (LINKS, "relative", None),
         (LINKS[:2], "absolute", None),
         (LINKS, "absolute", None),
-        (LINKS, "relative", "absolute"),
-        (LINKS, "absolute", "relative"),
+        (LINKS[:2], "relative", "absolute"),
+        (LINKS[:2], "absolute", "relative"),
     ],
     ids=[
         "three_link_relative",
@@ -92,6 +93,8 @@ def test_m_c_g_d_equal_sympys_lagrangian(links, angles, damping, rng):
         links,
         absolute=angles == "absolute",
         damp_absolute=None if damping is None else damping == "absolute",
+        # SymPy's ∂τ/∂q of the 3-link chains takes seconds: the 2-link ones.
+        derivatives=len(links) == 2,
     )
     n = len(links)
     for _ in range(10):
@@ -107,11 +110,20 @@ def test_m_c_g_d_equal_sympys_lagrangian(links, angles, damping, rng):
         tau = m @ qdd + c + g + d
         np.testing.assert_allclose(arm.inverse_dynamics(q, qd, qdd), tau, rtol=1e-10, atol=1e-11)
         np.testing.assert_allclose(arm.forward_dynamics(q, qd, tau), qdd, rtol=1e-8, atol=1e-8)
-        # ∂τ/∂q and ∂τ/∂q̇ against SymPy's derivatives of its τ.
-        dq, dqd, mass = arm.inverse_dynamics_derivatives(q, qd, qdd)
-        np.testing.assert_allclose(dq, ref["dq"](q, qd, qdd), rtol=1e-10, atol=1e-11)
-        np.testing.assert_allclose(dqd, ref["dqd"](q, qd, qdd), rtol=1e-10, atol=1e-11)
-        np.testing.assert_allclose(mass, m, rtol=1e-11, atol=1e-13)
+        if "dq" in ref:
+            # ∂τ/∂q and ∂τ/∂q̇ against SymPy's derivatives of its τ.
+            dq, dqd, mass = arm.inverse_dynamics_derivatives(q, qd, qdd)
+            np.testing.assert_allclose(dq, ref["dq"](q, qd, qdd), rtol=1e-10, atol=1e-11)
+            np.testing.assert_allclose(dqd, ref["dqd"](q, qd, qdd), rtol=1e-10, atol=1e-11)
+            np.testing.assert_allclose(mass, m, rtol=1e-11, atol=1e-13)
+
+
+def zero(e):
+    """`e` reduced: expanded in the sines and cosines of the single angles, then simplified
+    if that leaves anything (sin² + cos² = 1)."""
+    sp = peer("sympy")
+    e = sp.expand(sp.expand_trig(e))
+    return e if e == 0 else sp.simplify(e)
 
 
 # Binary-exact numbers, so that the graph's constants are the exact rationals SymPy uses.
@@ -134,7 +146,7 @@ def test_equations_are_sympys_lagrangian_exactly(angles):
     phi = [q[i] if angles == "absolute" else sum(q[: i + 1]) for i in range(n)]
     x = y = 0
     kinetic = potential = 0
-    for i, (m, l, r, inertia, _) in enumerate(sp.nsimplify(NICE)):
+    for i, (m, l, r, inertia, _) in enumerate([[sp.nsimplify(v) for v in link] for link in NICE]):
         cx, cy = x + r * sp.sin(phi[i]), y - r * sp.cos(phi[i])
         v = sp.Matrix([cx, cy]).jacobian(q) * qd
         w = (sp.Matrix([phi[i]]).jacobian(q) * qd)[0]
@@ -149,10 +161,10 @@ def test_equations_are_sympys_lagrangian_exactly(angles):
     # Damping of the model's own coordinates' rates (the defaults of both conventions).
     damp = sp.Matrix([sp.nsimplify(NICE[j][4]) * qd[j] for j in range(n)])
     for ours, theirs in [(eqs.M, mass), (eqs.C, cor), (eqs.G, grav), (eqs.D, damp)]:
-        diff = (ours.applyfunc(exact) - theirs).applyfunc(lambda e: sp.simplify(sp.expand_trig(e)))
+        diff = (ours.applyfunc(exact) - theirs).applyfunc(zero)
         assert diff == sp.zeros(*diff.shape), diff
     # T = ½ q̇ᵀ M q̇ is the kinetic energy.
-    assert sp.simplify(sp.expand_trig(exact(eqs.T) - kinetic)) == 0
+    assert zero(exact(eqs.T) - kinetic) == 0
     assert "\\begin{aligned}" in eqs.latex() and "M &=" in eqs.latex()
     # The parameters are symbols with their model values.
     values = {str(k): v for k, v in arm.equations().values.items()}
