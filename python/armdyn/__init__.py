@@ -5,6 +5,9 @@
 >>> arm.mass_matrix([0.3, -0.7])             # (2, 2), kg·m²
 >>> arm.inverse_dynamics(q, qd, qdd)         # (n,) -> (n,); (N, n) -> (N, n), one call
 >>> run = arm.simulate([3.14159, 0.01745], 10.0)   # dict of arrays: t, q, qd, qdd, ...
+>>> arm.simulate(q0, 1.0, torque=lambda t, q, qd: -2.0 * qd)  # or (n,), or (M, n) rows
+>>> dtau_dq, dtau_dqd, M = arm.inverse_dynamics_derivatives(q, qd, qdd)
+>>> eqs = arm.equations()                    # SymPy: eqs.M, eqs.C, eqs.G, eqs.D, eqs.values
 
 Conventions: SI units (rad, m, s, N·m, J). Planar arms move in a vertical plane with gravity
 along −y; θ₁ is measured from the downward vertical (q = 0 hangs down) and, with relative
@@ -25,10 +28,12 @@ from ._armdyn import (
     load_str,
     shipped_models,
 )
+from ._equations import Equations
 
 __all__ = [
     "Arm",
     "DynamicsError",
+    "Equations",
     "ModelError",
     "SimulationError",
     "load",

@@ -240,3 +240,10 @@ def test_a_large_batch_on_every_core_equals_the_loop_and_names_the_first_bad_sta
         good.forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), np.ones((9000, 1))),
         np.full((9000, 1), 4.0),
     )
+
+
+def test_equations_are_exported_and_typed():
+    assert armdyn.Equations.__module__ == "armdyn._equations"
+    eqs = armdyn.load("one_link").equations()
+    assert isinstance(eqs, armdyn.Equations) and eqs.M.shape == (1, 1)
+    assert repr(eqs).startswith("<armdyn.Equations: 1 coordinates")
