@@ -23,6 +23,8 @@ ONE_STATE = {
     "forward_dynamics": (3, lambda n, d: (n,)),
     "hand_position": (1, lambda n, d: (d,)),
     "jacobian": (1, lambda n, d: (d, n)),
+    "tip_pose": (1, lambda n, d: (4, 4)),
+    "tip_jacobian": (1, lambda n, d: (6, n)),
     "kinetic_energy": (2, lambda n, d: ()),
     "potential_energy": (1, lambda n, d: ()),
     "total_energy": (2, lambda n, d: ()),
@@ -103,17 +105,22 @@ def test_other_dtypes_and_non_finite_values_are_refused():
         arm.forward_dynamics(q, q, tau)
 
 
-def test_a_singular_mass_matrix_is_a_dynamics_error_naming_the_state():
-    # A point mass on the joint axis: M = 0.
-    arm = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
-    np.testing.assert_array_equal(arm.mass_matrix([0.3]), [[0.0]])
-    with pytest.raises(armdyn.DynamicsError, match="positive definite"):
-        arm.forward_dynamics([0.3], [0.0], [1.0])
-    with pytest.raises(armdyn.DynamicsError, match=r"^state 0: "):
-        arm.forward_dynamics([[0.3], [0.1]], [[0.0], [0.0]], [[1.0], [1.0]])
-    with pytest.raises(armdyn.SimulationError, match="positive definite") as e:
-        arm.simulate([0.3], 1.0)
-    assert e.value.partial["q"].shape[1] == 1
+def test_overflowing_accelerations_are_a_dynamics_error_naming_the_state():
+    arm = armdyn.load("two_link")
+    huge = [1e308, -1e308]
+    with pytest.raises(armdyn.DynamicsError, match="accelerations are not finite"):
+        arm.forward_dynamics([0.3, 0.1], [0.0, 0.0], huge)
+    with pytest.raises(armdyn.DynamicsError, match=r"^state 1: "):
+        arm.forward_dynamics(np.zeros((3, 2)), np.zeros((3, 2)), [[0.0, 0.0], huge, huge])
+    with pytest.raises(armdyn.SimulationError, match=r"stopped at t = 0\.5.*not finite") as e:
+        arm.simulate([0.3, 0.1], 1.0, torque=lambda t, q, qd: np.array(huge) * (t > 0.5))
+    assert e.value.partial["q"].shape == (50, 2)
+
+
+def test_a_mass_on_the_axis_of_its_only_joint_is_refused_at_load():
+    # M = 0 at every posture: the compiled forward dynamics would divide by zero.
+    with pytest.raises(ValueError, match="model.toml: "):
+        armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
 
 
 def test_model_errors_are_located():
@@ -155,8 +162,8 @@ def test_loading_refuses_unknown_names_and_misplaced_options():
         armdyn.load("two_link", tip="tool0")
     with pytest.raises(ValueError, match="name_or_path: expected a str"):
         armdyn.load(3)
-    with pytest.raises(ValueError, match="absolute angles are supported for 2 links"):
-        armdyn.load_str('angles = "absolute"\n' + "[[links]]\nmass = 1\nlength = 1\nshape = \"rod\"\n" * 3)
+    with pytest.raises(ValueError, match="planar chains of 1 to 10 links are supported"):
+        armdyn.load_str("[[links]]\nmass = 1\nlength = 1\nshape = \"rod\"\n" * 11)
 
 
 def test_every_shipped_model_loads():
@@ -224,11 +231,19 @@ def test_a_large_batch_on_every_core_equals_the_loop_and_names_the_first_bad_sta
     tau = arm.inverse_dynamics(q, qd, qdd)
     for k in [0, 4095, 4096, 8999]:
         np.testing.assert_array_equal(tau[k], arm.inverse_dynamics(q[k], qd[k], qdd[k]))
-    point = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.0\ninertia = 0.0\n")
-    with pytest.raises(armdyn.DynamicsError, match=r"^state 0: "):
-        point.forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), np.ones((9000, 1)))
+    huge = np.ones((9000, 1))
+    huge[5000] = 1e308
+    with pytest.raises(armdyn.DynamicsError, match=r"^state 5000: "):
+        armdyn.load("one_link").forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), huge)
     good = armdyn.load_str("[[links]]\nmass = 1.0\nlength = 1.0\ncom = 0.5\ninertia = 0.0\n")
     np.testing.assert_allclose(
         good.forward_dynamics(np.zeros((9000, 1)), np.zeros((9000, 1)), np.ones((9000, 1))),
         np.full((9000, 1), 4.0),
     )
+
+
+def test_equations_are_exported_and_typed():
+    assert armdyn.Equations.__module__ == "armdyn._equations"
+    eqs = armdyn.load("one_link").equations()
+    assert isinstance(eqs, armdyn.Equations) and eqs.M.shape == (1, 1)
+    assert repr(eqs).startswith("<armdyn.Equations: 1 coordinates")
