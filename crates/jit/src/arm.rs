@@ -452,7 +452,18 @@ impl CompiledSpatial {
         if todo.is_empty() {
             return Ok(());
         }
-        let specs: Vec<FunctionSpec> = todo
+        let (codes, result) = self.build(&todo);
+        for (f, code) in todo.into_iter().zip(codes) {
+            // Another thread may have compiled it meanwhile: the same code.
+            let _ = self.code[f as usize].set(code);
+        }
+        result.map_err(ArmError::Compile)
+    }
+
+    /// The code of `functions` compiled together (the interpreter for each, with the error,
+    /// if the code generator fails).
+    fn build(&self, functions: &[F]) -> (Vec<Code>, Result<(), CompileError>) {
+        let specs: Vec<FunctionSpec> = functions
             .iter()
             .map(|f| self.specs[*f as usize].clone())
             .collect();
@@ -464,38 +475,42 @@ impl CompiledSpatial {
         match compile(self.dynamics.graph(), &self.inputs(), &specs, &options) {
             Ok(program) => {
                 let program = Arc::new(program);
-                for (index, f) in todo.into_iter().enumerate() {
-                    // Another thread may have compiled it meanwhile: the same code.
-                    let _ = self.code[f as usize].set(Code::Native {
+                let codes = (0..functions.len())
+                    .map(|index| Code::Native {
                         program: Arc::clone(&program),
                         index,
-                    });
-                }
-                Ok(())
+                    })
+                    .collect();
+                (codes, Ok(()))
             }
             Err(e) => {
                 let message = e.to_string();
-                for f in todo {
-                    let _ = self.code[f as usize].set(Code::Interpreted(CompileError::Backend {
-                        stage: format!("compiling `{f:?}`"),
-                        message: message.clone(),
-                    }));
-                }
-                Err(ArmError::Compile(e))
+                let codes = functions
+                    .iter()
+                    .map(|f| {
+                        Code::Interpreted(CompileError::Backend {
+                            stage: format!("compiling `{f:?}`"),
+                            message: message.clone(),
+                        })
+                    })
+                    .collect();
+                (codes, Err(e))
             }
         }
     }
 
-    /// Function `f`'s code, compiled now if this is its first use.
+    /// Function `f`'s code, compiled now if this is its first use (a thread that calls it
+    /// meanwhile waits for this compilation).
     #[cold]
     #[inline(never)]
     fn compile_one(&self, f: F) -> &Code {
-        // An error leaves the interpreter in the slot, which is what the call falls back to.
-        let _ = self.compile(Functions::NONE.with(f));
         self.code[f as usize].get_or_init(|| {
-            Code::Interpreted(CompileError::Backend {
-                stage: format!("compiling `{f:?}`"),
-                message: "not compiled".into(),
+            let (mut codes, _) = self.build(&[f]);
+            codes.pop().unwrap_or_else(|| {
+                Code::Interpreted(CompileError::Backend {
+                    stage: format!("compiling `{f:?}`"),
+                    message: "no code".into(),
+                })
             })
         })
     }
