@@ -207,15 +207,7 @@ pub fn load(name_or_path: &str, options: &LoadOptions) -> Result<Arm, LoadError>
             })?;
         AnyModel::from_toml_str(source, &format!("models/{name}.toml"))?.to_spatial()
     };
-    let code = CompiledSpatial::new(
-        &model,
-        &ArmOptions {
-            derivatives: options.derivatives,
-            compile: options.compile,
-            eager: options.eager,
-        },
-    )?;
-    Ok(Arm { model, code })
+    load_model(model, options)
 }
 
 /// Compiles the equations of a model already read (a URDF import, a model file, a chain built
@@ -231,6 +223,7 @@ pub fn load_model(model: SpatialModel, options: &LoadOptions) -> Result<Arm, Loa
         &ArmOptions {
             derivatives: options.derivatives,
             compile: options.compile,
+            eager: options.eager,
         },
     )?;
     Ok(Arm { model, code })
