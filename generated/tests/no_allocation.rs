@@ -12,7 +12,9 @@ use armdyn_test_support::{ThreadCounting, allocations_during};
 
 use armdyn_generated::chains::*;
 use armdyn_generated::spatial::{HumanArm, Panda, Puma560, Scara, Spatial3, Spatial5, Ur5};
-use armdyn_generated::{Arm26, DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm, Uno1989};
+use armdyn_generated::{
+    Arm26, Arm26Paths, DoublePendulum, OneLinkArm, ThreeLinkArm, TwoLinkArm, Uno1989,
+};
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDerivatives, PlanarArm, SpatialArm};
 
@@ -135,7 +137,10 @@ fn no_generated_method_allocates() {
         ThreeLinkArm,
         DoublePendulum,
         Uno1989,
-        Arm26
+        Arm26,
+        Arm26Paths,
+        Arm26Elastic,
+        Muscle1
     );
     dynamics!(
         Chain2, Chain3, Chain4, Chain5, Chain6, Chain7, Chain8, Chain9, Chain10
@@ -147,7 +152,10 @@ fn no_generated_method_allocates() {
         ThreeLinkArm,
         DoublePendulum,
         Uno1989,
-        Arm26
+        Arm26,
+        Arm26Paths,
+        Arm26Elastic,
+        Muscle1
     );
     derivatives!(Chain2, Chain3, Chain4, Chain5, Chain6);
     macro_rules! spatial {
@@ -161,7 +169,7 @@ fn no_generated_method_allocates() {
     let with = models_with_derivatives();
     assert_eq!(
         with.len(),
-        12,
+        14,
         "models with generated derivatives: {with:?}"
     );
 }
@@ -183,4 +191,60 @@ fn models_with_derivatives() -> Vec<String> {
             (cells.get(column)?.trim() != "—").then(|| cells[1].trim().to_string())
         })
         .collect()
+}
+
+/// The musculoskeletal methods of a generated arm with muscles at a valid state `x` under
+/// excitations `e`: lengths, moment arms, forces, torques, `f(x, e)` checked and unchecked, and
+/// the Jacobians (an undefined state's error message is the one thing that allocates).
+fn exercise_muscles<A, const N: usize, const K: usize, const X: usize>(
+    arm: &A,
+    x: SVector<f64, X>,
+    e: SVector<f64, K>,
+) where
+    A: armdyn_runtime::Musculoskeletal<f64, N, K, X>,
+{
+    let (x, e) = (black_box(x), black_box(e));
+    let q = SVector::<f64, N>::from_fn(|i, _| x[i]);
+    black_box(arm.muscle_lengths(&q));
+    black_box(arm.moment_arms(&q));
+    black_box(arm.muscle_path_derivatives(&q));
+    black_box(arm.muscle_forces(&x));
+    black_box(arm.muscle_torques(&x));
+    black_box(arm.state_derivative(&x, &e));
+    black_box(arm.try_state_derivative(&x, &e)).expect("a valid state");
+    black_box(arm.state_jacobian(&x, &e)).expect("a valid state");
+}
+
+#[test]
+fn no_musculoskeletal_method_allocates() {
+    let rigid = |q1: f64, q2: f64| {
+        SVector::<f64, 10>::from_fn(|i, _| [q1, q2, 0.3, -0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6][i])
+    };
+    let e = SVector::<f64, 6>::repeat(0.4);
+    let (arm26, paths, elastic) = (
+        Arm26::default(),
+        Arm26Paths::default(),
+        Arm26Elastic::default(),
+    );
+    // Elastic fibres at a tendon length just above slack.
+    let mut x = SVector::<f64, 16>::zeros();
+    x[0] = 2.4;
+    x[1] = 1.6;
+    let lengths = armdyn_runtime::Musculoskeletal::<f64, 2, 6, 16>::muscle_lengths(
+        &elastic,
+        &SVector::<f64, 2>::new(2.4, 1.6),
+    );
+    let slack = [0.039, 0.066, 0.172, 0.187, 0.204, 0.217];
+    let optimal = [0.134, 0.140, 0.092, 0.093, 0.137, 0.127];
+    for i in 0..6 {
+        x[4 + i] = 0.3;
+        x[10 + i] = (lengths[i] - 1.002 * slack[i]) / optimal[i];
+    }
+    assert_no_allocation("Arm26 muscles", || {
+        exercise_muscles(&arm26, rigid(2.4, 1.6), e)
+    });
+    assert_no_allocation("Arm26Paths muscles", || {
+        exercise_muscles(&paths, rigid(0.5, 1.2), e)
+    });
+    assert_no_allocation("Arm26Elastic muscles", || exercise_muscles(&elastic, x, e));
 }
