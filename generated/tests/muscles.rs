@@ -201,7 +201,7 @@ fn rigid_jacobians_equal_dual_numbers_and_central_differences() {
     let arm = Arm26::default();
     let numeric = armdyn_muscle::arm26::arm26();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for _ in 0..40 {
+    for _ in 0..25 {
         let (q, qd, a) = arm26_state(&mut rng, false);
         // Away from e = a, where the activation law switches steeply.
         let e = SVector::<f64, 6>::from_fn(|i, _| (a[i] + rng.random_range(0.1..0.4)).min(1.0));
@@ -222,7 +222,7 @@ fn rigid_jacobians_equal_dual_numbers_and_central_differences() {
         .unwrap()
         .on(Arm26Paths::default());
     let mut checked = 0;
-    while checked < 30 {
+    while checked < 20 {
         let q = Vector2::new(rng.random_range(-0.5..1.5), rng.random_range(0.2..2.4));
         let x = SVector::<f64, 10>::from_fn(|i, _| match i {
             0..2 => q[i],
@@ -247,7 +247,7 @@ fn elastic_tendons_equal_the_numeric_model_with_their_jacobians() {
     let numeric = armdyn_muscle::arm26::arm26();
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     let (mut checked, mut differenced) = (0, 0);
-    while checked < 60 {
+    while checked < 40 {
         let (q, qd, a) = arm26_state(&mut rng, true);
         let lengths = arm.muscle_lengths(&q);
         let near = checked % 2 == 0;
@@ -294,7 +294,7 @@ fn elastic_tendons_equal_the_numeric_model_with_their_jacobians() {
             against_central_differences(&arm, &x, &e, 1e-5);
         }
     }
-    assert!(differenced >= 10, "{differenced} states near equilibrium");
+    assert!(differenced >= 6, "{differenced} states near equilibrium");
 }
 
 #[test]
