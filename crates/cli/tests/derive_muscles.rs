@@ -33,3 +33,33 @@ fn derive_prints_the_muscle_paths_of_polynomial_and_geometric_models() {
     assert!(text.contains("\nr_BRA,1 = −∂l_BRA/∂θ₁ = 0\n"), "{text}");
     assert!(text.contains("\nτ_muscles,2 = r_TRIlong,2·F_TRIlong + r_TRIlat,2·F_TRIlat"));
 }
+
+#[test]
+fn codegen_of_models_with_muscles_writes_the_generated_crates_modules() {
+    // A shipped name and a file: byte for byte the modules build.rs writes (and commits), with
+    // the Musculoskeletal implementation.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (model, stem) in [
+        ("arm26", "arm26"),
+        ("models/arm26_paths.toml", "arm26_paths"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_armdyn"))
+            .current_dir(&root)
+            .args(["codegen", model, "--runtime-path", "::armdyn_runtime"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(text.contains("::armdyn_runtime::Musculoskeletal<T, 2, 6, 10> for"));
+        let committed =
+            std::fs::read_to_string(root.join(format!("generated/committed/{stem}.rs"))).unwrap();
+        assert!(
+            text == committed,
+            "armdyn codegen {model} and build.rs disagree"
+        );
+    }
+}
