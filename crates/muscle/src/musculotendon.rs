@@ -158,6 +158,55 @@ pub struct ElasticTendonRate<T> {
     pub normalized_fiber_length_rate: T,
 }
 
+/// A rigid tendon's fibre at musculotendon length `lᴹᵀ` and lengthening velocity `v`: the
+/// fibre's projection on the tendon `x = lᴹᵀ − lᵀ_s`, its length `lᴹ = √(x² + h²)` at the
+/// constant thickness `h = lᴹ_opt sin α_opt`, `cos α = x / lᴹ`, and the normalized
+/// `ṽᴹ = v cos α / (v_max lᴹ_opt)` and `l̃ᴹ = lᴹ / lᴹ_opt`.
+pub(crate) struct RigidFiber<T> {
+    pub activation: T,
+    pub fiber_length: T,
+    pub cos_pennation: T,
+    pub v: T,
+    pub l: T,
+}
+
+impl<T: RealField + Copy> RigidFiber<T> {
+    /// # Errors
+    ///
+    /// Non-finite `length`, `velocity` or `activation` (checked in that order, and returned
+    /// as given), and [`MuscleError::ShorterThanTendon`] when
+    /// `x ≤ 0` or `lᴹ ≤ minimum_fiber_length` (m).
+    pub(crate) fn new(
+        p: &MusculotendonParams,
+        length: T,
+        velocity: T,
+        activation: T,
+        minimum_fiber_length: f64,
+    ) -> Result<Self, MuscleError> {
+        let length = finite("length", length)?;
+        let velocity = finite("lengthening velocity", velocity)?;
+        let activation = finite("activation", activation)?;
+        let l_opt = c::<T>(p.optimal_fiber_length);
+        let x = length - c(p.tendon_slack_length);
+        let h = l_opt * c::<T>(p.optimal_pennation_angle.sin());
+        let fiber_length = (x * x + h * h).sqrt();
+        if x <= T::zero() || fiber_length <= c(minimum_fiber_length) {
+            return Err(MuscleError::ShorterThanTendon {
+                length: format!("{length}"),
+                slack: format!("{}", p.tendon_slack_length),
+            });
+        }
+        let cos_pennation = x / fiber_length;
+        Ok(RigidFiber {
+            activation,
+            fiber_length,
+            cos_pennation,
+            v: velocity * cos_pennation / (c::<T>(p.max_contraction_velocity) * l_opt),
+            l: fiber_length / l_opt,
+        })
+    }
+}
+
 /// A De Groote (2016) musculotendon: its parameters and curves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MusculotendonDeGroote2016 {
@@ -165,7 +214,8 @@ pub struct MusculotendonDeGroote2016 {
     pub curves: DeGroote2016Curves,
 }
 
-fn finite<T: RealField + Copy>(what: &'static str, x: T) -> Result<T, MuscleError> {
+/// `x` itself when finite, else [`MuscleError::NotFinite`] naming `what`.
+pub(crate) fn finite<T: RealField + Copy>(what: &'static str, x: T) -> Result<T, MuscleError> {
     if x.is_finite() {
         Ok(x)
     } else {
@@ -202,22 +252,13 @@ impl MusculotendonDeGroote2016 {
         activation: T,
     ) -> Result<RigidTendonState<T>, MuscleError> {
         let p = &self.params;
-        let length = finite("length", length)?;
-        let velocity = finite("lengthening velocity", velocity)?;
-        let activation = finite("activation", activation)?;
-        let l_opt = c::<T>(p.optimal_fiber_length);
-        let x = length - c(p.tendon_slack_length);
-        if x <= T::zero() {
-            return Err(MuscleError::ShorterThanTendon {
-                length: format!("{length}"),
-                slack: format!("{}", p.tendon_slack_length),
-            });
-        }
-        let h = l_opt * c::<T>(p.optimal_pennation_angle.sin());
-        let fiber_length = (x * x + h * h).sqrt();
-        let cos_pennation = x / fiber_length;
-        let v = velocity * cos_pennation / (c::<T>(p.max_contraction_velocity) * l_opt);
-        let l = fiber_length / l_opt;
+        let RigidFiber {
+            activation,
+            fiber_length,
+            cos_pennation,
+            v,
+            l,
+        } = RigidFiber::new(p, length, velocity, activation, 0.0)?;
         let k = &self.curves;
         let normalized = activation * k.active.value(l) * k.velocity.value(v)
             + k.passive.value(l)

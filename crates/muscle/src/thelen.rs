@@ -40,8 +40,8 @@ use nalgebra::RealField;
 
 use crate::c;
 use crate::musculotendon::{
-    ElasticTendonRate, MuscleError, MusculotendonDeGroote2016, MusculotendonParams,
-    RigidTendonState,
+    ElasticTendonRate, MuscleError, MusculotendonDeGroote2016, MusculotendonParams, RigidFiber,
+    RigidTendonState, finite,
 };
 
 /// The constants of OpenSim's `Thelen2003Muscle`, with its defaults.
@@ -202,17 +202,6 @@ pub struct MusculotendonThelen2003 {
     pub curves: Thelen2003Curves,
 }
 
-fn finite<T: RealField + Copy>(what: &'static str, x: T) -> Result<T, MuscleError> {
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(MuscleError::NotFinite {
-            what,
-            value: format!("{x}"),
-        })
-    }
-}
-
 impl MusculotendonThelen2003 {
     /// The musculotendon with OpenSim's default constants.
     pub fn new(params: MusculotendonParams) -> Self {
@@ -248,22 +237,13 @@ impl MusculotendonThelen2003 {
         activation: T,
     ) -> Result<RigidTendonState<T>, MuscleError> {
         let p = &self.params;
-        let length = finite("length", length)?;
-        let velocity = finite("lengthening velocity", velocity)?;
-        let activation = finite("activation", activation)?;
-        let l_opt = c::<T>(p.optimal_fiber_length);
-        let x = length - c(p.tendon_slack_length);
-        let h = l_opt * c::<T>(p.optimal_pennation_angle.sin());
-        let fiber_length = (x * x + h * h).sqrt();
-        if x <= T::zero() || fiber_length <= c(self.minimum_fiber_length()) {
-            return Err(MuscleError::ShorterThanTendon {
-                length: format!("{length}"),
-                slack: format!("{}", p.tendon_slack_length),
-            });
-        }
-        let cos_pennation = x / fiber_length;
-        let v = velocity * cos_pennation / (c::<T>(p.max_contraction_velocity) * l_opt);
-        let l = fiber_length / l_opt;
+        let RigidFiber {
+            activation,
+            fiber_length,
+            cos_pennation,
+            v,
+            l,
+        } = RigidFiber::new(p, length, velocity, activation, self.minimum_fiber_length())?;
         let k = &self.curves;
         let a = k.clamp_activation(activation);
         let fal = k.active(l);
