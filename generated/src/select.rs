@@ -219,6 +219,25 @@ pub fn params<P>(
     })
 }
 
+/// A generated planar arm with its derivatives, as [`PlanarVisitor::visit_with_derivatives`]
+/// hands it over: `ArmDerivatives`, the 2-D hand, [`FromModel`], and a `Copy + Send + Sync`
+/// value.
+pub trait DerivativeArm<const N: usize>:
+    ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + FromModel + Copy + Send + Sync + 'static
+{
+}
+
+impl<A, const N: usize> DerivativeArm<N> for A where
+    A: ArmDerivatives<f64, N>
+        + HandKinematics<f64, N, 2>
+        + FromModel
+        + Copy
+        + Send
+        + Sync
+        + 'static
+{
+}
+
 /// A generated arm built from a model of its structure with the model's values (for runs
 /// that vary the values, such as batch runs).
 pub trait FromModel: Sized {
@@ -268,13 +287,7 @@ pub trait PlanarVisitor {
     fn visit_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
     where
         Self: Sized,
-        A: ArmDerivatives<f64, N>
-            + HandKinematics<f64, N, 2>
-            + FromModel
-            + Copy
-            + Send
-            + Sync
-            + 'static,
+        A: DerivativeArm<N>,
     {
         self.visit(arm)
     }

@@ -7,7 +7,7 @@
 
 use armdyn_generated::select::{self, PlanarVisitor, SelectError};
 use armdyn_model::{JointType, Model, SpatialModel};
-use armdyn_runtime::{ArmDerivatives, HandKinematics, PlanarArm};
+use armdyn_runtime::PlanarArm;
 
 use crate::compiled::SpatialArms;
 use crate::failure::Failure;
@@ -54,13 +54,7 @@ pub trait Task {
     ) -> Result<Self::Output, Failure>
     where
         Self: Sized,
-        A: ArmDerivatives<f64, N>
-            + HandKinematics<f64, N, 2>
-            + FromModel
-            + Copy
-            + Send
-            + Sync
-            + 'static,
+        A: select::DerivativeArm<N>,
     {
         self.run(arm, info)
     }
@@ -101,13 +95,7 @@ impl<T: Task> PlanarVisitor for Visit<'_, T> {
 
     fn visit_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: ArmDerivatives<f64, N>
-            + HandKinematics<f64, N, 2>
-            + select::FromModel
-            + Copy
-            + Send
-            + Sync
-            + 'static,
+        A: select::DerivativeArm<N>,
     {
         self.task.run_with_derivatives::<A, N>(arm, self.info)
     }

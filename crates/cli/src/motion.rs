@@ -3,8 +3,9 @@
 //! arm, 3 for a spatial chain), run on a planar model's generated arm or a spatial model's
 //! compiled (or reference) arm.
 
+use armdyn_generated::select::DerivativeArm;
 use armdyn_plan::MotionArm;
-use armdyn_runtime::{ArmDerivatives, HandKinematics, PlanarArm};
+use armdyn_runtime::PlanarArm;
 
 use crate::arms::{ArmInfo, FromModel, SpatialTask, Task};
 use crate::compiled::{Engine, SpatialArms};
@@ -46,13 +47,7 @@ impl<T: MotionTask> Task for Motion<T> {
 
     fn run_with_derivatives<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N>
-            + HandKinematics<f64, N, 2>
-            + FromModel
-            + Copy
-            + Send
-            + Sync
-            + 'static,
+        A: DerivativeArm<N>,
     {
         self.0.run::<Analytic, A, N, 2>(arm, info)
     }

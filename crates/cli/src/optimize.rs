@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use armdyn_control::FieldArm;
 use armdyn_draw::{Panel, SpatialPath, TimeSeriesPlot, View, XyPath, XyPlot};
+use armdyn_generated::select::DerivativeArm;
 use armdyn_model::{AngleConvention, Model};
 use armdyn_plan::{
     DlsIk, Elbow, InverseKinematics, JointSpec, MotionArm, PointToPoint, Profile, TwoLinkIk,
@@ -314,13 +315,7 @@ impl Task for Job {
 
     fn run_with_derivatives<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N>
-            + HandKinematics<f64, N, 2>
-            + FromModel
-            + Copy
-            + Send
-            + Sync
-            + 'static,
+        A: DerivativeArm<N>,
     {
         self.solve::<_, _, N, 2>(arm, arm, &[], info)
     }
