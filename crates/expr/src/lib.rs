@@ -19,9 +19,11 @@
 //! `qⱼ ↦ q̇ⱼ`), and [`Graph::count`] counts the operations of a program, every shared node once.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::fmt;
 
 use nalgebra::RealField;
+use rustc_hash::FxHashMap;
 
 /// A node of a [`Graph`]: an index into its node list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -131,7 +133,9 @@ impl std::error::Error for EvalError {}
 #[derive(Clone, Debug, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    /// Node → its id, hashed with FxHash: node keys are a few machine words built by the
+    /// program itself (no untrusted keys to flood), and graph building hashes every node.
+    index: FxHashMap<Node, Id>,
     symbols: Vec<String>,
     non_finite: bool,
 }
@@ -193,13 +197,15 @@ impl Graph {
     }
 
     fn intern(&mut self, node: Node) -> Id {
-        if let Some(id) = self.index.get(&node) {
-            return *id;
+        let next = self.nodes.len();
+        match self.index.entry(node) {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(e) => {
+                let id = Id(u32::try_from(next).expect("fewer than 2³² nodes"));
+                self.nodes.push(node);
+                *e.insert(id)
+            }
         }
-        let id = Id(u32::try_from(self.nodes.len()).expect("fewer than 2³² nodes"));
-        self.nodes.push(node);
-        self.index.insert(node, id);
-        id
     }
 
     /// A new symbol named `name`, numbered in the order of creation (the order of the values
