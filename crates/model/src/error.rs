@@ -40,8 +40,10 @@ pub struct Problem {
     pub field: String,
     /// Human-readable description that names the problem and the value.
     pub message: String,
-    /// The validation problem, when it is one (`None` for TOML syntax, type
-    /// and IO errors).
+    /// What is wrong, with the values it is about: every problem a model reader finds has
+    /// one (planar files' checks, and every problem of a spatial `[[joints]]`/DH file or a URDF
+    /// file, [`IssueKind::Spatial`]); `None` for TOML and XML syntax errors, a planar file's
+    /// type errors and unknown keys, IO errors, and notes.
     pub kind: Option<IssueKind>,
 }
 

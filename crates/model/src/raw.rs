@@ -427,9 +427,7 @@ impl IssueKind {
             | IssueKind::PointCoordinates { field, .. }
             | IssueKind::CoincidentPathPoints { field, .. } => without_indices(field),
             // One spatial kind of problem is like another of the same kind.
-            IssueKind::Spatial(issue) => {
-                format!("{:?}", std::mem::discriminant(issue))
-            }
+            IssueKind::Spatial(issue) => issue.like_key(),
             _ => String::new(),
         };
         (std::mem::discriminant(self), field)

@@ -953,16 +953,6 @@ pub(crate) fn unit_axis(v: [f64; 3]) -> [f64; 3] {
     }
 }
 
-pub(crate) fn check_non_negative(v: f64, unit: &str) -> Result<(), String> {
-    if !v.is_finite() {
-        Err(format!("must be finite, got {v}"))
-    } else if v < 0.0 {
-        Err(format!("must be >= 0 {unit}, got {v}"))
-    } else {
-        Ok(())
-    }
-}
-
 /// Problems with a joint's limits: (message completing "the limit …", the
 /// limit's name).
 pub(crate) fn check_limits(l: &Limits, kind: JointType) -> Vec<(LimitProblem, &'static str)> {

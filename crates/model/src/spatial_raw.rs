@@ -11,13 +11,14 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::Located;
 use crate::dh::{DhConvention, DhRow, DhTable};
 use crate::ident::check_identifier;
 use crate::spatial::{
     DEFAULT_SPATIAL_GRAVITY, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
-    check_axis, check_limits, check_non_negative, norm, unit_axis,
+    check_axis, check_limits, norm, unit_axis,
 };
+use crate::spatial_issue::{NameOf, ReadIssue, SpatialIssue};
+use crate::{IssueKind, Located};
 
 /// A value of a spatial model as written, before any check.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,8 +125,11 @@ pub struct RawProblem<L> {
     pub at: L,
     /// Path of the field, e.g. `joints[2].link.mass` (1-based).
     pub field: String,
-    /// What is wrong, naming the field.
+    /// What is wrong, naming the field, in the dialect's wording.
     pub message: String,
+    /// What is wrong, with the values it is about: always present for a problem, absent for
+    /// a note.
+    pub kind: Option<IssueKind>,
 }
 
 /// A spatial model read from a raw tree, with notes on what was done on the
@@ -146,12 +150,19 @@ struct Ctx<L> {
 }
 
 impl<L: Clone> Ctx<L> {
-    fn err(&mut self, at: &L, field: &str, message: String) {
+    fn err(&mut self, at: &L, field: &str, message: String, kind: impl Into<IssueKind>) {
         self.problems.push(RawProblem {
             at: at.clone(),
             field: field.to_string(),
             message,
+            kind: Some(kind.into()),
         });
+    }
+
+    /// Reports a problem in the wording of its kind's `Display`.
+    fn kind(&mut self, at: &L, field: &str, kind: impl Into<IssueKind>) {
+        let kind = kind.into();
+        self.err(at, field, kind.to_string(), kind);
     }
 
     fn note(&mut self, at: &L, field: &str, message: String) {
@@ -159,6 +170,7 @@ impl<L: Clone> Ctx<L> {
             at: at.clone(),
             field: field.to_string(),
             message,
+            kind: None,
         });
     }
 
@@ -166,8 +178,14 @@ impl<L: Clone> Ctx<L> {
     /// number"), unless it is a value already reported.
     fn mismatch(&mut self, v: &Node<L>, field: &str, expected: &str) {
         if !matches!(v.value, RawValue::Invalid) {
-            let message = format!("{field} {expected}, got {}", self.dialect.kind(&v.value));
-            self.err(&v.at, field, message);
+            let got = self.dialect.kind(&v.value);
+            let message = format!("{field} {expected}, got {got}");
+            let kind = ReadIssue::WrongKind {
+                field: field.to_string(),
+                expected: expected.to_string(),
+                got,
+            };
+            self.err(&v.at, field, message, kind);
         }
     }
 }
@@ -189,7 +207,7 @@ struct Table<'a, L> {
 
 impl<'a, L: Clone> Table<'a, L> {
     /// Reports every key not in `keys`, with a suggestion when one is close.
-    fn check_keys(&self, ctx: &mut Ctx<L>, keys: &[&str], hint: &str) {
+    fn check_keys(&self, ctx: &mut Ctx<L>, keys: &[&'static str], hint: &str) {
         for (k, _) in self.table.iter() {
             let key = k.value.as_str();
             if keys.contains(&key) {
@@ -200,14 +218,22 @@ impl<'a, L: Clone> Table<'a, L> {
                 .iter()
                 .map(|c| (strsim::damerau_levenshtein(key, c), *c))
                 .min();
-            let suggestion = match best {
-                Some((d, c)) if d <= 2.max(key.len() / 3) => format!("; did you mean `{c}`?"),
-                _ => format!("; expected one of {}", list(keys)),
+            let close = best
+                .filter(|(d, _)| *d <= 2.max(key.len() / 3))
+                .map(|(_, c)| c);
+            let suggestion = match close {
+                Some(c) => format!("; did you mean `{c}`?"),
+                None => format!("; expected one of {}", list(keys)),
+            };
+            let kind = ReadIssue::UnknownKey {
+                field: field.clone(),
+                suggestion: close,
             };
             ctx.err(
                 &k.at,
                 &field,
                 format!("unknown key `{field}`{suggestion}{hint}"),
+                kind,
             );
         }
     }
@@ -225,7 +251,10 @@ impl<'a, L: Clone> Table<'a, L> {
 
     fn missing(&self, ctx: &mut Ctx<L>, key: &str, hint: &str) {
         let field = self.field(key);
-        ctx.err(&self.at, &field, format!("{field} is missing{hint}"));
+        let kind = ReadIssue::Missing {
+            field: field.clone(),
+        };
+        ctx.err(&self.at, &field, format!("{field} is missing{hint}"), kind);
     }
 
     fn number(&self, ctx: &mut Ctx<L>, key: &str) -> Option<f64> {
@@ -294,16 +323,23 @@ fn number<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<f64> {
         Some(x) if x.is_finite() => match crate::raw::check_magnitude(field, unit_of(field), x) {
             Ok(()) => Some(x),
             Err(kind) => {
-                ctx.err(&v.at, field, kind.to_string());
+                ctx.kind(&v.at, field, kind);
                 None
             }
         },
         Some(x) => {
-            ctx.err(&v.at, field, format!("{field} must be finite, got {x}"));
+            let kind = IssueKind::NotFinite {
+                field: field.to_string(),
+                value: x,
+            };
+            ctx.kind(&v.at, field, kind);
             None
         }
         None => {
-            ctx.err(&v.at, field, format!("{field}: the number is out of range"));
+            let kind = ReadIssue::Unrepresentable {
+                field: field.to_string(),
+            };
+            ctx.kind(&v.at, field, kind);
             None
         }
     }
@@ -349,17 +385,18 @@ fn angle<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<f64> {
         return match parse_angle(s) {
             Some(a) => Some(a),
             None => {
-                ctx.err(
-                    &v.at,
-                    field,
-                    format!(
-                        "{field} must be a number (rad) or an expression like {}, got {}",
-                        ["pi/2", "-pi", "3*pi/4"]
-                            .map(|w| ctx.dialect.quote(w))
-                            .join(", "),
-                        ctx.dialect.quote(s)
-                    ),
+                let message = format!(
+                    "{field} must be a number (rad) or an expression like {}, got {}",
+                    ["pi/2", "-pi", "3*pi/4"]
+                        .map(|w| ctx.dialect.quote(w))
+                        .join(", "),
+                    ctx.dialect.quote(s)
                 );
+                let kind = ReadIssue::NotANumber {
+                    field: field.to_string(),
+                    text: s.clone(),
+                };
+                ctx.err(&v.at, field, message, kind);
                 None
             }
         };
@@ -374,6 +411,11 @@ fn vec3<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str, angles: bool) -> O
         return None;
     };
     if items.len() != 3 {
+        let kind = ReadIssue::Count {
+            field: field.to_string(),
+            expected: 3,
+            got: items.len(),
+        };
         ctx.err(
             &v.at,
             field,
@@ -381,6 +423,7 @@ fn vec3<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str, angles: bool) -> O
                 "{field} must be an array of 3 numbers, got {} entries",
                 items.len()
             ),
+            kind,
         );
         return None;
     }
@@ -424,17 +467,25 @@ fn non_negative<L: Clone>(
     ctx: &mut Ctx<L>,
     t: &Table<'_, L>,
     key: &str,
-    unit: &str,
+    unit: &'static str,
 ) -> Option<f64> {
     let v = t.number(ctx, key)?;
-    match check_non_negative(v, unit) {
-        Ok(()) => Some(v),
-        Err(why) => {
-            let field = t.field(key);
-            ctx.err(&t.get(key)?.at, &field, format!("{field} {why}"));
-            None
-        }
+    if v >= 0.0 {
+        return Some(v);
     }
+    let field = t.field(key);
+    let kind = IssueKind::Negative {
+        field: field.clone(),
+        unit,
+        value: v,
+    };
+    ctx.err(
+        &t.get(key)?.at,
+        &field,
+        format!("{field} must be >= 0 {unit}, got {v}"),
+        kind,
+    );
+    None
 }
 
 fn identifier<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, key: &str) -> Option<(String, L)> {
@@ -442,7 +493,12 @@ fn identifier<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, key: &str) -> Option
     if let Err(why) = check_identifier(&s) {
         let field = t.field(key);
         let shown = ctx.dialect.quote(&s);
-        ctx.err(&at, &field, format!("{field} {shown} {why}"));
+        let kind = SpatialIssue::Name {
+            field: field.clone(),
+            name: s.clone(),
+            reason: why,
+        };
+        ctx.err(&at, &field, format!("{field} {shown} {why}"), kind);
     }
     Some((s, at))
 }
@@ -486,12 +542,18 @@ fn link<L: Clone>(
             Some(m) if m > 0.0 => Some(m),
             Some(m) => {
                 let field = t.field("mass");
+                let kind = IssueKind::NotPositive {
+                    field: field.clone(),
+                    unit: "kg",
+                    value: m,
+                };
                 ctx.err(
                     &v.at,
                     &field,
                     format!(
                         "{field} must be > 0 kg, got {m} (leave out mass, com, inertia and shape for a massless link)"
                     ),
+                    kind,
                 );
                 None
             }
@@ -505,19 +567,27 @@ fn link<L: Clone>(
     let inertia = match (t.get("inertia"), t.get("shape")) {
         (Some(_), Some(s)) => {
             let field = t.path.clone();
+            let kind = IssueKind::InertiaAndShape {
+                link: field.clone(),
+            };
             ctx.err(
                 &s.at,
                 &field,
                 format!("{field}: give either `inertia` or `shape`, not both"),
+                kind,
             );
             None
         }
         (None, None) => {
             let field = t.field("inertia");
+            let kind = IssueKind::NoInertia {
+                link: t.path.clone(),
+            };
             ctx.err(
                 &t.at,
                 &field,
                 format!("{}: missing `inertia` (or `shape`)", t.path),
+                kind,
             );
             None
         }
@@ -573,7 +643,11 @@ fn inertia<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str) -> Option<Inert
     match inertia.check() {
         Ok(()) => Some(inertia),
         Err(why) => {
-            ctx.err(&v.at, field, format!("{field} {why}"));
+            let kind = SpatialIssue::Inertia {
+                field: field.to_string(),
+                problem: why,
+            };
+            ctx.err(&v.at, field, format!("{field} {why}"), kind);
             None
         }
     }
@@ -590,7 +664,12 @@ fn positive<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, key: &str, hint: &str)
         Some(x)
     } else {
         let field = t.field(key);
-        ctx.err(&v.at, &field, format!("{field} must be > 0 m, got {x}"));
+        let kind = IssueKind::NotPositive {
+            field: field.clone(),
+            unit: "m",
+            value: x,
+        };
+        ctx.kind(&v.at, &field, kind);
         None
     }
 }
@@ -605,7 +684,11 @@ fn shape_axis<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>) -> Option<Vector3<f6
     match check_axis(a) {
         Ok(()) => Some(Vector3::from(unit_axis(a))),
         Err(why) => {
-            ctx.err(&v.at, &field, format!("{field} {why}"));
+            let kind = SpatialIssue::Axis {
+                field: field.clone(),
+                problem: why,
+            };
+            ctx.err(&v.at, &field, format!("{field} {why}"), kind);
             None
         }
     }
@@ -638,6 +721,9 @@ fn shape<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str, m: f64) -> Option
                 list(&SHAPES[1..]),
                 d.example("{ cylinder = { radius = 0.04, length = 0.3 } }")
             ),
+            ReadIssue::Shape {
+                field: field.to_string(),
+            },
         )
     };
     let (kind, body) = match &v.value {
@@ -690,11 +776,11 @@ fn shape<L: Clone>(ctx: &mut Ctx<L>, v: &Node<L>, field: &str, m: f64) -> Option
             let [a, b, c] = vec3(ctx, sv, &t.field("size"), false)?;
             if a <= 0.0 || b <= 0.0 || c <= 0.0 {
                 let f = t.field("size");
-                ctx.err(
-                    &sv.at.clone(),
-                    &f,
-                    format!("{f} must be > 0 m in every direction, got {:?}", [a, b, c]),
-                );
+                let kind = ReadIssue::BoxSize {
+                    field: f.clone(),
+                    size: [a, b, c],
+                };
+                ctx.kind(&sv.at.clone(), &f, kind);
                 return None;
             }
             Some(Inertia::diagonal(
@@ -755,7 +841,11 @@ fn check_joint_limits<L: Clone>(
                 .map(|(_, v)| v.at.clone())
         })
         .unwrap_or_else(|| l.at.clone());
-        ctx.err(&at, &field, format!("{field} {why}"));
+        let kind = SpatialIssue::Limit {
+            field: field.clone(),
+            problem: why,
+        };
+        ctx.err(&at, &field, format!("{field} {why}"), kind);
     }
 }
 
@@ -816,18 +906,30 @@ fn joint<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<J
             None => {
                 let field = t.field("type");
                 let d = ctx.dialect;
-                let why = match s.as_str() {
-                    "floating" | "planar" => format!(
-                        "{field} {} is not supported: a serial chain has one coordinate per joint",
-                        d.quote(&s)
+                let (why, kind) = match s.as_str() {
+                    "floating" | "planar" => (
+                        format!(
+                            "{field} {} is not supported: a serial chain has one coordinate per joint",
+                            d.quote(&s)
+                        ),
+                        ReadIssue::UnsupportedJointType {
+                            field: field.clone(),
+                            got: s.clone(),
+                        },
                     ),
-                    _ => format!(
-                        "{field} must be {}, got {}",
-                        d.either(JOINT_TYPES),
-                        d.quote(&s)
+                    _ => (
+                        format!(
+                            "{field} must be {}, got {}",
+                            d.either(JOINT_TYPES),
+                            d.quote(&s)
+                        ),
+                        ReadIssue::UnknownJointType {
+                            field: field.clone(),
+                            got: s.clone(),
+                        },
                     ),
                 };
-                ctx.err(&at, &field, why);
+                ctx.err(&at, &field, why, kind);
                 None
             }
         },
@@ -836,11 +938,10 @@ fn joint<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<J
     let axis = match (t.get("axis"), kind) {
         (Some(v), Some(JointType::Fixed)) => {
             let field = t.field("axis");
-            ctx.err(
-                &v.at,
-                &field,
-                format!("{field} is not allowed: a fixed joint does not move"),
-            );
+            let kind = ReadIssue::OnFixedJoint {
+                field: field.clone(),
+            };
+            ctx.kind(&v.at, &field, kind);
             None
         }
         (Some(v), _) => {
@@ -859,7 +960,11 @@ fn joint<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<J
                     Some(unit_axis(a))
                 }
                 Some((_, Err(why))) => {
-                    ctx.err(&v.at, &field, format!("{field} {why}"));
+                    let kind = SpatialIssue::Axis {
+                        field: field.clone(),
+                        problem: why,
+                    };
+                    ctx.err(&v.at, &field, format!("{field} {why}"), kind);
                     None
                 }
                 None => None,
@@ -879,11 +984,10 @@ fn joint<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<J
     let damping = match (t.get("damping"), kind) {
         (Some(v), Some(JointType::Fixed)) => {
             let field = t.field("damping");
-            ctx.err(
-                &v.at,
-                &field,
-                format!("{field} is not allowed: a fixed joint does not move"),
-            );
+            let kind = ReadIssue::OnFixedJoint {
+                field: field.clone(),
+            };
+            ctx.kind(&v.at, &field, kind);
             None
         }
         (Some(_), Some(JointType::Prismatic)) => non_negative(ctx, t, "damping", "N·s/m"),
@@ -927,6 +1031,10 @@ fn dh_row<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<
             _ => {
                 let field = t.field("joint");
                 let d = ctx.dialect;
+                let kind = ReadIssue::UnknownJointType {
+                    field: field.clone(),
+                    got: s.clone(),
+                };
                 ctx.err(
                     &at,
                     &field,
@@ -935,6 +1043,7 @@ fn dh_row<L: Clone>(ctx: &mut Ctx<L>, t: &Table<'_, L>, index: usize) -> Option<
                         d.either(&JOINT_TYPES[..3]),
                         d.quote(&s)
                     ),
+                    kind,
                 );
                 None
             }
@@ -1005,10 +1114,15 @@ fn check_names<L: Clone>(
         let at = tables.get(i).unwrap_or(fallback).clone();
         if let Some(first) = joints.insert(j.name.clone(), i + 1) {
             let f = format!("{key}[{}].name", i + 1);
+            let kind = SpatialIssue::DuplicateName {
+                of: NameOf::Joint,
+                name: j.name.clone(),
+            };
             ctx.err(
                 &at,
                 &f,
                 format!("duplicate joint name `{}` (also {key}[{first}])", j.name),
+                kind,
             );
         }
         if let Some(first) = links.insert(j.link.name.clone(), i + 1) {
@@ -1018,10 +1132,15 @@ fn check_names<L: Clone>(
             } else {
                 format!("{key}[{first}].link")
             };
+            let kind = SpatialIssue::DuplicateName {
+                of: NameOf::Link,
+                name: j.link.name.clone(),
+            };
             ctx.err(
                 &at,
                 &f,
                 format!("duplicate link name `{}` (also {also})", j.link.name),
+                kind,
             );
         }
     }
@@ -1073,7 +1192,12 @@ pub fn spatial_from_raw<L: Clone>(
                 "a model is either `joints` or a DH table (`convention` and `dh`), not both"
             }
         };
-        ctx.err(&at_key("joints"), "joints", message.into());
+        ctx.err(
+            &at_key("joints"),
+            "joints",
+            message.into(),
+            ReadIssue::JointsAndDh,
+        );
     }
     root.check_keys(
         &mut ctx,
@@ -1089,6 +1213,10 @@ pub fn spatial_from_raw<L: Clone>(
                     Dialect::Toml => "the file name",
                     Dialect::Rust => "the type's name",
                 };
+                let kind = IssueKind::DefaultName {
+                    name: default_name.to_string(),
+                    reason: why,
+                };
                 ctx.err(
                     &root.at,
                     "name",
@@ -1096,6 +1224,7 @@ pub fn spatial_from_raw<L: Clone>(
                         "the model has no `name` and the default {} (taken from {source}) {why}; set `name`",
                         d.quote(default_name)
                     ),
+                    kind,
                 );
             }
             Some(default_name.to_string())
@@ -1112,6 +1241,7 @@ pub fn spatial_from_raw<L: Clone>(
                 &v.at,
                 "gravity",
                 "gravity of a spatial model is a vector [gx, gy, gz] in m/s² in the base frame, e.g. [0, 0, -9.81]".into(),
+                ReadIssue::GravityNotVector,
             );
             None
         }
@@ -1128,6 +1258,7 @@ pub fn spatial_from_raw<L: Clone>(
                 "standard" => Some(DhConvention::Standard),
                 "modified" | "craig" => Some(DhConvention::Modified),
                 _ => {
+                    let kind = ReadIssue::Convention { got: s.clone() };
                     ctx.err(
                         &at,
                         "convention",
@@ -1136,6 +1267,7 @@ pub fn spatial_from_raw<L: Clone>(
                             d.either(&["standard", "modified"]),
                             d.quote(&s)
                         ),
+                        kind,
                     );
                     None
                 }
@@ -1149,6 +1281,9 @@ pub fn spatial_from_raw<L: Clone>(
                             "convention is missing: a DH table names its convention, {} (Craig)",
                             d.either(&["standard", "modified"])
                         ),
+                        ReadIssue::Missing {
+                            field: "convention".into(),
+                        },
                     );
                 }
                 None
@@ -1167,13 +1302,14 @@ pub fn spatial_from_raw<L: Clone>(
                 &at_key("dh"),
                 "dh",
                 "a DH table needs at least one row".into(),
+                ReadIssue::NoDhRows,
             );
         } else if root.get("dh").is_none() {
             let message = match d {
                 Dialect::Toml => "the DH table has no rows: add [[dh]] tables",
                 Dialect::Rust => "the DH table has no rows: add `dh: [{ … }, …]`",
             };
-            ctx.err(&root.at, "dh", message.into());
+            ctx.err(&root.at, "dh", message.into(), ReadIssue::NoDhRows);
         }
         match (convention, rows.into_iter().collect::<Option<Vec<_>>>()) {
             (Some(convention), Some(rows)) => {
@@ -1199,6 +1335,7 @@ pub fn spatial_from_raw<L: Clone>(
                 &at_key("joints"),
                 "joints",
                 "a spatial model needs at least one movable joint (revolute, continuous or prismatic)".into(),
+                SpatialIssue::NoMovableJoint,
             );
         }
         joints.map(|joints| SpatialModel {
@@ -1218,6 +1355,7 @@ pub fn spatial_from_raw<L: Clone>(
                     spans.get(i).unwrap_or(&root.at),
                     &field,
                     format!("{field}: {message}"),
+                    SpatialIssue::Assembly(message),
                 );
             }
         }
@@ -1232,6 +1370,9 @@ pub fn spatial_from_raw<L: Clone>(
                     "{field} (joint `{}`) moves no mass: every link from it to the tip is massless",
                     m.joints[k].name
                 ),
+                SpatialIssue::IdleJoint {
+                    joint: m.joints[k].name.clone(),
+                },
             );
         }
     }

@@ -111,7 +111,7 @@ fn render(source: &str, list: Vec<RawProblem<Span>>) -> Vec<Problem> {
                 column,
                 field: p.field,
                 message: p.message,
-                kind: None,
+                kind: p.kind,
             }
         })
         .collect();
@@ -140,6 +140,7 @@ pub(crate) fn parse_tree(
                     at: 0..0,
                     field: String::new(),
                     message: "the model is incomplete".into(),
+                    kind: None,
                 });
             }
             Err(ModelError {

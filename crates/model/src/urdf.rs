@@ -50,9 +50,13 @@ use std::ops::Range;
 
 use roxmltree::{Document, Node};
 
+use crate::IssueKind;
 use crate::error::{ModelError, Problem};
 use crate::ident::check_identifier;
 use crate::lines::LineIndex;
+use crate::spatial_issue::{
+    ChainEnd, LimitProblem, LockRefusal, NameOf, ReadIssue, SpatialIssue, UrdfIssue,
+};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::spatial::{
@@ -252,12 +256,19 @@ fn side_branches<'a>(
             let what = format!("joint `{}`", j.name);
             let movable = match j.node.attribute("type") {
                 None => {
-                    ctx.err(j.node, what.clone(), format!("{what} has no `type`"));
+                    let kind = ReadIssue::Missing {
+                        field: format!("{what}.type"),
+                    };
+                    ctx.err(j.node, what.clone(), format!("{what} has no `type`"), kind);
                     continue;
                 }
                 Some("fixed") => false,
                 Some("revolute" | "continuous" | "prismatic" | "floating" | "planar") => true,
                 Some(t) => {
+                    let kind = ReadIssue::UnknownJointType {
+                        field: format!("{what}.type"),
+                        got: t.to_string(),
+                    };
                     ctx.err_attr(
                         j.node,
                         "type",
@@ -265,6 +276,7 @@ fn side_branches<'a>(
                         format!(
                             "{what}: unknown joint type \"{t}\" (expected revolute, continuous, prismatic, fixed, floating or planar)"
                         ),
+                        kind,
                     );
                     continue;
                 }
@@ -299,16 +311,23 @@ fn side_branches<'a>(
                 used.insert(j.name);
                 let axis = match child(j.node, "axis") {
                     Some(a) => match triple(ctx, a, "xyz", &format!("{what}.axis"), "") {
-                        Some(v) if check_axis(v).is_ok() => Some(Vector3::from(unit_axis(v))),
-                        Some(_) => {
-                            ctx.err_attr(
-                                a,
-                                "xyz",
-                                format!("{what}.axis"),
-                                format!("{what}: the axis must be a nonzero direction"),
-                            );
-                            None
-                        }
+                        Some(v) => match check_axis(v) {
+                            Ok(()) => Some(Vector3::from(unit_axis(v))),
+                            Err(problem) => {
+                                let kind = SpatialIssue::Axis {
+                                    field: format!("{what}.axis"),
+                                    problem,
+                                };
+                                ctx.err_attr(
+                                    a,
+                                    "xyz",
+                                    format!("{what}.axis"),
+                                    format!("{what}: the axis must be a nonzero direction"),
+                                    kind,
+                                );
+                                None
+                            }
+                        },
                         None => None,
                     },
                     None => Some(Vector3::x()),
@@ -324,12 +343,17 @@ fn side_branches<'a>(
                     }
                     Some("prismatic") => p += r * axis * q,
                     _ => {
+                        let kind = UrdfIssue::NotLockable {
+                            joint: j.name.to_string(),
+                            why: LockRefusal::NotOneCoordinate,
+                        };
                         ctx.err(
                             j.node,
                             what.clone(),
                             format!(
                                 "{what}: only revolute, continuous and prismatic joints can be locked at a given position"
                             ),
+                            kind,
                         );
                         continue;
                     }
@@ -363,35 +387,38 @@ fn side_branches<'a>(
         }
     }
     for (name, q) in locked_at {
+        let field = format!("joint `{name}` locked at");
         let bad = if !q.is_finite() {
-            Some(format!(
-                "joint `{name}`: the lock position must be finite, got {q}"
+            Some((
+                format!("joint `{name}`: the lock position must be finite, got {q}"),
+                IssueKind::NotFinite { field, value: *q },
             ))
         } else {
-            crate::raw::check_magnitude(&format!("joint `{name}` locked at"), "", *q)
+            crate::raw::check_magnitude(&field, "", *q)
                 .err()
-                .map(|kind| kind.to_string())
+                .map(|kind| (kind.to_string(), kind))
         };
-        if let (Some(message), Some(j)) = (bad, joints.first()) {
+        if let (Some((message, kind)), Some(j)) = (bad, joints.first()) {
             ctx.err(
                 j.node.document().root_element(),
                 "locked_at".into(),
                 message,
+                kind,
             );
         }
         if !used.contains(name.as_str()) {
             let why = if mode == SideBranches::Drop {
-                "side branches are dropped, not locked".to_string()
+                LockRefusal::Dropped
             } else {
-                "it is no movable joint in a side branch of the chain".to_string()
+                LockRefusal::NotInSideBranch
             };
             if let Some(j) = joints.first() {
                 let root = j.node.document().root_element();
-                ctx.err(
-                    root,
-                    "locked_at".into(),
-                    format!("joint `{name}` cannot be locked at a given position: {why}"),
-                );
+                let kind = UrdfIssue::NotLockable {
+                    joint: name.clone(),
+                    why,
+                };
+                ctx.err(root, "locked_at".into(), kind.to_string(), kind);
             }
         }
     }
@@ -490,32 +517,53 @@ impl Ctx<'_> {
             .line_col(offset)
     }
 
-    fn at(&self, range: Range<usize>, field: String, message: String) -> Problem {
+    fn at(
+        &self,
+        range: Range<usize>,
+        field: String,
+        message: String,
+        kind: Option<IssueKind>,
+    ) -> Problem {
         let (line, column) = self.line_col(range.start);
         Problem {
             line,
             column,
             field,
             message,
-            kind: None,
+            kind,
         }
     }
 
-    fn err(&mut self, node: Node<'_, '_>, field: String, message: String) {
-        let p = self.at(node.range(), field, message);
+    /// A problem at `node`: `message` in the URDF reader's wording, `kind` what it is.
+    fn err(
+        &mut self,
+        node: Node<'_, '_>,
+        field: String,
+        message: String,
+        kind: impl Into<IssueKind>,
+    ) {
+        let p = self.at(node.range(), field, message, Some(kind.into()));
         self.problems.push(p);
     }
 
-    fn err_attr(&mut self, node: Node<'_, '_>, attr: &str, field: String, message: String) {
+    /// A problem at `node`'s attribute `attr` (at `node` when it has none).
+    fn err_attr(
+        &mut self,
+        node: Node<'_, '_>,
+        attr: &str,
+        field: String,
+        message: String,
+        kind: impl Into<IssueKind>,
+    ) {
         let range = node
             .attribute_node(attr)
             .map_or_else(|| node.range(), |a| a.range());
-        let p = self.at(range, field, message);
+        let p = self.at(range, field, message, Some(kind.into()));
         self.problems.push(p);
     }
 
     fn note(&mut self, node: Node<'_, '_>, field: String, message: String) {
-        let p = self.at(node.range(), field, message);
+        let p = self.at(node.range(), field, message, None);
         self.notes.push(p);
     }
 }
@@ -539,17 +587,22 @@ fn number(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Opti
             match crate::raw::check_magnitude(&field, unit_of(key), x) {
                 Ok(()) => Some(x),
                 Err(kind) => {
-                    ctx.err_attr(node, attr, field, kind.to_string());
+                    ctx.err_attr(node, attr, field, kind.to_string(), kind);
                     None
                 }
             }
         }
         _ => {
+            let kind = ReadIssue::NotANumber {
+                field: format!("{what}.{attr}"),
+                text: text.to_string(),
+            };
             ctx.err_attr(
                 node,
                 attr,
                 format!("{what}.{attr}"),
                 format!("{what}: {attr}=\"{text}\" is not a finite number"),
+                kind,
             );
             None
         }
@@ -559,6 +612,9 @@ fn number(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Opti
 /// Parses a required number attribute.
 fn required(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Option<f64> {
     if node.attribute(attr).is_none() {
+        let kind = ReadIssue::Missing {
+            field: format!("{what}.{attr}"),
+        };
         ctx.err(
             node,
             format!("{what}.{attr}"),
@@ -566,6 +622,7 @@ fn required(ctx: &mut Ctx<'_>, node: Node<'_, '_>, attr: &str, what: &str) -> Op
                 "{what}: <{}> has no `{attr}` attribute",
                 node.tag_name().name()
             ),
+            kind,
         );
         return None;
     }
@@ -594,17 +651,22 @@ fn triple(
             match bad {
                 None => Some([*a, *b, *c]),
                 Some(kind) => {
-                    ctx.err_attr(node, attr, field, kind.to_string());
+                    ctx.err_attr(node, attr, field, kind.to_string(), kind);
                     None
                 }
             }
         }
         _ => {
+            let kind = ReadIssue::NotANumber {
+                field: format!("{what}.{attr}"),
+                text: text.to_string(),
+            };
             ctx.err_attr(
                 node,
                 attr,
                 format!("{what}.{attr}"),
                 format!("{what}: {attr}=\"{text}\" must be three finite numbers"),
+                kind,
             );
             None
         }
@@ -649,10 +711,14 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
     let frame = origin(ctx, inertial, &format!("{what}.inertial"));
     let mass = match child(inertial, "mass") {
         None => {
+            let kind = ReadIssue::Missing {
+                field: format!("{what}.inertial.mass"),
+            };
             ctx.err(
                 inertial,
                 format!("{what}.inertial.mass"),
                 format!("{what}: <inertial> has no <mass>"),
+                kind,
             );
             None
         }
@@ -660,6 +726,11 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
             // Zero is decided below, with the tensor.
             Some(v) if v >= 0.0 => Some(v),
             Some(v) => {
+                let kind = IssueKind::NotPositive {
+                    field: format!("{what}.mass"),
+                    unit: "kg",
+                    value: v,
+                };
                 ctx.err_attr(
                     m,
                     "value",
@@ -667,6 +738,7 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
                     format!(
                         "{what}: mass must be > 0 kg, got {v} (remove the <inertial> of a massless frame)"
                     ),
+                    kind,
                 );
                 None
             }
@@ -675,10 +747,14 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
     };
     let tensor = match child(inertial, "inertia") {
         None => {
+            let kind = ReadIssue::Missing {
+                field: format!("{what}.inertial.inertia"),
+            };
             ctx.err(
                 inertial,
                 format!("{what}.inertial.inertia"),
                 format!("{what}: <inertial> has no <inertia>"),
+                kind,
             );
             None
         }
@@ -714,7 +790,11 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
                     match tensor.check() {
                         Ok(()) => Some(tensor),
                         Err(why) => {
-                            ctx.err(i, w.clone(), format!("{what}: the inertia {why}"));
+                            let kind = SpatialIssue::Inertia {
+                                field: w.clone(),
+                                problem: why,
+                            };
+                            ctx.err(i, w.clone(), format!("{what}: the inertia {why}"), kind);
                             None
                         }
                     }
@@ -738,6 +818,9 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
             }
             return Some(SpatialLink::massless(name));
         }
+        let kind = SpatialIssue::MasslessWithInertia {
+            field: what.clone(),
+        };
         ctx.err_attr(
             m,
             "value",
@@ -745,6 +828,7 @@ fn inertial(ctx: &mut Ctx<'_>, link: Node<'_, '_>, name: &str, quiet: bool) -> O
             format!(
                 "{what}: mass must be > 0 kg, got 0 with a nonzero inertia (remove the <inertial> of a massless frame)"
             ),
+            kind,
         );
         return None;
     }
@@ -830,7 +914,7 @@ pub fn import(
             message: format!(
                 "XML elements nest deeper than {MAX_XML_DEPTH} levels here (a URDF file needs a few); refused"
             ),
-            kind: None,
+            kind: Some(UrdfIssue::TooDeep(MAX_XML_DEPTH).into()),
         }]));
     }
     let doc = match Document::parse(source) {
@@ -854,14 +938,8 @@ pub fn import(
     };
     let robot = doc.root_element();
     if !robot.has_tag_name("robot") {
-        ctx.err(
-            robot,
-            String::new(),
-            format!(
-                "the root element is <{}>, not <robot>: not a URDF file",
-                robot.tag_name().name()
-            ),
-        );
+        let kind = UrdfIssue::NotRobot(robot.tag_name().name().to_string());
+        ctx.err(robot, String::new(), kind.to_string(), kind);
         return Err(fail(ctx.problems));
     }
 
@@ -873,14 +951,17 @@ pub fn import(
     for node in robot.children().filter(|n| n.is_element()) {
         match node.tag_name().name() {
             "link" => match node.attribute("name") {
-                None => ctx.err(node, "link".into(), "<link> has no `name`".into()),
+                None => {
+                    let kind = UrdfIssue::Unnamed { of: NameOf::Link };
+                    ctx.err(node, "link".into(), kind.to_string(), kind);
+                }
                 Some(n) => {
                     if links.insert(n, node).is_some() {
-                        ctx.err(
-                            node,
-                            format!("link `{n}`"),
-                            format!("link `{n}` is defined twice"),
-                        );
+                        let kind = UrdfIssue::DefinedTwice {
+                            of: NameOf::Link,
+                            name: n.to_string(),
+                        };
+                        ctx.err(node, format!("link `{n}`"), kind.to_string(), kind);
                     } else {
                         link_order.push(n);
                     }
@@ -888,27 +969,32 @@ pub fn import(
             },
             "joint" => {
                 let Some(name) = node.attribute("name") else {
-                    ctx.err(node, "joint".into(), "<joint> has no `name`".into());
+                    let kind = UrdfIssue::Unnamed { of: NameOf::Joint };
+                    ctx.err(node, "joint".into(), kind.to_string(), kind);
                     continue;
                 };
                 let parent = child(node, "parent").and_then(|c| c.attribute("link"));
                 let ch = child(node, "child").and_then(|c| c.attribute("link"));
                 for (tag, found) in [("parent", parent), ("child", ch)] {
                     if found.is_none() {
+                        let kind = ReadIssue::Missing {
+                            field: format!("joint `{name}`.{tag}"),
+                        };
                         ctx.err(
                             node,
                             format!("joint `{name}`.{tag}"),
                             format!("joint `{name}` has no <{tag} link=\"…\"/>"),
+                            kind,
                         );
                     }
                 }
                 if let (Some(parent), Some(child)) = (parent, ch) {
                     if !joint_names.insert(name) {
-                        ctx.err(
-                            node,
-                            format!("joint `{name}`"),
-                            format!("joint `{name}` is defined twice"),
-                        );
+                        let kind = UrdfIssue::DefinedTwice {
+                            of: NameOf::Joint,
+                            name: name.to_string(),
+                        };
+                        ctx.err(node, format!("joint `{name}`"), kind.to_string(), kind);
                     }
                     joints.push(JointInfo {
                         node,
@@ -925,10 +1011,16 @@ pub fn import(
         for (tag, l) in [("parent", j.parent), ("child", j.child)] {
             if !links.contains_key(l) {
                 let node = child(j.node, tag).unwrap_or(j.node);
+                let kind = UrdfIssue::UnknownLink {
+                    joint: j.name.to_string(),
+                    tag,
+                    link: l.to_string(),
+                };
                 ctx.err(
                     node,
                     format!("joint `{}`.{tag}", j.name),
-                    format!("joint `{}`: {tag} link `{l}` does not exist", j.name),
+                    kind.to_string(),
+                    kind,
                 );
             }
         }
@@ -939,6 +1031,11 @@ pub fn import(
         if let Some(&first) = parent_joint.get(j.child) {
             let first = &joints[first];
             let line = ctx.line_col(first.node.range().start).0;
+            let kind = UrdfIssue::TwoParents {
+                link: j.child.to_string(),
+                first: first.name.to_string(),
+                second: j.name.to_string(),
+            };
             ctx.err(
                 j.node,
                 format!("joint `{}`", j.name),
@@ -946,6 +1043,7 @@ pub fn import(
                     "link `{}` has two parents: joint `{}` (line {line}) and joint `{}`; closed loops are not supported",
                     j.child, first.name, j.name
                 ),
+                kind,
             );
         } else {
             parent_joint.insert(j.child, k);
@@ -955,7 +1053,8 @@ pub fn import(
         return Err(fail(ctx.problems));
     }
     if links.is_empty() {
-        ctx.err(robot, "robot".into(), "the robot has no <link>".into());
+        let kind = UrdfIssue::NoLinks;
+        ctx.err(robot, "robot".into(), kind.to_string(), kind);
         return Err(fail(ctx.problems));
     }
 
@@ -985,14 +1084,14 @@ pub fn import(
             .map(|j| j.name)
             .collect();
         in_loop.sort_unstable();
-        ctx.err(
-            j.node,
-            format!("joint `{}`", j.name),
-            format!(
-                "joints {} form a closed loop, which a serial chain cannot have",
-                summary(&in_loop)
-            ),
+        let message = format!(
+            "joints {} form a closed loop, which a serial chain cannot have",
+            summary(&in_loop)
         );
+        let kind = UrdfIssue::Loop {
+            joints: in_loop.iter().map(|j| j.to_string()).collect(),
+        };
+        ctx.err(j.node, format!("joint `{}`", j.name), message, kind);
         return Err(fail(ctx.problems));
     }
 
@@ -1001,6 +1100,10 @@ pub fn import(
         Some(r) => match links.get_key_value(r.as_str()) {
             Some((k, _)) => k,
             None => {
+                let kind = UrdfIssue::NoSuchLink {
+                    end: ChainEnd::Root,
+                    link: r.clone(),
+                };
                 ctx.err(
                     robot,
                     "root".into(),
@@ -1008,6 +1111,7 @@ pub fn import(
                         "root link `{r}` does not exist (links: {})",
                         summary(&link_order)
                     ),
+                    kind,
                 );
                 return Err(fail(ctx.problems));
             }
@@ -1021,14 +1125,14 @@ pub fn import(
             match roots.as_slice() {
                 [r] => r,
                 [] => {
-                    ctx.err(
-                        robot,
-                        "root".into(),
-                        "every link is some joint's child: the joints form a loop".into(),
-                    );
+                    let kind = UrdfIssue::NoRoot;
+                    ctx.err(robot, "root".into(), kind.to_string(), kind);
                     return Err(fail(ctx.problems));
                 }
                 many => {
+                    let kind = UrdfIssue::SeveralRoots {
+                        links: many.iter().map(|l| l.to_string()).collect(),
+                    };
                     ctx.err(
                         robot,
                         "root".into(),
@@ -1036,6 +1140,7 @@ pub fn import(
                             "several links are no joint's child ({}); choose the base with the root selection",
                             summary(many)
                         ),
+                        kind,
                     );
                     return Err(fail(ctx.problems));
                 }
@@ -1052,6 +1157,9 @@ pub fn import(
             if seen.insert(c) {
                 below.push(c);
             } else {
+                let kind = UrdfIssue::Loop {
+                    joints: vec![joints[k].name.to_string()],
+                };
                 ctx.err(
                     joints[k].node,
                     format!("joint `{}`", joints[k].name),
@@ -1059,6 +1167,7 @@ pub fn import(
                         "joint `{}` leads back to link `{c}`: closed loops are not supported",
                         joints[k].name
                     ),
+                    kind,
                 );
                 return Err(fail(ctx.problems));
             }
@@ -1068,6 +1177,10 @@ pub fn import(
     let tip: &str = match &selection.tip {
         Some(t) => {
             let Some((k, _)) = links.get_key_value(t.as_str()) else {
+                let kind = UrdfIssue::NoSuchLink {
+                    end: ChainEnd::Tip,
+                    link: t.clone(),
+                };
                 ctx.err(
                     robot,
                     "tip".into(),
@@ -1075,15 +1188,16 @@ pub fn import(
                         "tip link `{t}` does not exist (links: {})",
                         summary(&link_order)
                     ),
+                    kind,
                 );
                 return Err(fail(ctx.problems));
             };
             if !seen.contains(k) {
-                ctx.err(
-                    links[k],
-                    "tip".into(),
-                    format!("tip link `{t}` does not lie below the root link `{root}`"),
-                );
+                let kind = UrdfIssue::TipNotBelowRoot {
+                    tip: t.clone(),
+                    root: root.to_string(),
+                };
+                ctx.err(links[k], "tip".into(), kind.to_string(), kind);
                 return Err(fail(ctx.problems));
             }
             k
@@ -1102,6 +1216,10 @@ pub fn import(
                         .find(|l| children.get(*l).is_some_and(|c| c.len() > 1))
                         .copied()
                         .unwrap_or(root);
+                    let kind = UrdfIssue::Branches {
+                        link: branch.to_string(),
+                        leaves: many.iter().map(|l| l.to_string()).collect(),
+                    };
                     ctx.err(
                         links[branch],
                         "tip".into(),
@@ -1109,6 +1227,7 @@ pub fn import(
                             "the tree branches at link `{branch}`; choose the chain's end with the tip selection (leaves: {})",
                             summary(many)
                         ),
+                        kind,
                     );
                     return Err(fail(ctx.problems));
                 }
@@ -1194,30 +1313,50 @@ pub fn import(
         let node = j.node;
         let kind = match node.attribute("type") {
             None => {
-                ctx.err(node, what.clone(), format!("{what} has no `type`"));
+                let kind = ReadIssue::Missing {
+                    field: format!("{what}.type"),
+                };
+                ctx.err(node, what.clone(), format!("{what} has no `type`"), kind);
                 None
             }
             Some(t) => match JointType::parse(t) {
                 Some(k) => Some(k),
                 None => {
-                    let why = match t {
-                        "floating" | "planar" => format!(
-                            "{what}: {t} joints are not supported (a serial chain has one coordinate per joint)"
+                    let field = format!("{what}.type");
+                    let (why, kind) = match t {
+                        "floating" | "planar" => (
+                            format!(
+                                "{what}: {t} joints are not supported (a serial chain has one coordinate per joint)"
+                            ),
+                            ReadIssue::UnsupportedJointType {
+                                field: field.clone(),
+                                got: t.to_string(),
+                            },
                         ),
-                        _ => format!(
-                            "{what}: unknown joint type \"{t}\" (expected revolute, continuous, prismatic or fixed)"
+                        _ => (
+                            format!(
+                                "{what}: unknown joint type \"{t}\" (expected revolute, continuous, prismatic or fixed)"
+                            ),
+                            ReadIssue::UnknownJointType {
+                                field: field.clone(),
+                                got: t.to_string(),
+                            },
                         ),
                     };
-                    ctx.err_attr(node, "type", format!("{what}.type"), why);
+                    ctx.err_attr(node, "type", field, why, kind);
                     None
                 }
             },
         };
         if let Some(m) = child(node, "mimic") {
+            let kind = UrdfIssue::Mimic {
+                joint: j.name.to_string(),
+            };
             ctx.err(
                 m,
                 format!("{what}.mimic"),
                 format!("{what}: mimic joints are not supported (every joint of the chain has its own coordinate)"),
+                kind,
             );
         }
         let joint_origin = origin(&mut ctx, node, &what);
@@ -1237,11 +1376,16 @@ pub fn import(
                             Some(unit_axis(v))
                         }
                         Err(why) => {
+                            let kind = SpatialIssue::Axis {
+                                field: format!("{what}.axis"),
+                                problem: why,
+                            };
                             ctx.err_attr(
                                 a,
                                 "xyz",
                                 format!("{what}.axis"),
                                 format!("{what}: the axis {why}"),
+                                kind,
                             );
                             None
                         }
@@ -1263,10 +1407,18 @@ pub fn import(
                 if let (Some(lo), Some(hi)) = (limits.lower, limits.upper)
                     && lo > hi
                 {
+                    let kind = SpatialIssue::Limit {
+                        field: format!("{w}.upper"),
+                        problem: LimitProblem::BelowLower {
+                            upper: hi,
+                            lower: lo,
+                        },
+                    };
                     ctx.err(
                         l,
                         w.clone(),
                         format!("{what}: the upper limit {hi} lies below the lower limit {lo}"),
+                        kind,
                     );
                 }
             }
@@ -1278,11 +1430,22 @@ pub fn import(
                 if let Some(v) = *slot
                     && v < 0.0
                 {
+                    let unit = match (attr, k) {
+                        ("velocity", JointType::Prismatic) => "m/s",
+                        ("velocity", _) => "rad/s",
+                        (_, JointType::Prismatic) => "N",
+                        _ => "N·m",
+                    };
+                    let kind = SpatialIssue::Limit {
+                        field: format!("{w}.{attr}"),
+                        problem: LimitProblem::Negative { value: v, unit },
+                    };
                     ctx.err_attr(
                         l,
                         attr,
                         format!("{w}.{attr}"),
                         format!("{what}: the {attr} limit must be >= 0, got {v}"),
+                        kind,
                     );
                 }
             }
@@ -1294,11 +1457,21 @@ pub fn import(
             let w = format!("{what}.dynamics");
             damping = number(&mut ctx, d, "damping", &w).unwrap_or(0.0);
             if damping < 0.0 {
+                let kind = IssueKind::Negative {
+                    field: format!("{w}.damping"),
+                    unit: if k == JointType::Prismatic {
+                        "N·s/m"
+                    } else {
+                        "N·m·s/rad"
+                    },
+                    value: damping,
+                };
                 ctx.err_attr(
                     d,
                     "damping",
                     format!("{w}.damping"),
                     format!("{what}: damping must be >= 0, got {damping}"),
+                    kind,
                 );
             }
             if number(&mut ctx, d, "friction", &w).is_some_and(|f| f != 0.0) {
@@ -1362,7 +1535,12 @@ pub fn import(
             } else {
                 j.node
             };
-            ctx.err(node, format!("joint `{}`", j.name), message.to_string());
+            ctx.err(
+                node,
+                format!("joint `{}`", j.name),
+                message.to_string(),
+                SpatialIssue::Assembly(message),
+            );
         }
         return Err(fail(ctx.problems));
     }
@@ -1372,6 +1550,7 @@ pub fn import(
             links[tip],
             "tip".into(),
             format!("the chain from link `{root}` to link `{tip}` has no movable joint"),
+            SpatialIssue::NoMovableJoint,
         );
         return Err(fail(ctx.problems));
     }
@@ -1390,6 +1569,9 @@ pub fn import(
             format!(
                 "joint `{name}` moves no mass: every link from it to the tip is massless, so the mass matrix is singular"
             ),
+            SpatialIssue::IdleJoint {
+                joint: name.to_string(),
+            },
         );
         return Err(fail(ctx.problems));
     }

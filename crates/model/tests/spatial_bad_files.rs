@@ -465,3 +465,213 @@ fn syntax_errors_have_a_position() {
     assert_eq!(err.problems[0].line, 2);
     assert!(err.problems[0].message.starts_with("TOML syntax error"));
 }
+
+/// Every problem of a bad spatial file carries its kind, with the values it is about.
+#[test]
+fn every_problem_has_a_kind() {
+    use armdyn_model::IssueKind;
+    use armdyn_model::spatial_issue::{AxisProblem, InertiaProblem, ReadIssue, SpatialIssue};
+
+    for case in CASES {
+        let err = SpatialModel::from_toml_str(case.src, "bad.toml").unwrap_err();
+        for p in &err.problems {
+            assert!(p.kind.is_some(), "{}: {p:?} has no kind", case.what);
+        }
+    }
+    let src = "\
+nmae = \"x\"
+[[joints]]
+type = \"floating\"
+[[joints]]
+type = \"revolute\"
+axis = [0, 0]
+damping = -2
+[joints.link]
+mass = -1
+com = [0, \"a\", 0]
+[[joints]]
+type = \"fixed\"
+axis = [0, 0, 0]
+[[joints]]
+type = \"prismatic\"
+axis = [0, 0, 0]
+[joints.link]
+mass = 1
+inertia = { ixx = 1, iyy = 1, izz = 3 }
+";
+    let err = SpatialModel::from_toml_str(src, "bad.toml").unwrap_err();
+    let kinds: Vec<(usize, &str, &IssueKind)> = err
+        .problems
+        .iter()
+        .map(|p| (p.line, p.field.as_str(), p.kind.as_ref().expect("a kind")))
+        .collect();
+    let read = |k: &IssueKind| match k {
+        IssueKind::Spatial(SpatialIssue::Read(r)) => Some(r.clone()),
+        _ => None,
+    };
+    assert_eq!(kinds.len(), 10, "{err}");
+    assert_eq!(
+        read(kinds[0].2),
+        Some(ReadIssue::UnknownKey {
+            field: "nmae".into(),
+            suggestion: Some("name")
+        })
+    );
+    assert_eq!(
+        read(kinds[1].2),
+        Some(ReadIssue::UnsupportedJointType {
+            field: "joints[1].type".into(),
+            got: "floating".into()
+        })
+    );
+    assert_eq!(
+        (kinds[2].0, read(kinds[2].2)),
+        (
+            6,
+            Some(ReadIssue::Count {
+                field: "joints[2].axis".into(),
+                expected: 3,
+                got: 2
+            })
+        )
+    );
+    assert_eq!(
+        kinds[3].2,
+        &IssueKind::Negative {
+            field: "joints[2].damping".into(),
+            unit: "N·m·s/rad",
+            value: -2.0
+        }
+    );
+    assert_eq!(
+        kinds[4].2,
+        &IssueKind::NoInertia {
+            link: "joints[2].link".into()
+        }
+    );
+    assert_eq!(
+        kinds[5].2,
+        &IssueKind::NotPositive {
+            field: "joints[2].link.mass".into(),
+            unit: "kg",
+            value: -1.0
+        }
+    );
+    assert_eq!(
+        read(kinds[6].2),
+        Some(ReadIssue::WrongKind {
+            field: "joints[2].link.com[2]".into(),
+            expected: "must be a number".into(),
+            got: "a string"
+        })
+    );
+    assert_eq!(
+        read(kinds[7].2),
+        Some(ReadIssue::OnFixedJoint {
+            field: "joints[3].axis".into()
+        })
+    );
+    assert_eq!(
+        kinds[8].2,
+        &IssueKind::Spatial(SpatialIssue::Axis {
+            field: "joints[4].axis".into(),
+            problem: AxisProblem::Zero([0.0; 3])
+        })
+    );
+    assert!(
+        matches!(
+            kinds[9].2,
+            IssueKind::Spatial(SpatialIssue::Inertia {
+                field,
+                problem: InertiaProblem::Triangle([a, b, c]),
+            }) if field == "joints[4].link.inertia" && (*a, *b, *c) == (1.0, 1.0, 3.0)
+        ),
+        "{:?}",
+        kinds[9]
+    );
+}
+
+/// A URDF file's problems carry their kinds too.
+#[test]
+fn every_urdf_problem_has_a_kind() {
+    use armdyn_model::IssueKind;
+    use armdyn_model::spatial_issue::{LimitProblem, NameOf, ReadIssue, SpatialIssue, UrdfIssue};
+    use armdyn_model::urdf::{Selection, import};
+
+    let urdf = r#"<robot name="r">
+  <link name="base"/>
+  <link name="a">
+    <inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1"/></inertial>
+  </link>
+  <link name="a"/>
+  <link name="b">
+    <inertial><mass value="1"/><inertia ixx="x" iyy="1" izz="1"/></inertial>
+  </link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="1" upper="0" velocity="-2" effort="1"/>
+  </joint>
+  <joint name="j2" type="spherical">
+    <parent link="a"/><child link="b"/>
+  </joint>
+</robot>"#;
+    let err = import(urdf, "r.urdf", &Selection::default()).unwrap_err();
+    let kinds: Vec<&IssueKind> = err
+        .problems
+        .iter()
+        .map(|p| p.kind.as_ref().expect("a kind"))
+        .collect();
+    // The structure is checked first: the link defined twice stops the import.
+    assert_eq!(
+        kinds,
+        [&IssueKind::from(UrdfIssue::DefinedTwice {
+            of: NameOf::Link,
+            name: "a".into()
+        })],
+        "{err}"
+    );
+    let err = import(
+        &urdf.replace(r#"<link name="a"/>"#, ""),
+        "r.urdf",
+        &Selection::default(),
+    )
+    .unwrap_err();
+    let kinds: Vec<&IssueKind> = err
+        .problems
+        .iter()
+        .map(|p| p.kind.as_ref().expect("a kind"))
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            &IssueKind::Spatial(SpatialIssue::Limit {
+                field: "joint `j1`.limit.upper".into(),
+                problem: LimitProblem::BelowLower {
+                    upper: 0.0,
+                    lower: 1.0
+                }
+            }),
+            &IssueKind::Spatial(SpatialIssue::Limit {
+                field: "joint `j1`.limit.velocity".into(),
+                problem: LimitProblem::Negative {
+                    value: -2.0,
+                    unit: "rad/s"
+                }
+            }),
+            &IssueKind::NotPositive {
+                field: "link `a`.mass".into(),
+                unit: "kg",
+                value: -1.0
+            },
+            &IssueKind::from(ReadIssue::UnknownJointType {
+                field: "joint `j2`.type".into(),
+                got: "spherical".into()
+            }),
+            &IssueKind::from(ReadIssue::NotANumber {
+                field: "link `b`.inertia.ixx".into(),
+                text: "x".into()
+            }),
+        ],
+        "{err}"
+    );
+}

@@ -1085,16 +1085,46 @@ fn with_leaves(n: usize) -> String {
     TEMPLATE.replace("</robot>", &format!("{leaves}</robot>"))
 }
 
+#[global_allocator]
+static ALLOCATIONS: armdyn_test_support::ThreadCounting = armdyn_test_support::ThreadCounting;
+
+/// Import work grows linearly with the number of side branches: measured by what load cannot
+/// change, the allocations of the importing thread (each leaf costs a fixed number; a quadratic
+/// import of 120 000 leaves took 411 MB), and by the time at n and 4n in the same run, whose
+/// ratio is about 4 when linear and 16 when quadratic.
 #[test]
 fn many_side_branches_import_in_linear_time_with_a_short_note() {
-    let n = 20_000;
-    let src = with_leaves(n);
-    let started = std::time::Instant::now();
-    let loaded = import(&src, "many.urdf", &select("b")).unwrap();
-    let took = started.elapsed();
+    let n = 400;
+    let (small, large) = (with_leaves(n), with_leaves(4 * n));
+    // Allocations and the fastest time of two interleaved runs of each size.
+    let mut loaded = None;
+    let mut allocations = [0; 2];
+    let mut fastest = [f64::INFINITY; 2];
+    for _ in 0..2 {
+        for (k, src) in [&small, &large].into_iter().enumerate() {
+            let started = std::time::Instant::now();
+            allocations[k] = armdyn_test_support::allocations_during(|| {
+                loaded = Some(import(src, "many.urdf", &select("b")).unwrap());
+            });
+            fastest[k] = fastest[k].min(started.elapsed().as_secs_f64());
+        }
+    }
+    let ratio = allocations[1] as f64 / allocations[0] as f64;
+    assert!(
+        (3.5..4.4).contains(&ratio),
+        "allocations {allocations:?} at {n} and {} leaves: ratio {ratio}",
+        4 * n
+    );
+    assert!(
+        fastest[1] / fastest[0] < 10.0,
+        "{fastest:?} s at {n} and {} leaves",
+        4 * n
+    );
+
+    let loaded = loaded.expect("imported");
     close(
         loaded.model.joints[0].link.mass,
-        1.5 + 0.001 * n as f64,
+        1.5 + 0.001 * (4 * n) as f64,
         1e-10,
         "link a with its leaves",
     );
@@ -1105,11 +1135,8 @@ fn many_side_branches_import_in_linear_time_with_a_short_note() {
         .expect("a note on the leaves");
     assert_eq!(
         note.message,
-        "links `leaf0`, `leaf1`, `leaf2`, `leaf3`, `leaf4` and 19995 more (20 kg) hang off the chain through fixed joints: merged into the chain as rigid payload"
+        "links `leaf0`, `leaf1`, `leaf2`, `leaf3`, `leaf4` and 1595 more (1.6 kg) hang off the chain through fixed joints: merged into the chain as rigid payload"
     );
-    // Quadratic work (2·10⁸ steps for 20 000 leaves) took over a minute at
-    // 120 000; linear work takes well under a second in a debug build.
-    assert!(took.as_secs_f64() < 10.0, "{took:?}");
 }
 
 #[test]
