@@ -33,7 +33,7 @@ use armdyn_sim::{
 };
 use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 
 use crate::arms::{self, ArmInfo, FromModel, Task};
 use crate::failure::Failure;
@@ -592,7 +592,7 @@ impl Task for Batch {
         };
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(rows.len() as u64);
-            if let Ok(style) = ProgressStyle::with_template(
+            if let Some(style) = crate::units::progress_style(
                 "simulating {bar:40} {pos}/{len} runs, {elapsed} (eta {eta})",
             ) {
                 bar.set_style(style);

@@ -7,7 +7,7 @@ use std::time::Duration;
 use armdyn_symbolic::equations::Format;
 use armdyn_symbolic::muscles::{muscle_equations, render_with_muscles};
 use armdyn_symbolic::{DEFAULT_MAX_LINKS, DeriveError, DeriveOptions, Dynamics, Progress};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 
 use crate::failure::Failure;
 use crate::{eval, output, shipped, spatial};
@@ -89,8 +89,8 @@ pub fn of_model(model: &armdyn_model::Model, limit: Limit) -> Result<Dynamics, F
 
 fn progress_bar(steps: usize) -> ProgressBar {
     let bar = ProgressBar::new(steps as u64);
-    if let Ok(style) =
-        ProgressStyle::with_template("deriving {bar:30} {pos}/{len} steps, {elapsed} ({msg})")
+    if let Some(style) =
+        crate::units::progress_style("deriving {bar:30} {pos}/{len} steps, {elapsed} ({msg})")
     {
         bar.set_style(style);
     }

@@ -11,7 +11,7 @@ use armdyn_sim::{
     simulate_into_with_derivatives,
 };
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 
 use crate::failure::Failure;
 use crate::rows::{self, RowError, RowLimit, RowStats, RowWriter};
@@ -61,7 +61,7 @@ pub struct IntegratorArgs {
     #[arg(long, value_name = "TOL", allow_hyphen_values = true)]
     pub rtol: Option<String>,
     /// Absolute tolerance of dopri5, dop853, radau5 and auto (default 1e-9; rad for q, rad/s
-    /// for q̇).
+    /// for q̇, and m, m/s for prismatic joints).
     #[arg(long, value_name = "TOL", allow_hyphen_values = true)]
     pub atol: Option<String>,
     /// The step of rk4 in s (default 1e-3); with dopri5, dop853, radau5 and auto, the largest step
@@ -348,7 +348,7 @@ where
         }
         let bar = bar.get_or_init(|| {
             let bar = ProgressBar::new(1000);
-            if let Ok(style) = ProgressStyle::with_template(
+            if let Some(style) = crate::units::progress_style(
                 "simulating {bar:40} {percent:>3}% of the time span, {elapsed} (eta {eta})",
             ) {
                 bar.set_style(style);

@@ -333,42 +333,7 @@ pub fn bound(b: f64) -> String {
     }
 }
 
-/// Significant digits of a simulated time (a row's `t`, a span, a step, a period): 9, so that
-/// times on an output grid read as written (`0.47`, not the `0.47000000000000003` of `k · dt`).
-pub const TIME_DIGITS: usize = 9;
-
-/// Significant digits of a wall-clock duration (how long a command took): 4.
-pub const WALL_DIGITS: usize = 4;
-
-/// A time or duration in seconds, the one format of every printed time: `digits` significant
-/// digits (at least 1), in fixed notation from 1 ms up to 10⁹ s and in scientific notation
-/// outside (`4.46e-301`, `1e300`, never `e0`), trailing zeros dropped; `−0` prints as `0`, and
-/// NaN and infinities as `NaN`, `inf`, `-inf`.
-pub fn seconds(t: f64, digits: usize) -> String {
-    let digits = digits.max(1);
-    // −0 (an empty sum, a product with zero) is written as 0.
-    let t = t + 0.0;
-    if t == 0.0 || !t.is_finite() {
-        return format!("{t}");
-    }
-    let trim = |text: &str| {
-        if text.contains('.') {
-            let text = text.trim_end_matches('0');
-            text.strip_suffix('.').unwrap_or(text).to_string()
-        } else {
-            text.to_string()
-        }
-    };
-    let a = t.abs();
-    if (1e-3..1e9).contains(&a) {
-        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
-        trim(&format!("{t:.decimals$}"))
-    } else {
-        let text = format!("{t:.p$e}", p = digits - 1);
-        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
-        format!("{}e{exponent}", trim(mantissa))
-    }
-}
+pub use armdyn_model::{TIME_DIGITS, WALL_DIGITS, seconds};
 
 /// A simulated time in seconds: [`seconds`] to [`TIME_DIGITS`].
 pub fn time(t: f64) -> String {
@@ -378,6 +343,28 @@ pub fn time(t: f64) -> String {
 /// A wall-clock duration in seconds: [`seconds`] to [`WALL_DIGITS`].
 pub fn wall(d: f64) -> String {
     seconds(d, WALL_DIGITS)
+}
+
+/// A wall-clock duration as a progress bar shows it: [`wall`] with its unit, `12.35 s`.
+fn progress_seconds(d: std::time::Duration) -> String {
+    format!("{} s", wall(d.as_secs_f64()))
+}
+
+/// The progress bar style of `template`, whose `{elapsed}` and `{eta}` are printed as every
+/// other time is ([`progress_seconds`]), not in indicatif's own format (`3s`, `1m`); `None` if
+/// the template does not parse.
+pub fn progress_style(template: &str) -> Option<indicatif::ProgressStyle> {
+    use indicatif::ProgressState;
+    let style = indicatif::ProgressStyle::with_template(template).ok()?;
+    Some(
+        style
+            .with_key("elapsed", |s: &ProgressState, w: &mut dyn fmt::Write| {
+                let _ = w.write_str(&progress_seconds(s.elapsed()));
+            })
+            .with_key("eta", |s: &ProgressState, w: &mut dyn fmt::Write| {
+                let _ = w.write_str(&progress_seconds(s.eta()));
+            }),
+    )
 }
 
 #[cfg(test)]
@@ -414,6 +401,15 @@ mod tests {
             assert!(!text.contains("e0") && !text.starts_with('-'), "{text}");
         }
         assert_eq!(seconds(0.999_999_999_9, 4), "1");
+    }
+
+    #[test]
+    fn progress_bars_print_times_as_every_other_time() {
+        use std::time::Duration;
+        assert_eq!(progress_seconds(Duration::from_millis(12_345)), "12.35 s");
+        assert_eq!(progress_seconds(Duration::ZERO), "0 s");
+        assert_eq!(progress_seconds(Duration::from_secs(4_000)), "4000 s");
+        assert!(progress_style("{bar} {elapsed} (eta {eta})").is_some());
     }
 
     #[test]

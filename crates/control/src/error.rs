@@ -23,7 +23,11 @@ pub enum ControlError {
         need: usize,
     },
     /// Sample times must increase strictly.
-    #[error("row {row}: t = {time} s is not after the previous row's t = {previous} s")]
+    #[error(
+        "row {row}: t = {} s is not after the previous row's t = {} s",
+        ::armdyn_model::seconds_apart(*time, *previous)[0],
+        ::armdyn_model::seconds_apart(*time, *previous)[1]
+    )]
     NonIncreasingTime {
         /// The row's 0-based index.
         row: usize,

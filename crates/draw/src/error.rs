@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use armdyn_model::seconds_apart;
+
 /// Why a picture could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum DrawError {
@@ -47,7 +49,11 @@ pub enum DrawError {
         value: f64,
     },
     /// Animation frame times must increase strictly.
-    #[error("frame {index}: time {time} s does not come after the previous frame's {previous} s")]
+    #[error(
+        "frame {index}: time {} s does not come after the previous frame's {} s",
+        seconds_apart(*time, *previous)[0],
+        seconds_apart(*time, *previous)[1]
+    )]
     TimeNotIncreasing {
         /// Index of the offending frame.
         index: usize,

@@ -116,9 +116,10 @@ pub fn uniform_interval(t: &[f64]) -> Result<f64, Error> {
         if ((w[1] - w[0]) - first).abs() > 1e-6 * first {
             return Err(Error::Signal(format!(
                 "the samples must be uniform in time: the interval after sample {} is {} s, \
-                 the first is {first} s",
+                 the first is {} s",
                 i + 1,
-                w[1] - w[0]
+                armdyn_model::seconds_apart(w[1] - w[0], first)[0],
+                armdyn_model::seconds_apart(w[1] - w[0], first)[1]
             )));
         }
     }

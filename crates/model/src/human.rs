@@ -65,6 +65,77 @@ impl fmt::Display for Human {
     }
 }
 
+/// Significant digits of a simulated time (a row's `t`, a span, a step, a period): 9, so that
+/// times on an output grid read as written (`0.47`, not the `0.47000000000000003` of `k · dt`).
+pub const TIME_DIGITS: usize = 9;
+
+/// Significant digits of a wall-clock duration (how long a command took): 4.
+pub const WALL_DIGITS: usize = 4;
+
+/// Two times `a` and `b` for a message that compares them (a time that does not come after
+/// the previous one): [`seconds`] to [`TIME_DIGITS`], or to more digits (up to 17) where
+/// those would print two different times alike.
+///
+/// ```
+/// use armdyn_model::seconds_apart;
+///
+/// assert_eq!(seconds_apart(0.5, 0.75), ["0.5".to_string(), "0.75".to_string()]);
+/// assert_eq!(
+///     seconds_apart(1.0000000001, 1.0000000002),
+///     ["1.0000000001".to_string(), "1.0000000002".to_string()]
+/// );
+/// assert_eq!(seconds_apart(2.0, 2.0), ["2".to_string(), "2".to_string()]);
+/// ```
+pub fn seconds_apart(a: f64, b: f64) -> [String; 2] {
+    let mut digits = TIME_DIGITS;
+    loop {
+        let shown = [seconds(a, digits), seconds(b, digits)];
+        if a == b || shown[0] != shown[1] || digits >= 17 {
+            return shown;
+        }
+        digits += 1;
+    }
+}
+
+/// A time or duration in seconds, the one format of every printed time: `digits` significant
+/// digits (at least 1), in fixed notation from 1 ms up to 10⁹ s and in scientific notation
+/// outside (`4.46e-301`, `1e300`, never `e0`), trailing zeros dropped; `−0` prints as `0`, and
+/// NaN and infinities as `NaN`, `inf`, `-inf`.
+///
+/// ```
+/// use armdyn_model::{WALL_DIGITS, seconds};
+///
+/// assert_eq!(seconds(47.0 * 0.01, 9), "0.47");
+/// assert_eq!(seconds(4.46e-301, 9), "4.46e-301");
+/// assert_eq!(seconds(-0.0, 9), "0");
+/// assert_eq!(seconds(12.3456, WALL_DIGITS), "12.35");
+/// ```
+pub fn seconds(t: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    // −0 (an empty sum, a product with zero) is written as 0.
+    let t = t + 0.0;
+    if t == 0.0 || !t.is_finite() {
+        return format!("{t}");
+    }
+    let trim = |text: &str| {
+        if text.contains('.') {
+            let text = text.trim_end_matches('0');
+            text.strip_suffix('.').unwrap_or(text).to_string()
+        } else {
+            text.to_string()
+        }
+    };
+    let a = t.abs();
+    if (1e-3..1e9).contains(&a) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        trim(&format!("{t:.decimals$}"))
+    } else {
+        let text = format!("{t:.p$e}", p = digits - 1);
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        format!("{}e{exponent}", trim(mantissa))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::human;

@@ -97,7 +97,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
-pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human, rounded};
+pub use human::{
+    Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, TIME_DIGITS, WALL_DIGITS, human, rounded, seconds,
+    seconds_apart,
+};
 pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
 pub use muscles::{
     ActivationLaw, MuscleFamily, MusclePathSpec, MuscleSpec, PathPoint, PointFrame, TendonKind,

@@ -142,7 +142,7 @@ pub enum MuscleRunError {
     #[error("invalid option: {0}")]
     Options(String),
     /// The muscles or the skeleton failed at a state.
-    #[error("at t = {t} s: {source}")]
+    #[error("at t = {} s: {source}", ::armdyn_model::seconds(*t, ::armdyn_model::TIME_DIGITS))]
     State {
         /// The time.
         t: f64,
@@ -297,13 +297,13 @@ where
     if !(o.t_end.is_finite() && o.t_end > 0.0) {
         return Err(MuscleRunError::Options(format!(
             "the end time {} s is not positive and finite",
-            o.t_end
+            armdyn_model::seconds(o.t_end, armdyn_model::TIME_DIGITS)
         )));
     }
     if !(o.dt.is_finite() && o.dt > 0.0) {
         return Err(MuscleRunError::Options(format!(
             "the output interval {} s is not positive and finite",
-            o.dt
+            armdyn_model::seconds(o.dt, armdyn_model::TIME_DIGITS)
         )));
     }
     let steps = (o.t_end / o.dt).ceil();

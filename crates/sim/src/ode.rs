@@ -144,17 +144,24 @@ pub enum OdeError<E, const R: usize, const C: usize> {
     },
 }
 
+/// A time for a message ([`armdyn_model::seconds`]).
+fn time(t: f64) -> String {
+    armdyn_model::seconds(t, armdyn_model::TIME_DIGITS)
+}
+
 impl<E: fmt::Display, const R: usize, const C: usize> fmt::Display for OdeError<E, R, C> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             OdeError::Options(e) => write!(f, "{e}"),
-            OdeError::Rhs { t, source, .. } => write!(f, "at t = {t}: {source}"),
-            OdeError::NonFiniteState { t, .. } => write!(f, "at t = {t}: the state is not finite"),
+            OdeError::Rhs { t, source, .. } => write!(f, "at t = {}: {source}", time(*t)),
+            OdeError::NonFiniteState { t, .. } => {
+                write!(f, "at t = {}: the state is not finite", time(*t))
+            }
             OdeError::StepSizeUnderflow { t, h, .. } => {
-                write!(f, "at t = {t}: step size {h:e} underflowed")
+                write!(f, "at t = {}: step size {h:e} underflowed", time(*t))
             }
             OdeError::TooManySteps { t, max, .. } => {
-                write!(f, "at t = {t}: more than {max} steps")
+                write!(f, "at t = {}: more than {max} steps", time(*t))
             }
         }
     }

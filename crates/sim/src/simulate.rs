@@ -199,7 +199,7 @@ impl<const N: usize, const D: usize> fmt::Display for Failure<N, D> {
         write!(
             f,
             "simulation stopped at t = {} s with q = {:?}, q̇ = {:?}: {} ({} rows recorded before)",
-            self.t,
+            armdyn_model::seconds(self.t, armdyn_model::TIME_DIGITS),
             self.q.as_slice(),
             self.qd.as_slice(),
             self.reason,
@@ -306,7 +306,7 @@ pub enum StreamError<const N: usize, E, const D: usize = 2> {
     #[error("{0}")]
     Sim(SimError<N, D>),
     /// The sink refused the row at time `t`, after taking `rows` rows; the run stopped there.
-    #[error("at t = {t} s, after {rows} rows: {error}")]
+    #[error("at t = {} s, after {rows} rows: {error}", ::armdyn_model::seconds(*t, ::armdyn_model::TIME_DIGITS))]
     Sink {
         /// The refused row's time.
         t: f64,

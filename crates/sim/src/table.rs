@@ -153,7 +153,11 @@ pub enum ReadError {
         found: usize,
     },
     /// The `t` column is not finite and strictly increasing.
-    #[error("{file}:{line}: t = {t} does not increase past the previous t = {previous}")]
+    #[error(
+        "{file}:{line}: t = {} does not increase past the previous t = {}",
+        ::armdyn_model::seconds_apart(*t, *previous)[0],
+        ::armdyn_model::seconds_apart(*t, *previous)[1]
+    )]
     NonIncreasingTime {
         /// The file.
         file: String,

@@ -269,7 +269,8 @@ pub fn timeout() -> Result<Duration, EngineError> {
 
 /// A duration for messages: `0.5 s`, `12 s`, `900 s`.
 fn seconds(d: Duration) -> String {
-    format!("{} s", armdyn_model::human(d.as_secs_f64()))
+    let s = armdyn_model::seconds(d.as_secs_f64(), armdyn_model::WALL_DIGITS);
+    format!("{s} s")
 }
 
 fn describe_self() -> String {

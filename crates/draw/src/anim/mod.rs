@@ -666,7 +666,7 @@ fn frame_count(input: &[ArmFrame], fps: f64) -> Result<usize, DrawError> {
             name: "fps",
             reason: format!(
                 "{} s at {} fps is {} frames, more than {MAX_FRAMES}",
-                readable(t1 - t0),
+                armdyn_model::seconds(t1 - t0, armdyn_model::TIME_DIGITS),
                 readable(fps),
                 readable(count)
             ),
@@ -678,16 +678,17 @@ fn frame_count(input: &[ArmFrame], fps: f64) -> Result<usize, DrawError> {
 /// `x` in its shortest form that reads back, in scientific notation from 10¹⁵ and below 10⁻⁵
 /// (`1e300`, not 301 digits).
 fn readable(x: f64) -> String {
-    if x != 0.0 && x.is_finite() && !(1e-5..1e15).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
+    armdyn_model::human(x).to_string()
 }
 
-/// The time stamp text of a frame.
+/// The time stamp text of a frame: to the hundredth of a second (without a `-0.00`), in
+/// [`armdyn_model::seconds`]' scientific notation from 10⁹ s.
 fn time_stamp(time: f64) -> String {
-    format!("t = {time:.2} s")
+    if time.abs() < 1e9 {
+        format!("t = {:.2} s", (time * 100.0).round() / 100.0 + 0.0)
+    } else {
+        format!("t = {} s", armdyn_model::seconds(time, 3))
+    }
 }
 
 fn check_options(o: &AnimationOptions) -> Result<(), DrawError> {
