@@ -185,13 +185,13 @@ fn arms_named_like_prelude_items_compile_and_answer_the_closed_form() {
         t.to_array().len(),
         scalar_named::TParams::<f64>::NAMES.len()
     );
-    // The parameter struct's constructor from named values returns the prelude's `Result`.
+    // The parameter struct's constructor from typed values returns the prelude's `Result`.
     let model = planar::ResultParams::<f64>::model();
-    let pairs: Vec<(&str, f64)> = planar::ResultParams::<f64>::NAMES
+    let pairs: Vec<_> = planar::ResultParams::<f64>::PARAMETERS
         .iter()
         .copied()
         .zip(model.to_array())
         .collect();
-    let params = planar::ResultParams::<f64>::from_values(&pairs).expect("every name once");
+    let params = planar::ResultParams::<f64>::from_values(&pairs).expect("every parameter once");
     assert_eq!(params, model);
 }

@@ -262,7 +262,94 @@ impl<
             b7: ::armdyn_runtime::nalgebra::convert::<f64, T>(0.003f64),
         }
     }
-    /// The field names, in the order of [`to_array`](Self::to_array).
+    /// What each parameter is, in the order of [`to_array`](Self::to_array).
+    pub const PARAMETERS: [::armdyn_runtime::params::Parameter; 78] = {
+        use ::armdyn_runtime::params::{Component as C, Parameter as P};
+        [
+            P::GRAVITY,
+            P::mass(0),
+            P::com_component(0, C::X),
+            P::com_component(0, C::Y),
+            P::com_component(0, C::Z),
+            P::inertia_component(0, C::Xx),
+            P::inertia_component(0, C::Yy),
+            P::inertia_component(0, C::Zz),
+            P::inertia_component(0, C::Xy),
+            P::inertia_component(0, C::Xz),
+            P::inertia_component(0, C::Yz),
+            P::damping(0),
+            P::mass(1),
+            P::com_component(1, C::X),
+            P::com_component(1, C::Y),
+            P::com_component(1, C::Z),
+            P::inertia_component(1, C::Xx),
+            P::inertia_component(1, C::Yy),
+            P::inertia_component(1, C::Zz),
+            P::inertia_component(1, C::Xy),
+            P::inertia_component(1, C::Xz),
+            P::inertia_component(1, C::Yz),
+            P::damping(1),
+            P::mass(2),
+            P::com_component(2, C::X),
+            P::com_component(2, C::Y),
+            P::com_component(2, C::Z),
+            P::inertia_component(2, C::Xx),
+            P::inertia_component(2, C::Yy),
+            P::inertia_component(2, C::Zz),
+            P::inertia_component(2, C::Xy),
+            P::inertia_component(2, C::Xz),
+            P::inertia_component(2, C::Yz),
+            P::damping(2),
+            P::mass(3),
+            P::com_component(3, C::X),
+            P::com_component(3, C::Y),
+            P::com_component(3, C::Z),
+            P::inertia_component(3, C::Xx),
+            P::inertia_component(3, C::Yy),
+            P::inertia_component(3, C::Zz),
+            P::inertia_component(3, C::Xy),
+            P::inertia_component(3, C::Xz),
+            P::inertia_component(3, C::Yz),
+            P::damping(3),
+            P::mass(4),
+            P::com_component(4, C::X),
+            P::com_component(4, C::Y),
+            P::com_component(4, C::Z),
+            P::inertia_component(4, C::Xx),
+            P::inertia_component(4, C::Yy),
+            P::inertia_component(4, C::Zz),
+            P::inertia_component(4, C::Xy),
+            P::inertia_component(4, C::Xz),
+            P::inertia_component(4, C::Yz),
+            P::damping(4),
+            P::mass(5),
+            P::com_component(5, C::X),
+            P::com_component(5, C::Y),
+            P::com_component(5, C::Z),
+            P::inertia_component(5, C::Xx),
+            P::inertia_component(5, C::Yy),
+            P::inertia_component(5, C::Zz),
+            P::inertia_component(5, C::Xy),
+            P::inertia_component(5, C::Xz),
+            P::inertia_component(5, C::Yz),
+            P::damping(5),
+            P::mass(6),
+            P::com_component(6, C::X),
+            P::com_component(6, C::Y),
+            P::com_component(6, C::Z),
+            P::inertia_component(6, C::Xx),
+            P::inertia_component(6, C::Yy),
+            P::inertia_component(6, C::Zz),
+            P::inertia_component(6, C::Xy),
+            P::inertia_component(6, C::Xz),
+            P::inertia_component(6, C::Yz),
+            P::damping(6),
+        ]
+    };
+    /// The field names, in the order of [`PARAMETERS`](Self::PARAMETERS) (their
+    /// `Display`), as
+    /// the spatial derivation names them: `g`, then per joint `j` `mj cjx cjy
+    /// cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`, those the model has nonzero.
     pub const NAMES: [&'static str; 78] = [
         "g",
         "m1",
@@ -343,7 +430,7 @@ impl<
         "I7yz",
         "b7",
     ];
-    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
+    /// The parameters from their values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn from_array(values: [T; 78]) -> Self {
         let [g, m1, c1x, c1y, c1z, I1xx, I1yy, I1zz, I1xy, I1xz, I1yz, b1, m2, c2x, c2y,
         c2z, I2xx, I2yy, I2zz, I2xy, I2xz, I2yz, b2, m3, c3x, c3y, c3z, I3xx, I3yy, I3zz,
@@ -432,19 +519,18 @@ impl<
             b7,
         }
     }
-    /// The parameters from `(name, value)` pairs in any order, every name of
-    /// [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:
-    /// `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,
-    /// those the model has nonzero).
+    /// The parameters from `(parameter, value)` pairs in any order, every one of
+    /// [`PARAMETERS`](Self::PARAMETERS) exactly once.
     ///
     /// # Errors
-    /// The first name that is not a parameter, is given twice, or is missing.
-    pub fn from_values<'a>(
-        values: &[(&'a str, T)],
-    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
-        ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
+    /// The first parameter that the arm does not have, is given twice, or is missing.
+    pub fn from_values(
+        values: &[(::armdyn_runtime::params::Parameter, T)],
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError> {
+        ::armdyn_runtime::params::from_parameters(&Self::PARAMETERS, values)
+            .map(Self::from_array)
     }
-    /// The values in the order of [`NAMES`](Self::NAMES).
+    /// The values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn to_array(&self) -> [T; 78] {
         [
             self.g,

@@ -115,7 +115,48 @@ impl<
             I6zz: ::armdyn_runtime::nalgebra::convert::<f64, T>(0.00004f64),
         }
     }
-    /// The field names, in the order of [`to_array`](Self::to_array).
+    /// What each parameter is, in the order of [`to_array`](Self::to_array).
+    pub const PARAMETERS: [::armdyn_runtime::params::Parameter; 32] = {
+        use ::armdyn_runtime::params::{Component as C, Parameter as P};
+        [
+            P::GRAVITY,
+            P::mass(0),
+            P::inertia_component(0, C::Xx),
+            P::inertia_component(0, C::Yy),
+            P::inertia_component(0, C::Zz),
+            P::mass(1),
+            P::com_component(1, C::X),
+            P::com_component(1, C::Y),
+            P::com_component(1, C::Z),
+            P::inertia_component(1, C::Xx),
+            P::inertia_component(1, C::Yy),
+            P::inertia_component(1, C::Zz),
+            P::mass(2),
+            P::com_component(2, C::Y),
+            P::com_component(2, C::Z),
+            P::inertia_component(2, C::Xx),
+            P::inertia_component(2, C::Yy),
+            P::inertia_component(2, C::Zz),
+            P::mass(3),
+            P::com_component(3, C::Z),
+            P::inertia_component(3, C::Xx),
+            P::inertia_component(3, C::Yy),
+            P::inertia_component(3, C::Zz),
+            P::mass(4),
+            P::inertia_component(4, C::Xx),
+            P::inertia_component(4, C::Yy),
+            P::inertia_component(4, C::Zz),
+            P::mass(5),
+            P::com_component(5, C::Z),
+            P::inertia_component(5, C::Xx),
+            P::inertia_component(5, C::Yy),
+            P::inertia_component(5, C::Zz),
+        ]
+    };
+    /// The field names, in the order of [`PARAMETERS`](Self::PARAMETERS) (their
+    /// `Display`), as
+    /// the spatial derivation names them: `g`, then per joint `j` `mj cjx cjy
+    /// cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`, those the model has nonzero.
     pub const NAMES: [&'static str; 32] = [
         "g",
         "m1",
@@ -150,7 +191,7 @@ impl<
         "I6yy",
         "I6zz",
     ];
-    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
+    /// The parameters from their values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn from_array(values: [T; 32]) -> Self {
         let [g, m1, I1xx, I1yy, I1zz, m2, c2x, c2y, c2z, I2xx, I2yy, I2zz, m3, c3y, c3z,
         I3xx, I3yy, I3zz, m4, c4z, I4xx, I4yy, I4zz, m5, I5xx, I5yy, I5zz, m6, c6z, I6xx,
@@ -190,19 +231,18 @@ impl<
             I6zz,
         }
     }
-    /// The parameters from `(name, value)` pairs in any order, every name of
-    /// [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:
-    /// `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,
-    /// those the model has nonzero).
+    /// The parameters from `(parameter, value)` pairs in any order, every one of
+    /// [`PARAMETERS`](Self::PARAMETERS) exactly once.
     ///
     /// # Errors
-    /// The first name that is not a parameter, is given twice, or is missing.
-    pub fn from_values<'a>(
-        values: &[(&'a str, T)],
-    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
-        ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
+    /// The first parameter that the arm does not have, is given twice, or is missing.
+    pub fn from_values(
+        values: &[(::armdyn_runtime::params::Parameter, T)],
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError> {
+        ::armdyn_runtime::params::from_parameters(&Self::PARAMETERS, values)
+            .map(Self::from_array)
     }
-    /// The values in the order of [`NAMES`](Self::NAMES).
+    /// The values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn to_array(&self) -> [T; 32] {
         [
             self.g,

@@ -51,7 +51,27 @@ impl<
             b2: ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64),
         }
     }
-    /// The field names, in the order of [`to_array`](Self::to_array).
+    /// What each parameter is, in the order of [`to_array`](Self::to_array).
+    pub const PARAMETERS: [::armdyn_runtime::params::Parameter; 11] = {
+        use ::armdyn_runtime::params::Parameter as P;
+        [
+            P::GRAVITY,
+            P::mass(0),
+            P::length(0),
+            P::com(0),
+            P::inertia(0),
+            P::damping(0),
+            P::mass(1),
+            P::length(1),
+            P::com(1),
+            P::inertia(1),
+            P::damping(1),
+        ]
+    };
+    /// The field names, in the order of [`PARAMETERS`](Self::PARAMETERS) (their
+    /// `Display`), as
+    /// the symbol table names them: `g`, then per link `m l r i b` with the
+    /// 1-based link number.
     pub const NAMES: [&'static str; 11] = [
         "g",
         "m1",
@@ -65,7 +85,7 @@ impl<
         "i2",
         "b2",
     ];
-    /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
+    /// The parameters from their values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn from_array(values: [T; 11]) -> Self {
         let [g, m1, l1, r1, i1, b1, m2, l2, r2, i2, b2] = values;
         Self {
@@ -82,18 +102,18 @@ impl<
             b2,
         }
     }
-    /// The parameters from `(name, value)` pairs in any order, every name of
-    /// [`NAMES`](Self::NAMES) exactly once (the symbol table's names:
-    /// `g`, then per link `m l r i b` with the 1-based link number).
+    /// The parameters from `(parameter, value)` pairs in any order, every one of
+    /// [`PARAMETERS`](Self::PARAMETERS) exactly once.
     ///
     /// # Errors
-    /// The first name that is not a parameter, is given twice, or is missing.
-    pub fn from_values<'a>(
-        values: &[(&'a str, T)],
-    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError<'a>> {
-        ::armdyn_runtime::params::from_named(&Self::NAMES, values).map(Self::from_array)
+    /// The first parameter that the arm does not have, is given twice, or is missing.
+    pub fn from_values(
+        values: &[(::armdyn_runtime::params::Parameter, T)],
+    ) -> ::core::result::Result<Self, ::armdyn_runtime::ParamsError> {
+        ::armdyn_runtime::params::from_parameters(&Self::PARAMETERS, values)
+            .map(Self::from_array)
     }
-    /// The values in the order of [`NAMES`](Self::NAMES).
+    /// The values in the order of [`PARAMETERS`](Self::PARAMETERS).
     pub fn to_array(&self) -> [T; 11] {
         [
             self.g,

@@ -19,6 +19,7 @@
 use core::fmt;
 
 use armdyn_model::{AngleConvention, DampingConvention, Model};
+use armdyn_runtime::params::Parameter;
 use armdyn_runtime::{ArmDerivatives, HandKinematics, ParamsError, PlanarArm};
 
 use crate::chains::{
@@ -33,75 +34,18 @@ use crate::{
 /// Most links of a relative chain that can be run.
 pub const MAX_LINKS: usize = 10;
 
-/// What a parameter of a planar model is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PlanarParameterKind {
-    /// The gravitational acceleration `g` (m/s²).
-    Gravity,
-    /// A link's mass `mᵢ` (kg).
-    Mass,
-    /// A link's length `lᵢ` (m).
-    Length,
-    /// A link's centre-of-mass distance from its joint `rᵢ` (m).
-    Com,
-    /// A link's moment of inertia about its centre of mass `Iᵢ` (kg·m²).
-    Inertia,
-    /// A joint's (or, with absolute angles, a link's) viscous damping `bᵢ` (N·m·s/rad).
-    Damping,
-}
-
-/// A parameter of a planar model: what it is and the (0-based) link it belongs to (`None`
-/// for gravity).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct PlanarParameter {
-    /// What the parameter is.
-    pub kind: PlanarParameterKind,
-    /// The 0-based link, `None` for gravity.
-    pub link: Option<usize>,
-}
-
-impl PlanarParameter {
-    /// The field name of the generated arms' parameters: `g`, then `m`, `l`, `r`, `i`, `b`
-    /// with the 1-based link number (`m1`, `i2`, …).
-    pub fn name(&self) -> String {
-        let letter = match self.kind {
-            PlanarParameterKind::Gravity => return "g".to_string(),
-            PlanarParameterKind::Mass => 'm',
-            PlanarParameterKind::Length => 'l',
-            PlanarParameterKind::Com => 'r',
-            PlanarParameterKind::Inertia => 'i',
-            PlanarParameterKind::Damping => 'b',
-        };
-        format!("{letter}{}", self.link.map_or(0, |k| k + 1))
-    }
-}
-
 /// The parameters of `model` with its values, in the order of the generated arms'
 /// parameters: `g`, then per link mass, length, centre of mass, inertia and damping.
-pub fn parameters(model: &Model) -> Vec<(PlanarParameter, f64)> {
-    let mut out = vec![(
-        PlanarParameter {
-            kind: PlanarParameterKind::Gravity,
-            link: None,
-        },
-        model.gravity,
-    )];
+pub fn parameters(model: &Model) -> Vec<(Parameter, f64)> {
+    let mut out = vec![(Parameter::GRAVITY, model.gravity)];
     for (k, l) in model.links.iter().enumerate() {
-        for (kind, value) in [
-            (PlanarParameterKind::Mass, l.mass),
-            (PlanarParameterKind::Length, l.length),
-            (PlanarParameterKind::Com, l.com),
-            (PlanarParameterKind::Inertia, l.inertia),
-            (PlanarParameterKind::Damping, l.damping),
-        ] {
-            out.push((
-                PlanarParameter {
-                    kind,
-                    link: Some(k),
-                },
-                value,
-            ));
-        }
+        out.extend([
+            (Parameter::mass(k), l.mass),
+            (Parameter::length(k), l.length),
+            (Parameter::com(k), l.com),
+            (Parameter::inertia(k), l.inertia),
+            (Parameter::damping(k), l.damping),
+        ]);
     }
     out
 }
@@ -139,7 +83,7 @@ pub enum SelectError {
         /// The model's name.
         model: String,
         /// What the generated arm reported.
-        message: String,
+        error: ParamsError,
     },
 }
 
@@ -188,10 +132,10 @@ impl fmt::Display for SelectError {
                 "model `{model}` has {links} links; relative chains of 1 to {MAX_LINKS} links \
                  are supported. Use `armdyn codegen` to generate code for this model"
             ),
-            SelectError::Parameters { model, message } => write!(
+            SelectError::Parameters { model, error } => write!(
                 f,
                 "internal error: the generated arm does not take the values of model \
-                 `{model}`: {message}"
+                 `{model}`: {error}"
             ),
         }
     }
@@ -199,23 +143,18 @@ impl fmt::Display for SelectError {
 
 impl std::error::Error for SelectError {}
 
-/// The parameters of a generated arm with `model`'s values ([`parameters`] by name; `build`
-/// is the arm's `…Params::from_values`).
+/// The parameters of a generated arm with `model`'s values ([`parameters`]; `build` is the
+/// arm's `…Params::from_values`).
 ///
 /// # Errors
-/// [`SelectError::Parameters`] if the generated arm's parameter names and the model's differ.
+/// [`SelectError::Parameters`] if the generated arm's parameters and the model's differ.
 pub fn params<P>(
     model: &Model,
-    build: impl for<'a> FnOnce(&[(&'a str, f64)]) -> Result<P, ParamsError<'a>>,
+    build: impl FnOnce(&[(Parameter, f64)]) -> Result<P, ParamsError>,
 ) -> Result<P, SelectError> {
-    let named: Vec<(String, f64)> = parameters(model)
-        .into_iter()
-        .map(|(p, v)| (p.name(), v))
-        .collect();
-    let pairs: Vec<(&str, f64)> = named.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    build(&pairs).map_err(|e| SelectError::Parameters {
+    build(&parameters(model)).map_err(|error| SelectError::Parameters {
         model: model.name.clone(),
-        message: e.to_string(),
+        error,
     })
 }
 
@@ -429,20 +368,12 @@ mod tests {
                 "g", "m1", "l1", "r1", "i1", "b1", "m2", "l2", "r2", "i2", "b2"
             ]
         );
-        assert_eq!(
-            params[8],
-            (
-                PlanarParameter {
-                    kind: PlanarParameterKind::Com,
-                    link: Some(1)
-                },
-                0.5
-            )
-        );
-        assert_eq!(TwoLinkArmParams::<f64>::NAMES.len(), names.len());
-        for (name, want) in TwoLinkArmParams::<f64>::NAMES.iter().zip(&names) {
-            assert_eq!(name, want);
-        }
+        assert_eq!(params[8], (Parameter::com(1), 0.5));
+        // The generated arm has the same parameters in the same order, named as the
+        // symbol table names its fields.
+        let generated: Vec<Parameter> = params.iter().map(|(p, _)| *p).collect();
+        assert_eq!(TwoLinkArmParams::<f64>::PARAMETERS, generated[..]);
+        assert_eq!(TwoLinkArmParams::<f64>::NAMES, names[..]);
     }
 
     #[test]
@@ -450,6 +381,13 @@ mod tests {
         // A one-link model's values do not fill the two-link arm's parameters.
         let e = TwoLinkArm::<f64>::from_model(&chain(1)).unwrap_err();
         assert!(e.is_internal());
+        assert!(matches!(
+            e,
+            SelectError::Parameters {
+                error: ParamsError::Missing { parameter },
+                ..
+            } if parameter == Parameter::mass(1)
+        ));
         assert!(e.to_string().contains("parameter `m2` has no value"), "{e}");
         let one = params(&chain(1), OneLinkArmParams::<f64>::from_values).unwrap();
         assert_eq!(one.to_array(), [9.81, 2.0, 1.5, 0.5, 0.1, 0.0]);

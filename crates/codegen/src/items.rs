@@ -328,6 +328,7 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
             let mut fields = Vec::new();
             let mut inits = Vec::new();
             let mut idents = Vec::new();
+            let mut parameters = Vec::new();
             for (var, kind) in d.symbols.vars() {
                 let Kind::Param { quantity, link } = kind else {
                     continue;
@@ -346,6 +347,21 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                 fields.push(quote!(#[doc = #doc] pub #field: T,));
                 idents.push(field.clone());
                 inits.push(quote!(#field: #rt::nalgebra::convert::<f64, T>(#value),));
+                let constructor = match quantity {
+                    ParameterKind::Gravity => quote!(P::GRAVITY),
+                    ParameterKind::Mass => quote!(P::mass),
+                    ParameterKind::Length => quote!(P::length),
+                    ParameterKind::Com => quote!(P::com),
+                    ParameterKind::Inertia => quote!(P::inertia),
+                    ParameterKind::Damping => quote!(P::damping),
+                };
+                parameters.push(match link {
+                    Some(i) => {
+                        let i = Literal::usize_unsuffixed(i);
+                        quote!(#constructor(#i))
+                    }
+                    None => constructor,
+                });
             }
             let pdoc = format!(
                 " Parameters of [`{}`] (SI units); `Default` gives the model's values.",
@@ -362,10 +378,12 @@ pub(crate) fn generate(d: &Dynamics, o: &Options) -> (TokenStream, OpReport) {
                     inits,
                     idents: &idents,
                     names: &names,
+                    parameters,
+                    components: false,
                     bound: quote!(#rt::nalgebra::SimdRealField),
                     names_doc: &[
-                        " [`NAMES`](Self::NAMES) exactly once (the symbol table's names:",
-                        " `g`, then per link `m l r i b` with the 1-based link number).",
+                        " the symbol table names them: `g`, then per link `m l r i b` with the",
+                        " 1-based link number.",
                     ],
                     non_snake_case: false,
                 },

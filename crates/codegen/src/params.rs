@@ -1,6 +1,6 @@
 //! The `…Params<T>` struct of a generated arm, planar or spatial: one field per parameter, the
-//! model's values (`Default`), the names in order, and conversion from and to arrays and
-//! `(name, value)` pairs.
+//! model's values (`Default`), the parameters and their names in order, and conversion from
+//! and to arrays and `(parameter, value)` pairs.
 
 use proc_macro2::{Ident, TokenStream};
 use quote::quote;
@@ -17,9 +17,15 @@ pub(crate) struct ParamsStruct<'a> {
     pub inits: Vec<TokenStream>,
     pub idents: &'a [Ident],
     pub names: &'a [&'a str],
+    /// Per parameter: its identity, an expression of `armdyn_runtime::params::Parameter`
+    /// (imported as `P`), e.g. `P::mass(0)`.
+    pub parameters: Vec<TokenStream>,
+    /// Whether the parameters have components (spatial arms: `C::X`, with
+    /// `armdyn_runtime::params::Component` imported as `C`).
+    pub components: bool,
     /// The bound on `T` (`RealField` or `SimdRealField`, with the runtime's path).
     pub bound: TokenStream,
-    /// The doc lines of `from_values` that say how the names are formed.
+    /// The doc lines of `NAMES` that say how the names are formed.
     pub names_doc: &'a [&'a str],
     /// Whether the field names break the snake-case rule (spatial names such as `I1xx`).
     pub non_snake_case: bool,
@@ -35,6 +41,8 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
         inits,
         idents,
         names,
+        parameters,
+        components,
         bound,
         names_doc,
         non_snake_case,
@@ -50,6 +58,11 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
             quote!(),
             quote!(#[allow(clippy::approx_constant, clippy::excessive_precision)]),
         )
+    };
+    let imports = if components {
+        quote!(use #rt::params::{Component as C, Parameter as P};)
+    } else {
+        quote!(use #rt::params::Parameter as P;)
     };
     quote! {
         #[doc = #doc]
@@ -67,25 +80,33 @@ pub(crate) fn params_struct(p: ParamsStruct<'_>, rt: &TokenStream) -> TokenStrea
                 Self { #(#inits)* }
             }
 
-            /// The field names, in the order of [`to_array`](Self::to_array).
+            /// What each parameter is, in the order of [`to_array`](Self::to_array).
+            pub const PARAMETERS: [#rt::params::Parameter; #count] = {
+                #imports
+                [#(#parameters),*]
+            };
+
+            /// The field names, in the order of [`PARAMETERS`](Self::PARAMETERS) (their
+            /// `Display`), as
+            #(#[doc = #names_doc])*
             pub const NAMES: [&'static str; #count] = [#(#names),*];
 
-            /// The parameters from their values in the order of [`NAMES`](Self::NAMES).
+            /// The parameters from their values in the order of [`PARAMETERS`](Self::PARAMETERS).
             pub fn from_array(values: [T; #count]) -> Self {
                 let [#(#idents),*] = values;
                 Self { #(#idents),* }
             }
 
-            /// The parameters from `(name, value)` pairs in any order, every name of
-            #(#[doc = #names_doc])*
+            /// The parameters from `(parameter, value)` pairs in any order, every one of
+            /// [`PARAMETERS`](Self::PARAMETERS) exactly once.
             ///
             /// # Errors
-            /// The first name that is not a parameter, is given twice, or is missing.
-            pub fn from_values<'a>(values: &[(&'a str, T)]) -> ::core::result::Result<Self, #rt::ParamsError<'a>> {
-                #rt::params::from_named(&Self::NAMES, values).map(Self::from_array)
+            /// The first parameter that the arm does not have, is given twice, or is missing.
+            pub fn from_values(values: &[(#rt::params::Parameter, T)]) -> ::core::result::Result<Self, #rt::ParamsError> {
+                #rt::params::from_parameters(&Self::PARAMETERS, values).map(Self::from_array)
             }
 
-            /// The values in the order of [`NAMES`](Self::NAMES).
+            /// The values in the order of [`PARAMETERS`](Self::PARAMETERS).
             pub fn to_array(&self) -> [T; #count] {
                 [#(self.#idents),*]
             }

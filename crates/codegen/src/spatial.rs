@@ -449,6 +449,35 @@ impl SpatialFunction {
     }
 }
 
+/// A parameter's identity in generated code: an expression of
+/// `armdyn_runtime::params::Parameter` (imported as `P`, its `Component` as `C`), e.g.
+/// `P::com_component(2, C::X)`.
+fn parameter_identity(p: &Parameter) -> TokenStream {
+    let component = match p.component {
+        "x" => quote!(C::X),
+        "y" => quote!(C::Y),
+        "z" => quote!(C::Z),
+        "xx" => quote!(C::Xx),
+        "yy" => quote!(C::Yy),
+        "zz" => quote!(C::Zz),
+        "xy" => quote!(C::Xy),
+        "xz" => quote!(C::Xz),
+        "yz" => quote!(C::Yz),
+        _ => quote!(C::Scalar),
+    };
+    let at = p.joint.map(Literal::usize_unsuffixed);
+    match (p.kind, at) {
+        (ParameterKind::Gravity, _) => quote!(P::GRAVITY),
+        (ParameterKind::Mass, Some(j)) => quote!(P::mass(#j)),
+        (ParameterKind::Damping, Some(j)) => quote!(P::damping(#j)),
+        (ParameterKind::Com, Some(j)) => quote!(P::com_component(#j, #component)),
+        (ParameterKind::Inertia, Some(j)) => quote!(P::inertia_component(#j, #component)),
+        (ParameterKind::Length, Some(j)) => quote!(P::offset(#j, #component)),
+        (ParameterKind::Length, None) => quote!(P::tip(#component)),
+        (kind, None) => unreachable!("a {kind:?} parameter belongs to a joint"),
+    }
+}
+
 /// The doc line of a parameter field, from its kind, joint and component.
 fn parameter_doc(d: &SpatialDynamics, p: &Parameter) -> String {
     let joints = d.joints();
@@ -923,6 +952,7 @@ fn spatial_items(d: &SpatialDynamics, o: &Options) -> TokenStream {
                 o.type_name
             );
             let names: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
+            let parameters = params.iter().map(parameter_identity).collect();
             let items = params_struct(
                 ParamsStruct {
                     vis,
@@ -932,11 +962,12 @@ fn spatial_items(d: &SpatialDynamics, o: &Options) -> TokenStream {
                     inits: inits.collect(),
                     idents: &idents,
                     names: &names,
+                    parameters,
+                    components: true,
                     bound: quote!(#rt::nalgebra::SimdRealField),
                     names_doc: &[
-                        " [`NAMES`](Self::NAMES) exactly once (the spatial derivation's names:",
-                        " `g`, then per joint `j` `mj cjx cjy cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`,",
-                        " those the model has nonzero).",
+                        " the spatial derivation names them: `g`, then per joint `j` `mj cjx cjy",
+                        " cjz Ijxx Ijyy Ijzz Ijxy Ijxz Ijyz bj`, those the model has nonzero.",
                     ],
                     non_snake_case: true,
                 },

@@ -171,32 +171,8 @@ pub enum Rejection {
         /// The model's name.
         model: String,
         /// The parameter that does not fit.
-        mismatch: ParameterMismatch,
+        mismatch: ParamsError,
     },
-}
-
-/// A parameter that does not fit an arm: [`ParamsError`], owning its name.
-#[derive(Clone, Debug, PartialEq, Eq, Error)]
-pub enum ParameterMismatch {
-    /// A name that is not a parameter of the arm.
-    #[error("`{0}` is not a parameter of the arm")]
-    Unknown(String),
-    /// A name given more than once.
-    #[error("parameter `{0}` is given twice")]
-    Duplicate(String),
-    /// A parameter of the arm without a value.
-    #[error("parameter `{0}` has no value")]
-    Missing(&'static str),
-}
-
-impl From<ParamsError<'_>> for ParameterMismatch {
-    fn from(e: ParamsError<'_>) -> Self {
-        match e {
-            ParamsError::Unknown { name } => ParameterMismatch::Unknown(name.to_string()),
-            ParamsError::Duplicate { name } => ParameterMismatch::Duplicate(name.to_string()),
-            ParamsError::Missing { name } => ParameterMismatch::Missing(name),
-        }
-    }
 }
 
 fn join_problems(problems: &[FieldError]) -> String {
@@ -219,11 +195,13 @@ impl<const N: usize, E: fmt::Display> fmt::Display for RunStatus<N, E> {
             RunStatus::Options(e) => write!(f, "not run: invalid simulation options: {e}"),
             RunStatus::Failed { t, q, qd, reason } => write!(
                 f,
-                "stopped at t = {t} s with q = {:?}, q̇ = {:?}: {reason}",
+                "stopped at t = {} s with q = {:?}, q̇ = {:?}: {reason}",
+                armdyn_model::seconds(*t, armdyn_model::TIME_DIGITS),
                 q.as_slice(),
                 qd.as_slice()
             ),
             RunStatus::Sink { t: Some(t), error } => {
+                let t = armdyn_model::seconds(*t, armdyn_model::TIME_DIGITS);
                 write!(f, "output stopped at t = {t} s: {error}")
             }
             RunStatus::Sink { t: None, error } => write!(f, "output failed: {error}"),

@@ -93,8 +93,8 @@ mod table;
 mod torque_table;
 
 pub use batch::{
-    BatchError, BatchOptions, BatchReports, BatchRun, BatchSinks, Collect, Discard,
-    ParameterMismatch, Rejection, RunReport, RunStatus, RunSummary, SummaryOnly, simulate_batch,
+    BatchError, BatchOptions, BatchReports, BatchRun, BatchSinks, Collect, Discard, Rejection,
+    RunReport, RunStatus, RunSummary, SummaryOnly, simulate_batch,
 };
 pub use energy::EnergyBalance;
 pub use ode::Stats;

@@ -190,7 +190,7 @@ impl Symbols {
     }
 
     /// The model's parameters as `(field name, value)` pairs in the table's order: `g`, then
-    /// per link `m l r i b`. What the generated `…Params::from_values` takes.
+    /// per link `m l r i b`: the generated `…Params`' `NAMES` with the model's values.
     pub fn named_values(&self) -> Vec<(String, f64)> {
         self.vars()
             .filter(|(_, kind)| matches!(kind, Kind::Param { .. }))
