@@ -242,27 +242,7 @@ impl<A, const N: usize, const D: usize> ArmDynamics<f64, N> for FieldArm<A, D>
 where
     A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
 {
-    fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        self.arm.mass_matrix(q)
-    }
-    fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.coriolis(q, qd)
-    }
-    fn coriolis_matrix(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        self.arm.coriolis_matrix(q, qd)
-    }
-    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.gravity(q)
-    }
-    fn damping(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.damping(qd)
-    }
-    fn kinetic_energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
-        self.arm.kinetic_energy(q, qd)
-    }
-    fn potential_energy(&self, q: &SVector<f64, N>) -> f64 {
-        self.arm.potential_energy(q)
-    }
+    armdyn_runtime::forward_arm_dynamics!(f64, N, |f| &f.arm, required);
     fn inverse_dynamics(
         &self,
         q: &SVector<f64, N>,

@@ -14,7 +14,7 @@ use nalgebra::{IsometryMatrix3, SMatrix, SVector};
 pub use num_dual::Dual64;
 
 use crate::derivatives::{ArmDerivatives, InverseDerivatives};
-use crate::dynamics::{ArmDynamics, DynamicsError};
+use crate::dynamics::ArmDynamics;
 use crate::kinematics::{HandKinematics, TipPose};
 use crate::reference::spatial::SpatialChain;
 
@@ -89,54 +89,7 @@ impl<A, B, const N: usize> ArmDynamics<f64, N> for DualDerivatives<A, B>
 where
     A: ArmDynamics<f64, N>,
 {
-    fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        self.arm.mass_matrix(q)
-    }
-    fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.coriolis(q, qd)
-    }
-    fn coriolis_matrix(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        self.arm.coriolis_matrix(q, qd)
-    }
-    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.gravity(q)
-    }
-    fn damping(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.damping(qd)
-    }
-    fn kinetic_energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
-        self.arm.kinetic_energy(q, qd)
-    }
-    fn potential_energy(&self, q: &SVector<f64, N>) -> f64 {
-        self.arm.potential_energy(q)
-    }
-    fn inverse_dynamics(
-        &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        qdd: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
-        self.arm.inverse_dynamics(q, qd, qdd)
-    }
-    fn bias_forces(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.arm.bias_forces(q, qd)
-    }
-    fn forward_dynamics(
-        &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
-        self.arm.forward_dynamics(q, qd, tau)
-    }
-    fn try_forward_dynamics(
-        &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        tau: &SVector<f64, N>,
-    ) -> Result<SVector<f64, N>, DynamicsError> {
-        self.arm.try_forward_dynamics(q, qd, tau)
-    }
+    crate::forward_arm_dynamics!(f64, N, |d| &d.arm);
 }
 
 impl<A, B, const N: usize> ArmDerivatives<f64, N> for DualDerivatives<A, B>

@@ -200,67 +200,153 @@ fn check_finite<T: RealField + Copy, const N: usize>(
     }
 }
 
+/// The methods of an [`ArmDynamics`] implementation that forwards to another arm, for a
+/// wrapper that changes some of the equations and keeps the rest (or none: a reference). Used
+/// inside the `impl` block, over the scalar `T` and joint count `N` of the impl:
+///
+/// * `forward_arm_dynamics!(T, N, |w| &w.arm)`: every method, provided ones included (so a
+///   fused [`mass_matrix_and_bias_forces`](ArmDynamics::mass_matrix_and_bias_forces) of the
+///   inner arm is kept), to the arm that the expression gives (a reference to it) from `w`,
+///   the wrapper (`self`);
+/// * `forward_arm_dynamics!(T, N, |w| &w.arm, required)`: only the required methods (`M`, `C`,
+///   the Christoffel matrix, `G`, `D`, the energies); the wrapper writes the provided ones it
+///   changes, and the others are built from them.
+///
+/// ```
+/// use armdyn_runtime::reference::TwoLinkClosedForm;
+/// use armdyn_runtime::nalgebra::{SVector, Vector2};
+/// use armdyn_runtime::{ArmDynamics, forward_arm_dynamics};
+///
+/// /// An arm with a constant torque offset on every joint: `τ = ID(q, q̇, q̈) + c`.
+/// struct Offset<A> {
+///     arm: A,
+///     c: f64,
+/// }
+///
+/// impl<A: ArmDynamics<f64, N>, const N: usize> ArmDynamics<f64, N> for Offset<A> {
+///     forward_arm_dynamics!(f64, N, |w| &w.arm, required);
+///     fn bias_forces(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
+///         self.arm.bias_forces(q, qd).add_scalar(self.c)
+///     }
+/// }
+///
+/// let arm = TwoLinkClosedForm::<f64>::default();
+/// let offset = Offset { arm: TwoLinkClosedForm::<f64>::default(), c: 0.5 };
+/// let (q, qd, qdd) = (Vector2::new(0.3, -0.2), Vector2::new(1.0, 0.5), Vector2::new(0.1, 0.2));
+/// assert_eq!(offset.mass_matrix(&q), arm.mass_matrix(&q));
+/// // The provided methods use the wrapper's bias forces.
+/// let tau = offset.inverse_dynamics(&q, &qd, &qdd);
+/// assert!((tau - arm.inverse_dynamics(&q, &qd, &qdd).add_scalar(0.5)).norm() < 1e-12);
+/// ```
+#[macro_export]
+macro_rules! forward_arm_dynamics {
+    ($t:ty, $n:ident, |$s:ident| $to:expr) => {
+        $crate::forward_arm_dynamics!(@required $t, $n, $s, $to);
+        $crate::forward_arm_dynamics!(@provided $t, $n, $s, $to);
+    };
+    ($t:ty, $n:ident, |$s:ident| $to:expr, required) => {
+        $crate::forward_arm_dynamics!(@required $t, $n, $s, $to);
+    };
+    (@required $t:ty, $n:ident, $s:ident, $to:expr) => {
+        fn mass_matrix(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SMatrix<$t, $n, $n> {
+            { let $s = self; $to }.mass_matrix(q)
+        }
+        fn coriolis(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.coriolis(q, qd)
+        }
+        fn coriolis_matrix(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SMatrix<$t, $n, $n> {
+            { let $s = self; $to }.coriolis_matrix(q, qd)
+        }
+        fn gravity(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.gravity(q)
+        }
+        fn damping(
+            &self,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.damping(qd)
+        }
+        fn kinetic_energy(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $t {
+            { let $s = self; $to }.kinetic_energy(q, qd)
+        }
+        fn potential_energy(&self, q: &$crate::nalgebra::SVector<$t, $n>) -> $t {
+            { let $s = self; $to }.potential_energy(q)
+        }
+    };
+    (@provided $t:ty, $n:ident, $s:ident, $to:expr) => {
+        fn inverse_dynamics(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+            qdd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.inverse_dynamics(q, qd, qdd)
+        }
+        fn bias_forces(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.bias_forces(q, qd)
+        }
+        fn mass_matrix_and_bias_forces(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> (
+            $crate::nalgebra::SMatrix<$t, $n, $n>,
+            $crate::nalgebra::SVector<$t, $n>,
+        ) {
+            { let $s = self; $to }.mass_matrix_and_bias_forces(q, qd)
+        }
+        fn forward_dynamics(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+            tau: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $crate::nalgebra::SVector<$t, $n> {
+            { let $s = self; $to }.forward_dynamics(q, qd, tau)
+        }
+        fn try_forward_dynamics(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+            tau: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> ::core::result::Result<$crate::nalgebra::SVector<$t, $n>, $crate::DynamicsError> {
+            { let $s = self; $to }.try_forward_dynamics(q, qd, tau)
+        }
+        fn total_energy(
+            &self,
+            q: &$crate::nalgebra::SVector<$t, $n>,
+            qd: &$crate::nalgebra::SVector<$t, $n>,
+        ) -> $t {
+            { let $s = self; $to }.total_energy(q, qd)
+        }
+    };
+}
+
 /// References to an arm are arms too, so generic code can take `A: ArmDynamics` by value or by
 /// reference. Every method forwards, overridden provided methods included.
 impl<T: RealField + Copy, const N: usize, A: ArmDynamics<T, N> + ?Sized> ArmDynamics<T, N> for &A {
-    fn mass_matrix(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-        (**self).mass_matrix(q)
-    }
-    fn coriolis(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
-        (**self).coriolis(q, qd)
-    }
-    fn coriolis_matrix(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SMatrix<T, N, N> {
-        (**self).coriolis_matrix(q, qd)
-    }
-    fn gravity(&self, q: &SVector<T, N>) -> SVector<T, N> {
-        (**self).gravity(q)
-    }
-    fn damping(&self, qd: &SVector<T, N>) -> SVector<T, N> {
-        (**self).damping(qd)
-    }
-    fn kinetic_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
-        (**self).kinetic_energy(q, qd)
-    }
-    fn potential_energy(&self, q: &SVector<T, N>) -> T {
-        (**self).potential_energy(q)
-    }
-    fn inverse_dynamics(
-        &self,
-        q: &SVector<T, N>,
-        qd: &SVector<T, N>,
-        qdd: &SVector<T, N>,
-    ) -> SVector<T, N> {
-        (**self).inverse_dynamics(q, qd, qdd)
-    }
-    fn bias_forces(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, N> {
-        (**self).bias_forces(q, qd)
-    }
-    fn mass_matrix_and_bias_forces(
-        &self,
-        q: &SVector<T, N>,
-        qd: &SVector<T, N>,
-    ) -> (SMatrix<T, N, N>, SVector<T, N>) {
-        (**self).mass_matrix_and_bias_forces(q, qd)
-    }
-    fn forward_dynamics(
-        &self,
-        q: &SVector<T, N>,
-        qd: &SVector<T, N>,
-        tau: &SVector<T, N>,
-    ) -> SVector<T, N> {
-        (**self).forward_dynamics(q, qd, tau)
-    }
-    fn try_forward_dynamics(
-        &self,
-        q: &SVector<T, N>,
-        qd: &SVector<T, N>,
-        tau: &SVector<T, N>,
-    ) -> Result<SVector<T, N>, DynamicsError> {
-        (**self).try_forward_dynamics(q, qd, tau)
-    }
-    fn total_energy(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> T {
-        (**self).total_energy(q, qd)
-    }
+    forward_arm_dynamics!(T, N, |r| &**r);
 }
 
 /// Which argument of [`ArmDynamics::try_forward_dynamics`] was rejected.
