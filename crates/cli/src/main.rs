@@ -59,8 +59,9 @@ absolute-angle 2-link double pendulum run without compiling code, on the arms ge
 build time, filled with the model's values.
 
 Spatial models (shipped human_arm, scara, puma560, ur5; [[joints]] or DH model files; .urdf \
-files with --root/--tip; 1 to 7 movable joints) run on the runtime's numeric spatial chain: \
-one coordinate per movable joint, an angle about its axis (revolute, continuous) or a \
+files with --root/--tip; 1 to 7 movable joints) run on their equations compiled to native \
+code when the command starts (optimize, and simulate --engine reference, on the runtime's \
+numeric spatial chain): one coordinate per movable joint, an angle about its axis (revolute, continuous) or a \
 displacement in m along it (prismatic); q = 0 is the pose the model file defines (the UR5's \
 is stretched out horizontally, not hanging); hand points are x,y,z in m in the base frame. \
 Hand plans keep the joints within the model's limits; a joint plan that leaves them is \
@@ -96,8 +97,12 @@ JSON with --format json); no CSV is written.";
                   files) by a structured recursive Newton–Euler engine, prints them as text, LaTeX, a SymPy script or JSON, and evaluates \
                   them numerically. Simulates the arms, plans motions in joint or hand space, \
                   follows them with controllers, computes the torques of planned or recorded \
-                  motions, and plots and animates the results — on arms generated at build \
-                  time, without compiling code at run time.",
+                  motions, and plots and animates the results. Planar arms run on arms \
+                  generated at build time (nothing is compiled at run time); a spatial chain's \
+                  equations are compiled to native code (Cranelift: no C compiler, no rustc) \
+                  when simulate, plan, track or inverse starts (`simulate --engine reference` \
+                  runs the runtime's hand-written chain instead); kinematics, linearize and \
+                  optimize use that reference chain, derive and eval the structured equations.",
     after_long_help = CONVENTIONS
 )]
 struct Cli {
@@ -160,9 +165,10 @@ enum Command {
         long_about = "Derives the model's equations once, then reads one state per line from \
                       standard input as JSON, {\"q\": [...], \"qd\": [...], \"qdd\": [...]} (joint \
                       angles in rad, rates in rad/s, accelerations in rad/s², one entry per \
-                      joint), and writes one JSON line per state: {\"M\": [[...]], \"C\": [...], \
-                      \"G\": [...], \"D\": [...], \"tau\": [...]}, with \
-                      τ = M·q̈ + C + G + D in N·m and the model's parameter values. A line is at \
+                      joint; m, m/s, m/s² for prismatic joints), and writes one JSON line per \
+                      state: {\"M\": [[...]], \"C\": [...], \"G\": [...], \"D\": [...], \
+                      \"tau\": [...]}, with τ = M·q̈ + C + G + D in N·m (N for prismatic joints) \
+                      and the model's parameter values. A line is at \
                       most 1 MiB: a longer one ends the run with an error. Numbers are \
                       written with full double precision (shortest round-trip form). Blank lines \
                       are skipped. A bad line is reported on stderr as `line N, column C: ...` \
@@ -232,7 +238,9 @@ enum Command {
                       limits, damping), each link's mass, centre of mass and inertia tensor about \
                       it in the link frame (an inertial origin's rotation applied), fixed joints \
                       merged into their parent link (a fixed tool frame at the end becomes the \
-                      tip). Revolute, continuous and prismatic joints are kept; visual, \
+                      tip), subtrees off the chain merged into the link they hang from as rigid \
+                      payload (the joints of a movable side branch locked at 0 or --lock, or the \
+                      branch left out with --side-branches drop). Revolute, continuous and prismatic joints are kept; visual, \
                       collision, material, gazebo and transmission elements are ignored. The \
                       root defaults to the link that is no joint's child and the tip to the only \
                       leaf below it; a branching tree needs --tip. Mimic, floating and planar \
@@ -241,7 +249,7 @@ enum Command {
                       along −z of the root link's frame; edit `gravity` in the written file if \
                       the robot is mounted otherwise. What was done on the user's behalf (a \
                       massless frame assumed, an axis normalised, a name made an identifier, \
-                      bodies off the chain left out) is noted on standard error; the file is \
+                      side branches merged or left out) is noted on standard error; the file is \
                       written only when it reads back to the same model."
     )]
     Import(import::ImportCommand),
@@ -336,11 +344,12 @@ enum Command {
     #[command(
         long_about = "Draws a trajectory CSV (from simulate, plan, track or inverse). \
                       --kind time: stacked panels of joint angles, rates and accelerations (in \
-                      degrees unless --radians), torques (N·m) and energies (J) against time, \
+                      degrees unless --radians), torques (N·m, N for prismatic joints) and \
+                      energies (J) against time, \
                       for the columns present (the torque panel is left out when every torque \
                       is zero; a spatial run's prismatic joints in m, m/s, m/s²). \
                       --kind hand: the hand's path (hand_x, hand_y in m) at equal aspect \
-                      ratio, start and end marked. The format follows the extension of -o: \
+                      ratio, start and end marked; a spatial run's in the views of --view. The format follows the extension of -o: \
                       .png or .svg."
     )]
     Plot(picture::PlotCommand),
@@ -388,9 +397,10 @@ enum Command {
     #[command(
         long_about = "Linearizes ẋ = f(x, τ) with x = (q, q̇) about a state (--at angles, --qd \
                       rates) and input (--tau; default: the torques that hold the state, so that \
-                      hanging and inverted postures are equilibria): δẋ = A δx + B δτ with \
-                      A = [[0, I], [−M⁻¹ ∂τ/∂q, −M⁻¹ ∂τ/∂q̇]] and B = [[0], [M⁻¹]], from the \
-                      symbolic derivatives of the generalized forces. Prints ∂τ/∂q, ∂τ/∂q̇, M, \
+                      a state at rest is an equilibrium, such as a planar arm hanging or \
+                      inverted): δẋ = A δx + B δτ with \
+                      A = [[0, I], [−M⁻¹ ∂τ/∂q, −M⁻¹ ∂τ/∂q̇]] and B = [[0], [M⁻¹]], for planar \
+                      arms from the symbolic derivatives of the generalized forces. Prints ∂τ/∂q, ∂τ/∂q̇, M, \
                       A, B and the eigenvalues of A (oscillation frequencies, unstable growth \
                       rates); --symbolic also prints ∂τ/∂q and ∂τ/∂q̇ as expressions. Spatial \
                       chains take their exact derivatives from dual numbers through the \
@@ -415,7 +425,8 @@ enum Command {
                       path is not longer than the tendon."
     )]
     Muscles(muscles::MusclesCommand),
-    /// Optimal reaching of a two-link arm: minimum jerk, torque change or torque.
+    /// Optimal reaching of any planar or spatial arm: minimum jerk, torque change, torque or
+    /// energy.
     #[command(
         long_about = "Plans a rest-to-rest reach of the hand of any planar or spatial arm from \
                       --from to --to (x,y or x,y,z in m; or joint postures --from-q/--to-q) in \

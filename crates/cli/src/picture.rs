@@ -520,7 +520,7 @@ fn nearest_row(t: &[f64], time: f64) -> usize {
 /// Options of `armdyn animate`.
 #[derive(Args, Debug, Clone)]
 pub struct AnimateCommand {
-    /// A trajectory CSV with a `t` column and q1…qn (rad).
+    /// A trajectory CSV with a `t` column and q1…qn (rad, or m for prismatic joints).
     #[arg(value_name = "CSV")]
     pub input: PathBuf,
     /// The model whose joints the angles move (a file or a shipped name). Default: the model

@@ -50,7 +50,7 @@ pub struct SimulateArgs {
         conflicts_with = "torque_file"
     )]
     pub torque: Option<String>,
-    /// Recorded torques: a CSV file with a `t` column (s) and `tau1 … taun` (N·m), as written by
+    /// Recorded torques: a CSV file with a `t` column (s) and `tau1 … taun` (N·m, N for prismatic joints), as written by
     /// `armdyn inverse`; other columns are ignored. Interpolated linearly in time, the first
     /// and last rows held outside the recording.
     #[arg(long, value_name = "FILE")]

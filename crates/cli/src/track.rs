@@ -22,8 +22,8 @@ use crate::units::{self, Measure};
 /// The controllers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ControllerArg {
-    /// Joint PD: τ = Kp (q_d − q) + Kd (q̇_d − q̇); gains in N·m/rad and N·m·s/rad
-    /// (default 100, 20). Sags under gravity.
+    /// Joint PD: τ = Kp (q_d − q) + Kd (q̇_d − q̇); gains in N·m/rad and N·m·s/rad (N/m
+    /// and N·s/m for prismatic joints; default 100, 20). Sags under gravity.
     Pd,
     /// Joint PD plus the model's gravity G(q).
     PdGravity,

@@ -592,6 +592,27 @@ fn help_texts_speak_of_both_kinds_of_arm() {
     assert!(help(&["simulate"]).contains("Planar models only"));
     assert!(help(&["plot"]).contains("accelerations"));
     assert!(help(&["linearize"]).contains(".urdf"));
+    // What runs compiled code, said where it is true.
+    let flat = |args: &[&str]| help(args).split_whitespace().collect::<Vec<_>>().join(" ");
+    let top = flat(&[]);
+    for text in [
+        "compiled to native code",
+        "Planar arms run on arms generated at build time",
+        "Optimal reaching of any planar or spatial arm",
+    ] {
+        assert!(top.contains(text), "{text:?} not in:\n{top}");
+    }
+    for text in ["without compiling code at run time", "of a two-link arm"] {
+        assert!(!top.contains(text), "{text:?} in:\n{top}");
+    }
+    let simulate = flat(&["simulate"]);
+    for text in [
+        "run on their equations compiled to native code",
+        "m, m/s for prismatic",
+    ] {
+        assert!(simulate.contains(text), "{text:?} not in:\n{simulate}");
+    }
+    assert!(flat(&["import"]).contains("rigid payload"));
 }
 
 #[test]

@@ -419,6 +419,11 @@ fn unit(d: &SpatialDynamics, p: &crate::Parameter) -> &'static str {
     }
 }
 
+/// Significant digits of the parameter values in the listing's header (a shape's computed
+/// inertia `m l²/12 = 0.013333333333333336` reads `0.0133333`; the equations and the JSON
+/// carry every digit), as in the planar header.
+const PARAMETER_DIGITS: usize = 6;
+
 /// `parameters (model values): g = 9.81 m/s², m₁ = …`, or that there are none.
 fn parameter_line(d: &SpatialDynamics) -> String {
     if d.parameters().is_empty() {
@@ -431,7 +436,10 @@ fn parameter_line(d: &SpatialDynamics) -> String {
             format!(
                 "{} = {} {}",
                 symbol(&q.name, Syntax::Unicode),
-                number(q.value, Syntax::Unicode),
+                number(
+                    armdyn_model::rounded(q.value, PARAMETER_DIGITS).0,
+                    Syntax::Unicode
+                ),
                 unit(d, q)
             )
         })
