@@ -16,6 +16,7 @@ use support::chain;
 use armdyn_generated::spatial::{HumanArm, Panda, Puma560, Scara, Spatial3, Spatial5, Ur5};
 use armdyn_model::{JointType, SpatialModel};
 use armdyn_runtime::nalgebra::{DMatrix, SMatrix, SVector, Vector3};
+use armdyn_runtime::params::{Component, ParamKind, Parameter};
 use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{HandKinematics, SpatialArm, TipPose, ZeroTorque};
 use armdyn_sim::{JacobianSource, Method, SimOptions, simulate, simulate_with_derivatives};
@@ -54,31 +55,30 @@ fn model(name: &str) -> SpatialModel {
 
 /// The model with the named parameter values (the derivation's names: `g`, `m1`, `c1x`,
 /// `I1xy`, `b1`, …) in place of its own.
-fn with_values(m: &SpatialModel, values: &[(&str, f64)]) -> SpatialModel {
+fn with_values(m: &SpatialModel, values: &[(Parameter, f64)]) -> SpatialModel {
     let mut m = m.clone();
-    for &(name, v) in values {
-        if name == "g" {
+    for &(p, v) in values {
+        let Some(at) = p.at else {
+            assert_eq!(p.kind, ParamKind::Gravity, "{p}");
             let g = Vector3::from(m.gravity);
             m.gravity = (g / g.norm() * v).into();
             continue;
-        }
-        let digits: String = name[1..].chars().take_while(char::is_ascii_digit).collect();
-        let joint = &mut m.joints[digits.parse::<usize>().unwrap() - 1];
-        let rest = &name[1 + digits.len()..];
+        };
+        let joint = &mut m.joints[at];
         let link = &mut joint.link;
-        match (&name[..1], rest) {
-            ("m", "") => link.mass = v,
-            ("b", "") => joint.damping = v,
-            ("c", "x") => link.com[0] = v,
-            ("c", "y") => link.com[1] = v,
-            ("c", "z") => link.com[2] = v,
-            ("I", "xx") => link.inertia.ixx = v,
-            ("I", "yy") => link.inertia.iyy = v,
-            ("I", "zz") => link.inertia.izz = v,
-            ("I", "xy") => link.inertia.ixy = v,
-            ("I", "xz") => link.inertia.ixz = v,
-            ("I", "yz") => link.inertia.iyz = v,
-            _ => panic!("unknown parameter {name}"),
+        match (p.kind, p.component) {
+            (ParamKind::Mass, Component::Scalar) => link.mass = v,
+            (ParamKind::Damping, Component::Scalar) => joint.damping = v,
+            (ParamKind::Com, Component::X) => link.com[0] = v,
+            (ParamKind::Com, Component::Y) => link.com[1] = v,
+            (ParamKind::Com, Component::Z) => link.com[2] = v,
+            (ParamKind::Inertia, Component::Xx) => link.inertia.ixx = v,
+            (ParamKind::Inertia, Component::Yy) => link.inertia.iyy = v,
+            (ParamKind::Inertia, Component::Zz) => link.inertia.izz = v,
+            (ParamKind::Inertia, Component::Xy) => link.inertia.ixy = v,
+            (ParamKind::Inertia, Component::Xz) => link.inertia.ixz = v,
+            (ParamKind::Inertia, Component::Yz) => link.inertia.iyz = v,
+            _ => panic!("unexpected parameter {p}"),
         }
     }
     m
@@ -88,27 +88,23 @@ fn with_values(m: &SpatialModel, values: &[(&str, f64)]) -> SpatialModel {
 /// moved by up to 5 cm, each link's inertia tensor scaled as a whole (so it stays physical).
 fn random_values(
     rng: &mut ChaCha8Rng,
-    names: &[&'static str],
+    parameters: &[Parameter],
     defaults: &[f64],
-) -> Vec<(&'static str, f64)> {
+) -> Vec<(Parameter, f64)> {
     let scales: Vec<f64> = (0..10).map(|_| rng.random_range(0.5..2.0)).collect();
-    names
+    parameters
         .iter()
         .zip(defaults)
-        .map(|(&name, &v)| {
-            let value = match &name[..1] {
-                "g" => v * rng.random_range(0.5..1.5),
-                "m" => v * rng.random_range(0.5..2.0),
-                "b" => v * rng.random_range(0.0..2.0),
-                "c" => v + rng.random_range(-0.05..0.05),
-                "I" => {
-                    let digits: String =
-                        name[1..].chars().take_while(char::is_ascii_digit).collect();
-                    v * scales[digits.parse::<usize>().unwrap() % 10]
-                }
-                _ => panic!("unexpected parameter {name}"),
+        .map(|(&p, &v)| {
+            let value = match p.kind {
+                ParamKind::Gravity => v * rng.random_range(0.5..1.5),
+                ParamKind::Mass => v * rng.random_range(0.5..2.0),
+                ParamKind::Damping => v * rng.random_range(0.0..2.0),
+                ParamKind::Com => v + rng.random_range(-0.05..0.05),
+                ParamKind::Inertia => v * scales[(p.at.expect("a link's") + 1) % 10],
+                _ => panic!("unexpected parameter {p}"),
             };
-            (name, value)
+            (p, value)
         })
         .collect()
 }
@@ -269,7 +265,7 @@ macro_rules! check {
                 against(&$arm::default(), &model_chain, &s);
                 continue;
             }
-            let values = random_values(&mut rng, &$params::<f64>::NAMES, &defaults);
+            let values = random_values(&mut rng, &$params::<f64>::PARAMETERS, &defaults);
             let arm = $arm::new($params::from_values(&values).unwrap());
             against(&arm, &chain::<$n>(&with_values(&m, &values)), &s);
         }
@@ -309,10 +305,9 @@ fn parameters_are_named_and_default_to_the_model() {
     assert_eq!(Spatial3Params::<f64>::NAMES[..3], ["g", "m1", "c1x"]);
     // A value of exactly 0 in the model is no parameter.
     assert!(!Spatial3Params::<f64>::NAMES.contains(&"b3"));
-    let pairs: Vec<(&str, f64)> = Ur5Params::<f64>::NAMES
-        .iter()
+    let pairs: Vec<(Parameter, f64)> = Ur5Params::<f64>::PARAMETERS
+        .into_iter()
         .zip(Ur5Params::default().to_array())
-        .map(|(n, v)| (*n, v))
         .collect();
     assert_eq!(
         Ur5Params::from_values(&pairs).unwrap(),
@@ -354,10 +349,10 @@ fn conserves_energy<A: SpatialArm<f64, N>, const N: usize>(name: &str, arm: &A, 
 macro_rules! undamped {
     ($arm:ident, $params:ident) => {{
         use armdyn_generated::spatial::$params;
-        let values: Vec<(&str, f64)> = $params::<f64>::NAMES
-            .iter()
+        let values: Vec<(Parameter, f64)> = $params::<f64>::PARAMETERS
+            .into_iter()
             .zip($params::default().to_array())
-            .map(|(n, v)| (*n, if n.starts_with('b') { 0.0 } else { v }))
+            .map(|(p, v)| (p, if p.kind == ParamKind::Damping { 0.0 } else { v }))
             .collect();
         $arm::new($params::from_values(&values).unwrap())
     }};
