@@ -8,7 +8,8 @@
 //! `∂τ/∂q̇` of the graph). Its parameters are inputs of the compiled code, so changing a value
 //! ([`CompiledSpatial::set_parameter`]) needs no recompilation. [`CompiledSpatial::arm`] gives
 //! the dimension-typed view [`CompiledArm`]`<N>`, a `Copy` handle that the generic simulators,
-//! planners and controllers take like any generated arm; [`with_compiled_arm`] dispatches on
+//! planners and controllers take like any generated arm;
+//! [`select::with_spatial_arms`](crate::select::with_spatial_arms) dispatches on
 //! the number of joints (1 to [`MAX_JOINTS`]).
 //!
 //! Every method writes straight into the nalgebra value it returns (matrices column-major, as
@@ -34,7 +35,8 @@ use crate::program::{
     CompileError, CompileOptions, FunctionSpec, MAX_INPUTS, Program, compile, estimate,
 };
 
-/// Most movable joints of a compiled arm that [`with_compiled_arm`] dispatches to.
+/// Most movable joints of a compiled arm that
+/// [`select::with_spatial_arms`](crate::select::with_spatial_arms) dispatches to.
 pub const MAX_JOINTS: usize = 7;
 
 /// Options of [`CompiledSpatial::new`].
@@ -933,38 +935,4 @@ impl<const N: usize> ArmDerivatives<f64, N> for CompiledArm<'_, N> {
             mass_matrix: d.m,
         }
     }
-}
-
-/// A computation on a compiled arm of any size, for [`with_compiled_arm`].
-pub trait CompiledTask {
-    /// What it returns.
-    type Output;
-    /// Runs on the `N`-joint view.
-    fn run<const N: usize>(self, arm: CompiledArm<'_, N>) -> Self::Output;
-}
-
-/// Runs `task` on the view of `code` with its number of joints (1 to [`MAX_JOINTS`]).
-///
-/// # Errors
-/// [`ArmError::Dimension`] for a model with more joints.
-pub fn with_compiled_arm<T: CompiledTask>(
-    code: &CompiledSpatial,
-    task: T,
-) -> Result<T::Output, ArmError> {
-    Ok(match code.dof() {
-        1 => task.run(code.arm::<1>()?),
-        2 => task.run(code.arm::<2>()?),
-        3 => task.run(code.arm::<3>()?),
-        4 => task.run(code.arm::<4>()?),
-        5 => task.run(code.arm::<5>()?),
-        6 => task.run(code.arm::<6>()?),
-        7 => task.run(code.arm::<7>()?),
-        n => {
-            return Err(ArmError::Dimension {
-                model: code.dynamics.name().to_string(),
-                joints: n,
-                asked: MAX_JOINTS,
-            });
-        }
-    })
 }

@@ -73,8 +73,7 @@ pub mod program;
 pub mod select;
 
 pub use arm::{
-    ArmError, ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, Function, Functions,
-    MAX_JOINTS, with_compiled_arm,
+    ArmError, ArmOptions, CompiledArm, CompiledSpatial, Function, Functions, MAX_JOINTS,
 };
 pub use program::{
     CallError, CompileError, CompileOptions, FunctionSpec, MAX_INPUTS, OptLevel, Program, compile,

@@ -1,7 +1,6 @@
 //! A spatial model's arm at its number of joints: the compiled equations (if compiled) and the
 //! runtime's reference chain ([`SpatialChain`]) of the same model, handed to a
-//! [`SpatialVisitor`] that is generic over the number of joints `N` (1 to [`MAX_JOINTS`];
-//! [`with_compiled_arm`](crate::with_compiled_arm) does the same for the compiled arm alone).
+//! [`SpatialVisitor`] that is generic over the number of joints `N` (1 to [`MAX_JOINTS`]).
 
 use core::fmt;
 

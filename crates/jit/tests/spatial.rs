@@ -15,7 +15,7 @@ use armdyn_model::urdf::{Selection, import_file};
 use armdyn_model::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
 use armdyn_runtime::nalgebra::{DMatrix, Matrix3, Rotation3, SMatrix, SVector, Vector3};
 use armdyn_runtime::reference::spatial::SpatialChain;
-use armdyn_runtime::{ArmDerivatives, ArmDynamics, HandKinematics, TipPose};
+use armdyn_runtime::{ArmDerivatives, ArmDynamics, DualDerivatives, HandKinematics, TipPose};
 use armdyn_spatial::Output;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -301,6 +301,19 @@ fn check<const N: usize>(model: &SpatialModel, rng: &mut ChaCha8Rng, states: usi
             id.dtau_dqd.as_slice(),
             fd(false).as_slice(),
             1e-6,
+        );
+        // ∂τ/∂q, ∂τ/∂q̇ against the reference chain's exact ones (dual numbers through its
+        // RNEA), as `armdyn linearize` used them before it ran on the compiled arm.
+        let dual = DualDerivatives::spatial(chain).inverse_dynamics_derivatives(&q, &qd, &qdd);
+        r(
+            "∂τ/∂q (dual)",
+            id.dtau_dq.as_slice(),
+            dual.dtau_dq.as_slice(),
+        );
+        r(
+            "∂τ/∂q̇ (dual)",
+            id.dtau_dqd.as_slice(),
+            dual.dtau_dqd.as_slice(),
         );
         // The implicit forward-dynamics derivatives: ∂q̈/∂τ = M⁻¹.
         let fwd = arm.forward_dynamics_derivatives(&q, &qd, &tau).unwrap();

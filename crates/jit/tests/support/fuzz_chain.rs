@@ -11,7 +11,8 @@
 
 use std::f64::consts::PI;
 
-use armdyn_jit::{ArmOptions, CompiledArm, CompiledSpatial, CompiledTask, with_compiled_arm};
+use armdyn_jit::select::{SelectError, SpatialArms, SpatialVisitor, with_spatial_arms};
+use armdyn_jit::{ArmOptions, CompiledSpatial};
 use armdyn_model::{
     AnyModel, Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel,
 };
@@ -182,18 +183,17 @@ fn close(what: &str, a: &[f64], b: &[f64], rel: f64) -> Result<(), String> {
 /// The checks at one state, on the `N`-joint view.
 struct Evaluate<'b, 'm> {
     bytes: &'b mut Bytes<'m>,
-    model: &'m SpatialModel,
     /// Every function, or one chosen by the bytes.
     all: bool,
 }
 
-impl CompiledTask for Evaluate<'_, '_> {
+impl<'a> SpatialVisitor<'a> for Evaluate<'_, '_> {
     type Output = Result<(), String>;
 
-    fn run<const N: usize>(self, arm: CompiledArm<'_, N>) -> Result<(), String> {
+    fn visit<const N: usize>(self, arms: SpatialArms<'a, N>) -> Result<(), String> {
         let b = self.bytes;
-        let chain = SpatialChain::<f64, N>::from_model(self.model)
-            .map_err(|e| format!("the reference refused a compiled model: {e}"))?;
+        let chain: SpatialChain<f64, N> = arms.chain;
+        let arm = arms.compiled.ok_or("no compiled arm")?;
         let prismatic: Vec<bool> = arm
             .compiled()
             .joints()
@@ -302,13 +302,12 @@ pub fn check(data: &[u8], max_joints: usize, all: bool) -> Result<Outcome, Strin
     };
     let code = CompiledSpatial::new(&model, &options)
         .map_err(|e| format!("a loaded model did not compile: {e}\n{text}"))?;
-    let task = Evaluate {
-        bytes: &mut b,
-        model: &model,
-        all,
-    };
-    with_compiled_arm(&code, task)
-        .map_err(|e| format!("{e}\n{text}"))?
+    let task = Evaluate { bytes: &mut b, all };
+    with_spatial_arms(&model, Some(&code), task)
+        .map_err(|e| match e {
+            SelectError::Chain(e) => format!("the reference refused a compiled model: {e}\n{text}"),
+            e => format!("{e}\n{text}"),
+        })?
         .map_err(|e| format!("{e}\n{text}"))?;
     if !code.compile_errors().is_empty() {
         return Err(format!("interpreted: {:?}", code.compile_errors()));
