@@ -51,8 +51,51 @@
 //! A model that arrives at run time (a URDF file, a model file, a shipped name) runs at the
 //! speed of generated code through [`load`]: its equations are derived and compiled to native
 //! code in-process ([`jit`], Cranelift; no C compiler, no rustc), and the arm it returns
-//! implements the same traits (see [`load`]'s example: load a URDF, evaluate τ, simulate a
-//! second, print M).
+//! implements the same traits. A URDF end to end: load it, evaluate τ, simulate a second,
+//! print M:
+//!
+//! ```
+//! use armdyn::prelude::*;
+//! use armdyn::sim::{Method, SimOptions, simulate};
+//! use armdyn::{LoadOptions, load};
+//!
+//! let options = LoadOptions { tip: Some("ee_link".into()), ..LoadOptions::default() };
+//! let ur5 = load("crates/model/tests/data/ur5.urdf", &options)?;
+//! assert_eq!(ur5.dof(), 6);
+//! assert_eq!(ur5.parameters()[0].name, "g");
+//! let arm = ur5.view::<6>()?;
+//!
+//! // τ = M q̈ + C + G + D at a state.
+//! let q = SVector::<f64, 6>::from([0.1, -0.8, 1.2, -0.3, 0.5, 0.0]);
+//! let (qd, qdd) = (SVector::repeat(0.2), SVector::repeat(-0.5));
+//! let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+//! let m = arm.mass_matrix(&q);
+//! assert!((tau - (m * qdd + arm.bias_forces(&q, &qd))).amax() < 1e-9);
+//! // At rest τ is the gravity torque G = ∂U/∂q (central differences of the energy).
+//! let rest = arm.inverse_dynamics(&q, &SVector::zeros(), &SVector::zeros());
+//! for k in 0..6 {
+//!     let e = SVector::<f64, 6>::from_fn(|i, _| if i == k { 1e-6 } else { 0.0 });
+//!     let du = (arm.potential_energy(&(q + e)) - arm.potential_energy(&(q - e))) / 2e-6;
+//!     assert!((rest[k] - du).abs() < 1e-6 * (1.0 + du.abs()), "joint {k}");
+//! }
+//!
+//! // A second of motion without torque, from rest.
+//! let run = simulate(&arm, &ZeroTorque, &q, &SVector::zeros(), &SimOptions::new(
+//!     Method::dopri5(1e-8, 1e-8), 1.0, 0.01))?;
+//! assert_eq!(run.samples.len(), 101);
+//! let last = run.samples.last().unwrap();
+//! // Energy is conserved (no damping in this URDF).
+//! let e0 = arm.total_energy(&q, &SVector::zeros());
+//! assert!((arm.total_energy(&last.q, &last.qd) - e0).abs() < 1e-5 * e0.abs().max(1.0));
+//!
+//! println!("M(q) = {m:.4}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! With the `arms` feature, `load_any` gives every model the fastest arm it has (a planar
+//! model the arm generated at build time for its structure, a spatial chain its compiled
+//! equations) and hands it to an `ArmVisitor`, generic over the arm (the `armdyn` command-line
+//! tool loads every model this way).
 //!
 //! A spatial chain can also be loaded at run time, from a URDF file or a model file, without
 //! compiling code: [`SpatialChain::from_model`](runtime::reference::SpatialChain::from_model)
@@ -138,8 +181,12 @@
 //! `armdyn-codegen` (the code generator), which the macro and the CLI use at build time, and
 //! the `armdyn` command-line tool (`armdyn-cli`).
 
+#[cfg(feature = "arms")]
+mod any;
 mod load;
 
+#[cfg(feature = "arms")]
+pub use any::{AnyArm, ArmVisitor, Engine, load_any};
 pub use armdyn_control as control;
 #[cfg(feature = "draw")]
 pub use armdyn_draw as draw;
@@ -157,7 +204,7 @@ pub use armdyn_runtime as runtime;
 pub use armdyn_runtime::nalgebra;
 pub use armdyn_sim as sim;
 pub use armdyn_spatial as spatial;
-pub use load::{Arm, LoadError, LoadOptions, SHIPPED, load, load_model};
+pub use load::{Arm, LoadError, LoadOptions, Read, SHIPPED, UrdfOption, load, load_model, read};
 
 /// What code that uses generated arms needs: the macro, the [`ArmDynamics`] and
 /// [`HandKinematics`] traits (with their combinations [`PlanarArm`] and [`SpatialArm`], and

@@ -4,11 +4,11 @@ use std::path::Path;
 
 use armdyn_jit::{ArmError, ArmOptions, CompileOptions, CompiledArm, CompiledSpatial, Functions};
 use armdyn_model::urdf::{Selection, SideBranches};
-use armdyn_model::{AnyModel, ModelError, SpatialModel};
+use armdyn_model::{AnyModel, ModelError, Problem, SpatialModel};
 use armdyn_spatial::{Parameter, SpatialDynamics};
 
 /// The shipped models (`models/*.toml`), by name.
-pub const SHIPPED: [(&str, &str); 9] = [
+pub const SHIPPED: [(&str, &str); 11] = [
     ("one_link", include_str!("../models/one_link.toml")),
     ("two_link", include_str!("../models/two_link.toml")),
     ("three_link", include_str!("../models/three_link.toml")),
@@ -17,6 +17,8 @@ pub const SHIPPED: [(&str, &str); 9] = [
         include_str!("../models/double_pendulum.toml"),
     ),
     ("uno_1989", include_str!("../models/uno_1989.toml")),
+    ("arm26", include_str!("../models/arm26.toml")),
+    ("arm26_paths", include_str!("../models/arm26_paths.toml")),
     ("human_arm", include_str!("../models/human_arm.toml")),
     ("scara", include_str!("../models/scara.toml")),
     ("puma560", include_str!("../models/puma560.toml")),
@@ -31,9 +33,12 @@ pub struct LoadOptions {
     /// A URDF file's last link (default: the unique leaf below the root; a branching tree
     /// needs it).
     pub tip: Option<String>,
-    /// What becomes of a URDF file's movable subtrees off the chain (default: locked at 0 and
-    /// merged as payload).
-    pub side_branches: SideBranches,
+    /// What becomes of a URDF file's movable subtrees off the chain (default: locked at 0, or
+    /// at [`LoadOptions::locked_at`], and merged as payload).
+    pub side_branches: Option<SideBranches>,
+    /// Positions (rad or m) at which named joints off a URDF file's chain are locked instead
+    /// of 0.
+    pub locked_at: Vec<(String, f64)>,
     /// Also compile `∂τ/∂q`, `∂τ/∂q̇` ([`ArmDerivatives`](crate::runtime::ArmDerivatives)).
     pub derivatives: bool,
     /// The compiler's node limit and optimization level.
@@ -50,12 +55,20 @@ pub struct LoadOptions {
 pub enum LoadError {
     /// Neither a file nor a shipped model.
     #[error(
-        "`{name}` is neither a model file nor a shipped model (shipped: {})",
+        "`{name}` is neither a model file nor a shipped model; shipped models: {}",
         SHIPPED.map(|(n, _)| n).join(", ")
     )]
     Unknown {
         /// What was asked for.
         name: String,
+    },
+    /// An option that selects a URDF file's chain, given for another kind of model.
+    #[error("{option} selects a URDF file's chain; `{name}` is not a .urdf file")]
+    NotUrdf {
+        /// What was asked for.
+        name: String,
+        /// The first such option given.
+        option: UrdfOption,
     },
     /// The model file is unreadable or invalid (every problem, with its line and column).
     #[error("{0}")]
@@ -63,6 +76,135 @@ pub enum LoadError {
     /// The equations could not be derived or compiled (too large, with the estimate).
     #[error("{0}")]
     Compile(#[from] ArmError),
+    /// A spatial chain no arm runs (no or more than [`jit::MAX_JOINTS`](crate::jit::MAX_JOINTS)
+    /// movable joints, a value the reference chain refuses).
+    #[error("{0}")]
+    Spatial(#[from] armdyn_jit::select::SelectError),
+    /// A planar model of a structure no generated arm has.
+    #[cfg(feature = "arms")]
+    #[error("{0}")]
+    Planar(#[from] armdyn_generated::select::SelectError),
+}
+
+/// The [`LoadOptions`] that apply to URDF files only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UrdfOption {
+    /// [`LoadOptions::root`].
+    Root,
+    /// [`LoadOptions::tip`].
+    Tip,
+    /// [`LoadOptions::side_branches`].
+    SideBranches,
+    /// [`LoadOptions::locked_at`].
+    Lock,
+}
+
+impl std::fmt::Display for UrdfOption {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            UrdfOption::Root => "the root link",
+            UrdfOption::Tip => "the tip link",
+            UrdfOption::SideBranches => "the treatment of side branches",
+            UrdfOption::Lock => "a locked joint position",
+        })
+    }
+}
+
+impl LoadOptions {
+    /// The first option given that applies to URDF files only.
+    fn urdf_option(&self) -> Option<UrdfOption> {
+        [
+            (self.root.is_some(), UrdfOption::Root),
+            (self.tip.is_some(), UrdfOption::Tip),
+            (self.side_branches.is_some(), UrdfOption::SideBranches),
+            (!self.locked_at.is_empty(), UrdfOption::Lock),
+        ]
+        .into_iter()
+        .find_map(|(given, option)| given.then_some(option))
+    }
+
+    /// The chain of a URDF file these options select.
+    fn selection(&self) -> Selection {
+        Selection {
+            root: self.root.clone(),
+            tip: self.tip.clone(),
+            side_branches: self.side_branches.unwrap_or_default(),
+            locked_at: self.locked_at.clone(),
+        }
+    }
+}
+
+/// A model as [`read`] found it, before anything is derived or compiled.
+#[derive(Clone, Debug)]
+pub struct Read {
+    /// The model: planar, or spatial (a URDF file's chain, a `[[joints]]` or DH model file).
+    pub model: AnyModel,
+    /// Where it came from, for messages: the path given, or `models/NAME.toml` for a shipped
+    /// model.
+    pub origin: String,
+    /// The URDF importer's remarks (side branches merged or dropped, joints locked), located;
+    /// empty for other models.
+    pub notes: Vec<Problem>,
+}
+
+impl Read {
+    /// The notes as lines `origin:line:column: note: message`, for a program to print.
+    pub fn notes_text(&self) -> String {
+        armdyn_model::Loaded {
+            model: (),
+            notes: self.notes.clone(),
+        }
+        .notes_text(&self.origin)
+    }
+}
+
+/// Reads the model `name_or_path` names, without deriving or compiling anything: a `.urdf`
+/// file (the chain [`LoadOptions::root`], [`LoadOptions::tip`],
+/// [`LoadOptions::side_branches`] and [`LoadOptions::locked_at`] select), a model file of
+/// either kind, or a shipped model's name ([`SHIPPED`]). A file of that name wins over a
+/// shipped model.
+///
+/// # Errors
+/// [`LoadError::Unknown`] for neither a file nor a shipped name, [`LoadError::NotUrdf`] for a
+/// URDF option given with another model, [`LoadError::Model`] with every problem of the file.
+pub fn read(name_or_path: &str, options: &LoadOptions) -> Result<Read, LoadError> {
+    let path = Path::new(name_or_path);
+    let urdf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    if urdf && path.is_file() {
+        let imported = armdyn_model::urdf::import_file(path, &options.selection())?;
+        return Ok(Read {
+            model: AnyModel::Spatial(imported.model),
+            origin: name_or_path.to_string(),
+            notes: imported.notes,
+        });
+    }
+    if let Some(option) = options.urdf_option() {
+        return Err(LoadError::NotUrdf {
+            name: name_or_path.to_string(),
+            option,
+        });
+    }
+    if path.exists() {
+        return Ok(Read {
+            model: AnyModel::from_file(path)?,
+            origin: name_or_path.to_string(),
+            notes: Vec::new(),
+        });
+    }
+    let (name, source) = SHIPPED
+        .iter()
+        .find(|(n, _)| *n == name_or_path)
+        .ok_or_else(|| LoadError::Unknown {
+            name: name_or_path.to_string(),
+        })?;
+    let origin = format!("models/{name}.toml");
+    Ok(Read {
+        model: AnyModel::from_toml_str(source, &origin)?,
+        origin,
+        notes: Vec::new(),
+    })
 }
 
 /// A model loaded at run time: its equations compiled to native code, the model, its
@@ -140,74 +282,22 @@ impl Arm {
     }
 }
 
-/// Loads a model and compiles its equations: `name_or_path` is a `.urdf` file (with
-/// [`LoadOptions::root`] and [`LoadOptions::tip`]), a model file (planar `[[links]]`, spatial
-/// `[[joints]]` or a DH table), or the name of a shipped model ([`SHIPPED`]: `ur5`,
-/// `two_link`, …). A file of that name wins over a shipped model.
+/// Loads a model and compiles its equations: `name_or_path` is a `.urdf` file (its chain as
+/// the options select), a model file (planar `[[links]]`, spatial `[[joints]]` or a DH table),
+/// or the name of a shipped model ([`SHIPPED`]: `ur5`, `two_link`, …), as [`read`] reads it; a
+/// planar model is compiled as its spatial chain. A file of that name wins over a shipped
+/// model.
 ///
 /// # Errors
-/// [`LoadError`]: an unknown name, a model file's problems (all of them, located), or a model
-/// the compiler refuses (over [`CompileOptions::max_nodes`], with the estimated time).
+/// [`LoadError`]: an unknown name, a URDF option for another model, a model file's problems
+/// (all of them, located), or a model the compiler refuses (over [`CompileOptions::max_nodes`], with the estimated time).
 ///
 /// # Example
 ///
-/// ```
-/// use armdyn::prelude::*;
-/// use armdyn::sim::{Method, SimOptions, simulate};
-/// use armdyn::{LoadOptions, load};
-///
-/// let options = LoadOptions { tip: Some("ee_link".into()), ..LoadOptions::default() };
-/// let ur5 = load("crates/model/tests/data/ur5.urdf", &options)?;
-/// assert_eq!(ur5.dof(), 6);
-/// assert_eq!(ur5.parameters()[0].name, "g");
-/// let arm = ur5.view::<6>()?;
-///
-/// // τ = M q̈ + C + G + D at a state.
-/// let q = SVector::<f64, 6>::from([0.1, -0.8, 1.2, -0.3, 0.5, 0.0]);
-/// let (qd, qdd) = (SVector::repeat(0.2), SVector::repeat(-0.5));
-/// let tau = arm.inverse_dynamics(&q, &qd, &qdd);
-/// let m = arm.mass_matrix(&q);
-/// assert!((tau - (m * qdd + arm.bias_forces(&q, &qd))).amax() < 1e-9);
-///
-/// // A second of motion without torque, from rest.
-/// let run = simulate(&arm, &ZeroTorque, &q, &SVector::zeros(), &SimOptions::new(
-///     Method::dopri5(1e-8, 1e-8), 1.0, 0.01))?;
-/// assert_eq!(run.samples.len(), 101);
-/// let last = run.samples.last().unwrap();
-/// // Energy is conserved (no damping in this URDF).
-/// let e0 = arm.total_energy(&q, &SVector::zeros());
-/// assert!((arm.total_energy(&last.q, &last.qd) - e0).abs() < 1e-5 * e0.abs().max(1.0));
-///
-/// println!("M(q) = {m:.4}");
-/// # Ok::<(), Box<dyn std::error::Error>>(())
-/// ```
+/// The crate's documentation loads a URDF with it, evaluates τ, simulates a second and prints
+/// M.
 pub fn load(name_or_path: &str, options: &LoadOptions) -> Result<Arm, LoadError> {
-    let path = Path::new(name_or_path);
-    let model = if path.exists() {
-        let urdf = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-        if urdf {
-            let selection = Selection {
-                root: options.root.clone(),
-                tip: options.tip.clone(),
-                side_branches: options.side_branches,
-                ..Selection::default()
-            };
-            armdyn_model::urdf::import_file(path, &selection)?.model
-        } else {
-            AnyModel::from_file(path)?.to_spatial()
-        }
-    } else {
-        let (name, source) = SHIPPED
-            .iter()
-            .find(|(n, _)| *n == name_or_path)
-            .ok_or_else(|| LoadError::Unknown {
-                name: name_or_path.to_string(),
-            })?;
-        AnyModel::from_toml_str(source, &format!("models/{name}.toml"))?.to_spatial()
-    };
-    load_model(model, options)
+    load_model(read(name_or_path, options)?.model.to_spatial(), options)
 }
 
 /// Compiles the equations of a model already read (a URDF import, a model file, a chain built

@@ -104,3 +104,165 @@ fn errors_name_the_problem() {
     let e = load("ur5", &tiny).unwrap_err().to_string();
     assert!(e.contains("more than the limit of 100"), "{e}");
 }
+
+#[test]
+fn urdf_options_apply_to_urdf_files_only() {
+    use armdyn::model::urdf::SideBranches;
+    use armdyn::{UrdfOption, read};
+    let cases = [
+        (
+            LoadOptions {
+                root: Some("base".into()),
+                side_branches: Some(SideBranches::Drop),
+                ..LoadOptions::default()
+            },
+            UrdfOption::Root,
+        ),
+        (
+            LoadOptions {
+                tip: Some("hand".into()),
+                ..LoadOptions::default()
+            },
+            UrdfOption::Tip,
+        ),
+        (
+            LoadOptions {
+                side_branches: Some(SideBranches::Drop),
+                ..LoadOptions::default()
+            },
+            UrdfOption::SideBranches,
+        ),
+        (
+            LoadOptions {
+                locked_at: vec![("j".into(), 0.1)],
+                ..LoadOptions::default()
+            },
+            UrdfOption::Lock,
+        ),
+    ];
+    for (options, want) in cases {
+        match read("two_link", &options) {
+            Err(LoadError::NotUrdf { name, option }) => {
+                assert_eq!((name.as_str(), option), ("two_link", want));
+            }
+            other => panic!("{want:?}: {other:?}"),
+        }
+    }
+}
+
+/// The side-branch options reach the URDF importer: the subtrees behind movable joints off the
+/// chain (the antenna, 0.12 kg with a 0.08 kg weight on a fixed joint; the fingers, 0.04 kg
+/// and 0.05 kg with a 0.015 kg tip) are merged as payload by default and left out with
+/// `Drop`; locking the antenna elsewhere moves its mass and so changes G.
+#[test]
+fn read_selects_a_urdf_chain_with_its_side_branches() {
+    use armdyn::model::AnyModel;
+    use armdyn::model::urdf::SideBranches;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/crates/model/tests/data/side_branches.urdf"
+    );
+    let read = |side_branches, locked_at: Vec<(String, f64)>| {
+        let options = LoadOptions {
+            tip: Some("tcp".into()),
+            side_branches,
+            locked_at,
+            ..LoadOptions::default()
+        };
+        let read = armdyn::read(path, &options).unwrap();
+        assert_eq!(read.origin, path);
+        let AnyModel::Spatial(model) = read.model.clone() else {
+            panic!("a URDF chain is spatial")
+        };
+        (model, read)
+    };
+    let mass = |m: &armdyn::model::SpatialModel| -> f64 {
+        m.merge_fixed().joints.iter().map(|j| j.link.mass).sum()
+    };
+    let (locked, notes) = read(None, Vec::new());
+    let (dropped, _) = read(Some(SideBranches::Drop), Vec::new());
+    assert!(
+        (mass(&locked) - mass(&dropped) - (0.12 + 0.08 + 0.04 + 0.05 + 0.015)).abs() < 1e-12,
+        "{} vs {}",
+        mass(&locked),
+        mass(&dropped)
+    );
+    assert!(
+        notes.notes_text().contains("antenna"),
+        "{}",
+        notes.notes_text()
+    );
+    let (moved, _) = read(None, vec![("antenna_joint".into(), 0.8)]);
+    assert!((mass(&moved) - mass(&locked)).abs() < 1e-12);
+    let g = |m: &armdyn::model::SpatialModel| {
+        SpatialChain::<f64, 4>::from_model(m)
+            .unwrap()
+            .gravity(&SVector::from([0.3, -0.4, 0.05, 0.2]))
+    };
+    assert!((g(&moved) - g(&locked)).amax() > 1e-6);
+}
+
+/// With the `arms` feature one call gives a planar model its generated arm and a URDF chain its
+/// compiled one, each equal to the independent reference at a state.
+#[cfg(feature = "arms")]
+#[test]
+fn any_arm_visits_generated_planar_and_compiled_spatial_arms() {
+    use armdyn::arms::select::FromModel;
+    use armdyn::jit::select::SpatialArms;
+    use armdyn::{ArmVisitor, Engine, load_any};
+
+    /// τ at a fixed state, and whether the arm was compiled.
+    struct Tau;
+    impl ArmVisitor<'_> for Tau {
+        type Output = (Vec<f64>, bool);
+        fn planar<A, const N: usize>(self, arm: A) -> Self::Output
+        where
+            A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        {
+            let (q, qd, qdd) = state::<N>();
+            (
+                arm.inverse_dynamics(&q, &qd, &qdd).as_slice().to_vec(),
+                false,
+            )
+        }
+        fn spatial<const N: usize>(self, arms: SpatialArms<'_, N>) -> Self::Output {
+            let (q, qd, qdd) = state::<N>();
+            let arm = arms.compiled.unwrap();
+            let tau = arm.inverse_dynamics(&q, &qd, &qdd);
+            let reference = arms.chain.inverse_dynamics(&q, &qd, &qdd);
+            assert!((tau - reference).amax() < 1e-12 * reference.amax().max(1.0));
+            (tau.as_slice().to_vec(), true)
+        }
+    }
+    fn state<const N: usize>() -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+        (
+            SVector::from_fn(|i, _| 0.3 - 0.2 * i as f64),
+            SVector::from_fn(|i, _| 0.5 + 0.1 * i as f64),
+            SVector::from_fn(|i, _| -1.0 + 0.4 * i as f64),
+        )
+    }
+    let (tau, compiled) = load_any("two_link", &LoadOptions::default(), Engine::Compiled)
+        .unwrap()
+        .visit(Tau)
+        .unwrap();
+    assert!(!compiled);
+    let (q, qd, qdd) = state::<2>();
+    let closed = TwoLinkClosedForm::<f64>::default().inverse_dynamics(&q, &qd, &qdd);
+    assert!((tau[0] - closed[0]).abs() < 1e-12 && (tau[1] - closed[1]).abs() < 1e-12);
+    let options = LoadOptions {
+        tip: Some("ee_link".into()),
+        ..LoadOptions::default()
+    };
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/crates/model/tests/data/ur5.urdf"
+    );
+    let (tau, compiled) = load_any(path, &options, Engine::Compiled)
+        .unwrap()
+        .visit(Tau)
+        .unwrap();
+    assert!(compiled && tau.len() == 6);
+    // The reference engine compiles nothing.
+    let reference = load_any(path, &options, Engine::Reference).unwrap();
+    assert!(reference.compiled().is_none());
+}
