@@ -1,15 +1,17 @@
-//! A model's arm for a command: the libraries pick it, the commands run on it.
-//!
-//! A planar model runs on the arm generated at build time for its structure
-//! ([`armdyn_generated::select`]: its table of structures and types, its parameters typed by
-//! link); a spatial model on its equations compiled at run time, with the runtime's reference
-//! chain beside them.
+//! A model's arm for a command: the library picks it ([`armdyn::AnyArm`]: a planar model's
+//! arm generated at build time for its structure, a spatial model's equations compiled at run
+//! time with the runtime's reference chain beside them), the commands run on it. What is here
+//! is the commands' side: what they know about the model besides the arm ([`ArmInfo`]), their
+//! two visitor traits ([`Task`], [`SpatialTask`]) and the library's errors as theirs.
 
-use armdyn_generated::select::{self, PlanarVisitor, SelectError};
-use armdyn_model::{JointType, Model, SpatialModel};
+use armdyn::jit::select::SpatialArms;
+use armdyn::jit::{ArmError, CompileError, CompiledArm};
+use armdyn::{AnyArm, ArmVisitor, LoadError, LoadOptions, UrdfOption};
+use armdyn_generated::select::{self, FromModel};
+use armdyn_model::{AnyModel, JointType, Model, SpatialModel};
 use armdyn_runtime::PlanarArm;
 
-use crate::compiled::SpatialArms;
+use crate::compiled::Engine;
 use crate::failure::Failure;
 
 /// What a command knows about the model besides the arm.
@@ -60,49 +62,37 @@ pub trait Task {
     }
 }
 
-/// A generated arm built from a model of its structure with the model's values (for runs
-/// that vary the values, such as batch runs): [`select::FromModel`] with the command's errors.
-pub trait FromModel: Sized {
-    /// The arm with `model`'s values.
-    ///
-    /// # Errors
-    /// An internal error if the arm's parameter names and the model's differ (a model of
-    /// another structure).
-    fn from_model(model: &Model) -> Result<Self, Failure>;
-}
-
-impl<A: select::FromModel> FromModel for A {
-    fn from_model(model: &Model) -> Result<Self, Failure> {
-        <A as select::FromModel>::from_model(model).map_err(|e| Failure::failed(e.to_string()))
-    }
-}
-
-/// A [`Task`] with what it needs besides the arm, as the library's visitor.
+/// [`Task`]'s visitor: a planar model's generated arm.
 struct Visit<'a, T> {
     task: T,
     info: &'a ArmInfo,
 }
 
-impl<T: Task> PlanarVisitor for Visit<'_, T> {
+impl<T: Task> ArmVisitor<'_> for Visit<'_, T> {
     type Output = Result<T::Output, Failure>;
 
-    fn visit<A, const N: usize>(self, arm: A) -> Self::Output
+    fn planar<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + select::FromModel + Copy + Send + Sync + 'static,
+        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
     {
         self.task.run::<A, N>(arm, self.info)
     }
 
-    fn visit_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
+    fn planar_with_derivatives<A, const N: usize>(self, arm: A) -> Self::Output
     where
         A: select::DerivativeArm<N>,
     {
         self.task.run_with_derivatives::<A, N>(arm, self.info)
     }
+
+    fn spatial<const N: usize>(self, _: SpatialArms<'_, N>) -> Self::Output {
+        Err(Failure::failed(
+            "internal error: a planar model was given a spatial arm",
+        ))
+    }
 }
 
-/// Runs `task` on the generated arm with the structure of `model`
-/// ([`select::with_planar_arm`]).
+/// Runs `task` on the generated arm with the structure of `model` ([`AnyArm::visit`]).
 ///
 /// # Errors
 /// An input error for a structure no generated arm has (absolute angles with other than 2
@@ -113,13 +103,56 @@ pub fn with_arm<T: Task>(model: &Model, origin: &str, task: T) -> Result<T::Outp
         name: model.name.clone(),
         joints: Vec::new(),
     };
-    select::with_planar_arm(model, Visit { task, info: &info }).unwrap_or_else(|e: SelectError| {
-        if e.is_internal() {
-            Err(Failure::failed(e.to_string()))
-        } else {
-            Err(Failure::input(format!("{origin}: {e}")))
+    let refuse = |e| refused(origin, &model.name, e);
+    let arm = AnyArm::new(
+        AnyModel::Planar(model.clone()),
+        &LoadOptions::default(),
+        armdyn::Engine::Compiled,
+    )
+    .map_err(refuse)?;
+    arm.visit(Visit { task, info: &info })
+        .unwrap_or_else(|e| Err(refuse(e)))
+}
+
+/// A command's failure for the library's refusal of a model (`model` names it, `origin` is
+/// where it came from): the model's problems as they are; a model too large to compile, an
+/// unknown name or a structure no arm runs as input errors naming it; mismatched code or
+/// parameters as internal errors.
+pub fn refused(origin: &str, model: &str, e: LoadError) -> Failure {
+    match e {
+        LoadError::Model(e) => {
+            let urdf = std::path::Path::new(origin)
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("urdf"));
+            if urdf {
+                crate::spatial::urdf_failure(e)
+            } else {
+                Failure::model(e)
+            }
         }
-    })
+        LoadError::NotUrdf { name, option } => Failure::input(match option {
+            UrdfOption::Root | UrdfOption::Tip => format!(
+                "--root and --tip select a chain of a URDF file; `{name}` is not a .urdf file"
+            ),
+            _ => format!(
+                "--side-branches and --lock apply to a URDF file's chain; `{name}` is not a \
+                 .urdf file"
+            ),
+        }),
+        e @ LoadError::Unknown { .. } => Failure::input(e.to_string()),
+        LoadError::Compile(
+            e @ (ArmError::Derive(_) | ArmError::Compile(CompileError::TooLarge { .. })),
+        ) => Failure::input(format!("{origin}: model `{model}`: {e}")),
+        LoadError::Compile(e) => Failure::failed(format!(
+            "{origin}: model `{model}` could not be compiled: {e}"
+        )),
+        LoadError::Spatial(e) if e.is_internal() => Failure::failed(format!("internal error: {e}")),
+        LoadError::Planar(e) if e.is_internal() => Failure::failed(e.to_string()),
+        e @ (LoadError::Spatial(_) | LoadError::Planar(_)) => {
+            Failure::input(format!("{origin}: {e}"))
+        }
+        e => Failure::failed(format!("internal error: {e}")),
+    }
 }
 
 /// A command run on a spatial chain of any size: called once, with the model's equations
@@ -128,37 +161,33 @@ pub trait SpatialTask {
     /// What the command returns.
     type Output;
     /// The implementation the command runs on (the compiled one unless it says otherwise).
-    fn engine(&self) -> crate::compiled::Engine {
-        crate::compiled::Engine::Compiled
+    fn engine(&self) -> Engine {
+        Engine::Compiled
     }
-    /// Runs the command on `arm`, an `N`-joint spatial chain with the model's values.
+    /// Whether the command calls the compiled `∂τ/∂q`, `∂τ/∂q̇` (`ArmDerivatives`).
+    fn derivatives(&self) -> bool {
+        false
+    }
+    /// Runs the command on `arms`, an `N`-joint spatial chain with the model's values.
     fn run_spatial<const N: usize>(
         self,
-        arm: SpatialArms<N>,
+        arms: SpatialArms<'static, N>,
         info: &ArmInfo,
     ) -> Result<Self::Output, Failure>;
 }
 
-/// The numeric chain of a spatial model (`SpatialChain::from_model`: fixed joints merged,
-/// the movable joints' origins, axes, dampings and links, gravity and the tip frame).
+/// The compiled arm of `arms`.
 ///
 /// # Errors
-/// An input error naming the model if the runtime's checks refuse a value; an internal error if
-/// it does not have `N` movable joints.
-#[cfg(test)]
-pub fn spatial_chain<const N: usize>(
-    model: &SpatialModel,
-    origin: &str,
-) -> Result<armdyn_runtime::reference::spatial::SpatialChain<f64, N>, Failure> {
-    use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
-    SpatialChain::from_model(model).map_err(|e| match e {
-        ModelChainError::JointCount { .. } => Failure::failed(format!("internal error: {e}")),
-        ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
-    })
+/// An internal error if the command asked for the reference engine.
+pub fn compiled<const N: usize>(
+    arms: &SpatialArms<'static, N>,
+) -> Result<CompiledArm<'static, N>, Failure> {
+    arms.compiled
+        .ok_or_else(|| Failure::failed("internal error: the spatial chain was not compiled"))
 }
 
-/// A command that runs on a spatial model's reference chain alone (nothing compiled): what
-/// only the chain has, its joint frames and its dual-number derivatives.
+/// A command that runs on a spatial model's reference chain alone (nothing compiled).
 pub trait ChainTask {
     /// What the command returns.
     type Output;
@@ -176,52 +205,55 @@ pub struct OnChain<T>(pub T);
 impl<T: ChainTask> SpatialTask for OnChain<T> {
     type Output = T::Output;
 
-    fn engine(&self) -> crate::compiled::Engine {
-        crate::compiled::Engine::Reference
+    fn engine(&self) -> Engine {
+        Engine::Reference
     }
 
     fn run_spatial<const N: usize>(
         self,
-        arms: SpatialArms<N>,
+        arms: SpatialArms<'static, N>,
         info: &ArmInfo,
     ) -> Result<Self::Output, Failure> {
         self.0.run_chain(arms.chain, info)
     }
 }
 
-/// A [`SpatialTask`] with what it needs besides the arms, as the library's visitor.
+/// [`SpatialTask`]'s visitor: a spatial chain's arms.
 struct SpatialVisit<'a, T> {
     task: T,
     info: &'a ArmInfo,
 }
 
-impl<T: SpatialTask> armdyn_jit::select::SpatialVisitor<'static> for SpatialVisit<'_, T> {
+impl<T: SpatialTask> ArmVisitor<'static> for SpatialVisit<'_, T> {
     type Output = Result<T::Output, Failure>;
-    fn visit<const N: usize>(
-        self,
-        arms: armdyn_jit::select::SpatialArms<'static, N>,
-    ) -> Self::Output {
-        let arms = SpatialArms {
-            compiled: arms.compiled,
-            chain: arms.chain,
-        };
+
+    fn planar<A, const N: usize>(self, _: A) -> Self::Output
+    where
+        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+    {
+        Err(Failure::failed(
+            "internal error: a spatial model was given a planar arm",
+        ))
+    }
+
+    fn spatial<const N: usize>(self, arms: SpatialArms<'static, N>) -> Self::Output {
         self.task.run_spatial(arms, self.info)
     }
 }
 
-/// Runs `task` on the compiled equations and the numeric chain of `model`, dispatched on its
-/// number of movable joints (1 to [`armdyn_jit::MAX_JOINTS`]) by
-/// [`armdyn_jit::select::with_spatial_arms`].
+/// Runs `task` on the compiled equations (unless it asks for the reference engine) and the
+/// numeric chain of `model`, at its number of movable joints (1 to
+/// [`armdyn::jit::MAX_JOINTS`]): [`AnyArm::new`] and [`AnyArm::visit`]. The compiled code is
+/// kept for the rest of the process (a command runs one model).
 ///
 /// # Errors
-/// An input error for a chain with more joints (before anything is compiled) or a value the
-/// chain refuses, else the task's error.
+/// An input error for a chain with more joints (before anything is compiled), one too large
+/// to compile or a value the chain refuses, else the task's error.
 pub fn with_spatial_arm<T: SpatialTask>(
     model: &SpatialModel,
     origin: &str,
     task: T,
 ) -> Result<T::Output, Failure> {
-    use armdyn_jit::select::{self as spatial, SelectError};
     let info = ArmInfo {
         name: model.name.clone(),
         joints: model
@@ -236,20 +268,20 @@ pub fn with_spatial_arm<T: SpatialTask>(
             })
             .collect(),
     };
-    let refused = |e: SelectError| {
-        if e.is_internal() {
-            Failure::failed(format!("internal error: {e}"))
-        } else {
-            Failure::input(format!("{origin}: {e}"))
-        }
+    let refuse = |e| refused(origin, &model.name, e);
+    let options = LoadOptions {
+        derivatives: task.derivatives(),
+        ..LoadOptions::default()
     };
-    spatial::check_joints(model).map_err(refused)?;
-    let code = match task.engine() {
-        crate::compiled::Engine::Compiled => Some(crate::compiled::compile(model, origin)?),
-        crate::compiled::Engine::Reference => None,
-    };
-    spatial::with_spatial_arms(model, code, SpatialVisit { task, info: &info })
-        .unwrap_or_else(|e| Err(refused(e)))
+    let arm = AnyArm::new(
+        AnyModel::Spatial(model.clone()),
+        &options,
+        task.engine().into(),
+    )
+    .map_err(refuse)?;
+    let arm: &'static AnyArm = Box::leak(Box::new(arm));
+    arm.visit(SpatialVisit { task, info: &info })
+        .unwrap_or_else(|e| Err(refuse(e)))
 }
 
 /// Where a `MODEL` argument's model comes from, for messages: the file, or the shipped model.

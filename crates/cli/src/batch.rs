@@ -35,7 +35,7 @@ use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::arms::{self, ArmInfo, FromModel, Task};
+use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
 use crate::output;
@@ -43,6 +43,7 @@ use crate::rows::{self, RowError, RowStats, RowWriter};
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
 use crate::units::{self, Measure};
+use armdyn_generated::select::FromModel;
 
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
@@ -572,7 +573,9 @@ impl Task for Batch {
                 let varied = apply(&model, &row.params);
                 match varied.validate() {
                     Err(problems) => Ok(Err(Rejection::InvalidModel(problems))),
-                    Ok(()) => A::from_model(&varied).map(Ok),
+                    Ok(()) => A::from_model(&varied)
+                        .map(Ok)
+                        .map_err(|e| Failure::failed(e.to_string())),
                 }
             })
             .collect::<Result<_, Failure>>()?;

@@ -14,13 +14,14 @@ use armdyn_runtime::nalgebra::{Matrix2, SVector, Vector2};
 use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm};
 use armdyn_sim::{Method, SimOptions, simulate};
 
-use crate::arms::{self, ArmInfo, FromModel, Task};
+use crate::arms::{self, ArmInfo, Task};
 use crate::failure::Failure;
 use crate::field::FieldArgs;
 use crate::output;
 use crate::rows;
 use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Measure};
+use armdyn_generated::select::FromModel;
 
 /// The experiments.
 #[derive(clap::Subcommand)]

@@ -12,14 +12,14 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt::Write as _;
 use std::io::Write as _;
 
+use armdyn::jit::select::SpatialArms;
 use armdyn_model::AngleConvention;
 use armdyn_plan::{DlsIk, Elbow, InverseKinematics, TwoLinkIk};
 use armdyn_runtime::nalgebra::{SMatrix, SVector, Vector2};
-use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{HandKinematics, PlanarArm};
 use clap::{Args, ValueEnum};
 
-use crate::arms::{self, ArmInfo, ChainTask, Task};
+use crate::arms::{self, ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
 use crate::plan::MotionArm;
 use crate::simulate::joint_vector;
@@ -503,16 +503,18 @@ fn json<const N: usize>(r: &Report<N>, info: &ArmInfo, kind: Kind<'_>) -> String
 
 /// Spatial chains: the joint frames' origins and the tip, the 3 × N position Jacobian (rows
 /// x, y, z of the tip's geometric Jacobian), J̇, and damped-least-squares IK of a 3-D point
-/// within the joint limits, on the reference chain (which has the joint frames; nothing is
-/// compiled).
-impl ChainTask for KinematicsCommand {
+/// within the joint limits, on the compiled arm. Its joint positions are the ends of the links
+/// (joint i + 1's origin, the tip for the last); the first joint's origin, which is no link's
+/// end, comes from the reference chain's frames.
+impl SpatialTask for KinematicsCommand {
     type Output = ();
 
-    fn run_chain<const N: usize>(
+    fn run_spatial<const N: usize>(
         self,
-        arm: SpatialChain<f64, N>,
+        arms: SpatialArms<'static, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
+        let arm = arms::compiled(&arms)?;
         let args = &self;
         if args.convention == ConventionArg::Lecture {
             return Err(Failure::input(
@@ -522,14 +524,16 @@ impl ChainTask for KinematicsCommand {
         }
         let q = joint_vector::<N>("--at", Some(args.at.as_str()), Measure::Angle, info, false)?
             .expect("--at is given");
-        let frames = arm.frames(&q);
+        let first = arms.chain.frames(&q).joints[0].translation.vector;
+        let ends = arm.joint_positions(&q);
         let mut points = vec![("base".to_string(), vec![0.0; 3])];
-        for (j, frame) in frames.joints.iter().enumerate() {
+        for j in 0..N {
             let name = info
                 .joints
                 .get(j)
                 .map_or_else(|| format!("joint {}", j + 1), |joint| joint.name.clone());
-            points.push((name, coordinates(&frame.translation.vector)));
+            let origin = if j == 0 { first } else { ends[j - 1] };
+            points.push((name, coordinates(&origin)));
         }
         points.push(("hand".to_string(), coordinates(&arm.hand_position(&q))));
         let qd = joint_vector::<N>("--qd", args.qd.as_deref(), Measure::Rate, info, false)?;
@@ -582,7 +586,7 @@ pub fn run(args: KinematicsCommand) -> Result<(), Failure> {
     let model = match spatial::load(&args.model, &args.chain)? {
         Loaded::Planar(model) => model,
         Loaded::Spatial(model) => {
-            return arms::with_spatial_arm(&model, &origin, arms::OnChain(args));
+            return arms::with_spatial_arm(&model, &origin, args);
         }
     };
     let angles = model.angles;

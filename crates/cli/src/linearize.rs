@@ -1,17 +1,17 @@
 //! `armdyn linearize`: the state-space linearization `δẋ ≈ A δx + B δτ` of a model's equations
 //! of motion about a state, from the exact derivatives of its generalized forces: symbolic
-//! for planar arms, by forward-mode dual numbers through the runtime's spatial chain (RNEA,
-//! `armdyn_runtime::DualDerivatives`) for spatial ones.
+//! for planar arms, the compiled derivatives of the Newton–Euler graph (`armdyn-jit`) for
+//! spatial ones.
 
 use std::fmt::Write as _;
 
+use armdyn::jit::select::SpatialArms;
 use armdyn_runtime::linearization::{self, LinearizationError, Mode, ModeKind, OperatingPoint};
 use armdyn_runtime::nalgebra::{DMatrix, DVector, SMatrix, SVector};
-use armdyn_runtime::reference::spatial::SpatialChain;
-use armdyn_runtime::{ArmDerivatives, DualDerivatives};
+use armdyn_runtime::{ArmDerivatives, ArmDynamics};
 use armdyn_symbolic::print::{Grouping, Printer, Syntax, subscript};
 
-use crate::arms::{self, ArmInfo, ChainTask};
+use crate::arms::{self, ArmInfo, SpatialTask};
 use crate::derive;
 use crate::failure::Failure;
 use crate::output;
@@ -78,11 +78,7 @@ pub fn run(args: LinearizeArgs) -> Result<(), Failure> {
                      spatial chain, `armdyn derive` prints its equations",
                 ));
             }
-            return arms::with_spatial_arm(
-                &model,
-                &arms::origin(arg),
-                arms::OnChain(Spatial(args)),
-            );
+            return arms::with_spatial_arm(&model, &arms::origin(arg), Spatial(args));
         }
     };
     let n = model.dof();
@@ -296,28 +292,34 @@ fn report(r: &Linearized<'_>) -> String {
 /// `armdyn linearize` on a spatial chain.
 struct Spatial(LinearizeArgs);
 
-/// `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at `(q, q̇, q̈)`, exact: the runtime's dual-number
-/// derivatives through the chain's RNEA.
-pub fn spatial_derivatives<const N: usize>(
-    arm: &SpatialChain<f64, N>,
+/// `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at `(q, q̇, q̈)`, exact: the arm's derivatives
+/// (the compiled Newton–Euler derivatives; dual numbers through the reference chain's RNEA
+/// give the same to rounding).
+pub fn spatial_derivatives<A: ArmDerivatives<f64, N>, const N: usize>(
+    arm: &A,
     q: &SVector<f64, N>,
     qd: &SVector<f64, N>,
     qdd: &SVector<f64, N>,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
-    let d = DualDerivatives::spatial(*arm).inverse_dynamics_derivatives(q, qd, qdd);
+    let d = arm.inverse_dynamics_derivatives(q, qd, qdd);
     let dynamic = |m: &SMatrix<f64, N, N>| DMatrix::from_column_slice(N, N, m.as_slice());
     (dynamic(&d.dtau_dq), dynamic(&d.dtau_dqd))
 }
 
-/// The reference chain: this command needs no compiled code.
-impl ChainTask for Spatial {
+/// The compiled arm with its derivatives.
+impl SpatialTask for Spatial {
     type Output = ();
 
-    fn run_chain<const N: usize>(
+    fn derivatives(&self) -> bool {
+        true
+    }
+
+    fn run_spatial<const N: usize>(
         self,
-        arm: SpatialChain<f64, N>,
+        arms: SpatialArms<'static, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
+        let arm = arms::compiled(&arms)?;
         let args = self.0;
         let input = |e: units::ArgError| Failure::input(e.to_string());
         let what = format!("model `{}` ({N} joints)", info.name);
@@ -375,23 +377,25 @@ impl ChainTask for Spatial {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use armdyn_model::AnyModel;
-    use armdyn_runtime::ArmDynamics;
+    use armdyn::{LoadOptions, load};
 
-    fn chain<const N: usize>(name: &str) -> SpatialChain<f64, N> {
-        let AnyModel::Spatial(model) = crate::shipped::load_any(name).unwrap() else {
-            panic!("{name} is spatial")
+    /// The shipped model's arm as `linearize` runs it: compiled, with its derivatives.
+    fn compiled(name: &str) -> armdyn::Arm {
+        let options = LoadOptions {
+            derivatives: true,
+            ..LoadOptions::default()
         };
-        arms::spatial_chain::<N>(&model, name).unwrap()
+        load(name, &options).unwrap()
     }
 
-    /// The dual-number ∂τ/∂q, ∂τ/∂q̇ against central differences of the RNEA, and A against
-    /// central differences of forward dynamics `ẋ = (q̇, FD(q, q̇, τ))` at fixed τ.
-    fn check<const N: usize>(arm: &SpatialChain<f64, N>, q: [f64; N], qd: [f64; N]) {
+    /// The compiled ∂τ/∂q, ∂τ/∂q̇ against central differences of the compiled RNEA, and A
+    /// against central differences of forward dynamics `ẋ = (q̇, FD(q, q̇, τ))` at fixed τ.
+    fn check<const N: usize>(arm: &armdyn::Arm, q: [f64; N], qd: [f64; N]) {
+        let arm = arm.view::<N>().unwrap();
         let (q, qd) = (SVector::from(q), SVector::from(qd));
         let tau = SVector::<f64, N>::from_fn(|i, _| 0.5 - 0.3 * i as f64);
         let qdd = arm.forward_dynamics(&q, &qd, &tau);
-        let (by_q, by_qd) = spatial_derivatives(arm, &q, &qd, &qdd);
+        let (by_q, by_qd) = spatial_derivatives(&arm, &q, &qd, &qdd);
         let h = 1e-6;
         let scale = 1.0 + by_q.amax().max(by_qd.amax());
         for k in 0..N {
@@ -445,18 +449,18 @@ mod tests {
 
     #[test]
     fn spatial_linearization_is_the_derivative_of_forward_dynamics() {
-        check(
-            &chain::<4>("scara"),
+        check::<4>(
+            &compiled("scara"),
             [0.3, -0.7, 0.1, 0.4],
             [1.0, -0.5, 0.2, 2.0],
         );
-        check(
-            &chain::<6>("ur5"),
+        check::<6>(
+            &compiled("ur5"),
             [0.3, -1.2, 0.8, -0.4, 0.6, 0.2],
             [0.5, 0.5, -0.5, 1.0, 1.0, -1.0],
         );
-        check(
-            &chain::<4>("human_arm"),
+        check::<4>(
+            &compiled("human_arm"),
             [0.4, -0.3, 0.2, 0.9],
             [1.0, -0.5, 0.8, 1.5],
         );

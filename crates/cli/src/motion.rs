@@ -3,12 +3,13 @@
 //! arm, 3 for a spatial chain), run on a planar model's generated arm or a spatial model's
 //! compiled (or reference) arm.
 
-use armdyn_generated::select::DerivativeArm;
+use armdyn::jit::select::SpatialArms;
+use armdyn_generated::select::{DerivativeArm, FromModel};
 use armdyn_plan::MotionArm;
 use armdyn_runtime::PlanarArm;
 
-use crate::arms::{ArmInfo, FromModel, SpatialTask, Task};
-use crate::compiled::{Engine, SpatialArms};
+use crate::arms::{ArmInfo, SpatialTask, Task};
+use crate::compiled::Engine;
 use crate::failure::Failure;
 use crate::integrate::{Analytic, Integrate, Numeric};
 
@@ -62,11 +63,13 @@ impl<T: MotionTask> SpatialTask for Motion<T> {
 
     fn run_spatial<const N: usize>(
         self,
-        arms: SpatialArms<N>,
+        arms: SpatialArms<'static, N>,
         info: &ArmInfo,
     ) -> Result<(), Failure> {
         match self.0.engine() {
-            Engine::Compiled => self.0.run::<Numeric, _, N, 3>(arms.compiled()?, info),
+            Engine::Compiled => self
+                .0
+                .run::<Numeric, _, N, 3>(crate::arms::compiled(&arms)?, info),
             Engine::Reference => self.0.run::<Numeric, _, N, 3>(arms.chain, info),
         }
     }

@@ -21,12 +21,13 @@ use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::{ArmDerivatives, HandKinematics};
 use armdyn_sim::{Method, Sample, header_in};
 
-use crate::arms::{ArmInfo, FromModel};
+use crate::arms::ArmInfo;
 use crate::failure::Failure;
 use crate::output;
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
 use crate::units::{self, Measure};
+use armdyn_generated::select::FromModel;
 
 /// Most joints of a muscle-driven arm that runs without compiling code.
 pub const MAX_JOINTS: usize = 3;
@@ -121,7 +122,7 @@ fn build<A: FromModel, const N: usize, const K: usize>(
     model: &Model,
     muscles: &[MuscleSpec],
 ) -> Result<(MuscleDrivenArm<A, MusclePath<N>, N, K>, Tendon), Failure> {
-    let skeleton = A::from_model(model)?;
+    let skeleton = A::from_model(model).map_err(|e| Failure::failed(e.to_string()))?;
     let set = model_muscles::<N, K>(model, muscles)
         .map_err(|e| Failure::input(format!("model `{}`: {e}", model.name)))?;
     let tendon = set.tendon;

@@ -22,13 +22,14 @@ use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDerivatives, DualDerivatives, HandKinematics, PlanarArm, dual::Dual64};
 use armdyn_sim::Sample;
 
-use crate::arms::{self, ArmInfo, ChainTask, FromModel, Task};
+use crate::arms::{self, ArmInfo, ChainTask, Task};
 use crate::failure::Failure;
 use crate::output;
 use crate::rows;
 use crate::simulate::joint_vector;
 use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Measure};
+use armdyn_generated::select::FromModel;
 
 /// The elbow branch at the start.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -5,11 +5,11 @@
 use std::path::Path;
 
 use armdyn_model::urdf::{Selection, SideBranches, import_file};
-use armdyn_model::{AnyModel, Loaded as Imported, Model, SpatialModel};
+use armdyn_model::{Loaded as Imported, SpatialModel};
 use armdyn_spatial::{Options, SpatialDynamics};
 
 use crate::failure::Failure;
-use crate::{rows, shipped};
+use crate::rows;
 
 /// Chains of up to this many joints are printed in full by `armdyn derive`; larger ones get a
 /// summary.
@@ -49,71 +49,54 @@ pub fn parse_lock(s: &str) -> Result<(String, f64), String> {
     Ok((name.trim().to_string(), q))
 }
 
-/// A model of either kind.
-pub enum Loaded {
-    /// A planar arm: every command's planar path, unchanged.
-    Planar(Model),
-    /// A spatial chain.
-    Spatial(SpatialModel),
+impl ChainArgs {
+    /// The library's options for these arguments (the chain of a URDF file).
+    pub fn options(&self) -> armdyn::LoadOptions {
+        armdyn::LoadOptions {
+            root: self.root.clone(),
+            tip: self.tip.clone(),
+            side_branches: self.side_branches,
+            locked_at: self.locked_at.clone(),
+            ..armdyn::LoadOptions::default()
+        }
+    }
 }
 
-/// Loads the model a `MODEL` argument names: a `.urdf` file (the chain `chain` selects), or
-/// else a model file or shipped name of either kind ([`shipped::load_any`]).
+/// A model of either kind, as the library reads it: planar (every command's planar path) or
+/// a spatial chain.
+pub use armdyn_model::AnyModel as Loaded;
+
+/// Loads the model a `MODEL` argument names ([`armdyn::read`]): a `.urdf` file (the chain
+/// `chain` selects; its import notes are printed on standard error), or else a model file or
+/// shipped name of either kind.
 pub fn load(arg: &str, chain: &ChainArgs) -> Result<Loaded, Failure> {
-    let path = Path::new(arg);
-    let urdf = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    if path.is_file() && urdf {
-        let loaded = import_urdf(
-            path,
-            &Selection {
-                root: chain.root.clone(),
-                tip: chain.tip.clone(),
-                side_branches: chain.side_branches.unwrap_or_default(),
-                locked_at: chain.locked_at.clone(),
-            },
-        )?;
-        for line in loaded.notes_text(arg).lines() {
-            rows::note(line);
-        }
-        return Ok(Loaded::Spatial(loaded.model));
+    let read = armdyn::read(arg, &chain.options()).map_err(|e| crate::arms::refused(arg, "", e))?;
+    for line in read.notes_text().lines() {
+        rows::note(line);
     }
-    if (chain.side_branches.is_some() || !chain.locked_at.is_empty())
-        && chain.root.is_none()
-        && chain.tip.is_none()
-    {
-        return Err(Failure::input(format!(
-            "--side-branches and --lock apply to a URDF file's chain; `{arg}` is not a .urdf file"
-        )));
-    }
-    if chain.root.is_some() || chain.tip.is_some() {
-        return Err(Failure::input(format!(
-            "--root and --tip select a chain of a URDF file; `{arg}` is not a .urdf file"
-        )));
-    }
-    Ok(match shipped::load_any(arg)? {
-        AnyModel::Spatial(m) => Loaded::Spatial(m),
-        AnyModel::Planar(m) => Loaded::Planar(m),
-    })
+    Ok(read.model)
 }
 
 /// Imports the chain `selection` picks from the URDF file `path`; when the root or the tip is
 /// what is wrong (a branching tree, an unknown link), the error says how to choose them.
 pub fn import_urdf(path: &Path, selection: &Selection) -> Result<Imported<SpatialModel>, Failure> {
-    import_file(path, selection).map_err(|e| {
-        let choose = e
-            .problems
-            .iter()
-            .any(|p| p.field == "tip" || p.field == "root");
-        if choose {
-            Failure::input(format!(
-                "{e}\nchoose the chain with --root LINK and --tip LINK"
-            ))
-        } else {
-            Failure::model(e)
-        }
-    })
+    import_file(path, selection).map_err(urdf_failure)
+}
+
+/// A URDF file's problems; when the root or the tip is what is wrong (a branching tree, an
+/// unknown link), with how to choose them.
+pub fn urdf_failure(e: armdyn_model::ModelError) -> Failure {
+    let choose = e
+        .problems
+        .iter()
+        .any(|p| p.field == "tip" || p.field == "root");
+    if choose {
+        Failure::input(format!(
+            "{e}\nchoose the chain with --root LINK and --tip LINK"
+        ))
+    } else {
+        Failure::model(e)
+    }
 }
 
 /// The estimated cost of the structured derivation of an `n`-joint chain: time
