@@ -1,8 +1,6 @@
 //! The models shipped with armdyn, embedded in the binary, and the lookup of a `MODEL`
 //! argument (a file path or a shipped name).
 
-use std::path::Path;
-
 use armdyn_model::{AnyModel, Model, SpatialModel};
 
 use crate::failure::Failure;
@@ -128,20 +126,16 @@ pub fn names() -> String {
         .join(", ")
 }
 
-/// Loads the model a `MODEL` argument names, of either kind: a path to an existing file wins
-/// over a shipped name (a `.urdf` file is imported with its default root and tip); anything
-/// else is an input error that lists the shipped names.
+/// Loads the model a `MODEL` argument names, of either kind ([`armdyn::read`] without chain
+/// options): a path to an existing file wins over a shipped name (a `.urdf` file is imported
+/// with its default root and tip); anything else is an input error that lists the shipped
+/// names.
 pub fn load_any(arg: &str) -> Result<AnyModel, Failure> {
-    let path = Path::new(arg);
-    if path.exists() {
-        return AnyModel::from_file(path).map_err(Failure::model);
-    }
-    match find(arg) {
-        Some(shipped) => shipped.any_model(),
-        None => Err(Failure::input(format!(
-            "`{arg}` is neither a model file nor a shipped model; shipped models: {}",
-            names()
-        ))),
+    match armdyn::read(arg, &armdyn::LoadOptions::default()) {
+        Ok(read) => Ok(read.model),
+        // The commands that call this take no --root or --tip: no hint to give them.
+        Err(armdyn::LoadError::Model(e)) => Err(Failure::model(e)),
+        Err(e) => Err(crate::arms::refused(arg, "", e)),
     }
 }
 
@@ -162,5 +156,20 @@ pub fn load(arg: &str) -> Result<Model, Failure> {
                 .collect::<Vec<_>>()
                 .join(", ")
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The library reads the models this binary lists, under the same names and in the same
+    /// order (its unknown-name error lists them), from the same files.
+    #[test]
+    fn the_library_ships_the_models_listed_here() {
+        let here: Vec<(&str, &str)> = super::SHIPPED
+            .iter()
+            .chain(&super::SPATIAL)
+            .map(|s| (s.name, s.source))
+            .collect();
+        assert_eq!(here, armdyn::SHIPPED.to_vec());
     }
 }
