@@ -100,7 +100,8 @@ pub use error::{FieldError, ModelError, Problem, SHOWN_ALIKE};
 pub use human::{Human, SCIENTIFIC_ABOVE, SCIENTIFIC_BELOW, human, rounded};
 pub use ident::{IdentifierError, RUST_KEYWORDS, check_identifier};
 pub use muscles::{
-    ActivationLaw, MuscleFamily, MusclePathSpec, MuscleSpec, PathPoint, PointFrame, TendonKind,
+    ActivationLaw, MuscleFamily, MusclePathSpec, MuscleSpec, PathPoint, PointFrame, SpatialLinks,
+    SpatialPathPoint, TendonKind,
 };
 pub use raw::{
     Issue, IssueKind, Located, MAX_VALUE, MIN_VALUE, RawLink, RawModel, RawShape, check_magnitude,
@@ -108,7 +109,7 @@ pub use raw::{
 };
 pub use spatial::{Inertia, Joint, JointType, Limits, Origin, SpatialLink, SpatialModel};
 pub use spatial_issue::SpatialIssue;
-pub use spatial_toml::{AnyModel, Loaded};
+pub use spatial_toml::{AnyModel, Loaded, SpatialMuscleModel};
 
 /// Gravitational acceleration used when a model does not give one, in m/s².
 pub const DEFAULT_GRAVITY: f64 = 9.81;

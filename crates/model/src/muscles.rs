@@ -1,5 +1,5 @@
-//! Muscles of a planar model (`[[muscles]]` in a model file): plain typed data, validated with
-//! the links.
+//! Muscles of a planar or spatial model (`[[muscles]]` in a model file): plain typed data,
+//! validated with the links.
 //!
 //! A muscle is a Hill-type musculotendon of a `family` (De Groote et al. 2016, or Thelen 2003
 //! as OpenSim's `Thelen2003Muscle`), with a rigid or elastic tendon, its parameters in SI units and a path that gives
@@ -36,6 +36,12 @@
 //! # or path = { points = [ { link = "upper_arm", at = [0.02, 0.01] },
 //! #                        { link = "forearm", at = [0.05, 0.0] } ] }
 //! ```
+//!
+//! In a spatial model file (`[[joints]]` or a DH table) the keys are the same; a point is
+//! `{ link = "forearm", at = [x, y, z] }`, three coordinates in m in the frame of a link of the
+//! chain (the frame its `com` and `inertia` are given in; links of fixed joints included), or
+//! in the base (`"ground"` or the base's name); constant and polynomial paths have one value
+//! per movable joint ([`validate_spatial_muscles`], [`SpatialPathPoint`]).
 //!
 //! `a2` and `a3` may be left out (zeros). Every array has one value per joint. The muscles of
 //! one model are simulated as one system: they share the tendon kind, the activation law and
@@ -144,6 +150,8 @@ pub enum MusclePathSpec {
     },
     /// Straight segments through at least two points: `l(q) = Σₛ ‖pₛ₊₁(q) − pₛ(q)‖`.
     Points(Vec<PathPoint>),
+    /// The same on a spatial chain: points with three coordinates in the links' frames.
+    SpatialPoints(Vec<SpatialPathPoint>),
 }
 
 /// The frame a path point is fixed in.
@@ -164,6 +172,40 @@ pub struct PathPoint {
     pub frame: PointFrame,
     /// Its coordinates in that frame, m.
     pub at: [f64; 2],
+}
+
+/// A path point of a spatial chain: a point fixed in a link of the chain or in its base.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpatialPathPoint {
+    /// The frame it moves with: [`PointFrame::Ground`] for the base (written with the base's
+    /// name or `"ground"`), [`PointFrame::Link`]`(j)` for the child link of joint `j` (0-based
+    /// in [`SpatialModel::joints`](crate::SpatialModel::joints), fixed joints included).
+    pub frame: PointFrame,
+    /// Its coordinates in that link's frame (the frame the link's `com` and `inertia` are
+    /// given in), m.
+    pub at: [f64; 3],
+}
+
+/// The names a spatial chain's path points may use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialLinks {
+    /// The base link's name (a point in it, or in `"ground"`, does not move).
+    pub base: String,
+    /// The child link of each joint, in joint order (fixed joints included).
+    pub links: Vec<String>,
+    /// The number of movable joints (the values per joint of constant and polynomial paths).
+    pub dof: usize,
+}
+
+impl SpatialLinks {
+    /// The names of `model`'s links.
+    pub fn of(model: &crate::SpatialModel) -> SpatialLinks {
+        SpatialLinks {
+            base: model.base.clone(),
+            links: model.joints.iter().map(|j| j.link.name.clone()).collect(),
+            dof: model.dof(),
+        }
+    }
 }
 
 /// One validated muscle.
@@ -308,11 +350,50 @@ impl<L> RawMuscle<L> {
     }
 }
 
+/// The chain a model's muscles are checked against.
+#[derive(Clone, Copy)]
+enum Chain<'a> {
+    /// A planar arm's link names, one joint each; points have two coordinates.
+    Planar(&'a [String]),
+    /// A spatial chain's names (`None` when the skeleton could not be read: link names and
+    /// value counts go unchecked); points have three coordinates.
+    Spatial(Option<&'a SpatialLinks>),
+}
+
+impl Chain<'_> {
+    /// The values per joint of constant and polynomial paths, when known.
+    fn joints(self) -> Option<usize> {
+        match self {
+            Chain::Planar(links) => Some(links.len()),
+            Chain::Spatial(s) => s.map(|s| s.dof),
+        }
+    }
+}
+
 /// Checks every muscle against a model of `joints` joints; returns the muscles (complete only
 /// when no issue was found) and every issue.
 pub fn validate_muscles<L: Clone>(
     raw: Vec<RawMuscle<L>>,
     links: &[String],
+) -> (Vec<MuscleSpec>, Vec<Issue<L>>) {
+    validate_on(raw, Chain::Planar(links))
+}
+
+/// [`validate_muscles`] for a spatial chain: geometric paths are
+/// [`MusclePathSpec::SpatialPoints`] with three coordinates per point, in the links `chain`
+/// names (or its base, or `"ground"`); constant and polynomial paths have one value per
+/// movable joint. With `chain` `None` (a skeleton that could not be read) every other check
+/// is still made.
+pub fn validate_spatial_muscles<L: Clone>(
+    raw: Vec<RawMuscle<L>>,
+    chain: Option<&SpatialLinks>,
+) -> (Vec<MuscleSpec>, Vec<Issue<L>>) {
+    validate_on(raw, Chain::Spatial(chain))
+}
+
+fn validate_on<L: Clone>(
+    raw: Vec<RawMuscle<L>>,
+    links: Chain<'_>,
 ) -> (Vec<MuscleSpec>, Vec<Issue<L>>) {
     let mut issues = Vec::new();
     let mut seen: HashMap<String, usize> = HashMap::new();
@@ -475,12 +556,12 @@ fn per_joint<L: Clone>(
     at: &L,
     name: &str,
     unit: &'static str,
-    joints: usize,
+    joints: Option<usize>,
     default_zeros: bool,
 ) -> Option<Vec<f64>> {
     let Some(list) = v else {
         if default_zeros {
-            return Some(vec![0.0; joints]);
+            return Some(vec![0.0; joints.unwrap_or(0)]);
         }
         issues.push(Issue {
             at: at.clone(),
@@ -493,7 +574,9 @@ fn per_joint<L: Clone>(
         return None;
     };
     let mut ok = true;
-    if list.value.len() != joints {
+    if let Some(joints) = joints
+        && list.value.len() != joints
+    {
         issues.push(Issue {
             at: list.at.clone(),
             field: name.to_string(),
@@ -519,10 +602,10 @@ fn validate_muscle<L: Clone>(
     issues: &mut Vec<Issue<L>>,
     index: usize,
     m: RawMuscle<L>,
-    links: &[String],
+    links: Chain<'_>,
     seen: &mut HashMap<String, usize>,
 ) -> MuscleSpec {
-    let joints = links.len();
+    let joints = links.joints();
     let p = format!("muscles[{index}]");
     let f = |k: &str| format!("{p}.{k}");
     let at = m.at.clone();
@@ -670,7 +753,7 @@ fn validate_muscle<L: Clone>(
         Range::Positive,
         Some(activation.default_deactivation_time_constant()),
     );
-    let nan = || vec![f64::NAN; joints];
+    let nan = || vec![f64::NAN; joints.unwrap_or(0)];
     let path = match &m.path {
         None => {
             issues.push(Issue {
@@ -732,13 +815,26 @@ fn validate_muscle<L: Clone>(
                     let a3 = list(a3, "a3", "rad", true);
                     MusclePathSpec::Polynomial { a0, a1, a2, a3 }
                 }
-                RawMusclePath::Points(points) => MusclePathSpec::Points(path_points(
-                    issues,
-                    &f("path.points"),
-                    &pat,
-                    points,
-                    links,
-                )),
+                RawMusclePath::Points(points) => {
+                    let found = path_points(issues, &f("path.points"), &pat, points, links);
+                    match links {
+                        Chain::Planar(_) => MusclePathSpec::Points(
+                            found
+                                .into_iter()
+                                .map(|(frame, at)| PathPoint {
+                                    frame,
+                                    at: [at[0], at[1]],
+                                })
+                                .collect(),
+                        ),
+                        Chain::Spatial(_) => MusclePathSpec::SpatialPoints(
+                            found
+                                .into_iter()
+                                .map(|(frame, at)| SpatialPathPoint { frame, at })
+                                .collect(),
+                        ),
+                    }
+                }
             }
         }
     };
@@ -759,15 +855,19 @@ fn validate_muscle<L: Clone>(
     }
 }
 
-/// The points of a geometric path: each in a known frame with two finite coordinates, at
-/// least two of them.
+/// The points of a geometric path: each in a known frame with two (planar) or three
+/// (spatial) finite coordinates, at least two of them. A planar point's third coordinate is 0.
 fn path_points<L: Clone>(
     issues: &mut Vec<Issue<L>>,
     field: &str,
     at: &L,
     points: &[RawPathPoint<L>],
-    links: &[String],
-) -> Vec<PathPoint> {
+    chain: Chain<'_>,
+) -> Vec<(PointFrame, [f64; 3])> {
+    let dims = match chain {
+        Chain::Planar(_) => 2,
+        Chain::Spatial(_) => 3,
+    };
     if points.len() < 2 {
         issues.push(Issue {
             at: at.clone(),
@@ -793,22 +893,38 @@ fn path_points<L: Clone>(
                 });
                 None
             }
-            Some(name) => match links.iter().position(|l| *l == name.value) {
-                Some(j) => Some(PointFrame::Link(j)),
-                None if name.value == "ground" => Some(PointFrame::Ground),
-                None => {
-                    issues.push(Issue {
-                        at: name.at.clone(),
-                        field: format!("{f}.link"),
-                        kind: IssueKind::UnknownPathLink {
+            Some(name) => {
+                let (links, base, known): (&[String], Option<&str>, bool) = match chain {
+                    Chain::Planar(links) => (links, None, true),
+                    Chain::Spatial(Some(s)) => (&s.links, Some(s.base.as_str()), true),
+                    Chain::Spatial(None) => (&[], None, false),
+                };
+                match links.iter().position(|l| *l == name.value) {
+                    Some(j) => Some(PointFrame::Link(j)),
+                    None if name.value == "ground" || Some(name.value.as_str()) == base => {
+                        Some(PointFrame::Ground)
+                    }
+                    // The skeleton was not read: its names are unknown, and its problems are
+                    // reported.
+                    None if !known => None,
+                    None => {
+                        let names: Vec<&str> = base
+                            .into_iter()
+                            .chain(links.iter().map(String::as_str))
+                            .collect();
+                        issues.push(Issue {
+                            at: name.at.clone(),
                             field: format!("{f}.link"),
-                            name: name.value.clone(),
-                            links: links.join(", "),
-                        },
-                    });
-                    None
+                            kind: IssueKind::UnknownPathLink {
+                                field: format!("{f}.link"),
+                                name: name.value.clone(),
+                                links: names.join(", "),
+                            },
+                        });
+                        None
+                    }
                 }
-            },
+            }
         };
         let coordinates = match &p.coordinates {
             None => {
@@ -823,21 +939,23 @@ fn path_points<L: Clone>(
                 None
             }
             Some(list) => {
-                let mut ok = list.value.len() == 2;
+                let mut ok = list.value.len() == dims;
                 if !ok {
+                    let (field, got) = (format!("{f}.at"), list.value.len());
                     issues.push(Issue {
                         at: list.at.clone(),
-                        field: format!("{f}.at"),
-                        kind: IssueKind::PointCoordinates {
-                            field: format!("{f}.at"),
-                            got: list.value.len(),
+                        field: field.clone(),
+                        kind: if dims == 2 {
+                            IssueKind::PointCoordinates { field, got }
+                        } else {
+                            IssueKind::SpatialPointCoordinates { field, got }
                         },
                     });
                 }
-                let mut xy = [f64::NAN; 2];
+                let mut xy = [0.0; 3];
                 for (k, x) in list.value.iter().enumerate() {
                     match number(issues, x, &format!("{f}.at[{}]", k + 1), "m", Range::Any) {
-                        Some(v) if k < 2 => xy[k] = v,
+                        Some(v) if k < dims => xy[k] = v,
                         Some(_) => {}
                         None => ok = false,
                     }
@@ -846,7 +964,7 @@ fn path_points<L: Clone>(
             }
         };
         if let (Some(frame), Some(at)) = (frame, coordinates) {
-            out.push(PathPoint { frame, at });
+            out.push((frame, at));
         }
     }
     // Two consecutive points at the same place of one frame make a segment of length zero at

@@ -377,6 +377,14 @@ pub enum IssueKind {
         /// How many were given.
         got: usize,
     },
+    /// A path point of a spatial chain without exactly three coordinates.
+    #[error("{field} needs three coordinates [x, y, z] in m, in its link's frame, got {got}")]
+    SpatialPointCoordinates {
+        /// The field, `muscles[i].path.points[k].at`.
+        field: String,
+        /// How many were given.
+        got: usize,
+    },
     /// A path point at the same place of the same frame as the point before it: a segment of
     /// length zero at every posture, whose direction (and so the moment arm) is undefined.
     #[error("{field} is the same point as point {previous} before it (a segment of length zero)")]
@@ -425,6 +433,7 @@ impl IssueKind {
             | IssueKind::UnknownPathLink { field, .. }
             | IssueKind::TooFewPathPoints { field, .. }
             | IssueKind::PointCoordinates { field, .. }
+            | IssueKind::SpatialPointCoordinates { field, .. }
             | IssueKind::CoincidentPathPoints { field, .. } => without_indices(field),
             // One spatial kind of problem is like another of the same kind.
             IssueKind::Spatial(issue) => {

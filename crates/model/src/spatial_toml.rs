@@ -14,6 +14,7 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use crate::error::{ModelError, Problem};
+use crate::muscles::{MuscleSpec, SpatialLinks};
 use crate::spatial::{Origin, SpatialModel};
 use crate::spatial_raw::{Dialect, Node, RawProblem, RawTable, RawValue, spatial_from_raw};
 use crate::toml_front::line_col;
@@ -119,21 +120,46 @@ fn render(source: &str, list: Vec<RawProblem<Span>>) -> Vec<Problem> {
     out
 }
 
-/// Parses a spatial model (either form) from an already parsed document.
+/// Parses a spatial model (either form) from an already parsed document; its `[[muscles]]`
+/// are checked but not kept.
 pub(crate) fn parse_tree(
     source: &str,
     origin_name: &str,
     default_name: &str,
     tree: &Spanned<DeTable<'_>>,
 ) -> Result<Loaded<SpatialModel>, ModelError> {
-    let root = raw_table(tree.get_ref());
-    match spatial_from_raw(&root, &(0..0), default_name, Dialect::Toml) {
-        Ok(loaded) => Ok(Loaded {
-            model: loaded.model,
-            notes: render(source, loaded.notes),
+    parse_tree_with_muscles(source, origin_name, default_name, tree).map(|(l, _)| l)
+}
+
+/// [`parse_tree`] with the model's muscles (`[[muscles]]`, checked against the chain's links;
+/// every problem of both reported at once, in file order).
+pub(crate) fn parse_tree_with_muscles(
+    source: &str,
+    origin_name: &str,
+    default_name: &str,
+    tree: &Spanned<DeTable<'_>>,
+) -> Result<(Loaded<SpatialModel>, Vec<MuscleSpec>), ModelError> {
+    let mut root = raw_table(tree.get_ref());
+    // The muscles are read by the muscle front end, after the chain.
+    root.entries.retain(|(k, _)| k.value != "muscles");
+    let skeleton = spatial_from_raw(&root, &(0..0), default_name, Dialect::Toml);
+    let chain = skeleton.as_ref().ok().map(|l| SpatialLinks::of(&l.model));
+    let (muscles, muscle_problems) =
+        crate::toml_front::spatial_muscles(source, tree.get_ref(), chain.as_ref());
+    match skeleton {
+        Ok(loaded) if muscle_problems.is_empty() => Ok((
+            Loaded {
+                model: loaded.model,
+                notes: render(source, loaded.notes),
+            },
+            muscles,
+        )),
+        Ok(_) => Err(ModelError {
+            origin: origin_name.to_string(),
+            problems: muscle_problems,
         }),
         Err(mut problems) => {
-            if problems.is_empty() {
+            if problems.is_empty() && muscle_problems.is_empty() {
                 // Every path that yields no model records why; keep the
                 // contract of a non-empty list regardless.
                 problems.push(RawProblem {
@@ -142,9 +168,12 @@ pub(crate) fn parse_tree(
                     message: "the model is incomplete".into(),
                 });
             }
+            let mut problems = render(source, problems);
+            problems.extend(muscle_problems);
+            problems.sort_by_key(|p| (p.line, p.column));
             Err(ModelError {
                 origin: origin_name.to_string(),
-                problems: render(source, problems),
+                problems,
             })
         }
     }
@@ -375,6 +404,71 @@ fn parse_document<'s>(source: &'s str, origin: &str) -> Result<Spanned<DeTable<'
             }],
         }
     })
+}
+
+/// A spatial model with the muscles of its `[[muscles]]` tables: the keys of a planar model's
+/// muscles (see [`crate::muscles`]), with geometric path points in the chain's links, three
+/// coordinates each in the link's frame, `link = "ground"` (or the base's name) for the base.
+///
+/// [`SpatialModel::from_toml_str`] checks the muscles too but keeps only the chain.
+///
+/// ```
+/// use armdyn_model::{MusclePathSpec, SpatialMuscleModel};
+///
+/// let src = "[[joints]]\ntype = \"revolute\"\naxis = [0, 1, 0]\n\
+///            [joints.link]\nname = \"arm\"\nmass = 1\ncom = [0, 0, -0.2]\n\
+///            inertia = { ixx = 0.01, iyy = 0.01, izz = 0.001 }\n\
+///            [[muscles]]\nname = \"flexor\"\nmax_isometric_force = 500\n\
+///            optimal_fiber_length = 0.1\ntendon_slack_length = 0.2\n\
+///            path = { points = [ { link = \"ground\", at = [0.03, 0, 0.05] },\n\
+///                                { link = \"arm\", at = [0.02, 0, -0.25] } ] }\n";
+/// let m = SpatialMuscleModel::from_toml_str(src, "arm.toml").unwrap();
+/// assert!(matches!(&m.muscles[0].path, MusclePathSpec::SpatialPoints(p) if p.len() == 2));
+///
+/// let bad = src.replace("\"arm\", at", "\"hand\", at").replace("0, 0.05", "0.05");
+/// let err = SpatialMuscleModel::from_toml_str(&bad, "arm.toml").unwrap_err();
+/// assert_eq!(
+///     err.to_string(),
+///     "arm.toml:14:45: muscles[1].path.points[1].at needs three coordinates [x, y, z] in m, \
+///      in its link's frame, got 2\n\
+///      arm.toml:15:10: muscles[1].path.points[2].link: no link named `hand` (the links: \
+///      base, arm; or \"ground\")"
+/// );
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialMuscleModel {
+    /// The chain.
+    pub model: SpatialModel,
+    /// Its muscles, in the file's order (possibly none).
+    pub muscles: Vec<MuscleSpec>,
+}
+
+impl SpatialMuscleModel {
+    /// Reads a spatial model (`[[joints]]` or a DH table) and its muscles from TOML source;
+    /// every problem of either is reported at once, at its line and column.
+    pub fn from_toml_str(source: &str, origin: &str) -> Result<SpatialMuscleModel, ModelError> {
+        let tree = parse_document(source, origin)?;
+        if !is_spatial(tree.get_ref()) {
+            return Err(ModelError::without_position(
+                origin,
+                format!(
+                    "{origin} is not a spatial model (it has no `joints`, `dh` or `convention`)"
+                ),
+            ));
+        }
+        parse_tree_with_muscles(source, origin, &stem(origin), &tree).map(|(l, muscles)| {
+            SpatialMuscleModel {
+                model: l.model,
+                muscles,
+            }
+        })
+    }
+
+    /// Reads a spatial model file with its muscles (as [`SpatialMuscleModel::from_toml_str`]).
+    pub fn from_file(path: &std::path::Path) -> Result<SpatialMuscleModel, ModelError> {
+        let origin = path.display().to_string();
+        Self::from_toml_str(&read(path)?, &origin)
+    }
 }
 
 /// A model of either kind, as a file describes it.

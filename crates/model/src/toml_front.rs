@@ -62,6 +62,8 @@ struct Reader<'s> {
     found: Vec<Found>,
     /// Fields already reported (`links[2].mass`): validation must not add that they are missing.
     reported: Vec<String>,
+    /// Whether path points have three coordinates (a spatial chain's) rather than two.
+    spatial: bool,
 }
 
 impl Reader<'_> {
@@ -165,7 +167,9 @@ impl Reader<'_> {
         let v = table.get(key)?;
         let field = join(path, key);
         let DeValue::Array(items) = v.get_ref() else {
-            let expected = if key == "at" {
+            let expected = if key == "at" && self.spatial {
+                "an array of three numbers [x, y, z]"
+            } else if key == "at" {
                 "an array of two numbers [x, y]"
             } else {
                 "an array of numbers, one per joint"
@@ -223,11 +227,12 @@ impl Reader<'_> {
         let iv = &t[kind];
         if kind == "points" {
             let DeValue::Array(items) = iv.get_ref() else {
-                self.mismatch(
-                    iv,
-                    &inner,
-                    "an array of points `{ link = \"…\", at = [x, y] }`",
-                );
+                let expected = if self.spatial {
+                    "an array of points `{ link = \"…\", at = [x, y, z] }`"
+                } else {
+                    "an array of points `{ link = \"…\", at = [x, y] }`"
+                };
+                self.mismatch(iv, &inner, expected);
                 self.reported.push(field);
                 return None;
             };
@@ -235,7 +240,12 @@ impl Reader<'_> {
             for (k, item) in items.iter().enumerate() {
                 let pf = format!("{inner}[{}]", k + 1);
                 let DeValue::Table(pt) = item.get_ref() else {
-                    self.mismatch(item, &pf, "a table `{ link = \"…\", at = [x, y] }`");
+                    let expected = if self.spatial {
+                        "a table `{ link = \"…\", at = [x, y, z] }`"
+                    } else {
+                        "a table `{ link = \"…\", at = [x, y] }`"
+                    };
+                    self.mismatch(item, &pf, expected);
                     self.reported.push(field);
                     return None;
                 };
@@ -468,7 +478,59 @@ impl Reader<'_> {
             links_at,
         }
     }
+}
 
+/// The `[[muscles]]` of a spatial model's document, checked against the names of `chain` (its
+/// links, base and movable joints; `None` when the skeleton could not be read): the muscles,
+/// complete only without problems, and every problem, located.
+pub(crate) fn spatial_muscles(
+    source: &str,
+    root: &DeTable<'_>,
+    chain: Option<&crate::muscles::SpatialLinks>,
+) -> (Vec<MuscleSpec>, Vec<Problem>) {
+    let mut reader = Reader {
+        source,
+        found: Vec::new(),
+        reported: Vec::new(),
+        spatial: true,
+    };
+    let raw = reader.muscles(root);
+    let (muscles, issues) = crate::muscles::validate_spatial_muscles(raw, chain);
+    let lines = LineIndex::new(source);
+    let mut problems: Vec<Problem> = reader
+        .found
+        .drain(..)
+        .map(|f| {
+            let (line, column) = lines.line_col(f.at.start);
+            Problem {
+                line,
+                column,
+                field: f.field,
+                message: f.message,
+                kind: None,
+            }
+        })
+        .collect();
+    problems.extend(
+        issues
+            .into_iter()
+            .filter(|issue| !reader.repeats(&issue.kind))
+            .map(|issue| {
+                let (line, column) = lines.line_col(issue.at.start);
+                Problem {
+                    line,
+                    column,
+                    message: issue.message(),
+                    field: issue.field,
+                    kind: Some(issue.kind),
+                }
+            }),
+    );
+    problems.sort_by_key(|p| (p.line, p.column));
+    (muscles, problems)
+}
+
+impl Reader<'_> {
     /// Whether a problem of validation only repeats one already reported: a missing value that
     /// was given but could not be read.
     fn repeats(&self, kind: &IssueKind) -> bool {
@@ -544,6 +606,7 @@ pub(crate) fn parse_with_muscles(
         source,
         found: Vec::new(),
         reported: Vec::new(),
+        spatial: false,
     };
     let raw = reader.model(tree.get_ref());
     let raw_muscles = reader.muscles(tree.get_ref());

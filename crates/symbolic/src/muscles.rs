@@ -157,6 +157,13 @@ pub fn muscle_equations(
                 a2: a2.clone(),
                 a3: a3.clone(),
             },
+            MusclePathSpec::SpatialPoints(_) => {
+                return Err(mismatch(
+                    "its path has points of a spatial chain (three coordinates); this planar \
+                     derivation takes planar points"
+                        .into(),
+                ));
+            }
             MusclePathSpec::Points(points) => {
                 let rational = |x: f64| {
                     exact(x).ok_or(MuscleEquationError::Inexact {
