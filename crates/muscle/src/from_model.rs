@@ -7,13 +7,16 @@
 
 use thiserror::Error;
 
-use armdyn_model::{ActivationLaw, Model, MuscleFamily, MusclePathSpec, MuscleSpec, TendonKind};
+use armdyn_model::{
+    ActivationLaw, Model, MuscleFamily, MusclePathSpec, MuscleSpec, SpatialModel, TendonKind,
+};
 
 use crate::activation::{DeGroote2016Activation, Thelen2003Activation};
 use crate::arm::{Activation, Muscle, MuscleDrivenArm, Tendon};
 use crate::geometric::GeometricPath;
 use crate::musculotendon::{MusculotendonDeGroote2016, MusculotendonParams};
 use crate::paths::{ConstantMomentArms, Path, PolynomialPath};
+use crate::spatial_path::SpatialGeometricPath;
 use crate::thelen::{Musculotendon, MusculotendonThelen2003};
 
 /// The muscles of a model for an arm of `N` joints and `K` muscles.
@@ -77,7 +80,42 @@ pub fn path<const N: usize>(
     skeleton: &Model,
     spec: &MuscleSpec,
 ) -> Result<Path<N>, FromModelError> {
+    path_on(Skeleton::Planar(skeleton), spec)
+}
+
+/// One muscle's path on a spatial chain (constant and polynomial paths have one value per
+/// movable joint, geometric ones points in its links).
+///
+/// # Errors
+///
+/// A path without one value per joint, or a geometric path that does not fit the chain.
+pub fn spatial_path<const N: usize>(
+    skeleton: &SpatialModel,
+    spec: &MuscleSpec,
+) -> Result<Path<N>, FromModelError> {
+    path_on(Skeleton::Spatial(skeleton), spec)
+}
+
+/// The skeleton muscles are put on.
+#[derive(Clone, Copy)]
+enum Skeleton<'a> {
+    Planar(&'a Model),
+    Spatial(&'a SpatialModel),
+}
+
+fn path_on<const N: usize>(
+    skeleton: Skeleton<'_>,
+    spec: &MuscleSpec,
+) -> Result<Path<N>, FromModelError> {
     let n = &spec.name;
+    let geometric = |e: crate::GeometricPathError| FromModelError::Muscle {
+        name: n.clone(),
+        message: e.to_string(),
+    };
+    let wrong = |what: &str| FromModelError::Muscle {
+        name: n.clone(),
+        message: format!("its path has points of a {what}, not of this skeleton"),
+    };
     Ok(match &spec.path {
         MusclePathSpec::Constant {
             length,
@@ -92,14 +130,18 @@ pub fn path<const N: usize>(
             a2: array(n, "a2", a2)?,
             a3: array(n, "a3", a3)?,
         }),
-        MusclePathSpec::Points(points) => Path::Geometric(
-            GeometricPath::on_model(skeleton, points.clone()).map_err(|e| {
-                FromModelError::Muscle {
-                    name: n.clone(),
-                    message: e.to_string(),
-                }
-            })?,
-        ),
+        MusclePathSpec::Points(points) => match skeleton {
+            Skeleton::Planar(m) => {
+                Path::Geometric(GeometricPath::on_model(m, points.clone()).map_err(geometric)?)
+            }
+            Skeleton::Spatial(_) => return Err(wrong("planar arm (two coordinates)")),
+        },
+        MusclePathSpec::SpatialPoints(points) => match skeleton {
+            Skeleton::Spatial(m) => {
+                Path::Spatial(SpatialGeometricPath::on_model(m, points.clone()).map_err(geometric)?)
+            }
+            Skeleton::Planar(_) => return Err(wrong("spatial chain (three coordinates)")),
+        },
     })
 }
 
@@ -141,6 +183,25 @@ pub fn model_muscles<const N: usize, const K: usize>(
     skeleton: &Model,
     specs: &[MuscleSpec],
 ) -> Result<ModelMuscles<N, K>, FromModelError> {
+    muscles_on(Skeleton::Planar(skeleton), specs)
+}
+
+/// [`model_muscles`] on the `N` movable joints of a spatial chain.
+///
+/// # Errors
+///
+/// As [`model_muscles`].
+pub fn spatial_model_muscles<const N: usize, const K: usize>(
+    skeleton: &SpatialModel,
+    specs: &[MuscleSpec],
+) -> Result<ModelMuscles<N, K>, FromModelError> {
+    muscles_on(Skeleton::Spatial(skeleton), specs)
+}
+
+fn muscles_on<const N: usize, const K: usize>(
+    skeleton: Skeleton<'_>,
+    specs: &[MuscleSpec],
+) -> Result<ModelMuscles<N, K>, FromModelError> {
     if specs.len() != K || K == 0 {
         return Err(FromModelError::MuscleCount {
             got: specs.len(),
@@ -169,7 +230,7 @@ pub fn model_muscles<const N: usize, const K: usize>(
         built.push(Muscle {
             name: s.name.clone(),
             model: musculotendon(s)?,
-            path: path::<N>(skeleton, s)?,
+            path: path_on::<N>(skeleton, s)?,
         });
     }
     let muscles: [Muscle<Path<N>>; K] =

@@ -65,6 +65,9 @@ pub enum GeometricPathError {
     /// A coordinate or link length that is not finite.
     #[error("point {0} has a coordinate that is not finite")]
     NotFinite(usize),
+    /// A movable joint (1-based among the model's joints) whose axis has no direction.
+    #[error("joint {0} has an axis without a direction")]
+    NoAxis(usize),
     /// The chain is not `N` links long.
     #[error("the chain has {got} links, not {want}")]
     Joints {

@@ -18,7 +18,8 @@
 //!   either family;
 //! * [`paths`] — musculotendon lengths `l(q)` and moment arms `r = −∂l/∂q` (constant moment
 //!   arms, MotorNet's polynomial paths) and [`geometric`] paths (straight segments between
-//!   points fixed in the links, OpenSim's `GeometryPath` without wrapping);
+//!   points fixed in the links, OpenSim's `GeometryPath` without wrapping) on planar arms, and
+//!   [`spatial_path`]s on spatial chains;
 //! * [`arm`] — a skeleton (any `armdyn_runtime::ArmDynamics`) driven by muscles: the state
 //!   derivative from excitations;
 //! * [`jacobian`] — the exact Jacobian `∂f/∂x` (dual numbers for the muscles, the
@@ -27,7 +28,8 @@
 //! * [`static_optimization`] — OpenSim's static optimization: least `Σ a²` activations that
 //!   produce a motion's torques, with reserve actuators;
 //! * [`arm26`] — MotorNet's six-muscle, two-joint arm;
-//! * [`from_model`] — the `[[muscles]]` of a model file as this crate's muscles.
+//! * [`from_model`] — the `[[muscles]]` of a model file (planar or spatial) as this crate's
+//!   muscles.
 //!
 //! Sign conventions: lengths in metres, velocities positive when the fibre or the
 //! musculotendon **lengthens**, forces in newtons and positive in tension. Normalized fibre
@@ -65,6 +67,7 @@ pub mod jacobian;
 pub mod musculotendon;
 pub mod paths;
 pub mod simulate;
+pub mod spatial_path;
 pub mod static_optimization;
 pub mod thelen;
 
@@ -74,7 +77,7 @@ pub use arm::{
     StateSizeError,
 };
 pub use curves::DeGroote2016Curves;
-pub use from_model::{FromModelError, ModelMuscles, model_muscles};
+pub use from_model::{FromModelError, ModelMuscles, model_muscles, spatial_model_muscles};
 pub use geometric::{GeometricPath, GeometricPathError, PathError};
 pub use jacobian::JacobianError;
 pub use musculotendon::{
@@ -86,6 +89,7 @@ pub use simulate::{
     ConstantExcitation, ExcitationError, ExcitationInput, ExcitationTable, Integrator,
     MuscleRunError, MuscleRunOptions, MuscleSample, Tendon, simulate_muscles,
 };
+pub use spatial_path::SpatialGeometricPath;
 pub use static_optimization::{StaticOptimization, StaticOptimizationError, StaticSolution};
 pub use thelen::{Musculotendon, MusculotendonThelen2003, Thelen2003Curves};
 

@@ -12,6 +12,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::c;
 use crate::geometric::{GeometricPath, PathError};
+use crate::spatial_path::SpatialGeometricPath;
 
 /// A musculotendon path over `N` joint coordinates.
 pub trait MusclePath<const N: usize> {
@@ -96,6 +97,8 @@ pub enum Path<const N: usize> {
     Polynomial(PolynomialPath<N>),
     /// [`GeometricPath`].
     Geometric(GeometricPath<N>),
+    /// [`SpatialGeometricPath`].
+    Spatial(SpatialGeometricPath<N>),
 }
 
 impl<const N: usize> MusclePath<N> for Path<N> {
@@ -104,6 +107,7 @@ impl<const N: usize> MusclePath<N> for Path<N> {
             Path::Constant(p) => p.length(q),
             Path::Polynomial(p) => p.length(q),
             Path::Geometric(p) => p.length(q),
+            Path::Spatial(p) => p.length(q),
         }
     }
 
@@ -112,12 +116,14 @@ impl<const N: usize> MusclePath<N> for Path<N> {
             Path::Constant(p) => p.moment_arms(q),
             Path::Polynomial(p) => p.moment_arms(q),
             Path::Geometric(p) => p.moment_arms(q),
+            Path::Spatial(p) => p.moment_arms(q),
         }
     }
 
     fn check<T: RealField + Copy>(&self, q: &SVector<T, N>) -> Result<(), PathError> {
         match self {
             Path::Geometric(p) => p.check(q),
+            Path::Spatial(p) => p.check(q),
             _ => Ok(()),
         }
     }
