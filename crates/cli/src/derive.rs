@@ -158,6 +158,16 @@ pub fn run(
                 symbolic_lengths,
                 numeric,
             };
+            let muscles = crate::muscles::spatial_muscle_count(arg);
+            if muscles > 0 {
+                crate::rows::note(&format!(
+                    "model `{}` has {muscles} muscles on geometric paths; `derive` prints the \
+                     muscle equations of planar arms only (a spatial path's length is a sum of \
+                     square roots, which the spatial engine's expression graph does not \
+                     express); `armdyn muscles {arg}` tabulates their lengths and moment arms",
+                    model.name
+                ));
+            }
             if format == Format::Unicode
                 && model.dof() <= spatial::SMALL_CHAIN
                 && let Some(text) = spatial::canonical(&model, symbolic_lengths, numeric)

@@ -1,42 +1,76 @@
-//! Muscle-driven arms: the `[[muscles]]` of a planar model file on the generated skeleton of
-//! its structure, for `armdyn simulate MODEL --excitation E` and `armdyn muscles MODEL`.
+//! Muscle-driven arms: the `[[muscles]]` of a model file on its skeleton, for
+//! `armdyn simulate MODEL --excitation E`, `armdyn muscles MODEL` and
+//! `armdyn inverse --muscles`. A planar model runs on the generated skeleton of its structure;
+//! a spatial chain on the runtime's reference chain (`SpatialChain`, recursive Newton–Euler,
+//! with its derivatives by dual numbers), nothing compiled.
 //!
 //! The muscle crate's arm is generic over the number of joints `N` and muscles `K` (and the
 //! stacked state's size `M`, which stable Rust cannot compute from them), so a model's sizes
-//! pick one of the instantiations listed in [`with_muscle_arm`]: relative chains of 1 to
-//! [`MAX_JOINTS`] links with 1 to [`MAX_MUSCLES`] muscles.
+//! pick one of the instantiations listed in [`with_muscle_arm`]: planar relative chains of 1 to
+//! [`MAX_JOINTS`] links and spatial chains of 1 to [`MAX_SPATIAL_JOINTS`] movable joints, each
+//! with 1 to [`MAX_MUSCLES`] muscles. Every pair of sizes is one more copy of the commands'
+//! code in the binary (and in its build time), which is what bounds them.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use armdyn_generated::chains::Chain3;
 use armdyn_generated::{OneLinkArm, TwoLinkArm};
-use armdyn_model::{AngleConvention, AnyModel, Model, MuscleModel, MuscleSpec};
+use armdyn_model::{
+    AngleConvention, AnyModel, JointType, Model, MuscleModel, MuscleSpec, SpatialModel,
+    SpatialMuscleModel,
+};
 use armdyn_muscle::simulate::{
     ConstantExcitation, ExcitationInput, ExcitationTable, Integrator, MuscleRunOptions,
     MuscleSample, simulate_muscles,
 };
-use armdyn_muscle::{MuscleDrivenArm, Path as MusclePath, Tendon, model_muscles};
+use armdyn_muscle::{
+    MuscleDrivenArm, Path as MusclePath, Tendon, model_muscles, spatial_model_muscles,
+};
+use armdyn_runtime::dual::DualDerivatives;
 use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
 use armdyn_runtime::{ArmDerivatives, HandKinematics};
 use armdyn_sim::{Method, Sample, header_in};
 
-use crate::arms::{ArmInfo, FromModel};
+use crate::arms::{ArmInfo, FromModel, JointInfo};
 use crate::failure::Failure;
 use crate::output;
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
 use crate::units::{self, Measure};
 
-/// Most joints of a muscle-driven arm that runs without compiling code.
+/// Most links of a planar muscle-driven arm that runs without compiling code.
 pub const MAX_JOINTS: usize = 3;
+/// Most movable joints of a spatial muscle-driven chain.
+pub const MAX_SPATIAL_JOINTS: usize = 4;
 /// Most muscles of such an arm.
 pub const MAX_MUSCLES: usize = 8;
 
-/// A planar model with at least one muscle, and where it came from.
+/// The skeleton of a muscle-driven model.
+pub enum Skeleton {
+    /// A planar arm.
+    Planar(Model),
+    /// A spatial chain.
+    Spatial(SpatialModel),
+}
+
+impl Skeleton {
+    /// The model's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Skeleton::Planar(m) => &m.name,
+            Skeleton::Spatial(m) => &m.name,
+        }
+    }
+}
+
+/// A model with at least one muscle, and where it came from.
 pub struct Loaded {
-    /// The skeleton and its muscles.
-    pub model: MuscleModel,
+    /// The skeleton.
+    pub skeleton: Skeleton,
+    /// Its muscles.
+    pub muscles: Vec<MuscleSpec>,
     /// The origin used in messages (the path, or `models/<name>.toml`).
     pub origin: String,
 }
@@ -45,18 +79,26 @@ pub struct Loaded {
 /// muscles.
 ///
 /// # Errors
-/// An input error for a spatial model or a URDF file, a model without muscles, and every
-/// problem of the file.
+/// An input error for a URDF file, a model without muscles, and every problem of the file.
 pub fn load(arg: &str, why: &str) -> Result<Loaded, Failure> {
     let path = Path::new(arg);
-    let (model, origin) = if path.exists() {
-        if let AnyModel::Spatial(_) = AnyModel::from_file(path).map_err(Failure::model)? {
-            return Err(spatial(arg, why));
+    let (skeleton, muscles, origin) = if path.exists() {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+        {
+            return Err(Failure::input(format!(
+                "`{arg}` is a URDF file, which has no muscles; {why} takes the [[muscles]] of a \
+                 model file (`armdyn import` writes a URDF chain as one)"
+            )));
         }
-        (
-            MuscleModel::from_file(path).map_err(Failure::model)?,
-            arg.to_string(),
-        )
+        if let AnyModel::Spatial(_) = AnyModel::from_file(path).map_err(Failure::model)? {
+            let m = SpatialMuscleModel::from_file(path).map_err(Failure::model)?;
+            (Skeleton::Spatial(m.model), m.muscles, arg.to_string())
+        } else {
+            let m = MuscleModel::from_file(path).map_err(Failure::model)?;
+            (Skeleton::Planar(m.model), m.muscles, arg.to_string())
+        }
     } else {
         let Some(found) = shipped::find(arg) else {
             return Err(Failure::input(format!(
@@ -64,22 +106,28 @@ pub fn load(arg: &str, why: &str) -> Result<Loaded, Failure> {
                 shipped::names()
             )));
         };
+        let origin = found.origin();
         if let AnyModel::Spatial(_) = found.any_model()? {
-            return Err(spatial(arg, why));
+            let m =
+                SpatialMuscleModel::from_toml_str(found.source, &origin).map_err(Failure::model)?;
+            (Skeleton::Spatial(m.model), m.muscles, origin)
+        } else {
+            let m = MuscleModel::from_toml_str(found.source, &origin).map_err(Failure::model)?;
+            (Skeleton::Planar(m.model), m.muscles, origin)
         }
-        (
-            MuscleModel::from_toml_str(found.source, &found.origin()).map_err(Failure::model)?,
-            found.origin(),
-        )
     };
-    if model.muscles.is_empty() {
+    if muscles.is_empty() {
         return Err(Failure::input(format!(
             "{origin}: model `{}` has no [[muscles]]; {why} needs a model with muscles (the \
-             shipped arm26 has six)",
-            model.model.name
+             shipped arm26 and human_arm have six)",
+            skeleton.name()
         )));
     }
-    Ok(Loaded { model, origin })
+    Ok(Loaded {
+        skeleton,
+        muscles,
+        origin,
+    })
 }
 
 /// The `[[muscles]]` of the planar model a `MODEL` argument names, as [`load`] finds it;
@@ -94,27 +142,34 @@ pub fn specs_of(arg: &str) -> Vec<MuscleSpec> {
     read.map(|m| m.muscles).unwrap_or_default()
 }
 
-fn spatial(arg: &str, why: &str) -> Failure {
-    Failure::input(format!(
-        "`{arg}` is a spatial model; {why} takes the [[muscles]] of planar model files"
-    ))
+/// The number of `[[muscles]]` of the spatial model a `MODEL` argument names (0 for a model
+/// that is not a spatial TOML file or does not read).
+pub fn spatial_muscle_count(arg: &str) -> usize {
+    let path = Path::new(arg);
+    let read = if path.exists() {
+        SpatialMuscleModel::from_file(path).ok()
+    } else {
+        shipped::find(arg)
+            .and_then(|f| SpatialMuscleModel::from_toml_str(f.source, &f.origin()).ok())
+    };
+    read.map_or(0, |m| m.muscles.len())
 }
 
 /// A command run on a muscle-driven arm of any supported size.
 pub trait MuscleTask {
     /// What the command returns.
     type Output;
-    /// Runs on `arm` (`N` joints, `K` muscles, the generated skeleton with the model's
-    /// values) whose muscles share `tendon`; `MR = 2N + K` and `ME = 2N + 2K` are the sizes of
-    /// its rigid- and elastic-tendon states.
-    fn run<A, const N: usize, const K: usize, const MR: usize, const ME: usize>(
+    /// Runs on `arm` (`N` joints, `K` muscles, the skeleton with the model's values, its hand
+    /// in `D` dimensions: 2 planar, 3 spatial) whose muscles share `tendon`; `MR = 2N + K` and
+    /// `ME = 2N + 2K` are the sizes of its rigid- and elastic-tendon states.
+    fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
         tendon: Tendon,
         info: &ArmInfo,
     ) -> Result<Self::Output, Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy;
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy;
 }
 
 fn build<A: FromModel, const N: usize, const K: usize>(
@@ -128,14 +183,44 @@ fn build<A: FromModel, const N: usize, const K: usize>(
     Ok((set.on(skeleton), tendon))
 }
 
-macro_rules! dispatch {
-    ($task:expr, $model:expr, $muscles:expr, $info:expr, $n:expr, $k:expr;
-     $($arm:ident $nn:literal: $($kk:literal $mr:literal $me:literal),*;)*) => {
-        match ($n, $k) {
-            $($(($nn, $kk) => {
-                let (arm, tendon) = build::<$arm<f64>, $nn, $kk>($model, $muscles)?;
-                $task.run::<_, $nn, $kk, $mr, $me>(arm, tendon, $info)
-            })*)*
+/// A spatial chain's muscle-driven arm: the reference chain with dual-number derivatives.
+type SpatialSkeleton<const N: usize> =
+    DualDerivatives<SpatialChain<f64, N>, SpatialChain<Dual64, N>>;
+use armdyn_runtime::dual::Dual64;
+
+fn build_spatial<const N: usize, const K: usize>(
+    model: &SpatialModel,
+    muscles: &[MuscleSpec],
+    origin: &str,
+) -> Result<
+    (
+        MuscleDrivenArm<SpatialSkeleton<N>, MusclePath<N>, N, K>,
+        Tendon,
+    ),
+    Failure,
+> {
+    let chain = SpatialChain::<f64, N>::from_model(model).map_err(|e| match e {
+        ModelChainError::JointCount { .. } => Failure::failed(format!("internal error: {e}")),
+        ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
+    })?;
+    let set = spatial_model_muscles::<N, K>(model, muscles)
+        .map_err(|e| Failure::input(format!("model `{}`: {e}", model.name)))?;
+    let tendon = set.tendon;
+    Ok((set.on(DualDerivatives::spatial(chain)), tendon))
+}
+
+/// Runs `$go!($($pre)* N, K)` for the model's `K` among 1 to [`MAX_MUSCLES`] (8).
+macro_rules! over_muscles {
+    ($go:ident ($($pre:tt)*) $nn:literal, $k:expr) => {
+        match $k {
+            1 => $go!($($pre)* $nn, 1),
+            2 => $go!($($pre)* $nn, 2),
+            3 => $go!($($pre)* $nn, 3),
+            4 => $go!($($pre)* $nn, 4),
+            5 => $go!($($pre)* $nn, 5),
+            6 => $go!($($pre)* $nn, 6),
+            7 => $go!($($pre)* $nn, 7),
+            8 => $go!($($pre)* $nn, 8),
             _ => unreachable!("sizes checked before"),
         }
     };
@@ -145,11 +230,21 @@ macro_rules! dispatch {
 ///
 /// # Errors
 /// An input error for absolute angles, damping on other rates than the joints', or sizes
-/// beyond [`MAX_JOINTS`] and [`MAX_MUSCLES`]; else the task's error.
+/// beyond [`MAX_JOINTS`] (planar), [`MAX_SPATIAL_JOINTS`] (spatial) and [`MAX_MUSCLES`]; else
+/// the task's error.
 pub fn with_muscle_arm<T: MuscleTask>(loaded: &Loaded, task: T) -> Result<T::Output, Failure> {
-    let model = &loaded.model.model;
-    let muscles = &loaded.model.muscles;
-    let origin = &loaded.origin;
+    match &loaded.skeleton {
+        Skeleton::Planar(model) => with_planar(model, &loaded.muscles, &loaded.origin, task),
+        Skeleton::Spatial(model) => with_spatial(model, &loaded.muscles, &loaded.origin, task),
+    }
+}
+
+fn with_planar<T: MuscleTask>(
+    model: &Model,
+    muscles: &[MuscleSpec],
+    origin: &str,
+    task: T,
+) -> Result<T::Output, Failure> {
     let (n, k) = (model.dof(), muscles.len());
     if model.angles != AngleConvention::Relative {
         return Err(Failure::input(format!(
@@ -169,8 +264,8 @@ pub fn with_muscle_arm<T: MuscleTask>(loaded: &Loaded, task: T) -> Result<T::Out
     }
     if n > MAX_JOINTS || k > MAX_MUSCLES {
         return Err(Failure::input(format!(
-            "{origin}: model `{}` has {n} links and {k} muscles; muscle-driven arms run without \
-             compiling code for up to {MAX_JOINTS} links and {MAX_MUSCLES} muscles",
+            "{origin}: model `{}` has {n} links and {k} muscles; planar muscle-driven arms run \
+             without compiling code for up to {MAX_JOINTS} links and {MAX_MUSCLES} muscles",
             model.name
         )));
     }
@@ -178,11 +273,62 @@ pub fn with_muscle_arm<T: MuscleTask>(loaded: &Loaded, task: T) -> Result<T::Out
         name: model.name.clone(),
         joints: Vec::new(),
     };
-    dispatch!(task, model, muscles, &info, n, k;
-        OneLinkArm 1: 1 3 4, 2 4 6, 3 5 8, 4 6 10, 5 7 12, 6 8 14, 7 9 16, 8 10 18;
-        TwoLinkArm 2: 1 5 6, 2 6 8, 3 7 10, 4 8 12, 5 9 14, 6 10 16, 7 11 18, 8 12 20;
-        Chain3 3: 1 7 8, 2 8 10, 3 9 12, 4 10 14, 5 11 16, 6 12 18, 7 13 20, 8 14 22;
-    )
+    macro_rules! planar {
+        ($arm:ident $nn:literal, $kk:literal) => {{
+            let (arm, tendon) = build::<$arm<f64>, $nn, $kk>(model, muscles)?;
+            task.run::<_, 2, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(arm, tendon, &info)
+        }};
+    }
+    match n {
+        1 => over_muscles!(planar(OneLinkArm) 1, k),
+        2 => over_muscles!(planar(TwoLinkArm) 2, k),
+        3 => over_muscles!(planar(Chain3) 3, k),
+        _ => unreachable!("sizes checked before"),
+    }
+}
+
+fn with_spatial<T: MuscleTask>(
+    model: &SpatialModel,
+    muscles: &[MuscleSpec],
+    origin: &str,
+    task: T,
+) -> Result<T::Output, Failure> {
+    let (n, k) = (model.dof(), muscles.len());
+    if n == 0 || n > MAX_SPATIAL_JOINTS || k > MAX_MUSCLES {
+        return Err(Failure::input(format!(
+            "{origin}: model `{}` has {n} movable joints and {k} muscles; spatial \
+             muscle-driven chains run for 1 to {MAX_SPATIAL_JOINTS} movable joints and up to \
+             {MAX_MUSCLES} muscles",
+            model.name
+        )));
+    }
+    let info = ArmInfo {
+        name: model.name.clone(),
+        joints: model
+            .merge_fixed()
+            .joints
+            .iter()
+            .map(|j| JointInfo {
+                name: j.name.clone(),
+                prismatic: j.kind == JointType::Prismatic,
+                lower: j.limits.lower,
+                upper: j.limits.upper,
+            })
+            .collect(),
+    };
+    macro_rules! spatial {
+        ($nn:literal, $kk:literal) => {{
+            let (arm, tendon) = build_spatial::<$nn, $kk>(model, muscles, origin)?;
+            task.run::<_, 3, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(arm, tendon, &info)
+        }};
+    }
+    match n {
+        1 => over_muscles!(spatial() 1, k),
+        2 => over_muscles!(spatial() 2, k),
+        3 => over_muscles!(spatial() 3, k),
+        4 => over_muscles!(spatial() 4, k),
+        _ => unreachable!("sizes checked before"),
+    }
 }
 
 /// The excitations of a run.
@@ -583,14 +729,14 @@ struct SimulateMuscles {
 impl MuscleTask for SimulateMuscles {
     type Output = ();
 
-    fn run<A, const N: usize, const K: usize, const MR: usize, const ME: usize>(
+    fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
         tendon: Tendon,
         info: &ArmInfo,
     ) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
     {
         let args = &self.args;
         let (t_end, dt) = args.time.parse()?;
@@ -636,7 +782,7 @@ impl MuscleTask for SimulateMuscles {
             None => None,
             Some(text) => Some(activations::<K>(text, &names)?),
         };
-        let mut columns = header_in(N, 2);
+        let mut columns = header_in(N, D);
         columns.extend(muscle_columns(&names, tendon));
         let options = MuscleRunOptions {
             integrator,
@@ -672,7 +818,7 @@ impl MuscleTask for SimulateMuscles {
                 }
             };
             let sample =
-                Sample::<N, 2>::of(&arm.skeleton, s.t, s.q, s.qd, rate.qdd, s.muscles.torque);
+                Sample::<N, D>::of(&arm.skeleton, s.t, s.q, s.qd, rate.qdd, s.muscles.torque);
             values.clear();
             values.extend(sample.values());
             values.extend(s.activations.iter());
@@ -780,13 +926,14 @@ pub fn simulate(args: SimulateArgs, excitation: String) -> Result<(), Failure> {
     let output = args.output.clone();
     let before = crate::sidecar::stamp(output.as_deref());
     let result = with_muscle_arm(&loaded, SimulateMuscles { args, excitation });
-    crate::sidecar::record(
-        output.as_deref(),
-        &loaded.model.model,
-        "simulate",
-        before,
-        result,
-    )
+    match &loaded.skeleton {
+        Skeleton::Planar(m) => {
+            crate::sidecar::record(output.as_deref(), m, "simulate", before, result)
+        }
+        Skeleton::Spatial(m) => {
+            crate::sidecar::record(output.as_deref(), m, "simulate", before, result)
+        }
+    }
 }
 
 /// Output formats of `armdyn muscles`.
@@ -801,7 +948,8 @@ pub enum TableFormat {
 /// Options of `armdyn muscles`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MusclesCommand {
-    /// A planar model file with [[muscles]] or a shipped model with muscles (arm26).
+    /// A model file with [[muscles]] (planar or spatial) or a shipped model with muscles
+    /// (arm26, arm26_paths, human_arm).
     #[arg(value_name = "MODEL")]
     pub model: String,
     /// The posture: joint angles, one per joint, in radians (2.4) or degrees (135deg).
@@ -876,14 +1024,14 @@ struct Table {
 impl MuscleTask for Table {
     type Output = String;
 
-    fn run<A, const N: usize, const K: usize, const MR: usize, const ME: usize>(
+    fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
         tendon: Tendon,
         info: &ArmInfo,
     ) -> Result<String, Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
     {
         let args = &self.args;
         let q = joint_vector::<N>("--at", args.at.as_deref(), Measure::Angle, info, false)?
@@ -1148,14 +1296,14 @@ fn reserve_needed(reserve: f64, required: f64) -> bool {
 impl MuscleTask for InverseMuscles {
     type Output = ();
 
-    fn run<A, const N: usize, const K: usize, const MR: usize, const ME: usize>(
+    fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
         tendon: Tendon,
         info: &ArmInfo,
     ) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
     {
         use armdyn_muscle::StaticOptimization;
         let args = &self.args;
@@ -1193,7 +1341,7 @@ impl MuscleTask for InverseMuscles {
             );
         }
         let rows =
-            crate::inverse::recorded::<A, N, 2>(&arm.skeleton, path, args.derivatives, info)?;
+            crate::inverse::recorded::<A, N, D>(&arm.skeleton, path, args.derivatives, info)?;
         let what = format!("static optimization of {}", info.name);
         let options = StaticOptimization {
             reserve_optimal_torque: reserve,

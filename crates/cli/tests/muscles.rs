@@ -428,7 +428,7 @@ fn bad_excitations_are_located() {
     let e = fails(&["simulate", "two_link", "--excitation", "0.1"], 2);
     contains(&e, "model `two_link_arm` has no [[muscles]]");
     let e = fails(&["simulate", "ur5", "--excitation", "0.1"], 2);
-    contains(&e, "`ur5` is a spatial model");
+    contains(&e, "model `ur5` has no [[muscles]]");
     let e = fails(
         &["simulate", "arm26", "--excitation", "0.1", "--torque", "1"],
         2,

@@ -245,12 +245,14 @@ where
         let mut velocities = SVector::<T, K>::zeros();
         let mut arms = SMatrix::<T, N, K>::zeros();
         for (i, m) in self.muscles.iter().enumerate() {
-            m.path.check(q).map_err(|source| MuscleArmError::Path {
-                index: i,
-                name: m.name.clone(),
-                source,
-            })?;
-            let l = m.path.length(q);
+            let (l, r) =
+                m.path
+                    .length_and_moment_arms(q)
+                    .map_err(|source| MuscleArmError::Path {
+                        index: i,
+                        name: m.name.clone(),
+                        source,
+                    })?;
             if l <= T::zero() || !l.is_finite() {
                 return Err(MuscleArmError::PathLength {
                     index: i,
@@ -258,7 +260,6 @@ where
                     length: format!("{l}"),
                 });
             }
-            let r = m.path.moment_arms(q);
             lengths[i] = l;
             velocities[i] = -r.dot(qd);
             arms.set_column(i, &r);

@@ -29,6 +29,19 @@ pub trait MusclePath<const N: usize> {
     fn check<T: RealField + Copy>(&self, _q: &SVector<T, N>) -> Result<(), PathError> {
         Ok(())
     }
+    /// The length and the moment arms at `q` in one pass where the path allows (a geometric
+    /// path computes its frames once), or why they are undefined ([`check`](Self::check)).
+    ///
+    /// # Errors
+    ///
+    /// Why the path is undefined at `q`.
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        self.check(q)?;
+        Ok((self.length(q), self.moment_arms(q)))
+    }
 }
 
 /// Constant moment arms (a table as in Selen, Franklin & Wolpert's arm models):
@@ -125,6 +138,18 @@ impl<const N: usize> MusclePath<N> for Path<N> {
             Path::Geometric(p) => p.check(q),
             Path::Spatial(p) => p.check(q),
             _ => Ok(()),
+        }
+    }
+
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        match self {
+            Path::Constant(p) => Ok((p.length(q), p.moment_arms(q))),
+            Path::Polynomial(p) => Ok((p.length(q), p.moment_arms(q))),
+            Path::Geometric(p) => p.try_length_and_moment_arms(q),
+            Path::Spatial(p) => p.try_length_and_moment_arms(q),
         }
     }
 }

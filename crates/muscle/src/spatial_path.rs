@@ -285,4 +285,11 @@ impl<const N: usize> MusclePath<N> for SpatialGeometricPath<N> {
     fn check<T: RealField + Copy>(&self, q: &SVector<T, N>) -> Result<(), PathError> {
         self.try_length_and_moment_arms(q).map(|_| ())
     }
+
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        self.try_length_and_moment_arms(q)
+    }
 }

@@ -1,0 +1,289 @@
+//! Muscle-driven spatial chains on the command line: the shipped human_arm's six muscles
+//! (arm26's, on 3-D geometric paths) in `armdyn muscles` against OpenSim 4.6's lengths and
+//! moment arms of the same paths, and `armdyn simulate --excitation` against physical laws on
+//! the rows it writes.
+
+mod common;
+
+use std::path::Path;
+
+use common::{Csv, contains, fails, ok};
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const MUSCLES: [&str; 6] = ["TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"];
+
+/// OpenSim 4.6's length and moment arms of `muscle` at the posture of `row` of the committed
+/// CSV (crates/muscle/tests/data/human_arm_opensim.py): `(q, l, r)`.
+fn opensim(row: usize, muscle: usize) -> ([f64; 4], f64, [f64; 4]) {
+    let csv = include_str!("../../muscle/tests/data/human_arm_opensim.csv");
+    let v: Vec<f64> = csv
+        .lines()
+        .nth(row + 1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let at = 4 + 5 * muscle;
+    (
+        [v[0], v[1], v[2], v[3]],
+        v[at],
+        [v[at + 1], v[at + 2], v[at + 3], v[at + 4]],
+    )
+}
+
+#[test]
+fn muscles_table_of_human_arm_equals_opensim() {
+    for row in [3, 6] {
+        let (q, _, _) = opensim(row, 0);
+        let at: Vec<String> = q.iter().map(|v| v.to_string()).collect();
+        let text = ok(&["muscles", "human_arm", "--at", &at.join(",")]).stdout;
+        for (i, name) in MUSCLES.iter().enumerate() {
+            let (_, l, r) = opensim(row, i);
+            let line = text
+                .lines()
+                .find(|l| l.split_whitespace().next() == Some(name))
+                .unwrap_or_else(|| panic!("no row for {name} in:\n{text}"));
+            let cells: Vec<&str> = line.split_whitespace().skip(1).collect();
+            let num = |k: usize| -> f64 { cells[k].parse().unwrap() };
+            // Printed to 5 decimals.
+            assert!((num(0) - l).abs() <= 5e-6, "{line}: l vs OpenSim {l}");
+            for (j, r) in r.iter().enumerate() {
+                assert!(
+                    (num(2 + j) - r).abs() <= 5e-6,
+                    "{line}: r{} vs OpenSim {r}",
+                    j + 1
+                );
+            }
+        }
+    }
+    // The CSV sweep: every moment arm is minus the central difference of the length (steps
+    // of 0.75°, error O(h²) up to about 1e-5 m where a short segment swings).
+    let points = 201;
+    let csv = ok(&[
+        "muscles",
+        "human_arm",
+        "--format",
+        "csv",
+        "--at",
+        "0.3,0.2,0.1,1",
+        "--range",
+        "-60deg:90deg",
+        "--points",
+        &points.to_string(),
+    ])
+    .stdout;
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 4 * points);
+    let num = |r: &Vec<&str>, c: usize| -> f64 { r[c].parse().unwrap() };
+    for joint in 1..=4 {
+        let sweep: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == joint.to_string()).collect();
+        let qc = col(&format!("q{joint}"));
+        for m in MUSCLES {
+            let (lc, rc) = (col(&format!("l_{m}")), col(&format!("r_{m}")));
+            for k in 1..sweep.len() - 1 {
+                let h = num(sweep[k + 1], qc) - num(sweep[k - 1], qc);
+                let fd = -(num(sweep[k + 1], lc) - num(sweep[k - 1], lc)) / h;
+                let r = num(sweep[k], rc);
+                assert!((r - fd).abs() < 3e-5, "{m} joint {joint}: r {r} vs {fd}");
+            }
+        }
+    }
+    let e = fails(&["muscles", "human_arm", "--at", "1,2,3"], 2);
+    contains(&e, "--at");
+    let e = fails(&["muscles", "ur5"], 2);
+    contains(&e, "has no [[muscles]]");
+}
+
+/// A run of human_arm under gravity: on every row the muscles' power into the skeleton τ·q̇
+/// is −Σ F l̇, and the energy changes at the rate τ·q̇ (no damping), integrated over the run.
+#[test]
+fn simulate_human_arm_from_excitations_keeps_the_power_balance() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.csv");
+    let run = ok(&[
+        "simulate",
+        "human_arm",
+        "--excitation",
+        "0.05,0.05,0.05,0.6,0.6,0.3",
+        "--q0",
+        "0.2,0.3,0.1,0.5",
+        "--t-end",
+        "0.2",
+        "--dt",
+        "0.002",
+        "--method",
+        "dop853",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-10",
+        "-o",
+        path_str(&out),
+    ]);
+    contains(
+        &run.stderr,
+        "simulated human_arm with 6 muscles (rigid tendons, dop853",
+    );
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 101);
+    assert!(csv.col("hand_z").iter().all(|z| z.is_finite()));
+    // The flexors win: the elbow flexes.
+    assert!(csv.get(100, "q4") > 0.5 + 0.1, "{}", csv.get(100, "q4"));
+    let power = |r: usize| -> f64 {
+        (1..=4)
+            .map(|j| csv.get(r, &format!("tau{j}")) * csv.get(r, &format!("qd{j}")))
+            .sum()
+    };
+    for r in 0..csv.rows.len() {
+        let muscle: f64 = MUSCLES
+            .iter()
+            .map(|m| csv.get(r, &format!("F_{m}")) * csv.get(r, &format!("v_{m}")))
+            .sum();
+        let joint = power(r);
+        assert!(
+            (joint + muscle).abs() <= 1e-9 * (1.0 + muscle.abs()),
+            "row {r}: τ·q̇ {joint} vs −ΣF·l̇ {}",
+            -muscle
+        );
+    }
+    // dE/dt = τ·q̇: Simpson's rule over the rows.
+    let n = csv.rows.len() - 1;
+    let h = 0.002;
+    let mut work = power(0) + power(n);
+    for r in 1..n {
+        work += if r % 2 == 1 { 4.0 } else { 2.0 } * power(r);
+    }
+    work *= h / 3.0;
+    let de = csv.get(n, "total") - csv.get(0, "total");
+    assert!(
+        (de - work).abs() < 1e-6 * (1.0 + de.abs()),
+        "ΔE {de} vs ∫τ·q̇ {work}"
+    );
+}
+
+/// With zero excitation, every fibre at its optimal length (so the passive force vanishes) and
+/// no gravity, a spatial chain at rest stays there: every row is the first.
+#[test]
+fn zero_excitation_and_no_passive_force_nothing_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("chain.toml");
+    // Binary-exact lengths at q = 0: 0.1875 and 0.25, each the tendon slack length plus the
+    // optimal fibre length.
+    std::fs::write(
+        &model,
+        "\
+name = \"chain\"
+gravity = [0, 0, 0]
+[[joints]]
+name = \"shoulder\"
+type = \"revolute\"
+axis = [0, -1, 0]
+[joints.link]
+name = \"upper\"
+mass = 2
+com = [0, 0, -0.125]
+inertia = { ixx = 0.01, iyy = 0.01, izz = 0.002 }
+[[joints]]
+name = \"elbow\"
+type = \"revolute\"
+origin = { xyz = [0, 0, -0.25] }
+axis = [1, 0, 0]
+[joints.link]
+name = \"fore\"
+mass = 1
+com = [0, 0, -0.125]
+inertia = { ixx = 0.006, iyy = 0.006, izz = 0.001 }
+[[muscles]]
+name = \"front\"
+max_isometric_force = 800
+optimal_fiber_length = 0.125
+tendon_slack_length = 0.0625
+path = { points = [ { link = \"ground\", at = [0.0625, 0, 0.0625] },
+                    { link = \"upper\", at = [0.0625, 0, -0.125] } ] }
+[[muscles]]
+name = \"side\"
+max_isometric_force = 600
+optimal_fiber_length = 0.125
+tendon_slack_length = 0.125
+path = { points = [ { link = \"upper\", at = [0, 0.0625, -0.125] },
+                    { link = \"fore\", at = [0, 0.0625, -0.125] } ] }
+",
+    )
+    .unwrap();
+    let out = dir.path().join("rest.csv");
+    ok(&[
+        "simulate",
+        path_str(&model),
+        "--excitation",
+        "0",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.25",
+        "-o",
+        path_str(&out),
+    ]);
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 5);
+    for row in &csv.rows[1..] {
+        assert_eq!(row[1..], csv.rows[0][1..]);
+    }
+    for name in ["q1", "q2", "qd1", "tau1", "tau2", "F_front", "F_side"] {
+        assert_eq!(csv.get(4, name), 0.0, "{name}");
+    }
+    assert_eq!(csv.get(4, "l_front"), 0.1875);
+    assert_eq!(csv.get(4, "l_side"), 0.25);
+
+    // The front muscle alone at full excitation: its force is about F_max and its shoulder
+    // torque r·F with r = 0.0625 m (its vertical line of action 0.0625 m in front of the
+    // shoulder axis), and it raises the arm forward.
+    let out = dir.path().join("front.csv");
+    ok(&[
+        "simulate",
+        path_str(&model),
+        "--excitation",
+        "1,0",
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.1",
+        "-o",
+        path_str(&out),
+    ]);
+    let csv = Csv::read(&out);
+    let f = csv.get(0, "F_front");
+    assert!((0.99 * 800.0..800.0).contains(&f), "{f}");
+    let r = 0.0625;
+    assert!(
+        (csv.get(0, "tau1") - r * f).abs() < 1e-12,
+        "{}",
+        csv.get(0, "tau1")
+    );
+    assert_eq!(csv.get(0, "tau2"), 0.0);
+    assert!(csv.get(1, "q1") > 0.1);
+
+    // Mistakes in the muscles are located in the file.
+    let bad = std::fs::read_to_string(&model).unwrap().replace(
+        "\"fore\", at = [0, 0.0625, -0.125]",
+        "\"forearm\", at = [0, 0.0625]",
+    );
+    std::fs::write(&model, bad).unwrap();
+    let e = fails(&["simulate", path_str(&model), "--excitation", "0"], 2);
+    contains(
+        &e,
+        "chain.toml:35:30: muscles[2].path.points[2].link: no link named `forearm`",
+    );
+    contains(
+        &e,
+        "chain.toml:35:46: muscles[2].path.points[2].at needs three coordinates",
+    );
+}
