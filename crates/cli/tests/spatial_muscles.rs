@@ -287,3 +287,103 @@ path = { points = [ { link = \"upper\", at = [0, 0.0625, -0.125] },
         "chain.toml:35:46: muscles[2].path.points[2].at needs three coordinates",
     );
 }
+
+/// `armdyn inverse human_arm --motion FILE --muscles`: at every row the torques are the
+/// reference chain's inverse dynamics, the muscles and reserves produce them, and the
+/// activations meet the optimality conditions of least Σa² + Σu² (as for arm26:
+/// aᵢ = clamp(Σⱼ λⱼ rⱼᵢ Aᵢ, 0, 1), λ = reserve/ρ², Aᵢ the active force at full activation).
+#[test]
+fn static_optimization_of_a_planned_human_arm_motion() {
+    use armdyn_model::SpatialMuscleModel;
+    use armdyn_muscle::spatial_model_muscles;
+    use armdyn_runtime::ArmDynamics;
+    use armdyn_runtime::dual::DualDerivatives;
+    use armdyn_runtime::nalgebra::SVector;
+    use armdyn_runtime::reference::spatial::SpatialChain;
+
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("plan.csv");
+    ok(&[
+        "plan",
+        "human_arm",
+        "--from",
+        "0,0,0,0.5",
+        "--to",
+        "0.4,0.2,0.1,1.3",
+        "--duration",
+        "0.4",
+        "--dt",
+        "0.02",
+        "-o",
+        path_str(&plan),
+    ]);
+    let out = dir.path().join("so.csv");
+    let rho = 0.5;
+    let run = ok(&[
+        "inverse",
+        "human_arm",
+        "--motion",
+        path_str(&plan),
+        "--derivatives",
+        "recorded",
+        "--muscles",
+        "--reserve",
+        &rho.to_string(),
+        "-o",
+        path_str(&out),
+    ]);
+    contains(&run.stderr, "static optimization of human_arm: 21 rows");
+    // arm26's muscles cross the shoulder's flexion axis only near it: the reserves hold the
+    // abduction and rotation.
+    contains(&run.stderr, "joint 2: reserves needed in");
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 21);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/human_arm.toml");
+    let m = SpatialMuscleModel::from_file(&path).unwrap();
+    let chain = SpatialChain::<f64, 4>::from_model(&m.model).unwrap();
+    let arm = spatial_model_muscles::<4, 6>(&m.model, &m.muscles)
+        .unwrap()
+        .on(DualDerivatives::spatial(chain));
+    let mut active = 0;
+    for r in 0..csv.rows.len() {
+        let v = |p: &str| SVector::<f64, 4>::from_fn(|j, _| csv.get(r, &format!("{p}{}", j + 1)));
+        let (q, qd, qdd, tau) = (v("q"), v("qd"), v("qdd"), v("tau"));
+        let id = chain.inverse_dynamics(&q, &qd, &qdd);
+        assert!((id - tau).norm() < 1e-10 * (1.0 + tau.norm()), "row {r}");
+        let a = SVector::<f64, 6>::from_fn(|i, _| csv.get(r, &format!("a_{}", MUSCLES[i])));
+        let f = SVector::<f64, 6>::from_fn(|i, _| csv.get(r, &format!("F_{}", MUSCLES[i])));
+        let reserve = v("reserve");
+        let passive = arm.rigid_tendon_forces(&q, &qd, &SVector::zeros()).unwrap();
+        let full = arm
+            .rigid_tendon_forces(&q, &qd, &SVector::repeat(1.0))
+            .unwrap();
+        let gain = full.forces - passive.forces;
+        let arms = passive.moment_arms;
+        let forces = passive.forces + gain.component_mul(&a);
+        assert!((forces - f).amax() < 1e-9 * (1.0 + f.amax()), "row {r}");
+        assert!((arms * f + reserve - tau).amax() < 1e-8, "row {r}");
+        assert!((v("muscle_tau") - arms * f).amax() < 1e-9, "row {r}");
+        let lambda = reserve / (rho * rho);
+        for i in 0..6 {
+            let s = arms.column(i).dot(&lambda) * gain[i];
+            assert!(
+                (a[i] - s.clamp(0.0, 1.0)).abs() < 1e-8,
+                "row {r} muscle {i}: a {} vs clamp({s})",
+                a[i]
+            );
+        }
+        active += usize::from(a.amax() > 1e-3);
+    }
+    assert!(active > 15, "{active}");
+}
+
+/// `derive` prints a spatial chain's dynamics and says why its muscles are not printed.
+#[test]
+fn derive_says_why_spatial_muscles_are_not_printed() {
+    let run = ok(&["derive", "human_arm", "--format", "json"]);
+    contains(
+        &run.stderr,
+        "model `human_arm` has 6 muscles on geometric paths",
+    );
+    assert!(run.stdout.contains("\"M\""), "{}", &run.stdout[..200]);
+}
