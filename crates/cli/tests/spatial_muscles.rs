@@ -296,7 +296,6 @@ path = { points = [ { link = \"upper\", at = [0, 0.0625, -0.125] },
 fn static_optimization_of_a_planned_human_arm_motion() {
     use armdyn_model::SpatialMuscleModel;
     use armdyn_muscle::spatial_model_muscles;
-    use armdyn_runtime::ArmDynamics;
     use armdyn_runtime::dual::DualDerivatives;
     use armdyn_runtime::nalgebra::SVector;
     use armdyn_runtime::reference::spatial::SpatialChain;
