@@ -386,3 +386,71 @@ fn derive_says_why_spatial_muscles_are_not_printed() {
     );
     assert!(run.stdout.contains("\"M\""), "{}", &run.stdout[..200]);
 }
+
+/// Elastic tendons on a spatial chain: radau5 with the Jacobian (dual numbers through the
+/// muscles and the chain) and an explicit method agree, and every row keeps the power
+/// balance.
+#[test]
+fn elastic_human_arm_runs_through_radau5() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("elastic.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/human_arm.toml"),
+    )
+    .unwrap()
+    .replace(
+        "activation = \"thelen2003\"\n",
+        "activation = \"thelen2003\"\ntendon = \"elastic\"\n",
+    );
+    std::fs::write(&model, text).unwrap();
+    let run = |method: &str, out: &Path| {
+        ok(&[
+            "simulate",
+            path_str(&model),
+            "--excitation",
+            "0.05,0.05,0.05,0.6,0.6,0.3",
+            "--q0",
+            "0.2,0.3,0.1,0.5",
+            "--t-end",
+            "0.04",
+            "--dt",
+            "0.01",
+            "--method",
+            method,
+            "--rtol",
+            "1e-9",
+            "--atol",
+            "1e-9",
+            "-o",
+            path_str(out),
+        ])
+    };
+    let (implicit, explicit) = (dir.path().join("radau.csv"), dir.path().join("dopri.csv"));
+    contains(
+        &run("auto", &implicit).stderr,
+        "(elastic tendons, radau5 with the exact Jacobian",
+    );
+    run("dopri5", &explicit);
+    let (a, b) = (Csv::read(&implicit), Csv::read(&explicit));
+    assert_eq!(a.rows.len(), 5);
+    for r in 0..5 {
+        for name in ["q1", "q2", "q3", "q4", "qd4", "lm_BIClong", "F_BRA"] {
+            let (x, y) = (a.get(r, name), b.get(r, name));
+            assert!(
+                (x - y).abs() < 1e-6 * (1.0 + y.abs()),
+                "row {r} {name}: {x} vs {y}"
+            );
+        }
+        let joint: f64 = (1..=4)
+            .map(|j| a.get(r, &format!("tau{j}")) * a.get(r, &format!("qd{j}")))
+            .sum();
+        let muscle: f64 = MUSCLES
+            .iter()
+            .map(|m| a.get(r, &format!("F_{m}")) * a.get(r, &format!("v_{m}")))
+            .sum();
+        assert!(
+            (joint + muscle).abs() <= 1e-9 * (1.0 + muscle.abs()),
+            "row {r}"
+        );
+    }
+}
