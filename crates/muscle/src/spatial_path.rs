@@ -13,7 +13,8 @@
 //! The length is `l(q) = Σₛ ‖dₛ‖`, `dₛ = pₛ₊₁ − pₛ`, and exactly
 //! `∂l/∂qⱼ = Σₛ êₛ · (∂pₛ₊₁/∂qⱼ − ∂pₛ/∂qⱼ)`, `êₛ = dₛ/‖dₛ‖`, where a point distal to joint `j`
 //! moves with it as `∂p/∂qⱼ = ωⱼ × (p − oⱼ)` (revolute: `ωⱼ` the joint's axis and `oⱼ` its
-//! origin in the base frame) or `ωⱼ` (prismatic), and not at all otherwise. The moment arm is
+//! origin in the base frame) or `ωⱼ` (prismatic), and not at all otherwise; a segment with both
+//! ends distal to joint `j` moves rigidly with it and adds exactly 0. The moment arm is
 //! `rⱼ = −∂l/∂qⱼ` (OpenSim's sign, as [`crate::paths`]). A segment of zero length has no
 //! direction: [`MusclePath::check`] reports it. Nothing allocates.
 
@@ -252,7 +253,14 @@ impl<const N: usize> SpatialGeometricPath<N> {
             }
             l += n;
             let e = d / n;
+            let (a, b) = (self.points[s].joint, self.points[s + 1].joint);
             for j in 0..N {
+                // A segment whose ends both move with joint j turns (or slides) as a whole and
+                // keeps its length: its part of ∂l/∂qⱼ is exactly 0.
+                let moves = |k: Option<usize>| k.is_some_and(|k| j <= k);
+                if moves(a) == moves(b) {
+                    continue;
+                }
                 let v = self.velocity(&f, &self.points[s + 1], &to, j)
                     - self.velocity(&f, &self.points[s], &from, j);
                 dl[j] += e.dot(&v);

@@ -236,6 +236,10 @@ fn human_arm_muscles_act_as_named() {
         let (l, r) = p.try_length_and_moment_arms(&q).unwrap();
         assert!((0.1..0.45).contains(&l), "{}: l {l}", spec.name);
         let elbow = r[3];
+        // Muscles from the humerus to the forearm do not cross the shoulder: exactly 0.
+        if ["TRIlat", "TRImed", "BRA"].contains(&spec.name.as_str()) {
+            assert_eq!([r[0], r[1], r[2]], [0.0; 3], "{}", spec.name);
+        }
         if spec.name.starts_with("TRI") {
             assert!((-0.04..-0.01).contains(&elbow), "{}: {elbow}", spec.name);
         } else {
