@@ -55,7 +55,7 @@ pub struct InverseCommand {
     /// .svg).
     #[arg(long, value_name = "FILE", requires = "decompose")]
     pub plot: Option<PathBuf>,
-    /// Models with [[muscles]] (the shipped arm26): instead of the torques, the muscle
+    /// Models with [[muscles]] (the shipped arm26, human_arm): instead of the torques, the muscle
     /// activations that produce them at each row of --motion, by static optimization (as
     /// OpenSim's): least Σ aᵢᵖ + Σ |uⱼ|ᵖ (p = 2, see --exponent) with 0 ≤ a ≤ 1, rigid tendons at each row's lengths
     /// and velocities, and one reserve actuator per joint (torque ρ·uⱼ, see --reserve) for

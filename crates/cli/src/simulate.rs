@@ -55,7 +55,7 @@ pub struct SimulateArgs {
     /// and last rows held outside the recording.
     #[arg(long, value_name = "FILE")]
     pub torque_file: Option<PathBuf>,
-    /// Models with [[muscles]] (the shipped arm26): drive the arm by its muscles'
+    /// Models with [[muscles]] (the shipped arm26, human_arm): drive the arm by its muscles'
     /// excitations e ∈ [0, 1] instead of torques — one value for every muscle (0.05), one per
     /// muscle in the file's order (0.1,0,0.3,…), or a CSV file with a header `t,…` (one column
     /// per muscle) and rows of time in s and excitations, interpolated linearly and held
