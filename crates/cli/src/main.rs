@@ -402,8 +402,8 @@ enum Command {
     /// each joint's range.
     #[command(
         long_about = "Prints every muscle of a model with [[muscles]] (the shipped arm26, \
-                      human_arm) at the posture --at: its musculotendon length l(q) in m, its moment arms rⱼ = \
-                      −∂l/∂qⱼ in m (OpenSim's sign: positive when the muscle shortens as qⱼ grows, \
+                      human_arm) at the posture --at: its musculotendon length l(q) in m, its \
+                      moment arms rⱼ = −∂l/∂qⱼ in m (OpenSim's sign: positive when the muscle shortens as qⱼ grows, \
                       so that its tension F adds the torque rⱼF), its maximal isometric torques \
                       F_max·rⱼ (full activation at optimal fibre length) and, at full activation \
                       and rest at this length, its isometric force F_iso (with the normalized \
