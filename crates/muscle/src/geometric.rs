@@ -65,6 +65,9 @@ pub enum GeometricPathError {
     /// A coordinate or link length that is not finite.
     #[error("point {0} has a coordinate that is not finite")]
     NotFinite(usize),
+    /// A movable joint (1-based among the model's joints) whose axis has no direction.
+    #[error("joint {0} has an axis without a direction")]
+    NoAxis(usize),
     /// The chain is not `N` links long.
     #[error("the chain has {got} links, not {want}")]
     Joints {
@@ -296,5 +299,12 @@ impl<const N: usize> MusclePath<N> for GeometricPath<N> {
 
     fn check<T: RealField + Copy>(&self, q: &SVector<T, N>) -> Result<(), PathError> {
         self.try_length_and_moment_arms(q).map(|_| ())
+    }
+
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        self.try_length_and_moment_arms(q)
     }
 }

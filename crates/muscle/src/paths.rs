@@ -12,6 +12,7 @@ use nalgebra::{RealField, SVector};
 
 use crate::c;
 use crate::geometric::{GeometricPath, PathError};
+use crate::spatial_path::SpatialGeometricPath;
 
 /// A musculotendon path over `N` joint coordinates.
 pub trait MusclePath<const N: usize> {
@@ -27,6 +28,19 @@ pub trait MusclePath<const N: usize> {
     /// Why the path is undefined at `q`.
     fn check<T: RealField + Copy>(&self, _q: &SVector<T, N>) -> Result<(), PathError> {
         Ok(())
+    }
+    /// The length and the moment arms at `q` in one pass where the path allows (a geometric
+    /// path computes its frames once), or why they are undefined ([`check`](Self::check)).
+    ///
+    /// # Errors
+    ///
+    /// Why the path is undefined at `q`.
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        self.check(q)?;
+        Ok((self.length(q), self.moment_arms(q)))
     }
 }
 
@@ -96,6 +110,8 @@ pub enum Path<const N: usize> {
     Polynomial(PolynomialPath<N>),
     /// [`GeometricPath`].
     Geometric(GeometricPath<N>),
+    /// [`SpatialGeometricPath`].
+    Spatial(SpatialGeometricPath<N>),
 }
 
 impl<const N: usize> MusclePath<N> for Path<N> {
@@ -104,6 +120,7 @@ impl<const N: usize> MusclePath<N> for Path<N> {
             Path::Constant(p) => p.length(q),
             Path::Polynomial(p) => p.length(q),
             Path::Geometric(p) => p.length(q),
+            Path::Spatial(p) => p.length(q),
         }
     }
 
@@ -112,13 +129,27 @@ impl<const N: usize> MusclePath<N> for Path<N> {
             Path::Constant(p) => p.moment_arms(q),
             Path::Polynomial(p) => p.moment_arms(q),
             Path::Geometric(p) => p.moment_arms(q),
+            Path::Spatial(p) => p.moment_arms(q),
         }
     }
 
     fn check<T: RealField + Copy>(&self, q: &SVector<T, N>) -> Result<(), PathError> {
         match self {
             Path::Geometric(p) => p.check(q),
+            Path::Spatial(p) => p.check(q),
             _ => Ok(()),
+        }
+    }
+
+    fn length_and_moment_arms<T: RealField + Copy>(
+        &self,
+        q: &SVector<T, N>,
+    ) -> Result<(T, SVector<T, N>), PathError> {
+        match self {
+            Path::Constant(p) => Ok((p.length(q), p.moment_arms(q))),
+            Path::Polynomial(p) => Ok((p.length(q), p.moment_arms(q))),
+            Path::Geometric(p) => p.try_length_and_moment_arms(q),
+            Path::Spatial(p) => p.try_length_and_moment_arms(q),
         }
     }
 }
