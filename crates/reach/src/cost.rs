@@ -32,24 +32,55 @@ pub enum Criterion {
     /// form; this term is for weighted sums with the dynamic criteria and for joint-space
     /// problems.
     HandJerk,
+    /// Minimum muscle activation (muscle-driven arms, [`optimize_muscles`](crate::optimize_muscles)):
+    /// `(1/p) ∫₀ᵀ Σᵢ aᵢᵖ dt` over the muscles' activations `aᵢ ∈ [0, 1]` (`p` =
+    /// [`MuscleOptions::exponent`](crate::MuscleOptions), 2 by default: `½ ∫ Σ a²`), trapezoidal
+    /// rule; at each collocation point it is static optimization's cost.
+    Activation,
+    /// Minimum muscle force: `½ ∫₀ᵀ Σᵢ Fᵢ² dt` of the tendon forces, N, trapezoidal rule.
+    MuscleForce,
+    /// Minimum activation change: `½ ∫₀ᵀ Σᵢ ȧᵢ² dt`, discretized as
+    /// `½ Σₖ |aₖ₊₁ − aₖ|² / Δt` (the midpoint rule, as [`TorqueChange`](Self::TorqueChange)).
+    /// Alone it leaves a co-contraction that stays constant nearly free; combine it with
+    /// [`Activation`](Self::Activation) for a unique optimum.
+    ActivationChange,
 }
 
 impl Criterion {
     /// Every criterion.
-    pub const ALL: [Criterion; 4] = [
+    pub const ALL: [Criterion; 7] = [
         Criterion::Torque,
         Criterion::TorqueChange,
         Criterion::Energy,
         Criterion::HandJerk,
+        Criterion::Activation,
+        Criterion::MuscleForce,
+        Criterion::ActivationChange,
     ];
 
-    /// The name used in cost expressions: `torque`, `torque-change`, `energy`, `hand-jerk`.
+    /// The criteria of muscle-driven arms, which need the muscles' activations.
+    pub const MUSCLE: [Criterion; 3] = [
+        Criterion::Activation,
+        Criterion::MuscleForce,
+        Criterion::ActivationChange,
+    ];
+
+    /// Whether the criterion is one of the muscles' ([`MUSCLE`](Self::MUSCLE)).
+    pub fn is_muscle(self) -> bool {
+        Criterion::MUSCLE.contains(&self)
+    }
+
+    /// The name used in cost expressions: `torque`, `torque-change`, `energy`, `hand-jerk`,
+    /// `activation`, `muscle-force`, `activation-change`.
     pub fn name(self) -> &'static str {
         match self {
             Criterion::Torque => "torque",
             Criterion::TorqueChange => "torque-change",
             Criterion::Energy => "energy",
             Criterion::HandJerk => "hand-jerk",
+            Criterion::Activation => "activation",
+            Criterion::MuscleForce => "muscle-force",
+            Criterion::ActivationChange => "activation-change",
         }
     }
 
@@ -68,16 +99,23 @@ impl Criterion {
             Criterion::TorqueChange => "(N·m)²/s",
             Criterion::Energy => "J",
             Criterion::HandJerk => "m²/s⁵",
+            Criterion::Activation => "s",
+            Criterion::MuscleForce => "N²·s",
+            Criterion::ActivationChange => "1/s",
         }
     }
 
     /// How many spline control points each end fixes: three (`q`, `q̇ = 0`, `q̈ = 0`) for the
-    /// criteria with a derivative of the acceleration (torque change, jerk), two (`q`,
-    /// `q̇ = 0`) for the others, whose optimum has a jump of `q̈` (hence `τ`) at the ends.
+    /// criteria with a derivative of the acceleration (torque change, jerk, and activation
+    /// change, the muscles' counterpart of torque change), two (`q`, `q̇ = 0`) for the others,
+    /// whose optimum has a jump of `q̈` (hence `τ`) at the ends.
     pub(crate) fn fixed_ends(self) -> usize {
         match self {
-            Criterion::TorqueChange | Criterion::HandJerk => 3,
-            Criterion::Torque | Criterion::Energy => 2,
+            Criterion::TorqueChange | Criterion::HandJerk | Criterion::ActivationChange => 3,
+            Criterion::Torque
+            | Criterion::Energy
+            | Criterion::Activation
+            | Criterion::MuscleForce => 2,
         }
     }
 }
@@ -172,6 +210,11 @@ impl Cost {
             [(c, w)] if *w == 1.0 => Some(*c),
             _ => None,
         }
+    }
+
+    /// Whether a term is a muscle criterion.
+    pub fn needs_muscles(&self) -> bool {
+        self.terms.iter().any(|(c, _)| c.is_muscle())
     }
 
     /// Control points fixed at each end of the joint spline: the most any term needs.

@@ -46,6 +46,32 @@ pub enum ReachError {
         /// Augmented-Lagrangian rounds done.
         rounds: usize,
     },
+    /// The muscles' forces are undefined at a collocation point of the starting guess (or of
+    /// the solution).
+    #[error("the muscles at t = {} s: {source}", ::armdyn_model::human(*time))]
+    Muscles {
+        /// The time of the collocation point, s.
+        time: f64,
+        /// What the muscle model says.
+        source: armdyn_muscle::MuscleArmError,
+    },
+    /// The muscles cannot produce the joint torque the motion needs (activations in `[0, 1]`),
+    /// without reserve actuators.
+    #[error(
+        "the muscles cannot produce the torque of joint {joint} at t = {} s: {} N·m short after {rounds} rounds of multiplier updates (the movement may be too fast for the muscles; reserve actuators, as static optimization uses, take up what they cannot produce)",
+        ::armdyn_model::human(*time),
+        ::armdyn_model::human(*shortfall)
+    )]
+    MusclesShort {
+        /// The joint (1-based).
+        joint: usize,
+        /// The time of the collocation point, s.
+        time: f64,
+        /// `|τ − Σ r F|`, N·m.
+        shortfall: f64,
+        /// Augmented-Lagrangian rounds done.
+        rounds: usize,
+    },
     /// The via-point interpolation system is singular (the knots cannot be interpolated).
     #[error("the via-point interpolation system is singular")]
     SingularInterpolation,

@@ -66,6 +66,7 @@ mod error;
 pub mod lecture;
 mod min_jerk;
 mod motion;
+mod muscle;
 mod optimal;
 mod problem;
 mod spline;
@@ -77,6 +78,7 @@ pub use motion::{
     MotionSample, MotionSummary, PathDeviation, PeakSpeed, discrete_cost, path_deviation,
     peak_speed, sample_at, sample_motion, summarize,
 };
+pub use muscle::{Extreme, MuscleMotion, MuscleOptions, optimize_muscles};
 pub use optimal::{OptimalMotion, OptimizeOptions, SolveReport, Stop, discrete_costs, optimize};
 pub use problem::{MinimumJerkMotion, ReachProblem};
 pub use spline::QuinticSpline;

@@ -10,6 +10,7 @@ use armdyn_runtime::{ArmDerivatives, HandKinematics, InverseDerivatives};
 
 use crate::ReachError;
 use crate::cost::{Cost, Criterion};
+use crate::muscle::{Actuation, MusclePoint};
 use crate::spline::{
     DEGREE, QuinticSpline, basis_at, clamped_knots, least_squares, uniform_breaks,
 };
@@ -220,6 +221,12 @@ pub struct SolveReport {
     /// torques: the motion parametrization makes `τ = ID(q, q̇, q̈)` hold by construction, so
     /// this measures round-off in the torques the cost is built from.
     pub dynamics_residual: f64,
+    /// Muscle-driven arms with reserve actuators: their cost `(1/p) ∫ Σ |τᵣ/ρ|ᵖ dt` at the
+    /// solution (0 otherwise), part of the objective but not of [`cost`](Self::cost).
+    pub reserve_cost: f64,
+    /// Muscle-driven arms without reserves: the largest `|τ − Σ r F|` over the collocation
+    /// points, N·m (0 otherwise): how well the muscles produce the torques.
+    pub torque_balance: f64,
     /// Wall time of [`optimize`] (fit of the starting guess and iterations).
     pub wall_time: Duration,
     /// Part of `wall_time` spent in `inverse_dynamics_derivatives`, timed around the loop
@@ -235,9 +242,12 @@ impl SolveReport {
         self.cost_terms.single()
     }
 
-    /// The largest constraint violation: boundary conditions and torque bounds.
+    /// The largest constraint violation: boundary conditions, torque bounds and (muscles
+    /// without reserves) the torque balance.
     pub fn constraint_violation(&self) -> f64 {
-        self.boundary_residual.max(self.bound_violation)
+        self.boundary_residual
+            .max(self.bound_violation)
+            .max(self.torque_balance)
     }
 }
 
@@ -281,6 +291,18 @@ enum Quantity {
     Power,
     /// The hand position `H(q)` (`D` rows).
     Hand,
+    /// The muscles' activations (`K` rows).
+    Activation,
+    /// The muscles' tendon forces (`K` rows).
+    Force,
+    /// The torque the muscles leave over, `τ − Σ r F` (`N` rows).
+    Gap,
+}
+
+impl Quantity {
+    fn muscular(self) -> bool {
+        matches!(self, Quantity::Activation | Quantity::Force | Quantity::Gap)
+    }
 }
 
 /// How a residual row enters the cost.
@@ -298,6 +320,15 @@ enum Penalty {
         upper: f64,
         lower: f64,
         rho: f64,
+    },
+    /// `s |r|ᵖ / p` (`p ≥ 2`).
+    Power { scale: f64, p: f64 },
+    /// The augmented-Lagrangian term of `r = 0` with multiplier `λ` and penalty `ρ`, weighted
+    /// by `s`: `s (λ r + ρ r² / 2)`.
+    Equality {
+        multiplier: f64,
+        rho: f64,
+        scale: f64,
     },
 }
 
@@ -326,6 +357,24 @@ impl Penalty {
                 let curvature = if a > 0.0 { rho } else { 0.0 } + if b > 0.0 { rho } else { 0.0 };
                 (value, a - b, curvature)
             }
+            Penalty::Power { scale, p } => {
+                let m = r.abs();
+                let low = m.powf(p - 2.0);
+                (
+                    scale * low * m * m / p,
+                    scale * low * r,
+                    scale * (p - 1.0) * low,
+                )
+            }
+            Penalty::Equality {
+                multiplier,
+                rho,
+                scale,
+            } => (
+                scale * (multiplier * r + 0.5 * rho * r * r),
+                scale * (multiplier + rho * r),
+                scale * rho,
+            ),
         }
     }
 
@@ -337,7 +386,12 @@ impl Penalty {
             Penalty::SmoothAbs { scale, delta } => {
                 scale * (r - rt) * (r + rt) / (r.hypot(delta) + rt.hypot(delta))
             }
-            Penalty::Bound { .. } => self.eval(r).0 - self.eval(rt).0,
+            Penalty::Equality {
+                multiplier,
+                rho,
+                scale,
+            } => scale * (r - rt) * (multiplier + 0.5 * rho * (r + rt)),
+            Penalty::Bound { .. } | Penalty::Power { .. } => self.eval(r).0 - self.eval(rt).0,
         }
     }
 }
@@ -355,6 +409,8 @@ struct Block {
     criterion: Option<Criterion>,
     /// Weight of the criterion in the cost (the block's value is weight × criterion).
     weight: f64,
+    /// A block of the reserve actuators' cost.
+    reserve: bool,
 }
 
 /// One collocation point's quantities and their derivatives in `(q, q̇, q̈)`.
@@ -363,6 +419,9 @@ struct Point<const N: usize, const D: usize> {
     qd: SVector<f64, N>,
     hand: SVector<f64, D>,
     hand_jacobian: SMatrix<f64, D, N>,
+    /// The activations at the point and the muscles there (muscle-driven arms).
+    activations: Vec<f64>,
+    muscle: Option<MusclePoint<N>>,
 }
 
 impl<const N: usize, const D: usize> Point<N, D> {
@@ -371,6 +430,19 @@ impl<const N: usize, const D: usize> Point<N, D> {
             Quantity::Torque => self.d.tau[a],
             Quantity::Power => self.d.tau[a] * self.qd[a],
             Quantity::Hand => self.hand[a],
+            Quantity::Activation => self.activations[a],
+            Quantity::Force => self.muscle.as_ref().map_or(0.0, |m| m.forces[a]),
+            Quantity::Gap => self.d.tau[a] - self.muscle.as_ref().map_or(0.0, |m| m.torque[a]),
+        }
+    }
+
+    /// `∂y_a/∂aᵢ`, the activation `i` of the same point.
+    fn activation_partial(&self, quantity: Quantity, a: usize, i: usize) -> f64 {
+        match (quantity, &self.muscle) {
+            (Quantity::Activation, _) => f64::from(u8::from(a == i)),
+            (Quantity::Force, Some(m)) if a == i => m.dforce_da[i],
+            (Quantity::Gap, Some(m)) => -m.dtorque_da[(a, i)],
+            _ => 0.0,
         }
     }
 
@@ -388,22 +460,56 @@ impl<const N: usize, const D: usize> Point<N, D> {
                 ]
             }
             Quantity::Hand => [self.hand_jacobian[(a, j)], 0.0, 0.0],
+            Quantity::Activation => [0.0; 3],
+            Quantity::Force => match &self.muscle {
+                Some(m) => [m.dforce_dq[(a, j)], m.dforce_dqd[(a, j)], 0.0],
+                None => [0.0; 3],
+            },
+            Quantity::Gap => {
+                let (tq, tqd) = match &self.muscle {
+                    Some(m) => (m.dtorque_dq[(a, j)], m.dtorque_dqd[(a, j)]),
+                    None => (0.0, 0.0),
+                };
+                [
+                    d.dtau_dq[(a, j)] - tq,
+                    d.dtau_dqd[(a, j)] - tqd,
+                    d.mass_matrix[(a, j)],
+                ]
+            }
         }
     }
 }
 
-fn rows_of<const N: usize, const D: usize>(block: &Block) -> usize {
+fn rows_of<const N: usize, const D: usize>(block: &Block, muscles: usize) -> usize {
     match (block.component, block.quantity) {
         (Some(_), _) => 1,
         (None, Quantity::Hand) => D,
+        (None, Quantity::Activation | Quantity::Force) => muscles,
         (None, _) => N,
     }
+}
+
+/// What the collocation needs of a muscle-driven arm.
+pub(crate) struct MuscleSetup<'a, const N: usize> {
+    /// The muscles.
+    pub actuation: &'a dyn Actuation<N>,
+    /// `p` of the activation criterion and the reserves.
+    pub exponent: f64,
+    /// The reserves' optimal torque ρ (none: the torques are balanced exactly).
+    pub reserve: Option<f64>,
+    /// Without reserves, the largest imbalance that counts as met, N·m.
+    pub torque_tolerance: f64,
+    /// The starting activations, `K` per collocation point.
+    pub initial: Vec<f64>,
 }
 
 /// The collocation problem: the joint path `q(t) = Σᵢ Nᵢ(t) cᵢ` on `K` uniform spline
 /// intervals, its first `f` and last `f` control points fixed (`f` from
 /// [`Cost::fixed_ends`]), the others the parameters `θ`.
-struct Collocation<const N: usize, const D: usize> {
+struct Collocation<'a, const N: usize, const D: usize> {
+    /// The muscles of a muscle-driven arm, and their number `K` (0 without).
+    actuation: Option<&'a dyn Actuation<N>>,
+    muscles: usize,
     fixed: usize,
     free: usize,
     intervals: usize,
@@ -429,8 +535,9 @@ struct Evaluation<const N: usize> {
     second: DVector<f64>,
     value: f64,
     derivatives: Vec<InverseDerivatives<f64, N>>,
-    /// Per block, the range of Jacobian columns that can be non-zero.
-    bands: Vec<(usize, usize)>,
+    /// Per block, the ranges of Jacobian columns that can be non-zero: the spline's and the
+    /// activations'.
+    bands: Vec<[(usize, usize); 2]>,
 }
 
 impl<const N: usize> Evaluation<N> {
@@ -439,14 +546,28 @@ impl<const N: usize> Evaluation<N> {
     fn normal_matrix(&self, offsets: &[usize], total: usize) -> DMatrix<f64> {
         let p = self.jac.ncols();
         let mut normal = DMatrix::zeros(p, p);
-        for (block, &(lo, hi)) in self.bands.iter().enumerate() {
-            if hi <= lo {
-                continue;
-            }
+        for (block, &[(lo, hi), (alo, ahi)]) in self.bands.iter().enumerate() {
             let (r0, r1) = (
                 offsets[block],
                 offsets.get(block + 1).copied().unwrap_or(total),
             );
+            if ahi > alo {
+                // Two ranges of columns: gathered, multiplied, scattered.
+                let cols: Vec<usize> = (lo..hi.max(lo)).chain(alo..ahi).collect();
+                let jb = DMatrix::from_fn(r1 - r0, cols.len(), |i, c| {
+                    self.jac[(r0 + i, cols[c])] * self.second[r0 + i].sqrt()
+                });
+                let small = jb.tr_mul(&jb);
+                for (x, &cx) in cols.iter().enumerate() {
+                    for (y, &cy) in cols.iter().enumerate() {
+                        normal[(cx, cy)] += small[(x, y)];
+                    }
+                }
+                continue;
+            }
+            if hi <= lo {
+                continue;
+            }
             let w = hi - lo;
             let mut jb = self.jac.view((r0, lo), (r1 - r0, w)).into_owned();
             for (i, mut row) in jb.row_iter_mut().enumerate() {
@@ -465,13 +586,14 @@ impl<const N: usize> Evaluation<N> {
     }
 }
 
-impl<const N: usize, const D: usize> Collocation<N, D> {
+impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
     fn new(
         cost: &Cost,
         options: &OptimizeOptions,
         duration: f64,
         q0: SVector<f64, N>,
         qt: SVector<f64, N>,
+        muscles: Option<&MuscleSetup<'a, N>>,
     ) -> Self {
         let k = options.spline_intervals;
         let m = options.collocation_intervals;
@@ -501,7 +623,9 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
                 penalty,
                 criterion: Some(criterion),
                 weight,
+                reserve: false,
             };
+            let exponent = muscles.map_or(2.0, |m| m.exponent);
             match criterion {
                 Criterion::TorqueChange => {
                     let w = (weight / dt).sqrt();
@@ -541,10 +665,83 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
                         ));
                     }
                 }
+                Criterion::Activation => {
+                    for k in 0..=m {
+                        let scale = weight * trapezoid(k);
+                        blocks.push(if exponent == 2.0 {
+                            block(
+                                Quantity::Activation,
+                                vec![(k, scale.sqrt())],
+                                Penalty::Square,
+                            )
+                        } else {
+                            block(
+                                Quantity::Activation,
+                                vec![(k, 1.0)],
+                                Penalty::Power { scale, p: exponent },
+                            )
+                        });
+                    }
+                }
+                Criterion::MuscleForce => {
+                    for k in 0..=m {
+                        let w = (weight * trapezoid(k)).sqrt();
+                        blocks.push(block(Quantity::Force, vec![(k, w)], Penalty::Square));
+                    }
+                }
+                Criterion::ActivationChange => {
+                    let w = (weight / dt).sqrt();
+                    for k in 0..m {
+                        blocks.push(block(
+                            Quantity::Activation,
+                            vec![(k + 1, w), (k, -w)],
+                            Penalty::Square,
+                        ));
+                    }
+                }
+            }
+        }
+        // The torque balance of muscle-driven arms: the reserves' cost, or the exact balance
+        // by an augmented Lagrangian (one row per point and joint, each with its multiplier).
+        if let Some(setup) = muscles {
+            for k in 0..=m {
+                match setup.reserve {
+                    Some(rho) => blocks.push(Block {
+                        quantity: Quantity::Gap,
+                        component: None,
+                        terms: vec![(k, 1.0 / rho)],
+                        penalty: Penalty::Power {
+                            scale: trapezoid(k),
+                            p: setup.exponent,
+                        },
+                        criterion: None,
+                        weight: 0.0,
+                        reserve: true,
+                    }),
+                    None => {
+                        for a in 0..N {
+                            blocks.push(Block {
+                                quantity: Quantity::Gap,
+                                component: Some(a),
+                                terms: vec![(k, 1.0)],
+                                penalty: Penalty::Equality {
+                                    multiplier: 0.0,
+                                    rho: 1.0,
+                                    scale: trapezoid(k),
+                                },
+                                criterion: None,
+                                weight: 0.0,
+                                reserve: false,
+                            });
+                        }
+                    }
+                }
             }
         }
         let needs_hand = cost.weight(Criterion::HandJerk) > 0.0;
         let mut problem = Collocation {
+            actuation: muscles.map(|m| m.actuation),
+            muscles: muscles.map_or(0, |m| m.actuation.count()),
             fixed,
             free: count - 2 * fixed,
             intervals: m,
@@ -566,7 +763,7 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
         let mut row = 0;
         for b in &self.blocks {
             self.offsets.push(row);
-            row += rows_of::<N, D>(b);
+            row += rows_of::<N, D>(b, self.muscles);
         }
         self.rows = row;
     }
@@ -588,11 +785,81 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
                         },
                         criterion: None,
                         weight: 0.0,
+                        reserve: false,
                     });
                 }
             }
         }
         self.layout();
+    }
+
+    /// The multiplier update of the torque balance, `λ ← λ + ρ r`, then `ρ ← growth · ρ`.
+    fn update_balance_multipliers(&mut self, r: &DVector<f64>, growth: f64) {
+        for (b, &row) in self.blocks.iter_mut().zip(&self.offsets) {
+            if let Penalty::Equality {
+                multiplier, rho, ..
+            } = &mut b.penalty
+            {
+                *multiplier += *rho * r[row];
+                *rho *= growth;
+            }
+        }
+    }
+
+    /// Whether the torques are balanced exactly (muscles without reserves).
+    fn balances(&self) -> bool {
+        self.blocks
+            .iter()
+            .any(|b| matches!(b.penalty, Penalty::Equality { .. }))
+    }
+
+    /// The largest `|τ − Σ r F|` of the balance rows, with its joint (1-based) and point.
+    fn balance_violation(&self, r: &DVector<f64>) -> (f64, usize, usize) {
+        let mut worst = (0.0, 0, 0);
+        for (b, &row) in self.blocks.iter().zip(&self.offsets) {
+            if let (Penalty::Equality { .. }, Some(a)) = (b.penalty, b.component) {
+                let v = r[row].abs();
+                if v > worst.0 {
+                    worst = (v, a + 1, b.terms[0].0);
+                }
+            }
+        }
+        worst
+    }
+
+    /// Parameters of the spline (the activations follow).
+    fn spline_parameters(&self) -> usize {
+        self.free * N
+    }
+
+    /// The gradient with the components of activations held at a bound zeroed (those at 0
+    /// with a positive component, at 1 with a negative one): the first-order optimality
+    /// measure of the box-constrained problem (the gradient itself without muscles).
+    fn kkt_gradient(&self, theta: &DVector<f64>, g: &DVector<f64>) -> DVector<f64> {
+        let mut out = g.clone();
+        for i in self.spline_parameters()..theta.len() {
+            if self.held(theta, g, i) {
+                out[i] = 0.0;
+            }
+        }
+        out
+    }
+
+    fn held(&self, theta: &DVector<f64>, g: &DVector<f64>, i: usize) -> bool {
+        self.near_bound(theta, g, i, 0.0)
+    }
+
+    /// An activation within `ε` of a bound with the gradient pushing it there.
+    fn near_bound(&self, theta: &DVector<f64>, g: &DVector<f64>, i: usize, epsilon: f64) -> bool {
+        i >= self.spline_parameters()
+            && ((theta[i] <= epsilon && g[i] > 0.0) || (theta[i] >= 1.0 - epsilon && g[i] < 0.0))
+    }
+
+    /// `θ` with the activations clamped to `[0, 1]`.
+    fn project(&self, theta: &mut DVector<f64>) {
+        for i in self.spline_parameters()..theta.len() {
+            theta[i] = theta[i].clamp(0.0, 1.0);
+        }
     }
 
     /// The multiplier update `λ⁺ ← max(0, λ⁺ + ρ(τ − b))`, `λ⁻ ← max(0, λ⁻ − ρ(τ + b))` at
@@ -629,7 +896,7 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
     }
 
     fn parameters(&self) -> usize {
-        self.free * N
+        self.free * N + (self.intervals + 1) * self.muscles
     }
 
     fn control(&self, theta: &DVector<f64>) -> Vec<SVector<f64, N>> {
@@ -696,13 +963,15 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
         Some(theta)
     }
 
-    /// The quantities at the collocation points of the states.
+    /// The quantities at the collocation points of the states, with the activations `θ_a`
+    /// (`K` per point) of a muscle-driven arm.
     fn points<A>(
         &self,
         arm: &A,
         states: &[[SVector<f64, N>; 3]],
+        activations: &[f64],
         derivative_time: &mut Duration,
-    ) -> Vec<Point<N, D>>
+    ) -> Result<Vec<Point<N, D>>, ReachError>
     where
         A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
     {
@@ -712,21 +981,37 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
             .map(|[q, qd, qdd]| arm.inverse_dynamics_derivatives(q, qd, qdd))
             .collect();
         *derivative_time += start.elapsed();
+        let k = self.muscles;
+        let dt = self.duration / self.intervals as f64;
         states
             .iter()
             .zip(derivatives)
-            .map(|([q, qd, _], d)| {
+            .enumerate()
+            .map(|(point, ([q, qd, _], d))| {
                 let (hand, hand_jacobian) = if self.needs_hand {
                     (arm.hand_position(q), arm.hand_jacobian(q))
                 } else {
                     (SVector::zeros(), SMatrix::zeros())
                 };
-                Point {
+                let a = activations
+                    .get(point * k..(point + 1) * k)
+                    .unwrap_or(&[])
+                    .to_vec();
+                let muscle = match self.actuation {
+                    Some(m) => Some(m.at(q, qd, &a).map_err(|source| ReachError::Muscles {
+                        time: point as f64 * dt,
+                        source,
+                    })?),
+                    None => None,
+                };
+                Ok(Point {
                     d,
                     qd: *qd,
                     hand,
                     hand_jacobian,
-                }
+                    activations: a,
+                    muscle,
+                })
             })
             .collect()
     }
@@ -740,13 +1025,15 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
         arm: &A,
         theta: &DVector<f64>,
         derivative_time: &mut Duration,
-    ) -> Evaluation<N>
+    ) -> Result<Evaluation<N>, ReachError>
     where
         A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
     {
         let control = self.control(theta);
         let states = self.states(&control);
-        let points = self.points(arm, &states, derivative_time);
+        let sp = self.spline_parameters();
+        let points = self.points(arm, &states, &theta.as_slice()[sp..], derivative_time)?;
+        let k_muscles = self.muscles;
         let rows = self.rows;
         let mut r = DVector::zeros(rows);
         let mut jac = DMatrix::zeros(rows, self.parameters());
@@ -754,14 +1041,26 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
         let free = self.fixed..self.fixed + self.free;
         for (block, &row0) in self.blocks.iter().zip(&self.offsets) {
             let (mut lo, mut hi) = (usize::MAX, 0);
+            let (mut alo, mut ahi) = (usize::MAX, 0);
             let components = match block.component {
                 Some(a) => a..a + 1,
-                None => 0..rows_of::<N, D>(block),
+                None => 0..rows_of::<N, D>(block, k_muscles),
             };
             for &(k, w) in &block.terms {
                 let p = &points[k];
                 for (i, a) in components.clone().enumerate() {
                     r[row0 + i] += w * p.value(block.quantity, a);
+                }
+                if block.quantity.muscular() && k_muscles > 0 {
+                    let col0 = sp + k * k_muscles;
+                    alo = alo.min(col0);
+                    ahi = ahi.max(col0 + k_muscles);
+                    for i in 0..k_muscles {
+                        for (ri, a) in components.clone().enumerate() {
+                            jac[(row0 + ri, col0 + i)] +=
+                                w * p.activation_partial(block.quantity, a, i);
+                        }
+                    }
                 }
                 let (first, basis) = &self.basis[k];
                 let c_lo = (*first).clamp(free.start, free.end) - self.fixed;
@@ -784,20 +1083,20 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
                     }
                 }
             }
-            bands.push((lo.min(hi), hi));
+            bands.push([(lo.min(hi), hi), (alo.min(ahi), ahi)]);
         }
         let mut first = DVector::zeros(rows);
         let mut second = DVector::zeros(rows);
         let mut value = 0.0;
         for (block, &row0) in self.blocks.iter().zip(&self.offsets) {
-            for i in 0..rows_of::<N, D>(block) {
+            for i in 0..rows_of::<N, D>(block, k_muscles) {
                 let (v, d1, d2) = block.penalty.eval(r[row0 + i]);
                 value += v;
                 first[row0 + i] = d1;
                 second[row0 + i] = d2;
             }
         }
-        Evaluation {
+        Ok(Evaluation {
             r,
             jac,
             first,
@@ -805,20 +1104,33 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
             value,
             derivatives: points.into_iter().map(|p| p.d).collect(),
             bands,
-        }
+        })
     }
 
     /// `f(θ) − f(θ_t)` from the two evaluations' residuals.
     fn decrease(&self, current: &Evaluation<N>, trial: &Evaluation<N>) -> f64 {
         let mut total = 0.0;
         for (block, &row0) in self.blocks.iter().zip(&self.offsets) {
-            for i in 0..rows_of::<N, D>(block) {
+            for i in 0..rows_of::<N, D>(block, self.muscles) {
                 total += block
                     .penalty
                     .decrease(current.r[row0 + i], trial.r[row0 + i]);
             }
         }
         total
+    }
+
+    /// The reserves' cost at the residuals `r`.
+    fn reserve_cost(&self, r: &DVector<f64>) -> f64 {
+        let mut v = 0.0;
+        for (block, &row0) in self.blocks.iter().zip(&self.offsets) {
+            if block.reserve {
+                for i in 0..rows_of::<N, D>(block, self.muscles) {
+                    v += block.penalty.eval(r[row0 + i]).0;
+                }
+            }
+        }
+        v
     }
 
     /// Each criterion's (unweighted) value and the weighted sum, without the bound terms.
@@ -831,7 +1143,7 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
                 continue;
             };
             let mut v = 0.0;
-            for i in 0..rows_of::<N, D>(block) {
+            for i in 0..rows_of::<N, D>(block, self.muscles) {
                 v += block.penalty.eval(e.r[row0 + i]).0;
             }
             total += v;
@@ -840,6 +1152,19 @@ impl<const N: usize, const D: usize> Collocation<N, D> {
             }
         }
         (values, total)
+    }
+}
+
+/// An empty evaluation, to move one out of a `&mut`.
+fn placeholder<const N: usize>() -> Evaluation<N> {
+    Evaluation {
+        r: DVector::zeros(0),
+        jac: DMatrix::zeros(0, 0),
+        first: DVector::zeros(0),
+        second: DVector::zeros(0),
+        value: 0.0,
+        derivatives: Vec::new(),
+        bands: Vec::new(),
     }
 }
 
@@ -868,10 +1193,80 @@ impl Solver {
         }
     }
 
-    /// Levenberg–Marquardt from `theta` (updated in place) on the problem as it stands.
+    /// With the joint path held, the activations that minimize the objective (a bounded
+    /// least-squares problem, linear for De Groote muscles with `p = 2`): projected Newton steps
+    /// on the free activations with a backtracking search, until their projected gradient is
+    /// below a tenth of the tolerance or no step lowers the cost. Levenberg–Marquardt on the
+    /// path then sees the activations at their optimum, as in variable projection (Golub &
+    /// Pereyra 1973; with Kaufman's Jacobian, the joint Gauss–Newton step from such a point is
+    /// the reduced one): the valley along which the muscles' torques follow the path's is
+    /// followed exactly instead of by linearization.
+    fn relax<A, const N: usize, const D: usize>(
+        &mut self,
+        problem: &Collocation<'_, N, D>,
+        arm: &A,
+        theta: &mut DVector<f64>,
+        mut current: Evaluation<N>,
+    ) -> Result<Evaluation<N>, ReachError>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
+    {
+        let sp = problem.spline_parameters();
+        let n = theta.len() - sp;
+        for _ in 0..50 {
+            let gradient = current.gradient();
+            let kkt = problem.kkt_gradient(theta, &gradient);
+            let ga = kkt.rows(sp, n);
+            if ga.norm() <= 0.1 * self.tolerance {
+                break;
+            }
+            let normal = current.normal_matrix(&problem.offsets, problem.rows);
+            let free: Vec<usize> = (sp..theta.len())
+                .filter(|&i| !problem.held(theta, &gradient, i))
+                .collect();
+            if free.is_empty() {
+                break;
+            }
+            let top = free.iter().map(|&i| normal[(i, i)]).fold(0.0, f64::max);
+            let h = DMatrix::from_fn(free.len(), free.len(), |x, y| {
+                normal[(free[x], free[y])] + if x == y { 1e-12 * top } else { 0.0 }
+            });
+            let g = DVector::from_fn(free.len(), |x, _| gradient[free[x]]);
+            let Some(step) = h.cholesky().map(|c| -c.solve(&g)) else {
+                break;
+            };
+            let mut t = 1.0;
+            let mut accepted = false;
+            for _ in 0..30 {
+                let mut trial_theta = theta.clone();
+                for (x, &i) in free.iter().enumerate() {
+                    trial_theta[i] += t * step[x];
+                }
+                problem.project(&mut trial_theta);
+                if let Ok(trial) = problem.evaluate(arm, &trial_theta, &mut self.derivative_time) {
+                    self.evaluations += 1;
+                    if trial.value.is_finite() && problem.decrease(&current, &trial) > 0.0 {
+                        *theta = trial_theta;
+                        current = trial;
+                        accepted = true;
+                        break;
+                    }
+                }
+                t *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+        }
+        Ok(current)
+    }
+
+    /// Levenberg–Marquardt from `theta` (updated in place) on the problem as it stands; with
+    /// muscles projected onto the activations' bounds `[0, 1]`, the activations relaxed to
+    /// their optimum for every path (see [`relax`](Self::relax)).
     fn solve<A, const N: usize, const D: usize>(
         &mut self,
-        problem: &Collocation<N, D>,
+        problem: &Collocation<'_, N, D>,
         arm: &A,
         theta: &mut DVector<f64>,
         current: &mut Evaluation<N>,
@@ -884,7 +1279,13 @@ impl Solver {
                 && e.jac.iter().all(|v| v.is_finite())
                 && e.value.is_finite()
         };
+        let bounded = problem.muscles > 0;
+        if bounded {
+            let start = std::mem::replace(current, placeholder());
+            *current = self.relax(problem, arm, theta, start)?;
+        }
         let mut gradient = current.gradient();
+        let mut kkt = problem.kkt_gradient(theta, &gradient);
         let mut normal = current.normal_matrix(&problem.offsets, problem.rows);
         // Marquardt's scaling: the damping is μ diag(H) (floored at 10⁻¹² of its largest
         // entry), so that parameters of very different curvature (a light wrist beside a
@@ -897,11 +1298,11 @@ impl Solver {
         let mut mu = 1e-8;
         let mut nu = 2.0;
         let mut stop = Stop::Gradient;
-        'outer: while gradient.norm() > self.tolerance {
+        'outer: while kkt.norm() > self.tolerance {
             if self.iterations == self.max_iterations {
                 return Err(ReachError::NotConverged {
-                    gradient_norm: gradient.norm(),
-                    relative: self.relative(gradient.norm()),
+                    gradient_norm: kkt.norm(),
+                    relative: self.relative(kkt.norm()),
                     iterations: self.iterations,
                     reason: "the iteration limit",
                 });
@@ -911,6 +1312,26 @@ impl Solver {
                 let mut damped = normal.clone();
                 for i in 0..damped.nrows() {
                     damped[(i, i)] += mu * scale[i];
+                }
+                let rhs = gradient.clone();
+                // Bertsekas's two-metric projection: the activations within ε of a bound that
+                // the gradient pushes against it leave the coupled system and take the diagonal
+                // step `−gᵢ / (Hᵢᵢ + μ dᵢ)`, then the step is projected onto the box.
+                let epsilon = kkt.norm().min(1e-3);
+                let near: Vec<usize> = if bounded {
+                    (problem.spline_parameters()..theta.len())
+                        .filter(|&i| problem.near_bound(theta, &gradient, i, epsilon))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                if bounded {
+                    for &i in &near {
+                        let diagonal = damped[(i, i)];
+                        damped.row_mut(i).fill(0.0);
+                        damped.column_mut(i).fill(0.0);
+                        damped[(i, i)] = diagonal;
+                    }
                 }
                 // Checked before the factorization: a non-finite entry would give a garbage
                 // factor.
@@ -923,8 +1344,21 @@ impl Solver {
                 }
                 let step = damped
                     .cholesky()
-                    .map(|c| -c.solve(&gradient))
+                    .map(|c| -c.solve(&rhs))
                     .filter(|s| s.iter().all(|v| v.is_finite()));
+                // With bounds: the trial point projected onto the box, the step what remains.
+                let (step, trial_theta) = match step {
+                    Some(step) if bounded => {
+                        let mut t = &*theta + &step;
+                        problem.project(&mut t);
+                        (Some(&t - &*theta), Some(t))
+                    }
+                    Some(step) => {
+                        let t = &*theta + &step;
+                        (Some(step), Some(t))
+                    }
+                    None => (None, None),
+                };
                 let stalled = match &step {
                     None => mu > 1e30,
                     Some(step) => step.norm() <= 1e-15 * (theta.norm() + 1e-15) || mu > 1e30,
@@ -932,40 +1366,62 @@ impl Solver {
                 if stalled {
                     // No step can be shown to reduce the cost: the decrease is below the
                     // round-off of the residuals. Converged if the gradient is small enough.
-                    if self.relative(gradient.norm()) <= self.stall_tolerance {
+                    if self.relative(kkt.norm()) <= self.stall_tolerance {
                         stop = Stop::RoundOff;
                         break 'outer;
                     }
                     return Err(ReachError::NotConverged {
-                        gradient_norm: gradient.norm(),
-                        relative: self.relative(gradient.norm()),
+                        gradient_norm: kkt.norm(),
+                        relative: self.relative(kkt.norm()),
                         iterations: self.iterations,
                         reason: "no step reduces the cost",
                     });
                 }
-                let Some(step) = step else {
+                let (Some(_), Some(trial_theta)) = (step, trial_theta) else {
                     mu *= nu;
                     nu *= 2.0;
                     continue;
                 };
-                let trial_theta = &*theta + &step;
-                let trial = problem.evaluate(arm, &trial_theta, &mut self.derivative_time);
+                let mut trial_theta = trial_theta;
+                let trial = problem
+                    .evaluate(arm, &trial_theta, &mut self.derivative_time)
+                    .and_then(|trial| {
+                        if bounded && trial.value.is_finite() {
+                            self.relax(problem, arm, &mut trial_theta, trial)
+                        } else {
+                            Ok(trial)
+                        }
+                    });
                 self.evaluations += 1;
-                let predicted =
-                    0.5 * (mu * step.dot(&step.component_mul(&scale)) - step.dot(&gradient));
+                // A trial where the muscles are undefined is refused like a rise of the cost.
+                let Ok(trial) = trial else {
+                    mu *= nu;
+                    nu *= 2.0;
+                    continue;
+                };
+                let step = &trial_theta - &*theta;
+                let predicted = if bounded {
+                    // The Gauss–Newton model's decrease along the projected step.
+                    -(step.dot(&gradient) + 0.5 * step.dot(&(&normal * &step)))
+                } else {
+                    0.5 * (mu * step.dot(&step.component_mul(&scale)) - step.dot(&gradient))
+                };
                 let decrease = problem.decrease(current, &trial);
                 let rho = decrease / predicted;
                 // Near the optimum the predicted decrease falls below the round-off of the cost
                 // and `ρ` is noise; there a step is judged by the gradient it leads to.
                 let trial_gradient = trial.gradient();
+                let trial_kkt = problem.kkt_gradient(&trial_theta, &trial_gradient);
                 let cost = current.value;
                 let round_off = predicted <= 1e-12 * cost.abs()
-                    && trial_gradient.norm() < gradient.norm()
+                    && trial_kkt.norm() < kkt.norm()
                     && decrease >= -1e-12 * cost.abs();
-                if finite(&trial) && (rho > 0.0 || round_off) {
+                let gain = rho > 0.0 && (!bounded || predicted > 0.0);
+                if finite(&trial) && (gain || round_off) {
                     *theta = trial_theta;
                     *current = trial;
                     gradient = trial_gradient;
+                    kkt = trial_kkt;
                     normal = current.normal_matrix(&problem.offsets, problem.rows);
                     scale = scaling(&normal);
                     mu *= (1.0 - (2.0 * rho.min(1.0) - 1.0).powi(3)).max(1.0 / 3.0);
@@ -1070,8 +1526,30 @@ where
     A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
     P: Trajectory<N> + ?Sized,
 {
-    let clock = Instant::now();
     let cost = cost.into();
+    if let Some((c, _)) = cost.terms().iter().find(|(c, _)| c.is_muscle()) {
+        return Err(ReachError::InvalidCost(format!(
+            "`{c}` is a criterion of muscle-driven arms (optimize_muscles)"
+        )));
+    }
+    solve_collocation::<A, P, N, D>(arm, initial, cost, options, None).map(|(m, _)| m)
+}
+
+/// [`optimize`], and with `muscles` the muscle-driven problem of
+/// [`optimize_muscles`](crate::optimize_muscles); also returns the activations (`K` per
+/// collocation point, empty without muscles).
+pub(crate) fn solve_collocation<A, P, const N: usize, const D: usize>(
+    arm: &A,
+    initial: &P,
+    cost: Cost,
+    options: &OptimizeOptions,
+    muscles: Option<MuscleSetup<'_, N>>,
+) -> Result<(OptimalMotion<N>, Vec<f64>), ReachError>
+where
+    A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
+    P: Trajectory<N> + ?Sized,
+{
+    let clock = Instant::now();
     options.check(N)?;
     let duration = initial.duration();
     if !(duration.is_finite() && duration > 0.0) {
@@ -1085,7 +1563,7 @@ where
             iteration: 0,
         });
     }
-    let mut problem = Collocation::<N, D>::new(&cost, options, duration, q0, qt);
+    let mut problem = Collocation::<N, D>::new(&cost, options, duration, q0, qt, muscles.as_ref());
     let bounds = options.bounds::<N>();
     let bound_rows = bounds.map_or(0, |b| b.iter().filter(|v| v.is_finite()).count())
         * (options.collocation_intervals + 1);
@@ -1101,6 +1579,26 @@ where
         what: "fit of the starting guess",
         iteration: 0,
     })?;
+    let torque_tolerance = muscles
+        .as_ref()
+        .map_or(f64::INFINITY, |m| m.torque_tolerance);
+    if let Some(setup) = &muscles {
+        let sp = problem.spline_parameters();
+        if setup.initial.len() != theta.len() - sp {
+            return Err(ReachError::InvalidSetting {
+                setting: "starting activations",
+                value: setup.initial.len() as f64,
+                requirement: "must be K per collocation point",
+            });
+        }
+        for (slot, a) in theta.as_mut_slice()[sp..].iter_mut().zip(&setup.initial) {
+            *slot = if a.is_finite() {
+                a.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+        }
+    }
     let mut solver = Solver {
         max_iterations: options.max_iterations,
         iterations: 0,
@@ -1110,7 +1608,7 @@ where
         initial_gradient_norm: 0.0,
         derivative_time: Duration::ZERO,
     };
-    let mut current = problem.evaluate(arm, &theta, &mut solver.derivative_time);
+    let mut current = problem.evaluate(arm, &theta, &mut solver.derivative_time)?;
     if !(current.r.iter().all(|v| v.is_finite())
         && current.jac.iter().all(|v| v.is_finite())
         && current.value.is_finite())
@@ -1121,40 +1619,69 @@ where
         });
     }
     let initial_cost = current.value;
-    solver.initial_gradient_norm = current.gradient().norm();
+    solver.initial_gradient_norm = problem.kkt_gradient(&theta, &current.gradient()).norm();
     solver.tolerance = (options.gradient_tolerance * solver.initial_gradient_norm)
         .max(options.absolute_gradient_tolerance);
     let mut inner = solver.solve(&problem, arm, &mut theta, &mut current)?;
-    // Rounds: solves of the problem, the first one without the bound terms.
+    // Rounds: solves of the problem, the first one without the bound terms (and with the
+    // torque balance of muscles without reserves as a plain penalty).
     let mut rounds = 1;
     let mut violation = 0.0;
-    if let Some(bounds) = bounds {
-        problem.add_bounds(&bounds, 1.0);
+    let mut balance = 0.0;
+    let balances = problem.balances();
+    if bounds.is_some() || balances {
+        if let Some(bounds) = bounds {
+            problem.add_bounds(&bounds, 1.0);
+        }
         const ROUNDS: usize = 30;
-        let mut previous = f64::INFINITY;
+        let (mut previous, mut previous_balance) = (f64::INFINITY, f64::INFINITY);
         loop {
-            current = problem.evaluate(arm, &theta, &mut solver.derivative_time);
+            current = problem.evaluate(arm, &theta, &mut solver.derivative_time)?;
             solver.evaluations += 1;
             let (excess, joint) = problem.bound_violation(&current.r);
+            let (gap, gap_joint, gap_point) = problem.balance_violation(&current.r);
             violation = excess;
-            if excess <= options.bound_tolerance {
+            balance = gap;
+            if excess <= options.bound_tolerance && gap <= torque_tolerance {
                 break;
             }
             if rounds > ROUNDS {
-                return Err(ReachError::BoundsNotMet {
-                    violation: excess,
-                    joint,
+                if excess > options.bound_tolerance {
+                    return Err(ReachError::BoundsNotMet {
+                        violation: excess,
+                        joint,
+                        rounds: rounds - 1,
+                    });
+                }
+                return Err(ReachError::MusclesShort {
+                    joint: gap_joint,
+                    time: duration * gap_point as f64 / problem.intervals as f64,
+                    shortfall: gap,
                     rounds: rounds - 1,
                 });
             }
-            if rounds > 1 {
+            let mut updated = false;
+            if rounds > 1 && bounds.is_some() {
                 // ρ grows only while the excess does not fall fast enough.
                 let growth = if excess > 0.25 * previous { 10.0 } else { 1.0 };
                 problem.update_multipliers(&current.r, growth);
-                current = problem.evaluate(arm, &theta, &mut solver.derivative_time);
+                updated = true;
+            }
+            if balances {
+                let growth = if gap > 0.25 * previous_balance {
+                    10.0
+                } else {
+                    1.0
+                };
+                problem.update_balance_multipliers(&current.r, growth);
+                updated = true;
+            }
+            if updated {
+                current = problem.evaluate(arm, &theta, &mut solver.derivative_time)?;
                 solver.evaluations += 1;
             }
             previous = excess;
+            previous_balance = gap;
             inner = solver.solve(&problem, arm, &mut theta, &mut current)?;
             rounds += 1;
         }
@@ -1168,7 +1695,7 @@ where
         .zip(&current.derivatives)
         .map(|([q, qd, qdd], d)| (arm.forward_dynamics(q, qd, &d.tau) - qdd).amax())
         .fold(0.0, f64::max);
-    let gradient_norm = current.gradient().norm();
+    let gradient_norm = problem.kkt_gradient(&theta, &current.gradient()).norm();
     let (term_costs, total) = problem.criteria(&current, &cost);
     let report = SolveReport {
         cost_terms: cost,
@@ -1187,12 +1714,15 @@ where
         stop: inner.stop,
         boundary_residual,
         bound_violation: violation.max(0.0),
+        reserve_cost: problem.reserve_cost(&current.r),
+        torque_balance: balance,
         dynamics_residual,
         wall_time: clock.elapsed(),
         derivative_time: solver.derivative_time,
         derivative_evaluations: solver.evaluations * (problem.intervals + 1),
     };
-    Ok(OptimalMotion { spline, report })
+    let activations = theta.as_slice()[problem.spline_parameters()..].to_vec();
+    Ok((OptimalMotion { spline, report }, activations))
 }
 
 /// The discretized `cost` of any motion, with its torques from inverse dynamics at the
@@ -1235,7 +1765,12 @@ where
     }
     let duration = motion.duration();
     let q0 = motion.sample(0.0).position;
-    let problem = Collocation::<N, D>::new(&cost, &options, duration, q0, q0);
+    if let Some((c, _)) = cost.terms().iter().find(|(c, _)| c.is_muscle()) {
+        return Err(ReachError::InvalidCost(format!(
+            "`{c}` is a criterion of muscle-driven arms; its cost comes with their optimum"
+        )));
+    }
+    let problem = Collocation::<N, D>::new(&cost, &options, duration, q0, q0, None);
     let states: Vec<[SVector<f64, N>; 3]> = uniform_breaks(duration, intervals)
         .iter()
         .map(|&t| {
@@ -1244,10 +1779,10 @@ where
         })
         .collect();
     let mut time = Duration::ZERO;
-    let points = problem.points(arm, &states, &mut time);
+    let points = problem.points(arm, &states, &[], &mut time)?;
     let mut values: Vec<(Criterion, f64)> = cost.terms().iter().map(|(c, _)| (*c, 0.0)).collect();
     let mut total = 0.0;
-    let components = |b: &Block| rows_of::<N, D>(b);
+    let components = |b: &Block| rows_of::<N, D>(b, 0);
     for block in &problem.blocks {
         let mut v = 0.0;
         for a in 0..components(block) {
@@ -1284,4 +1819,55 @@ fn boundary_residual<const N: usize>(
         worst = worst.max(a[2].amax()).max(b[2].amax());
     }
     worst
+}
+
+#[cfg(test)]
+pub(crate) mod probe {
+    //! Access to the collocation's residuals for the tests of the muscle criteria.
+    use super::*;
+
+    /// The objective and its residual Jacobian at `θ`, and the solution's `θ`, of the problem
+    /// that `solve_collocation` sets up.
+    pub(crate) struct Probe<'a, const N: usize, const D: usize> {
+        problem: Collocation<'a, N, D>,
+    }
+
+    impl<'a, const N: usize, const D: usize> Probe<'a, N, D> {
+        pub(crate) fn new<P: Trajectory<N> + ?Sized>(
+            cost: &Cost,
+            options: &OptimizeOptions,
+            initial: &P,
+            muscles: &MuscleSetup<'a, N>,
+        ) -> (Self, DVector<f64>) {
+            let duration = initial.duration();
+            let q0 = initial.sample(0.0).position;
+            let qt = initial.sample(duration).position;
+            let problem = Collocation::<N, D>::new(cost, options, duration, q0, qt, Some(muscles));
+            let mut theta = problem.fit(initial).unwrap();
+            let sp = problem.spline_parameters();
+            theta.as_mut_slice()[sp..].copy_from_slice(&muscles.initial);
+            (Probe { problem }, theta)
+        }
+
+        /// `(f(θ), ∇f(θ), r(θ), J(θ))`.
+        pub(crate) fn eval<A>(
+            &self,
+            arm: &A,
+            theta: &DVector<f64>,
+        ) -> (f64, DVector<f64>, DVector<f64>, DMatrix<f64>)
+        where
+            A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + ?Sized,
+        {
+            let e = self
+                .problem
+                .evaluate(arm, theta, &mut Duration::default())
+                .unwrap();
+            let g = e.gradient();
+            (e.value, g, e.r, e.jac)
+        }
+
+        pub(crate) fn spline_parameters(&self) -> usize {
+            self.problem.spline_parameters()
+        }
+    }
 }
