@@ -458,7 +458,7 @@ where
         solve_collocation::<_, _, N, D>(&arm.skeleton, initial, cost, options, Some(setup))?;
     let activations: Vec<SVector<f64, K>> = activations
         .chunks(K)
-        .map(|c| SVector::from_column_slice(c))
+        .map(SVector::from_column_slice)
         .collect();
     let mut forces = Vec::with_capacity(times.len());
     let mut muscle_torques = Vec::with_capacity(times.len());

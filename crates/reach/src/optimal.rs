@@ -827,6 +827,23 @@ impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
         worst
     }
 
+    /// The half-bandwidth of the activations' block of the normal matrix: the widest range of
+    /// activation columns of one block of rows.
+    fn activation_band(&self) -> usize {
+        let k = self.muscles;
+        let mut width = k;
+        for b in &self.blocks {
+            if b.quantity.muscular() {
+                let (lo, hi) = b
+                    .terms
+                    .iter()
+                    .fold((usize::MAX, 0), |(lo, hi), &(p, _)| (lo.min(p), hi.max(p)));
+                width = width.max((hi - lo + 1) * k);
+            }
+        }
+        width
+    }
+
     /// Parameters of the spline (the activations follow).
     fn spline_parameters(&self) -> usize {
         self.free * N
@@ -1155,6 +1172,85 @@ impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
     }
 }
 
+/// The Cholesky factor `L` (`A = L Lᵀ`, in the lower triangle of `a`) of a symmetric positive
+/// definite matrix whose entries vanish beyond `width − 1` off the diagonal, in
+/// `O(n width²)`; false if it is not positive definite.
+fn banded_cholesky(a: &mut DMatrix<f64>, width: usize) -> bool {
+    let n = a.nrows();
+    for j in 0..n {
+        let start = j.saturating_sub(width);
+        let mut d = a[(j, j)];
+        for k in start..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..(j + width + 1).min(n) {
+            let mut v = a[(i, j)];
+            for k in i.saturating_sub(width).max(start)..j {
+                v -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = v / d;
+        }
+    }
+    true
+}
+
+/// `A⁻¹ b` from the banded factor of [`banded_cholesky`].
+fn banded_solve(l: &DMatrix<f64>, width: usize, mut b: DVector<f64>) -> DVector<f64> {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut v = b[i];
+        for k in i.saturating_sub(width)..i {
+            v -= l[(i, k)] * b[k];
+        }
+        b[i] = v / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..(i + width + 1).min(n) {
+            v -= l[(k, i)] * b[k];
+        }
+        b[i] = v / l[(i, i)];
+    }
+    b
+}
+
+/// `−H⁻¹ g` for the normal matrix of a muscle-driven problem, `H = [[H_ss, H_sa], [H_as,
+/// H_aa]]` with the spline's `s` parameters first and the activations' block `H_aa` banded:
+/// by the Schur complement `S = H_ss − H_sa H_aa⁻¹ H_as` (dense, small), in
+/// `O(n_a w² + s n_a w + s³)` instead of `O((s + n_a)³)`.
+fn schur_solve(h: DMatrix<f64>, g: &DVector<f64>, s: usize, width: usize) -> Option<DVector<f64>> {
+    let n = h.nrows() - s;
+    let mut haa = h.view((s, s), (n, n)).into_owned();
+    if !banded_cholesky(&mut haa, width) {
+        return None;
+    }
+    let has = h.view((s, 0), (n, s)).into_owned();
+    // X = H_aa⁻¹ H_as, column by column.
+    let mut x = DMatrix::zeros(n, s);
+    for c in 0..s {
+        x.set_column(c, &banded_solve(&haa, width, has.column(c).into_owned()));
+    }
+    let ga = g.rows(s, n).into_owned();
+    let ya = banded_solve(&haa, width, ga.clone());
+    let schur = h.view((0, 0), (s, s)) - has.tr_mul(&x);
+    let rs = g.rows(0, s) - has.tr_mul(&ya);
+    let ds = if s > 0 {
+        -schur.cholesky()?.solve(&rs)
+    } else {
+        DVector::zeros(0)
+    };
+    let da = -(ya + &x * &ds);
+    let mut out = DVector::zeros(s + n);
+    out.rows_mut(0, s).copy_from(&ds);
+    out.rows_mut(s, n).copy_from(&da);
+    Some(out)
+}
+
 /// An empty evaluation, to move one out of a `&mut`.
 fn placeholder<const N: usize>() -> Evaluation<N> {
     Evaluation {
@@ -1228,16 +1324,35 @@ impl Solver {
                 break;
             }
             let top = free.iter().map(|&i| normal[(i, i)]).fold(0.0, f64::max);
-            let h = DMatrix::from_fn(free.len(), free.len(), |x, y| {
-                normal[(free[x], free[y])] + if x == y { 1e-12 * top } else { 0.0 }
-            });
-            let g = DVector::from_fn(free.len(), |x, _| gradient[free[x]]);
-            let Some(step) = h.cholesky().map(|c| -c.solve(&g)) else {
+            // The activations' block of the normal matrix is banded (a point's activations
+            // couple with their neighbours' at most): the held ones leave it as unit rows.
+            let mut h = normal.view((sp, sp), (n, n)).into_owned();
+            let mut g = gradient.rows(sp, n).into_owned();
+            for i in 0..n {
+                if problem.held(theta, &gradient, sp + i) {
+                    h.row_mut(i).fill(0.0);
+                    h.column_mut(i).fill(0.0);
+                    h[(i, i)] = 1.0;
+                    g[i] = 0.0;
+                } else {
+                    h[(i, i)] += 1e-12 * top;
+                }
+            }
+            let width = problem.activation_band();
+            if !banded_cholesky(&mut h, width) {
                 break;
-            };
+            }
+            let step = -banded_solve(&h, width, g.clone());
+            let free: Vec<usize> = (0..n).map(|i| sp + i).collect();
+            let step = DVector::from_fn(n, |x, _| step[x]);
+            // The model's decrease `½ gᵀ H⁻¹ g`: below the round-off of the cost, stop.
+            let predicted = -0.5 * step.dot(&g);
+            if predicted <= 1e-14 * current.value.abs() {
+                break;
+            }
             let mut t = 1.0;
             let mut accepted = false;
-            for _ in 0..30 {
+            for _ in 0..12 {
                 let mut trial_theta = theta.clone();
                 for (x, &i) in free.iter().enumerate() {
                     trial_theta[i] += t * step[x];
@@ -1342,10 +1457,17 @@ impl Solver {
                         iteration: self.iterations,
                     });
                 }
-                let step = damped
-                    .cholesky()
-                    .map(|c| -c.solve(&rhs))
-                    .filter(|s| s.iter().all(|v| v.is_finite()));
+                let step = if bounded {
+                    schur_solve(
+                        damped,
+                        &rhs,
+                        problem.spline_parameters(),
+                        problem.activation_band(),
+                    )
+                } else {
+                    damped.cholesky().map(|c| -c.solve(&rhs))
+                }
+                .filter(|s| s.iter().all(|v| v.is_finite()));
                 // With bounds: the trial point projected onto the box, the step what remains.
                 let (step, trial_theta) = match step {
                     Some(step) if bounded => {
