@@ -114,7 +114,7 @@ pub trait MuscleTask {
         info: &ArmInfo,
     ) -> Result<Self::Output, Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + Copy;
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + armdyn_plan::MotionArm<N, 2> + Copy;
 }
 
 fn build<A: FromModel, const N: usize, const K: usize>(

@@ -1,7 +1,8 @@
 //! `armdyn optimize`: optimal reaching movements of any arm, planar or spatial — minimum jerk
 //! (Flash & Hogan 1985), minimum torque change (Uno, Kawato & Suzuki 1989), minimum torque,
-//! minimum mechanical energy, and weighted sums of them — with their hand paths and speed
-//! profiles.
+//! minimum mechanical energy, and for muscle-driven models (`[[muscles]]`, e.g. `arm26`)
+//! minimum activation, muscle force and activation change, and weighted sums of them — with
+//! their hand paths and speed profiles.
 
 use std::path::PathBuf;
 
@@ -9,12 +10,15 @@ use armdyn_control::FieldArm;
 use armdyn_draw::{Panel, SpatialPath, TimeSeriesPlot, View, XyPath, XyPlot};
 use armdyn_generated::select::DerivativeArm;
 use armdyn_model::{AngleConvention, Model};
+use armdyn_muscle::{MuscleDrivenArm, Path as MusclePath, Tendon};
+use armdyn_plan::Trajectory;
 use armdyn_plan::{
     DlsIk, Elbow, InverseKinematics, JointSpec, MotionArm, PointToPoint, Profile, TwoLinkIk,
 };
 use armdyn_reach::{
-    Cost, Criterion, MotionSample, OptimizeOptions, ReachError, ReachProblem, discrete_costs,
-    optimize, path_deviation, peak_speed, sample_motion,
+    Cost, Criterion, MotionSample, MuscleOptions, OptimalMotion, OptimizeOptions, ReachError,
+    ReachProblem, discrete_costs, optimize, optimize_muscles, path_deviation, peak_speed,
+    sample_motion,
 };
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::reference::Rnea;
@@ -48,9 +52,22 @@ pub struct OptimizeArgs {
     /// The criterion: `min-jerk` (hand jerk, closed form: straight path, bell-shaped speed),
     /// `min-torque-change` (½∫Σ(dτᵢ/dt)² dt), `min-torque` (½∫Στᵢ² dt), `min-energy`
     /// (∫Σ|τᵢq̇ᵢ| dt, smoothed by δ = 0.01 W), or a weighted sum of the terms `torque`,
-    /// `torque-change`, `energy` and `hand-jerk`, e.g. `torque-change=1,energy=0.1`.
+    /// `torque-change`, `energy` and `hand-jerk`, e.g. `torque-change=1,energy=0.1`. Models
+    /// with muscles also take `min-activation` ((1/p)∫Σaᵢᵖ dt), `min-muscle-force`
+    /// (½∫ΣFᵢ² dt), `min-activation-change` (½∫Σȧᵢ² dt) and the terms `activation`,
+    /// `muscle-force`, `activation-change`, e.g. `activation=1,torque-change=0.1`.
     #[arg(long, default_value = "min-torque-change", value_name = "COST")]
     cost: String,
+    /// Muscle criteria: the exponent p of (1/p)∫Σaᵖ dt, in [2, 10] (OpenSim's
+    /// activation_exponent).
+    #[arg(long, default_value = "2", value_name = "P")]
+    exponent: String,
+    /// Muscle criteria: one reserve actuator per joint with this optimal torque ρ in N·m, as
+    /// static optimization (`inverse --muscles`) adds them; their excitations τᵣ/ρ cost
+    /// (1/p)∫Σ|τᵣ/ρ|ᵖ dt. Without it the muscles alone must produce the torques (to 10⁻⁶ N·m),
+    /// and the command fails naming the joint and time where they cannot.
+    #[arg(long, value_name = "TORQUE")]
+    reserve: Option<String>,
     /// The hand's start in m: `x,y` for planar arms, `x,y,z` for spatial ones (base frame).
     #[arg(long, allow_hyphen_values = true, value_name = "POINT")]
     from: Option<String>,
@@ -132,13 +149,20 @@ impl Goal {
             "min-torque-change" => single(Criterion::TorqueChange),
             "min-torque" => single(Criterion::Torque),
             "min-energy" => single(Criterion::Energy),
+            "min-activation" => single(Criterion::Activation),
+            "min-muscle-force" => single(Criterion::MuscleForce),
+            "min-activation-change" => single(Criterion::ActivationChange),
             other => Cost::parse(other).map(Goal::Optimal).map_err(|e| {
                 Failure::input(format!(
                     "--cost `{text}`: {e} (or one of min-jerk, min-torque-change, min-torque, \
-                     min-energy)"
+                     min-energy, min-activation, min-muscle-force, min-activation-change)"
                 ))
             }),
         }
+    }
+
+    fn needs_muscles(&self) -> bool {
+        matches!(self, Goal::Optimal(c) if c.needs_muscles())
     }
 
     fn name(&self) -> String {
@@ -149,6 +173,9 @@ impl Goal {
                 Some(Criterion::Torque) => "minimum torque".into(),
                 Some(Criterion::Energy) => "minimum energy".into(),
                 Some(Criterion::HandJerk) => "minimum hand jerk (optimized)".into(),
+                Some(Criterion::Activation) => "minimum activation".into(),
+                Some(Criterion::MuscleForce) => "minimum muscle force".into(),
+                Some(Criterion::ActivationChange) => "minimum activation change".into(),
                 _ => format!("minimum {c}"),
             },
         }
@@ -168,7 +195,14 @@ struct Job {
     /// The planar model (for the two-link closed-form IK branch and the reference chain of
     /// arms without generated derivatives), if planar.
     planar: Option<Model>,
+    /// The settings of the muscle criteria.
+    muscle: MuscleOptions,
 }
+
+/// Solves a muscle criterion from a starting motion: the optimal motion and the lines of its
+/// muscles' report.
+type MuscleSolver<'a, const N: usize> = dyn Fn(&Cost, &dyn Trajectory<N>, &OptimizeOptions) -> Result<(OptimalMotion<N>, String), Failure>
+    + 'a;
 
 /// Runs `armdyn optimize`.
 pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
@@ -200,6 +234,24 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     )?;
     let goal = Goal::parse(&args.cost)?;
     let input = |e: units::ArgError| Failure::input(e.to_string());
+    let exponent = match args.exponent.trim().parse::<f64>() {
+        Ok(p) if p.is_finite() && (2.0..=10.0).contains(&p) => p,
+        _ => {
+            return Err(Failure::input(format!(
+                "--exponent `{}`: the exponent p of (1/p)∫Σaᵖ must be a number in [2, 10]",
+                args.exponent
+            )));
+        }
+    };
+    let reserve = match &args.reserve {
+        Some(text) => Some(units::positive("--reserve", text, Measure::Torque).map_err(input)?),
+        None => None,
+    };
+    let muscle = MuscleOptions {
+        exponent,
+        reserve,
+        ..MuscleOptions::default()
+    };
     let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;
     let step = units::positive("--dt", &args.dt, Measure::Time).map_err(input)?;
     if args.intervals < 8 {
@@ -238,12 +290,43 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
                     model.angles.as_str()
                 )));
             }
+            let has_muscles = !crate::muscles::specs_of(&arg).is_empty();
+            if goal.needs_muscles() && !has_muscles {
+                return Err(Failure::input(format!(
+                    "--cost {}: a muscle criterion needs a model with [[muscles]]; model `{}` has \
+                     none (the shipped arm26 and arm26_paths have six)",
+                    args.cost, model.name
+                )));
+            }
+            if has_muscles && (goal.needs_muscles() || args.compare.is_some()) {
+                let mut loaded = crate::muscles::load(&arg, "`armdyn optimize`")?;
+                if args.horizontal {
+                    loaded.model.model.gravity = 0.0;
+                }
+                let job = Job {
+                    args,
+                    goal,
+                    duration,
+                    step,
+                    planar: Some(loaded.model.model.clone()),
+                    muscle,
+                };
+                let result = crate::muscles::with_muscle_arm(&loaded, MuscleJob(job));
+                return crate::sidecar::record(
+                    output_path.as_deref(),
+                    &model,
+                    "optimize",
+                    before,
+                    result,
+                );
+            }
             let job = Job {
                 args,
                 goal,
                 duration,
                 step,
                 planar: Some(model.clone()),
+                muscle,
             };
             let result = arms::with_arm(&model, &origin, job);
             crate::sidecar::record(output_path.as_deref(), &model, "optimize", before, result)
@@ -258,12 +341,20 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
                      give --seed ANGLES",
                 ));
             }
+            if goal.needs_muscles() {
+                return Err(Failure::input(format!(
+                    "--cost {}: the muscle criteria take planar models with [[muscles]] (arm26, \
+                     arm26_paths); `{}` is a spatial model",
+                    args.cost, model.name
+                )));
+            }
             let job = Job {
                 args,
                 goal,
                 duration,
                 step,
                 planar: None,
+                muscle,
             };
             let result = arms::with_spatial_arm(&model, &origin, arms::OnChain(job));
             crate::sidecar::record(output_path.as_deref(), &model, "optimize", before, result)
@@ -451,9 +542,9 @@ impl Job {
     {
         match self.args.field.parse::<D>(info)? {
             Some(field) => {
-                self.solve_on::<_, _, N, D>(FieldArm::new(arm, field), ik_arm, joints, info)
+                self.solve_on::<_, _, N, D>(FieldArm::new(arm, field), ik_arm, joints, info, None)
             }
-            None => self.solve_on::<_, _, N, D>(arm, ik_arm, joints, info),
+            None => self.solve_on::<_, _, N, D>(arm, ik_arm, joints, info, None),
         }
     }
 
@@ -463,6 +554,7 @@ impl Job {
         ik_arm: I,
         joints: &[JointSpec],
         info: &ArmInfo,
+        muscles: Option<&MuscleSolver<'_, N>>,
     ) -> Result<(), Failure>
     where
         A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
@@ -548,6 +640,31 @@ impl Job {
                         report: format!("minimum jerk: closed form; {costs}"),
                     })
                 }
+                Goal::Optimal(cost) if cost.needs_muscles() => {
+                    let Some(solver) = muscles else {
+                        return Err(Failure::input(format!(
+                            "--cost {cost}: a muscle criterion needs a model with [[muscles]]"
+                        )));
+                    };
+                    let (motion, note) = match (&problem, &quintic) {
+                        (Some(problem), _) => {
+                            let jerk = problem.minimum_jerk().map_err(reach_failure)?;
+                            solver(cost, &jerk, &options)?
+                        }
+                        (None, Some(q)) => solver(cost, q, &options)?,
+                        (None, None) => {
+                            return Err(Failure::input(
+                                "the reach needs --from and --to (or --from-q/--to-q)",
+                            ));
+                        }
+                    };
+                    let samples = sample_motion(&arm, &motion, self.step).map_err(reach_failure)?;
+                    Ok(Solved {
+                        report: format!("{}; {note}", report_line(&name, cost, &motion, &options)),
+                        name,
+                        samples,
+                    })
+                }
                 Goal::Optimal(cost) => {
                     let motion = match (&problem, &quintic) {
                         (Some(problem), _) => problem.optimize(cost.clone(), &options),
@@ -559,47 +676,11 @@ impl Job {
                         }),
                     }
                     .map_err(reach_failure)?;
-                    let r = motion.report();
                     let samples = sample_motion(&arm, &motion, self.step).map_err(reach_failure)?;
-                    let unit = match cost.single() {
-                        Some(c) => format!(" {}", c.unit()),
-                        None => String::new(),
-                    };
-                    let terms = if cost.single().is_some() {
-                        String::new()
-                    } else {
-                        format!(
-                            " ({})",
-                            r.term_costs
-                                .iter()
-                                .map(|(c, v)| format!("{c} {} {}", units::sig(*v), c.unit()))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )
-                    };
-                    let bounds = if options.torque_bounds.is_empty() {
-                        String::new()
-                    } else {
-                        format!(
-                            ", torque-bound excess {} N·m after {} rounds",
-                            units::sig(r.bound_violation),
-                            r.rounds
-                        )
-                    };
                     Ok(Solved {
-                        name: name.clone(),
+                        report: report_line(&name, cost, &motion, &options),
+                        name,
                         samples,
-                        report: format!(
-                            "{name}: {} iterations, cost {} → {}{unit}{terms}, first-order optimality ‖∇f‖ = {} ({} of the start), boundary residual {}{bounds}, dynamics residual {}, {} s",
-                            r.iterations,
-                            units::sig(r.initial_cost),
-                            units::sig(r.cost),
-                            units::sig(r.gradient_norm),
-                            units::sig(r.relative_gradient),
-                            units::sig(r.boundary_residual),
-                            units::sig(r.dynamics_residual),
-                            units::wall(r.wall_time.as_secs_f64())
-                        ),
                     })
                 }
             }
@@ -631,6 +712,9 @@ impl Job {
         ];
         if problem.is_none() {
             goals[0] = Goal::Optimal(Criterion::HandJerk.into());
+        }
+        if muscles.is_some() {
+            goals.extend(Criterion::MUSCLE.map(|c| Goal::Optimal(c.into())));
         }
         if !goals.contains(&self.goal) {
             goals.push(self.goal.clone());
@@ -711,6 +795,160 @@ impl Job {
         ));
         Ok(())
     }
+}
+
+/// The report of an optimized motion: iterations, cost, first-order optimality and the
+/// constraint violations.
+fn report_line<const N: usize>(
+    name: &str,
+    cost: &Cost,
+    motion: &OptimalMotion<N>,
+    options: &OptimizeOptions,
+) -> String {
+    let r = motion.report();
+    let unit = match cost.single() {
+        Some(c) => format!(" {}", c.unit()),
+        None => String::new(),
+    };
+    let terms = if cost.single().is_some() {
+        String::new()
+    } else {
+        format!(
+            " ({})",
+            r.term_costs
+                .iter()
+                .map(|(c, v)| format!("{c} {} {}", units::sig(*v), c.unit()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let bounds = if options.torque_bounds.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", torque-bound excess {} N·m after {} rounds",
+            units::sig(r.bound_violation),
+            r.rounds
+        )
+    };
+    let muscles = if cost.needs_muscles() {
+        format!(
+            ", torque balance |τ − Σ r F| {} N·m after {} rounds, reserve cost {}",
+            units::sig(r.torque_balance),
+            r.rounds,
+            units::sig(r.reserve_cost)
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "{name}: {} iterations ({} evaluations), cost {} → {}{unit}{terms}, first-order optimality ‖∇f‖ = {} ({} of the start), boundary residual {}{bounds}{muscles}, constraint violation {}, dynamics residual {}, {} s",
+        r.iterations,
+        r.evaluations,
+        units::sig(r.initial_cost),
+        units::sig(r.cost),
+        units::sig(r.gradient_norm),
+        units::sig(r.relative_gradient),
+        units::sig(r.boundary_residual),
+        units::sig(r.constraint_violation()),
+        units::sig(r.dynamics_residual),
+        units::wall(r.wall_time.as_secs_f64())
+    )
+}
+
+/// `armdyn optimize` on a model with muscles.
+struct MuscleJob(Job);
+
+impl crate::muscles::MuscleTask for MuscleJob {
+    type Output = ();
+
+    fn run<A, const N: usize, const K: usize, const MR: usize, const ME: usize>(
+        self,
+        arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
+        tendon: Tendon,
+        info: &ArmInfo,
+    ) -> Result<(), Failure>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + MotionArm<N, 2> + Copy,
+    {
+        let job = self.0;
+        if tendon == Tendon::Elastic {
+            rows::note(
+                "the muscle criteria take the tendons as rigid (as static optimization does); \
+                 the model's tendons are elastic",
+            );
+        }
+        let muscle = job.muscle.clone();
+        let skeleton = arm.skeleton;
+        match job.args.field.parse::<2>(info)? {
+            Some(field) => {
+                let on = FieldArm::new(skeleton, field);
+                let in_field = MuscleDrivenArm {
+                    skeleton: on,
+                    muscles: arm.muscles.clone(),
+                    activation: arm.activation,
+                };
+                let solver = |cost: &Cost, start: &dyn Trajectory<N>, options: &OptimizeOptions| {
+                    muscle_solve(&in_field, cost, start, options, &muscle)
+                };
+                job.solve_on::<_, _, N, 2>(on, skeleton, &[], info, Some(&solver))
+            }
+            None => {
+                let solver = |cost: &Cost, start: &dyn Trajectory<N>, options: &OptimizeOptions| {
+                    muscle_solve(&arm, cost, start, options, &muscle)
+                };
+                job.solve_on::<_, _, N, 2>(skeleton, skeleton, &[], info, Some(&solver))
+            }
+        }
+    }
+}
+
+/// A muscle criterion's optimum and its muscles' report: peak activation, the excitations
+/// that activation dynamics need, and the reserves or the torque balance.
+fn muscle_solve<S, const N: usize, const K: usize>(
+    arm: &MuscleDrivenArm<S, MusclePath<N>, N, K>,
+    cost: &Cost,
+    start: &dyn Trajectory<N>,
+    options: &OptimizeOptions,
+    muscle: &MuscleOptions,
+) -> Result<(OptimalMotion<N>, String), Failure>
+where
+    S: ArmDerivatives<f64, N> + HandKinematics<f64, N, 2>,
+{
+    let m = optimize_muscles::<_, _, _, N, K, 2>(arm, start, cost.clone(), options, muscle)
+        .map_err(reach_failure)?;
+    let names = m.names();
+    let peak = m.peak_activation();
+    let (low, high) = m.excitation_range();
+    let mut text = format!(
+        "muscles: peak activation {} ({} at t = {} s); excitations from {} ({} at t = {} s) to {} ({} at t = {} s)",
+        units::sig(peak.value),
+        names[peak.index],
+        units::time(peak.time),
+        units::sig(low.value),
+        names[low.index],
+        units::time(low.time),
+        units::sig(high.value),
+        names[high.index],
+        units::time(high.time),
+    );
+    if !m.realizable() {
+        text.push_str(
+            ", outside [0, 1]: activation dynamics cannot follow these activations exactly (a \
+             muscle switches off faster than its deactivation time constant allows)",
+        );
+    }
+    let reserve = m.largest_reserve();
+    if let Some(rho) = muscle.reserve {
+        text.push_str(&format!(
+            "; reserve actuators (ρ = {} N·m): largest {} N·m at joint {} (t = {} s)",
+            armdyn_model::human(rho),
+            units::sig(reserve.value),
+            reserve.index + 1,
+            units::time(reserve.time)
+        ));
+    }
+    Ok((m.motion().clone(), text))
 }
 
 /// The discretized torque-change and torque costs of a motion, for the minimum-jerk report.

@@ -549,4 +549,88 @@ mod tests {
         let _ = r;
         assert!(worst < 1e-4, "{worst}");
     }
+
+    /// The optimum (reserves, p = 2) rises along every direction of a random orthonormal basis
+    /// of 40 feasible directions (activations at 0 move up only): an independent check of
+    /// first- and second-order optimality, by cost values alone.
+    #[test]
+    fn perturbing_the_optimum_raises_the_cost() {
+        let arm = arm26();
+        let reach = PointToPoint::new(
+            Profile::Quintic,
+            Vector2::new(2.0, 1.4),
+            Vector2::new(2.6, 1.9),
+            0.6,
+        )
+        .unwrap();
+        let options = OptimizeOptions::with_intervals(16);
+        let muscle = MuscleOptions {
+            reserve: Some(1.0),
+            ..MuscleOptions::default()
+        };
+        let cost = Cost::from(Criterion::Activation);
+        let m = optimize_muscles::<_, _, _, 2, 6, 2>(&arm, &reach, cost.clone(), &options, &muscle)
+            .unwrap();
+        let flat: Vec<f64> = m
+            .activations()
+            .iter()
+            .flat_map(|a| a.iter().copied())
+            .collect();
+        let setup = MuscleSetup {
+            actuation: &arm,
+            exponent: 2.0,
+            reserve: Some(1.0),
+            torque_tolerance: 1e-6,
+            initial: flat,
+        };
+        let (probe, mut theta) = Probe::<2, 2>::new(&cost, &options, &reach, &setup);
+        let sp = probe.spline_parameters();
+        // The optimum's free control points (two fixed at each end).
+        let control = m.motion().spline().control_points();
+        for i in 0..sp / 2 {
+            for j in 0..2 {
+                theta[i * 2 + j] = control[2 + i][j];
+            }
+        }
+        let (best, ..) = probe.eval(&arm.skeleton, &theta);
+        assert!((best - m.motion().report().cost - m.motion().report().reserve_cost).abs() < 1e-12);
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut random = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = theta.len();
+        let mut basis: Vec<DVector<f64>> = Vec::new();
+        let mut rises = 0;
+        while basis.len() < 40 {
+            let mut d = DVector::from_fn(n, |_, _| random());
+            for b in &basis {
+                d -= b * b.dot(&d);
+            }
+            if d.norm() < 1e-6 {
+                continue;
+            }
+            d /= d.norm();
+            basis.push(d.clone());
+            // Feasible: activations at 0 may only rise.
+            for i in sp..n {
+                if theta[i] <= 0.0 {
+                    d[i] = d[i].abs();
+                }
+            }
+            for eps in [1e-3, -1e-3] {
+                let mut trial = &theta + &d * eps;
+                if (sp..n).any(|i| trial[i] < 0.0 || trial[i] > 1.0) {
+                    continue;
+                }
+                trial.as_mut_slice()[sp..]
+                    .iter_mut()
+                    .for_each(|v| *v = v.clamp(0.0, 1.0));
+                let (f, ..) = probe.eval(&arm.skeleton, &trial);
+                assert!(f > best, "direction {}: {f} ≤ {best}", basis.len());
+                rises += 1;
+            }
+        }
+        assert!(rises >= 40, "{rises}");
+    }
 }

@@ -1,0 +1,163 @@
+//! `armdyn optimize` on muscle-driven models: the muscle criteria, their report and figure,
+//! and the errors of muscle options.
+
+use assert_cmd::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_armdyn");
+
+fn armdyn(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(BIN).args(args).output().expect("armdyn runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const REACH: [&str; 8] = [
+    "--from-q",
+    "2.0,1.4",
+    "--to-q",
+    "2.6,1.9",
+    "--duration",
+    "0.6",
+    "--intervals",
+    "16",
+];
+
+/// The report of a number after `key`.
+fn after(text: &str, key: &str) -> f64 {
+    let rest = text
+        .split_once(key)
+        .unwrap_or_else(|| panic!("{key} in {text}"))
+        .1;
+    let number: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || "+-.e".contains(*c))
+        .collect();
+    number.parse().unwrap_or_else(|e| panic!("{rest:?}: {e}"))
+}
+
+#[test]
+fn minimum_activation_on_arm26_reports_its_solve_and_muscles() {
+    let mut args = vec![
+        "optimize",
+        "arm26",
+        "--cost",
+        "min-activation",
+        "--reserve",
+        "1",
+    ];
+    args.extend(REACH);
+    let (ok, out, err) = armdyn(&args);
+    assert!(ok, "{err}");
+    // Rows of the motion on standard output, from rest to rest.
+    let rows: Vec<&str> = out.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(rows[0].starts_with("t,"), "{}", rows[0]);
+    assert!(rows.len() > 100);
+    assert!(err.contains("minimum activation:"), "{err}");
+    let relative = {
+        let tail = err.split_once("‖∇f‖ = ").unwrap().1;
+        after(tail, "(")
+    };
+    assert!(relative < 1e-8, "{err}");
+    assert!(after(&err, "constraint violation") < 1e-9, "{err}");
+    assert!(err.contains("peak activation"), "{err}");
+    assert!(err.contains("excitations from"), "{err}");
+    assert!(err.contains("reserve actuators (ρ = 1 N·m)"), "{err}");
+    // Without reserves the muscles balance the torques to the tolerance.
+    let mut args = vec![
+        "optimize",
+        "arm26",
+        "--cost",
+        "activation=1,torque-change=0.001",
+    ];
+    args.extend(REACH);
+    let (ok, _, err) = armdyn(&args);
+    assert!(ok, "{err}");
+    assert!(after(&err, "|τ − Σ r F|") <= 1e-6, "{err}");
+    assert!(
+        err.contains("activation ") && err.contains("torque-change "),
+        "{err}"
+    );
+}
+
+#[test]
+fn muscle_criteria_refuse_models_and_settings_they_cannot_take() {
+    for (args, says) in [
+        (
+            vec!["optimize", "two_link", "--cost", "min-activation"],
+            "needs a model with [[muscles]]",
+        ),
+        (
+            vec!["optimize", "ur5", "--cost", "activation"],
+            "planar models with [[muscles]]",
+        ),
+        (
+            vec![
+                "optimize",
+                "arm26",
+                "--cost",
+                "min-activation",
+                "--exponent",
+                "1.5",
+            ],
+            "--exponent `1.5`",
+        ),
+        (
+            vec![
+                "optimize",
+                "arm26",
+                "--cost",
+                "min-activation",
+                "--reserve",
+                "0",
+            ],
+            "--reserve",
+        ),
+        (
+            vec!["optimize", "arm26", "--cost", "activations"],
+            "unknown criterion `activations`",
+        ),
+    ] {
+        let mut all = args.clone();
+        all.extend(REACH);
+        let (ok, _, err) = armdyn(&all);
+        assert!(!ok, "{args:?}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn compare_on_arm26_draws_the_muscle_criteria_beside_the_torque_ones() {
+    let dir = tempfile_dir();
+    let fig = format!("{dir}/paths.svg");
+    let mut args = vec!["optimize", "arm26", "--reserve", "1", "--compare", &fig];
+    args.extend(REACH);
+    let (ok, out, err) = armdyn(&args);
+    assert!(ok, "{err}");
+    assert!(out.is_empty(), "{out}");
+    for name in [
+        "minimum torque change:",
+        "minimum torque:",
+        "minimum activation:",
+        "minimum muscle force:",
+        "minimum activation change:",
+    ] {
+        assert!(err.contains(name), "{name}: {err}");
+    }
+    let svg = std::fs::read_to_string(&fig).unwrap();
+    assert!(
+        svg.contains("minimum activation"),
+        "the figure names the muscle criteria"
+    );
+    assert!(std::path::Path::new(&format!("{dir}/paths-speed.svg")).exists());
+}
+
+fn tempfile_dir() -> String {
+    let dir = std::env::temp_dir().join(format!("armdyn-optimize-muscles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.display().to_string()
+}
