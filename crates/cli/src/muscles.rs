@@ -170,7 +170,7 @@ pub trait MuscleTask {
         info: &ArmInfo,
     ) -> Result<Self::Output, Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy;
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy;
 }
 
 fn build<A: FromModel, const N: usize, const K: usize>(
