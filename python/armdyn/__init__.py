@@ -8,6 +8,12 @@
 >>> arm.simulate(q0, 1.0, torque=lambda t, q, qd: -2.0 * qd)  # or (n,), or (M, n) rows
 >>> dtau_dq, dtau_dqd, M = arm.inverse_dynamics_derivatives(q, qd, qdd)
 >>> eqs = arm.equations()                    # SymPy: eqs.M, eqs.C, eqs.G, eqs.D, eqs.values
+>>> plan = arm.plan([0, 0], [1, 0.5], duration=1.0)        # armdyn plan: min jerk, torques
+>>> run = arm.track(hand_from=[0.3, -0.5], hand_to=[-0.2, -0.4], duration=1.0,
+...                 controller="hand_pd")                  # armdyn track
+>>> best = arm.optimize("min-torque-change", hand_from=[0.65, 0], hand_to=[-0.1, -0.45],
+...                     horizontal=True)                   # armdyn optimize
+>>> import armdyn.plot; armdyn.plot.time_series(run, ["q", "tau"])   # Matplotlib (optional)
 
 Conventions: SI units (rad, m, s, N·m, J). Planar arms move in a vertical plane with gravity
 along −y; θ₁ is measured from the downward vertical (q = 0 hangs down) and, with relative

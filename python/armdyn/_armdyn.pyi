@@ -9,6 +9,9 @@ import numpy.typing as npt
 ArrayLike = npt.ArrayLike
 Float64Array = npt.NDArray[np.float64]
 Method = Literal["dopri5", "dop853", "radau5", "auto", "rk4", "dopri5_fixed"]
+Controller = Literal["pd", "pd_gravity", "computed_torque", "hand_pd"]
+Gains = Union[float, ArrayLike]
+Run = Dict[str, "object"]
 
 class ModelError(ValueError):
     """A model file with problems; `file`, `line`, `column` locate the first one."""
@@ -62,6 +65,9 @@ class Arm:
         """The hand (tip) position in m: (dim,) or (N, dim)."""
     def jacobian(self, q: ArrayLike) -> Float64Array:
         """∂hand/∂q: (dim, n) or (N, dim, n)."""
+    def joint_positions(self, q: ArrayLike) -> Float64Array:
+        """The distal end of every link (the last row is the hand), m: (n, dim) or
+        (N, n, dim); the base (for planar arms the origin) is not included."""
     def tip_pose(self, q: ArrayLike) -> Float64Array:
         """The tip frame in the base frame, 4 × 4 homogeneous [[R, p], [0, 1]] (p in m):
         (4, 4) or (N, 4, 4)."""
@@ -100,6 +106,77 @@ class Arm:
 
         Keys: t (M,), q, qd, qdd, tau (M, n), kinetic, potential, total (M,), hand (M, dim).
         """
+
+    def plan(
+        self,
+        from_q: Optional[ArrayLike] = None,
+        to_q: Optional[ArrayLike] = None,
+        *,
+        hand_from: Optional[ArrayLike] = None,
+        hand_to: Optional[ArrayLike] = None,
+        via: Optional[ArrayLike] = None,
+        via_times: Optional[ArrayLike] = None,
+        profile: Optional[Literal["quintic", "cubic"]] = None,
+        duration: Optional[float] = None,
+        max_velocity: Optional[float] = None,
+        max_acceleration: Optional[float] = None,
+        seed: Optional[ArrayLike] = None,
+        dt: float = 0.01,
+        t_end: Optional[float] = None,
+    ) -> Run:
+        """A planned motion (`armdyn plan`): joint (from_q, to_q) or hand (hand_from,
+        hand_to, straight, by inverse kinematics) end points, timed by duration or
+        max_velocity/max_acceleration, quintic (minimum jerk) or cubic, or a C² spline through
+        via points; with the torques it takes. The keys of `simulate`, and report."""
+    def track(
+        self,
+        from_q: Optional[ArrayLike] = None,
+        to_q: Optional[ArrayLike] = None,
+        *,
+        hand_from: Optional[ArrayLike] = None,
+        hand_to: Optional[ArrayLike] = None,
+        via: Optional[ArrayLike] = None,
+        via_times: Optional[ArrayLike] = None,
+        profile: Optional[Literal["quintic", "cubic"]] = None,
+        duration: Optional[float] = None,
+        max_velocity: Optional[float] = None,
+        max_acceleration: Optional[float] = None,
+        seed: Optional[ArrayLike] = None,
+        controller: Controller = "computed_torque",
+        kp: Optional[Gains] = None,
+        kd: Optional[Gains] = None,
+        q0: Optional[ArrayLike] = None,
+        qd0: Optional[ArrayLike] = None,
+        method: Method = "dopri5",
+        rtol: float = 1e-9,
+        atol: float = 1e-9,
+        dt: float = 0.01,
+        step: Optional[float] = None,
+        t_end: Optional[float] = None,
+    ) -> Run:
+        """The plan (as `plan`) followed by a controller in closed loop (`armdyn track`): the
+        keys of `simulate`, the plan's q_d and qd_d (M, n), and report (largest joint and
+        hand errors). Raises SimulationError when the motion blows up."""
+    def optimize(
+        self,
+        cost: str = "min-torque-change",
+        *,
+        hand_from: Optional[ArrayLike] = None,
+        hand_to: Optional[ArrayLike] = None,
+        from_q: Optional[ArrayLike] = None,
+        to_q: Optional[ArrayLike] = None,
+        duration: float = 0.6,
+        elbow: Optional[Literal["positive", "negative"]] = None,
+        seed: Optional[ArrayLike] = None,
+        horizontal: bool = False,
+        torque_bound: Optional[Gains] = None,
+        intervals: int = 100,
+        dt: float = 0.005,
+    ) -> Run:
+        """An optimal rest-to-rest reach (`armdyn optimize`): "min-jerk", "min-torque-change",
+        "min-torque", "min-energy" or a weighted sum ("torque-change=1,energy=0.1"). The keys
+        of `simulate`, hand_speed (M,), and report (costs, solver figures, path deviation,
+        peak speed). Raises RuntimeError when the optimizer does not converge."""
 
 def load(
     name_or_path: Union[str, "os.PathLike[str]"],

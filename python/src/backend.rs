@@ -18,12 +18,17 @@ use armdyn::model::{
     AngleConvention, AnyModel, DampingConvention, Model, ModelError, SpatialModel,
 };
 use armdyn::nalgebra::{SMatrix, SVector};
+use armdyn::plan::JointSpec;
 use armdyn::runtime::{
-    ArmDerivatives, ArmDynamics, DynamicsError, HandKinematics, TipPose, TorqueDerivatives,
-    TorqueInput, ZeroTorque,
+    ArmDerivatives, ArmDynamics, DynamicsError, HandKinematics, InverseDerivatives, TipPose,
+    TorqueDerivatives, TorqueInput, ZeroTorque,
 };
 use armdyn::sim::{Method, SimError, SimOptions, TorqueTable, simulate};
 use armdyn::{LoadOptions, load_model};
+
+use crate::motion::{
+    self, ArmFacts, MotionIk, MotionRows, OptimizeError, OptimizeRequest, PlanRequest, TrackRequest,
+};
 
 /// Most links of a planar relative chain, and most movable joints of a spatial chain.
 pub const MAX_JOINTS: usize = 10;
@@ -145,6 +150,8 @@ pub trait DynArm: Send + Sync {
     fn hand_position(&self, q: &[f64], out: &mut [f64]);
     /// `∂hand/∂q`.
     fn jacobian(&self, q: &[f64], out: &mut [f64]);
+    /// The distal end of every link (the last is the hand), `dof() × dim()` row-major.
+    fn joint_positions(&self, q: &[f64], out: &mut [f64]);
     /// The tip frame in the base frame as a 4 × 4 homogeneous matrix (row-major).
     fn tip_pose(&self, q: &[f64], out: &mut [f64]);
     /// The tip's geometric Jacobian (6 × n, row-major): rows 0–2 the linear velocity of the
@@ -177,6 +184,27 @@ pub trait DynArm: Send + Sync {
         torque: Torque<'_>,
         request: &SimRequest,
     ) -> Result<SimRows, SimFailure>;
+    /// The planned motion's rows every `dt` s to `t_end` (default its end), with the torques
+    /// it takes (`armdyn plan`).
+    fn plan(
+        &self,
+        request: &PlanRequest,
+        dt: f64,
+        t_end: Option<f64>,
+    ) -> Result<MotionRows, String>;
+    /// The plan followed by a controller in closed loop (`armdyn track`).
+    fn track(
+        &self,
+        plan: &PlanRequest,
+        track: &TrackRequest,
+        sim: &SimRequest,
+    ) -> Result<MotionRows, SimFailure>;
+    /// The optimal reach (`armdyn optimize`); `horizontal`: without gravity.
+    fn optimize(
+        &self,
+        request: &OptimizeRequest,
+        horizontal: bool,
+    ) -> Result<MotionRows, OptimizeError>;
 }
 
 /// How a model's coordinates relate to the compiled chain's relative joint angles `q`.
@@ -241,9 +269,10 @@ fn right_a<const R: usize, const N: usize>(j: &SMatrix<f64, R, N>) -> SMatrix<f6
     j * a_matrix::<N>()
 }
 
-/// An arm in its model's coordinates, over the compiled chain: what the simulator takes.
+/// An arm in its model's coordinates, over the compiled chain: what the simulator, the
+/// planners, the controllers and the optimizer take.
 #[derive(Clone, Copy)]
-struct View<'a, const N: usize, const D: usize> {
+pub struct View<'a, const N: usize, const D: usize> {
     arm: CompiledArm<'a, N>,
     coords: &'a Coords<N>,
 }
@@ -356,6 +385,33 @@ impl<const N: usize, const D: usize> ArmDynamics<f64, N> for View<'_, N, D> {
     }
 }
 
+/// The derivatives in the model's coordinates: for `τ_θ = Aᵀ τ(Aθ, Aθ̇, Aθ̈)` every matrix
+/// becomes `Aᵀ · A`; the links' damping of their absolute rates adds `B` to `∂τ/∂q̇`. Every
+/// entry is NaN unless the chain was compiled with its derivatives.
+impl<const N: usize, const D: usize> ArmDerivatives<f64, N> for View<'_, N, D> {
+    fn inverse_dynamics_derivatives(
+        &self,
+        x: &SVector<f64, N>,
+        xd: &SVector<f64, N>,
+        xdd: &SVector<f64, N>,
+    ) -> InverseDerivatives<f64, N> {
+        let qd = self.q(xd);
+        let d = self
+            .arm
+            .inverse_dynamics_derivatives(&self.q(x), &qd, &self.q(xdd));
+        let dtau_dqd = match &self.coords.damping {
+            Some(b) => d.dtau_dqd + b,
+            None => d.dtau_dqd,
+        };
+        InverseDerivatives {
+            tau: self.force(d.tau + self.extra_damping(&qd)),
+            dtau_dq: self.matrix(d.dtau_dq),
+            dtau_dqd: self.matrix(dtau_dqd),
+            mass_matrix: self.matrix(d.mass_matrix),
+        }
+    }
+}
+
 impl<const N: usize, const D: usize> HandKinematics<f64, N, D> for View<'_, N, D> {
     fn hand_position(&self, x: &SVector<f64, N>) -> SVector<f64, D> {
         self.rows(&self.arm.hand_position(&self.q(x)))
@@ -385,6 +441,12 @@ struct Compiled<const N: usize, const D: usize> {
     arm: armdyn::Arm,
     /// The same model compiled with `∂τ/∂q`, `∂τ/∂q̇`, on first use.
     with_derivatives: OnceLock<Result<armdyn::Arm, String>>,
+    /// The same, without gravity (horizontal reaches), on first use.
+    horizontal: OnceLock<Result<armdyn::Arm, String>>,
+    /// The joints' kinds and limits (spatial models; none for planar ones).
+    specs: Vec<JointSpec>,
+    /// Planar models with relative angles: the links' lengths.
+    relative_lengths: Option<Vec<f64>>,
     coords: Coords<N>,
     /// The links' damping of their absolute rates, when the model damps those.
     link_damping: Option<Vec<f64>>,
@@ -419,6 +481,9 @@ impl<const N: usize, const D: usize> Compiled<N, D> {
         Ok(Compiled {
             arm,
             with_derivatives: OnceLock::new(),
+            horizontal: OnceLock::new(),
+            specs: Vec::new(),
+            relative_lengths: None,
             coords,
             link_damping: None,
             name,
@@ -445,18 +510,41 @@ impl<const N: usize, const D: usize> Compiled<N, D> {
 
     fn derivative_arm(&self) -> Result<&armdyn::Arm, String> {
         self.with_derivatives
+            .get_or_init(|| self.compile_derivatives(self.arm.model().clone()))
+            .as_ref()
+            .map_err(Clone::clone)
+    }
+
+    /// The model without gravity, compiled with its derivatives.
+    fn horizontal_arm(&self) -> Result<&armdyn::Arm, String> {
+        self.horizontal
             .get_or_init(|| {
-                load_model(
-                    self.arm.model().clone(),
-                    &LoadOptions {
-                        derivatives: true,
-                        ..LoadOptions::default()
-                    },
-                )
-                .map_err(|e| format!("cannot compile the derivatives of `{}`: {e}", self.name))
+                let mut model = self.arm.model().clone();
+                model.gravity = [0.0; 3];
+                self.compile_derivatives(model)
             })
             .as_ref()
             .map_err(Clone::clone)
+    }
+
+    fn compile_derivatives(&self, model: SpatialModel) -> Result<armdyn::Arm, String> {
+        load_model(
+            model,
+            &LoadOptions {
+                derivatives: true,
+                ..LoadOptions::default()
+            },
+        )
+        .map_err(|e| format!("cannot compile the derivatives of `{}`: {e}", self.name))
+    }
+
+    fn facts(&self) -> ArmFacts<'_> {
+        ArmFacts {
+            name: &self.name,
+            joints: &self.joints,
+            specs: &self.specs,
+            relative_lengths: self.relative_lengths.as_deref(),
+        }
     }
 
     fn run<I: TorqueInput<f64, N>>(
@@ -502,7 +590,10 @@ impl<const N: usize> TorqueInput<f64, N> for FnTorque<'_> {
     }
 }
 
-impl<const N: usize, const D: usize> DynArm for Compiled<N, D> {
+impl<const N: usize, const D: usize> DynArm for Compiled<N, D>
+where
+    for<'a> View<'a, N, D>: MotionIk<N, D>,
+{
     fn name(&self) -> &str {
         &self.name
     }
@@ -559,6 +650,16 @@ impl<const N: usize, const D: usize> DynArm for Compiled<N, D> {
     fn jacobian(&self, q: &[f64], out: &mut [f64]) {
         put_matrix(&self.view().hand_jacobian(&vector(q)), out);
     }
+    fn joint_positions(&self, q: &[f64], out: &mut [f64]) {
+        for (p, o) in self
+            .view()
+            .joint_positions(&vector(q))
+            .iter()
+            .zip(out.chunks_exact_mut(D))
+        {
+            o.copy_from_slice(p.as_slice());
+        }
+    }
     fn tip_pose(&self, q: &[f64], out: &mut [f64]) {
         let v = self.view();
         put_matrix(&v.arm.tip_pose(&v.q(&vector(q))).to_homogeneous(), out);
@@ -606,6 +707,34 @@ impl<const N: usize, const D: usize> DynArm for Compiled<N, D> {
     fn potential_energy(&self, q: &[f64]) -> f64 {
         self.view().potential_energy(&vector(q))
     }
+    fn plan(
+        &self,
+        request: &PlanRequest,
+        dt: f64,
+        t_end: Option<f64>,
+    ) -> Result<MotionRows, String> {
+        motion::plan::<N, D>(self.view(), &self.facts(), request, dt, t_end)
+    }
+    fn track(
+        &self,
+        plan: &PlanRequest,
+        track: &TrackRequest,
+        sim: &SimRequest,
+    ) -> Result<MotionRows, SimFailure> {
+        motion::track::<N, D>(self.view(), &self.facts(), plan, track, sim)
+    }
+    fn optimize(
+        &self,
+        request: &OptimizeRequest,
+        horizontal: bool,
+    ) -> Result<MotionRows, OptimizeError> {
+        let arm = if horizontal {
+            self.horizontal_arm()?
+        } else {
+            self.derivative_arm()?
+        };
+        motion::optimal::<N, D>(self.on(arm), &self.facts(), request)
+    }
     fn simulate(
         &self,
         q0: &[f64],
@@ -633,7 +762,8 @@ impl<const N: usize, const D: usize> DynArm for Compiled<N, D> {
     }
 }
 
-fn rows<const N: usize, const D: usize>(samples: &[armdyn::sim::Sample<N, D>]) -> SimRows {
+/// The rows of a simulation's samples.
+pub fn rows<const N: usize, const D: usize>(samples: &[armdyn::sim::Sample<N, D>]) -> SimRows {
     let mut r = SimRows {
         rows: samples.len(),
         ..SimRows::default()
@@ -783,19 +913,24 @@ fn spatial_arm(arm: armdyn::Arm, origin: &str) -> Result<Box<dyn DynArm>, LoadEr
     fn make<const N: usize>(arm: armdyn::Arm) -> Result<Box<dyn DynArm>, LoadError> {
         let model = arm.model();
         let name = model.name.clone();
-        let joints = model
-            .merge_fixed()
+        let merged = model.merge_fixed();
+        let joints = merged.joints.iter().map(|j| j.name.clone()).collect();
+        let specs = merged
             .joints
             .iter()
-            .map(|j| j.name.clone())
+            .map(|j| JointSpec {
+                prismatic: j.kind == armdyn::model::JointType::Prismatic,
+                lower: j.limits.lower,
+                upper: j.limits.upper,
+            })
             .collect();
         let coords = Coords {
             absolute: false,
             damping: None,
         };
-        Ok(Box::new(Compiled::<N, 3>::new(
-            arm, coords, name, "spatial", joints,
-        )?))
+        let mut compiled = Compiled::<N, 3>::new(arm, coords, name, "spatial", joints)?;
+        compiled.specs = specs;
+        Ok(Box::new(compiled))
     }
     let n = arm.dof();
     let name = arm.model().name.clone();
@@ -838,6 +973,8 @@ fn planar_arm(model: &Model, origin: &str) -> Result<Box<dyn DynArm>, LoadError>
         )?;
         arm.link_damping =
             absolute_damping.then(|| model.links.iter().map(|l| l.damping).collect());
+        arm.relative_lengths = (model.angles == AngleConvention::Relative)
+            .then(|| model.links.iter().map(|l| l.length).collect());
         Ok(Box::new(arm))
     }
     let n = model.dof();

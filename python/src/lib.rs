@@ -7,8 +7,10 @@
 //! `ValueError` naming the argument.
 
 mod backend;
+mod motion;
 
-use backend::{DynArm, LoadError, SimRequest, SimRows, Torque};
+use backend::{DynArm, LoadError, SimFailure, SimRequest, SimRows, Torque};
+use motion::{Controller, Goal, MotionRows, OptimizeRequest, PlanRequest, TrackRequest};
 use numpy::{
     PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods,
@@ -438,6 +440,23 @@ impl Arm {
         })
     }
 
+    /// The distal end of every link, m: shape (n, dim) or (N, n, dim); row i is where link
+    /// i + 1 is attached and the last row is the hand. The base (the first joint) is not
+    /// included: for planar arms it is the origin.
+    fn joint_positions<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (n, d) = (self.inner.dof(), self.inner.dim());
+        let a = args(py, n, &[(q, "q")])?;
+        let arm = &*self.inner;
+        each(py, &a, &[n, d], |s, k, out| {
+            arm.joint_positions(row(s[0], k, n), out);
+            Ok(())
+        })
+    }
+
     /// The tip frame's pose in the base frame: a 4 × 4 homogeneous matrix [[R, p], [0, 1]]
     /// with x_base = R x_tip + p (p in m), shape (4, 4) or (N, 4, 4). A planar arm's plane is
     /// the base frame's x–y plane (rotations about z).
@@ -608,7 +627,6 @@ impl Arm {
         torque: Option<&Bound<'py, PyAny>>,
         torque_times: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use armdyn::sim::Method;
         let n = self.inner.dof();
         let zeros = PyArray1::from_vec(py, vec![0.0; n]).into_any();
         let qd0 = qd0.unwrap_or(&zeros);
@@ -620,21 +638,7 @@ impl Arm {
             )));
         }
         let a = args(py, n, &[(q0, "q0"), (qd0, "qd0")])?;
-        let fixed = step.unwrap_or(dt);
-        let method = match method {
-            "dopri5" => Method::dopri5(rtol, atol),
-            "dop853" => Method::dop853(rtol, atol),
-            "radau5" => Method::radau5(rtol, atol),
-            "auto" => Method::auto(rtol, atol),
-            "rk4" => Method::Rk4 { dt: fixed },
-            "dopri5_fixed" => Method::Dopri5Fixed { dt: fixed },
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "method: `{other}`; expected one of \"dopri5\", \"dop853\", \"radau5\", \
-                     \"auto\", \"rk4\", \"dopri5_fixed\""
-                )));
-            }
-        };
+        let method = integrator(method, rtol, atol, step, dt)?;
         let request = SimRequest { method, t_end, dt };
         let s = a.slices();
         let arm = &*self.inner;
@@ -743,15 +747,477 @@ impl Arm {
         }
         match result {
             Ok(rows) => run_dict(py, &rows, n, self.inner.dim()),
-            Err(f) if f.invalid_options => Err(PyValueError::new_err(f.message)),
-            Err(f) => {
-                let err = SimulationError::new_err(f.message);
-                err.value(py)
-                    .setattr("partial", run_dict(py, &f.partial, n, self.inner.dim())?)?;
-                Err(err)
-            }
+            Err(f) => Err(sim_failure(py, f, n, self.inner.dim())),
         }
     }
+
+    /// A planned motion, as `armdyn plan`: a point-to-point motion between the joint
+    /// coordinates `from_q` and `to_q` (n,) or the hand positions `hand_from` and `hand_to`
+    /// (dim,) in m (a straight hand path, mapped to the joints by damped-least-squares inverse
+    /// kinematics from `seed`, default 30° at every joint a spatial model's limits allow; a
+    /// spatial arm's limits are kept), with the joint torques it takes (inverse dynamics).
+    ///
+    /// Timing: `duration` (s), or the shortest motion within `max_velocity` (every joint's
+    /// rate, rad/s or m/s; for hand plans the hand's speed, m/s) and `max_acceleration`
+    /// (rad/s², m/s²). `profile`: "quintic" (minimum jerk, the default: s = 10τ³ − 15τ⁴ + 6τ⁵,
+    /// peak speed 1.875 D/T) or "cubic" (s = 3τ² − 2τ³). `via` (K, n) — (K, dim) for hand
+    /// plans — makes a C² cubic spline through the via points at `via_times` (K,) (default
+    /// spread evenly over `duration`), at rest at both ends. Joint plans are checked against a
+    /// spatial model's joint limits.
+    ///
+    /// Rows every `dt` s to `t_end` (default the end of the plan; later rows hold the end at
+    /// rest). Returns the dict of `simulate` (t, q, qd, qdd, tau, kinetic, potential, total,
+    /// hand) and `report` {"duration": T}. Raises ValueError naming the argument for a plan
+    /// that cannot be made.
+    #[pyo3(signature = (from_q=None, to_q=None, *, hand_from=None, hand_to=None, via=None, via_times=None, profile=None, duration=None, max_velocity=None, max_acceleration=None, seed=None, dt=0.01, t_end=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn plan<'py>(
+        &self,
+        py: Python<'py>,
+        from_q: Option<&Bound<'py, PyAny>>,
+        to_q: Option<&Bound<'py, PyAny>>,
+        hand_from: Option<&Bound<'py, PyAny>>,
+        hand_to: Option<&Bound<'py, PyAny>>,
+        via: Option<&Bound<'py, PyAny>>,
+        via_times: Option<&Bound<'py, PyAny>>,
+        profile: Option<&str>,
+        duration: Option<f64>,
+        max_velocity: Option<f64>,
+        max_acceleration: Option<f64>,
+        seed: Option<&Bound<'py, PyAny>>,
+        dt: f64,
+        t_end: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ends = Ends {
+            from_q,
+            to_q,
+            hand_from,
+            hand_to,
+        };
+        let request = self.plan_request(
+            py,
+            ends,
+            via,
+            via_times,
+            profile,
+            (duration, max_velocity, max_acceleration),
+            seed,
+        )?;
+        let arm = &*self.inner;
+        let result = py.detach(|| arm.plan(&request, dt, t_end));
+        match result {
+            Ok(m) => motion_dict(py, &m, arm.dof(), arm.dim()),
+            Err(e) => Err(PyValueError::new_err(e)),
+        }
+    }
+
+    /// A controller following a plan in closed loop, as `armdyn track`: the plan as in `plan`
+    /// (same arguments), the controller
+    ///
+    /// - "pd": τ = Kp (q_d − q) + Kd (q̇_d − q̇), gains N·m/rad and N·m·s/rad (default 100, 20);
+    /// - "pd_gravity": the same plus G(q);
+    /// - "computed_torque" (default): τ = M(q) (q̈_d + Kd ė + Kp e) + C + G + D, e = q_d − q,
+    ///   so that ë + Kd ė + Kp e = 0, gains 1/s² and 1/s (default 100, 20);
+    /// - "hand_pd": τ = Jᵀ (Kp (x_d − x) + Kd (ẋ_d − ẋ)) + G(q), gains N/m and N·s/m per hand
+    ///   axis (default 1000, 100);
+    ///
+    /// `kp`, `kd`: one gain for all, or one per joint (per hand axis for hand_pd). The motion
+    /// starts at `q0`, `qd0` (default the plan's start) and is integrated with `method`,
+    /// `rtol`, `atol`, `step` as `simulate`, rows every `dt` s to `t_end` (default the end of
+    /// the plan). Returns the dict of `simulate` with the plan's `q_d`, `qd_d` (M, n) at each
+    /// row and `report` (max_joint_error in rad or m, max_hand_error in m, their times).
+    #[pyo3(signature = (from_q=None, to_q=None, *, hand_from=None, hand_to=None, via=None, via_times=None, profile=None, duration=None, max_velocity=None, max_acceleration=None, seed=None, controller="computed_torque", kp=None, kd=None, q0=None, qd0=None, method="dopri5", rtol=1e-9, atol=1e-9, dt=0.01, step=None, t_end=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn track<'py>(
+        &self,
+        py: Python<'py>,
+        from_q: Option<&Bound<'py, PyAny>>,
+        to_q: Option<&Bound<'py, PyAny>>,
+        hand_from: Option<&Bound<'py, PyAny>>,
+        hand_to: Option<&Bound<'py, PyAny>>,
+        via: Option<&Bound<'py, PyAny>>,
+        via_times: Option<&Bound<'py, PyAny>>,
+        profile: Option<&str>,
+        duration: Option<f64>,
+        max_velocity: Option<f64>,
+        max_acceleration: Option<f64>,
+        seed: Option<&Bound<'py, PyAny>>,
+        controller: &str,
+        kp: Option<&Bound<'py, PyAny>>,
+        kd: Option<&Bound<'py, PyAny>>,
+        q0: Option<&Bound<'py, PyAny>>,
+        qd0: Option<&Bound<'py, PyAny>>,
+        method: &str,
+        rtol: f64,
+        atol: f64,
+        dt: f64,
+        step: Option<f64>,
+        t_end: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ends = Ends {
+            from_q,
+            to_q,
+            hand_from,
+            hand_to,
+        };
+        let plan = self.plan_request(
+            py,
+            ends,
+            via,
+            via_times,
+            profile,
+            (duration, max_velocity, max_acceleration),
+            seed,
+        )?;
+        let controller = match controller.replace('-', "_").as_str() {
+            "pd" => Controller::Pd,
+            "pd_gravity" => Controller::PdGravity,
+            "computed_torque" => Controller::ComputedTorque,
+            "hand_pd" => Controller::HandPd,
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "controller: `{controller}`; expected one of \"pd\", \"pd_gravity\", \
+                     \"computed_torque\", \"hand_pd\""
+                )));
+            }
+        };
+        let n = self.inner.dof();
+        let d = self.inner.dim();
+        let width = if controller == Controller::HandPd {
+            d
+        } else {
+            n
+        };
+        let track = TrackRequest {
+            controller,
+            kp: kp.map(|k| gains(py, k, "kp", width)).transpose()?,
+            kd: kd.map(|k| gains(py, k, "kd", width)).transpose()?,
+            q0: q0.map(|q| point(py, q, "q0", n)).transpose()?,
+            qd0: qd0.map(|q| point(py, q, "qd0", n)).transpose()?,
+            t_end,
+        };
+        let sim = SimRequest {
+            method: integrator(method, rtol, atol, step, dt)?,
+            t_end: t_end.unwrap_or(0.0),
+            dt,
+        };
+        let arm = &*self.inner;
+        let result = py.detach(|| arm.track(&plan, &track, &sim));
+        match result {
+            Ok(m) => motion_dict(py, &m, n, d),
+            Err(f) => Err(sim_failure(py, f, n, d)),
+        }
+    }
+
+    /// An optimal reach, as `armdyn optimize`: rest to rest in `duration` s between the hand
+    /// positions `hand_from`, `hand_to` (dim,) in m or the joint postures `from_q`, `to_q`
+    /// (n,) (one of each end), minimizing `cost`:
+    ///
+    /// - "min-jerk": the hand's ½∫|x⃛|² dt, in closed form (a straight path with the quintic
+    ///   profile, peak speed 1.875 D/T; the joints by inverse kinematics);
+    /// - "min-torque-change" (default): ½∫Σ(dτᵢ/dt)² dt (Uno, Kawato & Suzuki 1989);
+    /// - "min-torque": ½∫Στᵢ² dt; "min-energy": ∫Σ|τᵢq̇ᵢ| dt (smoothed by δ = 0.01 W);
+    /// - a weighted sum of the terms torque, torque-change, energy, hand-jerk, e.g.
+    ///   "torque-change=1,energy=0.1".
+    ///
+    /// The dynamic criteria are solved by Levenberg–Marquardt on a quintic B-spline with
+    /// `intervals` collocation intervals and the exact derivatives. `elbow` ("positive" or
+    /// "negative", the default) picks a two-link planar arm's start branch, `seed` the other
+    /// arms' inverse-kinematics start; `horizontal` removes gravity (Uno et al.'s horizontal
+    /// arm); `torque_bound` bounds |τᵢ| (one value or one per joint, N·m).
+    ///
+    /// Returns the dict of `simulate` every `dt` s with `hand_speed` (M,) in m/s, and `report`:
+    /// the criterion, the costs of its terms (`torque-change_cost`, …, unweighted), iterations,
+    /// initial_cost, cost, gradient_norm, relative_gradient, boundary_residual,
+    /// dynamics_residual, path_deviation (m, the hand's largest distance from the straight
+    /// line), path_distance (m), peak_speed (m/s) and peak_speed_time (s). Raises ValueError
+    /// for invalid requests, RuntimeError when the optimizer does not converge.
+    #[pyo3(signature = (cost="min-torque-change", *, hand_from=None, hand_to=None, from_q=None, to_q=None, duration=0.6, elbow=None, seed=None, horizontal=false, torque_bound=None, intervals=100, dt=0.005))]
+    #[allow(clippy::too_many_arguments)]
+    fn optimize<'py>(
+        &self,
+        py: Python<'py>,
+        cost: &str,
+        hand_from: Option<&Bound<'py, PyAny>>,
+        hand_to: Option<&Bound<'py, PyAny>>,
+        from_q: Option<&Bound<'py, PyAny>>,
+        to_q: Option<&Bound<'py, PyAny>>,
+        duration: f64,
+        elbow: Option<&str>,
+        seed: Option<&Bound<'py, PyAny>>,
+        horizontal: bool,
+        torque_bound: Option<&Bound<'py, PyAny>>,
+        intervals: usize,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (n, d) = (self.inner.dof(), self.inner.dim());
+        let goal = Goal::parse(cost).map_err(PyValueError::new_err)?;
+        let elbow = match elbow {
+            None => None,
+            Some("positive") => Some(armdyn::plan::Elbow::Positive),
+            Some("negative") => Some(armdyn::plan::Elbow::Negative),
+            Some(other) => {
+                return Err(PyValueError::new_err(format!(
+                    "elbow: `{other}`; expected \"positive\" (q2 > 0) or \"negative\" (q2 < 0)"
+                )));
+            }
+        };
+        let request = OptimizeRequest {
+            goal,
+            hand_from: hand_from
+                .map(|p| point(py, p, "hand_from", d))
+                .transpose()?,
+            hand_to: hand_to.map(|p| point(py, p, "hand_to", d)).transpose()?,
+            from_q: from_q.map(|p| point(py, p, "from_q", n)).transpose()?,
+            to_q: to_q.map(|p| point(py, p, "to_q", n)).transpose()?,
+            duration,
+            elbow,
+            seed: seed.map(|p| point(py, p, "seed", n)).transpose()?,
+            torque_bounds: match torque_bound {
+                Some(b) => gains(py, b, "torque_bound", n)?,
+                None => Vec::new(),
+            },
+            intervals,
+            dt,
+        };
+        let arm = &*self.inner;
+        let result = py.detach(|| arm.optimize(&request, horizontal));
+        match result {
+            Ok(m) => motion_dict(py, &m, n, d),
+            Err(motion::OptimizeError::Failed(e)) => Err(PyRuntimeError::new_err(e)),
+            Err(motion::OptimizeError::Input(e)) => Err(PyValueError::new_err(e)),
+        }
+    }
+}
+
+/// A plan's end points as given.
+struct Ends<'a, 'py> {
+    from_q: Option<&'a Bound<'py, PyAny>>,
+    to_q: Option<&'a Bound<'py, PyAny>>,
+    hand_from: Option<&'a Bound<'py, PyAny>>,
+    hand_to: Option<&'a Bound<'py, PyAny>>,
+}
+
+impl Arm {
+    #[allow(clippy::too_many_arguments)]
+    fn plan_request<'py>(
+        &self,
+        py: Python<'py>,
+        ends: Ends<'_, 'py>,
+        via: Option<&Bound<'py, PyAny>>,
+        via_times: Option<&Bound<'py, PyAny>>,
+        profile: Option<&str>,
+        (duration, max_velocity, max_acceleration): (Option<f64>, Option<f64>, Option<f64>),
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<PlanRequest> {
+        let (n, d) = (self.inner.dof(), self.inner.dim());
+        let axes = if d == 2 { "x, y" } else { "x, y, z" };
+        let hand = ends.hand_from.is_some() || ends.hand_to.is_some();
+        if hand && (ends.from_q.is_some() || ends.to_q.is_some()) {
+            return Err(PyValueError::new_err(
+                "from_q/to_q and hand_from/hand_to: give a joint plan (from_q, to_q) or a hand \
+                 plan (hand_from, hand_to), not both",
+            ));
+        }
+        let (from, to) = if hand {
+            let (Some(f), Some(t)) = (ends.hand_from, ends.hand_to) else {
+                return Err(PyValueError::new_err(format!(
+                    "a hand plan needs both hand_from and hand_to ({axes} in m)"
+                )));
+            };
+            (point(py, f, "hand_from", d)?, point(py, t, "hand_to", d)?)
+        } else {
+            let (Some(f), Some(t)) = (ends.from_q, ends.to_q) else {
+                return Err(PyValueError::new_err(format!(
+                    "the plan needs its end points: from_q and to_q ({n} joint coordinates \
+                     each), or hand_from and hand_to ({axes} in m)"
+                )));
+            };
+            (point(py, f, "from_q", n)?, point(py, t, "to_q", n)?)
+        };
+        let width = if hand { d } else { n };
+        let via = match via {
+            None => Vec::new(),
+            Some(v) => {
+                let a = as_f64(py, v, "via")?;
+                let values = a.as_slice()?.to_vec();
+                match a.shape() {
+                    [k, m] if *m == width && *k > 0 => {
+                        values.chunks_exact(width).map(<[f64]>::to_vec).collect()
+                    }
+                    [m] if *m == width => vec![values],
+                    shape => {
+                        return Err(PyValueError::new_err(format!(
+                            "via: shape {}; expected (K, {width}): K via points in the plan's \
+                             space ({})",
+                            shape_text(shape),
+                            if hand {
+                                "hand positions"
+                            } else {
+                                "joint coordinates"
+                            }
+                        )));
+                    }
+                }
+            }
+        };
+        let via_times = match via_times {
+            None => None,
+            Some(t) => {
+                let a = as_f64(py, t, "via_times")?;
+                if a.shape().len() != 1 {
+                    return Err(PyValueError::new_err(format!(
+                        "via_times: shape {}; expected (K,), one time per via point",
+                        shape_text(a.shape())
+                    )));
+                }
+                Some(a.as_slice()?.to_vec())
+            }
+        };
+        let profile = match profile {
+            None => None,
+            Some("quintic") => Some(armdyn::plan::Profile::Quintic),
+            Some("cubic") => Some(armdyn::plan::Profile::Cubic),
+            Some(other) => {
+                return Err(PyValueError::new_err(format!(
+                    "profile: `{other}`; expected \"quintic\" (minimum jerk) or \"cubic\""
+                )));
+            }
+        };
+        if !hand && seed.is_some() {
+            return Err(PyValueError::new_err(
+                "seed: picks the inverse-kinematics branch of hand plans (hand_from/hand_to); \
+                 a joint plan starts at from_q",
+            ));
+        }
+        Ok(PlanRequest {
+            hand,
+            from,
+            to,
+            via,
+            via_times,
+            profile,
+            duration,
+            max_velocity,
+            max_acceleration,
+            seed: seed.map(|s| point(py, s, "seed", n)).transpose()?,
+        })
+    }
+}
+
+/// One point of `len` finite values (shape (len,)), or a `ValueError` naming it.
+fn point<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    len: usize,
+) -> PyResult<Vec<f64>> {
+    let a = as_f64(py, obj, name)?;
+    if a.shape() != [len] {
+        return Err(PyValueError::new_err(format!(
+            "{name}: shape {}; expected ({len},)",
+            shape_text(a.shape())
+        )));
+    }
+    let values = a.as_slice()?.to_vec();
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{name}[{i}] is {}; expected finite values",
+            values[i]
+        )));
+    }
+    Ok(values)
+}
+
+/// One value for all, or `len` values; non-negative and not NaN (infinity allowed).
+fn gains<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    len: usize,
+) -> PyResult<Vec<f64>> {
+    let a = as_f64(py, obj, name)?;
+    let values = a.as_slice()?.to_vec();
+    match a.shape() {
+        [] | [1] => {}
+        [m] if *m == len => {}
+        shape => {
+            return Err(PyValueError::new_err(format!(
+                "{name}: shape {}; expected one value or ({len},)",
+                shape_text(shape)
+            )));
+        }
+    }
+    if let Some(i) = values.iter().position(|v| v.is_nan()) {
+        return Err(PyValueError::new_err(format!("{name}[{i}] is NaN")));
+    }
+    Ok(values)
+}
+
+/// The integrator `name` with its tolerances or fixed step (default `dt`).
+fn integrator(
+    name: &str,
+    rtol: f64,
+    atol: f64,
+    step: Option<f64>,
+    dt: f64,
+) -> PyResult<armdyn::sim::Method> {
+    use armdyn::sim::Method;
+    let fixed = step.unwrap_or(dt);
+    Ok(match name {
+        "dopri5" => Method::dopri5(rtol, atol),
+        "dop853" => Method::dop853(rtol, atol),
+        "radau5" => Method::radau5(rtol, atol),
+        "auto" => Method::auto(rtol, atol),
+        "rk4" => Method::Rk4 { dt: fixed },
+        "dopri5_fixed" => Method::Dopri5Fixed { dt: fixed },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "method: `{other}`; expected one of \"dopri5\", \"dop853\", \"radau5\", \
+                 \"auto\", \"rk4\", \"dopri5_fixed\""
+            )));
+        }
+    })
+}
+
+/// A failed simulation as a `ValueError` (invalid options) or a `SimulationError` with the
+/// rows before.
+fn sim_failure(py: Python<'_>, f: SimFailure, n: usize, d: usize) -> PyErr {
+    if f.invalid_options {
+        return PyValueError::new_err(f.message);
+    }
+    let err = SimulationError::new_err(f.message);
+    match run_dict(py, &f.partial, n, d).and_then(|p| err.value(py).setattr("partial", p)) {
+        Ok(()) => err,
+        Err(other) => other,
+    }
+}
+
+/// A motion's rows, its further arrays and its `report`.
+fn motion_dict<'py>(
+    py: Python<'py>,
+    m: &MotionRows,
+    n: usize,
+    d: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = run_dict(py, &m.rows, n, d)?;
+    for (name, values, width) in &m.columns {
+        let a = PyArray1::from_vec(py, values.clone());
+        if *width == 0 {
+            out.set_item(*name, a)?;
+        } else {
+            out.set_item(*name, a.reshape([m.rows.rows, *width])?)?;
+        }
+    }
+    let report = PyDict::new(py);
+    for (name, v) in &m.report {
+        report.set_item(name, *v)?;
+    }
+    for (name, text) in &m.notes {
+        report.set_item(*name, text)?;
+    }
+    out.set_item("report", report)?;
+    Ok(out)
 }
 
 fn run_dict<'py>(py: Python<'py>, r: &SimRows, n: usize, d: usize) -> PyResult<Bound<'py, PyDict>> {
