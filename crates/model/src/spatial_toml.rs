@@ -344,6 +344,9 @@ impl SpatialModel {
     /// shape = { rod = { length = 0.5 } }
     /// ```
     ///
+    /// Either form may carry `[[muscles]]` ([`SpatialMuscleModel`] keeps them); they are
+    /// checked here too, and their problems reported with the chain's.
+    ///
     /// ```
     /// use armdyn_model::SpatialModel;
     ///
