@@ -190,6 +190,27 @@ fn frames_must_move_forward_with_one_chain() {
             previous: 0.5
         }
     ));
+    // The times print as every time does, with the digits that tell them apart.
+    let message = |time: f64, previous: f64| {
+        DrawError::TimeNotIncreasing {
+            index: 2,
+            time,
+            previous,
+        }
+        .to_string()
+    };
+    assert_eq!(
+        message(0.1 + 0.2, 0.5),
+        "frame 2: time 0.3 s does not come after the previous frame's 0.5 s"
+    );
+    assert_eq!(
+        message(1.0000000001, 1.0000000002),
+        "frame 2: time 1.0000000001 s does not come after the previous frame's 1.0000000002 s"
+    );
+    assert_eq!(
+        message(1e300, 2e300),
+        "frame 2: time 1e300 s does not come after the previous frame's 2e300 s"
+    );
     let frames = [
         ArmFrame::new(0.0, [(0.0, 0.0), (1.0, 0.0)]),
         ArmFrame::new(0.5, [(0.0, 0.0), (0.5, 0.0), (1.0, 0.1)]),
