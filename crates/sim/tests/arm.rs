@@ -325,7 +325,9 @@ fn nan_input_after_half_a_second_stops_with_partial_rows_and_names_time_and_stat
         }
         assert!(last.t <= failure.t);
         assert!((failure.q - last.q).norm() < 0.1 && failure.q.iter().all(|v| v.is_finite()));
-        assert!(message.contains(&format!("t = {}", failure.t)), "{message}");
+        // The time, as every time is printed (9 significant digits).
+        let t = armdyn_model::seconds(failure.t, armdyn_model::TIME_DIGITS);
+        assert!(message.contains(&format!("t = {t} s")), "{message}");
         assert!(message.contains("τ[0] is not finite"), "{message}");
         assert!(
             message.contains(&format!("{} rows", rows.len())),
