@@ -72,7 +72,9 @@ fn numeric(m: &MuscleModel, q: Vector2<f64>) -> Vec<[f64; 3]> {
                 let r = p.moment_arms(&q);
                 [p.length(&q), r[0], r[1]]
             }
-            MusclePathSpec::Constant { .. } => unreachable!("none in the model"),
+            MusclePathSpec::Constant { .. } | MusclePathSpec::SpatialPoints(_) => {
+                unreachable!("none in the model")
+            }
         })
         .collect()
 }
