@@ -15,7 +15,7 @@
 //! (compiled), by one visitor:
 //!
 //! ```
-//! use armdyn::arms::select::FromModel;
+//! use armdyn::arms::select::GeneratedArm;
 //! use armdyn::jit::select::SpatialArms;
 //! use armdyn::prelude::*;
 //! use armdyn::{ArmVisitor, Engine, LoadOptions, load_any};
@@ -27,7 +27,7 @@
 //!     type Output = (f64, usize);
 //!     fn planar<A, const N: usize>(self, arm: A) -> (f64, usize)
 //!     where
-//!         A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+//!         A: GeneratedArm<N>,
 //!     {
 //!         (arm.potential_energy(&SVector::repeat(0.5)), N)
 //!     }
@@ -63,11 +63,10 @@
 
 use std::marker::PhantomData;
 
-use armdyn_generated::select::{self as planar, DerivativeArm, FromModel, PlanarVisitor};
+use armdyn_generated::select::{self as planar, DerivativeArm, GeneratedArm, PlanarVisitor};
 use armdyn_jit::select::{SpatialArms, SpatialVisitor};
 use armdyn_jit::{ArmOptions, CompiledSpatial};
 use armdyn_model::AnyModel;
-use armdyn_runtime::PlanarArm;
 
 use crate::load::{LoadError, LoadOptions, read};
 
@@ -90,10 +89,10 @@ pub trait ArmVisitor<'a> {
 
     /// Runs on a planar model's generated arm with the model's values (`N` links). The arm
     /// can be rebuilt from a model of the same structure with other values
-    /// ([`FromModel`]).
+    /// ([`FromModel`](crate::arms::select::FromModel)).
     fn planar<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static;
+        A: GeneratedArm<N>;
 
     /// [`ArmVisitor::planar`] for a generated arm that also has the generated derivatives
     /// (`ArmDerivatives`: up to six links); by default it is `planar`.
@@ -190,7 +189,7 @@ impl<'a, V: ArmVisitor<'a>> PlanarVisitor for Visit<'a, V> {
 
     fn visit<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         self.0.planar::<A, N>(arm)
     }

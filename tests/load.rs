@@ -207,7 +207,7 @@ fn read_selects_a_urdf_chain_with_its_side_branches() {
 #[cfg(feature = "arms")]
 #[test]
 fn any_arm_visits_generated_planar_and_compiled_spatial_arms() {
-    use armdyn::arms::select::FromModel;
+    use armdyn::arms::select::GeneratedArm;
     use armdyn::jit::select::SpatialArms;
     use armdyn::{ArmVisitor, Engine, load_any};
 
@@ -217,7 +217,7 @@ fn any_arm_visits_generated_planar_and_compiled_spatial_arms() {
         type Output = (Vec<f64>, bool);
         fn planar<A, const N: usize>(self, arm: A) -> Self::Output
         where
-            A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+            A: GeneratedArm<N>,
         {
             let (q, qd, qdd) = state::<N>();
             (

@@ -19,7 +19,7 @@
 use core::fmt;
 
 use armdyn_model::{AngleConvention, DampingConvention, Model};
-use armdyn_runtime::{ArmDerivatives, HandKinematics, ParamsError, PlanarArm};
+use armdyn_runtime::{ArmDerivatives, ParamsError, PlanarArm};
 
 use crate::chains::{
     Chain3, Chain3Params, Chain4, Chain4Params, Chain5, Chain5Params, Chain6, Chain6Params, Chain7,
@@ -219,24 +219,24 @@ pub fn params<P>(
     })
 }
 
-/// A generated planar arm with its derivatives, as [`PlanarVisitor::visit_with_derivatives`]
-/// hands it over: `ArmDerivatives`, the 2-D hand, [`FromModel`], and a `Copy + Send + Sync`
+/// A generated planar arm as [`PlanarVisitor::visit`] hands it over: the planar traits,
+/// [`FromModel`] (the same arm with another model's values), and a `Copy + Send + Sync`
 /// value.
-pub trait DerivativeArm<const N: usize>:
-    ArmDerivatives<f64, N> + HandKinematics<f64, N, 2> + FromModel + Copy + Send + Sync + 'static
+pub trait GeneratedArm<const N: usize>:
+    PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static
 {
 }
 
-impl<A, const N: usize> DerivativeArm<N> for A where
-    A: ArmDerivatives<f64, N>
-        + HandKinematics<f64, N, 2>
-        + FromModel
-        + Copy
-        + Send
-        + Sync
-        + 'static
+impl<A, const N: usize> GeneratedArm<N> for A where
+    A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static
 {
 }
+
+/// A [`GeneratedArm`] with its derivatives (`ArmDerivatives`), as
+/// [`PlanarVisitor::visit_with_derivatives`] hands it over.
+pub trait DerivativeArm<const N: usize>: GeneratedArm<N> + ArmDerivatives<f64, N> {}
+
+impl<A, const N: usize> DerivativeArm<N> for A where A: GeneratedArm<N> + ArmDerivatives<f64, N> {}
 
 /// A generated arm built from a model of its structure with the model's values (for runs
 /// that vary the values, such as batch runs).
@@ -280,7 +280,7 @@ pub trait PlanarVisitor {
     /// Runs on `arm`, an `N`-link arm with the model's values.
     fn visit<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static;
+        A: GeneratedArm<N>;
 
     /// [`PlanarVisitor::visit`] for an arm that also has the generated derivatives
     /// (`ArmDerivatives`: up to 6 links). By default it is `visit`.

@@ -7,9 +7,8 @@
 use armdyn::jit::select::SpatialArms;
 use armdyn::jit::{ArmError, CompileError, CompiledArm};
 use armdyn::{AnyArm, ArmVisitor, LoadError, LoadOptions, UrdfOption};
-use armdyn_generated::select::{self, FromModel};
+use armdyn_generated::select::{self, GeneratedArm};
 use armdyn_model::{AnyModel, JointType, Model, SpatialModel};
-use armdyn_runtime::PlanarArm;
 
 use crate::compiled::Engine;
 use crate::failure::Failure;
@@ -44,7 +43,7 @@ pub trait Task {
     /// Runs the command on `arm`, an `N`-link arm with the model's values.
     fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<Self::Output, Failure>
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static;
+        A: GeneratedArm<N>;
 
     /// [`Task::run`] for an arm that also has the generated derivatives (`ArmDerivatives`: up
     /// to 6 links). Commands that can use them (the implicit integrator's Jacobian) override
@@ -73,7 +72,7 @@ impl<T: Task> ArmVisitor<'_> for Visit<'_, T> {
 
     fn planar<A, const N: usize>(self, arm: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         self.task.run::<A, N>(arm, self.info)
     }
@@ -229,7 +228,7 @@ impl<T: SpatialTask> ArmVisitor<'static> for SpatialVisit<'_, T> {
 
     fn planar<A, const N: usize>(self, _: A) -> Self::Output
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         Err(Failure::failed(
             "internal error: a spatial model was given a planar arm",
@@ -298,6 +297,7 @@ mod tests {
     use super::*;
     use armdyn_generated::select::{MAX_LINKS, params};
     use armdyn_generated::{OneLinkArmParams, TwoLinkArmParams};
+    use armdyn_runtime::PlanarArm;
     use armdyn_runtime::nalgebra::SVector;
     use armdyn_symbolic::Symbols;
 

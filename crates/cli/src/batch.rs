@@ -25,8 +25,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use armdyn_model::{AnyModel, Model};
+use armdyn_runtime::ConstantTorque;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ConstantTorque, PlanarArm};
 use armdyn_sim::{
     BatchOptions, BatchRun, BatchSinks, Method, Rejection, RunReport, RunStatus, SimOptions,
     header, simulate_batch,
@@ -43,7 +43,7 @@ use crate::rows::{self, RowError, RowStats, RowWriter};
 use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
 use crate::units::{self, Measure};
-use armdyn_generated::select::FromModel;
+use armdyn_generated::select::GeneratedArm;
 
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
@@ -500,7 +500,7 @@ impl Task for Batch {
 
     fn run<A, const N: usize>(self, _arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         let Batch { args, model, plan } = self;
         let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Measure::Angle, info, false)?

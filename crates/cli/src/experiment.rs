@@ -11,7 +11,7 @@ use armdyn_draw::{XyPanel, XyPath, XyPlot};
 use armdyn_model::AngleConvention;
 use armdyn_plan::{DlsIk, Elbow, HandPlan, PointToPoint, Profile, Trajectory, TwoLinkIk};
 use armdyn_runtime::nalgebra::{Matrix2, SVector, Vector2};
-use armdyn_runtime::{ArmDynamics, HandKinematics, PlanarArm};
+use armdyn_runtime::{ArmDynamics, HandKinematics};
 use armdyn_sim::{Method, SimOptions, simulate};
 
 use crate::arms::{self, ArmInfo, Task};
@@ -21,7 +21,7 @@ use crate::output;
 use crate::rows;
 use crate::spatial::{self, ChainArgs, Loaded};
 use crate::units::{self, Measure};
-use armdyn_generated::select::FromModel;
+use armdyn_generated::select::GeneratedArm;
 
 /// The experiments.
 #[derive(clap::Subcommand)]
@@ -121,7 +121,7 @@ impl Task for ForceFieldArgs {
 
     fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         if N != 2 {
             return Err(Failure::input(format!(

@@ -4,9 +4,8 @@
 //! compiled (or reference) arm.
 
 use armdyn::jit::select::SpatialArms;
-use armdyn_generated::select::{DerivativeArm, FromModel};
+use armdyn_generated::select::{DerivativeArm, GeneratedArm};
 use armdyn_plan::MotionArm;
-use armdyn_runtime::PlanarArm;
 
 use crate::arms::{ArmInfo, SpatialTask, Task};
 use crate::compiled::Engine;
@@ -41,7 +40,7 @@ impl<T: MotionTask> Task for Motion<T> {
 
     fn run<A, const N: usize>(self, arm: A, info: &ArmInfo) -> Result<(), Failure>
     where
-        A: PlanarArm<f64, N> + FromModel + Copy + Send + Sync + 'static,
+        A: GeneratedArm<N>,
     {
         self.0.run::<Numeric, A, N, 2>(arm, info)
     }
