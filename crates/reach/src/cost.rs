@@ -266,6 +266,11 @@ mod tests {
             Some(Criterion::Torque)
         );
         assert_eq!(Cost::parse("energy,torque=2").unwrap().fixed_ends(), 2);
+        let m = Cost::parse("activation=1,torque-change=0.1").unwrap();
+        assert!(m.needs_muscles() && !c.needs_muscles());
+        assert_eq!(m.to_string(), "torque-change=0.1,activation=1");
+        assert_eq!(Cost::parse("muscle-force").unwrap().fixed_ends(), 2);
+        assert_eq!(Cost::parse("activation-change").unwrap().fixed_ends(), 3);
         for (bad, says) in [
             ("torque=0", "positive"),
             ("torque=-1", "positive"),

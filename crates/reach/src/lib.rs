@@ -18,6 +18,12 @@
 //! * **Minimum mechanical energy** minimizes `∫₀ᵀ Σᵢ |τᵢ q̇ᵢ| dt` (smoothed, see
 //!   [`Criterion::Energy`]); **hand jerk** is also a term of weighted sums
 //!   ([`Criterion::HandJerk`]).
+//! * For **muscle-driven arms** ([`optimize_muscles`], an `armdyn_muscle::MuscleDrivenArm`):
+//!   minimum activation `(1/p) ∫ Σ aᵢᵖ dt`, minimum muscle force `½ ∫ Σ Fᵢ² dt` and minimum
+//!   activation change `½ ∫ Σ ȧᵢ² dt`, alone or weighted with the torque criteria, the
+//!   activations in `[0, 1]` producing the inverse-dynamics torques exactly or with reserve
+//!   actuators as static optimization uses them (formulation in [`optimize_muscles`]'s
+//!   module, `muscle`).
 //!
 //! The dynamic criteria are solved by [`optimize`] (formulation and solver are documented
 //! there): the joint path is a clamped quintic B-spline whose end control points impose the
