@@ -65,7 +65,9 @@ pub struct OptimizeArgs {
     /// Muscle criteria: one reserve actuator per joint with this optimal torque ρ in N·m, as
     /// static optimization (`inverse --muscles`) adds them; their excitations τᵣ/ρ cost
     /// (1/p)∫Σ|τᵣ/ρ|ᵖ dt. Without it the muscles alone must produce the torques (to 10⁻⁶ N·m),
-    /// and the command fails naming the joint and time where they cannot.
+    /// and the command fails naming the joint and time where they cannot. With
+    /// min-muscle-force the reserves' τᵣ/ρ compete with forces in N: a ρ of a moment arm
+    /// (about 0.03) makes a reserve cost what a muscle does, ρ = 1 makes reserves cheap.
     #[arg(long, value_name = "TORQUE")]
     reserve: Option<String>,
     /// The hand's start in m: `x,y` for planar arms, `x,y,z` for spatial ones (base frame).

@@ -57,7 +57,10 @@ pub struct MuscleOptions {
     /// finite curvature at `a = 0`; above 10 it is too flat for a Newton-type method.)
     pub exponent: f64,
     /// Reserve actuators' optimal torque `ρ`, N·m (`None`: none, the muscles alone must
-    /// produce the torques).
+    /// produce the torques). Their cost `(1/p) ∫ Σ |τᵣ/ρ|ᵖ` is in activations beside
+    /// [`Criterion::Activation`](crate::Criterion::Activation) (static optimization's), but
+    /// beside [`Criterion::MuscleForce`](crate::Criterion::MuscleForce) `τᵣ/ρ` counts as a
+    /// force in N: `ρ` of the size of a moment arm (m) prices a reserve like a muscle.
     pub reserve: Option<f64>,
     /// Without reserves: the largest `|τ − Σ r F|` that counts as balanced, N·m.
     pub torque_tolerance: f64,

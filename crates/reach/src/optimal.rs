@@ -1343,8 +1343,6 @@ impl Solver {
                 break;
             }
             let step = -banded_solve(&h, width, g.clone());
-            let free: Vec<usize> = (0..n).map(|i| sp + i).collect();
-            let step = DVector::from_fn(n, |x, _| step[x]);
             // The model's decrease `½ gᵀ H⁻¹ g`: below the round-off of the cost, stop.
             let predicted = -0.5 * step.dot(&g);
             if predicted <= 1e-14 * current.value.abs() {
@@ -1354,9 +1352,7 @@ impl Solver {
             let mut accepted = false;
             for _ in 0..12 {
                 let mut trial_theta = theta.clone();
-                for (x, &i) in free.iter().enumerate() {
-                    trial_theta[i] += t * step[x];
-                }
+                trial_theta.rows_mut(sp, n).axpy(t, &step, 1.0);
                 problem.project(&mut trial_theta);
                 if let Ok(trial) = problem.evaluate(arm, &trial_theta, &mut self.derivative_time) {
                     self.evaluations += 1;
