@@ -121,7 +121,8 @@ pub struct OptimizeArgs {
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Also draw the hand paths of minimum jerk, minimum torque change, minimum torque (and of
-    /// --cost if it is another) side by side (like Uno et al.'s Fig. 4; for spatial arms every
+    /// --cost if it is another; for models with muscles also minimum activation, muscle force
+    /// and activation change) side by side (like Uno et al.'s Fig. 4; for spatial arms every
     /// path in the four views), to FILE (.png or .svg); their speed profiles go to FILE with
     /// `-speed` before the extension.
     #[arg(long, value_name = "FILE")]

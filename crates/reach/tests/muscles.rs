@@ -30,11 +30,23 @@ fn reach() -> PointToPoint<2> {
 /// optimum's activations equal its answer at every point (reserves ρ = 1 N·m, p = 2; without
 /// reserves, p = 3, against static optimization with reserves too weak to matter).
 #[test]
-fn every_knot_of_the_activation_optimum_is_static_optimization() {
+fn every_knot_of_the_activation_optimum_is_static_optimization_with_reserves() {
+    knots_are_static_optimization(Some(1.0), 2.0, 1.0, 1e-9);
+}
+
+#[test]
+fn every_knot_of_the_activation_optimum_is_static_optimization_without_reserves() {
+    knots_are_static_optimization(None, 3.0, 1e-3, 1e-6);
+}
+
+fn knots_are_static_optimization(
+    reserve: Option<f64>,
+    exponent: f64,
+    so_reserve: f64,
+    tolerance: f64,
+) {
     let arm = arm26();
     let options = OptimizeOptions::with_intervals(16);
-    for (reserve, exponent, so_reserve, tolerance) in
-        [(Some(1.0), 2.0, 1.0, 1e-9), (None, 3.0, 1e-3, 1e-6)]
     {
         let muscle = MuscleOptions {
             reserve,
