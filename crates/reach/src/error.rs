@@ -72,6 +72,22 @@ pub enum ReachError {
         /// Augmented-Lagrangian rounds done.
         rounds: usize,
     },
+    /// The activations' rates could not be kept within what excitations in `[0, 1]` give.
+    #[error(
+        "muscle {muscle}'s activation changes faster than excitations in [0, 1] allow at t = {} s, by {} 1/s after {rounds} rounds of multiplier updates (a longer movement, or reserve actuators, ease it)",
+        ::armdyn_model::human(*time),
+        ::armdyn_model::human(*excess)
+    )]
+    ExcitationBounds {
+        /// The muscle (1-based).
+        muscle: usize,
+        /// The middle of the interval, s.
+        time: f64,
+        /// How far `ȧ` is beyond `f(a, 0)` or `f(a, 1)`, 1/s.
+        excess: f64,
+        /// Augmented-Lagrangian rounds done.
+        rounds: usize,
+    },
     /// The via-point interpolation system is singular (the knots cannot be interpolated).
     #[error("the via-point interpolation system is singular")]
     SingularInterpolation,

@@ -29,12 +29,16 @@
 //! held, the step is projected onto the box), and first-order optimality is the norm of the
 //! projected gradient (zero on the held variables).
 //!
-//! The excitations that activation dynamics need, `e` with `ȧ = f(a, e)` (`ȧ` by second-order
-//! differences of the activations at the collocation points), are reported
-//! ([`MuscleMotion::excitation_range`], [`MuscleMotion::realizable`]), not constrained: a
-//! muscle whose optimal activation falls to zero in finite time needs `e < 0` there, since
-//! deactivation is exponential (`ȧ = −a (½ + 1.5a)/τ_d` at `e = 0`), and the pointwise optima of
-//! minimum activation and force do that wherever a muscle switches off.
+//! The excitations that activation dynamics need stay in `[0, 1]`
+//! ([`MuscleOptions::excitation_bounds`], on by default): on every interval
+//! `f(ā, 0) ≤ (aₖ₊₁ − aₖ)/Δt ≤ f(ā, 1)` with `ā` the interval's mean activation and `f` the
+//! activation law, by the augmented Lagrangian of the torque bounds (`ā` frozen within a
+//! round, refreshed between rounds, the rounds ending when the rates are within `10⁻⁶`/s of
+//! the bounds at the final activations). Without it a muscle whose optimal activation falls
+//! to zero in finite time would need `e < 0`, since deactivation is exponential
+//! (`ȧ = −a (½ + 1.5a)/τ_d` at `e = 0`): the pointwise optima of minimum activation and force
+//! do that wherever a muscle switches off. The excitations `e` with `ȧ = f(ā, e)` on each
+//! interval are reported ([`MuscleMotion::excitations`], [`MuscleMotion::excitation_range`]).
 
 use armdyn_muscle::{
     Activation, MuscleArmError, MuscleDrivenArm, MusclePath, StaticOptimization,
@@ -64,15 +68,19 @@ pub struct MuscleOptions {
     pub reserve: Option<f64>,
     /// Without reserves: the largest `|τ − Σ r F|` that counts as balanced, N·m.
     pub torque_tolerance: f64,
+    /// Keep the excitations that the activation law needs within `[0, 1]` (see the module
+    /// docs); off, each collocation point's activations are static optimization's.
+    pub excitation_bounds: bool,
 }
 
 impl Default for MuscleOptions {
-    /// `p = 2`, no reserves, tolerance `10⁻⁶` N·m.
+    /// `p = 2`, no reserves, tolerance `10⁻⁶` N·m, excitations within `[0, 1]`.
     fn default() -> Self {
         MuscleOptions {
             exponent: 2.0,
             reserve: None,
             torque_tolerance: 1e-6,
+            excitation_bounds: true,
         }
     }
 }
@@ -206,6 +214,7 @@ pub struct MuscleMotion<const N: usize, const K: usize> {
     muscle_torques: Vec<SVector<f64, N>>,
     reserve_torques: Vec<SVector<f64, N>>,
     excitations: Vec<SVector<f64, K>>,
+    excitation_times: Vec<f64>,
 }
 
 /// An extreme value over the collocation points, where it occurs.
@@ -256,9 +265,15 @@ impl<const N: usize, const K: usize> MuscleMotion<N, K> {
         &self.reserve_torques
     }
 
-    /// The excitations that activation dynamics need, `ȧ = f(a, e)`.
+    /// The excitations that activation dynamics need on each interval `[tₖ, tₖ₊₁]`,
+    /// `(aₖ₊₁ − aₖ)/Δt = f(ā, e)` with `ā = (aₖ + aₖ₊₁)/2` (`M` of them).
     pub fn excitations(&self) -> &[SVector<f64, K>] {
         &self.excitations
+    }
+
+    /// The middles of the intervals of [`excitations`](Self::excitations).
+    pub fn excitation_times(&self) -> &[f64] {
+        &self.excitation_times
     }
 
     /// Whether every excitation lies in `[0, 1]` (to `10⁻⁶`): activation dynamics can follow
@@ -280,13 +295,13 @@ impl<const N: usize, const K: usize> MuscleMotion<N, K> {
 
     /// The smallest and the largest excitation (muscle index).
     pub fn excitation_range(&self) -> (Extreme, Extreme) {
-        let low = extreme(&self.times, &self.excitations, |v| -v);
+        let low = extreme(&self.excitation_times, &self.excitations, |v| -v);
         (
             Extreme {
                 value: -low.value,
                 ..low
             },
-            extreme(&self.times, &self.excitations, |v| v),
+            extreme(&self.excitation_times, &self.excitations, |v| v),
         )
     }
 }
@@ -356,29 +371,6 @@ pub(crate) fn excitation_for(law: &Activation, a: f64, rate: f64) -> f64 {
     }
     // No root on [−1, 2]: the rate is beyond what any excitation there gives.
     best.unwrap_or(if rate > 0.0 { hi } else { lo })
-}
-
-/// The rates `ȧ` at uniformly spaced points by second-order differences (central inside,
-/// one-sided at the ends).
-pub(crate) fn rates<const K: usize>(a: &[SVector<f64, K>], dt: f64) -> Vec<SVector<f64, K>> {
-    let n = a.len();
-    (0..n)
-        .map(|k| {
-            if n < 3 {
-                if n == 2 {
-                    (a[1] - a[0]) / dt
-                } else {
-                    SVector::zeros()
-                }
-            } else if k == 0 {
-                (a[1] * 4.0 - a[0] * 3.0 - a[2]) / (2.0 * dt)
-            } else if k == n - 1 {
-                (a[n - 1] * 3.0 - a[n - 2] * 4.0 + a[n - 3]) / (2.0 * dt)
-            } else {
-                (a[k + 1] - a[k - 1]) / (2.0 * dt)
-            }
-        })
-        .collect()
 }
 
 /// Minimizes `cost` — with at least one muscle criterion ([`Criterion::MUSCLE`](crate::Criterion::MUSCLE)),
@@ -455,6 +447,7 @@ where
         exponent: muscle.exponent,
         reserve: muscle.reserve,
         torque_tolerance: muscle.torque_tolerance,
+        law: muscle.excitation_bounds.then_some(arm.activation),
         initial: start,
     };
     let (motion, activations) =
@@ -479,11 +472,17 @@ where
         reserve_torques.push(tau - f.torque);
     }
     let dt = duration / m as f64;
-    let excitations: Vec<SVector<f64, K>> = rates(&activations, dt)
-        .iter()
-        .zip(&activations)
-        .map(|(rate, a)| SVector::from_fn(|i, _| excitation_for(&arm.activation, a[i], rate[i])))
+    // Per interval, at its mean activation, as the bounds are imposed.
+    let excitations: Vec<SVector<f64, K>> = activations
+        .windows(2)
+        .map(|w| {
+            SVector::from_fn(|i, _| {
+                let (a, rate) = (0.5 * (w[0][i] + w[1][i]), (w[1][i] - w[0][i]) / dt);
+                excitation_for(&arm.activation, a, rate)
+            })
+        })
         .collect();
+    let excitation_times: Vec<f64> = times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
     let names: Vec<String> = arm.muscles.iter().map(|m| m.name.clone()).collect();
     let result = MuscleMotion {
         motion,
@@ -494,6 +493,7 @@ where
         muscle_torques,
         reserve_torques,
         excitations,
+        excitation_times,
     };
     Ok(result)
 }
@@ -524,6 +524,7 @@ mod tests {
             exponent: 2.0,
             reserve: Some(1.0),
             torque_tolerance: 1e-6,
+            law: None,
             initial,
         };
         let cost = Cost::from(Criterion::Activation);
@@ -569,6 +570,7 @@ mod tests {
         let options = OptimizeOptions::with_intervals(16);
         let muscle = MuscleOptions {
             reserve: Some(1.0),
+            excitation_bounds: false,
             ..MuscleOptions::default()
         };
         let cost = Cost::from(Criterion::Activation);
@@ -584,6 +586,7 @@ mod tests {
             exponent: 2.0,
             reserve: Some(1.0),
             torque_tolerance: 1e-6,
+            law: None,
             initial: flat,
         };
         let (probe, mut theta) = Probe::<2, 2>::new(&cost, &options, &reach, &setup);

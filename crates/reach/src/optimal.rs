@@ -321,6 +321,15 @@ enum Penalty {
         lower: f64,
         rho: f64,
     },
+    /// The augmented-Lagrangian term of `lo ≤ r ≤ hi` with multipliers `λ⁺` (of `r − hi ≤ 0`),
+    /// `λ⁻` (of `lo − r ≤ 0`) and penalty `ρ`.
+    Rate {
+        lo: f64,
+        hi: f64,
+        upper: f64,
+        lower: f64,
+        rho: f64,
+    },
     /// `s |r|ᵖ / p` (`p ≥ 2`).
     Power { scale: f64, p: f64 },
     /// The augmented-Lagrangian term of `r = 0` with multiplier `λ` and penalty `ρ`, weighted
@@ -353,6 +362,19 @@ impl Penalty {
             } => {
                 let a = (upper + rho * (r - bound)).max(0.0);
                 let b = (lower - rho * (r + bound)).max(0.0);
+                let value = (a * a - upper * upper + b * b - lower * lower) / (2.0 * rho);
+                let curvature = if a > 0.0 { rho } else { 0.0 } + if b > 0.0 { rho } else { 0.0 };
+                (value, a - b, curvature)
+            }
+            Penalty::Rate {
+                lo,
+                hi,
+                upper,
+                lower,
+                rho,
+            } => {
+                let a = (upper + rho * (r - hi)).max(0.0);
+                let b = (lower + rho * (lo - r)).max(0.0);
                 let value = (a * a - upper * upper + b * b - lower * lower) / (2.0 * rho);
                 let curvature = if a > 0.0 { rho } else { 0.0 } + if b > 0.0 { rho } else { 0.0 };
                 (value, a - b, curvature)
@@ -391,7 +413,9 @@ impl Penalty {
                 rho,
                 scale,
             } => scale * (r - rt) * (multiplier + 0.5 * rho * (r + rt)),
-            Penalty::Bound { .. } | Penalty::Power { .. } => self.eval(r).0 - self.eval(rt).0,
+            Penalty::Bound { .. } | Penalty::Power { .. } | Penalty::Rate { .. } => {
+                self.eval(r).0 - self.eval(rt).0
+            }
         }
     }
 }
@@ -499,6 +523,9 @@ pub(crate) struct MuscleSetup<'a, const N: usize> {
     pub reserve: Option<f64>,
     /// Without reserves, the largest imbalance that counts as met, N·m.
     pub torque_tolerance: f64,
+    /// The activation law whose rates bound the activations' (`f(a, 0) ≤ ȧ ≤ f(a, 1)`), if
+    /// the excitations are to stay in `[0, 1]`.
+    pub law: Option<armdyn_muscle::Activation>,
     /// The starting activations, `K` per collocation point.
     pub initial: Vec<f64>,
 }
@@ -509,6 +536,8 @@ pub(crate) struct MuscleSetup<'a, const N: usize> {
 struct Collocation<'a, const N: usize, const D: usize> {
     /// The muscles of a muscle-driven arm, and their number `K` (0 without).
     actuation: Option<&'a dyn Actuation<N>>,
+    /// The activation law that bounds the activations' rates.
+    law: Option<armdyn_muscle::Activation>,
     muscles: usize,
     fixed: usize,
     free: usize,
@@ -741,6 +770,7 @@ impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
         let needs_hand = cost.weight(Criterion::HandJerk) > 0.0;
         let mut problem = Collocation {
             actuation: muscles.map(|m| m.actuation),
+            law: muscles.and_then(|m| m.law),
             muscles: muscles.map_or(0, |m| m.actuation.count()),
             fixed,
             free: count - 2 * fixed,
@@ -791,6 +821,86 @@ impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
             }
         }
         self.layout();
+    }
+
+    /// Adds the rate rows `f(ā, 0) ≤ (aₖ₊₁ − aₖ)/Δt ≤ f(ā, 1)` of every muscle and interval
+    /// (`ā` the interval's mean activation, frozen at `θ` until [`refresh_rates`]), multipliers 0.
+    fn add_rates(&mut self, theta: &DVector<f64>) {
+        if self.law.is_none() {
+            return;
+        }
+        let dt = self.duration / self.intervals as f64;
+        for p in 0..self.intervals {
+            for i in 0..self.muscles {
+                self.blocks.push(Block {
+                    quantity: Quantity::Activation,
+                    component: Some(i),
+                    terms: vec![(p + 1, 1.0 / dt), (p, -1.0 / dt)],
+                    penalty: Penalty::Rate {
+                        lo: 0.0,
+                        hi: 0.0,
+                        upper: 0.0,
+                        lower: 0.0,
+                        rho: dt,
+                    },
+                    criterion: None,
+                    weight: 0.0,
+                    reserve: false,
+                });
+            }
+        }
+        self.layout();
+        self.refresh_rates(theta);
+    }
+
+    /// The rate rows' bounds `f(ā, 0)`, `f(ā, 1)` at the activations of `θ`.
+    fn refresh_rates(&mut self, theta: &DVector<f64>) {
+        let Some(law) = self.law else {
+            return;
+        };
+        let (sp, k) = (self.spline_parameters(), self.muscles);
+        for b in &mut self.blocks {
+            if let (Penalty::Rate { lo, hi, .. }, Some(i)) = (&mut b.penalty, b.component) {
+                let p = b.terms[1].0;
+                let a = 0.5 * (theta[sp + p * k + i] + theta[sp + (p + 1) * k + i]);
+                *lo = law.rate(a, 0.0);
+                *hi = law.rate(a, 1.0);
+            }
+        }
+    }
+
+    /// The largest excess of a rate row over its bounds at the residuals `r`, with its muscle
+    /// (0-based) and interval.
+    fn rate_violation(&self, r: &DVector<f64>) -> (f64, usize, usize) {
+        let mut worst = (0.0, 0, 0);
+        for (b, &row) in self.blocks.iter().zip(&self.offsets) {
+            if let (Penalty::Rate { lo, hi, .. }, Some(i)) = (b.penalty, b.component) {
+                let excess = (lo - r[row]).max(r[row] - hi);
+                if excess > worst.0 {
+                    worst = (excess, i, b.terms[1].0);
+                }
+            }
+        }
+        worst
+    }
+
+    /// The rate rows' multiplier update, then `ρ ← growth · ρ`.
+    fn update_rate_multipliers(&mut self, r: &DVector<f64>, growth: f64) {
+        for (b, &row) in self.blocks.iter_mut().zip(&self.offsets) {
+            if let Penalty::Rate {
+                lo,
+                hi,
+                upper,
+                lower,
+                rho,
+            } = &mut b.penalty
+            {
+                let v = r[row];
+                *upper = (*upper + *rho * (v - *hi)).max(0.0);
+                *lower = (*lower + *rho * (*lo - v)).max(0.0);
+                *rho *= growth;
+            }
+        }
     }
 
     /// The multiplier update of the torque balance, `λ ← λ + ρ r`, then `ρ ← growth · ρ`.
@@ -1747,21 +1857,39 @@ where
     let mut violation = 0.0;
     let mut balance = 0.0;
     let balances = problem.balances();
-    if bounds.is_some() || balances {
+    let rates = problem.law.is_some();
+    // The rates' bounds in 1/s.
+    const RATE_TOLERANCE: f64 = 1e-6;
+    if bounds.is_some() || balances || rates {
         if let Some(bounds) = bounds {
             problem.add_bounds(&bounds, 1.0);
         }
+        problem.add_rates(&theta);
         const ROUNDS: usize = 30;
         let (mut previous, mut previous_balance) = (f64::INFINITY, f64::INFINITY);
+        let mut previous_rate = f64::INFINITY;
         loop {
+            problem.refresh_rates(&theta);
             current = problem.evaluate(arm, &theta, &mut solver.derivative_time)?;
             solver.evaluations += 1;
             let (excess, joint) = problem.bound_violation(&current.r);
             let (gap, gap_joint, gap_point) = problem.balance_violation(&current.r);
+            let (rate, rate_muscle, rate_interval) = problem.rate_violation(&current.r);
             violation = excess;
             balance = gap;
-            if excess <= options.bound_tolerance && gap <= torque_tolerance {
+            if excess <= options.bound_tolerance
+                && gap <= torque_tolerance
+                && rate <= RATE_TOLERANCE
+            {
                 break;
+            }
+            if rounds > ROUNDS && rate > RATE_TOLERANCE {
+                return Err(ReachError::ExcitationBounds {
+                    muscle: rate_muscle + 1,
+                    time: duration * (rate_interval as f64 + 0.5) / problem.intervals as f64,
+                    excess: rate,
+                    rounds: rounds - 1,
+                });
             }
             if rounds > ROUNDS {
                 if excess > options.bound_tolerance {
@@ -1785,6 +1913,15 @@ where
                 problem.update_multipliers(&current.r, growth);
                 updated = true;
             }
+            if rates {
+                let growth = if rate > 0.25 * previous_rate {
+                    10.0
+                } else {
+                    1.0
+                };
+                problem.update_rate_multipliers(&current.r, growth);
+                updated = true;
+            }
             if balances {
                 let growth = if gap > 0.25 * previous_balance {
                     10.0
@@ -1800,6 +1937,7 @@ where
             }
             previous = excess;
             previous_balance = gap;
+            previous_rate = rate;
             inner = solver.solve(&problem, arm, &mut theta, &mut current)?;
             rounds += 1;
         }

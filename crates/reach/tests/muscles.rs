@@ -51,6 +51,7 @@ fn knots_are_static_optimization(
         let muscle = MuscleOptions {
             reserve,
             exponent,
+            excitation_bounds: false,
             ..MuscleOptions::default()
         };
         let m = optimize_muscles::<_, _, _, 2, 6, 2>(
@@ -181,7 +182,10 @@ fn one_joint_minimum_activation_is_the_minimum_torque_cubic() {
         &start,
         Criterion::Activation,
         &options,
-        &MuscleOptions::default(),
+        &MuscleOptions {
+            excitation_bounds: false,
+            ..MuscleOptions::default()
+        },
     )
     .unwrap();
     let total_inertia = inertia + mass * com * com;
@@ -245,6 +249,10 @@ fn arm26_minimum_activation_path_differs_from_minimum_jerk() {
     let curved = path_deviation(&sample_motion(&arm.skeleton, m.motion(), 1e-3).unwrap());
     assert!(straight.max_distance < 1e-9, "{straight:?}");
     assert!(curved.max_distance > 2e-3, "{curved:?}");
+    // The excitations that activation dynamics need stay in [0, 1].
+    let (low, high) = m.excitation_range();
+    assert!(m.realizable(), "{low:?} {high:?}");
+    assert!(low.value >= -1e-6 && high.value <= 1.0 + 1e-6);
     println!(
         "arm26 min-activation hand path deviation: {:.4} m ({:.2} % of {:.3} m)",
         curved.max_distance,
