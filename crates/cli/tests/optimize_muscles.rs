@@ -64,7 +64,9 @@ fn minimum_activation_on_arm26_reports_its_solve_and_muscles() {
     assert!(relative < 1e-8, "{err}");
     assert!(after(&err, "constraint violation") < 1e-9, "{err}");
     assert!(err.contains("peak activation"), "{err}");
-    assert!(err.contains("excitations from"), "{err}");
+    // The excitations that activation dynamics need lie in [0, 1].
+    assert!(after(&err, "excitations from") >= -1e-6, "{err}");
+    assert!(!err.contains("outside [0, 1]"), "{err}");
     assert!(err.contains("reserve actuators (ρ = 1 N·m)"), "{err}");
     // Without reserves the muscles balance the torques to the tolerance.
     let mut args = vec![
