@@ -70,6 +70,11 @@ pub struct OptimizeArgs {
     /// (about 0.03) makes a reserve cost what a muscle does, ρ = 1 makes reserves cheap.
     #[arg(long, value_name = "TORQUE")]
     reserve: Option<String>,
+    /// Muscle criteria: keep the excitations that activation dynamics need within [0, 1]
+    /// (rate bounds on the activations; slow beyond a few dozen --intervals). Without it they
+    /// are reported, and a muscle that switches off in finite time needs e < 0.
+    #[arg(long)]
+    bound_excitations: bool,
     /// The hand's start in m: `x,y` for planar arms, `x,y,z` for spatial ones (base frame).
     #[arg(long, allow_hyphen_values = true, value_name = "POINT")]
     from: Option<String>,
@@ -253,6 +258,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let muscle = MuscleOptions {
         exponent,
         reserve,
+        excitation_bounds: args.bound_excitations,
         ..MuscleOptions::default()
     };
     let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;

@@ -48,6 +48,7 @@ fn minimum_activation_on_arm26_reports_its_solve_and_muscles() {
         "min-activation",
         "--reserve",
         "1",
+        "--bound-excitations",
     ];
     args.extend(REACH);
     let (ok, out, err) = armdyn(&args);
@@ -64,7 +65,7 @@ fn minimum_activation_on_arm26_reports_its_solve_and_muscles() {
     assert!(relative < 1e-8, "{err}");
     assert!(after(&err, "constraint violation") < 1e-9, "{err}");
     assert!(err.contains("peak activation"), "{err}");
-    // The excitations that activation dynamics need lie in [0, 1].
+    // With --bound-excitations the excitations that activation dynamics need lie in [0, 1].
     assert!(after(&err, "excitations from") >= -1e-6, "{err}");
     assert!(!err.contains("outside [0, 1]"), "{err}");
     assert!(err.contains("reserve actuators (ρ = 1 N·m)"), "{err}");

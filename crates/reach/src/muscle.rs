@@ -29,8 +29,10 @@
 //! held, the step is projected onto the box), and first-order optimality is the norm of the
 //! projected gradient (zero on the held variables).
 //!
-//! The excitations that activation dynamics need stay in `[0, 1]`
-//! ([`MuscleOptions::excitation_bounds`], on by default): on every interval
+//! The excitations that activation dynamics need can be kept in `[0, 1]`
+//! ([`MuscleOptions::excitation_bounds`], off by default: the rounds converge slowly, a
+//! 16-interval arm26 reach takes about a second unoptimized but 40 intervals take minutes):
+//! on every interval
 //! `f(ā, 0) ≤ (aₖ₊₁ − aₖ)/Δt ≤ f(ā, 1)` with `ā` the interval's mean activation and `f` the
 //! activation law, by the augmented Lagrangian of the torque bounds (`ā` frozen within a
 //! round, refreshed between rounds, the rounds ending when the rates are within `10⁻⁶`/s of
@@ -69,18 +71,19 @@ pub struct MuscleOptions {
     /// Without reserves: the largest `|τ − Σ r F|` that counts as balanced, N·m.
     pub torque_tolerance: f64,
     /// Keep the excitations that the activation law needs within `[0, 1]` (see the module
-    /// docs); off, each collocation point's activations are static optimization's.
+    /// docs; off by default, when they are only reported); off, each collocation point's
+    /// activations are static optimization's.
     pub excitation_bounds: bool,
 }
 
 impl Default for MuscleOptions {
-    /// `p = 2`, no reserves, tolerance `10⁻⁶` N·m, excitations within `[0, 1]`.
+    /// `p = 2`, no reserves, tolerance `10⁻⁶` N·m, excitations reported, not bounded.
     fn default() -> Self {
         MuscleOptions {
             exponent: 2.0,
             reserve: None,
             torque_tolerance: 1e-6,
-            excitation_bounds: true,
+            excitation_bounds: false,
         }
     }
 }
