@@ -66,9 +66,16 @@ pub struct OptimizeArgs {
     /// Muscle criteria: one reserve actuator per joint with this optimal torque ρ in N·m, as
     /// static optimization (`inverse --muscles`) adds them; their excitations τᵣ/ρ cost
     /// (1/p)∫Σ|τᵣ/ρ|ᵖ dt. Without it the muscles alone must produce the torques (to 10⁻⁶ N·m),
-    /// and the command fails naming the joint and time where they cannot.
+    /// and the command fails naming the joint and time where they cannot. With
+    /// min-muscle-force the reserves' τᵣ/ρ compete with forces in N: a ρ of a moment arm
+    /// (about 0.03) makes a reserve cost what a muscle does, ρ = 1 makes reserves cheap.
     #[arg(long, value_name = "TORQUE")]
     reserve: Option<String>,
+    /// Muscle criteria: keep the excitations that activation dynamics need within [0, 1]
+    /// (rate bounds on the activations; slow beyond a few dozen --intervals). Without it they
+    /// are reported, and a muscle that switches off in finite time needs e < 0.
+    #[arg(long)]
+    bound_excitations: bool,
     /// The hand's start in m: `x,y` for planar arms, `x,y,z` for spatial ones (base frame).
     #[arg(long, allow_hyphen_values = true, value_name = "POINT")]
     from: Option<String>,
@@ -120,7 +127,8 @@ pub struct OptimizeArgs {
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Also draw the hand paths of minimum jerk, minimum torque change, minimum torque (and of
-    /// --cost if it is another) side by side (like Uno et al.'s Fig. 4; for spatial arms every
+    /// --cost if it is another; for models with muscles also minimum activation, muscle force
+    /// and activation change) side by side (like Uno et al.'s Fig. 4; for spatial arms every
     /// path in the four views), to FILE (.png or .svg); their speed profiles go to FILE with
     /// `-speed` before the extension.
     #[arg(long, value_name = "FILE")]
@@ -251,6 +259,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     let muscle = MuscleOptions {
         exponent,
         reserve,
+        excitation_bounds: args.bound_excitations,
         ..MuscleOptions::default()
     };
     let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;

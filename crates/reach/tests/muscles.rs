@@ -30,15 +30,28 @@ fn reach() -> PointToPoint<2> {
 /// optimum's activations equal its answer at every point (reserves ρ = 1 N·m, p = 2; without
 /// reserves, p = 3, against static optimization with reserves too weak to matter).
 #[test]
-fn every_knot_of_the_activation_optimum_is_static_optimization() {
+fn every_knot_of_the_activation_optimum_is_static_optimization_with_reserves() {
+    knots_are_static_optimization(Some(1.0), 2.0, 1.0, 1e-9);
+}
+
+#[test]
+fn every_knot_of_the_activation_optimum_is_static_optimization_without_reserves() {
+    knots_are_static_optimization(None, 3.0, 1e-3, 1e-6);
+}
+
+fn knots_are_static_optimization(
+    reserve: Option<f64>,
+    exponent: f64,
+    so_reserve: f64,
+    tolerance: f64,
+) {
     let arm = arm26();
     let options = OptimizeOptions::with_intervals(16);
-    for (reserve, exponent, so_reserve, tolerance) in
-        [(Some(1.0), 2.0, 1.0, 1e-9), (None, 3.0, 1e-3, 1e-6)]
     {
         let muscle = MuscleOptions {
             reserve,
             exponent,
+            excitation_bounds: false,
             ..MuscleOptions::default()
         };
         let m = optimize_muscles::<_, _, _, 2, 6, 2>(
@@ -169,7 +182,10 @@ fn one_joint_minimum_activation_is_the_minimum_torque_cubic() {
         &start,
         Criterion::Activation,
         &options,
-        &MuscleOptions::default(),
+        &MuscleOptions {
+            excitation_bounds: false,
+            ..MuscleOptions::default()
+        },
     )
     .unwrap();
     let total_inertia = inertia + mass * com * com;
@@ -233,6 +249,10 @@ fn arm26_minimum_activation_path_differs_from_minimum_jerk() {
     let curved = path_deviation(&sample_motion(&arm.skeleton, m.motion(), 1e-3).unwrap());
     assert!(straight.max_distance < 1e-9, "{straight:?}");
     assert!(curved.max_distance > 2e-3, "{curved:?}");
+    // The excitations that activation dynamics need stay in [0, 1].
+    let (low, high) = m.excitation_range();
+    assert!(m.realizable(), "{low:?} {high:?}");
+    assert!(low.value >= -1e-6 && high.value <= 1.0 + 1e-6);
     println!(
         "arm26 min-activation hand path deviation: {:.4} m ({:.2} % of {:.3} m)",
         curved.max_distance,
