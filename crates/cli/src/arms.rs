@@ -367,8 +367,18 @@ mod tests {
         .unwrap();
         // A one-link model's values do not fill the two-link arm's parameters.
         let e = params(&model, TwoLinkArmParams::<f64>::from_values).unwrap_err();
-        let text = format!("{e:?}");
-        assert!(text.contains("parameter `m2` has no value"), "{text}");
+        assert!(e.is_internal(), "{e}");
+        let select::SelectError::Parameters { model: name, error } = &e else {
+            panic!("{e:?}");
+        };
+        assert_eq!(name, &model.name);
+        assert_eq!(
+            error,
+            &armdyn_runtime::ParamsError::Missing {
+                parameter: armdyn_runtime::params::Parameter::mass(1),
+            },
+            "{e}"
+        );
         let one = params(&model, OneLinkArmParams::<f64>::from_values).unwrap();
         assert_eq!(one.to_array(), [9.81, 2.0, 1.5, 0.5, 0.1, 0.0]);
     }
