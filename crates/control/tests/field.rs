@@ -54,22 +54,48 @@ fn options(t_end: f64, dt: f64) -> SimOptions<'static> {
     SimOptions::new(Method::dopri5(1e-11, 1e-12), t_end, dt)
 }
 
-/// The field's work from the sampled hand positions alone: `∫ F(x, ẋ)ᵀ ẋ dt` by the
-/// trapezoidal rule, `ẋ` by central differences of the positions (one-sided at the ends):
-/// second order in the output step.
+/// The field's work from the sampled hand positions alone: `∫ F(x, ẋ)ᵀ ẋ dt` on an even
+/// number of equal output steps by composite Simpson's rule, `ẋ` by five-point central
+/// differences of the positions (one-sided five-point formulas at the ends): fourth order in
+/// the output step.
 fn hand_space_work<const D: usize>(field: &HandField<D>, t: &[f64], x: &[SVector<f64, D>]) -> f64 {
     let n = x.len();
+    assert!(
+        n >= 5 && (n - 1).is_multiple_of(2),
+        "{n} samples: an even number of steps"
+    );
+    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
+    assert!(
+        t.windows(2).all(|w| ((w[1] - w[0]) - h).abs() < 1e-9 * h),
+        "equal output steps"
+    );
     let velocity = |k: usize| {
-        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        (x[b] - x[a]) / (t[b] - t[a])
+        // Five-point stencils: forward at the first two samples, backward at the last two.
+        let (c, first): ([f64; 5], usize) = match k {
+            0 => ([-25.0, 48.0, -36.0, 16.0, -3.0], 0),
+            1 => ([-3.0, -10.0, 18.0, -6.0, 1.0], 0),
+            _ if k == n - 1 => ([3.0, -16.0, 36.0, -48.0, 25.0], n - 5),
+            _ if k == n - 2 => ([-1.0, 6.0, -18.0, 10.0, 3.0], n - 5),
+            _ => ([1.0, -8.0, 0.0, 8.0, -1.0], k - 2),
+        };
+        c.iter()
+            .enumerate()
+            .fold(SVector::<f64, D>::zeros(), |v, (i, ci)| {
+                v + x[first + i] * *ci
+            })
+            / (12.0 * h)
     };
     let power = |k: usize| {
         let v = velocity(k);
         field.force(&x[k], &v).dot(&v)
     };
-    (0..n - 1)
-        .map(|k| 0.5 * (power(k) + power(k + 1)) * (t[k + 1] - t[k]))
-        .sum()
+    let weight = |k: usize| match k {
+        0 => 1.0,
+        _ if k == n - 1 => 1.0,
+        _ if k % 2 == 1 => 4.0,
+        _ => 2.0,
+    };
+    (0..n).map(|k| weight(k) * power(k)).sum::<f64>() * h / 3.0
 }
 
 fn power_balance<A, const N: usize, const D: usize>(
@@ -82,7 +108,7 @@ where
     A: ArmDynamics<f64, N> + HandKinematics<f64, N, D> + Copy,
 {
     let input = InField::new(arm, ZeroTorque, field);
-    let run = simulate(&arm, &input, &q0, &qd0, &options(0.5, 5e-5)).unwrap();
+    let run = simulate(&arm, &input, &q0, &qd0, &options(0.5, 5e-4)).unwrap();
     let s = &run.samples;
     let t: Vec<f64> = s.iter().map(|r| r.t).collect();
     let x: Vec<SVector<f64, D>> = s.iter().map(|r| r.hand).collect();
