@@ -118,6 +118,9 @@ pub enum StaticOptimizationError {
 
 /// The root of a function `r` that decreases in `x`, from `x0`: a bracket found by doubling
 /// steps, then bisection to adjacent floats (`x0` when `r(x0) = 0` or no bracket is found).
+/// Most sweeps of the primal coordinate descent that takes over from a stalled dual solve.
+const PRIMAL_SWEEPS: usize = 20_000;
+
 fn coordinate_root(x0: f64, r: impl Fn(f64) -> f64) -> f64 {
     let r0 = r(x0);
     if r0 == 0.0 || !r0.is_finite() {
@@ -261,6 +264,76 @@ where
         let cost = |a: &SVector<f64, K>, u: &SVector<f64, N>| -> f64 {
             a.iter().chain(u.iter()).map(|z| z.abs().powf(p)).sum()
         };
+        // Where Newton's method on the dual stalls (expensive reserves at a high exponent make
+        // the reserves' multipliers huge and the dual flat), the primal problem with the
+        // reserves eliminated, u = (b − B a)/ρ: min over a ∈ [0, 1]ᴷ of
+        // f(a) = Σ aᵢᵖ + Σ |uⱼ|ᵖ, by exact coordinate descent from Newton's last activations
+        // (f is strictly convex, ∂f/∂aᵢ = p aᵢᵖ⁻¹ − (p/ρ) Σⱼ Bⱼᵢ sgn(uⱼ)|uⱼ|ᵖ⁻¹ increases in aᵢ,
+        // and its root in [0, 1] is found by bisection). The torque is met by construction;
+        // `None` unless the projected gradient vanishes to 10⁻⁸ of its scale.
+        let primal = |mut a: SVector<f64, K>| -> Option<StaticSolution<N, K>> {
+            let weights = |a: &SVector<f64, K>| {
+                ((b - muscles_b * a) / rho).map(|x| x.signum() * x.abs().powf(p - 1.0))
+            };
+            let gradient = |a: &SVector<f64, K>, i: usize| -> f64 {
+                p * a[i].max(0.0).powf(p - 1.0) - p / rho * muscles_b.column(i).dot(&weights(a))
+            };
+            for _ in 0..PRIMAL_SWEEPS {
+                let mut change: f64 = 0.0;
+                for i in 0..K {
+                    let at = |x: f64| {
+                        let mut t = a;
+                        t[i] = x;
+                        gradient(&t, i)
+                    };
+                    let next = if at(0.0) >= 0.0 {
+                        0.0
+                    } else if at(1.0) <= 0.0 {
+                        1.0
+                    } else {
+                        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                        loop {
+                            let mid = 0.5 * (lo + hi);
+                            if mid <= lo || mid >= hi {
+                                break;
+                            }
+                            if at(mid) > 0.0 { hi = mid } else { lo = mid }
+                        }
+                        0.5 * (lo + hi)
+                    };
+                    change = change.max((next - a[i]).abs());
+                    a[i] = next;
+                }
+                if change <= 4.0 * f64::EPSILON {
+                    break;
+                }
+            }
+            let w = weights(&a);
+            let g_scale = p * (1.0 + muscles_b.amax() * w.amax() / rho);
+            let stationary = (0..K).all(|i| {
+                let g = gradient(&a, i);
+                let tol = 1e-8 * g_scale;
+                if a[i] <= 0.0 {
+                    g >= -tol
+                } else if a[i] >= 1.0 {
+                    g <= tol
+                } else {
+                    g.abs() <= tol
+                }
+            });
+            let u = (b - muscles_b * a) / rho;
+            (stationary && a.iter().chain(u.iter()).all(|x| x.is_finite())).then(|| {
+                let forces = passive.forces + gain.component_mul(&a);
+                StaticSolution {
+                    activations: a,
+                    forces,
+                    muscle_torque: passive.moment_arms * forces,
+                    reserve_torque: u * rho,
+                    cost: cost(&a, &u),
+                    iterations: options.max_iterations,
+                }
+            })
+        };
         // Start from the multipliers of p = 2 without bounds, (ρ² I + B Bᵀ)⁻¹ b.
         let start =
             SMatrix::<f64, N, N>::identity() * (rho * rho) + muscles_b * muscles_b.transpose();
@@ -359,11 +432,11 @@ where
                         iterations: iteration,
                     });
                 }
-                return Err(StaticOptimizationError::NoConvergence(iteration));
+                return primal(a).ok_or(StaticOptimizationError::NoConvergence(iteration));
             }
             lambda = next;
         }
-        Err(StaticOptimizationError::NoConvergence(
+        primal(solve(&lambda).0).ok_or(StaticOptimizationError::NoConvergence(
             options.max_iterations,
         ))
     }

@@ -302,3 +302,77 @@ proptest::proptest! {
         proptest::prop_assert!(s.activations.iter().all(|a| (0.0..=1.0).contains(a)));
     }
 }
+
+/// Cases the random test found: large torques with expensive reserves (ρ = 0.2) at high
+/// exponents, where the dual's multipliers reach 10¹⁰ and Newton's method on it stalls. The
+/// solver still meets the torque, keeps the bounds and satisfies the KKT conditions (as in
+/// `arm26_solutions_satisfy_the_kkt_conditions`, from `problem`'s independent B).
+#[test]
+fn arm26_converges_with_expensive_reserves_at_high_exponents() {
+    let arm = arm26();
+    let cases = [
+        (
+            [0.8, 0.8990761107314095],
+            [-1.9991410834573233, -1.0672135576876676],
+            [41.97784649347404, -39.809734767529825],
+            5.814711750779823,
+        ),
+        (
+            [0.8, 2.1203261094628667],
+            [-1.1735987412520377, -1.7305256380880687],
+            [37.25267889636965, -34.12846690466568],
+            5.295653819030355,
+        ),
+        (
+            [2.772154765564936, 1.8614593829506518],
+            [1.486775481270494, 1.8149362683423695],
+            [-34.56389906522888, 36.31105804925939],
+            4.932110866929022,
+        ),
+    ];
+    let rho = 0.2;
+    for (k, (q, qd, tau, p)) in cases.into_iter().enumerate() {
+        let (q, qd, tau) = (Vector2::from(q), Vector2::from(qd), Vector2::from(tau));
+        let options = StaticOptimization {
+            reserve_optimal_torque: rho,
+            exponent: p,
+            ..Default::default()
+        };
+        let s = arm.static_optimization(&q, &qd, &tau, &options).unwrap();
+        assert!(
+            (s.muscle_torque + s.reserve_torque - tau).amax() < 1e-7,
+            "case {k}"
+        );
+        assert!(
+            s.activations.iter().all(|a| (0.0..=1.0).contains(a)),
+            "case {k}"
+        );
+        // The multipliers are too large here (10¹⁰) for the dual KKT test to resolve Bᵀλ, so
+        // optimality is checked in the primal: moving any one activation by ±10⁻⁶ within its
+        // bounds, with the reserves taking the torque difference, does not lower the cost.
+        let (bm, b) = problem(&q, &qd, &tau);
+        let cost = |a: &SVector<f64, 6>| -> f64 {
+            let u = (b - bm * a) / rho;
+            a.iter().chain(u.iter()).map(|z| z.abs().powf(p)).sum()
+        };
+        let at = cost(&s.activations);
+        assert!(
+            (at - s.cost).abs() <= 1e-9 * at,
+            "case {k}: {at} vs {}",
+            s.cost
+        );
+        for i in 0..6 {
+            for delta in [-1e-6, 1e-6] {
+                let mut moved = s.activations;
+                moved[i] += delta;
+                if (0.0..=1.0).contains(&moved[i]) {
+                    let c = cost(&moved);
+                    assert!(
+                        c >= at * (1.0 - 1e-12),
+                        "case {k} muscle {i} δ {delta}: {c} < {at}"
+                    );
+                }
+            }
+        }
+    }
+}
