@@ -264,6 +264,18 @@ where
         let cost = |a: &SVector<f64, K>, u: &SVector<f64, N>| -> f64 {
             a.iter().chain(u.iter()).map(|z| z.abs().powf(p)).sum()
         };
+        // The solution at activations `a` and reserves `u` (reserve torques ρu).
+        let solution = |a: SVector<f64, K>, u: SVector<f64, N>, iterations: usize| {
+            let forces = passive.forces + gain.component_mul(&a);
+            StaticSolution {
+                activations: a,
+                forces,
+                muscle_torque: passive.moment_arms * forces,
+                reserve_torque: u * rho,
+                cost: cost(&a, &u),
+                iterations,
+            }
+        };
         // Where Newton's method on the dual stalls (expensive reserves at a high exponent make
         // the reserves' multipliers huge and the dual flat), the primal problem with the
         // reserves eliminated, u = (b − B a)/ρ: min over a ∈ [0, 1]ᴷ of
@@ -322,17 +334,8 @@ where
                 }
             });
             let u = (b - muscles_b * a) / rho;
-            (stationary && a.iter().chain(u.iter()).all(|x| x.is_finite())).then(|| {
-                let forces = passive.forces + gain.component_mul(&a);
-                StaticSolution {
-                    activations: a,
-                    forces,
-                    muscle_torque: passive.moment_arms * forces,
-                    reserve_torque: u * rho,
-                    cost: cost(&a, &u),
-                    iterations: options.max_iterations,
-                }
-            })
+            (stationary && a.iter().chain(u.iter()).all(|x| x.is_finite()))
+                .then(|| solution(a, u, options.max_iterations))
         };
         // Start from the multipliers of p = 2 without bounds, (ρ² I + B Bᵀ)⁻¹ b.
         let start =
@@ -345,16 +348,7 @@ where
             let (a, u) = solve(&lambda);
             let residual = b - muscles_b * a - u * rho;
             if residual.amax() <= 1e-12 * scale {
-                let forces = passive.forces + gain.component_mul(&a);
-                let muscle_torque = passive.moment_arms * forces;
-                return Ok(StaticSolution {
-                    activations: a,
-                    forces,
-                    muscle_torque,
-                    reserve_torque: u * rho,
-                    cost: cost(&a, &u),
-                    iterations: iteration,
-                });
+                return Ok(solution(a, u, iteration));
             }
             // J = Σᵢ (daᵢ/dsᵢ) Bᵢ Bᵢᵀ + ρ² diag(duⱼ/dsⱼ), with a ridge where it is singular.
             let s = muscles_b.transpose() * lambda;
@@ -421,16 +415,7 @@ where
                 // torque left over (at most 10⁻⁶ of the problem's scale) goes to the reserves,
                 // so that the torque is met exactly.
                 if r0 <= 1e-6 * scale {
-                    let forces = passive.forces + gain.component_mul(&a);
-                    let u = u + residual / rho;
-                    return Ok(StaticSolution {
-                        activations: a,
-                        forces,
-                        muscle_torque: passive.moment_arms * forces,
-                        reserve_torque: u * rho,
-                        cost: cost(&a, &u),
-                        iterations: iteration,
-                    });
+                    return Ok(solution(a, u + residual / rho, iteration));
                 }
                 return primal(a).ok_or(StaticOptimizationError::NoConvergence(iteration));
             }
