@@ -23,6 +23,26 @@ pub struct ArmInfo {
     pub joints: Vec<JointInfo>,
 }
 
+impl ArmInfo {
+    /// A spatial model's name and its movable joints (fixed joints merged).
+    pub fn spatial(model: &SpatialModel) -> ArmInfo {
+        ArmInfo {
+            name: model.name.clone(),
+            joints: model
+                .merge_fixed()
+                .joints
+                .iter()
+                .map(|j| JointInfo {
+                    name: j.name.clone(),
+                    prismatic: j.kind == JointType::Prismatic,
+                    lower: j.limits.lower,
+                    upper: j.limits.upper,
+                })
+                .collect(),
+        }
+    }
+}
+
 /// What the motion commands know about one joint of a spatial model.
 #[derive(Debug, Clone)]
 pub struct JointInfo {
@@ -253,20 +273,7 @@ pub fn with_spatial_arm<T: SpatialTask>(
     origin: &str,
     task: T,
 ) -> Result<T::Output, Failure> {
-    let info = ArmInfo {
-        name: model.name.clone(),
-        joints: model
-            .merge_fixed()
-            .joints
-            .iter()
-            .map(|j| JointInfo {
-                name: j.name.clone(),
-                prismatic: j.kind == JointType::Prismatic,
-                lower: j.limits.lower,
-                upper: j.limits.upper,
-            })
-            .collect(),
-    };
+    let info = ArmInfo::spatial(model);
     let refuse = |e| refused(origin, &model.name, e);
     let options = LoadOptions {
         derivatives: task.derivatives(),

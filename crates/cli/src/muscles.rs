@@ -17,8 +17,7 @@ use std::path::{Path, PathBuf};
 use armdyn_generated::chains::Chain3;
 use armdyn_generated::{OneLinkArm, TwoLinkArm};
 use armdyn_model::{
-    AngleConvention, AnyModel, JointType, Model, MuscleModel, MuscleSpec, SpatialModel,
-    SpatialMuscleModel,
+    AngleConvention, AnyModel, Model, MuscleModel, MuscleSpec, SpatialModel, SpatialMuscleModel,
 };
 use armdyn_muscle::simulate::{
     ConstantExcitation, ExcitationInput, ExcitationTable, Integrator, MuscleRunOptions,
@@ -33,7 +32,7 @@ use armdyn_runtime::reference::spatial::{ModelChainError, SpatialChain};
 use armdyn_runtime::{ArmDerivatives, HandKinematics};
 use armdyn_sim::{Method, Sample, header_in};
 
-use crate::arms::{ArmInfo, JointInfo};
+use crate::arms::ArmInfo;
 use crate::failure::Failure;
 use crate::output;
 use crate::shipped;
@@ -303,20 +302,7 @@ fn with_spatial<T: MuscleTask>(
             model.name
         )));
     }
-    let info = ArmInfo {
-        name: model.name.clone(),
-        joints: model
-            .merge_fixed()
-            .joints
-            .iter()
-            .map(|j| JointInfo {
-                name: j.name.clone(),
-                prismatic: j.kind == JointType::Prismatic,
-                lower: j.limits.lower,
-                upper: j.limits.upper,
-            })
-            .collect(),
-    };
+    let info = ArmInfo::spatial(model);
     macro_rules! spatial {
         ($nn:literal, $kk:literal) => {{
             let (arm, tendon) = build_spatial::<$nn, $kk>(model, muscles, origin)?;
