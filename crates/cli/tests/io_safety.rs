@@ -269,6 +269,16 @@ fn interrupt(
     std::thread::sleep(Duration::from_millis(200));
     // SAFETY: sends a signal to the child this test started.
     assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+    // A run that outlives the signal would write without end: stop it and fail, not hang.
+    let sent = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if sent.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the run did not end within 60 s of signal {signal}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let out = child.wait_with_output().unwrap();
     (
         out.status.code().unwrap_or(-1),
