@@ -135,7 +135,8 @@ fn muscle_criteria_refuse_models_and_settings_they_cannot_take() {
 
 #[test]
 fn compare_on_arm26_draws_the_muscle_criteria_beside_the_torque_ones() {
-    let dir = tempfile_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().display().to_string();
     let fig = format!("{dir}/paths.svg");
     let mut args = vec!["optimize", "arm26", "--reserve", "1", "--compare", &fig];
     args.extend(REACH);
@@ -157,10 +158,4 @@ fn compare_on_arm26_draws_the_muscle_criteria_beside_the_torque_ones() {
         "the figure names the muscle criteria"
     );
     assert!(std::path::Path::new(&format!("{dir}/paths-speed.svg")).exists());
-}
-
-fn tempfile_dir() -> String {
-    let dir = std::env::temp_dir().join(format!("armdyn-optimize-muscles-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.display().to_string()
 }

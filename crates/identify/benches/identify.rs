@@ -28,25 +28,10 @@ fn main() {
     )
     .unwrap()
     .model;
-    // The Stäubli RX-90, Khalil & Dombre's modified DH table (D3 = RL4 = 0.45 m); its
+    // The Stäubli RX-90, Khalil & Dombre's modified DH table, with joint damping; its
     // inertial values do not matter here: every standard parameter is a symbol.
-    let mut rx90 =
-        String::from("name = \"rx90\"\nconvention = \"modified\"\ngravity = [0, 0, -9.81]\n");
-    for (alpha, a, d) in [
-        ("0*pi", 0.0, 0.0),
-        ("-pi/2", 0.0, 0.0),
-        ("0*pi", 0.45, 0.0),
-        ("pi/2", 0.0, 0.45),
-        ("-pi/2", 0.0, 0.0),
-        ("pi/2", 0.0, 0.0),
-    ] {
-        rx90.push_str(&format!(
-            "[[dh]]\njoint = \"revolute\"\nalpha = \"{alpha}\"\na = {a}\nd = {d}\ntheta = 0\n\
-             [dh.link]\nmass = 1\ncom = [0.01, 0.02, 0.03]\n\
-             inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1 }}\n"
-        ));
-    }
-    let rx90 = SpatialModel::from_toml_str(&rx90, "rx90.toml").unwrap();
+    let rx90 =
+        SpatialModel::from_file(&root().join("crates/identify/tests/data/rx90.toml")).unwrap();
     for (name, model) in [
         ("RX-90", rx90),
         ("UR5", shipped("ur5")),

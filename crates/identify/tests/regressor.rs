@@ -351,23 +351,8 @@ fn unphysical_parameters_are_refused_with_the_link() {
 /// and rotor inertia), with as many additions but one, and `Y·π` equals the reference RNEA.
 #[test]
 fn rx90_needs_fewer_multiplications_than_symoro() {
-    let mut text =
-        String::from("name = \"rx90\"\nconvention = \"modified\"\ngravity = [0, 0, -9.81]\n");
-    for (alpha, a, d) in [
-        ("0*pi", 0.0, 0.0),
-        ("-pi/2", 0.0, 0.0),
-        ("0*pi", 0.45, 0.0),
-        ("pi/2", 0.0, 0.45),
-        ("-pi/2", 0.0, 0.0),
-        ("pi/2", 0.0, 0.0),
-    ] {
-        text.push_str(&format!(
-            "[[dh]]\njoint = \"revolute\"\nalpha = \"{alpha}\"\na = {a}\nd = {d}\ntheta = 0\n\
-             damping = 0.1\n[dh.link]\nmass = 1\ncom = [0.01, 0.02, 0.03]\n\
-             inertia = {{ ixx = 0.1, iyy = 0.1, izz = 0.1 }}\n"
-        ));
-    }
-    let rx90 = SpatialModel::from_toml_str(&text, "rx90.toml").unwrap();
+    let rx90 =
+        SpatialModel::from_file(&root().join("crates/identify/tests/data/rx90.toml")).unwrap();
     let s = armdyn_spatial::derive_standard(&rx90).unwrap();
     let count = s.graph.count(&s.tau);
     // The damping bⱼ q̇ⱼ takes one multiplication and one addition per joint.
