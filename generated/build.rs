@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use armdyn_codegen::{
     FUNCTIONS, Options, ParamsMode, generate_with_report, module_source_with_muscles,
-    regressor_module_source, spatial_module_source, type_name_for,
+    regressor_module_source, spatial_module_source, spatial_muscles_source, type_name_for,
 };
 use quote::quote;
 
@@ -26,12 +26,16 @@ fn main() {
     report.push_str("\n|---|---:|");
     report.push_str(&"---:|".repeat(FUNCTIONS.len()));
     report.push('\n');
+    let mut muscle_report =
+        String::from("| model | muscle_paths | muscle_path_derivatives |\n|---|---|---|\n");
     for (dir, source_dir) in [
         (models.clone(), "models"),
         (manifest.join("chains"), "generated/chains"),
     ] {
-        generate_dir(&dir, source_dir, &out, &mut report);
+        generate_dir(&dir, source_dir, &out, &mut report, &mut muscle_report);
     }
+    std::fs::write(out.join("spatial_muscle_op_counts.md"), &muscle_report)
+        .unwrap_or_else(|e| panic!("cannot write spatial_muscle_op_counts.md: {e}"));
     // What only this crate's tests and benches read (feature `checks`, which its
     // dev-dependency on itself turns on): a second derivation of every shipped model, and the
     // `_constants` variants written by `generate_dir`. The crates that link the arms build
@@ -71,6 +75,15 @@ fn main() {
         std::fs::write(out.join(format!("{stem}.second.rs")), source)
             .unwrap_or_else(|e| panic!("cannot write {stem}.second.rs: {e}"));
     }
+    // And of the human arm's muscles.
+    let path = models.join("human_arm.toml");
+    let armdyn_model::SpatialMuscleModel { model, muscles } =
+        armdyn_model::SpatialMuscleModel::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let (source, _) =
+        generate_spatial_muscles(&model, &muscles, "human_arm", "models/human_arm.toml")
+            .unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out.join("human_arm_muscles.second.rs"), source)
+        .unwrap_or_else(|e| panic!("cannot write human_arm_muscles.second.rs: {e}"));
     let source = generate_spatial(
         &panda,
         "panda",
@@ -155,8 +168,17 @@ fn write_regressors(models: &Path, panda: &armdyn_model::SpatialModel, out: &Pat
 }
 
 /// Generates `OUT_DIR/<stem>.rs` for every `<stem>.toml` in `dir` (and, with feature
-/// `checks`, `<stem>_constants.rs` for the planar ones).
-fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String) {
+/// `checks`, `<stem>_constants.rs` for the planar ones); for a spatial chain with
+/// `[[muscles]]` also `<stem>_muscles.rs`, its arm's musculoskeletal implementations (the arm
+/// itself stays in `<stem>.rs`), with their path functions' operation counts in
+/// `muscle_report`.
+fn generate_dir(
+    models: &Path,
+    source_dir: &str,
+    out: &Path,
+    report: &mut String,
+    muscle_report: &mut String,
+) {
     println!("cargo:rerun-if-changed={}", models.display());
     let mut stems: Vec<String> = std::fs::read_dir(models)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", models.display()))
@@ -172,10 +194,24 @@ fn generate_dir(models: &Path, source_dir: &str, out: &Path, report: &mut String
         // Spatial chains (`[[joints]]`, DH tables): the structured engine.
         if let Ok(armdyn_model::AnyModel::Spatial(model)) = armdyn_model::AnyModel::from_file(&path)
         {
-            let source = generate_spatial(&model, stem, &format!("{source_dir}/{stem}.toml"))
-                .unwrap_or_else(|e| panic!("{e}"));
+            let shown = format!("{source_dir}/{stem}.toml");
+            let source = generate_spatial(&model, stem, &shown).unwrap_or_else(|e| panic!("{e}"));
             std::fs::write(out.join(format!("{stem}.rs")), source)
                 .unwrap_or_else(|e| panic!("cannot write {stem}.rs: {e}"));
+            let muscles = armdyn_model::SpatialMuscleModel::from_file(&path)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .muscles;
+            if !muscles.is_empty() {
+                let (source, ops) = generate_spatial_muscles(&model, &muscles, stem, &shown)
+                    .unwrap_or_else(|e| panic!("{e}"));
+                std::fs::write(out.join(format!("{stem}_muscles.rs")), source)
+                    .unwrap_or_else(|e| panic!("cannot write {stem}_muscles.rs: {e}"));
+                let _ = writeln!(
+                    muscle_report,
+                    "| {stem} | {} | {} |",
+                    ops.paths, ops.path_derivatives
+                );
+            }
             continue;
         }
         let (source, constants) =
@@ -256,4 +292,30 @@ fn generate_spatial(
         source: source.to_string(),
     };
     spatial_module_source(&dynamics, &options)
+}
+
+/// The musculoskeletal implementations of a spatial chain's generated arm (named as
+/// [`generate_spatial`] names it) driven by `muscles`, and their path functions' operation
+/// counts.
+fn generate_spatial_muscles(
+    model: &armdyn_model::SpatialModel,
+    muscles: &[armdyn_model::MuscleSpec],
+    stem: &str,
+    source: &str,
+) -> Result<(String, armdyn_codegen::SpatialMuscleOps), String> {
+    let dynamics = armdyn_spatial::derive(model, &armdyn_spatial::Options::default())
+        .map_err(|e| format!("{source}: {e}"))?;
+    let options = Options {
+        type_name: type_name_for(stem),
+        vis: quote!(pub),
+        attrs: quote!(),
+        runtime: quote!(::armdyn_runtime),
+        params: ParamsMode::Fields,
+        source: source.to_string(),
+    };
+    let (_, ops) = armdyn_codegen::generate_spatial_muscles(&dynamics, model, muscles, &options)
+        .map_err(|e| format!("{source}: {e}"))?;
+    let text = spatial_muscles_source(&dynamics, model, muscles, &options)
+        .map_err(|e| format!("{source}: {e}"))?;
+    Ok((text, ops))
 }

@@ -122,9 +122,13 @@ pub mod chains {
 /// `ArmDynamics`, `HandKinematics<T, N, 3>` and `TipPose`, and has every quantity as an
 /// inherent method too.
 pub mod spatial {
-    /// A human arm: three-axis shoulder and elbow (`models/human_arm.toml`).
+    /// A human arm: three-axis shoulder and elbow (`models/human_arm.toml`), with its six
+    /// rigid-tendon De Groote (2016) muscles on 3-D geometric paths: the arm implements
+    /// [`armdyn_runtime::Musculoskeletal`] and [`armdyn_runtime::SimdMusculoskeletal`]
+    /// (`x = (q, q̇, a)`, 14 entries; the muscles' code in `human_arm_muscles.rs`).
     pub mod human_arm {
         include!(concat!(env!("OUT_DIR"), "/human_arm.rs"));
+        include!(concat!(env!("OUT_DIR"), "/human_arm_muscles.rs"));
     }
     /// A SCARA (RRPR) from the Cobra 600 DH table (`models/scara.toml`).
     pub mod scara {
@@ -196,13 +200,19 @@ pub const REGRESSOR_SOURCES: [(&str, &str); 3] = [
     ),
 ];
 
+/// Operation counts of the generated muscle path functions of the spatial chains with
+/// muscles (`muscle_paths`: `l(q)` and `r(q)`; `muscle_path_derivatives`: with `∂r/∂q`), as a
+/// Markdown table.
+pub const SPATIAL_MUSCLE_OP_COUNTS: &str =
+    include_str!(concat!(env!("OUT_DIR"), "/spatial_muscle_op_counts.md"));
+
 /// Operation counts of every generated function of every model, as a Markdown table whose
 /// cells read `adds/multiplies/sin-cos`.
 pub const OP_COUNTS: &str = include_str!(concat!(env!("OUT_DIR"), "/op_counts.md"));
 
 /// The generated source of every shipped model (planar, spatial, and the Panda), as
 /// `(file stem, source)`, for the freshness test and for review.
-pub const SOURCES: [(&str, &str); 11] = [
+pub const SOURCES: [(&str, &str); 12] = [
     ("arm26", include_str!(concat!(env!("OUT_DIR"), "/arm26.rs"))),
     (
         "arm26_paths",
@@ -227,6 +237,10 @@ pub const SOURCES: [(&str, &str); 11] = [
     (
         "human_arm",
         include_str!(concat!(env!("OUT_DIR"), "/human_arm.rs")),
+    ),
+    (
+        "human_arm_muscles",
+        include_str!(concat!(env!("OUT_DIR"), "/human_arm_muscles.rs")),
     ),
     ("scara", include_str!(concat!(env!("OUT_DIR"), "/scara.rs"))),
     (

@@ -29,6 +29,8 @@ mod regressors;
 mod select;
 #[path = "spatial.rs"]
 mod spatial;
+#[path = "spatial_muscles.rs"]
+mod spatial_muscles;
 
 /// Every `.rs` file in `tests/` is compiled: a module of this binary or a `[[test]]` of its own.
 #[test]

@@ -248,6 +248,15 @@ fn no_musculoskeletal_method_allocates() {
         exercise_muscles(&paths, rigid(0.5, 1.2), e)
     });
     assert_no_allocation("Arm26Elastic muscles", || exercise_muscles(&elastic, x, e));
+    // The spatial human arm: q = (0.3, 0.2, 0.1, 1.2), where every muscle is longer than its
+    // tendon.
+    let human = armdyn_generated::spatial::HumanArm::default();
+    let hx = SVector::<f64, 14>::from_fn(|i, _| {
+        [
+            0.3, 0.2, 0.1, 1.2, 0.5, -0.4, 0.3, -0.2, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6,
+        ][i]
+    });
+    assert_no_allocation("HumanArm muscles", || exercise_muscles(&human, hx, e));
     // Four states per call on lanes.
     use armdyn_runtime::lanes::pack;
     use armdyn_runtime::{IntoLanes, SimdMusculoskeletal};

@@ -31,6 +31,8 @@ mod recursive;
 mod regressor;
 #[cfg(feature = "spatial")]
 mod spatial;
+#[cfg(feature = "generate")]
+mod spatial_muscles;
 
 #[cfg(feature = "spatial")]
 pub use names::collides as type_name_collides;
@@ -47,6 +49,11 @@ use proc_macro2::TokenStream;
 pub use emit::OpCount;
 #[cfg(feature = "generate")]
 pub use muscles::generate_muscles;
+#[cfg(feature = "generate")]
+pub use spatial_muscles::{
+    SpatialMuscleOps, generate_spatial_muscles, spatial_module_source_with_muscles,
+    spatial_muscles_source,
+};
 
 /// How model parameters appear in the generated code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

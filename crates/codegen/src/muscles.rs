@@ -674,33 +674,15 @@ pub fn generate_muscles(
     if let Some(problem) = unsupported(muscles) {
         return Err(problem);
     }
-    let Some(first) = muscles.first() else {
+    if muscles.is_empty() {
         return Ok(TokenStream::new());
-    };
+    }
     let equations = muscle_equations(&d.model, &d.symbols, muscles).map_err(|e| e.to_string())?;
     let n = d.dof();
     let k = muscles.len();
-    let elastic = first.tendon == TendonKind::Elastic;
-    let x = if elastic { 2 * n + 2 * k } else { 2 * n + k };
     let rt = &o.runtime;
-    let vis = &o.vis;
-    let name = Ident::new(&o.type_name, Span::call_site());
-    let (nn, kk, xx) = (
-        Literal::usize_unsuffixed(n),
-        Literal::usize_unsuffixed(k),
-        Literal::usize_unsuffixed(x),
-    );
-    let vn = quote!(#rt::nalgebra::SVector<T, #nn>);
-    let vk = quote!(#rt::nalgebra::SVector<T, #kk>);
-    let mnn = quote!(#rt::nalgebra::SMatrix<T, #nn, #nn>);
-    let lit = |x: f64| {
-        let l = Literal::f64_suffixed(x.abs());
-        if x < 0.0 {
-            quote!((-#rt::nalgebra::convert::<f64, T>(#l)))
-        } else {
-            quote!(#rt::nalgebra::convert::<f64, T>(#l))
-        }
-    };
+    let (nn, kk) = (Literal::usize_unsuffixed(n), Literal::usize_unsuffixed(k));
+    let lit = |x: f64| literal(rt, x);
 
     // The paths.
     // With `simd` (no derivatives) the body is for `T: SimdRealField` (`SimdMusculoskeletal`).
@@ -828,6 +810,44 @@ pub fn generate_muscles(
     };
     let paths_body = paths(false, true);
     let path_derivatives_body = paths(true, false);
+    Ok(musculoskeletal_items(
+        muscles,
+        o,
+        n,
+        &paths_body,
+        &path_derivatives_body,
+    ))
+}
+
+/// The items every generated musculoskeletal arm has, planar or spatial: its `MUSCLES` and
+/// `STATE` constants and its `SimdMusculoskeletal` and `Musculoskeletal` implementations, the
+/// musculotendons and activation laws emitted from [`Scalars`] graphs, the paths from the
+/// bodies given (`paths_body` for `T: SimdRealField`, the value of a `MusclePaths`;
+/// `path_derivatives_body` for `T: RealField`, a `(MusclePaths, [SMatrix<T, N, N>; K])`; both
+/// read `q` and `self`). `muscles` is not empty and passes [`unsupported`].
+pub(crate) fn musculoskeletal_items(
+    muscles: &[MuscleSpec],
+    o: &Options,
+    n: usize,
+    paths_body: &TokenStream,
+    path_derivatives_body: &TokenStream,
+) -> TokenStream {
+    let first = &muscles[0];
+    let k = muscles.len();
+    let elastic = first.tendon == TendonKind::Elastic;
+    let x = if elastic { 2 * n + 2 * k } else { 2 * n + k };
+    let rt = &o.runtime;
+    let vis = &o.vis;
+    let name = Ident::new(&o.type_name, Span::call_site());
+    let (nn, kk, xx) = (
+        Literal::usize_unsuffixed(n),
+        Literal::usize_unsuffixed(k),
+        Literal::usize_unsuffixed(x),
+    );
+    let vn = quote!(#rt::nalgebra::SVector<T, #nn>);
+    let vk = quote!(#rt::nalgebra::SVector<T, #kk>);
+    let mnn = quote!(#rt::nalgebra::SMatrix<T, #nn, #nn>);
+    let lit = |x: f64| literal(rt, x);
 
     // The musculotendons and the activation laws, muscle by muscle.
     let inputs = |i: usize| {
@@ -919,7 +939,7 @@ pub fn generate_muscles(
     let muscles_doc = format!(" Number of muscles ({k}).");
     let state_doc = format!(" Size of the musculoskeletal state ({x}).");
     let zero = quote!(#rt::nalgebra::SVector::<T, #kk>::zeros());
-    Ok(quote! {
+    quote! {
         impl<T: #rt::nalgebra::RealField + ::core::marker::Copy> #name<T> {
             #[doc = #muscles_doc]
             #vis const MUSCLES: usize = #kk;
@@ -1014,7 +1034,17 @@ pub fn generate_muscles(
                 out
             }
         }
-    })
+    }
+}
+
+/// The number `x` in `T` (a negative one as the negation of its magnitude).
+fn literal(rt: &TokenStream, x: f64) -> TokenStream {
+    let l = Literal::f64_suffixed(x.abs());
+    if x < 0.0 {
+        quote!((-#rt::nalgebra::convert::<f64, T>(#l)))
+    } else {
+        quote!(#rt::nalgebra::convert::<f64, T>(#l))
+    }
 }
 
 #[cfg(test)]

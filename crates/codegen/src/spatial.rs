@@ -257,7 +257,7 @@ impl Emitter<'_> {
     }
 
     /// The operations of one call computing `outputs` (the hoisted nodes cost nothing).
-    fn count(&self, outputs: &[Id]) -> OpCount {
+    pub(crate) fn count(&self, outputs: &[Id]) -> OpCount {
         let g = self.d.graph();
         let mut c = OpCount::default();
         for id in self.program(outputs) {

@@ -65,6 +65,7 @@ pub mod from_model;
 pub mod geometric;
 pub mod jacobian;
 pub mod musculotendon;
+pub mod path_graph;
 pub mod paths;
 pub mod simulate;
 pub mod spatial_path;
@@ -84,6 +85,7 @@ pub use musculotendon::{
     ElasticTendonRate, MuscleError, MusculotendonDeGroote2016, MusculotendonParams, ParamProblem,
     RigidTendonState,
 };
+pub use path_graph::{PathGraph, PathNodes, path_graph};
 pub use paths::{ConstantMomentArms, MusclePath, Path, PolynomialPath};
 pub use simulate::{
     ConstantExcitation, ExcitationError, ExcitationInput, ExcitationTable, Integrator,
