@@ -5,7 +5,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use armdyn_codegen::{Options, ParamsMode};
-use armdyn_model::{AnyModel, Model, ModelError, MuscleModel, MuscleSpec, SpatialModel};
+use armdyn_model::{
+    AnyModel, Model, ModelError, MuscleModel, MuscleSpec, SpatialModel, SpatialMuscleModel,
+};
 use proc_macro2::TokenStream;
 use quote::quote;
 use syn::{Attribute, Ident, LitStr};
@@ -29,8 +31,9 @@ pub(crate) struct Context {
 pub(crate) enum Arm {
     /// A planar arm (inline, or a planar model file) and its muscles (possibly none).
     Planar(Model, Vec<MuscleSpec>),
-    /// A spatial chain: inline, a `[[joints]]` or DH model file, or a URDF file's chain.
-    Spatial(SpatialModel),
+    /// A spatial chain (inline, a `[[joints]]` or DH model file, or a URDF file's chain) and its
+    /// muscles (possibly none).
+    Spatial(SpatialModel, Vec<MuscleSpec>),
 }
 
 /// Derives and generates the code for a model: `armdyn_symbolic::derive` and
@@ -89,7 +92,7 @@ fn try_expand(
             let default = valid::default_name(&input.ident.to_string());
             let model = if inline_spatial::is_spatial(group) {
                 inline_spatial::parse_body(group, &input.ident, &default, &mut locator, &mut diags)
-                    .map(Arm::Spatial)
+                    .map(|(m, muscles)| Arm::Spatial(m, muscles))
             } else {
                 let parsed = inline::parse_body(group, &input.ident, &mut locator, &mut diags);
                 valid::check(parsed, &default, &mut diags)
@@ -210,7 +213,11 @@ fn cache_key(model: &Arm, options: &Options) -> String {
             "planar",
             format!("{}\nmuscles {muscles:?}", m.to_toml_string()),
         ),
-        Arm::Spatial(m) => ("spatial", m.to_toml_string()),
+        Arm::Spatial(m, muscles) if muscles.is_empty() => ("spatial", m.to_toml_string()),
+        Arm::Spatial(m, muscles) => (
+            "spatial",
+            format!("{}\nmuscles {muscles:?}", m.to_toml_string()),
+        ),
     };
     format!(
         "armdyn-macros {version}\nbuild {build}\ntype {type_name}\nvis {vis}\nattrs {attrs}\n\
@@ -320,14 +327,16 @@ fn load_file(
             tip: settings.tip.as_ref().map(LitStr::value),
             ..Default::default()
         };
-        armdyn_model::urdf::import(&source, &shown, &selection).map(|l| Arm::Spatial(l.model))
+        armdyn_model::urdf::import(&source, &shown, &selection)
+            .map(|l| Arm::Spatial(l.model, Vec::new()))
     } else {
         AnyModel::from_toml_str(&source, &shown).and_then(|m| match m {
             // With its `[[muscles]]`, which generate the `Musculoskeletal` implementation.
             AnyModel::Planar(_) => {
                 MuscleModel::from_toml_str(&source, &shown).map(|m| Arm::Planar(m.model, m.muscles))
             }
-            AnyModel::Spatial(m) => Ok(Arm::Spatial(m)),
+            AnyModel::Spatial(_) => SpatialMuscleModel::from_toml_str(&source, &shown)
+                .map(|m| Arm::Spatial(m.model, m.muscles)),
         })
     };
     match loaded {
@@ -372,7 +381,7 @@ mod tests {
             let name = syn::parse_str::<Ident>(&options.type_name).map_err(|e| e.to_string())?;
             let links = match model {
                 Arm::Planar(m, _) => m.links.len(),
-                Arm::Spatial(m) => m.dof(),
+                Arm::Spatial(m, _) => m.dof(),
             };
             let doc = format!("From {}.", options.source);
             Ok(quote! {

@@ -117,6 +117,26 @@ pub(crate) fn parse_body(
     }
 }
 
+/// Reads a `muscles: [ … ]` segment of an inline model (of a spatial chain, whose other keys
+/// are read elsewhere), recording every syntax error in `diags`. Returns the muscles as read
+/// and the fields whose values could not be read (see [`Parsed::failed`]).
+pub(crate) fn parse_muscles(
+    segment: Segment,
+    locator: &mut Locator,
+    diags: &mut Diagnostics,
+) -> (Vec<RawMuscle<Loc>>, Vec<String>) {
+    let mut reader = Reader {
+        locator,
+        diags,
+        failed: Vec::new(),
+    };
+    let muscles = reader
+        .entry(segment, "the arm", &["muscles"], &mut Vec::new())
+        .map(|entry| reader.muscles(&entry))
+        .unwrap_or_default();
+    (muscles, reader.failed)
+}
+
 /// Whether a validation problem about `field` concerns a value that could not be read.
 pub(crate) fn is_failed(field: &str, failed: &[String]) -> bool {
     failed.iter().any(|f| {

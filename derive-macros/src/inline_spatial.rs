@@ -13,15 +13,18 @@
 
 use std::fmt::Write as _;
 
+use armdyn_model::muscles::validate_spatial_muscles;
 use armdyn_model::spatial_raw::{
     Dialect, Node, RawTable, RawValue, is_spatial_key, spatial_from_raw,
 };
-use armdyn_model::{Located, SpatialModel};
-use proc_macro2::{Delimiter, Group, Ident, Span, TokenStream, TokenTree};
+use armdyn_model::{Located, MuscleSpec, SpatialLinks, SpatialModel};
+use proc_macro2::{Delimiter, Group, Ident, Punct, Spacing, Span, TokenStream, TokenTree};
 use syn::Lit;
 
 use crate::diag::{Diagnostics, Loc, Locator};
-use crate::inline::{Segment, display, flatten, is_plain_identifier, numeric, split, unraw};
+use crate::inline::{
+    Segment, display, flatten, is_failed, is_plain_identifier, numeric, split, unraw,
+};
 
 /// The top-level keys of an inline model, with their spans.
 fn top_keys(body: &Group) -> Vec<(String, Span)> {
@@ -53,10 +56,40 @@ pub(crate) fn parse_body(
     default_name: &str,
     locator: &mut Locator,
     diags: &mut Diagnostics,
-) -> Option<SpatialModel> {
+) -> Option<(SpatialModel, Vec<MuscleSpec>)> {
     let root_at = locator.span(name.span());
+    // `muscles: [ … ]` is read by the planar models' muscle reader and checked against the
+    // chain's links afterwards, as a model file's `[[muscles]]` are; the rest by the chain's.
+    let mut chain = TokenStream::new();
+    let mut muscles_segment = None;
+    for segment in split(body.stream()) {
+        match segment {
+            Segment::Tokens(tokens)
+                if matches!(
+                    (tokens.first(), tokens.get(1)),
+                    (Some(TokenTree::Ident(key)), Some(TokenTree::Punct(p)))
+                        if unraw(key) == "muscles" && p.as_char() == ':'
+                ) && muscles_segment.is_none() =>
+            {
+                muscles_segment = Some(Segment::Tokens(tokens));
+            }
+            Segment::Tokens(tokens) => {
+                chain.extend(tokens);
+                chain.extend([TokenTree::Punct(Punct::new(',', Spacing::Alone))]);
+            }
+            Segment::Stray(span) => {
+                let mut comma = Punct::new(',', Spacing::Alone);
+                comma.set_span(span);
+                chain.extend([TokenTree::Punct(comma)]);
+            }
+        }
+    }
+    let (raw_muscles, failed) = match muscles_segment {
+        Some(segment) => crate::inline::parse_muscles(segment, locator, diags),
+        None => (Vec::new(), Vec::new()),
+    };
     let mut reader = Reader { locator, diags };
-    let mut root = reader.table(body.stream(), "", "the arm");
+    let mut root = reader.table(chain, "", "the arm");
     // A planar model's links in a spatial chain: one error, at the key.
     if let Some(i) = root.entries.iter().position(|(k, _)| k.value == "links") {
         let (key, _) = root.entries.remove(i);
@@ -73,8 +106,16 @@ pub(crate) fn parse_body(
             ),
         );
     }
-    match spatial_from_raw(&root, &root_at, default_name, Dialect::Rust) {
-        Ok(loaded) => diags.is_empty().then_some(loaded.model),
+    let skeleton = spatial_from_raw(&root, &root_at, default_name, Dialect::Rust);
+    let links = skeleton.as_ref().ok().map(|l| SpatialLinks::of(&l.model));
+    let (muscles, issues) = validate_spatial_muscles(raw_muscles, links.as_ref());
+    for issue in issues {
+        if !is_failed(&issue.field, &failed) {
+            diags.at(issue.at, issue.kind.to_string());
+        }
+    }
+    match skeleton {
+        Ok(loaded) => diags.is_empty().then_some((loaded.model, muscles)),
         Err(problems) => {
             if problems.is_empty() && diags.is_empty() {
                 diags.at(root_at, "the model is incomplete");
@@ -316,7 +357,7 @@ mod tests {
         let name = Ident::new("Arm", Span::call_site());
         let mut locator = Locator::default();
         let mut diags = Diagnostics::default();
-        let model = parse_body(&group, &name, "arm", &mut locator, &mut diags);
+        let model = parse_body(&group, &name, "arm", &mut locator, &mut diags).map(|(m, _)| m);
         let messages = diags
             .into_error()
             .map(|e| e.into_iter().map(|e| e.to_string()).collect())

@@ -144,14 +144,16 @@ fn derive_and_generate(model: &Arm, options: &Options) -> Result<TokenStream, St
         Arm::Planar(model, muscles) => (model, muscles),
         // The structured Newton–Euler engine: no Symbolica. With constants every model value
         // is folded into the equations.
-        Arm::Spatial(model) => {
+        // With `[[muscles]]`, the `Musculoskeletal` implementation too.
+        Arm::Spatial(model, muscles) => {
             let spatial = armdyn_spatial::Options {
                 symbolic_lengths: false,
                 numeric: options.params == armdyn_codegen::ParamsMode::Constants,
             };
-            return armdyn_spatial::derive(model, &spatial)
-                .map(|d| armdyn_codegen::generate_spatial(&d, options))
-                .map_err(|e| e.to_string());
+            let d = armdyn_spatial::derive(model, &spatial).map_err(|e| e.to_string())?;
+            let mut tokens = armdyn_codegen::generate_spatial(&d, options);
+            tokens.extend(armdyn_codegen::generate_spatial_muscles(&d, model, muscles, options)?.0);
+            return Ok(tokens);
         }
     };
     if let Some(message) = ENGINE_FAILURE.get() {

@@ -1,7 +1,7 @@
 //! `armdyn codegen`: the generated Rust module of a model, formatted: planar arms from the
-//! canonical Lagrangian derivation (with the `Musculoskeletal` implementation of a model with
-//! `[[muscles]]`), spatial chains (`[[joints]]`/DH files, shipped spatial
-//! names, `.urdf` files with `--root`/`--tip`) from the structured Newton–Euler equations; with
+//! canonical Lagrangian derivation, spatial chains (`[[joints]]`/DH files, shipped spatial
+//! names, `.urdf` files with `--root`/`--tip`) from the structured Newton–Euler equations, each
+//! with the `Musculoskeletal` implementation of a model with `[[muscles]]`; with
 //! `--regressor` the arm's `ArmRegressor` code instead (`armdyn-identify`'s regressor and base
 //! parameters).
 
@@ -9,7 +9,7 @@ use std::path::Path;
 
 use armdyn_codegen::{
     Options, ParamsMode, module_source_with_muscles, regressor_module_source,
-    spatial_module_source, type_name_for,
+    spatial_module_source_with_muscles, type_name_for,
 };
 
 use crate::failure::Failure;
@@ -100,7 +100,10 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
                 },
                 r.limit,
             )?;
-            spatial_module_source(&dynamics, &options)
+            // With `[[muscles]]`, the arm's `Musculoskeletal` implementation too.
+            let muscles = crate::muscles::spatial_specs_of(r.model);
+            spatial_module_source_with_muscles(&dynamics, &model, &muscles, &options)
+                .map_err(|e| format!("model `{}`: {e}", model.name))
         }
     }
     .map_err(Failure::failed)?;

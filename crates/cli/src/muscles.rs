@@ -156,8 +156,7 @@ pub fn spatial_specs_of(arg: &str) -> Vec<MuscleSpec> {
 }
 
 /// Every muscle's length `l(q)` and moment arms `rⱼ = −∂l/∂qⱼ` on the spatial chain `model`, as
-/// nodes of one expression graph whose symbols are `q1 … qn` (geometric paths exactly, with
-/// square roots; constant and polynomial paths as the polynomials they are).
+/// nodes of one expression graph whose symbols are `q1 … qn` ([`armdyn_muscle::path_graph`]).
 ///
 /// # Errors
 ///
@@ -167,82 +166,19 @@ pub fn spatial_path_equations(
     model: &armdyn_model::SpatialModel,
     specs: &[MuscleSpec],
 ) -> Result<armdyn_spatial::MusclePaths, String> {
-    use armdyn_model::MusclePathSpec;
-    use armdyn_spatial::armdyn_expr::Graph;
-    let n = model.dof();
-    let mut g = Graph::new();
-    let q: Vec<_> = (1..=n).map(|k| g.symbol(&format!("q{k}"))).collect();
-    let mut muscles = Vec::with_capacity(specs.len());
-    for m in specs {
-        let per_joint = |what: &str, len: usize| {
-            if len == n {
-                Ok(())
-            } else {
-                Err(format!(
-                    "muscle {}: its {what} has {len} values for a chain of {n} movable joints",
-                    m.name
-                ))
-            }
-        };
-        let length = match &m.path {
-            MusclePathSpec::SpatialPoints(points) => {
-                armdyn_muscle::length_node(model, points, &mut g, &q)
-                    .map_err(|e| format!("muscle {}: {e}", m.name))?
-            }
-            MusclePathSpec::Constant {
-                length,
-                moment_arms,
-            } => {
-                per_joint("moment-arm table", moment_arms.len())?;
-                // l = l₀ − Σⱼ rⱼ qⱼ.
-                let mut terms = vec![g.num(*length)];
-                for (j, r) in moment_arms.iter().enumerate() {
-                    let c = g.num(-r);
-                    terms.push(g.mul(c, q[j]));
-                }
-                g.sum(&terms)
-            }
-            MusclePathSpec::Polynomial { a0, a1, a2, a3 } => {
-                for (what, v) in [("a1", a1), ("a2", a2), ("a3", a3)] {
-                    per_joint(what, v.len())?;
-                }
-                // l = a₀ + Σⱼ (a₁ⱼ + a₂ⱼ dⱼ) dⱼ, dⱼ = qⱼ − a₃ⱼ.
-                let mut terms = vec![g.num(*a0)];
-                for j in 0..n {
-                    let shift = g.num(-a3[j]);
-                    let d = g.add(q[j], shift);
-                    let (c1, c2) = (g.num(a1[j]), g.num(a2[j]));
-                    let slope = g.mul(c2, d);
-                    let factor = g.add(c1, slope);
-                    terms.push(g.mul(factor, d));
-                }
-                g.sum(&terms)
-            }
-            MusclePathSpec::Points(_) => {
-                return Err(format!(
-                    "muscle {}: its path has planar points (two coordinates); a spatial chain \
-                     takes points with three",
-                    m.name
-                ));
-            }
-        };
-        let moment_arms = q
-            .iter()
-            .map(|qj| {
-                let dl = g.partials(&[length], *qj)[0];
-                g.neg(dl)
-            })
-            .collect();
-        muscles.push(armdyn_spatial::MusclePathNodes {
-            name: m.name.clone(),
-            length,
-            moment_arms,
-        });
-    }
+    let paths = armdyn_muscle::path_graph(model, specs)?;
     Ok(armdyn_spatial::MusclePaths {
-        graph: g,
-        dof: n,
-        muscles,
+        graph: paths.graph,
+        dof: paths.dof,
+        muscles: paths
+            .muscles
+            .into_iter()
+            .map(|m| armdyn_spatial::MusclePathNodes {
+                name: m.name,
+                length: m.length,
+                moment_arms: m.moment_arms,
+            })
+            .collect(),
     })
 }
 
