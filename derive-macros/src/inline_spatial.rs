@@ -69,9 +69,14 @@ pub(crate) fn parse_body(
                     (tokens.first(), tokens.get(1)),
                     (Some(TokenTree::Ident(key)), Some(TokenTree::Punct(p)))
                         if unraw(key) == "muscles" && p.as_char() == ':'
-                ) && muscles_segment.is_none() =>
+                ) =>
             {
-                muscles_segment = Some(Segment::Tokens(tokens));
+                if muscles_segment.is_some() {
+                    let at = locator.span(tokens[0].span());
+                    diags.at(at, "duplicate key `muscles`: each key may be given once");
+                } else {
+                    muscles_segment = Some(Segment::Tokens(tokens));
+                }
             }
             Segment::Tokens(tokens) => {
                 chain.extend(tokens);
@@ -469,6 +474,59 @@ mod tests {
                 "`mass` has no value: expected a value after `:`",
             ]
         );
+    }
+
+    #[test]
+    fn muscles_are_read_with_the_chain_and_checked_against_its_links() {
+        let body = quote! {
+            joints: [
+                { name: elbow, type: revolute, axis: [0, -1, 0],
+                  link: { name: forearm, mass: 1.2, com: [0, 0, -0.12],
+                          inertia: { ixx: 0.006, iyy: 0.006, izz: 0.001 } } },
+            ],
+            muscles: [
+                { name: biceps, max_isometric_force: 600.0, optimal_fiber_length: 0.12,
+                  tendon_slack_length: 0.2,
+                  path: points [ { link: ground, at: [0.02, 0, 0] },
+                                 { link: forearm, at: [0.02, 0, -0.05] } ] },
+            ],
+        };
+        let group = Group::new(Delimiter::Brace, body);
+        let name = Ident::new("Arm", Span::call_site());
+        let (mut locator, mut diags) = (Locator::default(), Diagnostics::default());
+        let (model, muscles) =
+            parse_body(&group, &name, "arm", &mut locator, &mut diags).expect("no problem");
+        assert_eq!(model.dof(), 1);
+        assert_eq!(muscles.len(), 1);
+        assert_eq!(muscles[0].name, "biceps");
+        assert_eq!(muscles[0].max_isometric_force, 600.0);
+        assert!(matches!(
+            &muscles[0].path,
+            armdyn_model::MusclePathSpec::SpatialPoints(points) if points.len() == 2
+        ));
+
+        // Twice: one error at the second key; a link the chain does not have: one error.
+        let (model, messages) = read(quote! {
+            joints: [{ type: revolute, axis: [0, 0, 1], link: { name: forearm, mass: 1.0, shape: point } }],
+            muscles: [],
+            muscles: [{ name: m, max_isometric_force: 1.0, optimal_fiber_length: 0.1,
+                        tendon_slack_length: 0.1,
+                        path: points [ { link: ground, at: [0, 0, 0] }, { link: hand, at: [0, 0, 0.1] } ] }],
+        });
+        assert!(model.is_none());
+        assert_eq!(
+            messages,
+            ["duplicate key `muscles`: each key may be given once"]
+        );
+        let (model, messages) = read(quote! {
+            joints: [{ type: revolute, axis: [0, 0, 1], link: { name: forearm, mass: 1.0, shape: point } }],
+            muscles: [{ name: m, max_isometric_force: 1.0, optimal_fiber_length: 0.1,
+                        tendon_slack_length: 0.1,
+                        path: points [ { link: ground, at: [0, 0, 0] }, { link: hand, at: [0, 0, 0.1] } ] }],
+        });
+        assert!(model.is_none());
+        assert_eq!(messages.len(), 1, "{messages:?}");
+        assert!(messages[0].contains("no link named `hand`"), "{messages:?}");
     }
 
     #[test]

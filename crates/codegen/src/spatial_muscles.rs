@@ -119,12 +119,8 @@ pub fn generate_spatial_muscles(
         outputs.extend(&m.moment_arms);
     }
     let paths_len = outputs.len();
-    for i in 0..k {
-        for j in 0..n {
-            for kq in 0..n {
-                outputs.push(darms[kq][i * n + j]);
-            }
-        }
+    for at in 0..k * n {
+        outputs.extend(darms.iter().map(|by_q| by_q[at]));
     }
     let body = |with_derivatives: bool, simd: bool| -> TokenStream {
         let wanted = if with_derivatives {
