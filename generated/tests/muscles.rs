@@ -24,7 +24,7 @@ fn model(path: &str) -> MuscleModel {
 }
 
 /// `|a − b| ≤ tol · max(1, |b|)`, entry by entry.
-fn close<const R: usize, const C: usize>(
+pub(crate) fn close<const R: usize, const C: usize>(
     what: &str,
     a: &SMatrix<f64, R, C>,
     b: &SMatrix<f64, R, C>,

@@ -23,6 +23,8 @@ use armdyn_runtime::{IntoLanes, Musculoskeletal, SimdMusculoskeletal, TendonComp
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::muscles::close;
+
 type Numeric = armdyn_muscle::MuscleDrivenArm<
     DualDerivatives<SpatialChain<f64, 4>, SpatialChain<armdyn_runtime::dual::Dual64, 4>>,
     armdyn_muscle::Path<4>,
@@ -42,24 +44,6 @@ fn numeric() -> Numeric {
     spatial_model_muscles::<4, 6>(&m.model, &m.muscles)
         .unwrap()
         .on(DualDerivatives::spatial(chain))
-}
-
-/// `|a − b| ≤ tol · max(1, |b|)`, entry by entry.
-fn close<const R: usize, const C: usize>(
-    what: &str,
-    a: &SMatrix<f64, R, C>,
-    b: &SMatrix<f64, R, C>,
-    tol: f64,
-) {
-    for i in 0..R {
-        for j in 0..C {
-            let (x, y) = (a[(i, j)], b[(i, j)]);
-            assert!(
-                (x - y).abs() <= tol * y.abs().max(1.0),
-                "{what} ({i}, {j}): {x} vs {y}\n{a}\n{b}"
-            );
-        }
-    }
 }
 
 /// A random state `x = (q, q̇, a)` in the arm's working range and excitations in [0, 1].
