@@ -13,15 +13,18 @@
 
 use std::fmt::Write as _;
 
+use armdyn_model::muscles::validate_spatial_muscles;
 use armdyn_model::spatial_raw::{
     Dialect, Node, RawTable, RawValue, is_spatial_key, spatial_from_raw,
 };
-use armdyn_model::{Located, SpatialModel};
-use proc_macro2::{Delimiter, Group, Ident, Span, TokenStream, TokenTree};
+use armdyn_model::{Located, MuscleSpec, SpatialLinks, SpatialModel};
+use proc_macro2::{Delimiter, Group, Ident, Punct, Spacing, Span, TokenStream, TokenTree};
 use syn::Lit;
 
 use crate::diag::{Diagnostics, Loc, Locator};
-use crate::inline::{Segment, display, flatten, is_plain_identifier, numeric, split, unraw};
+use crate::inline::{
+    Segment, display, flatten, is_failed, is_plain_identifier, numeric, split, unraw,
+};
 
 /// The top-level keys of an inline model, with their spans.
 fn top_keys(body: &Group) -> Vec<(String, Span)> {
@@ -53,10 +56,45 @@ pub(crate) fn parse_body(
     default_name: &str,
     locator: &mut Locator,
     diags: &mut Diagnostics,
-) -> Option<SpatialModel> {
+) -> Option<(SpatialModel, Vec<MuscleSpec>)> {
     let root_at = locator.span(name.span());
+    // `muscles: [ … ]` is read by the planar models' muscle reader and checked against the
+    // chain's links afterwards, as a model file's `[[muscles]]` are; the rest by the chain's.
+    let mut chain = TokenStream::new();
+    let mut muscles_segment = None;
+    for segment in split(body.stream()) {
+        match segment {
+            Segment::Tokens(tokens)
+                if matches!(
+                    (tokens.first(), tokens.get(1)),
+                    (Some(TokenTree::Ident(key)), Some(TokenTree::Punct(p)))
+                        if unraw(key) == "muscles" && p.as_char() == ':'
+                ) =>
+            {
+                if muscles_segment.is_some() {
+                    let at = locator.span(tokens[0].span());
+                    diags.at(at, "duplicate key `muscles`: each key may be given once");
+                } else {
+                    muscles_segment = Some(Segment::Tokens(tokens));
+                }
+            }
+            Segment::Tokens(tokens) => {
+                chain.extend(tokens);
+                chain.extend([TokenTree::Punct(Punct::new(',', Spacing::Alone))]);
+            }
+            Segment::Stray(span) => {
+                let mut comma = Punct::new(',', Spacing::Alone);
+                comma.set_span(span);
+                chain.extend([TokenTree::Punct(comma)]);
+            }
+        }
+    }
+    let (raw_muscles, failed) = match muscles_segment {
+        Some(segment) => crate::inline::parse_muscles(segment, locator, diags),
+        None => (Vec::new(), Vec::new()),
+    };
     let mut reader = Reader { locator, diags };
-    let mut root = reader.table(body.stream(), "", "the arm");
+    let mut root = reader.table(chain, "", "the arm");
     // A planar model's links in a spatial chain: one error, at the key.
     if let Some(i) = root.entries.iter().position(|(k, _)| k.value == "links") {
         let (key, _) = root.entries.remove(i);
@@ -73,8 +111,16 @@ pub(crate) fn parse_body(
             ),
         );
     }
-    match spatial_from_raw(&root, &root_at, default_name, Dialect::Rust) {
-        Ok(loaded) => diags.is_empty().then_some(loaded.model),
+    let skeleton = spatial_from_raw(&root, &root_at, default_name, Dialect::Rust);
+    let links = skeleton.as_ref().ok().map(|l| SpatialLinks::of(&l.model));
+    let (muscles, issues) = validate_spatial_muscles(raw_muscles, links.as_ref());
+    for issue in issues {
+        if !is_failed(&issue.field, &failed) {
+            diags.at(issue.at, issue.kind.to_string());
+        }
+    }
+    match skeleton {
+        Ok(loaded) => diags.is_empty().then_some((loaded.model, muscles)),
         Err(problems) => {
             if problems.is_empty() && diags.is_empty() {
                 diags.at(root_at, "the model is incomplete");
@@ -316,7 +362,7 @@ mod tests {
         let name = Ident::new("Arm", Span::call_site());
         let mut locator = Locator::default();
         let mut diags = Diagnostics::default();
-        let model = parse_body(&group, &name, "arm", &mut locator, &mut diags);
+        let model = parse_body(&group, &name, "arm", &mut locator, &mut diags).map(|(m, _)| m);
         let messages = diags
             .into_error()
             .map(|e| e.into_iter().map(|e| e.to_string()).collect())
@@ -428,6 +474,59 @@ mod tests {
                 "`mass` has no value: expected a value after `:`",
             ]
         );
+    }
+
+    #[test]
+    fn muscles_are_read_with_the_chain_and_checked_against_its_links() {
+        let body = quote! {
+            joints: [
+                { name: elbow, type: revolute, axis: [0, -1, 0],
+                  link: { name: forearm, mass: 1.2, com: [0, 0, -0.12],
+                          inertia: { ixx: 0.006, iyy: 0.006, izz: 0.001 } } },
+            ],
+            muscles: [
+                { name: biceps, max_isometric_force: 600.0, optimal_fiber_length: 0.12,
+                  tendon_slack_length: 0.2,
+                  path: points [ { link: ground, at: [0.02, 0, 0] },
+                                 { link: forearm, at: [0.02, 0, -0.05] } ] },
+            ],
+        };
+        let group = Group::new(Delimiter::Brace, body);
+        let name = Ident::new("Arm", Span::call_site());
+        let (mut locator, mut diags) = (Locator::default(), Diagnostics::default());
+        let (model, muscles) =
+            parse_body(&group, &name, "arm", &mut locator, &mut diags).expect("no problem");
+        assert_eq!(model.dof(), 1);
+        assert_eq!(muscles.len(), 1);
+        assert_eq!(muscles[0].name, "biceps");
+        assert_eq!(muscles[0].max_isometric_force, 600.0);
+        assert!(matches!(
+            &muscles[0].path,
+            armdyn_model::MusclePathSpec::SpatialPoints(points) if points.len() == 2
+        ));
+
+        // Twice: one error at the second key; a link the chain does not have: one error.
+        let (model, messages) = read(quote! {
+            joints: [{ type: revolute, axis: [0, 0, 1], link: { name: forearm, mass: 1.0, shape: point } }],
+            muscles: [],
+            muscles: [{ name: m, max_isometric_force: 1.0, optimal_fiber_length: 0.1,
+                        tendon_slack_length: 0.1,
+                        path: points [ { link: ground, at: [0, 0, 0] }, { link: hand, at: [0, 0, 0.1] } ] }],
+        });
+        assert!(model.is_none());
+        assert_eq!(
+            messages,
+            ["duplicate key `muscles`: each key may be given once"]
+        );
+        let (model, messages) = read(quote! {
+            joints: [{ type: revolute, axis: [0, 0, 1], link: { name: forearm, mass: 1.0, shape: point } }],
+            muscles: [{ name: m, max_isometric_force: 1.0, optimal_fiber_length: 0.1,
+                        tendon_slack_length: 0.1,
+                        path: points [ { link: ground, at: [0, 0, 0] }, { link: hand, at: [0, 0, 0.1] } ] }],
+        });
+        assert!(model.is_none());
+        assert_eq!(messages.len(), 1, "{messages:?}");
+        assert!(messages[0].contains("no link named `hand`"), "{messages:?}");
     }
 
     #[test]
