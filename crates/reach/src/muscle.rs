@@ -381,7 +381,9 @@ pub(crate) fn excitation_for(law: &Activation, a: f64, rate: f64) -> f64 {
 /// conditions of `initial` and the muscles' activations (see the [module docs](self)), starting
 /// from `initial` and static optimization's activations along it. `arm.skeleton` gives the
 /// inverse dynamics and the hand (an arm in a force field works: the torques are then the
-/// actuators').
+/// actuators'), planar or spatial (`D` = 2 or 3; the muscles' paths any [`MusclePath`]).
+/// The joint limits and via points of `options` are kept as [`optimize`](crate::optimize)
+/// keeps them (augmented Lagrangian rounds, alongside the torque balance's).
 ///
 /// # Errors
 /// As [`optimize`](crate::optimize); [`ReachError::InvalidCost`] for a cost without a muscle
@@ -558,11 +560,10 @@ mod tests {
     }
 
     /// The optimum (reserves, p = 2) rises along every direction of a random orthonormal basis
-    /// of 40 feasible directions (activations at 0 move up only): an independent check of
+    /// of 40 directions (kept feasible: activations at a bound move inwards): an independent check of
     /// first- and second-order optimality, by cost values alone.
     #[test]
     fn perturbing_the_optimum_raises_the_cost() {
-        let arm = arm26();
         let reach = PointToPoint::new(
             Profile::Quintic,
             Vector2::new(2.0, 1.4),
@@ -570,14 +571,67 @@ mod tests {
             0.6,
         )
         .unwrap();
-        let options = OptimizeOptions::with_intervals(16);
+        optimum_rises::<_, _, _, 2, 6, 2>(&arm26(), &reach, 16);
+    }
+
+    /// The same on a spatial muscle model: the shipped human_arm (its paths straight segments
+    /// between 3-D points of the links) with the shoulder's abduction and rotation locked,
+    /// three of its muscles (triceps and biceps long heads, brachialis).
+    #[test]
+    fn perturbing_the_spatial_optimum_raises_the_cost() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
+        let mut text = std::fs::read_to_string(file).unwrap();
+        for (joint, axis) in [
+            ("shoulder_abduction", "[-1, 0, 0]"),
+            ("shoulder_rotation", "[0, 0, 1]"),
+        ] {
+            text = text.replacen(
+                &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
+                &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
+                1,
+            );
+        }
+        let m = armdyn_model::SpatialMuscleModel::from_toml_str(&text, "human_arm.toml").unwrap();
+        assert_eq!(m.model.dof(), 2);
+        let chain =
+            armdyn_runtime::reference::spatial::SpatialChain::<f64, 2>::from_model(&m.model)
+                .unwrap();
+        let all = armdyn_muscle::spatial_model_muscles::<2, 6>(&m.model, &m.muscles)
+            .unwrap()
+            .on(armdyn_runtime::DualDerivatives::spatial(chain));
+        let [tri, _, _, bic, _, bra] = all.muscles;
+        let arm = MuscleDrivenArm {
+            skeleton: all.skeleton,
+            muscles: [tri, bic, bra],
+            activation: all.activation,
+        };
+        let reach = PointToPoint::new(
+            Profile::Quintic,
+            Vector2::new(0.2, 0.6),
+            Vector2::new(0.7, 1.3),
+            0.5,
+        )
+        .unwrap();
+        optimum_rises::<_, _, _, 2, 3, 3>(&arm, &reach, 8);
+    }
+
+    fn optimum_rises<A, P, T, const N: usize, const K: usize, const D: usize>(
+        arm: &MuscleDrivenArm<A, P, N, K>,
+        reach: &T,
+        intervals: usize,
+    ) where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D>,
+        P: MusclePath<N>,
+        T: Trajectory<N>,
+    {
+        let options = OptimizeOptions::with_intervals(intervals);
         let muscle = MuscleOptions {
             reserve: Some(1.0),
             excitation_bounds: false,
             ..MuscleOptions::default()
         };
         let cost = Cost::from(Criterion::Activation);
-        let m = optimize_muscles::<_, _, _, 2, 6, 2>(&arm, &reach, cost.clone(), &options, &muscle)
+        let m = optimize_muscles::<_, _, _, N, K, D>(arm, reach, cost.clone(), &options, &muscle)
             .unwrap();
         let flat: Vec<f64> = m
             .activations()
@@ -585,20 +639,20 @@ mod tests {
             .flat_map(|a| a.iter().copied())
             .collect();
         let setup = MuscleSetup {
-            actuation: &arm,
+            actuation: arm,
             exponent: 2.0,
             reserve: Some(1.0),
             torque_tolerance: 1e-6,
             law: None,
             initial: flat,
         };
-        let (probe, mut theta) = Probe::<2, 2>::new(&cost, &options, &reach, &setup);
+        let (probe, mut theta) = Probe::<N, D>::new(&cost, &options, reach, &setup);
         let sp = probe.spline_parameters();
         // The optimum's free control points (two fixed at each end).
         let control = m.motion().spline().control_points();
-        for i in 0..sp / 2 {
-            for j in 0..2 {
-                theta[i * 2 + j] = control[2 + i][j];
+        for i in 0..sp / N {
+            for j in 0..N {
+                theta[i * N + j] = control[2 + i][j];
             }
         }
         let (best, ..) = probe.eval(&arm.skeleton, &theta);
@@ -609,9 +663,10 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let n = theta.len();
+        let directions = 40.min(n);
         let mut basis: Vec<DVector<f64>> = Vec::new();
         let mut rises = 0;
-        while basis.len() < 40 {
+        while basis.len() < directions {
             let mut d = DVector::from_fn(n, |_, _| random());
             for b in &basis {
                 d -= b * b.dot(&d);
@@ -621,25 +676,23 @@ mod tests {
             }
             d /= d.norm();
             basis.push(d.clone());
-            // Feasible: activations at 0 may only rise.
-            for i in sp..n {
-                if theta[i] <= 0.0 {
-                    d[i] = d[i].abs();
-                }
-            }
             for eps in [1e-3, -1e-3] {
-                let mut trial = &theta + &d * eps;
-                if (sp..n).any(|i| trial[i] < 0.0 || trial[i] > 1.0) {
-                    continue;
+                // Feasible: an activation that the step would take out of [0, 1] moves
+                // inwards instead.
+                let mut step = &d * eps;
+                for i in sp..n {
+                    if theta[i] + step[i] < 0.0 {
+                        step[i] = step[i].abs();
+                    } else if theta[i] + step[i] > 1.0 {
+                        step[i] = -step[i].abs();
+                    }
                 }
-                trial.as_mut_slice()[sp..]
-                    .iter_mut()
-                    .for_each(|v| *v = v.clamp(0.0, 1.0));
+                let trial = &theta + &step;
                 let (f, ..) = probe.eval(&arm.skeleton, &trial);
                 assert!(f > best, "direction {}: {f} ≤ {best}", basis.len());
                 rises += 1;
             }
         }
-        assert!(rises >= 40, "{rises}");
+        assert_eq!(rises, 2 * directions);
     }
 }

@@ -1408,12 +1408,15 @@ impl<'a, const N: usize, const D: usize> Collocation<'a, N, D> {
                     .get(point * k..(point + 1) * k)
                     .unwrap_or(&[])
                     .to_vec();
+                // The via points' states, after the collocation points', have no activations.
                 let muscle = match self.actuation {
-                    Some(m) => Some(m.at(q, qd, &a).map_err(|source| ReachError::Muscles {
-                        time: point as f64 * dt,
-                        source,
-                    })?),
-                    None => None,
+                    Some(m) if point <= self.intervals => {
+                        Some(m.at(q, qd, &a).map_err(|source| ReachError::Muscles {
+                            time: point as f64 * dt,
+                            source,
+                        })?)
+                    }
+                    _ => None,
                 };
                 Ok(Point {
                     d,
@@ -2099,13 +2102,6 @@ where
         .iter()
         .any(|(lo, hi)| lo.is_finite() || hi.is_finite());
     let constrained = limited || !via.is_empty();
-    if constrained && muscles.is_some() {
-        return Err(ReachError::InvalidSetting {
-            setting: "joint limits and via points",
-            value: (options.joint_limits.len() + via.len()) as f64,
-            requirement: "are not taken by the muscle criteria",
-        });
-    }
     for (j, &(lo, hi)) in options.joint_limits.iter().enumerate() {
         for (end, q) in [("start", q0[j]), ("end", qt[j])] {
             if q < lo - options.limit_tolerance || q > hi + options.limit_tolerance {

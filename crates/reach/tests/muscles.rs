@@ -2,18 +2,21 @@
 //! (the muscle crate's dual Newton solver, a separate method) at every collocation point, a
 //! one-joint closed form, and the minimum-jerk path of the same reach.
 
+use armdyn_model::SpatialMuscleModel;
 use armdyn_muscle::arm26::arm26;
+use armdyn_muscle::spatial_model_muscles;
 use armdyn_muscle::{
     Activation, ConstantMomentArms, Muscle, MuscleDrivenArm, MusculotendonDeGroote2016,
     MusculotendonParams, StaticOptimization,
 };
 use armdyn_plan::{Elbow, PointToPoint, Profile, Trajectory};
 use armdyn_reach::{
-    Cost, Criterion, MuscleOptions, OptimizeOptions, ReachProblem, optimize_muscles,
+    Cost, Criterion, MuscleOptions, OptimizeOptions, ReachProblem, ViaPoint, optimize_muscles,
     path_deviation, sample_motion,
 };
 use armdyn_runtime::nalgebra::{Vector1, Vector2};
 use armdyn_runtime::reference::Rnea;
+use armdyn_runtime::reference::spatial::SpatialChain;
 use armdyn_runtime::{ArmDynamics, DualDerivatives, HandKinematics, dual::Dual64};
 
 fn reach() -> PointToPoint<2> {
@@ -311,4 +314,218 @@ fn bad_muscle_settings_are_refused() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("muscle-driven"), "{e}");
+}
+
+/// The shipped `human_arm` (a spatial chain: three shoulder joints and the elbow) with its six
+/// muscles on geometric paths (straight segments between points of the links, in 3-D), with
+/// the shoulder's abduction and rotation locked at 0 (`type = "fixed"`): shoulder and elbow
+/// flexion move, about the model's tilted axes, on the reference chain with dual-number
+/// derivatives. `gravity` as given, m/s² down.
+fn human_arm(gravity: f64) -> MuscleDrivenArm<SpatialSkeleton<2>, armdyn_muscle::Path<2>, 2, 3> {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let mut locked = text.clone();
+    for (joint, axis) in [
+        ("shoulder_abduction", "[-1, 0, 0]"),
+        ("shoulder_rotation", "[0, 0, 1]"),
+    ] {
+        locked = locked.replacen(
+            &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
+            &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
+            1,
+        );
+    }
+    assert_ne!(locked, text);
+    let mut m = SpatialMuscleModel::from_toml_str(&locked, "human_arm.toml").unwrap();
+    m.model.gravity = [0.0, 0.0, -gravity];
+    let chain = SpatialChain::<f64, 2>::from_model(&m.model).unwrap();
+    let all = spatial_model_muscles::<2, 6>(&m.model, &m.muscles)
+        .unwrap()
+        .on(DualDerivatives::spatial(chain));
+    // Triceps long head and biceps long head (both cross the shoulder and the elbow) and the
+    // brachialis (the elbow only): three of the six, which keeps the test fast.
+    let [tri, _, _, bic, _, bra] = all.muscles;
+    MuscleDrivenArm {
+        skeleton: all.skeleton,
+        muscles: [tri, bic, bra],
+        activation: all.activation,
+    }
+}
+
+type SpatialSkeleton<const N: usize> =
+    DualDerivatives<SpatialChain<f64, N>, SpatialChain<Dual64, N>>;
+
+/// A reach of the human arm: shoulder flexion 0.2 → 0.7 rad, elbow flexion 0.6 → 1.3 rad.
+fn spatial_reach() -> PointToPoint<2> {
+    PointToPoint::new(
+        Profile::Quintic,
+        Vector2::new(0.2, 0.6),
+        Vector2::new(0.7, 1.3),
+        0.5,
+    )
+    .unwrap()
+}
+/// On a spatial muscle model (human_arm as above, with reserves ρ = 1 N·m) every
+/// collocation point of the minimum-activation optimum is static optimization's answer there
+/// (the muscle crate's dual Newton solver); the torque balance τ = Σ r F + ρ u holds at every
+/// point with τ from the skeleton's inverse dynamics and Σ r F from the muscles' forces, both
+/// recomputed here.
+#[test]
+fn spatial_minimum_activation_knots_are_static_optimization() {
+    let arm = human_arm(9.81);
+    let options = OptimizeOptions::with_intervals(8);
+    let muscle = MuscleOptions {
+        reserve: Some(1.0),
+        ..MuscleOptions::default()
+    };
+    let m = optimize_muscles::<_, _, _, 2, 3, 3>(
+        &arm,
+        &spatial_reach(),
+        Criterion::Activation,
+        &options,
+        &muscle,
+    )
+    .unwrap();
+    let r = m.motion().report();
+    assert!(r.relative_gradient < 1e-8, "{r:?}");
+    assert!(r.cost < r.initial_cost, "{r:?}");
+    let so = StaticOptimization {
+        reserve_optimal_torque: 1.0,
+        exponent: 2.0,
+        ..StaticOptimization::default()
+    };
+    let (mut worst, mut balance, mut active): (f64, f64, usize) = (0.0, 0.0, 0);
+    for (k, (t, a)) in m.times().iter().zip(m.activations()).enumerate() {
+        let s = m.motion().sample(*t);
+        let tau = arm
+            .skeleton
+            .inverse_dynamics(&s.position, &s.velocity, &s.acceleration);
+        let sol = arm
+            .static_optimization(&s.position, &s.velocity, &tau, &so)
+            .unwrap();
+        worst = worst.max((sol.activations - a).amax());
+        let f = arm
+            .rigid_tendon_forces(&s.position, &s.velocity, a)
+            .unwrap();
+        balance = balance.max((tau - f.torque - m.reserve_torques()[k]).amax());
+        active += a.iter().filter(|v| **v > 1e-3).count();
+        assert!(a.iter().all(|v| (0.0..=1.0).contains(v)), "{a}");
+    }
+    assert!(worst < 1e-8, "{worst}");
+    assert!(balance < 1e-9, "{balance}");
+    // The muscles do work: some are on along the reach.
+    assert!(active > 5, "{active}");
+}
+
+/// Minimum activation of arm26 (reserves ρ = 1 N·m) through a via point off the free
+/// optimum's hand path: the returned spline's hand is at the via point at its time (to
+/// 10⁻⁶ m), and the constrained optimum costs more than the free one.
+#[test]
+fn a_muscle_reach_passes_its_via_point() {
+    let arm = arm26();
+    let muscle = MuscleOptions {
+        reserve: Some(1.0),
+        ..MuscleOptions::default()
+    };
+    let free = optimize_muscles::<_, _, _, 2, 6, 2>(
+        &arm,
+        &reach(),
+        Criterion::Activation,
+        &OptimizeOptions::with_intervals(8),
+        &muscle,
+    )
+    .unwrap();
+    let t = 0.25;
+    let q = free.motion().sample(t).position;
+    let via = arm.skeleton.hand_position(&q) + Vector2::new(0.02, -0.015);
+    let options = OptimizeOptions {
+        via_points: vec![ViaPoint {
+            time: t,
+            hand: vec![via[0], via[1]],
+        }],
+        ..OptimizeOptions::with_intervals(8)
+    };
+    let m = optimize_muscles::<_, _, _, 2, 6, 2>(
+        &arm,
+        &reach(),
+        Criterion::Activation,
+        &options,
+        &muscle,
+    )
+    .unwrap();
+    let hand = arm.skeleton.hand_position(&m.motion().sample(t).position);
+    assert!((hand - via).norm() < 1e-6, "{hand} vs {via}");
+    let (a, b) = (free.motion().report(), m.motion().report());
+    assert!(
+        b.cost + b.reserve_cost > a.cost + a.reserve_cost,
+        "{b:?} vs {a:?}"
+    );
+    assert!(b.relative_gradient < 1e-6, "{b:?}");
+}
+
+/// A joint limit that the free minimum-activation optimum of arm26 crosses (a shoulder
+/// reach with the elbow at 1.4 rad at both ends, which the dynamics make it leave): the
+/// constrained optimum keeps the elbow within half its free excursion (to 10⁻⁶ rad) at every
+/// collocation point and touches the limit, the activations stay in [0, 1], and the cost
+/// rises.
+#[test]
+fn joint_limits_hold_on_a_muscle_reach() {
+    let arm = arm26();
+    let reach = PointToPoint::new(
+        Profile::Quintic,
+        Vector2::new(2.0, 1.4),
+        Vector2::new(2.6, 1.4),
+        0.6,
+    )
+    .unwrap();
+    let muscle = MuscleOptions {
+        reserve: Some(1.0),
+        ..MuscleOptions::default()
+    };
+    let intervals = 8;
+    let solve = |options: &OptimizeOptions| {
+        optimize_muscles::<_, _, _, 2, 6, 2>(&arm, &reach, Criterion::Activation, options, &muscle)
+            .unwrap()
+    };
+    let free = solve(&OptimizeOptions::with_intervals(intervals));
+    let elbow: Vec<f64> = free
+        .times()
+        .iter()
+        .map(|t| free.motion().sample(*t).position[1])
+        .collect();
+    let (lo, hi) = elbow
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    let (limit_lo, limit_hi) = if hi - 1.4 > 1.4 - lo {
+        (f64::NEG_INFINITY, 1.4 + 0.5 * (hi - 1.4))
+    } else {
+        (1.4 - 0.5 * (1.4 - lo), f64::INFINITY)
+    };
+    assert!(
+        hi - lo > 0.02,
+        "the free optimum's elbow stays at its ends: [{lo}, {hi}]"
+    );
+    let m = solve(&OptimizeOptions {
+        joint_limits: vec![(f64::NEG_INFINITY, f64::INFINITY), (limit_lo, limit_hi)],
+        ..OptimizeOptions::with_intervals(intervals)
+    });
+    let mut closest = f64::INFINITY;
+    for (t, a) in m.times().iter().zip(m.activations()) {
+        let q = m.motion().sample(*t).position[1];
+        assert!(
+            q >= limit_lo - 1e-6 && q <= limit_hi + 1e-6,
+            "t = {t}: {q} outside [{limit_lo}, {limit_hi}]"
+        );
+        closest = closest.min((q - limit_lo).abs().min((q - limit_hi).abs()));
+        assert!(a.iter().all(|v| (0.0..=1.0).contains(v)), "{a}");
+    }
+    assert!(closest < 1e-4, "the limit is not reached: {closest:e}");
+    let (a, b) = (free.motion().report(), m.motion().report());
+    assert!(b.limit_violation <= 1e-6, "{b:?}");
+    assert!(
+        b.cost + b.reserve_cost > a.cost + a.reserve_cost,
+        "{b:?} vs {a:?}"
+    );
 }
