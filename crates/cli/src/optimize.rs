@@ -1,8 +1,9 @@
 //! `armdyn optimize`: optimal reaching movements of any arm, planar or spatial — minimum jerk
 //! (Flash & Hogan 1985), minimum torque change (Uno, Kawato & Suzuki 1989), minimum torque,
 //! minimum mechanical energy, and for muscle-driven models (`[[muscles]]`, e.g. `arm26`)
-//! minimum activation, muscle force and activation change, and weighted sums of them — with
-//! their hand paths and speed profiles.
+//! minimum activation, muscle force and activation change (planar and spatial muscle models),
+//! and weighted sums of them — with their hand paths and speed profiles. Minimum torque also
+//! by DDP (`--solver ddp`).
 
 use std::path::PathBuf;
 
@@ -16,9 +17,9 @@ use armdyn_plan::{
     DlsIk, Elbow, InverseKinematics, JointSpec, MotionArm, PointToPoint, Profile, TwoLinkIk,
 };
 use armdyn_reach::{
-    Cost, Criterion, MotionSample, MuscleOptions, OptimalMotion, OptimizeOptions, ReachError,
-    ReachProblem, ViaPoint, discrete_costs, optimize, optimize_muscles, path_deviation, peak_speed,
-    sample_motion,
+    Cost, Criterion, DdpOptions, MotionSample, MuscleOptions, OptimalMotion, OptimizeOptions,
+    ReachError, ReachProblem, ShootingProblem, StageCost, ViaPoint, discrete_costs, optimize,
+    optimize_muscles, path_deviation, peak_speed, sample_motion, solve_ddp,
 };
 use armdyn_runtime::nalgebra::SVector;
 use armdyn_runtime::reference::Rnea;
@@ -43,6 +44,16 @@ pub enum ElbowArg {
     Positive,
     /// q₂ < 0.
     Negative,
+}
+
+/// The solver of `--cost min-torque`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SolverArg {
+    /// Direct collocation on a quintic B-spline, Levenberg–Marquardt (every criterion).
+    Collocation,
+    /// Differential dynamic programming (Gauss–Newton DDP, as Crocoddyl's) on the shooting
+    /// problem of --intervals semi-implicit Euler steps.
+    Ddp,
 }
 
 /// Arguments of `armdyn optimize`.
@@ -136,6 +147,22 @@ pub struct OptimizeArgs {
     /// bounds, joint limits and via points) before the solve fails.
     #[arg(long, default_value_t = 200, value_name = "N")]
     max_iterations: usize,
+    /// The solver: `collocation` (every criterion) or `ddp` (`--cost min-torque` only):
+    /// differential dynamic programming over the torques of --intervals semi-implicit Euler
+    /// steps of T/intervals from the start at rest, minimizing Σ Δt ½‖τₖ‖² (the rectangle rule
+    /// of ½∫Σ τᵢ² dt) plus the terminal penalty ½ w ‖(q_T − q_end, q̇_T)‖² that stands for
+    /// collocation's end at rest (w = --terminal-weight); torque bounds, joint limits and via
+    /// points are not taken. Its rows are the steps (not --dt).
+    #[arg(long, value_enum, default_value = "collocation")]
+    solver: SolverArg,
+    /// --solver ddp: the weight w of the terminal penalty, in (N·m)²·s per rad².
+    #[arg(
+        long,
+        default_value = "1e6",
+        value_name = "W",
+        allow_hyphen_values = true
+    )]
+    terminal_weight: String,
     /// Output step of the CSV rows in s.
     #[arg(long, default_value = "0.005")]
     dt: String,
@@ -284,6 +311,9 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
         excitation_bounds: args.bound_excitations,
         ..MuscleOptions::default()
     };
+    if args.solver == SolverArg::Ddp {
+        check_ddp(&args, &goal)?;
+    }
     let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;
     let step = units::positive("--dt", &args.dt, Measure::Time).map_err(input)?;
     if args.intervals < 8 {
@@ -381,12 +411,37 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
                      give --seed ANGLES",
                 ));
             }
-            if goal.needs_muscles() {
+            let has_muscles = !crate::muscles::spatial_specs_of(&arg).is_empty();
+            if goal.needs_muscles() && !has_muscles {
                 return Err(Failure::input(format!(
-                    "--cost {}: the muscle criteria take planar models with [[muscles]] (arm26, \
-                     arm26_paths); `{}` is a spatial model",
+                    "--cost {}: a muscle criterion needs a model with [[muscles]]; model `{}` has \
+                     none (the shipped human_arm has six)",
                     args.cost, model.name
                 )));
+            }
+            if has_muscles && (goal.needs_muscles() || args.compare.is_some()) {
+                let mut loaded = crate::muscles::load(&arg, "`armdyn optimize`")?;
+                if let crate::muscles::Skeleton::Spatial(skeleton) = &mut loaded.skeleton
+                    && args.horizontal
+                {
+                    skeleton.gravity = [0.0; 3];
+                }
+                let job = Job {
+                    args,
+                    goal,
+                    duration,
+                    step,
+                    planar: None,
+                    muscle,
+                };
+                let result = crate::muscles::with_muscle_arm(&loaded, MuscleJob(job));
+                return crate::sidecar::record(
+                    output_path.as_deref(),
+                    &model,
+                    "optimize",
+                    before,
+                    result,
+                );
             }
             let job = Job {
                 args,
@@ -399,6 +454,42 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
             let result = arms::with_spatial_arm(&model, &origin, job);
             crate::sidecar::record(output_path.as_deref(), &model, "optimize", before, result)
         }
+    }
+}
+
+/// What `--solver ddp` takes: minimum torque between two postures, without constraints.
+fn check_ddp(args: &OptimizeArgs, goal: &Goal) -> Result<(), Failure> {
+    let refuse = |what: &str| {
+        Err(Failure::input(format!(
+            "--solver ddp: {what} (DDP solves --cost min-torque without constraints; use \
+             --solver collocation)"
+        )))
+    };
+    if !matches!(goal, Goal::Optimal(c) if c.single() == Some(Criterion::Torque)) {
+        return refuse(&format!("--cost {} is not taken", args.cost));
+    }
+    if !args.via.is_empty() {
+        return refuse("--via is not taken");
+    }
+    if args.torque_bound.is_some() {
+        return refuse("--torque-bound is not taken");
+    }
+    if args
+        .joint_limits
+        .as_deref()
+        .is_some_and(|t| !matches!(t.trim(), "none" | "model"))
+    {
+        return refuse("--joint-limits is not taken");
+    }
+    if args.compare.is_some() {
+        return refuse("--compare is not taken");
+    }
+    match args.terminal_weight.trim().parse::<f64>() {
+        Ok(w) if w.is_finite() && w > 0.0 => Ok(()),
+        _ => Err(Failure::input(format!(
+            "--terminal-weight `{}`: must be a positive number",
+            args.terminal_weight
+        ))),
     }
 }
 
@@ -690,6 +781,109 @@ impl Job {
             .map_err(|e| Failure::input(format!("--from: {e}")))
     }
 
+    /// `--solver ddp`: minimum torque from `q0` at rest to `q1` at rest (a terminal penalty) by
+    /// DDP; the rows are the steps `tₖ = kΔt` with their torques `τₖ` and accelerations
+    /// `(q̇ₖ₊₁ − q̇ₖ)/Δt`, then the end state.
+    fn ddp<A, const N: usize, const D: usize>(
+        &self,
+        arm: &A,
+        q0: SVector<f64, N>,
+        q1: SVector<f64, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D>,
+    {
+        let weight: f64 = self.args.terminal_weight.trim().parse().map_err(|_| {
+            Failure::input(format!(
+                "--terminal-weight `{}`: must be a positive number",
+                self.args.terminal_weight
+            ))
+        })?;
+        let steps = self.args.intervals;
+        let step = self.duration / steps as f64;
+        let zero = SVector::<f64, N>::zeros();
+        let at_rest = |control: f64, state: f64| StageCost {
+            control,
+            state,
+            state_reference: (q1, zero),
+            hand: 0.0,
+            hand_target: SVector::<f64, D>::zeros(),
+        };
+        let problem = ShootingProblem {
+            step,
+            steps,
+            start: (q0, zero),
+            running: at_rest(1.0, 0.0),
+            terminal: at_rest(0.0, weight),
+        };
+        // Gravity compensation at the start.
+        let initial = vec![arm.inverse_dynamics(&q0, &zero, &zero); steps];
+        let options = DdpOptions {
+            max_iterations: self.args.max_iterations,
+            ..DdpOptions::default()
+        };
+        macro_rules! by_size {
+            ($($n:literal => $x:literal),*) => {
+                match N {
+                    $($n => solve_ddp::<_, N, D, $x>(arm, &problem, &initial, &options),)*
+                    _ => {
+                        return Err(Failure::input(format!(
+                            "--solver ddp: model `{}` has {N} joints; DDP runs for 1 to 7",
+                            info.name
+                        )));
+                    }
+                }
+            };
+        }
+        let solution = by_size!(1 => 2, 2 => 4, 3 => 6, 4 => 8, 5 => 10, 6 => 12, 7 => 14)
+            .map_err(|e| Failure::failed(format!("--solver ddp: {e}")))?;
+        let (q_end, v_end) = solution.states[steps];
+        let position_error = (q_end - q1).amax();
+        let speed_error = v_end.amax();
+        let penalty = 0.5 * weight * ((q_end - q1).norm_squared() + v_end.norm_squared());
+        rows::note(&format!(
+            "minimum torque (DDP, {steps} steps of {} s): {} iterations, cost {} → {} (N·m)²·s \
+             (torque {} + terminal penalty {}), gradient ‖∇_τ J‖ = {} ({} of the start), end \
+             posture missed by {} rad, end speed {} rad/s, {} s",
+            units::sig(step),
+            solution.iterations,
+            units::sig(solution.initial_cost),
+            units::sig(solution.cost),
+            units::sig(solution.cost - penalty),
+            units::sig(penalty),
+            units::sig(solution.gradient_norm),
+            units::sig(
+                solution.gradient_norm / solution.initial_gradient_norm.max(f64::MIN_POSITIVE)
+            ),
+            units::sig(position_error),
+            units::sig(speed_error),
+            units::wall(solution.wall_time.as_secs_f64())
+        ));
+        let mut out: Vec<Sample<N, D>> = Vec::with_capacity(steps + 1);
+        for k in 0..steps {
+            let (q, v) = solution.states[k];
+            let acceleration = (solution.states[k + 1].1 - v) / step;
+            out.push(Sample::of(
+                arm,
+                k as f64 * step,
+                q,
+                v,
+                acceleration,
+                solution.controls[k],
+            ));
+        }
+        // The end state, with the torque of zero acceleration there (gravity's at rest).
+        let tau_end = arm.inverse_dynamics(&q_end, &v_end, &zero);
+        out.push(Sample::of(arm, self.duration, q_end, v_end, zero, tau_end));
+        rows::write(
+            &out,
+            self.args.output.as_deref(),
+            "minimum torque (DDP) reach",
+        )?;
+        Ok(())
+    }
+
     /// The reach on `arm`, or on `arm` in the `--field` field.
     fn solve<A, I, const N: usize, const D: usize>(
         self,
@@ -804,6 +998,19 @@ impl Job {
         } else {
             None
         };
+        if self.args.solver == SolverArg::Ddp {
+            let (q0, q1) = match &quintic {
+                Some(q) => (q.sample(0.0).position, q.sample(self.duration).position),
+                None => joint_ends(&ik)?,
+            };
+            if !options.joint_limits.is_empty() {
+                rows::note(
+                    "--solver ddp: the model's joint limits are not imposed (--joint-limits none \
+                     says so)",
+                );
+            }
+            return self.ddp::<_, N, D>(&arm, q0, q1, info);
+        }
         let m = options.collocation_intervals;
         let solve_goal = |goal: &Goal| -> Result<Solved<N, D>, Failure> {
             let name = goal.name();

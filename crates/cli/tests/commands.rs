@@ -34,6 +34,8 @@ mod muscle_models;
 mod muscles;
 #[path = "optimize_constraints.rs"]
 mod optimize_constraints;
+#[path = "optimize_ddp.rs"]
+mod optimize_ddp;
 #[path = "optimize_muscles.rs"]
 mod optimize_muscles;
 #[path = "pictures.rs"]

@@ -95,7 +95,7 @@ fn muscle_criteria_refuse_models_and_settings_they_cannot_take() {
         ),
         (
             vec!["optimize", "ur5", "--cost", "activation"],
-            "planar models with [[muscles]]",
+            "needs a model with [[muscles]]; model `ur5` has none",
         ),
         (
             vec![
@@ -157,6 +157,119 @@ fn compare_on_arm26_draws_the_muscle_criteria_beside_the_torque_ones() {
         "the figure names the muscle criteria"
     );
     assert!(std::path::Path::new(&format!("{dir}/paths-speed.svg")).exists());
+}
+
+/// A spatial muscle model file: the shipped human_arm with the shoulder's abduction and
+/// rotation locked (`type = "fixed"`) and three of its six muscles (triceps and biceps long
+/// heads, brachialis), which keeps the debug-build test fast; its paths stay straight segments
+/// between 3-D points of the links.
+fn small_human_arm(dir: &str) -> String {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
+    let mut text = std::fs::read_to_string(file).unwrap();
+    for (joint, axis) in [
+        ("shoulder_abduction", "[-1, 0, 0]"),
+        ("shoulder_rotation", "[0, 0, 1]"),
+    ] {
+        text = text.replacen(
+            &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
+            &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
+            1,
+        );
+    }
+    // The muscle blocks, each from its `[[muscles]]` to the next.
+    let (head, muscles) = text.split_at(text.find("[[muscles]]").unwrap());
+    let blocks: Vec<&str> = muscles
+        .split("[[muscles]]")
+        .filter(|b| !b.trim().is_empty())
+        .collect();
+    assert_eq!(blocks.len(), 6);
+    let mut out = head.to_string();
+    for b in blocks.iter().filter(|b| {
+        ["TRIlong", "BIClong", "BRA"]
+            .iter()
+            .any(|n| b.contains(&format!("name = \"{n}\"")))
+    }) {
+        out.push_str("[[muscles]]");
+        out.push_str(b);
+    }
+    let path = format!("{dir}/human_arm_small.toml");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+/// The muscle criteria on a spatial muscle model: minimum activation with reserves converges
+/// (first-order optimality 1e-8 of the start), reports its muscles, and its rows start and end
+/// at the given postures.
+#[test]
+fn minimum_activation_on_a_spatial_muscle_model() {
+    let dir = tempfile_dir();
+    let model = small_human_arm(&dir);
+    let (ok, out, err) = armdyn(&[
+        "optimize",
+        &model,
+        "--cost",
+        "min-activation",
+        "--reserve",
+        "1",
+        "--from-q",
+        "0.2,0.6",
+        "--to-q",
+        "0.7,1.3",
+        "--duration",
+        "0.5",
+        "--intervals",
+        "8",
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("minimum activation:"), "{err}");
+    let relative = after(err.split_once("‖∇f‖ = ").unwrap().1, "(");
+    assert!(relative < 1e-8, "{err}");
+    assert!(err.contains("peak activation"), "{err}");
+    assert!(err.contains("reserve actuators (ρ = 1 N·m)"), "{err}");
+    let rows: Vec<Vec<f64>> = out
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('t'))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+    assert!(
+        (first[1] - 0.2).abs() < 1e-9 && (first[2] - 0.6).abs() < 1e-9,
+        "{first:?}"
+    );
+    assert!(
+        (last[1] - 0.7).abs() < 1e-9 && (last[2] - 1.3).abs() < 1e-9,
+        "{last:?}"
+    );
+}
+
+/// Via points and joint limits with a muscle criterion: the report's via distance is within
+/// 1e-6 m and the limit's excess within 1e-6 rad.
+#[test]
+fn muscle_criteria_take_via_points_and_joint_limits() {
+    let args = vec![
+        "optimize",
+        "arm26",
+        "--cost",
+        "min-activation",
+        "--reserve",
+        "1",
+        "--via",
+        "0.3:0.02,0.45",
+        "--joint-limits",
+        "-inf:inf,1.3:2.0",
+        "--from-q",
+        "2.0,1.4",
+        "--to-q",
+        "2.6,1.9",
+        "--duration",
+        "0.6",
+        "--intervals",
+        "8",
+    ];
+    let (ok, _, err) = armdyn(&args);
+    assert!(ok, "{err}");
+    assert!(after(&err, "via points missed by") <= 1e-6, "{err}");
+    assert!(after(&err, "joint-limit excess") <= 1e-6, "{err}");
 }
 
 fn tempfile_dir() -> String {
