@@ -313,6 +313,11 @@ pub fn run(args: OptimizeArgs) -> Result<(), Failure> {
     };
     if args.solver == SolverArg::Ddp {
         check_ddp(&args, &goal)?;
+    } else if args.terminal_weight.trim() != "1e6" {
+        return Err(Failure::input(
+            "--terminal-weight is the end penalty of --solver ddp; collocation meets the end \
+             exactly",
+        ));
     }
     let duration = units::positive("--duration", &args.duration, Measure::Time).map_err(input)?;
     let step = units::positive("--dt", &args.dt, Measure::Time).map_err(input)?;

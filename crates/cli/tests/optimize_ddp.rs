@@ -185,11 +185,18 @@ fn ddp_refuses_what_it_does_not_solve_and_says_when_it_fails() {
             "--terminal-weight `-1`",
         ),
         (
+            vec!["--cost", "min-torque", "--terminal-weight", "1e3"],
+            "--terminal-weight is the end penalty of --solver ddp",
+        ),
+        (
             vec!["--cost", "min-torque", "--max-iterations", "1"],
             "--solver ddp: did not converge",
         ),
     ] {
         let mut args = vec!["optimize", "two_link", "--solver", "ddp"];
+        if extra.contains(&"--terminal-weight") && extra.contains(&"1e3") {
+            args.truncate(2);
+        }
         args.extend(extra.iter().copied());
         args.extend(ENDS);
         let (ok, _, err) = armdyn(&args);
