@@ -273,9 +273,3 @@ fn muscle_criteria_take_via_points_and_joint_limits() {
     assert!(after(&err, "via points missed by") <= 1e-6, "{err}");
     assert!(after(&err, "joint-limit excess") <= 1e-6, "{err}");
 }
-
-fn tempfile_dir() -> String {
-    let dir = std::env::temp_dir().join(format!("armdyn-optimize-muscles-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.display().to_string()
-}
