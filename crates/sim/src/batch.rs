@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use armdyn_model::FieldError;
 use armdyn_runtime::nalgebra::SVector;
-use armdyn_runtime::{ParamsError, PlanarArm, TorqueInput};
+use armdyn_runtime::{ArmDynamics, HandKinematics, ParamsError, TorqueInput};
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -45,14 +45,15 @@ pub struct BatchRun<A, I, const N: usize> {
 }
 
 /// Where the runs of a batch put their rows: one sink per run, opened before the run and
-/// closed after it (from the thread that ran it).
-pub trait BatchSinks<const N: usize>: Sync {
+/// closed after it (from the thread that ran it). `D` is the hand's dimension: 2 for planar
+/// arms, 3 for spatial chains.
+pub trait BatchSinks<const N: usize, const D: usize = 2>: Sync {
     /// The sink of one run.
-    type Sink: SampleSink<N>;
+    type Sink: SampleSink<N, D>;
     /// What a closed sink leaves (a file's path, the collected rows, nothing).
     type Output: Send;
     /// Why a sink could not be opened, took no more rows or could not be closed.
-    type Error: From<<Self::Sink as SampleSink<N>>::Error> + Send;
+    type Error: From<<Self::Sink as SampleSink<N, D>>::Error> + Send;
     /// The sink of run `run`.
     ///
     /// # Errors
@@ -73,23 +74,23 @@ pub trait BatchSinks<const N: usize>: Sync {
     ) -> Result<Self::Output, Self::Error>;
 }
 
-/// Collects every run's rows in memory (`Vec<Sample<N>>` per run).
+/// Collects every run's rows in memory (`Vec<Sample<N, D>>` per run).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Collect;
 
-impl<const N: usize> BatchSinks<N> for Collect {
-    type Sink = Vec<Sample<N>>;
-    type Output = Vec<Sample<N>>;
+impl<const N: usize, const D: usize> BatchSinks<N, D> for Collect {
+    type Sink = Vec<Sample<N, D>>;
+    type Output = Vec<Sample<N, D>>;
     type Error = core::convert::Infallible;
-    fn open(&self, _: usize) -> Result<Vec<Sample<N>>, Self::Error> {
+    fn open(&self, _: usize) -> Result<Vec<Sample<N, D>>, Self::Error> {
         Ok(Vec::new())
     }
     fn close(
         &self,
         _: usize,
-        sink: Vec<Sample<N>>,
+        sink: Vec<Sample<N, D>>,
         _: bool,
-    ) -> Result<Vec<Sample<N>>, Self::Error> {
+    ) -> Result<Vec<Sample<N, D>>, Self::Error> {
         Ok(sink)
     }
 }
@@ -102,14 +103,14 @@ pub struct SummaryOnly;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Discard;
 
-impl<const N: usize> SampleSink<N> for Discard {
+impl<const N: usize, const D: usize> SampleSink<N, D> for Discard {
     type Error = core::convert::Infallible;
-    fn push(&mut self, _: &Sample<N>) -> Result<(), Self::Error> {
+    fn push(&mut self, _: &Sample<N, D>) -> Result<(), Self::Error> {
         Ok(())
     }
 }
 
-impl<const N: usize> BatchSinks<N> for SummaryOnly {
+impl<const N: usize, const D: usize> BatchSinks<N, D> for SummaryOnly {
     type Sink = Discard;
     type Output = ();
     type Error = core::convert::Infallible;
@@ -212,13 +213,13 @@ impl<const N: usize, E: fmt::Display> fmt::Display for RunStatus<N, E> {
 
 /// What a run's rows came to, kept as they were produced.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RunSummary<const N: usize> {
+pub struct RunSummary<const N: usize, const D: usize = 2> {
     /// Rows given to the sink.
     pub rows: u64,
     /// The first row (the initial state).
-    pub first: Option<Sample<N>>,
+    pub first: Option<Sample<N, D>>,
     /// The last row (the final state of a completed run).
-    pub last: Option<Sample<N>>,
+    pub last: Option<Sample<N, D>>,
     /// The energy balance of the rows: `max |E(t) − E(0)|` ([`EnergyBalance::drift`], NaN if
     /// an energy was NaN, as [`Trajectory::energy_drift`](crate::Trajectory::energy_drift))
     /// and the energy that moves.
@@ -229,8 +230,8 @@ pub struct RunSummary<const N: usize> {
     pub output_evaluations: u64,
 }
 
-impl<const N: usize> RunSummary<N> {
-    fn add(&mut self, s: &Sample<N>) {
+impl<const N: usize, const D: usize> RunSummary<N, D> {
+    fn add(&mut self, s: &Sample<N, D>) {
         self.rows += 1;
         self.first.get_or_insert(*s);
         self.energy.add(s);
@@ -240,20 +241,20 @@ impl<const N: usize> RunSummary<N> {
 
 /// One run's report.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RunReport<const N: usize, O, E> {
+pub struct RunReport<const N: usize, O, E, const D: usize = 2> {
     /// The run's index, `0..count`.
     pub run: usize,
     /// How it ended.
     pub status: RunStatus<N, E>,
     /// Its rows' summary.
-    pub summary: RunSummary<N>,
+    pub summary: RunSummary<N, D>,
     /// What its closed sink left (`None` when the sink was not opened or not closed).
     pub output: Option<O>,
 }
 
 /// The reports of a batch into the sinks `K`, one per run in run order.
-pub type BatchReports<const N: usize, K> =
-    Vec<RunReport<N, <K as BatchSinks<N>>::Output, <K as BatchSinks<N>>::Error>>;
+pub type BatchReports<const N: usize, K, const D: usize = 2> =
+    Vec<RunReport<N, <K as BatchSinks<N, D>>::Output, <K as BatchSinks<N, D>>::Error, D>>;
 
 /// Options of [`simulate_batch`].
 #[derive(Clone, Copy, Default)]
@@ -295,14 +296,14 @@ pub enum BatchError {
 }
 
 /// Sink wrapper that keeps the run's summary.
-struct Tracked<S, const N: usize> {
+struct Tracked<S, const N: usize, const D: usize> {
     sink: S,
-    summary: RunSummary<N>,
+    summary: RunSummary<N, D>,
 }
 
-impl<S: SampleSink<N>, const N: usize> SampleSink<N> for Tracked<S, N> {
+impl<S: SampleSink<N, D>, const N: usize, const D: usize> SampleSink<N, D> for Tracked<S, N, D> {
     type Error = S::Error;
-    fn push(&mut self, sample: &Sample<N>) -> Result<(), S::Error> {
+    fn push(&mut self, sample: &Sample<N, D>) -> Result<(), S::Error> {
         self.sink.push(sample)?;
         self.summary.add(sample);
         Ok(())
@@ -321,17 +322,17 @@ impl<S: SampleSink<N>, const N: usize> SampleSink<N> for Tracked<S, N> {
 ///
 /// [`BatchError`] when `options.threads` is 0 or the thread pool cannot be started; nothing
 /// is run then.
-pub fn simulate_batch<A, I, F, K, const N: usize>(
+pub fn simulate_batch<A, I, F, K, const N: usize, const D: usize>(
     count: usize,
     runs: F,
     sinks: &K,
     options: &BatchOptions<'_>,
-) -> Result<BatchReports<N, K>, BatchError>
+) -> Result<BatchReports<N, K, D>, BatchError>
 where
-    A: PlanarArm<f64, N>,
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
     I: TorqueInput<f64, N>,
     F: Fn(usize) -> Result<BatchRun<A, I, N>, Rejection> + Sync,
-    K: BatchSinks<N>,
+    K: BatchSinks<N, D>,
     K::Error: Send,
 {
     let done = AtomicUsize::new(0);
@@ -383,16 +384,16 @@ pub(crate) fn on_threads<R: Send>(
     }
 }
 
-fn run_one<A, I, F, K, const N: usize>(
+fn run_one<A, I, F, K, const N: usize, const D: usize>(
     i: usize,
     runs: &F,
     sinks: &K,
-) -> RunReport<N, K::Output, K::Error>
+) -> RunReport<N, K::Output, K::Error, D>
 where
-    A: PlanarArm<f64, N>,
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D>,
     I: TorqueInput<f64, N>,
     F: Fn(usize) -> Result<BatchRun<A, I, N>, Rejection>,
-    K: BatchSinks<N>,
+    K: BatchSinks<N, D>,
 {
     let report = |status, summary, output| RunReport {
         run: i,

@@ -299,3 +299,67 @@ fn a_summary_only_run_keeps_the_final_state_of_the_collected_one() {
         assert_eq!(s.summary.last.unwrap().q, last);
     }
 }
+
+/// A spatial pendulum about x of mass `m`, its centre of mass `r` below the axis and the tip
+/// (the hand) `l` below it, on the runtime's reference chain (a hand in 3-D).
+fn spatial_pendulum(m: f64, r: f64, l: f64) -> armdyn_runtime::reference::SpatialChain<f64, 1> {
+    use armdyn_runtime::nalgebra::{IsometryMatrix3, Matrix3, Translation3, Vector3};
+    use armdyn_runtime::reference::{JointKind, SpatialChain, SpatialJoint, SpatialLink};
+    SpatialChain::new(
+        [SpatialJoint {
+            kind: JointKind::Revolute,
+            origin: IsometryMatrix3::identity(),
+            axis: Vector3::x(),
+            damping: 0.0,
+        }],
+        [SpatialLink {
+            mass: m,
+            com: Vector3::new(0.0, 0.0, -r),
+            inertia: Matrix3::from_diagonal_element(0.01),
+        }],
+        Vector3::new(0.0, 0.0, -9.81),
+        IsometryMatrix3::from_parts(Translation3::new(0.0, 0.0, -l), Default::default()),
+    )
+    .unwrap()
+}
+
+/// Spatial arms run in a batch as planar ones do: each run's rows (with the hand's three
+/// coordinates) are the single run's, bit for bit, on any number of threads; the hand stays on
+/// the sphere of radius `l` about the axis, in the plane x = 0.
+#[test]
+fn spatial_arms_run_in_batches_with_their_hand_in_3d() {
+    let run = |i: usize| BatchRun {
+        arm: spatial_pendulum(1.0 + 0.5 * i as f64, 0.3, 0.6),
+        input: ConstantTorque(SVector::<f64, 1>::new(0.2 * i as f64)),
+        q0: SVector::<f64, 1>::new(0.4 + 0.3 * i as f64),
+        qd0: SVector::<f64, 1>::zeros(),
+        options: SimOptions::new(
+            if i.is_multiple_of(2) {
+                Method::Rk4 { dt: 1e-2 }
+            } else {
+                Method::dopri5(1e-6, 1e-6)
+            },
+            0.3,
+            0.05,
+        ),
+    };
+    for threads in [1, 2] {
+        let reports = simulate_batch(3, |i| Ok(run(i)), &Collect, &options(threads)).unwrap();
+        assert_eq!(reports.len(), 3);
+        for (i, report) in reports.iter().enumerate() {
+            assert!(report.status.is_completed(), "{i}: {}", report.status);
+            let rows: &Vec<Sample<1, 3>> = report.output.as_ref().unwrap();
+            let spec = run(i);
+            let single =
+                simulate(&spec.arm, &spec.input, &spec.q0, &spec.qd0, &spec.options).unwrap();
+            assert_eq!(rows, &single.samples, "run {i} on {threads} threads");
+            assert_eq!(rows.len(), 7);
+            for s in rows {
+                assert!((s.hand.norm() - 0.6).abs() < 1e-12, "{:?}", s.hand);
+                assert_eq!(s.hand.x, 0.0);
+                assert!((s.hand.z + 0.6 * s.q[0].cos()).abs() < 1e-12);
+            }
+            assert_eq!(report.summary.last.unwrap().hand, rows[6].hand);
+        }
+    }
+}
