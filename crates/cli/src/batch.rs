@@ -1,12 +1,15 @@
-//! `armdyn simulate MODEL --batch runs.csv`: many runs of one planar model in parallel, one row
-//! of the batch file per run (spatial chains are refused with an error that says so).
+//! `armdyn simulate MODEL --batch runs.csv`: many runs of one model in parallel, one row of the
+//! batch file per run. Planar models run on their generated arm (one arm per row, built from
+//! the row's parameters); spatial chains (shipped, model files, DH tables, URDF) on their
+//! equations compiled once, each row on a view of the compiled code with its own parameter
+//! values ([`CompiledSpatial::arm_with`](armdyn::jit::CompiledSpatial::arm_with)).
 //!
 //! The batch file is CSV with a header naming its columns, each optional and in any order:
 //!
 //! | column               | meaning (an empty cell takes the command line's value)          |
 //! |----------------------|-----------------------------------------------------------------|
 //! | `run`                | the run's name (`[A-Za-z0-9_.-]`, unique; default `run01` …)   |
-//! | `g`, `m1`, `l1`, …   | the model's parameters by the symbol table's names              |
+//! | `g`, `m1`, `l1`, …   | the model's parameters by the names `armdyn derive` gives them  |
 //! | `q1` … `qn`          | `q(0)`, radians or with a unit (`90deg`)                        |
 //! | `qd1` … `qdn`        | `q̇(0)`, rad/s or with a unit (`90deg/s`)                        |
 //! | `tau1` … `taun`      | constant joint torques, N·m                                     |
@@ -18,44 +21,52 @@
 //! error at `file:line:column` naming the column, and nothing runs. Parameters that make no
 //! arm (a negative mass) fail that run only: every run's status and reason are in the
 //! summary.
+//!
+//! A planar model's parameters are those of its symbol table (`g`, `m1`, `l1`, `r1`, `i1`,
+//! `b1`, …); a spatial chain's those of its structured derivation (`g`, then per joint `mj`,
+//! `cjx` … `cjz`, `Ijxx` … `Ijyz`, `bj`, the ones the model has nonzero: a value that is 0 in
+//! the model is folded into the compiled code and cannot be varied).
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use armdyn_model::{AnyModel, Model};
-use armdyn_runtime::ConstantTorque;
+use armdyn::jit::CompiledArm;
+use armdyn::jit::select::SpatialArms;
+use armdyn_model::{FieldError, Model, SpatialModel};
 use armdyn_runtime::nalgebra::SVector;
+use armdyn_runtime::{ArmDynamics, ConstantTorque, HandKinematics};
 use armdyn_sim::{
     BatchOptions, BatchRun, BatchSinks, Method, Rejection, RunReport, RunStatus, SimOptions,
-    header, simulate_batch,
+    header_in, simulate_batch,
 };
+use armdyn_spatial::{Parameter, ParameterKind as SpatialKind};
 use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
 use indicatif::ProgressBar;
 
-use crate::arms::{self, ArmInfo, Task};
+use crate::arms::{self, ArmInfo, SpatialTask, Task};
 use crate::failure::Failure;
 use crate::integrate::{self, IntegratorArgs};
 use crate::output;
 use crate::rows::{self, RowError, RowStats, RowWriter};
-use crate::shipped;
 use crate::simulate::{SimulateArgs, joint_vector};
+use crate::spatial::{self, Loaded};
 use crate::units::{self, Measure};
 use armdyn_generated::select::GeneratedArm;
 
 /// The batch options of `armdyn simulate`.
 #[derive(Args, Debug, Clone)]
 pub struct BatchArgs {
-    /// Planar models only (a spatial model is refused). Run many simulations of MODEL in
-    /// parallel, one per row of this CSV file: its header
-    /// names any of `run`, the model's parameters (g, m1, l1, r1, i1, b1, …), q1…, qd1…,
+    /// Run many simulations of MODEL in parallel, one per row of this CSV file: its header
+    /// names any of `run`, the model's parameters (planar: g, m1, l1, r1, i1, b1, …; spatial
+    /// chains: g, m1, c1x…c1z, I1xx…I1yz, b1, … as `armdyn derive` names them), q1…, qd1…,
     /// tau1…, t_end, dt, step, rtol, atol; an empty cell takes the command line's value.
     /// Writes one CSV per run into --out-dir, or one long CSV with a `run` column (-o), and a
     /// summary of every run (final state, energy drift, work done by the torques, status and
-    /// reason of failures). The other options of simulate give every run's defaults. Planar
-    /// models only: a spatial chain is simulated one run at a time.
+    /// reason of failures). The other options of simulate give every run's defaults. A
+    /// spatial chain is compiled once and every run uses that code with its own parameters.
     #[arg(long, value_name = "FILE", conflicts_with = "torque_file")]
     pub batch: Option<PathBuf>,
     /// With --batch: write each run's rows to DIR/RUN.csv (DIR is created if missing).
@@ -204,12 +215,16 @@ fn valid_name(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || "_.-".contains(c))
 }
 
-/// Reads and checks the batch file: every problem located, nothing run on a bad file.
-fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Failure> {
+/// Reads and checks the batch file of an `n`-joint model whose parameters are `names`: every
+/// problem located, nothing run on a bad file.
+fn read_plan(
+    path: &Path,
+    names: &[String],
+    n: usize,
+    args: &SimulateArgs,
+) -> Result<Plan, Failure> {
     let file = path.display().to_string();
     let handle = File::open(path).map_err(|e| Failure::input(format!("--batch {file}: {e}")))?;
-    let n = model.dof();
-    let names: Vec<String> = parameters(model).into_iter().map(|(n, _)| n).collect();
     let (t_end, dt) = args.time.parse()?;
     let mut problems = Problems::default();
     let mut columns: Option<Vec<Column>> = None;
@@ -250,7 +265,7 @@ fn read_plan(path: &Path, model: &Model, args: &SimulateArgs) -> Result<Plan, Fa
             // The header.
             let mut cols = Vec::new();
             for (at, cell) in cells(line) {
-                let col = column(cell, &names, n);
+                let col = column(cell, names, n);
                 let at = char_column(line, at);
                 match col {
                     None => problems.add(format!(
@@ -470,19 +485,19 @@ struct Files {
     paths: Vec<PathBuf>,
 }
 
-impl<const N: usize> BatchSinks<N> for Files {
-    type Sink = RowWriter<N>;
-    type Output = RowStats<N>;
+impl<const N: usize, const D: usize> BatchSinks<N, D> for Files {
+    type Sink = RowWriter<N, D>;
+    type Output = RowStats<N, D>;
     type Error = SinkError;
-    fn open(&self, run: usize) -> Result<RowWriter<N>, SinkError> {
+    fn open(&self, run: usize) -> Result<RowWriter<N, D>, SinkError> {
         RowWriter::create(Some(&self.paths[run])).map_err(|f| SinkError(message(f)))
     }
-    fn close(&self, _: usize, sink: RowWriter<N>, _: bool) -> Result<RowStats<N>, SinkError> {
+    fn close(&self, _: usize, sink: RowWriter<N, D>, _: bool) -> Result<RowStats<N, D>, SinkError> {
         sink.finish().map_err(|f| SinkError(message(f)))
     }
 }
 
-/// The batch run on the generated arm of the model's structure.
+/// The batch run on the generated arm of a planar model's structure.
 struct Batch {
     args: SimulateArgs,
     model: Model,
@@ -503,71 +518,10 @@ impl Task for Batch {
         A: GeneratedArm<N>,
     {
         let Batch { args, model, plan } = self;
-        let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Measure::Angle, info, false)?
-            .unwrap_or_else(SVector::zeros);
-        let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Measure::Rate, info, false)?
-            .unwrap_or_else(SVector::zeros);
-        let tau = joint_vector::<N>(
-            "--torque",
-            args.torque.as_deref(),
-            Measure::Torque,
-            info,
-            true,
-        )?
-        .unwrap_or_else(SVector::zeros);
-        let destination = match (&args.batch.out_dir, &args.output) {
-            (Some(dir), _) => Destination::Dir(dir.clone()),
-            (None, Some(path)) => Destination::Long(path.clone()),
-            (None, None) => unreachable!("checked in `run`"),
-        };
-        let summary_path = summary_path(&args, &destination);
-        // Where each run's rows go: the directory, or part files in a temporary directory
-        // beside the long file, joined in run order at the end.
-        let parts = match &destination {
-            Destination::Dir(_) => None,
-            Destination::Long(path) => Some(
-                tempfile::Builder::new()
-                    .prefix(".armdyn-batch-")
-                    .tempdir_in(match output::target("-o", path)? {
-                        output::Target::File(file) => output_parent(&file).to_path_buf(),
-                        _ => std::env::temp_dir(),
-                    })
-                    .map_err(|e| {
-                        Failure::failed(format!(
-                            "cannot create a temporary directory beside {}: {e}",
-                            path.display()
-                        ))
-                    })?,
-            ),
-        };
-        // Removed on an interrupt, with the part files in it.
-        let parts_guard = match (&destination, &parts) {
-            (Destination::Long(path), Some(parts)) => {
-                Some(crate::interrupt::register_dir(parts.path(), path))
-            }
-            _ => None,
-        };
-        let dir = match (&destination, &parts) {
-            (Destination::Dir(dir), _) => dir.clone(),
-            (_, Some(parts)) => parts.path().to_path_buf(),
-            _ => unreachable!(),
-        };
-        let paths: Vec<PathBuf> = plan
-            .rows
-            .iter()
-            .map(|r| dir.join(format!("{}.csv", r.name)))
-            .collect();
-        if paths.contains(&summary_path) {
-            return Err(Failure::input(format!(
-                "the summary {} would overwrite a run's rows; rename that run or give --summary",
-                summary_path.display()
-            )));
-        }
-        let sinks = Files { paths };
-        let rows = &plan.rows;
         // Each run's arm, or the problems of its parameters (an arm that does not take a valid
         // model's values is an internal error, which stops the batch before it starts).
-        let arms: Vec<Result<A, Rejection>> = rows
+        let arms: Vec<Result<A, Rejection>> = plan
+            .rows
             .iter()
             .map(|row| {
                 let varied = apply(&model, &row.params);
@@ -579,97 +533,329 @@ impl Task for Batch {
                 }
             })
             .collect::<Result<_, Failure>>()?;
-        let runs = |i: usize| -> Result<BatchRun<A, ConstantTorque<f64, N>, N>, Rejection> {
-            let row = &rows[i];
-            let arm = arms[i].clone()?;
-            let pick = |given: &[Option<f64>], default: &SVector<f64, N>| {
-                SVector::<f64, N>::from_fn(|j, _| given[j].unwrap_or(default[j]))
-            };
-            Ok(BatchRun {
-                arm,
-                input: ConstantTorque(pick(&row.tau, &tau)),
-                q0: pick(&row.q0, &q0),
-                qd0: pick(&row.qd0, &qd0),
-                options: SimOptions::new(row.method, row.t_end, row.dt),
+        execute::<A, N, 2>(&args, &plan, info, &arms)
+    }
+}
+
+/// The batch run on a spatial chain's compiled equations: one compilation, each row on a view
+/// of the code with its own parameter values.
+struct SpatialBatch {
+    args: SimulateArgs,
+    /// The chain as loaded (its parameters are checked on its fixed joints merged, as the
+    /// derivation numbers them).
+    model: SpatialModel,
+    batch: PathBuf,
+}
+
+impl SpatialTask for SpatialBatch {
+    type Output = ();
+
+    fn run_spatial<const N: usize>(
+        self,
+        arms: SpatialArms<'static, N>,
+        info: &ArmInfo,
+    ) -> Result<(), Failure> {
+        let SpatialBatch { args, model, batch } = self;
+        let code = arms::compiled(&arms)?.compiled();
+        let parameters = code.parameters();
+        let names: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
+        let plan = read_plan(&batch, &names, N, &args)?;
+        check_outputs(&args, &batch, &plan)?;
+        let merged = model.merge_fixed();
+        // Each run's parameter values, or the problems they make.
+        let values: Vec<Result<Vec<f64>, Rejection>> = plan
+            .rows
+            .iter()
+            .map(|row| {
+                let mut values = code.values().to_vec();
+                for (v, given) in values.iter_mut().zip(&row.params) {
+                    if let Some(x) = given {
+                        *v = *x;
+                    }
+                }
+                let varied = apply_spatial(&merged, parameters, &values);
+                match varied.validate() {
+                    Ok(()) => Ok(values),
+                    Err(problems) => Err(Rejection::InvalidModel(located(
+                        problems,
+                        &merged,
+                        parameters,
+                        &row.params,
+                    ))),
+                }
             })
-        };
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(rows.len() as u64);
-            if let Some(style) = crate::units::progress_style(
-                "simulating {bar:40} {pos}/{len} runs, {elapsed} (eta {eta})",
-            ) {
-                bar.set_style(style);
-            }
-            bar
-        });
-        let progress = |_: usize| {
-            if let Some(bar) = &bar {
-                bar.inc(1);
-            }
-        };
-        let options = BatchOptions {
-            threads: args.batch.threads.map(|t| t as usize),
-            progress: Some(&progress),
-        };
-        let start = Instant::now();
-        let reports = simulate_batch(rows.len(), runs, &sinks, &options)
-            .map_err(|e| Failure::failed(e.to_string()))?;
-        if let Some(bar) = &bar {
-            bar.finish_and_clear();
-        }
-        let elapsed = start.elapsed().as_secs_f64();
-        if let (Destination::Long(path), Some(_)) = (&destination, &parts) {
-            join_long::<N>(path, rows, &sinks.paths, &reports)?;
-        }
-        drop(parts);
-        drop(parts_guard);
-        write_summary::<N>(&summary_path, rows, &reports)?;
-        let failed: Vec<_> = reports
-            .iter()
-            .filter(|r| !r.status.is_completed())
             .collect();
-        let threads = args.batch.threads.map_or_else(
-            || std::thread::available_parallelism().map_or(1, |n| n.get()),
-            |t| t as usize,
-        );
-        let simulated: f64 = reports
+        // A view the code refuses for valid values is an internal error.
+        let arms: Vec<Result<CompiledArm<'_, N>, Rejection>> = values
             .iter()
-            .filter_map(|r| Some(r.summary.last?.t - r.summary.first?.t))
-            .sum();
-        rows::note(&format!(
-            "simulated {} runs of {} on {threads} thread{} in {} s ({} simulated s per wall s): \
-             {} completed, {} failed; rows in {}, summary in {}",
-            reports.len(),
-            info.name,
-            if threads == 1 { "" } else { "s" },
-            units::wall(elapsed),
-            units::sig(simulated / elapsed.max(1e-9)),
-            reports.len() - failed.len(),
-            failed.len(),
-            match &destination {
-                Destination::Dir(d) => d.display().to_string(),
-                Destination::Long(p) => p.display().to_string(),
-            },
+            .map(|v| match v {
+                Ok(values) => code
+                    .arm_with::<N>(values)
+                    .map(Ok)
+                    .map_err(|e| Failure::failed(format!("internal error: {e}"))),
+                Err(why) => Ok(Err(why.clone())),
+            })
+            .collect::<Result<_, Failure>>()?;
+        execute::<CompiledArm<'_, N>, N, 3>(&args, &plan, info, &arms)
+    }
+}
+
+/// The joint index in `merged.joints` of each movable joint, in order (the derivation's
+/// joint numbers).
+fn movable_positions(merged: &SpatialModel) -> Vec<usize> {
+    merged
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.kind.is_movable())
+        .map(|(k, _)| k)
+        .collect()
+}
+
+/// `merged` (a chain with its fixed joints merged) with the values `values` of its derived
+/// `parameters`, each set on the field its symbol stands for: `g` scales the gravity vector
+/// (its direction kept), masses, centres of mass and inertias (about the centre of mass) the
+/// moved link's, dampings and origin translations the joint's, a joint-less translation the
+/// tip's.
+fn apply_spatial(merged: &SpatialModel, parameters: &[Parameter], values: &[f64]) -> SpatialModel {
+    let mut varied = merged.clone();
+    let positions = movable_positions(merged);
+    let axis = |c: &str| match c {
+        "y" => 1,
+        "z" => 2,
+        _ => 0,
+    };
+    for (p, &v) in parameters.iter().zip(values) {
+        let joint = p.joint.and_then(|j| positions.get(j).copied());
+        match (p.kind, joint) {
+            (SpatialKind::Gravity, _) => {
+                let norm = varied.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
+                if norm > 0.0 {
+                    varied.gravity = varied.gravity.map(|g| g / norm * v);
+                }
+            }
+            (SpatialKind::Length, None) => varied.tip.xyz[axis(p.component)] = v,
+            (_, None) => {}
+            (SpatialKind::Mass, Some(j)) => varied.joints[j].link.mass = v,
+            (SpatialKind::Com, Some(j)) => varied.joints[j].link.com[axis(p.component)] = v,
+            (SpatialKind::Inertia, Some(j)) => {
+                let i = &mut varied.joints[j].link.inertia;
+                match p.component {
+                    "xx" => i.ixx = v,
+                    "yy" => i.iyy = v,
+                    "zz" => i.izz = v,
+                    "xy" => i.ixy = v,
+                    "xz" => i.ixz = v,
+                    _ => i.iyz = v,
+                }
+            }
+            (SpatialKind::Damping, Some(j)) => varied.joints[j].damping = v,
+            (SpatialKind::Length, Some(j)) => {
+                varied.joints[j].origin.xyz[axis(p.component)] = v;
+            }
+        }
+    }
+    varied
+}
+
+/// The problems of a run's parameters, each message led by the row's values of the
+/// parameters of the joint (or the gravity) it is about, so that it names the batch file's
+/// columns: `m2 = -3: joints[2].link.mass …`.
+fn located(
+    problems: Vec<FieldError>,
+    merged: &SpatialModel,
+    parameters: &[Parameter],
+    given: &[Option<f64>],
+) -> Vec<FieldError> {
+    let positions = movable_positions(merged);
+    problems
+        .into_iter()
+        .map(|mut problem| {
+            let cells: Vec<String> = parameters
+                .iter()
+                .zip(given)
+                .filter_map(|(p, v)| {
+                    let v = (*v)?;
+                    let about = match p.joint.and_then(|j| positions.get(j)) {
+                        Some(&k) => problem.field.starts_with(&format!("joints[{}].", k + 1)),
+                        None if p.kind == SpatialKind::Gravity => problem.field == "gravity",
+                        None => problem.field.starts_with("tip"),
+                    };
+                    about.then(|| format!("{} = {v}", p.name))
+                })
+                .collect();
+            if !cells.is_empty() {
+                problem.message = format!("{}: {}", cells.join(", "), problem.message);
+            }
+            problem
+        })
+        .collect()
+}
+
+/// The runs of `plan` on `arms` (one per row: the arm with the row's parameters, or why it
+/// has none), with the command line's defaults, written as the options say: the rows, the
+/// summary and a note of what ran.
+fn execute<A, const N: usize, const D: usize>(
+    args: &SimulateArgs,
+    plan: &Plan,
+    info: &ArmInfo,
+    arms: &[Result<A, Rejection>],
+) -> Result<(), Failure>
+where
+    A: ArmDynamics<f64, N> + HandKinematics<f64, N, D> + Clone + Sync,
+{
+    let q0 = joint_vector::<N>("--q0", args.q0.as_deref(), Measure::Angle, info, false)?
+        .unwrap_or_else(SVector::zeros);
+    let qd0 = joint_vector::<N>("--qd0", args.qd0.as_deref(), Measure::Rate, info, false)?
+        .unwrap_or_else(SVector::zeros);
+    let tau = joint_vector::<N>(
+        "--torque",
+        args.torque.as_deref(),
+        Measure::Torque,
+        info,
+        true,
+    )?
+    .unwrap_or_else(SVector::zeros);
+    let destination = match (&args.batch.out_dir, &args.output) {
+        (Some(dir), _) => Destination::Dir(dir.clone()),
+        (None, Some(path)) => Destination::Long(path.clone()),
+        (None, None) => unreachable!("checked in `run`"),
+    };
+    let summary_path = summary_path(args, &destination);
+    // Where each run's rows go: the directory, or part files in a temporary directory
+    // beside the long file, joined in run order at the end.
+    let parts = match &destination {
+        Destination::Dir(_) => None,
+        Destination::Long(path) => Some(
+            tempfile::Builder::new()
+                .prefix(".armdyn-batch-")
+                .tempdir_in(match output::target("-o", path)? {
+                    output::Target::File(file) => output_parent(&file).to_path_buf(),
+                    _ => std::env::temp_dir(),
+                })
+                .map_err(|e| {
+                    Failure::failed(format!(
+                        "cannot create a temporary directory beside {}: {e}",
+                        path.display()
+                    ))
+                })?,
+        ),
+    };
+    // Removed on an interrupt, with the part files in it.
+    let parts_guard = match (&destination, &parts) {
+        (Destination::Long(path), Some(parts)) => {
+            Some(crate::interrupt::register_dir(parts.path(), path))
+        }
+        _ => None,
+    };
+    let dir = match (&destination, &parts) {
+        (Destination::Dir(dir), _) => dir.clone(),
+        (_, Some(parts)) => parts.path().to_path_buf(),
+        _ => unreachable!(),
+    };
+    let paths: Vec<PathBuf> = plan
+        .rows
+        .iter()
+        .map(|r| dir.join(format!("{}.csv", r.name)))
+        .collect();
+    if paths.contains(&summary_path) {
+        return Err(Failure::input(format!(
+            "the summary {} would overwrite a run's rows; rename that run or give --summary",
             summary_path.display()
+        )));
+    }
+    let sinks = Files { paths };
+    let rows = &plan.rows;
+    let runs = |i: usize| -> Result<BatchRun<A, ConstantTorque<f64, N>, N>, Rejection> {
+        let row = &rows[i];
+        let arm = arms[i].clone()?;
+        let pick = |given: &[Option<f64>], default: &SVector<f64, N>| {
+            SVector::<f64, N>::from_fn(|j, _| given[j].unwrap_or(default[j]))
+        };
+        Ok(BatchRun {
+            arm,
+            input: ConstantTorque(pick(&row.tau, &tau)),
+            q0: pick(&row.q0, &q0),
+            qd0: pick(&row.qd0, &qd0),
+            options: SimOptions::new(row.method, row.t_end, row.dt),
+        })
+    };
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(rows.len() as u64);
+        if let Some(style) = crate::units::progress_style(
+            "simulating {bar:40} {pos}/{len} runs, {elapsed} (eta {eta})",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    });
+    let progress = |_: usize| {
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    };
+    let options = BatchOptions {
+        threads: args.batch.threads.map(|t| t as usize),
+        progress: Some(&progress),
+    };
+    let start = Instant::now();
+    let reports = simulate_batch(rows.len(), runs, &sinks, &options)
+        .map_err(|e| Failure::failed(e.to_string()))?;
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let elapsed = start.elapsed().as_secs_f64();
+    if let (Destination::Long(path), Some(_)) = (&destination, &parts) {
+        join_long::<N, D>(path, rows, &sinks.paths, &reports)?;
+    }
+    drop(parts);
+    drop(parts_guard);
+    write_summary::<N, D>(&summary_path, rows, &reports)?;
+    let failed: Vec<_> = reports
+        .iter()
+        .filter(|r| !r.status.is_completed())
+        .collect();
+    let threads = args.batch.threads.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        |t| t as usize,
+    );
+    let simulated: f64 = reports
+        .iter()
+        .filter_map(|r| Some(r.summary.last?.t - r.summary.first?.t))
+        .sum();
+    rows::note(&format!(
+        "simulated {} runs of {} on {threads} thread{} in {} s ({} simulated s per wall s): \
+             {} completed, {} failed; rows in {}, summary in {}",
+        reports.len(),
+        info.name,
+        if threads == 1 { "" } else { "s" },
+        units::wall(elapsed),
+        units::sig(simulated / elapsed.max(1e-9)),
+        reports.len() - failed.len(),
+        failed.len(),
+        match &destination {
+            Destination::Dir(d) => d.display().to_string(),
+            Destination::Long(p) => p.display().to_string(),
+        },
+        summary_path.display()
+    ));
+    for r in failed.iter().take(10) {
+        let row = &rows[r.run];
+        rows::warning(&format!(
+            "run {} ({}:{}): {}",
+            row.name, plan.file, row.line, r.status
         ));
-        for r in failed.iter().take(10) {
-            let row = &rows[r.run];
-            rows::warning(&format!(
-                "run {} ({}:{}): {}",
-                row.name, plan.file, row.line, r.status
-            ));
-        }
-        if failed.is_empty() {
-            Ok(())
-        } else {
-            Err(Failure::failed(format!(
-                "{} of {} runs failed (the others completed); every run's status and reason \
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::failed(format!(
+            "{} of {} runs failed (the others completed); every run's status and reason \
                  are in {}",
-                failed.len(),
-                reports.len(),
-                summary_path.display()
-            )))
-        }
+            failed.len(),
+            reports.len(),
+            summary_path.display()
+        )))
     }
 }
 
@@ -689,20 +875,20 @@ fn summary_path(args: &SimulateArgs, destination: &Destination) -> PathBuf {
     }
 }
 
-type Reports<const N: usize> = [RunReport<N, RowStats<N>, SinkError>];
+type Reports<const N: usize, const D: usize> = [RunReport<N, RowStats<N, D>, SinkError, D>];
 
 /// Joins the runs' part files into the long file `path` (a `run` column first), in run
 /// order, atomically.
-fn join_long<const N: usize>(
+fn join_long<const N: usize, const D: usize>(
     path: &Path,
     rows: &[Row],
     parts: &[PathBuf],
-    reports: &Reports<N>,
+    reports: &Reports<N, D>,
 ) -> Result<(), Failure> {
     let shown = path.display().to_string();
     output::write_file(path, |out| {
         let failed = |e: std::io::Error| Failure::failed(format!("cannot write {shown}: {e}"));
-        writeln!(out, "run,{}", header(N).join(",")).map_err(failed)?;
+        writeln!(out, "run,{}", header_in(N, D).join(",")).map_err(failed)?;
         for (report, (row, part)) in reports.iter().zip(rows.iter().zip(parts)) {
             if report.output.is_none() {
                 continue;
@@ -730,10 +916,10 @@ fn status_name<const N: usize, E>(status: &RunStatus<N, E>) -> &'static str {
 
 /// Writes the summary: one line per run with its status, reason, final row, energy drift and
 /// the work done by its constant torques.
-fn write_summary<const N: usize>(
+fn write_summary<const N: usize, const D: usize>(
     path: &Path,
     rows: &[Row],
-    reports: &Reports<N>,
+    reports: &Reports<N, D>,
 ) -> Result<(), Failure> {
     let shown = path.display().to_string();
     output::write_file(path, |out| {
@@ -797,19 +983,14 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let Some(batch) = args.batch.batch.clone() else {
         unreachable!("called with --batch");
     };
-    let model = match shipped::load_any(&args.model)? {
-        AnyModel::Planar(model) => model,
-        AnyModel::Spatial(model) => {
-            return Err(Failure::input(format!(
-                "--batch runs planar arms only; `{}` is a spatial model ({} joints in 3-D): \
-                 simulate its runs one at a time (`armdyn simulate {} --q0 …`)",
-                args.model,
-                model.dof(),
-                args.model
-            )));
-        }
-    };
     let origin = arms::origin(&args.model);
+    let model = spatial::load(&args.model, &args.chain)?;
+    if let (Loaded::Spatial(_), crate::compiled::Engine::Reference) = (&model, args.engine) {
+        return Err(Failure::input(
+            "--batch runs a spatial chain on its compiled equations (each run with its own \
+             parameter values); --engine reference runs one simulation at a time",
+        ));
+    }
     match (&args.batch.out_dir, &args.output) {
         (Some(dir), _) => {
             if dir.exists() && !dir.is_dir() {
@@ -845,8 +1026,37 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             path.display()
         )));
     }
-    let plan = read_plan(&batch, &model, &args)?;
-    // No output may be an input: the rows, the summary and every run's file.
+    match model {
+        Loaded::Planar(model) => {
+            let names: Vec<String> = parameters(&model).into_iter().map(|(n, _)| n).collect();
+            let plan = read_plan(&batch, &names, model.dof(), &args)?;
+            check_outputs(&args, &batch, &plan)?;
+            arms::with_arm(
+                &model,
+                &origin,
+                Batch {
+                    args,
+                    model: model.clone(),
+                    plan,
+                },
+            )
+        }
+        // The batch file is read once the chain is compiled: its parameters are the code's.
+        Loaded::Spatial(model) => arms::with_spatial_arm(
+            &model,
+            &origin,
+            SpatialBatch {
+                args,
+                model: model.clone(),
+                batch,
+            },
+        ),
+    }
+}
+
+/// Checks that no output is an input (the rows, the summary and every run's file) and
+/// creates the output directory.
+fn check_outputs(args: &SimulateArgs, batch: &Path, plan: &Plan) -> Result<(), Failure> {
     let summary = match (&args.batch.summary, &args.batch.out_dir, &args.output) {
         (Some(path), _, _) => Some(path.clone()),
         (None, Some(dir), _) => Some(dir.join("summary.csv")),
@@ -868,7 +1078,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         &outputs,
         &[
             ("the model", output::model_file(&args.model)),
-            ("--batch", Some(&batch)),
+            ("--batch", Some(batch)),
         ],
     )?;
     if let Some(dir) = &args.batch.out_dir {
@@ -876,20 +1086,13 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::failed(format!("cannot create {}: {e}", dir.display())))?;
         output::check_file("--out-dir", &dir.join("run.csv"), &[])?;
     }
-    arms::with_arm(
-        &model,
-        &origin,
-        Batch {
-            args,
-            model: model.clone(),
-            plan,
-        },
-    )
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shipped;
 
     #[test]
     fn applied_values_are_the_symbol_tables_parameters() {

@@ -436,26 +436,274 @@ fn the_summary_has_the_torques_work_and_cells_warn_as_the_options_do() {
     }
 }
 
+/// A spatial pendulum: one revolute joint about x, its centre of mass `r` below the axis,
+/// inertia `i` about the centre of mass, gravity `g` down the z axis.
+fn pendulum(m: f64, r: f64, i: f64, g: f64) -> String {
+    format!(
+        "name = \"pendulum\"\ngravity = [0.0, 0.0, -{g}]\nbase = \"base\"\n\n[[joints]]\n\
+         name = \"hinge\"\ntype = \"revolute\"\naxis = [1, 0, 0]\n[joints.link]\n\
+         name = \"bob\"\nmass = {m}\ncom = [0, 0, -{r}]\n\
+         inertia = {{ ixx = {i}, iyy = {i}, izz = {i} }}\n"
+    )
+}
+
+/// The rows of a run's CSV as numbers, with its header.
+fn table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+/// Each row of a spatial batch is the single run of the model with that row's parameter values,
+/// byte for byte (the chain compiled once, each row on its own values), for fixed-step RK4 and
+/// the adaptive Dormand–Prince; the small swings follow the linear pendulum's closed form
+/// `q(t) = q₀ cos ωt`, `ω² = m g r / (I + m r²)`, with each row's values, and a large swing
+/// conserves `T + U`.
 #[test]
-fn a_spatial_model_is_refused_saying_the_batch_is_planar_only() {
+fn spatial_runs_equal_the_single_runs_and_the_pendulum_closed_form() {
     let dir = tempfile::tempdir().unwrap();
-    fs::write(dir.path().join("runs.csv"), "run,q1\na,0.5\n").unwrap();
+    fs::write(
+        dir.path().join("pendulum.toml"),
+        pendulum(1.0, 0.4, 0.05, 9.81),
+    )
+    .unwrap();
+    // run, m1, c1z (the centre of mass lies at z = −r), I1xx = I1yy = I1zz, g, q1.
+    let rows = [
+        ("a", 2.0, 0.5, 0.1, 9.81, 1e-3),
+        ("b", 0.5, 0.3, 0.02, 3.7, 1e-3),
+        ("c", 1.0, 0.4, 0.05, 9.81, 1e-3),
+        ("swing", 3.0, 0.25, 0.2, 9.81, 2.0),
+    ];
+    let mut file = String::from("run,m1,c1z,I1xx,I1yy,I1zz,g,q1\n");
+    for (name, m, r, i, g, q) in rows {
+        // Row c leaves the parameters to the model.
+        if name == "c" {
+            file += &format!("{name},,,,,,,{q}\n");
+        } else {
+            file += &format!("{name},{m},-{r},{i},{i},{i},{g},{q}\n");
+        }
+    }
+    fs::write(dir.path().join("runs.csv"), file).unwrap();
+    let t_end = 1.2;
+    for method in ["rk4", "dopri5"] {
+        let out = armdyn(dir.path())
+            .args(["simulate", "pendulum.toml", "--batch", "runs.csv"])
+            .args(["--out-dir", method, "--method", method, "--dt", "0.05"])
+            .args(["--t-end", &t_end.to_string(), "--threads", "2"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = stderr(&out);
+        assert!(text.contains("simulated 4 runs of pendulum"), "{text}");
+        assert!(text.contains("4 completed, 0 failed"), "{text}");
+        for (name, m, r, i, g, q) in rows {
+            let model = dir.path().join(format!("{name}.toml"));
+            fs::write(&model, pendulum(m, r, i, g)).unwrap();
+            let single = dir.path().join(format!("{name}-{method}.csv"));
+            let out = armdyn(dir.path())
+                .args(["simulate", model.to_str().unwrap(), "--method", method])
+                .args(["--dt", "0.05", "--t-end", &t_end.to_string()])
+                .args(["--q0", &q.to_string(), "-o", single.to_str().unwrap()])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{}", stderr(&out));
+            let batch = dir.path().join(method).join(format!("{name}.csv"));
+            assert_eq!(
+                fs::read(&batch).unwrap(),
+                fs::read(&single).unwrap(),
+                "{method} run {name}"
+            );
+            let (head, table) = table(&batch);
+            assert_eq!(head.last().map(String::as_str), Some("hand_z"));
+            let col = |c: &str| head.iter().position(|h| h == c).unwrap();
+            let (t, q1, total) = (col("t"), col("q1"), col("total"));
+            assert_eq!(table.len(), 25, "{method} run {name}");
+            if q < 0.01 {
+                let omega = (m * g * r / (i + m * r * r)).sqrt();
+                for row in &table {
+                    let want = q * (omega * row[t]).cos();
+                    // The nonlinearity is (q₀²/16) of the period, the integrator's error smaller.
+                    assert!(
+                        (row[q1] - want).abs() < 2e-3 * q,
+                        "{method} run {name} at t = {}: {} vs {want}",
+                        row[t],
+                        row[q1]
+                    );
+                }
+            } else {
+                // The swing's energy m g r (1 − cos q₀) is kept to 1e-7 of itself.
+                let energy = m * g * r * (1.0 - q.cos());
+                for row in &table {
+                    let drift = (row[total] - table[0][total]).abs();
+                    assert!(drift < 1e-7 * energy, "{method} at t = {}: {drift}", row[t]);
+                }
+            }
+        }
+    }
+}
+
+/// The shipped UR5 (a DH table) in a batch: rows varying gravity and the start equal the
+/// single runs of the model file with that gravity, whatever the number of threads.
+#[test]
+fn ur5_batch_rows_equal_single_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let model =
+        fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/ur5.toml"))
+            .unwrap();
+    assert_eq!(model.matches("gravity = [0.0, 0.0, -9.81]").count(), 1);
+    fs::write(
+        dir.path().join("runs.csv"),
+        "run,g,q2,qd3\nmoon,1.62,-0.5,0.3\nearth,,0.2,\n",
+    )
+    .unwrap();
+    for threads in ["1", "2"] {
+        let out = armdyn(dir.path())
+            .args([
+                "simulate",
+                "ur5",
+                "--batch",
+                "runs.csv",
+                "--out-dir",
+                threads,
+            ])
+            .args(["--method", "rk4", "--t-end", "0.2", "--dt", "0.05"])
+            .args(["--threads", threads])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    for (name, g, q0, qd0) in [
+        ("moon", "1.62", "0,-0.5,0,0,0,0", "0,0,0.3,0,0,0"),
+        ("earth", "9.81", "0,0.2,0,0,0,0", "0,0,0,0,0,0"),
+    ] {
+        let varied = model.replace(
+            "gravity = [0.0, 0.0, -9.81]",
+            &format!("gravity = [0.0, 0.0, -{g}]"),
+        );
+        let file = dir.path().join(format!("{name}.toml"));
+        fs::write(&file, varied).unwrap();
+        let single = dir.path().join(format!("{name}-single.csv"));
+        let out = armdyn(dir.path())
+            .args(["simulate", file.to_str().unwrap(), "--method", "rk4"])
+            .args(["--t-end", "0.2", "--dt", "0.05", "--q0", q0, "--qd0", qd0])
+            .args(["-o", single.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+        let single = fs::read(&single).unwrap();
+        for threads in ["1", "2"] {
+            let batch = fs::read(dir.path().join(threads).join(format!("{name}.csv"))).unwrap();
+            assert_eq!(batch, single, "run {name} on {threads} threads");
+        }
+    }
+}
+
+/// A spatial batch's errors: an unknown or folded parameter names the valid ones at its
+/// header cell; a row of the wrong length is located; a negative mass or inertia rejects its
+/// run alone, naming the column and the field; a URDF chain runs like a model file.
+#[test]
+fn spatial_batch_errors_are_located() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(
+        dir.path().join("pendulum.toml"),
+        pendulum(1.0, 0.4, 0.05, 9.81),
+    )
+    .unwrap();
+    let batch = |file: &str| {
+        fs::write(dir.path().join("runs.csv"), file).unwrap();
+        armdyn(dir.path())
+            .args([
+                "simulate",
+                "pendulum.toml",
+                "--batch",
+                "runs.csv",
+                "-o",
+                "long.csv",
+            ])
+            .args(["--t-end", "0.1", "--method", "rk4"])
+            .output()
+            .unwrap()
+    };
+    // c1x is 0 in the model: folded into the code, no parameter.
+    let out = batch("q1,c1x\n0.1,0.2\n");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(
+        e.contains(
+            "runs.csv:1:4: unknown column `c1x`; the columns are run, g, m1, c1z, I1xx, I1yy, \
+             I1zz, q1…q1"
+        ),
+        "{e}"
+    );
+    let out = batch("q1,m1\n0.1,2\n0.2\n");
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(
+        e.contains("runs.csv:3: 1 cells; the header has 2 columns (q1,m1)"),
+        "{e}"
+    );
+    assert!(!dir.path().join("long.csv").exists());
+    let out = batch("run,m1,I1yy\nok,2,\nlight,-2,\nflat,,-0.5\n");
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(
+        e.contains("2 of 3 runs failed (the others completed)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("run light (runs.csv:3): not run: m1 = -2: joints[1].link.mass"),
+        "{e}"
+    );
+    assert!(
+        e.contains("run flat (runs.csv:4): not run: I1yy = -0.5: joints[1].link.inertia"),
+        "{e}"
+    );
+    let summary = fs::read_to_string(dir.path().join("long-summary.csv")).unwrap();
+    let lines: Vec<&str> = summary.lines().collect();
+    assert!(lines[1].starts_with("ok,2,completed,,11,0.1,"), "{summary}");
+    assert!(lines[2].starts_with("light,3,rejected,"), "{summary}");
+    assert!(lines[3].starts_with("flat,4,rejected,"), "{summary}");
+    // --engine reference runs one simulation at a time.
     let out = armdyn(dir.path())
-        .args(["simulate", "ur5", "--batch", "runs.csv", "-o", "long.csv"])
+        .args([
+            "simulate",
+            "pendulum.toml",
+            "--batch",
+            "runs.csv",
+            "-o",
+            "x.csv",
+        ])
+        .args(["--engine", "reference"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    let text = stderr(&out);
     assert!(
-        text.contains("--batch runs planar arms only; `ur5` is a spatial model (6 joints in 3-D)"),
-        "{text}"
+        stderr(&out).contains("--engine reference runs one"),
+        "{}",
+        stderr(&out)
     );
-    assert!(!dir.path().join("long.csv").exists());
-    // The help says so too.
-    let help = armdyn(dir.path())
-        .args(["simulate", "--help"])
+    // A URDF chain: the row equals the single run.
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../model/tests/data/scara.urdf");
+    let urdf = urdf.to_str().unwrap();
+    fs::write(dir.path().join("runs.csv"), "run,q1,q2\narm,0.3,-0.2\n").unwrap();
+    let out = armdyn(dir.path())
+        .args(["simulate", urdf, "--batch", "runs.csv", "--out-dir", "urdf"])
+        .args(["--t-end", "0.1", "--method", "rk4"])
         .output()
         .unwrap();
-    let help = String::from_utf8_lossy(&help.stdout).into_owned();
-    assert!(help.contains("Planar models only"), "{help}");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = armdyn(dir.path())
+        .args(["simulate", urdf, "--t-end", "0.1", "--method", "rk4"])
+        .args(["--q0", "0.3,-0.2,0,0", "-o", "single.csv"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(
+        fs::read(dir.path().join("urdf/arm.csv")).unwrap(),
+        fs::read(dir.path().join("single.csv")).unwrap()
+    );
 }
