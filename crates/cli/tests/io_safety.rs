@@ -673,7 +673,12 @@ fn help_texts_speak_of_both_kinds_of_arm() {
     for command in ["plan", "track", "inverse", "kinematics"] {
         assert!(!help(&[command]).contains("<X,Y>"), "{command}");
     }
-    assert!(help(&["simulate"]).contains("Planar models only"));
+    // --batch runs spatial chains too, on their compiled code.
+    let simulate = help(&["simulate"])
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(simulate.contains("A spatial chain is compiled once and every run uses that code"));
     assert!(help(&["plot"]).contains("accelerations"));
     assert!(help(&["linearize"]).contains(".urdf"));
     // What runs compiled code, said where it is true.
