@@ -41,7 +41,9 @@ use armdyn_sim::{
     BatchOptions, BatchRun, BatchSinks, Method, Rejection, RunReport, RunStatus, SimOptions,
     header_in, simulate_batch,
 };
-use armdyn_spatial::{Parameter, ParameterKind as SpatialKind};
+use armdyn_spatial::{
+    Parameter, ParameterKind as SpatialKind, model_with_values, movable_positions,
+};
 use armdyn_symbolic::{Kind, ParameterKind, Symbols};
 use clap::Args;
 use indicatif::ProgressBar;
@@ -573,7 +575,7 @@ impl SpatialTask for SpatialBatch {
                         *v = *x;
                     }
                 }
-                let varied = apply_spatial(&merged, parameters, &values);
+                let varied = model_with_values(&merged, parameters, &values);
                 match varied.validate() {
                     Ok(()) => Ok(values),
                     Err(problems) => Err(Rejection::InvalidModel(located(
@@ -598,64 +600,6 @@ impl SpatialTask for SpatialBatch {
             .collect::<Result<_, Failure>>()?;
         execute::<CompiledArm<'_, N>, N, 3>(&args, &plan, info, &arms)
     }
-}
-
-/// The joint index in `merged.joints` of each movable joint, in order (the derivation's
-/// joint numbers).
-fn movable_positions(merged: &SpatialModel) -> Vec<usize> {
-    merged
-        .joints
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| j.kind.is_movable())
-        .map(|(k, _)| k)
-        .collect()
-}
-
-/// `merged` (a chain with its fixed joints merged) with the values `values` of its derived
-/// `parameters`, each set on the field its symbol stands for: `g` scales the gravity vector
-/// (its direction kept), masses, centres of mass and inertias (about the centre of mass) the
-/// moved link's, dampings and origin translations the joint's, a joint-less translation the
-/// tip's.
-fn apply_spatial(merged: &SpatialModel, parameters: &[Parameter], values: &[f64]) -> SpatialModel {
-    let mut varied = merged.clone();
-    let positions = movable_positions(merged);
-    let axis = |c: &str| match c {
-        "y" => 1,
-        "z" => 2,
-        _ => 0,
-    };
-    for (p, &v) in parameters.iter().zip(values) {
-        let joint = p.joint.and_then(|j| positions.get(j).copied());
-        match (p.kind, joint) {
-            (SpatialKind::Gravity, _) => {
-                let norm = varied.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
-                if norm > 0.0 {
-                    varied.gravity = varied.gravity.map(|g| g / norm * v);
-                }
-            }
-            (SpatialKind::Length, None) => varied.tip.xyz[axis(p.component)] = v,
-            (_, None) => {}
-            (SpatialKind::Mass, Some(j)) => varied.joints[j].link.mass = v,
-            (SpatialKind::Com, Some(j)) => varied.joints[j].link.com[axis(p.component)] = v,
-            (SpatialKind::Inertia, Some(j)) => {
-                let i = &mut varied.joints[j].link.inertia;
-                match p.component {
-                    "xx" => i.ixx = v,
-                    "yy" => i.iyy = v,
-                    "zz" => i.izz = v,
-                    "xy" => i.ixy = v,
-                    "xz" => i.ixz = v,
-                    _ => i.iyz = v,
-                }
-            }
-            (SpatialKind::Damping, Some(j)) => varied.joints[j].damping = v,
-            (SpatialKind::Length, Some(j)) => {
-                varied.joints[j].origin.xyz[axis(p.component)] = v;
-            }
-        }
-    }
-    varied
 }
 
 /// The problems of a run's parameters, each message led by the row's values of the

@@ -76,6 +76,7 @@
 
 mod print;
 mod standard;
+mod values;
 
 use std::collections::HashMap;
 use std::fmt;
@@ -91,6 +92,7 @@ pub use print::{
     symbol_text, to_json, to_latex, to_summary, to_sympy, to_unicode,
 };
 pub use standard::{STANDARD_NAMES, StandardRnea, derive_standard};
+pub use values::{model_with_values, movable_positions};
 
 /// What [`derive()`] leaves symbolic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -11,6 +11,8 @@ mod pinocchio;
 mod printers;
 #[path = "reference.rs"]
 mod reference;
+#[path = "values.rs"]
+mod values;
 
 /// Every `.rs` file in `tests/` is compiled: a module of this binary or a `[[test]]` of its own.
 #[test]
