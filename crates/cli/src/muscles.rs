@@ -14,7 +14,9 @@
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use armdyn_generated::chains::Chain3;
+use armdyn::jit::{CompiledArm, CompiledSpatial};
+use armdyn::{AnyArm, LoadOptions};
+use armdyn_generated::chains::{Chain3, Chain4, Chain5, Chain6};
 use armdyn_generated::{OneLinkArm, TwoLinkArm};
 use armdyn_model::{
     AngleConvention, AnyModel, Model, MuscleModel, MuscleSpec, SpatialModel, SpatialMuscleModel,
@@ -33,6 +35,7 @@ use armdyn_runtime::{ArmDerivatives, HandKinematics};
 use armdyn_sim::{Method, Sample, header_in};
 
 use crate::arms::ArmInfo;
+use crate::compiled::Engine;
 use crate::failure::Failure;
 use crate::output;
 use crate::shipped;
@@ -40,12 +43,49 @@ use crate::simulate::{SimulateArgs, joint_vector};
 use crate::units::{self, Measure};
 use armdyn_generated::select::FromModel;
 
-/// Most links of a planar muscle-driven arm that runs without compiling code.
-pub const MAX_JOINTS: usize = 3;
-/// Most movable joints of a spatial muscle-driven chain.
-pub const MAX_SPATIAL_JOINTS: usize = 4;
+/// Most links of a planar muscle-driven arm: the generated planar arms that have their
+/// derivatives (`ArmDerivatives`, for radau5's Jacobian), `Chain6` the largest.
+pub const MAX_JOINTS: usize = 6;
+/// Most movable joints of a spatial muscle-driven chain: those of a compiled arm.
+pub const MAX_SPATIAL_JOINTS: usize = armdyn::jit::MAX_JOINTS;
 /// Most muscles of such an arm.
-pub const MAX_MUSCLES: usize = 8;
+pub const MAX_MUSCLES: usize = 16;
+/// Planar arms of up to this many links and spatial chains of up to
+/// [`EXACT_SPATIAL_JOINTS`] joints run 1 to 8 muscles at their own count (no padding).
+const EXACT_JOINTS: usize = 3;
+/// See [`EXACT_JOINTS`].
+const EXACT_SPATIAL_JOINTS: usize = 4;
+
+/// The excitation, and so the constant activation, of a padding muscle: a full activation
+/// that stays put (`ȧ = 0` at `a = e`), and that an elastic tendon's explicit fibre
+/// formulation, which divides by the activation, accepts.
+const PADDING_EXCITATION: f64 = 1.0;
+
+/// `specs` padded to `capacity` muscles for a skeleton of `dof` joints. A padding muscle is a
+/// copy of the last one (so it shares its tendon and activation law) on a constant path with
+/// no moment arms, as long as its tendon at slack plus its fibre at optimal length: it
+/// exerts no joint torque (`τ = Σ rᵢ Fᵢ` with `rᵢ = 0`), and at the constant excitation
+/// [`PADDING_EXCITATION`] its activation and (elastic) fibre length are constant, so it does
+/// not change the model's motion. Its states are zero-error components for the integrators'
+/// step control, whose RMS norms count them: a padded run takes slightly different steps from
+/// an unpadded one, at the same tolerances.
+fn padded_specs(specs: &[MuscleSpec], capacity: usize, dof: usize) -> Vec<MuscleSpec> {
+    let mut out = specs.to_vec();
+    let Some(last) = specs.last() else {
+        return out;
+    };
+    for i in specs.len()..capacity {
+        let mut pad = last.clone();
+        pad.name = format!("padding{}", i + 1);
+        pad.path = armdyn_model::MusclePathSpec::Constant {
+            length: last.tendon_slack_length
+                + last.optimal_fiber_length * last.optimal_pennation_angle.cos(),
+            moment_arms: vec![0.0; dof],
+        };
+        out.push(pad);
+    }
+    out
+}
 
 /// The skeleton of a muscle-driven model.
 pub enum Skeleton {
@@ -250,6 +290,11 @@ pub fn spatial_path_equations(
 pub trait MuscleTask {
     /// What the command returns.
     type Output;
+    /// The implementation of a spatial chain's equations the command runs on (the compiled
+    /// one unless it says otherwise; planar skeletons are generated either way).
+    fn engine(&self) -> Engine {
+        Engine::Compiled
+    }
     /// Runs on `arm` (`N` joints, `K` muscles, the skeleton with the model's values, its hand
     /// in `D` dimensions: 2 planar, 3 spatial) whose muscles share `tendon`; `MR = 2N + K` and
     /// `ME = 2N + 2K` are the sizes of its rigid- and elastic-tendon states.
@@ -261,6 +306,44 @@ pub trait MuscleTask {
     ) -> Result<Self::Output, Failure>
     where
         A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy;
+
+    /// [`run`](MuscleTask::run) on an arm whose first `count` muscles are the model's and
+    /// whose others pad it to `K` ([`padded_specs`]: no torque; to be driven at
+    /// [`PADDING_EXCITATION`] and left out of every output). Commands that handle the padding
+    /// override this; by default an unpadded arm (`count == K`) goes to `run` and a padded
+    /// one is refused, naming the sizes that run unpadded.
+    ///
+    /// # Errors
+    /// An input error for a padded arm, else the command's.
+    fn run_padded<
+        A,
+        const D: usize,
+        const N: usize,
+        const K: usize,
+        const MR: usize,
+        const ME: usize,
+    >(
+        self,
+        arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
+        tendon: Tendon,
+        info: &ArmInfo,
+        count: usize,
+    ) -> Result<Self::Output, Failure>
+    where
+        Self: Sized,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
+    {
+        if count == K {
+            return self.run::<A, D, N, K, MR, ME>(arm, tendon, info);
+        }
+        Err(Failure::input(format!(
+            "model `{}` has {N} joints and {count} muscles; this command runs muscle-driven \
+             arms of up to 8 muscles on planar arms of up to {EXACT_JOINTS} links and spatial \
+             chains of up to {EXACT_SPATIAL_JOINTS} joints, and of 4 or 8 muscles on larger \
+             ones",
+            info.name
+        )))
+    }
 }
 
 fn build<A: FromModel, const N: usize, const K: usize>(
@@ -274,15 +357,178 @@ fn build<A: FromModel, const N: usize, const K: usize>(
     Ok((set.on(skeleton), tendon))
 }
 
-/// A spatial chain's muscle-driven arm: the reference chain with dual-number derivatives.
-type SpatialSkeleton<const N: usize> =
-    DualDerivatives<SpatialChain<f64, N>, SpatialChain<Dual64, N>>;
 use armdyn_runtime::dual::Dual64;
+use armdyn_runtime::nalgebra::{IsometryMatrix3, SMatrix};
+use armdyn_runtime::{ArmDynamics, DynamicsError, InverseDerivatives, TipPose};
+
+/// The reference chain with dual-number derivatives.
+type ReferenceSkeleton<const N: usize> =
+    DualDerivatives<SpatialChain<f64, N>, SpatialChain<Dual64, N>>;
+
+/// The skeleton of a spatial muscle-driven chain: the model's equations compiled to native
+/// code (with their compiled `∂τ/∂q`, `∂τ/∂q̇`), or with `--engine reference` the runtime's
+/// reference chain with dual-number derivatives. One type for both, so that each pair of sizes
+/// is one copy of the commands' code whichever engine runs it.
+#[derive(Clone, Copy, Debug)]
+pub enum SpatialSkeleton<const N: usize> {
+    /// The compiled equations.
+    Compiled(CompiledArm<'static, N>),
+    /// The reference chain.
+    Reference(ReferenceSkeleton<N>),
+}
+
+/// `$body` with `$a` bound to the skeleton's arm, whichever it is.
+macro_rules! on_skeleton {
+    ($s:expr, $a:ident => $body:expr) => {
+        match $s {
+            SpatialSkeleton::Compiled($a) => $body,
+            SpatialSkeleton::Reference($a) => $body,
+        }
+    };
+}
+
+impl<const N: usize> ArmDynamics<f64, N> for SpatialSkeleton<N> {
+    fn mass_matrix(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        on_skeleton!(self, a => a.mass_matrix(q))
+    }
+    fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.coriolis(q, qd))
+    }
+    fn coriolis_matrix(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        on_skeleton!(self, a => a.coriolis_matrix(q, qd))
+    }
+    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.gravity(q))
+    }
+    fn damping(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.damping(qd))
+    }
+    fn kinetic_energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
+        on_skeleton!(self, a => a.kinetic_energy(q, qd))
+    }
+    fn potential_energy(&self, q: &SVector<f64, N>) -> f64 {
+        on_skeleton!(self, a => a.potential_energy(q))
+    }
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.inverse_dynamics(q, qd, qdd))
+    }
+    fn bias_forces(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.bias_forces(q, qd))
+    }
+    fn mass_matrix_and_bias_forces(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+        on_skeleton!(self, a => a.mass_matrix_and_bias_forces(q, qd))
+    }
+    fn forward_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        on_skeleton!(self, a => a.forward_dynamics(q, qd, tau))
+    }
+    fn try_forward_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, DynamicsError> {
+        on_skeleton!(self, a => a.try_forward_dynamics(q, qd, tau))
+    }
+    fn total_energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
+        on_skeleton!(self, a => a.total_energy(q, qd))
+    }
+}
+
+impl<const N: usize> ArmDerivatives<f64, N> for SpatialSkeleton<N> {
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        qdd: &SVector<f64, N>,
+    ) -> InverseDerivatives<f64, N> {
+        on_skeleton!(self, a => a.inverse_dynamics_derivatives(q, qd, qdd))
+    }
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<armdyn_runtime::ForwardDerivatives<f64, N>, DynamicsError> {
+        on_skeleton!(self, a => a.forward_dynamics_derivatives(q, qd, tau))
+    }
+}
+
+impl<const N: usize> HandKinematics<f64, N, 3> for SpatialSkeleton<N> {
+    fn hand_position(&self, q: &SVector<f64, N>) -> SVector<f64, 3> {
+        on_skeleton!(self, a => a.hand_position(q))
+    }
+    fn hand_jacobian(&self, q: &SVector<f64, N>) -> SMatrix<f64, 3, N> {
+        on_skeleton!(self, a => a.hand_jacobian(q))
+    }
+    fn hand_jacobian_dot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, 3, N> {
+        on_skeleton!(self, a => a.hand_jacobian_dot(q, qd))
+    }
+    fn com_positions(&self, q: &SVector<f64, N>) -> [SVector<f64, 3>; N] {
+        on_skeleton!(self, a => a.com_positions(q))
+    }
+    fn joint_positions(&self, q: &SVector<f64, N>) -> [SVector<f64, 3>; N] {
+        on_skeleton!(self, a => a.joint_positions(q))
+    }
+}
+
+impl<const N: usize> TipPose<f64, N> for SpatialSkeleton<N> {
+    fn tip_pose(&self, q: &SVector<f64, N>) -> IsometryMatrix3<f64> {
+        on_skeleton!(self, a => a.tip_pose(q))
+    }
+    fn tip_jacobian(&self, q: &SVector<f64, N>) -> SMatrix<f64, 6, N> {
+        on_skeleton!(self, a => a.tip_jacobian(q))
+    }
+    fn tip_jacobian_dot(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SMatrix<f64, 6, N> {
+        on_skeleton!(self, a => a.tip_jacobian_dot(q, qd))
+    }
+}
+
+/// A spatial model's compiled equations, with their derivatives, kept for the rest of the
+/// process (a command runs one model); `None` for the reference engine.
+///
+/// # Errors
+/// The library's refusal of the model (too many joints, too large to compile), located.
+fn compile_spatial(
+    model: &SpatialModel,
+    origin: &str,
+    engine: Engine,
+) -> Result<Option<&'static CompiledSpatial>, Failure> {
+    if engine == Engine::Reference {
+        return Ok(None);
+    }
+    let options = LoadOptions {
+        derivatives: true,
+        ..LoadOptions::default()
+    };
+    let arm = AnyArm::new(
+        AnyModel::Spatial(model.clone()),
+        &options,
+        armdyn::Engine::Compiled,
+    )
+    .map_err(|e| crate::arms::refused(origin, &model.name, e))?;
+    let arm: &'static AnyArm = Box::leak(Box::new(arm));
+    Ok(arm.compiled())
+}
 
 fn build_spatial<const N: usize, const K: usize>(
     model: &SpatialModel,
     muscles: &[MuscleSpec],
     origin: &str,
+    compiled: Option<&'static CompiledSpatial>,
 ) -> Result<
     (
         MuscleDrivenArm<SpatialSkeleton<N>, MusclePath<N>, N, K>,
@@ -290,17 +536,29 @@ fn build_spatial<const N: usize, const K: usize>(
     ),
     Failure,
 > {
-    let chain = SpatialChain::<f64, N>::from_model(model).map_err(|e| match e {
-        ModelChainError::JointCount { .. } => Failure::failed(format!("internal error: {e}")),
-        ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
-    })?;
+    let skeleton = match compiled {
+        Some(code) => SpatialSkeleton::Compiled(
+            code.arm::<N>()
+                .map_err(|e| Failure::failed(format!("internal error: {e}")))?,
+        ),
+        None => {
+            let chain = SpatialChain::<f64, N>::from_model(model).map_err(|e| match e {
+                ModelChainError::JointCount { .. } => {
+                    Failure::failed(format!("internal error: {e}"))
+                }
+                ModelChainError::Chain { .. } => Failure::input(format!("{origin}: {e}")),
+            })?;
+            SpatialSkeleton::Reference(DualDerivatives::spatial(chain))
+        }
+    };
     let set = spatial_model_muscles::<N, K>(model, muscles)
         .map_err(|e| Failure::input(format!("model `{}`: {e}", model.name)))?;
     let tendon = set.tendon;
-    Ok((set.on(DualDerivatives::spatial(chain)), tendon))
+    Ok((set.on(skeleton), tendon))
 }
 
-/// Runs `$go!($($pre)* N, K)` for the model's `K` among 1 to [`MAX_MUSCLES`] (8).
+/// Runs `$go!($($pre)* N, K)` for the model's `k` muscles: `K = k` for 1 to 8, the padded
+/// `K = 16` for 9 to [`MAX_MUSCLES`] (16).
 macro_rules! over_muscles {
     ($go:ident ($($pre:tt)*) $nn:literal, $k:expr) => {
         match $k {
@@ -312,6 +570,20 @@ macro_rules! over_muscles {
             6 => $go!($($pre)* $nn, 6),
             7 => $go!($($pre)* $nn, 7),
             8 => $go!($($pre)* $nn, 8),
+            9..=16 => $go!($($pre)* $nn, 16),
+            _ => unreachable!("sizes checked before"),
+        }
+    };
+}
+
+/// [`over_muscles!`] for the larger skeletons, with three sizes: `k` padded to `K = 4`, 8 or
+/// 16, so that each skeleton size is three copies of the commands' code, not sixteen.
+macro_rules! over_padded_muscles {
+    ($go:ident ($($pre:tt)*) $nn:literal, $k:expr) => {
+        match $k {
+            1..=4 => $go!($($pre)* $nn, 4),
+            5..=8 => $go!($($pre)* $nn, 8),
+            9..=16 => $go!($($pre)* $nn, 16),
             _ => unreachable!("sizes checked before"),
         }
     };
@@ -356,7 +628,8 @@ fn with_planar<T: MuscleTask>(
     if n > MAX_JOINTS || k > MAX_MUSCLES {
         return Err(Failure::input(format!(
             "{origin}: model `{}` has {n} links and {k} muscle{}; planar muscle-driven arms \
-             run without compiling code for up to {MAX_JOINTS} links and {MAX_MUSCLES} muscles",
+             run on the generated arms with derivatives, for up to {MAX_JOINTS} links and \
+             {MAX_MUSCLES} muscles",
             model.name,
             if k == 1 { "" } else { "s" }
         )));
@@ -367,14 +640,21 @@ fn with_planar<T: MuscleTask>(
     };
     macro_rules! planar {
         ($arm:ident $nn:literal, $kk:literal) => {{
-            let (arm, tendon) = build::<$arm<f64>, $nn, $kk>(model, muscles)?;
-            task.run::<_, 2, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(arm, tendon, &info)
+            let specs = padded_specs(muscles, $kk, n);
+            let (arm, tendon) = build::<$arm<f64>, $nn, $kk>(model, &specs)?;
+            task.run_padded::<_, 2, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(
+                arm, tendon, &info, k,
+            )
         }};
     }
+    const _: () = assert!(EXACT_JOINTS == 3 && MAX_JOINTS == 6);
     match n {
         1 => over_muscles!(planar(OneLinkArm) 1, k),
         2 => over_muscles!(planar(TwoLinkArm) 2, k),
         3 => over_muscles!(planar(Chain3) 3, k),
+        4 => over_padded_muscles!(planar(Chain4) 4, k),
+        5 => over_padded_muscles!(planar(Chain5) 5, k),
+        6 => over_padded_muscles!(planar(Chain6) 6, k),
         _ => unreachable!("sizes checked before"),
     }
 }
@@ -389,23 +669,31 @@ fn with_spatial<T: MuscleTask>(
     if n == 0 || n > MAX_SPATIAL_JOINTS || k > MAX_MUSCLES {
         return Err(Failure::input(format!(
             "{origin}: model `{}` has {n} movable joints and {k} muscles; spatial \
-             muscle-driven chains run for 1 to {MAX_SPATIAL_JOINTS} movable joints and up to \
-             {MAX_MUSCLES} muscles",
+             muscle-driven chains run for 1 to {MAX_SPATIAL_JOINTS} movable joints (the \
+             compiled arms' limit) and up to {MAX_MUSCLES} muscles",
             model.name
         )));
     }
     let info = ArmInfo::spatial(model);
+    let compiled = compile_spatial(model, origin, task.engine())?;
     macro_rules! spatial {
         ($nn:literal, $kk:literal) => {{
-            let (arm, tendon) = build_spatial::<$nn, $kk>(model, muscles, origin)?;
-            task.run::<_, 3, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(arm, tendon, &info)
+            let specs = padded_specs(muscles, $kk, n);
+            let (arm, tendon) = build_spatial::<$nn, $kk>(model, &specs, origin, compiled)?;
+            task.run_padded::<_, 3, $nn, $kk, { 2 * $nn + $kk }, { 2 * $nn + 2 * $kk }>(
+                arm, tendon, &info, k,
+            )
         }};
     }
+    const _: () = assert!(EXACT_SPATIAL_JOINTS == 4 && MAX_SPATIAL_JOINTS == 7);
     match n {
         1 => over_muscles!(spatial() 1, k),
         2 => over_muscles!(spatial() 2, k),
         3 => over_muscles!(spatial() 3, k),
         4 => over_muscles!(spatial() 4, k),
+        5 => over_padded_muscles!(spatial() 5, k),
+        6 => over_padded_muscles!(spatial() 6, k),
+        7 => over_padded_muscles!(spatial() 7, k),
         _ => unreachable!("sizes checked before"),
     }
 }
@@ -425,8 +713,15 @@ impl<const K: usize> ExcitationInput<K> for Excitation<K> {
     }
 }
 
-/// `--excitation E`: an existing file is a CSV of `t, e1 … eK`; anything else one value for
-/// every muscle or one per muscle.
+/// One value per muscle of the model (`values`), then [`PADDING_EXCITATION`] for each padding
+/// muscle up to `K`.
+fn padded_values<const K: usize>(values: &[f64]) -> SVector<f64, K> {
+    SVector::from_fn(|i, _| values.get(i).copied().unwrap_or(PADDING_EXCITATION))
+}
+
+/// `--excitation E`: an existing file is a CSV of `t, e1 … ek` (`k = names.len()`, the
+/// model's muscles); anything else one value for every muscle or one per muscle. Padding
+/// muscles up to `K` get [`PADDING_EXCITATION`].
 fn excitation<const K: usize>(text: &str, names: &[&str]) -> Result<Excitation<K>, Failure> {
     let path = Path::new(text);
     if path.is_file() {
@@ -439,12 +734,13 @@ fn excitation<const K: usize>(text: &str, names: &[&str]) -> Result<Excitation<K
             names.join(", ")
         ))
     })?;
+    let k = names.len();
     let e: SVector<f64, K> = match values.len() {
-        1 => SVector::repeat(values[0]),
-        n if n == K => SVector::from_column_slice(&values),
+        1 => padded_values(&vec![values[0]; k]),
+        n if n == k => padded_values(&values),
         n => {
             return Err(Failure::input(format!(
-                "--excitation: {n} values for {K} muscles ({}); give one for all or one per \
+                "--excitation: {n} values for {k} muscles ({}); give one for all or one per \
                  muscle",
                 names.join(", ")
             )));
@@ -465,12 +761,13 @@ fn excitation<const K: usize>(text: &str, names: &[&str]) -> Result<Excitation<K
 fn activations<const K: usize>(text: &str, names: &[&str]) -> Result<SVector<f64, K>, Failure> {
     let values =
         units::list("--a0", text, Measure::Number).map_err(|e| Failure::input(e.to_string()))?;
+    let k = names.len();
     let a: SVector<f64, K> = match values.len() {
-        1 => SVector::repeat(values[0]),
-        n if n == K => SVector::from_column_slice(&values),
+        1 => padded_values(&vec![values[0]; k]),
+        n if n == k => padded_values(&values),
         n => {
             return Err(Failure::input(format!(
-                "--a0: {n} values for {K} muscles ({}); give one for all or one per muscle",
+                "--a0: {n} values for {k} muscles ({}); give one for all or one per muscle",
                 names.join(", ")
             )));
         }
@@ -566,7 +863,8 @@ fn excitation_file<const K: usize>(
     let mut rows: Vec<(f64, SVector<f64, K>)> = Vec::new();
     let mut header_seen = false;
     // The muscle of each excitation column, from the header.
-    let mut order: Vec<usize> = (0..K).collect();
+    let k = names.len();
+    let mut order: Vec<usize> = (0..k).collect();
     let mut last: Option<(f64, usize)> = None;
     for (i, raw) in text.lines().enumerate() {
         let number = i + 1;
@@ -585,10 +883,10 @@ fn excitation_file<const K: usize>(
         }
         if !header_seen {
             header_seen = true;
-            if fields.first() != Some(&"t") || fields.len() != K + 1 {
+            if fields.first() != Some(&"t") || fields.len() != k + 1 {
                 problems.push(format!(
                     "{origin}:{number}: the header `{line}` must be `t` and one column per \
-                     muscle ({K}: {}), e.g. `t,{}`",
+                     muscle ({k}: {}), e.g. `t,{}`",
                     names.join(", "),
                     names.join(",")
                 ));
@@ -605,15 +903,15 @@ fn excitation_file<const K: usize>(
             }
             continue;
         }
-        if fields.len() != K + 1 {
+        if fields.len() != k + 1 {
             problems.push(format!(
-                "{origin}:{number}: {} values; each row needs t and {K} excitations",
+                "{origin}:{number}: {} values; each row needs t and {k} excitations",
                 fields.len()
             ));
             continue;
         }
         let mut ok = true;
-        let mut values = [0.0; K];
+        let mut values = [PADDING_EXCITATION; K];
         let mut t = 0.0;
         for (c, field) in fields.iter().enumerate() {
             let at = format!("{origin}:{number}:{}", starts[c]);
@@ -808,6 +1106,10 @@ struct SimulateMuscles {
 impl MuscleTask for SimulateMuscles {
     type Output = ();
 
+    fn engine(&self) -> Engine {
+        self.args.engine
+    }
+
     fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
@@ -815,7 +1117,27 @@ impl MuscleTask for SimulateMuscles {
         info: &ArmInfo,
     ) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
+    {
+        self.run_padded::<A, D, N, K, MR, ME>(arm, tendon, info, K)
+    }
+
+    fn run_padded<
+        A,
+        const D: usize,
+        const N: usize,
+        const K: usize,
+        const MR: usize,
+        const ME: usize,
+    >(
+        self,
+        arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
+        tendon: Tendon,
+        info: &ArmInfo,
+        count: usize,
+    ) -> Result<(), Failure>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
     {
         let args = &self.args;
         let (t_end, dt) = args.time.parse()?;
@@ -855,7 +1177,10 @@ impl MuscleTask for SimulateMuscles {
             );
         }
         crate::integrate::check_rows(&args.limit, method, t_end, dt)?;
-        let names: Vec<&str> = arm.muscles.iter().map(|m| m.name.as_str()).collect();
+        let names: Vec<&str> = arm.muscles[..count]
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect();
         let input = excitation::<K>(&self.excitation, &names)?;
         let a0 = match &args.a0 {
             None => None,
@@ -900,13 +1225,14 @@ impl MuscleTask for SimulateMuscles {
                 Sample::<N, D>::of(&arm.skeleton, s.t, s.q, s.qd, rate.qdd, s.muscles.torque);
             values.clear();
             values.extend(sample.values());
-            values.extend(s.activations.iter());
-            values.extend(s.excitations.iter());
-            values.extend(s.muscles.lengths.iter());
-            values.extend(s.muscles.velocities.iter());
-            values.extend(s.muscles.forces.iter());
+            // The model's muscles, not the padding.
+            values.extend(&s.activations.as_slice()[..count]);
+            values.extend(&s.excitations.as_slice()[..count]);
+            values.extend(&s.muscles.lengths.as_slice()[..count]);
+            values.extend(&s.muscles.velocities.as_slice()[..count]);
+            values.extend(&s.muscles.forces.as_slice()[..count]);
             if tendon == Tendon::Elastic {
-                values.extend(s.fiber_lengths.iter());
+                values.extend(&s.fiber_lengths.as_slice()[..count]);
             }
             rows.push(&values, &what);
         };
@@ -950,9 +1276,9 @@ impl MuscleTask for SimulateMuscles {
             };
             Failure::failed(format!("{what}: {e}{hint}"))
         })?;
-        let count = written?;
+        let written = written?;
         crate::rows::note(&format!(
-            "{what} with {K} muscles ({} tendons, {}, rtol {rtol:e}, atol {atol:e}): {count} \
+            "{what} with {count} muscles ({} tendons, {}, rtol {rtol:e}, atol {atol:e}): {written} \
              rows, {} steps ({} rejected), {} evaluations{}, {} s",
             match tendon {
                 Tendon::Rigid => "rigid",
@@ -1113,6 +1439,11 @@ struct Table {
 impl MuscleTask for Table {
     type Output = String;
 
+    /// The table reads the muscle paths alone: nothing to compile.
+    fn engine(&self) -> Engine {
+        Engine::Reference
+    }
+
     fn run<A, const D: usize, const N: usize, const K: usize, const MR: usize, const ME: usize>(
         self,
         arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
@@ -1120,20 +1451,41 @@ impl MuscleTask for Table {
         info: &ArmInfo,
     ) -> Result<String, Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
+    {
+        self.run_padded::<A, D, N, K, MR, ME>(arm, tendon, info, K)
+    }
+
+    fn run_padded<
+        A,
+        const D: usize,
+        const N: usize,
+        const K: usize,
+        const MR: usize,
+        const ME: usize,
+    >(
+        self,
+        arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
+        tendon: Tendon,
+        info: &ArmInfo,
+        count: usize,
+    ) -> Result<String, Failure>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
     {
         let args = &self.args;
         let q = joint_vector::<N>("--at", args.at.as_deref(), Measure::Angle, info, false)?
             .unwrap_or_else(SVector::zeros);
+        let muscles = &arm.muscles[..count];
         match args.format {
-            TableFormat::Text => Ok(text_table(&arm, tendon, &q, &info.name)),
-            TableFormat::Csv => sweep(&arm, tendon, &q, args, info),
+            TableFormat::Text => Ok(text_table(muscles, tendon, &q, &info.name)),
+            TableFormat::Csv => sweep(muscles, tendon, &q, args, info),
         }
     }
 }
 
-fn text_table<A, const N: usize, const K: usize>(
-    arm: &MuscleDrivenArm<A, MusclePath<N>, N, K>,
+fn text_table<const N: usize>(
+    muscles: &[armdyn_muscle::Muscle<MusclePath<N>>],
     tendon: Tendon,
     q: &SVector<f64, N>,
     name: &str,
@@ -1152,8 +1504,7 @@ fn text_table<A, const N: usize, const K: usize>(
             Tendon::Elastic => "elastic",
         }
     );
-    let width = arm
-        .muscles
+    let width = muscles
         .iter()
         .map(|m| m.name.chars().count())
         .max()
@@ -1172,7 +1523,7 @@ fn text_table<A, const N: usize, const K: usize>(
     }
     out.push('\n');
     let mut undefined = Vec::new();
-    for m in &arm.muscles {
+    for m in muscles {
         let p = at_posture(m, tendon, q);
         let f_max = m.model.params().max_isometric_force;
         let _ = write!(out, "{:<width$}  {:>9.5}", m.name, p.length);
@@ -1255,8 +1606,8 @@ fn ranges<const N: usize>(text: Option<&str>) -> Result<Vec<(f64, f64)>, Failure
     Ok(out)
 }
 
-fn sweep<A, const N: usize, const K: usize>(
-    arm: &MuscleDrivenArm<A, MusclePath<N>, N, K>,
+fn sweep<const N: usize>(
+    muscles: &[armdyn_muscle::Muscle<MusclePath<N>>],
     tendon: Tendon,
     at: &SVector<f64, N>,
     args: &MusclesCommand,
@@ -1273,7 +1624,7 @@ fn sweep<A, const N: usize, const K: usize>(
     let mut columns = vec!["joint".to_string()];
     columns.extend((1..=N).map(|j| format!("q{j}")));
     for p in ["l", "r", "tau_max", "F_iso", "tau_iso"] {
-        columns.extend(arm.muscles.iter().map(|m| format!("{p}_{}", m.name)));
+        columns.extend(muscles.iter().map(|m| format!("{p}_{}", m.name)));
     }
     let mut out = columns.join(",");
     out.push('\n');
@@ -1282,11 +1633,8 @@ fn sweep<A, const N: usize, const K: usize>(
         for k in 0..args.points {
             let mut q = *at;
             q[j] = lo + (hi - lo) * k as f64 / (args.points - 1) as f64;
-            let postures: Vec<AtPosture<N>> = arm
-                .muscles
-                .iter()
-                .map(|m| at_posture(m, tendon, &q))
-                .collect();
+            let postures: Vec<AtPosture<N>> =
+                muscles.iter().map(|m| at_posture(m, tendon, &q)).collect();
             let _ = write!(out, "{}", j + 1);
             for v in q.iter() {
                 let _ = write!(out, ",{v}");
@@ -1307,7 +1655,7 @@ fn sweep<A, const N: usize, const K: usize>(
             for p in &postures {
                 let _ = write!(out, ",{}", p.moment_arms[j]);
             }
-            for (p, m) in postures.iter().zip(&arm.muscles) {
+            for (p, m) in postures.iter().zip(muscles) {
                 let _ = write!(
                     out,
                     ",{}",
@@ -1392,7 +1740,27 @@ impl MuscleTask for InverseMuscles {
         info: &ArmInfo,
     ) -> Result<(), Failure>
     where
-        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + Copy,
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
+    {
+        self.run_padded::<A, D, N, K, MR, ME>(arm, tendon, info, K)
+    }
+
+    fn run_padded<
+        A,
+        const D: usize,
+        const N: usize,
+        const K: usize,
+        const MR: usize,
+        const ME: usize,
+    >(
+        self,
+        arm: MuscleDrivenArm<A, MusclePath<N>, N, K>,
+        tendon: Tendon,
+        info: &ArmInfo,
+        count: usize,
+    ) -> Result<(), Failure>
+    where
+        A: ArmDerivatives<f64, N> + HandKinematics<f64, N, D> + armdyn_plan::MotionArm<N, D> + Copy,
     {
         use armdyn_muscle::StaticOptimization;
         let args = &self.args;
@@ -1416,7 +1784,10 @@ impl MuscleTask for InverseMuscles {
             Some(text) => exponent(text)?,
             None => 2.0,
         };
-        if let Some(m) = arm.muscles.iter().find(|m| !m.model.affine_in_activation()) {
+        if let Some(m) = arm.muscles[..count]
+            .iter()
+            .find(|m| !m.model.affine_in_activation())
+        {
             return Err(Failure::input(format!(
                 "--muscles: static optimization needs muscles whose force is affine in the \
                  activation (family \"degroote2016\"); muscle {} of {} is \"thelen2003\"",
@@ -1437,7 +1808,10 @@ impl MuscleTask for InverseMuscles {
             exponent,
             ..StaticOptimization::default()
         };
-        let names: Vec<&str> = arm.muscles.iter().map(|m| m.name.as_str()).collect();
+        let names: Vec<&str> = arm.muscles[..count]
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect();
         let mut columns = vec!["t".to_string()];
         for p in ["q", "qd", "qdd", "tau"] {
             columns.extend((1..=N).map(|j| format!("{p}{j}")));
@@ -1480,13 +1854,15 @@ impl MuscleTask for InverseMuscles {
                     last_needed[j] = Some(s.t);
                 }
             }
-            if solution.activations.iter().any(|a| *a >= 1.0) {
+            // (Padding muscles have no moment arm: the optimum leaves them at 0.)
+            if solution.activations.iter().take(count).any(|a| *a >= 1.0) {
                 saturated += 1;
             }
             values.clear();
             values.push(s.t);
             values.extend(s.q.iter().chain(&s.qd).chain(&s.qdd).chain(&s.tau));
-            values.extend(solution.activations.iter().chain(&solution.forces));
+            values.extend(&solution.activations.as_slice()[..count]);
+            values.extend(&solution.forces.as_slice()[..count]);
             values.extend(
                 solution
                     .muscle_torque

@@ -30,6 +30,8 @@ mod io_safety;
 mod linearize_optimize;
 #[path = "muscle_models.rs"]
 mod muscle_models;
+#[path = "muscle_sizes.rs"]
+mod muscle_sizes;
 #[path = "muscles.rs"]
 mod muscles;
 #[path = "optimize_constraints.rs"]

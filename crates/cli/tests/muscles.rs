@@ -685,35 +685,3 @@ fn static_optimization_of_a_planned_motion() {
     );
     contains(&e, "--reserve");
 }
-
-/// A planar muscle model beyond the sizes the commands are compiled for (3 links) is refused
-/// before any work, naming the file, the model's size and the limit, by every muscle command.
-#[test]
-fn planar_muscle_models_beyond_three_links_are_refused_naming_the_limit() {
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("four.toml");
-    let link = "[[links]]\nmass = 1.0\nlength = 0.3\nshape = \"rod\"\n";
-    std::fs::write(
-        &model,
-        format!(
-            "name = \"four\"\ngravity = 0\n{}[[muscles]]\nname = \"flexor\"\n\
-             max_isometric_force = 800\noptimal_fiber_length = 0.125\n\
-             tendon_slack_length = 0.1875\n\
-             path = {{ constant = {{ length = 0.3125, moment_arms = [0.03, 0.02, 0.01, 0.01] }} }}\n",
-            link.repeat(4)
-        ),
-    )
-    .unwrap();
-    let file = path_str(&model);
-    for args in [
-        vec!["muscles", file],
-        vec!["simulate", file, "--excitation", "0.2", "--t-end", "0.1"],
-    ] {
-        let e = fails(&args, 2);
-        contains(
-            &e,
-            &format!("{file}: model `four` has 4 links and 1 muscle;"),
-        );
-        contains(&e, "for up to 3 links and 8 muscles");
-    }
-}

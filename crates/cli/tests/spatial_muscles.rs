@@ -817,3 +817,75 @@ fn animate_draws_spatial_muscles_coloured_by_activation_in_every_view() {
     }
     assert!(checked > 400, "{checked}");
 }
+
+/// The compiled engine (the default) and the reference chain with dual-number derivatives
+/// (`--engine reference`) give human_arm's muscle runs the same rows to 1e-9: rigid tendons
+/// through dopri5, elastic tendons through radau5 with the exact Jacobian (the compiled
+/// `∂τ/∂q`, `∂τ/∂q̇` against the dual numbers). Every column of every row is compared:
+/// positions, rates, accelerations, torques, the hand, energies, and each muscle's activation,
+/// length, velocity, force (and fibre length).
+#[test]
+fn compiled_and_reference_engines_give_the_same_muscle_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let elastic = dir.path().join("elastic.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/human_arm.toml"),
+    )
+    .unwrap()
+    .replace(
+        "activation = \"thelen2003\"\n",
+        "activation = \"thelen2003\"\ntendon = \"elastic\"\n",
+    );
+    std::fs::write(&elastic, text).unwrap();
+    for (model, method, t_end, tendons) in [
+        ("human_arm", "dopri5", "0.1", "rigid tendons, dopri5"),
+        (
+            path_str(&elastic),
+            "radau5",
+            "0.03",
+            "elastic tendons, radau5 with the exact Jacobian",
+        ),
+    ] {
+        let run = |engine: &str| {
+            let out = dir.path().join(format!("{engine}.csv"));
+            let done = ok(&[
+                "simulate",
+                model,
+                "--excitation",
+                "0.05,0.05,0.05,0.6,0.6,0.3",
+                "--q0",
+                "0.2,0.3,0.1,0.5",
+                "--t-end",
+                t_end,
+                "--dt",
+                "0.01",
+                "--method",
+                method,
+                "--rtol",
+                "1e-8",
+                "--atol",
+                "1e-8",
+                "--engine",
+                engine,
+                "-o",
+                path_str(&out),
+            ]);
+            contains(&done.stderr, tendons);
+            Csv::read(&out)
+        };
+        let (compiled, reference) = (run("compiled"), run("reference"));
+        assert_eq!(compiled.names, reference.names);
+        assert!(compiled.names.iter().any(|n| n == "F_BRA"));
+        assert_eq!(compiled.rows.len(), reference.rows.len(), "{model}");
+        assert!(compiled.rows.len() >= 4);
+        for (r, (a, b)) in compiled.rows.iter().zip(&reference.rows).enumerate() {
+            for (c, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+                    "{model} row {r} {}: compiled {x} vs reference {y}",
+                    compiled.names[c]
+                );
+            }
+        }
+    }
+}
