@@ -1,15 +1,20 @@
 //! Muscle-driven arms: the `[[muscles]]` of a model file on its skeleton, for
 //! `armdyn simulate MODEL --excitation E`, `armdyn muscles MODEL` and
 //! `armdyn inverse --muscles`. A planar model runs on the generated skeleton of its structure;
-//! a spatial chain on the runtime's reference chain (`SpatialChain`, recursive Newton–Euler,
-//! with its derivatives by dual numbers), nothing compiled.
+//! a spatial chain on its equations compiled when the command starts (`armdyn::AnyArm`, with
+//! the compiled `∂τ/∂q`, `∂τ/∂q̇` for radau5's Jacobian), or with `--engine reference` on the
+//! runtime's reference chain (`SpatialChain`, recursive Newton–Euler, derivatives by dual
+//! numbers), both behind one type ([`SpatialSkeleton`]).
 //!
 //! The muscle crate's arm is generic over the number of joints `N` and muscles `K` (and the
 //! stacked state's size `M`, which stable Rust cannot compute from them), so a model's sizes
-//! pick one of the instantiations listed in [`with_muscle_arm`]: planar relative chains of 1 to
-//! [`MAX_JOINTS`] links and spatial chains of 1 to [`MAX_SPATIAL_JOINTS`] movable joints, each
-//! with 1 to [`MAX_MUSCLES`] muscles. Every pair of sizes is one more copy of the commands'
-//! code in the binary (and in its build time), which is what bounds them.
+//! pick one of the instantiations listed in [`with_muscle_arm`], and every pair of sizes is one
+//! more copy of the commands' code in the binary and its build time. Planar relative chains of
+//! 1 to 3 links and spatial chains of 1 to 4 movable joints run 1 to 8 muscles at their own
+//! count; the larger skeletons (planar up to [`MAX_JOINTS`] links, spatial up to
+//! [`MAX_SPATIAL_JOINTS`] joints) and 9 to [`MAX_MUSCLES`] muscles run with the muscles padded
+//! to 4, 8 or 16 ([`padded_specs`]: padding muscles exert no torque and keep constant states,
+//! and no output shows them), three copies per skeleton size instead of sixteen.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -369,6 +374,10 @@ type ReferenceSkeleton<const N: usize> =
 /// code (with their compiled `∂τ/∂q`, `∂τ/∂q̇`), or with `--engine reference` the runtime's
 /// reference chain with dual-number derivatives. One type for both, so that each pair of sizes
 /// is one copy of the commands' code whichever engine runs it.
+///
+/// The reference variant holds its two chains by value (the runtime's arms are `Copy`, which a
+/// box would not be); the skeleton is built once per command, so its size costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum SpatialSkeleton<const N: usize> {
     /// The compiled equations.

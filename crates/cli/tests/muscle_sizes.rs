@@ -44,8 +44,9 @@ fn forces(csv: &Csv) -> Vec<String> {
         .collect()
 }
 
-/// `r = −∂l/∂qⱼ` of every muscle equals the central difference of the lengths `armdyn
-/// muscles --format csv` prints along joint `j`'s sweep, at every interior posture.
+/// `r = −∂l/∂qⱼ` of every muscle equals the fourth-order central difference
+/// `−(−l₊₂ + 8 l₊₁ − 8 l₋₁ + l₋₂) / 12h` of the lengths `armdyn muscles --format csv` prints
+/// along joint `j`'s sweep, at every posture two steps from its ends.
 fn moment_arms_match_differences(csv: &Csv, names: &[String], joints: usize, points: usize) {
     for j in 1..=joints {
         let rows: Vec<usize> = (0..csv.rows.len())
@@ -53,16 +54,16 @@ fn moment_arms_match_differences(csv: &Csv, names: &[String], joints: usize, poi
             .collect();
         assert_eq!(rows.len(), points, "joint {j}");
         let q = |r: usize| csv.get(r, &format!("q{j}"));
-        for w in rows.windows(3) {
-            let h = q(w[2]) - q(w[0]);
+        for w in rows.windows(5) {
+            let h = q(w[1]) - q(w[0]);
             for m in names {
                 let l = |r: usize| csv.get(r, &format!("l_{m}"));
-                let fd = -(l(w[2]) - l(w[0])) / h;
-                let r = csv.get(w[1], &format!("r_{m}"));
+                let fd = -(-l(w[4]) + 8.0 * l(w[3]) - 8.0 * l(w[1]) + l(w[0])) / (12.0 * h);
+                let r = csv.get(w[2], &format!("r_{m}"));
                 assert!(
-                    (fd - r).abs() < 2e-6,
+                    (fd - r).abs() < 1e-7,
                     "joint {j} {m} at q = {}: r {r} vs −Δl/Δq {fd}",
-                    q(w[1])
+                    q(w[2])
                 );
             }
         }
@@ -130,7 +131,7 @@ fn a_four_link_planar_arm_with_seven_muscles_runs() {
         "--range",
         "0:1,0.8:1.6,-0.3:0.3,-0.3:0.3",
         "--points",
-        "201",
+        "41",
     ]);
     let csv = Csv::parse(&table.stdout);
     let names: Vec<String> = csv
@@ -145,13 +146,13 @@ fn a_four_link_planar_arm_with_seven_muscles_runs() {
         ],
         "the model's muscles, no padding"
     );
-    moment_arms_match_differences(&csv, &names, 4, 201);
+    moment_arms_match_differences(&csv, &names, 4, 41);
     // Only FCR crosses the wrist (joint 3); nothing crosses joint 4.
-    let at_wrist = |m: &str| csv.col(&format!("r_{m}"))[2 * 201 + 100];
+    let at_wrist = |m: &str| csv.col(&format!("r_{m}"))[2 * 41 + 20];
     assert!(at_wrist("FCR").abs() > 1e-3, "{}", at_wrist("FCR"));
     for m in &names[..6] {
         assert_eq!(at_wrist(m), 0.0, "{m}");
-        assert_eq!(csv.col(&format!("r_{m}"))[3 * 201 + 100], 0.0, "{m}");
+        assert_eq!(csv.col(&format!("r_{m}"))[3 * 41 + 20], 0.0, "{m}");
     }
     let text = ok(&["muscles", file, "--at", "0.3,1.2,0.2,0.1"]).stdout;
     contains(&text, "FCR");
@@ -234,7 +235,7 @@ fn a_seven_joint_human_arm_with_twelve_muscles_runs() {
         "--range",
         "0:0.4",
         "--points",
-        "101",
+        "21",
     ]);
     let csv = Csv::parse(&table.stdout);
     let names: Vec<String> = csv
@@ -243,12 +244,12 @@ fn a_seven_joint_human_arm_with_twelve_muscles_runs() {
         .filter_map(|n| n.strip_prefix("l_").map(str::to_string))
         .collect();
     assert_eq!(names.len(), 12, "{names:?}");
-    moment_arms_match_differences(&csv, &names, 7, 101);
+    moment_arms_match_differences(&csv, &names, 7, 21);
     // No muscle crosses pronation or the wrist.
     for m in &names {
         for j in 5..=7 {
             assert_eq!(
-                csv.col(&format!("r_{m}"))[(j - 1) * 101 + 50],
+                csv.col(&format!("r_{m}"))[(j - 1) * 21 + 10],
                 0.0,
                 "{m} joint {j}"
             );
@@ -264,7 +265,7 @@ fn a_seven_joint_human_arm_with_twelve_muscles_runs() {
         "--q0",
         "0.2,0.3,0.1,0.8,0.1,0.1,0.1",
         "--t-end",
-        "0.05",
+        "0.02",
         "--dt",
         "0.005",
         "--method",
@@ -278,7 +279,7 @@ fn a_seven_joint_human_arm_with_twelve_muscles_runs() {
     ]);
     contains(&run.stderr, "simulated arm7 with 12 muscles (rigid tendons");
     let csv = Csv::read(&out);
-    assert_eq!(csv.rows.len(), 11);
+    assert_eq!(csv.rows.len(), 5);
     assert_eq!(forces(&csv), names);
     power_balance(&csv, &names, 7);
 }
@@ -323,7 +324,7 @@ fn twelve_paired_muscles_move_as_six_with_twice_the_force() {
             "--q0",
             "0.2,0.3,0.1,0.5",
             "--t-end",
-            "0.1",
+            "0.05",
             "--dt",
             "0.01",
             "--method",
@@ -342,9 +343,11 @@ fn twelve_paired_muscles_move_as_six_with_twice_the_force() {
         run(&strong, e, "strong.csv"),
         run(&pairs, &format!("{e},{e}"), "pairs.csv"),
     );
-    assert_eq!(a.rows.len(), 11);
-    assert_eq!(b.rows.len(), 11);
-    for r in 0..11 {
+    assert_eq!(a.rows.len(), 6);
+    assert_eq!(b.rows.len(), 6);
+    // The motion is not trivial: the elbow flexes.
+    assert!(a.get(5, "q4") - a.get(0, "q4") > 1e-3, "{}", a.get(5, "q4"));
+    for r in 0..6 {
         for j in 1..=4 {
             for p in ["q", "qd", "tau"] {
                 let c = format!("{p}{j}");

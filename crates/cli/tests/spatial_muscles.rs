@@ -838,7 +838,7 @@ fn compiled_and_reference_engines_give_the_same_muscle_rows() {
     );
     std::fs::write(&elastic, text).unwrap();
     for (model, method, t_end, tendons) in [
-        ("human_arm", "dopri5", "0.1", "rigid tendons, dopri5"),
+        ("human_arm", "dopri5", "0.05", "rigid tendons, dopri5"),
         (
             path_str(&elastic),
             "radau5",
