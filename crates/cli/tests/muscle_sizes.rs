@@ -419,3 +419,59 @@ fn muscle_models_beyond_the_limits_are_refused_naming_them() {
     );
     contains(&e, "up to 16 muscles");
 }
+
+/// Static optimization on the padded 4-link arm (7 muscles, padded to 8): at every row of a
+/// planned motion the muscles' torques and the reserves add up to the inverse-dynamics torques,
+/// the activations are in [0, 1] and only the model's muscles are written; no muscle crosses
+/// joint 4, so its reserve carries its whole torque.
+#[test]
+fn static_optimization_runs_on_a_padded_arm() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = four_link_arm(dir.path());
+    let file = path_str(&model);
+    let (plan, out) = (dir.path().join("plan.csv"), dir.path().join("so.csv"));
+    ok(&[
+        "plan",
+        file,
+        "--from",
+        "0.3,1.2,0.2,0.1",
+        "--to",
+        "0.6,1.5,0.1,0.0",
+        "--duration",
+        "0.3",
+        "--dt",
+        "0.03",
+        "-o",
+        path_str(&plan),
+    ]);
+    let run = ok(&[
+        "inverse",
+        file,
+        "--motion",
+        path_str(&plan),
+        "--derivatives",
+        "recorded",
+        "--muscles",
+        "-o",
+        path_str(&out),
+    ]);
+    contains(&run.stderr, "static optimization of four: 11 rows");
+    let csv = Csv::read(&out);
+    let activations: Vec<&String> = csv.names.iter().filter(|n| n.starts_with("a_")).collect();
+    assert_eq!(activations.len(), 7, "{activations:?}");
+    for r in 0..csv.rows.len() {
+        for j in 1..=4 {
+            let tau = csv.get(r, &format!("tau{j}"));
+            let sum = csv.get(r, &format!("muscle_tau{j}")) + csv.get(r, &format!("reserve{j}"));
+            assert!(
+                (tau - sum).abs() < 1e-6 * (1.0 + tau.abs()),
+                "row {r} joint {j}: τ {tau} vs muscles + reserve {sum}"
+            );
+        }
+        assert_eq!(csv.get(r, "muscle_tau4"), 0.0, "row {r}");
+        for a in &activations {
+            let v = csv.get(r, a);
+            assert!((0.0..=1.0).contains(&v), "row {r} {a} = {v}");
+        }
+    }
+}
