@@ -746,11 +746,11 @@ fn codegen_writes_the_same_module_as_the_generated_crate() {
 
 #[test]
 fn codegen_of_spatial_chains_writes_the_generated_crates_modules() {
-    // A shipped name, a [[joints]] file, a DH file and a URDF file's chain, byte for byte the
-    // modules build.rs writes (and commits).
+    // A [[joints]] file, a DH file, a shipped name and a URDF file's chain, byte for byte the
+    // modules build.rs writes (and commits). (The shipped human arm has muscles: its module is
+    // two committed files, checked in derive_muscles.rs.)
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     for (args, stem) in [
-        (vec!["human_arm"], "human_arm"),
         (vec!["models/ur5.toml"], "ur5"),
         (vec!["models/scara.toml"], "scara"),
         (vec!["puma560"], "puma560"),
