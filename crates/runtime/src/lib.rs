@@ -83,6 +83,7 @@ pub mod muscles;
 pub mod params;
 pub mod reference;
 pub mod regressor;
+pub mod trig;
 
 pub use derivatives::{ArmDerivatives, ForwardDerivatives, InverseDerivatives};
 pub use dual::DualDerivatives;

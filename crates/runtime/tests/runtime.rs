@@ -34,6 +34,8 @@ mod power_balance;
 mod single_precision;
 #[path = "spatial_reference.rs"]
 mod spatial_reference;
+#[path = "trig.rs"]
+mod trig;
 
 /// Every `.rs` file in `tests/` is compiled: a module of this binary or a `[[test]]` of its own.
 #[test]
