@@ -7,11 +7,13 @@
 //! angles:
 //!
 //! * reduction `x = n·π/2 + r`, `|r| ≲ π/4`, after fdlibm's `__ieee754_rem_pio2` (Sun
-//!   Microsystems, 1993; the same constants in musl's `__rem_pio2.c`): `n = round(2x/π)`,
-//!   π/2 split in three 33-bit parts and a 53-bit tail (152 bits), each product with `n`
-//!   exact for `|n| < 2²⁰`, summed as a double-double `r = y₀ + y₁` with error-free two-sums,
-//!   so that `r` keeps full relative precision even next to multiples of π/2 (the fdlibm code
-//!   takes the second and third steps only when cancellation occurs; here all lanes take them);
+//!   Microsystems, 1993; the same constants in musl's `__rem_pio2.c`): `n = round(2x/π)`, and
+//!   `r = y₀ + y₁` from fdlibm's first round (π/2 as a 33-bit part, whose product with `n` is
+//!   exact for `n < 2²⁰`, and a 53-bit tail: 85 bits), vector code on every lane; a lane whose
+//!   difference cancelled more than 14 bits of `x` (next to a multiple of π/2, or any
+//!   `|x| > 12 868`) takes the long reduction instead, π/2 in three 33-bit parts and a 53-bit
+//!   tail (152 bits) summed as a double-double with error-free two-sums, so that `r` keeps
+//!   full relative precision right next to multiples of π/2;
 //! * the kernels `__kernel_sin(y₀, y₁)` and `__kernel_cos(y₀, y₁)` of fdlibm (`k_sin.c`,
 //!   `k_cos.c`; musl's `__sin.c`, `__cos.c`): minimax polynomials of degree 13 and 14 on
 //!   `[−π/4, π/4]` with `|sin x / x − P(x²)| ≤ 2^−58` and `|cos x − (1 − x²/2 + x⁴ Q(x²))| ≤
@@ -24,10 +26,13 @@
 //! Accuracy against the system library (glibc 2.x, itself within 1 ulp and almost always
 //! correctly rounded), measured by this module's tests in units in the last place of the
 //! reference: at most **1 ulp** on 200 000 random arguments in `[−10⁴, 10⁴]`, on arguments
-//! within a few ulps of `kπ/2` for every `k` with `|kπ/2| ≤ 10⁴` (where the result is tiny and
-//! a naive two-part reduction loses up to 60 ulps), on `[−π/4, π/4]`, on tiny and subnormal
-//! arguments and ±0 (bit-equal); the tests hold it to 2 ulp. The values therefore differ from
-//! the system library's in the last bit for some arguments: code that must match another
+//! within four doubles of `kπ/2` for every `k` with `|kπ/2| ≤ 10⁴` (where the result is tiny),
+//! on `[−π/4, π/4]`, on `[−10, 10]` and `[−LIMIT, LIMIT]`, and bit-equal on tiny and subnormal
+//! arguments and ±0; the tests assert exactly that. The values therefore differ from
+//! the system library's in the last bit for some arguments. (The `wide` crate's `f64x4::sin_cos`,
+//! which the lane type `WideF64x4` uses, measured the same way: 2 ulp on `[−10⁴, 10⁴]` but
+//! 1 091 ulp next to multiples of π/2, from its three-part π/2 of about 100 bits; hence this
+//! reduction.) Code that must match another
 //! evaluation bit for bit must use the same routine (the run-time compiler and the expression
 //! interpreter do).
 //!
@@ -48,12 +53,16 @@ pub const LIMIT: f64 = 823_549.0;
 const INV_PIO2: f64 = f64::from_bits(0x3FE4_5F30_6DC9_C883);
 /// The first 33 bits of π/2 (fdlibm's `pio2_1`).
 const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
+/// π/2 − `PIO2_1` to 53 bits (`pio2_1t`).
+const PIO2_1T: f64 = f64::from_bits(0x3DD0_B461_1A62_6331);
 /// The next 33 bits (`pio2_2`).
 const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
 /// The next 33 bits (`pio2_3`).
 const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E00_0000);
 /// π/2 − `PIO2_1` − `PIO2_2` − `PIO2_3` to 53 bits (`pio2_3t`).
 const PIO2_3T: f64 = f64::from_bits(0x397B_839A_2520_49C1);
+/// `2⁻¹⁴`: a short reduction `y₀` below `x·2⁻¹⁴` has cancelled more than 14 bits.
+const CANCELLED: f64 = 1.0 / 16384.0;
 /// `1.5·2⁵²`: adding it rounds to an integer, left in the low bits of the sum.
 const SHIFTER: f64 = 6_755_399_441_055_744.0;
 
@@ -82,21 +91,40 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
     (s, (a - (s - bb)) + (b - bb))
 }
 
-/// `(sin x, cos x)` for `0 ≤ x ≤ LIMIT` (any other value gives a finite, meaningless pair).
+/// `x − n·π/2 = y₀ + y₁` to 85 bits, `n = round(2x/π)` (fdlibm's first round: one exact
+/// product and difference, the second product to 53 bits), for `0 ≤ x ≤ LIMIT`; with whether
+/// the difference cancelled more than 14 bits of `x`, so that 85 bits might not leave 53 and
+/// [`reduce_long`] must be used.
 #[inline(always)]
-fn kernel(x: f64) -> (f64, f64) {
+fn reduce_short(x: f64) -> (f64, f64, u64, bool) {
     let t = x * INV_PIO2 + SHIFTER;
-    let quadrant = t.to_bits();
     let n = t - SHIFTER;
-    // x − n·π/2 as y0 + y1: the first product and difference are exact (Sterbenz), the next
-    // two products exact, their differences carried by two-sums.
+    let r = x - n * PIO2_1;
+    let w = n * PIO2_1T;
+    let y0 = r - w;
+    let y1 = (r - y0) - w;
+    (y0, y1, t.to_bits(), y0.abs() < x * CANCELLED)
+}
+
+/// `x − n·π/2 = y₀ + y₁` to 152 bits for `0 ≤ x ≤ LIMIT`: the first product and difference are
+/// exact (Sterbenz), the next two products exact, their differences carried by two-sums.
+#[inline(never)]
+fn reduce_long(x: f64) -> (f64, f64, u64) {
+    let t = x * INV_PIO2 + SHIFTER;
+    let n = t - SHIFTER;
     let r = x - n * PIO2_1;
     let (h, e1) = two_sum(r, -(n * PIO2_2));
     let (h, e2) = two_sum(h, -(n * PIO2_3));
     let tail = (e1 + e2) - n * PIO2_3T;
     let y0 = h + tail;
-    let y1 = (h - y0) + tail;
-    // __kernel_sin(y0, y1, 1) and __kernel_cos(y0, y1).
+    (y0, (h - y0) + tail, t.to_bits())
+}
+
+/// `(sin x, cos x)` from `x − n·π/2 = y₀ + y₁` (`|y₀| ≲ π/4`) and the low bits of `n`:
+/// fdlibm's `__kernel_sin(y₀, y₁, 1)` and `__kernel_cos(y₀, y₁)`, swapped for odd `n` and
+/// negated by the quadrant.
+#[inline(always)]
+fn finish(y0: f64, y1: f64, quadrant: u64) -> (f64, f64) {
     let z = y0 * y0;
     let w = z * z;
     let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
@@ -106,7 +134,6 @@ fn kernel(x: f64) -> (f64, f64) {
     let hz = 0.5 * z;
     let one_minus = 1.0 - hz;
     let cos = one_minus + (((1.0 - one_minus) - hz) + (z * rc - y0 * y1));
-    // sin(r + nπ/2), cos(r + nπ/2): swap on odd n, negate by the quadrant.
     let swap = quadrant & 1 == 1;
     let (s, c) = if swap { (cos, sin) } else { (sin, cos) };
     let s_sign = (quadrant & 2) << 62;
@@ -117,18 +144,37 @@ fn kernel(x: f64) -> (f64, f64) {
     )
 }
 
-/// Four lanes: the kernel on every lane, then the system library for the lanes outside
-/// `[−LIMIT, LIMIT]` (NaN included).
+/// Four lanes: the short reduction on every lane (the long one for a lane next to a multiple
+/// of π/2), the kernels, then the system library for the lanes outside `[−LIMIT, LIMIT]`
+/// (NaN included). Each lane's result depends on its own argument only.
 #[inline(always)]
 fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    let mut a = [0.0; 4];
+    let mut y = [(0.0, 0.0, 0u64); 4];
+    let mut long = [false; 4];
+    let mut outside = false;
+    let mut any_long = false;
+    for k in 0..4 {
+        let ak = x[k].abs();
+        let inside = ak <= LIMIT;
+        outside |= !inside;
+        a[k] = if inside { ak } else { 0.0 };
+        let (y0, y1, n, cancelled) = reduce_short(a[k]);
+        y[k] = (y0, y1, n);
+        long[k] = cancelled;
+        any_long |= cancelled;
+    }
+    if any_long {
+        for k in 0..4 {
+            if long[k] {
+                y[k] = reduce_long(a[k]);
+            }
+        }
+    }
     let mut s = [0.0; 4];
     let mut c = [0.0; 4];
-    let mut outside = false;
     for k in 0..4 {
-        let a = x[k].abs();
-        let inside = a <= LIMIT;
-        outside |= !inside;
-        let (sa, ca) = kernel(if inside { a } else { 0.0 });
+        let (sa, ca) = finish(y[k].0, y[k].1, y[k].2);
         s[k] = f64::from_bits(sa.to_bits() ^ (x[k].to_bits() & SIGN));
         c[k] = ca;
     }

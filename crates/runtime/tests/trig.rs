@@ -75,6 +75,16 @@ fn within_one_ulp_next_to_multiples_of_a_quarter_turn() {
             y = y.next_up();
         }
     }
+    // Around the switch between the short and the long reduction (a difference below 2⁻¹⁴ x).
+    for k in 1..=64 {
+        let x = k as f64 * core::f64::consts::FRAC_PI_2;
+        for d in [1e-2, 1e-3, 1e-4, 1e-5, 1e-7, 1e-10] {
+            for f in [0.5, 0.99, 1.0, 1.01, 2.0] {
+                let off = d * f * x / 16384.0 / 1e-4;
+                xs.extend([x + off, x - off]);
+            }
+        }
+    }
     let (s, c) = worst(&xs);
     assert!(s <= 1 && c <= 1, "sin {s} ulp, cos {c} ulp");
     // The tiny results themselves, against their Taylor values: cos(x) = π/2 − x to 1e-32.
