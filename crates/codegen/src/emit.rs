@@ -1,7 +1,7 @@
 //! Straight-line code for a set of canonical expressions evaluated together.
 //!
-//! Within one generated function every distinct `sin`/`cos` is computed once (`sin_cos` when
-//! both are needed), every distinct product of parameters and every distinct parameter
+//! Within one generated function every distinct `sin`/`cos` is computed once, all of them in
+//! one call of the runtime's `trig::sin_cos_of` (vector code for `f64`), every distinct product of parameters and every distinct parameter
 //! polynomial is bound once to a temporary, and each output is a sum over its trigonometric
 //! factors of `trig · Σ coefficient · velocity-monomial`. Temporaries are named `s_…`, `c_…`,
 //! `w_…`, `k_…`, `v_…`; model names never become identifiers, so nothing can shadow the
@@ -302,6 +302,8 @@ impl<'a> Emitter<'a> {
     /// The statements, starting with the angle sums and their sines and cosines.
     pub fn finish(mut self) -> (TokenStream, OpCount) {
         let mut head = Vec::new();
+        let mut args = Vec::new();
+        let mut pairs = Vec::new();
         for (a, (s, c, need_s, need_c)) in &self.angles {
             let mut angle = TokenStream::new();
             for (j, &k) in a.0.iter().enumerate().filter(|(_, k)| **k != 0) {
@@ -323,16 +325,22 @@ impl<'a> Emitter<'a> {
             }
             let parts = a.0.iter().filter(|k| **k != 0).count();
             self.ops.adds += parts.saturating_sub(1);
-            let angle = if parts > 1 { quote!((#angle)) } else { angle };
             self.ops.trig += 1;
-            head.push(match (need_s, need_c, self.simd) {
-                (true, true, false) => quote!(let (#s, #c) = #angle.sin_cos();),
-                (true, false, false) => quote!(let #s = #angle.sin();),
-                (false, _, false) => quote!(let #c = #angle.cos();),
-                (true, true, true) => quote!(let (#s, #c) = #angle.simd_sin_cos();),
-                (true, false, true) => quote!(let #s = #angle.simd_sin();),
-                (false, _, true) => quote!(let #c = #angle.simd_cos();),
-            });
+            let s = if *need_s { quote!(#s) } else { quote!(_) };
+            let c = if *need_c { quote!(#c) } else { quote!(_) };
+            pairs.push(quote!((#s, #c)));
+            args.push(angle);
+        }
+        // Every angle's sine and cosine in one call: vector code for `f64`, the scalar's own
+        // `sin_cos` otherwise.
+        if !args.is_empty() {
+            let rt = &self.runtime;
+            let f = if self.simd {
+                quote!(simd_sin_cos_of)
+            } else {
+                quote!(sin_cos_of)
+            };
+            head.push(quote!(let [#(#pairs),*] = #rt::trig::#f([#(#args),*]);));
         }
         let stmts = self.stmts;
         (quote!(#(#head)* #(#stmts)*), self.ops)

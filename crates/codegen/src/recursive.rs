@@ -72,7 +72,7 @@ pub(crate) fn body(
     with_acceleration: bool,
     simd: bool,
 ) -> (TokenStream, OpCount) {
-    let (trig, mut ops) = angles(d.dof(), simd);
+    let (trig, mut ops) = angles(d.dof(), simd, rt);
     let (rest, more) = newton_euler(d, mode, rt, with_acceleration);
     plus(&mut ops, &more);
     let bind = (mode == ParamsMode::Fields).then(|| quote!(let p = &self.params;));
@@ -90,10 +90,14 @@ fn id(name: &str, i: usize) -> Ident {
 }
 
 /// The absolute link angles `φᵢ = q₁ + … + qᵢ` (`phi_i`) and their sines and cosines (`s_i`,
-/// `c_i`), shared by the recursive bodies; `simd` calls `simd_sin_cos`.
-fn angles(n: usize, simd: bool) -> (TokenStream, OpCount) {
+/// `c_i`), shared by the recursive bodies, all in one call of the runtime's
+/// `trig::sin_cos_of` (`simd_sin_cos_of` for `simd`): vector code for `f64`, the scalar's own
+/// `sin_cos` otherwise.
+fn angles(n: usize, simd: bool, rt: &TokenStream) -> (TokenStream, OpCount) {
     let mut ops = OpCount::default();
     let mut s = Vec::new();
+    let mut phis = Vec::new();
+    let mut pairs = Vec::new();
     for i in 0..n {
         let j = Literal::usize_unsuffixed(i);
         let (phi, si, ci) = (id("phi", i), id("s", i), id("c", i));
@@ -104,12 +108,17 @@ fn angles(n: usize, simd: bool) -> (TokenStream, OpCount) {
             s.push(quote!(let #phi = #pp + q[#j];));
             ops.adds += 1;
         }
-        s.push(if simd {
-            quote!(let (#si, #ci) = #phi.simd_sin_cos();)
-        } else {
-            quote!(let (#si, #ci) = #phi.sin_cos();)
-        });
+        pairs.push(quote!((#si, #ci)));
+        phis.push(phi);
         ops.trig += 1;
+    }
+    let f = if simd {
+        quote!(simd_sin_cos_of)
+    } else {
+        quote!(sin_cos_of)
+    };
+    if n > 0 {
+        s.push(quote!(let [#(#pairs),*] = #rt::trig::#f([#(#phis),*]);));
     }
     (quote!(#(#s)*), ops)
 }
@@ -256,7 +265,7 @@ pub(crate) fn mass_matrix_body(
     rt: &TokenStream,
     simd: bool,
 ) -> (TokenStream, OpCount) {
-    let (trig, mut ops) = angles(d.dof(), simd);
+    let (trig, mut ops) = angles(d.dof(), simd, rt);
     let (rest, more) = composite(d, mode, rt);
     plus(&mut ops, &more);
     let bind =
@@ -273,7 +282,7 @@ pub(crate) fn forward_dynamics_body(
     rt: &TokenStream,
 ) -> (TokenStream, OpCount) {
     let n = d.dof();
-    let (trig, mut ops) = angles(n, false);
+    let (trig, mut ops) = angles(n, false, rt);
     let (mass, more) = composite(d, mode, rt);
     plus(&mut ops, &more);
     let (bias, more) = newton_euler(d, mode, rt, false);

@@ -7,7 +7,8 @@
 //! and its mirror) is one `let x_k = …;`, a node used once is written where it is used, with
 //! parentheses wherever the graph's order of operations needs them, so the code performs
 //! exactly the graph's operations in the graph's order. Every sine and cosine of a joint angle
-//! is computed once per function (`let (s_j, c_j) = q[j].sin_cos();`), constants are exact
+//! is computed once per function, all in one call of the runtime's vector routine
+//! (`let [(s_1, c_1), …] = armdyn_runtime::trig::sin_cos_of([q[1], …]);`), constants are exact
 //! `f64` literals (the shortest text that reads back to the same number), and the structural
 //! zeros the graph already dropped cost nothing. Locals are `s_j`, `c_j`, `x_k`; model names
 //! never become identifiers but as the parameter struct's field names, which are the
@@ -342,17 +343,34 @@ impl Emitter<'_> {
             }
         }
         let mut stmts: Vec<TokenStream> = vec![TokenStream::new(); stages.len()];
-        for (&j, &(sin, cos)) in &trig {
-            let (s, c) = (format_ident!("s_{}", j), format_ident!("c_{}", j));
-            let jl = Literal::usize_unsuffixed(j);
-            stmts[0].extend(match (sin, cos, self.simd) {
-                (true, true, false) => quote!(let (#s, #c) = q[#jl].sin_cos();),
-                (true, false, false) => quote!(let #s = q[#jl].sin();),
-                (_, _, false) => quote!(let #c = q[#jl].cos();),
-                (true, true, true) => quote!(let (#s, #c) = q[#jl].simd_sin_cos();),
-                (true, false, true) => quote!(let #s = q[#jl].simd_sin();),
-                (_, _, true) => quote!(let #c = q[#jl].simd_cos();),
-            });
+        // All of them in one call: vector code for `f64`, the scalar's own `sin_cos` otherwise.
+        if !trig.is_empty() {
+            let rt = self.runtime;
+            let (pairs, args): (Vec<TokenStream>, Vec<TokenStream>) = trig
+                .iter()
+                .map(|(&j, &(sin, cos))| {
+                    let s = if sin {
+                        let s = format_ident!("s_{}", j);
+                        quote!(#s)
+                    } else {
+                        quote!(_)
+                    };
+                    let c = if cos {
+                        let c = format_ident!("c_{}", j);
+                        quote!(#c)
+                    } else {
+                        quote!(_)
+                    };
+                    let jl = Literal::usize_unsuffixed(j);
+                    (quote!((#s, #c)), quote!(q[#jl]))
+                })
+                .unzip();
+            let f = if self.simd {
+                quote!(simd_sin_cos_of)
+            } else {
+                quote!(sin_cos_of)
+            };
+            stmts[0].extend(quote!(let [#(#pairs),*] = #rt::trig::#f([#(#args),*]);));
         }
         let mut exprs: HashMap<Id, Expr> = HashMap::new();
         let mut bound = 0usize;

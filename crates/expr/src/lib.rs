@@ -548,8 +548,10 @@ impl Graph {
             v[i] = match self.nodes[i] {
                 Node::Num(b) => nalgebra::convert(f64::from_bits(b)),
                 Node::Sym(k) => values[k as usize],
-                Node::Cos(a) => v[a.index()].cos(),
-                Node::Sin(a) => v[a.index()].sin(),
+                // The runtime's sine and cosine (for `f64` not the system library's, though
+                // within 1 ulp of it): the bits generated and run-time compiled code compute.
+                Node::Cos(a) => armdyn_runtime::trig::cos_of(v[a.index()]),
+                Node::Sin(a) => armdyn_runtime::trig::sin_of(v[a.index()]),
                 Node::Add(a, b) => v[a.index()] + v[b.index()],
                 Node::Mul(a, b) => v[a.index()] * v[b.index()],
                 Node::Neg(a) => -v[a.index()],

@@ -3,9 +3,10 @@
 //! it at build time, without a C compiler, rustc or files.
 //!
 //! * [`compile`] turns the outputs of an [`armdyn_expr::Graph`] into native functions
-//!   ([`Program`]): inputs and outputs are flat `f64` slices, each distinct sine and cosine is
-//!   one call of the platform's `sin`/`cos` (registered on the JIT, not looked up), and the
-//!   operations are the graph's own in its order, so a compiled function returns what
+//!   ([`Program`]): inputs and outputs are flat `f64` slices, every sine and cosine of a
+//!   function comes from one call of the runtime's vector routine
+//!   ([`armdyn_runtime::trig`], within 1 ulp of the platform's `sin`/`cos`; registered on the
+//!   JIT, not looked up), and the operations are the graph's own in its order, so a compiled function returns what
 //!   [`Graph::eval`](armdyn_expr::Graph::eval) returns. A program larger than
 //!   [`CompileOptions::max_nodes`] is refused before any work, with an estimate of its compile
 //!   time ([`CompileError::TooLarge`]).
@@ -64,7 +65,9 @@
 //! let program = compile(&g, &[0..1, 1..2], &[spec], &CompileOptions::default())?;
 //! let mut out = [0.0; 2];
 //! program.call(0, &[&[0.5], &[2.0]], &mut out)?;
-//! assert_eq!(out, [0.5 * 2.0 + 0.5f64.cos(), 2.0f64.sin()]);
+//! // The runtime's sine and cosine, within 1 ulp of the system library's.
+//! let (s, c) = (armdyn_runtime::trig::sin_cos(2.0).0, armdyn_runtime::trig::sin_cos(0.5).1);
+//! assert_eq!(out, [0.5 * 2.0 + c, s]);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

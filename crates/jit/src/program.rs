@@ -1,17 +1,18 @@
 //! The graph compiler: straight-line programs of an [`armdyn_expr::Graph`] as native functions.
 //!
 //! Each [`FunctionSpec`] is the program of its outputs ([`Graph::program`]) translated node by
-//! node into Cranelift IR, in an order that mirrors generated code: every sine and cosine the
-//! function needs (with the few nodes their arguments need) first, then the rest of the
-//! program in the graph's topological order. Each distinct `sin a` or `cos a` is one call,
-//! since the graph holds it once, and an argument whose sine and cosine are both needed is one
-//! `sin_cos` call (as generated code's `sin_cos()` is); constants are materialized where they are used, symbols are
+//! node into Cranelift IR, in an order that mirrors generated code: the arguments of every sine
+//! and cosine the function needs first, then all those sines and cosines in one call of the
+//! runtime's vector routine (`armdyn_runtime::trig::sin_cos_array`, as generated code's
+//! `trig::sin_cos_of`; per node, with one `sin_cos` per argument needing both, in the rare
+//! function where an argument itself contains a sine), then the rest of the program in the
+//! graph's topological order. Constants are materialized where they are used, symbols are
 //! loaded from their input slice at their first use, a negation that only feeds additions
 //! becomes a subtraction (`a + (−b) = a − b`, exact in floating point), and every output is
 //! stored as soon as its node is computed. The operations are the graph's, in the graph's
 //! order, with no reassociation and no fused multiply–add, so a compiled function returns what
-//! [`Graph::eval`] returns, to the bit where the host's `sin` and `cos` are the ones `f64`'s
-//! methods call (they are: the functions registered on the JIT are those methods).
+//! [`Graph::eval`] returns, to the bit: the interpreter's sine and cosine are the same routine
+//! (it gives every angle the same bits whether computed alone or with others).
 
 use std::collections::HashMap;
 use std::fmt;
@@ -19,6 +20,7 @@ use std::ops::Range;
 use std::time::{Duration, Instant};
 
 use armdyn_expr::{Graph, Id, Node};
+use armdyn_runtime::trig;
 use cranelift_codegen::Context;
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::{
@@ -230,29 +232,50 @@ pub enum CallError {
     },
 }
 
-/// The `sin` the compiled code calls: `f64::sin` (the platform's libm).
+/// The `sin` the compiled code calls: the runtime's (`armdyn_runtime::trig`, within 1 ulp of
+/// the platform's libm; the interpreter `Graph::eval` and generated code use the same).
 extern "C" fn jit_sin(x: f64) -> f64 {
-    x.sin()
+    trig::sin_cos(x).0
 }
 
-/// The `cos` the compiled code calls: `f64::cos` (the platform's libm).
+/// The `cos` the compiled code calls: the runtime's, as [`jit_sin`].
 extern "C" fn jit_cos(x: f64) -> f64 {
-    x.cos()
+    trig::sin_cos(x).1
 }
 
-/// `sin x` and `cos x` at once, written to `out[0]`, `out[1]`: `f64::sin_cos` (one `sincos`
-/// call of the platform's libm where the optimizer merges them, as it does in the code
-/// generated at build time; glibc's `sincos` returns what `sin` and `cos` return, which the
-/// tests check against the interpreter bit for bit).
+/// `sin x` and `cos x` at once, written to `out[0]`, `out[1]`: the runtime's `trig::sin_cos`,
+/// which returns what [`jit_sin`] and [`jit_cos`] return (the tests check the compiled code
+/// against the interpreter bit for bit).
 ///
 /// # Safety
 /// `out` points to two writable `f64`s (the compiled code's own stack slot).
 unsafe extern "C" fn jit_sin_cos(x: f64, out: *mut f64) {
-    let (s, c) = x.sin_cos();
+    let (s, c) = trig::sin_cos(x);
     // SAFETY: the caller's guarantee.
     unsafe {
         out.write(s);
         out.add(1).write(c);
+    }
+}
+
+/// The sines and cosines of `n` values at once (`trig::sin_cos_array`, four at a time, the
+/// bits of [`jit_sin_cos`] for each): reads `x[0..n]`, writes their sines to `x[0..n]` and
+/// their cosines to `x[n..2n]`. A compiled function calls it once for all its angles (with
+/// [`Lanes::Two`], `n` counts both lanes of each).
+///
+/// # Safety
+/// `x` points to `2n` writable `f64`s, the first `n` readable (the compiled code's own stack
+/// slot).
+unsafe extern "C" fn jit_sin_cos_all(x: *mut f64, n: usize) {
+    // SAFETY: the caller's guarantee.
+    let x = unsafe { std::slice::from_raw_parts_mut(x, 2 * n) };
+    for start in (0..n).step_by(4) {
+        let m = (n - start).min(4);
+        let mut lanes = [0.0; 4];
+        lanes[..m].copy_from_slice(&x[start..start + m]);
+        let (s, c) = trig::sin_cos_array(lanes);
+        x[start..start + m].copy_from_slice(&s[..m]);
+        x[n + start..n + start + m].copy_from_slice(&c[..m]);
     }
 }
 
@@ -263,8 +286,9 @@ unsafe extern "C" fn jit_sin_cos(x: f64, out: *mut f64) {
 unsafe extern "C" fn jit_sin2(x: *mut f64) {
     // SAFETY: the caller's guarantee.
     unsafe {
-        x.write(x.read().sin());
-        x.add(1).write(x.add(1).read().sin());
+        let ([s0, s1], _) = trig::sin_cos_array([x.read(), x.add(1).read()]);
+        x.write(s0);
+        x.add(1).write(s1);
     }
 }
 
@@ -275,13 +299,14 @@ unsafe extern "C" fn jit_sin2(x: *mut f64) {
 unsafe extern "C" fn jit_cos2(x: *mut f64) {
     // SAFETY: the caller's guarantee.
     unsafe {
-        x.write(x.read().cos());
-        x.add(1).write(x.add(1).read().cos());
+        let (_, [c0, c1]) = trig::sin_cos_array([x.read(), x.add(1).read()]);
+        x.write(c0);
+        x.add(1).write(c1);
     }
 }
 
 /// `sin` and `cos` of two lanes: reads `x[0]`, `x[1]`, writes their sines to `x[0]`, `x[1]`
-/// and their cosines to `x[2]`, `x[3]` (`f64::sin_cos`, as [`jit_sin_cos`]).
+/// and their cosines to `x[2]`, `x[3]` (`trig::sin_cos_array`, the bits of [`jit_sin_cos`]).
 ///
 /// # Safety
 /// `x` points to four writable `f64`s, the first two readable (the compiled code's own stack
@@ -289,8 +314,7 @@ unsafe extern "C" fn jit_cos2(x: *mut f64) {
 unsafe extern "C" fn jit_sin_cos2(x: *mut f64) {
     // SAFETY: the caller's guarantee.
     unsafe {
-        let (s0, c0) = x.read().sin_cos();
-        let (s1, c1) = x.add(1).read().sin_cos();
+        let ([s0, s1], [c0, c1]) = trig::sin_cos_array([x.read(), x.add(1).read()]);
         x.write(s0);
         x.add(1).write(s1);
         x.add(2).write(c0);
@@ -663,6 +687,7 @@ pub fn compile(
     builder.symbol("armdyn_jit_sin2", jit_sin2 as *const u8);
     builder.symbol("armdyn_jit_cos2", jit_cos2 as *const u8);
     builder.symbol("armdyn_jit_sin_cos2", jit_sin_cos2 as *const u8);
+    builder.symbol("armdyn_jit_sin_cos_all", jit_sin_cos_all as *const u8);
     let mut module = JITModule::new(builder);
     let two = options.lanes == Lanes::Two;
 
@@ -696,6 +721,12 @@ pub fn compile(
         lane_id("armdyn_jit_cos2")?,
         lane_id("armdyn_jit_sin_cos2")?,
     );
+    let mut all = Signature::new(call_conv);
+    all.params.push(AbiParam::new(ptr));
+    all.params.push(AbiParam::new(ptr));
+    let sin_cos_all_id = module
+        .declare_function("armdyn_jit_sin_cos_all", Linkage::Import, &all)
+        .map_err(|e| backend("declaring sin_cos_all", e))?;
     let mut sig = Signature::new(call_conv);
     for _ in 0..(MAX_INPUTS + 1) * if two { 2 } else { 1 } {
         sig.params.push(AbiParam::new(ptr));
@@ -716,6 +747,7 @@ pub fn compile(
             let sin = module.declare_func_in_func(sin_id, b.func);
             let cos = module.declare_func_in_func(cos_id, b.func);
             let sin_cos = module.declare_func_in_func(sin_cos_id, b.func);
+            let sin_cos_all = module.declare_func_in_func(sin_cos_all_id, b.func);
             let lanes = two.then(|| LaneCalls {
                 sin: module.declare_func_in_func(sin2_id, b.func),
                 cos: module.declare_func_in_func(cos2_id, b.func),
@@ -740,6 +772,7 @@ pub fn compile(
                 sin,
                 cos,
                 sin_cos,
+                sin_cos_all,
                 lanes,
                 pair,
                 ptr,
@@ -899,6 +932,8 @@ struct Emitter<'a> {
     cos: FuncRef,
     /// `sin_cos(x, &mut [f64; 2])`, for an argument whose sine and cosine are both needed.
     sin_cos: FuncRef,
+    /// `sin_cos_all(x, n)`: every angle of the function at once.
+    sin_cos_all: FuncRef,
     /// With [`Lanes::Two`]: the two-lane helpers (every value is then an `F64X2`, lane 0 the
     /// first state, lane 1 the second; the parameters after `MAX_INPUTS + 1` are the second
     /// state's pointers).
@@ -1075,20 +1110,8 @@ impl Emitter<'_> {
             .copied()
             .filter(|id| matches!(g.node(*id), Node::Sin(_) | Node::Cos(_)))
             .collect();
-        // Arguments with both a sine and a cosine: one `sin_cos` call each.
-        let mut by_argument: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
-        for &id in &trig {
-            match g.node(id) {
-                Node::Sin(a) => by_argument.entry(a).or_default().0 = Some(id),
-                Node::Cos(a) => by_argument.entry(a).or_default().1 = Some(id),
-                _ => {}
-            }
-        }
-        for (s, c) in by_argument.into_values() {
-            if let (Some(s), Some(c)) = (s, c) {
-                self.partner.insert(s, c);
-                self.partner.insert(c, s);
-            }
+        if !self.all_angles_at_once(b, &trig) {
+            self.pairs(&trig);
         }
         let mut order = g.program(&trig);
         let early = g.needed(&trig);
@@ -1104,6 +1127,100 @@ impl Emitter<'_> {
                 for &k in &slots_of[id.index()] {
                     self.store(b, v, k);
                 }
+            }
+        }
+    }
+
+    /// The sines and cosines of every argument in `trig` by one `sin_cos_all` call (their
+    /// arguments' programs first), if no argument needs a sine or cosine itself; false (and
+    /// nothing emitted) otherwise.
+    fn all_angles_at_once(&mut self, b: &mut FunctionBuilder, trig: &[Id]) -> bool {
+        let g = self.graph;
+        let mut args: Vec<Id> = Vec::new();
+        let mut of_arg: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
+        for &id in trig {
+            let (a, sine) = match g.node(id) {
+                Node::Sin(a) => (a, true),
+                Node::Cos(a) => (a, false),
+                _ => continue,
+            };
+            let e = of_arg.entry(a).or_insert_with(|| {
+                args.push(a);
+                (None, None)
+            });
+            if sine {
+                e.0 = Some(id);
+            } else {
+                e.1 = Some(id);
+            }
+        }
+        if args.is_empty() {
+            return true;
+        }
+        let needed = g.needed(&args);
+        if trig
+            .iter()
+            .any(|id| needed.get(id.index()).copied().unwrap_or(false))
+        {
+            return false;
+        }
+        for id in g.program(&args) {
+            self.node(b, id);
+        }
+        let (ty, width) = if self.lanes.is_some() {
+            (types::F64X2, 2)
+        } else {
+            (types::F64, 1)
+        };
+        let n = args.len() * width;
+        let slot = b.create_sized_stack_slot(StackSlotData::new(
+            StackSlotKind::ExplicitSlot,
+            u32::try_from(16 * n).expect("a function's angles fit a stack slot"),
+            4,
+        ));
+        for (i, &a) in args.iter().enumerate() {
+            let v = self.value(b, a);
+            b.ins()
+                .stack_store(self.ptr, v, slot, (8 * width * i) as i32);
+        }
+        let addr = b.ins().stack_addr(self.ptr, slot, 0);
+        let count = b.ins().iconst(self.ptr, n as i64);
+        b.ins().call(self.sin_cos_all, &[addr, count]);
+        for (i, a) in args.iter().enumerate() {
+            let (sin, cos) = of_arg[a];
+            if let Some(sin) = sin {
+                let v = b
+                    .ins()
+                    .stack_load(self.ptr, ty, slot, (8 * width * i) as i32);
+                self.values[sin.index()] = Some(v);
+            }
+            if let Some(cos) = cos {
+                let v = b
+                    .ins()
+                    .stack_load(self.ptr, ty, slot, (8 * (n + width * i)) as i32);
+                self.values[cos.index()] = Some(v);
+            }
+        }
+        true
+    }
+
+    /// `sin a ↔ cos a` partners for the per-node calls: one `sin_cos` call for an argument
+    /// whose sine and cosine are both needed.
+    fn pairs(&mut self, trig: &[Id]) {
+        let g = self.graph;
+        // Arguments with both a sine and a cosine: one `sin_cos` call each.
+        let mut by_argument: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
+        for &id in trig {
+            match g.node(id) {
+                Node::Sin(a) => by_argument.entry(a).or_default().0 = Some(id),
+                Node::Cos(a) => by_argument.entry(a).or_default().1 = Some(id),
+                _ => {}
+            }
+        }
+        for (s, c) in by_argument.into_values() {
+            if let (Some(s), Some(c)) = (s, c) {
+                self.partner.insert(s, c);
+                self.partner.insert(c, s);
             }
         }
     }

@@ -209,7 +209,9 @@ fn square_roots_compile_to_the_interpreters_bits() {
             let e = ((v[0] - c[0]).powi(2) + (v[1] - c[1]).powi(2) + (v[2] - c[2]).powi(2)).sqrt();
             assert!((out[0] - e).abs() < 1e-15 * e.max(1.0));
             assert!((out[1] - (v[0] - c[0]) / e).abs() < 1e-14);
-            assert_eq!(out[2], v[0].cos().sqrt());
+            // The runtime's cosine (within 1 ulp of the system library's).
+            assert_eq!(out[2], armdyn_runtime::trig::sin_cos(v[0]).1.sqrt());
+            assert!((out[2] - v[0].cos().sqrt()).abs() <= 2.0 * f64::EPSILON);
         }
     }
 }
@@ -334,7 +336,9 @@ fn calls_with_the_wrong_arguments_are_refused() {
         "function `f` writes 3 values, the output slice holds 2"
     );
     p.call(0, &[&[0.5], &[4.0]], &mut out).unwrap();
-    assert_eq!(out, [2.0, 0.5f64.cos(), 0.5f64.sin()]);
+    let (s, c) = armdyn_runtime::trig::sin_cos(0.5);
+    assert_eq!(out, [2.0, c, s]);
+    assert!((c - 0.5f64.cos()).abs() <= f64::EPSILON && (s - 0.5f64.sin()).abs() <= f64::EPSILON);
 }
 
 #[test]
