@@ -236,7 +236,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_0 = q[1].sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[1]]);
         let w_0 = p.l1 * p.m2 * p.r2;
         let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
         let v_0 = qd[0] * qd[1];
@@ -255,7 +255,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let s_0 = q[1].sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[1]]);
         let w_0 = p.l1 * p.m2 * p.r2;
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
@@ -277,8 +277,10 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_0 = q[0].sin();
-        let s_1 = (q[0] + q[1]).sin();
+        let [(s_0, _), (s_1, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let k_0 = w_0 + w_1;
@@ -320,9 +322,11 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let (s_0, c_0) = q[1].sin_cos();
-        let s_1 = q[0].sin();
-        let s_2 = (q[0] + q[1]).sin();
+        let [(s_0, c_0), (s_1, _), (s_2, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[0],
+            q[0] + q[1],
+        ]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let w_2 = p.m2 * p.r2 * p.r2;
@@ -369,7 +373,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let c_0 = q[1].simd_cos();
+        let [(_, c_0)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[1]]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let w_2 = p.m2 * p.r2 * p.r2;
@@ -392,7 +396,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> T {
         let p = &self.params;
-        let c_0 = q[1].simd_cos();
+        let [(_, c_0)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[1]]);
         let w_0 = p.m2 * p.r2 * p.r2;
         let k_0 = w_0 + p.i2;
         let v_0 = qd[0] * qd[1];
@@ -414,8 +418,10 @@ impl<
     #[inline]
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
         let p = &self.params;
-        let c_0 = q[0].simd_cos();
-        let c_1 = (q[0] + q[1]).simd_cos();
+        let [(_, c_0), (_, c_1)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let w_2 = p.g * p.m2 * p.r2;
@@ -431,9 +437,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_0 = q[1].simd_sin();
-        let s_1 = q[0].simd_sin();
-        let s_2 = (q[0] + q[1]).simd_sin();
+        let [(s_0, _), (s_1, _), (s_2, _)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[0],
+            q[0] + q[1],
+        ]);
         let w_0 = p.l1 * p.m2 * p.r2;
         let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
         let v_0 = qd[0] * qd[1];
@@ -463,8 +471,10 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::Vector2<T> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         ::armdyn_runtime::nalgebra::Vector2::new(
             s_0 * p.l1 + s_1 * p.l2,
             -c_0 * p.l1 - c_1 * p.l2,
@@ -477,8 +487,10 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -495,8 +507,10 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -517,8 +531,10 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 2] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.r1, -c_0 * p.r1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -534,8 +550,10 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 2] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+        ]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.l1, -c_0 * p.l1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -560,9 +578,11 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 2> {
         let dtau_dq = {
             let p = &self.params;
-            let (s_2, c_2) = q[1].sin_cos();
-            let c_0 = q[0].cos();
-            let c_1 = (q[0] + q[1]).cos();
+            let [(s_2, c_2), (_, c_0), (_, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+                q[1],
+                q[0],
+                q[0] + q[1],
+            ]);
             let w_0 = p.g * p.m1 * p.r1;
             let w_1 = p.g * p.l1 * p.m2;
             let k_0 = w_0 + w_1;

@@ -238,7 +238,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_0 = (q[0] - q[1]).sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[0] - q[1]]);
         let w_0 = p.l1 * p.m2 * p.r2;
         let v_0 = qd[1] * qd[1];
         let v_1 = qd[0] * qd[0];
@@ -255,7 +255,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let s_0 = (q[0] - q[1]).sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[0] - q[1]]);
         let e_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
         let w_0 = p.l1 * p.m2 * p.r2;
         ::armdyn_runtime::nalgebra::SMatrix::<
@@ -271,8 +271,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_1 = q[1].sin();
-        let s_0 = q[0].sin();
+        let [(s_1, _), (s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let k_0 = w_0 + w_1;
@@ -311,9 +310,11 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_2 = q[1].sin();
-        let (s_0, c_0) = (q[0] - q[1]).sin_cos();
-        let s_1 = q[0].sin();
+        let [(s_2, _), (s_0, c_0), (s_1, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[0] - q[1],
+            q[0],
+        ]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let k_0 = w_0 + w_1 + p.i1;
@@ -357,7 +358,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let c_0 = (q[0] - q[1]).simd_cos();
+        let [(_, c_0)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[0] - q[1]]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let k_0 = w_0 + w_1 + p.i1;
@@ -379,7 +380,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> T {
         let p = &self.params;
-        let c_0 = (q[0] - q[1]).simd_cos();
+        let [(_, c_0)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[0] - q[1]]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.5f64) * w_0
@@ -398,8 +399,7 @@ impl<
     #[inline]
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 2>) -> T {
         let p = &self.params;
-        let c_0 = q[1].simd_cos();
-        let c_1 = q[0].simd_cos();
+        let [(_, c_0), (_, c_1)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[1], q[0]]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let w_2 = p.g * p.m2 * p.r2;
@@ -415,9 +415,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 2> {
         let p = &self.params;
-        let s_2 = q[1].simd_sin();
-        let s_0 = (q[0] - q[1]).simd_sin();
-        let s_1 = q[0].simd_sin();
+        let [(s_2, _), (s_0, _), (s_1, _)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[0] - q[1],
+            q[0],
+        ]);
         let w_0 = p.l1 * p.m2 * p.r2;
         let v_0 = qd[1] * qd[1];
         let w_1 = p.g * p.m1 * p.r1;
@@ -445,8 +447,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::Vector2<T> {
         let p = &self.params;
-        let (s_0, c_0) = q[1].sin_cos();
-        let (s_1, c_1) = q[0].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         ::armdyn_runtime::nalgebra::Vector2::new(
             s_0 * p.l2 + s_1 * p.l1,
             -c_0 * p.l2 - c_1 * p.l1,
@@ -459,8 +460,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_1, c_1), (s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -475,8 +475,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 2> {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_1, c_1), (s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -497,8 +496,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 2] {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_1, c_1), (s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.r1, -c_0 * p.r1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -514,8 +512,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 2] {
         let p = &self.params;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_1, c_1), (s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[0]]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.l1, -c_0 * p.l1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -540,9 +537,11 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 2> {
         let dtau_dq = {
             let p = &self.params;
-            let c_2 = q[1].cos();
-            let (s_0, c_0) = (q[0] - q[1]).sin_cos();
-            let c_1 = q[0].cos();
+            let [(_, c_2), (s_0, c_0), (_, c_1)] = ::armdyn_runtime::trig::sin_cos_of([
+                q[1],
+                q[0] - q[1],
+                q[0],
+            ]);
             let w_0 = p.l1 * p.m2 * p.r2;
             let v_0 = qd[1] * qd[1];
             let w_1 = p.g * p.m1 * p.r1;

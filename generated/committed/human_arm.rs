@@ -210,9 +210,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = qd[0] * c_1;
         let x_1 = qd[0] * s_1;
         let x_2 = qd[1] * x_1;
@@ -274,9 +276,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3;
         let x_1 = x_0 * h[6];
         let x_2 = c_3 * s_3 * h[6];
@@ -417,10 +421,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = p.g * s_0;
         let x_1 = p.g * c_0;
         let x_2 = s_1 * x_1;
@@ -494,10 +500,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = qd[0] * c_1;
         let x_1 = qd[0] * s_1;
         let x_2 = qd[1] * c_2 + s_2 * x_0;
@@ -582,10 +590,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3 * h[6];
         let x_1 = h[3] * c_3;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
@@ -707,10 +717,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3 * h[6];
         let x_1 = h[3] * c_3;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
@@ -832,10 +844,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::Vector3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * c_1;
         let x_1 = c_0 * c_1;
         ::armdyn_runtime::nalgebra::Vector3::new(
@@ -858,10 +872,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -911,10 +927,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -1003,10 +1021,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 4] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * c_1;
         let x_1 = c_0 * c_1;
         [
@@ -1043,10 +1063,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 4] {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * c_1;
         let x_1 = c_0 * c_1;
         let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64) * x_0;
@@ -1093,10 +1115,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::IsometryMatrix3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -1148,10 +1172,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -1213,10 +1239,12 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> HumanArm<T
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -1497,9 +1525,11 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3 * h[6];
         let x_1 = h[3] * c_3;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
@@ -1559,9 +1589,11 @@ impl<
     ) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = qd[0] * c_1;
         let x_1 = qd[1] * c_2 + s_2 * x_0;
         let x_2 = qd[1] * s_2 - c_2 * x_0;
@@ -1598,10 +1630,12 @@ impl<
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 4>) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].simd_sin_cos();
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = c_0 * c_1;
         p.g * (h[0] * x_0)
             + p.g
@@ -1620,10 +1654,12 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].simd_sin_cos();
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = qd[0] * c_1;
         let x_1 = qd[0] * s_1;
         let x_2 = qd[1] * x_1;
@@ -1696,10 +1732,12 @@ impl<
     ) -> (::armdyn_runtime::nalgebra::SVector<T, 4>, T::SimdBool) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].simd_sin_cos();
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3 * h[6];
         let x_1 = h[3] * c_3;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2817f64)
@@ -1893,10 +1931,12 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3;
         let x_1 = x_0 * h[6];
         let x_2 = c_3 * s_3 * h[6];
@@ -2293,10 +2333,12 @@ impl<
     > {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_3 * s_3;
         let x_1 = x_0 * h[6];
         let x_2 = c_3 * s_3 * h[6];

@@ -199,7 +199,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 1> {
         let p = &self.params;
-        let s_0 = q[0].sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         let w_0 = p.g * p.m1 * p.r1;
         ::armdyn_runtime::nalgebra::SVector::<T, 1>::from([s_0 * w_0])
     }
@@ -235,7 +235,7 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 1> {
         let p = &self.params;
-        let s_0 = q[0].sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let k_0 = w_0 + p.i1;
         let w_1 = p.g * p.m1 * p.r1;
@@ -287,7 +287,7 @@ impl<
     #[inline]
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 1>) -> T {
         let p = &self.params;
-        let c_0 = q[0].simd_cos();
+        let [(_, c_0)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[0]]);
         let w_0 = p.g * p.m1 * p.r1;
         w_0 - c_0 * w_0
     }
@@ -299,7 +299,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 1> {
         let p = &self.params;
-        let s_0 = q[0].simd_sin();
+        let [(s_0, _)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[0]]);
         let w_0 = p.g * p.m1 * p.r1;
         ::armdyn_runtime::nalgebra::SVector::<T, 1>::from([p.b1 * qd[0] + s_0 * w_0])
     }
@@ -315,7 +315,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::Vector2<T> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.l1, -c_0 * p.l1)
     }
     ///The hand Jacobian `J(q) = ∂H/∂q`, so that `Ḣ = J q̇`.
@@ -325,7 +325,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 1> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -340,7 +340,7 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 1> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -354,7 +354,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 1] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         [::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.r1, -c_0 * p.r1)]
     }
     ///The end of every link (joint 2, …, joint n, then the hand); the base is the origin.
@@ -364,7 +364,7 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 1>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 1] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
+        let [(s_0, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
         [::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.l1, -c_0 * p.l1)]
     }
 }
@@ -383,7 +383,7 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 1> {
         let dtau_dq = {
             let p = &self.params;
-            let c_0 = q[0].cos();
+            let [(_, c_0)] = ::armdyn_runtime::trig::sin_cos_of([q[0]]);
             let w_0 = p.g * p.m1 * p.r1;
             (
                 ::armdyn_runtime::nalgebra::SMatrix::<

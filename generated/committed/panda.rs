@@ -693,12 +693,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_1;
@@ -926,12 +928,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 7, 7> {
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = h[50] * x_1;
@@ -2010,12 +2014,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = p.g * s_1;
         let x_1 = p.g * c_1;
         let x_2 = c_2 * x_0;
@@ -2138,12 +2144,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_1;
@@ -2407,12 +2415,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = x_0 * h[55]
@@ -2935,12 +2945,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = x_0 * h[55]
@@ -3505,12 +3517,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::Vector3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3563,12 +3577,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 7> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3677,12 +3693,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 7> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3874,13 +3892,16 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 7] {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5),
+        (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3979,12 +4000,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 7] {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -4058,13 +4081,16 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::IsometryMatrix3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5),
+        (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -4174,12 +4200,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 7> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -4309,12 +4337,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Panda<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 7> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -4824,12 +4854,14 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 7, 7> {
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
-        let (s_6, c_6) = q[6].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = x_0 * h[55]
@@ -5120,12 +5152,14 @@ impl<
     ) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
-        let (s_6, c_6) = q[6].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = c_2 * x_0;
@@ -5225,12 +5259,14 @@ impl<
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 7>) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
-        let (s_6, c_6) = q[6].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.333f64)
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.316f64) * c_1;
         let x_1 = s_1 * c_2;
@@ -5269,12 +5305,14 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
-        let (s_6, c_6) = q[6].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_1;
@@ -5504,12 +5542,14 @@ impl<
     ) -> (::armdyn_runtime::nalgebra::SVector<T, 7>, T::SimdBool) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
-        let (s_6, c_6) = q[6].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = x_0 * h[55]
@@ -6144,12 +6184,14 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 7> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)
@@ -7739,12 +7781,14 @@ impl<
     > {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = s_6 * s_6;
         let x_1 = c_6 * s_6;
         let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64)

@@ -359,11 +359,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[0] * qd[0];
@@ -530,11 +532,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[25];
         let x_2 = c_5 * s_5 * h[25];
@@ -1147,11 +1151,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = p.g * s_1;
         let x_1 = p.g * c_1;
         let x_2 = c_2 * x_0 + s_2 * x_1;
@@ -1261,11 +1267,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[0] * qd[0];
@@ -1464,11 +1472,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[25];
         let x_1 = c_5 * s_5 * h[25];
         let x_2 = p.I5xx + (h[23] - x_0);
@@ -1829,11 +1839,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[25];
         let x_1 = c_5 * s_5 * h[25];
         let x_2 = p.I5xx + (h[23] - x_0);
@@ -2211,9 +2223,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::Vector3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2248,9 +2262,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2320,9 +2336,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2431,11 +2449,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 6] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
         let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
         let x_2 = c_0 * c_1;
@@ -2501,9 +2521,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 6] {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+        ]);
         let x_0 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * s_0;
         let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.2435f64) * c_0;
         let x_2 = c_0 * c_1;
@@ -2553,12 +2575,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::IsometryMatrix3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2621,11 +2645,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = -s_0;
         let x_1 = c_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -2714,11 +2740,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Puma560<T>
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3085,11 +3113,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[25];
         let x_1 = c_5 * s_5 * h[25];
         let x_2 = p.I5xx + (h[23] - x_0);
@@ -3288,11 +3318,13 @@ impl<
     ) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = c_2 * x_0 + s_2 * x_1;
@@ -3383,10 +3415,12 @@ impl<
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 6>) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let c_3 = q[3].simd_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (_, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = s_1 * c_2 + c_1 * s_2;
         let x_1 = s_1 * s_2 - c_1 * c_2;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.4318f64) * s_1
@@ -3411,11 +3445,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[0] * qd[0];
@@ -3585,11 +3621,13 @@ impl<
     ) -> (::armdyn_runtime::nalgebra::SVector<T, 6>, T::SimdBool) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[25];
         let x_1 = c_5 * s_5 * h[25];
         let x_2 = p.I5xx + (h[23] - x_0);
@@ -4037,11 +4075,13 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[25];
         let x_2 = c_5 * s_5 * h[25];
@@ -5349,11 +5389,13 @@ impl<
     > {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[25];
         let x_2 = c_5 * s_5 * h[25];

@@ -1024,12 +1024,14 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 7, 77> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_1;
@@ -2215,12 +2217,14 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 7>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 7, 50> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
-        let (s_6, c_6) = q[6].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5), (s_6, c_6)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+            q[6],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_1;

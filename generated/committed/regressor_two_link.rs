@@ -129,8 +129,7 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 8> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_0;
         let x_1 = x_0
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3384f64) * qdd[0];
@@ -176,8 +175,7 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 2>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 6> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_0;
         let x_1 = c_1
             * (x_0 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3384f64) * qdd[0])

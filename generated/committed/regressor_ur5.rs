@@ -833,11 +833,13 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 66> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_1;
@@ -1730,11 +1732,13 @@ impl<
         qdd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 42> {
         let zero = ::armdyn_runtime::nalgebra::zero::<T>();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = ::armdyn_runtime::nalgebra::convert::<f64, T>(9.81f64) * s_1;

@@ -294,8 +294,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = qd[0] * qd[0];
         let x_1 = c_1 * x_0;
         let x_2 = s_1 * x_0;
@@ -341,7 +340,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let h = &self.hoisted;
-        let s_1 = q[1].sin();
+        let [(s_1, _)] = ::armdyn_runtime::trig::sin_cos_of([q[1]]);
         let x_0 = s_1 * h[5];
         let x_1 = qd[1] * x_0;
         let x_2 = qd[0] * x_0;
@@ -443,8 +442,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = qd[0] * qd[0];
         let x_1 = qd[0] + qd[1];
         let x_2 = -::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * (c_1 * x_0)
@@ -501,8 +499,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     ) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = c_1 * h[5];
         let x_1 = h[6] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0;
         let x_2 = qd[0] * qd[0];
@@ -581,8 +578,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = c_1 * h[5];
         let x_1 = h[0]
             + (h[6]
@@ -657,8 +653,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::Vector3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         ::armdyn_runtime::nalgebra::Vector3::new(
             ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_0
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
@@ -677,8 +672,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_0
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
                 * (c_0 * c_1 - s_0 * s_1);
@@ -715,8 +709,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = qd[0] * s_0;
         let x_1 = qd[0] * c_0;
         let x_2 = qd[1] * s_1;
@@ -758,8 +751,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 4] {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_0;
         let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * s_0;
         let x_2 = c_0 * c_1 - s_0 * s_1;
@@ -786,8 +778,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 4] {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_0;
         let x_1 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * s_0;
         let x_2 = x_0
@@ -820,9 +811,11 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::IsometryMatrix3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[3],
+        ]);
         let x_0 = c_0 * c_1 - s_0 * s_1;
         let x_1 = c_0 * s_1 + s_0 * c_1;
         let x_2 = c_3 * x_0 + s_3 * x_1;
@@ -858,8 +851,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * c_0
             + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.275f64)
                 * (c_0 * c_1 - s_0 * s_1);
@@ -908,8 +900,7 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Scara<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 4> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
+        let [(s_0, c_0), (s_1, c_1)] = ::armdyn_runtime::trig::sin_cos_of([q[0], q[1]]);
         let x_0 = qd[0] * s_0;
         let x_1 = qd[0] * c_0;
         let x_2 = qd[1] * s_1;
@@ -1162,7 +1153,7 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 4, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let c_1 = q[1].simd_cos();
+        let [(_, c_1)] = ::armdyn_runtime::trig::simd_sin_cos_of([q[1]]);
         let x_0 = c_1 * h[5];
         let x_1 = h[6] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0;
         ::armdyn_runtime::nalgebra::SMatrix::<
@@ -1204,8 +1195,10 @@ impl<
     ) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[3],
+        ]);
         let x_0 = qd[0] + qd[1];
         let x_1 = qd[3] - x_0;
         let x_2 = qd[0] * s_1;
@@ -1257,8 +1250,10 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[3],
+        ]);
         let x_0 = qd[0] * qd[0];
         let x_1 = c_1 * x_0;
         let x_2 = s_1 * x_0;
@@ -1308,8 +1303,10 @@ impl<
     ) -> (::armdyn_runtime::nalgebra::SVector<T, 4>, T::SimdBool) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[3],
+        ]);
         let x_0 = c_1 * h[5];
         let x_1 = h[0]
             + (h[6]
@@ -1456,8 +1453,7 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 4> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = c_1 * h[5];
         let x_1 = s_1 * h[5];
         let x_2 = h[6] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0;
@@ -1608,8 +1604,7 @@ impl<
     > {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_1, c_1), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([q[1], q[3]]);
         let x_0 = c_1 * h[5];
         let x_2 = h[6] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.325f64) * x_0;
         let x_3 = qd[0] * qd[0];

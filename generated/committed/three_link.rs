@@ -273,9 +273,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
-        let s_0 = q[2].sin();
-        let s_1 = q[1].sin();
-        let s_2 = (q[1] + q[2]).sin();
+        let [(s_0, _), (s_1, _), (s_2, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[2],
+            q[1],
+            q[1] + q[2],
+        ]);
         let w_0 = p.l2 * p.m3 * p.r3;
         let k_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(2f64) * w_0;
         let v_0 = qd[0] * qd[2];
@@ -311,9 +313,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 3> {
         let p = &self.params;
-        let s_0 = q[2].sin();
-        let s_1 = q[1].sin();
-        let s_2 = (q[1] + q[2]).sin();
+        let [(s_0, _), (s_1, _), (s_2, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[2],
+            q[1],
+            q[1] + q[2],
+        ]);
         let w_0 = p.l2 * p.m3 * p.r3;
         let w_1 = p.l1 * p.m2 * p.r2;
         let w_2 = p.l1 * p.l2 * p.m3;
@@ -348,9 +352,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
-        let s_0 = q[0].sin();
-        let s_1 = (q[0] + q[1]).sin();
-        let s_2 = (q[0] + q[1] + q[2]).sin();
+        let [(s_0, _), (s_1, _), (s_2, _)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let w_2 = p.g * p.l1 * p.m3;
@@ -400,11 +406,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
         let phi_0 = q[0];
-        let (s_0, c_0) = phi_0.sin_cos();
         let phi_1 = phi_0 + q[1];
-        let (s_1, c_1) = phi_1.sin_cos();
         let phi_2 = phi_1 + q[2];
-        let (s_2, c_2) = phi_2.sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            phi_0,
+            phi_1,
+            phi_2,
+        ]);
         let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
         let ay_0 = p.g;
         let om_0 = qd[0];
@@ -475,11 +483,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
         let phi_0 = q[0];
-        let (s_0, c_0) = phi_0.sin_cos();
         let phi_1 = phi_0 + q[1];
-        let (s_1, c_1) = phi_1.sin_cos();
         let phi_2 = phi_1 + q[2];
-        let (s_2, c_2) = phi_2.sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            phi_0,
+            phi_1,
+            phi_2,
+        ]);
         let mass = {
             let mr_2 = p.m3 * p.r3;
             let mu_2 = p.m3;
@@ -592,9 +602,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 3> {
         let p = &self.params;
-        let c_0 = q[2].simd_cos();
-        let c_1 = q[1].simd_cos();
-        let c_2 = (q[1] + q[2]).simd_cos();
+        let [(_, c_0), (_, c_1), (_, c_2)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[2],
+            q[1],
+            q[1] + q[2],
+        ]);
         let w_0 = p.m1 * p.r1 * p.r1;
         let w_1 = p.l1 * p.l1 * p.m2;
         let w_2 = p.l1 * p.l1 * p.m3;
@@ -642,9 +654,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> T {
         let p = &self.params;
-        let c_0 = q[2].simd_cos();
-        let c_1 = q[1].simd_cos();
-        let c_2 = (q[1] + q[2]).simd_cos();
+        let [(_, c_0), (_, c_1), (_, c_2)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[2],
+            q[1],
+            q[1] + q[2],
+        ]);
         let w_0 = p.m2 * p.r2 * p.r2;
         let w_1 = p.l2 * p.l2 * p.m3;
         let w_2 = p.m3 * p.r3 * p.r3;
@@ -689,9 +703,11 @@ impl<
     #[inline]
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 3>) -> T {
         let p = &self.params;
-        let c_0 = q[0].simd_cos();
-        let c_1 = (q[0] + q[1]).simd_cos();
-        let c_2 = (q[0] + q[1] + q[2]).simd_cos();
+        let [(_, c_0), (_, c_1), (_, c_2)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         let w_0 = p.g * p.m1 * p.r1;
         let w_1 = p.g * p.l1 * p.m2;
         let w_2 = p.g * p.l1 * p.m3;
@@ -712,11 +728,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 3> {
         let p = &self.params;
         let phi_0 = q[0];
-        let (s_0, c_0) = phi_0.simd_sin_cos();
         let phi_1 = phi_0 + q[1];
-        let (s_1, c_1) = phi_1.simd_sin_cos();
         let phi_2 = phi_1 + q[2];
-        let (s_2, c_2) = phi_2.simd_sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            phi_0,
+            phi_1,
+            phi_2,
+        ]);
         let ax_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0f64);
         let ay_0 = p.g;
         let om_0 = qd[0];
@@ -775,9 +793,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::Vector2<T> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
-        let (s_2, c_2) = (q[0] + q[1] + q[2]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         ::armdyn_runtime::nalgebra::Vector2::new(
             s_0 * p.l1 + s_1 * p.l2 + s_2 * p.l3,
             -c_0 * p.l1 - c_1 * p.l2 - c_2 * p.l3,
@@ -790,9 +810,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 3> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
-        let (s_2, c_2) = (q[0] + q[1] + q[2]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -816,9 +838,11 @@ impl<
         qd: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 2, 3> {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
-        let (s_2, c_2) = (q[0] + q[1] + q[2]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         ::armdyn_runtime::nalgebra::SMatrix::<
             T,
             2,
@@ -845,9 +869,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 3] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
-        let (s_2, c_2) = (q[0] + q[1] + q[2]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.r1, -c_0 * p.r1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -867,9 +893,11 @@ impl<
         q: &::armdyn_runtime::nalgebra::SVector<T, 3>,
     ) -> [::armdyn_runtime::nalgebra::Vector2<T>; 3] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = (q[0] + q[1]).sin_cos();
-        let (s_2, c_2) = (q[0] + q[1] + q[2]).sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[0] + q[1],
+            q[0] + q[1] + q[2],
+        ]);
         [
             ::armdyn_runtime::nalgebra::Vector2::new(s_0 * p.l1, -c_0 * p.l1),
             ::armdyn_runtime::nalgebra::Vector2::new(
@@ -898,12 +926,14 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 3> {
         let dtau_dq = {
             let p = &self.params;
-            let (s_5, c_5) = q[2].sin_cos();
-            let (s_3, c_3) = q[1].sin_cos();
-            let (s_4, c_4) = (q[1] + q[2]).sin_cos();
-            let c_0 = q[0].cos();
-            let c_1 = (q[0] + q[1]).cos();
-            let c_2 = (q[0] + q[1] + q[2]).cos();
+            let [(s_5, c_5), (s_3, c_3), (s_4, c_4), (_, c_0), (_, c_1), (_, c_2)] = ::armdyn_runtime::trig::sin_cos_of([
+                q[2],
+                q[1],
+                q[1] + q[2],
+                q[0],
+                q[0] + q[1],
+                q[0] + q[1] + q[2],
+            ]);
             let w_0 = p.g * p.m1 * p.r1;
             let w_1 = p.g * p.l1 * p.m2;
             let w_2 = p.g * p.l1 * p.m3;

@@ -385,11 +385,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_1;
@@ -561,11 +563,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[31];
         let x_2 = c_5 * s_5 * h[31];
@@ -1049,11 +1053,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = p.g * s_1;
         let x_1 = p.g * c_1;
         let x_2 = c_2 * x_0 + s_2 * x_1;
@@ -1160,11 +1166,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_0;
@@ -1364,11 +1372,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[31];
         let x_1 = c_5 * s_5 * h[31];
         let x_2 = h[24] + (h[29] - x_0 + h[32]);
@@ -1699,11 +1709,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[31];
         let x_1 = c_5 * s_5 * h[31];
         let x_2 = h[24] + (h[29] - x_0 + h[32]);
@@ -2056,11 +2068,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::Vector3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2103,11 +2117,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2198,11 +2214,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 3, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2363,11 +2381,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 6] {
         let p = &self.params;
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2438,11 +2458,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> [::armdyn_runtime::nalgebra::Vector3<T>; 6] {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2507,12 +2529,14 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::IsometryMatrix3<T> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2576,11 +2600,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -2690,11 +2716,13 @@ impl<T: ::armdyn_runtime::nalgebra::RealField + ::core::marker::Copy> Ur5<T> {
         q: &::armdyn_runtime::nalgebra::SVector<T, 6>,
         qd: &::armdyn_runtime::nalgebra::SVector<T, 6>,
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = c_0 * c_1;
         let x_1 = c_0 * s_1;
         let x_2 = s_0 * c_1;
@@ -3126,11 +3154,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SMatrix<T, 6, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[31];
         let x_1 = c_5 * s_5 * h[31];
         let x_2 = h[24] + (h[29] - x_0 + h[32]);
@@ -3290,11 +3320,13 @@ impl<
     ) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = c_2 * x_0 + s_2 * x_1;
@@ -3387,10 +3419,12 @@ impl<
     fn simd_potential_energy(&self, q: &::armdyn_runtime::nalgebra::SVector<T, 6>) -> T {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let s_4 = q[4].simd_sin();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, _)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+        ]);
         let x_0 = ::armdyn_runtime::nalgebra::convert::<f64, T>(0.089159f64)
             + -::armdyn_runtime::nalgebra::convert::<f64, T>(0.425f64) * s_1;
         let x_1 = s_1 * c_2 + c_1 * s_2;
@@ -3419,11 +3453,13 @@ impl<
     ) -> ::armdyn_runtime::nalgebra::SVector<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = qd[0] * s_1;
         let x_1 = qd[0] * c_1;
         let x_2 = qd[1] * x_1;
@@ -3602,11 +3638,13 @@ impl<
     ) -> (::armdyn_runtime::nalgebra::SVector<T, 6>, T::SimdBool) {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
-        let (s_4, c_4) = q[4].simd_sin_cos();
-        let (s_5, c_5) = q[5].simd_sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5 * h[31];
         let x_1 = c_5 * s_5 * h[31];
         let x_2 = h[24] + (h[29] - x_0 + h[32]);
@@ -4029,11 +4067,13 @@ impl<
     ) -> ::armdyn_runtime::InverseDerivatives<T, 6> {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[31];
         let x_2 = c_5 * s_5 * h[31];
@@ -5191,11 +5231,13 @@ impl<
     > {
         let p = &self.params;
         let h = &self.hoisted;
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
-        let (s_4, c_4) = q[4].sin_cos();
-        let (s_5, c_5) = q[5].sin_cos();
+        let [(s_1, c_1), (s_2, c_2), (s_3, c_3), (s_4, c_4), (s_5, c_5)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            q[5],
+        ]);
         let x_0 = s_5 * s_5;
         let x_1 = x_0 * h[31];
         let x_2 = c_5 * s_5 * h[31];

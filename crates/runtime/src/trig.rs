@@ -194,14 +194,18 @@ fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
 pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut s = [0.0; N];
     let mut c = [0.0; N];
+    // Chunks of four, the last padded with zeros (element by element: the loops unroll
+    // completely for a constant N, with no calls of memcpy).
     let mut i = 0;
     while i < N {
-        let mut lanes = [0.0; 4];
-        let m = (N - i).min(4);
-        lanes[..m].copy_from_slice(&x[i..i + m]);
+        let lanes: [f64; 4] = core::array::from_fn(|k| if i + k < N { x[i + k] } else { 0.0 });
         let (s4, c4) = sin_cos4(lanes);
-        s[i..i + m].copy_from_slice(&s4[..m]);
-        c[i..i + m].copy_from_slice(&c4[..m]);
+        for k in 0..4 {
+            if i + k < N {
+                s[i + k] = s4[k];
+                c[i + k] = c4[k];
+            }
+        }
         i += 4;
     }
     (s, c)
