@@ -4,7 +4,7 @@
 //! one system-library `sincos` call per angle costs about as much as the rest of a mass
 //! matrix. [`sin_cos_array`] evaluates all of them together, four lanes at a time, with
 //! branch-free straight-line code that the compiler interleaves and vectorizes across the
-//! angles:
+//! angles (chunks of four lanes, a remainder of one or two angles as two lanes):
 //!
 //! * reduction `x = n·π/2 + r`, `|r| ≲ π/4`, after fdlibm's `__ieee754_rem_pio2` (Sun
 //!   Microsystems, 1993; the same constants in musl's `__rem_pio2.c`): `n = round(2x/π)`, and
@@ -144,19 +144,25 @@ fn finish(y0: f64, y1: f64, quadrant: u64) -> (f64, f64) {
     )
 }
 
-/// Four lanes: the short reduction on every lane (the long one for a lane next to a multiple
+/// Whether `x` is in `[−LIMIT, LIMIT]` (not NaN).
+#[inline(always)]
+fn fast(x: f64) -> bool {
+    x.abs() <= LIMIT
+}
+
+/// `L` lanes (four, or two for a remainder of one or two angles): the short reduction on every lane (the long one for a lane next to a multiple
 /// of π/2), the kernels, then the system library for the lanes outside `[−LIMIT, LIMIT]`
 /// (NaN included). Each lane's result depends on its own argument only.
 #[inline(always)]
-fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
-    let mut a = [0.0; 4];
-    let mut y = [(0.0, 0.0, 0u64); 4];
-    let mut long = [false; 4];
+fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+    let mut a = [0.0; L];
+    let mut y = [(0.0, 0.0, 0u64); L];
+    let mut long = [false; L];
     let mut outside = false;
     let mut any_long = false;
-    for k in 0..4 {
+    for k in 0..L {
         let ak = x[k].abs();
-        let inside = ak <= LIMIT;
+        let inside = fast(x[k]);
         outside |= !inside;
         a[k] = if inside { ak } else { 0.0 };
         let (y0, y1, n, cancelled) = reduce_short(a[k]);
@@ -165,22 +171,22 @@ fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
         any_long |= cancelled;
     }
     if any_long {
-        for k in 0..4 {
+        for k in 0..L {
             if long[k] {
                 y[k] = reduce_long(a[k]);
             }
         }
     }
-    let mut s = [0.0; 4];
-    let mut c = [0.0; 4];
-    for k in 0..4 {
+    let mut s = [0.0; L];
+    let mut c = [0.0; L];
+    for k in 0..L {
         let (sa, ca) = finish(y[k].0, y[k].1, y[k].2);
         s[k] = f64::from_bits(sa.to_bits() ^ (x[k].to_bits() & SIGN));
         c[k] = ca;
     }
     if outside {
-        for k in 0..4 {
-            if !(x[k].abs() <= LIMIT) {
+        for k in 0..L {
+            if !fast(x[k]) {
                 (s[k], c[k]) = x[k].sin_cos();
             }
         }
@@ -194,19 +200,31 @@ fn sin_cos4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
 pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut s = [0.0; N];
     let mut c = [0.0; N];
-    // Chunks of four, the last padded with zeros (element by element: the loops unroll
-    // completely for a constant N, with no calls of memcpy).
+    // Chunks of four, the last one or two angles as a chunk of two, a chunk padded with zeros
+    // element by element (the loops unroll completely for a constant N, with no memcpy).
     let mut i = 0;
     while i < N {
-        let lanes: [f64; 4] = core::array::from_fn(|k| if i + k < N { x[i + k] } else { 0.0 });
-        let (s4, c4) = sin_cos4(lanes);
-        for k in 0..4 {
-            if i + k < N {
-                s[i + k] = s4[k];
-                c[i + k] = c4[k];
+        if N - i > 2 {
+            let lanes: [f64; 4] = core::array::from_fn(|k| if i + k < N { x[i + k] } else { 0.0 });
+            let (s4, c4) = sin_cos_lanes(lanes);
+            for k in 0..4 {
+                if i + k < N {
+                    s[i + k] = s4[k];
+                    c[i + k] = c4[k];
+                }
             }
+            i += 4;
+        } else {
+            let lanes: [f64; 2] = core::array::from_fn(|k| if i + k < N { x[i + k] } else { 0.0 });
+            let (s2, c2) = sin_cos_lanes(lanes);
+            for k in 0..2 {
+                if i + k < N {
+                    s[i + k] = s2[k];
+                    c[i + k] = c2[k];
+                }
+            }
+            i += 2;
         }
-        i += 4;
     }
     (s, c)
 }
