@@ -41,6 +41,17 @@
 //! `T::sin_cos` / `T::simd_sin_cos` angle by angle as before. The choice is made by the type
 //! (a `dyn Any` downcast the compiler resolves), not at run time.
 
+// The argument reduction and the kernels are derived from fdlibm (e_rem_pio2.c, k_sin.c,
+// k_cos.c), whose notice is kept as it asks:
+// ====================================================
+// Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+//
+// Developed at SunPro, a Sun Microsystems, Inc. business.
+// Permission to use, copy, modify, and distribute this
+// software is freely granted, provided that this notice
+// is preserved.
+// ====================================================
+
 use core::any::Any;
 
 use nalgebra::{RealField, SimdRealField};
