@@ -30,10 +30,12 @@ impl<
         &self,
         q: &::armdyn_runtime::nalgebra::SVector<T, 4>,
     ) -> ::armdyn_runtime::MusclePaths<T, 4, 6> {
-        let (s_0, c_0) = q[0].simd_sin_cos();
-        let (s_1, c_1) = q[1].simd_sin_cos();
-        let (s_2, c_2) = q[2].simd_sin_cos();
-        let (s_3, c_3) = q[3].simd_sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::simd_sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
@@ -930,10 +932,12 @@ impl<
         ::armdyn_runtime::MusclePaths<T, 4, 6>,
         [::armdyn_runtime::nalgebra::SMatrix<T, 4, 4>; 6],
     ) {
-        let (s_0, c_0) = q[0].sin_cos();
-        let (s_1, c_1) = q[1].sin_cos();
-        let (s_2, c_2) = q[2].sin_cos();
-        let (s_3, c_3) = q[3].sin_cos();
+        let [(s_0, c_0), (s_1, c_1), (s_2, c_2), (s_3, c_3)] = ::armdyn_runtime::trig::sin_cos_of([
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+        ]);
         let x_0 = s_0 * s_1;
         let x_1 = s_0 * c_1;
         let x_2 = c_0 * s_1;
