@@ -312,6 +312,8 @@ fn method<'a>(imp: &'a syn::ItemImpl, name: &str) -> &'a syn::Block {
 enum Value {
     Num(f64),
     Pair(f64, f64),
+    /// The `(sin, cos)` pairs of `trig::sin_cos_of([…])`, one per angle.
+    Pairs(Vec<(f64, f64)>),
     List(Vec<f64>),
     /// `p = &self.params`.
     Params,
@@ -353,6 +355,24 @@ impl Interpreter<'_> {
                                 .collect();
                             self.env.insert(names[0].clone(), Value::Num(s));
                             self.env.insert(names[1].clone(), Value::Num(c));
+                        }
+                        (Pat::Slice(slice), Value::Pairs(pairs)) => {
+                            assert_eq!(slice.elems.len(), pairs.len(), "{}", quote!(#slice));
+                            for (p, (s, c)) in slice.elems.iter().zip(pairs) {
+                                let Pat::Tuple(t) = p else {
+                                    panic!("pattern {}", quote!(#p));
+                                };
+                                for (elem, value) in t.elems.iter().zip([s, c]) {
+                                    match elem {
+                                        Pat::Ident(id) => {
+                                            self.env
+                                                .insert(id.ident.to_string(), Value::Num(value));
+                                        }
+                                        Pat::Wild(_) => {}
+                                        other => panic!("pattern {}", quote!(#other)),
+                                    }
+                                }
+                            }
                         }
                         (pat, value) => panic!("`let {}` = {value:?}", quote!(#pat)),
                     }
@@ -455,6 +475,12 @@ impl Interpreter<'_> {
                 match (last.as_str(), arg) {
                     ("convert", Some(a)) => Value::Num(self.num(a)),
                     ("from_row_slice" | "from", Some(a)) => self.eval(a),
+                    ("sin_cos_of" | "simd_sin_cos_of", Some(a)) => match self.eval(a) {
+                        Value::List(angles) => {
+                            Value::Pairs(angles.iter().map(|x| (x.sin(), x.cos())).collect())
+                        }
+                        other => panic!("angles {other:?}"),
+                    },
                     (other, _) => panic!("function `{other}` in {}", quote!(#c)),
                 }
             }

@@ -131,8 +131,8 @@ impl Tape {
             let v = match *op {
                 Op::Num(x) => x,
                 Op::Sym(k) => symbols[k],
-                Op::Cos(a) => scratch[a].cos(),
-                Op::Sin(a) => scratch[a].sin(),
+                Op::Cos(a) => armdyn_runtime::trig::sin_cos(scratch[a]).1,
+                Op::Sin(a) => armdyn_runtime::trig::sin_cos(scratch[a]).0,
                 Op::Add(a, b) => scratch[a] + scratch[b],
                 Op::Mul(a, b) => scratch[a] * scratch[b],
                 Op::Neg(a) => -scratch[a],
