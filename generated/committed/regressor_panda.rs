@@ -372,7 +372,7 @@ impl<
                 column: 6,
                 grouped: &[
                     (
-                        1.0000000000000004f64,
+                        1.0000000000000002f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 1,
@@ -400,18 +400,18 @@ impl<
                 },
                 column: 13,
                 grouped: &[
-                    (-0.3160000000000003f64, S { kind: K::Mass, joint: 2 }),
+                    (-0.3160000000000005f64, S { kind: K::Mass, joint: 2 }),
                     (
-                        -1.0000000000000007f64,
+                        -1.0000000000000016f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 2,
                         },
                     ),
-                    (-0.31600000000000034f64, S { kind: K::Mass, joint: 3 }),
-                    (-0.31600000000000034f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.31600000000000034f64, S { kind: K::Mass, joint: 5 }),
-                    (-0.31600000000000034f64, S { kind: K::Mass, joint: 6 }),
+                    (-0.31600000000000056f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.31600000000000045f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.31600000000000045f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.31600000000000045f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -422,15 +422,15 @@ impl<
                 column: 15,
                 grouped: &[
                     (
-                        -0.9999999999999988f64,
+                        -0.9999999999999981f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 1,
                         },
                     ),
-                    (0.09985600000000001f64, S { kind: K::Mass, joint: 2 }),
+                    (0.09985600000000017f64, S { kind: K::Mass, joint: 2 }),
                     (
-                        0.6319999999999999f64,
+                        0.6320000000000003f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 2,
@@ -443,10 +443,10 @@ impl<
                             joint: 2,
                         },
                     ),
-                    (0.10666224999999993f64, S { kind: K::Mass, joint: 3 }),
-                    (0.10666224999999972f64, S { kind: K::Mass, joint: 4 }),
-                    (0.10666224999999972f64, S { kind: K::Mass, joint: 5 }),
-                    (0.10666224999999974f64, S { kind: K::Mass, joint: 6 }),
+                    (0.10666225000000018f64, S { kind: K::Mass, joint: 3 }),
+                    (0.10666224999999976f64, S { kind: K::Mass, joint: 4 }),
+                    (0.10666224999999976f64, S { kind: K::Mass, joint: 5 }),
+                    (0.10666224999999986f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -456,25 +456,25 @@ impl<
                 },
                 column: 17,
                 grouped: &[
-                    (0.099856f64, S { kind: K::Mass, joint: 2 }),
+                    (0.09985599999999978f64, S { kind: K::Mass, joint: 2 }),
                     (
-                        0.6320000000000003f64,
+                        0.6319999999999991f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 2,
                         },
                     ),
                     (
-                        1f64,
+                        0.9999999999999989f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 2,
                         },
                     ),
-                    (0.10666225000000007f64, S { kind: K::Mass, joint: 3 }),
-                    (0.10666225000000013f64, S { kind: K::Mass, joint: 4 }),
-                    (0.10666225000000013f64, S { kind: K::Mass, joint: 5 }),
-                    (0.10666225000000004f64, S { kind: K::Mass, joint: 6 }),
+                    (0.10666224999999982f64, S { kind: K::Mass, joint: 3 }),
+                    (0.1066622499999999f64, S { kind: K::Mass, joint: 4 }),
+                    (0.1066622499999999f64, S { kind: K::Mass, joint: 5 }),
+                    (0.10666224999999993f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -513,10 +513,10 @@ impl<
                 },
                 column: 23,
                 grouped: &[
-                    (0.08250000000000013f64, S { kind: K::Mass, joint: 3 }),
-                    (0.08250000000000027f64, S { kind: K::Mass, joint: 4 }),
-                    (0.08250000000000027f64, S { kind: K::Mass, joint: 5 }),
-                    (0.08250000000000024f64, S { kind: K::Mass, joint: 6 }),
+                    (0.0825f64, S { kind: K::Mass, joint: 3 }),
+                    (0.08250000000000005f64, S { kind: K::Mass, joint: 4 }),
+                    (0.08250000000000005f64, S { kind: K::Mass, joint: 5 }),
+                    (0.08250000000000003f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -527,7 +527,7 @@ impl<
                 column: 24,
                 grouped: &[
                     (
-                        -1.0000000000000007f64,
+                        -1.0000000000000009f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 3,
@@ -543,15 +543,15 @@ impl<
                 column: 26,
                 grouped: &[
                     (
-                        -1.0000000000000009f64,
+                        -0.9999999999999998f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 2,
                         },
                     ),
-                    (-0.006806250000000132f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.006806250000000114f64, S { kind: K::Mass, joint: 3 }),
                     (
-                        1f64,
+                        1.000000000000001f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 3,
@@ -566,17 +566,17 @@ impl<
                 },
                 column: 28,
                 grouped: &[
-                    (0.006806250000000006f64, S { kind: K::Mass, joint: 3 }),
+                    (0.0068062500000001785f64, S { kind: K::Mass, joint: 3 }),
                     (
-                        1.0000000000000004f64,
+                        1.0000000000000013f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 3,
                         },
                     ),
-                    (0.013612499999999991f64, S { kind: K::Mass, joint: 4 }),
-                    (0.013612499999999991f64, S { kind: K::Mass, joint: 5 }),
-                    (0.013612499999999987f64, S { kind: K::Mass, joint: 6 }),
+                    (0.013612500000000118f64, S { kind: K::Mass, joint: 4 }),
+                    (0.013612500000000118f64, S { kind: K::Mass, joint: 5 }),
+                    (0.013612500000000135f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -587,7 +587,7 @@ impl<
                 column: 29,
                 grouped: &[
                     (
-                        0.0824999999999998f64,
+                        0.08249999999999981f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 3,
@@ -623,8 +623,8 @@ impl<
                 },
                 column: 34,
                 grouped: &[
-                    (-0.08249999999999989f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.08249999999999989f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.08249999999999993f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.08249999999999993f64, S { kind: K::Mass, joint: 5 }),
                     (-0.08249999999999989f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
@@ -635,16 +635,16 @@ impl<
                 },
                 column: 35,
                 grouped: &[
-                    (0.38400000000000006f64, S { kind: K::Mass, joint: 4 }),
+                    (0.38399999999999945f64, S { kind: K::Mass, joint: 4 }),
                     (
-                        1.0000000000000002f64,
+                        0.999999999999999f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 4,
                         },
                     ),
-                    (0.38400000000000006f64, S { kind: K::Mass, joint: 5 }),
-                    (0.3839999999999999f64, S { kind: K::Mass, joint: 6 }),
+                    (0.38399999999999945f64, S { kind: K::Mass, joint: 5 }),
+                    (0.38399999999999956f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -655,13 +655,13 @@ impl<
                 column: 37,
                 grouped: &[
                     (
-                        -1.0000000000000002f64,
+                        -1.000000000000001f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 3,
                         },
                     ),
-                    (0.14064975000000016f64, S { kind: K::Mass, joint: 4 }),
+                    (0.14064974999999985f64, S { kind: K::Mass, joint: 4 }),
                     (
                         0.7680000000000006f64,
                         S {
@@ -676,8 +676,8 @@ impl<
                             joint: 4,
                         },
                     ),
-                    (0.14064975000000016f64, S { kind: K::Mass, joint: 5 }),
-                    (0.14064975000000018f64, S { kind: K::Mass, joint: 6 }),
+                    (0.14064974999999985f64, S { kind: K::Mass, joint: 5 }),
+                    (0.14064974999999985f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -689,21 +689,21 @@ impl<
                 grouped: &[
                     (0.15426224999999993f64, S { kind: K::Mass, joint: 4 }),
                     (
-                        0.7679999999999998f64,
+                        0.7680000000000008f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 4,
                         },
                     ),
                     (
-                        0.9999999999999998f64,
+                        1.0000000000000009f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 4,
                         },
                     ),
                     (0.15426224999999993f64, S { kind: K::Mass, joint: 5 }),
-                    (0.15426224999999993f64, S { kind: K::Mass, joint: 6 }),
+                    (0.1542622499999999f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -713,16 +713,16 @@ impl<
                 },
                 column: 40,
                 grouped: &[
-                    (0.03167999999999996f64, S { kind: K::Mass, joint: 4 }),
+                    (0.03168f64, S { kind: K::Mass, joint: 4 }),
                     (
-                        0.0824999999999998f64,
+                        0.08249999999999982f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 4,
                         },
                     ),
-                    (0.03167999999999996f64, S { kind: K::Mass, joint: 5 }),
-                    (0.03167999999999992f64, S { kind: K::Mass, joint: 6 }),
+                    (0.03168f64, S { kind: K::Mass, joint: 5 }),
+                    (0.03168000000000002f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -762,7 +762,7 @@ impl<
                 column: 46,
                 grouped: &[
                     (
-                        -1.0000000000000009f64,
+                        -1.0000000000000002f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 5,
@@ -778,20 +778,20 @@ impl<
                 column: 48,
                 grouped: &[
                     (
-                        -0.9999999999999996f64,
+                        -0.9999999999999999f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 4,
                         },
                     ),
                     (
-                        0.9999999999999999f64,
+                        1.0000000000000004f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
                         },
                     ),
-                    (0.0077440000000000685f64, S { kind: K::Mass, joint: 6 }),
+                    (0.007744000000000251f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -802,13 +802,13 @@ impl<
                 column: 50,
                 grouped: &[
                     (
-                        1.0000000000000002f64,
+                        1.0000000000000004f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
                         },
                     ),
-                    (0.007743999999999902f64, S { kind: K::Mass, joint: 6 }),
+                    (0.0077440000000000946f64, S { kind: K::Mass, joint: 6 }),
                 ],
             },
             B {
@@ -846,7 +846,7 @@ impl<
                     joint: 5,
                 },
                 column: 56,
-                grouped: &[(0.08799999999999994f64, S { kind: K::Mass, joint: 6 })],
+                grouped: &[(0.08800000000000013f64, S { kind: K::Mass, joint: 6 })],
             },
             B {
                 kept: S {
@@ -856,7 +856,7 @@ impl<
                 column: 57,
                 grouped: &[
                     (
-                        -0.9999999999999977f64,
+                        -0.9999999999999993f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 6,
@@ -872,15 +872,15 @@ impl<
                 column: 59,
                 grouped: &[
                     (
-                        -1f64,
+                        -1.0000000000000007f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
                         },
                     ),
-                    (-0.0077440000000000035f64, S { kind: K::Mass, joint: 6 }),
+                    (-0.007744000000000022f64, S { kind: K::Mass, joint: 6 }),
                     (
-                        0.9999999999999994f64,
+                        1.0000000000000004f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 6,
@@ -895,9 +895,9 @@ impl<
                 },
                 column: 61,
                 grouped: &[
-                    (0.007744000000000008f64, S { kind: K::Mass, joint: 6 }),
+                    (0.007744000000000306f64, S { kind: K::Mass, joint: 6 }),
                     (
-                        0.9999999999999994f64,
+                        1.0000000000000009f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 6,
@@ -913,7 +913,7 @@ impl<
                 column: 62,
                 grouped: &[
                     (
-                        0.08800000000000048f64,
+                        0.08800000000000009f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 6,
@@ -966,7 +966,7 @@ impl<
                 column: 70,
                 grouped: &[
                     (
-                        -1.0000000000000002f64,
+                        -1.0000000000000018f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 6,
@@ -3169,181 +3169,182 @@ impl<
             50,
         >::from([
             pi[6]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
                     * pi[16],
             pi[10],
             pi[12],
             pi[13]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3160000000000003f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3160000000000005f64)
                     * pi[22]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000016f64)
                     * pi[25]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000034f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000056f64)
                     * pi[33]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000034f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000045f64)
                     * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000034f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000045f64)
                     * pi[55]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000034f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.31600000000000045f64)
                     * pi[66],
             pi[15]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999988f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999981f64)
                     * pi[16]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09985600000000001f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09985600000000017f64)
                     * pi[22]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.6319999999999999f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.6320000000000003f64)
                     * pi[25]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999993f64)
                     * pi[27]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999993f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666225000000018f64)
                     * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999972f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999976f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999972f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999976f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999974f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999986f64)
                     * pi[66],
-            pi[17] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.099856f64) * pi[22]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.6320000000000003f64)
+            pi[17]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09985599999999978f64)
+                    * pi[22]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.6319999999999991f64)
                     * pi[25]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64) * pi[27]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666225000000007f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999989f64)
+                    * pi[27]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999982f64)
                     * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666225000000013f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1066622499999999f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666225000000013f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1066622499999999f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666225000000004f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10666224999999993f64)
                     * pi[66],
             pi[18],
             pi[19],
             pi[20],
             pi[21],
-            pi[23]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000013f64)
-                    * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000027f64)
+            pi[23] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0825f64) * pi[33]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000005f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000027f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000005f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000024f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08250000000000003f64)
                     * pi[66],
             pi[24]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
                     * pi[36],
             pi[26]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999998f64)
                     * pi[27]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.006806250000000132f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.006806250000000114f64)
                     * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64) * pi[38],
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.000000000000001f64)
+                    * pi[38],
             pi[28]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.006806250000000006f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0068062500000001785f64)
                     * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000013f64)
                     * pi[38]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612499999999991f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612500000000118f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612499999999991f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612500000000118f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612499999999987f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.013612500000000135f64)
                     * pi[66],
             pi[29]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0824999999999998f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999981f64)
                     * pi[36],
             pi[30],
             pi[31],
             pi[32],
             pi[34]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999989f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999993f64)
                     * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999989f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999993f64)
                     * pi[55]
                 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999989f64)
                     * pi[66],
             pi[35]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.38400000000000006f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.38399999999999945f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.999999999999999f64)
                     * pi[47]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.38400000000000006f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.38399999999999945f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3839999999999999f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.38399999999999956f64)
                     * pi[66],
             pi[37]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.000000000000001f64)
                     * pi[38]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064975000000016f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064974999999985f64)
                     * pi[44]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7680000000000006f64)
                     * pi[47]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
                     * pi[49]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064975000000016f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064974999999985f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064975000000018f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.14064974999999985f64)
                     * pi[66],
             pi[39]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15426224999999993f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7679999999999998f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.7680000000000008f64)
                     * pi[47]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999998f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
                     * pi[49]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15426224999999993f64)
                     * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15426224999999993f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1542622499999999f64)
                     * pi[66],
-            pi[40]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03167999999999996f64)
-                    * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0824999999999998f64)
+            pi[40] + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03168f64) * pi[44]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08249999999999982f64)
                     * pi[47]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03167999999999996f64)
-                    * pi[55]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03167999999999992f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03168f64) * pi[55]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.03168000000000002f64)
                     * pi[66],
             pi[41],
             pi[42],
             pi[43],
             pi[45],
             pi[46]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
                     * pi[58],
             pi[48]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999996f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999999f64)
                     * pi[49]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999999f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
                     * pi[60]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0077440000000000685f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.007744000000000251f64)
                     * pi[66],
             pi[50]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
                     * pi[60]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.007743999999999902f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0077440000000000946f64)
                     * pi[66],
             pi[51],
             pi[52],
             pi[53],
             pi[54],
             pi[56]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08799999999999994f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08800000000000013f64)
                     * pi[66],
             pi[57]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999977f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999993f64)
                     * pi[69],
-            pi[59] - ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64) * pi[60]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0077440000000000035f64)
+            pi[59]
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
+                    * pi[60]
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.007744000000000022f64)
                     * pi[66]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999994f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000004f64)
                     * pi[71],
             pi[61]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.007744000000000008f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.007744000000000306f64)
                     * pi[66]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999994f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
                     * pi[71],
             pi[62]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08800000000000048f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.08800000000000009f64)
                     * pi[69],
             pi[63],
             pi[64],
@@ -3351,7 +3352,7 @@ impl<
             pi[67],
             pi[68],
             pi[70]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000018f64)
                     * pi[71],
             pi[72],
             pi[73],

@@ -88,7 +88,7 @@ impl<
                     joint: 0,
                 },
                 column: 2,
-                grouped: &[(0.11451456000000004f64, S { kind: K::Mass, joint: 1 })],
+                grouped: &[(0.11451456000000008f64, S { kind: K::Mass, joint: 1 })],
             },
             B {
                 kept: S { kind: K::Damping, joint: 0 },
@@ -236,7 +236,7 @@ impl<
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3383999999999999f64)
                     * pi[4],
             pi[2]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.11451456000000004f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.11451456000000008f64)
                     * pi[4],
             pi[3],
             pi[5],

@@ -326,13 +326,13 @@ impl<
                 column: 6,
                 grouped: &[
                     (
-                        0.9999999999999994f64,
+                        0.9999999999999998f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 1,
                         },
                     ),
-                    (0.180625f64, S { kind: K::Mass, joint: 2 }),
+                    (0.18062499999999976f64, S { kind: K::Mass, joint: 2 }),
                     (
                         1.0000000000000007f64,
                         S {
@@ -340,16 +340,16 @@ impl<
                             joint: 2,
                         },
                     ),
-                    (0.33448506250000054f64, S { kind: K::Mass, joint: 3 }),
+                    (0.33448506250000015f64, S { kind: K::Mass, joint: 3 }),
                     (
-                        0.9999999999999994f64,
+                        1.0000000000000002f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 3,
                         },
                     ),
-                    (0.34639878500000054f64, S { kind: K::Mass, joint: 4 }),
-                    (0.3463987850000006f64, S { kind: K::Mass, joint: 5 }),
+                    (0.3463987850000001f64, S { kind: K::Mass, joint: 4 }),
+                    (0.34639878500000004f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -364,10 +364,10 @@ impl<
                 },
                 column: 12,
                 grouped: &[
-                    (-0.4250000000000003f64, S { kind: K::Mass, joint: 2 }),
-                    (-0.4250000000000004f64, S { kind: K::Mass, joint: 3 }),
-                    (-0.4250000000000005f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.4250000000000003f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.4249999999999992f64, S { kind: K::Mass, joint: 2 }),
+                    (-0.4249999999999993f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.4249999999999994f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.42499999999999954f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -392,10 +392,10 @@ impl<
                             joint: 1,
                         },
                     ),
-                    (-0.1806250000000001f64, S { kind: K::Mass, joint: 2 }),
-                    (-0.18062500000000026f64, S { kind: K::Mass, joint: 3 }),
-                    (-0.1806250000000002f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.1806250000000003f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.1806249999999999f64, S { kind: K::Mass, joint: 2 }),
+                    (-0.18062499999999948f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.18062499999999945f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.18062499999999954f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -405,10 +405,10 @@ impl<
                 },
                 column: 17,
                 grouped: &[
-                    (0.18062500000000026f64, S { kind: K::Mass, joint: 2 }),
-                    (0.18062500000000026f64, S { kind: K::Mass, joint: 3 }),
+                    (0.18062500000000017f64, S { kind: K::Mass, joint: 2 }),
+                    (0.18062500000000012f64, S { kind: K::Mass, joint: 3 }),
                     (0.1806250000000002f64, S { kind: K::Mass, joint: 4 }),
-                    (0.18062500000000034f64, S { kind: K::Mass, joint: 5 }),
+                    (0.1806250000000002f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -427,21 +427,21 @@ impl<
                 column: 19,
                 grouped: &[
                     (
-                        0.42499999999999977f64,
+                        0.42499999999999966f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 2,
                         },
                     ),
                     (
-                        0.4249999999999998f64,
+                        0.4249999999999997f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 3,
                         },
                     ),
-                    (0.0463887499999999f64, S { kind: K::Mass, joint: 4 }),
-                    (0.04638874999999982f64, S { kind: K::Mass, joint: 5 }),
+                    (0.04638875000000021f64, S { kind: K::Mass, joint: 4 }),
+                    (0.04638875000000021f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -464,9 +464,9 @@ impl<
                 },
                 column: 23,
                 grouped: &[
-                    (-0.39224999999999993f64, S { kind: K::Mass, joint: 3 }),
-                    (-0.39225f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.3922499999999999f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.3922500000000001f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.3922500000000002f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.3922500000000003f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -485,15 +485,15 @@ impl<
                 column: 26,
                 grouped: &[
                     (
-                        -1.0000000000000007f64,
+                        -1.0000000000000002f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 2,
                         },
                     ),
-                    (-0.15386006250000073f64, S { kind: K::Mass, joint: 3 }),
-                    (-0.15386006250000064f64, S { kind: K::Mass, joint: 4 }),
-                    (-0.1538600625000007f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.1538600625000005f64, S { kind: K::Mass, joint: 3 }),
+                    (-0.15386006250000048f64, S { kind: K::Mass, joint: 4 }),
+                    (-0.1538600625000004f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -503,9 +503,9 @@ impl<
                 },
                 column: 28,
                 grouped: &[
-                    (0.15386006249999987f64, S { kind: K::Mass, joint: 3 }),
-                    (0.15386006249999984f64, S { kind: K::Mass, joint: 4 }),
-                    (0.15386006249999976f64, S { kind: K::Mass, joint: 5 }),
+                    (0.15386006249999976f64, S { kind: K::Mass, joint: 3 }),
+                    (0.15386006249999973f64, S { kind: K::Mass, joint: 4 }),
+                    (0.15386006249999973f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -530,8 +530,8 @@ impl<
                             joint: 3,
                         },
                     ),
-                    (0.042814087499999764f64, S { kind: K::Mass, joint: 4 }),
-                    (0.042814087499999744f64, S { kind: K::Mass, joint: 5 }),
+                    (0.042814087499999945f64, S { kind: K::Mass, joint: 4 }),
+                    (0.042814087499999896f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -563,13 +563,13 @@ impl<
                 column: 35,
                 grouped: &[
                     (
-                        -1.0000000000000002f64,
+                        -0.9999999999999996f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 4,
                         },
                     ),
-                    (-0.09465000000000005f64, S { kind: K::Mass, joint: 5 }),
+                    (-0.09465000000000004f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -580,20 +580,20 @@ impl<
                 column: 37,
                 grouped: &[
                     (
-                        -1.0000000000000002f64,
+                        -1f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 3,
                         },
                     ),
                     (
-                        0.9999999999999999f64,
+                        0.9999999999999993f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 4,
                         },
                     ),
-                    (0.008958622499999458f64, S { kind: K::Mass, joint: 5 }),
+                    (0.008958622499999735f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -604,13 +604,13 @@ impl<
                 column: 39,
                 grouped: &[
                     (
-                        0.9999999999999999f64,
+                        0.9999999999999996f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 4,
                         },
                     ),
-                    (0.008958622500000034f64, S { kind: K::Mass, joint: 5 }),
+                    (0.008958622499999796f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -637,13 +637,13 @@ impl<
                 column: 42,
                 grouped: &[
                     (
-                        0.10915000000000005f64,
+                        0.10914999999999991f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 4,
                         },
                     ),
-                    (0.010331047499999909f64, S { kind: K::Mass, joint: 5 }),
+                    (0.010331047500000278f64, S { kind: K::Mass, joint: 5 }),
                 ],
             },
             B {
@@ -667,7 +667,7 @@ impl<
                 column: 46,
                 grouped: &[
                     (
-                        0.9999999999999993f64,
+                        1.0000000000000007f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 5,
@@ -683,14 +683,14 @@ impl<
                 column: 48,
                 grouped: &[
                     (
-                        -0.9999999999999997f64,
+                        -0.9999999999999998f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 4,
                         },
                     ),
                     (
-                        1.0000000000000007f64,
+                        1f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
@@ -706,7 +706,7 @@ impl<
                 column: 50,
                 grouped: &[
                     (
-                        1.0000000000000016f64,
+                        1.0000000000000009f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
@@ -738,7 +738,7 @@ impl<
                 column: 53,
                 grouped: &[
                     (
-                        -0.09465000000000012f64,
+                        -0.09465000000000003f64,
                         S {
                             kind: K::FirstMoment(A::Z),
                             joint: 5,
@@ -775,7 +775,7 @@ impl<
                 column: 59,
                 grouped: &[
                     (
-                        -1.0000000000000009f64,
+                        -1.0000000000000002f64,
                         S {
                             kind: K::Inertia(E::Yy),
                             joint: 5,
@@ -2456,143 +2456,142 @@ impl<
             42,
         >::from([
             pi[6]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999994f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999998f64)
                     * pi[16]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.180625f64) * pi[22]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062499999999976f64)
+                    * pi[22]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
                     * pi[27]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.33448506250000054f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.33448506250000015f64)
                     * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999994f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
                     * pi[38]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.34639878500000054f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3463987850000001f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3463987850000006f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.34639878500000004f64)
                     * pi[55],
             pi[10],
             pi[12]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4250000000000003f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4249999999999992f64)
                     * pi[22]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4250000000000004f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4249999999999993f64)
                     * pi[33]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4250000000000005f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4249999999999994f64)
                     * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4250000000000003f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.42499999999999954f64)
                     * pi[55],
             pi[13],
             pi[15]
                 - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999991f64)
                     * pi[16]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806250000000001f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806249999999999f64)
                     * pi[22]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000026f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062499999999948f64)
                     * pi[33]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806250000000002f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062499999999945f64)
                     * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806250000000003f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062499999999954f64)
                     * pi[55],
             pi[17]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000026f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000017f64)
                     * pi[22]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000026f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000012f64)
                     * pi[33]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806250000000002f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.18062500000000034f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1806250000000002f64)
                     * pi[55],
             pi[18],
             pi[19]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.42499999999999977f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.42499999999999966f64)
                     * pi[25]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4249999999999998f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.4249999999999997f64)
                     * pi[36]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.0463887499999999f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.04638875000000021f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.04638874999999982f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.04638875000000021f64)
                     * pi[55],
             pi[20],
             pi[21],
             pi[23]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39224999999999993f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3922500000000001f64)
                     * pi[33]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225f64) * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3922499999999999f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3922500000000002f64)
+                    * pi[44]
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.3922500000000003f64)
                     * pi[55],
             pi[24],
             pi[26]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
                     * pi[27]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006250000073f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1538600625000005f64)
                     * pi[33]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006250000064f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006250000048f64)
                     * pi[44]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1538600625000007f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.1538600625000004f64)
                     * pi[55],
             pi[28]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006249999987f64)
-                    * pi[33]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006249999984f64)
-                    * pi[44]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006249999976f64)
+                    * pi[33]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006249999973f64)
+                    * pi[44]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.15386006249999973f64)
                     * pi[55],
             pi[29],
             pi[30]
                 + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.39225000000000027f64)
                     * pi[36]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.042814087499999764f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.042814087499999945f64)
                     * pi[44]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.042814087499999744f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.042814087499999896f64)
                     * pi[55],
             pi[31],
             pi[32],
             pi[34],
             pi[35]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999996f64)
                     * pi[47]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465000000000005f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465000000000004f64)
                     * pi[55],
-            pi[37]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
-                    * pi[38]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999999f64)
+            pi[37] - ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64) * pi[38]
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999993f64)
                     * pi[49]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.008958622499999458f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.008958622499999735f64)
                     * pi[55],
             pi[39]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999999f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999996f64)
                     * pi[49]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.008958622500000034f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.008958622499999796f64)
                     * pi[55],
             pi[40],
             pi[41],
             pi[42]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10915000000000005f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.10914999999999991f64)
                     * pi[47]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.010331047499999909f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.010331047500000278f64)
                     * pi[55],
             pi[43],
             pi[45],
             pi[46]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999993f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
                     * pi[58],
             pi[48]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999997f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.9999999999999998f64)
                     * pi[49]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000007f64)
-                    * pi[60],
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1f64) * pi[60],
             pi[50]
-                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000016f64)
+                + ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
                     * pi[60],
             pi[51],
             pi[52],
             pi[53]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465000000000012f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(0.09465000000000003f64)
                     * pi[58],
             pi[54],
             pi[56],
             pi[57],
             pi[59]
-                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000009f64)
+                - ::armdyn_runtime::nalgebra::convert::<f64, T>(1.0000000000000002f64)
                     * pi[60],
             pi[61],
             pi[62],
