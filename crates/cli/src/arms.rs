@@ -243,20 +243,29 @@ pub fn with_spatial_arm<T: SpatialTask>(
     task: T,
 ) -> Result<T::Output, Failure> {
     let info = ArmInfo::spatial(model);
-    let refuse = |e| refused(origin, &model.name, e);
+    let arm = load_spatial(model, origin, task.derivatives(), task.engine())?;
+    arm.visit(SpatialVisit { task, info: &info })
+        .unwrap_or_else(|e| Err(refused(origin, &model.name, e)))
+}
+
+/// `model` loaded for `engine` (compiled, with its derivatives when `derivatives`, or the
+/// reference chain alone) and kept for the rest of the process (a command runs one model).
+///
+/// # Errors
+/// The library's refusal of the model (too many joints, too large to compile), located.
+pub fn load_spatial(
+    model: &SpatialModel,
+    origin: &str,
+    derivatives: bool,
+    engine: Engine,
+) -> Result<&'static AnyArm, Failure> {
     let options = LoadOptions {
-        derivatives: task.derivatives(),
+        derivatives,
         ..LoadOptions::default()
     };
-    let arm = AnyArm::new(
-        AnyModel::Spatial(model.clone()),
-        &options,
-        task.engine().into(),
-    )
-    .map_err(refuse)?;
-    let arm: &'static AnyArm = Box::leak(Box::new(arm));
-    arm.visit(SpatialVisit { task, info: &info })
-        .unwrap_or_else(|e| Err(refuse(e)))
+    let arm = AnyArm::new(AnyModel::Spatial(model.clone()), &options, engine.into())
+        .map_err(|e| refused(origin, &model.name, e))?;
+    Ok(Box::leak(Box::new(arm)))
 }
 
 /// Where a `MODEL` argument's model comes from, for messages: the file, or the shipped model.

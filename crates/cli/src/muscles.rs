@@ -20,7 +20,6 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use armdyn::jit::{CompiledArm, CompiledSpatial};
-use armdyn::{AnyArm, LoadOptions};
 use armdyn_generated::chains::{Chain3, Chain4, Chain5, Chain6};
 use armdyn_generated::{OneLinkArm, TwoLinkArm};
 use armdyn_model::{
@@ -455,18 +454,7 @@ fn compile_spatial(
     if engine == Engine::Reference {
         return Ok(None);
     }
-    let options = LoadOptions {
-        derivatives: true,
-        ..LoadOptions::default()
-    };
-    let arm = AnyArm::new(
-        AnyModel::Spatial(model.clone()),
-        &options,
-        armdyn::Engine::Compiled,
-    )
-    .map_err(|e| crate::arms::refused(origin, &model.name, e))?;
-    let arm: &'static AnyArm = Box::leak(Box::new(arm));
-    Ok(arm.compiled())
+    Ok(crate::arms::load_spatial(model, origin, true, engine)?.compiled())
 }
 
 fn build_spatial<const N: usize, const K: usize>(

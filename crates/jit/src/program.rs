@@ -1136,24 +1136,7 @@ impl Emitter<'_> {
     /// nothing emitted) otherwise.
     fn all_angles_at_once(&mut self, b: &mut FunctionBuilder, trig: &[Id]) -> bool {
         let g = self.graph;
-        let mut args: Vec<Id> = Vec::new();
-        let mut of_arg: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
-        for &id in trig {
-            let (a, sine) = match g.node(id) {
-                Node::Sin(a) => (a, true),
-                Node::Cos(a) => (a, false),
-                _ => continue,
-            };
-            let e = of_arg.entry(a).or_insert_with(|| {
-                args.push(a);
-                (None, None)
-            });
-            if sine {
-                e.0 = Some(id);
-            } else {
-                e.1 = Some(id);
-            }
-        }
+        let (args, of_arg) = by_argument(g, trig);
         if args.is_empty() {
             return true;
         }
@@ -1207,21 +1190,39 @@ impl Emitter<'_> {
     /// `sin a ↔ cos a` partners for the per-node calls: one `sin_cos` call for an argument
     /// whose sine and cosine are both needed.
     fn pairs(&mut self, trig: &[Id]) {
-        let g = self.graph;
         // Arguments with both a sine and a cosine: one `sin_cos` call each.
-        let mut by_argument: HashMap<Id, (Option<Id>, Option<Id>)> = HashMap::new();
-        for &id in trig {
-            match g.node(id) {
-                Node::Sin(a) => by_argument.entry(a).or_default().0 = Some(id),
-                Node::Cos(a) => by_argument.entry(a).or_default().1 = Some(id),
-                _ => {}
-            }
-        }
-        for (s, c) in by_argument.into_values() {
+        for (s, c) in by_argument(self.graph, trig).1.into_values() {
             if let (Some(s), Some(c)) = (s, c) {
                 self.partner.insert(s, c);
                 self.partner.insert(c, s);
             }
         }
     }
+}
+
+/// An argument's `sin a` and `cos a` nodes (either may be absent).
+type SinCos = (Option<Id>, Option<Id>);
+
+/// The arguments of the sines and cosines in `trig`, in order of first use, and each
+/// argument's [`SinCos`].
+fn by_argument(g: &Graph, trig: &[Id]) -> (Vec<Id>, HashMap<Id, SinCos>) {
+    let mut args: Vec<Id> = Vec::new();
+    let mut of_arg: HashMap<Id, SinCos> = HashMap::new();
+    for &id in trig {
+        let (a, sine) = match g.node(id) {
+            Node::Sin(a) => (a, true),
+            Node::Cos(a) => (a, false),
+            _ => continue,
+        };
+        let e = of_arg.entry(a).or_insert_with(|| {
+            args.push(a);
+            (None, None)
+        });
+        if sine {
+            e.0 = Some(id);
+        } else {
+            e.1 = Some(id);
+        }
+    }
+    (args, of_arg)
 }
