@@ -165,18 +165,7 @@ fn compare_on_arm26_draws_the_muscle_criteria_beside_the_torque_ones() {
 /// heads, brachialis), which keeps the debug-build test fast; its paths stay straight segments
 /// between 3-D points of the links.
 fn small_human_arm(dir: &str) -> String {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
-    let mut text = std::fs::read_to_string(file).unwrap();
-    for (joint, axis) in [
-        ("shoulder_abduction", "[-1, 0, 0]"),
-        ("shoulder_rotation", "[0, 0, 1]"),
-    ] {
-        text = text.replacen(
-            &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
-            &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
-            1,
-        );
-    }
+    let text = armdyn_test_support::human_arm_with_locked_shoulder();
     // The muscle blocks, each from its `[[muscles]]` to the next.
     let (head, muscles) = text.split_at(text.find("[[muscles]]").unwrap());
     let blocks: Vec<&str> = muscles

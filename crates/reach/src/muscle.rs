@@ -579,18 +579,7 @@ mod tests {
     /// three of its muscles (triceps and biceps long heads, brachialis).
     #[test]
     fn perturbing_the_spatial_optimum_raises_the_cost() {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
-        let mut text = std::fs::read_to_string(file).unwrap();
-        for (joint, axis) in [
-            ("shoulder_abduction", "[-1, 0, 0]"),
-            ("shoulder_rotation", "[0, 0, 1]"),
-        ] {
-            text = text.replacen(
-                &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
-                &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
-                1,
-            );
-        }
+        let text = armdyn_test_support::human_arm_with_locked_shoulder();
         let m = armdyn_model::SpatialMuscleModel::from_toml_str(&text, "human_arm.toml").unwrap();
         assert_eq!(m.model.dof(), 2);
         let chain =

@@ -322,20 +322,7 @@ fn bad_muscle_settings_are_refused() {
 /// flexion move, about the model's tilted axes, on the reference chain with dual-number
 /// derivatives. `gravity` as given, m/s² down.
 fn human_arm(gravity: f64) -> MuscleDrivenArm<SpatialSkeleton<2>, armdyn_muscle::Path<2>, 2, 3> {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
-    let text = std::fs::read_to_string(file).unwrap();
-    let mut locked = text.clone();
-    for (joint, axis) in [
-        ("shoulder_abduction", "[-1, 0, 0]"),
-        ("shoulder_rotation", "[0, 0, 1]"),
-    ] {
-        locked = locked.replacen(
-            &format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n"),
-            &format!("name = \"{joint}\"\ntype = \"fixed\"\n"),
-            1,
-        );
-    }
-    assert_ne!(locked, text);
+    let locked = armdyn_test_support::human_arm_with_locked_shoulder();
     let mut m = SpatialMuscleModel::from_toml_str(&locked, "human_arm.toml").unwrap();
     m.model.gravity = [0.0, 0.0, -gravity];
     let chain = SpatialChain::<f64, 2>::from_model(&m.model).unwrap();

@@ -220,3 +220,27 @@ pub fn assert_every_test_file_is_compiled(
          Cargo.toml, so they are never compiled"
     );
 }
+
+/// The shipped `models/human_arm.toml` with the shoulder's abduction and rotation locked at 0
+/// (`type = "fixed"`): a two-joint spatial chain (shoulder and elbow flexion, about the model's
+/// tilted axes) that keeps its six muscles, for muscle tests that must run fast.
+///
+/// # Panics
+/// If the shipped file no longer has those joints as written here.
+pub fn human_arm_with_locked_shoulder() -> String {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/human_arm.toml");
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let mut locked = text.clone();
+    for (joint, axis) in [
+        ("shoulder_abduction", "[-1, 0, 0]"),
+        ("shoulder_rotation", "[0, 0, 1]"),
+    ] {
+        let free = format!("name = \"{joint}\"\ntype = \"continuous\"\naxis = {axis}\n");
+        assert!(
+            locked.contains(&free),
+            "{file}: joint {joint} is not `{free}`"
+        );
+        locked = locked.replacen(&free, &format!("name = \"{joint}\"\ntype = \"fixed\"\n"), 1);
+    }
+    locked
+}
